@@ -1,0 +1,19 @@
+//! Visage core: meshes, the software rasteriser, every shading mode and (later) the
+//! hardware datapath model. No GUI dependency: the app and the CLI are thin layers.
+//!
+//! One way through: file → [`mesh::Mesh`] → [`scene::Scene`] → [`raster`] (G-buffer)
+//! → [`shading`] → [`frame::Frame`] → PNG, metrics.
+
+pub mod color;
+pub mod frame;
+pub mod mesh;
+pub mod raster;
+pub mod render;
+pub mod scene;
+pub mod shading;
+
+pub use frame::Frame;
+pub use mesh::{Mesh, MeshError};
+pub use render::{Renderer, render};
+pub use scene::{Camera, Light, Lighting, Material, Projection, Scene, View};
+pub use shading::ShadingMode;

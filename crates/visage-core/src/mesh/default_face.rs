@@ -1,0 +1,33 @@
+//! The embedded default face, so Visage runs with no files at all.
+//!
+//! Derived from the CC0 MakeHuman hm08 base mesh by `tools/make_default_face.py`: head
+//! and neck of the body group, eyeballs, teeth and helpers removed, eye openings
+//! closed, a clean planar cut below the neck, quads triangulated. Units: decimetres.
+
+use std::path::Path;
+use std::sync::OnceLock;
+
+use super::Mesh;
+
+/// The OBJ text of the default face.
+pub const DEFAULT_FACE_OBJ: &str = include_str!("../../../../assets/default_face.obj");
+
+/// Millimetres per unit of the default face (MakeHuman works in decimetres).
+pub const DEFAULT_FACE_UNIT_MM: f32 = 100.0;
+
+/// Name shown for the default face where a path would be.
+pub const DEFAULT_FACE_NAME: &str = "default face (MakeHuman, CC0)";
+
+/// The default face mesh, parsed once and cloned.
+pub fn default_face() -> Mesh {
+    static FACE: OnceLock<Mesh> = OnceLock::new();
+    FACE.get_or_init(|| {
+        let path = Path::new("default_face.obj");
+        let mut mesh = Mesh::from_bytes(path, DEFAULT_FACE_OBJ.as_bytes())
+            .unwrap_or_else(|e| panic!("the embedded default face is broken: {e}"));
+        mesh.source = DEFAULT_FACE_NAME.to_string();
+        mesh.unit_mm = DEFAULT_FACE_UNIT_MM;
+        mesh
+    })
+    .clone()
+}

@@ -1,0 +1,152 @@
+//! Triangle meshes: the validated model every other module works on, and its loaders.
+//!
+//! Vertices are the file's positions (welded where they coincide), so labels, sculpt
+//! displacements and vertex counts refer to the surface, not to UV-seam copies; UVs are
+//! kept per triangle corner.
+
+mod error;
+mod external;
+mod gltf_loader;
+mod normals;
+mod obj_loader;
+mod texture;
+mod units;
+mod validate;
+
+pub mod default_face;
+
+use std::path::Path;
+use std::sync::Arc;
+
+use glam::{Vec2, Vec3};
+
+pub use error::MeshError;
+pub use normals::angle_weighted_normals;
+pub use texture::Texture;
+pub use units::guess_unit_mm;
+
+/// A surface's texture maps; each is optional and sampled per pixel in every mode.
+#[derive(Clone, Debug, Default)]
+pub struct SurfaceMaps {
+    /// Material name from the file, if any.
+    pub name: String,
+    /// Base colour (albedo) map, linear RGB.
+    pub albedo: Option<Arc<Texture>>,
+    /// Specular intensity map, linear; its red channel scales `ks`.
+    pub specular: Option<Arc<Texture>>,
+    /// Constant base-colour factor from the file (linear RGB), multiplied into the map.
+    pub albedo_factor: Vec3,
+}
+
+/// A contiguous range of triangles that the file named (OBJ group or object, glTF mesh).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct MeshGroup {
+    /// The group's name in the file.
+    pub name: String,
+    /// First triangle of the group.
+    pub first_triangle: u32,
+    /// Number of triangles in the group.
+    pub triangle_count: u32,
+}
+
+/// What the loader had to repair or compute, reported with the mesh.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct LoadStats {
+    /// Zero-area or repeated-index triangles that were dropped.
+    pub dropped_degenerate: usize,
+    /// True when the file had no usable normals and they were computed.
+    pub normals_computed: bool,
+    /// Number of file vertices merged into others because they had the same position.
+    pub welded_vertices: usize,
+}
+
+/// A validated triangle mesh in its file's coordinates.
+#[derive(Clone, Debug)]
+pub struct Mesh {
+    /// Where the mesh came from (a path, or a name for built-in meshes).
+    pub source: String,
+    /// Vertex positions in mesh units.
+    pub positions: Vec<Vec3>,
+    /// Unit-length vertex normals.
+    pub normals: Vec<Vec3>,
+    /// Counter-clockwise triangles (seen from outside), as vertex indices.
+    pub triangles: Vec<[u32; 3]>,
+    /// Texture coordinates per triangle corner (image row 0 at v = 0), when the file has them.
+    pub corner_uvs: Option<Vec<[Vec2; 3]>>,
+    /// Texture maps; `triangle_material` indexes into this.
+    pub materials: Vec<SurfaceMaps>,
+    /// Material index per triangle.
+    pub triangle_material: Vec<u32>,
+    /// Named triangle groups, in triangle order.
+    pub groups: Vec<MeshGroup>,
+    /// Millimetres per mesh unit.
+    pub unit_mm: f32,
+    /// What loading repaired.
+    pub stats: LoadStats,
+}
+
+impl Mesh {
+    /// Loads an OBJ, glTF or GLB file, chosen by extension (and the GLB magic number).
+    pub fn load(path: &Path) -> Result<Mesh, MeshError> {
+        let bytes = std::fs::read(path).map_err(|e| MeshError::io(path, e))?;
+        Self::from_bytes(path, &bytes)
+    }
+
+    /// Parses a mesh from bytes already read from `path`; `path` names the format and
+    /// the folder that external resources (MTL, textures, glTF buffers) are read from.
+    pub fn from_bytes(path: &Path, bytes: &[u8]) -> Result<Mesh, MeshError> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .unwrap_or_default();
+        let raw = if bytes.starts_with(b"glTF") || ext == "glb" || ext == "gltf" {
+            gltf_loader::load(path, bytes)?
+        } else if ext == "obj" {
+            obj_loader::load(path, bytes)?
+        } else {
+            return Err(MeshError::new(
+                path,
+                format!("unsupported file type '.{ext}' (expected .obj, .gltf or .glb)"),
+            ));
+        };
+        validate::finish(path, raw)
+    }
+
+    /// Number of vertices.
+    pub fn vertex_count(&self) -> usize {
+        self.positions.len()
+    }
+
+    /// Number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.triangles.len()
+    }
+
+    /// Axis-aligned bounds of the positions, `(min, max)`.
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        self.positions.iter().fold(
+            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+        )
+    }
+
+    /// Recomputes all vertex normals from the current positions.
+    pub fn recompute_normals(&mut self) {
+        self.normals = angle_weighted_normals(&self.positions, &self.triangles);
+    }
+}
+
+/// A mesh as a loader produced it, before validation, welding and normals.
+#[derive(Debug, Default)]
+pub(crate) struct RawMesh {
+    pub positions: Vec<Vec3>,
+    /// Per-vertex normals from the file; empty when it had none.
+    pub normals: Vec<Vec3>,
+    /// Triangles; indices are not yet checked.
+    pub triangles: Vec<[u32; 3]>,
+    pub corner_uvs: Option<Vec<[Vec2; 3]>>,
+    pub materials: Vec<SurfaceMaps>,
+    pub triangle_material: Vec<u32>,
+    pub groups: Vec<MeshGroup>,
+}

@@ -1,0 +1,131 @@
+use std::io::BufReader;
+use std::path::Path;
+use std::sync::Arc;
+
+use glam::{Vec2, Vec3};
+
+use super::error::MeshError;
+use super::external::{read_inside, resolve_inside};
+use super::{MeshGroup, RawMesh, SurfaceMaps, Texture};
+
+/// Parses an OBJ through `tobj`: polygons triangulated, every group kept, materials and
+/// their colour and specular maps read from the OBJ's folder when present.
+pub(crate) fn load(path: &Path, bytes: &[u8]) -> Result<RawMesh, MeshError> {
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: false,
+        ignore_points: true,
+        ignore_lines: true,
+    };
+    let mut reader = BufReader::new(bytes);
+    // tobj indexes with unchecked arithmetic in a few places; a hostile file must not
+    // take the application down, so a panic inside the parser becomes an error.
+    let parsed = std::panic::catch_unwind(move || {
+        tobj::load_obj_buf(&mut reader, &options, |mtl| load_mtl(path, mtl))
+    })
+    .map_err(|_| MeshError::new(path, "the OBJ parser failed on this file"))?;
+    let (models, materials) =
+        parsed.map_err(|e| MeshError::new(path, format!("OBJ parse error: {e}")))?;
+
+    let mut raw = RawMesh {
+        materials: match materials {
+            Ok(materials) => materials
+                .iter()
+                .map(|m| surface_maps(path, m))
+                .collect::<Result<_, _>>()?,
+            Err(_) => Vec::new(),
+        },
+        ..RawMesh::default()
+    };
+    let default_material = raw.materials.len() as u32;
+    raw.materials.push(SurfaceMaps {
+        albedo_factor: Vec3::ONE,
+        ..Default::default()
+    });
+
+    let mut normal_sums: Vec<Vec3> = Vec::new();
+    let mut has_normals = true;
+    let mut uvs: Vec<[Vec2; 3]> = Vec::new();
+    let mut has_uvs = true;
+    for model in &models {
+        let m = &model.mesh;
+        let base = raw.positions.len() as u32;
+        raw.positions.extend(
+            m.positions
+                .chunks_exact(3)
+                .map(|p| Vec3::new(p[0], p[1], p[2])),
+        );
+        normal_sums.resize(raw.positions.len(), Vec3::ZERO);
+        let first_triangle = raw.triangles.len() as u32;
+        let material = m
+            .material_id
+            .filter(|&id| id < default_material as usize)
+            .map_or(default_material, |id| id as u32);
+        let model_has_normals = !m.normals.is_empty() && m.normal_indices.len() == m.indices.len();
+        let model_has_uvs = !m.texcoords.is_empty() && m.texcoord_indices.len() == m.indices.len();
+        has_normals &= model_has_normals;
+        has_uvs &= model_has_uvs;
+        for (t, tri) in m.indices.chunks_exact(3).enumerate() {
+            raw.triangles
+                .push([base + tri[0], base + tri[1], base + tri[2]]);
+            raw.triangle_material.push(material);
+            if model_has_uvs {
+                let corner = |k: usize| {
+                    let i = m.texcoord_indices[3 * t + k] as usize * 2;
+                    match m.texcoords.get(i..i + 2) {
+                        Some(uv) => Vec2::new(uv[0], 1.0 - uv[1]),
+                        None => Vec2::ZERO,
+                    }
+                };
+                uvs.push([corner(0), corner(1), corner(2)]);
+            }
+            if model_has_normals {
+                for k in 0..3 {
+                    let i = m.normal_indices[3 * t + k] as usize * 3;
+                    if let Some(n) = m.normals.get(i..i + 3) {
+                        normal_sums[(base + tri[k]) as usize] += Vec3::new(n[0], n[1], n[2]);
+                    }
+                }
+            }
+        }
+        raw.groups.push(MeshGroup {
+            name: model.name.clone(),
+            first_triangle,
+            triangle_count: raw.triangles.len() as u32 - first_triangle,
+        });
+    }
+    if has_normals && !models.is_empty() {
+        raw.normals = normal_sums;
+    }
+    if has_uvs && !uvs.is_empty() {
+        raw.corner_uvs = Some(uvs);
+    }
+    Ok(raw)
+}
+
+/// Loads a material library named by the OBJ, only from inside the OBJ's folder.
+fn load_mtl(obj_path: &Path, mtl: &Path) -> tobj::MTLLoadResult {
+    let reference = mtl.to_string_lossy();
+    let file = resolve_inside(obj_path, &reference).map_err(|_| tobj::LoadError::OpenFileFailed)?;
+    let bytes = std::fs::read(file).map_err(|_| tobj::LoadError::OpenFileFailed)?;
+    tobj::load_mtl_buf(&mut BufReader::new(bytes.as_slice()))
+}
+
+fn surface_maps(obj_path: &Path, material: &tobj::Material) -> Result<SurfaceMaps, MeshError> {
+    let texture = |name: &Option<String>| -> Result<Option<Arc<Texture>>, MeshError> {
+        let Some(name) = name.as_deref().filter(|n| !n.trim().is_empty()) else {
+            return Ok(None);
+        };
+        let bytes = read_inside(obj_path, name.trim())?;
+        let texture = Texture::decode_srgb(&bytes).map_err(|e| {
+            MeshError::new(obj_path, format!("texture '{name}' cannot be decoded: {e}"))
+        })?;
+        Ok(Some(Arc::new(texture)))
+    };
+    Ok(SurfaceMaps {
+        name: material.name.clone(),
+        albedo: texture(&material.diffuse_texture)?,
+        specular: texture(&material.specular_texture)?,
+        albedo_factor: Vec3::ONE,
+    })
+}

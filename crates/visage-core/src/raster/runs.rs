@@ -1,0 +1,82 @@
+//! Runs: the stretches of a G-buffer row that shading intervals live in.
+
+use super::NO_TRIANGLE;
+
+/// What a run follows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum RunKind {
+    /// The paper's spans: the visible pixels of one triangle on one row.
+    #[default]
+    Triangle,
+    /// Contiguous covered pixels of one continuous surface, crossing triangle edges
+    /// wherever neighbouring pixels' triangles share a vertex (no depth discontinuity).
+    Surface,
+}
+
+/// Pixels `start .. start + len` of a row.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Run {
+    /// First pixel column.
+    pub start: u32,
+    /// Number of pixels.
+    pub len: u32,
+}
+
+/// Appends the runs of one G-buffer row to `out` (cleared first).
+pub fn row_runs(
+    kind: RunKind,
+    row_triangles: &[u32],
+    mesh_triangles: &[[u32; 3]],
+    out: &mut Vec<Run>,
+) {
+    out.clear();
+    let continues = |a: u32, b: u32| match kind {
+        RunKind::Triangle => a == b,
+        RunKind::Surface => {
+            a == b || {
+                let (ta, tb) = (mesh_triangles[a as usize], mesh_triangles[b as usize]);
+                ta.iter().any(|v| tb.contains(v))
+            }
+        }
+    };
+    let mut x = 0;
+    while x < row_triangles.len() {
+        let t = row_triangles[x];
+        if t == NO_TRIANGLE {
+            x += 1;
+            continue;
+        }
+        let start = x;
+        x += 1;
+        while x < row_triangles.len()
+            && row_triangles[x] != NO_TRIANGLE
+            && continues(row_triangles[x - 1], row_triangles[x])
+        {
+            x += 1;
+        }
+        out.push(Run {
+            start: start as u32,
+            len: (x - start) as u32,
+        });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn triangle_runs_split_at_every_triangle_and_surface_runs_at_gaps() {
+        const N: u32 = NO_TRIANGLE;
+        // Triangles 0 and 1 share vertex 1; triangle 2 is elsewhere on the mesh.
+        let mesh = [[0, 1, 2], [1, 3, 4], [5, 6, 7]];
+        let row = [N, 0, 0, 1, 1, 1, 2, 2, N, 2];
+        let mut runs = Vec::new();
+        row_runs(RunKind::Triangle, &row, &mesh, &mut runs);
+        let lens: Vec<_> = runs.iter().map(|r| (r.start, r.len)).collect();
+        assert_eq!(lens, vec![(1, 2), (3, 3), (6, 2), (9, 1)]);
+        row_runs(RunKind::Surface, &row, &mesh, &mut runs);
+        let lens: Vec<_> = runs.iter().map(|r| (r.start, r.len)).collect();
+        assert_eq!(lens, vec![(1, 5), (6, 2), (9, 1)]);
+    }
+}

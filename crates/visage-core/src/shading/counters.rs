@@ -1,0 +1,48 @@
+//! Operation counts per frame, gathered in the code paths that do the work.
+
+use serde::Serialize;
+
+/// How much arithmetic a frame's shading did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct OpCounts {
+    /// Exact lighting evaluations (one per pixel or node, all lights).
+    pub exact_evals: u64,
+    /// Pixels produced by evaluating a polynomial.
+    pub poly_evals: u64,
+    /// Additions and subtractions.
+    pub add: u64,
+    /// Multiplications.
+    pub mul: u64,
+    /// Divisions.
+    pub div: u64,
+    /// Square roots.
+    pub sqrt: u64,
+    /// Powers (the specular exponent).
+    pub pow: u64,
+}
+
+impl OpCounts {
+    /// Adds another count into this one.
+    pub fn accumulate(&mut self, other: &OpCounts) {
+        self.exact_evals += other.exact_evals;
+        self.poly_evals += other.poly_evals;
+        self.add += other.add;
+        self.mul += other.mul;
+        self.div += other.div;
+        self.sqrt += other.sqrt;
+        self.pow += other.pow;
+    }
+
+    /// This count scaled: `k` repetitions of it.
+    pub fn times(&self, k: u64) -> OpCounts {
+        OpCounts {
+            exact_evals: self.exact_evals * k,
+            poly_evals: self.poly_evals * k,
+            add: self.add * k,
+            mul: self.mul * k,
+            div: self.div * k,
+            sqrt: self.sqrt * k,
+            pow: self.pow * k,
+        }
+    }
+}

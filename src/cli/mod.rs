@@ -1,0 +1,37 @@
+//! The command line: thin subcommands over `visage-core`.
+
+mod preview;
+mod render;
+mod scene_args;
+
+use clap::{Parser, Subcommand};
+
+/// Command-line interface of Visage.
+#[derive(Debug, Parser)]
+#[command(
+    name = "visage",
+    version,
+    about = "Preview facial plastic surgery on a 3D face; a bench for adaptive polynomial shading"
+)]
+pub struct Cli {
+    /// A mesh (OBJ, glTF, GLB) to open when no subcommand is given.
+    pub file: Option<std::path::PathBuf>,
+    /// What to do; without one Visage previews the face.
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Render a mesh (the embedded default face without --mesh) to a PNG.
+    Render(render::RenderArgs),
+}
+
+/// Runs the parsed command line.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Some(Command::Render(args)) => render::run(&args),
+        None => preview::run(cli.file.as_deref()),
+    }
+}

@@ -1,0 +1,121 @@
+//! `visage render`: one picture to PNG, with an optional JSON report.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::Args;
+use serde::Serialize;
+use visage_core::scene::SceneDescription;
+use visage_core::{Renderer, ShadingMode};
+
+use super::scene_args::SceneArgs;
+
+/// Options of `visage render`.
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Shading mode.
+    #[arg(long, default_value = "phong")]
+    pub mode: ShadingMode,
+    /// Output PNG.
+    #[arg(long, default_value = "render.png")]
+    pub out: PathBuf,
+    /// Write 16 bits per channel instead of 8.
+    #[arg(long)]
+    pub depth16: bool,
+    /// Write a JSON report of the frame and scene here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Render this many times and report the median timings.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub repeat: u32,
+}
+
+#[derive(Serialize)]
+struct MeshReport {
+    vertices: usize,
+    triangles: usize,
+    dropped: usize,
+}
+
+#[derive(Serialize)]
+struct RenderReport {
+    mesh: MeshReport,
+    size: [u32; 2],
+    mode: ShadingMode,
+    covered_px: usize,
+    raster_ms: f64,
+    shade_ms: f64,
+    shade_ns_per_px: f64,
+    repeat: u32,
+    scene: SceneDescription,
+}
+
+/// Runs `visage render`.
+pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
+    let scene = args.scene.scene()?;
+    let (w, h) = args.scene.size;
+    let pool = args.scene.thread_pool()?;
+    let mut renderer = Renderer::default();
+    let (mut raster_times, mut shade_times) = (Vec::new(), Vec::new());
+    pool.install(|| {
+        for _ in 0..args.repeat {
+            renderer.render(&scene, w, h, args.mode);
+            raster_times.push(renderer.raster_ms);
+            shade_times.push(renderer.shade_ms);
+        }
+    });
+    let raster_ms = median(raster_times);
+    let shade_ms = median(shade_times);
+    renderer
+        .frame
+        .save_png(&args.out, args.depth16)
+        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    let covered_px = renderer.frame.covered_px();
+    let report = RenderReport {
+        mesh: MeshReport {
+            vertices: scene.mesh.vertex_count(),
+            triangles: scene.mesh.triangle_count(),
+            dropped: scene.mesh.stats.dropped_degenerate,
+        },
+        size: [w, h],
+        mode: args.mode,
+        covered_px,
+        raster_ms,
+        shade_ms,
+        shade_ns_per_px: shade_ms * 1e6 / covered_px.max(1) as f64,
+        repeat: args.repeat,
+        scene: scene.describe(w, h),
+    };
+    println!(
+        "{}: {} {}x{}, {} px covered, raster {:.2} ms, shade {:.2} ms ({:.2} ns/px)",
+        args.out.display(),
+        args.mode,
+        w,
+        h,
+        covered_px,
+        raster_ms,
+        shade_ms,
+        report.shade_ns_per_px
+    );
+    if let Some(path) = &args.json {
+        let text = serde_json::to_string_pretty(&report)?;
+        std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    Ok(())
+}
+
+/// Median of a non-empty list (the mean of the middle two for even lengths).
+pub fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let m = v.len() / 2;
+    if v.len().is_multiple_of(2) {
+        0.5 * (v[m - 1] + v[m])
+    } else {
+        v[m]
+    }
+}
