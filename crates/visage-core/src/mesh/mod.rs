@@ -14,13 +14,15 @@ mod units;
 mod validate;
 
 pub mod default_face;
+pub mod export;
+pub mod shapes;
 
 use std::path::Path;
 use std::sync::Arc;
 
 use glam::{Vec2, Vec3};
 
-pub use error::MeshError;
+pub use error::{MeshError, MeshErrorKind};
 pub use normals::angle_weighted_normals;
 pub use texture::Texture;
 pub use units::guess_unit_mm;

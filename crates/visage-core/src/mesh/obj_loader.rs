@@ -4,7 +4,7 @@ use std::sync::Arc;
 
 use glam::{Vec2, Vec3};
 
-use super::error::MeshError;
+use super::error::{MeshError, MeshErrorKind};
 use super::external::{read_inside, resolve_inside};
 use super::{MeshGroup, RawMesh, SurfaceMaps, Texture};
 
@@ -24,8 +24,10 @@ pub(crate) fn load(path: &Path, bytes: &[u8]) -> Result<RawMesh, MeshError> {
         tobj::load_obj_buf(&mut reader, &options, |mtl| load_mtl(path, mtl))
     })
     .map_err(|_| MeshError::new(path, "the OBJ parser failed on this file"))?;
-    let (models, materials) =
-        parsed.map_err(|e| MeshError::new(path, format!("OBJ parse error: {e}")))?;
+    let (models, materials) = parsed.map_err(|e| match e {
+        tobj::LoadError::FaceVertexOutOfBounds => first_bad_index(path, bytes),
+        e => MeshError::new(path, format!("OBJ parse error: {e}")),
+    })?;
 
     let mut raw = RawMesh {
         materials: match materials {
@@ -101,6 +103,37 @@ pub(crate) fn load(path: &Path, bytes: &[u8]) -> Result<RawMesh, MeshError> {
         raw.corner_uvs = Some(uvs);
     }
     Ok(raw)
+}
+
+/// Names the first face index that refers past the last vertex (tobj only says that
+/// one does).
+fn first_bad_index(path: &Path, bytes: &[u8]) -> MeshError {
+    let text = String::from_utf8_lossy(bytes);
+    let mut vertex_count = 0usize;
+    for line in text.lines() {
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("v") => vertex_count += 1,
+            Some("f") => {
+                for word in words {
+                    let index = word.split('/').next().and_then(|i| i.parse::<i64>().ok());
+                    if let Some(i) =
+                        index.filter(|&i| i > vertex_count as i64 || -i > vertex_count as i64)
+                    {
+                        return MeshError::kind(
+                            path,
+                            MeshErrorKind::IndexOutOfRange {
+                                index: i.unsigned_abs(),
+                                vertex_count,
+                            },
+                        );
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    MeshError::new(path, "a face refers to a vertex that does not exist")
 }
 
 /// Loads a material library named by the OBJ, only from inside the OBJ's folder.

@@ -1,0 +1,45 @@
+//! Shading cost per covered pixel on the default face, one thread, every mode side by
+//! side in one run: criterion's throughput is covered pixels, so its time per element
+//! is ns/px. `frame/*` adds rasterisation (setup, depth, G-buffer) to the shading.
+
+use std::sync::Arc;
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use visage_core::mesh::default_face::default_face;
+use visage_core::{Renderer, Scene, ShadingMode};
+
+fn shading(c: &mut Criterion) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("a one-thread pool");
+    let scene = Scene::new(Arc::new(default_face()));
+    for size in [512u32, 1024] {
+        let mut renderer = Renderer::default();
+        pool.install(|| renderer.render(&scene, size, size, ShadingMode::Phong));
+        let covered = renderer.frame.covered_px() as u64;
+        let mut group = c.benchmark_group(format!("shade/{size}"));
+        group.throughput(Throughput::Elements(covered));
+        for mode in ShadingMode::ALL {
+            group.bench_function(BenchmarkId::from_parameter(mode), |b| {
+                b.iter(|| pool.install(|| renderer.reshade(&scene, mode).width))
+            });
+        }
+        group.finish();
+        let mut group = c.benchmark_group(format!("frame/{size}"));
+        group.throughput(Throughput::Elements(covered));
+        for mode in [ShadingMode::Phong, ShadingMode::Gouraud] {
+            group.bench_function(BenchmarkId::from_parameter(mode), |b| {
+                b.iter(|| pool.install(|| renderer.render(&scene, size, size, mode).width))
+            });
+        }
+        group.finish();
+    }
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(20).measurement_time(std::time::Duration::from_secs(3));
+    targets = shading
+}
+criterion_main!(benches);

@@ -1,0 +1,177 @@
+//! Writing meshes: OBJ, and glTF 2.0 with its buffer embedded as a data URI.
+
+use std::fmt::Write as _;
+use std::io;
+use std::path::Path;
+
+use base64::Engine as _;
+use glam::Vec3;
+use serde_json::json;
+
+use super::Mesh;
+
+/// The mesh as OBJ text: positions, normals, corner UVs when present, triangles.
+pub fn obj_text(mesh: &Mesh) -> String {
+    let mut s = String::with_capacity(mesh.vertex_count() * 80);
+    let _ = writeln!(
+        s,
+        "# written by Visage; units: {} mm per unit",
+        mesh.unit_mm
+    );
+    for p in &mesh.positions {
+        let _ = writeln!(s, "v {} {} {}", p.x, p.y, p.z);
+    }
+    for n in &mesh.normals {
+        let _ = writeln!(s, "vn {} {} {}", n.x, n.y, n.z);
+    }
+    if let Some(uvs) = &mesh.corner_uvs {
+        for c in uvs.iter().flatten() {
+            let _ = writeln!(s, "vt {} {}", c.x, 1.0 - c.y);
+        }
+    }
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        let [a, b, c] = tri.map(|v| v + 1);
+        if mesh.corner_uvs.is_some() {
+            let k = 3 * t as u32 + 1;
+            let _ = writeln!(s, "f {a}/{k}/{a} {b}/{}/{b} {c}/{}/{c}", k + 1, k + 2);
+        } else {
+            let _ = writeln!(s, "f {a}//{a} {b}//{b} {c}//{c}");
+        }
+    }
+    s
+}
+
+/// The mesh as a self-contained glTF 2.0 document (one buffer, as a base64 data URI).
+pub fn gltf_text(mesh: &Mesh) -> String {
+    let (mut doc, bytes) = gltf_document(mesh);
+    doc["buffers"][0]["uri"] = json!(format!(
+        "data:application/octet-stream;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(&bytes)
+    ));
+    doc.to_string()
+}
+
+/// The mesh as binary glTF (GLB): a JSON chunk and a BIN chunk.
+pub fn glb_bytes(mesh: &Mesh) -> Vec<u8> {
+    let (doc, mut bin) = gltf_document(mesh);
+    let mut json_chunk = doc.to_string().into_bytes();
+    while json_chunk.len() % 4 != 0 {
+        json_chunk.push(b' ');
+    }
+    while bin.len() % 4 != 0 {
+        bin.push(0);
+    }
+    let total = 12 + 8 + json_chunk.len() + 8 + bin.len();
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(json_chunk.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&json_chunk);
+    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(&bin);
+    out
+}
+
+/// The glTF JSON (buffer 0 without a URI) and the bytes of buffer 0. Vertices are
+/// written per triangle corner when the mesh has UVs, as glTF has no separate UV
+/// indices.
+fn gltf_document(mesh: &Mesh) -> (serde_json::Value, Vec<u8>) {
+    let corner = |t: usize, k: usize| mesh.triangles[t][k] as usize;
+    let split = mesh.corner_uvs.is_some();
+    let (positions, normals): (Vec<Vec3>, Vec<Vec3>) = if split {
+        (0..mesh.triangle_count())
+            .flat_map(|t| (0..3).map(move |k| corner(t, k)))
+            .map(|v| (mesh.positions[v], mesh.normals[v]))
+            .unzip()
+    } else {
+        (mesh.positions.clone(), mesh.normals.clone())
+    };
+    let indices: Vec<u32> = if split {
+        (0..3 * mesh.triangle_count() as u32).collect()
+    } else {
+        mesh.triangles.iter().flatten().copied().collect()
+    };
+    let mut bytes: Vec<u8> = Vec::new();
+    let push_f32 = |v: f32, bytes: &mut Vec<u8>| bytes.extend_from_slice(&v.to_le_bytes());
+    for p in &positions {
+        for c in p.to_array() {
+            push_f32(c, &mut bytes);
+        }
+    }
+    let normals_offset = bytes.len();
+    for n in &normals {
+        for c in n.to_array() {
+            push_f32(c, &mut bytes);
+        }
+    }
+    let uv_offset = bytes.len();
+    if let Some(uvs) = &mesh.corner_uvs {
+        for c in uvs.iter().flatten() {
+            push_f32(c.x, &mut bytes);
+            push_f32(c.y, &mut bytes);
+        }
+    }
+    let index_offset = bytes.len();
+    for i in &indices {
+        bytes.extend_from_slice(&i.to_le_bytes());
+    }
+    let (lo, hi) = positions.iter().fold(
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    );
+    let n = positions.len();
+    let mut views = vec![
+        json!({"buffer": 0, "byteOffset": 0, "byteLength": normals_offset, "target": 34962}),
+        json!({"buffer": 0, "byteOffset": normals_offset, "byteLength": uv_offset - normals_offset, "target": 34962}),
+    ];
+    let mut accessors = vec![
+        json!({"bufferView": 0, "componentType": 5126, "count": n, "type": "VEC3",
+               "min": lo.to_array(), "max": hi.to_array()}),
+        json!({"bufferView": 1, "componentType": 5126, "count": n, "type": "VEC3"}),
+    ];
+    let mut attributes = json!({"POSITION": 0, "NORMAL": 1});
+    if split {
+        views.push(json!({"buffer": 0, "byteOffset": uv_offset, "byteLength": index_offset - uv_offset, "target": 34962}));
+        accessors.push(json!({"bufferView": 2, "componentType": 5126, "count": n, "type": "VEC2"}));
+        attributes["TEXCOORD_0"] = json!(2);
+    }
+    views.push(json!({"buffer": 0, "byteOffset": index_offset, "byteLength": bytes.len() - index_offset, "target": 34963}));
+    accessors.push(json!({"bufferView": views.len() - 1, "componentType": 5125, "count": indices.len(), "type": "SCALAR"}));
+    let doc = json!({
+        "asset": {"version": "2.0", "generator": "Visage"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0, "name": "face"}],
+        "meshes": [{"name": "face", "primitives": [{"attributes": attributes, "indices": accessors.len() - 1, "mode": 4}]}],
+        "buffers": [{"byteLength": bytes.len()}],
+        "bufferViews": views,
+        "accessors": accessors,
+    });
+    (doc, bytes)
+}
+
+/// Writes the mesh as OBJ, glTF or GLB, chosen by the extension of `path`.
+pub fn save(mesh: &Mesh, path: &Path) -> io::Result<()> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let bytes = match ext.as_deref() {
+        Some("obj") => obj_text(mesh).into_bytes(),
+        Some("gltf") => gltf_text(mesh).into_bytes(),
+        Some("glb") => glb_bytes(mesh),
+        _ => {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!(
+                    "{}: meshes are exported as .obj, .gltf or .glb",
+                    path.display()
+                ),
+            ));
+        }
+    };
+    std::fs::write(path, bytes)
+}

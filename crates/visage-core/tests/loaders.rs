@@ -1,0 +1,214 @@
+//! Mesh loading: every shared asset with its documented counts, a glTF round trip, and
+//! hostile or broken files.
+
+use std::path::{Path, PathBuf};
+
+use base64::Engine as _;
+
+use visage_core::mesh::default_face::default_face;
+use visage_core::mesh::export::{glb_bytes, gltf_text};
+use visage_core::mesh::{MeshErrorKind, shapes};
+use visage_core::{Mesh, MeshError};
+
+fn shared_assets() -> Option<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets");
+    if dir.is_dir() {
+        Some(dir)
+    } else {
+        eprintln!(
+            "SKIPPED: {} is absent; the shared meshes were not checked",
+            dir.display()
+        );
+        None
+    }
+}
+
+#[test]
+fn shared_meshes_load_with_their_documented_counts() {
+    let Some(assets) = shared_assets() else {
+        return;
+    };
+    // (file, vertices, triangles) from ../shared/assets/README.md; its MediaPipe row
+    // gives 898 triangles for both files, but the iris model adds 8 iris triangles
+    // (906 `f` lines in the file itself).
+    let expected = [
+        ("makehuman/base.obj", 19_158, 36_972),
+        ("makehuman/makehuman_head_from_base.obj", 4_244, 8_440),
+        ("scans/leeperrysmith/LeePerrySmith.obj", 8_838, 17_672),
+        ("scans/ict/ict_face_head_skin.obj", 14_062, 28_068),
+        ("mediapipe/canonical_face_model.obj", 468, 898),
+        ("mediapipe/face_model_with_iris.obj", 478, 906),
+    ];
+    for (file, vertices, triangles) in expected {
+        let path = assets.join(file);
+        if !path.exists() {
+            eprintln!("SKIPPED: {} is absent", path.display());
+            continue;
+        }
+        let mesh = Mesh::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(
+            (
+                mesh.vertex_count(),
+                mesh.triangle_count(),
+                mesh.stats.dropped_degenerate
+            ),
+            (vertices, triangles, 0),
+            "{file}"
+        );
+    }
+    let lps = Mesh::load(&assets.join("scans/leeperrysmith/LeePerrySmith.obj")).expect("LPS loads");
+    let maps = &lps.materials[lps.triangle_material[0] as usize];
+    assert!(
+        maps.albedo.is_some() && maps.specular.is_some(),
+        "LPS colour and specular maps"
+    );
+    assert!(lps.corner_uvs.is_some() && !lps.stats.normals_computed);
+}
+
+#[test]
+fn default_face_is_embedded_with_its_unit() {
+    let face = default_face();
+    assert_eq!(face.unit_mm, 100.0);
+    assert!(face.vertex_count() > 4000 && face.triangle_count() > 8000);
+    assert_eq!(face.stats.dropped_degenerate, 0);
+    // Head height about 20–30 cm.
+    let (lo, hi) = face.bounds();
+    let height_mm = (hi.y - lo.y) * face.unit_mm;
+    assert!((200.0..320.0).contains(&height_mm), "{height_mm} mm");
+}
+
+#[test]
+fn gltf_with_a_data_uri_round_trips() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    for mesh in [default_face(), shapes::icosphere(2.0, 2)] {
+        for (name, bytes) in [
+            ("m.gltf", gltf_text(&mesh).into_bytes()),
+            ("m.glb", glb_bytes(&mesh)),
+        ] {
+            let path = dir.path().join(name);
+            std::fs::write(&path, bytes).expect("write");
+            let back = Mesh::load(&path).unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(back.vertex_count(), mesh.vertex_count(), "{name}");
+            assert_eq!(back.triangle_count(), mesh.triangle_count(), "{name}");
+            for (a, b) in mesh.triangles.iter().zip(&back.triangles) {
+                for k in 0..3 {
+                    assert_eq!(mesh.positions[a[k] as usize], back.positions[b[k] as usize]);
+                    let dn = mesh.normals[a[k] as usize].dot(back.normals[b[k] as usize]);
+                    assert!(dn > 0.9999, "{name}: normals differ");
+                }
+            }
+            assert_eq!(back.corner_uvs, mesh.corner_uvs, "{name}: UVs");
+        }
+    }
+}
+
+fn load_bytes(name: &str, bytes: &[u8]) -> Result<Mesh, MeshError> {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join(name);
+    std::fs::write(&path, bytes).expect("write");
+    let result = Mesh::load(&path);
+    if let Err(e) = &result {
+        assert!(
+            e.to_string().contains(name),
+            "the error must name the file: {e}"
+        );
+    }
+    result
+}
+
+#[test]
+fn bad_inputs_give_clear_errors() {
+    let kind = |r: Result<Mesh, MeshError>| r.expect_err("must fail").kind;
+    assert_eq!(kind(load_bytes("empty.obj", b"")), MeshErrorKind::Empty);
+    let junk: Vec<u8> = (0..4096u32)
+        .map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8)
+        .collect();
+    assert!(matches!(
+        kind(load_bytes("junk.obj", &junk)),
+        MeshErrorKind::Malformed(_) | MeshErrorKind::Empty
+    ));
+    assert!(matches!(
+        kind(load_bytes("junk.glb", &junk)),
+        MeshErrorKind::Malformed(_)
+    ));
+    assert!(matches!(
+        kind(load_bytes("junk.gltf", &junk)),
+        MeshErrorKind::Malformed(_)
+    ));
+    assert_eq!(
+        kind(load_bytes(
+            "nan.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 nan 0\nf 1 2 3\n"
+        )),
+        MeshErrorKind::NonFinite { vertex: 2 }
+    );
+    assert_eq!(
+        kind(load_bytes(
+            "inf.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 inf 0\nf 1 2 3\n"
+        )),
+        MeshErrorKind::NonFinite { vertex: 2 }
+    );
+    assert_eq!(
+        kind(load_bytes(
+            "index.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 1000000000\n"
+        )),
+        MeshErrorKind::IndexOutOfRange {
+            index: 1_000_000_000,
+            vertex_count: 3
+        }
+    );
+    assert!(matches!(
+        kind(load_bytes("unknown.stl", b"solid x")),
+        MeshErrorKind::Malformed(_)
+    ));
+
+    let glb = glb_bytes(&default_face());
+    for cut in [glb.len() / 2, glb.len() - 7, 30, 12] {
+        assert!(matches!(
+            kind(load_bytes("truncated.glb", &glb[..cut])),
+            MeshErrorKind::Malformed(_)
+        ));
+    }
+
+    let escape =
+        r#"{"asset":{"version":"2.0"},"buffers":[{"byteLength":12,"uri":"../../etc/passwd"}]}"#;
+    assert_eq!(
+        kind(load_bytes("escape.gltf", escape.as_bytes())),
+        MeshErrorKind::OutsideFolder("../../etc/passwd".into())
+    );
+    let absolute =
+        r#"{"asset":{"version":"2.0"},"buffers":[{"byteLength":12,"uri":"/etc/passwd"}]}"#;
+    assert!(matches!(
+        kind(load_bytes("abs.gltf", absolute.as_bytes())),
+        MeshErrorKind::OutsideFolder(_)
+    ));
+
+    // A glTF whose index accessor points at a vertex that does not exist.
+    let tri = shapes::fan(1.0, 3);
+    let mut doc: serde_json::Value = serde_json::from_str(&gltf_text(&tri)).expect("json");
+    let n = tri.triangle_count() * 3;
+    let mut bytes = Vec::new();
+    for _ in 0..n {
+        bytes.extend_from_slice(&1_000_000_000u32.to_le_bytes());
+    }
+    let indices = doc["accessors"].as_array().map_or(0, Vec::len) - 1;
+    doc["buffers"].as_array_mut().expect("buffers").push(serde_json::json!({
+        "byteLength": bytes.len(),
+        "uri": format!("data:application/octet-stream;base64,{}", base64::engine::general_purpose::STANDARD.encode(&bytes))
+    }));
+    doc["bufferViews"]
+        .as_array_mut()
+        .expect("views")
+        .push(serde_json::json!({"buffer": 1, "byteLength": bytes.len()}));
+    let views = doc["bufferViews"].as_array().map_or(0, Vec::len) - 1;
+    doc["accessors"][indices]["bufferView"] = serde_json::json!(views);
+    assert!(matches!(
+        kind(load_bytes("index.gltf", doc.to_string().as_bytes())),
+        MeshErrorKind::IndexOutOfRange {
+            index: 1_000_000_000,
+            ..
+        }
+    ));
+}

@@ -1,0 +1,180 @@
+//! Exact shading against closed forms, Gouraud's lost highlight, determinism.
+
+use std::sync::Arc;
+
+use glam::Vec3;
+use visage_core::mesh::default_face::default_face;
+use visage_core::mesh::shapes::icosphere;
+use visage_core::metrics::nmse;
+use visage_core::{Frame, Light, Projection, Scene, ShadingMode, render};
+
+const SIZE: u32 = 256;
+const RADIUS_PX: f32 = 100.0;
+
+/// An orthographic front view of a unit sphere, `RADIUS_PX` pixels in radius.
+fn sphere_scene(subdivisions: u32, lights: Vec<Light>, n: f32) -> Scene {
+    let mut scene = Scene::new(Arc::new(icosphere(1.0, subdivisions)));
+    scene.camera.projection = Projection::Orthographic;
+    let half_height = SIZE as f32 * 0.5 / RADIUS_PX;
+    scene.camera.distance_mm = half_height / (scene.camera.fov_y_deg.to_radians() * 0.5).tan();
+    scene.lights = lights;
+    scene.material.n = n;
+    scene.material.use_maps = false;
+    scene
+}
+
+/// The closed-form Blinn-Phong picture of a perfect unit sphere seen head-on.
+fn closed_form_sphere(scene: &Scene) -> Frame {
+    let mut frame = Frame::new(SIZE, SIZE, scene.background);
+    let m = scene.material;
+    let view = Vec3::Z;
+    for y in 0..SIZE {
+        for x in 0..SIZE {
+            let px = (x as f32 + 0.5 - SIZE as f32 * 0.5) / RADIUS_PX;
+            let py = (SIZE as f32 * 0.5 - (y as f32 + 0.5)) / RADIUS_PX;
+            let r2 = px * px + py * py;
+            if r2 >= 1.0 {
+                continue;
+            }
+            let normal = Vec3::new(px, py, (1.0 - r2).sqrt());
+            let (mut diffuse, mut specular) = (Vec3::ZERO, Vec3::ZERO);
+            for light in &scene.lights {
+                let ndl = normal.dot(light.dir);
+                if ndl > 0.0 {
+                    diffuse += light.color * ndl;
+                    let h = (light.dir + view).normalize();
+                    specular += light.color * normal.dot(h).max(0.0).powf(m.n);
+                }
+            }
+            let c = (m.albedo * (Vec3::splat(m.ka) + m.kd * diffuse) + m.ks * specular)
+                .clamp(Vec3::ZERO, Vec3::ONE);
+            let i = (y * SIZE + x) as usize;
+            (frame.r[i], frame.g[i], frame.b[i]) = (c.x, c.y, c.z);
+            frame.triangle[i] = 0;
+        }
+    }
+    frame
+}
+
+/// Keeps only pixels well inside the silhouette in both frames (the polygonal outline
+/// differs from the circle by construction).
+fn interior_only(mut frame: Frame, inner_fraction: f32) -> Frame {
+    for y in 0..SIZE {
+        for x in 0..SIZE {
+            let px = (x as f32 + 0.5 - SIZE as f32 * 0.5) / RADIUS_PX;
+            let py = (SIZE as f32 * 0.5 - (y as f32 + 0.5)) / RADIUS_PX;
+            if px * px + py * py > inner_fraction * inner_fraction {
+                frame.triangle[(y * SIZE + x) as usize] = visage_core::raster::NO_TRIANGLE;
+            }
+        }
+    }
+    frame
+}
+
+#[test]
+fn fine_sphere_matches_closed_form_lambert_and_blinn() {
+    let lights = vec![
+        Light::new(Vec3::new(-0.4, 0.5, 1.0), 0.9),
+        Light::new(Vec3::new(0.7, -0.2, 0.6), 0.35),
+    ];
+    for n in [10.0, 30.0, 60.0] {
+        let scene = sphere_scene(6, lights.clone(), n);
+        let rendered = render(&scene, SIZE, SIZE, ShadingMode::Phong);
+        let reference = interior_only(closed_form_sphere(&scene), 0.97);
+        let e = nmse(&rendered.frame, &reference);
+        eprintln!("n = {n}: NMSE against the closed form {e:.2e}");
+        assert!(e <= 1e-5, "n = {n}: NMSE {e:e} against the closed form");
+        assert!(rendered.frame.covered_px() > 30_000);
+    }
+}
+
+#[test]
+fn gouraud_loses_the_highlight_that_phong_keeps() {
+    // Aim the highlight at the middle of a triangle of a coarse sphere: the half vector
+    // equals that triangle's centroid direction, which no vertex has.
+    let coarse = icosphere(1.0, 1);
+    let front_tri = coarse
+        .triangles
+        .iter()
+        .map(|t| t.map(|v| coarse.positions[v as usize]))
+        .max_by(|a, b| {
+            let za = (a[0] + a[1] + a[2]).normalize().z;
+            let zb = (b[0] + b[1] + b[2]).normalize().z;
+            za.total_cmp(&zb)
+        })
+        .expect("the sphere has triangles");
+    let centroid = (front_tri[0] + front_tri[1] + front_tri[2]).normalize();
+    let view = Vec3::Z;
+    let toward_light = (2.0 * centroid.dot(view) * centroid - view).normalize();
+    let mut scene = sphere_scene(1, vec![Light::new(toward_light, 1.0)], 80.0);
+    scene.material.ks = 0.6;
+    let brightest = |mode| {
+        let f = render(&scene, SIZE, SIZE, mode).frame;
+        (0..f.r.len())
+            .filter(|&i| f.covered(i))
+            .map(|i| f.r[i] + f.g[i] + f.b[i])
+            .fold(0.0f32, f32::max)
+    };
+    let (phong, gouraud) = (
+        brightest(ShadingMode::Phong),
+        brightest(ShadingMode::Gouraud),
+    );
+    eprintln!("peak brightness: phong {phong:.3}, gouraud {gouraud:.3}");
+    assert!(
+        phong > gouraud + 0.5,
+        "phong peak {phong}, gouraud peak {gouraud}"
+    );
+    let p = render(&scene, SIZE, SIZE, ShadingMode::Phong).frame;
+    let g = render(&scene, SIZE, SIZE, ShadingMode::Gouraud).frame;
+    assert!(
+        nmse(&g, &p) > 1e-3,
+        "gouraud should differ visibly from phong"
+    );
+}
+
+#[test]
+fn frames_are_bitwise_identical_for_any_thread_count() {
+    let scene = Scene::new(Arc::new(default_face()));
+    let frames: Vec<Frame> = [1, 2, 7]
+        .iter()
+        .flat_map(|&threads| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("thread pool");
+            pool.install(|| {
+                let mut modes = Vec::new();
+                for mode in ShadingMode::ALL {
+                    modes.push(render(&scene, 333, 517, mode).frame);
+                }
+                modes
+            })
+        })
+        .collect();
+    let per_run = ShadingMode::ALL.len();
+    for (k, f) in frames.iter().enumerate() {
+        let first = &frames[k % per_run];
+        assert!(
+            f.r.iter()
+                .zip(&first.r)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+        );
+        assert!(
+            f.g.iter()
+                .zip(&first.g)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+        );
+        assert!(
+            f.b.iter()
+                .zip(&first.b)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+        );
+        assert!(
+            f.depth
+                .iter()
+                .zip(&first.depth)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+        );
+        assert_eq!(f.triangle, first.triangle);
+    }
+}
