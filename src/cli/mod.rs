@@ -25,6 +25,7 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Render a mesh (the embedded default face without --mesh) to a PNG.
+    #[command(allow_negative_numbers = true)]
     Render(render::RenderArgs),
 }
 

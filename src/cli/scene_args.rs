@@ -31,13 +31,13 @@ pub struct SceneArgs {
     #[arg(long)]
     pub no_textures: bool,
     /// Constant albedo, linear R,G,B in [0, 1].
-    #[arg(long, value_parser = parse_vec3)]
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
     pub albedo: Option<Vec3>,
     /// Material coefficients KA,KD,KS.
-    #[arg(long, value_parser = parse_vec3)]
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
     pub material: Option<Vec3>,
     /// Background colour, linear R,G,B in [0, 1].
-    #[arg(long, value_parser = parse_vec3)]
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
     pub background: Option<Vec3>,
     /// Orthographic instead of perspective projection.
     #[arg(long)]

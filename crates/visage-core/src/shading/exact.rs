@@ -4,9 +4,10 @@
 //! compiler vectorises them; `multiversion` picks AVX2+FMA at run time where present.
 
 use multiversion::multiversion;
+use multiversion::target::target_cfg_f;
 
 use super::counters::OpCounts;
-use super::fastmath::pow01;
+use super::fastmath::{madd, pow01};
 use super::{LightTerm, RowScratch, SurfaceTerms};
 
 /// Which specular lobe the exact shader evaluates.
@@ -46,40 +47,37 @@ pub(crate) fn normalize_run(
 /// Adds one light's exact diffuse and specular intensities for a run of unit normals;
 /// with `grey` lights only the red planes are written and stand for all channels.
 #[multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
-fn add_light(
-    lobe: Lobe,
-    grey: bool,
-    light: &LightTerm,
-    shininess: f32,
-    s: &mut RowScratch,
-    len: usize,
-) {
+fn add_light(lobe: Lobe, grey: bool, light: &LightTerm, shininess: f32, s: &mut RowScratch, len: usize) {
+    if target_cfg_f!(target_feature = "fma") {
+        add_light_kernel::<true>(lobe, grey, light, shininess, s, len);
+    } else {
+        add_light_kernel::<false>(lobe, grey, light, shininess, s, len);
+    }
+}
+
+#[inline(always)]
+fn add_light_kernel<const FMA: bool>(lobe: Lobe, grey: bool, light: &LightTerm, shininess: f32, s: &mut RowScratch, len: usize) {
     let (ux, uy, uz) = (&s.ux[..len], &s.uy[..len], &s.uz[..len]);
     let (dr, dg, db) = (&mut s.id_r[..len], &mut s.id_g[..len], &mut s.id_b[..len]);
     let (sr, sg, sb) = (&mut s.is_r[..len], &mut s.is_g[..len], &mut s.is_b[..len]);
-    let l = light.dir;
-    let h = light.half;
-    let v = light.view;
-    let c = light.color;
+    let dot = |a: glam::Vec3, i: usize| madd::<FMA>(ux[i], a.x, madd::<FMA>(uy[i], a.y, uz[i] * a.z));
+    let (h, v, c) = (light.half, light.view, light.color);
     for i in 0..len {
-        let ndl = ux[i] * l.x + uy[i] * l.y + uz[i] * l.z;
+        let ndl = dot(light.dir, i);
         let lobe_cos = match lobe {
-            Lobe::Blinn => ux[i] * h.x + uy[i] * h.y + uz[i] * h.z,
-            Lobe::Reflect => {
-                let ndv = ux[i] * v.x + uy[i] * v.y + uz[i] * v.z;
-                2.0 * ndl * ndv - light.l_dot_v
-            }
+            Lobe::Blinn => dot(h, i),
+            Lobe::Reflect => madd::<FMA>(2.0 * ndl, dot(v, i), -light.l_dot_v),
         };
-        let spec = pow01(lobe_cos, shininess);
+        let spec = pow01::<FMA>(lobe_cos, shininess);
         let spec = if ndl > 0.0 { spec } else { 0.0 };
         let diff = ndl.max(0.0);
-        dr[i] += diff * c.x;
-        sr[i] += spec * c.x;
+        dr[i] = madd::<FMA>(diff, c.x, dr[i]);
+        sr[i] = madd::<FMA>(spec, c.x, sr[i]);
         if !grey {
-            dg[i] += diff * c.y;
-            db[i] += diff * c.z;
-            sg[i] += spec * c.y;
-            sb[i] += spec * c.z;
+            dg[i] = madd::<FMA>(diff, c.y, dg[i]);
+            db[i] = madd::<FMA>(diff, c.z, db[i]);
+            sg[i] = madd::<FMA>(spec, c.y, sg[i]);
+            sb[i] = madd::<FMA>(spec, c.z, sb[i]);
         }
     }
 }

@@ -17,7 +17,7 @@ pub(crate) fn vertex_intensities(normals: &[Vec3], surface: &SurfaceTerms) -> Ve
                 let ndl = n.dot(light.dir);
                 if ndl > 0.0 {
                     diffuse += light.color * ndl;
-                    specular += light.color * pow01(n.dot(light.half), surface.shininess);
+                    specular += light.color * pow01::<false>(n.dot(light.half), surface.shininess);
                 }
             }
             (diffuse, specular)
