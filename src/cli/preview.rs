@@ -33,9 +33,9 @@ pub fn run(file: Option<&Path>) -> anyhow::Result<()> {
         scene.mesh.vertex_count(),
         scene.mesh.triangle_count(),
         scene.mesh.unit_mm,
-        r.raster_ms + r.shade_ms,
-        r.raster_ms,
-        r.shade_ms,
+        r.frame_ms,
+        r.raster_ms(),
+        r.shade_ms(),
     );
     Ok(())
 }

@@ -45,6 +45,8 @@ struct RenderReport {
     size: [u32; 2],
     mode: ShadingMode,
     covered_px: usize,
+    threads: usize,
+    frame_ms: f64,
     raster_ms: f64,
     shade_ms: f64,
     shade_ns_per_px: f64,
@@ -58,16 +60,20 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     let (w, h) = args.scene.size;
     let pool = args.scene.thread_pool()?;
     let mut renderer = Renderer::default();
-    let (mut raster_times, mut shade_times) = (Vec::new(), Vec::new());
+    let (mut frame_times, mut raster_times, mut shade_times, mut ns_per_px) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     pool.install(|| {
         for _ in 0..args.repeat {
             renderer.render(&scene, w, h, args.mode);
-            raster_times.push(renderer.raster_ms);
-            shade_times.push(renderer.shade_ms);
+            frame_times.push(renderer.frame_ms);
+            raster_times.push(renderer.raster_ms());
+            shade_times.push(renderer.shade_ms());
+            ns_per_px.push(renderer.shade_ns_per_px());
         }
     });
+    let frame_ms = median(frame_times);
     let raster_ms = median(raster_times);
     let shade_ms = median(shade_times);
+    let shade_ns_per_px = median(ns_per_px);
     renderer
         .frame
         .save_png(&args.out, args.depth16)
@@ -82,22 +88,26 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         size: [w, h],
         mode: args.mode,
         covered_px,
+        threads: renderer.threads,
+        frame_ms,
         raster_ms,
         shade_ms,
-        shade_ns_per_px: shade_ms * 1e6 / covered_px.max(1) as f64,
+        shade_ns_per_px,
         repeat: args.repeat,
         scene: scene.describe(w, h),
     };
     println!(
-        "{}: {} {}x{}, {} px covered, raster {:.2} ms, shade {:.2} ms ({:.2} ns/px)",
+        "{}: {} {}x{}, {} px covered, frame {:.2} ms on {} threads (raster {:.2} ms, shade {:.2} ms); shading {:.2} ns/px per core",
         args.out.display(),
         args.mode,
         w,
         h,
         covered_px,
+        frame_ms,
+        renderer.threads,
         raster_ms,
         shade_ms,
-        report.shade_ns_per_px
+        shade_ns_per_px
     );
     if let Some(path) = &args.json {
         let text = serde_json::to_string_pretty(&report)?;

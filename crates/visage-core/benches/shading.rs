@@ -1,8 +1,10 @@
 //! Shading cost per covered pixel on the default face, one thread, every mode side by
 //! side in one run: criterion's throughput is covered pixels, so its time per element
-//! is ns/px. `frame/*` adds rasterisation (setup, depth, G-buffer) to the shading.
+//! is ns/px. `shade/*` times only the shading inside real frames (each band is shaded
+//! right after it is rasterised, from cache); `frame/*` is the whole frame.
 
 use std::sync::Arc;
+use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use visage_core::mesh::default_face::default_face;
@@ -22,7 +24,14 @@ fn shading(c: &mut Criterion) {
         group.throughput(Throughput::Elements(covered));
         for mode in ShadingMode::ALL {
             group.bench_function(BenchmarkId::from_parameter(mode), |b| {
-                b.iter(|| pool.install(|| renderer.reshade(&scene, mode).width))
+                b.iter_custom(|iters| {
+                    let mut shading = Duration::ZERO;
+                    for _ in 0..iters {
+                        pool.install(|| renderer.render(&scene, size, size, mode));
+                        shading += Duration::from_secs_f64(renderer.shade_cpu_ms * 1e-3);
+                    }
+                    shading
+                })
             });
         }
         group.finish();
@@ -39,7 +48,7 @@ fn shading(c: &mut Criterion) {
 
 criterion_group! {
     name = benches;
-    config = Criterion::default().sample_size(20).measurement_time(std::time::Duration::from_secs(3));
+    config = Criterion::default().sample_size(20).measurement_time(Duration::from_secs(3));
     targets = shading
 }
 criterion_main!(benches);

@@ -5,7 +5,7 @@ use std::path::Path;
 use glam::Vec3;
 
 use crate::color::linear_to_srgb;
-use crate::raster::{GBuffer, NO_TRIANGLE};
+use crate::raster::{GRows, NO_TRIANGLE};
 
 /// A rendered frame. Row 0 is the top; pixel centres are at +0.5.
 #[derive(Clone, Debug, PartialEq)]
@@ -41,21 +41,39 @@ impl Frame {
         }
     }
 
-    /// Makes this frame match a raster, reusing its memory: size, depth and triangle
-    /// ids from the G-buffer, every pixel the background until shading covers it.
-    pub fn prepare(&mut self, gbuffer: &GBuffer, background: Vec3) {
-        self.width = gbuffer.width;
-        self.height = gbuffer.height;
-        for (plane, value) in [
-            (&mut self.r, background.x),
-            (&mut self.g, background.y),
-            (&mut self.b, background.z),
-        ] {
-            plane.clear();
-            plane.resize(gbuffer.depth.len(), value);
+    /// Resizes to `width × height`, keeping the allocation; every band's
+    /// [`FrameBand::prepare`] then sets its pixels.
+    pub fn resize(&mut self, width: u32, height: u32) {
+        let n = width as usize * height as usize;
+        self.width = width;
+        self.height = height;
+        for plane in [&mut self.r, &mut self.g, &mut self.b, &mut self.depth] {
+            plane.resize(n, 0.0);
         }
-        self.depth.clone_from(&gbuffer.depth);
-        self.triangle.clone_from(&gbuffer.triangle);
+        self.triangle.resize(n, NO_TRIANGLE);
+    }
+
+    /// Splits the frame into bands of `rows` rows, top first, for parallel writing.
+    pub fn bands_mut(&mut self, rows: u32) -> Vec<FrameBand<'_>> {
+        let chunk = (self.width * rows.max(1)) as usize;
+        let width = self.width;
+        self.r
+            .chunks_mut(chunk.max(1))
+            .zip(self.g.chunks_mut(chunk.max(1)))
+            .zip(self.b.chunks_mut(chunk.max(1)))
+            .zip(self.depth.chunks_mut(chunk.max(1)))
+            .zip(self.triangle.chunks_mut(chunk.max(1)))
+            .enumerate()
+            .map(|(i, ((((r, g), b), depth), triangle))| FrameBand {
+                y0: i as u32 * rows,
+                width,
+                r,
+                g,
+                b,
+                depth,
+                triangle,
+            })
+            .collect()
     }
 
     /// True where a triangle covers pixel `i`.
@@ -103,5 +121,35 @@ impl Frame {
             self.to_srgb8()
                 .save_with_format(path, image::ImageFormat::Png)
         }
+    }
+}
+
+/// Rows of a [`Frame`] that one task writes.
+pub struct FrameBand<'a> {
+    /// First image row of the band.
+    pub y0: u32,
+    /// Row length in pixels.
+    pub width: u32,
+    /// Linear red.
+    pub r: &'a mut [f32],
+    /// Linear green.
+    pub g: &'a mut [f32],
+    /// Linear blue.
+    pub b: &'a mut [f32],
+    /// Depth.
+    pub depth: &'a mut [f32],
+    /// Visible triangle.
+    pub triangle: &'a mut [u32],
+}
+
+impl FrameBand<'_> {
+    /// Takes depth and triangle ids from the band's G-buffer rows and fills every
+    /// pixel with the background, for shading to cover.
+    pub fn prepare(&mut self, rows: &GRows<'_>, background: Vec3) {
+        self.depth.copy_from_slice(rows.depth);
+        self.triangle.copy_from_slice(rows.triangle);
+        self.r.fill(background.x);
+        self.g.fill(background.y);
+        self.b.fill(background.z);
     }
 }

@@ -1,11 +1,12 @@
-//! One frame end to end: rasterise the scene, shade it, and time both stages.
+//! One frame end to end: rasterise the scene and shade each band of rows while its
+//! G-buffer is still in cache, timing both stages.
 
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use crate::frame::Frame;
-use crate::raster::Raster;
+use crate::raster::{BAND_ROWS, Raster};
 use crate::scene::Scene;
-use crate::shading::{OpCounts, ShadingMode, shade};
+use crate::shading::{OpCounts, ShadeContext, ShadingMode, shade, shade_band};
 
 /// Renders frames, keeping its buffers between them (fresh memory costs more than
 /// rasterising), with the timings and operation counts of the last frame.
@@ -15,10 +16,12 @@ pub struct Renderer {
     pub frame: Frame,
     /// The G-buffer and triangle setups it was shaded from.
     pub raster: Raster,
-    /// Wall time of the last rasterisation (setup, depth, G-buffer), ms.
-    pub raster_ms: f64,
-    /// Wall time of the last shading, ms.
-    pub shade_ms: f64,
+    /// Wall time of the last frame, ms.
+    pub frame_ms: f64,
+    /// CPU time spent shading the last frame, summed over threads, ms.
+    pub shade_cpu_ms: f64,
+    /// Threads that rendered the last frame.
+    pub threads: usize,
     /// Operations the last shading did.
     pub counts: OpCounts,
 }
@@ -28,8 +31,9 @@ impl Default for Renderer {
         Renderer {
             frame: Frame::new(0, 0, glam::Vec3::ZERO),
             raster: Raster::default(),
-            raster_ms: 0.0,
-            shade_ms: 0.0,
+            frame_ms: 0.0,
+            shade_cpu_ms: 0.0,
+            threads: 1,
             counts: OpCounts::default(),
         }
     }
@@ -37,30 +41,74 @@ impl Default for Renderer {
 
 impl Renderer {
     /// Renders `scene` at `width × height` with `mode`, on the current rayon pool.
-    /// `raster_ms` covers setup, visibility, the G-buffer and the background;
-    /// `shade_ms` only the shading of covered pixels.
     pub fn render(&mut self, scene: &Scene, width: u32, height: u32, mode: ShadingMode) -> &Frame {
         let t0 = Instant::now();
-        self.raster.rasterize(scene, width, height);
-        self.frame.prepare(&self.raster.gbuffer, scene.background);
-        let t1 = Instant::now();
-        self.reshade(scene, mode);
-        self.raster_ms = (t1 - t0).as_secs_f64() * 1e3;
+        self.frame.resize(width, height);
+        let bands = self.frame.bands_mut(BAND_ROWS);
+        let mut context_time = Duration::ZERO;
+        let results = self.raster.rasterize_with(
+            scene,
+            width,
+            height,
+            bands,
+            |world_normals| {
+                let t = Instant::now();
+                let ctx = ShadeContext::new(scene, mode, world_normals);
+                context_time = t.elapsed();
+                ctx
+            },
+            |ctx, done, mut band| {
+                band.prepare(&done.rows, scene.background);
+                let t = Instant::now();
+                let counts = shade_band(ctx, &done.rows, &mut band);
+                (counts, t.elapsed())
+            },
+        );
+        self.finish(&results, context_time);
+        self.frame_ms = t0.elapsed().as_secs_f64() * 1e3;
         &self.frame
     }
 
-    /// Shades the last raster again, e.g. with another mode or light (the background
-    /// and coverage stay those of the last `render`).
+    /// Shades the stored raster again, e.g. with another mode or light; slower per
+    /// pixel than [`render`](Self::render) because the G-buffer comes from memory.
     pub fn reshade(&mut self, scene: &Scene, mode: ShadingMode) -> &Frame {
         let t0 = Instant::now();
         self.counts = shade(&self.raster, scene, mode, &mut self.frame);
-        self.shade_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let elapsed = t0.elapsed();
+        self.frame_ms = elapsed.as_secs_f64() * 1e3;
+        self.shade_cpu_ms = self.frame_ms * rayon::current_num_threads() as f64;
+        self.threads = rayon::current_num_threads();
         &self.frame
     }
 
-    /// Shading time of the last frame per covered pixel, ns.
+    /// Gathers the bands' counts and shading times (plus the context set-up, e.g.
+    /// Gouraud's vertex lighting, which is shading work too).
+    fn finish(&mut self, results: &[(OpCounts, Duration)], context_time: Duration) {
+        self.threads = rayon::current_num_threads();
+        let mut counts = OpCounts::default();
+        let mut shade = context_time;
+        for (c, d) in results {
+            counts.accumulate(c);
+            shade += *d;
+        }
+        self.counts = counts;
+        self.shade_cpu_ms = shade.as_secs_f64() * 1e3;
+    }
+
+    /// Shading's share of the last frame's wall time, ms: its CPU time spread over the
+    /// threads (exact on one thread).
+    pub fn shade_ms(&self) -> f64 {
+        (self.shade_cpu_ms / self.threads.max(1) as f64).min(self.frame_ms)
+    }
+
+    /// The rest of the last frame's wall time: setup, visibility, G-buffer, background.
+    pub fn raster_ms(&self) -> f64 {
+        self.frame_ms - self.shade_ms()
+    }
+
+    /// Shading CPU time per covered pixel of the last frame, ns (the cost on one core).
     pub fn shade_ns_per_px(&self) -> f64 {
-        self.shade_ms * 1e6 / self.frame.covered_px().max(1) as f64
+        self.shade_cpu_ms * 1e6 / self.frame.covered_px().max(1) as f64
     }
 }
 

@@ -324,7 +324,7 @@ pub struct Scene {
     pub world_from_model: Mat4,
     /// The camera.
     pub camera: Camera,
-    /// Directional lights.
+    /// Directional lights; shading uses the first [`crate::shading::MAX_LIGHTS`].
     pub lights: Vec<Light>,
     /// Surface material.
     pub material: Material,

@@ -11,9 +11,9 @@ mod setup;
 use glam::{Mat3, Vec2, Vec3};
 use rayon::prelude::*;
 
-pub use gbuffer::{GBuffer, NO_TRIANGLE};
+pub use gbuffer::{GBuffer, GRows, NO_TRIANGLE};
 pub use runs::{Run, RunKind, row_runs};
-pub use setup::{Plane, SUBPIXEL_BITS, TriangleSetup};
+pub use setup::{Plane, SUBPIXEL_BITS, SpanWalker, TriangleSetup};
 
 use crate::mesh::Mesh;
 use crate::scene::Scene;
@@ -68,63 +68,96 @@ pub fn rasterize(scene: &Scene, width: u32, height: u32) -> Raster {
     raster
 }
 
+/// A band of rows just rasterised, handed to the work that follows (shading) while
+/// its G-buffer rows are still in cache.
+pub struct BandDone<'a> {
+    /// The band's G-buffer rows.
+    pub rows: GRows<'a>,
+    /// All triangle setups of the frame (`rows.setup` indexes them).
+    pub setups: &'a [TriangleSetup],
+    /// World-space unit vertex normals.
+    pub world_normals: &'a [Vec3],
+}
+
 impl Raster {
     /// Rasterises the scene into this raster's buffers, reusing their memory.
     pub fn rasterize(&mut self, scene: &Scene, width: u32, height: u32) {
-        self.setups = setup_triangles(scene, width, height);
-        self.fill(scene, width, height);
+        let bands = height.div_ceil(BAND_ROWS) as usize;
+        self.rasterize_with(scene, width, height, vec![(); bands], |_| (), |_, _, ()| ());
     }
 
-    fn fill(&mut self, scene: &Scene, width: u32, height: u32) {
-        let setups = &self.setups;
+    /// Rasterises the scene, then runs `after` on each band as soon as it is done,
+    /// in parallel, with the band's item of `per_band` (one per band of
+    /// [`BAND_ROWS`] rows, top first) and a frame context that `context` makes from
+    /// the world-space vertex normals. Returns `after`'s results in band order.
+    pub fn rasterize_with<C: Sync, T: Send, R: Send>(
+        &mut self,
+        scene: &Scene,
+        width: u32,
+        height: u32,
+        per_band: Vec<T>,
+        context: impl FnOnce(&[Vec3]) -> C,
+        after: impl Fn(&C, &BandDone<'_>, T) -> R + Sync,
+    ) -> Vec<R> {
+        self.setups = setup_triangles(scene, width, height);
         let band_count = height.div_ceil(BAND_ROWS) as usize;
         let mut bins: Vec<Vec<u32>> = vec![Vec::new(); band_count];
-        for (i, s) in setups.iter().enumerate() {
+        for (i, s) in self.setups.iter().enumerate() {
             for band in (s.y_first as u32 / BAND_ROWS)..=(s.y_last as u32 / BAND_ROWS) {
                 bins[band as usize].push(i as u32);
             }
         }
-        let normal_from_model = Mat3::from_mat4(scene.world_from_model)
-            .inverse()
-            .transpose();
-        let world_normals: Vec<Vec3> = scene
-            .mesh
-            .normals
-            .par_iter()
-            .map(|n| (normal_from_model * *n).normalize_or_zero())
-            .collect();
+        let normal_from_model = Mat3::from_mat4(scene.world_from_model).inverse().transpose();
+        self.world_normals.clear();
+        self.world_normals.par_extend(
+            scene
+                .mesh
+                .normals
+                .par_iter()
+                .map(|n| (normal_from_model * *n).normalize_or_zero()),
+        );
+        let ctx = context(&self.world_normals);
         let triangle_region = triangle_regions(&scene.mesh, &scene.labels);
         let surface = SurfaceInputs {
             mesh: &scene.mesh,
-            normals: &world_normals,
+            normals: &self.world_normals,
             regions: &triangle_region,
             albedo: scene.material.albedo,
             use_maps: scene.material.use_maps,
         };
-
-        self.gbuffer.reset(width, height);
+        let (setups, world_normals) = (&self.setups, &self.world_normals);
+        self.gbuffer.resize(width, height);
         self.gbuffer
             .bands_mut(BAND_ROWS)
             .into_par_iter()
             .zip(bins.par_iter())
-            .for_each(|(mut band, bin)| {
+            .zip(per_band)
+            .map(|((mut band, bin), item)| {
+                band.clear();
                 depth_pass(&mut band, bin, setups);
                 resolve_pass(&mut band, setups, &surface);
-            });
-        self.world_normals = world_normals;
+                let done = BandDone {
+                    rows: band.rows(),
+                    setups,
+                    world_normals,
+                };
+                after(&ctx, &done, item)
+            })
+            .collect()
     }
 }
 
 /// Visibility: nearest triangle per pixel (first in triangle order on ties).
-fn depth_pass(band: &mut gbuffer::GBand<'_>, bin: &[u32], setups: &[TriangleSetup]) {
+fn depth_pass(band: &mut gbuffer::GBandMut<'_>, bin: &[u32], setups: &[TriangleSetup]) {
     let w = band.width as usize;
     let y_end = band.y0 + band.rows;
     for &si in bin {
         let s = &setups[si as usize];
         let y_from = (s.y_first as u32).max(band.y0);
         let y_to = (s.y_last as u32 + 1).min(y_end);
+        let mut walker = SpanWalker::new(s, y_from as i32, band.width);
         for y in y_from..y_to {
-            let Some((x0, x1)) = s.span(y as i32, band.width) else {
+            let Some((x0, x1)) = walker.next_span() else {
                 continue;
             };
             let row = (y - band.y0) as usize * w;
@@ -132,13 +165,14 @@ fn depth_pass(band: &mut gbuffer::GBand<'_>, bin: &[u32], setups: &[TriangleSetu
             let row_depth = s.depth.origin_value + s.depth.dy * (yc - s.depth.oy);
             let depth = &mut band.depth[row + x0 as usize..=row + x1 as usize];
             let ids = &mut band.setup[row + x0 as usize..=row + x1 as usize];
+            let (dx, ox) = (s.depth.dx, s.depth.ox);
+            // Branch-free, so the loop vectorises.
             for (k, (d, id)) in depth.iter_mut().zip(ids.iter_mut()).enumerate() {
                 let xc = (x0 as usize + k) as f32 + 0.5;
-                let z = row_depth + s.depth.dx * (xc - s.depth.ox);
-                if z < *d {
-                    *d = z;
-                    *id = si;
-                }
+                let z = row_depth + dx * (xc - ox);
+                let closer = z < *d;
+                *d = if closer { z } else { *d };
+                *id = if closer { si } else { *id };
             }
         }
     }
@@ -154,55 +188,106 @@ struct SurfaceInputs<'a> {
 
 /// Attributes of the visible triangle at every covered pixel.
 fn resolve_pass(
-    band: &mut gbuffer::GBand<'_>,
+    band: &mut gbuffer::GBandMut<'_>,
     setups: &[TriangleSetup],
     surface: &SurfaceInputs<'_>,
 ) {
     let w = band.width as usize;
     let mesh = surface.mesh;
-    for i in 0..band.setup.len() {
-        let si = band.setup[i];
-        if si == NO_TRIANGLE {
-            continue;
+    for row in 0..band.rows as usize {
+        let yc = (band.y0 as usize + row) as f32 + 0.5;
+        let mut x = 0;
+        while x < w {
+            let si = band.setup[row * w + x];
+            if si == NO_TRIANGLE {
+                x += 1;
+                continue;
+            }
+            // A run of pixels from one setup: everything per triangle is hoisted.
+            let start = x;
+            while x < w && band.setup[row * w + x] == si {
+                x += 1;
+            }
+            resolve_run(band, row * w, start..x, yc, &setups[si as usize], surface, mesh);
         }
-        let s = &setups[si as usize];
-        let t = s.triangle as usize;
-        let xc = (i % w) as f32 + 0.5;
-        let yc = (band.y0 as usize + i / w) as f32 + 0.5;
-        let b = s.barycentrics(xc, yc);
-        let [i0, i1, i2] = mesh.triangles[t].map(|v| v as usize);
-        let n = surface.normals[i0] * b.x + surface.normals[i1] * b.y + surface.normals[i2] * b.z;
-        band.nx[i] = n.x;
-        band.ny[i] = n.y;
-        band.nz[i] = n.z;
-        band.b1[i] = b.y;
-        band.b2[i] = b.z;
-        band.triangle[i] = s.triangle;
-        band.region[i] = surface.regions[t];
-        let uv = mesh.corner_uvs.as_ref().map_or(Vec2::ZERO, |uvs| {
-            let c = uvs[t];
-            c[0] * b.x + c[1] * b.y + c[2] * b.z
-        });
-        band.u[i] = uv.x;
-        band.v[i] = uv.y;
-        let maps = &mesh.materials[mesh.triangle_material[t] as usize];
-        let (albedo, spec) = if surface.use_maps {
-            let albedo = maps
-                .albedo
-                .as_ref()
-                .map_or(surface.albedo, |m| m.sample(uv))
-                * maps.albedo_factor;
-            (
-                albedo,
-                maps.specular.as_ref().map_or(1.0, |m| m.sample(uv).x),
-            )
-        } else {
-            (surface.albedo, 1.0)
-        };
-        band.albedo_r[i] = albedo.x;
-        band.albedo_g[i] = albedo.y;
-        band.albedo_b[i] = albedo.z;
-        band.spec[i] = spec;
+    }
+}
+
+/// Fills pixels `xs` of one row (starting at `row_base` in the band) that all show the
+/// same triangle setup.
+fn resolve_run(
+    band: &mut gbuffer::GBandMut<'_>,
+    row_base: usize,
+    xs: std::ops::Range<usize>,
+    yc: f32,
+    s: &TriangleSetup,
+    surface: &SurfaceInputs<'_>,
+    mesh: &Mesh,
+) {
+    let t = s.triangle as usize;
+    let [n0, n1, n2] = mesh.triangles[t].map(|v| surface.normals[v as usize]);
+    let corner_uvs = mesh.corner_uvs.as_ref().map(|uvs| uvs[t]);
+    let region = surface.regions[t];
+    let maps = &mesh.materials[mesh.triangle_material[t] as usize];
+    let (albedo_map, specular_map) = if surface.use_maps {
+        (maps.albedo.as_deref(), maps.specular.as_deref())
+    } else {
+        (None, None)
+    };
+    let constant_albedo = if surface.use_maps {
+        surface.albedo * maps.albedo_factor
+    } else {
+        surface.albedo
+    };
+    // Planes evaluated relative to their origins, one row at a time.
+    let row_value = |p: &Plane| p.origin_value + p.dy * (yc - p.oy) - p.dx * p.ox;
+    let (w_row, b1_row, b2_row) = (row_value(&s.inv_w), row_value(&s.b1_over_w), row_value(&s.b2_over_w));
+    let (w_dx, b1_dx, b2_dx) = (s.inv_w.dx, s.b1_over_w.dx, s.b2_over_w.dx);
+    let range = row_base + xs.start..row_base + xs.end;
+    let n = xs.len();
+    let (nx, ny, nz) = (&mut band.nx[range.clone()], &mut band.ny[range.clone()], &mut band.nz[range.clone()]);
+    let (b1s, b2s) = (&mut band.b1[range.clone()], &mut band.b2[range.clone()]);
+    let (us, vs) = (&mut band.u[range.clone()], &mut band.v[range.clone()]);
+    let (nx, ny, nz, b1s, b2s, us, vs) = (&mut nx[..n], &mut ny[..n], &mut nz[..n], &mut b1s[..n], &mut b2s[..n], &mut us[..n], &mut vs[..n]);
+    let [uv0, uv1, uv2] = corner_uvs.unwrap_or([Vec2::ZERO; 3]);
+    for k in 0..n {
+        let xc = (xs.start + k) as f32 + 0.5;
+        let w = 1.0 / (w_row + w_dx * xc);
+        let b1 = (b1_row + b1_dx * xc) * w;
+        let b2 = (b2_row + b2_dx * xc) * w;
+        let b0 = 1.0 - b1 - b2;
+        nx[k] = n0.x * b0 + n1.x * b1 + n2.x * b2;
+        ny[k] = n0.y * b0 + n1.y * b1 + n2.y * b2;
+        nz[k] = n0.z * b0 + n1.z * b1 + n2.z * b2;
+        b1s[k] = b1;
+        b2s[k] = b2;
+        us[k] = uv0.x * b0 + uv1.x * b1 + uv2.x * b2;
+        vs[k] = uv0.y * b0 + uv1.y * b1 + uv2.y * b2;
+    }
+    band.triangle[range.clone()].fill(s.triangle);
+    band.region[range.clone()].fill(region);
+    let (ar, ag, ab) = (&mut band.albedo_r[range.clone()], &mut band.albedo_g[range.clone()], &mut band.albedo_b[range.clone()]);
+    match albedo_map {
+        None => {
+            ar.fill(constant_albedo.x);
+            ag.fill(constant_albedo.y);
+            ab.fill(constant_albedo.z);
+        }
+        Some(map) => {
+            for k in 0..n {
+                let albedo = map.sample(Vec2::new(us[k], vs[k])) * maps.albedo_factor;
+                (ar[k], ag[k], ab[k]) = (albedo.x, albedo.y, albedo.z);
+            }
+        }
+    }
+    let spec = &mut band.spec[range];
+    match specular_map {
+        None => spec.fill(1.0),
+        Some(map) => {
+            for k in 0..n {
+                spec[k] = map.sample(Vec2::new(us[k], vs[k])).x;
+            }
+        }
     }
 }
 

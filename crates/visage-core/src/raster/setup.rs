@@ -61,6 +61,10 @@ struct Edge {
     /// 0 where a pixel centre exactly on the edge belongs to this triangle (top or left
     /// edge), 1 where it belongs to the neighbour.
     bias: i64,
+    /// Row step of the column bound, `⌊b·S / |a·S|⌋`, and its remainder (for
+    /// [`SpanWalker`]); zero for horizontal edges.
+    step_q: i64,
+    step_r: i64,
 }
 
 impl Edge {
@@ -69,12 +73,28 @@ impl Edge {
         let b = to.0 - from.0;
         let c = -(a * from.0 + b * from.1);
         let top_left = a > 0 || (a == 0 && b > 0);
+        let m = (a * SUBPIXEL).abs();
+        let (step_q, step_r) = if m == 0 {
+            (0, 0)
+        } else {
+            let q = div_floor(b * SUBPIXEL, m);
+            (q, b * SUBPIXEL - q * m)
+        };
         Edge {
             a,
             b,
             c,
             bias: i64::from(!top_left),
+            step_q,
+            step_r,
         }
+    }
+
+    /// The inside test at pixel row `y` as `s·x + k ≥ 0` over pixel columns `x`.
+    #[inline]
+    fn row_form(&self, y: i64) -> (i64, i64) {
+        let py = y * SUBPIXEL + HALF_PIXEL;
+        (self.a * SUBPIXEL, self.a * HALF_PIXEL + self.b * py + self.c - self.bias)
     }
 }
 
@@ -105,16 +125,14 @@ impl TriangleSetup {
     /// `[0, width)`; `None` when the row misses the triangle.
     #[inline]
     pub fn span(&self, y: i32, width: u32) -> Option<(u32, u32)> {
-        let py = i64::from(y) * SUBPIXEL + HALF_PIXEL;
         let mut lo: i64 = 0;
         let mut hi: i64 = i64::from(width) - 1;
         for e in &self.edges {
             // Inside when a·(x·S + S/2) + b·Y + c − bias ≥ 0, i.e. s·x + k ≥ 0.
-            let s = e.a * SUBPIXEL;
-            let k = e.a * HALF_PIXEL + e.b * py + e.c - e.bias;
+            let (s, k) = e.row_form(i64::from(y));
             match s.signum() {
                 1 => lo = lo.max(div_ceil(-k, s)),
-                -1 => hi = hi.min(k.div_euclid(-s)),
+                -1 => hi = hi.min(div_floor(k, -s)),
                 _ if k < 0 => return None,
                 _ => {}
             }
@@ -132,8 +150,94 @@ impl TriangleSetup {
     }
 }
 
+/// The spans of a triangle over consecutive rows, stepped exactly in integers: one
+/// division per edge to start, none per row. Gives the same spans as
+/// [`TriangleSetup::span`].
+pub struct SpanWalker {
+    edges: [EdgeWalk; 3],
+    width: i64,
+}
+
+/// One edge's column bound: `f = ⌊k / m⌋` with remainder `rem`, for `s = ±m`.
+#[derive(Clone, Copy)]
+struct EdgeWalk {
+    sign: i64,
+    m: i64,
+    f: i64,
+    rem: i64,
+    k: i64,
+    dk: i64,
+    step_q: i64,
+    step_r: i64,
+}
+
+impl SpanWalker {
+    /// A walker positioned at row `y`.
+    pub fn new(setup: &TriangleSetup, y: i32, width: u32) -> SpanWalker {
+        let edges = setup.edges.map(|e| {
+            let (s, k) = e.row_form(i64::from(y));
+            let m = s.abs();
+            let f = if m == 0 { 0 } else { div_floor(k, m) };
+            EdgeWalk {
+                sign: s.signum(),
+                m,
+                f,
+                rem: k - f * m,
+                k,
+                dk: e.b * SUBPIXEL,
+                step_q: e.step_q,
+                step_r: e.step_r,
+            }
+        });
+        SpanWalker {
+            edges,
+            width: i64::from(width),
+        }
+    }
+
+    /// The span of the current row (as [`TriangleSetup::span`]), then moves down a row.
+    #[inline]
+    pub fn next_span(&mut self) -> Option<(u32, u32)> {
+        let mut lo: i64 = 0;
+        let mut hi: i64 = self.width - 1;
+        let mut empty = false;
+        for e in &mut self.edges {
+            match e.sign {
+                1 => lo = lo.max(-e.f),
+                -1 => hi = hi.min(e.f),
+                _ => empty |= e.k < 0,
+            }
+            e.k += e.dk;
+            e.f += e.step_q;
+            e.rem += e.step_r;
+            if e.rem >= e.m && e.m != 0 {
+                e.rem -= e.m;
+                e.f += 1;
+            }
+        }
+        (!empty && lo <= hi).then_some((lo as u32, hi as u32))
+    }
+}
+
+/// ⌊a / b⌋ for b > 0, exactly. A 64-bit integer division costs tens of cycles per row
+/// edge; a truncated float quotient (no `floor`, which is a library call on baseline
+/// x86-64) corrected by exact integer checks is several times cheaper.
+#[inline]
+fn div_floor(a: i64, b: i64) -> i64 {
+    let mut q = (a as f64 / b as f64) as i64;
+    while q * b > a {
+        q -= 1;
+    }
+    while (q + 1) * b <= a {
+        q += 1;
+    }
+    q
+}
+
+/// ⌈a / b⌉ for b > 0, exactly.
+#[inline]
 fn div_ceil(a: i64, b: i64) -> i64 {
-    -((-a).div_euclid(b))
+    -div_floor(-a, b)
 }
 
 /// A clip-space vertex with its barycentric weights in the original triangle.
@@ -322,6 +426,51 @@ mod tests {
             }
         }
         assert_eq!(count, [[1u8; 8]; 8]);
+    }
+
+    #[test]
+    fn span_walker_matches_span_on_every_row() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 40) as f32 / (1u64 << 24) as f32 * 2.6 - 1.3
+        };
+        let mut rows = 0;
+        for _ in 0..3000 {
+            let clip = [0, 1, 2].map(|_| Vec4::new(next(), next(), 0.5, 1.0));
+            let mut out = Vec::new();
+            setup_triangle(0, clip, 61, 47, false, &mut out);
+            for s in &out {
+                let mut walker = SpanWalker::new(s, s.y_first, 61);
+                for y in s.y_first..=s.y_last {
+                    assert_eq!(walker.next_span(), s.span(y, 61), "row {y}");
+                    rows += 1;
+                }
+            }
+        }
+        assert!(rows > 10_000);
+    }
+
+    #[test]
+    fn fast_division_is_exact() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for _ in 0..200_000 {
+            let a = (next() >> 12) as i64 - (1 << 51);
+            let b = ((next() >> 30) as i64).max(1);
+            assert_eq!(div_floor(a, b), a.div_euclid(b), "{a} / {b}");
+            assert_eq!(div_ceil(a, b), -((-a).div_euclid(b)), "{a} / {b}");
+        }
+        for (a, b) in [(0, 1), (-1, 256), (255, 256), (256, 256), (-256, 256), (i64::from(i32::MAX), 3)] {
+            assert_eq!(div_floor(a, b), a.div_euclid(b));
+        }
     }
 
     #[test]

@@ -1,14 +1,17 @@
 //! Exact per-pixel shading: Blinn-Phong (the reference) and the `(R·V)^n` form.
 //!
-//! Loops run over the structure-of-arrays G-buffer row, one light at a time, so the
-//! compiler vectorises them; `multiversion` picks AVX2+FMA at run time where present.
+//! One fused loop per run does normalisation, every light and the final colour, so no
+//! intermediate plane is written. The light count, the lobe, the power's form and FMA
+//! are compile-time parameters: each combination is its own loop, which the compiler
+//! vectorises; `multiversion` picks AVX2+FMA at run time where present.
 
+use glam::Vec3;
 use multiversion::multiversion;
 use multiversion::target::target_cfg_f;
 
 use super::counters::OpCounts;
-use super::fastmath::{madd, pow01};
-use super::{LightTerm, RowScratch, SurfaceTerms};
+use super::fastmath::{Power, madd};
+use super::{LightTerm, MAX_LIGHTS, SurfaceTerms};
 
 /// Which specular lobe the exact shader evaluates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -19,103 +22,121 @@ pub enum Lobe {
     Reflect,
 }
 
-/// Unit normals of a run, written into the scratch planes.
-#[multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
-pub(crate) fn normalize_run(
-    nx: &[f32],
-    ny: &[f32],
-    nz: &[f32],
-    ux: &mut [f32],
-    uy: &mut [f32],
-    uz: &mut [f32],
-) {
-    let n = nx
-        .len()
-        .min(ny.len())
-        .min(nz.len())
-        .min(ux.len())
-        .min(uy.len())
-        .min(uz.len());
-    for i in 0..n {
-        let inv = 1.0 / (nx[i] * nx[i] + ny[i] * ny[i] + nz[i] * nz[i]).sqrt();
-        ux[i] = nx[i] * inv;
-        uy[i] = ny[i] * inv;
-        uz[i] = nz[i] * inv;
-    }
+/// The inputs and outputs of one run of pixels.
+pub(crate) struct RunPlanes<'a> {
+    /// Unnormalised normals.
+    pub normal: [&'a [f32]; 3],
+    /// Albedo, linear RGB.
+    pub albedo: [&'a [f32]; 3],
+    /// Specular-map scale.
+    pub spec: &'a [f32],
+    /// Output colour, linear RGB.
+    pub out: [&'a mut [f32]; 3],
 }
 
-/// Adds one light's exact diffuse and specular intensities for a run of unit normals;
-/// with `grey` lights only the red planes are written and stand for all channels.
-#[multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
-fn add_light(lobe: Lobe, grey: bool, light: &LightTerm, shininess: f32, s: &mut RowScratch, len: usize) {
-    if target_cfg_f!(target_feature = "fma") {
-        add_light_kernel::<true>(lobe, grey, light, shininess, s, len);
-    } else {
-        add_light_kernel::<false>(lobe, grey, light, shininess, s, len);
-    }
-}
-
-#[inline(always)]
-fn add_light_kernel<const FMA: bool>(lobe: Lobe, grey: bool, light: &LightTerm, shininess: f32, s: &mut RowScratch, len: usize) {
-    let (ux, uy, uz) = (&s.ux[..len], &s.uy[..len], &s.uz[..len]);
-    let (dr, dg, db) = (&mut s.id_r[..len], &mut s.id_g[..len], &mut s.id_b[..len]);
-    let (sr, sg, sb) = (&mut s.is_r[..len], &mut s.is_g[..len], &mut s.is_b[..len]);
-    let dot = |a: glam::Vec3, i: usize| madd::<FMA>(ux[i], a.x, madd::<FMA>(uy[i], a.y, uz[i] * a.z));
-    let (h, v, c) = (light.half, light.view, light.color);
-    for i in 0..len {
-        let ndl = dot(light.dir, i);
-        let lobe_cos = match lobe {
-            Lobe::Blinn => dot(h, i),
-            Lobe::Reflect => madd::<FMA>(2.0 * ndl, dot(v, i), -light.l_dot_v),
-        };
-        let spec = pow01::<FMA>(lobe_cos, shininess);
-        let spec = if ndl > 0.0 { spec } else { 0.0 };
-        let diff = ndl.max(0.0);
-        dr[i] = madd::<FMA>(diff, c.x, dr[i]);
-        sr[i] = madd::<FMA>(spec, c.x, sr[i]);
-        if !grey {
-            dg[i] = madd::<FMA>(diff, c.y, dg[i]);
-            db[i] = madd::<FMA>(diff, c.z, db[i]);
-            sg[i] = madd::<FMA>(spec, c.y, sg[i]);
-            sb[i] = madd::<FMA>(spec, c.z, sb[i]);
-        }
-    }
-}
-
-/// Exact shading of one run: fills the scratch intensity planes `id_*` and `is_*`.
-pub(crate) fn exact_run(
-    lobe: Lobe,
-    surface: &SurfaceTerms,
-    normals: [&[f32]; 3],
-    s: &mut RowScratch,
-    counts: &mut OpCounts,
-) {
-    let len = normals[0].len();
-    normalize_run(
-        normals[0],
-        normals[1],
-        normals[2],
-        &mut s.ux[..len],
-        &mut s.uy[..len],
-        &mut s.uz[..len],
-    );
-    s.clear_intensities(len);
-    for light in &surface.lights {
-        add_light(lobe, surface.grey, light, surface.shininess, s, len);
-    }
+/// Exact shading of one run, written straight to the output colour.
+pub(crate) fn exact_run(lobe: Lobe, surface: &SurfaceTerms, run: RunPlanes<'_>, counts: &mut OpCounts) {
+    let len = run.spec.len();
+    let power = Power::of(surface.shininess);
+    dispatch(lobe, power, surface, run);
     let px = len as u64;
     let lights = surface.lights.len() as u64;
     let per_light_mul = match lobe {
-        Lobe::Blinn => 6 + 6,
-        Lobe::Reflect => 6 + 2 + 6,
+        Lobe::Blinn => 6,
+        Lobe::Reflect => 8,
+    } + match power {
+        Power::Int(n) => u64::from(n.count_ones() + 31 - n.leading_zeros().min(31)),
+        Power::Real(_) => 16,
     };
     counts.accumulate(&OpCounts {
         exact_evals: px,
         poly_evals: 0,
-        add: px * (2 + lights * 10),
-        mul: px * (6 + lights * per_light_mul),
+        add: px * (2 + 9 + lights * 10),
+        mul: px * (6 + 9 + lights * per_light_mul),
         div: px,
         sqrt: px,
         pow: px * lights,
     });
+}
+
+#[multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+fn dispatch<'a>(lobe: Lobe, power: Power, surface: &SurfaceTerms, run: RunPlanes<'a>) {
+    macro_rules! by_lights {
+        ($fma:literal, $int:literal, $reflect:literal) => {
+            match surface.lights.len() {
+                0 => kernel::<$fma, $int, $reflect, 0>(power, surface, run),
+                1 => kernel::<$fma, $int, $reflect, 1>(power, surface, run),
+                2 => kernel::<$fma, $int, $reflect, 2>(power, surface, run),
+                3 => kernel::<$fma, $int, $reflect, 3>(power, surface, run),
+                _ => kernel::<$fma, $int, $reflect, MAX_LIGHTS>(power, surface, run),
+            }
+        };
+    }
+    let fma = target_cfg_f!(target_feature = "fma");
+    match (fma, matches!(power, Power::Int(_)), lobe == Lobe::Reflect) {
+        (true, true, false) => by_lights!(true, true, false),
+        (true, true, true) => by_lights!(true, true, true),
+        (true, false, false) => by_lights!(true, false, false),
+        (true, false, true) => by_lights!(true, false, true),
+        (false, true, false) => by_lights!(false, true, false),
+        (false, true, true) => by_lights!(false, true, true),
+        (false, false, false) => by_lights!(false, false, false),
+        (false, false, true) => by_lights!(false, false, true),
+    }
+}
+
+#[inline(always)]
+fn kernel<const FMA: bool, const INT: bool, const REFLECT: bool, const N: usize>(
+    power: Power,
+    surface: &SurfaceTerms,
+    run: RunPlanes<'_>,
+) {
+    let lights: [LightTerm; N] = std::array::from_fn(|i| surface.lights[i]);
+    let (int_n, real_n) = match power {
+        Power::Int(n) => (n, n as f32),
+        Power::Real(n) => (0, n),
+    };
+    let (ka, kd, ks) = (surface.ka, surface.kd, surface.ks);
+    let view = lights.first().map_or(Vec3::Z, |l| l.view);
+    let RunPlanes {
+        normal: [nx, ny, nz],
+        albedo: [ar, ag, ab],
+        spec,
+        out: [or, og, ob],
+    } = run;
+    let len = spec.len();
+    let (nx, ny, nz, ar, ag, ab) = (&nx[..len], &ny[..len], &nz[..len], &ar[..len], &ag[..len], &ab[..len]);
+    let (or, og, ob) = (&mut or[..len], &mut og[..len], &mut ob[..len]);
+    for i in 0..len {
+        let inv = 1.0 / madd::<FMA>(nx[i], nx[i], madd::<FMA>(ny[i], ny[i], nz[i] * nz[i])).sqrt();
+        let (ux, uy, uz) = (nx[i] * inv, ny[i] * inv, nz[i] * inv);
+        let dot = |a: Vec3| madd::<FMA>(ux, a.x, madd::<FMA>(uy, a.y, uz * a.z));
+        let ndv = if REFLECT { dot(view) } else { 0.0 };
+        let (mut d, mut s) = (Vec3::ZERO, Vec3::ZERO);
+        for light in &lights {
+            let ndl = dot(light.dir);
+            let lobe_cos = if REFLECT {
+                madd::<FMA>(2.0 * ndl, ndv, -light.l_dot_v)
+            } else {
+                dot(light.half)
+            };
+            let spec_i = if INT {
+                Power::Int(int_n).apply::<FMA>(lobe_cos)
+            } else {
+                Power::Real(real_n).apply::<FMA>(lobe_cos)
+            };
+            let spec_i = if ndl > 0.0 { spec_i } else { 0.0 };
+            let diff_i = ndl.max(0.0);
+            d.x = madd::<FMA>(diff_i, light.color.x, d.x);
+            d.y = madd::<FMA>(diff_i, light.color.y, d.y);
+            d.z = madd::<FMA>(diff_i, light.color.z, d.z);
+            s.x = madd::<FMA>(spec_i, light.color.x, s.x);
+            s.y = madd::<FMA>(spec_i, light.color.y, s.y);
+            s.z = madd::<FMA>(spec_i, light.color.z, s.z);
+        }
+        let ks_i = ks * spec[i];
+        or[i] = madd::<FMA>(ar[i], madd::<FMA>(kd, d.x, ka), ks_i * s.x).clamp(0.0, 1.0);
+        og[i] = madd::<FMA>(ag[i], madd::<FMA>(kd, d.y, ka), ks_i * s.y).clamp(0.0, 1.0);
+        ob[i] = madd::<FMA>(ab[i], madd::<FMA>(kd, d.z, ka), ks_i * s.z).clamp(0.0, 1.0);
+    }
 }

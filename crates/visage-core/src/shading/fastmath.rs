@@ -66,6 +66,54 @@ pub fn pow01<const FMA: bool>(x: f32, n: f32) -> f32 {
     if x > 0.0 { r.min(1.0) } else { 0.0 }
 }
 
+/// Largest shininess raised by repeated squaring ([`pow_int01`]); 8 bits.
+pub const MAX_INT_EXPONENT: u32 = 255;
+
+/// `x^n` for an integer `n ≤ 255` by square-and-multiply over a fixed eight bits, so
+/// the loop unrolls and vectorises; exact to float rounding and cheaper than
+/// `exp2(n·log2 x)`. Negative `x` gives 0 (the lobe is clamped first).
+#[inline(always)]
+pub fn pow_int01(x: f32, n: u32) -> f32 {
+    let mut base = x.max(0.0);
+    let mut result = 1.0;
+    for bit in 0..8 {
+        if n & (1 << bit) != 0 {
+            result *= base;
+        }
+        base *= base;
+    }
+    result
+}
+
+/// How the specular power is evaluated for a frame's shininess.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Power {
+    /// Integer exponent: repeated squaring.
+    Int(u32),
+    /// Any other exponent: `exp2(n·log2 x)`.
+    Real(f32),
+}
+
+impl Power {
+    /// The cheapest exact evaluation for shininess `n`.
+    pub fn of(n: f32) -> Power {
+        if n.fract() == 0.0 && (0.0..=MAX_INT_EXPONENT as f32).contains(&n) {
+            Power::Int(n as u32)
+        } else {
+            Power::Real(n)
+        }
+    }
+
+    /// `x^n` for `x ≤ 1`, 0 for `x ≤ 0`.
+    #[inline(always)]
+    pub fn apply<const FMA: bool>(self, x: f32) -> f32 {
+        match self {
+            Power::Int(n) => pow_int01(x, n),
+            Power::Real(n) => pow01::<FMA>(x, n),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -96,5 +144,22 @@ mod tests {
         assert_eq!(exp2::<false>(-200.0), 0.0);
         assert_eq!(log2::<false>(1.0), 0.0);
         assert!((log2::<true>(8.0) - 3.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn integer_powers_are_exact_to_rounding() {
+        for n in [0u32, 1, 2, 5, 30, 60, 128, 255] {
+            for i in 0..=1000 {
+                let x = i as f32 / 1000.0;
+                let exact = f64::from(x).powi(n as i32);
+                let got = f64::from(pow_int01(x, n));
+                let tolerance = f64::from(n + 4) * 1.2e-7;
+                assert!((got - exact).abs() <= tolerance * exact.max(1e-30), "{x}^{n}: {got} vs {exact}");
+            }
+        }
+        assert_eq!(pow_int01(-0.5, 3), 0.0);
+        assert_eq!(Power::of(30.0), Power::Int(30));
+        assert_eq!(Power::of(30.5), Power::Real(30.5));
+        assert_eq!(Power::of(300.0), Power::Real(300.0));
     }
 }

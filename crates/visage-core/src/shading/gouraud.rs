@@ -4,7 +4,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use super::SurfaceTerms;
-use super::fastmath::pow01;
+use super::fastmath::Power;
 
 /// Per-vertex diffuse and specular intensities (RGB, all lights summed).
 pub(crate) fn vertex_intensities(normals: &[Vec3], surface: &SurfaceTerms) -> Vec<(Vec3, Vec3)> {
@@ -17,7 +17,7 @@ pub(crate) fn vertex_intensities(normals: &[Vec3], surface: &SurfaceTerms) -> Ve
                 let ndl = n.dot(light.dir);
                 if ndl > 0.0 {
                     diffuse += light.color * ndl;
-                    specular += light.color * pow01::<false>(n.dot(light.half), surface.shininess);
+                    specular += light.color * Power::of(surface.shininess).apply::<false>(n.dot(light.half));
                 }
             }
             (diffuse, specular)

@@ -19,8 +19,8 @@ use serde::{Deserialize, Serialize};
 pub use counters::OpCounts;
 pub use exact::Lobe;
 
-use crate::frame::Frame;
-use crate::raster::{BAND_ROWS, NO_TRIANGLE, Raster};
+use crate::frame::{Frame, FrameBand};
+use crate::raster::{BAND_ROWS, GRows, NO_TRIANGLE, Raster};
 use crate::scene::Scene;
 
 /// The shading modes of `design.md`.
@@ -76,6 +76,9 @@ impl FromStr for ShadingMode {
     }
 }
 
+/// Most lights a scene may have: the shading loops are specialised per light count.
+pub const MAX_LIGHTS: usize = 4;
+
 /// One light as the shading loops need it: constant over the frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LightTerm {
@@ -104,8 +107,6 @@ pub struct SurfaceTerms {
     pub ks: f32,
     /// Shininess exponent.
     pub shininess: f32,
-    /// Every light is grey (r = g = b), so one intensity plane serves all channels.
-    pub grey: bool,
 }
 
 impl SurfaceTerms {
@@ -116,6 +117,7 @@ impl SurfaceTerms {
             lights: scene
                 .lights
                 .iter()
+                .take(MAX_LIGHTS)
                 .map(|l| LightTerm {
                     dir: l.dir,
                     half: (l.dir + view).normalize_or(view),
@@ -128,19 +130,12 @@ impl SurfaceTerms {
             kd: scene.material.kd,
             ks: scene.material.ks,
             shininess: scene.material.n,
-            grey: scene
-                .lights
-                .iter()
-                .all(|l| l.color.x == l.color.y && l.color.y == l.color.z),
         }
     }
 }
 
-/// Per-band working planes, one row long.
+/// Per-band working planes, one row long: intensities before the colour combine.
 pub(crate) struct RowScratch {
-    pub ux: Vec<f32>,
-    pub uy: Vec<f32>,
-    pub uz: Vec<f32>,
     pub id_r: Vec<f32>,
     pub id_g: Vec<f32>,
     pub id_b: Vec<f32>,
@@ -153,9 +148,6 @@ impl RowScratch {
     fn new(width: usize) -> RowScratch {
         let plane = || vec![0.0; width];
         RowScratch {
-            ux: plane(),
-            uy: plane(),
-            uz: plane(),
             id_r: plane(),
             id_g: plane(),
             id_b: plane(),
@@ -164,101 +156,99 @@ impl RowScratch {
             is_b: plane(),
         }
     }
+}
 
-    pub(crate) fn clear_intensities(&mut self, len: usize) {
-        for p in [
-            &mut self.id_r,
-            &mut self.id_g,
-            &mut self.id_b,
-            &mut self.is_r,
-            &mut self.is_g,
-            &mut self.is_b,
-        ] {
-            p[..len].fill(0.0);
+/// Everything shading needs that is constant over a frame.
+pub struct ShadeContext<'a> {
+    /// The active mode.
+    pub mode: ShadingMode,
+    /// Lights and material constants.
+    pub surface: SurfaceTerms,
+    /// The scene being shaded.
+    pub scene: &'a Scene,
+    /// Gouraud's per-vertex diffuse and specular intensities.
+    vertex_light: Vec<(Vec3, Vec3)>,
+}
+
+impl<'a> ShadeContext<'a> {
+    /// Prepares shading `scene` with `mode`; `world_normals` are the raster's.
+    pub fn new(scene: &'a Scene, mode: ShadingMode, world_normals: &[Vec3]) -> ShadeContext<'a> {
+        let surface = SurfaceTerms::of(scene);
+        let vertex_light = if mode == ShadingMode::Gouraud {
+            gouraud::vertex_intensities(world_normals, &surface)
+        } else {
+            Vec::new()
+        };
+        ShadeContext {
+            mode,
+            surface,
+            scene,
+            vertex_light,
         }
     }
 }
 
-/// Shades every covered pixel of `raster` with `mode` into `frame`, which
-/// [`Frame::prepare`] has sized and filled with the background. Returns the operations
-/// it took.
-pub fn shade(raster: &Raster, scene: &Scene, mode: ShadingMode, frame: &mut Frame) -> OpCounts {
-    let g = &raster.gbuffer;
-    let surface = SurfaceTerms::of(scene);
-    debug_assert_eq!((frame.width, frame.height), (g.width, g.height));
-    let vertex_light = (mode == ShadingMode::Gouraud)
-        .then(|| gouraud::vertex_intensities(&raster.world_normals, &surface));
-    let w = g.width as usize;
-    let chunk = w * BAND_ROWS as usize;
-    let counts: Vec<OpCounts> = frame
-        .r
-        .par_chunks_mut(chunk)
-        .zip(frame.g.par_chunks_mut(chunk))
-        .zip(frame.b.par_chunks_mut(chunk))
-        .enumerate()
-        .map(|(band, ((out_r, out_g), out_b))| {
-            let first = band * chunk;
-            let mut scratch = RowScratch::new(w);
-            let mut counts = OpCounts::default();
-            let rows = out_r.len() / w.max(1);
-            for row in 0..rows {
-                let base = first + row * w;
-                let tris = &g.triangle[base..base + w];
-                let mut x = 0;
-                while x < w {
-                    if tris[x] == NO_TRIANGLE {
-                        x += 1;
-                        continue;
-                    }
-                    let start = x;
-                    while x < w && tris[x] != NO_TRIANGLE {
-                        x += 1;
-                    }
-                    let (a, b) = (base + start, base + x);
-                    match mode {
-                        ShadingMode::Phong | ShadingMode::PhongReflect => {
-                            let lobe = if mode == ShadingMode::Phong {
-                                Lobe::Blinn
-                            } else {
-                                Lobe::Reflect
-                            };
-                            exact::exact_run(
-                                lobe,
-                                &surface,
-                                [&g.nx[a..b], &g.ny[a..b], &g.nz[a..b]],
-                                &mut scratch,
-                                &mut counts,
-                            );
-                        }
-                        ShadingMode::Gouraud => {
-                            let vertex_light = vertex_light.as_deref().unwrap_or_default();
-                            interpolate_vertex_light(
-                                raster,
-                                scene,
-                                vertex_light,
-                                a,
-                                b,
-                                &mut scratch,
-                                &mut counts,
-                            );
-                        }
-                    }
-                    let o = row * w + start;
-                    let n = b - a;
+/// Shades the covered pixels of one band of G-buffer rows into the matching frame
+/// band (already [`prepared`](FrameBand::prepare)). Returns the operations it took.
+pub fn shade_band(ctx: &ShadeContext<'_>, rows: &GRows<'_>, out: &mut FrameBand<'_>) -> OpCounts {
+    let w = rows.width as usize;
+    let mut scratch = RowScratch::new(w);
+    let mut counts = OpCounts::default();
+    for row in 0..rows.rows {
+        let range = rows.row_range(row);
+        let base = range.start;
+        let tris = &rows.triangle[range];
+        let mut x = 0;
+        while x < w {
+            if tris[x] == NO_TRIANGLE {
+                x += 1;
+                continue;
+            }
+            let start = x;
+            while x < w && tris[x] != NO_TRIANGLE {
+                x += 1;
+            }
+            let (a, b) = (base + start, base + x);
+            match ctx.mode {
+                ShadingMode::Phong | ShadingMode::PhongReflect => {
+                    let lobe = if ctx.mode == ShadingMode::Phong { Lobe::Blinn } else { Lobe::Reflect };
+                    let run = exact::RunPlanes {
+                        normal: [&rows.nx[a..b], &rows.ny[a..b], &rows.nz[a..b]],
+                        albedo: [&rows.albedo_r[a..b], &rows.albedo_g[a..b], &rows.albedo_b[a..b]],
+                        spec: &rows.spec[a..b],
+                        out: [&mut out.r[a..b], &mut out.g[a..b], &mut out.b[a..b]],
+                    };
+                    exact::exact_run(lobe, &ctx.surface, run, &mut counts);
+                }
+                ShadingMode::Gouraud => {
+                    interpolate_vertex_light(ctx, rows, a, b, &mut scratch, &mut counts);
                     combine(
-                        &surface,
-                        [&g.albedo_r[a..b], &g.albedo_g[a..b], &g.albedo_b[a..b]],
-                        &g.spec[a..b],
+                        &ctx.surface,
+                        [&rows.albedo_r[a..b], &rows.albedo_g[a..b], &rows.albedo_b[a..b]],
+                        &rows.spec[a..b],
                         &scratch,
-                        [
-                            &mut out_r[o..o + n],
-                            &mut out_g[o..o + n],
-                            &mut out_b[o..o + n],
-                        ],
+                        [&mut out.r[a..b], &mut out.g[a..b], &mut out.b[a..b]],
                     );
                 }
             }
-            counts
+        }
+    }
+    counts
+}
+
+/// Shades every covered pixel of a stored raster into `frame` (resized and prepared
+/// here), band by band in parallel. Returns the operations it took.
+pub fn shade(raster: &Raster, scene: &Scene, mode: ShadingMode, frame: &mut Frame) -> OpCounts {
+    let g = &raster.gbuffer;
+    let ctx = ShadeContext::new(scene, mode, &raster.world_normals);
+    frame.resize(g.width, g.height);
+    let counts: Vec<OpCounts> = frame
+        .bands_mut(BAND_ROWS)
+        .into_par_iter()
+        .map(|mut band| {
+            let rows = g.rows(band.y0, BAND_ROWS);
+            band.prepare(&rows, scene.background);
+            shade_band(&ctx, &rows, &mut band)
         })
         .collect();
     let mut total = OpCounts::default();
@@ -270,17 +260,16 @@ pub fn shade(raster: &Raster, scene: &Scene, mode: ShadingMode, frame: &mut Fram
 
 /// Gouraud: barycentric blend of the vertex intensities.
 fn interpolate_vertex_light(
-    raster: &Raster,
-    scene: &Scene,
-    vertex_light: &[(Vec3, Vec3)],
+    ctx: &ShadeContext<'_>,
+    g: &GRows<'_>,
     a: usize,
     b: usize,
     s: &mut RowScratch,
     counts: &mut OpCounts,
 ) {
-    let g = &raster.gbuffer;
+    let vertex_light = &ctx.vertex_light;
     for (k, i) in (a..b).enumerate() {
-        let tri = scene.mesh.triangles[g.triangle[i] as usize];
+        let tri = ctx.scene.mesh.triangles[g.triangle[i] as usize];
         let (b1, b2) = (g.b1[i], g.b2[i]);
         let b0 = 1.0 - b1 - b2;
         let [l0, l1, l2] = tri.map(|v| vertex_light.get(v as usize).copied().unwrap_or_default());
@@ -310,15 +299,10 @@ fn combine(
     let [out_r, out_g, out_b] = out;
     let len = out_r.len();
     let (ka, kd, ks) = (surface.ka, surface.kd, surface.ks);
-    let (id_g, id_b, is_g, is_b) = if surface.grey {
-        (&s.id_r, &s.id_r, &s.is_r, &s.is_r)
-    } else {
-        (&s.id_g, &s.id_b, &s.is_g, &s.is_b)
-    };
     let planes = [
         (albedo[0], &s.id_r[..len], &s.is_r[..len], out_r),
-        (albedo[1], &id_g[..len], &is_g[..len], out_g),
-        (albedo[2], &id_b[..len], &is_b[..len], out_b),
+        (albedo[1], &s.id_g[..len], &s.is_g[..len], out_g),
+        (albedo[2], &s.id_b[..len], &s.is_b[..len], out_b),
     ];
     for (alb, id, is, out) in planes {
         let (alb, spec) = (&alb[..len], &spec[..len]);
