@@ -19,18 +19,37 @@ fn stderr(out: &Output) -> String {
 fn render_writes_a_png_and_a_complete_report() {
     let dir = tempfile::tempdir().expect("temp dir");
     let out = visage(
-        &["render", "--size", "160x120", "--view", "three-quarter-left", "--mode", "gouraud", "--out", "f.png", "--json", "r.json", "--repeat", "3"],
+        &[
+            "render",
+            "--size",
+            "160x120",
+            "--view",
+            "three-quarter-left",
+            "--mode",
+            "gouraud",
+            "--out",
+            "f.png",
+            "--json",
+            "r.json",
+            "--repeat",
+            "3",
+        ],
         dir.path(),
     );
     assert!(out.status.success(), "{}", stderr(&out));
     let png = image::open(dir.path().join("f.png")).expect("a PNG");
     assert_eq!((png.width(), png.height()), (160, 120));
     let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("r.json")).expect("report")).expect("JSON");
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("r.json")).expect("report"))
+            .expect("JSON");
     assert_eq!(report["size"], serde_json::json!([160, 120]));
     assert_eq!(report["mode"], "gouraud");
     assert!(report["covered_px"].as_u64().is_some_and(|c| c > 1000));
-    assert!(report["mesh"]["vertices"].as_u64().is_some_and(|v| v > 4000));
+    assert!(
+        report["mesh"]["vertices"]
+            .as_u64()
+            .is_some_and(|v| v > 4000)
+    );
     assert_eq!(report["mesh"]["dropped"], 0);
     for key in ["raster_ms", "shade_ms", "shade_ns_per_px"] {
         assert!(report[key].as_f64().is_some_and(|v| v >= 0.0), "{key}");
@@ -38,7 +57,10 @@ fn render_writes_a_png_and_a_complete_report() {
     let scene = &report["scene"];
     assert_eq!(scene["clip_z"], "zero_to_one");
     assert_eq!(scene["clip_from_world"].as_array().map(Vec::len), Some(4));
-    assert_eq!(scene["world_from_model"][0].as_array().map(Vec::len), Some(4));
+    assert_eq!(
+        scene["world_from_model"][0].as_array().map(Vec::len),
+        Some(4)
+    );
     assert_eq!(scene["lights"].as_array().map(Vec::len), Some(2));
     for key in ["view_dir", "background"] {
         assert_eq!(scene[key].as_array().map(Vec::len), Some(3), "{key}");
@@ -51,7 +73,10 @@ fn render_writes_a_png_and_a_complete_report() {
 #[test]
 fn sixteen_bit_output() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let out = visage(&["render", "--size", "64x64", "--out", "d.png", "--depth16"], dir.path());
+    let out = visage(
+        &["render", "--size", "64x64", "--out", "d.png", "--depth16"],
+        dir.path(),
+    );
     assert!(out.status.success(), "{}", stderr(&out));
     let png = image::open(dir.path().join("d.png")).expect("a PNG");
     assert_eq!(png.color(), image::ColorType::Rgb16);
@@ -60,7 +85,11 @@ fn sixteen_bit_output() {
 #[test]
 fn bad_input_exits_2_with_one_clear_line() {
     let dir = tempfile::tempdir().expect("temp dir");
-    std::fs::write(dir.path().join("broken.obj"), b"v 0 0 0\nv 1 0 0\nv 0 nan 0\nf 1 2 3\n").expect("write");
+    std::fs::write(
+        dir.path().join("broken.obj"),
+        b"v 0 0 0\nv 1 0 0\nv 0 nan 0\nf 1 2 3\n",
+    )
+    .expect("write");
     let cases: &[(&[&str], &str)] = &[
         (&["render", "--mesh", "missing.obj"], "missing.obj"),
         (&["render", "--mesh", "broken.obj"], "broken.obj"),
@@ -74,14 +103,24 @@ fn bad_input_exits_2_with_one_clear_line() {
         (&["render", "--albedo", "2,0,0"], "albedo"),
         (&["render", "--albedo", "-1,0,0"], "albedo"),
         (&["render", "--threads", "0"], "threads"),
-        (&["render", "--out", "no/such/dir/x.png", "--size", "8x8"], "no/such/dir"),
+        (
+            &["render", "--out", "no/such/dir/x.png", "--size", "8x8"],
+            "no/such/dir",
+        ),
     ];
     for (args, needle) in cases {
         let out = visage(args, dir.path());
         let err = stderr(&out);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: one line, got {err}");
-        assert!(err.contains(needle), "{args:?}: '{err}' should mention {needle}");
+        assert_eq!(
+            err.trim_end().lines().count(),
+            1,
+            "{args:?}: one line, got {err}"
+        );
+        assert!(
+            err.contains(needle),
+            "{args:?}: '{err}' should mention {needle}"
+        );
         assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
 }

@@ -60,7 +60,8 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     let (w, h) = args.scene.size;
     let pool = args.scene.thread_pool()?;
     let mut renderer = Renderer::default();
-    let (mut frame_times, mut raster_times, mut shade_times, mut ns_per_px) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut frame_times, mut raster_times, mut shade_times, mut ns_per_px) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     pool.install(|| {
         for _ in 0..args.repeat {
             renderer.render(&scene, w, h, args.mode);

@@ -60,6 +60,9 @@ impl SceneArgs {
             Some(path) => Mesh::load(path)?,
             None => default_face(),
         };
+        for warning in &mesh.stats.warnings {
+            eprintln!("warning: {}: {warning}", mesh.source);
+        }
         if let Some(unit) = self.unit_mm {
             if !(unit.is_finite() && unit > 0.0) {
                 bail!("--unit-mm must be a positive number, got {unit}");

@@ -56,6 +56,18 @@ fn shared_meshes_load_with_their_documented_counts() {
             "{file}"
         );
     }
+    // Units guessed from the head's breadth: MakeHuman is in decimetres, ICT in
+    // centimetres; the Lee Perry-Smith bust has no standard unit.
+    let unit = |file: &str| {
+        Mesh::load(&assets.join(file))
+            .map(|m| m.unit_mm)
+            .unwrap_or(f32::NAN)
+    };
+    assert_eq!(unit("makehuman/makehuman_head_from_base.obj"), 100.0);
+    assert_eq!(unit("scans/ict/ict_face_head_skin.obj"), 10.0);
+    let lps_unit = unit("scans/leeperrysmith/LeePerrySmith.obj");
+    assert!((20.0..80.0).contains(&lps_unit), "LPS unit {lps_unit} mm");
+
     let lps = Mesh::load(&assets.join("scans/leeperrysmith/LeePerrySmith.obj")).expect("LPS loads");
     let maps = &lps.materials[lps.triangle_material[0] as usize];
     assert!(
@@ -75,6 +87,46 @@ fn default_face_is_embedded_with_its_unit() {
     let (lo, hi) = face.bounds();
     let height_mm = (hi.y - lo.y) * face.unit_mm;
     assert!((200.0..320.0).contains(&height_mm), "{height_mm} mm");
+}
+
+#[test]
+fn degenerate_triangles_are_dropped_and_counted() {
+    let obj = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\ng a\nf 1 2 3\nf 1 2 4\nf 1 1 3\ng b\nf 2 4 3\n";
+    let mesh = load_bytes("degenerate.obj", obj).expect("loads");
+    assert_eq!(mesh.triangle_count(), 2);
+    assert_eq!(mesh.stats.dropped_degenerate, 2);
+    // Groups keep their (shifted) ranges.
+    let groups: Vec<_> = mesh
+        .groups
+        .iter()
+        .map(|g| (g.name.as_str(), g.first_triangle, g.triangle_count))
+        .collect();
+    assert_eq!(groups, vec![("a", 0, 1), ("b", 1, 1)]);
+    assert!(mesh.stats.normals_computed);
+    assert!(mesh.normals.iter().all(|n| (n.length() - 1.0).abs() < 1e-5));
+}
+
+#[test]
+fn missing_textures_warn_and_outside_textures_fail() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let obj = b"mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl skin\nf 1/1 2/2 3/3\n";
+    std::fs::write(dir.path().join("m.obj"), obj).expect("write");
+    std::fs::write(dir.path().join("m.mtl"), b"newmtl skin\nmap_Kd gone.png\n").expect("write");
+    let mesh = Mesh::load(&dir.path().join("m.obj")).expect("loads despite the missing map");
+    assert!(
+        mesh.stats.warnings.iter().any(|w| w.contains("gone.png")),
+        "{:?}",
+        mesh.stats.warnings
+    );
+    assert!(mesh.materials.iter().all(|m| m.albedo.is_none()));
+
+    std::fs::write(
+        dir.path().join("m.mtl"),
+        b"newmtl skin\nmap_Kd ../../secret.png\n",
+    )
+    .expect("write");
+    let err = Mesh::load(&dir.path().join("m.obj")).expect_err("refused");
+    assert!(matches!(err.kind, MeshErrorKind::OutsideFolder(_)), "{err}");
 }
 
 #[test]

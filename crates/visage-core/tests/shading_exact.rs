@@ -23,8 +23,9 @@ fn sphere_scene(subdivisions: u32, lights: Vec<Light>, n: f32) -> Scene {
     scene
 }
 
-/// The closed-form Blinn-Phong picture of a perfect unit sphere seen head-on.
-fn closed_form_sphere(scene: &Scene) -> Frame {
+/// The closed-form picture of a perfect unit sphere seen head-on, with the Blinn lobe
+/// `(N·H)^n` or the reflection lobe `(R·V)^n`.
+fn closed_form_sphere(scene: &Scene, reflect: bool) -> Frame {
     let mut frame = Frame::new(SIZE, SIZE, scene.background);
     let m = scene.material;
     let view = Vec3::Z;
@@ -42,8 +43,12 @@ fn closed_form_sphere(scene: &Scene) -> Frame {
                 let ndl = normal.dot(light.dir);
                 if ndl > 0.0 {
                     diffuse += light.color * ndl;
-                    let h = (light.dir + view).normalize();
-                    specular += light.color * normal.dot(h).max(0.0).powf(m.n);
+                    let lobe = if reflect {
+                        (2.0 * ndl * normal - light.dir).dot(view)
+                    } else {
+                        normal.dot((light.dir + view).normalize())
+                    };
+                    specular += light.color * lobe.max(0.0).powf(m.n);
                 }
             }
             let c = (m.albedo * (Vec3::splat(m.ka) + m.kd * diffuse) + m.ks * specular)
@@ -77,15 +82,31 @@ fn fine_sphere_matches_closed_form_lambert_and_blinn() {
         Light::new(Vec3::new(-0.4, 0.5, 1.0), 0.9),
         Light::new(Vec3::new(0.7, -0.2, 0.6), 0.35),
     ];
-    for n in [10.0, 30.0, 60.0] {
-        let scene = sphere_scene(6, lights.clone(), n);
-        let rendered = render(&scene, SIZE, SIZE, ShadingMode::Phong);
-        let reference = interior_only(closed_form_sphere(&scene), 0.97);
-        let e = nmse(&rendered.frame, &reference);
-        eprintln!("n = {n}: NMSE against the closed form {e:.2e}");
-        assert!(e <= 1e-5, "n = {n}: NMSE {e:e} against the closed form");
-        assert!(rendered.frame.covered_px() > 30_000);
+    for (mode, reflect) in [
+        (ShadingMode::Phong, false),
+        (ShadingMode::PhongReflect, true),
+    ] {
+        // Integer and non-integer exponents take different power paths.
+        for n in [10.0, 30.0, 37.5, 60.0] {
+            let scene = sphere_scene(6, lights.clone(), n);
+            let rendered = render(&scene, SIZE, SIZE, mode);
+            let reference = interior_only(closed_form_sphere(&scene, reflect), 0.97);
+            let e = nmse(&rendered.frame, &reference);
+            eprintln!("{mode} n = {n}: NMSE against the closed form {e:.2e}");
+            assert!(
+                e <= 1e-5,
+                "{mode} n = {n}: NMSE {e:e} against the closed form"
+            );
+            assert!(rendered.frame.covered_px() > 30_000);
+        }
     }
+    // A coarse sphere must fail the same bound, or the test could not fail.
+    let coarse = sphere_scene(2, lights, 30.0);
+    let e = nmse(
+        &render(&coarse, SIZE, SIZE, ShadingMode::Phong).frame,
+        &interior_only(closed_form_sphere(&coarse, false), 0.97),
+    );
+    assert!(e > 1e-5, "a 320-triangle sphere should not pass ({e:e})");
 }
 
 #[test]
@@ -130,6 +151,60 @@ fn gouraud_loses_the_highlight_that_phong_keeps() {
         nmse(&g, &p) > 1e-3,
         "gouraud should differ visibly from phong"
     );
+}
+
+#[test]
+fn reshading_a_stored_raster_equals_the_fused_frame() {
+    let scene = Scene::new(Arc::new(default_face()));
+    let mut renderer = visage_core::Renderer::default();
+    for mode in ShadingMode::ALL {
+        let fused = renderer.render(&scene, 300, 200, mode).clone();
+        let other = if mode == ShadingMode::Phong {
+            ShadingMode::Gouraud
+        } else {
+            ShadingMode::Phong
+        };
+        renderer.reshade(&scene, other);
+        assert_eq!(renderer.reshade(&scene, mode), &fused, "{mode}");
+    }
+}
+
+#[test]
+fn colour_and_specular_maps_are_sampled() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/assets/scans/leeperrysmith/LeePerrySmith.obj");
+    if !path.exists() {
+        eprintln!("SKIPPED: {} is absent", path.display());
+        return;
+    }
+    let mut scene = Scene::new(Arc::new(visage_core::Mesh::load(&path).expect("LPS loads")));
+    let textured = render(&scene, 256, 256, ShadingMode::Phong);
+    scene.material.use_maps = false;
+    let plain = render(&scene, 256, 256, ShadingMode::Phong);
+    let g = &textured.raster.gbuffer;
+    let covered: Vec<usize> = (0..g.triangle.len())
+        .filter(|&i| g.triangle[i] != visage_core::raster::NO_TRIANGLE)
+        .collect();
+    let spread = |plane: &[f32]| {
+        let (lo, hi) = covered.iter().fold((f32::MAX, f32::MIN), |(lo, hi), &i| {
+            (lo.min(plane[i]), hi.max(plane[i]))
+        });
+        hi - lo
+    };
+    assert!(
+        spread(&g.albedo_r) > 0.2,
+        "the colour map varies over the face"
+    );
+    assert!(
+        spread(&g.spec) > 0.2,
+        "the specular map varies over the face"
+    );
+    assert_eq!(
+        spread(&plain.raster.gbuffer.albedo_r),
+        0.0,
+        "constant albedo without maps"
+    );
+    assert!(nmse(&plain.frame, &textured.frame) > 1e-3);
 }
 
 #[test]

@@ -60,6 +60,8 @@ pub struct LoadStats {
     pub normals_computed: bool,
     /// Number of file vertices merged into others because they had the same position.
     pub welded_vertices: usize,
+    /// Problems that did not stop loading, e.g. a texture file that is missing.
+    pub warnings: Vec<String>,
 }
 
 /// A validated triangle mesh in its file's coordinates.
@@ -142,6 +144,7 @@ impl Mesh {
 /// A mesh as a loader produced it, before validation, welding and normals.
 #[derive(Debug, Default)]
 pub(crate) struct RawMesh {
+    pub warnings: Vec<String>,
     pub positions: Vec<Vec3>,
     /// Per-vertex normals from the file; empty when it had none.
     pub normals: Vec<Vec3>,

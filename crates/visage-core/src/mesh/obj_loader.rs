@@ -29,14 +29,24 @@ pub(crate) fn load(path: &Path, bytes: &[u8]) -> Result<RawMesh, MeshError> {
         e => MeshError::new(path, format!("OBJ parse error: {e}")),
     })?;
 
+    let mut warnings = Vec::new();
+    let materials = match materials {
+        Ok(materials) => materials
+            .iter()
+            .map(|m| surface_maps(path, m, &mut warnings))
+            .collect::<Result<_, _>>()?,
+        Err(e) => {
+            if bytes.windows(6).any(|w| w == b"mtllib") {
+                warnings.push(format!(
+                    "its material library could not be read ({e}); using the constant albedo"
+                ));
+            }
+            Vec::new()
+        }
+    };
     let mut raw = RawMesh {
-        materials: match materials {
-            Ok(materials) => materials
-                .iter()
-                .map(|m| surface_maps(path, m))
-                .collect::<Result<_, _>>()?,
-            Err(_) => Vec::new(),
-        },
+        materials,
+        warnings,
         ..RawMesh::default()
     };
     let default_material = raw.materials.len() as u32;
@@ -144,16 +154,34 @@ fn load_mtl(obj_path: &Path, mtl: &Path) -> tobj::MTLLoadResult {
     tobj::load_mtl_buf(&mut BufReader::new(bytes.as_slice()))
 }
 
-fn surface_maps(obj_path: &Path, material: &tobj::Material) -> Result<SurfaceMaps, MeshError> {
-    let texture = |name: &Option<String>| -> Result<Option<Arc<Texture>>, MeshError> {
-        let Some(name) = name.as_deref().filter(|n| !n.trim().is_empty()) else {
+/// The colour and specular maps of an MTL material. A map that is missing or cannot be
+/// decoded becomes a warning (the mesh still loads); one outside the folder is an error.
+fn surface_maps(
+    obj_path: &Path,
+    material: &tobj::Material,
+    warnings: &mut Vec<String>,
+) -> Result<SurfaceMaps, MeshError> {
+    let mut texture = |name: &Option<String>| -> Result<Option<Arc<Texture>>, MeshError> {
+        let Some(name) = name.as_deref().map(str::trim).filter(|n| !n.is_empty()) else {
             return Ok(None);
         };
-        let bytes = read_inside(obj_path, name.trim())?;
-        let texture = Texture::decode_srgb(&bytes).map_err(|e| {
-            MeshError::new(obj_path, format!("texture '{name}' cannot be decoded: {e}"))
-        })?;
-        Ok(Some(Arc::new(texture)))
+        let bytes = match read_inside(obj_path, name) {
+            Ok(bytes) => bytes,
+            Err(e) if matches!(e.kind, MeshErrorKind::Io(_)) => {
+                warnings.push(format!(
+                    "texture '{name}' is missing; using the constant albedo"
+                ));
+                return Ok(None);
+            }
+            Err(e) => return Err(e),
+        };
+        match Texture::decode_srgb(&bytes) {
+            Ok(texture) => Ok(Some(Arc::new(texture))),
+            Err(e) => {
+                warnings.push(format!("texture '{name}' cannot be decoded ({e}); ignored"));
+                Ok(None)
+            }
+        }
     };
     Ok(SurfaceMaps {
         name: material.name.clone(),

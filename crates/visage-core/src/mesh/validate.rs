@@ -11,6 +11,7 @@ use super::{LoadStats, Mesh, RawMesh, angle_weighted_normals, guess_unit_mm};
 /// dropped (and counted), unit normals, and a guessed unit scale.
 pub(crate) fn finish(path: &Path, raw: RawMesh) -> Result<Mesh, MeshError> {
     let RawMesh {
+        warnings,
         positions,
         normals,
         triangles,
@@ -141,6 +142,7 @@ pub(crate) fn finish(path: &Path, raw: RawMesh) -> Result<Mesh, MeshError> {
             dropped_degenerate,
             normals_computed,
             welded_vertices,
+            warnings,
         },
     })
 }

@@ -107,7 +107,9 @@ impl Raster {
                 bins[band as usize].push(i as u32);
             }
         }
-        let normal_from_model = Mat3::from_mat4(scene.world_from_model).inverse().transpose();
+        let normal_from_model = Mat3::from_mat4(scene.world_from_model)
+            .inverse()
+            .transpose();
         self.world_normals.clear();
         self.world_normals.par_extend(
             scene
@@ -208,7 +210,15 @@ fn resolve_pass(
             while x < w && band.setup[row * w + x] == si {
                 x += 1;
             }
-            resolve_run(band, row * w, start..x, yc, &setups[si as usize], surface, mesh);
+            resolve_run(
+                band,
+                row * w,
+                start..x,
+                yc,
+                &setups[si as usize],
+                surface,
+                mesh,
+            );
         }
     }
 }
@@ -241,14 +251,30 @@ fn resolve_run(
     };
     // Planes evaluated relative to their origins, one row at a time.
     let row_value = |p: &Plane| p.origin_value + p.dy * (yc - p.oy) - p.dx * p.ox;
-    let (w_row, b1_row, b2_row) = (row_value(&s.inv_w), row_value(&s.b1_over_w), row_value(&s.b2_over_w));
+    let (w_row, b1_row, b2_row) = (
+        row_value(&s.inv_w),
+        row_value(&s.b1_over_w),
+        row_value(&s.b2_over_w),
+    );
     let (w_dx, b1_dx, b2_dx) = (s.inv_w.dx, s.b1_over_w.dx, s.b2_over_w.dx);
     let range = row_base + xs.start..row_base + xs.end;
     let n = xs.len();
-    let (nx, ny, nz) = (&mut band.nx[range.clone()], &mut band.ny[range.clone()], &mut band.nz[range.clone()]);
+    let (nx, ny, nz) = (
+        &mut band.nx[range.clone()],
+        &mut band.ny[range.clone()],
+        &mut band.nz[range.clone()],
+    );
     let (b1s, b2s) = (&mut band.b1[range.clone()], &mut band.b2[range.clone()]);
     let (us, vs) = (&mut band.u[range.clone()], &mut band.v[range.clone()]);
-    let (nx, ny, nz, b1s, b2s, us, vs) = (&mut nx[..n], &mut ny[..n], &mut nz[..n], &mut b1s[..n], &mut b2s[..n], &mut us[..n], &mut vs[..n]);
+    let (nx, ny, nz, b1s, b2s, us, vs) = (
+        &mut nx[..n],
+        &mut ny[..n],
+        &mut nz[..n],
+        &mut b1s[..n],
+        &mut b2s[..n],
+        &mut us[..n],
+        &mut vs[..n],
+    );
     let [uv0, uv1, uv2] = corner_uvs.unwrap_or([Vec2::ZERO; 3]);
     for k in 0..n {
         let xc = (xs.start + k) as f32 + 0.5;
@@ -266,7 +292,11 @@ fn resolve_run(
     }
     band.triangle[range.clone()].fill(s.triangle);
     band.region[range.clone()].fill(region);
-    let (ar, ag, ab) = (&mut band.albedo_r[range.clone()], &mut band.albedo_g[range.clone()], &mut band.albedo_b[range.clone()]);
+    let (ar, ag, ab) = (
+        &mut band.albedo_r[range.clone()],
+        &mut band.albedo_g[range.clone()],
+        &mut band.albedo_b[range.clone()],
+    );
     match albedo_map {
         None => {
             ar.fill(constant_albedo.x);

@@ -94,7 +94,10 @@ impl Edge {
     #[inline]
     fn row_form(&self, y: i64) -> (i64, i64) {
         let py = y * SUBPIXEL + HALF_PIXEL;
-        (self.a * SUBPIXEL, self.a * HALF_PIXEL + self.b * py + self.c - self.bias)
+        (
+            self.a * SUBPIXEL,
+            self.a * HALF_PIXEL + self.b * py + self.c - self.bias,
+        )
     }
 }
 
@@ -468,7 +471,14 @@ mod tests {
             assert_eq!(div_floor(a, b), a.div_euclid(b), "{a} / {b}");
             assert_eq!(div_ceil(a, b), -((-a).div_euclid(b)), "{a} / {b}");
         }
-        for (a, b) in [(0, 1), (-1, 256), (255, 256), (256, 256), (-256, 256), (i64::from(i32::MAX), 3)] {
+        for (a, b) in [
+            (0, 1),
+            (-1, 256),
+            (255, 256),
+            (256, 256),
+            (-256, 256),
+            (i64::from(i32::MAX), 3),
+        ] {
             assert_eq!(div_floor(a, b), a.div_euclid(b));
         }
     }

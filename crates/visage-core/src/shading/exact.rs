@@ -35,7 +35,12 @@ pub(crate) struct RunPlanes<'a> {
 }
 
 /// Exact shading of one run, written straight to the output colour.
-pub(crate) fn exact_run(lobe: Lobe, surface: &SurfaceTerms, run: RunPlanes<'_>, counts: &mut OpCounts) {
+pub(crate) fn exact_run(
+    lobe: Lobe,
+    surface: &SurfaceTerms,
+    run: RunPlanes<'_>,
+    counts: &mut OpCounts,
+) {
     let len = run.spec.len();
     let power = Power::of(surface.shininess);
     dispatch(lobe, power, surface, run);
@@ -105,7 +110,14 @@ fn kernel<const FMA: bool, const INT: bool, const REFLECT: bool, const N: usize>
         out: [or, og, ob],
     } = run;
     let len = spec.len();
-    let (nx, ny, nz, ar, ag, ab) = (&nx[..len], &ny[..len], &nz[..len], &ar[..len], &ag[..len], &ab[..len]);
+    let (nx, ny, nz, ar, ag, ab) = (
+        &nx[..len],
+        &ny[..len],
+        &nz[..len],
+        &ar[..len],
+        &ag[..len],
+        &ab[..len],
+    );
     let (or, og, ob) = (&mut or[..len], &mut og[..len], &mut ob[..len]);
     for i in 0..len {
         let inv = 1.0 / madd::<FMA>(nx[i], nx[i], madd::<FMA>(ny[i], ny[i], nz[i] * nz[i])).sqrt();

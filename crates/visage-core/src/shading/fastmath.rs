@@ -136,7 +136,10 @@ mod tests {
     #[test]
     fn pow_matches_std_closely() {
         // log2's absolute error is multiplied by n (up to 128 here) in the exponent.
-        for worst in [worst_relative_error::<false>(), worst_relative_error::<true>()] {
+        for worst in [
+            worst_relative_error::<false>(),
+            worst_relative_error::<true>(),
+        ] {
             assert!(worst < 1e-4, "worst relative error {worst}");
         }
         assert_eq!(pow01::<false>(0.0, 30.0), 0.0);
@@ -154,7 +157,10 @@ mod tests {
                 let exact = f64::from(x).powi(n as i32);
                 let got = f64::from(pow_int01(x, n));
                 let tolerance = f64::from(n + 4) * 1.2e-7;
-                assert!((got - exact).abs() <= tolerance * exact.max(1e-30), "{x}^{n}: {got} vs {exact}");
+                assert!(
+                    (got - exact).abs() <= tolerance * exact.max(1e-30),
+                    "{x}^{n}: {got} vs {exact}"
+                );
             }
         }
         assert_eq!(pow_int01(-0.5, 3), 0.0);

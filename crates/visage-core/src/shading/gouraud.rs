@@ -17,7 +17,8 @@ pub(crate) fn vertex_intensities(normals: &[Vec3], surface: &SurfaceTerms) -> Ve
                 let ndl = n.dot(light.dir);
                 if ndl > 0.0 {
                     diffuse += light.color * ndl;
-                    specular += light.color * Power::of(surface.shininess).apply::<false>(n.dot(light.half));
+                    specular += light.color
+                        * Power::of(surface.shininess).apply::<false>(n.dot(light.half));
                 }
             }
             (diffuse, specular)

@@ -211,10 +211,18 @@ pub fn shade_band(ctx: &ShadeContext<'_>, rows: &GRows<'_>, out: &mut FrameBand<
             let (a, b) = (base + start, base + x);
             match ctx.mode {
                 ShadingMode::Phong | ShadingMode::PhongReflect => {
-                    let lobe = if ctx.mode == ShadingMode::Phong { Lobe::Blinn } else { Lobe::Reflect };
+                    let lobe = if ctx.mode == ShadingMode::Phong {
+                        Lobe::Blinn
+                    } else {
+                        Lobe::Reflect
+                    };
                     let run = exact::RunPlanes {
                         normal: [&rows.nx[a..b], &rows.ny[a..b], &rows.nz[a..b]],
-                        albedo: [&rows.albedo_r[a..b], &rows.albedo_g[a..b], &rows.albedo_b[a..b]],
+                        albedo: [
+                            &rows.albedo_r[a..b],
+                            &rows.albedo_g[a..b],
+                            &rows.albedo_b[a..b],
+                        ],
                         spec: &rows.spec[a..b],
                         out: [&mut out.r[a..b], &mut out.g[a..b], &mut out.b[a..b]],
                     };
@@ -224,7 +232,11 @@ pub fn shade_band(ctx: &ShadeContext<'_>, rows: &GRows<'_>, out: &mut FrameBand<
                     interpolate_vertex_light(ctx, rows, a, b, &mut scratch, &mut counts);
                     combine(
                         &ctx.surface,
-                        [&rows.albedo_r[a..b], &rows.albedo_g[a..b], &rows.albedo_b[a..b]],
+                        [
+                            &rows.albedo_r[a..b],
+                            &rows.albedo_g[a..b],
+                            &rows.albedo_b[a..b],
+                        ],
                         &rows.spec[a..b],
                         &scratch,
                         [&mut out.r[a..b], &mut out.g[a..b], &mut out.b[a..b]],
