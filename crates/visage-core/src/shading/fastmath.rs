@@ -25,7 +25,7 @@ pub fn log2<const FMA: bool>(x: f32) -> f32 {
     let t = m - 1.0;
     let mut p = 0.163_373_94_f32;
     p = madd::<FMA>(p, t, -0.270_253_17);
-    p = madd::<FMA>(p, t, 0.298_494_18);
+    p = madd::<FMA>(p, t, 0.298_494_2);
     p = madd::<FMA>(p, t, -0.359_271_5);
     p = madd::<FMA>(p, t, 0.480_392_92);
     p = madd::<FMA>(p, t, -0.721_368_13);
@@ -52,7 +52,7 @@ pub fn exp2<const FMA: bool>(y: f32) -> f32 {
     p = madd::<FMA>(p, f, 0.009_676_032);
     p = madd::<FMA>(p, f, 0.055_503_57);
     p = madd::<FMA>(p, f, 0.240_221_07);
-    p = madd::<FMA>(p, f, 0.693_147_2);
+    p = madd::<FMA>(p, f, std::f32::consts::LN_2);
     p = madd::<FMA>(p, f, 1.000_000_1);
     let scale = f32::from_bits((whole_int.wrapping_add(127) as u32) << 23);
     if y < EXP2_FLUSH { 0.0 } else { p * scale }
