@@ -79,7 +79,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         .frame
         .save_png(&args.out, args.depth16)
         .with_context(|| format!("cannot write {}", args.out.display()))?;
-    let covered_px = renderer.frame.covered_px();
+    let covered_px = renderer.covered_px;
     let report = RenderReport {
         mesh: MeshReport {
             vertices: scene.mesh.vertex_count(),

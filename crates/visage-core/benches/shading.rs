@@ -7,8 +7,26 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use rayon::ThreadPool;
 use visage_core::mesh::default_face::default_face;
 use visage_core::{Renderer, Scene, ShadingMode};
+
+/// Shading CPU time of `iters` frames.
+fn shading_time(
+    pool: &ThreadPool,
+    renderer: &mut Renderer,
+    scene: &Scene,
+    size: u32,
+    mode: ShadingMode,
+    iters: u64,
+) -> Duration {
+    (0..iters)
+        .map(|_| {
+            pool.install(|| renderer.render(scene, size, size, mode));
+            Duration::from_secs_f64(renderer.shade_cpu_ms * 1e-3)
+        })
+        .sum()
+}
 
 fn shading(c: &mut Criterion) {
     let pool = rayon::ThreadPoolBuilder::new()
@@ -16,6 +34,9 @@ fn shading(c: &mut Criterion) {
         .build()
         .expect("a one-thread pool");
     let scene = Scene::new(Arc::new(default_face()));
+    // Exact Phong with the key light alone, for comparison with single-light figures.
+    let mut key_only = scene.clone();
+    key_only.lights.truncate(1);
     for size in [512u32, 1024] {
         let mut renderer = Renderer::default();
         pool.install(|| renderer.render(&scene, size, size, ShadingMode::Phong));
@@ -24,16 +45,21 @@ fn shading(c: &mut Criterion) {
         group.throughput(Throughput::Elements(covered));
         for mode in ShadingMode::ALL {
             group.bench_function(BenchmarkId::from_parameter(mode), |b| {
-                b.iter_custom(|iters| {
-                    let mut shading = Duration::ZERO;
-                    for _ in 0..iters {
-                        pool.install(|| renderer.render(&scene, size, size, mode));
-                        shading += Duration::from_secs_f64(renderer.shade_cpu_ms * 1e-3);
-                    }
-                    shading
-                })
+                b.iter_custom(|iters| shading_time(&pool, &mut renderer, &scene, size, mode, iters))
             });
         }
+        group.bench_function(BenchmarkId::from_parameter("phong-1-light"), |b| {
+            b.iter_custom(|iters| {
+                shading_time(
+                    &pool,
+                    &mut renderer,
+                    &key_only,
+                    size,
+                    ShadingMode::Phong,
+                    iters,
+                )
+            })
+        });
         group.finish();
         let mut group = c.benchmark_group(format!("frame/{size}"));
         group.throughput(Throughput::Elements(covered));

@@ -24,6 +24,8 @@ pub struct Renderer {
     pub threads: usize,
     /// Operations the last shading did.
     pub counts: OpCounts,
+    /// Covered pixels of the last frame.
+    pub covered_px: usize,
 }
 
 impl Default for Renderer {
@@ -35,6 +37,7 @@ impl Default for Renderer {
             shade_cpu_ms: 0.0,
             threads: 1,
             counts: OpCounts::default(),
+            covered_px: 0,
         }
     }
 }
@@ -78,6 +81,7 @@ impl Renderer {
         self.frame_ms = elapsed.as_secs_f64() * 1e3;
         self.shade_cpu_ms = self.frame_ms * rayon::current_num_threads() as f64;
         self.threads = rayon::current_num_threads();
+        self.covered_px = self.frame.covered_px();
         &self.frame
     }
 
@@ -93,6 +97,7 @@ impl Renderer {
         }
         self.counts = counts;
         self.shade_cpu_ms = shade.as_secs_f64() * 1e3;
+        self.covered_px = self.frame.covered_px();
     }
 
     /// Shading's share of the last frame's wall time, ms: its CPU time spread over the
@@ -108,7 +113,7 @@ impl Renderer {
 
     /// Shading CPU time per covered pixel of the last frame, ns (the cost on one core).
     pub fn shade_ns_per_px(&self) -> f64 {
-        self.shade_cpu_ms * 1e6 / self.frame.covered_px().max(1) as f64
+        self.shade_cpu_ms * 1e6 / self.covered_px.max(1) as f64
     }
 }
 

@@ -64,7 +64,11 @@ pub(crate) fn exact_run(
     });
 }
 
-#[multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+#[multiversion(targets(
+    "x86_64+avx512f+avx512vl+avx512dq+avx512bw+avx2+fma",
+    "x86_64+avx2+fma",
+    "x86_64+sse4.1"
+))]
 fn dispatch<'a>(lobe: Lobe, power: Power, surface: &SurfaceTerms, run: RunPlanes<'a>) {
     macro_rules! by_lights {
         ($fma:literal, $int:literal, $reflect:literal) => {
