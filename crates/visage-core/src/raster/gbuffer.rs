@@ -17,6 +17,8 @@ macro_rules! gbuffer_planes {
             /// Height in pixels.
             pub height: u32,
             $( $(#[$doc])* pub $name: Vec<$ty>, )*
+            /// Per row, the covered columns lie in `[first, end)` (empty when first ≥ end).
+            pub row_covered: Vec<[u32; 2]>,
         }
 
         /// A read-only band of rows of a [`GBuffer`]: what shading reads.
@@ -29,6 +31,8 @@ macro_rules! gbuffer_planes {
             /// Row length in pixels.
             pub width: u32,
             $( $(#[$doc])* pub $name: &'a [$ty], )*
+            /// Per row of the band, the covered columns lie in `[first, end)`.
+            pub row_covered: &'a [[u32; 2]],
         }
 
         /// A mutable band of rows of a [`GBuffer`], filled by one rasteriser task.
@@ -37,6 +41,7 @@ macro_rules! gbuffer_planes {
             pub rows: u32,
             pub width: u32,
             $( pub $name: &'a mut [$ty], )*
+            pub row_covered: &'a mut [[u32; 2]],
         }
 
         impl GBuffer {
@@ -47,6 +52,7 @@ macro_rules! gbuffer_planes {
                 self.width = width;
                 self.height = height;
                 $( self.$name.resize(n, $init); )*
+                self.row_covered.resize(height as usize, [0, 0]);
             }
 
             /// Splits the buffer into bands of `rows` rows that can be filled in parallel.
@@ -55,15 +61,17 @@ macro_rules! gbuffer_planes {
                 let chunk = (w * rows as usize).max(1);
                 let count = self.height.div_ceil(rows.max(1)) as usize;
                 $( let mut $name = self.$name.chunks_mut(chunk); )*
+                let mut row_covered = self.row_covered.chunks_mut(rows.max(1) as usize);
                 let mut bands = Vec::with_capacity(count);
                 for band in 0..count {
-                    let ($(Some($name),)*) = ($($name.next(),)*) else { break };
+                    let ($(Some($name),)* Some(row_covered)) = ($($name.next(),)* row_covered.next()) else { break };
                     let first = band as u32 * rows;
                     bands.push(GBandMut {
                         y0: first,
                         rows: rows.min(self.height - first),
                         width: self.width,
                         $( $name, )*
+                        row_covered,
                     });
                 }
                 bands
@@ -80,6 +88,7 @@ macro_rules! gbuffer_planes {
                     rows,
                     width: self.width,
                     $( $name: &self.$name[range.clone()], )*
+                    row_covered: &self.row_covered[y0 as usize..(y0 + rows) as usize],
                 }
             }
         }
@@ -92,6 +101,7 @@ macro_rules! gbuffer_planes {
                     rows: self.rows,
                     width: self.width,
                     $( $name: &self.$name[..], )*
+                    row_covered: &self.row_covered[..],
                 }
             }
         }
@@ -144,13 +154,16 @@ impl GBandMut<'_> {
         self.depth.fill(f32::INFINITY);
         self.triangle.fill(NO_TRIANGLE);
         self.setup.fill(NO_TRIANGLE);
+        self.row_covered.fill([self.width, 0]);
     }
 }
 
 impl GRows<'_> {
-    /// Index range of row `row` (relative to the band) in the band's planes.
-    pub fn row_range(&self, row: u32) -> std::ops::Range<usize> {
-        let w = self.width as usize;
-        row as usize * w..(row as usize + 1) * w
+    /// Index range of the covered extent of row `row` (relative to the band) in the
+    /// band's planes: every covered pixel of the row lies inside it.
+    pub fn covered_range(&self, row: u32) -> std::ops::Range<usize> {
+        let base = row as usize * self.width as usize;
+        let [first, end] = self.row_covered[row as usize];
+        base + first as usize..base + end.max(first) as usize
     }
 }

@@ -162,6 +162,8 @@ fn depth_pass(band: &mut gbuffer::GBandMut<'_>, bin: &[u32], setups: &[TriangleS
             let Some((x0, x1)) = walker.next_span() else {
                 continue;
             };
+            let extent = &mut band.row_covered[(y - band.y0) as usize];
+            *extent = [extent[0].min(x0), extent[1].max(x1 + 1)];
             let row = (y - band.y0) as usize * w;
             let yc = y as f32 + 0.5;
             let row_depth = s.depth.origin_value + s.depth.dy * (yc - s.depth.oy);
@@ -198,8 +200,9 @@ fn resolve_pass(
     let mesh = surface.mesh;
     for row in 0..band.rows as usize {
         let yc = (band.y0 as usize + row) as f32 + 0.5;
-        let mut x = 0;
-        while x < w {
+        let [first, end] = band.row_covered[row];
+        let (mut x, end) = (first as usize, (end as usize).min(w));
+        while x < end {
             let si = band.setup[row * w + x];
             if si == NO_TRIANGLE {
                 x += 1;
@@ -207,7 +210,7 @@ fn resolve_pass(
             }
             // A run of pixels from one setup: everything per triangle is hoisted.
             let start = x;
-            while x < w && band.setup[row * w + x] == si {
+            while x < end && band.setup[row * w + x] == si {
                 x += 1;
             }
             resolve_run(

@@ -134,30 +134,6 @@ impl SurfaceTerms {
     }
 }
 
-/// Per-band working planes, one row long: intensities before the colour combine.
-pub(crate) struct RowScratch {
-    pub id_r: Vec<f32>,
-    pub id_g: Vec<f32>,
-    pub id_b: Vec<f32>,
-    pub is_r: Vec<f32>,
-    pub is_g: Vec<f32>,
-    pub is_b: Vec<f32>,
-}
-
-impl RowScratch {
-    fn new(width: usize) -> RowScratch {
-        let plane = || vec![0.0; width];
-        RowScratch {
-            id_r: plane(),
-            id_g: plane(),
-            id_b: plane(),
-            is_r: plane(),
-            is_g: plane(),
-            is_b: plane(),
-        }
-    }
-}
-
 /// Everything shading needs that is constant over a frame.
 pub struct ShadeContext<'a> {
     /// The active mode.
@@ -191,13 +167,12 @@ impl<'a> ShadeContext<'a> {
 /// Shades the covered pixels of one band of G-buffer rows into the matching frame
 /// band (already [`prepared`](FrameBand::prepare)). Returns the operations it took.
 pub fn shade_band(ctx: &ShadeContext<'_>, rows: &GRows<'_>, out: &mut FrameBand<'_>) -> OpCounts {
-    let w = rows.width as usize;
-    let mut scratch = RowScratch::new(w);
     let mut counts = OpCounts::default();
     for row in 0..rows.rows {
-        let range = rows.row_range(row);
+        let range = rows.covered_range(row);
         let base = range.start;
         let tris = &rows.triangle[range];
+        let w = tris.len();
         let mut x = 0;
         while x < w {
             if tris[x] == NO_TRIANGLE {
@@ -228,20 +203,7 @@ pub fn shade_band(ctx: &ShadeContext<'_>, rows: &GRows<'_>, out: &mut FrameBand<
                     };
                     exact::exact_run(lobe, &ctx.surface, run, &mut counts);
                 }
-                ShadingMode::Gouraud => {
-                    interpolate_vertex_light(ctx, rows, a, b, &mut scratch, &mut counts);
-                    combine(
-                        &ctx.surface,
-                        [
-                            &rows.albedo_r[a..b],
-                            &rows.albedo_g[a..b],
-                            &rows.albedo_b[a..b],
-                        ],
-                        &rows.spec[a..b],
-                        &scratch,
-                        [&mut out.r[a..b], &mut out.g[a..b], &mut out.b[a..b]],
-                    );
-                }
+                ShadingMode::Gouraud => gouraud_run(ctx, rows, a, b, out, &mut counts),
             }
         }
     }
@@ -271,56 +233,59 @@ pub fn shade(raster: &Raster, scene: &Scene, mode: ShadingMode, frame: &mut Fram
 }
 
 /// Gouraud: barycentric blend of the vertex intensities.
-fn interpolate_vertex_light(
-    ctx: &ShadeContext<'_>,
-    g: &GRows<'_>,
+#[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+fn gouraud_run<'s, 'g, 'o>(
+    ctx: &ShadeContext<'s>,
+    g: &GRows<'g>,
     a: usize,
     b: usize,
-    s: &mut RowScratch,
+    out: &mut FrameBand<'o>,
     counts: &mut OpCounts,
 ) {
     let vertex_light = &ctx.vertex_light;
-    for (k, i) in (a..b).enumerate() {
-        let tri = ctx.scene.mesh.triangles[g.triangle[i] as usize];
-        let (b1, b2) = (g.b1[i], g.b2[i]);
-        let b0 = 1.0 - b1 - b2;
+    let (ka, kd, ks) = (ctx.surface.ka, ctx.surface.kd, ctx.surface.ks);
+    let mut start = a;
+    while start < b {
+        // One triangle at a time: its vertex intensities are loaded once.
+        let t = g.triangle[start];
+        let mut end = start + 1;
+        while end < b && g.triangle[end] == t {
+            end += 1;
+        }
+        let tri = ctx.scene.mesh.triangles[t as usize];
         let [l0, l1, l2] = tri.map(|v| vertex_light.get(v as usize).copied().unwrap_or_default());
-        let d = l0.0 * b0 + l1.0 * b1 + l2.0 * b2;
-        let sp = l0.1 * b0 + l1.1 * b1 + l2.1 * b2;
-        s.id_r[k] = d.x;
-        s.id_g[k] = d.y;
-        s.id_b[k] = d.z;
-        s.is_r[k] = sp.x;
-        s.is_g[k] = sp.y;
-        s.is_b[k] = sp.z;
+        let (d0, d1, d2) = (l0.0, l1.0 - l0.0, l2.0 - l0.0);
+        let (s0, s1, s2) = (l0.1, l1.1 - l0.1, l2.1 - l0.1);
+        let r = start..end;
+        let n = end - start;
+        let (b1s, b2s, spec) = (&g.b1[r.clone()], &g.b2[r.clone()], &g.spec[r.clone()]);
+        let (ar, ag, ab) = (
+            &g.albedo_r[r.clone()],
+            &g.albedo_g[r.clone()],
+            &g.albedo_b[r.clone()],
+        );
+        let (or, og, ob) = (&mut out.r[r.clone()], &mut out.g[r.clone()], &mut out.b[r]);
+        let (b1s, b2s, spec, ar, ag, ab) = (
+            &b1s[..n],
+            &b2s[..n],
+            &spec[..n],
+            &ar[..n],
+            &ag[..n],
+            &ab[..n],
+        );
+        let (or, og, ob) = (&mut or[..n], &mut og[..n], &mut ob[..n]);
+        for k in 0..n {
+            let (b1, b2) = (b1s[k], b2s[k]);
+            let diffuse = d0 + d1 * b1 + d2 * b2;
+            let specular = (s0 + s1 * b1 + s2 * b2) * (ks * spec[k]);
+            let lit = Vec3::splat(ka) + kd * diffuse;
+            or[k] = (ar[k] * lit.x + specular.x).clamp(0.0, 1.0);
+            og[k] = (ag[k] * lit.y + specular.y).clamp(0.0, 1.0);
+            ob[k] = (ab[k] * lit.z + specular.z).clamp(0.0, 1.0);
+        }
+        start = end;
     }
     let px = (b - a) as u64;
-    counts.add += px * 13;
-    counts.mul += px * 18;
-}
-
-/// Colour from intensities: `albedo·(ka + kd·Id) + ks·spec·Is`, clamped to [0, 1].
-#[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
-fn combine(
-    surface: &SurfaceTerms,
-    albedo: [&[f32]; 3],
-    spec: &[f32],
-    s: &RowScratch,
-    out: [&mut [f32]; 3],
-) {
-    let [out_r, out_g, out_b] = out;
-    let len = out_r.len();
-    let (ka, kd, ks) = (surface.ka, surface.kd, surface.ks);
-    let planes = [
-        (albedo[0], &s.id_r[..len], &s.is_r[..len], out_r),
-        (albedo[1], &s.id_g[..len], &s.is_g[..len], out_g),
-        (albedo[2], &s.id_b[..len], &s.is_b[..len], out_b),
-    ];
-    for (alb, id, is, out) in planes {
-        let (alb, spec) = (&alb[..len], &spec[..len]);
-        for i in 0..len {
-            let c = alb[i] * (ka + kd * id[i]) + ks * spec[i] * is[i];
-            out[i] = c.clamp(0.0, 1.0);
-        }
-    }
+    counts.add += px * 15;
+    counts.mul += px * 21;
 }
