@@ -8,6 +8,7 @@ mod counters;
 mod exact;
 pub mod fastmath;
 mod gouraud;
+pub mod poly;
 
 use std::fmt;
 use std::str::FromStr;
