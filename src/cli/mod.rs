@@ -1,8 +1,10 @@
 //! The command line: thin subcommands over `visage-core`.
 
+mod compare;
 mod preview;
 mod render;
 mod scene_args;
+mod shading_args;
 
 use clap::{Parser, Subcommand};
 
@@ -27,12 +29,16 @@ pub enum Command {
     /// Render a mesh (the embedded default face without --mesh) to a PNG.
     #[command(allow_negative_numbers = true)]
     Render(render::RenderArgs),
+    /// Render exact Phong and each mode on the same scene; report errors, counts, speed.
+    #[command(allow_negative_numbers = true)]
+    Compare(compare::CompareArgs),
 }
 
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Some(Command::Render(args)) => render::run(&args),
+        Some(Command::Compare(args)) => compare::run(&args),
         None => preview::run(cli.file.as_deref()),
     }
 }

@@ -9,15 +9,19 @@ use visage_core::scene::SceneDescription;
 use visage_core::{Renderer, ShadingMode};
 
 use super::scene_args::SceneArgs;
+use super::shading_args::ShadingArgs;
 
 /// Options of `visage render`.
 #[derive(Debug, Args)]
 pub struct RenderArgs {
     #[command(flatten)]
     pub scene: SceneArgs,
-    /// Shading mode.
+    /// Shading mode: phong, phong-scalar, phong-reflect, gouraud, linear, quadratic,
+    /// cubic, adaptive or adaptive-auto.
     #[arg(long, default_value = "phong")]
     pub mode: ShadingMode,
+    #[command(flatten)]
+    pub shading: ShadingArgs,
     /// Output PNG.
     #[arg(long, default_value = "render.png")]
     pub out: PathBuf,
@@ -59,12 +63,13 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     let scene = args.scene.scene()?;
     let (w, h) = args.scene.size;
     let pool = args.scene.thread_pool()?;
+    let shading = args.shading.shading(args.mode)?;
     let mut renderer = Renderer::default();
     let (mut frame_times, mut raster_times, mut shade_times, mut ns_per_px) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     pool.install(|| {
         for _ in 0..args.repeat {
-            renderer.render(&scene, w, h, args.mode);
+            renderer.render(&scene, w, h, &shading);
             frame_times.push(renderer.frame_ms);
             raster_times.push(renderer.raster_ms());
             shade_times.push(renderer.shade_ms());

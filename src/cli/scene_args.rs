@@ -7,7 +7,7 @@ use anyhow::{Context, bail};
 use clap::Args;
 use glam::Vec3;
 use visage_core::mesh::default_face::default_face;
-use visage_core::{Mesh, Scene, View};
+use visage_core::{Lighting, Mesh, Scene, View};
 
 /// Mesh, camera, lights and material of a picture.
 #[derive(Debug, Args, Clone)]
@@ -21,6 +21,12 @@ pub struct SceneArgs {
     /// Camera direction: front, left, right, three-quarter-left, three-quarter-right, or YAW,PITCH in degrees.
     #[arg(long, default_value = "front")]
     pub view: View,
+    /// Light rig: two-point (key + fill) or three-point (key + fill + rim).
+    #[arg(long, default_value = "two-point", value_parser = parse_lighting)]
+    pub lighting: Lighting,
+    /// Move the camera this many times closer to the surface under the image centre.
+    #[arg(long, default_value_t = 1.0)]
+    pub zoom: f32,
     /// Direction toward the key light, X,Y,Z in world space.
     #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
     pub light: Option<Vec3>,
@@ -74,11 +80,15 @@ impl SceneArgs {
         if self.orthographic {
             scene.camera.projection = visage_core::Projection::Orthographic;
         }
-        if let Some(dir) = self.light {
-            if dir.length_squared() == 0.0 {
-                bail!("--light must not be the zero vector");
-            }
-            scene.lights[0].dir = dir.normalize();
+        if self.light.is_some_and(|dir| dir.length_squared() == 0.0) {
+            bail!("--light must not be the zero vector");
+        }
+        scene.lights = self.lighting.lights(self.light);
+        if !(self.zoom.is_finite() && (1.0..=64.0).contains(&self.zoom)) {
+            bail!("--zoom must be between 1 and 64, got {}", self.zoom);
+        }
+        if self.zoom != 1.0 {
+            scene.zoom_to_centre(self.zoom);
         }
         if let Some(n) = self.shininess {
             if !(n.is_finite() && n >= 0.0) {
@@ -127,6 +137,16 @@ fn check_unit_range(flag: &str, v: Vec3) -> anyhow::Result<()> {
             v.y,
             v.z
         )
+    }
+}
+
+fn parse_lighting(s: &str) -> Result<Lighting, String> {
+    match s {
+        "two-point" => Ok(Lighting::TwoPoint),
+        "three-point" => Ok(Lighting::ThreePoint),
+        other => Err(format!(
+            "unknown lighting '{other}' (expected two-point or three-point)"
+        )),
     }
 }
 

@@ -9,7 +9,7 @@ use std::time::Duration;
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use rayon::ThreadPool;
 use visage_core::mesh::default_face::default_face;
-use visage_core::{Renderer, Scene, ShadingMode};
+use visage_core::{Renderer, Scene, Shading, ShadingMode};
 
 /// Shading CPU time of `iters` frames.
 fn shading_time(
@@ -22,7 +22,7 @@ fn shading_time(
 ) -> Duration {
     (0..iters)
         .map(|_| {
-            pool.install(|| renderer.render(scene, size, size, mode));
+            pool.install(|| renderer.render(scene, size, size, &Shading::new(mode)));
             Duration::from_secs_f64(renderer.shade_cpu_ms * 1e-3)
         })
         .sum()
@@ -39,7 +39,7 @@ fn shading(c: &mut Criterion) {
     key_only.lights.truncate(1);
     for size in [512u32, 1024] {
         let mut renderer = Renderer::default();
-        pool.install(|| renderer.render(&scene, size, size, ShadingMode::Phong));
+        pool.install(|| renderer.render(&scene, size, size, &Shading::new(ShadingMode::Phong)));
         let covered = renderer.frame.covered_px() as u64;
         let mut group = c.benchmark_group(format!("shade/{size}"));
         group.throughput(Throughput::Elements(covered));
@@ -65,7 +65,13 @@ fn shading(c: &mut Criterion) {
         group.throughput(Throughput::Elements(covered));
         for mode in [ShadingMode::Phong, ShadingMode::Gouraud] {
             group.bench_function(BenchmarkId::from_parameter(mode), |b| {
-                b.iter(|| pool.install(|| renderer.render(&scene, size, size, mode).width))
+                b.iter(|| {
+                    pool.install(|| {
+                        renderer
+                            .render(&scene, size, size, &Shading::new(mode))
+                            .width
+                    })
+                })
             });
         }
         group.finish();

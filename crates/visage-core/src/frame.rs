@@ -24,6 +24,10 @@ pub struct Frame {
     pub depth: Vec<f32>,
     /// Visible mesh triangle, or `NO_TRIANGLE`.
     pub triangle: Vec<u32>,
+    /// Diffuse intensity `Id` (all lights, mean of the channels), before albedo.
+    pub diffuse: Vec<f32>,
+    /// Specular intensity `Is` (all lights, mean of the channels), before the map.
+    pub specular: Vec<f32>,
 }
 
 impl Frame {
@@ -38,6 +42,8 @@ impl Frame {
             b: vec![background.z; n],
             depth: vec![f32::INFINITY; n],
             triangle: vec![NO_TRIANGLE; n],
+            diffuse: vec![0.0; n],
+            specular: vec![0.0; n],
         }
     }
 
@@ -47,7 +53,14 @@ impl Frame {
         let n = width as usize * height as usize;
         self.width = width;
         self.height = height;
-        for plane in [&mut self.r, &mut self.g, &mut self.b, &mut self.depth] {
+        for plane in [
+            &mut self.r,
+            &mut self.g,
+            &mut self.b,
+            &mut self.depth,
+            &mut self.diffuse,
+            &mut self.specular,
+        ] {
             plane.resize(n, 0.0);
         }
         self.triangle.resize(n, NO_TRIANGLE);
@@ -63,16 +76,22 @@ impl Frame {
             .zip(self.b.chunks_mut(chunk.max(1)))
             .zip(self.depth.chunks_mut(chunk.max(1)))
             .zip(self.triangle.chunks_mut(chunk.max(1)))
+            .zip(self.diffuse.chunks_mut(chunk.max(1)))
+            .zip(self.specular.chunks_mut(chunk.max(1)))
             .enumerate()
-            .map(|(i, ((((r, g), b), depth), triangle))| FrameBand {
-                y0: i as u32 * rows,
-                width,
-                r,
-                g,
-                b,
-                depth,
-                triangle,
-            })
+            .map(
+                |(i, ((((((r, g), b), depth), triangle), diffuse), specular))| FrameBand {
+                    y0: i as u32 * rows,
+                    width,
+                    r,
+                    g,
+                    b,
+                    depth,
+                    triangle,
+                    diffuse,
+                    specular,
+                },
+            )
             .collect()
     }
 
@@ -140,6 +159,10 @@ pub struct FrameBand<'a> {
     pub depth: &'a mut [f32],
     /// Visible triangle.
     pub triangle: &'a mut [u32],
+    /// Diffuse intensity.
+    pub diffuse: &'a mut [f32],
+    /// Specular intensity.
+    pub specular: &'a mut [f32],
 }
 
 impl FrameBand<'_> {
@@ -148,6 +171,8 @@ impl FrameBand<'_> {
     pub fn prepare(&mut self, rows: &GRows<'_>, background: Vec3) {
         self.depth.copy_from_slice(rows.depth);
         self.triangle.copy_from_slice(rows.triangle);
+        self.diffuse.fill(0.0);
+        self.specular.fill(0.0);
         self.r.fill(background.x);
         self.g.fill(background.y);
         self.b.fill(background.z);

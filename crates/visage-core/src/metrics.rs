@@ -1,24 +1,161 @@
-//! Error metrics between a frame and a reference frame.
+//! Error metrics of a frame against a reference frame of the same scene: NMSE (colour,
+//! diffuse and specular intensities), PSNR, maximum error in 8-bit LSB and the share
+//! of pixels more than one LSB off, overall and per region.
+//!
+//! All on linear values over the reference's covered pixels; one LSB is 1/255 of
+//! linear intensity.
+
+use serde::Serialize;
 
 use crate::frame::Frame;
 
-/// Normalised mean squared error over the reference's covered pixels, on linear RGB:
-/// `Σ(X − R)² / ΣR²`.
-pub fn nmse(test: &Frame, reference: &Frame) -> f64 {
-    let (mut err, mut energy) = (0.0f64, 0.0f64);
-    for i in 0..reference.r.len().min(test.r.len()) {
-        if !reference.covered(i) {
-            continue;
-        }
+/// Errors of a frame against a reference.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct ErrorStats {
+    /// Pixels compared.
+    pub pixels: usize,
+    /// `Σ(X − R)² / ΣR²` over the RGB channels.
+    pub nmse: f64,
+    /// NMSE of the diffuse intensity alone.
+    pub nmse_diffuse: f64,
+    /// NMSE of the specular intensity alone.
+    pub nmse_specular: f64,
+    /// `10·log10(1 / MSE)`, peak 1 (linear); infinite for identical frames.
+    pub psnr_db: f64,
+    /// Largest channel error, in 8-bit LSB.
+    pub max_err_lsb: f64,
+    /// Share of pixels whose largest channel error exceeds one LSB.
+    pub over_1lsb_frac: f64,
+}
+
+/// Running sums behind [`ErrorStats`].
+#[derive(Clone, Copy, Debug, Default)]
+struct Sums {
+    pixels: usize,
+    err: f64,
+    energy: f64,
+    err_d: f64,
+    energy_d: f64,
+    err_s: f64,
+    energy_s: f64,
+    max_err: f64,
+    over: usize,
+}
+
+impl Sums {
+    fn add(&mut self, test: &Frame, reference: &Frame, i: usize) {
+        self.pixels += 1;
+        let mut worst = 0.0f64;
         for (x, r) in [
             (test.r[i], reference.r[i]),
             (test.g[i], reference.g[i]),
             (test.b[i], reference.b[i]),
         ] {
-            let d = f64::from(x) - f64::from(r);
-            err += d * d;
-            energy += f64::from(r) * f64::from(r);
+            let (x, r) = (f64::from(x), f64::from(r));
+            self.err += (x - r) * (x - r);
+            self.energy += r * r;
+            worst = worst.max((x - r).abs());
+        }
+        let (xd, rd) = (f64::from(test.diffuse[i]), f64::from(reference.diffuse[i]));
+        self.err_d += (xd - rd) * (xd - rd);
+        self.energy_d += rd * rd;
+        let (xs, rs) = (
+            f64::from(test.specular[i]),
+            f64::from(reference.specular[i]),
+        );
+        self.err_s += (xs - rs) * (xs - rs);
+        self.energy_s += rs * rs;
+        self.max_err = self.max_err.max(worst);
+        self.over += usize::from(worst * 255.0 > 1.0);
+    }
+
+    fn stats(&self) -> ErrorStats {
+        let ratio = |e: f64, r: f64| if r > 0.0 { e / r } else { 0.0 };
+        let mse = self.err / (3 * self.pixels.max(1)) as f64;
+        ErrorStats {
+            pixels: self.pixels,
+            nmse: ratio(self.err, self.energy),
+            nmse_diffuse: ratio(self.err_d, self.energy_d),
+            nmse_specular: ratio(self.err_s, self.energy_s),
+            psnr_db: if mse > 0.0 {
+                -10.0 * mse.log10()
+            } else {
+                f64::INFINITY
+            },
+            max_err_lsb: self.max_err * 255.0,
+            over_1lsb_frac: self.over as f64 / self.pixels.max(1) as f64,
         }
     }
-    if energy > 0.0 { err / energy } else { 0.0 }
+}
+
+/// Errors of `test` against `reference` over the reference's covered pixels.
+pub fn compare(test: &Frame, reference: &Frame) -> ErrorStats {
+    let mut sums = Sums::default();
+    for i in 0..reference.r.len().min(test.r.len()) {
+        if reference.covered(i) {
+            sums.add(test, reference, i);
+        }
+    }
+    sums.stats()
+}
+
+/// Errors per region label (`regions` per pixel, as in the G-buffer), for every label
+/// 0–7 that has pixels.
+pub fn compare_regions(test: &Frame, reference: &Frame, regions: &[u8]) -> Vec<(u8, ErrorStats)> {
+    let mut sums = [Sums::default(); 8];
+    for i in 0..reference.r.len().min(test.r.len()).min(regions.len()) {
+        if reference.covered(i) {
+            sums[(regions[i] as usize).min(7)].add(test, reference, i);
+        }
+    }
+    sums.iter()
+        .enumerate()
+        .filter(|(_, s)| s.pixels > 0)
+        .map(|(id, s)| (id as u8, s.stats()))
+        .collect()
+}
+
+/// NMSE of `test` against `reference` (see [`compare`]).
+pub fn nmse(test: &Frame, reference: &Frame) -> f64 {
+    compare(test, reference).nmse
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    fn frame(values: &[f32]) -> Frame {
+        let mut f = Frame::new(values.len() as u32, 1, Vec3::ZERO);
+        for (i, v) in values.iter().enumerate() {
+            (f.r[i], f.g[i], f.b[i]) = (*v, *v, *v);
+            f.diffuse[i] = *v;
+            f.specular[i] = *v * 0.5;
+            f.triangle[i] = 0;
+        }
+        f
+    }
+
+    #[test]
+    fn hand_computed_values() {
+        let reference = frame(&[0.5, 0.25, 1.0, 0.0]);
+        let test = frame(&[0.5, 0.25 + 2.0 / 255.0, 1.0 - 0.5 / 255.0, 0.0]);
+        let s = compare(&test, &reference);
+        // Errors per channel: 0, 2/255, 0.5/255, 0 (three channels each).
+        let err = 3.0 * ((2.0f64 / 255.0).powi(2) + (0.5f64 / 255.0).powi(2));
+        let energy = 3.0 * (0.25 + 0.0625 + 1.0);
+        // The test values pass through f32, hence relative tolerances.
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-4 * b.abs();
+        assert!(close(s.nmse, err / energy), "{}", s.nmse);
+        let mse = err / 12.0;
+        assert!(close(s.psnr_db, -10.0 * mse.log10()));
+        assert!(close(s.max_err_lsb, 2.0));
+        assert_eq!(s.over_1lsb_frac, 0.25);
+        assert!(close(s.nmse_diffuse, err / energy));
+        assert!(close(s.nmse_specular, err / energy));
+        assert_eq!(compare(&reference, &reference).psnr_db, f64::INFINITY);
+        let per_region = compare_regions(&test, &reference, &[1, 1, 2, 2]);
+        assert_eq!(per_region.len(), 2);
+        assert!(close(per_region[1].1.max_err_lsb, 0.5));
+    }
 }

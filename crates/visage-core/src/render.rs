@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 use crate::frame::Frame;
 use crate::raster::{BAND_ROWS, Raster};
 use crate::scene::Scene;
-use crate::shading::{OpCounts, ShadeContext, ShadingMode, shade, shade_band};
+use crate::shading::{OpCounts, ShadeContext, Shading, shade, shade_band};
 
 /// Renders frames, keeping its buffers between them (fresh memory costs more than
 /// rasterising), with the timings and operation counts of the last frame.
@@ -44,7 +44,7 @@ impl Default for Renderer {
 
 impl Renderer {
     /// Renders `scene` at `width × height` with `mode`, on the current rayon pool.
-    pub fn render(&mut self, scene: &Scene, width: u32, height: u32, mode: ShadingMode) -> &Frame {
+    pub fn render(&mut self, scene: &Scene, width: u32, height: u32, shading: &Shading) -> &Frame {
         let t0 = Instant::now();
         self.frame.resize(width, height);
         let bands = self.frame.bands_mut(BAND_ROWS);
@@ -56,14 +56,14 @@ impl Renderer {
             bands,
             |world_normals| {
                 let t = Instant::now();
-                let ctx = ShadeContext::new(scene, mode, world_normals);
+                let ctx = ShadeContext::new(scene, shading, world_normals);
                 context_time = t.elapsed();
                 ctx
             },
             |ctx, done, mut band| {
                 band.prepare(&done.rows, scene.background);
                 let t = Instant::now();
-                let counts = shade_band(ctx, &done.rows, &mut band);
+                let counts = shade_band(ctx, done, &mut band);
                 (counts, t.elapsed())
             },
         );
@@ -74,9 +74,9 @@ impl Renderer {
 
     /// Shades the stored raster again, e.g. with another mode or light; slower per
     /// pixel than [`render`](Self::render) because the G-buffer comes from memory.
-    pub fn reshade(&mut self, scene: &Scene, mode: ShadingMode) -> &Frame {
+    pub fn reshade(&mut self, scene: &Scene, shading: &Shading) -> &Frame {
         let t0 = Instant::now();
-        self.counts = shade(&self.raster, scene, mode, &mut self.frame);
+        self.counts = shade(&self.raster, scene, shading, &mut self.frame);
         let elapsed = t0.elapsed();
         self.frame_ms = elapsed.as_secs_f64() * 1e3;
         self.shade_cpu_ms = self.frame_ms * rayon::current_num_threads() as f64;
@@ -118,8 +118,8 @@ impl Renderer {
 }
 
 /// Renders one frame with a fresh [`Renderer`].
-pub fn render(scene: &Scene, width: u32, height: u32, mode: ShadingMode) -> Renderer {
+pub fn render(scene: &Scene, width: u32, height: u32, shading: impl Into<Shading>) -> Renderer {
     let mut renderer = Renderer::default();
-    renderer.render(scene, width, height, mode);
+    renderer.render(scene, width, height, &shading.into());
     renderer
 }

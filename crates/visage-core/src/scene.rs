@@ -372,6 +372,26 @@ impl Scene {
     pub fn view_dir(&self) -> Vec3 {
         self.camera.view_dir()
     }
+
+    /// Moves the camera `factor`× closer to the surface point under the image centre
+    /// (found by rasterising a small probe image), for close-ups. Returns that point, or
+    /// `None` (and only scales the distance) when the centre shows background.
+    pub fn zoom_to_centre(&mut self, factor: f32) -> Option<Vec3> {
+        const PROBE: u32 = 65;
+        let raster = crate::raster::rasterize(self, PROBE, PROBE);
+        let centre = (PROBE / 2 * PROBE + PROBE / 2) as usize;
+        let depth = raster.gbuffer.depth[centre];
+        let hit = depth.is_finite().then(|| {
+            let world_from_clip = self.camera.clip_from_world(1.0).inverse();
+            world_from_clip.project_point3(Vec3::new(0.0, 0.0, depth))
+        });
+        if let Some(point) = hit {
+            self.camera.distance_mm = (self.camera.eye() - point).length();
+            self.camera.target = point;
+        }
+        self.camera.distance_mm /= factor.max(1e-3);
+        hit
+    }
 }
 
 #[cfg(test)]

@@ -158,14 +158,14 @@ fn reshading_a_stored_raster_equals_the_fused_frame() {
     let scene = Scene::new(Arc::new(default_face()));
     let mut renderer = visage_core::Renderer::default();
     for mode in ShadingMode::ALL {
-        let fused = renderer.render(&scene, 300, 200, mode).clone();
+        let fused = renderer.render(&scene, 300, 200, &mode.into()).clone();
         let other = if mode == ShadingMode::Phong {
             ShadingMode::Gouraud
         } else {
             ShadingMode::Phong
         };
-        renderer.reshade(&scene, other);
-        assert_eq!(renderer.reshade(&scene, mode), &fused, "{mode}");
+        renderer.reshade(&scene, &other.into());
+        assert_eq!(renderer.reshade(&scene, &mode.into()), &fused, "{mode}");
     }
 }
 

@@ -12,7 +12,7 @@ use glam::{Mat3, Vec2, Vec3};
 use rayon::prelude::*;
 
 pub use gbuffer::{GBuffer, GRows, NO_TRIANGLE};
-pub use runs::{Run, RunKind, row_runs};
+pub use runs::{Run, RunKind, mean_run_px, row_runs};
 pub use setup::{Plane, SUBPIXEL_BITS, SpanWalker, TriangleSetup};
 
 use crate::mesh::Mesh;

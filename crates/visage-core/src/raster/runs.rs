@@ -61,6 +61,24 @@ pub fn row_runs(
     }
 }
 
+/// Mean run length in pixels over a G-buffer, for runs of `kind`.
+pub fn mean_run_px(gbuffer: &super::GBuffer, mesh_triangles: &[[u32; 3]], kind: RunKind) -> f64 {
+    let (mut runs, mut pixels) = (0usize, 0usize);
+    let mut scratch = Vec::new();
+    let w = gbuffer.width as usize;
+    for y in 0..gbuffer.height as usize {
+        row_runs(
+            kind,
+            &gbuffer.triangle[y * w..(y + 1) * w],
+            mesh_triangles,
+            &mut scratch,
+        );
+        runs += scratch.len();
+        pixels += scratch.iter().map(|r| r.len as usize).sum::<usize>();
+    }
+    pixels as f64 / runs.max(1) as f64
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -46,3 +46,42 @@ impl OpCounts {
         }
     }
 }
+
+/// Latencies per operation, for a modelled cost of a frame's arithmetic.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct CostModel {
+    /// Cost of an addition.
+    pub add: f64,
+    /// Cost of a multiplication.
+    pub mul: f64,
+    /// Cost of a division.
+    pub div: f64,
+    /// Cost of a square root.
+    pub sqrt: f64,
+    /// Cost of a power.
+    pub pow: f64,
+}
+
+impl Default for CostModel {
+    /// add 1, mul 3, div 12, sqrt 12, pow 20.
+    fn default() -> Self {
+        CostModel {
+            add: 1.0,
+            mul: 3.0,
+            div: 12.0,
+            sqrt: 12.0,
+            pow: 20.0,
+        }
+    }
+}
+
+impl CostModel {
+    /// The modelled cost of `ops`.
+    pub fn cost(&self, ops: &OpCounts) -> f64 {
+        self.add * ops.add as f64
+            + self.mul * ops.mul as f64
+            + self.div * ops.div as f64
+            + self.sqrt * ops.sqrt as f64
+            + self.pow * ops.pow as f64
+    }
+}

@@ -1,9 +1,11 @@
 //! Exact per-pixel shading: Blinn-Phong (the reference) and the `(R·V)^n` form.
 //!
-//! One fused loop per run does normalisation, every light and the final colour, so no
-//! intermediate plane is written. The light count, the lobe, the power's form and FMA
-//! are compile-time parameters: each combination is its own loop, which the compiler
-//! vectorises; `multiversion` picks AVX2+FMA at run time where present.
+//! One fused loop per run does normalisation, every light and the output, with no
+//! intermediate plane. The light count, the lobe, the power's form and FMA are
+//! compile-time parameters: each combination is its own loop, which the compiler
+//! vectorises; `multiversion` picks AVX-512, AVX2+FMA or SSE4.1 at run time. The same
+//! loop writes either final colours (the exact modes) or intensities (the nodes of the
+//! polynomial modes).
 
 use glam::Vec3;
 use multiversion::multiversion;
@@ -22,46 +24,85 @@ pub enum Lobe {
     Reflect,
 }
 
-/// The inputs and outputs of one run of pixels.
-pub(crate) struct RunPlanes<'a> {
-    /// Unnormalised normals.
-    pub normal: [&'a [f32]; 3],
-    /// Albedo, linear RGB.
-    pub albedo: [&'a [f32]; 3],
-    /// Specular-map scale.
-    pub spec: &'a [f32],
-    /// Output colour, linear RGB.
-    pub out: [&'a mut [f32]; 3],
+/// Where the exact loop's per-pixel result goes.
+pub(crate) trait Sink {
+    /// Receives element `i`'s summed diffuse and specular intensities (RGB).
+    fn put<const FMA: bool>(&mut self, i: usize, diffuse: Vec3, specular: Vec3);
 }
 
-/// Exact shading of one run, written straight to the output colour.
-pub(crate) fn exact_run(
-    lobe: Lobe,
-    surface: &SurfaceTerms,
-    run: RunPlanes<'_>,
-    counts: &mut OpCounts,
-) {
-    let len = run.spec.len();
-    let power = Power::of(surface.shininess);
-    dispatch(lobe, power, surface, run);
-    let px = len as u64;
-    let lights = surface.lights.len() as u64;
+/// Final colours: `albedo·(ka + kd·Id) + ks·spec·Is`, clamped to [0, 1], and the mean
+/// intensities (for the diffuse and specular error metrics).
+pub(crate) struct ColourSink<'a> {
+    pub albedo: [&'a [f32]; 3],
+    pub spec: &'a [f32],
+    pub out: [&'a mut [f32]; 3],
+    pub intensity: [&'a mut [f32]; 2],
+    pub k: [f32; 3],
+}
+
+impl Sink for ColourSink<'_> {
+    #[inline(always)]
+    fn put<const FMA: bool>(&mut self, i: usize, d: Vec3, s: Vec3) {
+        let [ka, kd, ks] = self.k;
+        self.intensity[0][i] = (d.x + d.y + d.z) * (1.0 / 3.0);
+        self.intensity[1][i] = (s.x + s.y + s.z) * (1.0 / 3.0);
+        let ks_i = ks * self.spec[i];
+        for (c, (d, s)) in [(d.x, s.x), (d.y, s.y), (d.z, s.z)].into_iter().enumerate() {
+            self.out[c][i] =
+                madd::<FMA>(self.albedo[c][i], madd::<FMA>(kd, d, ka), ks_i * s).clamp(0.0, 1.0);
+        }
+    }
+}
+
+/// Intensities, per channel, e.g. at the nodes of an interval polynomial.
+pub(crate) struct IntensitySink<'a> {
+    pub diffuse: [&'a mut [f32]; 3],
+    pub specular: [&'a mut [f32]; 3],
+}
+
+impl Sink for IntensitySink<'_> {
+    #[inline(always)]
+    fn put<const FMA: bool>(&mut self, i: usize, d: Vec3, s: Vec3) {
+        (self.diffuse[0][i], self.diffuse[1][i], self.diffuse[2][i]) = (d.x, d.y, d.z);
+        (
+            self.specular[0][i],
+            self.specular[1][i],
+            self.specular[2][i],
+        ) = (s.x, s.y, s.z);
+    }
+}
+
+/// The exact operations of one evaluation (all lights) for the counters.
+pub(crate) fn exact_ops(lobe: Lobe, power: Power, lights: usize, colour: bool) -> OpCounts {
+    let lights = lights as u64;
+    // The power itself is counted as one `pow` (however it is computed).
+    let _ = power;
     let per_light_mul = match lobe {
         Lobe::Blinn => 6,
         Lobe::Reflect => 8,
-    } + match power {
-        Power::Int(n) => u64::from(n.count_ones() + 31 - n.leading_zeros().min(31)),
-        Power::Real(_) => 16,
     };
-    counts.accumulate(&OpCounts {
-        exact_evals: px,
+    let (combine_add, combine_mul) = if colour { (9, 9) } else { (0, 0) };
+    OpCounts {
+        exact_evals: 1,
         poly_evals: 0,
-        add: px * (2 + 9 + lights * 10),
-        mul: px * (6 + 9 + lights * per_light_mul),
-        div: px,
-        sqrt: px,
-        pow: px * lights,
-    });
+        add: 2 + combine_add + lights * 10,
+        mul: 6 + combine_mul + lights * per_light_mul,
+        div: 1,
+        sqrt: 1,
+        pow: lights,
+    }
+}
+
+/// Exact shading of the normals `normal` (unnormalised, one per element) into `sink`.
+pub(crate) fn exact_into<S: Sink>(
+    lobe: Lobe,
+    surface: &SurfaceTerms,
+    lights: &[LightTerm],
+    normal: [&[f32]; 3],
+    sink: &mut S,
+) {
+    let power = Power::of(surface.shininess);
+    dispatch(lobe, power, lights, normal, sink);
 }
 
 #[multiversion(targets(
@@ -69,15 +110,21 @@ pub(crate) fn exact_run(
     "x86_64+avx2+fma",
     "x86_64+sse4.1"
 ))]
-fn dispatch<'a>(lobe: Lobe, power: Power, surface: &SurfaceTerms, run: RunPlanes<'a>) {
+fn dispatch<'n, S: Sink>(
+    lobe: Lobe,
+    power: Power,
+    lights: &[LightTerm],
+    normal: [&'n [f32]; 3],
+    sink: &mut S,
+) {
     macro_rules! by_lights {
         ($fma:literal, $int:literal, $reflect:literal) => {
-            match surface.lights.len() {
-                0 => kernel::<$fma, $int, $reflect, 0>(power, surface, run),
-                1 => kernel::<$fma, $int, $reflect, 1>(power, surface, run),
-                2 => kernel::<$fma, $int, $reflect, 2>(power, surface, run),
-                3 => kernel::<$fma, $int, $reflect, 3>(power, surface, run),
-                _ => kernel::<$fma, $int, $reflect, MAX_LIGHTS>(power, surface, run),
+            match lights.len() {
+                0 => kernel::<$fma, $int, $reflect, 0, S>(power, lights, normal, sink),
+                1 => kernel::<$fma, $int, $reflect, 1, S>(power, lights, normal, sink),
+                2 => kernel::<$fma, $int, $reflect, 2, S>(power, lights, normal, sink),
+                3 => kernel::<$fma, $int, $reflect, 3, S>(power, lights, normal, sink),
+                _ => kernel::<$fma, $int, $reflect, MAX_LIGHTS, S>(power, lights, normal, sink),
             }
         };
     }
@@ -95,34 +142,21 @@ fn dispatch<'a>(lobe: Lobe, power: Power, surface: &SurfaceTerms, run: RunPlanes
 }
 
 #[inline(always)]
-fn kernel<const FMA: bool, const INT: bool, const REFLECT: bool, const N: usize>(
+fn kernel<const FMA: bool, const INT: bool, const REFLECT: bool, const N: usize, S: Sink>(
     power: Power,
-    surface: &SurfaceTerms,
-    run: RunPlanes<'_>,
+    lights: &[LightTerm],
+    normal: [&[f32]; 3],
+    sink: &mut S,
 ) {
-    let lights: [LightTerm; N] = std::array::from_fn(|i| surface.lights[i]);
+    let lights: [LightTerm; N] = std::array::from_fn(|i| lights[i]);
     let (int_n, real_n) = match power {
         Power::Int(n) => (n, n as f32),
         Power::Real(n) => (0, n),
     };
-    let (ka, kd, ks) = (surface.ka, surface.kd, surface.ks);
     let view = lights.first().map_or(Vec3::Z, |l| l.view);
-    let RunPlanes {
-        normal: [nx, ny, nz],
-        albedo: [ar, ag, ab],
-        spec,
-        out: [or, og, ob],
-    } = run;
-    let len = spec.len();
-    let (nx, ny, nz, ar, ag, ab) = (
-        &nx[..len],
-        &ny[..len],
-        &nz[..len],
-        &ar[..len],
-        &ag[..len],
-        &ab[..len],
-    );
-    let (or, og, ob) = (&mut or[..len], &mut og[..len], &mut ob[..len]);
+    let [nx, ny, nz] = normal;
+    let len = nx.len();
+    let (nx, ny, nz) = (&nx[..len], &ny[..len], &nz[..len]);
     for i in 0..len {
         let inv = 1.0 / madd::<FMA>(nx[i], nx[i], madd::<FMA>(ny[i], ny[i], nz[i] * nz[i])).sqrt();
         let (ux, uy, uz) = (nx[i] * inv, ny[i] * inv, nz[i] * inv);
@@ -150,9 +184,24 @@ fn kernel<const FMA: bool, const INT: bool, const REFLECT: bool, const N: usize>
             s.y = madd::<FMA>(spec_i, light.color.y, s.y);
             s.z = madd::<FMA>(spec_i, light.color.z, s.z);
         }
-        let ks_i = ks * spec[i];
-        or[i] = madd::<FMA>(ar[i], madd::<FMA>(kd, d.x, ka), ks_i * s.x).clamp(0.0, 1.0);
-        og[i] = madd::<FMA>(ag[i], madd::<FMA>(kd, d.y, ka), ks_i * s.y).clamp(0.0, 1.0);
-        ob[i] = madd::<FMA>(ab[i], madd::<FMA>(kd, d.z, ka), ks_i * s.z).clamp(0.0, 1.0);
+        sink.put::<FMA>(i, d, s);
+    }
+}
+
+/// The paper's baseline: the same exact Blinn shading one pixel at a time with the
+/// library's `sqrt`, division and `powf`, which keeps the compiler from vectorising.
+pub(crate) fn exact_scalar(surface: &SurfaceTerms, normal: [&[f32]; 3], sink: &mut ColourSink<'_>) {
+    for i in 0..normal[0].len() {
+        let n = Vec3::new(normal[0][i], normal[1][i], normal[2][i]);
+        let n = n / n.length();
+        let (mut d, mut s) = (Vec3::ZERO, Vec3::ZERO);
+        for light in &surface.lights {
+            let ndl = n.dot(light.dir);
+            if ndl > 0.0 {
+                d += light.color * ndl;
+                s += light.color * n.dot(light.half).max(0.0).powf(surface.shininess);
+            }
+        }
+        sink.put::<false>(i, d, s);
     }
 }

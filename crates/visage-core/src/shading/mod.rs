@@ -1,13 +1,16 @@
 //! Shading modes: fill a [`Frame`] from a rasterised G-buffer.
 //!
-//! Every mode produces per-pixel diffuse and specular intensities (all lights summed);
-//! one combine step then applies albedo and the specular map, so maps are sampled per
-//! pixel in every mode and only the intensities are approximated.
+//! Every mode produces per-pixel diffuse and specular intensities (all lights summed),
+//! combined with the albedo and specular map sampled per pixel, so only the
+//! intensities are approximated. The exact modes fuse both steps in one loop; the
+//! polynomial modes (`interp`) shade interval nodes exactly and fill the pixels between.
 
+mod auto;
 mod counters;
 mod exact;
 pub mod fastmath;
 mod gouraud;
+mod interp;
 pub mod poly;
 
 use std::fmt;
@@ -17,11 +20,13 @@ use glam::Vec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-pub use counters::OpCounts;
+pub use auto::interval_error;
+pub use counters::{CostModel, OpCounts};
 pub use exact::Lobe;
+pub use poly::{Eval, NodeSet};
 
 use crate::frame::{Frame, FrameBand};
-use crate::raster::{BAND_ROWS, GRows, NO_TRIANGLE, Raster};
+use crate::raster::{BAND_ROWS, BandDone, GRows, NO_TRIANGLE, Raster, RunKind};
 use crate::scene::Scene;
 
 /// The shading modes of `design.md`.
@@ -30,27 +35,63 @@ use crate::scene::Scene;
 pub enum ShadingMode {
     /// Exact per-pixel Blinn-Phong, normal renormalised per pixel: the reference.
     Phong,
+    /// The same exact shading one pixel at a time, not vectorised: the paper's baseline.
+    PhongScalar,
     /// Exact per-pixel with the reflection vector, `(R·V)^n`.
     PhongReflect,
     /// Lighting at the vertices, interpolated across triangles: the cost floor.
     Gouraud,
+    /// Exact at interval ends, linear between.
+    Linear,
+    /// Exact at t = 0, 1/2, 1.
+    Quadratic,
+    /// Exact at four nodes (set 1 by default).
+    Cubic,
+    /// The paper: degree by region (2 in regions 2, 4, 7, 3 elsewhere).
+    Adaptive,
+    /// Degree and interval length per interval, to meet an error tolerance.
+    AdaptiveAuto,
 }
 
 impl ShadingMode {
     /// Every mode, in documentation order.
-    pub const ALL: [ShadingMode; 3] = [
+    pub const ALL: [ShadingMode; 9] = [
         ShadingMode::Phong,
+        ShadingMode::PhongScalar,
         ShadingMode::PhongReflect,
         ShadingMode::Gouraud,
+        ShadingMode::Linear,
+        ShadingMode::Quadratic,
+        ShadingMode::Cubic,
+        ShadingMode::Adaptive,
+        ShadingMode::AdaptiveAuto,
     ];
 
     /// The mode's command-line name.
     pub fn name(self) -> &'static str {
         match self {
             ShadingMode::Phong => "phong",
+            ShadingMode::PhongScalar => "phong-scalar",
             ShadingMode::PhongReflect => "phong-reflect",
             ShadingMode::Gouraud => "gouraud",
+            ShadingMode::Linear => "linear",
+            ShadingMode::Quadratic => "quadratic",
+            ShadingMode::Cubic => "cubic",
+            ShadingMode::Adaptive => "adaptive",
+            ShadingMode::AdaptiveAuto => "adaptive-auto",
         }
+    }
+
+    /// True for the modes that fit interval polynomials.
+    pub fn is_polynomial(self) -> bool {
+        matches!(
+            self,
+            ShadingMode::Linear
+                | ShadingMode::Quadratic
+                | ShadingMode::Cubic
+                | ShadingMode::Adaptive
+                | ShadingMode::AdaptiveAuto
+        )
     }
 }
 
@@ -108,6 +149,8 @@ pub struct SurfaceTerms {
     pub ks: f32,
     /// Shininess exponent.
     pub shininess: f32,
+    /// Every light is grey (r = g = b): one intensity channel serves all three.
+    pub grey: bool,
 }
 
 impl SurfaceTerms {
@@ -131,7 +174,124 @@ impl SurfaceTerms {
             kd: scene.material.kd,
             ks: scene.material.ks,
             shininess: scene.material.n,
+            grey: scene
+                .lights
+                .iter()
+                .all(|l| l.color.x == l.color.y && l.color.y == l.color.z),
         }
+    }
+}
+
+/// A polynomial degree chosen for a region.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Degree {
+    /// Linear.
+    One,
+    /// Quadratic.
+    Two,
+    /// Cubic (the configured node set).
+    Three,
+    /// Chosen per interval as in `adaptive-auto`.
+    Auto,
+}
+
+/// The degree `adaptive` uses in each region (index = region id, 0 = outside).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct DegreePolicy(pub [Degree; 8]);
+
+impl DegreePolicy {
+    /// The paper's rule: degree 2 in regions 2, 4 and 7 (the flattest), 3 elsewhere.
+    pub const PAPER: DegreePolicy = DegreePolicy([
+        Degree::Three,
+        Degree::Three,
+        Degree::Two,
+        Degree::Three,
+        Degree::Two,
+        Degree::Three,
+        Degree::Three,
+        Degree::Two,
+    ]);
+
+    /// The degree for a region id (unknown ids count as outside).
+    pub fn degree(&self, region: u8) -> Degree {
+        self.0.get(region as usize).copied().unwrap_or(self.0[0])
+    }
+}
+
+impl Default for DegreePolicy {
+    fn default() -> Self {
+        DegreePolicy::PAPER
+    }
+}
+
+/// A shading mode with its parameters.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Shading {
+    /// The mode.
+    pub mode: ShadingMode,
+    /// Interval length in pixels (a power of two) for the fixed-degree modes.
+    pub interval: u32,
+    /// Node set of degree 3.
+    pub nodes: NodeSet,
+    /// Polynomial evaluation.
+    pub eval: Eval,
+    /// What intervals live in (fixed-degree modes; `adaptive-auto` uses triangle runs).
+    #[serde(skip)]
+    pub runs: RunKind,
+    /// One polynomial per light instead of one through the summed nodes.
+    pub per_light: bool,
+    /// `adaptive-auto`: the longest interval tried.
+    pub max_interval: u32,
+    /// `adaptive-auto`: the error bound, in 8-bit LSB of linear intensity.
+    pub tolerance_lsb: f32,
+    /// `adaptive`: degree per region.
+    pub policy: DegreePolicy,
+}
+
+impl Shading {
+    /// `mode` with the default parameters (w = 16, node set 1, forward differences,
+    /// triangle runs, 64 px and 0.5 LSB for `adaptive-auto`, the paper's region rule).
+    pub fn new(mode: ShadingMode) -> Shading {
+        Shading {
+            mode,
+            interval: 16,
+            nodes: NodeSet::Set1,
+            eval: Eval::Fd,
+            runs: RunKind::Triangle,
+            per_light: false,
+            max_interval: 64,
+            tolerance_lsb: 0.5,
+            policy: DegreePolicy::PAPER,
+        }
+    }
+
+    /// Checks the parameters: interval lengths must be powers of two from 2 to 1024,
+    /// the tolerance positive.
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, w) in [
+            ("interval", self.interval),
+            ("max-interval", self.max_interval),
+        ] {
+            if !w.is_power_of_two() || !(2..=1024).contains(&w) {
+                return Err(format!(
+                    "--{name} must be a power of two from 2 to 1024, got {w}"
+                ));
+            }
+        }
+        if !(self.tolerance_lsb.is_finite() && self.tolerance_lsb > 0.0) {
+            return Err(format!(
+                "--tolerance must be a positive number of LSB, got {}",
+                self.tolerance_lsb
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl From<ShadingMode> for Shading {
+    fn from(mode: ShadingMode) -> Shading {
+        Shading::new(mode)
     }
 }
 
@@ -139,27 +299,34 @@ impl SurfaceTerms {
 pub struct ShadeContext<'a> {
     /// The active mode.
     pub mode: ShadingMode,
+    /// Its parameters.
+    pub settings: Shading,
     /// Lights and material constants.
     pub surface: SurfaceTerms,
     /// The scene being shaded.
     pub scene: &'a Scene,
+    /// Sum over lights of the brightest channel (scales error estimates).
+    pub light_sum: f32,
     /// Gouraud's per-vertex diffuse and specular intensities.
     vertex_light: Vec<(Vec3, Vec3)>,
 }
 
 impl<'a> ShadeContext<'a> {
-    /// Prepares shading `scene` with `mode`; `world_normals` are the raster's.
-    pub fn new(scene: &'a Scene, mode: ShadingMode, world_normals: &[Vec3]) -> ShadeContext<'a> {
+    /// Prepares shading `scene` as `shading` says; `world_normals` are the raster's.
+    pub fn new(scene: &'a Scene, shading: &Shading, world_normals: &[Vec3]) -> ShadeContext<'a> {
         let surface = SurfaceTerms::of(scene);
-        let vertex_light = if mode == ShadingMode::Gouraud {
+        let vertex_light = if shading.mode == ShadingMode::Gouraud {
             gouraud::vertex_intensities(world_normals, &surface)
         } else {
             Vec::new()
         };
+        let light_sum = surface.lights.iter().map(|l| l.color.max_element()).sum();
         ShadeContext {
-            mode,
+            mode: shading.mode,
+            settings: shading.clone(),
             surface,
             scene,
+            light_sum,
             vertex_light,
         }
     }
@@ -167,8 +334,21 @@ impl<'a> ShadeContext<'a> {
 
 /// Shades the covered pixels of one band of G-buffer rows into the matching frame
 /// band (already [`prepared`](FrameBand::prepare)). Returns the operations it took.
-pub fn shade_band(ctx: &ShadeContext<'_>, rows: &GRows<'_>, out: &mut FrameBand<'_>) -> OpCounts {
+pub fn shade_band(
+    ctx: &ShadeContext<'_>,
+    done: &BandDone<'_>,
+    out: &mut FrameBand<'_>,
+) -> OpCounts {
+    let rows = &done.rows;
     let mut counts = OpCounts::default();
+    if ctx.mode.is_polynomial() {
+        let mut scratch = interp::PolyScratch::new(rows.width as usize);
+        for row in 0..rows.rows {
+            interp::poly_row(ctx, done, row, out, &mut scratch, &mut counts);
+        }
+        return counts;
+    }
+    let power = fastmath::Power::of(ctx.surface.shininess);
     for row in 0..rows.rows {
         let range = rows.covered_range(row);
         let base = range.start;
@@ -185,6 +365,20 @@ pub fn shade_band(ctx: &ShadeContext<'_>, rows: &GRows<'_>, out: &mut FrameBand<
                 x += 1;
             }
             let (a, b) = (base + start, base + x);
+            let px = (b - a) as u64;
+            let normal = [&rows.nx[a..b], &rows.ny[a..b], &rows.nz[a..b]];
+            let mut sink = exact::ColourSink {
+                albedo: [
+                    &rows.albedo_r[a..b],
+                    &rows.albedo_g[a..b],
+                    &rows.albedo_b[a..b],
+                ],
+                spec: &rows.spec[a..b],
+                out: [&mut out.r[a..b], &mut out.g[a..b], &mut out.b[a..b]],
+                intensity: [&mut out.diffuse[a..b], &mut out.specular[a..b]],
+                k: [ctx.surface.ka, ctx.surface.kd, ctx.surface.ks],
+            };
+            let lights = ctx.surface.lights.len();
             match ctx.mode {
                 ShadingMode::Phong | ShadingMode::PhongReflect => {
                     let lobe = if ctx.mode == ShadingMode::Phong {
@@ -192,19 +386,22 @@ pub fn shade_band(ctx: &ShadeContext<'_>, rows: &GRows<'_>, out: &mut FrameBand<
                     } else {
                         Lobe::Reflect
                     };
-                    let run = exact::RunPlanes {
-                        normal: [&rows.nx[a..b], &rows.ny[a..b], &rows.nz[a..b]],
-                        albedo: [
-                            &rows.albedo_r[a..b],
-                            &rows.albedo_g[a..b],
-                            &rows.albedo_b[a..b],
-                        ],
-                        spec: &rows.spec[a..b],
-                        out: [&mut out.r[a..b], &mut out.g[a..b], &mut out.b[a..b]],
-                    };
-                    exact::exact_run(lobe, &ctx.surface, run, &mut counts);
+                    exact::exact_into(lobe, &ctx.surface, &ctx.surface.lights, normal, &mut sink);
+                    counts.accumulate(&exact::exact_ops(lobe, power, lights, true).times(px));
                 }
-                ShadingMode::Gouraud => gouraud_run(ctx, rows, a, b, out, &mut counts),
+                ShadingMode::PhongScalar => {
+                    exact::exact_scalar(&ctx.surface, normal, &mut sink);
+                    counts.accumulate(
+                        &exact::exact_ops(
+                            Lobe::Blinn,
+                            fastmath::Power::Real(ctx.surface.shininess),
+                            lights,
+                            true,
+                        )
+                        .times(px),
+                    );
+                }
+                _ => gouraud_run(ctx, rows, a, b, out, &mut counts),
             }
         }
     }
@@ -213,17 +410,21 @@ pub fn shade_band(ctx: &ShadeContext<'_>, rows: &GRows<'_>, out: &mut FrameBand<
 
 /// Shades every covered pixel of a stored raster into `frame` (resized and prepared
 /// here), band by band in parallel. Returns the operations it took.
-pub fn shade(raster: &Raster, scene: &Scene, mode: ShadingMode, frame: &mut Frame) -> OpCounts {
+pub fn shade(raster: &Raster, scene: &Scene, shading: &Shading, frame: &mut Frame) -> OpCounts {
     let g = &raster.gbuffer;
-    let ctx = ShadeContext::new(scene, mode, &raster.world_normals);
+    let ctx = ShadeContext::new(scene, shading, &raster.world_normals);
     frame.resize(g.width, g.height);
     let counts: Vec<OpCounts> = frame
         .bands_mut(BAND_ROWS)
         .into_par_iter()
         .map(|mut band| {
-            let rows = g.rows(band.y0, BAND_ROWS);
-            band.prepare(&rows, scene.background);
-            shade_band(&ctx, &rows, &mut band)
+            let done = BandDone {
+                rows: g.rows(band.y0, BAND_ROWS),
+                setups: &raster.setups,
+                world_normals: &raster.world_normals,
+            };
+            band.prepare(&done.rows, scene.background);
+            shade_band(&ctx, &done, &mut band)
         })
         .collect();
     let mut total = OpCounts::default();
@@ -233,7 +434,48 @@ pub fn shade(raster: &Raster, scene: &Scene, mode: ShadingMode, frame: &mut Fram
     total
 }
 
-/// Gouraud: barycentric blend of the vertex intensities.
+/// Colours from intensity planes: `albedo·(ka + kd·Id) + ks·spec·Is`, clamped, and the
+/// mean intensities.
+#[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+fn combine<'a>(
+    k: [f32; 3],
+    albedo: [&'a [f32]; 3],
+    spec: &'a [f32],
+    d: [&'a [f32]; 3],
+    s: [&'a [f32]; 3],
+    out: [&'a mut [f32]; 3],
+    intensity: [&'a mut [f32]; 2],
+) {
+    let [ka, kd, ks] = k;
+    let n = spec.len();
+    let [mean_d, mean_s] = intensity;
+    let (mean_d, mean_s) = (&mut mean_d[..n], &mut mean_s[..n]);
+    let (d0, d1, d2, s0, s1, s2) = (
+        &d[0][..n],
+        &d[1][..n],
+        &d[2][..n],
+        &s[0][..n],
+        &s[1][..n],
+        &s[2][..n],
+    );
+    for i in 0..n {
+        mean_d[i] = (d0[i] + d1[i] + d2[i]) * (1.0 / 3.0);
+        mean_s[i] = (s0[i] + s1[i] + s2[i]) * (1.0 / 3.0);
+    }
+    for (c, o) in out.into_iter().enumerate() {
+        let (o, alb, d, s, spec) = (
+            &mut o[..n],
+            &albedo[c][..n],
+            &d[c][..n],
+            &s[c][..n],
+            &spec[..n],
+        );
+        for i in 0..n {
+            o[i] = (alb[i] * (ka + kd * d[i]) + ks * spec[i] * s[i]).clamp(0.0, 1.0);
+        }
+    }
+}
+
 #[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
 fn gouraud_run<'s, 'g, 'o>(
     ctx: &ShadeContext<'s>,
@@ -275,10 +517,14 @@ fn gouraud_run<'s, 'g, 'o>(
             &ab[..n],
         );
         let (or, og, ob) = (&mut or[..n], &mut og[..n], &mut ob[..n]);
+        let (mean_d, mean_s) = (&mut out.diffuse[start..end], &mut out.specular[start..end]);
         for k in 0..n {
             let (b1, b2) = (b1s[k], b2s[k]);
             let diffuse = d0 + d1 * b1 + d2 * b2;
-            let specular = (s0 + s1 * b1 + s2 * b2) * (ks * spec[k]);
+            let specular = s0 + s1 * b1 + s2 * b2;
+            mean_d[k] = (diffuse.x + diffuse.y + diffuse.z) * (1.0 / 3.0);
+            mean_s[k] = (specular.x + specular.y + specular.z) * (1.0 / 3.0);
+            let specular = specular * (ks * spec[k]);
             let lit = Vec3::splat(ka) + kd * diffuse;
             or[k] = (ar[k] * lit.x + specular.x).clamp(0.0, 1.0);
             og[k] = (ag[k] * lit.y + specular.y).clamp(0.0, 1.0);

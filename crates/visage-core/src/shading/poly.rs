@@ -45,7 +45,9 @@ impl NodeSet {
             "1" => Ok(NodeSet::Set1),
             "2" => Ok(NodeSet::Set2),
             "equi" => Ok(NodeSet::Equispaced),
-            other => Err(format!("unknown node set '{other}' (expected 1, 2 or equi)")),
+            other => Err(format!(
+                "unknown node set '{other}' (expected 1, 2 or equi)"
+            )),
         }
     }
 
@@ -58,7 +60,12 @@ impl NodeSet {
             NodeSet::Quadratic => {
                 // I1 = I(0), I3 = I(1/2), I2 = I(1).
                 let (i1, i3, i2) = (v[0], v[1], v[2]);
-                [0.0, 2.0 * (i1 + i2 - 2.0 * i3), 4.0 * i3 - 3.0 * i1 - i2, i1]
+                [
+                    0.0,
+                    2.0 * (i1 + i2 - 2.0 * i3),
+                    4.0 * i3 - 3.0 * i1 - i2,
+                    i1,
+                ]
             }
             NodeSet::Set1 => {
                 // I1 = I(0), I4 = I(1/4), I3 = I(1/2), I2 = I(1); the corrected A and C.
@@ -128,7 +135,9 @@ impl FromStr for Eval {
         match s {
             "horner" => Ok(Eval::Horner),
             "fd" => Ok(Eval::Fd),
-            other => Err(format!("unknown evaluation '{other}' (expected horner or fd)")),
+            other => Err(format!(
+                "unknown evaluation '{other}' (expected horner or fd)"
+            )),
         }
     }
 }
@@ -182,13 +191,21 @@ mod tests {
 
     #[test]
     fn every_polynomial_passes_through_its_nodes() {
-        let samples = [[0.3, 0.9, 0.55, 0.41], [0.0, 1.0, 0.0, 1.0], [0.7, 0.2, 0.9, 0.05]];
+        let samples = [
+            [0.3, 0.9, 0.55, 0.41],
+            [0.0, 1.0, 0.0, 1.0],
+            [0.7, 0.2, 0.9, 0.05],
+        ];
         for set in ALL {
             for s in samples {
                 let values = &s[..set.nodes().len()];
                 let c = set.coefficients(values);
                 for (t, v) in set.nodes().iter().zip(values) {
-                    assert!((horner(c, *t) - v).abs() < 1e-5, "{set}: p({t}) = {} ≠ {v}", horner(c, *t));
+                    assert!(
+                        (horner(c, *t) - v).abs() < 1e-5,
+                        "{set}: p({t}) = {} ≠ {v}",
+                        horner(c, *t)
+                    );
                 }
             }
         }
@@ -205,12 +222,19 @@ mod tests {
         assert!((p1 - 11.2333).abs() < 1e-3, "printed p(1) = {p1}");
 
         // Sampling a cubic at the nodes gives back its coefficients.
-        for cubic in [[1.5f32, -2.0, 0.25, 0.1], [-0.7, 0.3, 1.1, 0.0], [0.0, 0.0, 0.0, 0.5]] {
+        for cubic in [
+            [1.5f32, -2.0, 0.25, 0.1],
+            [-0.7, 0.3, 1.1, 0.0],
+            [0.0, 0.0, 0.0, 0.5],
+        ] {
             for set in [NodeSet::Set1, NodeSet::Set2, NodeSet::Equispaced] {
                 let values: Vec<f32> = set.nodes().iter().map(|&t| horner(cubic, t)).collect();
                 let back = set.coefficients(&values);
                 for k in 0..4 {
-                    assert!((back[k] - cubic[k]).abs() < 1e-5, "{set}: {back:?} vs {cubic:?}");
+                    assert!(
+                        (back[k] - cubic[k]).abs() < 1e-5,
+                        "{set}: {back:?} vs {cubic:?}"
+                    );
                 }
             }
         }
@@ -224,7 +248,12 @@ mod tests {
         evaluate(Eval::Fd, c, 64.0, &mut fd);
         evaluate(Eval::Horner, c, 64.0, &mut ho);
         for k in 0..64 {
-            assert!((fd[k] - ho[k]).abs() < 1e-5, "pixel {k}: {} vs {}", fd[k], ho[k]);
+            assert!(
+                (fd[k] - ho[k]).abs() < 1e-5,
+                "pixel {k}: {} vs {}",
+                fd[k],
+                ho[k]
+            );
         }
     }
 }

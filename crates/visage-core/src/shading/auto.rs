@@ -1,0 +1,104 @@
+//! `adaptive-auto`: per interval, the degree and length that meet an error tolerance
+//! (in 8-bit LSB of linear intensity) with the fewest exact evaluations, chosen from
+//! the normal's turn across the interval and the terminator.
+
+use glam::Vec3;
+
+use super::ShadeContext;
+use super::interp::{PolyScratch, push_exact, push_poly};
+use super::poly::NodeSet;
+use crate::raster::GRows;
+
+/// Runs this short are shaded exactly: their nodes would cost as much as their pixels.
+const EXACT_RUN_PX: u32 = 3;
+/// Cost of producing one pixel from a polynomial, per degree, in exact evaluations
+/// (a few multiply-adds per channel against a full lighting evaluation).
+const POLY_PX_COST: f32 = 0.04;
+/// Fixed cost of one interval (coefficients, set-up), in exact evaluations.
+const INTERVAL_COST: f32 = 0.3;
+
+/// Worst-case error of an interval polynomial in intensity units, for a normal turn of
+/// `theta` radians across the interval and shininess `n` (`paper.md` §5): diffuse and
+/// specular parts.
+pub fn interval_error(set: NodeSet, theta: f32, n: f32) -> (f32, f32) {
+    let t2 = theta * theta;
+    match set {
+        NodeSet::Linear => (t2 / 8.0, n * t2 / 8.0),
+        NodeSet::Quadratic => (0.008 * t2 * theta, 0.011 * n.powf(1.5) * t2 * theta),
+        NodeSet::Set1 | NodeSet::Set2 => (0.0011 * t2 * t2, 0.0037 * n * n * t2 * t2),
+        NodeSet::Equispaced => (0.0005 * t2 * t2, 0.0017 * n * n * t2 * t2),
+    }
+}
+
+/// The estimated error in 8-bit LSB of the final (linear) colour.
+fn error_lsb(ctx: &ShadeContext<'_>, set: NodeSet, theta: f32) -> f32 {
+    let (d, s) = interval_error(set, theta, ctx.surface.shininess);
+    255.0 * ctx.light_sum * (ctx.surface.kd * d + ctx.surface.ks * s)
+}
+
+/// Plans pixels `a ..= last` of a run whose first node (at `a`) is already pushed.
+pub(crate) fn plan_auto(
+    ctx: &ShadeContext<'_>,
+    g: &GRows<'_>,
+    row_start: usize,
+    a: u32,
+    last: u32,
+    s: &mut PolyScratch,
+) {
+    if last - a < EXACT_RUN_PX {
+        push_exact(a, last, true, s);
+        return;
+    }
+    let unit = |x: u32| {
+        let i = row_start + x as usize;
+        Vec3::new(g.nx[i], g.ny[i], g.nz[i]).normalize_or_zero()
+    };
+    let tolerance = ctx.settings.tolerance_lsb;
+    let cubic = ctx.settings.nodes;
+    let mut start = a;
+    let mut n_start = unit(start);
+    while start < last {
+        let remaining = last - start;
+        let mut best: Option<(f32, u32, NodeSet)> = None;
+        let mut len = ctx.settings.max_interval.min(remaining);
+        while len >= 2 {
+            let n_end = unit(start + len);
+            let crosses = ctx.surface.lights.iter().any(|l| {
+                let mid = unit(start + len / 2);
+                let (s0, s1, s2) = (
+                    n_start.dot(l.dir) > 0.0,
+                    mid.dot(l.dir) > 0.0,
+                    n_end.dot(l.dir) > 0.0,
+                );
+                s0 != s1 || s1 != s2
+            });
+            if !crosses {
+                let theta = n_start.dot(n_end).clamp(-1.0, 1.0).acos();
+                for set in [NodeSet::Linear, NodeSet::Quadratic, cubic] {
+                    if error_lsb(ctx, set, theta) <= tolerance {
+                        let degree = set.degree() as f32;
+                        let cost = (degree + INTERVAL_COST) / len as f32 + POLY_PX_COST * degree;
+                        if best.is_none_or(|(c, _, _)| cost < c) {
+                            best = Some((cost, len, set));
+                        }
+                        break;
+                    }
+                }
+            }
+            len /= 2;
+        }
+        match best {
+            Some((cost, len, set)) if cost < 1.0 => {
+                push_poly(start, start + len, set, start + len == last, s);
+                start += len;
+            }
+            _ => {
+                // Nothing meets the tolerance cheaply here: shade a few pixels exactly.
+                let end = (start + 2).min(last);
+                push_exact(start, end, end == last, s);
+                start = end;
+            }
+        }
+        n_start = unit(start);
+    }
+}

@@ -1,0 +1,389 @@
+//! The polynomial modes on a band of G-buffer rows: runs are cut into intervals, each
+//! interval's nodes are shaded exactly (all nodes of a row in one vectorised pass),
+//! and the pixels between come from the interval polynomials of `poly`.
+//!
+//! Diffuse and specular are fitted separately, per colour channel where the lights are
+//! coloured, with the node intensities of all lights summed first (a polynomial through
+//! summed nodes is the sum of the per-light polynomials), or per light with
+//! `per_light`.
+
+use glam::Vec3;
+
+use super::counters::OpCounts;
+use super::exact::{IntensitySink, Lobe, exact_into, exact_ops};
+use super::fastmath::Power;
+use super::poly::{Eval, NodeSet, evaluate};
+use super::{Degree, ShadeContext, ShadingMode};
+use crate::frame::FrameBand;
+use crate::raster::{BandDone, GRows, Run, RunKind, row_runs};
+
+/// How one interval's pixels are produced.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Fill {
+    /// A polynomial through exact nodes.
+    Poly(NodeSet),
+    /// Every pixel shaded exactly (each pixel is a node).
+    Exact,
+}
+
+/// Pixels `start .. end` of a row and how they are filled; `nodes` indexes the row's
+/// node list (the first node is shared with the previous interval of the run).
+#[derive(Clone, Copy, Debug)]
+struct Interval {
+    start: u32,
+    end: u32,
+    /// Length in pixels from the first node to the last (t = 1).
+    len: f32,
+    first_node: u32,
+    fill: Fill,
+    /// The run's last interval also writes its end pixel (the t = 1 node).
+    closes_run: bool,
+}
+
+/// Working memory of one band, reused row after row.
+pub(crate) struct PolyScratch {
+    runs: Vec<Run>,
+    intervals: Vec<Interval>,
+    node_x: Vec<f32>,
+    node_pixel: Vec<u32>,
+    node_n: [Vec<f32>; 3],
+    node_d: [Vec<f32>; 3],
+    node_s: [Vec<f32>; 3],
+    pix_d: [Vec<f32>; 3],
+    pix_s: [Vec<f32>; 3],
+    tmp: Vec<f32>,
+}
+
+impl PolyScratch {
+    pub(crate) fn new(width: usize) -> PolyScratch {
+        let plane = || vec![0.0; width + 1];
+        PolyScratch {
+            runs: Vec::new(),
+            intervals: Vec::new(),
+            node_x: Vec::new(),
+            node_pixel: Vec::new(),
+            node_n: [Vec::new(), Vec::new(), Vec::new()],
+            node_d: [Vec::new(), Vec::new(), Vec::new()],
+            node_s: [Vec::new(), Vec::new(), Vec::new()],
+            pix_d: [plane(), plane(), plane()],
+            pix_s: [plane(), plane(), plane()],
+            tmp: plane(),
+        }
+    }
+}
+
+/// Shades one row (band-relative `row`) with a polynomial mode.
+pub(crate) fn poly_row(
+    ctx: &ShadeContext<'_>,
+    done: &BandDone<'_>,
+    row: u32,
+    out: &mut FrameBand<'_>,
+    s: &mut PolyScratch,
+    counts: &mut OpCounts,
+) {
+    let g = &done.rows;
+    let range = g.covered_range(row);
+    if range.is_empty() {
+        return;
+    }
+    let base = range.start;
+    let row_start = row as usize * g.width as usize;
+    let yc = (g.y0 + row) as f32 + 0.5;
+    let kind = if ctx.mode == ShadingMode::AdaptiveAuto {
+        RunKind::Triangle
+    } else {
+        ctx.settings.runs
+    };
+    row_runs(
+        kind,
+        &g.triangle[range.clone()],
+        &ctx.scene.mesh.triangles,
+        &mut s.runs,
+    );
+    s.intervals.clear();
+    s.node_x.clear();
+    s.node_pixel.clear();
+    let runs = std::mem::take(&mut s.runs);
+    for run in &runs {
+        let a = (base - row_start) as u32 + run.start;
+        plan_run(ctx, g, row_start, a, run.len, s);
+    }
+    s.runs = runs;
+    node_normals(ctx, done, row_start, yc, s);
+    let channels = if ctx.surface.grey { 1 } else { 3 };
+    let groups: Vec<&[super::LightTerm]> = if ctx.settings.per_light {
+        ctx.surface.lights.chunks(1).collect()
+    } else {
+        vec![&ctx.surface.lights[..]]
+    };
+    for (k, lights) in groups.iter().enumerate() {
+        node_intensities(ctx, lights, s);
+        fill_pixels(ctx.settings.eval, channels, k > 0, s, counts);
+    }
+    let lights = ctx.surface.lights.len();
+    let power = Power::of(ctx.surface.shininess);
+    let per_node = exact_ops(Lobe::Blinn, power, lights, false);
+    counts.accumulate(&per_node.times(s.node_x.len() as u64));
+
+    // Combine intensities with albedo and specular map.
+    let lo = range.start - row_start;
+    for run in &s.runs {
+        let x0 = lo + run.start as usize;
+        combine_run(
+            ctx,
+            g,
+            row_start + x0,
+            x0,
+            run.len as usize,
+            channels,
+            s,
+            out,
+        );
+    }
+}
+
+/// Cuts one run (pixels `a .. a + len` of the row) into intervals, appending nodes.
+fn plan_run(
+    ctx: &ShadeContext<'_>,
+    g: &GRows<'_>,
+    row_start: usize,
+    a: u32,
+    len: u32,
+    s: &mut PolyScratch,
+) {
+    let last = a + len - 1;
+    push_node(a as f32, a, s);
+    if len <= 1 {
+        push_exact(a, a, true, s);
+        return;
+    }
+    if ctx.mode == ShadingMode::AdaptiveAuto {
+        super::auto::plan_auto(ctx, g, row_start, a, last, s);
+        return;
+    }
+    let set = fixed_set(ctx, g.region[row_start + a as usize]);
+    let Some(set) = set else {
+        super::auto::plan_auto(ctx, g, row_start, a, last, s);
+        return;
+    };
+    let w = ctx.settings.interval;
+    let mut start = a;
+    while start < last {
+        let end = (start + w).min(last);
+        push_poly(start, end, set, end == last, s);
+        start = end;
+    }
+}
+
+/// The node set of a fixed-degree mode, or `None` where the policy says "auto".
+fn fixed_set(ctx: &ShadeContext<'_>, region: u8) -> Option<NodeSet> {
+    let degree = match ctx.mode {
+        ShadingMode::Linear => Degree::One,
+        ShadingMode::Quadratic => Degree::Two,
+        ShadingMode::Cubic => Degree::Three,
+        _ => ctx.settings.policy.degree(region),
+    };
+    match degree {
+        Degree::One => Some(NodeSet::Linear),
+        Degree::Two => Some(NodeSet::Quadratic),
+        Degree::Three => Some(ctx.settings.nodes),
+        Degree::Auto => None,
+    }
+}
+
+/// Appends a node at pixel position `x` (pixel index space; centres at +0.5) whose
+/// attributes come from pixel `pixel`.
+pub(super) fn push_node(x: f32, pixel: u32, s: &mut PolyScratch) {
+    s.node_x.push(x);
+    s.node_pixel.push(pixel);
+}
+
+/// Appends a polynomial interval from pixel `start` to `end` (t = 1), whose t = 0 node
+/// is already the last node pushed.
+pub(super) fn push_poly(start: u32, end: u32, set: NodeSet, closes_run: bool, s: &mut PolyScratch) {
+    let first_node = s.node_x.len() as u32 - 1;
+    let len = (end - start) as f32;
+    for &t in &set.nodes()[1..] {
+        let x = start as f32 + t * len;
+        let nearest = (x.round() as u32).clamp(start, end);
+        push_node(x, nearest, s);
+    }
+    s.intervals.push(Interval {
+        start,
+        end,
+        len,
+        first_node,
+        fill: Fill::Poly(set),
+        closes_run,
+    });
+}
+
+/// Appends pixels `start .. end` shaded exactly, each pixel a node; the node at `start`
+/// is already the last node pushed, and `end` gets one (the next interval's t = 0).
+pub(super) fn push_exact(start: u32, end: u32, closes_run: bool, s: &mut PolyScratch) {
+    let first_node = s.node_x.len() as u32 - 1;
+    for x in start + 1..=end {
+        push_node(x as f32, x, s);
+    }
+    s.intervals.push(Interval {
+        start,
+        end,
+        len: (end - start) as f32,
+        first_node,
+        fill: Fill::Exact,
+        closes_run,
+    });
+}
+
+/// The interpolated normal at every node: the G-buffer's at pixel positions, otherwise
+/// the node pixel's triangle evaluated at the node's exact position.
+fn node_normals(
+    ctx: &ShadeContext<'_>,
+    done: &BandDone<'_>,
+    row_start: usize,
+    yc: f32,
+    s: &mut PolyScratch,
+) {
+    let g = &done.rows;
+    let n = s.node_x.len();
+    for plane in &mut s.node_n {
+        plane.clear();
+    }
+    for k in 0..n {
+        let x = s.node_x[k];
+        let p = row_start + s.node_pixel[k] as usize;
+        let normal = if x == s.node_pixel[k] as f32 {
+            Vec3::new(g.nx[p], g.ny[p], g.nz[p])
+        } else {
+            let setup = &done.setups[g.setup[p] as usize];
+            let b = setup.barycentrics(x + 0.5, yc);
+            let [i0, i1, i2] = ctx.scene.mesh.triangles[setup.triangle as usize]
+                .map(|v| done.world_normals[v as usize]);
+            i0 * b.x + i1 * b.y + i2 * b.z
+        };
+        s.node_n[0].push(normal.x);
+        s.node_n[1].push(normal.y);
+        s.node_n[2].push(normal.z);
+    }
+}
+
+/// Exact diffuse and specular intensities at every node, for the given lights.
+fn node_intensities(ctx: &ShadeContext<'_>, lights: &[super::LightTerm], s: &mut PolyScratch) {
+    let n = s.node_x.len();
+    for plane in s.node_d.iter_mut().chain(s.node_s.iter_mut()) {
+        plane.resize(n, 0.0);
+    }
+    let [d0, d1, d2] = &mut s.node_d;
+    let [s0, s1, s2] = &mut s.node_s;
+    let mut sink = IntensitySink {
+        diffuse: [&mut d0[..], &mut d1[..], &mut d2[..]],
+        specular: [&mut s0[..], &mut s1[..], &mut s2[..]],
+    };
+    exact_into(
+        Lobe::Blinn,
+        &ctx.surface,
+        lights,
+        [&s.node_n[0], &s.node_n[1], &s.node_n[2]],
+        &mut sink,
+    );
+}
+
+/// Writes (or with `accumulate` adds) every interval's pixel intensities.
+fn fill_pixels(
+    eval: Eval,
+    channels: usize,
+    accumulate: bool,
+    s: &mut PolyScratch,
+    counts: &mut OpCounts,
+) {
+    let PolyScratch {
+        intervals,
+        node_d,
+        node_s,
+        pix_d,
+        pix_s,
+        tmp,
+        ..
+    } = s;
+    for iv in intervals.iter() {
+        let (a, b) = (
+            iv.start as usize,
+            iv.end as usize + usize::from(iv.closes_run),
+        );
+        let count = b - a;
+        for (planes, pixels) in [(&*node_d, &mut *pix_d), (&*node_s, &mut *pix_s)] {
+            for c in 0..channels {
+                let nodes = &planes[c];
+                let out = &mut pixels[c][a..b];
+                match iv.fill {
+                    Fill::Exact => {
+                        let values = &nodes[iv.first_node as usize..iv.first_node as usize + count];
+                        if accumulate {
+                            out.iter_mut().zip(values).for_each(|(o, v)| *o += v);
+                        } else {
+                            out.copy_from_slice(values);
+                        }
+                    }
+                    Fill::Poly(set) => {
+                        let k = iv.first_node as usize;
+                        let coefficients = set.coefficients(&nodes[k..k + set.nodes().len()]);
+                        let t = &mut tmp[..count];
+                        evaluate(eval, coefficients, iv.len, t);
+                        if accumulate {
+                            out.iter_mut().zip(t.iter()).for_each(|(o, v)| *o += v);
+                        } else {
+                            out.copy_from_slice(t);
+                        }
+                    }
+                }
+            }
+        }
+        if let Fill::Poly(set) = iv.fill {
+            let px = count as u64;
+            let ch = 2 * channels as u64;
+            counts.poly_evals += px;
+            let (add, mul) = match eval {
+                Eval::Horner => (3, 3),
+                Eval::Fd => (3, 0),
+            };
+            counts.add += ch * (px * add + 4 * set.nodes().len() as u64 + 4);
+            counts.mul += ch * (px * mul + 4 * set.nodes().len() as u64 + 6);
+        }
+    }
+}
+
+/// Colours of `n` covered pixels from G-buffer index `gi` (row position `x0`) from the
+/// pixel intensity planes.
+#[allow(clippy::too_many_arguments)]
+fn combine_run(
+    ctx: &ShadeContext<'_>,
+    g: &GRows<'_>,
+    gi: usize,
+    x0: usize,
+    n: usize,
+    channels: usize,
+    s: &PolyScratch,
+    out: &mut FrameBand<'_>,
+) {
+    fn pick(planes: &[Vec<f32>; 3], c: usize, channels: usize, x0: usize, n: usize) -> &[f32] {
+        &planes[if channels == 1 { 0 } else { c }][x0..x0 + n]
+    }
+    let r = gi..gi + n;
+    super::combine(
+        [ctx.surface.ka, ctx.surface.kd, ctx.surface.ks],
+        [
+            &g.albedo_r[r.clone()],
+            &g.albedo_g[r.clone()],
+            &g.albedo_b[r.clone()],
+        ],
+        &g.spec[r.clone()],
+        [0, 1, 2].map(|c| pick(&s.pix_d, c, channels, x0, n)),
+        [0, 1, 2].map(|c| pick(&s.pix_s, c, channels, x0, n)),
+        [
+            &mut out.r[r.clone()],
+            &mut out.g[r.clone()],
+            &mut out.b[r.clone()],
+        ],
+        [&mut out.diffuse[r.clone()], &mut out.specular[r]],
+    );
+}

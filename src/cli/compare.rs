@@ -1,0 +1,255 @@
+//! `visage compare`: the reference (exact Phong) and each mode on the same scene, with
+//! error metrics, operation counts and paired timings.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::Args;
+use serde::Serialize;
+use visage_core::metrics::{ErrorStats, compare, compare_regions};
+use visage_core::raster::mean_run_px;
+use visage_core::region::region_name;
+use visage_core::shading::CostModel;
+use visage_core::{Renderer, Scene, ShadingMode};
+
+use super::render::median;
+use super::scene_args::SceneArgs;
+use super::shading_args::ShadingArgs;
+
+/// Options of `visage compare`.
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    #[command(flatten)]
+    pub shading: ShadingArgs,
+    /// Modes to compare with exact Phong, comma-separated.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "phong,linear,quadratic,cubic,adaptive,adaptive-auto"
+    )]
+    pub modes: Vec<ShadingMode>,
+    /// Write the results as JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Write the results as CSV here.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Paired repeats for the timings (the median ratio is reported).
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub repeat: u32,
+}
+
+/// One region's errors.
+#[derive(Debug, Serialize)]
+pub struct RegionRow {
+    id: u8,
+    name: &'static str,
+    nmse: f64,
+    max_err_lsb: f64,
+}
+
+/// Operations per covered pixel.
+#[derive(Debug, Serialize)]
+pub struct OpsPerPx {
+    add: f64,
+    mul: f64,
+    div: f64,
+    sqrt: f64,
+    pow: f64,
+}
+
+/// One mode's results.
+#[derive(Debug, Serialize)]
+pub struct ModeRow {
+    mode: ShadingMode,
+    interval: u32,
+    nmse: f64,
+    nmse_diffuse: f64,
+    nmse_specular: f64,
+    psnr_db: f64,
+    max_err_lsb: f64,
+    over_1lsb_frac: f64,
+    regions: Vec<RegionRow>,
+    exact_evals_per_px: f64,
+    ops_per_px: OpsPerPx,
+    mean_run_px: f64,
+    shade_ns_per_px: f64,
+    speedup_vs_phong: f64,
+    modelled_speedup: f64,
+}
+
+/// The whole comparison.
+#[derive(Debug, Serialize)]
+pub struct Report {
+    mesh: String,
+    size: [u32; 2],
+    covered_px: usize,
+    repeat: u32,
+    modes: Vec<ModeRow>,
+}
+
+/// Renders and measures every mode against exact Phong.
+pub fn measure(
+    scene: &Scene,
+    size: (u32, u32),
+    args: &ShadingArgs,
+    modes: &[ShadingMode],
+    repeat: u32,
+) -> anyhow::Result<Report> {
+    let (w, h) = size;
+    let phong = args.shading(ShadingMode::Phong)?;
+    let mut reference = Renderer::default();
+    reference.render(scene, w, h, &phong);
+    let covered = reference.covered_px.max(1) as f64;
+    let cost = CostModel::default();
+    let phong_cost = cost.cost(&reference.counts);
+    let mut rows = Vec::new();
+    for &mode in modes {
+        let shading = args.shading(mode)?;
+        let mut renderer = Renderer::default();
+        let mut ratios = Vec::new();
+        let mut ns = Vec::new();
+        for _ in 0..repeat {
+            reference.render(scene, w, h, &phong);
+            renderer.render(scene, w, h, &shading);
+            ratios.push(reference.shade_cpu_ms / renderer.shade_cpu_ms.max(1e-9));
+            ns.push(renderer.shade_ns_per_px());
+        }
+        let stats: ErrorStats = compare(&renderer.frame, &reference.frame);
+        let regions = compare_regions(
+            &renderer.frame,
+            &reference.frame,
+            &reference.raster.gbuffer.region,
+        )
+        .into_iter()
+        .map(|(id, s)| RegionRow {
+            id,
+            name: region_name(id),
+            nmse: s.nmse,
+            max_err_lsb: s.max_err_lsb,
+        })
+        .collect();
+        let c = &renderer.counts;
+        let run_kind = if mode == ShadingMode::AdaptiveAuto {
+            visage_core::raster::RunKind::Triangle
+        } else {
+            shading.runs
+        };
+        rows.push(ModeRow {
+            mode,
+            interval: if mode == ShadingMode::AdaptiveAuto {
+                shading.max_interval
+            } else {
+                shading.interval
+            },
+            nmse: stats.nmse,
+            nmse_diffuse: stats.nmse_diffuse,
+            nmse_specular: stats.nmse_specular,
+            psnr_db: stats.psnr_db,
+            max_err_lsb: stats.max_err_lsb,
+            over_1lsb_frac: stats.over_1lsb_frac,
+            regions,
+            exact_evals_per_px: c.exact_evals as f64 / covered,
+            ops_per_px: OpsPerPx {
+                add: c.add as f64 / covered,
+                mul: c.mul as f64 / covered,
+                div: c.div as f64 / covered,
+                sqrt: c.sqrt as f64 / covered,
+                pow: c.pow as f64 / covered,
+            },
+            mean_run_px: mean_run_px(&renderer.raster.gbuffer, &scene.mesh.triangles, run_kind),
+            shade_ns_per_px: median(ns),
+            speedup_vs_phong: median(ratios),
+            modelled_speedup: phong_cost / cost.cost(c).max(1e-9),
+        });
+    }
+    Ok(Report {
+        mesh: scene.mesh.source.clone(),
+        size: [w, h],
+        covered_px: reference.covered_px,
+        repeat,
+        modes: rows,
+    })
+}
+
+/// Runs `visage compare`.
+pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
+    let scene = args.scene.scene()?;
+    let pool = args.scene.thread_pool()?;
+    let report = pool.install(|| {
+        measure(
+            &scene,
+            args.scene.size,
+            &args.shading,
+            &args.modes,
+            args.repeat,
+        )
+    })?;
+    print!("{}", table(&report));
+    if let Some(path) = &args.json {
+        std::fs::write(path, serde_json::to_string_pretty(&report)?)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    if let Some(path) = &args.csv {
+        std::fs::write(path, csv(&report))
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    Ok(())
+}
+
+/// The report as a Markdown table.
+pub fn table(report: &Report) -> String {
+    let mut s = format!(
+        "{} at {}x{} ({} px covered), median of {} paired repeats\n\n| mode | w | NMSE | NMSE diff | NMSE spec | PSNR dB | max LSB | >1 LSB | exact/px | run px | ns/px | speedup | modelled |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        report.mesh, report.size[0], report.size[1], report.covered_px, report.repeat
+    );
+    for m in &report.modes {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.2e} | {:.2e} | {:.2e} | {:.1} | {:.2} | {:.4}% | {:.3} | {:.1} | {:.2} | {:.2}× | {:.2}× |",
+            m.mode,
+            m.interval,
+            m.nmse,
+            m.nmse_diffuse,
+            m.nmse_specular,
+            m.psnr_db,
+            m.max_err_lsb,
+            m.over_1lsb_frac * 100.0,
+            m.exact_evals_per_px,
+            m.mean_run_px,
+            m.shade_ns_per_px,
+            m.speedup_vs_phong,
+            m.modelled_speedup
+        );
+    }
+    s
+}
+
+fn csv(report: &Report) -> String {
+    let mut s = String::from(
+        "mode,interval,nmse,nmse_diffuse,nmse_specular,psnr_db,max_err_lsb,over_1lsb_frac,exact_evals_per_px,mean_run_px,shade_ns_per_px,speedup_vs_phong,modelled_speedup\n",
+    );
+    for m in &report.modes {
+        let _ = writeln!(
+            s,
+            "{},{},{:e},{:e},{:e},{},{},{},{},{},{},{},{}",
+            m.mode,
+            m.interval,
+            m.nmse,
+            m.nmse_diffuse,
+            m.nmse_specular,
+            m.psnr_db,
+            m.max_err_lsb,
+            m.over_1lsb_frac,
+            m.exact_evals_per_px,
+            m.mean_run_px,
+            m.shade_ns_per_px,
+            m.speedup_vs_phong,
+            m.modelled_speedup
+        );
+    }
+    s
+}

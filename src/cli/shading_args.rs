@@ -1,0 +1,59 @@
+//! Shading options shared by `render`, `compare` and `bench`.
+
+use clap::Args;
+use visage_core::raster::RunKind;
+use visage_core::shading::{Eval, NodeSet, Shading, ShadingMode};
+
+/// Parameters of the polynomial modes.
+#[derive(Debug, Args, Clone)]
+pub struct ShadingArgs {
+    /// Interval length in pixels (a power of two).
+    #[arg(long, default_value_t = 16)]
+    pub interval: u32,
+    /// Cubic node set: 1 {0, 1/4, 1/2, 1}, 2 {0, 1/2, 3/4, 1} or equi {0, 1/3, 2/3, 1}.
+    #[arg(long, default_value = "1")]
+    pub nodes: NodeSet,
+    /// Polynomial evaluation: horner or fd (forward differences).
+    #[arg(long, default_value = "fd")]
+    pub eval: Eval,
+    /// What intervals live in: triangle (the paper's spans) or surface (across edges).
+    #[arg(long, default_value = "triangle", value_parser = parse_runs)]
+    pub runs: RunKind,
+    /// Keep one polynomial per light instead of fitting the summed node intensities.
+    #[arg(long)]
+    pub per_light: bool,
+    /// adaptive-auto: longest interval tried (a power of two).
+    #[arg(long, default_value_t = 64)]
+    pub max_interval: u32,
+    /// adaptive-auto: error bound in 8-bit LSB of linear intensity.
+    #[arg(long, default_value_t = 0.5)]
+    pub tolerance: f32,
+}
+
+impl ShadingArgs {
+    /// The shading of `mode` with these parameters, validated.
+    pub fn shading(&self, mode: ShadingMode) -> anyhow::Result<Shading> {
+        let shading = Shading {
+            interval: self.interval,
+            nodes: self.nodes,
+            eval: self.eval,
+            runs: self.runs,
+            per_light: self.per_light,
+            max_interval: self.max_interval,
+            tolerance_lsb: self.tolerance,
+            ..Shading::new(mode)
+        };
+        shading.validate().map_err(anyhow::Error::msg)?;
+        Ok(shading)
+    }
+}
+
+fn parse_runs(s: &str) -> Result<RunKind, String> {
+    match s {
+        "triangle" => Ok(RunKind::Triangle),
+        "surface" => Ok(RunKind::Surface),
+        other => Err(format!(
+            "unknown run kind '{other}' (expected triangle or surface)"
+        )),
+    }
+}
