@@ -71,6 +71,68 @@ fn render_writes_a_png_and_a_complete_report() {
 }
 
 #[test]
+fn compare_reports_every_mode() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = visage(
+        &[
+            "compare",
+            "--size",
+            "128x128",
+            "--modes",
+            "phong,cubic,adaptive-auto",
+            "--repeat",
+            "1",
+            "--json",
+            "c.json",
+            "--csv",
+            "c.csv",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("| cubic |") && text.contains("| adaptive-auto |"),
+        "{text}"
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("c.json")).expect("report"))
+            .expect("JSON");
+    let modes = report["modes"].as_array().expect("modes");
+    assert_eq!(modes.len(), 3);
+    for m in modes {
+        for key in [
+            "interval",
+            "nmse",
+            "nmse_diffuse",
+            "nmse_specular",
+            "psnr_db",
+            "max_err_lsb",
+            "over_1lsb_frac",
+            "exact_evals_per_px",
+            "shade_ns_per_px",
+            "speedup_vs_phong",
+            "modelled_speedup",
+            "mean_run_px",
+        ] {
+            assert!(m[key].is_number() || m[key].is_null(), "{key} in {m}");
+        }
+        for key in ["add", "mul", "div", "sqrt", "pow"] {
+            assert!(m["ops_per_px"][key].is_number(), "{key}");
+        }
+        assert!(m["regions"].as_array().is_some_and(|r| !r.is_empty()));
+    }
+    assert_eq!(modes[0]["nmse"], 0.0);
+    assert!(
+        modes[1]["nmse"]
+            .as_f64()
+            .is_some_and(|v| v > 0.0 && v < 1e-4)
+    );
+    let csv = std::fs::read_to_string(dir.path().join("c.csv")).expect("csv");
+    assert_eq!(csv.lines().count(), 4);
+}
+
+#[test]
 fn sixteen_bit_output() {
     let dir = tempfile::tempdir().expect("temp dir");
     let out = visage(

@@ -10,7 +10,7 @@
 use glam::Vec3;
 
 use super::counters::OpCounts;
-use super::exact::{IntensitySink, Lobe, exact_into, exact_ops};
+use super::exact::{ColourSink, IntensitySink, Lobe, exact_into, exact_ops};
 use super::fastmath::Power;
 use super::poly::{Eval, NodeSet, evaluate};
 use super::{Degree, ShadeContext, ShadingMode};
@@ -43,6 +43,8 @@ struct Interval {
 /// Working memory of one band, reused row after row.
 pub(crate) struct PolyScratch {
     runs: Vec<Run>,
+    /// Per run: shaded directly by the exact kernel (too short for nodes to pay).
+    run_direct: Vec<bool>,
     intervals: Vec<Interval>,
     node_x: Vec<f32>,
     node_pixel: Vec<u32>,
@@ -55,10 +57,25 @@ pub(crate) struct PolyScratch {
 }
 
 impl PolyScratch {
+    /// Makes the pixel planes at least one row of `width` long.
+    pub(crate) fn fit(&mut self, width: usize) {
+        for plane in self
+            .pix_d
+            .iter_mut()
+            .chain(self.pix_s.iter_mut())
+            .chain([&mut self.tmp])
+        {
+            if plane.len() < width + 1 {
+                plane.resize(width + 1, 0.0);
+            }
+        }
+    }
+
     pub(crate) fn new(width: usize) -> PolyScratch {
         let plane = || vec![0.0; width + 1];
         PolyScratch {
             runs: Vec::new(),
+            run_direct: Vec::new(),
             intervals: Vec::new(),
             node_x: Vec::new(),
             node_pixel: Vec::new(),
@@ -104,9 +121,19 @@ pub(crate) fn poly_row(
     s.node_x.clear();
     s.node_pixel.clear();
     let runs = std::mem::take(&mut s.runs);
+    s.run_direct.clear();
+    let direct_below = if ctx.mode == ShadingMode::AdaptiveAuto {
+        super::auto::EXACT_RUN_PX + 1
+    } else {
+        2
+    };
     for run in &runs {
-        let a = (base - row_start) as u32 + run.start;
-        plan_run(ctx, g, row_start, a, run.len, s);
+        let direct = run.len < direct_below;
+        s.run_direct.push(direct);
+        if !direct {
+            let a = (base - row_start) as u32 + run.start;
+            plan_run(ctx, g, row_start, a, run.len, s);
+        }
     }
     s.runs = runs;
     node_normals(ctx, done, row_start, yc, s);
@@ -127,18 +154,39 @@ pub(crate) fn poly_row(
 
     // Combine intensities with albedo and specular map.
     let lo = range.start - row_start;
-    for run in &s.runs {
+    let direct_ops = exact_ops(Lobe::Blinn, power, lights, true);
+    for (run, &direct) in s.runs.iter().zip(&s.run_direct) {
         let x0 = lo + run.start as usize;
-        combine_run(
-            ctx,
-            g,
-            row_start + x0,
-            x0,
-            run.len as usize,
-            channels,
-            s,
-            out,
-        );
+        let (gi, n) = (row_start + x0, run.len as usize);
+        if direct {
+            let r = gi..gi + n;
+            let mut sink = ColourSink {
+                albedo: [
+                    &g.albedo_r[r.clone()],
+                    &g.albedo_g[r.clone()],
+                    &g.albedo_b[r.clone()],
+                ],
+                spec: &g.spec[r.clone()],
+                out: [
+                    &mut out.r[r.clone()],
+                    &mut out.g[r.clone()],
+                    &mut out.b[r.clone()],
+                ],
+                intensity: [&mut out.diffuse[r.clone()], &mut out.specular[r.clone()]],
+                k: [ctx.surface.ka, ctx.surface.kd, ctx.surface.ks],
+            };
+            let normal = [&g.nx[r.clone()], &g.ny[r.clone()], &g.nz[r]];
+            exact_into(
+                Lobe::Blinn,
+                &ctx.surface,
+                &ctx.surface.lights,
+                normal,
+                &mut sink,
+            );
+            counts.accumulate(&direct_ops.times(n as u64));
+        } else {
+            combine_run(ctx, g, gi, x0, n, channels, s, out);
+        }
     }
 }
 
@@ -205,7 +253,7 @@ pub(super) fn push_poly(start: u32, end: u32, set: NodeSet, closes_run: bool, s:
     let len = (end - start) as f32;
     for &t in &set.nodes()[1..] {
         let x = start as f32 + t * len;
-        let nearest = (x.round() as u32).clamp(start, end);
+        let nearest = ((x + 0.5) as u32).clamp(start, end);
         push_node(x, nearest, s);
     }
     s.intervals.push(Interval {

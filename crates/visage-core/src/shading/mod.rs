@@ -342,10 +342,17 @@ pub fn shade_band(
     let rows = &done.rows;
     let mut counts = OpCounts::default();
     if ctx.mode.is_polynomial() {
-        let mut scratch = interp::PolyScratch::new(rows.width as usize);
-        for row in 0..rows.rows {
-            interp::poly_row(ctx, done, row, out, &mut scratch, &mut counts);
+        thread_local! {
+            static SCRATCH: std::cell::RefCell<Option<interp::PolyScratch>> = const { std::cell::RefCell::new(None) };
         }
+        SCRATCH.with(|cell| {
+            let mut slot = cell.borrow_mut();
+            let scratch = slot.get_or_insert_with(|| interp::PolyScratch::new(rows.width as usize));
+            scratch.fit(rows.width as usize);
+            for row in 0..rows.rows {
+                interp::poly_row(ctx, done, row, out, scratch, &mut counts);
+            }
+        });
         return counts;
     }
     let power = fastmath::Power::of(ctx.surface.shininess);

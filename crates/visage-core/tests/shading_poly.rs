@@ -1,0 +1,115 @@
+//! The interval-polynomial modes: node counts, the error bound of `adaptive-auto`, and
+//! the accuracy order of the fixed degrees.
+
+use std::sync::Arc;
+
+use glam::{Vec2, Vec3};
+use visage_core::mesh::shapes::icosphere;
+use visage_core::mesh::{LoadStats, Mesh, MeshGroup, SurfaceMaps};
+use visage_core::metrics::compare;
+use visage_core::{Light, Projection, Scene, Shading, ShadingMode, render};
+
+/// A square facing +Z made of two triangles, with a gently curved normal field.
+fn curved_quad() -> Mesh {
+    let positions = vec![
+        Vec3::new(-1.0, -1.0, 0.0),
+        Vec3::new(1.0, -1.0, 0.0),
+        Vec3::new(1.0, 1.0, 0.0),
+        Vec3::new(-1.0, 1.0, 0.0),
+    ];
+    let normals = positions
+        .iter()
+        .map(|p| (Vec3::Z + *p * 0.3).normalize())
+        .collect();
+    Mesh {
+        source: "quad".into(),
+        positions,
+        normals,
+        triangles: vec![[0, 1, 2], [0, 2, 3]],
+        corner_uvs: Some(vec![[Vec2::ZERO; 3]; 2]),
+        materials: vec![SurfaceMaps {
+            albedo_factor: Vec3::ONE,
+            ..Default::default()
+        }],
+        triangle_material: vec![0, 0],
+        groups: vec![MeshGroup {
+            name: "quad".into(),
+            first_triangle: 0,
+            triangle_count: 2,
+        }],
+        unit_mm: 1.0,
+        stats: LoadStats::default(),
+    }
+}
+
+/// Orthographic head-on view filling most of the frame.
+fn ortho(mesh: Mesh, half_height: f32) -> Scene {
+    let mut scene = Scene::new(Arc::new(mesh));
+    scene.camera.projection = Projection::Orthographic;
+    scene.camera.distance_mm = half_height / (scene.camera.fov_y_deg.to_radians() * 0.5).tan();
+    scene.material.use_maps = false;
+    scene
+}
+
+#[test]
+fn cubic_on_long_spans_costs_three_sixteenths_of_an_evaluation_per_pixel() {
+    let scene = ortho(curved_quad(), 1.2);
+    let r = render(&scene, 512, 512, ShadingMode::Cubic);
+    let per_px = r.counts.exact_evals as f64 / r.covered_px as f64;
+    // Three new nodes per 16-pixel interval, plus each span's first node and the ends
+    // of spans cut by the diagonal.
+    assert!(
+        (per_px - 3.0 / 16.0).abs() < 0.02,
+        "{per_px} exact evaluations per pixel"
+    );
+    let linear = render(&scene, 512, 512, ShadingMode::Linear);
+    let per_px = linear.counts.exact_evals as f64 / linear.covered_px as f64;
+    assert!((per_px - 1.0 / 16.0).abs() < 0.02, "linear: {per_px}");
+}
+
+#[test]
+fn higher_degrees_are_more_accurate_and_shorter_intervals_too() {
+    let scene = ortho(icosphere(1.0, 5), 1.1);
+    let phong = render(&scene, 400, 400, ShadingMode::Phong);
+    let nmse = |mode, interval| {
+        let shading = Shading {
+            interval,
+            ..Shading::new(mode)
+        };
+        compare(&render(&scene, 400, 400, shading).frame, &phong.frame).nmse
+    };
+    let (d1, d2, d3) = (
+        nmse(ShadingMode::Linear, 16),
+        nmse(ShadingMode::Quadratic, 16),
+        nmse(ShadingMode::Cubic, 16),
+    );
+    assert!(d1 > d2 && d2 > d3 && d3 > 0.0, "{d1:e} {d2:e} {d3:e}");
+    assert!(nmse(ShadingMode::Linear, 4) < d1);
+}
+
+#[test]
+fn adaptive_auto_keeps_to_its_tolerance_on_a_sphere() {
+    for n in [5.0, 20.0, 60.0] {
+        let mut scene = ortho(icosphere(1.0, 5), 1.1);
+        scene.material.n = n;
+        scene.material.ks = 0.5;
+        scene.lights = vec![
+            Light::new(Vec3::new(-0.3, 0.4, 1.0), 0.9),
+            Light::new(Vec3::new(0.8, -0.1, 0.5), 0.4),
+        ];
+        let phong = render(&scene, 512, 512, ShadingMode::Phong);
+        let auto = render(&scene, 512, 512, ShadingMode::AdaptiveAuto);
+        let stats = compare(&auto.frame, &phong.frame);
+        let evals = auto.counts.exact_evals as f64 / auto.covered_px as f64;
+        eprintln!(
+            "n = {n}: max {:.3} LSB, NMSE {:.2e}, {evals:.3} exact evaluations per pixel",
+            stats.max_err_lsb, stats.nmse
+        );
+        assert!(
+            stats.max_err_lsb <= 0.5,
+            "n = {n}: max error {} LSB",
+            stats.max_err_lsb
+        );
+        assert!(evals < 1.0);
+    }
+}
