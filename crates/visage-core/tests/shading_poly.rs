@@ -90,7 +90,8 @@ fn higher_degrees_are_more_accurate_and_shorter_intervals_too() {
 #[test]
 fn adaptive_auto_keeps_to_its_tolerance_on_a_sphere() {
     for n in [5.0, 20.0, 60.0] {
-        let mut scene = ortho(icosphere(1.0, 5), 1.1);
+        // Coarse enough that triangle spans are long and polynomials are used.
+        let mut scene = ortho(icosphere(1.0, 3), 1.1);
         scene.material.n = n;
         scene.material.ks = 0.5;
         scene.lights = vec![
@@ -110,6 +111,9 @@ fn adaptive_auto_keeps_to_its_tolerance_on_a_sphere() {
             "n = {n}: max error {} LSB",
             stats.max_err_lsb
         );
-        assert!(evals < 1.0);
+        assert!(
+            evals < 0.6,
+            "n = {n}: polynomials should replace most exact evaluations"
+        );
     }
 }

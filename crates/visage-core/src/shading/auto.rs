@@ -9,8 +9,11 @@ use super::interp::{PolyScratch, push_exact, push_poly};
 use super::poly::NodeSet;
 use crate::raster::GRows;
 
-/// Runs this short are shaded exactly: their nodes would cost as much as their pixels.
-pub(crate) const EXACT_RUN_PX: u32 = 3;
+/// Runs shorter than this are shaded exactly, in one pass with their neighbours: the
+/// bookkeeping of nodes and intervals would cost more than it saves.
+pub(crate) const DIRECT_RUN_PX: u32 = 12;
+/// Within a planned run, stretches this short are shaded exactly.
+const EXACT_RUN_PX: u32 = 3;
 /// Cost of producing one pixel from a polynomial, per degree, in exact evaluations
 /// (a few multiply-adds per channel against a full lighting evaluation).
 const POLY_PX_COST: f32 = 0.04;

@@ -10,7 +10,7 @@
 use glam::Vec3;
 
 use super::counters::OpCounts;
-use super::exact::{ColourSink, IntensitySink, Lobe, exact_into, exact_ops};
+use super::exact::{IntensitySink, Lobe, exact_into, exact_ops};
 use super::fastmath::Power;
 use super::poly::{Eval, NodeSet, evaluate};
 use super::{Degree, ShadeContext, ShadingMode};
@@ -43,8 +43,6 @@ struct Interval {
 /// Working memory of one band, reused row after row.
 pub(crate) struct PolyScratch {
     runs: Vec<Run>,
-    /// Per run: shaded directly by the exact kernel (too short for nodes to pay).
-    run_direct: Vec<bool>,
     intervals: Vec<Interval>,
     node_x: Vec<f32>,
     node_pixel: Vec<u32>,
@@ -75,7 +73,6 @@ impl PolyScratch {
         let plane = || vec![0.0; width + 1];
         PolyScratch {
             runs: Vec::new(),
-            run_direct: Vec::new(),
             intervals: Vec::new(),
             node_x: Vec::new(),
             node_pixel: Vec::new(),
@@ -121,17 +118,18 @@ pub(crate) fn poly_row(
     s.node_x.clear();
     s.node_pixel.clear();
     let runs = std::mem::take(&mut s.runs);
-    s.run_direct.clear();
     let direct_below = if ctx.mode == ShadingMode::AdaptiveAuto {
-        super::auto::EXACT_RUN_PX + 1
+        super::auto::DIRECT_RUN_PX
     } else {
         2
     };
     for run in &runs {
-        let direct = run.len < direct_below;
-        s.run_direct.push(direct);
-        if !direct {
-            let a = (base - row_start) as u32 + run.start;
+        let a = (base - row_start) as u32 + run.start;
+        if run.len < direct_below {
+            // Too short for nodes to pay: every pixel is a node of the row's batch.
+            push_node(a as f32, a, s);
+            push_exact(a, a + run.len - 1, true, s);
+        } else {
             plan_run(ctx, g, row_start, a, run.len, s);
         }
     }
@@ -152,41 +150,21 @@ pub(crate) fn poly_row(
     let per_node = exact_ops(Lobe::Blinn, power, lights, false);
     counts.accumulate(&per_node.times(s.node_x.len() as u64));
 
-    // Combine intensities with albedo and specular map.
+    // Combine intensities with albedo and specular map, one call per covered stretch.
     let lo = range.start - row_start;
-    let direct_ops = exact_ops(Lobe::Blinn, power, lights, true);
-    for (run, &direct) in s.runs.iter().zip(&s.run_direct) {
-        let x0 = lo + run.start as usize;
-        let (gi, n) = (row_start + x0, run.len as usize);
-        if direct {
-            let r = gi..gi + n;
-            let mut sink = ColourSink {
-                albedo: [
-                    &g.albedo_r[r.clone()],
-                    &g.albedo_g[r.clone()],
-                    &g.albedo_b[r.clone()],
-                ],
-                spec: &g.spec[r.clone()],
-                out: [
-                    &mut out.r[r.clone()],
-                    &mut out.g[r.clone()],
-                    &mut out.b[r.clone()],
-                ],
-                intensity: [&mut out.diffuse[r.clone()], &mut out.specular[r.clone()]],
-                k: [ctx.surface.ka, ctx.surface.kd, ctx.surface.ks],
-            };
-            let normal = [&g.nx[r.clone()], &g.ny[r.clone()], &g.nz[r]];
-            exact_into(
-                Lobe::Blinn,
-                &ctx.surface,
-                &ctx.surface.lights,
-                normal,
-                &mut sink,
-            );
-            counts.accumulate(&direct_ops.times(n as u64));
-        } else {
-            combine_run(ctx, g, gi, x0, n, channels, s, out);
+    let tris = &g.triangle[range];
+    let mut x = 0;
+    while x < tris.len() {
+        if tris[x] == crate::raster::NO_TRIANGLE {
+            x += 1;
+            continue;
         }
+        let start = x;
+        while x < tris.len() && tris[x] != crate::raster::NO_TRIANGLE {
+            x += 1;
+        }
+        let x0 = lo + start;
+        combine_run(ctx, g, row_start + x0, x0, x - start, channels, s, out);
     }
 }
 
@@ -317,7 +295,13 @@ fn node_normals(
 
 /// Exact diffuse and specular intensities at every node, for the given lights.
 fn node_intensities(ctx: &ShadeContext<'_>, lights: &[super::LightTerm], s: &mut PolyScratch) {
-    let n = s.node_x.len();
+    // Pad the batch to whole vectors (16 lanes covers AVX-512), so no node falls into
+    // the loop's scalar remainder; the padding repeats the last normal.
+    let n = s.node_x.len().next_multiple_of(16);
+    for plane in &mut s.node_n {
+        let last = plane.last().copied().unwrap_or(1.0);
+        plane.resize(n, last);
+    }
     for plane in s.node_d.iter_mut().chain(s.node_s.iter_mut()) {
         plane.resize(n, 0.0);
     }
