@@ -91,7 +91,7 @@ fn higher_degrees_are_more_accurate_and_shorter_intervals_too() {
 fn adaptive_auto_keeps_to_its_tolerance_on_a_sphere() {
     for n in [5.0, 20.0, 60.0] {
         // Coarse enough that triangle spans are long and polynomials are used.
-        let mut scene = ortho(icosphere(1.0, 3), 1.1);
+        let mut scene = ortho(icosphere(1.0, 2), 1.1);
         scene.material.n = n;
         scene.material.ks = 0.5;
         scene.lights = vec![

@@ -9,6 +9,8 @@ use super::interp::{PolyScratch, push_exact, push_poly};
 use super::poly::NodeSet;
 use crate::raster::GRows;
 
+/// Rows whose runs are shorter than this on average are shaded exactly as a whole.
+pub(crate) const ROW_MEAN_RUN_PX: u32 = 16;
 /// Runs shorter than this are shaded exactly, in one pass with their neighbours: the
 /// bookkeeping of nodes and intervals would cost more than it saves.
 pub(crate) const DIRECT_RUN_PX: u32 = 12;
@@ -59,9 +61,17 @@ pub(crate) fn plan_auto(
         push_exact(a, last, true, s);
         return;
     }
-    let unit = |x: u32| {
+    let raw = |x: u32| {
         let i = row_start + x as usize;
-        Vec3::new(g.nx[i], g.ny[i], g.nz[i]).normalize_or_zero()
+        Vec3::new(g.nx[i], g.ny[i], g.nz[i])
+    };
+    let unit = |x: u32| raw(x).normalize_or_zero();
+    // The sign of N·L needs no normalised normal.
+    let lit = |n: Vec3| {
+        ctx.surface
+            .lights
+            .iter()
+            .fold(0u32, |bits, l| (bits << 1) | u32::from(n.dot(l.dir) > 0.0))
     };
     let tolerance = ctx.settings.tolerance_lsb;
     let cubic = ctx.settings.nodes;
@@ -69,21 +79,17 @@ pub(crate) fn plan_auto(
     let mut n_start = unit(start);
     while start < last {
         let remaining = last - start;
+        let lit_start = lit(n_start);
         let mut best: Option<(f32, u32, NodeSet)> = None;
         let mut len = ctx.settings.max_interval.min(remaining);
         while len >= 2 {
-            let n_end = unit(start + len);
-            let crosses = ctx.surface.lights.iter().any(|l| {
-                let mid = unit(start + len / 2);
-                let (s0, s1, s2) = (
-                    n_start.dot(l.dir) > 0.0,
-                    mid.dot(l.dir) > 0.0,
-                    n_end.dot(l.dir) > 0.0,
-                );
-                s0 != s1 || s1 != s2
-            });
-            if !crosses {
-                let theta = turn_angle(n_start, n_end);
+            // No interval at half this length can beat what was found: stop.
+            if best.is_some_and(|(c, _, _)| c <= (1.0 + INTERVAL_COST) / len as f32) {
+                break;
+            }
+            let end = raw(start + len);
+            if lit(end) == lit_start && lit(raw(start + len / 2)) == lit_start {
+                let theta = turn_angle(n_start, end.normalize_or_zero());
                 for set in [NodeSet::Linear, NodeSet::Quadratic, cubic] {
                     if error_lsb(ctx, set, theta) <= tolerance {
                         let degree = set.degree() as f32;

@@ -10,9 +10,9 @@
 use glam::Vec3;
 
 use super::counters::OpCounts;
-use super::exact::{IntensitySink, Lobe, exact_into, exact_ops};
+use super::exact::{ColourSink, IntensitySink, Lobe, exact_into, exact_ops};
 use super::fastmath::Power;
-use super::poly::{Eval, NodeSet, evaluate};
+use super::poly::{Eval, NodeSet, evaluate_pair};
 use super::{Degree, ShadeContext, ShadingMode};
 use crate::frame::FrameBand;
 use crate::raster::{BandDone, GRows, Run, RunKind, row_runs};
@@ -43,6 +43,8 @@ struct Interval {
 /// Working memory of one band, reused row after row.
 pub(crate) struct PolyScratch {
     runs: Vec<Run>,
+    /// Per run: shaded by the fused exact kernel, with its direct neighbours.
+    run_direct: Vec<bool>,
     intervals: Vec<Interval>,
     node_x: Vec<f32>,
     node_pixel: Vec<u32>,
@@ -57,15 +59,14 @@ pub(crate) struct PolyScratch {
 impl PolyScratch {
     /// Makes the pixel planes at least one row of `width` long.
     pub(crate) fn fit(&mut self, width: usize) {
-        for plane in self
-            .pix_d
-            .iter_mut()
-            .chain(self.pix_s.iter_mut())
-            .chain([&mut self.tmp])
-        {
+        for plane in self.pix_d.iter_mut().chain(self.pix_s.iter_mut()) {
             if plane.len() < width + 1 {
                 plane.resize(width + 1, 0.0);
             }
+        }
+        // Room for two intervals' worth of values (diffuse and specular).
+        if self.tmp.len() < 2 * (width + 1) {
+            self.tmp.resize(2 * (width + 1), 0.0);
         }
     }
 
@@ -73,6 +74,7 @@ impl PolyScratch {
         let plane = || vec![0.0; width + 1];
         PolyScratch {
             runs: Vec::new(),
+            run_direct: Vec::new(),
             intervals: Vec::new(),
             node_x: Vec::new(),
             node_pixel: Vec::new(),
@@ -114,6 +116,14 @@ pub(crate) fn poly_row(
         &ctx.scene.mesh.triangles,
         &mut s.runs,
     );
+    if ctx.mode == ShadingMode::AdaptiveAuto {
+        let covered: u32 = s.runs.iter().map(|r| r.len).sum();
+        if covered < super::auto::ROW_MEAN_RUN_PX * s.runs.len() as u32 {
+            // Spans this short on average: nodes cannot pay, shade the row exactly.
+            exact_row(ctx, g, range, out, counts);
+            return;
+        }
+    }
     s.intervals.clear();
     s.node_x.clear();
     s.node_pixel.clear();
@@ -123,13 +133,13 @@ pub(crate) fn poly_row(
     } else {
         2
     };
+    s.run_direct.clear();
     for run in &runs {
-        let a = (base - row_start) as u32 + run.start;
-        if run.len < direct_below {
-            // Too short for nodes to pay: every pixel is a node of the row's batch.
-            push_node(a as f32, a, s);
-            push_exact(a, a + run.len - 1, true, s);
-        } else {
+        // Too short for nodes to pay: shaded exactly, straight to the output.
+        let direct = run.len < direct_below;
+        s.run_direct.push(direct);
+        if !direct {
+            let a = (base - row_start) as u32 + run.start;
             plan_run(ctx, g, row_start, a, run.len, s);
         }
     }
@@ -150,22 +160,89 @@ pub(crate) fn poly_row(
     let per_node = exact_ops(Lobe::Blinn, power, lights, false);
     counts.accumulate(&per_node.times(s.node_x.len() as u64));
 
-    // Combine intensities with albedo and specular map, one call per covered stretch.
+    // Direct runs next to each other are shaded in one exact pass; the others combine
+    // their intensities with albedo and specular map.
     let lo = range.start - row_start;
-    let tris = &g.triangle[range];
-    let mut x = 0;
-    while x < tris.len() {
-        if tris[x] == crate::raster::NO_TRIANGLE {
+    let direct_ops = exact_ops(Lobe::Blinn, power, lights, true);
+    let mut k = 0;
+    while k < s.runs.len() {
+        let (first, direct) = (s.runs[k], s.run_direct[k]);
+        let x0 = lo + first.start as usize;
+        let mut end = x0 + first.len as usize;
+        k += 1;
+        while k < s.runs.len() && s.run_direct[k] == direct && lo + s.runs[k].start as usize == end
+        {
+            end += s.runs[k].len as usize;
+            k += 1;
+        }
+        if direct {
+            exact_segment(ctx, g, row_start + x0..row_start + end, out);
+            counts.accumulate(&direct_ops.times((end - x0) as u64));
+        } else {
+            combine_run(ctx, g, row_start + x0, x0, end - x0, channels, s, out);
+        }
+    }
+}
+
+/// Exact shading of every covered pixel of G-buffer range `range`, as the exact mode.
+fn exact_row(
+    ctx: &ShadeContext<'_>,
+    g: &GRows<'_>,
+    range: std::ops::Range<usize>,
+    out: &mut FrameBand<'_>,
+    counts: &mut OpCounts,
+) {
+    let ops = exact_ops(
+        Lobe::Blinn,
+        Power::of(ctx.surface.shininess),
+        ctx.surface.lights.len(),
+        true,
+    );
+    let mut x = range.start;
+    while x < range.end {
+        if g.triangle[x] == crate::raster::NO_TRIANGLE {
             x += 1;
             continue;
         }
         let start = x;
-        while x < tris.len() && tris[x] != crate::raster::NO_TRIANGLE {
+        while x < range.end && g.triangle[x] != crate::raster::NO_TRIANGLE {
             x += 1;
         }
-        let x0 = lo + start;
-        combine_run(ctx, g, row_start + x0, x0, x - start, channels, s, out);
+        exact_segment(ctx, g, start..x, out);
+        counts.accumulate(&ops.times((x - start) as u64));
     }
+}
+
+/// Exact shading of G-buffer pixels `r` (all covered) straight to the output.
+fn exact_segment(
+    ctx: &ShadeContext<'_>,
+    g: &GRows<'_>,
+    r: std::ops::Range<usize>,
+    out: &mut FrameBand<'_>,
+) {
+    let mut sink = ColourSink {
+        albedo: [
+            &g.albedo_r[r.clone()],
+            &g.albedo_g[r.clone()],
+            &g.albedo_b[r.clone()],
+        ],
+        spec: &g.spec[r.clone()],
+        out: [
+            &mut out.r[r.clone()],
+            &mut out.g[r.clone()],
+            &mut out.b[r.clone()],
+        ],
+        intensity: [&mut out.diffuse[r.clone()], &mut out.specular[r.clone()]],
+        k: [ctx.surface.ka, ctx.surface.kd, ctx.surface.ks],
+    };
+    let normal = [&g.nx[r.clone()], &g.ny[r.clone()], &g.nz[r]];
+    exact_into(
+        Lobe::Blinn,
+        &ctx.surface,
+        &ctx.surface.lights,
+        normal,
+        &mut sink,
+    );
 }
 
 /// Cuts one run (pixels `a .. a + len` of the row) into intervals, appending nodes.
@@ -343,29 +420,31 @@ fn fill_pixels(
             iv.end as usize + usize::from(iv.closes_run),
         );
         let count = b - a;
-        for (planes, pixels) in [(&*node_d, &mut *pix_d), (&*node_s, &mut *pix_s)] {
-            for c in 0..channels {
-                let nodes = &planes[c];
-                let out = &mut pixels[c][a..b];
-                match iv.fill {
-                    Fill::Exact => {
-                        let values = &nodes[iv.first_node as usize..iv.first_node as usize + count];
-                        if accumulate {
-                            out.iter_mut().zip(values).for_each(|(o, v)| *o += v);
-                        } else {
-                            out.copy_from_slice(values);
-                        }
+        let k = iv.first_node as usize;
+        for c in 0..channels {
+            let (out_d, out_s) = (&mut pix_d[c][a..b], &mut pix_s[c][a..b]);
+            match iv.fill {
+                Fill::Exact => {
+                    let (vd, vs) = (&node_d[c][k..k + count], &node_s[c][k..k + count]);
+                    if accumulate {
+                        out_d.iter_mut().zip(vd).for_each(|(o, v)| *o += v);
+                        out_s.iter_mut().zip(vs).for_each(|(o, v)| *o += v);
+                    } else {
+                        out_d.copy_from_slice(vd);
+                        out_s.copy_from_slice(vs);
                     }
-                    Fill::Poly(set) => {
-                        let k = iv.first_node as usize;
-                        let coefficients = set.coefficients(&nodes[k..k + set.nodes().len()]);
-                        let t = &mut tmp[..count];
-                        evaluate(eval, coefficients, iv.len, t);
-                        if accumulate {
-                            out.iter_mut().zip(t.iter()).for_each(|(o, v)| *o += v);
-                        } else {
-                            out.copy_from_slice(t);
-                        }
+                }
+                Fill::Poly(set) => {
+                    let m = set.nodes().len();
+                    let cd = set.coefficients(&node_d[c][k..k + m]);
+                    let cs = set.coefficients(&node_s[c][k..k + m]);
+                    if accumulate {
+                        let (td, ts) = tmp.split_at_mut(count);
+                        evaluate_pair(eval, cd, cs, iv.len, td, &mut ts[..count]);
+                        out_d.iter_mut().zip(td.iter()).for_each(|(o, v)| *o += v);
+                        out_s.iter_mut().zip(ts.iter()).for_each(|(o, v)| *o += v);
+                    } else {
+                        evaluate_pair(eval, cd, cs, iv.len, out_d, out_s);
                     }
                 }
             }

@@ -177,6 +177,55 @@ pub fn evaluate(eval: Eval, c: [f32; 4], len: f32, out: &mut [f32]) {
     }
 }
 
+/// Evaluates two polynomials over the same interval into `out_a` and `out_b` (e.g. the
+/// diffuse and specular intensities): with forward differences the two addition chains
+/// run interleaved, so each hides the other's latency.
+#[inline(always)]
+pub fn evaluate_pair(
+    eval: Eval,
+    ca: [f32; 4],
+    cb: [f32; 4],
+    len: f32,
+    out_a: &mut [f32],
+    out_b: &mut [f32],
+) {
+    let n = out_a.len().min(out_b.len());
+    let (out_a, out_b) = (&mut out_a[..n], &mut out_b[..n]);
+    let h = 1.0 / len;
+    match eval {
+        Eval::Horner => {
+            for k in 0..n {
+                let t = k as f32 * h;
+                out_a[k] = horner(ca, t);
+                out_b[k] = horner(cb, t);
+            }
+        }
+        Eval::Fd => {
+            let (h2, h3) = (h * h, h * h * h);
+            let start = |[a, b, c, d]: [f32; 4]| {
+                (
+                    d,
+                    a * h3 + b * h2 + c * h,
+                    6.0 * a * h3 + 2.0 * b * h2,
+                    6.0 * a * h3,
+                )
+            };
+            let (mut va, mut d1a, mut d2a, d3a) = start(ca);
+            let (mut vb, mut d1b, mut d2b, d3b) = start(cb);
+            for k in 0..n {
+                out_a[k] = va;
+                out_b[k] = vb;
+                va += d1a;
+                d1a += d2a;
+                d2a += d3a;
+                vb += d1b;
+                d1b += d2b;
+                d2b += d3b;
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -237,6 +286,19 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    #[test]
+    fn paired_evaluation_equals_single() {
+        let ca = NodeSet::Set1.coefficients(&[0.3, 0.41, 0.55, 0.9]);
+        let cb = NodeSet::Quadratic.coefficients(&[0.1, 0.7, 0.2]);
+        for eval in [Eval::Horner, Eval::Fd] {
+            let (mut a, mut b, mut a1, mut b1) = ([0.0; 23], [0.0; 23], [0.0; 23], [0.0; 23]);
+            evaluate_pair(eval, ca, cb, 22.0, &mut a, &mut b);
+            evaluate(eval, ca, 22.0, &mut a1);
+            evaluate(eval, cb, 22.0, &mut b1);
+            assert_eq!((a, b), (a1, b1));
         }
     }
 
