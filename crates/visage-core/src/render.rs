@@ -4,7 +4,7 @@
 use std::time::{Duration, Instant};
 
 use crate::frame::Frame;
-use crate::raster::{BAND_ROWS, Raster};
+use crate::raster::{Raster, band_rows};
 use crate::scene::Scene;
 use crate::shading::{OpCounts, ShadeContext, Shading, shade, shade_band};
 
@@ -47,7 +47,7 @@ impl Renderer {
     pub fn render(&mut self, scene: &Scene, width: u32, height: u32, shading: &Shading) -> &Frame {
         let t0 = Instant::now();
         self.frame.resize(width, height);
-        let bands = self.frame.bands_mut(BAND_ROWS);
+        let bands = self.frame.bands_mut(band_rows(width));
         let mut context_time = Duration::ZERO;
         let results = self.raster.rasterize_with(
             scene,

@@ -19,6 +19,8 @@ macro_rules! gbuffer_planes {
             $( $(#[$doc])* pub $name: Vec<$ty>, )*
             /// Per row, the covered columns lie in `[first, end)` (empty when first ≥ end).
             pub row_covered: Vec<[u32; 2]>,
+            /// Per row, the number of triangle spans and of covered pixels.
+            pub row_spans: Vec<[u32; 2]>,
         }
 
         /// A read-only band of rows of a [`GBuffer`]: what shading reads.
@@ -33,6 +35,8 @@ macro_rules! gbuffer_planes {
             $( $(#[$doc])* pub $name: &'a [$ty], )*
             /// Per row of the band, the covered columns lie in `[first, end)`.
             pub row_covered: &'a [[u32; 2]],
+            /// Per row of the band, the number of triangle spans and of covered pixels.
+            pub row_spans: &'a [[u32; 2]],
         }
 
         /// A mutable band of rows of a [`GBuffer`], filled by one rasteriser task.
@@ -42,6 +46,7 @@ macro_rules! gbuffer_planes {
             pub width: u32,
             $( pub $name: &'a mut [$ty], )*
             pub row_covered: &'a mut [[u32; 2]],
+            pub row_spans: &'a mut [[u32; 2]],
         }
 
         impl GBuffer {
@@ -53,6 +58,7 @@ macro_rules! gbuffer_planes {
                 self.height = height;
                 $( self.$name.resize(n, $init); )*
                 self.row_covered.resize(height as usize, [0, 0]);
+                self.row_spans.resize(height as usize, [0, 0]);
             }
 
             /// Splits the buffer into bands of `rows` rows that can be filled in parallel.
@@ -62,9 +68,11 @@ macro_rules! gbuffer_planes {
                 let count = self.height.div_ceil(rows.max(1)) as usize;
                 $( let mut $name = self.$name.chunks_mut(chunk); )*
                 let mut row_covered = self.row_covered.chunks_mut(rows.max(1) as usize);
+                let mut row_spans = self.row_spans.chunks_mut(rows.max(1) as usize);
                 let mut bands = Vec::with_capacity(count);
                 for band in 0..count {
-                    let ($(Some($name),)* Some(row_covered)) = ($($name.next(),)* row_covered.next()) else { break };
+                    let ($(Some($name),)* Some(row_covered), Some(row_spans)) =
+                        ($($name.next(),)* row_covered.next(), row_spans.next()) else { break };
                     let first = band as u32 * rows;
                     bands.push(GBandMut {
                         y0: first,
@@ -72,6 +80,7 @@ macro_rules! gbuffer_planes {
                         width: self.width,
                         $( $name, )*
                         row_covered,
+                        row_spans,
                     });
                 }
                 bands
@@ -89,6 +98,7 @@ macro_rules! gbuffer_planes {
                     width: self.width,
                     $( $name: &self.$name[range.clone()], )*
                     row_covered: &self.row_covered[y0 as usize..(y0 + rows) as usize],
+                    row_spans: &self.row_spans[y0 as usize..(y0 + rows) as usize],
                 }
             }
         }
@@ -102,6 +112,7 @@ macro_rules! gbuffer_planes {
                     width: self.width,
                     $( $name: &self.$name[..], )*
                     row_covered: &self.row_covered[..],
+                    row_spans: &self.row_spans[..],
                 }
             }
         }
@@ -155,6 +166,7 @@ impl GBandMut<'_> {
         self.triangle.fill(NO_TRIANGLE);
         self.setup.fill(NO_TRIANGLE);
         self.row_covered.fill([self.width, 0]);
+        self.row_spans.fill([0, 0]);
     }
 }
 

@@ -18,8 +18,12 @@ pub use setup::{Plane, SUBPIXEL_BITS, SpanWalker, TriangleSetup};
 use crate::mesh::Mesh;
 use crate::scene::Scene;
 
-/// Rows per parallel band.
-pub const BAND_ROWS: u32 = 8;
+/// Rows per parallel band for an image `width` pixels wide: about 8k pixels, so a
+/// band's G-buffer and frame rows stay in a core's L2 cache until it is shaded. Depends
+/// only on the width, so the output is the same for any number of threads.
+pub fn band_rows(width: u32) -> u32 {
+    (8192 / width.max(1)).clamp(1, 16)
+}
 
 /// The rasterised frame: the G-buffer and the triangle setups its pixels refer to.
 #[derive(Clone, Debug, Default)]
@@ -82,13 +86,13 @@ pub struct BandDone<'a> {
 impl Raster {
     /// Rasterises the scene into this raster's buffers, reusing their memory.
     pub fn rasterize(&mut self, scene: &Scene, width: u32, height: u32) {
-        let bands = height.div_ceil(BAND_ROWS) as usize;
+        let bands = height.div_ceil(band_rows(width)) as usize;
         self.rasterize_with(scene, width, height, vec![(); bands], |_| (), |_, _, ()| ());
     }
 
     /// Rasterises the scene, then runs `after` on each band as soon as it is done,
     /// in parallel, with the band's item of `per_band` (one per band of
-    /// [`BAND_ROWS`] rows, top first) and a frame context that `context` makes from
+    /// [`band_rows`] rows, top first) and a frame context that `context` makes from
     /// the world-space vertex normals. Returns `after`'s results in band order.
     pub fn rasterize_with<C: Sync, T: Send, R: Send>(
         &mut self,
@@ -100,10 +104,11 @@ impl Raster {
         after: impl Fn(&C, &BandDone<'_>, T) -> R + Sync,
     ) -> Vec<R> {
         self.setups = setup_triangles(scene, width, height);
-        let band_count = height.div_ceil(BAND_ROWS) as usize;
+        let rows_per_band = band_rows(width);
+        let band_count = height.div_ceil(rows_per_band) as usize;
         let mut bins: Vec<Vec<u32>> = vec![Vec::new(); band_count];
         for (i, s) in self.setups.iter().enumerate() {
-            for band in (s.y_first as u32 / BAND_ROWS)..=(s.y_last as u32 / BAND_ROWS) {
+            for band in (s.y_first as u32 / rows_per_band)..=(s.y_last as u32 / rows_per_band) {
                 bins[band as usize].push(i as u32);
             }
         }
@@ -130,7 +135,7 @@ impl Raster {
         let (setups, world_normals) = (&self.setups, &self.world_normals);
         self.gbuffer.resize(width, height);
         self.gbuffer
-            .bands_mut(BAND_ROWS)
+            .bands_mut(rows_per_band)
             .into_par_iter()
             .zip(bins.par_iter())
             .zip(per_band)
@@ -222,6 +227,8 @@ fn resolve_pass(
                 surface,
                 mesh,
             );
+            let spans = &mut band.row_spans[row];
+            *spans = [spans[0] + 1, spans[1] + (x - start) as u32];
         }
     }
 }

@@ -77,11 +77,13 @@ pub(crate) fn plan_auto(
     let cubic = ctx.settings.nodes;
     let mut start = a;
     let mut n_start = unit(start);
+    // Neighbouring intervals want similar lengths: start the search at twice the last.
+    let mut previous = ctx.settings.max_interval;
     while start < last {
         let remaining = last - start;
         let lit_start = lit(n_start);
         let mut best: Option<(f32, u32, NodeSet)> = None;
-        let mut len = ctx.settings.max_interval.min(remaining);
+        let mut len = (2 * previous).min(ctx.settings.max_interval).min(remaining);
         while len >= 2 {
             // No interval at half this length can beat what was found: stop.
             if best.is_some_and(|(c, _, _)| c <= (1.0 + INTERVAL_COST) / len as f32) {
@@ -107,6 +109,7 @@ pub(crate) fn plan_auto(
             Some((cost, len, set)) if cost < 1.0 => {
                 push_poly(start, start + len, set, start + len == last, s);
                 start += len;
+                previous = len;
             }
             _ => {
                 // Nothing meets the tolerance cheaply here: shade a few pixels exactly.

@@ -105,6 +105,14 @@ pub(crate) fn poly_row(
     let base = range.start;
     let row_start = row as usize * g.width as usize;
     let yc = (g.y0 + row) as f32 + 0.5;
+    if ctx.mode == ShadingMode::AdaptiveAuto {
+        let [spans, covered] = g.row_spans[row as usize];
+        if covered < super::auto::ROW_MEAN_RUN_PX * spans {
+            // Spans this short on average: nodes cannot pay, shade the row exactly.
+            exact_row(ctx, g, range, out, counts);
+            return;
+        }
+    }
     let kind = if ctx.mode == ShadingMode::AdaptiveAuto {
         RunKind::Triangle
     } else {
@@ -116,14 +124,6 @@ pub(crate) fn poly_row(
         &ctx.scene.mesh.triangles,
         &mut s.runs,
     );
-    if ctx.mode == ShadingMode::AdaptiveAuto {
-        let covered: u32 = s.runs.iter().map(|r| r.len).sum();
-        if covered < super::auto::ROW_MEAN_RUN_PX * s.runs.len() as u32 {
-            // Spans this short on average: nodes cannot pay, shade the row exactly.
-            exact_row(ctx, g, range, out, counts);
-            return;
-        }
-    }
     s.intervals.clear();
     s.node_x.clear();
     s.node_pixel.clear();

@@ -26,7 +26,7 @@ pub use exact::Lobe;
 pub use poly::{Eval, NodeSet};
 
 use crate::frame::{Frame, FrameBand};
-use crate::raster::{BAND_ROWS, BandDone, GRows, NO_TRIANGLE, Raster, RunKind};
+use crate::raster::{BandDone, GRows, NO_TRIANGLE, Raster, RunKind, band_rows};
 use crate::scene::Scene;
 
 /// The shading modes of `design.md`.
@@ -422,11 +422,11 @@ pub fn shade(raster: &Raster, scene: &Scene, shading: &Shading, frame: &mut Fram
     let ctx = ShadeContext::new(scene, shading, &raster.world_normals);
     frame.resize(g.width, g.height);
     let counts: Vec<OpCounts> = frame
-        .bands_mut(BAND_ROWS)
+        .bands_mut(band_rows(g.width))
         .into_par_iter()
         .map(|mut band| {
             let done = BandDone {
-                rows: g.rows(band.y0, BAND_ROWS),
+                rows: g.rows(band.y0, band_rows(g.width)),
                 setups: &raster.setups,
                 world_normals: &raster.world_normals,
             };
