@@ -11,7 +11,7 @@ use visage_core::metrics::{ErrorStats, compare, compare_regions};
 use visage_core::raster::mean_run_px;
 use visage_core::region::region_name;
 use visage_core::shading::CostModel;
-use visage_core::{Renderer, Scene, ShadingMode};
+use visage_core::{Renderer, Scene, Shading, ShadingMode};
 
 use super::render::median;
 use super::scene_args::SceneArgs;
@@ -100,7 +100,14 @@ pub fn measure(
     repeat: u32,
 ) -> anyhow::Result<Report> {
     let (w, h) = size;
-    let phong = args.shading(ShadingMode::Phong)?;
+    // Intensities are recorded for their own error metrics.
+    let recording = |mode| {
+        args.shading(mode).map(|s| Shading {
+            record_intensities: true,
+            ..s
+        })
+    };
+    let phong = recording(ShadingMode::Phong)?;
     let mut reference = Renderer::default();
     reference.render(scene, w, h, &phong);
     let covered = reference.covered_px.max(1) as f64;
@@ -108,7 +115,7 @@ pub fn measure(
     let phong_cost = cost.cost(&reference.counts);
     let mut rows = Vec::new();
     for &mode in modes {
-        let shading = args.shading(mode)?;
+        let shading = recording(mode)?;
         let mut renderer = Renderer::default();
         let mut ratios = Vec::new();
         let mut ns = Vec::new();

@@ -24,9 +24,11 @@ pub struct Frame {
     pub depth: Vec<f32>,
     /// Visible mesh triangle, or `NO_TRIANGLE`.
     pub triangle: Vec<u32>,
-    /// Diffuse intensity `Id` (all lights, mean of the channels), before albedo.
+    /// Diffuse intensity `Id` (all lights, mean of the channels), before albedo; empty
+    /// unless the shading recorded intensities (they cost memory bandwidth).
     pub diffuse: Vec<f32>,
-    /// Specular intensity `Is` (all lights, mean of the channels), before the map.
+    /// Specular intensity `Is` (all lights, mean of the channels), before the map;
+    /// empty unless recorded.
     pub specular: Vec<f32>,
 }
 
@@ -47,51 +49,53 @@ impl Frame {
         }
     }
 
-    /// Resizes to `width × height`, keeping the allocation; every band's
-    /// [`FrameBand::prepare`] then sets its pixels.
-    pub fn resize(&mut self, width: u32, height: u32) {
+    /// Resizes to `width × height`, keeping the allocation, with or without the
+    /// intensity planes; every band's [`FrameBand::prepare`] then sets its pixels.
+    pub fn resize(&mut self, width: u32, height: u32, record_intensities: bool) {
         let n = width as usize * height as usize;
         self.width = width;
         self.height = height;
-        for plane in [
-            &mut self.r,
-            &mut self.g,
-            &mut self.b,
-            &mut self.depth,
-            &mut self.diffuse,
-            &mut self.specular,
-        ] {
+        for plane in [&mut self.r, &mut self.g, &mut self.b, &mut self.depth] {
             plane.resize(n, 0.0);
         }
+        let intensities = if record_intensities { n } else { 0 };
+        self.diffuse.resize(intensities, 0.0);
+        self.specular.resize(intensities, 0.0);
         self.triangle.resize(n, NO_TRIANGLE);
     }
 
     /// Splits the frame into bands of `rows` rows, top first, for parallel writing.
     pub fn bands_mut(&mut self, rows: u32) -> Vec<FrameBand<'_>> {
-        let chunk = (self.width * rows.max(1)) as usize;
+        let chunk = ((self.width * rows.max(1)) as usize).max(1);
         let width = self.width;
+        let bands = self.r.len().div_ceil(chunk);
+        // Without recorded intensities every band gets empty intensity slices.
+        let intensity_chunk = if self.diffuse.is_empty() {
+            usize::MAX
+        } else {
+            chunk
+        };
+        let mut diffuse = self.diffuse.chunks_mut(intensity_chunk);
+        let mut specular = self.specular.chunks_mut(intensity_chunk);
         self.r
-            .chunks_mut(chunk.max(1))
-            .zip(self.g.chunks_mut(chunk.max(1)))
-            .zip(self.b.chunks_mut(chunk.max(1)))
-            .zip(self.depth.chunks_mut(chunk.max(1)))
-            .zip(self.triangle.chunks_mut(chunk.max(1)))
-            .zip(self.diffuse.chunks_mut(chunk.max(1)))
-            .zip(self.specular.chunks_mut(chunk.max(1)))
+            .chunks_mut(chunk)
+            .zip(self.g.chunks_mut(chunk))
+            .zip(self.b.chunks_mut(chunk))
+            .zip(self.depth.chunks_mut(chunk))
+            .zip(self.triangle.chunks_mut(chunk))
+            .take(bands)
             .enumerate()
-            .map(
-                |(i, ((((((r, g), b), depth), triangle), diffuse), specular))| FrameBand {
-                    y0: i as u32 * rows,
-                    width,
-                    r,
-                    g,
-                    b,
-                    depth,
-                    triangle,
-                    diffuse,
-                    specular,
-                },
-            )
+            .map(|(i, ((((r, g), b), depth), triangle))| FrameBand {
+                y0: i as u32 * rows,
+                width,
+                r,
+                g,
+                b,
+                depth,
+                triangle,
+                diffuse: diffuse.next().unwrap_or_default(),
+                specular: specular.next().unwrap_or_default(),
+            })
             .collect()
     }
 
@@ -159,9 +163,9 @@ pub struct FrameBand<'a> {
     pub depth: &'a mut [f32],
     /// Visible triangle.
     pub triangle: &'a mut [u32],
-    /// Diffuse intensity.
+    /// Diffuse intensity (empty unless recorded).
     pub diffuse: &'a mut [f32],
-    /// Specular intensity.
+    /// Specular intensity (empty unless recorded).
     pub specular: &'a mut [f32],
 }
 
@@ -176,12 +180,15 @@ impl FrameBand<'_> {
             let base = row as usize * w;
             let covered = rows.covered_range(row);
             // Outside the covered extent everything is background; inside, the gaps.
+            let record = !self.diffuse.is_empty();
             let mut fill = |range: std::ops::Range<usize>| {
                 self.r[range.clone()].fill(background.x);
                 self.g[range.clone()].fill(background.y);
                 self.b[range.clone()].fill(background.z);
-                self.diffuse[range.clone()].fill(0.0);
-                self.specular[range].fill(0.0);
+                if record {
+                    self.diffuse[range.clone()].fill(0.0);
+                    self.specular[range].fill(0.0);
+                }
             };
             fill(base..covered.start.max(base));
             fill(covered.end.max(base)..base + w);

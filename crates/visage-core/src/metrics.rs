@@ -16,7 +16,8 @@ pub struct ErrorStats {
     pub pixels: usize,
     /// `Σ(X − R)² / ΣR²` over the RGB channels.
     pub nmse: f64,
-    /// NMSE of the diffuse intensity alone.
+    /// NMSE of the diffuse intensity alone (NaN unless both frames recorded their
+    /// intensities, see `Shading::record_intensities`).
     pub nmse_diffuse: f64,
     /// NMSE of the specular intensity alone.
     pub nmse_specular: f64,
@@ -40,6 +41,7 @@ struct Sums {
     energy_s: f64,
     max_err: f64,
     over: usize,
+    intensities_missing: bool,
 }
 
 impl Sums {
@@ -56,27 +58,44 @@ impl Sums {
             self.energy += r * r;
             worst = worst.max((x - r).abs());
         }
-        let (xd, rd) = (f64::from(test.diffuse[i]), f64::from(reference.diffuse[i]));
-        self.err_d += (xd - rd) * (xd - rd);
-        self.energy_d += rd * rd;
-        let (xs, rs) = (
-            f64::from(test.specular[i]),
-            f64::from(reference.specular[i]),
-        );
-        self.err_s += (xs - rs) * (xs - rs);
-        self.energy_s += rs * rs;
+        if let (Some(xd), Some(rd), Some(xs), Some(rs)) = (
+            test.diffuse.get(i),
+            reference.diffuse.get(i),
+            test.specular.get(i),
+            reference.specular.get(i),
+        ) {
+            let (xd, rd, xs, rs) = (
+                f64::from(*xd),
+                f64::from(*rd),
+                f64::from(*xs),
+                f64::from(*rs),
+            );
+            self.err_d += (xd - rd) * (xd - rd);
+            self.energy_d += rd * rd;
+            self.err_s += (xs - rs) * (xs - rs);
+            self.energy_s += rs * rs;
+        } else {
+            self.intensities_missing = true;
+        }
         self.max_err = self.max_err.max(worst);
         self.over += usize::from(worst * 255.0 > 1.0);
     }
 
     fn stats(&self) -> ErrorStats {
         let ratio = |e: f64, r: f64| if r > 0.0 { e / r } else { 0.0 };
+        let intensity_ratio = |e: f64, r: f64| {
+            if self.intensities_missing {
+                f64::NAN
+            } else {
+                ratio(e, r)
+            }
+        };
         let mse = self.err / (3 * self.pixels.max(1)) as f64;
         ErrorStats {
             pixels: self.pixels,
             nmse: ratio(self.err, self.energy),
-            nmse_diffuse: ratio(self.err_d, self.energy_d),
-            nmse_specular: ratio(self.err_s, self.energy_s),
+            nmse_diffuse: intensity_ratio(self.err_d, self.energy_d),
+            nmse_specular: intensity_ratio(self.err_s, self.energy_s),
             psnr_db: if mse > 0.0 {
                 -10.0 * mse.log10()
             } else {

@@ -46,7 +46,7 @@ impl Renderer {
     /// Renders `scene` at `width × height` with `mode`, on the current rayon pool.
     pub fn render(&mut self, scene: &Scene, width: u32, height: u32, shading: &Shading) -> &Frame {
         let t0 = Instant::now();
-        self.frame.resize(width, height);
+        self.frame.resize(width, height, shading.record_intensities);
         let bands = self.frame.bands_mut(band_rows(width));
         let mut context_time = Duration::ZERO;
         let results = self.raster.rasterize_with(

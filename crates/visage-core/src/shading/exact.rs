@@ -30,9 +30,9 @@ pub(crate) trait Sink {
     fn put<const FMA: bool>(&mut self, i: usize, diffuse: Vec3, specular: Vec3);
 }
 
-/// Final colours: `albedo·(ka + kd·Id) + ks·spec·Is`, clamped to [0, 1], and the mean
-/// intensities (for the diffuse and specular error metrics).
-pub(crate) struct ColourSink<'a> {
+/// Final colours: `albedo·(ka + kd·Id) + ks·spec·Is`, clamped to [0, 1], and with
+/// `RECORD` the mean intensities (for the diffuse and specular error metrics).
+pub(crate) struct ColourSink<'a, const RECORD: bool> {
     pub albedo: [&'a [f32]; 3],
     pub spec: &'a [f32],
     pub out: [&'a mut [f32]; 3],
@@ -40,12 +40,14 @@ pub(crate) struct ColourSink<'a> {
     pub k: [f32; 3],
 }
 
-impl Sink for ColourSink<'_> {
+impl<const RECORD: bool> Sink for ColourSink<'_, RECORD> {
     #[inline(always)]
     fn put<const FMA: bool>(&mut self, i: usize, d: Vec3, s: Vec3) {
         let [ka, kd, ks] = self.k;
-        self.intensity[0][i] = (d.x + d.y + d.z) * (1.0 / 3.0);
-        self.intensity[1][i] = (s.x + s.y + s.z) * (1.0 / 3.0);
+        if RECORD {
+            self.intensity[0][i] = (d.x + d.y + d.z) * (1.0 / 3.0);
+            self.intensity[1][i] = (s.x + s.y + s.z) * (1.0 / 3.0);
+        }
         let ks_i = ks * self.spec[i];
         for (c, (d, s)) in [(d.x, s.x), (d.y, s.y), (d.z, s.z)].into_iter().enumerate() {
             self.out[c][i] =
@@ -188,9 +190,73 @@ fn kernel<const FMA: bool, const INT: bool, const REFLECT: bool, const N: usize,
     }
 }
 
+/// Exact colours of G-buffer pixels `r` of a band into the frame band (intensities too
+/// when the frame records them); `scalar` selects the paper's non-vectorised baseline.
+pub(crate) fn exact_colours(
+    lobe: Lobe,
+    surface: &SurfaceTerms,
+    g: &crate::raster::GRows<'_>,
+    r: std::ops::Range<usize>,
+    out: &mut crate::frame::FrameBand<'_>,
+    scalar: bool,
+) {
+    let normal = [&g.nx[r.clone()], &g.ny[r.clone()], &g.nz[r.clone()]];
+    let albedo = [
+        &g.albedo_r[r.clone()],
+        &g.albedo_g[r.clone()],
+        &g.albedo_b[r.clone()],
+    ];
+    let k = [surface.ka, surface.kd, surface.ks];
+    let spec = &g.spec[r.clone()];
+    let colour = [
+        &mut out.r[r.clone()],
+        &mut out.g[r.clone()],
+        &mut out.b[r.clone()],
+    ];
+    if out.diffuse.is_empty() {
+        let intensity = [&mut [][..], &mut [][..]];
+        let mut sink = ColourSink::<false> {
+            albedo,
+            spec,
+            out: colour,
+            intensity,
+            k,
+        };
+        colours_into(lobe, surface, normal, &mut sink, scalar);
+    } else {
+        let intensity = [&mut out.diffuse[r.clone()], &mut out.specular[r]];
+        let mut sink = ColourSink::<true> {
+            albedo,
+            spec,
+            out: colour,
+            intensity,
+            k,
+        };
+        colours_into(lobe, surface, normal, &mut sink, scalar);
+    }
+}
+
+fn colours_into<const RECORD: bool>(
+    lobe: Lobe,
+    surface: &SurfaceTerms,
+    normal: [&[f32]; 3],
+    sink: &mut ColourSink<'_, RECORD>,
+    scalar: bool,
+) {
+    if scalar {
+        exact_scalar(surface, normal, sink);
+    } else {
+        exact_into(lobe, surface, &surface.lights, normal, sink);
+    }
+}
+
 /// The paper's baseline: the same exact Blinn shading one pixel at a time with the
 /// library's `sqrt`, division and `powf`, which keeps the compiler from vectorising.
-pub(crate) fn exact_scalar(surface: &SurfaceTerms, normal: [&[f32]; 3], sink: &mut ColourSink<'_>) {
+fn exact_scalar<const RECORD: bool>(
+    surface: &SurfaceTerms,
+    normal: [&[f32]; 3],
+    sink: &mut ColourSink<'_, RECORD>,
+) {
     for i in 0..normal[0].len() {
         let n = Vec3::new(normal[0][i], normal[1][i], normal[2][i]);
         let n = n / n.length();

@@ -10,7 +10,7 @@
 use glam::Vec3;
 
 use super::counters::OpCounts;
-use super::exact::{ColourSink, IntensitySink, Lobe, exact_into, exact_ops};
+use super::exact::{IntensitySink, Lobe, exact_into, exact_ops};
 use super::fastmath::Power;
 use super::poly::{Eval, NodeSet, evaluate_pair};
 use super::{Degree, ShadeContext, ShadingMode};
@@ -151,9 +151,15 @@ pub(crate) fn poly_row(
     } else {
         vec![&ctx.surface.lights[..]]
     };
+    // Grey lights, summed nodes: each interval is evaluated and coloured in one pass.
+    let fused = channels == 1 && groups.len() == 1;
     for (k, lights) in groups.iter().enumerate() {
         node_intensities(ctx, lights, s);
-        fill_pixels(ctx.settings.eval, channels, k > 0, s, counts);
+        if fused {
+            shade_intervals(ctx, g, row_start, s, out, counts);
+        } else {
+            fill_pixels(ctx.settings.eval, channels, k > 0, s, counts);
+        }
     }
     let lights = ctx.surface.lights.len();
     let power = Power::of(ctx.surface.shininess);
@@ -178,7 +184,7 @@ pub(crate) fn poly_row(
         if direct {
             exact_segment(ctx, g, row_start + x0..row_start + end, out);
             counts.accumulate(&direct_ops.times((end - x0) as u64));
-        } else {
+        } else if !fused {
             combine_run(ctx, g, row_start + x0, x0, end - x0, channels, s, out);
         }
     }
@@ -220,29 +226,7 @@ fn exact_segment(
     r: std::ops::Range<usize>,
     out: &mut FrameBand<'_>,
 ) {
-    let mut sink = ColourSink {
-        albedo: [
-            &g.albedo_r[r.clone()],
-            &g.albedo_g[r.clone()],
-            &g.albedo_b[r.clone()],
-        ],
-        spec: &g.spec[r.clone()],
-        out: [
-            &mut out.r[r.clone()],
-            &mut out.g[r.clone()],
-            &mut out.b[r.clone()],
-        ],
-        intensity: [&mut out.diffuse[r.clone()], &mut out.specular[r.clone()]],
-        k: [ctx.surface.ka, ctx.surface.kd, ctx.surface.ks],
-    };
-    let normal = [&g.nx[r.clone()], &g.ny[r.clone()], &g.nz[r]];
-    exact_into(
-        Lobe::Blinn,
-        &ctx.surface,
-        &ctx.surface.lights,
-        normal,
-        &mut sink,
-    );
+    super::exact::exact_colours(Lobe::Blinn, &ctx.surface, g, r, out, false);
 }
 
 /// Cuts one run (pixels `a .. a + len` of the row) into intervals, appending nodes.
@@ -397,6 +381,133 @@ fn node_intensities(ctx: &ShadeContext<'_>, lights: &[super::LightTerm], s: &mut
     );
 }
 
+/// Evaluates every interval of the row and writes its colours (one channel of
+/// intensity, all lights summed): the polynomial and the colour in one loop.
+#[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+fn shade_intervals<'c, 'g, 's, 'o>(
+    ctx: &ShadeContext<'c>,
+    g: &GRows<'g>,
+    row_start: usize,
+    s: &mut PolyScratch,
+    out: &mut FrameBand<'o>,
+    counts: &mut OpCounts,
+) {
+    let record = !out.diffuse.is_empty();
+    let k3 = [ctx.surface.ka, ctx.surface.kd, ctx.surface.ks];
+    let eval = ctx.settings.eval;
+    let PolyScratch {
+        intervals,
+        node_d,
+        node_s,
+        tmp,
+        ..
+    } = s;
+    let (mut poly_px, mut poly_intervals, mut node_terms) = (0u64, 0u64, 0u64);
+    for iv in intervals.iter() {
+        let (a, b) = (
+            iv.start as usize,
+            iv.end as usize + usize::from(iv.closes_run),
+        );
+        let r = row_start + a..row_start + b;
+        let k = iv.first_node as usize;
+        let albedo = [
+            &g.albedo_r[r.clone()],
+            &g.albedo_g[r.clone()],
+            &g.albedo_b[r.clone()],
+        ];
+        let colour = [
+            &mut out.r[r.clone()],
+            &mut out.g[r.clone()],
+            &mut out.b[r.clone()],
+        ];
+        // Intensities go to the frame when it records them, else to scratch.
+        let intensity = if record {
+            [&mut out.diffuse[r.clone()], &mut out.specular[r.clone()]]
+        } else {
+            let (d, rest) = tmp.split_at_mut(b - a);
+            [d, &mut rest[..b - a]]
+        };
+        let source = match iv.fill {
+            Fill::Exact => {
+                IntervalSource::Values(&node_d[0][k..k + (b - a)], &node_s[0][k..k + (b - a)])
+            }
+            Fill::Poly(set) => {
+                let m = set.nodes().len();
+                let cd = set.coefficients(&node_d[0][k..k + m]);
+                let cs = set.coefficients(&node_s[0][k..k + m]);
+                poly_px += (b - a) as u64;
+                poly_intervals += 1;
+                node_terms += m as u64;
+                IntervalSource::Poly(eval, cd, cs, iv.len)
+            }
+        };
+        shade_interval(k3, source, albedo, &g.spec[r], colour, intensity);
+    }
+    // Two polynomials (diffuse, specular) per interval: per pixel 3 adds (and 3
+    // multiplies for Horner); per interval the coefficients and set-up.
+    let (add, mul) = match eval {
+        Eval::Horner => (3, 3),
+        Eval::Fd => (3, 0),
+    };
+    counts.poly_evals += poly_px;
+    counts.add += 2 * (poly_px * add + 4 * node_terms + 4 * poly_intervals);
+    counts.mul += 2 * (poly_px * mul + 4 * node_terms + 6 * poly_intervals);
+}
+
+/// Where an interval's intensities come from.
+#[derive(Clone, Copy)]
+enum IntervalSource<'a> {
+    /// Exact values per pixel (diffuse, specular).
+    Values(&'a [f32], &'a [f32]),
+    /// Polynomials (diffuse, specular) over an interval of the given length.
+    Poly(Eval, [f32; 4], [f32; 4], f32),
+}
+
+/// Intensities of one interval to colours: `albedo·(ka + kd·Id) + ks·spec·Is`.
+#[inline(always)]
+fn shade_interval<'a>(
+    k: [f32; 3],
+    source: IntervalSource<'a>,
+    albedo: [&'a [f32]; 3],
+    spec: &'a [f32],
+    colour: [&'a mut [f32]; 3],
+    intensity: [&'a mut [f32]; 2],
+) {
+    let [ka, kd, ks] = k;
+    let n = spec.len();
+    let [or, og, ob] = colour;
+    let [od, os] = intensity;
+    let (or, og, ob, od, os) = (
+        &mut or[..n],
+        &mut og[..n],
+        &mut ob[..n],
+        &mut od[..n],
+        &mut os[..n],
+    );
+    let (ar, ag, ab, spec) = (
+        &albedo[0][..n],
+        &albedo[1][..n],
+        &albedo[2][..n],
+        &spec[..n],
+    );
+    match source {
+        IntervalSource::Values(d, s) => {
+            od.copy_from_slice(&d[..n]);
+            os.copy_from_slice(&s[..n]);
+        }
+        IntervalSource::Poly(eval, cd, cs, len) => {
+            super::poly::evaluate_pair(eval, cd, cs, len, od, os)
+        }
+    }
+    for i in 0..n {
+        let lit = ka + kd * od[i];
+        let shine = ks * spec[i] * os[i];
+        or[i] = (ar[i] * lit + shine).clamp(0.0, 1.0);
+        og[i] = (ag[i] * lit + shine).clamp(0.0, 1.0);
+        ob[i] = (ab[i] * lit + shine).clamp(0.0, 1.0);
+    }
+}
+
 /// Writes (or with `accumulate` adds) every interval's pixel intensities.
 fn fill_pixels(
     eval: Eval,
@@ -495,6 +606,10 @@ fn combine_run(
             &mut out.g[r.clone()],
             &mut out.b[r.clone()],
         ],
-        [&mut out.diffuse[r.clone()], &mut out.specular[r]],
+        if out.diffuse.is_empty() {
+            [&mut [][..], &mut [][..]]
+        } else {
+            [&mut out.diffuse[r.clone()], &mut out.specular[r]]
+        },
     );
 }

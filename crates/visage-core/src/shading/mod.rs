@@ -247,6 +247,9 @@ pub struct Shading {
     pub tolerance_lsb: f32,
     /// `adaptive`: degree per region.
     pub policy: DegreePolicy,
+    /// Also write the diffuse and specular intensity planes of the frame (for their
+    /// error metrics); off by default, as they cost memory bandwidth.
+    pub record_intensities: bool,
 }
 
 impl Shading {
@@ -263,6 +266,7 @@ impl Shading {
             max_interval: 64,
             tolerance_lsb: 0.5,
             policy: DegreePolicy::PAPER,
+            record_intensities: false,
         }
     }
 
@@ -373,18 +377,6 @@ pub fn shade_band(
             }
             let (a, b) = (base + start, base + x);
             let px = (b - a) as u64;
-            let normal = [&rows.nx[a..b], &rows.ny[a..b], &rows.nz[a..b]];
-            let mut sink = exact::ColourSink {
-                albedo: [
-                    &rows.albedo_r[a..b],
-                    &rows.albedo_g[a..b],
-                    &rows.albedo_b[a..b],
-                ],
-                spec: &rows.spec[a..b],
-                out: [&mut out.r[a..b], &mut out.g[a..b], &mut out.b[a..b]],
-                intensity: [&mut out.diffuse[a..b], &mut out.specular[a..b]],
-                k: [ctx.surface.ka, ctx.surface.kd, ctx.surface.ks],
-            };
             let lights = ctx.surface.lights.len();
             match ctx.mode {
                 ShadingMode::Phong | ShadingMode::PhongReflect => {
@@ -393,11 +385,11 @@ pub fn shade_band(
                     } else {
                         Lobe::Reflect
                     };
-                    exact::exact_into(lobe, &ctx.surface, &ctx.surface.lights, normal, &mut sink);
+                    exact::exact_colours(lobe, &ctx.surface, rows, a..b, out, false);
                     counts.accumulate(&exact::exact_ops(lobe, power, lights, true).times(px));
                 }
                 ShadingMode::PhongScalar => {
-                    exact::exact_scalar(&ctx.surface, normal, &mut sink);
+                    exact::exact_colours(Lobe::Blinn, &ctx.surface, rows, a..b, out, true);
                     counts.accumulate(
                         &exact::exact_ops(
                             Lobe::Blinn,
@@ -420,7 +412,7 @@ pub fn shade_band(
 pub fn shade(raster: &Raster, scene: &Scene, shading: &Shading, frame: &mut Frame) -> OpCounts {
     let g = &raster.gbuffer;
     let ctx = ShadeContext::new(scene, shading, &raster.world_normals);
-    frame.resize(g.width, g.height);
+    frame.resize(g.width, g.height, shading.record_intensities);
     let counts: Vec<OpCounts> = frame
         .bands_mut(band_rows(g.width))
         .into_par_iter()
@@ -524,13 +516,20 @@ fn gouraud_run<'s, 'g, 'o>(
             &ab[..n],
         );
         let (or, og, ob) = (&mut or[..n], &mut og[..n], &mut ob[..n]);
-        let (mean_d, mean_s) = (&mut out.diffuse[start..end], &mut out.specular[start..end]);
+        let record = !out.diffuse.is_empty();
+        let (mean_d, mean_s) = if record {
+            (&mut out.diffuse[start..end], &mut out.specular[start..end])
+        } else {
+            (&mut [][..], &mut [][..])
+        };
         for k in 0..n {
             let (b1, b2) = (b1s[k], b2s[k]);
             let diffuse = d0 + d1 * b1 + d2 * b2;
             let specular = s0 + s1 * b1 + s2 * b2;
-            mean_d[k] = (diffuse.x + diffuse.y + diffuse.z) * (1.0 / 3.0);
-            mean_s[k] = (specular.x + specular.y + specular.z) * (1.0 / 3.0);
+            if record {
+                mean_d[k] = (diffuse.x + diffuse.y + diffuse.z) * (1.0 / 3.0);
+                mean_s[k] = (specular.x + specular.y + specular.z) * (1.0 / 3.0);
+            }
             let specular = specular * (ks * spec[k]);
             let lit = Vec3::splat(ka) + kd * diffuse;
             or[k] = (ar[k] * lit.x + specular.x).clamp(0.0, 1.0);
