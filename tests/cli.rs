@@ -133,6 +133,67 @@ fn compare_reports_every_mode() {
 }
 
 #[test]
+fn heatmaps_are_written_with_a_legend() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = visage(
+        &[
+            "render",
+            "--size",
+            "96x80",
+            "--mode",
+            "linear",
+            "--out",
+            "r.png",
+            "--heatmap",
+            "h.png",
+            "--heatmap-log",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let h = image::open(dir.path().join("h.png"))
+        .expect("heatmap")
+        .to_rgb8();
+    assert_eq!(h.dimensions(), (96, 80 + visage_core::heatmap::LEGEND_PX));
+    let out = visage(
+        &[
+            "compare",
+            "--size",
+            "64x64",
+            "--modes",
+            "cubic,linear",
+            "--repeat",
+            "1",
+            "--heatmap-dir",
+            "maps",
+            "--heatmap-max",
+            "8",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    for mode in ["cubic", "linear"] {
+        assert!(
+            dir.path().join("maps").join(format!("{mode}.png")).exists(),
+            "{mode}"
+        );
+    }
+    let out = visage(
+        &[
+            "render",
+            "--heatmap",
+            "x.png",
+            "--heatmap-max",
+            "-1",
+            "--size",
+            "8x8",
+        ],
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
 fn sixteen_bit_output() {
     let dir = tempfile::tempdir().expect("temp dir");
     let out = visage(

@@ -15,7 +15,7 @@ use visage_core::{Renderer, Scene, Shading, ShadingMode};
 
 use super::render::median;
 use super::scene_args::SceneArgs;
-use super::shading_args::ShadingArgs;
+use super::shading_args::{HeatmapArgs, ShadingArgs};
 
 /// Options of `visage compare`.
 #[derive(Debug, Args)]
@@ -37,6 +37,11 @@ pub struct CompareArgs {
     /// Write the results as CSV here.
     #[arg(long)]
     pub csv: Option<PathBuf>,
+    /// Write each mode's error heatmap (MODE.png) into this folder.
+    #[arg(long)]
+    pub heatmap_dir: Option<PathBuf>,
+    #[command(flatten)]
+    pub heatmap_scale: HeatmapArgs,
     /// Paired repeats for the timings (the median ratio is reported).
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub repeat: u32,
@@ -98,6 +103,7 @@ pub fn measure(
     args: &ShadingArgs,
     modes: &[ShadingMode],
     repeat: u32,
+    heatmaps: Option<(&std::path::Path, visage_core::heatmap::HeatmapScale)>,
 ) -> anyhow::Result<Report> {
     let (w, h) = size;
     // Intensities are recorded for their own error metrics.
@@ -126,6 +132,12 @@ pub fn measure(
             ns.push(renderer.shade_ns_per_px());
         }
         let stats: ErrorStats = compare(&renderer.frame, &reference.frame);
+        if let Some((dir, scale)) = heatmaps {
+            let path = dir.join(format!("{mode}.png"));
+            visage_core::heatmap::heatmap(&renderer.frame, &reference.frame, scale)
+                .save_with_format(&path, image::ImageFormat::Png)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+        }
         let regions = compare_regions(
             &renderer.frame,
             &reference.frame,
@@ -186,6 +198,11 @@ pub fn measure(
 pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
     let scene = args.scene.scene()?;
     let pool = args.scene.thread_pool()?;
+    let scale = args.heatmap_scale.scale()?;
+    if let Some(dir) = &args.heatmap_dir {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    }
+    let heatmaps = args.heatmap_dir.as_deref().map(|d| (d, scale));
     let report = pool.install(|| {
         measure(
             &scene,
@@ -193,6 +210,7 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
             &args.shading,
             &args.modes,
             args.repeat,
+            heatmaps,
         )
     })?;
     print!("{}", table(&report));

@@ -9,7 +9,7 @@ use visage_core::scene::SceneDescription;
 use visage_core::{Renderer, ShadingMode};
 
 use super::scene_args::SceneArgs;
-use super::shading_args::ShadingArgs;
+use super::shading_args::{HeatmapArgs, ShadingArgs};
 
 /// Options of `visage render`.
 #[derive(Debug, Args)]
@@ -31,6 +31,11 @@ pub struct RenderArgs {
     /// Write a JSON report of the frame and scene here.
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Also write the error heatmap against exact Phong here.
+    #[arg(long)]
+    pub heatmap: Option<PathBuf>,
+    #[command(flatten)]
+    pub heatmap_scale: HeatmapArgs,
     /// Render this many times and report the median timings.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub repeat: u32,
@@ -115,6 +120,14 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         shade_ms,
         shade_ns_per_px
     );
+    if let Some(path) = &args.heatmap {
+        let scale = args.heatmap_scale.scale()?;
+        let mut reference = Renderer::default();
+        pool.install(|| reference.render(&scene, w, h, &ShadingMode::Phong.into()));
+        visage_core::heatmap::heatmap(&renderer.frame, &reference.frame, scale)
+            .save_with_format(path, image::ImageFormat::Png)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
     if let Some(path) = &args.json {
         let text = serde_json::to_string_pretty(&report)?;
         std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;

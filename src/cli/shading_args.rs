@@ -57,3 +57,29 @@ fn parse_runs(s: &str) -> Result<RunKind, String> {
         )),
     }
 }
+
+/// Error heatmap options.
+#[derive(Debug, Args, Clone)]
+pub struct HeatmapArgs {
+    /// Fixed top of the heatmap scale in LSB (default: the frame's maximum error).
+    #[arg(long)]
+    pub heatmap_max: Option<f32>,
+    /// Logarithmic heatmap scale.
+    #[arg(long)]
+    pub heatmap_log: bool,
+}
+
+impl HeatmapArgs {
+    /// The scale these options describe.
+    pub fn scale(&self) -> anyhow::Result<visage_core::heatmap::HeatmapScale> {
+        if let Some(max) = self.heatmap_max
+            && !(max.is_finite() && max > 0.0)
+        {
+            anyhow::bail!("--heatmap-max must be a positive number of LSB, got {max}");
+        }
+        Ok(visage_core::heatmap::HeatmapScale {
+            max_lsb: self.heatmap_max,
+            log: self.heatmap_log,
+        })
+    }
+}

@@ -6,6 +6,7 @@
 
 pub mod color;
 pub mod frame;
+pub mod heatmap;
 pub mod mesh;
 pub mod metrics;
 pub mod raster;

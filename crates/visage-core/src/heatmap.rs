@@ -1,0 +1,169 @@
+//! Error heatmaps: per-pixel error against a reference in 8-bit LSB, through a
+//! perceptual colour map (`colorous`' inferno), with a legend strip.
+
+use image::{Rgb, RgbImage};
+
+use crate::frame::Frame;
+
+/// How error values map to colours.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HeatmapScale {
+    /// The error shown at the top of the scale, LSB; `None` uses the frame's maximum.
+    pub max_lsb: Option<f32>,
+    /// Logarithmic scale (`log(1 + e)`), which shows small errors next to large ones.
+    pub log: bool,
+}
+
+impl Default for HeatmapScale {
+    fn default() -> Self {
+        HeatmapScale {
+            max_lsb: None,
+            log: false,
+        }
+    }
+}
+
+/// Height of the legend strip below the image, pixels.
+pub const LEGEND_PX: u32 = 28;
+
+/// The per-pixel error of `test` against `reference`: the largest channel difference in
+/// 8-bit LSB of linear intensity; `None` where the reference shows background.
+pub fn error_lsb(test: &Frame, reference: &Frame) -> Vec<Option<f32>> {
+    (0..reference.r.len())
+        .map(|i| {
+            reference.covered(i).then(|| {
+                let d = (test.r[i] - reference.r[i])
+                    .abs()
+                    .max((test.g[i] - reference.g[i]).abs())
+                    .max((test.b[i] - reference.b[i]).abs());
+                d * 255.0
+            })
+        })
+        .collect()
+}
+
+/// The heatmap image of `test` against `reference`, with a legend strip (colour bar,
+/// 0 and the top value in LSB) below it.
+pub fn heatmap(test: &Frame, reference: &Frame, scale: HeatmapScale) -> RgbImage {
+    let errors = error_lsb(test, reference);
+    let max = scale
+        .max_lsb
+        .unwrap_or_else(|| errors.iter().flatten().fold(0.0f32, |m, e| m.max(*e)))
+        .max(1e-3);
+    let position = |e: f32| {
+        let e = e.clamp(0.0, max);
+        f64::from(if scale.log {
+            (1.0 + e).ln() / (1.0 + max).ln()
+        } else {
+            e / max
+        })
+    };
+    let colour = |t: f64| {
+        let c = colorous::INFERNO.eval_continuous(t.clamp(0.0, 1.0));
+        Rgb([c.r, c.g, c.b])
+    };
+    let (w, h) = (reference.width, reference.height);
+    let mut img = RgbImage::from_pixel(w, h + LEGEND_PX, Rgb([24, 26, 30]));
+    for (i, e) in errors.iter().enumerate() {
+        if let Some(e) = e {
+            img.put_pixel(i as u32 % w, i as u32 / w, colour(position(*e)));
+        }
+    }
+    // Legend: a colour bar with the scale's ends written beside it.
+    let (bar_x0, bar_x1) = (w / 8, w - w / 8);
+    for x in bar_x0..bar_x1 {
+        let t = f64::from(x - bar_x0) / f64::from((bar_x1 - bar_x0).max(2) - 1);
+        for y in h + 6..h + 16 {
+            img.put_pixel(x, y, colour(t));
+        }
+    }
+    let label = format!("{max:.2} LSB{}", if scale.log { " LOG" } else { "" });
+    draw_text(&mut img, "0", 2, h + 8);
+    let label_x = bar_x1 + 3;
+    draw_text(
+        &mut img,
+        &label,
+        label_x.min(w.saturating_sub(6 * label.len() as u32)),
+        h + 18,
+    );
+    img
+}
+
+/// 5×7 glyphs for the legend's few characters, one row per byte (low 5 bits).
+/// Hand-written: a font crate and a rasteriser would be a large dependency for a label.
+fn glyph(c: char) -> Option<[u8; 7]> {
+    Some(match c {
+        '0' => [0x0e, 0x11, 0x13, 0x15, 0x19, 0x11, 0x0e],
+        '1' => [0x04, 0x0c, 0x04, 0x04, 0x04, 0x04, 0x0e],
+        '2' => [0x0e, 0x11, 0x01, 0x02, 0x04, 0x08, 0x1f],
+        '3' => [0x1f, 0x02, 0x04, 0x02, 0x01, 0x11, 0x0e],
+        '4' => [0x02, 0x06, 0x0a, 0x12, 0x1f, 0x02, 0x02],
+        '5' => [0x1f, 0x10, 0x1e, 0x01, 0x01, 0x11, 0x0e],
+        '6' => [0x06, 0x08, 0x10, 0x1e, 0x11, 0x11, 0x0e],
+        '7' => [0x1f, 0x01, 0x02, 0x04, 0x08, 0x08, 0x08],
+        '8' => [0x0e, 0x11, 0x11, 0x0e, 0x11, 0x11, 0x0e],
+        '9' => [0x0e, 0x11, 0x11, 0x0f, 0x01, 0x02, 0x0c],
+        '.' => [0x00, 0x00, 0x00, 0x00, 0x00, 0x0c, 0x0c],
+        'L' => [0x10, 0x10, 0x10, 0x10, 0x10, 0x10, 0x1f],
+        'S' => [0x0f, 0x10, 0x10, 0x0e, 0x01, 0x01, 0x1e],
+        'B' => [0x1e, 0x11, 0x11, 0x1e, 0x11, 0x11, 0x1e],
+        'O' => [0x0e, 0x11, 0x11, 0x11, 0x11, 0x11, 0x0e],
+        'G' => [0x0e, 0x11, 0x10, 0x17, 0x11, 0x11, 0x0f],
+        ' ' => [0; 7],
+        _ => return None,
+    })
+}
+
+fn draw_text(img: &mut RgbImage, text: &str, x0: u32, y0: u32) {
+    for (k, c) in text.chars().enumerate() {
+        let Some(rows) = glyph(c) else { continue };
+        for (dy, bits) in rows.iter().enumerate() {
+            for dx in 0..5 {
+                let (x, y) = (x0 + 6 * k as u32 + dx, y0 + dy as u32);
+                if bits & (0x10 >> dx) != 0 && x < img.width() && y < img.height() {
+                    img.put_pixel(x, y, Rgb([230, 230, 230]));
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    #[test]
+    fn heatmap_shows_errors_and_a_legend() {
+        let mut reference = Frame::new(64, 32, Vec3::ZERO);
+        for i in 0..reference.r.len() / 2 {
+            reference.triangle[i] = 0;
+            reference.r[i] = 0.5;
+        }
+        let mut test = reference.clone();
+        test.r[10] = 0.5 + 4.0 / 255.0;
+        let img = heatmap(&test, &reference, HeatmapScale::default());
+        assert_eq!(img.dimensions(), (64, 32 + LEGEND_PX));
+        // The worst pixel is at the top of the inferno map (bright yellow), error-free
+        // pixels at its bottom (black), the background stays grey.
+        let worst = img.get_pixel(10, 0);
+        let clean = img.get_pixel(11, 0);
+        assert!(worst[0] > 200 && worst[1] > 200, "{worst:?}");
+        assert!(clean[0] < 20 && clean[1] < 20, "{clean:?}");
+        assert_eq!(*img.get_pixel(5, 30), Rgb([24, 26, 30]));
+        let errors = error_lsb(&test, &reference);
+        assert!((errors[10].unwrap_or(0.0) - 4.0).abs() < 1e-3);
+        assert_eq!(errors[40 * 32 / 2 + 1000], None);
+        // A fixed log scale keeps small errors visible.
+        let log = heatmap(
+            &test,
+            &reference,
+            HeatmapScale {
+                max_lsb: Some(16.0),
+                log: true,
+            },
+        );
+        let p = log.get_pixel(10, 0);
+        assert!(p[0] > 100, "{p:?}");
+    }
+}
