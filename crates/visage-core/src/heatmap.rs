@@ -6,21 +6,12 @@ use image::{Rgb, RgbImage};
 use crate::frame::Frame;
 
 /// How error values map to colours.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct HeatmapScale {
     /// The error shown at the top of the scale, LSB; `None` uses the frame's maximum.
     pub max_lsb: Option<f32>,
     /// Logarithmic scale (`log(1 + e)`), which shows small errors next to large ones.
     pub log: bool,
-}
-
-impl Default for HeatmapScale {
-    fn default() -> Self {
-        HeatmapScale {
-            max_lsb: None,
-            log: false,
-        }
-    }
 }
 
 /// Height of the legend strip below the image, pixels.
