@@ -133,6 +133,38 @@ fn compare_reports_every_mode() {
 }
 
 #[test]
+fn bench_prints_the_table_and_writes_json_and_plot() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = visage(
+        &[
+            "bench",
+            "--sizes",
+            "64,96",
+            "--modes",
+            "phong,cubic",
+            "--repeat",
+            "1",
+            "--no-crossover",
+            "--json",
+            "b.json",
+            "--plot",
+            "b.png",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("| cubic | 96² |"), "{text}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("b.json")).expect("json"))
+            .expect("JSON");
+    assert_eq!(report["table"].as_array().map(Vec::len), Some(2));
+    assert!(image::open(dir.path().join("b.png")).is_ok());
+    let out = visage(&["bench", "--sizes", "0"], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
 fn heatmaps_are_written_with_a_legend() {
     let dir = tempfile::tempdir().expect("temp dir");
     let out = visage(

@@ -69,31 +69,31 @@ pub struct OpsPerPx {
 /// One mode's results.
 #[derive(Debug, Serialize)]
 pub struct ModeRow {
-    mode: ShadingMode,
-    interval: u32,
-    nmse: f64,
-    nmse_diffuse: f64,
-    nmse_specular: f64,
-    psnr_db: f64,
-    max_err_lsb: f64,
-    over_1lsb_frac: f64,
-    regions: Vec<RegionRow>,
-    exact_evals_per_px: f64,
-    ops_per_px: OpsPerPx,
-    mean_run_px: f64,
-    shade_ns_per_px: f64,
-    speedup_vs_phong: f64,
-    modelled_speedup: f64,
+    pub(crate) mode: ShadingMode,
+    pub(crate) interval: u32,
+    pub(crate) nmse: f64,
+    pub(crate) nmse_diffuse: f64,
+    pub(crate) nmse_specular: f64,
+    pub(crate) psnr_db: f64,
+    pub(crate) max_err_lsb: f64,
+    pub(crate) over_1lsb_frac: f64,
+    pub(crate) regions: Vec<RegionRow>,
+    pub(crate) exact_evals_per_px: f64,
+    pub(crate) ops_per_px: OpsPerPx,
+    pub(crate) mean_run_px: f64,
+    pub(crate) shade_ns_per_px: f64,
+    pub(crate) speedup_vs_phong: f64,
+    pub(crate) modelled_speedup: f64,
 }
 
 /// The whole comparison.
 #[derive(Debug, Serialize)]
 pub struct Report {
-    mesh: String,
-    size: [u32; 2],
-    covered_px: usize,
-    repeat: u32,
-    modes: Vec<ModeRow>,
+    pub(crate) mesh: String,
+    pub(crate) size: [u32; 2],
+    pub(crate) covered_px: usize,
+    pub(crate) repeat: u32,
+    pub(crate) modes: Vec<ModeRow>,
 }
 
 /// Renders and measures every mode against exact Phong.

@@ -1,5 +1,6 @@
 //! The command line: thin subcommands over `visage-core`.
 
+mod bench;
 mod compare;
 mod preview;
 mod render;
@@ -32,6 +33,9 @@ pub enum Command {
     /// Render exact Phong and each mode on the same scene; report errors, counts, speed.
     #[command(allow_negative_numbers = true)]
     Compare(compare::CompareArgs),
+    /// The paper's speed table and the crossover study against span length and lights.
+    #[command(allow_negative_numbers = true)]
+    Bench(bench::BenchArgs),
 }
 
 /// Runs the parsed command line.
@@ -39,6 +43,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Some(Command::Render(args)) => render::run(&args),
         Some(Command::Compare(args)) => compare::run(&args),
+        Some(Command::Bench(args)) => bench::run(&args),
         None => preview::run(cli.file.as_deref()),
     }
 }

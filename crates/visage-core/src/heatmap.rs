@@ -4,6 +4,7 @@
 use image::{Rgb, RgbImage};
 
 use crate::frame::Frame;
+use crate::label::draw_text;
 
 /// How error values map to colours.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -69,54 +70,17 @@ pub fn heatmap(test: &Frame, reference: &Frame, scale: HeatmapScale) -> RgbImage
         }
     }
     let label = format!("{max:.2} LSB{}", if scale.log { " LOG" } else { "" });
-    draw_text(&mut img, "0", 2, h + 8);
+    let ink = Rgb([230, 230, 230]);
+    draw_text(&mut img, "0", 2, h + 8, ink);
     let label_x = bar_x1 + 3;
     draw_text(
         &mut img,
         &label,
         label_x.min(w.saturating_sub(6 * label.len() as u32)),
         h + 18,
+        ink,
     );
     img
-}
-
-/// 5×7 glyphs for the legend's few characters, one row per byte (low 5 bits).
-/// Hand-written: a font crate and a rasteriser would be a large dependency for a label.
-fn glyph(c: char) -> Option<[u8; 7]> {
-    Some(match c {
-        '0' => [0x0e, 0x11, 0x13, 0x15, 0x19, 0x11, 0x0e],
-        '1' => [0x04, 0x0c, 0x04, 0x04, 0x04, 0x04, 0x0e],
-        '2' => [0x0e, 0x11, 0x01, 0x02, 0x04, 0x08, 0x1f],
-        '3' => [0x1f, 0x02, 0x04, 0x02, 0x01, 0x11, 0x0e],
-        '4' => [0x02, 0x06, 0x0a, 0x12, 0x1f, 0x02, 0x02],
-        '5' => [0x1f, 0x10, 0x1e, 0x01, 0x01, 0x11, 0x0e],
-        '6' => [0x06, 0x08, 0x10, 0x1e, 0x11, 0x11, 0x0e],
-        '7' => [0x1f, 0x01, 0x02, 0x04, 0x08, 0x08, 0x08],
-        '8' => [0x0e, 0x11, 0x11, 0x0e, 0x11, 0x11, 0x0e],
-        '9' => [0x0e, 0x11, 0x11, 0x0f, 0x01, 0x02, 0x0c],
-        '.' => [0x00, 0x00, 0x00, 0x00, 0x00, 0x0c, 0x0c],
-        'L' => [0x10, 0x10, 0x10, 0x10, 0x10, 0x10, 0x1f],
-        'S' => [0x0f, 0x10, 0x10, 0x0e, 0x01, 0x01, 0x1e],
-        'B' => [0x1e, 0x11, 0x11, 0x1e, 0x11, 0x11, 0x1e],
-        'O' => [0x0e, 0x11, 0x11, 0x11, 0x11, 0x11, 0x0e],
-        'G' => [0x0e, 0x11, 0x10, 0x17, 0x11, 0x11, 0x0f],
-        ' ' => [0; 7],
-        _ => return None,
-    })
-}
-
-fn draw_text(img: &mut RgbImage, text: &str, x0: u32, y0: u32) {
-    for (k, c) in text.chars().enumerate() {
-        let Some(rows) = glyph(c) else { continue };
-        for (dy, bits) in rows.iter().enumerate() {
-            for dx in 0..5 {
-                let (x, y) = (x0 + 6 * k as u32 + dx, y0 + dy as u32);
-                if bits & (0x10 >> dx) != 0 && x < img.width() && y < img.height() {
-                    img.put_pixel(x, y, Rgb([230, 230, 230]));
-                }
-            }
-        }
-    }
 }
 
 #[cfg(test)]

@@ -7,6 +7,7 @@
 pub mod color;
 pub mod frame;
 pub mod heatmap;
+pub mod label;
 pub mod mesh;
 pub mod metrics;
 pub mod raster;

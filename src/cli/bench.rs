@@ -1,0 +1,334 @@
+//! `visage bench`: the paper's table (mode × size × ns/px × speedup × NMSE) and the
+//! crossover study of the polynomial method against span length and light count, with
+//! both baselines (vectorised and scalar exact Phong).
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::Args;
+use glam::Vec3;
+use image::{Rgb, RgbImage};
+use serde::Serialize;
+use visage_core::label::draw_text;
+use visage_core::{Light, Lighting, Scene, ShadingMode};
+
+use super::compare::{ModeRow, measure};
+use super::scene_args::{SceneArgs, parse_size};
+use super::shading_args::ShadingArgs;
+
+/// Options of `visage bench`.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    #[command(flatten)]
+    pub shading: ShadingArgs,
+    /// Square image sizes of the main table, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "256,512,1024,2048")]
+    pub sizes: Vec<u32>,
+    /// Modes of the main table.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "phong,phong-scalar,linear,quadratic,cubic,adaptive,adaptive-auto"
+    )]
+    pub modes: Vec<ShadingMode>,
+    /// Paired repeats per measurement.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=100))]
+    pub repeat: u32,
+    /// Skip the crossover study (span length and light count).
+    #[arg(long)]
+    pub no_crossover: bool,
+    /// Write all results as JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Draw speedup against mean span length into this PNG.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+}
+
+/// One point of the crossover study: `adaptive-auto` against both baselines.
+#[derive(Debug, Serialize)]
+pub struct CrossoverPoint {
+    size: u32,
+    zoom: f32,
+    lights: usize,
+    mean_run_px: f64,
+    speedup_vs_phong: f64,
+    speedup_vs_scalar: f64,
+    max_err_lsb: f64,
+    exact_evals_per_px: f64,
+    modelled_speedup: f64,
+}
+
+/// Everything `visage bench` measured.
+#[derive(Debug, Serialize)]
+pub struct BenchReport {
+    mesh: String,
+    table: Vec<(u32, Vec<ModeRow>)>,
+    crossover_span: Vec<CrossoverPoint>,
+    crossover_lights: Vec<CrossoverPoint>,
+}
+
+/// The lights of an `n`-light rig (1–4): key, fill, rim, and a weak bounce from below.
+fn rig(n: usize, key: Option<Vec3>) -> Vec<Light> {
+    let mut lights = Lighting::ThreePoint.lights(key);
+    lights.push(Light::new(Vec3::new(-0.2, -0.8, 0.6), 0.25));
+    lights.truncate(n.clamp(1, 4));
+    lights
+}
+
+fn crossover(
+    scene: &Scene,
+    args: &BenchArgs,
+    size: u32,
+    zoom: f32,
+    lights: usize,
+) -> anyhow::Result<CrossoverPoint> {
+    let mut scene = scene.clone();
+    scene.lights = rig(lights, args.scene.light);
+    if zoom != 1.0 {
+        scene.zoom_to_centre(zoom);
+    }
+    let modes = [
+        ShadingMode::Phong,
+        ShadingMode::PhongScalar,
+        ShadingMode::AdaptiveAuto,
+    ];
+    let report = measure(
+        &scene,
+        (size, size),
+        &args.shading,
+        &modes,
+        args.repeat,
+        None,
+    )?;
+    let [_, scalar, auto] = &report.modes[..] else {
+        anyhow::bail!("the crossover measurement returned no rows");
+    };
+    Ok(CrossoverPoint {
+        size,
+        zoom,
+        lights,
+        mean_run_px: auto.mean_run_px,
+        speedup_vs_phong: auto.speedup_vs_phong,
+        speedup_vs_scalar: scalar.shade_ns_per_px / auto.shade_ns_per_px.max(1e-9),
+        max_err_lsb: auto.max_err_lsb,
+        exact_evals_per_px: auto.exact_evals_per_px,
+        modelled_speedup: auto.modelled_speedup,
+    })
+}
+
+/// Runs `visage bench`.
+pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
+    for &size in &args.sizes {
+        parse_size(&format!("{size}x{size}")).map_err(anyhow::Error::msg)?;
+    }
+    let scene = args.scene.scene()?;
+    let pool = args.scene.thread_pool()?;
+    let mut report = BenchReport {
+        mesh: scene.mesh.source.clone(),
+        table: Vec::new(),
+        crossover_span: Vec::new(),
+        crossover_lights: Vec::new(),
+    };
+    pool.install(|| -> anyhow::Result<()> {
+        for &size in &args.sizes {
+            eprintln!("bench: {size}x{size} …");
+            let r = measure(
+                &scene,
+                (size, size),
+                &args.shading,
+                &args.modes,
+                args.repeat,
+                None,
+            )?;
+            report.table.push((size, r.modes));
+        }
+        if !args.no_crossover {
+            for (size, zoom) in [
+                (512, 1.0),
+                (1024, 1.0),
+                (2048, 1.0),
+                (4096, 1.0),
+                (1024, 2.0),
+                (1024, 4.0),
+                (1024, 8.0),
+            ] {
+                eprintln!("bench: crossover {size}x{size} zoom {zoom} …");
+                report.crossover_span.push(crossover(
+                    &scene,
+                    args,
+                    size,
+                    zoom,
+                    scene.lights.len(),
+                )?);
+            }
+            for lights in 1..=4 {
+                eprintln!("bench: crossover 2048x2048 zoom 4, {lights} lights …");
+                report
+                    .crossover_lights
+                    .push(crossover(&scene, args, 2048, 4.0, lights)?);
+            }
+        }
+        Ok(())
+    })?;
+    print!("{}", tables(&report));
+    if let Some(path) = &args.json {
+        std::fs::write(path, serde_json::to_string_pretty(&report)?)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    if let Some(path) = &args.plot {
+        plot(&report.crossover_span)
+            .save_with_format(path, image::ImageFormat::Png)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    Ok(())
+}
+
+fn tables(report: &BenchReport) -> String {
+    let mut s = format!(
+        "{}\n\n| mode | size | ns/px | speedup vs phong | NMSE | max LSB | exact/px |\n|---|---|---|---|---|---|---|\n",
+        report.mesh
+    );
+    for (size, rows) in &report.table {
+        for m in rows {
+            let _ = writeln!(
+                s,
+                "| {} | {size}² | {:.2} | {:.2}× | {:.2e} | {:.2} | {:.3} |",
+                m.mode,
+                m.shade_ns_per_px,
+                m.speedup_vs_phong,
+                m.nmse,
+                m.max_err_lsb,
+                m.exact_evals_per_px
+            );
+        }
+    }
+    for (title, points) in [
+        ("span length", &report.crossover_span),
+        ("light count (2048², zoom 4)", &report.crossover_lights),
+    ] {
+        if points.is_empty() {
+            continue;
+        }
+        let _ = write!(
+            s,
+            "\nadaptive-auto crossover against {title}\n\n| size | zoom | lights | mean run px | speedup vs phong | vs phong-scalar | modelled | max LSB | exact/px |\n|---|---|---|---|---|---|---|---|---|\n"
+        );
+        for p in points {
+            let _ = writeln!(
+                s,
+                "| {}² | {} | {} | {:.1} | {:.2}× | {:.2}× | {:.2}× | {:.2} | {:.3} |",
+                p.size,
+                p.zoom,
+                p.lights,
+                p.mean_run_px,
+                p.speedup_vs_phong,
+                p.speedup_vs_scalar,
+                p.modelled_speedup,
+                p.max_err_lsb,
+                p.exact_evals_per_px
+            );
+        }
+    }
+    s
+}
+
+/// Speedup (y, linear from 0) against mean span length (x, log2), both baselines.
+fn plot(points: &[CrossoverPoint]) -> RgbImage {
+    const W: u32 = 640;
+    const H: u32 = 400;
+    const MARGIN: u32 = 40;
+    let mut img = RgbImage::from_pixel(W, H, Rgb([250, 250, 250]));
+    let x_of = |run: f64| {
+        let (lo, hi) = (1.0f64.log2(), 256.0f64.log2());
+        MARGIN as f64 + (run.max(1.0).log2() - lo) / (hi - lo) * f64::from(W - 2 * MARGIN)
+    };
+    let y_max = points
+        .iter()
+        .map(|p| p.speedup_vs_scalar.max(p.speedup_vs_phong))
+        .fold(2.0f64, f64::max)
+        .ceil();
+    let y_of = |v: f64| f64::from(H - MARGIN) - v / y_max * f64::from(H - 2 * MARGIN);
+    let ink = Rgb([40, 40, 40]);
+    for x in MARGIN..W - MARGIN {
+        img.put_pixel(x, H - MARGIN, ink);
+        // The break-even line, speedup 1.
+        img.put_pixel(x, y_of(1.0) as u32, Rgb([170, 170, 170]));
+    }
+    for y in MARGIN..=H - MARGIN {
+        img.put_pixel(MARGIN, y, ink);
+    }
+    for run in [1.0, 4.0, 16.0, 64.0, 256.0] {
+        let x = x_of(run) as u32;
+        draw_text(
+            &mut img,
+            &format!("{run}"),
+            x.saturating_sub(3),
+            H - MARGIN + 6,
+            ink,
+        );
+    }
+    draw_text(&mut img, "SPAN PX", W / 2 - 20, H - 14, ink);
+    for v in 0..=y_max as u32 {
+        draw_text(
+            &mut img,
+            &format!("{v}"),
+            MARGIN - 12,
+            y_of(f64::from(v)) as u32 - 3,
+            ink,
+        );
+    }
+    draw_text(&mut img, "SPEEDUP", 4, 8, ink);
+    draw_text(&mut img, "VS PHONG", W - 150, 12, Rgb([200, 60, 40]));
+    draw_text(&mut img, "VS PHONG SCALAR", W - 150, 24, Rgb([40, 90, 200]));
+    for (series, colour) in [(0, Rgb([200, 60, 40])), (1, Rgb([40, 90, 200]))] {
+        let mut sorted: Vec<(f64, f64)> = points
+            .iter()
+            .map(|p| {
+                (
+                    p.mean_run_px,
+                    if series == 0 {
+                        p.speedup_vs_phong
+                    } else {
+                        p.speedup_vs_scalar
+                    },
+                )
+            })
+            .collect();
+        sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for pair in sorted.windows(2) {
+            let (x0, y0, x1, y1) = (
+                x_of(pair[0].0),
+                y_of(pair[0].1),
+                x_of(pair[1].0),
+                y_of(pair[1].1),
+            );
+            let steps = ((x1 - x0).abs().max((y1 - y0).abs()) as usize).max(1);
+            for k in 0..=steps {
+                let t = k as f64 / steps as f64;
+                let (x, y) = (x0 + t * (x1 - x0), y0 + t * (y1 - y0));
+                if (0.0..f64::from(W)).contains(&x) && (0.0..f64::from(H)).contains(&y) {
+                    img.put_pixel(x as u32, y as u32, colour);
+                }
+            }
+        }
+        for (run, v) in sorted {
+            let (cx, cy) = (x_of(run) as i64, y_of(v) as i64);
+            for dy in -3..=3i64 {
+                for dx in -3..=3i64 {
+                    let (x, y) = (cx + dx, cy + dy);
+                    if dx * dx + dy * dy <= 9
+                        && (0..i64::from(W)).contains(&x)
+                        && (0..i64::from(H)).contains(&y)
+                    {
+                        img.put_pixel(x as u32, y as u32, colour);
+                    }
+                }
+            }
+        }
+    }
+    img
+}
