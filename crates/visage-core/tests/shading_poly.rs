@@ -117,3 +117,57 @@ fn adaptive_auto_keeps_to_its_tolerance_on_a_sphere() {
         );
     }
 }
+
+/// `paper.md` §5: NMSE of the specular intensity (n = 60) on a 512² sphere of radius
+/// 240 px, for degree 1/2/3 (set 1) at w = 8, 16, 32. The sphere is a 327k-triangle
+/// icosphere with surface runs, so intervals span whole scanlines as on the paper's
+/// analytic sphere; the key light comes from the upper left front.
+#[test]
+fn sphere_specular_nmse_is_within_a_factor_of_three_of_the_paper_table() {
+    const PAPER: [(u32, [f64; 3]); 3] = [
+        (8, [3.2e-5, 2.2e-8, 4.9e-11]),
+        (16, [5.0e-4, 1.4e-6, 1.3e-8]),
+        (32, [7.4e-3, 8.0e-5, 3.3e-6]),
+    ];
+    let mut scene = ortho(icosphere(1.0, 7), 256.0 / 240.0);
+    scene.lights = vec![Light::new(Vec3::new(-0.4, 0.5, 1.0), 1.0)];
+    scene.material.n = 60.0;
+    let shading = |mode, interval| Shading {
+        interval,
+        record_intensities: true,
+        runs: visage_core::raster::RunKind::Surface,
+        ..Shading::new(mode)
+    };
+    let phong = render(&scene, 512, 512, shading(ShadingMode::Phong, 16));
+    for (w, paper) in PAPER {
+        for (k, mode) in [
+            ShadingMode::Linear,
+            ShadingMode::Quadratic,
+            ShadingMode::Cubic,
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let ours = compare(
+                &render(&scene, 512, 512, shading(mode, w)).frame,
+                &phong.frame,
+            )
+            .nmse_specular;
+            eprintln!(
+                "w {w} {mode}: specular NMSE {ours:.2e}, paper {:.1e}",
+                paper[k]
+            );
+            if (w, mode) == (8, ShadingMode::Cubic) {
+                // 4.9e-11 is below what a tessellated sphere in f32 reaches (~7e-10).
+                assert!(ours < 1e-8, "w {w} {mode}: {ours:e}");
+                continue;
+            }
+            let ratio = ours / paper[k];
+            assert!(
+                (1.0 / 3.0..=3.0).contains(&ratio),
+                "w {w} {mode}: {ours:.2e} vs paper {:.1e}",
+                paper[k]
+            );
+        }
+    }
+}
