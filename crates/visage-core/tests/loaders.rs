@@ -154,6 +154,32 @@ fn gltf_with_a_data_uri_round_trips() {
     }
 }
 
+#[test]
+fn exported_obj_gltf_and_glb_load_back() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let face = default_face();
+    for name in ["face.obj", "face.gltf", "face.glb"] {
+        let path = dir.path().join(name);
+        visage_core::mesh::export::save(&face, &path).expect("export");
+        let back = Mesh::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(
+            (back.vertex_count(), back.triangle_count()),
+            (face.vertex_count(), face.triangle_count()),
+            "{name}"
+        );
+        let (lo, hi) = back.bounds();
+        let (flo, fhi) = face.bounds();
+        assert!(
+            (lo - flo).length() < 1e-5 && (hi - fhi).length() < 1e-5,
+            "{name}"
+        );
+        assert!(back.corner_uvs.is_some(), "{name}: UVs kept");
+    }
+    let err = visage_core::mesh::export::save(&face, &dir.path().join("face.stl"))
+        .expect_err("unknown format");
+    assert!(err.to_string().contains("face.stl"));
+}
+
 fn load_bytes(name: &str, bytes: &[u8]) -> Result<Mesh, MeshError> {
     let dir = tempfile::tempdir().expect("temp dir");
     let path = dir.path().join(name);

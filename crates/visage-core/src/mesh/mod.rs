@@ -134,11 +134,6 @@ impl Mesh {
             |(lo, hi), p| (lo.min(*p), hi.max(*p)),
         )
     }
-
-    /// Recomputes all vertex normals from the current positions.
-    pub fn recompute_normals(&mut self) {
-        self.normals = angle_weighted_normals(&self.positions, &self.triangles);
-    }
 }
 
 /// A mesh as a loader produced it, before validation, welding and normals.
