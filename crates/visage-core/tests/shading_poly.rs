@@ -98,8 +98,8 @@ fn adaptive_auto_keeps_to_its_tolerance_on_a_sphere() {
             Light::new(Vec3::new(-0.3, 0.4, 1.0), 0.9),
             Light::new(Vec3::new(0.8, -0.1, 0.5), 0.4),
         ];
-        let phong = render(&scene, 512, 512, ShadingMode::Phong);
-        let auto = render(&scene, 512, 512, ShadingMode::AdaptiveAuto);
+        let phong = render(&scene, 1024, 1024, ShadingMode::Phong);
+        let auto = render(&scene, 1024, 1024, ShadingMode::AdaptiveAuto);
         let stats = compare(&auto.frame, &phong.frame);
         let evals = auto.counts.exact_evals as f64 / auto.covered_px as f64;
         eprintln!(

@@ -10,7 +10,7 @@ use super::poly::NodeSet;
 use crate::raster::GRows;
 
 /// Rows whose runs are shorter than this on average are shaded exactly as a whole.
-pub(crate) const ROW_MEAN_RUN_PX: u32 = 16;
+pub(crate) const ROW_MEAN_RUN_PX: u32 = 32;
 /// Runs shorter than this are shaded exactly, in one pass with their neighbours: the
 /// bookkeeping of nodes and intervals would cost more than it saves.
 pub(crate) const DIRECT_RUN_PX: u32 = 12;
