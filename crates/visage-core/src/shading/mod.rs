@@ -311,16 +311,34 @@ pub struct ShadeContext<'a> {
     pub scene: &'a Scene,
     /// Sum over lights of the brightest channel (scales error estimates).
     pub light_sum: f32,
-    /// Gouraud's per-vertex diffuse and specular intensities.
-    vertex_light: Vec<(Vec3, Vec3)>,
+    /// Gouraud's intensities per triangle: diffuse and specular at corner 0 and their
+    /// changes towards corners 1 and 2 (`I = I0 + b1·ΔI1 + b2·ΔI2`).
+    triangle_light: Vec<[Vec3; 6]>,
 }
 
 impl<'a> ShadeContext<'a> {
     /// Prepares shading `scene` as `shading` says; `world_normals` are the raster's.
     pub fn new(scene: &'a Scene, shading: &Shading, world_normals: &[Vec3]) -> ShadeContext<'a> {
         let surface = SurfaceTerms::of(scene);
-        let vertex_light = if shading.mode == ShadingMode::Gouraud {
-            gouraud::vertex_intensities(world_normals, &surface)
+        let triangle_light = if shading.mode == ShadingMode::Gouraud {
+            let vertex = gouraud::vertex_intensities(world_normals, &surface);
+            let at = |v: u32| vertex.get(v as usize).copied().unwrap_or_default();
+            scene
+                .mesh
+                .triangles
+                .iter()
+                .map(|t| {
+                    let [l0, l1, l2] = t.map(at);
+                    [
+                        l0.0,
+                        l1.0 - l0.0,
+                        l2.0 - l0.0,
+                        l0.1,
+                        l1.1 - l0.1,
+                        l2.1 - l0.1,
+                    ]
+                })
+                .collect()
         } else {
             Vec::new()
         };
@@ -331,7 +349,7 @@ impl<'a> ShadeContext<'a> {
             surface,
             scene,
             light_sum,
-            vertex_light,
+            triangle_light,
         }
     }
 }
@@ -484,7 +502,6 @@ fn gouraud_run<'s, 'g, 'o>(
     out: &mut FrameBand<'o>,
     counts: &mut OpCounts,
 ) {
-    let vertex_light = &ctx.vertex_light;
     let (ka, kd, ks) = (ctx.surface.ka, ctx.surface.kd, ctx.surface.ks);
     let mut start = a;
     while start < b {
@@ -494,10 +511,11 @@ fn gouraud_run<'s, 'g, 'o>(
         while end < b && g.triangle[end] == t {
             end += 1;
         }
-        let tri = ctx.scene.mesh.triangles[t as usize];
-        let [l0, l1, l2] = tri.map(|v| vertex_light.get(v as usize).copied().unwrap_or_default());
-        let (d0, d1, d2) = (l0.0, l1.0 - l0.0, l2.0 - l0.0);
-        let (s0, s1, s2) = (l0.1, l1.1 - l0.1, l2.1 - l0.1);
+        let [d0, d1, d2, s0, s1, s2] = ctx
+            .triangle_light
+            .get(t as usize)
+            .copied()
+            .unwrap_or_default();
         let r = start..end;
         let n = end - start;
         let (b1s, b2s, spec) = (&g.b1[r.clone()], &g.b2[r.clone()], &g.spec[r.clone()]);
@@ -516,25 +534,28 @@ fn gouraud_run<'s, 'g, 'o>(
             &ab[..n],
         );
         let (or, og, ob) = (&mut or[..n], &mut og[..n], &mut ob[..n]);
-        let record = !out.diffuse.is_empty();
-        let (mean_d, mean_s) = if record {
-            (&mut out.diffuse[start..end], &mut out.specular[start..end])
-        } else {
-            (&mut [][..], &mut [][..])
-        };
-        for k in 0..n {
+        let colour = |k: usize| {
             let (b1, b2) = (b1s[k], b2s[k]);
             let diffuse = d0 + d1 * b1 + d2 * b2;
             let specular = s0 + s1 * b1 + s2 * b2;
-            if record {
-                mean_d[k] = (diffuse.x + diffuse.y + diffuse.z) * (1.0 / 3.0);
-                mean_s[k] = (specular.x + specular.y + specular.z) * (1.0 / 3.0);
-            }
+            (diffuse, specular)
+        };
+        for k in 0..n {
+            let (diffuse, specular) = colour(k);
             let specular = specular * (ks * spec[k]);
             let lit = Vec3::splat(ka) + kd * diffuse;
             or[k] = (ar[k] * lit.x + specular.x).clamp(0.0, 1.0);
             og[k] = (ag[k] * lit.y + specular.y).clamp(0.0, 1.0);
             ob[k] = (ab[k] * lit.z + specular.z).clamp(0.0, 1.0);
+        }
+        // Intensities, when recorded, in their own loop so the colour loop stays simple.
+        if !out.diffuse.is_empty() {
+            let (mean_d, mean_s) = (&mut out.diffuse[start..end], &mut out.specular[start..end]);
+            for k in 0..n.min(mean_d.len()).min(mean_s.len()) {
+                let (diffuse, specular) = colour(k);
+                mean_d[k] = (diffuse.x + diffuse.y + diffuse.z) * (1.0 / 3.0);
+                mean_s[k] = (specular.x + specular.y + specular.z) * (1.0 / 3.0);
+            }
         }
         start = end;
     }
