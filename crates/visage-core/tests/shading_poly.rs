@@ -171,3 +171,64 @@ fn sphere_specular_nmse_is_within_a_factor_of_three_of_the_paper_table() {
         }
     }
 }
+
+#[test]
+fn per_light_and_coloured_light_polynomials_agree_with_the_summed_fit() {
+    let mut scene = ortho(icosphere(1.0, 4), 1.1);
+    let phong = render(&scene, 384, 384, ShadingMode::Phong);
+    let summed = render(&scene, 384, 384, ShadingMode::Cubic);
+    let per_light = render(
+        &scene,
+        384,
+        384,
+        Shading {
+            per_light: true,
+            ..Shading::new(ShadingMode::Cubic)
+        },
+    );
+    let horner = render(
+        &scene,
+        384,
+        384,
+        Shading {
+            eval: visage_core::shading::Eval::Horner,
+            ..Shading::new(ShadingMode::Cubic)
+        },
+    );
+    assert!(
+        compare(&horner.frame, &summed.frame).nmse < 1e-10,
+        "Horner and forward differences agree"
+    );
+    let (e_summed, e_per_light) = (
+        compare(&summed.frame, &phong.frame).nmse,
+        compare(&per_light.frame, &phong.frame).nmse,
+    );
+    // A polynomial through summed nodes is the sum of the per-light polynomials.
+    assert!(
+        compare(&per_light.frame, &summed.frame).nmse < 1e-10,
+        "{e_summed:e} vs {e_per_light:e}"
+    );
+    assert!(e_summed > 0.0 && e_summed < 1e-5);
+    // Coloured lights fit each channel separately.
+    scene.lights = vec![
+        Light {
+            dir: Vec3::new(-0.4, 0.5, 1.0).normalize(),
+            color: Vec3::new(1.0, 0.6, 0.3),
+        },
+        Light {
+            dir: Vec3::new(0.7, 0.1, 0.7).normalize(),
+            color: Vec3::new(0.2, 0.3, 0.9),
+        },
+    ];
+    let phong = render(&scene, 384, 384, ShadingMode::Phong);
+    let cubic = render(&scene, 384, 384, ShadingMode::Cubic);
+    let e = compare(&cubic.frame, &phong.frame);
+    assert!(
+        e.nmse > 0.0 && e.nmse < 1e-5,
+        "coloured lights: NMSE {:e}",
+        e.nmse
+    );
+    // Channels differ, so a grey fit would be visibly wrong: the frame is not grey.
+    let i = (192 * 384 + 192) as usize;
+    assert!((cubic.frame.r[i] - cubic.frame.b[i]).abs() > 0.01);
+}

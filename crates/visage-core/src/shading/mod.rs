@@ -466,18 +466,21 @@ fn combine<'a>(
     let [ka, kd, ks] = k;
     let n = spec.len();
     let [mean_d, mean_s] = intensity;
-    let (mean_d, mean_s) = (&mut mean_d[..n], &mut mean_s[..n]);
-    let (d0, d1, d2, s0, s1, s2) = (
-        &d[0][..n],
-        &d[1][..n],
-        &d[2][..n],
-        &s[0][..n],
-        &s[1][..n],
-        &s[2][..n],
-    );
-    for i in 0..n {
-        mean_d[i] = (d0[i] + d1[i] + d2[i]) * (1.0 / 3.0);
-        mean_s[i] = (s0[i] + s1[i] + s2[i]) * (1.0 / 3.0);
+    // Intensities only when the frame records them.
+    if !mean_d.is_empty() {
+        let (mean_d, mean_s) = (&mut mean_d[..n], &mut mean_s[..n]);
+        let (d0, d1, d2, s0, s1, s2) = (
+            &d[0][..n],
+            &d[1][..n],
+            &d[2][..n],
+            &s[0][..n],
+            &s[1][..n],
+            &s[2][..n],
+        );
+        for i in 0..n {
+            mean_d[i] = (d0[i] + d1[i] + d2[i]) * (1.0 / 3.0);
+            mean_s[i] = (s0[i] + s1[i] + s2[i]) * (1.0 / 3.0);
+        }
     }
     for (c, o) in out.into_iter().enumerate() {
         let (o, alb, d, s, spec) = (
