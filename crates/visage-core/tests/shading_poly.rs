@@ -232,3 +232,52 @@ fn per_light_and_coloured_light_polynomials_agree_with_the_summed_fit() {
     let i = (192 * 384 + 192) as usize;
     assert!((cubic.frame.r[i] - cubic.frame.b[i]).abs() > 0.01);
 }
+
+#[test]
+fn every_mode_and_option_renders_finite_frames() {
+    use visage_core::raster::RunKind;
+    use visage_core::shading::{Eval, NodeSet};
+    let mut scene = Scene::new(Arc::new(visage_core::mesh::default_face::default_face()));
+    for lights in [1usize, 3, 4] {
+        scene.lights = visage_core::Lighting::ThreePoint.lights(None);
+        scene.lights.push(Light {
+            dir: Vec3::new(0.1, -0.9, 0.4).normalize(),
+            color: Vec3::new(0.3, 0.2, 0.1),
+        });
+        scene.lights.truncate(lights);
+        for mode in ShadingMode::ALL {
+            for (runs, eval, nodes, per_light, record) in [
+                (RunKind::Triangle, Eval::Fd, NodeSet::Set1, false, false),
+                (RunKind::Surface, Eval::Horner, NodeSet::Set2, true, true),
+                (RunKind::Surface, Eval::Fd, NodeSet::Equispaced, false, true),
+                (RunKind::Triangle, Eval::Horner, NodeSet::Set1, true, false),
+            ] {
+                let shading = Shading {
+                    runs,
+                    eval,
+                    nodes,
+                    per_light,
+                    record_intensities: record,
+                    interval: 4,
+                    max_interval: 8,
+                    ..Shading::new(mode)
+                };
+                let r = render(&scene, 61, 47, shading.clone());
+                let f = &r.frame;
+                assert!(
+                    f.r.iter()
+                        .chain(&f.g)
+                        .chain(&f.b)
+                        .all(|v| v.is_finite() && (0.0..=1.0).contains(v)),
+                    "{mode} {lights} lights"
+                );
+                assert!(r.covered_px > 500);
+                // The camera inside the head: every triangle is near-clipped or culled.
+                let mut inside = scene.clone();
+                inside.camera.distance_mm = 5.0;
+                let f = render(&inside, 61, 47, shading).frame;
+                assert!(f.r.iter().all(|v| v.is_finite()), "{mode} inside the head");
+            }
+        }
+    }
+}
