@@ -33,20 +33,36 @@ impl Texture {
     }
 
     /// Bilinear sample at `uv` (wrapping), texel centres at +0.5.
+    #[inline]
     pub fn sample(&self, uv: Vec2) -> Vec3 {
-        let w = self.width as i64;
-        let h = self.height as i64;
+        let (w, h) = (self.width as i64, self.height as i64);
         if w == 0 || h == 0 || !uv.is_finite() {
             return Vec3::ONE;
         }
         let x = uv.x * self.width as f32 - 0.5;
         let y = uv.y * self.height as f32 - 0.5;
-        let (fx, fy) = (x.floor(), y.floor());
-        let (tx, ty) = (x - fx, y - fy);
-        let x0 = (fx as i64).rem_euclid(w);
-        let y0 = (fy as i64).rem_euclid(h);
-        let x1 = (x0 + 1) % w;
-        let y1 = (y0 + 1) % h;
+        // Floor without a library call (this is per pixel): truncate, then step down for
+        // negative fractions.
+        let floor = |v: f32| {
+            let t = v as i64;
+            t - i64::from((t as f32) > v)
+        };
+        let (fx, fy) = (floor(x), floor(y));
+        let (tx, ty) = (x - fx as f32, y - fy as f32);
+        // Wrap; coordinates are almost always within one period, so the division of
+        // `rem_euclid` is only paid for tiling UVs.
+        let wrap = |v: i64, n: i64| {
+            if (0..n).contains(&v) {
+                v
+            } else if (-n..0).contains(&v) {
+                v + n
+            } else {
+                v.rem_euclid(n)
+            }
+        };
+        let (x0, y0) = (wrap(fx, w), wrap(fy, h));
+        let x1 = if x0 + 1 == w { 0 } else { x0 + 1 };
+        let y1 = if y0 + 1 == h { 0 } else { y0 + 1 };
         let at = |x: i64, y: i64| self.texels[(y * w + x) as usize];
         let top = at(x0, y0).lerp(at(x1, y0), tx);
         let bottom = at(x0, y1).lerp(at(x1, y1), tx);
@@ -69,5 +85,9 @@ mod tests {
         assert_eq!(t.sample(Vec2::new(0.5, 0.5)), Vec3::splat(0.5));
         // Between the last texel and the first one, through the wrap.
         assert_eq!(t.sample(Vec2::new(1.0, 0.5)), Vec3::splat(0.5));
+        // Far outside the unit square (tiling) and just below zero.
+        assert_eq!(t.sample(Vec2::new(7.25, 0.5)), Vec3::ZERO);
+        assert_eq!(t.sample(Vec2::new(-2.25, -3.5)), Vec3::splat(1.0));
+        assert_eq!(t.sample(Vec2::new(0.0, 0.5)), Vec3::splat(0.5));
     }
 }
