@@ -2,34 +2,42 @@ use glam::{Vec2, Vec3};
 
 use crate::color::srgb_to_linear;
 
-/// An RGB texture in linear light, sampled bilinearly with wrap-around.
+/// An RGB texture, kept as its 8-bit sRGB texels (a quarter of the memory of linear
+/// floats, which matters for the cache as every pixel samples it) and sampled
+/// bilinearly in linear light with wrap-around.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Texture {
     /// Width in texels.
     pub width: u32,
     /// Height in texels.
     pub height: u32,
-    /// Row-major texels, row 0 at v = 0.
-    pub texels: Vec<Vec3>,
+    /// Row-major sRGB texels, row 0 at v = 0.
+    pub texels: Vec<[u8; 3]>,
+    /// sRGB code to linear value.
+    linear: Box<[f32; 256]>,
 }
 
 impl Texture {
+    /// A texture from sRGB-encoded texels.
+    pub fn from_srgb(width: u32, height: u32, texels: Vec<[u8; 3]>) -> Texture {
+        let linear = Box::new(std::array::from_fn(|v| srgb_to_linear(v as f32 / 255.0)));
+        Texture {
+            width,
+            height,
+            texels,
+            linear,
+        }
+    }
+
     /// Decodes a PNG or JPEG whose values are sRGB-encoded.
     pub fn decode_srgb(bytes: &[u8]) -> Result<Texture, image::ImageError> {
         let img = image::load_from_memory(bytes)?.into_rgb8();
         let (width, height) = img.dimensions();
-        let lut: Vec<f32> = (0..=255u8)
-            .map(|v| srgb_to_linear(f32::from(v) / 255.0))
-            .collect();
-        let texels = img
-            .pixels()
-            .map(|p| Vec3::new(lut[p[0] as usize], lut[p[1] as usize], lut[p[2] as usize]))
-            .collect();
-        Ok(Texture {
+        Ok(Texture::from_srgb(
             width,
             height,
-            texels,
-        })
+            img.pixels().map(|p| p.0).collect(),
+        ))
     }
 
     /// Bilinear sample at `uv` (wrapping), texel centres at +0.5.
@@ -63,7 +71,18 @@ impl Texture {
         let (x0, y0) = (wrap(fx, w), wrap(fy, h));
         let x1 = if x0 + 1 == w { 0 } else { x0 + 1 };
         let y1 = if y0 + 1 == h { 0 } else { y0 + 1 };
-        let at = |x: i64, y: i64| self.texels[(y * w + x) as usize];
+        let at = |x: i64, y: i64| {
+            let [r, g, b] = self
+                .texels
+                .get((y * w + x) as usize)
+                .copied()
+                .unwrap_or([255; 3]);
+            Vec3::new(
+                self.linear[r as usize],
+                self.linear[g as usize],
+                self.linear[b as usize],
+            )
+        };
         let top = at(x0, y0).lerp(at(x1, y0), tx);
         let bottom = at(x0, y1).lerp(at(x1, y1), tx);
         top.lerp(bottom, ty)
@@ -76,11 +95,7 @@ mod tests {
 
     #[test]
     fn bilinear_sampling_interpolates_and_wraps() {
-        let t = Texture {
-            width: 2,
-            height: 1,
-            texels: vec![Vec3::ZERO, Vec3::ONE],
-        };
+        let t = Texture::from_srgb(2, 1, vec![[0; 3], [255; 3]]);
         assert_eq!(t.sample(Vec2::new(0.25, 0.5)), Vec3::ZERO);
         assert_eq!(t.sample(Vec2::new(0.5, 0.5)), Vec3::splat(0.5));
         // Between the last texel and the first one, through the wrap.
