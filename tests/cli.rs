@@ -123,6 +123,57 @@ fn compare_reports_every_mode() {
         assert!(m["regions"].as_array().is_some_and(|r| !r.is_empty()));
     }
     assert_eq!(modes[0]["nmse"], 0.0);
+    // A cheaper power makes the polynomial mode's modelled speedup smaller.
+    let out = visage(
+        &[
+            "compare",
+            "--size",
+            "64x64",
+            "--modes",
+            "phong,cubic",
+            "--repeat",
+            "1",
+            "--json",
+            "d.json",
+            "--latencies",
+            "pow=1",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let cheap: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("d.json")).expect("json"))
+            .expect("JSON");
+    let modelled = |r: &serde_json::Value| {
+        r["modes"][1]["modelled_speedup"]
+            .as_f64()
+            .unwrap_or(f64::NAN)
+    };
+    let default: serde_json::Value = {
+        let out = visage(
+            &[
+                "compare",
+                "--size",
+                "64x64",
+                "--modes",
+                "phong,cubic",
+                "--repeat",
+                "1",
+                "--json",
+                "e.json",
+            ],
+            dir.path(),
+        );
+        assert!(out.status.success());
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("e.json")).expect("json"))
+            .expect("JSON")
+    };
+    assert!(
+        modelled(&cheap) < modelled(&default),
+        "{} vs {}",
+        modelled(&cheap),
+        modelled(&default)
+    );
     assert!(
         modes[1]["nmse"]
             .as_f64()

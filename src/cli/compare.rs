@@ -10,7 +10,6 @@ use serde::Serialize;
 use visage_core::metrics::{ErrorStats, compare, compare_regions};
 use visage_core::raster::mean_run_px;
 use visage_core::region::region_name;
-use visage_core::shading::CostModel;
 use visage_core::{Renderer, Scene, Shading, ShadingMode};
 
 use super::render::median;
@@ -117,7 +116,7 @@ pub fn measure(
     let mut reference = Renderer::default();
     reference.render(scene, w, h, &phong);
     let covered = reference.covered_px.max(1) as f64;
-    let cost = CostModel::default();
+    let cost = args.latencies;
     let phong_cost = cost.cost(&reference.counts);
     let mut rows = Vec::new();
     for &mode in modes {

@@ -2,7 +2,7 @@
 
 use clap::Args;
 use visage_core::raster::RunKind;
-use visage_core::shading::{Eval, NodeSet, Shading, ShadingMode};
+use visage_core::shading::{CostModel, Eval, NodeSet, Shading, ShadingMode};
 
 /// Parameters of the polynomial modes.
 #[derive(Debug, Args, Clone)]
@@ -28,6 +28,37 @@ pub struct ShadingArgs {
     /// adaptive-auto: error bound in 8-bit LSB of linear intensity.
     #[arg(long, default_value_t = 0.5)]
     pub tolerance: f32,
+    /// Operation latencies of the modelled speedup, e.g. add=1,mul=3,div=12,sqrt=12,pow=20.
+    #[arg(long, default_value = "add=1,mul=3,div=12,sqrt=12,pow=20", value_parser = parse_latencies)]
+    pub latencies: CostModel,
+}
+
+fn parse_latencies(s: &str) -> Result<CostModel, String> {
+    let mut model = CostModel::default();
+    for part in s.split(',').filter(|p| !p.trim().is_empty()) {
+        let (key, value) = part
+            .split_once('=')
+            .ok_or_else(|| format!("latency '{part}' must be NAME=VALUE, e.g. mul=3"))?;
+        let value: f64 = value
+            .trim()
+            .parse()
+            .ok()
+            .filter(|v: &f64| v.is_finite() && *v >= 0.0)
+            .ok_or_else(|| format!("latency '{part}' needs a non-negative number"))?;
+        match key.trim() {
+            "add" => model.add = value,
+            "mul" => model.mul = value,
+            "div" => model.div = value,
+            "sqrt" => model.sqrt = value,
+            "pow" => model.pow = value,
+            other => {
+                return Err(format!(
+                    "unknown operation '{other}' (expected add, mul, div, sqrt or pow)"
+                ));
+            }
+        }
+    }
+    Ok(model)
 }
 
 impl ShadingArgs {
