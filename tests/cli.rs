@@ -11,6 +11,12 @@ fn visage(args: &[&str], dir: &Path) -> Output {
         .expect("visage runs")
 }
 
+/// The JSON file `name` that a run wrote into `dir`.
+fn read_json(dir: &Path, name: &str) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
 fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
@@ -39,9 +45,7 @@ fn render_writes_a_png_and_a_complete_report() {
     assert!(out.status.success(), "{}", stderr(&out));
     let png = image::open(dir.path().join("f.png")).expect("a PNG");
     assert_eq!((png.width(), png.height()), (160, 120));
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("r.json")).expect("report"))
-            .expect("JSON");
+    let report: serde_json::Value = read_json(dir.path(), "r.json");
     assert_eq!(report["size"], serde_json::json!([160, 120]));
     assert_eq!(report["mode"], "gouraud");
     assert!(report["covered_px"].as_u64().is_some_and(|c| c > 1000));
@@ -95,9 +99,7 @@ fn compare_reports_every_mode() {
         text.contains("| cubic |") && text.contains("| adaptive-auto |"),
         "{text}"
     );
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("c.json")).expect("report"))
-            .expect("JSON");
+    let report: serde_json::Value = read_json(dir.path(), "c.json");
     let modes = report["modes"].as_array().expect("modes");
     assert_eq!(modes.len(), 3);
     for m in modes {
@@ -124,8 +126,8 @@ fn compare_reports_every_mode() {
     }
     assert_eq!(modes[0]["nmse"], 0.0);
     // A cheaper power makes the polynomial mode's modelled speedup smaller.
-    let out = visage(
-        &[
+    let modelled = |json: &str, latencies: &[&str]| {
+        let mut args = vec![
             "compare",
             "--size",
             "64x64",
@@ -134,46 +136,20 @@ fn compare_reports_every_mode() {
             "--repeat",
             "1",
             "--json",
-            "d.json",
-            "--latencies",
-            "pow=1",
-        ],
-        dir.path(),
-    );
-    assert!(out.status.success(), "{}", stderr(&out));
-    let cheap: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("d.json")).expect("json"))
-            .expect("JSON");
-    let modelled = |r: &serde_json::Value| {
-        r["modes"][1]["modelled_speedup"]
+            json,
+        ];
+        args.extend_from_slice(latencies);
+        let out = visage(&args, dir.path());
+        assert!(out.status.success(), "{}", stderr(&out));
+        read_json(dir.path(), json)["modes"][1]["modelled_speedup"]
             .as_f64()
             .unwrap_or(f64::NAN)
     };
-    let default: serde_json::Value = {
-        let out = visage(
-            &[
-                "compare",
-                "--size",
-                "64x64",
-                "--modes",
-                "phong,cubic",
-                "--repeat",
-                "1",
-                "--json",
-                "e.json",
-            ],
-            dir.path(),
-        );
-        assert!(out.status.success());
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("e.json")).expect("json"))
-            .expect("JSON")
-    };
-    assert!(
-        modelled(&cheap) < modelled(&default),
-        "{} vs {}",
-        modelled(&cheap),
-        modelled(&default)
+    let (cheap, default) = (
+        modelled("d.json", &["--latencies", "pow=1"]),
+        modelled("e.json", &[]),
     );
+    assert!(cheap < default, "{cheap} vs {default}");
     assert!(
         modes[1]["nmse"]
             .as_f64()
@@ -206,9 +182,7 @@ fn bench_prints_the_table_and_writes_json_and_plot() {
     assert!(out.status.success(), "{}", stderr(&out));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("| cubic | 96² |"), "{text}");
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("b.json")).expect("json"))
-            .expect("JSON");
+    let report: serde_json::Value = read_json(dir.path(), "b.json");
     assert_eq!(report["table"].as_array().map(Vec::len), Some(2));
     assert!(image::open(dir.path().join("b.png")).is_ok());
     let out = visage(&["bench", "--sizes", "0"], dir.path());

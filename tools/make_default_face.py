@@ -48,17 +48,16 @@ def clip(positions, uvs, faces):
     def intersect(a, b):
         (va, ta), (vb, tb) = a, b
         key = (min(va, vb), max(va, vb))
+        # Always measured from the lower index, so both faces of an edge agree.
+        lo, hi = key
+        t = above(lo) / (above(lo) - above(hi))
         if key not in cut_vertex:
-            da, db = above(va), above(vb)
-            t = da / (da - db)
-            pa, pb = positions[va], positions[vb]
+            pa, pb = positions[lo], positions[hi]
             out_pos.append(tuple(pa[i] + t * (pb[i] - pa[i]) for i in range(3)))
             cut_vertex[key] = len(out_pos) - 1
-        uv_key = (key, min(ta, tb), max(ta, tb))
+        uv_key = (key, ta, tb) if va == lo else (key, tb, ta)
         if uv_key not in cut_uv:
-            da, db = above(va), above(vb)
-            t = da / (da - db)
-            ua, ub = uvs[ta], uvs[tb]
+            ua, ub = (uvs[ta], uvs[tb]) if va == lo else (uvs[tb], uvs[ta])
             out_uv.append(tuple(ua[i] + t * (ub[i] - ua[i]) for i in range(2)))
             cut_uv[uv_key] = len(out_uv) - 1
         return (cut_vertex[key], cut_uv[uv_key])

@@ -224,56 +224,90 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// How a numeric column of the report reads in the Markdown table.
+#[derive(Clone, Copy)]
+enum Shown {
+    Sci,
+    Fixed(usize),
+    Percent,
+    Times,
+}
+
+impl ModeRow {
+    /// The numeric columns: CSV name, table header, value and table format.
+    fn columns(&self) -> [(&'static str, &'static str, f64, Shown); 12] {
+        use Shown::*;
+        [
+            ("nmse", "NMSE", self.nmse, Sci),
+            ("nmse_diffuse", "NMSE diff", self.nmse_diffuse, Sci),
+            ("nmse_specular", "NMSE spec", self.nmse_specular, Sci),
+            ("psnr_db", "PSNR dB", self.psnr_db, Fixed(1)),
+            ("max_err_lsb", "max LSB", self.max_err_lsb, Fixed(2)),
+            ("over_1lsb_frac", ">1 LSB", self.over_1lsb_frac, Percent),
+            (
+                "exact_evals_per_px",
+                "exact/px",
+                self.exact_evals_per_px,
+                Fixed(3),
+            ),
+            ("mean_run_px", "run px", self.mean_run_px, Fixed(1)),
+            ("shade_ns_per_px", "ns/px", self.shade_ns_per_px, Fixed(2)),
+            ("speedup_vs_phong", "speedup", self.speedup_vs_phong, Times),
+            ("modelled_speedup", "modelled", self.modelled_speedup, Times),
+            ("interval", "w", f64::from(self.interval), Fixed(0)),
+        ]
+    }
+}
+
 /// The report as a Markdown table.
 pub fn table(report: &Report) -> String {
     let mut s = format!(
-        "{} at {}x{} ({} px covered), median of {} paired repeats\n\n| mode | w | NMSE | NMSE diff | NMSE spec | PSNR dB | max LSB | >1 LSB | exact/px | run px | ns/px | speedup | modelled |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "{} at {}x{} ({} px covered), median of {} paired repeats\n\n",
         report.mesh, report.size[0], report.size[1], report.covered_px, report.repeat
     );
+    let Some(first) = report.modes.first() else {
+        return s;
+    };
+    let headers: Vec<&str> = first.columns().iter().map(|c| c.1).collect();
+    let _ = writeln!(s, "| mode | {} |", headers.join(" | "));
+    let _ = writeln!(s, "|---|{}", "---|".repeat(headers.len()));
     for m in &report.modes {
-        let _ = writeln!(
-            s,
-            "| {} | {} | {:.2e} | {:.2e} | {:.2e} | {:.1} | {:.2} | {:.4}% | {:.3} | {:.1} | {:.2} | {:.2}× | {:.2}× |",
-            m.mode,
-            m.interval,
-            m.nmse,
-            m.nmse_diffuse,
-            m.nmse_specular,
-            m.psnr_db,
-            m.max_err_lsb,
-            m.over_1lsb_frac * 100.0,
-            m.exact_evals_per_px,
-            m.mean_run_px,
-            m.shade_ns_per_px,
-            m.speedup_vs_phong,
-            m.modelled_speedup
-        );
+        let cells: Vec<String> = m
+            .columns()
+            .iter()
+            .map(|&(_, _, v, shown)| match shown {
+                Shown::Sci => format!("{v:.2e}"),
+                Shown::Fixed(d) => format!("{v:.d$}"),
+                Shown::Percent => format!("{:.4}%", v * 100.0),
+                Shown::Times => format!("{v:.2}×"),
+            })
+            .collect();
+        let _ = writeln!(s, "| {} | {} |", m.mode, cells.join(" | "));
     }
     s
 }
 
+/// The report as CSV, full precision.
 fn csv(report: &Report) -> String {
-    let mut s = String::from(
-        "mode,interval,nmse,nmse_diffuse,nmse_specular,psnr_db,max_err_lsb,over_1lsb_frac,exact_evals_per_px,mean_run_px,shade_ns_per_px,speedup_vs_phong,modelled_speedup\n",
-    );
+    let mut s = String::new();
+    let Some(first) = report.modes.first() else {
+        return s;
+    };
+    let names: Vec<&str> = first.columns().iter().map(|c| c.0).collect();
+    let _ = writeln!(s, "mode,{}", names.join(","));
     for m in &report.modes {
-        let _ = writeln!(
-            s,
-            "{},{},{:e},{:e},{:e},{},{},{},{},{},{},{},{}",
-            m.mode,
-            m.interval,
-            m.nmse,
-            m.nmse_diffuse,
-            m.nmse_specular,
-            m.psnr_db,
-            m.max_err_lsb,
-            m.over_1lsb_frac,
-            m.exact_evals_per_px,
-            m.mean_run_px,
-            m.shade_ns_per_px,
-            m.speedup_vs_phong,
-            m.modelled_speedup
-        );
+        let values: Vec<String> = m
+            .columns()
+            .iter()
+            .map(|&(_, _, v, shown)| {
+                if matches!(shown, Shown::Sci) {
+                    format!("{v:e}")
+                } else {
+                    v.to_string()
+                }
+            })
+            .collect();
+        let _ = writeln!(s, "{},{}", m.mode, values.join(","));
     }
     s
 }

@@ -81,7 +81,7 @@ impl Renderer {
         self.frame_ms = elapsed.as_secs_f64() * 1e3;
         self.shade_cpu_ms = self.frame_ms * rayon::current_num_threads() as f64;
         self.threads = rayon::current_num_threads();
-        self.covered_px = self.frame.covered_px();
+        self.covered_px = self.raster.gbuffer.covered_px();
         &self.frame
     }
 
@@ -97,7 +97,7 @@ impl Renderer {
         }
         self.counts = counts;
         self.shade_cpu_ms = shade.as_secs_f64() * 1e3;
-        self.covered_px = self.frame.covered_px();
+        self.covered_px = self.raster.gbuffer.covered_px();
     }
 
     /// Shading's share of the last frame's wall time, ms: its CPU time spread over the

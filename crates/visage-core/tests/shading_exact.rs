@@ -159,6 +159,11 @@ fn reshading_a_stored_raster_equals_the_fused_frame() {
     let mut renderer = visage_core::Renderer::default();
     for mode in ShadingMode::ALL {
         let fused = renderer.render(&scene, 300, 200, &mode.into()).clone();
+        assert_eq!(
+            renderer.covered_px,
+            fused.covered_px(),
+            "per-row counts match the image"
+        );
         let other = if mode == ShadingMode::Phong {
             ShadingMode::Gouraud
         } else {

@@ -153,9 +153,10 @@ gbuffer_planes! {
 }
 
 impl GBuffer {
-    /// Number of pixels a triangle covers.
+    /// Number of pixels a triangle covers (from the per-row counts of the resolve
+    /// pass, so no scan of the image).
     pub fn covered_px(&self) -> usize {
-        self.triangle.iter().filter(|&&t| t != NO_TRIANGLE).count()
+        self.row_spans.iter().map(|r| r[1] as usize).sum()
     }
 }
 
