@@ -76,10 +76,10 @@ impl Renderer {
     /// pixel than [`render`](Self::render) because the G-buffer comes from memory.
     pub fn reshade(&mut self, scene: &Scene, shading: &Shading) -> &Frame {
         let t0 = Instant::now();
-        self.counts = shade(&self.raster, scene, shading, &mut self.frame);
-        let elapsed = t0.elapsed();
-        self.frame_ms = elapsed.as_secs_f64() * 1e3;
-        self.shade_cpu_ms = self.frame_ms * rayon::current_num_threads() as f64;
+        let (counts, shade_time) = shade(&self.raster, scene, shading, &mut self.frame);
+        self.counts = counts;
+        self.frame_ms = t0.elapsed().as_secs_f64() * 1e3;
+        self.shade_cpu_ms = shade_time.as_secs_f64() * 1e3;
         self.threads = rayon::current_num_threads();
         self.covered_px = self.raster.gbuffer.covered_px();
         &self.frame

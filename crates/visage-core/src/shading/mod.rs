@@ -426,12 +426,18 @@ pub fn shade_band(
 }
 
 /// Shades every covered pixel of a stored raster into `frame` (resized and prepared
-/// here), band by band in parallel. Returns the operations it took.
-pub fn shade(raster: &Raster, scene: &Scene, shading: &Shading, frame: &mut Frame) -> OpCounts {
+/// here), band by band in parallel. Returns the operations it took and the CPU time of
+/// the shading itself, summed over bands.
+pub fn shade(
+    raster: &Raster,
+    scene: &Scene,
+    shading: &Shading,
+    frame: &mut Frame,
+) -> (OpCounts, std::time::Duration) {
     let g = &raster.gbuffer;
     let ctx = ShadeContext::new(scene, shading, &raster.world_normals);
     frame.resize(g.width, g.height, shading.record_intensities);
-    let counts: Vec<OpCounts> = frame
+    let counts: Vec<(OpCounts, std::time::Duration)> = frame
         .bands_mut(band_rows(g.width))
         .into_par_iter()
         .map(|mut band| {
@@ -441,14 +447,18 @@ pub fn shade(raster: &Raster, scene: &Scene, shading: &Shading, frame: &mut Fram
                 world_normals: &raster.world_normals,
             };
             band.prepare(&done.rows, scene.background);
-            shade_band(&ctx, &done, &mut band)
+            let t = std::time::Instant::now();
+            let c = shade_band(&ctx, &done, &mut band);
+            (c, t.elapsed())
         })
         .collect();
     let mut total = OpCounts::default();
-    for c in &counts {
+    let mut time = std::time::Duration::ZERO;
+    for (c, d) in &counts {
         total.accumulate(c);
+        time += *d;
     }
-    total
+    (total, time)
 }
 
 /// Colours from intensity planes: `albedo·(ka + kd·Id) + ks·spec·Is`, clamped, and the

@@ -148,35 +148,6 @@ pub fn horner(c: [f32; 4], t: f32) -> f32 {
     ((c[0] * t + c[1]) * t + c[2]) * t + c[3]
 }
 
-/// Writes `p(k / len)` for `k = 0 .. out.len()` into `out` (the interval's pixels; the
-/// end node at `k = len` belongs to the next interval).
-#[inline(always)]
-pub fn evaluate(eval: Eval, c: [f32; 4], len: f32, out: &mut [f32]) {
-    let h = 1.0 / len;
-    match eval {
-        Eval::Horner => {
-            for (k, o) in out.iter_mut().enumerate() {
-                *o = horner(c, k as f32 * h);
-            }
-        }
-        Eval::Fd => {
-            // Differences of p at step h, from p(t) = A t³ + B t² + C t + D.
-            let [a, b, cc, d] = c;
-            let (h2, h3) = (h * h, h * h * h);
-            let mut value = d;
-            let mut d1 = a * h3 + b * h2 + cc * h;
-            let mut d2 = 6.0 * a * h3 + 2.0 * b * h2;
-            let d3 = 6.0 * a * h3;
-            for o in out.iter_mut() {
-                *o = value;
-                value += d1;
-                d1 += d2;
-                d2 += d3;
-            }
-        }
-    }
-}
-
 /// Evaluates two polynomials over the same interval into `out_a` and `out_b` (e.g. the
 /// diffuse and specular intensities): with forward differences the two addition chains
 /// run interleaved, so each hides the other's latency.
@@ -290,14 +261,15 @@ mod tests {
     }
 
     #[test]
-    fn paired_evaluation_equals_single() {
+    fn paired_evaluation_equals_each_polynomial_alone() {
         let ca = NodeSet::Set1.coefficients(&[0.3, 0.41, 0.55, 0.9]);
         let cb = NodeSet::Quadratic.coefficients(&[0.1, 0.7, 0.2]);
         for eval in [Eval::Horner, Eval::Fd] {
-            let (mut a, mut b, mut a1, mut b1) = ([0.0; 23], [0.0; 23], [0.0; 23], [0.0; 23]);
+            let (mut a, mut b, mut a1, mut b1, mut scratch) =
+                ([0.0; 23], [0.0; 23], [0.0; 23], [0.0; 23], [0.0; 23]);
             evaluate_pair(eval, ca, cb, 22.0, &mut a, &mut b);
-            evaluate(eval, ca, 22.0, &mut a1);
-            evaluate(eval, cb, 22.0, &mut b1);
+            evaluate_pair(eval, ca, ca, 22.0, &mut a1, &mut scratch);
+            evaluate_pair(eval, cb, cb, 22.0, &mut b1, &mut scratch);
             assert_eq!((a, b), (a1, b1));
         }
     }
@@ -305,10 +277,9 @@ mod tests {
     #[test]
     fn forward_differences_equal_horner_over_64_pixels() {
         let c = NodeSet::Set1.coefficients(&[0.3, 0.41, 0.55, 0.9]);
-        let mut fd = [0.0; 64];
-        let mut ho = [0.0; 64];
-        evaluate(Eval::Fd, c, 64.0, &mut fd);
-        evaluate(Eval::Horner, c, 64.0, &mut ho);
+        let (mut fd, mut ho, mut scratch) = ([0.0; 64], [0.0; 64], [0.0; 64]);
+        evaluate_pair(Eval::Fd, c, c, 64.0, &mut fd, &mut scratch);
+        evaluate_pair(Eval::Horner, c, c, 64.0, &mut ho, &mut scratch);
         for k in 0..64 {
             assert!(
                 (fd[k] - ho[k]).abs() < 1e-5,
