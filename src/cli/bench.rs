@@ -11,6 +11,7 @@ use glam::Vec3;
 use image::{Rgb, RgbImage};
 use serde::Serialize;
 use visage_core::label::draw_text;
+use visage_core::shading::AutoCost;
 use visage_core::{Light, Lighting, Scene, ShadingMode};
 
 use super::compare::{ModeRow, measure};
@@ -96,10 +97,16 @@ fn crossover(
         ShadingMode::PhongScalar,
         ShadingMode::AdaptiveAuto,
     ];
+    // The method itself: nodes planned by operation count. (By measured cost this
+    // CPU's vectorised exact shader wins everywhere, and the plan is plain Phong.)
+    let shading = ShadingArgs {
+        auto_cost: AutoCost::Ops,
+        ..args.shading.clone()
+    };
     let report = measure(
         &scene,
         (size, size),
-        &args.shading,
+        &shading,
         &modes,
         args.repeat,
         None,
@@ -215,7 +222,7 @@ fn tables(report: &BenchReport) -> String {
         }
         let _ = write!(
             s,
-            "\nadaptive-auto crossover against {title}\n\n| size | zoom | lights | mean run px | speedup vs phong | vs phong-scalar | modelled | max LSB | exact/px |\n|---|---|---|---|---|---|---|---|---|\n"
+            "\nadaptive-auto (--auto-cost ops) crossover against {title}\n\n| size | zoom | lights | mean run px | speedup vs phong | vs phong-scalar | modelled | max LSB | exact/px |\n|---|---|---|---|---|---|---|---|---|\n"
         );
         for p in points {
             let _ = writeln!(

@@ -2,7 +2,7 @@
 
 use clap::Args;
 use visage_core::raster::RunKind;
-use visage_core::shading::{CostModel, Eval, NodeSet, Shading, ShadingMode};
+use visage_core::shading::{AutoCost, CostModel, Eval, NodeSet, Shading, ShadingMode};
 
 /// Parameters of the polynomial modes.
 #[derive(Debug, Args, Clone)]
@@ -28,6 +28,10 @@ pub struct ShadingArgs {
     /// adaptive-auto: error bound in 8-bit LSB of linear intensity.
     #[arg(long, default_value_t = 0.5)]
     pub tolerance: f32,
+    /// adaptive-auto: what its choice of nodes minimises: measured (time on this
+    /// implementation, never slower than phong) or ops (a scalar shader's operations).
+    #[arg(long, default_value = "measured")]
+    pub auto_cost: AutoCost,
     /// Operation latencies of the modelled speedup, e.g. add=1,mul=3,div=12,sqrt=12,pow=20.
     #[arg(long, default_value = "add=1,mul=3,div=12,sqrt=12,pow=20", value_parser = parse_latencies)]
     pub latencies: CostModel,
@@ -72,6 +76,7 @@ impl ShadingArgs {
             per_light: self.per_light,
             max_interval: self.max_interval,
             tolerance_lsb: self.tolerance,
+            auto_cost: self.auto_cost,
             ..Shading::new(mode)
         };
         shading.validate().map_err(anyhow::Error::msg)?;

@@ -7,6 +7,7 @@ use glam::{Vec2, Vec3};
 use visage_core::mesh::shapes::icosphere;
 use visage_core::mesh::{LoadStats, Mesh, MeshGroup, SurfaceMaps};
 use visage_core::metrics::compare;
+use visage_core::shading::AutoCost;
 use visage_core::{Light, Projection, Scene, Shading, ShadingMode, render};
 
 /// A square facing +Z made of two triangles, with a gently curved normal field.
@@ -87,6 +88,15 @@ fn higher_degrees_are_more_accurate_and_shorter_intervals_too() {
     assert!(nmse(ShadingMode::Linear, 4) < d1);
 }
 
+/// The planner weighing a scalar shader's operations (`--auto-cost ops`), where nodes
+/// pay: the error bound is what is under test.
+fn auto_by_ops() -> Shading {
+    Shading {
+        auto_cost: AutoCost::Ops,
+        ..Shading::new(ShadingMode::AdaptiveAuto)
+    }
+}
+
 #[test]
 fn adaptive_auto_keeps_to_its_tolerance_on_a_sphere() {
     for n in [5.0, 20.0, 60.0] {
@@ -99,7 +109,7 @@ fn adaptive_auto_keeps_to_its_tolerance_on_a_sphere() {
             Light::new(Vec3::new(0.8, -0.1, 0.5), 0.4),
         ];
         let phong = render(&scene, 1024, 1024, ShadingMode::Phong);
-        let auto = render(&scene, 1024, 1024, ShadingMode::AdaptiveAuto);
+        let auto = render(&scene, 1024, 1024, auto_by_ops());
         let stats = compare(&auto.frame, &phong.frame);
         let evals = auto.counts.exact_evals as f64 / auto.covered_px as f64;
         eprintln!(
@@ -116,6 +126,20 @@ fn adaptive_auto_keeps_to_its_tolerance_on_a_sphere() {
             "n = {n}: polynomials should replace most exact evaluations"
         );
     }
+}
+
+/// With the measured cost model, a scene where nodes cannot beat the vectorised exact
+/// shader is shaded exactly: the very image of `phong`, with one evaluation per pixel.
+#[test]
+fn adaptive_auto_by_measured_cost_falls_back_to_the_exact_image() {
+    let mut scene = ortho(icosphere(1.0, 2), 1.1);
+    scene.material.n = 20.0;
+    let phong = render(&scene, 512, 512, ShadingMode::Phong);
+    let auto = render(&scene, 512, 512, ShadingMode::AdaptiveAuto);
+    assert_eq!(auto.counts.exact_evals, auto.covered_px as u64);
+    assert_eq!(auto.counts.poly_evals, 0);
+    assert_eq!(compare(&auto.frame, &phong.frame).max_err_lsb, 0.0);
+    assert!(auto.frame.r == phong.frame.r && auto.frame.b == phong.frame.b);
 }
 
 /// `paper.md` §5: NMSE of the specular intensity (n = 60) on a 512² sphere of radius

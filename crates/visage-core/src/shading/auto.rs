@@ -2,25 +2,130 @@
 //! (in 8-bit LSB of linear intensity) with the fewest exact evaluations, chosen from
 //! the normal's turn across the interval and the terminator.
 
+use std::fmt;
+use std::str::FromStr;
+
 use glam::Vec3;
+use serde::{Deserialize, Serialize};
 
 use super::ShadeContext;
 use super::interp::{PolyScratch, push_exact, push_poly};
-use super::poly::NodeSet;
+use super::poly::{Eval, NodeSet};
 use crate::raster::GRows;
 
-/// Rows whose runs are shorter than this on average are shaded exactly as a whole.
-pub(crate) const ROW_MEAN_RUN_PX: u32 = 32;
 /// Runs shorter than this are shaded exactly, in one pass with their neighbours: the
 /// bookkeeping of nodes and intervals would cost more than it saves.
 pub(crate) const DIRECT_RUN_PX: u32 = 12;
 /// Within a planned run, stretches this short are shaded exactly.
 const EXACT_RUN_PX: u32 = 3;
-/// Cost of producing one pixel from a polynomial, per degree, in exact evaluations
-/// (a few multiply-adds per channel against a full lighting evaluation).
-const POLY_PX_COST: f32 = 0.04;
-/// Fixed cost of one interval (coefficients, set-up), in exact evaluations.
-const INTERVAL_COST: f32 = 0.3;
+
+/// What `adaptive-auto` minimises when it chooses between exact shading and nodes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AutoCost {
+    /// Time as measured on this implementation (the default): polynomials are used
+    /// only where they are faster than the vectorised exact shader, so the mode is
+    /// never slower than `phong`.
+    #[default]
+    Measured,
+    /// The operation counts of a scalar shader (the paper's setting, and the
+    /// hardware's): nodes pay from a few pixels on.
+    Ops,
+}
+
+impl fmt::Display for AutoCost {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            AutoCost::Measured => "measured",
+            AutoCost::Ops => "ops",
+        })
+    }
+}
+
+impl FromStr for AutoCost {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "measured" => Ok(AutoCost::Measured),
+            "ops" => Ok(AutoCost::Ops),
+            other => Err(format!(
+                "unknown cost model '{other}' (expected measured or ops)"
+            )),
+        }
+    }
+}
+
+/// Costs the planner weighs, in one unit (ns for `measured`, exact evaluations for
+/// `ops`).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct PlanCosts {
+    /// One pixel shaded exactly, all lights, colour written.
+    exact_px: f32,
+    /// One pixel from polynomials, colour written.
+    poly_px: f32,
+    /// One node: its normal, its exact intensities.
+    node: f32,
+    /// Coefficients and set-up of one interval.
+    interval: f32,
+    /// Planning, per pixel of a planned row.
+    plan_px: f32,
+}
+
+impl PlanCosts {
+    /// The costs of `model` for `lights` lights and evaluation `eval`.
+    ///
+    /// `measured`: single-thread profiles of a 2048² close-up of the default face
+    /// (AVX-512, three lights; `perf` and per-phase timers): the colour pass that
+    /// every mode shares costs about 2.6 ns/px (loads of albedo and specular map, the
+    /// frame's stores to memory), the Blinn-Phong arithmetic 0.45 ns/px per light;
+    /// a node about 8 ns plus 1.1 ns per light, an interval's coefficients 13 ns,
+    /// Horner 0.5 ns/px and the eight-lane forward differences 1.4 ns/px.
+    pub(crate) fn of(model: AutoCost, lights: usize, eval: Eval) -> PlanCosts {
+        let lights = lights as f32;
+        match model {
+            AutoCost::Measured => PlanCosts {
+                exact_px: 2.6 + 0.45 * lights,
+                poly_px: 2.6
+                    + match eval {
+                        Eval::Horner => 0.5,
+                        Eval::Fd => 1.4,
+                    },
+                node: 8.0 + 1.1 * lights,
+                interval: 13.0,
+                plan_px: 3.0,
+            },
+            AutoCost::Ops => PlanCosts {
+                exact_px: 1.0,
+                poly_px: 0.04,
+                node: 1.0,
+                interval: 0.3,
+                plan_px: 0.0,
+            },
+        }
+    }
+
+    /// Whether planning a row of `covered` pixels in `spans` spans can beat shading
+    /// it exactly: the best case, every run cut into cubic intervals of the longest
+    /// length, planned for nothing extra.
+    pub(crate) fn row_pays(&self, spans: u32, covered: u32, max_interval: u32) -> bool {
+        if spans == 0 {
+            return false;
+        }
+        let mean_run = covered as f32 / spans as f32;
+        let len = mean_run.min(max_interval as f32).max(1.0);
+        let best = self.poly_px
+            + self.plan_px
+            + (3.0 * self.node + self.interval) / len
+            + self.node / mean_run;
+        best < self.exact_px
+    }
+
+    /// Cost per pixel of an interval of `len` pixels with `degree + 1` nodes (one
+    /// shared with the previous interval), relative to shading it exactly.
+    fn interval_px(&self, degree: f32, len: f32) -> f32 {
+        ((degree * self.node + self.interval) / len + self.poly_px) / self.exact_px
+    }
+}
 
 /// Worst-case error of an interval polynomial in intensity units, for a normal turn of
 /// `theta` radians across the interval and shininess `n` (`paper.md` §5): diffuse and
@@ -73,6 +178,11 @@ pub(crate) fn plan_auto(
             .iter()
             .fold(0u32, |bits, l| (bits << 1) | u32::from(n.dot(l.dir) > 0.0))
     };
+    let costs = PlanCosts::of(
+        ctx.settings.auto_cost,
+        ctx.surface.lights.len(),
+        ctx.settings.eval,
+    );
     let tolerance = ctx.settings.tolerance_lsb;
     let cubic = ctx.settings.nodes;
     let mut start = a;
@@ -86,7 +196,7 @@ pub(crate) fn plan_auto(
         let mut len = (2 * previous).min(ctx.settings.max_interval).min(remaining);
         while len >= 2 {
             // No interval at half this length can beat what was found: stop.
-            if best.is_some_and(|(c, _, _)| c <= (1.0 + INTERVAL_COST) / len as f32) {
+            if best.is_some_and(|(c, _, _)| c <= costs.interval_px(1.0, len as f32)) {
                 break;
             }
             let end = raw(start + len);
@@ -94,8 +204,7 @@ pub(crate) fn plan_auto(
                 let theta = turn_angle(n_start, end.normalize_or_zero());
                 for set in [NodeSet::Linear, NodeSet::Quadratic, cubic] {
                     if error_lsb(ctx, set, theta) <= tolerance {
-                        let degree = set.degree() as f32;
-                        let cost = (degree + INTERVAL_COST) / len as f32 + POLY_PX_COST * degree;
+                        let cost = costs.interval_px(set.degree() as f32, len as f32);
                         if best.is_none_or(|(c, _, _)| cost < c) {
                             best = Some((cost, len, set));
                         }
@@ -119,5 +228,44 @@ pub(crate) fn plan_auto(
             }
         }
         n_start = unit(start);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nodes_pay_by_operations_on_runs_of_a_few_pixels_but_not_on_single_pixels() {
+        let ops = PlanCosts::of(AutoCost::Ops, 2, Eval::Fd);
+        assert!(ops.row_pays(10, 10 * 16, 64));
+        assert!(!ops.row_pays(100, 100, 64));
+        assert!(!ops.row_pays(0, 0, 64));
+    }
+
+    #[test]
+    fn measured_costs_keep_short_runs_and_few_lights_exact() {
+        // The shared colour pass plus evaluation already costs about as much as the
+        // whole vectorised exact shader with a few lights (see `PlanCosts::of`).
+        for lights in 1..=4 {
+            let measured = PlanCosts::of(AutoCost::Measured, lights, Eval::Fd);
+            assert!(!measured.row_pays(1, 1024, 64), "{lights} lights");
+            assert!(!measured.row_pays(40, 40 * 6, 64), "{lights} lights");
+        }
+        // Cheaper evaluation never makes a row less worth planning.
+        for (spans, covered) in [(1, 2048), (8, 512), (64, 256)] {
+            let fd = PlanCosts::of(AutoCost::Measured, 16, Eval::Fd).row_pays(spans, covered, 1024);
+            let horner =
+                PlanCosts::of(AutoCost::Measured, 16, Eval::Horner).row_pays(spans, covered, 1024);
+            assert!(horner || !fd);
+        }
+    }
+
+    #[test]
+    fn cost_models_parse_and_print() {
+        for model in [AutoCost::Measured, AutoCost::Ops] {
+            assert_eq!(model.to_string().parse::<AutoCost>(), Ok(model));
+        }
+        assert!("fast".parse::<AutoCost>().is_err());
     }
 }

@@ -12,7 +12,7 @@ use glam::Vec3;
 use super::counters::OpCounts;
 use super::exact::{IntensitySink, Lobe, exact_into, exact_ops};
 use super::fastmath::Power;
-use super::poly::{Eval, NodeSet, evaluate_pair};
+use super::poly::{Eval, LANES, NodeSet, evaluate_pair};
 use super::{Degree, ShadeContext, ShadingMode};
 use crate::frame::FrameBand;
 use crate::raster::{BandDone, GRows, Run, RunKind, row_runs};
@@ -46,8 +46,8 @@ pub(crate) struct PolyScratch {
     /// Per run: shaded by the fused exact kernel, with its direct neighbours.
     run_direct: Vec<bool>,
     intervals: Vec<Interval>,
+    /// Node positions in pixel-index space (pixel centres at whole numbers).
     node_x: Vec<f32>,
-    node_pixel: Vec<u32>,
     node_n: [Vec<f32>; 3],
     node_d: [Vec<f32>; 3],
     node_s: [Vec<f32>; 3],
@@ -57,27 +57,28 @@ pub(crate) struct PolyScratch {
 }
 
 impl PolyScratch {
-    /// Makes the pixel planes at least one row of `width` long.
+    /// Makes the pixel planes at least one row of `width` long, plus the lanes an
+    /// interval's last step may write past its end.
     pub(crate) fn fit(&mut self, width: usize) {
+        let len = plane_len(width);
         for plane in self.pix_d.iter_mut().chain(self.pix_s.iter_mut()) {
-            if plane.len() < width + 1 {
-                plane.resize(width + 1, 0.0);
+            if plane.len() < len {
+                plane.resize(len, 0.0);
             }
         }
         // Room for two intervals' worth of values (diffuse and specular).
-        if self.tmp.len() < 2 * (width + 1) {
-            self.tmp.resize(2 * (width + 1), 0.0);
+        if self.tmp.len() < 2 * len {
+            self.tmp.resize(2 * len, 0.0);
         }
     }
 
     pub(crate) fn new(width: usize) -> PolyScratch {
-        let plane = || vec![0.0; width + 1];
+        let plane = || vec![0.0; plane_len(width)];
         PolyScratch {
             runs: Vec::new(),
             run_direct: Vec::new(),
             intervals: Vec::new(),
             node_x: Vec::new(),
-            node_pixel: Vec::new(),
             node_n: [Vec::new(), Vec::new(), Vec::new()],
             node_d: [Vec::new(), Vec::new(), Vec::new()],
             node_s: [Vec::new(), Vec::new(), Vec::new()],
@@ -88,12 +89,19 @@ impl PolyScratch {
     }
 }
 
+/// Length of a pixel plane for rows of `width`: the row, its end node and one step of
+/// lanes.
+fn plane_len(width: usize) -> usize {
+    width + 1 + LANES
+}
+
 /// Shades one row (band-relative `row`) with a polynomial mode.
-pub(crate) fn poly_row(
-    ctx: &ShadeContext<'_>,
-    done: &BandDone<'_>,
+#[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+pub(crate) fn poly_row<'c, 'd, 'o>(
+    ctx: &ShadeContext<'c>,
+    done: &BandDone<'d>,
     row: u32,
-    out: &mut FrameBand<'_>,
+    out: &mut FrameBand<'o>,
     s: &mut PolyScratch,
     counts: &mut OpCounts,
 ) {
@@ -107,8 +115,13 @@ pub(crate) fn poly_row(
     let yc = (g.y0 + row) as f32 + 0.5;
     if ctx.mode == ShadingMode::AdaptiveAuto {
         let [spans, covered] = g.row_spans[row as usize];
-        if covered < super::auto::ROW_MEAN_RUN_PX * spans {
-            // Spans this short on average: nodes cannot pay, shade the row exactly.
+        let costs = super::auto::PlanCosts::of(
+            ctx.settings.auto_cost,
+            ctx.surface.lights.len(),
+            ctx.settings.eval,
+        );
+        if !costs.row_pays(spans, covered, ctx.settings.max_interval) {
+            // Even the best case of nodes costs more here: shade the row exactly.
             exact_row(ctx, g, range, out, counts);
             return;
         }
@@ -126,7 +139,6 @@ pub(crate) fn poly_row(
     );
     s.intervals.clear();
     s.node_x.clear();
-    s.node_pixel.clear();
     let runs = std::mem::take(&mut s.runs);
     let direct_below = if ctx.mode == ShadingMode::AdaptiveAuto {
         super::auto::DIRECT_RUN_PX
@@ -151,15 +163,9 @@ pub(crate) fn poly_row(
     } else {
         vec![&ctx.surface.lights[..]]
     };
-    // Grey lights, summed nodes: each interval is evaluated and coloured in one pass.
-    let fused = channels == 1 && groups.len() == 1;
     for (k, lights) in groups.iter().enumerate() {
         node_intensities(ctx, lights, s);
-        if fused {
-            shade_intervals(ctx, g, row_start, s, out, counts);
-        } else {
-            fill_pixels(ctx.settings.eval, channels, k > 0, s, counts);
-        }
+        fill_pixels(ctx.settings.eval, channels, k > 0, s, counts);
     }
     let lights = ctx.surface.lights.len();
     let power = Power::of(ctx.surface.shininess);
@@ -167,7 +173,7 @@ pub(crate) fn poly_row(
     counts.accumulate(&per_node.times(s.node_x.len() as u64));
 
     // Direct runs next to each other are shaded in one exact pass; the others combine
-    // their intensities with albedo and specular map.
+    // their intensities with albedo and specular map, one pass over each stretch.
     let lo = range.start - row_start;
     let direct_ops = exact_ops(Lobe::Blinn, power, lights, true);
     let mut k = 0;
@@ -184,7 +190,7 @@ pub(crate) fn poly_row(
         if direct {
             exact_segment(ctx, g, row_start + x0..row_start + end, out);
             counts.accumulate(&direct_ops.times((end - x0) as u64));
-        } else if !fused {
+        } else {
             combine_run(ctx, g, row_start + x0, x0, end - x0, channels, s, out);
         }
     }
@@ -239,7 +245,7 @@ fn plan_run(
     s: &mut PolyScratch,
 ) {
     let last = a + len - 1;
-    push_node(a as f32, a, s);
+    s.node_x.push(a as f32);
     if len <= 1 {
         push_exact(a, a, true, s);
         return;
@@ -278,22 +284,13 @@ fn fixed_set(ctx: &ShadeContext<'_>, region: u8) -> Option<NodeSet> {
     }
 }
 
-/// Appends a node at pixel position `x` (pixel index space; centres at +0.5) whose
-/// attributes come from pixel `pixel`.
-pub(super) fn push_node(x: f32, pixel: u32, s: &mut PolyScratch) {
-    s.node_x.push(x);
-    s.node_pixel.push(pixel);
-}
-
 /// Appends a polynomial interval from pixel `start` to `end` (t = 1), whose t = 0 node
 /// is already the last node pushed.
 pub(super) fn push_poly(start: u32, end: u32, set: NodeSet, closes_run: bool, s: &mut PolyScratch) {
     let first_node = s.node_x.len() as u32 - 1;
     let len = (end - start) as f32;
     for &t in &set.nodes()[1..] {
-        let x = start as f32 + t * len;
-        let nearest = ((x + 0.5) as u32).clamp(start, end);
-        push_node(x, nearest, s);
+        s.node_x.push(start as f32 + t * len);
     }
     s.intervals.push(Interval {
         start,
@@ -309,9 +306,7 @@ pub(super) fn push_poly(start: u32, end: u32, set: NodeSet, closes_run: bool, s:
 /// is already the last node pushed, and `end` gets one (the next interval's t = 0).
 pub(super) fn push_exact(start: u32, end: u32, closes_run: bool, s: &mut PolyScratch) {
     let first_node = s.node_x.len() as u32 - 1;
-    for x in start + 1..=end {
-        push_node(x as f32, x, s);
-    }
+    s.node_x.extend((start + 1..=end).map(|x| x as f32));
     s.intervals.push(Interval {
         start,
         end,
@@ -322,11 +317,16 @@ pub(super) fn push_exact(start: u32, end: u32, closes_run: bool, s: &mut PolyScr
     });
 }
 
-/// The interpolated normal at every node: the G-buffer's at pixel positions, otherwise
-/// the node pixel's triangle evaluated at the node's exact position.
-fn node_normals(
-    ctx: &ShadeContext<'_>,
-    done: &BandDone<'_>,
+/// The interpolated normal at every node. At a pixel position it is the G-buffer's;
+/// between two pixels of the same triangle it is interpolated linearly between theirs
+/// (the perspective-correct normal is a ratio of linear functions of x, so across one
+/// pixel the linear blend differs from it by about 1e-7 on a face: far below one LSB,
+/// and it needs no triangle set-up); otherwise the nearest pixel's triangle is evaluated
+/// at the node's exact position.
+#[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+fn node_normals<'c, 'd>(
+    ctx: &ShadeContext<'c>,
+    done: &BandDone<'d>,
     row_start: usize,
     yc: f32,
     s: &mut PolyScratch,
@@ -335,14 +335,24 @@ fn node_normals(
     let n = s.node_x.len();
     for plane in &mut s.node_n {
         plane.clear();
+        plane.reserve(n.next_multiple_of(16));
     }
     for k in 0..n {
         let x = s.node_x[k];
-        let p = row_start + s.node_pixel[k] as usize;
-        let normal = if x == s.node_pixel[k] as f32 {
+        let left = x as usize;
+        let f = x - left as f32;
+        let p = row_start + left;
+        let normal = if f == 0.0 {
             Vec3::new(g.nx[p], g.ny[p], g.nz[p])
+        } else if g.triangle[p] == g.triangle[p + 1] {
+            let (a, b) = (
+                Vec3::new(g.nx[p], g.ny[p], g.nz[p]),
+                Vec3::new(g.nx[p + 1], g.ny[p + 1], g.nz[p + 1]),
+            );
+            a + (b - a) * f
         } else {
-            let setup = &done.setups[g.setup[p] as usize];
+            let nearest = if f < 0.5 { p } else { p + 1 };
+            let setup = &done.setups[g.setup[nearest] as usize];
             let b = setup.barycentrics(x + 0.5, yc);
             let [i0, i1, i2] = ctx.scene.mesh.triangles[setup.triangle as usize]
                 .map(|v| done.world_normals[v as usize]);
@@ -381,134 +391,8 @@ fn node_intensities(ctx: &ShadeContext<'_>, lights: &[super::LightTerm], s: &mut
     );
 }
 
-/// Evaluates every interval of the row and writes its colours (one channel of
-/// intensity, all lights summed): the polynomial and the colour in one loop.
-#[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
-fn shade_intervals<'c, 'g, 's, 'o>(
-    ctx: &ShadeContext<'c>,
-    g: &GRows<'g>,
-    row_start: usize,
-    s: &mut PolyScratch,
-    out: &mut FrameBand<'o>,
-    counts: &mut OpCounts,
-) {
-    let record = !out.diffuse.is_empty();
-    let k3 = [ctx.surface.ka, ctx.surface.kd, ctx.surface.ks];
-    let eval = ctx.settings.eval;
-    let PolyScratch {
-        intervals,
-        node_d,
-        node_s,
-        tmp,
-        ..
-    } = s;
-    let (mut poly_px, mut poly_intervals, mut node_terms) = (0u64, 0u64, 0u64);
-    for iv in intervals.iter() {
-        let (a, b) = (
-            iv.start as usize,
-            iv.end as usize + usize::from(iv.closes_run),
-        );
-        let r = row_start + a..row_start + b;
-        let k = iv.first_node as usize;
-        let albedo = [
-            &g.albedo_r[r.clone()],
-            &g.albedo_g[r.clone()],
-            &g.albedo_b[r.clone()],
-        ];
-        let colour = [
-            &mut out.r[r.clone()],
-            &mut out.g[r.clone()],
-            &mut out.b[r.clone()],
-        ];
-        // Intensities go to the frame when it records them, else to scratch.
-        let intensity = if record {
-            [&mut out.diffuse[r.clone()], &mut out.specular[r.clone()]]
-        } else {
-            let (d, rest) = tmp.split_at_mut(b - a);
-            [d, &mut rest[..b - a]]
-        };
-        let source = match iv.fill {
-            Fill::Exact => {
-                IntervalSource::Values(&node_d[0][k..k + (b - a)], &node_s[0][k..k + (b - a)])
-            }
-            Fill::Poly(set) => {
-                let m = set.nodes().len();
-                let cd = set.coefficients(&node_d[0][k..k + m]);
-                let cs = set.coefficients(&node_s[0][k..k + m]);
-                poly_px += (b - a) as u64;
-                poly_intervals += 1;
-                node_terms += m as u64;
-                IntervalSource::Poly(eval, cd, cs, iv.len)
-            }
-        };
-        shade_interval(k3, source, albedo, &g.spec[r], colour, intensity);
-    }
-    // Two polynomials (diffuse, specular) per interval: per pixel 3 adds (and 3
-    // multiplies for Horner); per interval the coefficients and set-up.
-    let (add, mul) = match eval {
-        Eval::Horner => (3, 3),
-        Eval::Fd => (3, 0),
-    };
-    counts.poly_evals += poly_px;
-    counts.add += 2 * (poly_px * add + 4 * node_terms + 4 * poly_intervals);
-    counts.mul += 2 * (poly_px * mul + 4 * node_terms + 6 * poly_intervals);
-}
-
-/// Where an interval's intensities come from.
-#[derive(Clone, Copy)]
-enum IntervalSource<'a> {
-    /// Exact values per pixel (diffuse, specular).
-    Values(&'a [f32], &'a [f32]),
-    /// Polynomials (diffuse, specular) over an interval of the given length.
-    Poly(Eval, [f32; 4], [f32; 4], f32),
-}
-
-/// Intensities of one interval to colours: `albedo·(ka + kd·Id) + ks·spec·Is`.
-#[inline(always)]
-fn shade_interval<'a>(
-    k: [f32; 3],
-    source: IntervalSource<'a>,
-    albedo: [&'a [f32]; 3],
-    spec: &'a [f32],
-    colour: [&'a mut [f32]; 3],
-    intensity: [&'a mut [f32]; 2],
-) {
-    let [ka, kd, ks] = k;
-    let n = spec.len();
-    let [or, og, ob] = colour;
-    let [od, os] = intensity;
-    let (or, og, ob, od, os) = (
-        &mut or[..n],
-        &mut og[..n],
-        &mut ob[..n],
-        &mut od[..n],
-        &mut os[..n],
-    );
-    let (ar, ag, ab, spec) = (
-        &albedo[0][..n],
-        &albedo[1][..n],
-        &albedo[2][..n],
-        &spec[..n],
-    );
-    match source {
-        IntervalSource::Values(d, s) => {
-            od.copy_from_slice(&d[..n]);
-            os.copy_from_slice(&s[..n]);
-        }
-        IntervalSource::Poly(eval, cd, cs, len) => {
-            super::poly::evaluate_pair(eval, cd, cs, len, od, os)
-        }
-    }
-    for i in 0..n {
-        let lit = ka + kd * od[i];
-        let shine = ks * spec[i] * os[i];
-        or[i] = (ar[i] * lit + shine).clamp(0.0, 1.0);
-        og[i] = (ag[i] * lit + shine).clamp(0.0, 1.0);
-        ob[i] = (ab[i] * lit + shine).clamp(0.0, 1.0);
-    }
-}
-
 /// Writes (or with `accumulate` adds) every interval's pixel intensities.
+#[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
 fn fill_pixels(
     eval: Eval,
     channels: usize,
@@ -533,9 +417,9 @@ fn fill_pixels(
         let count = b - a;
         let k = iv.first_node as usize;
         for c in 0..channels {
-            let (out_d, out_s) = (&mut pix_d[c][a..b], &mut pix_s[c][a..b]);
             match iv.fill {
                 Fill::Exact => {
+                    let (out_d, out_s) = (&mut pix_d[c][a..b], &mut pix_s[c][a..b]);
                     let (vd, vs) = (&node_d[c][k..k + count], &node_s[c][k..k + count]);
                     if accumulate {
                         out_d.iter_mut().zip(vd).for_each(|(o, v)| *o += v);
@@ -549,13 +433,24 @@ fn fill_pixels(
                     let m = set.nodes().len();
                     let cd = set.coefficients(&node_d[c][k..k + m]);
                     let cs = set.coefficients(&node_s[c][k..k + m]);
+                    // Whole steps of lanes: the values past `b` are overwritten by the
+                    // next interval (intervals come in row order) or never read.
+                    let padded = count.next_multiple_of(LANES);
                     if accumulate {
-                        let (td, ts) = tmp.split_at_mut(count);
-                        evaluate_pair(eval, cd, cs, iv.len, td, &mut ts[..count]);
+                        let (td, ts) = tmp.split_at_mut(padded);
+                        evaluate_pair(eval, cd, cs, iv.len, td, &mut ts[..padded]);
+                        let (out_d, out_s) = (&mut pix_d[c][a..b], &mut pix_s[c][a..b]);
                         out_d.iter_mut().zip(td.iter()).for_each(|(o, v)| *o += v);
                         out_s.iter_mut().zip(ts.iter()).for_each(|(o, v)| *o += v);
                     } else {
-                        evaluate_pair(eval, cd, cs, iv.len, out_d, out_s);
+                        evaluate_pair(
+                            eval,
+                            cd,
+                            cs,
+                            iv.len,
+                            &mut pix_d[c][a..a + padded],
+                            &mut pix_s[c][a..a + padded],
+                        );
                     }
                 }
             }
@@ -587,29 +482,29 @@ fn combine_run(
     s: &PolyScratch,
     out: &mut FrameBand<'_>,
 ) {
-    fn pick(planes: &[Vec<f32>; 3], c: usize, channels: usize, x0: usize, n: usize) -> &[f32] {
-        &planes[if channels == 1 { 0 } else { c }][x0..x0 + n]
-    }
     let r = gi..gi + n;
-    super::combine(
-        [ctx.surface.ka, ctx.surface.kd, ctx.surface.ks],
-        [
-            &g.albedo_r[r.clone()],
-            &g.albedo_g[r.clone()],
-            &g.albedo_b[r.clone()],
-        ],
-        &g.spec[r.clone()],
-        [0, 1, 2].map(|c| pick(&s.pix_d, c, channels, x0, n)),
-        [0, 1, 2].map(|c| pick(&s.pix_s, c, channels, x0, n)),
-        [
-            &mut out.r[r.clone()],
-            &mut out.g[r.clone()],
-            &mut out.b[r.clone()],
-        ],
-        if out.diffuse.is_empty() {
-            [&mut [][..], &mut [][..]]
-        } else {
-            [&mut out.diffuse[r.clone()], &mut out.specular[r]]
-        },
-    );
+    let k = [ctx.surface.ka, ctx.surface.kd, ctx.surface.ks];
+    let albedo = [
+        &g.albedo_r[r.clone()],
+        &g.albedo_g[r.clone()],
+        &g.albedo_b[r.clone()],
+    ];
+    let colour = [
+        &mut out.r[r.clone()],
+        &mut out.g[r.clone()],
+        &mut out.b[r.clone()],
+    ];
+    let intensity = if out.diffuse.is_empty() {
+        [&mut [][..], &mut [][..]]
+    } else {
+        [&mut out.diffuse[r.clone()], &mut out.specular[r.clone()]]
+    };
+    if channels == 1 {
+        let (d, sp) = (&s.pix_d[0][x0..x0 + n], &s.pix_s[0][x0..x0 + n]);
+        super::combine_grey(k, albedo, &g.spec[r], d, sp, colour, intensity);
+    } else {
+        let d = [0, 1, 2].map(|c| &s.pix_d[c][x0..x0 + n]);
+        let sp = [0, 1, 2].map(|c| &s.pix_s[c][x0..x0 + n]);
+        super::combine(k, albedo, &g.spec[r], d, sp, colour, intensity);
+    }
 }

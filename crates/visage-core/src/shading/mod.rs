@@ -20,7 +20,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-pub use auto::interval_error;
+pub use auto::{AutoCost, interval_error};
 pub use counters::{CostModel, OpCounts};
 pub use exact::Lobe;
 pub use poly::{Eval, NodeSet};
@@ -245,6 +245,8 @@ pub struct Shading {
     pub max_interval: u32,
     /// `adaptive-auto`: the error bound, in 8-bit LSB of linear intensity.
     pub tolerance_lsb: f32,
+    /// `adaptive-auto`: what its choice between nodes and exact shading minimises.
+    pub auto_cost: AutoCost,
     /// `adaptive`: degree per region.
     pub policy: DegreePolicy,
     /// Also write the diffuse and specular intensity planes of the frame (for their
@@ -265,6 +267,7 @@ impl Shading {
             per_light: false,
             max_interval: 64,
             tolerance_lsb: 0.5,
+            auto_cost: AutoCost::Measured,
             policy: DegreePolicy::PAPER,
             record_intensities: false,
         }
@@ -459,6 +462,43 @@ pub fn shade(
         time += *d;
     }
     (total, time)
+}
+
+/// [`combine`] for grey lights: one intensity plane each for diffuse and specular
+/// serves all three channels, so the pixels are coloured in a single pass.
+#[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+fn combine_grey<'a>(
+    k: [f32; 3],
+    albedo: [&'a [f32]; 3],
+    spec: &'a [f32],
+    d: &'a [f32],
+    s: &'a [f32],
+    out: [&'a mut [f32]; 3],
+    intensity: [&'a mut [f32]; 2],
+) {
+    let [ka, kd, ks] = k;
+    let n = spec.len();
+    let [od, os] = intensity;
+    if !od.is_empty() {
+        od[..n].copy_from_slice(&d[..n]);
+        os[..n].copy_from_slice(&s[..n]);
+    }
+    let [or, og, ob] = out;
+    let (or, og, ob) = (&mut or[..n], &mut og[..n], &mut ob[..n]);
+    let (ar, ag, ab, d, s) = (
+        &albedo[0][..n],
+        &albedo[1][..n],
+        &albedo[2][..n],
+        &d[..n],
+        &s[..n],
+    );
+    for i in 0..n {
+        let lit = ka + kd * d[i];
+        let shine = ks * spec[i] * s[i];
+        or[i] = (ar[i] * lit + shine).clamp(0.0, 1.0);
+        og[i] = (ag[i] * lit + shine).clamp(0.0, 1.0);
+        ob[i] = (ab[i] * lit + shine).clamp(0.0, 1.0);
+    }
 }
 
 /// Colours from intensity planes: `albedo·(ka + kd·Id) + ks·spec·Is`, clamped, and the

@@ -73,7 +73,7 @@ impl NodeSet {
                 [
                     -(8.0 / 3.0) * (3.0 * i1 - i2 + 6.0 * i3 - 8.0 * i4),
                     2.0 * (7.0 * i1 - i2 + 10.0 * i3 - 16.0 * i4),
-                    -(21.0 * i1 - i2 + 12.0 * i3 - 32.0 * i4) / 3.0,
+                    -(21.0 * i1 - i2 + 12.0 * i3 - 32.0 * i4) * (1.0 / 3.0),
                     i1,
                 ]
             }
@@ -83,7 +83,7 @@ impl NodeSet {
                 [
                     -(8.0 / 3.0) * (i1 - 3.0 * i2 - 6.0 * i3 + 8.0 * i4),
                     2.0 * (3.0 * i1 - 5.0 * i2 - 14.0 * i3 + 16.0 * i4),
-                    -(13.0 * i1 - 9.0 * i2 - 36.0 * i3 + 32.0 * i4) / 3.0,
+                    -(13.0 * i1 - 9.0 * i2 - 36.0 * i3 + 32.0 * i4) * (1.0 / 3.0),
                     i1,
                 ]
             }
@@ -148,9 +148,84 @@ pub fn horner(c: [f32; 4], t: f32) -> f32 {
     ((c[0] * t + c[1]) * t + c[2]) * t + c[3]
 }
 
-/// Evaluates two polynomials over the same interval into `out_a` and `out_b` (e.g. the
-/// diffuse and specular intensities): with forward differences the two addition chains
-/// run interleaved, so each hides the other's latency.
+/// Pixels evaluated per step: lane `j` of a step holds pixel `8·k + j`.
+pub const LANES: usize = 8;
+
+/// One polynomial advanced eight pixels at a time. With forward differences each lane
+/// is an ordinary third-order difference recurrence with step `8/len`, so the adds of
+/// all lanes go into one vector instruction instead of a serial chain.
+#[derive(Clone, Copy)]
+struct Stepper {
+    value: [f32; LANES],
+    d1: [f32; LANES],
+    d2: [f32; LANES],
+    d3: [f32; LANES],
+    /// Horner only: the coefficients and the pixel step `h = 1/len`.
+    c: [f32; 4],
+    h: f32,
+    eval: Eval,
+}
+
+impl Stepper {
+    #[inline(always)]
+    fn new(eval: Eval, c: [f32; 4], h: f32) -> Stepper {
+        let [a, b, cc, _] = c;
+        // S: the step of each lane, eight pixels.
+        let step = LANES as f32 * h;
+        let (s2, s3) = (step * step, step * step * step);
+        let mut st = Stepper {
+            value: [0.0; LANES],
+            d1: [0.0; LANES],
+            d2: [0.0; LANES],
+            d3: [6.0 * a * s3; LANES],
+            c,
+            h,
+            eval,
+        };
+        if eval == Eval::Fd {
+            // The differences as polynomials in t, so each lane costs three multiply-adds:
+            // Δ¹(t) = 3aS·t² + (3aS² + 2bS)·t + (aS³ + bS² + cS), Δ²(t) = 6aS²·t + 6aS³ + 2bS².
+            let (e2, e1, e0) = (
+                3.0 * a * step,
+                3.0 * a * s2 + 2.0 * b * step,
+                a * s3 + b * s2 + cc * step,
+            );
+            let (f1, f0) = (6.0 * a * s2, 6.0 * a * s3 + 2.0 * b * s2);
+            for j in 0..LANES {
+                let t = j as f32 * h;
+                st.value[j] = horner(c, t);
+                st.d1[j] = (e2 * t + e1) * t + e0;
+                st.d2[j] = f1 * t + f0;
+            }
+        }
+        st
+    }
+
+    /// The next eight values (pixels `8·k .. 8·k + 8` at step `k`).
+    #[inline(always)]
+    fn step(&mut self, k: usize, out: &mut [f32; LANES]) {
+        match self.eval {
+            Eval::Horner => {
+                let base = (k * LANES) as f32;
+                for (j, o) in out.iter_mut().enumerate() {
+                    *o = horner(self.c, (base + j as f32) * self.h);
+                }
+            }
+            Eval::Fd => {
+                *out = self.value;
+                for j in 0..LANES {
+                    self.value[j] += self.d1[j];
+                    self.d1[j] += self.d2[j];
+                    self.d2[j] += self.d3[j];
+                }
+            }
+        }
+    }
+}
+
+/// Evaluates two polynomials over the same interval of length `len` into `out_a` and
+/// `out_b` (e.g. the diffuse and specular intensities), pixel `k` at `t = k/len`.
+/// Slices of a multiple of [`LANES`] are written with no scalar tail.
 #[inline(always)]
 pub fn evaluate_pair(
     eval: Eval,
@@ -161,39 +236,22 @@ pub fn evaluate_pair(
     out_b: &mut [f32],
 ) {
     let n = out_a.len().min(out_b.len());
-    let (out_a, out_b) = (&mut out_a[..n], &mut out_b[..n]);
     let h = 1.0 / len;
-    match eval {
-        Eval::Horner => {
-            for k in 0..n {
-                let t = k as f32 * h;
-                out_a[k] = horner(ca, t);
-                out_b[k] = horner(cb, t);
-            }
-        }
-        Eval::Fd => {
-            let (h2, h3) = (h * h, h * h * h);
-            let start = |[a, b, c, d]: [f32; 4]| {
-                (
-                    d,
-                    a * h3 + b * h2 + c * h,
-                    6.0 * a * h3 + 2.0 * b * h2,
-                    6.0 * a * h3,
-                )
-            };
-            let (mut va, mut d1a, mut d2a, d3a) = start(ca);
-            let (mut vb, mut d1b, mut d2b, d3b) = start(cb);
-            for k in 0..n {
-                out_a[k] = va;
-                out_b[k] = vb;
-                va += d1a;
-                d1a += d2a;
-                d2a += d3a;
-                vb += d1b;
-                d1b += d2b;
-                d2b += d3b;
-            }
-        }
+    let (mut pa, mut pb) = (Stepper::new(eval, ca, h), Stepper::new(eval, cb, h));
+    let (chunks_a, rest_a) = out_a[..n].as_chunks_mut::<LANES>();
+    let (chunks_b, rest_b) = out_b[..n].as_chunks_mut::<LANES>();
+    let mut k = 0;
+    for (a, b) in chunks_a.iter_mut().zip(chunks_b.iter_mut()) {
+        pa.step(k, a);
+        pb.step(k, b);
+        k += 1;
+    }
+    if !rest_a.is_empty() {
+        let (mut a, mut b) = ([0.0; LANES], [0.0; LANES]);
+        pa.step(k, &mut a);
+        pb.step(k, &mut b);
+        rest_a.copy_from_slice(&a[..rest_a.len()]);
+        rest_b.copy_from_slice(&b[..rest_b.len()]);
     }
 }
 
@@ -287,6 +345,25 @@ mod tests {
                 fd[k],
                 ho[k]
             );
+        }
+    }
+
+    #[test]
+    fn every_length_matches_the_polynomial_at_each_pixel_including_partial_lane_steps() {
+        let c = NodeSet::Equispaced.coefficients(&[0.8, 0.2, 0.65, 0.1]);
+        for len in 1..=70usize {
+            for eval in [Eval::Horner, Eval::Fd] {
+                // One more pixel than the interval: the t = 1 end node.
+                let (mut out, mut scratch) = (vec![0.0; len + 1], vec![0.0; len + 1]);
+                evaluate_pair(eval, c, c, len as f32, &mut out, &mut scratch);
+                for (k, v) in out.iter().enumerate() {
+                    let exact = horner(c, k as f32 / len as f32);
+                    assert!(
+                        (v - exact).abs() < 1e-5,
+                        "{eval:?} len {len} px {k}: {v} vs {exact}"
+                    );
+                }
+            }
         }
     }
 }
