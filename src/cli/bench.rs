@@ -103,14 +103,7 @@ fn crossover(
         auto_cost: AutoCost::Ops,
         ..args.shading.clone()
     };
-    let report = measure(
-        &scene,
-        (size, size),
-        &shading,
-        &modes,
-        args.repeat,
-        None,
-    )?;
+    let report = measure(&scene, (size, size), &shading, &modes, args.repeat, None)?;
     let [_, scalar, auto] = &report.modes[..] else {
         anyhow::bail!("the crossover measurement returned no rows");
     };
