@@ -1,10 +1,12 @@
-//! Visage core: meshes, the software rasteriser, every shading mode and (later) the
-//! hardware datapath model. No GUI dependency: the app and the CLI are thin layers.
+//! Visage core: meshes, the software rasteriser, every shading mode and the
+//! bit-accurate model of the paper's hardware datapath. No GUI dependency: the app and
+//! the CLI are thin layers.
 //!
 //! One way through: file → [`mesh::Mesh`] → [`scene::Scene`] → [`raster`] (G-buffer)
 //! → [`shading`] → [`frame::Frame`] → PNG, metrics.
 
 pub mod color;
+pub mod datapath;
 pub mod frame;
 pub mod heatmap;
 pub mod label;
