@@ -287,6 +287,49 @@ fn bad_input_exits_2_with_one_clear_line() {
             &["render", "--out", "no/such/dir/x.png", "--size", "8x8"],
             "no/such/dir",
         ),
+        (&["datapath", "--samples", "0.1,0.2,0.3"], "4 samples"),
+        (
+            &[
+                "datapath",
+                "--samples",
+                "0.1,0.2,0.3,0.4",
+                "--bits",
+                "in=40",
+            ],
+            "in=40",
+        ),
+        (
+            &[
+                "datapath",
+                "--samples",
+                "0.1,0.2,0.3,0.4",
+                "--bits",
+                "frac=2",
+            ],
+            "frac=2",
+        ),
+        (
+            &["datapath", "--samples", "0.1,0.2,0.3,0.4", "--bits", "x=2"],
+            "'x'",
+        ),
+        (
+            &["datapath", "--samples", "0.1,0.2,0.3,0.4", "--div3", "half"],
+            "half",
+        ),
+        (
+            &["datapath", "--samples", "0.1,0.2,0.3,0.4", "--width", "12"],
+            "power of two",
+        ),
+        (
+            &["datapath", "--samples", "0.1,0.2,0.3,0.4", "--nodes", "7"],
+            "node set",
+        ),
+        (
+            &[
+                "render", "--mode", "datapath", "--bits", "out=99", "--size", "8x8",
+            ],
+            "out=99",
+        ),
     ];
     for (args, needle) in cases {
         let out = visage(args, dir.path());
@@ -303,4 +346,104 @@ fn bad_input_exits_2_with_one_clear_line() {
         );
         assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
+}
+
+#[test]
+fn datapath_prints_every_register_transfer_and_writes_json_and_vcd() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = visage(
+        &[
+            "datapath",
+            "--samples",
+            "0.3,0.9,0.55,0.41",
+            "--nodes",
+            "1",
+            "--width",
+            "16",
+            "--div3",
+            "cascade",
+            "--bits",
+            "in=12,frac=16",
+            "--json",
+            "dp.json",
+            "--vcd",
+            "dp.vcd",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    for needle in [
+        "coefficients",
+        "| A |",
+        "micro-steps",
+        "| 16 | 6 | - | D | pass |",
+        "cycles: 103",
+    ] {
+        assert!(text.contains(needle), "missing {needle} in\n{text}");
+    }
+    let json = read_json(dir.path(), "dp.json");
+    let pixels = json["pixels"].as_array().expect("pixels");
+    assert_eq!(pixels.len(), 17);
+    // The nodes come back: I(0) = 0.3, I(1/4) = 0.41, I(1/2) = 0.55, I(1) = 0.9.
+    for (x, want) in [(0, 0.3), (4, 0.41), (8, 0.55), (16, 0.9)] {
+        let v = pixels[x]["value"].as_f64().expect("value");
+        assert!((v - want).abs() < 2e-3, "pixel {x}: {v}");
+    }
+    for key in ["A", "B", "C", "D"] {
+        assert!(json["coefficients"][key].is_f64(), "{key}");
+    }
+    assert_eq!(json["cycles"], 103);
+    assert_eq!(json["div3"]["variant"], "cascade");
+    assert_eq!(
+        json["div3"]["relative_error"].as_f64(),
+        Some(-(2f64.powi(-16)))
+    );
+    let vcd = std::fs::read_to_string(dir.path().join("dp.vcd")).expect("vcd written");
+    assert!(
+        vcd.contains("$var wire 26") && vcd.contains("RG"),
+        "{}",
+        &vcd[..300.min(vcd.len())]
+    );
+}
+
+#[test]
+fn the_datapath_mode_renders_reports_cycles_and_sweeps_the_div3_variants() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = visage(
+        &[
+            "render", "--mode", "datapath", "--size", "128x128", "--json", "r.json", "--out",
+            "r.png",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let report = read_json(dir.path(), "r.json");
+    let dp = &report["datapath"];
+    assert!(dp["cycles_per_px"].as_f64().expect("cycles") > 0.0);
+    assert!(dp["modelled_speedup"].as_f64().expect("speedup") > 0.0);
+    assert_eq!(dp["overflows"], 0);
+    let out = visage(
+        &[
+            "compare", "--modes", "datapath", "--sweep", "--size", "128x128", "--repeat", "1",
+            "--json", "c.json",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("simulated hardware"), "{text}");
+    let rows = read_json(dir.path(), "c.json")["modes"]
+        .as_array()
+        .expect("modes")
+        .clone();
+    assert_eq!(rows.len(), 15, "five variants × three widths");
+    let nmse = |div3: &str, bits: u64| {
+        rows.iter()
+            .find(|r| r["datapath"]["div3"] == div3 && r["datapath"]["in_bits"] == bits)
+            .and_then(|r| r["nmse"].as_f64())
+            .expect("row")
+    };
+    assert!(nmse("paper-groups", 12) > 100.0 * nmse("paper-combined", 12));
+    assert!(nmse("exact", 16) < nmse("exact", 8));
 }

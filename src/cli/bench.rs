@@ -103,7 +103,15 @@ fn crossover(
         auto_cost: AutoCost::Ops,
         ..args.shading.clone()
     };
-    let report = measure(&scene, (size, size), &shading, &modes, args.repeat, None)?;
+    let report = measure(
+        &scene,
+        (size, size),
+        &shading,
+        &modes,
+        args.repeat,
+        None,
+        false,
+    )?;
     let [_, scalar, auto] = &report.modes[..] else {
         anyhow::bail!("the crossover measurement returned no rows");
     };
@@ -143,6 +151,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                 &args.modes,
                 args.repeat,
                 None,
+                false,
             )?;
             report.table.push((size, r.modes));
         }

@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Args;
 use serde::Serialize;
+use visage_core::datapath::FrameReport;
 use visage_core::metrics::{ErrorStats, compare, compare_regions};
 use visage_core::raster::mean_run_px;
 use visage_core::region::region_name;
@@ -41,6 +42,11 @@ pub struct CompareArgs {
     pub heatmap_dir: Option<PathBuf>,
     #[command(flatten)]
     pub heatmap_scale: HeatmapArgs,
+    /// datapath: one row per /3 variant and input width 8, 12 and 16 (internal words
+    /// four bits wider, outputs as wide as the inputs) instead of the --div3/--bits
+    /// given.
+    #[arg(long)]
+    pub sweep: bool,
     /// Paired repeats for the timings (the median ratio is reported).
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub repeat: u32,
@@ -65,10 +71,27 @@ pub struct OpsPerPx {
     pow: f64,
 }
 
+/// The simulated hardware's figures of a `datapath` row.
+#[derive(Debug, Serialize)]
+pub struct DatapathRow {
+    div3: String,
+    in_bits: u32,
+    frac_bits: u32,
+    out_bits: u32,
+    /// Cycles, resources and the modelled speedup over the Phong datapath.
+    report: FrameReport,
+    /// NMSE of the hardware's image against the float polynomial on the same intervals.
+    nmse_vs_float: f64,
+    /// Max error against the float polynomial, 8-bit LSB.
+    max_err_lsb_vs_float: f64,
+}
+
 /// One mode's results.
 #[derive(Debug, Serialize)]
 pub struct ModeRow {
     pub(crate) mode: ShadingMode,
+    /// The row's name in the table (the mode, plus the datapath variant).
+    pub(crate) label: String,
     pub(crate) interval: u32,
     pub(crate) nmse: f64,
     pub(crate) nmse_diffuse: f64,
@@ -83,6 +106,8 @@ pub struct ModeRow {
     pub(crate) shade_ns_per_px: f64,
     pub(crate) speedup_vs_phong: f64,
     pub(crate) modelled_speedup: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) datapath: Option<DatapathRow>,
 }
 
 /// The whole comparison.
@@ -103,6 +128,7 @@ pub fn measure(
     modes: &[ShadingMode],
     repeat: u32,
     heatmaps: Option<(&std::path::Path, visage_core::heatmap::HeatmapScale)>,
+    sweep: bool,
 ) -> anyhow::Result<Report> {
     let (w, h) = size;
     // Intensities are recorded for their own error metrics.
@@ -118,9 +144,41 @@ pub fn measure(
     let covered = reference.covered_px.max(1) as f64;
     let cost = args.latencies;
     let phong_cost = cost.cost(&reference.counts);
-    let mut rows = Vec::new();
+    let mut jobs = Vec::new();
     for &mode in modes {
         let shading = recording(mode)?;
+        if mode == ShadingMode::Datapath && sweep {
+            for div3 in visage_core::datapath::Div3::ALL {
+                for in_bits in [8, 12, 16] {
+                    let datapath = visage_core::datapath::Config {
+                        div3,
+                        in_bits,
+                        frac_bits: in_bits + 4,
+                        out_bits: in_bits,
+                        ..shading.datapath
+                    };
+                    jobs.push(Shading {
+                        datapath,
+                        ..shading.clone()
+                    });
+                }
+            }
+        } else {
+            jobs.push(shading);
+        }
+    }
+    let mut rows = Vec::new();
+    for shading in jobs {
+        let mode = shading.mode;
+        let label = if mode == ShadingMode::Datapath {
+            let d = &shading.datapath;
+            format!(
+                "datapath {} in={} frac={} out={}",
+                d.div3, d.in_bits, d.frac_bits, d.out_bits
+            )
+        } else {
+            mode.to_string()
+        };
         let mut renderer = Renderer::default();
         let mut ratios = Vec::new();
         let mut ns = Vec::new();
@@ -131,8 +189,36 @@ pub fn measure(
             ns.push(renderer.shade_ns_per_px());
         }
         let stats: ErrorStats = compare(&renderer.frame, &reference.frame);
+        let datapath = if mode == ShadingMode::Datapath {
+            let float = Shading {
+                datapath_float: true,
+                ..shading.clone()
+            };
+            let reference_float = visage_core::render(scene, w, h, float);
+            let vs_float = compare(&renderer.frame, &reference_float.frame);
+            let d = &shading.datapath;
+            Some(DatapathRow {
+                div3: d.div3.to_string(),
+                in_bits: d.in_bits,
+                frac_bits: d.frac_bits,
+                out_bits: d.out_bits,
+                report: FrameReport::new(
+                    d,
+                    shading.nodes,
+                    shading.eval,
+                    (scene.lights.len(), scene.material.n),
+                    renderer.covered_px as u64,
+                    renderer.counts.datapath_cycles,
+                    renderer.counts.datapath_overflows,
+                ),
+                nmse_vs_float: vs_float.nmse,
+                max_err_lsb_vs_float: vs_float.max_err_lsb,
+            })
+        } else {
+            None
+        };
         if let Some((dir, scale)) = heatmaps {
-            let path = dir.join(format!("{mode}.png"));
+            let path = dir.join(format!("{}.png", label.replace([' ', '='], "-")));
             visage_core::heatmap::heatmap(&renderer.frame, &reference.frame, scale)
                 .save_with_format(&path, image::ImageFormat::Png)
                 .with_context(|| format!("cannot write {}", path.display()))?;
@@ -158,6 +244,8 @@ pub fn measure(
         };
         rows.push(ModeRow {
             mode,
+            label,
+            datapath,
             interval: if mode == ShadingMode::AdaptiveAuto {
                 shading.max_interval
             } else {
@@ -210,6 +298,7 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
             &args.modes,
             args.repeat,
             heatmaps,
+            args.sweep,
         )
     })?;
     print!("{}", table(&report));
@@ -282,7 +371,36 @@ pub fn table(report: &Report) -> String {
                 Shown::Times => format!("{v:.2}×"),
             })
             .collect();
-        let _ = writeln!(s, "| {} | {} |", m.mode, cells.join(" | "));
+        let _ = writeln!(s, "| {} | {} |", m.label, cells.join(" | "));
+    }
+    let hardware: Vec<_> = report
+        .modes
+        .iter()
+        .filter_map(|m| m.datapath.as_ref().map(|d| (m, d)))
+        .collect();
+    if !hardware.is_empty() {
+        s.push_str(
+            "\nsimulated hardware\n\n| datapath | NMSE vs phong | NMSE vs float | max LSB vs float | cycles/px | phong cycles/px | px/cycle | modelled speedup | multipliers | adders | registers | overflows |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        );
+        for (m, d) in hardware {
+            let r = &d.report;
+            let _ = writeln!(
+                s,
+                "| {} | {:.2e} | {:.2e} | {:.2} | {:.2} | {:.0} | {:.3} | {:.2}× | {} | {} | {} | {} |",
+                m.label,
+                m.nmse,
+                d.nmse_vs_float,
+                d.max_err_lsb_vs_float,
+                r.cycles_per_px,
+                r.phong_cycles_per_px,
+                r.pixels_per_cycle,
+                r.modelled_speedup,
+                r.multipliers,
+                r.adders,
+                r.registers,
+                r.overflows
+            );
+        }
     }
     s
 }
@@ -307,7 +425,7 @@ fn csv(report: &Report) -> String {
                 }
             })
             .collect();
-        let _ = writeln!(s, "{},{}", m.mode, values.join(","));
+        let _ = writeln!(s, "{},{}", m.label, values.join(","));
     }
     s
 }

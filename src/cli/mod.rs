@@ -2,6 +2,8 @@
 
 mod bench;
 mod compare;
+mod datapath;
+mod datapath_args;
 mod preview;
 mod render;
 mod scene_args;
@@ -36,6 +38,9 @@ pub enum Command {
     /// The paper's speed table and the crossover study against span length and lights.
     #[command(allow_negative_numbers = true)]
     Bench(bench::BenchArgs),
+    /// One interval through the simulated hardware datapath: coefficients, pixels,
+    /// every register transfer, cycles; --vcd traces it.
+    Datapath(datapath::DatapathCmdArgs),
 }
 
 /// Runs the parsed command line.
@@ -44,6 +49,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Render(args)) => render::run(&args),
         Some(Command::Compare(args)) => compare::run(&args),
         Some(Command::Bench(args)) => bench::run(&args),
+        Some(Command::Datapath(args)) => datapath::run(&args),
         None => preview::run(cli.file.as_deref()),
     }
 }

@@ -61,6 +61,9 @@ struct RenderReport {
     shade_ns_per_px: f64,
     repeat: u32,
     scene: SceneDescription,
+    /// `datapath` only: the simulated hardware's cycles, resources and speedup.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    datapath: Option<visage_core::datapath::FrameReport>,
 }
 
 /// Runs `visage render`.
@@ -106,6 +109,17 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         shade_ns_per_px,
         repeat: args.repeat,
         scene: scene.describe(w, h),
+        datapath: (args.mode == ShadingMode::Datapath).then(|| {
+            visage_core::datapath::FrameReport::new(
+                &shading.datapath,
+                shading.nodes,
+                shading.eval,
+                (scene.lights.len(), scene.material.n),
+                covered_px as u64,
+                renderer.counts.datapath_cycles,
+                renderer.counts.datapath_overflows,
+            )
+        }),
     };
     println!(
         "{}: {} {}x{}, {} px covered, frame {:.2} ms on {} threads (raster {:.2} ms, shade {:.2} ms); shading {:.2} ns/px per core",
@@ -120,6 +134,19 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         shade_ms,
         shade_ns_per_px
     );
+    if let Some(r) = &report.datapath {
+        println!(
+            "datapath: {:.2} cycles/px ({:.3} px/cycle) against {:.0} for the Phong datapath: modelled {:.2}× with {} multipliers, {} adders, {} registers; {} overflows",
+            r.cycles_per_px,
+            r.pixels_per_cycle,
+            r.phong_cycles_per_px,
+            r.modelled_speedup,
+            r.multipliers,
+            r.adders,
+            r.registers,
+            r.overflows
+        );
+    }
     if let Some(path) = &args.heatmap {
         let scale = args.heatmap_scale.scale()?;
         let mut reference = Renderer::default();

@@ -1,6 +1,8 @@
 //! Shading options shared by `render`, `compare` and `bench`.
 
 use clap::Args;
+
+use super::datapath_args::DatapathArgs;
 use visage_core::raster::RunKind;
 use visage_core::shading::{AutoCost, CostModel, Eval, NodeSet, Shading, ShadingMode};
 
@@ -32,6 +34,9 @@ pub struct ShadingArgs {
     /// implementation, never slower than phong) or ops (a scalar shader's operations).
     #[arg(long, default_value = "measured")]
     pub auto_cost: AutoCost,
+    /// datapath: word widths and units of the simulated hardware.
+    #[command(flatten)]
+    pub datapath: DatapathArgs,
     /// Operation latencies of the modelled speedup, e.g. add=1,mul=3,div=12,sqrt=12,pow=20.
     #[arg(long, default_value = "add=1,mul=3,div=12,sqrt=12,pow=20", value_parser = parse_latencies)]
     pub latencies: CostModel,
@@ -77,6 +82,7 @@ impl ShadingArgs {
             max_interval: self.max_interval,
             tolerance_lsb: self.tolerance,
             auto_cost: self.auto_cost,
+            datapath: self.datapath.config()?,
             ..Shading::new(mode)
         };
         shading.validate().map_err(anyhow::Error::msg)?;

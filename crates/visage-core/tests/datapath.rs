@@ -194,9 +194,11 @@ fn paper_groups_error_dwarfs_the_combined_numerator() {
 #[test]
 fn bad_parameters_are_named() {
     let config = Config::default();
-    let e = simulate_interval(&config, NodeSet::Set1, Eval::Fd, &[0.1, 0.2, 0.3], 16).expect_err("bad input");
+    let e = simulate_interval(&config, NodeSet::Set1, Eval::Fd, &[0.1, 0.2, 0.3], 16)
+        .expect_err("bad input");
     assert_eq!(e.to_string(), "node set 1 needs 4 samples, got 3");
-    let e = simulate_interval(&config, NodeSet::Set1, Eval::Fd, &[0.1; 4], 12).expect_err("bad input");
+    let e =
+        simulate_interval(&config, NodeSet::Set1, Eval::Fd, &[0.1; 4], 12).expect_err("bad input");
     assert!(e.to_string().contains("power of two"));
     let bad = Config {
         frac_bits: 60,
@@ -277,5 +279,58 @@ fn a_vcd_trace_parses_back_with_every_register_transfer() {
         };
         assert_eq!(timestamps, 2 * transfers + 1, "{eval:?}");
         assert!(!scope.items.is_empty());
+    }
+}
+
+mod face {
+    use std::sync::Arc;
+
+    use visage_core::datapath::{Config, Div3};
+    use visage_core::mesh::default_face::default_face;
+    use visage_core::metrics::compare;
+    use visage_core::{Scene, Shading, ShadingMode, render};
+
+    fn datapath(div3: Div3, float: bool) -> Shading {
+        Shading {
+            datapath: Config {
+                div3,
+                ..Config::default()
+            },
+            datapath_float: float,
+            ..Shading::new(ShadingMode::Datapath)
+        }
+    }
+
+    /// `paper.md` §4: dividing each printed group by the paper's series multiplies its
+    /// 0.78 % error by groups up to 72·I; once per combined numerator it stays small.
+    #[test]
+    fn on_the_default_face_paper_groups_is_far_worse_than_paper_combined() {
+        let scene = Scene::new(Arc::new(default_face()));
+        let phong = render(&scene, 256, 256, ShadingMode::Phong);
+        let nmse = |div3| {
+            compare(
+                &render(&scene, 256, 256, datapath(div3, false)).frame,
+                &phong.frame,
+            )
+            .nmse
+        };
+        let (groups, combined) = (nmse(Div3::PaperGroups), nmse(Div3::PaperCombined));
+        eprintln!("paper-groups {groups:.2e}, paper-combined {combined:.2e}");
+        assert!(groups > 1e-3, "{groups}");
+        assert!(combined < 1e-4, "{combined}");
+        assert!(groups > 100.0 * combined);
+    }
+
+    #[test]
+    fn the_hardware_picture_is_close_to_the_float_polynomial_on_the_same_intervals() {
+        let scene = Scene::new(Arc::new(default_face()));
+        let hw = render(&scene, 256, 256, datapath(Div3::Exact, false));
+        let float = render(&scene, 256, 256, datapath(Div3::Exact, true));
+        let stats = compare(&hw.frame, &float.frame);
+        // 12-bit inputs and outputs: well under one 8-bit LSB.
+        assert!(stats.max_err_lsb < 1.0, "{}", stats.max_err_lsb);
+        assert!(stats.nmse > 0.0, "the hardware rounds");
+        assert!(hw.counts.datapath_cycles > 0 && float.counts.datapath_cycles == 0);
+        assert_eq!(hw.counts.datapath_overflows, 0);
     }
 }

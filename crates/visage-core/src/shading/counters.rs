@@ -19,6 +19,11 @@ pub struct OpCounts {
     pub sqrt: u64,
     /// Powers (the specular exponent).
     pub pow: u64,
+    /// `datapath`: cycles of the simulated polynomial datapath (nodes, intervals and
+    /// exactly shaded pixels on its Phong unit).
+    pub datapath_cycles: u64,
+    /// `datapath`: results that overflowed their word.
+    pub datapath_overflows: u64,
 }
 
 impl OpCounts {
@@ -31,6 +36,8 @@ impl OpCounts {
         self.div += other.div;
         self.sqrt += other.sqrt;
         self.pow += other.pow;
+        self.datapath_cycles += other.datapath_cycles;
+        self.datapath_overflows += other.datapath_overflows;
     }
 
     /// This count scaled: `k` repetitions of it.
@@ -43,6 +50,8 @@ impl OpCounts {
             div: self.div * k,
             sqrt: self.sqrt * k,
             pow: self.pow * k,
+            datapath_cycles: self.datapath_cycles * k,
+            datapath_overflows: self.datapath_overflows * k,
         }
     }
 }

@@ -92,6 +92,7 @@ pub(crate) fn exact_ops(lobe: Lobe, power: Power, lights: usize, colour: bool) -
         div: 1,
         sqrt: 1,
         pow: lights,
+        ..OpCounts::default()
     }
 }
 

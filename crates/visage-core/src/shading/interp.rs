@@ -163,9 +163,30 @@ pub(crate) fn poly_row<'c, 'd, 'o>(
     } else {
         vec![&ctx.surface.lights[..]]
     };
+    let datapath = (ctx.mode == ShadingMode::Datapath).then(|| Hardware {
+        config: &ctx.settings.datapath,
+        float: ctx.settings.datapath_float,
+        phong_cycles: ctx
+            .settings
+            .datapath
+            .phong
+            .cycles_per_pixel(ctx.surface.lights.len(), ctx.surface.shininess),
+    });
+    if let Some(hw) = datapath.as_ref().filter(|hw| !hw.float) {
+        // Each planned run's first node.
+        let planned = s.run_direct.iter().filter(|d| !**d).count() as u64;
+        counts.datapath_cycles += hw.phong_cycles * planned;
+    }
     for (k, lights) in groups.iter().enumerate() {
         node_intensities(ctx, lights, s);
-        fill_pixels(ctx.settings.eval, channels, k > 0, s, counts);
+        fill_pixels(
+            ctx.settings.eval,
+            channels,
+            k > 0,
+            datapath.as_ref(),
+            s,
+            counts,
+        );
     }
     let lights = ctx.surface.lights.len();
     let power = Power::of(ctx.surface.shininess);
@@ -190,6 +211,9 @@ pub(crate) fn poly_row<'c, 'd, 'o>(
         if direct {
             exact_segment(ctx, g, row_start + x0..row_start + end, out);
             counts.accumulate(&direct_ops.times((end - x0) as u64));
+            if let Some(hw) = datapath.as_ref().filter(|hw| !hw.float) {
+                counts.datapath_cycles += hw.phong_cycles * (end - x0) as u64;
+            }
         } else {
             combine_run(ctx, g, row_start + x0, x0, end - x0, channels, s, out);
         }
@@ -262,7 +286,19 @@ fn plan_run(
     let w = ctx.settings.interval;
     let mut start = a;
     while start < last {
-        let end = (start + w).min(last);
+        let mut end = (start + w).min(last);
+        if ctx.mode == ShadingMode::Datapath {
+            // The hardware's t = j·2^−k needs power-of-two intervals: the rest of a run
+            // is cut into shorter powers of two, single pixels shaded exactly.
+            let len = (end - start).next_power_of_two();
+            let len = if len > end - start { len / 2 } else { len };
+            end = start + len;
+            if len == 1 {
+                push_exact(start, end, end == last, s);
+                start = end;
+                continue;
+            }
+        }
         push_poly(start, end, set, end == last, s);
         start = end;
     }
@@ -274,6 +310,11 @@ fn fixed_set(ctx: &ShadeContext<'_>, region: u8) -> Option<NodeSet> {
         ShadingMode::Linear => Degree::One,
         ShadingMode::Quadratic => Degree::Two,
         ShadingMode::Cubic => Degree::Three,
+        // The hardware has no per-interval planner: "auto" regions are cubic there.
+        ShadingMode::Datapath => match ctx.settings.policy.degree(region) {
+            Degree::Auto => Degree::Three,
+            d => d,
+        },
         _ => ctx.settings.policy.degree(region),
     };
     match degree {
@@ -391,12 +432,23 @@ fn node_intensities(ctx: &ShadeContext<'_>, lights: &[super::LightTerm], s: &mut
     );
 }
 
-/// Writes (or with `accumulate` adds) every interval's pixel intensities.
+/// The `datapath` mode's simulated hardware, for [`fill_pixels`].
+struct Hardware<'a> {
+    config: &'a crate::datapath::Config,
+    /// Same intervals, float arithmetic (the reference).
+    float: bool,
+    /// Cycles of the Phong unit per node or exactly shaded pixel.
+    phong_cycles: u64,
+}
+
+/// Writes (or with `accumulate` adds) every interval's pixel intensities; with
+/// `hardware`, polynomial intervals go through the simulated datapath.
 #[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
-fn fill_pixels(
+fn fill_pixels<'h>(
     eval: Eval,
     channels: usize,
     accumulate: bool,
+    hardware: Option<&Hardware<'h>>,
     s: &mut PolyScratch,
     counts: &mut OpCounts,
 ) {
@@ -419,6 +471,9 @@ fn fill_pixels(
         for c in 0..channels {
             match iv.fill {
                 Fill::Exact => {
+                    if let (Some(hw), 0, false) = (hardware, c, hardware.is_some_and(|h| h.float)) {
+                        counts.datapath_cycles += hw.phong_cycles * count as u64;
+                    }
                     let (out_d, out_s) = (&mut pix_d[c][a..b], &mut pix_s[c][a..b]);
                     let (vd, vs) = (&node_d[c][k..k + count], &node_s[c][k..k + count]);
                     if accumulate {
@@ -427,6 +482,36 @@ fn fill_pixels(
                     } else {
                         out_d.copy_from_slice(vd);
                         out_s.copy_from_slice(vs);
+                    }
+                }
+                Fill::Poly(set) if hardware.is_some_and(|hw| !hw.float) => {
+                    let Some(hw) = hardware else { continue };
+                    let m = set.nodes().len();
+                    let k2 = iv.len as u32;
+                    let k2 = k2.trailing_zeros();
+                    let mut tally = crate::datapath::Tally::default();
+                    let (td, ts) = tmp.split_at_mut(count);
+                    let ts = &mut ts[..count];
+                    let (nd, ns) = (&node_d[c][k..k + m], &node_s[c][k..k + m]);
+                    let mut cycles = crate::datapath::shade_interval(
+                        hw.config, set, eval, nd, k2, td, &mut tally,
+                    );
+                    // The diffuse and specular polynomials run on two evaluation units.
+                    cycles = cycles.max(crate::datapath::shade_interval(
+                        hw.config, set, eval, ns, k2, ts, &mut tally,
+                    ));
+                    // Pipelined: the next interval's nodes are shaded on the Phong unit
+                    // while this one is evaluated.
+                    let node_cycles = (m as u64 - 1) * hw.phong_cycles;
+                    counts.datapath_cycles += cycles.max(node_cycles) + 1;
+                    counts.datapath_overflows += tally.overflows;
+                    let (out_d, out_s) = (&mut pix_d[c][a..b], &mut pix_s[c][a..b]);
+                    if accumulate {
+                        out_d.iter_mut().zip(td.iter()).for_each(|(o, v)| *o += v);
+                        out_s.iter_mut().zip(ts.iter()).for_each(|(o, v)| *o += v);
+                    } else {
+                        out_d.copy_from_slice(td);
+                        out_s.copy_from_slice(ts);
                     }
                 }
                 Fill::Poly(set) => {

@@ -51,11 +51,15 @@ pub enum ShadingMode {
     Adaptive,
     /// Degree and interval length per interval, to meet an error tolerance.
     AdaptiveAuto,
+    /// `adaptive` through the bit-accurate simulation of the paper's hardware
+    /// (`crate::datapath`): fixed-point node intensities, shift-and-add coefficients,
+    /// Horner or forward-difference units; power-of-two intervals.
+    Datapath,
 }
 
 impl ShadingMode {
     /// Every mode, in documentation order.
-    pub const ALL: [ShadingMode; 9] = [
+    pub const ALL: [ShadingMode; 10] = [
         ShadingMode::Phong,
         ShadingMode::PhongScalar,
         ShadingMode::PhongReflect,
@@ -65,6 +69,7 @@ impl ShadingMode {
         ShadingMode::Cubic,
         ShadingMode::Adaptive,
         ShadingMode::AdaptiveAuto,
+        ShadingMode::Datapath,
     ];
 
     /// The mode's command-line name.
@@ -79,6 +84,7 @@ impl ShadingMode {
             ShadingMode::Cubic => "cubic",
             ShadingMode::Adaptive => "adaptive",
             ShadingMode::AdaptiveAuto => "adaptive-auto",
+            ShadingMode::Datapath => "datapath",
         }
     }
 
@@ -91,6 +97,7 @@ impl ShadingMode {
                 | ShadingMode::Cubic
                 | ShadingMode::Adaptive
                 | ShadingMode::AdaptiveAuto
+                | ShadingMode::Datapath
         )
     }
 }
@@ -247,8 +254,13 @@ pub struct Shading {
     pub tolerance_lsb: f32,
     /// `adaptive-auto`: what its choice between nodes and exact shading minimises.
     pub auto_cost: AutoCost,
-    /// `adaptive`: degree per region.
+    /// `adaptive` and `datapath`: degree per region.
     pub policy: DegreePolicy,
+    /// `datapath`: word widths and units of the simulated hardware.
+    pub datapath: crate::datapath::Config,
+    /// `datapath`: evaluate the same intervals in float instead (the reference the
+    /// hardware's rounding is measured against).
+    pub datapath_float: bool,
     /// Also write the diffuse and specular intensity planes of the frame (for their
     /// error metrics); off by default, as they cost memory bandwidth.
     pub record_intensities: bool,
@@ -269,6 +281,8 @@ impl Shading {
             tolerance_lsb: 0.5,
             auto_cost: AutoCost::Measured,
             policy: DegreePolicy::PAPER,
+            datapath: crate::datapath::Config::default(),
+            datapath_float: false,
             record_intensities: false,
         }
     }
@@ -286,6 +300,7 @@ impl Shading {
                 ));
             }
         }
+        self.datapath.validate().map_err(|e| e.to_string())?;
         if !(self.tolerance_lsb.is_finite() && self.tolerance_lsb > 0.0) {
             return Err(format!(
                 "--tolerance must be a positive number of LSB, got {}",
