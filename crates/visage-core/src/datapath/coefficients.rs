@@ -145,3 +145,41 @@ pub fn coefficient_unit(
         }
     }
 }
+
+/// The coefficient unit as a block: its inputs, its outputs, and the adders and
+/// shifters it is wired from (counted while it computed them).
+#[derive(Clone, Debug, Serialize)]
+pub struct CoefficientUnit {
+    /// Node set it is wired for.
+    pub set: NodeSet,
+    /// Its divide-by-3 variant.
+    pub div3: Div3,
+    /// Node intensities in (internal word, raw).
+    pub inputs: Vec<i128>,
+    /// `A, B, C, D` out.
+    pub outputs: Coefficients,
+    /// Adders (and subtracters), including the /3 units'.
+    pub adders: u64,
+    /// Shifts (wiring).
+    pub shifters: u64,
+}
+
+impl CoefficientUnit {
+    /// Cycles per interval: combinational shift-and-add logic, registered once, so it
+    /// works on the next interval while the evaluation unit runs this one.
+    pub const CYCLES: u64 = 1;
+
+    /// Computes the coefficients of `nodes` through the unit.
+    pub fn run(set: NodeSet, div3: Div3, alu: &mut Alu<'_>, nodes: &[i128]) -> CoefficientUnit {
+        let before = *alu.tally;
+        let outputs = coefficient_unit(set, div3, alu, nodes);
+        CoefficientUnit {
+            set,
+            div3,
+            inputs: nodes.to_vec(),
+            outputs,
+            adders: alu.tally.adds - before.adds,
+            shifters: alu.tally.shifts - before.shifts,
+        }
+    }
+}

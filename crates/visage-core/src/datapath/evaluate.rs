@@ -63,6 +63,33 @@ pub struct MicroStep {
 /// Register transfers (cycles) per pixel of the Horner unit.
 pub const HORNER_STEPS_PER_PX: u64 = 6;
 
+/// The Horner unit as a block: coefficient registers in, `RG` out, one multiplier
+/// and one adder, [`HORNER_STEPS_PER_PX`] cycles a pixel.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct HornerUnit {
+    /// The coefficient registers.
+    pub coefficients: Coefficients,
+    /// `t = j·2^−k`: the interval is `2^k` pixels.
+    pub k: u32,
+    /// The register: the last pixel's value.
+    pub rg: i128,
+}
+
+impl HornerUnit {
+    /// Multipliers in the unit.
+    pub const MULTIPLIERS: u32 = 1;
+    /// Adders in the unit.
+    pub const ADDERS: u32 = 1;
+    /// Registers: RG and the four coefficients.
+    pub const REGISTERS: u32 = 5;
+
+    /// Pixel `j`'s value, through the six register transfers.
+    pub fn pixel(&mut self, alu: &mut Alu<'_>, j: u32, trace: Option<&mut Vec<MicroStep>>) -> i128 {
+        self.rg = horner_pixel(alu, &self.coefficients, j, self.k, trace);
+        self.rg
+    }
+}
+
 /// `p(t)` at `t = j·2^−k` through the six register transfers of Fig. 4:
 /// (1) RG ← B; (2) RG ← A·t + B; (3) RG ← RG·t; (4) RG ← RG + C; (5) RG ← RG·t;
 /// (6) RG ← RG + D. Products are truncated to the word; `trace` receives each step.
@@ -129,6 +156,11 @@ pub struct ForwardDifferences {
 pub const FD_CYCLES_PER_PX: u64 = 1;
 
 impl ForwardDifferences {
+    /// Adders in the unit (no multiplier).
+    pub const ADDERS: u32 = 3;
+    /// Registers: `v`, `d1`, `d2`, `d3`.
+    pub const REGISTERS: u32 = 4;
+
     /// Set-up from the coefficients for the step `h = 2^−k` (shifts and adds only):
     /// `d1 = A h³ + B h² + C h`, `d2 = 6A h³ + 2B h²`, `d3 = 6A h³`, `v = D`.
     pub fn new(c: &Coefficients, k: u32, internal: Word, tally: &mut Tally) -> ForwardDifferences {

@@ -15,10 +15,10 @@ mod trace;
 
 use serde::{Deserialize, Serialize};
 
-pub use coefficients::{Coefficients, coefficient_unit};
+pub use coefficients::{CoefficientUnit, Coefficients, coefficient_unit};
 pub use div3::Div3;
 pub use evaluate::{
-    Bk, FD_CYCLES_PER_PX, ForwardDifferences, HORNER_STEPS_PER_PX, MicroStep, Mx1, Mx2,
+    Bk, FD_CYCLES_PER_PX, ForwardDifferences, HORNER_STEPS_PER_PX, HornerUnit, MicroStep, Mx1, Mx2,
     horner_pixel,
 };
 pub use fixed::{Alu, Overflow, Tally, Word};
@@ -227,19 +227,24 @@ pub fn simulate_interval(
         .iter()
         .map(|&v| internal.align(v, input.frac, &mut coefficient_tally))
         .collect();
-    let coefficients = {
+    let unit = {
         let mut alu = Alu {
             word: internal,
             tally: &mut coefficient_tally,
         };
-        coefficient_unit(set, config.div3, &mut alu, &aligned)
+        CoefficientUnit::run(set, config.div3, &mut alu, &aligned)
     };
-    let c = coefficients;
+    let c = unit.outputs;
     let decoded = [c.a, c.b, c.c, c.d].map(|v| internal.decode(v));
     let mut eval_tally = Tally::default();
     let mut steps = Vec::new();
     let mut fd_states = Vec::new();
     let mut fd = ForwardDifferences::new(&c, k, internal, &mut eval_tally);
+    let mut horner = HornerUnit {
+        coefficients: c,
+        k,
+        rg: 0,
+    };
     let mut pixels = Vec::with_capacity(width as usize + 1);
     for x in 0..=width {
         let raw_internal = match eval {
@@ -248,7 +253,7 @@ pub fn simulate_interval(
                     word: internal,
                     tally: &mut eval_tally,
                 };
-                horner_pixel(&mut alu, &c, x, k, Some(&mut steps))
+                horner.pixel(&mut alu, x, Some(&mut steps))
             }
             Eval::Fd => {
                 fd_states.push(fd);
@@ -277,7 +282,7 @@ pub fn simulate_interval(
         pixels,
         steps,
         fd_states,
-        cycles: 1 + per_px * (u64::from(width) + 1),
+        cycles: CoefficientUnit::CYCLES + per_px * (u64::from(width) + 1),
         coefficient_tally,
         eval_tally,
     })
@@ -343,24 +348,22 @@ pub fn poly_resources(config: &Config, set: NodeSet, eval: Eval, lights: usize) 
         tally: &mut tally,
     };
     let aligned = vec![1i128 << config.frac_bits; set.nodes().len()];
-    coefficient_unit(set, config.div3, &mut alu, &aligned);
+    let unit = CoefficientUnit::run(set, config.div3, &mut alu, &aligned);
     let evaluation = match eval {
-        // One multiplier, one adder; RG and the four coefficient registers.
         Eval::Horner => Resources {
-            multipliers: 1,
-            adders: 1,
-            registers: 5,
+            multipliers: HornerUnit::MULTIPLIERS,
+            adders: HornerUnit::ADDERS,
+            registers: HornerUnit::REGISTERS,
         },
-        // Three adders; v, d1, d2, d3.
         Eval::Fd => Resources {
             multipliers: 0,
-            adders: 3,
-            registers: 4,
+            adders: ForwardDifferences::ADDERS,
+            registers: ForwardDifferences::REGISTERS,
         },
     };
     Resources {
         multipliers: 0,
-        adders: tally.adds as u32,
+        adders: unit.adders as u32,
         // The node intensities.
         registers: set.nodes().len() as u32,
     }
