@@ -5,6 +5,7 @@ mod compare;
 mod datapath;
 mod datapath_args;
 mod preview;
+mod regions;
 mod render;
 mod scene_args;
 mod shading_args;
@@ -41,6 +42,9 @@ pub enum Command {
     /// One interval through the simulated hardware datapath: coefficients, pixels,
     /// every register transfer, cycles; --vcd traces it.
     Datapath(datapath::DatapathCmdArgs),
+    /// Segment a face into the seven regions: label file, overlay picture, curvature.
+    #[command(allow_negative_numbers = true)]
+    Regions(regions::RegionsArgs),
 }
 
 /// Runs the parsed command line.
@@ -50,6 +54,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Compare(args)) => compare::run(&args),
         Some(Command::Bench(args)) => bench::run(&args),
         Some(Command::Datapath(args)) => datapath::run(&args),
+        Some(Command::Regions(args)) => regions::run(&args),
         None => preview::run(cli.file.as_deref()),
     }
 }

@@ -14,6 +14,7 @@ pub mod mesh;
 pub mod metrics;
 pub mod raster;
 pub mod region;
+pub mod regions;
 pub mod render;
 pub mod scene;
 pub mod shading;

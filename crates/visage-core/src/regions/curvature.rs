@@ -1,0 +1,153 @@
+//! Discrete mean curvature (cotangent Laplacian) and per-region statistics.
+
+use glam::Vec3;
+use serde::Serialize;
+
+use super::{Labels, Region, Topology};
+use crate::mesh::Mesh;
+
+/// Mean curvature `H` per vertex, in 1/mm, from the cotangent Laplacian
+/// `Δx = −2H·n` over a third of the surrounding area; `None` on the mesh's border,
+/// where the estimate is meaningless.
+pub fn mean_curvature(mesh: &Mesh, topology: &Topology) -> Vec<Option<f32>> {
+    let p = &topology.positions_mm;
+    let mut laplace = vec![Vec3::ZERO; p.len()];
+    let mut edges: Vec<(u32, u32)> = Vec::with_capacity(mesh.triangles.len() * 3);
+    for t in &mesh.triangles {
+        for k in 0..3 {
+            let (i, j, o) = (t[(k + 1) % 3], t[(k + 2) % 3], t[k]);
+            let (pi, pj, po) = (p[i as usize], p[j as usize], p[o as usize]);
+            let (u, v) = (pi - po, pj - po);
+            let sin = u.cross(v).length();
+            if sin <= f32::EPSILON {
+                continue;
+            }
+            let cot = u.dot(v) / sin;
+            laplace[i as usize] += cot * (pi - pj);
+            laplace[j as usize] += cot * (pj - pi);
+            edges.push((i.min(j), i.max(j)));
+        }
+    }
+    // Border: edges of only one triangle.
+    edges.sort_unstable();
+    let mut border = vec![false; p.len()];
+    let mut k = 0;
+    while k < edges.len() {
+        let mut m = k + 1;
+        while m < edges.len() && edges[m] == edges[k] {
+            m += 1;
+        }
+        if m - k == 1 {
+            border[edges[k].0 as usize] = true;
+            border[edges[k].1 as usize] = true;
+        }
+        k = m;
+    }
+    laplace
+        .iter()
+        .zip(&topology.vertex_area_mm2)
+        .zip(&border)
+        .map(|((l, &a), &b)| (!b && a > 0.0).then(|| l.length() / (4.0 * a)))
+        .collect()
+}
+
+/// One region's size and shape.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct RegionStats {
+    /// The region.
+    pub region: Region,
+    /// Vertices labelled with it.
+    pub vertices: usize,
+    /// Area of its triangles (majority label), cm².
+    pub area_cm2: f64,
+    /// Area-weighted mean of the mean curvature, 1/m.
+    pub mean_curvature_per_m: f64,
+    /// 95th percentile of the mean curvature, 1/m (robust "high" value).
+    pub p95_curvature_per_m: f64,
+    /// Largest mean curvature, 1/m.
+    pub max_curvature_per_m: f64,
+}
+
+/// Statistics of every region (id order), from labels and per-vertex curvature.
+pub fn region_stats(
+    mesh: &Mesh,
+    topology: &Topology,
+    labels: &Labels,
+    curvature: &[Option<f32>],
+) -> Vec<RegionStats> {
+    let mut area = [0.0f64; 8];
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|v| topology.positions_mm[v as usize]);
+        area[labels.triangle(*t).id() as usize] += f64::from(0.5 * (b - a).cross(c - a).length());
+    }
+    let counts = labels.counts();
+    Region::ALL
+        .into_iter()
+        .map(|region| {
+            let mut values: Vec<(f32, f32)> = (0..labels.len())
+                .filter(|&v| labels.get(v) == region)
+                .filter_map(|v| {
+                    curvature
+                        .get(v)
+                        .copied()
+                        .flatten()
+                        .map(|h| (h, topology.vertex_area_mm2[v]))
+                })
+                .collect();
+            let weight: f64 = values.iter().map(|v| f64::from(v.1)).sum();
+            let mean = if weight > 0.0 {
+                values
+                    .iter()
+                    .map(|v| f64::from(v.0) * f64::from(v.1))
+                    .sum::<f64>()
+                    / weight
+            } else {
+                0.0
+            };
+            values.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let pick = |q: f64| {
+                values
+                    .get(((values.len() as f64 - 1.0) * q).round().max(0.0) as usize)
+                    .map_or(0.0, |v| f64::from(v.0))
+            };
+            RegionStats {
+                region,
+                vertices: counts[region.id() as usize],
+                area_cm2: area[region.id() as usize] / 100.0,
+                mean_curvature_per_m: mean * 1000.0,
+                p95_curvature_per_m: pick(0.95) * 1000.0,
+                max_curvature_per_m: pick(1.0) * 1000.0,
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::shapes::icosphere;
+
+    #[test]
+    fn a_sphere_has_the_curvature_of_its_radius() {
+        // Radius 1 unit of 50 mm: H = 1/50 mm = 20 per metre.
+        let mut mesh = icosphere(1.0, 4);
+        mesh.unit_mm = 50.0;
+        let topology = Topology::of(&mesh);
+        let h = mean_curvature(&mesh, &topology);
+        for v in h.iter().flatten() {
+            assert!((v * 1000.0 - 20.0).abs() < 0.4, "{}", v * 1000.0);
+        }
+        let labels =
+            Labels::new(vec![2; mesh.positions.len()], mesh.positions.len()).expect("valid");
+        let stats = region_stats(&mesh, &topology, &labels, &h);
+        let forehead = stats[2];
+        assert!((forehead.mean_curvature_per_m - 20.0).abs() < 0.3);
+        // 4πr² = 314.16 cm² (a little less for the polyhedron).
+        assert!(
+            (forehead.area_cm2 - 314.16).abs() < 3.0,
+            "{}",
+            forehead.area_cm2
+        );
+        assert_eq!(stats[0].vertices, 0);
+    }
+}

@@ -1,0 +1,256 @@
+//! The seven facial regions of `design.md`: per-vertex labels, automatic segmentation
+//! from landmarks, painting operations with undo, statistics and label files.
+
+mod curvature;
+mod edit;
+mod file;
+mod overlay;
+mod segment;
+mod topology;
+
+use serde::{Deserialize, Serialize};
+
+pub use curvature::{RegionStats, mean_curvature, region_stats};
+pub use edit::{LabelEdit, LabelHistory, PaintDistance};
+pub use file::{LabelFile, LabelFileError, fingerprint, rle_decode, rle_encode};
+pub use overlay::overlay;
+pub use segment::{Landmarks, SegmentError, Segmentation, SymmetryPlane, segment};
+pub use topology::{Topology, VertexIndex};
+
+/// A facial region, numbered so that the paper's degree rule (2 in regions 2, 4 and 7,
+/// the flattest) holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[repr(u8)]
+pub enum Region {
+    /// Scalp, ears, neck: not part of the face.
+    Outside = 0,
+    /// Nose.
+    Nose = 1,
+    /// Forehead.
+    Forehead = 2,
+    /// Eyes and brows (periorbital).
+    Eyes = 3,
+    /// Cheeks.
+    Cheeks = 4,
+    /// Lips (perioral).
+    Lips = 5,
+    /// Chin.
+    Chin = 6,
+    /// Jaw and temples (the lateral face).
+    JawTemples = 7,
+}
+
+impl Region {
+    /// Every region, by id.
+    pub const ALL: [Region; 8] = [
+        Region::Outside,
+        Region::Nose,
+        Region::Forehead,
+        Region::Eyes,
+        Region::Cheeks,
+        Region::Lips,
+        Region::Chin,
+        Region::JawTemples,
+    ];
+
+    /// The region with id `id`, if there is one.
+    pub fn from_id(id: u8) -> Option<Region> {
+        Region::ALL.get(id as usize).copied()
+    }
+
+    /// Its id (0–7).
+    pub fn id(self) -> u8 {
+        self as u8
+    }
+
+    /// Its name, as the CLI and reports print it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Region::Outside => "outside",
+            Region::Nose => "nose",
+            Region::Forehead => "forehead",
+            Region::Eyes => "eyes and brows",
+            Region::Cheeks => "cheeks",
+            Region::Lips => "lips",
+            Region::Chin => "chin",
+            Region::JawTemples => "jaw and temples",
+        }
+    }
+
+    /// A short key for command lines (`nose`, `forehead`, `eyes`, `cheeks`, `lips`,
+    /// `chin`, `jaw`, `outside`).
+    pub fn key(self) -> &'static str {
+        match self {
+            Region::Outside => "outside",
+            Region::Nose => "nose",
+            Region::Forehead => "forehead",
+            Region::Eyes => "eyes",
+            Region::Cheeks => "cheeks",
+            Region::Lips => "lips",
+            Region::Chin => "chin",
+            Region::JawTemples => "jaw",
+        }
+    }
+
+    /// The region named by `s`: its key, its name or its id.
+    pub fn parse(s: &str) -> Option<Region> {
+        let s = s.trim();
+        Region::ALL
+            .into_iter()
+            .find(|r| r.key() == s || r.name() == s || r.id().to_string() == s)
+    }
+
+    /// Display colour, sRGB (distinct hues; outside is grey).
+    pub fn colour(self) -> [u8; 3] {
+        match self {
+            Region::Outside => [128, 128, 128],
+            Region::Nose => [230, 85, 60],
+            Region::Forehead => [70, 150, 220],
+            Region::Eyes => [150, 90, 200],
+            Region::Cheeks => [240, 170, 50],
+            Region::Lips => [220, 60, 150],
+            Region::Chin => [60, 190, 120],
+            Region::JawTemples => [40, 190, 200],
+        }
+    }
+}
+
+/// Per-vertex region labels of one mesh.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Labels(Vec<u8>);
+
+/// Why a label vector is not valid for a mesh.
+#[derive(Debug, thiserror::Error, PartialEq, Eq)]
+pub enum LabelsError {
+    /// Not one label per vertex.
+    #[error("{got} labels for a mesh of {expected} vertices")]
+    Length {
+        /// Vertices of the mesh.
+        expected: usize,
+        /// Labels given.
+        got: usize,
+    },
+    /// An id that is no region.
+    #[error("unknown region id {id} at vertex {vertex} (ids are 0 to 7)")]
+    UnknownId {
+        /// The id.
+        id: u8,
+        /// Where.
+        vertex: usize,
+    },
+}
+
+impl Labels {
+    /// Every vertex outside.
+    pub fn outside(vertices: usize) -> Labels {
+        Labels(vec![0; vertices])
+    }
+
+    /// Checks `ids` against a mesh of `vertices` vertices.
+    pub fn new(ids: Vec<u8>, vertices: usize) -> Result<Labels, LabelsError> {
+        if ids.len() != vertices {
+            return Err(LabelsError::Length {
+                expected: vertices,
+                got: ids.len(),
+            });
+        }
+        if let Some(vertex) = ids.iter().position(|&id| Region::from_id(id).is_none()) {
+            return Err(LabelsError::UnknownId {
+                id: ids[vertex],
+                vertex,
+            });
+        }
+        Ok(Labels(ids))
+    }
+
+    /// The ids, one per vertex.
+    pub fn ids(&self) -> &[u8] {
+        &self.0
+    }
+
+    /// Number of vertices.
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    /// True for a mesh without vertices.
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    /// Vertex `v`'s region.
+    pub fn get(&self, v: usize) -> Region {
+        self.0
+            .get(v)
+            .and_then(|&id| Region::from_id(id))
+            .unwrap_or(Region::Outside)
+    }
+
+    /// Sets vertex `v`'s region; returns the previous one.
+    pub(crate) fn set(&mut self, v: usize, region: Region) -> Region {
+        let old = self.get(v);
+        if let Some(slot) = self.0.get_mut(v) {
+            *slot = region.id();
+        }
+        old
+    }
+
+    /// A triangle's region: the majority of its vertices' (the first vertex's when all
+    /// three differ).
+    pub fn triangle(&self, t: [u32; 3]) -> Region {
+        let [a, b, c] = t.map(|v| self.get(v as usize));
+        if b == c { b } else { a }
+    }
+
+    /// Vertices per region, by id.
+    pub fn counts(&self) -> [usize; 8] {
+        let mut n = [0; 8];
+        for &id in &self.0 {
+            if let Some(c) = n.get_mut(id as usize) {
+                *c += 1;
+            }
+        }
+        n
+    }
+
+    /// Consumes the labels, giving the ids.
+    pub fn into_ids(self) -> Vec<u8> {
+        self.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn regions_round_trip_through_ids_keys_and_names() {
+        for r in Region::ALL {
+            assert_eq!(Region::from_id(r.id()), Some(r));
+            assert_eq!(Region::parse(r.key()), Some(r));
+            assert_eq!(Region::parse(r.name()), Some(r));
+        }
+        assert_eq!(Region::from_id(8), None);
+        assert_eq!(Region::parse("ears"), None);
+    }
+
+    #[test]
+    fn labels_are_checked_and_triangles_take_the_majority() {
+        assert_eq!(
+            Labels::new(vec![0, 1], 3),
+            Err(LabelsError::Length {
+                expected: 3,
+                got: 2
+            })
+        );
+        assert_eq!(
+            Labels::new(vec![0, 9, 1], 3),
+            Err(LabelsError::UnknownId { id: 9, vertex: 1 })
+        );
+        let labels = Labels::new(vec![1, 2, 2, 5], 4).expect("valid");
+        assert_eq!(labels.triangle([0, 1, 2]), Region::Forehead);
+        assert_eq!(labels.triangle([1, 0, 2]), Region::Forehead);
+        assert_eq!(labels.triangle([0, 1, 3]), Region::Nose);
+        assert_eq!(labels.counts()[2], 2);
+    }
+}

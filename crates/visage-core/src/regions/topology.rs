@@ -1,0 +1,118 @@
+//! Vertex neighbourhoods of a triangle mesh, for painting, rings and curvature.
+
+use glam::Vec3;
+
+use crate::mesh::Mesh;
+
+/// Vertex adjacency (compressed rows) and per-vertex areas of a mesh, in millimetres.
+#[derive(Clone, Debug)]
+pub struct Topology {
+    /// Vertex positions in millimetres.
+    pub positions_mm: Vec<Vec3>,
+    offsets: Vec<u32>,
+    neighbours: Vec<u32>,
+    /// A third of the area of every triangle around each vertex, mm².
+    pub vertex_area_mm2: Vec<f32>,
+}
+
+impl Topology {
+    /// The topology of `mesh`, scaled by its unit.
+    pub fn of(mesh: &Mesh) -> Topology {
+        let n = mesh.positions.len();
+        let positions_mm: Vec<Vec3> = mesh.positions.iter().map(|p| *p * mesh.unit_mm).collect();
+        let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(mesh.triangles.len() * 6);
+        let mut vertex_area_mm2 = vec![0.0f32; n];
+        for t in &mesh.triangles {
+            let [a, b, c] = *t;
+            for (u, v) in [(a, b), (b, c), (c, a)] {
+                pairs.push((u, v));
+                pairs.push((v, u));
+            }
+            let [pa, pb, pc] = t.map(|v| positions_mm[v as usize]);
+            let area = 0.5 * (pb - pa).cross(pc - pa).length();
+            for v in t {
+                vertex_area_mm2[*v as usize] += area / 3.0;
+            }
+        }
+        pairs.sort_unstable();
+        pairs.dedup();
+        let mut offsets = vec![0u32; n + 1];
+        for &(u, _) in &pairs {
+            offsets[u as usize + 1] += 1;
+        }
+        for i in 0..n {
+            offsets[i + 1] += offsets[i];
+        }
+        let neighbours = pairs.into_iter().map(|(_, v)| v).collect();
+        Topology {
+            positions_mm,
+            offsets,
+            neighbours,
+            vertex_area_mm2,
+        }
+    }
+
+    /// Number of vertices.
+    pub fn len(&self) -> usize {
+        self.positions_mm.len()
+    }
+
+    /// True for a mesh without vertices.
+    pub fn is_empty(&self) -> bool {
+        self.positions_mm.is_empty()
+    }
+
+    /// The vertices sharing an edge with `v`.
+    pub fn neighbours(&self, v: usize) -> &[u32] {
+        let (a, b) = (self.offsets[v] as usize, self.offsets[v + 1] as usize);
+        &self.neighbours[a..b]
+    }
+
+    /// The vertex nearest to `p_mm` (brute force; for single queries such as a click).
+    pub fn nearest_vertex(&self, p_mm: Vec3) -> Option<usize> {
+        self.positions_mm
+            .iter()
+            .enumerate()
+            .min_by(|a, b| {
+                a.1.distance_squared(p_mm)
+                    .total_cmp(&b.1.distance_squared(p_mm))
+            })
+            .map(|(i, _)| i)
+    }
+}
+
+/// Nearest-vertex queries over millimetre positions (a k-d tree from `kiddo`).
+pub struct VertexIndex {
+    tree: kiddo::KdTree<f32, 3>,
+}
+
+impl VertexIndex {
+    /// Indexes `positions_mm`.
+    pub fn new(positions_mm: &[Vec3]) -> VertexIndex {
+        let mut tree = kiddo::KdTree::with_capacity(positions_mm.len().max(1));
+        for (i, p) in positions_mm.iter().enumerate() {
+            tree.add(&p.to_array(), i as u64);
+        }
+        VertexIndex { tree }
+    }
+
+    /// The nearest vertex to `p` and its distance, mm.
+    pub fn nearest(&self, p: Vec3) -> Option<(usize, f32)> {
+        if self.tree.size() == 0 {
+            return None;
+        }
+        let n = self
+            .tree
+            .nearest_one::<kiddo::SquaredEuclidean>(&p.to_array());
+        Some((n.item as usize, n.distance.sqrt()))
+    }
+
+    /// Every vertex within `radius` mm of `p`.
+    pub fn within(&self, p: Vec3, radius: f32) -> Vec<usize> {
+        self.tree
+            .within_unsorted::<kiddo::SquaredEuclidean>(&p.to_array(), radius * radius)
+            .into_iter()
+            .map(|n| n.item as usize)
+            .collect()
+    }
+}
