@@ -447,3 +447,100 @@ fn the_datapath_mode_renders_reports_cycles_and_sweeps_the_div3_variants() {
     assert!(nmse("paper-groups", 12) > 100.0 * nmse("paper-combined", 12));
     assert!(nmse("exact", 16) < nmse("exact", 8));
 }
+
+#[test]
+fn regions_writes_labels_and_an_overlay_and_render_reads_them_back() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = visage(
+        &[
+            "regions",
+            "--out",
+            "face.regions.json",
+            "--png",
+            "overlay.png",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("| 1 | nose |") && text.contains("paper's rule"),
+        "{text}"
+    );
+    let overlay = image::open(dir.path().join("overlay.png"))
+        .expect("overlay")
+        .to_rgb8();
+    assert_eq!(
+        overlay.dimensions(),
+        (1024, 512),
+        "front and profile side by side"
+    );
+    let labels = read_json(dir.path(), "face.regions.json");
+    for key in ["version", "mesh_fingerprint", "labels_rle", "landmarks"] {
+        assert!(labels.get(key).is_some(), "{key}");
+    }
+    for name in [
+        "nose_tip",
+        "subnasale",
+        "left_eye",
+        "right_eye",
+        "left_mouth_corner",
+        "right_mouth_corner",
+        "chin",
+    ] {
+        assert_eq!(
+            labels["landmarks"][name].as_array().map(Vec::len),
+            Some(3),
+            "{name}"
+        );
+    }
+    // Render with the label file; compare reports every region.
+    let out = visage(
+        &[
+            "compare",
+            "--modes",
+            "adaptive",
+            "--regions",
+            "face.regions.json",
+            "--size",
+            "128x128",
+            "--repeat",
+            "1",
+            "--json",
+            "c.json",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("NMSE per region"));
+    let regions = read_json(dir.path(), "c.json")["modes"][0]["regions"]
+        .as_array()
+        .expect("regions")
+        .len();
+    assert!(regions >= 7, "{regions} regions in the image");
+    // Moved landmarks re-segment; far-off ones are refused.
+    let mut moved = labels["landmarks"].clone();
+    moved["nose_tip"] = serde_json::json!([0.0, 0.0, 40.0]);
+    std::fs::write(dir.path().join("off.json"), moved.to_string()).expect("write");
+    let out = visage(
+        &["regions", "--landmarks", "off.json", "--out", "x.json"],
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("off the surface"), "{}", stderr(&out));
+    let out = visage(
+        &[
+            "regions",
+            "--landmarks",
+            "face.regions.json",
+            "--out",
+            "again.json",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(
+        read_json(dir.path(), "again.json")["labels_rle"],
+        labels["labels_rle"]
+    );
+}

@@ -10,7 +10,7 @@ use serde::Serialize;
 use visage_core::datapath::FrameReport;
 use visage_core::metrics::{ErrorStats, compare, compare_regions};
 use visage_core::raster::mean_run_px;
-use visage_core::region::region_name;
+use visage_core::regions::Region;
 use visage_core::{Renderer, Scene, Shading, ShadingMode};
 
 use super::render::median;
@@ -231,7 +231,7 @@ pub fn measure(
         .into_iter()
         .map(|(id, s)| RegionRow {
             id,
-            name: region_name(id),
+            name: Region::from_id(id).map_or("unknown", Region::name),
             nmse: s.nmse,
             max_err_lsb: s.max_err_lsb,
         })
@@ -372,6 +372,24 @@ pub fn table(report: &Report) -> String {
             })
             .collect();
         let _ = writeln!(s, "| {} | {} |", m.label, cells.join(" | "));
+    }
+    // NMSE per region, for the regions the image shows.
+    if let Some(first) = report.modes.first().filter(|m| m.regions.len() > 1) {
+        let names: Vec<&str> = first.regions.iter().map(|r| r.name).collect();
+        let _ = write!(
+            s,
+            "\nNMSE per region\n\n| mode | {} |\n|---|{}\n",
+            names.join(" | "),
+            "---|".repeat(names.len())
+        );
+        for m in &report.modes {
+            let cells: Vec<String> = m
+                .regions
+                .iter()
+                .map(|r| format!("{:.2e}", r.nmse))
+                .collect();
+            let _ = writeln!(s, "| {} | {} |", m.label, cells.join(" | "));
+        }
     }
     let hardware: Vec<_> = report
         .modes

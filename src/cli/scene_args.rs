@@ -54,6 +54,10 @@ pub struct SceneArgs {
     /// Millimetres per mesh unit (overrides the guess from the head's size).
     #[arg(long)]
     pub unit_mm: Option<f32>,
+    /// Region labels (`*.regions.json`); without it the default face uses its
+    /// committed labels and other meshes are segmented automatically.
+    #[arg(long)]
+    pub regions: Option<std::path::PathBuf>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -75,7 +79,23 @@ impl SceneArgs {
             }
             mesh.unit_mm = unit;
         }
+        let labels = match &self.regions {
+            Some(path) => Some(visage_core::regions::LabelFile::load(path, &mesh)?.0),
+            None => match visage_core::regions::regions_of(&mesh) {
+                Ok((labels, _)) => Some(labels),
+                Err(e) => {
+                    eprintln!(
+                        "warning: {}: no facial regions ({e}); every pixel counts as outside",
+                        mesh.source
+                    );
+                    None
+                }
+            },
+        };
         let mut scene = Scene::new(Arc::new(mesh));
+        if let Some(labels) = labels {
+            scene.labels = Arc::new(labels.into_ids());
+        }
         scene.camera.set_view(self.view);
         if self.orthographic {
             scene.camera.projection = visage_core::Projection::Orthographic;

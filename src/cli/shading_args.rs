@@ -4,7 +4,9 @@ use clap::Args;
 
 use super::datapath_args::DatapathArgs;
 use visage_core::raster::RunKind;
-use visage_core::shading::{AutoCost, CostModel, Eval, NodeSet, Shading, ShadingMode};
+use visage_core::shading::{
+    AutoCost, CostModel, DegreePolicy, Eval, NodeSet, Shading, ShadingMode,
+};
 
 /// Parameters of the polynomial modes.
 #[derive(Debug, Args, Clone)]
@@ -34,6 +36,10 @@ pub struct ShadingArgs {
     /// implementation, never slower than phong) or ops (a scalar shader's operations).
     #[arg(long, default_value = "measured")]
     pub auto_cost: AutoCost,
+    /// adaptive and datapath: degree per region over the paper's rule (2 in forehead,
+    /// cheeks, jaw; 3 elsewhere), e.g. nose=2,cheeks=auto.
+    #[arg(long, default_value = "", value_parser = parse_degrees)]
+    pub degrees: DegreePolicy,
     /// datapath: word widths and units of the simulated hardware.
     #[command(flatten)]
     pub datapath: DatapathArgs,
@@ -83,11 +89,16 @@ impl ShadingArgs {
             tolerance_lsb: self.tolerance,
             auto_cost: self.auto_cost,
             datapath: self.datapath.config()?,
+            policy: self.degrees,
             ..Shading::new(mode)
         };
         shading.validate().map_err(anyhow::Error::msg)?;
         Ok(shading)
     }
+}
+
+fn parse_degrees(s: &str) -> Result<DegreePolicy, String> {
+    DegreePolicy::PAPER.with_overrides(s)
 }
 
 fn parse_runs(s: &str) -> Result<RunKind, String> {

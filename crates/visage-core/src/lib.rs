@@ -13,7 +13,6 @@ pub mod label;
 pub mod mesh;
 pub mod metrics;
 pub mod raster;
-pub mod region;
 pub mod regions;
 pub mod render;
 pub mod scene;

@@ -318,7 +318,8 @@ impl Default for Material {
 pub struct Scene {
     /// The mesh, shared with the app and the sculpt history.
     pub mesh: Arc<Mesh>,
-    /// Per-vertex region labels (0 = outside, 1–7 the facial regions).
+    /// Per-vertex region labels (0 = outside, 1–7 the facial regions; see
+    /// [`crate::regions`]).
     pub labels: Arc<Vec<u8>>,
     /// File coordinates to world millimetres: centres the mesh and applies its unit.
     pub world_from_model: Mat4,

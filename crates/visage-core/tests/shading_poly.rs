@@ -305,3 +305,23 @@ fn every_mode_and_option_renders_finite_frames() {
         }
     }
 }
+
+/// `adaptive` follows the degree policy per region: cheeks are quadratic by the
+/// paper's rule, cubic when overridden.
+#[test]
+fn adaptive_uses_the_degree_of_each_region() {
+    let mut scene = ortho(icosphere(1.0, 3), 1.1);
+    scene.labels = Arc::new(vec![4; scene.mesh.vertex_count()]);
+    let frame = |s: Shading| render(&scene, 256, 256, s).frame;
+    let adaptive = frame(Shading::new(ShadingMode::Adaptive));
+    assert!(adaptive.r == frame(Shading::new(ShadingMode::Quadratic)).r);
+    let policy = visage_core::shading::DegreePolicy::PAPER
+        .with_overrides("cheeks=3")
+        .expect("valid");
+    let cubic_cheeks = frame(Shading {
+        policy,
+        ..Shading::new(ShadingMode::Adaptive)
+    });
+    assert!(cubic_cheeks.r == frame(Shading::new(ShadingMode::Cubic)).r);
+    assert!(cubic_cheeks.r != adaptive.r);
+}

@@ -12,6 +12,37 @@ use crate::mesh::Mesh;
 pub fn mean_curvature(mesh: &Mesh, topology: &Topology) -> Vec<Option<f32>> {
     let p = &topology.positions_mm;
     let mut laplace = vec![Vec3::ZERO; p.len()];
+    // Mixed Voronoi areas (Meyer et al. 2003): the Voronoi cell where the triangle is
+    // not obtuse, half or a quarter of the triangle where it is.
+    let mut area = vec![0.0f32; p.len()];
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|v| p[v as usize]);
+        let whole = 0.5 * (b - a).cross(c - a).length();
+        if whole <= f32::EPSILON {
+            continue;
+        }
+        let corners = [(a, b, c), (b, c, a), (c, a, b)];
+        let obtuse = corners
+            .iter()
+            .position(|&(o, u, v)| (u - o).dot(v - o) < 0.0);
+        for (k, &(o, u, v)) in corners.iter().enumerate() {
+            let share = match obtuse {
+                Some(i) if i == k => whole / 2.0,
+                Some(_) => whole / 4.0,
+                None => {
+                    // |ou|² cot(angle at v) + |ov|² cot(angle at u), over 8.
+                    let cot = |x: Vec3, y: Vec3, z: Vec3| {
+                        let (e, f) = (y - x, z - x);
+                        e.dot(f) / e.cross(f).length().max(f32::EPSILON)
+                    };
+                    ((u - o).length_squared() * cot(v, o, u)
+                        + (v - o).length_squared() * cot(u, o, v))
+                        / 8.0
+                }
+            };
+            area[t[k] as usize] += share;
+        }
+    }
     let mut edges: Vec<(u32, u32)> = Vec::with_capacity(mesh.triangles.len() * 3);
     for t in &mesh.triangles {
         for k in 0..3 {
@@ -45,7 +76,7 @@ pub fn mean_curvature(mesh: &Mesh, topology: &Topology) -> Vec<Option<f32>> {
     }
     laplace
         .iter()
-        .zip(&topology.vertex_area_mm2)
+        .zip(&area)
         .zip(&border)
         .map(|((l, &a), &b)| (!b && a > 0.0).then(|| l.length() / (4.0 * a)))
         .collect()

@@ -17,6 +17,29 @@ pub use overlay::overlay;
 pub use segment::{Landmarks, SegmentError, Segmentation, SymmetryPlane, segment};
 pub use topology::{Topology, VertexIndex};
 
+/// The committed label file of the embedded default face.
+pub const DEFAULT_FACE_REGIONS: &str = include_str!("../../../../assets/default_face.regions.json");
+
+/// The default face's committed labels and landmarks, for `mesh` if it is the
+/// default face (its fingerprint matches), else `None`.
+pub fn default_face_regions(mesh: &crate::mesh::Mesh) -> Option<(Labels, Landmarks)> {
+    LabelFile::parse(
+        std::path::Path::new("default_face.regions.json"),
+        DEFAULT_FACE_REGIONS,
+        mesh,
+    )
+    .ok()
+}
+
+/// The regions of `mesh` as the tools use them when no label file is given: the
+/// committed labels of the default face, otherwise an automatic segmentation.
+pub fn regions_of(mesh: &crate::mesh::Mesh) -> Result<(Labels, Landmarks), SegmentError> {
+    if let Some(found) = default_face_regions(mesh) {
+        return Ok(found);
+    }
+    segment(mesh, None).map(|s| (s.labels, s.landmarks))
+}
+
 /// A facial region, numbered so that the paper's degree rule (2 in regions 2, 4 and 7,
 /// the flattest) holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]

@@ -226,6 +226,37 @@ impl DegreePolicy {
     }
 }
 
+impl DegreePolicy {
+    /// This policy with overrides such as `nose=2,cheeks=auto,7=3` (regions by key,
+    /// name or id; degrees 1, 2, 3 or auto).
+    pub fn with_overrides(mut self, spec: &str) -> Result<DegreePolicy, String> {
+        for part in spec.split(',').filter(|p| !p.trim().is_empty()) {
+            let (region, degree) = part.split_once('=').ok_or_else(|| {
+                format!("degree override '{part}' must be REGION=DEGREE, e.g. nose=2")
+            })?;
+            let region = crate::regions::Region::parse(region).ok_or_else(|| {
+                format!(
+                    "unknown region '{}' (expected outside, nose, forehead, eyes, cheeks, lips, chin, jaw or 0–7)",
+                    region.trim()
+                )
+            })?;
+            let degree = match degree.trim() {
+                "1" => Degree::One,
+                "2" => Degree::Two,
+                "3" => Degree::Three,
+                "auto" => Degree::Auto,
+                other => {
+                    return Err(format!(
+                        "unknown degree '{other}' (expected 1, 2, 3 or auto)"
+                    ));
+                }
+            };
+            self.0[region.id() as usize] = degree;
+        }
+        Ok(self)
+    }
+}
+
 impl Default for DegreePolicy {
     fn default() -> Self {
         DegreePolicy::PAPER
@@ -630,4 +661,28 @@ fn gouraud_run<'s, 'g, 'o>(
     let px = (b - a) as u64;
     counts.add += px * 15;
     counts.mul += px * 21;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn degree_overrides_change_only_their_regions_and_bad_ones_are_named() {
+        let p = DegreePolicy::PAPER
+            .with_overrides("nose=2, cheeks=auto,7=1")
+            .expect("valid");
+        assert_eq!(p.degree(1), Degree::Two);
+        assert_eq!(p.degree(4), Degree::Auto);
+        assert_eq!(p.degree(7), Degree::One);
+        assert_eq!(p.degree(2), Degree::Two);
+        assert_eq!(p.degree(3), Degree::Three);
+        assert_eq!(
+            DegreePolicy::PAPER.with_overrides(""),
+            Ok(DegreePolicy::PAPER)
+        );
+        assert!(DegreePolicy::PAPER.with_overrides("ears=2").is_err());
+        assert!(DegreePolicy::PAPER.with_overrides("nose=5").is_err());
+        assert!(DegreePolicy::PAPER.with_overrides("nose").is_err());
+    }
 }
