@@ -649,7 +649,7 @@ fn balance(mesh: &Mesh, topology: &Topology, plane: &SymmetryPlane, labels: &mut
         let d = plane.distance(p[v]);
         (d.abs() > 1.0).then_some(usize::from(d < 0.0))
     };
-    for _ in 0..(n / 20).max(50) {
+    for _ in 0..300 {
         let worst = (1..8usize)
             .max_by(|&a, &b| cost_of(&areas, a).total_cmp(&cost_of(&areas, b)))
             .unwrap_or(1);
