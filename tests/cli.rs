@@ -544,3 +544,75 @@ fn regions_writes_labels_and_an_overlay_and_render_reads_them_back() {
         labels["labels_rle"]
     );
 }
+
+#[test]
+fn sculpt_applies_procedures_and_writes_mesh_report_csv_session_and_pictures() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let list = visage(&["sculpt", "--list"], dir.path());
+    assert!(list.status.success());
+    let text = String::from_utf8_lossy(&list.stdout);
+    for needle in [
+        "rhinoplasty.hump",
+        "rhinoplasty.tip_rotation",
+        "chin.projection",
+        "lips.upper",
+        "cheek.augmentation",
+        "jawline.reduction",
+        "brow.lift",
+    ] {
+        assert!(text.contains(needle), "--list lacks {needle}");
+    }
+    let out = visage(
+        &[
+            "sculpt",
+            "--procedure",
+            "rhinoplasty.hump=2mm",
+            "--procedure",
+            "chin.projection=3mm",
+            "--out",
+            "edited.obj",
+            "--json",
+            "r.json",
+            "--csv",
+            "m.csv",
+            "--session",
+            "s.visage.json",
+            "--png",
+            "ba.png",
+            "--size",
+            "128x128",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let report = read_json(dir.path(), "r.json");
+    let max = report["max_displacement_mm"].as_f64().expect("max");
+    assert!((max - 3.0).abs() < 0.3, "{max}");
+    let regions = report["regions"].as_array().expect("regions");
+    assert_eq!(regions.len(), 8);
+    let nose = regions.iter().find(|r| r["name"] == "nose").expect("nose");
+    assert!(nose["volume_change_ml"].as_f64().expect("ml") < 0.0);
+    assert!((nose["max_displacement_mm"].as_f64().expect("mm") - 2.0).abs() < 0.2);
+    let chin = regions.iter().find(|r| r["name"] == "chin").expect("chin");
+    assert!(chin["volume_change_ml"].as_f64().expect("ml") > 0.0);
+    assert_eq!(report["procedures"].as_array().map(Vec::len), Some(2));
+    let edited =
+        visage_core::Mesh::load(&dir.path().join("edited.obj")).expect("edited mesh loads");
+    assert_eq!(
+        edited.vertex_count(),
+        visage_core::mesh::default_face::default_face().vertex_count()
+    );
+    let csv = std::fs::read_to_string(dir.path().join("m.csv")).expect("csv");
+    assert!(
+        csv.starts_with("kind,name,value,unit") && csv.contains("volume_change,nose,"),
+        "{csv}"
+    );
+    assert!(csv.contains("angle,nasolabial"));
+    let session = read_json(dir.path(), "s.visage.json");
+    assert_eq!(session["version"], 1);
+    assert_eq!(session["procedures"].as_array().map(Vec::len), Some(2));
+    let picture = image::open(dir.path().join("ba.png"))
+        .expect("picture")
+        .to_rgb8();
+    assert_eq!(picture.width(), 3 * 512);
+}

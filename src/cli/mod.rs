@@ -8,6 +8,7 @@ mod preview;
 mod regions;
 mod render;
 mod scene_args;
+mod sculpt;
 mod shading_args;
 
 use clap::{Parser, Subcommand};
@@ -45,6 +46,9 @@ pub enum Command {
     /// Segment a face into the seven regions: label file, overlay picture, curvature.
     #[command(allow_negative_numbers = true)]
     Regions(regions::RegionsArgs),
+    /// Apply surgical procedure presets; export the edited mesh, session, measurements.
+    #[command(allow_negative_numbers = true)]
+    Sculpt(sculpt::SculptArgs),
 }
 
 /// Runs the parsed command line.
@@ -55,6 +59,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Bench(args)) => bench::run(&args),
         Some(Command::Datapath(args)) => datapath::run(&args),
         Some(Command::Regions(args)) => regions::run(&args),
+        Some(Command::Sculpt(args)) => sculpt::run(&args),
         None => preview::run(cli.file.as_deref()),
     }
 }

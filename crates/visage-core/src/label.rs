@@ -36,12 +36,15 @@ fn glyph(c: char) -> Option<[u8; 7]> {
         'E' => [0x1f, 0x10, 0x10, 0x1e, 0x10, 0x10, 0x1f],
         'D' => [0x1c, 0x12, 0x11, 0x11, 0x11, 0x12, 0x1c],
         'V' => [0x11, 0x11, 0x11, 0x11, 0x11, 0x0a, 0x04],
+        'M' => [0x11, 0x1b, 0x15, 0x15, 0x11, 0x11, 0x11],
+        '-' => [0x00, 0x00, 0x00, 0x1f, 0x00, 0x00, 0x00],
+        '+' => [0x00, 0x04, 0x04, 0x1f, 0x04, 0x04, 0x00],
         ' ' => [0; 7],
         _ => return None,
     })
 }
 
-/// Writes `text` (digits, `.`, `-`-less capitals) at `(x0, y0)`, 6 px per character;
+/// Writes `text` (digits, `.`, `-`, `+` and the capitals above) at `(x0, y0)`, 6 px per character;
 /// characters without a glyph are skipped.
 pub fn draw_text(img: &mut RgbImage, text: &str, x0: u32, y0: u32, colour: Rgb<u8>) {
     for (k, c) in text.chars().enumerate() {

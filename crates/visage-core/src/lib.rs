@@ -16,6 +16,8 @@ pub mod raster;
 pub mod regions;
 pub mod render;
 pub mod scene;
+pub mod sculpt;
+pub mod session;
 pub mod shading;
 
 pub use frame::Frame;

@@ -7,7 +7,8 @@
 mod error;
 mod external;
 mod gltf_loader;
-mod normals;
+/// Vertex normals computed from positions (angle-weighted).
+pub mod normals;
 mod obj_loader;
 mod texture;
 mod units;

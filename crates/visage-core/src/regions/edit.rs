@@ -60,7 +60,8 @@ impl LabelEdit {
         self.changes.iter().map(|c| c.0 as usize)
     }
 
-    fn apply(&self, labels: &mut Labels, forward: bool) {
+    /// Applies the edit to `labels` (`forward`) or reverts it.
+    pub fn apply_to(&self, labels: &mut Labels, forward: bool) {
         for &(v, old, new) in &self.changes {
             let id = if forward { new } else { old };
             labels.set(v as usize, Region::from_id(id).unwrap_or(Region::Outside));
@@ -236,7 +237,7 @@ impl LabelHistory {
         if edit.is_empty() {
             return;
         }
-        edit.apply(labels, true);
+        edit.apply_to(labels, true);
         self.undo.push(edit);
         self.redo.clear();
     }
@@ -244,7 +245,7 @@ impl LabelHistory {
     /// Reverts the last edit; returns its name.
     pub fn undo(&mut self, labels: &mut Labels) -> Option<String> {
         let edit = self.undo.pop()?;
-        edit.apply(labels, false);
+        edit.apply_to(labels, false);
         let name = edit.name.clone();
         self.redo.push(edit);
         Some(name)
@@ -253,7 +254,7 @@ impl LabelHistory {
     /// Re-applies the last undone edit; returns its name.
     pub fn redo(&mut self, labels: &mut Labels) -> Option<String> {
         let edit = self.redo.pop()?;
-        edit.apply(labels, true);
+        edit.apply_to(labels, true);
         let name = edit.name.clone();
         self.undo.push(edit);
         Some(name)

@@ -14,7 +14,7 @@ pub use curvature::{RegionStats, mean_curvature, region_stats};
 pub use edit::{LabelEdit, LabelHistory, PaintDistance};
 pub use file::{LabelFile, LabelFileError, fingerprint, rle_decode, rle_encode};
 pub use overlay::overlay;
-pub use segment::{Landmarks, SegmentError, Segmentation, SymmetryPlane, segment};
+pub use segment::{Landmarks, SegmentError, Segmentation, SymmetryPlane, segment, symmetry_plane};
 pub use topology::{Topology, VertexIndex};
 
 /// The committed label file of the embedded default face.

@@ -547,19 +547,9 @@ impl Template {
     }
 }
 
-/// Segments `mesh`: from `landmarks` when given (checked against the surface),
-/// otherwise from landmarks found on the mesh.
-pub fn segment(mesh: &Mesh, landmarks: Option<&Landmarks>) -> Result<Segmentation, SegmentError> {
-    let topology = Topology::of(mesh);
-    if topology.len() < 100 {
-        return Err(SegmentError::NoFace(format!(
-            "only {} vertices",
-            topology.len()
-        )));
-    }
-    let index = VertexIndex::new(&topology.positions_mm);
-    // Fit the plane to the front of the head only: a bust's shoulders need not be
-    // symmetric with the face.
+/// The symmetry plane of the front of the head (mm): a bust's shoulders need not be
+/// symmetric with the face.
+fn head_plane(topology: &Topology, index: &VertexIndex) -> SymmetryPlane {
     let top = topology
         .positions_mm
         .iter()
@@ -578,7 +568,36 @@ pub fn segment(mesh: &Mesh, landmarks: Option<&Landmarks>) -> Result<Segmentatio
     } else {
         &topology.positions_mm[..]
     };
-    let plane = SymmetryPlane::fit(fitted, &topology.positions_mm, &index);
+    SymmetryPlane::fit(fitted, &topology.positions_mm, index)
+}
+
+/// The symmetry plane of `labels`' face on `mesh` (mm): fitted to the labelled face
+/// (or the front of the head when nothing is labelled), as `segment` fits it.
+pub fn symmetry_plane(mesh: &Mesh, labels: &Labels) -> SymmetryPlane {
+    let topology = Topology::of(mesh);
+    let index = VertexIndex::new(&topology.positions_mm);
+    let face: Vec<Vec3> = (0..topology.len())
+        .filter(|&v| labels.get(v) != Region::Outside)
+        .map(|v| topology.positions_mm[v])
+        .collect();
+    if face.len() < 100 {
+        return head_plane(&topology, &index);
+    }
+    SymmetryPlane::fit(&face, &topology.positions_mm, &index)
+}
+
+/// Segments `mesh`: from `landmarks` when given (checked against the surface),
+/// otherwise from landmarks found on the mesh.
+pub fn segment(mesh: &Mesh, landmarks: Option<&Landmarks>) -> Result<Segmentation, SegmentError> {
+    let topology = Topology::of(mesh);
+    if topology.len() < 100 {
+        return Err(SegmentError::NoFace(format!(
+            "only {} vertices",
+            topology.len()
+        )));
+    }
+    let index = VertexIndex::new(&topology.positions_mm);
+    let plane = head_plane(&topology, &index);
     let first = classify(mesh, &topology, &index, plane, landmarks)?;
     // Refit the plane to the face alone (no ears, neck or scalp) and segment again.
     let face: Vec<Vec3> = (0..topology.len())

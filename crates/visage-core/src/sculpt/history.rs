@@ -1,0 +1,184 @@
+//! Undo and redo of everything done to a face: brush strokes, region edits and
+//! procedure changes, in bounded memory.
+
+use std::collections::{BTreeMap, VecDeque};
+
+use glam::Vec3;
+
+use super::{Procedure, Sculpt};
+use crate::regions::LabelEdit;
+
+/// One undoable command.
+#[derive(Clone, Debug)]
+pub enum Command {
+    /// A brush stroke: the brush displacement of every vertex it moved, before and
+    /// after.
+    Stroke {
+        /// For the undo menu.
+        name: String,
+        /// `(vertex, old, new)`, one entry per vertex.
+        changes: Vec<(u32, Vec3, Vec3)>,
+    },
+    /// A region edit.
+    Labels {
+        /// For the undo menu.
+        name: String,
+        /// The edit.
+        edit: LabelEdit,
+    },
+    /// A change of the procedure list (added, removed or a parameter edited).
+    Procedures {
+        /// For the undo menu.
+        name: String,
+        /// The list before.
+        before: Vec<Procedure>,
+        /// The list after.
+        after: Vec<Procedure>,
+    },
+}
+
+impl Command {
+    /// A stroke from per-dab changes, merged to one entry per vertex (its first old
+    /// and last new value).
+    pub fn stroke(name: String, changes: Vec<(u32, Vec3, Vec3)>) -> Command {
+        let mut merged: BTreeMap<u32, (Vec3, Vec3)> = BTreeMap::new();
+        for (v, old, new) in changes {
+            merged
+                .entry(v)
+                .and_modify(|e| e.1 = new)
+                .or_insert((old, new));
+        }
+        Command::Stroke {
+            name,
+            changes: merged.into_iter().map(|(v, (o, n))| (v, o, n)).collect(),
+        }
+    }
+
+    /// Joins the next dab of the same stroke into this one.
+    pub fn merge(self, next: Command) -> Command {
+        match (self, next) {
+            (Command::Stroke { name, mut changes }, Command::Stroke { changes: more, .. }) => {
+                changes.extend(more);
+                Command::stroke(name, changes)
+            }
+            (first, _) => first,
+        }
+    }
+
+    /// Its name, for menus.
+    pub fn name(&self) -> &str {
+        match self {
+            Command::Stroke { name, .. }
+            | Command::Labels { name, .. }
+            | Command::Procedures { name, .. } => name,
+        }
+    }
+
+    /// Approximate memory it holds, bytes.
+    pub fn bytes(&self) -> usize {
+        match self {
+            Command::Stroke { changes, .. } => {
+                changes.len() * std::mem::size_of::<(u32, Vec3, Vec3)>()
+            }
+            Command::Labels { edit, .. } => edit.len() * 8,
+            Command::Procedures { before, after, .. } => (before.len() + after.len()) * 256,
+        }
+    }
+
+    fn is_empty(&self) -> bool {
+        match self {
+            Command::Stroke { changes, .. } => changes.is_empty(),
+            Command::Labels { edit, .. } => edit.is_empty(),
+            Command::Procedures { before, after, .. } => before == after,
+        }
+    }
+}
+
+/// The undo and redo stacks.
+#[derive(Debug)]
+pub struct History {
+    undo: VecDeque<Command>,
+    redo: Vec<Command>,
+    bytes: usize,
+    /// Oldest commands are dropped beyond this many bytes.
+    pub limit_bytes: usize,
+}
+
+impl Default for History {
+    fn default() -> History {
+        History {
+            undo: VecDeque::new(),
+            redo: Vec::new(),
+            bytes: 0,
+            limit_bytes: 256 << 20,
+        }
+    }
+}
+
+impl History {
+    /// Records a command that has already been applied (a finished stroke).
+    pub fn record(&mut self, command: Command) {
+        if command.is_empty() {
+            return;
+        }
+        self.redo.clear();
+        self.bytes += command.bytes();
+        self.undo.push_back(command);
+        while self.bytes > self.limit_bytes && self.undo.len() > 1 {
+            if let Some(old) = self.undo.pop_front() {
+                self.bytes -= old.bytes();
+            }
+        }
+    }
+
+    /// Applies `command` to `sculpt` and records it.
+    pub fn apply(&mut self, sculpt: &mut Sculpt, command: Command) {
+        sculpt.apply(&command, true);
+        self.record(command);
+    }
+
+    /// Sets the procedure list, recorded as one command.
+    pub fn set_procedures(&mut self, sculpt: &mut Sculpt, name: &str, procedures: Vec<Procedure>) {
+        let command = Command::Procedures {
+            name: name.to_string(),
+            before: sculpt.procedures.clone(),
+            after: procedures,
+        };
+        self.apply(sculpt, command);
+    }
+
+    /// Reverts the last command; returns its name.
+    pub fn undo(&mut self, sculpt: &mut Sculpt) -> Option<String> {
+        let command = self.undo.pop_back()?;
+        self.bytes -= command.bytes();
+        sculpt.apply(&command, false);
+        let name = command.name().to_string();
+        self.redo.push(command);
+        Some(name)
+    }
+
+    /// Re-applies the last undone command; returns its name.
+    pub fn redo(&mut self, sculpt: &mut Sculpt) -> Option<String> {
+        let command = self.redo.pop()?;
+        sculpt.apply(&command, true);
+        let name = command.name().to_string();
+        self.bytes += command.bytes();
+        self.undo.push_back(command);
+        Some(name)
+    }
+
+    /// Commands that can be undone.
+    pub fn undo_len(&self) -> usize {
+        self.undo.len()
+    }
+
+    /// Commands that can be redone.
+    pub fn redo_len(&self) -> usize {
+        self.redo.len()
+    }
+
+    /// Memory held, bytes.
+    pub fn bytes(&self) -> usize {
+        self.bytes
+    }
+}

@@ -1,0 +1,189 @@
+//! Measurements between the original and the edited surface: signed displacement,
+//! volume change per region, distances and angles; their CSV and heatmap.
+
+use std::fmt::Write as _;
+use std::sync::Arc;
+
+use glam::Vec3;
+use image::{Rgb, RgbImage};
+use serde::Serialize;
+
+use super::Sculpt;
+use crate::regions::Region;
+use crate::scene::Scene;
+use crate::shading::ShadingMode;
+
+/// One region's change.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct RegionChange {
+    /// Region id.
+    pub id: u8,
+    /// Its name.
+    pub name: &'static str,
+    /// Volume added (negative: removed), millilitres.
+    pub volume_change_ml: f64,
+    /// Largest displacement of its vertices, mm.
+    pub max_displacement_mm: f32,
+}
+
+/// Everything measured between the original and the edited face.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Measurements {
+    /// Per vertex: displacement along the original normal, mm (+ added, − removed).
+    #[serde(skip)]
+    pub signed_mm: Vec<f32>,
+    /// Largest displacement length, mm.
+    pub max_displacement_mm: f32,
+    /// Total volume change, ml.
+    pub volume_change_ml: f64,
+    /// Per region.
+    pub regions: Vec<RegionChange>,
+}
+
+/// Measures `sculpt` against its original. Volume change per triangle is the mean of
+/// the original and edited areas times the mean displacement along the original face
+/// normal (exact to second order for smooth offsets); a triangle counts for its
+/// majority region.
+pub fn measure(sculpt: &Sculpt) -> Measurements {
+    let (orig, now) = (sculpt.original_mm(), sculpt.current_mm());
+    let normals = &sculpt.original.normals;
+    let signed_mm: Vec<f32> = (0..orig.len())
+        .map(|v| (now[v] - orig[v]).dot(normals.get(v).copied().unwrap_or(Vec3::ZERO)))
+        .collect();
+    let mut max_by_region = [0.0f32; 8];
+    let mut max_displacement_mm = 0.0f32;
+    for v in 0..orig.len() {
+        let d = (now[v] - orig[v]).length();
+        max_displacement_mm = max_displacement_mm.max(d);
+        let r = sculpt.region(v).id() as usize;
+        max_by_region[r] = max_by_region[r].max(d);
+    }
+    let mut volume = [0.0f64; 8];
+    for t in &sculpt.original.triangles {
+        let [a, b, c] = t.map(|v| orig[v as usize]);
+        let [a2, b2, c2] = t.map(|v| now[v as usize]);
+        let cross = (b - a).cross(c - a);
+        let area = 0.5 * cross.length();
+        let area2 = 0.5 * (b2 - a2).cross(c2 - a2).length();
+        let unit = cross.normalize_or_zero();
+        let mean_d = t
+            .iter()
+            .map(|&v| (now[v as usize] - orig[v as usize]).dot(unit))
+            .sum::<f32>()
+            / 3.0;
+        let region = sculpt.labels.triangle(*t).id() as usize;
+        volume[region] += f64::from(0.5 * (area + area2) * mean_d);
+    }
+    let regions = Region::ALL
+        .into_iter()
+        .map(|r| RegionChange {
+            id: r.id(),
+            name: r.name(),
+            volume_change_ml: volume[r.id() as usize] / 1000.0,
+            max_displacement_mm: max_by_region[r.id() as usize],
+        })
+        .collect();
+    Measurements {
+        signed_mm,
+        max_displacement_mm,
+        volume_change_ml: volume.iter().sum::<f64>() / 1000.0,
+        regions,
+    }
+}
+
+/// The distance between two points, mm.
+pub fn distance_mm(a: Vec3, b: Vec3) -> f32 {
+    a.distance(b)
+}
+
+/// The angle at `vertex` between the rays to `a` and `b`, degrees (e.g. the
+/// nasolabial angle: columella, subnasale, upper lip).
+pub fn angle_deg(a: Vec3, vertex: Vec3, b: Vec3) -> f32 {
+    (a - vertex).angle_between(b - vertex).to_degrees()
+}
+
+/// The measurements as CSV (`kind,name,value,unit`), with extra rows such as
+/// distances and angles.
+pub fn measurements_csv(m: &Measurements, extra: &[(&str, &str, f64, &str)]) -> String {
+    let mut s = String::from("kind,name,value,unit\n");
+    let _ = writeln!(s, "max_displacement,all,{},mm", m.max_displacement_mm);
+    let _ = writeln!(s, "volume_change,all,{},ml", m.volume_change_ml);
+    for r in &m.regions {
+        let _ = writeln!(s, "volume_change,{},{},ml", r.name, r.volume_change_ml);
+        let _ = writeln!(
+            s,
+            "max_displacement,{},{},mm",
+            r.name, r.max_displacement_mm
+        );
+    }
+    for (kind, name, value, unit) in extra {
+        let _ = writeln!(s, "{kind},{name},{value},{unit}");
+    }
+    s
+}
+
+/// The edited face shaded and tinted by signed displacement (red added, blue
+/// removed, white unchanged), with a legend strip in mm, `size` square; `view` is the
+/// scene's camera.
+pub fn displacement_heatmap(
+    scene: &Scene,
+    sculpt: &Sculpt,
+    m: &Measurements,
+    size: u32,
+) -> RgbImage {
+    let mut scene = scene.clone();
+    scene.mesh = Arc::new(sculpt.edited_mesh());
+    scene.material.use_maps = false;
+    scene.material.albedo = Vec3::splat(0.85);
+    let r = crate::render(&scene, size, size, ShadingMode::Phong);
+    let shaded = r.frame.to_srgb8();
+    let scale = m.signed_mm.iter().fold(0.1f32, |a, d| a.max(d.abs()));
+    const LEGEND: u32 = 30;
+    let mut img = RgbImage::from_pixel(size, size + LEGEND, Rgb([24, 26, 30]));
+    let colour = |d: f32| {
+        let t = (0.5 - 0.5 * d / scale).clamp(0.0, 1.0);
+        colorous::RED_BLUE.eval_continuous(f64::from(t))
+    };
+    for y in 0..size {
+        for x in 0..size {
+            let p = (y * size + x) as usize;
+            let base = shaded.get_pixel(x, y).0;
+            let setup = r.raster.gbuffer.setup[p];
+            let px = match r.raster.setups.get(setup as usize) {
+                Some(s) => {
+                    let b = s.barycentrics(x as f32 + 0.5, y as f32 + 0.5);
+                    let t = sculpt.original.triangles[s.triangle as usize];
+                    let d = b.x * m.signed_mm[t[0] as usize]
+                        + b.y * m.signed_mm[t[1] as usize]
+                        + b.z * m.signed_mm[t[2] as usize];
+                    let c = colour(d);
+                    let mix =
+                        |s: u8, c: u8| ((u32::from(s) * (40 + u32::from(c))) / 295).min(255) as u8;
+                    [mix(base[0], c.r), mix(base[1], c.g), mix(base[2], c.b)]
+                }
+                None => base,
+            };
+            img.put_pixel(x, y, Rgb(px));
+        }
+    }
+    // Legend: −scale … 0 … +scale mm.
+    let (x0, x1) = (size / 8, size - size / 8);
+    for x in x0..x1 {
+        let d = scale * (2.0 * (x - x0) as f32 / (x1 - x0) as f32 - 1.0);
+        let c = colour(d);
+        for y in size + 4..size + 14 {
+            img.put_pixel(x, y, Rgb([c.r, c.g, c.b]));
+        }
+    }
+    let ink = Rgb([230, 230, 230]);
+    crate::label::draw_text(&mut img, &format!("-{scale:.1} MM"), x0, size + 18, ink);
+    crate::label::draw_text(&mut img, "0", (x0 + x1) / 2 - 2, size + 18, ink);
+    crate::label::draw_text(
+        &mut img,
+        &format!("+{scale:.1} MM"),
+        x1.saturating_sub(60),
+        size + 18,
+        ink,
+    );
+    img
+}

@@ -1,0 +1,393 @@
+//! The surgical mock-up: brushes, parametric procedures and their history on top of
+//! an original face mesh, and the measurements between the two.
+//!
+//! The edited surface is `original + brush displacement + Σ procedure fields`, all in
+//! millimetres; procedures are evaluated on the original surface, so their
+//! parameters stay editable after any amount of sculpting.
+
+mod brush;
+mod history;
+mod measure;
+mod procedure;
+
+use std::sync::Arc;
+
+use glam::Vec3;
+
+pub use brush::{Brush, Falloff, RegionMask, Tool};
+pub use history::{Command, History};
+pub use measure::{
+    Measurements, RegionChange, angle_deg, displacement_heatmap, distance_mm, measure,
+    measurements_csv,
+};
+pub use procedure::{FaceFrame, ParamSpec, Procedure, ProcedureError, ProcedureKind};
+
+use crate::mesh::Mesh;
+use crate::mesh::normals::angle_weighted_normals;
+use crate::regions::{Labels, Landmarks, Region, SymmetryPlane, Topology, VertexIndex};
+
+/// An editable face: the original mesh and everything done to it.
+pub struct Sculpt {
+    /// The original mesh (model units).
+    pub original: Arc<Mesh>,
+    /// Its labels.
+    pub labels: Labels,
+    /// Its landmarks (model units).
+    pub landmarks: Landmarks,
+    /// Its symmetry plane (mm).
+    pub plane: SymmetryPlane,
+    topology: Topology,
+    index: VertexIndex,
+    triangles_of: (Vec<u32>, Vec<u32>),
+    /// Each vertex's mirror partner across the plane (itself on the plane).
+    mirror: Vec<u32>,
+    /// Brush displacement per vertex, mm.
+    pub displacement_mm: Vec<Vec3>,
+    /// The procedures, applied in order.
+    pub procedures: Vec<Procedure>,
+    procedure_mm: Vec<Vec3>,
+    frame: FaceFrame,
+    current_mm: Vec<Vec3>,
+    normals: Vec<Vec3>,
+    computed_original: Vec<Vec3>,
+    max_shift_mm: f32,
+}
+
+impl Sculpt {
+    /// Starts editing `mesh` with its regions (`labels`, `landmarks`, `plane`).
+    pub fn new(
+        mesh: Arc<Mesh>,
+        labels: Labels,
+        landmarks: Landmarks,
+        plane: SymmetryPlane,
+    ) -> Sculpt {
+        let topology = Topology::of(&mesh);
+        let index = VertexIndex::new(&topology.positions_mm);
+        let n = topology.len();
+        let mut offsets = vec![0u32; n + 1];
+        for t in &mesh.triangles {
+            for &v in t {
+                offsets[v as usize + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            offsets[i + 1] += offsets[i];
+        }
+        let mut fill = offsets.clone();
+        let mut list = vec![0u32; offsets[n] as usize];
+        for (ti, t) in mesh.triangles.iter().enumerate() {
+            for &v in t {
+                list[fill[v as usize] as usize] = ti as u32;
+                fill[v as usize] += 1;
+            }
+        }
+        let mirror = (0..n)
+            .map(|v| {
+                let p = topology.positions_mm[v];
+                index
+                    .nearest(plane.mirror(p))
+                    .map_or(v as u32, |(m, _)| m as u32)
+            })
+            .collect();
+        let computed_original = angle_weighted_normals(&topology.positions_mm, &mesh.triangles);
+        let frame = FaceFrame::new(&landmarks, plane, mesh.unit_mm);
+        let normals = mesh.normals.clone();
+        Sculpt {
+            current_mm: topology.positions_mm.clone(),
+            displacement_mm: vec![Vec3::ZERO; n],
+            procedure_mm: vec![Vec3::ZERO; n],
+            procedures: Vec::new(),
+            labels,
+            landmarks,
+            plane,
+            topology,
+            index,
+            triangles_of: (offsets, list),
+            mirror,
+            frame,
+            normals,
+            computed_original,
+            max_shift_mm: 0.0,
+            original: mesh,
+        }
+    }
+
+    /// Number of vertices.
+    pub fn vertex_count(&self) -> usize {
+        self.current_mm.len()
+    }
+
+    /// The original positions, mm.
+    pub fn original_mm(&self) -> &[Vec3] {
+        &self.topology.positions_mm
+    }
+
+    /// The edited positions, mm.
+    pub fn current_mm(&self) -> &[Vec3] {
+        &self.current_mm
+    }
+
+    /// The edited normals.
+    pub fn normals(&self) -> &[Vec3] {
+        &self.normals
+    }
+
+    /// The mesh topology (neighbours, vertex areas) of the original.
+    pub fn topology(&self) -> &Topology {
+        &self.topology
+    }
+
+    /// Each vertex's mirror partner.
+    pub fn mirror_partner(&self, v: usize) -> usize {
+        self.mirror[v] as usize
+    }
+
+    /// The face frame the procedures are defined in.
+    pub fn frame(&self) -> &FaceFrame {
+        &self.frame
+    }
+
+    /// The edited mesh in model units, normals recomputed.
+    pub fn edited_mesh(&self) -> Mesh {
+        let mut mesh = (*self.original).clone();
+        let unit = mesh.unit_mm.max(f32::MIN_POSITIVE);
+        mesh.positions = self.current_mm.iter().map(|p| *p / unit).collect();
+        mesh.normals = self.normals.clone();
+        mesh
+    }
+
+    /// Recomputes the procedure fields (after adding, removing or editing one) and
+    /// the edited surface.
+    pub fn update_procedures(&mut self) {
+        let masks = procedure::MaskCache::new(&self.topology, &self.mirror);
+        let mut field = vec![Vec3::ZERO; self.vertex_count()];
+        for p in &self.procedures {
+            p.add_field(
+                &self.frame,
+                &self.topology,
+                &self.original.normals,
+                &self.labels,
+                &masks,
+                &mut field,
+            );
+        }
+        self.procedure_mm = field;
+        let all: Vec<usize> = (0..self.vertex_count()).collect();
+        self.refresh(&all);
+    }
+
+    /// Sets every vertex's brush displacement (e.g. from a session) and refreshes.
+    pub fn set_displacement(&mut self, displacement_mm: Vec<Vec3>) {
+        if displacement_mm.len() == self.vertex_count() {
+            self.displacement_mm = displacement_mm;
+            let all: Vec<usize> = (0..self.vertex_count()).collect();
+            self.refresh(&all);
+        }
+    }
+
+    /// Recomputes positions and normals of `vertices` (and the normals around them).
+    fn refresh(&mut self, vertices: &[usize]) {
+        let (offsets, list) = &self.triangles_of;
+        for &v in vertices {
+            self.current_mm[v] =
+                self.topology.positions_mm[v] + self.displacement_mm[v] + self.procedure_mm[v];
+            self.max_shift_mm = self
+                .max_shift_mm
+                .max((self.current_mm[v] - self.topology.positions_mm[v]).length());
+        }
+        // Normals of the vertices of every triangle around a moved vertex: the file's
+        // normal turned by the change of the angle-weighted normal.
+        let mut touched: Vec<usize> = Vec::with_capacity(vertices.len() * 4);
+        for &v in vertices {
+            for &t in &list[offsets[v] as usize..offsets[v + 1] as usize] {
+                touched.extend(
+                    self.original.triangles[t as usize]
+                        .iter()
+                        .map(|&u| u as usize),
+                );
+            }
+        }
+        touched.sort_unstable();
+        touched.dedup();
+        for &u in &touched {
+            let mut sum = Vec3::ZERO;
+            for &t in &list[offsets[u] as usize..offsets[u + 1] as usize] {
+                let tri = self.original.triangles[t as usize];
+                let k = tri.iter().position(|&x| x as usize == u).unwrap_or(0);
+                let (a, b, c) = (
+                    self.current_mm[tri[k] as usize],
+                    self.current_mm[tri[(k + 1) % 3] as usize],
+                    self.current_mm[tri[(k + 2) % 3] as usize],
+                );
+                let (e1, e2) = (b - a, c - a);
+                let unit = e1.cross(e2).normalize_or_zero();
+                let angle = e1.angle_between(e2);
+                if angle.is_finite() {
+                    sum += unit * angle;
+                }
+            }
+            let now = sum.normalize_or_zero();
+            let base = self.original.normals.get(u).copied().unwrap_or(now);
+            self.normals[u] = (base + (now - self.computed_original[u])).normalize_or(base);
+        }
+    }
+
+    /// The weight of the region mask at vertex `v` (1 inside, fading over the feather).
+    fn mask_weight(&self, mask: &RegionMask, feather: &[f32], v: usize) -> f32 {
+        if mask.regions[self.labels.get(v).id() as usize] {
+            1.0
+        } else {
+            feather[v]
+        }
+    }
+
+    /// One dab of `brush` at `centre_mm` (on the edited surface), with `drag_mm` for
+    /// grab. Returns the command for the history (old and new displacement of every
+    /// vertex it moved); the sculpt is already changed.
+    pub fn dab(&mut self, brush: &Brush, centre_mm: Vec3, drag_mm: Vec3) -> Command {
+        let mut centres = vec![(centre_mm, drag_mm)];
+        if brush.mirror {
+            let mirrored_drag =
+                self.plane.mirror(centre_mm + drag_mm) - self.plane.mirror(centre_mm);
+            centres.push((self.plane.mirror(centre_mm), mirrored_drag));
+        }
+        let feather = brush
+            .mask
+            .map(|m| feather_weights(&self.topology, &self.labels, &m));
+        let mut changes: Vec<(u32, Vec3, Vec3)> = Vec::new();
+        for (centre, drag) in centres {
+            let reach = brush.radius_mm + self.max_shift_mm;
+            let candidates = self.index.within(centre, reach);
+            let under: Vec<(usize, f32)> = candidates
+                .into_iter()
+                .filter_map(|v| {
+                    let d = self.current_mm[v].distance(centre);
+                    let mut w = brush.falloff.weight(d / brush.radius_mm.max(1e-3));
+                    if let (Some(mask), Some(f)) = (&brush.mask, &feather) {
+                        w *= self.mask_weight(mask, f, v);
+                    }
+                    (w > 0.0).then_some((v, w))
+                })
+                .collect();
+            if under.is_empty() {
+                continue;
+            }
+            let total: f32 = under.iter().map(|u| u.1).sum::<f32>().max(1e-6);
+            let mean_normal = under
+                .iter()
+                .fold(Vec3::ZERO, |s, &(v, w)| s + self.normals[v] * w)
+                .normalize_or(Vec3::Z);
+            let mean_point = under
+                .iter()
+                .fold(Vec3::ZERO, |s, &(v, w)| s + self.current_mm[v] * w)
+                / total;
+            let moves: Vec<(usize, Vec3)> = under
+                .iter()
+                .map(|&(v, w)| {
+                    let nb = self.topology.neighbours(v);
+                    let target = if nb.is_empty() {
+                        self.current_mm[v]
+                    } else {
+                        nb.iter()
+                            .fold(Vec3::ZERO, |s, &m| s + self.current_mm[m as usize])
+                            / nb.len() as f32
+                    };
+                    let d = brush::displacement(
+                        brush,
+                        self.current_mm[v],
+                        self.normals[v],
+                        w,
+                        centre,
+                        mean_normal,
+                        mean_point,
+                        target,
+                        drag,
+                    );
+                    (v, d)
+                })
+                .collect();
+            let moved: Vec<usize> = moves.iter().map(|m| m.0).collect();
+            for (v, d) in moves {
+                let old = self.displacement_mm[v];
+                self.displacement_mm[v] = old + d;
+                changes.push((v as u32, old, self.displacement_mm[v]));
+            }
+            self.refresh(&moved);
+        }
+        Command::stroke(format!("{} dab", brush.tool), changes)
+    }
+
+    /// Applies `command` forward (`true`) or backward; used by [`History`].
+    pub(crate) fn apply(&mut self, command: &Command, forward: bool) {
+        match command {
+            Command::Stroke { changes, .. } => {
+                // Backward: oldest value wins, so walk the changes in reverse.
+                let mut moved = Vec::with_capacity(changes.len());
+                if forward {
+                    for &(v, _, new) in changes {
+                        self.displacement_mm[v as usize] = new;
+                        moved.push(v as usize);
+                    }
+                } else {
+                    for &(v, old, _) in changes.iter().rev() {
+                        self.displacement_mm[v as usize] = old;
+                        moved.push(v as usize);
+                    }
+                }
+                moved.sort_unstable();
+                moved.dedup();
+                self.refresh(&moved);
+            }
+            Command::Labels { edit, .. } => {
+                edit.apply_to(&mut self.labels, forward);
+                if !self.procedures.is_empty() {
+                    self.update_procedures();
+                }
+            }
+            Command::Procedures { before, after, .. } => {
+                self.procedures = if forward {
+                    after.clone()
+                } else {
+                    before.clone()
+                };
+                self.update_procedures();
+            }
+        }
+    }
+
+    /// The region of vertex `v`.
+    pub fn region(&self, v: usize) -> Region {
+        self.labels.get(v)
+    }
+}
+
+/// Per-vertex weights of a mask's feather: 1 at the selected regions' edge, falling
+/// smoothly to 0 at `feather_mm` along the surface (Dijkstra over edges).
+fn feather_weights(topology: &Topology, labels: &Labels, mask: &RegionMask) -> Vec<f32> {
+    let seeds: Vec<usize> = (0..topology.len())
+        .filter(|&v| mask.regions[labels.get(v).id() as usize])
+        .collect();
+    let dist = procedure::surface_distance(topology, &seeds, mask.feather_mm);
+    dist.iter()
+        .map(|&d| {
+            if d.is_finite() && mask.feather_mm > 0.0 {
+                let x = (d / mask.feather_mm).clamp(0.0, 1.0);
+                let s = 1.0 - x;
+                s * s * (3.0 - 2.0 * s)
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
+impl std::fmt::Debug for Sculpt {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Sculpt")
+            .field("mesh", &self.original.source)
+            .field("vertices", &self.vertex_count())
+            .field("procedures", &self.procedures)
+            .field("max_shift_mm", &self.max_shift_mm)
+            .finish_non_exhaustive()
+    }
+}

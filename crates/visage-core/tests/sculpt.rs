@@ -1,0 +1,490 @@
+//! The surgical mock-up: brushes, presets, measurements, history and sessions.
+
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use glam::Vec3;
+use proptest::prelude::*;
+use visage_core::mesh::Mesh;
+use visage_core::mesh::default_face::default_face;
+use visage_core::regions::{
+    LabelEdit, Labels, Landmarks, PaintDistance, Region, SymmetryPlane, default_face_regions,
+};
+use visage_core::sculpt::{
+    Brush, Command, History, Procedure, ProcedureKind, RegionMask, Sculpt, Tool, measure,
+};
+use visage_core::session::{Autosave, Session, save_atomically};
+use visage_core::{Camera, Shading, ShadingMode};
+
+fn face() -> Sculpt {
+    let mesh = default_face();
+    let (labels, landmarks) = default_face_regions(&mesh).expect("committed labels");
+    let plane = visage_core::regions::symmetry_plane(&mesh, &labels);
+    Sculpt::new(Arc::new(mesh), labels, landmarks, plane)
+}
+
+fn landmark_vertex(s: &Sculpt, name: &str) -> usize {
+    let p = s.landmarks.get(name).expect("landmark") * s.original.unit_mm;
+    (0..s.vertex_count())
+        .min_by(|&a, &b| {
+            s.original_mm()[a]
+                .distance(p)
+                .total_cmp(&s.original_mm()[b].distance(p))
+        })
+        .expect("vertex")
+}
+
+fn with(kind: ProcedureKind, key: &str, value: f32) -> Sculpt {
+    let mut s = face();
+    let mut p = Procedure::new(kind);
+    p.set(key, value).expect("in range");
+    s.procedures = vec![p];
+    s.update_procedures();
+    s
+}
+
+fn shift(s: &Sculpt, v: usize) -> Vec3 {
+    s.current_mm()[v] - s.original_mm()[v]
+}
+
+#[test]
+fn every_preset_stays_in_its_region_and_margin_is_symmetric_and_reaches_its_size() {
+    for kind in ProcedureKind::ALL {
+        for spec in kind.params() {
+            let value = if spec.unit == "mm" {
+                spec.max.min(4.0)
+            } else {
+                10.0
+            };
+            let s = with(kind, spec.key, value);
+            let region = kind.region();
+            let inside: Vec<Vec3> = (0..s.vertex_count())
+                .filter(|&v| s.region(v) == region)
+                .map(|v| s.original_mm()[v])
+                .collect();
+            let mut max = 0.0f32;
+            for v in 0..s.vertex_count() {
+                let d = shift(&s, v);
+                max = max.max(d.length());
+                if d.length() > 1e-6 && s.region(v) != region {
+                    let near = inside
+                        .iter()
+                        .map(|p| p.distance(s.original_mm()[v]))
+                        .fold(f32::INFINITY, f32::min);
+                    assert!(
+                        near <= kind.feather_mm() + 1e-3,
+                        "{kind}.{}: vertex {v} moved {near:.1} mm outside",
+                        spec.key
+                    );
+                }
+                // Mirror partners move as mirror images.
+                let m = s.mirror_partner(v);
+                if s.mirror_partner(m) == v {
+                    let image =
+                        s.plane.mirror(s.original_mm()[v] + d) - s.plane.mirror(s.original_mm()[v]);
+                    assert!(
+                        (shift(&s, m) - image).length() < 1e-4,
+                        "{kind}.{}: vertex {v} and its mirror {m}: {} {} vs {} {}; {:?} {:?} plane {:?}",
+                        spec.key,
+                        d,
+                        s.region(v).name(),
+                        shift(&s, m),
+                        s.region(m).name(),
+                        s.original_mm()[v],
+                        s.original_mm()[m],
+                        s.plane
+                    );
+                }
+            }
+            assert!(max > 0.0, "{kind}.{} moves nothing", spec.key);
+            if spec.unit == "mm" {
+                assert!(
+                    (max - value).abs() <= 0.1 * value,
+                    "{kind}.{}={value} mm: max displacement {max:.2} mm",
+                    spec.key
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_two_millimetre_hump_reduction_removes_two_millimetres_from_the_nose() {
+    let s = with(ProcedureKind::Rhinoplasty, "hump", 2.0);
+    let m = measure(&s);
+    assert!(
+        (m.max_displacement_mm - 2.0).abs() <= 0.2,
+        "{}",
+        m.max_displacement_mm
+    );
+    let nose = &m.regions[Region::Nose.id() as usize];
+    assert!(
+        nose.volume_change_ml < 0.0,
+        "a reduction removes volume: {}",
+        nose.volume_change_ml
+    );
+    for r in &m.regions {
+        if r.id != Region::Nose.id() {
+            assert!(
+                r.volume_change_ml.abs() < 0.2 * nose.volume_change_ml.abs(),
+                "{}: {}",
+                r.name,
+                r.volume_change_ml
+            );
+        }
+    }
+    // The dorsum moved back, along −forward.
+    let tip = landmark_vertex(&s, "nasion");
+    assert!(shift(&s, tip).length() < 2.0);
+}
+
+/// A smooth radial bump on a sphere cap: its volume against the exact integral
+/// `(2π/3) ∫ ((R + d(θ))³ − R³) sin θ dθ`.
+#[test]
+fn the_volume_of_a_known_bump_on_a_sphere_matches_the_integral() {
+    let mut mesh = visage_core::mesh::shapes::icosphere(1.0, 5);
+    mesh.unit_mm = 50.0;
+    let (r, h, alpha) = (50.0f64, 3.0f64, 0.6f64);
+    let bump = |theta: f64| {
+        if theta < alpha {
+            h * (1.0 - (theta / alpha).powi(2)).powi(2)
+        } else {
+            0.0
+        }
+    };
+    let n = mesh.positions.len();
+    let labels = Labels::new(vec![Region::Cheeks.id(); n], n).expect("labels");
+    let plane = SymmetryPlane {
+        normal: Vec3::X,
+        offset: 0.0,
+    };
+    let mut s = Sculpt::new(Arc::new(mesh), labels, Landmarks::default(), plane);
+    let displacement: Vec<Vec3> = s
+        .original_mm()
+        .iter()
+        .map(|p| {
+            let u = p.normalize();
+            let theta = f64::from(u.z.clamp(-1.0, 1.0)).acos();
+            u * bump(theta) as f32
+        })
+        .collect();
+    s.set_displacement(displacement);
+    let m = measure(&s);
+    let steps = 200_000;
+    let exact: f64 = (0..steps)
+        .map(|i| {
+            let theta = (i as f64 + 0.5) / steps as f64 * alpha;
+            ((r + bump(theta)).powi(3) - r.powi(3)) * theta.sin() * (alpha / steps as f64)
+        })
+        .sum::<f64>()
+        * 2.0
+        * std::f64::consts::PI
+        / 3.0
+        / 1000.0;
+    assert!(
+        (m.volume_change_ml - exact).abs() <= 0.02 * exact,
+        "{} ml vs {exact} ml",
+        m.volume_change_ml
+    );
+}
+
+#[test]
+fn brushes_do_what_they_say() {
+    let mut s = face();
+    let centre_v = landmark_vertex(&s, "left_eye");
+    let cheek = s.original_mm()[centre_v] - Vec3::new(0.0, 25.0, 0.0);
+    let cv = (0..s.vertex_count())
+        .min_by(|&a, &b| {
+            s.original_mm()[a]
+                .distance(cheek)
+                .total_cmp(&s.original_mm()[b].distance(cheek))
+        })
+        .expect("vertex");
+    let at = s.current_mm()[cv];
+    let n = s.normals()[cv];
+    let mut inflate = Brush::new(Tool::Inflate);
+    inflate.strength = 1.0;
+    s.dab(&inflate, at, Vec3::ZERO);
+    assert!(
+        (shift(&s, cv).dot(n) - 1.0).abs() < 0.05,
+        "inflate moves the centre 1 mm out"
+    );
+    s.dab(&Brush::new(Tool::Deflate), s.current_mm()[cv], Vec3::ZERO);
+    assert!(shift(&s, cv).dot(n) < 0.9);
+    let before = shift(&s, cv);
+    let grab = Brush {
+        strength: 1.0,
+        ..Brush::new(Tool::Grab)
+    };
+    s.dab(&grab, s.current_mm()[cv], Vec3::new(0.0, 2.0, 0.0));
+    assert!((shift(&s, cv) - before - Vec3::new(0.0, 2.0, 0.0)).length() < 0.1);
+    // Smooth and flatten lower the roughness under the brush; pinch draws inward.
+    let rough = |s: &Sculpt| {
+        let nb = s.topology().neighbours(cv);
+        let mean = nb
+            .iter()
+            .fold(Vec3::ZERO, |a, &m| a + s.current_mm()[m as usize])
+            / nb.len() as f32;
+        (s.current_mm()[cv] - mean).length()
+    };
+    let r0 = rough(&s);
+    let smooth = Brush {
+        strength: 1.0,
+        ..Brush::new(Tool::Smooth {
+            preserve_volume: false,
+        })
+    };
+    s.dab(&smooth, s.current_mm()[cv], Vec3::ZERO);
+    assert!(rough(&s) < r0);
+    let neighbour = s.topology().neighbours(cv)[0] as usize;
+    let d0 = s.current_mm()[neighbour].distance(s.current_mm()[cv]);
+    s.dab(
+        &Brush {
+            strength: 1.0,
+            ..Brush::new(Tool::Pinch)
+        },
+        s.current_mm()[cv],
+        Vec3::ZERO,
+    );
+    assert!(s.current_mm()[neighbour].distance(s.current_mm()[cv]) < d0);
+    let flat = Brush {
+        strength: 1.0,
+        ..Brush::new(Tool::Flatten)
+    };
+    s.dab(&flat, s.current_mm()[cv], Vec3::ZERO);
+    // Mirror symmetry and region masks.
+    let mut t = face();
+    let mirrored = Brush {
+        mirror: true,
+        strength: 1.0,
+        ..Brush::new(Tool::Inflate)
+    };
+    t.dab(&mirrored, t.current_mm()[cv], Vec3::ZERO);
+    let m = t.mirror_partner(cv);
+    assert!((shift(&t, m).length() - shift(&t, cv).length()).abs() < 0.05);
+    let mut u = face();
+    let masked = Brush {
+        strength: 1.0,
+        radius_mm: 40.0,
+        mask: Some(RegionMask::only(&[Region::Nose], 3.0)),
+        ..Brush::new(Tool::Inflate)
+    };
+    let tip = landmark_vertex(&u, "nose_tip");
+    u.dab(&masked, u.current_mm()[tip], Vec3::ZERO);
+    for v in 0..u.vertex_count() {
+        if shift(&u, v).length() > 1e-6 && u.region(v) != Region::Nose {
+            let near = (0..u.vertex_count())
+                .filter(|&w| u.region(w) == Region::Nose)
+                .map(|w| u.original_mm()[w].distance(u.original_mm()[v]))
+                .fold(f32::INFINITY, f32::min);
+            assert!(
+                near <= 3.0 + 1e-3,
+                "vertex {v} {near} mm outside the nose moved"
+            );
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+enum Op {
+    Dab(u8, usize, f32, f32),
+    Paint(usize, u8),
+    Procedure(u8, f32),
+    Undo,
+}
+
+fn op() -> impl Strategy<Value = Op> {
+    prop_oneof![
+        (0u8..6, 0usize..4248, 2.0f32..15.0, -1.0f32..1.0)
+            .prop_map(|(t, v, r, s)| Op::Dab(t, v, r, s)),
+        (0usize..4248, 0u8..8).prop_map(|(v, r)| Op::Paint(v, r)),
+        (0u8..3, 0.5f32..3.0).prop_map(|(k, x)| Op::Procedure(k, x)),
+        Just(Op::Undo),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(12))]
+    #[test]
+    fn undoing_everything_restores_the_original_bit_for_bit_and_redo_replays(ops in prop::collection::vec(op(), 1..12)) {
+        let mut s = face();
+        let mut history = History::default();
+        let original: Vec<Vec3> = s.current_mm().to_vec();
+        let labels = s.labels.clone();
+        for o in ops {
+            match o {
+                Op::Dab(tool, v, radius, strength) => {
+                    let tool = [Tool::Grab, Tool::Inflate, Tool::Deflate, Tool::Smooth { preserve_volume: true }, Tool::Flatten, Tool::Pinch][tool as usize];
+                    let brush = Brush { radius_mm: radius, strength: strength.abs(), mirror: v % 2 == 0, ..Brush::new(tool) };
+                    let at = s.current_mm()[v];
+                    // A stroke of three dabs is one command.
+                    let mut stroke = s.dab(&brush, at, Vec3::new(strength, 0.0, 0.0));
+                    for _ in 0..2 {
+                        let next = s.dab(&brush, at, Vec3::new(strength, 0.0, 0.0));
+                        stroke = stroke.merge(next);
+                    }
+                    history.record(stroke);
+                }
+                Op::Paint(v, region) => {
+                    let edit = LabelEdit::paint(s.topology(), &s.labels, v, 8.0, PaintDistance::Geodesic, Region::from_id(region).unwrap_or(Region::Outside));
+                    history.apply(&mut s, Command::Labels { name: "paint".into(), edit });
+                }
+                Op::Procedure(kind, x) => {
+                    let (kind, key) = [(ProcedureKind::Rhinoplasty, "hump"), (ProcedureKind::Chin, "projection"), (ProcedureKind::Lips, "upper")][kind as usize];
+                    let mut p = Procedure::new(kind);
+                    p.set(key, x).expect("in range");
+                    history.set_procedures(&mut s, "procedure", vec![p]);
+                }
+                Op::Undo => {
+                    history.undo(&mut s);
+                }
+            }
+        }
+        let edited: Vec<Vec3> = s.current_mm().to_vec();
+        let edited_labels = s.labels.clone();
+        let mut undone = 0;
+        while history.undo(&mut s).is_some() {
+            undone += 1;
+        }
+        prop_assert!(s.current_mm() == &original[..], "undo restores every position bit for bit");
+        prop_assert_eq!(&s.labels, &labels);
+        for _ in 0..undone {
+            history.redo(&mut s);
+        }
+        prop_assert!(s.current_mm() == &edited[..], "redo replays bit for bit");
+        prop_assert_eq!(&s.labels, &edited_labels);
+    }
+}
+
+#[test]
+fn history_memory_is_bounded() {
+    let mut s = face();
+    let mut history = History::default();
+    history.limit_bytes = 64 << 10;
+    let brush = Brush {
+        radius_mm: 30.0,
+        ..Brush::new(Tool::Inflate)
+    };
+    let tip = landmark_vertex(&s, "nose_tip");
+    for _ in 0..50 {
+        let c = s.dab(&brush, s.current_mm()[tip], Vec3::ZERO);
+        history.record(c);
+    }
+    assert!(
+        history.bytes() <= 64 << 10 || history.undo_len() == 1,
+        "{} bytes",
+        history.bytes()
+    );
+    assert!(history.undo_len() < 50);
+}
+
+fn edited_session() -> (Sculpt, Session) {
+    let mut s = face();
+    let mut p = Procedure::new(ProcedureKind::Rhinoplasty);
+    p.set("hump", 1.5).expect("in range");
+    p.set("tip_rotation", 4.0).expect("in range");
+    s.procedures = vec![p];
+    s.update_procedures();
+    let tip = landmark_vertex(&s, "chin");
+    s.dab(&Brush::new(Tool::Inflate), s.current_mm()[tip], Vec3::ZERO);
+    let session = Session::capture(
+        &s,
+        None,
+        Camera::framing(Vec3::ZERO, 150.0),
+        &Shading::new(ShadingMode::Adaptive),
+    );
+    (s, session)
+}
+
+#[test]
+fn a_session_round_trips_exactly_and_refuses_newer_or_foreign_files() {
+    let (s, session) = edited_session();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("face.visage.json");
+    session.save(&path).expect("saved");
+    let back = Session::load(&path).expect("loads");
+    assert_eq!(back, session);
+    let restored = back
+        .restore(&path, Arc::new(default_face()))
+        .expect("restores");
+    assert!(
+        restored.current_mm() == s.current_mm(),
+        "positions bit for bit"
+    );
+    assert_eq!(restored.procedures, s.procedures);
+    assert_eq!(restored.labels, s.labels);
+    let json = session.to_json();
+    for key in [
+        "version",
+        "mesh_path",
+        "mesh_fingerprint",
+        "unit_mm",
+        "labels_rle",
+        "landmarks",
+        "procedures",
+        "displacement",
+        "camera",
+        "shading",
+    ] {
+        assert!(json.contains(&format!("\"{key}\"")), "{key}");
+    }
+    let newer = json.replacen("\"version\": 1", "\"version\": 99", 1);
+    let e = Session::parse(&path, &newer).expect_err("newer");
+    assert!(e.to_string().contains("newer"), "{e}");
+    let other: Mesh = visage_core::mesh::shapes::icosphere(1.0, 2);
+    let e = back
+        .restore(&path, Arc::new(other))
+        .expect_err("other mesh");
+    assert!(e.to_string().contains("different mesh"), "{e}");
+    assert!(
+        Session::parse(&path, "{\"version\": 1,")
+            .expect_err("corrupt")
+            .to_string()
+            .contains("not a Visage session")
+    );
+}
+
+#[test]
+fn an_interrupted_save_leaves_the_previous_session_intact() {
+    let (_, session) = edited_session();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("face.visage.json");
+    session.save(&path).expect("saved");
+    let before = std::fs::read(&path).expect("read");
+    let e = save_atomically(&path, |w| {
+        w.write_all(b"{\"version\": 1, \"half")?;
+        Err(std::io::Error::other("power cut"))
+    })
+    .expect_err("interrupted");
+    assert!(e.to_string().contains("power cut"));
+    assert_eq!(std::fs::read(&path).expect("read"), before);
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path()).expect("dir").collect();
+    assert_eq!(leftovers.len(), 1, "no temporary file left behind");
+}
+
+#[test]
+fn the_autosave_file_restores_the_edits() {
+    let (s, session) = edited_session();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let recovery = Autosave::recovery_path(&dir.path().join("face.visage.json"));
+    let t0 = Instant::now();
+    let mut autosave = Autosave::new(recovery.clone(), Autosave::DEFAULT_INTERVAL, t0);
+    assert!(
+        !autosave
+            .tick(t0 + Duration::from_secs(30), &session)
+            .expect("tick")
+    );
+    assert!(Autosave::recover(&recovery).expect("none yet").is_none());
+    assert!(
+        autosave
+            .tick(t0 + Duration::from_secs(61), &session)
+            .expect("tick")
+    );
+    let found = Autosave::recover(&recovery)
+        .expect("reads")
+        .expect("a recovery file");
+    let restored = found
+        .restore(&recovery, Arc::new(default_face()))
+        .expect("restores");
+    assert!(restored.current_mm() == s.current_mm());
+}
