@@ -4,7 +4,6 @@ mod bench;
 mod compare;
 mod datapath;
 mod datapath_args;
-mod preview;
 mod regions;
 mod render;
 mod scene_args;
@@ -21,9 +20,9 @@ use clap::{Parser, Subcommand};
     about = "Preview facial plastic surgery on a 3D face; a bench for adaptive polynomial shading"
 )]
 pub struct Cli {
-    /// A mesh (OBJ, glTF, GLB) to open when no subcommand is given.
+    /// A mesh (OBJ, glTF, GLB) to open in the app when no subcommand is given.
     pub file: Option<std::path::PathBuf>,
-    /// What to do; without one Visage previews the face.
+    /// What to do; without one Visage opens the desktop app.
     #[command(subcommand)]
     pub command: Option<Command>,
 }
@@ -60,6 +59,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Datapath(args)) => datapath::run(&args),
         Some(Command::Regions(args)) => regions::run(&args),
         Some(Command::Sculpt(args)) => sculpt::run(&args),
-        None => preview::run(cli.file.as_deref()),
+        None => visage::app::run(cli.file),
     }
 }

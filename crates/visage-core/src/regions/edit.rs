@@ -1,8 +1,5 @@
 //! Editing labels: paint, flood fill, mirror, grow and shrink, each an undoable edit.
 
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
-
 use serde::{Deserialize, Serialize};
 
 use super::segment::SymmetryPlane;
@@ -186,42 +183,10 @@ impl LabelEdit {
     }
 }
 
-/// Vertices within `radius` of `centre` along the edges (Dijkstra, stopping at the
-/// radius).
+/// Vertices within `radius` of `centre` along the edges.
 fn geodesic_ball(topology: &Topology, centre: usize, radius: f32) -> Vec<usize> {
-    #[derive(PartialEq)]
-    struct Item(f32, usize);
-    impl Eq for Item {}
-    impl Ord for Item {
-        fn cmp(&self, other: &Self) -> Ordering {
-            other.0.total_cmp(&self.0).then(other.1.cmp(&self.1))
-        }
-    }
-    impl PartialOrd for Item {
-        fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-            Some(self.cmp(other))
-        }
-    }
-    let mut dist = vec![f32::INFINITY; topology.len()];
-    let mut heap = BinaryHeap::new();
-    dist[centre] = 0.0;
-    heap.push(Item(0.0, centre));
-    let mut inside = Vec::new();
-    while let Some(Item(d, v)) = heap.pop() {
-        if d > dist[v] {
-            continue;
-        }
-        inside.push(v);
-        for &n in topology.neighbours(v) {
-            let n = n as usize;
-            let nd = d + topology.positions_mm[v].distance(topology.positions_mm[n]);
-            if nd <= radius && nd < dist[n] {
-                dist[n] = nd;
-                heap.push(Item(nd, n));
-            }
-        }
-    }
-    inside
+    let dist = topology.surface_distance(&[centre], radius);
+    (0..dist.len()).filter(|&v| dist[v] <= radius).collect()
 }
 
 /// Undo and redo of label edits.

@@ -1,5 +1,8 @@
 //! Vertex neighbourhoods of a triangle mesh, for painting, rings and curvature.
 
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
 use glam::Vec3;
 
 use crate::mesh::Mesh;
@@ -66,6 +69,46 @@ impl Topology {
     pub fn neighbours(&self, v: usize) -> &[u32] {
         let (a, b) = (self.offsets[v] as usize, self.offsets[v + 1] as usize);
         &self.neighbours[a..b]
+    }
+
+    /// Distance along the edges (mm) from the nearest of `seeds` (0 at the seeds), up
+    /// to `limit_mm`; infinite beyond (Dijkstra).
+    pub fn surface_distance(&self, seeds: &[usize], limit_mm: f32) -> Vec<f32> {
+        #[derive(PartialEq)]
+        struct Item(f32, usize);
+        impl Eq for Item {}
+        impl Ord for Item {
+            fn cmp(&self, other: &Self) -> Ordering {
+                other.0.total_cmp(&self.0).then(other.1.cmp(&self.1))
+            }
+        }
+        impl PartialOrd for Item {
+            fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+                Some(self.cmp(other))
+            }
+        }
+        let mut dist = vec![f32::INFINITY; self.len()];
+        let mut heap = BinaryHeap::new();
+        for &s in seeds {
+            if s < dist.len() {
+                dist[s] = 0.0;
+                heap.push(Item(0.0, s));
+            }
+        }
+        while let Some(Item(d, v)) = heap.pop() {
+            if d > dist[v] {
+                continue;
+            }
+            for &n in self.neighbours(v) {
+                let n = n as usize;
+                let nd = d + self.positions_mm[v].distance(self.positions_mm[n]);
+                if nd <= limit_mm && nd < dist[n] {
+                    dist[n] = nd;
+                    heap.push(Item(nd, n));
+                }
+            }
+        }
+        dist
     }
 
     /// The vertex nearest to `p_mm` (brute force; for single queries such as a click).

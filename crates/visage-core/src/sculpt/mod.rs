@@ -367,7 +367,7 @@ fn feather_weights(topology: &Topology, labels: &Labels, mask: &RegionMask) -> V
     let seeds: Vec<usize> = (0..topology.len())
         .filter(|&v| mask.regions[labels.get(v).id() as usize])
         .collect();
-    let dist = procedure::surface_distance(topology, &seeds, mask.feather_mm);
+    let dist = topology.surface_distance(&seeds, mask.feather_mm);
     dist.iter()
         .map(|&d| {
             if d.is_finite() && mask.feather_mm > 0.0 {

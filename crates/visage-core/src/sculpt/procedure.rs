@@ -2,8 +2,7 @@
 //! frame, each confined to its region and a feathered margin.
 
 use std::cell::RefCell;
-use std::cmp::Ordering;
-use std::collections::{BTreeMap, BinaryHeap, HashMap};
+use std::collections::{BTreeMap, HashMap};
 use std::fmt;
 
 use glam::{Vec2, Vec3};
@@ -585,7 +584,7 @@ impl<'t> MaskCache<'t> {
         let seeds: Vec<usize> = (0..self.topology.len())
             .filter(|&v| labels.get(v) == region)
             .collect();
-        let dist = surface_distance(self.topology, &seeds, feather_mm);
+        let dist = self.topology.surface_distance(&seeds, feather_mm);
         let w: Vec<f32> = dist
             .iter()
             .map(|&d| {
@@ -611,42 +610,4 @@ impl<'t> MaskCache<'t> {
         self.cache.borrow_mut().insert(key, w.clone());
         w
     }
-}
-
-/// Distance along the edges from the nearest of `seeds` (0 at the seeds), up to
-/// `limit_mm`; infinite beyond.
-pub(crate) fn surface_distance(topology: &Topology, seeds: &[usize], limit_mm: f32) -> Vec<f32> {
-    #[derive(PartialEq)]
-    struct Item(f32, usize);
-    impl Eq for Item {}
-    impl Ord for Item {
-        fn cmp(&self, other: &Self) -> Ordering {
-            other.0.total_cmp(&self.0).then(other.1.cmp(&self.1))
-        }
-    }
-    impl PartialOrd for Item {
-        fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-            Some(self.cmp(other))
-        }
-    }
-    let mut dist = vec![f32::INFINITY; topology.len()];
-    let mut heap = BinaryHeap::new();
-    for &s in seeds {
-        dist[s] = 0.0;
-        heap.push(Item(0.0, s));
-    }
-    while let Some(Item(d, v)) = heap.pop() {
-        if d > dist[v] {
-            continue;
-        }
-        for &n in topology.neighbours(v) {
-            let n = n as usize;
-            let nd = d + topology.positions_mm[v].distance(topology.positions_mm[n]);
-            if nd <= limit_mm && nd < dist[n] {
-                dist[n] = nd;
-                heap.push(Item(nd, n));
-            }
-        }
-    }
-    dist
 }

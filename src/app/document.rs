@@ -1,0 +1,106 @@
+//! The open face: the scene, its regions and edits, and their history.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use anyhow::Context;
+use visage_core::mesh::default_face::default_face;
+use visage_core::regions::{Labels, Landmarks, regions_of, symmetry_plane};
+use visage_core::sculpt::{History, Procedure, ProcedureKind, Sculpt};
+use visage_core::{Mesh, Scene};
+
+/// A face being viewed and edited.
+pub struct Document {
+    /// The file it came from (`None`: the embedded default face).
+    pub path: Option<PathBuf>,
+    /// The scene as rendered (its mesh is the edited one).
+    pub scene: Scene,
+    /// The original mesh and everything done to it.
+    pub sculpt: Sculpt,
+    /// Undo and redo.
+    pub history: History,
+}
+
+impl Document {
+    /// The embedded default face with its committed regions.
+    pub fn default_face() -> Document {
+        Document::from_mesh(default_face(), None)
+    }
+
+    /// Loads a mesh file (its regions are found automatically).
+    pub fn open(path: &Path) -> anyhow::Result<Document> {
+        let mesh = Mesh::load(path).with_context(|| "cannot open the mesh".to_string())?;
+        Ok(Document::from_mesh(mesh, Some(path.to_path_buf())))
+    }
+
+    fn from_mesh(mesh: Mesh, path: Option<PathBuf>) -> Document {
+        let (labels, landmarks) = regions_of(&mesh)
+            .unwrap_or_else(|_| (Labels::outside(mesh.vertex_count()), Landmarks::default()));
+        let plane = symmetry_plane(&mesh, &labels);
+        let mesh = Arc::new(mesh);
+        let mut scene = Scene::new(Arc::clone(&mesh));
+        scene.labels = Arc::new(labels.ids().to_vec());
+        let sculpt = Sculpt::new(mesh, labels, landmarks, plane);
+        Document {
+            path,
+            scene,
+            sculpt,
+            history: History::default(),
+        }
+    }
+
+    /// Refreshes the rendered scene from the sculpt (after any edit).
+    pub fn sync(&mut self) {
+        self.scene.mesh = Arc::new(self.sculpt.edited_mesh());
+        self.scene.labels = Arc::new(self.sculpt.labels.ids().to_vec());
+    }
+
+    /// The value of a procedure parameter (0 when the procedure is not applied).
+    pub fn procedure_value(&self, kind: ProcedureKind, key: &str) -> f32 {
+        self.sculpt
+            .procedures
+            .iter()
+            .find(|p| p.kind == kind)
+            .map_or(0.0, |p| p.get(key))
+    }
+
+    /// Sets a procedure parameter as one undoable step; a procedure whose parameters
+    /// are all zero is removed.
+    pub fn set_procedure_value(
+        &mut self,
+        kind: ProcedureKind,
+        key: &str,
+        value: f32,
+    ) -> anyhow::Result<()> {
+        let mut list = self.sculpt.procedures.clone();
+        let index = match list.iter().position(|p| p.kind == kind) {
+            Some(i) => i,
+            None => {
+                list.push(Procedure::new(kind));
+                list.len() - 1
+            }
+        };
+        list[index].set(key, value)?;
+        if list[index].params.values().all(|v| *v == 0.0) {
+            list.remove(index);
+        }
+        self.history
+            .set_procedures(&mut self.sculpt, &format!("{kind}.{key}"), list);
+        self.sync();
+        Ok(())
+    }
+
+    /// Undoes the last edit; returns its name.
+    pub fn undo(&mut self) -> Option<String> {
+        let name = self.history.undo(&mut self.sculpt);
+        self.sync();
+        name
+    }
+
+    /// Redoes the last undone edit; returns its name.
+    pub fn redo(&mut self) -> Option<String> {
+        let name = self.history.redo(&mut self.sculpt);
+        self.sync();
+        name
+    }
+}

@@ -1,0 +1,154 @@
+//! The menu bar, file dialogs and the help windows.
+
+use eframe::egui;
+
+use super::VisageApp;
+use super::viewport::ViewKind;
+use visage_core::View;
+
+/// File, Edit, View and Help.
+pub fn menu_bar_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
+    egui::MenuBar::new().ui(ui, |ui| {
+        ui.menu_button("File", |ui| {
+            if ui.button("Open mesh…  (Ctrl+O)").clicked() {
+                open_dialog(app);
+            }
+            ui.menu_button("Recent", |ui| {
+                for path in app.settings.recent.clone() {
+                    if ui.button(path.display().to_string()).clicked() {
+                        app.open(path);
+                    }
+                }
+            });
+            if ui.button("Export screenshot…  (F12)").clicked() {
+                export_screenshot_dialog(app);
+            }
+            if ui.button("Export mesh…").clicked() {
+                export_mesh_dialog(app);
+            }
+            if ui.button("Quit").clicked() {
+                ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
+            }
+        });
+        ui.menu_button("Edit", |ui| {
+            if ui
+                .add_enabled(
+                    app.doc.history.undo_len() > 0,
+                    egui::Button::new("Undo  (Ctrl+Z)"),
+                )
+                .clicked()
+            {
+                app.undo();
+            }
+            if ui
+                .add_enabled(
+                    app.doc.history.redo_len() > 0,
+                    egui::Button::new("Redo  (Ctrl+Shift+Z)"),
+                )
+                .clicked()
+            {
+                app.redo();
+            }
+        });
+        ui.menu_button("View", |ui| {
+            for (label, view) in [
+                ("Front", View::Front),
+                ("Left profile", View::Left),
+                ("Right profile", View::Right),
+                ("Three-quarter left", View::ThreeQuarterLeft),
+                ("Three-quarter right", View::ThreeQuarterRight),
+            ] {
+                if ui.button(label).clicked() {
+                    app.doc.scene.camera.set_view(view);
+                    app.invalidate();
+                }
+            }
+            if ui.button("Reset").clicked() {
+                let mesh = std::sync::Arc::clone(&app.doc.scene.mesh);
+                app.doc.scene.camera = visage_core::Scene::new(mesh).camera;
+                app.settings.view = ViewKind::Image;
+                app.invalidate();
+            }
+        });
+        ui.menu_button("Help", |ui| {
+            if ui.button("Shortcuts").clicked() {
+                app.show_shortcuts = true;
+            }
+            if ui.button("About").clicked() {
+                app.show_about = true;
+            }
+        });
+    });
+}
+
+/// The help windows.
+pub fn windows_ui(app: &mut VisageApp, ctx: &egui::Context) {
+    egui::Window::new("Shortcuts")
+        .open(&mut app.show_shortcuts)
+        .show(ctx, |ui| {
+            egui::Grid::new("keys").show(ui, |ui| {
+                for (k, what) in [
+                    ("Ctrl+O", "open"),
+                    ("Ctrl+Z / Ctrl+Shift+Z", "undo / redo"),
+                    ("F12", "screenshot"),
+                    ("M", "Phong / cubic"),
+                    ("H", "error heatmap"),
+                    ("Space", "split view"),
+                    ("drag / right-drag / wheel", "orbit / pan / zoom"),
+                ] {
+                    ui.monospace(k);
+                    ui.label(what);
+                    ui.end_row();
+                }
+            });
+        });
+    egui::Window::new("About Visage").open(&mut app.show_about).show(ctx, |ui| {
+        ui.label("Visage: preview facial plastic surgery on a 3D face; a bench for adaptive polynomial shading.");
+        ui.label("The default face is derived from the MakeHuman hm08 base mesh (CC0 1.0).");
+        ui.label("Scans opened from ../shared/assets keep their own licenses (Lee Perry-Smith: CC BY 3.0, Infinite Realities; ICT FaceKit: MIT).");
+        ui.label("Simulation — not a prediction of the surgical result.");
+    });
+}
+
+/// File → Open: a native dialog, then load.
+pub fn open_dialog(app: &mut VisageApp) {
+    if let Some(path) = rfd::FileDialog::new()
+        .add_filter("meshes", &["obj", "gltf", "glb"])
+        .pick_file()
+    {
+        app.open(path);
+    }
+}
+
+/// File → Export screenshot: the current view at its size, saved as PNG.
+pub fn export_screenshot_dialog(app: &mut VisageApp) {
+    if let Some(path) = rfd::FileDialog::new()
+        .add_filter("PNG", &["png"])
+        .set_file_name("visage.png")
+        .save_file()
+    {
+        export_screenshot(app, &path, 1600, 1200);
+    }
+}
+
+/// Renders the current view offscreen at `width × height` and saves it.
+pub fn export_screenshot(app: &mut VisageApp, path: &std::path::Path, width: u32, height: u32) {
+    let img = app.screenshot(width, height);
+    match img.save_with_format(path, image::ImageFormat::Png) {
+        Ok(()) => app.status = format!("saved {}", path.display()),
+        Err(e) => app.error = Some(format!("cannot write {}: {e}", path.display())),
+    }
+}
+
+fn export_mesh_dialog(app: &mut VisageApp) {
+    if let Some(path) = rfd::FileDialog::new()
+        .add_filter("meshes", &["obj", "gltf", "glb"])
+        .set_file_name("edited.obj")
+        .save_file()
+    {
+        match visage_core::mesh::export::save(&app.doc.sculpt.edited_mesh(), &path) {
+            Ok(()) => app.status = format!("saved {}", path.display()),
+            Err(e) => app.error = Some(format!("cannot write {}: {e}", path.display())),
+        }
+    }
+}

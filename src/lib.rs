@@ -1,0 +1,3 @@
+//! Visage: the desktop app over `visage-core` (the command line lives in the binary).
+
+pub mod app;

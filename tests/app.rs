@@ -1,0 +1,93 @@
+//! The desktop app driven through egui_kittest: the real `VisageApp` in a harness.
+
+use eframe::egui;
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use visage::app::{Settings, VisageApp};
+use visage_core::ShadingMode;
+use visage_core::sculpt::ProcedureKind;
+
+fn harness() -> Harness<'static, VisageApp> {
+    Harness::builder()
+        .with_size(egui::vec2(1280.0, 820.0))
+        .build_eframe(|_cc| VisageApp::with_settings(Settings::default()))
+}
+
+fn nmse_text(h: &Harness<'_, VisageApp>) -> String {
+    let m = h.state().metrics().expect("metrics after a frame");
+    format!("{:.3e}", m.nmse)
+}
+
+#[test]
+fn switching_modes_changes_the_nmse_read_out() {
+    let mut h = harness();
+    h.run();
+    let cubic = nmse_text(&h);
+    assert!(h.state().metrics().expect("metrics").nmse > 0.0);
+    h.get_by_label(&cubic);
+    h.state_mut().set_mode(ShadingMode::Phong);
+    h.run();
+    let phong = nmse_text(&h);
+    assert_eq!(h.state().metrics().expect("metrics").nmse, 0.0);
+    assert_ne!(cubic, phong);
+    h.get_by_label(&phong);
+    // The M key toggles back to cubic.
+    h.key_press(egui::Key::M);
+    h.run();
+    assert_eq!(h.state().settings.shading.mode, ShadingMode::Cubic);
+}
+
+#[test]
+fn a_procedure_slider_value_shows_its_volume_and_undoes() {
+    let mut h = harness();
+    h.run();
+    h.state_mut()
+        .doc
+        .set_procedure_value(ProcedureKind::Chin, "projection", 4.0)
+        .expect("in range");
+    h.state_mut().invalidate();
+    h.run();
+    let edit = h.state().metrics().and_then(|m| m.edit).expect("an edit");
+    assert!(edit.0 > 0.5 && (edit.1 - 4.0).abs() < 0.4, "{edit:?}");
+    h.get_by_label_contains("volume change +");
+    h.state_mut().undo();
+    h.run();
+    assert!(h.state().doc.sculpt.procedures.is_empty());
+}
+
+#[test]
+fn a_screenshot_is_written_and_decodes() {
+    let mut h = harness();
+    h.run();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("shot.png");
+    h.state_mut().export_screenshot(&path, 320, 240);
+    let img = image::open(&path).expect("a PNG").to_rgb8();
+    assert_eq!(img.dimensions(), (320, 240));
+    assert!(
+        img.pixels().any(|p| p.0[0] > 100),
+        "the face is in the picture"
+    );
+    assert!(h.state().error.is_none());
+}
+
+#[test]
+fn a_bad_file_shows_an_error_and_the_app_keeps_running() {
+    let mut h = harness();
+    h.run();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let bad = dir.path().join("broken.obj");
+    std::fs::write(&bad, "v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n").expect("write");
+    h.state_mut().open(bad);
+    h.run();
+    let message = h.state().error.clone().expect("an error");
+    assert!(message.contains("broken.obj"), "{message}");
+    h.get_by_label("Dismiss").click();
+    h.run();
+    assert!(h.state().error.is_none());
+    // Still the default face, still rendering.
+    assert!(h.state().doc.scene.mesh.source.contains("default face"));
+    h.state_mut().set_mode(ShadingMode::Linear);
+    h.run();
+    assert!(h.state().metrics().expect("metrics").nmse > 0.0);
+}
