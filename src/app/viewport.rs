@@ -150,7 +150,12 @@ impl Viewport {
         match settings.view {
             ViewKind::Image => self.mode.frame.to_srgb8(),
             ViewKind::Heatmap => {
-                let map = heatmap(&self.mode.frame, &self.phong.frame, HeatmapScale::default());
+                // Log scale: the few large errors and the many small ones both show.
+                let scale = HeatmapScale {
+                    max_lsb: None,
+                    log: true,
+                };
+                let map = heatmap(&self.mode.frame, &self.phong.frame, scale);
                 image::imageops::resize(&map, w, h, image::imageops::FilterType::Triangle)
             }
             ViewKind::Split => {
@@ -318,9 +323,10 @@ impl Viewport {
                 egui::Color32::from_gray(230),
             );
         }
+        // At the top: the bottom holds the heatmap legends.
         painter.text(
-            rect.center_bottom() - egui::vec2(0.0, 8.0),
-            egui::Align2::CENTER_BOTTOM,
+            rect.right_top() + egui::vec2(-8.0, 8.0),
+            egui::Align2::RIGHT_TOP,
             "Simulation — not a prediction of the surgical result",
             font,
             egui::Color32::from_rgb(255, 210, 120),
