@@ -91,3 +91,48 @@ fn a_bad_file_shows_an_error_and_the_app_keeps_running() {
     h.run();
     assert!(h.state().metrics().expect("metrics").nmse > 0.0);
 }
+
+#[test]
+fn painting_a_region_with_a_click_and_undoing_it_with_ctrl_z() {
+    use visage::app::ToolKind;
+    use visage_core::regions::Region;
+    let mut h = harness();
+    h.run();
+    let before = h.state().doc.sculpt.labels.clone();
+    // Key 4 selects cheeks and the paint tool.
+    h.key_press(egui::Key::Num4);
+    h.run();
+    assert_eq!(h.state().settings.tool, ToolKind::PaintRegion);
+    assert_eq!(h.state().settings.paint_region, Region::Cheeks);
+    // Click the middle of the viewport (the face, about the nose).
+    let centre = egui::pos2(640.0, 430.0);
+    for pressed in [true, false] {
+        h.input_mut().events.push(egui::Event::PointerMoved(centre));
+        h.input_mut().events.push(egui::Event::PointerButton {
+            pos: centre,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: egui::Modifiers::NONE,
+        });
+        h.step();
+    }
+    h.run();
+    let after = h.state().doc.sculpt.labels.clone();
+    let cheeks = Region::Cheeks.id() as usize;
+    assert!(
+        after.counts()[cheeks] > before.counts()[cheeks],
+        "the click painted cheeks"
+    );
+    assert_eq!(
+        h.state().doc.scene.labels.as_slice(),
+        after.ids(),
+        "the rendered labels follow"
+    );
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run();
+    assert_eq!(
+        h.state().doc.sculpt.labels,
+        before,
+        "Ctrl+Z undid the paint"
+    );
+}

@@ -5,8 +5,10 @@ use std::sync::Arc;
 
 use anyhow::Context;
 use visage_core::mesh::default_face::default_face;
-use visage_core::regions::{Labels, Landmarks, regions_of, symmetry_plane};
-use visage_core::sculpt::{History, Procedure, ProcedureKind, Sculpt};
+use visage_core::regions::{
+    LabelEdit, Labels, Landmarks, PaintDistance, Region, regions_of, symmetry_plane,
+};
+use visage_core::sculpt::{Command, History, Procedure, ProcedureKind, Sculpt};
 use visage_core::{Mesh, Scene};
 
 /// A face being viewed and edited.
@@ -88,6 +90,30 @@ impl Document {
             .set_procedures(&mut self.sculpt, &format!("{kind}.{key}"), list);
         self.sync();
         Ok(())
+    }
+
+    /// Paints `region` within `radius_mm` (along the surface) of vertex `vertex`, and
+    /// its mirror image with `mirror`, as one undoable step.
+    pub fn paint(&mut self, vertex: usize, region: Region, radius_mm: f32, mirror: bool) {
+        let s = &self.sculpt;
+        let mut edit = LabelEdit::paint(
+            s.topology(),
+            &s.labels,
+            vertex,
+            radius_mm,
+            PaintDistance::Geodesic,
+            region,
+        );
+        if mirror {
+            edit = edit.mirrored(s.topology(), s.vertex_index(), &s.plane, &s.labels);
+        }
+        if edit.is_empty() {
+            return;
+        }
+        let name = edit.name.clone();
+        self.history
+            .apply(&mut self.sculpt, Command::Labels { name, edit });
+        self.sync();
     }
 
     /// Undoes the last edit; returns its name.

@@ -15,6 +15,15 @@ use visage_core::{Shading, ShadingMode};
 pub use document::Document;
 use viewport::{ViewKind, Viewport};
 
+/// What a left drag in the viewport does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ToolKind {
+    /// Orbit the camera.
+    Orbit,
+    /// Paint the selected region.
+    PaintRegion,
+}
+
 /// Settings that persist between runs.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(default)]
@@ -27,6 +36,14 @@ pub struct Settings {
     pub split: f32,
     /// Recently opened files, newest first.
     pub recent: Vec<PathBuf>,
+    /// The active tool.
+    pub tool: ToolKind,
+    /// The region the paint tool paints.
+    pub paint_region: visage_core::regions::Region,
+    /// Brush radius, mm.
+    pub brush_radius_mm: f32,
+    /// Paint the mirror image too.
+    pub mirror: bool,
 }
 
 impl Default for Settings {
@@ -36,6 +53,10 @@ impl Default for Settings {
             view: ViewKind::Image,
             split: 0.5,
             recent: Vec::new(),
+            tool: ToolKind::Orbit,
+            paint_region: visage_core::regions::Region::Nose,
+            brush_radius_mm: 8.0,
+            mirror: true,
         }
     }
 }
@@ -141,6 +162,28 @@ impl VisageApp {
                 } else {
                     ViewKind::Heatmap
                 };
+            }
+            for (key, id) in [
+                (Key::Num1, 1),
+                (Key::Num2, 2),
+                (Key::Num3, 3),
+                (Key::Num4, 4),
+                (Key::Num5, 5),
+                (Key::Num6, 6),
+                (Key::Num7, 7),
+            ] {
+                if pressed(KeyboardShortcut::new(Modifiers::NONE, key))
+                    && let Some(region) = visage_core::regions::Region::from_id(id)
+                {
+                    self.settings.paint_region = region;
+                    self.settings.tool = ToolKind::PaintRegion;
+                }
+            }
+            if pressed(KeyboardShortcut::new(Modifiers::NONE, Key::OpenBracket)) {
+                self.settings.brush_radius_mm = (self.settings.brush_radius_mm / 1.25).max(1.0);
+            }
+            if pressed(KeyboardShortcut::new(Modifiers::NONE, Key::CloseBracket)) {
+                self.settings.brush_radius_mm = (self.settings.brush_radius_mm * 1.25).min(60.0);
             }
             if pressed(KeyboardShortcut::new(Modifiers::NONE, Key::Space)) {
                 self.settings.view = if self.settings.view == ViewKind::Split {

@@ -7,11 +7,34 @@ use visage_core::regions::Region;
 use visage_core::sculpt::ProcedureKind;
 use visage_core::shading::{Degree, Eval, NodeSet};
 
-use super::VisageApp;
 use super::viewport::ViewKind;
+use super::{ToolKind, VisageApp};
 
-/// Regions (colour, degree, NMSE) and procedure sliders.
+/// Tools, regions (colour, degree, NMSE) and procedure sliders.
 pub fn left_panel_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
+    ui.heading("Tools");
+    ui.horizontal(|ui| {
+        ui.radio_value(&mut app.settings.tool, ToolKind::Orbit, "Orbit");
+        ui.radio_value(
+            &mut app.settings.tool,
+            ToolKind::PaintRegion,
+            "Paint regions",
+        );
+    });
+    if app.settings.tool == ToolKind::PaintRegion {
+        egui::ComboBox::from_label("paint")
+            .selected_text(app.settings.paint_region.name())
+            .show_ui(ui, |ui| {
+                for region in Region::ALL {
+                    ui.selectable_value(&mut app.settings.paint_region, region, region.name());
+                }
+            });
+        ui.add(
+            egui::Slider::new(&mut app.settings.brush_radius_mm, 1.0..=60.0).text("radius (mm)"),
+        );
+        ui.checkbox(&mut app.settings.mirror, "mirror");
+    }
+    ui.separator();
     ui.heading("Regions");
     let nmse: Vec<(Region, f64)> = app.metrics().map(|m| m.regions.clone()).unwrap_or_default();
     let mut changed = false;

@@ -218,7 +218,21 @@ impl Viewport {
         let w = ((rect.width() * ppp * scale) as u32).max(16);
         let h = ((rect.height() * ppp * scale) as u32).max(16);
         let response = ui.allocate_rect(rect, egui::Sense::click_and_drag());
-        if response.dragged_by(egui::PointerButton::Primary) {
+        let painting = settings.tool == super::ToolKind::PaintRegion;
+        if painting && (response.clicked() || response.dragged_by(egui::PointerButton::Primary)) {
+            if let Some(v) = response
+                .interact_pointer_pos()
+                .and_then(|p| self.vertex_at(doc, rect, p))
+            {
+                doc.paint(
+                    v,
+                    settings.paint_region,
+                    settings.brush_radius_mm,
+                    settings.mirror,
+                );
+                self.dirty = true;
+            }
+        } else if response.dragged_by(egui::PointerButton::Primary) {
             let d = response.drag_delta();
             if matches!(settings.view, ViewKind::Split | ViewKind::BeforeAfter)
                 && response.hover_pos().is_some_and(|p| {
@@ -293,7 +307,43 @@ impl Viewport {
                 egui::Stroke::new(2.0, egui::Color32::WHITE),
             );
         }
+        if painting && let Some(p) = response.hover_pos() {
+            // The brush circle: the radius in pixels at the camera's distance.
+            let cam = &doc.scene.camera;
+            let px_per_mm =
+                rect.height() / (2.0 * cam.distance_mm * (cam.fov_y_deg.to_radians() * 0.5).tan());
+            let [r, g, b] = settings.paint_region.colour();
+            painter.circle_stroke(
+                p,
+                settings.brush_radius_mm * px_per_mm,
+                egui::Stroke::new(1.5, egui::Color32::from_rgb(r, g, b)),
+            );
+        }
         self.overlay_ui(&painter, rect, settings);
+    }
+
+    /// The mesh vertex under screen point `p` of the viewport `rect`: the covered pixel's
+    /// triangle, its corner with the largest barycentric weight.
+    fn vertex_at(&self, doc: &Document, rect: egui::Rect, p: egui::Pos2) -> Option<usize> {
+        let [w, h] = self.size;
+        let x = ((p.x - rect.left()) / rect.width() * w as f32) as u32;
+        let y = ((p.y - rect.top()) / rect.height() * h as f32) as u32;
+        if x >= w || y >= h {
+            return None;
+        }
+        let i = (y * w + x) as usize;
+        let raster = &self.mode.raster;
+        let setup = raster.setups.get(*raster.gbuffer.setup.get(i)? as usize)?;
+        let b = setup.barycentrics(x as f32 + 0.5, y as f32 + 0.5);
+        let t = doc.sculpt.original.triangles.get(setup.triangle as usize)?;
+        let k = if b.x >= b.y && b.x >= b.z {
+            0
+        } else if b.y >= b.z {
+            1
+        } else {
+            2
+        };
+        Some(t[k] as usize)
     }
 
     fn overlay_ui(&self, painter: &egui::Painter, rect: egui::Rect, settings: &Settings) {

@@ -137,6 +137,11 @@ impl Sculpt {
         &self.topology
     }
 
+    /// Nearest-vertex queries over the original positions.
+    pub fn vertex_index(&self) -> &VertexIndex {
+        &self.index
+    }
+
     /// Each vertex's mirror partner.
     pub fn mirror_partner(&self, v: usize) -> usize {
         self.mirror[v] as usize
