@@ -136,3 +136,18 @@ fn painting_a_region_with_a_click_and_undoing_it_with_ctrl_z() {
         "Ctrl+Z undid the paint"
     );
 }
+
+#[test]
+fn clicking_the_light_sphere_moves_the_key_light() {
+    let mut h = harness();
+    h.run();
+    let before = h.state().doc.scene.lights[0].dir;
+    h.get_by_label("key light direction").click();
+    h.run();
+    let after = h.state().doc.scene.lights[0].dir;
+    assert!(
+        (after - glam::Vec3::Z).length() < 0.1,
+        "a click at the centre points the light at the face: {after}"
+    );
+    assert!((after - before).length() > 0.1);
+}

@@ -3,6 +3,7 @@
 
 use eframe::egui;
 use visage_core::ShadingMode;
+use visage_core::datapath::Div3;
 use visage_core::regions::Region;
 use visage_core::sculpt::ProcedureKind;
 use visage_core::shading::{Degree, Eval, NodeSet};
@@ -104,6 +105,64 @@ pub fn left_panel_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
     }
 }
 
+/// A small shaded sphere; dragging on it points `dir` (toward the light) at the
+/// dragged spot of the front hemisphere. Returns whether it changed.
+fn light_sphere_ui(ui: &mut egui::Ui, dir: &mut glam::Vec3) -> bool {
+    let size = 64.0;
+    let (rect, response) =
+        ui.allocate_exact_size(egui::vec2(size, size), egui::Sense::click_and_drag());
+    response
+        .widget_info(|| egui::WidgetInfo::labeled(egui::Role::Slider, true, "key light direction"));
+    let response = response.on_hover_text("key light direction");
+    let c = rect.center();
+    let r = size * 0.5 - 2.0;
+    let painter = ui.painter_at(rect);
+    // Shade the sphere by the current light, coarsely, so the drag is visible.
+    let steps = 16;
+    for iy in 0..steps {
+        for ix in 0..steps {
+            let (x, y) = (
+                (ix as f32 + 0.5) / steps as f32 * 2.0 - 1.0,
+                (iy as f32 + 0.5) / steps as f32 * 2.0 - 1.0,
+            );
+            let z2 = 1.0 - x * x - y * y;
+            if z2 <= 0.0 {
+                continue;
+            }
+            let n = glam::Vec3::new(x, -y, z2.sqrt());
+            let v = (n.dot(dir.normalize_or(glam::Vec3::Z)).max(0.0) * 220.0 + 25.0) as u8;
+            let cell = egui::Rect::from_min_size(
+                egui::pos2(
+                    c.x + x * r - r / steps as f32,
+                    c.y + y * r - r / steps as f32,
+                ),
+                egui::vec2(2.0 * r / steps as f32 + 0.5, 2.0 * r / steps as f32 + 0.5),
+            );
+            painter.rect_filled(cell, 0.0, egui::Color32::from_gray(v));
+        }
+    }
+    painter.circle_stroke(c, r, egui::Stroke::new(1.0, egui::Color32::GRAY));
+    if let Some(p) = response
+        .interact_pointer_pos()
+        .filter(|_| response.dragged() || response.clicked())
+    {
+        let (x, y) = (
+            ((p.x - c.x) / r).clamp(-1.0, 1.0),
+            ((p.y - c.y) / r).clamp(-1.0, 1.0),
+        );
+        let len = (x * x + y * y).sqrt();
+        let (x, y) = if len > 0.99 {
+            (x / len * 0.99, y / len * 0.99)
+        } else {
+            (x, y)
+        };
+        *dir = glam::Vec3::new(x, -y, (1.0 - x * x - y * y).max(0.0).sqrt())
+            .normalize_or(glam::Vec3::Z);
+        return true;
+    }
+    false
+}
+
 fn degree_label(d: Degree) -> &'static str {
     match d {
         Degree::One => "1",
@@ -157,6 +216,31 @@ pub fn right_panel_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
     changed |= ui
         .add(egui::Slider::new(&mut shading.tolerance_lsb, 0.1..=4.0).text("tolerance (LSB)"))
         .changed();
+    if shading.mode == ShadingMode::Datapath {
+        let d = &mut shading.datapath;
+        egui::ComboBox::from_label("/3 unit")
+            .selected_text(d.div3.to_string())
+            .show_ui(ui, |ui| {
+                for v in Div3::ALL {
+                    changed |= ui.selectable_value(&mut d.div3, v, v.to_string()).changed();
+                }
+            });
+        changed |= ui
+            .add(egui::Slider::new(&mut d.in_bits, 4..=24).text("input bits"))
+            .changed();
+        changed |= ui
+            .add(egui::Slider::new(&mut d.frac_bits, 4..=40).text("internal fraction bits"))
+            .changed();
+        changed |= ui
+            .add(egui::Slider::new(&mut d.out_bits, 4..=24).text("output bits"))
+            .changed();
+    }
+    if let Some(key) = app.doc.scene.lights.first_mut() {
+        ui.horizontal(|ui| {
+            changed |= light_sphere_ui(ui, &mut key.dir);
+            ui.label("key light\n(drag the sphere)");
+        });
+    }
     let material = &mut app.doc.scene.material;
     changed |= ui
         .add(egui::Slider::new(&mut material.n, 1.0..=128.0).text("shininess"))
