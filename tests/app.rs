@@ -151,3 +151,33 @@ fn clicking_the_light_sphere_moves_the_key_light() {
     );
     assert!((after - before).length() > 0.1);
 }
+
+#[test]
+fn a_saved_session_reopens_with_its_procedures_camera_and_shading() {
+    let mut h = harness();
+    h.run();
+    h.state_mut()
+        .doc
+        .set_procedure_value(ProcedureKind::Rhinoplasty, "hump", 2.0)
+        .expect("in range");
+    h.state_mut().set_mode(ShadingMode::Quadratic);
+    h.state_mut().doc.scene.camera.yaw_deg = 30.0;
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("face.visage.json");
+    h.state_mut().save_session(&path);
+    assert!(h.state().error.is_none(), "{:?}", h.state().error);
+    let edited: Vec<glam::Vec3> = h.state().doc.sculpt.current_mm().to_vec();
+    let mut other = harness();
+    other.run();
+    other.state_mut().open(path);
+    other.run();
+    let s = other.state();
+    assert!(s.error.is_none(), "{:?}", s.error);
+    assert_eq!(s.doc.sculpt.procedures.len(), 1);
+    assert_eq!(s.settings.shading.mode, ShadingMode::Quadratic);
+    assert_eq!(s.doc.scene.camera.yaw_deg, 30.0);
+    assert!(
+        s.doc.sculpt.current_mm() == &edited[..],
+        "the edit comes back bit for bit"
+    );
+}

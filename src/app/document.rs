@@ -9,7 +9,8 @@ use visage_core::regions::{
     LabelEdit, Labels, Landmarks, PaintDistance, Region, regions_of, symmetry_plane,
 };
 use visage_core::sculpt::{Command, History, Procedure, ProcedureKind, Sculpt};
-use visage_core::{Mesh, Scene};
+use visage_core::session::Session;
+use visage_core::{Mesh, Scene, Shading};
 
 /// A face being viewed and edited.
 pub struct Document {
@@ -21,6 +22,8 @@ pub struct Document {
     pub sculpt: Sculpt,
     /// Undo and redo.
     pub history: History,
+    /// The session file it was opened from or saved to.
+    pub session_path: Option<PathBuf>,
 }
 
 impl Document {
@@ -29,10 +32,57 @@ impl Document {
         Document::from_mesh(default_face(), None)
     }
 
-    /// Loads a mesh file (its regions are found automatically).
-    pub fn open(path: &Path) -> anyhow::Result<Document> {
+    /// Loads a mesh file (its regions are found automatically) or a session
+    /// (`*.visage.json`, with its mesh, edits, camera and shading).
+    pub fn open(path: &Path) -> anyhow::Result<(Document, Option<Shading>)> {
+        if path.to_string_lossy().ends_with(".json") {
+            return Document::open_session(path).map(|(d, s)| (d, Some(s)));
+        }
         let mesh = Mesh::load(path).with_context(|| "cannot open the mesh".to_string())?;
-        Ok(Document::from_mesh(mesh, Some(path.to_path_buf())))
+        Ok((Document::from_mesh(mesh, Some(path.to_path_buf())), None))
+    }
+
+    /// Reopens a session: its mesh (the path it names, or the default face), regions,
+    /// procedures, brush displacement and camera; returns its shading too.
+    pub fn open_session(path: &Path) -> anyhow::Result<(Document, Shading)> {
+        let session = Session::load(path)?;
+        let mesh = match &session.mesh_path {
+            Some(p) => {
+                Mesh::load(Path::new(p)).with_context(|| format!("{}: its mesh", path.display()))?
+            }
+            None => default_face(),
+        };
+        let mesh_path = session.mesh_path.as_ref().map(PathBuf::from);
+        let mesh = Arc::new(mesh);
+        let sculpt = session.restore(path, Arc::clone(&mesh))?;
+        let mut scene = Scene::new(mesh);
+        scene.camera = session.camera;
+        let mut doc = Document {
+            path: mesh_path,
+            scene,
+            sculpt,
+            history: History::default(),
+            session_path: Some(path.to_path_buf()),
+        };
+        doc.sync();
+        Ok((doc, session.shading))
+    }
+
+    /// The session of this document with `shading`.
+    pub fn session(&self, shading: &Shading) -> Session {
+        Session::capture(
+            &self.sculpt,
+            self.path.as_deref(),
+            self.scene.camera,
+            shading,
+        )
+    }
+
+    /// Saves the session atomically to `path` and remembers it.
+    pub fn save_session(&mut self, path: &Path, shading: &Shading) -> anyhow::Result<()> {
+        self.session(shading).save(path)?;
+        self.session_path = Some(path.to_path_buf());
+        Ok(())
     }
 
     fn from_mesh(mesh: Mesh, path: Option<PathBuf>) -> Document {
@@ -48,6 +98,7 @@ impl Document {
             scene,
             sculpt,
             history: History::default(),
+            session_path: None,
         }
     }
 

@@ -10,8 +10,14 @@ use visage_core::View;
 pub fn menu_bar_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
     egui::MenuBar::new().ui(ui, |ui| {
         ui.menu_button("File", |ui| {
-            if ui.button("Open mesh…  (Ctrl+O)").clicked() {
+            if ui.button("Open mesh or session…  (Ctrl+O)").clicked() {
                 open_dialog(app);
+            }
+            if ui.button("Save session  (Ctrl+S)").clicked() {
+                save_dialog(app, false);
+            }
+            if ui.button("Save session as…").clicked() {
+                save_dialog(app, true);
             }
             ui.menu_button("Recent", |ui| {
                 for path in app.settings.recent.clone() {
@@ -89,6 +95,7 @@ pub fn windows_ui(app: &mut VisageApp, ctx: &egui::Context) {
             egui::Grid::new("keys").show(ui, |ui| {
                 for (k, what) in [
                     ("Ctrl+O", "open"),
+                    ("Ctrl+S", "save session"),
                     ("Ctrl+Z / Ctrl+Shift+Z", "undo / redo"),
                     ("F12", "screenshot"),
                     ("M", "Phong / cubic"),
@@ -113,10 +120,25 @@ pub fn windows_ui(app: &mut VisageApp, ctx: &egui::Context) {
 /// File → Open: a native dialog, then load.
 pub fn open_dialog(app: &mut VisageApp) {
     if let Some(path) = rfd::FileDialog::new()
-        .add_filter("meshes", &["obj", "gltf", "glb"])
+        .add_filter("meshes and sessions", &["obj", "gltf", "glb", "json"])
         .pick_file()
     {
         app.open(path);
+    }
+}
+
+/// File → Save session: to the session's own file, or (`as_new`, or none yet) where a
+/// dialog says.
+pub fn save_dialog(app: &mut VisageApp, as_new: bool) {
+    let path = match (&app.doc.session_path, as_new) {
+        (Some(p), false) => Some(p.clone()),
+        _ => rfd::FileDialog::new()
+            .add_filter("Visage session", &["json"])
+            .set_file_name("face.visage.json")
+            .save_file(),
+    };
+    if let Some(path) = path {
+        app.save_session(&path);
     }
 }
 

@@ -74,6 +74,7 @@ pub struct VisageApp {
     pub status: String,
     show_shortcuts: bool,
     show_about: bool,
+    autosave: visage_core::session::Autosave,
 }
 
 impl VisageApp {
@@ -101,13 +102,45 @@ impl VisageApp {
             status: "default face (MakeHuman, CC0)".into(),
             show_shortcuts: false,
             show_about: false,
+            autosave: visage_core::session::Autosave::new(
+                std::env::temp_dir().join("visage-autosave.visage.json"),
+                visage_core::session::Autosave::DEFAULT_INTERVAL,
+                std::time::Instant::now(),
+            ),
+        }
+    }
+
+    /// Saves the session to `path` (atomically); the outcome goes to the status bar or
+    /// the error message.
+    pub fn save_session(&mut self, path: &std::path::Path) {
+        match self.doc.save_session(path, &self.settings.shading) {
+            Ok(()) => {
+                self.status = format!("saved {}", path.display());
+                self.autosave.path = visage_core::session::Autosave::recovery_path(path);
+            }
+            Err(e) => self.error = Some(format!("{e:#}")),
+        }
+    }
+
+    /// Writes the recovery file when the autosave interval has passed and there are
+    /// edits.
+    fn autosave_tick(&mut self) {
+        if self.doc.history.undo_len() == 0 && self.doc.sculpt.procedures.is_empty() {
+            return;
+        }
+        let session = self.doc.session(&self.settings.shading);
+        if let Err(e) = self.autosave.tick(std::time::Instant::now(), &session) {
+            self.status = format!("autosave failed: {e}");
         }
     }
 
     /// Opens a mesh file; on failure the message is shown and the current face stays.
     pub fn open(&mut self, path: PathBuf) {
         match Document::open(&path) {
-            Ok(doc) => {
+            Ok((doc, shading)) => {
+                if let Some(shading) = shading {
+                    self.settings.shading = shading;
+                }
                 self.status = format!("opened {}", path.display());
                 self.settings.recent.retain(|p| p != &path);
                 self.settings.recent.insert(0, path);
@@ -143,6 +176,9 @@ impl VisageApp {
         }
         if pressed(KeyboardShortcut::new(Modifiers::COMMAND, Key::O)) {
             menu::open_dialog(self);
+        }
+        if pressed(KeyboardShortcut::new(Modifiers::COMMAND, Key::S)) {
+            menu::save_dialog(self, false);
         }
         if pressed(KeyboardShortcut::new(Modifiers::NONE, Key::F12)) {
             menu::export_screenshot_dialog(self);
@@ -275,6 +311,7 @@ impl eframe::App for VisageApp {
         });
         self.error_ui(&ctx);
         menu::windows_ui(self, &ctx);
+        self.autosave_tick();
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
