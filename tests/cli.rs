@@ -616,3 +616,22 @@ fn sculpt_applies_procedures_and_writes_mesh_report_csv_session_and_pictures() {
         .to_rgb8();
     assert_eq!(picture.width(), 3 * 512);
 }
+
+#[test]
+fn screenshot_regenerates_the_readme_pictures() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = visage(&["screenshot", "--out", "shots"], dir.path());
+    assert!(out.status.success(), "{}", stderr(&out));
+    for name in [
+        "default-face.png",
+        "heatmaps.png",
+        "regions-default-face.png",
+        "sculpt-rhinoplasty.png",
+        "sculpt-chin.png",
+    ] {
+        let img = image::open(dir.path().join("shots").join(name))
+            .unwrap_or_else(|e| panic!("{name}: {e}"))
+            .to_rgb8();
+        assert!(img.width() >= 512 && img.height() >= 512, "{name}");
+    }
+}

@@ -7,6 +7,7 @@ mod datapath_args;
 mod regions;
 mod render;
 mod scene_args;
+mod screenshot;
 mod sculpt;
 mod shading_args;
 
@@ -48,6 +49,8 @@ pub enum Command {
     /// Apply surgical procedure presets; export the edited mesh, session, measurements.
     #[command(allow_negative_numbers = true)]
     Sculpt(sculpt::SculptArgs),
+    /// Regenerate the README's pictures into a folder, headlessly.
+    Screenshot(screenshot::ScreenshotArgs),
 }
 
 /// Runs the parsed command line.
@@ -59,6 +62,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Datapath(args)) => datapath::run(&args),
         Some(Command::Regions(args)) => regions::run(&args),
         Some(Command::Sculpt(args)) => sculpt::run(&args),
+        Some(Command::Screenshot(args)) => screenshot::run(&args),
         None => visage::app::run(cli.file),
     }
 }

@@ -186,7 +186,7 @@ pub fn run(args: &SculptArgs) -> anyhow::Result<()> {
 
 /// Original, edited and displacement heatmap side by side, framed on the edited
 /// area (the camera keeps its direction).
-fn before_after(
+pub fn before_after(
     scene: &visage_core::Scene,
     sculpt: &Sculpt,
     m: &Measurements,

@@ -1,0 +1,154 @@
+//! `visage screenshot --out DIR`: regenerates the README's pictures headlessly.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use anyhow::Context;
+use clap::Args;
+use image::RgbImage;
+use visage_core::heatmap::{HeatmapScale, heatmap};
+use visage_core::mesh::default_face::default_face;
+use visage_core::regions::{overlay, regions_of, segment, symmetry_plane};
+use visage_core::sculpt::{Procedure, ProcedureKind, Sculpt, measure};
+use visage_core::shading::AutoCost;
+use visage_core::{Mesh, Scene, Shading, ShadingMode, View, render};
+
+/// Arguments of `visage screenshot`.
+#[derive(Debug, Args)]
+pub struct ScreenshotArgs {
+    /// Folder for the pictures (created if needed).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+fn save(img: &RgbImage, dir: &Path, name: &str) -> anyhow::Result<()> {
+    let path = dir.join(name);
+    img.save_with_format(&path, image::ImageFormat::Png)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    println!("wrote {}", path.display());
+    Ok(())
+}
+
+fn side_by_side(images: &[RgbImage]) -> RgbImage {
+    let w: u32 = images.iter().map(RgbImage::width).sum();
+    let h = images.iter().map(RgbImage::height).max().unwrap_or(0);
+    let mut out = RgbImage::from_pixel(w, h, image::Rgb([24, 26, 30]));
+    let mut x = 0;
+    for img in images {
+        image::imageops::overlay(&mut out, img, i64::from(x), 0);
+        x += img.width();
+    }
+    out
+}
+
+/// Runs `visage screenshot`.
+pub fn run(args: &ScreenshotArgs) -> anyhow::Result<()> {
+    let dir = &args.out;
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let face = Arc::new(default_face());
+    let (labels, landmarks) = regions_of(&face).context("the default face's regions")?;
+    let mut scene = Scene::new(Arc::clone(&face));
+    scene.labels = Arc::new(labels.ids().to_vec());
+    // The default face, front and three-quarter.
+    let views: Vec<RgbImage> = [View::Front, View::ThreeQuarterLeft]
+        .into_iter()
+        .map(|v| {
+            let mut s = scene.clone();
+            s.camera.set_view(v);
+            render(&s, 512, 512, ShadingMode::Phong).frame.to_srgb8()
+        })
+        .collect();
+    save(&side_by_side(&views), dir, "default-face.png")?;
+    // Error heatmaps of linear, cubic and adaptive-auto (planned by operations).
+    let reference = render(&scene, 512, 512, ShadingMode::Phong);
+    let maps: Vec<RgbImage> = [
+        Shading::new(ShadingMode::Linear),
+        Shading::new(ShadingMode::Cubic),
+        Shading {
+            auto_cost: AutoCost::Ops,
+            ..Shading::new(ShadingMode::AdaptiveAuto)
+        },
+    ]
+    .into_iter()
+    .map(|s| {
+        let r = render(&scene, 512, 512, s);
+        heatmap(
+            &r.frame,
+            &reference.frame,
+            HeatmapScale {
+                max_lsb: Some(8.0),
+                log: false,
+            },
+        )
+    })
+    .collect();
+    save(&side_by_side(&maps), dir, "heatmaps.png")?;
+    // Regions of the default face and, when present, the two scans.
+    save(
+        &overlay(&scene, &labels, &landmarks, 512),
+        dir,
+        "regions-default-face.png",
+    )?;
+    let scans = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/assets/scans");
+    for (file, name) in [
+        (
+            "leeperrysmith/LeePerrySmith.obj",
+            "regions-lee-perry-smith.png",
+        ),
+        ("ict/ict_face_head_skin.obj", "regions-ict.png"),
+    ] {
+        let path = scans.join(file);
+        if !path.exists() {
+            println!("skipped {name}: {} is absent", path.display());
+            continue;
+        }
+        let mesh = Mesh::load(&path)?;
+        let seg = segment(&mesh, None).with_context(|| path.display().to_string())?;
+        let s = Scene::new(Arc::new(mesh));
+        save(&overlay(&s, &seg.labels, &seg.landmarks, 512), dir, name)?;
+    }
+    // Before | after | displacement of a rhinoplasty and a chin augmentation.
+    let plane = symmetry_plane(&face, &labels);
+    for (name, view, params) in [
+        (
+            "sculpt-rhinoplasty.png",
+            View::Left,
+            vec![
+                (ProcedureKind::Rhinoplasty, "hump", 3.0),
+                (ProcedureKind::Rhinoplasty, "tip_rotation", 5.0),
+                (ProcedureKind::Rhinoplasty, "tip_projection", 1.0),
+            ],
+        ),
+        (
+            "sculpt-chin.png",
+            View::Custom {
+                yaw: 70.0,
+                pitch: 0.0,
+            },
+            vec![
+                (ProcedureKind::Chin, "projection", 5.0),
+                (ProcedureKind::Chin, "vertical", 2.0),
+            ],
+        ),
+    ] {
+        let mut sculpt = Sculpt::new(Arc::clone(&face), labels.clone(), landmarks.clone(), plane);
+        let mut procedure = Procedure::new(params[0].0);
+        for (_, key, value) in &params {
+            procedure.set(key, *value)?;
+        }
+        sculpt.procedures = vec![procedure];
+        sculpt.update_procedures();
+        let m = measure(&sculpt);
+        let mut s = scene.clone();
+        s.camera.set_view(view);
+        save(
+            &super::sculpt::before_after(&s, &sculpt, &m, 512),
+            dir,
+            name,
+        )?;
+    }
+    println!(
+        "not regenerated here: bench-crossover.png (visage bench --plot) and app-regions.png (a capture of the window)"
+    );
+    Ok(())
+}
