@@ -30,6 +30,10 @@ fn switching_modes_changes_the_nmse_read_out() {
     let phong = nmse_text(&h);
     assert_eq!(h.state().metrics().expect("metrics").nmse, 0.0);
     assert_ne!(cubic, phong);
+    // The histogram counts every covered pixel; exact Phong has them all in bin 0.
+    let m = h.state().metrics().expect("metrics");
+    assert_eq!(m.histogram.iter().skip(1).sum::<u64>(), 0);
+    assert!(m.histogram[0] > 1000);
     h.get_by_label(&phong);
     // The M key toggles back to cubic.
     h.key_press(egui::Key::M);

@@ -163,6 +163,34 @@ fn light_sphere_ui(ui: &mut egui::Ui, dir: &mut glam::Vec3) -> bool {
     false
 }
 
+/// Bars of the error histogram, heights on a log scale (most pixels have tiny errors).
+fn histogram_ui(ui: &mut egui::Ui, counts: &[u64], max_lsb: f64) {
+    ui.label(format!("error histogram, 0–{max_lsb:.0} LSB (log count)"));
+    let (rect, _) = ui.allocate_exact_size(
+        egui::vec2(ui.available_width().min(240.0), 70.0),
+        egui::Sense::hover(),
+    );
+    let painter = ui.painter_at(rect);
+    painter.rect_filled(rect, 2.0, egui::Color32::from_gray(30));
+    let top = counts
+        .iter()
+        .map(|&c| ((c + 1) as f32).ln())
+        .fold(1.0f32, f32::max);
+    let w = rect.width() / counts.len().max(1) as f32;
+    for (i, &c) in counts.iter().enumerate() {
+        if c == 0 {
+            continue;
+        }
+        let h = ((c + 1) as f32).ln() / top * rect.height();
+        let x = rect.left() + i as f32 * w;
+        let bar = egui::Rect::from_min_max(
+            egui::pos2(x + 0.5, rect.bottom() - h),
+            egui::pos2(x + w - 0.5, rect.bottom()),
+        );
+        painter.rect_filled(bar, 0.0, egui::Color32::from_rgb(230, 120, 50));
+    }
+}
+
 fn degree_label(d: Degree) -> &'static str {
     match d {
         Degree::One => "1",
@@ -278,6 +306,9 @@ pub fn right_panel_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
         None => {
             ui.label("rendering…");
         }
+    }
+    if let Some(m) = app.metrics() {
+        histogram_ui(ui, &m.histogram, m.histogram_max_lsb);
     }
     if changed {
         app.invalidate();

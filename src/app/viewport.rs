@@ -79,6 +79,10 @@ pub struct Metrics {
     pub cycles_per_px: Option<f64>,
     /// Volume change of the edit, ml, and its largest displacement, mm.
     pub edit: Option<(f64, f32)>,
+    /// Covered pixels per bin of the largest channel error, 0 to `histogram_max_lsb`.
+    pub histogram: Vec<u64>,
+    /// Top of the histogram's range, LSB.
+    pub histogram_max_lsb: f64,
 }
 
 /// Rendering state of the viewport.
@@ -124,6 +128,13 @@ impl Viewport {
         .filter_map(|(id, s)| Region::from_id(id).map(|r| (r, s.nmse)))
         .collect();
         let covered = self.mode.covered_px.max(1) as f64;
+        let histogram_max_lsb = stats.max_err_lsb.ceil().max(1.0);
+        let histogram = visage_core::metrics::error_histogram(
+            &self.mode.frame,
+            &self.phong.frame,
+            32,
+            histogram_max_lsb,
+        );
         let edit = (!doc.sculpt.procedures.is_empty() || doc.history.undo_len() > 0).then(|| {
             let m = visage_core::sculpt::measure(&doc.sculpt);
             (m.volume_change_ml, m.max_displacement_mm)
@@ -142,6 +153,8 @@ impl Viewport {
             cycles_per_px: (shading.mode == ShadingMode::Datapath)
                 .then(|| self.mode.counts.datapath_cycles as f64 / covered),
             edit,
+            histogram,
+            histogram_max_lsb,
         });
     }
 

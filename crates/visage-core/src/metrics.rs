@@ -134,6 +134,29 @@ pub fn compare_regions(test: &Frame, reference: &Frame, regions: &[u8]) -> Vec<(
         .collect()
 }
 
+/// How many covered pixels have their largest channel error (8-bit LSB) in each of
+/// `bins` equal bins from 0 to `max_lsb`; errors beyond go to the last bin.
+pub fn error_histogram(test: &Frame, reference: &Frame, bins: usize, max_lsb: f64) -> Vec<u64> {
+    let mut counts = vec![0u64; bins.max(1)];
+    let last = counts.len() - 1;
+    for i in 0..reference.r.len().min(test.r.len()) {
+        if !reference.covered(i) {
+            continue;
+        }
+        let worst = [
+            (test.r[i], reference.r[i]),
+            (test.g[i], reference.g[i]),
+            (test.b[i], reference.b[i]),
+        ]
+        .iter()
+        .map(|(x, r)| (f64::from(*x) - f64::from(*r)).abs() * 255.0)
+        .fold(0.0, f64::max);
+        let bin = (worst / max_lsb.max(1e-9) * counts.len() as f64) as usize;
+        counts[bin.min(last)] += 1;
+    }
+    counts
+}
+
 /// NMSE of `test` against `reference` (see [`compare`]).
 pub fn nmse(test: &Frame, reference: &Frame) -> f64 {
     compare(test, reference).nmse
@@ -169,6 +192,10 @@ mod tests {
         let mse = err / 12.0;
         assert!(close(s.psnr_db, -10.0 * mse.log10()));
         assert!(close(s.max_err_lsb, 2.0));
+        // Largest channel errors 0, 2, 0.5 and 0 LSB, in 1.5-LSB bins up to 6 LSB.
+        assert_eq!(error_histogram(&test, &reference, 4, 6.0), vec![3, 1, 0, 0]);
+        // Beyond the range (0.6-LSB bins up to 1.2): the 2-LSB pixel in the last bin.
+        assert_eq!(error_histogram(&test, &reference, 2, 1.2), vec![3, 1]);
         assert_eq!(s.over_1lsb_frac, 0.25);
         assert!(close(s.nmse_diffuse, err / energy));
         assert!(close(s.nmse_specular, err / energy));
