@@ -185,3 +185,29 @@ fn a_saved_session_reopens_with_its_procedures_camera_and_shading() {
         "the edit comes back bit for bit"
     );
 }
+
+#[test]
+fn every_view_renders_its_own_picture() {
+    use visage::app::ViewKind;
+    let mut h = harness();
+    h.run();
+    h.state_mut()
+        .doc
+        .set_procedure_value(ProcedureKind::Chin, "projection", 4.0)
+        .expect("in range");
+    let mut pictures = Vec::new();
+    for view in ViewKind::ALL {
+        h.state_mut().settings.view = view;
+        h.run();
+        let img = h.state_mut().screenshot(200, 160);
+        assert_eq!(img.dimensions(), (200, 160), "{view:?}");
+        pictures.push((view, img));
+    }
+    let image = &pictures[0].1;
+    for (view, img) in &pictures[1..] {
+        assert!(
+            img.as_raw() != image.as_raw(),
+            "{view:?} looks like the plain image"
+        );
+    }
+}

@@ -13,7 +13,8 @@ use serde::{Deserialize, Serialize};
 use visage_core::{Shading, ShadingMode};
 
 pub use document::Document;
-use viewport::{ViewKind, Viewport};
+use viewport::Viewport;
+pub use viewport::{Metrics, ViewKind};
 
 /// What a left drag in the viewport does.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

@@ -93,10 +93,11 @@ pub struct Viewport {
     shown: Option<(ViewKind, f32)>,
     texture: Option<egui::TextureHandle>,
     mode: Renderer,
+    /// The mode is exact Phong: `phong` serves as both.
+    mode_is_phong: bool,
     phong: Renderer,
     original: Renderer,
     metrics: Option<Metrics>,
-    image: Option<RgbImage>,
 }
 
 impl Viewport {
@@ -110,27 +111,37 @@ impl Viewport {
         self.metrics.as_ref()
     }
 
+    /// The renderer of the selected mode (exact Phong's own when that is the mode).
+    fn mode_renderer(&self) -> &Renderer {
+        if self.mode_is_phong {
+            &self.phong
+        } else {
+            &self.mode
+        }
+    }
+
     fn render(&mut self, doc: &Document, shading: &Shading, w: u32, h: u32) {
-        let recording = Shading {
-            record_intensities: false,
-            ..shading.clone()
-        };
         self.phong
             .render(&doc.scene, w, h, &Shading::new(ShadingMode::Phong));
-        self.mode.render(&doc.scene, w, h, &recording);
-        let stats = compare(&self.mode.frame, &self.phong.frame);
+        // Exact Phong is shown as it is: no second render of the same frame.
+        self.mode_is_phong = shading.mode == ShadingMode::Phong;
+        if !self.mode_is_phong {
+            self.mode.render(&doc.scene, w, h, shading);
+        }
+        let mode = self.mode_renderer();
+        let stats = compare(&mode.frame, &self.phong.frame);
         let regions = compare_regions(
-            &self.mode.frame,
+            &mode.frame,
             &self.phong.frame,
             &self.phong.raster.gbuffer.region,
         )
         .into_iter()
         .filter_map(|(id, s)| Region::from_id(id).map(|r| (r, s.nmse)))
         .collect();
-        let covered = self.mode.covered_px.max(1) as f64;
+        let covered = mode.covered_px.max(1) as f64;
         let histogram_max_lsb = stats.max_err_lsb.ceil().max(1.0);
         let histogram = visage_core::metrics::error_histogram(
-            &self.mode.frame,
+            &mode.frame,
             &self.phong.frame,
             32,
             histogram_max_lsb,
@@ -139,47 +150,54 @@ impl Viewport {
             let m = visage_core::sculpt::measure(&doc.sculpt);
             (m.volume_change_ml, m.max_displacement_mm)
         });
-        self.metrics = Some(Metrics {
+        let metrics = Metrics {
             nmse: stats.nmse,
             psnr_db: stats.psnr_db,
             max_err_lsb: stats.max_err_lsb,
             over_1lsb_frac: stats.over_1lsb_frac,
             regions,
-            frame_ms: self.mode.frame_ms,
-            shade_ms: self.mode.shade_cpu_ms,
+            frame_ms: mode.frame_ms,
+            shade_ms: mode.shade_cpu_ms,
             phong_shade_ms: self.phong.shade_cpu_ms,
-            shade_ns_per_px: self.mode.shade_ns_per_px(),
-            exact_per_px: self.mode.counts.exact_evals as f64 / covered,
+            shade_ns_per_px: mode.shade_ns_per_px(),
+            exact_per_px: mode.counts.exact_evals as f64 / covered,
             cycles_per_px: (shading.mode == ShadingMode::Datapath)
-                .then(|| self.mode.counts.datapath_cycles as f64 / covered),
+                .then(|| mode.counts.datapath_cycles as f64 / covered),
             edit,
             histogram,
             histogram_max_lsb,
-        });
+        };
+        self.metrics = Some(metrics);
     }
 
     /// The picture of the current view at `w × h`, composed from the last renders.
     fn compose(&mut self, doc: &Document, settings: &Settings, w: u32, h: u32) -> RgbImage {
+        // Field by field, so `self.original` can render below.
+        let mode = if self.mode_is_phong {
+            &self.phong
+        } else {
+            &self.mode
+        };
         match settings.view {
-            ViewKind::Image => self.mode.frame.to_srgb8(),
+            ViewKind::Image => mode.frame.to_srgb8(),
             ViewKind::Heatmap => {
                 // Log scale: the few large errors and the many small ones both show.
                 let scale = HeatmapScale {
                     max_lsb: None,
                     log: true,
                 };
-                let map = heatmap(&self.mode.frame, &self.phong.frame, scale);
+                let map = heatmap(&mode.frame, &self.phong.frame, scale);
                 image::imageops::resize(&map, w, h, image::imageops::FilterType::Triangle)
             }
             ViewKind::Split => {
-                let (left, right) = (self.phong.frame.to_srgb8(), self.mode.frame.to_srgb8());
+                let (left, right) = (self.phong.frame.to_srgb8(), mode.frame.to_srgb8());
                 split(&left, &right, settings.split)
             }
             ViewKind::Regions => {
-                let mut img = self.mode.frame.to_srgb8();
-                let g = &self.mode.raster.gbuffer;
+                let mut img = mode.frame.to_srgb8();
+                let g = &mode.raster.gbuffer;
                 for (i, px) in img.pixels_mut().enumerate() {
-                    if self.mode.frame.triangle[i] != visage_core::raster::NO_TRIANGLE {
+                    if mode.frame.triangle[i] != visage_core::raster::NO_TRIANGLE {
                         let c = Region::from_id(g.region[i])
                             .unwrap_or(Region::Outside)
                             .colour();
@@ -197,7 +215,7 @@ impl Viewport {
                 self.original.render(&original, w, h, &settings.shading);
                 split(
                     &self.original.frame.to_srgb8(),
-                    &self.mode.frame.to_srgb8(),
+                    &mode.frame.to_srgb8(),
                     settings.split,
                 )
             }
@@ -301,7 +319,6 @@ impl Viewport {
                     ))
                 }
             }
-            self.image = Some(img);
             self.shown = Some((settings.view, settings.split));
         }
         let painter = ui.painter_at(rect);
@@ -345,7 +362,7 @@ impl Viewport {
             return None;
         }
         let i = (y * w + x) as usize;
-        let raster = &self.mode.raster;
+        let raster = &self.mode_renderer().raster;
         let setup = raster.setups.get(*raster.gbuffer.setup.get(i)? as usize)?;
         let b = setup.barycentrics(x as f32 + 0.5, y as f32 + 0.5);
         let t = doc.sculpt.original.triangles.get(setup.triangle as usize)?;

@@ -113,12 +113,7 @@ pub fn run(args: &SculptArgs) -> anyhow::Result<()> {
     // Landmark-based measures, before and after.
     let at = |name: &str, edited: bool| {
         let p = landmarks.get(name).unwrap_or_default() * mesh.unit_mm;
-        let v = sculpt
-            .original_mm()
-            .iter()
-            .enumerate()
-            .min_by(|a, b| a.1.distance_squared(p).total_cmp(&b.1.distance_squared(p)))
-            .map_or(0, |(v, _)| v);
+        let v = sculpt.vertex_index().nearest(p).map_or(0, |(v, _)| v);
         if edited {
             sculpt.current_mm()[v]
         } else {

@@ -251,7 +251,28 @@ fn brushes_do_what_they_say() {
         strength: 1.0,
         ..Brush::new(Tool::Flatten)
     };
+    // Height of the centre over the brush's weighted mean plane, before and after.
+    let height = |s: &Sculpt| {
+        let c = s.current_mm()[cv];
+        let (mut sw, mut mean, mut normal) = (0.0f32, Vec3::ZERO, Vec3::ZERO);
+        for v in 0..s.vertex_count() {
+            let w = flat
+                .falloff
+                .weight(s.current_mm()[v].distance(c) / flat.radius_mm);
+            sw += w;
+            mean += s.current_mm()[v] * w;
+            normal += s.normals()[v] * w;
+        }
+        ((c - mean / sw).dot(normal.normalize())).abs()
+    };
+    let h0 = height(&s);
     s.dab(&flat, s.current_mm()[cv], Vec3::ZERO);
+    assert!(
+        height(&s) < 0.5 * h0,
+        "flatten: {} → {} mm over the mean plane",
+        h0,
+        height(&s)
+    );
     // Mirror symmetry and region masks.
     let mut t = face();
     let mirrored = Brush {

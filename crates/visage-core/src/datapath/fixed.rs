@@ -98,10 +98,16 @@ impl Word {
         self.fit(v, tally)
     }
 
-    /// The two's-complement bits of `raw`, most significant first (for traces).
-    pub fn bit_string(&self, raw: i128) -> impl Iterator<Item = bool> + '_ {
-        (0..self.bits()).rev().map(move |b| (raw >> b) & 1 == 1)
+    /// The two's-complement bits of `raw` in this word, most significant first.
+    pub fn bit_string(&self, raw: i128) -> impl Iterator<Item = bool> + use<> {
+        twos_complement_bits(self.bits(), raw)
     }
+}
+
+/// The low `width` two's-complement bits of `raw`, most significant first (for
+/// traces of words and of plain counters).
+pub fn twos_complement_bits(width: u32, raw: i128) -> impl Iterator<Item = bool> {
+    (0..width).rev().map(move |b| (raw >> b) & 1 == 1)
 }
 
 /// Operations a unit performed, counted as they happen.

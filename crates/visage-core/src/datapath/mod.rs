@@ -213,28 +213,10 @@ pub fn simulate_interval(
         return Err(DatapathError::IntervalWidth(width));
     }
     let k = width.trailing_zeros();
-    let (input, internal, output) = (
-        config.input_word(),
-        config.internal_word(),
-        config.output_word(),
-    );
+    let (internal, output) = (config.internal_word(), config.output_word());
     let mut coefficient_tally = Tally::default();
-    let inputs: Vec<i128> = samples
-        .iter()
-        .map(|&v| input.quantise(v, &mut coefficient_tally))
-        .collect();
-    let aligned: Vec<i128> = inputs
-        .iter()
-        .map(|&v| internal.align(v, input.frac, &mut coefficient_tally))
-        .collect();
-    let unit = {
-        let mut alu = Alu {
-            word: internal,
-            tally: &mut coefficient_tally,
-        };
-        CoefficientUnit::run(set, config.div3, &mut alu, &aligned)
-    };
-    let c = unit.outputs;
+    let (fed, c) = feed(config, set, samples, &mut coefficient_tally);
+    let inputs = fed[..samples.len()].to_vec();
     let decoded = [c.a, c.b, c.c, c.d].map(|v| internal.decode(v));
     let mut eval_tally = Tally::default();
     let mut steps = Vec::new();
@@ -288,6 +270,31 @@ pub fn simulate_interval(
     })
 }
 
+/// Node intensities (node order, at most four) into the input word, then through the
+/// coefficient unit: the inputs' raw values and the coefficients.
+fn feed(
+    config: &Config,
+    set: NodeSet,
+    samples: &[f64],
+    tally: &mut Tally,
+) -> ([i128; 4], Coefficients) {
+    let (input, internal) = (config.input_word(), config.internal_word());
+    let (mut raw, mut aligned) = ([0i128; 4], [0i128; 4]);
+    let n = samples.len().min(4);
+    for k in 0..n {
+        raw[k] = input.quantise(samples[k], tally);
+        aligned[k] = internal.align(raw[k], input.frac, tally);
+    }
+    let mut alu = Alu {
+        word: internal,
+        tally,
+    };
+    (
+        raw,
+        coefficient_unit(set, config.div3, &mut alu, &aligned[..n]),
+    )
+}
+
 /// Evaluates one interval of the `datapath` shading mode: node intensities `nodes`
 /// (node order) quantised to the input word, `2^k` pixels from `t = 0` written to
 /// `out` (one more, `t = 1`, if `out` is that long). Returns the evaluation cycles.
@@ -300,23 +307,13 @@ pub fn shade_interval(
     out: &mut [f32],
     tally: &mut Tally,
 ) -> u64 {
-    let (input, internal, output) = (
-        config.input_word(),
-        config.internal_word(),
-        config.output_word(),
-    );
-    let mut aligned = [0i128; 4];
-    for (a, &v) in aligned.iter_mut().zip(nodes) {
-        let q = input.quantise(f64::from(v), tally);
-        *a = internal.align(q, input.frac, tally);
+    let (internal, output) = (config.internal_word(), config.output_word());
+    let mut samples = [0.0f64; 4];
+    let n = nodes.len().min(4);
+    for (s, &v) in samples.iter_mut().zip(&nodes[..n]) {
+        *s = f64::from(v);
     }
-    let c = {
-        let mut alu = Alu {
-            word: internal,
-            tally,
-        };
-        coefficient_unit(set, config.div3, &mut alu, &aligned[..nodes.len().min(4)])
-    };
+    let (_, c) = feed(config, set, &samples[..n], tally);
     let mut fd = ForwardDifferences::new(&c, k, internal, tally);
     for (x, o) in out.iter_mut().enumerate() {
         let raw = match eval {

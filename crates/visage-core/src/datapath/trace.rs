@@ -11,14 +11,8 @@ use crate::shading::Eval;
 /// Time units per clock cycle (the clock is high for the first half).
 const CYCLE: u64 = 10;
 
-fn bits(word_bits: u32, raw: i128) -> impl Iterator<Item = Value> {
-    (0..word_bits).rev().map(move |b| {
-        if (raw >> b) & 1 == 1 {
-            Value::V1
-        } else {
-            Value::V0
-        }
-    })
+fn bits(width: u32, raw: i128) -> impl Iterator<Item = Value> {
+    super::fixed::twos_complement_bits(width, raw).map(|b| if b { Value::V1 } else { Value::V0 })
 }
 
 /// Writes `run` as a VCD waveform: the clock, the pixel counter and, for Horner, the

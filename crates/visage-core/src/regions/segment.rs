@@ -619,23 +619,6 @@ pub fn segment(mesh: &Mesh, landmarks: Option<&Landmarks>) -> Result<Segmentatio
 fn balance(mesh: &Mesh, topology: &Topology, plane: &SymmetryPlane, labels: &mut Labels) {
     let n = labels.len();
     let p = &topology.positions_mm;
-    let mut offsets = vec![0u32; n + 1];
-    for t in &mesh.triangles {
-        for &v in t {
-            offsets[v as usize + 1] += 1;
-        }
-    }
-    for i in 0..n {
-        offsets[i + 1] += offsets[i];
-    }
-    let mut fill = offsets.clone();
-    let mut around = vec![0u32; offsets[n] as usize];
-    for (ti, t) in mesh.triangles.iter().enumerate() {
-        for &v in t {
-            around[fill[v as usize] as usize] = ti as u32;
-            fill[v as usize] += 1;
-        }
-    }
     let tri_area: Vec<f64> = mesh
         .triangles
         .iter()
@@ -705,9 +688,8 @@ fn balance(mesh: &Mesh, topology: &Topology, plane: &SymmetryPlane, labels: &mut
             };
             for to in targets {
                 let mut trial = areas;
-                let (a, b) = (offsets[v] as usize, offsets[v + 1] as usize);
                 let before = labels.set(v, to);
-                for &ti in &around[a..b] {
+                for &ti in topology.triangles_around(v) {
                     let t = mesh.triangles[ti as usize];
                     labels.set(v, before);
                     let old = labels.triangle(t).id() as usize;
@@ -724,13 +706,13 @@ fn balance(mesh: &Mesh, topology: &Topology, plane: &SymmetryPlane, labels: &mut
             }
         }
         let Some((_, v, to)) = best else { break };
-        let (a, b) = (offsets[v] as usize, offsets[v + 1] as usize);
-        let olds: Vec<usize> = around[a..b]
+        let around = topology.triangles_around(v);
+        let olds: Vec<usize> = around
             .iter()
             .map(|&ti| labels.triangle(mesh.triangles[ti as usize]).id() as usize)
             .collect();
         labels.set(v, to);
-        for (k, &ti) in around[a..b].iter().enumerate() {
+        for (k, &ti) in around.iter().enumerate() {
             let new = labels.triangle(mesh.triangles[ti as usize]).id() as usize;
             areas[olds[k]][tri_side[ti as usize]] -= tri_area[ti as usize];
             areas[new][tri_side[ti as usize]] += tri_area[ti as usize];

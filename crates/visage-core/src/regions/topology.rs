@@ -14,6 +14,8 @@ pub struct Topology {
     pub positions_mm: Vec<Vec3>,
     offsets: Vec<u32>,
     neighbours: Vec<u32>,
+    triangle_offsets: Vec<u32>,
+    triangles: Vec<u32>,
     /// A third of the area of every triangle around each vertex, mm².
     pub vertex_area_mm2: Vec<f32>,
 }
@@ -47,12 +49,40 @@ impl Topology {
             offsets[i + 1] += offsets[i];
         }
         let neighbours = pairs.into_iter().map(|(_, v)| v).collect();
+        let mut triangle_offsets = vec![0u32; n + 1];
+        for t in &mesh.triangles {
+            for &v in t {
+                triangle_offsets[v as usize + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            triangle_offsets[i + 1] += triangle_offsets[i];
+        }
+        let mut fill = triangle_offsets.clone();
+        let mut triangles = vec![0u32; triangle_offsets[n] as usize];
+        for (ti, t) in mesh.triangles.iter().enumerate() {
+            for &v in t {
+                triangles[fill[v as usize] as usize] = ti as u32;
+                fill[v as usize] += 1;
+            }
+        }
         Topology {
             positions_mm,
             offsets,
             neighbours,
+            triangle_offsets,
+            triangles,
             vertex_area_mm2,
         }
+    }
+
+    /// The triangles (indices into the mesh's list) that have `v` as a corner.
+    pub fn triangles_around(&self, v: usize) -> &[u32] {
+        let (a, b) = (
+            self.triangle_offsets[v] as usize,
+            self.triangle_offsets[v + 1] as usize,
+        );
+        &self.triangles[a..b]
     }
 
     /// Number of vertices.
@@ -109,18 +139,6 @@ impl Topology {
             }
         }
         dist
-    }
-
-    /// The vertex nearest to `p_mm` (brute force; for single queries such as a click).
-    pub fn nearest_vertex(&self, p_mm: Vec3) -> Option<usize> {
-        self.positions_mm
-            .iter()
-            .enumerate()
-            .min_by(|a, b| {
-                a.1.distance_squared(p_mm)
-                    .total_cmp(&b.1.distance_squared(p_mm))
-            })
-            .map(|(i, _)| i)
     }
 }
 

@@ -38,7 +38,6 @@ pub struct Sculpt {
     pub plane: SymmetryPlane,
     topology: Topology,
     index: VertexIndex,
-    triangles_of: (Vec<u32>, Vec<u32>),
     /// Each vertex's mirror partner across the plane (itself on the plane).
     mirror: Vec<u32>,
     /// Brush displacement per vertex, mm.
@@ -51,6 +50,8 @@ pub struct Sculpt {
     normals: Vec<Vec3>,
     computed_original: Vec<Vec3>,
     max_shift_mm: f32,
+    /// The last mask's feather weights, with the labels they were computed from.
+    feather_cache: Option<(RegionMask, Vec<u8>, Vec<f32>)>,
 }
 
 impl Sculpt {
@@ -64,23 +65,6 @@ impl Sculpt {
         let topology = Topology::of(&mesh);
         let index = VertexIndex::new(&topology.positions_mm);
         let n = topology.len();
-        let mut offsets = vec![0u32; n + 1];
-        for t in &mesh.triangles {
-            for &v in t {
-                offsets[v as usize + 1] += 1;
-            }
-        }
-        for i in 0..n {
-            offsets[i + 1] += offsets[i];
-        }
-        let mut fill = offsets.clone();
-        let mut list = vec![0u32; offsets[n] as usize];
-        for (ti, t) in mesh.triangles.iter().enumerate() {
-            for &v in t {
-                list[fill[v as usize] as usize] = ti as u32;
-                fill[v as usize] += 1;
-            }
-        }
         let mirror = (0..n)
             .map(|v| {
                 let p = topology.positions_mm[v];
@@ -102,12 +86,12 @@ impl Sculpt {
             plane,
             topology,
             index,
-            triangles_of: (offsets, list),
             mirror,
             frame,
             normals,
             computed_original,
             max_shift_mm: 0.0,
+            feather_cache: None,
             original: mesh,
         }
     }
@@ -192,7 +176,6 @@ impl Sculpt {
 
     /// Recomputes positions and normals of `vertices` (and the normals around them).
     fn refresh(&mut self, vertices: &[usize]) {
-        let (offsets, list) = &self.triangles_of;
         for &v in vertices {
             self.current_mm[v] =
                 self.topology.positions_mm[v] + self.displacement_mm[v] + self.procedure_mm[v];
@@ -204,7 +187,7 @@ impl Sculpt {
         // normal turned by the change of the angle-weighted normal.
         let mut touched: Vec<usize> = Vec::with_capacity(vertices.len() * 4);
         for &v in vertices {
-            for &t in &list[offsets[v] as usize..offsets[v + 1] as usize] {
+            for &t in self.topology.triangles_around(v) {
                 touched.extend(
                     self.original.triangles[t as usize]
                         .iter()
@@ -216,7 +199,7 @@ impl Sculpt {
         touched.dedup();
         for &u in &touched {
             let mut sum = Vec3::ZERO;
-            for &t in &list[offsets[u] as usize..offsets[u + 1] as usize] {
+            for &t in self.topology.triangles_around(u) {
                 let tri = self.original.triangles[t as usize];
                 let k = tri.iter().position(|&x| x as usize == u).unwrap_or(0);
                 let (a, b, c) = (
@@ -256,9 +239,19 @@ impl Sculpt {
                 self.plane.mirror(centre_mm + drag_mm) - self.plane.mirror(centre_mm);
             centres.push((self.plane.mirror(centre_mm), mirrored_drag));
         }
-        let feather = brush
-            .mask
-            .map(|m| feather_weights(&self.topology, &self.labels, &m));
+        // The feather of a mask only changes with the labels: computed once per stroke,
+        // not per dab.
+        if let Some(mask) = brush.mask {
+            let fresh = matches!(&self.feather_cache,
+                Some((m, ids, _)) if *m == mask && ids[..] == *self.labels.ids());
+            if !fresh {
+                let weights = feather_weights(&self.topology, &self.labels, &mask);
+                self.feather_cache = Some((mask, self.labels.ids().to_vec(), weights));
+            }
+        }
+        // Taken out for the dab (no copy), put back at the end.
+        let cache = self.feather_cache.take();
+        let feather = brush.mask.and_then(|_| cache.as_ref().map(|(_, _, w)| w));
         let mut changes: Vec<(u32, Vec3, Vec3)> = Vec::new();
         for (centre, drag) in centres {
             let reach = brush.radius_mm + self.max_shift_mm;
@@ -319,6 +312,7 @@ impl Sculpt {
             }
             self.refresh(&moved);
         }
+        self.feather_cache = cache;
         Command::stroke(format!("{} dab", brush.tool), changes)
     }
 

@@ -98,6 +98,23 @@ impl ProcedureKind {
         }
     }
 
+    /// The parameter `key`, or the error naming the ones there are.
+    pub fn spec(self, key: &str) -> Result<&'static ParamSpec, ProcedureError> {
+        self.params()
+            .iter()
+            .find(|p| p.key == key)
+            .ok_or_else(|| ProcedureError::UnknownParam {
+                procedure: self.to_string(),
+                param: key.to_string(),
+                known: self
+                    .params()
+                    .iter()
+                    .map(|p| p.key)
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })
+    }
+
     fn parse(s: &str) -> Option<ProcedureKind> {
         ProcedureKind::ALL.into_iter().find(|k| k.key() == s)
     }
@@ -275,22 +292,7 @@ impl Procedure {
     /// Sets a parameter, checking its range.
     pub fn set(&mut self, key: &str, value: f32) -> Result<(), ProcedureError> {
         let name = format!("{}.{key}", self.kind);
-        let spec = self
-            .kind
-            .params()
-            .iter()
-            .find(|p| p.key == key)
-            .ok_or_else(|| ProcedureError::UnknownParam {
-                procedure: self.kind.to_string(),
-                param: key.to_string(),
-                known: self
-                    .kind
-                    .params()
-                    .iter()
-                    .map(|p| p.key)
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            })?;
+        let spec = self.kind.spec(key)?;
         if !(value.is_finite() && (spec.min..=spec.max).contains(&value)) {
             return Err(ProcedureError::Range {
                 name,
@@ -315,18 +317,7 @@ impl Procedure {
             .ok_or_else(|| ProcedureError::Syntax(s.to_string()))?;
         let kind =
             ProcedureKind::parse(kind).ok_or_else(|| ProcedureError::Unknown(kind.to_string()))?;
-        let spec = kind.params().iter().find(|p| p.key == key).ok_or_else(|| {
-            ProcedureError::UnknownParam {
-                procedure: kind.to_string(),
-                param: key.to_string(),
-                known: kind
-                    .params()
-                    .iter()
-                    .map(|p| p.key)
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            }
-        })?;
+        let spec = kind.spec(key)?;
         let value = value.trim();
         let number = value
             .strip_suffix(spec.unit)
