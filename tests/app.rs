@@ -13,6 +13,25 @@ fn harness() -> Harness<'static, VisageApp> {
         .build_eframe(|_cc| VisageApp::with_settings(Settings::default()))
 }
 
+/// Steps the app until its background work (loading, rendering, exports) is done.
+fn settle(h: &mut Harness<'_, VisageApp>) {
+    let start = std::time::Instant::now();
+    loop {
+        // `step`, not `run`: the status bar's spinner repaints while work is running.
+        h.step();
+        if !h.state().is_busy() {
+            // One more pass so the panels show what just arrived.
+            h.run();
+            return;
+        }
+        assert!(
+            start.elapsed() < std::time::Duration::from_secs(120),
+            "the app is still busy after 120 s"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+}
+
 fn nmse_text(h: &Harness<'_, VisageApp>) -> String {
     let m = h.state().metrics().expect("metrics after a frame");
     format!("{:.3e}", m.nmse)
@@ -21,12 +40,12 @@ fn nmse_text(h: &Harness<'_, VisageApp>) -> String {
 #[test]
 fn switching_modes_changes_the_nmse_read_out() {
     let mut h = harness();
-    h.run();
+    settle(&mut h);
     let cubic = nmse_text(&h);
     assert!(h.state().metrics().expect("metrics").nmse > 0.0);
     h.get_by_label(&cubic);
     h.state_mut().set_mode(ShadingMode::Phong);
-    h.run();
+    settle(&mut h);
     let phong = nmse_text(&h);
     assert_eq!(h.state().metrics().expect("metrics").nmse, 0.0);
     assert_ne!(cubic, phong);
@@ -37,35 +56,36 @@ fn switching_modes_changes_the_nmse_read_out() {
     h.get_by_label(&phong);
     // The M key toggles back to cubic.
     h.key_press(egui::Key::M);
-    h.run();
+    settle(&mut h);
     assert_eq!(h.state().settings.shading.mode, ShadingMode::Cubic);
 }
 
 #[test]
 fn a_procedure_slider_value_shows_its_volume_and_undoes() {
     let mut h = harness();
-    h.run();
+    settle(&mut h);
     h.state_mut()
         .doc
         .set_procedure_value(ProcedureKind::Chin, "projection", 4.0)
         .expect("in range");
     h.state_mut().invalidate();
-    h.run();
+    settle(&mut h);
     let edit = h.state().metrics().and_then(|m| m.edit).expect("an edit");
     assert!(edit.0 > 0.5 && (edit.1 - 4.0).abs() < 0.4, "{edit:?}");
     h.get_by_label_contains("volume change +");
     h.state_mut().undo();
-    h.run();
+    settle(&mut h);
     assert!(h.state().doc.sculpt.procedures.is_empty());
 }
 
 #[test]
 fn a_screenshot_is_written_and_decodes() {
     let mut h = harness();
-    h.run();
+    settle(&mut h);
     let dir = tempfile::tempdir().expect("temp dir");
     let path = dir.path().join("shot.png");
     h.state_mut().export_screenshot(&path, 320, 240);
+    settle(&mut h);
     let img = image::open(&path).expect("a PNG").to_rgb8();
     assert_eq!(img.dimensions(), (320, 240));
     assert!(
@@ -78,21 +98,21 @@ fn a_screenshot_is_written_and_decodes() {
 #[test]
 fn a_bad_file_shows_an_error_and_the_app_keeps_running() {
     let mut h = harness();
-    h.run();
+    settle(&mut h);
     let dir = tempfile::tempdir().expect("temp dir");
     let bad = dir.path().join("broken.obj");
     std::fs::write(&bad, "v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n").expect("write");
     h.state_mut().open(bad);
-    h.run();
+    settle(&mut h);
     let message = h.state().error.clone().expect("an error");
     assert!(message.contains("broken.obj"), "{message}");
     h.get_by_label("Dismiss").click();
-    h.run();
+    settle(&mut h);
     assert!(h.state().error.is_none());
     // Still the default face, still rendering.
     assert!(h.state().doc.scene.mesh.source.contains("default face"));
     h.state_mut().set_mode(ShadingMode::Linear);
-    h.run();
+    settle(&mut h);
     assert!(h.state().metrics().expect("metrics").nmse > 0.0);
 }
 
@@ -101,11 +121,11 @@ fn painting_a_region_with_a_click_and_undoing_it_with_ctrl_z() {
     use visage::app::ToolKind;
     use visage_core::regions::Region;
     let mut h = harness();
-    h.run();
+    settle(&mut h);
     let before = h.state().doc.sculpt.labels.clone();
     // Key 4 selects cheeks and the paint tool.
     h.key_press(egui::Key::Num4);
-    h.run();
+    settle(&mut h);
     assert_eq!(h.state().settings.tool, ToolKind::PaintRegion);
     assert_eq!(h.state().settings.paint_region, Region::Cheeks);
     // Click the middle of the viewport (the face, about the nose).
@@ -120,7 +140,7 @@ fn painting_a_region_with_a_click_and_undoing_it_with_ctrl_z() {
         });
         h.step();
     }
-    h.run();
+    settle(&mut h);
     let after = h.state().doc.sculpt.labels.clone();
     let cheeks = Region::Cheeks.id() as usize;
     assert!(
@@ -133,7 +153,7 @@ fn painting_a_region_with_a_click_and_undoing_it_with_ctrl_z() {
         "the rendered labels follow"
     );
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
-    h.run();
+    settle(&mut h);
     assert_eq!(
         h.state().doc.sculpt.labels,
         before,
@@ -144,10 +164,10 @@ fn painting_a_region_with_a_click_and_undoing_it_with_ctrl_z() {
 #[test]
 fn clicking_the_light_sphere_moves_the_key_light() {
     let mut h = harness();
-    h.run();
+    settle(&mut h);
     let before = h.state().doc.scene.lights[0].dir;
     h.get_by_label("key light direction").click();
-    h.run();
+    settle(&mut h);
     let after = h.state().doc.scene.lights[0].dir;
     assert!(
         (after - glam::Vec3::Z).length() < 0.1,
@@ -159,7 +179,7 @@ fn clicking_the_light_sphere_moves_the_key_light() {
 #[test]
 fn a_saved_session_reopens_with_its_procedures_camera_and_shading() {
     let mut h = harness();
-    h.run();
+    settle(&mut h);
     h.state_mut()
         .doc
         .set_procedure_value(ProcedureKind::Rhinoplasty, "hump", 2.0)
@@ -172,9 +192,9 @@ fn a_saved_session_reopens_with_its_procedures_camera_and_shading() {
     assert!(h.state().error.is_none(), "{:?}", h.state().error);
     let edited: Vec<glam::Vec3> = h.state().doc.sculpt.current_mm().to_vec();
     let mut other = harness();
-    other.run();
+    settle(&mut other);
     other.state_mut().open(path);
-    other.run();
+    settle(&mut other);
     let s = other.state();
     assert!(s.error.is_none(), "{:?}", s.error);
     assert_eq!(s.doc.sculpt.procedures.len(), 1);
@@ -190,7 +210,7 @@ fn a_saved_session_reopens_with_its_procedures_camera_and_shading() {
 fn every_view_renders_its_own_picture() {
     use visage::app::ViewKind;
     let mut h = harness();
-    h.run();
+    settle(&mut h);
     h.state_mut()
         .doc
         .set_procedure_value(ProcedureKind::Chin, "projection", 4.0)
@@ -198,7 +218,7 @@ fn every_view_renders_its_own_picture() {
     let mut pictures = Vec::new();
     for view in ViewKind::ALL {
         h.state_mut().settings.view = view;
-        h.run();
+        settle(&mut h);
         let img = h.state_mut().screenshot(200, 160);
         assert_eq!(img.dimensions(), (200, 160), "{view:?}");
         pictures.push((view, img));

@@ -4,13 +4,16 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use anyhow::Context;
+use glam::Vec3;
 use visage_core::mesh::default_face::default_face;
 use visage_core::regions::{
     LabelEdit, Labels, Landmarks, PaintDistance, Region, regions_of, symmetry_plane,
 };
-use visage_core::sculpt::{Command, History, Procedure, ProcedureKind, Sculpt};
+use visage_core::sculpt::{Brush, Command, History, Procedure, ProcedureKind, Sculpt};
 use visage_core::session::Session;
 use visage_core::{Mesh, Scene, Shading};
+
+use super::loading::Steps;
 
 /// A face being viewed and edited.
 pub struct Document {
@@ -24,28 +27,39 @@ pub struct Document {
     pub history: History,
     /// The session file it was opened from or saved to.
     pub session_path: Option<PathBuf>,
+    /// Increases with every change of the face (caches key on it).
+    pub revision: u64,
 }
 
 impl Document {
     /// The embedded default face with its committed regions.
     pub fn default_face() -> Document {
-        Document::from_mesh(default_face(), None)
+        // Nobody can cancel this load, so it cannot fail.
+        Document::from_mesh(default_face(), None, &Steps::unobserved())
+            .unwrap_or_else(|_| unreachable!("an unobserved load is never cancelled"))
     }
 
     /// Loads a mesh file (its regions are found automatically) or a session
     /// (`*.visage.json`, with its mesh, edits, camera and shading).
-    pub fn open(path: &Path) -> anyhow::Result<(Document, Option<Shading>)> {
+    /// `steps` hears of each stage and stops the load when cancelled.
+    pub fn open(path: &Path, steps: &Steps) -> anyhow::Result<(Document, Option<Shading>)> {
         if path.to_string_lossy().ends_with(".json") {
-            return Document::open_session(path).map(|(d, s)| (d, Some(s)));
+            return Document::open_session(path, steps).map(|(d, s)| (d, Some(s)));
         }
+        steps.stage(0.05, "reading the mesh")?;
         let mesh = Mesh::load(path).with_context(|| "cannot open the mesh".to_string())?;
-        Ok((Document::from_mesh(mesh, Some(path.to_path_buf())), None))
+        Ok((
+            Document::from_mesh(mesh, Some(path.to_path_buf()), steps)?,
+            None,
+        ))
     }
 
     /// Reopens a session: its mesh (the path it names, or the default face), regions,
     /// procedures, brush displacement and camera; returns its shading too.
-    pub fn open_session(path: &Path) -> anyhow::Result<(Document, Shading)> {
+    pub fn open_session(path: &Path, steps: &Steps) -> anyhow::Result<(Document, Shading)> {
+        steps.stage(0.02, "reading the session")?;
         let session = Session::load(path)?;
+        steps.stage(0.1, "reading its mesh")?;
         let mesh = match &session.mesh_path {
             Some(p) => {
                 Mesh::load(Path::new(p)).with_context(|| format!("{}: its mesh", path.display()))?
@@ -54,6 +68,7 @@ impl Document {
         };
         let mesh_path = session.mesh_path.as_ref().map(PathBuf::from);
         let mesh = Arc::new(mesh);
+        steps.stage(0.6, "restoring the edits")?;
         let sculpt = session.restore(path, Arc::clone(&mesh))?;
         let mut scene = Scene::new(mesh);
         scene.camera = session.camera;
@@ -63,6 +78,7 @@ impl Document {
             sculpt,
             history: History::default(),
             session_path: Some(path.to_path_buf()),
+            revision: 0,
         };
         doc.sync();
         Ok((doc, session.shading))
@@ -85,27 +101,77 @@ impl Document {
         Ok(())
     }
 
-    fn from_mesh(mesh: Mesh, path: Option<PathBuf>) -> Document {
+    fn from_mesh(mesh: Mesh, path: Option<PathBuf>, steps: &Steps) -> anyhow::Result<Document> {
+        steps.stage(0.4, "finding the facial regions")?;
         let (labels, landmarks) = regions_of(&mesh)
             .unwrap_or_else(|_| (Labels::outside(mesh.vertex_count()), Landmarks::default()));
         let plane = symmetry_plane(&mesh, &labels);
+        steps.stage(0.7, "building the editable face")?;
         let mesh = Arc::new(mesh);
         let mut scene = Scene::new(Arc::clone(&mesh));
         scene.labels = Arc::new(labels.ids().to_vec());
         let sculpt = Sculpt::new(mesh, labels, landmarks, plane);
-        Document {
+        steps.stage(1.0, "done")?;
+        Ok(Document {
             path,
             scene,
             sculpt,
             history: History::default(),
             session_path: None,
-        }
+            revision: 0,
+        })
     }
 
     /// Refreshes the rendered scene from the sculpt (after any edit).
     pub fn sync(&mut self) {
         self.scene.mesh = Arc::new(self.sculpt.edited_mesh());
         self.scene.labels = Arc::new(self.sculpt.labels.ids().to_vec());
+        self.revision += 1;
+    }
+
+    /// Whether anything has been done to the face.
+    pub fn is_edited(&self) -> bool {
+        self.history.undo_len() > 0 || !self.sculpt.procedures.is_empty()
+    }
+
+    /// Relabels the connected patch of `vertex`'s region with `region` (one undoable
+    /// step).
+    pub fn fill(&mut self, vertex: usize, region: Region) {
+        let edit =
+            LabelEdit::flood_fill(self.sculpt.topology(), &self.sculpt.labels, vertex, region);
+        if edit.is_empty() {
+            return;
+        }
+        let name = edit.name.clone();
+        self.history
+            .apply(&mut self.sculpt, Command::Labels { name, edit });
+        self.sync();
+    }
+
+    /// One dab of `brush` at `centre_mm` (sculpt millimetres) with `drag_mm`; the
+    /// returned command joins the stroke recorded when the drag ends.
+    pub fn dab(&mut self, brush: &Brush, centre_mm: Vec3, drag_mm: Vec3) -> Command {
+        let command = self.sculpt.dab(brush, centre_mm, drag_mm);
+        self.sync();
+        command
+    }
+
+    /// Records a finished stroke for undo.
+    pub fn finish_stroke(&mut self, stroke: Command) {
+        self.history.record(stroke);
+    }
+
+    /// Moves landmark `name` to `to` (model units) and re-segments the regions from
+    /// the landmarks (one undoable step).
+    pub fn move_landmark(&mut self, name: &str, to: Vec3) -> anyhow::Result<()> {
+        let mut landmarks = self.sculpt.landmarks.clone();
+        landmarks.0.insert(name.to_string(), to.to_array());
+        let command = self
+            .sculpt
+            .move_landmarks(&format!("move {name}"), &landmarks)?;
+        self.history.apply(&mut self.sculpt, command);
+        self.sync();
+        Ok(())
     }
 
     /// The value of a procedure parameter (0 when the procedure is not applied).

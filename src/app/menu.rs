@@ -29,6 +29,31 @@ pub fn menu_bar_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
             if ui.button("Export screenshot…  (F12)").clicked() {
                 export_screenshot_dialog(app);
             }
+            ui.menu_button("Screenshot size", |ui| {
+                let own = app.viewport_size();
+                ui.radio_value(
+                    &mut app.settings.export_size,
+                    None,
+                    format!("the viewport's ({}×{})", own[0], own[1]),
+                );
+                for size in [[1280, 960], [1920, 1080], [2048, 2048], [3840, 2160]] {
+                    ui.radio_value(
+                        &mut app.settings.export_size,
+                        Some(size),
+                        format!("{}×{}", size[0], size[1]),
+                    );
+                }
+                ui.checkbox(
+                    &mut app.settings.export_overlays,
+                    "with the overlays burnt in",
+                );
+            });
+            if ui.button("Export before/after…").clicked() {
+                export_before_after_dialog(app);
+            }
+            if ui.button("Export report…").clicked() {
+                export_report_dialog(app);
+            }
             if ui.button("Export mesh…").clicked() {
                 export_mesh_dialog(app);
             }
@@ -142,23 +167,38 @@ pub fn save_dialog(app: &mut VisageApp, as_new: bool) {
     }
 }
 
-/// File → Export screenshot: the current view at its size, saved as PNG.
+/// File → Export screenshot (F12): the current view at the export size, saved as PNG.
 pub fn export_screenshot_dialog(app: &mut VisageApp) {
     if let Some(path) = rfd::FileDialog::new()
         .add_filter("PNG", &["png"])
         .set_file_name("visage.png")
         .save_file()
     {
-        export_screenshot(app, &path, 1600, 1200);
+        let [w, h] = app.export_size();
+        app.export_screenshot(&path, w, h);
     }
 }
 
-/// Renders the current view offscreen at `width × height` and saves it.
-pub fn export_screenshot(app: &mut VisageApp, path: &std::path::Path, width: u32, height: u32) {
-    let img = app.screenshot(width, height);
-    match img.save_with_format(path, image::ImageFormat::Png) {
-        Ok(()) => app.status = format!("saved {}", path.display()),
-        Err(e) => app.error = Some(format!("cannot write {}: {e}", path.display())),
+/// File → Export before/after: original, edited and displacement side by side.
+fn export_before_after_dialog(app: &mut VisageApp) {
+    if let Some(path) = rfd::FileDialog::new()
+        .add_filter("PNG", &["png"])
+        .set_file_name("before-after.png")
+        .save_file()
+    {
+        app.export_before_after(&path, 768);
+    }
+}
+
+/// File → Export report: the metrics, the edit and the measurements as JSON or CSV.
+fn export_report_dialog(app: &mut VisageApp) {
+    if let Some(path) = rfd::FileDialog::new()
+        .add_filter("JSON report", &["json"])
+        .add_filter("CSV report", &["csv"])
+        .set_file_name("visage-report.json")
+        .save_file()
+    {
+        app.export_report(&path);
     }
 }
 

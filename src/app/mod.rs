@@ -2,8 +2,13 @@
 //! number comes from the core; these modules only lay it out and route input.
 
 mod document;
+mod inspector;
+mod loading;
 mod menu;
 mod panels;
+mod render_worker;
+mod report;
+mod tools;
 mod viewport;
 
 use std::path::PathBuf;
@@ -13,8 +18,10 @@ use serde::{Deserialize, Serialize};
 use visage_core::{Shading, ShadingMode};
 
 pub use document::Document;
-use viewport::Viewport;
+pub use loading::Loading;
+pub use tools::{Measurement, SurfacePoint};
 pub use viewport::{Metrics, ViewKind};
+use viewport::{ToolState, Viewport};
 
 /// What a left drag in the viewport does.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -23,6 +30,38 @@ pub enum ToolKind {
     Orbit,
     /// Paint the selected region.
     PaintRegion,
+    /// Sculpt with the brush.
+    Sculpt,
+    /// Measure distances and angles between picked points.
+    Measure,
+    /// Drag the landmarks; the regions follow.
+    Landmarks,
+    /// Click a pixel to inspect its interval and the datapath.
+    Inspect,
+}
+
+impl ToolKind {
+    /// Every tool, in panel order.
+    pub const ALL: [ToolKind; 6] = [
+        ToolKind::Orbit,
+        ToolKind::PaintRegion,
+        ToolKind::Sculpt,
+        ToolKind::Measure,
+        ToolKind::Landmarks,
+        ToolKind::Inspect,
+    ];
+
+    /// Its label.
+    pub fn label(self) -> &'static str {
+        match self {
+            ToolKind::Orbit => "Orbit",
+            ToolKind::PaintRegion => "Paint regions",
+            ToolKind::Sculpt => "Sculpt",
+            ToolKind::Measure => "Measure",
+            ToolKind::Landmarks => "Landmarks",
+            ToolKind::Inspect => "Inspect pixel",
+        }
+    }
 }
 
 /// Settings that persist between runs.
@@ -45,6 +84,16 @@ pub struct Settings {
     pub brush_radius_mm: f32,
     /// Paint the mirror image too.
     pub mirror: bool,
+    /// A click fills the connected patch instead of painting a disc.
+    pub paint_fill: bool,
+    /// The sculpt brush.
+    pub brush: visage_core::sculpt::Brush,
+    /// Regions the region view leaves untinted, by id.
+    pub hidden_regions: [bool; 8],
+    /// Screenshot size (`None`: the viewport's own).
+    pub export_size: Option<[u32; 2]>,
+    /// Burn the timing overlay and the simulation label into screenshots.
+    pub export_overlays: bool,
 }
 
 impl Default for Settings {
@@ -58,6 +107,15 @@ impl Default for Settings {
             paint_region: visage_core::regions::Region::Nose,
             brush_radius_mm: 8.0,
             mirror: true,
+            paint_fill: false,
+            brush: visage_core::sculpt::Brush {
+                strength: 0.3,
+                mirror: true,
+                ..visage_core::sculpt::Brush::new(visage_core::sculpt::Tool::Inflate)
+            },
+            hidden_regions: [false; 8],
+            export_size: None,
+            export_overlays: true,
         }
     }
 }
@@ -66,6 +124,8 @@ impl Default for Settings {
 pub struct VisageApp {
     /// The open face and its edits.
     pub doc: Document,
+    /// The document revision last saved (or opened).
+    saved_revision: u64,
     /// Persisted settings.
     pub settings: Settings,
     viewport: Viewport,
@@ -76,24 +136,34 @@ pub struct VisageApp {
     show_shortcuts: bool,
     show_about: bool,
     autosave: visage_core::session::Autosave,
+    /// A file being opened in the background.
+    pub loading: Option<Loading>,
+    /// A recovery file left by a run that did not exit cleanly, offered at start-up.
+    pub recovery_offer: Option<PathBuf>,
+    /// The tools' state (measurement points, strokes, the inspected pixel).
+    pub tools: ToolState,
 }
 
 impl VisageApp {
     /// The app on the default face (or `file`), with persisted settings when eframe has
-    /// storage.
+    /// storage; a recovery file left behind is offered.
     pub fn new(cc: &eframe::CreationContext<'_>, file: Option<PathBuf>) -> VisageApp {
         let settings = cc
             .storage
             .and_then(|s| eframe::get_value::<Settings>(s, eframe::APP_KEY))
             .unwrap_or_default();
-        let mut app = VisageApp::with_settings(settings);
+        let recovery = eframe::storage_dir("Visage")
+            .unwrap_or_else(std::env::temp_dir)
+            .join("recovery.visage.json");
+        let mut app = VisageApp::with_settings(settings).with_recovery_file(recovery);
         if let Some(path) = file {
             app.open(path);
         }
         app
     }
 
-    /// The app on the default face with `settings` (no eframe needed: tests use it).
+    /// The app on the default face with `settings` (no eframe needed: tests use it),
+    /// autosaving to a recovery file in the temp directory.
     pub fn with_settings(settings: Settings) -> VisageApp {
         VisageApp {
             doc: Document::default_face(),
@@ -104,11 +174,24 @@ impl VisageApp {
             show_shortcuts: false,
             show_about: false,
             autosave: visage_core::session::Autosave::new(
-                std::env::temp_dir().join("visage-autosave.visage.json"),
+                std::env::temp_dir().join(format!("visage-{}.recovery.json", std::process::id())),
                 visage_core::session::Autosave::DEFAULT_INTERVAL,
                 std::time::Instant::now(),
             ),
+            loading: None,
+            recovery_offer: None,
+            tools: ToolState::default(),
+            saved_revision: 0,
         }
+    }
+
+    /// Autosaves to `path`; if a previous run left that file behind, offers to recover it.
+    pub fn with_recovery_file(mut self, path: PathBuf) -> VisageApp {
+        if path.is_file() {
+            self.recovery_offer = Some(path.clone());
+        }
+        self.autosave.path = path;
+        self
     }
 
     /// Saves the session to `path` (atomically); the outcome goes to the status bar or
@@ -117,16 +200,23 @@ impl VisageApp {
         match self.doc.save_session(path, &self.settings.shading) {
             Ok(()) => {
                 self.status = format!("saved {}", path.display());
-                self.autosave.path = visage_core::session::Autosave::recovery_path(path);
+                self.saved_revision = self.doc.revision;
+                // Saved: nothing left to recover.
+                let _ = std::fs::remove_file(&self.autosave.path);
             }
             Err(e) => self.error = Some(format!("{e:#}")),
         }
     }
 
+    /// Whether the face has edits that are not saved in a session.
+    pub fn has_unsaved_edits(&self) -> bool {
+        self.doc.is_edited() && self.doc.revision != self.saved_revision
+    }
+
     /// Writes the recovery file when the autosave interval has passed and there are
-    /// edits.
+    /// unsaved edits.
     fn autosave_tick(&mut self) {
-        if self.doc.history.undo_len() == 0 && self.doc.sculpt.procedures.is_empty() {
+        if !self.has_unsaved_edits() {
             return;
         }
         let session = self.doc.session(&self.settings.shading);
@@ -135,9 +225,37 @@ impl VisageApp {
         }
     }
 
-    /// Opens a mesh file; on failure the message is shown and the current face stays.
+    /// Starts opening a mesh or session file in the background; the current face stays
+    /// until it has loaded (a failure is shown and changes nothing).
     pub fn open(&mut self, path: PathBuf) {
-        match Document::open(&path) {
+        if let Some(old) = self.loading.take() {
+            old.cancel();
+        }
+        self.status = format!("opening {}", path.display());
+        self.loading = Some(Loading::start(path));
+    }
+
+    /// Cancels the load in progress.
+    pub fn cancel_loading(&mut self) {
+        if let Some(l) = self.loading.take() {
+            l.cancel();
+            self.status = format!("cancelled opening {}", l.path.display());
+        }
+    }
+
+    /// Takes in a finished load.
+    fn poll_loading(&mut self, ctx: &egui::Context) {
+        let Some(result) = self.loading.as_ref().and_then(Loading::poll) else {
+            if self.loading.is_some() {
+                ctx.request_repaint_after(std::time::Duration::from_millis(30));
+            }
+            return;
+        };
+        let Some(loading) = self.loading.take() else {
+            return;
+        };
+        let path = loading.path;
+        match result {
             Ok((doc, shading)) => {
                 if let Some(shading) = shading {
                     self.settings.shading = shading;
@@ -147,10 +265,47 @@ impl VisageApp {
                 self.settings.recent.insert(0, path);
                 self.settings.recent.truncate(8);
                 self.doc = doc;
+                self.saved_revision = self.doc.revision;
+                self.tools = ToolState::default();
                 self.viewport.invalidate();
             }
-            Err(e) => self.error = Some(format!("{e:#}")),
+            Err(e) => self.error = Some(format!("{}: {e:#}", path.display())),
         }
+    }
+
+    /// Restores the offered recovery file as an unsaved face.
+    pub fn recover(&mut self) {
+        if let Some(path) = self.recovery_offer.take() {
+            match Document::open_session(&path, &loading::Steps::unobserved()) {
+                Ok((mut doc, shading)) => {
+                    // Recovered work is not saved anywhere yet.
+                    doc.session_path = None;
+                    self.doc = doc;
+                    self.settings.shading = shading;
+                    self.saved_revision = u64::MAX;
+                    self.status = "recovered the unsaved work of the last run".into();
+                    self.viewport.invalidate();
+                }
+                Err(e) => self.error = Some(format!("cannot recover: {e:#}")),
+            }
+        }
+    }
+
+    /// Discards the offered recovery file.
+    pub fn discard_recovery(&mut self) {
+        if let Some(path) = self.recovery_offer.take() {
+            let _ = std::fs::remove_file(path);
+        }
+    }
+
+    /// Whether a load, a render or an export is still running.
+    pub fn is_busy(&self) -> bool {
+        self.loading.is_some() || self.viewport.is_busy()
+    }
+
+    /// The newest rendered set.
+    fn rendered(&self) -> Option<&render_worker::RenderSet> {
+        self.viewport.rendered()
     }
 
     /// Sets the shading mode (and re-renders).
@@ -285,6 +440,7 @@ impl VisageApp {
 impl eframe::App for VisageApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
+        self.poll_loading(&ctx);
         self.shortcuts(&ctx);
         self.dropped_files(&ctx);
         egui::Panel::top("menu").show(ui, |ui| menu::menu_bar_ui(self, ui));
@@ -306,10 +462,19 @@ impl eframe::App for VisageApp {
                 doc,
                 settings,
                 viewport,
+                tools,
                 ..
             } = self;
-            viewport.viewport_ui(ui, doc, settings);
+            viewport.viewport_ui(ui, doc, settings, tools);
         });
+        if let Some(e) = self.tools.error.take() {
+            self.error = Some(e);
+        }
+        if let Some(s) = self.tools.status.take() {
+            self.status = s;
+        }
+        self.loading_ui(&ctx);
+        self.recovery_ui(&ctx);
         self.error_ui(&ctx);
         menu::windows_ui(self, &ctx);
         self.autosave_tick();
@@ -318,9 +483,84 @@ impl eframe::App for VisageApp {
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
         eframe::set_value(storage, eframe::APP_KEY, &self.settings);
     }
+
+    fn on_exit(&mut self) {
+        // Unsaved edits stay in the recovery file for the next start; otherwise there
+        // is nothing to recover.
+        if self.has_unsaved_edits() {
+            if let Err(e) = self
+                .doc
+                .session(&self.settings.shading)
+                .save(&self.autosave.path)
+            {
+                eprintln!("visage: cannot keep the unsaved edits: {e}");
+            }
+        } else {
+            let _ = std::fs::remove_file(&self.autosave.path);
+        }
+    }
 }
 
 impl VisageApp {
+    /// The load in progress: its stage, a progress bar and Cancel.
+    fn loading_ui(&mut self, ctx: &egui::Context) {
+        let Some(loading) = &self.loading else {
+            return;
+        };
+        let (fraction, stage) = loading.progress();
+        let name = loading.path.file_name().map_or_else(
+            || loading.path.display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        );
+        let mut cancel = false;
+        egui::Window::new("Opening")
+            .collapsible(false)
+            .resizable(false)
+            .anchor(egui::Align2::CENTER_CENTER, egui::vec2(0.0, 0.0))
+            .show(ctx, |ui| {
+                ui.label(format!("{name}: {stage}"));
+                ui.add(egui::ProgressBar::new(fraction).show_percentage());
+                cancel = ui.button("Cancel").clicked();
+            });
+        if cancel || ctx.input(|i| i.key_pressed(egui::Key::Escape)) {
+            self.cancel_loading();
+        }
+    }
+
+    /// The start-up offer to recover the last run's unsaved work.
+    fn recovery_ui(&mut self, ctx: &egui::Context) {
+        let Some(path) = &self.recovery_offer else {
+            return;
+        };
+        let when = std::fs::metadata(path)
+            .and_then(|m| m.modified())
+            .ok()
+            .and_then(|t| t.elapsed().ok())
+            .map_or_else(String::new, |d| {
+                format!(" from {} min ago", d.as_secs() / 60)
+            });
+        let (mut recover, mut discard) = (false, false);
+        egui::Window::new("Recover unsaved work?")
+            .collapsible(false)
+            .resizable(false)
+            .anchor(egui::Align2::CENTER_CENTER, egui::vec2(0.0, 0.0))
+            .show(ctx, |ui| {
+                ui.label(format!(
+                    "The last run ended with unsaved edits{when}.\n{}",
+                    path.display()
+                ));
+                ui.horizontal(|ui| {
+                    recover = ui.button("Recover").clicked();
+                    discard = ui.button("Discard").clicked();
+                });
+            });
+        if recover {
+            self.recover();
+        } else if discard {
+            self.discard_recovery();
+        }
+    }
+
     fn status_bar_ui(&mut self, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
             let mesh = &self.doc.scene.mesh;
@@ -332,6 +572,17 @@ impl VisageApp {
                 mesh.unit_mm
             ));
             ui.separator();
+            if let Some(loading) = &self.loading {
+                let (fraction, stage) = loading.progress();
+                ui.add(
+                    egui::ProgressBar::new(fraction)
+                        .desired_width(160.0)
+                        .text(stage),
+                );
+            } else if self.viewport.is_busy() {
+                ui.spinner();
+                ui.label("rendering");
+            }
             ui.label(&self.status);
         });
     }
@@ -341,10 +592,54 @@ impl VisageApp {
         self.viewport.invalidate();
     }
 
-    /// Renders the current view offscreen at `width × height` and writes it as PNG; the
-    /// outcome goes to the status bar or the error message.
+    /// Renders the current view offscreen at `width × height` on the render thread and
+    /// writes it as PNG; the outcome goes to the status bar or the error message.
     pub fn export_screenshot(&mut self, path: &std::path::Path, width: u32, height: u32) {
-        menu::export_screenshot(self, path, width, height);
+        self.export(path, render_worker::ExportKind::View, [width, height]);
+    }
+
+    /// Writes original, edited and displacement heatmap side by side (`size` px each)
+    /// as PNG, rendered on the render thread.
+    pub fn export_before_after(&mut self, path: &std::path::Path, size: u32) {
+        self.export(
+            path,
+            render_worker::ExportKind::BeforeAfter(size),
+            [size, size],
+        );
+    }
+
+    fn export(&mut self, path: &std::path::Path, kind: render_worker::ExportKind, size: [u32; 2]) {
+        self.status = format!("exporting {}", path.display());
+        let what = render_worker::Export {
+            path: path.to_path_buf(),
+            kind,
+            overlays: self.settings.export_overlays,
+        };
+        self.viewport.export(&self.doc, &self.settings, what, size);
+    }
+
+    /// The pixel size of the viewport's frame.
+    pub fn viewport_size(&self) -> [u32; 2] {
+        self.viewport.size().unwrap_or([1280, 960])
+    }
+
+    /// The screenshot size: the chosen one, or the viewport's own.
+    pub fn export_size(&self) -> [u32; 2] {
+        self.settings
+            .export_size
+            .unwrap_or_else(|| self.viewport_size())
+    }
+
+    /// Writes the metrics of the current frame, the edit's measurements and the
+    /// measuring tool's read-out: JSON, or CSV when `path` ends in `.csv`.
+    pub fn export_report(&mut self, path: &std::path::Path) {
+        let text = report::report(self, path.extension().is_some_and(|e| e == "csv"));
+        match text.and_then(|t| {
+            std::fs::write(path, t).map_err(|e| format!("cannot write {}: {e}", path.display()))
+        }) {
+            Ok(()) => self.status = format!("saved {}", path.display()),
+            Err(e) => self.error = Some(e),
+        }
     }
 
     /// The viewport's image as it is shown (for screenshots).

@@ -10,40 +10,129 @@ use visage_core::shading::{Degree, Eval, NodeSet};
 
 use super::viewport::ViewKind;
 use super::{ToolKind, VisageApp};
+use visage_core::sculpt::{Falloff, RegionMask, Tool};
+
+/// The active tool's settings.
+fn tool_settings_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
+    let settings = &mut app.settings;
+    match settings.tool {
+        ToolKind::Orbit => {
+            ui.weak("drag: orbit · right-drag: pan · wheel: zoom");
+        }
+        ToolKind::PaintRegion => {
+            egui::ComboBox::from_label("paint")
+                .selected_text(settings.paint_region.name())
+                .show_ui(ui, |ui| {
+                    for region in Region::ALL {
+                        ui.selectable_value(&mut settings.paint_region, region, region.name());
+                    }
+                });
+            ui.add(
+                egui::Slider::new(&mut settings.brush_radius_mm, 1.0..=60.0).text("radius (mm)"),
+            );
+            ui.horizontal(|ui| {
+                ui.checkbox(&mut settings.mirror, "mirror");
+                ui.checkbox(&mut settings.paint_fill, "fill")
+                    .on_hover_text("a click relabels the whole connected patch");
+            });
+            ui.weak("keys 1–7 pick the region, [ and ] the size; Alt+drag orbits");
+        }
+        ToolKind::Sculpt => {
+            let brush = &mut settings.brush;
+            egui::ComboBox::from_label("brush")
+                .selected_text(brush.tool.to_string())
+                .show_ui(ui, |ui| {
+                    for tool in [
+                        Tool::Grab,
+                        Tool::Inflate,
+                        Tool::Deflate,
+                        Tool::Smooth {
+                            preserve_volume: false,
+                        },
+                        Tool::Smooth {
+                            preserve_volume: true,
+                        },
+                        Tool::Flatten,
+                        Tool::Pinch,
+                    ] {
+                        ui.selectable_value(&mut brush.tool, tool, tool.to_string());
+                    }
+                });
+            ui.add(egui::Slider::new(&mut brush.radius_mm, 1.0..=60.0).text("radius (mm)"));
+            let (range, unit) = match brush.tool {
+                Tool::Inflate | Tool::Deflate => (0.01..=2.0, "strength (mm/dab)"),
+                _ => (0.01..=1.0, "strength"),
+            };
+            brush.strength = brush.strength.clamp(*range.start(), *range.end());
+            ui.add(egui::Slider::new(&mut brush.strength, range).text(unit));
+            egui::ComboBox::from_label("falloff")
+                .selected_text(format!("{:?}", brush.falloff))
+                .show_ui(ui, |ui| {
+                    for f in [Falloff::Smooth, Falloff::Linear, Falloff::Sharp] {
+                        ui.selectable_value(&mut brush.falloff, f, format!("{f:?}"));
+                    }
+                });
+            ui.checkbox(&mut brush.mirror, "mirror across the symmetry plane");
+            let mut masked = brush.mask.is_some();
+            if ui
+                .checkbox(
+                    &mut masked,
+                    format!("only the {}", settings.paint_region.name()),
+                )
+                .on_hover_text(
+                    "the brush moves only this region (feathered 5 mm); pick it with 1–7",
+                )
+                .changed()
+                || masked
+            {
+                brush.mask = masked.then(|| RegionMask::only(&[settings.paint_region], 5.0));
+            }
+            ui.weak("drag on the face; one drag is one undo step; Alt+drag orbits");
+        }
+        ToolKind::Measure => {
+            let (distances, angle) = app.tools.measurement.read_out(&app.doc.sculpt);
+            if distances.is_empty() {
+                ui.weak("click two points for a distance, three for an angle");
+            }
+            for (k, d) in distances.iter().enumerate() {
+                ui.label(format!("distance {}–{}: {d:.1} mm", k + 1, k + 2));
+            }
+            if let Some(a) = angle {
+                ui.label(format!("angle at point 2: {a:.1}°"));
+            }
+            if !app.tools.measurement.points.is_empty() && ui.button("Clear").clicked() {
+                app.tools.measurement.points.clear();
+            }
+        }
+        ToolKind::Landmarks => {
+            ui.weak("drag a dot onto the face: the regions are segmented again from the moved landmarks (one undo step)");
+            ui.label(format!("{} landmarks", app.doc.sculpt.landmarks.0.len()));
+        }
+        ToolKind::Inspect => {
+            ui.weak("click a pixel: its interval, nodes, coefficients and micro-steps show on the right");
+        }
+    }
+}
 
 /// Tools, regions (colour, degree, NMSE) and procedure sliders.
 pub fn left_panel_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
     ui.heading("Tools");
-    ui.horizontal(|ui| {
-        ui.radio_value(&mut app.settings.tool, ToolKind::Orbit, "Orbit");
-        ui.radio_value(
-            &mut app.settings.tool,
-            ToolKind::PaintRegion,
-            "Paint regions",
-        );
+    ui.horizontal_wrapped(|ui| {
+        for tool in ToolKind::ALL {
+            ui.selectable_value(&mut app.settings.tool, tool, tool.label());
+        }
     });
-    if app.settings.tool == ToolKind::PaintRegion {
-        egui::ComboBox::from_label("paint")
-            .selected_text(app.settings.paint_region.name())
-            .show_ui(ui, |ui| {
-                for region in Region::ALL {
-                    ui.selectable_value(&mut app.settings.paint_region, region, region.name());
-                }
-            });
-        ui.add(
-            egui::Slider::new(&mut app.settings.brush_radius_mm, 1.0..=60.0).text("radius (mm)"),
-        );
-        ui.checkbox(&mut app.settings.mirror, "mirror");
-    }
+    tool_settings_ui(app, ui);
     ui.separator();
     ui.heading("Regions");
     let nmse: Vec<(Region, f64)> = app.metrics().map(|m| m.regions.clone()).unwrap_or_default();
     let mut changed = false;
     egui::Grid::new("regions")
-        .num_columns(4)
+        .num_columns(5)
         .striped(true)
         .show(ui, |ui| {
             ui.label("");
+            ui.label("shown");
             ui.label("region");
             ui.label("degree");
             ui.label("NMSE");
@@ -54,6 +143,15 @@ pub fn left_panel_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
                     ui.allocate_exact_size(egui::vec2(12.0, 12.0), egui::Sense::hover());
                 ui.painter()
                     .rect_filled(rect, 2.0, egui::Color32::from_rgb(r, g, b));
+                let hidden = &mut app.settings.hidden_regions[region.id() as usize];
+                let mut shown = !*hidden;
+                if ui
+                    .checkbox(&mut shown, "")
+                    .on_hover_text("tint this region in the region view")
+                    .changed()
+                {
+                    *hidden = !shown;
+                }
                 let name = ui.label(format!("{} {}", region.id(), region.name()));
                 let slot = &mut app.settings.shading.policy.0[region.id() as usize];
                 egui::ComboBox::from_id_salt(("degree", region.id()))
@@ -308,7 +406,36 @@ pub fn right_panel_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
         }
     }
     if let Some(m) = app.metrics() {
+        egui::CollapsingHeader::new("per region")
+            .default_open(false)
+            .show(ui, |ui| {
+                egui::Grid::new("region metrics")
+                    .striped(true)
+                    .show(ui, |ui| {
+                        ui.strong("region");
+                        ui.strong("NMSE");
+                        ui.end_row();
+                        for (region, nmse) in &m.regions {
+                            ui.label(region.name());
+                            ui.monospace(format!("{nmse:.2e}"));
+                            ui.end_row();
+                        }
+                    });
+            });
         histogram_ui(ui, &m.histogram, m.histogram_max_lsb);
+    }
+    if let Some(set) = app.rendered() {
+        ui.separator();
+        // The row under the cursor, else the inspected pixel's, else the middle.
+        let y = app
+            .tools
+            .hover_px
+            .or(app.tools.inspected_px)
+            .map_or(set.phong.frame.height / 2, |p| p[1]);
+        super::inspector::profile_ui(ui, set, y);
+        ui.separator();
+        ui.heading("Datapath inspector");
+        super::inspector::inspector_ui(ui, set, app.tools.inspected_px);
     }
     if changed {
         app.invalidate();

@@ -1,15 +1,20 @@
-//! The central viewport: the core's frame as a texture, re-rendered when anything
-//! changes, with orbit and zoom, the view kinds and the timing overlay.
+//! The central viewport: the core's frame as a texture, rendered on the render thread
+//! whenever anything changes, with orbit, pan and zoom, the view kinds, the tools on the
+//! surface and the timing overlay.
 
 use eframe::egui;
 use image::RgbImage;
 use serde::{Deserialize, Serialize};
-use visage_core::heatmap::{HeatmapScale, heatmap};
-use visage_core::metrics::{compare, compare_regions};
 use visage_core::regions::Region;
-use visage_core::{Renderer, Shading, ShadingMode};
+use visage_core::sculpt::{Command, EditSnapshot, Tool};
+use visage_core::{Renderer, Scene};
 
-use super::{Document, Settings};
+use super::render_worker::{
+    Export, ExportKind, RenderRequest, RenderSet, RenderWorker, Reply, SIMULATION_LABEL, compose,
+    export, overlay_lines, render_set,
+};
+use super::tools::{Measurement, SurfacePoint, project};
+use super::{Document, Settings, ToolKind};
 
 /// What the viewport shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -50,6 +55,16 @@ impl ViewKind {
             ViewKind::Displacement => "Displacement (mm)",
         }
     }
+
+    /// Whether it needs the edit's before/after data.
+    fn needs_edit(self) -> bool {
+        matches!(self, ViewKind::BeforeAfter | ViewKind::Displacement)
+    }
+
+    /// Whether it has a split divider.
+    fn is_split(self) -> bool {
+        matches!(self, ViewKind::Split | ViewKind::BeforeAfter)
+    }
 }
 
 /// The selected mode against exact Phong on the current frame.
@@ -85,19 +100,47 @@ pub struct Metrics {
     pub histogram_max_lsb: f64,
 }
 
+/// What the tools keep between frames, and what they tell the app.
+#[derive(Default)]
+pub struct ToolState {
+    /// The measuring tool's points.
+    pub measurement: Measurement,
+    /// The stroke being drawn: its merged dabs, and the last surface point.
+    stroke: Option<(Command, egui::Pos2)>,
+    /// The landmark being dragged.
+    dragging: Option<String>,
+    /// An error for the app to show.
+    pub error: Option<String>,
+    /// A passing note for the status bar.
+    pub status: Option<String>,
+    /// The pixel (of the shown frame) the cursor is over.
+    pub hover_px: Option<[u32; 2]>,
+    /// The pixel the inspector looks at (clicked with the inspect tool).
+    pub inspected_px: Option<[u32; 2]>,
+}
+
 /// Rendering state of the viewport.
 #[derive(Default)]
 pub struct Viewport {
+    worker: Option<RenderWorker>,
     dirty: bool,
-    size: [u32; 2],
-    shown: Option<(ViewKind, f32)>,
+    /// The last request numbered.
+    seq: u64,
+    /// The last request for the viewport itself (not an export).
+    wanted: u64,
+    /// Its pixel size, and the view it was rendered for.
+    sent: Option<([u32; 2], ViewKind)>,
+    /// The newest rendered set.
+    set: Option<RenderSet>,
+    /// What the texture shows: (set, view, split, hidden regions).
+    shown: Option<(u64, ViewKind, f32, [bool; 8])>,
     texture: Option<egui::TextureHandle>,
-    mode: Renderer,
-    /// The mode is exact Phong: `phong` serves as both.
-    mode_is_phong: bool,
-    phong: Renderer,
-    original: Renderer,
-    metrics: Option<Metrics>,
+    spare: Vec<Renderer>,
+    exports_pending: usize,
+    /// Replies rendered on the UI thread (no render thread), taken in by `poll`.
+    inline: Vec<Reply>,
+    /// The edit snapshot and the document revision it was taken at.
+    edit: Option<(u64, EditSnapshot)>,
 }
 
 impl Viewport {
@@ -108,175 +151,234 @@ impl Viewport {
 
     /// The latest metrics.
     pub fn metrics(&self) -> Option<&Metrics> {
-        self.metrics.as_ref()
+        self.set.as_ref().map(|s| &s.metrics)
     }
 
-    /// The renderer of the selected mode (exact Phong's own when that is the mode).
-    fn mode_renderer(&self) -> &Renderer {
-        if self.mode_is_phong {
-            &self.phong
-        } else {
-            &self.mode
+    /// The newest rendered set (frames, G-buffers, metrics).
+    pub fn rendered(&self) -> Option<&RenderSet> {
+        self.set.as_ref()
+    }
+
+    /// The pixel size the viewport renders at.
+    pub fn size(&self) -> Option<[u32; 2]> {
+        self.sent.map(|(s, _)| s)
+    }
+
+    /// Whether a render or an export is still running.
+    pub fn is_busy(&self) -> bool {
+        self.exports_pending > 0
+            || self.dirty
+            || self.set.as_ref().is_none_or(|s| s.seq < self.wanted)
+    }
+
+    fn edit_snapshot(
+        &mut self,
+        doc: &Document,
+        view: ViewKind,
+        wanted: bool,
+    ) -> Option<EditSnapshot> {
+        if !doc.is_edited() && !view.needs_edit() && !wanted {
+            return None;
+        }
+        if self
+            .edit
+            .as_ref()
+            .is_none_or(|(rev, _)| *rev != doc.revision)
+        {
+            self.edit = Some((doc.revision, EditSnapshot::of(&doc.scene, &doc.sculpt)));
+        }
+        self.edit.as_ref().map(|(_, e)| e.clone())
+    }
+
+    fn request(
+        &mut self,
+        doc: &Document,
+        settings: &Settings,
+        size: [u32; 2],
+        export: Option<Export>,
+    ) -> RenderRequest {
+        self.seq += 1;
+        let wants_edit = export
+            .as_ref()
+            .is_some_and(|e| matches!(e.kind, ExportKind::BeforeAfter(_)));
+        RenderRequest {
+            seq: self.seq,
+            scene: doc.scene.clone(),
+            edit: self.edit_snapshot(doc, settings.view, wants_edit),
+            edited: doc.is_edited(),
+            shading: settings.shading.clone(),
+            width: size[0],
+            height: size[1],
+            view: settings.view,
+            split: settings.split,
+            hidden: settings.hidden_regions,
+            export,
+            recycled: std::mem::take(&mut self.spare),
         }
     }
 
-    fn render(&mut self, doc: &Document, shading: &Shading, w: u32, h: u32) {
-        self.phong
-            .render(&doc.scene, w, h, &Shading::new(ShadingMode::Phong));
-        // Exact Phong is shown as it is: no second render of the same frame.
-        self.mode_is_phong = shading.mode == ShadingMode::Phong;
-        if !self.mode_is_phong {
-            self.mode.render(&doc.scene, w, h, shading);
+    /// Sends a request to the render thread (started on first use); renders here when
+    /// no thread can be started.
+    fn submit(&mut self, request: RenderRequest) {
+        if self.worker.is_none() {
+            self.worker = RenderWorker::spawn().ok();
         }
-        let mode = self.mode_renderer();
-        let stats = compare(&mode.frame, &self.phong.frame);
-        let regions = compare_regions(
-            &mode.frame,
-            &self.phong.frame,
-            &self.phong.raster.gbuffer.region,
-        )
-        .into_iter()
-        .filter_map(|(id, s)| Region::from_id(id).map(|r| (r, s.nmse)))
-        .collect();
-        let covered = mode.covered_px.max(1) as f64;
-        let histogram_max_lsb = stats.max_err_lsb.ceil().max(1.0);
-        let histogram = visage_core::metrics::error_histogram(
-            &mode.frame,
-            &self.phong.frame,
-            32,
-            histogram_max_lsb,
-        );
-        let edit = (!doc.sculpt.procedures.is_empty() || doc.history.undo_len() > 0).then(|| {
-            let m = visage_core::sculpt::measure(&doc.sculpt);
-            (m.volume_change_ml, m.max_displacement_mm)
-        });
-        let metrics = Metrics {
-            nmse: stats.nmse,
-            psnr_db: stats.psnr_db,
-            max_err_lsb: stats.max_err_lsb,
-            over_1lsb_frac: stats.over_1lsb_frac,
-            regions,
-            frame_ms: mode.frame_ms,
-            shade_ms: mode.shade_cpu_ms,
-            phong_shade_ms: self.phong.shade_cpu_ms,
-            shade_ns_per_px: mode.shade_ns_per_px(),
-            exact_per_px: mode.counts.exact_evals as f64 / covered,
-            cycles_per_px: (shading.mode == ShadingMode::Datapath)
-                .then(|| mode.counts.datapath_cycles as f64 / covered),
-            edit,
-            histogram,
-            histogram_max_lsb,
+        let request = match &self.worker {
+            Some(w) => match w.send(request) {
+                Ok(()) => return,
+                Err(back) => *back,
+            },
+            None => request,
         };
-        self.metrics = Some(metrics);
+        self.worker = None;
+        let reply = match request.export.clone() {
+            Some(e) => Reply::Exported(export(request, e)),
+            None => Reply::Rendered(Box::new(render_set(request))),
+        };
+        self.inline.push(reply);
     }
 
-    /// The picture of the current view at `w × h`, composed from the last renders.
-    fn compose(&mut self, doc: &Document, settings: &Settings, w: u32, h: u32) -> RgbImage {
-        // Field by field, so `self.original` can render below.
-        let mode = if self.mode_is_phong {
-            &self.phong
-        } else {
-            &self.mode
-        };
-        match settings.view {
-            ViewKind::Image => mode.frame.to_srgb8(),
-            ViewKind::Heatmap => {
-                // Log scale: the few large errors and the many small ones both show.
-                let scale = HeatmapScale {
-                    max_lsb: None,
-                    log: true,
-                };
-                let map = heatmap(&mode.frame, &self.phong.frame, scale);
-                image::imageops::resize(&map, w, h, image::imageops::FilterType::Triangle)
-            }
-            ViewKind::Split => {
-                let (left, right) = (self.phong.frame.to_srgb8(), mode.frame.to_srgb8());
-                split(&left, &right, settings.split)
-            }
-            ViewKind::Regions => {
-                let mut img = mode.frame.to_srgb8();
-                let g = &mode.raster.gbuffer;
-                for (i, px) in img.pixels_mut().enumerate() {
-                    if mode.frame.triangle[i] != visage_core::raster::NO_TRIANGLE {
-                        let c = Region::from_id(g.region[i])
-                            .unwrap_or(Region::Outside)
-                            .colour();
-                        for k in 0..3 {
-                            px.0[k] = ((u32::from(px.0[k]) * (60 + u32::from(c[k]))) / 255).min(255)
-                                as u8;
-                        }
-                    }
+    fn receive(&mut self, reply: Reply, tools: &mut ToolState) {
+        match reply {
+            Reply::Rendered(set) => {
+                if let Some(old) = self.set.replace(*set) {
+                    self.spare = old.into_renderers();
                 }
-                img
+                self.shown = None;
             }
-            ViewKind::BeforeAfter => {
-                let mut original = doc.scene.clone();
-                original.mesh = std::sync::Arc::clone(&doc.sculpt.original);
-                self.original.render(&original, w, h, &settings.shading);
-                split(
-                    &self.original.frame.to_srgb8(),
-                    &mode.frame.to_srgb8(),
-                    settings.split,
-                )
-            }
-            ViewKind::Displacement => {
-                let m = visage_core::sculpt::measure(&doc.sculpt);
-                let side = w.min(h).max(16);
-                let mut original = doc.scene.clone();
-                original.mesh = std::sync::Arc::clone(&doc.sculpt.original);
-                let map =
-                    visage_core::sculpt::displacement_heatmap(&original, &doc.sculpt, &m, side);
-                image::imageops::resize(&map, w, h, image::imageops::FilterType::Triangle)
+            Reply::Exported(result) => {
+                self.exports_pending = self.exports_pending.saturating_sub(1);
+                match result {
+                    Ok(path) => tools.status = Some(format!("saved {}", path.display())),
+                    Err(e) => tools.error = Some(e),
+                }
             }
         }
     }
 
-    /// Renders the current view offscreen at `w × h` (screenshots).
+    /// Takes in whatever the render thread has finished.
+    pub fn poll(&mut self, tools: &mut ToolState) {
+        for reply in std::mem::take(&mut self.inline) {
+            self.receive(reply, tools);
+        }
+        while let Some(reply) = self.worker.as_ref().and_then(RenderWorker::try_recv) {
+            self.receive(reply, tools);
+        }
+    }
+
+    /// Renders `what` (the current view at `w × h`, or before/after) on the render
+    /// thread and saves it as PNG; the outcome arrives through [`Viewport::poll`].
+    pub fn export(&mut self, doc: &Document, settings: &Settings, what: Export, [w, h]: [u32; 2]) {
+        let request = self.request(doc, settings, [w, h], Some(what));
+        self.exports_pending += 1;
+        self.submit(request);
+    }
+
+    /// Renders the current view at `w × h` here and now (headless screenshots).
     pub fn offscreen(&mut self, doc: &Document, settings: &Settings, w: u32, h: u32) -> RgbImage {
-        self.render(doc, &settings.shading, w, h);
-        let img = self.compose(doc, settings, w, h);
-        // The on-screen view must render again at its own size.
+        let request = self.request(doc, settings, [w, h], None);
+        let set = render_set(request);
+        let img = compose(&set, settings.view, settings.split, settings.hidden_regions);
+        // The on-screen view renders again at its own size.
         self.dirty = true;
         img
     }
 
-    /// Draws the viewport and handles orbit, zoom and the split divider.
-    pub fn viewport_ui(&mut self, ui: &mut egui::Ui, doc: &mut Document, settings: &mut Settings) {
+    /// Draws the viewport and routes the pointer to the camera and the tools.
+    pub fn viewport_ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        doc: &mut Document,
+        settings: &mut Settings,
+        tools: &mut ToolState,
+    ) {
+        self.poll(tools);
         let rect = ui.available_rect_before_wrap();
         let ppp = ui.ctx().pixels_per_point();
         // Follow the viewport's pixel size, capped for interactive speed.
         let scale = (1024.0 / (rect.width().max(rect.height()) * ppp)).min(1.0);
-        let w = ((rect.width() * ppp * scale) as u32).max(16);
-        let h = ((rect.height() * ppp * scale) as u32).max(16);
+        let size = [
+            ((rect.width() * ppp * scale) as u32).max(16),
+            ((rect.height() * ppp * scale) as u32).max(16),
+        ];
         let response = ui.allocate_rect(rect, egui::Sense::click_and_drag());
-        let painting = settings.tool == super::ToolKind::PaintRegion;
-        if painting && (response.clicked() || response.dragged_by(egui::PointerButton::Primary)) {
-            if let Some(v) = response
+        response.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Canvas, true, "viewport"));
+        let frame_px = |p: egui::Pos2| -> Option<[u32; 2]> {
+            let set = self.set.as_ref()?;
+            let (w, h) = (set.phong.frame.width, set.phong.frame.height);
+            let x = (p.x - rect.left()) / rect.width() * w as f32;
+            let y = (p.y - rect.top()) / rect.height() * h as f32;
+            (x >= 0.0 && y >= 0.0 && (x as u32) < w && (y as u32) < h)
+                .then_some([x as u32, y as u32])
+        };
+        tools.hover_px = response.hover_pos().and_then(frame_px);
+        let pick = |p: egui::Pos2| -> Option<SurfacePoint> {
+            let [x, y] = frame_px(p)?;
+            SurfacePoint::at_pixel(self.set.as_ref()?.mode(), x, y)
+        };
+        let orbit_drag = response.dragged_by(egui::PointerButton::Middle)
+            || (response.dragged_by(egui::PointerButton::Primary)
+                && (settings.tool == ToolKind::Orbit || ui.input(|i| i.modifiers.alt)));
+        let primary =
+            |r: &egui::Response| r.clicked() || r.dragged_by(egui::PointerButton::Primary);
+        let mut changed = false;
+        let split_x = rect.left() + settings.split * rect.width();
+        let on_divider = settings.view.is_split()
+            && response
                 .interact_pointer_pos()
-                .and_then(|p| self.vertex_at(doc, rect, p))
-            {
-                doc.paint(
-                    v,
-                    settings.paint_region,
-                    settings.brush_radius_mm,
-                    settings.mirror,
-                );
-                self.dirty = true;
-            }
-        } else if response.dragged_by(egui::PointerButton::Primary) {
+                .is_some_and(|p| (p.x - split_x).abs() < 12.0);
+        if on_divider && response.dragged_by(egui::PointerButton::Primary) {
+            settings.split =
+                (settings.split + response.drag_delta().x / rect.width()).clamp(0.0, 1.0);
+        } else if orbit_drag {
             let d = response.drag_delta();
-            if matches!(settings.view, ViewKind::Split | ViewKind::BeforeAfter)
-                && response.hover_pos().is_some_and(|p| {
-                    (p.x - (rect.left() + settings.split * rect.width())).abs() < 12.0
-                })
-            {
-                settings.split = (settings.split + d.x / rect.width()).clamp(0.0, 1.0);
-                self.shown = None;
-            } else {
-                doc.scene.camera.yaw_deg -= d.x * 0.4;
-                doc.scene.camera.pitch_deg =
-                    (doc.scene.camera.pitch_deg + d.y * 0.4).clamp(-89.0, 89.0);
-                self.dirty = true;
+            doc.scene.camera.yaw_deg -= d.x * 0.4;
+            doc.scene.camera.pitch_deg =
+                (doc.scene.camera.pitch_deg + d.y * 0.4).clamp(-89.0, 89.0);
+            changed = true;
+        } else {
+            match settings.tool {
+                ToolKind::Orbit => {}
+                ToolKind::PaintRegion => {
+                    let target = response.interact_pointer_pos().and_then(pick);
+                    if primary(&response)
+                        && let Some(v) = target.and_then(|s| s.nearest_vertex(&doc.sculpt))
+                    {
+                        if settings.paint_fill {
+                            if response.clicked() {
+                                doc.fill(v, settings.paint_region);
+                            }
+                        } else {
+                            doc.paint(
+                                v,
+                                settings.paint_region,
+                                settings.brush_radius_mm,
+                                settings.mirror,
+                            );
+                        }
+                        changed = true;
+                    }
+                }
+                ToolKind::Sculpt => {
+                    changed |= self.sculpt_ui(&response, rect, doc, settings, tools, &pick);
+                }
+                ToolKind::Measure => {
+                    if response.clicked()
+                        && let Some(p) = response.interact_pointer_pos().and_then(pick)
+                    {
+                        tools.measurement.add(p);
+                    }
+                }
+                ToolKind::Landmarks => {
+                    changed |= self.landmarks_ui(&response, rect, doc, tools, &pick);
+                }
+                ToolKind::Inspect => {
+                    if response.clicked()
+                        && let Some(px) = response.interact_pointer_pos().and_then(frame_px)
+                    {
+                        tools.inspected_px = Some(px);
+                    }
+                }
             }
         }
         if response.dragged_by(egui::PointerButton::Secondary) {
@@ -285,26 +387,66 @@ impl Viewport {
             let k = cam.distance_mm / rect.height().max(1.0);
             let yaw = cam.yaw_deg.to_radians();
             cam.target += glam::Vec3::new(-d.x * k * yaw.cos(), d.y * k, d.x * k * yaw.sin());
-            self.dirty = true;
+            changed = true;
         }
         if response.hovered() {
             let scroll = ui.input(|i| i.smooth_scroll_delta.y);
             if scroll != 0.0 {
                 doc.scene.camera.distance_mm =
                     (doc.scene.camera.distance_mm * (1.0 - scroll * 0.002)).clamp(20.0, 5000.0);
-                self.dirty = true;
+                changed = true;
             }
         }
-        if self.dirty || self.size != [w, h] || self.metrics.is_none() {
-            self.render(doc, &settings.shading, w, h);
-            self.size = [w, h];
+        self.dirty |= changed;
+        // A new size, or a view that needs renders the last request did not ask for.
+        let stale = self
+            .sent
+            .is_none_or(|(s, v)| s != size || (v != settings.view && settings.view.needs_edit()));
+        if self.dirty || stale {
+            let request = self.request(doc, settings, size, None);
+            self.wanted = request.seq;
+            self.sent = Some((size, settings.view));
             self.dirty = false;
-            self.shown = None;
-            // The panels drawn before the viewport show the new metrics next frame.
-            ui.ctx().request_repaint();
+            self.submit(request);
         }
-        if self.shown != Some((settings.view, settings.split)) || self.texture.is_none() {
-            let img = self.compose(doc, settings, w, h);
+        if self.is_busy() {
+            // Look for the render thread's answer soon.
+            ui.ctx()
+                .request_repaint_after(std::time::Duration::from_millis(15));
+        }
+        self.show_ui(ui, rect, settings);
+        let painter = ui.painter_at(rect);
+        if settings.view.is_split() {
+            let x = rect.left() + settings.split * rect.width();
+            painter.line_segment(
+                [egui::pos2(x, rect.top()), egui::pos2(x, rect.bottom())],
+                egui::Stroke::new(2.0, egui::Color32::WHITE),
+            );
+        }
+        self.tool_overlay_ui(&painter, &response, rect, doc, settings, tools);
+        self.overlay_ui(&painter, rect);
+    }
+
+    /// Updates the texture when the set, the view or the split changed, and draws it.
+    fn show_ui(&mut self, ui: &egui::Ui, rect: egui::Rect, settings: &Settings) {
+        let Some(set) = &self.set else {
+            ui.painter_at(rect).text(
+                rect.center(),
+                egui::Align2::CENTER_CENTER,
+                "rendering…",
+                egui::FontId::proportional(16.0),
+                egui::Color32::GRAY,
+            );
+            return;
+        };
+        let key = (
+            set.seq,
+            settings.view,
+            settings.split,
+            settings.hidden_regions,
+        );
+        if self.shown != Some(key) || self.texture.is_none() {
+            let img = compose(set, settings.view, settings.split, settings.hidden_regions);
             let color = egui::ColorImage::from_rgb(
                 [img.width() as usize, img.height() as usize],
                 img.as_raw(),
@@ -316,89 +458,269 @@ impl Viewport {
                         "viewport",
                         color,
                         egui::TextureOptions::LINEAR,
-                    ))
+                    ));
                 }
             }
-            self.shown = Some((settings.view, settings.split));
+            self.shown = Some(key);
         }
-        let painter = ui.painter_at(rect);
         if let Some(t) = &self.texture {
-            painter.image(
+            ui.painter_at(rect).image(
                 t.id(),
                 rect,
                 egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
                 egui::Color32::WHITE,
             );
         }
-        if matches!(settings.view, ViewKind::Split | ViewKind::BeforeAfter) {
-            let x = rect.left() + settings.split * rect.width();
-            painter.line_segment(
-                [egui::pos2(x, rect.top()), egui::pos2(x, rect.bottom())],
-                egui::Stroke::new(2.0, egui::Color32::WHITE),
-            );
-        }
-        if painting && let Some(p) = response.hover_pos() {
-            // The brush circle: the radius in pixels at the camera's distance.
-            let cam = &doc.scene.camera;
-            let px_per_mm =
-                rect.height() / (2.0 * cam.distance_mm * (cam.fov_y_deg.to_radians() * 0.5).tan());
-            let [r, g, b] = settings.paint_region.colour();
-            painter.circle_stroke(
-                p,
-                settings.brush_radius_mm * px_per_mm,
-                egui::Stroke::new(1.5, egui::Color32::from_rgb(r, g, b)),
-            );
-        }
-        self.overlay_ui(&painter, rect, settings);
     }
 
-    /// The mesh vertex under screen point `p` of the viewport `rect`: the covered pixel's
-    /// triangle, its corner with the largest barycentric weight.
-    fn vertex_at(&self, doc: &Document, rect: egui::Rect, p: egui::Pos2) -> Option<usize> {
-        let [w, h] = self.size;
-        let x = ((p.x - rect.left()) / rect.width() * w as f32) as u32;
-        let y = ((p.y - rect.top()) / rect.height() * h as f32) as u32;
-        if x >= w || y >= h {
+    /// The sculpt brush: a dab per frame the pointer moves over the face while the
+    /// button is down; the dabs of one drag are one undoable stroke.
+    fn sculpt_ui(
+        &self,
+        response: &egui::Response,
+        rect: egui::Rect,
+        doc: &mut Document,
+        settings: &Settings,
+        tools: &mut ToolState,
+        pick: &dyn Fn(egui::Pos2) -> Option<SurfacePoint>,
+    ) -> bool {
+        let brush = settings.brush;
+        let mut changed = false;
+        if let Some(pos) = response.interact_pointer_pos()
+            && (response.dragged_by(egui::PointerButton::Primary) || response.clicked())
+        {
+            let last = tools.stroke.as_ref().map_or(pos, |(_, p)| *p);
+            let moved = tools.stroke.is_none() || pos.distance(last) >= 2.0;
+            let centre = if brush.tool == Tool::Grab { last } else { pos };
+            if moved && let Some(centre_mm) = pick(centre).and_then(|s| s.position_mm(&doc.sculpt))
+            {
+                let drag_mm = if brush.tool == Tool::Grab {
+                    screen_to_mm(&doc.scene, rect, pos - last)
+                } else {
+                    glam::Vec3::ZERO
+                };
+                let dab = doc.dab(&brush, centre_mm, drag_mm);
+                tools.stroke = Some(match tools.stroke.take() {
+                    Some((stroke, _)) => (stroke.merge(dab), pos),
+                    None => (dab, pos),
+                });
+                changed = true;
+            }
+        }
+        if (response.drag_stopped() || response.clicked())
+            && let Some((stroke, _)) = tools.stroke.take()
+        {
+            let name = format!("{} stroke", brush.tool);
+            let stroke = match stroke {
+                Command::Stroke { changes, .. } => Command::stroke(name, changes),
+                other => other,
+            };
+            doc.finish_stroke(stroke);
+        }
+        changed
+    }
+
+    /// Landmark dragging: press on a landmark's dot, release over the face; the regions
+    /// are re-segmented from the moved landmarks.
+    fn landmarks_ui(
+        &self,
+        response: &egui::Response,
+        rect: egui::Rect,
+        doc: &mut Document,
+        tools: &mut ToolState,
+        pick: &dyn Fn(egui::Pos2) -> Option<SurfacePoint>,
+    ) -> bool {
+        if response.drag_started_by(egui::PointerButton::Primary)
+            && let Some(p) = response.interact_pointer_pos()
+        {
+            tools.dragging = self
+                .landmark_dots(doc, rect)
+                .into_iter()
+                .filter(|(_, q)| q.distance(p) < 12.0)
+                .min_by(|a, b| a.1.distance(p).total_cmp(&b.1.distance(p)))
+                .map(|(name, _)| name);
+        }
+        if response.drag_stopped()
+            && let Some(name) = tools.dragging.take()
+        {
+            let target = response
+                .interact_pointer_pos()
+                .and_then(pick)
+                .and_then(|s| s.position_mm(&doc.sculpt));
+            match target {
+                Some(mm) => {
+                    let model = mm / doc.sculpt.original.unit_mm.max(f32::MIN_POSITIVE);
+                    match doc.move_landmark(&name, model) {
+                        Ok(()) => {
+                            tools.status = Some(format!("moved {name}; regions re-segmented"));
+                            return true;
+                        }
+                        Err(e) => tools.error = Some(format!("cannot move {name}: {e:#}")),
+                    }
+                }
+                None => tools.status = Some(format!("{name} not moved: release it over the face")),
+            }
+        }
+        false
+    }
+
+    /// Every landmark's name and where it shows in the viewport.
+    fn landmark_dots(&self, doc: &Document, rect: egui::Rect) -> Vec<(String, egui::Pos2)> {
+        let Some(set) = &self.set else {
+            return Vec::new();
+        };
+        let (w, h) = (set.phong.frame.width, set.phong.frame.height);
+        // Landmarks are on the original face; show them where the edit moved it.
+        doc.sculpt
+            .landmarks
+            .0
+            .iter()
+            .filter_map(|(name, p)| {
+                let q = project(&doc.scene, w, h, glam::Vec3::from_array(*p))?;
+                Some((name.clone(), to_screen(rect, [w, h], q)))
+            })
+            .collect()
+    }
+
+    /// Brush circle, measurement points and landmark dots.
+    fn tool_overlay_ui(
+        &self,
+        painter: &egui::Painter,
+        response: &egui::Response,
+        rect: egui::Rect,
+        doc: &Document,
+        settings: &Settings,
+        tools: &ToolState,
+    ) {
+        let Some(set) = &self.set else {
+            return;
+        };
+        let size = [set.phong.frame.width, set.phong.frame.height];
+        let unit = doc.sculpt.original.unit_mm.max(f32::MIN_POSITIVE);
+        let screen_of_mm = |mm: glam::Vec3| {
+            project(&doc.scene, size[0], size[1], mm / unit).map(|q| to_screen(rect, size, q))
+        };
+        let cam = &doc.scene.camera;
+        let px_per_mm =
+            rect.height() / (2.0 * cam.distance_mm * (cam.fov_y_deg.to_radians() * 0.5).tan());
+        match settings.tool {
+            ToolKind::PaintRegion | ToolKind::Sculpt => {
+                if let Some(p) = response.hover_pos() {
+                    let (radius_mm, [r, g, b]) = if settings.tool == ToolKind::Sculpt {
+                        (settings.brush.radius_mm, [240, 240, 240])
+                    } else {
+                        (settings.brush_radius_mm, settings.paint_region.colour())
+                    };
+                    let stroke = egui::Stroke::new(1.5, egui::Color32::from_rgb(r, g, b));
+                    painter.circle_stroke(p, radius_mm * px_per_mm, stroke);
+                    let mirror = if settings.tool == ToolKind::Sculpt {
+                        settings.brush.mirror
+                    } else {
+                        settings.mirror
+                    };
+                    // The mirror brush's circle, across the symmetry plane.
+                    if mirror
+                        && let Some(mm) = self.pick_mm(doc, rect, p)
+                        && let Some(q) = screen_of_mm(doc.sculpt.plane.mirror(mm))
+                    {
+                        painter.circle_stroke(
+                            q,
+                            radius_mm * px_per_mm,
+                            egui::Stroke::new(1.0, stroke.color.gamma_multiply(0.5)),
+                        );
+                    }
+                }
+            }
+            ToolKind::Measure => {
+                let points: Vec<egui::Pos2> = tools
+                    .measurement
+                    .points
+                    .iter()
+                    .filter_map(|s| s.position_mm(&doc.sculpt))
+                    .filter_map(screen_of_mm)
+                    .collect();
+                let ink = egui::Color32::from_rgb(120, 230, 255);
+                for w in points.windows(2) {
+                    painter.line_segment([w[0], w[1]], egui::Stroke::new(2.0, ink));
+                }
+                for p in &points {
+                    painter.circle_filled(*p, 4.0, ink);
+                }
+                let (distances, angle) = tools.measurement.read_out(&doc.sculpt);
+                for (w, d) in points.windows(2).zip(&distances) {
+                    painter.text(
+                        w[0].lerp(w[1], 0.5) + egui::vec2(6.0, -6.0),
+                        egui::Align2::LEFT_BOTTOM,
+                        format!("{d:.1} mm"),
+                        egui::FontId::monospace(13.0),
+                        ink,
+                    );
+                }
+                if let (Some(a), Some(p)) = (angle, points.get(1)) {
+                    painter.text(
+                        *p + egui::vec2(8.0, 8.0),
+                        egui::Align2::LEFT_TOP,
+                        format!("{a:.1}°"),
+                        egui::FontId::monospace(13.0),
+                        ink,
+                    );
+                }
+            }
+            ToolKind::Landmarks => {
+                for (name, p) in self.landmark_dots(doc, rect) {
+                    let dragged = tools.dragging.as_deref() == Some(name.as_str());
+                    let at = match (dragged, response.interact_pointer_pos()) {
+                        (true, Some(q)) => q,
+                        _ => p,
+                    };
+                    let ink = if dragged {
+                        egui::Color32::from_rgb(255, 220, 80)
+                    } else {
+                        egui::Color32::from_rgb(255, 120, 200)
+                    };
+                    painter.circle_filled(at, 5.0, ink);
+                    painter.text(
+                        at + egui::vec2(7.0, 0.0),
+                        egui::Align2::LEFT_CENTER,
+                        name.replace('_', " "),
+                        egui::FontId::proportional(11.0),
+                        ink,
+                    );
+                }
+            }
+            ToolKind::Inspect => {
+                if let Some([x, y]) = tools.inspected_px {
+                    let p = to_screen(rect, size, [x as f32 + 0.5, y as f32 + 0.5]);
+                    let ink = egui::Color32::from_rgb(80, 255, 120);
+                    painter.circle_stroke(p, 6.0, egui::Stroke::new(1.5, ink));
+                    painter.line_segment(
+                        [egui::pos2(rect.left(), p.y), egui::pos2(rect.right(), p.y)],
+                        egui::Stroke::new(0.5, ink.gamma_multiply(0.5)),
+                    );
+                }
+            }
+            ToolKind::Orbit => {}
+        }
+    }
+
+    fn pick_mm(&self, doc: &Document, rect: egui::Rect, p: egui::Pos2) -> Option<glam::Vec3> {
+        let set = self.set.as_ref()?;
+        let (w, h) = (set.phong.frame.width, set.phong.frame.height);
+        let x = (p.x - rect.left()) / rect.width() * w as f32;
+        let y = (p.y - rect.top()) / rect.height() * h as f32;
+        if x < 0.0 || y < 0.0 {
             return None;
         }
-        let i = (y * w + x) as usize;
-        let raster = &self.mode_renderer().raster;
-        let setup = raster.setups.get(*raster.gbuffer.setup.get(i)? as usize)?;
-        let b = setup.barycentrics(x as f32 + 0.5, y as f32 + 0.5);
-        let t = doc.sculpt.original.triangles.get(setup.triangle as usize)?;
-        let k = if b.x >= b.y && b.x >= b.z {
-            0
-        } else if b.y >= b.z {
-            1
-        } else {
-            2
-        };
-        Some(t[k] as usize)
+        SurfacePoint::at_pixel(set.mode(), x as u32, y as u32)?.position_mm(&doc.sculpt)
     }
 
-    fn overlay_ui(&self, painter: &egui::Painter, rect: egui::Rect, settings: &Settings) {
+    fn overlay_ui(&self, painter: &egui::Painter, rect: egui::Rect) {
         let font = egui::FontId::monospace(12.0);
-        if let Some(m) = &self.metrics {
-            let mut lines = vec![
-                format!("{} · frame {:.1} ms", settings.shading.mode, m.frame_ms),
-                format!(
-                    "shade {:.1} ms · phong {:.1} ms · {:.2} ns/px",
-                    m.shade_ms, m.phong_shade_ms, m.shade_ns_per_px
-                ),
-                format!(
-                    "speedup {:.2}× · exact evals {:.3}/px",
-                    m.phong_shade_ms / m.shade_ms.max(1e-9),
-                    m.exact_per_px
-                ),
-            ];
-            if let Some(c) = m.cycles_per_px {
-                lines.push(format!("datapath {c:.1} cycles/px"));
-            }
-            let text = lines.join("\n");
+        if let Some(set) = &self.set {
             painter.text(
                 rect.left_top() + egui::vec2(8.0, 8.0),
                 egui::Align2::LEFT_TOP,
-                text,
+                overlay_lines(set).join("\n"),
                 font.clone(),
                 egui::Color32::from_gray(230),
             );
@@ -407,21 +729,28 @@ impl Viewport {
         painter.text(
             rect.right_top() + egui::vec2(-8.0, 8.0),
             egui::Align2::RIGHT_TOP,
-            "Simulation — not a prediction of the surgical result",
+            SIMULATION_LABEL,
             font,
             egui::Color32::from_rgb(255, 210, 120),
         );
     }
 }
 
-/// `left` up to `at` (0–1 of the width), `right` beyond.
-fn split(left: &RgbImage, right: &RgbImage, at: f32) -> RgbImage {
-    let mut out = right.clone();
-    let cut = (at.clamp(0.0, 1.0) * left.width() as f32) as u32;
-    for y in 0..left.height().min(out.height()) {
-        for x in 0..cut.min(out.width()) {
-            out.put_pixel(x, y, *left.get_pixel(x, y));
-        }
-    }
-    out
+/// A point of a `size` frame in the viewport `rect`.
+fn to_screen(rect: egui::Rect, size: [u32; 2], q: [f32; 2]) -> egui::Pos2 {
+    egui::pos2(
+        rect.left() + q[0] / size[0].max(1) as f32 * rect.width(),
+        rect.top() + q[1] / size[1].max(1) as f32 * rect.height(),
+    )
+}
+
+/// A screen-space drag as millimetres in the view plane at the camera's target.
+fn screen_to_mm(scene: &Scene, rect: egui::Rect, d: egui::Vec2) -> glam::Vec3 {
+    let cam = &scene.camera;
+    let mm_per_px =
+        2.0 * cam.distance_mm * (cam.fov_y_deg.to_radians() * 0.5).tan() / rect.height().max(1.0);
+    let forward = -cam.view_dir();
+    let right = forward.cross(glam::Vec3::Y).normalize_or(glam::Vec3::X);
+    let up = right.cross(forward);
+    (right * d.x - up * d.y) * mm_per_px
 }

@@ -9,7 +9,7 @@ use image::RgbImage;
 use visage_core::heatmap::{HeatmapScale, heatmap};
 use visage_core::mesh::default_face::default_face;
 use visage_core::regions::{overlay, regions_of, segment, symmetry_plane};
-use visage_core::sculpt::{Procedure, ProcedureKind, Sculpt, measure};
+use visage_core::sculpt::{Procedure, ProcedureKind, Sculpt};
 use visage_core::shading::AutoCost;
 use visage_core::{Mesh, Scene, Shading, ShadingMode, View, render};
 
@@ -138,11 +138,13 @@ pub fn run(args: &ScreenshotArgs) -> anyhow::Result<()> {
         }
         sculpt.procedures = vec![procedure];
         sculpt.update_procedures();
-        let m = measure(&sculpt);
         let mut s = scene.clone();
         s.camera.set_view(view);
         save(
-            &super::sculpt::before_after(&s, &sculpt, &m, 512),
+            &visage_core::sculpt::before_after(
+                &visage_core::sculpt::EditSnapshot::of(&s, &sculpt),
+                512,
+            ),
             dir,
             name,
         )?;

@@ -8,12 +8,11 @@ use std::sync::Arc;
 
 use anyhow::Context;
 use clap::Args;
-use image::RgbImage;
 use serde::Serialize;
 use visage_core::regions::{LabelFile, Labels, Landmarks, regions_of, symmetry_plane};
 use visage_core::sculpt::{
-    Measurements, Procedure, ProcedureKind, Sculpt, angle_deg, displacement_heatmap, distance_mm,
-    measure, measurements_csv,
+    EditSnapshot, Measurements, Procedure, ProcedureKind, Sculpt, angle_deg, before_after,
+    distance_mm, measure, measurements_csv,
 };
 use visage_core::session::Session;
 use visage_core::{Shading, ShadingMode};
@@ -172,51 +171,11 @@ pub fn run(args: &SculptArgs) -> anyhow::Result<()> {
         .save(path)?;
     }
     if let Some(path) = &args.png {
-        before_after(&scene, &sculpt, &m, 512)
+        before_after(&EditSnapshot::of(&scene, &sculpt), 512)
             .save_with_format(path, image::ImageFormat::Png)
             .with_context(|| format!("cannot write {}", path.display()))?;
     }
     Ok(())
-}
-
-/// Original, edited and displacement heatmap side by side, framed on the edited
-/// area (the camera keeps its direction).
-pub fn before_after(
-    scene: &visage_core::Scene,
-    sculpt: &Sculpt,
-    m: &Measurements,
-    size: u32,
-) -> RgbImage {
-    let mut framed = scene.clone();
-    let moved: Vec<glam::Vec3> = (0..sculpt.vertex_count())
-        .filter(|&v| (sculpt.current_mm()[v] - sculpt.original_mm()[v]).length() > 0.05)
-        .map(|v| sculpt.original_mm()[v])
-        .collect();
-    if !moved.is_empty() {
-        let (lo, hi) = scene.mesh.bounds();
-        let centre_mm = (lo + hi) * 0.5 * scene.mesh.unit_mm;
-        let mean = moved.iter().fold(glam::Vec3::ZERO, |a, p| a + *p) / moved.len() as f32;
-        let extent = moved
-            .iter()
-            .map(|p| p.distance(mean))
-            .fold(0.0f32, f32::max);
-        framed.camera.target = mean - centre_mm;
-        framed.camera.distance_mm = (extent * 9.0).max(200.0);
-    }
-    let scene = &framed;
-    let heat = displacement_heatmap(scene, sculpt, m, size);
-    let (_, h) = heat.dimensions();
-    let mut out = RgbImage::from_pixel(3 * size, h, image::Rgb([24, 26, 30]));
-    let mut edited = scene.clone();
-    edited.mesh = Arc::new(sculpt.edited_mesh());
-    for (i, s) in [scene, &edited].into_iter().enumerate() {
-        let img = visage_core::render(s, size, size, ShadingMode::Phong)
-            .frame
-            .to_srgb8();
-        image::imageops::overlay(&mut out, &img, i as i64 * i64::from(size), 0);
-    }
-    image::imageops::overlay(&mut out, &heat, 2 * i64::from(size), 0);
-    out
 }
 
 fn table(

@@ -9,6 +9,7 @@ pub mod color;
 pub mod datapath;
 pub mod frame;
 pub mod heatmap;
+pub mod inspect;
 pub mod label;
 pub mod mesh;
 pub mod metrics;

@@ -509,3 +509,31 @@ fn the_autosave_file_restores_the_edits() {
         .expect("restores");
     assert!(restored.current_mm() == s.current_mm());
 }
+
+#[test]
+fn moving_landmarks_resegments_and_undoes_as_one_step() {
+    let mut s = face();
+    let mut history = History::default();
+    let (labels0, landmarks0) = (s.labels.clone(), s.landmarks.clone());
+    let lips0 = s.labels.counts()[Region::Lips.id() as usize];
+    // Widen the mouth: both corners 8 mm out (model units = mm / unit).
+    let mut moved = s.landmarks.clone();
+    for (name, dx) in [("left_mouth_corner", 8.0), ("right_mouth_corner", -8.0)] {
+        let p = moved.0.get_mut(name).expect("landmark");
+        p[0] += dx / s.original.unit_mm;
+    }
+    let command = s.move_landmarks("mouth corners", &moved).expect("segments");
+    history.apply(&mut s, command);
+    let lips1 = s.labels.counts()[Region::Lips.id() as usize];
+    assert!(lips1 > lips0, "lips {lips0} → {lips1}");
+    assert_ne!(s.landmarks, landmarks0);
+    assert_eq!(history.undo(&mut s).as_deref(), Some("mouth corners"));
+    assert_eq!(s.labels, labels0);
+    assert_eq!(s.landmarks, landmarks0);
+    history.redo(&mut s);
+    assert_eq!(s.labels.counts()[Region::Lips.id() as usize], lips1);
+    // A landmark far off the surface is refused and changes nothing.
+    let mut far = s.landmarks.clone();
+    far.0.get_mut("nose_tip").expect("landmark")[2] += 500.0 / s.original.unit_mm;
+    assert!(s.move_landmarks("far", &far).is_err());
+}

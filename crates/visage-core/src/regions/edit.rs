@@ -42,6 +42,11 @@ impl LabelEdit {
         LabelEdit { name, changes }
     }
 
+    /// The edit that turns `labels` into `target` (e.g. a re-segmentation).
+    pub fn replace(name: String, labels: &Labels, target: &Labels) -> LabelEdit {
+        LabelEdit::from_targets(name, labels, (0..target.len()).map(|v| (v, target.get(v))))
+    }
+
     /// Number of vertices it changes.
     pub fn len(&self) -> usize {
         self.changes.len()

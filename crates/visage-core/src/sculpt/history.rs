@@ -6,7 +6,7 @@ use std::collections::{BTreeMap, VecDeque};
 use glam::Vec3;
 
 use super::{Procedure, Sculpt};
-use crate::regions::LabelEdit;
+use crate::regions::{LabelEdit, Landmarks};
 
 /// One undoable command.
 #[derive(Clone, Debug)]
@@ -24,6 +24,17 @@ pub enum Command {
         /// For the undo menu.
         name: String,
         /// The edit.
+        edit: LabelEdit,
+    },
+    /// Landmarks moved, and the regions re-segmented from them.
+    Landmarks {
+        /// For the undo menu.
+        name: String,
+        /// The landmarks before.
+        before: Landmarks,
+        /// The landmarks after.
+        after: Landmarks,
+        /// The relabelling that came with them.
         edit: LabelEdit,
     },
     /// A change of the procedure list (added, removed or a parameter edited).
@@ -70,6 +81,7 @@ impl Command {
         match self {
             Command::Stroke { name, .. }
             | Command::Labels { name, .. }
+            | Command::Landmarks { name, .. }
             | Command::Procedures { name, .. } => name,
         }
     }
@@ -81,6 +93,7 @@ impl Command {
                 changes.len() * std::mem::size_of::<(u32, Vec3, Vec3)>()
             }
             Command::Labels { edit, .. } => edit.len() * 8,
+            Command::Landmarks { edit, .. } => edit.len() * 8 + 1024,
             Command::Procedures { before, after, .. } => (before.len() + after.len()) * 256,
         }
     }
@@ -89,6 +102,12 @@ impl Command {
         match self {
             Command::Stroke { changes, .. } => changes.is_empty(),
             Command::Labels { edit, .. } => edit.is_empty(),
+            Command::Landmarks {
+                before,
+                after,
+                edit,
+                ..
+            } => before == after && edit.is_empty(),
             Command::Procedures { before, after, .. } => before == after,
         }
     }

@@ -122,17 +122,84 @@ pub fn measurements_csv(m: &Measurements, extra: &[(&str, &str, f64, &str)]) -> 
     s
 }
 
+/// An edit detached from its [`Sculpt`]: everything the before/after pictures need,
+/// cheap to send to a render thread.
+#[derive(Clone, Debug)]
+pub struct EditSnapshot {
+    /// The scene with the original mesh (its camera frames the pictures).
+    pub original: Scene,
+    /// The edited mesh.
+    pub edited: Arc<crate::mesh::Mesh>,
+    /// The measurements of the edit.
+    pub measurements: Measurements,
+    /// Original positions (mm) of the vertices the edit moved by more than 0.05 mm.
+    pub moved_mm: Vec<Vec3>,
+}
+
+impl EditSnapshot {
+    /// The edit of `sculpt`, seen through `scene`'s camera, lights and material.
+    pub fn of(scene: &Scene, sculpt: &Sculpt) -> EditSnapshot {
+        let mut original = scene.clone();
+        original.mesh = Arc::clone(&sculpt.original);
+        let moved_mm = (0..sculpt.vertex_count())
+            .filter(|&v| (sculpt.current_mm()[v] - sculpt.original_mm()[v]).length() > 0.05)
+            .map(|v| sculpt.original_mm()[v])
+            .collect();
+        EditSnapshot {
+            original,
+            edited: Arc::new(sculpt.edited_mesh()),
+            measurements: measure(sculpt),
+            moved_mm,
+        }
+    }
+
+    /// The same edit seen with the camera framing the moved area (the whole face when
+    /// nothing moved).
+    pub fn framed(&self) -> EditSnapshot {
+        let mut framed = self.clone();
+        if !self.moved_mm.is_empty() {
+            let (lo, hi) = self.original.mesh.bounds();
+            let centre_mm = (lo + hi) * 0.5 * self.original.mesh.unit_mm;
+            let mean =
+                self.moved_mm.iter().fold(Vec3::ZERO, |a, p| a + *p) / self.moved_mm.len() as f32;
+            let extent = self
+                .moved_mm
+                .iter()
+                .map(|p| p.distance(mean))
+                .fold(0.0f32, f32::max);
+            framed.original.camera.target = mean - centre_mm;
+            framed.original.camera.distance_mm = (extent * 9.0).max(200.0);
+        }
+        framed
+    }
+}
+
+/// Original, edited and displacement heatmap side by side (each `size` square, the
+/// heatmap with its legend below), framed on the moved area.
+pub fn before_after(edit: &EditSnapshot, size: u32) -> RgbImage {
+    let framed = edit.framed();
+    let heat = displacement_heatmap(&framed, size);
+    let (_, h) = heat.dimensions();
+    let mut out = RgbImage::from_pixel(3 * size, h, Rgb([24, 26, 30]));
+    let mut edited = framed.original.clone();
+    edited.mesh = Arc::clone(&framed.edited);
+    for (i, s) in [&framed.original, &edited].into_iter().enumerate() {
+        let img = crate::render(s, size, size, ShadingMode::Phong)
+            .frame
+            .to_srgb8();
+        image::imageops::overlay(&mut out, &img, i as i64 * i64::from(size), 0);
+    }
+    image::imageops::overlay(&mut out, &heat, 2 * i64::from(size), 0);
+    out
+}
+
 /// The edited face shaded and tinted by signed displacement (red added, blue
-/// removed, white unchanged), with a legend strip in mm, `size` square; `view` is the
-/// scene's camera.
-pub fn displacement_heatmap(
-    scene: &Scene,
-    sculpt: &Sculpt,
-    m: &Measurements,
-    size: u32,
-) -> RgbImage {
-    let mut scene = scene.clone();
-    scene.mesh = Arc::new(sculpt.edited_mesh());
+/// removed, white unchanged), with a legend strip in mm, `size` square, seen through
+/// the edit's camera.
+pub fn displacement_heatmap(edit: &EditSnapshot, size: u32) -> RgbImage {
+    let m = &edit.measurements;
+    let mut scene = edit.original.clone();
+    scene.mesh = Arc::clone(&edit.edited);
     scene.material.use_maps = false;
     scene.material.albedo = Vec3::splat(0.85);
     let r = crate::render(&scene, size, size, ShadingMode::Phong);
@@ -144,18 +211,22 @@ pub fn displacement_heatmap(
         let t = (0.5 - 0.5 * d / scale).clamp(0.0, 1.0);
         colorous::RED_BLUE.eval_continuous(f64::from(t))
     };
+    let triangles = &edit.edited.triangles;
+    let signed = |v: u32| m.signed_mm.get(v as usize).copied().unwrap_or(0.0);
     for y in 0..size {
         for x in 0..size {
             let p = (y * size + x) as usize;
             let base = shaded.get_pixel(x, y).0;
             let setup = r.raster.gbuffer.setup[p];
-            let px = match r.raster.setups.get(setup as usize) {
-                Some(s) => {
+            let px = match r
+                .raster
+                .setups
+                .get(setup as usize)
+                .and_then(|s| Some((s, triangles.get(s.triangle as usize)?)))
+            {
+                Some((s, t)) => {
                     let b = s.barycentrics(x as f32 + 0.5, y as f32 + 0.5);
-                    let t = sculpt.original.triangles[s.triangle as usize];
-                    let d = b.x * m.signed_mm[t[0] as usize]
-                        + b.y * m.signed_mm[t[1] as usize]
-                        + b.z * m.signed_mm[t[2] as usize];
+                    let d = b.x * signed(t[0]) + b.y * signed(t[1]) + b.z * signed(t[2]);
                     let c = colour(d);
                     let mix =
                         |s: u8, c: u8| ((u32::from(s) * (40 + u32::from(c))) / 295).min(255) as u8;

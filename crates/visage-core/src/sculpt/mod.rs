@@ -17,8 +17,8 @@ use glam::Vec3;
 pub use brush::{Brush, Falloff, RegionMask, Tool};
 pub use history::{Command, History};
 pub use measure::{
-    Measurements, RegionChange, angle_deg, displacement_heatmap, distance_mm, measure,
-    measurements_csv,
+    EditSnapshot, Measurements, RegionChange, angle_deg, before_after, displacement_heatmap,
+    distance_mm, measure, measurements_csv,
 };
 pub use procedure::{FaceFrame, ParamSpec, Procedure, ProcedureError, ProcedureKind};
 
@@ -343,6 +343,17 @@ impl Sculpt {
                     self.update_procedures();
                 }
             }
+            Command::Landmarks {
+                before,
+                after,
+                edit,
+                ..
+            } => {
+                edit.apply_to(&mut self.labels, forward);
+                self.landmarks = if forward { after } else { before }.clone();
+                self.frame = FaceFrame::new(&self.landmarks, self.plane, self.original.unit_mm);
+                self.update_procedures();
+            }
             Command::Procedures { before, after, .. } => {
                 self.procedures = if forward {
                     after.clone()
@@ -352,6 +363,22 @@ impl Sculpt {
                 self.update_procedures();
             }
         }
+    }
+
+    /// The command that moves the landmarks to `landmarks` (model units) and
+    /// re-segments the regions from them (apply it through [`History::apply`]).
+    pub fn move_landmarks(
+        &self,
+        name: &str,
+        landmarks: &Landmarks,
+    ) -> Result<Command, crate::regions::SegmentError> {
+        let seg = crate::regions::segment(&self.original, Some(landmarks))?;
+        Ok(Command::Landmarks {
+            name: name.to_string(),
+            before: self.landmarks.clone(),
+            after: seg.landmarks,
+            edit: crate::regions::LabelEdit::replace(name.to_string(), &self.labels, &seg.labels),
+        })
     }
 
     /// The region of vertex `v`.

@@ -19,7 +19,7 @@ use crate::raster::{BandDone, GRows, Run, RunKind, row_runs};
 
 /// How one interval's pixels are produced.
 #[derive(Clone, Copy, Debug, PartialEq)]
-enum Fill {
+pub(crate) enum Fill {
     /// A polynomial through exact nodes.
     Poly(NodeSet),
     /// Every pixel shaded exactly (each pixel is a node).
@@ -29,25 +29,27 @@ enum Fill {
 /// Pixels `start .. end` of a row and how they are filled; `nodes` indexes the row's
 /// node list (the first node is shared with the previous interval of the run).
 #[derive(Clone, Copy, Debug)]
-struct Interval {
-    start: u32,
-    end: u32,
+pub(crate) struct Interval {
+    pub(crate) start: u32,
+    pub(crate) end: u32,
     /// Length in pixels from the first node to the last (t = 1).
     len: f32,
-    first_node: u32,
-    fill: Fill,
+    pub(crate) first_node: u32,
+    pub(crate) fill: Fill,
     /// The run's last interval also writes its end pixel (the t = 1 node).
-    closes_run: bool,
+    pub(crate) closes_run: bool,
 }
 
 /// Working memory of one band, reused row after row.
 pub(crate) struct PolyScratch {
-    runs: Vec<Run>,
+    /// The row's runs, relative to the start of its covered extent.
+    pub(crate) runs: Vec<Run>,
     /// Per run: shaded by the fused exact kernel, with its direct neighbours.
-    run_direct: Vec<bool>,
-    intervals: Vec<Interval>,
+    pub(crate) run_direct: Vec<bool>,
+    /// The intervals of the runs not shaded directly, in row order.
+    pub(crate) intervals: Vec<Interval>,
     /// Node positions in pixel-index space (pixel centres at whole numbers).
-    node_x: Vec<f32>,
+    pub(crate) node_x: Vec<f32>,
     node_n: [Vec<f32>; 3],
     node_d: [Vec<f32>; 3],
     node_s: [Vec<f32>; 3],
@@ -95,24 +97,34 @@ fn plane_len(width: usize) -> usize {
     width + 1 + LANES
 }
 
-/// Shades one row (band-relative `row`) with a polynomial mode.
-#[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
-pub(crate) fn poly_row<'c, 'd, 'o>(
-    ctx: &ShadeContext<'c>,
-    done: &BandDone<'d>,
+/// What [`plan_row`] decided for one row.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum RowPlanKind {
+    /// No covered pixel.
+    Empty,
+    /// `adaptive-auto`: nodes cannot pay on this row, every pixel is shaded exactly
+    /// (the scratch's runs and intervals are not filled).
+    Exact,
+    /// The scratch holds the row's runs (`runs`, `run_direct`), intervals and nodes.
+    Planned,
+}
+
+/// Plans one row (band-relative `row`) of a polynomial mode into `s`: the runs, which
+/// of them are shaded directly, the intervals of the others and their node positions.
+/// The shader and `crate::inspect` both plan rows here.
+#[inline]
+pub(crate) fn plan_row(
+    ctx: &ShadeContext<'_>,
+    g: &GRows<'_>,
     row: u32,
-    out: &mut FrameBand<'o>,
     s: &mut PolyScratch,
-    counts: &mut OpCounts,
-) {
-    let g = &done.rows;
+) -> RowPlanKind {
     let range = g.covered_range(row);
     if range.is_empty() {
-        return;
+        return RowPlanKind::Empty;
     }
     let base = range.start;
     let row_start = row as usize * g.width as usize;
-    let yc = (g.y0 + row) as f32 + 0.5;
     if ctx.mode == ShadingMode::AdaptiveAuto {
         let [spans, covered] = g.row_spans[row as usize];
         let costs = super::auto::PlanCosts::of(
@@ -122,8 +134,7 @@ pub(crate) fn poly_row<'c, 'd, 'o>(
         );
         if !costs.row_pays(spans, covered, ctx.settings.max_interval) {
             // Even the best case of nodes costs more here: shade the row exactly.
-            exact_row(ctx, g, range, out, counts);
-            return;
+            return RowPlanKind::Exact;
         }
     }
     let kind = if ctx.mode == ShadingMode::AdaptiveAuto {
@@ -156,6 +167,31 @@ pub(crate) fn poly_row<'c, 'd, 'o>(
         }
     }
     s.runs = runs;
+    RowPlanKind::Planned
+}
+
+/// Shades one row (band-relative `row`) with a polynomial mode.
+#[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+pub(crate) fn poly_row<'c, 'd, 'o>(
+    ctx: &ShadeContext<'c>,
+    done: &BandDone<'d>,
+    row: u32,
+    out: &mut FrameBand<'o>,
+    s: &mut PolyScratch,
+    counts: &mut OpCounts,
+) {
+    let g = &done.rows;
+    let range = g.covered_range(row);
+    match plan_row(ctx, g, row, s) {
+        RowPlanKind::Empty => return,
+        RowPlanKind::Exact => {
+            exact_row(ctx, g, range, out, counts);
+            return;
+        }
+        RowPlanKind::Planned => {}
+    }
+    let row_start = row as usize * g.width as usize;
+    let yc = (g.y0 + row) as f32 + 0.5;
     node_normals(ctx, done, row_start, yc, s);
     let channels = if ctx.surface.grey { 1 } else { 3 };
     let groups: Vec<&[super::LightTerm]> = if ctx.settings.per_light {
@@ -430,6 +466,29 @@ fn node_intensities(ctx: &ShadeContext<'_>, lights: &[super::LightTerm], s: &mut
         [&s.node_n[0], &s.node_n[1], &s.node_n[2]],
         &mut sink,
     );
+}
+
+/// Exact diffuse and specular intensities per channel (all lights summed) at the
+/// nodes `node_x` of band-relative row `row`: the same node normals and exact kernel
+/// that shade the polynomial modes' nodes, for `crate::inspect`.
+pub(crate) fn exact_nodes(
+    ctx: &ShadeContext<'_>,
+    done: &BandDone<'_>,
+    row: u32,
+    node_x: &[f32],
+) -> ([Vec<f32>; 3], [Vec<f32>; 3]) {
+    let mut s = PolyScratch::new(0);
+    s.node_x.extend_from_slice(node_x);
+    let row_start = row as usize * done.rows.width as usize;
+    let yc = (done.rows.y0 + row) as f32 + 0.5;
+    node_normals(ctx, done, row_start, yc, &mut s);
+    node_intensities(ctx, &ctx.surface.lights, &mut s);
+    let n = node_x.len();
+    let cut = |mut v: Vec<f32>| {
+        v.truncate(n);
+        v
+    };
+    (s.node_d.map(cut), s.node_s.map(cut))
 }
 
 /// The `datapath` mode's simulated hardware, for [`fill_pixels`].

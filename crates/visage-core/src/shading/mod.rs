@@ -10,7 +10,7 @@ mod counters;
 mod exact;
 pub mod fastmath;
 mod gouraud;
-mod interp;
+pub(crate) mod interp;
 pub mod poly;
 
 use std::fmt;

@@ -1,0 +1,403 @@
+//! Rendering off the UI thread: the viewport sends what it wants drawn, a worker thread
+//! renders exact Phong, the selected mode and whatever the view needs, measures them and
+//! sends the set back. The newest request wins; exports are never skipped.
+
+use std::path::PathBuf;
+use std::sync::mpsc::{Receiver, Sender, channel};
+
+use image::RgbImage;
+use visage_core::heatmap::{HeatmapScale, heatmap};
+use visage_core::metrics::{compare, compare_regions, error_histogram};
+use visage_core::regions::Region;
+use visage_core::sculpt::{EditSnapshot, displacement_heatmap};
+use visage_core::{Renderer, Scene, Shading, ShadingMode};
+
+use super::viewport::{Metrics, ViewKind};
+
+/// What to render.
+pub struct RenderRequest {
+    /// Increases with every request; replies carry it back.
+    pub seq: u64,
+    /// The edited face as shown.
+    pub scene: Scene,
+    /// The edit, when the view shows before/after or displacement or the face is
+    /// edited.
+    pub edit: Option<EditSnapshot>,
+    /// The face is edited: the metrics carry the edit's volume change.
+    pub edited: bool,
+    /// Shading of the selected mode.
+    pub shading: Shading,
+    /// Pixel size.
+    pub width: u32,
+    /// Pixel size.
+    pub height: u32,
+    /// The view, for exports and to know what else to render.
+    pub view: ViewKind,
+    /// Split position of split views, 0–1.
+    pub split: f32,
+    /// Regions the region view leaves untinted, by id.
+    pub hidden: [bool; 8],
+    /// Save a picture instead of replying with the set.
+    pub export: Option<Export>,
+    /// Renderers of an older set, to reuse their buffers.
+    pub recycled: Vec<Renderer>,
+}
+
+/// A picture to save as PNG.
+#[derive(Clone, Debug)]
+pub struct Export {
+    /// Where.
+    pub path: PathBuf,
+    /// What.
+    pub kind: ExportKind,
+    /// Burn the timing overlay and the simulation label in.
+    pub overlays: bool,
+}
+
+/// What an export saves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ExportKind {
+    /// The view, as the viewport shows it, at the request's size.
+    View,
+    /// Original, edited and displacement heatmap side by side, this many pixels each.
+    BeforeAfter(u32),
+}
+
+/// Everything rendered for one request.
+pub struct RenderSet {
+    /// The request's number.
+    pub seq: u64,
+    /// The scene as rendered (inspection replays its rows).
+    pub scene: Scene,
+    /// The mode's shading as rendered.
+    pub shading: Shading,
+    /// Exact Phong.
+    pub phong: Renderer,
+    /// The selected mode (`None` when it is exact Phong: `phong` serves).
+    pub mode: Option<Renderer>,
+    /// The original face with the mode's shading (before/after view).
+    pub original: Option<Renderer>,
+    /// The displacement heatmap (displacement view).
+    pub displacement: Option<RgbImage>,
+    /// The mode against Phong.
+    pub metrics: Metrics,
+}
+
+impl RenderSet {
+    /// The renderer of the selected mode.
+    pub fn mode(&self) -> &Renderer {
+        self.mode.as_ref().unwrap_or(&self.phong)
+    }
+
+    /// Its renderers, for reuse.
+    pub fn into_renderers(self) -> Vec<Renderer> {
+        let mut v = vec![self.phong];
+        v.extend(self.mode);
+        v.extend(self.original);
+        v
+    }
+}
+
+/// A reply of the worker.
+pub enum Reply {
+    /// A rendered set for the viewport.
+    Rendered(Box<RenderSet>),
+    /// An export finished: the file, or what went wrong.
+    Exported(Result<PathBuf, String>),
+}
+
+/// The worker thread and its channels.
+pub struct RenderWorker {
+    requests: Sender<RenderRequest>,
+    replies: Receiver<Reply>,
+}
+
+impl RenderWorker {
+    /// Starts the worker thread.
+    pub fn spawn() -> std::io::Result<RenderWorker> {
+        let (requests, jobs) = channel::<RenderRequest>();
+        let (done, replies) = channel();
+        std::thread::Builder::new()
+            .name("visage-render".into())
+            .spawn(move || worker_loop(&jobs, &done))?;
+        Ok(RenderWorker { requests, replies })
+    }
+
+    /// Queues a request; gives it back if the worker has stopped.
+    pub fn send(&self, request: RenderRequest) -> Result<(), Box<RenderRequest>> {
+        self.requests.send(request).map_err(|e| Box::new(e.0))
+    }
+
+    /// The next reply, if one is ready.
+    pub fn try_recv(&self) -> Option<Reply> {
+        self.replies.try_recv().ok()
+    }
+}
+
+fn worker_loop(jobs: &Receiver<RenderRequest>, done: &Sender<Reply>) {
+    while let Ok(mut request) = jobs.recv() {
+        // Skip to the newest viewport request; exports queued meanwhile all run.
+        let mut exports = Vec::new();
+        while let Ok(next) = jobs.try_recv() {
+            if next.export.is_some() {
+                exports.push(next);
+            } else if request.export.is_some() {
+                exports.push(std::mem::replace(&mut request, next));
+            } else {
+                request = next;
+            }
+        }
+        for job in exports.into_iter().chain(std::iter::once(request)) {
+            let reply = match job.export.clone() {
+                Some(e) => Reply::Exported(export(job, e)),
+                None => Reply::Rendered(Box::new(render_set(job))),
+            };
+            if done.send(reply).is_err() {
+                return;
+            }
+        }
+    }
+}
+
+/// Renders `request`'s export and saves it.
+pub fn export(request: RenderRequest, export: Export) -> Result<PathBuf, String> {
+    let Export {
+        path,
+        kind,
+        overlays,
+    } = export;
+    let img = match (kind, &request.edit) {
+        (ExportKind::BeforeAfter(size), Some(edit)) => {
+            visage_core::sculpt::before_after(edit, size)
+        }
+        (ExportKind::BeforeAfter(_), None) => return Err("there is no edit to compare".into()),
+        (ExportKind::View, _) => {
+            let (view, split, hidden) = (request.view, request.split, request.hidden);
+            let set = render_set(request);
+            let mut img = compose(&set, view, split, hidden);
+            if overlays {
+                burn_in(&mut img, &overlay_lines(&set));
+            }
+            img
+        }
+    };
+    img.save_with_format(&path, image::ImageFormat::Png)
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    Ok(path)
+}
+
+/// Renders a request (on the calling thread).
+pub fn render_set(request: RenderRequest) -> RenderSet {
+    let RenderRequest {
+        seq,
+        scene,
+        edit,
+        shading,
+        width: w,
+        height: h,
+        view,
+        edited,
+        mut recycled,
+        ..
+    } = request;
+    let mut next = || recycled.pop().unwrap_or_default();
+    let mut phong = next();
+    phong.render(&scene, w, h, &Shading::new(ShadingMode::Phong));
+    // Exact Phong is shown as it is: no second render of the same frame.
+    let mode = (shading.mode != ShadingMode::Phong).then(|| {
+        let mut r = next();
+        r.render(&scene, w, h, &shading);
+        r
+    });
+    let original = match (&edit, view) {
+        (Some(e), ViewKind::BeforeAfter) => {
+            let mut r = next();
+            r.render(&e.original, w, h, &shading);
+            Some(r)
+        }
+        _ => None,
+    };
+    let displacement = match (&edit, view) {
+        (Some(e), ViewKind::Displacement) => {
+            let side = w.min(h).max(16);
+            let map = displacement_heatmap(e, side);
+            Some(image::imageops::resize(
+                &map,
+                w,
+                h,
+                image::imageops::FilterType::Triangle,
+            ))
+        }
+        _ => None,
+    };
+    let metrics = measure(
+        &phong,
+        mode.as_ref().unwrap_or(&phong),
+        &shading,
+        edit.as_ref().filter(|_| edited),
+    );
+    RenderSet {
+        seq,
+        scene,
+        shading,
+        phong,
+        mode,
+        original,
+        displacement,
+        metrics,
+    }
+}
+
+fn measure(
+    phong: &Renderer,
+    mode: &Renderer,
+    shading: &Shading,
+    edit: Option<&EditSnapshot>,
+) -> Metrics {
+    let stats = compare(&mode.frame, &phong.frame);
+    let regions = compare_regions(&mode.frame, &phong.frame, &phong.raster.gbuffer.region)
+        .into_iter()
+        .filter_map(|(id, s)| Region::from_id(id).map(|r| (r, s.nmse)))
+        .collect();
+    let covered = mode.covered_px.max(1) as f64;
+    let histogram_max_lsb = stats.max_err_lsb.ceil().max(1.0);
+    Metrics {
+        nmse: stats.nmse,
+        psnr_db: stats.psnr_db,
+        max_err_lsb: stats.max_err_lsb,
+        over_1lsb_frac: stats.over_1lsb_frac,
+        regions,
+        frame_ms: mode.frame_ms,
+        shade_ms: mode.shade_cpu_ms,
+        phong_shade_ms: phong.shade_cpu_ms,
+        shade_ns_per_px: mode.shade_ns_per_px(),
+        exact_per_px: mode.counts.exact_evals as f64 / covered,
+        cycles_per_px: (shading.mode == ShadingMode::Datapath)
+            .then(|| mode.counts.datapath_cycles as f64 / covered),
+        edit: edit.map(|e| {
+            (
+                e.measurements.volume_change_ml,
+                e.measurements.max_displacement_mm,
+            )
+        }),
+        histogram: error_histogram(&mode.frame, &phong.frame, 32, histogram_max_lsb),
+        histogram_max_lsb,
+    }
+}
+
+/// The timing overlay's lines for a rendered set.
+pub fn overlay_lines(set: &RenderSet) -> Vec<String> {
+    let m = &set.metrics;
+    let mut lines = vec![
+        format!("{} · frame {:.1} ms", set.shading.mode, m.frame_ms),
+        format!(
+            "shade {:.1} ms · phong {:.1} ms · {:.2} ns/px",
+            m.shade_ms, m.phong_shade_ms, m.shade_ns_per_px
+        ),
+        format!(
+            "speedup {:.2}× · exact evals {:.3}/px",
+            m.phong_shade_ms / m.shade_ms.max(1e-9),
+            m.exact_per_px
+        ),
+        format!("NMSE {:.2e} · max {:.1} LSB", m.nmse, m.max_err_lsb),
+    ];
+    if let Some(c) = m.cycles_per_px {
+        lines.push(format!("datapath {c:.1} cycles/px"));
+    }
+    lines
+}
+
+/// Writes the overlay lines top left and the simulation label top right, scaled to
+/// the picture.
+fn burn_in(img: &mut RgbImage, lines: &[String]) {
+    use visage_core::label::draw_text_scaled;
+    let scale = (img.height() / 400).max(1);
+    let ink = image::Rgb([230, 230, 230]);
+    for (k, line) in lines.iter().enumerate() {
+        draw_text_scaled(
+            img,
+            line,
+            8 * scale,
+            (8 + 10 * k as u32) * scale,
+            scale,
+            ink,
+        );
+    }
+    let label = SIMULATION_LABEL;
+    let width = 6 * scale * label.chars().count() as u32;
+    let x = img.width().saturating_sub(width + 8 * scale);
+    draw_text_scaled(img, label, x, 8 * scale, scale, image::Rgb([255, 210, 120]));
+}
+
+/// The label every picture of an edited face carries.
+pub const SIMULATION_LABEL: &str = "Simulation — not a prediction of the surgical result";
+
+/// The picture of `view` from a rendered set.
+/// (`hidden`: regions the region view leaves untinted.)
+pub fn compose(set: &RenderSet, view: ViewKind, split_at: f32, hidden: [bool; 8]) -> RgbImage {
+    let mode = set.mode();
+    match view {
+        ViewKind::Image => mode.frame.to_srgb8(),
+        ViewKind::Heatmap => {
+            // Log scale: the few large errors and the many small ones both show.
+            let scale = HeatmapScale {
+                max_lsb: None,
+                log: true,
+            };
+            let map = heatmap(&mode.frame, &set.phong.frame, scale);
+            image::imageops::resize(
+                &map,
+                mode.frame.width,
+                mode.frame.height,
+                image::imageops::FilterType::Triangle,
+            )
+        }
+        ViewKind::Split => split(
+            &set.phong.frame.to_srgb8(),
+            &mode.frame.to_srgb8(),
+            split_at,
+        ),
+        ViewKind::Regions => {
+            let mut img = mode.frame.to_srgb8();
+            let g = &mode.raster.gbuffer;
+            for (i, px) in img.pixels_mut().enumerate() {
+                if mode.frame.triangle[i] != visage_core::raster::NO_TRIANGLE
+                    && !hidden
+                        .get(usize::from(g.region[i]))
+                        .copied()
+                        .unwrap_or(false)
+                {
+                    let c = Region::from_id(g.region[i])
+                        .unwrap_or(Region::Outside)
+                        .colour();
+                    for k in 0..3 {
+                        px.0[k] =
+                            ((u32::from(px.0[k]) * (60 + u32::from(c[k]))) / 255).min(255) as u8;
+                    }
+                }
+            }
+            img
+        }
+        ViewKind::BeforeAfter => match &set.original {
+            Some(original) => split(&original.frame.to_srgb8(), &mode.frame.to_srgb8(), split_at),
+            // No edit: before and after are the same face.
+            None => mode.frame.to_srgb8(),
+        },
+        ViewKind::Displacement => match &set.displacement {
+            Some(map) => map.clone(),
+            None => mode.frame.to_srgb8(),
+        },
+    }
+}
+
+/// `left` up to `at` (0–1 of the width), `right` beyond.
+fn split(left: &RgbImage, right: &RgbImage, at: f32) -> RgbImage {
+    let mut out = right.clone();
+    let cut = (at.clamp(0.0, 1.0) * left.width() as f32) as u32;
+    for y in 0..left.height().min(out.height()) {
+        for x in 0..cut.min(out.width()) {
+            out.put_pixel(x, y, *left.get_pixel(x, y));
+        }
+    }
+    out
+}
