@@ -19,9 +19,8 @@ fn settle(h: &mut Harness<'_, VisageApp>) {
     loop {
         // `step`, not `run`: the status bar's spinner repaints while work is running.
         h.step();
-        if !h.state().is_busy() {
-            // One more pass so the panels show what just arrived.
-            h.run();
+        // Done when idle and a full run (the panels catching up) stays idle.
+        if !h.state().is_busy() && h.try_run().is_ok() && !h.state().is_busy() {
             return;
         }
         assert!(
@@ -230,4 +229,330 @@ fn every_view_renders_its_own_picture() {
             "{view:?} looks like the plain image"
         );
     }
+}
+
+/// A left-button drag from `from` to `to` in `steps` moves, a frame each.
+fn drag(h: &mut Harness<'_, VisageApp>, from: egui::Pos2, to: egui::Pos2, steps: usize) {
+    let button = |pos, pressed| egui::Event::PointerButton {
+        pos,
+        button: egui::PointerButton::Primary,
+        pressed,
+        modifiers: egui::Modifiers::NONE,
+    };
+    h.input_mut().events.push(egui::Event::PointerMoved(from));
+    h.step();
+    h.input_mut().events.push(button(from, true));
+    h.step();
+    for i in 1..=steps {
+        let p = from.lerp(to, i as f32 / steps as f32);
+        h.input_mut().events.push(egui::Event::PointerMoved(p));
+        h.step();
+    }
+    h.input_mut().events.push(button(to, false));
+    h.step();
+}
+
+fn click(h: &mut Harness<'_, VisageApp>, at: egui::Pos2) {
+    h.input_mut().events.push(egui::Event::PointerMoved(at));
+    h.step();
+    for pressed in [true, false] {
+        h.input_mut().events.push(egui::Event::PointerButton {
+            pos: at,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: egui::Modifiers::NONE,
+        });
+        h.step();
+    }
+}
+
+fn viewport_centre(h: &Harness<'_, VisageApp>) -> egui::Pos2 {
+    h.state().viewport_rect().expect("drawn").center()
+}
+
+#[test]
+fn a_sculpt_drag_moves_the_surface_as_one_undo_step() {
+    use visage::app::ToolKind;
+    let mut h = harness();
+    settle(&mut h);
+    h.get_by_label("Sculpt").click();
+    settle(&mut h);
+    assert_eq!(h.state().settings.tool, ToolKind::Sculpt);
+    let before = h.state().doc.sculpt.current_mm().to_vec();
+    let c = viewport_centre(&h);
+    drag(&mut h, c, c + egui::vec2(0.0, 60.0), 12);
+    settle(&mut h);
+    let s = h.state();
+    let moved = s
+        .doc
+        .sculpt
+        .current_mm()
+        .iter()
+        .zip(&before)
+        .filter(|(a, b)| a.distance(**b) > 1e-4)
+        .count();
+    assert!(moved > 50, "the drag moved {moved} vertices");
+    assert_eq!(s.doc.history.undo_len(), 1, "one stroke, one undo step");
+    let edit = s.metrics().and_then(|m| m.edit).expect("edit metrics");
+    assert!(edit.0 > 0.0, "inflating adds volume: {edit:?}");
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    settle(&mut h);
+    assert!(
+        h.state().doc.sculpt.current_mm() == &before[..],
+        "undone exactly"
+    );
+}
+
+#[test]
+fn measuring_two_points_gives_a_distance_and_three_an_angle() {
+    let mut h = harness();
+    settle(&mut h);
+    h.get_by_label("Measure").click();
+    settle(&mut h);
+    let c = viewport_centre(&h);
+    click(&mut h, c + egui::vec2(-60.0, -40.0));
+    click(&mut h, c + egui::vec2(60.0, -40.0));
+    settle(&mut h);
+    let (d, a) = h.state().tools.measurement.read_out(&h.state().doc.sculpt);
+    assert_eq!(d.len(), 1);
+    // 120 px across the face at the default framing is a few centimetres.
+    assert!(d[0] > 20.0 && d[0] < 120.0, "{d:?}");
+    assert!(a.is_none());
+    h.get_by_label_contains("distance 1–2:");
+    click(&mut h, c + egui::vec2(0.0, 60.0));
+    settle(&mut h);
+    let (d, a) = h.state().tools.measurement.read_out(&h.state().doc.sculpt);
+    assert_eq!(d.len(), 2);
+    let a = a.expect("an angle");
+    assert!(a > 10.0 && a < 170.0, "{a}");
+    h.get_by_label_contains("angle at point 2:");
+}
+
+#[test]
+fn dragging_a_mouth_corner_outward_widens_the_lips_and_undoes() {
+    use visage_core::regions::Region;
+    let mut h = harness();
+    settle(&mut h);
+    h.get_by_label("Landmarks").click();
+    settle(&mut h);
+    let dots = h.state().landmarks_on_screen();
+    assert!(dots.len() >= 7, "{dots:?}");
+    let (_, left) = dots
+        .iter()
+        .find(|(n, _)| n == "left_mouth_corner")
+        .expect("a left mouth corner")
+        .clone();
+    let (_, right) = dots
+        .iter()
+        .find(|(n, _)| n == "right_mouth_corner")
+        .expect("a right mouth corner")
+        .clone();
+    let lips = Region::Lips.id() as usize;
+    let before = h.state().doc.sculpt.labels.counts()[lips];
+    // Outward: away from the other corner, by a quarter of the mouth's width.
+    let out = (left - right) * 0.25;
+    drag(&mut h, left, left + out, 8);
+    settle(&mut h);
+    assert!(h.state().error.is_none(), "{:?}", h.state().error);
+    let after = h.state().doc.sculpt.labels.counts()[lips];
+    assert!(after > before, "lips {before} → {after}");
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    settle(&mut h);
+    assert_eq!(h.state().doc.sculpt.labels.counts()[lips], before);
+}
+
+#[test]
+fn inspecting_a_pixel_in_datapath_mode_shows_its_coefficients_and_micro_steps() {
+    let mut h = harness();
+    settle(&mut h);
+    h.state_mut().settings.shading.eval = visage_core::shading::Eval::Horner;
+    h.state_mut().set_mode(ShadingMode::Datapath);
+    h.get_by_label("Inspect pixel").click();
+    settle(&mut h);
+    // The profile follows the row under the cursor.
+    h.get_by_label_contains("scanline profile, row");
+    let c = viewport_centre(&h);
+    // A pixel of a polynomial interval: most are, the few single-pixel rests of the
+    // power-of-two cutting are exact.
+    let mut found = false;
+    for dx in 0..12 {
+        click(&mut h, c + egui::vec2(30.0 + 3.0 * dx as f32, 10.0));
+        settle(&mut h);
+        assert!(h.state().tools.inspected_px.is_some());
+        h.get_by_label_contains("interval x");
+        if h.query_by_label_contains("A B C D raw:").is_some() {
+            found = true;
+            break;
+        }
+    }
+    assert!(found, "no polynomial interval in 12 clicks");
+    h.get_by_label_contains("Horner micro-steps of pixel");
+}
+
+#[test]
+fn opening_runs_in_the_background_and_can_be_cancelled() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("face.obj");
+    // The default face, written out: a real mesh to open.
+    visage_core::mesh::export::save(&visage_core::mesh::default_face::default_face(), &path)
+        .expect("export");
+    // A big sphere (164k vertices) takes long enough to load to press Cancel.
+    let big = dir.path().join("big.obj");
+    visage_core::mesh::export::save(&visage_core::mesh::shapes::icosphere(100.0, 7), &big)
+        .expect("export");
+    let mut h = harness();
+    settle(&mut h);
+    // Cancelled: the face stays, no error.
+    h.state_mut().open(big);
+    assert!(h.state().loading.is_some());
+    // A window's first frame only measures it.
+    h.step();
+    h.step();
+    h.get_by_label_contains("big.obj:");
+    h.get_by_label("Cancel").click();
+    settle(&mut h);
+    assert!(h.state().loading.is_none());
+    assert!(h.state().error.is_none(), "{:?}", h.state().error);
+    assert!(h.state().doc.path.is_none(), "still the embedded face");
+    assert!(
+        h.state().status.contains("cancelled"),
+        "{}",
+        h.state().status
+    );
+    // Not cancelled: it loads, is segmented and renders.
+    h.state_mut().open(path.clone());
+    settle(&mut h);
+    assert!(h.state().error.is_none(), "{:?}", h.state().error);
+    assert_eq!(h.state().doc.path.as_deref(), Some(path.as_path()));
+    assert!(
+        h.state().doc.sculpt.labels.counts()[1..]
+            .iter()
+            .all(|&c| c > 0)
+    );
+    assert_eq!(h.state().settings.recent.first(), Some(&path));
+    assert!(h.state().metrics().expect("metrics").nmse > 0.0);
+}
+
+#[test]
+fn a_recovery_file_is_offered_at_start_up_and_restores_the_edits() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let recovery = dir.path().join("recovery.visage.json");
+    {
+        let mut doc = visage::app::Document::default_face();
+        doc.set_procedure_value(ProcedureKind::Lips, "upper", 1.5)
+            .expect("in range");
+        doc.session(&visage_core::Shading::new(ShadingMode::Quadratic))
+            .save(&recovery)
+            .expect("saved");
+    }
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1280.0, 820.0))
+        .build_eframe(|_cc| {
+            VisageApp::with_settings(Settings::default()).with_recovery_file(recovery.clone())
+        });
+    settle(&mut h);
+    h.get_by_label_contains("unsaved edits");
+    h.get_by_label("Recover").click();
+    settle(&mut h);
+    let s = h.state();
+    assert!(s.recovery_offer.is_none());
+    assert_eq!(s.doc.sculpt.procedures.len(), 1);
+    assert_eq!(s.settings.shading.mode, ShadingMode::Quadratic);
+    assert!(s.has_unsaved_edits(), "recovered work is not saved yet");
+    // Discarding removes the file.
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1280.0, 820.0))
+        .build_eframe(|_cc| {
+            VisageApp::with_settings(Settings::default()).with_recovery_file(recovery.clone())
+        });
+    settle(&mut h);
+    h.get_by_label("Discard").click();
+    settle(&mut h);
+    assert!(!recovery.exists());
+    assert!(h.state().doc.sculpt.procedures.is_empty());
+}
+
+#[test]
+fn before_after_and_report_exports_are_written() {
+    let mut h = harness();
+    settle(&mut h);
+    h.state_mut()
+        .doc
+        .set_procedure_value(ProcedureKind::Rhinoplasty, "hump", 2.0)
+        .expect("in range");
+    h.state_mut().invalidate();
+    settle(&mut h);
+    let dir = tempfile::tempdir().expect("temp dir");
+    let pair = dir.path().join("before-after.png");
+    h.state_mut().export_before_after(&pair, 200);
+    settle(&mut h);
+    assert!(h.state().error.is_none(), "{:?}", h.state().error);
+    let img = image::open(&pair).expect("a PNG").to_rgb8();
+    assert_eq!(img.width(), 600, "original | edited | displacement");
+    // The burnt-in overlay and label change the screenshot.
+    let (plain, marked) = (dir.path().join("plain.png"), dir.path().join("marked.png"));
+    h.state_mut().settings.export_overlays = false;
+    h.state_mut().export_screenshot(&plain, 400, 300);
+    h.state_mut().settings.export_overlays = true;
+    h.state_mut().export_screenshot(&marked, 400, 300);
+    settle(&mut h);
+    let (plain, marked) = (
+        image::open(&plain).expect("png").to_rgb8(),
+        image::open(&marked).expect("png").to_rgb8(),
+    );
+    assert_ne!(plain.as_raw(), marked.as_raw());
+    let json = dir.path().join("report.json");
+    h.state_mut().export_report(&json);
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).expect("written")).expect("JSON");
+    assert!(report["metrics"]["nmse"].as_f64().expect("nmse") > 0.0);
+    assert!(report["edit"]["volume_change_ml"].as_f64().expect("volume") < 0.0);
+    let csv = dir.path().join("report.csv");
+    h.state_mut().export_report(&csv);
+    let text = std::fs::read_to_string(&csv).expect("written");
+    assert!(
+        text.starts_with("kind,name,value,unit\n") && text.contains("nmse,cubic,"),
+        "{text}"
+    );
+}
+
+#[test]
+fn b_toggles_the_before_after_view_between_the_two_faces() {
+    use visage::app::{Compare, ViewKind};
+    let mut h = harness();
+    settle(&mut h);
+    h.state_mut()
+        .doc
+        .set_procedure_value(ProcedureKind::Chin, "projection", 6.0)
+        .expect("in range");
+    h.state_mut()
+        .doc
+        .scene
+        .camera
+        .set_view(visage_core::View::Left);
+    h.state_mut().invalidate();
+    h.key_press(egui::Key::B);
+    settle(&mut h);
+    assert_eq!(h.state().settings.view, ViewKind::BeforeAfter);
+    assert_eq!(h.state().settings.compare, Compare::Before);
+    let before = h.state_mut().screenshot(240, 240);
+    h.key_press(egui::Key::B);
+    settle(&mut h);
+    assert_eq!(h.state().settings.compare, Compare::After);
+    let after = h.state_mut().screenshot(240, 240);
+    let differing = |a: &image::RgbImage, b: &image::RgbImage| {
+        a.pixels()
+            .zip(b.pixels())
+            .filter(|(p, q)| p.0.iter().zip(q.0).any(|(x, y)| x.abs_diff(y) > 2))
+            .count()
+    };
+    let moved = differing(&before, &after);
+    assert!(moved > 100, "the chin moved: {moved} pixels differ");
+    // "before" is the original face: as the face looks with the procedure undone
+    // (up to the rounding of recomputed normals).
+    h.state_mut().undo();
+    settle(&mut h);
+    let original = h.state_mut().screenshot(240, 240);
+    let off = differing(&original, &before);
+    assert!(off < 60, "{off} pixels differ from the original");
 }

@@ -131,7 +131,10 @@ impl Document {
 
     /// Whether anything has been done to the face.
     pub fn is_edited(&self) -> bool {
-        self.history.undo_len() > 0 || !self.sculpt.procedures.is_empty()
+        self.history.undo_len() > 0
+            || !self.sculpt.procedures.is_empty()
+            // A stroke in progress is not in the history yet.
+            || self.sculpt.displacement_mm.iter().any(|d| *d != Vec3::ZERO)
     }
 
     /// Relabels the connected patch of `vertex`'s region with `region` (one undoable

@@ -71,12 +71,21 @@ pub fn profile_ui(ui: &mut egui::Ui, set: &RenderSet, y: u32) {
                     );
                 }
             }
-            plot.line(Line::new("exact Phong", PlotPoints::new(exact)).width(1.5));
-            plot.line(Line::new(set.shading.mode.name(), PlotPoints::new(approx)).width(1.0));
+            // Nodes under the curves, small: a row has hundreds.
             plot.points(
                 Points::new("nodes", PlotPoints::new(nodes))
-                    .radius(2.0)
-                    .color(egui::Color32::from_rgb(80, 255, 120)),
+                    .radius(1.2)
+                    .color(egui::Color32::from_rgba_unmultiplied(80, 255, 120, 160)),
+            );
+            plot.line(
+                Line::new("exact Phong", PlotPoints::new(exact))
+                    .width(2.0)
+                    .color(egui::Color32::from_gray(235)),
+            );
+            plot.line(
+                Line::new(set.shading.mode.name(), PlotPoints::new(approx))
+                    .width(1.0)
+                    .color(egui::Color32::from_rgb(255, 140, 40)),
             );
         });
     response
@@ -146,7 +155,12 @@ fn pixel_ui(ui: &mut egui::Ui, p: &PixelInspection) {
         ));
     }
     let Some(runs) = &p.datapath else {
-        ui.weak("no datapath run: the interval is not a power of two of 2–1024 px");
+        ui.weak(match i.fill {
+            PlannedFill::Exact => "every pixel of this interval is shaded exactly: no datapath run",
+            PlannedFill::Poly(_) => {
+                "no datapath run: the interval is not a power of two of 2–1024 px (the datapath mode cuts them so)"
+            }
+        });
         return;
     };
     let run = &runs.diffuse;

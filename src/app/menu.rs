@@ -94,6 +94,8 @@ pub fn menu_bar_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
                     app.invalidate();
                 }
             }
+            ui.separator();
+            ui.checkbox(&mut app.settings.show_timing, "Timing overlay  (T)");
             if ui.button("Reset").clicked() {
                 let mesh = std::sync::Arc::clone(&app.doc.scene.mesh);
                 app.doc.scene.camera = visage_core::Scene::new(mesh).camera;
@@ -126,6 +128,12 @@ pub fn windows_ui(app: &mut VisageApp, ctx: &egui::Context) {
                     ("M", "Phong / cubic"),
                     ("H", "error heatmap"),
                     ("Space", "split view"),
+                    ("T", "timing overlay"),
+                    ("B", "before / after toggle"),
+                    ("1–7", "paint that region"),
+                    ("[ and ]", "brush size"),
+                    ("Alt+drag / middle-drag", "orbit with any tool"),
+                    ("Esc", "cancel opening a file"),
                     ("drag / right-drag / wheel", "orbit / pan / zoom"),
                 ] {
                     ui.monospace(k);

@@ -64,6 +64,17 @@ impl ToolKind {
     }
 }
 
+/// How the before/after view compares.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Compare {
+    /// Original left of the divider, edited right.
+    Split,
+    /// The original only (B toggles).
+    Before,
+    /// The edited face only (B toggles).
+    After,
+}
+
 /// Settings that persist between runs.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(default)]
@@ -94,6 +105,22 @@ pub struct Settings {
     pub export_size: Option<[u32; 2]>,
     /// Burn the timing overlay and the simulation label into screenshots.
     pub export_overlays: bool,
+    /// Show the timing overlay in the viewport.
+    pub show_timing: bool,
+    /// Split or toggle in the before/after view.
+    pub compare: Compare,
+}
+
+impl Settings {
+    /// The split position the view is composed with: the divider's, or all before / all
+    /// after when the before/after view toggles.
+    pub fn effective_split(&self) -> f32 {
+        match (self.view, self.compare) {
+            (ViewKind::BeforeAfter, Compare::Before) => 1.0,
+            (ViewKind::BeforeAfter, Compare::After) => 0.0,
+            _ => self.split,
+        }
+    }
 }
 
 impl Default for Settings {
@@ -116,6 +143,8 @@ impl Default for Settings {
             hidden_regions: [false; 8],
             export_size: None,
             export_overlays: true,
+            show_timing: true,
+            compare: Compare::Split,
         }
     }
 }
@@ -170,7 +199,7 @@ impl VisageApp {
             settings,
             viewport: Viewport::default(),
             error: None,
-            status: "default face (MakeHuman, CC0)".into(),
+            status: "ready · Help > Shortcuts lists the keys".into(),
             show_shortcuts: false,
             show_about: false,
             autosave: visage_core::session::Autosave::new(
@@ -210,7 +239,7 @@ impl VisageApp {
 
     /// Whether the face has edits that are not saved in a session.
     pub fn has_unsaved_edits(&self) -> bool {
-        self.doc.is_edited() && self.doc.revision != self.saved_revision
+        self.doc.revision != self.saved_revision && self.doc.is_edited()
     }
 
     /// Writes the recovery file when the autosave interval has passed and there are
@@ -303,6 +332,16 @@ impl VisageApp {
         self.loading.is_some() || self.viewport.is_busy()
     }
 
+    /// Every landmark's name and where it shows on screen (the landmark tool's dots).
+    pub fn landmarks_on_screen(&self) -> Vec<(String, egui::Pos2)> {
+        self.viewport.landmarks_on_screen(&self.doc)
+    }
+
+    /// Where the viewport was drawn last.
+    pub fn viewport_rect(&self) -> Option<egui::Rect> {
+        self.viewport.rect()
+    }
+
     /// The newest rendered set.
     fn rendered(&self) -> Option<&render_worker::RenderSet> {
         self.viewport.rendered()
@@ -368,14 +407,33 @@ impl VisageApp {
                     && let Some(region) = visage_core::regions::Region::from_id(id)
                 {
                     self.settings.paint_region = region;
-                    self.settings.tool = ToolKind::PaintRegion;
+                    // Sculpting keeps its tool: the key picks the region its mask keeps.
+                    if self.settings.tool != ToolKind::Sculpt {
+                        self.settings.tool = ToolKind::PaintRegion;
+                    }
                 }
             }
+            let radius = if self.settings.tool == ToolKind::Sculpt {
+                &mut self.settings.brush.radius_mm
+            } else {
+                &mut self.settings.brush_radius_mm
+            };
             if pressed(KeyboardShortcut::new(Modifiers::NONE, Key::OpenBracket)) {
-                self.settings.brush_radius_mm = (self.settings.brush_radius_mm / 1.25).max(1.0);
+                *radius = (*radius / 1.25).max(1.0);
             }
             if pressed(KeyboardShortcut::new(Modifiers::NONE, Key::CloseBracket)) {
-                self.settings.brush_radius_mm = (self.settings.brush_radius_mm * 1.25).min(60.0);
+                *radius = (*radius * 1.25).min(60.0);
+            }
+            if pressed(KeyboardShortcut::new(Modifiers::NONE, Key::B)) {
+                // Before/after as a toggle: B flips between the two faces.
+                self.settings.view = ViewKind::BeforeAfter;
+                self.settings.compare = match self.settings.compare {
+                    Compare::Before => Compare::After,
+                    Compare::Split | Compare::After => Compare::Before,
+                };
+            }
+            if pressed(KeyboardShortcut::new(Modifiers::NONE, Key::T)) {
+                self.settings.show_timing = !self.settings.show_timing;
             }
             if pressed(KeyboardShortcut::new(Modifiers::NONE, Key::Space)) {
                 self.settings.view = if self.settings.view == ViewKind::Split {
@@ -448,12 +506,14 @@ impl eframe::App for VisageApp {
         egui::Panel::left("tools")
             .resizable(true)
             .default_size(250.0)
+            .size_range(220.0..=420.0)
             .show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| panels::left_panel_ui(self, ui));
             });
         egui::Panel::right("inspector")
             .resizable(true)
-            .default_size(270.0)
+            .default_size(290.0)
+            .size_range(240.0..=480.0)
             .show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| panels::right_panel_ui(self, ui));
             });

@@ -382,6 +382,17 @@ pub fn right_panel_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
     for view in ViewKind::ALL {
         ui.radio_value(&mut app.settings.view, view, view.label());
     }
+    if app.settings.view == ViewKind::BeforeAfter {
+        ui.horizontal(|ui| {
+            use super::Compare;
+            ui.label("   ");
+            ui.selectable_value(&mut app.settings.compare, Compare::Split, "split");
+            ui.selectable_value(&mut app.settings.compare, Compare::Before, "before");
+            ui.selectable_value(&mut app.settings.compare, Compare::After, "after");
+        })
+        .response
+        .on_hover_text("B toggles before and after");
+    }
     ui.separator();
     ui.heading("Metrics");
     match app.metrics() {

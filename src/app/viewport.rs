@@ -61,9 +61,10 @@ impl ViewKind {
         matches!(self, ViewKind::BeforeAfter | ViewKind::Displacement)
     }
 
-    /// Whether it has a split divider.
-    fn is_split(self) -> bool {
-        matches!(self, ViewKind::Split | ViewKind::BeforeAfter)
+    /// Whether it has a split divider with these settings.
+    fn is_split(self, settings: &Settings) -> bool {
+        self == ViewKind::Split
+            || (self == ViewKind::BeforeAfter && settings.compare == super::Compare::Split)
     }
 }
 
@@ -139,6 +140,8 @@ pub struct Viewport {
     exports_pending: usize,
     /// Replies rendered on the UI thread (no render thread), taken in by `poll`.
     inline: Vec<Reply>,
+    /// Where the viewport was drawn last.
+    rect: Option<egui::Rect>,
     /// The edit snapshot and the document revision it was taken at.
     edit: Option<(u64, EditSnapshot)>,
 }
@@ -210,7 +213,7 @@ impl Viewport {
             width: size[0],
             height: size[1],
             view: settings.view,
-            split: settings.split,
+            split: settings.effective_split(),
             hidden: settings.hidden_regions,
             export,
             recycled: std::mem::take(&mut self.spare),
@@ -278,7 +281,12 @@ impl Viewport {
     pub fn offscreen(&mut self, doc: &Document, settings: &Settings, w: u32, h: u32) -> RgbImage {
         let request = self.request(doc, settings, [w, h], None);
         let set = render_set(request);
-        let img = compose(&set, settings.view, settings.split, settings.hidden_regions);
+        let img = compose(
+            &set,
+            settings.view,
+            settings.effective_split(),
+            settings.hidden_regions,
+        );
         // The on-screen view renders again at its own size.
         self.dirty = true;
         img
@@ -294,6 +302,7 @@ impl Viewport {
     ) {
         self.poll(tools);
         let rect = ui.available_rect_before_wrap();
+        self.rect = Some(rect);
         let ppp = ui.ctx().pixels_per_point();
         // Follow the viewport's pixel size, capped for interactive speed.
         let scale = (1024.0 / (rect.width().max(rect.height()) * ppp)).min(1.0);
@@ -323,7 +332,7 @@ impl Viewport {
             |r: &egui::Response| r.clicked() || r.dragged_by(egui::PointerButton::Primary);
         let mut changed = false;
         let split_x = rect.left() + settings.split * rect.width();
-        let on_divider = settings.view.is_split()
+        let on_divider = settings.view.is_split(settings)
             && response
                 .interact_pointer_pos()
                 .is_some_and(|p| (p.x - split_x).abs() < 12.0);
@@ -392,8 +401,23 @@ impl Viewport {
         if response.hovered() {
             let scroll = ui.input(|i| i.smooth_scroll_delta.y);
             if scroll != 0.0 {
-                doc.scene.camera.distance_mm =
-                    (doc.scene.camera.distance_mm * (1.0 - scroll * 0.002)).clamp(20.0, 5000.0);
+                // Zoom toward the surface under the cursor, so the camera closes in on
+                // what is pointed at instead of flying into the head.
+                let towards = response
+                    .hover_pos()
+                    .and_then(|p| self.pick_mm(doc, rect, p))
+                    .map(|mm| {
+                        let model = mm / doc.sculpt.original.unit_mm.max(f32::MIN_POSITIVE);
+                        doc.scene.world_from_model.transform_point3(model)
+                    });
+                let cam = &mut doc.scene.camera;
+                let factor = (1.0 - scroll * 0.002).clamp(0.5, 2.0);
+                let distance = (cam.distance_mm * factor).clamp(20.0, 5000.0);
+                if let Some(p) = towards.filter(|_| factor < 1.0) {
+                    let moved = 1.0 - distance / cam.distance_mm;
+                    cam.target += (p - cam.target) * moved;
+                }
+                cam.distance_mm = distance;
                 changed = true;
             }
         }
@@ -416,7 +440,21 @@ impl Viewport {
         }
         self.show_ui(ui, rect, settings);
         let painter = ui.painter_at(rect);
-        if settings.view.is_split() {
+        if settings.view == ViewKind::BeforeAfter && settings.compare != super::Compare::Split {
+            let label = if settings.compare == super::Compare::Before {
+                "BEFORE (B: after)"
+            } else {
+                "AFTER (B: before)"
+            };
+            painter.text(
+                rect.center_bottom() + egui::vec2(0.0, -12.0),
+                egui::Align2::CENTER_BOTTOM,
+                label,
+                egui::FontId::proportional(16.0),
+                egui::Color32::WHITE,
+            );
+        }
+        if settings.view.is_split(settings) {
             let x = rect.left() + settings.split * rect.width();
             painter.line_segment(
                 [egui::pos2(x, rect.top()), egui::pos2(x, rect.bottom())],
@@ -424,7 +462,7 @@ impl Viewport {
             );
         }
         self.tool_overlay_ui(&painter, &response, rect, doc, settings, tools);
-        self.overlay_ui(&painter, rect);
+        self.overlay_ui(&painter, rect, settings.show_timing);
     }
 
     /// Updates the texture when the set, the view or the split changed, and draws it.
@@ -564,6 +602,18 @@ impl Viewport {
         false
     }
 
+    /// Every landmark's name and where it shows on screen.
+    pub fn landmarks_on_screen(&self, doc: &Document) -> Vec<(String, egui::Pos2)> {
+        self.rect
+            .map(|rect| self.landmark_dots(doc, rect))
+            .unwrap_or_default()
+    }
+
+    /// Where the viewport was drawn last.
+    pub fn rect(&self) -> Option<egui::Rect> {
+        self.rect
+    }
+
     /// Every landmark's name and where it shows in the viewport.
     fn landmark_dots(&self, doc: &Document, rect: egui::Rect) -> Vec<(String, egui::Pos2)> {
         let Some(set) = &self.set else {
@@ -679,13 +729,17 @@ impl Viewport {
                         egui::Color32::from_rgb(255, 120, 200)
                     };
                     painter.circle_filled(at, 5.0, ink);
-                    painter.text(
-                        at + egui::vec2(7.0, 0.0),
-                        egui::Align2::LEFT_CENTER,
-                        name.replace('_', " "),
-                        egui::FontId::proportional(11.0),
-                        ink,
+                    let label = name.replace('_', " ");
+                    let font = egui::FontId::proportional(12.0);
+                    let galley = painter.layout_no_wrap(label, font, ink);
+                    let pos = at + egui::vec2(8.0, -galley.size().y / 2.0);
+                    // A dark plate: the face behind the label is light.
+                    painter.rect_filled(
+                        egui::Rect::from_min_size(pos, galley.size()).expand(2.0),
+                        3.0,
+                        egui::Color32::from_black_alpha(170),
                     );
+                    painter.galley(pos, galley, ink);
                 }
             }
             ToolKind::Inspect => {
@@ -714,23 +768,28 @@ impl Viewport {
         SurfacePoint::at_pixel(set.mode(), x as u32, y as u32)?.position_mm(&doc.sculpt)
     }
 
-    fn overlay_ui(&self, painter: &egui::Painter, rect: egui::Rect) {
+    fn overlay_ui(&self, painter: &egui::Painter, rect: egui::Rect, show_timing: bool) {
         let font = egui::FontId::monospace(12.0);
-        if let Some(set) = &self.set {
-            painter.text(
-                rect.left_top() + egui::vec2(8.0, 8.0),
-                egui::Align2::LEFT_TOP,
+        // Text on a dark plate: the face behind it is light.
+        let plated = |text: String, anchor: egui::Align2, at: egui::Pos2, ink: egui::Color32| {
+            let galley = painter.layout_no_wrap(text, font.clone(), ink);
+            let r = anchor.anchor_size(at, galley.size());
+            painter.rect_filled(r.expand(4.0), 4.0, egui::Color32::from_black_alpha(150));
+            painter.galley(r.min, galley, ink);
+        };
+        if let Some(set) = self.set.as_ref().filter(|_| show_timing) {
+            plated(
                 overlay_lines(set).join("\n"),
-                font.clone(),
+                egui::Align2::LEFT_TOP,
+                rect.left_top() + egui::vec2(10.0, 10.0),
                 egui::Color32::from_gray(230),
             );
         }
         // At the top: the bottom holds the heatmap legends.
-        painter.text(
-            rect.right_top() + egui::vec2(-8.0, 8.0),
+        plated(
+            SIMULATION_LABEL.to_string(),
             egui::Align2::RIGHT_TOP,
-            SIMULATION_LABEL,
-            font,
+            rect.right_top() + egui::vec2(-10.0, 10.0),
             egui::Color32::from_rgb(255, 210, 120),
         );
     }

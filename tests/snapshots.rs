@@ -1,0 +1,99 @@
+//! Snapshots of the main window states, rendered by wgpu (llvmpipe headless): the
+//! committed pictures in `tests/snapshots/` are the reference; `UPDATE_SNAPSHOTS=1`
+//! rewrites them after an intended change of the UI.
+
+use eframe::egui;
+use egui_kittest::kittest::Queryable;
+use egui_kittest::{Harness, SnapshotOptions};
+use visage::app::{Settings, ViewKind, VisageApp};
+use visage_core::ShadingMode;
+
+fn harness(settings: Settings) -> Harness<'static, VisageApp> {
+    Harness::builder()
+        .with_size(egui::vec2(1280.0, 800.0))
+        .wgpu()
+        .build_eframe(move |_cc| VisageApp::with_settings(settings))
+}
+
+/// Settings whose pictures are deterministic: no timing overlay (its milliseconds
+/// change from run to run).
+fn settings() -> Settings {
+    Settings {
+        show_timing: false,
+        ..Settings::default()
+    }
+}
+
+fn settle(h: &mut Harness<'_, VisageApp>) {
+    let start = std::time::Instant::now();
+    loop {
+        h.step();
+        if !h.state().is_busy() && h.try_run().is_ok() && !h.state().is_busy() {
+            return;
+        }
+        assert!(start.elapsed().as_secs() < 120, "still busy after 120 s");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+}
+
+/// Small differences of font anti-aliasing between Mesa builds pass; a changed panel or
+/// picture does not.
+fn options() -> SnapshotOptions {
+    SnapshotOptions::new()
+        .threshold(1.5)
+        .max_failed_pixels(400)
+}
+
+#[test]
+fn main_window_on_the_default_face() {
+    let mut h = harness(settings());
+    settle(&mut h);
+    h.snapshot_options("main_window", &options());
+}
+
+#[test]
+fn error_heatmap_of_the_linear_mode() {
+    let mut h = harness(settings());
+    settle(&mut h);
+    h.state_mut().set_mode(ShadingMode::Linear);
+    h.key_press(egui::Key::H);
+    settle(&mut h);
+    assert_eq!(h.state().settings.view, ViewKind::Heatmap);
+    h.snapshot_options("heatmap_linear", &options());
+}
+
+#[test]
+fn region_painting_with_the_region_view() {
+    let mut h = harness(Settings {
+        view: ViewKind::Regions,
+        ..settings()
+    });
+    settle(&mut h);
+    h.key_press(egui::Key::Num1);
+    settle(&mut h);
+    h.snapshot_options("regions_paint_tool", &options());
+}
+
+#[test]
+fn datapath_mode_with_a_procedure_in_before_after() {
+    let mut h = harness(Settings {
+        view: ViewKind::BeforeAfter,
+        ..settings()
+    });
+    settle(&mut h);
+    h.state_mut()
+        .doc
+        .set_procedure_value(visage_core::sculpt::ProcedureKind::Chin, "projection", 6.0)
+        .expect("in range");
+    h.state_mut().set_mode(ShadingMode::Datapath);
+    // Three-quarter: the chin and its projection both show.
+    h.state_mut()
+        .doc
+        .scene
+        .camera
+        .set_view(visage_core::View::ThreeQuarterLeft);
+    h.state_mut().invalidate();
+    settle(&mut h);
+    h.get_by_label_contains("volume change +");
+    h.snapshot_options("datapath_before_after", &options());
+}
