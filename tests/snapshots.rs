@@ -39,9 +39,7 @@ fn settle(h: &mut Harness<'_, VisageApp>) {
 /// Small differences of font anti-aliasing between Mesa builds pass; a changed panel or
 /// picture does not.
 fn options() -> SnapshotOptions {
-    SnapshotOptions::new()
-        .threshold(1.5)
-        .max_failed_pixels(400)
+    SnapshotOptions::new().threshold(1.5).max_failed_pixels(400)
 }
 
 #[test]

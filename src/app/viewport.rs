@@ -662,22 +662,41 @@ impl Viewport {
                         (settings.brush_radius_mm, settings.paint_region.colour())
                     };
                     let stroke = egui::Stroke::new(1.5, egui::Color32::from_rgb(r, g, b));
-                    painter.circle_stroke(p, radius_mm * px_per_mm, stroke);
                     let mirror = if settings.tool == ToolKind::Sculpt {
                         settings.brush.mirror
                     } else {
                         settings.mirror
                     };
-                    // The mirror brush's circle, across the symmetry plane.
-                    if mirror
-                        && let Some(mm) = self.pick_mm(doc, rect, p)
-                        && let Some(q) = screen_of_mm(doc.sculpt.plane.mirror(mm))
-                    {
-                        painter.circle_stroke(
-                            q,
-                            radius_mm * px_per_mm,
-                            egui::Stroke::new(1.0, stroke.color.gamma_multiply(0.5)),
-                        );
+                    match self.pick_surface(doc, rect, p) {
+                        // The brush lies on the surface: a circle of its radius in the
+                        // tangent plane, seen in perspective.
+                        Some((mm, normal)) => {
+                            let ring = |centre: glam::Vec3, n: glam::Vec3| -> Vec<egui::Pos2> {
+                                let t1 = n.any_orthonormal_vector();
+                                let t2 = n.cross(t1);
+                                (0..=48)
+                                    .filter_map(|k| {
+                                        let a = k as f32 / 48.0 * std::f32::consts::TAU;
+                                        screen_of_mm(
+                                            centre + (t1 * a.cos() + t2 * a.sin()) * radius_mm,
+                                        )
+                                    })
+                                    .collect()
+                            };
+                            painter.add(egui::Shape::line(ring(mm, normal), stroke));
+                            // The mirror brush, across the symmetry plane.
+                            if mirror {
+                                let plane = &doc.sculpt.plane;
+                                let n = plane.mirror(mm + normal) - plane.mirror(mm);
+                                painter.add(egui::Shape::line(
+                                    ring(plane.mirror(mm), n.normalize_or(normal)),
+                                    egui::Stroke::new(1.0, stroke.color.gamma_multiply(0.5)),
+                                ));
+                            }
+                        }
+                        None => {
+                            painter.circle_stroke(p, radius_mm * px_per_mm, stroke);
+                        }
                     }
                 }
             }
@@ -758,6 +777,16 @@ impl Viewport {
     }
 
     fn pick_mm(&self, doc: &Document, rect: egui::Rect, p: egui::Pos2) -> Option<glam::Vec3> {
+        self.pick_surface(doc, rect, p).map(|(mm, _)| mm)
+    }
+
+    /// The surface point under `p` (mm) and its interpolated normal.
+    fn pick_surface(
+        &self,
+        doc: &Document,
+        rect: egui::Rect,
+        p: egui::Pos2,
+    ) -> Option<(glam::Vec3, glam::Vec3)> {
         let set = self.set.as_ref()?;
         let (w, h) = (set.phong.frame.width, set.phong.frame.height);
         let x = (p.x - rect.left()) / rect.width() * w as f32;
@@ -765,7 +794,16 @@ impl Viewport {
         if x < 0.0 || y < 0.0 {
             return None;
         }
-        SurfacePoint::at_pixel(set.mode(), x as u32, y as u32)?.position_mm(&doc.sculpt)
+        let s = SurfacePoint::at_pixel(set.mode(), x as u32, y as u32)?;
+        let t = doc.sculpt.original.triangles.get(s.triangle as usize)?;
+        let n = doc.sculpt.normals();
+        let [a, b, c] = [
+            n.get(t[0] as usize)?,
+            n.get(t[1] as usize)?,
+            n.get(t[2] as usize)?,
+        ];
+        let normal = (*a * s.weights.x + *b * s.weights.y + *c * s.weights.z).normalize_or_zero();
+        Some((s.position_mm(&doc.sculpt)?, normal))
     }
 
     fn overlay_ui(&self, painter: &egui::Painter, rect: egui::Rect, show_timing: bool) {
