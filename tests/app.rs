@@ -556,3 +556,32 @@ fn b_toggles_the_before_after_view_between_the_two_faces() {
     let off = differing(&original, &before);
     assert!(off < 60, "{off} pixels differ from the original");
 }
+
+#[test]
+fn a_paint_drag_is_one_undo_step() {
+    use visage_core::regions::Region;
+    let mut h = harness();
+    settle(&mut h);
+    let before = h.state().doc.sculpt.labels.clone();
+    h.key_press(egui::Key::Num4);
+    settle(&mut h);
+    let c = viewport_centre(&h);
+    drag(
+        &mut h,
+        c + egui::vec2(-20.0, 40.0),
+        c + egui::vec2(30.0, 40.0),
+        10,
+    );
+    settle(&mut h);
+    let s = h.state();
+    let cheeks = Region::Cheeks.id() as usize;
+    assert!(s.doc.sculpt.labels.counts()[cheeks] > before.counts()[cheeks]);
+    assert_eq!(s.doc.history.undo_len(), 1, "the drag's dabs are one step");
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    settle(&mut h);
+    assert_eq!(
+        h.state().doc.sculpt.labels,
+        before,
+        "one Ctrl+Z undoes the drag"
+    );
+}

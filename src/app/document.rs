@@ -214,7 +214,8 @@ impl Document {
 
     /// Paints `region` within `radius_mm` (along the surface) of vertex `vertex`, and
     /// its mirror image with `mirror`, as one undoable step.
-    pub fn paint(&mut self, vertex: usize, region: Region, radius_mm: f32, mirror: bool) {
+    /// Returns whether anything changed.
+    pub fn paint(&mut self, vertex: usize, region: Region, radius_mm: f32, mirror: bool) -> bool {
         let s = &self.sculpt;
         let mut edit = LabelEdit::paint(
             s.topology(),
@@ -228,12 +229,13 @@ impl Document {
             edit = edit.mirrored(s.topology(), s.vertex_index(), &s.plane, &s.labels);
         }
         if edit.is_empty() {
-            return;
+            return false;
         }
         let name = edit.name.clone();
         self.history
             .apply(&mut self.sculpt, Command::Labels { name, edit });
         self.sync();
+        true
     }
 
     /// Undoes the last edit; returns its name.

@@ -110,6 +110,8 @@ pub struct ToolState {
     stroke: Option<(Command, egui::Pos2)>,
     /// The landmark being dragged.
     dragging: Option<String>,
+    /// Region dabs painted by the drag in progress.
+    paint_dabs: usize,
     /// An error for the app to show.
     pub error: Option<String>,
     /// A passing note for the status bar.
@@ -357,15 +359,21 @@ impl Viewport {
                             if response.clicked() {
                                 doc.fill(v, settings.paint_region);
                             }
-                        } else {
-                            doc.paint(
-                                v,
-                                settings.paint_region,
-                                settings.brush_radius_mm,
-                                settings.mirror,
-                            );
+                        } else if doc.paint(
+                            v,
+                            settings.paint_region,
+                            settings.brush_radius_mm,
+                            settings.mirror,
+                        ) {
+                            tools.paint_dabs += 1;
                         }
                         changed = true;
+                    }
+                    // One drag, one undo step.
+                    if response.drag_stopped() || response.clicked() {
+                        let name = format!("paint {}", settings.paint_region.name());
+                        doc.history.merge_last(tools.paint_dabs, &name);
+                        tools.paint_dabs = 0;
                     }
                 }
                 ToolKind::Sculpt => {
@@ -809,27 +817,32 @@ impl Viewport {
     fn overlay_ui(&self, painter: &egui::Painter, rect: egui::Rect, show_timing: bool) {
         let font = egui::FontId::monospace(12.0);
         // Text on a dark plate: the face behind it is light.
-        let plated = |text: String, anchor: egui::Align2, at: egui::Pos2, ink: egui::Color32| {
+        let plate = |text: String, ink: egui::Color32| {
             let galley = painter.layout_no_wrap(text, font.clone(), ink);
-            let r = anchor.anchor_size(at, galley.size());
-            painter.rect_filled(r.expand(4.0), 4.0, egui::Color32::from_black_alpha(150));
-            painter.galley(r.min, galley, ink);
+            let size = galley.size();
+            (galley, size)
         };
-        if let Some(set) = self.set.as_ref().filter(|_| show_timing) {
-            plated(
-                overlay_lines(set).join("\n"),
-                egui::Align2::LEFT_TOP,
-                rect.left_top() + egui::vec2(10.0, 10.0),
-                egui::Color32::from_gray(230),
-            );
-        }
+        let draw = |galley: std::sync::Arc<egui::Galley>, r: egui::Rect| {
+            painter.rect_filled(r.expand(4.0), 4.0, egui::Color32::from_black_alpha(150));
+            painter.galley(r.min, galley, egui::Color32::WHITE);
+        };
         // At the top: the bottom holds the heatmap legends.
-        plated(
+        let (label, label_size) = plate(
             SIMULATION_LABEL.to_string(),
-            egui::Align2::RIGHT_TOP,
-            rect.right_top() + egui::vec2(-10.0, 10.0),
             egui::Color32::from_rgb(255, 210, 120),
         );
+        let label_rect = egui::Align2::RIGHT_TOP
+            .anchor_size(rect.right_top() + egui::vec2(-10.0, 10.0), label_size);
+        draw(label, label_rect);
+        if let Some(set) = self.set.as_ref().filter(|_| show_timing) {
+            let (lines, size) = plate(overlay_lines(set).join("\n"), egui::Color32::from_gray(230));
+            let mut at = rect.left_top() + egui::vec2(10.0, 10.0);
+            // Below the label when the viewport is too narrow for both side by side.
+            if at.x + size.x + 16.0 > label_rect.left() {
+                at.y = label_rect.bottom() + 12.0;
+            }
+            draw(lines, egui::Rect::from_min_size(at, size));
+        }
     }
 }
 

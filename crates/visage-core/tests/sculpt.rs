@@ -537,3 +537,54 @@ fn moving_landmarks_resegments_and_undoes_as_one_step() {
     far.0.get_mut("nose_tip").expect("landmark")[2] += 500.0 / s.original.unit_mm;
     assert!(s.move_landmarks("far", &far).is_err());
 }
+
+#[test]
+fn the_dabs_of_one_drag_merge_into_one_undo_step() {
+    let mut s = face();
+    let mut history = History::default();
+    let before = s.labels.clone();
+    let nose = landmark_vertex(&s, "nose_tip");
+    let chin = landmark_vertex(&s, "chin");
+    // Three dabs painting cheeks, the last one back over the first.
+    for v in [nose, chin, nose] {
+        let edit = LabelEdit::paint(
+            s.topology(),
+            &s.labels,
+            v,
+            6.0,
+            PaintDistance::Geodesic,
+            Region::Cheeks,
+        );
+        let name = edit.name.clone();
+        history.apply(&mut s, Command::Labels { name, edit });
+    }
+    let painted = s.labels.clone();
+    assert_ne!(painted, before);
+    let steps = history.undo_len();
+    history.merge_last(steps, "paint stroke");
+    assert_eq!(history.undo_len(), 1);
+    assert_eq!(s.labels, painted, "merging changes nothing now");
+    assert_eq!(history.undo(&mut s).as_deref(), Some("paint stroke"));
+    assert_eq!(s.labels, before, "one undo reverts the whole drag");
+    history.redo(&mut s);
+    assert_eq!(s.labels, painted);
+    // A mixed tail (a procedure between the dabs) is left alone.
+    history.set_procedures(&mut s, "chin", vec![Procedure::new(ProcedureKind::Chin)]);
+    let edit = LabelEdit::paint(
+        s.topology(),
+        &s.labels,
+        chin,
+        6.0,
+        PaintDistance::Geodesic,
+        Region::Lips,
+    );
+    history.apply(
+        &mut s,
+        Command::Labels {
+            name: "lips".into(),
+            edit,
+        },
+    );
+    history.merge_last(3, "mixed");
+    assert_eq!(history.undo_len(), 3);
+}

@@ -47,6 +47,27 @@ impl LabelEdit {
         LabelEdit::from_targets(name, labels, (0..target.len()).map(|v| (v, target.get(v))))
     }
 
+    /// This edit followed by `next` as one edit (each vertex's first old and last new
+    /// region; vertices that end where they began drop out).
+    pub fn then(self, next: LabelEdit) -> LabelEdit {
+        let mut merged: std::collections::BTreeMap<u32, (u8, u8)> =
+            std::collections::BTreeMap::new();
+        for (v, old, new) in self.changes.into_iter().chain(next.changes) {
+            merged
+                .entry(v)
+                .and_modify(|e| e.1 = new)
+                .or_insert((old, new));
+        }
+        LabelEdit {
+            name: self.name,
+            changes: merged
+                .into_iter()
+                .filter(|(_, (old, new))| old != new)
+                .map(|(v, (old, new))| (v, old, new))
+                .collect(),
+        }
+    }
+
     /// Number of vertices it changes.
     pub fn len(&self) -> usize {
         self.changes.len()

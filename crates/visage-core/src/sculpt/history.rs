@@ -166,6 +166,34 @@ impl History {
         self.apply(sculpt, command);
     }
 
+    /// Joins the last `n` commands (the dabs of one drag) into one undo step named
+    /// `name`. Only commands of one kind join: region edits, or brush strokes; a
+    /// mixed tail is left as it is.
+    pub fn merge_last(&mut self, n: usize, name: &str) {
+        let n = n.min(self.undo.len());
+        let tail = self.undo.range(self.undo.len() - n..);
+        let labels = tail.clone().all(|c| matches!(c, Command::Labels { .. }));
+        let strokes = tail.clone().all(|c| matches!(c, Command::Stroke { .. }));
+        if n < 2 || !(labels || strokes) {
+            return;
+        }
+        let tail: Vec<Command> = self.undo.drain(self.undo.len() - n..).collect();
+        let merged = tail.into_iter().reduce(|a, b| match (a, b) {
+            (Command::Labels { edit, .. }, Command::Labels { edit: next, .. }) => Command::Labels {
+                name: name.to_string(),
+                edit: edit.then(next),
+            },
+            (a, b) => a.merge(b),
+        });
+        if let Some(mut command) = merged {
+            if let Command::Stroke { name: n, .. } = &mut command {
+                *n = name.to_string();
+            }
+            self.undo.push_back(command);
+        }
+        self.bytes = self.undo.iter().map(Command::bytes).sum();
+    }
+
     /// Reverts the last command; returns its name.
     pub fn undo(&mut self, sculpt: &mut Sculpt) -> Option<String> {
         let command = self.undo.pop_back()?;
