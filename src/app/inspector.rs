@@ -192,7 +192,14 @@ fn pixel_ui(ui: &mut egui::Ui, p: &PixelInspection) {
     let steps: Vec<_> = run.steps.iter().filter(|s| s.pixel == p.index).collect();
     if steps.is_empty() {
         if let Some(fd) = run.fd_states.get(p.index as usize) {
-            ui.monospace(format!("forward differences before this pixel: {fd:?}"));
+            ui.label(format!(
+                "forward-difference registers before pixel {}",
+                p.index
+            ));
+            ui.monospace(format!(
+                "v {} · Δ1 {} · Δ2 {} · Δ3 {}\n(raw, {} guard bits)",
+                fd.v, fd.d1, fd.d2, fd.d3, fd.guard
+            ));
         }
         return;
     }

@@ -298,7 +298,11 @@ impl VisageApp {
                 self.tools = ToolState::default();
                 self.viewport.invalidate();
             }
-            Err(e) => self.error = Some(format!("{}: {e:#}", path.display())),
+            Err(e) => {
+                self.status = format!("could not open {}", path.display());
+                // The core's errors name the file already.
+                self.error = Some(format!("{e:#}"));
+            }
         }
     }
 
@@ -467,6 +471,8 @@ impl VisageApp {
             egui::Window::new("Error")
                 .collapsible(false)
                 .resizable(false)
+                .anchor(egui::Align2::CENTER_TOP, egui::vec2(0.0, 60.0))
+                .max_width(520.0)
                 .open(&mut open)
                 .show(ctx, |ui| {
                     ui.label(message);

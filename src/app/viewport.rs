@@ -454,10 +454,11 @@ impl Viewport {
             } else {
                 "AFTER (B: before)"
             };
-            painter.text(
-                rect.center_bottom() + egui::vec2(0.0, -12.0),
+            plated_text(
+                &painter,
+                rect.center_bottom() + egui::vec2(0.0, -16.0),
                 egui::Align2::CENTER_BOTTOM,
-                label,
+                label.to_string(),
                 egui::FontId::proportional(16.0),
                 egui::Color32::WHITE,
             );
@@ -724,21 +725,24 @@ impl Viewport {
                     painter.circle_filled(*p, 4.0, ink);
                 }
                 let (distances, angle) = tools.measurement.read_out(&doc.sculpt);
+                let font = egui::FontId::monospace(13.0);
                 for (w, d) in points.windows(2).zip(&distances) {
-                    painter.text(
+                    plated_text(
+                        painter,
                         w[0].lerp(w[1], 0.5) + egui::vec2(6.0, -6.0),
                         egui::Align2::LEFT_BOTTOM,
                         format!("{d:.1} mm"),
-                        egui::FontId::monospace(13.0),
+                        font.clone(),
                         ink,
                     );
                 }
                 if let (Some(a), Some(p)) = (angle, points.get(1)) {
-                    painter.text(
+                    plated_text(
+                        painter,
                         *p + egui::vec2(8.0, 8.0),
                         egui::Align2::LEFT_TOP,
                         format!("{a:.1}°"),
-                        egui::FontId::monospace(13.0),
+                        font,
                         ink,
                     );
                 }
@@ -756,17 +760,14 @@ impl Viewport {
                         egui::Color32::from_rgb(255, 120, 200)
                     };
                     painter.circle_filled(at, 5.0, ink);
-                    let label = name.replace('_', " ");
-                    let font = egui::FontId::proportional(12.0);
-                    let galley = painter.layout_no_wrap(label, font, ink);
-                    let pos = at + egui::vec2(8.0, -galley.size().y / 2.0);
-                    // A dark plate: the face behind the label is light.
-                    painter.rect_filled(
-                        egui::Rect::from_min_size(pos, galley.size()).expand(2.0),
-                        3.0,
-                        egui::Color32::from_black_alpha(170),
+                    plated_text(
+                        painter,
+                        at + egui::vec2(8.0, 0.0),
+                        egui::Align2::LEFT_CENTER,
+                        name.replace('_', " "),
+                        egui::FontId::proportional(12.0),
+                        ink,
                     );
-                    painter.galley(pos, galley, ink);
                 }
             }
             ToolKind::Inspect => {
@@ -816,34 +817,53 @@ impl Viewport {
 
     fn overlay_ui(&self, painter: &egui::Painter, rect: egui::Rect, show_timing: bool) {
         let font = egui::FontId::monospace(12.0);
-        // Text on a dark plate: the face behind it is light.
-        let plate = |text: String, ink: egui::Color32| {
-            let galley = painter.layout_no_wrap(text, font.clone(), ink);
-            let size = galley.size();
-            (galley, size)
-        };
-        let draw = |galley: std::sync::Arc<egui::Galley>, r: egui::Rect| {
-            painter.rect_filled(r.expand(4.0), 4.0, egui::Color32::from_black_alpha(150));
-            painter.galley(r.min, galley, egui::Color32::WHITE);
-        };
         // At the top: the bottom holds the heatmap legends.
-        let (label, label_size) = plate(
+        let label_rect = plated_text(
+            painter,
+            rect.right_top() + egui::vec2(-10.0, 10.0),
+            egui::Align2::RIGHT_TOP,
             SIMULATION_LABEL.to_string(),
+            font.clone(),
             egui::Color32::from_rgb(255, 210, 120),
         );
-        let label_rect = egui::Align2::RIGHT_TOP
-            .anchor_size(rect.right_top() + egui::vec2(-10.0, 10.0), label_size);
-        draw(label, label_rect);
         if let Some(set) = self.set.as_ref().filter(|_| show_timing) {
-            let (lines, size) = plate(overlay_lines(set).join("\n"), egui::Color32::from_gray(230));
+            let text = overlay_lines(set).join("\n");
+            let width = painter
+                .layout_no_wrap(text.clone(), font.clone(), egui::Color32::WHITE)
+                .size()
+                .x;
             let mut at = rect.left_top() + egui::vec2(10.0, 10.0);
             // Below the label when the viewport is too narrow for both side by side.
-            if at.x + size.x + 16.0 > label_rect.left() {
+            if at.x + width + 16.0 > label_rect.left() {
                 at.y = label_rect.bottom() + 12.0;
             }
-            draw(lines, egui::Rect::from_min_size(at, size));
+            plated_text(
+                painter,
+                at,
+                egui::Align2::LEFT_TOP,
+                text,
+                font,
+                egui::Color32::from_gray(230),
+            );
         }
     }
+}
+
+/// `text` on a dark plate (the face behind it is light), anchored at `at`; returns the
+/// plate.
+fn plated_text(
+    painter: &egui::Painter,
+    at: egui::Pos2,
+    anchor: egui::Align2,
+    text: String,
+    font: egui::FontId,
+    ink: egui::Color32,
+) -> egui::Rect {
+    let galley = painter.layout_no_wrap(text, font, ink);
+    let r = anchor.anchor_size(at, galley.size());
+    painter.rect_filled(r.expand(4.0), 4.0, egui::Color32::from_black_alpha(160));
+    painter.galley(r.min, galley, ink);
+    r.expand(4.0)
 }
 
 /// A point of a `size` frame in the viewport `rect`.

@@ -150,7 +150,7 @@ pub fn run(args: &ScreenshotArgs) -> anyhow::Result<()> {
         )?;
     }
     println!(
-        "not regenerated here: bench-crossover.png (visage bench --plot) and app-regions.png (a capture of the window)"
+        "not regenerated here: bench-crossover.png (visage bench --plot) and app-*.png (scripts/app-tour.sh)"
     );
     Ok(())
 }
