@@ -585,3 +585,67 @@ fn a_paint_drag_is_one_undo_step() {
         "one Ctrl+Z undoes the drag"
     );
 }
+
+/// A file dropped on the window, as the windowing integration hands it over.
+#[derive(Debug)]
+struct TestFile(std::path::PathBuf);
+
+impl egui::DroppedFile for TestFile {
+    fn path(&self) -> &std::path::Path {
+        &self.0
+    }
+    fn bytes(&self) -> Result<Vec<u8>, String> {
+        std::fs::read(&self.0).map_err(|e| e.to_string())
+    }
+}
+
+#[test]
+fn a_dropped_file_opens_in_the_background() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("dropped.obj");
+    visage_core::mesh::export::save(&visage_core::mesh::default_face::default_face(), &path)
+        .expect("export");
+    let mut h = harness();
+    settle(&mut h);
+    h.input_mut()
+        .dropped_files
+        .push(std::sync::Arc::new(TestFile(path.clone())));
+    settle(&mut h);
+    assert!(h.state().error.is_none(), "{:?}", h.state().error);
+    assert_eq!(h.state().doc.path.as_deref(), Some(path.as_path()));
+}
+
+#[test]
+fn fill_relabels_the_clicked_patch_and_hidden_regions_lose_their_tint() {
+    use visage::app::ViewKind;
+    use visage_core::regions::Region;
+    let mut h = harness();
+    h.state_mut().settings.view = ViewKind::Regions;
+    settle(&mut h);
+    let tinted = h.state_mut().screenshot(200, 200);
+    // Hiding the nose in the region view changes the picture, not the labels.
+    h.state_mut().settings.hidden_regions[Region::Nose.id() as usize] = true;
+    let untinted = h.state_mut().screenshot(200, 200);
+    assert!(
+        tinted.as_raw() != untinted.as_raw(),
+        "the nose lost its tint"
+    );
+    h.state_mut().settings.hidden_regions = [false; 8];
+    // Fill: the clicked patch (the nose, in the middle of the face) becomes chin.
+    h.key_press(egui::Key::Num6);
+    settle(&mut h);
+    h.get_by_label("fill").click();
+    settle(&mut h);
+    assert!(h.state().settings.paint_fill);
+    let nose_before = h.state().doc.sculpt.labels.counts()[Region::Nose.id() as usize];
+    assert!(nose_before > 0);
+    let c = viewport_centre(&h);
+    click(&mut h, c + egui::vec2(0.0, 30.0));
+    settle(&mut h);
+    let counts = h.state().doc.sculpt.labels.counts();
+    assert!(
+        counts[Region::Nose.id() as usize] == 0,
+        "the connected nose patch was filled: {counts:?}"
+    );
+    assert_eq!(h.state().doc.history.undo_len(), 1);
+}
