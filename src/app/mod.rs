@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 use visage_core::{Shading, ShadingMode};
 
 pub use document::Document;
-pub use loading::Loading;
+pub use loading::{Loading, Steps};
 pub use tools::{Measurement, SurfacePoint};
 pub use viewport::{Metrics, ViewKind};
 use viewport::{ToolState, Viewport};
