@@ -53,10 +53,19 @@ fn switching_modes_changes_the_nmse_read_out() {
     assert_eq!(m.histogram.iter().skip(1).sum::<u64>(), 0);
     assert!(m.histogram[0] > 1000);
     h.get_by_label(&phong);
-    // The M key toggles back to cubic.
+    // The M key toggles back to cubic, the last other mode; after choosing quadratic,
+    // M toggles between it and Phong.
     h.key_press(egui::Key::M);
     settle(&mut h);
     assert_eq!(h.state().settings.shading.mode, ShadingMode::Cubic);
+    h.state_mut().set_mode(ShadingMode::Quadratic);
+    settle(&mut h);
+    h.key_press(egui::Key::M);
+    settle(&mut h);
+    assert_eq!(h.state().settings.shading.mode, ShadingMode::Phong);
+    h.key_press(egui::Key::M);
+    settle(&mut h);
+    assert_eq!(h.state().settings.shading.mode, ShadingMode::Quadratic);
 }
 
 #[test]

@@ -125,7 +125,7 @@ pub fn windows_ui(app: &mut VisageApp, ctx: &egui::Context) {
                     ("Ctrl+S", "save session"),
                     ("Ctrl+Z / Ctrl+Shift+Z", "undo / redo"),
                     ("F12", "screenshot"),
-                    ("M", "Phong / cubic"),
+                    ("M", "Phong / the last other mode"),
                     ("H", "error heatmap"),
                     ("Space", "split view"),
                     ("T", "timing overlay"),

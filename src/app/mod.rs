@@ -109,6 +109,8 @@ pub struct Settings {
     pub show_timing: bool,
     /// Split or toggle in the before/after view.
     pub compare: Compare,
+    /// The mode M toggles with exact Phong: the last other mode chosen.
+    pub toggle_mode: ShadingMode,
 }
 
 impl Settings {
@@ -145,6 +147,7 @@ impl Default for Settings {
             export_overlays: true,
             show_timing: true,
             compare: Compare::Split,
+            toggle_mode: ShadingMode::Cubic,
         }
     }
 }
@@ -385,7 +388,7 @@ impl VisageApp {
         if ctx.memory(|m| m.focused().is_none()) {
             if pressed(KeyboardShortcut::new(Modifiers::NONE, Key::M)) {
                 let next = if self.settings.shading.mode == ShadingMode::Phong {
-                    ShadingMode::Cubic
+                    self.settings.toggle_mode
                 } else {
                     ShadingMode::Phong
                 };
@@ -504,6 +507,9 @@ impl VisageApp {
 impl eframe::App for VisageApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
+        if self.settings.shading.mode != ShadingMode::Phong {
+            self.settings.toggle_mode = self.settings.shading.mode;
+        }
         self.poll_loading(&ctx);
         self.shortcuts(&ctx);
         self.dropped_files(&ctx);
