@@ -7,28 +7,13 @@ use visage::app::{Settings, VisageApp};
 use visage_core::ShadingMode;
 use visage_core::sculpt::ProcedureKind;
 
+mod common;
+use common::settle;
+
 fn harness() -> Harness<'static, VisageApp> {
     Harness::builder()
         .with_size(egui::vec2(1280.0, 820.0))
         .build_eframe(|_cc| VisageApp::with_settings(Settings::default()))
-}
-
-/// Steps the app until its background work (loading, rendering, exports) is done.
-fn settle(h: &mut Harness<'_, VisageApp>) {
-    let start = std::time::Instant::now();
-    loop {
-        // `step`, not `run`: the status bar's spinner repaints while work is running.
-        h.step();
-        // Done when idle and a full run (the panels catching up) stays idle.
-        if !h.state().is_busy() && h.try_run().is_ok() && !h.state().is_busy() {
-            return;
-        }
-        assert!(
-            start.elapsed() < std::time::Duration::from_secs(120),
-            "the app is still busy after 120 s"
-        );
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    }
 }
 
 fn nmse_text(h: &Harness<'_, VisageApp>) -> String {
@@ -73,10 +58,7 @@ fn a_procedure_slider_value_shows_its_volume_and_undoes() {
     let mut h = harness();
     settle(&mut h);
     h.state_mut()
-        .doc
-        .set_procedure_value(ProcedureKind::Chin, "projection", 4.0)
-        .expect("in range");
-    h.state_mut().invalidate();
+        .set_procedure(ProcedureKind::Chin, "projection", 4.0);
     settle(&mut h);
     let edit = h.state().metrics().and_then(|m| m.edit).expect("an edit");
     assert!(edit.0 > 0.5 && (edit.1 - 4.0).abs() < 0.4, "{edit:?}");
@@ -189,9 +171,7 @@ fn a_saved_session_reopens_with_its_procedures_camera_and_shading() {
     let mut h = harness();
     settle(&mut h);
     h.state_mut()
-        .doc
-        .set_procedure_value(ProcedureKind::Rhinoplasty, "hump", 2.0)
-        .expect("in range");
+        .set_procedure(ProcedureKind::Rhinoplasty, "hump", 2.0);
     h.state_mut().set_mode(ShadingMode::Quadratic);
     h.state_mut().doc.scene.camera.yaw_deg = 30.0;
     let dir = tempfile::tempdir().expect("temp dir");
@@ -220,9 +200,7 @@ fn every_view_renders_its_own_picture() {
     let mut h = harness();
     settle(&mut h);
     h.state_mut()
-        .doc
-        .set_procedure_value(ProcedureKind::Chin, "projection", 4.0)
-        .expect("in range");
+        .set_procedure(ProcedureKind::Chin, "projection", 4.0);
     let mut pictures = Vec::new();
     for view in ViewKind::ALL {
         h.state_mut().settings.view = view;
@@ -486,10 +464,7 @@ fn before_after_and_report_exports_are_written() {
     let mut h = harness();
     settle(&mut h);
     h.state_mut()
-        .doc
-        .set_procedure_value(ProcedureKind::Rhinoplasty, "hump", 2.0)
-        .expect("in range");
-    h.state_mut().invalidate();
+        .set_procedure(ProcedureKind::Rhinoplasty, "hump", 2.0);
     settle(&mut h);
     let dir = tempfile::tempdir().expect("temp dir");
     let pair = dir.path().join("before-after.png");
@@ -531,9 +506,7 @@ fn b_toggles_the_before_after_view_between_the_two_faces() {
     let mut h = harness();
     settle(&mut h);
     h.state_mut()
-        .doc
-        .set_procedure_value(ProcedureKind::Chin, "projection", 6.0)
-        .expect("in range");
+        .set_procedure(ProcedureKind::Chin, "projection", 6.0);
     h.state_mut()
         .doc
         .scene

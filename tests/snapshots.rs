@@ -8,6 +8,9 @@ use egui_kittest::{Harness, SnapshotOptions};
 use visage::app::{Settings, ViewKind, VisageApp};
 use visage_core::ShadingMode;
 
+mod common;
+use common::settle;
+
 fn harness(settings: Settings) -> Harness<'static, VisageApp> {
     Harness::builder()
         .with_size(egui::vec2(1280.0, 800.0))
@@ -21,18 +24,6 @@ fn settings() -> Settings {
     Settings {
         show_timing: false,
         ..Settings::default()
-    }
-}
-
-fn settle(h: &mut Harness<'_, VisageApp>) {
-    let start = std::time::Instant::now();
-    loop {
-        h.step();
-        if !h.state().is_busy() && h.try_run().is_ok() && !h.state().is_busy() {
-            return;
-        }
-        assert!(start.elapsed().as_secs() < 120, "still busy after 120 s");
-        std::thread::sleep(std::time::Duration::from_millis(5));
     }
 }
 
@@ -80,9 +71,7 @@ fn datapath_mode_with_a_procedure_in_before_after() {
     });
     settle(&mut h);
     h.state_mut()
-        .doc
-        .set_procedure_value(visage_core::sculpt::ProcedureKind::Chin, "projection", 6.0)
-        .expect("in range");
+        .set_procedure(visage_core::sculpt::ProcedureKind::Chin, "projection", 6.0);
     h.state_mut().set_mode(ShadingMode::Datapath);
     // Three-quarter: the chin and its projection both show.
     h.state_mut()

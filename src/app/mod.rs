@@ -354,6 +354,20 @@ impl VisageApp {
         self.viewport.rendered()
     }
 
+    /// Sets a procedure parameter as one undoable step (and re-renders); a value out of
+    /// range is shown as an error.
+    pub fn set_procedure(
+        &mut self,
+        kind: visage_core::sculpt::ProcedureKind,
+        key: &str,
+        value: f32,
+    ) {
+        match self.doc.set_procedure_value(kind, key, value) {
+            Ok(()) => self.viewport.invalidate(),
+            Err(e) => self.error = Some(e.to_string()),
+        }
+    }
+
     /// Sets the shading mode (and re-renders).
     pub fn set_mode(&mut self, mode: ShadingMode) {
         self.settings.shading.mode = mode;

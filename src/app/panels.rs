@@ -184,10 +184,7 @@ pub fn left_panel_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
                         .step_by(0.1);
                     let response = ui.add(slider).on_hover_text(spec.what);
                     if response.changed() {
-                        match app.doc.set_procedure_value(kind, spec.key, value) {
-                            Ok(()) => changed = true,
-                            Err(e) => app.error = Some(e.to_string()),
-                        }
+                        app.set_procedure(kind, spec.key, value);
                     }
                 }
             });
