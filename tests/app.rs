@@ -631,3 +631,27 @@ fn fill_relabels_the_clicked_patch_and_hidden_regions_lose_their_tint() {
     );
     assert_eq!(h.state().doc.history.undo_len(), 1);
 }
+
+#[test]
+fn unsaved_edits_are_kept_at_exit_for_the_next_start() {
+    use eframe::App as _;
+    let dir = tempfile::tempdir().expect("temp dir");
+    let recovery = dir.path().join("recovery.visage.json");
+    let mut app =
+        VisageApp::with_settings(Settings::default()).with_recovery_file(recovery.clone());
+    app.on_exit();
+    assert!(!recovery.exists(), "nothing to keep without edits");
+    app.set_procedure(ProcedureKind::Chin, "projection", 3.0);
+    assert!(app.has_unsaved_edits());
+    app.on_exit();
+    assert!(recovery.exists(), "the edits are kept");
+    let next = VisageApp::with_settings(Settings::default()).with_recovery_file(recovery.clone());
+    assert_eq!(next.recovery_offer.as_deref(), Some(recovery.as_path()));
+    // Saved: the recovery file goes, and exiting keeps nothing.
+    app.save_session(&dir.path().join("face.visage.json"));
+    assert!(app.error.is_none(), "{:?}", app.error);
+    assert!(!app.has_unsaved_edits());
+    assert!(!recovery.exists());
+    app.on_exit();
+    assert!(!recovery.exists());
+}
