@@ -655,3 +655,44 @@ fn unsaved_edits_are_kept_at_exit_for_the_next_start() {
     app.on_exit();
     assert!(!recovery.exists());
 }
+
+#[test]
+fn ctrl_o_asks_for_a_path_and_opens_it_and_exports_go_through_the_same_window() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let mesh = dir.path().join("typed.obj");
+    visage_core::mesh::export::save(&visage_core::mesh::default_face::default_face(), &mesh)
+        .expect("export");
+    let mut h = harness();
+    settle(&mut h);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::O);
+    settle(&mut h);
+    assert!(h.state().file_prompt.is_some());
+    // A path that is not there is refused in the window.
+    h.state_mut().file_prompt.as_mut().expect("prompt").text = "/no/such/face.obj".into();
+    h.get_by_label("Open").click();
+    settle(&mut h);
+    h.get_by_label_contains("no such file");
+    h.state_mut().file_prompt.as_mut().expect("prompt").text = mesh.display().to_string();
+    h.get_by_label("Open").click();
+    settle(&mut h);
+    assert!(h.state().file_prompt.is_none());
+    assert_eq!(h.state().doc.path.as_deref(), Some(mesh.as_path()));
+    // F12: the screenshot to a typed path, prefilled next to the last file opened.
+    h.key_press(egui::Key::F12);
+    settle(&mut h);
+    let prefilled = h.state().file_prompt.as_ref().expect("prompt").text.clone();
+    assert_eq!(
+        prefilled,
+        dir.path().join("visage.png").display().to_string()
+    );
+    h.get_by_label("Export").click();
+    settle(&mut h);
+    let img = image::open(dir.path().join("visage.png")).expect("a PNG");
+    assert!(img.width() > 100);
+    // Escape closes the window without doing anything.
+    h.key_press(egui::Key::F12);
+    settle(&mut h);
+    h.key_press(egui::Key::Escape);
+    settle(&mut h);
+    assert!(h.state().file_prompt.is_none());
+}

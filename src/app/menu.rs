@@ -3,6 +3,7 @@
 use eframe::egui;
 
 use super::VisageApp;
+use super::file_prompt::{self, FileAction};
 use super::viewport::ViewKind;
 use visage_core::View;
 
@@ -11,13 +12,13 @@ pub fn menu_bar_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
     egui::MenuBar::new().ui(ui, |ui| {
         ui.menu_button("File", |ui| {
             if ui.button("Open mesh or session…  (Ctrl+O)").clicked() {
-                open_dialog(app);
+                file_prompt::ask(app, FileAction::Open);
             }
             if ui.button("Save session  (Ctrl+S)").clicked() {
-                save_dialog(app, false);
+                save(app);
             }
             if ui.button("Save session as…").clicked() {
-                save_dialog(app, true);
+                file_prompt::ask(app, FileAction::SaveSessionAs);
             }
             ui.menu_button("Recent", |ui| {
                 for path in app.settings.recent.clone() {
@@ -27,7 +28,7 @@ pub fn menu_bar_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
                 }
             });
             if ui.button("Export screenshot…  (F12)").clicked() {
-                export_screenshot_dialog(app);
+                file_prompt::ask(app, FileAction::Screenshot);
             }
             ui.menu_button("Screenshot size", |ui| {
                 let own = app.viewport_size();
@@ -49,13 +50,13 @@ pub fn menu_bar_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
                 );
             });
             if ui.button("Export before/after…").clicked() {
-                export_before_after_dialog(app);
+                file_prompt::ask(app, FileAction::BeforeAfter);
             }
             if ui.button("Export report…").clicked() {
-                export_report_dialog(app);
+                file_prompt::ask(app, FileAction::Report);
             }
             if ui.button("Export mesh…").clicked() {
-                export_mesh_dialog(app);
+                file_prompt::ask(app, FileAction::Mesh);
             }
             if ui.button("Quit").clicked() {
                 ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
@@ -150,75 +151,11 @@ pub fn windows_ui(app: &mut VisageApp, ctx: &egui::Context) {
     });
 }
 
-/// File → Open: a native dialog, then load.
-pub fn open_dialog(app: &mut VisageApp) {
-    if let Some(path) = rfd::FileDialog::new()
-        .add_filter("meshes and sessions", &["obj", "gltf", "glb", "json"])
-        .pick_file()
-    {
-        app.open(path);
-    }
-}
-
-/// File → Save session: to the session's own file, or (`as_new`, or none yet) where a
-/// dialog says.
-pub fn save_dialog(app: &mut VisageApp, as_new: bool) {
-    let path = match (&app.doc.session_path, as_new) {
-        (Some(p), false) => Some(p.clone()),
-        _ => rfd::FileDialog::new()
-            .add_filter("Visage session", &["json"])
-            .set_file_name("face.visage.json")
-            .save_file(),
-    };
-    if let Some(path) = path {
-        app.save_session(&path);
-    }
-}
-
-/// File → Export screenshot (F12): the current view at the export size, saved as PNG.
-pub fn export_screenshot_dialog(app: &mut VisageApp) {
-    if let Some(path) = rfd::FileDialog::new()
-        .add_filter("PNG", &["png"])
-        .set_file_name("visage.png")
-        .save_file()
-    {
-        let [w, h] = app.export_size();
-        app.export_screenshot(&path, w, h);
-    }
-}
-
-/// File → Export before/after: original, edited and displacement side by side.
-fn export_before_after_dialog(app: &mut VisageApp) {
-    if let Some(path) = rfd::FileDialog::new()
-        .add_filter("PNG", &["png"])
-        .set_file_name("before-after.png")
-        .save_file()
-    {
-        app.export_before_after(&path, 768);
-    }
-}
-
-/// File → Export report: the metrics, the edit and the measurements as JSON or CSV.
-fn export_report_dialog(app: &mut VisageApp) {
-    if let Some(path) = rfd::FileDialog::new()
-        .add_filter("JSON report", &["json"])
-        .add_filter("CSV report", &["csv"])
-        .set_file_name("visage-report.json")
-        .save_file()
-    {
-        app.export_report(&path);
-    }
-}
-
-fn export_mesh_dialog(app: &mut VisageApp) {
-    if let Some(path) = rfd::FileDialog::new()
-        .add_filter("meshes", &["obj", "gltf", "glb"])
-        .set_file_name("edited.obj")
-        .save_file()
-    {
-        match visage_core::mesh::export::save(&app.doc.sculpt.edited_mesh(), &path) {
-            Ok(()) => app.status = format!("saved {}", path.display()),
-            Err(e) => app.error = Some(format!("cannot write {}: {e}", path.display())),
-        }
+/// File → Save session (Ctrl+S): to the session's own file, or where the path window
+/// says when there is none yet.
+pub fn save(app: &mut VisageApp) {
+    match app.doc.session_path.clone() {
+        Some(path) => app.save_session(&path),
+        None => file_prompt::ask(app, FileAction::SaveSessionAs),
     }
 }

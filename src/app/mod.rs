@@ -2,6 +2,7 @@
 //! number comes from the core; these modules only lay it out and route input.
 
 mod document;
+mod file_prompt;
 mod inspector;
 mod loading;
 mod menu;
@@ -174,6 +175,8 @@ pub struct VisageApp {
     pub recovery_offer: Option<PathBuf>,
     /// The tools' state (measurement points, strokes, the inspected pixel).
     pub tools: ToolState,
+    /// The path window of a file action, when one is open.
+    pub file_prompt: Option<file_prompt::FilePrompt>,
 }
 
 impl VisageApp {
@@ -213,6 +216,7 @@ impl VisageApp {
             loading: None,
             recovery_offer: None,
             tools: ToolState::default(),
+            file_prompt: None,
             saved_revision: 0,
         }
     }
@@ -382,22 +386,23 @@ impl VisageApp {
     fn shortcuts(&mut self, ctx: &egui::Context) {
         use egui::{Key, KeyboardShortcut, Modifiers};
         let pressed = |k: KeyboardShortcut| ctx.input_mut(|i| i.consume_shortcut(&k));
-        if pressed(KeyboardShortcut::new(
-            Modifiers::COMMAND | Modifiers::SHIFT,
-            Key::Z,
-        )) {
+        // A text field keeps its own undo.
+        let typing = ctx.memory(|m| m.focused().is_some());
+        let redo = KeyboardShortcut::new(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z);
+        let undo = KeyboardShortcut::new(Modifiers::COMMAND, Key::Z);
+        if !typing && pressed(redo) {
             self.redo();
-        } else if pressed(KeyboardShortcut::new(Modifiers::COMMAND, Key::Z)) {
+        } else if !typing && pressed(undo) {
             self.undo();
         }
         if pressed(KeyboardShortcut::new(Modifiers::COMMAND, Key::O)) {
-            menu::open_dialog(self);
+            file_prompt::ask(self, file_prompt::FileAction::Open);
         }
         if pressed(KeyboardShortcut::new(Modifiers::COMMAND, Key::S)) {
-            menu::save_dialog(self, false);
+            menu::save(self);
         }
         if pressed(KeyboardShortcut::new(Modifiers::NONE, Key::F12)) {
-            menu::export_screenshot_dialog(self);
+            file_prompt::ask(self, file_prompt::FileAction::Screenshot);
         }
         if ctx.memory(|m| m.focused().is_none()) {
             if pressed(KeyboardShortcut::new(Modifiers::NONE, Key::M)) {
@@ -560,6 +565,7 @@ impl eframe::App for VisageApp {
             self.status = s;
         }
         self.loading_ui(&ctx);
+        file_prompt::file_prompt_ui(self, &ctx);
         self.recovery_ui(&ctx);
         self.error_ui(&ctx);
         menu::windows_ui(self, &ctx);
@@ -702,6 +708,14 @@ impl VisageApp {
             overlays: self.settings.export_overlays,
         };
         self.viewport.export(&self.doc, &self.settings, what, size);
+    }
+
+    /// Writes the edited mesh (OBJ, glTF or GLB by the extension).
+    pub fn export_mesh(&mut self, path: &std::path::Path) {
+        match visage_core::mesh::export::save(&self.doc.sculpt.edited_mesh(), path) {
+            Ok(()) => self.status = format!("saved {}", path.display()),
+            Err(e) => self.error = Some(format!("cannot write {}: {e}", path.display())),
+        }
     }
 
     /// The pixel size of the viewport's frame.
