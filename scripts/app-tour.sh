@@ -63,6 +63,18 @@ xdotool mousemove 660 520; sleep 1.5
 shot app-inspector
 '
 run "$shots/broken.obj" 'sleep 0.5; shot app-error'
+scan=$(realpath ../shared/assets/scans/leeperrysmith/LeePerrySmith.obj 2>/dev/null || true)
+if [ -n "$scan" ]; then
+  run "" "
+xdotool key ctrl+o; sleep 1                     # the path window, the field focused
+xdotool key ctrl+a; xdotool type --delay 5 '$scan'
+xdotool key Return; sleep 4                     # loads in the background
+xdotool key 3; sleep 0.5; xdotool mousemove 1147 414 click 1; sleep 3
+shot app-open-scan
+"
+else
+  echo "../shared/assets/scans is absent: app-open-scan.png not regenerated"
+fi
 mkdir -p "$out"
 cp "$shots"/app-*.png "$out"/
 echo "wrote $(ls "$shots"/app-*.png | wc -l) pictures to $out"
