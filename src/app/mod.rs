@@ -20,9 +20,10 @@ use visage_core::{Shading, ShadingMode};
 
 pub use document::Document;
 pub use loading::{Loading, Steps};
+use tools::ToolState;
 pub use tools::{Measurement, SurfacePoint};
+use viewport::Viewport;
 pub use viewport::{Metrics, ViewKind};
-use viewport::{ToolState, Viewport};
 
 /// What a left drag in the viewport does.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

@@ -1,9 +1,406 @@
-//! What the tools act on: points of the face picked through the last render's
-//! G-buffer, and the measuring tool's points and read-outs.
+//! The tools on the surface: what a click or drag does with the active tool, what they
+//! draw over the viewport, and the points of the face they act on (picked through the
+//! last render's G-buffer).
 
+use eframe::egui;
 use glam::{Vec3, Vec4Swizzles};
-use visage_core::sculpt::{Sculpt, angle_deg, distance_mm};
+use visage_core::sculpt::{Command, Sculpt, Tool, angle_deg, distance_mm};
 use visage_core::{Renderer, Scene};
+
+use super::render_worker::RenderSet;
+use super::viewport::plated_text;
+use super::{Document, Settings, ToolKind};
+
+/// What the tools keep between frames, and what they tell the app.
+#[derive(Default)]
+pub struct ToolState {
+    /// The measuring tool's points.
+    pub measurement: Measurement,
+    /// The stroke being drawn: its merged dabs, and the last surface point.
+    pub(super) stroke: Option<(Command, egui::Pos2)>,
+    /// The landmark being dragged.
+    dragging: Option<String>,
+    /// Region dabs painted by the drag in progress.
+    paint_dabs: usize,
+    /// An error for the app to show.
+    pub error: Option<String>,
+    /// A passing note for the status bar.
+    pub status: Option<String>,
+    /// The pixel (of the shown frame) the cursor is over.
+    pub hover_px: Option<[u32; 2]>,
+    /// The pixel the inspector looks at (clicked with the inspect tool).
+    pub inspected_px: Option<[u32; 2]>,
+}
+
+/// The last rendered frame as the viewport shows it: screen points to frame pixels and
+/// surface points, and back.
+pub struct ViewGeometry<'a> {
+    /// Where the viewport is on screen.
+    pub rect: egui::Rect,
+    /// The frames and G-buffers shown.
+    pub set: &'a RenderSet,
+}
+
+impl ViewGeometry<'_> {
+    /// The frame's pixel size.
+    pub fn size(&self) -> [u32; 2] {
+        [self.set.phong.frame.width, self.set.phong.frame.height]
+    }
+
+    /// The frame pixel under screen point `p`.
+    pub fn pixel(&self, p: egui::Pos2) -> Option<[u32; 2]> {
+        let [w, h] = self.size();
+        let x = (p.x - self.rect.left()) / self.rect.width() * w as f32;
+        let y = (p.y - self.rect.top()) / self.rect.height() * h as f32;
+        (x >= 0.0 && y >= 0.0 && (x as u32) < w && (y as u32) < h).then_some([x as u32, y as u32])
+    }
+
+    /// The face under screen point `p`.
+    pub fn pick(&self, p: egui::Pos2) -> Option<SurfacePoint> {
+        let [x, y] = self.pixel(p)?;
+        SurfacePoint::at_pixel(self.set.mode(), x, y)
+    }
+
+    /// The surface point under `p` (mm, on the edited face) and its interpolated normal.
+    pub fn pick_surface(&self, doc: &Document, p: egui::Pos2) -> Option<(Vec3, Vec3)> {
+        let s = self.pick(p)?;
+        let t = doc.sculpt.original.triangles.get(s.triangle as usize)?;
+        let n = doc.sculpt.normals();
+        let [a, b, c] = [
+            n.get(t[0] as usize)?,
+            n.get(t[1] as usize)?,
+            n.get(t[2] as usize)?,
+        ];
+        let normal = (*a * s.weights.x + *b * s.weights.y + *c * s.weights.z).normalize_or_zero();
+        Some((s.position_mm(&doc.sculpt)?, normal))
+    }
+
+    /// A point of the frame (pixels) on screen.
+    pub fn screen(&self, q: [f32; 2]) -> egui::Pos2 {
+        let [w, h] = self.size();
+        egui::pos2(
+            self.rect.left() + q[0] / w.max(1) as f32 * self.rect.width(),
+            self.rect.top() + q[1] / h.max(1) as f32 * self.rect.height(),
+        )
+    }
+
+    /// Where a point of the face (mm) shows on screen, if it is in front of the camera.
+    pub fn screen_of_mm(&self, doc: &Document, mm: Vec3) -> Option<egui::Pos2> {
+        let [w, h] = self.size();
+        let unit = doc.sculpt.original.unit_mm.max(f32::MIN_POSITIVE);
+        project(&doc.scene, w, h, mm / unit).map(|q| self.screen(q))
+    }
+
+    /// Every landmark's name and where it shows on screen (landmarks are kept on the
+    /// original face, in model units).
+    pub fn landmark_dots(&self, doc: &Document) -> Vec<(String, egui::Pos2)> {
+        let [w, h] = self.size();
+        doc.sculpt
+            .landmarks
+            .0
+            .iter()
+            .filter_map(|(name, p)| {
+                let q = project(&doc.scene, w, h, Vec3::from_array(*p))?;
+                Some((name.clone(), self.screen(q)))
+            })
+            .collect()
+    }
+}
+
+/// What a left click or drag in the viewport does with the active tool (orbiting and
+/// the split divider are the viewport's); returns whether the face changed.
+pub fn tool_input(
+    response: &egui::Response,
+    view: &ViewGeometry<'_>,
+    doc: &mut Document,
+    settings: &Settings,
+    tools: &mut ToolState,
+) -> bool {
+    let mut changed = false;
+    match settings.tool {
+        ToolKind::Orbit => {}
+        ToolKind::PaintRegion => {
+            let target = response.interact_pointer_pos().and_then(|p| view.pick(p));
+            if (response.clicked() || response.dragged_by(egui::PointerButton::Primary))
+                && let Some(v) = target.and_then(|s| s.nearest_vertex(&doc.sculpt))
+            {
+                if settings.paint_fill {
+                    if response.clicked() {
+                        doc.fill(v, settings.paint_region);
+                    }
+                } else if doc.paint(
+                    v,
+                    settings.paint_region,
+                    settings.brush_radius_mm,
+                    settings.mirror,
+                ) {
+                    tools.paint_dabs += 1;
+                }
+                changed = true;
+            }
+            // One drag, one undo step.
+            if response.drag_stopped() || response.clicked() {
+                let name = format!("paint {}", settings.paint_region.name());
+                doc.history.merge_last(tools.paint_dabs, &name);
+                tools.paint_dabs = 0;
+            }
+        }
+        ToolKind::Sculpt => {
+            changed |= sculpt_input(response, view, doc, settings, tools);
+        }
+        ToolKind::Measure => {
+            if response.clicked()
+                && let Some(p) = response.interact_pointer_pos().and_then(|p| view.pick(p))
+            {
+                tools.measurement.add(p);
+            }
+        }
+        ToolKind::Landmarks => {
+            changed |= landmarks_input(response, view, doc, tools);
+        }
+        ToolKind::Inspect => {
+            if response.clicked()
+                && let Some(px) = response.interact_pointer_pos().and_then(|p| view.pixel(p))
+            {
+                tools.inspected_px = Some(px);
+            }
+        }
+    }
+    changed
+}
+
+/// The sculpt brush: a dab per frame the pointer moves over the face while the
+/// button is down; the dabs of one drag are one undoable stroke.
+fn sculpt_input(
+    response: &egui::Response,
+    view: &ViewGeometry<'_>,
+    doc: &mut Document,
+    settings: &Settings,
+    tools: &mut ToolState,
+) -> bool {
+    let brush = settings.brush;
+    let mut changed = false;
+    if let Some(pos) = response.interact_pointer_pos()
+        && (response.dragged_by(egui::PointerButton::Primary) || response.clicked())
+    {
+        let last = tools.stroke.as_ref().map_or(pos, |(_, p)| *p);
+        let moved = tools.stroke.is_none() || pos.distance(last) >= 2.0;
+        let centre = if brush.tool == Tool::Grab { last } else { pos };
+        if moved && let Some(centre_mm) = view.pick(centre).and_then(|s| s.position_mm(&doc.sculpt))
+        {
+            let drag_mm = if brush.tool == Tool::Grab {
+                screen_to_mm(&doc.scene, view.rect, pos - last)
+            } else {
+                glam::Vec3::ZERO
+            };
+            let dab = doc.dab(&brush, centre_mm, drag_mm);
+            tools.stroke = Some(match tools.stroke.take() {
+                Some((stroke, _)) => (stroke.merge(dab), pos),
+                None => (dab, pos),
+            });
+            changed = true;
+        }
+    }
+    if (response.drag_stopped() || response.clicked())
+        && let Some((stroke, _)) = tools.stroke.take()
+    {
+        let name = format!("{} stroke", brush.tool);
+        let stroke = match stroke {
+            Command::Stroke { changes, .. } => Command::stroke(name, changes),
+            other => other,
+        };
+        doc.finish_stroke(stroke);
+    }
+    changed
+}
+
+/// Landmark dragging: press on a landmark's dot, release over the face; the regions
+/// are re-segmented from the moved landmarks.
+fn landmarks_input(
+    response: &egui::Response,
+    view: &ViewGeometry<'_>,
+    doc: &mut Document,
+    tools: &mut ToolState,
+) -> bool {
+    if response.drag_started_by(egui::PointerButton::Primary)
+        && let Some(p) = response.interact_pointer_pos()
+    {
+        tools.dragging = view
+            .landmark_dots(doc)
+            .into_iter()
+            .filter(|(_, q)| q.distance(p) < 12.0)
+            .min_by(|a, b| a.1.distance(p).total_cmp(&b.1.distance(p)))
+            .map(|(name, _)| name);
+    }
+    if response.drag_stopped()
+        && let Some(name) = tools.dragging.take()
+    {
+        let target = response
+            .interact_pointer_pos()
+            .and_then(|p| view.pick(p))
+            .and_then(|s| s.position_mm(&doc.sculpt));
+        match target {
+            Some(mm) => {
+                let model = mm / doc.sculpt.original.unit_mm.max(f32::MIN_POSITIVE);
+                match doc.move_landmark(&name, model) {
+                    Ok(()) => {
+                        tools.status = Some(format!("moved {name}; regions re-segmented"));
+                        return true;
+                    }
+                    Err(e) => tools.error = Some(format!("cannot move {name}: {e:#}")),
+                }
+            }
+            None => tools.status = Some(format!("{name} not moved: release it over the face")),
+        }
+    }
+    false
+}
+
+/// Brush circle, measurement points and landmark dots.
+pub fn tool_overlay_ui(
+    painter: &egui::Painter,
+    response: &egui::Response,
+    view: &ViewGeometry<'_>,
+    doc: &Document,
+    settings: &Settings,
+    tools: &ToolState,
+) {
+    let rect = view.rect;
+    let screen_of_mm = |mm: Vec3| view.screen_of_mm(doc, mm);
+    let cam = &doc.scene.camera;
+    let px_per_mm =
+        rect.height() / (2.0 * cam.distance_mm * (cam.fov_y_deg.to_radians() * 0.5).tan());
+    match settings.tool {
+        ToolKind::PaintRegion | ToolKind::Sculpt => {
+            if let Some(p) = response.hover_pos() {
+                let (radius_mm, [r, g, b]) = if settings.tool == ToolKind::Sculpt {
+                    (settings.brush.radius_mm, [240, 240, 240])
+                } else {
+                    (settings.brush_radius_mm, settings.paint_region.colour())
+                };
+                let stroke = egui::Stroke::new(1.5, egui::Color32::from_rgb(r, g, b));
+                let mirror = if settings.tool == ToolKind::Sculpt {
+                    settings.brush.mirror
+                } else {
+                    settings.mirror
+                };
+                match view.pick_surface(doc, p) {
+                    // The brush lies on the surface: a circle of its radius in the
+                    // tangent plane, seen in perspective.
+                    Some((mm, normal)) => {
+                        let ring = |centre: Vec3, n: Vec3| -> Vec<egui::Pos2> {
+                            let t1 = n.any_orthonormal_vector();
+                            let t2 = n.cross(t1);
+                            (0..=48)
+                                .filter_map(|k| {
+                                    let a = k as f32 / 48.0 * std::f32::consts::TAU;
+                                    screen_of_mm(centre + (t1 * a.cos() + t2 * a.sin()) * radius_mm)
+                                })
+                                .collect()
+                        };
+                        painter.add(egui::Shape::line(ring(mm, normal), stroke));
+                        // The mirror brush, across the symmetry plane.
+                        if mirror {
+                            let plane = &doc.sculpt.plane;
+                            let n = plane.mirror(mm + normal) - plane.mirror(mm);
+                            painter.add(egui::Shape::line(
+                                ring(plane.mirror(mm), n.normalize_or(normal)),
+                                egui::Stroke::new(1.0, stroke.color.gamma_multiply(0.5)),
+                            ));
+                        }
+                    }
+                    None => {
+                        painter.circle_stroke(p, radius_mm * px_per_mm, stroke);
+                    }
+                }
+            }
+        }
+        ToolKind::Measure => {
+            let points: Vec<egui::Pos2> = tools
+                .measurement
+                .points
+                .iter()
+                .filter_map(|s| s.position_mm(&doc.sculpt))
+                .filter_map(screen_of_mm)
+                .collect();
+            let ink = egui::Color32::from_rgb(120, 230, 255);
+            for w in points.windows(2) {
+                painter.line_segment([w[0], w[1]], egui::Stroke::new(2.0, ink));
+            }
+            for p in &points {
+                painter.circle_filled(*p, 4.0, ink);
+            }
+            let (distances, angle) = tools.measurement.read_out(&doc.sculpt);
+            let font = egui::FontId::monospace(13.0);
+            for (w, d) in points.windows(2).zip(&distances) {
+                plated_text(
+                    painter,
+                    w[0].lerp(w[1], 0.5) + egui::vec2(6.0, -6.0),
+                    egui::Align2::LEFT_BOTTOM,
+                    format!("{d:.1} mm"),
+                    font.clone(),
+                    ink,
+                );
+            }
+            if let (Some(a), Some(p)) = (angle, points.get(1)) {
+                plated_text(
+                    painter,
+                    *p + egui::vec2(8.0, 8.0),
+                    egui::Align2::LEFT_TOP,
+                    format!("{a:.1}°"),
+                    font,
+                    ink,
+                );
+            }
+        }
+        ToolKind::Landmarks => {
+            for (name, p) in view.landmark_dots(doc) {
+                let dragged = tools.dragging.as_deref() == Some(name.as_str());
+                let at = match (dragged, response.interact_pointer_pos()) {
+                    (true, Some(q)) => q,
+                    _ => p,
+                };
+                let ink = if dragged {
+                    egui::Color32::from_rgb(255, 220, 80)
+                } else {
+                    egui::Color32::from_rgb(255, 120, 200)
+                };
+                painter.circle_filled(at, 5.0, ink);
+                plated_text(
+                    painter,
+                    at + egui::vec2(8.0, 0.0),
+                    egui::Align2::LEFT_CENTER,
+                    name.replace('_', " "),
+                    egui::FontId::proportional(12.0),
+                    ink,
+                );
+            }
+        }
+        ToolKind::Inspect => {
+            if let Some([x, y]) = tools.inspected_px {
+                let p = view.screen([x as f32 + 0.5, y as f32 + 0.5]);
+                let ink = egui::Color32::from_rgb(80, 255, 120);
+                painter.circle_stroke(p, 6.0, egui::Stroke::new(1.5, ink));
+                painter.line_segment(
+                    [egui::pos2(rect.left(), p.y), egui::pos2(rect.right(), p.y)],
+                    egui::Stroke::new(0.5, ink.gamma_multiply(0.5)),
+                );
+            }
+        }
+        ToolKind::Orbit => {}
+    }
+}
+
+/// A screen-space drag as millimetres in the view plane at the camera's target.
+fn screen_to_mm(scene: &Scene, rect: egui::Rect, d: egui::Vec2) -> Vec3 {
+    let cam = &scene.camera;
+    let mm_per_px =
+        2.0 * cam.distance_mm * (cam.fov_y_deg.to_radians() * 0.5).tan() / rect.height().max(1.0);
+    let forward = -cam.view_dir();
+    let right = forward.cross(Vec3::Y).normalize_or(Vec3::X);
+    let up = right.cross(forward);
+    (right * d.x - up * d.y) * mm_per_px
+}
 
 /// A point on the face: a triangle and barycentric weights, so it stays on the
 /// surface as the surface is edited.
