@@ -9,150 +9,22 @@ mod menu;
 mod panels;
 mod render_worker;
 mod report;
+mod settings;
 mod tools;
 mod viewport;
 
 use std::path::PathBuf;
 
 use eframe::egui;
-use serde::{Deserialize, Serialize};
-use visage_core::{Shading, ShadingMode};
+use visage_core::ShadingMode;
 
 pub use document::Document;
 pub use loading::{Loading, Steps};
+pub use settings::{Compare, Settings, ToolKind};
 use tools::ToolState;
 pub use tools::{Measurement, SurfacePoint};
 use viewport::Viewport;
 pub use viewport::{Metrics, ViewKind};
-
-/// What a left drag in the viewport does.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum ToolKind {
-    /// Orbit the camera.
-    Orbit,
-    /// Paint the selected region.
-    PaintRegion,
-    /// Sculpt with the brush.
-    Sculpt,
-    /// Measure distances and angles between picked points.
-    Measure,
-    /// Drag the landmarks; the regions follow.
-    Landmarks,
-    /// Click a pixel to inspect its interval and the datapath.
-    Inspect,
-}
-
-impl ToolKind {
-    /// Every tool, in panel order.
-    pub const ALL: [ToolKind; 6] = [
-        ToolKind::Orbit,
-        ToolKind::PaintRegion,
-        ToolKind::Sculpt,
-        ToolKind::Measure,
-        ToolKind::Landmarks,
-        ToolKind::Inspect,
-    ];
-
-    /// Its label.
-    pub fn label(self) -> &'static str {
-        match self {
-            ToolKind::Orbit => "Orbit",
-            ToolKind::PaintRegion => "Paint regions",
-            ToolKind::Sculpt => "Sculpt",
-            ToolKind::Measure => "Measure",
-            ToolKind::Landmarks => "Landmarks",
-            ToolKind::Inspect => "Inspect pixel",
-        }
-    }
-}
-
-/// How the before/after view compares.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Compare {
-    /// Original left of the divider, edited right.
-    Split,
-    /// The original only (B toggles).
-    Before,
-    /// The edited face only (B toggles).
-    After,
-}
-
-/// Settings that persist between runs.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(default)]
-pub struct Settings {
-    /// The shading mode and its parameters.
-    pub shading: Shading,
-    /// What the viewport shows.
-    pub view: ViewKind,
-    /// Split position, 0–1 from the left.
-    pub split: f32,
-    /// Recently opened files, newest first.
-    pub recent: Vec<PathBuf>,
-    /// The active tool.
-    pub tool: ToolKind,
-    /// The region the paint tool paints.
-    pub paint_region: visage_core::regions::Region,
-    /// Brush radius, mm.
-    pub brush_radius_mm: f32,
-    /// Paint the mirror image too.
-    pub mirror: bool,
-    /// A click fills the connected patch instead of painting a disc.
-    pub paint_fill: bool,
-    /// The sculpt brush.
-    pub brush: visage_core::sculpt::Brush,
-    /// Regions the region view leaves untinted, by id.
-    pub hidden_regions: [bool; 8],
-    /// Screenshot size (`None`: the viewport's own).
-    pub export_size: Option<[u32; 2]>,
-    /// Burn the timing overlay and the simulation label into screenshots.
-    pub export_overlays: bool,
-    /// Show the timing overlay in the viewport.
-    pub show_timing: bool,
-    /// Split or toggle in the before/after view.
-    pub compare: Compare,
-    /// The mode M toggles with exact Phong: the last other mode chosen.
-    pub toggle_mode: ShadingMode,
-}
-
-impl Settings {
-    /// The split position the view is composed with: the divider's, or all before / all
-    /// after when the before/after view toggles.
-    pub fn effective_split(&self) -> f32 {
-        match (self.view, self.compare) {
-            (ViewKind::BeforeAfter, Compare::Before) => 1.0,
-            (ViewKind::BeforeAfter, Compare::After) => 0.0,
-            _ => self.split,
-        }
-    }
-}
-
-impl Default for Settings {
-    fn default() -> Settings {
-        Settings {
-            shading: Shading::new(ShadingMode::Cubic),
-            view: ViewKind::Image,
-            split: 0.5,
-            recent: Vec::new(),
-            tool: ToolKind::Orbit,
-            paint_region: visage_core::regions::Region::Nose,
-            brush_radius_mm: 8.0,
-            mirror: true,
-            paint_fill: false,
-            brush: visage_core::sculpt::Brush {
-                strength: 0.3,
-                mirror: true,
-                ..visage_core::sculpt::Brush::new(visage_core::sculpt::Tool::Inflate)
-            },
-            hidden_regions: [false; 8],
-            export_size: None,
-            export_overlays: true,
-            show_timing: true,
-            compare: Compare::Split,
-            toggle_mode: ShadingMode::Cubic,
-        }
-    }
-}
 
 /// The app's state.
 pub struct VisageApp {
