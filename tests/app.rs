@@ -696,3 +696,16 @@ fn ctrl_o_asks_for_a_path_and_opens_it_and_exports_go_through_the_same_window() 
     settle(&mut h);
     assert!(h.state().file_prompt.is_none());
 }
+
+#[test]
+fn unusable_saved_shading_is_reset_and_said() {
+    let mut settings = Settings::default();
+    settings.shading.interval = 0;
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1280.0, 820.0))
+        .build_eframe(move |_cc| VisageApp::with_settings(settings));
+    settle(&mut h);
+    assert!(h.state().settings.shading.validate().is_ok());
+    assert!(h.state().status.contains("reset"), "{}", h.state().status);
+    assert!(h.state().metrics().is_some(), "it renders");
+}

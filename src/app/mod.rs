@@ -72,13 +72,20 @@ impl VisageApp {
 
     /// The app on the default face with `settings` (no eframe needed: tests use it),
     /// autosaving to a recovery file in the temp directory.
-    pub fn with_settings(settings: Settings) -> VisageApp {
+    pub fn with_settings(mut settings: Settings) -> VisageApp {
+        // Settings from an older or hand-edited file may not be usable: say so and start
+        // from the default shading rather than render with them.
+        let mut status = "ready · Help > Shortcuts lists the keys".to_string();
+        if let Err(why) = settings.shading.validate() {
+            status = format!("the saved shading settings were reset: {why}");
+            settings.shading = Settings::default().shading;
+        }
         VisageApp {
             doc: Document::default_face(),
             settings,
             viewport: Viewport::default(),
             error: None,
-            status: "ready · Help > Shortcuts lists the keys".into(),
+            status,
             show_shortcuts: false,
             show_about: false,
             autosave: visage_core::session::Autosave::new(

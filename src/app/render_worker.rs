@@ -102,8 +102,20 @@ impl RenderSet {
 pub enum Reply {
     /// A rendered set for the viewport.
     Rendered(Box<RenderSet>),
-    /// An export finished: the file, or what went wrong.
-    Exported(Result<PathBuf, String>),
+    /// Export request `seq` finished: the file, or what went wrong.
+    Exported {
+        /// The request's number.
+        seq: u64,
+        /// The file written, or why not.
+        result: Result<PathBuf, String>,
+    },
+    /// Rendering request `seq` failed (a bug in the renderer): what it said.
+    Failed {
+        /// The request's number.
+        seq: u64,
+        /// The panic's message.
+        message: String,
+    },
 }
 
 /// The worker thread and its channels.
@@ -148,15 +160,39 @@ fn worker_loop(jobs: &Receiver<RenderRequest>, done: &Sender<Reply>) {
             }
         }
         for job in exports.into_iter().chain(std::iter::once(request)) {
-            let reply = match job.export.clone() {
-                Some(e) => Reply::Exported(export(job, e)),
+            let (seq, what) = (job.seq, job.export.clone());
+            let reply = answer(seq, || match what {
+                Some(e) => Reply::Exported {
+                    seq,
+                    result: export(job, e),
+                },
                 None => Reply::Rendered(Box::new(render_set(job))),
-            };
+            });
             if done.send(reply).is_err() {
                 return;
             }
         }
     }
+}
+
+/// The reply `work` gives for request `seq`, or `Failed` if it panics: a panic in the
+/// renderer is a bug, but the app lives through it (the viewport keeps its last picture
+/// and says what went wrong).
+fn answer(seq: u64, work: impl FnOnce() -> Reply) -> Reply {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(work)).unwrap_or_else(|panic| {
+        Reply::Failed {
+            seq,
+            message: panic_message(panic.as_ref()),
+        }
+    })
+}
+
+fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
+    panic
+        .downcast_ref::<&str>()
+        .map(|s| (*s).to_string())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into())
 }
 
 /// Renders `request`'s export and saves it.
@@ -400,4 +436,28 @@ fn split(left: &RgbImage, right: &RgbImage, at: f32) -> RgbImage {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_panicking_render_is_answered_with_its_message() {
+        let reply = answer(7, || panic!("index out of bounds: the len is 3"));
+        match reply {
+            Reply::Failed { seq, message } => {
+                assert_eq!(seq, 7);
+                assert!(message.contains("index out of bounds"), "{message}");
+            }
+            _ => panic!("expected a failure"),
+        }
+        let formatted = answer(8, || panic!("{} of {}", 4, 3));
+        assert!(matches!(formatted, Reply::Failed { message, .. } if message == "4 of 3"));
+        let fine = answer(9, || Reply::Exported {
+            seq: 9,
+            result: Ok(PathBuf::from("x.png")),
+        });
+        assert!(matches!(fine, Reply::Exported { seq: 9, .. }));
+    }
 }

@@ -110,6 +110,8 @@ pub struct Viewport {
     seq: u64,
     /// The last request for the viewport itself (not an export).
     wanted: u64,
+    /// The newest viewport request answered (rendered or failed).
+    answered: u64,
     /// Its pixel size, and the view it was rendered for.
     sent: Option<([u32; 2], ViewKind)>,
     /// The newest rendered set.
@@ -118,7 +120,8 @@ pub struct Viewport {
     shown: Option<(u64, ViewKind, f32, [bool; 8])>,
     texture: Option<egui::TextureHandle>,
     spare: Vec<Renderer>,
-    exports_pending: usize,
+    /// Export requests not answered yet.
+    exports_pending: std::collections::BTreeSet<u64>,
     /// Replies rendered on the UI thread (no render thread), taken in by `poll`.
     inline: Vec<Reply>,
     /// Where the viewport was drawn last.
@@ -150,9 +153,7 @@ impl Viewport {
 
     /// Whether a render or an export is still running.
     pub fn is_busy(&self) -> bool {
-        self.exports_pending > 0
-            || self.dirty
-            || self.set.as_ref().is_none_or(|s| s.seq < self.wanted)
+        !self.exports_pending.is_empty() || self.dirty || self.answered < self.wanted
     }
 
     fn edit_snapshot(
@@ -216,7 +217,10 @@ impl Viewport {
         };
         self.worker = None;
         let reply = match request.export.clone() {
-            Some(e) => Reply::Exported(export(request, e)),
+            Some(e) => Reply::Exported {
+                seq: request.seq,
+                result: export(request, e),
+            },
             None => Reply::Rendered(Box::new(render_set(request))),
         };
         self.inline.push(reply);
@@ -225,13 +229,24 @@ impl Viewport {
     fn receive(&mut self, reply: Reply, tools: &mut ToolState) {
         match reply {
             Reply::Rendered(set) => {
+                self.answered = self.answered.max(set.seq);
                 if let Some(old) = self.set.replace(*set) {
                     self.spare = old.into_renderers();
                 }
                 self.shown = None;
             }
-            Reply::Exported(result) => {
-                self.exports_pending = self.exports_pending.saturating_sub(1);
+            Reply::Failed { seq, message } => {
+                if self.exports_pending.remove(&seq) {
+                    tools.error = Some(format!("the export failed: {message}"));
+                } else {
+                    self.answered = self.answered.max(seq);
+                    tools.error = Some(format!(
+                        "rendering failed (the last picture stays): {message}"
+                    ));
+                }
+            }
+            Reply::Exported { seq, result } => {
+                self.exports_pending.remove(&seq);
                 match result {
                     Ok(path) => tools.status = Some(format!("saved {}", path.display())),
                     Err(e) => tools.error = Some(e),
@@ -254,7 +269,7 @@ impl Viewport {
     /// thread and saves it as PNG; the outcome arrives through [`Viewport::poll`].
     pub fn export(&mut self, doc: &Document, settings: &Settings, what: Export, [w, h]: [u32; 2]) {
         let request = self.request(doc, settings, [w, h], Some(what));
-        self.exports_pending += 1;
+        self.exports_pending.insert(request.seq);
         self.submit(request);
     }
 
@@ -510,4 +525,38 @@ pub(super) fn plated_text(
     painter.rect_filled(r.expand(4.0), 4.0, egui::Color32::from_black_alpha(160));
     painter.galley(r.min, galley, ink);
     r.expand(4.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_failed_render_ends_the_wait_and_says_so_and_a_failed_export_too() {
+        let mut v = Viewport {
+            wanted: 3,
+            ..Viewport::default()
+        };
+        v.exports_pending.insert(2);
+        let mut tools = ToolState::default();
+        assert!(v.is_busy());
+        v.receive(
+            Reply::Failed {
+                seq: 3,
+                message: "boom".into(),
+            },
+            &mut tools,
+        );
+        assert!(tools.error.take().is_some_and(|e| e.contains("boom")));
+        assert!(v.is_busy(), "the export is still out");
+        v.receive(
+            Reply::Failed {
+                seq: 2,
+                message: "bang".into(),
+            },
+            &mut tools,
+        );
+        assert!(tools.error.is_some_and(|e| e.contains("export failed")));
+        assert!(!v.is_busy());
+    }
 }

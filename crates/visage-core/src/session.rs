@@ -38,6 +38,15 @@ pub enum SessionError {
         /// The parser's message.
         message: String,
     },
+    /// A session whose values cannot be used (e.g. an interval that is not a power of
+    /// two).
+    #[error("{path}: {message}")]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
     /// Written by a newer Visage.
     #[error(
         "{path}: session format {version} is newer than this Visage reads ({SESSION_VERSION}); update Visage"
@@ -192,10 +201,18 @@ impl Session {
                 version: v as u32,
             });
         }
-        serde_json::from_value(value).map_err(|e| SessionError::Json {
+        let session: Session = serde_json::from_value(value).map_err(|e| SessionError::Json {
             path: path.to_path_buf(),
             message: e.to_string(),
-        })
+        })?;
+        session
+            .shading
+            .validate()
+            .map_err(|m| SessionError::Invalid {
+                path: path.to_path_buf(),
+                message: format!("its shading cannot be used: {}", m.trim_start_matches("--")),
+            })?;
+        Ok(session)
     }
 
     /// Reads a session file.

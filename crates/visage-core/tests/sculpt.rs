@@ -463,6 +463,18 @@ fn a_session_round_trips_exactly_and_refuses_newer_or_foreign_files() {
             .to_string()
             .contains("not a Visage session")
     );
+    // Shading that the renderer cannot run (an interval that is not a power of two) is
+    // refused on reading, naming the file and the value.
+    let mut bad = back.clone();
+    bad.shading.interval = 12;
+    let e = Session::parse(&path, &bad.to_json()).expect_err("bad interval");
+    let text = e.to_string();
+    assert!(
+        text.contains(&path.display().to_string())
+            && text.contains("interval")
+            && text.contains("12"),
+        "{text}"
+    );
 }
 
 #[test]
