@@ -373,6 +373,18 @@ fn inspecting_a_pixel_in_datapath_mode_shows_its_coefficients_and_micro_steps() 
         }
     }
     assert!(found, "no polynomial interval in 12 clicks");
+    // The specular channel's run: other inputs than the diffuse one's.
+    let diffuse = h
+        .get_by_label_contains("inputs (raw):")
+        .value()
+        .unwrap_or_default();
+    h.get_by_label("specular Is").click_accesskit();
+    settle(&mut h);
+    let specular = h
+        .get_by_label_contains("inputs (raw):")
+        .value()
+        .unwrap_or_default();
+    assert_ne!(diffuse, specular);
     h.get_by_label_contains("Horner micro-steps of pixel");
 }
 

@@ -163,9 +163,21 @@ fn pixel_ui(ui: &mut egui::Ui, p: &PixelInspection) {
         });
         return;
     };
-    let run = &runs.diffuse;
     ui.separator();
-    ui.strong("datapath, diffuse channel");
+    // Which intensity's run to show, remembered across clicks.
+    let id = egui::Id::new("inspector channel");
+    let mut specular = ui.data_mut(|d| *d.get_persisted_mut_or(id, false));
+    ui.horizontal(|ui| {
+        ui.strong("datapath,");
+        ui.selectable_value(&mut specular, false, "diffuse Id");
+        ui.selectable_value(&mut specular, true, "specular Is");
+    });
+    ui.data_mut(|d| d.insert_persisted(id, specular));
+    let run = if specular {
+        &runs.specular
+    } else {
+        &runs.diffuse
+    };
     ui.monospace(format!(
         "inputs (raw): {}",
         run.inputs
