@@ -165,7 +165,7 @@ fn pixel_ui(ui: &mut egui::Ui, p: &PixelInspection) {
     };
     ui.separator();
     // Which intensity's run to show, remembered across clicks.
-    let id = egui::Id::new("inspector channel");
+    let id = egui::Id::unique("inspector channel");
     let mut specular = ui.data_mut(|d| *d.get_persisted_mut_or(id, false));
     ui.horizontal(|ui| {
         ui.strong("datapath,");
