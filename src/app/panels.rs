@@ -440,10 +440,15 @@ pub fn right_panel_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
             .hover_px
             .or(app.tools.inspected_px)
             .map_or(set.phong.frame.height / 2, |p| p[1]);
-        super::inspector::profile_ui(ui, set, y);
-        ui.separator();
-        ui.heading("Datapath inspector");
-        super::inspector::inspector_ui(ui, set, app.tools.inspected_px);
+        // Collapsible: folding the profile brings the inspector up.
+        egui::CollapsingHeader::new("Scanline profile")
+            .default_open(true)
+            .show(ui, |ui| super::inspector::profile_ui(ui, set, y));
+        egui::CollapsingHeader::new("Datapath inspector")
+            .default_open(true)
+            .show(ui, |ui| {
+                super::inspector::inspector_ui(ui, set, app.tools.inspected_px)
+            });
     }
     if changed {
         app.invalidate();
