@@ -721,3 +721,43 @@ fn unusable_saved_shading_is_reset_and_said() {
     assert!(h.state().status.contains("reset"), "{}", h.state().status);
     assert!(h.state().metrics().is_some(), "it renders");
 }
+
+/// eframe's storage, in memory.
+#[derive(Default)]
+struct MemoryStorage(std::collections::HashMap<String, String>);
+
+impl eframe::Storage for MemoryStorage {
+    fn get_string(&self, key: &str) -> Option<String> {
+        self.0.get(key).cloned()
+    }
+    fn set_string(&mut self, key: &str, value: String) {
+        self.0.insert(key.to_string(), value);
+    }
+    fn remove_string(&mut self, key: &str) {
+        self.0.remove(key);
+    }
+    fn flush(&mut self) {}
+}
+
+#[test]
+fn settings_are_saved_for_the_next_run() {
+    use eframe::App as _;
+    use visage::app::{ToolKind, ViewKind};
+    let mut app = VisageApp::with_settings(Settings::default());
+    app.settings.tool = ToolKind::Measure;
+    app.settings.view = ViewKind::Heatmap;
+    app.settings.brush.radius_mm = 17.5;
+    app.settings.shading.mode = ShadingMode::Datapath;
+    app.settings.shading.datapath.frac_bits = 20;
+    app.settings.recent = vec![std::path::PathBuf::from("/faces/a.obj")];
+    let mut storage = MemoryStorage::default();
+    app.save(&mut storage);
+    let back: Settings =
+        eframe::get_value(&storage, eframe::APP_KEY).expect("settings stored under the app key");
+    assert_eq!(back.tool, ToolKind::Measure);
+    assert_eq!(back.view, ViewKind::Heatmap);
+    assert_eq!(back.brush.radius_mm, 17.5);
+    assert_eq!(back.shading.mode, ShadingMode::Datapath);
+    assert_eq!(back.shading.datapath.frac_bits, 20);
+    assert_eq!(back.recent, app.settings.recent);
+}
