@@ -761,3 +761,31 @@ fn settings_are_saved_for_the_next_run() {
     assert_eq!(back.shading.datapath.frac_bits, 20);
     assert_eq!(back.recent, app.settings.recent);
 }
+
+#[test]
+fn the_frame_follows_the_viewport_size_and_pixels_per_point() {
+    let size_at = |window: egui::Vec2, ppp: f32| {
+        let mut h = Harness::builder()
+            .with_size(window)
+            .with_pixels_per_point(ppp)
+            .build_eframe(|_cc| VisageApp::with_settings(Settings::default()));
+        settle(&mut h);
+        let rect = h.state().viewport_rect().expect("drawn");
+        (h.state().viewport_size(), rect)
+    };
+    let (one, rect) = size_at(egui::vec2(1000.0, 700.0), 1.0);
+    assert_eq!(one, [rect.width() as u32, rect.height() as u32]);
+    // Twice the pixels per point: twice the pixels, up to the 1024-px cap.
+    let (two, rect2) = size_at(egui::vec2(1000.0, 700.0), 2.0);
+    assert!(
+        (rect2.size() - rect.size()).length() < 1.5,
+        "about the same layout in points"
+    );
+    let cap = (1024.0 / (rect2.width().max(rect2.height()) * 2.0)).min(1.0);
+    let expected = |v: f32| (v * 2.0 * cap) as u32;
+    assert_eq!(two, [expected(rect2.width()), expected(rect2.height())]);
+    assert!(two[0] > one[0], "{two:?} vs {one:?}");
+    // A wider window: a wider frame.
+    let (wide, _) = size_at(egui::vec2(1200.0, 700.0), 1.0);
+    assert!(wide[0] > one[0]);
+}
