@@ -789,3 +789,30 @@ fn the_frame_follows_the_viewport_size_and_pixels_per_point() {
     let (wide, _) = size_at(egui::vec2(1200.0, 700.0), 1.0);
     assert!(wide[0] > one[0]);
 }
+
+#[test]
+fn a_chosen_screenshot_size_is_the_exported_size() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let mut h = harness();
+    settle(&mut h);
+    // File → Screenshot size → custom 640 × 360.
+    h.get_by_label("File").click();
+    settle(&mut h);
+    h.get_by_label("Screenshot size").hover();
+    settle(&mut h);
+    h.get_by_label("width").set_value_accesskit(640.0);
+    settle(&mut h);
+    h.get_by_label("height").set_value_accesskit(360.0);
+    settle(&mut h);
+    assert_eq!(h.state().settings.export_size, Some([640, 360]));
+    h.key_press(egui::Key::Escape);
+    settle(&mut h);
+    let path = dir.path().join("chosen.png");
+    h.key_press(egui::Key::F12);
+    settle(&mut h);
+    h.state_mut().file_prompt.as_mut().expect("prompt").text = path.display().to_string();
+    h.get_by_label("Export").click();
+    settle(&mut h);
+    let img = image::open(&path).expect("a PNG");
+    assert_eq!((img.width(), img.height()), (640, 360));
+}

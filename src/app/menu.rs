@@ -37,13 +37,45 @@ pub fn menu_bar_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
                     None,
                     format!("the viewport's ({}×{})", own[0], own[1]),
                 );
-                for size in [[1280, 960], [1920, 1080], [2048, 2048], [3840, 2160]] {
+                const PRESETS: [[u32; 2]; 4] =
+                    [[1280, 960], [1920, 1080], [2048, 2048], [3840, 2160]];
+                for size in PRESETS {
                     ui.radio_value(
                         &mut app.settings.export_size,
                         Some(size),
                         format!("{}×{}", size[0], size[1]),
                     );
                 }
+                // Any other size, typed or dragged.
+                ui.horizontal(|ui| {
+                    let mut size = app.settings.export_size.unwrap_or(own);
+                    let custom = app
+                        .settings
+                        .export_size
+                        .is_some_and(|s| !PRESETS.contains(&s));
+                    if ui.radio(custom, "custom").clicked() {
+                        app.settings.export_size = Some(size);
+                    }
+                    let width = ui.label("width");
+                    let w = ui
+                        .add(
+                            egui::DragValue::new(&mut size[0])
+                                .range(16..=8192)
+                                .suffix(" px"),
+                        )
+                        .labelled_by(width.id);
+                    let height = ui.label("height");
+                    let h = ui
+                        .add(
+                            egui::DragValue::new(&mut size[1])
+                                .range(16..=8192)
+                                .suffix(" px"),
+                        )
+                        .labelled_by(height.id);
+                    if w.changed() || h.changed() {
+                        app.settings.export_size = Some(size);
+                    }
+                });
                 ui.checkbox(
                     &mut app.settings.export_overlays,
                     "with the overlays burnt in",
