@@ -816,3 +816,63 @@ fn a_chosen_screenshot_size_is_the_exported_size() {
     let img = image::open(&path).expect("a PNG");
     assert_eq!((img.width(), img.height()), (640, 360));
 }
+
+#[test]
+fn measurements_compare_the_edited_face_with_the_original() {
+    let mut h = harness();
+    settle(&mut h);
+    h.get_by_label("Measure").click();
+    settle(&mut h);
+    // Nose tip and chin: found on screen from the landmarks.
+    let dots = h.state().landmarks_on_screen();
+    let at = |name: &str| {
+        dots.iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, p)| *p)
+            .expect("landmark on screen")
+    };
+    let (tip, chin) = (at("nose_tip"), at("chin"));
+    click(&mut h, tip);
+    // The chin landmark is on the lower contour: a little above it is surely face.
+    click(&mut h, chin + egui::vec2(0.0, -8.0));
+    settle(&mut h);
+    let sculpt = |h: &Harness<'_, VisageApp>| {
+        let s = h.state();
+        (
+            s.tools.measurement.read_out(&s.doc.sculpt).0,
+            s.tools.measurement.read_out_original(&s.doc.sculpt).0,
+        )
+    };
+    let (now, before) = sculpt(&h);
+    assert_eq!(now.len(), 1);
+    assert!(
+        (now[0] - before[0]).abs() < 1e-3,
+        "no edit yet: {now:?} {before:?}"
+    );
+    // Chin forward 6 mm: the edited distance changes, the original stays.
+    h.state_mut()
+        .set_procedure(ProcedureKind::Chin, "projection", 6.0);
+    settle(&mut h);
+    let (after, original) = sculpt(&h);
+    assert!((original[0] - before[0]).abs() < 1e-3);
+    assert!(
+        (after[0] - before[0]).abs() > 0.5,
+        "{after:?} vs {before:?}"
+    );
+    h.get_by_label_contains("(original");
+    // The report carries both.
+    let dir = tempfile::tempdir().expect("temp dir");
+    let json = dir.path().join("report.json");
+    h.state_mut().export_report(&json);
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).expect("written")).expect("JSON");
+    let m = &report["measurement"];
+    let (d, o) = (
+        m["distances_mm"][0].as_f64().expect("distance"),
+        m["original_distances_mm"][0].as_f64().expect("original"),
+    );
+    assert!(
+        (d - o).abs() > 0.5 && (o - f64::from(before[0])).abs() < 1e-3,
+        "{d} {o}"
+    );
+}

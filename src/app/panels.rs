@@ -90,15 +90,32 @@ fn tool_settings_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
             ui.weak("drag on the face; one drag is one undo step; Alt+drag orbits");
         }
         ToolKind::Measure => {
-            let (distances, angle) = app.tools.measurement.read_out(&app.doc.sculpt);
+            let m = &app.tools.measurement;
+            let (distances, angle) = m.read_out(&app.doc.sculpt);
+            let (before, angle_before) = m.read_out_original(&app.doc.sculpt);
             if distances.is_empty() {
                 ui.weak("click two points for a distance, three for an angle");
             }
+            // With an edit, each value with the original face's beside it.
+            let versus = |now: f32, then: Option<f32>, unit: &str| match then {
+                Some(t) if (now - t).abs() >= 0.05 => {
+                    format!("{now:.1}{unit} (original {t:.1}{unit}, {:+.1})", now - t)
+                }
+                _ => format!("{now:.1}{unit}"),
+            };
             for (k, d) in distances.iter().enumerate() {
-                ui.label(format!("distance {}–{}: {d:.1} mm", k + 1, k + 2));
+                ui.label(format!(
+                    "distance {}–{}: {}",
+                    k + 1,
+                    k + 2,
+                    versus(*d, before.get(k).copied(), " mm")
+                ));
             }
             if let Some(a) = angle {
-                ui.label(format!("angle at point 2: {a:.1}°"));
+                ui.label(format!(
+                    "angle at point 2: {}",
+                    versus(a, angle_before, "°")
+                ));
             }
             if !app.tools.measurement.points.is_empty() && ui.button("Clear").clicked() {
                 app.tools.measurement.points.clear();

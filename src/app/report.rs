@@ -12,6 +12,7 @@ pub fn report(app: &VisageApp, csv: bool) -> Result<String, String> {
         .ok_or("nothing rendered yet: wait for the frame and export again")?;
     let edit = measure(&app.doc.sculpt);
     let (distances, angle) = app.tools.measurement.read_out(&app.doc.sculpt);
+    let (original, original_angle) = app.tools.measurement.read_out_original(&app.doc.sculpt);
     let shading = &app.settings.shading;
     if csv {
         let mode = shading.mode.name();
@@ -36,8 +37,19 @@ pub fn report(app: &VisageApp, csv: bool) -> Result<String, String> {
                 "mm",
             )
         }));
+        extra.extend(original.iter().enumerate().map(|(k, d)| {
+            (
+                "distance",
+                format!("points {}-{} original", k + 1, k + 2),
+                f64::from(*d),
+                "mm",
+            )
+        }));
         if let Some(a) = angle {
             extra.push(("angle", "at point 2".into(), f64::from(a), "deg"));
+        }
+        if let Some(a) = original_angle {
+            extra.push(("angle", "at point 2 original".into(), f64::from(a), "deg"));
         }
         let rows: Vec<(&str, &str, f64, &str)> = extra
             .iter()
@@ -64,7 +76,12 @@ pub fn report(app: &VisageApp, csv: bool) -> Result<String, String> {
         },
         "edit": edit,
         "procedures": app.doc.sculpt.procedures,
-        "measurement": {"distances_mm": distances, "angle_deg": angle},
+        "measurement": {
+            "distances_mm": distances,
+            "angle_deg": angle,
+            "original_distances_mm": original,
+            "original_angle_deg": original_angle,
+        },
         "note": super::render_worker::SIMULATION_LABEL,
     });
     serde_json::to_string_pretty(&report).map_err(|e| e.to_string())

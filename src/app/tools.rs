@@ -443,8 +443,16 @@ impl SurfacePoint {
 
     /// Its position on the edited surface, mm (the sculpt's frame).
     pub fn position_mm(&self, sculpt: &Sculpt) -> Option<Vec3> {
+        self.on(sculpt.current_mm(), sculpt)
+    }
+
+    /// Its position on the original surface, mm.
+    pub fn original_mm(&self, sculpt: &Sculpt) -> Option<Vec3> {
+        self.on(sculpt.original_mm(), sculpt)
+    }
+
+    fn on(&self, p: &[Vec3], sculpt: &Sculpt) -> Option<Vec3> {
         let t = sculpt.original.triangles.get(self.triangle as usize)?;
-        let p = sculpt.current_mm();
         let [a, b, c] = [
             p.get(t[0] as usize)?,
             p.get(t[1] as usize)?,
@@ -485,14 +493,22 @@ impl Measurement {
         self.points.push(p);
     }
 
-    /// The read-out: distances between consecutive points (mm) and, with three, the
-    /// angle at the second (degrees).
+    /// The read-out on the edited face: distances between consecutive points (mm) and,
+    /// with three, the angle at the second (degrees).
     pub fn read_out(&self, sculpt: &Sculpt) -> (Vec<f32>, Option<f32>) {
-        let p: Vec<Vec3> = self
-            .points
-            .iter()
-            .filter_map(|s| s.position_mm(sculpt))
-            .collect();
+        self.read_out_with(|s| s.position_mm(sculpt))
+    }
+
+    /// The same read-out on the original face (before the edit).
+    pub fn read_out_original(&self, sculpt: &Sculpt) -> (Vec<f32>, Option<f32>) {
+        self.read_out_with(|s| s.original_mm(sculpt))
+    }
+
+    fn read_out_with(
+        &self,
+        position: impl Fn(&SurfacePoint) -> Option<Vec3>,
+    ) -> (Vec<f32>, Option<f32>) {
+        let p: Vec<Vec3> = self.points.iter().filter_map(position).collect();
         let distances = p.windows(2).map(|w| distance_mm(w[0], w[1])).collect();
         let angle = (p.len() == 3).then(|| angle_deg(p[0], p[1], p[2]));
         (distances, angle)
