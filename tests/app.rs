@@ -174,6 +174,16 @@ fn a_saved_session_reopens_with_its_procedures_camera_and_shading() {
         .set_procedure(ProcedureKind::Rhinoplasty, "hump", 2.0);
     h.state_mut().set_mode(ShadingMode::Quadratic);
     h.state_mut().doc.scene.camera.yaw_deg = 30.0;
+    for triangle in [100, 4000] {
+        h.state_mut()
+            .doc
+            .measurement
+            .add(visage_core::sculpt::FacePoint {
+                triangle,
+                weights: glam::Vec3::splat(1.0 / 3.0),
+            });
+    }
+    let measurement = h.state().doc.measurement.clone();
     let dir = tempfile::tempdir().expect("temp dir");
     let path = dir.path().join("face.visage.json");
     h.state_mut().save_session(&path);
@@ -192,6 +202,7 @@ fn a_saved_session_reopens_with_its_procedures_camera_and_shading() {
         s.doc.sculpt.current_mm() == &edited[..],
         "the edit comes back bit for bit"
     );
+    assert_eq!(s.doc.measurement, measurement, "the measuring points too");
 }
 
 #[test]
@@ -300,7 +311,7 @@ fn measuring_two_points_gives_a_distance_and_three_an_angle() {
     click(&mut h, c + egui::vec2(-60.0, -40.0));
     click(&mut h, c + egui::vec2(60.0, -40.0));
     settle(&mut h);
-    let (d, a) = h.state().tools.measurement.read_out(&h.state().doc.sculpt);
+    let (d, a) = h.state().doc.measurement.read_out(&h.state().doc.sculpt);
     assert_eq!(d.len(), 1);
     // 120 px across the face at the default framing is a few centimetres.
     assert!(d[0] > 20.0 && d[0] < 120.0, "{d:?}");
@@ -308,7 +319,7 @@ fn measuring_two_points_gives_a_distance_and_three_an_angle() {
     h.get_by_label_contains("distance 1–2:");
     click(&mut h, c + egui::vec2(0.0, 60.0));
     settle(&mut h);
-    let (d, a) = h.state().tools.measurement.read_out(&h.state().doc.sculpt);
+    let (d, a) = h.state().doc.measurement.read_out(&h.state().doc.sculpt);
     assert_eq!(d.len(), 2);
     let a = a.expect("an angle");
     assert!(a > 10.0 && a < 170.0, "{a}");
@@ -839,8 +850,8 @@ fn measurements_compare_the_edited_face_with_the_original() {
     let sculpt = |h: &Harness<'_, VisageApp>| {
         let s = h.state();
         (
-            s.tools.measurement.read_out(&s.doc.sculpt).0,
-            s.tools.measurement.read_out_original(&s.doc.sculpt).0,
+            s.doc.measurement.read_out(&s.doc.sculpt).0,
+            s.doc.measurement.read_out_original(&s.doc.sculpt).0,
         )
     };
     let (now, before) = sculpt(&h);

@@ -9,7 +9,7 @@ use visage_core::mesh::default_face::default_face;
 use visage_core::regions::{
     LabelEdit, Labels, Landmarks, PaintDistance, Region, regions_of, symmetry_plane,
 };
-use visage_core::sculpt::{Brush, Command, History, Procedure, ProcedureKind, Sculpt};
+use visage_core::sculpt::{Brush, Command, History, Measurement, Procedure, ProcedureKind, Sculpt};
 use visage_core::session::Session;
 use visage_core::{Mesh, Scene, Shading};
 
@@ -29,6 +29,8 @@ pub struct Document {
     pub session_path: Option<PathBuf>,
     /// Increases with every change of the face (caches key on it).
     pub revision: u64,
+    /// The measuring tool's points, saved with the session.
+    pub measurement: Measurement,
 }
 
 impl Document {
@@ -79,6 +81,7 @@ impl Document {
             history: History::default(),
             session_path: Some(path.to_path_buf()),
             revision: 0,
+            measurement: session.measurement.clone(),
         };
         doc.sync();
         Ok((doc, session.shading))
@@ -86,12 +89,15 @@ impl Document {
 
     /// The session of this document with `shading`.
     pub fn session(&self, shading: &Shading) -> Session {
-        Session::capture(
-            &self.sculpt,
-            self.path.as_deref(),
-            self.scene.camera,
-            shading,
-        )
+        Session {
+            measurement: self.measurement.clone(),
+            ..Session::capture(
+                &self.sculpt,
+                self.path.as_deref(),
+                self.scene.camera,
+                shading,
+            )
+        }
     }
 
     /// Saves the session atomically to `path` and remembers it.
@@ -119,6 +125,7 @@ impl Document {
             history: History::default(),
             session_path: None,
             revision: 0,
+            measurement: Measurement::default(),
         })
     }
 

@@ -22,7 +22,6 @@ pub use document::Document;
 pub use loading::{Loading, Steps};
 pub use settings::{Compare, Settings, ToolKind};
 use tools::ToolState;
-pub use tools::{Measurement, SurfacePoint};
 use viewport::Viewport;
 pub use viewport::{Metrics, ViewKind};
 

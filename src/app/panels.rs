@@ -90,7 +90,7 @@ fn tool_settings_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
             ui.weak("drag on the face; one drag is one undo step; Alt+drag orbits");
         }
         ToolKind::Measure => {
-            let m = &app.tools.measurement;
+            let m = &app.doc.measurement;
             let (distances, angle) = m.read_out(&app.doc.sculpt);
             let (before, angle_before) = m.read_out_original(&app.doc.sculpt);
             if distances.is_empty() {
@@ -117,8 +117,8 @@ fn tool_settings_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
                     versus(a, angle_before, "°")
                 ));
             }
-            if !app.tools.measurement.points.is_empty() && ui.button("Clear").clicked() {
-                app.tools.measurement.points.clear();
+            if !app.doc.measurement.points.is_empty() && ui.button("Clear").clicked() {
+                app.doc.measurement.points.clear();
             }
         }
         ToolKind::Landmarks => {

@@ -11,8 +11,8 @@ pub fn report(app: &VisageApp, csv: bool) -> Result<String, String> {
         .metrics()
         .ok_or("nothing rendered yet: wait for the frame and export again")?;
     let edit = measure(&app.doc.sculpt);
-    let (distances, angle) = app.tools.measurement.read_out(&app.doc.sculpt);
-    let (original, original_angle) = app.tools.measurement.read_out_original(&app.doc.sculpt);
+    let (distances, angle) = app.doc.measurement.read_out(&app.doc.sculpt);
+    let (original, original_angle) = app.doc.measurement.read_out_original(&app.doc.sculpt);
     let shading = &app.settings.shading;
     if csv {
         let mode = shading.mode.name();

@@ -1,11 +1,11 @@
-//! The tools on the surface: what a click or drag does with the active tool, what they
-//! draw over the viewport, and the points of the face they act on (picked through the
-//! last render's G-buffer).
+//! The tools on the surface: what a click or drag does with the active tool and what
+//! they draw over the viewport, with the points of the face they act on picked through
+//! the last render's G-buffer.
 
 use eframe::egui;
 use glam::{Vec3, Vec4Swizzles};
-use visage_core::sculpt::{Command, Sculpt, Tool, angle_deg, distance_mm};
-use visage_core::{Renderer, Scene};
+use visage_core::Scene;
+use visage_core::sculpt::{Command, FacePoint, Tool};
 
 use super::render_worker::RenderSet;
 use super::viewport::plated_text;
@@ -14,8 +14,6 @@ use super::{Document, Settings, ToolKind};
 /// What the tools keep between frames, and what they tell the app.
 #[derive(Default)]
 pub struct ToolState {
-    /// The measuring tool's points.
-    pub measurement: Measurement,
     /// The stroke being drawn: its merged dabs, and the last surface point.
     pub(super) stroke: Option<(Command, egui::Pos2)>,
     /// The landmark being dragged.
@@ -56,9 +54,9 @@ impl ViewGeometry<'_> {
     }
 
     /// The face under screen point `p`.
-    pub fn pick(&self, p: egui::Pos2) -> Option<SurfacePoint> {
+    pub fn pick(&self, p: egui::Pos2) -> Option<FacePoint> {
         let [x, y] = self.pixel(p)?;
-        SurfacePoint::at_pixel(self.set.mode(), x, y)
+        FacePoint::at_pixel(self.set.mode(), x, y)
     }
 
     /// The surface point under `p` (mm, on the edited face) and its interpolated normal.
@@ -152,7 +150,7 @@ pub fn tool_input(
             if response.clicked()
                 && let Some(p) = response.interact_pointer_pos().and_then(|p| view.pick(p))
             {
-                tools.measurement.add(p);
+                doc.measurement.add(p);
             }
         }
         ToolKind::Landmarks => {
@@ -316,7 +314,7 @@ pub fn tool_overlay_ui(
             }
         }
         ToolKind::Measure => {
-            let points: Vec<egui::Pos2> = tools
+            let points: Vec<egui::Pos2> = doc
                 .measurement
                 .points
                 .iter()
@@ -330,7 +328,7 @@ pub fn tool_overlay_ui(
             for p in &points {
                 painter.circle_filled(*p, 4.0, ink);
             }
-            let (distances, angle) = tools.measurement.read_out(&doc.sculpt);
+            let (distances, angle) = doc.measurement.read_out(&doc.sculpt);
             let font = egui::FontId::monospace(13.0);
             for (w, d) in points.windows(2).zip(&distances) {
                 plated_text(
@@ -402,66 +400,6 @@ fn screen_to_mm(scene: &Scene, rect: egui::Rect, d: egui::Vec2) -> Vec3 {
     (right * d.x - up * d.y) * mm_per_px
 }
 
-/// A point on the face: a triangle and barycentric weights, so it stays on the
-/// surface as the surface is edited.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SurfacePoint {
-    /// Mesh triangle.
-    pub triangle: u32,
-    /// Weights of its three corners.
-    pub weights: Vec3,
-}
-
-impl SurfacePoint {
-    /// The point under pixel `(x, y)` of `renderer`'s last frame, if the face covers it.
-    pub fn at_pixel(renderer: &Renderer, x: u32, y: u32) -> Option<SurfacePoint> {
-        let g = &renderer.raster.gbuffer;
-        if x >= g.width || y >= g.height {
-            return None;
-        }
-        let i = (y * g.width + x) as usize;
-        let setup = renderer.raster.setups.get(*g.setup.get(i)? as usize)?;
-        Some(SurfacePoint {
-            triangle: setup.triangle,
-            weights: setup.barycentrics(x as f32 + 0.5, y as f32 + 0.5),
-        })
-    }
-
-    /// Its corner with the largest weight.
-    pub fn nearest_vertex(&self, sculpt: &Sculpt) -> Option<usize> {
-        let t = sculpt.original.triangles.get(self.triangle as usize)?;
-        let w = self.weights;
-        let k = if w.x >= w.y && w.x >= w.z {
-            0
-        } else if w.y >= w.z {
-            1
-        } else {
-            2
-        };
-        Some(t[k] as usize)
-    }
-
-    /// Its position on the edited surface, mm (the sculpt's frame).
-    pub fn position_mm(&self, sculpt: &Sculpt) -> Option<Vec3> {
-        self.on(sculpt.current_mm(), sculpt)
-    }
-
-    /// Its position on the original surface, mm.
-    pub fn original_mm(&self, sculpt: &Sculpt) -> Option<Vec3> {
-        self.on(sculpt.original_mm(), sculpt)
-    }
-
-    fn on(&self, p: &[Vec3], sculpt: &Sculpt) -> Option<Vec3> {
-        let t = sculpt.original.triangles.get(self.triangle as usize)?;
-        let [a, b, c] = [
-            p.get(t[0] as usize)?,
-            p.get(t[1] as usize)?,
-            p.get(t[2] as usize)?,
-        ];
-        Some(*a * self.weights.x + *b * self.weights.y + *c * self.weights.z)
-    }
-}
-
 /// Where a model-space point lands in a `width × height` frame of `scene`, in pixels
 /// (row 0 at the top), if it is in front of the camera.
 pub fn project(scene: &Scene, width: u32, height: u32, model: Vec3) -> Option<[f32; 2]> {
@@ -474,43 +412,4 @@ pub fn project(scene: &Scene, width: u32, height: u32, model: Vec3) -> Option<[f
         (ndc.x * 0.5 + 0.5) * width as f32,
         (0.5 - ndc.y * 0.5) * height as f32,
     ])
-}
-
-/// The measuring tool: up to three points; two give a distance, three an angle at the
-/// middle one.
-#[derive(Clone, Debug, Default)]
-pub struct Measurement {
-    /// The picked points, in order.
-    pub points: Vec<SurfacePoint>,
-}
-
-impl Measurement {
-    /// Adds a point; a fourth starts a new measurement.
-    pub fn add(&mut self, p: SurfacePoint) {
-        if self.points.len() >= 3 {
-            self.points.clear();
-        }
-        self.points.push(p);
-    }
-
-    /// The read-out on the edited face: distances between consecutive points (mm) and,
-    /// with three, the angle at the second (degrees).
-    pub fn read_out(&self, sculpt: &Sculpt) -> (Vec<f32>, Option<f32>) {
-        self.read_out_with(|s| s.position_mm(sculpt))
-    }
-
-    /// The same read-out on the original face (before the edit).
-    pub fn read_out_original(&self, sculpt: &Sculpt) -> (Vec<f32>, Option<f32>) {
-        self.read_out_with(|s| s.original_mm(sculpt))
-    }
-
-    fn read_out_with(
-        &self,
-        position: impl Fn(&SurfacePoint) -> Option<Vec3>,
-    ) -> (Vec<f32>, Option<f32>) {
-        let p: Vec<Vec3> = self.points.iter().filter_map(position).collect();
-        let distances = p.windows(2).map(|w| distance_mm(w[0], w[1])).collect();
-        let angle = (p.len() == 3).then(|| angle_deg(p[0], p[1], p[2]));
-        (distances, angle)
-    }
 }

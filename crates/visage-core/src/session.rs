@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use crate::mesh::Mesh;
 use crate::regions::{Labels, Landmarks, SymmetryPlane, fingerprint, rle_decode, rle_encode};
 use crate::scene::Camera;
-use crate::sculpt::{Procedure, Sculpt};
+use crate::sculpt::{Measurement, Procedure, Sculpt};
 use crate::shading::Shading;
 
 /// The format version this build writes; it reads this one and older.
@@ -38,15 +38,6 @@ pub enum SessionError {
         /// The parser's message.
         message: String,
     },
-    /// A session whose values cannot be used (e.g. an interval that is not a power of
-    /// two).
-    #[error("{path}: {message}")]
-    Invalid {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong.
-        message: String,
-    },
     /// Written by a newer Visage.
     #[error(
         "{path}: session format {version} is newer than this Visage reads ({SESSION_VERSION}); update Visage"
@@ -69,7 +60,8 @@ pub enum SessionError {
         /// The session's.
         found: String,
     },
-    /// Its contents do not fit the mesh.
+    /// Its contents cannot be used: they do not fit the mesh, or a value is out of
+    /// range (e.g. an interval that is not a power of two).
     #[error("{path}: {message}")]
     Contents {
         /// The file.
@@ -104,6 +96,9 @@ pub struct Session {
     pub camera: Camera,
     /// The shading settings.
     pub shading: Shading,
+    /// The measuring tool's points (absent in older sessions).
+    #[serde(default)]
+    pub measurement: Measurement,
 }
 
 impl Session {
@@ -132,6 +127,7 @@ impl Session {
                 .collect(),
             camera,
             shading: shading.clone(),
+            measurement: Measurement::default(),
         }
     }
 
@@ -178,6 +174,17 @@ impl Session {
         }
         sculpt.update_procedures();
         sculpt.set_displacement(displacement);
+        if let Some(k) = self
+            .measurement
+            .points
+            .iter()
+            .position(|p| !p.fits(&sculpt))
+        {
+            return Err(bad(format!(
+                "measuring point {} is not on this mesh",
+                k + 1
+            )));
+        }
         Ok(sculpt)
     }
 
@@ -208,7 +215,7 @@ impl Session {
         session
             .shading
             .validate()
-            .map_err(|m| SessionError::Invalid {
+            .map_err(|m| SessionError::Contents {
                 path: path.to_path_buf(),
                 message: format!("its shading cannot be used: {}", m.trim_start_matches("--")),
             })?;

@@ -11,7 +11,7 @@ use visage_core::regions::{
     LabelEdit, Labels, Landmarks, PaintDistance, Region, SymmetryPlane, default_face_regions,
 };
 use visage_core::sculpt::{
-    Brush, Command, History, Procedure, ProcedureKind, RegionMask, Sculpt, Tool, measure,
+    Brush, Command, FacePoint, History, Procedure, ProcedureKind, RegionMask, Sculpt, Tool, measure,
 };
 use visage_core::session::{Autosave, Session, save_atomically};
 use visage_core::{Camera, Shading, ShadingMode};
@@ -408,12 +408,19 @@ fn edited_session() -> (Sculpt, Session) {
     s.update_procedures();
     let tip = landmark_vertex(&s, "chin");
     s.dab(&Brush::new(Tool::Inflate), s.current_mm()[tip], Vec3::ZERO);
-    let session = Session::capture(
+    let mut session = Session::capture(
         &s,
         None,
         Camera::framing(Vec3::ZERO, 150.0),
         &Shading::new(ShadingMode::Adaptive),
     );
+    // Two measuring points: on triangles 10 and 2000.
+    for (triangle, weights) in [
+        (10, Vec3::new(0.2, 0.3, 0.5)),
+        (2000, Vec3::splat(1.0 / 3.0)),
+    ] {
+        session.measurement.add(FacePoint { triangle, weights });
+    }
     (s, session)
 }
 
@@ -446,6 +453,7 @@ fn a_session_round_trips_exactly_and_refuses_newer_or_foreign_files() {
         "displacement",
         "camera",
         "shading",
+        "measurement",
     ] {
         assert!(json.contains(&format!("\"{key}\"")), "{key}");
     }
@@ -462,6 +470,26 @@ fn a_session_round_trips_exactly_and_refuses_newer_or_foreign_files() {
             .expect_err("corrupt")
             .to_string()
             .contains("not a Visage session")
+    );
+    // The measuring points come back and read the same distance on the restored face.
+    let (d, _) = back.measurement.read_out(&restored);
+    assert_eq!(d, session.measurement.read_out(&s).0);
+    assert!(d[0] > 0.0);
+    // A point on a triangle the mesh does not have is refused.
+    let mut off = back.clone();
+    off.measurement.points[1].triangle = 1 << 30;
+    let e = off
+        .restore(&path, Arc::new(default_face()))
+        .expect_err("point off the mesh");
+    assert!(e.to_string().contains("measuring point 2"), "{e}");
+    // Older sessions without points still read.
+    let old = json.replace("\"measurement\"", "\"unknown_field\"");
+    assert!(
+        Session::parse(&path, &old)
+            .expect("reads")
+            .measurement
+            .points
+            .is_empty()
     );
     // Shading that the renderer cannot run (an interval that is not a power of two) is
     // refused on reading, naming the file and the value.

@@ -6,6 +6,7 @@
 //! parameters stay editable after any amount of sculpting.
 
 mod brush;
+mod face_point;
 mod history;
 mod measure;
 mod procedure;
@@ -15,6 +16,7 @@ use std::sync::Arc;
 use glam::Vec3;
 
 pub use brush::{Brush, Falloff, RegionMask, Tool};
+pub use face_point::{FacePoint, Measurement};
 pub use history::{Command, History};
 pub use measure::{
     EditSnapshot, Measurements, RegionChange, angle_deg, before_after, displacement_heatmap,
