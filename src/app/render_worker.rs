@@ -147,19 +147,18 @@ impl RenderWorker {
 }
 
 fn worker_loop(jobs: &Receiver<RenderRequest>, done: &Sender<Reply>) {
-    while let Ok(mut request) = jobs.recv() {
-        // Skip to the newest viewport request; exports queued meanwhile all run.
-        let mut exports = Vec::new();
-        while let Ok(next) = jobs.try_recv() {
-            if next.export.is_some() {
-                exports.push(next);
-            } else if request.export.is_some() {
-                exports.push(std::mem::replace(&mut request, next));
+    while let Ok(first) = jobs.recv() {
+        // Everything queued: exports all run in order, of the viewport's requests only
+        // the newest.
+        let (mut exports, mut view) = (Vec::new(), None);
+        for job in std::iter::once(first).chain(std::iter::from_fn(|| jobs.try_recv().ok())) {
+            if job.export.is_some() {
+                exports.push(job);
             } else {
-                request = next;
+                view = Some(job);
             }
         }
-        for job in exports.into_iter().chain(std::iter::once(request)) {
+        for job in exports.into_iter().chain(view) {
             let (seq, what) = (job.seq, job.export.clone());
             let reply = answer(seq, || match what {
                 Some(e) => Reply::Exported {
@@ -441,6 +440,65 @@ fn split(left: &RgbImage, right: &RgbImage, at: f32) -> RgbImage {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn request(seq: u64, export: Option<Export>) -> RenderRequest {
+        let mesh = std::sync::Arc::new(visage_core::mesh::default_face::default_face());
+        RenderRequest {
+            seq,
+            scene: Scene::new(mesh),
+            edit: None,
+            edited: false,
+            shading: Shading::new(ShadingMode::Cubic),
+            width: 48,
+            height: 40,
+            view: ViewKind::Image,
+            split: 0.5,
+            hidden: [false; 8],
+            export,
+            recycled: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn the_worker_answers_every_export_and_the_newest_view_request() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let worker = RenderWorker::spawn().expect("a thread");
+        let png = |name: &str| Export {
+            path: dir.path().join(name),
+            kind: ExportKind::View,
+            overlays: true,
+        };
+        for r in [
+            request(1, None),
+            request(2, Some(png("a.png"))),
+            request(3, None),
+            request(4, Some(png("b.png"))),
+            request(5, None),
+        ] {
+            assert!(worker.send(r).is_ok());
+        }
+        let (mut exported, mut rendered) = (Vec::new(), Vec::new());
+        let start = std::time::Instant::now();
+        while !(exported.len() == 2 && rendered.last() == Some(&5)) {
+            assert!(start.elapsed().as_secs() < 60, "{exported:?} {rendered:?}");
+            match worker.try_recv() {
+                Some(Reply::Exported { seq, result }) => {
+                    assert!(result.is_ok(), "{result:?}");
+                    exported.push(seq);
+                }
+                Some(Reply::Rendered(set)) => {
+                    assert_eq!(set.phong.frame.width, 48);
+                    rendered.push(set.seq);
+                }
+                Some(Reply::Failed { message, .. }) => panic!("{message}"),
+                None => std::thread::sleep(std::time::Duration::from_millis(2)),
+            }
+        }
+        assert_eq!(exported, [2, 4], "exports run in order");
+        assert!(rendered.windows(2).all(|w| w[0] < w[1]), "{rendered:?}");
+        let img = image::open(dir.path().join("b.png")).expect("a PNG");
+        assert_eq!((img.width(), img.height()), (48, 40));
+    }
 
     #[test]
     fn a_panicking_render_is_answered_with_its_message() {
