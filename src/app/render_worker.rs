@@ -41,6 +41,8 @@ pub struct RenderRequest {
     pub export: Option<Export>,
     /// Renderers of an older set, to reuse their buffers.
     pub recycled: Vec<Renderer>,
+    /// A reduced-resolution frame while the camera moves.
+    pub preview: bool,
 }
 
 /// A picture to save as PNG.
@@ -81,6 +83,8 @@ pub struct RenderSet {
     pub displacement: Option<RgbImage>,
     /// The mode against Phong.
     pub metrics: Metrics,
+    /// Rendered at reduced resolution while the camera moved.
+    pub preview: bool,
 }
 
 impl RenderSet {
@@ -233,6 +237,7 @@ pub fn render_set(request: RenderRequest) -> RenderSet {
         view,
         edited,
         mut recycled,
+        preview,
         ..
     } = request;
     let mut next = || recycled.pop().unwrap_or_default();
@@ -280,6 +285,7 @@ pub fn render_set(request: RenderRequest) -> RenderSet {
         original,
         displacement,
         metrics,
+        preview,
     }
 }
 
@@ -338,6 +344,9 @@ pub fn overlay_lines(set: &RenderSet) -> Vec<String> {
     ];
     if let Some(c) = m.cycles_per_px {
         lines.push(format!("datapath {c:.1} cycles/px"));
+    }
+    if set.preview {
+        lines.push("preview at ½ resolution while the camera moves".into());
     }
     lines
 }
@@ -456,6 +465,7 @@ mod tests {
             hidden: [false; 8],
             export,
             recycled: Vec::new(),
+            preview: false,
         }
     }
 

@@ -199,6 +199,7 @@ impl Viewport {
             hidden: settings.hidden_regions,
             export,
             recycled: std::mem::take(&mut self.spare),
+            preview: false,
         }
     }
 
@@ -314,7 +315,7 @@ impl Viewport {
         let orbit_drag = response.dragged_by(egui::PointerButton::Middle)
             || (response.dragged_by(egui::PointerButton::Primary)
                 && (settings.tool == ToolKind::Orbit || ui.input(|i| i.modifiers.alt)));
-        let mut changed = false;
+        let (mut changed, mut camera_moved) = (false, false);
         let split_x = rect.left() + settings.split * rect.width();
         let on_divider = settings.view.is_split(settings)
             && response
@@ -329,6 +330,7 @@ impl Viewport {
             doc.scene.camera.pitch_deg =
                 (doc.scene.camera.pitch_deg + d.y * 0.4).clamp(-89.0, 89.0);
             changed = true;
+            camera_moved = true;
         } else {
             if let Some(view) = self.geometry(rect) {
                 changed |= super::tools::tool_input(&response, &view, doc, settings, tools);
@@ -341,6 +343,7 @@ impl Viewport {
             let yaw = cam.yaw_deg.to_radians();
             cam.target += glam::Vec3::new(-d.x * k * yaw.cos(), d.y * k, d.x * k * yaw.sin());
             changed = true;
+            camera_moved = true;
         }
         if response.hovered() {
             let scroll = ui.input(|i| i.smooth_scroll_delta.y);
@@ -363,15 +366,24 @@ impl Viewport {
                 }
                 cam.distance_mm = distance;
                 changed = true;
+                camera_moved = true;
             }
         }
         self.dirty |= changed;
+        // What a full frame costs: a preview's time ×4 (a quarter of the pixels), so
+        // the preview does not flip back to full frames while the camera still moves.
+        let last_frame_ms = self.set.as_ref().map_or(0.0, |s| {
+            let ms = s.phong.frame_ms + s.mode.as_ref().map_or(0.0, |m| m.frame_ms);
+            if s.preview { 4.0 * ms } else { ms }
+        });
+        let (size, preview) = preview_size(size, camera_moved, last_frame_ms);
         // A new size, or a view that needs renders the last request did not ask for.
         let stale = self
             .sent
             .is_none_or(|(s, v)| s != size || (v != settings.view && settings.view.needs_edit()));
         if self.dirty || stale {
-            let request = self.request(doc, settings, size, None);
+            let mut request = self.request(doc, settings, size, None);
+            request.preview = preview;
             self.wanted = request.seq;
             self.sent = Some((size, settings.view));
             self.dirty = false;
@@ -510,6 +522,18 @@ impl Viewport {
     }
 }
 
+/// The frame size to render: while the camera moves and frames are slow (over 40 ms,
+/// e.g. the datapath mode or a big scan) a half-resolution preview keeps the motion
+/// fluid; the full frame follows when it stops. Returns the size and whether it is a
+/// preview.
+fn preview_size(size: [u32; 2], camera_moved: bool, last_frame_ms: f64) -> ([u32; 2], bool) {
+    if camera_moved && last_frame_ms > 40.0 {
+        ([(size[0] / 2).max(16), (size[1] / 2).max(16)], true)
+    } else {
+        (size, false)
+    }
+}
+
 /// `text` on a dark plate (the face behind it is light), anchored at `at`; returns the
 /// plate.
 pub(super) fn plated_text(
@@ -530,6 +554,14 @@ pub(super) fn plated_text(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn slow_frames_preview_at_half_resolution_only_while_the_camera_moves() {
+        assert_eq!(preview_size([800, 600], true, 90.0), ([400, 300], true));
+        assert_eq!(preview_size([800, 600], false, 90.0), ([800, 600], false));
+        assert_eq!(preview_size([800, 600], true, 20.0), ([800, 600], false));
+        assert_eq!(preview_size([20, 20], true, 90.0), ([16, 16], true));
+    }
 
     #[test]
     fn a_failed_render_ends_the_wait_and_says_so_and_a_failed_export_too() {
