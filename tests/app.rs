@@ -887,3 +887,40 @@ fn measurements_compare_the_edited_face_with_the_original() {
         "{d} {o}"
     );
 }
+
+#[test]
+fn a_right_drag_pans_so_the_surface_follows_the_cursor() {
+    let mut h = harness();
+    settle(&mut h);
+    let rect = h.state().viewport_rect().expect("drawn");
+    let cam0 = h.state().doc.scene.camera;
+    let from = rect.center();
+    let to = from + egui::vec2(100.0, 0.0);
+    let button = |pos, pressed| egui::Event::PointerButton {
+        pos,
+        button: egui::PointerButton::Secondary,
+        pressed,
+        modifiers: egui::Modifiers::NONE,
+    };
+    h.input_mut().events.push(egui::Event::PointerMoved(from));
+    h.step();
+    h.input_mut().events.push(button(from, true));
+    h.step();
+    for i in 1..=10 {
+        let p = from.lerp(to, i as f32 / 10.0);
+        h.input_mut().events.push(egui::Event::PointerMoved(p));
+        h.step();
+    }
+    h.input_mut().events.push(button(to, false));
+    settle(&mut h);
+    let cam = h.state().doc.scene.camera;
+    // 100 px at the target's distance, against the drag (the scene moves right).
+    let expected_mm = 100.0 * cam0.view_height_mm() / rect.height();
+    let moved = cam.target - cam0.target;
+    assert!(
+        (moved.length() - expected_mm).abs() < 0.15 * expected_mm,
+        "moved {moved:?}, expected {expected_mm} mm"
+    );
+    assert!(moved.x < 0.0, "the target moves left: {moved:?}");
+    assert!(moved.y.abs() < 1e-3 && cam.distance_mm == cam0.distance_mm);
+}

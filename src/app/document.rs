@@ -131,8 +131,14 @@ impl Document {
 
     /// Refreshes the rendered scene from the sculpt (after any edit).
     pub fn sync(&mut self) {
-        self.scene.mesh = Arc::new(self.sculpt.edited_mesh());
         self.scene.labels = Arc::new(self.sculpt.labels.ids().to_vec());
+        self.sync_mesh();
+    }
+
+    /// Refreshes the rendered mesh only (after an edit that leaves the regions alone: a
+    /// dab, a procedure value).
+    fn sync_mesh(&mut self) {
+        self.scene.mesh = Arc::new(self.sculpt.edited_mesh());
         self.revision += 1;
     }
 
@@ -162,7 +168,7 @@ impl Document {
     /// returned command joins the stroke recorded when the drag ends.
     pub fn dab(&mut self, brush: &Brush, centre_mm: Vec3, drag_mm: Vec3) -> Command {
         let command = self.sculpt.dab(brush, centre_mm, drag_mm);
-        self.sync();
+        self.sync_mesh();
         command
     }
 
@@ -215,7 +221,7 @@ impl Document {
         }
         self.history
             .set_procedures(&mut self.sculpt, &format!("{kind}.{key}"), list);
-        self.sync();
+        self.sync_mesh();
         Ok(())
     }
 

@@ -131,11 +131,13 @@ impl VisageApp {
     /// Writes the recovery file when the autosave interval has passed and there are
     /// unsaved edits.
     fn autosave_tick(&mut self) {
-        if !self.has_unsaved_edits() {
+        let now = std::time::Instant::now();
+        // Runs every frame: the session (a hash of the whole mesh) is built only when due.
+        if !self.autosave.due(now) || !self.has_unsaved_edits() {
             return;
         }
         let session = self.doc.session(&self.settings.shading);
-        if let Err(e) = self.autosave.tick(std::time::Instant::now(), &session) {
+        if let Err(e) = self.autosave.tick(now, &session) {
             self.status = format!("autosave failed: {e}");
         }
     }

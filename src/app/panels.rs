@@ -173,10 +173,10 @@ pub fn left_panel_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
                 let slot = &mut app.settings.shading.policy.0[region.id() as usize];
                 egui::ComboBox::from_id_salt(("degree", region.id()))
                     .width(54.0)
-                    .selected_text(degree_label(*slot))
+                    .selected_text(slot.key())
                     .show_ui(ui, |ui| {
-                        for d in [Degree::One, Degree::Two, Degree::Three, Degree::Auto] {
-                            changed |= ui.selectable_value(slot, d, degree_label(d)).changed();
+                        for d in Degree::ALL {
+                            changed |= ui.selectable_value(slot, d, d.key()).changed();
                         }
                     })
                     .response
@@ -300,15 +300,6 @@ fn histogram_ui(ui: &mut egui::Ui, counts: &[u64], max_lsb: f64) {
             egui::pos2(x + w - 0.5, rect.bottom()),
         );
         painter.rect_filled(bar, 0.0, egui::Color32::from_rgb(230, 120, 50));
-    }
-}
-
-fn degree_label(d: Degree) -> &'static str {
-    match d {
-        Degree::One => "1",
-        Degree::Two => "2",
-        Degree::Three => "3",
-        Degree::Auto => "auto",
     }
 }
 

@@ -403,23 +403,12 @@ pub fn compose(set: &RenderSet, view: ViewKind, split_at: f32, hidden: [bool; 8]
         ),
         ViewKind::Regions => {
             let mut img = mode.frame.to_srgb8();
-            let g = &mode.raster.gbuffer;
-            for (i, px) in img.pixels_mut().enumerate() {
-                if mode.frame.triangle[i] != visage_core::raster::NO_TRIANGLE
-                    && !hidden
-                        .get(usize::from(g.region[i]))
-                        .copied()
-                        .unwrap_or(false)
-                {
-                    let c = Region::from_id(g.region[i])
-                        .unwrap_or(Region::Outside)
-                        .colour();
-                    for k in 0..3 {
-                        px.0[k] =
-                            ((u32::from(px.0[k]) * (60 + u32::from(c[k]))) / 255).min(255) as u8;
-                    }
-                }
-            }
+            visage_core::regions::tint(
+                &mut img,
+                &mode.frame.triangle,
+                &mode.raster.gbuffer.region,
+                hidden,
+            );
             img
         }
         ViewKind::BeforeAfter => match &set.original {

@@ -3,7 +3,7 @@
 //! the last render's G-buffer.
 
 use eframe::egui;
-use glam::{Vec3, Vec4Swizzles};
+use glam::Vec3;
 use visage_core::Scene;
 use visage_core::sculpt::{Command, FacePoint, Tool};
 
@@ -86,7 +86,7 @@ impl ViewGeometry<'_> {
     pub fn screen_of_mm(&self, doc: &Document, mm: Vec3) -> Option<egui::Pos2> {
         let [w, h] = self.size();
         let unit = doc.sculpt.original.unit_mm.max(f32::MIN_POSITIVE);
-        project(&doc.scene, w, h, mm / unit).map(|q| self.screen(q))
+        doc.scene.pixel_of(mm / unit, w, h).map(|q| self.screen(q))
     }
 
     /// Every landmark's name and where it shows on screen (landmarks are kept on the
@@ -98,7 +98,7 @@ impl ViewGeometry<'_> {
             .0
             .iter()
             .filter_map(|(name, p)| {
-                let q = project(&doc.scene, w, h, Vec3::from_array(*p))?;
+                let q = doc.scene.pixel_of(Vec3::from_array(*p), w, h)?;
                 Some((name.clone(), self.screen(q)))
             })
             .collect()
@@ -203,8 +203,9 @@ fn sculpt_input(
         && let Some((stroke, _)) = tools.stroke.take()
     {
         let name = format!("{} stroke", brush.tool);
+        // Recording merges the dabs' entries to one per vertex.
         let stroke = match stroke {
-            Command::Stroke { changes, .. } => Command::stroke(name, changes),
+            Command::Stroke { changes, .. } => Command::Stroke { name, changes },
             other => other,
         };
         doc.finish_stroke(stroke);
@@ -266,8 +267,7 @@ pub fn tool_overlay_ui(
     let rect = view.rect;
     let screen_of_mm = |mm: Vec3| view.screen_of_mm(doc, mm);
     let cam = &doc.scene.camera;
-    let px_per_mm =
-        rect.height() / (2.0 * cam.distance_mm * (cam.fov_y_deg.to_radians() * 0.5).tan());
+    let px_per_mm = rect.height() / cam.view_height_mm();
     match settings.tool {
         ToolKind::PaintRegion | ToolKind::Sculpt => {
             if let Some(p) = response.hover_pos() {
@@ -390,26 +390,11 @@ pub fn tool_overlay_ui(
 }
 
 /// A screen-space drag as millimetres in the view plane at the camera's target.
-fn screen_to_mm(scene: &Scene, rect: egui::Rect, d: egui::Vec2) -> Vec3 {
+pub(super) fn screen_to_mm(scene: &Scene, rect: egui::Rect, d: egui::Vec2) -> Vec3 {
     let cam = &scene.camera;
-    let mm_per_px =
-        2.0 * cam.distance_mm * (cam.fov_y_deg.to_radians() * 0.5).tan() / rect.height().max(1.0);
+    let mm_per_px = cam.view_height_mm() / rect.height().max(1.0);
     let forward = -cam.view_dir();
     let right = forward.cross(Vec3::Y).normalize_or(Vec3::X);
     let up = right.cross(forward);
     (right * d.x - up * d.y) * mm_per_px
-}
-
-/// Where a model-space point lands in a `width × height` frame of `scene`, in pixels
-/// (row 0 at the top), if it is in front of the camera.
-pub fn project(scene: &Scene, width: u32, height: u32, model: Vec3) -> Option<[f32; 2]> {
-    let clip = scene.clip_from_model(width, height) * model.extend(1.0);
-    if clip.w <= 1e-6 {
-        return None;
-    }
-    let ndc = clip.xyz() / clip.w;
-    Some([
-        (ndc.x * 0.5 + 0.5) * width as f32,
-        (0.5 - ndc.y * 0.5) * height as f32,
-    ])
 }

@@ -170,7 +170,12 @@ impl Viewport {
             .as_ref()
             .is_none_or(|(rev, _)| *rev != doc.revision)
         {
-            self.edit = Some((doc.revision, EditSnapshot::of(&doc.scene, &doc.sculpt)));
+            // The scene's mesh is the edited one (`Document::sync`).
+            let edited = std::sync::Arc::clone(&doc.scene.mesh);
+            self.edit = Some((
+                doc.revision,
+                EditSnapshot::with_edited(&doc.scene, edited, &doc.sculpt),
+            ));
         }
         self.edit.as_ref().map(|(_, e)| e.clone())
     }
@@ -337,11 +342,9 @@ impl Viewport {
             }
         }
         if response.dragged_by(egui::PointerButton::Secondary) {
-            let d = response.drag_delta();
-            let cam = &mut doc.scene.camera;
-            let k = cam.distance_mm / rect.height().max(1.0);
-            let yaw = cam.yaw_deg.to_radians();
-            cam.target += glam::Vec3::new(-d.x * k * yaw.cos(), d.y * k, d.x * k * yaw.sin());
+            // The surface under the cursor follows it.
+            let moved_mm = super::tools::screen_to_mm(&doc.scene, rect, response.drag_delta());
+            doc.scene.camera.target -= moved_mm;
             changed = true;
             camera_moved = true;
         }

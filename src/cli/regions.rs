@@ -9,7 +9,7 @@ use clap::Args;
 use visage_core::regions::{
     LabelFile, Landmarks, Region, Topology, mean_curvature, overlay, region_stats, segment,
 };
-use visage_core::shading::{Degree, DegreePolicy};
+use visage_core::shading::DegreePolicy;
 
 use super::scene_args::SceneArgs;
 
@@ -71,12 +71,7 @@ pub fn stats_table(source: &str, stats: &[visage_core::regions::RegionStats]) ->
     );
     let policy = DegreePolicy::PAPER;
     for r in stats {
-        let degree = match policy.degree(r.region.id()) {
-            Degree::One => "1",
-            Degree::Two => "2",
-            Degree::Three => "3",
-            Degree::Auto => "auto",
-        };
+        let degree = policy.degree(r.region.id()).key();
         let _ = writeln!(
             s,
             "| {} | {} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {degree} |",

@@ -19,6 +19,11 @@ pub fn linear_to_srgb(v: f32) -> f32 {
     }
 }
 
+/// Rec. 709 luminance of linear RGB.
+pub fn luminance(r: f32, g: f32, b: f32) -> f32 {
+    0.2126 * r + 0.7152 * g + 0.0722 * b
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

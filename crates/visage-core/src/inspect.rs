@@ -393,19 +393,15 @@ pub fn inspect_pixel(
                 specular: cs,
                 at_pixel: [horner(cd, t), horner(cs, t)],
             };
-            let runs = (width.is_power_of_two() && (2..=1024).contains(&width))
-                .then(|| {
-                    let run = |v: &[f32]| {
-                        let samples: Vec<f64> = v.iter().map(|&v| f64::from(v)).collect();
-                        simulate_interval(&shading.datapath, set, shading.eval, &samples, width)
-                            .ok()
-                    };
-                    Some(DatapathRuns {
-                        diffuse: run(&node_diffuse)?,
-                        specular: run(&node_specular)?,
-                    })
-                })
-                .flatten();
+            // simulate_interval refuses widths the hardware cannot take (not a power of
+            // two from 2 to 1024): those intervals have no run.
+            let run = |v: &[f32]| {
+                let samples: Vec<f64> = v.iter().map(|&v| f64::from(v)).collect();
+                simulate_interval(&shading.datapath, set, shading.eval, &samples, width).ok()
+            };
+            let runs = run(&node_diffuse)
+                .zip(run(&node_specular))
+                .map(|(diffuse, specular)| DatapathRuns { diffuse, specular });
             (Some(fit), runs)
         }
     };
@@ -440,13 +436,8 @@ pub struct ProfilePoint {
     pub approx_intensity: Option<[f32; 2]>,
 }
 
-/// Rec. 709 luminance of linear RGB.
-pub fn luminance(r: f32, g: f32, b: f32) -> f32 {
-    0.2126 * r + 0.7152 * g + 0.0722 * b
-}
-
 /// Exact against approximated intensity along row `y`: one point per pixel the exact
-/// frame covers, left to right, with the [`luminance`] of each frame's linear RGB
+/// frame covers, left to right, with the [`crate::color::luminance`] of each frame's linear RGB
 /// (and the recorded intensity planes where a frame has them). Empty when the frames'
 /// sizes differ or `y` is outside them.
 pub fn row_profile(exact: &Frame, approx: &Frame, y: u32) -> Vec<ProfilePoint> {
@@ -468,8 +459,8 @@ pub fn row_profile(exact: &Frame, approx: &Frame, y: u32) -> Vec<ProfilePoint> {
             let i = row + x as usize;
             exact.covered(i).then(|| ProfilePoint {
                 x,
-                exact: luminance(exact.r[i], exact.g[i], exact.b[i]),
-                approx: luminance(approx.r[i], approx.g[i], approx.b[i]),
+                exact: crate::color::luminance(exact.r[i], exact.g[i], exact.b[i]),
+                approx: crate::color::luminance(approx.r[i], approx.g[i], approx.b[i]),
                 exact_intensity: intensity(exact, i),
                 approx_intensity: intensity(approx, i),
             })

@@ -85,6 +85,12 @@ impl Camera {
         look_at(self.eye(), self.target, up)
     }
 
+    /// Height of the view at the target's distance, mm (what a pixel row spans there:
+    /// this over the image height in pixels is mm per pixel).
+    pub fn view_height_mm(&self) -> f32 {
+        2.0 * self.distance_mm * (self.fov_y_deg.to_radians() * 0.5).tan()
+    }
+
     /// Camera to clip transform, clip z in [0, 1] (`zero_to_one`).
     pub fn clip_from_camera(&self, aspect: f32) -> Mat4 {
         let radius = self.scene_radius_mm.max(1e-3);
@@ -95,7 +101,7 @@ impl Camera {
         match self.projection {
             Projection::Perspective => perspective(self.fov_y_deg.to_radians(), aspect, near, far),
             Projection::Orthographic => {
-                let half_h = self.distance_mm * (self.fov_y_deg.to_radians() * 0.5).tan();
+                let half_h = 0.5 * self.view_height_mm();
                 let half_w = half_h * aspect;
                 orthographic(half_w, half_h, near, far)
             }
@@ -367,6 +373,19 @@ impl Scene {
         self.camera
             .clip_from_world(width as f32 / height.max(1) as f32)
             * self.world_from_model
+    }
+
+    /// Where a model-space point lands in a `width × height` image, in pixels (row 0 at
+    /// the top, the rasteriser's convention), if it is in front of the camera.
+    pub fn pixel_of(&self, model: Vec3, width: u32, height: u32) -> Option<[f32; 2]> {
+        let clip = self.clip_from_model(width, height) * model.extend(1.0);
+        if clip.w <= 1e-6 {
+            return None;
+        }
+        Some([
+            (clip.x / clip.w * 0.5 + 0.5) * width as f32,
+            (0.5 - clip.y / clip.w * 0.5) * height as f32,
+        ])
     }
 
     /// Unit vector toward the viewer, constant over the image (viewer at infinity).

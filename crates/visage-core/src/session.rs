@@ -172,8 +172,9 @@ impl Session {
                 probe.set(key, *value).map_err(|e| bad(e.to_string()))?;
             }
         }
+        // The displacement in place first: one refresh of the surface, not two.
+        sculpt.displacement_mm = displacement;
         sculpt.update_procedures();
-        sculpt.set_displacement(displacement);
         if let Some(k) = self
             .measurement
             .points
@@ -302,10 +303,16 @@ impl Autosave {
         session.with_file_name(format!("{name}.recovery"))
     }
 
+    /// Whether the interval has passed since the last save (check it before building
+    /// a session to save: that reads the whole mesh).
+    pub fn due(&self, now: Instant) -> bool {
+        now.duration_since(self.last) >= self.interval
+    }
+
     /// Saves `session` if the interval has passed since the last save; returns whether
     /// it saved.
     pub fn tick(&mut self, now: Instant, session: &Session) -> Result<bool, SessionError> {
-        if now.duration_since(self.last) < self.interval {
+        if !self.due(now) {
             return Ok(false);
         }
         session.save(&self.path)?;

@@ -6,8 +6,8 @@ use glam::Vec3;
 use visage_core::mesh::Mesh;
 use visage_core::mesh::default_face::default_face;
 use visage_core::regions::{
-    LabelEdit, LabelFile, LabelHistory, Labels, Landmarks, PaintDistance, Region, Segmentation,
-    Topology, VertexIndex, segment,
+    LabelEdit, LabelFile, LabelHistory, PaintDistance, Region, Segmentation, Topology, VertexIndex,
+    segment,
 };
 
 fn shared_scan(relative: &str) -> Option<Mesh> {
@@ -354,6 +354,4 @@ fn painting_filling_mirroring_growing_and_shrinking_are_undoable() {
     assert_eq!(labels, seg.labels);
     assert_eq!(history.redo(&mut labels).as_deref(), Some("paint cheeks"));
     assert_eq!(labels.get(tip), Region::Cheeks);
-    let _ = Labels::outside(3);
-    let _ = Landmarks::default();
 }

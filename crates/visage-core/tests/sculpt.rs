@@ -530,6 +530,8 @@ fn the_autosave_file_restores_the_edits() {
     let recovery = Autosave::recovery_path(&dir.path().join("face.visage.json"));
     let t0 = Instant::now();
     let mut autosave = Autosave::new(recovery.clone(), Autosave::DEFAULT_INTERVAL, t0);
+    assert!(!autosave.due(t0 + Duration::from_secs(30)));
+    assert!(autosave.due(t0 + Duration::from_secs(61)));
     assert!(
         !autosave
             .tick(t0 + Duration::from_secs(30), &session)

@@ -106,7 +106,7 @@ impl Word {
 
 /// The low `width` two's-complement bits of `raw`, most significant first (for
 /// traces of words and of plain counters).
-pub fn twos_complement_bits(width: u32, raw: i128) -> impl Iterator<Item = bool> {
+pub(crate) fn twos_complement_bits(width: u32, raw: i128) -> impl Iterator<Item = bool> {
     (0..width).rev().map(move |b| (raw >> b) & 1 == 1)
 }
 

@@ -8,7 +8,7 @@ mod error;
 mod external;
 mod gltf_loader;
 /// Vertex normals computed from positions (angle-weighted).
-pub mod normals;
+mod normals;
 mod obj_loader;
 mod texture;
 mod units;

@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 pub use curvature::{RegionStats, mean_curvature, region_stats};
 pub use edit::{LabelEdit, LabelHistory, PaintDistance};
 pub use file::{LabelFile, LabelFileError, fingerprint, rle_decode, rle_encode};
-pub use overlay::overlay;
+pub use overlay::{overlay, tint};
 pub use segment::{Landmarks, SegmentError, Segmentation, SymmetryPlane, segment, symmetry_plane};
 pub use topology::{Topology, VertexIndex};
 

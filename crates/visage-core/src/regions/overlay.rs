@@ -7,6 +7,25 @@ use super::{Labels, Landmarks, Region};
 use crate::scene::{Scene, View};
 use crate::shading::ShadingMode;
 
+/// Tints the covered pixels of an sRGB image by the region each shows (`triangle` and
+/// `region` per pixel, as a frame and its G-buffer hold them); `hidden` regions, by id,
+/// stay untinted.
+pub fn tint(img: &mut RgbImage, triangle: &[u32], region: &[u8], hidden: [bool; 8]) {
+    for (i, px) in img.pixels_mut().enumerate() {
+        let (Some(&t), Some(&id)) = (triangle.get(i), region.get(i)) else {
+            break;
+        };
+        if t == crate::raster::NO_TRIANGLE || hidden.get(usize::from(id)).copied().unwrap_or(false)
+        {
+            continue;
+        }
+        let c = Region::from_id(id).unwrap_or(Region::Outside).colour();
+        for k in 0..3 {
+            px.0[k] = ((u32::from(px.0[k]) * (60 + u32::from(c[k]))) / 255).min(255) as u8;
+        }
+    }
+}
+
 /// The face of `scene` tinted by `labels`, front and left profile side by side, each
 /// `size` pixels square; landmarks are white dots.
 pub fn overlay(scene: &Scene, labels: &Labels, landmarks: &Landmarks, size: u32) -> RgbImage {
@@ -18,40 +37,18 @@ pub fn overlay(scene: &Scene, labels: &Labels, landmarks: &Landmarks, size: u32)
         scene.material.use_maps = false;
         scene.material.albedo = glam::Vec3::splat(0.8);
         let r = crate::render(&scene, size, size, ShadingMode::Phong);
-        let shaded = r.frame.to_srgb8();
-        let covered = |p: usize| {
-            r.frame
-                .triangle
-                .get(p)
-                .is_some_and(|&t| t != crate::raster::NO_TRIANGLE)
-        };
-        for y in 0..size {
-            for x in 0..size {
-                let p = (y * size + x) as usize;
-                let base = shaded.get_pixel(x, y).0;
-                let px = if covered(p) {
-                    let region =
-                        Region::from_id(r.raster.gbuffer.region[p]).unwrap_or(Region::Outside);
-                    let c = region.colour();
-                    let mix =
-                        |s: u8, c: u8| ((u32::from(s) * (60 + u32::from(c))) / 255).min(255) as u8;
-                    [mix(base[0], c[0]), mix(base[1], c[1]), mix(base[2], c[2])]
-                } else {
-                    base
-                };
-                out.put_pixel(i as u32 * size + x, y, Rgb(px));
-            }
-        }
-        let clip_from_model = scene.clip_from_model(size, size);
+        let mut tinted = r.frame.to_srgb8();
+        tint(
+            &mut tinted,
+            &r.frame.triangle,
+            &r.raster.gbuffer.region,
+            [false; 8],
+        );
+        image::imageops::overlay(&mut out, &tinted, i64::from(i as u32 * size), 0);
         for p in landmarks.0.values() {
-            let c = clip_from_model * glam::Vec4::new(p[0], p[1], p[2], 1.0);
-            if c.w <= 0.0 {
+            let Some([sx, sy]) = scene.pixel_of(glam::Vec3::from_array(*p), size, size) else {
                 continue;
-            }
-            let (sx, sy) = (
-                (c.x / c.w * 0.5 + 0.5) * size as f32,
-                (0.5 - c.y / c.w * 0.5) * size as f32,
-            );
+            };
             for dy in -2i32..=2 {
                 for dx in -2i32..=2 {
                     let (x, y) = (sx as i32 + dx, sy as i32 + dy);

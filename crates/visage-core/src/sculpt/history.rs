@@ -65,12 +65,14 @@ impl Command {
         }
     }
 
-    /// Joins the next dab of the same stroke into this one.
+    /// Joins the next dab of the same stroke into this one. Only appends (a dab per
+    /// mouse move must not re-sort the whole stroke): [`History::record`] merges the
+    /// entries to one per vertex once the stroke is done.
     pub fn merge(self, next: Command) -> Command {
         match (self, next) {
             (Command::Stroke { name, mut changes }, Command::Stroke { changes: more, .. }) => {
                 changes.extend(more);
-                Command::stroke(name, changes)
+                Command::Stroke { name, changes }
             }
             (first, _) => first,
         }
@@ -137,6 +139,10 @@ impl Default for History {
 impl History {
     /// Records a command that has already been applied (a finished stroke).
     pub fn record(&mut self, command: Command) {
+        let command = match command {
+            Command::Stroke { name, changes } => Command::stroke(name, changes),
+            other => other,
+        };
         if command.is_empty() {
             return;
         }
@@ -185,11 +191,11 @@ impl History {
             },
             (a, b) => a.merge(b),
         });
-        if let Some(mut command) = merged {
-            if let Command::Stroke { name: n, .. } = &mut command {
-                *n = name.to_string();
-            }
-            self.undo.push_back(command);
+        if let Some(command) = merged {
+            self.undo.push_back(match command {
+                Command::Stroke { changes, .. } => Command::stroke(name.to_string(), changes),
+                other => other,
+            });
         }
         self.bytes = self.undo.iter().map(Command::bytes).sum();
     }

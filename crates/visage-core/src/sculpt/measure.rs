@@ -9,6 +9,7 @@ use image::{Rgb, RgbImage};
 use serde::Serialize;
 
 use super::Sculpt;
+use crate::mesh::Mesh;
 use crate::regions::Region;
 use crate::scene::Scene;
 use crate::shading::ShadingMode;
@@ -139,6 +140,12 @@ pub struct EditSnapshot {
 impl EditSnapshot {
     /// The edit of `sculpt`, seen through `scene`'s camera, lights and material.
     pub fn of(scene: &Scene, sculpt: &Sculpt) -> EditSnapshot {
+        EditSnapshot::with_edited(scene, Arc::new(sculpt.edited_mesh()), sculpt)
+    }
+
+    /// [`EditSnapshot::of`] with the edited mesh already built (`sculpt.edited_mesh()`,
+    /// as a viewer keeps it for rendering), so it is not built twice.
+    pub fn with_edited(scene: &Scene, edited: Arc<Mesh>, sculpt: &Sculpt) -> EditSnapshot {
         let mut original = scene.clone();
         original.mesh = Arc::clone(&sculpt.original);
         let moved_mm = (0..sculpt.vertex_count())
@@ -147,7 +154,7 @@ impl EditSnapshot {
             .collect();
         EditSnapshot {
             original,
-            edited: Arc::new(sculpt.edited_mesh()),
+            edited,
             measurements: measure(sculpt),
             moved_mm,
         }

@@ -25,7 +25,7 @@ pub use measure::{
 pub use procedure::{FaceFrame, ParamSpec, Procedure, ProcedureError, ProcedureKind};
 
 use crate::mesh::Mesh;
-use crate::mesh::normals::angle_weighted_normals;
+use crate::mesh::angle_weighted_normals;
 use crate::regions::{Labels, Landmarks, Region, SymmetryPlane, Topology, VertexIndex};
 
 /// An editable face: the original mesh and everything done to it.
@@ -132,12 +132,6 @@ impl Sculpt {
     pub fn mirror_partner(&self, v: usize) -> usize {
         self.mirror[v] as usize
     }
-
-    /// The face frame the procedures are defined in.
-    pub fn frame(&self) -> &FaceFrame {
-        &self.frame
-    }
-
     /// The edited mesh in model units, normals recomputed.
     pub fn edited_mesh(&self) -> Mesh {
         let mut mesh = (*self.original).clone();

@@ -203,6 +203,26 @@ pub enum Degree {
     Auto,
 }
 
+impl Degree {
+    /// Every degree, in menu order.
+    pub const ALL: [Degree; 4] = [Degree::One, Degree::Two, Degree::Three, Degree::Auto];
+
+    /// Its name in overrides, tables and menus: `1`, `2`, `3` or `auto`.
+    pub fn key(self) -> &'static str {
+        match self {
+            Degree::One => "1",
+            Degree::Two => "2",
+            Degree::Three => "3",
+            Degree::Auto => "auto",
+        }
+    }
+
+    /// The degree named `key` (see [`Degree::key`]).
+    pub fn parse(key: &str) -> Option<Degree> {
+        Degree::ALL.into_iter().find(|d| d.key() == key.trim())
+    }
+}
+
 /// The degree `adaptive` uses in each region (index = region id, 0 = outside).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct DegreePolicy(pub [Degree; 8]);
@@ -224,9 +244,7 @@ impl DegreePolicy {
     pub fn degree(&self, region: u8) -> Degree {
         self.0.get(region as usize).copied().unwrap_or(self.0[0])
     }
-}
 
-impl DegreePolicy {
     /// This policy with overrides such as `nose=2,cheeks=auto,7=3` (regions by key,
     /// name or id; degrees 1, 2, 3 or auto).
     pub fn with_overrides(mut self, spec: &str) -> Result<DegreePolicy, String> {
@@ -240,17 +258,12 @@ impl DegreePolicy {
                     region.trim()
                 )
             })?;
-            let degree = match degree.trim() {
-                "1" => Degree::One,
-                "2" => Degree::Two,
-                "3" => Degree::Three,
-                "auto" => Degree::Auto,
-                other => {
-                    return Err(format!(
-                        "unknown degree '{other}' (expected 1, 2, 3 or auto)"
-                    ));
-                }
-            };
+            let degree = Degree::parse(degree).ok_or_else(|| {
+                format!(
+                    "unknown degree '{}' (expected 1, 2, 3 or auto)",
+                    degree.trim()
+                )
+            })?;
             self.0[region.id() as usize] = degree;
         }
         Ok(self)
