@@ -37,7 +37,8 @@ impl LabelEdit {
             .filter(|&(v, r)| v < labels.len() && labels.get(v) != r)
             .map(|(v, r)| (v as u32, labels.get(v).id(), r.id()))
             .collect();
-        changes.sort_unstable_by_key(|c| c.0);
+        // Stable: of several targets for one vertex, the first one given stays.
+        changes.sort_by_key(|c| c.0);
         changes.dedup_by_key(|c| c.0);
         LabelEdit { name, changes }
     }

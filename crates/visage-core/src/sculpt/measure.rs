@@ -222,17 +222,11 @@ pub fn displacement_heatmap(edit: &EditSnapshot, size: u32) -> RgbImage {
     let signed = |v: u32| m.signed_mm.get(v as usize).copied().unwrap_or(0.0);
     for y in 0..size {
         for x in 0..size {
-            let p = (y * size + x) as usize;
             let base = shaded.get_pixel(x, y).0;
-            let setup = r.raster.gbuffer.setup[p];
-            let px = match r
-                .raster
-                .setups
-                .get(setup as usize)
-                .and_then(|s| Some((s, triangles.get(s.triangle as usize)?)))
+            let px = match super::FacePoint::at_pixel(&r, x, y)
+                .and_then(|f| Some((f.weights, triangles.get(f.triangle as usize)?)))
             {
-                Some((s, t)) => {
-                    let b = s.barycentrics(x as f32 + 0.5, y as f32 + 0.5);
+                Some((b, t)) => {
                     let d = b.x * signed(t[0]) + b.y * signed(t[1]) + b.z * signed(t[2]);
                     let c = colour(d);
                     let mix =

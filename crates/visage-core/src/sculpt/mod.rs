@@ -279,7 +279,9 @@ impl Sculpt {
                 .iter()
                 .map(|&(v, w)| {
                     let nb = self.topology.neighbours(v);
-                    let target = if nb.is_empty() {
+                    // The neighbour mean is the smoothing target; no other tool reads it.
+                    let smoothing = matches!(brush.tool, Tool::Smooth { .. });
+                    let target = if nb.is_empty() || !smoothing {
                         self.current_mm[v]
                     } else {
                         nb.iter()
