@@ -10,6 +10,7 @@ mod scene_args;
 mod screenshot;
 mod sculpt;
 mod shading_args;
+mod subdivide;
 
 use clap::{Parser, Subcommand};
 
@@ -51,6 +52,9 @@ pub enum Command {
     Sculpt(sculpt::SculptArgs),
     /// Regenerate the README's pictures into a folder, headlessly.
     Screenshot(screenshot::ScreenshotArgs),
+    /// Loop-subdivide a mesh (×4 triangles a step) and export it: a face as dense as a
+    /// clinical scan.
+    Subdivide(subdivide::SubdivideArgs),
 }
 
 /// Runs the parsed command line.
@@ -63,6 +67,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Regions(args)) => regions::run(&args),
         Some(Command::Sculpt(args)) => sculpt::run(&args),
         Some(Command::Screenshot(args)) => screenshot::run(&args),
+        Some(Command::Subdivide(args)) => subdivide::run(&args),
         None => visage::app::run(cli.file),
     }
 }

@@ -133,7 +133,7 @@ fn row_view<'a>(scene: &Scene, raster: &'a Raster, y: u32) -> Option<GRows<'a>> 
             || (t < triangles as u32
                 && raster
                     .setups
-                    .get(rows.setup[i] as usize)
+                    .get(rows.setup[i])
                     .is_some_and(|s| (s.triangle as usize) < triangles))
     });
     fits.then_some(rows)

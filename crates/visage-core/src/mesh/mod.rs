@@ -17,6 +17,7 @@ mod validate;
 pub mod default_face;
 pub mod export;
 pub mod shapes;
+pub mod subdivide;
 
 use std::path::Path;
 use std::sync::Arc;

@@ -124,3 +124,16 @@ pub fn fan(radius: f32, segments: u32) -> Mesh {
     );
     mesh
 }
+
+/// The embedded default face after `steps` Loop subdivisions: 8,448·4ⁿ triangles (34k,
+/// 135k, 540k, 2.2M), a stand-in for a dense clinical scan in tests and benchmarks.
+pub fn dense_face(steps: u32) -> Mesh {
+    let mut mesh = super::default_face::default_face();
+    for _ in 0..steps {
+        mesh = super::subdivide::loop_subdivide(&mesh);
+    }
+    if steps > 0 {
+        mesh.source = format!("{} subdivided ×{}", mesh.source, 4u32.pow(steps));
+    }
+    mesh
+}

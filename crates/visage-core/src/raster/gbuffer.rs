@@ -49,6 +49,11 @@ macro_rules! gbuffer_planes {
             pub row_spans: &'a mut [[u32; 2]],
         }
 
+        /// One row of a [`GBandMut`]: every plane's pixels of the row.
+        pub(crate) struct GRowMut<'a> {
+            $( pub $name: &'a mut [$ty], )*
+        }
+
         impl GBuffer {
             /// Resizes every plane to `width × height` pixels, keeping the allocation;
             /// contents are reset per band by [`GBandMut::clear`].
@@ -104,6 +109,14 @@ macro_rules! gbuffer_planes {
         }
 
         impl GBandMut<'_> {
+            /// Row `row` of the band (relative to its first row), every plane.
+            pub(crate) fn row_mut(&mut self, row: usize) -> GRowMut<'_> {
+                let w = self.width as usize;
+                GRowMut {
+                    $( $name: &mut self.$name[row * w..(row + 1) * w], )*
+                }
+            }
+
             /// The band as a read-only view.
             pub(crate) fn rows(&self) -> GRows<'_> {
                 GRows {
@@ -126,10 +139,6 @@ gbuffer_planes! {
     ny: f32 = 0.0,
     /// Normal, z.
     nz: f32 = 0.0,
-    /// Texture coordinate u.
-    u: f32 = 0.0,
-    /// Texture coordinate v.
-    v: f32 = 0.0,
     /// Depth, clip z / w in [0, 1]; infinity where uncovered.
     depth: f32 = f32::INFINITY,
     /// Perspective-correct barycentric weight of corner 1.

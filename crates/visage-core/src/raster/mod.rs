@@ -8,15 +8,18 @@ mod gbuffer;
 mod runs;
 mod setup;
 
-use glam::{Mat3, Vec2, Vec3};
+use std::sync::{Arc, Weak};
+
+use glam::{Mat3, Mat4, Vec2, Vec3};
 use rayon::prelude::*;
 
 pub use gbuffer::{GBuffer, GRows, NO_TRIANGLE};
 pub use runs::{Run, RunKind, mean_run_px, row_runs};
-pub use setup::{Plane, SUBPIXEL_BITS, SpanWalker, TriangleSetup};
+pub use setup::{SUBPIXEL_BITS, TriangleSetup};
 
 use crate::mesh::Mesh;
 use crate::scene::Scene;
+use setup::{ScreenVertex, SetupInputs, SpanWalker};
 
 /// Rows per parallel band for an image `width` pixels wide: about 8k pixels, so a
 /// band's G-buffer and frame rows stay in a core's L2 cache until it is shaded. Depends
@@ -25,44 +28,131 @@ pub fn band_rows(width: u32) -> u32 {
     (8192 / width.max(1)).clamp(1, 16)
 }
 
+/// Mesh triangles per setup chunk: chunks are set up and binned in parallel and never
+/// concatenated; a setup's id is its chunk and its place in it (see [`Setups`]).
+const CHUNK_TRIANGLES: usize = 4096;
+/// Bits of a setup id that index within its chunk (a chunk's 4096 triangles clip into
+/// at most 6 setups each, fewer than 2¹⁶).
+const CHUNK_BITS: u32 = 16;
+
 /// The rasterised frame: the G-buffer and the triangle setups its pixels refer to.
 #[derive(Clone, Debug, Default)]
 pub struct Raster {
     /// Visible-surface attributes per pixel.
     pub gbuffer: GBuffer,
-    /// Triangle setups, indexed by `gbuffer.setup`.
-    pub setups: Vec<TriangleSetup>,
+    /// Triangle setups, by the ids in `gbuffer.setup`.
+    pub setups: Setups,
     /// World-space unit vertex normals used for the frame.
     pub world_normals: Vec<Vec3>,
+    /// The mesh's vertices transformed for the frame (kept for their memory).
+    vertices: Vec<ScreenVertex>,
+    /// The mesh and transform `world_normals` were computed for: while both are the
+    /// same the normals are reused (a live `Weak` keeps the mesh's address from being
+    /// reused, and a mesh cannot change in place while it is held).
+    normals_of: (Weak<Mesh>, Mat4),
+}
+
+/// The triangle setups of a frame, in chunks of [`CHUNK_TRIANGLES`] mesh triangles,
+/// each with its setups binned by band of rows.
+#[derive(Clone, Debug, Default)]
+pub struct Setups {
+    chunks: Vec<SetupChunk>,
+}
+
+#[derive(Clone, Debug, Default)]
+struct SetupChunk {
+    /// Setups of the chunk's triangles, in triangle order.
+    setups: Vec<TriangleSetup>,
+    /// Band `b`'s setups are `entries[band_start[b] .. band_start[b + 1]]`.
+    band_start: Vec<u32>,
+    /// Indices into `setups`, grouped by band, in triangle order within a band.
+    entries: Vec<u16>,
+}
+
+impl Setups {
+    /// The setup with id `id` (a value of [`GBuffer::setup`]), if there is one.
+    pub fn get(&self, id: u32) -> Option<&TriangleSetup> {
+        self.chunks
+            .get((id >> CHUNK_BITS) as usize)?
+            .setups
+            .get((id & ((1 << CHUNK_BITS) - 1)) as usize)
+    }
+
+    /// Number of setups.
+    pub fn len(&self) -> usize {
+        self.chunks.iter().map(|c| c.setups.len()).sum()
+    }
+
+    /// True when no triangle was set up.
+    pub fn is_empty(&self) -> bool {
+        self.chunks.iter().all(|c| c.setups.is_empty())
+    }
+
+    /// Every setup in triangle order.
+    pub fn iter(&self) -> impl Iterator<Item = &TriangleSetup> {
+        self.chunks.iter().flat_map(|c| &c.setups)
+    }
+
+    /// Sets up every triangle of `scene`, chunk by chunk in parallel, and bins each
+    /// chunk's setups into bands of `rows_per_band` rows.
+    fn build(
+        &mut self,
+        input: &SetupInputs<'_>,
+        triangles: &[[u32; 3]],
+        rows_per_band: u32,
+        bands: usize,
+    ) {
+        self.chunks
+            .resize_with(triangles.len().div_ceil(CHUNK_TRIANGLES), Default::default);
+        self.chunks
+            .par_iter_mut()
+            .zip(triangles.par_chunks(CHUNK_TRIANGLES))
+            .enumerate()
+            .for_each(|(c, (chunk, tris))| {
+                chunk.setups.clear();
+                let first = (c * CHUNK_TRIANGLES) as u32;
+                setup::setup_triangles_into(input, first, tris, &mut chunk.setups);
+                chunk.bin(rows_per_band, bands);
+            });
+    }
+}
+
+impl SetupChunk {
+    /// Groups the setups by band (a setup appears in every band its rows touch),
+    /// keeping triangle order within each band: a counting sort.
+    fn bin(&mut self, rows_per_band: u32, bands: usize) {
+        let band_of = |y: i32| (y as u32 / rows_per_band) as usize;
+        self.band_start.clear();
+        self.band_start.resize(bands + 1, 0);
+        for s in &self.setups {
+            for b in band_of(s.y_first)..=band_of(s.y_last) {
+                self.band_start[b + 1] += 1;
+            }
+        }
+        for b in 0..bands {
+            self.band_start[b + 1] += self.band_start[b];
+        }
+        self.entries.resize(self.band_start[bands] as usize, 0);
+        // Fill each band from its start, moving the starts up; then shift them back.
+        for (i, s) in self.setups.iter().enumerate() {
+            for b in band_of(s.y_first)..=band_of(s.y_last) {
+                self.entries[self.band_start[b] as usize] = i as u16;
+                self.band_start[b] += 1;
+            }
+        }
+        self.band_start.copy_within(0..bands, 1);
+        self.band_start[0] = 0;
+    }
 }
 
 /// Sets up every triangle of the scene's mesh for an image of `width × height`, in
 /// triangle order.
 pub fn setup_triangles(scene: &Scene, width: u32, height: u32) -> Vec<TriangleSetup> {
-    let clip = setup::to_clip(scene.clip_from_model(width, height), &scene.mesh.positions);
-    const CHUNK: usize = 4096;
-    let per_chunk: Vec<Vec<TriangleSetup>> = scene
-        .mesh
-        .triangles
-        .par_chunks(CHUNK)
-        .enumerate()
-        .map(|(c, tris)| {
-            let mut out = Vec::with_capacity(tris.len());
-            for (i, t) in tris.iter().enumerate() {
-                let corners = t.map(|v| clip[v as usize]);
-                setup::setup_triangle(
-                    (c * CHUNK + i) as u32,
-                    corners,
-                    width,
-                    height,
-                    scene.cull_backfaces,
-                    &mut out,
-                );
-            }
-            out
-        })
-        .collect();
-    per_chunk.concat()
+    let mut raster = Raster::default();
+    let input = raster.setup_inputs(scene, width, height);
+    let mut setups = Setups::default();
+    setups.build(&input, &scene.mesh.triangles, height.max(1), 1);
+    setups.iter().cloned().collect()
 }
 
 /// Rasterises the scene into a G-buffer of `width × height` pixels.
@@ -77,8 +167,8 @@ pub fn rasterize(scene: &Scene, width: u32, height: u32) -> Raster {
 pub struct BandDone<'a> {
     /// The band's G-buffer rows.
     pub rows: GRows<'a>,
-    /// All triangle setups of the frame (`rows.setup` indexes them).
-    pub setups: &'a [TriangleSetup],
+    /// All triangle setups of the frame (`rows.setup` holds their ids).
+    pub setups: &'a Setups,
     /// World-space unit vertex normals.
     pub world_normals: &'a [Vec3],
 }
@@ -88,6 +178,56 @@ impl Raster {
     pub fn rasterize(&mut self, scene: &Scene, width: u32, height: u32) {
         let bands = height.div_ceil(band_rows(width)) as usize;
         self.rasterize_with(scene, width, height, vec![(); bands], |_| (), |_, _, ()| ());
+    }
+
+    /// Transforms the scene's vertices into `self.vertices` and returns what triangle
+    /// setup reads.
+    fn setup_inputs<'a>(
+        &'a mut self,
+        scene: &'a Scene,
+        width: u32,
+        height: u32,
+    ) -> SetupInputs<'a> {
+        let clip_from_model = scene.clip_from_model(width, height);
+        setup::transform_vertices(
+            clip_from_model,
+            &scene.mesh.positions,
+            width,
+            height,
+            &mut self.vertices,
+        );
+        SetupInputs {
+            vertices: &self.vertices,
+            positions: &scene.mesh.positions,
+            clip_from_model,
+            width,
+            height,
+            cull_backfaces: scene.cull_backfaces,
+        }
+    }
+
+    /// World-space unit vertex normals of the scene's mesh, unless they are already
+    /// those of the same mesh and transform.
+    fn update_world_normals(&mut self, scene: &Scene) {
+        let (mesh, transform) = &self.normals_of;
+        let same = mesh.upgrade().is_some_and(|m| Arc::ptr_eq(&m, &scene.mesh))
+            && *transform == scene.world_from_model
+            && self.world_normals.len() == scene.mesh.normals.len();
+        if same {
+            return;
+        }
+        let normal_from_model = Mat3::from_mat4(scene.world_from_model)
+            .inverse()
+            .transpose();
+        self.world_normals.clear();
+        self.world_normals.par_extend(
+            scene
+                .mesh
+                .normals
+                .par_iter()
+                .map(|n| (normal_from_model * *n).normalize_or_zero()),
+        );
+        self.normals_of = (Arc::downgrade(&scene.mesh), scene.world_from_model);
     }
 
     /// Rasterises the scene, then runs `after` on each band as soon as it is done,
@@ -103,32 +243,20 @@ impl Raster {
         context: impl FnOnce(&[Vec3]) -> C,
         after: impl Fn(&C, &BandDone<'_>, T) -> R + Sync,
     ) -> Vec<R> {
-        self.setups = setup_triangles(scene, width, height);
         let rows_per_band = band_rows(width);
         let band_count = height.div_ceil(rows_per_band) as usize;
-        let mut bins: Vec<Vec<u32>> = vec![Vec::new(); band_count];
-        for (i, s) in self.setups.iter().enumerate() {
-            for band in (s.y_first as u32 / rows_per_band)..=(s.y_last as u32 / rows_per_band) {
-                bins[band as usize].push(i as u32);
-            }
+        let mut setups = std::mem::take(&mut self.setups);
+        {
+            let input = self.setup_inputs(scene, width, height);
+            setups.build(&input, &scene.mesh.triangles, rows_per_band, band_count);
         }
-        let normal_from_model = Mat3::from_mat4(scene.world_from_model)
-            .inverse()
-            .transpose();
-        self.world_normals.clear();
-        self.world_normals.par_extend(
-            scene
-                .mesh
-                .normals
-                .par_iter()
-                .map(|n| (normal_from_model * *n).normalize_or_zero()),
-        );
+        self.setups = setups;
+        self.update_world_normals(scene);
         let ctx = context(&self.world_normals);
-        let triangle_region = triangle_regions(&scene.mesh, &scene.labels);
         let surface = SurfaceInputs {
             mesh: &scene.mesh,
             normals: &self.world_normals,
-            regions: &triangle_region,
+            labels: &scene.labels,
             albedo: scene.material.albedo,
             use_maps: scene.material.use_maps,
         };
@@ -137,11 +265,11 @@ impl Raster {
         self.gbuffer
             .bands_mut(rows_per_band)
             .into_par_iter()
-            .zip(bins.par_iter())
+            .enumerate()
             .zip(per_band)
-            .map(|((mut band, bin), item)| {
+            .map(|((b, mut band), item)| {
                 band.clear();
-                depth_pass(&mut band, bin, setups);
+                depth_pass(&mut band, b, setups);
                 resolve_pass(&mut band, setups, &surface);
                 let done = BandDone {
                     rows: band.rows(),
@@ -154,192 +282,345 @@ impl Raster {
     }
 }
 
-/// Visibility: nearest triangle per pixel (first in triangle order on ties).
-fn depth_pass(band: &mut gbuffer::GBandMut<'_>, bin: &[u32], setups: &[TriangleSetup]) {
-    let w = band.width as usize;
-    let y_end = band.y0 + band.rows;
-    for &si in bin {
-        let s = &setups[si as usize];
-        let y_from = (s.y_first as u32).max(band.y0);
-        let y_to = (s.y_last as u32 + 1).min(y_end);
-        let mut walker = SpanWalker::new(s, y_from as i32, band.width);
-        for y in y_from..y_to {
-            let Some((x0, x1)) = walker.next_span() else {
+/// Visibility: nearest triangle per pixel (first in triangle order on ties), over the
+/// setups binned into band `b`.
+#[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+fn depth_pass<'a, 'b>(band: &mut gbuffer::GBandMut<'a>, b: usize, setups: &'b Setups) {
+    let (y0, y_end) = (band.y0 as i32, (band.y0 + band.rows) as i32);
+    for (c, chunk) in setups.chunks.iter().enumerate() {
+        let entries =
+            &chunk.entries[chunk.band_start[b] as usize..chunk.band_start[b + 1] as usize];
+        for &local in entries {
+            let s = &chunk.setups[local as usize];
+            let id = ((c as u32) << CHUNK_BITS) | u32::from(local);
+            let rows = s.y_first.max(y0)..(s.y_last + 1).min(y_end);
+            if let Some(mut coverage) = s.small_coverage(rows.start, band.width) {
+                // A small triangle: each row's coverage and depth test is one block.
+                let x = s.x_first as usize;
+                for y in rows {
+                    let covered = coverage.next_row();
+                    let mut bits = 0u32;
+                    for (l, m) in covered.iter().enumerate() {
+                        bits |= (m & 1) << l;
+                    }
+                    if bits == 0 {
+                        continue;
+                    }
+                    let r = (y - y0) as usize;
+                    let (x0, x1) = (
+                        x as u32 + bits.trailing_zeros(),
+                        x as u32 + 31 - bits.leading_zeros(),
+                    );
+                    let extent = &mut band.row_covered[r];
+                    *extent = [extent[0].min(x0), extent[1].max(x1 + 1)];
+                    let planes = band.row_mut(r);
+                    if let (Some(d), Some(ids)) = (
+                        planes.depth[x..].first_chunk_mut::<LANES>(),
+                        planes.setup[x..].first_chunk_mut::<LANES>(),
+                    ) {
+                        depth_block(d, ids, &covered, x, s.depth_row(y as f32 + 0.5), id);
+                    }
+                }
                 continue;
-            };
-            let extent = &mut band.row_covered[(y - band.y0) as usize];
-            *extent = [extent[0].min(x0), extent[1].max(x1 + 1)];
-            let row = (y - band.y0) as usize * w;
-            let yc = y as f32 + 0.5;
-            let row_depth = s.depth.origin_value + s.depth.dy * (yc - s.depth.oy);
-            let depth = &mut band.depth[row + x0 as usize..=row + x1 as usize];
-            let ids = &mut band.setup[row + x0 as usize..=row + x1 as usize];
-            let (dx, ox) = (s.depth.dx, s.depth.ox);
-            // Branch-free, so the loop vectorises.
-            for (k, (d, id)) in depth.iter_mut().zip(ids.iter_mut()).enumerate() {
-                let xc = (x0 as usize + k) as f32 + 0.5;
-                let z = row_depth + dx * (xc - ox);
-                let closer = z < *d;
-                *d = if closer { z } else { *d };
-                *id = if closer { si } else { *id };
+            }
+            let edges = s.edges();
+            if s.is_narrow() {
+                for y in rows {
+                    if let Some(span) = s.span_by_centres(&edges, y) {
+                        cover_span(band, s, id, y, span);
+                    }
+                }
+            } else {
+                let mut walker = SpanWalker::new(&edges, rows.start, band.width);
+                for y in rows {
+                    if let Some(span) = walker.next_span() {
+                        cover_span(band, s, id, y, span);
+                    }
+                }
             }
         }
     }
 }
 
+/// Depth-tests the covered columns `x0 ..= x1` of row `y` against setup `s` (id `id`).
+#[inline(always)]
+fn cover_span(
+    band: &mut gbuffer::GBandMut<'_>,
+    s: &TriangleSetup,
+    id: u32,
+    y: i32,
+    (x0, x1): (u32, u32),
+) {
+    let r = (y - band.y0 as i32) as usize;
+    let extent = &mut band.row_covered[r];
+    *extent = [extent[0].min(x0), extent[1].max(x1 + 1)];
+    let planes = band.row_mut(r);
+    depth_span(
+        planes.depth,
+        planes.setup,
+        x0 as usize..x1 as usize + 1,
+        s.depth_row(y as f32 + 0.5),
+        id,
+    );
+}
+
+/// Pixels per block of the span loops: eight f32 lanes, a vector on AVX2. Spans on
+/// dense meshes are a few pixels long, so they are done as whole blocks with the
+/// pixels outside the span masked off rather than one by one.
+const LANES: usize = 8;
+
+/// Per lane of a block, all ones where the lane is to be written, else zero: integer
+/// masks and bitwise selects, which the compiler turns into vector compares and blends.
+type Mask = [u32; LANES];
+
+/// The mask of the block at column `x` for the span ending before `end`.
+#[inline(always)]
+fn lanes_before(x: usize, end: usize) -> Mask {
+    let valid = (end as i32).wrapping_sub(x as i32);
+    let mut mask = [0; LANES];
+    for l in 0..LANES {
+        mask[l] = if (l as i32) < valid { u32::MAX } else { 0 };
+    }
+    mask
+}
+
+/// A value that a lane mask can select bitwise.
+trait Lane: Copy {
+    /// `a` where `mask` is all ones, `b` where it is zero.
+    fn select(mask: u32, a: Self, b: Self) -> Self;
+}
+
+impl Lane for f32 {
+    #[inline(always)]
+    fn select(mask: u32, a: f32, b: f32) -> f32 {
+        f32::from_bits((a.to_bits() & mask) | (b.to_bits() & !mask))
+    }
+}
+
+impl Lane for u32 {
+    #[inline(always)]
+    fn select(mask: u32, a: u32, b: u32) -> u32 {
+        (a & mask) | (b & !mask)
+    }
+}
+
+/// A pixel column's centre, from a 32-bit integer so loops over columns vectorise.
+#[inline(always)]
+fn centre(x: usize) -> f32 {
+    (x as i32) as f32 + 0.5
+}
+
+/// The depth test of one span `xs` of a row's depth and setup-id planes, with the
+/// triangle's depth `row + dx·(xc − ox)` at column centres `xc`.
+#[inline(always)]
+fn depth_span(
+    depth: &mut [f32],
+    ids: &mut [u32],
+    xs: std::ops::Range<usize>,
+    (row, dx, ox): (f32, f32, f32),
+    id: u32,
+) {
+    let mut x = xs.start;
+    while x < xs.end {
+        let (Some(d), Some(slots)) = (
+            depth[x..].first_chunk_mut::<LANES>(),
+            ids[x..].first_chunk_mut::<LANES>(),
+        ) else {
+            // The last columns of the row: one by one.
+            for x in x..xs.end {
+                let z = row + dx * (centre(x) - ox);
+                if z < depth[x] {
+                    (depth[x], ids[x]) = (z, id);
+                }
+            }
+            return;
+        };
+        depth_block(d, slots, &lanes_before(x, xs.end), x, (row, dx, ox), id);
+        x += LANES;
+    }
+}
+
+/// The depth test of the block of columns from `x` where `mask` is set.
+#[inline(always)]
+fn depth_block(
+    d: &mut [f32; LANES],
+    ids: &mut [u32; LANES],
+    mask: &Mask,
+    x: usize,
+    (row, dx, ox): (f32, f32, f32),
+    id: u32,
+) {
+    let (mut new_d, mut new_id) = (*d, *ids);
+    let xi = x as i32;
+    for l in 0..LANES {
+        let z = row + dx * (((xi + l as i32) as f32 + 0.5) - ox);
+        let closer = mask[l] & if z < new_d[l] { u32::MAX } else { 0 };
+        new_d[l] = f32::select(closer, z, new_d[l]);
+        new_id[l] = u32::select(closer, id, new_id[l]);
+    }
+    (*d, *ids) = (new_d, new_id);
+}
+
 struct SurfaceInputs<'a> {
     mesh: &'a Mesh,
     normals: &'a [Vec3],
-    regions: &'a [u8],
+    /// Per-vertex region labels (a triangle takes their majority).
+    labels: &'a [u8],
     albedo: Vec3,
     use_maps: bool,
 }
 
 /// Attributes of the visible triangle at every covered pixel.
-fn resolve_pass(
-    band: &mut gbuffer::GBandMut<'_>,
-    setups: &[TriangleSetup],
-    surface: &SurfaceInputs<'_>,
+#[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+fn resolve_pass<'a, 'b, 'c>(
+    band: &mut gbuffer::GBandMut<'a>,
+    setups: &'b Setups,
+    surface: &SurfaceInputs<'c>,
 ) {
     let w = band.width as usize;
-    let mesh = surface.mesh;
     for row in 0..band.rows as usize {
         let yc = (band.y0 as usize + row) as f32 + 0.5;
         let [first, end] = band.row_covered[row];
+        let mut spans = [0u32; 2];
+        let planes = &mut band.row_mut(row);
         let (mut x, end) = (first as usize, (end as usize).min(w));
         while x < end {
-            let si = band.setup[row * w + x];
+            let si = planes.setup[x];
             if si == NO_TRIANGLE {
                 x += 1;
                 continue;
             }
             // A run of pixels from one setup: everything per triangle is hoisted.
             let start = x;
-            while x < end && band.setup[row * w + x] == si {
+            while x < end && planes.setup[x] == si {
                 x += 1;
             }
-            resolve_run(
-                band,
-                row * w,
-                start..x,
-                yc,
-                &setups[si as usize],
-                surface,
-                mesh,
-            );
-            let spans = &mut band.row_spans[row];
-            *spans = [spans[0] + 1, spans[1] + (x - start) as u32];
+            if let Some(s) = setups.get(si) {
+                resolve_run(planes, start..x, yc, s, surface);
+            }
+            spans = [spans[0] + 1, spans[1] + (x - start) as u32];
         }
+        band.row_spans[row] = spans;
     }
 }
 
-/// Fills pixels `xs` of one row (starting at `row_base` in the band) that all show the
-/// same triangle setup.
+/// Fills pixels `xs` of one G-buffer row that all show the same triangle setup, a
+/// block of [`LANES`] pixels at a time.
+#[inline(always)]
 fn resolve_run(
-    band: &mut gbuffer::GBandMut<'_>,
-    row_base: usize,
+    p: &mut gbuffer::GRowMut<'_>,
     xs: std::ops::Range<usize>,
     yc: f32,
     s: &TriangleSetup,
     surface: &SurfaceInputs<'_>,
-    mesh: &Mesh,
 ) {
+    let mesh = surface.mesh;
     let t = s.triangle as usize;
-    let [n0, n1, n2] = mesh.triangles[t].map(|v| surface.normals[v as usize]);
-    let corner_uvs = mesh.corner_uvs.as_ref().map(|uvs| uvs[t]);
-    let region = surface.regions[t];
+    let corners = mesh.triangles[t];
+    let [n0, n1, n2] = corners.map(|v| surface.normals[v as usize]);
+    let region = triangle_region(surface.labels, corners);
     let maps = &mesh.materials[mesh.triangle_material[t] as usize];
     let (albedo_map, specular_map) = if surface.use_maps {
         (maps.albedo.as_deref(), maps.specular.as_deref())
     } else {
         (None, None)
     };
-    let constant_albedo = if surface.use_maps {
+    let albedo = if surface.use_maps {
         surface.albedo * maps.albedo_factor
     } else {
         surface.albedo
     };
-    // Planes evaluated relative to their origins, one row at a time.
-    let row_value = |p: &Plane| p.origin_value + p.dy * (yc - p.oy) - p.dx * p.ox;
-    let (w_row, b1_row, b2_row) = (
-        row_value(&s.inv_w),
-        row_value(&s.b1_over_w),
-        row_value(&s.b2_over_w),
-    );
-    let (w_dx, b1_dx, b2_dx) = (s.inv_w.dx, s.b1_over_w.dx, s.b2_over_w.dx);
-    let range = row_base + xs.start..row_base + xs.end;
-    let n = xs.len();
-    let (nx, ny, nz) = (
-        &mut band.nx[range.clone()],
-        &mut band.ny[range.clone()],
-        &mut band.nz[range.clone()],
-    );
-    let (b1s, b2s) = (&mut band.b1[range.clone()], &mut band.b2[range.clone()]);
-    let (us, vs) = (&mut band.u[range.clone()], &mut band.v[range.clone()]);
-    let (nx, ny, nz, b1s, b2s, us, vs) = (
-        &mut nx[..n],
-        &mut ny[..n],
-        &mut nz[..n],
-        &mut b1s[..n],
-        &mut b2s[..n],
-        &mut us[..n],
-        &mut vs[..n],
-    );
-    let [uv0, uv1, uv2] = corner_uvs.unwrap_or([Vec2::ZERO; 3]);
-    for k in 0..n {
-        let xc = (xs.start + k) as f32 + 0.5;
-        let w = 1.0 / (w_row + w_dx * xc);
-        let b1 = (b1_row + b1_dx * xc) * w;
-        let b2 = (b2_row + b2_dx * xc) * w;
-        let b0 = 1.0 - b1 - b2;
-        nx[k] = n0.x * b0 + n1.x * b1 + n2.x * b2;
-        ny[k] = n0.y * b0 + n1.y * b1 + n2.y * b2;
-        nz[k] = n0.z * b0 + n1.z * b1 + n2.z * b2;
-        b1s[k] = b1;
-        b2s[k] = b2;
-        us[k] = uv0.x * b0 + uv1.x * b1 + uv2.x * b2;
-        vs[k] = uv0.y * b0 + uv1.y * b1 + uv2.y * b2;
+    // Planes evaluated one row at a time.
+    let [inv_w, b1_w, b2_w] = s.attribute_rows(yc);
+    let mut x = xs.start;
+    while x < xs.end {
+        macro_rules! blocks {
+            ($($plane:ident),*) => { ($(p.$plane[x..].first_chunk_mut::<LANES>(),)*) };
+        }
+        let (Some(nx), Some(ny), Some(nz), Some(b1), Some(b2)) = blocks!(nx, ny, nz, b1, b2) else {
+            // The last columns of the row: one by one.
+            for x in x..xs.end {
+                let xc = centre(x);
+                let w = 1.0 / (inv_w.row + inv_w.dx * xc);
+                let b1 = (b1_w.row + b1_w.dx * xc) * w;
+                let b2 = (b2_w.row + b2_w.dx * xc) * w;
+                let b0 = 1.0 - b1 - b2;
+                p.nx[x] = n0.x * b0 + n1.x * b1 + n2.x * b2;
+                p.ny[x] = n0.y * b0 + n1.y * b1 + n2.y * b2;
+                p.nz[x] = n0.z * b0 + n1.z * b1 + n2.z * b2;
+                (p.b1[x], p.b2[x]) = (b1, b2);
+            }
+            break;
+        };
+        let mask = lanes_before(x, xs.end);
+        let (mut new_nx, mut new_ny, mut new_nz) = (*nx, *ny, *nz);
+        let (mut new_b1, mut new_b2) = (*b1, *b2);
+        let xi = x as i32;
+        for l in 0..LANES {
+            let xc = (xi + l as i32) as f32 + 0.5;
+            let w = 1.0 / (inv_w.row + inv_w.dx * xc);
+            let wb1 = (b1_w.row + b1_w.dx * xc) * w;
+            let wb2 = (b2_w.row + b2_w.dx * xc) * w;
+            let b0 = 1.0 - wb1 - wb2;
+            let m = mask[l];
+            new_nx[l] = f32::select(m, n0.x * b0 + n1.x * wb1 + n2.x * wb2, new_nx[l]);
+            new_ny[l] = f32::select(m, n0.y * b0 + n1.y * wb1 + n2.y * wb2, new_ny[l]);
+            new_nz[l] = f32::select(m, n0.z * b0 + n1.z * wb1 + n2.z * wb2, new_nz[l]);
+            new_b1[l] = f32::select(m, wb1, new_b1[l]);
+            new_b2[l] = f32::select(m, wb2, new_b2[l]);
+        }
+        (*nx, *ny, *nz, *b1, *b2) = (new_nx, new_ny, new_nz, new_b1, new_b2);
+        x += LANES;
     }
-    band.triangle[range.clone()].fill(s.triangle);
-    band.region[range.clone()].fill(region);
+    p.triangle[xs.clone()].fill(s.triangle);
+    p.region[xs.clone()].fill(region);
+    let n = xs.len();
+    let (b1s, b2s) = (&p.b1[xs.clone()], &p.b2[xs.clone()]);
+    // Texture coordinates only where a map is sampled.
+    let [uv0, uv1, uv2] = mesh
+        .corner_uvs
+        .as_ref()
+        .map_or([Vec2::ZERO; 3], |uvs| uvs[t]);
+    let uv = |k: usize| {
+        let (b1, b2) = (b1s[k], b2s[k]);
+        let b0 = 1.0 - b1 - b2;
+        Vec2::new(
+            uv0.x * b0 + uv1.x * b1 + uv2.x * b2,
+            uv0.y * b0 + uv1.y * b1 + uv2.y * b2,
+        )
+    };
     let (ar, ag, ab) = (
-        &mut band.albedo_r[range.clone()],
-        &mut band.albedo_g[range.clone()],
-        &mut band.albedo_b[range.clone()],
+        &mut p.albedo_r[xs.clone()],
+        &mut p.albedo_g[xs.clone()],
+        &mut p.albedo_b[xs.clone()],
     );
     match albedo_map {
         None => {
-            ar.fill(constant_albedo.x);
-            ag.fill(constant_albedo.y);
-            ab.fill(constant_albedo.z);
+            ar.fill(albedo.x);
+            ag.fill(albedo.y);
+            ab.fill(albedo.z);
         }
         Some(map) => {
             for k in 0..n {
-                let albedo = map.sample(Vec2::new(us[k], vs[k])) * maps.albedo_factor;
+                let albedo = map.sample(uv(k)) * maps.albedo_factor;
                 (ar[k], ag[k], ab[k]) = (albedo.x, albedo.y, albedo.z);
             }
         }
     }
-    let spec = &mut band.spec[range];
+    let spec = &mut p.spec[xs];
     match specular_map {
         None => spec.fill(1.0),
         Some(map) => {
             for k in 0..n {
-                spec[k] = map.sample(Vec2::new(us[k], vs[k])).x;
+                spec[k] = map.sample(uv(k)).x;
             }
         }
     }
 }
 
-/// The region of each triangle: the majority label of its vertices (the first vertex's
+/// The region of a triangle: the majority label of its vertices (the first vertex's
 /// label when all three differ).
-pub fn triangle_regions(mesh: &Mesh, labels: &[u8]) -> Vec<u8> {
-    let label = |v: u32| labels.get(v as usize).copied().unwrap_or(0);
-    mesh.triangles
-        .iter()
-        .map(|t| {
-            let [a, b, c] = t.map(label);
-            if b == c { b } else { a }
-        })
-        .collect()
+fn triangle_region(labels: &[u8], corners: [u32; 3]) -> u8 {
+    let [a, b, c] = corners.map(|v| labels.get(v as usize).copied().unwrap_or(0));
+    if b == c { b } else { a }
 }

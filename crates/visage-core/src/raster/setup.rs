@@ -1,7 +1,15 @@
-//! Triangle setup: clipping in homogeneous space, snapping to a fixed-point grid,
-//! edge functions with the top-left fill rule, and attribute planes.
+//! Triangle setup: vertices transformed and snapped once per frame, clipping in
+//! homogeneous space where a triangle leaves the guard band, edge functions with the
+//! top-left fill rule, and attribute planes.
+//!
+//! Most triangles of a dense mesh cover no pixel centre at all; they are rejected from
+//! their snapped corners (area, facing, pixel-centre bounds, and for tiny triangles the
+//! centres themselves) before any plane is computed.
 
 use glam::{Mat4, Vec3, Vec4};
+use rayon::prelude::*;
+
+use super::LANES;
 
 /// Sub-pixel precision of snapped vertex positions, in bits.
 pub const SUBPIXEL_BITS: u32 = 8;
@@ -10,83 +18,75 @@ const HALF_PIXEL: i64 = SUBPIXEL / 2;
 /// Guard band in multiples of the clip-space w: triangles reaching further are clipped,
 /// which keeps snapped coordinates small enough for exact 64-bit edge functions.
 const GUARD_BAND: f32 = 32.0;
+/// Triangles whose pixel-centre bounds hold at most this many centres are tested
+/// centre by centre at setup, so the many that cover none cost no planes.
+const TINY_CENTRES: i64 = 4;
 
-/// An affine function of the pixel position, `value = origin_value + dx·(x − ox) + dy·(y − oy)`,
-/// evaluated at pixel centres.
+/// An affine function of the pixel position, `value + dx·(x − ox) + dy·(y − oy)`, where
+/// `(ox, oy)` is the triangle's first corner (shared by all its planes).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Plane {
-    /// Value at the origin.
-    pub origin_value: f32,
-    /// Change per pixel to the right.
-    pub dx: f32,
-    /// Change per pixel down.
-    pub dy: f32,
-    /// Origin x, pixels.
-    pub ox: f32,
-    /// Origin y, pixels.
-    pub oy: f32,
+struct Plane {
+    value: f32,
+    dx: f32,
+    dy: f32,
 }
 
-impl Plane {
-    fn through(p: [(f64, f64); 3], v: [f64; 3]) -> Plane {
+/// The slopes of planes over a triangle's three snapped corners, all sharing corner 0
+/// as their origin.
+struct PlaneBasis {
+    x1: f64,
+    y1: f64,
+    x2: f64,
+    y2: f64,
+    det: f64,
+}
+
+impl PlaneBasis {
+    fn new(p: [(f64, f64); 3]) -> PlaneBasis {
         let (x0, y0) = p[0];
         let (x1, y1) = (p[1].0 - x0, p[1].1 - y0);
         let (x2, y2) = (p[2].0 - x0, p[2].1 - y0);
-        let det = x1 * y2 - x2 * y1;
-        let (f1, f2) = (v[1] - v[0], v[2] - v[0]);
-        let dx = (f1 * y2 - f2 * y1) / det;
-        let dy = (f2 * x1 - f1 * x2) / det;
-        Plane {
-            origin_value: v[0] as f32,
-            dx: dx as f32,
-            dy: dy as f32,
-            ox: x0 as f32,
-            oy: y0 as f32,
+        PlaneBasis {
+            x1,
+            y1,
+            x2,
+            y2,
+            det: x1 * y2 - x2 * y1,
         }
     }
 
-    /// The value at a point given in pixels (pixel centres are at +0.5).
+    /// The plane through the corner values `v`.
     #[inline]
-    pub fn at(&self, x: f32, y: f32) -> f32 {
-        self.origin_value + self.dx * (x - self.ox) + self.dy * (y - self.oy)
+    fn plane(&self, v: [f64; 3]) -> Plane {
+        let (f1, f2) = (v[1] - v[0], v[2] - v[0]);
+        Plane {
+            value: v[0] as f32,
+            dx: ((f1 * self.y2 - f2 * self.y1) / self.det) as f32,
+            dy: ((f2 * self.x1 - f1 * self.x2) / self.det) as f32,
+        }
     }
 }
 
 /// One edge function `E = a·X + b·Y + c` in sub-pixel units, positive inside.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-struct Edge {
+pub(crate) struct Edge {
     a: i64,
     b: i64,
+    /// `c` less the fill-rule bias: 0 where a pixel centre exactly on the edge belongs
+    /// to this triangle (top or left edge), 1 where it belongs to the neighbour.
     c: i64,
-    /// 0 where a pixel centre exactly on the edge belongs to this triangle (top or left
-    /// edge), 1 where it belongs to the neighbour.
-    bias: i64,
-    /// Row step of the column bound, `⌊b·S / |a·S|⌋`, and its remainder (for
-    /// [`SpanWalker`]); zero for horizontal edges.
-    step_q: i64,
-    step_r: i64,
 }
 
 impl Edge {
-    fn new(from: (i64, i64), to: (i64, i64)) -> Edge {
-        let a = from.1 - to.1;
-        let b = to.0 - from.0;
-        let c = -(a * from.0 + b * from.1);
+    #[inline]
+    fn new(from: [i64; 2], to: [i64; 2]) -> Edge {
+        let a = from[1] - to[1];
+        let b = to[0] - from[0];
         let top_left = a > 0 || (a == 0 && b > 0);
-        let m = (a * SUBPIXEL).abs();
-        let (step_q, step_r) = if m == 0 {
-            (0, 0)
-        } else {
-            let q = div_floor(b * SUBPIXEL, m);
-            (q, b * SUBPIXEL - q * m)
-        };
         Edge {
             a,
             b,
-            c,
-            bias: i64::from(!top_left),
-            step_q,
-            step_r,
+            c: -(a * from[0] + b * from[1]) - i64::from(!top_left),
         }
     }
 
@@ -96,12 +96,12 @@ impl Edge {
         let py = y * SUBPIXEL + HALF_PIXEL;
         (
             self.a * SUBPIXEL,
-            self.a * HALF_PIXEL + self.b * py + self.c - self.bias,
+            self.a * HALF_PIXEL + self.b * py + self.c,
         )
     }
 }
 
-/// A triangle ready to rasterise: its pixel rows, exact edges and attribute planes.
+/// A triangle ready to rasterise: its pixel bounds, exact edges and attribute planes.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TriangleSetup {
     /// Index of the mesh triangle this came from (clipping may split one into several).
@@ -110,28 +110,46 @@ pub struct TriangleSetup {
     pub y_first: i32,
     /// Last pixel row whose centre may be covered.
     pub y_last: i32,
-    edges: [Edge; 3],
-    /// 1/w, for perspective-correct interpolation.
-    pub inv_w: Plane,
-    /// Barycentric weight of the triangle's corner 1, divided by w.
-    pub b1_over_w: Plane,
-    /// Barycentric weight of corner 2, divided by w.
-    pub b2_over_w: Plane,
-    /// Depth, clip z / w in [0, 1].
-    pub depth: Plane,
+    /// First pixel column whose centre may be covered.
+    pub x_first: i32,
+    /// Last pixel column whose centre may be covered.
+    pub x_last: i32,
+    /// Snapped corners in sub-pixel units, ordered so the area is positive (y down).
+    corners: [[i64; 2]; 3],
+    /// Corner 0 in pixels: the origin of every plane.
+    origin: [f32; 2],
+    inv_w: Plane,
+    b1_over_w: Plane,
+    b2_over_w: Plane,
+    depth: Plane,
     /// True when the triangle faces the camera (counter-clockwise in NDC).
     pub front_facing: bool,
+    /// Few enough columns and a small enough extent for [`SmallCoverage`].
+    small: bool,
+}
+
+/// A plane of a setup evaluated along one pixel row: `row + dx·(x + 0.5)`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RowPlane {
+    pub row: f32,
+    pub dx: f32,
 }
 
 impl TriangleSetup {
+    #[inline]
+    pub(crate) fn edges(&self) -> [Edge; 3] {
+        let [p0, p1, p2] = self.corners;
+        [Edge::new(p0, p1), Edge::new(p1, p2), Edge::new(p2, p0)]
+    }
+
     /// The inclusive pixel columns of row `y` whose centres are inside, clamped to
     /// `[0, width)`; `None` when the row misses the triangle.
     #[inline]
     pub fn span(&self, y: i32, width: u32) -> Option<(u32, u32)> {
         let mut lo: i64 = 0;
         let mut hi: i64 = i64::from(width) - 1;
-        for e in &self.edges {
-            // Inside when a·(x·S + S/2) + b·Y + c − bias ≥ 0, i.e. s·x + k ≥ 0.
+        for e in &self.edges() {
+            // Inside when a·(x·S + S/2) + b·Y + c ≥ 0, i.e. s·x + k ≥ 0.
             let (s, k) = e.row_form(i64::from(y));
             match s.signum() {
                 1 => lo = lo.max(div_ceil(-k, s)),
@@ -143,20 +161,125 @@ impl TriangleSetup {
         (lo <= hi).then_some((lo as u32, hi as u32))
     }
 
+    /// The covered columns of row `y` found by testing each pixel centre of the
+    /// triangle's column bounds: cheaper than [`span`](Self::span)'s divisions for
+    /// triangles a few pixels wide, and the same columns.
+    #[inline]
+    pub(crate) fn span_by_centres(&self, edges: &[Edge; 3], y: i32) -> Option<(u32, u32)> {
+        let forms = [0, 1, 2].map(|e| edges[e].row_form(i64::from(y)));
+        let (mut x0, mut x1) = (i64::MAX, i64::MIN);
+        for x in i64::from(self.x_first)..=i64::from(self.x_last) {
+            let inside = (forms[0].0 * x + forms[0].1 >= 0)
+                & (forms[1].0 * x + forms[1].1 >= 0)
+                & (forms[2].0 * x + forms[2].1 >= 0);
+            if inside {
+                x0 = x0.min(x);
+                x1 = x;
+            }
+        }
+        (x0 <= x1).then_some((x0 as u32, x1 as u32))
+    }
+
     /// Perspective-correct barycentric weights `(b0, b1, b2)` at a pixel position.
     #[inline]
     pub fn barycentrics(&self, x: f32, y: f32) -> Vec3 {
-        let w = 1.0 / self.inv_w.at(x, y);
-        let b1 = self.b1_over_w.at(x, y) * w;
-        let b2 = self.b2_over_w.at(x, y) * w;
+        let at = |p: &Plane| p.value + p.dx * (x - self.origin[0]) + p.dy * (y - self.origin[1]);
+        let w = 1.0 / at(&self.inv_w);
+        let b1 = at(&self.b1_over_w) * w;
+        let b2 = at(&self.b2_over_w) * w;
         Vec3::new(1.0 - b1 - b2, b1, b2)
+    }
+
+    /// Depth along row `y` (pixel centre `yc`): `row + dx·(xc − ox)` per pixel.
+    #[inline]
+    pub(crate) fn depth_row(&self, yc: f32) -> (f32, f32, f32) {
+        let p = &self.depth;
+        (p.value + p.dy * (yc - self.origin[1]), p.dx, self.origin[0])
+    }
+
+    /// 1/w, b1/w and b2/w along the row whose centre is `yc`.
+    #[inline]
+    pub(crate) fn attribute_rows(&self, yc: f32) -> [RowPlane; 3] {
+        let [ox, oy] = self.origin;
+        [&self.inv_w, &self.b1_over_w, &self.b2_over_w].map(|p| RowPlane {
+            row: p.value + p.dy * (yc - oy) - p.dx * ox,
+            dx: p.dx,
+        })
+    }
+
+    /// True when the setup's columns are few enough for [`span_by_centres`](Self::span_by_centres).
+    #[inline]
+    pub(crate) fn is_narrow(&self) -> bool {
+        self.x_last - self.x_first < 8
+    }
+
+    /// Row-by-row coverage of the [`LANES`] columns from `x_first`, starting at row `y`,
+    /// for a triangle small enough that its edge functions fit 32-bit integers there
+    /// exactly (`small`), when those columns lie inside a row `width` pixels wide.
+    #[inline]
+    pub(crate) fn small_coverage(&self, y: i32, width: u32) -> Option<SmallCoverage> {
+        if !self.small || self.x_first as usize + LANES > width as usize {
+            return None;
+        }
+        let x = i64::from(self.x_first);
+        let edges = self.edges();
+        let mut cov = SmallCoverage {
+            ramp: [[0; LANES]; 3],
+            row: [0; 3],
+            step: [0; 3],
+        };
+        for (e, edge) in edges.iter().enumerate() {
+            let (s, k) = edge.row_form(i64::from(y));
+            // Exact: see `SMALL_EXTENT` for the bound on every value.
+            cov.row[e] = (s * x + k) as i32;
+            cov.step[e] = (edge.b * SUBPIXEL) as i32;
+            for (l, r) in cov.ramp[e].iter_mut().enumerate() {
+                *r = (s * l as i64) as i32;
+            }
+        }
+        Some(cov)
+    }
+}
+
+/// Largest vertex extent, in sub-pixels, of a triangle whose edge functions over a
+/// block of [`LANES`] columns fit 32 bits: every value there is at most
+/// `2·e² + 8·S·e + 1 < 2³¹` for extent `e` (edge coefficients are at most `e`, and the
+/// block reaches at most `8·S` past the extent).
+const SMALL_EXTENT: i64 = 30_000;
+
+/// The three edge functions of a small triangle over a block of [`LANES`] columns, one
+/// row at a time, in exact 32-bit integers: a row's coverage is one vector compare.
+pub(crate) struct SmallCoverage {
+    /// Per edge, lane `l` of the current row has the value `row + ramp[l]`.
+    ramp: [[i32; LANES]; 3],
+    row: [i32; 3],
+    step: [i32; 3],
+}
+
+impl SmallCoverage {
+    /// The covered lanes of the current row (all ones where covered), then moves down a
+    /// row.
+    #[inline(always)]
+    pub(crate) fn next_row(&mut self) -> [u32; LANES] {
+        let mut mask = [0u32; LANES];
+        for l in 0..LANES {
+            // All three edges non-negative: the sign bit of their OR is clear.
+            let any_negative = (self.row[0] + self.ramp[0][l])
+                | (self.row[1] + self.ramp[1][l])
+                | (self.row[2] + self.ramp[2][l]);
+            mask[l] = !((any_negative >> 31) as u32);
+        }
+        for e in 0..3 {
+            self.row[e] += self.step[e];
+        }
+        mask
     }
 }
 
 /// The spans of a triangle over consecutive rows, stepped exactly in integers: one
 /// division per edge to start, none per row. Gives the same spans as
 /// [`TriangleSetup::span`].
-pub struct SpanWalker {
+pub(crate) struct SpanWalker {
     edges: [EdgeWalk; 3],
     width: i64,
 }
@@ -176,11 +299,15 @@ struct EdgeWalk {
 
 impl SpanWalker {
     /// A walker positioned at row `y`.
-    pub fn new(setup: &TriangleSetup, y: i32, width: u32) -> SpanWalker {
-        let edges = setup.edges.map(|e| {
+    pub(crate) fn new(edges: &[Edge; 3], y: i32, width: u32) -> SpanWalker {
+        let edges = edges.map(|e| {
             let (s, k) = e.row_form(i64::from(y));
             let m = s.abs();
-            let f = if m == 0 { 0 } else { div_floor(k, m) };
+            let (f, step_q) = if m == 0 {
+                (0, 0)
+            } else {
+                (div_floor(k, m), div_floor(e.b * SUBPIXEL, m))
+            };
             EdgeWalk {
                 sign: s.signum(),
                 m,
@@ -188,8 +315,8 @@ impl SpanWalker {
                 rem: k - f * m,
                 k,
                 dk: e.b * SUBPIXEL,
-                step_q: e.step_q,
-                step_r: e.step_r,
+                step_q,
+                step_r: e.b * SUBPIXEL - step_q * m,
             }
         });
         SpanWalker {
@@ -200,7 +327,7 @@ impl SpanWalker {
 
     /// The span of the current row (as [`TriangleSetup::span`]), then moves down a row.
     #[inline]
-    pub fn next_span(&mut self) -> Option<(u32, u32)> {
+    pub(crate) fn next_span(&mut self) -> Option<(u32, u32)> {
         let mut lo: i64 = 0;
         let mut hi: i64 = self.width - 1;
         let mut empty = false;
@@ -243,6 +370,100 @@ fn div_ceil(a: i64, b: i64) -> i64 {
     -div_floor(-a, b)
 }
 
+/// A mesh vertex transformed for this frame: where it lies inside the guard band, its
+/// snapped position, so triangles sharing it need not snap it again.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct ScreenVertex {
+    /// Snapped position in sub-pixel units; [`OUTSIDE`] when the vertex is outside the
+    /// near plane or the guard band (or its position does not fit), so its triangles
+    /// are clipped.
+    snapped: [i32; 2],
+    /// Clip-space z.
+    z: f32,
+    /// Clip-space w.
+    w: f32,
+}
+
+/// The snapped position of a vertex that needs clipping.
+const OUTSIDE: [i32; 2] = [i32::MIN, i32::MIN];
+
+impl ScreenVertex {
+    fn new(clip: Vec4, width: u32, height: u32) -> ScreenVertex {
+        let inside = clip_distances(clip).iter().all(|&d| d >= 0.0);
+        let p = snap(clip, width, height);
+        let fits = |c: i64| i32::try_from(c).is_ok_and(|c| c != i32::MIN);
+        ScreenVertex {
+            snapped: if inside && fits(p[0]) && fits(p[1]) {
+                [p[0] as i32, p[1] as i32]
+            } else {
+                OUTSIDE
+            },
+            z: clip.z,
+            w: clip.w,
+        }
+    }
+
+    #[inline]
+    fn inside(&self) -> bool {
+        self.snapped != OUTSIDE
+    }
+}
+
+/// Transforms and snaps every mesh vertex for an image of `width × height`.
+pub(crate) fn transform_vertices(
+    clip_from_model: Mat4,
+    positions: &[Vec3],
+    width: u32,
+    height: u32,
+    out: &mut Vec<ScreenVertex>,
+) {
+    out.clear();
+    out.par_extend(
+        positions
+            .par_iter()
+            .map(|p| ScreenVertex::new(clip_from_model * p.extend(1.0), width, height)),
+    );
+}
+
+/// A clip-space position's snapped pixel position, sub-pixel units, y down.
+#[inline]
+fn snap(c: Vec4, width: u32, height: u32) -> [i64; 2] {
+    let inv_w = 1.0 / f64::from(c.w);
+    let sx = (f64::from(c.x) * inv_w * 0.5 + 0.5) * f64::from(width);
+    let sy = (0.5 - f64::from(c.y) * inv_w * 0.5) * f64::from(height);
+    [
+        round_to_i64(sx * SUBPIXEL as f64),
+        round_to_i64(sy * SUBPIXEL as f64),
+    ]
+}
+
+/// `x.round() as i64` (half away from zero, saturating, NaN to 0) without the library
+/// call `round` is on baseline x86-64: truncate, then correct by the exact remainder.
+#[inline]
+fn round_to_i64(x: f64) -> i64 {
+    let t = x as i64;
+    let rest = x - t as f64;
+    if rest >= 0.5 {
+        t.saturating_add(1)
+    } else if rest <= -0.5 {
+        t.saturating_sub(1)
+    } else {
+        t
+    }
+}
+
+/// What a triangle setup needs of each corner.
+#[derive(Clone, Copy, Debug)]
+struct Corner {
+    snapped: [i64; 2],
+    /// Clip-space w (its double-precision reciprocal is taken only for triangles
+    /// that survive the rejection tests).
+    w: f32,
+    z: f32,
+    /// Barycentric weights of the corner in the mesh triangle.
+    bary: Vec3,
+}
+
 /// A clip-space vertex with its barycentric weights in the original triangle.
 #[derive(Clone, Copy, Debug)]
 struct ClipVertex {
@@ -261,17 +482,53 @@ fn clip_distances(v: Vec4) -> [f32; 5] {
     ]
 }
 
-/// Sets up one mesh triangle, appending zero or more setups (more than one when the
-/// triangle is clipped).
-pub(crate) fn setup_triangle(
-    triangle: u32,
-    clip: [Vec4; 3],
-    width: u32,
-    height: u32,
-    cull_backfaces: bool,
+/// The scene data every triangle's setup reads.
+pub(crate) struct SetupInputs<'a> {
+    pub vertices: &'a [ScreenVertex],
+    /// For triangles that must be clipped: the model positions and their transform.
+    pub positions: &'a [Vec3],
+    pub clip_from_model: Mat4,
+    pub width: u32,
+    pub height: u32,
+    pub cull_backfaces: bool,
+}
+
+/// Sets up triangles `first ..` (the slice `triangles`), appending zero or more setups
+/// per triangle in triangle order (more than one when a triangle is clipped).
+pub(crate) fn setup_triangles_into(
+    input: &SetupInputs<'_>,
+    first: u32,
+    triangles: &[[u32; 3]],
     out: &mut Vec<TriangleSetup>,
 ) {
-    let corners = [
+    const AXES: [Vec3; 3] = [Vec3::X, Vec3::Y, Vec3::Z];
+    for (i, tri) in triangles.iter().enumerate() {
+        let triangle = first + i as u32;
+        let v = tri.map(|k| input.vertices[k as usize]);
+        if v.iter().all(ScreenVertex::inside) {
+            let corners = [0, 1, 2].map(|k| Corner {
+                snapped: v[k].snapped.map(i64::from),
+                w: v[k].w,
+                z: v[k].z,
+                bary: AXES[k],
+            });
+            emit(triangle, corners, input, out);
+        } else {
+            let clip = tri.map(|k| input.clip_from_model * input.positions[k as usize].extend(1.0));
+            setup_clipped(triangle, clip, input, out);
+        }
+    }
+}
+
+/// Clips a triangle that leaves the guard band or crosses the near plane
+/// (Sutherland–Hodgman against each plane in turn) and sets up the fan of what is left.
+fn setup_clipped(
+    triangle: u32,
+    clip: [Vec4; 3],
+    input: &SetupInputs<'_>,
+    out: &mut Vec<TriangleSetup>,
+) {
+    let mut polygon: Vec<ClipVertex> = vec![
         ClipVertex {
             clip: clip[0],
             bary: Vec3::X,
@@ -285,13 +542,6 @@ pub(crate) fn setup_triangle(
             bary: Vec3::Z,
         },
     ];
-    let inside = |v: &ClipVertex| clip_distances(v.clip).iter().all(|&d| d >= 0.0);
-    if corners.iter().all(inside) {
-        emit(triangle, corners, width, height, cull_backfaces, out);
-        return;
-    }
-    // Sutherland–Hodgman against each plane in turn.
-    let mut polygon: Vec<ClipVertex> = corners.to_vec();
     for plane in 0..5 {
         let mut next = Vec::with_capacity(polygon.len() + 2);
         for i in 0..polygon.len() {
@@ -315,95 +565,110 @@ pub(crate) fn setup_triangle(
             return;
         }
     }
+    let corner = |v: &ClipVertex| {
+        let snapped = snap(v.clip, input.width, input.height);
+        Corner {
+            snapped,
+            w: v.clip.w,
+            z: v.clip.z,
+            bary: v.bary,
+        }
+    };
     for i in 1..polygon.len() - 1 {
-        emit(
-            triangle,
-            [polygon[0], polygon[i], polygon[i + 1]],
-            width,
-            height,
-            cull_backfaces,
-            out,
-        );
+        let corners = [&polygon[0], &polygon[i], &polygon[i + 1]].map(corner);
+        emit(triangle, corners, input, out);
     }
 }
 
-fn emit(
-    triangle: u32,
-    mut v: [ClipVertex; 3],
-    width: u32,
-    height: u32,
-    cull_backfaces: bool,
-    out: &mut Vec<TriangleSetup>,
-) {
-    let (w, h) = (f64::from(width), f64::from(height));
-    let snap = |c: Vec4| {
-        let inv_w = 1.0 / f64::from(c.w);
-        let sx = (f64::from(c.x) * inv_w * 0.5 + 0.5) * w;
-        let sy = (0.5 - f64::from(c.y) * inv_w * 0.5) * h;
-        (
-            (sx * SUBPIXEL as f64).round() as i64,
-            (sy * SUBPIXEL as f64).round() as i64,
-        )
-    };
-    let mut s = v.map(|c| snap(c.clip));
-    let area2 = (s[1].0 - s[0].0) * (s[2].1 - s[0].1) - (s[2].0 - s[0].0) * (s[1].1 - s[0].1);
+/// Sets up one triangle from its snapped corners, unless it covers no pixel centre
+/// (zero area, culled, between pixel centres, or a tiny one whose centres all miss).
+#[inline]
+fn emit(triangle: u32, mut v: [Corner; 3], input: &SetupInputs<'_>, out: &mut Vec<TriangleSetup>) {
+    let [p0, p1, p2] = v.map(|c| c.snapped);
+    let area2 = (p1[0] - p0[0]) * (p2[1] - p0[1]) - (p2[0] - p0[0]) * (p1[1] - p0[1]);
     if area2 == 0 {
         return;
     }
     // With y pointing down, a triangle counter-clockwise in NDC has negative area.
     let front_facing = area2 < 0;
-    if cull_backfaces && !front_facing {
+    if input.cull_backfaces && !front_facing {
         return;
     }
     if area2 < 0 {
         v.swap(1, 2);
-        s.swap(1, 2);
     }
-    let edges = [
-        Edge::new(s[0], s[1]),
-        Edge::new(s[1], s[2]),
-        Edge::new(s[2], s[0]),
-    ];
-    let y_min = s.iter().map(|p| p.1).min().unwrap_or(0);
-    let y_max = s.iter().map(|p| p.1).max().unwrap_or(0);
-    let y_first = div_ceil(y_min - HALF_PIXEL, SUBPIXEL).max(0);
-    let y_last = (y_max - HALF_PIXEL)
-        .div_euclid(SUBPIXEL)
-        .min(i64::from(height) - 1);
-    if y_first > y_last {
+    let corners = v.map(|c| c.snapped);
+    let lo = |k: usize| corners[0][k].min(corners[1][k]).min(corners[2][k]);
+    let hi = |k: usize| corners[0][k].max(corners[1][k]).max(corners[2][k]);
+    // The first and last pixel centres (at +1/2) inside [lo, hi], clamped to the image.
+    let first_centre = |lo: i64| -((HALF_PIXEL - lo) >> SUBPIXEL_BITS);
+    let last_centre = |hi: i64| (hi - HALF_PIXEL) >> SUBPIXEL_BITS;
+    let x_first = first_centre(lo(0)).max(0);
+    let x_last = last_centre(hi(0)).min(i64::from(input.width) - 1);
+    let y_first = first_centre(lo(1)).max(0);
+    let y_last = last_centre(hi(1)).min(i64::from(input.height) - 1);
+    if x_first > x_last || y_first > y_last {
         return;
     }
-    let px = s.map(|p| (p.0 as f64 / SUBPIXEL as f64, p.1 as f64 / SUBPIXEL as f64));
-    let inv_w = v.map(|c| 1.0 / f64::from(c.clip.w));
+    let edges = [
+        Edge::new(corners[0], corners[1]),
+        Edge::new(corners[1], corners[2]),
+        Edge::new(corners[2], corners[0]),
+    ];
+    if (x_last - x_first + 1) * (y_last - y_first + 1) <= TINY_CENTRES {
+        let covered = (y_first..=y_last).any(|y| {
+            let forms = edges.map(|e| e.row_form(y));
+            (x_first..=x_last).any(|x| forms.iter().all(|&(s, k)| s * x + k >= 0))
+        });
+        if !covered {
+            return;
+        }
+    }
+    let extent = (hi(0) - lo(0)).max(hi(1) - lo(1));
+    let px = corners.map(|p| (p[0] as f64 / SUBPIXEL as f64, p[1] as f64 / SUBPIXEL as f64));
+    let basis = PlaneBasis::new(px);
+    let inv_w = v.map(|c| 1.0 / f64::from(c.w));
     out.push(TriangleSetup {
         triangle,
         y_first: y_first as i32,
         y_last: y_last as i32,
-        edges,
-        inv_w: Plane::through(px, inv_w),
-        b1_over_w: Plane::through(px, [0, 1, 2].map(|i| f64::from(v[i].bary.y) * inv_w[i])),
-        b2_over_w: Plane::through(px, [0, 1, 2].map(|i| f64::from(v[i].bary.z) * inv_w[i])),
-        depth: Plane::through(px, [0, 1, 2].map(|i| f64::from(v[i].clip.z) * inv_w[i])),
+        x_first: x_first as i32,
+        x_last: x_last as i32,
+        corners,
+        origin: [px[0].0 as f32, px[0].1 as f32],
+        inv_w: basis.plane(inv_w),
+        b1_over_w: basis.plane([0, 1, 2].map(|i| f64::from(v[i].bary.y) * inv_w[i])),
+        b2_over_w: basis.plane([0, 1, 2].map(|i| f64::from(v[i].bary.z) * inv_w[i])),
+        depth: basis.plane([0, 1, 2].map(|i| f64::from(v[i].z) * inv_w[i])),
         front_facing,
+        small: x_last - x_first < LANES as i64 && extent <= SMALL_EXTENT,
     });
-}
-
-/// Transforms model positions to clip space.
-pub(crate) fn to_clip(clip_from_model: Mat4, positions: &[Vec3]) -> Vec<Vec4> {
-    positions
-        .iter()
-        .map(|p| clip_from_model * p.extend(1.0))
-        .collect()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn setup(clip: [Vec4; 3]) -> Vec<TriangleSetup> {
+    /// Sets up one triangle given in clip space (w = 1) for a `width × height` image.
+    fn setup_sized(clip: [Vec4; 3], width: u32, height: u32) -> Vec<TriangleSetup> {
+        let positions = clip.map(|c| c.truncate() / c.w);
+        let mut vertices = Vec::new();
+        transform_vertices(Mat4::IDENTITY, &positions, width, height, &mut vertices);
+        let input = SetupInputs {
+            vertices: &vertices,
+            positions: &positions,
+            clip_from_model: Mat4::IDENTITY,
+            width,
+            height,
+            cull_backfaces: false,
+        };
         let mut out = Vec::new();
-        setup_triangle(0, clip, 8, 8, false, &mut out);
+        setup_triangles_into(&input, 0, &[[0, 1, 2]], &mut out);
         out
+    }
+
+    fn setup(clip: [Vec4; 3]) -> Vec<TriangleSetup> {
+        setup_sized(clip, 8, 8)
     }
 
     #[test]
@@ -432,7 +697,7 @@ mod tests {
     }
 
     #[test]
-    fn span_walker_matches_span_on_every_row() {
+    fn span_walker_and_centre_tests_match_span_on_every_row() {
         let mut state = 0x2545_f491_4f6c_dd1du64;
         let mut next = || {
             state ^= state << 13;
@@ -443,17 +708,50 @@ mod tests {
         let mut rows = 0;
         for _ in 0..3000 {
             let clip = [0, 1, 2].map(|_| Vec4::new(next(), next(), 0.5, 1.0));
-            let mut out = Vec::new();
-            setup_triangle(0, clip, 61, 47, false, &mut out);
-            for s in &out {
-                let mut walker = SpanWalker::new(s, s.y_first, 61);
+            for s in &setup_sized(clip, 61, 47) {
+                let edges = s.edges();
+                let mut walker = SpanWalker::new(&edges, s.y_first, 61);
                 for y in s.y_first..=s.y_last {
-                    assert_eq!(walker.next_span(), s.span(y, 61), "row {y}");
+                    let span = s.span(y, 61);
+                    assert_eq!(walker.next_span(), span, "row {y}");
+                    assert_eq!(s.span_by_centres(&edges, y), span, "row {y}");
                     rows += 1;
                 }
             }
         }
         assert!(rows > 10_000);
+    }
+
+    #[test]
+    fn fast_rounding_is_round() {
+        let mut state = 0x51_7cc1_b727_220au64;
+        let mut cases = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            -2.5,
+            0.49999999999999994,
+            -0.49999999999999994,
+            4503599627370495.5,
+            4503599627370497.0,
+            9.3e18,
+            -9.3e18,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        for _ in 0..100_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            cases.push(f64::from_bits(state) % 1e7);
+            cases.push((state >> 11) as f64 / 256.0 - 1e13);
+        }
+        for x in cases {
+            assert_eq!(round_to_i64(x), x.round() as i64, "{x}");
+        }
     }
 
     #[test]
@@ -495,7 +793,8 @@ mod tests {
         for t in &s {
             let b = t.barycentrics(4.0, 5.0);
             assert!((b.x + b.y + b.z - 1.0).abs() < 1e-5);
-            assert!(t.depth.at(4.0, 5.0) >= -1e-6);
+            let (row, dx, ox) = t.depth_row(5.0);
+            assert!(row + dx * (4.0 - ox) >= -1e-6);
         }
     }
 }

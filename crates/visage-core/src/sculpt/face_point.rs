@@ -26,7 +26,7 @@ impl FacePoint {
             return None;
         }
         let i = (y * g.width + x) as usize;
-        let setup = renderer.raster.setups.get(*g.setup.get(i)? as usize)?;
+        let setup = renderer.raster.setups.get(*g.setup.get(i)?)?;
         Some(FacePoint {
             triangle: setup.triangle,
             weights: setup.barycentrics(x as f32 + 0.5, y as f32 + 0.5),

@@ -429,11 +429,15 @@ fn node_normals<'c, 'd>(
             a + (b - a) * f
         } else {
             let nearest = if f < 0.5 { p } else { p + 1 };
-            let setup = &done.setups[g.setup[nearest] as usize];
-            let b = setup.barycentrics(x + 0.5, yc);
-            let [i0, i1, i2] = ctx.scene.mesh.triangles[setup.triangle as usize]
-                .map(|v| done.world_normals[v as usize]);
-            i0 * b.x + i1 * b.y + i2 * b.z
+            match done.setups.get(g.setup[nearest]) {
+                Some(setup) => {
+                    let b = setup.barycentrics(x + 0.5, yc);
+                    let [i0, i1, i2] = ctx.scene.mesh.triangles[setup.triangle as usize]
+                        .map(|v| done.world_normals[v as usize]);
+                    i0 * b.x + i1 * b.y + i2 * b.z
+                }
+                None => Vec3::new(g.nx[nearest], g.ny[nearest], g.nz[nearest]),
+            }
         };
         s.node_n[0].push(normal.x);
         s.node_n[1].push(normal.y);
