@@ -170,40 +170,17 @@ pub struct FrameBand<'a> {
 }
 
 impl FrameBand<'_> {
-    /// Takes depth and triangle ids from the band's G-buffer rows and gives every
-    /// uncovered pixel the background (and zero intensities); shading writes the others.
+    /// Takes depth and triangle ids from the band's G-buffer rows and fills the band
+    /// with the background (and zero intensities); shading then overwrites every
+    /// covered pixel. Filling whole rows is cheaper than finding the gaps between
+    /// triangles pixel by pixel.
     pub fn prepare(&mut self, rows: &GRows<'_>, background: Vec3) {
         self.depth.copy_from_slice(rows.depth);
         self.triangle.copy_from_slice(rows.triangle);
-        let w = self.width as usize;
-        for row in 0..rows.rows {
-            let base = row as usize * w;
-            let covered = rows.covered_range(row);
-            // Outside the covered extent everything is background; inside, the gaps.
-            let record = !self.diffuse.is_empty();
-            let mut fill = |range: std::ops::Range<usize>| {
-                self.r[range.clone()].fill(background.x);
-                self.g[range.clone()].fill(background.y);
-                self.b[range.clone()].fill(background.z);
-                if record {
-                    self.diffuse[range.clone()].fill(0.0);
-                    self.specular[range].fill(0.0);
-                }
-            };
-            fill(base..covered.start.max(base));
-            fill(covered.end.max(base)..base + w);
-            let mut x = covered.start;
-            while x < covered.end {
-                if rows.triangle[x] != NO_TRIANGLE {
-                    x += 1;
-                    continue;
-                }
-                let gap = x;
-                while x < covered.end && rows.triangle[x] == NO_TRIANGLE {
-                    x += 1;
-                }
-                fill(gap..x);
-            }
-        }
+        self.r.fill(background.x);
+        self.g.fill(background.y);
+        self.b.fill(background.z);
+        self.diffuse.fill(0.0);
+        self.specular.fill(0.0);
     }
 }

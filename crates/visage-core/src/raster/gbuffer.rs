@@ -16,6 +16,8 @@ macro_rules! gbuffer_planes {
             pub width: u32,
             /// Height in pixels.
             pub height: u32,
+            /// Depth, clip z / w in [0, 1]; infinity where uncovered.
+            pub depth: Vec<f32>,
             $( $(#[$doc])* pub $name: Vec<$ty>, )*
             /// Per row, the covered columns lie in `[first, end)` (empty when first ≥ end).
             pub row_covered: Vec<[u32; 2]>,
@@ -32,6 +34,8 @@ macro_rules! gbuffer_planes {
             pub rows: u32,
             /// Row length in pixels.
             pub width: u32,
+            /// Depth, clip z / w in [0, 1]; infinity where uncovered.
+            pub depth: &'a [f32],
             $( $(#[$doc])* pub $name: &'a [$ty], )*
             /// Per row of the band, the covered columns lie in `[first, end)`.
             pub row_covered: &'a [[u32; 2]],
@@ -44,12 +48,13 @@ macro_rules! gbuffer_planes {
             pub y0: u32,
             pub rows: u32,
             pub width: u32,
+            pub depth: &'a mut [f32],
             $( pub $name: &'a mut [$ty], )*
             pub row_covered: &'a mut [[u32; 2]],
             pub row_spans: &'a mut [[u32; 2]],
         }
 
-        /// One row of a [`GBandMut`]: every plane's pixels of the row.
+        /// One row of a [`GBandMut`] as the resolve pass fills it: every plane but depth.
         pub(crate) struct GRowMut<'a> {
             $( pub $name: &'a mut [$ty], )*
         }
@@ -61,6 +66,7 @@ macro_rules! gbuffer_planes {
                 let n = width as usize * height as usize;
                 self.width = width;
                 self.height = height;
+                self.depth.resize(n, f32::INFINITY);
                 $( self.$name.resize(n, $init); )*
                 self.row_covered.resize(height as usize, [0, 0]);
                 self.row_spans.resize(height as usize, [0, 0]);
@@ -71,18 +77,23 @@ macro_rules! gbuffer_planes {
                 let w = self.width as usize;
                 let chunk = (w * rows as usize).max(1);
                 let count = self.height.div_ceil(rows.max(1)) as usize;
+                let mut depth = self.depth.chunks_mut(chunk);
                 $( let mut $name = self.$name.chunks_mut(chunk); )*
                 let mut row_covered = self.row_covered.chunks_mut(rows.max(1) as usize);
                 let mut row_spans = self.row_spans.chunks_mut(rows.max(1) as usize);
                 let mut bands = Vec::with_capacity(count);
                 for band in 0..count {
-                    let ($(Some($name),)* Some(row_covered), Some(row_spans)) =
-                        ($($name.next(),)* row_covered.next(), row_spans.next()) else { break };
+                    let (Some(depth), $(Some($name),)* Some(row_covered), Some(row_spans)) =
+                        (depth.next(), $($name.next(),)* row_covered.next(), row_spans.next())
+                    else {
+                        break;
+                    };
                     let first = band as u32 * rows;
                     bands.push(GBandMut {
                         y0: first,
                         rows: rows.min(self.height - first),
                         width: self.width,
+                        depth,
                         $( $name, )*
                         row_covered,
                         row_spans,
@@ -101,6 +112,7 @@ macro_rules! gbuffer_planes {
                     y0,
                     rows,
                     width: self.width,
+                    depth: &self.depth[range.clone()],
                     $( $name: &self.$name[range.clone()], )*
                     row_covered: &self.row_covered[y0 as usize..(y0 + rows) as usize],
                     row_spans: &self.row_spans[y0 as usize..(y0 + rows) as usize],
@@ -109,7 +121,8 @@ macro_rules! gbuffer_planes {
         }
 
         impl GBandMut<'_> {
-            /// Row `row` of the band (relative to its first row), every plane.
+            /// Row `row` of the band (relative to its first row), every plane but depth.
+            #[inline]
             pub(crate) fn row_mut(&mut self, row: usize) -> GRowMut<'_> {
                 let w = self.width as usize;
                 GRowMut {
@@ -123,6 +136,7 @@ macro_rules! gbuffer_planes {
                     y0: self.y0,
                     rows: self.rows,
                     width: self.width,
+                    depth: &self.depth[..],
                     $( $name: &self.$name[..], )*
                     row_covered: &self.row_covered[..],
                     row_spans: &self.row_spans[..],
@@ -139,8 +153,6 @@ gbuffer_planes! {
     ny: f32 = 0.0,
     /// Normal, z.
     nz: f32 = 0.0,
-    /// Depth, clip z / w in [0, 1]; infinity where uncovered.
-    depth: f32 = f32::INFINITY,
     /// Perspective-correct barycentric weight of corner 1.
     b1: f32 = 0.0,
     /// Perspective-correct barycentric weight of corner 2.

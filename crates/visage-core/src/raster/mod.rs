@@ -313,10 +313,10 @@ fn depth_pass<'a, 'b>(band: &mut gbuffer::GBandMut<'a>, b: usize, setups: &'b Se
                     );
                     let extent = &mut band.row_covered[r];
                     *extent = [extent[0].min(x0), extent[1].max(x1 + 1)];
-                    let planes = band.row_mut(r);
+                    let at = r * band.width as usize + x;
                     if let (Some(d), Some(ids)) = (
-                        planes.depth[x..].first_chunk_mut::<LANES>(),
-                        planes.setup[x..].first_chunk_mut::<LANES>(),
+                        band.depth[at..].first_chunk_mut::<LANES>(),
+                        band.setup[at..].first_chunk_mut::<LANES>(),
                     ) {
                         depth_block(d, ids, &covered, x, s.depth_row(y as f32 + 0.5), id);
                     }
@@ -354,10 +354,10 @@ fn cover_span(
     let r = (y - band.y0 as i32) as usize;
     let extent = &mut band.row_covered[r];
     *extent = [extent[0].min(x0), extent[1].max(x1 + 1)];
-    let planes = band.row_mut(r);
+    let row = r * band.width as usize..(r + 1) * band.width as usize;
     depth_span(
-        planes.depth,
-        planes.setup,
+        &mut band.depth[row.clone()],
+        &mut band.setup[row],
         x0 as usize..x1 as usize + 1,
         s.depth_row(y as f32 + 0.5),
         id,
@@ -471,6 +471,12 @@ struct SurfaceInputs<'a> {
 }
 
 /// Attributes of the visible triangle at every covered pixel.
+///
+/// Runs are filled left to right in whole blocks of [`LANES`] pixels, so a run's last
+/// block may spill past its end: the pixels there belong to a later run (which then
+/// overwrites them), to a gap (whose triangle id is reset to [`NO_TRIANGLE`] when it is
+/// reached) or lie past the covered extent (reset after the row). Attributes of
+/// uncovered pixels are unspecified, as they always were.
 #[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
 fn resolve_pass<'a, 'b, 'c>(
     band: &mut gbuffer::GBandMut<'a>,
@@ -487,25 +493,49 @@ fn resolve_pass<'a, 'b, 'c>(
         while x < end {
             let si = planes.setup[x];
             if si == NO_TRIANGLE {
+                planes.triangle[x] = NO_TRIANGLE;
                 x += 1;
                 continue;
             }
             // A run of pixels from one setup: everything per triangle is hoisted.
             let start = x;
-            while x < end && planes.setup[x] == si {
-                x += 1;
-            }
+            x = run_end(planes.setup, x, end, si);
             if let Some(s) = setups.get(si) {
                 resolve_run(planes, start..x, yc, s, surface);
             }
             spans = [spans[0] + 1, spans[1] + (x - start) as u32];
         }
+        if x < w {
+            planes.triangle[x..(x + LANES).min(w)].fill(NO_TRIANGLE);
+        }
         band.row_spans[row] = spans;
     }
 }
 
-/// Fills pixels `xs` of one G-buffer row that all show the same triangle setup, a
-/// block of [`LANES`] pixels at a time.
+/// The end of the run of `si` that starts at `x` (before `end`), eight ids at a time.
+#[inline(always)]
+fn run_end(ids: &[u32], mut x: usize, end: usize, si: u32) -> usize {
+    while x + LANES <= end {
+        let Some(block) = ids[x..].first_chunk::<LANES>() else {
+            break;
+        };
+        let mut same = 0u32;
+        for (l, &id) in block.iter().enumerate() {
+            same |= u32::from(id == si) << l;
+        }
+        if same != (1 << LANES) - 1 {
+            return x + same.trailing_ones() as usize;
+        }
+        x += LANES;
+    }
+    while x < end && ids[x] == si {
+        x += 1;
+    }
+    x
+}
+
+/// Fills pixels `xs` of one G-buffer row that all show the same triangle setup, in
+/// whole blocks of [`LANES`] pixels (see [`resolve_pass`] for the spill).
 #[inline(always)]
 fn resolve_run(
     p: &mut gbuffer::GRowMut<'_>,
@@ -532,88 +562,85 @@ fn resolve_run(
     };
     // Planes evaluated one row at a time.
     let [inv_w, b1_w, b2_w] = s.attribute_rows(yc);
+    let weights = |xc: f32| {
+        let w = 1.0 / (inv_w.row + inv_w.dx * xc);
+        ((b1_w.row + b1_w.dx * xc) * w, (b2_w.row + b2_w.dx * xc) * w)
+    };
     let mut x = xs.start;
     while x < xs.end {
         macro_rules! blocks {
             ($($plane:ident),*) => { ($(p.$plane[x..].first_chunk_mut::<LANES>(),)*) };
         }
-        let (Some(nx), Some(ny), Some(nz), Some(b1), Some(b2)) = blocks!(nx, ny, nz, b1, b2) else {
+        let (
+            Some(nx),
+            Some(ny),
+            Some(nz),
+            Some(b1),
+            Some(b2),
+            Some(tri),
+            Some(rg),
+            Some(ar),
+            Some(ag),
+            Some(ab),
+            Some(sp),
+        ) = blocks!(
+            nx, ny, nz, b1, b2, triangle, region, albedo_r, albedo_g, albedo_b, spec
+        )
+        else {
             // The last columns of the row: one by one.
             for x in x..xs.end {
-                let xc = centre(x);
-                let w = 1.0 / (inv_w.row + inv_w.dx * xc);
-                let b1 = (b1_w.row + b1_w.dx * xc) * w;
-                let b2 = (b2_w.row + b2_w.dx * xc) * w;
-                let b0 = 1.0 - b1 - b2;
-                p.nx[x] = n0.x * b0 + n1.x * b1 + n2.x * b2;
-                p.ny[x] = n0.y * b0 + n1.y * b1 + n2.y * b2;
-                p.nz[x] = n0.z * b0 + n1.z * b1 + n2.z * b2;
-                (p.b1[x], p.b2[x]) = (b1, b2);
+                let (wb1, wb2) = weights(centre(x));
+                let b0 = 1.0 - wb1 - wb2;
+                p.nx[x] = n0.x * b0 + n1.x * wb1 + n2.x * wb2;
+                p.ny[x] = n0.y * b0 + n1.y * wb1 + n2.y * wb2;
+                p.nz[x] = n0.z * b0 + n1.z * wb1 + n2.z * wb2;
+                (p.b1[x], p.b2[x]) = (wb1, wb2);
+                (p.triangle[x], p.region[x]) = (s.triangle, region);
+                (p.albedo_r[x], p.albedo_g[x], p.albedo_b[x]) = (albedo.x, albedo.y, albedo.z);
+                p.spec[x] = 1.0;
             }
             break;
         };
-        let mask = lanes_before(x, xs.end);
-        let (mut new_nx, mut new_ny, mut new_nz) = (*nx, *ny, *nz);
-        let (mut new_b1, mut new_b2) = (*b1, *b2);
+        // Computed into local blocks and stored whole, which the compiler vectorises.
         let xi = x as i32;
+        let (mut vx, mut vy, mut vz) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+        let (mut v1, mut v2) = ([0.0; LANES], [0.0; LANES]);
         for l in 0..LANES {
-            let xc = (xi + l as i32) as f32 + 0.5;
-            let w = 1.0 / (inv_w.row + inv_w.dx * xc);
-            let wb1 = (b1_w.row + b1_w.dx * xc) * w;
-            let wb2 = (b2_w.row + b2_w.dx * xc) * w;
+            let (wb1, wb2) = weights((xi + l as i32) as f32 + 0.5);
             let b0 = 1.0 - wb1 - wb2;
-            let m = mask[l];
-            new_nx[l] = f32::select(m, n0.x * b0 + n1.x * wb1 + n2.x * wb2, new_nx[l]);
-            new_ny[l] = f32::select(m, n0.y * b0 + n1.y * wb1 + n2.y * wb2, new_ny[l]);
-            new_nz[l] = f32::select(m, n0.z * b0 + n1.z * wb1 + n2.z * wb2, new_nz[l]);
-            new_b1[l] = f32::select(m, wb1, new_b1[l]);
-            new_b2[l] = f32::select(m, wb2, new_b2[l]);
+            vx[l] = n0.x * b0 + n1.x * wb1 + n2.x * wb2;
+            vy[l] = n0.y * b0 + n1.y * wb1 + n2.y * wb2;
+            vz[l] = n0.z * b0 + n1.z * wb1 + n2.z * wb2;
+            (v1[l], v2[l]) = (wb1, wb2);
         }
-        (*nx, *ny, *nz, *b1, *b2) = (new_nx, new_ny, new_nz, new_b1, new_b2);
+        (*nx, *ny, *nz, *b1, *b2) = (vx, vy, vz, v1, v2);
+        *tri = [s.triangle; LANES];
+        *rg = [region; LANES];
+        (*ar, *ag, *ab) = ([albedo.x; LANES], [albedo.y; LANES], [albedo.z; LANES]);
+        *sp = [1.0; LANES];
         x += LANES;
     }
-    p.triangle[xs.clone()].fill(s.triangle);
-    p.region[xs.clone()].fill(region);
-    let n = xs.len();
-    let (b1s, b2s) = (&p.b1[xs.clone()], &p.b2[xs.clone()]);
-    // Texture coordinates only where a map is sampled.
+    if albedo_map.is_none() && specular_map.is_none() {
+        return;
+    }
+    // Texture maps: sampled at each pixel of the run.
     let [uv0, uv1, uv2] = mesh
         .corner_uvs
         .as_ref()
         .map_or([Vec2::ZERO; 3], |uvs| uvs[t]);
-    let uv = |k: usize| {
-        let (b1, b2) = (b1s[k], b2s[k]);
+    for x in xs {
+        let (b1, b2) = (p.b1[x], p.b2[x]);
         let b0 = 1.0 - b1 - b2;
-        Vec2::new(
+        let uv = Vec2::new(
             uv0.x * b0 + uv1.x * b1 + uv2.x * b2,
             uv0.y * b0 + uv1.y * b1 + uv2.y * b2,
-        )
-    };
-    let (ar, ag, ab) = (
-        &mut p.albedo_r[xs.clone()],
-        &mut p.albedo_g[xs.clone()],
-        &mut p.albedo_b[xs.clone()],
-    );
-    match albedo_map {
-        None => {
-            ar.fill(albedo.x);
-            ag.fill(albedo.y);
-            ab.fill(albedo.z);
+        );
+        if let Some(map) = albedo_map {
+            let albedo = map.sample(uv) * maps.albedo_factor;
+            (p.albedo_r[x], p.albedo_g[x], p.albedo_b[x]) = (albedo.x, albedo.y, albedo.z);
         }
-        Some(map) => {
-            for k in 0..n {
-                let albedo = map.sample(uv(k)) * maps.albedo_factor;
-                (ar[k], ag[k], ab[k]) = (albedo.x, albedo.y, albedo.z);
-            }
-        }
-    }
-    let spec = &mut p.spec[xs];
-    match specular_map {
-        None => spec.fill(1.0),
-        Some(map) => {
-            for k in 0..n {
-                spec[k] = map.sample(uv(k)).x;
-            }
+        if let Some(map) = specular_map {
+            p.spec[x] = map.sample(uv).x;
         }
     }
 }
