@@ -256,6 +256,7 @@ impl VisageApp {
     /// Sets the shading mode (and re-renders).
     pub fn set_mode(&mut self, mode: ShadingMode) {
         self.settings.shading.mode = mode;
+        self.settings.shading.runs = mode.default_runs();
         self.viewport.invalidate();
     }
 

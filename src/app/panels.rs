@@ -4,6 +4,7 @@
 use eframe::egui;
 use visage_core::ShadingMode;
 use visage_core::datapath::Div3;
+use visage_core::raster::RunKind;
 use visage_core::regions::Region;
 use visage_core::sculpt::ProcedureKind;
 use visage_core::shading::{Degree, Eval, NodeSet};
@@ -308,12 +309,30 @@ pub fn right_panel_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
     ui.heading("Shading");
     let mut changed = false;
     let shading = &mut app.settings.shading;
+    let mut mode_changed = false;
     egui::ComboBox::from_label("mode")
         .selected_text(shading.mode.name())
         .show_ui(ui, |ui| {
             for mode in ShadingMode::ALL {
-                changed |= ui
+                mode_changed |= ui
                     .selectable_value(&mut shading.mode, mode, mode.name())
+                    .changed();
+            }
+        });
+    if mode_changed {
+        shading.runs = shading.mode.default_runs();
+        changed = true;
+    }
+    egui::ComboBox::from_label("runs")
+        .selected_text(run_kind_name(shading.runs))
+        .show_ui(ui, |ui| {
+            for kind in [RunKind::Triangle, RunKind::Surface] {
+                changed |= ui
+                    .selectable_value(&mut shading.runs, kind, run_kind_name(kind))
+                    .on_hover_text(match kind {
+                        RunKind::Triangle => "the paper's spans: one triangle's pixels of a row",
+                        RunKind::Surface => "across triangle edges, split at folds",
+                    })
                     .changed();
             }
         });
@@ -460,5 +479,12 @@ pub fn right_panel_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
     }
     if changed {
         app.invalidate();
+    }
+}
+
+fn run_kind_name(kind: RunKind) -> &'static str {
+    match kind {
+        RunKind::Triangle => "triangle",
+        RunKind::Surface => "surface",
     }
 }

@@ -237,11 +237,7 @@ pub fn measure(
         })
         .collect();
         let c = &renderer.counts;
-        let run_kind = if mode == ShadingMode::AdaptiveAuto {
-            visage_core::raster::RunKind::Triangle
-        } else {
-            shading.runs
-        };
+        let run_kind = shading.runs;
         rows.push(ModeRow {
             mode,
             label,

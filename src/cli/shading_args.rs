@@ -20,9 +20,11 @@ pub struct ShadingArgs {
     /// Polynomial evaluation: horner or fd (forward differences).
     #[arg(long, default_value = "fd")]
     pub eval: Eval,
-    /// What intervals live in: triangle (the paper's spans) or surface (across edges).
-    #[arg(long, default_value = "triangle", value_parser = parse_runs)]
-    pub runs: RunKind,
+    /// What intervals live in: triangle (the paper's spans) or surface (across edges,
+    /// split at folds). Default: surface for adaptive-auto, whose error bound covers
+    /// the edges, triangle for the others.
+    #[arg(long, value_parser = parse_runs)]
+    pub runs: Option<RunKind>,
     /// Keep one polynomial per light instead of fitting the summed node intensities.
     #[arg(long)]
     pub per_light: bool,
@@ -83,7 +85,7 @@ impl ShadingArgs {
             interval: self.interval,
             nodes: self.nodes,
             eval: self.eval,
-            runs: self.runs,
+            runs: self.runs.unwrap_or(mode.default_runs()),
             per_light: self.per_light,
             max_interval: self.max_interval,
             tolerance_lsb: self.tolerance,

@@ -2,10 +2,10 @@
 //! datapath inspector.
 //!
 //! * [`plan_row`]: the intervals a shading mode cuts a G-buffer row into, with their
-//!   node positions. It runs the shader's own planner (`shading::interp::plan_row`,
-//!   which `adaptive-auto`'s per-interval choice, the datapath's power-of-two cutting
-//!   and the region degree policy live in), so the plan is the one the frame was
-//!   shaded with.
+//!   node positions. It runs the shader's own planner (`shading::planner`, where the
+//!   runs, `adaptive-auto`'s error-bounded choice, the datapath's power-of-two cutting
+//!   and the region degree policy live) and reads its plan, so the plan is the one the
+//!   frame was shaded with.
 //! * [`inspect_pixel`]: one pixel's interval, the exact intensities at its nodes (the
 //!   shader's own node normals and exact kernel), the float polynomial through them
 //!   and, for power-of-two widths, the bit-accurate run of the simulated datapath
@@ -21,9 +21,11 @@ use crate::datapath::{IntervalRun, simulate_interval};
 use crate::frame::Frame;
 use crate::raster::{BandDone, GRows, NO_TRIANGLE, Raster, RunKind, row_runs};
 use crate::scene::Scene;
-use crate::shading::interp::{self, Fill, PolyScratch, RowPlanKind};
+use crate::shading::interp;
+use crate::shading::plan::{RowPlan as ShaderPlan, RowPlanKind};
+use crate::shading::planner;
 use crate::shading::poly::horner;
-use crate::shading::{NodeSet, ShadeContext, Shading, ShadingMode};
+use crate::shading::{ShadeContext, Shading, ShadingMode};
 
 /// How the pixels of a planned row are produced.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -40,21 +42,15 @@ pub enum RowShading {
     /// itself interpolates vertex lighting.)
     ExactMode,
     /// `adaptive-auto` found that nodes cannot pay on this row and shaded every pixel
-    /// exactly: each triangle run is one [`PlannedFill::Exact`] interval.
+    /// exactly: each of its runs is one [`PlannedFill::Exact`] interval.
     ExactRow,
     /// The polynomial shader planned the row: runs too short for nodes are single
     /// exact intervals, the others are cut as the mode says.
     Planned,
 }
 
-/// How one planned interval's pixels are produced.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-pub enum PlannedFill {
-    /// A polynomial through exact intensities at the node set's nodes.
-    Poly(NodeSet),
-    /// Every pixel shaded exactly (each pixel is a node).
-    Exact,
-}
+/// How one planned interval's pixels are produced: the shader's own [`Fill`].
+pub use crate::shading::Fill as PlannedFill;
 
 /// One interval of a row: pixels `start ..= end` (t = 0 at `start`, t = 1 at `end`).
 ///
@@ -146,7 +142,8 @@ fn exact_runs(kind: RunKind, scene: &Scene, rows: &GRows<'_>) -> Vec<PlannedInte
     let mut runs = Vec::new();
     row_runs(
         kind,
-        &rows.triangle[range],
+        &rows.triangle[range.clone()],
+        &rows.front[range],
         &scene.mesh.triangles,
         &mut runs,
     );
@@ -197,29 +194,30 @@ pub fn plan_row(scene: &Scene, raster: &Raster, shading: &Shading, y: u32) -> Ro
         };
     }
     let ctx = ShadeContext::new(scene, shading, &raster.world_normals);
-    let mut s = PolyScratch::new(0);
-    match interp::plan_row(&ctx, &rows, 0, &mut s) {
-        RowPlanKind::Empty => RowPlan::empty(y, RowShading::Empty),
-        RowPlanKind::Exact => RowPlan {
-            y,
-            shading: RowShading::ExactRow,
-            // `adaptive-auto` always works on triangle runs.
-            intervals: exact_runs(RunKind::Triangle, scene, &rows),
-        },
-        RowPlanKind::Planned => RowPlan {
-            y,
-            shading: RowShading::Planned,
-            intervals: planned_intervals(&rows, range.start as u32, &s),
-        },
+    let done = BandDone {
+        rows,
+        setups: &raster.setups,
+        world_normals: &raster.world_normals,
+    };
+    let mut plan = ShaderPlan::default();
+    let shading = match planner::plan_row(&ctx, &done, 0, &mut plan) {
+        RowPlanKind::Empty => return RowPlan::empty(y, RowShading::Empty),
+        RowPlanKind::Exact => RowShading::ExactRow,
+        RowPlanKind::Planned => RowShading::Planned,
+    };
+    RowPlan {
+        y,
+        shading,
+        intervals: planned_intervals(&rows, range.start as u32, &plan),
     }
 }
 
-/// The shader's plan in `s` as public intervals; `lo` is the column the runs' starts
-/// are relative to.
-fn planned_intervals(rows: &GRows<'_>, lo: u32, s: &PolyScratch) -> Vec<PlannedInterval> {
-    let mut out = Vec::with_capacity(s.intervals.len() + s.runs.len());
-    let mut intervals = s.intervals.iter();
-    for (run, &direct) in s.runs.iter().zip(&s.run_direct) {
+/// The shader's plan as public intervals; `lo` is the column the runs' starts are
+/// relative to.
+fn planned_intervals(rows: &GRows<'_>, lo: u32, plan: &ShaderPlan) -> Vec<PlannedInterval> {
+    let mut out = Vec::with_capacity(plan.intervals.len() + plan.runs.len());
+    let mut intervals = plan.intervals.iter();
+    for (run, &direct) in plan.runs.iter().zip(&plan.run_direct) {
         let a = lo + run.start;
         let region = rows.region[a as usize];
         if direct {
@@ -228,19 +226,11 @@ fn planned_intervals(rows: &GRows<'_>, lo: u32, s: &PolyScratch) -> Vec<PlannedI
         }
         // A planned run's intervals are consecutive, the last one closing the run.
         for iv in intervals.by_ref() {
-            let nodes = match iv.fill {
-                Fill::Poly(set) => set.nodes().len(),
-                Fill::Exact => (iv.end - iv.start) as usize + 1,
-            };
-            let k = iv.first_node as usize;
             out.push(PlannedInterval {
                 start: iv.start,
                 end: iv.end,
-                fill: match iv.fill {
-                    Fill::Poly(set) => PlannedFill::Poly(set),
-                    Fill::Exact => PlannedFill::Exact,
-                },
-                node_x: s.node_x.get(k..k + nodes).unwrap_or_default().to_vec(),
+                fill: iv.fill,
+                node_x: plan.nodes_of(iv).to_vec(),
                 region,
             });
             if iv.closes_run {

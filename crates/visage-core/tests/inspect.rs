@@ -37,8 +37,9 @@ fn check_tiling(scene: &Scene, r: &Renderer, kind: RunKind, plan: &RowPlan) {
     let w = r.raster.gbuffer.width as usize;
     let y = plan.y as usize;
     let row = &r.raster.gbuffer.triangle[y * w..(y + 1) * w];
+    let front = &r.raster.gbuffer.front[y * w..(y + 1) * w];
     let mut runs = Vec::new();
-    row_runs(kind, row, &scene.mesh.triangles, &mut runs);
+    row_runs(kind, row, front, &scene.mesh.triangles, &mut runs);
     if runs.is_empty() {
         assert_eq!(plan.shading, RowShading::Empty);
         assert!(plan.intervals.is_empty());
@@ -135,8 +136,15 @@ fn plans_tile_every_run_and_account_for_every_exact_evaluation() {
             RunKind::Surface,
         ),
         (Shading::new(ShadingMode::Adaptive), RunKind::Triangle),
-        (Shading::new(ShadingMode::AdaptiveAuto), RunKind::Triangle),
-        (ops_auto, RunKind::Triangle),
+        (Shading::new(ShadingMode::AdaptiveAuto), RunKind::Surface),
+        (ops_auto, RunKind::Surface),
+        (
+            Shading {
+                runs: RunKind::Triangle,
+                ..Shading::new(ShadingMode::AdaptiveAuto)
+            },
+            RunKind::Triangle,
+        ),
         (Shading::new(ShadingMode::Datapath), RunKind::Triangle),
         (
             Shading {

@@ -171,6 +171,9 @@ gbuffer_planes! {
     setup: u32 = NO_TRIANGLE,
     /// Region label of the triangle.
     region: u8 = 0,
+    /// True where the visible triangle faces the camera (where runs of a connected
+    /// surface must stop at a fold; see [`super::RunKind::Surface`]).
+    front: bool = false,
 }
 
 impl GBuffer {

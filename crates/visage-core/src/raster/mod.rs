@@ -583,8 +583,9 @@ fn resolve_run(
             Some(ag),
             Some(ab),
             Some(sp),
+            Some(fr),
         ) = blocks!(
-            nx, ny, nz, b1, b2, triangle, region, albedo_r, albedo_g, albedo_b, spec
+            nx, ny, nz, b1, b2, triangle, region, albedo_r, albedo_g, albedo_b, spec, front
         )
         else {
             // The last columns of the row: one by one.
@@ -597,7 +598,7 @@ fn resolve_run(
                 (p.b1[x], p.b2[x]) = (wb1, wb2);
                 (p.triangle[x], p.region[x]) = (s.triangle, region);
                 (p.albedo_r[x], p.albedo_g[x], p.albedo_b[x]) = (albedo.x, albedo.y, albedo.z);
-                p.spec[x] = 1.0;
+                (p.spec[x], p.front[x]) = (1.0, s.front_facing);
             }
             break;
         };
@@ -618,6 +619,7 @@ fn resolve_run(
         *rg = [region; LANES];
         (*ar, *ag, *ab) = ([albedo.x; LANES], [albedo.y; LANES], [albedo.z; LANES]);
         *sp = [1.0; LANES];
+        *fr = [s.front_facing; LANES];
         x += LANES;
     }
     if albedo_map.is_none() && specular_map.is_none() {

@@ -1,6 +1,13 @@
 //! `adaptive-auto`: per interval, the degree and length that meet an error tolerance
-//! (in 8-bit LSB of linear intensity) with the fewest exact evaluations, chosen from
-//! the normal's turn across the interval and the terminator.
+//! (in 8-bit LSB of linear intensity) with the fewest exact evaluations.
+//!
+//! The bound of an interval has two parts. The normal's turn across it bounds the
+//! error of a polynomial through the intensities of a smoothly turning normal
+//! (`paper.md` §5). Then the G-buffer's normals at every pixel are compared with the
+//! same polynomial through the node normals: where the normal field kinks at triangle
+//! edges (surface runs cross them) or bends more than a polynomial can follow, that
+//! residual times the intensity's slope with respect to the normal is added. An
+//! interval is also never laid across the terminator of any light.
 
 use std::fmt;
 use std::str::FromStr;
@@ -9,9 +16,9 @@ use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
 use super::ShadeContext;
-use super::interp::{PolyScratch, push_exact, push_poly};
-use super::poly::{Eval, NodeSet};
-use crate::raster::GRows;
+use super::plan::RowPlan;
+use super::poly::{Eval, NodeSet, horner};
+use crate::raster::BandDone;
 
 /// Runs shorter than this are shaded exactly, in one pass with their neighbours: the
 /// bookkeeping of nodes and intervals would cost more than it saves.
@@ -153,31 +160,141 @@ fn turn_angle(a: Vec3, b: Vec3) -> f32 {
     c * (1.0 + c * c / 24.0)
 }
 
-/// Plans pixels `a ..= last` of a run whose first node (at `a`) is already pushed.
-pub(crate) fn plan_auto(
-    ctx: &ShadeContext<'_>,
-    g: &GRows<'_>,
+/// What the bound reads of one run: unit normals and lit-light bits per pixel.
+struct RunNormals<'b, 'd> {
+    done: &'b BandDone<'d>,
+    /// G-buffer index of the row's first pixel, and its pixel-centre row.
     row_start: usize,
+    yc: f32,
+    /// First pixel column of the run.
+    a: u32,
+    /// Unit normal per pixel.
+    unit: Vec<Vec3>,
+    /// Per pixel, the number of changes of the lit-light bits from the run's start:
+    /// an interval crosses no terminator when it is the same at both ends.
+    terminators: Vec<u32>,
+    /// Per pixel, the largest `N̂·H` over the lights.
+    max_half: Vec<f32>,
+}
+
+impl<'b, 'd> RunNormals<'b, 'd> {
+    fn of(ctx: &ShadeContext<'_>, done: &'b BandDone<'d>, row: u32, a: u32, last: u32) -> Self {
+        let g = &done.rows;
+        let row_start = row as usize * g.width as usize;
+        let n = (last - a + 1) as usize;
+        let (mut unit, mut terminators, mut max_half) = (
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+        );
+        let mut previous = None;
+        let mut changes = 0;
+        for x in a..=last {
+            let i = row_start + x as usize;
+            let u = Vec3::new(g.nx[i], g.ny[i], g.nz[i]).normalize_or_zero();
+            let lit = ctx
+                .surface
+                .lights
+                .iter()
+                .fold(0u32, |bits, l| (bits << 1) | u32::from(u.dot(l.dir) > 0.0));
+            changes += u32::from(previous.is_some_and(|p| p != lit));
+            previous = Some(lit);
+            unit.push(u);
+            terminators.push(changes);
+            max_half.push(
+                ctx.surface
+                    .lights
+                    .iter()
+                    .map(|l| u.dot(l.half))
+                    .fold(0.0, f32::max),
+            );
+        }
+        RunNormals {
+            done,
+            row_start,
+            yc: (g.y0 + row) as f32 + 0.5,
+            a,
+            unit,
+            terminators,
+            max_half,
+        }
+    }
+
+    fn at(&self, x: u32) -> Vec3 {
+        self.unit[(x - self.a) as usize]
+    }
+
+    /// The unit normal at a node, as the shader evaluates it.
+    fn at_node(&self, mesh: &crate::mesh::Mesh, x: f32) -> Vec3 {
+        if x.fract() == 0.0 {
+            return self.at(x as u32);
+        }
+        super::nodes::node_normal(mesh, self.done, self.row_start, self.yc, x).normalize_or_zero()
+    }
+
+    fn crosses_terminator(&self, start: u32, end: u32) -> bool {
+        let k = |x: u32| self.terminators[(x - self.a) as usize];
+        k(start) != k(end)
+    }
+}
+
+/// The error bound in 8-bit LSB of the final colour of interval `start ..= start + len`
+/// with node set `set`: the smooth part from the node normals' turn, plus the residual
+/// of the pixels' normals against the polynomial through the node normals.
+fn bound_lsb(
+    ctx: &ShadeContext<'_>,
+    normals: &RunNormals<'_, '_>,
+    set: NodeSet,
+    start: u32,
+    len: u32,
+) -> f32 {
+    let nodes = set.nodes();
+    let at_node: Vec<Vec3> = nodes
+        .iter()
+        .map(|t| normals.at_node(&ctx.scene.mesh, start as f32 + t * len as f32))
+        .collect();
+    // The turn along the node normals (not just end to end, so a wiggle counts).
+    let turn: f32 = at_node.windows(2).map(|w| turn_angle(w[0], w[1])).sum();
+    let smooth = error_lsb(ctx, set, turn);
+    if smooth > ctx.settings.tolerance_lsb {
+        return smooth;
+    }
+    let component = |f: fn(Vec3) -> f32| {
+        let v: Vec<f32> = at_node.iter().map(|&n| f(n)).collect();
+        set.coefficients(&v)
+    };
+    let (cx, cy, cz) = (component(|n| n.x), component(|n| n.y), component(|n| n.z));
+    let mut residual = 0.0f32;
+    let mut max_half = 0.0f32;
+    for k in 1..len {
+        let x = start + k;
+        let t = k as f32 / len as f32;
+        let q = Vec3::new(horner(cx, t), horner(cy, t), horner(cz, t)).normalize_or_zero();
+        residual = residual.max((normals.at(x) - q).length());
+        max_half = max_half.max(normals.max_half[(x - normals.a) as usize]);
+    }
+    // The intensity's slope with respect to the normal near these normals: 1 for the
+    // diffuse term, n·(N̂·H)^(n−1) for the specular one.
+    let n = ctx.surface.shininess;
+    let c = (max_half + residual).min(1.0);
+    let slope = ctx.surface.kd + ctx.surface.ks * n * c.powf((n - 1.0).max(0.0));
+    smooth + 255.0 * ctx.light_sum * slope * residual
+}
+
+/// Plans pixels `a ..= last` of a run whose first node (at `a`) is already pushed.
+pub(crate) fn plan_run(
+    ctx: &ShadeContext<'_>,
+    done: &BandDone<'_>,
+    row: u32,
     a: u32,
     last: u32,
-    s: &mut PolyScratch,
+    plan: &mut RowPlan,
 ) {
     if last - a < EXACT_RUN_PX {
-        push_exact(a, last, true, s);
+        plan.push_exact(a, last, true);
         return;
     }
-    let raw = |x: u32| {
-        let i = row_start + x as usize;
-        Vec3::new(g.nx[i], g.ny[i], g.nz[i])
-    };
-    let unit = |x: u32| raw(x).normalize_or_zero();
-    // The sign of N·L needs no normalised normal.
-    let lit = |n: Vec3| {
-        ctx.surface
-            .lights
-            .iter()
-            .fold(0u32, |bits, l| (bits << 1) | u32::from(n.dot(l.dir) > 0.0))
-    };
+    let normals = RunNormals::of(ctx, done, row, a, last);
     let costs = PlanCosts::of(
         ctx.settings.auto_cost,
         ctx.surface.lights.len(),
@@ -186,12 +303,10 @@ pub(crate) fn plan_auto(
     let tolerance = ctx.settings.tolerance_lsb;
     let cubic = ctx.settings.nodes;
     let mut start = a;
-    let mut n_start = unit(start);
     // Neighbouring intervals want similar lengths: start the search at twice the last.
     let mut previous = ctx.settings.max_interval;
     while start < last {
         let remaining = last - start;
-        let lit_start = lit(n_start);
         let mut best: Option<(f32, u32, NodeSet)> = None;
         let mut len = (2 * previous).min(ctx.settings.max_interval).min(remaining);
         while len >= 2 {
@@ -199,11 +314,9 @@ pub(crate) fn plan_auto(
             if best.is_some_and(|(c, _, _)| c <= costs.interval_px(1.0, len as f32)) {
                 break;
             }
-            let end = raw(start + len);
-            if lit(end) == lit_start && lit(raw(start + len / 2)) == lit_start {
-                let theta = turn_angle(n_start, end.normalize_or_zero());
+            if !normals.crosses_terminator(start, start + len) {
                 for set in [NodeSet::Linear, NodeSet::Quadratic, cubic] {
-                    if error_lsb(ctx, set, theta) <= tolerance {
+                    if bound_lsb(ctx, &normals, set, start, len) <= tolerance {
                         let cost = costs.interval_px(set.degree() as f32, len as f32);
                         if best.is_none_or(|(c, _, _)| cost < c) {
                             best = Some((cost, len, set));
@@ -216,18 +329,17 @@ pub(crate) fn plan_auto(
         }
         match best {
             Some((cost, len, set)) if cost < 1.0 => {
-                push_poly(start, start + len, set, start + len == last, s);
+                plan.push_poly(start, start + len, set, start + len == last);
                 start += len;
                 previous = len;
             }
             _ => {
                 // Nothing meets the tolerance cheaply here: shade a few pixels exactly.
                 let end = (start + 2).min(last);
-                push_exact(start, end, end == last, s);
+                plan.push_exact(start, end, end == last);
                 start = end;
             }
         }
-        n_start = unit(start);
     }
 }
 

@@ -1,55 +1,27 @@
-//! The polynomial modes on a band of G-buffer rows: runs are cut into intervals, each
-//! interval's nodes are shaded exactly (all nodes of a row in one vectorised pass),
-//! and the pixels between come from the interval polynomials of `poly`.
+//! The executor of the polynomial modes: a row's plan (`super::planner`) is filled on
+//! a band of G-buffer rows: each interval's nodes are shaded exactly (all nodes of a
+//! row in one vectorised pass), and the pixels between come from the interval
+//! polynomials of `poly`.
 //!
 //! Diffuse and specular are fitted separately, per colour channel where the lights are
 //! coloured, with the node intensities of all lights summed first (a polynomial through
 //! summed nodes is the sum of the per-light polynomials), or per light with
 //! `per_light`.
 
-use glam::Vec3;
-
 use super::counters::OpCounts;
 use super::exact::{IntensitySink, Lobe, exact_into, exact_ops};
 use super::fastmath::Power;
-use super::poly::{Eval, LANES, NodeSet, evaluate_pair};
-use super::{Degree, ShadeContext, ShadingMode};
+use super::plan::{Fill, RowPlan, RowPlanKind};
+use super::planner::plan_row;
+use super::poly::{Eval, LANES, evaluate_pair};
+use super::{ShadeContext, ShadingMode};
 use crate::frame::FrameBand;
-use crate::raster::{BandDone, GRows, Run, RunKind, row_runs};
-
-/// How one interval's pixels are produced.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) enum Fill {
-    /// A polynomial through exact nodes.
-    Poly(NodeSet),
-    /// Every pixel shaded exactly (each pixel is a node).
-    Exact,
-}
-
-/// Pixels `start .. end` of a row and how they are filled; `nodes` indexes the row's
-/// node list (the first node is shared with the previous interval of the run).
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Interval {
-    pub(crate) start: u32,
-    pub(crate) end: u32,
-    /// Length in pixels from the first node to the last (t = 1).
-    len: f32,
-    pub(crate) first_node: u32,
-    pub(crate) fill: Fill,
-    /// The run's last interval also writes its end pixel (the t = 1 node).
-    pub(crate) closes_run: bool,
-}
+use crate::raster::{BandDone, GRows};
 
 /// Working memory of one band, reused row after row.
 pub(crate) struct PolyScratch {
-    /// The row's runs, relative to the start of its covered extent.
-    pub(crate) runs: Vec<Run>,
-    /// Per run: shaded by the fused exact kernel, with its direct neighbours.
-    pub(crate) run_direct: Vec<bool>,
-    /// The intervals of the runs not shaded directly, in row order.
-    pub(crate) intervals: Vec<Interval>,
-    /// Node positions in pixel-index space (pixel centres at whole numbers).
-    pub(crate) node_x: Vec<f32>,
+    /// The row's plan.
+    pub(crate) plan: RowPlan,
     node_n: [Vec<f32>; 3],
     node_d: [Vec<f32>; 3],
     node_s: [Vec<f32>; 3],
@@ -77,10 +49,7 @@ impl PolyScratch {
     pub(crate) fn new(width: usize) -> PolyScratch {
         let plane = || vec![0.0; plane_len(width)];
         PolyScratch {
-            runs: Vec::new(),
-            run_direct: Vec::new(),
-            intervals: Vec::new(),
-            node_x: Vec::new(),
+            plan: RowPlan::default(),
             node_n: [Vec::new(), Vec::new(), Vec::new()],
             node_d: [Vec::new(), Vec::new(), Vec::new()],
             node_s: [Vec::new(), Vec::new(), Vec::new()],
@@ -97,79 +66,6 @@ fn plane_len(width: usize) -> usize {
     width + 1 + LANES
 }
 
-/// What [`plan_row`] decided for one row.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum RowPlanKind {
-    /// No covered pixel.
-    Empty,
-    /// `adaptive-auto`: nodes cannot pay on this row, every pixel is shaded exactly
-    /// (the scratch's runs and intervals are not filled).
-    Exact,
-    /// The scratch holds the row's runs (`runs`, `run_direct`), intervals and nodes.
-    Planned,
-}
-
-/// Plans one row (band-relative `row`) of a polynomial mode into `s`: the runs, which
-/// of them are shaded directly, the intervals of the others and their node positions.
-/// The shader and `crate::inspect` both plan rows here.
-#[inline]
-pub(crate) fn plan_row(
-    ctx: &ShadeContext<'_>,
-    g: &GRows<'_>,
-    row: u32,
-    s: &mut PolyScratch,
-) -> RowPlanKind {
-    let range = g.covered_range(row);
-    if range.is_empty() {
-        return RowPlanKind::Empty;
-    }
-    let base = range.start;
-    let row_start = row as usize * g.width as usize;
-    if ctx.mode == ShadingMode::AdaptiveAuto {
-        let [spans, covered] = g.row_spans[row as usize];
-        let costs = super::auto::PlanCosts::of(
-            ctx.settings.auto_cost,
-            ctx.surface.lights.len(),
-            ctx.settings.eval,
-        );
-        if !costs.row_pays(spans, covered, ctx.settings.max_interval) {
-            // Even the best case of nodes costs more here: shade the row exactly.
-            return RowPlanKind::Exact;
-        }
-    }
-    let kind = if ctx.mode == ShadingMode::AdaptiveAuto {
-        RunKind::Triangle
-    } else {
-        ctx.settings.runs
-    };
-    row_runs(
-        kind,
-        &g.triangle[range.clone()],
-        &ctx.scene.mesh.triangles,
-        &mut s.runs,
-    );
-    s.intervals.clear();
-    s.node_x.clear();
-    let runs = std::mem::take(&mut s.runs);
-    let direct_below = if ctx.mode == ShadingMode::AdaptiveAuto {
-        super::auto::DIRECT_RUN_PX
-    } else {
-        2
-    };
-    s.run_direct.clear();
-    for run in &runs {
-        // Too short for nodes to pay: shaded exactly, straight to the output.
-        let direct = run.len < direct_below;
-        s.run_direct.push(direct);
-        if !direct {
-            let a = (base - row_start) as u32 + run.start;
-            plan_run(ctx, g, row_start, a, run.len, s);
-        }
-    }
-    s.runs = runs;
-    RowPlanKind::Planned
-}
-
 /// Shades one row (band-relative `row`) with a polynomial mode.
 #[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
 pub(crate) fn poly_row<'c, 'd, 'o>(
@@ -182,7 +78,7 @@ pub(crate) fn poly_row<'c, 'd, 'o>(
 ) {
     let g = &done.rows;
     let range = g.covered_range(row);
-    match plan_row(ctx, g, row, s) {
+    match plan_row(ctx, done, row, &mut s.plan) {
         RowPlanKind::Empty => return,
         RowPlanKind::Exact => {
             exact_row(ctx, g, range, out, counts);
@@ -210,7 +106,7 @@ pub(crate) fn poly_row<'c, 'd, 'o>(
     });
     if let Some(hw) = datapath.as_ref().filter(|hw| !hw.float) {
         // Each planned run's first node.
-        let planned = s.run_direct.iter().filter(|d| !**d).count() as u64;
+        let planned = s.plan.run_direct.iter().filter(|d| !**d).count() as u64;
         counts.datapath_cycles += hw.phong_cycles * planned;
     }
     for (k, lights) in groups.iter().enumerate() {
@@ -227,21 +123,23 @@ pub(crate) fn poly_row<'c, 'd, 'o>(
     let lights = ctx.surface.lights.len();
     let power = Power::of(ctx.surface.shininess);
     let per_node = exact_ops(Lobe::Blinn, power, lights, false);
-    counts.accumulate(&per_node.times(s.node_x.len() as u64));
+    counts.accumulate(&per_node.times(s.plan.node_x.len() as u64));
 
     // Direct runs next to each other are shaded in one exact pass; the others combine
     // their intensities with albedo and specular map, one pass over each stretch.
     let lo = range.start - row_start;
     let direct_ops = exact_ops(Lobe::Blinn, power, lights, true);
     let mut k = 0;
-    while k < s.runs.len() {
-        let (first, direct) = (s.runs[k], s.run_direct[k]);
+    while k < s.plan.runs.len() {
+        let (first, direct) = (s.plan.runs[k], s.plan.run_direct[k]);
         let x0 = lo + first.start as usize;
         let mut end = x0 + first.len as usize;
         k += 1;
-        while k < s.runs.len() && s.run_direct[k] == direct && lo + s.runs[k].start as usize == end
+        while k < s.plan.runs.len()
+            && s.plan.run_direct[k] == direct
+            && lo + s.plan.runs[k].start as usize == end
         {
-            end += s.runs[k].len as usize;
+            end += s.plan.runs[k].len as usize;
             k += 1;
         }
         if direct {
@@ -295,111 +193,7 @@ fn exact_segment(
     super::exact::exact_colours(Lobe::Blinn, &ctx.surface, g, r, out, false);
 }
 
-/// Cuts one run (pixels `a .. a + len` of the row) into intervals, appending nodes.
-fn plan_run(
-    ctx: &ShadeContext<'_>,
-    g: &GRows<'_>,
-    row_start: usize,
-    a: u32,
-    len: u32,
-    s: &mut PolyScratch,
-) {
-    let last = a + len - 1;
-    s.node_x.push(a as f32);
-    if len <= 1 {
-        push_exact(a, a, true, s);
-        return;
-    }
-    if ctx.mode == ShadingMode::AdaptiveAuto {
-        super::auto::plan_auto(ctx, g, row_start, a, last, s);
-        return;
-    }
-    let set = fixed_set(ctx, g.region[row_start + a as usize]);
-    let Some(set) = set else {
-        super::auto::plan_auto(ctx, g, row_start, a, last, s);
-        return;
-    };
-    let w = ctx.settings.interval;
-    let mut start = a;
-    while start < last {
-        let mut end = (start + w).min(last);
-        if ctx.mode == ShadingMode::Datapath {
-            // The hardware's t = j·2^−k needs power-of-two intervals: the rest of a run
-            // is cut into shorter powers of two, single pixels shaded exactly.
-            let len = (end - start).next_power_of_two();
-            let len = if len > end - start { len / 2 } else { len };
-            end = start + len;
-            if len == 1 {
-                push_exact(start, end, end == last, s);
-                start = end;
-                continue;
-            }
-        }
-        push_poly(start, end, set, end == last, s);
-        start = end;
-    }
-}
-
-/// The node set of a fixed-degree mode, or `None` where the policy says "auto".
-fn fixed_set(ctx: &ShadeContext<'_>, region: u8) -> Option<NodeSet> {
-    let degree = match ctx.mode {
-        ShadingMode::Linear => Degree::One,
-        ShadingMode::Quadratic => Degree::Two,
-        ShadingMode::Cubic => Degree::Three,
-        // The hardware has no per-interval planner: "auto" regions are cubic there.
-        ShadingMode::Datapath => match ctx.settings.policy.degree(region) {
-            Degree::Auto => Degree::Three,
-            d => d,
-        },
-        _ => ctx.settings.policy.degree(region),
-    };
-    match degree {
-        Degree::One => Some(NodeSet::Linear),
-        Degree::Two => Some(NodeSet::Quadratic),
-        Degree::Three => Some(ctx.settings.nodes),
-        Degree::Auto => None,
-    }
-}
-
-/// Appends a polynomial interval from pixel `start` to `end` (t = 1), whose t = 0 node
-/// is already the last node pushed.
-pub(super) fn push_poly(start: u32, end: u32, set: NodeSet, closes_run: bool, s: &mut PolyScratch) {
-    let first_node = s.node_x.len() as u32 - 1;
-    let len = (end - start) as f32;
-    for &t in &set.nodes()[1..] {
-        s.node_x.push(start as f32 + t * len);
-    }
-    s.intervals.push(Interval {
-        start,
-        end,
-        len,
-        first_node,
-        fill: Fill::Poly(set),
-        closes_run,
-    });
-}
-
-/// Appends pixels `start .. end` shaded exactly, each pixel a node; the node at `start`
-/// is already the last node pushed, and `end` gets one (the next interval's t = 0).
-pub(super) fn push_exact(start: u32, end: u32, closes_run: bool, s: &mut PolyScratch) {
-    let first_node = s.node_x.len() as u32 - 1;
-    s.node_x.extend((start + 1..=end).map(|x| x as f32));
-    s.intervals.push(Interval {
-        start,
-        end,
-        len: (end - start) as f32,
-        first_node,
-        fill: Fill::Exact,
-        closes_run,
-    });
-}
-
-/// The interpolated normal at every node. At a pixel position it is the G-buffer's;
-/// between two pixels of the same triangle it is interpolated linearly between theirs
-/// (the perspective-correct normal is a ratio of linear functions of x, so across one
-/// pixel the linear blend differs from it by about 1e-7 on a face: far below one LSB,
-/// and it needs no triangle set-up); otherwise the nearest pixel's triangle is evaluated
-/// at the node's exact position.
+/// The interpolated normal at every node ([`super::nodes::node_normal`]).
 #[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
 fn node_normals<'c, 'd>(
     ctx: &ShadeContext<'c>,
@@ -408,37 +202,13 @@ fn node_normals<'c, 'd>(
     yc: f32,
     s: &mut PolyScratch,
 ) {
-    let g = &done.rows;
-    let n = s.node_x.len();
+    let n = s.plan.node_x.len();
     for plane in &mut s.node_n {
         plane.clear();
         plane.reserve(n.next_multiple_of(16));
     }
-    for k in 0..n {
-        let x = s.node_x[k];
-        let left = x as usize;
-        let f = x - left as f32;
-        let p = row_start + left;
-        let normal = if f == 0.0 {
-            Vec3::new(g.nx[p], g.ny[p], g.nz[p])
-        } else if g.triangle[p] == g.triangle[p + 1] {
-            let (a, b) = (
-                Vec3::new(g.nx[p], g.ny[p], g.nz[p]),
-                Vec3::new(g.nx[p + 1], g.ny[p + 1], g.nz[p + 1]),
-            );
-            a + (b - a) * f
-        } else {
-            let nearest = if f < 0.5 { p } else { p + 1 };
-            match done.setups.get(g.setup[nearest]) {
-                Some(setup) => {
-                    let b = setup.barycentrics(x + 0.5, yc);
-                    let [i0, i1, i2] = ctx.scene.mesh.triangles[setup.triangle as usize]
-                        .map(|v| done.world_normals[v as usize]);
-                    i0 * b.x + i1 * b.y + i2 * b.z
-                }
-                None => Vec3::new(g.nx[nearest], g.ny[nearest], g.nz[nearest]),
-            }
-        };
+    for &x in &s.plan.node_x {
+        let normal = super::nodes::node_normal(&ctx.scene.mesh, done, row_start, yc, x);
         s.node_n[0].push(normal.x);
         s.node_n[1].push(normal.y);
         s.node_n[2].push(normal.z);
@@ -449,7 +219,7 @@ fn node_normals<'c, 'd>(
 fn node_intensities(ctx: &ShadeContext<'_>, lights: &[super::LightTerm], s: &mut PolyScratch) {
     // Pad the batch to whole vectors (16 lanes covers AVX-512), so no node falls into
     // the loop's scalar remainder; the padding repeats the last normal.
-    let n = s.node_x.len().next_multiple_of(16);
+    let n = s.plan.node_x.len().next_multiple_of(16);
     for plane in &mut s.node_n {
         let last = plane.last().copied().unwrap_or(1.0);
         plane.resize(n, last);
@@ -482,7 +252,7 @@ pub(crate) fn exact_nodes(
     node_x: &[f32],
 ) -> ([Vec<f32>; 3], [Vec<f32>; 3]) {
     let mut s = PolyScratch::new(0);
-    s.node_x.extend_from_slice(node_x);
+    s.plan.node_x.extend_from_slice(node_x);
     let row_start = row as usize * done.rows.width as usize;
     let yc = (done.rows.y0 + row) as f32 + 0.5;
     node_normals(ctx, done, row_start, yc, &mut s);
@@ -516,7 +286,7 @@ fn fill_pixels<'h>(
     counts: &mut OpCounts,
 ) {
     let PolyScratch {
-        intervals,
+        plan,
         node_d,
         node_s,
         pix_d,
@@ -524,7 +294,7 @@ fn fill_pixels<'h>(
         tmp,
         ..
     } = s;
-    for iv in intervals.iter() {
+    for iv in plan.intervals.iter() {
         let (a, b) = (
             iv.start as usize,
             iv.end as usize + usize::from(iv.closes_run),

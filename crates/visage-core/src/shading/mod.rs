@@ -11,6 +11,9 @@ mod exact;
 pub mod fastmath;
 mod gouraud;
 pub(crate) mod interp;
+mod nodes;
+pub(crate) mod plan;
+pub(crate) mod planner;
 pub mod poly;
 
 use std::fmt;
@@ -23,6 +26,7 @@ use serde::{Deserialize, Serialize};
 pub use auto::{AutoCost, interval_error};
 pub use counters::{CostModel, OpCounts};
 pub use exact::Lobe;
+pub use plan::Fill;
 pub use poly::{Eval, NodeSet};
 
 use crate::frame::{Frame, FrameBand};
@@ -85,6 +89,16 @@ impl ShadingMode {
             ShadingMode::Adaptive => "adaptive",
             ShadingMode::AdaptiveAuto => "adaptive-auto",
             ShadingMode::Datapath => "datapath",
+        }
+    }
+
+    /// The runs the mode's intervals live in unless told otherwise: surface runs for
+    /// `adaptive-auto`, whose error bound sees the triangle edges they cross; the
+    /// paper's triangle spans for the others.
+    pub fn default_runs(self) -> RunKind {
+        match self {
+            ShadingMode::AdaptiveAuto => RunKind::Surface,
+            _ => RunKind::Triangle,
         }
     }
 
@@ -287,8 +301,9 @@ pub struct Shading {
     pub nodes: NodeSet,
     /// Polynomial evaluation.
     pub eval: Eval,
-    /// What intervals live in (fixed-degree modes; `adaptive-auto` uses triangle runs).
-    #[serde(skip)]
+    /// What intervals live in ([`ShadingMode::default_runs`] unless chosen; files
+    /// from before the choice was saved read as triangle runs, as they were shaded).
+    #[serde(default)]
     pub runs: RunKind,
     /// One polynomial per light instead of one through the summed nodes.
     pub per_light: bool,
@@ -312,14 +327,14 @@ pub struct Shading {
 
 impl Shading {
     /// `mode` with the default parameters (w = 16, node set 1, forward differences,
-    /// triangle runs, 64 px and 0.5 LSB for `adaptive-auto`, the paper's region rule).
+    /// the mode's runs, 64 px and 0.5 LSB for `adaptive-auto`, the paper's region rule).
     pub fn new(mode: ShadingMode) -> Shading {
         Shading {
             mode,
             interval: 16,
             nodes: NodeSet::Set1,
             eval: Eval::Fd,
-            runs: RunKind::Triangle,
+            runs: mode.default_runs(),
             per_light: false,
             max_interval: 64,
             tolerance_lsb: 0.5,

@@ -1,0 +1,133 @@
+//! The planner: turns one G-buffer row into a [`RowPlan`]. It finds the row's runs
+//! (triangle spans, or surface runs that cross triangle edges and stop at folds;
+//! `crate::raster::row_runs`),
+//! decides which are too short for nodes, and cuts the others into intervals: at the
+//! mode's fixed length and degree (the paper's modes and the datapath's powers of
+//! two), or error-bounded by `adaptive-auto` (`super::auto`). The shader and
+//! `crate::inspect` both plan rows here, so the inspector shows the shaded plan.
+
+use super::auto;
+use super::plan::{RowPlan, RowPlanKind};
+use super::poly::NodeSet;
+use super::{Degree, ShadeContext, ShadingMode};
+use crate::raster::{BandDone, row_runs};
+
+/// Plans band-relative row `row` of `done` into `plan`.
+pub(crate) fn plan_row(
+    ctx: &ShadeContext<'_>,
+    done: &BandDone<'_>,
+    row: u32,
+    plan: &mut RowPlan,
+) -> RowPlanKind {
+    plan.clear();
+    let g = &done.rows;
+    let range = g.covered_range(row);
+    if range.is_empty() {
+        return RowPlanKind::Empty;
+    }
+    let base = range.start;
+    let row_start = row as usize * g.width as usize;
+    row_runs(
+        ctx.settings.runs,
+        &g.triangle[range.clone()],
+        &g.front[range.clone()],
+        &ctx.scene.mesh.triangles,
+        &mut plan.runs,
+    );
+    if ctx.mode == ShadingMode::AdaptiveAuto {
+        let covered = plan.runs.iter().map(|r| r.len).sum();
+        let costs = auto::PlanCosts::of(
+            ctx.settings.auto_cost,
+            ctx.surface.lights.len(),
+            ctx.settings.eval,
+        );
+        if !costs.row_pays(plan.runs.len() as u32, covered, ctx.settings.max_interval) {
+            // Even the best case of nodes costs more here: shade the row exactly.
+            plan.run_direct.resize(plan.runs.len(), true);
+            return RowPlanKind::Exact;
+        }
+    }
+    let direct_below = if ctx.mode == ShadingMode::AdaptiveAuto {
+        auto::DIRECT_RUN_PX
+    } else {
+        2
+    };
+    let runs = std::mem::take(&mut plan.runs);
+    for run in &runs {
+        // Too short for nodes to pay: shaded exactly, straight to the output.
+        let direct = run.len < direct_below;
+        plan.run_direct.push(direct);
+        if !direct {
+            let a = (base - row_start) as u32 + run.start;
+            plan_run(ctx, done, row, a, run.len, plan);
+        }
+    }
+    plan.runs = runs;
+    RowPlanKind::Planned
+}
+
+/// Cuts one run (pixels `a .. a + len` of the row) into intervals, appending nodes.
+fn plan_run(
+    ctx: &ShadeContext<'_>,
+    done: &BandDone<'_>,
+    row: u32,
+    a: u32,
+    len: u32,
+    plan: &mut RowPlan,
+) {
+    let row_start = row as usize * done.rows.width as usize;
+    let last = a + len - 1;
+    plan.start_run(a);
+    if len <= 1 {
+        plan.push_exact(a, a, true);
+        return;
+    }
+    let set = match ctx.mode {
+        ShadingMode::AdaptiveAuto => None,
+        _ => fixed_set(ctx, done.rows.region[row_start + a as usize]),
+    };
+    let Some(set) = set else {
+        auto::plan_run(ctx, done, row, a, last, plan);
+        return;
+    };
+    let w = ctx.settings.interval;
+    let mut start = a;
+    while start < last {
+        let mut end = (start + w).min(last);
+        if ctx.mode == ShadingMode::Datapath {
+            // The hardware's t = j·2^−k needs power-of-two intervals: the rest of a run
+            // is cut into shorter powers of two, single pixels shaded exactly.
+            let len = (end - start).next_power_of_two();
+            let len = if len > end - start { len / 2 } else { len };
+            end = start + len;
+            if len == 1 {
+                plan.push_exact(start, end, end == last);
+                start = end;
+                continue;
+            }
+        }
+        plan.push_poly(start, end, set, end == last);
+        start = end;
+    }
+}
+
+/// The node set of a fixed-degree mode, or `None` where the policy says "auto".
+fn fixed_set(ctx: &ShadeContext<'_>, region: u8) -> Option<NodeSet> {
+    let degree = match ctx.mode {
+        ShadingMode::Linear => Degree::One,
+        ShadingMode::Quadratic => Degree::Two,
+        ShadingMode::Cubic => Degree::Three,
+        // The hardware has no per-interval planner: "auto" regions are cubic there.
+        ShadingMode::Datapath => match ctx.settings.policy.degree(region) {
+            Degree::Auto => Degree::Three,
+            d => d,
+        },
+        _ => ctx.settings.policy.degree(region),
+    };
+    match degree {
+        Degree::One => Some(NodeSet::Linear),
+        Degree::Two => Some(NodeSet::Quadratic),
+        Degree::Three => Some(ctx.settings.nodes),
+        Degree::Auto => None,
+    }
+}
