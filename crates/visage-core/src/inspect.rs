@@ -140,13 +140,7 @@ fn exact_runs(kind: RunKind, scene: &Scene, rows: &GRows<'_>) -> Vec<PlannedInte
     let range = rows.covered_range(0);
     let lo = range.start as u32;
     let mut runs = Vec::new();
-    row_runs(
-        kind,
-        &rows.triangle[range.clone()],
-        &rows.front[range],
-        &scene.mesh.triangles,
-        &mut runs,
-    );
+    row_runs(kind, rows.row_ids(range), &scene.mesh.triangles, &mut runs);
     runs.iter()
         .map(|run| {
             let a = lo + run.start;

@@ -34,12 +34,14 @@ fn plans(scene: &Scene, r: &Renderer, shading: &Shading) -> Vec<RowPlan> {
 /// Checks that `plan` tiles the runs of `kind` of its row exactly and that every
 /// interval's nodes fit its fill.
 fn check_tiling(scene: &Scene, r: &Renderer, kind: RunKind, plan: &RowPlan) {
-    let w = r.raster.gbuffer.width as usize;
     let y = plan.y as usize;
-    let row = &r.raster.gbuffer.triangle[y * w..(y + 1) * w];
-    let front = &r.raster.gbuffer.front[y * w..(y + 1) * w];
     let mut runs = Vec::new();
-    row_runs(kind, row, front, &scene.mesh.triangles, &mut runs);
+    row_runs(
+        kind,
+        r.raster.gbuffer.row_ids(plan.y),
+        &scene.mesh.triangles,
+        &mut runs,
+    );
     if runs.is_empty() {
         assert_eq!(plan.shading, RowShading::Empty);
         assert!(plan.intervals.is_empty());

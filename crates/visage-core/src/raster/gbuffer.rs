@@ -177,6 +177,17 @@ gbuffer_planes! {
 }
 
 impl GBuffer {
+    /// The planes of row `y` that runs follow.
+    pub fn row_ids(&self, y: u32) -> super::RowIds<'_> {
+        let w = self.width as usize;
+        let row = y as usize * w..(y as usize + 1) * w;
+        super::RowIds {
+            triangle: &self.triangle[row.clone()],
+            front: &self.front[row.clone()],
+            depth: &self.depth[row],
+        }
+    }
+
     /// Number of pixels a triangle covers (from the per-row counts of the resolve
     /// pass, so no scan of the image).
     pub fn covered_px(&self) -> usize {
@@ -195,7 +206,16 @@ impl GBandMut<'_> {
     }
 }
 
-impl GRows<'_> {
+impl<'a> GRows<'a> {
+    /// The planes that runs follow over G-buffer index range `range`.
+    pub fn row_ids(&self, range: std::ops::Range<usize>) -> super::RowIds<'a> {
+        super::RowIds {
+            triangle: &self.triangle[range.clone()],
+            front: &self.front[range.clone()],
+            depth: &self.depth[range],
+        }
+    }
+
     /// Index range of the covered extent of row `row` (relative to the band) in the
     /// band's planes: every covered pixel of the row lies inside it.
     pub fn covered_range(&self, row: u32) -> std::ops::Range<usize> {

@@ -14,7 +14,7 @@ use glam::{Mat3, Mat4, Vec2, Vec3};
 use rayon::prelude::*;
 
 pub use gbuffer::{GBuffer, GRows, NO_TRIANGLE};
-pub use runs::{Run, RunKind, mean_run_px, row_runs};
+pub use runs::{RowIds, Run, RunKind, mean_run_px, row_runs};
 pub use setup::{SUBPIXEL_BITS, TriangleSetup};
 
 use crate::mesh::Mesh;

@@ -16,13 +16,11 @@ use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
 use super::ShadeContext;
+use super::fastmath::Power;
 use super::plan::RowPlan;
 use super::poly::{Eval, NodeSet, horner};
-use crate::raster::BandDone;
+use crate::raster::{BandDone, GRows};
 
-/// Runs shorter than this are shaded exactly, in one pass with their neighbours: the
-/// bookkeeping of nodes and intervals would cost more than it saves.
-pub(crate) const DIRECT_RUN_PX: u32 = 12;
 /// Within a planned run, stretches this short are shaded exactly.
 const EXACT_RUN_PX: u32 = 3;
 
@@ -127,6 +125,13 @@ impl PlanCosts {
         best < self.exact_px
     }
 
+    /// Whether nodes can pay on a run of `len` pixels at best (cubic intervals of the
+    /// longest length, the run's first node shared by nobody): shorter runs are
+    /// shaded exactly, in one pass with their neighbours.
+    pub(crate) fn run_pays(&self, len: u32, max_interval: u32) -> bool {
+        self.row_pays(1, len, max_interval)
+    }
+
     /// Cost per pixel of an interval of `len` pixels with `degree + 1` nodes (one
     /// shared with the previous interval), relative to shading it exactly.
     fn interval_px(&self, degree: f32, len: f32) -> f32 {
@@ -161,13 +166,13 @@ fn turn_angle(a: Vec3, b: Vec3) -> f32 {
 }
 
 /// What the bound reads of one run: unit normals and lit-light bits per pixel.
-struct RunNormals<'b, 'd> {
-    done: &'b BandDone<'d>,
+#[derive(Default)]
+struct RunNormals {
+    /// First pixel column of the run.
+    a: u32,
     /// G-buffer index of the row's first pixel, and its pixel-centre row.
     row_start: usize,
     yc: f32,
-    /// First pixel column of the run.
-    a: u32,
     /// Unit normal per pixel.
     unit: Vec<Vec3>,
     /// Per pixel, the number of changes of the lit-light bits from the run's start:
@@ -177,46 +182,30 @@ struct RunNormals<'b, 'd> {
     max_half: Vec<f32>,
 }
 
-impl<'b, 'd> RunNormals<'b, 'd> {
-    fn of(ctx: &ShadeContext<'_>, done: &'b BandDone<'d>, row: u32, a: u32, last: u32) -> Self {
-        let g = &done.rows;
-        let row_start = row as usize * g.width as usize;
-        let n = (last - a + 1) as usize;
-        let (mut unit, mut terminators, mut max_half) = (
-            Vec::with_capacity(n),
-            Vec::with_capacity(n),
-            Vec::with_capacity(n),
-        );
+impl RunNormals {
+    /// Fills the buffers for pixels `a ..= last` of band row `row`.
+    fn fill(&mut self, ctx: &ShadeContext<'_>, g: &GRows<'_>, row: u32, a: u32, last: u32) {
+        self.a = a;
+        self.row_start = row as usize * g.width as usize;
+        self.yc = (g.y0 + row) as f32 + 0.5;
+        self.unit.clear();
+        self.terminators.clear();
+        self.max_half.clear();
         let mut previous = None;
         let mut changes = 0;
         for x in a..=last {
-            let i = row_start + x as usize;
+            let i = self.row_start + x as usize;
             let u = Vec3::new(g.nx[i], g.ny[i], g.nz[i]).normalize_or_zero();
-            let lit = ctx
-                .surface
-                .lights
-                .iter()
-                .fold(0u32, |bits, l| (bits << 1) | u32::from(u.dot(l.dir) > 0.0));
+            let (mut lit, mut half) = (0u32, 0.0f32);
+            for l in &ctx.surface.lights {
+                lit = (lit << 1) | u32::from(u.dot(l.dir) > 0.0);
+                half = half.max(u.dot(l.half));
+            }
             changes += u32::from(previous.is_some_and(|p| p != lit));
             previous = Some(lit);
-            unit.push(u);
-            terminators.push(changes);
-            max_half.push(
-                ctx.surface
-                    .lights
-                    .iter()
-                    .map(|l| u.dot(l.half))
-                    .fold(0.0, f32::max),
-            );
-        }
-        RunNormals {
-            done,
-            row_start,
-            yc: (g.y0 + row) as f32 + 0.5,
-            a,
-            unit,
-            terminators,
-            max_half,
+            self.unit.push(u);
+            self.terminators.push(changes);
+            self.max_half.push(half);
         }
     }
 
@@ -225,11 +214,12 @@ impl<'b, 'd> RunNormals<'b, 'd> {
     }
 
     /// The unit normal at a node, as the shader evaluates it.
-    fn at_node(&self, mesh: &crate::mesh::Mesh, x: f32) -> Vec3 {
+    fn at_node(&self, ctx: &ShadeContext<'_>, done: &BandDone<'_>, x: f32) -> Vec3 {
         if x.fract() == 0.0 {
             return self.at(x as u32);
         }
-        super::nodes::node_normal(mesh, self.done, self.row_start, self.yc, x).normalize_or_zero()
+        super::nodes::node_normal(&ctx.scene.mesh, done, self.row_start, self.yc, x)
+            .normalize_or_zero()
     }
 
     fn crosses_terminator(&self, start: u32, end: u32) -> bool {
@@ -238,50 +228,69 @@ impl<'b, 'd> RunNormals<'b, 'd> {
     }
 }
 
-/// The error bound in 8-bit LSB of the final colour of interval `start ..= start + len`
-/// with node set `set`: the smooth part from the node normals' turn, plus the residual
-/// of the pixels' normals against the polynomial through the node normals.
-fn bound_lsb(
+/// Whether interval `start ..= start + len` with node set `set` stays within the
+/// tolerance: the smooth part of the bound from the node normals' turn, plus, at every
+/// pixel, its normal's residual against the polynomial through the node normals times
+/// the intensity's slope there (stopping at the first pixel that breaks the bound).
+fn within_bound(
     ctx: &ShadeContext<'_>,
-    normals: &RunNormals<'_, '_>,
+    done: &BandDone<'_>,
+    normals: &RunNormals,
     set: NodeSet,
     start: u32,
     len: u32,
-) -> f32 {
+) -> bool {
+    let tolerance = ctx.settings.tolerance_lsb;
     let nodes = set.nodes();
-    let at_node: Vec<Vec3> = nodes
-        .iter()
-        .map(|t| normals.at_node(&ctx.scene.mesh, start as f32 + t * len as f32))
-        .collect();
-    // The turn along the node normals (not just end to end, so a wiggle counts).
-    let turn: f32 = at_node.windows(2).map(|w| turn_angle(w[0], w[1])).sum();
-    let smooth = error_lsb(ctx, set, turn);
-    if smooth > ctx.settings.tolerance_lsb {
-        return smooth;
+    let mut at_node = [Vec3::ZERO; 4];
+    for (n, t) in at_node.iter_mut().zip(nodes) {
+        *n = normals.at_node(ctx, done, start as f32 + t * len as f32);
     }
-    let component = |f: fn(Vec3) -> f32| {
-        let v: Vec<f32> = at_node.iter().map(|&n| f(n)).collect();
-        set.coefficients(&v)
+    let at_node = &at_node[..nodes.len()];
+    // The turn across the interval at the fastest rate the node normals turn between
+    // neighbouring nodes: the smooth part assumes a steadily turning normal, and a
+    // normal that turns fast over part of the interval bends the intensity as much as
+    // a steady turn at that rate would.
+    let turn = at_node
+        .windows(2)
+        .zip(nodes.windows(2))
+        .map(|(n, t)| turn_angle(n[0], n[1]) / (t[1] - t[0]))
+        .fold(0.0, f32::max);
+    let smooth = error_lsb(ctx, set, turn);
+    if smooth > tolerance {
+        return false;
+    }
+    let mut values = [0.0f32; 4];
+    let mut component = |f: fn(Vec3) -> f32| {
+        for (v, &n) in values.iter_mut().zip(at_node) {
+            *v = f(n);
+        }
+        set.coefficients(&values[..nodes.len()])
     };
     let (cx, cy, cz) = (component(|n| n.x), component(|n| n.y), component(|n| n.z));
-    let mut residual = 0.0f32;
-    let mut max_half = 0.0f32;
+    // The intensity's slope with respect to the normal: 1 for the diffuse term,
+    // n·(N̂·H)^(n−1) for the specular one, with N̂·H bounded along the segment from
+    // the pixel's normal to the polynomial's.
+    let (kd, ks, n) = (ctx.surface.kd, ctx.surface.ks, ctx.surface.shininess);
+    let power = Power::of((n - 1.0).max(0.0));
+    let budget = (tolerance - smooth) / (255.0 * ctx.light_sum);
+    let inv_len = 1.0 / len as f32;
     for k in 1..len {
         let x = start + k;
-        let t = k as f32 / len as f32;
+        let t = k as f32 * inv_len;
         let q = Vec3::new(horner(cx, t), horner(cy, t), horner(cz, t)).normalize_or_zero();
-        residual = residual.max((normals.at(x) - q).length());
-        max_half = max_half.max(normals.max_half[(x - normals.a) as usize]);
+        let residual = (normals.at(x) - q).length();
+        let c = (normals.max_half[(x - normals.a) as usize] + residual).clamp(0.0, 1.0);
+        let slope = kd + ks * n * power.apply::<false>(c);
+        if slope * residual > budget {
+            return false;
+        }
     }
-    // The intensity's slope with respect to the normal near these normals: 1 for the
-    // diffuse term, n·(N̂·H)^(n−1) for the specular one.
-    let n = ctx.surface.shininess;
-    let c = (max_half + residual).min(1.0);
-    let slope = ctx.surface.kd + ctx.surface.ks * n * c.powf((n - 1.0).max(0.0));
-    smooth + 255.0 * ctx.light_sum * slope * residual
+    true
 }
 
-/// Plans pixels `a ..= last` of a run whose first node (at `a`) is already pushed.
+/// Plans pixels `a ..= last` of a run of band row `row` whose first node (at `a`) is
+/// already pushed.
 pub(crate) fn plan_run(
     ctx: &ShadeContext<'_>,
     done: &BandDone<'_>,
@@ -294,13 +303,28 @@ pub(crate) fn plan_run(
         plan.push_exact(a, last, true);
         return;
     }
-    let normals = RunNormals::of(ctx, done, row, a, last);
+    thread_local! {
+        static NORMALS: std::cell::RefCell<RunNormals> = std::cell::RefCell::default();
+    }
+    NORMALS.with_borrow_mut(|normals| {
+        normals.fill(ctx, &done.rows, row, a, last);
+        cut_run(ctx, done, normals, a, last, plan);
+    });
+}
+
+fn cut_run(
+    ctx: &ShadeContext<'_>,
+    done: &BandDone<'_>,
+    normals: &RunNormals,
+    a: u32,
+    last: u32,
+    plan: &mut RowPlan,
+) {
     let costs = PlanCosts::of(
         ctx.settings.auto_cost,
         ctx.surface.lights.len(),
         ctx.settings.eval,
     );
-    let tolerance = ctx.settings.tolerance_lsb;
     let cubic = ctx.settings.nodes;
     let mut start = a;
     // Neighbouring intervals want similar lengths: start the search at twice the last.
@@ -316,7 +340,7 @@ pub(crate) fn plan_run(
             }
             if !normals.crosses_terminator(start, start + len) {
                 for set in [NodeSet::Linear, NodeSet::Quadratic, cubic] {
-                    if bound_lsb(ctx, &normals, set, start, len) <= tolerance {
+                    if within_bound(ctx, done, normals, set, start, len) {
                         let cost = costs.interval_px(set.degree() as f32, len as f32);
                         if best.is_none_or(|(c, _, _)| cost < c) {
                             best = Some((cost, len, set));

@@ -29,33 +29,30 @@ pub(crate) fn plan_row(
     let row_start = row as usize * g.width as usize;
     row_runs(
         ctx.settings.runs,
-        &g.triangle[range.clone()],
-        &g.front[range.clone()],
+        g.row_ids(range.clone()),
         &ctx.scene.mesh.triangles,
         &mut plan.runs,
     );
+    let costs = auto::PlanCosts::of(
+        ctx.settings.auto_cost,
+        ctx.surface.lights.len(),
+        ctx.settings.eval,
+    );
     if ctx.mode == ShadingMode::AdaptiveAuto {
         let covered = plan.runs.iter().map(|r| r.len).sum();
-        let costs = auto::PlanCosts::of(
-            ctx.settings.auto_cost,
-            ctx.surface.lights.len(),
-            ctx.settings.eval,
-        );
         if !costs.row_pays(plan.runs.len() as u32, covered, ctx.settings.max_interval) {
             // Even the best case of nodes costs more here: shade the row exactly.
             plan.run_direct.resize(plan.runs.len(), true);
             return RowPlanKind::Exact;
         }
     }
-    let direct_below = if ctx.mode == ShadingMode::AdaptiveAuto {
-        auto::DIRECT_RUN_PX
-    } else {
-        2
-    };
     let runs = std::mem::take(&mut plan.runs);
     for run in &runs {
         // Too short for nodes to pay: shaded exactly, straight to the output.
-        let direct = run.len < direct_below;
+        let direct = match ctx.mode {
+            ShadingMode::AdaptiveAuto => !costs.run_pays(run.len, ctx.settings.max_interval),
+            _ => run.len < 2,
+        };
         plan.run_direct.push(direct);
         if !direct {
             let a = (base - row_start) as u32 + run.start;
