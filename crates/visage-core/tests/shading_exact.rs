@@ -6,7 +6,7 @@ use glam::Vec3;
 use visage_core::mesh::default_face::default_face;
 use visage_core::mesh::shapes::icosphere;
 use visage_core::metrics::nmse;
-use visage_core::{Frame, Light, Projection, Scene, ShadingMode, render};
+use visage_core::{Frame, Light, Lighting, Projection, Scene, ShadingMode, render};
 
 const SIZE: u32 = 256;
 const RADIUS_PX: f32 = 100.0;
@@ -256,5 +256,34 @@ fn frames_are_bitwise_identical_for_any_thread_count() {
                 .all(|(a, b)| a.to_bits() == b.to_bits())
         );
         assert_eq!(f.triangle, first.triangle);
+    }
+}
+
+#[test]
+fn scalar_phong_is_phong_one_pixel_at_a_time() {
+    // The paper's baseline runs the vector kernel's arithmetic and power method, so it
+    // draws the same image bit for bit (only its speed differs), for integer and
+    // non-integer shininess and any number of lights.
+    let mut scene = Scene::new(Arc::new(default_face()));
+    for (n, lights) in [(30.0, 2), (17.5, 1), (64.0, 3)] {
+        scene.material.n = n;
+        scene.lights = Lighting::ThreePoint.lights(None);
+        scene.lights.truncate(lights);
+        let phong = render(&scene, 320, 240, ShadingMode::Phong);
+        let scalar = render(&scene, 320, 240, ShadingMode::PhongScalar);
+        let bits = |f: &Frame| {
+            f.r.iter()
+                .chain(&f.g)
+                .chain(&f.b)
+                .map(|v| v.to_bits())
+                .collect::<Vec<_>>()
+        };
+        assert!(phong.covered_px > 10_000);
+        assert_eq!(
+            bits(&phong.frame),
+            bits(&scalar.frame),
+            "n = {n}, {lights} lights"
+        );
+        assert_eq!(phong.counts, scalar.counts, "n = {n}");
     }
 }

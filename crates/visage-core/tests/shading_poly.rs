@@ -55,7 +55,7 @@ fn ortho(mesh: Mesh, half_height: f32) -> Scene {
 #[test]
 fn cubic_on_long_spans_costs_three_sixteenths_of_an_evaluation_per_pixel() {
     let scene = ortho(curved_quad(), 1.2);
-    let r = render(&scene, 512, 512, ShadingMode::Cubic);
+    let r = render(&scene, 1024, 1024, ShadingMode::Cubic);
     let per_px = r.counts.exact_evals as f64 / r.covered_px as f64;
     // Three new nodes per 16-pixel interval, plus each span's first node and the ends
     // of spans cut by the diagonal.
@@ -63,7 +63,7 @@ fn cubic_on_long_spans_costs_three_sixteenths_of_an_evaluation_per_pixel() {
         (per_px - 3.0 / 16.0).abs() < 0.02,
         "{per_px} exact evaluations per pixel"
     );
-    let linear = render(&scene, 512, 512, ShadingMode::Linear);
+    let linear = render(&scene, 1024, 1024, ShadingMode::Linear);
     let per_px = linear.counts.exact_evals as f64 / linear.covered_px as f64;
     assert!((per_px - 1.0 / 16.0).abs() < 0.02, "linear: {per_px}");
 }
@@ -134,8 +134,8 @@ fn adaptive_auto_keeps_to_its_tolerance_on_a_sphere() {
 fn adaptive_auto_by_measured_cost_falls_back_to_the_exact_image() {
     let mut scene = ortho(icosphere(1.0, 2), 1.1);
     scene.material.n = 20.0;
-    let phong = render(&scene, 512, 512, ShadingMode::Phong);
-    let auto = render(&scene, 512, 512, ShadingMode::AdaptiveAuto);
+    let phong = render(&scene, 1024, 1024, ShadingMode::Phong);
+    let auto = render(&scene, 1024, 1024, ShadingMode::AdaptiveAuto);
     assert_eq!(auto.counts.exact_evals, auto.covered_px as u64);
     assert_eq!(auto.counts.poly_evals, 0);
     assert_eq!(compare(&auto.frame, &phong.frame).max_err_lsb, 0.0);
@@ -162,7 +162,7 @@ fn sphere_specular_nmse_is_within_a_factor_of_three_of_the_paper_table() {
         runs: visage_core::raster::RunKind::Surface,
         ..Shading::new(mode)
     };
-    let phong = render(&scene, 512, 512, shading(ShadingMode::Phong, 16));
+    let phong = render(&scene, 1024, 1024, shading(ShadingMode::Phong, 16));
     for (w, paper) in PAPER {
         for (k, mode) in [
             ShadingMode::Linear,
@@ -173,7 +173,7 @@ fn sphere_specular_nmse_is_within_a_factor_of_three_of_the_paper_table() {
         .enumerate()
         {
             let ours = compare(
-                &render(&scene, 512, 512, shading(mode, w)).frame,
+                &render(&scene, 1024, 1024, shading(mode, w)).frame,
                 &phong.frame,
             )
             .nmse_specular;
@@ -324,4 +324,41 @@ fn adaptive_uses_the_degree_of_each_region() {
     });
     assert!(cubic_cheeks.r == frame(Shading::new(ShadingMode::Cubic)).r);
     assert!(cubic_cheeks.r != adaptive.r);
+}
+
+#[test]
+fn on_a_dense_face_surface_runs_keep_the_bound_where_triangle_spans_collapse() {
+    // The default face subdivided to 135k triangles: at 1024² a triangle's span is
+    // about a pixel, so the paper's intervals collapse; surface runs cross the
+    // triangle edges, and the residual of the normals against the node polynomial
+    // keeps the error bounded where the normal field kinks at those edges.
+    let scene = Scene::new(Arc::new(visage_core::mesh::shapes::dense_face(2)));
+    let phong = render(&scene, 1024, 1024, ShadingMode::Phong);
+    let per_px = |r: &visage_core::Renderer| r.counts.exact_evals as f64 / r.covered_px as f64;
+    let surface = render(&scene, 1024, 1024, auto_by_ops());
+    let triangle = render(
+        &scene,
+        1024,
+        1024,
+        Shading {
+            runs: visage_core::raster::RunKind::Triangle,
+            ..auto_by_ops()
+        },
+    );
+    let stats = compare(&surface.frame, &phong.frame);
+    let tolerance = auto_by_ops().tolerance_lsb;
+    eprintln!(
+        "surface runs: max {:.3} LSB, {:.3} exact/px; triangle spans: {:.3} exact/px",
+        stats.max_err_lsb,
+        per_px(&surface),
+        per_px(&triangle)
+    );
+    // The bound's constants are estimates (`paper.md` §5): a little slack.
+    assert!(
+        stats.max_err_lsb <= 1.2 * tolerance as f64,
+        "max {}",
+        stats.max_err_lsb
+    );
+    assert!(per_px(&surface) < 0.6, "{}", per_px(&surface));
+    assert!(per_px(&surface) < 0.6 * per_px(&triangle));
 }

@@ -105,7 +105,7 @@ pub(crate) fn exact_into<S: Sink>(
     sink: &mut S,
 ) {
     let power = Power::of(surface.shininess);
-    dispatch(lobe, power, lights, normal, sink);
+    dispatch(lobe, power, lights, normal, sink, false);
 }
 
 #[multiversion(targets(
@@ -119,15 +119,36 @@ fn dispatch<'n, S: Sink>(
     lights: &[LightTerm],
     normal: [&'n [f32]; 3],
     sink: &mut S,
+    scalar: bool,
 ) {
     macro_rules! by_lights {
         ($fma:literal, $int:literal, $reflect:literal) => {
-            match lights.len() {
-                0 => kernel::<$fma, $int, $reflect, 0, S>(power, lights, normal, sink),
-                1 => kernel::<$fma, $int, $reflect, 1, S>(power, lights, normal, sink),
-                2 => kernel::<$fma, $int, $reflect, 2, S>(power, lights, normal, sink),
-                3 => kernel::<$fma, $int, $reflect, 3, S>(power, lights, normal, sink),
-                _ => kernel::<$fma, $int, $reflect, MAX_LIGHTS, S>(power, lights, normal, sink),
+            match (lights.len(), scalar) {
+                (0, _) => kernel::<$fma, $int, $reflect, 0, false, S>(power, lights, normal, sink),
+                (1, false) => {
+                    kernel::<$fma, $int, $reflect, 1, false, S>(power, lights, normal, sink)
+                }
+                (2, false) => {
+                    kernel::<$fma, $int, $reflect, 2, false, S>(power, lights, normal, sink)
+                }
+                (3, false) => {
+                    kernel::<$fma, $int, $reflect, 3, false, S>(power, lights, normal, sink)
+                }
+                (_, false) => kernel::<$fma, $int, $reflect, MAX_LIGHTS, false, S>(
+                    power, lights, normal, sink,
+                ),
+                (1, true) => {
+                    kernel::<$fma, $int, $reflect, 1, true, S>(power, lights, normal, sink)
+                }
+                (2, true) => {
+                    kernel::<$fma, $int, $reflect, 2, true, S>(power, lights, normal, sink)
+                }
+                (3, true) => {
+                    kernel::<$fma, $int, $reflect, 3, true, S>(power, lights, normal, sink)
+                }
+                (_, true) => {
+                    kernel::<$fma, $int, $reflect, MAX_LIGHTS, true, S>(power, lights, normal, sink)
+                }
             }
         };
     }
@@ -144,8 +165,18 @@ fn dispatch<'n, S: Sink>(
     }
 }
 
+/// The exact kernel over a slice of normals; with `SCALAR` each pixel's index passes
+/// through `black_box`, so the compiler cannot vectorise across pixels: the paper's
+/// baseline, one pixel at a time with exactly the arithmetic of the vector kernel.
 #[inline(always)]
-fn kernel<const FMA: bool, const INT: bool, const REFLECT: bool, const N: usize, S: Sink>(
+fn kernel<
+    const FMA: bool,
+    const INT: bool,
+    const REFLECT: bool,
+    const N: usize,
+    const SCALAR: bool,
+    S: Sink,
+>(
     power: Power,
     lights: &[LightTerm],
     normal: [&[f32]; 3],
@@ -161,6 +192,7 @@ fn kernel<const FMA: bool, const INT: bool, const REFLECT: bool, const N: usize,
     let len = nx.len();
     let (nx, ny, nz) = (&nx[..len], &ny[..len], &nz[..len]);
     for i in 0..len {
+        let i = if SCALAR { std::hint::black_box(i) } else { i };
         let inv = 1.0 / madd::<FMA>(nx[i], nx[i], madd::<FMA>(ny[i], ny[i], nz[i] * nz[i])).sqrt();
         let (ux, uy, uz) = (nx[i] * inv, ny[i] * inv, nz[i] * inv);
         let dot = |a: Vec3| madd::<FMA>(ux, a.x, madd::<FMA>(uy, a.y, uz * a.z));
@@ -244,31 +276,6 @@ fn colours_into<const RECORD: bool>(
     sink: &mut ColourSink<'_, RECORD>,
     scalar: bool,
 ) {
-    if scalar {
-        exact_scalar(surface, normal, sink);
-    } else {
-        exact_into(lobe, surface, &surface.lights, normal, sink);
-    }
-}
-
-/// The paper's baseline: the same exact Blinn shading one pixel at a time with the
-/// library's `sqrt`, division and `powf`, which keeps the compiler from vectorising.
-fn exact_scalar<const RECORD: bool>(
-    surface: &SurfaceTerms,
-    normal: [&[f32]; 3],
-    sink: &mut ColourSink<'_, RECORD>,
-) {
-    for i in 0..normal[0].len() {
-        let n = Vec3::new(normal[0][i], normal[1][i], normal[2][i]);
-        let n = n / n.length();
-        let (mut d, mut s) = (Vec3::ZERO, Vec3::ZERO);
-        for light in &surface.lights {
-            let ndl = n.dot(light.dir);
-            if ndl > 0.0 {
-                d += light.color * ndl;
-                s += light.color * n.dot(light.half).max(0.0).powf(surface.shininess);
-            }
-        }
-        sink.put::<false>(i, d, s);
-    }
+    let power = Power::of(surface.shininess);
+    dispatch(lobe, power, &surface.lights, normal, sink, scalar);
 }

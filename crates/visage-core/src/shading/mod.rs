@@ -39,7 +39,8 @@ use crate::scene::Scene;
 pub enum ShadingMode {
     /// Exact per-pixel Blinn-Phong, normal renormalised per pixel: the reference.
     Phong,
-    /// The same exact shading one pixel at a time, not vectorised: the paper's baseline.
+    /// The same exact shading one pixel at a time, not vectorised: the paper's
+    /// baseline, with the arithmetic and power method of `phong` (so the same image).
     PhongScalar,
     /// Exact per-pixel with the reflection vector, `(R·V)^n`.
     PhongReflect,
@@ -485,15 +486,8 @@ pub fn shade_band(
                 }
                 ShadingMode::PhongScalar => {
                     exact::exact_colours(Lobe::Blinn, &ctx.surface, rows, a..b, out, true);
-                    counts.accumulate(
-                        &exact::exact_ops(
-                            Lobe::Blinn,
-                            fastmath::Power::Real(ctx.surface.shininess),
-                            lights,
-                            true,
-                        )
-                        .times(px),
-                    );
+                    counts
+                        .accumulate(&exact::exact_ops(Lobe::Blinn, power, lights, true).times(px));
                 }
                 _ => gouraud_run(ctx, rows, a, b, out, &mut counts),
             }
