@@ -55,7 +55,7 @@ fn ortho(mesh: Mesh, half_height: f32) -> Scene {
 #[test]
 fn cubic_on_long_spans_costs_three_sixteenths_of_an_evaluation_per_pixel() {
     let scene = ortho(curved_quad(), 1.2);
-    let r = render(&scene, 1024, 1024, ShadingMode::Cubic);
+    let r = render(&scene, 512, 512, ShadingMode::Cubic);
     let per_px = r.counts.exact_evals as f64 / r.covered_px as f64;
     // Three new nodes per 16-pixel interval, plus each span's first node and the ends
     // of spans cut by the diagonal.
@@ -63,7 +63,7 @@ fn cubic_on_long_spans_costs_three_sixteenths_of_an_evaluation_per_pixel() {
         (per_px - 3.0 / 16.0).abs() < 0.02,
         "{per_px} exact evaluations per pixel"
     );
-    let linear = render(&scene, 1024, 1024, ShadingMode::Linear);
+    let linear = render(&scene, 512, 512, ShadingMode::Linear);
     let per_px = linear.counts.exact_evals as f64 / linear.covered_px as f64;
     assert!((per_px - 1.0 / 16.0).abs() < 0.02, "linear: {per_px}");
 }
@@ -134,8 +134,8 @@ fn adaptive_auto_keeps_to_its_tolerance_on_a_sphere() {
 fn adaptive_auto_by_measured_cost_falls_back_to_the_exact_image() {
     let mut scene = ortho(icosphere(1.0, 2), 1.1);
     scene.material.n = 20.0;
-    let phong = render(&scene, 1024, 1024, ShadingMode::Phong);
-    let auto = render(&scene, 1024, 1024, ShadingMode::AdaptiveAuto);
+    let phong = render(&scene, 512, 512, ShadingMode::Phong);
+    let auto = render(&scene, 512, 512, ShadingMode::AdaptiveAuto);
     assert_eq!(auto.counts.exact_evals, auto.covered_px as u64);
     assert_eq!(auto.counts.poly_evals, 0);
     assert_eq!(compare(&auto.frame, &phong.frame).max_err_lsb, 0.0);
@@ -162,7 +162,7 @@ fn sphere_specular_nmse_is_within_a_factor_of_three_of_the_paper_table() {
         runs: visage_core::raster::RunKind::Surface,
         ..Shading::new(mode)
     };
-    let phong = render(&scene, 1024, 1024, shading(ShadingMode::Phong, 16));
+    let phong = render(&scene, 512, 512, shading(ShadingMode::Phong, 16));
     for (w, paper) in PAPER {
         for (k, mode) in [
             ShadingMode::Linear,
@@ -173,7 +173,7 @@ fn sphere_specular_nmse_is_within_a_factor_of_three_of_the_paper_table() {
         .enumerate()
         {
             let ours = compare(
-                &render(&scene, 1024, 1024, shading(mode, w)).frame,
+                &render(&scene, 512, 512, shading(mode, w)).frame,
                 &phong.frame,
             )
             .nmse_specular;

@@ -125,6 +125,12 @@ impl PlanCosts {
         best < self.exact_px
     }
 
+    /// Whether nodes can pay anywhere: on an endless run a pixel costs its polynomial
+    /// and planning alone, which must beat shading it exactly.
+    pub(crate) fn can_pay(&self) -> bool {
+        self.poly_px + self.plan_px < self.exact_px
+    }
+
     /// Whether nodes can pay on a run of `len` pixels at best (cubic intervals of the
     /// longest length, the run's first node shared by nobody): shorter runs are
     /// shaded exactly, in one pass with their neighbours.

@@ -392,6 +392,9 @@ pub struct ShadeContext<'a> {
     /// Gouraud's intensities per triangle: diffuse and specular at corner 0 and their
     /// changes towards corners 1 and 2 (`I = I0 + b1·ΔI1 + b2·ΔI2`).
     triangle_light: Vec<[Vec3; 6]>,
+    /// `adaptive-auto` whose cost model says nodes cannot pay on any run, however
+    /// long: the frame is shaded as `phong`, without planning a row.
+    exact_frame: bool,
 }
 
 impl<'a> ShadeContext<'a> {
@@ -421,6 +424,9 @@ impl<'a> ShadeContext<'a> {
             Vec::new()
         };
         let light_sum = surface.lights.iter().map(|l| l.color.max_element()).sum();
+        let exact_frame = shading.mode == ShadingMode::AdaptiveAuto
+            && !auto::PlanCosts::of(shading.auto_cost, surface.lights.len(), shading.eval)
+                .can_pay();
         ShadeContext {
             mode: shading.mode,
             settings: shading.clone(),
@@ -428,6 +434,7 @@ impl<'a> ShadeContext<'a> {
             scene,
             light_sum,
             triangle_light,
+            exact_frame,
         }
     }
 }
@@ -441,7 +448,7 @@ pub fn shade_band(
 ) -> OpCounts {
     let rows = &done.rows;
     let mut counts = OpCounts::default();
-    if ctx.mode.is_polynomial() {
+    if ctx.mode.is_polynomial() && !ctx.exact_frame {
         thread_local! {
             static SCRATCH: std::cell::RefCell<Option<interp::PolyScratch>> = const { std::cell::RefCell::new(None) };
         }
@@ -475,8 +482,8 @@ pub fn shade_band(
             let px = (b - a) as u64;
             let lights = ctx.surface.lights.len();
             match ctx.mode {
-                ShadingMode::Phong | ShadingMode::PhongReflect => {
-                    let lobe = if ctx.mode == ShadingMode::Phong {
+                ShadingMode::Phong | ShadingMode::PhongReflect | ShadingMode::AdaptiveAuto => {
+                    let lobe = if ctx.mode != ShadingMode::PhongReflect {
                         Lobe::Blinn
                     } else {
                         Lobe::Reflect
