@@ -190,6 +190,46 @@ fn bench_prints_the_table_and_writes_json_and_plot() {
 }
 
 #[test]
+fn bench_studies_mesh_density_on_subdivided_faces() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = visage(
+        &[
+            "bench",
+            "--sizes",
+            "64",
+            "--modes",
+            "phong",
+            "--repeat",
+            "1",
+            "--no-crossover",
+            "--density",
+            "1",
+            "--json",
+            "d.json",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("against mesh density"), "{text}");
+    let report: serde_json::Value = read_json(dir.path(), "d.json");
+    let density = report["density"].as_array().expect("density rows");
+    assert_eq!(density.len(), 2);
+    assert_eq!(density[0]["triangles"], 8448);
+    assert_eq!(density[1]["triangles"], 4 * 8448);
+    // Surface runs are longer than the paper's triangle spans, and need fewer exact
+    // evaluations, at every density.
+    for d in density {
+        let run = |k: &str| d[k]["mean_run_px"].as_f64().unwrap_or(0.0);
+        let evals = |k: &str| d[k]["exact_evals_per_px"].as_f64().unwrap_or(0.0);
+        assert!(run("surface") > 2.0 * run("triangle"), "{d}");
+        assert!(evals("surface") < evals("triangle"), "{d}");
+    }
+    let out = visage(&["bench", "--density", "9"], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
 fn heatmaps_are_written_with_a_legend() {
     let dir = tempfile::tempdir().expect("temp dir");
     let out = visage(

@@ -1,9 +1,11 @@
-//! `visage bench`: the paper's table (mode × size × ns/px × speedup × NMSE) and the
+//! `visage bench`: the paper's table (mode × size × ns/px × speedup × NMSE), the
 //! crossover study of the polynomial method against span length and light count, with
-//! both baselines (vectorised and scalar exact Phong).
+//! both baselines (vectorised and scalar exact Phong), and the study against mesh
+//! density (the mesh Loop-subdivided, as dense as a clinical scan).
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use anyhow::Context;
 use clap::Args;
@@ -11,6 +13,8 @@ use glam::Vec3;
 use image::{Rgb, RgbImage};
 use serde::Serialize;
 use visage_core::label::draw_text;
+use visage_core::mesh::subdivide::{loop_subdivide, subdivide_vertex_data};
+use visage_core::raster::RunKind;
 use visage_core::shading::AutoCost;
 use visage_core::{Light, Lighting, Scene, ShadingMode};
 
@@ -41,6 +45,11 @@ pub struct BenchArgs {
     /// Skip the crossover study (span length and light count).
     #[arg(long)]
     pub no_crossover: bool,
+    /// The density study: the mesh and its Loop subdivisions up to this many steps
+    /// (×4 triangles each, 0–4), at 1024², `adaptive-auto --auto-cost ops` over
+    /// surface runs against the paper's triangle spans.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=4))]
+    pub density: Option<u32>,
     /// Write all results as JSON here.
     #[arg(long)]
     pub json: Option<PathBuf>,
@@ -63,6 +72,15 @@ pub struct CrossoverPoint {
     modelled_speedup: f64,
 }
 
+/// One mesh density: `adaptive-auto --auto-cost ops` over surface runs (the default)
+/// and over the paper's triangle spans.
+#[derive(Debug, Serialize)]
+pub struct DensityPoint {
+    triangles: usize,
+    surface: ModeRow,
+    triangle: ModeRow,
+}
+
 /// Everything `visage bench` measured.
 #[derive(Debug, Serialize)]
 pub struct BenchReport {
@@ -70,6 +88,59 @@ pub struct BenchReport {
     table: Vec<(u32, Vec<ModeRow>)>,
     crossover_span: Vec<CrossoverPoint>,
     crossover_lights: Vec<CrossoverPoint>,
+    density: Vec<DensityPoint>,
+}
+
+/// The density study on `scene`'s mesh subdivided `0 ..= steps` times (labels carried
+/// over to the new vertices).
+fn density(scene: &Scene, args: &BenchArgs, steps: u32) -> anyhow::Result<Vec<DensityPoint>> {
+    let mut points = Vec::new();
+    let mut scene = scene.clone();
+    for step in 0..=steps {
+        if step > 0 {
+            let labels = subdivide_vertex_data(&scene.mesh, &scene.labels);
+            let mesh = loop_subdivide(&scene.mesh);
+            scene = Scene {
+                mesh: Arc::new(mesh),
+                labels: Arc::new(labels),
+                ..scene
+            };
+        }
+        let triangles = scene.mesh.triangle_count();
+        eprintln!("bench: density {triangles} triangles …");
+        let mut rows = Vec::new();
+        for runs in [RunKind::Surface, RunKind::Triangle] {
+            let shading = ShadingArgs {
+                auto_cost: AutoCost::Ops,
+                runs: Some(runs),
+                ..args.shading.clone()
+            };
+            let report = measure(
+                &scene,
+                (1024, 1024),
+                &shading,
+                &[ShadingMode::AdaptiveAuto],
+                args.repeat,
+                None,
+                false,
+            )?;
+            rows.extend(
+                report
+                    .modes
+                    .into_iter()
+                    .find(|m| m.mode == ShadingMode::AdaptiveAuto),
+            );
+        }
+        let (Some(triangle), Some(surface)) = (rows.pop(), rows.pop()) else {
+            anyhow::bail!("the density measurement returned no rows");
+        };
+        points.push(DensityPoint {
+            triangles,
+            surface,
+            triangle,
+        });
+    }
+    Ok(points)
 }
 
 /// The lights of an `n`-light rig (1–4): key, fill, rim, and a weak bounce from below.
@@ -140,6 +211,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         table: Vec::new(),
         crossover_span: Vec::new(),
         crossover_lights: Vec::new(),
+        density: Vec::new(),
     };
     pool.install(|| -> anyhow::Result<()> {
         for &size in &args.sizes {
@@ -180,6 +252,9 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                     .crossover_lights
                     .push(crossover(&scene, args, 2048, 4.0, lights)?);
             }
+        }
+        if let Some(steps) = args.density {
+            report.density = density(&scene, args, steps)?;
         }
         Ok(())
     })?;
@@ -239,6 +314,29 @@ fn tables(report: &BenchReport) -> String {
                 p.modelled_speedup,
                 p.max_err_lsb,
                 p.exact_evals_per_px
+            );
+        }
+    }
+    if !report.density.is_empty() {
+        let _ = write!(
+            s,
+            "\nadaptive-auto (--auto-cost ops) against mesh density, 1024²: surface runs | triangle spans\n\n| triangles | run px | exact/px | max LSB | >1 LSB | modelled | run px | exact/px | max LSB | modelled |\n|---|---|---|---|---|---|---|---|---|---|\n"
+        );
+        for p in &report.density {
+            let (a, b) = (&p.surface, &p.triangle);
+            let _ = writeln!(
+                s,
+                "| {} | {:.1} | {:.3} | {:.2} | {:.4}% | {:.2}× | {:.1} | {:.3} | {:.2} | {:.2}× |",
+                p.triangles,
+                a.mean_run_px,
+                a.exact_evals_per_px,
+                a.max_err_lsb,
+                100.0 * a.over_1lsb_frac,
+                a.modelled_speedup,
+                b.mean_run_px,
+                b.exact_evals_per_px,
+                b.max_err_lsb,
+                b.modelled_speedup
             );
         }
     }
