@@ -519,12 +519,9 @@ fn run_end(ids: &[u32], mut x: usize, end: usize, si: u32) -> usize {
         let Some(block) = ids[x..].first_chunk::<LANES>() else {
             break;
         };
-        let mut same = 0u32;
-        for (l, &id) in block.iter().enumerate() {
-            same |= u32::from(id == si) << l;
-        }
-        if same != (1 << LANES) - 1 {
-            return x + same.trailing_ones() as usize;
+        // One vector compare per block; where the run ends, the last pixels one by one.
+        if *block != [si; LANES] {
+            break;
         }
         x += LANES;
     }
@@ -562,10 +559,6 @@ fn resolve_run(
     };
     // Planes evaluated one row at a time.
     let [inv_w, b1_w, b2_w] = s.attribute_rows(yc);
-    let weights = |xc: f32| {
-        let w = 1.0 / (inv_w.row + inv_w.dx * xc);
-        ((b1_w.row + b1_w.dx * xc) * w, (b2_w.row + b2_w.dx * xc) * w)
-    };
     let mut x = xs.start;
     while x < xs.end {
         macro_rules! blocks {
@@ -590,7 +583,9 @@ fn resolve_run(
         else {
             // The last columns of the row: one by one.
             for x in x..xs.end {
-                let (wb1, wb2) = weights(centre(x));
+                let xc = centre(x);
+                let w = 1.0 / (inv_w.row + inv_w.dx * xc);
+                let (wb1, wb2) = ((b1_w.row + b1_w.dx * xc) * w, (b2_w.row + b2_w.dx * xc) * w);
                 let b0 = 1.0 - wb1 - wb2;
                 p.nx[x] = n0.x * b0 + n1.x * wb1 + n2.x * wb2;
                 p.ny[x] = n0.y * b0 + n1.y * wb1 + n2.y * wb2;
@@ -607,7 +602,9 @@ fn resolve_run(
         let (mut vx, mut vy, mut vz) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
         let (mut v1, mut v2) = ([0.0; LANES], [0.0; LANES]);
         for l in 0..LANES {
-            let (wb1, wb2) = weights((xi + l as i32) as f32 + 0.5);
+            let xc = (xi + l as i32) as f32 + 0.5;
+            let w = 1.0 / (inv_w.row + inv_w.dx * xc);
+            let (wb1, wb2) = ((b1_w.row + b1_w.dx * xc) * w, (b2_w.row + b2_w.dx * xc) * w);
             let b0 = 1.0 - wb1 - wb2;
             vx[l] = n0.x * b0 + n1.x * wb1 + n2.x * wb2;
             vy[l] = n0.y * b0 + n1.y * wb1 + n2.y * wb2;
