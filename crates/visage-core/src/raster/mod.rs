@@ -19,7 +19,7 @@ pub use setup::{SUBPIXEL_BITS, TriangleSetup};
 
 use crate::mesh::Mesh;
 use crate::scene::Scene;
-use setup::{ScreenVertex, SetupInputs, SpanWalker};
+use setup::{ScreenVertices, SetupInputs, SpanWalker};
 
 /// Rows per parallel band for an image `width` pixels wide: about 8k pixels, so a
 /// band's G-buffer and frame rows stay in a core's L2 cache until it is shaded. Depends
@@ -45,7 +45,7 @@ pub struct Raster {
     /// World-space unit vertex normals used for the frame.
     pub world_normals: Vec<Vec3>,
     /// The mesh's vertices transformed for the frame (kept for their memory).
-    vertices: Vec<ScreenVertex>,
+    vertices: ScreenVertices,
     /// The mesh and transform `world_normals` were computed for: while both are the
     /// same the normals are reused (a live `Weak` keeps the mesh's address from being
     /// reused, and a mesh cannot change in place while it is held).
@@ -102,6 +102,8 @@ impl Setups {
         rows_per_band: u32,
         bands: usize,
     ) {
+        // The band of each row, looked up rather than divided twice per setup.
+        let band_of_row: Vec<u32> = (0..input.height).map(|y| y / rows_per_band).collect();
         self.chunks
             .resize_with(triangles.len().div_ceil(CHUNK_TRIANGLES), Default::default);
         self.chunks
@@ -112,7 +114,7 @@ impl Setups {
                 chunk.setups.clear();
                 let first = (c * CHUNK_TRIANGLES) as u32;
                 setup::setup_triangles_into(input, first, tris, &mut chunk.setups);
-                chunk.bin(rows_per_band, bands);
+                chunk.bin(&band_of_row, bands);
             });
     }
 }
@@ -120,8 +122,8 @@ impl Setups {
 impl SetupChunk {
     /// Groups the setups by band (a setup appears in every band its rows touch),
     /// keeping triangle order within each band: a counting sort.
-    fn bin(&mut self, rows_per_band: u32, bands: usize) {
-        let band_of = |y: i32| (y as u32 / rows_per_band) as usize;
+    fn bin(&mut self, band_of_row: &[u32], bands: usize) {
+        let band_of = |y: i32| band_of_row[y as usize] as usize;
         self.band_start.clear();
         self.band_start.resize(bands + 1, 0);
         for s in &self.setups {
@@ -189,13 +191,8 @@ impl Raster {
         height: u32,
     ) -> SetupInputs<'a> {
         let clip_from_model = scene.clip_from_model(width, height);
-        setup::transform_vertices(
-            clip_from_model,
-            &scene.mesh.positions,
-            width,
-            height,
-            &mut self.vertices,
-        );
+        self.vertices
+            .transform(clip_from_model, &scene.mesh.positions, width, height);
         SetupInputs {
             vertices: &self.vertices,
             positions: &scene.mesh.positions,

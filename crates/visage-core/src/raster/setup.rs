@@ -370,59 +370,51 @@ fn div_ceil(a: i64, b: i64) -> i64 {
     -div_floor(-a, b)
 }
 
-/// A mesh vertex transformed for this frame: where it lies inside the guard band, its
-/// snapped position, so triangles sharing it need not snap it again.
-#[derive(Clone, Copy, Debug, Default)]
-pub(crate) struct ScreenVertex {
+/// The mesh's vertices transformed for this frame, as two planes: where a vertex lies
+/// inside the guard band its snapped position, which every triangle's rejection test
+/// reads (eight bytes a vertex, so many fit in cache), and its clip-space z and w,
+/// read only for triangles that survive it.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct ScreenVertices {
     /// Snapped position in sub-pixel units; [`OUTSIDE`] when the vertex is outside the
     /// near plane or the guard band (or its position does not fit), so its triangles
     /// are clipped.
-    snapped: [i32; 2],
-    /// Clip-space z.
-    z: f32,
-    /// Clip-space w.
-    w: f32,
+    snapped: Vec<[i32; 2]>,
+    /// Clip-space z and w.
+    zw: Vec<[f32; 2]>,
 }
 
 /// The snapped position of a vertex that needs clipping.
 const OUTSIDE: [i32; 2] = [i32::MIN, i32::MIN];
 
-impl ScreenVertex {
-    fn new(clip: Vec4, width: u32, height: u32) -> ScreenVertex {
-        let inside = clip_distances(clip).iter().all(|&d| d >= 0.0);
-        let p = snap(clip, width, height);
-        let fits = |c: i64| i32::try_from(c).is_ok_and(|c| c != i32::MIN);
-        ScreenVertex {
-            snapped: if inside && fits(p[0]) && fits(p[1]) {
-                [p[0] as i32, p[1] as i32]
-            } else {
-                OUTSIDE
-            },
-            z: clip.z,
-            w: clip.w,
-        }
+impl ScreenVertices {
+    /// Transforms and snaps every mesh vertex for an image of `width × height`.
+    pub(crate) fn transform(
+        &mut self,
+        clip_from_model: Mat4,
+        positions: &[Vec3],
+        width: u32,
+        height: u32,
+    ) {
+        self.snapped.resize(positions.len(), OUTSIDE);
+        self.zw.resize(positions.len(), [0.0; 2]);
+        self.snapped
+            .par_iter_mut()
+            .zip(self.zw.par_iter_mut())
+            .zip(positions.par_iter())
+            .for_each(|((snapped, zw), p)| {
+                let c = clip_from_model * p.extend(1.0);
+                let inside = clip_distances(c).iter().all(|&d| d >= 0.0);
+                let s = snap(c, width, height);
+                let fits = |v: i64| i32::try_from(v).is_ok_and(|v| v != i32::MIN);
+                *snapped = if inside && fits(s[0]) && fits(s[1]) {
+                    [s[0] as i32, s[1] as i32]
+                } else {
+                    OUTSIDE
+                };
+                *zw = [c.z, c.w];
+            });
     }
-
-    #[inline]
-    fn inside(&self) -> bool {
-        self.snapped != OUTSIDE
-    }
-}
-
-/// Transforms and snaps every mesh vertex for an image of `width × height`.
-pub(crate) fn transform_vertices(
-    clip_from_model: Mat4,
-    positions: &[Vec3],
-    width: u32,
-    height: u32,
-    out: &mut Vec<ScreenVertex>,
-) {
-    out.clear();
-    out.par_extend(
-        positions
-            .par_iter()
-            .map(|p| ScreenVertex::new(clip_from_model * p.extend(1.0), width, height)),
-    );
 }
 
 /// A clip-space position's snapped pixel position, sub-pixel units, y down.
@@ -452,16 +444,17 @@ fn round_to_i64(x: f64) -> i64 {
     }
 }
 
-/// What a triangle setup needs of each corner.
-#[derive(Clone, Copy, Debug)]
-struct Corner {
-    snapped: [i64; 2],
-    /// Clip-space w (its double-precision reciprocal is taken only for triangles
-    /// that survive the rejection tests).
-    w: f32,
-    z: f32,
-    /// Barycentric weights of the corner in the mesh triangle.
-    bary: Vec3,
+/// A triangle's snapped corners that cover a pixel centre, ordered so the area is
+/// positive, with its pixel-centre bounds: what survives the rejection tests.
+struct Covering {
+    corners: [[i64; 2]; 3],
+    /// Corners 1 and 2 of the input were swapped to order them.
+    swapped: bool,
+    front_facing: bool,
+    x: [i64; 2],
+    y: [i64; 2],
+    /// Largest extent of the corners, sub-pixels.
+    extent: i64,
 }
 
 /// A clip-space vertex with its barycentric weights in the original triangle.
@@ -484,7 +477,7 @@ fn clip_distances(v: Vec4) -> [f32; 5] {
 
 /// The scene data every triangle's setup reads.
 pub(crate) struct SetupInputs<'a> {
-    pub vertices: &'a [ScreenVertex],
+    pub vertices: &'a ScreenVertices,
     /// For triangles that must be clipped: the model positions and their transform.
     pub positions: &'a [Vec3],
     pub clip_from_model: Mat4,
@@ -502,20 +495,16 @@ pub(crate) fn setup_triangles_into(
     out: &mut Vec<TriangleSetup>,
 ) {
     const AXES: [Vec3; 3] = [Vec3::X, Vec3::Y, Vec3::Z];
+    let vertices = input.vertices;
     for (i, tri) in triangles.iter().enumerate() {
         let triangle = first + i as u32;
-        let v = tri.map(|k| input.vertices[k as usize]);
-        if v.iter().all(ScreenVertex::inside) {
-            let corners = [0, 1, 2].map(|k| Corner {
-                snapped: v[k].snapped.map(i64::from),
-                w: v[k].w,
-                z: v[k].z,
-                bary: AXES[k],
-            });
-            emit(triangle, corners, input, out);
-        } else {
+        let snapped = tri.map(|k| vertices.snapped[k as usize]);
+        if snapped.contains(&OUTSIDE) {
             let clip = tri.map(|k| input.clip_from_model * input.positions[k as usize].extend(1.0));
             setup_clipped(triangle, clip, input, out);
+        } else if let Some(covering) = cover_test(snapped.map(|p| p.map(i64::from)), input) {
+            let zw = tri.map(|k| vertices.zw[k as usize]);
+            push_setup(triangle, &covering, zw, AXES, out);
         }
     }
 }
@@ -565,83 +554,107 @@ fn setup_clipped(
             return;
         }
     }
-    let corner = |v: &ClipVertex| {
-        let snapped = snap(v.clip, input.width, input.height);
-        Corner {
-            snapped,
-            w: v.clip.w,
-            z: v.clip.z,
-            bary: v.bary,
-        }
-    };
     for i in 1..polygon.len() - 1 {
-        let corners = [&polygon[0], &polygon[i], &polygon[i + 1]].map(corner);
-        emit(triangle, corners, input, out);
+        let fan = [&polygon[0], &polygon[i], &polygon[i + 1]];
+        let snapped = fan.map(|v| snap(v.clip, input.width, input.height));
+        if let Some(covering) = cover_test(snapped, input) {
+            let zw = fan.map(|v| [v.clip.z, v.clip.w]);
+            push_setup(triangle, &covering, zw, fan.map(|v| v.bary), out);
+        }
     }
 }
 
-/// Sets up one triangle from its snapped corners, unless it covers no pixel centre
-/// (zero area, culled, between pixel centres, or a tiny one whose centres all miss).
+/// The rejection tests on a triangle's snapped corners: `None` when it covers no pixel
+/// centre (zero area, culled, between pixel centres, or a tiny one whose centres all
+/// miss), so no plane is computed for it.
 #[inline]
-fn emit(triangle: u32, mut v: [Corner; 3], input: &SetupInputs<'_>, out: &mut Vec<TriangleSetup>) {
-    let [p0, p1, p2] = v.map(|c| c.snapped);
+fn cover_test(mut corners: [[i64; 2]; 3], input: &SetupInputs<'_>) -> Option<Covering> {
+    let [p0, p1, p2] = corners;
     let area2 = (p1[0] - p0[0]) * (p2[1] - p0[1]) - (p2[0] - p0[0]) * (p1[1] - p0[1]);
     if area2 == 0 {
-        return;
+        return None;
     }
     // With y pointing down, a triangle counter-clockwise in NDC has negative area.
     let front_facing = area2 < 0;
     if input.cull_backfaces && !front_facing {
-        return;
+        return None;
     }
-    if area2 < 0 {
-        v.swap(1, 2);
+    if front_facing {
+        corners.swap(1, 2);
     }
-    let corners = v.map(|c| c.snapped);
     let lo = |k: usize| corners[0][k].min(corners[1][k]).min(corners[2][k]);
     let hi = |k: usize| corners[0][k].max(corners[1][k]).max(corners[2][k]);
     // The first and last pixel centres (at +1/2) inside [lo, hi], clamped to the image.
     let first_centre = |lo: i64| -((HALF_PIXEL - lo) >> SUBPIXEL_BITS);
     let last_centre = |hi: i64| (hi - HALF_PIXEL) >> SUBPIXEL_BITS;
-    let x_first = first_centre(lo(0)).max(0);
-    let x_last = last_centre(hi(0)).min(i64::from(input.width) - 1);
-    let y_first = first_centre(lo(1)).max(0);
-    let y_last = last_centre(hi(1)).min(i64::from(input.height) - 1);
-    if x_first > x_last || y_first > y_last {
-        return;
-    }
-    let edges = [
-        Edge::new(corners[0], corners[1]),
-        Edge::new(corners[1], corners[2]),
-        Edge::new(corners[2], corners[0]),
+    let x = [
+        first_centre(lo(0)).max(0),
+        last_centre(hi(0)).min(i64::from(input.width) - 1),
     ];
-    if (x_last - x_first + 1) * (y_last - y_first + 1) <= TINY_CENTRES {
-        let covered = (y_first..=y_last).any(|y| {
+    let y = [
+        first_centre(lo(1)).max(0),
+        last_centre(hi(1)).min(i64::from(input.height) - 1),
+    ];
+    if x[0] > x[1] || y[0] > y[1] {
+        return None;
+    }
+    if (x[1] - x[0] + 1) * (y[1] - y[0] + 1) <= TINY_CENTRES {
+        let edges = [
+            Edge::new(corners[0], corners[1]),
+            Edge::new(corners[1], corners[2]),
+            Edge::new(corners[2], corners[0]),
+        ];
+        let covered = (y[0]..=y[1]).any(|y| {
             let forms = edges.map(|e| e.row_form(y));
-            (x_first..=x_last).any(|x| forms.iter().all(|&(s, k)| s * x + k >= 0))
+            (x[0]..=x[1]).any(|x| forms.iter().all(|&(s, k)| s * x + k >= 0))
         });
         if !covered {
-            return;
+            return None;
         }
     }
-    let extent = (hi(0) - lo(0)).max(hi(1) - lo(1));
-    let px = corners.map(|p| (p[0] as f64 / SUBPIXEL as f64, p[1] as f64 / SUBPIXEL as f64));
+    Some(Covering {
+        corners,
+        swapped: front_facing,
+        front_facing,
+        x,
+        y,
+        extent: (hi(0) - lo(0)).max(hi(1) - lo(1)),
+    })
+}
+
+/// The setup of a covering triangle: its planes from the corners' clip-space z and w
+/// and barycentric weights (in the input's corner order).
+#[inline]
+fn push_setup(
+    triangle: u32,
+    c: &Covering,
+    mut zw: [[f32; 2]; 3],
+    mut bary: [Vec3; 3],
+    out: &mut Vec<TriangleSetup>,
+) {
+    if c.swapped {
+        zw.swap(1, 2);
+        bary.swap(1, 2);
+    }
+    let px = c
+        .corners
+        .map(|p| (p[0] as f64 / SUBPIXEL as f64, p[1] as f64 / SUBPIXEL as f64));
     let basis = PlaneBasis::new(px);
-    let inv_w = v.map(|c| 1.0 / f64::from(c.w));
+    let inv_w = zw.map(|[_, w]| 1.0 / f64::from(w));
     out.push(TriangleSetup {
         triangle,
-        y_first: y_first as i32,
-        y_last: y_last as i32,
-        x_first: x_first as i32,
-        x_last: x_last as i32,
-        corners,
+        y_first: c.y[0] as i32,
+        y_last: c.y[1] as i32,
+        x_first: c.x[0] as i32,
+        x_last: c.x[1] as i32,
+        corners: c.corners,
         origin: [px[0].0 as f32, px[0].1 as f32],
         inv_w: basis.plane(inv_w),
-        b1_over_w: basis.plane([0, 1, 2].map(|i| f64::from(v[i].bary.y) * inv_w[i])),
-        b2_over_w: basis.plane([0, 1, 2].map(|i| f64::from(v[i].bary.z) * inv_w[i])),
-        depth: basis.plane([0, 1, 2].map(|i| f64::from(v[i].z) * inv_w[i])),
-        front_facing,
-        small: x_last - x_first < LANES as i64 && extent <= SMALL_EXTENT,
+        b1_over_w: basis.plane([0, 1, 2].map(|i| f64::from(bary[i].y) * inv_w[i])),
+        b2_over_w: basis.plane([0, 1, 2].map(|i| f64::from(bary[i].z) * inv_w[i])),
+        depth: basis.plane([0, 1, 2].map(|i| f64::from(zw[i][0]) * inv_w[i])),
+        front_facing: c.front_facing,
+        small: c.x[1] - c.x[0] < LANES as i64 && c.extent <= SMALL_EXTENT,
     });
 }
 
@@ -652,8 +665,8 @@ mod tests {
     /// Sets up one triangle given in clip space (w = 1) for a `width × height` image.
     fn setup_sized(clip: [Vec4; 3], width: u32, height: u32) -> Vec<TriangleSetup> {
         let positions = clip.map(|c| c.truncate() / c.w);
-        let mut vertices = Vec::new();
-        transform_vertices(Mat4::IDENTITY, &positions, width, height, &mut vertices);
+        let mut vertices = ScreenVertices::default();
+        vertices.transform(Mat4::IDENTITY, &positions, width, height);
         let input = SetupInputs {
             vertices: &vertices,
             positions: &positions,
