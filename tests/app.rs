@@ -112,7 +112,7 @@ fn painting_a_region_with_a_click_and_undoing_it_with_ctrl_z() {
     use visage_core::regions::Region;
     let mut h = harness();
     settle(&mut h);
-    let before = h.state().doc.sculpt.labels.clone();
+    let before = h.state().doc.sculpt.labels().clone();
     // Key 4 selects cheeks and the paint tool.
     h.key_press(egui::Key::Num4);
     settle(&mut h);
@@ -131,7 +131,7 @@ fn painting_a_region_with_a_click_and_undoing_it_with_ctrl_z() {
         h.step();
     }
     settle(&mut h);
-    let after = h.state().doc.sculpt.labels.clone();
+    let after = h.state().doc.sculpt.labels().clone();
     let cheeks = Region::Cheeks.id() as usize;
     assert!(
         after.counts()[cheeks] > before.counts()[cheeks],
@@ -145,8 +145,8 @@ fn painting_a_region_with_a_click_and_undoing_it_with_ctrl_z() {
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
     settle(&mut h);
     assert_eq!(
-        h.state().doc.sculpt.labels,
-        before,
+        h.state().doc.sculpt.labels(),
+        &before,
         "Ctrl+Z undid the paint"
     );
 }
@@ -346,17 +346,17 @@ fn dragging_a_mouth_corner_outward_widens_the_lips_and_undoes() {
         .expect("a right mouth corner")
         .clone();
     let lips = Region::Lips.id() as usize;
-    let before = h.state().doc.sculpt.labels.counts()[lips];
+    let before = h.state().doc.sculpt.labels().counts()[lips];
     // Outward: away from the other corner, by a quarter of the mouth's width.
     let out = (left - right) * 0.25;
     drag(&mut h, left, left + out, 8);
     settle(&mut h);
     assert!(h.state().error.is_none(), "{:?}", h.state().error);
-    let after = h.state().doc.sculpt.labels.counts()[lips];
+    let after = h.state().doc.sculpt.labels().counts()[lips];
     assert!(after > before, "lips {before} → {after}");
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
     settle(&mut h);
-    assert_eq!(h.state().doc.sculpt.labels.counts()[lips], before);
+    assert_eq!(h.state().doc.sculpt.labels().counts()[lips], before);
 }
 
 #[test]
@@ -435,7 +435,7 @@ fn opening_runs_in_the_background_and_can_be_cancelled() {
     assert!(h.state().error.is_none(), "{:?}", h.state().error);
     assert_eq!(h.state().doc.path.as_deref(), Some(path.as_path()));
     assert!(
-        h.state().doc.sculpt.labels.counts()[1..]
+        h.state().doc.sculpt.labels().counts()[1..]
             .iter()
             .all(|&c| c > 0)
     );
@@ -449,8 +449,12 @@ fn a_recovery_file_is_offered_at_start_up_and_restores_the_edits() {
     let recovery = dir.path().join("recovery.visage.json");
     {
         let mut doc = visage::app::Document::default_face();
-        doc.set_procedure_value(ProcedureKind::Lips, "upper", 1.5)
-            .expect("in range");
+        doc.apply(&visage::app::Edit::Procedure {
+            kind: ProcedureKind::Lips,
+            key: "upper".into(),
+            value: 1.5,
+        })
+        .expect("in range");
         doc.session(&visage_core::Shading::new(ShadingMode::Quadratic))
             .save(&recovery)
             .expect("saved");
@@ -567,7 +571,7 @@ fn a_paint_drag_is_one_undo_step() {
     use visage_core::regions::Region;
     let mut h = harness();
     settle(&mut h);
-    let before = h.state().doc.sculpt.labels.clone();
+    let before = h.state().doc.sculpt.labels().clone();
     h.key_press(egui::Key::Num4);
     settle(&mut h);
     let c = viewport_centre(&h);
@@ -580,13 +584,13 @@ fn a_paint_drag_is_one_undo_step() {
     settle(&mut h);
     let s = h.state();
     let cheeks = Region::Cheeks.id() as usize;
-    assert!(s.doc.sculpt.labels.counts()[cheeks] > before.counts()[cheeks]);
+    assert!(s.doc.sculpt.labels().counts()[cheeks] > before.counts()[cheeks]);
     assert_eq!(s.doc.history.undo_len(), 1, "the drag's dabs are one step");
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
     settle(&mut h);
     assert_eq!(
-        h.state().doc.sculpt.labels,
-        before,
+        h.state().doc.sculpt.labels(),
+        &before,
         "one Ctrl+Z undoes the drag"
     );
 }
@@ -642,12 +646,12 @@ fn fill_relabels_the_clicked_patch_and_hidden_regions_lose_their_tint() {
     h.get_by_label("fill").click();
     settle(&mut h);
     assert!(h.state().settings.paint_fill);
-    let nose_before = h.state().doc.sculpt.labels.counts()[Region::Nose.id() as usize];
+    let nose_before = h.state().doc.sculpt.labels().counts()[Region::Nose.id() as usize];
     assert!(nose_before > 0);
     let c = viewport_centre(&h);
     click(&mut h, c + egui::vec2(0.0, 30.0));
     settle(&mut h);
-    let counts = h.state().doc.sculpt.labels.counts();
+    let counts = h.state().doc.sculpt.labels().counts();
     assert!(
         counts[Region::Nose.id() as usize] == 0,
         "the connected nose patch was filled: {counts:?}"

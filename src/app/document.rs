@@ -1,4 +1,6 @@
-//! The open face: the scene, its regions and edits, and their history.
+//! The open face: the scene, its regions and edits, and their history; and the edits
+//! the tools ask for, applied to a detached copy of the face (on the edit worker, see
+//! `edit_worker`) and taken back into the document when done.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -7,9 +9,11 @@ use anyhow::Context;
 use glam::Vec3;
 use visage_core::mesh::default_face::default_face;
 use visage_core::regions::{
-    LabelEdit, Labels, Landmarks, PaintDistance, Region, regions_of, symmetry_plane,
+    LabelEdit, Labels, Landmarks, MeshContext, PaintDistance, Region, regions_of, symmetry_plane,
 };
-use visage_core::sculpt::{Brush, Command, History, Measurement, Procedure, ProcedureKind, Sculpt};
+use visage_core::sculpt::{
+    Brush, Command, EditSnapshot, FacePoint, History, Measurement, Procedure, ProcedureKind, Sculpt,
+};
 use visage_core::session::Session;
 use visage_core::{Mesh, Scene, Shading};
 
@@ -25,12 +29,263 @@ pub struct Document {
     pub sculpt: Sculpt,
     /// Undo and redo.
     pub history: History,
+    /// The drag in progress.
+    drag: Drag,
     /// The session file it was opened from or saved to.
     pub session_path: Option<PathBuf>,
     /// Increases with every change of the face (caches key on it).
     pub revision: u64,
     /// The measuring tool's points, saved with the session.
     pub measurement: Measurement,
+}
+
+/// What a drag has done so far: the stroke's merged dabs, and how many paint dabs
+/// changed the labels (recorded as one undo step when the drag ends).
+#[derive(Clone, Default)]
+struct Drag {
+    stroke: Option<Command>,
+    paint_dabs: usize,
+}
+
+/// One edit of the face, as the tools ask for it.
+#[derive(Clone, Debug)]
+pub enum Edit {
+    /// Sets a procedure parameter (one undo step); a procedure whose parameters are all
+    /// zero is removed.
+    Procedure {
+        /// The preset.
+        kind: ProcedureKind,
+        /// Its parameter.
+        key: String,
+        /// The value, in the parameter's unit.
+        value: f32,
+    },
+    /// One dab of `brush` at a point of the face (taken on the surface as edited when
+    /// the dab is applied), with `drag_mm` for grab; it joins the stroke in progress.
+    Dab {
+        /// The brush.
+        brush: Brush,
+        /// Where, on the face.
+        at: FacePoint,
+        /// The drag, mm in the view plane (grab).
+        drag_mm: Vec3,
+    },
+    /// Ends the stroke in progress: its dabs become one undo step called `name`.
+    EndStroke {
+        /// For the undo menu.
+        name: String,
+    },
+    /// Paints `region` within `radius_mm` (along the surface) of `vertex`, and its
+    /// mirror image with `mirror`; it joins the paint drag in progress.
+    Paint {
+        /// The vertex under the brush.
+        vertex: usize,
+        /// The region painted.
+        region: Region,
+        /// Brush radius, mm.
+        radius_mm: f32,
+        /// Also paint the mirror image.
+        mirror: bool,
+    },
+    /// Ends the paint drag: its dabs become one undo step called `name`.
+    EndPaint {
+        /// For the undo menu.
+        name: String,
+    },
+    /// Relabels the connected patch of `vertex`'s region with `region`.
+    Fill {
+        /// The vertex clicked.
+        vertex: usize,
+        /// The new region.
+        region: Region,
+    },
+    /// Moves landmark `name` to a point of the face and re-segments the regions.
+    MoveLandmark {
+        /// The landmark.
+        name: String,
+        /// Where it goes.
+        to: FacePoint,
+    },
+    /// Undoes the last edit.
+    Undo,
+    /// Redoes the last undone edit.
+    Redo,
+}
+
+impl Edit {
+    /// What it does, for the progress note ("applying …").
+    pub fn describe(&self) -> String {
+        match self {
+            Edit::Procedure { kind, key, value } => format!("{kind}.{key} = {value:.1}"),
+            Edit::Dab { brush, .. } => format!("a {} dab", brush.tool),
+            Edit::EndStroke { name } | Edit::EndPaint { name } => name.clone(),
+            Edit::Paint { region, .. } => format!("paint {}", region.name()),
+            Edit::Fill { region, .. } => format!("fill {}", region.name()),
+            Edit::MoveLandmark { name, .. } => format!("move {name} and re-segment"),
+            Edit::Undo => "undo".into(),
+            Edit::Redo => "redo".into(),
+        }
+    }
+}
+
+/// What edits change, detached from the document: the face, its history and the drag
+/// in progress. Cheap to clone (the face's arrays are shared until written), so the edit
+/// worker changes a copy while the document keeps showing the original.
+#[derive(Clone)]
+pub struct Editable {
+    /// The face.
+    pub sculpt: Sculpt,
+    /// Its undo and redo.
+    pub history: History,
+    drag: Drag,
+}
+
+/// An edited face ready to take into the document: the state and what the scene shows
+/// of it, built where the edit ran.
+pub struct Edited {
+    state: Editable,
+    mesh: Arc<Mesh>,
+    labels: Arc<Vec<u8>>,
+    /// The edit against the original (when the face is edited), for the viewport.
+    pub snapshot: Option<EditSnapshot>,
+}
+
+impl Editable {
+    /// Applies `edit`; returns a note for the status bar, if it has one.
+    pub fn apply(&mut self, edit: &Edit) -> anyhow::Result<Option<String>> {
+        let (sculpt, history, drag) = (&mut self.sculpt, &mut self.history, &mut self.drag);
+        match edit {
+            Edit::Procedure { kind, key, value } => {
+                let mut list = sculpt.procedures.clone();
+                let index = match list.iter().position(|p| p.kind == *kind) {
+                    Some(i) => i,
+                    None => {
+                        list.push(Procedure::new(*kind));
+                        list.len() - 1
+                    }
+                };
+                list[index].set(key, *value)?;
+                if list[index].params.values().all(|v| *v == 0.0) {
+                    list.remove(index);
+                }
+                history.set_procedures(sculpt, &format!("{kind}.{key}"), list);
+                Ok(None)
+            }
+            Edit::Dab { brush, at, drag_mm } => {
+                if let Some(centre_mm) = at.position_mm(sculpt) {
+                    let dab = sculpt.dab(brush, centre_mm, *drag_mm);
+                    drag.stroke = Some(match drag.stroke.take() {
+                        Some(stroke) => stroke.merge(dab),
+                        None => dab,
+                    });
+                }
+                Ok(None)
+            }
+            Edit::EndStroke { name } => {
+                // Recording merges the dabs' entries to one per vertex.
+                if let Some(Command::Stroke { changes, .. }) = drag.stroke.take() {
+                    history.record(Command::Stroke {
+                        name: name.clone(),
+                        changes,
+                    });
+                }
+                Ok(None)
+            }
+            Edit::Paint {
+                vertex,
+                region,
+                radius_mm,
+                mirror,
+            } => {
+                let mut label_edit = LabelEdit::paint(
+                    sculpt.topology(),
+                    sculpt.labels(),
+                    *vertex,
+                    *radius_mm,
+                    PaintDistance::Geodesic,
+                    *region,
+                );
+                if *mirror {
+                    label_edit = label_edit.mirrored(
+                        sculpt.topology(),
+                        sculpt.vertex_index(),
+                        &sculpt.plane,
+                        sculpt.labels(),
+                    );
+                }
+                if !label_edit.is_empty() {
+                    let name = label_edit.name.clone();
+                    history.apply(
+                        sculpt,
+                        Command::Labels {
+                            name,
+                            edit: label_edit,
+                        },
+                    );
+                    drag.paint_dabs += 1;
+                }
+                Ok(None)
+            }
+            Edit::EndPaint { name } => {
+                history.merge_last(drag.paint_dabs, name);
+                drag.paint_dabs = 0;
+                Ok(None)
+            }
+            Edit::Fill { vertex, region } => {
+                let label_edit =
+                    LabelEdit::flood_fill(sculpt.topology(), sculpt.labels(), *vertex, *region);
+                if !label_edit.is_empty() {
+                    let name = label_edit.name.clone();
+                    history.apply(
+                        sculpt,
+                        Command::Labels {
+                            name,
+                            edit: label_edit,
+                        },
+                    );
+                }
+                Ok(None)
+            }
+            Edit::MoveLandmark { name, to } => {
+                let Some(mm) = to.position_mm(sculpt) else {
+                    anyhow::bail!("cannot move {name}: the point is not on this face");
+                };
+                let model = mm / sculpt.original().unit_mm.max(f32::MIN_POSITIVE);
+                let mut landmarks = sculpt.landmarks.clone();
+                landmarks.0.insert(name.clone(), model.to_array());
+                let command = sculpt
+                    .move_landmarks(&format!("move {name}"), &landmarks)
+                    .with_context(|| format!("cannot move {name}"))?;
+                history.apply(sculpt, command);
+                Ok(Some(format!("moved {name}; regions re-segmented")))
+            }
+            Edit::Undo => Ok(history.undo(sculpt).map(|name| format!("undid {name}"))),
+            Edit::Redo => Ok(history.redo(sculpt).map(|name| format!("redid {name}"))),
+        }
+    }
+
+    /// Builds what the document needs to show the face: the edited mesh, the labels
+    /// and, when the face is edited, the edit snapshot seen through `scene`.
+    pub fn finish(self, scene: &Scene) -> Edited {
+        let mesh = Arc::new(self.sculpt.edited_mesh());
+        let labels = Arc::new(self.sculpt.labels().ids().to_vec());
+        let snapshot = is_edited(&self.sculpt, &self.history)
+            .then(|| EditSnapshot::with_edited(scene, Arc::clone(&mesh), &self.sculpt));
+        Edited {
+            state: self,
+            mesh,
+            labels,
+            snapshot,
+        }
+    }
+}
+
+/// Whether anything has been done to `sculpt`.
+fn is_edited(sculpt: &Sculpt, history: &History) -> bool {
+    history.undo_len() > 0
+        || !sculpt.procedures.is_empty()
+        // A stroke in progress is not in the history yet.
+        || sculpt.displacement_mm().iter().any(|d| *d != Vec3::ZERO)
 }
 
 impl Document {
@@ -79,6 +334,7 @@ impl Document {
             scene,
             sculpt,
             history: History::default(),
+            drag: Drag::default(),
             session_path: Some(path.to_path_buf()),
             revision: 0,
             measurement: session.measurement.clone(),
@@ -108,86 +364,44 @@ impl Document {
     }
 
     fn from_mesh(mesh: Mesh, path: Option<PathBuf>, steps: &Steps) -> anyhow::Result<Document> {
+        steps.stage(0.3, "indexing the mesh")?;
+        // One topology and index for the regions, the symmetry plane and the sculpt.
+        let context = MeshContext::new(Arc::new(mesh));
         steps.stage(0.4, "finding the facial regions")?;
-        let (labels, landmarks) = regions_of(&mesh)
-            .unwrap_or_else(|_| (Labels::outside(mesh.vertex_count()), Landmarks::default()));
-        let plane = symmetry_plane(&mesh, &labels);
+        let (labels, landmarks) = regions_of(&context).unwrap_or_else(|_| {
+            (
+                Labels::outside(context.mesh().vertex_count()),
+                Landmarks::default(),
+            )
+        });
+        let plane = symmetry_plane(&context, &labels);
         steps.stage(0.7, "building the editable face")?;
-        let mesh = Arc::new(mesh);
-        let mut scene = Scene::new(Arc::clone(&mesh));
+        let mut scene = Scene::new(Arc::clone(context.mesh()));
         scene.labels = Arc::new(labels.ids().to_vec());
-        let sculpt = Sculpt::new(mesh, labels, landmarks, plane);
+        let sculpt = Sculpt::new(context, labels, landmarks, plane);
         steps.stage(1.0, "done")?;
         Ok(Document {
             path,
             scene,
             sculpt,
             history: History::default(),
+            drag: Drag::default(),
             session_path: None,
             revision: 0,
             measurement: Measurement::default(),
         })
     }
 
-    /// Refreshes the rendered scene from the sculpt (after any edit).
-    pub fn sync(&mut self) {
-        self.scene.labels = Arc::new(self.sculpt.labels.ids().to_vec());
-        self.sync_mesh();
-    }
-
-    /// Refreshes the rendered mesh only (after an edit that leaves the regions alone: a
-    /// dab, a procedure value).
-    fn sync_mesh(&mut self) {
+    /// Refreshes the rendered scene from the sculpt (after a session is restored).
+    fn sync(&mut self) {
+        self.scene.labels = Arc::new(self.sculpt.labels().ids().to_vec());
         self.scene.mesh = Arc::new(self.sculpt.edited_mesh());
         self.revision += 1;
     }
 
     /// Whether anything has been done to the face.
     pub fn is_edited(&self) -> bool {
-        self.history.undo_len() > 0
-            || !self.sculpt.procedures.is_empty()
-            // A stroke in progress is not in the history yet.
-            || self.sculpt.displacement_mm.iter().any(|d| *d != Vec3::ZERO)
-    }
-
-    /// Relabels the connected patch of `vertex`'s region with `region` (one undoable
-    /// step).
-    pub fn fill(&mut self, vertex: usize, region: Region) {
-        let edit =
-            LabelEdit::flood_fill(self.sculpt.topology(), &self.sculpt.labels, vertex, region);
-        if edit.is_empty() {
-            return;
-        }
-        let name = edit.name.clone();
-        self.history
-            .apply(&mut self.sculpt, Command::Labels { name, edit });
-        self.sync();
-    }
-
-    /// One dab of `brush` at `centre_mm` (sculpt millimetres) with `drag_mm`; the
-    /// returned command joins the stroke recorded when the drag ends.
-    pub fn dab(&mut self, brush: &Brush, centre_mm: Vec3, drag_mm: Vec3) -> Command {
-        let command = self.sculpt.dab(brush, centre_mm, drag_mm);
-        self.sync_mesh();
-        command
-    }
-
-    /// Records a finished stroke for undo.
-    pub fn finish_stroke(&mut self, stroke: Command) {
-        self.history.record(stroke);
-    }
-
-    /// Moves landmark `name` to `to` (model units) and re-segments the regions from
-    /// the landmarks (one undoable step).
-    pub fn move_landmark(&mut self, name: &str, to: Vec3) -> anyhow::Result<()> {
-        let mut landmarks = self.sculpt.landmarks.clone();
-        landmarks.0.insert(name.to_string(), to.to_array());
-        let command = self
-            .sculpt
-            .move_landmarks(&format!("move {name}"), &landmarks)?;
-        self.history.apply(&mut self.sculpt, command);
-        self.sync();
-        Ok(())
+        is_edited(&self.sculpt, &self.history)
     }
 
     /// The value of a procedure parameter (0 when the procedure is not applied).
@@ -199,69 +413,40 @@ impl Document {
             .map_or(0.0, |p| p.get(key))
     }
 
-    /// Sets a procedure parameter as one undoable step; a procedure whose parameters
-    /// are all zero is removed.
-    pub fn set_procedure_value(
-        &mut self,
-        kind: ProcedureKind,
-        key: &str,
-        value: f32,
-    ) -> anyhow::Result<()> {
-        let mut list = self.sculpt.procedures.clone();
-        let index = match list.iter().position(|p| p.kind == kind) {
-            Some(i) => i,
-            None => {
-                list.push(Procedure::new(kind));
-                list.len() - 1
-            }
-        };
-        list[index].set(key, value)?;
-        if list[index].params.values().all(|v| *v == 0.0) {
-            list.remove(index);
+    /// A detached copy of what edits change, to edit elsewhere (cheap).
+    pub fn editable(&self) -> Editable {
+        Editable {
+            sculpt: self.sculpt.clone(),
+            history: self.history.clone(),
+            drag: self.drag.clone(),
         }
-        self.history
-            .set_procedures(&mut self.sculpt, &format!("{kind}.{key}"), list);
-        self.sync_mesh();
-        Ok(())
     }
 
-    /// Paints `region` within `radius_mm` (along the surface) of vertex `vertex`, and
-    /// its mirror image with `mirror`, as one undoable step.
-    /// Returns whether anything changed.
-    pub fn paint(&mut self, vertex: usize, region: Region, radius_mm: f32, mirror: bool) -> bool {
-        let s = &self.sculpt;
-        let mut edit = LabelEdit::paint(
-            s.topology(),
-            &s.labels,
-            vertex,
-            radius_mm,
-            PaintDistance::Geodesic,
-            region,
-        );
-        if mirror {
-            edit = edit.mirrored(s.topology(), s.vertex_index(), &s.plane, &s.labels);
-        }
-        if edit.is_empty() {
-            return false;
-        }
-        let name = edit.name.clone();
-        self.history
-            .apply(&mut self.sculpt, Command::Labels { name, edit });
-        self.sync();
-        true
+    /// Takes in an edited face (made from [`Document::editable`]) and shows it; gives
+    /// back its edit snapshot, for the viewport.
+    pub fn take(&mut self, edited: Edited) -> Option<EditSnapshot> {
+        let Edited {
+            state,
+            mesh,
+            labels,
+            snapshot,
+        } = edited;
+        self.sculpt = state.sculpt;
+        self.history = state.history;
+        self.drag = state.drag;
+        self.scene.mesh = mesh;
+        self.scene.labels = labels;
+        self.revision += 1;
+        snapshot
     }
 
-    /// Undoes the last edit; returns its name.
-    pub fn undo(&mut self) -> Option<String> {
-        let name = self.history.undo(&mut self.sculpt);
-        self.sync();
-        name
-    }
-
-    /// Redoes the last undone edit; returns its name.
-    pub fn redo(&mut self) -> Option<String> {
-        let name = self.history.redo(&mut self.sculpt);
-        self.sync();
-        name
+    /// Applies `edit` here and now (the edit worker does the same on its copy); returns
+    /// the status note.
+    pub fn apply(&mut self, edit: &Edit) -> anyhow::Result<Option<String>> {
+        let mut state = self.editable();
+        let note = state.apply(edit)?;
+        let edited = state.finish(&self.scene);
+        self.take(edited);
+        Ok(note)
     }
 }

@@ -2,6 +2,7 @@
 //! number comes from the core; these modules only lay it out and route input.
 
 mod document;
+mod edit_worker;
 mod file_prompt;
 mod inspector;
 mod loading;
@@ -18,7 +19,7 @@ use std::path::PathBuf;
 use eframe::egui;
 use visage_core::ShadingMode;
 
-pub use document::Document;
+pub use document::{Document, Edit};
 pub use loading::{Loading, Steps};
 pub use settings::{Compare, Settings, ToolKind};
 use tools::ToolState;
@@ -49,6 +50,8 @@ pub struct VisageApp {
     pub tools: ToolState,
     /// The path window of a file action, when one is open.
     pub file_prompt: Option<file_prompt::FilePrompt>,
+    /// Edits waiting for, or at, the edit worker.
+    edits: edit_worker::EditQueue,
 }
 
 impl VisageApp {
@@ -97,6 +100,7 @@ impl VisageApp {
             tools: ToolState::default(),
             file_prompt: None,
             saved_revision: 0,
+            edits: edit_worker::EditQueue::default(),
         }
     }
 
@@ -112,6 +116,8 @@ impl VisageApp {
     /// Saves the session to `path` (atomically); the outcome goes to the status bar or
     /// the error message.
     pub fn save_session(&mut self, path: &std::path::Path) {
+        // What is saved includes every edit made so far.
+        self.finish_edits();
         match self.doc.save_session(path, &self.settings.shading) {
             Ok(()) => {
                 self.status = format!("saved {}", path.display());
@@ -123,17 +129,19 @@ impl VisageApp {
         }
     }
 
-    /// Whether the face has edits that are not saved in a session.
+    /// Whether the face has edits that are not saved in a session (edits still queued
+    /// count).
     pub fn has_unsaved_edits(&self) -> bool {
-        self.doc.revision != self.saved_revision && self.doc.is_edited()
+        self.edits.is_busy() || (self.doc.revision != self.saved_revision && self.doc.is_edited())
     }
 
     /// Writes the recovery file when the autosave interval has passed and there are
     /// unsaved edits.
     fn autosave_tick(&mut self) {
         let now = std::time::Instant::now();
-        // Runs every frame: the session (a hash of the whole mesh) is built only when due.
-        if !self.autosave.due(now) || !self.has_unsaved_edits() {
+        // Runs every frame: the session (a hash of the whole mesh) is built only when due,
+        // and not while edits are applied (the next tick saves them).
+        if !self.autosave.due(now) || self.edits.is_busy() || !self.has_unsaved_edits() {
             return;
         }
         let session = self.doc.session(&self.settings.shading);
@@ -181,6 +189,8 @@ impl VisageApp {
                 self.settings.recent.retain(|p| p != &path);
                 self.settings.recent.insert(0, path);
                 self.settings.recent.truncate(8);
+                // Edits of the old face are dropped with it.
+                self.edits.clear();
                 self.doc = doc;
                 self.saved_revision = self.doc.revision;
                 self.tools = ToolState::default();
@@ -201,6 +211,7 @@ impl VisageApp {
                 Ok((mut doc, shading)) => {
                     // Recovered work is not saved anywhere yet.
                     doc.session_path = None;
+                    self.edits.clear();
                     self.doc = doc;
                     self.settings.shading = shading;
                     self.saved_revision = u64::MAX;
@@ -219,9 +230,66 @@ impl VisageApp {
         }
     }
 
-    /// Whether a load, a render or an export is still running.
+    /// Whether a load, an edit, a render or an export is still running.
     pub fn is_busy(&self) -> bool {
-        self.loading.is_some() || self.viewport.is_busy()
+        self.loading.is_some() || self.edits.is_busy() || self.viewport.is_busy()
+    }
+
+    /// Queues `edit`: it is applied off the UI thread, after the edits queued before it;
+    /// the face on screen changes when it is done.
+    pub fn queue(&mut self, edit: Edit) {
+        self.edits.push(edit);
+    }
+
+    /// Takes in the edit worker's answer, if it is there.
+    fn poll_edits(&mut self) {
+        if let Some(done) = self.edits.poll() {
+            self.take_edits(done);
+        }
+    }
+
+    /// Waits until every queued edit is applied and taken in (before saving).
+    pub fn finish_edits(&mut self) {
+        loop {
+            if let Some(done) = self.edits.wait() {
+                self.take_edits(done);
+            } else if self.edits.has_queued() {
+                self.edits.dispatch(&self.doc);
+            } else {
+                return;
+            }
+        }
+    }
+
+    fn take_edits(&mut self, done: edit_worker::Done) {
+        match done {
+            edit_worker::Done::Applied { edited, notes } => {
+                if let Some(snapshot) = self.doc.take(*edited) {
+                    self.viewport.set_edit_snapshot(self.doc.revision, snapshot);
+                }
+                self.viewport.invalidate();
+                for note in notes {
+                    match note {
+                        Ok(Some(s)) => self.status = s,
+                        Ok(None) => {}
+                        Err(e) => self.error = Some(e),
+                    }
+                }
+            }
+            edit_worker::Done::Failed(message) => {
+                self.error = Some(format!(
+                    "the edit failed (the face is as it was): {message}"
+                ));
+            }
+        }
+    }
+
+    /// A procedure parameter as the slider shows it: the value the queued edits set, or
+    /// the face's.
+    pub fn procedure_value(&self, kind: visage_core::sculpt::ProcedureKind, key: &str) -> f32 {
+        self.edits
+            .pending_value(kind, key)
+            .unwrap_or_else(|| self.doc.procedure_value(kind, key))
     }
 
     /// Every landmark's name and where it shows on screen (the landmark tool's dots).
@@ -239,16 +307,20 @@ impl VisageApp {
         self.viewport.rendered()
     }
 
-    /// Sets a procedure parameter as one undoable step (and re-renders); a value out of
-    /// range is shown as an error.
+    /// Sets a procedure parameter as one undoable step (queued; the face re-renders when
+    /// it is applied); a value out of range is shown as an error.
     pub fn set_procedure(
         &mut self,
         kind: visage_core::sculpt::ProcedureKind,
         key: &str,
         value: f32,
     ) {
-        match self.doc.set_procedure_value(kind, key, value) {
-            Ok(()) => self.viewport.invalidate(),
+        match visage_core::sculpt::Procedure::new(kind).set(key, value) {
+            Ok(()) => self.queue(Edit::Procedure {
+                kind,
+                key: key.to_string(),
+                value,
+            }),
             Err(e) => self.error = Some(e.to_string()),
         }
     }
@@ -352,20 +424,14 @@ impl VisageApp {
         }
     }
 
-    /// Undoes the last edit.
+    /// Undoes the last edit (queued behind the edits before it).
     pub fn undo(&mut self) {
-        if let Some(name) = self.doc.undo() {
-            self.status = format!("undid {name}");
-            self.viewport.invalidate();
-        }
+        self.queue(Edit::Undo);
     }
 
-    /// Redoes the last undone edit.
+    /// Redoes the last undone edit (queued behind the edits before it).
     pub fn redo(&mut self) {
-        if let Some(name) = self.doc.redo() {
-            self.status = format!("redid {name}");
-            self.viewport.invalidate();
-        }
+        self.queue(Edit::Redo);
     }
 
     fn error_ui(&mut self, ctx: &egui::Context) {
@@ -411,6 +477,7 @@ impl eframe::App for VisageApp {
             self.settings.toggle_mode = self.settings.shading.mode;
         }
         self.poll_loading(&ctx);
+        self.poll_edits();
         self.shortcuts(&ctx);
         self.dropped_files(&ctx);
         egui::Panel::top("menu").show(ui, |ui| menu::menu_bar_ui(self, ui));
@@ -429,6 +496,7 @@ impl eframe::App for VisageApp {
             .show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| panels::right_panel_ui(self, ui));
             });
+        let note = self.edits.note();
         egui::CentralPanel::default().show(ui, |ui| {
             let VisageApp {
                 doc,
@@ -437,8 +505,11 @@ impl eframe::App for VisageApp {
                 tools,
                 ..
             } = self;
-            viewport.viewport_ui(ui, doc, settings, tools);
+            viewport.viewport_ui(ui, doc, settings, tools, note.as_deref());
         });
+        for edit in self.tools.edits.drain(..) {
+            self.edits.push(edit);
+        }
         if let Some(e) = self.tools.error.take() {
             self.error = Some(e);
         }
@@ -451,6 +522,11 @@ impl eframe::App for VisageApp {
         self.error_ui(&ctx);
         menu::windows_ui(self, &ctx);
         self.autosave_tick();
+        // Everything queued this frame goes to the edit worker now.
+        self.edits.dispatch(&self.doc);
+        if self.edits.is_busy() {
+            ctx.request_repaint_after(std::time::Duration::from_millis(15));
+        }
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
@@ -460,6 +536,7 @@ impl eframe::App for VisageApp {
     fn on_exit(&mut self) {
         // Unsaved edits stay in the recovery file for the next start; otherwise there
         // is nothing to recover.
+        self.finish_edits();
         if self.has_unsaved_edits() {
             if let Err(e) = self
                 .doc
@@ -552,6 +629,9 @@ impl VisageApp {
                         .desired_width(160.0)
                         .text(stage),
                 );
+            } else if let Some(note) = self.edits.note() {
+                ui.spinner();
+                ui.label(note);
             } else if self.viewport.is_busy() {
                 ui.spinner();
                 ui.label("rendering");
@@ -591,8 +671,10 @@ impl VisageApp {
         self.viewport.export(&self.doc, &self.settings, what, size);
     }
 
-    /// Writes the edited mesh (OBJ, glTF or GLB by the extension).
+    /// Writes the edited mesh (OBJ, glTF or GLB by the extension), with every edit made
+    /// so far.
     pub fn export_mesh(&mut self, path: &std::path::Path) {
+        self.finish_edits();
         match visage_core::mesh::export::save(&self.doc.sculpt.edited_mesh(), path) {
             Ok(()) => self.status = format!("saved {}", path.display()),
             Err(e) => self.error = Some(format!("cannot write {}: {e}", path.display())),

@@ -195,7 +195,7 @@ pub fn left_panel_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
             .default_open(kind == ProcedureKind::Rhinoplasty)
             .show(ui, |ui| {
                 for spec in kind.params() {
-                    let mut value = app.doc.procedure_value(kind, spec.key);
+                    let mut value = app.procedure_value(kind, spec.key);
                     let slider = egui::Slider::new(&mut value, spec.min..=spec.max)
                         .text(format!("{} ({})", spec.key, spec.unit))
                         .step_by(0.1);

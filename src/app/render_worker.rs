@@ -190,7 +190,8 @@ fn answer(seq: u64, work: impl FnOnce() -> Reply) -> Reply {
     })
 }
 
-fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
+/// What a caught panic said.
+pub(super) fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
     panic
         .downcast_ref::<&str>()
         .map(|s| (*s).to_string())

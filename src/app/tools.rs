@@ -5,21 +5,23 @@
 use eframe::egui;
 use glam::Vec3;
 use visage_core::Scene;
-use visage_core::sculpt::{Command, FacePoint, Tool};
+use visage_core::sculpt::{FacePoint, Tool};
 
 use super::render_worker::RenderSet;
 use super::viewport::plated_text;
-use super::{Document, Settings, ToolKind};
+use super::{Document, Edit, Settings, ToolKind};
 
 /// What the tools keep between frames, and what they tell the app.
 #[derive(Default)]
 pub struct ToolState {
-    /// The stroke being drawn: its merged dabs, and the last surface point.
-    pub(super) stroke: Option<(Command, egui::Pos2)>,
+    /// Where the stroke being drawn had its last dab (screen).
+    stroke: Option<egui::Pos2>,
     /// The landmark being dragged.
     dragging: Option<String>,
-    /// Region dabs painted by the drag in progress.
-    paint_dabs: usize,
+    /// The vertex the paint drag in progress painted last.
+    painted: Option<usize>,
+    /// The edits asked for this frame, for the app to queue in order.
+    pub edits: Vec<Edit>,
     /// An error for the app to show.
     pub error: Option<String>,
     /// A passing note for the status bar.
@@ -62,7 +64,7 @@ impl ViewGeometry<'_> {
     /// The surface point under `p` (mm, on the edited face) and its interpolated normal.
     pub fn pick_surface(&self, doc: &Document, p: egui::Pos2) -> Option<(Vec3, Vec3)> {
         let s = self.pick(p)?;
-        let t = doc.sculpt.original.triangles.get(s.triangle as usize)?;
+        let t = doc.sculpt.original().triangles.get(s.triangle as usize)?;
         let n = doc.sculpt.normals();
         let [a, b, c] = [
             n.get(t[0] as usize)?,
@@ -85,7 +87,7 @@ impl ViewGeometry<'_> {
     /// Where a point of the face (mm) shows on screen, if it is in front of the camera.
     pub fn screen_of_mm(&self, doc: &Document, mm: Vec3) -> Option<egui::Pos2> {
         let [w, h] = self.size();
-        let unit = doc.sculpt.original.unit_mm.max(f32::MIN_POSITIVE);
+        let unit = doc.sculpt.original().unit_mm.max(f32::MIN_POSITIVE);
         doc.scene.pixel_of(mm / unit, w, h).map(|q| self.screen(q))
     }
 
@@ -106,15 +108,15 @@ impl ViewGeometry<'_> {
 }
 
 /// What a left click or drag in the viewport does with the active tool (orbiting and
-/// the split divider are the viewport's); returns whether the face changed.
+/// the split divider are the viewport's). Edits of the face go to `tools.edits`, to be
+/// applied off the UI thread (the picture changes when they are done).
 pub fn tool_input(
     response: &egui::Response,
     view: &ViewGeometry<'_>,
     doc: &mut Document,
     settings: &Settings,
     tools: &mut ToolState,
-) -> bool {
-    let mut changed = false;
+) {
     match settings.tool {
         ToolKind::Orbit => {}
         ToolKind::PaintRegion => {
@@ -124,28 +126,31 @@ pub fn tool_input(
             {
                 if settings.paint_fill {
                     if response.clicked() {
-                        doc.fill(v, settings.paint_region);
+                        tools.edits.push(Edit::Fill {
+                            vertex: v,
+                            region: settings.paint_region,
+                        });
                     }
-                } else if doc.paint(
-                    v,
-                    settings.paint_region,
-                    settings.brush_radius_mm,
-                    settings.mirror,
-                ) {
-                    tools.paint_dabs += 1;
+                } else if tools.painted != Some(v) {
+                    // Painting the same spot again changes nothing.
+                    tools.painted = Some(v);
+                    tools.edits.push(Edit::Paint {
+                        vertex: v,
+                        region: settings.paint_region,
+                        radius_mm: settings.brush_radius_mm,
+                        mirror: settings.mirror,
+                    });
                 }
-                changed = true;
             }
             // One drag, one undo step.
             if response.drag_stopped() || response.clicked() {
-                let name = format!("paint {}", settings.paint_region.name());
-                doc.history.merge_last(tools.paint_dabs, &name);
-                tools.paint_dabs = 0;
+                tools.painted = None;
+                tools.edits.push(Edit::EndPaint {
+                    name: format!("paint {}", settings.paint_region.name()),
+                });
             }
         }
-        ToolKind::Sculpt => {
-            changed |= sculpt_input(response, view, doc, settings, tools);
-        }
+        ToolKind::Sculpt => sculpt_input(response, view, doc, settings, tools),
         ToolKind::Measure => {
             if response.clicked()
                 && let Some(p) = response.interact_pointer_pos().and_then(|p| view.pick(p))
@@ -153,9 +158,7 @@ pub fn tool_input(
                 doc.measurement.add(p);
             }
         }
-        ToolKind::Landmarks => {
-            changed |= landmarks_input(response, view, doc, tools);
-        }
+        ToolKind::Landmarks => landmarks_input(response, view, doc, tools),
         ToolKind::Inspect => {
             if response.clicked()
                 && let Some(px) = response.interact_pointer_pos().and_then(|p| view.pixel(p))
@@ -164,7 +167,6 @@ pub fn tool_input(
             }
         }
     }
-    changed
 }
 
 /// The sculpt brush: a dab per frame the pointer moves over the face while the
@@ -172,45 +174,32 @@ pub fn tool_input(
 fn sculpt_input(
     response: &egui::Response,
     view: &ViewGeometry<'_>,
-    doc: &mut Document,
+    doc: &Document,
     settings: &Settings,
     tools: &mut ToolState,
-) -> bool {
+) {
     let brush = settings.brush;
-    let mut changed = false;
     if let Some(pos) = response.interact_pointer_pos()
         && (response.dragged_by(egui::PointerButton::Primary) || response.clicked())
     {
-        let last = tools.stroke.as_ref().map_or(pos, |(_, p)| *p);
+        let last = tools.stroke.unwrap_or(pos);
         let moved = tools.stroke.is_none() || pos.distance(last) >= 2.0;
         let centre = if brush.tool == Tool::Grab { last } else { pos };
-        if moved && let Some(centre_mm) = view.pick(centre).and_then(|s| s.position_mm(&doc.sculpt))
-        {
+        if moved && let Some(at) = view.pick(centre) {
             let drag_mm = if brush.tool == Tool::Grab {
                 screen_to_mm(&doc.scene, view.rect, pos - last)
             } else {
                 glam::Vec3::ZERO
             };
-            let dab = doc.dab(&brush, centre_mm, drag_mm);
-            tools.stroke = Some(match tools.stroke.take() {
-                Some((stroke, _)) => (stroke.merge(dab), pos),
-                None => (dab, pos),
-            });
-            changed = true;
+            tools.edits.push(Edit::Dab { brush, at, drag_mm });
+            tools.stroke = Some(pos);
         }
     }
-    if (response.drag_stopped() || response.clicked())
-        && let Some((stroke, _)) = tools.stroke.take()
-    {
-        let name = format!("{} stroke", brush.tool);
-        // Recording merges the dabs' entries to one per vertex.
-        let stroke = match stroke {
-            Command::Stroke { changes, .. } => Command::Stroke { name, changes },
-            other => other,
-        };
-        doc.finish_stroke(stroke);
+    if (response.drag_stopped() || response.clicked()) && tools.stroke.take().is_some() {
+        tools.edits.push(Edit::EndStroke {
+            name: format!("{} stroke", brush.tool),
+        });
     }
-    changed
 }
 
 /// Landmark dragging: press on a landmark's dot, release over the face; the regions
@@ -218,9 +207,9 @@ fn sculpt_input(
 fn landmarks_input(
     response: &egui::Response,
     view: &ViewGeometry<'_>,
-    doc: &mut Document,
+    doc: &Document,
     tools: &mut ToolState,
-) -> bool {
+) {
     if response.drag_started_by(egui::PointerButton::Primary)
         && let Some(p) = response.interact_pointer_pos()
     {
@@ -234,25 +223,11 @@ fn landmarks_input(
     if response.drag_stopped()
         && let Some(name) = tools.dragging.take()
     {
-        let target = response
-            .interact_pointer_pos()
-            .and_then(|p| view.pick(p))
-            .and_then(|s| s.position_mm(&doc.sculpt));
-        match target {
-            Some(mm) => {
-                let model = mm / doc.sculpt.original.unit_mm.max(f32::MIN_POSITIVE);
-                match doc.move_landmark(&name, model) {
-                    Ok(()) => {
-                        tools.status = Some(format!("moved {name}; regions re-segmented"));
-                        return true;
-                    }
-                    Err(e) => tools.error = Some(format!("cannot move {name}: {e:#}")),
-                }
-            }
+        match response.interact_pointer_pos().and_then(|p| view.pick(p)) {
+            Some(to) => tools.edits.push(Edit::MoveLandmark { name, to }),
             None => tools.status = Some(format!("{name} not moved: release it over the face")),
         }
     }
-    false
 }
 
 /// Brush circle, measurement points and landmark dots.

@@ -294,13 +294,20 @@ impl Viewport {
         img
     }
 
-    /// Draws the viewport and routes the pointer to the camera and the tools.
+    /// Takes the edit snapshot the edit worker built for document revision `revision`.
+    pub fn set_edit_snapshot(&mut self, revision: u64, snapshot: EditSnapshot) {
+        self.edit = Some((revision, snapshot));
+    }
+
+    /// Draws the viewport and routes the pointer to the camera and the tools; `note`
+    /// says what edit is being applied while the last frame stays on screen.
     pub fn viewport_ui(
         &mut self,
         ui: &mut egui::Ui,
         doc: &mut Document,
         settings: &mut Settings,
         tools: &mut ToolState,
+        note: Option<&str>,
     ) {
         self.poll(tools);
         let rect = ui.available_rect_before_wrap();
@@ -338,7 +345,7 @@ impl Viewport {
             camera_moved = true;
         } else {
             if let Some(view) = self.geometry(rect) {
-                changed |= super::tools::tool_input(&response, &view, doc, settings, tools);
+                super::tools::tool_input(&response, &view, doc, settings, tools);
             }
         }
         if response.dragged_by(egui::PointerButton::Secondary) {
@@ -357,7 +364,7 @@ impl Viewport {
                     .hover_pos()
                     .and_then(|p| self.geometry(rect)?.pick_surface(doc, p))
                     .map(|(mm, _)| {
-                        let model = mm / doc.sculpt.original.unit_mm.max(f32::MIN_POSITIVE);
+                        let model = mm / doc.sculpt.original().unit_mm.max(f32::MIN_POSITIVE);
                         doc.scene.world_from_model.transform_point3(model)
                     });
                 let cam = &mut doc.scene.camera;
@@ -425,6 +432,16 @@ impl Viewport {
             tool_overlay_ui(&painter, &response, &view, doc, settings, tools);
         }
         self.overlay_ui(&painter, rect, settings.show_timing);
+        if let Some(note) = note {
+            plated_text(
+                &painter,
+                rect.left_bottom() + egui::vec2(12.0, -12.0),
+                egui::Align2::LEFT_BOTTOM,
+                note.to_string(),
+                egui::FontId::proportional(14.0),
+                egui::Color32::from_rgb(255, 220, 120),
+            );
+        }
     }
 
     /// Updates the texture when the set, the view or the split changed, and draws it.

@@ -3,11 +3,12 @@
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use anyhow::Context;
 use clap::Args;
 use visage_core::regions::{
-    LabelFile, Landmarks, Region, Topology, mean_curvature, overlay, region_stats, segment,
+    LabelFile, Landmarks, Region, mean_curvature, overlay, region_stats, segment,
 };
 use visage_core::shading::DegreePolicy;
 
@@ -47,16 +48,20 @@ fn read_landmarks(path: &std::path::Path) -> anyhow::Result<Landmarks> {
 
 /// Runs `visage regions`.
 pub fn run(args: &RegionsArgs) -> anyhow::Result<()> {
-    let scene = args.scene.scene()?;
-    let mesh = &scene.mesh;
+    // One topology and index for the segmentation and the statistics.
+    let context = args.scene.context()?;
+    let mesh = context.mesh();
     let given = args.landmarks.as_deref().map(read_landmarks).transpose()?;
-    let seg = segment(mesh, given.as_ref()).with_context(|| mesh.source.clone())?;
+    let seg = segment(&context, given.as_ref()).with_context(|| mesh.source.clone())?;
     LabelFile::new(mesh, &seg.labels, &seg.landmarks).save(&args.out)?;
-    let topology = Topology::of(mesh);
-    let curvature = mean_curvature(mesh, &topology);
-    let stats = region_stats(mesh, &topology, &seg.labels, &curvature);
+    let topology = context.topology();
+    let curvature = mean_curvature(mesh, topology);
+    let stats = region_stats(mesh, topology, &seg.labels, &curvature);
     print!("{}", stats_table(&mesh.source, &stats));
     if let Some(path) = &args.png {
+        let scene = args
+            .scene
+            .scene_of(Arc::clone(mesh), Some(seg.labels.clone()))?;
         overlay(&scene, &seg.labels, &seg.landmarks, 512)
             .save_with_format(path, image::ImageFormat::Png)
             .with_context(|| format!("cannot write {}", path.display()))?;

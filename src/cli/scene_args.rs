@@ -7,6 +7,7 @@ use anyhow::{Context, bail};
 use clap::Args;
 use glam::Vec3;
 use visage_core::mesh::default_face::default_face;
+use visage_core::regions::{LabelFile, Labels, MeshContext, regions_of};
 use visage_core::{Lighting, Mesh, Scene, View};
 
 /// Mesh, camera, lights and material of a picture.
@@ -64,8 +65,17 @@ pub struct SceneArgs {
 }
 
 impl SceneArgs {
-    /// Loads the mesh and builds the scene the options describe.
+    /// Loads the mesh and builds the scene the options describe, labelled by the
+    /// regions the options give.
     pub fn scene(&self) -> anyhow::Result<Scene> {
+        let context = self.context()?;
+        let labels = self.labels(&context)?;
+        self.scene_of(Arc::clone(context.mesh()), labels)
+    }
+
+    /// Loads the mesh (with `--unit-mm`) and builds its topology and index, once for
+    /// everything the command does with it.
+    pub fn context(&self) -> anyhow::Result<Arc<MeshContext>> {
         let mut mesh = match &self.mesh {
             Some(path) => Mesh::load(path)?,
             None => default_face(),
@@ -79,20 +89,32 @@ impl SceneArgs {
             }
             mesh.unit_mm = unit;
         }
-        let labels = match &self.regions {
-            Some(path) => Some(visage_core::regions::LabelFile::load(path, &mesh)?.0),
-            None => match visage_core::regions::regions_of(&mesh) {
+        Ok(MeshContext::new(Arc::new(mesh)))
+    }
+
+    /// The regions of `context`'s mesh: `--regions`, else the committed labels of the
+    /// default face or an automatic segmentation (`None`, with a warning, when there is
+    /// no face to segment).
+    pub fn labels(&self, context: &MeshContext) -> anyhow::Result<Option<Labels>> {
+        Ok(match &self.regions {
+            Some(path) => Some(LabelFile::load(path, context.mesh())?.0),
+            None => match regions_of(context) {
                 Ok((labels, _)) => Some(labels),
                 Err(e) => {
                     eprintln!(
                         "warning: {}: no facial regions ({e}); every pixel counts as outside",
-                        mesh.source
+                        context.mesh().source
                     );
                     None
                 }
             },
-        };
-        let mut scene = Scene::new(Arc::new(mesh));
+        })
+    }
+
+    /// The scene of `mesh` with `labels` (`None`: every vertex outside), camera, lights
+    /// and material as the options describe.
+    pub fn scene_of(&self, mesh: Arc<Mesh>, labels: Option<Labels>) -> anyhow::Result<Scene> {
+        let mut scene = Scene::new(mesh);
         if let Some(labels) = labels {
             scene.labels = Arc::new(labels.into_ids());
         }

@@ -8,7 +8,7 @@ use clap::Args;
 use image::RgbImage;
 use visage_core::heatmap::{HeatmapScale, heatmap};
 use visage_core::mesh::default_face::default_face;
-use visage_core::regions::{overlay, regions_of, segment, symmetry_plane};
+use visage_core::regions::{MeshContext, overlay, regions_of, segment, symmetry_plane};
 use visage_core::sculpt::{Procedure, ProcedureKind, Sculpt};
 use visage_core::shading::AutoCost;
 use visage_core::{Mesh, Scene, Shading, ShadingMode, View, render};
@@ -45,8 +45,9 @@ fn side_by_side(images: &[RgbImage]) -> RgbImage {
 pub fn run(args: &ScreenshotArgs) -> anyhow::Result<()> {
     let dir = &args.out;
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let face = Arc::new(default_face());
-    let (labels, landmarks) = regions_of(&face).context("the default face's regions")?;
+    let context = MeshContext::new(Arc::new(default_face()));
+    let face = Arc::clone(context.mesh());
+    let (labels, landmarks) = regions_of(&context).context("the default face's regions")?;
     let mut scene = Scene::new(Arc::clone(&face));
     scene.labels = Arc::new(labels.ids().to_vec());
     // The default face, front and three-quarter.
@@ -102,13 +103,13 @@ pub fn run(args: &ScreenshotArgs) -> anyhow::Result<()> {
             println!("skipped {name}: {} is absent", path.display());
             continue;
         }
-        let mesh = Mesh::load(&path)?;
-        let seg = segment(&mesh, None).with_context(|| path.display().to_string())?;
-        let s = Scene::new(Arc::new(mesh));
+        let scan = MeshContext::new(Arc::new(Mesh::load(&path)?));
+        let seg = segment(&scan, None).with_context(|| path.display().to_string())?;
+        let s = Scene::new(Arc::clone(scan.mesh()));
         save(&overlay(&s, &seg.labels, &seg.landmarks, 512), dir, name)?;
     }
     // Before | after | displacement of a rhinoplasty and a chin augmentation.
-    let plane = symmetry_plane(&face, &labels);
+    let plane = symmetry_plane(&context, &labels);
     for (name, view, params) in [
         (
             "sculpt-rhinoplasty.png",
@@ -131,7 +132,12 @@ pub fn run(args: &ScreenshotArgs) -> anyhow::Result<()> {
             ],
         ),
     ] {
-        let mut sculpt = Sculpt::new(Arc::clone(&face), labels.clone(), landmarks.clone(), plane);
+        let mut sculpt = Sculpt::new(
+            Arc::clone(&context),
+            labels.clone(),
+            landmarks.clone(),
+            plane,
+        );
         let mut procedure = Procedure::new(params[0].0);
         for (_, key, value) in &params {
             procedure.set(key, *value)?;

@@ -94,15 +94,19 @@ pub fn run(args: &SculptArgs) -> anyhow::Result<()> {
             .or_insert_with(|| Procedure::new(kind))
             .set(&key, value)?;
     }
-    let scene = args.scene.scene()?;
-    let mesh = scene.mesh.clone();
+    // One topology and index for the regions, the plane and the sculpt.
+    let context = args.scene.context()?;
+    let mesh = Arc::clone(context.mesh());
     let (labels, landmarks): (Labels, Landmarks) = match &args.scene.regions {
         Some(path) => LabelFile::load(path, &mesh)?,
-        None => regions_of(&mesh)
+        None => regions_of(&context)
             .with_context(|| format!("{}: cannot find the face's regions", mesh.source))?,
     };
-    let plane = symmetry_plane(&mesh, &labels);
-    let mut sculpt = Sculpt::new(Arc::clone(&mesh), labels, landmarks.clone(), plane);
+    let scene = args
+        .scene
+        .scene_of(Arc::clone(&mesh), Some(labels.clone()))?;
+    let plane = symmetry_plane(&context, &labels);
+    let mut sculpt = Sculpt::new(context, labels, landmarks.clone(), plane);
     sculpt.procedures = nodes.into_values().collect();
     sculpt.update_procedures();
     let m = measure(&sculpt);

@@ -11,7 +11,9 @@ use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
 use crate::mesh::Mesh;
-use crate::regions::{Labels, Landmarks, SymmetryPlane, fingerprint, rle_decode, rle_encode};
+use crate::regions::{
+    Labels, Landmarks, MeshContext, SymmetryPlane, fingerprint, rle_decode, rle_encode,
+};
 use crate::scene::Camera;
 use crate::sculpt::{Measurement, Procedure, Sculpt};
 use crate::shading::Shading;
@@ -112,14 +114,14 @@ impl Session {
         Session {
             version: SESSION_VERSION,
             mesh_path: mesh_path.map(|p| p.display().to_string()),
-            mesh_fingerprint: fingerprint(&sculpt.original),
-            unit_mm: sculpt.original.unit_mm,
-            labels_rle: rle_encode(sculpt.labels.ids()),
+            mesh_fingerprint: fingerprint(sculpt.original()),
+            unit_mm: sculpt.original().unit_mm,
+            labels_rle: rle_encode(sculpt.labels().ids()),
             landmarks: sculpt.landmarks.clone(),
             plane: sculpt.plane,
             procedures: sculpt.procedures.clone(),
             displacement: sculpt
-                .displacement_mm
+                .displacement_mm()
                 .iter()
                 .enumerate()
                 .filter(|(_, d)| **d != Vec3::ZERO)
@@ -153,7 +155,12 @@ impl Session {
         if (mesh.unit_mm - self.unit_mm).abs() > 0.0 {
             Arc::make_mut(&mut mesh).unit_mm = self.unit_mm;
         }
-        let mut sculpt = Sculpt::new(mesh, labels, self.landmarks.clone(), self.plane);
+        let mut sculpt = Sculpt::new(
+            MeshContext::new(mesh),
+            labels,
+            self.landmarks.clone(),
+            self.plane,
+        );
         let mut displacement = vec![Vec3::ZERO; n];
         for &(v, d) in &self.displacement {
             let slot = displacement
@@ -172,8 +179,9 @@ impl Session {
                 probe.set(key, *value).map_err(|e| bad(e.to_string()))?;
             }
         }
-        // The displacement in place first: one refresh of the surface, not two.
-        sculpt.displacement_mm = displacement;
+        if !self.displacement.is_empty() {
+            sculpt.set_displacement(displacement);
+        }
         sculpt.update_procedures();
         if let Some(k) = self
             .measurement

@@ -1,13 +1,13 @@
 //! Automatic segmentation on the default face and both scans, label files, editing.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use glam::Vec3;
 use visage_core::mesh::Mesh;
 use visage_core::mesh::default_face::default_face;
 use visage_core::regions::{
-    LabelEdit, LabelFile, LabelHistory, PaintDistance, Region, Segmentation, Topology, VertexIndex,
-    segment,
+    LabelEdit, LabelFile, LabelHistory, MeshContext, PaintDistance, Region, Segmentation, segment,
 };
 
 fn shared_scan(relative: &str) -> Option<Mesh> {
@@ -33,28 +33,29 @@ fn meshes() -> Vec<Mesh> {
 }
 
 struct Checked {
-    mesh: Mesh,
+    context: Arc<MeshContext>,
     seg: Segmentation,
-    topology: Topology,
-    index: VertexIndex,
 }
 
 impl Checked {
     fn new(mesh: Mesh) -> Checked {
-        let seg = segment(&mesh, None).unwrap_or_else(|e| panic!("{}: {e}", mesh.source));
-        let topology = Topology::of(&mesh);
-        let index = VertexIndex::new(&topology.positions_mm);
-        Checked {
-            mesh,
-            seg,
-            topology,
-            index,
-        }
+        let context = MeshContext::new(Arc::new(mesh));
+        let seg =
+            segment(&context, None).unwrap_or_else(|e| panic!("{}: {e}", context.mesh().source));
+        Checked { context, seg }
+    }
+
+    fn mesh(&self) -> &Mesh {
+        self.context.mesh()
+    }
+
+    fn positions_mm(&self) -> &[Vec3] {
+        &self.context.topology().positions_mm
     }
 
     /// The region of the vertex nearest to a point in millimetres.
     fn region_at_mm(&self, p: Vec3) -> Region {
-        let (v, _) = self.index.nearest(p).expect("a vertex");
+        let (v, _) = self.context.index().nearest(p).expect("a vertex");
         self.seg.labels.get(v)
     }
 
@@ -63,7 +64,7 @@ impl Checked {
             .landmarks
             .get(name)
             .unwrap_or_else(|| panic!("{name}"))
-            * self.mesh.unit_mm
+            * self.mesh().unit_mm
     }
 }
 
@@ -71,7 +72,7 @@ impl Checked {
 fn landmarks_fall_in_their_regions_on_every_face() {
     for mesh in meshes() {
         let c = Checked::new(mesh);
-        let name = c.mesh.source.clone();
+        let name = c.mesh().source.clone();
         assert_eq!(
             c.region_at_mm(c.landmark_mm("nose_tip")),
             Region::Nose,
@@ -104,11 +105,10 @@ fn landmarks_fall_in_their_regions_on_every_face() {
 fn ears_and_scalp_are_outside() {
     for mesh in meshes() {
         let c = Checked::new(mesh);
-        let name = c.mesh.source.clone();
+        let name = c.mesh().source.clone();
         let eye_y = 0.5 * (c.landmark_mm("left_eye").y + c.landmark_mm("right_eye").y);
         let top = c
-            .topology
-            .positions_mm
+            .positions_mm()
             .iter()
             .map(|p| p.y)
             .fold(f32::NEG_INFINITY, f32::max);
@@ -116,8 +116,7 @@ fn ears_and_scalp_are_outside() {
         for side in [1.0f32, -1.0] {
             // The ear: the most lateral point between 4 cm below and 1 cm above the eyes.
             let ear = c
-                .topology
-                .positions_mm
+                .positions_mm()
                 .iter()
                 .enumerate()
                 .filter(|(_, p)| p.y > eye_y - 40.0 && p.y < eye_y + 10.0)
@@ -135,7 +134,7 @@ fn ears_and_scalp_are_outside() {
             ears += 1;
         }
         assert_eq!(ears, 2);
-        for (v, p) in c.topology.positions_mm.iter().enumerate() {
+        for (v, p) in c.positions_mm().iter().enumerate() {
             if p.y > top - 20.0 {
                 assert_eq!(
                     c.seg.labels.get(v),
@@ -152,21 +151,31 @@ fn left_and_right_halves_of_each_region_match_within_five_percent() {
     for mesh in meshes() {
         let c = Checked::new(mesh);
         let mut halves = [[0.0f64; 2]; 8];
-        for t in &c.mesh.triangles {
-            let [a, b, d] = t.map(|v| c.topology.positions_mm[v as usize]);
+        for t in &c.mesh().triangles {
+            let [a, b, d] = t.map(|v| c.positions_mm()[v as usize]);
             let area = f64::from(0.5 * (b - a).cross(d - a).length());
             let side = usize::from(c.seg.plane.distance((a + b + d) / 3.0) < 0.0);
             halves[c.seg.labels.triangle(*t).id() as usize][side] += area;
         }
         for region in Region::ALL.into_iter().skip(1) {
             let [l, r] = halves[region.id() as usize];
-            assert!(l + r > 0.0, "{}: {} is empty", c.mesh.source, region.name());
+            assert!(
+                l + r > 0.0,
+                "{}: {} is empty",
+                c.mesh().source,
+                region.name()
+            );
             let diff = (l - r).abs() / (0.5 * (l + r));
-            eprintln!("{}: {} {:.1} %", c.mesh.source, region.name(), diff * 100.0);
+            eprintln!(
+                "{}: {} {:.1} %",
+                c.mesh().source,
+                region.name(),
+                diff * 100.0
+            );
             assert!(
                 diff <= 0.05,
                 "{}: {} halves {l:.0} / {r:.0} mm² differ by {:.1} %",
-                c.mesh.source,
+                c.mesh().source,
                 region.name(),
                 diff * 100.0
             );
@@ -176,10 +185,11 @@ fn left_and_right_halves_of_each_region_match_within_five_percent() {
 
 #[test]
 fn adjusted_landmarks_resegment_and_bad_ones_are_refused() {
-    let mesh = default_face();
-    let first = segment(&mesh, None).expect("segments");
+    let context = MeshContext::new(Arc::new(default_face()));
+    let mesh = context.mesh();
+    let first = segment(&context, None).expect("segments");
     // The same landmarks give the same labels.
-    let again = segment(&mesh, Some(&first.landmarks)).expect("segments");
+    let again = segment(&context, Some(&first.landmarks)).expect("segments");
     assert_eq!(again.labels, first.labels);
     // Moving the mouth corners outward 8 mm widens the lips.
     let mut moved = first.landmarks.clone();
@@ -187,7 +197,7 @@ fn adjusted_landmarks_resegment_and_bad_ones_are_refused() {
         let p = moved.0.get_mut(name).expect("corner");
         p[0] += dx / mesh.unit_mm;
     }
-    let wider = segment(&mesh, Some(&moved)).expect("segments");
+    let wider = segment(&context, Some(&moved)).expect("segments");
     assert!(
         wider.labels.counts()[Region::Lips.id() as usize]
             > first.labels.counts()[Region::Lips.id() as usize]
@@ -195,7 +205,7 @@ fn adjusted_landmarks_resegment_and_bad_ones_are_refused() {
     // A landmark far off the surface.
     let mut off = first.landmarks.clone();
     off.0.insert("nose_tip".into(), [0.0, 0.0, 10.0]);
-    let e = segment(&mesh, Some(&off)).expect_err("off the surface");
+    let e = segment(&context, Some(&off)).expect_err("off the surface");
     assert!(
         e.to_string().contains("nose_tip") && e.to_string().contains("off the surface"),
         "{e}"
@@ -203,7 +213,7 @@ fn adjusted_landmarks_resegment_and_bad_ones_are_refused() {
     let mut missing = first.landmarks.clone();
     missing.0.remove("chin");
     assert!(
-        segment(&mesh, Some(&missing))
+        segment(&context, Some(&missing))
             .expect_err("missing")
             .to_string()
             .contains("chin")
@@ -218,13 +228,14 @@ fn temp_file(dir: &tempfile::TempDir, name: &str, text: &str) -> PathBuf {
 
 #[test]
 fn label_files_round_trip_and_bad_ones_give_clear_errors() {
-    let mesh = default_face();
-    let seg = segment(&mesh, None).expect("segments");
-    let file = LabelFile::new(&mesh, &seg.labels, &seg.landmarks);
+    let context = MeshContext::new(Arc::new(default_face()));
+    let mesh = context.mesh();
+    let seg = segment(&context, None).expect("segments");
+    let file = LabelFile::new(mesh, &seg.labels, &seg.landmarks);
     let dir = tempfile::tempdir().expect("temp dir");
     let path = dir.path().join("face.regions.json");
     file.save(&path).expect("saved");
-    let (labels, landmarks) = LabelFile::load(&path, &mesh).expect("loads");
+    let (labels, landmarks) = LabelFile::load(&path, mesh).expect("loads");
     assert_eq!(labels, seg.labels);
     assert_eq!(landmarks, seg.landmarks);
     let json: serde_json::Value = serde_json::from_str(&file.to_json()).expect("json");
@@ -238,7 +249,7 @@ fn label_files_round_trip_and_bad_ones_give_clear_errors() {
     // Corrupt JSON, wrong length, unknown id, missing landmark.
     let bad = |name: &str, text: String| {
         let p = temp_file(&dir, name, &text);
-        LabelFile::load(&p, &mesh).expect_err("refused").to_string()
+        LabelFile::load(&p, mesh).expect_err("refused").to_string()
     };
     assert!(bad("corrupt.json", "{\"version\": 1, ".into()).contains("not a label file"));
     let mut short = file.clone();
@@ -250,17 +261,17 @@ fn label_files_round_trip_and_bad_ones_give_clear_errors() {
     let mut no_chin = file.clone();
     no_chin.landmarks.0.remove("chin");
     assert!(bad("nochin.json", no_chin.to_json()).contains("chin"));
-    let e = LabelFile::load(&dir.path().join("absent.json"), &mesh).expect_err("absent");
+    let e = LabelFile::load(&dir.path().join("absent.json"), mesh).expect_err("absent");
     assert!(e.to_string().contains("absent.json"));
 }
 
 #[test]
 fn the_committed_default_face_labels_match_the_segmentation() {
-    let mesh = default_face();
+    let context = MeshContext::new(Arc::new(default_face()));
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/default_face.regions.json");
     let (labels, landmarks) =
-        LabelFile::load(&path, &mesh).expect("the committed label file loads");
-    let seg = segment(&mesh, Some(&landmarks)).expect("segments");
+        LabelFile::load(&path, context.mesh()).expect("the committed label file loads");
+    let seg = segment(&context, Some(&landmarks)).expect("segments");
     assert_eq!(
         labels, seg.labels,
         "re-run `visage regions --out assets/default_face.regions.json`"
@@ -269,10 +280,10 @@ fn the_committed_default_face_labels_match_the_segmentation() {
 
 #[test]
 fn painting_filling_mirroring_growing_and_shrinking_are_undoable() {
-    let mesh = default_face();
-    let seg = segment(&mesh, None).expect("segments");
-    let topology = Topology::of(&mesh);
-    let index = VertexIndex::new(&topology.positions_mm);
+    let context = MeshContext::new(Arc::new(default_face()));
+    let mesh = context.mesh();
+    let seg = segment(&context, None).expect("segments");
+    let (topology, index) = (context.topology(), context.index());
     let mut labels = seg.labels.clone();
     let mut history = LabelHistory::default();
     let tip = index
@@ -281,14 +292,14 @@ fn painting_filling_mirroring_growing_and_shrinking_are_undoable() {
         .0;
     // Geodesic and Euclidean paint: every painted vertex within the radius.
     for distance in [PaintDistance::Geodesic, PaintDistance::Euclidean] {
-        let edit = LabelEdit::paint(&topology, &labels, tip, 10.0, distance, Region::Cheeks);
+        let edit = LabelEdit::paint(topology, &labels, tip, 10.0, distance, Region::Cheeks);
         assert!(!edit.is_empty());
         for v in edit.vertices() {
             assert!(topology.positions_mm[v].distance(topology.positions_mm[tip]) <= 10.0 + 1e-3);
         }
     }
     let geodesic = LabelEdit::paint(
-        &topology,
+        topology,
         &labels,
         tip,
         10.0,
@@ -296,7 +307,7 @@ fn painting_filling_mirroring_growing_and_shrinking_are_undoable() {
         Region::Cheeks,
     );
     let euclid = LabelEdit::paint(
-        &topology,
+        topology,
         &labels,
         tip,
         10.0,
@@ -314,14 +325,14 @@ fn painting_filling_mirroring_growing_and_shrinking_are_undoable() {
         .expect("vertex")
         .0;
     let dab = LabelEdit::paint(
-        &topology,
+        topology,
         &labels,
         cheek,
         6.0,
         PaintDistance::Geodesic,
         Region::Chin,
     );
-    let mirrored = dab.mirrored(&topology, &index, &seg.plane, &labels);
+    let mirrored = dab.mirrored(topology, index, &seg.plane, &labels);
     assert!(mirrored.len() > dab.len());
     let right = mirrored
         .vertices()
@@ -333,16 +344,16 @@ fn painting_filling_mirroring_growing_and_shrinking_are_undoable() {
     let forehead = (0..labels.len())
         .find(|&v| labels.get(v) == Region::Forehead)
         .expect("forehead");
-    let fill = LabelEdit::flood_fill(&topology, &labels, forehead, Region::JawTemples);
+    let fill = LabelEdit::flood_fill(topology, &labels, forehead, Region::JawTemples);
     assert!(fill.len() >= 50);
     history.apply(&mut labels, fill);
     assert_eq!(labels.counts()[Region::Forehead.id() as usize], 0);
     let before_grow = labels.counts()[Region::Nose.id() as usize];
-    let grow = LabelEdit::grow(&topology, &labels, Region::Nose);
+    let grow = LabelEdit::grow(topology, &labels, Region::Nose);
     history.apply(&mut labels, grow);
     let grown = labels.counts()[Region::Nose.id() as usize];
     assert!(grown > before_grow);
-    let shrink = LabelEdit::shrink(&topology, &labels, Region::Nose);
+    let shrink = LabelEdit::shrink(topology, &labels, Region::Nose);
     history.apply(&mut labels, shrink);
     assert!(labels.counts()[Region::Nose.id() as usize] < grown);
     // Undo everything: back to the segmentation; redo re-applies.

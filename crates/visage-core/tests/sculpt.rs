@@ -6,9 +6,11 @@ use std::time::{Duration, Instant};
 use glam::Vec3;
 use proptest::prelude::*;
 use visage_core::mesh::Mesh;
+use visage_core::mesh::angle_weighted_normals;
 use visage_core::mesh::default_face::default_face;
 use visage_core::regions::{
-    LabelEdit, Labels, Landmarks, PaintDistance, Region, SymmetryPlane, default_face_regions,
+    LabelEdit, Labels, Landmarks, MeshContext, PaintDistance, Region, SymmetryPlane,
+    default_face_regions, segment,
 };
 use visage_core::sculpt::{
     Brush, Command, FacePoint, History, Procedure, ProcedureKind, RegionMask, Sculpt, Tool, measure,
@@ -17,14 +19,14 @@ use visage_core::session::{Autosave, Session, save_atomically};
 use visage_core::{Camera, Shading, ShadingMode};
 
 fn face() -> Sculpt {
-    let mesh = default_face();
-    let (labels, landmarks) = default_face_regions(&mesh).expect("committed labels");
-    let plane = visage_core::regions::symmetry_plane(&mesh, &labels);
-    Sculpt::new(Arc::new(mesh), labels, landmarks, plane)
+    let context = MeshContext::new(Arc::new(default_face()));
+    let (labels, landmarks) = default_face_regions(context.mesh()).expect("committed labels");
+    let plane = visage_core::regions::symmetry_plane(&context, &labels);
+    Sculpt::new(context, labels, landmarks, plane)
 }
 
 fn landmark_vertex(s: &Sculpt, name: &str) -> usize {
-    let p = s.landmarks.get(name).expect("landmark") * s.original.unit_mm;
+    let p = s.landmarks.get(name).expect("landmark") * s.original().unit_mm;
     (0..s.vertex_count())
         .min_by(|&a, &b| {
             s.original_mm()[a]
@@ -158,7 +160,12 @@ fn the_volume_of_a_known_bump_on_a_sphere_matches_the_integral() {
         normal: Vec3::X,
         offset: 0.0,
     };
-    let mut s = Sculpt::new(Arc::new(mesh), labels, Landmarks::default(), plane);
+    let mut s = Sculpt::new(
+        MeshContext::new(Arc::new(mesh)),
+        labels,
+        Landmarks::default(),
+        plane,
+    );
     let displacement: Vec<Vec3> = s
         .original_mm()
         .iter()
@@ -331,7 +338,7 @@ proptest! {
         let mut s = face();
         let mut history = History::default();
         let original: Vec<Vec3> = s.current_mm().to_vec();
-        let labels = s.labels.clone();
+        let labels = s.labels().clone();
         for o in ops {
             match o {
                 Op::Dab(tool, v, radius, strength) => {
@@ -347,7 +354,7 @@ proptest! {
                     history.record(stroke);
                 }
                 Op::Paint(v, region) => {
-                    let edit = LabelEdit::paint(s.topology(), &s.labels, v, 8.0, PaintDistance::Geodesic, Region::from_id(region).unwrap_or(Region::Outside));
+                    let edit = LabelEdit::paint(s.topology(), s.labels(), v, 8.0, PaintDistance::Geodesic, Region::from_id(region).unwrap_or(Region::Outside));
                     history.apply(&mut s, Command::Labels { name: "paint".into(), edit });
                 }
                 Op::Procedure(kind, x) => {
@@ -362,18 +369,18 @@ proptest! {
             }
         }
         let edited: Vec<Vec3> = s.current_mm().to_vec();
-        let edited_labels = s.labels.clone();
+        let edited_labels = s.labels().clone();
         let mut undone = 0;
         while history.undo(&mut s).is_some() {
             undone += 1;
         }
         prop_assert!(s.current_mm() == &original[..], "undo restores every position bit for bit");
-        prop_assert_eq!(&s.labels, &labels);
+        prop_assert_eq!(s.labels(), &labels);
         for _ in 0..undone {
             history.redo(&mut s);
         }
         prop_assert!(s.current_mm() == &edited[..], "redo replays bit for bit");
-        prop_assert_eq!(&s.labels, &edited_labels);
+        prop_assert_eq!(s.labels(), &edited_labels);
     }
 }
 
@@ -440,7 +447,7 @@ fn a_session_round_trips_exactly_and_refuses_newer_or_foreign_files() {
         "positions bit for bit"
     );
     assert_eq!(restored.procedures, s.procedures);
-    assert_eq!(restored.labels, s.labels);
+    assert_eq!(restored.labels(), s.labels());
     let json = session.to_json();
     for key in [
         "version",
@@ -556,27 +563,27 @@ fn the_autosave_file_restores_the_edits() {
 fn moving_landmarks_resegments_and_undoes_as_one_step() {
     let mut s = face();
     let mut history = History::default();
-    let (labels0, landmarks0) = (s.labels.clone(), s.landmarks.clone());
-    let lips0 = s.labels.counts()[Region::Lips.id() as usize];
+    let (labels0, landmarks0) = (s.labels().clone(), s.landmarks.clone());
+    let lips0 = s.labels().counts()[Region::Lips.id() as usize];
     // Widen the mouth: both corners 8 mm out (model units = mm / unit).
     let mut moved = s.landmarks.clone();
     for (name, dx) in [("left_mouth_corner", 8.0), ("right_mouth_corner", -8.0)] {
         let p = moved.0.get_mut(name).expect("landmark");
-        p[0] += dx / s.original.unit_mm;
+        p[0] += dx / s.original().unit_mm;
     }
     let command = s.move_landmarks("mouth corners", &moved).expect("segments");
     history.apply(&mut s, command);
-    let lips1 = s.labels.counts()[Region::Lips.id() as usize];
+    let lips1 = s.labels().counts()[Region::Lips.id() as usize];
     assert!(lips1 > lips0, "lips {lips0} → {lips1}");
     assert_ne!(s.landmarks, landmarks0);
     assert_eq!(history.undo(&mut s).as_deref(), Some("mouth corners"));
-    assert_eq!(s.labels, labels0);
+    assert_eq!(s.labels(), &labels0);
     assert_eq!(s.landmarks, landmarks0);
     history.redo(&mut s);
-    assert_eq!(s.labels.counts()[Region::Lips.id() as usize], lips1);
+    assert_eq!(s.labels().counts()[Region::Lips.id() as usize], lips1);
     // A landmark far off the surface is refused and changes nothing.
     let mut far = s.landmarks.clone();
-    far.0.get_mut("nose_tip").expect("landmark")[2] += 500.0 / s.original.unit_mm;
+    far.0.get_mut("nose_tip").expect("landmark")[2] += 500.0 / s.original().unit_mm;
     assert!(s.move_landmarks("far", &far).is_err());
 }
 
@@ -584,14 +591,14 @@ fn moving_landmarks_resegments_and_undoes_as_one_step() {
 fn the_dabs_of_one_drag_merge_into_one_undo_step() {
     let mut s = face();
     let mut history = History::default();
-    let before = s.labels.clone();
+    let before = s.labels().clone();
     let nose = landmark_vertex(&s, "nose_tip");
     let chin = landmark_vertex(&s, "chin");
     // Three dabs painting cheeks, the last one back over the first.
     for v in [nose, chin, nose] {
         let edit = LabelEdit::paint(
             s.topology(),
-            &s.labels,
+            s.labels(),
             v,
             6.0,
             PaintDistance::Geodesic,
@@ -600,21 +607,21 @@ fn the_dabs_of_one_drag_merge_into_one_undo_step() {
         let name = edit.name.clone();
         history.apply(&mut s, Command::Labels { name, edit });
     }
-    let painted = s.labels.clone();
+    let painted = s.labels().clone();
     assert_ne!(painted, before);
     let steps = history.undo_len();
     history.merge_last(steps, "paint stroke");
     assert_eq!(history.undo_len(), 1);
-    assert_eq!(s.labels, painted, "merging changes nothing now");
+    assert_eq!(s.labels(), &painted, "merging changes nothing now");
     assert_eq!(history.undo(&mut s).as_deref(), Some("paint stroke"));
-    assert_eq!(s.labels, before, "one undo reverts the whole drag");
+    assert_eq!(s.labels(), &before, "one undo reverts the whole drag");
     history.redo(&mut s);
-    assert_eq!(s.labels, painted);
+    assert_eq!(s.labels(), &painted);
     // A mixed tail (a procedure between the dabs) is left alone.
     history.set_procedures(&mut s, "chin", vec![Procedure::new(ProcedureKind::Chin)]);
     let edit = LabelEdit::paint(
         s.topology(),
-        &s.labels,
+        s.labels(),
         chin,
         6.0,
         PaintDistance::Geodesic,
@@ -629,4 +636,242 @@ fn the_dabs_of_one_drag_merge_into_one_undo_step() {
     );
     history.merge_last(3, "mixed");
     assert_eq!(history.undo_len(), 3);
+}
+
+/// The sculpt's normals computed from scratch: each file normal turned by the change of
+/// the angle-weighted normal (the file's own where that did not change).
+fn normals_from_scratch(s: &Sculpt) -> Vec<Vec3> {
+    let triangles = &s.original().triangles;
+    let before = angle_weighted_normals(s.original_mm(), triangles);
+    let now = angle_weighted_normals(s.current_mm(), triangles);
+    (0..s.vertex_count())
+        .map(|v| {
+            let base = s.original().normals[v];
+            if now[v] == before[v] {
+                base
+            } else {
+                (base + (now[v] - before[v])).normalize_or(base)
+            }
+        })
+        .collect()
+}
+
+fn set(kind: ProcedureKind, key: &str, value: f32) -> Procedure {
+    let mut p = Procedure::new(kind);
+    p.set(key, value).expect("in range");
+    p
+}
+
+#[test]
+fn a_slider_step_recomputes_only_its_region_and_margin_and_equals_a_fresh_computation() {
+    let mut s = face();
+    let nose = set(ProcedureKind::Rhinoplasty, "hump", 2.0);
+    s.procedures = vec![nose.clone(), set(ProcedureKind::Chin, "projection", 3.0)];
+    s.update_procedures();
+    // A step of the chin's slider: only the chin's mask is recomputed.
+    s.procedures = vec![nose.clone(), set(ProcedureKind::Chin, "projection", 4.0)];
+    let recomputed = s.update_procedures();
+    let chin = s
+        .mask_weights(&ProcedureKind::Chin.mask())
+        .iter()
+        .filter(|w| **w > 0.0)
+        .count();
+    assert_eq!(recomputed, chin);
+    assert!(recomputed < s.vertex_count() / 4, "{recomputed} vertices");
+    assert_eq!(
+        s.update_procedures(),
+        0,
+        "nothing changed, nothing recomputed"
+    );
+    // The same surface, bit for bit, as computing both from scratch.
+    let mut fresh = face();
+    fresh.procedures = s.procedures.clone();
+    fresh.update_procedures();
+    assert!(fresh.current_mm() == s.current_mm());
+    assert!(fresh.normals() == s.normals());
+    assert!(s.normals() == &normals_from_scratch(&s)[..]);
+    // Removing the nose recomputes the nose's vertices and leaves the chin's field.
+    s.procedures = vec![set(ProcedureKind::Chin, "projection", 4.0)];
+    s.update_procedures();
+    let mut chin_only = face();
+    chin_only.procedures = s.procedures.clone();
+    chin_only.update_procedures();
+    assert!(chin_only.current_mm() == s.current_mm());
+}
+
+#[test]
+fn normals_follow_every_edit_as_computed_from_scratch_and_undo_restores_them() {
+    let mut s = face();
+    let original_normals = s.normals().to_vec();
+    let mut history = History::default();
+    history.set_procedures(&mut s, "lips", vec![set(ProcedureKind::Lips, "upper", 2.0)]);
+    let cheek = landmark_vertex(&s, "left_eye");
+    let brush = Brush {
+        strength: 1.0,
+        radius_mm: 15.0,
+        ..Brush::new(Tool::Inflate)
+    };
+    let stroke = s.dab(&brush, s.current_mm()[cheek], Vec3::ZERO);
+    history.record(stroke);
+    assert!(s.normals() != &original_normals[..]);
+    assert!(s.normals() == &normals_from_scratch(&s)[..]);
+    while history.undo(&mut s).is_some() {}
+    assert!(
+        s.normals() == &original_normals[..],
+        "undo restores the normals bit for bit"
+    );
+}
+
+#[test]
+fn masks_are_computed_once_per_labelling_of_their_regions_and_brushes_share_them() {
+    let mut s = face();
+    let mut history = History::default();
+    let chin_mask = ProcedureKind::Chin.mask();
+    history.set_procedures(
+        &mut s,
+        "chin",
+        vec![set(ProcedureKind::Chin, "projection", 2.0)],
+    );
+    let first = s.mask_weights(&chin_mask);
+    // Slider steps and a brush with the same mask reuse it.
+    for value in [3.0, 4.0] {
+        history.set_procedures(
+            &mut s,
+            "chin",
+            vec![set(ProcedureKind::Chin, "projection", value)],
+        );
+    }
+    let brush = Brush {
+        mask: Some(chin_mask),
+        ..Brush::new(Tool::Inflate)
+    };
+    let chin = landmark_vertex(&s, "chin");
+    s.dab(&brush, s.current_mm()[chin], Vec3::ZERO);
+    assert!(Arc::ptr_eq(&first, &s.mask_weights(&chin_mask)));
+    // Relabelling the nose leaves the chin's mask; relabelling chin vertices does not.
+    let paint = |s: &Sculpt, v: usize, region: Region| Command::Labels {
+        name: "paint".into(),
+        edit: LabelEdit::paint(
+            s.topology(),
+            s.labels(),
+            v,
+            4.0,
+            PaintDistance::Geodesic,
+            region,
+        ),
+    };
+    let tip = landmark_vertex(&s, "nose_tip");
+    let command = paint(&s, tip, Region::Eyes);
+    history.apply(&mut s, command);
+    assert!(Arc::ptr_eq(&first, &s.mask_weights(&chin_mask)));
+    let command = paint(&s, chin, Region::Lips);
+    history.apply(&mut s, command);
+    assert!(!Arc::ptr_eq(&first, &s.mask_weights(&chin_mask)));
+}
+
+#[test]
+fn a_masked_mirrored_brush_moves_both_sides_alike_where_the_regions_are_lopsided() {
+    let mut s = face();
+    let mut history = History::default();
+    // Make the nose lopsided: a patch of the left cheek becomes nose.
+    let eye = landmark_vertex(&s, "left_eye");
+    let (cheek, _) = s
+        .vertex_index()
+        .nearest(s.original_mm()[eye] - Vec3::Y * 25.0)
+        .expect("a vertex");
+    assert_eq!(s.region(cheek), Region::Cheeks);
+    let edit = LabelEdit::paint(
+        s.topology(),
+        s.labels(),
+        cheek,
+        5.0,
+        PaintDistance::Geodesic,
+        Region::Nose,
+    );
+    let patch: Vec<usize> = edit.vertices().collect();
+    assert!(!patch.is_empty());
+    history.apply(
+        &mut s,
+        Command::Labels {
+            name: "lopsided".into(),
+            edit,
+        },
+    );
+    let brush = Brush {
+        mirror: true,
+        strength: 1.0,
+        radius_mm: 15.0,
+        mask: Some(RegionMask::only(&[Region::Nose], 2.0)),
+        ..Brush::new(Tool::Inflate)
+    };
+    s.dab(&brush, s.current_mm()[cheek], Vec3::ZERO);
+    let mut compared = 0;
+    for &v in &patch {
+        let m = s.mirror_partner(v);
+        if s.mirror_partner(m) == v && shift(&s, v).length() > 0.05 {
+            compared += 1;
+            assert!(
+                (shift(&s, v).length() - shift(&s, m).length()).abs() < 0.05,
+                "vertex {v} moved {} mm, its mirror {m} {} mm",
+                shift(&s, v).length(),
+                shift(&s, m).length()
+            );
+        }
+    }
+    assert!(compared > 0);
+}
+
+#[test]
+fn the_sculpt_shares_the_mesh_context_and_its_clones_share_their_arrays_until_written() {
+    let context = MeshContext::new(Arc::new(default_face()));
+    let (labels, landmarks) = default_face_regions(context.mesh()).expect("committed labels");
+    let plane = visage_core::regions::symmetry_plane(&context, &labels);
+    let mut s = Sculpt::new(Arc::clone(&context), labels, landmarks, plane);
+    assert!(Arc::ptr_eq(s.context(), &context));
+    let before = s.clone();
+    let tip = landmark_vertex(&s, "nose_tip");
+    s.dab(&Brush::new(Tool::Inflate), s.current_mm()[tip], Vec3::ZERO);
+    assert!(
+        before.current_mm() == s.original_mm(),
+        "the clone is unchanged"
+    );
+    assert!(s.current_mm() != s.original_mm());
+    assert!(Arc::ptr_eq(before.context(), s.context()));
+}
+
+#[test]
+fn segmentation_and_edits_are_the_same_on_one_thread_and_on_four() {
+    let run = || {
+        let context = MeshContext::new(Arc::new(visage_core::mesh::shapes::dense_face(1)));
+        let seg = segment(&context, None).expect("segments");
+        let plane = visage_core::regions::symmetry_plane(&context, &seg.labels);
+        let mut s = Sculpt::new(context, seg.labels, seg.landmarks, plane);
+        s.procedures = vec![set(ProcedureKind::Chin, "projection", 3.0)];
+        s.update_procedures();
+        let tip = landmark_vertex(&s, "nose_tip");
+        let brush = Brush {
+            mirror: true,
+            mask: Some(RegionMask::only(&[Region::Nose], 3.0)),
+            ..Brush::new(Tool::Inflate)
+        };
+        s.dab(&brush, s.current_mm()[tip], Vec3::ZERO);
+        (
+            s.labels().clone(),
+            s.current_mm().to_vec(),
+            s.normals().to_vec(),
+            plane,
+        )
+    };
+    let on = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("a thread pool")
+            .install(run)
+    };
+    let (one, four) = (on(1), on(4));
+    assert_eq!(one.0, four.0, "labels");
+    assert!(one.1 == four.1, "positions");
+    assert!(one.2 == four.2, "normals");
+    assert_eq!(one.3, four.3, "symmetry plane");
 }

@@ -25,7 +25,7 @@ use std::sync::Arc;
 use glam::{Vec2, Vec3};
 
 pub use error::{MeshError, MeshErrorKind};
-pub use normals::angle_weighted_normals;
+pub use normals::{angle_weighted_normal, angle_weighted_normals};
 pub use texture::Texture;
 pub use units::guess_unit_mm;
 

@@ -84,6 +84,19 @@ impl LabelEdit {
         self.changes.iter().map(|c| c.0 as usize)
     }
 
+    /// The regions it takes vertices from or gives them to, by id.
+    pub fn regions(&self) -> [bool; 8] {
+        let mut touched = [false; 8];
+        for &(_, old, new) in &self.changes {
+            for id in [old, new] {
+                if let Some(t) = touched.get_mut(id as usize) {
+                    *t = true;
+                }
+            }
+        }
+        touched
+    }
+
     /// Applies the edit to `labels` (`forward`) or reverts it.
     pub fn apply_to(&self, labels: &mut Labels, forward: bool) {
         for &(v, old, new) in &self.changes {

@@ -1,18 +1,22 @@
 //! The seven facial regions of `design.md`: per-vertex labels, automatic segmentation
 //! from landmarks, painting operations with undo, statistics and label files.
 
+mod context;
 mod curvature;
 mod edit;
 mod file;
+mod frame;
 mod overlay;
 mod segment;
 mod topology;
 
 use serde::{Deserialize, Serialize};
 
+pub use context::MeshContext;
 pub use curvature::{RegionStats, mean_curvature, region_stats};
 pub use edit::{LabelEdit, LabelHistory, PaintDistance};
 pub use file::{LabelFile, LabelFileError, fingerprint, rle_decode, rle_encode};
+pub use frame::FaceFrame;
 pub use overlay::{overlay, tint};
 pub use segment::{Landmarks, SegmentError, Segmentation, SymmetryPlane, segment, symmetry_plane};
 pub use topology::{Topology, VertexIndex};
@@ -31,13 +35,13 @@ pub fn default_face_regions(mesh: &crate::mesh::Mesh) -> Option<(Labels, Landmar
     .ok()
 }
 
-/// The regions of `mesh` as the tools use them when no label file is given: the
-/// committed labels of the default face, otherwise an automatic segmentation.
-pub fn regions_of(mesh: &crate::mesh::Mesh) -> Result<(Labels, Landmarks), SegmentError> {
-    if let Some(found) = default_face_regions(mesh) {
+/// The regions of `context`'s mesh as the tools use them when no label file is given:
+/// the committed labels of the default face, otherwise an automatic segmentation.
+pub fn regions_of(context: &MeshContext) -> Result<(Labels, Landmarks), SegmentError> {
+    if let Some(found) = default_face_regions(context.mesh()) {
         return Ok(found);
     }
-    segment(mesh, None).map(|s| (s.labels, s.landmarks))
+    segment(context, None).map(|s| (s.labels, s.landmarks))
 }
 
 /// A facial region, numbered so that the paper's degree rule (2 in regions 2, 4 and 7,

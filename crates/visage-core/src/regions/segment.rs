@@ -2,13 +2,15 @@
 //! a face frame, landmarks from the mid-sagittal profile and the surface, and a
 //! template of the regions in that frame.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 
 use glam::Vec3;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::frame::FaceFrame;
 use super::topology::VertexIndex;
-use super::{Labels, Region, Topology};
+use super::{Labels, MeshContext, Region, Topology};
 use crate::mesh::Mesh;
 
 /// The landmarks every label file carries.
@@ -100,7 +102,7 @@ impl SymmetryPlane {
         let step = (positions_mm.len() / 4000).max(1);
         for _ in 0..12 {
             let mut pairs: Vec<(Vec3, Vec3, f32)> = positions_mm
-                .iter()
+                .par_iter()
                 .step_by(step)
                 .filter_map(|&p| {
                     let image = plane.mirror(p);
@@ -144,34 +146,6 @@ impl SymmetryPlane {
     }
 }
 
-/// Coordinates in the face frame: `s` lateral (signed, + to the face's left), `u` up,
-/// `f` forward (toward the viewer), in millimetres.
-#[derive(Clone, Copy, Debug)]
-struct Frame {
-    plane: SymmetryPlane,
-    up: Vec3,
-    forward: Vec3,
-}
-
-impl Frame {
-    fn of(plane: SymmetryPlane) -> Frame {
-        let up = (Vec3::Y - plane.normal * plane.normal.dot(Vec3::Y)).normalize_or(Vec3::Y);
-        let forward = plane.normal.cross(up).normalize_or(Vec3::Z);
-        Frame { plane, up, forward }
-    }
-
-    fn frame_from_mm(&self, p: Vec3) -> Vec3 {
-        Vec3::new(self.plane.distance(p), self.up.dot(p), self.forward.dot(p))
-    }
-
-    fn mm_from_frame(&self, c: Vec3) -> Vec3 {
-        let origin = self.plane.normal * self.plane.offset;
-        // Remove the origin's own up/forward components, then add the frame's.
-        let base = origin - self.up * self.up.dot(origin) - self.forward * self.forward.dot(origin);
-        base + self.plane.normal * c.x + self.up * c.y + self.forward * c.z
-    }
-}
-
 /// The result of segmenting a face.
 #[derive(Clone, Debug)]
 pub struct Segmentation {
@@ -192,14 +166,13 @@ struct Profile {
 }
 
 impl Profile {
-    fn of(mesh: &Mesh, topology: &Topology, frame: &Frame) -> Profile {
-        let p = &topology.positions_mm;
+    fn of(mesh: &Mesh, frame_points: &[Vec3]) -> Profile {
         let mut points = Vec::new();
         for t in &mesh.triangles {
             for k in 0..3 {
                 let (a, b) = (
-                    frame.frame_from_mm(p[t[k] as usize]),
-                    frame.frame_from_mm(p[t[(k + 1) % 3] as usize]),
+                    frame_points[t[k] as usize],
+                    frame_points[t[(k + 1) % 3] as usize],
                 );
                 if (a.x <= 0.0) != (b.x <= 0.0) {
                     let w = a.x / (a.x - b.x);
@@ -325,11 +298,10 @@ fn surface_at(frame_points: &[Vec3], s: f32, u: f32, min_f: f32) -> Option<Vec3>
 /// Finds the landmarks of a face (model coordinates).
 fn find_landmarks(
     mesh: &Mesh,
-    topology: &Topology,
-    frame: &Frame,
+    frame: &FaceFrame,
     frame_points: &[Vec3],
 ) -> Result<Landmarks, SegmentError> {
-    let profile = Profile::of(mesh, topology, frame);
+    let profile = Profile::of(mesh, frame_points);
     if profile.f.len() < 120 {
         return Err(SegmentError::NoFace(format!(
             "the midline is only {} mm tall",
@@ -406,7 +378,7 @@ fn find_landmarks(
     );
     let mid = |u: f32, f: f32| Vec3::new(0.0, u, f);
     let mut l = Landmarks::default();
-    let model = |c: Vec3| frame.mm_from_frame(c) / mesh.unit_mm;
+    let model = |c: Vec3| frame.mm_from_local(c) / mesh.unit_mm;
     l.set("nose_tip", model(mid(tip.0, tip.1)));
     l.set("subnasale", model(mid(sn.0, sn.1)));
     l.set("left_eye", model(left_eye));
@@ -421,84 +393,37 @@ fn find_landmarks(
     Ok(l)
 }
 
-/// Template heights and widths, in the frame, from the landmarks.
+/// The regions' template: the face frame of the landmarks and the top of the head.
 struct Template {
-    k: f32,
-    /// The top of the head.
+    f: FaceFrame,
+    /// The top of the head, mm.
     u_top: f32,
-    f_tip: f32,
-    u_sn: f32,
-    u_nasion: f32,
-    u_brow: f32,
-    u_eye: f32,
-    a_eye: f32,
-    u_st: f32,
-    a_mouth: f32,
-    u_ml: f32,
-    u_chin: f32,
 }
 
 impl Template {
-    fn of(
-        l: &Landmarks,
-        frame: &Frame,
-        unit_mm: f32,
-        u_top: f32,
-    ) -> Result<Template, SegmentError> {
-        let get = |name: &str| -> Result<Vec3, SegmentError> {
-            l.get(name)
-                .map(|p| frame.frame_from_mm(p * unit_mm))
-                .ok_or_else(|| SegmentError::MissingLandmark(name.to_string()))
-        };
-        let (tip, sn, le, re, lm, rm, chin) = (
-            get("nose_tip")?,
-            get("subnasale")?,
-            get("left_eye")?,
-            get("right_eye")?,
-            get("left_mouth_corner")?,
-            get("right_mouth_corner")?,
-            get("chin")?,
-        );
-        let eye_distance = (le.x - re.x).abs().max(1.0);
-        let k = eye_distance / 63.0;
-        let u_eye = 0.5 * (le.y + re.y);
-        let u_st = l.get("stomion").map_or(0.5 * (lm.y + rm.y) - 1.0, |p| {
-            frame.frame_from_mm(p * unit_mm).y
-        });
-        let optional = |name: &str, default: f32| {
-            l.get(name)
-                .map_or(default, |p| frame.frame_from_mm(p * unit_mm).y)
-        };
-        Ok(Template {
-            k,
-            u_top,
-            f_tip: tip.z,
-            u_sn: sn.y,
-            u_nasion: optional("nasion", u_eye + 3.0 * k),
-            u_brow: optional("brow", u_eye + 14.0 * k),
-            u_eye,
-            a_eye: 0.5 * eye_distance,
-            u_st,
-            a_mouth: 0.5 * (lm.x - rm.x).abs(),
-            u_ml: optional("mentolabial", u_st - 0.4 * (u_st - chin.y)),
-            u_chin: chin.y,
-        })
+    /// Whether a point at frame coordinates `c` is outside the face by its position
+    /// alone, and would still be if it moved up to `slack` mm along any axis.
+    fn outside_by_position(&self, c: Vec3, slack: f32) -> bool {
+        let f = &self.f;
+        let k = f.k;
+        let a = c.x.abs();
+        let (u, depth) = (c.y, f.tip.z - c.z);
+        u - slack > f.brow.y + 62.0 * k
+            || u - slack > self.u_top - 35.0 * k
+            || u + slack < f.chin.y - 8.0 * k
+            || a - slack > 70.0 * k
+            || depth - slack > 90.0 * k
+            || (u - slack > f.eye_u_mm + 10.0 * k && depth - slack > 75.0 * k)
     }
 
     /// The region of a point at frame coordinates `c` with surface normal `n` (frame).
     fn region(&self, c: Vec3, n: Vec3) -> Region {
-        let k = self.k;
+        let f = &self.f;
+        let k = f.k;
         let a = c.x.abs();
-        let (u, f) = (c.y, c.z);
-        let depth = self.f_tip - f;
-        if u > self.u_brow + 62.0 * k
-            || u > self.u_top - 35.0 * k
-            || u < self.u_chin - 8.0 * k
-            || a > 70.0 * k
-            || depth > 90.0 * k
-            || (u > self.u_eye + 10.0 * k && depth > 75.0 * k)
-            || n.z < -0.2
-            || (u < self.u_chin - 2.0 * k && n.y < -0.6)
+        let u = c.y;
+        let depth = f.tip.z - c.z;
+        if self.outside_by_position(c, 0.0) || n.z < -0.2 || (u < f.chin.y - 2.0 * k && n.y < -0.6)
         {
             // Also the underside of the jaw: near-horizontal, so a cut at a height
             // would make its area depend on the tiniest tilt.
@@ -506,40 +431,40 @@ impl Template {
         }
         // Eyes and brows: an ellipse around each eye, reaching up over the brow.
         let (ex, ey) = (
-            (a - self.a_eye) / (22.0 * k),
-            (u - (self.u_eye + 5.0 * k)) / (18.0 * k),
+            (a - f.eye_half_mm) / (22.0 * k),
+            (u - (f.eye_u_mm + 5.0 * k)) / (18.0 * k),
         );
         if ex * ex + ey * ey <= 1.0 {
             return Region::Eyes;
         }
         // Nose: from the nasion to just below the subnasale, widening toward the alae.
-        if u <= self.u_nasion && u >= self.u_sn - 2.0 * k && depth < 34.0 * k {
-            let w = (u - self.u_sn) / (self.u_nasion - self.u_sn).max(1.0);
+        if u <= f.nasion.y && u >= f.subnasale.y - 2.0 * k && depth < 34.0 * k {
+            let w = (u - f.subnasale.y) / (f.nasion.y - f.subnasale.y).max(1.0);
             let half = 19.0 * k - 10.0 * k * w.clamp(0.0, 1.0);
             if a < half {
                 return Region::Nose;
             }
         }
         // Lips: an ellipse around the mouth from the subnasale to the mentolabial fold.
-        let above = (self.u_sn - 1.0 * k - self.u_st).max(4.0);
-        let below = (self.u_st - self.u_ml - 1.0 * k).max(4.0);
+        let above = (f.subnasale.y - 1.0 * k - f.stomion.y).max(4.0);
+        let below = (f.stomion.y - f.mentolabial.y - 1.0 * k).max(4.0);
         let (lx, ly) = (
-            a / (self.a_mouth + 6.0 * k),
-            (u - self.u_st) / if u >= self.u_st { above } else { below },
+            a / (f.mouth_half_mm + 6.0 * k),
+            (u - f.stomion.y) / if u >= f.stomion.y { above } else { below },
         );
         if lx * lx + ly * ly <= 1.0 && depth < 60.0 * k {
             return Region::Lips;
         }
-        if u < self.u_ml + 2.0 * k && a < 28.0 * k {
+        if u < f.mentolabial.y + 2.0 * k && a < 28.0 * k {
             return Region::Chin;
         }
-        if u > self.u_brow - 2.0 * k && a < 55.0 * k {
+        if u > f.brow.y - 2.0 * k && a < 55.0 * k {
             return Region::Forehead;
         }
-        if u < self.u_eye - 8.0 * k && u > self.u_st - 10.0 * k && a < 55.0 * k {
+        if u < f.eye_u_mm - 8.0 * k && u > f.stomion.y - 10.0 * k && a < 55.0 * k {
             return Region::Cheeks;
         }
-        if u > self.u_nasion && u < self.u_brow + 6.0 * k && a < self.a_eye {
+        if u > f.nasion.y && u < f.brow.y + 6.0 * k && a < f.eye_half_mm {
             // Between the brows, above the nose's root.
             return Region::Eyes;
         }
@@ -571,34 +496,36 @@ fn head_plane(topology: &Topology, index: &VertexIndex) -> SymmetryPlane {
     SymmetryPlane::fit(fitted, &topology.positions_mm, index)
 }
 
-/// The symmetry plane of `labels`' face on `mesh` (mm): fitted to the labelled face
-/// (or the front of the head when nothing is labelled), as `segment` fits it.
-pub fn symmetry_plane(mesh: &Mesh, labels: &Labels) -> SymmetryPlane {
-    let topology = Topology::of(mesh);
-    let index = VertexIndex::new(&topology.positions_mm);
+/// The symmetry plane of `labels`' face on `context`'s mesh (mm): fitted to the
+/// labelled face (or the front of the head when nothing is labelled), as `segment`
+/// fits it.
+pub fn symmetry_plane(context: &MeshContext, labels: &Labels) -> SymmetryPlane {
+    let (topology, index) = (context.topology(), context.index());
     let face: Vec<Vec3> = (0..topology.len())
         .filter(|&v| labels.get(v) != Region::Outside)
         .map(|v| topology.positions_mm[v])
         .collect();
     if face.len() < 100 {
-        return head_plane(&topology, &index);
+        return head_plane(topology, index);
     }
-    SymmetryPlane::fit(&face, &topology.positions_mm, &index)
+    SymmetryPlane::fit(&face, &topology.positions_mm, index)
 }
 
-/// Segments `mesh`: from `landmarks` when given (checked against the surface),
-/// otherwise from landmarks found on the mesh.
-pub fn segment(mesh: &Mesh, landmarks: Option<&Landmarks>) -> Result<Segmentation, SegmentError> {
-    let topology = Topology::of(mesh);
+/// Segments `context`'s mesh: from `landmarks` when given (checked against the
+/// surface), otherwise from landmarks found on the mesh.
+pub fn segment(
+    context: &MeshContext,
+    landmarks: Option<&Landmarks>,
+) -> Result<Segmentation, SegmentError> {
+    let (topology, index) = (context.topology(), context.index());
     if topology.len() < 100 {
         return Err(SegmentError::NoFace(format!(
             "only {} vertices",
             topology.len()
         )));
     }
-    let index = VertexIndex::new(&topology.positions_mm);
-    let plane = head_plane(&topology, &index);
-    let first = classify(mesh, &topology, &index, plane, landmarks)?;
+    let plane = head_plane(topology, index);
+    let first = classify(context, plane, landmarks)?;
     // Refit the plane to the face alone (no ears, neck or scalp) and segment again.
     let face: Vec<Vec3> = (0..topology.len())
         .filter(|&v| first.labels.get(v) != Region::Outside)
@@ -607,21 +534,22 @@ pub fn segment(mesh: &Mesh, landmarks: Option<&Landmarks>) -> Result<Segmentatio
     if face.len() < 100 {
         return Ok(first);
     }
-    let plane = SymmetryPlane::fit(&face, &topology.positions_mm, &index);
-    let mut seg = classify(mesh, &topology, &index, plane, landmarks)?;
-    balance(mesh, &topology, &plane, &mut seg.labels);
+    let plane = SymmetryPlane::fit(&face, &topology.positions_mm, index);
+    let mut seg = classify(context, plane, landmarks)?;
+    balance(context.mesh(), topology, &plane, &mut seg.labels);
     Ok(seg)
 }
 
 /// Evens out the left and right areas of each face region where the mesh itself is
 /// not quite symmetric (a scan), by moving boundary vertices between neighbouring
 /// regions, one at a time, while that lowers the sum of squared relative imbalances.
+/// Only vertices on a region boundary can move, so only they are tried, in vertex order.
 fn balance(mesh: &Mesh, topology: &Topology, plane: &SymmetryPlane, labels: &mut Labels) {
     let n = labels.len();
     let p = &topology.positions_mm;
     let tri_area: Vec<f64> = mesh
         .triangles
-        .iter()
+        .par_iter()
         .map(|t| {
             let [a, b, c] = t.map(|v| p[v as usize]);
             f64::from(0.5 * (b - a).cross(c - a).length())
@@ -629,7 +557,7 @@ fn balance(mesh: &Mesh, topology: &Topology, plane: &SymmetryPlane, labels: &mut
         .collect();
     let tri_side: Vec<usize> = mesh
         .triangles
-        .iter()
+        .par_iter()
         .map(|t| {
             let c = t.iter().fold(Vec3::ZERO, |s, &v| s + p[v as usize]) / 3.0;
             usize::from(plane.distance(c) < 0.0)
@@ -651,6 +579,19 @@ fn balance(mesh: &Mesh, topology: &Topology, plane: &SymmetryPlane, labels: &mut
         let d = plane.distance(p[v]);
         (d.abs() > 1.0).then_some(usize::from(d < 0.0))
     };
+    let on_boundary = |labels: &Labels, v: usize| {
+        let own = labels.get(v);
+        topology
+            .neighbours(v)
+            .iter()
+            .any(|&m| labels.get(m as usize) != own)
+    };
+    let mut boundary: BTreeSet<usize> = (0..n)
+        .into_par_iter()
+        .filter(|&v| on_boundary(labels, v))
+        .collect::<Vec<usize>>()
+        .into_iter()
+        .collect();
     for _ in 0..300 {
         let worst = (1..8usize)
             .max_by(|&a, &b| cost_of(&areas, a).total_cmp(&cost_of(&areas, b)))
@@ -663,7 +604,7 @@ fn balance(mesh: &Mesh, topology: &Topology, plane: &SymmetryPlane, labels: &mut
         // Candidates: shrink `worst` on its larger side, or grow it on the smaller.
         let mut best: Option<(f64, usize, Region)> = None;
         let here: f64 = (1..8).map(|r| cost_of(&areas, r)).sum();
-        for v in 0..n {
+        for &v in &boundary {
             let Some(side) = side_of(v) else { continue };
             let own = labels.get(v);
             let targets: Vec<Region> = if own.id() as usize == worst && side == big {
@@ -717,22 +658,29 @@ fn balance(mesh: &Mesh, topology: &Topology, plane: &SymmetryPlane, labels: &mut
             areas[olds[k]][tri_side[ti as usize]] -= tri_area[ti as usize];
             areas[new][tri_side[ti as usize]] += tri_area[ti as usize];
         }
+        // The move can put `v` and its neighbours on a boundary or take them off one.
+        for u in std::iter::once(v).chain(topology.neighbours(v).iter().map(|&m| m as usize)) {
+            if on_boundary(labels, u) {
+                boundary.insert(u);
+            } else {
+                boundary.remove(&u);
+            }
+        }
     }
 }
 
 /// Landmarks (given or found), the template and the labels for one symmetry plane.
 fn classify(
-    mesh: &Mesh,
-    topology: &Topology,
-    index: &VertexIndex,
+    context: &MeshContext,
     plane: SymmetryPlane,
     landmarks: Option<&Landmarks>,
 ) -> Result<Segmentation, SegmentError> {
-    let frame = Frame::of(plane);
+    let (mesh, topology, index) = (context.mesh(), context.topology(), context.index());
+    let axes = FaceFrame::axes(plane);
     let frame_points: Vec<Vec3> = topology
         .positions_mm
-        .iter()
-        .map(|&p| frame.frame_from_mm(p))
+        .par_iter()
+        .map(|&p| axes.local(p))
         .collect();
     let landmarks = match landmarks {
         Some(given) => {
@@ -758,34 +706,36 @@ fn classify(
             }
             given.clone()
         }
-        None => find_landmarks(mesh, topology, &frame, &frame_points)?,
+        None => find_landmarks(mesh, &axes, &frame_points)?,
     };
     let u_top = frame_points
         .iter()
         .map(|c| c.y)
         .fold(f32::NEG_INFINITY, f32::max);
-    let template = Template::of(&landmarks, &frame, mesh.unit_mm, u_top)?;
-    let to_frame_dir = |n: Vec3| {
-        Vec3::new(
-            frame.plane.normal.dot(n),
-            frame.up.dot(n),
-            frame.forward.dot(n),
-        )
+    let template = Template {
+        f: FaceFrame::new(&landmarks, plane, mesh.unit_mm),
+        u_top,
     };
     // Each vertex is classified at the mean of its own frame position and its mirror
-    // partner's (the vertex nearest its image), so the two sides get the same
-    // decision where a scan is not quite symmetric.
+    // partner's (the vertex nearest its image, when within 6 mm), so the two sides get
+    // the same decision where a scan is not quite symmetric. The mean is within 3 mm
+    // of the vertex on every axis: a vertex outside by its position with that slack
+    // (and a little for rounding) is outside whatever its partner, and needs no search.
     let ids = (0..frame_points.len())
+        .into_par_iter()
         .map(|v| {
             let c = frame_points[v];
-            let n = to_frame_dir(mesh.normals[v]);
+            if template.outside_by_position(c, 3.5) {
+                return Region::Outside.id();
+            }
+            let n = axes.local_direction(mesh.normals[v]);
             let partner = index
                 .nearest(plane.mirror(topology.positions_mm[v]))
                 .filter(|&(_, d)| d < 6.0)
                 .map(|(m, _)| m);
             let (c, n) = match partner {
                 Some(m) => {
-                    let (pc, pn) = (frame_points[m], to_frame_dir(mesh.normals[m]));
+                    let (pc, pn) = (frame_points[m], axes.local_direction(mesh.normals[m]));
                     (
                         Vec3::new(0.5 * (c.x - pc.x), 0.5 * (c.y + pc.y), 0.5 * (c.z + pc.z)),
                         Vec3::new(0.5 * (n.x - pn.x), 0.5 * (n.y + pn.y), 0.5 * (n.z + pn.z)),

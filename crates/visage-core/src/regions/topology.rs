@@ -4,6 +4,7 @@ use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 use glam::Vec3;
+use rayon::prelude::*;
 
 use crate::mesh::Mesh;
 
@@ -21,34 +22,16 @@ pub struct Topology {
 }
 
 impl Topology {
-    /// The topology of `mesh`, scaled by its unit.
+    /// The topology of `mesh`, scaled by its unit (built in parallel, the same for any
+    /// thread count).
     pub fn of(mesh: &Mesh) -> Topology {
         let n = mesh.positions.len();
-        let positions_mm: Vec<Vec3> = mesh.positions.iter().map(|p| *p * mesh.unit_mm).collect();
-        let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(mesh.triangles.len() * 6);
-        let mut vertex_area_mm2 = vec![0.0f32; n];
-        for t in &mesh.triangles {
-            let [a, b, c] = *t;
-            for (u, v) in [(a, b), (b, c), (c, a)] {
-                pairs.push((u, v));
-                pairs.push((v, u));
-            }
-            let [pa, pb, pc] = t.map(|v| positions_mm[v as usize]);
-            let area = 0.5 * (pb - pa).cross(pc - pa).length();
-            for v in t {
-                vertex_area_mm2[*v as usize] += area / 3.0;
-            }
-        }
-        pairs.sort_unstable();
-        pairs.dedup();
-        let mut offsets = vec![0u32; n + 1];
-        for &(u, _) in &pairs {
-            offsets[u as usize + 1] += 1;
-        }
-        for i in 0..n {
-            offsets[i + 1] += offsets[i];
-        }
-        let neighbours = pairs.into_iter().map(|(_, v)| v).collect();
+        let positions_mm: Vec<Vec3> = mesh
+            .positions
+            .par_iter()
+            .map(|p| *p * mesh.unit_mm)
+            .collect();
+        // The triangles around each vertex, in triangle order (a counting sort).
         let mut triangle_offsets = vec![0u32; n + 1];
         for t in &mesh.triangles {
             for &v in t {
@@ -64,6 +47,52 @@ impl Topology {
             for &v in t {
                 triangles[fill[v as usize] as usize] = ti as u32;
                 fill[v as usize] += 1;
+            }
+        }
+        let around =
+            |v: usize| &triangles[triangle_offsets[v] as usize..triangle_offsets[v + 1] as usize];
+        // Each vertex's area, summed over its triangles in triangle order.
+        let vertex_area_mm2: Vec<f32> = (0..n)
+            .into_par_iter()
+            .map(|v| {
+                around(v).iter().fold(0.0f32, |sum, &t| {
+                    let [pa, pb, pc] = mesh.triangles[t as usize].map(|u| positions_mm[u as usize]);
+                    sum + 0.5 * (pb - pa).cross(pc - pa).length() / 3.0
+                })
+            })
+            .collect();
+        // Neighbours: the other corners of the triangles around a vertex, ascending,
+        // gathered in fixed chunks of vertices and joined in order.
+        const CHUNK: usize = 4096;
+        let rows: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|c| {
+                let (mut flat, mut counts) = (Vec::new(), Vec::with_capacity(CHUNK));
+                let mut row: Vec<u32> = Vec::new();
+                for v in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                    row.clear();
+                    for &t in around(v) {
+                        row.extend(
+                            mesh.triangles[t as usize]
+                                .iter()
+                                .filter(|&&u| u as usize != v),
+                        );
+                    }
+                    row.sort_unstable();
+                    row.dedup();
+                    counts.push(row.len() as u32);
+                    flat.extend_from_slice(&row);
+                }
+                (flat, counts)
+            })
+            .collect();
+        let mut offsets = Vec::with_capacity(n + 1);
+        offsets.push(0u32);
+        let mut neighbours = Vec::with_capacity(rows.iter().map(|r| r.0.len()).sum());
+        for (flat, counts) in rows {
+            neighbours.extend_from_slice(&flat);
+            for c in counts {
+                offsets.push(offsets[offsets.len() - 1] + c);
             }
         }
         Topology {
@@ -142,38 +171,106 @@ impl Topology {
     }
 }
 
-/// Nearest-vertex queries over millimetre positions (a k-d tree from `kiddo`).
+/// Nearest-vertex queries over millimetre positions (a balanced, immutable k-d tree
+/// from `kiddo`).
 pub struct VertexIndex {
-    tree: kiddo::KdTree<f32, 3>,
+    tree: Option<kiddo::immutable::float::kdtree::ImmutableKdTree<f32, u32, 3, 32>>,
 }
 
 impl VertexIndex {
     /// Indexes `positions_mm`.
     pub fn new(positions_mm: &[Vec3]) -> VertexIndex {
-        let mut tree = kiddo::KdTree::with_capacity(positions_mm.len().max(1));
-        for (i, p) in positions_mm.iter().enumerate() {
-            tree.add(&p.to_array(), i as u64);
+        let points: Vec<[f32; 3]> = positions_mm.iter().map(|p| p.to_array()).collect();
+        VertexIndex {
+            tree: (!points.is_empty())
+                .then(|| kiddo::immutable::float::kdtree::ImmutableKdTree::new_from_slice(&points)),
         }
-        VertexIndex { tree }
     }
 
     /// The nearest vertex to `p` and its distance, mm.
     pub fn nearest(&self, p: Vec3) -> Option<(usize, f32)> {
-        if self.tree.size() == 0 {
-            return None;
-        }
         let n = self
             .tree
+            .as_ref()?
             .nearest_one::<kiddo::SquaredEuclidean>(&p.to_array());
         Some((n.item as usize, n.distance.sqrt()))
     }
 
-    /// Every vertex within `radius` mm of `p`.
+    /// Every vertex within `radius` mm of `p`, ascending (the same whatever the tree's
+    /// layout).
     pub fn within(&self, p: Vec3, radius: f32) -> Vec<usize> {
-        self.tree
+        let Some(tree) = &self.tree else {
+            return Vec::new();
+        };
+        let mut found: Vec<usize> = tree
             .within_unsorted::<kiddo::SquaredEuclidean>(&p.to_array(), radius * radius)
             .into_iter()
             .map(|n| n.item as usize)
-            .collect()
+            .collect();
+        found.sort_unstable();
+        found
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::shapes::icosphere;
+
+    #[test]
+    fn neighbours_triangles_and_areas_match_a_plain_construction() {
+        let mut mesh = icosphere(1.0, 3);
+        mesh.unit_mm = 40.0;
+        let t = Topology::of(&mesh);
+        let mut pairs: Vec<(u32, u32)> = Vec::new();
+        let mut area = vec![0.0f32; mesh.positions.len()];
+        for tri in &mesh.triangles {
+            for k in 0..3 {
+                let (u, v) = (tri[k], tri[(k + 1) % 3]);
+                pairs.extend([(u, v), (v, u)]);
+            }
+            let [a, b, c] = tri.map(|v| mesh.positions[v as usize] * 40.0);
+            for v in tri {
+                area[*v as usize] += 0.5 * (b - a).cross(c - a).length() / 3.0;
+            }
+        }
+        pairs.sort_unstable();
+        pairs.dedup();
+        for v in 0..t.len() {
+            let expected: Vec<u32> = pairs
+                .iter()
+                .filter(|p| p.0 as usize == v)
+                .map(|p| p.1)
+                .collect();
+            assert_eq!(t.neighbours(v), &expected[..], "vertex {v}");
+            assert!(t.triangles_around(v).windows(2).all(|w| w[0] < w[1]));
+            assert!(
+                t.triangles_around(v)
+                    .iter()
+                    .all(|&i| mesh.triangles[i as usize].contains(&(v as u32)))
+            );
+        }
+        assert_eq!(t.vertex_area_mm2, area, "bit for bit, in triangle order");
+    }
+
+    #[test]
+    fn the_index_finds_the_nearest_vertex_and_everything_within_in_order() {
+        let mesh = icosphere(10.0, 2);
+        let index = VertexIndex::new(&mesh.positions);
+        let q = Vec3::new(3.0, 9.0, 1.0);
+        let brute = (0..mesh.positions.len())
+            .min_by(|&a, &b| {
+                mesh.positions[a]
+                    .distance(q)
+                    .total_cmp(&mesh.positions[b].distance(q))
+            })
+            .expect("vertices");
+        assert_eq!(index.nearest(q).map(|n| n.0), Some(brute));
+        let within = index.within(q, 6.0);
+        let expected: Vec<usize> = (0..mesh.positions.len())
+            .filter(|&v| mesh.positions[v].distance(q) <= 6.0)
+            .collect();
+        assert_eq!(within, expected);
+        assert_eq!(VertexIndex::new(&[]).nearest(q), None);
     }
 }

@@ -33,9 +33,22 @@ impl FacePoint {
         })
     }
 
+    /// The point at vertex `v` (a corner of its first triangle), if `v` is on a
+    /// triangle.
+    pub fn at_vertex(sculpt: &Sculpt, v: usize) -> Option<FacePoint> {
+        if v >= sculpt.vertex_count() {
+            return None;
+        }
+        let &triangle = sculpt.topology().triangles_around(v).first()?;
+        let corners = sculpt.original().triangles.get(triangle as usize)?;
+        let mut weights = Vec3::ZERO;
+        weights[corners.iter().position(|&u| u as usize == v)?] = 1.0;
+        Some(FacePoint { triangle, weights })
+    }
+
     /// Its corner with the largest weight.
     pub fn nearest_vertex(&self, sculpt: &Sculpt) -> Option<usize> {
-        let t = sculpt.original.triangles.get(self.triangle as usize)?;
+        let t = sculpt.original().triangles.get(self.triangle as usize)?;
         let w = self.weights;
         let k = if w.x >= w.y && w.x >= w.z {
             0
@@ -58,7 +71,7 @@ impl FacePoint {
     }
 
     fn on(&self, p: &[Vec3], sculpt: &Sculpt) -> Option<Vec3> {
-        let t = sculpt.original.triangles.get(self.triangle as usize)?;
+        let t = sculpt.original().triangles.get(self.triangle as usize)?;
         let [a, b, c] = [
             p.get(t[0] as usize)?,
             p.get(t[1] as usize)?,
@@ -80,7 +93,7 @@ impl FacePoint {
     /// Whether it names a triangle of `sculpt`'s mesh with finite weights (a point read
     /// from a file may not).
     pub fn fits(&self, sculpt: &Sculpt) -> bool {
-        (self.triangle as usize) < sculpt.original.triangles.len() && self.weights.is_finite()
+        (self.triangle as usize) < sculpt.original().triangles.len() && self.weights.is_finite()
     }
 }
 

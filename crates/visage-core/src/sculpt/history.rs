@@ -2,6 +2,7 @@
 //! procedure changes, in bounded memory.
 
 use std::collections::{BTreeMap, VecDeque};
+use std::sync::Arc;
 
 use glam::Vec3;
 
@@ -115,11 +116,11 @@ impl Command {
     }
 }
 
-/// The undo and redo stacks.
-#[derive(Debug)]
+/// The undo and redo stacks. Cloning is cheap: the commands are shared.
+#[derive(Clone, Debug)]
 pub struct History {
-    undo: VecDeque<Command>,
-    redo: Vec<Command>,
+    undo: VecDeque<Arc<Command>>,
+    redo: Vec<Arc<Command>>,
     bytes: usize,
     /// Oldest commands are dropped beyond this many bytes.
     pub limit_bytes: usize,
@@ -148,7 +149,7 @@ impl History {
         }
         self.redo.clear();
         self.bytes += command.bytes();
-        self.undo.push_back(command);
+        self.undo.push_back(Arc::new(command));
         while self.bytes > self.limit_bytes && self.undo.len() > 1 {
             if let Some(old) = self.undo.pop_front() {
                 self.bytes -= old.bytes();
@@ -178,12 +179,16 @@ impl History {
     pub fn merge_last(&mut self, n: usize, name: &str) {
         let n = n.min(self.undo.len());
         let tail = self.undo.range(self.undo.len() - n..);
-        let labels = tail.clone().all(|c| matches!(c, Command::Labels { .. }));
-        let strokes = tail.clone().all(|c| matches!(c, Command::Stroke { .. }));
+        let labels = tail.clone().all(|c| matches!(**c, Command::Labels { .. }));
+        let strokes = tail.clone().all(|c| matches!(**c, Command::Stroke { .. }));
         if n < 2 || !(labels || strokes) {
             return;
         }
-        let tail: Vec<Command> = self.undo.drain(self.undo.len() - n..).collect();
+        let tail: Vec<Command> = self
+            .undo
+            .drain(self.undo.len() - n..)
+            .map(Arc::unwrap_or_clone)
+            .collect();
         let merged = tail.into_iter().reduce(|a, b| match (a, b) {
             (Command::Labels { edit, .. }, Command::Labels { edit: next, .. }) => Command::Labels {
                 name: name.to_string(),
@@ -192,12 +197,12 @@ impl History {
             (a, b) => a.merge(b),
         });
         if let Some(command) = merged {
-            self.undo.push_back(match command {
+            self.undo.push_back(Arc::new(match command {
                 Command::Stroke { changes, .. } => Command::stroke(name.to_string(), changes),
                 other => other,
-            });
+            }));
         }
-        self.bytes = self.undo.iter().map(Command::bytes).sum();
+        self.bytes = self.undo.iter().map(|c| c.bytes()).sum();
     }
 
     /// Reverts the last command; returns its name.

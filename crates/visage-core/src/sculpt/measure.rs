@@ -47,7 +47,7 @@ pub struct Measurements {
 /// majority region.
 pub fn measure(sculpt: &Sculpt) -> Measurements {
     let (orig, now) = (sculpt.original_mm(), sculpt.current_mm());
-    let normals = &sculpt.original.normals;
+    let normals = &sculpt.original().normals;
     let signed_mm: Vec<f32> = (0..orig.len())
         .map(|v| (now[v] - orig[v]).dot(normals.get(v).copied().unwrap_or(Vec3::ZERO)))
         .collect();
@@ -60,7 +60,7 @@ pub fn measure(sculpt: &Sculpt) -> Measurements {
         max_by_region[r] = max_by_region[r].max(d);
     }
     let mut volume = [0.0f64; 8];
-    for t in &sculpt.original.triangles {
+    for t in &sculpt.original().triangles {
         let [a, b, c] = t.map(|v| orig[v as usize]);
         let [a2, b2, c2] = t.map(|v| now[v as usize]);
         let cross = (b - a).cross(c - a);
@@ -72,7 +72,7 @@ pub fn measure(sculpt: &Sculpt) -> Measurements {
             .map(|&v| (now[v as usize] - orig[v as usize]).dot(unit))
             .sum::<f32>()
             / 3.0;
-        let region = sculpt.labels.triangle(*t).id() as usize;
+        let region = sculpt.labels().triangle(*t).id() as usize;
         volume[region] += f64::from(0.5 * (area + area2) * mean_d);
     }
     let regions = Region::ALL
@@ -147,7 +147,7 @@ impl EditSnapshot {
     /// as a viewer keeps it for rendering), so it is not built twice.
     pub fn with_edited(scene: &Scene, edited: Arc<Mesh>, sculpt: &Sculpt) -> EditSnapshot {
         let mut original = scene.clone();
-        original.mesh = Arc::clone(&sculpt.original);
+        original.mesh = Arc::clone(sculpt.original());
         let moved_mm = (0..sculpt.vertex_count())
             .filter(|&v| (sculpt.current_mm()[v] - sculpt.original_mm()[v]).length() > 0.05)
             .map(|v| sculpt.original_mm()[v])

@@ -8,12 +8,14 @@
 mod brush;
 mod face_point;
 mod history;
+mod mask;
 mod measure;
 mod procedure;
 
 use std::sync::Arc;
 
 use glam::Vec3;
+use rayon::prelude::*;
 
 pub use brush::{Brush, Falloff, RegionMask, Tool};
 pub use face_point::{FacePoint, Measurement};
@@ -22,79 +24,112 @@ pub use measure::{
     EditSnapshot, Measurements, RegionChange, angle_deg, before_after, displacement_heatmap,
     distance_mm, measure, measurements_csv,
 };
-pub use procedure::{FaceFrame, ParamSpec, Procedure, ProcedureError, ProcedureKind};
+pub use procedure::{ParamSpec, Procedure, ProcedureError, ProcedureKind};
 
-use crate::mesh::Mesh;
-use crate::mesh::angle_weighted_normals;
-use crate::regions::{Labels, Landmarks, Region, SymmetryPlane, Topology, VertexIndex};
+use crate::mesh::{Mesh, angle_weighted_normal};
+use crate::regions::{
+    FaceFrame, Labels, Landmarks, MeshContext, Region, SymmetryPlane, Topology, VertexIndex,
+};
+use mask::{Mask, MaskCache};
 
 /// An editable face: the original mesh and everything done to it.
+///
+/// Cloning is cheap: the per-vertex arrays are shared until a clone changes them, so an
+/// edit can run on a copy while the original stays on screen.
+#[derive(Clone)]
 pub struct Sculpt {
-    /// The original mesh (model units).
-    pub original: Arc<Mesh>,
-    /// Its labels.
-    pub labels: Labels,
+    context: Arc<MeshContext>,
+    labels: Labels,
     /// Its landmarks (model units).
     pub landmarks: Landmarks,
     /// Its symmetry plane (mm).
     pub plane: SymmetryPlane,
-    topology: Topology,
-    index: VertexIndex,
     /// Each vertex's mirror partner across the plane (itself on the plane).
-    mirror: Vec<u32>,
-    /// Brush displacement per vertex, mm.
-    pub displacement_mm: Vec<Vec3>,
-    /// The procedures, applied in order.
+    mirror: Arc<[u32]>,
+    displacement_mm: Arc<Vec<Vec3>>,
+    /// The procedures, applied in order (call [`Sculpt::update_procedures`] after
+    /// changing them).
     pub procedures: Vec<Procedure>,
-    procedure_mm: Vec<Vec3>,
+    procedure_mm: Arc<Vec<Vec3>>,
+    /// The procedures' fields as last computed, in the order of `procedures`.
+    fields: Vec<Field>,
     frame: FaceFrame,
-    current_mm: Vec<Vec3>,
-    normals: Vec<Vec3>,
-    computed_original: Vec<Vec3>,
+    current_mm: Arc<Vec<Vec3>>,
+    normals: Arc<Vec<Vec3>>,
+    /// The angle-weighted normals of the original surface.
+    computed_original: Arc<[Vec3]>,
     max_shift_mm: f32,
-    /// The last mask's feather weights, with the labels they were computed from.
-    feather_cache: Option<(RegionMask, Vec<u8>, Vec<f32>)>,
+    masks: MaskCache,
+}
+
+/// One procedure's displacement over its mask's support, with what it was computed
+/// from.
+#[derive(Clone)]
+struct Field {
+    procedure: Procedure,
+    frame: FaceFrame,
+    mask: Arc<Mask>,
+    /// Displacement (mm, weighed by the mask) per vertex of `mask.support`.
+    values_mm: Arc<[Vec3]>,
+}
+
+impl Field {
+    /// Its displacement at vertex `v`, if `v` is in its support.
+    fn at(&self, v: u32) -> Option<Vec3> {
+        if self.mask.weights[v as usize] <= 0.0 {
+            return None;
+        }
+        let i = self.mask.support.binary_search(&v).ok()?;
+        Some(self.values_mm[i])
+    }
 }
 
 impl Sculpt {
-    /// Starts editing `mesh` with its regions (`labels`, `landmarks`, `plane`).
+    /// Starts editing `context`'s mesh with its regions (`labels`, `landmarks`,
+    /// `plane`).
     pub fn new(
-        mesh: Arc<Mesh>,
+        context: Arc<MeshContext>,
         labels: Labels,
         landmarks: Landmarks,
         plane: SymmetryPlane,
     ) -> Sculpt {
-        let topology = Topology::of(&mesh);
-        let index = VertexIndex::new(&topology.positions_mm);
+        let (mesh, topology, index) = (context.mesh(), context.topology(), context.index());
         let n = topology.len();
-        let mirror = (0..n)
+        let p = &topology.positions_mm;
+        let mirror: Arc<[u32]> = (0..n)
+            .into_par_iter()
             .map(|v| {
-                let p = topology.positions_mm[v];
                 index
-                    .nearest(plane.mirror(p))
+                    .nearest(plane.mirror(p[v]))
                     .map_or(v as u32, |(m, _)| m as u32)
             })
-            .collect();
-        let computed_original = angle_weighted_normals(&topology.positions_mm, &mesh.triangles);
+            .collect::<Vec<u32>>()
+            .into();
+        // Vertex by vertex (in parallel), bit for bit what `angle_weighted_normals` gives.
+        let computed_original: Arc<[Vec3]> = (0..n)
+            .into_par_iter()
+            .map(|v| {
+                angle_weighted_normal(p, &mesh.triangles, topology.triangles_around(v), v as u32)
+            })
+            .collect::<Vec<Vec3>>()
+            .into();
         let frame = FaceFrame::new(&landmarks, plane, mesh.unit_mm);
-        let normals = mesh.normals.clone();
         Sculpt {
-            current_mm: topology.positions_mm.clone(),
-            displacement_mm: vec![Vec3::ZERO; n],
-            procedure_mm: vec![Vec3::ZERO; n],
+            current_mm: Arc::new(p.clone()),
+            normals: Arc::new(mesh.normals.clone()),
+            displacement_mm: Arc::new(vec![Vec3::ZERO; n]),
+            procedure_mm: Arc::new(vec![Vec3::ZERO; n]),
             procedures: Vec::new(),
+            fields: Vec::new(),
             labels,
             landmarks,
             plane,
-            topology,
-            index,
             mirror,
             frame,
-            normals,
             computed_original,
             max_shift_mm: 0.0,
-            feather_cache: None,
-            original: mesh,
+            masks: MaskCache::default(),
+            context,
         }
     }
 
@@ -103,14 +138,34 @@ impl Sculpt {
         self.current_mm.len()
     }
 
+    /// The original mesh (model units).
+    pub fn original(&self) -> &Arc<Mesh> {
+        self.context.mesh()
+    }
+
+    /// The mesh's shared topology and index.
+    pub fn context(&self) -> &Arc<MeshContext> {
+        &self.context
+    }
+
+    /// The per-vertex region labels.
+    pub fn labels(&self) -> &Labels {
+        &self.labels
+    }
+
     /// The original positions, mm.
     pub fn original_mm(&self) -> &[Vec3] {
-        &self.topology.positions_mm
+        &self.context.topology().positions_mm
     }
 
     /// The edited positions, mm.
     pub fn current_mm(&self) -> &[Vec3] {
         &self.current_mm
+    }
+
+    /// The brush displacement per vertex, mm.
+    pub fn displacement_mm(&self) -> &[Vec3] {
+        &self.displacement_mm
     }
 
     /// The edited normals.
@@ -120,108 +175,182 @@ impl Sculpt {
 
     /// The mesh topology (neighbours, vertex areas) of the original.
     pub fn topology(&self) -> &Topology {
-        &self.topology
+        self.context.topology()
     }
 
     /// Nearest-vertex queries over the original positions.
     pub fn vertex_index(&self) -> &VertexIndex {
-        &self.index
+        self.context.index()
     }
 
     /// Each vertex's mirror partner.
     pub fn mirror_partner(&self, v: usize) -> usize {
         self.mirror[v] as usize
     }
+
     /// The edited mesh in model units, normals recomputed.
     pub fn edited_mesh(&self) -> Mesh {
-        let mut mesh = (*self.original).clone();
+        let mut mesh = (**self.original()).clone();
         let unit = mesh.unit_mm.max(f32::MIN_POSITIVE);
-        mesh.positions = self.current_mm.iter().map(|p| *p / unit).collect();
-        mesh.normals = self.normals.clone();
+        mesh.positions = self.current_mm.par_iter().map(|p| *p / unit).collect();
+        mesh.normals.clone_from(&self.normals);
         mesh
     }
 
-    /// Recomputes the procedure fields (after adding, removing or editing one) and
-    /// the edited surface.
-    pub fn update_procedures(&mut self) {
-        let masks = procedure::MaskCache::new(&self.topology, &self.mirror);
-        let mut field = vec![Vec3::ZERO; self.vertex_count()];
-        for p in &self.procedures {
-            p.add_field(
-                &self.frame,
-                &self.topology,
-                &self.original.normals,
-                &self.labels,
-                &masks,
-                &mut field,
-            );
+    /// The feathered weights of `mask` over the current labels (computed once until
+    /// the labels of its regions change; brushes and procedures share them).
+    pub fn mask_weights(&mut self, mask: &RegionMask) -> Arc<[f32]> {
+        Arc::clone(&self.mask(mask).weights)
+    }
+
+    fn mask(&mut self, mask: &RegionMask) -> Arc<Mask> {
+        self.masks
+            .get(self.context.topology(), &self.mirror, &self.labels, mask)
+    }
+
+    /// Brings the procedure fields and the edited surface up to date with
+    /// `procedures` (after adding, removing or editing one). Only the vertices in the
+    /// mask of a procedure that changed are recomputed (its region and margin); returns
+    /// how many.
+    pub fn update_procedures(&mut self) -> usize {
+        let old = std::mem::take(&mut self.fields);
+        let mut kept = vec![false; old.len()];
+        let mut next_old = 0;
+        let mut affected: Vec<u32> = Vec::new();
+        let mut fields = Vec::with_capacity(self.procedures.len());
+        for p in self.procedures.clone() {
+            let mask = self.mask(&p.kind.mask());
+            // An unchanged field is kept where it keeps its place among the kept ones,
+            // so every vertex's sum runs in the same order as from scratch.
+            let same = (next_old..old.len()).find(|&i| {
+                old[i].procedure == p
+                    && old[i].frame == self.frame
+                    && Arc::ptr_eq(&old[i].mask, &mask)
+            });
+            if let Some(i) = same {
+                kept[i] = true;
+                next_old = i + 1;
+                fields.push(old[i].clone());
+                continue;
+            }
+            let (topology, normals) = (self.context.topology(), &self.original().normals);
+            let frame = self.frame;
+            let values_mm: Arc<[Vec3]> = mask
+                .support
+                .par_iter()
+                .map(|&v| {
+                    let v = v as usize;
+                    let n = normals.get(v).copied().unwrap_or(frame.forward);
+                    p.displacement(&frame, topology.positions_mm[v], n) * mask.weights[v]
+                })
+                .collect::<Vec<Vec3>>()
+                .into();
+            affected.extend_from_slice(&mask.support);
+            fields.push(Field {
+                procedure: p,
+                frame,
+                mask,
+                values_mm,
+            });
         }
-        self.procedure_mm = field;
-        let all: Vec<usize> = (0..self.vertex_count()).collect();
-        self.refresh(&all);
+        for (field, _) in old.iter().zip(&kept).filter(|(_, k)| !**k) {
+            affected.extend_from_slice(&field.mask.support);
+        }
+        affected.sort_unstable();
+        affected.dedup();
+        let sums: Vec<Vec3> = affected
+            .par_iter()
+            .map(|&v| {
+                fields
+                    .iter()
+                    .filter_map(|f| f.at(v))
+                    .fold(Vec3::ZERO, |sum, d| sum + d)
+            })
+            .collect();
+        let procedure_mm = Arc::make_mut(&mut self.procedure_mm);
+        for (&v, sum) in affected.iter().zip(sums) {
+            procedure_mm[v as usize] = sum;
+        }
+        self.fields = fields;
+        self.refresh(&affected);
+        affected.len()
     }
 
     /// Sets every vertex's brush displacement (e.g. from a session) and refreshes.
     pub fn set_displacement(&mut self, displacement_mm: Vec<Vec3>) {
         if displacement_mm.len() == self.vertex_count() {
-            self.displacement_mm = displacement_mm;
-            let all: Vec<usize> = (0..self.vertex_count()).collect();
+            self.displacement_mm = Arc::new(displacement_mm);
+            let all: Vec<u32> = (0..self.vertex_count() as u32).collect();
             self.refresh(&all);
         }
     }
 
-    /// Recomputes positions and normals of `vertices` (and the normals around them).
-    fn refresh(&mut self, vertices: &[usize]) {
-        for &v in vertices {
-            self.current_mm[v] =
-                self.topology.positions_mm[v] + self.displacement_mm[v] + self.procedure_mm[v];
-            self.max_shift_mm = self
-                .max_shift_mm
-                .max((self.current_mm[v] - self.topology.positions_mm[v]).length());
+    /// Recomputes positions and normals of `vertices` (ascending, no repeats) and the
+    /// normals around them.
+    fn refresh(&mut self, vertices: &[u32]) {
+        if vertices.is_empty() {
+            return;
         }
-        // Normals of the vertices of every triangle around a moved vertex: the file's
-        // normal turned by the change of the angle-weighted normal.
-        let mut touched: Vec<usize> = Vec::with_capacity(vertices.len() * 4);
+        let original = &self.context.topology().positions_mm;
+        let current = Arc::make_mut(&mut self.current_mm);
         for &v in vertices {
-            for &t in self.topology.triangles_around(v) {
-                touched.extend(
-                    self.original.triangles[t as usize]
-                        .iter()
-                        .map(|&u| u as usize),
-                );
-            }
+            let v = v as usize;
+            current[v] = original[v] + self.displacement_mm[v] + self.procedure_mm[v];
+            self.max_shift_mm = self.max_shift_mm.max((current[v] - original[v]).length());
         }
-        touched.sort_unstable();
-        touched.dedup();
-        for &u in &touched {
-            let mut sum = Vec3::ZERO;
-            for &t in self.topology.triangles_around(u) {
-                let tri = self.original.triangles[t as usize];
-                let k = tri.iter().position(|&x| x as usize == u).unwrap_or(0);
-                let (a, b, c) = (
-                    self.current_mm[tri[k] as usize],
-                    self.current_mm[tri[(k + 1) % 3] as usize],
-                    self.current_mm[tri[(k + 2) % 3] as usize],
+        // The normals of the corners of every triangle around a moved vertex: the file's
+        // normal turned by the change of the angle-weighted normal (the file's own where
+        // that did not change).
+        let touched = self.around(vertices);
+        let (mesh, topology) = (self.context.mesh(), self.context.topology());
+        let (current, computed) = (&self.current_mm, &self.computed_original);
+        let fresh: Vec<Vec3> = touched
+            .par_iter()
+            .map(|&u| {
+                let now = angle_weighted_normal(
+                    current,
+                    &mesh.triangles,
+                    topology.triangles_around(u as usize),
+                    u,
                 );
-                let (e1, e2) = (b - a, c - a);
-                let unit = e1.cross(e2).normalize_or_zero();
-                let angle = e1.angle_between(e2);
-                if angle.is_finite() {
-                    sum += unit * angle;
+                let was = computed[u as usize];
+                let base = mesh.normals.get(u as usize).copied().unwrap_or(now);
+                if now == was {
+                    base
+                } else {
+                    (base + (now - was)).normalize_or(base)
                 }
-            }
-            let now = sum.normalize_or_zero();
-            let base = self.original.normals.get(u).copied().unwrap_or(now);
-            self.normals[u] = (base + (now - self.computed_original[u])).normalize_or(base);
+            })
+            .collect();
+        let normals = Arc::make_mut(&mut self.normals);
+        for (&u, n) in touched.iter().zip(fresh) {
+            normals[u as usize] = n;
         }
     }
 
-    /// The weight of the region mask at vertex `v` (1 inside, fading over the feather).
-    fn mask_weight(&self, mask: &RegionMask, feather: &[f32], v: usize) -> f32 {
-        if mask.regions[self.labels.get(v).id() as usize] {
-            1.0
+    /// The corners of the triangles around `vertices`, ascending, each once.
+    fn around(&self, vertices: &[u32]) -> Vec<u32> {
+        let (mesh, topology) = (self.context.mesh(), self.context.topology());
+        let corners = vertices.iter().flat_map(|&v| {
+            topology
+                .triangles_around(v as usize)
+                .iter()
+                .flat_map(|&t| mesh.triangles[t as usize])
+        });
+        if vertices.len() * 8 < topology.len() {
+            let mut touched: Vec<u32> = corners.collect();
+            touched.sort_unstable();
+            touched.dedup();
+            touched
         } else {
-            feather[v]
+            // Many: a mark per vertex is cheaper than sorting.
+            let mut marked = vec![false; topology.len()];
+            for u in corners {
+                marked[u as usize] = true;
+            }
+            (0..topology.len() as u32)
+                .filter(|&u| marked[u as usize])
+                .collect()
         }
     }
 
@@ -235,30 +364,20 @@ impl Sculpt {
                 self.plane.mirror(centre_mm + drag_mm) - self.plane.mirror(centre_mm);
             centres.push((self.plane.mirror(centre_mm), mirrored_drag));
         }
-        // The feather of a mask only changes with the labels: computed once per stroke,
-        // not per dab.
-        if let Some(mask) = brush.mask {
-            let fresh = matches!(&self.feather_cache,
-                Some((m, ids, _)) if *m == mask && ids[..] == *self.labels.ids());
-            if !fresh {
-                let weights = feather_weights(&self.topology, &self.labels, &mask);
-                self.feather_cache = Some((mask, self.labels.ids().to_vec(), weights));
-            }
-        }
-        // Taken out for the dab (no copy), put back at the end.
-        let cache = self.feather_cache.take();
-        let feather = brush.mask.and_then(|_| cache.as_ref().map(|(_, _, w)| w));
+        // The mask only changes with the labels: computed once, not per dab.
+        let mask = brush.mask.map(|m| self.mask(&m));
+        let smoothing = matches!(brush.tool, Tool::Smooth { .. });
         let mut changes: Vec<(u32, Vec3, Vec3)> = Vec::new();
         for (centre, drag) in centres {
             let reach = brush.radius_mm + self.max_shift_mm;
-            let candidates = self.index.within(centre, reach);
+            let candidates = self.context.index().within(centre, reach);
             let under: Vec<(usize, f32)> = candidates
                 .into_iter()
                 .filter_map(|v| {
                     let d = self.current_mm[v].distance(centre);
                     let mut w = brush.falloff.weight(d / brush.radius_mm.max(1e-3));
-                    if let (Some(mask), Some(f)) = (&brush.mask, &feather) {
-                        w *= self.mask_weight(mask, f, v);
+                    if let Some(m) = &mask {
+                        w *= m.weights[v];
                     }
                     (w > 0.0).then_some((v, w))
                 })
@@ -275,12 +394,12 @@ impl Sculpt {
                 .iter()
                 .fold(Vec3::ZERO, |s, &(v, w)| s + self.current_mm[v] * w)
                 / total;
+            let topology = self.context.topology();
             let moves: Vec<(usize, Vec3)> = under
                 .iter()
                 .map(|&(v, w)| {
-                    let nb = self.topology.neighbours(v);
+                    let nb = topology.neighbours(v);
                     // The neighbour mean is the smoothing target; no other tool reads it.
-                    let smoothing = matches!(brush.tool, Tool::Smooth { .. });
                     let target = if nb.is_empty() || !smoothing {
                         self.current_mm[v]
                     } else {
@@ -302,15 +421,16 @@ impl Sculpt {
                     (v, d)
                 })
                 .collect();
-            let moved: Vec<usize> = moves.iter().map(|m| m.0).collect();
+            let displacement = Arc::make_mut(&mut self.displacement_mm);
+            let mut moved = Vec::with_capacity(moves.len());
             for (v, d) in moves {
-                let old = self.displacement_mm[v];
-                self.displacement_mm[v] = old + d;
-                changes.push((v as u32, old, self.displacement_mm[v]));
+                let old = displacement[v];
+                displacement[v] = old + d;
+                changes.push((v as u32, old, displacement[v]));
+                moved.push(v as u32);
             }
             self.refresh(&moved);
         }
-        self.feather_cache = cache;
         Command::stroke(format!("{} dab", brush.tool), changes)
     }
 
@@ -319,16 +439,17 @@ impl Sculpt {
         match command {
             Command::Stroke { changes, .. } => {
                 // Backward: oldest value wins, so walk the changes in reverse.
+                let displacement = Arc::make_mut(&mut self.displacement_mm);
                 let mut moved = Vec::with_capacity(changes.len());
                 if forward {
                     for &(v, _, new) in changes {
-                        self.displacement_mm[v as usize] = new;
-                        moved.push(v as usize);
+                        displacement[v as usize] = new;
+                        moved.push(v);
                     }
                 } else {
                     for &(v, old, _) in changes.iter().rev() {
-                        self.displacement_mm[v as usize] = old;
-                        moved.push(v as usize);
+                        displacement[v as usize] = old;
+                        moved.push(v);
                     }
                 }
                 moved.sort_unstable();
@@ -337,6 +458,7 @@ impl Sculpt {
             }
             Command::Labels { edit, .. } => {
                 edit.apply_to(&mut self.labels, forward);
+                self.masks.forget(edit);
                 if !self.procedures.is_empty() {
                     self.update_procedures();
                 }
@@ -348,8 +470,9 @@ impl Sculpt {
                 ..
             } => {
                 edit.apply_to(&mut self.labels, forward);
+                self.masks.forget(edit);
                 self.landmarks = if forward { after } else { before }.clone();
-                self.frame = FaceFrame::new(&self.landmarks, self.plane, self.original.unit_mm);
+                self.frame = FaceFrame::new(&self.landmarks, self.plane, self.original().unit_mm);
                 self.update_procedures();
             }
             Command::Procedures { before, after, .. } => {
@@ -370,7 +493,7 @@ impl Sculpt {
         name: &str,
         landmarks: &Landmarks,
     ) -> Result<Command, crate::regions::SegmentError> {
-        let seg = crate::regions::segment(&self.original, Some(landmarks))?;
+        let seg = crate::regions::segment(&self.context, Some(landmarks))?;
         Ok(Command::Landmarks {
             name: name.to_string(),
             before: self.landmarks.clone(),
@@ -385,30 +508,10 @@ impl Sculpt {
     }
 }
 
-/// Per-vertex weights of a mask's feather: 1 at the selected regions' edge, falling
-/// smoothly to 0 at `feather_mm` along the surface (Dijkstra over edges).
-fn feather_weights(topology: &Topology, labels: &Labels, mask: &RegionMask) -> Vec<f32> {
-    let seeds: Vec<usize> = (0..topology.len())
-        .filter(|&v| mask.regions[labels.get(v).id() as usize])
-        .collect();
-    let dist = topology.surface_distance(&seeds, mask.feather_mm);
-    dist.iter()
-        .map(|&d| {
-            if d.is_finite() && mask.feather_mm > 0.0 {
-                let x = (d / mask.feather_mm).clamp(0.0, 1.0);
-                let s = 1.0 - x;
-                s * s * (3.0 - 2.0 * s)
-            } else {
-                0.0
-            }
-        })
-        .collect()
-}
-
 impl std::fmt::Debug for Sculpt {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Sculpt")
-            .field("mesh", &self.original.source)
+            .field("mesh", &self.original().source)
             .field("vertices", &self.vertex_count())
             .field("procedures", &self.procedures)
             .field("max_shift_mm", &self.max_shift_mm)

@@ -1,14 +1,14 @@
 //! Procedure presets: parametric, smooth, symmetric displacement fields in the face
 //! frame, each confined to its region and a feathered margin.
 
-use std::cell::RefCell;
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 use std::fmt;
 
 use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 
-use crate::regions::{Labels, Landmarks, Region, SymmetryPlane, Topology};
+use super::RegionMask;
+use crate::regions::{FaceFrame, Region};
 
 /// The presets.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -84,6 +84,11 @@ impl ProcedureKind {
             ProcedureKind::Rhinoplasty | ProcedureKind::Lips => 5.0,
             _ => 10.0,
         }
+    }
+
+    /// Its mask: its region, feathered over its margin.
+    pub fn mask(self) -> RegionMask {
+        RegionMask::only(&[self.region()], self.feather_mm())
     }
 
     /// Its parameters.
@@ -336,115 +341,96 @@ impl Procedure {
         Ok((kind, key.to_string(), v))
     }
 
-    /// Adds this procedure's displacement (mm) at every vertex to `field`.
-    pub(crate) fn add_field(
-        &self,
-        frame: &FaceFrame,
-        topology: &Topology,
-        normals: &[Vec3],
-        labels: &Labels,
-        masks: &MaskCache<'_>,
-        field: &mut [Vec3],
-    ) {
-        let mask = masks.weights(labels, self.kind.region(), self.kind.feather_mm());
-        let f = frame;
+    /// Its displacement (mm) of the original surface point `p` (mm) with normal `n`,
+    /// before its mask weighs it.
+    pub(crate) fn displacement(&self, f: &FaceFrame, p: Vec3, n: Vec3) -> Vec3 {
         let k = f.k;
-        for (v, out) in field.iter_mut().enumerate() {
-            let w = mask[v];
-            if w <= 0.0 {
-                continue;
+        let c = f.local(p);
+        let (a, s_sign) = (c.x.abs(), c.x.signum());
+        let mut d = Vec3::ZERO;
+        match self.kind {
+            ProcedureKind::Rhinoplasty => {
+                let length = (f.nasion.y - f.tip.y).max(5.0);
+                let hump_u = f.nasion.y - 0.4 * length;
+                let hump = bump((c.y - hump_u) / (0.35 * length)) * bump(c.x / (7.0 * k));
+                d -= f.forward * (self.get("hump") * hump);
+                let at_tip =
+                    bump(Vec3::new(c.x, c.y - f.tip.y, c.z - f.tip.z).length() / (13.0 * k));
+                d += f.forward * (self.get("tip_projection") * at_tip);
+                let angle = self.get("tip_rotation").to_radians();
+                if angle != 0.0 {
+                    // Rotation in the sagittal plane about the subnasale.
+                    let q = Vec2::new(c.z - f.subnasale.z, c.y - f.subnasale.y);
+                    let (sn, cs) = angle.sin_cos();
+                    // Tip up: forward turns toward up.
+                    let r = Vec2::new(q.x * cs - q.y * sn, q.x * sn + q.y * cs);
+                    let dq = (r - q)
+                        * bump(Vec3::new(c.x, c.y - f.tip.y, c.z - f.tip.z).length() / (15.0 * k));
+                    d += f.forward * dq.x + f.up * dq.y;
+                }
+                let alar = bump(
+                    Vec2::new(a - 14.0 * k, c.y - (f.subnasale.y + 4.0 * k)).length() / (9.0 * k),
+                );
+                d -= f.lateral * (s_sign * self.get("alar_narrowing") * alar);
             }
-            let p = topology.positions_mm[v];
-            let c = f.local(p);
-            let n = normals.get(v).copied().unwrap_or(f.forward);
-            let (a, s_sign) = (c.x.abs(), c.x.signum());
-            let mut d = Vec3::ZERO;
-            match self.kind {
-                ProcedureKind::Rhinoplasty => {
-                    let length = (f.nasion.y - f.tip.y).max(5.0);
-                    let hump_u = f.nasion.y - 0.4 * length;
-                    let hump = bump((c.y - hump_u) / (0.35 * length)) * bump(c.x / (7.0 * k));
-                    d -= f.forward * (self.get("hump") * hump);
-                    let at_tip =
-                        bump(Vec3::new(c.x, c.y - f.tip.y, c.z - f.tip.z).length() / (13.0 * k));
-                    d += f.forward * (self.get("tip_projection") * at_tip);
-                    let angle = self.get("tip_rotation").to_radians();
-                    if angle != 0.0 {
-                        // Rotation in the sagittal plane about the subnasale.
-                        let q = Vec2::new(c.z - f.subnasale.z, c.y - f.subnasale.y);
-                        let (sn, cs) = angle.sin_cos();
-                        // Tip up: forward turns toward up.
-                        let r = Vec2::new(q.x * cs - q.y * sn, q.x * sn + q.y * cs);
-                        let dq = (r - q)
-                            * bump(
-                                Vec3::new(c.x, c.y - f.tip.y, c.z - f.tip.z).length() / (15.0 * k),
-                            );
-                        d += f.forward * dq.x + f.up * dq.y;
-                    }
-                    let alar = bump(
-                        Vec2::new(a - 14.0 * k, c.y - (f.subnasale.y + 4.0 * k)).length()
-                            / (9.0 * k),
-                    );
-                    d -= f.lateral * (s_sign * self.get("alar_narrowing") * alar);
-                }
-                ProcedureKind::Chin => {
-                    let pog = f.pogonion_u();
-                    let front = bump(Vec2::new(c.x, c.y - pog).length() / (22.0 * k));
-                    d += f.forward * (self.get("projection") * front);
-                    let low = bump(Vec2::new(c.x, c.y - f.chin.y).length() / (22.0 * k));
-                    d -= f.up * (self.get("vertical") * low);
-                }
-                ProcedureKind::Lips => {
-                    let half = f.mouth_half + 3.0 * k;
-                    let upper_h = 0.5 * (f.subnasale.y - f.stomion.y).max(3.0);
-                    let upper = bump(
-                        Vec2::new(
-                            c.x / half,
-                            (c.y - (f.stomion.y + upper_h)) / (upper_h + 2.0 * k),
-                        )
-                        .length(),
-                    );
-                    let lower_h = 0.5 * (f.stomion.y - f.mentolabial.y).max(3.0);
-                    let lower = bump(
-                        Vec2::new(
-                            c.x / half,
-                            (c.y - (f.stomion.y - lower_h)) / (lower_h + 2.0 * k),
-                        )
-                        .length(),
-                    );
-                    d += n * (self.get("upper") * upper + self.get("lower") * lower);
-                }
-                ProcedureKind::Cheek => {
-                    let malar = bump(
-                        Vec2::new(a - (f.eye_half + 8.0 * k), c.y - (f.eye_u - 22.0 * k)).length()
-                            / (18.0 * k),
-                    );
-                    d += n * (self.get("augmentation") * malar);
-                }
-                ProcedureKind::Jawline => {
-                    let angle = bump(
-                        Vec2::new(
-                            a - (f.mouth_half + 24.0 * k),
-                            c.y - (f.mentolabial.y - 6.0 * k),
-                        )
+            ProcedureKind::Chin => {
+                let pog = f.pogonion_u();
+                let front = bump(Vec2::new(c.x, c.y - pog).length() / (22.0 * k));
+                d += f.forward * (self.get("projection") * front);
+                let low = bump(Vec2::new(c.x, c.y - f.chin.y).length() / (22.0 * k));
+                d -= f.up * (self.get("vertical") * low);
+            }
+            ProcedureKind::Lips => {
+                let half = f.mouth_half_mm + 3.0 * k;
+                let upper_h = 0.5 * (f.subnasale.y - f.stomion.y).max(3.0);
+                let upper = bump(
+                    Vec2::new(
+                        c.x / half,
+                        (c.y - (f.stomion.y + upper_h)) / (upper_h + 2.0 * k),
+                    )
+                    .length(),
+                );
+                let lower_h = 0.5 * (f.stomion.y - f.mentolabial.y).max(3.0);
+                let lower = bump(
+                    Vec2::new(
+                        c.x / half,
+                        (c.y - (f.stomion.y - lower_h)) / (lower_h + 2.0 * k),
+                    )
+                    .length(),
+                );
+                d += n * (self.get("upper") * upper + self.get("lower") * lower);
+            }
+            ProcedureKind::Cheek => {
+                let malar = bump(
+                    Vec2::new(a - (f.eye_half_mm + 8.0 * k), c.y - (f.eye_u_mm - 22.0 * k))
                         .length()
-                            / (26.0 * k),
-                    );
-                    d -= n * (self.get("reduction") * angle);
-                }
-                ProcedureKind::Brow => {
-                    let brow = bump(
-                        Vec2::new(
-                            (a - f.eye_half) / (24.0 * k),
-                            (c.y - (f.eye_u + 14.0 * k)) / (14.0 * k),
-                        )
-                        .length(),
-                    );
-                    d += f.up * (self.get("lift") * brow);
-                }
+                        / (18.0 * k),
+                );
+                d += n * (self.get("augmentation") * malar);
             }
-            *out += d * w;
+            ProcedureKind::Jawline => {
+                let angle = bump(
+                    Vec2::new(
+                        a - (f.mouth_half_mm + 24.0 * k),
+                        c.y - (f.mentolabial.y - 6.0 * k),
+                    )
+                    .length()
+                        / (26.0 * k),
+                );
+                d -= n * (self.get("reduction") * angle);
+            }
+            ProcedureKind::Brow => {
+                let brow = bump(
+                    Vec2::new(
+                        (a - f.eye_half_mm) / (24.0 * k),
+                        (c.y - (f.eye_u_mm + 14.0 * k)) / (14.0 * k),
+                    )
+                    .length(),
+                );
+                d += f.up * (self.get("lift") * brow);
+            }
         }
+        d
     }
 }
 
@@ -455,150 +441,5 @@ fn bump(x: f32) -> f32 {
         0.0
     } else {
         (1.0 - x2) * (1.0 - x2)
-    }
-}
-
-/// The landmarks in the face frame (mm): lateral `x`, up `y`, forward `z`.
-#[derive(Clone, Copy, Debug)]
-pub struct FaceFrame {
-    plane: SymmetryPlane,
-    /// Unit vector to the face's left.
-    pub lateral: Vec3,
-    /// Unit vector up.
-    pub up: Vec3,
-    /// Unit vector forward.
-    pub forward: Vec3,
-    k: f32,
-    tip: Vec3,
-    subnasale: Vec3,
-    nasion: Vec3,
-    stomion: Vec3,
-    mentolabial: Vec3,
-    chin: Vec3,
-    eye_half: f32,
-    eye_u: f32,
-    mouth_half: f32,
-}
-
-impl FaceFrame {
-    /// The frame of `landmarks` (model units × `unit_mm`) about `plane`.
-    pub fn new(landmarks: &Landmarks, plane: SymmetryPlane, unit_mm: f32) -> FaceFrame {
-        let lateral = plane.normal;
-        let up = (Vec3::Y - lateral * lateral.dot(Vec3::Y)).normalize_or(Vec3::Y);
-        let forward = lateral.cross(up).normalize_or(Vec3::Z);
-        let mut f = FaceFrame {
-            plane,
-            lateral,
-            up,
-            forward,
-            k: 1.0,
-            tip: Vec3::ZERO,
-            subnasale: Vec3::ZERO,
-            nasion: Vec3::ZERO,
-            stomion: Vec3::ZERO,
-            mentolabial: Vec3::ZERO,
-            chin: Vec3::ZERO,
-            eye_half: 31.5,
-            eye_u: 0.0,
-            mouth_half: 25.0,
-        };
-        let probe = f;
-        let at = |name: &str| landmarks.get(name).map(|p| probe.local(p * unit_mm));
-        let tip = at("nose_tip").unwrap_or_default();
-        let sn = at("subnasale").unwrap_or(tip - Vec3::Y * 15.0);
-        let (le, re) = (
-            at("left_eye").unwrap_or_default(),
-            at("right_eye").unwrap_or_default(),
-        );
-        let (lm, rm) = (
-            at("left_mouth_corner").unwrap_or_default(),
-            at("right_mouth_corner").unwrap_or_default(),
-        );
-        let chin = at("chin").unwrap_or(sn - Vec3::Y * 50.0);
-        let eye_u = 0.5 * (le.y + re.y);
-        let stomion = at("stomion").unwrap_or(Vec3::new(0.0, 0.5 * (lm.y + rm.y), sn.z));
-        f.k = ((le.x - re.x).abs() / 63.0).clamp(0.5, 2.0);
-        f.tip = tip;
-        f.subnasale = sn;
-        f.nasion = at("nasion").unwrap_or(Vec3::new(0.0, eye_u + 3.0 * f.k, tip.z - 20.0));
-        f.stomion = stomion;
-        f.mentolabial = at("mentolabial").unwrap_or(stomion - Vec3::Y * 0.4 * (stomion.y - chin.y));
-        f.chin = chin;
-        f.eye_half = 0.5 * (le.x - re.x).abs();
-        f.eye_u = eye_u;
-        f.mouth_half = 0.5 * (lm.x - rm.x).abs();
-        f
-    }
-
-    /// `p` (mm) in frame coordinates: lateral distance from the plane, height, depth.
-    pub fn local(&self, p: Vec3) -> Vec3 {
-        Vec3::new(self.plane.distance(p), self.up.dot(p), self.forward.dot(p))
-    }
-
-    fn pogonion_u(&self) -> f32 {
-        self.mentolabial.y - 0.45 * (self.mentolabial.y - self.chin.y)
-    }
-}
-
-/// A mask: region id and feather width (bits of the f32).
-type MaskKey = (u8, u32);
-
-/// Feather weights per (region, width), computed once per labelling.
-pub(crate) struct MaskCache<'t> {
-    topology: &'t Topology,
-    mirror: &'t [u32],
-    cache: RefCell<HashMap<MaskKey, std::rc::Rc<Vec<f32>>>>,
-}
-
-impl<'t> MaskCache<'t> {
-    /// Masks over `topology`, made symmetric with the mirror partners `mirror` (a
-    /// mesh's triangulation need not be, so neither are its edge distances).
-    pub(crate) fn new(topology: &'t Topology, mirror: &'t [u32]) -> MaskCache<'t> {
-        MaskCache {
-            topology,
-            mirror,
-            cache: RefCell::new(HashMap::new()),
-        }
-    }
-
-    /// 1 in `region`, a smoothstep to 0 over `feather_mm` along the surface outside it.
-    pub(crate) fn weights(
-        &self,
-        labels: &Labels,
-        region: Region,
-        feather_mm: f32,
-    ) -> std::rc::Rc<Vec<f32>> {
-        let key = (region.id(), feather_mm.to_bits());
-        if let Some(w) = self.cache.borrow().get(&key) {
-            return w.clone();
-        }
-        let seeds: Vec<usize> = (0..self.topology.len())
-            .filter(|&v| labels.get(v) == region)
-            .collect();
-        let dist = self.topology.surface_distance(&seeds, feather_mm);
-        let w: Vec<f32> = dist
-            .iter()
-            .map(|&d| {
-                if !d.is_finite() {
-                    0.0
-                } else {
-                    let s = 1.0 - (d / feather_mm.max(1e-3)).clamp(0.0, 1.0);
-                    s * s * (3.0 - 2.0 * s)
-                }
-            })
-            .collect();
-        let w: Vec<f32> = (0..w.len())
-            .map(|v| {
-                let m = self.mirror.get(v).map_or(v, |&m| m as usize);
-                if self.mirror.get(m).is_some_and(|&back| back as usize == v) {
-                    0.5 * (w[v] + w[m])
-                } else {
-                    w[v]
-                }
-            })
-            .collect();
-        let w = std::rc::Rc::new(w);
-        self.cache.borrow_mut().insert(key, w.clone());
-        w
     }
 }

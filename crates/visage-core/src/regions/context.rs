@@ -1,0 +1,61 @@
+//! The per-mesh structures every analysis of a face needs, built once when the mesh is
+//! opened and shared (segmentation, the symmetry plane, the sculpt state).
+
+use std::sync::Arc;
+
+use glam::Vec3;
+
+use super::{Topology, VertexIndex};
+use crate::mesh::Mesh;
+
+/// A mesh with its millimetre topology and nearest-vertex index, built once and shared
+/// behind an `Arc` by everything that works on the mesh.
+pub struct MeshContext {
+    mesh: Arc<Mesh>,
+    topology: Topology,
+    index: VertexIndex,
+}
+
+impl MeshContext {
+    /// Builds the topology and the index of `mesh` (side by side, in parallel), shared
+    /// from the start.
+    pub fn new(mesh: Arc<Mesh>) -> Arc<MeshContext> {
+        let (topology, index) = rayon::join(
+            || Topology::of(&mesh),
+            || {
+                let positions_mm: Vec<Vec3> =
+                    mesh.positions.iter().map(|p| *p * mesh.unit_mm).collect();
+                VertexIndex::new(&positions_mm)
+            },
+        );
+        Arc::new(MeshContext {
+            mesh,
+            topology,
+            index,
+        })
+    }
+
+    /// The mesh (model units).
+    pub fn mesh(&self) -> &Arc<Mesh> {
+        &self.mesh
+    }
+
+    /// Its topology and millimetre positions.
+    pub fn topology(&self) -> &Topology {
+        &self.topology
+    }
+
+    /// Nearest-vertex queries over its millimetre positions.
+    pub fn index(&self) -> &VertexIndex {
+        &self.index
+    }
+}
+
+impl std::fmt::Debug for MeshContext {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("MeshContext")
+            .field("mesh", &self.mesh.source)
+            .field("vertices", &self.topology.len())
+            .finish_non_exhaustive()
+    }
+}

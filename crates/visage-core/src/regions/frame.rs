@@ -1,0 +1,157 @@
+//! The face frame: the symmetry plane's axes and the landmarks measured along them,
+//! with one set of defaults for the landmarks a file leaves out. The segmentation's
+//! template and the procedures both work in it.
+
+use glam::Vec3;
+
+use super::segment::{Landmarks, SymmetryPlane};
+
+/// The face's axes and its landmarks in them, in millimetres: lateral `x` (signed, + to
+/// the face's left), up `y`, forward `z` (toward the viewer).
+///
+/// Landmarks a file leaves out take these defaults: the subnasale 15 mm below the nose
+/// tip, the chin 50 mm below the subnasale, the stomion 1 mm below the mouth corners
+/// (where the landmark finder puts it), the nasion 3 and the brow 14 face-scale units
+/// above the eyes, the mentolabial fold 0.4 of the way from the stomion to the chin;
+/// eyes and mouth corners at the frame's origin.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FaceFrame {
+    pub(crate) plane: SymmetryPlane,
+    /// Unit vector to the face's left (the plane's normal).
+    pub lateral: Vec3,
+    /// Unit vector up.
+    pub up: Vec3,
+    /// Unit vector forward.
+    pub forward: Vec3,
+    /// The face's scale: its eye distance over 63 mm, within 0.5–2.
+    pub(crate) k: f32,
+    pub(crate) tip: Vec3,
+    pub(crate) subnasale: Vec3,
+    pub(crate) nasion: Vec3,
+    pub(crate) brow: Vec3,
+    pub(crate) stomion: Vec3,
+    pub(crate) mentolabial: Vec3,
+    pub(crate) chin: Vec3,
+    /// Half the eye distance, mm.
+    pub(crate) eye_half_mm: f32,
+    /// Height of the eyes, mm.
+    pub(crate) eye_u_mm: f32,
+    /// Half the mouth's width, mm.
+    pub(crate) mouth_half_mm: f32,
+}
+
+impl FaceFrame {
+    /// The axes of `plane` alone (no landmarks yet: the landmark finder works in them).
+    pub(crate) fn axes(plane: SymmetryPlane) -> FaceFrame {
+        let lateral = plane.normal;
+        let up = (Vec3::Y - lateral * lateral.dot(Vec3::Y)).normalize_or(Vec3::Y);
+        let forward = lateral.cross(up).normalize_or(Vec3::Z);
+        FaceFrame {
+            plane,
+            lateral,
+            up,
+            forward,
+            k: 1.0,
+            tip: Vec3::ZERO,
+            subnasale: Vec3::ZERO,
+            nasion: Vec3::ZERO,
+            brow: Vec3::ZERO,
+            stomion: Vec3::ZERO,
+            mentolabial: Vec3::ZERO,
+            chin: Vec3::ZERO,
+            eye_half_mm: 31.5,
+            eye_u_mm: 0.0,
+            mouth_half_mm: 25.0,
+        }
+    }
+
+    /// The frame of `landmarks` (model units × `unit_mm`) about `plane`.
+    pub fn new(landmarks: &Landmarks, plane: SymmetryPlane, unit_mm: f32) -> FaceFrame {
+        let mut f = FaceFrame::axes(plane);
+        let probe = f;
+        let at = |name: &str| landmarks.get(name).map(|p| probe.local(p * unit_mm));
+        let tip = at("nose_tip").unwrap_or_default();
+        let sn = at("subnasale").unwrap_or(tip - Vec3::Y * 15.0);
+        let (le, re) = (
+            at("left_eye").unwrap_or_default(),
+            at("right_eye").unwrap_or_default(),
+        );
+        let (lm, rm) = (
+            at("left_mouth_corner").unwrap_or_default(),
+            at("right_mouth_corner").unwrap_or_default(),
+        );
+        let chin = at("chin").unwrap_or(sn - Vec3::Y * 50.0);
+        let eye_u = 0.5 * (le.y + re.y);
+        f.k = ((le.x - re.x).abs() / 63.0).clamp(0.5, 2.0);
+        let stomion = at("stomion").unwrap_or(Vec3::new(0.0, 0.5 * (lm.y + rm.y) - 1.0, sn.z));
+        f.tip = tip;
+        f.subnasale = sn;
+        f.nasion = at("nasion").unwrap_or(Vec3::new(0.0, eye_u + 3.0 * f.k, tip.z - 20.0));
+        f.brow = at("brow").unwrap_or(Vec3::new(0.0, eye_u + 14.0 * f.k, f.nasion.z));
+        f.stomion = stomion;
+        f.mentolabial = at("mentolabial").unwrap_or(stomion - Vec3::Y * 0.4 * (stomion.y - chin.y));
+        f.chin = chin;
+        f.eye_half_mm = 0.5 * (le.x - re.x).abs();
+        f.eye_u_mm = eye_u;
+        f.mouth_half_mm = 0.5 * (lm.x - rm.x).abs();
+        f
+    }
+
+    /// `p` (mm) in frame coordinates: lateral distance from the plane, height, depth.
+    pub fn local(&self, p: Vec3) -> Vec3 {
+        Vec3::new(self.plane.distance(p), self.up.dot(p), self.forward.dot(p))
+    }
+
+    /// A direction (a normal) in frame coordinates.
+    pub(crate) fn local_direction(&self, n: Vec3) -> Vec3 {
+        Vec3::new(self.lateral.dot(n), self.up.dot(n), self.forward.dot(n))
+    }
+
+    /// The point (mm) at frame coordinates `c`.
+    pub(crate) fn mm_from_local(&self, c: Vec3) -> Vec3 {
+        let origin = self.plane.normal * self.plane.offset;
+        // Remove the origin's own up/forward components, then add the frame's.
+        let base = origin - self.up * self.up.dot(origin) - self.forward * self.forward.dot(origin);
+        base + self.plane.normal * c.x + self.up * c.y + self.forward * c.z
+    }
+
+    /// Height of the pogonion (the chin's most prominent point), mm.
+    pub(crate) fn pogonion_u(&self) -> f32 {
+        self.mentolabial.y - 0.45 * (self.mentolabial.y - self.chin.y)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn missing_landmarks_take_the_documented_defaults() {
+        let plane = SymmetryPlane {
+            normal: Vec3::X,
+            offset: 0.0,
+        };
+        let mut l = Landmarks::default();
+        for (name, p) in [
+            ("nose_tip", [0.0, 0.0, 20.0]),
+            ("left_eye", [32.0, 40.0, 0.0]),
+            ("right_eye", [-32.0, 40.0, 0.0]),
+            ("left_mouth_corner", [25.0, -30.0, 5.0]),
+            ("right_mouth_corner", [-25.0, -30.0, 5.0]),
+        ] {
+            l.0.insert(name.into(), p);
+        }
+        let f = FaceFrame::new(&l, plane, 1.0);
+        assert_eq!(f.subnasale.y, -15.0);
+        assert_eq!(f.chin.y, -65.0);
+        assert_eq!(f.stomion.y, -31.0, "1 mm below the mouth corners");
+        assert!((f.k - 64.0 / 63.0).abs() < 1e-6);
+        assert!((f.nasion.y - (40.0 + 3.0 * f.k)).abs() < 1e-5);
+        assert!((f.brow.y - (40.0 + 14.0 * f.k)).abs() < 1e-5);
+        assert!((f.mentolabial.y - (-31.0 - 0.4 * 34.0)).abs() < 1e-5);
+        assert_eq!((f.eye_half_mm, f.mouth_half_mm), (32.0, 25.0));
+        // Frame coordinates and back.
+        let p = Vec3::new(3.0, -4.0, 5.0);
+        assert!((f.mm_from_local(f.local(p)) - p).length() < 1e-5);
+    }
+}

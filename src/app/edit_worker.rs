@@ -1,0 +1,221 @@
+//! Edits off the UI thread. The tools queue edits; a worker thread takes everything
+//! queued, applies it in order to a detached copy of the face and builds what the scene
+//! needs (the edited mesh, the edit snapshot); the app then takes the result in. Until
+//! then the last frame stays on screen with a note of what is being applied, and edits
+//! made meanwhile queue behind.
+
+use std::collections::VecDeque;
+use std::sync::mpsc::{Receiver, Sender, channel};
+
+use visage_core::Scene;
+use visage_core::sculpt::ProcedureKind;
+
+use super::document::{Document, Edit, Editable, Edited};
+use super::render_worker::panic_message;
+
+/// A batch of edits for the worker.
+struct Job {
+    seq: u64,
+    state: Editable,
+    edits: Vec<Edit>,
+    /// The scene as shown, for the edit snapshot's camera.
+    scene: Scene,
+}
+
+/// The worker's answer to a job.
+pub enum Done {
+    /// The edited face and, per edit, its status note or why it failed.
+    Applied {
+        /// The face, ready for the document.
+        edited: Box<Edited>,
+        /// One per edit, in order.
+        notes: Vec<Result<Option<String>, String>>,
+    },
+    /// The job panicked (a bug): the face stays as it was.
+    Failed(String),
+}
+
+/// The queue of edits and the worker applying them.
+#[derive(Default)]
+pub struct EditQueue {
+    queued: VecDeque<Edit>,
+    /// The job at the worker: its number and edits.
+    running: Option<(u64, Vec<Edit>)>,
+    worker: Option<EditWorker>,
+    /// Answers made on the UI thread when no worker thread could start.
+    inline: Option<(u64, Done)>,
+    seq: u64,
+}
+
+impl EditQueue {
+    /// Queues `edit` behind the others.
+    pub fn push(&mut self, edit: Edit) {
+        self.queued.push_back(edit);
+    }
+
+    /// Whether edits are queued or being applied.
+    pub fn is_busy(&self) -> bool {
+        !self.queued.is_empty() || self.running.is_some()
+    }
+
+    /// What is being applied (or about to be), for the status bar and the viewport.
+    pub fn note(&self) -> Option<String> {
+        let running = self.running.iter().flat_map(|(_, e)| e.iter());
+        let mut pending = running.chain(self.queued.iter());
+        let what = pending.next()?.describe();
+        let more = pending.count();
+        Some(if more == 0 {
+            format!("applying {what}…")
+        } else {
+            format!("applying {what} ({more} more queued)…")
+        })
+    }
+
+    /// The value a procedure parameter will have once the pending edits are applied, if
+    /// they set it (`None`: the document's value stands).
+    pub fn pending_value(&self, kind: ProcedureKind, key: &str) -> Option<f32> {
+        let running = self.running.iter().flat_map(|(_, e)| e.iter());
+        for edit in running.chain(self.queued.iter()).rev() {
+            match edit {
+                Edit::Procedure {
+                    kind: k,
+                    key: name,
+                    value,
+                } if *k == kind && name == key => return Some(*value),
+                Edit::Undo | Edit::Redo => return None,
+                _ => {}
+            }
+        }
+        None
+    }
+
+    /// Sends everything queued to the worker, unless a job is running.
+    pub fn dispatch(&mut self, doc: &Document) {
+        if self.running.is_some() || self.queued.is_empty() {
+            return;
+        }
+        self.seq += 1;
+        let edits: Vec<Edit> = self.queued.drain(..).collect();
+        let job = Job {
+            seq: self.seq,
+            state: doc.editable(),
+            edits: edits.clone(),
+            scene: doc.scene.clone(),
+        };
+        self.running = Some((self.seq, edits));
+        if self.worker.is_none() {
+            self.worker = EditWorker::spawn().ok();
+        }
+        let job = match &self.worker {
+            Some(w) => match w.jobs.send(job) {
+                Ok(()) => return,
+                Err(back) => back.0,
+            },
+            None => job,
+        };
+        // No worker thread: apply here.
+        self.worker = None;
+        let seq = job.seq;
+        self.inline = Some((seq, run(job)));
+    }
+
+    /// The answer to the running job, once it is there.
+    pub fn poll(&mut self) -> Option<Done> {
+        let (seq, done) = match self.inline.take() {
+            Some(answer) => answer,
+            None => self.worker.as_ref()?.answers.try_recv().ok()?,
+        };
+        self.accept(seq, done)
+    }
+
+    /// Waits for the answer to the running job (`None` when none is running).
+    pub fn wait(&mut self) -> Option<Done> {
+        self.running.as_ref()?;
+        loop {
+            let (seq, done) = match self.inline.take() {
+                Some(answer) => answer,
+                None => match self.worker.as_ref().map(|w| w.answers.recv()) {
+                    Some(Ok(answer)) => answer,
+                    // The worker is gone (it never is, short of a crash): the job is lost.
+                    _ => {
+                        self.running = None;
+                        self.worker = None;
+                        return Some(Done::Failed("the edit worker stopped".into()));
+                    }
+                },
+            };
+            if let Some(done) = self.accept(seq, done) {
+                return Some(done);
+            }
+        }
+    }
+
+    /// Whether edits wait to be dispatched.
+    pub fn has_queued(&self) -> bool {
+        !self.queued.is_empty()
+    }
+
+    /// Forgets the queue and the running job (another face was opened): the job's
+    /// answer will be dropped.
+    pub fn clear(&mut self) {
+        self.queued.clear();
+        self.running = None;
+        self.inline = None;
+    }
+
+    /// `done` if it answers the running job (answers to a cleared job are dropped).
+    fn accept(&mut self, seq: u64, done: Done) -> Option<Done> {
+        if self.running.as_ref().is_some_and(|(s, _)| *s == seq) {
+            self.running = None;
+            Some(done)
+        } else {
+            None
+        }
+    }
+}
+
+/// The worker thread and its channels.
+struct EditWorker {
+    jobs: Sender<Job>,
+    answers: Receiver<(u64, Done)>,
+}
+
+impl EditWorker {
+    fn spawn() -> std::io::Result<EditWorker> {
+        let (jobs, queue) = channel::<Job>();
+        let (done, answers) = channel();
+        std::thread::Builder::new()
+            .name("visage-edit".into())
+            .spawn(move || {
+                while let Ok(job) = queue.recv() {
+                    let seq = job.seq;
+                    if done.send((seq, run(job))).is_err() {
+                        return;
+                    }
+                }
+            })?;
+        Ok(EditWorker { jobs, answers })
+    }
+}
+
+/// Applies a job's edits in order and builds the edited face; a panic (a bug) is
+/// answered as `Failed`, leaving the document's face as it was.
+fn run(job: Job) -> Done {
+    let Job {
+        mut state,
+        edits,
+        scene,
+        ..
+    } = job;
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || {
+        let notes = edits
+            .iter()
+            .map(|e| state.apply(e).map_err(|err| format!("{err:#}")))
+            .collect();
+        Done::Applied {
+            edited: Box::new(state.finish(&scene)),
+            notes,
+        }
+    }))
+    .unwrap_or_else(|panic| Done::Failed(panic_message(panic.as_ref())))
+}
