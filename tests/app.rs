@@ -928,3 +928,122 @@ fn a_right_drag_pans_so_the_surface_follows_the_cursor() {
     assert!(moved.x < 0.0, "the target moves left: {moved:?}");
     assert!(moved.y.abs() < 1e-3 && cam.distance_mm == cam0.distance_mm);
 }
+
+/// The app with a dense face open (the default face subdivided twice, 135k triangles),
+/// and the file it came from.
+fn dense_harness(dir: &tempfile::TempDir) -> (Harness<'static, VisageApp>, std::path::PathBuf) {
+    let path = dir.path().join("dense.obj");
+    visage_core::mesh::export::save(&visage_core::mesh::shapes::dense_face(2), &path)
+        .expect("export");
+    let mut h = harness();
+    settle(&mut h);
+    h.state_mut().open(path.clone());
+    settle(&mut h);
+    assert!(h.state().error.is_none(), "{:?}", h.state().error);
+    (h, path)
+}
+
+#[test]
+fn edits_of_a_dense_face_run_off_the_ui_thread_in_order_and_equal_the_synchronous_ones() {
+    use visage::app::{Document, Edit, Steps};
+    use visage_core::sculpt::{Brush, FacePoint, Tool};
+    let dir = tempfile::tempdir().expect("temp dir");
+    let (mut h, path) = dense_harness(&dir);
+    let (mut reference, _) = Document::open(&path, &Steps::unobserved()).expect("opens");
+    let before = h.state().doc.sculpt.current_mm().to_vec();
+    let landmark = |doc: &Document, name: &str| {
+        let p = doc.sculpt.landmarks.get(name).expect("landmark") * doc.sculpt.original().unit_mm;
+        let (v, _) = doc.sculpt.vertex_index().nearest(p).expect("a vertex");
+        v
+    };
+    let tip = landmark(&reference, "nose_tip");
+    let corner = landmark(&reference, "left_mouth_corner");
+    let dab = Edit::Dab {
+        brush: Brush::new(Tool::Inflate),
+        at: FacePoint::at_vertex(&reference.sculpt, tip).expect("a point"),
+        drag_mm: glam::Vec3::ZERO,
+    };
+    let beside = reference.sculpt.topology().neighbours(corner)[0] as usize;
+    let first = vec![
+        Edit::Procedure {
+            kind: ProcedureKind::Chin,
+            key: "projection".into(),
+            value: 3.0,
+        },
+        dab.clone(),
+        dab,
+        Edit::EndStroke {
+            name: "inflate stroke".into(),
+        },
+        // A landmark that is not on the face: refused, and the edits after it still run.
+        Edit::MoveLandmark {
+            name: "chin".into(),
+            to: FacePoint {
+                triangle: u32::MAX,
+                weights: glam::Vec3::splat(1.0 / 3.0),
+            },
+        },
+        Edit::MoveLandmark {
+            name: "left_mouth_corner".into(),
+            to: FacePoint::at_vertex(&reference.sculpt, beside).expect("a point"),
+        },
+        Edit::Procedure {
+            kind: ProcedureKind::Lips,
+            key: "upper".into(),
+            value: 2.0,
+        },
+        Edit::Undo,
+    ];
+    for edit in &first {
+        h.state_mut().queue(edit.clone());
+    }
+    // One frame: the edits go to the worker; the face on screen is still the original,
+    // with its last picture and a note of what is being applied.
+    h.step();
+    assert!(h.state().is_busy());
+    assert!(h.state().doc.sculpt.current_mm() == &before[..]);
+    assert!(h.state().metrics().is_some(), "the last frame stays");
+    h.get_by_label_contains("applying chin.projection");
+    // Edits made meanwhile queue behind and are applied after.
+    let second = vec![
+        Edit::Redo,
+        Edit::Procedure {
+            kind: ProcedureKind::Chin,
+            key: "projection".into(),
+            value: 5.0,
+        },
+    ];
+    for edit in &second {
+        h.state_mut().queue(edit.clone());
+    }
+    assert_eq!(
+        h.state().procedure_value(ProcedureKind::Chin, "projection"),
+        5.0,
+        "the slider shows the queued value"
+    );
+    settle(&mut h);
+    let error = h.state().error.clone().expect("the refused landmark");
+    assert!(error.contains("cannot move chin"), "{error}");
+    for edit in first.iter().chain(&second) {
+        // The same edits, one by one on this thread.
+        let _ = reference.apply(edit);
+    }
+    let s = &h.state().doc;
+    assert_eq!(s.sculpt.procedures, reference.sculpt.procedures);
+    assert_eq!(s.sculpt.procedures.len(), 2, "chin and the redone lips");
+    assert!(s.sculpt.current_mm() == reference.sculpt.current_mm());
+    assert!(s.sculpt.normals() == reference.sculpt.normals());
+    assert_eq!(s.sculpt.labels(), reference.sculpt.labels());
+    assert_eq!(s.sculpt.landmarks, reference.sculpt.landmarks);
+    assert_eq!(s.history.undo_len(), reference.history.undo_len());
+    assert_eq!(
+        s.history.undo_len(),
+        5,
+        "chin, stroke, landmark, lips, chin"
+    );
+    assert_eq!(
+        s.scene.mesh.positions, reference.scene.mesh.positions,
+        "the rendered mesh is the edited one"
+    );
+    assert_eq!(s.scene.labels, reference.scene.labels);
+}

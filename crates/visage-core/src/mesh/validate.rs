@@ -116,16 +116,22 @@ pub(crate) fn finish(path: &Path, raw: RawMesh) -> Result<Mesh, MeshError> {
         *m = (*m).min(last_material);
     }
 
-    let computed = angle_weighted_normals(&welded_positions, &kept);
     let normals_computed = !file_normals;
-    let normals = if file_normals {
+    // The file's normals where they are usable: computed ones only where they are not.
+    let usable: Option<Vec<Vec3>> = file_normals
+        .then(|| normal_sums.iter().map(|n| n.try_normalize()).collect())
+        .flatten();
+    let normals = if let Some(normals) = usable {
+        normals
+    } else if file_normals {
+        let computed = angle_weighted_normals(&welded_positions, &kept);
         normal_sums
             .iter()
             .zip(&computed)
             .map(|(n, fallback)| n.try_normalize().unwrap_or(*fallback))
             .collect()
     } else {
-        computed
+        angle_weighted_normals(&welded_positions, &kept)
     };
     let unit_mm = guess_unit_mm(&welded_positions);
     Ok(Mesh {

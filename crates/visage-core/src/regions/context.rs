@@ -1,19 +1,22 @@
 //! The per-mesh structures every analysis of a face needs, built once when the mesh is
 //! opened and shared (segmentation, the symmetry plane, the sculpt state).
 
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use glam::Vec3;
 
-use super::{Topology, VertexIndex};
+use super::{MirrorPartners, Topology, VertexIndex};
 use crate::mesh::Mesh;
 
 /// A mesh with its millimetre topology and nearest-vertex index, built once and shared
-/// behind an `Arc` by everything that works on the mesh.
+/// behind an `Arc` by everything that works on the mesh; and, found on first use, the
+/// symmetry plane of the front of its head (it does not depend on landmarks, so every
+/// re-segmentation starts from it) with the mirror partners across it.
 pub struct MeshContext {
     mesh: Arc<Mesh>,
     topology: Topology,
     index: VertexIndex,
+    head: OnceLock<MirrorPartners>,
 }
 
 impl MeshContext {
@@ -32,6 +35,7 @@ impl MeshContext {
             mesh,
             topology,
             index,
+            head: OnceLock::new(),
         })
     }
 
@@ -48,6 +52,14 @@ impl MeshContext {
     /// Nearest-vertex queries over its millimetre positions.
     pub fn index(&self) -> &VertexIndex {
         &self.index
+    }
+
+    /// The symmetry plane of the front of the head and the mirror partners across it.
+    pub(crate) fn head(&self) -> &MirrorPartners {
+        self.head.get_or_init(|| {
+            let plane = super::segment::head_plane(&self.topology, &self.index);
+            MirrorPartners::new(plane, self.topology.len())
+        })
     }
 }
 

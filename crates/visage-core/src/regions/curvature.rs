@@ -1,6 +1,7 @@
 //! Discrete mean curvature (cotangent Laplacian) and per-region statistics.
 
 use glam::Vec3;
+use rayon::prelude::*;
 use serde::Serialize;
 
 use super::{Labels, Region, Topology};
@@ -60,7 +61,7 @@ pub fn mean_curvature(mesh: &Mesh, topology: &Topology) -> Vec<Option<f32>> {
         }
     }
     // Border: edges of only one triangle.
-    edges.sort_unstable();
+    edges.par_sort_unstable();
     let mut border = vec![false; p.len()];
     let mut k = 0;
     while k < edges.len() {

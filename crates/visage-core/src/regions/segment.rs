@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use super::frame::FaceFrame;
 use super::topology::VertexIndex;
-use super::{Labels, MeshContext, Region, Topology};
+use super::{Labels, MeshContext, MirrorPartners, Region, Topology};
 use crate::mesh::Mesh;
 
 /// The landmarks every label file carries.
@@ -474,7 +474,7 @@ impl Template {
 
 /// The symmetry plane of the front of the head (mm): a bust's shoulders need not be
 /// symmetric with the face.
-fn head_plane(topology: &Topology, index: &VertexIndex) -> SymmetryPlane {
+pub(super) fn head_plane(topology: &Topology, index: &VertexIndex) -> SymmetryPlane {
     let top = topology
         .positions_mm
         .iter()
@@ -506,7 +506,7 @@ pub fn symmetry_plane(context: &MeshContext, labels: &Labels) -> SymmetryPlane {
         .map(|v| topology.positions_mm[v])
         .collect();
     if face.len() < 100 {
-        return head_plane(topology, index);
+        return context.head().plane();
     }
     SymmetryPlane::fit(&face, &topology.positions_mm, index)
 }
@@ -524,8 +524,7 @@ pub fn segment(
             topology.len()
         )));
     }
-    let plane = head_plane(topology, index);
-    let first = classify(context, plane, landmarks)?;
+    let first = classify(context, context.head(), landmarks)?;
     // Refit the plane to the face alone (no ears, neck or scalp) and segment again.
     let face: Vec<Vec3> = (0..topology.len())
         .filter(|&v| first.labels.get(v) != Region::Outside)
@@ -535,7 +534,11 @@ pub fn segment(
         return Ok(first);
     }
     let plane = SymmetryPlane::fit(&face, &topology.positions_mm, index);
-    let mut seg = classify(context, plane, landmarks)?;
+    let mut seg = classify(
+        context,
+        &MirrorPartners::new(plane, topology.len()),
+        landmarks,
+    )?;
     balance(context.mesh(), topology, &plane, &mut seg.labels);
     Ok(seg)
 }
@@ -669,13 +672,15 @@ fn balance(mesh: &Mesh, topology: &Topology, plane: &SymmetryPlane, labels: &mut
     }
 }
 
-/// Landmarks (given or found), the template and the labels for one symmetry plane.
+/// Landmarks (given or found), the template and the labels for one symmetry plane (the
+/// plane of `partners`).
 fn classify(
     context: &MeshContext,
-    plane: SymmetryPlane,
+    partners: &MirrorPartners,
     landmarks: Option<&Landmarks>,
 ) -> Result<Segmentation, SegmentError> {
     let (mesh, topology, index) = (context.mesh(), context.topology(), context.index());
+    let plane = partners.plane();
     let axes = FaceFrame::axes(plane);
     let frame_points: Vec<Vec3> = topology
         .positions_mm
@@ -729,8 +734,8 @@ fn classify(
                 return Region::Outside.id();
             }
             let n = axes.local_direction(mesh.normals[v]);
-            let partner = index
-                .nearest(plane.mirror(topology.positions_mm[v]))
+            let partner = partners
+                .of(context, v)
                 .filter(|&(_, d)| d < 6.0)
                 .map(|(m, _)| m);
             let (c, n) = match partner {

@@ -20,10 +20,16 @@ pub(crate) struct Mask {
 
 impl Mask {
     /// `mask` over `labels`: a smoothstep of the distance along the edges from the
-    /// masked regions, averaged with each vertex's mirror partner when the two are each
-    /// other's partners (a triangulation need not be symmetric, so neither are its edge
-    /// distances).
-    fn compute(topology: &Topology, mirror: &[u32], labels: &Labels, mask: &RegionMask) -> Mask {
+    /// masked regions, averaged with each vertex's mirror partner (`partner`) when the
+    /// two are each other's partners (a triangulation need not be symmetric, so neither
+    /// are its edge distances). Only vertices with a weight and their partners are
+    /// looked at: elsewhere both weights are 0.
+    fn compute(
+        topology: &Topology,
+        labels: &Labels,
+        mask: &RegionMask,
+        partner: &(dyn Fn(usize) -> usize + Sync),
+    ) -> Mask {
         let seeds: Vec<usize> = (0..topology.len())
             .filter(|&v| mask.regions[labels.get(v).id() as usize])
             .collect();
@@ -39,17 +45,21 @@ impl Mask {
                 }
             })
             .collect();
-        let weights: Vec<f32> = (0..feather.len())
-            .into_par_iter()
-            .map(|v| {
-                let m = mirror.get(v).map_or(v, |&m| m as usize);
-                if mirror.get(m).is_some_and(|&back| back as usize == v) {
-                    0.5 * (feather[v] + feather[m])
-                } else {
-                    feather[v]
-                }
+        let feathered: Vec<usize> = (0..feather.len()).filter(|&v| feather[v] > 0.0).collect();
+        let mutual: Vec<Option<usize>> = feathered
+            .par_iter()
+            .map(|&v| {
+                let m = partner(v);
+                (partner(m) == v).then_some(m)
             })
             .collect();
+        let mut weights = feather.clone();
+        for (&v, m) in feathered.iter().zip(mutual) {
+            if let Some(m) = m {
+                weights[v] = 0.5 * (feather[v] + feather[m]);
+                weights[m] = 0.5 * (feather[m] + feather[v]);
+            }
+        }
         let support = (0..weights.len() as u32)
             .filter(|&v| weights[v as usize] > 0.0)
             .collect();
@@ -70,18 +80,19 @@ impl MaskCache {
     /// At most this many masks are kept (six procedures and a brush or two).
     const KEPT: usize = 8;
 
-    /// The mask `mask` over `labels`, computed once until its regions' labels change.
+    /// The mask `mask` over `labels` (with the mirror partners `partner`), computed once
+    /// until its regions' labels change.
     pub(crate) fn get(
         &mut self,
         topology: &Topology,
-        mirror: &[u32],
         labels: &Labels,
         mask: &RegionMask,
+        partner: &(dyn Fn(usize) -> usize + Sync),
     ) -> Arc<Mask> {
         if let Some((_, found)) = self.entries.iter().find(|(m, _)| m == mask) {
             return Arc::clone(found);
         }
-        let computed = Arc::new(Mask::compute(topology, mirror, labels, mask));
+        let computed = Arc::new(Mask::compute(topology, labels, mask, partner));
         if self.entries.len() >= Self::KEPT {
             self.entries.remove(0);
         }

@@ -28,7 +28,8 @@ pub use procedure::{ParamSpec, Procedure, ProcedureError, ProcedureKind};
 
 use crate::mesh::{Mesh, angle_weighted_normal};
 use crate::regions::{
-    FaceFrame, Labels, Landmarks, MeshContext, Region, SymmetryPlane, Topology, VertexIndex,
+    FaceFrame, Labels, Landmarks, MeshContext, MirrorPartners, Region, SymmetryPlane, Topology,
+    VertexIndex,
 };
 use mask::{Mask, MaskCache};
 
@@ -44,8 +45,8 @@ pub struct Sculpt {
     pub landmarks: Landmarks,
     /// Its symmetry plane (mm).
     pub plane: SymmetryPlane,
-    /// Each vertex's mirror partner across the plane (itself on the plane).
-    mirror: Arc<[u32]>,
+    /// Each vertex's mirror partner across the plane, found when first needed.
+    mirror: Arc<MirrorPartners>,
     displacement_mm: Arc<Vec<Vec3>>,
     /// The procedures, applied in order (call [`Sculpt::update_procedures`] after
     /// changing them).
@@ -93,18 +94,10 @@ impl Sculpt {
         landmarks: Landmarks,
         plane: SymmetryPlane,
     ) -> Sculpt {
-        let (mesh, topology, index) = (context.mesh(), context.topology(), context.index());
+        let (mesh, topology) = (context.mesh(), context.topology());
         let n = topology.len();
         let p = &topology.positions_mm;
-        let mirror: Arc<[u32]> = (0..n)
-            .into_par_iter()
-            .map(|v| {
-                index
-                    .nearest(plane.mirror(p[v]))
-                    .map_or(v as u32, |(m, _)| m as u32)
-            })
-            .collect::<Vec<u32>>()
-            .into();
+        let mirror = Arc::new(MirrorPartners::new(plane, n));
         // Vertex by vertex (in parallel), bit for bit what `angle_weighted_normals` gives.
         let computed_original: Arc<[Vec3]> = (0..n)
             .into_par_iter()
@@ -183,9 +176,10 @@ impl Sculpt {
         self.context.index()
     }
 
-    /// Each vertex's mirror partner.
+    /// Each vertex's mirror partner: the vertex nearest its mirror image (itself on the
+    /// plane).
     pub fn mirror_partner(&self, v: usize) -> usize {
-        self.mirror[v] as usize
+        self.mirror.of(&self.context, v).map_or(v, |(m, _)| m)
     }
 
     /// The edited mesh in model units, normals recomputed.
@@ -204,8 +198,10 @@ impl Sculpt {
     }
 
     fn mask(&mut self, mask: &RegionMask) -> Arc<Mask> {
+        let (context, mirror) = (&self.context, &self.mirror);
+        let partner = |v: usize| mirror.of(context, v).map_or(v, |(m, _)| m);
         self.masks
-            .get(self.context.topology(), &self.mirror, &self.labels, mask)
+            .get(self.context.topology(), &self.labels, mask, &partner)
     }
 
     /// Brings the procedure fields and the edited surface up to date with
