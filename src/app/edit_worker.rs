@@ -5,7 +5,7 @@
 //! made meanwhile queue behind.
 
 use std::collections::VecDeque;
-use std::sync::mpsc::{Receiver, Sender, channel};
+use std::sync::mpsc::{Receiver, Sender, TryRecvError, channel};
 
 use visage_core::Scene;
 use visage_core::sculpt::ProcedureKind;
@@ -123,9 +123,21 @@ impl EditQueue {
     pub fn poll(&mut self) -> Option<Done> {
         let (seq, done) = match self.inline.take() {
             Some(answer) => answer,
-            None => self.worker.as_ref()?.answers.try_recv().ok()?,
+            None => match self.worker.as_ref()?.answers.try_recv() {
+                Ok(answer) => answer,
+                Err(TryRecvError::Empty) => return None,
+                Err(TryRecvError::Disconnected) => return self.lost(),
+            },
         };
         self.accept(seq, done)
+    }
+
+    /// The worker is gone (it never is, short of a crash): the running job is lost.
+    fn lost(&mut self) -> Option<Done> {
+        self.worker = None;
+        self.running
+            .take()
+            .map(|_| Done::Failed("the edit worker stopped".into()))
     }
 
     /// Waits for the answer to the running job (`None` when none is running).
@@ -136,12 +148,7 @@ impl EditQueue {
                 Some(answer) => answer,
                 None => match self.worker.as_ref().map(|w| w.answers.recv()) {
                     Some(Ok(answer)) => answer,
-                    // The worker is gone (it never is, short of a crash): the job is lost.
-                    _ => {
-                        self.running = None;
-                        self.worker = None;
-                        return Some(Done::Failed("the edit worker stopped".into()));
-                    }
+                    _ => return self.lost(),
                 },
             };
             if let Some(done) = self.accept(seq, done) {

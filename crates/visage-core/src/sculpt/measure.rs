@@ -6,6 +6,7 @@ use std::sync::Arc;
 
 use glam::Vec3;
 use image::{Rgb, RgbImage};
+use rayon::prelude::*;
 use serde::Serialize;
 
 use super::Sculpt;
@@ -49,31 +50,45 @@ pub fn measure(sculpt: &Sculpt) -> Measurements {
     let (orig, now) = (sculpt.original_mm(), sculpt.current_mm());
     let normals = &sculpt.original().normals;
     let signed_mm: Vec<f32> = (0..orig.len())
+        .into_par_iter()
         .map(|v| (now[v] - orig[v]).dot(normals.get(v).copied().unwrap_or(Vec3::ZERO)))
         .collect();
+    // A vertex that did not move adds 0 to every maximum and a triangle none of whose
+    // corners moved adds 0 to every volume: only the moved ones are measured (in
+    // parallel), and their volumes summed in triangle order, as over all of them.
+    let moved = |v: u32| now[v as usize] != orig[v as usize];
     let mut max_by_region = [0.0f32; 8];
     let mut max_displacement_mm = 0.0f32;
-    for v in 0..orig.len() {
-        let d = (now[v] - orig[v]).length();
+    for v in (0..orig.len() as u32).filter(|&v| moved(v)) {
+        let d = (now[v as usize] - orig[v as usize]).length();
         max_displacement_mm = max_displacement_mm.max(d);
-        let r = sculpt.region(v).id() as usize;
+        let r = sculpt.region(v as usize).id() as usize;
         max_by_region[r] = max_by_region[r].max(d);
     }
+    let changes: Vec<(usize, f64)> = sculpt
+        .original()
+        .triangles
+        .par_iter()
+        .filter(|t| t.iter().any(|&v| moved(v)))
+        .map(|t| {
+            let [a, b, c] = t.map(|v| orig[v as usize]);
+            let [a2, b2, c2] = t.map(|v| now[v as usize]);
+            let cross = (b - a).cross(c - a);
+            let area = 0.5 * cross.length();
+            let area2 = 0.5 * (b2 - a2).cross(c2 - a2).length();
+            let unit = cross.normalize_or_zero();
+            let mean_d = t
+                .iter()
+                .map(|&v| (now[v as usize] - orig[v as usize]).dot(unit))
+                .sum::<f32>()
+                / 3.0;
+            let region = sculpt.labels().triangle(*t).id() as usize;
+            (region, f64::from(0.5 * (area + area2) * mean_d))
+        })
+        .collect();
     let mut volume = [0.0f64; 8];
-    for t in &sculpt.original().triangles {
-        let [a, b, c] = t.map(|v| orig[v as usize]);
-        let [a2, b2, c2] = t.map(|v| now[v as usize]);
-        let cross = (b - a).cross(c - a);
-        let area = 0.5 * cross.length();
-        let area2 = 0.5 * (b2 - a2).cross(c2 - a2).length();
-        let unit = cross.normalize_or_zero();
-        let mean_d = t
-            .iter()
-            .map(|&v| (now[v as usize] - orig[v as usize]).dot(unit))
-            .sum::<f32>()
-            / 3.0;
-        let region = sculpt.labels().triangle(*t).id() as usize;
-        volume[region] += f64::from(0.5 * (area + area2) * mean_d);
+    for (region, v) in changes {
+        volume[region] += v;
     }
     let regions = Region::ALL
         .into_iter()
@@ -149,6 +164,7 @@ impl EditSnapshot {
         let mut original = scene.clone();
         original.mesh = Arc::clone(sculpt.original());
         let moved_mm = (0..sculpt.vertex_count())
+            .into_par_iter()
             .filter(|&v| (sculpt.current_mm()[v] - sculpt.original_mm()[v]).length() > 0.05)
             .map(|v| sculpt.original_mm()[v])
             .collect();

@@ -182,13 +182,32 @@ impl Sculpt {
         self.mirror.of(&self.context, v).map_or(v, |(m, _)| m)
     }
 
-    /// The edited mesh in model units, normals recomputed.
+    /// The edited mesh in model units, normals recomputed (its big arrays copied side
+    /// by side).
     pub fn edited_mesh(&self) -> Mesh {
-        let mut mesh = (**self.original()).clone();
-        let unit = mesh.unit_mm.max(f32::MIN_POSITIVE);
-        mesh.positions = self.current_mm.par_iter().map(|p| *p / unit).collect();
-        mesh.normals.clone_from(&self.normals);
-        mesh
+        let o = &**self.original();
+        let unit = o.unit_mm.max(f32::MIN_POSITIVE);
+        let ((positions, normals), (triangles, corner_uvs)) = rayon::join(
+            || {
+                rayon::join(
+                    || self.current_mm.par_iter().map(|p| *p / unit).collect(),
+                    || self.normals.to_vec(),
+                )
+            },
+            || rayon::join(|| o.triangles.clone(), || o.corner_uvs.clone()),
+        );
+        Mesh {
+            source: o.source.clone(),
+            positions,
+            normals,
+            triangles,
+            corner_uvs,
+            materials: o.materials.clone(),
+            triangle_material: o.triangle_material.clone(),
+            groups: o.groups.clone(),
+            unit_mm: o.unit_mm,
+            stats: o.stats.clone(),
+        }
     }
 
     /// The feathered weights of `mask` over the current labels (computed once until
@@ -213,7 +232,7 @@ impl Sculpt {
         let mut kept = vec![false; old.len()];
         let mut next_old = 0;
         let mut affected: Vec<u32> = Vec::new();
-        let mut fields = Vec::with_capacity(self.procedures.len());
+        let mut fields: Vec<Field> = Vec::with_capacity(self.procedures.len());
         for p in self.procedures.clone() {
             let mask = self.mask(&p.kind.mask());
             // An unchanged field is kept where it keeps its place among the kept ones,
@@ -252,8 +271,7 @@ impl Sculpt {
         for (field, _) in old.iter().zip(&kept).filter(|(_, k)| !**k) {
             affected.extend_from_slice(&field.mask.support);
         }
-        affected.sort_unstable();
-        affected.dedup();
+        let affected = ascending(affected, self.vertex_count());
         let sums: Vec<Vec3> = affected
             .par_iter()
             .map(|&v| {
@@ -333,21 +351,7 @@ impl Sculpt {
                 .iter()
                 .flat_map(|&t| mesh.triangles[t as usize])
         });
-        if vertices.len() * 8 < topology.len() {
-            let mut touched: Vec<u32> = corners.collect();
-            touched.sort_unstable();
-            touched.dedup();
-            touched
-        } else {
-            // Many: a mark per vertex is cheaper than sorting.
-            let mut marked = vec![false; topology.len()];
-            for u in corners {
-                marked[u as usize] = true;
-            }
-            (0..topology.len() as u32)
-                .filter(|&u| marked[u as usize])
-                .collect()
-        }
+        ascending(corners, topology.len())
     }
 
     /// One dab of `brush` at `centre_mm` (on the edited surface), with `drag_mm` for
@@ -501,6 +505,23 @@ impl Sculpt {
     /// The region of vertex `v`.
     pub fn region(&self, v: usize) -> Region {
         self.labels.get(v)
+    }
+}
+
+/// `vertices` (each below `n`) ascending, each once: sorted when they are few, marked
+/// in a table of `n` when they are many (cheaper than sorting them).
+fn ascending(vertices: impl IntoIterator<Item = u32>, n: usize) -> Vec<u32> {
+    let mut list: Vec<u32> = vertices.into_iter().collect();
+    if list.len() * 4 < n {
+        list.sort_unstable();
+        list.dedup();
+        list
+    } else {
+        let mut marked = vec![false; n];
+        for v in list {
+            marked[v as usize] = true;
+        }
+        (0..n as u32).filter(|&v| marked[v as usize]).collect()
     }
 }
 
