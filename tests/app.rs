@@ -112,7 +112,7 @@ fn painting_a_region_with_a_click_and_undoing_it_with_ctrl_z() {
     use visage_core::regions::Region;
     let mut h = harness();
     settle(&mut h);
-    let before = h.state().doc.sculpt.labels.clone();
+    let before = h.state().doc.sculpt.labels().clone();
     // Key 4 selects cheeks and the paint tool.
     h.key_press(egui::Key::Num4);
     settle(&mut h);
@@ -131,7 +131,7 @@ fn painting_a_region_with_a_click_and_undoing_it_with_ctrl_z() {
         h.step();
     }
     settle(&mut h);
-    let after = h.state().doc.sculpt.labels.clone();
+    let after = h.state().doc.sculpt.labels().clone();
     let cheeks = Region::Cheeks.id() as usize;
     assert!(
         after.counts()[cheeks] > before.counts()[cheeks],
@@ -145,8 +145,8 @@ fn painting_a_region_with_a_click_and_undoing_it_with_ctrl_z() {
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
     settle(&mut h);
     assert_eq!(
-        h.state().doc.sculpt.labels,
-        before,
+        h.state().doc.sculpt.labels(),
+        &before,
         "Ctrl+Z undid the paint"
     );
 }
@@ -346,17 +346,17 @@ fn dragging_a_mouth_corner_outward_widens_the_lips_and_undoes() {
         .expect("a right mouth corner")
         .clone();
     let lips = Region::Lips.id() as usize;
-    let before = h.state().doc.sculpt.labels.counts()[lips];
+    let before = h.state().doc.sculpt.labels().counts()[lips];
     // Outward: away from the other corner, by a quarter of the mouth's width.
     let out = (left - right) * 0.25;
     drag(&mut h, left, left + out, 8);
     settle(&mut h);
     assert!(h.state().error.is_none(), "{:?}", h.state().error);
-    let after = h.state().doc.sculpt.labels.counts()[lips];
+    let after = h.state().doc.sculpt.labels().counts()[lips];
     assert!(after > before, "lips {before} → {after}");
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
     settle(&mut h);
-    assert_eq!(h.state().doc.sculpt.labels.counts()[lips], before);
+    assert_eq!(h.state().doc.sculpt.labels().counts()[lips], before);
 }
 
 #[test]
@@ -435,7 +435,7 @@ fn opening_runs_in_the_background_and_can_be_cancelled() {
     assert!(h.state().error.is_none(), "{:?}", h.state().error);
     assert_eq!(h.state().doc.path.as_deref(), Some(path.as_path()));
     assert!(
-        h.state().doc.sculpt.labels.counts()[1..]
+        h.state().doc.sculpt.labels().counts()[1..]
             .iter()
             .all(|&c| c > 0)
     );
@@ -449,8 +449,12 @@ fn a_recovery_file_is_offered_at_start_up_and_restores_the_edits() {
     let recovery = dir.path().join("recovery.visage.json");
     {
         let mut doc = visage::app::Document::default_face();
-        doc.set_procedure_value(ProcedureKind::Lips, "upper", 1.5)
-            .expect("in range");
+        doc.apply(&visage::app::Edit::Procedure {
+            kind: ProcedureKind::Lips,
+            key: "upper".into(),
+            value: 1.5,
+        })
+        .expect("in range");
         doc.session(&visage_core::Shading::new(ShadingMode::Quadratic))
             .save(&recovery)
             .expect("saved");
@@ -567,7 +571,7 @@ fn a_paint_drag_is_one_undo_step() {
     use visage_core::regions::Region;
     let mut h = harness();
     settle(&mut h);
-    let before = h.state().doc.sculpt.labels.clone();
+    let before = h.state().doc.sculpt.labels().clone();
     h.key_press(egui::Key::Num4);
     settle(&mut h);
     let c = viewport_centre(&h);
@@ -580,13 +584,13 @@ fn a_paint_drag_is_one_undo_step() {
     settle(&mut h);
     let s = h.state();
     let cheeks = Region::Cheeks.id() as usize;
-    assert!(s.doc.sculpt.labels.counts()[cheeks] > before.counts()[cheeks]);
+    assert!(s.doc.sculpt.labels().counts()[cheeks] > before.counts()[cheeks]);
     assert_eq!(s.doc.history.undo_len(), 1, "the drag's dabs are one step");
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
     settle(&mut h);
     assert_eq!(
-        h.state().doc.sculpt.labels,
-        before,
+        h.state().doc.sculpt.labels(),
+        &before,
         "one Ctrl+Z undoes the drag"
     );
 }
@@ -642,12 +646,12 @@ fn fill_relabels_the_clicked_patch_and_hidden_regions_lose_their_tint() {
     h.get_by_label("fill").click();
     settle(&mut h);
     assert!(h.state().settings.paint_fill);
-    let nose_before = h.state().doc.sculpt.labels.counts()[Region::Nose.id() as usize];
+    let nose_before = h.state().doc.sculpt.labels().counts()[Region::Nose.id() as usize];
     assert!(nose_before > 0);
     let c = viewport_centre(&h);
     click(&mut h, c + egui::vec2(0.0, 30.0));
     settle(&mut h);
-    let counts = h.state().doc.sculpt.labels.counts();
+    let counts = h.state().doc.sculpt.labels().counts();
     assert!(
         counts[Region::Nose.id() as usize] == 0,
         "the connected nose patch was filled: {counts:?}"
@@ -923,4 +927,123 @@ fn a_right_drag_pans_so_the_surface_follows_the_cursor() {
     );
     assert!(moved.x < 0.0, "the target moves left: {moved:?}");
     assert!(moved.y.abs() < 1e-3 && cam.distance_mm == cam0.distance_mm);
+}
+
+/// The app with a dense face open (the default face subdivided twice, 135k triangles),
+/// and the file it came from.
+fn dense_harness(dir: &tempfile::TempDir) -> (Harness<'static, VisageApp>, std::path::PathBuf) {
+    let path = dir.path().join("dense.obj");
+    visage_core::mesh::export::save(&visage_core::mesh::shapes::dense_face(2), &path)
+        .expect("export");
+    let mut h = harness();
+    settle(&mut h);
+    h.state_mut().open(path.clone());
+    settle(&mut h);
+    assert!(h.state().error.is_none(), "{:?}", h.state().error);
+    (h, path)
+}
+
+#[test]
+fn edits_of_a_dense_face_run_off_the_ui_thread_in_order_and_equal_the_synchronous_ones() {
+    use visage::app::{Document, Edit, Steps};
+    use visage_core::sculpt::{Brush, FacePoint, Tool};
+    let dir = tempfile::tempdir().expect("temp dir");
+    let (mut h, path) = dense_harness(&dir);
+    let (mut reference, _) = Document::open(&path, &Steps::unobserved()).expect("opens");
+    let before = h.state().doc.sculpt.current_mm().to_vec();
+    let landmark = |doc: &Document, name: &str| {
+        let p = doc.sculpt.landmarks.get(name).expect("landmark") * doc.sculpt.original().unit_mm;
+        let (v, _) = doc.sculpt.vertex_index().nearest(p).expect("a vertex");
+        v
+    };
+    let tip = landmark(&reference, "nose_tip");
+    let corner = landmark(&reference, "left_mouth_corner");
+    let dab = Edit::Dab {
+        brush: Brush::new(Tool::Inflate),
+        at: FacePoint::at_vertex(&reference.sculpt, tip).expect("a point"),
+        drag_mm: glam::Vec3::ZERO,
+    };
+    let beside = reference.sculpt.topology().neighbours(corner)[0] as usize;
+    let first = vec![
+        Edit::Procedure {
+            kind: ProcedureKind::Chin,
+            key: "projection".into(),
+            value: 3.0,
+        },
+        dab.clone(),
+        dab,
+        Edit::EndStroke {
+            name: "inflate stroke".into(),
+        },
+        // A landmark that is not on the face: refused, and the edits after it still run.
+        Edit::MoveLandmark {
+            name: "chin".into(),
+            to: FacePoint {
+                triangle: u32::MAX,
+                weights: glam::Vec3::splat(1.0 / 3.0),
+            },
+        },
+        Edit::MoveLandmark {
+            name: "left_mouth_corner".into(),
+            to: FacePoint::at_vertex(&reference.sculpt, beside).expect("a point"),
+        },
+        Edit::Procedure {
+            kind: ProcedureKind::Lips,
+            key: "upper".into(),
+            value: 2.0,
+        },
+        Edit::Undo,
+    ];
+    for edit in &first {
+        h.state_mut().queue(edit.clone());
+    }
+    // One frame: the edits go to the worker; the face on screen is still the original,
+    // with its last picture and a note of what is being applied.
+    h.step();
+    assert!(h.state().is_busy());
+    assert!(h.state().doc.sculpt.current_mm() == &before[..]);
+    assert!(h.state().metrics().is_some(), "the last frame stays");
+    h.get_by_label_contains("applying chin.projection");
+    // Edits made meanwhile queue behind and are applied after.
+    let second = vec![
+        Edit::Redo,
+        Edit::Procedure {
+            kind: ProcedureKind::Chin,
+            key: "projection".into(),
+            value: 5.0,
+        },
+    ];
+    for edit in &second {
+        h.state_mut().queue(edit.clone());
+    }
+    assert_eq!(
+        h.state().procedure_value(ProcedureKind::Chin, "projection"),
+        5.0,
+        "the slider shows the queued value"
+    );
+    settle(&mut h);
+    let error = h.state().error.clone().expect("the refused landmark");
+    assert!(error.contains("cannot move chin"), "{error}");
+    for edit in first.iter().chain(&second) {
+        // The same edits, one by one on this thread.
+        let _ = reference.apply(edit);
+    }
+    let s = &h.state().doc;
+    assert_eq!(s.sculpt.procedures, reference.sculpt.procedures);
+    assert_eq!(s.sculpt.procedures.len(), 2, "chin and the redone lips");
+    assert!(s.sculpt.current_mm() == reference.sculpt.current_mm());
+    assert!(s.sculpt.normals() == reference.sculpt.normals());
+    assert_eq!(s.sculpt.labels(), reference.sculpt.labels());
+    assert_eq!(s.sculpt.landmarks, reference.sculpt.landmarks);
+    assert_eq!(s.history.undo_len(), reference.history.undo_len());
+    assert_eq!(
+        s.history.undo_len(),
+        5,
+        "chin, stroke, landmark, lips, chin"
+    );
+    assert_eq!(
+        s.scene.mesh.positions, reference.scene.mesh.positions,
+        "the rendered mesh is the edited one"
+    );
+    assert_eq!(s.scene.labels, reference.scene.labels);
 }

@@ -1,0 +1,73 @@
+//! The per-mesh structures every analysis of a face needs, built once when the mesh is
+//! opened and shared (segmentation, the symmetry plane, the sculpt state).
+
+use std::sync::{Arc, OnceLock};
+
+use glam::Vec3;
+
+use super::{MirrorPartners, Topology, VertexIndex};
+use crate::mesh::Mesh;
+
+/// A mesh with its millimetre topology and nearest-vertex index, built once and shared
+/// behind an `Arc` by everything that works on the mesh; and, found on first use, the
+/// symmetry plane of the front of its head (it does not depend on landmarks, so every
+/// re-segmentation starts from it) with the mirror partners across it.
+pub struct MeshContext {
+    mesh: Arc<Mesh>,
+    topology: Topology,
+    index: VertexIndex,
+    head: OnceLock<MirrorPartners>,
+}
+
+impl MeshContext {
+    /// Builds the topology and the index of `mesh` (side by side, in parallel), shared
+    /// from the start.
+    pub fn new(mesh: Arc<Mesh>) -> Arc<MeshContext> {
+        let (topology, index) = rayon::join(
+            || Topology::of(&mesh),
+            || {
+                let positions_mm: Vec<Vec3> =
+                    mesh.positions.iter().map(|p| *p * mesh.unit_mm).collect();
+                VertexIndex::new(&positions_mm)
+            },
+        );
+        Arc::new(MeshContext {
+            mesh,
+            topology,
+            index,
+            head: OnceLock::new(),
+        })
+    }
+
+    /// The mesh (model units).
+    pub fn mesh(&self) -> &Arc<Mesh> {
+        &self.mesh
+    }
+
+    /// Its topology and millimetre positions.
+    pub fn topology(&self) -> &Topology {
+        &self.topology
+    }
+
+    /// Nearest-vertex queries over its millimetre positions.
+    pub fn index(&self) -> &VertexIndex {
+        &self.index
+    }
+
+    /// The symmetry plane of the front of the head and the mirror partners across it.
+    pub(crate) fn head(&self) -> &MirrorPartners {
+        self.head.get_or_init(|| {
+            let plane = super::segment::head_plane(&self.topology, &self.index);
+            MirrorPartners::new(plane, self.topology.len())
+        })
+    }
+}
+
+impl std::fmt::Debug for MeshContext {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("MeshContext")
+            .field("mesh", &self.mesh.source)
+            .field("vertices", &self.topology.len())
+            .finish_non_exhaustive()
+    }
+}
