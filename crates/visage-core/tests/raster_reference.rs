@@ -1,6 +1,8 @@
 //! The rasteriser against a frozen copy of the one it replaced (`reference/`): the
 //! same coverage, depth, triangle ids and attributes, pixel for pixel and bit for bit,
 //! on the default face and a subdivided one, from several views, at several sizes.
+//! One rasteriser draws each mesh's frames in turn, as the app's does, so what a frame
+//! leaves in the reused buffers is checked too.
 
 #[path = "reference/raster_a6dedf4.rs"]
 mod reference;
@@ -9,13 +11,13 @@ use std::sync::Arc;
 
 use visage_core::mesh::default_face::default_face;
 use visage_core::mesh::shapes::dense_face;
-use visage_core::raster::{NO_TRIANGLE, rasterize};
+use visage_core::raster::{NO_TRIANGLE, Raster};
 use visage_core::regions::default_face_regions;
 use visage_core::{Mesh, Projection, Scene, View};
 
-fn assert_same(scene: &Scene, width: u32, height: u32, what: &str) -> usize {
+fn assert_same(got: &mut Raster, scene: &Scene, width: u32, height: u32, what: &str) -> usize {
     let want = reference::rasterize(scene, width, height);
-    let got = rasterize(scene, width, height);
+    got.rasterize(scene, width, height);
     let g = &got.gbuffer;
     let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     let mut covered = 0;
@@ -101,18 +103,20 @@ fn check_mesh(mesh: Mesh, labels: Option<Vec<u8>>, sizes: &[(u32, u32)]) {
         scene.labels = Arc::new(labels);
     }
     let mut checked = 0;
-    for cull in [false, true] {
-        for (name, view, projection, zoom) in views() {
-            scene.camera.set_view(view);
-            scene.camera.projection = projection;
-            scene.cull_backfaces = cull;
-            let mut s = scene.clone();
-            if zoom > 1.0 {
-                // Close enough that triangles reach past the guard band and get clipped.
-                s.zoom_to_centre(zoom);
-            }
-            for &(w, h) in sizes {
-                checked += assert_same(&s, w, h, &format!("{name} {w}×{h} cull {cull}"));
+    let mut raster = Raster::default();
+    for &(w, h) in sizes {
+        for cull in [false, true] {
+            for (name, view, projection, zoom) in views() {
+                scene.camera.set_view(view);
+                scene.camera.projection = projection;
+                scene.cull_backfaces = cull;
+                let mut s = scene.clone();
+                if zoom > 1.0 {
+                    // Close enough that triangles reach past the guard band and get clipped.
+                    s.zoom_to_centre(zoom);
+                }
+                let what = format!("{name} {w}×{h} cull {cull}");
+                checked += assert_same(&mut raster, &s, w, h, &what);
             }
         }
     }
@@ -137,6 +141,12 @@ fn matches_the_reference_when_clipped_at_the_near_plane() {
     let mut scene = Scene::new(Arc::new(default_face()));
     // The camera inside the head: many triangles cross the near plane.
     scene.camera.distance_mm *= 0.05;
-    let covered = assert_same(&scene, 200, 150, "camera inside the head");
+    let covered = assert_same(
+        &mut Raster::default(),
+        &scene,
+        200,
+        150,
+        "camera inside the head",
+    );
     assert!(covered > 0);
 }

@@ -23,6 +23,9 @@ macro_rules! gbuffer_planes {
             pub row_covered: Vec<[u32; 2]>,
             /// Per row, the number of triangle spans and of covered pixels.
             pub row_spans: Vec<[u32; 2]>,
+            /// Per row, the columns `[first, end)` outside which depth, setup and triangle
+            /// ids are known to hold their uncovered values: what the next clear resets.
+            row_dirty: Vec<[u32; 2]>,
         }
 
         /// A read-only band of rows of a [`GBuffer`]: what shading reads.
@@ -52,6 +55,7 @@ macro_rules! gbuffer_planes {
             $( pub $name: &'a mut [$ty], )*
             pub row_covered: &'a mut [[u32; 2]],
             pub row_spans: &'a mut [[u32; 2]],
+            pub row_dirty: &'a mut [[u32; 2]],
         }
 
         /// One row of a [`GBandMut`] as the resolve pass fills it: every plane but depth.
@@ -64,6 +68,11 @@ macro_rules! gbuffer_planes {
             /// contents are reset per band by [`GBandMut::clear`].
             pub(crate) fn resize(&mut self, width: u32, height: u32) {
                 let n = width as usize * height as usize;
+                if (width, height) != (self.width, self.height) {
+                    // Old contents in a new shape: every column must be cleared.
+                    self.row_dirty.clear();
+                    self.row_dirty.resize(height as usize, [0, width]);
+                }
                 self.width = width;
                 self.height = height;
                 self.depth.resize(n, f32::INFINITY);
@@ -81,11 +90,22 @@ macro_rules! gbuffer_planes {
                 $( let mut $name = self.$name.chunks_mut(chunk); )*
                 let mut row_covered = self.row_covered.chunks_mut(rows.max(1) as usize);
                 let mut row_spans = self.row_spans.chunks_mut(rows.max(1) as usize);
+                let mut row_dirty = self.row_dirty.chunks_mut(rows.max(1) as usize);
                 let mut bands = Vec::with_capacity(count);
                 for band in 0..count {
-                    let (Some(depth), $(Some($name),)* Some(row_covered), Some(row_spans)) =
-                        (depth.next(), $($name.next(),)* row_covered.next(), row_spans.next())
-                    else {
+                    let (
+                        Some(depth),
+                        $(Some($name),)*
+                        Some(row_covered),
+                        Some(row_spans),
+                        Some(row_dirty),
+                    ) = (
+                        depth.next(),
+                        $($name.next(),)*
+                        row_covered.next(),
+                        row_spans.next(),
+                        row_dirty.next(),
+                    ) else {
                         break;
                     };
                     let first = band as u32 * rows;
@@ -97,6 +117,7 @@ macro_rules! gbuffer_planes {
                         $( $name, )*
                         row_covered,
                         row_spans,
+                        row_dirty,
                     });
                 }
                 bands
@@ -196,13 +217,28 @@ impl GBuffer {
 }
 
 impl GBandMut<'_> {
-    /// Marks every pixel of the band uncovered.
+    /// Marks every pixel of the band uncovered. Only the columns that the last frame
+    /// covered are reset: the depth and resolve passes write no others, so the rest
+    /// still holds its uncovered values.
     pub(crate) fn clear(&mut self) {
-        self.depth.fill(f32::INFINITY);
-        self.triangle.fill(NO_TRIANGLE);
-        self.setup.fill(NO_TRIANGLE);
+        let w = self.width as usize;
+        for (r, &[first, end]) in self.row_dirty.iter().enumerate() {
+            if first < end {
+                let cols = r * w + first as usize..r * w + end as usize;
+                self.depth[cols.clone()].fill(f32::INFINITY);
+                self.triangle[cols.clone()].fill(NO_TRIANGLE);
+                self.setup[cols].fill(NO_TRIANGLE);
+            }
+        }
         self.row_covered.fill([self.width, 0]);
         self.row_spans.fill([0, 0]);
+    }
+
+    /// Records the covered extents as what the next [`clear`](Self::clear) resets
+    /// (after the depth pass, the last that writes depth or setup ids; the resolve pass
+    /// writes triangle ids only inside the extent and resets its spill past it).
+    pub(crate) fn mark_dirty(&mut self) {
+        self.row_dirty.copy_from_slice(self.row_covered);
     }
 }
 

@@ -267,6 +267,7 @@ impl Raster {
             .map(|((b, mut band), item)| {
                 band.clear();
                 depth_pass(&mut band, b, setups);
+                band.mark_dirty();
                 resolve_pass(&mut band, setups, &surface);
                 let done = BandDone {
                     rows: band.rows(),
