@@ -150,3 +150,38 @@ fn matches_the_reference_when_clipped_at_the_near_plane() {
     );
     assert!(covered > 0);
 }
+
+#[test]
+fn matches_the_reference_between_textured_and_plain_surfaces() {
+    // One rasteriser, as in the app: a plain face, whose albedo and specular planes it
+    // fills once and then leaves, a textured scan that writes them per pixel, the scan
+    // without its maps, the plain face again.
+    let assets = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets");
+    let lps = assets.join("scans/leeperrysmith/LeePerrySmith.obj");
+    if !lps.exists() {
+        eprintln!(
+            "skipped: the textured Lee Perry-Smith scan is not at {}",
+            lps.display()
+        );
+        return;
+    }
+    let scan = Mesh::load(&lps).expect("the scan loads");
+    assert!(
+        scan.materials.iter().any(|m| m.albedo.is_some()),
+        "the scan has an albedo map"
+    );
+    let face = Scene::new(Arc::new(default_face()));
+    let textured = Scene::new(Arc::new(scan));
+    let mut plain = textured.clone();
+    plain.material.use_maps = false;
+    let mut raster = Raster::default();
+    for (what, scene) in [
+        ("plain face", &face),
+        ("textured scan", &textured),
+        ("scan without maps", &plain),
+        ("plain face again", &face),
+        ("textured scan again", &textured),
+    ] {
+        assert!(assert_same(&mut raster, scene, 320, 320, what) > 10_000);
+    }
+}

@@ -26,6 +26,9 @@ macro_rules! gbuffer_planes {
             /// Per row, the columns `[first, end)` outside which depth, setup and triangle
             /// ids are known to hold their uncovered values: what the next clear resets.
             row_dirty: Vec<[u32; 2]>,
+            /// The albedo and specular scale (as bits) that fill those planes at every
+            /// pixel, when the last frames' surface was uniform: they are not rewritten.
+            uniform_surface: Option<[u32; 4]>,
         }
 
         /// A read-only band of rows of a [`GBuffer`]: what shading reads.
@@ -72,6 +75,7 @@ macro_rules! gbuffer_planes {
                     // Old contents in a new shape: every column must be cleared.
                     self.row_dirty.clear();
                     self.row_dirty.resize(height as usize, [0, width]);
+                    self.uniform_surface = None;
                 }
                 self.width = width;
                 self.height = height;
@@ -198,6 +202,30 @@ gbuffer_planes! {
 }
 
 impl GBuffer {
+    /// Makes the albedo and specular planes hold `surface` (albedo, specular scale) at
+    /// every pixel, or marks them as written per pixel (`None`). A uniform surface is
+    /// filled once and then left alone frame after frame: a quarter of what the resolve
+    /// pass would write per pixel.
+    pub(crate) fn set_uniform_surface(&mut self, surface: Option<(glam::Vec3, f32)>) {
+        use rayon::prelude::*;
+        let bits = surface.map(|(a, s)| [a.x, a.y, a.z, s].map(f32::to_bits));
+        if bits == self.uniform_surface {
+            return;
+        }
+        if let Some((albedo, spec)) = surface {
+            const CHUNK: usize = 1 << 16;
+            for (plane, value) in [
+                (&mut self.albedo_r, albedo.x),
+                (&mut self.albedo_g, albedo.y),
+                (&mut self.albedo_b, albedo.z),
+                (&mut self.spec, spec),
+            ] {
+                plane.par_chunks_mut(CHUNK).for_each(|c| c.fill(value));
+            }
+        }
+        self.uniform_surface = bits;
+    }
+
     /// The planes of row `y` that runs follow.
     pub fn row_ids(&self, y: u32) -> super::RowIds<'_> {
         let w = self.width as usize;

@@ -250,15 +250,19 @@ impl Raster {
         self.setups = setups;
         self.update_world_normals(scene);
         let ctx = context(&self.world_normals);
-        let surface = SurfaceInputs {
+        let mut surface = SurfaceInputs {
             mesh: &scene.mesh,
             normals: &self.world_normals,
             labels: &scene.labels,
             albedo: scene.material.albedo,
             use_maps: scene.material.use_maps,
+            uniform: false,
         };
+        let uniform = surface.uniform();
+        surface.uniform = uniform.is_some();
         let (setups, world_normals) = (&self.setups, &self.world_normals);
         self.gbuffer.resize(width, height);
+        self.gbuffer.set_uniform_surface(uniform);
         self.gbuffer
             .bands_mut(rows_per_band)
             .into_par_iter()
@@ -466,6 +470,25 @@ struct SurfaceInputs<'a> {
     labels: &'a [u8],
     albedo: Vec3,
     use_maps: bool,
+    /// The albedo and specular planes already hold every pixel's value (see
+    /// [`uniform`](Self::uniform)): the resolve pass does not write them.
+    uniform: bool,
+}
+
+impl SurfaceInputs<'_> {
+    /// The albedo and specular scale of every triangle when they are all the same (no
+    /// maps in use and one albedo factor): the resolve pass then leaves those planes.
+    fn uniform(&self) -> Option<(Vec3, f32)> {
+        if !self.use_maps {
+            return Some((self.albedo, 1.0));
+        }
+        let materials = &self.mesh.materials;
+        let factor = materials.first().map_or(Vec3::ONE, |m| m.albedo_factor);
+        materials
+            .iter()
+            .all(|m| m.albedo.is_none() && m.specular.is_none() && m.albedo_factor == factor)
+            .then_some((self.albedo * factor, 1.0))
+    }
 }
 
 /// Attributes of the visible triangle at every covered pixel.
@@ -562,22 +585,8 @@ fn resolve_run(
         macro_rules! blocks {
             ($($plane:ident),*) => { ($(p.$plane[x..].first_chunk_mut::<LANES>(),)*) };
         }
-        let (
-            Some(nx),
-            Some(ny),
-            Some(nz),
-            Some(b1),
-            Some(b2),
-            Some(tri),
-            Some(rg),
-            Some(ar),
-            Some(ag),
-            Some(ab),
-            Some(sp),
-            Some(fr),
-        ) = blocks!(
-            nx, ny, nz, b1, b2, triangle, region, albedo_r, albedo_g, albedo_b, spec, front
-        )
+        let (Some(nx), Some(ny), Some(nz), Some(b1), Some(b2), Some(tri), Some(rg), Some(fr)) =
+            blocks!(nx, ny, nz, b1, b2, triangle, region, front)
         else {
             // The last columns of the row: one by one.
             for x in x..xs.end {
@@ -590,8 +599,11 @@ fn resolve_run(
                 p.nz[x] = n0.z * b0 + n1.z * wb1 + n2.z * wb2;
                 (p.b1[x], p.b2[x]) = (wb1, wb2);
                 (p.triangle[x], p.region[x]) = (s.triangle, region);
-                (p.albedo_r[x], p.albedo_g[x], p.albedo_b[x]) = (albedo.x, albedo.y, albedo.z);
-                (p.spec[x], p.front[x]) = (1.0, s.front_facing);
+                p.front[x] = s.front_facing;
+                if !surface.uniform {
+                    (p.albedo_r[x], p.albedo_g[x], p.albedo_b[x]) = (albedo.x, albedo.y, albedo.z);
+                    p.spec[x] = 1.0;
+                }
             }
             break;
         };
@@ -612,9 +624,14 @@ fn resolve_run(
         (*nx, *ny, *nz, *b1, *b2) = (vx, vy, vz, v1, v2);
         *tri = [s.triangle; LANES];
         *rg = [region; LANES];
-        (*ar, *ag, *ab) = ([albedo.x; LANES], [albedo.y; LANES], [albedo.z; LANES]);
-        *sp = [1.0; LANES];
         *fr = [s.front_facing; LANES];
+        if !surface.uniform
+            && let (Some(ar), Some(ag), Some(ab), Some(sp)) =
+                blocks!(albedo_r, albedo_g, albedo_b, spec)
+        {
+            (*ar, *ag, *ab) = ([albedo.x; LANES], [albedo.y; LANES], [albedo.z; LANES]);
+            *sp = [1.0; LANES];
+        }
         x += LANES;
     }
     if albedo_map.is_none() && specular_map.is_none() {
