@@ -8,7 +8,11 @@ use crate::color::linear_to_srgb;
 use crate::raster::{GRows, NO_TRIANGLE};
 
 /// A rendered frame. Row 0 is the top; pixel centres are at +0.5.
-#[derive(Clone, Debug, PartialEq)]
+///
+/// Rendering into a frame again rewrites only the pixels that its last render covered
+/// and those the new one covers (the rest still hold the background); planes changed
+/// by hand outside those are not restored.
+#[derive(Clone, Debug)]
 pub struct Frame {
     /// Width in pixels.
     pub width: u32,
@@ -30,6 +34,30 @@ pub struct Frame {
     /// Specular intensity `Is` (all lights, mean of the channels), before the map;
     /// empty unless recorded.
     pub specular: Vec<f32>,
+    /// Per row, the columns `[first, end)` outside which the frame holds the background
+    /// (infinite depth, no triangle, zero intensities): what the next prepare resets.
+    row_dirty: Vec<[u32; 2]>,
+    /// The background (as bits) that the frame's uncovered pixels hold.
+    background: [u32; 3],
+}
+
+impl PartialEq for Frame {
+    /// Frames are equal when their pictures and planes are (whatever they last covered).
+    fn eq(&self, other: &Frame) -> bool {
+        (self.width, self.height) == (other.width, other.height)
+            && self.r == other.r
+            && self.g == other.g
+            && self.b == other.b
+            && self.depth == other.depth
+            && self.triangle == other.triangle
+            && self.diffuse == other.diffuse
+            && self.specular == other.specular
+    }
+}
+
+/// A colour as bits, to tell exactly whether a frame holds it.
+fn colour_bits(c: Vec3) -> [u32; 3] {
+    [c.x, c.y, c.z].map(f32::to_bits)
 }
 
 impl Frame {
@@ -46,6 +74,8 @@ impl Frame {
             triangle: vec![NO_TRIANGLE; n],
             diffuse: vec![0.0; n],
             specular: vec![0.0; n],
+            row_dirty: vec![[width, 0]; height as usize],
+            background: colour_bits(background),
         }
     }
 
@@ -53,6 +83,11 @@ impl Frame {
     /// intensity planes; every band's [`FrameBand::prepare`] then sets its pixels.
     pub fn resize(&mut self, width: u32, height: u32, record_intensities: bool) {
         let n = width as usize * height as usize;
+        if (width, height) != (self.width, self.height) {
+            // Old pixels in a new shape: every column must be set.
+            self.row_dirty.clear();
+            self.row_dirty.resize(height as usize, [0, width]);
+        }
         self.width = width;
         self.height = height;
         for plane in [&mut self.r, &mut self.g, &mut self.b, &mut self.depth] {
@@ -64,8 +99,13 @@ impl Frame {
         self.triangle.resize(n, NO_TRIANGLE);
     }
 
-    /// Splits the frame into bands of `rows` rows, top first, for parallel writing.
-    pub fn bands_mut(&mut self, rows: u32) -> Vec<FrameBand<'_>> {
+    /// Splits the frame into bands of `rows` rows, top first, for parallel writing,
+    /// each to be [prepared](FrameBand::prepare) with `background`.
+    pub fn bands_mut(&mut self, rows: u32, background: Vec3) -> Vec<FrameBand<'_>> {
+        let background = colour_bits(background);
+        let whole_rows = background != self.background;
+        self.background = background;
+        let mut row_dirty = self.row_dirty.chunks_mut(rows.max(1) as usize);
         let chunk = ((self.width * rows.max(1)) as usize).max(1);
         let width = self.width;
         let bands = self.r.len().div_ceil(chunk);
@@ -95,6 +135,8 @@ impl Frame {
                 triangle,
                 diffuse: diffuse.next().unwrap_or_default(),
                 specular: specular.next().unwrap_or_default(),
+                row_dirty: row_dirty.next().unwrap_or_default(),
+                whole_rows,
             })
             .collect()
     }
@@ -167,20 +209,43 @@ pub struct FrameBand<'a> {
     pub diffuse: &'a mut [f32],
     /// Specular intensity (empty unless recorded).
     pub specular: &'a mut [f32],
+    /// Per row, the columns outside which the band holds the background.
+    row_dirty: &'a mut [[u32; 2]],
+    /// The background changed: every column is set.
+    whole_rows: bool,
 }
 
 impl FrameBand<'_> {
     /// Takes depth and triangle ids from the band's G-buffer rows and fills the band
     /// with the background (and zero intensities); shading then overwrites every
-    /// covered pixel. Filling whole rows is cheaper than finding the gaps between
-    /// triangles pixel by pixel.
+    /// covered pixel. Per row only the columns that the last frame or this one covers
+    /// are set, in whole (filling them is cheaper than finding the gaps between
+    /// triangles pixel by pixel); the others already hold the background.
     pub fn prepare(&mut self, rows: &GRows<'_>, background: Vec3) {
-        self.depth.copy_from_slice(rows.depth);
-        self.triangle.copy_from_slice(rows.triangle);
-        self.r.fill(background.x);
-        self.g.fill(background.y);
-        self.b.fill(background.z);
-        self.diffuse.fill(0.0);
-        self.specular.fill(0.0);
+        let w = self.width as usize;
+        let recorded = !self.diffuse.is_empty();
+        for (r, dirty) in self.row_dirty.iter_mut().enumerate() {
+            let covered = rows.row_covered.get(r).copied().unwrap_or([self.width, 0]);
+            let [first, end] = if self.whole_rows {
+                [0, self.width]
+            } else {
+                // The hull of the two extents (an empty one is [width, 0]).
+                [dirty[0].min(covered[0]), dirty[1].max(covered[1])]
+            };
+            *dirty = covered;
+            if first >= end {
+                continue;
+            }
+            let cols = r * w + first as usize..r * w + (end as usize).min(w);
+            self.depth[cols.clone()].copy_from_slice(&rows.depth[cols.clone()]);
+            self.triangle[cols.clone()].copy_from_slice(&rows.triangle[cols.clone()]);
+            self.r[cols.clone()].fill(background.x);
+            self.g[cols.clone()].fill(background.y);
+            self.b[cols.clone()].fill(background.z);
+            if recorded {
+                self.diffuse[cols.clone()].fill(0.0);
+                self.specular[cols].fill(0.0);
+            }
+        }
     }
 }

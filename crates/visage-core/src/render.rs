@@ -47,7 +47,7 @@ impl Renderer {
     pub fn render(&mut self, scene: &Scene, width: u32, height: u32, shading: &Shading) -> &Frame {
         let t0 = Instant::now();
         self.frame.resize(width, height, shading.record_intensities);
-        let bands = self.frame.bands_mut(band_rows(width));
+        let bands = self.frame.bands_mut(band_rows(width), scene.background);
         let mut context_time = Duration::ZERO;
         let results = self.raster.rasterize_with(
             scene,

@@ -175,6 +175,50 @@ fn reshading_a_stored_raster_equals_the_fused_frame() {
 }
 
 #[test]
+fn a_reused_renderer_draws_what_a_fresh_one_does() {
+    // The renderer rewrites only what its last frame and the new one cover: frames
+    // after a close-up, a view from behind, a new background, recorded intensities
+    // and a new size must still be the fresh renderer's, pixel for pixel.
+    let face = Scene::new(Arc::new(default_face()));
+    let mut close_up = face.clone();
+    close_up.zoom_to_centre(5.0);
+    let mut behind = face.clone();
+    behind.camera.set_view(visage_core::View::Custom {
+        yaw: 180.0,
+        pitch: -20.0,
+    });
+    let mut new_background = face.clone();
+    new_background.background = Vec3::new(0.3, 0.1, 0.6);
+    let phong: visage_core::Shading = ShadingMode::Phong.into();
+    let mut recording = phong.clone();
+    recording.record_intensities = true;
+    let mut renderer = visage_core::Renderer::default();
+    for (what, scene, shading, size) in [
+        ("front", &face, &phong, 240),
+        ("close-up", &close_up, &recording, 240),
+        ("front after the close-up", &face, &recording, 240),
+        ("from behind", &behind, &phong, 240),
+        ("new background", &new_background, &phong, 240),
+        ("front again", &face, &phong, 240),
+        ("new size", &face, &phong, 200),
+    ] {
+        let fresh = visage_core::Renderer::default()
+            .render(scene, size, size, shading)
+            .clone();
+        let uncovered = fresh.triangle.iter().filter(|&&t| t == u32::MAX).count();
+        assert!(
+            uncovered > 1000 || what == "close-up",
+            "{what}: background in view"
+        );
+        assert_eq!(
+            renderer.render(scene, size, size, shading),
+            &fresh,
+            "{what}"
+        );
+    }
+}
+
+#[test]
 fn colour_and_specular_maps_are_sampled() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../../shared/assets/scans/leeperrysmith/LeePerrySmith.obj");

@@ -516,7 +516,7 @@ pub fn shade(
     let ctx = ShadeContext::new(scene, shading, &raster.world_normals);
     frame.resize(g.width, g.height, shading.record_intensities);
     let counts: Vec<(OpCounts, std::time::Duration)> = frame
-        .bands_mut(band_rows(g.width))
+        .bands_mut(band_rows(g.width), scene.background)
         .into_par_iter()
         .map(|mut band| {
             let done = BandDone {
