@@ -10,6 +10,8 @@ mod gltf_loader;
 /// Vertex normals computed from positions (angle-weighted).
 mod normals;
 mod obj_loader;
+/// The parallel OBJ geometry parser that reproduces tobj's result.
+mod obj_parse;
 mod texture;
 mod units;
 mod validate;
@@ -94,6 +96,12 @@ pub struct Mesh {
 impl Mesh {
     /// Loads an OBJ, glTF or GLB file, chosen by extension (and the GLB magic number).
     pub fn load(path: &Path) -> Result<Mesh, MeshError> {
+        // An OBJ is parsed while it is read, without the whole file in memory.
+        if extension(path) == "obj"
+            && let Some(raw) = obj_loader::load_file(path)?
+        {
+            return validate::finish(path, raw);
+        }
         let bytes = std::fs::read(path).map_err(|e| MeshError::io(path, e))?;
         Self::from_bytes(path, &bytes)
     }
@@ -101,11 +109,7 @@ impl Mesh {
     /// Parses a mesh from bytes already read from `path`; `path` names the format and
     /// the folder that external resources (MTL, textures, glTF buffers) are read from.
     pub fn from_bytes(path: &Path, bytes: &[u8]) -> Result<Mesh, MeshError> {
-        let ext = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase)
-            .unwrap_or_default();
+        let ext = extension(path);
         let raw = if bytes.starts_with(b"glTF") || ext == "glb" || ext == "gltf" {
             gltf_loader::load(path, bytes)?
         } else if ext == "obj" {
@@ -136,6 +140,14 @@ impl Mesh {
             |(lo, hi), p| (lo.min(*p), hi.max(*p)),
         )
     }
+}
+
+/// The file's extension in lower case; empty when it has none.
+fn extension(path: &Path) -> String {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .unwrap_or_default()
 }
 
 /// A mesh as a loader produced it, before validation, welding and normals.

@@ -6,11 +6,55 @@ use glam::{Vec2, Vec3};
 
 use super::error::{MeshError, MeshErrorKind};
 use super::external::{read_inside, resolve_inside};
+use super::obj_parse::{self, Parsed};
 use super::{MeshGroup, RawMesh, SurfaceMaps, Texture};
 
-/// Parses an OBJ through `tobj`: polygons triangulated, every group kept, materials and
-/// their colour and specular maps read from the OBJ's folder when present.
+/// Reads an OBJ: polygons triangulated, every group kept, materials and their colour
+/// and specular maps read from the OBJ's folder when present. The geometry is parsed in
+/// parallel by [`obj_parse`], which gives tobj's result exactly; files it declines
+/// (malformed ones among them) are parsed by tobj itself, whose errors are reported.
 pub(crate) fn load(path: &Path, bytes: &[u8]) -> Result<RawMesh, MeshError> {
+    let parsed = match obj_parse::parse(bytes, |mtl| load_mtl(path, mtl)) {
+        Some(parsed) => parsed,
+        None => parse_with_tobj(path, bytes)?,
+    };
+    build(path, parsed)
+}
+
+/// Reads and parses an OBJ file block by block (see [`obj_parse::parse_reader`]);
+/// `Ok(None)` when the file must be read whole instead: it needs tobj, or it starts
+/// like a GLB (which [`super::Mesh::from_bytes`] reads as one whatever its name).
+pub(crate) fn load_file(path: &Path) -> Result<Option<RawMesh>, MeshError> {
+    let mut file = std::fs::File::open(path).map_err(|e| MeshError::io(path, e))?;
+    let mut magic = [0u8; 4];
+    let magic_len = read_up_to(&mut file, &mut magic).map_err(|e| MeshError::io(path, e))?;
+    if magic[..magic_len] == *b"glTF" {
+        return Ok(None);
+    }
+    let mut reader = std::io::Read::chain(&magic[..magic_len], file);
+    match obj_parse::parse_reader(&mut reader, |mtl| load_mtl(path, mtl)) {
+        Ok(Some(parsed)) => build(path, parsed).map(Some),
+        Ok(None) => Ok(None),
+        Err(e) => Err(MeshError::io(path, e)),
+    }
+}
+
+/// Reads until `buffer` is full or the file ends; the bytes read.
+fn read_up_to(reader: &mut impl std::io::Read, buffer: &mut [u8]) -> std::io::Result<usize> {
+    let mut filled = 0;
+    while filled < buffer.len() {
+        match reader.read(&mut buffer[filled..]) {
+            Ok(0) => break,
+            Ok(n) => filled += n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(filled)
+}
+
+/// Parses an OBJ through `tobj` (single-threaded), its errors made into mesh errors.
+pub(super) fn parse_with_tobj(path: &Path, bytes: &[u8]) -> Result<Parsed, MeshError> {
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: false,
@@ -24,23 +68,26 @@ pub(crate) fn load(path: &Path, bytes: &[u8]) -> Result<RawMesh, MeshError> {
         tobj::load_obj_buf(&mut reader, &options, |mtl| load_mtl(path, mtl))
     })
     .map_err(|_| MeshError::new(path, "the OBJ parser failed on this file"))?;
-    let (models, materials) = parsed.map_err(|e| match e {
+    parsed.map_err(|e| match e {
         tobj::LoadError::FaceVertexOutOfBounds => first_bad_index(path, bytes),
         e => MeshError::new(path, format!("OBJ parse error: {e}")),
-    })?;
+    })
+}
 
+/// Builds the mesh from tobj's models: one group per model, its material, its normals
+/// summed per vertex and its UVs per corner.
+fn build(path: &Path, (models, materials): Parsed) -> Result<RawMesh, MeshError> {
     let mut warnings = Vec::new();
     let materials = match materials {
         Ok(materials) => materials
             .iter()
             .map(|m| surface_maps(path, m, &mut warnings))
             .collect::<Result<_, _>>()?,
+        // Only an `mtllib` line can make the materials fail.
         Err(e) => {
-            if bytes.windows(6).any(|w| w == b"mtllib") {
-                warnings.push(format!(
-                    "its material library could not be read ({e}); using the constant albedo"
-                ));
-            }
+            warnings.push(format!(
+                "its material library could not be read ({e}); using the constant albedo"
+            ));
             Vec::new()
         }
     };
@@ -147,7 +194,7 @@ fn first_bad_index(path: &Path, bytes: &[u8]) -> MeshError {
 }
 
 /// Loads a material library named by the OBJ, only from inside the OBJ's folder.
-fn load_mtl(obj_path: &Path, mtl: &Path) -> tobj::MTLLoadResult {
+pub(super) fn load_mtl(obj_path: &Path, mtl: &Path) -> tobj::MTLLoadResult {
     let reference = mtl.to_string_lossy();
     let file = resolve_inside(obj_path, &reference).map_err(|_| tobj::LoadError::OpenFileFailed)?;
     let bytes = std::fs::read(file).map_err(|_| tobj::LoadError::OpenFileFailed)?;
