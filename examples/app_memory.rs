@@ -35,6 +35,13 @@ fn peak_rss_mb() -> f64 {
         .map_or(0.0, |kb| kb / 1024.0)
 }
 
+/// The surface point at the face's vertex nearest `near_mm`.
+fn surface_near(app: &VisageApp, near_mm: Vec3) -> anyhow::Result<FacePoint> {
+    let sculpt = &app.doc.sculpt;
+    let v = sculpt.vertex_index().nearest(near_mm).map_or(0, |n| n.0);
+    FacePoint::at_vertex(sculpt, v).context("a vertex")
+}
+
 fn main() -> anyhow::Result<()> {
     let path = PathBuf::from(std::env::args().nth(1).context("usage: app_memory MESH")?);
     let mut h = Harness::builder()
@@ -82,16 +89,10 @@ fn main() -> anyhow::Result<()> {
             3 => {
                 // A stroke of ten dabs across the cheek, queued as the brush queues them.
                 for k in 0..10 {
-                    let near = eye - Vec3::Y * 25.0 + Vec3::X * k as f32;
-                    let v = app
-                        .doc
-                        .sculpt
-                        .vertex_index()
-                        .nearest(near)
-                        .map_or(0, |n| n.0);
+                    let at = surface_near(app, eye - Vec3::Y * 25.0 + Vec3::X * k as f32)?;
                     app.queue(Edit::Dab {
                         brush,
-                        at: FacePoint::at_vertex(&app.doc.sculpt, v).context("a vertex")?,
+                        at,
                         drag_mm: Vec3::ZERO,
                     });
                 }
@@ -100,16 +101,10 @@ fn main() -> anyhow::Result<()> {
                 });
             }
             _ => {
-                let near = corner + Vec3::X * ((i % 3) as f32 + 1.0);
-                let v = app
-                    .doc
-                    .sculpt
-                    .vertex_index()
-                    .nearest(near)
-                    .map_or(0, |n| n.0);
+                let to = surface_near(app, corner + Vec3::X * ((i % 3) as f32 + 1.0))?;
                 app.queue(Edit::MoveLandmark {
                     name: "left_mouth_corner".into(),
-                    to: FacePoint::at_vertex(&app.doc.sculpt, v).context("a vertex")?,
+                    to,
                 });
             }
         }

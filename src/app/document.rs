@@ -213,15 +213,7 @@ impl Editable {
                         sculpt.labels(),
                     );
                 }
-                if !label_edit.is_empty() {
-                    let name = label_edit.name.clone();
-                    history.apply(
-                        sculpt,
-                        Command::Labels {
-                            name,
-                            edit: label_edit,
-                        },
-                    );
+                if apply_labels(history, sculpt, label_edit) {
                     drag.paint_dabs += 1;
                 }
                 Ok(None)
@@ -234,16 +226,7 @@ impl Editable {
             Edit::Fill { vertex, region } => {
                 let label_edit =
                     LabelEdit::flood_fill(sculpt.topology(), sculpt.labels(), *vertex, *region);
-                if !label_edit.is_empty() {
-                    let name = label_edit.name.clone();
-                    history.apply(
-                        sculpt,
-                        Command::Labels {
-                            name,
-                            edit: label_edit,
-                        },
-                    );
-                }
+                apply_labels(history, sculpt, label_edit);
                 Ok(None)
             }
             Edit::MoveLandmark { name, to } => {
@@ -278,6 +261,16 @@ impl Editable {
             snapshot,
         }
     }
+}
+
+/// Applies a label edit as one undo step unless it changes nothing; whether it did.
+fn apply_labels(history: &mut History, sculpt: &mut Sculpt, edit: LabelEdit) -> bool {
+    if edit.is_empty() {
+        return false;
+    }
+    let name = edit.name.clone();
+    history.apply(sculpt, Command::Labels { name, edit });
+    true
 }
 
 /// Whether anything has been done to `sculpt`.

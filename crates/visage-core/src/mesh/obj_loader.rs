@@ -40,7 +40,10 @@ pub(crate) fn load_file(path: &Path) -> Result<Option<RawMesh>, MeshError> {
 }
 
 /// Reads until `buffer` is full or the file ends; the bytes read.
-fn read_up_to(reader: &mut impl std::io::Read, buffer: &mut [u8]) -> std::io::Result<usize> {
+pub(super) fn read_up_to(
+    reader: &mut impl std::io::Read,
+    buffer: &mut [u8],
+) -> std::io::Result<usize> {
     let mut filled = 0;
     while filled < buffer.len() {
         match reader.read(&mut buffer[filled..]) {

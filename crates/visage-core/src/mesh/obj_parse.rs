@@ -69,15 +69,7 @@ fn parse_blocks(
     let mut carried = 0;
     let mut chunks = Vec::new();
     loop {
-        let mut filled = carried;
-        while filled < buffer.len() {
-            match reader.read(&mut buffer[filled..]) {
-                Ok(0) => break,
-                Ok(n) => filled += n,
-                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
-                Err(e) => return Err(e),
-            }
-        }
+        let filled = carried + super::obj_loader::read_up_to(reader, &mut buffer[carried..])?;
         let at_end = filled < buffer.len();
         let lines_end = if at_end {
             filled

@@ -23,9 +23,6 @@ macro_rules! gbuffer_planes {
             pub row_covered: Vec<[u32; 2]>,
             /// Per row, the number of triangle spans and of covered pixels.
             pub row_spans: Vec<[u32; 2]>,
-            /// Per row, the columns `[first, end)` outside which depth, setup and triangle
-            /// ids are known to hold their uncovered values: what the next clear resets.
-            row_dirty: Vec<[u32; 2]>,
             /// The albedo and specular scale (as bits) that fill those planes at every
             /// pixel, when the last frames' surface was uniform: they are not rewritten.
             uniform_surface: Option<[u32; 4]>,
@@ -58,7 +55,6 @@ macro_rules! gbuffer_planes {
             $( pub $name: &'a mut [$ty], )*
             pub row_covered: &'a mut [[u32; 2]],
             pub row_spans: &'a mut [[u32; 2]],
-            pub row_dirty: &'a mut [[u32; 2]],
         }
 
         /// One row of a [`GBandMut`] as the resolve pass fills it: every plane but depth.
@@ -72,9 +68,9 @@ macro_rules! gbuffer_planes {
             pub(crate) fn resize(&mut self, width: u32, height: u32) {
                 let n = width as usize * height as usize;
                 if (width, height) != (self.width, self.height) {
-                    // Old contents in a new shape: every column must be cleared.
-                    self.row_dirty.clear();
-                    self.row_dirty.resize(height as usize, [0, width]);
+                    // Old contents in a new shape: the next clear resets every column.
+                    self.row_covered.clear();
+                    self.row_covered.resize(height as usize, [0, width]);
                     self.uniform_surface = None;
                 }
                 self.width = width;
@@ -94,7 +90,6 @@ macro_rules! gbuffer_planes {
                 $( let mut $name = self.$name.chunks_mut(chunk); )*
                 let mut row_covered = self.row_covered.chunks_mut(rows.max(1) as usize);
                 let mut row_spans = self.row_spans.chunks_mut(rows.max(1) as usize);
-                let mut row_dirty = self.row_dirty.chunks_mut(rows.max(1) as usize);
                 let mut bands = Vec::with_capacity(count);
                 for band in 0..count {
                     let (
@@ -102,13 +97,11 @@ macro_rules! gbuffer_planes {
                         $(Some($name),)*
                         Some(row_covered),
                         Some(row_spans),
-                        Some(row_dirty),
                     ) = (
                         depth.next(),
                         $($name.next(),)*
                         row_covered.next(),
                         row_spans.next(),
-                        row_dirty.next(),
                     ) else {
                         break;
                     };
@@ -121,7 +114,6 @@ macro_rules! gbuffer_planes {
                         $( $name, )*
                         row_covered,
                         row_spans,
-                        row_dirty,
                     });
                 }
                 bands
@@ -246,11 +238,11 @@ impl GBuffer {
 
 impl GBandMut<'_> {
     /// Marks every pixel of the band uncovered. Only the columns that the last frame
-    /// covered are reset: the depth and resolve passes write no others, so the rest
-    /// still holds its uncovered values.
+    /// covered (its `row_covered`, or every column after a resize) are reset: the depth
+    /// and resolve passes write no others, so the rest still holds its uncovered values.
     pub(crate) fn clear(&mut self) {
         let w = self.width as usize;
-        for (r, &[first, end]) in self.row_dirty.iter().enumerate() {
+        for (r, &[first, end]) in self.row_covered.iter().enumerate() {
             if first < end {
                 let cols = r * w + first as usize..r * w + end as usize;
                 self.depth[cols.clone()].fill(f32::INFINITY);
@@ -260,13 +252,6 @@ impl GBandMut<'_> {
         }
         self.row_covered.fill([self.width, 0]);
         self.row_spans.fill([0, 0]);
-    }
-
-    /// Records the covered extents as what the next [`clear`](Self::clear) resets
-    /// (after the depth pass, the last that writes depth or setup ids; the resolve pass
-    /// writes triangle ids only inside the extent and resets its spill past it).
-    pub(crate) fn mark_dirty(&mut self) {
-        self.row_dirty.copy_from_slice(self.row_covered);
     }
 }
 

@@ -18,7 +18,7 @@ pub use runs::{RowIds, Run, RunKind, mean_run_px, row_runs};
 pub use setup::{SUBPIXEL_BITS, TriangleSetup};
 
 use crate::mesh::Mesh;
-use crate::scene::Scene;
+use crate::scene::{Material, Scene};
 use setup::{ScreenVertices, SetupInputs, SpanWalker};
 
 /// Rows per parallel band for an image `width` pixels wide: about 8k pixels, so a
@@ -250,16 +250,15 @@ impl Raster {
         self.setups = setups;
         self.update_world_normals(scene);
         let ctx = context(&self.world_normals);
-        let mut surface = SurfaceInputs {
+        let uniform = uniform_surface(&scene.mesh, &scene.material);
+        let surface = SurfaceInputs {
             mesh: &scene.mesh,
             normals: &self.world_normals,
             labels: &scene.labels,
             albedo: scene.material.albedo,
             use_maps: scene.material.use_maps,
-            uniform: false,
+            uniform: uniform.is_some(),
         };
-        let uniform = surface.uniform();
-        surface.uniform = uniform.is_some();
         let (setups, world_normals) = (&self.setups, &self.world_normals);
         self.gbuffer.resize(width, height);
         self.gbuffer.set_uniform_surface(uniform);
@@ -271,7 +270,6 @@ impl Raster {
             .map(|((b, mut band), item)| {
                 band.clear();
                 depth_pass(&mut band, b, setups);
-                band.mark_dirty();
                 resolve_pass(&mut band, setups, &surface);
                 let done = BandDone {
                     rows: band.rows(),
@@ -471,24 +469,24 @@ struct SurfaceInputs<'a> {
     albedo: Vec3,
     use_maps: bool,
     /// The albedo and specular planes already hold every pixel's value (see
-    /// [`uniform`](Self::uniform)): the resolve pass does not write them.
+    /// [`uniform_surface`]): the resolve pass does not write them.
     uniform: bool,
 }
 
-impl SurfaceInputs<'_> {
-    /// The albedo and specular scale of every triangle when they are all the same (no
-    /// maps in use and one albedo factor): the resolve pass then leaves those planes.
-    fn uniform(&self) -> Option<(Vec3, f32)> {
-        if !self.use_maps {
-            return Some((self.albedo, 1.0));
-        }
-        let materials = &self.mesh.materials;
-        let factor = materials.first().map_or(Vec3::ONE, |m| m.albedo_factor);
-        materials
-            .iter()
-            .all(|m| m.albedo.is_none() && m.specular.is_none() && m.albedo_factor == factor)
-            .then_some((self.albedo * factor, 1.0))
+/// The albedo and specular scale of every triangle when they are all the same (no
+/// maps in use and one albedo factor): the resolve pass then leaves those planes.
+fn uniform_surface(mesh: &Mesh, material: &Material) -> Option<(Vec3, f32)> {
+    if !material.use_maps {
+        return Some((material.albedo, 1.0));
     }
+    let factor = mesh
+        .materials
+        .first()
+        .map_or(Vec3::ONE, |m| m.albedo_factor);
+    mesh.materials
+        .iter()
+        .all(|m| m.albedo.is_none() && m.specular.is_none() && m.albedo_factor == factor)
+        .then_some((material.albedo * factor, 1.0))
 }
 
 /// Attributes of the visible triangle at every covered pixel.
