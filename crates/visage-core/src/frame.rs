@@ -1,4 +1,4 @@
-//! The shaded image: linear RGB planes plus depth and triangle ids, and its PNG output.
+//! The shaded image: linear RGB planes plus triangle ids, and its PNG output.
 
 use std::path::Path;
 
@@ -24,8 +24,6 @@ pub struct Frame {
     pub g: Vec<f32>,
     /// Linear blue.
     pub b: Vec<f32>,
-    /// Depth (clip z / w), infinity where uncovered.
-    pub depth: Vec<f32>,
     /// Visible mesh triangle, or `NO_TRIANGLE`.
     pub triangle: Vec<u32>,
     /// Diffuse intensity `Id` (all lights, mean of the channels), before albedo; empty
@@ -35,7 +33,7 @@ pub struct Frame {
     /// empty unless recorded.
     pub specular: Vec<f32>,
     /// Per row, the columns `[first, end)` outside which the frame holds the background
-    /// (infinite depth, no triangle, zero intensities): what the next prepare resets.
+    /// (no triangle, zero intensities): what the next prepare resets.
     row_dirty: Vec<[u32; 2]>,
     /// The background (as bits) that the frame's uncovered pixels hold.
     background: [u32; 3],
@@ -48,7 +46,6 @@ impl PartialEq for Frame {
             && self.r == other.r
             && self.g == other.g
             && self.b == other.b
-            && self.depth == other.depth
             && self.triangle == other.triangle
             && self.diffuse == other.diffuse
             && self.specular == other.specular
@@ -70,7 +67,6 @@ impl Frame {
             r: vec![background.x; n],
             g: vec![background.y; n],
             b: vec![background.z; n],
-            depth: vec![f32::INFINITY; n],
             triangle: vec![NO_TRIANGLE; n],
             diffuse: vec![0.0; n],
             specular: vec![0.0; n],
@@ -90,7 +86,7 @@ impl Frame {
         }
         self.width = width;
         self.height = height;
-        for plane in [&mut self.r, &mut self.g, &mut self.b, &mut self.depth] {
+        for plane in [&mut self.r, &mut self.g, &mut self.b] {
             plane.resize(n, 0.0);
         }
         let intensities = if record_intensities { n } else { 0 };
@@ -121,17 +117,15 @@ impl Frame {
             .chunks_mut(chunk)
             .zip(self.g.chunks_mut(chunk))
             .zip(self.b.chunks_mut(chunk))
-            .zip(self.depth.chunks_mut(chunk))
             .zip(self.triangle.chunks_mut(chunk))
             .take(bands)
             .enumerate()
-            .map(|(i, ((((r, g), b), depth), triangle))| FrameBand {
+            .map(|(i, (((r, g), b), triangle))| FrameBand {
                 y0: i as u32 * rows,
                 width,
                 r,
                 g,
                 b,
-                depth,
                 triangle,
                 diffuse: diffuse.next().unwrap_or_default(),
                 specular: specular.next().unwrap_or_default(),
@@ -201,8 +195,6 @@ pub struct FrameBand<'a> {
     pub g: &'a mut [f32],
     /// Linear blue.
     pub b: &'a mut [f32],
-    /// Depth.
-    pub depth: &'a mut [f32],
     /// Visible triangle.
     pub triangle: &'a mut [u32],
     /// Diffuse intensity (empty unless recorded).
@@ -216,7 +208,7 @@ pub struct FrameBand<'a> {
 }
 
 impl FrameBand<'_> {
-    /// Takes depth and triangle ids from the band's G-buffer rows and fills the band
+    /// Takes the triangle ids from the band's G-buffer rows and fills the band
     /// with the background (and zero intensities); shading then overwrites every
     /// covered pixel. Per row only the columns that the last frame or this one covers
     /// are set, in whole (filling them is cheaper than finding the gaps between
@@ -237,7 +229,6 @@ impl FrameBand<'_> {
                 continue;
             }
             let cols = r * w + first as usize..r * w + (end as usize).min(w);
-            self.depth[cols.clone()].copy_from_slice(&rows.depth[cols.clone()]);
             self.triangle[cols.clone()].copy_from_slice(&rows.triangle[cols.clone()]);
             self.r[cols.clone()].fill(background.x);
             self.g[cols.clone()].fill(background.y);

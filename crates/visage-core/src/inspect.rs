@@ -116,7 +116,7 @@ impl RowPlan {
 
 /// Row `y` of `raster` as a one-row band, if it exists and its triangle ids and
 /// setups fit `scene` (a raster of another mesh would index out of bounds).
-fn row_view<'a>(scene: &Scene, raster: &'a Raster, y: u32) -> Option<GRows<'a>> {
+fn row_view<'a>(scene: &'a Scene, raster: &'a Raster, y: u32) -> Option<BandDone<'a>> {
     let g = &raster.gbuffer;
     if y >= g.height || raster.world_normals.len() != scene.mesh.vertex_count() {
         return None;
@@ -132,7 +132,7 @@ fn row_view<'a>(scene: &Scene, raster: &'a Raster, y: u32) -> Option<GRows<'a>> 
                     .get(rows.setup[i])
                     .is_some_and(|s| (s.triangle as usize) < triangles))
     });
-    fits.then_some(rows)
+    fits.then(|| raster.band(&scene.mesh, y, 1))
 }
 
 /// One exact interval per run of `kind` of row 0 of `rows`.
@@ -173,9 +173,10 @@ pub fn plan_row(scene: &Scene, raster: &Raster, shading: &Shading, y: u32) -> Ro
     if shading.validate().is_err() {
         return RowPlan::empty(y, RowShading::Invalid);
     }
-    let Some(rows) = row_view(scene, raster, y) else {
+    let Some(done) = row_view(scene, raster, y) else {
         return RowPlan::empty(y, RowShading::Empty);
     };
+    let rows = done.rows;
     let range = rows.covered_range(0);
     if range.is_empty() {
         return RowPlan::empty(y, RowShading::Empty);
@@ -188,11 +189,6 @@ pub fn plan_row(scene: &Scene, raster: &Raster, shading: &Shading, y: u32) -> Ro
         };
     }
     let ctx = ShadeContext::new(scene, shading, &raster.world_normals);
-    let done = BandDone {
-        rows,
-        setups: &raster.setups,
-        world_normals: &raster.world_normals,
-    };
     let mut plan = ShaderPlan::default();
     let shading = match planner::plan_row(&ctx, &done, 0, &mut plan) {
         RowPlanKind::Empty => return RowPlan::empty(y, RowShading::Empty),
@@ -319,7 +315,8 @@ pub fn inspect_pixel(
     x: u32,
     y: u32,
 ) -> Option<PixelInspection> {
-    let rows = row_view(scene, raster, y)?;
+    let done = row_view(scene, raster, y)?;
+    let rows = done.rows;
     if x >= rows.width || rows.triangle[x as usize] == NO_TRIANGLE {
         return None;
     }
@@ -335,11 +332,6 @@ pub fn inspect_pixel(
         }
     };
     let ctx = ShadeContext::new(scene, &node_shading, &raster.world_normals);
-    let done = BandDone {
-        rows,
-        setups: &raster.setups,
-        world_normals: &raster.world_normals,
-    };
     // The nodes, then the pixel itself.
     let mut at = interval.node_x.clone();
     at.push(x as f32);

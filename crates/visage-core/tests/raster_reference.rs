@@ -1,6 +1,7 @@
 //! The rasteriser against a frozen copy of the one it replaced (`reference/`): the
-//! same coverage, depth, triangle ids and attributes, pixel for pixel and bit for bit,
-//! on the default face and a subdivided one, from several views, at several sizes.
+//! same coverage, depth, triangle ids and attributes (the normals as the shader
+//! interpolates them), pixel for pixel and bit for bit, on the default face and a
+//! subdivided one, from several views, at several sizes.
 //! One rasteriser draws each mesh's frames in turn, as the app's does, so what a frame
 //! leaves in the reused buffers is checked too.
 
@@ -44,10 +45,17 @@ fn assert_same(got: &mut Raster, scene: &Scene, width: u32, height: u32, what: &
         assert_eq!(g.region[i], want.region[i], "{} region", at());
         assert_eq!(g.spec[i].to_bits(), want.spec[i].to_bits(), "{} spec", at());
     }
+    // The normals the shader reads, interpolated where it needs them, against the
+    // reference's stored planes.
+    let band = got.band(&scene.mesh, 0, height);
+    let n = (0..(width * height) as usize)
+        .map(|i| band.normal(i))
+        .collect::<Vec<_>>();
+    let [nx, ny, nz] = [0, 1, 2].map(|k| n.iter().map(|v| v[k]).collect::<Vec<_>>());
     for (name, a, b) in [
-        ("nx", &g.nx, &want.nx),
-        ("ny", &g.ny, &want.ny),
-        ("nz", &g.nz, &want.nz),
+        ("nx", &nx, &want.nx),
+        ("ny", &ny, &want.ny),
+        ("nz", &nz, &want.nz),
         ("b1", &g.b1, &want.b1),
         ("b2", &g.b2, &want.b2),
         ("albedo r", &g.albedo_r, &want.albedo[0]),

@@ -293,12 +293,6 @@ fn frames_are_bitwise_identical_for_any_thread_count() {
                 .zip(&first.b)
                 .all(|(a, b)| a.to_bits() == b.to_bits())
         );
-        assert!(
-            f.depth
-                .iter()
-                .zip(&first.depth)
-                .all(|(a, b)| a.to_bits() == b.to_bits())
-        );
         assert_eq!(f.triangle, first.triangle);
     }
 }

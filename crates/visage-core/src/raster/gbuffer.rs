@@ -164,12 +164,6 @@ macro_rules! gbuffer_planes {
 }
 
 gbuffer_planes! {
-    /// Interpolated, unnormalised world-space normal, x.
-    nx: f32 = 0.0,
-    /// Normal, y.
-    ny: f32 = 0.0,
-    /// Normal, z.
-    nz: f32 = 0.0,
     /// Perspective-correct barycentric weight of corner 1.
     b1: f32 = 0.0,
     /// Perspective-correct barycentric weight of corner 2.

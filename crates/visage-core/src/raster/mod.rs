@@ -173,9 +173,90 @@ pub struct BandDone<'a> {
     pub setups: &'a Setups,
     /// World-space unit vertex normals.
     pub world_normals: &'a [Vec3],
+    /// The mesh's triangles (vertex indices), which the setups' triangle ids index.
+    pub triangles: &'a [[u32; 3]],
+}
+
+impl BandDone<'_> {
+    /// The interpolated, unnormalised world-space normal at band index `i`: the
+    /// visible triangle's vertex normals blended by the pixel's perspective-correct
+    /// barycentrics; zero where nothing is covered. Evaluated where shading needs it
+    /// rather than stored per pixel (three planes fewer to write and read back).
+    #[inline]
+    pub fn normal(&self, i: usize) -> Vec3 {
+        let corners = self.triangle_normals(self.rows.triangle[i]);
+        blend_normals(corners, self.rows.b1[i], self.rows.b2[i])
+    }
+
+    /// [`normal`](Self::normal) of every band index in `range`, into the x, y and z
+    /// slices, which must be at least [`NORMAL_SPILL`] longer than the range: a run's
+    /// last block of pixels is computed whole. The vertex normals are looked up once
+    /// per run of pixels from one triangle.
+    #[inline(always)]
+    pub(crate) fn normals_into(&self, range: std::ops::Range<usize>, out: [&mut [f32]; 3]) {
+        let [nx, ny, nz] = out;
+        let len = range.len();
+        // Runs of one mesh triangle: the barycentrics of every setup clipped from it
+        // are relative to its corners.
+        let ids = &self.rows.triangle[range.clone()];
+        // To the band's end: a block may read past the range.
+        let (b1, b2) = (&self.rows.b1[range.start..], &self.rows.b2[range.start..]);
+        let mut x = 0;
+        while x < len {
+            let start = x;
+            x = run_end(ids, x, len, ids[x]);
+            let corners = self.triangle_normals(ids[start]);
+            let mut i = start;
+            while i < x {
+                let (Some(w1), Some(w2), Some(ox), Some(oy), Some(oz)) = (
+                    b1[i..].first_chunk::<LANES>(),
+                    b2[i..].first_chunk::<LANES>(),
+                    nx[i..].first_chunk_mut::<LANES>(),
+                    ny[i..].first_chunk_mut::<LANES>(),
+                    nz[i..].first_chunk_mut::<LANES>(),
+                ) else {
+                    for i in i..x {
+                        let n = blend_normals(corners, b1[i], b2[i]);
+                        (nx[i], ny[i], nz[i]) = (n.x, n.y, n.z);
+                    }
+                    break;
+                };
+                for l in 0..LANES {
+                    let n = blend_normals(corners, w1[l], w2[l]);
+                    (ox[l], oy[l], oz[l]) = (n.x, n.y, n.z);
+                }
+                i += LANES;
+            }
+        }
+    }
+
+    /// The vertex normals of mesh triangle `t` (zero for [`NO_TRIANGLE`]).
+    #[inline(always)]
+    fn triangle_normals(&self, t: u32) -> [Vec3; 3] {
+        match self.triangles.get(t as usize) {
+            Some(c) => c.map(|v| {
+                self.world_normals
+                    .get(v as usize)
+                    .copied()
+                    .unwrap_or(Vec3::ZERO)
+            }),
+            None => [Vec3::ZERO; 3],
+        }
+    }
 }
 
 impl Raster {
+    /// Rows `y0 .. y0 + rows` of the stored frame (clamped to the image) with what
+    /// shading reads alongside them; `mesh` is the mesh the frame was rasterised from.
+    pub fn band<'a>(&'a self, mesh: &'a Mesh, y0: u32, rows: u32) -> BandDone<'a> {
+        BandDone {
+            rows: self.gbuffer.rows(y0, rows),
+            setups: &self.setups,
+            world_normals: &self.world_normals,
+            triangles: &mesh.triangles,
+        }
+    }
+
     /// Rasterises the scene into this raster's buffers, reusing their memory.
     pub fn rasterize(&mut self, scene: &Scene, width: u32, height: u32) {
         let bands = height.div_ceil(band_rows(width)) as usize;
@@ -253,7 +334,6 @@ impl Raster {
         let uniform = uniform_surface(&scene.mesh, &scene.material);
         let surface = SurfaceInputs {
             mesh: &scene.mesh,
-            normals: &self.world_normals,
             labels: &scene.labels,
             albedo: scene.material.albedo,
             use_maps: scene.material.use_maps,
@@ -275,6 +355,7 @@ impl Raster {
                     rows: band.rows(),
                     setups,
                     world_normals,
+                    triangles: &scene.mesh.triangles,
                 };
                 after(&ctx, &done, item)
             })
@@ -284,7 +365,11 @@ impl Raster {
 
 /// Visibility: nearest triangle per pixel (first in triangle order on ties), over the
 /// setups binned into band `b`.
-#[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+#[multiversion::multiversion(targets(
+    "x86_64+avx512f+avx512vl+avx512dq+avx512bw+avx2+fma",
+    "x86_64+avx2+fma",
+    "x86_64+sse4.1"
+))]
 fn depth_pass<'a, 'b>(band: &mut gbuffer::GBandMut<'a>, b: usize, setups: &'b Setups) {
     let (y0, y_end) = (band.y0 as i32, (band.y0 + band.rows) as i32);
     for (c, chunk) in setups.chunks.iter().enumerate() {
@@ -363,6 +448,21 @@ fn cover_span(
         id,
     );
 }
+
+/// Vertex normals blended by barycentrics `(1 − b1 − b2, b1, b2)`, unnormalised: the
+/// normal a pixel is shaded with.
+#[inline(always)]
+fn blend_normals([n0, n1, n2]: [Vec3; 3], b1: f32, b2: f32) -> Vec3 {
+    let b0 = 1.0 - b1 - b2;
+    Vec3::new(
+        n0.x * b0 + n1.x * b1 + n2.x * b2,
+        n0.y * b0 + n1.y * b1 + n2.y * b2,
+        n0.z * b0 + n1.z * b1 + n2.z * b2,
+    )
+}
+
+/// How much longer than its range [`BandDone::normals_into`]'s output must be.
+pub(crate) const NORMAL_SPILL: usize = LANES;
 
 /// Pixels per block of the span loops: eight f32 lanes, a vector on AVX2. Spans on
 /// dense meshes are a few pixels long, so they are done as whole blocks with the
@@ -463,7 +563,6 @@ fn depth_block(
 
 struct SurfaceInputs<'a> {
     mesh: &'a Mesh,
-    normals: &'a [Vec3],
     /// Per-vertex region labels (a triangle takes their majority).
     labels: &'a [u8],
     albedo: Vec3,
@@ -496,7 +595,11 @@ fn uniform_surface(mesh: &Mesh, material: &Material) -> Option<(Vec3, f32)> {
 /// overwrites them), to a gap (whose triangle id is reset to [`NO_TRIANGLE`] when it is
 /// reached) or lie past the covered extent (reset after the row). Attributes of
 /// uncovered pixels are unspecified, as they always were.
-#[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+#[multiversion::multiversion(targets(
+    "x86_64+avx512f+avx512vl+avx512dq+avx512bw+avx2+fma",
+    "x86_64+avx2+fma",
+    "x86_64+sse4.1"
+))]
 fn resolve_pass<'a, 'b, 'c>(
     band: &mut gbuffer::GBandMut<'a>,
     setups: &'b Setups,
@@ -562,9 +665,7 @@ fn resolve_run(
 ) {
     let mesh = surface.mesh;
     let t = s.triangle as usize;
-    let corners = mesh.triangles[t];
-    let [n0, n1, n2] = corners.map(|v| surface.normals[v as usize]);
-    let region = triangle_region(surface.labels, corners);
+    let region = triangle_region(surface.labels, mesh.triangles[t]);
     let maps = &mesh.materials[mesh.triangle_material[t] as usize];
     let (albedo_map, specular_map) = if surface.use_maps {
         (maps.albedo.as_deref(), maps.specular.as_deref())
@@ -583,19 +684,14 @@ fn resolve_run(
         macro_rules! blocks {
             ($($plane:ident),*) => { ($(p.$plane[x..].first_chunk_mut::<LANES>(),)*) };
         }
-        let (Some(nx), Some(ny), Some(nz), Some(b1), Some(b2), Some(tri), Some(rg), Some(fr)) =
-            blocks!(nx, ny, nz, b1, b2, triangle, region, front)
+        let (Some(b1), Some(b2), Some(tri), Some(rg), Some(fr)) =
+            blocks!(b1, b2, triangle, region, front)
         else {
             // The last columns of the row: one by one.
             for x in x..xs.end {
                 let xc = centre(x);
                 let w = 1.0 / (inv_w.row + inv_w.dx * xc);
-                let (wb1, wb2) = ((b1_w.row + b1_w.dx * xc) * w, (b2_w.row + b2_w.dx * xc) * w);
-                let b0 = 1.0 - wb1 - wb2;
-                p.nx[x] = n0.x * b0 + n1.x * wb1 + n2.x * wb2;
-                p.ny[x] = n0.y * b0 + n1.y * wb1 + n2.y * wb2;
-                p.nz[x] = n0.z * b0 + n1.z * wb1 + n2.z * wb2;
-                (p.b1[x], p.b2[x]) = (wb1, wb2);
+                (p.b1[x], p.b2[x]) = ((b1_w.row + b1_w.dx * xc) * w, (b2_w.row + b2_w.dx * xc) * w);
                 (p.triangle[x], p.region[x]) = (s.triangle, region);
                 p.front[x] = s.front_facing;
                 if !surface.uniform {
@@ -607,19 +703,13 @@ fn resolve_run(
         };
         // Computed into local blocks and stored whole, which the compiler vectorises.
         let xi = x as i32;
-        let (mut vx, mut vy, mut vz) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
         let (mut v1, mut v2) = ([0.0; LANES], [0.0; LANES]);
         for l in 0..LANES {
             let xc = (xi + l as i32) as f32 + 0.5;
             let w = 1.0 / (inv_w.row + inv_w.dx * xc);
-            let (wb1, wb2) = ((b1_w.row + b1_w.dx * xc) * w, (b2_w.row + b2_w.dx * xc) * w);
-            let b0 = 1.0 - wb1 - wb2;
-            vx[l] = n0.x * b0 + n1.x * wb1 + n2.x * wb2;
-            vy[l] = n0.y * b0 + n1.y * wb1 + n2.y * wb2;
-            vz[l] = n0.z * b0 + n1.z * wb1 + n2.z * wb2;
-            (v1[l], v2[l]) = (wb1, wb2);
+            (v1[l], v2[l]) = ((b1_w.row + b1_w.dx * xc) * w, (b2_w.row + b2_w.dx * xc) * w);
         }
-        (*nx, *ny, *nz, *b1, *b2) = (vx, vy, vz, v1, v2);
+        (*b1, *b2) = (v1, v2);
         *tri = [s.triangle; LANES];
         *rg = [region; LANES];
         *fr = [s.front_facing; LANES];

@@ -19,7 +19,7 @@ use super::ShadeContext;
 use super::fastmath::Power;
 use super::plan::RowPlan;
 use super::poly::{Eval, NodeSet, horner};
-use crate::raster::{BandDone, GRows};
+use crate::raster::BandDone;
 
 /// Within a planned run, stretches this short are shaded exactly.
 const EXACT_RUN_PX: u32 = 3;
@@ -190,7 +190,8 @@ struct RunNormals {
 
 impl RunNormals {
     /// Fills the buffers for pixels `a ..= last` of band row `row`.
-    fn fill(&mut self, ctx: &ShadeContext<'_>, g: &GRows<'_>, row: u32, a: u32, last: u32) {
+    fn fill(&mut self, ctx: &ShadeContext<'_>, done: &BandDone<'_>, row: u32, a: u32, last: u32) {
+        let g = &done.rows;
         self.a = a;
         self.row_start = row as usize * g.width as usize;
         self.yc = (g.y0 + row) as f32 + 0.5;
@@ -201,7 +202,7 @@ impl RunNormals {
         let mut changes = 0;
         for x in a..=last {
             let i = self.row_start + x as usize;
-            let u = Vec3::new(g.nx[i], g.ny[i], g.nz[i]).normalize_or_zero();
+            let u = done.normal(i).normalize_or_zero();
             let (mut lit, mut half) = (0u32, 0.0f32);
             for l in &ctx.surface.lights {
                 lit = (lit << 1) | u32::from(u.dot(l.dir) > 0.0);
@@ -220,12 +221,11 @@ impl RunNormals {
     }
 
     /// The unit normal at a node, as the shader evaluates it.
-    fn at_node(&self, ctx: &ShadeContext<'_>, done: &BandDone<'_>, x: f32) -> Vec3 {
+    fn at_node(&self, done: &BandDone<'_>, x: f32) -> Vec3 {
         if x.fract() == 0.0 {
             return self.at(x as u32);
         }
-        super::nodes::node_normal(&ctx.scene.mesh, done, self.row_start, self.yc, x)
-            .normalize_or_zero()
+        super::nodes::node_normal(done, self.row_start, self.yc, x).normalize_or_zero()
     }
 
     fn crosses_terminator(&self, start: u32, end: u32) -> bool {
@@ -250,7 +250,7 @@ fn within_bound(
     let nodes = set.nodes();
     let mut at_node = [Vec3::ZERO; 4];
     for (n, t) in at_node.iter_mut().zip(nodes) {
-        *n = normals.at_node(ctx, done, start as f32 + t * len as f32);
+        *n = normals.at_node(done, start as f32 + t * len as f32);
     }
     let at_node = &at_node[..nodes.len()];
     // The turn across the interval at the fastest rate the node normals turn between
@@ -313,7 +313,7 @@ pub(crate) fn plan_run(
         static NORMALS: std::cell::RefCell<RunNormals> = std::cell::RefCell::default();
     }
     NORMALS.with_borrow_mut(|normals| {
-        normals.fill(ctx, &done.rows, row, a, last);
+        normals.fill(ctx, done, row, a, last);
         cut_run(ctx, done, normals, a, last, plan);
     });
 }

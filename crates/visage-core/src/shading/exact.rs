@@ -14,6 +14,7 @@ use multiversion::target::target_cfg_f;
 use super::counters::OpCounts;
 use super::fastmath::{Power, madd};
 use super::{LightTerm, MAX_LIGHTS, SurfaceTerms};
+use crate::raster::{BandDone, NORMAL_SPILL};
 
 /// Which specular lobe the exact shader evaluates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -225,48 +226,82 @@ fn kernel<
 
 /// Exact colours of G-buffer pixels `r` of a band into the frame band (intensities too
 /// when the frame records them); `scalar` selects the paper's non-vectorised baseline.
+/// The normals are interpolated a block of pixels at a time into a buffer that stays in
+/// the L1 cache.
 pub(crate) fn exact_colours(
     lobe: Lobe,
     surface: &SurfaceTerms,
-    g: &crate::raster::GRows<'_>,
+    done: &BandDone<'_>,
     r: std::ops::Range<usize>,
     out: &mut crate::frame::FrameBand<'_>,
     scalar: bool,
 ) {
-    let normal = [&g.nx[r.clone()], &g.ny[r.clone()], &g.nz[r.clone()]];
-    let albedo = [
-        &g.albedo_r[r.clone()],
-        &g.albedo_g[r.clone()],
-        &g.albedo_b[r.clone()],
-    ];
-    let k = [surface.ka, surface.kd, surface.ks];
-    let spec = &g.spec[r.clone()];
-    let colour = [
-        &mut out.r[r.clone()],
-        &mut out.g[r.clone()],
-        &mut out.b[r.clone()],
-    ];
-    if out.diffuse.is_empty() {
-        let intensity = [&mut [][..], &mut [][..]];
-        let mut sink = ColourSink::<false> {
-            albedo,
-            spec,
-            out: colour,
-            intensity,
-            k,
-        };
-        colours_into(lobe, surface, normal, &mut sink, scalar);
-    } else {
-        let intensity = [&mut out.diffuse[r.clone()], &mut out.specular[r]];
-        let mut sink = ColourSink::<true> {
-            albedo,
-            spec,
-            out: colour,
-            intensity,
-            k,
-        };
-        colours_into(lobe, surface, normal, &mut sink, scalar);
+    const BLOCK: usize = 256;
+    thread_local! {
+        // Kept per thread, not zeroed on the stack at every call.
+        static NORMALS: std::cell::RefCell<[[f32; BLOCK + NORMAL_SPILL]; 3]> =
+            const { std::cell::RefCell::new([[0.0; BLOCK + NORMAL_SPILL]; 3]) };
     }
+    let g = &done.rows;
+    NORMALS.with_borrow_mut(|normal| {
+        let mut start = r.start;
+        while start < r.end {
+            let r = start..(start + BLOCK).min(r.end);
+            start = r.end;
+            let n = r.len();
+            interpolate_normals(done, r.clone(), normal);
+            let [nx, ny, nz] = &*normal;
+            let normal = [&nx[..n], &ny[..n], &nz[..n]];
+            let albedo = [
+                &g.albedo_r[r.clone()],
+                &g.albedo_g[r.clone()],
+                &g.albedo_b[r.clone()],
+            ];
+            let k = [surface.ka, surface.kd, surface.ks];
+            let spec = &g.spec[r.clone()];
+            let colour = [
+                &mut out.r[r.clone()],
+                &mut out.g[r.clone()],
+                &mut out.b[r.clone()],
+            ];
+            if out.diffuse.is_empty() {
+                let intensity = [&mut [][..], &mut [][..]];
+                let mut sink = ColourSink::<false> {
+                    albedo,
+                    spec,
+                    out: colour,
+                    intensity,
+                    k,
+                };
+                colours_into(lobe, surface, normal, &mut sink, scalar);
+            } else {
+                let intensity = [&mut out.diffuse[r.clone()], &mut out.specular[r]];
+                let mut sink = ColourSink::<true> {
+                    albedo,
+                    spec,
+                    out: colour,
+                    intensity,
+                    k,
+                };
+                colours_into(lobe, surface, normal, &mut sink, scalar);
+            }
+        }
+    });
+}
+
+/// [`BandDone::normals_into`], compiled for the vector extensions at hand.
+#[multiversion(targets(
+    "x86_64+avx512f+avx512vl+avx512dq+avx512bw+avx2+fma",
+    "x86_64+avx2+fma",
+    "x86_64+sse4.1"
+))]
+fn interpolate_normals<'d, const N: usize>(
+    done: &BandDone<'d>,
+    r: std::ops::Range<usize>,
+    out: &mut [[f32; N]; 3],
+) {
+    let [nx, ny, nz] = out;
+    done.normals_into(r, [&mut nx[..], &mut ny[..], &mut nz[..]]);
 }
 
 fn colours_into<const RECORD: bool>(

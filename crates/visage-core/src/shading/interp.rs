@@ -81,14 +81,14 @@ pub(crate) fn poly_row<'c, 'd, 'o>(
     match plan_row(ctx, done, row, &mut s.plan) {
         RowPlanKind::Empty => return,
         RowPlanKind::Exact => {
-            exact_row(ctx, g, range, out, counts);
+            exact_row(ctx, done, range, out, counts);
             return;
         }
         RowPlanKind::Planned => {}
     }
     let row_start = row as usize * g.width as usize;
     let yc = (g.y0 + row) as f32 + 0.5;
-    node_normals(ctx, done, row_start, yc, s);
+    node_normals(done, row_start, yc, s);
     let channels = if ctx.surface.grey { 1 } else { 3 };
     let groups: Vec<&[super::LightTerm]> = if ctx.settings.per_light {
         ctx.surface.lights.chunks(1).collect()
@@ -143,7 +143,7 @@ pub(crate) fn poly_row<'c, 'd, 'o>(
             k += 1;
         }
         if direct {
-            exact_segment(ctx, g, row_start + x0..row_start + end, out);
+            exact_segment(ctx, done, row_start + x0..row_start + end, out);
             counts.accumulate(&direct_ops.times((end - x0) as u64));
             if let Some(hw) = datapath.as_ref().filter(|hw| !hw.float) {
                 counts.datapath_cycles += hw.phong_cycles * (end - x0) as u64;
@@ -157,7 +157,7 @@ pub(crate) fn poly_row<'c, 'd, 'o>(
 /// Exact shading of every covered pixel of G-buffer range `range`, as the exact mode.
 fn exact_row(
     ctx: &ShadeContext<'_>,
-    g: &GRows<'_>,
+    done: &BandDone<'_>,
     range: std::ops::Range<usize>,
     out: &mut FrameBand<'_>,
     counts: &mut OpCounts,
@@ -168,6 +168,7 @@ fn exact_row(
         ctx.surface.lights.len(),
         true,
     );
+    let g = &done.rows;
     let mut x = range.start;
     while x < range.end {
         if g.triangle[x] == crate::raster::NO_TRIANGLE {
@@ -178,7 +179,7 @@ fn exact_row(
         while x < range.end && g.triangle[x] != crate::raster::NO_TRIANGLE {
             x += 1;
         }
-        exact_segment(ctx, g, start..x, out);
+        exact_segment(ctx, done, start..x, out);
         counts.accumulate(&ops.times((x - start) as u64));
     }
 }
@@ -186,29 +187,23 @@ fn exact_row(
 /// Exact shading of G-buffer pixels `r` (all covered) straight to the output.
 fn exact_segment(
     ctx: &ShadeContext<'_>,
-    g: &GRows<'_>,
+    done: &BandDone<'_>,
     r: std::ops::Range<usize>,
     out: &mut FrameBand<'_>,
 ) {
-    super::exact::exact_colours(Lobe::Blinn, &ctx.surface, g, r, out, false);
+    super::exact::exact_colours(Lobe::Blinn, &ctx.surface, done, r, out, false);
 }
 
 /// The interpolated normal at every node ([`super::nodes::node_normal`]).
 #[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
-fn node_normals<'c, 'd>(
-    ctx: &ShadeContext<'c>,
-    done: &BandDone<'d>,
-    row_start: usize,
-    yc: f32,
-    s: &mut PolyScratch,
-) {
+fn node_normals<'d>(done: &BandDone<'d>, row_start: usize, yc: f32, s: &mut PolyScratch) {
     let n = s.plan.node_x.len();
     for plane in &mut s.node_n {
         plane.clear();
         plane.reserve(n.next_multiple_of(16));
     }
     for &x in &s.plan.node_x {
-        let normal = super::nodes::node_normal(&ctx.scene.mesh, done, row_start, yc, x);
+        let normal = super::nodes::node_normal(done, row_start, yc, x);
         s.node_n[0].push(normal.x);
         s.node_n[1].push(normal.y);
         s.node_n[2].push(normal.z);
@@ -255,7 +250,7 @@ pub(crate) fn exact_nodes(
     s.plan.node_x.extend_from_slice(node_x);
     let row_start = row as usize * done.rows.width as usize;
     let yc = (done.rows.y0 + row) as f32 + 0.5;
-    node_normals(ctx, done, row_start, yc, &mut s);
+    node_normals(done, row_start, yc, &mut s);
     node_intensities(ctx, &ctx.surface.lights, &mut s);
     let n = node_x.len();
     let cut = |mut v: Vec<f32>| {

@@ -488,11 +488,11 @@ pub fn shade_band(
                     } else {
                         Lobe::Reflect
                     };
-                    exact::exact_colours(lobe, &ctx.surface, rows, a..b, out, false);
+                    exact::exact_colours(lobe, &ctx.surface, done, a..b, out, false);
                     counts.accumulate(&exact::exact_ops(lobe, power, lights, true).times(px));
                 }
                 ShadingMode::PhongScalar => {
-                    exact::exact_colours(Lobe::Blinn, &ctx.surface, rows, a..b, out, true);
+                    exact::exact_colours(Lobe::Blinn, &ctx.surface, done, a..b, out, true);
                     counts
                         .accumulate(&exact::exact_ops(Lobe::Blinn, power, lights, true).times(px));
                 }
@@ -519,11 +519,7 @@ pub fn shade(
         .bands_mut(band_rows(g.width), scene.background)
         .into_par_iter()
         .map(|mut band| {
-            let done = BandDone {
-                rows: g.rows(band.y0, band_rows(g.width)),
-                setups: &raster.setups,
-                world_normals: &raster.world_normals,
-            };
+            let done = raster.band(&scene.mesh, band.y0, band_rows(g.width));
             band.prepare(&done.rows, scene.background);
             let t = std::time::Instant::now();
             let c = shade_band(&ctx, &done, &mut band);
