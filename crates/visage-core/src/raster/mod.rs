@@ -189,44 +189,44 @@ impl BandDone<'_> {
     }
 
     /// [`normal`](Self::normal) of every band index in `range`, into the x, y and z
-    /// slices, which must be at least [`NORMAL_SPILL`] longer than the range: a run's
-    /// last block of pixels is computed whole. The vertex normals are looked up once
-    /// per run of pixels from one triangle.
+    /// slices (each at least `range.len()` long), a block of [`LANES`] pixels at a
+    /// time: one lookup of the vertex normals for a block of one triangle, else one
+    /// per pixel (no search for run ends, whose lengths no branch predicts).
     #[inline(always)]
     pub(crate) fn normals_into(&self, range: std::ops::Range<usize>, out: [&mut [f32]; 3]) {
         let [nx, ny, nz] = out;
         let len = range.len();
-        // Runs of one mesh triangle: the barycentrics of every setup clipped from it
-        // are relative to its corners.
-        let ids = &self.rows.triangle[range.clone()];
-        // To the band's end: a block may read past the range.
-        let (b1, b2) = (&self.rows.b1[range.start..], &self.rows.b2[range.start..]);
-        let mut x = 0;
-        while x < len {
-            let start = x;
-            x = run_end(ids, x, len, ids[x]);
-            let corners = self.triangle_normals(ids[start]);
-            let mut i = start;
-            while i < x {
-                let (Some(w1), Some(w2), Some(ox), Some(oy), Some(oz)) = (
-                    b1[i..].first_chunk::<LANES>(),
-                    b2[i..].first_chunk::<LANES>(),
-                    nx[i..].first_chunk_mut::<LANES>(),
-                    ny[i..].first_chunk_mut::<LANES>(),
-                    nz[i..].first_chunk_mut::<LANES>(),
-                ) else {
-                    for i in i..x {
-                        let n = blend_normals(corners, b1[i], b2[i]);
-                        (nx[i], ny[i], nz[i]) = (n.x, n.y, n.z);
-                    }
-                    break;
-                };
-                for l in 0..LANES {
-                    let n = blend_normals(corners, w1[l], w2[l]);
-                    (ox[l], oy[l], oz[l]) = (n.x, n.y, n.z);
-                }
-                i += LANES;
+        // The barycentrics of every setup clipped from a triangle are relative to its
+        // corners, so the triangle ids say which normals to blend.
+        let (ids, b1, b2) = (
+            &self.rows.triangle[range.clone()],
+            &self.rows.b1[range.clone()],
+            &self.rows.b2[range],
+        );
+        let (nx, ny, nz) = (&mut nx[..len], &mut ny[..len], &mut nz[..len]);
+        let mut i = 0;
+        while let (Some(t), Some(w1), Some(w2), Some(ox), Some(oy), Some(oz)) = (
+            ids[i..].first_chunk::<LANES>(),
+            b1[i..].first_chunk::<LANES>(),
+            b2[i..].first_chunk::<LANES>(),
+            nx[i..].first_chunk_mut::<LANES>(),
+            ny[i..].first_chunk_mut::<LANES>(),
+            nz[i..].first_chunk_mut::<LANES>(),
+        ) {
+            let n: [Vec3; LANES] = if *t == [t[0]; LANES] {
+                let corners = self.triangle_normals(t[0]);
+                std::array::from_fn(|l| blend_normals(corners, w1[l], w2[l]))
+            } else {
+                std::array::from_fn(|l| blend_normals(self.triangle_normals(t[l]), w1[l], w2[l]))
+            };
+            for l in 0..LANES {
+                (ox[l], oy[l], oz[l]) = (n[l].x, n[l].y, n[l].z);
             }
+            i += LANES;
+        }
+        for i in i..len {
+            let n = blend_normals(self.triangle_normals(ids[i]), b1[i], b2[i]);
+            (nx[i], ny[i], nz[i]) = (n.x, n.y, n.z);
         }
     }
 
@@ -460,9 +460,6 @@ fn blend_normals([n0, n1, n2]: [Vec3; 3], b1: f32, b2: f32) -> Vec3 {
         n0.z * b0 + n1.z * b1 + n2.z * b2,
     )
 }
-
-/// How much longer than its range [`BandDone::normals_into`]'s output must be.
-pub(crate) const NORMAL_SPILL: usize = LANES;
 
 /// Pixels per block of the span loops: eight f32 lanes, a vector on AVX2. Spans on
 /// dense meshes are a few pixels long, so they are done as whole blocks with the

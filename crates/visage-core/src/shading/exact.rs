@@ -14,7 +14,7 @@ use multiversion::target::target_cfg_f;
 use super::counters::OpCounts;
 use super::fastmath::{Power, madd};
 use super::{LightTerm, MAX_LIGHTS, SurfaceTerms};
-use crate::raster::{BandDone, NORMAL_SPILL};
+use crate::raster::BandDone;
 
 /// Which specular lobe the exact shader evaluates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -239,8 +239,8 @@ pub(crate) fn exact_colours(
     const BLOCK: usize = 256;
     thread_local! {
         // Kept per thread, not zeroed on the stack at every call.
-        static NORMALS: std::cell::RefCell<[[f32; BLOCK + NORMAL_SPILL]; 3]> =
-            const { std::cell::RefCell::new([[0.0; BLOCK + NORMAL_SPILL]; 3]) };
+        static NORMALS: std::cell::RefCell<[[f32; BLOCK]; 3]> =
+            const { std::cell::RefCell::new([[0.0; BLOCK]; 3]) };
     }
     let g = &done.rows;
     NORMALS.with_borrow_mut(|normal| {
