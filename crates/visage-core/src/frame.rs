@@ -183,6 +183,9 @@ impl Frame {
     }
 }
 
+/// Pixels per block of [`FrameBand::prepare`]'s background fill.
+const BACKGROUND_BLOCK: usize = 8;
+
 /// Rows of a [`Frame`] that one task writes.
 pub struct FrameBand<'a> {
     /// First image row of the band.
@@ -208,11 +211,12 @@ pub struct FrameBand<'a> {
 }
 
 impl FrameBand<'_> {
-    /// Takes the triangle ids from the band's G-buffer rows and fills the band
-    /// with the background (and zero intensities); shading then overwrites every
-    /// covered pixel. Per row only the columns that the last frame or this one covers
-    /// are set, in whole (filling them is cheaper than finding the gaps between
-    /// triangles pixel by pixel); the others already hold the background.
+    /// Takes the triangle ids from the band's G-buffer rows and gives the band's
+    /// uncovered pixels the background (and zero intensities); shading then writes
+    /// every covered pixel. Per row only the columns that the last frame or this one
+    /// covers are set, the colour in whole blocks of [`BACKGROUND_BLOCK`] pixels that
+    /// hold an uncovered one (cheaper than finding the gaps pixel by pixel); the
+    /// others already hold the background.
     pub fn prepare(&mut self, rows: &GRows<'_>, background: Vec3) {
         let w = self.width as usize;
         let recorded = !self.diffuse.is_empty();
@@ -229,10 +233,22 @@ impl FrameBand<'_> {
                 continue;
             }
             let cols = r * w + first as usize..r * w + (end as usize).min(w);
-            self.triangle[cols.clone()].copy_from_slice(&rows.triangle[cols.clone()]);
-            self.r[cols.clone()].fill(background.x);
-            self.g[cols.clone()].fill(background.y);
-            self.b[cols.clone()].fill(background.z);
+            let triangle = &rows.triangle[cols.clone()];
+            self.triangle[cols.clone()].copy_from_slice(triangle);
+            // The colour only in blocks with an uncovered pixel: shading writes the rest.
+            let (red, green, blue) = (
+                &mut self.r[cols.clone()],
+                &mut self.g[cols.clone()],
+                &mut self.b[cols.clone()],
+            );
+            for (k, ids) in triangle.chunks(BACKGROUND_BLOCK).enumerate() {
+                if ids.iter().fold(false, |any, &t| any | (t == NO_TRIANGLE)) {
+                    let at = k * BACKGROUND_BLOCK..k * BACKGROUND_BLOCK + ids.len();
+                    red[at.clone()].fill(background.x);
+                    green[at.clone()].fill(background.y);
+                    blue[at].fill(background.z);
+                }
+            }
             if recorded {
                 self.diffuse[cols.clone()].fill(0.0);
                 self.specular[cols].fill(0.0);

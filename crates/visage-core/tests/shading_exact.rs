@@ -193,15 +193,21 @@ fn a_reused_renderer_draws_what_a_fresh_one_does() {
     let mut recording = phong.clone();
     recording.record_intensities = true;
     let mut renderer = visage_core::Renderer::default();
-    for (what, scene, shading, size) in [
-        ("front", &face, &phong, 240),
-        ("close-up", &close_up, &recording, 240),
-        ("front after the close-up", &face, &recording, 240),
-        ("from behind", &behind, &phong, 240),
-        ("new background", &new_background, &phong, 240),
-        ("front again", &face, &phong, 240),
-        ("new size", &face, &phong, 200),
-    ] {
+    let mut frames = vec![
+        ("front", &face, phong.clone(), 240),
+        ("close-up", &close_up, recording.clone(), 240),
+        ("front after the close-up", &face, recording, 240),
+        ("from behind", &behind, phong.clone(), 240),
+        ("new background", &new_background, phong.clone(), 240),
+        ("front again", &face, phong.clone(), 240),
+        ("new size", &face, phong, 200),
+    ];
+    // Every mode writes every covered pixel: the frame before holds another picture.
+    for mode in ShadingMode::ALL {
+        frames.push((mode.name(), &face, mode.into(), 200));
+    }
+    for (what, scene, shading, size) in &frames {
+        let (what, size) = (*what, *size);
         let fresh = visage_core::Renderer::default()
             .render(scene, size, size, shading)
             .clone();
