@@ -82,14 +82,15 @@ impl PlanCosts {
     /// `measured`: single-thread profiles of a 2048² close-up of the default face
     /// (AVX-512, three lights; `perf` and per-phase timers): the colour pass that
     /// every mode shares costs about 2.6 ns/px (loads of albedo and specular map, the
-    /// frame's stores to memory), the Blinn-Phong arithmetic 0.45 ns/px per light;
-    /// a node about 8 ns plus 1.1 ns per light, an interval's coefficients 13 ns,
-    /// Horner 0.5 ns/px and the eight-lane forward differences 1.4 ns/px.
+    /// frame's stores to memory), an exact pixel's normal interpolation 1.8 ns/px and
+    /// its Blinn-Phong arithmetic 0.45 ns/px per light; a node about 8 ns plus 1.1 ns
+    /// per light, an interval's coefficients 13 ns, Horner 0.5 ns/px and the
+    /// eight-lane forward differences 1.4 ns/px.
     pub(crate) fn of(model: AutoCost, lights: usize, eval: Eval) -> PlanCosts {
         let lights = lights as f32;
         match model {
             AutoCost::Measured => PlanCosts {
-                exact_px: 2.6 + 0.45 * lights,
+                exact_px: 2.6 + 1.8 + 0.45 * lights,
                 poly_px: 2.6
                     + match eval {
                         Eval::Horner => 0.5,
