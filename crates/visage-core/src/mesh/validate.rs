@@ -1,4 +1,4 @@
-use std::collections::HashMap;
+use rustc_hash::FxHashMap;
 use std::path::Path;
 
 use glam::Vec3;
@@ -43,7 +43,10 @@ pub(crate) fn finish(path: &Path, raw: RawMesh) -> Result<Mesh, MeshError> {
 
     // Weld vertices with bit-identical positions (loaders split them per group or UV seam).
     let key = |p: Vec3| (p + Vec3::ZERO).to_array().map(f32::to_bits);
-    let mut first_at: HashMap<[u32; 3], u32> = HashMap::with_capacity(vertex_count);
+    // Fx rather than SipHash, which is slower on these small integer keys: the keys
+    // come from the file, but a crafted one can only slow its own weld.
+    let mut first_at: FxHashMap<[u32; 3], u32> =
+        FxHashMap::with_capacity_and_hasher(vertex_count, Default::default());
     let mut remap = Vec::with_capacity(vertex_count);
     let mut welded_positions = Vec::with_capacity(vertex_count);
     let file_normals = normals.len() == vertex_count && normals.iter().all(|n| n.is_finite());
