@@ -19,7 +19,7 @@ pub fn profile_ui(ui: &mut egui::Ui, set: &RenderSet, y: u32) {
         ui.weak("the row misses the face: hover over it");
         return;
     }
-    let plan = plan_row(&set.scene, &mode.raster, &set.shading, y);
+    let plan = plan_row(&set.scene, set.raster(), &set.shading, y);
     let exact: Vec<[f64; 2]> = points
         .iter()
         .map(|p| [f64::from(p.x), f64::from(p.exact)])
@@ -99,7 +99,7 @@ pub fn inspector_ui(ui: &mut egui::Ui, set: &RenderSet, px: Option<[u32; 2]>) {
         ui.weak("choose the Inspect pixel tool and click the face");
         return;
     };
-    let Some(p) = inspect_pixel(&set.scene, &set.mode().raster, &set.shading, x, y) else {
+    let Some(p) = inspect_pixel(&set.scene, set.raster(), &set.shading, x, y) else {
         ui.label(format!("pixel ({x}, {y}) is not on the face"));
         return;
     };

@@ -85,12 +85,19 @@ pub struct RenderSet {
     pub metrics: Metrics,
     /// Rendered at reduced resolution while the camera moved.
     pub preview: bool,
+    /// Wall time of rendering the whole set, ms.
+    pub render_ms: f64,
 }
 
 impl RenderSet {
     /// The renderer of the selected mode.
     pub fn mode(&self) -> &Renderer {
         self.mode.as_ref().unwrap_or(&self.phong)
+    }
+
+    /// The raster both Phong and the mode were shaded from.
+    pub fn raster(&self) -> &visage_core::raster::Raster {
+        &self.phong.raster
     }
 
     /// Its renderers, for reuse.
@@ -241,13 +248,20 @@ pub fn render_set(request: RenderRequest) -> RenderSet {
         preview,
         ..
     } = request;
+    let started = std::time::Instant::now();
     let mut next = || recycled.pop().unwrap_or_default();
     let mut phong = next();
-    phong.render(&scene, w, h, &Shading::new(ShadingMode::Phong));
-    // Exact Phong is shown as it is: no second render of the same frame.
+    let exact = Shading::new(ShadingMode::Phong);
+    phong.render(&scene, w, h, &exact);
+    let mut frame_ms = phong.frame_ms;
+    // Exact Phong is shown as it is. Another mode shades Phong's raster (one
+    // rasterisation for both), and Phong is shaded again from it too, so the two
+    // shading times compare like with like.
     let mode = (shading.mode != ShadingMode::Phong).then(|| {
         let mut r = next();
-        r.render(&scene, w, h, &shading);
+        r.shade_raster(&phong.raster, &scene, &shading);
+        frame_ms = phong.raster_ms() + r.frame_ms;
+        phong.reshade(&scene, &exact);
         r
     });
     let original = match (&edit, view) {
@@ -274,10 +288,12 @@ pub fn render_set(request: RenderRequest) -> RenderSet {
     let metrics = measure(
         &phong,
         mode.as_ref().unwrap_or(&phong),
+        frame_ms,
         &shading,
         edit.as_ref().filter(|_| edited),
     );
     RenderSet {
+        render_ms: started.elapsed().as_secs_f64() * 1e3,
         seq,
         scene,
         shading,
@@ -293,6 +309,7 @@ pub fn render_set(request: RenderRequest) -> RenderSet {
 fn measure(
     phong: &Renderer,
     mode: &Renderer,
+    frame_ms: f64,
     shading: &Shading,
     edit: Option<&EditSnapshot>,
 ) -> Metrics {
@@ -309,7 +326,7 @@ fn measure(
         max_err_lsb: stats.max_err_lsb,
         over_1lsb_frac: stats.over_1lsb_frac,
         regions,
-        frame_ms: mode.frame_ms,
+        frame_ms,
         shade_ms: mode.shade_cpu_ms,
         phong_shade_ms: phong.shade_cpu_ms,
         shade_ns_per_px: mode.shade_ns_per_px(),
@@ -407,7 +424,7 @@ pub fn compose(set: &RenderSet, view: ViewKind, split_at: f32, hidden: [bool; 8]
             visage_core::regions::tint(
                 &mut img,
                 &mode.frame.triangle,
-                &mode.raster.gbuffer.region,
+                &set.raster().gbuffer.region,
                 hidden,
             );
             img
@@ -457,6 +474,26 @@ mod tests {
             recycled: Vec::new(),
             preview: false,
         }
+    }
+
+    #[test]
+    fn a_mode_is_shaded_from_phongs_raster_as_a_fused_render_draws_it() {
+        // Recycled renderers that last drew another view of another size.
+        let mut old = request(0, None);
+        old.scene.camera.set_view(visage_core::View::Left);
+        old.width = 64;
+        let recycled = render_set(old).into_renderers();
+        let mut r = request(1, None);
+        r.recycled = recycled;
+        let scene = r.scene.clone();
+        let set = render_set(r);
+        let fused = visage_core::render(&scene, 48, 40, ShadingMode::Cubic);
+        assert_eq!(set.mode().frame, fused.frame);
+        let phong = visage_core::render(&scene, 48, 40, ShadingMode::Phong);
+        assert_eq!(set.phong.frame, phong.frame);
+        assert_eq!(set.raster().gbuffer, phong.raster.gbuffer);
+        assert!(set.metrics.frame_ms >= set.mode().frame_ms);
+        assert!(set.render_ms >= set.metrics.frame_ms);
     }
 
     #[test]

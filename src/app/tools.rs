@@ -58,7 +58,7 @@ impl ViewGeometry<'_> {
     /// The face under screen point `p`.
     pub fn pick(&self, p: egui::Pos2) -> Option<FacePoint> {
         let [x, y] = self.pixel(p)?;
-        FacePoint::at_pixel(self.set.mode(), x, y)
+        FacePoint::at_pixel(self.set.raster(), x, y)
     }
 
     /// The surface point under `p` (mm, on the edited face) and its interpolated normal.

@@ -383,7 +383,7 @@ impl Viewport {
         // What a full frame costs: a preview's time ×4 (a quarter of the pixels), so
         // the preview does not flip back to full frames while the camera still moves.
         let last_frame_ms = self.set.as_ref().map_or(0.0, |s| {
-            let ms = s.phong.frame_ms + s.mode.as_ref().map_or(0.0, |m| m.frame_ms);
+            let ms = s.render_ms;
             if s.preview { 4.0 * ms } else { ms }
         });
         let (size, preview) = preview_size(size, camera_moved, last_frame_ms);

@@ -75,13 +75,23 @@ impl Renderer {
     /// Shades the stored raster again, e.g. with another mode or light; slower per
     /// pixel than [`render`](Self::render) because the G-buffer comes from memory.
     pub fn reshade(&mut self, scene: &Scene, shading: &Shading) -> &Frame {
+        let raster = std::mem::take(&mut self.raster);
+        self.shade_raster(&raster, scene, shading);
+        self.raster = raster;
+        &self.frame
+    }
+
+    /// Shades another renderer's raster of `scene` into this renderer's frame, so two
+    /// modes of one view share one rasterisation; this renderer's own raster is left
+    /// as it was. The timings are the shading's alone (`frame_ms` is its wall time).
+    pub fn shade_raster(&mut self, raster: &Raster, scene: &Scene, shading: &Shading) -> &Frame {
         let t0 = Instant::now();
-        let (counts, shade_time) = shade(&self.raster, scene, shading, &mut self.frame);
+        let (counts, shade_time) = shade(raster, scene, shading, &mut self.frame);
         self.counts = counts;
         self.frame_ms = t0.elapsed().as_secs_f64() * 1e3;
         self.shade_cpu_ms = shade_time.as_secs_f64() * 1e3;
         self.threads = rayon::current_num_threads();
-        self.covered_px = self.raster.gbuffer.covered_px();
+        self.covered_px = raster.gbuffer.covered_px();
         &self.frame
     }
 

@@ -171,6 +171,16 @@ fn reshading_a_stored_raster_equals_the_fused_frame() {
         };
         renderer.reshade(&scene, &other.into());
         assert_eq!(renderer.reshade(&scene, &mode.into()), &fused, "{mode}");
+        // Another renderer shading this one's raster (as the app shades a mode from
+        // Phong's) draws the same frame, over whatever its last frame was.
+        let mut sharer = visage_core::Renderer::default();
+        sharer.render(&scene, 300, 200, &other.into());
+        assert_eq!(
+            sharer.shade_raster(&renderer.raster, &scene, &mode.into()),
+            &fused,
+            "{mode} from a shared raster"
+        );
+        assert_eq!(sharer.covered_px, renderer.covered_px);
     }
 }
 

@@ -6,7 +6,7 @@ use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
 use super::{Sculpt, angle_deg, distance_mm};
-use crate::render::Renderer;
+use crate::raster::Raster;
 
 /// A point on the face: a triangle and barycentric weights, so it stays on the
 /// surface as the surface is edited.
@@ -19,14 +19,14 @@ pub struct FacePoint {
 }
 
 impl FacePoint {
-    /// The point under pixel `(x, y)` of `renderer`'s last frame, if the face covers it.
-    pub fn at_pixel(renderer: &Renderer, x: u32, y: u32) -> Option<FacePoint> {
-        let g = &renderer.raster.gbuffer;
+    /// The point under pixel `(x, y)` of a rasterised frame, if the face covers it.
+    pub fn at_pixel(raster: &Raster, x: u32, y: u32) -> Option<FacePoint> {
+        let g = &raster.gbuffer;
         if x >= g.width || y >= g.height {
             return None;
         }
         let i = (y * g.width + x) as usize;
-        let setup = renderer.raster.setups.get(*g.setup.get(i)?)?;
+        let setup = raster.setups.get(*g.setup.get(i)?)?;
         Some(FacePoint {
             triangle: setup.triangle,
             weights: setup.barycentrics(x as f32 + 0.5, y as f32 + 0.5),

@@ -239,7 +239,7 @@ pub fn displacement_heatmap(edit: &EditSnapshot, size: u32) -> RgbImage {
     for y in 0..size {
         for x in 0..size {
             let base = shaded.get_pixel(x, y).0;
-            let px = match super::FacePoint::at_pixel(&r, x, y)
+            let px = match super::FacePoint::at_pixel(&r.raster, x, y)
                 .and_then(|f| Some((f.weights, triangles.get(f.triangle as usize)?)))
             {
                 Some((b, t)) => {
