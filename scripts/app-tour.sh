@@ -30,29 +30,29 @@ run() { # run ARGS -- steps (a bash snippet using drag/shot)
 run "" '
 shot app-main
 xdotool key 4; sleep 0.5                       # 4: cheeks, paint tool
-xdotool mousemove 1147 414 click 1; sleep 2    # View: Regions
+xdotool mousemove 1147 437 click 1; sleep 2    # View: Regions
 drag 700 575 735 575                           # paint across the nose (mirrored)
 shot app-paint
 xdotool key ctrl+z; sleep 2                    # one undo step for the drag
 xdotool mousemove 188 61 click 1; sleep 0.5    # Sculpt (inflate)
-xdotool mousemove 1147 345 click 1; sleep 1    # View: Image
+xdotool mousemove 1147 368 click 1; sleep 1    # View: Image
 drag 728 560 728 590
 drag 718 575 740 575
-xdotool mousemove 1147 460 click 1; sleep 3    # View: Displacement
+xdotool mousemove 1147 483 click 1; sleep 3    # View: Displacement
 shot app-sculpt
-xdotool mousemove 1147 345 click 1; sleep 1
+xdotool mousemove 1147 368 click 1; sleep 1
 xdotool mousemove 254 61 click 1; sleep 0.5    # Measure: two eyes and the chin
 xdotool mousemove 655 470 click 1; sleep 0.6
 xdotool mousemove 800 470 click 1; sleep 0.6
 xdotool mousemove 728 765 click 1; sleep 1.5
 shot app-measure
 xdotool mousemove 47 85 click 1; sleep 0.5     # Landmarks, in the Regions view
-xdotool mousemove 1147 414 click 1; sleep 2
+xdotool mousemove 1147 437 click 1; sleep 2
 drag 795 669 835 675                           # the left mouth corner outward
 sleep 2
 shot app-landmarks
 xdotool key ctrl+z; sleep 2
-xdotool mousemove 1147 345 click 1; sleep 1
+xdotool mousemove 1147 368 click 1; sleep 1
 xdotool mousemove 139 85 click 1; sleep 0.5    # Inspect pixel, zoomed on the cheek
 xdotool mousemove 620 560; sleep 0.3
 for i in $(seq 1 7); do xdotool click 4; sleep 0.1; done; sleep 3
@@ -69,7 +69,7 @@ if [ -n "$scan" ]; then
 xdotool key ctrl+o; sleep 1                     # the path window, the field focused
 xdotool key ctrl+a; xdotool type --delay 5 '$scan'
 xdotool key Return; sleep 4                     # loads in the background
-xdotool key 3; sleep 0.5; xdotool mousemove 1147 414 click 1; sleep 3
+xdotool key 3; sleep 0.5; xdotool mousemove 1147 437 click 1; sleep 3
 shot app-open-scan
 "
 else
