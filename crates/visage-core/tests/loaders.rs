@@ -142,7 +142,7 @@ fn gltf_with_a_data_uri_round_trips() {
             let back = Mesh::load(&path).unwrap_or_else(|e| panic!("{e}"));
             assert_eq!(back.vertex_count(), mesh.vertex_count(), "{name}");
             assert_eq!(back.triangle_count(), mesh.triangle_count(), "{name}");
-            for (a, b) in mesh.triangles.iter().zip(&back.triangles) {
+            for (a, b) in mesh.triangles.iter().zip(back.triangles.iter()) {
                 for k in 0..3 {
                     assert_eq!(mesh.positions[a[k] as usize], back.positions[b[k] as usize]);
                     let dn = mesh.normals[a[k] as usize].dot(back.normals[b[k] as usize]);

@@ -151,7 +151,7 @@ fn left_and_right_halves_of_each_region_match_within_five_percent() {
     for mesh in meshes() {
         let c = Checked::new(mesh);
         let mut halves = [[0.0f64; 2]; 8];
-        for t in &c.mesh().triangles {
+        for t in c.mesh().triangles.iter() {
             let [a, b, d] = t.map(|v| c.positions_mm()[v as usize]);
             let area = f64::from(0.5 * (b - a).cross(d - a).length());
             let side = usize::from(c.seg.plane.distance((a + b + d) / 3.0) < 0.0);

@@ -26,13 +26,13 @@ fn curved_quad() -> Mesh {
         source: "quad".into(),
         positions,
         normals,
-        triangles: vec![[0, 1, 2], [0, 2, 3]],
-        corner_uvs: Some(vec![[Vec2::ZERO; 3]; 2]),
+        triangles: vec![[0, 1, 2], [0, 2, 3]].into(),
+        corner_uvs: Some(vec![[Vec2::ZERO; 3]; 2].into()),
         materials: vec![SurfaceMaps {
             albedo_factor: Vec3::ONE,
             ..Default::default()
         }],
-        triangle_material: vec![0, 0],
+        triangle_material: vec![0, 0].into(),
         groups: vec![MeshGroup {
             name: "quad".into(),
             first_triangle: 0,

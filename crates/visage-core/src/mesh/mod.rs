@@ -77,14 +77,15 @@ pub struct Mesh {
     pub positions: Vec<Vec3>,
     /// Unit-length vertex normals.
     pub normals: Vec<Vec3>,
-    /// Counter-clockwise triangles (seen from outside), as vertex indices.
-    pub triangles: Vec<[u32; 3]>,
+    /// Counter-clockwise triangles (seen from outside), as vertex indices. Shared, like
+    /// the other per-triangle data: an edited mesh moves vertices, not its topology.
+    pub triangles: Arc<[[u32; 3]]>,
     /// Texture coordinates per triangle corner (image row 0 at v = 0), when the file has them.
-    pub corner_uvs: Option<Vec<[Vec2; 3]>>,
+    pub corner_uvs: Option<Arc<[[Vec2; 3]]>>,
     /// Texture maps; `triangle_material` indexes into this.
     pub materials: Vec<SurfaceMaps>,
     /// Material index per triangle.
-    pub triangle_material: Vec<u32>,
+    pub triangle_material: Arc<[u32]>,
     /// Named triangle groups, in triangle order.
     pub groups: Vec<MeshGroup>,
     /// Millimetres per mesh unit.

@@ -15,13 +15,13 @@ fn assemble(
         source: name.to_string(),
         positions,
         normals,
-        triangle_material: vec![0; count],
+        triangle_material: vec![0; count].into(),
         groups: vec![MeshGroup {
             name: name.to_string(),
             first_triangle: 0,
             triangle_count: count as u32,
         }],
-        triangles,
+        triangles: triangles.into(),
         corner_uvs: None,
         materials: vec![SurfaceMaps {
             albedo_factor: Vec3::ONE,

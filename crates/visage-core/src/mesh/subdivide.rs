@@ -83,7 +83,7 @@ pub fn loop_subdivide(mesh: &Mesh) -> Mesh {
                 let (ab, bc, ca) = (mid(a, b), mid(b, c), mid(c, a));
                 [[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]
             })
-            .collect()
+            .collect::<Vec<_>>()
     });
     let normals = angle_weighted_normals(&positions, &triangles);
     Mesh {
@@ -104,8 +104,8 @@ pub fn loop_subdivide(mesh: &Mesh) -> Mesh {
                 triangle_count: g.triangle_count * 4,
             })
             .collect(),
-        triangles,
-        corner_uvs,
+        triangles: triangles.into(),
+        corner_uvs: corner_uvs.map(Into::into),
         materials: mesh.materials.clone(),
         unit_mm: mesh.unit_mm,
         stats: mesh.stats.clone(),

@@ -141,10 +141,10 @@ pub(crate) fn finish(path: &Path, raw: RawMesh) -> Result<Mesh, MeshError> {
         source: path.display().to_string(),
         positions: welded_positions,
         normals,
-        triangles: kept,
-        corner_uvs: kept_uvs,
+        triangles: kept.into(),
+        corner_uvs: kept_uvs.map(Into::into),
         materials,
-        triangle_material: kept_material,
+        triangle_material: kept_material.into(),
         groups: new_groups,
         unit_mm,
         stats: LoadStats {

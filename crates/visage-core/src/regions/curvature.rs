@@ -16,7 +16,7 @@ pub fn mean_curvature(mesh: &Mesh, topology: &Topology) -> Vec<Option<f32>> {
     // Mixed Voronoi areas (Meyer et al. 2003): the Voronoi cell where the triangle is
     // not obtuse, half or a quarter of the triangle where it is.
     let mut area = vec![0.0f32; p.len()];
-    for t in &mesh.triangles {
+    for t in mesh.triangles.iter() {
         let [a, b, c] = t.map(|v| p[v as usize]);
         let whole = 0.5 * (b - a).cross(c - a).length();
         if whole <= f32::EPSILON {
@@ -45,7 +45,7 @@ pub fn mean_curvature(mesh: &Mesh, topology: &Topology) -> Vec<Option<f32>> {
         }
     }
     let mut edges: Vec<(u32, u32)> = Vec::with_capacity(mesh.triangles.len() * 3);
-    for t in &mesh.triangles {
+    for t in mesh.triangles.iter() {
         for k in 0..3 {
             let (i, j, o) = (t[(k + 1) % 3], t[(k + 2) % 3], t[k]);
             let (pi, pj, po) = (p[i as usize], p[j as usize], p[o as usize]);
@@ -108,7 +108,7 @@ pub fn region_stats(
     curvature: &[Option<f32>],
 ) -> Vec<RegionStats> {
     let mut area = [0.0f64; 8];
-    for t in &mesh.triangles {
+    for t in mesh.triangles.iter() {
         let [a, b, c] = t.map(|v| topology.positions_mm[v as usize]);
         area[labels.triangle(*t).id() as usize] += f64::from(0.5 * (b - a).cross(c - a).length());
     }

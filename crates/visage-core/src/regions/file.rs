@@ -100,7 +100,7 @@ pub fn fingerprint(mesh: &Mesh) -> String {
             hash.update(c.to_le_bytes());
         }
     }
-    for t in &mesh.triangles {
+    for t in mesh.triangles.iter() {
         for i in t {
             hash.update(i.to_le_bytes());
         }

@@ -168,7 +168,7 @@ struct Profile {
 impl Profile {
     fn of(mesh: &Mesh, frame_points: &[Vec3]) -> Profile {
         let mut points = Vec::new();
-        for t in &mesh.triangles {
+        for t in mesh.triangles.iter() {
             for k in 0..3 {
                 let (a, b) = (
                     frame_points[t[k] as usize],

@@ -33,7 +33,7 @@ impl Topology {
             .collect();
         // The triangles around each vertex, in triangle order (a counting sort).
         let mut triangle_offsets = vec![0u32; n + 1];
-        for t in &mesh.triangles {
+        for t in mesh.triangles.iter() {
             for &v in t {
                 triangle_offsets[v as usize + 1] += 1;
             }
@@ -224,7 +224,7 @@ mod tests {
         let t = Topology::of(&mesh);
         let mut pairs: Vec<(u32, u32)> = Vec::new();
         let mut area = vec![0.0f32; mesh.positions.len()];
-        for tri in &mesh.triangles {
+        for tri in mesh.triangles.iter() {
             for k in 0..3 {
                 let (u, v) = (tri[k], tri[(k + 1) % 3]);
                 pairs.extend([(u, v), (v, u)]);

@@ -182,28 +182,23 @@ impl Sculpt {
         self.mirror.of(&self.context, v).map_or(v, |(m, _)| m)
     }
 
-    /// The edited mesh in model units, normals recomputed (its big arrays copied side
-    /// by side).
+    /// The edited mesh in model units, normals recomputed; it shares the original's
+    /// triangles, texture coordinates and materials.
     pub fn edited_mesh(&self) -> Mesh {
         let o = &**self.original();
         let unit = o.unit_mm.max(f32::MIN_POSITIVE);
-        let ((positions, normals), (triangles, corner_uvs)) = rayon::join(
-            || {
-                rayon::join(
-                    || self.current_mm.par_iter().map(|p| *p / unit).collect(),
-                    || self.normals.to_vec(),
-                )
-            },
-            || rayon::join(|| o.triangles.clone(), || o.corner_uvs.clone()),
+        let (positions, normals) = rayon::join(
+            || self.current_mm.par_iter().map(|p| *p / unit).collect(),
+            || self.normals.to_vec(),
         );
         Mesh {
             source: o.source.clone(),
             positions,
             normals,
-            triangles,
-            corner_uvs,
+            triangles: Arc::clone(&o.triangles),
+            corner_uvs: o.corner_uvs.clone(),
             materials: o.materials.clone(),
-            triangle_material: o.triangle_material.clone(),
+            triangle_material: Arc::clone(&o.triangle_material),
             groups: o.groups.clone(),
             unit_mm: o.unit_mm,
             stats: o.stats.clone(),
