@@ -19,12 +19,12 @@ use serde::Serialize;
 
 use crate::datapath::{IntervalRun, simulate_interval};
 use crate::frame::Frame;
+use crate::interval::horner;
 use crate::raster::{BandDone, GRows, NO_TRIANGLE, Raster, RunKind, row_runs};
 use crate::scene::Scene;
 use crate::shading::interp;
 use crate::shading::plan::{RowPlan as ShaderPlan, RowPlanKind};
 use crate::shading::planner;
-use crate::shading::poly::horner;
 use crate::shading::{ShadeContext, Shading, ShadingMode};
 
 /// How the pixels of a planned row are produced.

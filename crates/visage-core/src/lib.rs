@@ -10,6 +10,7 @@ pub mod datapath;
 pub mod frame;
 pub mod heatmap;
 pub mod inspect;
+pub mod interval;
 pub mod label;
 pub mod mesh;
 pub mod metrics;

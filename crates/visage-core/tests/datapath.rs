@@ -6,7 +6,7 @@ use visage_core::datapath::{
     Coefficients, Config, Div3, ForwardDifferences, Mx2, Overflow, Tally, horner_pixel,
     simulate_interval, write_vcd,
 };
-use visage_core::shading::poly::horner;
+use visage_core::interval::horner;
 use visage_core::shading::{Eval, NodeSet};
 
 /// The float polynomial through the quantised inputs, in f64.

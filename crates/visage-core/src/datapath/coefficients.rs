@@ -6,7 +6,7 @@ use serde::Serialize;
 
 use super::div3::Div3;
 use super::fixed::Alu;
-use crate::shading::NodeSet;
+use crate::interval::NodeSet;
 
 /// Raw coefficients of `p(t) = A t³ + B t² + C t + D` in the datapath's internal word.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]

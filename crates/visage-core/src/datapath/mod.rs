@@ -25,7 +25,7 @@ pub use fixed::{Alu, Overflow, Tally, Word};
 pub use phong_unit::{PhongUnit, PowerUnit, Resources};
 pub use trace::write_vcd;
 
-use crate::shading::{Eval, NodeSet};
+use crate::interval::{Eval, NodeSet};
 
 /// Integer bits (besides the sign) of the internal words: the coefficients reach about
 /// 72·I, and summed lights keep I below 2, so ±256 holds them.

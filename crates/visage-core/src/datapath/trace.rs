@@ -6,7 +6,7 @@ use vcd::{IdCode, TimescaleUnit, Value};
 
 use super::evaluate::{Bk, Mx1, Mx2};
 use super::{Config, IntervalRun};
-use crate::shading::Eval;
+use crate::interval::Eval;
 
 /// Time units per clock cycle (the clock is high for the first half).
 const CYCLE: u64 = 10;

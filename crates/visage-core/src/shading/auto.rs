@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 use super::ShadeContext;
 use super::fastmath::Power;
 use super::plan::RowPlan;
-use super::poly::{Eval, NodeSet, horner};
+use crate::interval::{Eval, NodeSet, horner};
 use crate::raster::BandDone;
 
 /// Within a planned run, stretches this short are shaded exactly.

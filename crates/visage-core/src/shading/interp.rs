@@ -13,9 +13,9 @@ use super::exact::{IntensitySink, Lobe, exact_into, exact_ops};
 use super::fastmath::Power;
 use super::plan::{Fill, RowPlan, RowPlanKind};
 use super::planner::plan_row;
-use super::poly::{Eval, LANES, evaluate_pair};
 use super::{ShadeContext, ShadingMode};
 use crate::frame::FrameBand;
+use crate::interval::{Eval, LANES, evaluate_pair};
 use crate::raster::{BandDone, GRows};
 
 /// Working memory of one band, reused row after row.

@@ -14,7 +14,6 @@ pub(crate) mod interp;
 mod nodes;
 pub(crate) mod plan;
 pub(crate) mod planner;
-pub mod poly;
 
 use std::fmt;
 use std::str::FromStr;
@@ -23,11 +22,11 @@ use glam::Vec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+pub use crate::interval::{Eval, NodeSet};
 pub use auto::{AutoCost, interval_error};
 pub use counters::{CostModel, OpCounts};
 pub use exact::Lobe;
 pub use plan::Fill;
-pub use poly::{Eval, NodeSet};
 
 use crate::frame::{Frame, FrameBand};
 use crate::raster::{BandDone, GRows, NO_TRIANGLE, Raster, RunKind, band_rows};

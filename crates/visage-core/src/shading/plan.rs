@@ -4,7 +4,7 @@
 
 use serde::Serialize;
 
-use super::poly::NodeSet;
+use crate::interval::NodeSet;
 use crate::raster::Run;
 
 /// How one interval's pixels are produced.

@@ -8,8 +8,8 @@
 
 use super::auto;
 use super::plan::{RowPlan, RowPlanKind};
-use super::poly::NodeSet;
 use super::{Degree, ShadeContext, ShadingMode};
+use crate::interval::NodeSet;
 use crate::raster::{BandDone, row_runs};
 
 /// Plans band-relative row `row` of `done` into `plan`.

@@ -1,5 +1,8 @@
 //! The paper's interval polynomials: node sets, coefficients (the checked forms of
 //! `paper.md` §3) and their evaluation by Horner's rule or forward differences.
+//!
+//! The vocabulary the float shading modes and the hardware model share: `shading` and
+//! `datapath` both depend on it, and `datapath` on nothing of `shading`.
 
 use std::fmt;
 use std::str::FromStr;
