@@ -290,3 +290,63 @@ fn bad_inputs_give_clear_errors() {
         }
     ));
 }
+
+/// A GLB with `json` as its JSON chunk and `glb`'s binary chunk.
+fn with_glb_json(glb: &[u8], json: &serde_json::Value) -> Vec<u8> {
+    let word = |at: usize| u32::from_le_bytes([glb[at], glb[at + 1], glb[at + 2], glb[at + 3]]);
+    let json_len = word(12) as usize;
+    let bin = &glb[20 + json_len..];
+    let mut text = json.to_string().into_bytes();
+    while !text.len().is_multiple_of(4) {
+        text.push(b' ');
+    }
+    let mut out = Vec::new();
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&((12 + 8 + text.len() + bin.len()) as u32).to_le_bytes());
+    out.extend_from_slice(&(text.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&text);
+    out.extend_from_slice(bin);
+    out
+}
+
+#[test]
+fn gltf_accessors_that_panicked_the_gltf_crates_are_refused() {
+    // Both were found by mutating the project's own files: gltf 1.4 reaches
+    // `unreachable!` reading float indices, and its validation indexes a POSITION
+    // accessor past the end.
+    let tri = shapes::fan(1.0, 3);
+    let glb = glb_bytes(&tri);
+    let json_len = u32::from_le_bytes([glb[12], glb[13], glb[14], glb[15]]) as usize;
+    let doc: serde_json::Value = serde_json::from_slice(&glb[20..20 + json_len]).expect("json");
+    assert!(load_bytes("plain.glb", &with_glb_json(&glb, &doc)).is_ok());
+
+    let indices = doc["meshes"][0]["primitives"][0]["indices"]
+        .as_u64()
+        .expect("indexed") as usize;
+    let mut float_indices = doc.clone();
+    float_indices["accessors"][indices]["componentType"] = serde_json::json!(5126);
+    let err = load_bytes("float-indices.glb", &with_glb_json(&glb, &float_indices))
+        .expect_err("float indices are refused");
+    assert!(
+        err.to_string()
+            .contains("indices must be unsigned integer scalars"),
+        "{err}"
+    );
+
+    let mut far_position = doc.clone();
+    far_position["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = serde_json::json!(99);
+    let err = load_bytes("far-position.glb", &with_glb_json(&glb, &far_position))
+        .expect_err("a missing accessor is refused");
+    assert!(err.to_string().contains("names accessor 99"), "{err}");
+
+    let mut int_positions = doc.clone();
+    let position = doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"]
+        .as_u64()
+        .expect("positions") as usize;
+    int_positions["accessors"][position]["componentType"] = serde_json::json!(5125);
+    let err = load_bytes("int-positions.glb", &with_glb_json(&glb, &int_positions))
+        .expect_err("integer positions are refused");
+    assert!(err.to_string().contains("must be three floats"), "{err}");
+}

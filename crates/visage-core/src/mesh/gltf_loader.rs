@@ -13,8 +13,16 @@ use super::{MeshGroup, RawMesh, SurfaceMaps, Texture};
 /// node transforms applied. Buffers and images come from the GLB chunk, data URIs, or
 /// files inside the glTF's folder.
 pub(crate) fn load(path: &Path, bytes: &[u8]) -> Result<RawMesh, MeshError> {
-    let gltf = gltf::Gltf::from_slice(bytes)
-        .map_err(|e| MeshError::new(path, format!("glTF parse error: {e}")))?;
+    let parse_error = |e: gltf::Error| MeshError::new(path, format!("glTF parse error: {e}"));
+    // Parsed unvalidated first: gltf 1.4's validation indexes a primitive's POSITION
+    // accessor unchecked (a panic on a bad index), so the indices it trusts are checked
+    // here before it runs.
+    let unchecked = gltf::Gltf::from_slice_without_validation(bytes).map_err(parse_error)?;
+    check_primitive_indices(path, unchecked.document.as_json())?;
+    let gltf = gltf::Gltf {
+        document: gltf::Document::from_json(unchecked.document.into_json()).map_err(parse_error)?,
+        blob: unchecked.blob,
+    };
     let buffers = load_buffers(path, &gltf)?;
     let document = &gltf.document;
     let scene = document
@@ -47,12 +55,13 @@ pub(crate) fn load(path: &Path, bytes: &[u8]) -> Result<RawMesh, MeshError> {
         let first_triangle = raw.triangles.len() as u32;
         for primitive in mesh.primitives() {
             let base = raw.positions.len() as u32;
-            for accessor in primitive
-                .attributes()
-                .map(|(_, a)| a)
-                .chain(primitive.indices())
-            {
+            for (semantic, accessor) in primitive.attributes() {
                 check_accessor(path, &accessor, &buffers)?;
+                check_layout(path, &accessor, Role::of(&semantic))?;
+            }
+            if let Some(accessor) = primitive.indices() {
+                check_accessor(path, &accessor, &buffers)?;
+                check_layout(path, &accessor, Role::Indices)?;
             }
             let reader = primitive.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
             let positions: Vec<Vec3> = reader
@@ -154,6 +163,83 @@ fn read_uri(path: &Path, uri: &str) -> Result<Vec<u8>, MeshError> {
 
 /// Checks that an accessor's bytes lie inside its buffer view and buffer, so that
 /// reading it cannot index out of bounds.
+/// Every accessor index a mesh primitive names (its attributes and indices) exists.
+fn check_primitive_indices(path: &Path, json: &gltf::json::Root) -> Result<(), MeshError> {
+    let count = json.accessors.len();
+    for (m, mesh) in json.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            let named = primitive.attributes.values().chain(&primitive.indices);
+            if let Some(bad) = named.map(|i| i.value()).find(|&i| i >= count) {
+                return Err(MeshError::new(
+                    path,
+                    format!("mesh {m} primitive {p} names accessor {bad}, but there are {count}"),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// What the loader reads an accessor as, which fixes the layouts it accepts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Role {
+    Indices,
+    /// POSITION or NORMAL: three floats.
+    Vec3,
+    /// TEXCOORD_0: two floats or normalised unsigned integers.
+    TexCoord,
+    /// An attribute the loader does not read.
+    Unread,
+}
+
+impl Role {
+    fn of(semantic: &gltf::Semantic) -> Role {
+        match semantic {
+            gltf::Semantic::Positions | gltf::Semantic::Normals => Role::Vec3,
+            gltf::Semantic::TexCoords(0) => Role::TexCoord,
+            _ => Role::Unread,
+        }
+    }
+}
+
+/// The accessor's element type and component type are ones the reader for `role`
+/// handles (the gltf crate's readers assume them, and reach `unreachable!` otherwise).
+fn check_layout(path: &Path, accessor: &gltf::Accessor, role: Role) -> Result<(), MeshError> {
+    use gltf::accessor::{DataType as C, Dimensions as D};
+    let (dims, data, normalized) = (
+        accessor.dimensions(),
+        accessor.data_type(),
+        accessor.normalized(),
+    );
+    let fits = match role {
+        Role::Indices => {
+            dims == D::Scalar && matches!(data, C::U8 | C::U16 | C::U32) && !normalized
+        }
+        Role::Vec3 => dims == D::Vec3 && data == C::F32,
+        Role::TexCoord => {
+            dims == D::Vec2 && (data == C::F32 || (matches!(data, C::U8 | C::U16) && normalized))
+        }
+        Role::Unread => true,
+    };
+    if fits {
+        return Ok(());
+    }
+    let what = match role {
+        Role::Indices => "triangle indices must be unsigned integer scalars",
+        Role::Vec3 => "positions and normals must be three floats",
+        Role::TexCoord => "texture coordinates must be two floats or normalised integers",
+        Role::Unread => "",
+    };
+    Err(MeshError::new(
+        path,
+        format!(
+            "accessor {}: {what}, not {dims:?} of {data:?}{}",
+            accessor.index(),
+            if normalized { " (normalised)" } else { "" }
+        ),
+    ))
+}
+
 fn check_accessor(
     path: &Path,
     accessor: &gltf::Accessor,

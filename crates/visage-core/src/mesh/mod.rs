@@ -112,9 +112,9 @@ impl Mesh {
     pub fn from_bytes(path: &Path, bytes: &[u8]) -> Result<Mesh, MeshError> {
         let ext = extension(path);
         let raw = if bytes.starts_with(b"glTF") || ext == "glb" || ext == "gltf" {
-            gltf_loader::load(path, bytes)?
+            contain_panics(path, "glTF", || gltf_loader::load(path, bytes))?
         } else if ext == "obj" {
-            obj_loader::load(path, bytes)?
+            contain_panics(path, "OBJ", || obj_loader::load(path, bytes))?
         } else {
             return Err(MeshError::new(
                 path,
@@ -143,6 +143,27 @@ impl Mesh {
     }
 }
 
+/// Runs a `format` reader, turning a panic inside it (a parsing crate's, which the
+/// checks before it missed) into a malformed-file error: the last line of defence, so a
+/// hostile file can never take the app or the CLI down.
+fn contain_panics<T>(
+    path: &Path,
+    format: &str,
+    read: impl FnOnce() -> Result<T, MeshError>,
+) -> Result<T, MeshError> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(read)).unwrap_or_else(|panic| {
+        let why = panic
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| panic.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "no message".into());
+        Err(MeshError::new(
+            path,
+            format!("the {format} reader failed on this file ({why})"),
+        ))
+    })
+}
+
 /// The file's extension in lower case; empty when it has none.
 fn extension(path: &Path) -> String {
     path.extension()
@@ -164,4 +185,30 @@ pub(crate) struct RawMesh {
     pub materials: Vec<SurfaceMaps>,
     pub triangle_material: Vec<u32>,
     pub groups: Vec<MeshGroup>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_panicking_reader_becomes_an_error_naming_the_file() {
+        let path = Path::new("hostile.glb");
+        let err = contain_panics::<()>(path, "glTF", || panic!("unreachable code"))
+            .expect_err("an error");
+        let text = err.to_string();
+        assert!(text.contains("hostile.glb"), "{text}");
+        assert!(
+            text.contains("glTF reader failed") && text.contains("unreachable code"),
+            "{text}"
+        );
+        let formatted = contain_panics::<()>(path, "OBJ", || panic!("index {} out of range", 7));
+        assert!(
+            formatted
+                .expect_err("an error")
+                .to_string()
+                .contains("index 7 out of range")
+        );
+        assert_eq!(contain_panics(path, "OBJ", || Ok(3)).ok(), Some(3));
+    }
 }
