@@ -99,7 +99,7 @@ impl Mesh {
     pub fn load(path: &Path) -> Result<Mesh, MeshError> {
         // An OBJ is parsed while it is read, without the whole file in memory.
         if extension(path) == "obj"
-            && let Some(raw) = obj_loader::load_file(path)?
+            && let Some(raw) = contain_panics(path, "OBJ", || obj_loader::load_file(path))?
         {
             return validate::finish(path, raw);
         }

@@ -201,7 +201,19 @@ pub(super) fn load_mtl(obj_path: &Path, mtl: &Path) -> tobj::MTLLoadResult {
     let reference = mtl.to_string_lossy();
     let file = resolve_inside(obj_path, &reference).map_err(|_| tobj::LoadError::OpenFileFailed)?;
     let bytes = std::fs::read(file).map_err(|_| tobj::LoadError::OpenFileFailed)?;
+    if !colours_have_three_values(&bytes) {
+        return Err(tobj::LoadError::MaterialParseError);
+    }
     tobj::load_mtl_buf(&mut BufReader::new(bytes.as_slice()))
+}
+
+/// Whether every colour line of an MTL (`Ka`, `Kd`, `Ks`, `Ke`) has at least three
+/// values: tobj 4 unwraps a shorter one into a panic (found by `tests/fuzz.rs`).
+fn colours_have_three_values(mtl: &[u8]) -> bool {
+    String::from_utf8_lossy(mtl).lines().all(|line| {
+        let mut words = line.split_whitespace();
+        !matches!(words.next(), Some("Ka" | "Kd" | "Ks" | "Ke")) || words.count() >= 3
+    })
 }
 
 /// The colour and specular maps of an MTL material. A map that is missing or cannot be
