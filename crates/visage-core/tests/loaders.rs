@@ -127,6 +127,21 @@ fn missing_textures_warn_and_outside_textures_fail() {
     .expect("write");
     let err = Mesh::load(&dir.path().join("m.obj")).expect_err("refused");
     assert!(matches!(err.kind, MeshErrorKind::OutsideFolder(_)), "{err}");
+
+    // A map wider than the bound is refused from its header: a warning, no texture.
+    let wide = image::GrayImage::new(visage_core::mesh::MAX_TEXTURE_SIDE + 1, 1);
+    wide.save(dir.path().join("wide.png")).expect("png");
+    std::fs::write(dir.path().join("m.mtl"), b"newmtl skin\nmap_Kd wide.png\n").expect("write");
+    let mesh = Mesh::load(&dir.path().join("m.obj")).expect("loads without the map");
+    assert!(
+        mesh.stats
+            .warnings
+            .iter()
+            .any(|w| w.contains("wide.png") && w.contains("limit")),
+        "{:?}",
+        mesh.stats.warnings
+    );
+    assert!(mesh.materials.iter().all(|m| m.albedo.is_none()));
 }
 
 #[test]

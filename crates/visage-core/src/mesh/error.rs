@@ -33,6 +33,15 @@ pub enum MeshErrorKind {
     Empty,
     /// A referenced file (buffer, texture, MTL) lies outside the mesh's folder.
     OutsideFolder(String),
+    /// More vertices or triangles than Visage opens (see [`super::MAX_VERTICES`]).
+    TooLarge {
+        /// "vertices" or "triangles".
+        what: &'static str,
+        /// How many the file has.
+        count: usize,
+        /// The bound.
+        limit: usize,
+    },
 }
 
 impl MeshError {
@@ -75,6 +84,10 @@ impl fmt::Display for MeshError {
                 "{path}: triangle index {index} is out of range (the mesh has {vertex_count} vertices)"
             ),
             MeshErrorKind::Empty => write!(f, "{path}: the file contains no triangles"),
+            MeshErrorKind::TooLarge { what, count, limit } => write!(
+                f,
+                "{path}: has {count} {what}, more than the {limit} Visage opens"
+            ),
             MeshErrorKind::OutsideFolder(uri) => write!(
                 f,
                 "{path}: refers to '{uri}', which is outside the file's folder (only relative paths inside it are allowed)"

@@ -68,6 +68,14 @@ pub struct LoadStats {
     pub warnings: Vec<String>,
 }
 
+/// The most vertices a mesh may have: 16.8M (2²⁴), past the densest clinical scans
+/// (1–2M) with room to subdivide one twice; about 1 GB of vertex data.
+pub const MAX_VERTICES: usize = 1 << 24;
+/// The most triangles a mesh may have: 33.5M (2²⁵).
+pub const MAX_TRIANGLES: usize = 1 << 25;
+/// The largest texture side in pixels (a 16384² map is 800 MB of linear texels).
+pub const MAX_TEXTURE_SIDE: u32 = 16384;
+
 /// A validated triangle mesh in its file's coordinates.
 #[derive(Clone, Debug)]
 pub struct Mesh {

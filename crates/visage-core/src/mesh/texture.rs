@@ -29,9 +29,18 @@ impl Texture {
         }
     }
 
-    /// Decodes a PNG or JPEG whose values are sRGB-encoded.
+    /// Decodes a PNG or JPEG whose values are sRGB-encoded, at most
+    /// [`super::MAX_TEXTURE_SIDE`] pixels on a side (the decoder refuses larger ones
+    /// from their headers, before allocating).
     pub fn decode_srgb(bytes: &[u8]) -> Result<Texture, image::ImageError> {
-        let img = image::load_from_memory(bytes)?.into_rgb8();
+        let mut limits = image::Limits::default();
+        limits.max_image_width = Some(super::MAX_TEXTURE_SIDE);
+        limits.max_image_height = Some(super::MAX_TEXTURE_SIDE);
+        let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(image::ImageError::IoError)?;
+        reader.limits(limits);
+        let img = reader.decode()?.into_rgb8();
         let (width, height) = img.dimensions();
         Ok(Texture::from_srgb(
             width,

@@ -20,6 +20,17 @@ pub(crate) fn finish(path: &Path, raw: RawMesh) -> Result<Mesh, MeshError> {
         triangle_material,
         groups,
     } = raw;
+    for (what, count, limit) in [
+        ("vertices", positions.len(), super::MAX_VERTICES),
+        ("triangles", triangles.len(), super::MAX_TRIANGLES),
+    ] {
+        if count > limit {
+            return Err(MeshError::kind(
+                path,
+                MeshErrorKind::TooLarge { what, count, limit },
+            ));
+        }
+    }
     if let Some(vertex) = positions.iter().position(|p| !p.is_finite()) {
         return Err(MeshError::kind(path, MeshErrorKind::NonFinite { vertex }));
     }
@@ -154,4 +165,35 @@ pub(crate) fn finish(path: &Path, raw: RawMesh) -> Result<Mesh, MeshError> {
             warnings,
         },
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::{MAX_TRIANGLES, MAX_VERTICES};
+
+    #[test]
+    fn meshes_past_the_bounds_are_refused_naming_the_count() {
+        let path = Path::new("huge.obj");
+        let too_many = |positions: usize, triangles: usize| {
+            let raw = RawMesh {
+                // Zeroed vectors are allocated lazily: no memory is touched.
+                positions: vec![Vec3::ZERO; positions],
+                triangles: vec![[0, 0, 0]; triangles],
+                ..RawMesh::default()
+            };
+            finish(path, raw).expect_err("refused").to_string()
+        };
+        let vertices = too_many(MAX_VERTICES + 1, 1);
+        assert!(
+            vertices.contains("huge.obj")
+                && vertices.contains(&format!("{} vertices", MAX_VERTICES + 1)),
+            "{vertices}"
+        );
+        let triangles = too_many(3, MAX_TRIANGLES + 1);
+        assert!(
+            triangles.contains(&format!("more than the {MAX_TRIANGLES} Visage opens")),
+            "{triangles}"
+        );
+    }
 }
