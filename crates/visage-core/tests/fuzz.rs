@@ -1,6 +1,6 @@
 //! A seeded, deterministic fuzz of every reader of user files: the project's own OBJ
 //! (with its MTL and a texture), glTF (data URI, and external buffer and image), GLB,
-//! session and label files, mutated by bit flips, chunk deletion and duplication,
+//! session, label and landmark files, mutated by bit flips, chunk deletion and duplication,
 //! number tokens replaced by extremes, and truncation. Every case must end in `Ok` or a
 //! typed error, never a panic.
 //!
@@ -14,7 +14,9 @@ use std::sync::Arc;
 use glam::Vec2;
 use visage_core::mesh::export::{glb_bytes, gltf_text, obj_text};
 use visage_core::mesh::shapes;
-use visage_core::regions::{LabelFile, MeshContext, default_face_regions, symmetry_plane};
+use visage_core::regions::{
+    LabelFile, Landmarks, MeshContext, default_face_regions, segment, symmetry_plane,
+};
 use visage_core::sculpt::Sculpt;
 use visage_core::session::Session;
 use visage_core::{Camera, Mesh, Shading, ShadingMode};
@@ -249,5 +251,31 @@ fn fuzz_session_and_label_files() {
         &[("l.regions.json", labels.to_json().into_bytes())],
         cases(500),
         |p| LabelFile::load(p, &mesh).is_ok(),
+    );
+}
+
+#[test]
+fn fuzz_landmark_files() {
+    // As `visage regions --landmarks` reads them: a name → [x, y, z] map (or a label
+    // file's "landmarks"), then the segmentation they drive.
+    let mesh = Arc::new(visage_core::mesh::default_face::default_face());
+    let context = MeshContext::new(Arc::clone(&mesh));
+    let (_, landmarks) = default_face_regions(&mesh).expect("committed labels");
+    let text = serde_json::to_string_pretty(&landmarks).expect("json");
+    fuzz(
+        "landmarks",
+        &[("l.json", text.into_bytes())],
+        cases(500),
+        |p| {
+            let Ok(text) = std::fs::read_to_string(p) else {
+                return false;
+            };
+            let Ok(value) = serde_json::from_str::<serde_json::Value>(&text) else {
+                return false;
+            };
+            let map = value.get("landmarks").cloned().unwrap_or(value);
+            serde_json::from_value::<Landmarks>(map)
+                .is_ok_and(|l| segment(&context, Some(&l)).is_ok())
+        },
     );
 }

@@ -364,4 +364,18 @@ fn gltf_accessors_that_panicked_the_gltf_crates_are_refused() {
     let err = load_bytes("int-positions.glb", &with_glb_json(&glb, &int_positions))
         .expect_err("integer positions are refused");
     assert!(err.to_string().contains("must be three floats"), "{err}");
+
+    // Found by tests/fuzz.rs: an image with no source, which gltf 1.4 unwraps.
+    let mut sourceless = doc.clone();
+    sourceless["images"] = serde_json::json!([{"name": "skin"}]);
+    sourceless["textures"] = serde_json::json!([{"source": 0}]);
+    sourceless["materials"] =
+        serde_json::json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]);
+    sourceless["meshes"][0]["primitives"][0]["material"] = serde_json::json!(0);
+    let err = load_bytes("sourceless.glb", &with_glb_json(&glb, &sourceless))
+        .expect_err("an image without a source is refused");
+    assert!(
+        err.to_string().contains("neither a URI nor a buffer view"),
+        "{err}"
+    );
 }

@@ -18,7 +18,7 @@ pub(crate) fn load(path: &Path, bytes: &[u8]) -> Result<RawMesh, MeshError> {
     // accessor unchecked (a panic on a bad index), so the indices it trusts are checked
     // here before it runs.
     let unchecked = gltf::Gltf::from_slice_without_validation(bytes).map_err(parse_error)?;
-    check_primitive_indices(path, unchecked.document.as_json())?;
+    check_unvalidated(path, unchecked.document.as_json())?;
     let gltf = gltf::Gltf {
         document: gltf::Document::from_json(unchecked.document.into_json()).map_err(parse_error)?,
         blob: unchecked.blob,
@@ -163,8 +163,22 @@ fn read_uri(path: &Path, uri: &str) -> Result<Vec<u8>, MeshError> {
 
 /// Checks that an accessor's bytes lie inside its buffer view and buffer, so that
 /// reading it cannot index out of bounds.
-/// Every accessor index a mesh primitive names (its attributes and indices) exists.
-fn check_primitive_indices(path: &Path, json: &gltf::json::Root) -> Result<(), MeshError> {
+/// What gltf 1.4 trusts without checking: every accessor index a mesh primitive names
+/// (its attributes and indices) exists, and every image has a source (a URI, or a
+/// buffer view with a MIME type), which `Image::source` unwraps.
+fn check_unvalidated(path: &Path, json: &gltf::json::Root) -> Result<(), MeshError> {
+    for (i, image) in json.images.iter().enumerate() {
+        let sourced = match image.buffer_view {
+            Some(_) => image.mime_type.is_some(),
+            None => image.uri.is_some(),
+        };
+        if !sourced {
+            return Err(MeshError::new(
+                path,
+                format!("image {i} has neither a URI nor a buffer view with a MIME type"),
+            ));
+        }
+    }
     let count = json.accessors.len();
     for (m, mesh) in json.meshes.iter().enumerate() {
         for (p, primitive) in mesh.primitives.iter().enumerate() {
