@@ -34,16 +34,7 @@ pub struct RegionsArgs {
 fn read_landmarks(path: &std::path::Path) -> anyhow::Result<Landmarks> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let value: serde_json::Value =
-        serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
-    // A label file carries its landmarks under "landmarks".
-    let map = value.get("landmarks").cloned().unwrap_or(value);
-    serde_json::from_value(map).with_context(|| {
-        format!(
-            "{}: landmarks must be {{\"name\": [x, y, z], ...}}",
-            path.display()
-        )
-    })
+    Landmarks::from_json(&text).with_context(|| path.display().to_string())
 }
 
 /// Runs `visage regions`.

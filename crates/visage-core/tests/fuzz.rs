@@ -256,8 +256,8 @@ fn fuzz_session_and_label_files() {
 
 #[test]
 fn fuzz_landmark_files() {
-    // As `visage regions --landmarks` reads them: a name → [x, y, z] map (or a label
-    // file's "landmarks"), then the segmentation they drive.
+    // As `visage regions --landmarks` reads them (`Landmarks::from_json`), then the
+    // segmentation they drive.
     let mesh = Arc::new(visage_core::mesh::default_face::default_face());
     let context = MeshContext::new(Arc::clone(&mesh));
     let (_, landmarks) = default_face_regions(&mesh).expect("committed labels");
@@ -267,15 +267,9 @@ fn fuzz_landmark_files() {
         &[("l.json", text.into_bytes())],
         cases(500),
         |p| {
-            let Ok(text) = std::fs::read_to_string(p) else {
-                return false;
-            };
-            let Ok(value) = serde_json::from_str::<serde_json::Value>(&text) else {
-                return false;
-            };
-            let map = value.get("landmarks").cloned().unwrap_or(value);
-            serde_json::from_value::<Landmarks>(map)
-                .is_ok_and(|l| segment(&context, Some(&l)).is_ok())
+            std::fs::read_to_string(p).is_ok_and(|text| {
+                Landmarks::from_json(&text).is_ok_and(|l| segment(&context, Some(&l)).is_ok())
+            })
         },
     );
 }

@@ -366,3 +366,21 @@ fn painting_filling_mirroring_growing_and_shrinking_are_undoable() {
     assert_eq!(history.redo(&mut labels).as_deref(), Some("paint cheeks"));
     assert_eq!(labels.get(tip), Region::Cheeks);
 }
+
+#[test]
+fn landmark_files_read_as_a_map_or_from_a_label_file() {
+    use visage_core::regions::{LandmarkFileError, Landmarks};
+    let map = Landmarks::from_json(r#"{"nose_tip": [0, 1, 2]}"#).expect("a map");
+    assert_eq!(map.get("nose_tip"), Some(Vec3::new(0.0, 1.0, 2.0)));
+    let label_file = Landmarks::from_json(r#"{"version": 1, "landmarks": {"chin": [3, 4, 5]}}"#)
+        .expect("a label file's landmarks");
+    assert_eq!(label_file.get("chin"), Some(Vec3::new(3.0, 4.0, 5.0)));
+    assert!(matches!(
+        Landmarks::from_json("{"),
+        Err(LandmarkFileError::NotJson(_))
+    ));
+    assert_eq!(
+        Landmarks::from_json(r#"{"chin": "here"}"#),
+        Err(LandmarkFileError::Shape)
+    );
+}

@@ -225,29 +225,27 @@ fn check_layout(path: &Path, accessor: &gltf::Accessor, role: Role) -> Result<()
         accessor.data_type(),
         accessor.normalized(),
     );
-    let fits = match role {
-        Role::Indices => {
-            dims == D::Scalar && matches!(data, C::U8 | C::U16 | C::U32) && !normalized
+    let problem = match role {
+        Role::Indices
+            if !(dims == D::Scalar && matches!(data, C::U8 | C::U16 | C::U32) && !normalized) =>
+        {
+            "triangle indices must be unsigned integer scalars"
         }
-        Role::Vec3 => dims == D::Vec3 && data == C::F32,
-        Role::TexCoord => {
-            dims == D::Vec2 && (data == C::F32 || (matches!(data, C::U8 | C::U16) && normalized))
+        Role::Vec3 if !(dims == D::Vec3 && data == C::F32) => {
+            "positions and normals must be three floats"
         }
-        Role::Unread => true,
-    };
-    if fits {
-        return Ok(());
-    }
-    let what = match role {
-        Role::Indices => "triangle indices must be unsigned integer scalars",
-        Role::Vec3 => "positions and normals must be three floats",
-        Role::TexCoord => "texture coordinates must be two floats or normalised integers",
-        Role::Unread => "",
+        Role::TexCoord
+            if !(dims == D::Vec2
+                && (data == C::F32 || (matches!(data, C::U8 | C::U16) && normalized))) =>
+        {
+            "texture coordinates must be two floats or normalised integers"
+        }
+        _ => return Ok(()),
     };
     Err(MeshError::new(
         path,
         format!(
-            "accessor {}: {what}, not {dims:?} of {data:?}{}",
+            "accessor {}: {problem}, not {dims:?} of {data:?}{}",
             accessor.index(),
             if normalized { " (normalised)" } else { "" }
         ),

@@ -188,6 +188,18 @@ impl BandDone<'_> {
         blend_normals(corners, self.rows.b1[i], self.rows.b2[i])
     }
 
+    /// [`normal`](Self::normal) at band indices `i` and `i + 1`, which show the same
+    /// triangle: its vertex normals looked up once.
+    #[inline]
+    pub(crate) fn normal_pair(&self, i: usize) -> (Vec3, Vec3) {
+        let corners = self.triangle_normals(self.rows.triangle[i]);
+        let (b1, b2) = (self.rows.b1, self.rows.b2);
+        (
+            blend_normals(corners, b1[i], b2[i]),
+            blend_normals(corners, b1[i + 1], b2[i + 1]),
+        )
+    }
+
     /// [`normal`](Self::normal) of every band index in `range`, into the x, y and z
     /// slices (each at least `range.len()` long), a block of [`LANES`] pixels at a
     /// time: one lookup of the vertex normals for a block of one triangle, else one

@@ -20,7 +20,10 @@ pub use file::{LabelFile, LabelFileError, fingerprint, rle_decode, rle_encode};
 pub use frame::FaceFrame;
 pub use mirror::MirrorPartners;
 pub use overlay::{overlay, tint};
-pub use segment::{Landmarks, SegmentError, Segmentation, SymmetryPlane, segment, symmetry_plane};
+pub use segment::{
+    LandmarkFileError, Landmarks, SegmentError, Segmentation, SymmetryPlane, segment,
+    symmetry_plane,
+};
 pub use topology::{Topology, VertexIndex};
 
 /// The committed label file of the embedded default face.

@@ -40,6 +40,26 @@ impl Landmarks {
     fn set(&mut self, name: &str, p: Vec3) {
         self.0.insert(name.to_string(), p.to_array());
     }
+
+    /// Landmarks from a landmark file's text: a `{"name": [x, y, z], ...}` map, or a
+    /// label file, whose landmarks are under `"landmarks"`.
+    pub fn from_json(text: &str) -> Result<Landmarks, LandmarkFileError> {
+        let value: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| LandmarkFileError::NotJson(e.to_string()))?;
+        let map = value.get("landmarks").cloned().unwrap_or(value);
+        serde_json::from_value(map).map_err(|_| LandmarkFileError::Shape)
+    }
+}
+
+/// Why a landmark file's text gave no landmarks.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum LandmarkFileError {
+    /// The text is not JSON.
+    #[error("not JSON: {0}")]
+    NotJson(String),
+    /// JSON of another shape.
+    #[error("landmarks must be {{\"name\": [x, y, z], ...}}")]
+    Shape,
 }
 
 /// Why a face could not be segmented.

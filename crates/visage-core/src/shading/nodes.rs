@@ -23,7 +23,7 @@ pub(crate) fn node_normal(done: &BandDone<'_>, row_start: usize, yc: f32, x: f32
         return done.normal(p);
     }
     if g.triangle[p] == g.triangle[p + 1] {
-        let (a, b) = (done.normal(p), done.normal(p + 1));
+        let (a, b) = done.normal_pair(p);
         return a + (b - a) * f;
     }
     let nearest = if f < 0.5 { p } else { p + 1 };
