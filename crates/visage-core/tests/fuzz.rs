@@ -2,14 +2,18 @@
 //! (with its MTL and a texture), glTF (data URI, and external buffer and image), GLB,
 //! session, label and landmark files, mutated by bit flips, chunk deletion and duplication,
 //! number tokens replaced by extremes, and truncation. Every case must end in `Ok` or a
-//! typed error, never a panic.
+//! typed error, never a panic, and may not allocate much more than reading its unmutated
+//! seed does (a length or count taken from the file and allocated before it is checked).
 //!
 //! The default run does a few thousand cases in seconds; `VISAGE_FUZZ_CASES=1000000
 //! cargo test --release fuzz` runs a long one.
 
+use std::alloc::System;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, PoisonError};
+
+use peakmem_alloc::{INSTRUMENTED_SYSTEM, PeakMemAlloc, PeakMemAllocTrait};
 
 use glam::Vec2;
 use visage_core::mesh::export::{glb_bytes, gltf_text, obj_text};
@@ -20,6 +24,29 @@ use visage_core::regions::{
 use visage_core::sculpt::Sculpt;
 use visage_core::session::Session;
 use visage_core::{Camera, Mesh, Shading, ShadingMode};
+
+/// Counts the bytes each case allocates at its peak.
+#[global_allocator]
+static ALLOCATOR: &PeakMemAlloc<System> = &INSTRUMENTED_SYSTEM;
+
+/// One case at a time across the test threads, so a case's peak is its own.
+static ONE_CASE: Mutex<()> = Mutex::new(());
+
+/// How much more than its unmutated seed a case may allocate at its peak: a mutation
+/// changes at most a few hundred bytes, so a legitimate reader stays close to the seed's
+/// peak, while a count from the file allocated unchecked goes far past it.
+const PEAK_FACTOR: usize = 4;
+/// Slack for allocations that do not scale with the input: buffers, error messages, a
+/// decoder's working memory (the PNG decoder takes about 0.5 MB on a corrupt stream,
+/// where the 4×4 seed's clean one takes 30 KB).
+const PEAK_SLACK_BYTES: usize = 1 << 20;
+
+/// The peak bytes allocated while `f` runs (with `ONE_CASE` held by the caller).
+fn peak_bytes<T>(f: impl FnOnce() -> T) -> (T, usize) {
+    ALLOCATOR.reset_peak_memory();
+    let out = f();
+    (out, ALLOCATOR.get_peak_memory())
+}
 
 /// Cases per file kind: `VISAGE_FUZZ_CASES` overrides the default.
 fn cases(default: usize) -> usize {
@@ -106,41 +133,83 @@ fn mutate(seed: &[u8], rng: &mut TestRng) -> Vec<u8> {
 }
 
 /// Runs `read` on `count` mutations of each of `seeds` (file name, bytes) written into
-/// one folder, one file mutated per case; fails on the first panic, naming the case.
+/// one folder, one file mutated per case; fails on the first panic, or the first case
+/// whose peak allocation passes `PEAK_FACTOR` times the seed's, naming the case.
 fn fuzz(kind: &str, seeds: &[(&str, Vec<u8>)], count: usize, read: impl Fn(&Path) -> bool) {
     let dir = tempfile::tempdir().expect("temp dir");
-    let write_all = || {
-        for (name, bytes) in seeds {
-            std::fs::write(dir.path().join(name), bytes).expect("write seed");
-        }
-    };
-    write_all();
+    for (name, bytes) in seeds {
+        std::fs::write(dir.path().join(name), bytes).expect("write seed");
+    }
     let main = dir.path().join(seeds[0].0);
-    assert!(read(&main), "{kind}: the unmutated seed must read");
+    let seed_peak = {
+        let _one = ONE_CASE.lock().unwrap_or_else(PoisonError::into_inner);
+        let (read_ok, peak) = peak_bytes(|| read(&main));
+        assert!(read_ok, "{kind}: the unmutated seed must read");
+        peak
+    };
+    let bound = PEAK_FACTOR * seed_peak + PEAK_SLACK_BYTES;
     let mut rng = TestRng(
         kind.bytes()
             .fold(0, |h: u64, b| h.wrapping_mul(31) + u64::from(b)),
     );
-    let (mut ok, mut refused) = (0, 0);
+    let (mut ok, mut refused, mut largest) = (0, 0, 0);
+    let started = std::time::Instant::now();
     for case in 0..count {
+        if case > 0 && case % 100_000 == 0 {
+            eprintln!(
+                "{kind}: {case} cases in {:.0} s",
+                started.elapsed().as_secs_f64()
+            );
+        }
         let (name, seed) = &seeds[case % seeds.len()];
+        let _one = ONE_CASE.lock().unwrap_or_else(PoisonError::into_inner);
         let mutated = mutate(seed, &mut rng);
         std::fs::write(dir.path().join(name), &mutated).expect("write case");
-        match catch_unwind(AssertUnwindSafe(|| read(&main))) {
-            Ok(true) => ok += 1,
-            Ok(false) => refused += 1,
-            Err(_) => {
-                let kept = std::env::temp_dir().join(format!("visage-fuzz-{kind}-{case}-{name}"));
-                let _ = std::fs::write(&kept, &mutated);
-                panic!(
-                    "{kind} case {case} ({name}) panicked; the input is in {}",
-                    kept.display()
-                );
+        let (outcome, peak) = peak_bytes(|| catch_unwind(AssertUnwindSafe(|| read(&main))));
+        let failure = match outcome {
+            Ok(true) => {
+                ok += 1;
+                None
             }
+            Ok(false) => {
+                refused += 1;
+                None
+            }
+            Err(_) => Some("panicked".to_string()),
+        };
+        let failure = failure.or_else(|| {
+            (peak > bound).then(|| {
+                format!("allocated {peak} bytes at its peak, past its bound of {bound} ({PEAK_FACTOR}× the seed's {seed_peak} + {PEAK_SLACK_BYTES})")
+            })
+        });
+        if let Some(failure) = failure {
+            let kept = std::env::temp_dir().join(format!("visage-fuzz-{kind}-{case}-{name}"));
+            let _ = std::fs::write(&kept, &mutated);
+            panic!(
+                "{kind} case {case} ({name}) {failure}; the input is in {}",
+                kept.display()
+            );
         }
+        largest = largest.max(peak);
         std::fs::write(dir.path().join(name), seed).expect("restore seed");
     }
-    eprintln!("{kind}: {count} cases, {ok} read, {refused} refused with an error");
+    eprintln!(
+        "{kind}: {count} cases in {:.1} s, {ok} read, {refused} refused with an error; peak allocation {largest} bytes at most, against {seed_peak} for the seed",
+        started.elapsed().as_secs_f64()
+    );
+}
+
+#[test]
+#[should_panic(expected = "past its bound")]
+fn a_reader_that_allocates_from_an_unchecked_count_fails_the_fuzz() {
+    // What the bound is for: a reader that trusts a length from the file.
+    let seed = b"count 16\n".to_vec();
+    fuzz("hungry", &[("c.txt", seed.clone())], 200, |p| {
+        let bytes = std::fs::read(p).unwrap_or_default();
+        let count = if bytes == seed { 16 } else { 64 << 20 };
+        std::hint::black_box(vec![1u8; count]);
+        true
+    });
 }
 
 /// A small mesh with texture coordinates on every corner.

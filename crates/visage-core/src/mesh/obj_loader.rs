@@ -26,13 +26,15 @@ pub(crate) fn load(path: &Path, bytes: &[u8]) -> Result<RawMesh, MeshError> {
 /// like a GLB (which [`super::Mesh::from_bytes`] reads as one whatever its name).
 pub(crate) fn load_file(path: &Path) -> Result<Option<RawMesh>, MeshError> {
     let mut file = std::fs::File::open(path).map_err(|e| MeshError::io(path, e))?;
+    // The buffer fits a small file (a 1 KB OBJ does not take a 16 MB one).
+    let len_hint = file.metadata().map_or(u64::MAX, |m| m.len());
     let mut magic = [0u8; 4];
     let magic_len = read_up_to(&mut file, &mut magic).map_err(|e| MeshError::io(path, e))?;
     if magic[..magic_len] == *b"glTF" {
         return Ok(None);
     }
     let mut reader = std::io::Read::chain(&magic[..magic_len], file);
-    match obj_parse::parse_reader(&mut reader, |mtl| load_mtl(path, mtl)) {
+    match obj_parse::parse_reader(&mut reader, len_hint, |mtl| load_mtl(path, mtl)) {
         Ok(Some(parsed)) => build(path, parsed).map(Some),
         Ok(None) => Ok(None),
         Err(e) => Err(MeshError::io(path, e)),

@@ -50,12 +50,16 @@ pub(crate) fn parse(
 
 /// [`parse`] on a file read block by block: one reused buffer instead of the whole file
 /// in memory (faulting in a fresh 193 MB buffer costs more than parsing it on this
-/// class of machine). `Ok(None)` when the file needs tobj.
+/// class of machine), no larger than the `len_hint` bytes the file is expected to hold
+/// (plus one, to see its end in one read). `Ok(None)` when the file needs tobj.
 pub(crate) fn parse_reader(
     reader: &mut impl Read,
+    len_hint: u64,
     load_mtl: impl Fn(&Path) -> tobj::MTLLoadResult,
 ) -> std::io::Result<Option<Parsed>> {
-    parse_blocks(reader, READ_BLOCK_BYTES, load_mtl)
+    let block = usize::try_from(len_hint.saturating_add(1))
+        .map_or(READ_BLOCK_BYTES, |n| n.min(READ_BLOCK_BYTES));
+    parse_blocks(reader, block, load_mtl)
 }
 
 /// [`parse_reader`] with blocks of `block_bytes` (tests use tiny ones).

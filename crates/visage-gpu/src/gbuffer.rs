@@ -1,0 +1,258 @@
+//! The G-buffer pass: the mesh rasterised by the GPU into normal, barycentric, id and
+//! depth targets (`shaders/gbuffer.wgsl`).
+
+use bytemuck::{Pod, Zeroable};
+use glam::Mat3;
+use visage_core::Scene;
+
+use crate::mesh_buffers::MeshBuffers;
+
+/// `Frame` in `gbuffer.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+struct FrameUniform {
+    clip_from_model: [[f32; 4]; 4],
+    normal_from_model: [[f32; 4]; 3],
+    cull_backfaces: u32,
+    pad: [u32; 3],
+}
+
+pub(crate) const NORMAL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
+pub(crate) const BARY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Float;
+pub(crate) const ID_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// The G-buffer's targets at one size.
+pub(crate) struct GTargets {
+    pub(crate) width: u32,
+    pub(crate) height: u32,
+    pub(crate) normal: wgpu::TextureView,
+    pub(crate) bary: wgpu::TextureView,
+    pub(crate) id_texture: wgpu::Texture,
+    pub(crate) id: wgpu::TextureView,
+    depth: wgpu::TextureView,
+}
+
+impl GTargets {
+    pub(crate) fn new(device: &wgpu::Device, width: u32, height: u32) -> GTargets {
+        let target = |label, format| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d {
+                    width,
+                    height,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::TEXTURE_BINDING
+                    | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            })
+        };
+        let view = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor::default());
+        let id_texture = target("g-buffer id", ID_FORMAT);
+        GTargets {
+            width,
+            height,
+            normal: view(&target("g-buffer normal", NORMAL_FORMAT)),
+            bary: view(&target("g-buffer barycentrics", BARY_FORMAT)),
+            id: view(&id_texture),
+            id_texture,
+            depth: view(&target("g-buffer depth", DEPTH_FORMAT)),
+        }
+    }
+}
+
+/// The G-buffer pipeline.
+pub(crate) struct GBufferPass {
+    pipeline: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+    uniform: wgpu::Buffer,
+}
+
+impl GBufferPass {
+    pub(crate) fn new(device: &wgpu::Device) -> GBufferPass {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("gbuffer.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(crate::shaders::GBUFFER.into()),
+        });
+        let storage = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::VERTEX,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only: true },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("g-buffer"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+                storage(1),
+                storage(2),
+                storage(3),
+                storage(4),
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("g-buffer"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let target = |format| {
+            Some(wgpu::ColorTargetState {
+                format,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })
+        };
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("g-buffer"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                front_face: wgpu::FrontFace::Ccw,
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[
+                    target(NORMAL_FORMAT),
+                    target(BARY_FORMAT),
+                    target(ID_FORMAT),
+                ],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let uniform = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("g-buffer frame"),
+            size: std::mem::size_of::<FrameUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        GBufferPass {
+            pipeline,
+            layout,
+            uniform,
+        }
+    }
+
+    /// Records the pass drawing `mesh` for `scene` into `targets`.
+    pub(crate) fn record(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &Scene,
+        mesh: &MeshBuffers,
+        targets: &GTargets,
+    ) {
+        let normal_from_model = Mat3::from_mat4(scene.world_from_model)
+            .inverse()
+            .transpose();
+        let frame = FrameUniform {
+            clip_from_model: scene
+                .clip_from_model(targets.width, targets.height)
+                .to_cols_array_2d(),
+            normal_from_model: [
+                normal_from_model.x_axis.extend(0.0).to_array(),
+                normal_from_model.y_axis.extend(0.0).to_array(),
+                normal_from_model.z_axis.extend(0.0).to_array(),
+            ],
+            cull_backfaces: u32::from(scene.cull_backfaces),
+            pad: [0; 3],
+        };
+        queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&frame));
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("g-buffer"),
+            layout: &self.layout,
+            entries: &[
+                entry(0, &self.uniform),
+                entry(1, &mesh.positions),
+                entry(2, &mesh.normals),
+                entry(3, &mesh.indices),
+                entry(4, &mesh.labels),
+            ],
+        });
+        let clear = |view| {
+            Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                    store: wgpu::StoreOp::Store,
+                },
+            })
+        };
+        let mut id = clear(&targets.id);
+        if let Some(id) = &mut id {
+            // NO_TRIANGLE.
+            id.ops.load = wgpu::LoadOp::Clear(wgpu::Color {
+                r: f64::from(u32::MAX),
+                g: 0.0,
+                b: 0.0,
+                a: 0.0,
+            });
+        }
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("g-buffer"),
+            color_attachments: &[clear(&targets.normal), clear(&targets.bary), id],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &targets.depth,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &bind_group, &[]);
+        pass.draw(0..3 * mesh.triangle_count, 0..1);
+    }
+}
+
+/// A whole-buffer binding.
+pub(crate) fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+    wgpu::BindGroupEntry {
+        binding,
+        resource: buffer.as_entire_binding(),
+    }
+}

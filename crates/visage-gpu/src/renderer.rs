@@ -1,0 +1,152 @@
+//! The GPU renderer: a scene and a shading mode in, the core's [`Frame`] out.
+
+use std::time::Instant;
+
+use visage_core::raster::NO_TRIANGLE;
+use visage_core::shading::Lobe;
+use visage_core::{Frame, Scene, Shading, ShadingMode};
+
+use crate::gbuffer::{GBufferPass, GTargets};
+use crate::mesh_buffers::MeshBuffers;
+use crate::readback;
+use crate::shade::{ShadePass, ShadeTargets, ShadeUniform};
+use crate::{Gpu, GpuError};
+
+/// The largest frame side the renderer draws (a screenshot's limit).
+pub const MAX_SIDE: u32 = 8192;
+
+/// A frame drawn on the GPU and read back, with the time it took.
+#[derive(Clone, Debug)]
+pub struct GpuFrame {
+    /// The frame, as the core's renderer fills it.
+    pub frame: Frame,
+    /// Submit to done, including the read-back, in milliseconds.
+    pub gpu_ms: f64,
+}
+
+/// Draws scenes on one device, keeping its pipelines, the mesh's buffers and the
+/// targets between frames.
+pub struct GpuRenderer {
+    gpu: Gpu,
+    gbuffer: GBufferPass,
+    exact: ShadePass,
+    mesh: Option<MeshBuffers>,
+    targets: Option<(GTargets, ShadeTargets)>,
+}
+
+impl GpuRenderer {
+    /// Builds the pipelines on `gpu`'s device.
+    pub fn new(gpu: Gpu) -> GpuRenderer {
+        let device = &gpu.device;
+        GpuRenderer {
+            gbuffer: GBufferPass::new(device),
+            exact: ShadePass::new(
+                device,
+                "shade_exact",
+                crate::shaders::SHADE_EXACT,
+                "shade_exact",
+            ),
+            mesh: None,
+            targets: None,
+            gpu,
+        }
+    }
+
+    /// The device drawn on.
+    pub fn gpu(&self) -> &Gpu {
+        &self.gpu
+    }
+
+    /// Whether the renderer draws `mode`.
+    pub fn draws(mode: ShadingMode) -> bool {
+        matches!(
+            mode,
+            ShadingMode::Phong | ShadingMode::PhongScalar | ShadingMode::PhongReflect
+        )
+    }
+
+    /// Draws `scene` at `width × height` in `shading`'s mode and reads the frame back.
+    pub fn render(
+        &mut self,
+        scene: &Scene,
+        width: u32,
+        height: u32,
+        shading: &Shading,
+    ) -> Result<GpuFrame, GpuError> {
+        let lobe = match shading.mode {
+            ShadingMode::Phong | ShadingMode::PhongScalar => Lobe::Blinn,
+            ShadingMode::PhongReflect => Lobe::Reflect,
+            other => return Err(GpuError::Unsupported(other.name())),
+        };
+        let side = width.max(height);
+        if width == 0 || height == 0 || side > MAX_SIDE {
+            return Err(GpuError::TooLarge {
+                what: "the frame side",
+                size: u64::from(side),
+                limit: u64::from(MAX_SIDE),
+            });
+        }
+        let started = Instant::now();
+        let (device, queue) = (&self.gpu.device, &self.gpu.queue);
+        if self
+            .mesh
+            .as_ref()
+            .is_none_or(|m| !m.holds(&scene.mesh, &scene.labels))
+        {
+            self.mesh = None;
+            self.mesh = Some(MeshBuffers::new(device, &scene.mesh, &scene.labels)?);
+        }
+        if self
+            .targets
+            .as_ref()
+            .is_none_or(|(g, _)| (g.width, g.height) != (width, height))
+        {
+            self.targets = Some((
+                GTargets::new(device, width, height),
+                ShadeTargets::new(device, width, height),
+            ));
+        }
+        let (Some(mesh), Some((g, out))) = (&self.mesh, &self.targets) else {
+            return Err(GpuError::Device("the mesh or targets were not made".into()));
+        };
+        let mut encoder = device.create_command_encoder(&Default::default());
+        self.gbuffer
+            .record(device, queue, &mut encoder, scene, mesh, g);
+        let terms = ShadeUniform::of(scene, lobe, width, height, shading.record_intensities);
+        self.exact
+            .record(device, queue, &mut encoder, &terms, mesh, g, out);
+        queue.submit([encoder.finish()]);
+        let colour = readback::read_buffer(device, queue, &out.colour)?;
+        let ids = readback::read_texture_u32(device, queue, &g.id_texture)?;
+        let intensity = if shading.record_intensities {
+            Some(readback::read_buffer(device, queue, &out.intensity)?)
+        } else {
+            None
+        };
+        let gpu_ms = started.elapsed().as_secs_f64() * 1e3;
+        let mut frame = Frame::new(width, height, scene.background);
+        let colour: &[[f32; 4]] = bytemuck::cast_slice(&colour);
+        for (i, c) in colour.iter().enumerate() {
+            (frame.r[i], frame.g[i], frame.b[i]) = (c[0], c[1], c[2]);
+        }
+        for (t, id) in frame.triangle.iter_mut().zip(ids) {
+            *t = if id == NO_TRIANGLE {
+                NO_TRIANGLE
+            } else {
+                id & 0x01ff_ffff
+            };
+        }
+        match intensity {
+            Some(bytes) => {
+                let pairs: &[[f32; 2]] = bytemuck::cast_slice(&bytes);
+                frame.diffuse = pairs.iter().map(|p| p[0]).collect();
+                frame.specular = pairs.iter().map(|p| p[1]).collect();
+            }
+            None => {
+                frame.diffuse.clear();
+                frame.specular.clear();
+            }
+        }
+        Ok(GpuFrame { frame, gpu_ms })
+    }
+}

@@ -1,0 +1,230 @@
+//! The shading passes: compute shaders over the G-buffer writing colour (and, where
+//! recorded, intensity) buffers.
+
+use bytemuck::{Pod, Zeroable};
+use visage_core::Scene;
+use visage_core::shading::fastmath::Power;
+use visage_core::shading::{Lobe, MAX_LIGHTS, SurfaceTerms};
+
+use crate::gbuffer::{GTargets, entry};
+use crate::mesh_buffers::MeshBuffers;
+
+/// `Light` in `common.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+struct LightEntry {
+    dir: [f32; 4],
+    half: [f32; 4],
+    color: [f32; 4],
+}
+
+/// `Shade` in `common.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub(crate) struct ShadeUniform {
+    lights: [LightEntry; MAX_LIGHTS],
+    view: [f32; 4],
+    background: [f32; 4],
+    albedo: [f32; 4],
+    ka: f32,
+    kd: f32,
+    ks: f32,
+    shininess: f32,
+    light_count: u32,
+    lobe: u32,
+    int_power: u32,
+    use_maps: u32,
+    width: u32,
+    height: u32,
+    record: u32,
+    has_uvs: u32,
+}
+
+impl ShadeUniform {
+    /// The frame-constant terms of `scene` at `width × height`.
+    pub(crate) fn of(scene: &Scene, lobe: Lobe, width: u32, height: u32, record: bool) -> Self {
+        let has_uvs = scene.mesh.corner_uvs.is_some();
+        let terms = SurfaceTerms::of(scene);
+        let mut lights = [LightEntry::default(); MAX_LIGHTS];
+        for (entry, l) in lights.iter_mut().zip(&terms.lights) {
+            *entry = LightEntry {
+                dir: l.dir.extend(l.l_dot_v).to_array(),
+                half: l.half.extend(0.0).to_array(),
+                color: l.color.extend(0.0).to_array(),
+            };
+        }
+        ShadeUniform {
+            lights,
+            view: scene.view_dir().extend(0.0).to_array(),
+            background: scene.background.extend(1.0).to_array(),
+            albedo: scene.material.albedo.extend(1.0).to_array(),
+            ka: terms.ka,
+            kd: terms.kd,
+            ks: terms.ks,
+            shininess: terms.shininess,
+            light_count: terms.lights.len() as u32,
+            lobe: match lobe {
+                Lobe::Blinn => 0,
+                Lobe::Reflect => 1,
+            },
+            int_power: u32::from(matches!(Power::of(terms.shininess), Power::Int(_))),
+            use_maps: u32::from(scene.material.use_maps),
+            width,
+            height,
+            record: u32::from(record),
+            has_uvs: u32::from(has_uvs),
+        }
+    }
+}
+
+/// The per-pixel outputs of shading at one size.
+pub(crate) struct ShadeTargets {
+    pub(crate) colour: wgpu::Buffer,
+    pub(crate) intensity: wgpu::Buffer,
+}
+
+impl ShadeTargets {
+    pub(crate) fn new(device: &wgpu::Device, width: u32, height: u32) -> ShadeTargets {
+        let px = u64::from(width) * u64::from(height);
+        let buffer = |label, size| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            })
+        };
+        ShadeTargets {
+            colour: buffer("colour", px * 16),
+            intensity: buffer("intensity", px * 8),
+        }
+    }
+}
+
+/// One compute pipeline of the shading shaders and the layout they all share.
+pub(crate) struct ShadePass {
+    pipeline: wgpu::ComputePipeline,
+    layout: wgpu::BindGroupLayout,
+    uniform: wgpu::Buffer,
+}
+
+impl ShadePass {
+    /// The pipeline of `entry_point` in `source` (which has `common.wgsl` prepended).
+    pub(crate) fn new(
+        device: &wgpu::Device,
+        label: &'static str,
+        source: &'static str,
+        entry_point: &'static str,
+    ) -> ShadePass {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(label),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
+        });
+        let buffer = |binding, ty| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let texture = |binding, sample_type| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Texture {
+                sample_type,
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
+            },
+            count: None,
+        };
+        let read = wgpu::BufferBindingType::Storage { read_only: true };
+        let write = wgpu::BufferBindingType::Storage { read_only: false };
+        let float = wgpu::TextureSampleType::Float { filterable: false };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("shade"),
+            entries: &[
+                buffer(0, wgpu::BufferBindingType::Uniform),
+                texture(1, float),
+                texture(2, float),
+                texture(3, wgpu::TextureSampleType::Uint),
+                buffer(4, read),
+                buffer(5, read),
+                buffer(6, read),
+                buffer(7, read),
+                buffer(8, write),
+                buffer(9, write),
+                buffer(10, read),
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some(label),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(label),
+            layout: Some(&pipeline_layout),
+            module: &module,
+            entry_point: Some(entry_point),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        let uniform = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("shade terms"),
+            size: std::mem::size_of::<ShadeUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        ShadePass {
+            pipeline,
+            layout,
+            uniform,
+        }
+    }
+
+    /// Records one invocation per pixel of `g`, 8 × 8 per workgroup.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn record(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        terms: &ShadeUniform,
+        mesh: &MeshBuffers,
+        g: &GTargets,
+        out: &ShadeTargets,
+    ) {
+        queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(terms));
+        let view = |binding, view| wgpu::BindGroupEntry {
+            binding,
+            resource: wgpu::BindingResource::TextureView(view),
+        };
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("shade"),
+            layout: &self.layout,
+            entries: &[
+                entry(0, &self.uniform),
+                view(1, &g.normal),
+                view(2, &g.bary),
+                view(3, &g.id),
+                entry(4, &mesh.materials),
+                entry(5, &mesh.triangle_material),
+                entry(6, &mesh.texels),
+                entry(7, &mesh.srgb_to_linear),
+                entry(8, &out.colour),
+                entry(9, &out.intensity),
+                entry(10, &mesh.corner_uvs),
+            ],
+        });
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("shade"),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &bind_group, &[]);
+        pass.dispatch_workgroups(g.width.div_ceil(8), g.height.div_ceil(8), 1);
+    }
+}
