@@ -11,7 +11,7 @@
 use std::alloc::System;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
-use std::sync::{Arc, Mutex, PoisonError};
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 
 use peakmem_alloc::{INSTRUMENTED_SYSTEM, PeakMemAlloc, PeakMemAllocTrait};
 
@@ -29,8 +29,13 @@ use visage_core::{Camera, Mesh, Shading, ShadingMode};
 #[global_allocator]
 static ALLOCATOR: &PeakMemAlloc<System> = &INSTRUMENTED_SYSTEM;
 
-/// One case at a time across the test threads, so a case's peak is its own.
-static ONE_CASE: Mutex<()> = Mutex::new(());
+/// One test at a time, set-up included, so a case's peak is its own.
+static ONE_TEST: Mutex<()> = Mutex::new(());
+
+/// Holds [`ONE_TEST`] for the rest of a test.
+fn alone() -> MutexGuard<'static, ()> {
+    ONE_TEST.lock().unwrap_or_else(PoisonError::into_inner)
+}
 
 /// How much more than its unmutated seed a case may allocate at its peak: a mutation
 /// changes at most a few hundred bytes, so a legitimate reader stays close to the seed's
@@ -41,7 +46,7 @@ const PEAK_FACTOR: usize = 4;
 /// where the 4×4 seed's clean one takes 30 KB).
 const PEAK_SLACK_BYTES: usize = 1 << 20;
 
-/// The peak bytes allocated while `f` runs (with `ONE_CASE` held by the caller).
+/// The peak bytes allocated while `f` runs (with [`alone`] held by the test).
 fn peak_bytes<T>(f: impl FnOnce() -> T) -> (T, usize) {
     ALLOCATOR.reset_peak_memory();
     let out = f();
@@ -136,17 +141,21 @@ fn mutate(seed: &[u8], rng: &mut TestRng) -> Vec<u8> {
 /// one folder, one file mutated per case; fails on the first panic, or the first case
 /// whose peak allocation passes `PEAK_FACTOR` times the seed's, naming the case.
 fn fuzz(kind: &str, seeds: &[(&str, Vec<u8>)], count: usize, read: impl Fn(&Path) -> bool) {
-    let dir = tempfile::tempdir().expect("temp dir");
+    // In memory where the machine has a tmpfs: on a disk, truncating each case's file
+    // (and the discard it issues) costs ten times the parsing.
+    let shm = Path::new("/dev/shm");
+    let dir = if shm.is_dir() {
+        tempfile::tempdir_in(shm)
+    } else {
+        tempfile::tempdir()
+    }
+    .expect("temp dir");
     for (name, bytes) in seeds {
         std::fs::write(dir.path().join(name), bytes).expect("write seed");
     }
     let main = dir.path().join(seeds[0].0);
-    let seed_peak = {
-        let _one = ONE_CASE.lock().unwrap_or_else(PoisonError::into_inner);
-        let (read_ok, peak) = peak_bytes(|| read(&main));
-        assert!(read_ok, "{kind}: the unmutated seed must read");
-        peak
-    };
+    let (read_ok, seed_peak) = peak_bytes(|| read(&main));
+    assert!(read_ok, "{kind}: the unmutated seed must read");
     let bound = PEAK_FACTOR * seed_peak + PEAK_SLACK_BYTES;
     let mut rng = TestRng(
         kind.bytes()
@@ -162,7 +171,6 @@ fn fuzz(kind: &str, seeds: &[(&str, Vec<u8>)], count: usize, read: impl Fn(&Path
             );
         }
         let (name, seed) = &seeds[case % seeds.len()];
-        let _one = ONE_CASE.lock().unwrap_or_else(PoisonError::into_inner);
         let mutated = mutate(seed, &mut rng);
         std::fs::write(dir.path().join(name), &mutated).expect("write case");
         let (outcome, peak) = peak_bytes(|| catch_unwind(AssertUnwindSafe(|| read(&main))));
@@ -202,6 +210,7 @@ fn fuzz(kind: &str, seeds: &[(&str, Vec<u8>)], count: usize, read: impl Fn(&Path
 #[test]
 #[should_panic(expected = "past its bound")]
 fn a_reader_that_allocates_from_an_unchecked_count_fails_the_fuzz() {
+    let _alone = alone();
     // What the bound is for: a reader that trusts a length from the file.
     let seed = b"count 16\n".to_vec();
     fuzz("hungry", &[("c.txt", seed.clone())], 200, |p| {
@@ -245,6 +254,7 @@ fn loads(path: &Path) -> bool {
 
 #[test]
 fn fuzz_obj_with_its_mtl_and_texture() {
+    let _alone = alone();
     let obj = format!("mtllib m.mtl\nusemtl skin\n{}", obj_text(&small_mesh()));
     let mtl = b"newmtl skin\nKd 0.8 0.6 0.5\nKs 0.2 0.2 0.2\nmap_Kd t.png\n".to_vec();
     let seeds = [
@@ -257,6 +267,7 @@ fn fuzz_obj_with_its_mtl_and_texture() {
 
 #[test]
 fn fuzz_gltf_with_a_data_uri_and_glb() {
+    let _alone = alone();
     let mesh = small_mesh();
     fuzz(
         "gltf",
@@ -269,6 +280,7 @@ fn fuzz_gltf_with_a_data_uri_and_glb() {
 
 #[test]
 fn fuzz_gltf_with_an_external_buffer_and_image() {
+    let _alone = alone();
     // The data URI moved into m.bin, and a texture in t.png.
     let mesh = small_mesh();
     let mut doc: serde_json::Value = serde_json::from_str(&gltf_text(&mesh)).expect("json");
@@ -297,6 +309,7 @@ fn fuzz_gltf_with_an_external_buffer_and_image() {
 
 #[test]
 fn fuzz_session_and_label_files() {
+    let _alone = alone();
     let mesh = Arc::new(visage_core::mesh::default_face::default_face());
     let context = MeshContext::new(Arc::clone(&mesh));
     let (labels, landmarks) = default_face_regions(&mesh).expect("committed labels");
@@ -325,6 +338,7 @@ fn fuzz_session_and_label_files() {
 
 #[test]
 fn fuzz_landmark_files() {
+    let _alone = alone();
     // As `visage regions --landmarks` reads them (`Landmarks::from_json`), then the
     // segmentation they drive.
     let mesh = Arc::new(visage_core::mesh::default_face::default_face());
