@@ -75,6 +75,64 @@ fn render_writes_a_png_and_a_complete_report() {
 }
 
 #[test]
+fn render_on_the_gpu_draws_the_cpus_picture_and_falls_back_with_a_note() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let args = |extra: &[&'static str]| {
+        let mut a = vec!["render", "--size", "128x96", "--mode", "phong-reflect"];
+        a.extend_from_slice(extra);
+        a
+    };
+    let gpu = visage(
+        &args(&[
+            "--gpu", "--out", "g.png", "--json", "g.json", "--repeat", "2",
+        ]),
+        dir.path(),
+    );
+    assert!(gpu.status.success(), "{}", stderr(&gpu));
+    let stdout = String::from_utf8_lossy(&gpu.stdout);
+    assert!(stdout.contains("on the GPU"), "{stdout}");
+    let report = read_json(dir.path(), "g.json");
+    assert!(
+        report["renderer"]
+            .as_str()
+            .is_some_and(|r| r.starts_with("gpu: ")),
+        "{report}"
+    );
+    let cpu = visage(&args(&["--out", "c.png", "--json", "c.json"]), dir.path());
+    assert!(cpu.status.success(), "{}", stderr(&cpu));
+    assert_eq!(read_json(dir.path(), "c.json")["renderer"], "cpu");
+    // The same picture to within a level of 8-bit rounding on a few pixels.
+    let (g, c) = (
+        image::open(dir.path().join("g.png"))
+            .expect("GPU PNG")
+            .to_rgb8(),
+        image::open(dir.path().join("c.png"))
+            .expect("CPU PNG")
+            .to_rgb8(),
+    );
+    let worst = g
+        .as_raw()
+        .iter()
+        .zip(c.as_raw())
+        .map(|(a, b)| a.abs_diff(*b))
+        .max();
+    assert!(worst.is_some_and(|w| w <= 2), "worst difference {worst:?}");
+    // The datapath is the CPU's: a note, and the CPU's picture.
+    let datapath = visage(
+        &[
+            "render", "--gpu", "--size", "32x32", "--mode", "datapath", "--out", "d.png",
+        ],
+        dir.path(),
+    );
+    assert!(datapath.status.success(), "{}", stderr(&datapath));
+    assert!(
+        stderr(&datapath).contains("does not draw the datapath mode"),
+        "{}",
+        stderr(&datapath)
+    );
+}
+
+#[test]
 fn compare_reports_every_mode() {
     let dir = tempfile::tempdir().expect("temp dir");
     let out = visage(

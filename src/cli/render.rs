@@ -36,6 +36,10 @@ pub struct RenderArgs {
     pub heatmap: Option<PathBuf>,
     #[command(flatten)]
     pub heatmap_scale: HeatmapArgs,
+    /// Draw with the GPU renderer (`visage-gpu`); where no adapter can be had, or the
+    /// mode is the CPU's (`datapath`), a one-line note says so and the CPU draws.
+    #[arg(long)]
+    pub gpu: bool,
     /// Render this many times and report the median timings.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub repeat: u32,
@@ -50,6 +54,8 @@ struct MeshReport {
 
 #[derive(Serialize)]
 struct RenderReport {
+    /// `cpu`, or `gpu: ADAPTER`.
+    renderer: String,
     mesh: MeshReport,
     size: [u32; 2],
     mode: ShadingMode,
@@ -66,12 +72,123 @@ struct RenderReport {
     datapath: Option<visage_core::datapath::FrameReport>,
 }
 
+/// The GPU renderer for `visage render --gpu`, `compare --gpu` and `bench --gpu`, or
+/// `None` after a one-line note when there is no adapter.
+pub fn gpu_renderer() -> Option<visage_gpu::GpuRenderer> {
+    match visage_gpu::Gpu::headless() {
+        Ok(gpu) => Some(visage_gpu::GpuRenderer::new(gpu)),
+        Err(e) => {
+            eprintln!("note: {e}; the CPU renderer draws instead");
+            None
+        }
+    }
+}
+
+/// Median timings of `repeat` GPU frames and the last frame; `None` (after a note)
+/// where the GPU cannot draw this.
+fn render_on_gpu(
+    gpu: &mut visage_gpu::GpuRenderer,
+    scene: &visage_core::Scene,
+    (w, h): (u32, u32),
+    shading: &visage_core::Shading,
+    repeat: u32,
+) -> anyhow::Result<Option<(visage_core::Frame, [f64; 3])>> {
+    if !visage_gpu::GpuRenderer::draws(shading.mode) {
+        eprintln!(
+            "note: the GPU renderer does not draw the {} mode; the CPU renderer draws instead",
+            shading.mode
+        );
+        return Ok(None);
+    }
+    let (mut frame_ms, mut raster_ms, mut shade_ms) = (Vec::new(), Vec::new(), Vec::new());
+    let mut last = None;
+    for _ in 0..repeat {
+        let f = gpu.render(scene, w, h, shading)?;
+        frame_ms.push(f.frame_ms);
+        raster_ms.push(f.raster_ms.unwrap_or(f64::NAN));
+        shade_ms.push(f.shade_ms.unwrap_or(f64::NAN));
+        last = Some(f.frame);
+    }
+    Ok(last.map(|frame| {
+        (
+            frame,
+            [median(frame_ms), median(raster_ms), median(shade_ms)],
+        )
+    }))
+}
+
 /// Runs `visage render`.
 pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     let scene = args.scene.scene()?;
     let (w, h) = args.scene.size;
     let pool = args.scene.thread_pool()?;
     let shading = args.shading.shading(args.mode)?;
+    if args.gpu
+        && let Some(mut gpu) = gpu_renderer()
+        && let Some((frame, [frame_ms, raster_ms, shade_ms])) =
+            render_on_gpu(&mut gpu, &scene, (w, h), &shading, args.repeat)?
+    {
+        frame
+            .save_png(&args.out, args.depth16)
+            .with_context(|| format!("cannot write {}", args.out.display()))?;
+        let covered_px = frame
+            .triangle
+            .iter()
+            .filter(|&&t| t != visage_core::raster::NO_TRIANGLE)
+            .count();
+        let adapter = gpu.gpu().describe();
+        let timed = |ms: f64| {
+            if ms.is_nan() {
+                "untimed".to_string()
+            } else {
+                format!("{ms:.2} ms")
+            }
+        };
+        println!(
+            "{}: {} {}x{} on the GPU ({adapter}), {} px covered, frame {:.2} ms from recording to read-back (GPU raster {}, shade {})",
+            args.out.display(),
+            args.mode,
+            w,
+            h,
+            covered_px,
+            frame_ms,
+            timed(raster_ms),
+            timed(shade_ms),
+        );
+        if let Some(path) = &args.json {
+            let report = RenderReport {
+                renderer: format!("gpu: {adapter}"),
+                mesh: MeshReport {
+                    vertices: scene.mesh.vertex_count(),
+                    triangles: scene.mesh.triangle_count(),
+                    dropped: scene.mesh.stats.dropped_degenerate,
+                },
+                size: [w, h],
+                mode: args.mode,
+                covered_px,
+                threads: 0,
+                frame_ms,
+                raster_ms,
+                shade_ms,
+                shade_ns_per_px: shade_ms * 1e6 / covered_px.max(1) as f64,
+                repeat: args.repeat,
+                scene: scene.describe(w, h),
+                datapath: None,
+            };
+            let text = serde_json::to_string_pretty(&report)?;
+            std::fs::write(path, text)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+        }
+        if let Some(path) = &args.heatmap {
+            // Against the GPU's own exact Phong.
+            let scale = args.heatmap_scale.scale()?;
+            let reference = gpu.render(&scene, w, h, &ShadingMode::Phong.into())?.frame;
+            visage_core::heatmap::heatmap(&frame, &reference, scale)
+                .save_with_format(path, image::ImageFormat::Png)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+        }
+        return Ok(());
+    }
     let mut renderer = Renderer::default();
     let (mut frame_times, mut raster_times, mut shade_times, mut ns_per_px) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -94,6 +211,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         .with_context(|| format!("cannot write {}", args.out.display()))?;
     let covered_px = renderer.covered_px;
     let report = RenderReport {
+        renderer: "cpu".to_string(),
         mesh: MeshReport {
             vertices: scene.mesh.vertex_count(),
             triangles: scene.mesh.triangle_count(),

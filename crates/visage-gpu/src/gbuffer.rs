@@ -179,6 +179,7 @@ impl GBufferPass {
         scene: &Scene,
         mesh: &MeshBuffers,
         targets: &GTargets,
+        timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
         let normal_from_model = Mat3::from_mat4(scene.world_from_model)
             .inverse()
@@ -239,7 +240,7 @@ impl GBufferPass {
                 }),
                 stencil_ops: None,
             }),
-            timestamp_writes: None,
+            timestamp_writes: timestamps,
             occlusion_query_set: None,
             multiview_mask: None,
         });

@@ -8,11 +8,13 @@
 
 mod device;
 mod gbuffer;
+mod gouraud;
 mod mesh_buffers;
 mod readback;
 mod renderer;
 mod shade;
 pub mod shaders;
+mod timing;
 
 pub use device::{Gpu, GpuError};
 pub use renderer::{GpuFrame, GpuRenderer};

@@ -7,9 +7,11 @@ use visage_core::shading::Lobe;
 use visage_core::{Frame, Scene, Shading, ShadingMode};
 
 use crate::gbuffer::{GBufferPass, GTargets};
+use crate::gouraud::GouraudPass;
 use crate::mesh_buffers::MeshBuffers;
 use crate::readback;
-use crate::shade::{ShadePass, ShadeTargets, ShadeUniform};
+use crate::shade::{ShadeLayout, ShadePipeline, ShadeTargets, ShadeUniform, pixel_workgroups};
+use crate::timing::PassTimer;
 use crate::{Gpu, GpuError};
 
 /// The largest frame side the renderer draws (a screenshot's limit).
@@ -20,8 +22,12 @@ pub const MAX_SIDE: u32 = 8192;
 pub struct GpuFrame {
     /// The frame, as the core's renderer fills it.
     pub frame: Frame,
-    /// Submit to done, including the read-back, in milliseconds.
-    pub gpu_ms: f64,
+    /// Wall time from recording to the frame read back, in milliseconds.
+    pub frame_ms: f64,
+    /// GPU time of the G-buffer pass, from timestamp queries (`None` without them).
+    pub raster_ms: Option<f64>,
+    /// GPU time of the shading pass, likewise.
+    pub shade_ms: Option<f64>,
 }
 
 /// Draws scenes on one device, keeping its pipelines, the mesh's buffers and the
@@ -29,25 +35,33 @@ pub struct GpuFrame {
 pub struct GpuRenderer {
     gpu: Gpu,
     gbuffer: GBufferPass,
-    exact: ShadePass,
+    shade: ShadeLayout,
+    exact: ShadePipeline,
+    gouraud: GouraudPass,
     mesh: Option<MeshBuffers>,
     targets: Option<(GTargets, ShadeTargets)>,
+    timer: Option<PassTimer>,
 }
 
 impl GpuRenderer {
     /// Builds the pipelines on `gpu`'s device.
     pub fn new(gpu: Gpu) -> GpuRenderer {
         let device = &gpu.device;
+        let shade = ShadeLayout::new(device);
         GpuRenderer {
             gbuffer: GBufferPass::new(device),
-            exact: ShadePass::new(
+            exact: ShadePipeline::new(
                 device,
-                "shade_exact",
-                crate::shaders::SHADE_EXACT,
+                &shade,
+                None,
+                ("shade_exact", crate::shaders::SHADE_EXACT),
                 "shade_exact",
             ),
+            gouraud: GouraudPass::new(device, &shade),
+            shade,
             mesh: None,
             targets: None,
+            timer: PassTimer::new(device),
             gpu,
         }
     }
@@ -61,7 +75,10 @@ impl GpuRenderer {
     pub fn draws(mode: ShadingMode) -> bool {
         matches!(
             mode,
-            ShadingMode::Phong | ShadingMode::PhongScalar | ShadingMode::PhongReflect
+            ShadingMode::Phong
+                | ShadingMode::PhongScalar
+                | ShadingMode::PhongReflect
+                | ShadingMode::Gouraud
         )
     }
 
@@ -76,6 +93,7 @@ impl GpuRenderer {
         let lobe = match shading.mode {
             ShadingMode::Phong | ShadingMode::PhongScalar => Lobe::Blinn,
             ShadingMode::PhongReflect => Lobe::Reflect,
+            ShadingMode::Gouraud => Lobe::Blinn,
             other => return Err(GpuError::Unsupported(other.name())),
         };
         let side = width.max(height);
@@ -110,11 +128,32 @@ impl GpuRenderer {
             return Err(GpuError::Device("the mesh or targets were not made".into()));
         };
         let mut encoder = device.create_command_encoder(&Default::default());
+        let timer = self.timer.as_ref();
+        let raster_writes = timer.map(|t| t.render(0));
         self.gbuffer
-            .record(device, queue, &mut encoder, scene, mesh, g);
+            .record(device, queue, &mut encoder, scene, mesh, g, raster_writes);
         let terms = ShadeUniform::of(scene, lobe, width, height, shading.record_intensities);
-        self.exact
-            .record(device, queue, &mut encoder, &terms, mesh, g, out);
+        let shared = self.shade.bind(device, queue, &terms, mesh, g, out);
+        if shading.mode == ShadingMode::Gouraud {
+            let slot = timer.map(|t| t.slot(1));
+            self.gouraud.record(
+                device,
+                queue,
+                &mut encoder,
+                scene,
+                mesh,
+                &shared,
+                pixel_workgroups(g),
+                slot,
+            );
+        } else {
+            let writes = timer.map(|t| t.compute(1));
+            self.exact
+                .record(&mut encoder, &[&shared], pixel_workgroups(g), writes);
+        }
+        if let Some(timer) = timer {
+            timer.resolve(&mut encoder);
+        }
         queue.submit([encoder.finish()]);
         let colour = readback::read_buffer(device, queue, &out.colour)?;
         let ids = readback::read_texture_u32(device, queue, &g.id_texture)?;
@@ -123,7 +162,8 @@ impl GpuRenderer {
         } else {
             None
         };
-        let gpu_ms = started.elapsed().as_secs_f64() * 1e3;
+        let frame_ms = started.elapsed().as_secs_f64() * 1e3;
+        let passes = timer.map(|t| t.read(device, queue)).transpose()?;
         let mut frame = Frame::new(width, height, scene.background);
         let colour: &[[f32; 4]] = bytemuck::cast_slice(&colour);
         for (i, c) in colour.iter().enumerate() {
@@ -147,6 +187,11 @@ impl GpuRenderer {
                 frame.specular.clear();
             }
         }
-        Ok(GpuFrame { frame, gpu_ms })
+        Ok(GpuFrame {
+            frame,
+            frame_ms,
+            raster_ms: passes.map(|p| p[0]),
+            shade_ms: passes.map(|p| p[1]),
+        })
     }
 }

@@ -101,35 +101,37 @@ impl ShadeTargets {
     }
 }
 
-/// One compute pipeline of the shading shaders and the layout they all share.
-pub(crate) struct ShadePass {
-    pipeline: wgpu::ComputePipeline,
+/// The bind group every shading pass shares (group 0 of `common.wgsl`) and the
+/// uniform of the frame's terms.
+pub(crate) struct ShadeLayout {
     layout: wgpu::BindGroupLayout,
     uniform: wgpu::Buffer,
 }
 
-impl ShadePass {
-    /// The pipeline of `entry_point` in `source` (which has `common.wgsl` prepended).
-    pub(crate) fn new(
-        device: &wgpu::Device,
-        label: &'static str,
-        source: &'static str,
-        entry_point: &'static str,
-    ) -> ShadePass {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some(label),
-            source: wgpu::ShaderSource::Wgsl(source.into()),
-        });
-        let buffer = |binding, ty| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty,
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        };
+/// A compute-stage buffer binding.
+pub(crate) fn buffer_entry(
+    binding: u32,
+    ty: wgpu::BufferBindingType,
+) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+pub(crate) const READ: wgpu::BufferBindingType =
+    wgpu::BufferBindingType::Storage { read_only: true };
+pub(crate) const WRITE: wgpu::BufferBindingType =
+    wgpu::BufferBindingType::Storage { read_only: false };
+
+impl ShadeLayout {
+    pub(crate) fn new(device: &wgpu::Device) -> ShadeLayout {
         let texture = |binding, sample_type| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::COMPUTE,
@@ -140,37 +142,22 @@ impl ShadePass {
             },
             count: None,
         };
-        let read = wgpu::BufferBindingType::Storage { read_only: true };
-        let write = wgpu::BufferBindingType::Storage { read_only: false };
         let float = wgpu::TextureSampleType::Float { filterable: false };
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("shade"),
             entries: &[
-                buffer(0, wgpu::BufferBindingType::Uniform),
+                buffer_entry(0, wgpu::BufferBindingType::Uniform),
                 texture(1, float),
                 texture(2, float),
                 texture(3, wgpu::TextureSampleType::Uint),
-                buffer(4, read),
-                buffer(5, read),
-                buffer(6, read),
-                buffer(7, read),
-                buffer(8, write),
-                buffer(9, write),
-                buffer(10, read),
+                buffer_entry(4, READ),
+                buffer_entry(5, READ),
+                buffer_entry(6, READ),
+                buffer_entry(7, READ),
+                buffer_entry(8, WRITE),
+                buffer_entry(9, WRITE),
+                buffer_entry(10, READ),
             ],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some(label),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some(label),
-            layout: Some(&pipeline_layout),
-            module: &module,
-            entry_point: Some(entry_point),
-            compilation_options: Default::default(),
-            cache: None,
         });
         let uniform = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("shade terms"),
@@ -178,31 +165,25 @@ impl ShadePass {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        ShadePass {
-            pipeline,
-            layout,
-            uniform,
-        }
+        ShadeLayout { layout, uniform }
     }
 
-    /// Records one invocation per pixel of `g`, 8 × 8 per workgroup.
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn record(
+    /// Writes the frame's terms and binds the mesh, the G-buffer and the outputs.
+    pub(crate) fn bind(
         &self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-        encoder: &mut wgpu::CommandEncoder,
         terms: &ShadeUniform,
         mesh: &MeshBuffers,
         g: &GTargets,
         out: &ShadeTargets,
-    ) {
+    ) -> wgpu::BindGroup {
         queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(terms));
         let view = |binding, view| wgpu::BindGroupEntry {
             binding,
             resource: wgpu::BindingResource::TextureView(view),
         };
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("shade"),
             layout: &self.layout,
             entries: &[
@@ -218,13 +199,71 @@ impl ShadePass {
                 entry(9, &out.intensity),
                 entry(10, &mesh.corner_uvs),
             ],
+        })
+    }
+}
+
+/// One compute pipeline of the shading shaders: group 0 is [`ShadeLayout`]'s, group 1
+/// the mode's own resources where it has any.
+pub(crate) struct ShadePipeline {
+    pipeline: wgpu::ComputePipeline,
+}
+
+impl ShadePipeline {
+    /// The pipeline of `entry_point` in `source` (which has `common.wgsl` prepended).
+    pub(crate) fn new(
+        device: &wgpu::Device,
+        shared: &ShadeLayout,
+        own: Option<&wgpu::BindGroupLayout>,
+        (label, source): (&'static str, &'static str),
+        entry_point: &'static str,
+    ) -> ShadePipeline {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(label),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
         });
+        let layouts = [Some(&shared.layout), own];
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some(label),
+            bind_group_layouts: if own.is_some() {
+                &layouts
+            } else {
+                &layouts[..1]
+            },
+            immediate_size: 0,
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(label),
+            layout: Some(&pipeline_layout),
+            module: &module,
+            entry_point: Some(entry_point),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        ShadePipeline { pipeline }
+    }
+
+    /// Records one dispatch of `workgroups` with `groups` bound in order.
+    pub(crate) fn record(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        groups: &[&wgpu::BindGroup],
+        workgroups: [u32; 2],
+        timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
+    ) {
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("shade"),
-            timestamp_writes: None,
+            timestamp_writes: timestamps,
         });
         pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, &bind_group, &[]);
-        pass.dispatch_workgroups(g.width.div_ceil(8), g.height.div_ceil(8), 1);
+        for (i, group) in groups.iter().enumerate() {
+            pass.set_bind_group(i as u32, *group, &[]);
+        }
+        pass.dispatch_workgroups(workgroups[0], workgroups[1], 1);
     }
+}
+
+/// Workgroups of 8 × 8 covering the G-buffer.
+pub(crate) fn pixel_workgroups(g: &GTargets) -> [u32; 2] {
+    [g.width.div_ceil(8), g.height.div_ceil(8)]
 }

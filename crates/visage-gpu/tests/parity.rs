@@ -109,7 +109,11 @@ fn exact_modes_match_the_cpu_on_the_default_face() {
     let mut gpu = renderer();
     for view in [View::Front, View::ThreeQuarterLeft] {
         let scene = default_face_scene(view);
-        for mode in [ShadingMode::Phong, ShadingMode::PhongReflect] {
+        for mode in [
+            ShadingMode::Phong,
+            ShadingMode::PhongReflect,
+            ShadingMode::Gouraud,
+        ] {
             check_parity(&mut gpu, &format!("default face {view:?}"), &scene, mode);
         }
     }
@@ -122,12 +126,9 @@ fn exact_modes_match_the_cpu_on_the_lee_perry_smith_scan() {
         let Some(scene) = lee_perry_smith_scene(view) else {
             return;
         };
-        check_parity(
-            &mut gpu,
-            &format!("Lee Perry-Smith {view:?}"),
-            &scene,
-            ShadingMode::Phong,
-        );
+        for mode in [ShadingMode::Phong, ShadingMode::Gouraud] {
+            check_parity(&mut gpu, &format!("Lee Perry-Smith {view:?}"), &scene, mode);
+        }
     }
 }
 

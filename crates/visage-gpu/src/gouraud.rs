@@ -1,0 +1,132 @@
+//! `gouraud` on the GPU: a pass lighting every vertex, then one blending the
+//! triangle's vertex intensities at each pixel (`shaders/shade_gouraud.wgsl`).
+
+use bytemuck::{Pod, Zeroable};
+use glam::Mat3;
+use visage_core::Scene;
+
+use crate::gbuffer::entry;
+use crate::mesh_buffers::MeshBuffers;
+use crate::shade::{READ, ShadeLayout, ShadePipeline, WRITE, buffer_entry};
+
+/// `Vertices` in `shade_gouraud.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+struct VerticesUniform {
+    normal_from_model: [[f32; 4]; 3],
+    count: u32,
+    pad: [u32; 3],
+}
+
+/// Vertices lit per workgroup of the vertex pass.
+const VERTEX_GROUP: u32 = 64;
+/// Workgroups per row of the vertex pass's dispatch (the API's limit per dimension).
+const MAX_GROUPS: u32 = 65535;
+
+/// The two pipelines and the per-vertex intensity buffer.
+pub(crate) struct GouraudPass {
+    layout: wgpu::BindGroupLayout,
+    vertex_pass: ShadePipeline,
+    shade_pass: ShadePipeline,
+    uniform: wgpu::Buffer,
+    /// Per vertex, diffuse then specular (two `vec4`s), sized for the last mesh.
+    vertex_light: Option<wgpu::Buffer>,
+}
+
+impl GouraudPass {
+    pub(crate) fn new(device: &wgpu::Device, shared: &ShadeLayout) -> GouraudPass {
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("gouraud"),
+            entries: &[
+                buffer_entry(0, wgpu::BufferBindingType::Uniform),
+                buffer_entry(1, READ),
+                buffer_entry(2, READ),
+                buffer_entry(3, WRITE),
+            ],
+        });
+        let source = ("shade_gouraud", crate::shaders::SHADE_GOURAUD);
+        GouraudPass {
+            vertex_pass: ShadePipeline::new(
+                device,
+                shared,
+                Some(&layout),
+                source,
+                "vertex_light_pass",
+            ),
+            shade_pass: ShadePipeline::new(device, shared, Some(&layout), source, "shade_gouraud"),
+            layout,
+            uniform: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("gouraud vertices"),
+                size: std::mem::size_of::<VerticesUniform>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            vertex_light: None,
+        }
+    }
+
+    /// Records both passes; `shared` is the frame's group 0.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn record(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &Scene,
+        mesh: &MeshBuffers,
+        shared: &wgpu::BindGroup,
+        pixels: [u32; 2],
+        timestamps: Option<(&wgpu::QuerySet, u32)>,
+    ) {
+        let count = scene.mesh.vertex_count() as u32;
+        let size = u64::from(count.max(1)) * 32;
+        if self.vertex_light.as_ref().is_none_or(|b| b.size() != size) {
+            self.vertex_light = Some(device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("vertex light"),
+                size,
+                usage: wgpu::BufferUsages::STORAGE,
+                mapped_at_creation: false,
+            }));
+        }
+        let Some(vertex_light) = &self.vertex_light else {
+            return;
+        };
+        let normal_from_model = Mat3::from_mat4(scene.world_from_model)
+            .inverse()
+            .transpose();
+        let uniform = VerticesUniform {
+            normal_from_model: [
+                normal_from_model.x_axis.extend(0.0).to_array(),
+                normal_from_model.y_axis.extend(0.0).to_array(),
+                normal_from_model.z_axis.extend(0.0).to_array(),
+            ],
+            count,
+            pad: [0; 3],
+        };
+        queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&uniform));
+        let own = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("gouraud"),
+            layout: &self.layout,
+            entries: &[
+                entry(0, &self.uniform),
+                entry(1, &mesh.normals),
+                entry(2, &mesh.indices),
+                entry(3, vertex_light),
+            ],
+        });
+        let groups = count.div_ceil(VERTEX_GROUP);
+        let vertex_groups = [groups.min(MAX_GROUPS), groups.div_ceil(MAX_GROUPS)];
+        // The shading's time runs from the vertex pass's start to the pixel pass's end.
+        let writes = |begin: bool| {
+            timestamps.map(|(query_set, first)| wgpu::ComputePassTimestampWrites {
+                query_set,
+                beginning_of_pass_write_index: begin.then_some(first),
+                end_of_pass_write_index: (!begin).then_some(first + 1),
+            })
+        };
+        self.vertex_pass
+            .record(encoder, &[shared, &own], vertex_groups, writes(true));
+        self.shade_pass
+            .record(encoder, &[shared, &own], pixels, writes(false));
+    }
+}

@@ -1,0 +1,77 @@
+//! GPU time per pass from timestamp queries, where the adapter has them.
+
+use crate::GpuError;
+use crate::readback;
+
+/// Passes timed per frame: the G-buffer and the shading.
+pub(crate) const PASSES: u32 = 2;
+
+/// A query set with a begin and end timestamp per pass, and its resolve buffer.
+pub(crate) struct PassTimer {
+    set: wgpu::QuerySet,
+    resolved: wgpu::Buffer,
+}
+
+impl PassTimer {
+    /// A timer, or `None` where the device has no timestamp queries.
+    pub(crate) fn new(device: &wgpu::Device) -> Option<PassTimer> {
+        if !device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
+            return None;
+        }
+        Some(PassTimer {
+            set: device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("pass timestamps"),
+                ty: wgpu::QueryType::Timestamp,
+                count: 2 * PASSES,
+            }),
+            resolved: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("pass timestamps"),
+                size: u64::from(2 * PASSES) * 8,
+                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            }),
+        })
+    }
+
+    /// The timestamp writes of render pass `pass`.
+    pub(crate) fn render(&self, pass: u32) -> wgpu::RenderPassTimestampWrites<'_> {
+        wgpu::RenderPassTimestampWrites {
+            query_set: &self.set,
+            beginning_of_pass_write_index: Some(2 * pass),
+            end_of_pass_write_index: Some(2 * pass + 1),
+        }
+    }
+
+    /// The timestamp writes of compute pass `pass`.
+    pub(crate) fn compute(&self, pass: u32) -> wgpu::ComputePassTimestampWrites<'_> {
+        wgpu::ComputePassTimestampWrites {
+            query_set: &self.set,
+            beginning_of_pass_write_index: Some(2 * pass),
+            end_of_pass_write_index: Some(2 * pass + 1),
+        }
+    }
+
+    /// The query set and the begin index of pass `pass` (its end is the next one).
+    pub(crate) fn slot(&self, pass: u32) -> (&wgpu::QuerySet, u32) {
+        (&self.set, 2 * pass)
+    }
+
+    /// Resolves the timestamps at the end of `encoder`'s work.
+    pub(crate) fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
+        encoder.resolve_query_set(&self.set, 0..2 * PASSES, &self.resolved, 0);
+    }
+
+    /// Milliseconds per pass of the last frame.
+    pub(crate) fn read(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+    ) -> Result<[f64; PASSES as usize], GpuError> {
+        let bytes = readback::read_buffer(device, queue, &self.resolved)?;
+        let ticks: &[u64] = bytemuck::cast_slice(&bytes);
+        let ms_per_tick = f64::from(queue.get_timestamp_period()) * 1e-6;
+        Ok(std::array::from_fn(|p| {
+            ticks[2 * p + 1].saturating_sub(ticks[2 * p]) as f64 * ms_per_tick
+        }))
+    }
+}
