@@ -79,21 +79,42 @@ fn agreement(gpu: &Frame, cpu: &Frame) -> (f64, f64, f64) {
     )
 }
 
+/// NMSE of the plane `test` against `reference` where both frames cover a pixel.
+fn plane_nmse(test: &[f32], reference: &[f32], gpu: &Frame, cpu: &Frame) -> f64 {
+    let (mut err, mut energy) = (0.0f64, 0.0f64);
+    for i in 0..reference.len() {
+        if gpu.triangle[i] != NO_TRIANGLE && cpu.triangle[i] != NO_TRIANGLE {
+            err += f64::from(test[i] - reference[i]).powi(2);
+            energy += f64::from(reference[i]).powi(2);
+        }
+    }
+    err / energy.max(f64::MIN_POSITIVE)
+}
+
 fn check_parity(gpu: &mut GpuRenderer, name: &str, scene: &Scene, mode: ShadingMode) {
-    let shading = Shading::new(mode);
+    let shading = Shading {
+        record_intensities: true,
+        ..Shading::new(mode)
+    };
     let cpu = render(scene, 512, 512, shading.clone()).frame;
     let frame = gpu
         .render(scene, 512, 512, &shading)
         .expect("GPU frame")
         .frame;
     let (coverage, same_triangle, nmse) = agreement(&frame, &cpu);
+    let diffuse = plane_nmse(&frame.diffuse, &cpu.diffuse, &frame, &cpu);
+    let specular = plane_nmse(&frame.specular, &cpu.specular, &frame, &cpu);
     eprintln!(
-        "{name} {mode}: coverage agrees on {:.4} %, same triangle on {:.4} %, NMSE {nmse:.3e}",
+        "{name} {mode}: coverage agrees on {:.4} %, same triangle on {:.4} %, NMSE {nmse:.3e} (diffuse {diffuse:.3e}, specular {specular:.3e})",
         100.0 * coverage,
         100.0 * same_triangle
     );
     assert!(coverage >= 0.995, "{name} {mode}: coverage {coverage}");
     assert!(nmse <= 1e-6, "{name} {mode}: NMSE {nmse:e}");
+    assert!(
+        diffuse <= 1e-6 && specular <= 1e-6,
+        "{name} {mode}: intensity NMSE {diffuse:e}, {specular:e}"
+    );
     let again = gpu
         .render(scene, 512, 512, &shading)
         .expect("GPU frame")
