@@ -252,6 +252,31 @@ fn put(p: u32, c: vec3<f32>, i: Intensities) {
     }
 }
 
+// A pixel of the frame and what the G-buffer shows there.
+struct Pixel {
+    index: u32,
+    xy: vec2<i32>,
+    id: u32,
+}
+
+// The pixel of invocation `at`. Where it shows no triangle, its background is written
+// and `id` is NO_TRIANGLE, as it is for invocations past the frame: callers shade the
+// pixel only when `id` names a triangle.
+fn covered_pixel(at: vec3<u32>) -> Pixel {
+    var px: Pixel;
+    px.id = NO_TRIANGLE;
+    if at.x >= shade.width || at.y >= shade.height {
+        return px;
+    }
+    px.index = at.y * shade.width + at.x;
+    px.xy = vec2<i32>(at.xy);
+    px.id = textureLoad(g_id, px.xy, 0).x;
+    if px.id == NO_TRIANGLE {
+        put_background(px.index);
+    }
+    return px;
+}
+
 fn put_background(p: u32) {
     colour[p] = vec4<f32>(shade.background.xyz, 1.0);
     if shade.record != 0u {

@@ -50,18 +50,12 @@ fn vertex_light_pass(
 
 @compute @workgroup_size(8, 8)
 fn shade_gouraud(@builtin(global_invocation_id) at: vec3<u32>) {
-    if at.x >= shade.width || at.y >= shade.height {
+    let px = covered_pixel(at);
+    if px.id == NO_TRIANGLE {
         return;
     }
-    let p = at.y * shade.width + at.x;
-    let xy = vec2<i32>(at.xy);
-    let id = textureLoad(g_id, xy, 0).x;
-    if id == NO_TRIANGLE {
-        put_background(p);
-        return;
-    }
-    let t = triangle_of(id);
-    let b = textureLoad(g_bary, xy, 0).xy;
+    let t = triangle_of(px.id);
+    let b = textureLoad(g_bary, px.xy, 0).xy;
     let v0 = indices[3u * t];
     let v1 = indices[3u * t + 1u];
     let v2 = indices[3u * t + 2u];
@@ -73,5 +67,5 @@ fn shade_gouraud(@builtin(global_invocation_id) at: vec3<u32>) {
     let s = surface_at(t, b);
     let lit = vec3<f32>(shade.ka) + shade.kd * i.diffuse;
     let c = clamp(s.albedo * lit + i.specular * (shade.ks * s.spec), vec3<f32>(0.0), vec3<f32>(1.0));
-    put(p, c, i);
+    put(px.index, c, i);
 }

@@ -52,6 +52,16 @@ struct MeshReport {
     dropped: usize,
 }
 
+impl MeshReport {
+    fn of(mesh: &visage_core::Mesh) -> MeshReport {
+        MeshReport {
+            vertices: mesh.vertex_count(),
+            triangles: mesh.triangle_count(),
+            dropped: mesh.stats.dropped_degenerate,
+        }
+    }
+}
+
 #[derive(Serialize)]
 struct RenderReport {
     /// `cpu`, or `gpu: ADAPTER`.
@@ -158,11 +168,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         if let Some(path) = &args.json {
             let report = RenderReport {
                 renderer: format!("gpu: {adapter}"),
-                mesh: MeshReport {
-                    vertices: scene.mesh.vertex_count(),
-                    triangles: scene.mesh.triangle_count(),
-                    dropped: scene.mesh.stats.dropped_degenerate,
-                },
+                mesh: MeshReport::of(&scene.mesh),
                 size: [w, h],
                 mode: args.mode,
                 covered_px,
@@ -212,11 +218,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     let covered_px = renderer.covered_px;
     let report = RenderReport {
         renderer: "cpu".to_string(),
-        mesh: MeshReport {
-            vertices: scene.mesh.vertex_count(),
-            triangles: scene.mesh.triangle_count(),
-            dropped: scene.mesh.stats.dropped_degenerate,
-        },
+        mesh: MeshReport::of(&scene.mesh),
         size: [w, h],
         mode: args.mode,
         covered_px,

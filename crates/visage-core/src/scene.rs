@@ -8,7 +8,7 @@ use std::fmt;
 use std::str::FromStr;
 use std::sync::Arc;
 
-use glam::{Mat4, Vec3, Vec4};
+use glam::{Mat3, Mat4, Vec3, Vec4};
 use serde::{Deserialize, Serialize};
 
 use crate::mesh::Mesh;
@@ -366,6 +366,12 @@ impl Scene {
             background: Vec3::new(0.02, 0.022, 0.026),
             cull_backfaces: false,
         }
+    }
+
+    /// Model to world transform of normals: the inverse transpose of
+    /// `world_from_model`'s 3×3 part (every renderer lights world-space normals).
+    pub fn normal_from_model(&self) -> Mat3 {
+        Mat3::from_mat4(self.world_from_model).inverse().transpose()
     }
 
     /// Model to clip transform for an image of the given size.

@@ -10,7 +10,7 @@ use crate::mesh_buffers::MeshBuffers;
 /// `Frame` in `gbuffer.wgsl`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
-struct FrameUniform {
+pub(crate) struct FrameUniform {
     clip_from_model: [[f32; 4]; 4],
     normal_from_model: [[f32; 4]; 3],
     cull_backfaces: u32,
@@ -181,18 +181,11 @@ impl GBufferPass {
         targets: &GTargets,
         timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
-        let normal_from_model = Mat3::from_mat4(scene.world_from_model)
-            .inverse()
-            .transpose();
         let frame = FrameUniform {
             clip_from_model: scene
                 .clip_from_model(targets.width, targets.height)
                 .to_cols_array_2d(),
-            normal_from_model: [
-                normal_from_model.x_axis.extend(0.0).to_array(),
-                normal_from_model.y_axis.extend(0.0).to_array(),
-                normal_from_model.z_axis.extend(0.0).to_array(),
-            ],
+            normal_from_model: mat3_columns(scene.normal_from_model()),
             cull_backfaces: u32::from(scene.cull_backfaces),
             pad: [0; 3],
         };
@@ -248,6 +241,11 @@ impl GBufferPass {
         pass.set_bind_group(0, &bind_group, &[]);
         pass.draw(0..3 * mesh.triangle_count, 0..1);
     }
+}
+
+/// A 3×3 matrix as WGSL's `mat3x3<f32>` holds it: three columns padded to 16 bytes.
+pub(crate) fn mat3_columns(m: Mat3) -> [[f32; 4]; 3] {
+    [m.x_axis, m.y_axis, m.z_axis].map(|c| c.extend(0.0).to_array())
 }
 
 /// A whole-buffer binding.

@@ -2,17 +2,16 @@
 //! triangle's vertex intensities at each pixel (`shaders/shade_gouraud.wgsl`).
 
 use bytemuck::{Pod, Zeroable};
-use glam::Mat3;
 use visage_core::Scene;
 
-use crate::gbuffer::entry;
+use crate::gbuffer::{entry, mat3_columns};
 use crate::mesh_buffers::MeshBuffers;
 use crate::shade::{READ, ShadeLayout, ShadePipeline, WRITE, buffer_entry};
 
 /// `Vertices` in `shade_gouraud.wgsl`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
-struct VerticesUniform {
+pub(crate) struct VerticesUniform {
     normal_from_model: [[f32; 4]; 3],
     count: u32,
     pad: [u32; 3],
@@ -91,15 +90,8 @@ impl GouraudPass {
         let Some(vertex_light) = &self.vertex_light else {
             return;
         };
-        let normal_from_model = Mat3::from_mat4(scene.world_from_model)
-            .inverse()
-            .transpose();
         let uniform = VerticesUniform {
-            normal_from_model: [
-                normal_from_model.x_axis.extend(0.0).to_array(),
-                normal_from_model.y_axis.extend(0.0).to_array(),
-                normal_from_model.z_axis.extend(0.0).to_array(),
-            ],
+            normal_from_model: mat3_columns(scene.normal_from_model()),
             count,
             pad: [0; 3],
         };

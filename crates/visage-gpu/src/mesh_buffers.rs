@@ -13,7 +13,7 @@ use crate::GpuError;
 /// One material as the shading shaders read it (`Material` in `common.wgsl`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
-struct MaterialEntry {
+pub(crate) struct MaterialEntry {
     factor: [f32; 4],
     albedo_map: [u32; 4],
     specular_map: [u32; 4],

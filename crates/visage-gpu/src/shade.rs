@@ -12,7 +12,7 @@ use crate::mesh_buffers::MeshBuffers;
 /// `Light` in `common.wgsl`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-struct LightEntry {
+pub(crate) struct LightEntry {
     dir: [f32; 4],
     half: [f32; 4],
     color: [f32; 4],

@@ -22,3 +22,55 @@ pub const ALL: [(&str, &str); 3] = [
     ("shade_exact", SHADE_EXACT),
     ("shade_gouraud", SHADE_GOURAUD),
 ];
+
+#[cfg(test)]
+mod tests {
+    use wgpu::naga;
+
+    /// The size naga lays the WGSL struct `name` of `source` out at.
+    fn wgsl_size(source: &str, name: &str) -> u32 {
+        let module = naga::front::wgsl::parse_str(source).expect("parses");
+        let mut layouter = naga::proc::Layouter::default();
+        layouter.update(module.to_ctx()).expect("lays out");
+        let (handle, _) = module
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("no struct {name}"));
+        layouter[handle].size
+    }
+
+    #[test]
+    fn the_rust_mirrors_of_the_shaders_structs_have_their_sizes() {
+        use std::mem::size_of;
+        for (source, name, rust) in [
+            (
+                super::GBUFFER,
+                "Frame",
+                size_of::<crate::gbuffer::FrameUniform>(),
+            ),
+            (
+                super::SHADE_EXACT,
+                "Shade",
+                size_of::<crate::shade::ShadeUniform>(),
+            ),
+            (
+                super::SHADE_EXACT,
+                "Light",
+                size_of::<crate::shade::LightEntry>(),
+            ),
+            (
+                super::SHADE_EXACT,
+                "Material",
+                size_of::<crate::mesh_buffers::MaterialEntry>(),
+            ),
+            (
+                super::SHADE_GOURAUD,
+                "Vertices",
+                size_of::<crate::gouraud::VerticesUniform>(),
+            ),
+        ] {
+            assert_eq!(wgsl_size(source, name) as usize, rust, "{name}");
+        }
+    }
+}

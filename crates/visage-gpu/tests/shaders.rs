@@ -42,8 +42,8 @@ fn every_file_in_shaders_is_built() {
 fn a_broken_shader_fails_validation() {
     // What the first test guards against: a type error the parser alone would pass.
     let broken = visage_gpu::shaders::SHADE_EXACT.replace(
-        "let p = at.y * shade.width + at.x;",
-        "let p = at.y * shade.width + 1.0;",
+        "px.index = at.y * shade.width + at.x;",
+        "px.index = at.y * shade.width + 1.0;",
     );
     assert_ne!(broken, visage_gpu::shaders::SHADE_EXACT);
     let parsed = naga::front::wgsl::parse_str(&broken);

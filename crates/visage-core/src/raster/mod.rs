@@ -10,7 +10,7 @@ mod setup;
 
 use std::sync::{Arc, Weak};
 
-use glam::{Mat3, Mat4, Vec2, Vec3};
+use glam::{Mat4, Vec2, Vec3};
 use rayon::prelude::*;
 
 pub use gbuffer::{GBuffer, GRows, NO_TRIANGLE};
@@ -306,9 +306,7 @@ impl Raster {
         if same {
             return;
         }
-        let normal_from_model = Mat3::from_mat4(scene.world_from_model)
-            .inverse()
-            .transpose();
+        let normal_from_model = scene.normal_from_model();
         self.world_normals.clear();
         self.world_normals.par_extend(
             scene
