@@ -134,6 +134,11 @@ struct Intensities {
 // Diffuse and specular intensities, every light summed, of the unnormalised normal `n`,
 // with the arithmetic of the core's exact kernel.
 fn exact(n: vec3<f32>, lobe: u32) -> Intensities {
+    return exact_lights(n, lobe, 0u, shade.light_count);
+}
+
+// `exact` over lights `first .. end` only (the per-light polynomials' nodes).
+fn exact_lights(n: vec3<f32>, lobe: u32, first: u32, end: u32) -> Intensities {
     let inv = 1.0 / sqrt(fma(n.x, n.x, fma(n.y, n.y, n.z * n.z)));
     let u = n * inv;
     let view = shade.view.xyz;
@@ -141,7 +146,7 @@ fn exact(n: vec3<f32>, lobe: u32) -> Intensities {
     var out: Intensities;
     out.diffuse = vec3<f32>(0.0);
     out.specular = vec3<f32>(0.0);
-    for (var i = 0u; i < shade.light_count; i++) {
+    for (var i = first; i < end; i++) {
         let light = shade.lights[i];
         let l = light.dir.xyz;
         let ndl = fma(u.x, l.x, fma(u.y, l.y, u.z * l.z));

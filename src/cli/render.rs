@@ -103,7 +103,7 @@ fn render_on_gpu(
     shading: &visage_core::Shading,
     repeat: u32,
 ) -> anyhow::Result<Option<(visage_core::Frame, [f64; 3])>> {
-    if !visage_gpu::GpuRenderer::draws(shading.mode) {
+    if !visage_gpu::GpuRenderer::draws(shading) {
         eprintln!(
             "note: the GPU renderer does not draw the {} mode; the CPU renderer draws instead",
             shading.mode

@@ -20,7 +20,7 @@ use serde::Serialize;
 use crate::datapath::{IntervalRun, simulate_interval};
 use crate::frame::Frame;
 use crate::interval::horner;
-use crate::raster::{BandDone, GRows, NO_TRIANGLE, Raster, RunKind, row_runs};
+use crate::raster::{BandDone, GRows, NO_TRIANGLE, Raster, RowIds, RunKind, row_runs};
 use crate::scene::Scene;
 use crate::shading::interp;
 use crate::shading::plan::{RowPlan as ShaderPlan, RowPlanKind};
@@ -198,18 +198,53 @@ pub fn plan_row(scene: &Scene, raster: &Raster, shading: &Shading, y: u32) -> Ro
     RowPlan {
         y,
         shading,
-        intervals: planned_intervals(&rows, range.start as u32, &plan),
+        intervals: planned_intervals(rows.region, range.start as u32, &plan),
     }
 }
 
+/// The intervals of a fixed-degree polynomial mode on row `y` of any renderer's ids
+/// (`row` spans the whole image row, `regions` its pixels' region labels), cut by the
+/// shader's own planner: what a GPU's interval layout is checked against. `None` for
+/// `adaptive-auto`, invalid parameters, and where a run's region has the degree
+/// "auto", whose plans depend on the shading as well as the ids.
+pub fn plan_ids_row(
+    scene: &Scene,
+    shading: &Shading,
+    y: u32,
+    row: RowIds<'_>,
+    regions: &[u8],
+) -> Option<RowPlan> {
+    shading.validate().ok()?;
+    let fits = row.triangle.len() == regions.len()
+        && row.front.len() == regions.len()
+        && row.depth.len() == regions.len()
+        && row
+            .triangle
+            .iter()
+            .all(|&t| t == NO_TRIANGLE || (t as usize) < scene.mesh.triangles.len());
+    if !fits {
+        return None;
+    }
+    let mut plan = ShaderPlan::default();
+    let kind = planner::plan_fixed_ids(shading, row, regions, &scene.mesh.triangles, &mut plan)?;
+    Some(match kind {
+        RowPlanKind::Planned => RowPlan {
+            y,
+            shading: RowShading::Planned,
+            intervals: planned_intervals(regions, 0, &plan),
+        },
+        _ => RowPlan::empty(y, RowShading::Empty),
+    })
+}
+
 /// The shader's plan as public intervals; `lo` is the column the runs' starts are
-/// relative to.
-fn planned_intervals(rows: &GRows<'_>, lo: u32, plan: &ShaderPlan) -> Vec<PlannedInterval> {
+/// relative to, `regions` the row's region labels.
+fn planned_intervals(regions: &[u8], lo: u32, plan: &ShaderPlan) -> Vec<PlannedInterval> {
     let mut out = Vec::with_capacity(plan.intervals.len() + plan.runs.len());
     let mut intervals = plan.intervals.iter();
     for (run, &direct) in plan.runs.iter().zip(&plan.run_direct) {
         let a = lo + run.start;
-        let region = rows.region[a as usize];
+        let region = regions.get(a as usize).copied().unwrap_or(0);
         if direct {
             out.push(exact_interval(a, a + run.len - 1, region));
             continue;

@@ -485,3 +485,67 @@ fn uncovered_pixels_rows_outside_and_bad_parameters_give_nothing() {
         RowShading::Empty
     );
 }
+
+#[test]
+fn plans_from_ids_alone_equal_the_shaders_plans_for_every_fixed_degree_mode() {
+    use visage_core::inspect::plan_ids_row;
+    let mut scene = face();
+    let labels = visage_core::regions::default_face_regions(&scene.mesh)
+        .map(|(l, _)| l.into_ids())
+        .expect("the default face is segmented");
+    scene.labels = Arc::new(labels);
+    let mut checked = 0;
+    for (mode, runs, nodes, interval) in [
+        (ShadingMode::Linear, RunKind::Triangle, NodeSet::Set1, 16),
+        (ShadingMode::Quadratic, RunKind::Surface, NodeSet::Set1, 8),
+        (ShadingMode::Cubic, RunKind::Triangle, NodeSet::Set2, 32),
+        (
+            ShadingMode::Cubic,
+            RunKind::Surface,
+            NodeSet::Equispaced,
+            16,
+        ),
+        (ShadingMode::Adaptive, RunKind::Triangle, NodeSet::Set1, 16),
+        (ShadingMode::Datapath, RunKind::Surface, NodeSet::Set1, 16),
+    ] {
+        let shading = Shading {
+            runs,
+            nodes,
+            interval,
+            ..Shading::new(mode)
+        };
+        let r = rendered(&scene, &shading);
+        let g = &r.raster.gbuffer;
+        for y in 0..H {
+            let w = W as usize;
+            let regions = &g.region[y as usize * w..(y as usize + 1) * w];
+            let from_ids = plan_ids_row(&scene, &shading, y, g.row_ids(y), regions)
+                .expect("a fixed-degree mode plans from ids");
+            let shaded = plan_row(&scene, &r.raster, &shading, y);
+            assert_eq!(from_ids, shaded, "{mode} {runs:?}: row {y}");
+            checked += from_ids.intervals.len();
+        }
+    }
+    assert!(checked > 10_000, "only {checked} intervals compared");
+    // Where the plan depends on the shading, there is no plan from ids.
+    let auto = Shading::new(ShadingMode::AdaptiveAuto);
+    let r = rendered(&scene, &auto);
+    let g = &r.raster.gbuffer;
+    let y = H / 2;
+    let regions = &g.region[(y * W) as usize..((y + 1) * W) as usize];
+    assert!(plan_ids_row(&scene, &auto, y, g.row_ids(y), regions).is_none());
+    let auto_nose = Shading {
+        policy: DegreePolicy::PAPER
+            .with_overrides("nose=auto,forehead=auto,cheeks=auto")
+            .expect("valid"),
+        ..Shading::new(ShadingMode::Adaptive)
+    };
+    let any_none = (0..H).any(|y| {
+        let regions = &g.region[(y * W) as usize..((y + 1) * W) as usize];
+        plan_ids_row(&scene, &auto_nose, y, g.row_ids(y), regions).is_none()
+    });
+    assert!(
+        any_none,
+        "rows through an auto region must have no plan from ids"
+    );
+}

@@ -30,7 +30,8 @@ pub(crate) struct GTargets {
     pub(crate) bary: wgpu::TextureView,
     pub(crate) id_texture: wgpu::Texture,
     pub(crate) id: wgpu::TextureView,
-    depth: wgpu::TextureView,
+    pub(crate) depth_texture: wgpu::Texture,
+    pub(crate) depth: wgpu::TextureView,
 }
 
 impl GTargets {
@@ -55,6 +56,7 @@ impl GTargets {
         };
         let view = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor::default());
         let id_texture = target("g-buffer id", ID_FORMAT);
+        let depth_texture = target("g-buffer depth", DEPTH_FORMAT);
         GTargets {
             width,
             height,
@@ -62,7 +64,8 @@ impl GTargets {
             bary: view(&target("g-buffer barycentrics", BARY_FORMAT)),
             id: view(&id_texture),
             id_texture,
-            depth: view(&target("g-buffer depth", DEPTH_FORMAT)),
+            depth: view(&depth_texture),
+            depth_texture,
         }
     }
 }
@@ -229,7 +232,8 @@ impl GBufferPass {
                 view: &targets.depth,
                 depth_ops: Some(wgpu::Operations {
                     load: wgpu::LoadOp::Clear(1.0),
-                    store: wgpu::StoreOp::Discard,
+                    // The polynomial modes' surface runs read it.
+                    store: wgpu::StoreOp::Store,
                 }),
                 stencil_ops: None,
             }),

@@ -10,6 +10,7 @@ mod device;
 mod gbuffer;
 mod gouraud;
 mod mesh_buffers;
+mod poly;
 mod readback;
 mod renderer;
 mod shade;
@@ -17,4 +18,5 @@ pub mod shaders;
 mod timing;
 
 pub use device::{Gpu, GpuError};
-pub use renderer::{GpuFrame, GpuRenderer};
+pub use poly::GpuInterval;
+pub use renderer::{GpuFrame, GpuPlan, GpuRenderer};

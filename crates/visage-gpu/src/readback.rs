@@ -28,7 +28,8 @@ pub(crate) fn read_buffer(
     map_and_read(device, &staging)
 }
 
-/// The texels of a 4-byte-per-texel `texture`, row by row without padding.
+/// The texels of a 4-byte-per-texel `texture` (a depth texture's depth), row by row
+/// without padding.
 pub(crate) fn read_texture_u32(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
@@ -44,8 +45,16 @@ pub(crate) fn read_texture_u32(
         mapped_at_creation: false,
     });
     let mut encoder = device.create_command_encoder(&Default::default());
+    let aspect = if texture.format().is_depth_stencil_format() {
+        wgpu::TextureAspect::DepthOnly
+    } else {
+        wgpu::TextureAspect::All
+    };
     encoder.copy_texture_to_buffer(
-        texture.as_image_copy(),
+        wgpu::TexelCopyTextureInfo {
+            aspect,
+            ..texture.as_image_copy()
+        },
         wgpu::TexelCopyBufferInfo {
             buffer: &staging,
             layout: wgpu::TexelCopyBufferLayout {

@@ -9,6 +9,7 @@ use visage_core::{Frame, Scene, Shading, ShadingMode};
 use crate::gbuffer::{GBufferPass, GTargets};
 use crate::gouraud::GouraudPass;
 use crate::mesh_buffers::MeshBuffers;
+use crate::poly::{GpuInterval, PolyPass, decode_plan, region_sets};
 use crate::readback;
 use crate::shade::{ShadeLayout, ShadePipeline, ShadeTargets, ShadeUniform, pixel_workgroups};
 use crate::timing::PassTimer;
@@ -30,6 +31,23 @@ pub struct GpuFrame {
     pub shade_ms: Option<f64>,
 }
 
+/// The interval layout of the last polynomial frame, with the ids and depth it was
+/// laid out from (what the core's planner is checked against).
+#[derive(Clone, Debug)]
+pub struct GpuPlan {
+    /// Frame width.
+    pub width: u32,
+    /// Frame height.
+    pub height: u32,
+    /// Each row's intervals, left to right.
+    pub rows: Vec<Vec<GpuInterval>>,
+    /// The G-buffer's id per pixel: `triangle | region << 25 | front << 28`, or
+    /// `u32::MAX` where nothing is drawn.
+    pub ids: Vec<u32>,
+    /// The G-buffer's depth per pixel (clip z over w; 1 where nothing is drawn).
+    pub depth: Vec<f32>,
+}
+
 /// Draws scenes on one device, keeping its pipelines, the mesh's buffers and the
 /// targets between frames.
 pub struct GpuRenderer {
@@ -38,6 +56,9 @@ pub struct GpuRenderer {
     shade: ShadeLayout,
     exact: ShadePipeline,
     gouraud: GouraudPass,
+    poly: PolyPass,
+    /// The last frame laid out intervals.
+    planned: bool,
     mesh: Option<MeshBuffers>,
     targets: Option<(GTargets, ShadeTargets)>,
     timer: Option<PassTimer>,
@@ -58,6 +79,8 @@ impl GpuRenderer {
                 "shade_exact",
             ),
             gouraud: GouraudPass::new(device, &shade),
+            poly: PolyPass::new(device, &shade),
+            planned: false,
             shade,
             mesh: None,
             targets: None,
@@ -71,15 +94,16 @@ impl GpuRenderer {
         &self.gpu
     }
 
-    /// Whether the renderer draws `mode`.
-    pub fn draws(mode: ShadingMode) -> bool {
+    /// Whether the renderer draws `shading`: every mode but `datapath` and
+    /// `adaptive-auto`, and `adaptive` unless a region's degree is auto.
+    pub fn draws(shading: &Shading) -> bool {
         matches!(
-            mode,
+            shading.mode,
             ShadingMode::Phong
                 | ShadingMode::PhongScalar
                 | ShadingMode::PhongReflect
                 | ShadingMode::Gouraud
-        )
+        ) || region_sets(shading).is_some()
     }
 
     /// Draws `scene` at `width × height` in `shading`'s mode and reads the frame back.
@@ -90,11 +114,13 @@ impl GpuRenderer {
         height: u32,
         shading: &Shading,
     ) -> Result<GpuFrame, GpuError> {
+        if !Self::draws(shading) {
+            return Err(GpuError::Unsupported(shading.mode.name()));
+        }
+        shading.validate().map_err(GpuError::Device)?;
         let lobe = match shading.mode {
-            ShadingMode::Phong | ShadingMode::PhongScalar => Lobe::Blinn,
             ShadingMode::PhongReflect => Lobe::Reflect,
-            ShadingMode::Gouraud => Lobe::Blinn,
-            other => return Err(GpuError::Unsupported(other.name())),
+            _ => Lobe::Blinn,
         };
         let side = width.max(height);
         if width == 0 || height == 0 || side > MAX_SIDE {
@@ -134,7 +160,23 @@ impl GpuRenderer {
             .record(device, queue, &mut encoder, scene, mesh, g, raster_writes);
         let terms = ShadeUniform::of(scene, lobe, width, height, shading.record_intensities);
         let shared = self.shade.bind(device, queue, &terms, mesh, g, out);
-        if shading.mode == ShadingMode::Gouraud {
+        let sets = region_sets(shading);
+        self.planned = sets.is_some();
+        if let Some(sets) = sets {
+            let slot = timer.map(|t| t.slot(1));
+            self.poly.record(
+                device,
+                queue,
+                &mut encoder,
+                scene,
+                shading,
+                sets,
+                mesh,
+                g,
+                &shared,
+                slot,
+            );
+        } else if shading.mode == ShadingMode::Gouraud {
             let slot = timer.map(|t| t.slot(1));
             self.gouraud.record(
                 device,
@@ -192,6 +234,30 @@ impl GpuRenderer {
             frame_ms,
             raster_ms: passes.map(|p| p[0]),
             shade_ms: passes.map(|p| p[1]),
+        })
+    }
+
+    /// Reads back the interval layout of the last frame, which must have been drawn in
+    /// a polynomial mode.
+    pub fn read_plan(&self) -> Result<GpuPlan, GpuError> {
+        let (device, queue) = (&self.gpu.device, &self.gpu.queue);
+        let (Some(plan), Some((g, _)), true) = (&self.poly.plan, &self.targets, self.planned)
+        else {
+            return Err(GpuError::Device(
+                "no frame was drawn in a polynomial mode".into(),
+            ));
+        };
+        let words = readback::read_buffer(device, queue, plan)?;
+        let words: &[u32] = bytemuck::cast_slice(&words);
+        Ok(GpuPlan {
+            width: g.width,
+            height: g.height,
+            rows: decode_plan(words, g.width, g.height),
+            ids: readback::read_texture_u32(device, queue, &g.id_texture)?,
+            depth: readback::read_texture_u32(device, queue, &g.depth_texture)?
+                .into_iter()
+                .map(f32::from_bits)
+                .collect(),
         })
     }
 }

@@ -16,11 +16,18 @@ pub const SHADE_GOURAUD: &str = concat!(
     include_str!("../../../shaders/shade_gouraud.wgsl")
 );
 
+/// The polynomial modes' planning and interval passes.
+pub const SHADE_POLY: &str = concat!(
+    include_str!("../../../shaders/common.wgsl"),
+    include_str!("../../../shaders/shade_poly.wgsl")
+);
+
 /// Every shader module the renderer builds, by name, as it builds it.
-pub const ALL: [(&str, &str); 3] = [
+pub const ALL: [(&str, &str); 4] = [
     ("gbuffer", GBUFFER),
     ("shade_exact", SHADE_EXACT),
     ("shade_gouraud", SHADE_GOURAUD),
+    ("shade_poly", SHADE_POLY),
 ];
 
 #[cfg(test)]
@@ -68,6 +75,11 @@ mod tests {
                 super::SHADE_GOURAUD,
                 "Vertices",
                 size_of::<crate::gouraud::VerticesUniform>(),
+            ),
+            (
+                super::SHADE_POLY,
+                "Poly",
+                size_of::<crate::poly::PolyUniform>(),
             ),
         ] {
             assert_eq!(wgsl_size(source, name) as usize, rust, "{name}");

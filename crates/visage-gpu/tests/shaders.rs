@@ -1,5 +1,6 @@
-//! Every WGSL shader parses and validates with naga, so a broken shader fails
-//! `cargo test` even where no adapter exists; and every file in `shaders/` is built.
+//! Every WGSL shader parses, validates and translates to SPIR-V with naga, so a broken
+//! shader fails `cargo test` even where no adapter exists; and every file in `shaders/`
+//! is built.
 
 use wgpu::naga;
 
@@ -8,12 +9,22 @@ fn every_shader_parses_and_validates() {
     for (name, source) in visage_gpu::shaders::ALL {
         let module = naga::front::wgsl::parse_str(source)
             .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
-        naga::valid::Validator::new(
+        let info = naga::valid::Validator::new(
             naga::valid::ValidationFlags::all(),
             naga::valid::Capabilities::default(),
         )
         .validate(&module)
         .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
+        // Vulkan's backend, which CI's lavapipe runs: naga's SPIR-V writer has failed
+        // on shaders that validate.
+        let spirv = std::panic::catch_unwind(|| {
+            naga::back::spv::write_vec(&module, &info, &naga::back::spv::Options::default(), None)
+        });
+        match spirv {
+            Ok(Ok(words)) => assert!(!words.is_empty(), "{name}: empty SPIR-V"),
+            Ok(Err(e)) => panic!("{name}: SPIR-V: {e}"),
+            Err(_) => panic!("{name}: naga's SPIR-V writer panicked"),
+        }
     }
 }
 

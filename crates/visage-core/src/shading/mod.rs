@@ -27,6 +27,7 @@ pub use auto::{AutoCost, interval_error};
 pub use counters::{CostModel, OpCounts};
 pub use exact::Lobe;
 pub use plan::Fill;
+pub use planner::fixed_set;
 
 use crate::frame::{Frame, FrameBand};
 use crate::raster::{BandDone, GRows, NO_TRIANGLE, Raster, RunKind, band_rows};

@@ -8,9 +8,9 @@
 
 use super::auto;
 use super::plan::{RowPlan, RowPlanKind};
-use super::{Degree, ShadeContext, ShadingMode};
+use super::{Degree, ShadeContext, Shading, ShadingMode};
 use crate::interval::NodeSet;
-use crate::raster::{BandDone, row_runs};
+use crate::raster::{BandDone, RowIds, row_runs};
 
 /// Plans band-relative row `row` of `done` into `plan`.
 pub(crate) fn plan_row(
@@ -81,17 +81,57 @@ fn plan_run(
     }
     let set = match ctx.mode {
         ShadingMode::AdaptiveAuto => None,
-        _ => fixed_set(ctx, done.rows.region[row_start + a as usize]),
+        _ => fixed_set(&ctx.settings, done.rows.region[row_start + a as usize]),
     };
     let Some(set) = set else {
         auto::plan_run(ctx, done, row, a, last, plan);
         return;
     };
-    let w = ctx.settings.interval;
+    cut_fixed(&ctx.settings, a, last, set, plan);
+}
+
+/// Plans one row of a fixed-degree mode from its ids alone (`row` spans the whole
+/// image row, `regions` holds each pixel's region label): the runs, direct runs and
+/// intervals [`plan_row`] gives the same pixels. `None` for `adaptive-auto` and where a
+/// run's region has the degree "auto", whose plans depend on the shading too.
+pub(crate) fn plan_fixed_ids(
+    shading: &Shading,
+    row: RowIds<'_>,
+    regions: &[u8],
+    mesh_triangles: &[[u32; 3]],
+    plan: &mut RowPlan,
+) -> Option<RowPlanKind> {
+    plan.clear();
+    if shading.mode == ShadingMode::AdaptiveAuto || !shading.mode.is_polynomial() {
+        return None;
+    }
+    row_runs(shading.runs, row, mesh_triangles, &mut plan.runs);
+    if plan.runs.is_empty() {
+        return Some(RowPlanKind::Empty);
+    }
+    let runs = std::mem::take(&mut plan.runs);
+    for run in &runs {
+        let direct = run.len < 2;
+        plan.run_direct.push(direct);
+        if !direct {
+            let region = regions.get(run.start as usize).copied().unwrap_or(0);
+            let set = fixed_set(shading, region)?;
+            plan.start_run(run.start);
+            cut_fixed(shading, run.start, run.start + run.len - 1, set, plan);
+        }
+    }
+    plan.runs = runs;
+    Some(RowPlanKind::Planned)
+}
+
+/// Cuts the run `a ..= last` (at least two pixels, its first node pushed) into the
+/// fixed-degree intervals of `shading`.
+fn cut_fixed(shading: &Shading, a: u32, last: u32, set: NodeSet, plan: &mut RowPlan) {
+    let w = shading.interval;
     let mut start = a;
     while start < last {
         let mut end = (start + w).min(last);
-        if ctx.mode == ShadingMode::Datapath {
+        if shading.mode == ShadingMode::Datapath {
             // The hardware's t = j·2^−k needs power-of-two intervals: the rest of a run
             // is cut into shorter powers of two, single pixels shaded exactly.
             let len = (end - start).next_power_of_two();
@@ -108,23 +148,24 @@ fn plan_run(
     }
 }
 
-/// The node set of a fixed-degree mode, or `None` where the policy says "auto".
-fn fixed_set(ctx: &ShadeContext<'_>, region: u8) -> Option<NodeSet> {
-    let degree = match ctx.mode {
+/// The node set of a fixed-degree mode in `region`, or `None` where the policy says
+/// "auto" (shared with the GPU renderer, which lays its intervals out the same way).
+pub fn fixed_set(shading: &Shading, region: u8) -> Option<NodeSet> {
+    let degree = match shading.mode {
         ShadingMode::Linear => Degree::One,
         ShadingMode::Quadratic => Degree::Two,
         ShadingMode::Cubic => Degree::Three,
         // The hardware has no per-interval planner: "auto" regions are cubic there.
-        ShadingMode::Datapath => match ctx.settings.policy.degree(region) {
+        ShadingMode::Datapath => match shading.policy.degree(region) {
             Degree::Auto => Degree::Three,
             d => d,
         },
-        _ => ctx.settings.policy.degree(region),
+        _ => shading.policy.degree(region),
     };
     match degree {
         Degree::One => Some(NodeSet::Linear),
         Degree::Two => Some(NodeSet::Quadratic),
-        Degree::Three => Some(ctx.settings.nodes),
+        Degree::Three => Some(shading.nodes),
         Degree::Auto => None,
     }
 }

@@ -1,0 +1,239 @@
+//! The polynomial modes on the GPU (`shaders/shade_poly.wgsl`): a pass laying out every
+//! row's intervals as the core's planner does, then one shading each interval from its
+//! exact nodes.
+
+use bytemuck::{Pod, Zeroable};
+use visage_core::shading::{Eval, NodeSet, fixed_set};
+use visage_core::{Scene, Shading, ShadingMode};
+
+use crate::gbuffer::{GTargets, entry, mat3_columns};
+use crate::mesh_buffers::MeshBuffers;
+use crate::shade::{READ, ShadeLayout, ShadePipeline, WRITE, buffer_entry};
+
+/// `Poly` in `shade_poly.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub(crate) struct PolyUniform {
+    clip_from_model: [[f32; 4]; 4],
+    normal_from_model: [[f32; 4]; 3],
+    region_set: [u32; 8],
+    interval: u32,
+    eval_fd: u32,
+    surface_runs: u32,
+    per_light: u32,
+}
+
+/// A node set's code in `shade_poly.wgsl` (`SET_*`).
+fn set_code(set: NodeSet) -> u32 {
+    match set {
+        NodeSet::Linear => 0,
+        NodeSet::Quadratic => 1,
+        NodeSet::Set1 => 2,
+        NodeSet::Set2 => 3,
+        NodeSet::Equispaced => 4,
+    }
+}
+
+/// The node set of a plan record's code.
+fn set_of(code: u32) -> Option<NodeSet> {
+    Some(match code {
+        0 => NodeSet::Linear,
+        1 => NodeSet::Quadratic,
+        2 => NodeSet::Set1,
+        3 => NodeSet::Set2,
+        4 => NodeSet::Equispaced,
+        _ => return None,
+    })
+}
+
+/// The node set of every region for `shading`, or `None` where the GPU cannot lay the
+/// mode out (not polynomial, `adaptive-auto`, `datapath`, or a region of degree auto).
+pub(crate) fn region_sets(shading: &Shading) -> Option<[NodeSet; 8]> {
+    if !matches!(
+        shading.mode,
+        ShadingMode::Linear | ShadingMode::Quadratic | ShadingMode::Cubic | ShadingMode::Adaptive
+    ) {
+        return None;
+    }
+    let mut sets = [NodeSet::Linear; 8];
+    for (region, set) in sets.iter_mut().enumerate() {
+        *set = fixed_set(shading, region as u8)?;
+    }
+    Some(sets)
+}
+
+/// One interval of the GPU's plan, as its plan buffer holds it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct GpuInterval {
+    /// Pixel column of t = 0.
+    pub start: u32,
+    /// Pixel column of t = 1.
+    pub end: u32,
+    /// The node set, or `None` for a run of one pixel shaded exactly.
+    pub set: Option<NodeSet>,
+    /// The interval also writes its end pixel (its run's last).
+    pub closes_run: bool,
+}
+
+/// Words of the plan buffer: a count per row, then two words per possible interval.
+fn plan_words(width: u32, height: u32) -> u64 {
+    u64::from(height) * (1 + 2 * u64::from(width))
+}
+
+/// Decodes the plan buffer's words into each row's intervals.
+pub(crate) fn decode_plan(words: &[u32], width: u32, height: u32) -> Vec<Vec<GpuInterval>> {
+    let (w, h) = (width as usize, height as usize);
+    (0..h)
+        .map(|y| {
+            let count = words.get(y).copied().unwrap_or(0) as usize;
+            (0..count.min(w))
+                .filter_map(|i| {
+                    let at = h + 2 * (y * w + i);
+                    let (span, flags) = (*words.get(at)?, *words.get(at + 1)?);
+                    Some(GpuInterval {
+                        start: span & 0xffff,
+                        end: span >> 16,
+                        set: if flags & 16 != 0 {
+                            None
+                        } else {
+                            set_of(flags & 7)
+                        },
+                        closes_run: flags & 8 != 0,
+                    })
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The planning and interval-shading pipelines and the plan buffer.
+pub(crate) struct PolyPass {
+    layout: wgpu::BindGroupLayout,
+    plan_pass: ShadePipeline,
+    shade_pass: ShadePipeline,
+    uniform: wgpu::Buffer,
+    /// Sized for the last frame.
+    pub(crate) plan: Option<wgpu::Buffer>,
+}
+
+/// Rows planned per workgroup, intervals shaded per workgroup (`shade_poly.wgsl`).
+const GROUP: u32 = 64;
+
+impl PolyPass {
+    pub(crate) fn new(device: &wgpu::Device, shared: &ShadeLayout) -> PolyPass {
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("poly"),
+            entries: &[
+                buffer_entry(0, wgpu::BufferBindingType::Uniform),
+                buffer_entry(1, READ),
+                buffer_entry(2, READ),
+                buffer_entry(3, READ),
+                buffer_entry(4, WRITE),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 5,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Depth,
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+            ],
+        });
+        let source = ("shade_poly", crate::shaders::SHADE_POLY);
+        PolyPass {
+            plan_pass: ShadePipeline::new(device, shared, Some(&layout), source, "plan_rows"),
+            shade_pass: ShadePipeline::new(
+                device,
+                shared,
+                Some(&layout),
+                source,
+                "shade_intervals",
+            ),
+            layout,
+            uniform: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("poly terms"),
+                size: std::mem::size_of::<PolyUniform>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            plan: None,
+        }
+    }
+
+    /// Records both passes for `shading` (whose sets [`region_sets`] gave); `shared`
+    /// is the frame's group 0.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn record(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &Scene,
+        shading: &Shading,
+        sets: [NodeSet; 8],
+        mesh: &MeshBuffers,
+        g: &GTargets,
+        shared: &wgpu::BindGroup,
+        timestamps: Option<(&wgpu::QuerySet, u32)>,
+    ) {
+        let size = plan_words(g.width, g.height) * 4;
+        if self.plan.as_ref().is_none_or(|b| b.size() != size) {
+            self.plan = Some(device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("interval plan"),
+                size,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            }));
+        }
+        let Some(plan) = &self.plan else {
+            return;
+        };
+        let uniform = PolyUniform {
+            clip_from_model: scene.clip_from_model(g.width, g.height).to_cols_array_2d(),
+            normal_from_model: mat3_columns(scene.normal_from_model()),
+            region_set: sets.map(set_code),
+            interval: shading.interval,
+            eval_fd: u32::from(shading.eval == Eval::Fd),
+            surface_runs: u32::from(shading.runs == visage_core::raster::RunKind::Surface),
+            per_light: u32::from(shading.per_light),
+        };
+        queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&uniform));
+        let own = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("poly"),
+            layout: &self.layout,
+            entries: &[
+                entry(0, &self.uniform),
+                entry(1, &mesh.positions),
+                entry(2, &mesh.normals),
+                entry(3, &mesh.indices),
+                entry(4, plan),
+                wgpu::BindGroupEntry {
+                    binding: 5,
+                    resource: wgpu::BindingResource::TextureView(&g.depth),
+                },
+            ],
+        });
+        // The shading's time runs from the plan pass's start to the interval pass's end.
+        let writes = |begin: bool| {
+            timestamps.map(|(query_set, first)| wgpu::ComputePassTimestampWrites {
+                query_set,
+                beginning_of_pass_write_index: begin.then_some(first),
+                end_of_pass_write_index: (!begin).then_some(first + 1),
+            })
+        };
+        self.plan_pass.record(
+            encoder,
+            &[shared, &own],
+            [g.height.div_ceil(GROUP), 1],
+            writes(true),
+        );
+        self.shade_pass.record(
+            encoder,
+            &[shared, &own],
+            [g.width.div_ceil(GROUP), g.height],
+            writes(false),
+        );
+    }
+}

@@ -1,0 +1,434 @@
+// The polynomial modes, `linear`, `quadratic`, `cubic` and `adaptive` (fixed degrees per
+// region): the core's interval layout and float evaluation on the GPU.
+//
+// `plan_rows` (one invocation per row) walks the row's ids as the core's planner does:
+// runs (triangle spans, or surface runs across shared vertices and smooth depth,
+// stopping at folds), runs of one pixel shaded exactly, the others cut into intervals
+// of `poly.interval` pixels with the node set of the run's region. It writes each row's
+// intervals to `plan` and the background of its uncovered pixels.
+// `shade_intervals` (one invocation per interval) shades the interval's nodes exactly
+// (node normals as the core's `nodes::node_normal`), fits the node set's polynomials per
+// colour channel (per light with `per_light`) and evaluates them at every pixel by
+// Horner's rule or by the core's eight-lane forward differences, then combines them
+// with the pixel's surface. (`common.wgsl` is prepended.)
+
+const SET_LINEAR: u32 = 0u;
+const SET_QUADRATIC: u32 = 1u;
+const SET_1: u32 = 2u;
+const SET_2: u32 = 3u;
+const SET_EQUI: u32 = 4u;
+// Record flags beside the node set: the interval writes its end pixel (the run's last),
+// and the record is a run of one pixel, shaded exactly.
+const CLOSES_RUN: u32 = 8u;
+const EXACT_RUN: u32 = 16u;
+// Pixels per forward-difference step (the core's `interval::LANES`).
+const LANES: u32 = 8u;
+
+struct Poly {
+    clip_from_model: mat4x4<f32>,
+    // The inverse transpose of world_from_model's 3×3 part.
+    normal_from_model: mat3x3<f32>,
+    // Node set per region label 0–7.
+    region_set: array<vec4<u32>, 2>,
+    interval: u32,
+    eval_fd: u32,
+    surface_runs: u32,
+    per_light: u32,
+}
+
+@group(1) @binding(0) var<uniform> poly: Poly;
+@group(1) @binding(1) var<storage, read> positions: array<f32>;
+@group(1) @binding(2) var<storage, read> normals: array<f32>;
+@group(1) @binding(3) var<storage, read> indices: array<u32>;
+// Interval count per row (`height` words), then per row `width` records of two words:
+// start | end << 16, and node set | flags.
+@group(1) @binding(4) var<storage, read_write> plan: array<u32>;
+@group(1) @binding(5) var g_depth: texture_depth_2d;
+
+fn id_at(x: u32, y: u32) -> u32 {
+    return textureLoad(g_id, vec2<i32>(i32(x), i32(y)), 0).x;
+}
+
+fn record_at(y: u32, i: u32) -> u32 {
+    return shade.height + 2u * (y * shade.width + i);
+}
+
+// --- Runs (the core's `raster::row_runs`) ---
+
+fn shares_vertex(a: u32, b: u32) -> bool {
+    for (var i = 0u; i < 3u; i++) {
+        let v = indices[3u * a + i];
+        if v == indices[3u * b] || v == indices[3u * b + 1u] || v == indices[3u * b + 2u] {
+            return true;
+        }
+    }
+    return false;
+}
+
+fn depth_step(x: u32, y: u32) -> f32 {
+    let z1 = textureLoad(g_depth, vec2<i32>(i32(x), i32(y)), 0);
+    let z0 = textureLoad(g_depth, vec2<i32>(i32(x) - 1, i32(y)), 0);
+    return abs(z1 - z0);
+}
+
+// True where the depth steps from pixel x − 1 to x by far more than on either side.
+fn depth_jump(x: u32, y: u32) -> bool {
+    var around = 0.0;
+    var known = false;
+    if x >= 2u && id_at(x - 2u, y) != NO_TRIANGLE {
+        around = max(around, depth_step(x - 1u, y));
+        known = true;
+    }
+    if x + 1u < shade.width && id_at(x + 1u, y) != NO_TRIANGLE {
+        around = max(around, depth_step(x + 1u, y));
+        known = true;
+    }
+    return !known || depth_step(x, y) > 4.0 * around + 1e-6;
+}
+
+// Whether covered pixel x continues the run of pixel x − 1 (also covered).
+fn continues(x: u32, y: u32, before: u32, here: u32) -> bool {
+    let a = triangle_of(before);
+    let b = triangle_of(here);
+    if a == b {
+        return true;
+    }
+    if poly.surface_runs == 0u || ((before ^ here) & (1u << 28u)) != 0u {
+        return false;
+    }
+    return shares_vertex(a, b) || !depth_jump(x, y);
+}
+
+fn push(y: u32, i: u32, start: u32, end: u32, flags: u32) {
+    let at = record_at(y, i);
+    plan[at] = start | (end << 16u);
+    plan[at + 1u] = flags;
+}
+
+@compute @workgroup_size(64)
+fn plan_rows(@builtin(global_invocation_id) at: vec3<u32>) {
+    let y = at.x;
+    if y >= shade.height {
+        return;
+    }
+    let w = shade.width;
+    var count = 0u;
+    var x = 0u;
+    loop {
+        if x >= w {
+            break;
+        }
+        let first = id_at(x, y);
+        if first == NO_TRIANGLE {
+            put_background(y * w + x);
+            x++;
+            continue;
+        }
+        let start = x;
+        var before = first;
+        x++;
+        loop {
+            if x >= w {
+                break;
+            }
+            let here = id_at(x, y);
+            if here == NO_TRIANGLE || !continues(x, y, before, here) {
+                break;
+            }
+            before = here;
+            x++;
+        }
+        if x - start < 2u {
+            push(y, count, start, start, EXACT_RUN | CLOSES_RUN);
+            count++;
+            continue;
+        }
+        let region = (first >> 25u) & 7u;
+        let region_set = poly.region_set[region / 4u][region % 4u];
+        let last = x - 1u;
+        var s = start;
+        while s < last {
+            let e = min(s + poly.interval, last);
+            push(y, count, s, e, region_set | select(0u, CLOSES_RUN, e == last));
+            count++;
+            s = e;
+        }
+    }
+    plan[y] = count;
+}
+
+// --- Nodes (the core's `shading::nodes`) ---
+
+fn world_normal(v: u32) -> vec3<f32> {
+    let m = poly.normal_from_model * vec3<f32>(normals[3u * v], normals[3u * v + 1u], normals[3u * v + 2u]);
+    let rcp = 1.0 / sqrt(dot(m, m));
+    if rcp > 0.0 && rcp < 3.4e38 {
+        return m * rcp;
+    }
+    return vec3<f32>(0.0);
+}
+
+fn cross2(a: vec2<f32>, b: vec2<f32>) -> f32 {
+    return a.x * b.y - a.y * b.x;
+}
+
+// The normal of triangle `t` at pixel position `p`, from its perspective-correct
+// barycentrics; `fallback` where the triangle has no screen set-up.
+fn triangle_normal_at(t: u32, p: vec2<f32>, fallback: vec3<f32>) -> vec3<f32> {
+    var screen: array<vec2<f32>, 3>;
+    var inv_w: array<f32, 3>;
+    let size = vec2<f32>(f32(shade.width), f32(shade.height));
+    for (var k = 0u; k < 3u; k++) {
+        let v = indices[3u * t + k];
+        let c = poly.clip_from_model * vec4<f32>(positions[3u * v], positions[3u * v + 1u], positions[3u * v + 2u], 1.0);
+        if c.w <= 0.0 {
+            return fallback;
+        }
+        inv_w[k] = 1.0 / c.w;
+        screen[k] = vec2<f32>(c.x * inv_w[k] * 0.5 + 0.5, 0.5 - c.y * inv_w[k] * 0.5) * size;
+    }
+    let e1 = screen[1] - screen[0];
+    let e2 = screen[2] - screen[0];
+    let area = cross2(e1, e2);
+    if area == 0.0 {
+        return fallback;
+    }
+    let d = p - screen[0];
+    let l1 = cross2(d, e2) / area;
+    let l2 = cross2(e1, d) / area;
+    let q = vec3<f32>((1.0 - l1 - l2) * inv_w[0], l1 * inv_w[1], l2 * inv_w[2]);
+    let b = q / (q.x + q.y + q.z);
+    return world_normal(indices[3u * t]) * b.x + world_normal(indices[3u * t + 1u]) * b.y
+        + world_normal(indices[3u * t + 2u]) * b.z;
+}
+
+fn pixel_normal(x: u32, y: u32) -> vec3<f32> {
+    return textureLoad(g_normal, vec2<i32>(i32(x), i32(y)), 0).xyz;
+}
+
+// The interpolated normal at pixel-index position `x` of row `y`: the pixel's at whole
+// positions, blended between two pixels of one triangle, else the nearest pixel's
+// triangle evaluated at the position.
+fn node_normal(x: f32, y: u32) -> vec3<f32> {
+    let left = u32(x);
+    let f = x - f32(left);
+    let here = pixel_normal(left, y);
+    if f == 0.0 {
+        return here;
+    }
+    let a = id_at(left, y);
+    let b = id_at(left + 1u, y);
+    if triangle_of(a) == triangle_of(b) {
+        return here + (pixel_normal(left + 1u, y) - here) * f;
+    }
+    let nearest = select(left + 1u, left, f < 0.5);
+    let t = triangle_of(select(b, a, f < 0.5));
+    return triangle_normal_at(t, vec2<f32>(x + 0.5, f32(y) + 0.5), pixel_normal(nearest, y));
+}
+
+// --- Polynomials (the core's `interval`) ---
+
+fn node_t(node_set: u32, k: u32) -> f32 {
+    var set_1 = array<f32, 4>(0.0, 0.25, 0.5, 1.0);
+    var set_2 = array<f32, 4>(0.0, 0.5, 0.75, 1.0);
+    var equi = array<f32, 4>(0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0);
+    switch node_set {
+        case SET_LINEAR: {
+            return f32(k);
+        }
+        case SET_QUADRATIC: {
+            return 0.5 * f32(k);
+        }
+        case SET_1: {
+            return set_1[k];
+        }
+        case SET_2: {
+            return set_2[k];
+        }
+        default: {
+            return equi[k];
+        }
+    }
+}
+
+fn node_count(node_set: u32) -> u32 {
+    return select(4u, node_set + 2u, node_set < SET_1);
+}
+
+struct Cubic {
+    a: vec3<f32>,
+    b: vec3<f32>,
+    c: vec3<f32>,
+    d: vec3<f32>,
+}
+
+// Coefficients of `A t³ + B t² + C t + D` through `v` at the set's nodes, per channel,
+// in the core's order of operations (`NodeSet::coefficients`).
+fn coefficients(node_set: u32, v: array<vec3<f32>, 4>) -> Cubic {
+    var p: Cubic;
+    p.a = vec3<f32>(0.0);
+    p.b = vec3<f32>(0.0);
+    p.d = v[0];
+    switch node_set {
+        case SET_LINEAR: {
+            p.c = v[1] - v[0];
+        }
+        case SET_QUADRATIC: {
+            let i1 = v[0];
+            let i3 = v[1];
+            let i2 = v[2];
+            p.b = 2.0 * (i1 + i2 - 2.0 * i3);
+            p.c = 4.0 * i3 - 3.0 * i1 - i2;
+        }
+        case SET_1: {
+            let i1 = v[0];
+            let i4 = v[1];
+            let i3 = v[2];
+            let i2 = v[3];
+            p.a = -(8.0 / 3.0) * (3.0 * i1 - i2 + 6.0 * i3 - 8.0 * i4);
+            p.b = 2.0 * (7.0 * i1 - i2 + 10.0 * i3 - 16.0 * i4);
+            p.c = -(21.0 * i1 - i2 + 12.0 * i3 - 32.0 * i4) * (1.0 / 3.0);
+        }
+        case SET_2: {
+            let i1 = v[0];
+            let i3 = v[1];
+            let i4 = v[2];
+            let i2 = v[3];
+            p.a = -(8.0 / 3.0) * (i1 - 3.0 * i2 - 6.0 * i3 + 8.0 * i4);
+            p.b = 2.0 * (3.0 * i1 - 5.0 * i2 - 14.0 * i3 + 16.0 * i4);
+            p.c = -(13.0 * i1 - 9.0 * i2 - 36.0 * i3 + 32.0 * i4) * (1.0 / 3.0);
+        }
+        default: {
+            p.a = 4.5 * (-v[0] + 3.0 * v[1] - 3.0 * v[2] + v[3]);
+            p.b = 4.5 * (2.0 * v[0] - 5.0 * v[1] + 4.0 * v[2] - v[3]);
+            p.c = -5.5 * v[0] + 9.0 * v[1] - 4.5 * v[2] + v[3];
+        }
+    }
+    return p;
+}
+
+fn horner(p: Cubic, t: f32) -> vec3<f32> {
+    return ((p.a * t + p.b) * t + p.c) * t + p.d;
+}
+
+// One lane of the core's forward differences: the value at the lane's next pixel and
+// its three differences at a step of `LANES` pixels.
+struct Lane {
+    value: vec3<f32>,
+    d1: vec3<f32>,
+    d2: vec3<f32>,
+    d3: vec3<f32>,
+}
+
+// The lane starting at pixel `j` of an interval with pixel step `h` (the core's
+// `Stepper::new`).
+fn lane(p: Cubic, j: u32, h: f32) -> Lane {
+    let step = f32(LANES) * h;
+    let s2 = step * step;
+    let s3 = step * step * step;
+    let e2 = 3.0 * p.a * step;
+    let e1 = 3.0 * p.a * s2 + 2.0 * p.b * step;
+    let e0 = p.a * s3 + p.b * s2 + p.c * step;
+    let f1 = 6.0 * p.a * s2;
+    let f0 = 6.0 * p.a * s3 + 2.0 * p.b * s2;
+    let t = f32(j) * h;
+    var l: Lane;
+    l.value = horner(p, t);
+    l.d1 = (e2 * t + e1) * t + e0;
+    l.d2 = f1 * t + f0;
+    l.d3 = 6.0 * p.a * s3;
+    return l;
+}
+
+fn advance(l: Lane) -> Lane {
+    var next = l;
+    next.value += l.d1;
+    next.d1 += l.d2;
+    next.d2 += l.d3;
+    return next;
+}
+
+fn shade_pixel(x: u32, y: u32, i: Intensities) {
+    let xy = vec2<i32>(i32(x), i32(y));
+    let s = surface_at(triangle_of(id_at(x, y)), textureLoad(g_bary, xy, 0).xy);
+    put(y * shade.width + x, combine(s, i), i);
+}
+
+@compute @workgroup_size(64)
+fn shade_intervals(@builtin(global_invocation_id) at: vec3<u32>) {
+    let y = at.y;
+    if y >= shade.height || at.x >= plan[y] {
+        return;
+    }
+    let rec = record_at(y, at.x);
+    let start = plan[rec] & 0xffffu;
+    let end = plan[rec] >> 16u;
+    let flags = plan[rec + 1u];
+    if (flags & EXACT_RUN) != 0u {
+        for (var x = start; x <= end; x++) {
+            shade_pixel(x, y, exact(pixel_normal(x, y), LOBE_BLINN));
+        }
+        return;
+    }
+    let set_code = flags & 7u;
+    let len = f32(end - start);
+    let count = end - start + select(0u, 1u, (flags & CLOSES_RUN) != 0u);
+    let m = node_count(set_code);
+    var n: array<vec3<f32>, 4>;
+    for (var k = 0u; k < m; k++) {
+        let x = select(f32(start) + node_t(set_code, k) * len, f32(start), k == 0u);
+        n[k] = node_normal(x, y);
+    }
+    // One polynomial pair per light with `per_light`, else one through the summed nodes.
+    let groups = select(1u, shade.light_count, poly.per_light != 0u);
+    var fit_d: array<Cubic, 4>;
+    var fit_s: array<Cubic, 4>;
+    for (var g = 0u; g < groups; g++) {
+        let first = select(0u, g, poly.per_light != 0u);
+        let end_light = select(shade.light_count, g + 1u, poly.per_light != 0u);
+        var vd: array<vec3<f32>, 4>;
+        var vs: array<vec3<f32>, 4>;
+        for (var k = 0u; k < m; k++) {
+            let i = exact_lights(n[k], LOBE_BLINN, first, end_light);
+            vd[k] = i.diffuse;
+            vs[k] = i.specular;
+        }
+        fit_d[g] = coefficients(set_code, vd);
+        fit_s[g] = coefficients(set_code, vs);
+    }
+    let h = 1.0 / len;
+    if poly.eval_fd == 0u {
+        for (var k = 0u; k < count; k++) {
+            let t = f32(k) * h;
+            var i: Intensities;
+            i.diffuse = vec3<f32>(0.0);
+            i.specular = vec3<f32>(0.0);
+            for (var g = 0u; g < groups; g++) {
+                i.diffuse += horner(fit_d[g], t);
+                i.specular += horner(fit_s[g], t);
+            }
+            shade_pixel(start + k, y, i);
+        }
+        return;
+    }
+    for (var j = 0u; j < min(LANES, count); j++) {
+        var lanes_d: array<Lane, 4>;
+        var lanes_s: array<Lane, 4>;
+        for (var g = 0u; g < groups; g++) {
+            lanes_d[g] = lane(fit_d[g], j, h);
+            lanes_s[g] = lane(fit_s[g], j, h);
+        }
+        for (var k = j; k < count; k += LANES) {
+            var i: Intensities;
+            i.diffuse = vec3<f32>(0.0);
+            i.specular = vec3<f32>(0.0);
+            for (var g = 0u; g < groups; g++) {
+                i.diffuse += lanes_d[g].value;
+                i.specular += lanes_s[g].value;
+                lanes_d[g] = advance(lanes_d[g]);
+                lanes_s[g] = advance(lanes_s[g]);
+            }
+            shade_pixel(start + k, y, i);
+        }
+    }
+}
