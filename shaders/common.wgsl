@@ -105,14 +105,20 @@ fn fast_exp2(y: f32) -> f32 {
     return select(p * scale, 0.0, y < -64.0);
 }
 
-// x^n for x in [0, 1]: by squaring for whole exponents, else through exp2 and log2.
+// x^n for x in [0, 1] with the material's shininess n.
 fn power(x: f32) -> f32 {
-    if shade.int_power != 0u {
-        let n = u32(shade.shininess);
+    return power_of(x, shade.shininess, shade.int_power != 0u);
+}
+
+// x^n for x in [0, 1]: by squaring for whole exponents up to 255 (`whole`), else
+// through exp2 and log2 (the core's `fastmath::Power`).
+fn power_of(x: f32, n: f32, whole: bool) -> f32 {
+    if whole {
+        let bits = u32(n);
         var base = max(x, 0.0);
         var result = 1.0;
         for (var bit = 0u; bit < 8u; bit++) {
-            if (n & (1u << bit)) != 0u {
+            if (bits & (1u << bit)) != 0u {
                 result *= base;
             }
             base *= base;
@@ -120,7 +126,7 @@ fn power(x: f32) -> f32 {
         return result;
     }
     let safe = max(x, 1.17549435e-38);
-    let r = fast_exp2(shade.shininess * fast_log2(safe));
+    let r = fast_exp2(n * fast_log2(safe));
     return select(0.0, min(r, 1.0), x > 0.0);
 }
 

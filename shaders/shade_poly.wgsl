@@ -1,11 +1,13 @@
-// The polynomial modes, `linear`, `quadratic`, `cubic` and `adaptive` (fixed degrees per
-// region): the core's interval layout and float evaluation on the GPU.
+// The polynomial modes, `linear`, `quadratic`, `cubic`, `adaptive` and `adaptive-auto`:
+// the core's interval layout and float evaluation on the GPU.
 //
 // `plan_rows` (one invocation per row) walks the row's ids as the core's planner does:
 // runs (triangle spans, or surface runs across shared vertices and smooth depth,
 // stopping at folds), runs of one pixel shaded exactly, the others cut into intervals
-// of `poly.interval` pixels with the node set of the run's region. It writes each row's
-// intervals to `plan` and the background of its uncovered pixels.
+// of `poly.interval` pixels with the node set of the run's region (or, for a region of
+// degree auto, by `adaptive-auto`'s error-bounded planner). `plan_rows_auto` plans as
+// `adaptive-auto` does, the row's cost first. Both write each row's intervals to `plan`
+// and the background of its uncovered pixels.
 // `shade_intervals` (one invocation per interval) shades the interval's nodes exactly
 // (node normals as the core's `nodes::node_normal`), fits the node set's polynomials per
 // colour channel (per light with `per_light`) and evaluates them at every pixel by
@@ -17,6 +19,9 @@ const SET_QUADRATIC: u32 = 1u;
 const SET_1: u32 = 2u;
 const SET_2: u32 = 3u;
 const SET_EQUI: u32 = 4u;
+// A region of degree "auto" (`adaptive --degrees REGION=auto`): its runs are cut by
+// `adaptive-auto`'s planner.
+const SET_AUTO: u32 = 7u;
 // Record flags beside the node set: the interval writes its end pixel (the run's last),
 // and the record is a run of one pixel, shaded exactly.
 const CLOSES_RUN: u32 = 8u;
@@ -34,6 +39,21 @@ struct Poly {
     eval_fd: u32,
     surface_runs: u32,
     per_light: u32,
+    // `adaptive-auto` (`plan_rows_auto`): the cubic node set, the longest interval, the
+    // tolerance in LSB, the sum of the lights' brightest channels, the planner's costs
+    // (the core's `PlanCosts`) and the exponent of the specular slope, n − 1.
+    cubic_set: u32,
+    max_interval: u32,
+    tolerance_lsb: f32,
+    light_sum: f32,
+    exact_px: f32,
+    poly_px: f32,
+    node_cost: f32,
+    interval_cost: f32,
+    plan_px: f32,
+    slope_power: f32,
+    slope_power_whole: u32,
+    exact_run_px: u32,
 }
 
 @group(1) @binding(0) var<uniform> poly: Poly;
@@ -105,6 +125,24 @@ fn push(y: u32, i: u32, start: u32, end: u32, flags: u32) {
     plan[at + 1u] = flags;
 }
 
+// The end (one past the last pixel) of the run starting at covered pixel `start`.
+fn run_end(start: u32, y: u32) -> u32 {
+    var before = id_at(start, y);
+    var x = start + 1u;
+    loop {
+        if x >= shade.width {
+            break;
+        }
+        let here = id_at(x, y);
+        if here == NO_TRIANGLE || !continues(x, y, before, here) {
+            break;
+        }
+        before = here;
+        x++;
+    }
+    return x;
+}
+
 @compute @workgroup_size(64)
 fn plan_rows(@builtin(global_invocation_id) at: vec3<u32>) {
     let y = at.x;
@@ -125,19 +163,7 @@ fn plan_rows(@builtin(global_invocation_id) at: vec3<u32>) {
             continue;
         }
         let start = x;
-        var before = first;
-        x++;
-        loop {
-            if x >= w {
-                break;
-            }
-            let here = id_at(x, y);
-            if here == NO_TRIANGLE || !continues(x, y, before, here) {
-                break;
-            }
-            before = here;
-            x++;
-        }
+        x = run_end(start, y);
         if x - start < 2u {
             push(y, count, start, start, EXACT_RUN | CLOSES_RUN);
             count++;
@@ -146,6 +172,15 @@ fn plan_rows(@builtin(global_invocation_id) at: vec3<u32>) {
         let region = (first >> 25u) & 7u;
         let region_set = poly.region_set[region / 4u][region % 4u];
         let last = x - 1u;
+        if region_set == SET_AUTO {
+            if last - start < poly.exact_run_px {
+                push(y, count, start, last, EXACT_RUN | CLOSES_RUN);
+                count++;
+            } else {
+                count = cut_run(y, start, last, count);
+            }
+            continue;
+        }
         var s = start;
         while s < last {
             let e = min(s + poly.interval, last);
@@ -365,7 +400,9 @@ fn shade_intervals(@builtin(global_invocation_id) at: vec3<u32>) {
     let end = plan[rec] >> 16u;
     let flags = plan[rec + 1u];
     if (flags & EXACT_RUN) != 0u {
-        for (var x = start; x <= end; x++) {
+        // Pixels start .. end, and end itself where the record closes its run.
+        let stop = end + select(0u, 1u, (flags & CLOSES_RUN) != 0u);
+        for (var x = start; x < stop; x++) {
             shade_pixel(x, y, exact(pixel_normal(x, y), LOBE_BLINN));
         }
         return;
@@ -431,4 +468,237 @@ fn shade_intervals(@builtin(global_invocation_id) at: vec3<u32>) {
             shade_pixel(start + k, y, i);
         }
     }
+}
+
+// --- `adaptive-auto`: the core's error-bounded planner (`shading::auto`) ---
+
+fn unit_or_zero(v: vec3<f32>) -> vec3<f32> {
+    let rcp = 1.0 / sqrt(dot(v, v));
+    if rcp > 0.0 && rcp < 3.4e38 {
+        return v * rcp;
+    }
+    return vec3<f32>(0.0);
+}
+
+fn plain_dot3(a: vec3<f32>, b: vec3<f32>) -> f32 {
+    return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+
+fn pixel_unit(x: u32, y: u32) -> vec3<f32> {
+    return unit_or_zero(pixel_normal(x, y));
+}
+
+// Which lights face the normal, one bit each.
+fn lit_bits(u: vec3<f32>) -> u32 {
+    var lit = 0u;
+    for (var i = 0u; i < shade.light_count; i++) {
+        lit = (lit << 1u) | u32(plain_dot3(u, shade.lights[i].dir.xyz) > 0.0);
+    }
+    return lit;
+}
+
+fn max_half(u: vec3<f32>) -> f32 {
+    var half = 0.0;
+    for (var i = 0u; i < shade.light_count; i++) {
+        half = max(half, plain_dot3(u, shade.lights[i].half_vec.xyz));
+    }
+    return half;
+}
+
+// Whether any light's terminator lies between pixels start and end.
+fn crosses_terminator(start: u32, end: u32, y: u32) -> bool {
+    let first = lit_bits(pixel_unit(start, y));
+    for (var x = start + 1u; x <= end; x++) {
+        if lit_bits(pixel_unit(x, y)) != first {
+            return true;
+        }
+    }
+    return false;
+}
+
+fn node_unit(x: f32, y: u32) -> vec3<f32> {
+    if fract(x) == 0.0 {
+        return pixel_unit(u32(x), y);
+    }
+    return unit_or_zero(node_normal(x, y));
+}
+
+fn turn_angle(a: vec3<f32>, b: vec3<f32>) -> f32 {
+    let c = length(a - b);
+    return c * (1.0 + c * c / 24.0);
+}
+
+// The core's `interval_error` in 8-bit LSB of the colour (`error_lsb`).
+fn error_lsb(node_set: u32, theta: f32) -> f32 {
+    let n = shade.shininess;
+    let t2 = theta * theta;
+    var d: f32;
+    var s: f32;
+    switch node_set {
+        case SET_LINEAR: {
+            d = t2 / 8.0;
+            s = n * t2 / 8.0;
+        }
+        case SET_QUADRATIC: {
+            d = 0.008 * t2 * theta;
+            s = 0.011 * n * sqrt(n) * t2 * theta;
+        }
+        case SET_1, SET_2: {
+            d = 0.0011 * t2 * t2;
+            s = 0.0037 * n * n * t2 * t2;
+        }
+        default: {
+            d = 0.0005 * t2 * t2;
+            s = 0.0017 * n * n * t2 * t2;
+        }
+    }
+    return 255.0 * poly.light_sum * (shade.kd * d + shade.ks * s);
+}
+
+// Whether interval start ..= start + len with `node_set` stays within the tolerance
+// (the core's `within_bound`).
+fn within_bound(node_set: u32, start: u32, len: u32, y: u32) -> bool {
+    let tolerance = poly.tolerance_lsb;
+    let m = node_count(node_set);
+    var n: array<vec3<f32>, 4>;
+    for (var k = 0u; k < m; k++) {
+        n[k] = node_unit(f32(start) + node_t(node_set, k) * f32(len), y);
+    }
+    var turn = 0.0;
+    for (var k = 0u; k + 1u < m; k++) {
+        turn = max(turn, turn_angle(n[k], n[k + 1u]) / (node_t(node_set, k + 1u) - node_t(node_set, k)));
+    }
+    let smooth_lsb = error_lsb(node_set, turn);
+    if smooth_lsb > tolerance {
+        return false;
+    }
+    let c = coefficients(node_set, n);
+    let budget = (tolerance - smooth_lsb) / (255.0 * poly.light_sum);
+    let inv_len = 1.0 / f32(len);
+    for (var k = 1u; k < len; k++) {
+        let u = pixel_unit(start + k, y);
+        let q = unit_or_zero(horner(c, f32(k) * inv_len));
+        let residual = length(u - q);
+        let cosine = clamp(max_half(u) + residual, 0.0, 1.0);
+        let slope = shade.kd + shade.ks * shade.shininess * power_of(cosine, poly.slope_power, poly.slope_power_whole != 0u);
+        if slope * residual > budget {
+            return false;
+        }
+    }
+    return true;
+}
+
+fn interval_px(degree: f32, len: f32) -> f32 {
+    return ((degree * poly.node_cost + poly.interval_cost) / len + poly.poly_px) / poly.exact_px;
+}
+
+fn row_pays(spans: u32, covered: u32) -> bool {
+    if spans == 0u {
+        return false;
+    }
+    let mean_run = f32(covered) / f32(spans);
+    let len = max(min(mean_run, f32(poly.max_interval)), 1.0);
+    let best = poly.poly_px + poly.plan_px + (3.0 * poly.node_cost + poly.interval_cost) / len
+        + poly.node_cost / mean_run;
+    return best < poly.exact_px;
+}
+
+// Cuts run a ..= last into error-bounded intervals from record `count` on; returns the
+// next record (the core's `cut_run`).
+fn cut_run(y: u32, a: u32, last: u32, first_record: u32) -> u32 {
+    var count = first_record;
+    var start = a;
+    var previous = poly.max_interval;
+    while start < last {
+        let remaining = last - start;
+        var found = false;
+        var best_cost = 0.0;
+        var best_len = 0u;
+        var best_set = 0u;
+        var len = min(min(2u * previous, poly.max_interval), remaining);
+        while len >= 2u {
+            if found && best_cost <= interval_px(1.0, f32(len)) {
+                break;
+            }
+            if !crosses_terminator(start, start + len, y) {
+                var sets = array<u32, 3>(SET_LINEAR, SET_QUADRATIC, poly.cubic_set);
+                for (var i = 0u; i < 3u; i++) {
+                    if within_bound(sets[i], start, len, y) {
+                        let cost = interval_px(f32(node_count(sets[i]) - 1u), f32(len));
+                        if !found || cost < best_cost {
+                            found = true;
+                            best_cost = cost;
+                            best_len = len;
+                            best_set = sets[i];
+                        }
+                        break;
+                    }
+                }
+            }
+            len /= 2u;
+        }
+        if found && best_cost < 1.0 {
+            let end = start + best_len;
+            push(y, count, start, end, best_set | select(0u, CLOSES_RUN, end == last));
+            start = end;
+            previous = best_len;
+        } else {
+            // Nothing meets the tolerance cheaply here: a few pixels shaded exactly.
+            let end = min(start + 2u, last);
+            push(y, count, start, end, EXACT_RUN | select(0u, CLOSES_RUN, end == last));
+            start = end;
+        }
+        count++;
+    }
+    return count;
+}
+
+@compute @workgroup_size(64)
+fn plan_rows_auto(@builtin(global_invocation_id) at: vec3<u32>) {
+    let y = at.x;
+    if y >= shade.height {
+        return;
+    }
+    let w = shade.width;
+    var spans = 0u;
+    var covered = 0u;
+    var x = 0u;
+    loop {
+        if x >= w {
+            break;
+        }
+        if id_at(x, y) == NO_TRIANGLE {
+            put_background(y * w + x);
+            x++;
+            continue;
+        }
+        let end = run_end(x, y);
+        spans++;
+        covered += end - x;
+        x = end;
+    }
+    // Runs too short for nodes to pay, or every run of a row where nodes cannot pay,
+    // are shaded exactly.
+    let planned_row = row_pays(spans, covered);
+    var count = 0u;
+    x = 0u;
+    loop {
+        if x >= w {
+            break;
+        }
+        if id_at(x, y) == NO_TRIANGLE {
+            x++;
+            continue;
+        }
+        let end = run_end(x, y);
+        let last = end - 1u;
+        if !planned_row || !row_pays(1u, end - x) || last - x < poly.exact_run_px {
+            push(y, count, x, last, EXACT_RUN | CLOSES_RUN);
+            count++;
+        } else {
+            count = cut_run(y, x, last, count);
+        }
+        x = end;
+    }
+    plan[y] = count;
 }

@@ -133,6 +133,103 @@ fn render_on_the_gpu_draws_the_cpus_picture_and_falls_back_with_a_note() {
 }
 
 #[test]
+fn compare_and_bench_on_the_gpu_report_gpu_figures_beside_the_cpus() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = visage(
+        &[
+            "compare",
+            "--gpu",
+            "--size",
+            "160x160",
+            "--modes",
+            "phong,cubic,adaptive,adaptive-auto,datapath",
+            "--repeat",
+            "2",
+            "--json",
+            "c.json",
+            "--csv",
+            "c.csv",
+            "--heatmap-dir",
+            "maps",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("GPU vs CPU"), "{stdout}");
+    assert!(
+        stderr(&out).contains("does not draw datapath"),
+        "{}",
+        stderr(&out)
+    );
+    let report = read_json(dir.path(), "c.json");
+    assert!(report["adapter"].as_str().is_some_and(|a| !a.is_empty()));
+    let modes = report["modes"].as_array().expect("rows");
+    assert_eq!(modes.len(), 5);
+    for row in modes {
+        let mode = row["mode"].as_str().unwrap_or_default();
+        let nmse = row["nmse"].as_f64().unwrap_or(f64::NAN);
+        let cpu = row["cpu_nmse"].as_f64().unwrap_or(f64::NAN);
+        match mode {
+            "phong" => assert_eq!(nmse, 0.0, "phong against itself"),
+            "datapath" => assert_eq!(row["renderer"], "cpu"),
+            _ => {
+                assert_eq!(row["renderer"], "gpu", "{mode}");
+                // The GPU's error against its Phong is the CPU's against its own.
+                assert!(
+                    (nmse - cpu).abs() <= 0.05 * cpu + 1e-9,
+                    "{mode}: GPU {nmse} vs CPU {cpu}"
+                );
+                assert!(
+                    row["nmse_vs_cpu"].as_f64().is_some_and(|v| v < 1e-5),
+                    "{mode}"
+                );
+                assert!(row["regions"].as_array().is_some_and(|r| !r.is_empty()));
+            }
+        }
+        assert!(
+            dir.path().join("maps").join(format!("{mode}.png")).exists(),
+            "{mode}'s heatmap"
+        );
+    }
+    let csv = std::fs::read_to_string(dir.path().join("c.csv")).expect("CSV");
+    assert_eq!(csv.lines().count(), 6);
+    let bench = visage(
+        &[
+            "bench",
+            "--gpu",
+            "--sizes",
+            "64",
+            "--gpu-sizes",
+            "96,128",
+            "--modes",
+            "phong,adaptive",
+            "--repeat",
+            "1",
+            "--no-crossover",
+            "--json",
+            "b.json",
+        ],
+        dir.path(),
+    );
+    assert!(bench.status.success(), "{}", stderr(&bench));
+    let stdout = String::from_utf8_lossy(&bench.stdout);
+    assert!(stdout.contains("GPU renderer on"), "{stdout}");
+    let report = read_json(dir.path(), "b.json");
+    let rows = report["gpu"]["rows"].as_array().expect("GPU rows");
+    assert_eq!(rows.len(), 4);
+    for row in rows {
+        for key in ["frame_ms", "cpu_frame_ms"] {
+            assert!(row[key].as_f64().is_some_and(|v| v > 0.0), "{key}: {row}");
+        }
+        assert!(
+            row["nmse_vs_cpu"].as_f64().is_some_and(|v| v < 1e-5),
+            "{row}"
+        );
+    }
+}
+
+#[test]
 fn compare_reports_every_mode() {
     let dir = tempfile::tempdir().expect("temp dir");
     let out = visage(

@@ -56,6 +56,13 @@ pub struct BenchArgs {
     /// Draw speedup against mean span length into this PNG.
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    /// Also time the GPU renderer (`visage-gpu`) at --gpu-sizes: every pass and the
+    /// whole frame, beside the CPU core's frame in the same run.
+    #[arg(long)]
+    pub gpu: bool,
+    /// Square sizes of the GPU table.
+    #[arg(long, value_delimiter = ',', default_value = "512,1024,2048,4096")]
+    pub gpu_sizes: Vec<u32>,
 }
 
 /// One point of the crossover study: `adaptive-auto` against both baselines.
@@ -89,6 +96,8 @@ pub struct BenchReport {
     crossover_span: Vec<CrossoverPoint>,
     crossover_lights: Vec<CrossoverPoint>,
     density: Vec<DensityPoint>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    gpu: Option<super::bench_gpu::GpuBench>,
 }
 
 /// The density study on `scene`'s mesh subdivided `0 ..= steps` times (labels carried
@@ -212,7 +221,11 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         crossover_span: Vec::new(),
         crossover_lights: Vec::new(),
         density: Vec::new(),
+        gpu: None,
     };
+    for &size in &args.gpu_sizes {
+        parse_size(&format!("{size}x{size}")).map_err(anyhow::Error::msg)?;
+    }
     pool.install(|| -> anyhow::Result<()> {
         for &size in &args.sizes {
             eprintln!("bench: {size}x{size} …");
@@ -256,9 +269,24 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         if let Some(steps) = args.density {
             report.density = density(&scene, args, steps)?;
         }
+        if args.gpu
+            && let Some(mut gpu) = super::render::gpu_renderer()
+        {
+            report.gpu = Some(super::bench_gpu::measure(
+                &mut gpu,
+                &scene,
+                &args.shading,
+                &args.modes,
+                &args.gpu_sizes,
+                args.repeat,
+            )?);
+        }
         Ok(())
     })?;
     print!("{}", tables(&report));
+    if let Some(gpu) = &report.gpu {
+        print!("{}", super::bench_gpu::table(gpu));
+    }
     if let Some(path) = &args.json {
         std::fs::write(path, serde_json::to_string_pretty(&report)?)
             .with_context(|| format!("cannot write {}", path.display()))?;

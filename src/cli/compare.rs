@@ -50,15 +50,35 @@ pub struct CompareArgs {
     /// Paired repeats for the timings (the median ratio is reported).
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub repeat: u32,
+    /// Draw and measure each mode on the GPU (`visage-gpu`), with the CPU's NMSE and
+    /// the GPU frame's NMSE against the CPU's beside it; modes the GPU does not draw,
+    /// or no adapter, fall back to the CPU with a note.
+    #[arg(long)]
+    pub gpu: bool,
 }
 
 /// One region's errors.
 #[derive(Debug, Serialize)]
 pub struct RegionRow {
-    id: u8,
-    name: &'static str,
-    nmse: f64,
-    max_err_lsb: f64,
+    pub(crate) id: u8,
+    pub(crate) name: &'static str,
+    pub(crate) nmse: f64,
+    pub(crate) max_err_lsb: f64,
+}
+
+impl RegionRow {
+    /// The rows of `compare_regions`' figures, named.
+    pub(crate) fn all(regions: Vec<(u8, ErrorStats)>) -> Vec<RegionRow> {
+        regions
+            .into_iter()
+            .map(|(id, s)| RegionRow {
+                id,
+                name: Region::from_id(id).map_or("unknown", Region::name),
+                nmse: s.nmse,
+                max_err_lsb: s.max_err_lsb,
+            })
+            .collect()
+    }
 }
 
 /// Operations per covered pixel.
@@ -223,19 +243,11 @@ pub fn measure(
                 .save_with_format(&path, image::ImageFormat::Png)
                 .with_context(|| format!("cannot write {}", path.display()))?;
         }
-        let regions = compare_regions(
+        let regions = RegionRow::all(compare_regions(
             &renderer.frame,
             &reference.frame,
             &reference.raster.gbuffer.region,
-        )
-        .into_iter()
-        .map(|(id, s)| RegionRow {
-            id,
-            name: Region::from_id(id).map_or("unknown", Region::name),
-            nmse: s.nmse,
-            max_err_lsb: s.max_err_lsb,
-        })
-        .collect();
+        ));
         let c = &renderer.counts;
         let run_kind = shading.runs;
         rows.push(ModeRow {
@@ -286,6 +298,31 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
     let heatmaps = args.heatmap_dir.as_deref().map(|d| (d, scale));
+    if args.gpu
+        && let Some(mut gpu) = super::render::gpu_renderer()
+    {
+        let report = pool.install(|| {
+            super::compare_gpu::measure(
+                &mut gpu,
+                &scene,
+                args.scene.size,
+                &args.shading,
+                &args.modes,
+                args.repeat,
+                heatmaps,
+            )
+        })?;
+        print!("{}", super::compare_gpu::table(&report));
+        if let Some(path) = &args.json {
+            std::fs::write(path, serde_json::to_string_pretty(&report)?)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+        }
+        if let Some(path) = &args.csv {
+            std::fs::write(path, super::compare_gpu::csv(&report))
+                .with_context(|| format!("cannot write {}", path.display()))?;
+        }
+        return Ok(());
+    }
     let report = pool.install(|| {
         measure(
             &scene,

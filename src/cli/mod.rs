@@ -1,7 +1,9 @@
 //! The command line: thin subcommands over `visage-core`.
 
 mod bench;
+mod bench_gpu;
 mod compare;
+mod compare_gpu;
 mod datapath;
 mod datapath_args;
 mod regions;

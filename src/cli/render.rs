@@ -186,12 +186,13 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
                 .with_context(|| format!("cannot write {}", path.display()))?;
         }
         if let Some(path) = &args.heatmap {
-            // Against the GPU's own exact Phong.
+            // Against the GPU's own exact Phong, measured and painted on the GPU.
             let scale = args.heatmap_scale.scale()?;
-            let reference = gpu.render(&scene, w, h, &ShadingMode::Phong.into())?.frame;
-            visage_core::heatmap::heatmap(&frame, &reference, scale)
-                .save_with_format(path, image::ImageFormat::Png)
-                .with_context(|| format!("cannot write {}", path.display()))?;
+            let measured = gpu.compare(&scene, w, h, &shading, Some(scale), false)?;
+            if let Some(img) = measured.heatmap {
+                img.save_with_format(path, image::ImageFormat::Png)
+                    .with_context(|| format!("cannot write {}", path.display()))?;
+            }
         }
         return Ok(());
     }

@@ -34,53 +34,78 @@ pub fn error_lsb(test: &Frame, reference: &Frame) -> Vec<Option<f32>> {
         .collect()
 }
 
+/// The background of a heatmap: where the reference shows no surface, and the legend.
+pub const BACKGROUND: Rgb<u8> = Rgb([24, 26, 30]);
+
+/// The colour of position `t` in [0, 1] of the scale (inferno).
+pub fn colour_at(t: f64) -> Rgb<u8> {
+    let c = colorous::INFERNO.eval_continuous(t.clamp(0.0, 1.0));
+    Rgb([c.r, c.g, c.b])
+}
+
+/// The top of the scale: the scale's own, else the largest error (at least 0.001).
+pub fn scale_max(scale: HeatmapScale, largest_lsb: f32) -> f32 {
+    scale.max_lsb.unwrap_or(largest_lsb).max(1e-3)
+}
+
+/// Where an error of `e` LSB sits on a scale topped at `max`, from 0 to 1.
+pub fn position(e: f32, max: f32, log: bool) -> f64 {
+    let e = e.clamp(0.0, max);
+    f64::from(if log {
+        (1.0 + e).ln() / (1.0 + max).ln()
+    } else {
+        e / max
+    })
+}
+
 /// The heatmap image of `test` against `reference`, with a legend strip (colour bar,
 /// 0 and the top value in LSB) below it.
 pub fn heatmap(test: &Frame, reference: &Frame, scale: HeatmapScale) -> RgbImage {
     let errors = error_lsb(test, reference);
-    let max = scale
-        .max_lsb
-        .unwrap_or_else(|| errors.iter().flatten().fold(0.0f32, |m, e| m.max(*e)))
-        .max(1e-3);
-    let position = |e: f32| {
-        let e = e.clamp(0.0, max);
-        f64::from(if scale.log {
-            (1.0 + e).ln() / (1.0 + max).ln()
-        } else {
-            e / max
-        })
-    };
-    let colour = |t: f64| {
-        let c = colorous::INFERNO.eval_continuous(t.clamp(0.0, 1.0));
-        Rgb([c.r, c.g, c.b])
-    };
+    let max = scale_max(
+        scale,
+        errors.iter().flatten().fold(0.0f32, |m, e| m.max(*e)),
+    );
     let (w, h) = (reference.width, reference.height);
-    let mut img = RgbImage::from_pixel(w, h + LEGEND_PX, Rgb([24, 26, 30]));
+    let mut img = RgbImage::from_pixel(w, h + LEGEND_PX, BACKGROUND);
     for (i, e) in errors.iter().enumerate() {
         if let Some(e) = e {
-            img.put_pixel(i as u32 % w, i as u32 / w, colour(position(*e)));
+            img.put_pixel(
+                i as u32 % w,
+                i as u32 / w,
+                colour_at(position(*e, max, scale.log)),
+            );
         }
     }
-    // Legend: a colour bar with the scale's ends written beside it.
+    draw_legend(&mut img, h, max, scale.log);
+    img
+}
+
+/// Draws the legend into the strip below row `h` of `img` (at least [`LEGEND_PX`] rows
+/// taller than `h`): a colour bar with the scale's ends written beside it.
+pub fn draw_legend(img: &mut RgbImage, h: u32, max: f32, log: bool) {
+    let w = img.width();
+    if img.height() < h + LEGEND_PX || w < 8 {
+        return;
+    }
     let (bar_x0, bar_x1) = (w / 8, w - w / 8);
     for x in bar_x0..bar_x1 {
         let t = f64::from(x - bar_x0) / f64::from((bar_x1 - bar_x0).max(2) - 1);
         for y in h + 6..h + 16 {
-            img.put_pixel(x, y, colour(t));
+            img.put_pixel(x, y, colour_at(t));
         }
     }
-    let label = format!("{max:.2} LSB{}", if scale.log { " LOG" } else { "" });
+    let label = format!("{max:.2} LSB{}", if log { " LOG" } else { "" });
     let ink = Rgb([230, 230, 230]);
-    draw_text(&mut img, "0", 2, h + 8, ink);
+    draw_text(img, "0", 2, h + 8, ink);
     let label_x = bar_x1 + 3;
     draw_text(
-        &mut img,
+        img,
         &label,
         label_x.min(w.saturating_sub(6 * label.len() as u32)),
         h + 18,
         ink,
     );
-    img
 }
 
 #[cfg(test)]

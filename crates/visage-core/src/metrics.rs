@@ -29,22 +29,33 @@ pub struct ErrorStats {
     pub over_1lsb_frac: f64,
 }
 
-/// Running sums behind [`ErrorStats`].
-#[derive(Clone, Copy, Debug, Default)]
-struct Sums {
-    pixels: usize,
-    err: f64,
-    energy: f64,
-    err_d: f64,
-    energy_d: f64,
-    err_s: f64,
-    energy_s: f64,
-    max_err: f64,
-    over: usize,
-    intensities_missing: bool,
+/// Running sums behind [`ErrorStats`]; public so a renderer that reduces on its own
+/// (the GPU's) turns its sums into the same figures.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ErrorSums {
+    /// Pixels summed.
+    pub pixels: usize,
+    /// `Σ(X − R)²` over the RGB channels.
+    pub err: f64,
+    /// `ΣR²` over the RGB channels.
+    pub energy: f64,
+    /// Diffuse intensity: `Σ(X − R)²`.
+    pub err_d: f64,
+    /// Diffuse intensity: `ΣR²`.
+    pub energy_d: f64,
+    /// Specular intensity: `Σ(X − R)²`.
+    pub err_s: f64,
+    /// Specular intensity: `ΣR²`.
+    pub energy_s: f64,
+    /// Largest channel error (linear, not LSB).
+    pub max_err: f64,
+    /// Pixels whose largest channel error exceeds one LSB.
+    pub over: usize,
+    /// Some pixel lacked recorded intensities: their NMSE is NaN.
+    pub intensities_missing: bool,
 }
 
-impl Sums {
+impl ErrorSums {
     fn add(&mut self, test: &Frame, reference: &Frame, i: usize) {
         self.pixels += 1;
         let mut worst = 0.0f64;
@@ -81,7 +92,8 @@ impl Sums {
         self.over += usize::from(worst * 255.0 > 1.0);
     }
 
-    fn stats(&self) -> ErrorStats {
+    /// The figures of these sums.
+    pub fn stats(&self) -> ErrorStats {
         let ratio = |e: f64, r: f64| if r > 0.0 { e / r } else { 0.0 };
         let intensity_ratio = |e: f64, r: f64| {
             if self.intensities_missing {
@@ -109,7 +121,7 @@ impl Sums {
 
 /// Errors of `test` against `reference` over the reference's covered pixels.
 pub fn compare(test: &Frame, reference: &Frame) -> ErrorStats {
-    let mut sums = Sums::default();
+    let mut sums = ErrorSums::default();
     for i in 0..reference.r.len().min(test.r.len()) {
         if reference.covered(i) {
             sums.add(test, reference, i);
@@ -121,7 +133,7 @@ pub fn compare(test: &Frame, reference: &Frame) -> ErrorStats {
 /// Errors per region label (`regions` per pixel, as in the G-buffer), for every label
 /// 0–7 that has pixels.
 pub fn compare_regions(test: &Frame, reference: &Frame, regions: &[u8]) -> Vec<(u8, ErrorStats)> {
-    let mut sums = [Sums::default(); 8];
+    let mut sums = [ErrorSums::default(); 8];
     for i in 0..reference.r.len().min(test.r.len()).min(regions.len()) {
         if reference.covered(i) {
             sums[(regions[i] as usize).min(7)].add(test, reference, i);

@@ -10,6 +10,7 @@ mod device;
 mod gbuffer;
 mod gouraud;
 mod mesh_buffers;
+mod metrics;
 mod poly;
 mod readback;
 mod renderer;
@@ -18,5 +19,6 @@ pub mod shaders;
 mod timing;
 
 pub use device::{Gpu, GpuError};
+pub use metrics::GpuMetrics;
 pub use poly::GpuInterval;
-pub use renderer::{GpuFrame, GpuPlan, GpuRenderer};
+pub use renderer::{GpuComparison, GpuFrame, GpuPlan, GpuRenderer};

@@ -3,7 +3,8 @@
 //! exact nodes.
 
 use bytemuck::{Pod, Zeroable};
-use visage_core::shading::{Eval, NodeSet, fixed_set};
+use visage_core::shading::fastmath::Power;
+use visage_core::shading::{EXACT_RUN_PX, Eval, NodeSet, PlanCosts, SurfaceTerms, fixed_set};
 use visage_core::{Scene, Shading, ShadingMode};
 
 use crate::gbuffer::{GTargets, entry, mat3_columns};
@@ -21,6 +22,18 @@ pub(crate) struct PolyUniform {
     eval_fd: u32,
     surface_runs: u32,
     per_light: u32,
+    cubic_set: u32,
+    max_interval: u32,
+    tolerance_lsb: f32,
+    light_sum: f32,
+    exact_px: f32,
+    poly_px: f32,
+    node_cost: f32,
+    interval_cost: f32,
+    plan_px: f32,
+    slope_power: f32,
+    slope_power_whole: u32,
+    exact_run_px: u32,
 }
 
 /// A node set's code in `shade_poly.wgsl` (`SET_*`).
@@ -46,20 +59,32 @@ fn set_of(code: u32) -> Option<NodeSet> {
     })
 }
 
-/// The node set of every region for `shading`, or `None` where the GPU cannot lay the
-/// mode out (not polynomial, `adaptive-auto`, `datapath`, or a region of degree auto).
-pub(crate) fn region_sets(shading: &Shading) -> Option<[NodeSet; 8]> {
-    if !matches!(
-        shading.mode,
-        ShadingMode::Linear | ShadingMode::Quadratic | ShadingMode::Cubic | ShadingMode::Adaptive
-    ) {
-        return None;
+/// The region code of `shade_poly.wgsl` for a region of degree "auto", whose runs
+/// `adaptive-auto`'s planner cuts.
+const SET_AUTO: u32 = 7;
+
+/// How the GPU lays out a polynomial mode's intervals.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Layout {
+    /// Fixed lengths, the node set per region label (`None`: degree auto there).
+    Fixed([Option<NodeSet>; 8]),
+    /// `adaptive-auto`'s error-bounded plan everywhere.
+    Auto,
+}
+
+/// The layout of `shading` on the GPU, or `None` for the modes without intervals and
+/// for `datapath`, which is the CPU's.
+pub(crate) fn layout_of(shading: &Shading) -> Option<Layout> {
+    match shading.mode {
+        ShadingMode::AdaptiveAuto => Some(Layout::Auto),
+        ShadingMode::Linear
+        | ShadingMode::Quadratic
+        | ShadingMode::Cubic
+        | ShadingMode::Adaptive => Some(Layout::Fixed(std::array::from_fn(|region| {
+            fixed_set(shading, region as u8)
+        }))),
+        _ => None,
     }
-    let mut sets = [NodeSet::Linear; 8];
-    for (region, set) in sets.iter_mut().enumerate() {
-        *set = fixed_set(shading, region as u8)?;
-    }
-    Some(sets)
 }
 
 /// One interval of the GPU's plan, as its plan buffer holds it.
@@ -110,6 +135,7 @@ pub(crate) fn decode_plan(words: &[u32], width: u32, height: u32) -> Vec<Vec<Gpu
 pub(crate) struct PolyPass {
     layout: wgpu::BindGroupLayout,
     plan_pass: ShadePipeline,
+    plan_auto_pass: ShadePipeline,
     shade_pass: ShadePipeline,
     uniform: wgpu::Buffer,
     /// Sized for the last frame.
@@ -144,6 +170,13 @@ impl PolyPass {
         let source = ("shade_poly", crate::shaders::SHADE_POLY);
         PolyPass {
             plan_pass: ShadePipeline::new(device, shared, Some(&layout), source, "plan_rows"),
+            plan_auto_pass: ShadePipeline::new(
+                device,
+                shared,
+                Some(&layout),
+                source,
+                "plan_rows_auto",
+            ),
             shade_pass: ShadePipeline::new(
                 device,
                 shared,
@@ -162,8 +195,8 @@ impl PolyPass {
         }
     }
 
-    /// Records both passes for `shading` (whose sets [`region_sets`] gave); `shared`
-    /// is the frame's group 0.
+    /// Records both passes for `shading` laid out as `layout`; `shared` is the
+    /// frame's group 0.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn record(
         &mut self,
@@ -172,7 +205,7 @@ impl PolyPass {
         encoder: &mut wgpu::CommandEncoder,
         scene: &Scene,
         shading: &Shading,
-        sets: [NodeSet; 8],
+        layout: Layout,
         mesh: &MeshBuffers,
         g: &GTargets,
         shared: &wgpu::BindGroup,
@@ -190,14 +223,33 @@ impl PolyPass {
         let Some(plan) = &self.plan else {
             return;
         };
+        let terms = SurfaceTerms::of(scene);
+        let costs = PlanCosts::of(shading.auto_cost, terms.lights.len(), shading.eval);
+        let slope_power = (terms.shininess - 1.0).max(0.0);
+        let codes = match layout {
+            Layout::Fixed(sets) => sets.map(|set| set.map_or(SET_AUTO, set_code)),
+            Layout::Auto => [SET_AUTO; 8],
+        };
         let uniform = PolyUniform {
             clip_from_model: scene.clip_from_model(g.width, g.height).to_cols_array_2d(),
             normal_from_model: mat3_columns(scene.normal_from_model()),
-            region_set: sets.map(set_code),
+            region_set: codes,
             interval: shading.interval,
             eval_fd: u32::from(shading.eval == Eval::Fd),
             surface_runs: u32::from(shading.runs == visage_core::raster::RunKind::Surface),
             per_light: u32::from(shading.per_light),
+            cubic_set: set_code(shading.nodes),
+            max_interval: shading.max_interval,
+            tolerance_lsb: shading.tolerance_lsb,
+            light_sum: terms.light_sum(),
+            exact_px: costs.exact_px,
+            poly_px: costs.poly_px,
+            node_cost: costs.node,
+            interval_cost: costs.interval,
+            plan_px: costs.plan_px,
+            slope_power,
+            slope_power_whole: u32::from(matches!(Power::of(slope_power), Power::Int(_))),
+            exact_run_px: EXACT_RUN_PX,
         };
         queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&uniform));
         let own = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -223,7 +275,11 @@ impl PolyPass {
                 end_of_pass_write_index: (!begin).then_some(first + 1),
             })
         };
-        self.plan_pass.record(
+        let plan_pass = match layout {
+            Layout::Fixed(_) => &self.plan_pass,
+            Layout::Auto => &self.plan_auto_pass,
+        };
+        plan_pass.record(
             encoder,
             &[shared, &own],
             [g.height.div_ceil(GROUP), 1],

@@ -1,15 +1,19 @@
-//! The GPU renderer: a scene and a shading mode in, the core's [`Frame`] out.
+//! The GPU renderer: a scene and a shading mode in, the core's [`Frame`] (or its error
+//! metrics against the GPU's own Phong) out.
 
 use std::time::Instant;
 
+use image::RgbImage;
+use visage_core::heatmap::HeatmapScale;
 use visage_core::raster::NO_TRIANGLE;
-use visage_core::shading::Lobe;
+use visage_core::shading::{Lobe, MAX_LIGHTS, PlanCosts};
 use visage_core::{Frame, Scene, Shading, ShadingMode};
 
 use crate::gbuffer::{GBufferPass, GTargets};
 use crate::gouraud::GouraudPass;
 use crate::mesh_buffers::MeshBuffers;
-use crate::poly::{GpuInterval, PolyPass, decode_plan, region_sets};
+use crate::metrics::{GpuMetrics, MetricsPass};
+use crate::poly::{GpuInterval, Layout, PolyPass, decode_plan, layout_of};
 use crate::readback;
 use crate::shade::{ShadeLayout, ShadePipeline, ShadeTargets, ShadeUniform, pixel_workgroups};
 use crate::timing::PassTimer;
@@ -31,6 +35,26 @@ pub struct GpuFrame {
     pub shade_ms: Option<f64>,
 }
 
+/// A frame's errors against the GPU's exact Phong of the same G-buffer, measured on the
+/// GPU, with what else was asked for.
+#[derive(Clone, Debug)]
+pub struct GpuComparison {
+    /// The figures, overall and per region.
+    pub metrics: GpuMetrics,
+    /// The error heatmap with its legend, where asked for.
+    pub heatmap: Option<RgbImage>,
+    /// The frame itself, where asked for.
+    pub frame: Option<Frame>,
+    /// Wall time from recording to the figures read back, in milliseconds.
+    pub frame_ms: f64,
+    /// GPU time of the G-buffer pass (timestamp queries; `None` without them).
+    pub raster_ms: Option<f64>,
+    /// GPU time of the mode's shading.
+    pub shade_ms: Option<f64>,
+    /// GPU time of the reductions and the heatmap.
+    pub metrics_ms: Option<f64>,
+}
+
 /// The interval layout of the last polynomial frame, with the ids and depth it was
 /// laid out from (what the core's planner is checked against).
 #[derive(Clone, Debug)]
@@ -48,19 +72,33 @@ pub struct GpuPlan {
     pub depth: Vec<f32>,
 }
 
+/// The targets of one frame size: the G-buffer, the shaded frame and, for metrics,
+/// the reference Phong frame.
+struct Targets {
+    g: GTargets,
+    out: ShadeTargets,
+    reference: Option<ShadeTargets>,
+}
+
+/// The shading passes, apart from the targets they write (so both can be borrowed).
+struct Passes {
+    shade: ShadeLayout,
+    exact: ShadePipeline,
+    gouraud: GouraudPass,
+    poly: PolyPass,
+}
+
 /// Draws scenes on one device, keeping its pipelines, the mesh's buffers and the
 /// targets between frames.
 pub struct GpuRenderer {
     gpu: Gpu,
     gbuffer: GBufferPass,
-    shade: ShadeLayout,
-    exact: ShadePipeline,
-    gouraud: GouraudPass,
-    poly: PolyPass,
+    passes: Passes,
+    metrics: MetricsPass,
     /// The last frame laid out intervals.
     planned: bool,
     mesh: Option<MeshBuffers>,
-    targets: Option<(GTargets, ShadeTargets)>,
+    targets: Option<Targets>,
     timer: Option<PassTimer>,
 }
 
@@ -71,17 +109,20 @@ impl GpuRenderer {
         let shade = ShadeLayout::new(device);
         GpuRenderer {
             gbuffer: GBufferPass::new(device),
-            exact: ShadePipeline::new(
-                device,
-                &shade,
-                None,
-                ("shade_exact", crate::shaders::SHADE_EXACT),
-                "shade_exact",
-            ),
-            gouraud: GouraudPass::new(device, &shade),
-            poly: PolyPass::new(device, &shade),
+            passes: Passes {
+                exact: ShadePipeline::new(
+                    device,
+                    &shade,
+                    None,
+                    ("shade_exact", crate::shaders::SHADE_EXACT),
+                    "shade_exact",
+                ),
+                gouraud: GouraudPass::new(device, &shade),
+                poly: PolyPass::new(device, &shade),
+                shade,
+            },
+            metrics: MetricsPass::new(device),
             planned: false,
-            shade,
             mesh: None,
             targets: None,
             timer: PassTimer::new(device),
@@ -94,8 +135,8 @@ impl GpuRenderer {
         &self.gpu
     }
 
-    /// Whether the renderer draws `shading`: every mode but `datapath` and
-    /// `adaptive-auto`, and `adaptive` unless a region's degree is auto.
+    /// Whether the renderer draws `shading`: every mode but `datapath`, which is the
+    /// CPU's.
     pub fn draws(shading: &Shading) -> bool {
         matches!(
             shading.mode,
@@ -103,25 +144,22 @@ impl GpuRenderer {
                 | ShadingMode::PhongScalar
                 | ShadingMode::PhongReflect
                 | ShadingMode::Gouraud
-        ) || region_sets(shading).is_some()
+        ) || layout_of(shading).is_some()
     }
 
-    /// Draws `scene` at `width × height` in `shading`'s mode and reads the frame back.
-    pub fn render(
+    /// Checks `shading` and the size, and makes the mesh's buffers and the targets.
+    fn prepare(
         &mut self,
         scene: &Scene,
         width: u32,
         height: u32,
         shading: &Shading,
-    ) -> Result<GpuFrame, GpuError> {
+        reference: bool,
+    ) -> Result<(), GpuError> {
         if !Self::draws(shading) {
             return Err(GpuError::Unsupported(shading.mode.name()));
         }
         shading.validate().map_err(GpuError::Device)?;
-        let lobe = match shading.mode {
-            ShadingMode::PhongReflect => Lobe::Reflect,
-            _ => Lobe::Blinn,
-        };
         let side = width.max(height);
         if width == 0 || height == 0 || side > MAX_SIDE {
             return Err(GpuError::TooLarge {
@@ -130,8 +168,7 @@ impl GpuRenderer {
                 limit: u64::from(MAX_SIDE),
             });
         }
-        let started = Instant::now();
-        let (device, queue) = (&self.gpu.device, &self.gpu.queue);
+        let device = &self.gpu.device;
         if self
             .mesh
             .as_ref()
@@ -143,97 +180,176 @@ impl GpuRenderer {
         if self
             .targets
             .as_ref()
-            .is_none_or(|(g, _)| (g.width, g.height) != (width, height))
+            .is_none_or(|t| (t.g.width, t.g.height) != (width, height))
         {
-            self.targets = Some((
-                GTargets::new(device, width, height),
-                ShadeTargets::new(device, width, height),
-            ));
+            self.targets = None;
+            self.targets = Some(Targets {
+                g: GTargets::new(device, width, height),
+                out: ShadeTargets::new(device, width, height),
+                reference: None,
+            });
         }
-        let (Some(mesh), Some((g, out))) = (&self.mesh, &self.targets) else {
+        if let Some(t) = self
+            .targets
+            .as_mut()
+            .filter(|t| reference && t.reference.is_none())
+        {
+            t.reference = Some(ShadeTargets::new(device, width, height));
+        }
+        Ok(())
+    }
+
+    /// Draws `scene` at `width × height` in `shading`'s mode and reads the frame back.
+    pub fn render(
+        &mut self,
+        scene: &Scene,
+        width: u32,
+        height: u32,
+        shading: &Shading,
+    ) -> Result<GpuFrame, GpuError> {
+        self.prepare(scene, width, height, shading, false)?;
+        let started = Instant::now();
+        let (device, queue) = (&self.gpu.device, &self.gpu.queue);
+        let (Some(mesh), Some(t)) = (&self.mesh, &self.targets) else {
             return Err(GpuError::Device("the mesh or targets were not made".into()));
         };
-        let mut encoder = device.create_command_encoder(&Default::default());
         let timer = self.timer.as_ref();
-        let raster_writes = timer.map(|t| t.render(0));
-        self.gbuffer
-            .record(device, queue, &mut encoder, scene, mesh, g, raster_writes);
-        let terms = ShadeUniform::of(scene, lobe, width, height, shading.record_intensities);
-        let shared = self.shade.bind(device, queue, &terms, mesh, g, out);
-        let sets = region_sets(shading);
-        self.planned = sets.is_some();
-        if let Some(sets) = sets {
-            let slot = timer.map(|t| t.slot(1));
-            self.poly.record(
-                device,
-                queue,
-                &mut encoder,
-                scene,
-                shading,
-                sets,
-                mesh,
-                g,
-                &shared,
-                slot,
-            );
-        } else if shading.mode == ShadingMode::Gouraud {
-            let slot = timer.map(|t| t.slot(1));
-            self.gouraud.record(
-                device,
-                queue,
-                &mut encoder,
-                scene,
-                mesh,
-                &shared,
-                pixel_workgroups(g),
-                slot,
-            );
-        } else {
-            let writes = timer.map(|t| t.compute(1));
-            self.exact
-                .record(&mut encoder, &[&shared], pixel_workgroups(g), writes);
-        }
+        let mut encoder = device.create_command_encoder(&Default::default());
+        self.gbuffer.record(
+            device,
+            queue,
+            &mut encoder,
+            scene,
+            mesh,
+            &t.g,
+            timer.map(|t| t.render(0)),
+        );
+        self.planned = self.passes.record(
+            device,
+            queue,
+            &mut encoder,
+            scene,
+            shading,
+            mesh,
+            &t.g,
+            &t.out,
+            shading.record_intensities,
+            timer.map(|t| t.slot(1)),
+        );
         if let Some(timer) = timer {
-            timer.resolve(&mut encoder);
+            timer.resolve(&mut encoder, 2);
         }
         queue.submit([encoder.finish()]);
-        let colour = readback::read_buffer(device, queue, &out.colour)?;
-        let ids = readback::read_texture_u32(device, queue, &g.id_texture)?;
-        let intensity = if shading.record_intensities {
-            Some(readback::read_buffer(device, queue, &out.intensity)?)
+        let frame = read_frame(device, queue, scene, t, shading.record_intensities)?;
+        let frame_ms = started.elapsed().as_secs_f64() * 1e3;
+        let passes = timer.map(|t| t.read(device, queue, 2)).transpose()?;
+        Ok(GpuFrame {
+            frame,
+            frame_ms,
+            raster_ms: passes.as_ref().map(|p| p[0]),
+            shade_ms: passes.as_ref().map(|p| p[1]),
+        })
+    }
+
+    /// Draws `scene` in `shading`'s mode and in exact Phong from one G-buffer and
+    /// measures the mode's errors on the GPU: the figures of the core's
+    /// `metrics::compare` and `compare_regions`, and with `heatmap` the core's error
+    /// heatmap. The frame is read back only with `read_frame`.
+    pub fn compare(
+        &mut self,
+        scene: &Scene,
+        width: u32,
+        height: u32,
+        shading: &Shading,
+        heatmap: Option<HeatmapScale>,
+        want_frame: bool,
+    ) -> Result<GpuComparison, GpuError> {
+        self.prepare(scene, width, height, shading, true)?;
+        let started = Instant::now();
+        let (device, queue) = (&self.gpu.device, &self.gpu.queue);
+        let (Some(mesh), Some(t)) = (&self.mesh, &self.targets) else {
+            return Err(GpuError::Device("the mesh or targets were not made".into()));
+        };
+        let Some(reference) = &t.reference else {
+            return Err(GpuError::Device(
+                "the reference targets were not made".into(),
+            ));
+        };
+        let timer = self.timer.as_ref();
+        // The reference first, in its own submission: the shading terms are one
+        // uniform, written once per submission.
+        let mut encoder = device.create_command_encoder(&Default::default());
+        self.gbuffer.record(
+            device,
+            queue,
+            &mut encoder,
+            scene,
+            mesh,
+            &t.g,
+            timer.map(|t| t.render(0)),
+        );
+        self.passes.record(
+            device,
+            queue,
+            &mut encoder,
+            scene,
+            &Shading::new(ShadingMode::Phong),
+            mesh,
+            &t.g,
+            reference,
+            true,
+            None,
+        );
+        queue.submit([encoder.finish()]);
+        let mut encoder = device.create_command_encoder(&Default::default());
+        self.planned = self.passes.record(
+            device,
+            queue,
+            &mut encoder,
+            scene,
+            shading,
+            mesh,
+            &t.g,
+            &t.out,
+            true,
+            timer.map(|t| t.slot(1)),
+        );
+        self.metrics.record(
+            device,
+            queue,
+            &mut encoder,
+            &t.g,
+            &t.out,
+            reference,
+            heatmap,
+            timer.map(|t| t.slot(2)),
+        );
+        if let Some(timer) = timer {
+            timer.resolve(&mut encoder, 3);
+        }
+        queue.submit([encoder.finish()]);
+        let metrics = self.metrics.read(device, queue)?;
+        let heatmap = heatmap
+            .map(|scale| {
+                let largest = (metrics.overall.max_err_lsb) as f32;
+                self.metrics.read_heatmap(device, queue, scale, largest)
+            })
+            .transpose()?;
+        let frame = if want_frame {
+            Some(read_frame(device, queue, scene, t, true)?)
         } else {
             None
         };
         let frame_ms = started.elapsed().as_secs_f64() * 1e3;
-        let passes = timer.map(|t| t.read(device, queue)).transpose()?;
-        let mut frame = Frame::new(width, height, scene.background);
-        let colour: &[[f32; 4]] = bytemuck::cast_slice(&colour);
-        for (i, c) in colour.iter().enumerate() {
-            (frame.r[i], frame.g[i], frame.b[i]) = (c[0], c[1], c[2]);
-        }
-        for (t, id) in frame.triangle.iter_mut().zip(ids) {
-            *t = if id == NO_TRIANGLE {
-                NO_TRIANGLE
-            } else {
-                id & 0x01ff_ffff
-            };
-        }
-        match intensity {
-            Some(bytes) => {
-                let pairs: &[[f32; 2]] = bytemuck::cast_slice(&bytes);
-                frame.diffuse = pairs.iter().map(|p| p[0]).collect();
-                frame.specular = pairs.iter().map(|p| p[1]).collect();
-            }
-            None => {
-                frame.diffuse.clear();
-                frame.specular.clear();
-            }
-        }
-        Ok(GpuFrame {
+        let passes = timer.map(|t| t.read(device, queue, 3)).transpose()?;
+        Ok(GpuComparison {
+            metrics,
+            heatmap,
             frame,
             frame_ms,
-            raster_ms: passes.map(|p| p[0]),
-            shade_ms: passes.map(|p| p[1]),
+            raster_ms: passes.as_ref().map(|p| p[0]),
+            shade_ms: passes.as_ref().map(|p| p[1]),
+            metrics_ms: passes.as_ref().map(|p| p[2]),
         })
     }
 
@@ -241,7 +357,7 @@ impl GpuRenderer {
     /// a polynomial mode.
     pub fn read_plan(&self) -> Result<GpuPlan, GpuError> {
         let (device, queue) = (&self.gpu.device, &self.gpu.queue);
-        let (Some(plan), Some((g, _)), true) = (&self.poly.plan, &self.targets, self.planned)
+        let (Some(plan), Some(t), true) = (&self.passes.poly.plan, &self.targets, self.planned)
         else {
             return Err(GpuError::Device(
                 "no frame was drawn in a polynomial mode".into(),
@@ -250,14 +366,111 @@ impl GpuRenderer {
         let words = readback::read_buffer(device, queue, plan)?;
         let words: &[u32] = bytemuck::cast_slice(&words);
         Ok(GpuPlan {
-            width: g.width,
-            height: g.height,
-            rows: decode_plan(words, g.width, g.height),
-            ids: readback::read_texture_u32(device, queue, &g.id_texture)?,
-            depth: readback::read_texture_u32(device, queue, &g.depth_texture)?
+            width: t.g.width,
+            height: t.g.height,
+            rows: decode_plan(words, t.g.width, t.g.height),
+            ids: readback::read_texture_u32(device, queue, &t.g.id_texture)?,
+            depth: readback::read_texture_u32(device, queue, &t.g.depth_texture)?
                 .into_iter()
                 .map(f32::from_bits)
                 .collect(),
         })
     }
+}
+
+impl Passes {
+    /// Records the shading of `shading` into `out`; true where it laid out intervals.
+    #[allow(clippy::too_many_arguments)]
+    fn record(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &Scene,
+        shading: &Shading,
+        mesh: &MeshBuffers,
+        g: &GTargets,
+        out: &ShadeTargets,
+        record: bool,
+        timestamps: Option<(&wgpu::QuerySet, u32)>,
+    ) -> bool {
+        let lobe = match shading.mode {
+            ShadingMode::PhongReflect => Lobe::Reflect,
+            _ => Lobe::Blinn,
+        };
+        let terms = ShadeUniform::of(scene, lobe, g.width, g.height, record);
+        let shared = self.shade.bind(device, queue, &terms, mesh, g, out);
+        let layout = layout_of(shading).filter(|layout| {
+            // `adaptive-auto` whose costs say nodes cannot pay anywhere is `phong`, as
+            // in the core.
+            *layout != Layout::Auto
+                || PlanCosts::of(
+                    shading.auto_cost,
+                    scene.lights.len().min(MAX_LIGHTS),
+                    shading.eval,
+                )
+                .can_pay()
+        });
+        if let Some(layout) = layout {
+            self.poly.record(
+                device, queue, encoder, scene, shading, layout, mesh, g, &shared, timestamps,
+            );
+            return true;
+        }
+        if shading.mode == ShadingMode::Gouraud {
+            self.gouraud.record(
+                device,
+                queue,
+                encoder,
+                scene,
+                mesh,
+                &shared,
+                pixel_workgroups(g),
+                timestamps,
+            );
+        } else {
+            let writes = timestamps.map(|(query_set, first)| wgpu::ComputePassTimestampWrites {
+                query_set,
+                beginning_of_pass_write_index: Some(first),
+                end_of_pass_write_index: Some(first + 1),
+            });
+            self.exact
+                .record(encoder, &[&shared], pixel_workgroups(g), writes);
+        }
+        false
+    }
+}
+
+/// The shaded frame of `t` read back as the core's frame.
+fn read_frame(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    scene: &Scene,
+    t: &Targets,
+    intensities: bool,
+) -> Result<Frame, GpuError> {
+    let colour = readback::read_buffer(device, queue, &t.out.colour)?;
+    let ids = readback::read_texture_u32(device, queue, &t.g.id_texture)?;
+    let mut frame = Frame::new(t.g.width, t.g.height, scene.background);
+    let colour: &[[f32; 4]] = bytemuck::cast_slice(&colour);
+    for (i, c) in colour.iter().enumerate() {
+        (frame.r[i], frame.g[i], frame.b[i]) = (c[0], c[1], c[2]);
+    }
+    for (t, id) in frame.triangle.iter_mut().zip(ids) {
+        *t = if id == NO_TRIANGLE {
+            NO_TRIANGLE
+        } else {
+            id & 0x01ff_ffff
+        };
+    }
+    if intensities {
+        let bytes = readback::read_buffer(device, queue, &t.out.intensity)?;
+        let pairs: &[[f32; 2]] = bytemuck::cast_slice(&bytes);
+        frame.diffuse = pairs.iter().map(|p| p[0]).collect();
+        frame.specular = pairs.iter().map(|p| p[1]).collect();
+    } else {
+        frame.diffuse.clear();
+        frame.specular.clear();
+    }
+    Ok(frame)
 }

@@ -22,8 +22,12 @@ pub const SHADE_POLY: &str = concat!(
     include_str!("../../../shaders/shade_poly.wgsl")
 );
 
+/// The error metrics' reductions and the heatmap.
+pub const METRICS: &str = include_str!("../../../shaders/metrics.wgsl");
+
 /// Every shader module the renderer builds, by name, as it builds it.
-pub const ALL: [(&str, &str); 4] = [
+pub const ALL: [(&str, &str); 5] = [
+    ("metrics", METRICS),
     ("gbuffer", GBUFFER),
     ("shade_exact", SHADE_EXACT),
     ("shade_gouraud", SHADE_GOURAUD),

@@ -3,8 +3,8 @@
 use crate::GpuError;
 use crate::readback;
 
-/// Passes timed per frame: the G-buffer and the shading.
-pub(crate) const PASSES: u32 = 2;
+/// Passes timed per frame: the G-buffer, the shading and (when measured) the metrics.
+pub(crate) const PASSES: u32 = 3;
 
 /// A query set with a begin and end timestamp per pass, and its resolve buffer.
 pub(crate) struct PassTimer {
@@ -42,36 +42,30 @@ impl PassTimer {
         }
     }
 
-    /// The timestamp writes of compute pass `pass`.
-    pub(crate) fn compute(&self, pass: u32) -> wgpu::ComputePassTimestampWrites<'_> {
-        wgpu::ComputePassTimestampWrites {
-            query_set: &self.set,
-            beginning_of_pass_write_index: Some(2 * pass),
-            end_of_pass_write_index: Some(2 * pass + 1),
-        }
-    }
-
     /// The query set and the begin index of pass `pass` (its end is the next one).
     pub(crate) fn slot(&self, pass: u32) -> (&wgpu::QuerySet, u32) {
         (&self.set, 2 * pass)
     }
 
-    /// Resolves the timestamps at the end of `encoder`'s work.
-    pub(crate) fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
-        encoder.resolve_query_set(&self.set, 0..2 * PASSES, &self.resolved, 0);
+    /// Resolves the timestamps of the first `passes` passes at the end of `encoder`'s
+    /// work (the passes the frame wrote).
+    pub(crate) fn resolve(&self, encoder: &mut wgpu::CommandEncoder, passes: u32) {
+        let passes = passes.min(PASSES);
+        encoder.resolve_query_set(&self.set, 0..2 * passes, &self.resolved, 0);
     }
 
-    /// Milliseconds per pass of the last frame.
+    /// Milliseconds of each of the first `passes` passes of the last frame.
     pub(crate) fn read(
         &self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-    ) -> Result<[f64; PASSES as usize], GpuError> {
+        passes: u32,
+    ) -> Result<Vec<f64>, GpuError> {
         let bytes = readback::read_buffer(device, queue, &self.resolved)?;
         let ticks: &[u64] = bytemuck::cast_slice(&bytes);
         let ms_per_tick = f64::from(queue.get_timestamp_period()) * 1e-6;
-        Ok(std::array::from_fn(|p| {
-            ticks[2 * p + 1].saturating_sub(ticks[2 * p]) as f64 * ms_per_tick
-        }))
+        Ok((0..passes.min(PASSES) as usize)
+            .map(|p| ticks[2 * p + 1].saturating_sub(ticks[2 * p]) as f64 * ms_per_tick)
+            .collect())
     }
 }

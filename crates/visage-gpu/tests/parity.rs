@@ -4,12 +4,13 @@
 
 use std::sync::Arc;
 
-use visage_core::inspect::{PlannedFill, plan_ids_row};
-use visage_core::metrics::compare;
+use visage_core::heatmap::{HeatmapScale, heatmap};
+use visage_core::inspect::{self, PlannedFill, plan_ids_row};
+use visage_core::metrics::{compare, compare_regions};
 use visage_core::raster::{NO_TRIANGLE, RowIds, RunKind};
 use visage_core::regions::default_face_regions;
-use visage_core::shading::{DegreePolicy, Eval, NodeSet};
-use visage_core::{Frame, Light, Mesh, Scene, Shading, ShadingMode, View, render};
+use visage_core::shading::{AutoCost, DegreePolicy, Eval, NodeSet};
+use visage_core::{Frame, Light, Mesh, Renderer, Scene, Shading, ShadingMode, View, render};
 use visage_gpu::{Gpu, GpuRenderer};
 
 /// The GPU renderer; the tests need an adapter (CI installs lavapipe).
@@ -128,10 +129,16 @@ fn check_shading(gpu: &mut GpuRenderer, name: &str, scene: &Scene, shading: &Sha
         100.0 * coverage,
         100.0 * same_triangle
     );
+    // `adaptive-auto`'s choices hang on its error bound, which reads normals the two
+    // renderers interpolate in their own ways: a borderline interval may be cut
+    // differently.
+    let auto = mode == ShadingMode::AdaptiveAuto
+        || (0..8).any(|r| shading.policy.degree(r) == visage_core::shading::Degree::Auto);
+    let limit = if auto { 1e-5 } else { 1e-6 };
     assert!(coverage >= 0.995, "{what}: coverage {coverage}");
-    assert!(nmse <= 1e-6, "{what}: NMSE {nmse:e}");
+    assert!(nmse <= limit, "{what}: NMSE {nmse:e}");
     assert!(
-        diffuse <= 1e-6 && specular <= 1e-6,
+        diffuse <= limit && specular <= limit,
         "{what}: intensity NMSE {diffuse:e}, {specular:e}"
     );
     let again = gpu
@@ -426,8 +433,263 @@ fn a_mode_the_gpu_does_not_draw_is_refused_with_its_name() {
         .render(&scene, 64, 64, &Shading::new(ShadingMode::Datapath))
         .expect_err("datapath is the CPU's");
     assert!(err.to_string().contains("datapath"), "{err}");
-    let err = gpu
-        .render(&scene, 64, 64, &Shading::new(ShadingMode::AdaptiveAuto))
-        .expect_err("adaptive-auto is not laid out on the GPU yet");
-    assert!(err.to_string().contains("adaptive-auto"), "{err}");
+}
+
+/// `adaptive-auto` planning by operation counts (the paper's setting; the measured
+/// default shades these frames exactly) at two tolerances, and the default.
+fn auto_shadings() -> Vec<Shading> {
+    vec![
+        Shading::new(ShadingMode::AdaptiveAuto),
+        Shading {
+            auto_cost: AutoCost::Ops,
+            ..Shading::new(ShadingMode::AdaptiveAuto)
+        },
+        Shading {
+            auto_cost: AutoCost::Ops,
+            tolerance_lsb: 2.0,
+            eval: Eval::Horner,
+            nodes: NodeSet::Equispaced,
+            ..Shading::new(ShadingMode::AdaptiveAuto)
+        },
+        // `adaptive` with some regions planned as `adaptive-auto` plans them.
+        Shading {
+            auto_cost: AutoCost::Ops,
+            policy: DegreePolicy::PAPER
+                .with_overrides("nose=auto,cheeks=auto,outside=auto")
+                .expect("valid"),
+            ..Shading::new(ShadingMode::Adaptive)
+        },
+    ]
+}
+
+#[test]
+fn adaptive_auto_matches_the_cpu_and_cuts_the_same_intervals() {
+    let mut gpu = renderer();
+    let mut scenes = vec![
+        (
+            "default face Front".to_string(),
+            default_face_scene(View::Front),
+        ),
+        (
+            "default face ThreeQuarterLeft".to_string(),
+            default_face_scene(View::ThreeQuarterLeft),
+        ),
+    ];
+    if let Some(scan) = lee_perry_smith_scene(View::ThreeQuarterLeft) {
+        scenes.push(("Lee Perry-Smith ThreeQuarterLeft".to_string(), scan));
+    }
+    for (name, scene) in &scenes {
+        for shading in auto_shadings() {
+            check_shading(&mut gpu, name, scene, &shading);
+            if shading.auto_cost != AutoCost::Ops {
+                continue;
+            }
+            // The plan: the GPU's intervals against the core's on the CPU's raster. The
+            // error bound reads differences of nearly equal unit normals (a residual of
+            // 1e-3 carries the renderers' 1e-5 normal differences as 1 %), so intervals
+            // near the tolerance are cut differently, and a run's later intervals
+            // follow; most pixels still come from the same interval. The GPU's
+            // hardware-interpolated normals are the smoother, so near the tolerance it
+            // accepts polynomials more often: on the default face 0.87–0.91 of the
+            // core's exact evaluations at 0.5 LSB (90–92 % of pixels alike), 0.75 at
+            // 0.05 LSB, 1.000 at 50 LSB (99.7 % alike); on the Lee Perry-Smith scan
+            // 0.77 (76 % alike). The errors the plans give stay the core's (above).
+            let mut cpu = Renderer::default();
+            cpu.render(scene, 512, 512, &shading);
+            gpu.render(scene, 512, 512, &shading).expect("GPU frame");
+            let plan = gpu.read_plan().expect("a planned frame");
+            let (mut same_px, mut covered, mut core_nodes, mut gpu_nodes) =
+                (0u64, 0u64, 0u64, 0u64);
+            let nodes = |set: Option<NodeSet>, start: u32, end: u32| {
+                set.map_or(u64::from(end - start).max(1), |s| s.degree() as u64)
+            };
+            for y in 0..512 {
+                let core = inspect::plan_row(scene, &cpu.raster, &shading, y);
+                let ours = &plan.rows[y as usize];
+                for c in &core.intervals {
+                    let set = match c.fill {
+                        PlannedFill::Poly(set) => Some(set),
+                        PlannedFill::Exact => None,
+                    };
+                    core_nodes += nodes(set, c.start, c.end);
+                }
+                for g in ours {
+                    gpu_nodes += nodes(g.set, g.start, g.end);
+                }
+                for x in 0..512u32 {
+                    let Some(c) = core.interval_at(x) else {
+                        continue;
+                    };
+                    covered += 1;
+                    let theirs = (c.start, c.end, c.fill);
+                    let mine = ours
+                        .iter()
+                        .rev()
+                        .find(|g| g.start <= x)
+                        .filter(|g| x <= g.end)
+                        .map(|g| {
+                            (
+                                g.start,
+                                g.end,
+                                g.set.map_or(PlannedFill::Exact, PlannedFill::Poly),
+                            )
+                        });
+                    same_px += u64::from(mine == Some(theirs));
+                }
+            }
+            let share = same_px as f64 / covered.max(1) as f64;
+            let node_ratio = gpu_nodes as f64 / core_nodes.max(1) as f64;
+            eprintln!(
+                "  plan: {:.2} % of {covered} covered pixels from the same interval; exact evaluations GPU / core {node_ratio:.4}",
+                100.0 * share
+            );
+            assert!(
+                share >= 0.7,
+                "{name}: only {:.2} % of pixels alike",
+                100.0 * share
+            );
+            assert!(
+                (node_ratio - 1.0).abs() < 0.3,
+                "{name}: node ratio {node_ratio}"
+            );
+        }
+    }
+}
+
+#[test]
+fn metrics_and_heatmap_on_the_gpu_equal_the_cores_on_the_gpus_frames() {
+    let mut gpu = renderer();
+    let scene = default_face_scene(View::ThreeQuarterLeft);
+    let phong = Shading {
+        record_intensities: true,
+        ..Shading::new(ShadingMode::Phong)
+    };
+    let reference = gpu
+        .render(&scene, 512, 512, &phong)
+        .expect("GPU frame")
+        .frame;
+    let regions: Vec<u8> = {
+        gpu.render(&scene, 512, 512, &Shading::new(ShadingMode::Cubic))
+            .expect("GPU frame");
+        let plan = gpu.read_plan().expect("a planned frame");
+        plan.ids
+            .iter()
+            .map(|&id| {
+                if id == NO_TRIANGLE {
+                    0
+                } else {
+                    ((id >> 25) & 7) as u8
+                }
+            })
+            .collect()
+    };
+    for (shading, scale) in [
+        (Shading::new(ShadingMode::Adaptive), HeatmapScale::default()),
+        (
+            Shading::new(ShadingMode::Gouraud),
+            HeatmapScale {
+                max_lsb: Some(8.0),
+                log: true,
+            },
+        ),
+        (Shading::new(ShadingMode::Linear), HeatmapScale::default()),
+    ] {
+        let mode = shading.mode;
+        let measured = gpu
+            .compare(&scene, 512, 512, &shading, Some(scale), true)
+            .expect("GPU metrics");
+        let frame = measured.frame.as_ref().expect("the frame was asked for");
+        let core = compare(frame, &reference);
+        let ours = measured.metrics.overall;
+        eprintln!(
+            "{mode}: GPU NMSE {:.6e} (core on the GPU's frames {:.6e}), diffuse {:.4e}/{:.4e}, specular {:.4e}/{:.4e}, PSNR {:.3}/{:.3} dB, max {:.4}/{:.4} LSB, over 1 LSB {:.5}/{:.5}; metrics {:?} ms",
+            ours.nmse,
+            core.nmse,
+            ours.nmse_diffuse,
+            core.nmse_diffuse,
+            ours.nmse_specular,
+            core.nmse_specular,
+            ours.psnr_db,
+            core.psnr_db,
+            ours.max_err_lsb,
+            core.max_err_lsb,
+            ours.over_1lsb_frac,
+            core.over_1lsb_frac,
+            measured.metrics_ms
+        );
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-4 * b.abs() + 1e-15;
+        assert_eq!(ours.pixels, core.pixels, "{mode}: pixels");
+        assert!(
+            close(ours.nmse, core.nmse),
+            "{mode}: NMSE {} vs {}",
+            ours.nmse,
+            core.nmse
+        );
+        assert!(
+            close(ours.nmse_diffuse, core.nmse_diffuse),
+            "{mode}: diffuse NMSE"
+        );
+        assert!(
+            close(ours.nmse_specular, core.nmse_specular),
+            "{mode}: specular NMSE"
+        );
+        assert!((ours.psnr_db - core.psnr_db).abs() < 1e-3, "{mode}: PSNR");
+        assert!(
+            (ours.max_err_lsb - core.max_err_lsb).abs() < 1e-4,
+            "{mode}: max LSB"
+        );
+        assert!(
+            (ours.over_1lsb_frac - core.over_1lsb_frac).abs() * core.pixels as f64 <= 2.0,
+            "{mode}: share over 1 LSB"
+        );
+        let core_regions = compare_regions(frame, &reference, &regions);
+        assert_eq!(
+            measured
+                .metrics
+                .regions
+                .iter()
+                .map(|r| r.0)
+                .collect::<Vec<_>>(),
+            core_regions.iter().map(|r| r.0).collect::<Vec<_>>(),
+            "{mode}: regions"
+        );
+        assert!(
+            core_regions.len() >= 5,
+            "{mode}: only {} regions",
+            core_regions.len()
+        );
+        for ((id, a), (_, b)) in measured.metrics.regions.iter().zip(&core_regions) {
+            assert_eq!(a.pixels, b.pixels, "{mode}: region {id} pixels");
+            assert!(
+                close(a.nmse, b.nmse),
+                "{mode}: region {id} NMSE {} vs {}",
+                a.nmse,
+                b.nmse
+            );
+            assert!(
+                (a.max_err_lsb - b.max_err_lsb).abs() < 1e-4,
+                "{mode}: region {id} max"
+            );
+        }
+        // The heatmap: the core's colour map, legend and background.
+        let ours = measured.heatmap.expect("the heatmap was asked for");
+        let theirs = heatmap(frame, &reference, scale);
+        assert_eq!(ours.dimensions(), theirs.dimensions());
+        let off = ours
+            .pixels()
+            .zip(theirs.pixels())
+            .filter(|(a, b)| a.0.iter().zip(b.0).any(|(x, y)| x.abs_diff(y) > 2))
+            .count();
+        eprintln!(
+            "  heatmap: {off} of {} pixels differ by more than 2 levels",
+            theirs.len() / 3
+        );
+        assert!(off <= 50, "{mode}: {off} heatmap pixels differ");
+        // Repeats exactly.
+        let again = gpu
+            .compare(&scene, 512, 512, &shading, None, false)
+            .expect("GPU metrics");
+        assert_eq!(again.metrics, measured.metrics, "{mode}: metrics repeat");
+        assert!(again.heatmap.is_none() && again.frame.is_none());
+    }
 }

@@ -22,7 +22,7 @@ use crate::interval::{Eval, NodeSet, horner};
 use crate::raster::BandDone;
 
 /// Within a planned run, stretches this short are shaded exactly.
-const EXACT_RUN_PX: u32 = 3;
+pub const EXACT_RUN_PX: u32 = 3;
 
 /// What `adaptive-auto` minimises when it chooses between exact shading and nodes.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -61,19 +61,19 @@ impl FromStr for AutoCost {
 }
 
 /// Costs the planner weighs, in one unit (ns for `measured`, exact evaluations for
-/// `ops`).
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct PlanCosts {
+/// `ops`); public so another renderer (the GPU's) plans with the same numbers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlanCosts {
     /// One pixel shaded exactly, all lights, colour written.
-    exact_px: f32,
+    pub exact_px: f32,
     /// One pixel from polynomials, colour written.
-    poly_px: f32,
+    pub poly_px: f32,
     /// One node: its normal, its exact intensities.
-    node: f32,
+    pub node: f32,
     /// Coefficients and set-up of one interval.
-    interval: f32,
+    pub interval: f32,
     /// Planning, per pixel of a planned row.
-    plan_px: f32,
+    pub plan_px: f32,
 }
 
 impl PlanCosts {
@@ -86,7 +86,7 @@ impl PlanCosts {
     /// its Blinn-Phong arithmetic 0.45 ns/px per light; a node about 8 ns plus 1.1 ns
     /// per light, an interval's coefficients 13 ns, Horner 0.5 ns/px and the
     /// eight-lane forward differences 1.4 ns/px.
-    pub(crate) fn of(model: AutoCost, lights: usize, eval: Eval) -> PlanCosts {
+    pub fn of(model: AutoCost, lights: usize, eval: Eval) -> PlanCosts {
         let lights = lights as f32;
         match model {
             AutoCost::Measured => PlanCosts {
@@ -113,7 +113,7 @@ impl PlanCosts {
     /// Whether planning a row of `covered` pixels in `spans` spans can beat shading
     /// it exactly: the best case, every run cut into cubic intervals of the longest
     /// length, planned for nothing extra.
-    pub(crate) fn row_pays(&self, spans: u32, covered: u32, max_interval: u32) -> bool {
+    pub fn row_pays(&self, spans: u32, covered: u32, max_interval: u32) -> bool {
         if spans == 0 {
             return false;
         }
@@ -128,14 +128,14 @@ impl PlanCosts {
 
     /// Whether nodes can pay anywhere: on an endless run a pixel costs its polynomial
     /// and planning alone, which must beat shading it exactly.
-    pub(crate) fn can_pay(&self) -> bool {
+    pub fn can_pay(&self) -> bool {
         self.poly_px + self.plan_px < self.exact_px
     }
 
     /// Whether nodes can pay on a run of `len` pixels at best (cubic intervals of the
     /// longest length, the run's first node shared by nobody): shorter runs are
     /// shaded exactly, in one pass with their neighbours.
-    pub(crate) fn run_pays(&self, len: u32, max_interval: u32) -> bool {
+    pub fn run_pays(&self, len: u32, max_interval: u32) -> bool {
         self.row_pays(1, len, max_interval)
     }
 

@@ -23,7 +23,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 pub use crate::interval::{Eval, NodeSet};
-pub use auto::{AutoCost, interval_error};
+pub use auto::{AutoCost, EXACT_RUN_PX, PlanCosts, interval_error};
 pub use counters::{CostModel, OpCounts};
 pub use exact::Lobe;
 pub use plan::Fill;
@@ -176,6 +176,11 @@ pub struct SurfaceTerms {
 }
 
 impl SurfaceTerms {
+    /// Sum over lights of the brightest channel: what error estimates in LSB scale by.
+    pub fn light_sum(&self) -> f32 {
+        self.lights.iter().map(|l| l.color.max_element()).sum()
+    }
+
     /// The shading constants of a scene.
     pub fn of(scene: &Scene) -> SurfaceTerms {
         let view = scene.view_dir();
@@ -423,7 +428,7 @@ impl<'a> ShadeContext<'a> {
         } else {
             Vec::new()
         };
-        let light_sum = surface.lights.iter().map(|l| l.color.max_element()).sum();
+        let light_sum = surface.light_sum();
         let exact_frame = shading.mode == ShadingMode::AdaptiveAuto
             && !auto::PlanCosts::of(shading.auto_cost, surface.lights.len(), shading.eval)
                 .can_pay();

@@ -1,0 +1,300 @@
+//! Error metrics and the error heatmap on the GPU (`shaders/metrics.wgsl`): a frame
+//! against the exact Phong frame of the same G-buffer, reduced to per-region sums the
+//! core's [`ErrorSums`] turns into figures, and the heatmap coloured on the GPU.
+
+use bytemuck::{Pod, Zeroable};
+use image::{Rgb, RgbImage};
+use visage_core::heatmap::{self, HeatmapScale, LEGEND_PX};
+use visage_core::metrics::{ErrorStats, ErrorSums};
+
+use crate::GpuError;
+use crate::gbuffer::{GTargets, entry};
+use crate::readback;
+use crate::shade::{READ, ShadeTargets, WRITE, buffer_entry};
+
+/// Region labels the reduction keeps apart.
+const REGIONS: usize = 8;
+/// Words per region (`QUANTITIES` in `metrics.wgsl`).
+const QUANTITIES: usize = 9;
+
+/// `Params` in `metrics.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub(crate) struct MetricsUniform {
+    width: u32,
+    height: u32,
+    max_lsb: f32,
+    log_scale: u32,
+}
+
+/// The errors of a GPU frame against the GPU's exact Phong of the same G-buffer.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GpuMetrics {
+    /// Over every covered pixel.
+    pub overall: ErrorStats,
+    /// Per region label that has pixels, as the core's `compare_regions` lists them.
+    pub regions: Vec<(u8, ErrorStats)>,
+}
+
+impl GpuMetrics {
+    /// The figures of the reduction's words: per region, pixels, the six sums, the
+    /// largest channel error and the pixels over one LSB.
+    fn of(words: &[u32]) -> GpuMetrics {
+        let mut overall = ErrorSums::default();
+        let mut regions = Vec::new();
+        for (region, q) in words.chunks_exact(QUANTITIES).take(REGIONS).enumerate() {
+            let f = |k: usize| f64::from(f32::from_bits(q[k]));
+            let sums = ErrorSums {
+                pixels: q[0] as usize,
+                err: f(1),
+                energy: f(2),
+                err_d: f(3),
+                energy_d: f(4),
+                err_s: f(5),
+                energy_s: f(6),
+                max_err: f(7),
+                over: q[8] as usize,
+                intensities_missing: false,
+            };
+            if sums.pixels == 0 {
+                continue;
+            }
+            overall.pixels += sums.pixels;
+            overall.err += sums.err;
+            overall.energy += sums.energy;
+            overall.err_d += sums.err_d;
+            overall.energy_d += sums.energy_d;
+            overall.err_s += sums.err_s;
+            overall.energy_s += sums.energy_s;
+            overall.max_err = overall.max_err.max(sums.max_err);
+            overall.over += sums.over;
+            regions.push((region as u8, sums.stats()));
+        }
+        GpuMetrics {
+            overall: overall.stats(),
+            regions,
+        }
+    }
+}
+
+/// The three pipelines, the colour map and the reduction's buffers.
+pub(crate) struct MetricsPass {
+    layout: wgpu::BindGroupLayout,
+    rows_pass: wgpu::ComputePipeline,
+    frame_pass: wgpu::ComputePipeline,
+    heat_pass: wgpu::ComputePipeline,
+    uniform: wgpu::Buffer,
+    colour_map: wgpu::Buffer,
+    totals: wgpu::Buffer,
+    /// Sized for the last frame: per-row sums and the heatmap.
+    sized: Option<(u32, u32, wgpu::Buffer, wgpu::Buffer)>,
+}
+
+impl MetricsPass {
+    pub(crate) fn new(device: &wgpu::Device) -> MetricsPass {
+        use wgpu::util::DeviceExt;
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("metrics"),
+            entries: &[
+                buffer_entry(0, wgpu::BufferBindingType::Uniform),
+                buffer_entry(1, READ),
+                buffer_entry(2, READ),
+                buffer_entry(3, READ),
+                buffer_entry(4, READ),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 5,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Uint,
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                buffer_entry(6, WRITE),
+                buffer_entry(7, WRITE),
+                buffer_entry(8, WRITE),
+                buffer_entry(9, READ),
+            ],
+        });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("metrics"),
+            source: wgpu::ShaderSource::Wgsl(crate::shaders::METRICS.into()),
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("metrics"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = |entry_point| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry_point),
+                layout: Some(&pipeline_layout),
+                module: &module,
+                entry_point: Some(entry_point),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        // The core's colour map at 256 positions, interpolated between on the GPU.
+        let map: Vec<[f32; 4]> = (0..256)
+            .map(|i| {
+                let Rgb([r, g, b]) = heatmap::colour_at(f64::from(i) / 255.0);
+                [f32::from(r), f32::from(g), f32::from(b), 255.0]
+            })
+            .collect();
+        MetricsPass {
+            rows_pass: pipeline("reduce_rows"),
+            frame_pass: pipeline("reduce_frame"),
+            heat_pass: pipeline("paint_heatmap"),
+            uniform: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("metrics terms"),
+                size: std::mem::size_of::<MetricsUniform>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            colour_map: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("inferno"),
+                contents: bytemuck::cast_slice(&map),
+                usage: wgpu::BufferUsages::STORAGE,
+            }),
+            totals: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("metric totals"),
+                size: (REGIONS * QUANTITIES * 4) as u64,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            }),
+            layout,
+            sized: None,
+        }
+    }
+
+    /// Records the reduction of `test` against `reference` (and the heatmap with
+    /// `scale`), timed as one pass where `timestamps` are given.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn record(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        g: &GTargets,
+        test: &ShadeTargets,
+        reference: &ShadeTargets,
+        scale: Option<HeatmapScale>,
+        timestamps: Option<(&wgpu::QuerySet, u32)>,
+    ) {
+        let (w, h) = (g.width, g.height);
+        if self.sized.as_ref().is_none_or(|s| (s.0, s.1) != (w, h)) {
+            let buffer = |label, size| {
+                device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(label),
+                    size,
+                    usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                    mapped_at_creation: false,
+                })
+            };
+            self.sized = Some((
+                w,
+                h,
+                buffer(
+                    "metric rows",
+                    u64::from(h) * (REGIONS * QUANTITIES * 4) as u64,
+                ),
+                buffer("heatmap", u64::from(w) * u64::from(h) * 4),
+            ));
+        }
+        let Some((_, _, rows, heat)) = &self.sized else {
+            return;
+        };
+        let params = MetricsUniform {
+            width: w,
+            height: h,
+            max_lsb: scale.and_then(|s| s.max_lsb).unwrap_or(-1.0),
+            log_scale: u32::from(scale.is_some_and(|s| s.log)),
+        };
+        queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&params));
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("metrics"),
+            layout: &self.layout,
+            entries: &[
+                entry(0, &self.uniform),
+                entry(1, &test.colour),
+                entry(2, &reference.colour),
+                entry(3, &test.intensity),
+                entry(4, &reference.intensity),
+                wgpu::BindGroupEntry {
+                    binding: 5,
+                    resource: wgpu::BindingResource::TextureView(&g.id),
+                },
+                entry(6, rows),
+                entry(7, &self.totals),
+                entry(8, heat),
+                entry(9, &self.colour_map),
+            ],
+        });
+        let mut passes: Vec<(&wgpu::ComputePipeline, [u32; 2])> = vec![
+            (&self.rows_pass, [h.div_ceil(64), 1]),
+            (&self.frame_pass, [1, 1]),
+        ];
+        if scale.is_some() {
+            passes.push((&self.heat_pass, [w.div_ceil(8), h.div_ceil(8)]));
+        }
+        let last = passes.len() - 1;
+        for (i, (pipeline, groups)) in passes.into_iter().enumerate() {
+            // The first pass writes the begin timestamp, the last the end; a pass
+            // between writes none.
+            let timestamp_writes =
+                timestamps
+                    .filter(|_| i == 0 || i == last)
+                    .map(|(query_set, first)| wgpu::ComputePassTimestampWrites {
+                        query_set,
+                        beginning_of_pass_write_index: (i == 0).then_some(first),
+                        end_of_pass_write_index: (i == last).then_some(first + 1),
+                    });
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("metrics"),
+                timestamp_writes,
+            });
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, &group, &[]);
+            pass.dispatch_workgroups(groups[0], groups[1], 1);
+        }
+    }
+
+    /// The figures of the last reduction.
+    pub(crate) fn read(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+    ) -> Result<GpuMetrics, GpuError> {
+        let bytes = readback::read_buffer(device, queue, &self.totals)?;
+        Ok(GpuMetrics::of(bytemuck::cast_slice(&bytes)))
+    }
+
+    /// The last heatmap with the core's legend strip below it, its scale topped as
+    /// `scale` says (the frame's largest error is `largest_lsb`).
+    pub(crate) fn read_heatmap(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        scale: HeatmapScale,
+        largest_lsb: f32,
+    ) -> Result<RgbImage, GpuError> {
+        let Some((w, h, _, heat)) = &self.sized else {
+            return Err(GpuError::Device("no heatmap was painted".into()));
+        };
+        let bytes = readback::read_buffer(device, queue, heat)?;
+        let mut img = RgbImage::from_pixel(*w, h + LEGEND_PX, heatmap::BACKGROUND);
+        for (i, px) in bytes.chunks_exact(4).enumerate() {
+            let (x, y) = (i as u32 % w, i as u32 / w);
+            img.put_pixel(x, y, Rgb([px[0], px[1], px[2]]));
+        }
+        heatmap::draw_legend(
+            &mut img,
+            *h,
+            heatmap::scale_max(scale, largest_lsb),
+            scale.log,
+        );
+        Ok(img)
+    }
+}
