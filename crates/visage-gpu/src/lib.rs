@@ -19,6 +19,7 @@ pub mod shaders;
 mod timing;
 
 pub use device::{Gpu, GpuError};
+pub use mesh_buffers::MeshUpload;
 pub use metrics::GpuMetrics;
 pub use poly::GpuInterval;
 pub use renderer::{GpuComparison, GpuFrame, GpuPlan, GpuRenderer};

@@ -11,7 +11,7 @@ use visage_core::{Frame, Scene, Shading, ShadingMode};
 
 use crate::gbuffer::{GBufferPass, GTargets};
 use crate::gouraud::GouraudPass;
-use crate::mesh_buffers::MeshBuffers;
+use crate::mesh_buffers::{MeshBuffers, MeshUpload};
 use crate::metrics::{GpuMetrics, MetricsPass};
 use crate::poly::{GpuInterval, Layout, PolyPass, decode_plan, layout_of};
 use crate::readback;
@@ -98,6 +98,8 @@ pub struct GpuRenderer {
     /// The last frame laid out intervals.
     planned: bool,
     mesh: Option<MeshBuffers>,
+    /// What the last change of mesh or labels uploaded.
+    last_upload: Option<MeshUpload>,
     targets: Option<Targets>,
     timer: Option<PassTimer>,
 }
@@ -124,6 +126,7 @@ impl GpuRenderer {
             metrics: MetricsPass::new(device),
             planned: false,
             mesh: None,
+            last_upload: None,
             targets: None,
             timer: PassTimer::new(device),
             gpu,
@@ -133,6 +136,12 @@ impl GpuRenderer {
     /// The device drawn on.
     pub fn gpu(&self) -> &Gpu {
         &self.gpu
+    }
+
+    /// What the last change of mesh or labels uploaded: after an edit of the same
+    /// surface, only the vertices it changed.
+    pub fn last_upload(&self) -> Option<MeshUpload> {
+        self.last_upload
     }
 
     /// Whether the renderer draws `shading`: every mode but `datapath`, which is the
@@ -168,15 +177,8 @@ impl GpuRenderer {
                 limit: u64::from(MAX_SIDE),
             });
         }
+        self.sync_mesh(scene)?;
         let device = &self.gpu.device;
-        if self
-            .mesh
-            .as_ref()
-            .is_none_or(|m| !m.holds(&scene.mesh, &scene.labels))
-        {
-            self.mesh = None;
-            self.mesh = Some(MeshBuffers::new(device, &scene.mesh, &scene.labels)?);
-        }
         if self
             .targets
             .as_ref()
@@ -197,6 +199,53 @@ impl GpuRenderer {
             t.reference = Some(ShadeTargets::new(device, width, height));
         }
         Ok(())
+    }
+
+    /// Makes the mesh buffers hold `scene`'s mesh and labels: an edit of the same
+    /// surface rewrites only the vertices it changed, anything else is uploaded anew.
+    fn sync_mesh(&mut self, scene: &Scene) -> Result<(), GpuError> {
+        let device = &self.gpu.device;
+        if self
+            .mesh
+            .as_ref()
+            .is_none_or(|m| !m.holds(&scene.mesh, &scene.labels))
+        {
+            let started = Instant::now();
+            let edit = self
+                .mesh
+                .as_mut()
+                .and_then(|m| m.update(&self.gpu.queue, &scene.mesh, &scene.labels));
+            self.last_upload = match edit {
+                Some(upload) => Some(upload),
+                None => {
+                    self.mesh = None;
+                    let buffers = MeshBuffers::new(device, &scene.mesh, &scene.labels)?;
+                    self.mesh = Some(buffers);
+                    let n = scene.mesh.vertex_count();
+                    Some(MeshUpload {
+                        vertices: n,
+                        bytes: (n * 28) as u64,
+                        writes: 1,
+                        whole: true,
+                        ms: started.elapsed().as_secs_f64() * 1e3,
+                    })
+                }
+            };
+        }
+        Ok(())
+    }
+
+    /// Uploads `scene`'s mesh and labels as the next frame would, and waits until the
+    /// GPU has them: what an edit costs before its frame is drawn.
+    pub fn upload(&mut self, scene: &Scene) -> Result<MeshUpload, GpuError> {
+        let started = Instant::now();
+        self.last_upload = None;
+        self.sync_mesh(scene)?;
+        self.gpu.queue.submit([]);
+        readback::wait(&self.gpu.device)?;
+        let mut upload = self.last_upload.unwrap_or_default();
+        upload.ms = started.elapsed().as_secs_f64() * 1e3;
+        Ok(upload)
     }
 
     /// Draws `scene` at `width × height` in `shading`'s mode and reads the frame back.
