@@ -6,6 +6,7 @@
 //! ([`Gpu::headless`]) or on a device it is given (the app's), and says clearly when
 //! there is no adapter so callers fall back to the CPU.
 
+mod compose;
 mod device;
 mod gbuffer;
 mod gouraud;
@@ -18,8 +19,9 @@ mod shade;
 pub mod shaders;
 mod timing;
 
+pub use compose::GpuView;
 pub use device::{Gpu, GpuError};
 pub use mesh_buffers::MeshUpload;
 pub use metrics::GpuMetrics;
 pub use poly::GpuInterval;
-pub use renderer::{GpuComparison, GpuFrame, GpuPlan, GpuRenderer};
+pub use renderer::{GpuComparison, GpuFrame, GpuPlan, GpuRenderer, GpuViewFrame};

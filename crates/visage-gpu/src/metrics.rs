@@ -261,6 +261,11 @@ impl MetricsPass {
         }
     }
 
+    /// The heatmap buffer of the last reduction (RGBA8 per pixel).
+    pub(crate) fn heat_buffer(&self) -> Option<&wgpu::Buffer> {
+        self.sized.as_ref().map(|s| &s.3)
+    }
+
     /// The figures of the last reduction.
     pub(crate) fn read(
         &self,

@@ -9,6 +9,7 @@ use visage_core::raster::NO_TRIANGLE;
 use visage_core::shading::{Lobe, MAX_LIGHTS, PlanCosts};
 use visage_core::{Frame, Scene, Shading, ShadingMode};
 
+use crate::compose::{ComposePass, GpuView};
 use crate::gbuffer::{GBufferPass, GTargets};
 use crate::gouraud::GouraudPass;
 use crate::mesh_buffers::{MeshBuffers, MeshUpload};
@@ -55,6 +56,22 @@ pub struct GpuComparison {
     pub metrics_ms: Option<f64>,
 }
 
+/// A picture drawn by [`GpuRenderer::render_view`]: the mode's errors and the time
+/// each part took.
+#[derive(Clone, Debug)]
+pub struct GpuViewFrame {
+    /// The mode against the GPU's exact Phong.
+    pub metrics: GpuMetrics,
+    /// Wall time from recording to the figures read back, ms.
+    pub frame_ms: f64,
+    /// GPU time of the G-buffer pass (timestamp queries; `None` without them).
+    pub raster_ms: Option<f64>,
+    /// GPU time of the mode's shading.
+    pub shade_ms: Option<f64>,
+    /// GPU time of the reductions (and heatmap).
+    pub metrics_ms: Option<f64>,
+}
+
 /// The interval layout of the last polynomial frame, with the ids and depth it was
 /// laid out from (what the core's planner is checked against).
 #[derive(Clone, Debug)]
@@ -95,6 +112,7 @@ pub struct GpuRenderer {
     gbuffer: GBufferPass,
     passes: Passes,
     metrics: MetricsPass,
+    compose: ComposePass,
     /// The last frame laid out intervals.
     planned: bool,
     mesh: Option<MeshBuffers>,
@@ -124,6 +142,7 @@ impl GpuRenderer {
                 shade,
             },
             metrics: MetricsPass::new(device),
+            compose: ComposePass::new(device),
             planned: false,
             mesh: None,
             last_upload: None,
@@ -303,7 +322,7 @@ impl GpuRenderer {
     /// Draws `scene` in `shading`'s mode and in exact Phong from one G-buffer and
     /// measures the mode's errors on the GPU: the figures of the core's
     /// `metrics::compare` and `compare_regions`, and with `heatmap` the core's error
-    /// heatmap. The frame is read back only with `read_frame`.
+    /// heatmap. The frame is read back only with `want_frame`.
     pub fn compare(
         &mut self,
         scene: &Scene,
@@ -313,6 +332,86 @@ impl GpuRenderer {
         heatmap: Option<HeatmapScale>,
         want_frame: bool,
     ) -> Result<GpuComparison, GpuError> {
+        let measured = self.measure(scene, width, height, shading, heatmap, None)?;
+        let (device, queue) = (&self.gpu.device, &self.gpu.queue);
+        let heatmap = heatmap
+            .map(|scale| {
+                let largest = measured.metrics.overall.max_err_lsb as f32;
+                self.metrics.read_heatmap(device, queue, scale, largest)
+            })
+            .transpose()?;
+        let frame = match (&self.targets, want_frame) {
+            (Some(t), true) => Some(read_frame(device, queue, scene, t, true)?),
+            _ => None,
+        };
+        Ok(GpuComparison {
+            metrics: measured.metrics,
+            heatmap,
+            frame,
+            frame_ms: measured.frame_ms,
+            raster_ms: measured.raster_ms,
+            shade_ms: measured.shade_ms,
+            metrics_ms: measured.metrics_ms,
+        })
+    }
+
+    /// Draws the viewport's picture of `view` for `scene` in `shading`'s mode into a
+    /// texture ([`GpuRenderer::picture`]), with the mode's errors against the GPU's
+    /// exact Phong: nothing but the figures is read back.
+    pub fn render_view(
+        &mut self,
+        scene: &Scene,
+        width: u32,
+        height: u32,
+        shading: &Shading,
+        view: GpuView,
+    ) -> Result<GpuViewFrame, GpuError> {
+        let heatmap = (view == GpuView::Heatmap).then_some(HeatmapScale {
+            max_lsb: None,
+            log: true,
+        });
+        self.measure(scene, width, height, shading, heatmap, Some(view))
+    }
+
+    /// The texture of the last [`GpuRenderer::render_view`], as the sRGB view a UI
+    /// samples (its bytes are sRGB codes).
+    pub fn picture(&self) -> Option<&wgpu::TextureView> {
+        self.compose.picture.as_ref().map(|p| &p.srgb)
+    }
+
+    /// The last picture read back (screenshots and tests).
+    pub fn read_picture(&self) -> Result<RgbImage, GpuError> {
+        let Some(picture) = &self.compose.picture else {
+            return Err(GpuError::Device("no picture was drawn".into()));
+        };
+        let (device, queue) = (&self.gpu.device, &self.gpu.queue);
+        let texels = readback::read_texture_u32(device, queue, &picture.texture)?;
+        let (w, h) = (picture.texture.width(), picture.texture.height());
+        let bytes = texels
+            .iter()
+            .flat_map(|t| {
+                [
+                    (t & 0xff) as u8,
+                    (t >> 8 & 0xff) as u8,
+                    (t >> 16 & 0xff) as u8,
+                ]
+            })
+            .collect();
+        RgbImage::from_raw(w, h, bytes)
+            .ok_or_else(|| GpuError::Device("the picture's size does not fit its texels".into()))
+    }
+
+    /// The mode and exact Phong from one G-buffer, the mode's errors reduced, and with
+    /// `view` its picture composed.
+    fn measure(
+        &mut self,
+        scene: &Scene,
+        width: u32,
+        height: u32,
+        shading: &Shading,
+        heatmap: Option<HeatmapScale>,
+        view: Option<GpuView>,
+    ) -> Result<GpuViewFrame, GpuError> {
         self.prepare(scene, width, height, shading, true)?;
         let started = Instant::now();
         let (device, queue) = (&self.gpu.device, &self.gpu.queue);
@@ -373,28 +472,27 @@ impl GpuRenderer {
             heatmap,
             timer.map(|t| t.slot(2)),
         );
+        if let (Some(view), Some(heat)) = (view, self.metrics.heat_buffer()) {
+            self.compose.record(
+                device,
+                queue,
+                &mut encoder,
+                &t.g,
+                &t.out,
+                reference,
+                heat,
+                view,
+            );
+        }
         if let Some(timer) = timer {
             timer.resolve(&mut encoder, 3);
         }
         queue.submit([encoder.finish()]);
         let metrics = self.metrics.read(device, queue)?;
-        let heatmap = heatmap
-            .map(|scale| {
-                let largest = (metrics.overall.max_err_lsb) as f32;
-                self.metrics.read_heatmap(device, queue, scale, largest)
-            })
-            .transpose()?;
-        let frame = if want_frame {
-            Some(read_frame(device, queue, scene, t, true)?)
-        } else {
-            None
-        };
         let frame_ms = started.elapsed().as_secs_f64() * 1e3;
         let passes = timer.map(|t| t.read(device, queue, 3)).transpose()?;
-        Ok(GpuComparison {
+        Ok(GpuViewFrame {
             metrics,
-            heatmap,
-            frame,
             frame_ms,
             raster_ms: passes.as_ref().map(|p| p[0]),
             shade_ms: passes.as_ref().map(|p| p[1]),

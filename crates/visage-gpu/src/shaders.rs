@@ -25,8 +25,12 @@ pub const SHADE_POLY: &str = concat!(
 /// The error metrics' reductions and the heatmap.
 pub const METRICS: &str = include_str!("../../../shaders/metrics.wgsl");
 
+/// The viewport's picture from a shaded frame.
+pub const COMPOSE: &str = include_str!("../../../shaders/compose.wgsl");
+
 /// Every shader module the renderer builds, by name, as it builds it.
-pub const ALL: [(&str, &str); 5] = [
+pub const ALL: [(&str, &str); 6] = [
+    ("compose", COMPOSE),
     ("metrics", METRICS),
     ("gbuffer", GBUFFER),
     ("shade_exact", SHADE_EXACT),
@@ -79,6 +83,11 @@ mod tests {
                 super::SHADE_GOURAUD,
                 "Vertices",
                 size_of::<crate::gouraud::VerticesUniform>(),
+            ),
+            (
+                super::COMPOSE,
+                "Compose",
+                size_of::<crate::compose::ComposeUniform>(),
             ),
             (
                 super::SHADE_POLY,

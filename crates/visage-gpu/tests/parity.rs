@@ -11,7 +11,7 @@ use visage_core::raster::{NO_TRIANGLE, RowIds, RunKind};
 use visage_core::regions::default_face_regions;
 use visage_core::shading::{AutoCost, DegreePolicy, Eval, NodeSet};
 use visage_core::{Frame, Light, Mesh, Renderer, Scene, Shading, ShadingMode, View, render};
-use visage_gpu::{Gpu, GpuRenderer};
+use visage_gpu::{Gpu, GpuRenderer, GpuView};
 
 /// The GPU renderer; the tests need an adapter (CI installs lavapipe).
 fn renderer() -> GpuRenderer {
@@ -691,5 +691,96 @@ fn metrics_and_heatmap_on_the_gpu_equal_the_cores_on_the_gpus_frames() {
             .expect("GPU metrics");
         assert_eq!(again.metrics, measured.metrics, "{mode}: metrics repeat");
         assert!(again.heatmap.is_none() && again.frame.is_none());
+    }
+}
+
+#[test]
+fn the_viewport_picture_is_the_apps_composition_of_the_gpus_frames() {
+    let mut gpu = renderer();
+    let scene = default_face_scene(View::ThreeQuarterLeft);
+    let shading = Shading::new(ShadingMode::Adaptive);
+    let (w, h) = (320, 240);
+    let measured = gpu
+        .compare(&scene, w, h, &shading, None, true)
+        .expect("GPU metrics");
+    let frame = measured.frame.expect("the frame");
+    let phong = Shading {
+        record_intensities: true,
+        ..Shading::new(ShadingMode::Phong)
+    };
+    let reference = gpu.render(&scene, w, h, &phong).expect("GPU frame").frame;
+    let regions: Vec<u8> = {
+        gpu.render(&scene, w, h, &shading).expect("GPU frame");
+        let plan = gpu.read_plan().expect("a planned frame");
+        plan.ids
+            .iter()
+            .map(|&id| {
+                if id == NO_TRIANGLE {
+                    0
+                } else {
+                    ((id >> 25) & 7) as u8
+                }
+            })
+            .collect()
+    };
+    let mut hidden = [false; 8];
+    hidden[4] = true;
+    let split = |left: &image::RgbImage, right: &image::RgbImage, at: f32| {
+        let mut out = right.clone();
+        let cut = (at * left.width() as f32) as u32;
+        for y in 0..out.height() {
+            for x in 0..cut {
+                out.put_pixel(x, y, *left.get_pixel(x, y));
+            }
+        }
+        out
+    };
+    let heat = heatmap(
+        &frame,
+        &reference,
+        HeatmapScale {
+            max_lsb: None,
+            log: true,
+        },
+    );
+    let heat = image::imageops::crop_imm(&heat, 0, 0, w, h).to_image();
+    let mut tinted = frame.to_srgb8();
+    visage_core::regions::tint(&mut tinted, &frame.triangle, &regions, hidden);
+    for (view, expected) in [
+        (GpuView::Image, frame.to_srgb8()),
+        (GpuView::Heatmap, heat),
+        (
+            GpuView::Split { at: 0.4 },
+            split(&reference.to_srgb8(), &frame.to_srgb8(), 0.4),
+        ),
+        (GpuView::Regions { hidden }, tinted),
+    ] {
+        let drawn = gpu
+            .render_view(&scene, w, h, &shading, view)
+            .expect("a picture");
+        assert_eq!(
+            drawn.metrics, measured.metrics,
+            "{view:?}: the same figures"
+        );
+        assert!(gpu.picture().is_some());
+        let picture = gpu.read_picture().expect("the picture");
+        assert_eq!(picture.dimensions(), (w, h));
+        let worst = picture
+            .pixels()
+            .zip(expected.pixels())
+            .map(|(a, b)| {
+                a.0.iter()
+                    .zip(b.0)
+                    .map(|(x, y)| x.abs_diff(y))
+                    .max()
+                    .unwrap_or(0)
+            })
+            .max()
+            .unwrap_or(0);
+        eprintln!(
+            "{view:?}: worst difference {worst} levels, frame {:.1} ms",
+            drawn.frame_ms
+        );
+        assert!(worst <= 2, "{view:?}: {worst} levels off the composition");
     }
 }
