@@ -5,7 +5,7 @@
 use eframe::egui;
 use egui_kittest::kittest::Queryable;
 use egui_kittest::{Harness, SnapshotOptions};
-use visage::app::{Settings, ViewKind, VisageApp};
+use visage::app::{RendererChoice, Settings, ViewKind, VisageApp};
 use visage_core::ShadingMode;
 
 mod common;
@@ -83,4 +83,58 @@ fn datapath_mode_with_a_procedure_in_before_after() {
     settle(&mut h);
     h.get_by_label_contains("volume change +");
     h.snapshot_options("datapath_before_after", &options());
+}
+
+/// The app on a window device made as the app makes its own, with `settings`.
+fn gpu_harness(settings: Settings) -> Harness<'static, VisageApp> {
+    Harness::builder()
+        .with_size(egui::vec2(1280.0, 800.0))
+        .wgpu_setup(visage::app::wgpu_setup())
+        .build_eframe(move |cc| {
+            let mut app = VisageApp::with_settings(settings);
+            app.attach_gpu(cc.wgpu_render_state.clone());
+            app
+        })
+}
+
+#[test]
+fn the_gpu_renderer_draws_the_viewport_on_the_windows_device() {
+    let mut h = gpu_harness(Settings {
+        renderer: RendererChoice::Gpu,
+        ..settings()
+    });
+    settle(&mut h);
+    let adapter = h.state().renderer_in_use().expect("the GPU draws");
+    assert!(!adapter.is_empty());
+    assert!(
+        h.state().gpu_shown(),
+        "the viewport shows the GPU's picture"
+    );
+    h.snapshot_options("gpu_viewport", &options());
+    // The heatmap and the split view are the GPU's too; before/after is the CPU's.
+    h.key_press(egui::Key::H);
+    settle(&mut h);
+    assert!(h.state().gpu_shown(), "the heatmap is drawn on the GPU");
+    h.state_mut().settings.view = ViewKind::BeforeAfter;
+    settle(&mut h);
+    assert!(!h.state().gpu_shown());
+    let why = h
+        .state()
+        .renderer_in_use()
+        .expect_err("the CPU draws before/after");
+    assert!(why.contains("view"), "{why}");
+    // Auto keeps the CPU core on a CPU adapter such as lavapipe.
+    h.state_mut().settings.view = ViewKind::Image;
+    h.state_mut().settings.renderer = RendererChoice::Auto;
+    settle(&mut h);
+    match h.state().renderer_in_use() {
+        Ok(adapter) => assert!(h.state().gpu_shown(), "{adapter}"),
+        Err(why) => {
+            assert!(why.contains("CPU"), "{why}");
+            assert!(!h.state().gpu_shown());
+        }
+    }
+    h.state_mut().settings.renderer = RendererChoice::Cpu;
+    settle(&mut h);
+    assert!(!h.state().gpu_shown());
 }

@@ -4,6 +4,7 @@
 mod document;
 mod edit_worker;
 mod file_prompt;
+mod gpu_view;
 mod inspector;
 mod loading;
 mod menu;
@@ -20,8 +21,9 @@ use eframe::egui;
 use visage_core::ShadingMode;
 
 pub use document::{Document, Edit};
+pub use gpu_view::wgpu_setup;
 pub use loading::{Loading, Steps};
-pub use settings::{Compare, Settings, ToolKind};
+pub use settings::{Compare, RendererChoice, Settings, ToolKind};
 use tools::ToolState;
 use viewport::Viewport;
 pub use viewport::{Metrics, ViewKind};
@@ -66,6 +68,7 @@ impl VisageApp {
             .unwrap_or_else(std::env::temp_dir)
             .join("recovery.visage.json");
         let mut app = VisageApp::with_settings(settings).with_recovery_file(recovery);
+        app.attach_gpu(cc.wgpu_render_state.clone());
         if let Some(path) = file {
             app.open(path);
         }
@@ -706,6 +709,26 @@ impl VisageApp {
         }
     }
 
+    /// Lets the GPU renderer draw the viewport on the window's device (eframe's
+    /// `wgpu_render_state`) where the settings choose it.
+    pub fn attach_gpu(&mut self, render_state: Option<eframe::egui_wgpu::RenderState>) {
+        self.viewport.attach_gpu(render_state);
+    }
+
+    /// Who draws the viewport now, and why: `Ok(adapter)` for the GPU renderer,
+    /// `Err(reason)` for the CPU core.
+    pub fn renderer_in_use(&self) -> Result<String, String> {
+        match self.viewport.drawn(&self.settings) {
+            gpu_view::Drawn::Gpu(adapter) => Ok(adapter),
+            gpu_view::Drawn::Cpu(why) => Err(why),
+        }
+    }
+
+    /// Whether the GPU drew the picture shown last.
+    pub fn gpu_shown(&self) -> bool {
+        self.viewport.gpu_shown()
+    }
+
     /// The viewport's image as it is shown (for screenshots).
     pub fn screenshot(&mut self, width: u32, height: u32) -> image::RgbImage {
         self.viewport
@@ -721,6 +744,10 @@ pub fn run(file: Option<PathBuf>) -> anyhow::Result<()> {
             .with_title("Visage")
             .with_drag_and_drop(true),
         renderer: eframe::Renderer::Wgpu,
+        wgpu_options: eframe::egui_wgpu::WgpuConfiguration {
+            wgpu_setup: gpu_view::wgpu_setup(),
+            ..Default::default()
+        },
         ..Default::default()
     };
     eframe::run_native(

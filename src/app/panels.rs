@@ -406,6 +406,17 @@ pub fn right_panel_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
     for view in ViewKind::ALL {
         ui.radio_value(&mut app.settings.view, view, view.label());
     }
+    egui::ComboBox::from_label("renderer")
+        .selected_text(app.settings.renderer.label())
+        .show_ui(ui, |ui| {
+            for choice in super::RendererChoice::ALL {
+                ui.selectable_value(&mut app.settings.renderer, choice, choice.label());
+            }
+        });
+    match app.renderer_in_use() {
+        Ok(adapter) => ui.small(format!("GPU: {adapter}")),
+        Err(why) => ui.small(format!("CPU core: {why}")),
+    };
     if app.settings.view == ViewKind::BeforeAfter {
         ui.horizontal(|ui| {
             use super::Compare;

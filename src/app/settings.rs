@@ -59,6 +59,37 @@ pub enum Compare {
     After,
 }
 
+/// Which renderer draws the viewport.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum RendererChoice {
+    /// The GPU renderer on a real GPU, the core's CPU renderer on a CPU adapter
+    /// (lavapipe, llvmpipe, WARP), where the core is the faster.
+    #[default]
+    Auto,
+    /// The GPU renderer whatever the adapter.
+    Gpu,
+    /// The core's CPU renderer, the reference.
+    Cpu,
+}
+
+impl RendererChoice {
+    /// Every choice, in menu order.
+    pub const ALL: [RendererChoice; 3] = [
+        RendererChoice::Auto,
+        RendererChoice::Gpu,
+        RendererChoice::Cpu,
+    ];
+
+    /// Its label.
+    pub fn label(self) -> &'static str {
+        match self {
+            RendererChoice::Auto => "Auto",
+            RendererChoice::Gpu => "GPU",
+            RendererChoice::Cpu => "CPU reference",
+        }
+    }
+}
+
 /// Settings that persist between runs.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(default)]
@@ -95,6 +126,8 @@ pub struct Settings {
     pub compare: Compare,
     /// The mode M toggles with exact Phong: the last other mode chosen.
     pub toggle_mode: ShadingMode,
+    /// Which renderer draws the viewport.
+    pub renderer: RendererChoice,
 }
 
 impl Settings {
@@ -132,6 +165,7 @@ impl Default for Settings {
             show_timing: true,
             compare: Compare::Split,
             toggle_mode: ShadingMode::Cubic,
+            renderer: RendererChoice::Auto,
         }
     }
 }

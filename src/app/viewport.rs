@@ -9,6 +9,7 @@ use visage_core::Renderer;
 use visage_core::regions::Region;
 use visage_core::sculpt::EditSnapshot;
 
+use super::gpu_view::{Drawn, GpuViewport};
 use super::render_worker::{
     Export, ExportKind, RenderRequest, RenderSet, RenderWorker, Reply, SIMULATION_LABEL, compose,
     export, overlay_lines, render_set,
@@ -128,9 +129,32 @@ pub struct Viewport {
     rect: Option<egui::Rect>,
     /// The edit snapshot and the document revision it was taken at.
     edit: Option<(u64, EditSnapshot)>,
+    /// The GPU renderer on the window's device, when the window has one.
+    gpu: Option<GpuViewport>,
+    /// The GPU drew the last picture shown.
+    gpu_shown: bool,
 }
 
 impl Viewport {
+    /// Draws with the GPU renderer on the window's device (`render_state`, eframe's
+    /// own) where the settings choose it.
+    pub fn attach_gpu(&mut self, render_state: Option<eframe::egui_wgpu::RenderState>) {
+        self.gpu = render_state.map(GpuViewport::new);
+    }
+
+    /// Who draws the viewport with `settings`, and why.
+    pub fn drawn(&self, settings: &Settings) -> Drawn {
+        match &self.gpu {
+            Some(gpu) => gpu.who_draws(settings.renderer, settings.view, settings.shading.mode),
+            None => Drawn::Cpu("the window has no wgpu device".into()),
+        }
+    }
+
+    /// Whether the GPU drew the picture shown last.
+    pub fn gpu_shown(&self) -> bool {
+        self.gpu_shown
+    }
+
     /// Re-render at the next frame.
     pub fn invalidate(&mut self) {
         self.dirty = true;
@@ -313,7 +337,12 @@ impl Viewport {
         let rect = ui.available_rect_before_wrap();
         self.rect = Some(rect);
         let ppp = ui.ctx().pixels_per_point();
-        // Follow the viewport's pixel size, capped for interactive speed.
+        // The GPU draws at the viewport's full pixel size.
+        let full_size = [
+            ((rect.width() * ppp) as u32).clamp(16, visage_gpu::MAX_SIDE),
+            ((rect.height() * ppp) as u32).clamp(16, visage_gpu::MAX_SIDE),
+        ];
+        // The CPU follows the viewport's pixel size, capped for interactive speed.
         let scale = (1024.0 / (rect.width().max(rect.height()) * ppp)).min(1.0);
         let size = [
             ((rect.width() * ppp * scale) as u32).max(16),
@@ -391,7 +420,8 @@ impl Viewport {
         let stale = self
             .sent
             .is_none_or(|(s, v)| s != size || (v != settings.view && settings.view.needs_edit()));
-        if self.dirty || stale {
+        let changed = self.dirty || stale;
+        if changed {
             let mut request = self.request(doc, settings, size, None);
             request.preview = preview;
             self.wanted = request.seq;
@@ -404,7 +434,31 @@ impl Viewport {
             ui.ctx()
                 .request_repaint_after(std::time::Duration::from_millis(15));
         }
-        self.show_ui(ui, rect, settings);
+        let drawn = self.drawn(settings);
+        let gpu_texture = match (&mut self.gpu, drawn) {
+            (Some(gpu), Drawn::Gpu(_)) => gpu.draw(
+                &doc.scene,
+                &settings.shading,
+                changed,
+                full_size,
+                settings.view,
+                settings.split,
+                settings.hidden_regions,
+            ),
+            _ => None,
+        };
+        self.gpu_shown = gpu_texture.is_some();
+        match gpu_texture {
+            Some(id) => {
+                ui.painter_at(rect).image(
+                    id,
+                    rect,
+                    egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
+                    egui::Color32::WHITE,
+                );
+            }
+            None => self.show_ui(ui, rect, settings),
+        }
         let painter = ui.painter_at(rect);
         if settings.view == ViewKind::BeforeAfter && settings.compare != super::Compare::Split {
             let label = if settings.compare == super::Compare::Before {
@@ -431,7 +485,7 @@ impl Viewport {
         if let Some(view) = self.geometry(rect) {
             tool_overlay_ui(&painter, &response, &view, doc, settings, tools);
         }
-        self.overlay_ui(&painter, rect, settings.show_timing);
+        self.overlay_ui(&painter, rect, settings);
         if let Some(note) = note {
             plated_text(
                 &painter,
@@ -508,7 +562,8 @@ impl Viewport {
         self.rect
     }
 
-    fn overlay_ui(&self, painter: &egui::Painter, rect: egui::Rect, show_timing: bool) {
+    fn overlay_ui(&self, painter: &egui::Painter, rect: egui::Rect, settings: &Settings) {
+        let show_timing = settings.show_timing;
         let font = egui::FontId::monospace(12.0);
         // At the top: the bottom holds the heatmap legends.
         let label_rect = plated_text(
@@ -520,7 +575,18 @@ impl Viewport {
             egui::Color32::from_rgb(255, 210, 120),
         );
         if let Some(set) = self.set.as_ref().filter(|_| show_timing) {
-            let text = overlay_lines(set).join("\n");
+            let mut lines = Vec::new();
+            if let Some(gpu) = self.gpu.as_ref().filter(|_| self.gpu_shown) {
+                lines = gpu.overlay_lines(set.shading.mode);
+                lines.push(format!(
+                    "CPU reference (tools, inspector) at {}×{}:",
+                    set.phong.frame.width, set.phong.frame.height
+                ));
+            } else if let (Some(_), Drawn::Cpu(why)) = (&self.gpu, self.drawn(settings)) {
+                lines.push(format!("CPU core ({why})"));
+            }
+            lines.extend(overlay_lines(set));
+            let text = lines.join("\n");
             let width = painter
                 .layout_no_wrap(text.clone(), font.clone(), egui::Color32::WHITE)
                 .size()

@@ -24,4 +24,4 @@ pub use device::{Gpu, GpuError};
 pub use mesh_buffers::MeshUpload;
 pub use metrics::GpuMetrics;
 pub use poly::GpuInterval;
-pub use renderer::{GpuComparison, GpuFrame, GpuPlan, GpuRenderer, GpuViewFrame};
+pub use renderer::{GpuComparison, GpuFrame, GpuPlan, GpuRenderer, GpuViewFrame, MAX_SIDE};

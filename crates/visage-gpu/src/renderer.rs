@@ -123,7 +123,31 @@ pub struct GpuRenderer {
 }
 
 impl GpuRenderer {
-    /// Builds the pipelines on `gpu`'s device.
+    /// Storage buffers one shading stage binds at most (the polynomial passes).
+    pub const STORAGE_BUFFERS_PER_STAGE: u32 = 11;
+
+    /// Builds the pipelines on `gpu`'s device, or says why the device cannot run them
+    /// (a device made with default limits, such as a window's, may bind too few
+    /// storage buffers; [`Gpu::device_descriptor`] asks for enough).
+    pub fn try_new(gpu: Gpu) -> Result<GpuRenderer, GpuError> {
+        let limits = gpu.device.limits();
+        if limits.max_storage_buffers_per_shader_stage < Self::STORAGE_BUFFERS_PER_STAGE
+            || limits.max_bind_groups < 2
+            || limits.max_storage_textures_per_shader_stage < 1
+        {
+            return Err(GpuError::NoDevice {
+                adapter: gpu.info.name.clone(),
+                reason: format!(
+                    "the device binds {} storage buffers per shader stage, {} are needed",
+                    limits.max_storage_buffers_per_shader_stage,
+                    Self::STORAGE_BUFFERS_PER_STAGE
+                ),
+            });
+        }
+        Ok(GpuRenderer::new(gpu))
+    }
+
+    /// Builds the pipelines on `gpu`'s device (made with [`Gpu::device_descriptor`]).
     pub fn new(gpu: Gpu) -> GpuRenderer {
         let device = &gpu.device;
         let shade = ShadeLayout::new(device);
