@@ -111,6 +111,23 @@ fn the_gpu_renderer_draws_the_viewport_on_the_windows_device() {
         "the viewport shows the GPU's picture"
     );
     h.snapshot_options("gpu_viewport", &options());
+    // The face on screen is the CPU viewport's, colours and background included.
+    let gpu_window = h.render().expect("the GPU window");
+    let mut cpu = harness(settings());
+    settle(&mut cpu);
+    let cpu_window = cpu.render().expect("the CPU window");
+    let (mut off, mut compared) = (0, 0);
+    for y in 100..700 {
+        for x in 400..900 {
+            let (a, b) = (gpu_window.get_pixel(x, y), cpu_window.get_pixel(x, y));
+            compared += 1;
+            off += usize::from(a.0.iter().zip(b.0).any(|(p, q)| p.abs_diff(q) > 3));
+        }
+    }
+    assert!(
+        off * 100 < compared,
+        "{off} of {compared} viewport pixels differ from the CPU's by more than 3 levels"
+    );
     // The heatmap and the split view are the GPU's too; before/after is the CPU's.
     h.key_press(egui::Key::H);
     settle(&mut h);

@@ -1,6 +1,7 @@
 //! The viewport's picture on the GPU (`shaders/compose.wgsl`): a shaded frame as the
-//! app shows it (image, error heatmap, split, regions), in a texture with an sRGB view
-//! the UI samples, so a frame reaches the screen without a trip through the host.
+//! app shows it (image, error heatmap, split, regions), in an RGBA8 texture of sRGB
+//! codes (what egui's renderer samples: gamma-encoded `Rgba8Unorm`), so a frame
+//! reaches the screen without a trip through the host.
 
 use bytemuck::{Pod, Zeroable};
 use visage_core::regions::Region;
@@ -41,12 +42,12 @@ pub(crate) struct ComposeUniform {
     region_colour: [[u32; 4]; 8],
 }
 
-/// The picture's texture: written as RGBA8 (storage), sampled through an sRGB view.
+/// The picture's texture: written as RGBA8 (storage), sampled by the UI.
 pub(crate) struct Picture {
     pub(crate) texture: wgpu::Texture,
     storage: wgpu::TextureView,
-    /// The view the UI samples: the bytes are sRGB codes.
-    pub(crate) srgb: wgpu::TextureView,
+    /// The view the UI samples: the bytes are sRGB codes, as egui's own textures.
+    pub(crate) sampled: wgpu::TextureView,
 }
 
 /// The compose pipeline and the picture.
@@ -152,19 +153,17 @@ impl ComposePass {
                 usage: wgpu::TextureUsages::STORAGE_BINDING
                     | wgpu::TextureUsages::TEXTURE_BINDING
                     | wgpu::TextureUsages::COPY_SRC,
-                view_formats: &[wgpu::TextureFormat::Rgba8UnormSrgb],
+                view_formats: &[],
             });
             let storage = texture.create_view(&Default::default());
-            let srgb = texture.create_view(&wgpu::TextureViewDescriptor {
-                format: Some(wgpu::TextureFormat::Rgba8UnormSrgb),
-                // Sampled only: sRGB formats cannot be storage bound.
+            let sampled = texture.create_view(&wgpu::TextureViewDescriptor {
                 usage: Some(wgpu::TextureUsages::TEXTURE_BINDING),
                 ..Default::default()
             });
             self.picture = Some(Picture {
                 texture,
                 storage,
-                srgb,
+                sampled,
             });
         }
         let Some(picture) = &self.picture else {

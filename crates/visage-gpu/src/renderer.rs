@@ -397,10 +397,10 @@ impl GpuRenderer {
         self.measure(scene, width, height, shading, heatmap, Some(view))
     }
 
-    /// The texture of the last [`GpuRenderer::render_view`], as the sRGB view a UI
-    /// samples (its bytes are sRGB codes).
+    /// The texture of the last [`GpuRenderer::render_view`], as a UI samples it: an
+    /// `Rgba8Unorm` view of sRGB codes (what egui's renderer takes).
     pub fn picture(&self) -> Option<&wgpu::TextureView> {
-        self.compose.picture.as_ref().map(|p| &p.srgb)
+        self.compose.picture.as_ref().map(|p| &p.sampled)
     }
 
     /// The last picture read back (screenshots and tests).
