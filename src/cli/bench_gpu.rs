@@ -68,9 +68,9 @@ pub fn measure(
                 shade.push(drawn.shade_ms.unwrap_or(f64::NAN));
                 cpu.render(scene, size, size, &shading);
                 cpu_frame.push(cpu.frame_ms);
-                let measured = gpu.compare(scene, size, size, &shading, None, false)?;
-                metrics.push(measured.metrics_ms.unwrap_or(f64::NAN));
-                figures = Some((measured.metrics.overall.nmse, drawn.frame));
+                let compared = gpu.compare(scene, size, size, &shading, None, false)?;
+                metrics.push(compared.measured.metrics_ms.unwrap_or(f64::NAN));
+                figures = Some((compared.measured.metrics.overall.nmse, drawn.frame));
             }
             let Some((nmse, gpu_frame)) = figures else {
                 continue;

@@ -30,7 +30,7 @@ pub struct GpuModeRow {
     regions: Vec<RegionRow>,
     /// The CPU's NMSE of the same mode against its own Phong.
     cpu_nmse: f64,
-    /// The GPU's frame against the CPU's frame of the same mode.
+    /// The GPU's frame against the CPU's frame of the same mode (NaN for a CPU row).
     nmse_vs_cpu: f64,
     /// Median GPU time of the mode's shading (timestamp queries), ms; NaN untimed.
     shade_ms: f64,
@@ -105,7 +105,7 @@ pub fn measure(
                     &cpu_reference.raster.gbuffer.region,
                 )),
                 cpu_nmse: cpu_stats.nmse,
-                nmse_vs_cpu: 0.0,
+                nmse_vs_cpu: f64::NAN,
                 shade_ms: f64::NAN,
                 metrics_ms: f64::NAN,
                 frame_ms: f64::NAN,
@@ -119,25 +119,25 @@ pub fn measure(
             // figures alone.
             let final_run = k + 1 == repeat;
             let scale = heatmaps.filter(|_| final_run).map(|(_, s)| s);
-            let measured = gpu.compare(scene, w, h, &shading, scale, final_run)?;
-            shade_ms.push(measured.shade_ms.unwrap_or(f64::NAN));
-            metrics_ms.push(measured.metrics_ms.unwrap_or(f64::NAN));
-            frame_ms.push(measured.frame_ms);
-            last = Some(measured);
+            let compared = gpu.compare(scene, w, h, &shading, scale, final_run)?;
+            shade_ms.push(compared.measured.shade_ms.unwrap_or(f64::NAN));
+            metrics_ms.push(compared.measured.metrics_ms.unwrap_or(f64::NAN));
+            frame_ms.push(compared.measured.frame_ms);
+            last = Some(compared);
         }
-        let Some(measured) = last else {
+        let Some(compared) = last else {
             continue;
         };
-        if let (Some((dir, _)), Some(img)) = (heatmaps, &measured.heatmap) {
+        if let (Some((dir, _)), Some(img)) = (heatmaps, &compared.heatmap) {
             let path = dir.join(format!("{mode}.png"));
             img.save_with_format(&path, image::ImageFormat::Png)
                 .with_context(|| format!("cannot write {}", path.display()))?;
         }
-        let nmse_vs_cpu = measured
+        let nmse_vs_cpu = compared
             .frame
             .as_ref()
             .map_or(f64::NAN, |f| compare(f, &cpu.frame).nmse);
-        let s = measured.metrics.overall;
+        let s = compared.measured.metrics.overall;
         rows.push(GpuModeRow {
             mode,
             renderer: "gpu",
@@ -148,7 +148,7 @@ pub fn measure(
             psnr_db: s.psnr_db,
             max_err_lsb: s.max_err_lsb,
             over_1lsb_frac: s.over_1lsb_frac,
-            regions: RegionRow::all(measured.metrics.regions),
+            regions: RegionRow::all(compared.measured.metrics.regions),
             cpu_nmse: cpu_stats.nmse,
             nmse_vs_cpu,
             shade_ms: median(shade_ms),

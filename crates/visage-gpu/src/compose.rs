@@ -7,7 +7,10 @@ use bytemuck::{Pod, Zeroable};
 use visage_core::regions::Region;
 
 use crate::gbuffer::{GTargets, entry};
-use crate::shade::{READ, ShadeTargets, buffer_entry};
+use crate::shade::{
+    READ, ShadeTargets, buffer_entry, compute_pipeline, dispatch, shader_module, texture_entry,
+    uniform_buffer,
+};
 
 /// What the picture shows.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -67,16 +70,7 @@ impl ComposePass {
                 buffer_entry(1, READ),
                 buffer_entry(2, READ),
                 buffer_entry(3, READ),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 4,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Uint,
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
+                texture_entry(4, wgpu::TextureSampleType::Uint),
                 wgpu::BindGroupLayoutEntry {
                     binding: 5,
                     visibility: wgpu::ShaderStages::COMPUTE,
@@ -89,32 +83,12 @@ impl ComposePass {
                 },
             ],
         });
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("compose"),
-            source: wgpu::ShaderSource::Wgsl(crate::shaders::COMPOSE.into()),
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("compose"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("compose"),
-            layout: Some(&pipeline_layout),
-            module: &module,
-            entry_point: Some("compose_view"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
+        let module = shader_module(device, "compose", crate::shaders::COMPOSE);
+        let pipeline = compute_pipeline(device, &module, &[Some(&layout)], "compose_view");
         ComposePass {
             layout,
             pipeline,
-            uniform: device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("compose terms"),
-                size: std::mem::size_of::<ComposeUniform>() as u64,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            }),
+            uniform: uniform_buffer::<ComposeUniform>(device, "compose terms"),
             picture: None,
         }
     }
@@ -215,12 +189,12 @@ impl ComposePass {
                 },
             ],
         });
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("compose"),
-            timestamp_writes: None,
-        });
-        pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, &group, &[]);
-        pass.dispatch_workgroups(w.div_ceil(8), h.div_ceil(8), 1);
+        dispatch(
+            encoder,
+            &self.pipeline,
+            &[&group],
+            [w.div_ceil(8), h.div_ceil(8)],
+            None,
+        );
     }
 }

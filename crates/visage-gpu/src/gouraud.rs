@@ -6,7 +6,8 @@ use visage_core::Scene;
 
 use crate::gbuffer::{entry, mat3_columns};
 use crate::mesh_buffers::MeshBuffers;
-use crate::shade::{READ, ShadeLayout, ShadePipeline, WRITE, buffer_entry};
+use crate::shade::{READ, ShadeLayout, ShadePipeline, WRITE, buffer_entry, uniform_buffer};
+use crate::timing::span_writes;
 
 /// `Vertices` in `shade_gouraud.wgsl`.
 #[repr(C)]
@@ -54,12 +55,7 @@ impl GouraudPass {
             ),
             shade_pass: ShadePipeline::new(device, shared, Some(&layout), source, "shade_gouraud"),
             layout,
-            uniform: device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("gouraud vertices"),
-                size: std::mem::size_of::<VerticesUniform>() as u64,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            }),
+            uniform: uniform_buffer::<VerticesUniform>(device, "gouraud vertices"),
             vertex_light: None,
         }
     }
@@ -109,13 +105,7 @@ impl GouraudPass {
         let groups = count.div_ceil(VERTEX_GROUP);
         let vertex_groups = [groups.min(MAX_GROUPS), groups.div_ceil(MAX_GROUPS)];
         // The shading's time runs from the vertex pass's start to the pixel pass's end.
-        let writes = |begin: bool| {
-            timestamps.map(|(query_set, first)| wgpu::ComputePassTimestampWrites {
-                query_set,
-                beginning_of_pass_write_index: begin.then_some(first),
-                end_of_pass_write_index: (!begin).then_some(first + 1),
-            })
-        };
+        let writes = |begin: bool| span_writes(timestamps, begin, !begin);
         self.vertex_pass
             .record(encoder, &[shared, &own], vertex_groups, writes(true));
         self.shade_pass

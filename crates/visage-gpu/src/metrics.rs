@@ -10,7 +10,11 @@ use visage_core::metrics::{ErrorStats, ErrorSums};
 use crate::GpuError;
 use crate::gbuffer::{GTargets, entry};
 use crate::readback;
-use crate::shade::{READ, ShadeTargets, WRITE, buffer_entry};
+use crate::shade::{
+    READ, ShadeTargets, WRITE, buffer_entry, compute_pipeline, dispatch, shader_module,
+    texture_entry, uniform_buffer,
+};
+use crate::timing::span_writes;
 
 /// Region labels the reduction keeps apart.
 const REGIONS: usize = 8;
@@ -101,41 +105,16 @@ impl MetricsPass {
                 buffer_entry(2, READ),
                 buffer_entry(3, READ),
                 buffer_entry(4, READ),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 5,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Uint,
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
+                texture_entry(5, wgpu::TextureSampleType::Uint),
                 buffer_entry(6, WRITE),
                 buffer_entry(7, WRITE),
                 buffer_entry(8, WRITE),
                 buffer_entry(9, READ),
             ],
         });
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("metrics"),
-            source: wgpu::ShaderSource::Wgsl(crate::shaders::METRICS.into()),
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("metrics"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let pipeline = |entry_point| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(entry_point),
-                layout: Some(&pipeline_layout),
-                module: &module,
-                entry_point: Some(entry_point),
-                compilation_options: Default::default(),
-                cache: None,
-            })
-        };
+        let module = shader_module(device, "metrics", crate::shaders::METRICS);
+        let pipeline =
+            |entry_point| compute_pipeline(device, &module, &[Some(&layout)], entry_point);
         // The core's colour map at 256 positions, interpolated between on the GPU.
         let map: Vec<[f32; 4]> = (0..256)
             .map(|i| {
@@ -147,12 +126,7 @@ impl MetricsPass {
             rows_pass: pipeline("reduce_rows"),
             frame_pass: pipeline("reduce_frame"),
             heat_pass: pipeline("paint_heatmap"),
-            uniform: device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("metrics terms"),
-                size: std::mem::size_of::<MetricsUniform>() as u64,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            }),
+            uniform: uniform_buffer::<MetricsUniform>(device, "metrics terms"),
             colour_map: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("inferno"),
                 contents: bytemuck::cast_slice(&map),
@@ -241,23 +215,8 @@ impl MetricsPass {
         }
         let last = passes.len() - 1;
         for (i, (pipeline, groups)) in passes.into_iter().enumerate() {
-            // The first pass writes the begin timestamp, the last the end; a pass
-            // between writes none.
-            let timestamp_writes =
-                timestamps
-                    .filter(|_| i == 0 || i == last)
-                    .map(|(query_set, first)| wgpu::ComputePassTimestampWrites {
-                        query_set,
-                        beginning_of_pass_write_index: (i == 0).then_some(first),
-                        end_of_pass_write_index: (i == last).then_some(first + 1),
-                    });
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("metrics"),
-                timestamp_writes,
-            });
-            pass.set_pipeline(pipeline);
-            pass.set_bind_group(0, &group, &[]);
-            pass.dispatch_workgroups(groups[0], groups[1], 1);
+            let writes = span_writes(timestamps, i == 0, i == last);
+            dispatch(encoder, pipeline, &[&group], groups, writes);
         }
     }
 

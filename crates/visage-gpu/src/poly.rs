@@ -9,7 +9,10 @@ use visage_core::{Scene, Shading, ShadingMode};
 
 use crate::gbuffer::{GTargets, entry, mat3_columns};
 use crate::mesh_buffers::MeshBuffers;
-use crate::shade::{READ, ShadeLayout, ShadePipeline, WRITE, buffer_entry};
+use crate::shade::{
+    READ, ShadeLayout, ShadePipeline, WRITE, buffer_entry, texture_entry, uniform_buffer,
+};
+use crate::timing::span_writes;
 
 /// `Poly` in `shade_poly.wgsl`.
 #[repr(C)]
@@ -155,16 +158,7 @@ impl PolyPass {
                 buffer_entry(2, READ),
                 buffer_entry(3, READ),
                 buffer_entry(4, WRITE),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 5,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Depth,
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
+                texture_entry(5, wgpu::TextureSampleType::Depth),
             ],
         });
         let source = ("shade_poly", crate::shaders::SHADE_POLY);
@@ -185,12 +179,7 @@ impl PolyPass {
                 "shade_intervals",
             ),
             layout,
-            uniform: device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("poly terms"),
-                size: std::mem::size_of::<PolyUniform>() as u64,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            }),
+            uniform: uniform_buffer::<PolyUniform>(device, "poly terms"),
             plan: None,
         }
     }
@@ -268,13 +257,7 @@ impl PolyPass {
             ],
         });
         // The shading's time runs from the plan pass's start to the interval pass's end.
-        let writes = |begin: bool| {
-            timestamps.map(|(query_set, first)| wgpu::ComputePassTimestampWrites {
-                query_set,
-                beginning_of_pass_write_index: begin.then_some(first),
-                end_of_pass_write_index: (!begin).then_some(first + 1),
-            })
-        };
+        let writes = |begin: bool| span_writes(timestamps, begin, !begin);
         let plan_pass = match layout {
             Layout::Fixed(_) => &self.plan_pass,
             Layout::Auto => &self.plan_auto_pass,

@@ -17,7 +17,7 @@ use crate::metrics::{GpuMetrics, MetricsPass};
 use crate::poly::{GpuInterval, Layout, PolyPass, decode_plan, layout_of};
 use crate::readback;
 use crate::shade::{ShadeLayout, ShadePipeline, ShadeTargets, ShadeUniform, pixel_workgroups};
-use crate::timing::PassTimer;
+use crate::timing::{PassTimer, span_writes};
 use crate::{Gpu, GpuError};
 
 /// The largest frame side the renderer draws (a screenshot's limit).
@@ -40,24 +40,16 @@ pub struct GpuFrame {
 /// GPU, with what else was asked for.
 #[derive(Clone, Debug)]
 pub struct GpuComparison {
-    /// The figures, overall and per region.
-    pub metrics: GpuMetrics,
+    /// The figures, overall and per region, and the time each part took.
+    pub measured: GpuViewFrame,
     /// The error heatmap with its legend, where asked for.
     pub heatmap: Option<RgbImage>,
     /// The frame itself, where asked for.
     pub frame: Option<Frame>,
-    /// Wall time from recording to the figures read back, in milliseconds.
-    pub frame_ms: f64,
-    /// GPU time of the G-buffer pass (timestamp queries; `None` without them).
-    pub raster_ms: Option<f64>,
-    /// GPU time of the mode's shading.
-    pub shade_ms: Option<f64>,
-    /// GPU time of the reductions and the heatmap.
-    pub metrics_ms: Option<f64>,
 }
 
-/// A picture drawn by [`GpuRenderer::render_view`]: the mode's errors and the time
-/// each part took.
+/// A frame measured on the GPU (`compare`) or a picture drawn by
+/// [`GpuRenderer::render_view`]: the mode's errors and the time each part took.
 #[derive(Clone, Debug)]
 pub struct GpuViewFrame {
     /// The mode against the GPU's exact Phong.
@@ -369,13 +361,9 @@ impl GpuRenderer {
             _ => None,
         };
         Ok(GpuComparison {
-            metrics: measured.metrics,
+            measured,
             heatmap,
             frame,
-            frame_ms: measured.frame_ms,
-            raster_ms: measured.raster_ms,
-            shade_ms: measured.shade_ms,
-            metrics_ms: measured.metrics_ms,
         })
     }
 
@@ -600,11 +588,7 @@ impl Passes {
                 timestamps,
             );
         } else {
-            let writes = timestamps.map(|(query_set, first)| wgpu::ComputePassTimestampWrites {
-                query_set,
-                beginning_of_pass_write_index: Some(first),
-                end_of_pass_write_index: Some(first + 1),
-            });
+            let writes = span_writes(timestamps, true, true);
             self.exact
                 .record(encoder, &[&shared], pixel_workgroups(g), writes);
         }

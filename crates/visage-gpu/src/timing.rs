@@ -69,3 +69,19 @@ impl PassTimer {
             .collect())
     }
 }
+
+/// The timestamp writes of one compute pass of a timed span (`span`: the query set and
+/// the span's begin index): its first pass writes the begin, its last the end, a pass
+/// between writes none (wgpu refuses writes with neither).
+pub(crate) fn span_writes(
+    span: Option<(&wgpu::QuerySet, u32)>,
+    begins: bool,
+    ends: bool,
+) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
+    span.filter(|_| begins || ends)
+        .map(|(query_set, first)| wgpu::ComputePassTimestampWrites {
+            query_set,
+            beginning_of_pass_write_index: begins.then_some(first),
+            end_of_pass_write_index: ends.then_some(first + 1),
+        })
+}

@@ -595,12 +595,12 @@ fn metrics_and_heatmap_on_the_gpu_equal_the_cores_on_the_gpus_frames() {
         (Shading::new(ShadingMode::Linear), HeatmapScale::default()),
     ] {
         let mode = shading.mode;
-        let measured = gpu
+        let compared = gpu
             .compare(&scene, 512, 512, &shading, Some(scale), true)
             .expect("GPU metrics");
-        let frame = measured.frame.as_ref().expect("the frame was asked for");
+        let frame = compared.frame.as_ref().expect("the frame was asked for");
         let core = compare(frame, &reference);
-        let ours = measured.metrics.overall;
+        let ours = compared.measured.metrics.overall;
         eprintln!(
             "{mode}: GPU NMSE {:.6e} (core on the GPU's frames {:.6e}), diffuse {:.4e}/{:.4e}, specular {:.4e}/{:.4e}, PSNR {:.3}/{:.3} dB, max {:.4}/{:.4} LSB, over 1 LSB {:.5}/{:.5}; metrics {:?} ms",
             ours.nmse,
@@ -615,7 +615,7 @@ fn metrics_and_heatmap_on_the_gpu_equal_the_cores_on_the_gpus_frames() {
             core.max_err_lsb,
             ours.over_1lsb_frac,
             core.over_1lsb_frac,
-            measured.metrics_ms
+            compared.measured.metrics_ms
         );
         let close = |a: f64, b: f64| (a - b).abs() <= 1e-4 * b.abs() + 1e-15;
         assert_eq!(ours.pixels, core.pixels, "{mode}: pixels");
@@ -644,7 +644,8 @@ fn metrics_and_heatmap_on_the_gpu_equal_the_cores_on_the_gpus_frames() {
         );
         let core_regions = compare_regions(frame, &reference, &regions);
         assert_eq!(
-            measured
+            compared
+                .measured
                 .metrics
                 .regions
                 .iter()
@@ -658,7 +659,7 @@ fn metrics_and_heatmap_on_the_gpu_equal_the_cores_on_the_gpus_frames() {
             "{mode}: only {} regions",
             core_regions.len()
         );
-        for ((id, a), (_, b)) in measured.metrics.regions.iter().zip(&core_regions) {
+        for ((id, a), (_, b)) in compared.measured.metrics.regions.iter().zip(&core_regions) {
             assert_eq!(a.pixels, b.pixels, "{mode}: region {id} pixels");
             assert!(
                 close(a.nmse, b.nmse),
@@ -672,7 +673,7 @@ fn metrics_and_heatmap_on_the_gpu_equal_the_cores_on_the_gpus_frames() {
             );
         }
         // The heatmap: the core's colour map, legend and background.
-        let ours = measured.heatmap.expect("the heatmap was asked for");
+        let ours = compared.heatmap.expect("the heatmap was asked for");
         let theirs = heatmap(frame, &reference, scale);
         assert_eq!(ours.dimensions(), theirs.dimensions());
         let off = ours
@@ -689,7 +690,10 @@ fn metrics_and_heatmap_on_the_gpu_equal_the_cores_on_the_gpus_frames() {
         let again = gpu
             .compare(&scene, 512, 512, &shading, None, false)
             .expect("GPU metrics");
-        assert_eq!(again.metrics, measured.metrics, "{mode}: metrics repeat");
+        assert_eq!(
+            again.measured.metrics, compared.measured.metrics,
+            "{mode}: metrics repeat"
+        );
         assert!(again.heatmap.is_none() && again.frame.is_none());
     }
 }
@@ -700,10 +704,10 @@ fn the_viewport_picture_is_the_apps_composition_of_the_gpus_frames() {
     let scene = default_face_scene(View::ThreeQuarterLeft);
     let shading = Shading::new(ShadingMode::Adaptive);
     let (w, h) = (320, 240);
-    let measured = gpu
+    let compared = gpu
         .compare(&scene, w, h, &shading, None, true)
         .expect("GPU metrics");
-    let frame = measured.frame.expect("the frame");
+    let frame = compared.frame.expect("the frame");
     let phong = Shading {
         record_intensities: true,
         ..Shading::new(ShadingMode::Phong)
@@ -759,7 +763,7 @@ fn the_viewport_picture_is_the_apps_composition_of_the_gpus_frames() {
             .render_view(&scene, w, h, &shading, view)
             .expect("a picture");
         assert_eq!(
-            drawn.metrics, measured.metrics,
+            drawn.metrics, compared.measured.metrics,
             "{view:?}: the same figures"
         );
         assert!(gpu.picture().is_some());
