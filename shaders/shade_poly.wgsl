@@ -203,36 +203,18 @@ fn world_normal(v: u32) -> vec3<f32> {
     return vec3<f32>(0.0);
 }
 
-fn cross2(a: vec2<f32>, b: vec2<f32>) -> f32 {
-    return a.x * b.y - a.y * b.x;
-}
-
 // The normal of triangle `t` at pixel position `p`, from its perspective-correct
 // barycentrics; `fallback` where the triangle has no screen set-up.
 fn triangle_normal_at(t: u32, p: vec2<f32>, fallback: vec3<f32>) -> vec3<f32> {
-    var screen: array<vec2<f32>, 3>;
-    var inv_w: array<f32, 3>;
-    let size = vec2<f32>(f32(shade.width), f32(shade.height));
+    var c: array<vec4<f32>, 3>;
     for (var k = 0u; k < 3u; k++) {
         let v = indices[3u * t + k];
-        let c = poly.clip_from_model * vec4<f32>(positions[3u * v], positions[3u * v + 1u], positions[3u * v + 2u], 1.0);
-        if c.w <= 0.0 {
-            return fallback;
-        }
-        inv_w[k] = 1.0 / c.w;
-        screen[k] = vec2<f32>(c.x * inv_w[k] * 0.5 + 0.5, 0.5 - c.y * inv_w[k] * 0.5) * size;
+        c[k] = poly.clip_from_model * vec4<f32>(positions[3u * v], positions[3u * v + 1u], positions[3u * v + 2u], 1.0);
     }
-    let e1 = screen[1] - screen[0];
-    let e2 = screen[2] - screen[0];
-    let area = cross2(e1, e2);
-    if area == 0.0 {
+    let b = perspective_barycentrics(c[0], c[1], c[2], p, vec2<f32>(f32(shade.width), f32(shade.height)));
+    if b.w == 0.0 {
         return fallback;
     }
-    let d = p - screen[0];
-    let l1 = cross2(d, e2) / area;
-    let l2 = cross2(e1, d) / area;
-    let q = vec3<f32>((1.0 - l1 - l2) * inv_w[0], l1 * inv_w[1], l2 * inv_w[2]);
-    let b = q / (q.x + q.y + q.z);
     return world_normal(indices[3u * t]) * b.x + world_normal(indices[3u * t + 1u]) * b.y
         + world_normal(indices[3u * t + 2u]) * b.z;
 }

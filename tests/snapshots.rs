@@ -128,18 +128,54 @@ fn the_gpu_renderer_draws_the_viewport_on_the_windows_device() {
         off * 100 < compared,
         "{off} of {compared} viewport pixels differ from the CPU's by more than 3 levels"
     );
-    // The heatmap and the split view are the GPU's too; before/after is the CPU's.
+    // The heatmap is the GPU's too, and so are the edit's views, with the CPU window's
+    // pictures.
     h.key_press(egui::Key::H);
     settle(&mut h);
     assert!(h.state().gpu_shown(), "the heatmap is drawn on the GPU");
-    h.state_mut().settings.view = ViewKind::BeforeAfter;
+    for app in [h.state_mut(), cpu.state_mut()] {
+        app.set_procedure(visage_core::sculpt::ProcedureKind::Chin, "projection", 6.0);
+        app.doc
+            .scene
+            .camera
+            .set_view(visage_core::View::ThreeQuarterLeft);
+        app.invalidate();
+    }
+    for view in [ViewKind::BeforeAfter, ViewKind::Displacement] {
+        h.state_mut().settings.view = view;
+        cpu.state_mut().settings.view = view;
+        settle(&mut h);
+        settle(&mut cpu);
+        assert!(h.state().gpu_shown(), "{view:?} is drawn on the GPU");
+        let (gpu_window, cpu_window) = (h.render().expect("GPU"), cpu.render().expect("CPU"));
+        let (mut off, mut compared) = (0, 0);
+        for y in 100..700 {
+            for x in 400..900 {
+                let (a, b) = (gpu_window.get_pixel(x, y), cpu_window.get_pixel(x, y));
+                compared += 1;
+                off += usize::from(a.0.iter().zip(b.0).any(|(p, q)| p.abs_diff(q) > 3));
+            }
+        }
+        eprintln!("{view:?}: {off} of {compared} pixels differ by more than 3 levels");
+        assert!(
+            off * 100 < compared,
+            "{view:?}: {off} of {compared} viewport pixels differ from the CPU's"
+        );
+    }
+    // A screenshot of a view the GPU draws comes from the GPU, at the size asked.
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let path = dir.path().join("gpu_shot.png");
+    h.state_mut().export_screenshot(&path, 900, 700);
     settle(&mut h);
-    assert!(!h.state().gpu_shown());
-    let why = h
-        .state()
-        .renderer_in_use()
-        .expect_err("the CPU draws before/after");
-    assert!(why.contains("view"), "{why}");
+    let status = h.state().status.clone();
+    assert!(status.contains("GPU renderer"), "{status}");
+    let shot = image::open(&path).expect("the screenshot").to_rgb8();
+    assert_eq!(shot.dimensions(), (900, 700));
+    assert_ne!(
+        shot.get_pixel(450, 350),
+        shot.get_pixel(3, 3),
+        "a face on the background"
+    );
     // Auto keeps the CPU core on a CPU adapter such as lavapipe.
     h.state_mut().settings.view = ViewKind::Image;
     h.state_mut().settings.renderer = RendererChoice::Auto;

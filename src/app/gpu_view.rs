@@ -1,12 +1,13 @@
 //! The viewport drawn by the GPU renderer on eframe's own device: the picture is
 //! composed on the GPU into a texture registered with egui's renderer, at the
 //! viewport's full pixel size, with the GPU's own metrics and pass times. The CPU
-//! core keeps drawing the reference set the tools, the inspector and exports use.
+//! core keeps drawing the reference set the tools and the inspector use.
 
 use eframe::egui;
 use eframe::egui_wgpu;
+use visage_core::sculpt::{EditSnapshot, displacement_scale_mm};
 use visage_core::{Scene, Shading, ShadingMode};
-use visage_gpu::{Gpu, GpuRenderer, GpuView, GpuViewFrame};
+use visage_gpu::{EditViews, Gpu, GpuRenderer, GpuView, GpuViewFrame};
 
 use super::settings::RendererChoice;
 use super::viewport::ViewKind;
@@ -85,7 +86,7 @@ impl GpuViewport {
     }
 
     /// Who draws `view` in `mode` with `choice`, and why.
-    pub fn who_draws(&self, choice: RendererChoice, view: ViewKind, mode: ShadingMode) -> Drawn {
+    pub fn who_draws(&self, choice: RendererChoice, mode: ShadingMode) -> Drawn {
         let cpu = |why: &str| Drawn::Cpu(why.to_string());
         match (&self.renderer, choice) {
             (_, RendererChoice::Cpu) => cpu("chosen"),
@@ -94,13 +95,13 @@ impl GpuViewport {
                 cpu("Auto: the adapter is a CPU, where the core is faster")
             }
             _ if mode == ShadingMode::Datapath => cpu("the datapath mode is the CPU's"),
-            _ if gpu_view(view, 0.5, [false; 8]).is_none() => cpu("this view is the CPU's"),
             _ => Drawn::Gpu(self.adapter()),
         }
     }
 
     /// Draws the picture for `scene` at `size` when the scene or shading `changed` or
-    /// it shows another size or view; returns the texture to paint.
+    /// it shows another size or view; returns the texture to paint. `edit` serves the
+    /// before | after and displacement views.
     #[allow(clippy::too_many_arguments)]
     pub fn draw(
         &mut self,
@@ -111,12 +112,18 @@ impl GpuViewport {
         view: ViewKind,
         split: f32,
         hidden: [bool; 8],
+        edit: Option<&EditSnapshot>,
     ) -> Option<egui::TextureId> {
         let renderer = self.renderer.as_mut().ok()?;
-        let view = gpu_view(view, split, hidden)?;
+        let view = gpu_view(view, split, hidden, edit);
         let key = Key { size, view };
         if changed || self.shown.as_ref() != Some(&key) {
-            match renderer.render_view(scene, size[0], size[1], shading, view) {
+            let before = edit.map(|e| before_scene(scene, e));
+            let inputs = edit.zip(before.as_ref()).map(|(e, before)| EditViews {
+                before,
+                signed_mm: &e.measurements.signed_mm,
+            });
+            match renderer.render_view(scene, size[0], size[1], shading, view, inputs) {
                 Ok(frame) => {
                     self.last = Some(frame);
                     self.size = size;
@@ -145,45 +152,210 @@ impl GpuViewport {
         self.texture
     }
 
+    /// The device, for a second renderer off the UI thread (screenshots).
+    pub fn device(&self) -> Option<Gpu> {
+        self.renderer.as_ref().ok().map(|r| r.gpu().clone())
+    }
+
     /// The overlay's lines for the last picture.
     pub fn overlay_lines(&self, mode: ShadingMode) -> Vec<String> {
         let Some(f) = &self.last else {
             return vec![format!("GPU · {}", self.adapter())];
         };
-        let timed = match (f.raster_ms, f.shade_ms, f.metrics_ms) {
-            (Some(r), Some(s), Some(m)) => {
-                format!("GPU raster {r:.2} ms · shade {s:.2} ms · metrics {m:.2} ms (timestamps)")
+        frame_lines(&self.adapter(), self.size, mode, f)
+    }
+
+    /// Draws the legend of the heatmap or displacement view along the bottom of `rect`
+    /// (the CPU composes its legend into the picture; the GPU's picture is the frame).
+    pub fn legend_ui(
+        &self,
+        painter: &egui::Painter,
+        rect: egui::Rect,
+        view: ViewKind,
+        edit: Option<&EditSnapshot>,
+    ) {
+        let (colour, labels): (ColourMap, [String; 3]) = match (view, &self.last, edit) {
+            (ViewKind::Heatmap, Some(f), _) => {
+                let max =
+                    visage_core::heatmap::scale_max(HEATMAP, f.metrics.overall.max_err_lsb as f32);
+                let colour: ColourMap = |t| visage_core::heatmap::colour_at(t).0;
+                (
+                    colour,
+                    ["0".into(), "log scale".into(), format!("{max:.1} LSB")],
+                )
             }
-            _ => format!(
-                "GPU frame {:.1} ms (submit to done, no timestamps)",
-                f.frame_ms
-            ),
+            (ViewKind::Displacement, _, Some(e)) => {
+                let scale = displacement_scale_mm(&e.measurements.signed_mm);
+                // Left to right from −scale (blue) to +scale (red).
+                let colour: ColourMap = |t| visage_core::sculpt::displacement_colour(1.0 - t);
+                (
+                    colour,
+                    [
+                        format!("−{scale:.1} mm"),
+                        "0".into(),
+                        format!("+{scale:.1} mm"),
+                    ],
+                )
+            }
+            _ => return,
         };
-        let m = &f.metrics.overall;
-        vec![
-            format!(
-                "GPU · {} · {}×{} · {mode}",
-                self.adapter(),
-                self.size[0],
-                self.size[1]
-            ),
-            timed,
-            format!(
-                "NMSE {:.2e} · max {:.1} LSB · PSNR {:.1} dB (GPU)",
-                m.nmse, m.max_err_lsb, m.psnr_db
-            ),
-        ]
+        let bar = egui::Rect::from_min_size(
+            egui::pos2(rect.left() + rect.width() / 8.0, rect.bottom() - 34.0),
+            egui::vec2(rect.width() * 0.75, 10.0),
+        );
+        let steps = 64;
+        for k in 0..steps {
+            let [r, g, b] = colour((f64::from(k) + 0.5) / f64::from(steps));
+            let x0 = bar.left() + bar.width() * k as f32 / steps as f32;
+            let x1 = bar.left() + bar.width() * (k + 1) as f32 / steps as f32;
+            painter.rect_filled(
+                egui::Rect::from_x_y_ranges(x0..=x1, bar.y_range()),
+                0.0,
+                egui::Color32::from_rgb(r, g, b),
+            );
+        }
+        let font = egui::FontId::monospace(11.0);
+        let ink = egui::Color32::from_gray(230);
+        for (label, at, anchor) in [
+            (&labels[0], bar.left_bottom(), egui::Align2::LEFT_TOP),
+            (&labels[1], bar.center_bottom(), egui::Align2::CENTER_TOP),
+            (&labels[2], bar.right_bottom(), egui::Align2::RIGHT_TOP),
+        ] {
+            super::viewport::plated_text(
+                painter,
+                at + egui::vec2(0.0, 4.0),
+                anchor,
+                label.clone(),
+                font.clone(),
+                ink,
+            );
+        }
     }
 }
 
-/// The GPU's picture of an app view, or `None` for the views the CPU composes
-/// (before/after and displacement, which need the edit's second frame and its map).
-fn gpu_view(view: ViewKind, split: f32, hidden: [bool; 8]) -> Option<GpuView> {
-    match view {
-        ViewKind::Image => Some(GpuView::Image),
-        ViewKind::Heatmap => Some(GpuView::Heatmap),
-        ViewKind::Split => Some(GpuView::Split { at: split }),
-        ViewKind::Regions => Some(GpuView::Regions { hidden }),
-        ViewKind::BeforeAfter | ViewKind::Displacement => None,
+/// A colour map over its scale's positions 0–1.
+type ColourMap = fn(f64) -> [u8; 3];
+
+/// The app's heatmap scale: logarithmic up to the frame's largest error.
+const HEATMAP: visage_core::heatmap::HeatmapScale = visage_core::heatmap::HeatmapScale {
+    max_lsb: None,
+    log: true,
+};
+
+/// The overlay's lines for a GPU picture of `size` drawn on `adapter`.
+fn frame_lines(adapter: &str, size: [u32; 2], mode: ShadingMode, f: &GpuViewFrame) -> Vec<String> {
+    let timed = match (f.raster_ms, f.shade_ms, f.metrics_ms) {
+        (Some(r), Some(s), Some(m)) => format!(
+            "GPU raster {r:.2} · shade {s:.2} · metrics {m:.2} ms (timestamps) · frame {:.1} ms",
+            f.frame_ms
+        ),
+        _ => format!(
+            "GPU frame {:.1} ms (submit to done, no timestamps)",
+            f.frame_ms
+        ),
+    };
+    let m = &f.metrics.overall;
+    vec![
+        format!("GPU · {adapter} · {}×{} · {mode}", size[0], size[1]),
+        timed,
+        format!(
+            "NMSE {:.2e} · max {:.1} LSB · PSNR {:.1} dB (GPU)",
+            m.nmse, m.max_err_lsb, m.psnr_db
+        ),
+    ]
+}
+
+/// A screenshot of the viewport drawn by the GPU renderer.
+pub struct GpuShot {
+    /// The scene as the viewport shows it.
+    pub scene: Scene,
+    /// The mode's shading.
+    pub shading: Shading,
+    /// The view.
+    pub view: ViewKind,
+    /// Split position of split views, 0–1.
+    pub split: f32,
+    /// Regions the region view leaves untinted.
+    pub hidden: [bool; 8],
+    /// The edit, for its views.
+    pub edit: Option<EditSnapshot>,
+    /// Pixel size.
+    pub size: [u32; 2],
+    /// Burn the overlay lines in.
+    pub overlays: bool,
+}
+
+/// Draws `shot` with a renderer of its own on `gpu` (the window's device, off the UI
+/// thread): the picture in strips where it is larger than a pass, the view's legend
+/// along its bottom, the overlay burnt in when asked.
+pub fn gpu_screenshot(gpu: Gpu, shot: &GpuShot) -> Result<image::RgbImage, String> {
+    let adapter = gpu.describe();
+    let mut renderer = GpuRenderer::try_new(gpu).map_err(|e| e.to_string())?;
+    let view = gpu_view(shot.view, shot.split, shot.hidden, shot.edit.as_ref());
+    let before = shot.edit.as_ref().map(|e| before_scene(&shot.scene, e));
+    let inputs = shot
+        .edit
+        .as_ref()
+        .zip(before.as_ref())
+        .map(|(e, before)| EditViews {
+            before,
+            signed_mm: &e.measurements.signed_mm,
+        });
+    let [w, h] = shot.size;
+    let frame = renderer
+        .render_view(&shot.scene, w, h, &shot.shading, view, inputs)
+        .map_err(|e| e.to_string())?;
+    let mut img = renderer.read_picture().map_err(|e| e.to_string())?;
+    match (shot.view, &shot.edit) {
+        (ViewKind::Heatmap, _) if h > 2 * visage_core::heatmap::LEGEND_PX => {
+            let max =
+                visage_core::heatmap::scale_max(HEATMAP, frame.metrics.overall.max_err_lsb as f32);
+            visage_core::heatmap::draw_legend(
+                &mut img,
+                h - visage_core::heatmap::LEGEND_PX,
+                max,
+                true,
+            );
+        }
+        (ViewKind::Displacement, Some(e))
+            if h > 2 * visage_core::sculpt::DISPLACEMENT_LEGEND_PX =>
+        {
+            let scale = displacement_scale_mm(&e.measurements.signed_mm);
+            visage_core::sculpt::draw_displacement_legend(
+                &mut img,
+                h - visage_core::sculpt::DISPLACEMENT_LEGEND_PX,
+                scale,
+            );
+        }
+        _ => {}
     }
+    if shot.overlays {
+        super::render_worker::burn_in(
+            &mut img,
+            &frame_lines(&adapter, shot.size, shot.shading.mode, &frame),
+        );
+    }
+    Ok(img)
+}
+
+/// The GPU's picture of an app view.
+fn gpu_view(view: ViewKind, split: f32, hidden: [bool; 8], edit: Option<&EditSnapshot>) -> GpuView {
+    match view {
+        ViewKind::Image => GpuView::Image,
+        ViewKind::Heatmap => GpuView::Heatmap,
+        ViewKind::Split => GpuView::Split { at: split },
+        ViewKind::Regions => GpuView::Regions { hidden },
+        ViewKind::BeforeAfter => GpuView::BeforeAfter { at: split },
+        ViewKind::Displacement => GpuView::Displacement {
+            scale_mm: edit.map_or(0.1, |e| displacement_scale_mm(&e.measurements.signed_mm)),
+        },
+    }
+}
+
+/// The face before the edit as `scene` shows the edited one now: its camera, lights and
+/// labels, the original mesh.
+pub fn before_scene(scene: &Scene, edit: &EditSnapshot) -> Scene {
+    let mut before = scene.clone();
+    before.mesh = std::sync::Arc::clone(&edit.original.mesh);
+    before
 }

@@ -736,6 +736,40 @@ impl VisageApp {
     }
 }
 
+/// What one viewport frame of `scene` costs the CPU core in the app: the reference set
+/// (exact Phong and the mode from one raster, their metrics) at the viewport's capped
+/// size and the picture composed, for a viewport of `pixels`. Returns the wall time in
+/// ms and the size drawn (`visage bench --app`).
+pub fn cpu_viewport_frame(
+    scene: &visage_core::Scene,
+    shading: &visage_core::Shading,
+    pixels: [u32; 2],
+) -> (f64, [u32; 2]) {
+    let [width, height] = viewport::cpu_frame_size(pixels.map(|p| p as f32));
+    let started = std::time::Instant::now();
+    let request = render_worker::RenderRequest {
+        seq: 0,
+        scene: scene.clone(),
+        edit: None,
+        edited: false,
+        shading: shading.clone(),
+        width,
+        height,
+        view: ViewKind::Image,
+        split: 0.5,
+        hidden: [false; 8],
+        export: None,
+        recycled: Vec::new(),
+        preview: false,
+    };
+    let set = render_worker::render_set(request);
+    let picture = render_worker::compose(&set, ViewKind::Image, 0.5, [false; 8]);
+    // What the viewport hands egui's texture.
+    let size = [picture.width() as usize, picture.height() as usize];
+    std::hint::black_box(egui::ColorImage::from_rgb(size, picture.as_raw()));
+    (started.elapsed().as_secs_f64() * 1e3, [width, height])
+}
+
 /// Runs the desktop app (blocking until the window closes).
 pub fn run(file: Option<PathBuf>) -> anyhow::Result<()> {
     let options = eframe::NativeOptions {

@@ -9,7 +9,10 @@ use image::RgbImage;
 use visage_core::heatmap::{HeatmapScale, heatmap};
 use visage_core::metrics::{compare, compare_regions, error_histogram};
 use visage_core::regions::Region;
-use visage_core::sculpt::{EditSnapshot, displacement_heatmap};
+use visage_core::sculpt::{
+    DISPLACEMENT_LEGEND_PX, EditSnapshot, displacement_picture, displacement_scale_mm,
+    draw_displacement_legend,
+};
 use visage_core::{Renderer, Scene, Shading, ShadingMode};
 
 use super::viewport::{Metrics, ViewKind};
@@ -228,6 +231,11 @@ pub fn export(request: RenderRequest, export: Export) -> Result<PathBuf, String>
             img
         }
     };
+    save_png(&img, path)
+}
+
+/// Writes `img` to `path` as PNG.
+pub fn save_png(img: &RgbImage, path: PathBuf) -> Result<PathBuf, String> {
     img.save_with_format(&path, image::ImageFormat::Png)
         .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
     Ok(path)
@@ -274,14 +282,12 @@ pub fn render_set(request: RenderRequest) -> RenderSet {
     };
     let displacement = match (&edit, view) {
         (Some(e), ViewKind::Displacement) => {
-            let side = w.min(h).max(16);
-            let map = displacement_heatmap(e, side);
-            Some(image::imageops::resize(
-                &map,
-                w,
-                h,
-                image::imageops::FilterType::Triangle,
-            ))
+            let mut map = displacement_picture(e, w, h);
+            if h > 2 * DISPLACEMENT_LEGEND_PX {
+                let scale = displacement_scale_mm(&e.measurements.signed_mm);
+                draw_displacement_legend(&mut map, h - DISPLACEMENT_LEGEND_PX, scale);
+            }
+            Some(map)
         }
         _ => None,
     };
@@ -371,7 +377,7 @@ pub fn overlay_lines(set: &RenderSet) -> Vec<String> {
 
 /// Writes the overlay lines top left and the simulation label top right, scaled to
 /// the picture.
-fn burn_in(img: &mut RgbImage, lines: &[String]) {
+pub(super) fn burn_in(img: &mut RgbImage, lines: &[String]) {
     use visage_core::label::draw_text_scaled;
     let scale = (img.height() / 400).max(1);
     let ink = image::Rgb([230, 230, 230]);

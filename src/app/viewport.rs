@@ -9,10 +9,10 @@ use visage_core::Renderer;
 use visage_core::regions::Region;
 use visage_core::sculpt::EditSnapshot;
 
-use super::gpu_view::{Drawn, GpuViewport};
+use super::gpu_view::{Drawn, GpuShot, GpuViewport, gpu_screenshot};
 use super::render_worker::{
     Export, ExportKind, RenderRequest, RenderSet, RenderWorker, Reply, SIMULATION_LABEL, compose,
-    export, overlay_lines, render_set,
+    export, overlay_lines, render_set, save_png,
 };
 use super::tools::{ToolState, ViewGeometry, tool_overlay_ui};
 use super::{Document, Settings, ToolKind};
@@ -133,6 +133,8 @@ pub struct Viewport {
     gpu: Option<GpuViewport>,
     /// The GPU drew the last picture shown.
     gpu_shown: bool,
+    /// Screenshots the GPU renderer draws off the UI thread.
+    gpu_exports: Vec<(u64, std::thread::JoinHandle<Reply>)>,
 }
 
 impl Viewport {
@@ -145,7 +147,7 @@ impl Viewport {
     /// Who draws the viewport with `settings`, and why.
     pub fn drawn(&self, settings: &Settings) -> Drawn {
         match &self.gpu {
-            Some(gpu) => gpu.who_draws(settings.renderer, settings.view, settings.shading.mode),
+            Some(gpu) => gpu.who_draws(settings.renderer, settings.shading.mode),
             None => Drawn::Cpu("the window has no wgpu device".into()),
         }
     }
@@ -180,6 +182,8 @@ impl Viewport {
         !self.exports_pending.is_empty() || self.dirty || self.answered < self.wanted
     }
 
+    /// The edit as the scene shows it now, when the face is edited, the view needs it
+    /// or it is `wanted`.
     fn edit_snapshot(
         &mut self,
         doc: &Document,
@@ -189,6 +193,18 @@ impl Viewport {
         if !doc.is_edited() && !view.needs_edit() && !wanted {
             return None;
         }
+        self.refresh_edit(doc);
+        self.edit.as_ref().map(|(_, e)| {
+            let mut e = e.clone();
+            // The snapshot's scene is the one of its revision: the face before the edit
+            // is seen with the camera, lights and labels of now.
+            e.original = super::gpu_view::before_scene(&doc.scene, &e);
+            e
+        })
+    }
+
+    /// Takes a new edit snapshot when the document changed since the last one.
+    fn refresh_edit(&mut self, doc: &Document) {
         if self
             .edit
             .as_ref()
@@ -201,7 +217,6 @@ impl Viewport {
                 EditSnapshot::with_edited(&doc.scene, edited, &doc.sculpt),
             ));
         }
-        self.edit.as_ref().map(|(_, e)| e.clone())
     }
 
     fn request(
@@ -290,6 +305,21 @@ impl Viewport {
         for reply in std::mem::take(&mut self.inline) {
             self.receive(reply, tools);
         }
+        let (done, running) = std::mem::take(&mut self.gpu_exports)
+            .into_iter()
+            .partition::<Vec<_>, _>(|(_, h)| h.is_finished());
+        self.gpu_exports = running;
+        for (seq, handle) in done {
+            let reply = handle.join().unwrap_or_else(|panic| Reply::Failed {
+                seq,
+                message: super::render_worker::panic_message(panic.as_ref()),
+            });
+            let saved = matches!(reply, Reply::Exported { result: Ok(_), .. });
+            self.receive(reply, tools);
+            if let Some(status) = tools.status.as_mut().filter(|_| saved) {
+                status.push_str(" (drawn by the GPU renderer)");
+            }
+        }
         while let Some(reply) = self.worker.as_ref().and_then(RenderWorker::try_recv) {
             self.receive(reply, tools);
         }
@@ -297,9 +327,40 @@ impl Viewport {
 
     /// Renders `what` (the current view at `w × h`, or before/after) on the render
     /// thread and saves it as PNG; the outcome arrives through [`Viewport::poll`].
+    /// A view the GPU draws on screen is saved from the GPU too, by a renderer of its
+    /// own on the window's device off the UI thread, in strips up to 8192².
     pub fn export(&mut self, doc: &Document, settings: &Settings, what: Export, [w, h]: [u32; 2]) {
-        let request = self.request(doc, settings, [w, h], Some(what));
+        let request = self.request(doc, settings, [w, h], Some(what.clone()));
         self.exports_pending.insert(request.seq);
+        let device = match self.drawn(settings) {
+            Drawn::Gpu(_) if what.kind == ExportKind::View => {
+                self.gpu.as_ref().and_then(GpuViewport::device)
+            }
+            _ => None,
+        };
+        if let Some(gpu) = device {
+            let shot = GpuShot {
+                scene: request.scene.clone(),
+                shading: request.shading.clone(),
+                view: request.view,
+                split: request.split,
+                hidden: request.hidden,
+                edit: request.edit.clone(),
+                size: [w, h],
+                overlays: what.overlays,
+            };
+            let (seq, path) = (request.seq, what.path);
+            let spawned = std::thread::Builder::new()
+                .name("visage-gpu-export".into())
+                .spawn(move || Reply::Exported {
+                    seq,
+                    result: gpu_screenshot(gpu, &shot).and_then(|img| save_png(&img, path)),
+                });
+            if let Ok(handle) = spawned {
+                self.gpu_exports.push((seq, handle));
+                return;
+            }
+        }
         self.submit(request);
     }
 
@@ -342,12 +403,7 @@ impl Viewport {
             ((rect.width() * ppp) as u32).clamp(16, visage_gpu::MAX_SIDE),
             ((rect.height() * ppp) as u32).clamp(16, visage_gpu::MAX_SIDE),
         ];
-        // The CPU follows the viewport's pixel size, capped for interactive speed.
-        let scale = (1024.0 / (rect.width().max(rect.height()) * ppp)).min(1.0);
-        let size = [
-            ((rect.width() * ppp * scale) as u32).max(16),
-            ((rect.height() * ppp * scale) as u32).max(16),
-        ];
+        let size = cpu_frame_size([rect.width() * ppp, rect.height() * ppp]);
         let response = ui.allocate_rect(rect, egui::Sense::click_and_drag());
         response.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Canvas, true, "viewport"));
         tools.hover_px = response
@@ -435,6 +491,14 @@ impl Viewport {
                 .request_repaint_after(std::time::Duration::from_millis(15));
         }
         let drawn = self.drawn(settings);
+        if matches!(drawn, Drawn::Gpu(_)) && settings.view.needs_edit() {
+            self.refresh_edit(doc);
+        }
+        let edit = self
+            .edit
+            .as_ref()
+            .map(|(_, e)| e)
+            .filter(|_| settings.view.needs_edit());
         let gpu_texture = match (&mut self.gpu, drawn) {
             (Some(gpu), Drawn::Gpu(_)) => gpu.draw(
                 &doc.scene,
@@ -442,8 +506,9 @@ impl Viewport {
                 changed,
                 full_size,
                 settings.view,
-                settings.split,
+                settings.effective_split(),
                 settings.hidden_regions,
+                edit,
             ),
             _ => None,
         };
@@ -481,6 +546,10 @@ impl Viewport {
                 [egui::pos2(x, rect.top()), egui::pos2(x, rect.bottom())],
                 egui::Stroke::new(2.0, egui::Color32::WHITE),
             );
+        }
+        if let Some(gpu) = self.gpu.as_ref().filter(|_| self.gpu_shown) {
+            let edit = self.edit.as_ref().map(|(_, e)| e);
+            gpu.legend_ui(&painter, rect, settings.view, edit);
         }
         if let Some(view) = self.geometry(rect) {
             tool_overlay_ui(&painter, &response, &view, doc, settings, tools);
@@ -606,6 +675,13 @@ impl Viewport {
             );
         }
     }
+}
+
+/// The CPU core's frame size for a viewport of `pixels`: its own size, capped at 1024
+/// on the longer side for interactive speed (the GPU renderer has no cap).
+pub fn cpu_frame_size(pixels: [f32; 2]) -> [u32; 2] {
+    let scale = (1024.0 / pixels[0].max(pixels[1])).min(1.0);
+    pixels.map(|p| ((p * scale) as u32).max(16))
 }
 
 /// The frame size to render: while the camera moves and frames are slow (over 40 ms,

@@ -63,6 +63,22 @@ pub struct BenchArgs {
     /// Square sizes of the GPU table.
     #[arg(long, value_delimiter = ',', default_value = "512,1024,2048,4096")]
     pub gpu_sizes: Vec<u32>,
+    /// Also time the app's viewport frame at this pixel size (e.g. 1920x1080): the GPU
+    /// renderer's picture at the full size beside the CPU core's reference set at the
+    /// viewport's 1024 cap, for --app-modes.
+    #[arg(long, value_parser = parse_size)]
+    pub app: Option<(u32, u32)>,
+    /// Modes of the app's viewport table.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "phong,cubic,adaptive-auto"
+    )]
+    pub app_modes: Vec<ShadingMode>,
+    /// Only the tables asked for by --gpu and --app: skip the main table and the
+    /// crossover study.
+    #[arg(long)]
+    pub only: bool,
 }
 
 /// One point of the crossover study: `adaptive-auto` against both baselines.
@@ -98,6 +114,8 @@ pub struct BenchReport {
     density: Vec<DensityPoint>,
     #[serde(skip_serializing_if = "Option::is_none")]
     gpu: Option<super::bench_gpu::GpuBench>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    app: Option<super::bench_app::AppBench>,
 }
 
 /// The density study on `scene`'s mesh subdivided `0 ..= steps` times (labels carried
@@ -222,12 +240,13 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         crossover_lights: Vec::new(),
         density: Vec::new(),
         gpu: None,
+        app: None,
     };
     for &size in &args.gpu_sizes {
         parse_size(&format!("{size}x{size}")).map_err(anyhow::Error::msg)?;
     }
     pool.install(|| -> anyhow::Result<()> {
-        for &size in &args.sizes {
+        for &size in args.sizes.iter().filter(|_| !args.only) {
             eprintln!("bench: {size}x{size} …");
             let r = measure(
                 &scene,
@@ -240,7 +259,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             )?;
             report.table.push((size, r.modes));
         }
-        if !args.no_crossover {
+        if !args.no_crossover && !args.only {
             for (size, zoom) in [
                 (512, 1.0),
                 (1024, 1.0),
@@ -269,11 +288,12 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         if let Some(steps) = args.density {
             report.density = density(&scene, args, steps)?;
         }
-        if args.gpu
-            && let Some(mut gpu) = super::render::gpu_renderer()
-        {
+        let mut gpu = (args.gpu || args.app.is_some())
+            .then(super::render::gpu_renderer)
+            .flatten();
+        if let Some(gpu) = gpu.as_mut().filter(|_| args.gpu) {
             report.gpu = Some(super::bench_gpu::measure(
-                &mut gpu,
+                gpu,
                 &scene,
                 &args.shading,
                 &args.modes,
@@ -281,11 +301,26 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                 args.repeat,
             )?);
         }
+        if let Some((w, h)) = args.app {
+            report.app = Some(super::bench_app::measure(
+                gpu.as_mut(),
+                &scene,
+                &args.shading,
+                &args.app_modes,
+                [w, h],
+                args.repeat,
+            )?);
+        }
         Ok(())
     })?;
-    print!("{}", tables(&report));
+    if !args.only {
+        print!("{}", tables(&report));
+    }
     if let Some(gpu) = &report.gpu {
         print!("{}", super::bench_gpu::table(gpu));
+    }
+    if let Some(app) = &report.app {
+        print!("{}", super::bench_app::table(app));
     }
     if let Some(path) = &args.json {
         std::fs::write(path, serde_json::to_string_pretty(&report)?)

@@ -1,6 +1,7 @@
 //! The command line: thin subcommands over `visage-core`.
 
 mod bench;
+mod bench_app;
 mod bench_gpu;
 mod compare;
 mod compare_gpu;

@@ -92,6 +92,20 @@ impl ErrorSums {
         self.over += usize::from(worst * 255.0 > 1.0);
     }
 
+    /// Adds `other`'s sums (another part of the same frame) to these.
+    pub fn merge(&mut self, other: &ErrorSums) {
+        self.pixels += other.pixels;
+        self.err += other.err;
+        self.energy += other.energy;
+        self.err_d += other.err_d;
+        self.energy_d += other.energy_d;
+        self.err_s += other.err_s;
+        self.energy_s += other.energy_s;
+        self.max_err = self.max_err.max(other.max_err);
+        self.over += other.over;
+        self.intensities_missing |= other.intensities_missing;
+    }
+
     /// The figures of these sums.
     pub fn stats(&self) -> ErrorStats {
         let ratio = |e: f64, r: f64| if r > 0.0 { e / r } else { 0.0 };

@@ -1,12 +1,15 @@
 //! The viewport's picture on the GPU (`shaders/compose.wgsl`): a shaded frame as the
-//! app shows it (image, error heatmap, split, regions), in an RGBA8 texture of sRGB
+//! app shows it (image, error heatmap, split, regions, before | after, displacement),
+//! in an RGBA8 texture of sRGB
 //! codes (what egui's renderer samples: gamma-encoded `Rgba8Unorm`), so a frame
 //! reaches the screen without a trip through the host.
 
 use bytemuck::{Pod, Zeroable};
+use visage_core::Scene;
 use visage_core::regions::Region;
 
 use crate::gbuffer::{GTargets, entry};
+use crate::mesh_buffers::MeshBuffers;
 use crate::shade::{
     READ, ShadeTargets, buffer_entry, compute_pipeline, dispatch, shader_module, texture_entry,
     uniform_buffer,
@@ -30,18 +33,54 @@ pub enum GpuView {
         /// Regions left untinted, by id.
         hidden: [bool; 8],
     },
+    /// The face before the edit left of `at`, after it right of it, both in the mode
+    /// (the scene before is [`EditViews::before`]; without it, the mode's frame).
+    BeforeAfter {
+        /// Where the divider is, 0–1 of the width.
+        at: f32,
+    },
+    /// The edited face in grey exact Phong, tinted by each pixel's signed displacement
+    /// ([`EditViews::signed_mm`]) on a red–blue scale of ± `scale_mm`: the core's
+    /// `displacement_heatmap` without its legend (callers draw it).
+    Displacement {
+        /// The scale's ends, mm.
+        scale_mm: f32,
+    },
+}
+
+impl GpuView {
+    /// Whether the view needs the edit's inputs.
+    pub fn needs_edit(self) -> bool {
+        matches!(
+            self,
+            GpuView::BeforeAfter { .. } | GpuView::Displacement { .. }
+        )
+    }
+}
+
+/// What the before | after and displacement views need beside the edited scene.
+#[derive(Clone, Copy, Debug)]
+pub struct EditViews<'a> {
+    /// The face before the edit, as it was drawn.
+    pub before: &'a Scene,
+    /// Each vertex's signed displacement from before to after, mm (outward positive),
+    /// indexed as the edited mesh's vertices.
+    pub signed_mm: &'a [f32],
 }
 
 /// `Compose` in `compose.wgsl`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub(crate) struct ComposeUniform {
+    clip_from_model: [[f32; 4]; 4],
     width: u32,
     height: u32,
     view: u32,
     split_x: u32,
     hidden: u32,
-    pad: [u32; 3],
+    y0: u32,
+    rows: u32,
+    scale_mm: f32,
     region_colour: [[u32; 4]; 8],
 }
 
@@ -58,7 +97,24 @@ pub(crate) struct ComposePass {
     layout: wgpu::BindGroupLayout,
     pipeline: wgpu::ComputePipeline,
     uniform: wgpu::Buffer,
+    /// The displacement view's red–blue map (the core's `displacement_colour`).
+    diverging: wgpu::Buffer,
+    /// Each vertex's signed displacement, mm; one word when there is none.
+    signed_mm: wgpu::Buffer,
     pub(crate) picture: Option<Picture>,
+}
+
+/// The shaded frames a picture is composed from.
+pub(crate) struct Sources<'a> {
+    /// The mode's frame.
+    pub(crate) test: &'a ShadeTargets,
+    /// Phong of the same G-buffer (split), the face before the edit (before | after) or
+    /// the grey base (displacement).
+    pub(crate) left: &'a ShadeTargets,
+    /// The heatmap (RGBA8 per pixel).
+    pub(crate) heat: &'a wgpu::Buffer,
+    /// The edited mesh.
+    pub(crate) mesh: &'a MeshBuffers,
 }
 
 impl ComposePass {
@@ -81,33 +137,74 @@ impl ComposePass {
                     },
                     count: None,
                 },
+                buffer_entry(6, READ),
+                buffer_entry(7, READ),
+                buffer_entry(8, READ),
+                buffer_entry(9, READ),
             ],
         });
+        use wgpu::util::DeviceExt;
+        let map: Vec<[f32; 4]> = (0..256u32)
+            .map(|k| {
+                let [r, g, b] = visage_core::sculpt::displacement_colour(f64::from(k) / 255.0);
+                [f32::from(r), f32::from(g), f32::from(b), 0.0]
+            })
+            .collect();
+        let storage = |label, contents: &[u8]| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            })
+        };
         let module = shader_module(device, "compose", crate::shaders::COMPOSE);
         let pipeline = compute_pipeline(device, &module, &[Some(&layout)], "compose_view");
         ComposePass {
             layout,
             pipeline,
             uniform: uniform_buffer::<ComposeUniform>(device, "compose terms"),
+            diverging: storage("red-blue", bytemuck::cast_slice(&map)),
+            signed_mm: storage("signed displacement", &[0; 4]),
             picture: None,
         }
     }
 
-    /// Records the picture of `view` from `test` (the mode), `reference` (Phong) and
-    /// the heatmap buffer `heat`.
+    /// Holds `signed_mm` for the displacement view (an empty slice: none).
+    pub(crate) fn set_displacement(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        signed_mm: &[f32],
+    ) {
+        let bytes: &[u8] = bytemuck::cast_slice(signed_mm);
+        if bytes.is_empty() {
+            return;
+        }
+        if self.signed_mm.size() != bytes.len() as u64 {
+            self.signed_mm = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("signed displacement"),
+                size: bytes.len() as u64,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+        }
+        queue.write_buffer(&self.signed_mm, 0, bytes);
+    }
+
+    /// Records the rows of `view` that `g` holds into the frame's picture, from
+    /// `sources`.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn record(
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
+        scene: &Scene,
         g: &GTargets,
-        test: &ShadeTargets,
-        reference: &ShadeTargets,
-        heat: &wgpu::Buffer,
+        sources: &Sources,
         view: GpuView,
     ) {
-        let (w, h) = (g.width, g.height);
+        let (w, h) = (g.width, g.frame_height);
         if self
             .picture
             .as_ref()
@@ -143,10 +240,11 @@ impl ComposePass {
         let Some(picture) = &self.picture else {
             return;
         };
-        let (kind, split_x, hidden) = match view {
-            GpuView::Image => (0, 0, 0),
-            GpuView::Heatmap => (1, 0, 0),
-            GpuView::Split { at } => (2, (at.clamp(0.0, 1.0) * w as f32) as u32, 0),
+        let split_x = |at: f32| (at.clamp(0.0, 1.0) * w as f32) as u32;
+        let (kind, split_x, hidden, scale_mm) = match view {
+            GpuView::Image => (0, 0, 0, 1.0),
+            GpuView::Heatmap => (1, 0, 0, 1.0),
+            GpuView::Split { at } => (2, split_x(at), 0, 1.0),
             GpuView::Regions { hidden } => (
                 3,
                 0,
@@ -155,15 +253,21 @@ impl ComposePass {
                     .enumerate()
                     .map(|(r, &h)| u32::from(h) << r)
                     .sum(),
+                1.0,
             ),
+            GpuView::BeforeAfter { at } => (4, split_x(at), 0, 1.0),
+            GpuView::Displacement { scale_mm } => (5, 0, 0, scale_mm.max(1e-3)),
         };
         let terms = ComposeUniform {
+            clip_from_model: g.clip_from_model(scene).to_cols_array_2d(),
             width: w,
-            height: h,
+            height: g.height,
             view: kind,
             split_x,
             hidden,
-            pad: [0; 3],
+            y0: g.y0,
+            rows: g.rows(),
+            scale_mm,
             region_colour: std::array::from_fn(|r| {
                 let [red, green, blue] =
                     Region::from_id(r as u8).unwrap_or(Region::Outside).colour();
@@ -176,9 +280,9 @@ impl ComposePass {
             layout: &self.layout,
             entries: &[
                 entry(0, &self.uniform),
-                entry(1, &test.colour),
-                entry(2, &reference.colour),
-                entry(3, heat),
+                entry(1, &sources.test.colour),
+                entry(2, &sources.left.colour),
+                entry(3, sources.heat),
                 wgpu::BindGroupEntry {
                     binding: 4,
                     resource: wgpu::BindingResource::TextureView(&g.id),
@@ -187,13 +291,17 @@ impl ComposePass {
                     binding: 5,
                     resource: wgpu::BindingResource::TextureView(&picture.storage),
                 },
+                entry(6, &sources.mesh.positions),
+                entry(7, &sources.mesh.indices),
+                entry(8, &self.signed_mm),
+                entry(9, &self.diverging),
             ],
         });
         dispatch(
             encoder,
             &self.pipeline,
             &[&group],
-            [w.div_ceil(8), h.div_ceil(8)],
+            [w.div_ceil(8), g.rows().div_ceil(8)],
             None,
         );
     }

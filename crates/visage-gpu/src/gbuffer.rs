@@ -2,7 +2,7 @@
 //! depth targets (`shaders/gbuffer.wgsl`).
 
 use bytemuck::{Pod, Zeroable};
-use glam::Mat3;
+use glam::{Mat3, Mat4, Vec4};
 use visage_core::Scene;
 
 use crate::mesh_buffers::MeshBuffers;
@@ -22,10 +22,15 @@ pub(crate) const BARY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Flo
 pub(crate) const ID_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
-/// The G-buffer's targets at one size.
+/// The G-buffer's targets at one size: a whole frame, or a strip of its full rows
+/// (frames larger than one pass holds are drawn strip by strip).
 pub(crate) struct GTargets {
     pub(crate) width: u32,
     pub(crate) height: u32,
+    /// The frame's height: the strip's rows are the frame's `y0..y0 + height`.
+    pub(crate) frame_height: u32,
+    /// The frame row of the targets' first row.
+    pub(crate) y0: u32,
     pub(crate) normal: wgpu::TextureView,
     pub(crate) bary: wgpu::TextureView,
     pub(crate) id_texture: wgpu::Texture,
@@ -60,6 +65,8 @@ impl GTargets {
         GTargets {
             width,
             height,
+            frame_height: height,
+            y0: 0,
             normal: view(&target("g-buffer normal", NORMAL_FORMAT)),
             bary: view(&target("g-buffer barycentrics", BARY_FORMAT)),
             id: view(&id_texture),
@@ -67,6 +74,39 @@ impl GTargets {
             depth: view(&depth_texture),
             depth_texture,
         }
+    }
+}
+
+impl GTargets {
+    /// Places the targets on the frame's rows `y0..` of a frame `frame_height` high.
+    pub(crate) fn place(&mut self, y0: u32, frame_height: u32) {
+        (self.y0, self.frame_height) = (y0, frame_height);
+    }
+
+    /// The frame's rows these targets hold that are inside the frame (a last strip may
+    /// reach past its bottom).
+    pub(crate) fn rows(&self) -> u32 {
+        self.height.min(self.frame_height.saturating_sub(self.y0))
+    }
+
+    /// `scene`'s clip-from-model transform for these targets: the frame's, moved and
+    /// stretched in y so that the frame's rows `y0..y0 + height` fill them. Pixel
+    /// centres land where the whole frame's do, so a row is rasterised and planned as
+    /// in one pass.
+    pub(crate) fn clip_from_model(&self, scene: &Scene) -> Mat4 {
+        let frame = scene.clip_from_model(self.width, self.frame_height);
+        if (self.y0, self.frame_height) == (0, self.height) {
+            return frame;
+        }
+        let stretch = self.frame_height as f32 / self.height as f32;
+        let shift = 1.0 - stretch + 2.0 * self.y0 as f32 / self.height as f32;
+        let strip_from_frame = Mat4::from_cols(
+            Vec4::X,
+            Vec4::new(0.0, stretch, 0.0, 0.0),
+            Vec4::Z,
+            Vec4::new(0.0, shift, 0.0, 1.0),
+        );
+        strip_from_frame * frame
     }
 }
 
@@ -185,9 +225,7 @@ impl GBufferPass {
         timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
         let frame = FrameUniform {
-            clip_from_model: scene
-                .clip_from_model(targets.width, targets.height)
-                .to_cols_array_2d(),
+            clip_from_model: targets.clip_from_model(scene).to_cols_array_2d(),
             normal_from_model: mat3_columns(scene.normal_from_model()),
             cull_backfaces: u32::from(scene.cull_backfaces),
             pad: [0; 3],

@@ -19,9 +19,11 @@ mod shade;
 pub mod shaders;
 mod timing;
 
-pub use compose::GpuView;
+pub use compose::{EditViews, GpuView};
 pub use device::{Gpu, GpuError};
 pub use mesh_buffers::MeshUpload;
 pub use metrics::GpuMetrics;
 pub use poly::GpuInterval;
-pub use renderer::{GpuComparison, GpuFrame, GpuPlan, GpuRenderer, GpuViewFrame, MAX_SIDE};
+pub use renderer::{
+    GpuComparison, GpuFrame, GpuPlan, GpuRenderer, GpuViewFrame, MAX_SIDE, PASS_PIXELS,
+};

@@ -3,8 +3,8 @@
 //! core's [`ErrorSums`] turns into figures, and the heatmap coloured on the GPU.
 
 use bytemuck::{Pod, Zeroable};
-use image::{Rgb, RgbImage};
-use visage_core::heatmap::{self, HeatmapScale, LEGEND_PX};
+use image::Rgb;
+use visage_core::heatmap::{self, HeatmapScale};
 use visage_core::metrics::{ErrorStats, ErrorSums};
 
 use crate::GpuError;
@@ -41,37 +41,16 @@ pub struct GpuMetrics {
 }
 
 impl GpuMetrics {
-    /// The figures of the reduction's words: per region, pixels, the six sums, the
-    /// largest channel error and the pixels over one LSB.
-    fn of(words: &[u32]) -> GpuMetrics {
+    /// The figures of per-region sums, as the core's `compare` and `compare_regions`
+    /// give them.
+    pub(crate) fn of(sums: &RegionSums) -> GpuMetrics {
         let mut overall = ErrorSums::default();
         let mut regions = Vec::new();
-        for (region, q) in words.chunks_exact(QUANTITIES).take(REGIONS).enumerate() {
-            let f = |k: usize| f64::from(f32::from_bits(q[k]));
-            let sums = ErrorSums {
-                pixels: q[0] as usize,
-                err: f(1),
-                energy: f(2),
-                err_d: f(3),
-                energy_d: f(4),
-                err_s: f(5),
-                energy_s: f(6),
-                max_err: f(7),
-                over: q[8] as usize,
-                intensities_missing: false,
-            };
+        for (region, sums) in sums.iter().enumerate() {
             if sums.pixels == 0 {
                 continue;
             }
-            overall.pixels += sums.pixels;
-            overall.err += sums.err;
-            overall.energy += sums.energy;
-            overall.err_d += sums.err_d;
-            overall.energy_d += sums.energy_d;
-            overall.err_s += sums.err_s;
-            overall.energy_s += sums.energy_s;
-            overall.max_err = overall.max_err.max(sums.max_err);
-            overall.over += sums.over;
+            overall.merge(sums);
             regions.push((region as u8, sums.stats()));
         }
         GpuMetrics {
@@ -79,6 +58,31 @@ impl GpuMetrics {
             regions,
         }
     }
+}
+
+/// A frame's (or a strip's) error sums per region label.
+pub(crate) type RegionSums = [ErrorSums; REGIONS];
+
+/// The sums of the reduction's words: per region, pixels, the six sums, the largest
+/// channel error and the pixels over one LSB.
+fn sums_of(words: &[u32]) -> RegionSums {
+    let mut out = RegionSums::default();
+    for (sums, q) in out.iter_mut().zip(words.chunks_exact(QUANTITIES)) {
+        let f = |k: usize| f64::from(f32::from_bits(q[k]));
+        *sums = ErrorSums {
+            pixels: q[0] as usize,
+            err: f(1),
+            energy: f(2),
+            err_d: f(3),
+            energy_d: f(4),
+            err_s: f(5),
+            energy_s: f(6),
+            max_err: f(7),
+            over: q[8] as usize,
+            intensities_missing: false,
+        };
+    }
+    out
 }
 
 /// The three pipelines, the colour map and the reduction's buffers.
@@ -182,7 +186,7 @@ impl MetricsPass {
         };
         let params = MetricsUniform {
             width: w,
-            height: h,
+            height: g.rows(),
             max_lsb: scale.and_then(|s| s.max_lsb).unwrap_or(-1.0),
             log_scale: u32::from(scale.is_some_and(|s| s.log)),
         };
@@ -207,11 +211,11 @@ impl MetricsPass {
             ],
         });
         let mut passes: Vec<(&wgpu::ComputePipeline, [u32; 2])> = vec![
-            (&self.rows_pass, [h.div_ceil(64), 1]),
+            (&self.rows_pass, [g.rows().div_ceil(64), 1]),
             (&self.frame_pass, [1, 1]),
         ];
         if scale.is_some() {
-            passes.push((&self.heat_pass, [w.div_ceil(8), h.div_ceil(8)]));
+            passes.push((&self.heat_pass, [w.div_ceil(8), g.rows().div_ceil(8)]));
         }
         let last = passes.len() - 1;
         for (i, (pipeline, groups)) in passes.into_iter().enumerate() {
@@ -225,40 +229,28 @@ impl MetricsPass {
         self.sized.as_ref().map(|s| &s.3)
     }
 
-    /// The figures of the last reduction.
+    /// The sums of the last reduction.
     pub(crate) fn read(
         &self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-    ) -> Result<GpuMetrics, GpuError> {
+    ) -> Result<RegionSums, GpuError> {
         let bytes = readback::read_buffer(device, queue, &self.totals)?;
-        Ok(GpuMetrics::of(bytemuck::cast_slice(&bytes)))
+        Ok(sums_of(bytemuck::cast_slice(&bytes)))
     }
 
-    /// The last heatmap with the core's legend strip below it, its scale topped as
-    /// `scale` says (the frame's largest error is `largest_lsb`).
-    pub(crate) fn read_heatmap(
+    /// The last heatmap's first `rows` rows, RGBA8 per pixel.
+    pub(crate) fn read_heat_rows(
         &self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-        scale: HeatmapScale,
-        largest_lsb: f32,
-    ) -> Result<RgbImage, GpuError> {
-        let Some((w, h, _, heat)) = &self.sized else {
+        rows: u32,
+    ) -> Result<Vec<u8>, GpuError> {
+        let Some((w, _, _, heat)) = &self.sized else {
             return Err(GpuError::Device("no heatmap was painted".into()));
         };
-        let bytes = readback::read_buffer(device, queue, heat)?;
-        let mut img = RgbImage::from_pixel(*w, h + LEGEND_PX, heatmap::BACKGROUND);
-        for (i, px) in bytes.chunks_exact(4).enumerate() {
-            let (x, y) = (i as u32 % w, i as u32 / w);
-            img.put_pixel(x, y, Rgb([px[0], px[1], px[2]]));
-        }
-        heatmap::draw_legend(
-            &mut img,
-            *h,
-            heatmap::scale_max(scale, largest_lsb),
-            scale.log,
-        );
-        Ok(img)
+        let mut bytes = readback::read_buffer(device, queue, heat)?;
+        bytes.truncate(*w as usize * rows as usize * 4);
+        Ok(bytes)
     }
 }

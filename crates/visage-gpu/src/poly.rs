@@ -220,7 +220,7 @@ impl PolyPass {
             Layout::Auto => [SET_AUTO; 8],
         };
         let uniform = PolyUniform {
-            clip_from_model: scene.clip_from_model(g.width, g.height).to_cols_array_2d(),
+            clip_from_model: g.clip_from_model(scene).to_cols_array_2d(),
             normal_from_model: mat3_columns(scene.normal_from_model()),
             region_set: codes,
             interval: shading.interval,

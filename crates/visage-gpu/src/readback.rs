@@ -35,7 +35,18 @@ pub(crate) fn read_texture_u32(
     queue: &wgpu::Queue,
     texture: &wgpu::Texture,
 ) -> Result<Vec<u32>, GpuError> {
-    let (width, height) = (texture.width(), texture.height());
+    read_texture_rows(device, queue, texture, 0, texture.height())
+}
+
+/// Rows `y0..y0 + height` of a 4-byte-per-texel `texture`, without padding.
+pub(crate) fn read_texture_rows(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    texture: &wgpu::Texture,
+    y0: u32,
+    height: u32,
+) -> Result<Vec<u32>, GpuError> {
+    let width = texture.width();
     let row_bytes = width * 4;
     let padded = row_bytes.next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
     let staging = device.create_buffer(&wgpu::BufferDescriptor {
@@ -53,6 +64,7 @@ pub(crate) fn read_texture_u32(
     encoder.copy_texture_to_buffer(
         wgpu::TexelCopyTextureInfo {
             aspect,
+            origin: wgpu::Origin3d { x: 0, y: y0, z: 0 },
             ..texture.as_image_copy()
         },
         wgpu::TexelCopyBufferInfo {
@@ -63,7 +75,11 @@ pub(crate) fn read_texture_u32(
                 rows_per_image: Some(height),
             },
         },
-        texture.size(),
+        wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
     );
     queue.submit([encoder.finish()]);
     let bytes = map_and_read(device, &staging)?;

@@ -3,17 +3,17 @@
 
 use std::time::Instant;
 
-use image::RgbImage;
-use visage_core::heatmap::HeatmapScale;
+use image::{Rgb, RgbImage};
+use visage_core::heatmap::{self, HeatmapScale};
 use visage_core::raster::NO_TRIANGLE;
 use visage_core::shading::{Lobe, MAX_LIGHTS, PlanCosts};
 use visage_core::{Frame, Scene, Shading, ShadingMode};
 
-use crate::compose::{ComposePass, GpuView};
+use crate::compose::{ComposePass, EditViews, GpuView, Sources};
 use crate::gbuffer::{GBufferPass, GTargets};
 use crate::gouraud::GouraudPass;
 use crate::mesh_buffers::{MeshBuffers, MeshUpload};
-use crate::metrics::{GpuMetrics, MetricsPass};
+use crate::metrics::{GpuMetrics, MetricsPass, RegionSums};
 use crate::poly::{GpuInterval, Layout, PolyPass, decode_plan, layout_of};
 use crate::readback;
 use crate::shade::{ShadeLayout, ShadePipeline, ShadeTargets, ShadeUniform, pixel_workgroups};
@@ -22,6 +22,11 @@ use crate::{Gpu, GpuError};
 
 /// The largest frame side the renderer draws (a screenshot's limit).
 pub const MAX_SIDE: u32 = 8192;
+
+/// The most pixels one pass draws unless told otherwise ([`GpuRenderer::set_pass_pixels`]):
+/// a larger frame is drawn in strips of full rows, which keeps its buffers within every
+/// device's binding limits and about 0.5 GB.
+pub const PASS_PIXELS: u64 = 2048 * 2048;
 
 /// A frame drawn on the GPU and read back, with the time it took.
 #[derive(Clone, Debug)]
@@ -81,12 +86,14 @@ pub struct GpuPlan {
     pub depth: Vec<f32>,
 }
 
-/// The targets of one frame size: the G-buffer, the shaded frame and, for metrics,
-/// the reference Phong frame.
+/// The targets of one pass: the G-buffer, the shaded frame and, for metrics, the
+/// reference Phong frame; for the edit's views, the second frame they show.
 struct Targets {
     g: GTargets,
     out: ShadeTargets,
     reference: Option<ShadeTargets>,
+    /// The face before the edit (before | after) or the grey base (displacement).
+    aux: Option<ShadeTargets>,
 }
 
 /// The shading passes, apart from the targets they write (so both can be borrowed).
@@ -95,6 +102,26 @@ struct Passes {
     exact: ShadePipeline,
     gouraud: GouraudPass,
     poly: PolyPass,
+}
+
+/// The mesh slot of the scene drawn.
+const EDITED: usize = 0;
+/// The mesh slot of the face before the edit (before | after).
+const BEFORE: usize = 1;
+
+/// What a measured draw reads back beside the figures.
+#[derive(Clone, Copy, Default)]
+struct Reads {
+    frame: bool,
+    heat: bool,
+}
+
+/// A measured draw: the figures, and what was read back.
+struct Measured {
+    view: GpuViewFrame,
+    frame: Option<Frame>,
+    /// The heatmap, RGBA8 per pixel of the whole frame.
+    heat: Option<Vec<u8>>,
 }
 
 /// Draws scenes on one device, keeping its pipelines, the mesh's buffers and the
@@ -107,7 +134,12 @@ pub struct GpuRenderer {
     compose: ComposePass,
     /// The last frame laid out intervals.
     planned: bool,
-    mesh: Option<MeshBuffers>,
+    /// Strips the last frame was drawn in.
+    strips: u32,
+    /// The most pixels one pass draws.
+    pass_pixels: u64,
+    /// The scene's mesh, and the face before the edit.
+    meshes: [Option<MeshBuffers>; 2],
     /// What the last change of mesh or labels uploaded.
     last_upload: Option<MeshUpload>,
     targets: Option<Targets>,
@@ -160,7 +192,9 @@ impl GpuRenderer {
             metrics: MetricsPass::new(device),
             compose: ComposePass::new(device),
             planned: false,
-            mesh: None,
+            strips: 0,
+            pass_pixels: PASS_PIXELS,
+            meshes: [None, None],
             last_upload: None,
             targets: None,
             timer: PassTimer::new(device),
@@ -171,6 +205,17 @@ impl GpuRenderer {
     /// The device drawn on.
     pub fn gpu(&self) -> &Gpu {
         &self.gpu
+    }
+
+    /// Sets the most pixels one pass draws (at least a row): a frame of more is drawn
+    /// in strips of full rows. Rows are rasterised, planned and shaded as in one pass.
+    pub fn set_pass_pixels(&mut self, pixels: u64) {
+        self.pass_pixels = pixels.max(1);
+    }
+
+    /// The strips the last frame was drawn in (1 when it fit one pass).
+    pub fn last_strips(&self) -> u32 {
+        self.strips
     }
 
     /// What the last change of mesh or labels uploaded: after an edit of the same
@@ -191,7 +236,21 @@ impl GpuRenderer {
         ) || layout_of(shading).is_some()
     }
 
-    /// Checks `shading` and the size, and makes the mesh's buffers and the targets.
+    /// Rows per strip of a `width × height` frame: as many as one pass holds, by
+    /// [`GpuRenderer::set_pass_pixels`] and the device's largest storage binding (the
+    /// frame's colour, 16 bytes a pixel).
+    fn strip_rows(&self, width: u32, height: u32) -> u32 {
+        let limits = self.gpu.device.limits();
+        let binding = limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size);
+        let pixels = (binding / 16).min(self.pass_pixels);
+        let rows = (pixels / u64::from(width)).clamp(1, u64::from(height)) as u32;
+        rows.min(limits.max_texture_dimension_2d)
+    }
+
+    /// Checks `shading` and the size, makes the mesh's buffers and the targets of one
+    /// strip; returns the rows per strip.
     fn prepare(
         &mut self,
         scene: &Scene,
@@ -199,73 +258,81 @@ impl GpuRenderer {
         height: u32,
         shading: &Shading,
         reference: bool,
-    ) -> Result<(), GpuError> {
+        aux: bool,
+    ) -> Result<u32, GpuError> {
         if !Self::draws(shading) {
             return Err(GpuError::Unsupported(shading.mode.name()));
         }
         shading.validate().map_err(GpuError::Device)?;
         let side = width.max(height);
-        if width == 0 || height == 0 || side > MAX_SIDE {
+        let limit = MAX_SIDE.min(self.gpu.device.limits().max_texture_dimension_2d);
+        if width == 0 || height == 0 || side > limit {
             return Err(GpuError::TooLarge {
                 what: "the frame side",
                 size: u64::from(side),
-                limit: u64::from(MAX_SIDE),
+                limit: u64::from(limit),
             });
         }
-        self.sync_mesh(scene)?;
+        let rows = self.strip_rows(width, height);
+        self.sync_mesh(EDITED, scene)?;
         let device = &self.gpu.device;
         if self
             .targets
             .as_ref()
-            .is_none_or(|t| (t.g.width, t.g.height) != (width, height))
+            .is_none_or(|t| (t.g.width, t.g.height) != (width, rows))
         {
             self.targets = None;
             self.targets = Some(Targets {
-                g: GTargets::new(device, width, height),
-                out: ShadeTargets::new(device, width, height),
+                g: GTargets::new(device, width, rows),
+                out: ShadeTargets::new(device, width, rows),
                 reference: None,
+                aux: None,
             });
         }
-        if let Some(t) = self
-            .targets
-            .as_mut()
-            .filter(|t| reference && t.reference.is_none())
-        {
-            t.reference = Some(ShadeTargets::new(device, width, height));
+        if let Some(t) = self.targets.as_mut() {
+            if reference && t.reference.is_none() {
+                t.reference = Some(ShadeTargets::new(device, width, rows));
+            }
+            if aux && t.aux.is_none() {
+                t.aux = Some(ShadeTargets::new(device, width, rows));
+            }
         }
-        Ok(())
+        self.strips = height.div_ceil(rows);
+        Ok(rows)
     }
 
-    /// Makes the mesh buffers hold `scene`'s mesh and labels: an edit of the same
+    /// Makes mesh slot `slot` hold `scene`'s mesh and labels: an edit of the same
     /// surface rewrites only the vertices it changed, anything else is uploaded anew.
-    fn sync_mesh(&mut self, scene: &Scene) -> Result<(), GpuError> {
+    fn sync_mesh(&mut self, slot: usize, scene: &Scene) -> Result<(), GpuError> {
         let device = &self.gpu.device;
-        if self
-            .mesh
+        let held = &mut self.meshes[slot];
+        if held
             .as_ref()
-            .is_none_or(|m| !m.holds(&scene.mesh, &scene.labels))
+            .is_some_and(|m| m.holds(&scene.mesh, &scene.labels))
         {
-            let started = Instant::now();
-            let edit = self
-                .mesh
-                .as_mut()
-                .and_then(|m| m.update(&self.gpu.queue, &scene.mesh, &scene.labels));
-            self.last_upload = match edit {
-                Some(upload) => Some(upload),
-                None => {
-                    self.mesh = None;
-                    let buffers = MeshBuffers::new(device, &scene.mesh, &scene.labels)?;
-                    self.mesh = Some(buffers);
-                    let n = scene.mesh.vertex_count();
-                    Some(MeshUpload {
-                        vertices: n,
-                        bytes: (n * 28) as u64,
-                        writes: 1,
-                        whole: true,
-                        ms: started.elapsed().as_secs_f64() * 1e3,
-                    })
+            return Ok(());
+        }
+        let started = Instant::now();
+        let edit = held
+            .as_mut()
+            .and_then(|m| m.update(&self.gpu.queue, &scene.mesh, &scene.labels));
+        let upload = match edit {
+            Some(upload) => upload,
+            None => {
+                *held = None;
+                *held = Some(MeshBuffers::new(device, &scene.mesh, &scene.labels)?);
+                let n = scene.mesh.vertex_count();
+                MeshUpload {
+                    vertices: n,
+                    bytes: (n * 28) as u64,
+                    writes: 1,
+                    whole: true,
+                    ms: started.elapsed().as_secs_f64() * 1e3,
                 }
-            };
+            }
+        };
+        if slot == EDITED {
+            self.last_upload = Some(upload);
         }
         Ok(())
     }
@@ -275,12 +342,37 @@ impl GpuRenderer {
     pub fn upload(&mut self, scene: &Scene) -> Result<MeshUpload, GpuError> {
         let started = Instant::now();
         self.last_upload = None;
-        self.sync_mesh(scene)?;
-        self.gpu.queue.submit([]);
-        readback::wait(&self.gpu.device)?;
+        self.checked(|r| {
+            r.sync_mesh(EDITED, scene)?;
+            r.gpu.queue.submit([]);
+            readback::wait(&r.gpu.device)
+        })?;
         let mut upload = self.last_upload.unwrap_or_default();
         upload.ms = started.elapsed().as_secs_f64() * 1e3;
         Ok(upload)
+    }
+
+    /// Runs `work` with the device's validation and out-of-memory errors caught: a
+    /// failure is an error for the caller, never a panic of wgpu's default handler.
+    fn checked<T>(
+        &mut self,
+        work: impl FnOnce(&mut GpuRenderer) -> Result<T, GpuError>,
+    ) -> Result<T, GpuError> {
+        let device = self.gpu.device.clone();
+        let memory = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let result = work(self);
+        let invalid = pollster::block_on(validation.pop());
+        let out_of_memory = pollster::block_on(memory.pop());
+        match (invalid.or(out_of_memory), result) {
+            (Some(error), _) => {
+                // Whatever was made may be broken: make it anew next time.
+                self.targets = None;
+                self.meshes = [None, None];
+                Err(GpuError::Device(error.to_string()))
+            }
+            (None, result) => result,
+        }
     }
 
     /// Draws `scene` at `width × height` in `shading`'s mode and reads the frame back.
@@ -291,47 +383,85 @@ impl GpuRenderer {
         height: u32,
         shading: &Shading,
     ) -> Result<GpuFrame, GpuError> {
-        self.prepare(scene, width, height, shading, false)?;
+        self.checked(|r| r.render_strips(scene, width, height, shading))
+    }
+
+    fn render_strips(
+        &mut self,
+        scene: &Scene,
+        width: u32,
+        height: u32,
+        shading: &Shading,
+    ) -> Result<GpuFrame, GpuError> {
+        let rows = self.prepare(scene, width, height, shading, false, false)?;
         let started = Instant::now();
-        let (device, queue) = (&self.gpu.device, &self.gpu.queue);
-        let (Some(mesh), Some(t)) = (&self.mesh, &self.targets) else {
+        let GpuRenderer {
+            gpu,
+            gbuffer,
+            passes,
+            meshes,
+            targets,
+            timer,
+            planned,
+            ..
+        } = self;
+        let (device, queue) = (&gpu.device, &gpu.queue);
+        let (Some(mesh), Some(t)) = (&meshes[EDITED], targets.as_mut()) else {
             return Err(GpuError::Device("the mesh or targets were not made".into()));
         };
-        let timer = self.timer.as_ref();
-        let mut encoder = device.create_command_encoder(&Default::default());
-        self.gbuffer.record(
-            device,
-            queue,
-            &mut encoder,
-            scene,
-            mesh,
-            &t.g,
-            timer.map(|t| t.render(0)),
-        );
-        self.planned = self.passes.record(
-            device,
-            queue,
-            &mut encoder,
-            scene,
-            shading,
-            mesh,
-            &t.g,
-            &t.out,
-            shading.record_intensities,
-            timer.map(|t| t.slot(1)),
-        );
-        if let Some(timer) = timer {
-            timer.resolve(&mut encoder, 2);
+        let timer = timer.as_ref();
+        let mut frame = Frame::new(width, height, scene.background);
+        let mut times = timer.map(|_| [0.0; 2]);
+        for y0 in (0..height).step_by(rows as usize) {
+            t.g.place(y0, height);
+            let mut encoder = device.create_command_encoder(&Default::default());
+            gbuffer.record(
+                device,
+                queue,
+                &mut encoder,
+                scene,
+                mesh,
+                &t.g,
+                timer.map(|t| t.render(0)),
+            );
+            *planned = passes.record(
+                device,
+                queue,
+                &mut encoder,
+                scene,
+                shading,
+                mesh,
+                &t.g,
+                &t.out,
+                shading.record_intensities,
+                timer.map(|t| t.slot(1)),
+            );
+            if let Some(timer) = timer {
+                timer.resolve(&mut encoder, 2);
+            }
+            queue.submit([encoder.finish()]);
+            read_rows(
+                device,
+                queue,
+                t,
+                &t.out,
+                shading.record_intensities,
+                &mut frame,
+            )?;
+            add_times(
+                &mut times,
+                timer.map(|t| t.read(device, queue, 2)).transpose()?,
+            );
         }
-        queue.submit([encoder.finish()]);
-        let frame = read_frame(device, queue, scene, t, shading.record_intensities)?;
-        let frame_ms = started.elapsed().as_secs_f64() * 1e3;
-        let passes = timer.map(|t| t.read(device, queue, 2)).transpose()?;
+        if !shading.record_intensities {
+            frame.diffuse.clear();
+            frame.specular.clear();
+        }
         Ok(GpuFrame {
             frame,
-            frame_ms,
-            raster_ms: passes.as_ref().map(|p| p[0]),
-            shade_ms: passes.as_ref().map(|p| p[1]),
+            frame_ms: started.elapsed().as_secs_f64() * 1e3,
+            raster_ms: times.map(|t| t[0]),
+            shade_ms: times.map(|t| t[1]),
         })
     }
 
@@ -348,28 +478,45 @@ impl GpuRenderer {
         heatmap: Option<HeatmapScale>,
         want_frame: bool,
     ) -> Result<GpuComparison, GpuError> {
-        let measured = self.measure(scene, width, height, shading, heatmap, None)?;
-        let (device, queue) = (&self.gpu.device, &self.gpu.queue);
-        let heatmap = heatmap
-            .map(|scale| {
-                let largest = measured.metrics.overall.max_err_lsb as f32;
-                self.metrics.read_heatmap(device, queue, scale, largest)
-            })
-            .transpose()?;
-        let frame = match (&self.targets, want_frame) {
-            (Some(t), true) => Some(read_frame(device, queue, scene, t, true)?),
+        let reads = Reads {
+            frame: want_frame,
+            heat: heatmap.is_some(),
+        };
+        let measured =
+            self.checked(|r| r.measure(scene, width, height, shading, heatmap, None, None, reads))?;
+        let heatmap = match (heatmap, measured.heat) {
+            (Some(scale), Some(rgba)) => {
+                let mut img =
+                    RgbImage::from_pixel(width, height + heatmap::LEGEND_PX, heatmap::BACKGROUND);
+                for (i, px) in rgba.chunks_exact(4).enumerate() {
+                    img.put_pixel(
+                        i as u32 % width,
+                        i as u32 / width,
+                        Rgb([px[0], px[1], px[2]]),
+                    );
+                }
+                let largest = measured.view.metrics.overall.max_err_lsb as f32;
+                heatmap::draw_legend(
+                    &mut img,
+                    height,
+                    heatmap::scale_max(scale, largest),
+                    scale.log,
+                );
+                Some(img)
+            }
             _ => None,
         };
         Ok(GpuComparison {
-            measured,
+            measured: measured.view,
             heatmap,
-            frame,
+            frame: measured.frame,
         })
     }
 
     /// Draws the viewport's picture of `view` for `scene` in `shading`'s mode into a
     /// texture ([`GpuRenderer::picture`]), with the mode's errors against the GPU's
-    /// exact Phong: nothing but the figures is read back.
+    /// exact Phong: nothing but the figures is read back. The edit's views take `edit`
+    /// (without it they show the mode's frame).
     pub fn render_view(
         &mut self,
         scene: &Scene,
@@ -377,12 +524,30 @@ impl GpuRenderer {
         height: u32,
         shading: &Shading,
         view: GpuView,
+        edit: Option<EditViews>,
     ) -> Result<GpuViewFrame, GpuError> {
+        let (view, edit) = match edit {
+            Some(e) if view.needs_edit() => (view, Some(e)),
+            _ if view.needs_edit() => (GpuView::Image, None),
+            _ => (view, None),
+        };
         let heatmap = (view == GpuView::Heatmap).then_some(HeatmapScale {
             max_lsb: None,
             log: true,
         });
-        self.measure(scene, width, height, shading, heatmap, Some(view))
+        let measured = self.checked(|r| {
+            r.measure(
+                scene,
+                width,
+                height,
+                shading,
+                heatmap,
+                Some(view),
+                edit,
+                Reads::default(),
+            )
+        })?;
+        Ok(measured.view)
     }
 
     /// The texture of the last [`GpuRenderer::render_view`], as a UI samples it: an
@@ -391,30 +556,39 @@ impl GpuRenderer {
         self.compose.picture.as_ref().map(|p| &p.sampled)
     }
 
-    /// The last picture read back (screenshots and tests).
+    /// The last picture read back (screenshots and tests), a strip of rows at a time.
     pub fn read_picture(&self) -> Result<RgbImage, GpuError> {
         let Some(picture) = &self.compose.picture else {
             return Err(GpuError::Device("no picture was drawn".into()));
         };
         let (device, queue) = (&self.gpu.device, &self.gpu.queue);
-        let texels = readback::read_texture_u32(device, queue, &picture.texture)?;
         let (w, h) = (picture.texture.width(), picture.texture.height());
-        let bytes = texels
-            .iter()
-            .flat_map(|t| {
-                [
-                    (t & 0xff) as u8,
-                    (t >> 8 & 0xff) as u8,
-                    (t >> 16 & 0xff) as u8,
-                ]
-            })
-            .collect();
-        RgbImage::from_raw(w, h, bytes)
-            .ok_or_else(|| GpuError::Device("the picture's size does not fit its texels".into()))
+        let rows = self.strip_rows(w, h);
+        let mut img = RgbImage::new(w, h);
+        for y0 in (0..h).step_by(rows as usize) {
+            let n = rows.min(h - y0);
+            let texels = readback::read_texture_rows(device, queue, &picture.texture, y0, n)?;
+            for (i, t) in texels.iter().enumerate() {
+                let (x, y) = (i as u32 % w, y0 + i as u32 / w);
+                img.put_pixel(
+                    x,
+                    y,
+                    Rgb([
+                        (t & 0xff) as u8,
+                        (t >> 8 & 0xff) as u8,
+                        (t >> 16 & 0xff) as u8,
+                    ]),
+                );
+            }
+        }
+        Ok(img)
     }
 
     /// The mode and exact Phong from one G-buffer, the mode's errors reduced, and with
-    /// `view` its picture composed.
+    /// `view` its picture composed; strip by strip where the frame is larger than a
+    /// pass. A heatmap scaled to the frame's largest error, drawn in strips, takes a
+    /// first run for that error.
+    #[allow(clippy::too_many_arguments)]
     fn measure(
         &mut self,
         scene: &Scene,
@@ -423,97 +597,222 @@ impl GpuRenderer {
         shading: &Shading,
         heatmap: Option<HeatmapScale>,
         view: Option<GpuView>,
-    ) -> Result<GpuViewFrame, GpuError> {
-        self.prepare(scene, width, height, shading, true)?;
+        edit: Option<EditViews>,
+        reads: Reads,
+    ) -> Result<Measured, GpuError> {
+        let rows = self.prepare(scene, width, height, shading, true, edit.is_some())?;
+        if let Some(e) = edit.filter(|_| matches!(view, Some(GpuView::BeforeAfter { .. }))) {
+            self.sync_mesh(BEFORE, e.before)?;
+        }
+        if let Some(e) = edit.filter(|_| matches!(view, Some(GpuView::Displacement { .. }))) {
+            self.compose
+                .set_displacement(&self.gpu.device, &self.gpu.queue, e.signed_mm);
+        }
+        let mut heatmap = heatmap;
+        if let Some(scale) = heatmap.filter(|s| s.max_lsb.is_none() && rows < height) {
+            let first = self.measure_strips(
+                scene,
+                height,
+                rows,
+                shading,
+                None,
+                None,
+                None,
+                Reads::default(),
+            )?;
+            let largest = first.view.metrics.overall.max_err_lsb as f32;
+            heatmap = Some(HeatmapScale {
+                max_lsb: Some(heatmap::scale_max(scale, largest)),
+                ..scale
+            });
+        }
+        self.measure_strips(scene, height, rows, shading, heatmap, view, edit, reads)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn measure_strips(
+        &mut self,
+        scene: &Scene,
+        height: u32,
+        rows: u32,
+        shading: &Shading,
+        heatmap: Option<HeatmapScale>,
+        view: Option<GpuView>,
+        edit: Option<EditViews>,
+        reads: Reads,
+    ) -> Result<Measured, GpuError> {
         let started = Instant::now();
-        let (device, queue) = (&self.gpu.device, &self.gpu.queue);
-        let (Some(mesh), Some(t)) = (&self.mesh, &self.targets) else {
+        let GpuRenderer {
+            gpu,
+            gbuffer,
+            passes,
+            metrics,
+            compose,
+            meshes,
+            targets,
+            timer,
+            planned,
+            ..
+        } = self;
+        let (device, queue) = (&gpu.device, &gpu.queue);
+        let (Some(mesh), Some(t)) = (&meshes[EDITED], targets.as_mut()) else {
             return Err(GpuError::Device("the mesh or targets were not made".into()));
         };
-        let Some(reference) = &t.reference else {
-            return Err(GpuError::Device(
-                "the reference targets were not made".into(),
-            ));
+        let width = t.g.width;
+        let timer = timer.as_ref();
+        let phong = Shading::new(ShadingMode::Phong);
+        let base = match (view, edit) {
+            (Some(GpuView::Displacement { .. }), Some(_)) => {
+                Some(visage_core::sculpt::displacement_base(scene))
+            }
+            _ => None,
         };
-        let timer = self.timer.as_ref();
-        // The reference first, in its own submission: the shading terms are one
-        // uniform, written once per submission.
-        let mut encoder = device.create_command_encoder(&Default::default());
-        self.gbuffer.record(
-            device,
-            queue,
-            &mut encoder,
-            scene,
-            mesh,
-            &t.g,
-            timer.map(|t| t.render(0)),
-        );
-        self.passes.record(
-            device,
-            queue,
-            &mut encoder,
-            scene,
-            &Shading::new(ShadingMode::Phong),
-            mesh,
-            &t.g,
-            reference,
-            true,
-            None,
-        );
-        queue.submit([encoder.finish()]);
-        let mut encoder = device.create_command_encoder(&Default::default());
-        self.planned = self.passes.record(
-            device,
-            queue,
-            &mut encoder,
-            scene,
-            shading,
-            mesh,
-            &t.g,
-            &t.out,
-            true,
-            timer.map(|t| t.slot(1)),
-        );
-        self.metrics.record(
-            device,
-            queue,
-            &mut encoder,
-            &t.g,
-            &t.out,
-            reference,
-            heatmap,
-            timer.map(|t| t.slot(2)),
-        );
-        if let (Some(view), Some(heat)) = (view, self.metrics.heat_buffer()) {
-            self.compose.record(
+        let before = match (view, edit) {
+            (Some(GpuView::BeforeAfter { .. }), Some(e)) => {
+                meshes[BEFORE].as_ref().map(|m| (e.before, m))
+            }
+            _ => None,
+        };
+        let mut sums = RegionSums::default();
+        let mut times = timer.map(|_| [0.0; 3]);
+        let mut frame = reads
+            .frame
+            .then(|| Frame::new(width, height, scene.background));
+        let mut heat = reads.heat.then(Vec::new);
+        for y0 in (0..height).step_by(rows as usize) {
+            t.g.place(y0, height);
+            // Each run of shading in its own submission: the shading terms are one
+            // uniform, written once per submission.
+            if let (Some((before, before_mesh)), Some(aux)) = (before, &t.aux) {
+                let mut encoder = device.create_command_encoder(&Default::default());
+                gbuffer.record(device, queue, &mut encoder, before, before_mesh, &t.g, None);
+                passes.record(
+                    device,
+                    queue,
+                    &mut encoder,
+                    before,
+                    shading,
+                    before_mesh,
+                    &t.g,
+                    aux,
+                    false,
+                    None,
+                );
+                queue.submit([encoder.finish()]);
+            }
+            let Some(reference) = &t.reference else {
+                return Err(GpuError::Device(
+                    "the reference targets were not made".into(),
+                ));
+            };
+            let mut encoder = device.create_command_encoder(&Default::default());
+            gbuffer.record(
+                device,
+                queue,
+                &mut encoder,
+                scene,
+                mesh,
+                &t.g,
+                timer.map(|t| t.render(0)),
+            );
+            passes.record(
+                device,
+                queue,
+                &mut encoder,
+                scene,
+                &phong,
+                mesh,
+                &t.g,
+                reference,
+                true,
+                None,
+            );
+            queue.submit([encoder.finish()]);
+            if let (Some(base), Some(aux)) = (&base, &t.aux) {
+                let mut encoder = device.create_command_encoder(&Default::default());
+                passes.record(
+                    device,
+                    queue,
+                    &mut encoder,
+                    base,
+                    &phong,
+                    mesh,
+                    &t.g,
+                    aux,
+                    false,
+                    None,
+                );
+                queue.submit([encoder.finish()]);
+            }
+            let mut encoder = device.create_command_encoder(&Default::default());
+            *planned = passes.record(
+                device,
+                queue,
+                &mut encoder,
+                scene,
+                shading,
+                mesh,
+                &t.g,
+                &t.out,
+                true,
+                timer.map(|t| t.slot(1)),
+            );
+            metrics.record(
                 device,
                 queue,
                 &mut encoder,
                 &t.g,
                 &t.out,
                 reference,
-                heat,
-                view,
+                heatmap,
+                timer.map(|t| t.slot(2)),
             );
+            if let (Some(view), Some(heat)) = (view, metrics.heat_buffer()) {
+                let left = match (view, &t.aux) {
+                    (GpuView::BeforeAfter { .. } | GpuView::Displacement { .. }, Some(aux)) => aux,
+                    _ => reference,
+                };
+                let sources = Sources {
+                    test: &t.out,
+                    left,
+                    heat,
+                    mesh,
+                };
+                compose.record(device, queue, &mut encoder, scene, &t.g, &sources, view);
+            }
+            if let Some(timer) = timer {
+                timer.resolve(&mut encoder, 3);
+            }
+            queue.submit([encoder.finish()]);
+            for (all, strip) in sums.iter_mut().zip(metrics.read(device, queue)?) {
+                all.merge(&strip);
+            }
+            add_times(
+                &mut times,
+                timer.map(|t| t.read(device, queue, 3)).transpose()?,
+            );
+            if let Some(frame) = &mut frame {
+                read_rows(device, queue, t, &t.out, true, frame)?;
+            }
+            if let Some(heat) = &mut heat {
+                heat.extend(metrics.read_heat_rows(device, queue, t.g.rows())?);
+            }
         }
-        if let Some(timer) = timer {
-            timer.resolve(&mut encoder, 3);
-        }
-        queue.submit([encoder.finish()]);
-        let metrics = self.metrics.read(device, queue)?;
-        let frame_ms = started.elapsed().as_secs_f64() * 1e3;
-        let passes = timer.map(|t| t.read(device, queue, 3)).transpose()?;
-        Ok(GpuViewFrame {
-            metrics,
-            frame_ms,
-            raster_ms: passes.as_ref().map(|p| p[0]),
-            shade_ms: passes.as_ref().map(|p| p[1]),
-            metrics_ms: passes.as_ref().map(|p| p[2]),
+        Ok(Measured {
+            view: GpuViewFrame {
+                metrics: GpuMetrics::of(&sums),
+                frame_ms: started.elapsed().as_secs_f64() * 1e3,
+                raster_ms: times.map(|t| t[0]),
+                shade_ms: times.map(|t| t[1]),
+                metrics_ms: times.map(|t| t[2]),
+            },
+            frame,
+            heat,
         })
     }
 
     /// Reads back the interval layout of the last frame, which must have been drawn in
-    /// a polynomial mode.
+    /// a polynomial mode and in one pass.
     pub fn read_plan(&self) -> Result<GpuPlan, GpuError> {
         let (device, queue) = (&self.gpu.device, &self.gpu.queue);
         let (Some(plan), Some(t), true) = (&self.passes.poly.plan, &self.targets, self.planned)
@@ -522,6 +821,12 @@ impl GpuRenderer {
                 "no frame was drawn in a polynomial mode".into(),
             ));
         };
+        if self.strips != 1 {
+            return Err(GpuError::Device(format!(
+                "the last frame was drawn in {} strips; its layout is read from one pass",
+                self.strips
+            )));
+        }
         let words = readback::read_buffer(device, queue, plan)?;
         let words: &[u32] = bytemuck::cast_slice(&words);
         Ok(GpuPlan {
@@ -596,36 +901,46 @@ impl Passes {
     }
 }
 
-/// The shaded frame of `t` read back as the core's frame.
-fn read_frame(
+/// Adds a strip's pass times to the frame's.
+fn add_times<const N: usize>(times: &mut Option<[f64; N]>, strip: Option<Vec<f64>>) {
+    if let (Some(times), Some(strip)) = (times, strip) {
+        for (t, s) in times.iter_mut().zip(strip) {
+            *t += s;
+        }
+    }
+}
+
+/// Reads the rows of `out` (shaded into `t`) that lie inside the frame into `frame`,
+/// at the strip's place.
+fn read_rows(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
-    scene: &Scene,
     t: &Targets,
+    out: &ShadeTargets,
     intensities: bool,
-) -> Result<Frame, GpuError> {
-    let colour = readback::read_buffer(device, queue, &t.out.colour)?;
-    let ids = readback::read_texture_u32(device, queue, &t.g.id_texture)?;
-    let mut frame = Frame::new(t.g.width, t.g.height, scene.background);
+    frame: &mut Frame,
+) -> Result<(), GpuError> {
+    let width = t.g.width as usize;
+    let n = width * t.g.rows() as usize;
+    let at = width * t.g.y0 as usize;
+    let colour = readback::read_buffer(device, queue, &out.colour)?;
     let colour: &[[f32; 4]] = bytemuck::cast_slice(&colour);
-    for (i, c) in colour.iter().enumerate() {
-        (frame.r[i], frame.g[i], frame.b[i]) = (c[0], c[1], c[2]);
-    }
-    for (t, id) in frame.triangle.iter_mut().zip(ids) {
-        *t = if id == NO_TRIANGLE {
+    let ids = readback::read_texture_u32(device, queue, &t.g.id_texture)?;
+    for (i, (c, id)) in colour.iter().zip(&ids).take(n).enumerate() {
+        let p = at + i;
+        (frame.r[p], frame.g[p], frame.b[p]) = (c[0], c[1], c[2]);
+        frame.triangle[p] = if *id == NO_TRIANGLE {
             NO_TRIANGLE
         } else {
             id & 0x01ff_ffff
         };
     }
     if intensities {
-        let bytes = readback::read_buffer(device, queue, &t.out.intensity)?;
+        let bytes = readback::read_buffer(device, queue, &out.intensity)?;
         let pairs: &[[f32; 2]] = bytemuck::cast_slice(&bytes);
-        frame.diffuse = pairs.iter().map(|p| p[0]).collect();
-        frame.specular = pairs.iter().map(|p| p[1]).collect();
-    } else {
-        frame.diffuse.clear();
-        frame.specular.clear();
+        for (i, p) in pairs.iter().take(n).enumerate() {
+            (frame.diffuse[at + i], frame.specular[at + i]) = (p[0], p[1]);
+        }
     }
-    Ok(frame)
+    Ok(())
 }

@@ -1,5 +1,6 @@
 //! The WGSL sources, from the top-level `shaders/`: each shading shader is compiled
-//! with `common.wgsl` prepended (WGSL has no include).
+//! with `common.wgsl` prepended, and the passes that locate a pixel in its triangle
+//! with `barycentric.wgsl` (WGSL has no include).
 
 /// The G-buffer pass (vertex and fragment).
 pub const GBUFFER: &str = include_str!("../../../shaders/gbuffer.wgsl");
@@ -19,6 +20,7 @@ pub const SHADE_GOURAUD: &str = concat!(
 /// The polynomial modes' planning and interval passes.
 pub const SHADE_POLY: &str = concat!(
     include_str!("../../../shaders/common.wgsl"),
+    include_str!("../../../shaders/barycentric.wgsl"),
     include_str!("../../../shaders/shade_poly.wgsl")
 );
 
@@ -26,7 +28,10 @@ pub const SHADE_POLY: &str = concat!(
 pub const METRICS: &str = include_str!("../../../shaders/metrics.wgsl");
 
 /// The viewport's picture from a shaded frame.
-pub const COMPOSE: &str = include_str!("../../../shaders/compose.wgsl");
+pub const COMPOSE: &str = concat!(
+    include_str!("../../../shaders/barycentric.wgsl"),
+    include_str!("../../../shaders/compose.wgsl")
+);
 
 /// Every shader module the renderer builds, by name, as it builds it.
 pub const ALL: [(&str, &str); 6] = [

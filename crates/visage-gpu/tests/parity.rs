@@ -760,7 +760,7 @@ fn the_viewport_picture_is_the_apps_composition_of_the_gpus_frames() {
         (GpuView::Regions { hidden }, tinted),
     ] {
         let drawn = gpu
-            .render_view(&scene, w, h, &shading, view)
+            .render_view(&scene, w, h, &shading, view, None)
             .expect("a picture");
         assert_eq!(
             drawn.metrics, compared.measured.metrics,

@@ -216,62 +216,110 @@ pub fn before_after(edit: &EditSnapshot, size: u32) -> RgbImage {
     out
 }
 
+/// Where a displacement of `d` mm sits on the displacement map's scale of ± `scale_mm`:
+/// 0 at +scale (outward, red) to 1 at −scale (inward, blue).
+pub fn displacement_position(d: f32, scale_mm: f32) -> f64 {
+    f64::from((0.5 - 0.5 * d / scale_mm).clamp(0.0, 1.0))
+}
+
+/// The displacement map's colour at position `t` (0–1) of its scale: the diverging
+/// red–blue map, so outward and inward edits read apart.
+pub fn displacement_colour(t: f64) -> [u8; 3] {
+    let c = colorous::RED_BLUE.eval_continuous(t.clamp(0.0, 1.0));
+    [c.r, c.g, c.b]
+}
+
+/// `scene` as the displacement map shades it: untextured light grey, so the colour
+/// reads as displacement alone.
+pub fn displacement_base(scene: &Scene) -> Scene {
+    let mut base = scene.clone();
+    base.material.use_maps = false;
+    base.material.albedo = Vec3::splat(0.85);
+    base
+}
+
+/// Rows the displacement legend takes below the picture.
+pub const DISPLACEMENT_LEGEND_PX: u32 = 30;
+
+/// Draws the displacement legend (−scale … 0 … +scale mm) into the
+/// [`DISPLACEMENT_LEGEND_PX`] rows of `img` from row `top`.
+pub fn draw_displacement_legend(img: &mut RgbImage, top: u32, scale_mm: f32) {
+    let w = img.width();
+    if img.height() < top + DISPLACEMENT_LEGEND_PX || w < 8 {
+        return;
+    }
+    for y in top..top + DISPLACEMENT_LEGEND_PX {
+        for x in 0..w {
+            img.put_pixel(x, y, Rgb([24, 26, 30]));
+        }
+    }
+    let (x0, x1) = (w / 8, w - w / 8);
+    for x in x0..x1 {
+        let d = scale_mm * (2.0 * (x - x0) as f32 / (x1 - x0) as f32 - 1.0);
+        let c = displacement_colour(displacement_position(d, scale_mm));
+        for y in top + 4..top + 14 {
+            img.put_pixel(x, y, Rgb(c));
+        }
+    }
+    let ink = Rgb([230, 230, 230]);
+    crate::label::draw_text(img, &format!("-{scale_mm:.1} MM"), x0, top + 18, ink);
+    crate::label::draw_text(img, "0", (x0 + x1) / 2 - 2, top + 18, ink);
+    crate::label::draw_text(
+        img,
+        &format!("+{scale_mm:.1} MM"),
+        x1.saturating_sub(60),
+        top + 18,
+        ink,
+    );
+}
+
+/// The scale the displacement map is drawn on: ± the edit's largest displacement, mm
+/// (at least 0.1).
+pub fn displacement_scale_mm(signed_mm: &[f32]) -> f32 {
+    signed_mm.iter().fold(0.1f32, |a, d| a.max(d.abs()))
+}
+
 /// The edited face shaded and tinted by signed displacement (red added, blue
 /// removed, white unchanged), with a legend strip in mm, `size` square, seen through
 /// the edit's camera.
 pub fn displacement_heatmap(edit: &EditSnapshot, size: u32) -> RgbImage {
+    let mut img = RgbImage::from_pixel(size, size + DISPLACEMENT_LEGEND_PX, Rgb([24, 26, 30]));
+    image::imageops::overlay(&mut img, &displacement_picture(edit, size, size), 0, 0);
+    let scale = displacement_scale_mm(&edit.measurements.signed_mm);
+    draw_displacement_legend(&mut img, size, scale);
+    img
+}
+
+/// The displacement map of [`displacement_heatmap`] at `width × height`, without its
+/// legend.
+pub fn displacement_picture(edit: &EditSnapshot, width: u32, height: u32) -> RgbImage {
     let m = &edit.measurements;
     let mut scene = edit.original.clone();
     scene.mesh = Arc::clone(&edit.edited);
-    scene.material.use_maps = false;
-    scene.material.albedo = Vec3::splat(0.85);
-    let r = crate::render(&scene, size, size, ShadingMode::Phong);
-    let shaded = r.frame.to_srgb8();
-    let scale = m.signed_mm.iter().fold(0.1f32, |a, d| a.max(d.abs()));
-    const LEGEND: u32 = 30;
-    let mut img = RgbImage::from_pixel(size, size + LEGEND, Rgb([24, 26, 30]));
-    let colour = |d: f32| {
-        let t = (0.5 - 0.5 * d / scale).clamp(0.0, 1.0);
-        colorous::RED_BLUE.eval_continuous(f64::from(t))
-    };
+    let scene = displacement_base(&scene);
+    let r = crate::render(&scene, width, height, ShadingMode::Phong);
+    let mut img = r.frame.to_srgb8();
+    let scale = displacement_scale_mm(&m.signed_mm);
+    let colour = |d: f32| displacement_colour(displacement_position(d, scale));
     let triangles = &edit.edited.triangles;
     let signed = |v: u32| m.signed_mm.get(v as usize).copied().unwrap_or(0.0);
-    for y in 0..size {
-        for x in 0..size {
-            let base = shaded.get_pixel(x, y).0;
-            let px = match super::FacePoint::at_pixel(&r.raster, x, y)
+    for y in 0..height {
+        for x in 0..width {
+            let Some((b, t)) = super::FacePoint::at_pixel(&r.raster, x, y)
                 .and_then(|f| Some((f.weights, triangles.get(f.triangle as usize)?)))
-            {
-                Some((b, t)) => {
-                    let d = b.x * signed(t[0]) + b.y * signed(t[1]) + b.z * signed(t[2]);
-                    let c = colour(d);
-                    let mix =
-                        |s: u8, c: u8| ((u32::from(s) * (40 + u32::from(c))) / 295).min(255) as u8;
-                    [mix(base[0], c.r), mix(base[1], c.g), mix(base[2], c.b)]
-                }
-                None => base,
+            else {
+                continue;
             };
-            img.put_pixel(x, y, Rgb(px));
+            let d = b.x * signed(t[0]) + b.y * signed(t[1]) + b.z * signed(t[2]);
+            let c = colour(d);
+            let base = img.get_pixel(x, y).0;
+            let mix = |s: u8, c: u8| ((u32::from(s) * (40 + u32::from(c))) / 295).min(255) as u8;
+            img.put_pixel(
+                x,
+                y,
+                Rgb([mix(base[0], c[0]), mix(base[1], c[1]), mix(base[2], c[2])]),
+            );
         }
     }
-    // Legend: −scale … 0 … +scale mm.
-    let (x0, x1) = (size / 8, size - size / 8);
-    for x in x0..x1 {
-        let d = scale * (2.0 * (x - x0) as f32 / (x1 - x0) as f32 - 1.0);
-        let c = colour(d);
-        for y in size + 4..size + 14 {
-            img.put_pixel(x, y, Rgb([c.r, c.g, c.b]));
-        }
-    }
-    let ink = Rgb([230, 230, 230]);
-    crate::label::draw_text(&mut img, &format!("-{scale:.1} MM"), x0, size + 18, ink);
-    crate::label::draw_text(&mut img, "0", (x0 + x1) / 2 - 2, size + 18, ink);
-    crate::label::draw_text(
-        &mut img,
-        &format!("+{scale:.1} MM"),
-        x1.saturating_sub(60),
-        size + 18,
-        ink,
-    );
     img
 }

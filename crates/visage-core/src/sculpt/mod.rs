@@ -21,8 +21,10 @@ pub use brush::{Brush, Falloff, RegionMask, Tool};
 pub use face_point::{FacePoint, Measurement};
 pub use history::{Command, History};
 pub use measure::{
-    EditSnapshot, Measurements, RegionChange, angle_deg, before_after, displacement_heatmap,
-    distance_mm, measure, measurements_csv,
+    DISPLACEMENT_LEGEND_PX, EditSnapshot, Measurements, RegionChange, angle_deg, before_after,
+    displacement_base, displacement_colour, displacement_heatmap, displacement_picture,
+    displacement_position, displacement_scale_mm, distance_mm, draw_displacement_legend, measure,
+    measurements_csv,
 };
 pub use procedure::{ParamSpec, Procedure, ProcedureError, ProcedureKind};
 

@@ -1,0 +1,117 @@
+//! `visage bench --app WxH`: what one viewport frame costs the app at a window's pixel
+//! size, per mode: the GPU renderer's picture at the full size (what the viewport
+//! draws on a GPU) beside the CPU core's reference set at the viewport's capped size
+//! (what it draws otherwise), alternated in one run.
+
+use std::fmt::Write as _;
+
+use serde::Serialize;
+use visage_core::{Scene, ShadingMode};
+use visage_gpu::{GpuRenderer, GpuView};
+
+use super::render::median;
+use super::shading_args::ShadingArgs;
+
+/// One mode's viewport frame.
+#[derive(Debug, Serialize)]
+pub struct AppFrameRow {
+    mode: ShadingMode,
+    /// The viewport's pixel size.
+    viewport: [u32; 2],
+    /// Median wall time of the GPU renderer's picture at the full size, ms (`None`
+    /// without an adapter or for a mode the GPU does not draw).
+    gpu_frame_ms: Option<f64>,
+    /// The size the CPU core draws at (the viewport's, capped at 1024).
+    cpu_size: [u32; 2],
+    /// Median wall time of the CPU core's viewport frame, ms.
+    cpu_frame_ms: f64,
+}
+
+/// The viewport's frame per mode.
+#[derive(Debug, Serialize)]
+pub struct AppBench {
+    adapter: Option<String>,
+    mesh: String,
+    triangles: usize,
+    rows: Vec<AppFrameRow>,
+}
+
+/// Times a viewport frame of `scene` at `viewport` in each mode, GPU and CPU alternated.
+pub fn measure(
+    mut gpu: Option<&mut GpuRenderer>,
+    scene: &Scene,
+    args: &ShadingArgs,
+    modes: &[ShadingMode],
+    viewport: [u32; 2],
+    repeat: u32,
+) -> anyhow::Result<AppBench> {
+    let mut rows = Vec::new();
+    for &mode in modes {
+        let shading = args.shading(mode)?;
+        eprintln!(
+            "bench: app viewport {mode} {}x{} …",
+            viewport[0], viewport[1]
+        );
+        let (mut gpu_ms, mut cpu_ms) = (Vec::new(), Vec::new());
+        let mut cpu_size = viewport;
+        // One frame of each first: pipelines, buffers and caches warm.
+        for k in 0..=repeat {
+            if let Some(gpu) = gpu.as_deref_mut().filter(|_| GpuRenderer::draws(&shading)) {
+                let started = std::time::Instant::now();
+                gpu.render_view(
+                    scene,
+                    viewport[0],
+                    viewport[1],
+                    &shading,
+                    GpuView::Image,
+                    None,
+                )?;
+                if k > 0 {
+                    gpu_ms.push(started.elapsed().as_secs_f64() * 1e3);
+                }
+            }
+            let (ms, size) = visage::app::cpu_viewport_frame(scene, &shading, viewport);
+            cpu_size = size;
+            if k > 0 {
+                cpu_ms.push(ms);
+            }
+        }
+        rows.push(AppFrameRow {
+            mode,
+            viewport,
+            gpu_frame_ms: (!gpu_ms.is_empty()).then(|| median(gpu_ms)),
+            cpu_size,
+            cpu_frame_ms: median(cpu_ms),
+        });
+    }
+    Ok(AppBench {
+        adapter: gpu.map(|g| g.gpu().describe()),
+        mesh: scene.mesh.source.clone(),
+        triangles: scene.mesh.triangle_count(),
+        rows,
+    })
+}
+
+/// The viewport table in Markdown.
+pub fn table(bench: &AppBench) -> String {
+    let adapter = bench.adapter.as_deref().unwrap_or("no GPU adapter");
+    let mut s = format!(
+        "\nApp viewport frame, {} ({} triangles); GPU: {adapter} (medians, ms)\n\n| mode | viewport | GPU frame ms (full size) | CPU size | CPU frame ms | GPU / CPU |\n|---|---|---|---|---|---|\n",
+        bench.mesh, bench.triangles
+    );
+    for r in &bench.rows {
+        let gpu = r
+            .gpu_frame_ms
+            .map_or_else(|| "–".to_string(), |ms| format!("{ms:.1}"));
+        let ratio = r.gpu_frame_ms.map_or_else(
+            || "–".to_string(),
+            |ms| format!("{:.2}×", ms / r.cpu_frame_ms.max(1e-9)),
+        );
+        let _ = writeln!(
+            s,
+            "| {} | {}×{} | {gpu} | {}×{} | {:.1} | {ratio} |",
+            r.mode, r.viewport[0], r.viewport[1], r.cpu_size[0], r.cpu_size[1], r.cpu_frame_ms
+        );
+    }
+    s
+}
