@@ -250,13 +250,22 @@ fn bench_app_times_the_viewport_frame_on_both_renderers() {
     assert!(out.status.success(), "{}", stderr(&out));
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("App viewport frame"), "{stdout}");
-    assert!(!stdout.contains("crossover"), "--only skips the other tables: {stdout}");
+    assert!(
+        !stdout.contains("crossover"),
+        "--only skips the other tables: {stdout}"
+    );
     let report = read_json(dir.path(), "a.json");
     let rows = report["app"]["rows"].as_array().expect("viewport rows");
     assert_eq!(rows.len(), 2);
     for row in rows {
-        assert!(row["gpu_frame_ms"].as_f64().is_some_and(|v| v > 0.0), "{row}");
-        assert!(row["cpu_frame_ms"].as_f64().is_some_and(|v| v > 0.0), "{row}");
+        assert!(
+            row["gpu_frame_ms"].as_f64().is_some_and(|v| v > 0.0),
+            "{row}"
+        );
+        assert!(
+            row["cpu_frame_ms"].as_f64().is_some_and(|v| v > 0.0),
+            "{row}"
+        );
         // The CPU draws at the viewport's 1024 cap, the GPU at the full size.
         assert_eq!(row["cpu_size"], serde_json::json!([1024, 192]), "{row}");
         assert_eq!(row["viewport"], serde_json::json!([1600, 300]), "{row}");

@@ -738,12 +738,14 @@ impl VisageApp {
 
 /// What one viewport frame of `scene` costs the CPU core in the app: the reference set
 /// (exact Phong and the mode from one raster, their metrics) at the viewport's capped
-/// size and the picture composed, for a viewport of `pixels`. Returns the wall time in
-/// ms and the size drawn (`visage bench --app`).
+/// size and the picture composed, for a viewport of `pixels`, reusing the buffers of
+/// `spare` as the viewport reuses the last set's. Returns the wall time in ms and the
+/// size drawn (`visage bench --app`).
 pub fn cpu_viewport_frame(
     scene: &visage_core::Scene,
     shading: &visage_core::Shading,
     pixels: [u32; 2],
+    spare: &mut Vec<visage_core::Renderer>,
 ) -> (f64, [u32; 2]) {
     let [width, height] = viewport::cpu_frame_size(pixels.map(|p| p as f32));
     let started = std::time::Instant::now();
@@ -759,7 +761,7 @@ pub fn cpu_viewport_frame(
         split: 0.5,
         hidden: [false; 8],
         export: None,
-        recycled: Vec::new(),
+        recycled: std::mem::take(spare),
         preview: false,
     };
     let set = render_worker::render_set(request);
@@ -767,7 +769,9 @@ pub fn cpu_viewport_frame(
     // What the viewport hands egui's texture.
     let size = [picture.width() as usize, picture.height() as usize];
     std::hint::black_box(egui::ColorImage::from_rgb(size, picture.as_raw()));
-    (started.elapsed().as_secs_f64() * 1e3, [width, height])
+    let ms = started.elapsed().as_secs_f64() * 1e3;
+    *spare = set.into_renderers();
+    (ms, [width, height])
 }
 
 /// Runs the desktop app (blocking until the window closes).

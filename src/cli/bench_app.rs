@@ -54,6 +54,7 @@ pub fn measure(
         );
         let (mut gpu_ms, mut cpu_ms) = (Vec::new(), Vec::new());
         let mut cpu_size = viewport;
+        let mut spare = Vec::new();
         // One frame of each first: pipelines, buffers and caches warm.
         for k in 0..=repeat {
             if let Some(gpu) = gpu.as_deref_mut().filter(|_| GpuRenderer::draws(&shading)) {
@@ -70,7 +71,7 @@ pub fn measure(
                     gpu_ms.push(started.elapsed().as_secs_f64() * 1e3);
                 }
             }
-            let (ms, size) = visage::app::cpu_viewport_frame(scene, &shading, viewport);
+            let (ms, size) = visage::app::cpu_viewport_frame(scene, &shading, viewport, &mut spare);
             cpu_size = size;
             if k > 0 {
                 cpu_ms.push(ms);

@@ -61,6 +61,8 @@ pub fn measure(
             let (mut raster, mut shade, mut metrics, mut frame, mut cpu_frame) =
                 (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
             let mut figures = None;
+            // A frame untimed first: the pipelines' first use compiles them.
+            gpu.render(scene, size, size, &shading)?;
             for _ in 0..repeat {
                 let drawn = gpu.render(scene, size, size, &shading)?;
                 frame.push(drawn.frame_ms);

@@ -673,6 +673,8 @@ impl GpuRenderer {
             }
             _ => None,
         };
+        // Exact Phong is its own reference: shaded once.
+        let phong_itself = shading.mode == ShadingMode::Phong;
         let mut sums = RegionSums::default();
         let mut times = timer.map(|_| [0.0; 3]);
         let mut frame = reads
@@ -725,7 +727,7 @@ impl GpuRenderer {
                 &t.g,
                 reference,
                 true,
-                None,
+                timer.filter(|_| phong_itself).map(|t| t.slot(1)),
             );
             queue.submit([encoder.finish()]);
             if let (Some(base), Some(aux)) = (&base, &t.aux) {
@@ -745,24 +747,30 @@ impl GpuRenderer {
                 queue.submit([encoder.finish()]);
             }
             let mut encoder = device.create_command_encoder(&Default::default());
-            *planned = passes.record(
-                device,
-                queue,
-                &mut encoder,
-                scene,
-                shading,
-                mesh,
-                &t.g,
-                &t.out,
-                true,
-                timer.map(|t| t.slot(1)),
-            );
+            let test = if phong_itself {
+                *planned = false;
+                reference
+            } else {
+                *planned = passes.record(
+                    device,
+                    queue,
+                    &mut encoder,
+                    scene,
+                    shading,
+                    mesh,
+                    &t.g,
+                    &t.out,
+                    true,
+                    timer.map(|t| t.slot(1)),
+                );
+                &t.out
+            };
             metrics.record(
                 device,
                 queue,
                 &mut encoder,
                 &t.g,
-                &t.out,
+                test,
                 reference,
                 heatmap,
                 timer.map(|t| t.slot(2)),
@@ -773,7 +781,7 @@ impl GpuRenderer {
                     _ => reference,
                 };
                 let sources = Sources {
-                    test: &t.out,
+                    test,
                     left,
                     heat,
                     mesh,
@@ -792,7 +800,7 @@ impl GpuRenderer {
                 timer.map(|t| t.read(device, queue, 3)).transpose()?,
             );
             if let Some(frame) = &mut frame {
-                read_rows(device, queue, t, &t.out, true, frame)?;
+                read_rows(device, queue, t, test, true, frame)?;
             }
             if let Some(heat) = &mut heat {
                 heat.extend(metrics.read_heat_rows(device, queue, t.g.rows())?);
