@@ -273,6 +273,59 @@ fn bench_app_times_the_viewport_frame_on_both_renderers() {
 }
 
 #[test]
+fn analyze_locates_writes_and_reads_the_anthropometric_landmarks() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = visage(
+        &[
+            "analyze",
+            "--landmarks-out",
+            "l.csv",
+            "--landmarks-out",
+            "l.fcsv",
+            "--landmarks-out",
+            "l.pp",
+            "--json",
+            "l.json",
+            "--png",
+            "l.png",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(table.contains("| prn | pronasale | found |"), "{table}");
+    assert!(table.contains("| en_l | endocanthion (left) |"), "{table}");
+    let rows = read_json(dir.path(), "l.json");
+    assert!(rows.as_array().is_some_and(|r| r.len() >= 26), "{rows}");
+    let picture = image::open(dir.path().join("l.png")).expect("the picture");
+    assert_eq!(picture.width(), 3 * 640);
+    // A file read back: the tip moved by hand, the rest as located.
+    let csv = std::fs::read_to_string(dir.path().join("l.csv")).expect("the CSV");
+    let moved: String = csv
+        .lines()
+        .map(|l| match l.strip_prefix("prn,") {
+            Some(_) => "prn,1,2,3".to_string(),
+            None => l.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    std::fs::write(dir.path().join("moved.csv"), moved).expect("writes");
+    let out = visage(&["analyze", "--landmarks", "moved.csv"], dir.path());
+    assert!(out.status.success(), "{}", stderr(&out));
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(table.contains("| prn | pronasale | placed | 1.0 | 2.0 | 3.0 |"), "{table}");
+    // Bad input: exit 2, the file and the problem named.
+    std::fs::write(dir.path().join("bad.csv"), "name,x,y,z\nnose,1,2,3\n").expect("writes");
+    let out = visage(&["analyze", "--landmarks", "bad.csv"], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert!(err.contains("bad.csv") && err.contains("line 2") && err.contains("nose"), "{err}");
+    let out = visage(&["analyze", "--landmarks-out", "l.txt"], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains(".fcsv"), "{}", stderr(&out));
+}
+
+#[test]
 fn compare_reports_every_mode() {
     let dir = tempfile::tempdir().expect("temp dir");
     let out = visage(

@@ -1,5 +1,6 @@
 //! The command line: thin subcommands over `visage-core`.
 
+mod analyze;
 mod bench;
 mod bench_app;
 mod bench_gpu;
@@ -53,6 +54,10 @@ pub enum Command {
     /// Apply surgical procedure presets; export the edited mesh, session, measurements.
     #[command(allow_negative_numbers = true)]
     Sculpt(sculpt::SculptArgs),
+    /// The face's anthropometric landmarks (Farkas): located or read, tabled, written
+    /// as CSV, 3D Slicer .fcsv or MeshLab .pp, and drawn.
+    #[command(allow_negative_numbers = true)]
+    Analyze(analyze::AnalyzeArgs),
     /// Regenerate the README's pictures into a folder, headlessly.
     Screenshot(screenshot::ScreenshotArgs),
     /// Loop-subdivide a mesh (×4 triangles a step) and export it: a face as dense as a
@@ -64,6 +69,7 @@ pub enum Command {
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Some(Command::Render(args)) => render::run(&args),
+        Some(Command::Analyze(args)) => analyze::run(&args),
         Some(Command::Compare(args)) => compare::run(&args),
         Some(Command::Bench(args)) => bench::run(&args),
         Some(Command::Datapath(args)) => datapath::run(&args),

@@ -5,6 +5,7 @@
 //! One way through: file → [`mesh::Mesh`] → [`scene::Scene`] → [`raster`] (G-buffer)
 //! → [`shading`] → [`frame::Frame`] → PNG, metrics.
 
+pub mod anthropometry;
 pub mod color;
 pub mod datapath;
 pub mod frame;

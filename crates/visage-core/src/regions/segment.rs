@@ -180,13 +180,120 @@ pub struct Segmentation {
 
 /// The anterior envelope of the mid-sagittal section: the largest `f` per millimetre
 /// of `u`.
-struct Profile {
-    u0: f32,
-    f: Vec<f32>,
+pub(crate) struct Profile {
+    pub(crate) u0: f32,
+    pub(crate) f: Vec<f32>,
+}
+
+/// A point of the midline profile: height `u` and forwardness `f` (face frame, mm);
+/// `found` where the profile shows it (a local extreme), not a typical offset.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ProfilePoint {
+    pub(crate) u: f32,
+    pub(crate) f: f32,
+    pub(crate) found: bool,
+}
+
+/// The midline landmarks the profile shows, top to bottom.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Midline {
+    pub(crate) brow: ProfilePoint,
+    pub(crate) nasion: ProfilePoint,
+    pub(crate) tip: ProfilePoint,
+    pub(crate) subnasale: ProfilePoint,
+    pub(crate) upper_lip: ProfilePoint,
+    pub(crate) stomion: ProfilePoint,
+    pub(crate) lower_lip: ProfilePoint,
+    pub(crate) mentolabial: ProfilePoint,
+    pub(crate) pogonion: ProfilePoint,
+    pub(crate) menton: ProfilePoint,
+}
+
+impl Midline {
+    /// The midline landmarks of `profile`.
+    pub(crate) fn of(profile: &Profile) -> Result<Midline, SegmentError> {
+        if profile.f.len() < 120 {
+            return Err(SegmentError::NoFace(format!(
+                "the midline is only {} mm tall",
+                profile.f.len()
+            )));
+        }
+        let top = profile.top();
+        let (u, f) = profile
+            .extreme(top - 230.0, top - 70.0, true)
+            .ok_or_else(|| SegmentError::NoFace("no nose tip on the midline profile".into()))?;
+        let tip = ProfilePoint { u, f, found: true };
+        // Down the profile from the nose tip: subnasale, upper lip, mouth, lower lip,
+        // mentolabial fold, chin; each a local extreme, or a typical offset where a
+        // face shows none (a flat fold).
+        let local =
+            |lo: f32, hi: f32, max: bool, fallback: f32| match profile.local_extreme(lo, hi, max) {
+                Some((u, f)) => ProfilePoint { u, f, found: true },
+                None => ProfilePoint {
+                    u: fallback,
+                    f: profile.at(fallback),
+                    found: false,
+                },
+            };
+        let subnasale = local(tip.u - 30.0, tip.u - 6.0, false, tip.u - 15.0);
+        let upper_lip = local(
+            subnasale.u - 20.0,
+            subnasale.u - 3.0,
+            true,
+            subnasale.u - 10.0,
+        );
+        let stomion = local(
+            upper_lip.u - 12.0,
+            upper_lip.u - 2.0,
+            false,
+            upper_lip.u - 6.0,
+        );
+        let lower_lip = local(stomion.u - 14.0, stomion.u - 2.0, true, stomion.u - 7.0);
+        let mentolabial = local(
+            lower_lip.u - 20.0,
+            lower_lip.u - 3.0,
+            false,
+            lower_lip.u - 9.0,
+        );
+        let pogonion = local(
+            mentolabial.u - 22.0,
+            mentolabial.u - 2.0,
+            true,
+            mentolabial.u - 8.0,
+        );
+        // Menton: below the most prominent point of the chin, where the profile turns
+        // back under the jaw.
+        let mut menton = pogonion.u;
+        while menton > profile.u0 + 1.0
+            && profile.at(menton - 1.0) > pogonion.f - 12.0
+            && menton > pogonion.u - 30.0
+        {
+            menton -= 1.0;
+        }
+        let menton = ProfilePoint {
+            u: menton,
+            f: profile.at(menton),
+            found: menton > profile.u0 + 1.0 && menton > pogonion.u - 30.0,
+        };
+        let nasion = local(tip.u + 18.0, tip.u + 60.0, false, tip.u + 35.0);
+        let brow = local(nasion.u + 4.0, nasion.u + 30.0, true, nasion.u + 12.0);
+        Ok(Midline {
+            brow,
+            nasion,
+            tip,
+            subnasale,
+            upper_lip,
+            stomion,
+            lower_lip,
+            mentolabial,
+            pogonion,
+            menton,
+        })
+    }
 }
 
 impl Profile {
-    fn of(mesh: &Mesh, frame_points: &[Vec3]) -> Profile {
+    pub(crate) fn of(mesh: &Mesh, frame_points: &[Vec3]) -> Profile {
         let mut points = Vec::new();
         for t in mesh.triangles.iter() {
             for k in 0..3 {
@@ -253,7 +360,7 @@ impl Profile {
         Profile { u0: lo, f: smooth }
     }
 
-    fn top(&self) -> f32 {
+    pub(crate) fn top(&self) -> f32 {
         self.u0 + self.f.len() as f32
     }
 
@@ -294,7 +401,7 @@ impl Profile {
             })
     }
 
-    fn at(&self, u: f32) -> f32 {
+    pub(crate) fn at(&self, u: f32) -> f32 {
         let i = ((u - self.u0).max(0.0) as usize).min(self.f.len().saturating_sub(1));
         self.f.get(i).copied().unwrap_or(0.0)
     }
@@ -322,42 +429,11 @@ fn find_landmarks(
     frame_points: &[Vec3],
 ) -> Result<Landmarks, SegmentError> {
     let profile = Profile::of(mesh, frame_points);
-    if profile.f.len() < 120 {
-        return Err(SegmentError::NoFace(format!(
-            "the midline is only {} mm tall",
-            profile.f.len()
-        )));
-    }
-    let top = profile.top();
+    let m = Midline::of(&profile)?;
     let no = |what: &str| SegmentError::NoFace(format!("no {what} on the midline profile"));
-    let tip = profile
-        .extreme(top - 230.0, top - 70.0, true)
-        .ok_or_else(|| no("nose tip"))?;
-    // Down the profile from the nose tip: subnasale, upper lip, mouth, lower lip,
-    // mentolabial fold, chin; each a local extreme, or a typical offset where a face
-    // shows none (a flat fold).
-    let local = |lo: f32, hi: f32, max: bool, fallback: f32| {
-        profile
-            .local_extreme(lo, hi, max)
-            .unwrap_or((fallback, profile.at(fallback)))
-    };
-    let sn = local(tip.0 - 30.0, tip.0 - 6.0, false, tip.0 - 15.0);
-    let ls = local(sn.0 - 20.0, sn.0 - 3.0, true, sn.0 - 10.0);
-    let st = local(ls.0 - 12.0, ls.0 - 2.0, false, ls.0 - 6.0);
-    let li = local(st.0 - 14.0, st.0 - 2.0, true, st.0 - 7.0);
-    let ml = local(li.0 - 20.0, li.0 - 3.0, false, li.0 - 9.0);
-    let pg = local(ml.0 - 22.0, ml.0 - 2.0, true, ml.0 - 8.0);
-    // Menton: below the most prominent point of the chin, where the profile turns
-    // back under the jaw.
-    let mut menton = pg.0;
-    while menton > profile.u0 + 1.0
-        && profile.at(menton - 1.0) > pg.1 - 12.0
-        && menton > pg.0 - 30.0
-    {
-        menton -= 1.0;
-    }
-    let nasion = local(tip.0 + 18.0, tip.0 + 60.0, false, tip.0 + 35.0);
-    let brow = local(nasion.0 + 4.0, nasion.0 + 30.0, true, nasion.0 + 12.0);
+    let at = |p: ProfilePoint| (p.u, p.f);
+    let (tip, sn, st, ml) = (at(m.tip), at(m.subnasale), at(m.stomion), at(m.mentolabial));
+    let (nasion, brow, menton) = (at(m.nasion), at(m.brow), m.menton.u);
     // Eyes: the deepest front surface 20–45 mm either side at about the nasion's height.
     let eye = |side: f32| -> Option<Vec3> {
         let cands: Vec<&Vec3> = frame_points
