@@ -295,8 +295,16 @@ fn analyze_locates_writes_and_reads_the_anthropometric_landmarks() {
     let table = String::from_utf8_lossy(&out.stdout);
     assert!(table.contains("| prn | pronasale | found |"), "{table}");
     assert!(table.contains("| en_l | endocanthion (left) |"), "{table}");
-    let rows = read_json(dir.path(), "l.json");
+    let report = read_json(dir.path(), "l.json");
+    let rows = &report["landmarks"];
     assert!(rows.as_array().is_some_and(|r| r.len() >= 26), "{rows}");
+    let measured = report["measurements"].as_array().expect("measurements");
+    assert_eq!(measured.len(), 13);
+    assert!(
+        measured.iter().all(|m| m["before"].as_f64().is_some()),
+        "{measured:?}"
+    );
+    assert!(table.contains("| nasofrontal angle (g–n–prn) |"), "{table}");
     let picture = image::open(dir.path().join("l.png")).expect("the picture");
     assert_eq!(picture.width(), 3 * 640);
     // A file read back: the tip moved by hand, the rest as located.
@@ -313,13 +321,56 @@ fn analyze_locates_writes_and_reads_the_anthropometric_landmarks() {
     let out = visage(&["analyze", "--landmarks", "moved.csv"], dir.path());
     assert!(out.status.success(), "{}", stderr(&out));
     let table = String::from_utf8_lossy(&out.stdout);
-    assert!(table.contains("| prn | pronasale | placed | 1.0 | 2.0 | 3.0 |"), "{table}");
+    assert!(
+        table.contains("| prn | pronasale | placed | 1.0 | 2.0 | 3.0 |"),
+        "{table}"
+    );
+    // A session: before and after its edit, the chin's measures changed, the eyes' not.
+    let out = visage(
+        &[
+            "sculpt",
+            "--procedure",
+            "chin.projection=4mm",
+            "--out",
+            "chin.obj",
+            "--session",
+            "chin.visage.json",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let out = visage(
+        &["analyze", "--session", "chin.visage.json", "--csv", "m.csv"],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        table.contains("| measurement | before | after | change |"),
+        "{table}"
+    );
+    let csv = std::fs::read_to_string(dir.path().join("m.csv")).expect("the CSV");
+    let change = |key: &str| -> f64 {
+        let row = csv
+            .lines()
+            .find(|l| l.starts_with(&format!("{key},")))
+            .unwrap_or_else(|| panic!("{key} in {csv}"));
+        row.split(',')
+            .nth(5)
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(f64::NAN)
+    };
+    assert!(change("facial_convexity").abs() > 0.5, "{csv}");
+    assert_eq!(change("intercanthal_width"), 0.0, "{csv}");
     // Bad input: exit 2, the file and the problem named.
     std::fs::write(dir.path().join("bad.csv"), "name,x,y,z\nnose,1,2,3\n").expect("writes");
     let out = visage(&["analyze", "--landmarks", "bad.csv"], dir.path());
     assert_eq!(out.status.code(), Some(2));
     let err = stderr(&out);
-    assert!(err.contains("bad.csv") && err.contains("line 2") && err.contains("nose"), "{err}");
+    assert!(
+        err.contains("bad.csv") && err.contains("line 2") && err.contains("nose"),
+        "{err}"
+    );
     let out = visage(&["analyze", "--landmarks-out", "l.txt"], dir.path());
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains(".fcsv"), "{}", stderr(&out));

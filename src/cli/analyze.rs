@@ -1,6 +1,7 @@
 //! `visage analyze`: the face's anthropometric landmarks (Farkas), located on the mesh
-//! or read from a file: a table, landmark files (CSV, 3D Slicer `.fcsv`, MeshLab `.pp`),
-//! JSON and a picture of where each lies.
+//! or read from a file, and the standard measurements against their normal bands;
+//! before and after the edits of a session. Tables, landmark files (CSV, 3D Slicer
+//! `.fcsv`, MeshLab `.pp`), JSON, CSV and a picture of where each landmark lies.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -10,10 +11,12 @@ use anyhow::Context;
 use clap::Args;
 use serde::Serialize;
 use visage_core::anthropometry::{
-    AnthroLandmarks, LandmarkFormat, LandmarkId, Status, landmark_picture, locate, read_landmarks,
-    write_landmarks,
+    AnthroLandmarks, Change, LandmarkFormat, LandmarkId, Status, compare_measurements,
+    landmark_picture, locate, read_landmarks, write_landmarks,
 };
-use visage_core::regions::segment;
+use visage_core::mesh::Mesh;
+use visage_core::regions::{MeshContext, segment};
+use visage_core::session::Session;
 
 use super::scene_args::SceneArgs;
 
@@ -22,6 +25,9 @@ use super::scene_args::SceneArgs;
 pub struct AnalyzeArgs {
     #[command(flatten)]
     pub scene: SceneArgs,
+    /// A session (`*.visage.json`): measure its mesh before and after its edits.
+    #[arg(long)]
+    pub session: Option<PathBuf>,
     /// Landmarks to use instead of locating them (CSV, .fcsv or .pp by the extension);
     /// those the file lacks are located.
     #[arg(long)]
@@ -30,12 +36,59 @@ pub struct AnalyzeArgs {
     /// units) by the extension; may be given more than once.
     #[arg(long = "landmarks-out")]
     pub landmarks_out: Vec<PathBuf>,
-    /// Write the landmarks as JSON here.
+    /// Write the landmarks and measurements as JSON here.
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Write the measurements as CSV here.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
     /// Draw the landmarks on the face (front, profile, three-quarter) into this PNG.
     #[arg(long)]
     pub png: Option<PathBuf>,
+}
+
+/// A measurement as JSON and CSV.
+#[derive(Serialize)]
+struct MeasurementRow {
+    key: &'static str,
+    name: &'static str,
+    unit: &'static str,
+    before: Option<f64>,
+    after: Option<f64>,
+    change: Option<f64>,
+    band_low: f64,
+    band_high: f64,
+    before_in_band: Option<bool>,
+    after_in_band: Option<bool>,
+    source: &'static str,
+}
+
+impl MeasurementRow {
+    fn of(c: &Change) -> MeasurementRow {
+        let (lo, hi, source) = c.measure.band();
+        let inside = |v: Option<f64>| v.map(|v| (lo..=hi).contains(&v));
+        MeasurementRow {
+            key: c.measure.key(),
+            name: c.measure.name(),
+            unit: c.measure.quantity().unit(),
+            before: c.before,
+            after: c.after,
+            change: c.delta(),
+            band_low: lo,
+            band_high: hi,
+            before_in_band: inside(c.before),
+            after_in_band: inside(c.after),
+            source,
+        }
+    }
+}
+
+/// Everything `visage analyze --json` writes.
+#[derive(Serialize)]
+struct Report {
+    mesh: String,
+    landmarks: Vec<LandmarkRow>,
+    measurements: Vec<MeasurementRow>,
 }
 
 /// A landmark as JSON.
@@ -57,12 +110,26 @@ fn format_of(path: &Path) -> anyhow::Result<LandmarkFormat> {
     })
 }
 
+/// The face to analyse: its mesh context, and the edited mesh when a session edits it.
+fn face(args: &AnalyzeArgs) -> anyhow::Result<(Arc<MeshContext>, Option<Mesh>)> {
+    let Some(path) = &args.session else {
+        return Ok((args.scene.context()?, None));
+    };
+    let session = Session::load(path)?;
+    let mesh = match &session.mesh_path {
+        Some(mesh) => Mesh::load(Path::new(mesh))?,
+        None => visage_core::mesh::default_face::default_face(),
+    };
+    let sculpt = session.restore(path, Arc::new(mesh))?;
+    Ok((Arc::clone(sculpt.context()), Some(sculpt.edited_mesh())))
+}
+
 /// Runs `visage analyze`.
 pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
     for path in &args.landmarks_out {
         format_of(path)?;
     }
-    let context = args.scene.context()?;
+    let (context, edited) = face(args)?;
     let mesh = context.mesh();
     let seg = segment(&context, None).with_context(|| mesh.source.clone())?;
     let mut landmarks = locate(&context, &seg.labels, &seg.landmarks, seg.plane)
@@ -74,13 +141,20 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
             .with_context(|| path.display().to_string())?;
         landmarks.points.extend(given.points);
     }
+    let after = edited.as_ref().map(|m| landmarks.on_mesh(m));
+    let changes = compare_measurements(&landmarks, after.as_ref().unwrap_or(&landmarks), seg.plane);
     print!("{}", table(&mesh.source, &landmarks));
+    print!("{}", measurement_table(&changes, after.is_some()));
     for path in &args.landmarks_out {
         let text = write_landmarks(&landmarks, format_of(path)?, &mesh.source);
         std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
     }
+    let rows: Vec<MeasurementRow> = changes.iter().map(MeasurementRow::of).collect();
+    if let Some(path) = &args.csv {
+        write_csv(path, &rows)?;
+    }
     if let Some(path) = &args.json {
-        let rows: Vec<LandmarkRow> = landmarks
+        let landmark_rows = landmarks
             .points
             .iter()
             .map(|(id, l)| LandmarkRow {
@@ -94,7 +168,12 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
                 mm: (l.position * landmarks.unit_mm).to_array(),
             })
             .collect();
-        std::fs::write(path, serde_json::to_string_pretty(&rows)?)
+        let report = Report {
+            mesh: mesh.source.clone(),
+            landmarks: landmark_rows,
+            measurements: rows,
+        };
+        std::fs::write(path, serde_json::to_string_pretty(&report)?)
             .with_context(|| format!("cannot write {}", path.display()))?;
     }
     if let Some(path) = &args.png {
@@ -106,6 +185,78 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
             .with_context(|| format!("cannot write {}", path.display()))?;
     }
     Ok(())
+}
+
+fn write_csv(path: &Path, rows: &[MeasurementRow]) -> anyhow::Result<()> {
+    let cell = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v}"));
+    let flag = |v: Option<bool>| v.map_or(String::new(), |v| v.to_string());
+    let mut s = String::from(
+        "key,name,unit,before,after,change,band_low,band_high,before_in_band,after_in_band,source\n",
+    );
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "{},\"{}\",{},{},{},{},{},{},{},{},\"{}\"",
+            r.key,
+            r.name,
+            r.unit,
+            cell(r.before),
+            cell(r.after),
+            cell(r.change),
+            r.band_low,
+            r.band_high,
+            flag(r.before_in_band),
+            flag(r.after_in_band),
+            r.source
+        );
+    }
+    std::fs::write(path, s).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// The measurement table in Markdown: before and after an edit, or the face alone.
+fn measurement_table(changes: &[Change], edited: bool) -> String {
+    let value = |v: Option<f64>, unit: &str| {
+        let digits = if unit.is_empty() { 3 } else { 1 };
+        v.map_or("–".to_string(), |v| format!("{v:.digits$}{unit}"))
+    };
+    let mark = |inside: Option<bool>| match inside {
+        Some(true) => "in band",
+        Some(false) => "OUT",
+        None => "–",
+    };
+    let mut s = String::from("\nMeasurements (profile ones in the mid-sagittal plane)\n\n");
+    if edited {
+        s.push_str("| measurement | before | after | change | normal band | before | after | source |\n|---|---|---|---|---|---|---|---|\n");
+    } else {
+        s.push_str("| measurement | value | normal band | | source |\n|---|---|---|---|---|\n");
+    }
+    for c in changes {
+        let (lo, hi, source) = c.measure.band();
+        let unit = c.measure.quantity().unit();
+        let inside = |v: Option<f64>| v.map(|v| (lo..=hi).contains(&v));
+        let band = format!("{lo} to {hi}{unit}");
+        if edited {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {band} | {} | {} | {source} |",
+                c.measure.name(),
+                value(c.before, unit),
+                value(c.after, unit),
+                value(c.delta(), unit),
+                mark(inside(c.before)),
+                mark(inside(c.after)),
+            );
+        } else {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {band} | {} | {source} |",
+                c.measure.name(),
+                value(c.before, unit),
+                mark(inside(c.before)),
+            );
+        }
+    }
+    s
 }
 
 fn status_word(status: Status) -> &'static str {

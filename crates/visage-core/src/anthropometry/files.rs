@@ -168,6 +168,7 @@ pub fn read_landmarks(
         let placed = Located {
             position,
             status: Status::Placed,
+            vertex: None,
         };
         match points.insert(id, placed) {
             Some(_) => Err(LandmarkIoError::Duplicate {

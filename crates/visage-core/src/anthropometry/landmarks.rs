@@ -216,6 +216,8 @@ pub struct Located {
     pub position: Vec3,
     /// How it was had.
     pub status: Status,
+    /// The vertex it lies on, which carries it through an edit.
+    pub vertex: Option<u32>,
 }
 
 /// The landmarks of one face: those the mesh shows (found or estimated); a landmark
@@ -247,8 +249,21 @@ impl AnthroLandmarks {
             Located {
                 position,
                 status: Status::Placed,
+                vertex: None,
             },
         );
+    }
+
+    /// The same landmarks on `edited`, an edit of the mesh they were located on: each
+    /// on a vertex moves with it, the others stay.
+    pub fn on_mesh(&self, edited: &Mesh) -> AnthroLandmarks {
+        let mut out = self.clone();
+        for l in out.points.values_mut() {
+            if let Some(p) = l.vertex.and_then(|v| edited.positions.get(v as usize)) {
+                l.position = *p;
+            }
+        }
+        out
     }
 }
 
@@ -284,12 +299,12 @@ struct Surface<'a> {
 }
 
 impl Surface<'_> {
-    /// The vertex nearest the frame point `c`, as a model position.
-    fn snap(&self, c: Vec3) -> Vec3 {
+    /// The vertex nearest the frame point `c`, with its model position.
+    fn snap(&self, c: Vec3) -> (Vec3, Option<u32>) {
         let mesh = self.context.mesh();
         match self.context.index().nearest(self.frame.mm_from_local(c)) {
-            Some((v, _)) => mesh.positions[v],
-            None => self.frame.mm_from_local(c) / mesh.unit_mm,
+            Some((v, _)) => (mesh.positions[v], Some(v as u32)),
+            None => (self.frame.mm_from_local(c) / mesh.unit_mm, None),
         }
     }
 
@@ -358,14 +373,20 @@ pub fn locate(
         unit_mm: mesh.unit_mm,
     };
     let mut put = |point: Point, side: Option<Side>, c: Vec3, found: bool| {
-        let position = surface.snap(c);
+        let (position, vertex) = surface.snap(c);
         let status = if found {
             Status::Found
         } else {
             Status::Estimated
         };
-        out.points
-            .insert(LandmarkId { point, side }, Located { position, status });
+        out.points.insert(
+            LandmarkId { point, side },
+            Located {
+                position,
+                status,
+                vertex,
+            },
+        );
     };
     let mid = |p: ProfilePoint| Vec3::new(0.0, p.u, p.f);
     for (point, p) in [
