@@ -318,9 +318,17 @@ fn analyze_locates_writes_and_reads_the_anthropometric_landmarks() {
         .collect::<Vec<_>>()
         .join("\n");
     std::fs::write(dir.path().join("moved.csv"), moved).expect("writes");
-    let out = visage(&["analyze", "--landmarks", "moved.csv"], dir.path());
+    let out = visage(
+        &["analyze", "--landmarks", "moved.csv", "--asymmetry"],
+        dir.path(),
+    );
     assert!(out.status.success(), "{}", stderr(&out));
     let table = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        table.contains("Asymmetry against the mirror image"),
+        "{table}"
+    );
+    assert!(table.contains("| cheeks |"), "{table}");
     assert!(
         table.contains("| prn | pronasale | placed | 1.0 | 2.0 | 3.0 |"),
         "{table}"

@@ -42,6 +42,10 @@ pub struct AnalyzeArgs {
     /// Write the measurements as CSV here.
     #[arg(long)]
     pub csv: Option<PathBuf>,
+    /// Also measure the face's asymmetry against its mirror image registered by ICP:
+    /// RMS, 95th percentile and peak, overall and per region.
+    #[arg(long)]
+    pub asymmetry: bool,
     /// Draw the landmarks on the face (front, profile, three-quarter) into this PNG.
     #[arg(long)]
     pub png: Option<PathBuf>,
@@ -145,6 +149,10 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
     let changes = compare_measurements(&landmarks, after.as_ref().unwrap_or(&landmarks), seg.plane);
     print!("{}", table(&mesh.source, &landmarks));
     print!("{}", measurement_table(&changes, after.is_some()));
+    if args.asymmetry {
+        let a = visage_core::anthropometry::asymmetry(&context, &seg.labels, seg.plane);
+        print!("{}", asymmetry_table(&a));
+    }
     for path in &args.landmarks_out {
         let text = write_landmarks(&landmarks, format_of(path)?, &mesh.source);
         std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
@@ -211,6 +219,34 @@ fn write_csv(path: &Path, rows: &[MeasurementRow]) -> anyhow::Result<()> {
         );
     }
     std::fs::write(path, s).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// The asymmetry table in Markdown.
+fn asymmetry_table(a: &visage_core::anthropometry::Asymmetry) -> String {
+    let r = &a.registration;
+    let mut s = format!(
+        "\nAsymmetry against the mirror image (ICP: {} iterations, RMS {:.3} mm{})\n\nOverall: RMS {:.2} mm, 95th percentile {:.2} mm\n\n| region | RMS mm | p95 mm | peak mm |\n|---|---|---|---|\n",
+        r.iterations,
+        r.rms_mm,
+        if r.converged {
+            ""
+        } else {
+            ", not converged: read with care"
+        },
+        a.rms_mm,
+        a.p95_mm
+    );
+    for (region, v) in &a.regions {
+        let _ = writeln!(
+            s,
+            "| {} | {:.2} | {:.2} | {:+.2} |",
+            region.name(),
+            v.rms_mm,
+            v.p95_mm,
+            v.peak_mm
+        );
+    }
+    s
 }
 
 /// The measurement table in Markdown: before and after an edit, or the face alone.

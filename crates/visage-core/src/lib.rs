@@ -17,6 +17,7 @@ pub mod mesh;
 pub mod metrics;
 pub mod raster;
 pub mod regions;
+pub mod registration;
 pub mod render;
 pub mod scene;
 pub mod sculpt;

@@ -1,12 +1,15 @@
 //! Clinical anthropometry: Farkas's named landmarks located on a face mesh, their
 //! files (CSV, 3D Slicer `.fcsv`, MeshLab `.pp`) and pictures, and the standard
-//! measurements with their normal bands, before and after an edit.
+//! measurements with their normal bands, before and after an edit; and the face's
+//! asymmetry against its registered mirror image.
 
+mod asymmetry;
 mod files;
 mod landmarks;
 mod measurements;
 mod picture;
 
+pub use asymmetry::{Asymmetry, RegionAsymmetry, asymmetry};
 pub use files::{LandmarkFormat, LandmarkIoError, read_landmarks, write_landmarks};
 pub use landmarks::{AnthroLandmarks, LandmarkId, Located, Point, Side, Status, locate};
 pub use measurements::{Change, Measure, Quantity, Value, compare_measurements, measurements};
