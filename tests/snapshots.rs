@@ -97,6 +97,20 @@ fn gpu_harness(settings: Settings) -> Harness<'static, VisageApp> {
         })
 }
 
+/// Of the viewport's middle in two windows' pictures, the pixels more than 3 levels
+/// apart, and the pixels compared.
+fn viewport_pixels_off(a: &image::RgbaImage, b: &image::RgbaImage) -> (usize, usize) {
+    let (mut off, mut compared) = (0, 0);
+    for y in 100..700 {
+        for x in 400..900 {
+            let (p, q) = (a.get_pixel(x, y), b.get_pixel(x, y));
+            compared += 1;
+            off += usize::from(p.0.iter().zip(q.0).any(|(u, v)| u.abs_diff(v) > 3));
+        }
+    }
+    (off, compared)
+}
+
 #[test]
 fn the_gpu_renderer_draws_the_viewport_on_the_windows_device() {
     let mut h = gpu_harness(Settings {
@@ -116,14 +130,7 @@ fn the_gpu_renderer_draws_the_viewport_on_the_windows_device() {
     let mut cpu = harness(settings());
     settle(&mut cpu);
     let cpu_window = cpu.render().expect("the CPU window");
-    let (mut off, mut compared) = (0, 0);
-    for y in 100..700 {
-        for x in 400..900 {
-            let (a, b) = (gpu_window.get_pixel(x, y), cpu_window.get_pixel(x, y));
-            compared += 1;
-            off += usize::from(a.0.iter().zip(b.0).any(|(p, q)| p.abs_diff(q) > 3));
-        }
-    }
+    let (off, compared) = viewport_pixels_off(&gpu_window, &cpu_window);
     assert!(
         off * 100 < compared,
         "{off} of {compared} viewport pixels differ from the CPU's by more than 3 levels"
@@ -148,14 +155,7 @@ fn the_gpu_renderer_draws_the_viewport_on_the_windows_device() {
         settle(&mut cpu);
         assert!(h.state().gpu_shown(), "{view:?} is drawn on the GPU");
         let (gpu_window, cpu_window) = (h.render().expect("GPU"), cpu.render().expect("CPU"));
-        let (mut off, mut compared) = (0, 0);
-        for y in 100..700 {
-            for x in 400..900 {
-                let (a, b) = (gpu_window.get_pixel(x, y), cpu_window.get_pixel(x, y));
-                compared += 1;
-                off += usize::from(a.0.iter().zip(b.0).any(|(p, q)| p.abs_diff(q) > 3));
-            }
-        }
+        let (off, compared) = viewport_pixels_off(&gpu_window, &cpu_window);
         eprintln!("{view:?}: {off} of {compared} pixels differ by more than 3 levels");
         assert!(
             off * 100 < compared,

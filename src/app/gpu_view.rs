@@ -176,8 +176,10 @@ impl GpuViewport {
     ) {
         let (colour, labels): (ColourMap, [String; 3]) = match (view, &self.last, edit) {
             (ViewKind::Heatmap, Some(f), _) => {
-                let max =
-                    visage_core::heatmap::scale_max(HEATMAP, f.metrics.overall.max_err_lsb as f32);
+                let max = visage_core::heatmap::scale_max(
+                    visage_core::heatmap::HeatmapScale::VIEWPORT,
+                    f.metrics.overall.max_err_lsb as f32,
+                );
                 let colour: ColourMap = |t| visage_core::heatmap::colour_at(t).0;
                 (
                     colour,
@@ -236,12 +238,6 @@ impl GpuViewport {
 /// A colour map over its scale's positions 0–1.
 type ColourMap = fn(f64) -> [u8; 3];
 
-/// The app's heatmap scale: logarithmic up to the frame's largest error.
-const HEATMAP: visage_core::heatmap::HeatmapScale = visage_core::heatmap::HeatmapScale {
-    max_lsb: None,
-    log: true,
-};
-
 /// The overlay's lines for a GPU picture of `size` drawn on `adapter`.
 fn frame_lines(adapter: &str, size: [u32; 2], mode: ShadingMode, f: &GpuViewFrame) -> Vec<String> {
     let timed = match (f.raster_ms, f.shade_ms, f.metrics_ms) {
@@ -265,30 +261,14 @@ fn frame_lines(adapter: &str, size: [u32; 2], mode: ShadingMode, f: &GpuViewFram
     ]
 }
 
-/// A screenshot of the viewport drawn by the GPU renderer.
-pub struct GpuShot {
-    /// The scene as the viewport shows it.
-    pub scene: Scene,
-    /// The mode's shading.
-    pub shading: Shading,
-    /// The view.
-    pub view: ViewKind,
-    /// Split position of split views, 0–1.
-    pub split: f32,
-    /// Regions the region view leaves untinted.
-    pub hidden: [bool; 8],
-    /// The edit, for its views.
-    pub edit: Option<EditSnapshot>,
-    /// Pixel size.
-    pub size: [u32; 2],
-    /// Burn the overlay lines in.
-    pub overlays: bool,
-}
-
-/// Draws `shot` with a renderer of its own on `gpu` (the window's device, off the UI
+/// Draws the view `shot` asks for with a renderer of its own on `gpu` (the window's device, off the UI
 /// thread): the picture in strips where it is larger than a pass, the view's legend
 /// along its bottom, the overlay burnt in when asked.
-pub fn gpu_screenshot(gpu: Gpu, shot: &GpuShot) -> Result<image::RgbImage, String> {
+pub fn gpu_screenshot(
+    gpu: Gpu,
+    shot: &super::render_worker::RenderRequest,
+    overlays: bool,
+) -> Result<image::RgbImage, String> {
     let adapter = gpu.describe();
     let mut renderer = GpuRenderer::try_new(gpu).map_err(|e| e.to_string())?;
     let view = gpu_view(shot.view, shot.split, shot.hidden, shot.edit.as_ref());
@@ -301,15 +281,17 @@ pub fn gpu_screenshot(gpu: Gpu, shot: &GpuShot) -> Result<image::RgbImage, Strin
             before,
             signed_mm: &e.measurements.signed_mm,
         });
-    let [w, h] = shot.size;
+    let (w, h) = (shot.width, shot.height);
     let frame = renderer
         .render_view(&shot.scene, w, h, &shot.shading, view, inputs)
         .map_err(|e| e.to_string())?;
     let mut img = renderer.read_picture().map_err(|e| e.to_string())?;
     match (shot.view, &shot.edit) {
         (ViewKind::Heatmap, _) if h > 2 * visage_core::heatmap::LEGEND_PX => {
-            let max =
-                visage_core::heatmap::scale_max(HEATMAP, frame.metrics.overall.max_err_lsb as f32);
+            let max = visage_core::heatmap::scale_max(
+                visage_core::heatmap::HeatmapScale::VIEWPORT,
+                frame.metrics.overall.max_err_lsb as f32,
+            );
             visage_core::heatmap::draw_legend(
                 &mut img,
                 h - visage_core::heatmap::LEGEND_PX,
@@ -329,10 +311,10 @@ pub fn gpu_screenshot(gpu: Gpu, shot: &GpuShot) -> Result<image::RgbImage, Strin
         }
         _ => {}
     }
-    if shot.overlays {
+    if overlays {
         super::render_worker::burn_in(
             &mut img,
-            &frame_lines(&adapter, shot.size, shot.shading.mode, &frame),
+            &frame_lines(&adapter, [w, h], shot.shading.mode, &frame),
         );
     }
     Ok(img)

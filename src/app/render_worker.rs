@@ -407,12 +407,7 @@ pub fn compose(set: &RenderSet, view: ViewKind, split_at: f32, hidden: [bool; 8]
     match view {
         ViewKind::Image => mode.frame.to_srgb8(),
         ViewKind::Heatmap => {
-            // Log scale: the few large errors and the many small ones both show.
-            let scale = HeatmapScale {
-                max_lsb: None,
-                log: true,
-            };
-            let map = heatmap(&mode.frame, &set.phong.frame, scale);
+            let map = heatmap(&mode.frame, &set.phong.frame, HeatmapScale::VIEWPORT);
             image::imageops::resize(
                 &map,
                 mode.frame.width,

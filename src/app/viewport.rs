@@ -9,7 +9,7 @@ use visage_core::Renderer;
 use visage_core::regions::Region;
 use visage_core::sculpt::EditSnapshot;
 
-use super::gpu_view::{Drawn, GpuShot, GpuViewport, gpu_screenshot};
+use super::gpu_view::{Drawn, GpuViewport, gpu_screenshot};
 use super::render_worker::{
     Export, ExportKind, RenderRequest, RenderSet, RenderWorker, Reply, SIMULATION_LABEL, compose,
     export, overlay_lines, render_set, save_png,
@@ -339,27 +339,22 @@ impl Viewport {
             _ => None,
         };
         if let Some(gpu) = device {
-            let shot = GpuShot {
-                scene: request.scene.clone(),
-                shading: request.shading.clone(),
-                view: request.view,
-                split: request.split,
-                hidden: request.hidden,
-                edit: request.edit.clone(),
-                size: [w, h],
-                overlays: what.overlays,
-            };
-            let (seq, path) = (request.seq, what.path);
+            let (seq, path, overlays) = (request.seq, what.path, what.overlays);
             let spawned = std::thread::Builder::new()
                 .name("visage-gpu-export".into())
                 .spawn(move || Reply::Exported {
                     seq,
-                    result: gpu_screenshot(gpu, &shot).and_then(|img| save_png(&img, path)),
+                    result: gpu_screenshot(gpu, &request, overlays)
+                        .and_then(|img| save_png(&img, path)),
                 });
-            if let Ok(handle) = spawned {
-                self.gpu_exports.push((seq, handle));
-                return;
+            match spawned {
+                Ok(handle) => self.gpu_exports.push((seq, handle)),
+                Err(e) => self.inline.push(Reply::Exported {
+                    seq,
+                    result: Err(format!("cannot start the GPU screenshot: {e}")),
+                }),
             }
+            return;
         }
         self.submit(request);
     }

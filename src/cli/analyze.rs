@@ -11,8 +11,8 @@ use anyhow::Context;
 use clap::Args;
 use serde::Serialize;
 use visage_core::anthropometry::{
-    AnthroLandmarks, Change, LandmarkFormat, LandmarkId, Status, compare_measurements,
-    landmark_picture, locate, read_landmarks, write_landmarks,
+    AnthroLandmarks, Change, LandmarkFormat, LandmarkId, compare_measurements, landmark_picture,
+    locate, read_landmarks, write_landmarks,
 };
 use visage_core::mesh::Mesh;
 use visage_core::regions::{MeshContext, segment};
@@ -168,11 +168,8 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
             .map(|(id, l)| LandmarkRow {
                 label: id.label(),
                 name: id.point.name(),
-                side: id.side.map(|s| match s {
-                    visage_core::anthropometry::Side::Left => "left",
-                    visage_core::anthropometry::Side::Right => "right",
-                }),
-                status: status_word(l.status),
+                side: id.side.map(|s| s.word()),
+                status: l.status.word(),
                 mm: (l.position * landmarks.unit_mm).to_array(),
             })
             .collect();
@@ -295,14 +292,6 @@ fn measurement_table(changes: &[Change], edited: bool) -> String {
     s
 }
 
-fn status_word(status: Status) -> &'static str {
-    match status {
-        Status::Found => "found",
-        Status::Estimated => "estimated",
-        Status::Placed => "placed",
-    }
-}
-
 /// The landmark table in Markdown: every Farkas landmark, located or not.
 fn table(source: &str, landmarks: &AnthroLandmarks) -> String {
     let mut s = format!(
@@ -311,8 +300,7 @@ fn table(source: &str, landmarks: &AnthroLandmarks) -> String {
     for id in LandmarkId::all() {
         let name = match id.side {
             None => id.point.name().to_string(),
-            Some(visage_core::anthropometry::Side::Left) => format!("{} (left)", id.point.name()),
-            Some(visage_core::anthropometry::Side::Right) => format!("{} (right)", id.point.name()),
+            Some(side) => format!("{} ({})", id.point.name(), side.word()),
         };
         match (landmarks.points.get(&id), landmarks.mm(id)) {
             (Some(l), Some(p)) => {
@@ -320,7 +308,7 @@ fn table(source: &str, landmarks: &AnthroLandmarks) -> String {
                     s,
                     "| {} | {name} | {} | {:.1} | {:.1} | {:.1} |",
                     id.label(),
-                    status_word(l.status),
+                    l.status.word(),
                     p.x,
                     p.y,
                     p.z

@@ -15,6 +15,15 @@ pub struct HeatmapScale {
     pub log: bool,
 }
 
+impl HeatmapScale {
+    /// The app's heatmap view: a log scale up to the frame's largest error, so the few
+    /// large errors and the many small ones both show.
+    pub const VIEWPORT: HeatmapScale = HeatmapScale {
+        max_lsb: None,
+        log: true,
+    };
+}
+
 /// Height of the legend strip below the image, pixels.
 pub const LEGEND_PX: u32 = 28;
 

@@ -2,39 +2,62 @@
 //! that best maps one point set onto another, and trimmed iterative closest points
 //! (ICP) of points onto a surface. Asymmetry and scan-to-scan comparison build on it.
 
+use std::borrow::Cow;
+
 use glam::{Mat3, Mat4, Quat, Vec3};
 use rayon::prelude::*;
 
-use crate::regions::{Topology, VertexIndex};
+use crate::regions::{MeshContext, Topology, VertexIndex};
 
-/// A triangle surface in millimetres, for closest-point queries: positions of its own
-/// over a mesh's triangles and vertex rings (`topology`, the same vertices).
+/// A triangle surface in millimetres, for closest-point queries: positions and their
+/// nearest-vertex index over a mesh's triangles and vertex rings (`topology`, the same
+/// vertices). A mesh's own surface borrows what its [`MeshContext`] already built.
 pub struct Surface<'a> {
-    positions_mm: Vec<Vec3>,
+    positions_mm: Cow<'a, [Vec3]>,
     triangles: &'a [[u32; 3]],
     topology: &'a Topology,
-    index: VertexIndex,
+    index: Index<'a>,
+}
+
+/// A surface's nearest-vertex index: its mesh context's, or one of its own.
+enum Index<'a> {
+    Shared(&'a VertexIndex),
+    Own(VertexIndex),
 }
 
 impl<'a> Surface<'a> {
-    /// The surface of `triangles` over `positions_mm`, with `topology`'s vertex rings.
-    pub fn new(
-        positions_mm: Vec<Vec3>,
-        triangles: &'a [[u32; 3]],
-        topology: &'a Topology,
-    ) -> Surface<'a> {
+    /// The surface of `context`'s mesh, on the context's positions and index.
+    pub fn of(context: &'a MeshContext) -> Surface<'a> {
         Surface {
-            index: VertexIndex::new(&positions_mm),
-            positions_mm,
-            triangles,
-            topology,
+            positions_mm: Cow::Borrowed(&context.topology().positions_mm),
+            triangles: &context.mesh().triangles,
+            topology: context.topology(),
+            index: Index::Shared(context.index()),
+        }
+    }
+
+    /// `context`'s mesh triangles over other positions (moved or mirrored vertices),
+    /// indexed anew.
+    pub fn moved(context: &'a MeshContext, positions_mm: Vec<Vec3>) -> Surface<'a> {
+        Surface {
+            index: Index::Own(VertexIndex::new(&positions_mm)),
+            positions_mm: Cow::Owned(positions_mm),
+            triangles: &context.mesh().triangles,
+            topology: context.topology(),
+        }
+    }
+
+    fn index(&self) -> &VertexIndex {
+        match &self.index {
+            Index::Shared(index) => index,
+            Index::Own(index) => index,
         }
     }
 
     /// The point of the surface closest to `p`, searched on the triangles around the
     /// nearest vertex and around its ring's vertices, with the triangle it lies on.
     pub fn closest(&self, p: Vec3) -> Option<(Vec3, u32)> {
-        let (v, _) = self.index.nearest(p)?;
+        let (v, _) = self.index().nearest(p)?;
         let mut best: Option<(Vec3, u32, f32)> = None;
         let ring = std::iter::once(v as u32).chain(self.topology.neighbours(v).iter().copied());
         for u in ring {

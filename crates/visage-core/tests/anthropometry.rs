@@ -67,27 +67,12 @@ fn faces() -> Vec<Located> {
     out
 }
 
-const MIDLINE: [Point; 12] = [
-    Point::Glabella,
-    Point::Nasion,
-    Point::Pronasale,
-    Point::Columella,
-    Point::Subnasale,
-    Point::LabialeSuperius,
-    Point::Stomion,
-    Point::LabialeInferius,
-    Point::Sublabiale,
-    Point::Pogonion,
-    Point::Gnathion,
-    Point::Menton,
-];
-
 #[test]
 fn midline_landmarks_lie_on_the_surface_on_the_midline_in_order() {
     for face in faces() {
         let index = face.context.index();
         let mut above: Option<(Point, f32)> = None;
-        for point in MIDLINE {
+        for point in Point::ALL.into_iter().filter(|p| !p.is_paired()) {
             let p = face
                 .landmarks
                 .midline_mm(point)

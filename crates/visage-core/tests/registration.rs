@@ -66,7 +66,7 @@ fn icp_recovers_a_known_rigid_transform_of_the_default_face() {
     let mesh = Arc::new(visage_core::mesh::default_face::default_face());
     let context = MeshContext::new(Arc::clone(&mesh));
     let topology = context.topology();
-    let target = Surface::new(topology.positions_mm.clone(), &mesh.triangles, topology);
+    let target = Surface::of(&context);
     // The face moved by 8° and 10 mm: ICP must bring it back.
     let truth = known(8.0, Vec3::new(6.0, -5.0, 6.0));
     let moved: Vec<Vec3> = topology

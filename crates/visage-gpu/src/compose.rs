@@ -8,7 +8,7 @@ use bytemuck::{Pod, Zeroable};
 use visage_core::Scene;
 use visage_core::regions::Region;
 
-use crate::gbuffer::{GTargets, entry};
+use crate::gbuffer::{GTargets, entry, view_entry};
 use crate::mesh_buffers::MeshBuffers;
 use crate::shade::{
     READ, ShadeTargets, buffer_entry, compute_pipeline, dispatch, shader_module, texture_entry,
@@ -283,14 +283,8 @@ impl ComposePass {
                 entry(1, &sources.test.colour),
                 entry(2, &sources.left.colour),
                 entry(3, sources.heat),
-                wgpu::BindGroupEntry {
-                    binding: 4,
-                    resource: wgpu::BindingResource::TextureView(&g.id),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 5,
-                    resource: wgpu::BindingResource::TextureView(&picture.storage),
-                },
+                view_entry(4, &g.id),
+                view_entry(5, &picture.storage),
                 entry(6, &sources.mesh.positions),
                 entry(7, &sources.mesh.indices),
                 entry(8, &self.signed_mm),

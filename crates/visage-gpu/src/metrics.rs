@@ -8,7 +8,7 @@ use visage_core::heatmap::{self, HeatmapScale};
 use visage_core::metrics::{ErrorStats, ErrorSums};
 
 use crate::GpuError;
-use crate::gbuffer::{GTargets, entry};
+use crate::gbuffer::{GTargets, entry, view_entry};
 use crate::readback;
 use crate::shade::{
     READ, ShadeTargets, WRITE, buffer_entry, compute_pipeline, dispatch, shader_module,
@@ -200,10 +200,7 @@ impl MetricsPass {
                 entry(2, &reference.colour),
                 entry(3, &test.intensity),
                 entry(4, &reference.intensity),
-                wgpu::BindGroupEntry {
-                    binding: 5,
-                    resource: wgpu::BindingResource::TextureView(&g.id),
-                },
+                view_entry(5, &g.id),
                 entry(6, rows),
                 entry(7, &self.totals),
                 entry(8, heat),

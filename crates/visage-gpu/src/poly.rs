@@ -7,7 +7,7 @@ use visage_core::shading::fastmath::Power;
 use visage_core::shading::{EXACT_RUN_PX, Eval, NodeSet, PlanCosts, SurfaceTerms, fixed_set};
 use visage_core::{Scene, Shading, ShadingMode};
 
-use crate::gbuffer::{GTargets, entry, mat3_columns};
+use crate::gbuffer::{GTargets, entry, mat3_columns, view_entry};
 use crate::mesh_buffers::MeshBuffers;
 use crate::shade::{
     READ, ShadeLayout, ShadePipeline, WRITE, buffer_entry, texture_entry, uniform_buffer,
@@ -250,10 +250,7 @@ impl PolyPass {
                 entry(2, &mesh.normals),
                 entry(3, &mesh.indices),
                 entry(4, plan),
-                wgpu::BindGroupEntry {
-                    binding: 5,
-                    resource: wgpu::BindingResource::TextureView(&g.depth),
-                },
+                view_entry(5, &g.depth),
             ],
         });
         // The shading's time runs from the plan pass's start to the interval pass's end.

@@ -531,10 +531,7 @@ impl GpuRenderer {
             _ if view.needs_edit() => (GpuView::Image, None),
             _ => (view, None),
         };
-        let heatmap = (view == GpuView::Heatmap).then_some(HeatmapScale {
-            max_lsb: None,
-            log: true,
-        });
+        let heatmap = (view == GpuView::Heatmap).then_some(HeatmapScale::VIEWPORT);
         let measured = self.checked(|r| {
             r.measure(
                 scene,

@@ -6,7 +6,7 @@ use visage_core::Scene;
 use visage_core::shading::fastmath::Power;
 use visage_core::shading::{Lobe, MAX_LIGHTS, SurfaceTerms};
 
-use crate::gbuffer::{GTargets, entry};
+use crate::gbuffer::{GTargets, entry, view_entry};
 use crate::mesh_buffers::MeshBuffers;
 
 /// `Light` in `common.wgsl`.
@@ -246,18 +246,14 @@ impl ShadeLayout {
         out: &ShadeTargets,
     ) -> wgpu::BindGroup {
         queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(terms));
-        let view = |binding, view| wgpu::BindGroupEntry {
-            binding,
-            resource: wgpu::BindingResource::TextureView(view),
-        };
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("shade"),
             layout: &self.layout,
             entries: &[
                 entry(0, &self.uniform),
-                view(1, &g.normal),
-                view(2, &g.bary),
-                view(3, &g.id),
+                view_entry(1, &g.normal),
+                view_entry(2, &g.bary),
+                view_entry(3, &g.id),
                 entry(4, &mesh.materials),
                 entry(5, &mesh.triangle_material),
                 entry(6, &mesh.texels),

@@ -8,32 +8,12 @@ use visage_core::heatmap::{HeatmapScale, heatmap};
 use visage_core::inspect::{self, PlannedFill, plan_ids_row};
 use visage_core::metrics::{compare, compare_regions};
 use visage_core::raster::{NO_TRIANGLE, RowIds, RunKind};
-use visage_core::regions::default_face_regions;
 use visage_core::shading::{AutoCost, DegreePolicy, Eval, NodeSet};
 use visage_core::{Frame, Light, Mesh, Renderer, Scene, Shading, ShadingMode, View, render};
-use visage_gpu::{Gpu, GpuRenderer, GpuView};
+use visage_gpu::{GpuRenderer, GpuView};
 
-/// The GPU renderer; the tests need an adapter (CI installs lavapipe).
-fn renderer() -> GpuRenderer {
-    match Gpu::headless() {
-        Ok(gpu) => {
-            eprintln!("adapter: {}", gpu.describe());
-            GpuRenderer::new(gpu)
-        }
-        Err(e) => panic!(
-            "{e}: the GPU tests need an adapter (apt-get install mesa-vulkan-drivers libvulkan1)"
-        ),
-    }
-}
-
-fn default_face_scene(view: View) -> Scene {
-    let mesh = Arc::new(visage_core::mesh::default_face::default_face());
-    let (labels, _) = default_face_regions(&mesh).expect("committed labels");
-    let mut scene = Scene::new(mesh);
-    scene.labels = Arc::new(labels.ids().to_vec());
-    scene.camera.set_view(view);
-    scene
-}
+mod common;
+use common::{default_face_scene, renderer};
 
 /// The Lee Perry-Smith scan from `../shared/assets`, where it is.
 fn lee_perry_smith_scene(view: View) -> Option<Scene> {

@@ -7,30 +7,15 @@ use std::sync::Arc;
 use image::RgbImage;
 use visage_core::heatmap::HeatmapScale;
 use visage_core::raster::NO_TRIANGLE;
-use visage_core::regions::{Region, default_face_regions};
+use visage_core::regions::Region;
 use visage_core::sculpt::{
     EditSnapshot, Measurements, displacement_heatmap, displacement_scale_mm,
 };
 use visage_core::{Frame, Scene, Shading, ShadingMode, View};
-use visage_gpu::{EditViews, Gpu, GpuRenderer, GpuView};
+use visage_gpu::{EditViews, GpuView};
 
-fn renderer() -> GpuRenderer {
-    match Gpu::headless() {
-        Ok(gpu) => GpuRenderer::new(gpu),
-        Err(e) => panic!(
-            "{e}: the GPU tests need an adapter (apt-get install mesa-vulkan-drivers libvulkan1)"
-        ),
-    }
-}
-
-fn default_face_scene(view: View) -> Scene {
-    let mesh = Arc::new(visage_core::mesh::default_face::default_face());
-    let (labels, _) = default_face_regions(&mesh).expect("committed labels");
-    let mut scene = Scene::new(mesh);
-    scene.labels = Arc::new(labels.ids().to_vec());
-    scene.camera.set_view(view);
-    scene
-}
+mod common;
+use common::{default_face_scene, renderer};
 
 /// Share of the pixels either frame covers that both cover with the same triangle, and
 /// the colour NMSE of `a` against `b` where both cover.

@@ -67,7 +67,7 @@ pub fn asymmetry(context: &MeshContext, labels: &Labels, plane: SymmetryPlane) -
     let face: Vec<usize> = (0..n)
         .filter(|&v| labels.get(v) != Region::Outside)
         .collect();
-    let target = Surface::new(topology.positions_mm.clone(), &mesh.triangles, topology);
+    let target = Surface::of(context);
     let mirrored: Vec<Vec3> = topology
         .positions_mm
         .iter()
@@ -76,13 +76,12 @@ pub fn asymmetry(context: &MeshContext, labels: &Labels, plane: SymmetryPlane) -
     // The mirrored face onto the face; the trim drops what has no counterpart.
     let moving: Vec<Vec3> = face.iter().map(|&v| mirrored[v]).collect();
     let registration = icp(&moving, &target, 0.9, 60);
-    let mirror_surface = Surface::new(
+    let mirror_surface = Surface::moved(
+        context,
         mirrored
             .iter()
             .map(|p| registration.transform.transform_point3(*p))
             .collect(),
-        &mesh.triangles,
-        topology,
     );
     let mut signed_mm = vec![f32::NAN; n];
     let values: Vec<(usize, f32)> = face

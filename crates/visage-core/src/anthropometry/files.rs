@@ -93,7 +93,7 @@ pub fn write_landmarks(
                     p.x,
                     p.y,
                     p.z,
-                    status_word(l.status)
+                    l.status.word()
                 );
             }
         }
@@ -137,14 +137,6 @@ pub fn write_landmarks(
         }
     }
     s
-}
-
-fn status_word(status: Status) -> &'static str {
-    match status {
-        Status::Found => "found",
-        Status::Estimated => "estimated",
-        Status::Placed => "placed",
-    }
 }
 
 /// The landmarks of a file's `text` in `format`, on a mesh of `unit_mm` millimetres

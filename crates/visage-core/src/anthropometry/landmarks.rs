@@ -9,12 +9,11 @@
 use std::collections::BTreeMap;
 
 use glam::Vec3;
-use rustc_hash::FxHashMap;
 
 use crate::mesh::Mesh;
 use crate::regions::{
     FaceFrame, Labels, Landmarks, MeshContext, Midline, MirrorPartners, Profile, ProfilePoint,
-    Region, SegmentError, SymmetryPlane,
+    Region, SegmentError, SymmetryPlane, border_vertices,
 };
 
 /// A Farkas landmark, midline or paired.
@@ -154,6 +153,16 @@ pub enum Side {
     Right,
 }
 
+impl Side {
+    /// Its word in tables and files.
+    pub fn word(self) -> &'static str {
+        match self {
+            Side::Left => "left",
+            Side::Right => "right",
+        }
+    }
+}
+
 /// A landmark: a point, with its side where it is paired.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct LandmarkId {
@@ -207,6 +216,17 @@ pub enum Status {
     Estimated,
     /// Moved by hand or read from a file.
     Placed,
+}
+
+impl Status {
+    /// Its word in tables and files.
+    pub fn word(self) -> &'static str {
+        match self {
+            Status::Found => "found",
+            Status::Estimated => "estimated",
+            Status::Placed => "placed",
+        }
+    }
 }
 
 /// A located landmark.
@@ -267,28 +287,8 @@ impl AnthroLandmarks {
     }
 }
 
-/// The vertices on the mesh's open boundary (edges of one triangle): the rims of eye
-/// and mouth openings and of a scan's edge.
-fn boundary_vertices(mesh: &Mesh) -> Vec<bool> {
-    let mut uses: FxHashMap<(u32, u32), u32> = FxHashMap::default();
-    for t in mesh.triangles.iter() {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            *uses.entry((a.min(b), a.max(b))).or_default() += 1;
-        }
-    }
-    let mut on = vec![false; mesh.positions.len()];
-    for ((a, b), n) in uses {
-        if n == 1 {
-            on[a as usize] = true;
-            on[b as usize] = true;
-        }
-    }
-    on
-}
-
 /// The face-frame points (mm) of a mesh and what the locator looks them up by.
-struct Surface<'a> {
+struct FaceSurface<'a> {
     context: &'a MeshContext,
     frame: FaceFrame,
     /// Every vertex in the face frame: lateral (+ left), up, forward; mm.
@@ -298,7 +298,7 @@ struct Surface<'a> {
     partners: MirrorPartners,
 }
 
-impl Surface<'_> {
+impl FaceSurface<'_> {
     /// The vertex nearest the frame point `c`, with its model position.
     fn snap(&self, c: Vec3) -> (Vec3, Option<u32>) {
         let mesh = self.context.mesh();
@@ -360,10 +360,10 @@ pub fn locate(
     let m = Midline::of(&profile)?;
     let eye = |name: &str| landmarks.get(name).map(|p| frame.local(p * mesh.unit_mm));
     let eyes = eye("left_eye").zip(eye("right_eye"));
-    let surface = Surface {
+    let surface = FaceSurface {
         context,
         frame,
-        boundary: boundary_vertices(mesh),
+        boundary: border_vertices(&mesh.triangles, mesh.positions.len()),
         local,
         labels,
         partners: MirrorPartners::new(plane, context.topology().len()),
@@ -454,7 +454,7 @@ pub fn locate(
 /// scored by the mean of what each shows from its own side, so the two mirror each
 /// other as closely as the surface allows; an estimate is made once and mirrored.
 fn paired(
-    s: &Surface,
+    s: &FaceSurface,
     m: &Midline,
     eyes: Option<(Vec3, Vec3)>,
     put: &mut impl FnMut(Point, Option<Side>, Vec3, bool),
@@ -481,21 +481,25 @@ fn paired(
     // boundary); else the typical proportions of the eye's position (Farkas's norms:
     // en–en about 0.51, ex–ex about 1.43 of the interpupillary width).
     let rim = |v: usize, c: Vec3| s.boundary[v] && in_eye_band(c);
-    let rim_count = (0..s.local.len()).filter(|&v| rim(v, s.local[v])).count();
-    let inner = pair(&rim, &|c| -c.x);
-    let outer = pair(&rim, &|c| c.x);
-    match (inner, outer, eye) {
-        (Some((a, b, _)), Some((c, d, _)), _) if rim_count >= 6 => {
+    let has_rim = (0..s.local.len())
+        .filter(|&v| rim(v, s.local[v]))
+        .nth(5)
+        .is_some();
+    let corners = has_rim
+        .then(|| pair(&rim, &|c| -c.x).zip(pair(&rim, &|c| c.x)))
+        .flatten();
+    match (corners, eye) {
+        (Some(((a, b, _), (c, d, _))), _) => {
             both(Point::Endocanthion, s.local[a], s.local[b], true);
             both(Point::Exocanthion, s.local[c], s.local[d], true);
         }
-        (_, _, Some(e)) => {
+        (None, Some(e)) => {
             let en = Vec3::new(0.51 * e.x, e.y, e.z);
             let ex = Vec3::new(1.43 * e.x, e.y, e.z - 0.25 * e.x);
             both(Point::Endocanthion, en, mirror(en), false);
             both(Point::Exocanthion, ex, mirror(ex), false);
         }
-        _ => {}
+        (None, None) => {}
     }
     // Alare: the most lateral nose point between subnasale and 0.6 of the way up to
     // the tip.

@@ -1,7 +1,6 @@
 //! Discrete mean curvature (cotangent Laplacian) and per-region statistics.
 
 use glam::Vec3;
-use rayon::prelude::*;
 use serde::Serialize;
 
 use super::{Labels, Region, Topology};
@@ -44,7 +43,6 @@ pub fn mean_curvature(mesh: &Mesh, topology: &Topology) -> Vec<Option<f32>> {
             area[t[k] as usize] += share;
         }
     }
-    let mut edges: Vec<(u32, u32)> = Vec::with_capacity(mesh.triangles.len() * 3);
     for t in mesh.triangles.iter() {
         for k in 0..3 {
             let (i, j, o) = (t[(k + 1) % 3], t[(k + 2) % 3], t[k]);
@@ -57,24 +55,9 @@ pub fn mean_curvature(mesh: &Mesh, topology: &Topology) -> Vec<Option<f32>> {
             let cot = u.dot(v) / sin;
             laplace[i as usize] += cot * (pi - pj);
             laplace[j as usize] += cot * (pj - pi);
-            edges.push((i.min(j), i.max(j)));
         }
     }
-    // Border: edges of only one triangle.
-    edges.par_sort_unstable();
-    let mut border = vec![false; p.len()];
-    let mut k = 0;
-    while k < edges.len() {
-        let mut m = k + 1;
-        while m < edges.len() && edges[m] == edges[k] {
-            m += 1;
-        }
-        if m - k == 1 {
-            border[edges[k].0 as usize] = true;
-            border[edges[k].1 as usize] = true;
-        }
-        k = m;
-    }
+    let border = super::topology::border_vertices(&mesh.triangles, p.len());
     laplace
         .iter()
         .zip(&area)

@@ -25,7 +25,7 @@ pub use segment::{
     symmetry_plane,
 };
 pub(crate) use segment::{Midline, Profile, ProfilePoint};
-pub use topology::{Topology, VertexIndex};
+pub use topology::{Topology, VertexIndex, border_vertices};
 
 /// The committed label file of the embedded default face.
 pub const DEFAULT_FACE_REGIONS: &str = include_str!("../../../../assets/default_face.regions.json");

@@ -8,6 +8,28 @@ use rayon::prelude::*;
 
 use crate::mesh::Mesh;
 
+/// Per vertex, whether it lies on the mesh's open border: an edge of only one of
+/// `triangles` (the rim of a scan, of eye and mouth openings). Sorted, so the same for
+/// any thread count.
+pub fn border_vertices(triangles: &[[u32; 3]], vertices: usize) -> Vec<bool> {
+    let mut edges: Vec<(u32, u32)> = triangles
+        .iter()
+        .flat_map(|t| (0..3).map(move |k| (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3]))))
+        .collect();
+    edges.par_sort_unstable();
+    let mut border = vec![false; vertices];
+    for run in edges.chunk_by(|a, b| a == b) {
+        if let [(a, b)] = run {
+            for v in [*a, *b] {
+                if let Some(slot) = border.get_mut(v as usize) {
+                    *slot = true;
+                }
+            }
+        }
+    }
+    border
+}
+
 /// Vertex adjacency (compressed rows) and per-vertex areas of a mesh, in millimetres.
 #[derive(Clone, Debug)]
 pub struct Topology {

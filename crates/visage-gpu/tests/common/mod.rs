@@ -1,0 +1,30 @@
+//! What the GPU tests share: the renderer on the machine's adapter and the default face.
+
+use std::sync::Arc;
+
+use visage_core::regions::default_face_regions;
+use visage_core::{Scene, View};
+use visage_gpu::{Gpu, GpuRenderer};
+
+/// The GPU renderer; the tests need an adapter (CI installs lavapipe).
+pub fn renderer() -> GpuRenderer {
+    match Gpu::headless() {
+        Ok(gpu) => {
+            eprintln!("adapter: {}", gpu.describe());
+            GpuRenderer::new(gpu)
+        }
+        Err(e) => panic!(
+            "{e}: the GPU tests need an adapter (apt-get install mesa-vulkan-drivers libvulkan1)"
+        ),
+    }
+}
+
+/// The embedded default face with its committed regions, seen from `view`.
+pub fn default_face_scene(view: View) -> Scene {
+    let mesh = Arc::new(visage_core::mesh::default_face::default_face());
+    let (labels, _) = default_face_regions(&mesh).expect("committed labels");
+    let mut scene = Scene::new(mesh);
+    scene.labels = Arc::new(labels.ids().to_vec());
+    scene.camera.set_view(view);
+    scene
+}
