@@ -296,13 +296,27 @@ pub fn displacement_picture(edit: &EditSnapshot, width: u32, height: u32) -> Rgb
     let m = &edit.measurements;
     let mut scene = edit.original.clone();
     scene.mesh = Arc::clone(&edit.edited);
-    let scene = displacement_base(&scene);
+    let scale = displacement_scale_mm(&m.signed_mm);
+    signed_map_picture(&scene, &m.signed_mm, scale, width, height)
+}
+
+/// `scene`'s mesh shaded untextured grey and tinted by a signed per-vertex value in mm
+/// (red +, blue −, white 0, on the displacement map's scale of ± `scale_mm`), at
+/// `width × height` without a legend. Vertices whose value is NaN (not measured) stay
+/// grey. The displacement, asymmetry and distance-to-scan maps all draw with it.
+pub fn signed_map_picture(
+    scene: &Scene,
+    signed_mm: &[f32],
+    scale_mm: f32,
+    width: u32,
+    height: u32,
+) -> RgbImage {
+    let scene = displacement_base(scene);
     let r = crate::render(&scene, width, height, ShadingMode::Phong);
     let mut img = r.frame.to_srgb8();
-    let scale = displacement_scale_mm(&m.signed_mm);
-    let colour = |d: f32| displacement_colour(displacement_position(d, scale));
-    let triangles = &edit.edited.triangles;
-    let signed = |v: u32| m.signed_mm.get(v as usize).copied().unwrap_or(0.0);
+    let scale = scale_mm.max(1e-3);
+    let triangles = &scene.mesh.triangles;
+    let signed = |v: u32| signed_mm.get(v as usize).copied().unwrap_or(f32::NAN);
     for y in 0..height {
         for x in 0..width {
             let Some((b, t)) = super::FacePoint::at_pixel(&r.raster, x, y)
@@ -311,7 +325,10 @@ pub fn displacement_picture(edit: &EditSnapshot, width: u32, height: u32) -> Rgb
                 continue;
             };
             let d = b.x * signed(t[0]) + b.y * signed(t[1]) + b.z * signed(t[2]);
-            let c = colour(d);
+            if d.is_nan() {
+                continue;
+            }
+            let c = displacement_colour(displacement_position(d, scale));
             let base = img.get_pixel(x, y).0;
             let mix = |s: u8, c: u8| ((u32::from(s) * (40 + u32::from(c))) / 295).min(255) as u8;
             img.put_pixel(

@@ -24,7 +24,7 @@ pub use measure::{
     DISPLACEMENT_LEGEND_PX, EditSnapshot, Measurements, RegionChange, angle_deg, before_after,
     displacement_base, displacement_colour, displacement_heatmap, displacement_picture,
     displacement_position, displacement_scale_mm, distance_mm, draw_displacement_legend, measure,
-    measurements_csv,
+    measurements_csv, signed_map_picture,
 };
 pub use procedure::{ParamSpec, Procedure, ProcedureError, ProcedureKind};
 
