@@ -7,6 +7,7 @@
 
 pub mod anthropometry;
 pub mod color;
+pub mod compare;
 pub mod datapath;
 pub mod frame;
 pub mod heatmap;

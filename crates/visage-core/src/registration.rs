@@ -1,6 +1,6 @@
-//! Surface registration: the closest point on a mesh's triangles, the rigid transform
-//! that best maps one point set onto another, and trimmed iterative closest points
-//! (ICP) of points onto a surface. Asymmetry and scan-to-scan comparison build on it.
+//! Surface registration: the closest point on a mesh's triangles, the rigid (or
+//! similarity) transform that best maps one point set onto another, and robust
+//! point-to-plane iterative closest points (ICP) of points onto a surface. Asymmetry and scan-to-scan comparison build on it.
 
 use std::borrow::Cow;
 
@@ -17,6 +17,9 @@ pub struct Surface<'a> {
     triangles: &'a [[u32; 3]],
     topology: &'a Topology,
     index: Index<'a>,
+    /// Unit vertex normals, when the surface has them: smoother planes than its
+    /// triangles' on a noisy scan.
+    normals: Option<Cow<'a, [Vec3]>>,
 }
 
 /// A surface's nearest-vertex index: its mesh context's, or one of its own.
@@ -33,6 +36,7 @@ impl<'a> Surface<'a> {
             triangles: &context.mesh().triangles,
             topology: context.topology(),
             index: Index::Shared(context.index()),
+            normals: vertex_normals(context, &context.mesh().normals).map(Cow::Borrowed),
         }
     }
 
@@ -44,6 +48,35 @@ impl<'a> Surface<'a> {
             positions_mm: Cow::Owned(positions_mm),
             triangles: &context.mesh().triangles,
             topology: context.topology(),
+            normals: None,
+        }
+    }
+
+    /// The same surface with unit vertex `normals` (one per vertex), which
+    /// [`Surface::normal_at`] interpolates.
+    pub fn with_normals(mut self, normals: Vec<Vec3>) -> Surface<'a> {
+        self.normals = (normals.len() == self.positions_mm.len()).then_some(Cow::Owned(normals));
+        self
+    }
+
+    /// `context`'s mesh triangles over `positions_mm` (an edit's) with its unit vertex
+    /// `normals`, indexed anew unless the positions are the context's own.
+    pub fn of_positions(
+        context: &'a MeshContext,
+        positions_mm: &'a [Vec3],
+        normals: &'a [Vec3],
+    ) -> Surface<'a> {
+        let index = if std::ptr::eq(positions_mm, context.topology().positions_mm.as_slice()) {
+            Index::Shared(context.index())
+        } else {
+            Index::Own(VertexIndex::new(positions_mm))
+        };
+        Surface {
+            index,
+            positions_mm: Cow::Borrowed(positions_mm),
+            triangles: &context.mesh().triangles,
+            topology: context.topology(),
+            normals: vertex_normals(context, normals).map(Cow::Borrowed),
         }
     }
 
@@ -78,6 +111,43 @@ impl<'a> Surface<'a> {
         let [a, b, c] = self.triangles[t as usize].map(|k| self.positions_mm[k as usize]);
         (b - a).cross(c - a).normalize_or_zero()
     }
+
+    /// The surface's unit normal at `q`, a point of triangle `t`: its vertex normals
+    /// interpolated where it has them (on the triangle's side), else the triangle's.
+    pub fn normal_at(&self, q: Vec3, t: u32) -> Vec3 {
+        let face = self.normal(t);
+        let Some(normals) = &self.normals else {
+            return face;
+        };
+        let corners = self.triangles[t as usize];
+        let [a, b, c] = corners.map(|k| self.positions_mm[k as usize]);
+        let w = barycentric(q, a, b, c);
+        let n = corners
+            .iter()
+            .zip([w.x, w.y, w.z])
+            .fold(Vec3::ZERO, |s, (&k, w)| s + normals[k as usize] * w)
+            .normalize_or_zero();
+        if n.dot(face) > 0.0 { n } else { face }
+    }
+}
+
+/// `normals` if there is one per vertex of `context`'s mesh.
+fn vertex_normals<'a>(context: &MeshContext, normals: &'a [Vec3]) -> Option<&'a [Vec3]> {
+    (normals.len() == context.topology().len()).then_some(normals)
+}
+
+/// The barycentric weights of `q` in triangle `abc` (q on its plane).
+fn barycentric(q: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Vec3 {
+    let (v0, v1, v2) = (b - a, c - a, q - a);
+    let (d00, d01, d11) = (v0.dot(v0), v0.dot(v1), v1.dot(v1));
+    let (d20, d21) = (v2.dot(v0), v2.dot(v1));
+    let denom = d00 * d11 - d01 * d01;
+    if denom.abs() < f32::MIN_POSITIVE {
+        return Vec3::new(1.0, 0.0, 0.0);
+    }
+    let v = (d11 * d20 - d01 * d21) / denom;
+    let w = (d00 * d21 - d01 * d20) / denom;
+    Vec3::new(1.0 - v - w, v, w)
 }
 
 /// The point of triangle `abc` closest to `p` (C. Ericson, *Real-Time Collision
@@ -210,53 +280,169 @@ pub struct IcpResult {
     pub converged: bool,
 }
 
-/// Trimmed ICP: moves `points` onto `target`, each iteration pairing every point with
-/// its closest surface point, keeping the closest `keep` share of pairs, and taking the
-/// best rigid transform of the kept pairs; stops when a step moves no point by more
-/// than 1 µm, or after `max_iterations`.
-pub fn icp(points: &[Vec3], target: &Surface, keep: f32, max_iterations: u32) -> IcpResult {
-    let mut transform = Mat4::IDENTITY;
+/// The similarity transform (rotation, translation and, with `with_scale`, one uniform
+/// scale) that maps `from` onto `to` with the least squared error, and its scale:
+/// Horn's rotation, the scale of Umeyama (*IEEE PAMI* 13 (1991) 376–380).
+pub fn similarity_fit(from: &[Vec3], to: &[Vec3], with_scale: bool) -> (Mat4, f32) {
+    let n = from.len().min(to.len());
+    let rigid = rigid_fit(from, to);
+    if !with_scale || n == 0 {
+        return (rigid, 1.0);
+    }
+    let mean = |s: &[Vec3]| s[..n].iter().fold(Vec3::ZERO, |a, p| a + *p) / n as f32;
+    let (cf, ct) = (mean(from), mean(to));
+    let r = Mat3::from_mat4(rigid);
+    let (mut num, mut den) = (0.0f64, 0.0f64);
+    for (p, q) in from[..n].iter().zip(&to[..n]) {
+        let a = *p - cf;
+        num += f64::from((*q - ct).dot(r * a));
+        den += f64::from(a.length_squared());
+    }
+    let scale = if den > 0.0 { (num / den) as f32 } else { 1.0 };
+    if !(scale.is_finite() && scale > 0.0) {
+        return (rigid, 1.0);
+    }
+    let transform =
+        Mat4::from_translation(ct) * Mat4::from_mat3(r * scale) * Mat4::from_translation(-cf);
+    (transform, scale)
+}
+
+/// Trimmed point-to-plane ICP (Chen and Medioni, *Image Vis. Comput.* 10 (1992)
+/// 145–155): moves `points`, starting from `initial`, onto `target`, each iteration
+/// pairing every point with its closest surface point and the surface's tangent plane
+/// there, dropping pairs whose closest point lies over 1 mm from the plane's foot (off
+/// an open scan's edge) and outliers beyond three robust standard deviations, and
+/// solving the linearised 6×6 least squares for a small rotation and a translation.
+/// It converges in far fewer iterations than point-to-point on smooth surfaces, since
+/// points may slide along the surface. Converged when a step moves no point by more
+/// than 1 µm, or when steps of under 20 µm stop shrinking (not below 0.8 of the step
+/// two before): the limit cycle of points switching between neighbouring triangles'
+/// planes, far below a scan's noise; a slide along a weakly held direction still
+/// shrinks and runs on. Stops there or after `max_iterations`.
+pub fn icp_point_to_plane(
+    points: &[Vec3],
+    target: &Surface,
+    initial: Mat4,
+    max_iterations: u32,
+) -> IcpResult {
+    let mut transform = initial;
     let mut result = IcpResult {
         transform,
         rms_mm: f32::INFINITY,
         iterations: 0,
         converged: false,
     };
+    // The largest moves of the last two steps, to tell a limit cycle from a slide.
+    let mut moves = [f32::INFINITY; 2];
     for iteration in 1..=max_iterations {
-        let moved: Vec<Vec3> = points
-            .par_iter()
-            .map(|p| transform.transform_point3(*p))
-            .collect();
-        let mut pairs: Vec<(Vec3, Vec3, f32)> = moved
+        let mut pairs: Vec<(Vec3, Vec3, Vec3, f32)> = points
             .par_iter()
             .filter_map(|p| {
-                let (q, _) = target.closest(*p)?;
-                Some((*p, q, (q - *p).length_squared()))
+                let p = transform.transform_point3(*p);
+                let (q, t) = target.closest(p)?;
+                let n = target.normal_at(q, t);
+                let along = (p - q).dot(n);
+                // The closest point off the plane's foot: p is beyond the surface's edge.
+                let off = ((p - q) - n * along).length();
+                (off < 1.0 && n != Vec3::ZERO).then_some((p, q, n, along * along))
             })
             .collect();
-        if pairs.len() < 3 {
+        if pairs.len() < 6 {
             break;
         }
-        pairs.sort_by(|a, b| a.2.total_cmp(&b.2));
-        pairs.truncate(((pairs.len() as f32 * keep.clamp(0.05, 1.0)) as usize).max(3));
-        let (from, to): (Vec<Vec3>, Vec<Vec3>) = pairs.iter().map(|(p, q, _)| (*p, *q)).unzip();
-        let step = rigid_fit(&from, &to);
-        let rms = (pairs.iter().map(|(_, _, d)| f64::from(*d)).sum::<f64>() / pairs.len() as f64)
+        // Outliers (surface that changed, or has no counterpart) beyond three robust
+        // standard deviations (1.4826 × the median absolute residual) are dropped: a
+        // fixed share would also trim the tails of plain noise, and bias the fit.
+        let mut squared: Vec<f32> = pairs.iter().map(|(.., d)| *d).collect();
+        let middle = squared.len() / 2;
+        let median = *squared.select_nth_unstable_by(middle, f32::total_cmp).1;
+        let limit = 9.0 * 1.4826f32.powi(2) * median;
+        pairs.retain(|(.., d)| *d <= limit.max(1e-12));
+        if pairs.len() < 6 {
+            break;
+        }
+        let rms = (pairs.iter().map(|(.., d)| f64::from(*d)).sum::<f64>() / pairs.len() as f64)
             .sqrt() as f32;
+        let Some(step) = point_to_plane_step(&pairs) else {
+            break;
+        };
         transform = step * transform;
-        let largest_move = from
+        let largest_move = pairs
             .iter()
-            .map(|p| (step.transform_point3(*p) - *p).length())
+            .map(|(p, ..)| (step.transform_point3(*p) - *p).length())
             .fold(0.0f32, f32::max);
         result = IcpResult {
             transform,
             rms_mm: rms,
             iterations: iteration,
-            converged: largest_move < 1e-3,
+            converged: largest_move < 1e-3
+                || (largest_move < 0.02 && largest_move > 0.8 * moves[0]),
         };
         if result.converged {
             break;
         }
+        moves = [moves[1], largest_move];
     }
     result
+}
+
+/// One point-to-plane step: the rotation `ω` (about the pairs' centroid) and the
+/// translation `t` that minimise Σ ((p + ω × p + t − q) · n)², by the normal equations
+/// in f64; `None` when they are singular (the pairs do not pin the transform down).
+fn point_to_plane_step(pairs: &[(Vec3, Vec3, Vec3, f32)]) -> Option<Mat4> {
+    let centre = pairs.iter().fold(Vec3::ZERO, |a, (p, ..)| a + *p) / pairs.len() as f32;
+    let mut ata = [[0.0f64; 6]; 6];
+    let mut atb = [0.0f64; 6];
+    for (p, q, n, _) in pairs {
+        let c = (*p - centre).cross(*n);
+        let row = [c.x, c.y, c.z, n.x, n.y, n.z].map(f64::from);
+        let r = f64::from((*p - *q).dot(*n));
+        for i in 0..6 {
+            for j in 0..6 {
+                ata[i][j] += row[i] * row[j];
+            }
+            atb[i] -= row[i] * r;
+        }
+    }
+    let x = solve6(ata, atb)?;
+    let omega = Vec3::new(x[0] as f32, x[1] as f32, x[2] as f32);
+    let t = Vec3::new(x[3] as f32, x[4] as f32, x[5] as f32);
+    let angle = omega.length();
+    let rotation = if angle > 0.0 {
+        Mat4::from_axis_angle(omega / angle, angle)
+    } else {
+        Mat4::IDENTITY
+    };
+    Some(Mat4::from_translation(centre + t) * rotation * Mat4::from_translation(-centre))
+}
+
+/// Solves the 6×6 system `a x = b` by Gaussian elimination with partial pivoting;
+/// `None` when `a` is (near) singular. Hand-written: one small dense solve does not
+/// warrant a linear-algebra crate in the core.
+fn solve6(mut a: [[f64; 6]; 6], mut b: [f64; 6]) -> Option<[f64; 6]> {
+    let scale = (0..6).map(|i| a[i][i].abs()).fold(0.0f64, f64::max);
+    if scale <= 0.0 {
+        return None;
+    }
+    for col in 0..6 {
+        let pivot = (col..6).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
+        if a[pivot][col].abs() < scale * 1e-12 {
+            return None;
+        }
+        a.swap(col, pivot);
+        b.swap(col, pivot);
+        for row in col + 1..6 {
+            let f = a[row][col] / a[col][col];
+            for k in col..6 {
+                a[row][k] -= f * a[col][k];
+            }
+            b[row] -= f * b[col];
+        }
+    }
+    let mut x = [0.0f64; 6];
+    for row in (0..6).rev() {
+        let s: f64 = (row + 1..6).map(|k| a[row][k] * x[k]).sum();
+        x[row] = (b[row] - s) / a[row][row];
+    }
+    Some(x)
 }

@@ -5,7 +5,9 @@ use std::sync::Arc;
 
 use glam::{Mat4, Quat, Vec3};
 use visage_core::regions::MeshContext;
-use visage_core::registration::{Surface, closest_on_triangle, icp, rigid_fit};
+use visage_core::registration::{
+    Surface, closest_on_triangle, icp_point_to_plane, rigid_fit, similarity_fit,
+};
 
 #[test]
 fn the_closest_point_on_a_triangle_is_in_its_face_on_an_edge_or_at_a_corner() {
@@ -76,7 +78,7 @@ fn icp_recovers_a_known_rigid_transform_of_the_default_face() {
         .map(|p| truth.transform_point3(*p))
         .collect();
     let started = std::time::Instant::now();
-    let result = icp(&moved, &target, 0.9, 100);
+    let result = icp_point_to_plane(&moved, &target, Mat4::IDENTITY, 100);
     let (deg, mm) = apart(result.transform, truth.inverse());
     eprintln!(
         "ICP: {} iterations, RMS {:.4} mm, {deg:.4}° and {mm:.4} mm from the truth, {:.0} ms",
@@ -87,4 +89,23 @@ fn icp_recovers_a_known_rigid_transform_of_the_default_face() {
     assert!(result.converged, "{result:?}");
     assert!(deg < 0.2 && mm < 0.3, "{deg}° {mm} mm from the truth");
     assert!(result.rms_mm < 0.1, "RMS {}", result.rms_mm);
+}
+
+#[test]
+fn a_similarity_fit_recovers_a_known_scale() {
+    let from: Vec<Vec3> = (0..12)
+        .map(|i| {
+            let t = i as f32;
+            Vec3::new(t.sin() * 40.0, t.cos() * 30.0 + t, (t * 0.7).sin() * 20.0)
+        })
+        .collect();
+    let truth = known(12.0, Vec3::new(3.0, 4.0, -5.0)) * Mat4::from_scale(Vec3::splat(1.25));
+    let to: Vec<Vec3> = from.iter().map(|p| truth.transform_point3(*p)).collect();
+    let (fit, scale) = similarity_fit(&from, &to, true);
+    assert!((scale - 1.25).abs() < 1e-4, "scale {scale}");
+    for (p, q) in from.iter().zip(&to) {
+        assert!(fit.transform_point3(*p).distance(*q) < 1e-3);
+    }
+    let (_, rigid_scale) = similarity_fit(&from, &to, false);
+    assert_eq!(rigid_scale, 1.0);
 }

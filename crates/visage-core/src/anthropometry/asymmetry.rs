@@ -6,7 +6,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use crate::regions::{Labels, MeshContext, Region, SymmetryPlane};
-use crate::registration::{IcpResult, Surface, icp};
+use crate::registration::{IcpResult, Surface, icp_point_to_plane};
 
 /// The asymmetry of a face.
 #[derive(Clone, Debug)]
@@ -75,7 +75,7 @@ pub fn asymmetry(context: &MeshContext, labels: &Labels, plane: SymmetryPlane) -
         .collect();
     // The mirrored face onto the face; the trim drops what has no counterpart.
     let moving: Vec<Vec3> = face.iter().map(|&v| mirrored[v]).collect();
-    let registration = icp(&moving, &target, 0.9, 60);
+    let registration = icp_point_to_plane(&moving, &target, glam::Mat4::IDENTITY, 100);
     let mirror_surface = Surface::moved(
         context,
         mirrored

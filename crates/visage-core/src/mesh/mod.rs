@@ -15,6 +15,7 @@ mod obj_parse;
 mod texture;
 mod units;
 mod validate;
+mod volume;
 
 pub mod default_face;
 pub mod export;
@@ -30,6 +31,7 @@ pub use error::{MeshError, MeshErrorKind};
 pub use normals::{angle_weighted_normal, angle_weighted_normals};
 pub use texture::Texture;
 pub use units::guess_unit_mm;
+pub use volume::prism_volume_mm3;
 
 /// A surface's texture maps; each is optional and sampled per pixel in every mode.
 #[derive(Clone, Debug, Default)]

@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::Sculpt;
-use crate::mesh::Mesh;
+use crate::mesh::{Mesh, prism_volume_mm3};
 use crate::regions::Region;
 use crate::scene::Scene;
 use crate::shading::ShadingMode;
@@ -42,9 +42,9 @@ pub struct Measurements {
     pub regions: Vec<RegionChange>,
 }
 
-/// Measures `sculpt` against its original. Volume change per triangle is the mean of
-/// the original and edited areas times the mean displacement along the original face
-/// normal (exact to second order for smooth offsets); a triangle counts for its
+/// Measures `sculpt` against its original. Volume change per triangle is the volume
+/// of the prism between the original and the edited triangle ([`prism_volume_mm3`]:
+/// the prisms tile the space between the surfaces exactly); a triangle counts for its
 /// majority region.
 pub fn measure(sculpt: &Sculpt) -> Measurements {
     let (orig, now) = (sculpt.original_mm(), sculpt.current_mm());
@@ -71,19 +71,9 @@ pub fn measure(sculpt: &Sculpt) -> Measurements {
         .par_iter()
         .filter(|t| t.iter().any(|&v| moved(v)))
         .map(|t| {
-            let [a, b, c] = t.map(|v| orig[v as usize]);
-            let [a2, b2, c2] = t.map(|v| now[v as usize]);
-            let cross = (b - a).cross(c - a);
-            let area = 0.5 * cross.length();
-            let area2 = 0.5 * (b2 - a2).cross(c2 - a2).length();
-            let unit = cross.normalize_or_zero();
-            let mean_d = t
-                .iter()
-                .map(|&v| (now[v as usize] - orig[v as usize]).dot(unit))
-                .sum::<f32>()
-                / 3.0;
             let region = sculpt.labels().triangle(*t).id() as usize;
-            (region, f64::from(0.5 * (area + area2) * mean_d))
+            let volume = prism_volume_mm3(t.map(|v| orig[v as usize]), t.map(|v| now[v as usize]));
+            (region, volume)
         })
         .collect();
     let mut volume = [0.0f64; 8];
