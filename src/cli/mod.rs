@@ -5,6 +5,7 @@ mod bench;
 mod bench_app;
 mod bench_gpu;
 mod compare;
+mod compare_scans;
 mod compare_gpu;
 mod datapath;
 mod datapath_args;
@@ -58,6 +59,11 @@ pub enum Command {
     /// as CSV, 3D Slicer .fcsv or MeshLab .pp, and drawn.
     #[command(allow_negative_numbers = true)]
     Analyze(analyze::AnalyzeArgs),
+    /// Register a second scan of the face to the first and map the distance between
+    /// them per vertex and per region; with a session, the simulation against the
+    /// real outcome.
+    #[command(name = "compare-scans")]
+    CompareScans(compare_scans::CompareScansArgs),
     /// Regenerate the README's pictures into a folder, headlessly.
     Screenshot(screenshot::ScreenshotArgs),
     /// Loop-subdivide a mesh (×4 triangles a step) and export it: a face as dense as a
@@ -71,6 +77,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Render(args)) => render::run(&args),
         Some(Command::Analyze(args)) => analyze::run(&args),
         Some(Command::Compare(args)) => compare::run(&args),
+        Some(Command::CompareScans(args)) => compare_scans::run(&args),
         Some(Command::Bench(args)) => bench::run(&args),
         Some(Command::Datapath(args)) => datapath::run(&args),
         Some(Command::Regions(args)) => regions::run(&args),

@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use glam::Vec3;
 use rayon::prelude::*;
 
-use super::{Face, ScanRegistration};
+use super::Face;
 use crate::mesh::prism_volume_mm3;
 use crate::regions::{Labels, Region};
 use crate::registration::Surface;
@@ -61,7 +61,8 @@ pub struct ScanComparison {
 }
 
 /// The signed distance from each vertex of `reference` along its normal to `scan`'s
-/// surface moved by `registration`: the closest point on the scan's triangles, then
+/// surface moved by `reference_from_scan` (a registration's, or the identity for two
+/// faces in one frame, such as a face and its edit): the closest point on the scan's triangles, then
 /// the normal's crossing of that triangle's plane (exact on a flat patch, and the
 /// volume between the surfaces integrates correctly). Summed up per region of
 /// `labels`.
@@ -69,14 +70,14 @@ pub fn compare_surfaces(
     reference: &Face,
     labels: &Labels,
     scan: &Face,
-    registration: &ScanRegistration,
+    reference_from_scan: glam::Mat4,
 ) -> ScanComparison {
     let moved: Vec<Vec3> = scan
         .positions_mm
         .par_iter()
-        .map(|p| registration.reference_from_scan.transform_point3(*p))
+        .map(|p| reference_from_scan.transform_point3(*p))
         .collect();
-    let rotation = glam::Mat3::from_mat4(registration.reference_from_scan);
+    let rotation = glam::Mat3::from_mat4(reference_from_scan);
     let normals = scan
         .normals
         .par_iter()

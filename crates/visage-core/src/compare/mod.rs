@@ -7,11 +7,13 @@
 
 mod distance;
 mod mask;
+mod picture;
 
 use glam::{Mat3, Mat4, Vec3};
 
 pub use distance::{RegionDistance, ScanComparison, compare_surfaces, per_vertex_csv};
 pub use mask::{MaskPart, mask_vertices};
+pub use picture::{distance_picture, distance_scale_mm};
 
 use crate::anthropometry::{AnthroLandmarks, LandmarkId, Status};
 use crate::regions::MeshContext;

@@ -1,0 +1,422 @@
+//! `visage compare-scans`: a second scan of the face registered to the first (on the
+//! landmarks both have, then by ICP on a stable mask), the signed distance per vertex
+//! and per region, the volume between them; with a session, the simulated face
+//! against the real outcome: where, and by how much, the simulation missed.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use anyhow::{Context, bail};
+use clap::Args;
+use serde::Serialize;
+use visage_core::anthropometry::{AnthroLandmarks, LandmarkFormat, locate, read_landmarks};
+use visage_core::compare::{
+    Face, MaskPart, RegionDistance, RegisterOptions, ScanComparison, ScanRegistration,
+    compare_surfaces, distance_picture, distance_scale_mm, mask_vertices, per_vertex_csv,
+    register_scan,
+};
+use visage_core::mesh::Mesh;
+use visage_core::mesh::default_face::default_face;
+use visage_core::regions::{MeshContext, Segmentation, segment};
+use visage_core::session::Session;
+use visage_core::{Scene, View};
+
+/// Arguments of `visage compare-scans`.
+#[derive(Debug, Args)]
+pub struct CompareScansArgs {
+    /// `[A] B`: the reference scan A (OBJ, glTF, GLB; with --session, the session's
+    /// mesh when left out; else the embedded default face) and the scan B registered
+    /// to it.
+    #[arg(num_args = 1..=2, required = true, value_name = "MESH")]
+    pub meshes: Vec<PathBuf>,
+    /// A session editing A: compare the simulated face with B (the real outcome), and
+    /// A before the edit with B.
+    #[arg(long)]
+    pub session: Option<PathBuf>,
+    /// The parts of A the registration rests on, comma-separated: region keys
+    /// (forehead, nose, eyes, cheeks, lips, chin, jaw), nose-bridge, temples.
+    #[arg(long, value_delimiter = ',', default_value = "forehead,nose-bridge,temples")]
+    pub mask: Vec<String>,
+    /// Let the landmark fit scale B uniformly (reported).
+    #[arg(long)]
+    pub scale: bool,
+    /// Start ICP from the meshes as they lie, not from their landmarks.
+    #[arg(long)]
+    pub no_landmarks: bool,
+    /// A's landmarks from a file (CSV, .fcsv, .pp) instead of locating them.
+    #[arg(long)]
+    pub landmarks_a: Option<PathBuf>,
+    /// B's landmarks from a file (CSV, .fcsv, .pp) instead of locating them.
+    #[arg(long)]
+    pub landmarks_b: Option<PathBuf>,
+    /// ICP's iteration limit.
+    #[arg(long, default_value_t = 100)]
+    pub max_iterations: u32,
+    /// The distance map's range, ± mm (default: the 99th percentile of the distance).
+    #[arg(long)]
+    pub range_mm: Option<f32>,
+    /// Write the registration and the per-region table as JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Write the per-vertex distances as CSV here (id, x, y, z, distance, region).
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Draw the distance map (front and profile, with its legend) into this PNG.
+    #[arg(long)]
+    pub png: Option<PathBuf>,
+}
+
+/// A face with its regions and anthropometric landmarks.
+struct Scan {
+    context: Arc<MeshContext>,
+    seg: Segmentation,
+    landmarks: AnthroLandmarks,
+}
+
+fn open(mesh: Mesh, landmarks_file: Option<&Path>) -> anyhow::Result<Scan> {
+    let source = mesh.source.clone();
+    let context = MeshContext::new(Arc::new(mesh));
+    let seg = segment(&context, None).with_context(|| source.clone())?;
+    let mut landmarks = locate(&context, &seg.labels, &seg.landmarks, seg.plane)
+        .with_context(|| source.clone())?;
+    if let Some(path) = landmarks_file {
+        let format = LandmarkFormat::of_path(path).with_context(|| {
+            format!(
+                "{}: a landmark file ends in .csv, .fcsv or .pp",
+                path.display()
+            )
+        })?;
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        let given = read_landmarks(&text, format, context.mesh().unit_mm)
+            .with_context(|| path.display().to_string())?;
+        landmarks.points.extend(given.points);
+    }
+    Ok(Scan {
+        context,
+        seg,
+        landmarks,
+    })
+}
+
+/// The registration as JSON.
+#[derive(Serialize)]
+struct RegistrationRow {
+    landmarks: Option<Vec<String>>,
+    landmark_rms_mm: Option<f32>,
+    scale: f32,
+    mask: Vec<&'static str>,
+    mask_vertices: usize,
+    iterations: u32,
+    rms_mm: f32,
+    converged: bool,
+    overlap: f32,
+    rotation_deg: f32,
+    translation_mm: [f32; 3],
+    reference_from_scan: [f32; 16],
+}
+
+/// A region's row as JSON.
+#[derive(Serialize)]
+struct RegionRow {
+    region: &'static str,
+    #[serde(flatten)]
+    distance: RegionDistance,
+}
+
+/// One comparison as JSON.
+#[derive(Serialize)]
+struct ComparisonRow {
+    coverage: f32,
+    face: RegionDistance,
+    regions: Vec<RegionRow>,
+}
+
+impl ComparisonRow {
+    fn of(c: &ScanComparison) -> ComparisonRow {
+        ComparisonRow {
+            coverage: c.coverage,
+            face: c.face,
+            regions: c
+                .regions
+                .iter()
+                .map(|r| RegionRow {
+                    region: r.region.key(),
+                    distance: *r,
+                })
+                .collect(),
+        }
+    }
+}
+
+/// Everything `compare-scans --json` writes.
+#[derive(Serialize)]
+struct Report {
+    reference: String,
+    scan: String,
+    session: Option<String>,
+    registration: RegistrationRow,
+    /// A (edited by the session, if any) against B.
+    comparison: ComparisonRow,
+    /// With a session: A before the edit against B, the real change.
+    outcome: Option<ComparisonRow>,
+    /// With a session: A before the edit against the simulated face, the simulated
+    /// change.
+    simulated: Option<ComparisonRow>,
+}
+
+/// Runs `visage compare-scans`.
+pub fn run(args: &CompareScansArgs) -> anyhow::Result<()> {
+    let parts = args
+        .mask
+        .iter()
+        .map(|k| {
+            MaskPart::parse(k).with_context(|| {
+                format!(
+                    "--mask: unknown part '{k}' (expected {})",
+                    MaskPart::keys()
+                )
+            })
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    if let Some(r) = args.range_mm
+        && !(r.is_finite() && r > 0.0)
+    {
+        bail!("--range-mm must be a positive number of millimetres, got {r}");
+    }
+    let (a_path, b_path) = match args.meshes.as_slice() {
+        [b] => (None, b),
+        [a, b] => (Some(a), b),
+        _ => bail!("give one or two meshes: [A] B"),
+    };
+    let session = args.session.as_ref().map(|p| Session::load(p)).transpose()?;
+    let a_mesh = match (a_path, &session) {
+        (Some(path), _) => Mesh::load(path)?,
+        (None, Some(s)) => match &s.mesh_path {
+            Some(path) => Mesh::load(Path::new(path))?,
+            None => default_face(),
+        },
+        (None, None) => default_face(),
+    };
+    let a = open(a_mesh, args.landmarks_a.as_deref())?;
+    let b = open(Mesh::load(b_path)?, args.landmarks_b.as_deref())?;
+    let sculpt = match (&session, &args.session) {
+        (Some(s), Some(path)) => Some(s.restore(path, Arc::clone(a.context.mesh()))?),
+        _ => None,
+    };
+    let reference = Face::of(&a.context, &a.landmarks);
+    let scan = Face::of(&b.context, &b.landmarks);
+    let mask = mask_vertices(
+        reference.positions_mm,
+        &a.seg.labels,
+        &a.landmarks,
+        a.seg.plane,
+        &parts,
+    );
+    let mask_name = parts.iter().map(|p| p.key()).collect::<Vec<_>>().join(", ");
+    let options = RegisterOptions {
+        use_landmarks: !args.no_landmarks,
+        with_scale: args.scale,
+        max_iterations: args.max_iterations,
+    };
+    let registration = register_scan(&reference, &scan, &mask, &mask_name, &options)
+        .with_context(|| {
+            format!(
+                "registering {} to {}",
+                b.context.mesh().source,
+                a.context.mesh().source
+            )
+        })?;
+    // With a session, the simulated face is the reference of the main comparison.
+    let edited = sculpt.as_ref().map(|s| (s.edited_mesh(), s));
+    let edited_landmarks = edited.as_ref().map(|(m, _)| a.landmarks.on_mesh(m));
+    let simulated = match (&sculpt, &edited_landmarks) {
+        (Some(s), Some(l)) => Some(Face {
+            context: &a.context,
+            positions_mm: s.current_mm(),
+            normals: s.normals(),
+            landmarks: l,
+        }),
+        _ => None,
+    };
+    let main_face = simulated.unwrap_or(reference);
+    let comparison = compare_surfaces(&main_face, &a.seg.labels, &scan, registration.reference_from_scan);
+    let outcome = simulated
+        .is_some()
+        .then(|| compare_surfaces(&reference, &a.seg.labels, &scan, registration.reference_from_scan));
+    // The simulated change measured as the real one is: A to the simulated face.
+    let simulated_change = simulated
+        .as_ref()
+        .map(|s| compare_surfaces(&reference, &a.seg.labels, s, glam::Mat4::IDENTITY));
+    print!(
+        "{}",
+        registration_text(&a, &b, &registration, &mask_name)
+    );
+    match &outcome {
+        None => print!(
+            "{}",
+            region_table("Distance from A to B along A's normals", &comparison)
+        ),
+        Some(actual) => {
+            print!(
+                "{}",
+                region_table("The real change: A before the edit to B", actual)
+            );
+            print!(
+                "{}",
+                region_table(
+                    "Where the simulation missed: the simulated face to B (+: the outcome stands out of the simulation)",
+                    &comparison
+                )
+            );
+            if let Some(simulated) = &simulated_change {
+                print!("{}", volume_table(simulated, actual, &comparison));
+            }
+        }
+    }
+    if let Some(path) = &args.csv {
+        std::fs::write(path, per_vertex_csv(&main_face, &a.seg.labels, &comparison))
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    if let Some(path) = &args.json {
+        let report = Report {
+            reference: a.context.mesh().source.clone(),
+            scan: b.context.mesh().source.clone(),
+            session: args.session.as_ref().map(|p| p.display().to_string()),
+            registration: registration_row(&registration, &parts),
+            comparison: ComparisonRow::of(&comparison),
+            outcome: outcome.as_ref().map(ComparisonRow::of),
+            simulated: simulated_change.as_ref().map(ComparisonRow::of),
+        };
+        std::fs::write(path, serde_json::to_string_pretty(&report)?)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    if let Some(path) = &args.png {
+        let mesh = match &edited {
+            Some((m, _)) => Arc::new(m.clone()),
+            None => Arc::clone(a.context.mesh()),
+        };
+        let mut scene = Scene::new(mesh);
+        scene.labels = Arc::new(a.seg.labels.ids().to_vec());
+        scene.camera.set_view(View::Front);
+        let range = args.range_mm.unwrap_or_else(|| distance_scale_mm(&comparison));
+        let landmarks = edited_landmarks.as_ref().unwrap_or(&a.landmarks);
+        distance_picture(&scene, landmarks, &comparison, range, 512)
+            .save_with_format(path, image::ImageFormat::Png)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    Ok(())
+}
+
+fn registration_row(r: &ScanRegistration, parts: &[MaskPart]) -> RegistrationRow {
+    RegistrationRow {
+        landmarks: r.landmarks.as_ref().map(|l| l.labels.clone()),
+        landmark_rms_mm: r.landmarks.as_ref().map(|l| l.rms_mm),
+        scale: r.scale(),
+        mask: parts.iter().map(|p| p.key()).collect(),
+        mask_vertices: r.mask_vertices,
+        iterations: r.icp.iterations,
+        rms_mm: r.icp.rms_mm,
+        converged: r.icp.converged,
+        overlap: r.overlap,
+        rotation_deg: r.rotation_deg(),
+        translation_mm: r.translation_mm().to_array(),
+        reference_from_scan: r.reference_from_scan.to_cols_array(),
+    }
+}
+
+/// How the scans were registered, in words.
+fn registration_text(a: &Scan, b: &Scan, r: &ScanRegistration, mask: &str) -> String {
+    let mut s = format!(
+        "{} registered to {}\n\n",
+        b.context.mesh().source,
+        a.context.mesh().source
+    );
+    match &r.landmarks {
+        Some(l) => {
+            let _ = writeln!(
+                s,
+                "- start: {} landmarks both faces have, RMS {:.2} mm{}",
+                l.labels.len(),
+                l.rms_mm,
+                if l.scale == 1.0 {
+                    String::new()
+                } else {
+                    format!(", scale {:.4}", l.scale)
+                }
+            );
+        }
+        None => s.push_str("- start: the meshes as they lie (no landmarks)\n"),
+    }
+    let t = r.translation_mm();
+    let _ = writeln!(
+        s,
+        "- ICP, point-to-plane, on {mask} ({} vertices): {} iterations, RMS {:.3} mm, {:.1} % of the mask within 2 mm\n- B moved by {:.2}° and ({:.1}, {:.1}, {:.1}) mm",
+        r.mask_vertices,
+        r.icp.iterations,
+        r.icp.rms_mm,
+        r.overlap * 100.0,
+        r.rotation_deg(),
+        t.x,
+        t.y,
+        t.z
+    );
+    s
+}
+
+/// The per-region table in Markdown.
+fn region_table(title: &str, c: &ScanComparison) -> String {
+    let mut s = format!(
+        "\n{title} ({:.1} % of the face covered)\n\n| region | vertices | mean mm | RMS mm | peak mm | within 1 mm | within 2 mm | volume ml |\n|---|---|---|---|---|---|---|---|\n",
+        c.coverage * 100.0
+    );
+    let row = |s: &mut String, name: &str, r: &RegionDistance| {
+        let _ = writeln!(
+            s,
+            "| {name} | {} | {:+.2} | {:.2} | {:+.2} | {:.0} % | {:.0} % | {:+.2} |",
+            r.vertices,
+            r.mean_mm,
+            r.rms_mm,
+            r.peak_mm,
+            r.within_1mm * 100.0,
+            r.within_2mm * 100.0,
+            r.volume_ml
+        );
+    };
+    for r in &c.regions {
+        row(&mut s, r.region.name(), r);
+    }
+    row(&mut s, "whole face", &c.face);
+    s
+}
+
+/// Simulated against real volume change per region.
+fn volume_table(
+    simulated: &ScanComparison,
+    actual: &ScanComparison,
+    missed: &ScanComparison,
+) -> String {
+    let mut s = String::from(
+        "\nVolume change per region, ml\n\n| region | simulated | real | missed |\n|---|---|---|---|\n",
+    );
+    for r in &actual.regions {
+        let sim = simulated
+            .regions
+            .iter()
+            .find(|m| m.region == r.region)
+            .map_or(0.0, |m| m.volume_ml);
+        let miss = missed
+            .regions
+            .iter()
+            .find(|m| m.region == r.region)
+            .map_or(0.0, |m| m.volume_ml);
+        let _ = writeln!(
+            s,
+            "| {} | {sim:+.2} | {:+.2} | {miss:+.2} |",
+            r.region.name(),
+            r.volume_ml
+        );
+    }
+    s
+}
