@@ -1,6 +1,7 @@
 //! Session files (`*.visage.json`): everything needed to reopen an edit — the mesh it
-//! was made on, its regions, the procedures, the brush displacement (sparse), camera
-//! and shading — saved atomically and autosaved to a recovery file.
+//! was made on, its regions, the procedures, the brush displacement (sparse), the
+//! hand-placed anthropometric landmarks, camera and shading — saved atomically and
+//! autosaved to a recovery file.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -10,6 +11,7 @@ use std::time::{Duration, Instant};
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
+use crate::anthropometry::{PlacedLandmark, Placements};
 use crate::mesh::Mesh;
 use crate::regions::{
     Labels, Landmarks, MeshContext, SymmetryPlane, fingerprint, rle_decode, rle_encode,
@@ -101,6 +103,10 @@ pub struct Session {
     /// The measuring tool's points (absent in older sessions).
     #[serde(default)]
     pub measurement: Measurement,
+    /// The anthropometric landmarks placed or moved by hand, which override the located
+    /// ones (absent in older sessions).
+    #[serde(default)]
+    pub anthro_landmarks: Vec<PlacedLandmark>,
 }
 
 impl Session {
@@ -130,6 +136,7 @@ impl Session {
             camera,
             shading: shading.clone(),
             measurement: Measurement::default(),
+            anthro_landmarks: sculpt.placements.to_saved(sculpt.original().unit_mm),
         }
     }
 
@@ -183,6 +190,8 @@ impl Session {
             sculpt.set_displacement(displacement);
         }
         sculpt.update_procedures();
+        sculpt.placements = Placements::from_saved(&self.anthro_landmarks, sculpt.context())
+            .map_err(bad)?;
         if let Some(k) = self
             .measurement
             .points

@@ -9,6 +9,7 @@
 use std::collections::BTreeMap;
 
 use glam::Vec3;
+use serde::{Deserialize, Serialize};
 
 use crate::mesh::Mesh;
 use crate::regions::{
@@ -207,7 +208,8 @@ impl LandmarkId {
 }
 
 /// How a landmark's position was had.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Status {
     /// The surface shows it: a local extreme, a hole's end, a lateral-most point.
     Found,

@@ -1,5 +1,5 @@
-//! Undo and redo of everything done to a face: brush strokes, region edits and
-//! procedure changes, in bounded memory.
+//! Undo and redo of everything done to a face: brush strokes, region edits, landmark
+//! moves and procedure changes, in bounded memory.
 
 use std::collections::{BTreeMap, VecDeque};
 use std::sync::Arc;
@@ -7,6 +7,7 @@ use std::sync::Arc;
 use glam::Vec3;
 
 use super::{Procedure, Sculpt};
+use crate::anthropometry::Placements;
 use crate::regions::{LabelEdit, Landmarks};
 
 /// One undoable command.
@@ -37,6 +38,15 @@ pub enum Command {
         after: Landmarks,
         /// The relabelling that came with them.
         edit: LabelEdit,
+    },
+    /// Anthropometric landmarks placed or moved by hand.
+    Placements {
+        /// For the undo menu.
+        name: String,
+        /// The hand-placed landmarks before.
+        before: Placements,
+        /// The hand-placed landmarks after.
+        after: Placements,
     },
     /// A change of the procedure list (added, removed or a parameter edited).
     Procedures {
@@ -85,6 +95,7 @@ impl Command {
             Command::Stroke { name, .. }
             | Command::Labels { name, .. }
             | Command::Landmarks { name, .. }
+            | Command::Placements { name, .. }
             | Command::Procedures { name, .. } => name,
         }
     }
@@ -97,6 +108,7 @@ impl Command {
             }
             Command::Labels { edit, .. } => edit.len() * 8,
             Command::Landmarks { edit, .. } => edit.len() * 8 + 1024,
+            Command::Placements { before, after, .. } => (before.0.len() + after.0.len()) * 32,
             Command::Procedures { before, after, .. } => (before.len() + after.len()) * 256,
         }
     }
@@ -111,6 +123,7 @@ impl Command {
                 edit,
                 ..
             } => before == after && edit.is_empty(),
+            Command::Placements { before, after, .. } => before == after,
             Command::Procedures { before, after, .. } => before == after,
         }
     }

@@ -28,6 +28,7 @@ pub use measure::{
 };
 pub use procedure::{ParamSpec, Procedure, ProcedureError, ProcedureKind};
 
+use crate::anthropometry::{LandmarkId, Placements};
 use crate::mesh::{Mesh, angle_weighted_normal};
 use crate::regions::{
     FaceFrame, Labels, Landmarks, MeshContext, MirrorPartners, Region, SymmetryPlane, Topology,
@@ -47,6 +48,9 @@ pub struct Sculpt {
     pub landmarks: Landmarks,
     /// Its symmetry plane (mm).
     pub plane: SymmetryPlane,
+    /// The anthropometric landmarks placed or moved by hand (change them through
+    /// [`Sculpt::place_landmark`] and [`History::apply`], to undo them).
+    pub placements: Placements,
     /// Each vertex's mirror partner across the plane, found when first needed.
     mirror: Arc<MirrorPartners>,
     displacement_mm: Arc<Vec<Vec3>>,
@@ -119,6 +123,7 @@ impl Sculpt {
             labels,
             landmarks,
             plane,
+            placements: Placements::default(),
             mirror,
             frame,
             computed_original,
@@ -472,6 +477,9 @@ impl Sculpt {
                 self.frame = FaceFrame::new(&self.landmarks, self.plane, self.original().unit_mm);
                 self.update_procedures();
             }
+            Command::Placements { before, after, .. } => {
+                self.placements = if forward { after } else { before }.clone();
+            }
             Command::Procedures { before, after, .. } => {
                 self.procedures = if forward {
                     after.clone()
@@ -497,6 +505,19 @@ impl Sculpt {
             after: seg.landmarks,
             edit: crate::regions::LabelEdit::replace(name.to_string(), &self.labels, &seg.labels),
         })
+    }
+
+    /// The command that places anthropometric landmark `id` on vertex `vertex` by hand
+    /// (apply it through [`History::apply`]); `None` when the face has no such vertex.
+    pub fn place_landmark(&self, id: LandmarkId, vertex: usize) -> Option<Command> {
+        let mut after = self.placements.clone();
+        after
+            .place(id, &self.context, vertex)
+            .then(|| Command::Placements {
+                name: format!("place {}", id.label()),
+                before: self.placements.clone(),
+                after,
+            })
     }
 
     /// The region of vertex `v`.
