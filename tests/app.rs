@@ -1047,3 +1047,243 @@ fn edits_of_a_dense_face_run_off_the_ui_thread_in_order_and_equal_the_synchronou
     );
     assert_eq!(s.scene.labels, reference.scene.labels);
 }
+
+/// The anthropometric landmark `label` as the app shows it on the original face.
+fn anthro(h: &Harness<'_, VisageApp>, label: &str) -> visage_core::anthropometry::Located {
+    let id = visage_core::anthropometry::LandmarkId::from_label(label).expect("a label");
+    h.state()
+        .doc
+        .anthro_before()
+        .expect("located")
+        .points
+        .get(&id)
+        .copied()
+        .expect("the landmark")
+}
+
+#[test]
+fn l_shows_the_anthropometric_landmarks_and_a_dragged_one_is_placed_as_one_undo_step() {
+    use visage::app::{LandmarkSet, ToolKind};
+    use visage_core::anthropometry::{Measure, Status};
+    let mut h = harness();
+    settle(&mut h);
+    assert!(!h.state().settings.show_anthro);
+    h.key_press(egui::Key::L);
+    settle(&mut h);
+    assert!(h.state().settings.show_anthro, "L shows them");
+    let dots = h.state().anthro_on_screen();
+    let prn = dots
+        .iter()
+        .find(|d| d.label == "prn")
+        .expect("the nasal tip on screen")
+        .clone();
+    assert_eq!(prn.status, Status::Found);
+    assert!(dots.len() >= 20, "{dots:?}");
+    let located = anthro(&h, "prn");
+    let nasomental = |h: &Harness<'_, VisageApp>| {
+        let changes = h.state().doc.anthro_changes();
+        let c = changes
+            .iter()
+            .find(|c| c.measure == Measure::Nasomental)
+            .copied()
+            .expect("measured");
+        c.before.expect("a value")
+    };
+    let before = nasomental(&h);
+    // The landmark tool drags the anthropometric landmarks in their mode.
+    h.get_by_label("Landmarks").click();
+    settle(&mut h);
+    h.get_by_label("anthropometric").click();
+    settle(&mut h);
+    assert_eq!(h.state().settings.tool, ToolKind::Landmarks);
+    assert_eq!(h.state().settings.landmark_set, LandmarkSet::Farkas);
+    let undo = h.state().doc.history.undo_len();
+    // Up the nasal dorsum.
+    drag(&mut h, prn.at, prn.at + egui::vec2(0.0, -14.0), 6);
+    settle(&mut h);
+    assert!(h.state().error.is_none(), "{:?}", h.state().error);
+    let placed = anthro(&h, "prn");
+    assert_eq!(placed.status, Status::Placed);
+    assert_ne!(placed.vertex, located.vertex);
+    assert_eq!(h.state().doc.history.undo_len(), undo + 1, "one undo step");
+    assert!(
+        (nasomental(&h) - before).abs() > 0.1,
+        "the measurements follow the placed landmark"
+    );
+    let moved = h
+        .state()
+        .anthro_on_screen()
+        .into_iter()
+        .find(|d| d.label == "prn")
+        .expect("on screen");
+    assert!(moved.at.y < prn.at.y - 5.0, "{:?} → {:?}", prn.at, moved.at);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    settle(&mut h);
+    assert_eq!(anthro(&h, "prn"), located);
+    assert!((nasomental(&h) - before).abs() < 1e-9);
+}
+
+#[test]
+fn the_measurement_window_lists_each_measure_before_and_after_an_edit() {
+    use visage_core::anthropometry::Measure;
+    let mut h = harness();
+    settle(&mut h);
+    h.key_press(egui::Key::N);
+    settle(&mut h);
+    assert!(h.state().settings.show_measurements);
+    // egui's fonts have no prime: c′ shows as c'.
+    for m in Measure::ALL {
+        h.get_by_label(&m.name().replace('′', "'"));
+    }
+    // Each with its source's tag.
+    h.get_by_label_contains("[FI]");
+    h.get_by_label_contains("[LB]");
+    // Chin forward: the nasomental angle (n–prn–pg) changes.
+    h.state_mut()
+        .set_procedure(ProcedureKind::Chin, "projection", 6.0);
+    settle(&mut h);
+    let changes = h.state().doc.anthro_changes();
+    let c = changes
+        .iter()
+        .find(|c| c.measure == Measure::Nasomental)
+        .expect("measured");
+    let (before, after) = (c.before.expect("before"), c.after.expect("after"));
+    assert!((after - before).abs() > 0.5, "{before} → {after}");
+    h.get_by_label(&format!("{before:.1}°"));
+    h.get_by_label(&format!("{after:.1}°"));
+    h.get_by_label(&format!("{:+.2}", after - before));
+    let (lo, hi, _) = Measure::Nasomental.band();
+    h.get_by_label(&format!("{lo} to {hi}°"));
+    // The asymmetry before and after, measured off the UI thread.
+    let line = h
+        .get_by_label_contains("asymmetry against the mirror image: RMS")
+        .value()
+        .unwrap_or_default();
+    assert!(!line.contains('…'), "measured: {line}");
+    h.key_press(egui::Key::N);
+    settle(&mut h);
+    assert!(
+        h.query_by_label(Measure::Nasomental.name()).is_none(),
+        "N closes it"
+    );
+}
+
+#[test]
+fn the_asymmetry_view_maps_a_one_sided_edit_with_the_range_set_in_the_window() {
+    use visage::app::{Edit, ViewKind};
+    use visage_core::regions::Region;
+    use visage_core::sculpt::{Brush, FacePoint, Tool};
+    let mut h = harness();
+    settle(&mut h);
+    // Inflate the left cheek only.
+    let at = {
+        let s = &h.state().doc.sculpt;
+        let v = (0..s.vertex_count())
+            .filter(|&v| s.region(v) == Region::Cheeks && s.original_mm()[v].x > 0.0)
+            .max_by(|&a, &b| s.original_mm()[a].z.total_cmp(&s.original_mm()[b].z))
+            .expect("a left cheek");
+        FacePoint::at_vertex(s, v).expect("a point")
+    };
+    let brush = Brush {
+        radius_mm: 15.0,
+        strength: 1.0,
+        mirror: false,
+        ..Brush::new(Tool::Inflate)
+    };
+    for _ in 0..3 {
+        h.state_mut().queue(Edit::Dab {
+            brush,
+            at,
+            drag_mm: glam::Vec3::ZERO,
+        });
+    }
+    h.state_mut().queue(Edit::EndStroke {
+        name: "inflate".into(),
+    });
+    settle(&mut h);
+    let image = h.state_mut().screenshot(240, 200);
+    h.key_press(egui::Key::A);
+    settle(&mut h);
+    assert_eq!(h.state().settings.view, ViewKind::Asymmetry);
+    assert_eq!(
+        h.state().settings.asymmetry_range_mm,
+        5.0,
+        "±5 mm by default"
+    );
+    let wide = h.state_mut().screenshot(240, 200);
+    assert!(wide.as_raw() != image.as_raw(), "the map is not the image");
+    // The legend along the bottom: red at its right end, blue at its left.
+    let legend_y = 200 - visage_core::sculpt::DISPLACEMENT_LEGEND_PX + 8;
+    let [r, _, b] = wide.get_pixel(240 - 240 / 8 - 3, legend_y).0.map(i32::from);
+    assert!(r > b + 60, "red end {r} {b}");
+    let [r, _, b] = wide.get_pixel(240 / 8 + 3, legend_y).0.map(i32::from);
+    assert!(b > r + 60, "blue end {r} {b}");
+    // The window reads the asymmetry before and after, and sets the range.
+    h.key_press(egui::Key::N);
+    settle(&mut h);
+    let line = h
+        .get_by_label_contains("asymmetry against the mirror image: RMS")
+        .value()
+        .unwrap_or_default();
+    let numbers: Vec<f32> = line
+        .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .filter_map(|t| t.parse().ok())
+        .collect();
+    assert_eq!(numbers.len(), 4 + 1, "{line}"); // RMS ×2, p95 ×2 and the 95 of p95
+    let (rms_before, rms_after) = (numbers[0], numbers[1]);
+    assert!(rms_after > rms_before + 0.05, "{line}");
+    h.get_by_label("asymmetry map range ±")
+        .set_value_accesskit(1.0);
+    settle(&mut h);
+    assert_eq!(h.state().settings.asymmetry_range_mm, 1.0);
+    let narrow = h.state_mut().screenshot(240, 200);
+    let redness = |img: &image::RgbImage| {
+        img.pixels()
+            .take((240 * 160) as usize)
+            .filter(|p| i32::from(p.0[0]) > i32::from(p.0[2]) + 40)
+            .count()
+    };
+    assert!(
+        redness(&narrow) > redness(&wide),
+        "a narrower range colours more of the cheek: {} vs {}",
+        redness(&narrow),
+        redness(&wide)
+    );
+}
+
+#[test]
+fn a_placed_anthropometric_landmark_is_saved_with_the_session_and_reopens() {
+    use visage::app::Edit;
+    use visage_core::anthropometry::{LandmarkId, Status};
+    use visage_core::sculpt::FacePoint;
+    let mut h = harness();
+    settle(&mut h);
+    let located = anthro(&h, "en_l");
+    let v = located.vertex.expect("on a vertex") as usize;
+    let beside = h.state().doc.sculpt.topology().neighbours(v)[0] as usize;
+    let to = FacePoint::at_vertex(&h.state().doc.sculpt, beside).expect("a point");
+    h.state_mut().queue(Edit::PlaceAnthro {
+        id: LandmarkId::from_label("en_l").expect("en_l"),
+        to,
+    });
+    settle(&mut h);
+    let placed = anthro(&h, "en_l");
+    assert_eq!(placed.status, Status::Placed);
+    assert_eq!(placed.vertex, Some(beside as u32));
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("placed.visage.json");
+    h.state_mut().save_session(&path);
+    assert!(h.state().error.is_none(), "{:?}", h.state().error);
+    let mut reopened = harness();
+    settle(&mut reopened);
+    assert_eq!(anthro(&reopened, "en_l"), located);
+    reopened.state_mut().open(path);
+    settle(&mut reopened);
+    assert!(
+        reopened.state().error.is_none(),
+        "{:?}",
+        reopened.state().error
+    );
+    assert_eq!(anthro(&reopened, "en_l"), placed);
+    assert_eq!(anthro(&reopened, "prn").status, Status::Found);
+}

@@ -7,6 +7,9 @@ use std::sync::Arc;
 
 use anyhow::Context;
 use glam::Vec3;
+use visage_core::anthropometry::{
+    AnthroLandmarks, Change, LandmarkId, compare_measurements, locate,
+};
 use visage_core::mesh::default_face::default_face;
 use visage_core::regions::{
     LabelEdit, Labels, Landmarks, MeshContext, PaintDistance, Region, regions_of, symmetry_plane,
@@ -37,6 +40,9 @@ pub struct Document {
     pub revision: u64,
     /// The measuring tool's points, saved with the session.
     pub measurement: Measurement,
+    /// The anthropometric landmarks located on the original face when it was opened
+    /// (the hand-placed ones, `sculpt.placements`, go over them), or why they are not.
+    pub located: Result<AnthroLandmarks, String>,
 }
 
 /// What a drag has done so far: the stroke's merged dabs, and how many paint dabs
@@ -99,6 +105,14 @@ pub enum Edit {
         /// The new region.
         region: Region,
     },
+    /// Places anthropometric landmark `id` by hand on the vertex nearest a point of the
+    /// face (one undo step).
+    PlaceAnthro {
+        /// The landmark.
+        id: LandmarkId,
+        /// Where it goes.
+        to: FacePoint,
+    },
     /// Moves landmark `name` to a point of the face and re-segments the regions.
     MoveLandmark {
         /// The landmark.
@@ -122,6 +136,7 @@ impl Edit {
             Edit::Paint { region, .. } => format!("paint {}", region.name()),
             Edit::Fill { region, .. } => format!("fill {}", region.name()),
             Edit::MoveLandmark { name, .. } => format!("move {name} and re-segment"),
+            Edit::PlaceAnthro { id, .. } => format!("place {}", id.label()),
             Edit::Undo => "undo".into(),
             Edit::Redo => "redo".into(),
         }
@@ -242,6 +257,17 @@ impl Editable {
                 history.apply(sculpt, command);
                 Ok(Some(format!("moved {name}; regions re-segmented")))
             }
+            Edit::PlaceAnthro { id, to } => {
+                let label = id.label();
+                let command = to
+                    .nearest_vertex(sculpt)
+                    .and_then(|v| sculpt.place_landmark(*id, v))
+                    .with_context(|| {
+                        format!("cannot place {label}: the point is not on this face")
+                    })?;
+                history.apply(sculpt, command);
+                Ok(Some(format!("placed {label} by hand")))
+            }
             Edit::Undo => Ok(history.undo(sculpt).map(|name| format!("undid {name}"))),
             Edit::Redo => Ok(history.redo(sculpt).map(|name| format!("redid {name}"))),
         }
@@ -261,6 +287,18 @@ impl Editable {
             snapshot,
         }
     }
+}
+
+/// The anthropometric landmarks located on `sculpt`'s original face (a few ms, even on
+/// a scan), or why they cannot be.
+fn locate_on(sculpt: &Sculpt) -> Result<AnthroLandmarks, String> {
+    locate(
+        sculpt.context(),
+        sculpt.labels(),
+        &sculpt.landmarks,
+        sculpt.plane,
+    )
+    .map_err(|e| e.to_string())
 }
 
 /// Applies a label edit as one undo step unless it changes nothing; whether it did.
@@ -331,7 +369,10 @@ impl Document {
             session_path: Some(path.to_path_buf()),
             revision: 0,
             measurement: session.measurement.clone(),
+            located: Err(String::new()),
         };
+        steps.stage(0.9, "locating the anthropometric landmarks")?;
+        doc.located = locate_on(&doc.sculpt);
         doc.sync();
         Ok((doc, session.shading))
     }
@@ -372,6 +413,8 @@ impl Document {
         let mut scene = Scene::new(Arc::clone(context.mesh()));
         scene.labels = Arc::new(labels.ids().to_vec());
         let sculpt = Sculpt::new(context, labels, landmarks, plane);
+        steps.stage(0.9, "locating the anthropometric landmarks")?;
+        let located = locate_on(&sculpt);
         steps.stage(1.0, "done")?;
         Ok(Document {
             path,
@@ -382,7 +425,29 @@ impl Document {
             session_path: None,
             revision: 0,
             measurement: Measurement::default(),
+            located,
         })
+    }
+
+    /// The anthropometric landmarks on the original face: the located ones with the
+    /// hand-placed ones over them (`None` when they could not be located).
+    pub fn anthro_before(&self) -> Option<AnthroLandmarks> {
+        let located = self.located.as_ref().ok()?;
+        Some(self.sculpt.placements.over(located))
+    }
+
+    /// The same landmarks on the face as edited: each rides on its vertex.
+    pub fn anthro_after(&self) -> Option<AnthroLandmarks> {
+        Some(self.anthro_before()?.on_mesh(&self.scene.mesh))
+    }
+
+    /// Every standard measurement before and after the edit (empty when the landmarks
+    /// could not be located).
+    pub fn anthro_changes(&self) -> Vec<Change> {
+        match (self.anthro_before(), self.anthro_after()) {
+            (Some(before), Some(after)) => compare_measurements(&before, &after, self.sculpt.plane),
+            _ => Vec::new(),
+        }
     }
 
     /// Refreshes the rendered scene from the sculpt (after a session is restored).

@@ -129,6 +129,19 @@ pub fn menu_bar_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
             }
             ui.separator();
             ui.checkbox(&mut app.settings.show_timing, "Timing overlay  (T)");
+            ui.checkbox(
+                &mut app.settings.show_anthro,
+                "Anthropometric landmarks  (L)",
+            );
+            ui.checkbox(&mut app.settings.show_measurements, "Measurements  (N)");
+            let mut asymmetry = app.settings.view == ViewKind::Asymmetry;
+            if ui.checkbox(&mut asymmetry, "Asymmetry map  (A)").changed() {
+                app.settings.view = if asymmetry {
+                    ViewKind::Asymmetry
+                } else {
+                    ViewKind::Image
+                };
+            }
             if ui.button("Reset").clicked() {
                 let mesh = std::sync::Arc::clone(&app.doc.scene.mesh);
                 app.doc.scene.camera = visage_core::Scene::new(mesh).camera;
@@ -162,6 +175,9 @@ pub fn windows_ui(app: &mut VisageApp, ctx: &egui::Context) {
                     ("H", "error heatmap"),
                     ("Space", "split view"),
                     ("T", "timing overlay"),
+                    ("L", "anthropometric landmarks"),
+                    ("N", "measurement window"),
+                    ("A", "asymmetry map"),
                     ("B", "before / after toggle"),
                     ("1–7", "paint that region"),
                     ("[ and ]", "brush size"),

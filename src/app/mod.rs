@@ -1,12 +1,14 @@
 //! The desktop app: an eframe/egui front end over `visage-core`. Every picture and
 //! number comes from the core; these modules only lay it out and route input.
 
+mod asymmetry_worker;
 mod document;
 mod edit_worker;
 mod file_prompt;
 mod gpu_view;
 mod inspector;
 mod loading;
+mod measurements;
 mod menu;
 mod panels;
 mod render_worker;
@@ -23,7 +25,7 @@ use visage_core::ShadingMode;
 pub use document::{Document, Edit};
 pub use gpu_view::wgpu_setup;
 pub use loading::{Loading, Steps};
-pub use settings::{Compare, RendererChoice, Settings, ToolKind};
+pub use settings::{Compare, LandmarkSet, RendererChoice, Settings, ToolKind};
 use tools::ToolState;
 use viewport::Viewport;
 pub use viewport::{Metrics, ViewKind};
@@ -54,6 +56,8 @@ pub struct VisageApp {
     pub file_prompt: Option<file_prompt::FilePrompt>,
     /// Edits waiting for, or at, the edit worker.
     edits: edit_worker::EditQueue,
+    /// The face's asymmetry before and after the edit, measured off the UI thread.
+    asymmetries: asymmetry_worker::Asymmetries,
 }
 
 impl VisageApp {
@@ -104,6 +108,7 @@ impl VisageApp {
             file_prompt: None,
             saved_revision: 0,
             edits: edit_worker::EditQueue::default(),
+            asymmetries: asymmetry_worker::Asymmetries::default(),
         }
     }
 
@@ -235,7 +240,37 @@ impl VisageApp {
 
     /// Whether a load, an edit, a render or an export is still running.
     pub fn is_busy(&self) -> bool {
-        self.loading.is_some() || self.edits.is_busy() || self.viewport.is_busy()
+        self.loading.is_some()
+            || self.edits.is_busy()
+            || self.viewport.is_busy()
+            || self.asymmetries.is_busy()
+    }
+
+    /// Takes in measured asymmetries and, while the measurement window or the asymmetry
+    /// view wants it, asks for the face's and hands the edited face's to the viewport.
+    fn asymmetry_tick(&mut self, ctx: &egui::Context) {
+        let arrived = self.asymmetries.poll();
+        let wanted = self.settings.show_measurements || self.settings.view == ViewKind::Asymmetry;
+        if !wanted {
+            return;
+        }
+        let measured = self.asymmetries.of(&self.doc);
+        if arrived && let Some(Err(why)) = &measured.after {
+            self.error = Some(format!("cannot measure the asymmetry: {why}"));
+        }
+        self.viewport
+            .set_asymmetry(measured.after.and_then(Result::ok));
+        if self.asymmetries.is_busy() {
+            ctx.request_repaint_after(std::time::Duration::from_millis(30));
+        }
+    }
+
+    /// Every anthropometric landmark's label, status and where it shows on screen.
+    pub fn anthro_on_screen(&self) -> Vec<tools::AnthroDot> {
+        self.doc
+            .anthro_after()
+            .map(|a| self.viewport.anthro_on_screen(&self.doc, &a))
+            .unwrap_or_default()
     }
 
     /// Queues `edit`: it is applied off the UI thread, after the edits queued before it;
@@ -415,6 +450,19 @@ impl VisageApp {
                     Compare::Split | Compare::After => Compare::Before,
                 };
             }
+            if pressed(KeyboardShortcut::new(Modifiers::NONE, Key::L)) {
+                self.settings.show_anthro = !self.settings.show_anthro;
+            }
+            if pressed(KeyboardShortcut::new(Modifiers::NONE, Key::N)) {
+                self.settings.show_measurements = !self.settings.show_measurements;
+            }
+            if pressed(KeyboardShortcut::new(Modifiers::NONE, Key::A)) {
+                self.settings.view = if self.settings.view == ViewKind::Asymmetry {
+                    ViewKind::Image
+                } else {
+                    ViewKind::Asymmetry
+                };
+            }
             if pressed(KeyboardShortcut::new(Modifiers::NONE, Key::T)) {
                 self.settings.show_timing = !self.settings.show_timing;
             }
@@ -484,6 +532,7 @@ impl eframe::App for VisageApp {
         self.poll_edits();
         self.shortcuts(&ctx);
         self.dropped_files(&ctx);
+        self.asymmetry_tick(&ctx);
         egui::Panel::top("menu").show(ui, |ui| menu::menu_bar_ui(self, ui));
         egui::Panel::bottom("status").show(ui, |ui| self.status_bar_ui(ui));
         egui::Panel::left("tools")
@@ -525,6 +574,7 @@ impl eframe::App for VisageApp {
         self.recovery_ui(&ctx);
         self.error_ui(&ctx);
         menu::windows_ui(self, &ctx);
+        measurements::measurements_window_ui(self, &ctx);
         self.autosave_tick();
         // Everything queued this frame goes to the edit worker now.
         self.edits.dispatch(&self.doc);
@@ -763,6 +813,8 @@ pub fn cpu_viewport_frame(
         export: None,
         recycled: std::mem::take(spare),
         preview: false,
+        asymmetry: None,
+        asymmetry_range_mm: 5.0,
     };
     let set = render_worker::render_set(request);
     let picture = render_worker::compose(&set, ViewKind::Image, 0.5, [false; 8]);

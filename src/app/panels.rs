@@ -9,8 +9,10 @@ use visage_core::regions::Region;
 use visage_core::sculpt::ProcedureKind;
 use visage_core::shading::{Degree, Eval, NodeSet};
 
+use super::settings::LandmarkSet;
 use super::viewport::ViewKind;
 use super::{ToolKind, VisageApp};
+use visage_core::anthropometry::Status;
 use visage_core::sculpt::{Falloff, RegionMask, Tool};
 
 /// The active tool's settings.
@@ -123,8 +125,28 @@ fn tool_settings_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
             }
         }
         ToolKind::Landmarks => {
-            ui.weak("drag a dot onto the face: the regions are segmented again from the moved landmarks (one undo step)");
-            ui.label(format!("{} landmarks", app.doc.sculpt.landmarks.0.len()));
+            ui.horizontal(|ui| {
+                ui.radio_value(&mut settings.landmark_set, LandmarkSet::Regions, "regions'");
+                ui.radio_value(
+                    &mut settings.landmark_set,
+                    LandmarkSet::Farkas,
+                    "anthropometric",
+                );
+            });
+            match settings.landmark_set {
+                LandmarkSet::Regions => {
+                    ui.weak("drag a dot onto the face: the regions are segmented again from the moved landmarks (one undo step)");
+                    ui.label(format!("{} landmarks", app.doc.sculpt.landmarks.0.len()));
+                }
+                LandmarkSet::Farkas => {
+                    ui.weak("drag a Farkas landmark onto the face: it is placed there by hand (one undo step); the measurements follow (N)");
+                    ui.horizontal(|ui| {
+                        for status in [Status::Found, Status::Estimated, Status::Placed] {
+                            ui.colored_label(super::tools::status_colour(status), status.word());
+                        }
+                    });
+                }
+            }
         }
         ToolKind::Inspect => {
             ui.weak("click a pixel: its interval, nodes, coefficients and micro-steps show on the right");

@@ -3,15 +3,17 @@
 //! sends the set back. The newest request wins; exports are never skipped.
 
 use std::path::PathBuf;
+use std::sync::Arc;
 use std::sync::mpsc::{Receiver, Sender, channel};
 
 use image::RgbImage;
+use visage_core::anthropometry::Asymmetry;
 use visage_core::heatmap::{HeatmapScale, heatmap};
 use visage_core::metrics::{compare, compare_regions, error_histogram};
 use visage_core::regions::Region;
 use visage_core::sculpt::{
     DISPLACEMENT_LEGEND_PX, EditSnapshot, displacement_picture, displacement_scale_mm,
-    draw_displacement_legend,
+    draw_displacement_legend, signed_map_picture,
 };
 use visage_core::{Renderer, Scene, Shading, ShadingMode};
 
@@ -46,6 +48,11 @@ pub struct RenderRequest {
     pub recycled: Vec<Renderer>,
     /// A reduced-resolution frame while the camera moves.
     pub preview: bool,
+    /// The edited face's asymmetry, for the asymmetry view (`None` while it is being
+    /// measured).
+    pub asymmetry: Option<Arc<Asymmetry>>,
+    /// The asymmetry map's range, ± mm.
+    pub asymmetry_range_mm: f32,
 }
 
 /// A picture to save as PNG.
@@ -84,6 +91,8 @@ pub struct RenderSet {
     pub original: Option<Renderer>,
     /// The displacement heatmap (displacement view).
     pub displacement: Option<RgbImage>,
+    /// The asymmetry map with its legend (asymmetry view).
+    pub asymmetry: Option<RgbImage>,
     /// The mode against Phong.
     pub metrics: Metrics,
     /// Rendered at reduced resolution while the camera moved.
@@ -254,6 +263,8 @@ pub fn render_set(request: RenderRequest) -> RenderSet {
         edited,
         mut recycled,
         preview,
+        asymmetry,
+        asymmetry_range_mm,
         ..
     } = request;
     let started = std::time::Instant::now();
@@ -291,6 +302,16 @@ pub fn render_set(request: RenderRequest) -> RenderSet {
         }
         _ => None,
     };
+    let asymmetry = match (&asymmetry, view) {
+        (Some(a), ViewKind::Asymmetry) => {
+            let mut map = signed_map_picture(&scene, &a.signed_mm, asymmetry_range_mm, w, h);
+            if h > 2 * DISPLACEMENT_LEGEND_PX {
+                draw_displacement_legend(&mut map, h - DISPLACEMENT_LEGEND_PX, asymmetry_range_mm);
+            }
+            Some(map)
+        }
+        _ => None,
+    };
     let metrics = measure(
         &phong,
         mode.as_ref().unwrap_or(&phong),
@@ -307,6 +328,7 @@ pub fn render_set(request: RenderRequest) -> RenderSet {
         mode,
         original,
         displacement,
+        asymmetry,
         metrics,
         preview,
     }
@@ -439,6 +461,11 @@ pub fn compose(set: &RenderSet, view: ViewKind, split_at: f32, hidden: [bool; 8]
             Some(map) => map.clone(),
             None => mode.frame.to_srgb8(),
         },
+        // The face as it is until its asymmetry is measured.
+        ViewKind::Asymmetry => match &set.asymmetry {
+            Some(map) => map.clone(),
+            None => mode.frame.to_srgb8(),
+        },
     }
 }
 
@@ -474,6 +501,8 @@ mod tests {
             export,
             recycled: Vec::new(),
             preview: false,
+            asymmetry: None,
+            asymmetry_range_mm: 5.0,
         }
     }
 

@@ -18,7 +18,8 @@ pub enum ToolKind {
     Sculpt,
     /// Measure distances and angles between picked points.
     Measure,
-    /// Drag the landmarks; the regions follow.
+    /// Drag the landmarks: the segmentation's (the regions follow) or the
+    /// anthropometric ones (placed by hand).
     Landmarks,
     /// Click a pixel to inspect its interval and the datapath.
     Inspect,
@@ -46,6 +47,15 @@ impl ToolKind {
             ToolKind::Inspect => "Inspect pixel",
         }
     }
+}
+
+/// Which landmarks the landmark tool drags.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum LandmarkSet {
+    /// The segmentation's: the regions are segmented again from them.
+    Regions,
+    /// Farkas's anthropometric ones: a dragged one is placed by hand.
+    Farkas,
 }
 
 /// How the before/after view compares.
@@ -128,6 +138,14 @@ pub struct Settings {
     pub toggle_mode: ShadingMode,
     /// Which renderer draws the viewport.
     pub renderer: RendererChoice,
+    /// Show the anthropometric landmarks over the face.
+    pub show_anthro: bool,
+    /// Which landmarks the landmark tool drags.
+    pub landmark_set: LandmarkSet,
+    /// Show the measurement window.
+    pub show_measurements: bool,
+    /// The asymmetry map's range, ± mm.
+    pub asymmetry_range_mm: f32,
 }
 
 impl Settings {
@@ -166,6 +184,10 @@ impl Default for Settings {
             compare: Compare::Split,
             toggle_mode: ShadingMode::Cubic,
             renderer: RendererChoice::Auto,
+            show_anthro: false,
+            landmark_set: LandmarkSet::Regions,
+            show_measurements: false,
+            asymmetry_range_mm: 5.0,
         }
     }
 }

@@ -5,9 +5,11 @@
 use eframe::egui;
 use glam::Vec3;
 use visage_core::Scene;
+use visage_core::anthropometry::{AnthroLandmarks, LandmarkId, Status};
 use visage_core::sculpt::{FacePoint, Tool};
 
 use super::render_worker::RenderSet;
+use super::settings::LandmarkSet;
 use super::viewport::plated_text;
 use super::{Document, Edit, Settings, ToolKind};
 
@@ -30,6 +32,17 @@ pub struct ToolState {
     pub hover_px: Option<[u32; 2]>,
     /// The pixel the inspector looks at (clicked with the inspect tool).
     pub inspected_px: Option<[u32; 2]>,
+}
+
+/// An anthropometric landmark as the viewport shows it.
+#[derive(Clone, Debug)]
+pub struct AnthroDot {
+    /// Its label (`prn`, `en_l`).
+    pub label: String,
+    /// How it was had.
+    pub status: Status,
+    /// Where it shows on screen.
+    pub at: egui::Pos2,
 }
 
 /// The last rendered frame as the viewport shows it: screen points to frame pixels and
@@ -91,6 +104,24 @@ impl ViewGeometry<'_> {
         doc.scene.pixel_of(mm / unit, w, h).map(|q| self.screen(q))
     }
 
+    /// Every anthropometric landmark of `anthro` (on the face as shown, model units):
+    /// its label, status and where it shows on screen.
+    pub fn anthro_dots(&self, doc: &Document, anthro: &AnthroLandmarks) -> Vec<AnthroDot> {
+        let [w, h] = self.size();
+        anthro
+            .points
+            .iter()
+            .filter_map(|(id, l)| {
+                let q = doc.scene.pixel_of(l.position, w, h)?;
+                Some(AnthroDot {
+                    label: id.label(),
+                    status: l.status,
+                    at: self.screen(q),
+                })
+            })
+            .collect()
+    }
+
     /// Every landmark's name and where it shows on screen (landmarks are kept on the
     /// original face, in model units).
     pub fn landmark_dots(&self, doc: &Document) -> Vec<(String, egui::Pos2)> {
@@ -107,6 +138,15 @@ impl ViewGeometry<'_> {
     }
 }
 
+/// The colour of an anthropometric landmark's dot by how it was had.
+pub fn status_colour(status: Status) -> egui::Color32 {
+    match status {
+        Status::Found => egui::Color32::from_rgb(90, 220, 120),
+        Status::Estimated => egui::Color32::from_rgb(255, 180, 60),
+        Status::Placed => egui::Color32::from_rgb(80, 190, 255),
+    }
+}
+
 /// What a left click or drag in the viewport does with the active tool (orbiting and
 /// the split divider are the viewport's). Edits of the face go to `tools.edits`, to be
 /// applied off the UI thread (the picture changes when they are done).
@@ -116,6 +156,7 @@ pub fn tool_input(
     doc: &mut Document,
     settings: &Settings,
     tools: &mut ToolState,
+    anthro: Option<&AnthroLandmarks>,
 ) {
     match settings.tool {
         ToolKind::Orbit => {}
@@ -158,7 +199,11 @@ pub fn tool_input(
                 doc.measurement.add(p);
             }
         }
-        ToolKind::Landmarks => landmarks_input(response, view, doc, tools),
+        ToolKind::Landmarks => match (settings.landmark_set, anthro) {
+            (LandmarkSet::Regions, _) => landmarks_input(response, view, doc, tools),
+            (LandmarkSet::Farkas, Some(anthro)) => anthro_input(response, view, doc, anthro, tools),
+            (LandmarkSet::Farkas, None) => {}
+        },
         ToolKind::Inspect => {
             if response.clicked()
                 && let Some(px) = response.interact_pointer_pos().and_then(|p| view.pixel(p))
@@ -230,7 +275,72 @@ fn landmarks_input(
     }
 }
 
-/// Brush circle, measurement points and landmark dots.
+/// Anthropometric landmark dragging: press on a landmark's dot, release over the face;
+/// it is placed by hand on the vertex there (one undo step).
+fn anthro_input(
+    response: &egui::Response,
+    view: &ViewGeometry<'_>,
+    doc: &Document,
+    anthro: &AnthroLandmarks,
+    tools: &mut ToolState,
+) {
+    if response.drag_started_by(egui::PointerButton::Primary)
+        && let Some(p) = response.interact_pointer_pos()
+    {
+        tools.dragging = view
+            .anthro_dots(doc, anthro)
+            .into_iter()
+            .filter(|d| d.at.distance(p) < 12.0)
+            .min_by(|a, b| a.at.distance(p).total_cmp(&b.at.distance(p)))
+            .map(|d| d.label);
+    }
+    if response.drag_stopped()
+        && let Some(label) = tools.dragging.take()
+        && let Some(id) = LandmarkId::from_label(&label)
+    {
+        match response.interact_pointer_pos().and_then(|p| view.pick(p)) {
+            Some(to) => tools.edits.push(Edit::PlaceAnthro { id, to }),
+            None => tools.status = Some(format!("{label} not placed: release it over the face")),
+        }
+    }
+}
+
+/// The anthropometric landmarks' dots, coloured by status, with their abbreviations;
+/// the one being dragged follows the pointer.
+fn anthro_overlay_ui(
+    painter: &egui::Painter,
+    response: &egui::Response,
+    view: &ViewGeometry<'_>,
+    doc: &Document,
+    anthro: &AnthroLandmarks,
+    dragging: Option<&str>,
+) {
+    for dot in view.anthro_dots(doc, anthro) {
+        let dragged = dragging == Some(dot.label.as_str());
+        let at = match (dragged, response.interact_pointer_pos()) {
+            (true, Some(q)) => q,
+            _ => dot.at,
+        };
+        let ink = if dragged {
+            egui::Color32::from_rgb(255, 240, 120)
+        } else {
+            status_colour(dot.status)
+        };
+        painter.circle_filled(at, 4.0, ink);
+        painter.circle_stroke(at, 4.0, egui::Stroke::new(1.0, egui::Color32::BLACK));
+        plated_text(
+            painter,
+            at + egui::vec2(7.0, 0.0),
+            egui::Align2::LEFT_CENTER,
+            dot.label,
+            egui::FontId::proportional(11.0),
+            ink,
+        );
+    }
+}
+
+/// Brush circle, measurement points and landmark dots; the anthropometric landmarks
+/// (`anthro`, on the face as shown) when they are shown or dragged.
 pub fn tool_overlay_ui(
     painter: &egui::Painter,
     response: &egui::Response,
@@ -238,7 +348,14 @@ pub fn tool_overlay_ui(
     doc: &Document,
     settings: &Settings,
     tools: &ToolState,
+    anthro: Option<&AnthroLandmarks>,
 ) {
+    let farkas_tool =
+        settings.tool == ToolKind::Landmarks && settings.landmark_set == LandmarkSet::Farkas;
+    if let Some(anthro) = anthro.filter(|_| settings.show_anthro || farkas_tool) {
+        let dragging = tools.dragging.as_deref().filter(|_| farkas_tool);
+        anthro_overlay_ui(painter, response, view, doc, anthro, dragging);
+    }
     let rect = view.rect;
     let screen_of_mm = |mm: Vec3| view.screen_of_mm(doc, mm);
     let cam = &doc.scene.camera;
@@ -326,7 +443,7 @@ pub fn tool_overlay_ui(
                 );
             }
         }
-        ToolKind::Landmarks => {
+        ToolKind::Landmarks if !farkas_tool => {
             for (name, p) in view.landmark_dots(doc) {
                 let dragged = tools.dragging.as_deref() == Some(name.as_str());
                 let at = match (dragged, response.interact_pointer_pos()) {
@@ -360,7 +477,7 @@ pub fn tool_overlay_ui(
                 );
             }
         }
-        ToolKind::Orbit => {}
+        ToolKind::Orbit | ToolKind::Landmarks => {}
     }
 }
 

@@ -2,10 +2,13 @@
 //! whenever anything changes, with orbit, pan, zoom and the split divider, the view
 //! kinds and the timing overlay; clicks and drags go to the active tool (`tools`).
 
+use std::sync::Arc;
+
 use eframe::egui;
 use image::RgbImage;
 use serde::{Deserialize, Serialize};
 use visage_core::Renderer;
+use visage_core::anthropometry::{AnthroLandmarks, Asymmetry};
 use visage_core::regions::Region;
 use visage_core::sculpt::EditSnapshot;
 
@@ -14,7 +17,7 @@ use super::render_worker::{
     Export, ExportKind, RenderRequest, RenderSet, RenderWorker, Reply, SIMULATION_LABEL, compose,
     export, overlay_lines, render_set, save_png,
 };
-use super::tools::{ToolState, ViewGeometry, tool_overlay_ui};
+use super::tools::{AnthroDot, ToolState, ViewGeometry, tool_overlay_ui};
 use super::{Document, Settings, ToolKind};
 
 /// What the viewport shows.
@@ -32,17 +35,20 @@ pub enum ViewKind {
     BeforeAfter,
     /// Signed displacement of the edit, mm.
     Displacement,
+    /// The edited face's asymmetry against its registered mirror, mm.
+    Asymmetry,
 }
 
 impl ViewKind {
     /// Every view, in menu order.
-    pub const ALL: [ViewKind; 6] = [
+    pub const ALL: [ViewKind; 7] = [
         ViewKind::Image,
         ViewKind::Heatmap,
         ViewKind::Split,
         ViewKind::Regions,
         ViewKind::BeforeAfter,
         ViewKind::Displacement,
+        ViewKind::Asymmetry,
     ];
 
     /// Its label.
@@ -54,12 +60,19 @@ impl ViewKind {
             ViewKind::Regions => "Regions",
             ViewKind::BeforeAfter => "Before | after",
             ViewKind::Displacement => "Displacement (mm)",
+            ViewKind::Asymmetry => "Asymmetry (mm)",
         }
     }
 
     /// Whether it needs the edit's before/after data.
     fn needs_edit(self) -> bool {
         matches!(self, ViewKind::BeforeAfter | ViewKind::Displacement)
+    }
+
+    /// Whether it draws a picture of its own beyond the frames (switching to it renders
+    /// again).
+    fn renders_own(self) -> bool {
+        self.needs_edit() || self == ViewKind::Asymmetry
     }
 
     /// Whether it has a split divider with these settings.
@@ -135,6 +148,8 @@ pub struct Viewport {
     gpu_shown: bool,
     /// Screenshots the GPU renderer draws off the UI thread.
     gpu_exports: Vec<(u64, std::thread::JoinHandle<Reply>)>,
+    /// The edited face's asymmetry, for the asymmetry view.
+    asymmetry: Option<Arc<Asymmetry>>,
 }
 
 impl Viewport {
@@ -146,6 +161,12 @@ impl Viewport {
 
     /// Who draws the viewport with `settings`, and why.
     pub fn drawn(&self, settings: &Settings) -> Drawn {
+        // The GPU renderer has no asymmetry map (its displacement pass colours the
+        // edit's own field and leaves no vertex unmeasured): the core draws it, legend
+        // included.
+        if settings.view == ViewKind::Asymmetry {
+            return Drawn::Cpu("the asymmetry map is the CPU core's".into());
+        }
         match &self.gpu {
             Some(gpu) => gpu.who_draws(settings.renderer, settings.shading.mode),
             None => Drawn::Cpu("the window has no wgpu device".into()),
@@ -155,6 +176,20 @@ impl Viewport {
     /// Whether the GPU drew the picture shown last.
     pub fn gpu_shown(&self) -> bool {
         self.gpu_shown
+    }
+
+    /// Shows `asymmetry` (the edited face's) in the asymmetry view; a new one renders
+    /// again.
+    pub fn set_asymmetry(&mut self, asymmetry: Option<Arc<Asymmetry>>) {
+        let same = match (&self.asymmetry, &asymmetry) {
+            (Some(a), Some(b)) => Arc::ptr_eq(a, b),
+            (None, None) => true,
+            _ => false,
+        };
+        if !same {
+            self.asymmetry = asymmetry;
+            self.dirty = true;
+        }
     }
 
     /// Re-render at the next frame.
@@ -244,6 +279,8 @@ impl Viewport {
             export,
             recycled: std::mem::take(&mut self.spare),
             preview: false,
+            asymmetry: self.asymmetry.clone(),
+            asymmetry_range_mm: settings.asymmetry_range_mm,
         }
     }
 
@@ -389,6 +426,8 @@ impl Viewport {
         tools: &mut ToolState,
         note: Option<&str>,
     ) {
+        // The anthropometric landmarks on the face as shown.
+        let anthro = doc.anthro_after();
         self.poll(tools);
         let rect = ui.available_rect_before_wrap();
         self.rect = Some(rect);
@@ -425,7 +464,7 @@ impl Viewport {
             camera_moved = true;
         } else {
             if let Some(view) = self.geometry(rect) {
-                super::tools::tool_input(&response, &view, doc, settings, tools);
+                super::tools::tool_input(&response, &view, doc, settings, tools, anthro.as_ref());
             }
         }
         if response.dragged_by(egui::PointerButton::Secondary) {
@@ -470,7 +509,7 @@ impl Viewport {
         // A new size, or a view that needs renders the last request did not ask for.
         let stale = self
             .sent
-            .is_none_or(|(s, v)| s != size || (v != settings.view && settings.view.needs_edit()));
+            .is_none_or(|(s, v)| s != size || (v != settings.view && settings.view.renders_own()));
         let changed = self.dirty || stale;
         if changed {
             let mut request = self.request(doc, settings, size, None);
@@ -547,7 +586,27 @@ impl Viewport {
             gpu.legend_ui(&painter, rect, settings.view, edit);
         }
         if let Some(view) = self.geometry(rect) {
-            tool_overlay_ui(&painter, &response, &view, doc, settings, tools);
+            tool_overlay_ui(
+                &painter,
+                &response,
+                &view,
+                doc,
+                settings,
+                tools,
+                anthro.as_ref(),
+            );
+        }
+        let measuring = settings.view == ViewKind::Asymmetry
+            && self.set.as_ref().is_some_and(|s| s.asymmetry.is_none());
+        if measuring {
+            plated_text(
+                &painter,
+                rect.center_top() + egui::vec2(0.0, 40.0),
+                egui::Align2::CENTER_TOP,
+                "measuring the asymmetry…".to_string(),
+                egui::FontId::proportional(14.0),
+                egui::Color32::from_rgb(255, 220, 120),
+            );
         }
         self.overlay_ui(&painter, rect, settings);
         if let Some(note) = note {
@@ -611,6 +670,14 @@ impl Viewport {
     /// The last rendered set as shown in `rect`.
     fn geometry(&self, rect: egui::Rect) -> Option<ViewGeometry<'_>> {
         self.set.as_ref().map(|set| ViewGeometry { rect, set })
+    }
+
+    /// Every anthropometric landmark of `anthro` and where it shows on screen.
+    pub fn anthro_on_screen(&self, doc: &Document, anthro: &AnthroLandmarks) -> Vec<AnthroDot> {
+        self.rect
+            .and_then(|rect| self.geometry(rect))
+            .map(|view| view.anthro_dots(doc, anthro))
+            .unwrap_or_default()
     }
 
     /// Every landmark's name and where it shows on screen.

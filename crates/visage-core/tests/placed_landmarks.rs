@@ -39,7 +39,9 @@ fn a_placed_landmark_is_one_undo_step_and_overrides_the_located_one() {
     let prn = located.points[&id("prn")];
     let vertex = prn.vertex.expect("on a vertex") as usize + 7;
     let mut history = History::default();
-    let command = s.place_landmark(id("prn"), vertex).expect("a vertex of the face");
+    let command = s
+        .place_landmark(id("prn"), vertex)
+        .expect("a vertex of the face");
     history.apply(&mut s, command);
     let shown = s.placements.over(&located);
     let placed = shown.points[&id("prn")];
@@ -48,7 +50,10 @@ fn a_placed_landmark_is_one_undo_step_and_overrides_the_located_one() {
     assert_ne!(placed.position, prn.position);
     // The others are the located ones.
     assert_eq!(shown.points[&id("n")], located.points[&id("n")]);
-    assert!(s.place_landmark(id("n"), usize::MAX).is_none(), "no such vertex");
+    assert!(
+        s.place_landmark(id("n"), usize::MAX).is_none(),
+        "no such vertex"
+    );
     history.undo(&mut s);
     assert_eq!(s.placements, Placements::default());
     assert_eq!(s.placements.over(&located), located);
@@ -108,10 +113,9 @@ fn a_session_naming_an_unknown_landmark_is_refused_with_its_label() {
     let mut session = session_of(&s);
     session.anthro_landmarks[0].label = "nose_bridge".into();
     let path = Path::new("bad.visage.json");
-    let error = session
-        .restore(path, Arc::clone(s.original()))
-        .err()
-        .expect("refused")
-        .to_string();
+    let Err(error) = session.restore(path, Arc::clone(s.original())) else {
+        panic!("a session naming an unknown landmark must be refused");
+    };
+    let error = error.to_string();
     assert!(error.contains("nose_bridge"), "{error}");
 }
