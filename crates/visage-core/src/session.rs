@@ -190,8 +190,8 @@ impl Session {
             sculpt.set_displacement(displacement);
         }
         sculpt.update_procedures();
-        sculpt.placements = Placements::from_saved(&self.anthro_landmarks, sculpt.context())
-            .map_err(bad)?;
+        sculpt.placements =
+            Placements::from_saved(&self.anthro_landmarks, sculpt.context()).map_err(bad)?;
         if let Some(k) = self
             .measurement
             .points
