@@ -47,9 +47,7 @@ pub fn measurements_window_ui(app: &mut VisageApp, ctx: &egui::Context) {
         .open(&mut open)
         // Over the left panel's lower half, clear of most of the face.
         .default_pos(egui::pos2(8.0, 300.0))
-        .show(ctx, |ui| {
-            egui::ScrollArea::vertical().show(ui, |ui| measurements_ui(app, ui));
-        });
+        .show(ctx, |ui| measurements_ui(app, ui));
     app.settings.show_measurements = open;
 }
 
