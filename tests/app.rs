@@ -1079,6 +1079,32 @@ fn l_shows_the_anthropometric_landmarks_and_a_dragged_one_is_placed_as_one_undo_
         .clone();
     assert_eq!(prn.status, Status::Found);
     assert!(dots.len() >= 20, "{dots:?}");
+    let seen = |dots: &[visage::app::AnthroDot], label: &str| {
+        dots.iter()
+            .find(|d| d.label == label)
+            .is_some_and(|d| d.visible)
+    };
+    assert!(seen(&dots, "prn") && seen(&dots, "en_l") && seen(&dots, "en_r"));
+    // In the left profile the right eye's inner corner is behind the nose.
+    h.state_mut()
+        .doc
+        .scene
+        .camera
+        .set_view(visage_core::View::Left);
+    h.state_mut().invalidate();
+    settle(&mut h);
+    let profile = h.state().anthro_on_screen();
+    assert!(
+        seen(&profile, "prn") && !seen(&profile, "en_r"),
+        "{profile:?}"
+    );
+    h.state_mut()
+        .doc
+        .scene
+        .camera
+        .set_view(visage_core::View::Front);
+    h.state_mut().invalidate();
+    settle(&mut h);
     let located = anthro(&h, "prn");
     let nasomental = |h: &Harness<'_, VisageApp>| {
         let changes = h.state().doc.anthro_changes();

@@ -26,6 +26,7 @@ pub use document::{Document, Edit};
 pub use gpu_view::wgpu_setup;
 pub use loading::{Loading, Steps};
 pub use settings::{Compare, LandmarkSet, RendererChoice, Settings, ToolKind};
+pub use tools::AnthroDot;
 use tools::ToolState;
 use viewport::Viewport;
 pub use viewport::{Metrics, ViewKind};
@@ -266,7 +267,7 @@ impl VisageApp {
     }
 
     /// Every anthropometric landmark's label, status and where it shows on screen.
-    pub fn anthro_on_screen(&self) -> Vec<tools::AnthroDot> {
+    pub fn anthro_on_screen(&self) -> Vec<AnthroDot> {
         self.doc
             .anthro_after()
             .map(|a| self.viewport.anthro_on_screen(&self.doc, &a))

@@ -43,7 +43,13 @@ pub struct AnthroDot {
     pub status: Status,
     /// Where it shows on screen.
     pub at: egui::Pos2,
+    /// Whether the face shows it there (not hidden behind another part of it).
+    pub visible: bool,
 }
+
+/// How far (mm) the surface shown at a landmark's pixel may lie from it for the landmark
+/// to count as seen: farther, another part of the face is in front of it.
+const HIDDEN_MM: f32 = 5.0;
 
 /// The last rendered frame as the viewport shows it: screen points to frame pixels and
 /// surface points, and back.
@@ -105,18 +111,24 @@ impl ViewGeometry<'_> {
     }
 
     /// Every anthropometric landmark of `anthro` (on the face as shown, model units):
-    /// its label, status and where it shows on screen.
+    /// its label, status, where it shows on screen and whether it is seen there.
     pub fn anthro_dots(&self, doc: &Document, anthro: &AnthroLandmarks) -> Vec<AnthroDot> {
         let [w, h] = self.size();
         anthro
             .points
             .iter()
             .filter_map(|(id, l)| {
-                let q = doc.scene.pixel_of(l.position, w, h)?;
+                let at = self.screen(doc.scene.pixel_of(l.position, w, h)?);
+                // Off the face (on its outline) counts as seen.
+                let visible = self
+                    .pick(at)
+                    .and_then(|s| s.position_mm(&doc.sculpt))
+                    .is_none_or(|shown| shown.distance(l.position * anthro.unit_mm) < HIDDEN_MM);
                 Some(AnthroDot {
                     label: id.label(),
                     status: l.status,
-                    at: self.screen(q),
+                    at,
+                    visible,
                 })
             })
             .collect()
@@ -290,7 +302,7 @@ fn anthro_input(
         tools.dragging = view
             .anthro_dots(doc, anthro)
             .into_iter()
-            .filter(|d| d.at.distance(p) < 12.0)
+            .filter(|d| d.visible && d.at.distance(p) < 12.0)
             .min_by(|a, b| a.at.distance(p).total_cmp(&b.at.distance(p)))
             .map(|d| d.label);
     }
@@ -305,8 +317,9 @@ fn anthro_input(
     }
 }
 
-/// The anthropometric landmarks' dots, coloured by status, with their abbreviations;
-/// the one being dragged follows the pointer.
+/// The anthropometric landmarks' dots, coloured by status, with their abbreviations
+/// (those hidden behind the face faint, without); the one being dragged follows the
+/// pointer.
 fn anthro_overlay_ui(
     painter: &egui::Painter,
     response: &egui::Response,
@@ -326,6 +339,10 @@ fn anthro_overlay_ui(
         } else {
             status_colour(dot.status)
         };
+        if !dot.visible && !dragged {
+            painter.circle_filled(at, 3.0, ink.gamma_multiply(0.35));
+            continue;
+        }
         painter.circle_filled(at, 4.0, ink);
         painter.circle_stroke(at, 4.0, egui::Stroke::new(1.0, egui::Color32::BLACK));
         plated_text(
