@@ -985,3 +985,124 @@ fn screenshot_regenerates_the_readme_pictures() {
         assert!(img.width() >= 512 && img.height() >= 512, "{name}");
     }
 }
+
+#[test]
+fn compare_scans_registers_a_second_scan_and_maps_the_simulation_against_the_outcome() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    // The "outcome": the default face with its chin brought forward 4 mm; the
+    // session simulates the same edit.
+    let out = visage(
+        &[
+            "sculpt",
+            "--procedure",
+            "chin.projection=4mm",
+            "--out",
+            "after.obj",
+            "--session",
+            "plan.visage.json",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let out = visage(
+        &[
+            "compare-scans",
+            "after.obj",
+            "--json",
+            "c.json",
+            "--csv",
+            "c.csv",
+            "--png",
+            "c.png",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        table.contains("ICP, point-to-plane, on forehead, nose-bridge, temples"),
+        "{table}"
+    );
+    let report = read_json(dir.path(), "c.json");
+    let region = |report: &serde_json::Value, part: &str, key: &str, name: &str| {
+        report[part]["regions"]
+            .as_array()
+            .and_then(|rs| rs.iter().find(|r| r["region"] == key))
+            .and_then(|r| r[name].as_f64())
+            .unwrap_or_else(|| panic!("{part}.{key}.{name} in {report}"))
+    };
+    let chin_peak = region(&report, "comparison", "chin", "peak_mm");
+    assert!((3.3..=4.3).contains(&chin_peak), "chin peak {chin_peak}");
+    let forehead = region(&report, "comparison", "forehead", "mean_mm");
+    assert!(forehead.abs() < 0.05, "forehead {forehead}");
+    assert!(region(&report, "comparison", "chin", "volume_ml") > 0.5);
+    assert_eq!(report["registration"]["converged"], true);
+    let csv = std::fs::read_to_string(dir.path().join("c.csv")).expect("the CSV");
+    assert!(csv.starts_with("id,x_mm,y_mm,z_mm,distance_mm,region\n"));
+    assert!(csv.lines().skip(1).all(|l| l.split(',').count() == 6));
+    let picture = image::open(dir.path().join("c.png")).expect("the map");
+    assert_eq!(picture.width(), 1024);
+    // With the session: the simulated face against the outcome misses by nothing,
+    // while the real change is the chin's.
+    let out = visage(
+        &[
+            "compare-scans",
+            "after.obj",
+            "--session",
+            "plan.visage.json",
+            "--json",
+            "m.json",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(table.contains("Where the simulation missed"), "{table}");
+    assert!(
+        table.contains("| region | simulated | real | missed |"),
+        "{table}"
+    );
+    let report = read_json(dir.path(), "m.json");
+    let missed = region(&report, "comparison", "chin", "rms_mm");
+    assert!(
+        missed < 0.05,
+        "the simulation missed the chin by {missed} mm RMS"
+    );
+    let real = region(&report, "outcome", "chin", "peak_mm");
+    assert!((3.3..=4.3).contains(&real), "the real change {real}");
+    // Bad input: one clear line, exit 2.
+    let far: String = std::fs::read_to_string(dir.path().join("after.obj"))
+        .expect("the OBJ")
+        .lines()
+        .map(|l| match l.strip_prefix("v ") {
+            Some(rest) => {
+                let v: Vec<f32> = rest
+                    .split_whitespace()
+                    .filter_map(|x| x.parse().ok())
+                    .collect();
+                format!("v {} {} {}\n", v[0], v[1], v[2] + 40.0)
+            }
+            None => format!("{l}\n"),
+        })
+        .collect();
+    std::fs::write(dir.path().join("far.obj"), far).expect("write");
+    for (args, says) in [
+        (
+            vec!["compare-scans", "after.obj", "--mask", "scalp"],
+            "unknown part 'scalp'",
+        ),
+        (
+            vec!["compare-scans", "after.obj", "--max-iterations", "1"],
+            "did not converge in 1 iterations",
+        ),
+        (
+            vec!["compare-scans", "far.obj", "--no-landmarks"],
+            "do not overlap",
+        ),
+        (vec!["compare-scans", "missing.obj"], "missing.obj"),
+    ] {
+        let out = visage(&args, dir.path());
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", stderr(&out));
+        assert!(stderr(&out).contains(says), "{args:?}: {}", stderr(&out));
+    }
+}
