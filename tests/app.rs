@@ -1313,3 +1313,60 @@ fn a_placed_anthropometric_landmark_is_saved_with_the_session_and_reopens() {
     assert_eq!(anthro(&reopened, "en_l"), placed);
     assert_eq!(anthro(&reopened, "prn").status, Status::Found);
 }
+
+#[test]
+fn compare_with_scan_maps_the_distance_and_tables_it_per_region() {
+    use visage::app::ViewKind;
+    let mut h = harness();
+    settle(&mut h);
+    let dir = tempfile::tempdir().expect("temp dir");
+    // The "outcome": this face with its chin brought forward 4 mm, exported; then the
+    // edit undone, so the face compared is the one before surgery.
+    h.state_mut()
+        .set_procedure(ProcedureKind::Chin, "projection", 4.0);
+    settle(&mut h);
+    let scan = dir.path().join("outcome.obj");
+    h.state_mut().export_mesh(&scan);
+    h.state_mut().undo();
+    settle(&mut h);
+    let image = h.state_mut().screenshot(480, 400);
+    h.state_mut().compare_with_scan(scan.clone());
+    settle(&mut h);
+    assert!(h.state().error.is_none(), "{:?}", h.state().error);
+    let result = h.state().scan.clone().expect("a comparison");
+    let chin = result
+        .comparison
+        .regions
+        .iter()
+        .find(|r| r.region == visage_core::regions::Region::Chin)
+        .expect("the chin");
+    assert!(
+        (3.3..=4.3).contains(&chin.peak_mm),
+        "chin peak {}",
+        chin.peak_mm
+    );
+    assert!(!result.edited);
+    assert_eq!(h.state().settings.view, ViewKind::DistanceToScan);
+    // The window tables every region and the whole face.
+    h.get_by_label("Distance to scan");
+    h.get_by_label("whole face");
+    // The chin's peak is the face's: both rows read it.
+    let peak = format!("{:+.2}", chin.peak_mm);
+    assert_eq!(h.query_all_by_label(&peak).count(), 2, "{peak}");
+    let map = h.state_mut().screenshot(480, 400);
+    assert!(map.as_raw() != image.as_raw(), "the map is not the image");
+    let redness = |img: &image::RgbImage| {
+        img.pixels()
+            .take((480 * 360) as usize)
+            .filter(|p| i32::from(p.0[0]) > i32::from(p.0[2]) + 40)
+            .count()
+    };
+    assert!(redness(&map) > 50, "the chin reads red: {}", redness(&map));
+    // A file that is not a mesh: a message, and the app goes on.
+    let bad = dir.path().join("not-a-mesh.obj");
+    std::fs::write(&bad, "this is not an OBJ\n").expect("write");
+    h.state_mut().compare_with_scan(bad);
+    settle(&mut h);
+    let error = h.state().error.clone().expect("an error");
+    assert!(error.contains("not-a-mesh.obj"), "{error}");
+}

@@ -23,6 +23,8 @@ pub enum FileAction {
     Report,
     /// Export the edited mesh (OBJ, glTF or GLB by extension).
     Mesh,
+    /// Compare the face with a second scan.
+    CompareScan,
 }
 
 impl FileAction {
@@ -35,13 +37,19 @@ impl FileAction {
             FileAction::BeforeAfter => ("Export before/after", "Export"),
             FileAction::Report => ("Export report", "Export"),
             FileAction::Mesh => ("Export edited mesh", "Export"),
+            FileAction::CompareScan => ("Compare with scan", "Compare"),
         }
+    }
+
+    /// Whether it reads a file (a dialog to pick one) rather than writes one.
+    fn reads(self) -> bool {
+        matches!(self, FileAction::Open | FileAction::CompareScan)
     }
 
     /// The suggested file name of a save.
     fn default_name(self) -> &'static str {
         match self {
-            FileAction::Open => "",
+            FileAction::Open | FileAction::CompareScan => "",
             FileAction::SaveSessionAs => "face.visage.json",
             FileAction::Screenshot => "visage.png",
             FileAction::BeforeAfter => "before-after.png",
@@ -57,7 +65,7 @@ impl FileAction {
             FileAction::SaveSessionAs => ("Visage session", &["json"]),
             FileAction::Screenshot | FileAction::BeforeAfter => ("PNG", &["png"]),
             FileAction::Report => ("report", &["json", "csv"]),
-            FileAction::Mesh => ("meshes", &["obj", "gltf", "glb"]),
+            FileAction::Mesh | FileAction::CompareScan => ("meshes", &["obj", "gltf", "glb"]),
         }
     }
 }
@@ -83,7 +91,7 @@ impl FilePrompt {
             .or_else(|| std::env::current_dir().ok())
             .unwrap_or_default();
         let text = match action {
-            FileAction::Open => match recent {
+            FileAction::Open | FileAction::CompareScan => match recent {
                 Some(p) => p.display().to_string(),
                 None => format!("{}/", folder.display()),
             },
@@ -170,7 +178,7 @@ fn browse(action: FileAction, typed: &str) -> Option<PathBuf> {
     if let Some(folder) = folder.filter(|f| f.is_dir()) {
         dialog = dialog.set_directory(folder);
     }
-    if action == FileAction::Open {
+    if action.reads() {
         dialog.pick_file()
     } else {
         if let Some(name) = typed.file_name() {
@@ -186,7 +194,7 @@ fn check(action: FileAction, text: &str) -> Result<PathBuf, String> {
         return Err("type a path or browse for one".into());
     }
     let path = PathBuf::from(text);
-    if action == FileAction::Open {
+    if action.reads() {
         if !path.is_file() {
             return Err(format!("{}: no such file", path.display()));
         }
@@ -211,5 +219,6 @@ fn run(app: &mut VisageApp, action: FileAction, path: &Path) {
         FileAction::BeforeAfter => app.export_before_after(path, 768),
         FileAction::Report => app.export_report(path),
         FileAction::Mesh => app.export_mesh(path),
+        FileAction::CompareScan => app.compare_with_scan(path.to_path_buf()),
     }
 }

@@ -332,7 +332,7 @@ fn gpu_view(view: ViewKind, split: f32, hidden: [bool; 8], edit: Option<&EditSna
             scale_mm: edit.map_or(0.1, |e| displacement_scale_mm(&e.measurements.signed_mm)),
         },
         // Never drawn by the GPU (`Viewport::drawn` gives it to the CPU core).
-        ViewKind::Asymmetry => GpuView::Image,
+        ViewKind::Asymmetry | ViewKind::DistanceToScan => GpuView::Image,
     }
 }
 

@@ -27,6 +27,9 @@ pub fn menu_bar_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
                     }
                 }
             });
+            if ui.button("Compare with scan…").clicked() {
+                file_prompt::ask(app, FileAction::CompareScan);
+            }
             if ui.button("Export screenshot…  (F12)").clicked() {
                 file_prompt::ask(app, FileAction::Screenshot);
             }

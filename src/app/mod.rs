@@ -13,11 +13,14 @@ mod menu;
 mod panels;
 mod render_worker;
 mod report;
+mod scan_window;
+mod scan_worker;
 mod settings;
 mod tools;
 mod viewport;
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use eframe::egui;
 use visage_core::ShadingMode;
@@ -59,6 +62,10 @@ pub struct VisageApp {
     edits: edit_worker::EditQueue,
     /// The face's asymmetry before and after the edit, measured off the UI thread.
     asymmetries: asymmetry_worker::Asymmetries,
+    /// A comparison with a scan running (File → Compare with scan…).
+    scan_compare: scan_worker::ScanCompare,
+    /// The last comparison with a scan, for its view and window.
+    pub scan: Option<Arc<scan_worker::ScanResult>>,
 }
 
 impl VisageApp {
@@ -110,6 +117,8 @@ impl VisageApp {
             saved_revision: 0,
             edits: edit_worker::EditQueue::default(),
             asymmetries: asymmetry_worker::Asymmetries::default(),
+            scan_compare: scan_worker::ScanCompare::default(),
+            scan: None,
         }
     }
 
@@ -245,6 +254,44 @@ impl VisageApp {
             || self.edits.is_busy()
             || self.viewport.is_busy()
             || self.asymmetries.is_busy()
+            || self.scan_compare.running().is_some()
+    }
+
+    /// Compares the face as it is now (the simulation, when edited) with the scan at
+    /// `path`, off the UI thread; the distance view and window show the outcome.
+    pub fn compare_with_scan(&mut self, path: PathBuf) {
+        self.finish_edits();
+        match self.scan_compare.start(&self.doc, path.clone()) {
+            Ok(()) => self.status = format!("comparing with {}…", path.display()),
+            Err(e) => self.error = Some(format!("cannot compare with {}: {e:#}", path.display())),
+        }
+    }
+
+    /// Takes in a finished comparison with a scan.
+    fn scan_tick(&mut self, ctx: &egui::Context) {
+        if self.scan_compare.running().is_some() {
+            ctx.request_repaint_after(std::time::Duration::from_millis(50));
+        }
+        match self.scan_compare.poll() {
+            None => {}
+            Some(Ok(result)) => {
+                let c = &result.comparison;
+                self.status = format!(
+                    "{}: registered (RMS {:.2} mm); distance over the face RMS {:.2} mm, peak {:+.2} mm",
+                    result.path.display(),
+                    result.registration.icp.rms_mm,
+                    c.face.rms_mm,
+                    c.face.peak_mm
+                );
+                self.settings.scan_range_mm = visage_core::compare::distance_scale_mm(c);
+                let result = Arc::new(result);
+                self.viewport.set_scan(Some(Arc::clone(&result)));
+                self.scan = Some(result);
+                self.settings.show_scan = true;
+                self.settings.view = ViewKind::DistanceToScan;
+            }
+            Some(Err(e)) => self.error = Some(format!("{e:#}")),
+        }
     }
 
     /// Takes in measured asymmetries and, while the measurement window or the asymmetry
@@ -534,6 +581,7 @@ impl eframe::App for VisageApp {
         self.shortcuts(&ctx);
         self.dropped_files(&ctx);
         self.asymmetry_tick(&ctx);
+        self.scan_tick(&ctx);
         egui::Panel::top("menu").show(ui, |ui| menu::menu_bar_ui(self, ui));
         egui::Panel::bottom("status").show(ui, |ui| self.status_bar_ui(ui));
         egui::Panel::left("tools")
@@ -576,6 +624,7 @@ impl eframe::App for VisageApp {
         self.error_ui(&ctx);
         menu::windows_ui(self, &ctx);
         measurements::measurements_window_ui(self, &ctx);
+        scan_window::scan_window_ui(self, &ctx);
         self.autosave_tick();
         // Everything queued this frame goes to the edit worker now.
         self.edits.dispatch(&self.doc);
@@ -814,8 +863,7 @@ pub fn cpu_viewport_frame(
         export: None,
         recycled: std::mem::take(spare),
         preview: false,
-        asymmetry: None,
-        asymmetry_range_mm: 5.0,
+        signed_map: None,
     };
     let set = render_worker::render_set(request);
     let picture = render_worker::compose(&set, ViewKind::Image, 0.5, [false; 8]);

@@ -17,6 +17,7 @@ use visage_core::sculpt::{
 };
 use visage_core::{Renderer, Scene, Shading, ShadingMode};
 
+use super::scan_worker::ScanResult;
 use super::viewport::{Metrics, ViewKind};
 
 /// What to render.
@@ -48,11 +49,37 @@ pub struct RenderRequest {
     pub recycled: Vec<Renderer>,
     /// A reduced-resolution frame while the camera moves.
     pub preview: bool,
-    /// The edited face's asymmetry, for the asymmetry view (`None` while it is being
-    /// measured).
-    pub asymmetry: Option<Arc<Asymmetry>>,
-    /// The asymmetry map's range, ± mm.
-    pub asymmetry_range_mm: f32,
+    /// The signed per-vertex field the asymmetry or distance-to-scan view maps (`None`
+    /// while it is being measured, and in other views).
+    pub signed_map: Option<SignedMap>,
+}
+
+/// A signed per-vertex field in mm and the range its map is drawn on.
+#[derive(Clone, Debug)]
+pub struct SignedMap {
+    /// The field.
+    pub field: SignedField,
+    /// The map's range, ± mm.
+    pub range_mm: f32,
+}
+
+/// Where a mapped field comes from.
+#[derive(Clone, Debug)]
+pub enum SignedField {
+    /// The edited face's asymmetry.
+    Asymmetry(Arc<Asymmetry>),
+    /// The face's distance to a registered scan.
+    Scan(Arc<ScanResult>),
+}
+
+impl SignedField {
+    /// Its values per vertex, mm (NaN: not measured).
+    pub fn values_mm(&self) -> &[f32] {
+        match self {
+            SignedField::Asymmetry(a) => &a.signed_mm,
+            SignedField::Scan(s) => &s.comparison.signed_mm,
+        }
+    }
 }
 
 /// A picture to save as PNG.
@@ -91,8 +118,8 @@ pub struct RenderSet {
     pub original: Option<Renderer>,
     /// The displacement heatmap (displacement view).
     pub displacement: Option<RgbImage>,
-    /// The asymmetry map with its legend (asymmetry view).
-    pub asymmetry: Option<RgbImage>,
+    /// The asymmetry or distance-to-scan map with its legend.
+    pub signed_map: Option<RgbImage>,
     /// The mode against Phong.
     pub metrics: Metrics,
     /// Rendered at reduced resolution while the camera moved.
@@ -263,8 +290,7 @@ pub fn render_set(request: RenderRequest) -> RenderSet {
         edited,
         mut recycled,
         preview,
-        asymmetry,
-        asymmetry_range_mm,
+        signed_map,
         ..
     } = request;
     let started = std::time::Instant::now();
@@ -302,16 +328,13 @@ pub fn render_set(request: RenderRequest) -> RenderSet {
         }
         _ => None,
     };
-    let asymmetry = match (&asymmetry, view) {
-        (Some(a), ViewKind::Asymmetry) => {
-            let mut map = signed_map_picture(&scene, &a.signed_mm, asymmetry_range_mm, w, h);
-            if h > 2 * DISPLACEMENT_LEGEND_PX {
-                draw_displacement_legend(&mut map, h - DISPLACEMENT_LEGEND_PX, asymmetry_range_mm);
-            }
-            Some(map)
+    let signed_map = signed_map.filter(|_| view.is_signed_map()).map(|m| {
+        let mut map = signed_map_picture(&scene, m.field.values_mm(), m.range_mm, w, h);
+        if h > 2 * DISPLACEMENT_LEGEND_PX {
+            draw_displacement_legend(&mut map, h - DISPLACEMENT_LEGEND_PX, m.range_mm);
         }
-        _ => None,
-    };
+        map
+    });
     let metrics = measure(
         &phong,
         mode.as_ref().unwrap_or(&phong),
@@ -328,7 +351,7 @@ pub fn render_set(request: RenderRequest) -> RenderSet {
         mode,
         original,
         displacement,
-        asymmetry,
+        signed_map,
         metrics,
         preview,
     }
@@ -461,8 +484,8 @@ pub fn compose(set: &RenderSet, view: ViewKind, split_at: f32, hidden: [bool; 8]
             Some(map) => map.clone(),
             None => mode.frame.to_srgb8(),
         },
-        // The face as it is until its asymmetry is measured.
-        ViewKind::Asymmetry => match &set.asymmetry {
+        // The face as it is until its field is measured.
+        ViewKind::Asymmetry | ViewKind::DistanceToScan => match &set.signed_map {
             Some(map) => map.clone(),
             None => mode.frame.to_srgb8(),
         },
@@ -501,8 +524,7 @@ mod tests {
             export,
             recycled: Vec::new(),
             preview: false,
-            asymmetry: None,
-            asymmetry_range_mm: 5.0,
+            signed_map: None,
         }
     }
 

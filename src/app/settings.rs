@@ -146,6 +146,10 @@ pub struct Settings {
     pub show_measurements: bool,
     /// The asymmetry map's range, ± mm.
     pub asymmetry_range_mm: f32,
+    /// Show the distance-to-scan window (while a comparison is loaded).
+    pub show_scan: bool,
+    /// The distance-to-scan map's range, ± mm.
+    pub scan_range_mm: f32,
 }
 
 impl Settings {
@@ -188,6 +192,8 @@ impl Default for Settings {
             landmark_set: LandmarkSet::Regions,
             show_measurements: false,
             asymmetry_range_mm: 5.0,
+            show_scan: false,
+            scan_range_mm: 5.0,
         }
     }
 }

@@ -14,9 +14,10 @@ use visage_core::sculpt::EditSnapshot;
 
 use super::gpu_view::{Drawn, GpuViewport, gpu_screenshot};
 use super::render_worker::{
-    Export, ExportKind, RenderRequest, RenderSet, RenderWorker, Reply, SIMULATION_LABEL, compose,
-    export, overlay_lines, render_set, save_png,
+    Export, ExportKind, RenderRequest, RenderSet, RenderWorker, Reply, SIMULATION_LABEL,
+    SignedField, SignedMap, compose, export, overlay_lines, render_set, save_png,
 };
+use super::scan_worker::ScanResult;
 use super::tools::{AnthroDot, ToolState, ViewGeometry, tool_overlay_ui};
 use super::{Document, Settings, ToolKind};
 
@@ -37,11 +38,13 @@ pub enum ViewKind {
     Displacement,
     /// The edited face's asymmetry against its registered mirror, mm.
     Asymmetry,
+    /// The face's distance to a registered scan (File → Compare with scan…), mm.
+    DistanceToScan,
 }
 
 impl ViewKind {
     /// Every view, in menu order.
-    pub const ALL: [ViewKind; 7] = [
+    pub const ALL: [ViewKind; 8] = [
         ViewKind::Image,
         ViewKind::Heatmap,
         ViewKind::Split,
@@ -49,6 +52,7 @@ impl ViewKind {
         ViewKind::BeforeAfter,
         ViewKind::Displacement,
         ViewKind::Asymmetry,
+        ViewKind::DistanceToScan,
     ];
 
     /// Its label.
@@ -61,6 +65,7 @@ impl ViewKind {
             ViewKind::BeforeAfter => "Before | after",
             ViewKind::Displacement => "Displacement (mm)",
             ViewKind::Asymmetry => "Asymmetry (mm)",
+            ViewKind::DistanceToScan => "Distance to scan (mm)",
         }
     }
 
@@ -72,7 +77,12 @@ impl ViewKind {
     /// Whether it draws a picture of its own beyond the frames (switching to it renders
     /// again).
     fn renders_own(self) -> bool {
-        self.needs_edit() || self == ViewKind::Asymmetry
+        self.needs_edit() || self.is_signed_map()
+    }
+
+    /// Whether it maps a signed per-vertex field of its own (drawn by the core).
+    pub fn is_signed_map(self) -> bool {
+        matches!(self, ViewKind::Asymmetry | ViewKind::DistanceToScan)
     }
 
     /// Whether it has a split divider with these settings.
@@ -150,6 +160,8 @@ pub struct Viewport {
     gpu_exports: Vec<(u64, std::thread::JoinHandle<Reply>)>,
     /// The edited face's asymmetry, for the asymmetry view.
     asymmetry: Option<Arc<Asymmetry>>,
+    /// The face's distance to a scan, for the distance-to-scan view.
+    scan: Option<Arc<ScanResult>>,
 }
 
 impl Viewport {
@@ -161,11 +173,14 @@ impl Viewport {
 
     /// Who draws the viewport with `settings`, and why.
     pub fn drawn(&self, settings: &Settings) -> Drawn {
-        // The GPU renderer has no asymmetry map (its displacement pass colours the
-        // edit's own field and leaves no vertex unmeasured): the core draws it, legend
-        // included.
-        if settings.view == ViewKind::Asymmetry {
-            return Drawn::Cpu("the asymmetry map is the CPU core's".into());
+        // The GPU renderer has no asymmetry or distance map (its displacement pass
+        // colours the edit's own field and leaves no vertex unmeasured): the core draws
+        // them, legend included.
+        if settings.view.is_signed_map() {
+            return Drawn::Cpu(format!(
+                "the {} map is the CPU core's",
+                settings.view.label()
+            ));
         }
         match &self.gpu {
             Some(gpu) => gpu.who_draws(settings.renderer, settings.shading.mode),
@@ -188,6 +203,20 @@ impl Viewport {
         };
         if !same {
             self.asymmetry = asymmetry;
+            self.dirty = true;
+        }
+    }
+
+    /// Shows `scan` (a comparison with a scan) in the distance-to-scan view; a new one
+    /// renders again.
+    pub fn set_scan(&mut self, scan: Option<Arc<ScanResult>>) {
+        let same = match (&self.scan, &scan) {
+            (Some(a), Some(b)) => Arc::ptr_eq(a, b),
+            (None, None) => true,
+            _ => false,
+        };
+        if !same {
+            self.scan = scan;
             self.dirty = true;
         }
     }
@@ -279,8 +308,17 @@ impl Viewport {
             export,
             recycled: std::mem::take(&mut self.spare),
             preview: false,
-            asymmetry: self.asymmetry.clone(),
-            asymmetry_range_mm: settings.asymmetry_range_mm,
+            signed_map: match settings.view {
+                ViewKind::Asymmetry => self.asymmetry.clone().map(|a| SignedMap {
+                    field: SignedField::Asymmetry(a),
+                    range_mm: settings.asymmetry_range_mm,
+                }),
+                ViewKind::DistanceToScan => self.scan.clone().map(|s| SignedMap {
+                    field: SignedField::Scan(s),
+                    range_mm: settings.scan_range_mm,
+                }),
+                _ => None,
+            },
         }
     }
 
@@ -596,14 +634,20 @@ impl Viewport {
                 anthro.as_ref(),
             );
         }
-        let measuring = settings.view == ViewKind::Asymmetry
-            && self.set.as_ref().is_some_and(|s| s.asymmetry.is_none());
-        if measuring {
+        let unmapped = self.set.as_ref().is_some_and(|s| s.signed_map.is_none());
+        let waiting = match settings.view {
+            ViewKind::Asymmetry if unmapped => Some("measuring the asymmetry…"),
+            ViewKind::DistanceToScan if self.scan.is_none() => {
+                Some("no scan compared yet: File > Compare with scan…")
+            }
+            _ => None,
+        };
+        if let Some(waiting) = waiting {
             plated_text(
                 &painter,
                 rect.center_top() + egui::vec2(0.0, 40.0),
                 egui::Align2::CENTER_TOP,
-                "measuring the asymmetry…".to_string(),
+                waiting.to_string(),
                 egui::FontId::proportional(14.0),
                 egui::Color32::from_rgb(255, 220, 120),
             );

@@ -127,9 +127,9 @@ const PEAK_FILTER_MM: f32 = 0.5;
 
 /// Where the line through `p` along `normal` crosses `surface`, as the signed
 /// distance from `p` along the unit normal, mm: from the closest surface point, the
-/// line meets that point's tangent plane; from the meeting point, again, until it lies
-/// on the surface (Newton's iteration on the surface's distance along the line; a
-/// few steps on a smooth surface). `None` where the line misses the surface or
+/// line meets that triangle's plane; from the meeting point, again, until it lies on
+/// the surface (Newton's iteration on the surface's distance along the line; a few
+/// steps, exact once inside a triangle). `None` where the line misses the surface or
 /// meets it too obliquely.
 fn along_normal(surface: &Surface, p: Vec3, normal: Vec3) -> Option<f32> {
     let n = normal.normalize_or_zero();
@@ -144,7 +144,9 @@ fn along_normal(surface: &Surface, p: Vec3, normal: Vec3) -> Option<f32> {
         if gap.length() < 1e-4 {
             break;
         }
-        let plane = surface.normal_at(q, t);
+        // The triangle's own plane: the line's crossing of the piecewise-linear
+        // surface is exact once it falls inside the triangle.
+        let plane = surface.normal(t);
         let cos = n.dot(plane);
         if cos.abs() < 0.3 {
             return None;

@@ -232,7 +232,10 @@ pub fn register_scan(
     } else {
         (Mat4::IDENTITY, None)
     };
-    let target = Surface::of_positions(scan.context, scan.positions_mm, scan.normals);
+    // The scan's normals smoothed over 2 mm: a noisy scan's own vertex normals tilt
+    // the point-to-plane pairs at random, which biases the fit.
+    let normals = smoothed_normals(scan, 2.0);
+    let target = Surface::of_positions(scan.context, scan.positions_mm, &normals);
     let points: Vec<Vec3> = mask
         .iter()
         .map(|&v| reference.positions_mm[v as usize])
@@ -258,6 +261,41 @@ pub fn register_scan(
         mask_vertices: mask.len(),
         overlap,
     })
+}
+
+/// `face`'s unit vertex normals averaged over about `radius_mm`: as many passes of
+/// one-ring averaging as the radius spans mean edges (one to eight).
+fn smoothed_normals(face: &Face, radius_mm: f32) -> Vec<Vec3> {
+    use rayon::prelude::*;
+    let topology = face.context.topology();
+    let n = face.normals.len().min(face.positions_mm.len());
+    let step = (n / 1000).max(1);
+    let (sum, count) = (0..n)
+        .step_by(step)
+        .flat_map(|v| {
+            topology
+                .neighbours(v)
+                .iter()
+                .map(move |&u| face.positions_mm[v].distance(face.positions_mm[u as usize]))
+        })
+        .fold((0.0f32, 0u32), |(s, c), d| (s + d, c + 1));
+    let edge_mm = if count > 0 { sum / count as f32 } else { radius_mm };
+    let passes = (radius_mm / edge_mm.max(1e-3)).ceil().clamp(1.0, 8.0) as usize;
+    let mut normals = face.normals[..n].to_vec();
+    for _ in 0..passes {
+        normals = (0..n)
+            .into_par_iter()
+            .map(|v| {
+                let ring = topology
+                    .neighbours(v)
+                    .iter()
+                    .filter_map(|&u| normals.get(u as usize))
+                    .fold(normals[v], |s, m| s + *m);
+                ring.normalize_or(normals[v])
+            })
+            .collect();
+    }
+    normals
 }
 
 /// The share of `points`, moved by `transform`, within `reach_mm` of `target`.
