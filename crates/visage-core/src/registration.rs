@@ -106,6 +106,37 @@ impl<'a> Surface<'a> {
         best.map(|(q, t, _)| (q, t))
     }
 
+    /// Where the line `origin + t · direction` crosses the surface near `near`: the
+    /// crossing closest to `near` among the triangles within two rings of the vertex
+    /// nearest it, as `t`; `None` when the line crosses none of them.
+    pub fn cross_line(&self, origin: Vec3, direction: Vec3, near: Vec3) -> Option<f32> {
+        let (v, _) = self.index().nearest(near)?;
+        let mut vertices = vec![v as u32];
+        for ring in 0..2 {
+            let start = if ring == 0 { 0 } else { 1 };
+            let frontier: Vec<u32> = vertices[start..].to_vec();
+            for u in frontier {
+                vertices.extend_from_slice(self.topology.neighbours(u as usize));
+            }
+        }
+        vertices.sort_unstable();
+        vertices.dedup();
+        let mut best: Option<(f32, f32)> = None;
+        for &u in &vertices {
+            for &t in self.topology.triangles_around(u as usize) {
+                let [a, b, c] = self.triangles[t as usize].map(|k| self.positions_mm[k as usize]);
+                let Some(s) = line_crosses_triangle(origin, direction, a, b, c) else {
+                    continue;
+                };
+                let off = (origin + direction * s).distance_squared(near);
+                if best.is_none_or(|(_, o)| off < o) {
+                    best = Some((s, off));
+                }
+            }
+        }
+        best.map(|(s, _)| s)
+    }
+
     /// The unit normal of triangle `t`.
     pub fn normal(&self, t: u32) -> Vec3 {
         let [a, b, c] = self.triangles[t as usize].map(|k| self.positions_mm[k as usize]);
@@ -129,6 +160,27 @@ impl<'a> Surface<'a> {
             .normalize_or_zero();
         if n.dot(face) > 0.0 { n } else { face }
     }
+}
+
+/// Where the line `origin + t · direction` crosses triangle `abc` (edges included), as
+/// `t` of either sign (Möller and Trumbore, *J. Graphics Tools* 2 (1997) 21–28).
+fn line_crosses_triangle(origin: Vec3, direction: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Option<f32> {
+    let (e1, e2) = (b - a, c - a);
+    let p = direction.cross(e2);
+    let det = e1.dot(p);
+    if det.abs() < 1e-12 {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let s = origin - a;
+    let u = s.dot(p) * inv;
+    let q = s.cross(e1);
+    let v = direction.dot(q) * inv;
+    const EDGE: f32 = 1e-5;
+    if u < -EDGE || v < -EDGE || u + v > 1.0 + EDGE {
+        return None;
+    }
+    Some(e2.dot(q) * inv)
 }
 
 /// `normals` if there is one per vertex of `context`'s mesh.

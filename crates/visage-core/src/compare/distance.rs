@@ -11,11 +11,6 @@ use crate::mesh::prism_volume_mm3;
 use crate::regions::{Labels, Region};
 use crate::registration::Surface;
 
-/// How far from the scan's surface the normal's crossing may end, mm: farther, the
-/// normal passes the scan's edge (the scan does not cover the vertex) and the vertex
-/// is not measured.
-const COVER_MM: f32 = 0.25;
-
 /// How far the scan may lie from a reference vertex and still be its counterpart, mm.
 const REACH_MM: f32 = 25.0;
 
@@ -62,10 +57,8 @@ pub struct ScanComparison {
 
 /// The signed distance from each vertex of `reference` along its normal to `scan`'s
 /// surface moved by `reference_from_scan` (a registration's, or the identity for two
-/// faces in one frame, such as a face and its edit): the closest point on the scan's triangles, then
-/// the normal's crossing of that triangle's plane (exact on a flat patch, and the
-/// volume between the surfaces integrates correctly). Summed up per region of
-/// `labels`.
+/// faces in one frame, such as a face and its edit): where the normal's line crosses
+/// the scan's triangles nearest the vertex. Summed up per region of `labels`.
 pub fn compare_surfaces(
     reference: &Face,
     labels: &Labels,
@@ -127,25 +120,25 @@ const PEAK_FILTER_MM: f32 = 0.5;
 
 /// Where the line through `p` along `normal` crosses `surface`, as the signed
 /// distance from `p` along the unit normal, mm: from the closest surface point, the
-/// line meets that triangle's plane; from the meeting point, again, until it lies on
-/// the surface (Newton's iteration on the surface's distance along the line; a few
-/// steps, exact once inside a triangle). `None` where the line misses the surface or
-/// meets it too obliquely.
+/// line meets that triangle's plane, and from there again (Newton's iteration on the
+/// surface's distance along the line); then the crossing of the triangles within two
+/// rings of the estimate, exact. `None` where the line misses the surface there (past
+/// an open scan's edge) or meets it too obliquely.
 fn along_normal(surface: &Surface, p: Vec3, normal: Vec3) -> Option<f32> {
     let n = normal.normalize_or_zero();
     if n == Vec3::ZERO {
         return None;
     }
+    // Newton's estimate, then the crossing itself among the triangles around it (a
+    // noisy scan's triangles tilt every way, and Newton alone may bounce between them).
     let mut d = 0.0f32;
-    for _ in 0..12 {
+    for _ in 0..3 {
         let h = p + n * d;
         let (q, t) = surface.closest(h)?;
         let gap = q - h;
         if gap.length() < 1e-4 {
             break;
         }
-        // The triangle's own plane: the line's crossing of the piecewise-linear
-        // surface is exact once it falls inside the triangle.
         let plane = surface.normal(t);
         let cos = n.dot(plane);
         if cos.abs() < 0.3 {
@@ -156,9 +149,8 @@ fn along_normal(surface: &Surface, p: Vec3, normal: Vec3) -> Option<f32> {
             return None;
         }
     }
-    let h = p + n * d;
-    let (q, _) = surface.closest(h)?;
-    (q.distance(h) <= COVER_MM).then_some(d)
+    let d = surface.cross_line(p, n, p + n * d)?;
+    (d.abs() <= REACH_MM).then_some(d)
 }
 
 /// Each measured vertex's distance averaged with the measured vertices within

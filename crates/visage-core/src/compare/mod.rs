@@ -279,7 +279,11 @@ fn smoothed_normals(face: &Face, radius_mm: f32) -> Vec<Vec3> {
                 .map(move |&u| face.positions_mm[v].distance(face.positions_mm[u as usize]))
         })
         .fold((0.0f32, 0u32), |(s, c), d| (s + d, c + 1));
-    let edge_mm = if count > 0 { sum / count as f32 } else { radius_mm };
+    let edge_mm = if count > 0 {
+        sum / count as f32
+    } else {
+        radius_mm
+    };
     let passes = (radius_mm / edge_mm.max(1e-3)).ceil().clamp(1.0, 8.0) as usize;
     let mut normals = face.normals[..n].to_vec();
     for _ in 0..passes {
