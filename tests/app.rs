@@ -213,7 +213,11 @@ fn every_view_renders_its_own_picture() {
     h.state_mut()
         .set_procedure(ProcedureKind::Chin, "projection", 4.0);
     let mut pictures = Vec::new();
-    for view in ViewKind::ALL {
+    // The distance to a scan needs a scan: `compare_with_scan_maps_the_distance_…`.
+    for view in ViewKind::ALL
+        .into_iter()
+        .filter(|v| *v != ViewKind::DistanceToScan)
+    {
         h.state_mut().settings.view = view;
         settle(&mut h);
         let img = h.state_mut().screenshot(200, 160);

@@ -1,7 +1,8 @@
 //! Scan-to-scan registration and comparison, whole (landmark fit, ICP on the stable
 //! mask, the distance map and its per-region summary), on the recovery experiment at
 //! 17k, 68k, 270k and 1.08M vertices (the default face subdivided 1–4 times); each
-//! size's accuracy against the truth is printed beside its time.
+//! size's accuracy against the truth and one timed run are printed, and criterion
+//! times the sizes up to 300k vertices (at 1M ten samples would take minutes).
 
 #[path = "../tests/support/recovery.rs"]
 mod recovery;
@@ -45,6 +46,9 @@ fn compare(c: &mut Criterion) {
             r.register_s,
             r.compare_s
         );
+        if n > 300_000 {
+            continue;
+        }
         let mask = default_mask(&a);
         group.bench_function(format!("register_and_compare/{n}"), |bench| {
             bench.iter(|| {

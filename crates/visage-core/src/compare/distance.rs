@@ -84,22 +84,19 @@ pub fn compare_surfaces(
                 .unwrap_or(f32::NAN)
         })
         .collect();
-    let smoothed = filtered(reference, &signed_mm);
     let triangles = &reference.context.mesh().triangles;
     let regions: Vec<RegionDistance> = Region::ALL
         .into_iter()
         .filter(|r| *r != Region::Outside)
         .filter_map(|r| {
-            let s = summary(reference, triangles, labels, &signed_mm, &smoothed, |x| {
-                x == r
-            });
+            let s = summary(reference, triangles, labels, &signed_mm, |x| x == r);
             (s.vertices > 0).then_some(s).map(|mut s| {
                 s.region = r;
                 s
             })
         })
         .collect();
-    let face = summary(reference, triangles, labels, &signed_mm, &smoothed, |r| {
+    let face = summary(reference, triangles, labels, &signed_mm, |r| {
         r != Region::Outside
     });
     let in_face = (0..labels.len())
@@ -123,7 +120,7 @@ const PEAK_FILTER_MM: f32 = 0.5;
 /// line meets that triangle's plane, and from there again (Newton's iteration on the
 /// surface's distance along the line); then the crossing of the triangles within two
 /// rings of the estimate, exact. `None` where the line misses the surface there (past
-/// an open scan's edge) or meets it too obliquely.
+/// an open scan's edge).
 fn along_normal(surface: &Surface, p: Vec3, normal: Vec3) -> Option<f32> {
     let n = normal.normalize_or_zero();
     if n == Vec3::ZERO {
@@ -141,8 +138,9 @@ fn along_normal(surface: &Surface, p: Vec3, normal: Vec3) -> Option<f32> {
         }
         let plane = surface.normal(t);
         let cos = n.dot(plane);
+        // A steep triangle (a noisy scan has them) gives no step: search from here.
         if cos.abs() < 0.3 {
-            return None;
+            break;
         }
         d += gap.dot(plane) / cos;
         if d.abs() > REACH_MM {
@@ -153,42 +151,49 @@ fn along_normal(surface: &Surface, p: Vec3, normal: Vec3) -> Option<f32> {
     (d.abs() <= REACH_MM).then_some(d)
 }
 
-/// Each measured vertex's distance averaged with the measured vertices within
+/// How many of a region's largest distances its peak is looked for among.
+const PEAK_CANDIDATES: usize = 4096;
+
+/// Vertex `v`'s distance averaged with the measured vertices within
 /// 3 × [`PEAK_FILTER_MM`] (reached over the mesh's edges), Gaussian-weighted by
 /// distance.
-fn filtered(face: &Face, signed_mm: &[f32]) -> Vec<f32> {
+fn filtered_at(face: &Face, signed_mm: &[f32], v: usize) -> f32 {
     let topology = face.context.topology();
     let p = face.positions_mm;
     let reach = 3.0 * PEAK_FILTER_MM;
     let k = -0.5 / (PEAK_FILTER_MM * PEAK_FILTER_MM);
-    (0..signed_mm.len())
-        .into_par_iter()
-        .map(|v| {
-            if signed_mm[v].is_nan() {
-                return f32::NAN;
+    let (mut sum, mut weight) = (signed_mm[v], 1.0f32);
+    let mut seen = vec![v as u32];
+    let mut frontier = vec![v as u32];
+    while let Some(u) = frontier.pop() {
+        for &w in topology.neighbours(u as usize) {
+            let r2 = p[w as usize].distance_squared(p[v]);
+            if r2 > reach * reach || seen.contains(&w) {
+                continue;
             }
-            let (mut sum, mut weight) = (signed_mm[v], 1.0f32);
-            let mut seen = vec![v as u32];
-            let mut frontier = vec![v as u32];
-            while let Some(u) = frontier.pop() {
-                for &w in topology.neighbours(u as usize) {
-                    let r2 = p[w as usize].distance_squared(p[v]);
-                    if r2 > reach * reach || seen.contains(&w) {
-                        continue;
-                    }
-                    seen.push(w);
-                    frontier.push(w);
-                    let d = signed_mm[w as usize];
-                    if !d.is_nan() {
-                        let g = (k * r2).exp();
-                        sum += g * d;
-                        weight += g;
-                    }
-                }
+            seen.push(w);
+            frontier.push(w);
+            let d = signed_mm[w as usize];
+            if !d.is_nan() {
+                let g = (k * r2).exp();
+                sum += g * d;
+                weight += g;
             }
-            sum / weight
-        })
-        .collect()
+        }
+    }
+    sum / weight
+}
+
+/// The filtered distance of largest magnitude among `vertices`, looked for among the
+/// [`PEAK_CANDIDATES`] largest raw distances: the filter lowers a peak, and the
+/// filtered peak lies where the raw distances are largest.
+fn filtered_peak(face: &Face, signed_mm: &[f32], mut vertices: Vec<usize>) -> f32 {
+    vertices.sort_unstable_by(|&a, &b| signed_mm[b].abs().total_cmp(&signed_mm[a].abs()));
+    vertices.truncate(PEAK_CANDIDATES);
+    vertices
+        .par_iter()
+        .map(|&v| filtered_at(face, signed_mm, v))
+        .reduce(|| 0.0, |a, b| if b.abs() > a.abs() { b } else { a })
 }
 
 /// The summary of the vertices and triangles whose region `keep` takes.
@@ -197,22 +202,17 @@ fn summary(
     triangles: &[[u32; 3]],
     labels: &Labels,
     signed_mm: &[f32],
-    smoothed: &[f32],
     keep: impl Fn(Region) -> bool + Sync,
 ) -> RegionDistance {
-    let values: Vec<(f32, f32)> = (0..signed_mm.len())
+    let measured: Vec<usize> = (0..signed_mm.len())
         .filter(|&v| keep(labels.get(v)) && !signed_mm[v].is_nan())
-        .map(|v| (signed_mm[v], smoothed[v]))
         .collect();
+    let values: Vec<f32> = measured.iter().map(|&v| signed_mm[v]).collect();
     let n = values.len().max(1) as f64;
-    let mean = values.iter().map(|(d, _)| f64::from(*d)).sum::<f64>() / n;
-    let rms = (values.iter().map(|(d, _)| f64::from(d * d)).sum::<f64>() / n).sqrt();
-    let within = |mm: f32| values.iter().filter(|(d, _)| d.abs() <= mm).count() as f32 / n as f32;
-    let peak = values
-        .iter()
-        .map(|(_, s)| *s)
-        .max_by(|a, b| a.abs().total_cmp(&b.abs()))
-        .unwrap_or(0.0);
+    let mean = values.iter().map(|d| f64::from(*d)).sum::<f64>() / n;
+    let rms = (values.iter().map(|d| f64::from(d * d)).sum::<f64>() / n).sqrt();
+    let within = |mm: f32| values.iter().filter(|d| d.abs() <= mm).count() as f32 / n as f32;
+    let peak = filtered_peak(face, signed_mm, measured);
     let (volume, area) = triangles
         .par_iter()
         .filter(|t| keep(labels.triangle(**t)))
