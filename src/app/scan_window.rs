@@ -2,7 +2,7 @@
 //! (mean, RMS, peak, within 1 and 2 mm, volume) and the map's range.
 
 use eframe::egui;
-use visage_core::compare::RegionDistance;
+use visage_core::compare::{RegionDistance, signed_text};
 
 use super::VisageApp;
 use super::viewport::ViewKind;
@@ -42,12 +42,12 @@ pub fn scan_window_ui(app: &mut VisageApp, ctx: &egui::Context) {
                     ui.end_row();
                     let row = |ui: &mut egui::Ui, name: &str, d: &RegionDistance| {
                         ui.label(name);
-                        ui.label(format!("{:+.2}", d.mean_mm));
+                        ui.label(signed_text(f64::from(d.mean_mm)));
                         ui.label(format!("{:.2}", d.rms_mm));
-                        ui.label(format!("{:+.2}", d.peak_mm));
+                        ui.label(signed_text(f64::from(d.peak_mm)));
                         ui.label(format!("{:.0} %", d.within_1mm * 100.0));
                         ui.label(format!("{:.0} %", d.within_2mm * 100.0));
-                        ui.label(format!("{:+.2}", d.volume_ml));
+                        ui.label(signed_text(d.volume_ml));
                         ui.end_row();
                     };
                     for d in &c.regions {

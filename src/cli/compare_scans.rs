@@ -14,7 +14,7 @@ use visage_core::anthropometry::{AnthroLandmarks, LandmarkFormat, locate, read_l
 use visage_core::compare::{
     Face, MaskPart, RegionDistance, RegisterOptions, ScanComparison, ScanRegistration,
     compare_surfaces, distance_picture, distance_scale_mm, mask_vertices, per_vertex_csv,
-    register_scan,
+    register_scan, signed_text,
 };
 use visage_core::mesh::Mesh;
 use visage_core::mesh::default_face::default_face;
@@ -388,14 +388,14 @@ fn region_table(title: &str, c: &ScanComparison) -> String {
     let row = |s: &mut String, name: &str, r: &RegionDistance| {
         let _ = writeln!(
             s,
-            "| {name} | {} | {:+.2} | {:.2} | {:+.2} | {:.0} % | {:.0} % | {:+.2} |",
+            "| {name} | {} | {} | {:.2} | {} | {:.0} % | {:.0} % | {} |",
             r.vertices,
-            r.mean_mm,
+            signed_text(f64::from(r.mean_mm)),
             r.rms_mm,
-            r.peak_mm,
+            signed_text(f64::from(r.peak_mm)),
             r.within_1mm * 100.0,
             r.within_2mm * 100.0,
-            r.volume_ml
+            signed_text(r.volume_ml)
         );
     };
     for r in &c.regions {
@@ -427,9 +427,11 @@ fn volume_table(
             .map_or(0.0, |m| m.volume_ml);
         let _ = writeln!(
             s,
-            "| {} | {sim:+.2} | {:+.2} | {miss:+.2} |",
+            "| {} | {} | {} | {} |",
             r.region.name(),
-            r.volume_ml
+            signed_text(sim),
+            signed_text(r.volume_ml),
+            signed_text(miss)
         );
     }
     s

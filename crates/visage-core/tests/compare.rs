@@ -168,3 +168,12 @@ fn the_stable_mask_is_the_forehead_the_nose_bridge_and_the_temples() {
     );
     assert_eq!(MaskPart::parse("scalp"), None);
 }
+
+#[test]
+fn signed_values_that_round_to_zero_read_plus_zero() {
+    use visage_core::compare::signed_text;
+    assert_eq!(signed_text(-0.001), "+0.00");
+    assert_eq!(signed_text(-0.0), "+0.00");
+    assert_eq!(signed_text(-0.5), "-0.50");
+    assert_eq!(signed_text(1.234), "+1.23");
+}

@@ -156,6 +156,13 @@ pub enum CompareError {
     },
 }
 
+/// A signed value to two places, with its sign; one that rounds to zero reads
+/// `+0.00`, not `-0.00`.
+pub fn signed_text(v: f64) -> String {
+    let v = if (v * 100.0).round() == 0.0 { 0.0 } else { v };
+    format!("{v:+.2}")
+}
+
 /// The landmarks `a` and `b` both have (not estimated), by label, in mm.
 fn common_landmarks(a: &AnthroLandmarks, b: &AnthroLandmarks) -> Vec<(LandmarkId, Vec3, Vec3)> {
     a.points
