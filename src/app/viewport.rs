@@ -164,6 +164,17 @@ pub struct Viewport {
     scan: Option<Arc<ScanResult>>,
 }
 
+/// Puts `new` in `slot`; whether it is another value than the one there (by pointer).
+fn replace_shared<T>(slot: &mut Option<Arc<T>>, new: Option<Arc<T>>) -> bool {
+    let same = match (&*slot, &new) {
+        (Some(a), Some(b)) => Arc::ptr_eq(a, b),
+        (None, None) => true,
+        _ => false,
+    };
+    *slot = new;
+    !same
+}
+
 impl Viewport {
     /// Draws with the GPU renderer on the window's device (`render_state`, eframe's
     /// own) where the settings choose it.
@@ -196,29 +207,13 @@ impl Viewport {
     /// Shows `asymmetry` (the edited face's) in the asymmetry view; a new one renders
     /// again.
     pub fn set_asymmetry(&mut self, asymmetry: Option<Arc<Asymmetry>>) {
-        let same = match (&self.asymmetry, &asymmetry) {
-            (Some(a), Some(b)) => Arc::ptr_eq(a, b),
-            (None, None) => true,
-            _ => false,
-        };
-        if !same {
-            self.asymmetry = asymmetry;
-            self.dirty = true;
-        }
+        self.dirty |= replace_shared(&mut self.asymmetry, asymmetry);
     }
 
     /// Shows `scan` (a comparison with a scan) in the distance-to-scan view; a new one
     /// renders again.
     pub fn set_scan(&mut self, scan: Option<Arc<ScanResult>>) {
-        let same = match (&self.scan, &scan) {
-            (Some(a), Some(b)) => Arc::ptr_eq(a, b),
-            (None, None) => true,
-            _ => false,
-        };
-        if !same {
-            self.scan = scan;
-            self.dirty = true;
-        }
+        self.dirty |= replace_shared(&mut self.scan, scan);
     }
 
     /// Re-render at the next frame.

@@ -114,6 +114,15 @@ fn format_of(path: &Path) -> anyhow::Result<LandmarkFormat> {
     })
 }
 
+/// The landmarks of a landmark file (CSV, .fcsv or .pp by its extension) on a mesh of
+/// `unit_mm` millimetres per unit, marked placed; errors name the file.
+pub(super) fn read_landmark_file(path: &Path, unit_mm: f32) -> anyhow::Result<AnthroLandmarks> {
+    let format = format_of(path)?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    read_landmarks(&text, format, unit_mm).with_context(|| path.display().to_string())
+}
+
 /// The face to analyse: its mesh context, and the edited mesh when a session edits it.
 fn face(args: &AnalyzeArgs) -> anyhow::Result<(Arc<MeshContext>, Option<Mesh>)> {
     let Some(path) = &args.session else {
@@ -139,11 +148,9 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
     let mut landmarks = locate(&context, &seg.labels, &seg.landmarks, seg.plane)
         .with_context(|| mesh.source.clone())?;
     if let Some(path) = &args.landmarks {
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("cannot read {}", path.display()))?;
-        let given = read_landmarks(&text, format_of(path)?, mesh.unit_mm)
-            .with_context(|| path.display().to_string())?;
-        landmarks.points.extend(given.points);
+        landmarks
+            .points
+            .extend(read_landmark_file(path, mesh.unit_mm)?.points);
     }
     let after = edited.as_ref().map(|m| landmarks.on_mesh(m));
     let changes = compare_measurements(&landmarks, after.as_ref().unwrap_or(&landmarks), seg.plane);

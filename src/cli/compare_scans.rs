@@ -10,7 +10,7 @@ use std::sync::Arc;
 use anyhow::{Context, bail};
 use clap::Args;
 use serde::Serialize;
-use visage_core::anthropometry::{AnthroLandmarks, LandmarkFormat, locate, read_landmarks};
+use visage_core::anthropometry::{AnthroLandmarks, locate};
 use visage_core::compare::{
     Face, MaskPart, RegionDistance, RegisterOptions, ScanComparison, ScanRegistration,
     compare_surfaces, distance_picture, distance_scale_mm, mask_vertices, per_vertex_csv,
@@ -57,7 +57,8 @@ pub struct CompareScansArgs {
     /// ICP's iteration limit.
     #[arg(long, default_value_t = 100)]
     pub max_iterations: u32,
-    /// The distance map's range, ± mm (default: the 99th percentile of the distance).
+    /// The distance map's range, ± mm (default: the face's filtered peak distance,
+    /// rounded up to 0.5 mm).
     #[arg(long)]
     pub range_mm: Option<f32>,
     /// Write the registration and the per-region table as JSON here.
@@ -85,16 +86,7 @@ fn open(mesh: Mesh, landmarks_file: Option<&Path>) -> anyhow::Result<Scan> {
     let mut landmarks =
         locate(&context, &seg.labels, &seg.landmarks, seg.plane).with_context(|| source.clone())?;
     if let Some(path) = landmarks_file {
-        let format = LandmarkFormat::of_path(path).with_context(|| {
-            format!(
-                "{}: a landmark file ends in .csv, .fcsv or .pp",
-                path.display()
-            )
-        })?;
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("cannot read {}", path.display()))?;
-        let given = read_landmarks(&text, format, context.mesh().unit_mm)
-            .with_context(|| path.display().to_string())?;
+        let given = super::analyze::read_landmark_file(path, context.mesh().unit_mm)?;
         landmarks.points.extend(given.points);
     }
     Ok(Scan {

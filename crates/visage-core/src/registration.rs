@@ -52,13 +52,6 @@ impl<'a> Surface<'a> {
         }
     }
 
-    /// The same surface with unit vertex `normals` (one per vertex), which
-    /// [`Surface::normal_at`] interpolates.
-    pub fn with_normals(mut self, normals: Vec<Vec3>) -> Surface<'a> {
-        self.normals = (normals.len() == self.positions_mm.len()).then_some(Cow::Owned(normals));
-        self
-    }
-
     /// `context`'s mesh triangles over `positions_mm` (an edit's) with its unit vertex
     /// `normals`, indexed anew unless the positions are the context's own.
     pub fn of_positions(

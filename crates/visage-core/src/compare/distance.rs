@@ -70,13 +70,7 @@ pub fn compare_surfaces(
         .par_iter()
         .map(|p| reference_from_scan.transform_point3(*p))
         .collect();
-    let rotation = glam::Mat3::from_mat4(reference_from_scan);
-    let normals = scan
-        .normals
-        .par_iter()
-        .map(|n| (rotation * *n).normalize_or_zero())
-        .collect();
-    let surface = Surface::moved(scan.context, moved).with_normals(normals);
+    let surface = Surface::moved(scan.context, moved);
     let signed_mm: Vec<f32> = (0..reference.positions_mm.len())
         .into_par_iter()
         .map(|v| {
