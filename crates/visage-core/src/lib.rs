@@ -18,6 +18,7 @@ pub mod metrics;
 pub mod raster;
 pub mod regions;
 pub mod registration;
+pub mod report;
 pub mod render;
 pub mod scene;
 pub mod sculpt;

@@ -20,6 +20,30 @@ use glam::Vec3;
 use super::landmarks::{AnthroLandmarks, LandmarkId, Point, Side};
 use crate::regions::SymmetryPlane;
 
+/// The sources of the normal bands by their tags in [`Measure::band`], for reports.
+pub const BAND_SOURCES: [(&str, &str); 5] = [
+    (
+        "[PH]",
+        "J. E. Powell, B. Humphreys, Proportions of the Aesthetic Face, Thieme-Stratton, 1984.",
+    ),
+    (
+        "[FI]",
+        "J. A. Fitzgerald, R. S. Nanda, G. F. Currier, Am. J. Orthod. Dentofacial Orthop. 102 (1992) 328–334.",
+    ),
+    (
+        "[LB]",
+        "H. L. Legan, C. J. Burstone, J. Oral Surg. 38 (1980) 744–751.",
+    ),
+    (
+        "[RI]",
+        "R. M. Ricketts, Am. J. Orthod. 54 (1968) 272–289 (the E-line).",
+    ),
+    (
+        "[FA]",
+        "L. G. Farkas, Anthropometry of the Head and Face, 2nd ed., 1994 (mean ± 2 s.d.).",
+    ),
+];
+
 /// What a measurement measures.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Quantity {

@@ -12,5 +12,6 @@ mod picture;
 pub use asymmetry::{Asymmetry, RegionAsymmetry, asymmetry};
 pub use files::{LandmarkFormat, LandmarkIoError, read_landmarks, write_landmarks};
 pub use landmarks::{AnthroLandmarks, LandmarkId, Located, Point, Side, Status, locate};
-pub use measurements::{Change, Measure, Quantity, Value, compare_measurements, measurements};
+pub use measurements::{BAND_SOURCES, Change, Measure, Quantity, Value, compare_measurements, measurements};
 pub use picture::landmark_picture;
+pub(crate) use picture::frame_face;
