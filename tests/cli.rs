@@ -385,6 +385,49 @@ fn analyze_locates_writes_and_reads_the_anthropometric_landmarks() {
 }
 
 #[test]
+fn analyze_writes_the_pdf_report_of_a_session_and_names_a_bad_path() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = visage(
+        &[
+            "sculpt",
+            "--procedure",
+            "chin.projection=4mm",
+            "--out",
+            "chin.obj",
+            "--session",
+            "chin.visage.json",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let out = visage(
+        &["analyze", "--session", "chin.visage.json", "--pdf", "chin.pdf"],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let pdf = std::fs::read(dir.path().join("chin.pdf")).expect("the PDF");
+    assert!(pdf.starts_with(b"%PDF-") && pdf.len() > 20_000, "{} bytes", pdf.len());
+    // Where poppler-utils is installed, its text carries the edit and the note.
+    match Command::new("pdftotext")
+        .args(["-enc", "UTF-8", "chin.pdf", "-"])
+        .current_dir(dir.path())
+        .output()
+    {
+        Ok(text) => {
+            let text = String::from_utf8_lossy(&text.stdout);
+            assert!(text.contains("chin: projection +4.0 mm"), "{text}");
+            assert!(text.contains("not a prediction of the surgical outcome"), "{text}");
+        }
+        Err(_) => eprintln!("pdftotext (poppler-utils) not installed: the PDF's text not read"),
+    }
+    // An output path in a folder that does not exist: exit 2, the file named.
+    let out = visage(&["analyze", "--pdf", "no-such-folder/r.pdf"], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert!(err.contains("no-such-folder/r.pdf"), "{err}");
+}
+
+#[test]
 fn compare_reports_every_mode() {
     let dir = tempfile::tempdir().expect("temp dir");
     let out = visage(

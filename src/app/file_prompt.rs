@@ -21,6 +21,8 @@ pub enum FileAction {
     BeforeAfter,
     /// Export the metrics and measurements (JSON, or CSV by extension).
     Report,
+    /// Export the clinical report as PDF.
+    PdfReport,
     /// Export the edited mesh (OBJ, glTF or GLB by extension).
     Mesh,
 }
@@ -34,6 +36,7 @@ impl FileAction {
             FileAction::Screenshot => ("Export screenshot", "Export"),
             FileAction::BeforeAfter => ("Export before/after", "Export"),
             FileAction::Report => ("Export report", "Export"),
+            FileAction::PdfReport => ("Export report (PDF)", "Export"),
             FileAction::Mesh => ("Export edited mesh", "Export"),
         }
     }
@@ -46,6 +49,7 @@ impl FileAction {
             FileAction::Screenshot => "visage.png",
             FileAction::BeforeAfter => "before-after.png",
             FileAction::Report => "visage-report.json",
+            FileAction::PdfReport => "visage-report.pdf",
             FileAction::Mesh => "edited.obj",
         }
     }
@@ -57,6 +61,7 @@ impl FileAction {
             FileAction::SaveSessionAs => ("Visage session", &["json"]),
             FileAction::Screenshot | FileAction::BeforeAfter => ("PNG", &["png"]),
             FileAction::Report => ("report", &["json", "csv"]),
+            FileAction::PdfReport => ("PDF", &["pdf"]),
             FileAction::Mesh => ("meshes", &["obj", "gltf", "glb"]),
         }
     }
@@ -210,6 +215,7 @@ fn run(app: &mut VisageApp, action: FileAction, path: &Path) {
         }
         FileAction::BeforeAfter => app.export_before_after(path, 768),
         FileAction::Report => app.export_report(path),
+        FileAction::PdfReport => app.export_pdf(path),
         FileAction::Mesh => app.export_mesh(path),
     }
 }

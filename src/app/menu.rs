@@ -87,6 +87,9 @@ pub fn menu_bar_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
             if ui.button("Export report…").clicked() {
                 file_prompt::ask(app, FileAction::Report);
             }
+            if ui.button("Export report (PDF)…").clicked() {
+                file_prompt::ask(app, FileAction::PdfReport);
+            }
             if ui.button("Export mesh…").clicked() {
                 file_prompt::ask(app, FileAction::Mesh);
             }

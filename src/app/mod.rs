@@ -671,8 +671,30 @@ impl VisageApp {
             path: path.to_path_buf(),
             kind,
             overlays: self.settings.export_overlays,
+            report: None,
         };
         self.viewport.export(&self.doc, &self.settings, what, size);
+    }
+
+    /// Writes the clinical PDF report of the face and every edit made so far (the
+    /// pictures 480 px square), made on the render thread; the outcome goes to the
+    /// status bar or the error message.
+    pub fn export_pdf(&mut self, path: &std::path::Path) {
+        self.finish_edits();
+        self.status = format!("making the report {}", path.display());
+        let what = render_worker::Export {
+            path: path.to_path_buf(),
+            kind: render_worker::ExportKind::Pdf(480),
+            overlays: false,
+            report: Some(visage_core::report::ReportSource {
+                scene: self.doc.scene.clone(),
+                sculpt: self.doc.sculpt.clone(),
+                landmarks: None,
+                mesh_name: self.doc.sculpt.original().source.clone(),
+                date: visage_core::report::today_utc(),
+            }),
+        };
+        self.viewport.export(&self.doc, &self.settings, what, [1, 1]);
     }
 
     /// Writes the edited mesh (OBJ, glTF or GLB by the extension), with every edit made

@@ -9,6 +9,7 @@ use image::RgbImage;
 use visage_core::heatmap::{HeatmapScale, heatmap};
 use visage_core::metrics::{compare, compare_regions, error_histogram};
 use visage_core::regions::Region;
+use visage_core::report::{ReportSource, report_pdf};
 use visage_core::sculpt::{
     DISPLACEMENT_LEGEND_PX, EditSnapshot, displacement_picture, displacement_scale_mm,
     draw_displacement_legend,
@@ -57,6 +58,8 @@ pub struct Export {
     pub kind: ExportKind,
     /// Burn the timing overlay and the simulation label in.
     pub overlays: bool,
+    /// What the PDF report is made from ([`ExportKind::Pdf`] only).
+    pub report: Option<ReportSource>,
 }
 
 /// What an export saves.
@@ -66,6 +69,9 @@ pub enum ExportKind {
     View,
     /// Original, edited and displacement heatmap side by side, this many pixels each.
     BeforeAfter(u32),
+    /// The clinical PDF report of [`Export::report`], its pictures this many pixels
+    /// square.
+    Pdf(u32),
 }
 
 /// Everything rendered for one request.
@@ -215,8 +221,10 @@ pub fn export(request: RenderRequest, export: Export) -> Result<PathBuf, String>
         path,
         kind,
         overlays,
+        report,
     } = export;
     let img = match (kind, &request.edit) {
+        (ExportKind::Pdf(picture_px), _) => return save_pdf(report.as_ref(), picture_px, path),
         (ExportKind::BeforeAfter(size), Some(edit)) => {
             visage_core::sculpt::before_after(edit, size)
         }
@@ -232,6 +240,18 @@ pub fn export(request: RenderRequest, export: Export) -> Result<PathBuf, String>
         }
     };
     save_png(&img, path)
+}
+
+/// Makes the PDF report of `source` and writes it to `path`.
+fn save_pdf(
+    source: Option<&ReportSource>,
+    picture_px: u32,
+    path: PathBuf,
+) -> Result<PathBuf, String> {
+    let source = source.ok_or("there is nothing to report")?;
+    let pdf = report_pdf(source, picture_px).map_err(|e| e.to_string())?;
+    std::fs::write(&path, pdf).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    Ok(path)
 }
 
 /// Writes `img` to `path` as PNG.

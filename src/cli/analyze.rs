@@ -1,7 +1,8 @@
 //! `visage analyze`: the face's anthropometric landmarks (Farkas), located on the mesh
 //! or read from a file, and the standard measurements against their normal bands;
 //! before and after the edits of a session. Tables, landmark files (CSV, 3D Slicer
-//! `.fcsv`, MeshLab `.pp`), JSON, CSV and a picture of where each landmark lies.
+//! `.fcsv`, MeshLab `.pp`), JSON, CSV, a picture of where each landmark lies, and the
+//! clinical PDF report.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -15,7 +16,9 @@ use visage_core::anthropometry::{
     locate, read_landmarks, write_landmarks,
 };
 use visage_core::mesh::Mesh;
-use visage_core::regions::{MeshContext, segment};
+use visage_core::regions::segment;
+use visage_core::report::{ReportSource, report_pdf, today_utc};
+use visage_core::sculpt::Sculpt;
 use visage_core::session::Session;
 
 use super::scene_args::SceneArgs;
@@ -49,7 +52,16 @@ pub struct AnalyzeArgs {
     /// Draw the landmarks on the face (front, profile, three-quarter) into this PNG.
     #[arg(long)]
     pub png: Option<PathBuf>,
+    /// Write the clinical report here as PDF: the face before and after (front,
+    /// profile, three-quarter), the displacement and asymmetry maps, the measurements
+    /// against their bands and the volume change per region.
+    #[arg(long)]
+    pub pdf: Option<PathBuf>,
 }
+
+/// The report's pictures, pixels square: sharp at the printed size (about 190 dpi),
+/// and a report in a few seconds.
+const REPORT_PICTURE_PX: u32 = 480;
 
 /// A measurement as JSON and CSV.
 #[derive(Serialize)]
@@ -114,18 +126,20 @@ fn format_of(path: &Path) -> anyhow::Result<LandmarkFormat> {
     })
 }
 
-/// The face to analyse: its mesh context, and the edited mesh when a session edits it.
-fn face(args: &AnalyzeArgs) -> anyhow::Result<(Arc<MeshContext>, Option<Mesh>)> {
+/// The face to analyse: the original face and its edit (none without a session), and
+/// whether a session edits it.
+fn face(args: &AnalyzeArgs) -> anyhow::Result<(Sculpt, bool)> {
     let Some(path) = &args.session else {
-        return Ok((args.scene.context()?, None));
+        let context = args.scene.context()?;
+        let seg = segment(&context, None).with_context(|| context.mesh().source.clone())?;
+        return Ok((Sculpt::new(context, seg.labels, seg.landmarks, seg.plane), false));
     };
     let session = Session::load(path)?;
     let mesh = match &session.mesh_path {
         Some(mesh) => Mesh::load(Path::new(mesh))?,
         None => visage_core::mesh::default_face::default_face(),
     };
-    let sculpt = session.restore(path, Arc::new(mesh))?;
-    Ok((Arc::clone(sculpt.context()), Some(sculpt.edited_mesh())))
+    Ok((session.restore(path, Arc::new(mesh))?, true))
 }
 
 /// Runs `visage analyze`.
@@ -133,7 +147,8 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
     for path in &args.landmarks_out {
         format_of(path)?;
     }
-    let (context, edited) = face(args)?;
+    let (sculpt, from_session) = face(args)?;
+    let context = Arc::clone(sculpt.context());
     let mesh = context.mesh();
     let seg = segment(&context, None).with_context(|| mesh.source.clone())?;
     let mut landmarks = locate(&context, &seg.labels, &seg.landmarks, seg.plane)
@@ -145,6 +160,7 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
             .with_context(|| path.display().to_string())?;
         landmarks.points.extend(given.points);
     }
+    let edited = from_session.then(|| sculpt.edited_mesh());
     let after = edited.as_ref().map(|m| landmarks.on_mesh(m));
     let changes = compare_measurements(&landmarks, after.as_ref().unwrap_or(&landmarks), seg.plane);
     print!("{}", table(&mesh.source, &landmarks));
@@ -188,6 +204,17 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
         landmark_picture(&scene, &landmarks, 640)
             .save_with_format(path, image::ImageFormat::Png)
             .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    if let Some(path) = &args.pdf {
+        let source = ReportSource {
+            scene: args.scene.scene_of(Arc::clone(mesh), None)?,
+            sculpt,
+            landmarks: Some(landmarks),
+            mesh_name: mesh.source.clone(),
+            date: today_utc(),
+        };
+        let pdf = report_pdf(&source, REPORT_PICTURE_PX)?;
+        std::fs::write(path, pdf).with_context(|| format!("cannot write {}", path.display()))?;
     }
     Ok(())
 }
