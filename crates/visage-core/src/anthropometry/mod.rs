@@ -8,6 +8,7 @@ mod files;
 mod landmarks;
 mod measurements;
 mod picture;
+mod placed;
 
 pub use asymmetry::{Asymmetry, RegionAsymmetry, asymmetry};
 pub use files::{LandmarkFormat, LandmarkIoError, read_landmarks, write_landmarks};
@@ -15,3 +16,4 @@ pub use landmarks::{AnthroLandmarks, LandmarkId, Located, Point, Side, Status, l
 pub use measurements::{BAND_SOURCES, Change, Measure, Quantity, Value, compare_measurements, measurements};
 pub use picture::landmark_picture;
 pub(crate) use picture::frame_face;
+pub use placed::{PlacedLandmark, Placements};
