@@ -1313,3 +1313,37 @@ fn a_placed_anthropometric_landmark_is_saved_with_the_session_and_reopens() {
     assert_eq!(anthro(&reopened, "en_l"), placed);
     assert_eq!(anthro(&reopened, "prn").status, Status::Found);
 }
+
+#[test]
+fn file_export_report_pdf_writes_the_clinical_report_and_says_so() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("chin report.pdf");
+    let mut h = harness();
+    settle(&mut h);
+    h.state_mut()
+        .set_procedure(ProcedureKind::Chin, "projection", 4.0);
+    settle(&mut h);
+    // File → Export report (PDF)…: the path window, prefilled with the PDF's name.
+    h.get_by_label("File").click();
+    settle(&mut h);
+    h.get_by_label("Export report (PDF)…").click();
+    settle(&mut h);
+    let prompt = h.state_mut().file_prompt.as_mut().expect("the path window");
+    assert!(
+        prompt.text.ends_with("visage-report.pdf"),
+        "{}",
+        prompt.text
+    );
+    prompt.text = path.display().to_string();
+    h.get_by_label("Export").click();
+    settle(&mut h);
+    assert!(h.state().error.is_none(), "{:?}", h.state().error);
+    let pdf = std::fs::read(&path).expect("the PDF is written");
+    assert!(
+        pdf.starts_with(b"%PDF-") && pdf.len() > 20_000,
+        "{} bytes",
+        pdf.len()
+    );
+    assert_eq!(h.state().status, format!("saved {}", path.display()));
+    h.get_by_label_contains(&format!("saved {}", path.display()));
+}

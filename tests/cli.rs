@@ -401,12 +401,22 @@ fn analyze_writes_the_pdf_report_of_a_session_and_names_a_bad_path() {
     );
     assert!(out.status.success(), "{}", stderr(&out));
     let out = visage(
-        &["analyze", "--session", "chin.visage.json", "--pdf", "chin.pdf"],
+        &[
+            "analyze",
+            "--session",
+            "chin.visage.json",
+            "--pdf",
+            "chin.pdf",
+        ],
         dir.path(),
     );
     assert!(out.status.success(), "{}", stderr(&out));
     let pdf = std::fs::read(dir.path().join("chin.pdf")).expect("the PDF");
-    assert!(pdf.starts_with(b"%PDF-") && pdf.len() > 20_000, "{} bytes", pdf.len());
+    assert!(
+        pdf.starts_with(b"%PDF-") && pdf.len() > 20_000,
+        "{} bytes",
+        pdf.len()
+    );
     // Where poppler-utils is installed, its text carries the edit and the note.
     match Command::new("pdftotext")
         .args(["-enc", "UTF-8", "chin.pdf", "-"])
@@ -416,7 +426,10 @@ fn analyze_writes_the_pdf_report_of_a_session_and_names_a_bad_path() {
         Ok(text) => {
             let text = String::from_utf8_lossy(&text.stdout);
             assert!(text.contains("chin: projection +4.0 mm"), "{text}");
-            assert!(text.contains("not a prediction of the surgical outcome"), "{text}");
+            assert!(
+                text.contains("not a prediction of the surgical outcome"),
+                "{text}"
+            );
         }
         Err(_) => eprintln!("pdftotext (poppler-utils) not installed: the PDF's text not read"),
     }

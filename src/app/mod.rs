@@ -740,12 +740,14 @@ impl VisageApp {
             report: Some(visage_core::report::ReportSource {
                 scene: self.doc.scene.clone(),
                 sculpt: self.doc.sculpt.clone(),
-                landmarks: None,
+                // The measurement window's landmarks: located, hand-placed over them.
+                landmarks: self.doc.anthro_before(),
                 mesh_name: self.doc.sculpt.original().source.clone(),
                 date: visage_core::report::today_utc(),
             }),
         };
-        self.viewport.export(&self.doc, &self.settings, what, [1, 1]);
+        self.viewport
+            .export(&self.doc, &self.settings, what, [1, 1]);
     }
 
     /// Writes the edited mesh (OBJ, glTF or GLB by the extension), with every edit made

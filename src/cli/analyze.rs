@@ -132,7 +132,10 @@ fn face(args: &AnalyzeArgs) -> anyhow::Result<(Sculpt, bool)> {
     let Some(path) = &args.session else {
         let context = args.scene.context()?;
         let seg = segment(&context, None).with_context(|| context.mesh().source.clone())?;
-        return Ok((Sculpt::new(context, seg.labels, seg.landmarks, seg.plane), false));
+        return Ok((
+            Sculpt::new(context, seg.labels, seg.landmarks, seg.plane),
+            false,
+        ));
     };
     let session = Session::load(path)?;
     let mesh = match &session.mesh_path {

@@ -36,7 +36,11 @@ pub struct CompareScansArgs {
     pub session: Option<PathBuf>,
     /// The parts of A the registration rests on, comma-separated: region keys
     /// (forehead, nose, eyes, cheeks, lips, chin, jaw), nose-bridge, temples.
-    #[arg(long, value_delimiter = ',', default_value = "forehead,nose-bridge,temples")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "forehead,nose-bridge,temples"
+    )]
     pub mask: Vec<String>,
     /// Let the landmark fit scale B uniformly (reported).
     #[arg(long)]
@@ -78,8 +82,8 @@ fn open(mesh: Mesh, landmarks_file: Option<&Path>) -> anyhow::Result<Scan> {
     let source = mesh.source.clone();
     let context = MeshContext::new(Arc::new(mesh));
     let seg = segment(&context, None).with_context(|| source.clone())?;
-    let mut landmarks = locate(&context, &seg.labels, &seg.landmarks, seg.plane)
-        .with_context(|| source.clone())?;
+    let mut landmarks =
+        locate(&context, &seg.labels, &seg.landmarks, seg.plane).with_context(|| source.clone())?;
     if let Some(path) = landmarks_file {
         let format = LandmarkFormat::of_path(path).with_context(|| {
             format!(
@@ -173,10 +177,7 @@ pub fn run(args: &CompareScansArgs) -> anyhow::Result<()> {
         .iter()
         .map(|k| {
             MaskPart::parse(k).with_context(|| {
-                format!(
-                    "--mask: unknown part '{k}' (expected {})",
-                    MaskPart::keys()
-                )
+                format!("--mask: unknown part '{k}' (expected {})", MaskPart::keys())
             })
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
@@ -190,7 +191,11 @@ pub fn run(args: &CompareScansArgs) -> anyhow::Result<()> {
         [a, b] => (Some(a), b),
         _ => bail!("give one or two meshes: [A] B"),
     };
-    let session = args.session.as_ref().map(|p| Session::load(p)).transpose()?;
+    let session = args
+        .session
+        .as_ref()
+        .map(|p| Session::load(p))
+        .transpose()?;
     let a_mesh = match (a_path, &session) {
         (Some(path), _) => Mesh::load(path)?,
         (None, Some(s)) => match &s.mesh_path {
@@ -220,8 +225,8 @@ pub fn run(args: &CompareScansArgs) -> anyhow::Result<()> {
         with_scale: args.scale,
         max_iterations: args.max_iterations,
     };
-    let registration = register_scan(&reference, &scan, &mask, &mask_name, &options)
-        .with_context(|| {
+    let registration =
+        register_scan(&reference, &scan, &mask, &mask_name, &options).with_context(|| {
             format!(
                 "registering {} to {}",
                 b.context.mesh().source,
@@ -241,18 +246,25 @@ pub fn run(args: &CompareScansArgs) -> anyhow::Result<()> {
         _ => None,
     };
     let main_face = simulated.unwrap_or(reference);
-    let comparison = compare_surfaces(&main_face, &a.seg.labels, &scan, registration.reference_from_scan);
-    let outcome = simulated
-        .is_some()
-        .then(|| compare_surfaces(&reference, &a.seg.labels, &scan, registration.reference_from_scan));
+    let comparison = compare_surfaces(
+        &main_face,
+        &a.seg.labels,
+        &scan,
+        registration.reference_from_scan,
+    );
+    let outcome = simulated.is_some().then(|| {
+        compare_surfaces(
+            &reference,
+            &a.seg.labels,
+            &scan,
+            registration.reference_from_scan,
+        )
+    });
     // The simulated change measured as the real one is: A to the simulated face.
     let simulated_change = simulated
         .as_ref()
         .map(|s| compare_surfaces(&reference, &a.seg.labels, s, glam::Mat4::IDENTITY));
-    print!(
-        "{}",
-        registration_text(&a, &b, &registration, &mask_name)
-    );
+    print!("{}", registration_text(&a, &b, &registration, &mask_name));
     match &outcome {
         None => print!(
             "{}",
@@ -300,7 +312,9 @@ pub fn run(args: &CompareScansArgs) -> anyhow::Result<()> {
         let mut scene = Scene::new(mesh);
         scene.labels = Arc::new(a.seg.labels.ids().to_vec());
         scene.camera.set_view(View::Front);
-        let range = args.range_mm.unwrap_or_else(|| distance_scale_mm(&comparison));
+        let range = args
+            .range_mm
+            .unwrap_or_else(|| distance_scale_mm(&comparison));
         let landmarks = edited_landmarks.as_ref().unwrap_or(&a.landmarks);
         distance_picture(&scene, landmarks, &comparison, range, 512)
             .save_with_format(path, image::ImageFormat::Png)

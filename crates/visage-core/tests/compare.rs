@@ -145,7 +145,12 @@ fn registration_on_the_stable_mask_recovers_a_known_transform_and_the_procedure(
     let registration = register(&a, &b, &MaskPart::DEFAULT).expect("registers");
     let reference = Face::of(&a.context, &a.landmarks);
     let scan = Face::of(&b.context, &b.landmarks);
-    let c = compare_surfaces(&reference, &a.seg.labels, &scan, registration.reference_from_scan);
+    let c = compare_surfaces(
+        &reference,
+        &a.seg.labels,
+        &scan,
+        registration.reference_from_scan,
+    );
     eprintln!(
         "{} vertices, mask {}: {} ICP iterations, RMS {:.3} mm, landmark fit {:?}; {:.2} s",
         a.context.topology().len(),

@@ -6,6 +6,7 @@ use std::process::Command;
 use std::sync::{Arc, OnceLock};
 
 use image::RgbImage;
+use visage_core::Scene;
 use visage_core::anthropometry::Measure;
 use visage_core::mesh::default_face::default_face;
 use visage_core::regions::{MeshContext, Region, default_face_regions, symmetry_plane};
@@ -13,7 +14,6 @@ use visage_core::report::{
     PAGE_COUNT, ReportData, ReportSource, SIMULATION_NOTE, civil_from_days, gather, layout,
 };
 use visage_core::sculpt::{Procedure, ProcedureKind, Sculpt};
-use visage_core::Scene;
 
 /// Small pictures keep the test quick; the layout does not depend on their size.
 const PICTURE_PX: u32 = 120;
@@ -144,7 +144,10 @@ fn pdf_file(dir: &Path) -> std::path::PathBuf {
 /// The share of pixels that are not near white, and of those with colour.
 fn ink_and_colour(img: &RgbImage) -> (f64, f64) {
     let n = f64::from(img.width() * img.height()).max(1.0);
-    let inked = img.pixels().filter(|p| p.0.iter().any(|&c| c < 235)).count();
+    let inked = img
+        .pixels()
+        .filter(|p| p.0.iter().any(|&c| c < 235))
+        .count();
     let coloured = img
         .pixels()
         .filter(|p| {
@@ -191,7 +194,10 @@ fn poppler_renders_every_page_with_ink_and_the_maps_in_colour() {
     }
     // The pictures fill much of page 1; the maps of page 2 are red and blue.
     assert!(shares[0].0 > 0.25, "{shares:?}");
-    assert!(shares[1].1 > 0.01, "the maps page has no colour: {shares:?}");
+    assert!(
+        shares[1].1 > 0.01,
+        "the maps page has no colour: {shares:?}"
+    );
 }
 
 #[test]

@@ -13,7 +13,9 @@ mod placed;
 pub use asymmetry::{Asymmetry, RegionAsymmetry, asymmetry};
 pub use files::{LandmarkFormat, LandmarkIoError, read_landmarks, write_landmarks};
 pub use landmarks::{AnthroLandmarks, LandmarkId, Located, Point, Side, Status, locate};
-pub use measurements::{BAND_SOURCES, Change, Measure, Quantity, Value, compare_measurements, measurements};
-pub use picture::landmark_picture;
+pub use measurements::{
+    BAND_SOURCES, Change, Measure, Quantity, Value, compare_measurements, measurements,
+};
 pub(crate) use picture::frame_face;
+pub use picture::landmark_picture;
 pub use placed::{PlacedLandmark, Placements};

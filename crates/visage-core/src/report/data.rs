@@ -28,7 +28,8 @@ pub struct ReportSource {
     pub scene: Scene,
     /// The original face and its edit (regions, symmetry plane, procedures).
     pub sculpt: Sculpt,
-    /// The anthropometric landmarks on the original face; `None`: located on it.
+    /// The anthropometric landmarks on the original face; `None`: located on it, with
+    /// the sculpt's hand-placed ones over them.
     pub landmarks: Option<AnthroLandmarks>,
     /// The mesh's name as the report shows it (its file, or "embedded default face").
     pub mesh_name: String,
@@ -114,13 +115,21 @@ pub fn procedure_lines(sculpt: &Sculpt) -> Vec<String> {
                 .filter(|spec| p.get(spec.key) != 0.0)
                 .map(|spec| {
                     let unit = if spec.unit == "deg" { "°" } else { " mm" };
-                    format!("{} {:+.1}{unit}", spec.key.replace('_', " "), p.get(spec.key))
+                    format!(
+                        "{} {:+.1}{unit}",
+                        spec.key.replace('_', " "),
+                        p.get(spec.key)
+                    )
                 })
                 .collect();
             (!params.is_empty()).then(|| format!("{}: {}", p.kind, params.join(", ")))
         })
         .collect();
-    if sculpt.displacement_mm().iter().any(|d| *d != glam::Vec3::ZERO) {
+    if sculpt
+        .displacement_mm()
+        .iter()
+        .any(|d| *d != glam::Vec3::ZERO)
+    {
         lines.push("brush sculpting".into());
     }
     lines
@@ -142,16 +151,18 @@ pub fn gather(source: &ReportSource, picture_px: u32) -> Result<ReportData, Repo
     let edited = Arc::new(sculpt.edited_mesh());
     let landmarks = match &source.landmarks {
         Some(l) => l.clone(),
-        None => locate(
-            sculpt.context(),
-            sculpt.labels(),
-            &sculpt.landmarks,
-            sculpt.plane,
-        )
-        .map_err(|e| ReportError::Landmarks {
-            mesh: source.mesh_name.clone(),
-            source: e,
-        })?,
+        None => sculpt.placements.over(
+            &locate(
+                sculpt.context(),
+                sculpt.labels(),
+                &sculpt.landmarks,
+                sculpt.plane,
+            )
+            .map_err(|e| ReportError::Landmarks {
+                mesh: source.mesh_name.clone(),
+                source: e,
+            })?,
+        ),
     };
     let after_landmarks = landmarks.on_mesh(&edited);
     let mut before_scene = source.scene.clone();

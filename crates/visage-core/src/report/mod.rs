@@ -10,9 +10,7 @@ mod data;
 mod date;
 mod pdf;
 
-pub use data::{
-    ReportData, ReportSource, ViewPair, SIMULATION_NOTE, gather, procedure_lines,
-};
+pub use data::{ReportData, ReportSource, SIMULATION_NOTE, ViewPair, gather, procedure_lines};
 pub use date::{civil_from_days, today_utc};
 pub use pdf::{PAGE_COUNT, layout};
 

@@ -1,8 +1,8 @@
 //! The report's pages, A4 portrait, laid out with krilla.
 //!
 //! Why krilla 0.8 (and not printpdf 0.13): krilla adds 29 crates to Cargo.lock (81 in
-//! its own tree, the rest already built for the workspace) and about 25 s to a cold
-//! build on two cores; printpdf 0.13 pulls in the azul layout and font stack (and at
+//! its own tree, the rest already built for the workspace), roughly 12 CPU-minutes
+//! (about 750 s of compile time summed over those crates) in a cold build; printpdf 0.13 pulls in the azul layout and font stack (and at
 //! the time of writing does not even resolve: it asks for an `allsorts-azul` version
 //! the registry does not have). krilla has no base-14 fonts, so the report embeds
 //! DejaVu Sans Condensed (Bitstream Vera license, `assets/fonts/`), subset to the
@@ -21,8 +21,8 @@ use krilla::paint::{Fill, Stroke};
 use krilla::surface::Surface;
 use krilla::text::{Font, TextDirection};
 
-use super::data::{ASYMMETRY_SCALE_MM, ReportData, SIMULATION_NOTE};
 use super::ReportError;
+use super::data::{ASYMMETRY_SCALE_MM, ReportData, SIMULATION_NOTE};
 use crate::anthropometry::Change;
 use crate::sculpt::{displacement_colour, displacement_position};
 
@@ -37,6 +37,8 @@ const PAGE_W: f32 = 595.28;
 const PAGE_H: f32 = 841.89;
 const MARGIN: f32 = 48.0;
 const CONTENT_W: f32 = PAGE_W - 2.0 * MARGIN;
+/// The footer's rule: nothing is drawn below it but the footer.
+const FOOTER_Y: f32 = PAGE_H - 40.0;
 
 const INK: (u8, u8, u8) = (30, 33, 38);
 const GREY: (u8, u8, u8) = (100, 106, 115);
@@ -197,7 +199,8 @@ impl Pen<'_, '_> {
             .map_err(|e| ReportError::Pdf(format!("cannot encode a picture: {e}")))?;
         let image = Image::from_png(png.into(), true).map_err(ReportError::Pdf)?;
         let size = Size::from_wh(w, h).ok_or_else(|| ReportError::Pdf("empty picture".into()))?;
-        self.surface.push_transform(&Transform::from_translate(x, y));
+        self.surface
+            .push_transform(&Transform::from_translate(x, y));
         self.surface.draw_image(image, size);
         self.surface.pop();
         self.stroke_rect(x, y, w, h, 0.5, RULE);
@@ -225,18 +228,50 @@ impl Pen<'_, '_> {
         }
         self.stroke_rect(x, y, w, bar_h, 0.4, GREY);
         let label_y = y + bar_h + 9.0;
-        self.text(x, label_y, 7.5, false, INK, Align::Left, &format!("−{scale_mm:.1} mm"));
+        self.text(
+            x,
+            label_y,
+            7.5,
+            false,
+            INK,
+            Align::Left,
+            &format!("−{scale_mm:.1} mm"),
+        );
         self.text(x + w / 2.0, label_y, 7.5, false, INK, Align::Centre, "0");
-        self.text(x + w, label_y, 7.5, false, INK, Align::Right, &format!("+{scale_mm:.1} mm"));
-        self.text(x + w / 2.0, label_y + 10.0, 7.5, false, GREY, Align::Centre, what);
+        self.text(
+            x + w,
+            label_y,
+            7.5,
+            false,
+            INK,
+            Align::Right,
+            &format!("+{scale_mm:.1} mm"),
+        );
+        self.text(
+            x + w / 2.0,
+            label_y + 10.0,
+            7.5,
+            false,
+            GREY,
+            Align::Centre,
+            what,
+        );
         bar_h + 21.0
     }
 
     /// The footer every page carries: the note, the mesh and the page number.
     fn footer(&mut self, data: &ReportData, page: usize) {
-        let y = PAGE_H - 40.0;
+        let y = FOOTER_Y;
         self.rule(MARGIN, y, CONTENT_W, 0.5, RULE);
-        self.text(MARGIN, y + 12.0, 8.0, true, OUT_OF_BAND, Align::Left, SIMULATION_NOTE);
+        self.text(
+            MARGIN,
+            y + 12.0,
+            8.0,
+            true,
+            OUT_OF_BAND,
+            Align::Left,
+            SIMULATION_NOTE,
+        );
         self.text(
             PAGE_W - MARGIN,
             y + 12.0,
@@ -288,7 +323,15 @@ fn table(
     };
     pen.fill_rect(x, y, width, row_h, HEAD_FILL);
     for (k, c) in columns.iter().enumerate() {
-        pen.text(cell_x(k, c.align), y + row_h - 4.5, size_pt, true, INK, c.align, c.title);
+        pen.text(
+            cell_x(k, c.align),
+            y + row_h - 4.5,
+            size_pt,
+            true,
+            INK,
+            c.align,
+            c.title,
+        );
     }
     let mut top = y + row_h;
     for (i, row) in rows.iter().enumerate() {
@@ -297,7 +340,15 @@ fn table(
         }
         for (k, (text, ink, bold)) in row.iter().enumerate() {
             let align = columns[k].align;
-            pen.text(cell_x(k, align), top + row_h - 4.5, size_pt, *bold, *ink, align, text);
+            pen.text(
+                cell_x(k, align),
+                top + row_h - 4.5,
+                size_pt,
+                *bold,
+                *ink,
+                align,
+                text,
+            );
         }
         top += row_h;
     }
@@ -314,7 +365,15 @@ fn cell(text: impl Into<String>) -> (String, (u8, u8, u8), bool) {
 /// Page 1: title, the mesh, date and edit, and the face before and after in three
 /// views.
 fn pictures_page(pen: &mut Pen, data: &ReportData) -> Result<(), ReportError> {
-    pen.text(MARGIN, 62.0, 19.0, true, INK, Align::Left, "Facial surgery simulation report");
+    pen.text(
+        MARGIN,
+        62.0,
+        19.0,
+        true,
+        INK,
+        Align::Left,
+        "Facial surgery simulation report",
+    );
     pen.text(
         MARGIN,
         78.0,
@@ -342,25 +401,51 @@ fn pictures_page(pen: &mut Pen, data: &ReportData) -> Result<(), ReportError> {
         ("Date", data.date.clone()),
         ("Edit", edit),
     ];
-    pen.fill_rect(MARGIN, y - 12.0, CONTENT_W, 14.0 * facts.len() as f32 + 8.0, STRIPE);
+    pen.fill_rect(
+        MARGIN,
+        y - 12.0,
+        CONTENT_W,
+        14.0 * facts.len() as f32 + 8.0,
+        STRIPE,
+    );
     for (label, value) in &facts {
         pen.text(MARGIN + 8.0, y, 8.5, true, GREY, Align::Left, label);
         pen.text(MARGIN + 72.0, y, 8.5, false, INK, Align::Left, value);
         y += 14.0;
     }
     y = pen.heading(y + 18.0, "Before and after");
-    let w = 196.0;
     let gap = 14.0;
+    let row_gap = 9.0;
+    // Square pictures, as large as fit between the column titles and the footer.
+    let rows = data.views.len().max(1) as f32;
+    let room = FOOTER_Y - 10.0 - (y + 7.0) - row_gap * (rows - 1.0);
+    let w = (room / rows).min(196.0);
     let label_w = CONTENT_W - 2.0 * w - gap;
     let left = MARGIN + label_w;
     pen.text(left + w / 2.0, y, 9.5, true, INK, Align::Centre, "Before");
-    pen.text(left + w + gap + w / 2.0, y, 9.5, true, INK, Align::Centre, "After");
+    pen.text(
+        left + w + gap + w / 2.0,
+        y,
+        9.5,
+        true,
+        INK,
+        Align::Centre,
+        "After",
+    );
     y += 7.0;
     for pair in &data.views {
         let h = pen.picture(&pair.before, left, y, w)?;
         pen.picture(&pair.after, left + w + gap, y, w)?;
-        pen.text(MARGIN, y + h / 2.0 + 3.0, 9.0, true, GREY, Align::Left, pair.name);
-        y += h + 9.0;
+        pen.text(
+            MARGIN,
+            y + h / 2.0 + 3.0,
+            9.0,
+            true,
+            GREY,
+            Align::Left,
+            pair.name,
+        );
+        y += h + row_gap;
     }
     Ok(())
 }
@@ -379,12 +464,20 @@ fn maps_page(pen: &mut Pen, data: &ReportData) -> Result<(), ReportError> {
         "After − before along the original surface normal: red where tissue is added, blue where it is removed.",
     );
     y += 10.0;
-    let w = 160.0;
+    let w = 155.0;
     let mut h = 0.0f32;
     for (k, (name, img)) in data.displacement.iter().enumerate() {
         let x = MARGIN + k as f32 * (w + 10.0);
         h = pen.picture(img, x, y, w)?;
-        pen.text(x + w / 2.0, y + h + 11.0, 8.5, false, INK, Align::Centre, name);
+        pen.text(
+            x + w / 2.0,
+            y + h + 11.0,
+            8.5,
+            false,
+            INK,
+            Align::Centre,
+            name,
+        );
     }
     let maps_w = data.displacement.len() as f32 * (w + 10.0) - 10.0;
     pen.legend(
@@ -425,11 +518,19 @@ fn maps_page(pen: &mut Pen, data: &ReportData) -> Result<(), ReportError> {
         })
         .collect();
     rows.push(vec![
-        ("total".into(), INK, true),
+        ("whole mesh".into(), INK, true),
         (format!("{:+.2}", data.volume_change_ml), INK, true),
         (format!("{:.1}", data.max_displacement_mm), INK, true),
     ]);
-    pen.text(tx, y + 8.0, 9.0, true, INK, Align::Left, "Volume change per region");
+    pen.text(
+        tx,
+        y + 8.0,
+        9.0,
+        true,
+        INK,
+        Align::Left,
+        "Volume change per region",
+    );
     table(pen, y + 14.0, tx, &columns, &rows, 8.0);
 
     y = pen.heading(y + h + 80.0, "Asymmetry of the edited face");
@@ -445,7 +546,15 @@ fn maps_page(pen: &mut Pen, data: &ReportData) -> Result<(), ReportError> {
     y += 10.0;
     let aw = 200.0;
     let ah = pen.picture(&data.asymmetry_picture, MARGIN, y, aw)?;
-    pen.text(MARGIN + aw / 2.0, y + ah + 11.0, 8.5, false, INK, Align::Centre, "front");
+    pen.text(
+        MARGIN + aw / 2.0,
+        y + ah + 11.0,
+        8.5,
+        false,
+        INK,
+        Align::Centre,
+        "front",
+    );
     pen.legend(
         MARGIN + 10.0,
         y + ah + 20.0,
@@ -507,7 +616,15 @@ fn maps_page(pen: &mut Pen, data: &ReportData) -> Result<(), ReportError> {
         (format!("{:.2}", after.p95_mm), INK, true),
         cell(""),
     ]);
-    pen.text(tx, y + 8.0, 9.0, true, INK, Align::Left, "Asymmetry per region, mm");
+    pen.text(
+        tx,
+        y + 8.0,
+        9.0,
+        true,
+        INK,
+        Align::Left,
+        "Asymmetry per region, mm",
+    );
     let below = table(pen, y + 14.0, tx, &columns, &rows, 8.0);
     let r = &after.registration;
     pen.text(
@@ -518,21 +635,37 @@ fn maps_page(pen: &mut Pen, data: &ReportData) -> Result<(), ReportError> {
         GREY,
         Align::Left,
         &format!(
-            "Mirror registered in {} ICP iterations, residual RMS {:.2} mm{}.",
+            "Mirror registered in {} ICP iteration{}, residual RMS {:.2} mm{}.",
             r.iterations,
+            if r.iterations == 1 { "" } else { "s" },
             r.rms_mm,
-            if r.converged { "" } else { " (not converged: read with care)" }
+            if r.converged {
+                ""
+            } else {
+                " (not converged: read with care)"
+            }
         ),
     );
     Ok(())
+}
+
+/// A number as typeset: the minus sign (U+2212) for a hyphen, millimetres after a
+/// space, degrees right after the number, ratios bare.
+fn typeset(number: String, unit: &str) -> String {
+    let number = number.replace('-', "\u{2212}");
+    match unit {
+        "" => number,
+        "°" => format!("{number}°"),
+        unit => format!("{number} {unit}"),
+    }
 }
 
 /// A measurement's value with its unit (ratios to 3 places, the rest to 1).
 fn value(v: Option<f64>, unit: &str, signed: bool) -> String {
     let digits = if unit.is_empty() { 3 } else { 1 };
     match v {
-        Some(v) if signed => format!("{v:+.digits$}{unit}"),
-        Some(v) => format!("{v:.digits$}{unit}"),
+        Some(v) if signed => typeset(format!("{v:+.digits$}"), unit),
+        Some(v) => typeset(format!("{v:.digits$}"), unit),
         None => "–".into(),
     }
 }
@@ -559,7 +692,14 @@ fn measurement_rows(changes: &[Change]) -> Vec<Vec<(String, (u8, u8, u8), bool)>
                 cell(value(c.before, unit, false)),
                 cell(value(c.after, unit, false)),
                 cell(value(c.delta(), unit, true)),
-                cell(format!("{lo} to {hi}{unit}")),
+                cell(typeset(
+                    format!(
+                        "{} to {}",
+                        typeset(lo.to_string(), ""),
+                        typeset(hi.to_string(), "")
+                    ),
+                    unit,
+                )),
                 mark(inside(c.before)),
                 mark(inside(c.after)),
                 (source.to_string(), GREY, false),
@@ -592,18 +732,26 @@ fn measurements_page(pen: &mut Pen, data: &ReportData) {
         ("after", Align::Centre),
         ("source", Align::Left),
     ];
-    let size_pt = 8.0;
-    // Each column as wide as its widest cell, the measurement column taking the slack.
-    let mut widths: Vec<f32> = titles
-        .iter()
-        .enumerate()
-        .map(|(k, (title, _))| {
-            rows.iter()
-                .map(|r| pen.width_pt(&r[k].0, size_pt, r[k].2))
-                .fold(pen.width_pt(title, size_pt, true), f32::max)
-                + 9.0
-        })
-        .collect();
+    // Each column as wide as its widest cell, the measurement column taking the slack;
+    // the type a little smaller when the widest cells would not fit the page.
+    let widths_at = |size_pt: f32| -> Vec<f32> {
+        titles
+            .iter()
+            .enumerate()
+            .map(|(k, (title, _))| {
+                rows.iter()
+                    .map(|r| pen.width_pt(&r[k].0, size_pt, r[k].2))
+                    .fold(pen.width_pt(title, size_pt, true), f32::max)
+                    + 8.0
+            })
+            .collect()
+    };
+    let mut size_pt = 8.0;
+    let mut widths = widths_at(size_pt);
+    while widths.iter().sum::<f32>() > CONTENT_W && size_pt > 6.5 {
+        size_pt -= 0.25;
+        widths = widths_at(size_pt);
+    }
     let slack = CONTENT_W - widths.iter().sum::<f32>();
     widths[0] += slack.max(0.0);
     let columns: Vec<Column> = titles
@@ -629,7 +777,15 @@ fn measurements_page(pen: &mut Pen, data: &ReportData) {
     y += 3.0;
     y = table(pen, y, MARGIN, &columns, &rows, size_pt);
     y += 16.0;
-    pen.text(MARGIN, y, 9.0, true, INK, Align::Left, "Sources of the normal bands");
+    pen.text(
+        MARGIN,
+        y,
+        9.0,
+        true,
+        INK,
+        Align::Left,
+        "Sources of the normal bands",
+    );
     y += 12.0;
     for (tag, reference) in crate::anthropometry::BAND_SOURCES {
         pen.text(MARGIN, y, 7.5, true, GREY, Align::Left, tag);
@@ -639,7 +795,15 @@ fn measurements_page(pen: &mut Pen, data: &ReportData) {
     y += 18.0;
     let box_h = 46.0;
     pen.stroke_rect(MARGIN, y, CONTENT_W, box_h, 1.0, OUT_OF_BAND);
-    pen.text(MARGIN + 12.0, y + 18.0, 10.5, true, OUT_OF_BAND, Align::Left, SIMULATION_NOTE);
+    pen.text(
+        MARGIN + 12.0,
+        y + 18.0,
+        10.5,
+        true,
+        OUT_OF_BAND,
+        Align::Left,
+        SIMULATION_NOTE,
+    );
     pen.text(
         MARGIN + 12.0,
         y + 33.0,
@@ -660,7 +824,10 @@ pub fn layout(data: &ReportData) -> Result<Vec<u8>, ReportError> {
     let mut document = Document::new();
     document.set_metadata(
         Metadata::new()
-            .title(format!("Facial surgery simulation report: {}", data.mesh_name))
+            .title(format!(
+                "Facial surgery simulation report: {}",
+                data.mesh_name
+            ))
             .creator("Visage".into())
             .description(SIMULATION_NOTE.into()),
     );
