@@ -1190,6 +1190,13 @@ fn the_measurement_window_lists_each_measure_before_and_after_an_edit() {
         .value()
         .unwrap_or_default();
     assert!(!line.contains('…'), "measured: {line}");
+    // The paired landmarks, per axis, folded until asked for.
+    assert!(h.query_by_label("endocanthion (en)").is_none());
+    h.get_by_label("paired landmarks, left − right mirrored (mm)")
+        .click();
+    settle(&mut h);
+    h.get_by_label("endocanthion (en)");
+    h.get_by_label("cheilion (ch)");
     h.key_press(egui::Key::N);
     settle(&mut h);
     assert!(
@@ -1373,4 +1380,38 @@ fn compare_with_scan_maps_the_distance_and_tables_it_per_region() {
     settle(&mut h);
     let error = h.state().error.clone().expect("an error");
     assert!(error.contains("not-a-mesh.obj"), "{error}");
+}
+
+#[test]
+fn file_export_report_pdf_writes_the_clinical_report_and_says_so() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("chin report.pdf");
+    let mut h = harness();
+    settle(&mut h);
+    h.state_mut()
+        .set_procedure(ProcedureKind::Chin, "projection", 4.0);
+    settle(&mut h);
+    // File → Export report (PDF)…: the path window, prefilled with the PDF's name.
+    h.get_by_label("File").click();
+    settle(&mut h);
+    h.get_by_label("Export report (PDF)…").click();
+    settle(&mut h);
+    let prompt = h.state_mut().file_prompt.as_mut().expect("the path window");
+    assert!(
+        prompt.text.ends_with("visage-report.pdf"),
+        "{}",
+        prompt.text
+    );
+    prompt.text = path.display().to_string();
+    h.get_by_label("Export").click();
+    settle(&mut h);
+    assert!(h.state().error.is_none(), "{:?}", h.state().error);
+    let pdf = std::fs::read(&path).expect("the PDF is written");
+    assert!(
+        pdf.starts_with(b"%PDF-") && pdf.len() > 20_000,
+        "{} bytes",
+        pdf.len()
+    );
+    assert_eq!(h.state().status, format!("saved {}", path.display()));
+    h.get_by_label_contains(&format!("saved {}", path.display()));
 }

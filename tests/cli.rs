@@ -385,6 +385,157 @@ fn analyze_locates_writes_and_reads_the_anthropometric_landmarks() {
 }
 
 #[test]
+fn analyze_a_session_measures_asymmetry_before_and_after_with_its_placed_landmarks() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = visage(
+        &[
+            "sculpt",
+            "--procedure",
+            "chin.projection=4mm",
+            "--out",
+            "chin.obj",
+            "--session",
+            "chin.visage.json",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let analyze = |json: &str| {
+        let out = visage(
+            &[
+                "analyze",
+                "--session",
+                "chin.visage.json",
+                "--asymmetry",
+                "--json",
+                json,
+            ],
+            dir.path(),
+        );
+        assert!(out.status.success(), "{}", stderr(&out));
+        (
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+            read_json(dir.path(), json),
+        )
+    };
+    let (table, report) = analyze("a.json");
+    assert!(
+        table.contains("Before: RMS") && table.contains("After:  RMS"),
+        "{table}"
+    );
+    assert!(
+        table.contains("| region | RMS mm before | after |"),
+        "{table}"
+    );
+    assert!(table.contains("| endocanthion (en)"), "{table}");
+    let asymmetry = &report["asymmetry"];
+    assert!(
+        asymmetry["after"]["rms_mm"].as_f64().is_some(),
+        "{asymmetry}"
+    );
+    let en_vertical = |report: &serde_json::Value, which: &str| -> f64 {
+        report["asymmetry"][which]
+            .as_array()
+            .and_then(|rows| rows.iter().find(|r| r["pair"] == "en"))
+            .and_then(|r| r["vertical_mm"].as_f64())
+            .unwrap_or_else(|| panic!("en in {which}: {report}"))
+    };
+    // The chin's edit does not move the canthi: the same difference before and after.
+    let before = en_vertical(&report, "paired_before");
+    assert!((en_vertical(&report, "paired_after") - before).abs() < 1e-3);
+    // The left canthus placed 4 mm higher by hand, kept in the session: analyze reads
+    // it, marks it placed and the pair's vertical difference grows by about that.
+    let en_l = report["landmarks"]
+        .as_array()
+        .and_then(|rows| rows.iter().find(|r| r["label"] == "en_l"))
+        .map(|r| r["mm"].clone())
+        .expect("en_l");
+    let mm = |k: usize| en_l[k].as_f64().expect("a number");
+    let path = dir.path().join("chin.visage.json");
+    let mut session: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).expect("the session")).expect("JSON");
+    session["anthro_landmarks"] = serde_json::json!([
+        {"label": "en_l", "mm": [mm(0), mm(1) + 4.0, mm(2)], "status": "placed"}
+    ]);
+    std::fs::write(&path, session.to_string()).expect("writes");
+    let (table, report) = analyze("b.json");
+    assert!(
+        table.contains("| en_l | endocanthion (left) | placed |"),
+        "{table}"
+    );
+    // It lies on the vertex nearest where it was placed: the pair's difference grows by
+    // as much as that vertex is higher (the face's up is the mesh's +Y).
+    let placed_y = report["landmarks"]
+        .as_array()
+        .and_then(|rows| rows.iter().find(|r| r["label"] == "en_l"))
+        .and_then(|r| r["mm"][1].as_f64())
+        .expect("en_l");
+    let raised = placed_y - mm(1);
+    let grown = en_vertical(&report, "paired_before") - before;
+    assert!(raised > 1.0, "raised by {raised} mm");
+    assert!(
+        (grown - raised).abs() < 0.1,
+        "grew by {grown} mm, raised by {raised}"
+    );
+}
+
+#[test]
+fn analyze_writes_the_pdf_report_of_a_session_and_names_a_bad_path() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = visage(
+        &[
+            "sculpt",
+            "--procedure",
+            "chin.projection=4mm",
+            "--out",
+            "chin.obj",
+            "--session",
+            "chin.visage.json",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let out = visage(
+        &[
+            "analyze",
+            "--session",
+            "chin.visage.json",
+            "--pdf",
+            "chin.pdf",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let pdf = std::fs::read(dir.path().join("chin.pdf")).expect("the PDF");
+    assert!(
+        pdf.starts_with(b"%PDF-") && pdf.len() > 20_000,
+        "{} bytes",
+        pdf.len()
+    );
+    // Where poppler-utils is installed, its text carries the edit and the note.
+    match Command::new("pdftotext")
+        .args(["-enc", "UTF-8", "chin.pdf", "-"])
+        .current_dir(dir.path())
+        .output()
+    {
+        Ok(text) => {
+            let text = String::from_utf8_lossy(&text.stdout);
+            assert!(text.contains("chin: projection +4.0 mm"), "{text}");
+            assert!(
+                text.contains("not a prediction of the surgical outcome"),
+                "{text}"
+            );
+        }
+        Err(_) => eprintln!("pdftotext (poppler-utils) not installed: the PDF's text not read"),
+    }
+    // An output path in a folder that does not exist: exit 2, the file named.
+    let out = visage(&["analyze", "--pdf", "no-such-folder/r.pdf"], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert!(err.contains("no-such-folder/r.pdf"), "{err}");
+}
+
+#[test]
 fn compare_reports_every_mode() {
     let dir = tempfile::tempdir().expect("temp dir");
     let out = visage(

@@ -21,6 +21,8 @@ pub enum FileAction {
     BeforeAfter,
     /// Export the metrics and measurements (JSON, or CSV by extension).
     Report,
+    /// Export the clinical report as PDF.
+    PdfReport,
     /// Export the edited mesh (OBJ, glTF or GLB by extension).
     Mesh,
     /// Compare the face with a second scan.
@@ -36,6 +38,7 @@ impl FileAction {
             FileAction::Screenshot => ("Export screenshot", "Export"),
             FileAction::BeforeAfter => ("Export before/after", "Export"),
             FileAction::Report => ("Export report", "Export"),
+            FileAction::PdfReport => ("Export report (PDF)", "Export"),
             FileAction::Mesh => ("Export edited mesh", "Export"),
             FileAction::CompareScan => ("Compare with scan", "Compare"),
         }
@@ -54,6 +57,7 @@ impl FileAction {
             FileAction::Screenshot => "visage.png",
             FileAction::BeforeAfter => "before-after.png",
             FileAction::Report => "visage-report.json",
+            FileAction::PdfReport => "visage-report.pdf",
             FileAction::Mesh => "edited.obj",
         }
     }
@@ -65,6 +69,7 @@ impl FileAction {
             FileAction::SaveSessionAs => ("Visage session", &["json"]),
             FileAction::Screenshot | FileAction::BeforeAfter => ("PNG", &["png"]),
             FileAction::Report => ("report", &["json", "csv"]),
+            FileAction::PdfReport => ("PDF", &["pdf"]),
             FileAction::Mesh | FileAction::CompareScan => ("meshes", &["obj", "gltf", "glb"]),
         }
     }
@@ -218,6 +223,7 @@ fn run(app: &mut VisageApp, action: FileAction, path: &Path) {
         }
         FileAction::BeforeAfter => app.export_before_after(path, 768),
         FileAction::Report => app.export_report(path),
+        FileAction::PdfReport => app.export_pdf(path),
         FileAction::Mesh => app.export_mesh(path),
         FileAction::CompareScan => app.compare_with_scan(path.to_path_buf()),
     }

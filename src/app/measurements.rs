@@ -3,7 +3,7 @@
 //! and the asymmetry map's range.
 
 use eframe::egui;
-use visage_core::anthropometry::{Asymmetry, Change, Status};
+use visage_core::anthropometry::{Asymmetry, Change, PairedDifference, Status, paired_differences};
 
 use super::VisageApp;
 use super::asymmetry_worker::Measured;
@@ -80,6 +80,54 @@ fn measurements_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
     }
     ui.separator();
     asymmetry_ui(app, ui);
+    if let (Some(before), Some(after)) = (app.doc.anthro_before(), app.doc.anthro_after()) {
+        let plane = app.doc.sculpt.plane;
+        paired_ui(
+            ui,
+            &paired_differences(&before, plane),
+            &paired_differences(&after, plane),
+        );
+    }
+}
+
+/// The paired landmarks' differences per axis, left minus the right one mirrored,
+/// before → after.
+fn paired_ui(ui: &mut egui::Ui, before: &[PairedDifference], after: &[PairedDifference]) {
+    egui::CollapsingHeader::new("paired landmarks, left − right mirrored (mm)")
+        .default_open(false)
+        .show(ui, |ui| {
+            egui::Grid::new("paired landmark differences")
+                .striped(true)
+                .num_columns(5)
+                .show(ui, |ui| {
+                    for head in ["pair", "lateral", "vertical", "forward", "distance"] {
+                        ui.strong(head);
+                    }
+                    ui.end_row();
+                    for d in before {
+                        let e = after.iter().find(|e| e.point == d.point).unwrap_or(d);
+                        let name =
+                            ui.label(format!("{} ({})", d.point.name(), d.point.abbreviation()));
+                        if d.estimated {
+                            name.on_hover_text("a side of this pair was estimated: read with care");
+                        }
+                        for (v, w) in [
+                            (d.lateral_mm, e.lateral_mm),
+                            (d.vertical_mm, e.vertical_mm),
+                            (d.forward_mm, e.forward_mm),
+                            (d.distance_mm, e.distance_mm),
+                        ] {
+                            if (v - w).abs() < 0.005 {
+                                ui.monospace(format!("{v:+.2}"));
+                            } else {
+                                ui.monospace(format!("{v:+.2} → {w:+.2}"));
+                            }
+                        }
+                        ui.end_row();
+                    }
+                });
+            ui.weak("lateral: farther from the midline · vertical: higher · forward: more forward");
+        });
 }
 
 /// Every measurement: before, after, change, band, the after value's mark and source.

@@ -775,6 +775,27 @@ impl VisageApp {
         self.viewport.export(&self.doc, &self.settings, what, size);
     }
 
+    /// Writes the clinical PDF report of the face and every edit made so far, made on
+    /// the render thread; the outcome goes to the status bar or the error message.
+    pub fn export_pdf(&mut self, path: &std::path::Path) {
+        self.finish_edits();
+        self.status = format!("making the report {}", path.display());
+        let what = render_worker::Export {
+            path: path.to_path_buf(),
+            kind: render_worker::ExportKind::Pdf(Box::new(visage_core::report::ReportSource {
+                scene: self.doc.scene.clone(),
+                sculpt: self.doc.sculpt.clone(),
+                // The measurement window's landmarks: located, hand-placed over them.
+                landmarks: self.doc.anthro_before(),
+                mesh_name: self.doc.sculpt.original().source.clone(),
+                date: visage_core::report::today_utc(),
+            })),
+            overlays: false,
+        };
+        self.viewport
+            .export(&self.doc, &self.settings, what, [1, 1]);
+    }
+
     /// Writes the edited mesh (OBJ, glTF or GLB by the extension), with every edit made
     /// so far.
     pub fn export_mesh(&mut self, path: &std::path::Path) {

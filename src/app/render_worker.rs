@@ -11,6 +11,7 @@ use visage_core::anthropometry::Asymmetry;
 use visage_core::heatmap::{HeatmapScale, heatmap};
 use visage_core::metrics::{compare, compare_regions, error_histogram};
 use visage_core::regions::Region;
+use visage_core::report::{REPORT_PICTURE_PX, ReportSource, report_pdf};
 use visage_core::sculpt::{
     DISPLACEMENT_LEGEND_PX, EditSnapshot, displacement_picture, displacement_scale_mm,
     draw_displacement_legend, signed_map_picture,
@@ -94,12 +95,14 @@ pub struct Export {
 }
 
 /// What an export saves.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug)]
 pub enum ExportKind {
     /// The view, as the viewport shows it, at the request's size.
     View,
     /// Original, edited and displacement heatmap side by side, this many pixels each.
     BeforeAfter(u32),
+    /// The clinical PDF report of this face and edit.
+    Pdf(Box<ReportSource>),
 }
 
 /// Everything rendered for one request.
@@ -253,6 +256,7 @@ pub fn export(request: RenderRequest, export: Export) -> Result<PathBuf, String>
         overlays,
     } = export;
     let img = match (kind, &request.edit) {
+        (ExportKind::Pdf(source), _) => return save_pdf(&source, path),
         (ExportKind::BeforeAfter(size), Some(edit)) => {
             visage_core::sculpt::before_after(edit, size)
         }
@@ -268,6 +272,13 @@ pub fn export(request: RenderRequest, export: Export) -> Result<PathBuf, String>
         }
     };
     save_png(&img, path)
+}
+
+/// Makes the PDF report of `source` and writes it to `path`.
+fn save_pdf(source: &ReportSource, path: PathBuf) -> Result<PathBuf, String> {
+    let pdf = report_pdf(source, REPORT_PICTURE_PX).map_err(|e| e.to_string())?;
+    std::fs::write(&path, pdf).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    Ok(path)
 }
 
 /// Writes `img` to `path` as PNG.

@@ -403,7 +403,7 @@ impl Viewport {
         let request = self.request(doc, settings, [w, h], Some(what.clone()));
         self.exports_pending.insert(request.seq);
         let device = match self.drawn(settings) {
-            Drawn::Gpu(_) if what.kind == ExportKind::View => {
+            Drawn::Gpu(_) if matches!(what.kind, ExportKind::View) => {
                 self.gpu.as_ref().and_then(GpuViewport::device)
             }
             _ => None,

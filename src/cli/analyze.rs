@@ -1,7 +1,8 @@
 //! `visage analyze`: the face's anthropometric landmarks (Farkas), located on the mesh
 //! or read from a file, and the standard measurements against their normal bands;
 //! before and after the edits of a session. Tables, landmark files (CSV, 3D Slicer
-//! `.fcsv`, MeshLab `.pp`), JSON, CSV and a picture of where each landmark lies.
+//! `.fcsv`, MeshLab `.pp`), JSON, CSV, a picture of where each landmark lies, and the
+//! clinical PDF report.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -11,11 +12,14 @@ use anyhow::Context;
 use clap::Args;
 use serde::Serialize;
 use visage_core::anthropometry::{
-    AnthroLandmarks, Change, LandmarkFormat, LandmarkId, compare_measurements, landmark_picture,
-    locate, read_landmarks, write_landmarks,
+    AnthroLandmarks, Asymmetry, Change, LandmarkFormat, LandmarkId, PairedDifference, asymmetry,
+    compare_measurements, landmark_picture, locate, paired_differences, read_landmarks,
+    write_landmarks,
 };
 use visage_core::mesh::Mesh;
 use visage_core::regions::{MeshContext, segment};
+use visage_core::report::{REPORT_PICTURE_PX, ReportSource, report_pdf, today_utc};
+use visage_core::sculpt::Sculpt;
 use visage_core::session::Session;
 
 use super::scene_args::SceneArgs;
@@ -49,6 +53,11 @@ pub struct AnalyzeArgs {
     /// Draw the landmarks on the face (front, profile, three-quarter) into this PNG.
     #[arg(long)]
     pub png: Option<PathBuf>,
+    /// Write the clinical report here as PDF: the face before and after (front,
+    /// profile, three-quarter), the displacement and asymmetry maps, the measurements
+    /// against their bands and the volume change per region.
+    #[arg(long)]
+    pub pdf: Option<PathBuf>,
 }
 
 /// A measurement as JSON and CSV.
@@ -93,6 +102,106 @@ struct Report {
     mesh: String,
     landmarks: Vec<LandmarkRow>,
     measurements: Vec<MeasurementRow>,
+    /// With `--asymmetry`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    asymmetry: Option<AsymmetryJson>,
+}
+
+/// The asymmetry before and after an edit, and the paired landmarks' differences.
+struct AsymmetryReport {
+    before: Asymmetry,
+    after: Option<Asymmetry>,
+    paired_before: Vec<PairedDifference>,
+    paired_after: Option<Vec<PairedDifference>>,
+}
+
+/// [`AsymmetryReport`] as JSON.
+#[derive(Serialize)]
+struct AsymmetryJson {
+    before: AsymmetryRow,
+    after: Option<AsymmetryRow>,
+    paired_before: Vec<PairedRow>,
+    paired_after: Option<Vec<PairedRow>>,
+}
+
+impl AsymmetryJson {
+    fn of(a: &AsymmetryReport) -> AsymmetryJson {
+        let pairs = |p: &[PairedDifference]| p.iter().map(PairedRow::of).collect();
+        AsymmetryJson {
+            before: AsymmetryRow::of(&a.before),
+            after: a.after.as_ref().map(AsymmetryRow::of),
+            paired_before: pairs(&a.paired_before),
+            paired_after: a.paired_after.as_deref().map(pairs),
+        }
+    }
+}
+
+/// One face's asymmetry as JSON.
+#[derive(Serialize)]
+struct AsymmetryRow {
+    rms_mm: f32,
+    p95_mm: f32,
+    icp_iterations: u32,
+    icp_rms_mm: f32,
+    icp_converged: bool,
+    regions: Vec<RegionAsymmetryRow>,
+}
+
+impl AsymmetryRow {
+    fn of(a: &Asymmetry) -> AsymmetryRow {
+        AsymmetryRow {
+            rms_mm: a.rms_mm,
+            p95_mm: a.p95_mm,
+            icp_iterations: a.registration.iterations,
+            icp_rms_mm: a.registration.rms_mm,
+            icp_converged: a.registration.converged,
+            regions: a
+                .regions
+                .iter()
+                .map(|(r, v)| RegionAsymmetryRow {
+                    region: r.key(),
+                    rms_mm: v.rms_mm,
+                    p95_mm: v.p95_mm,
+                    peak_mm: v.peak_mm,
+                })
+                .collect(),
+        }
+    }
+}
+
+/// One region's asymmetry as JSON.
+#[derive(Serialize)]
+struct RegionAsymmetryRow {
+    region: &'static str,
+    rms_mm: f32,
+    p95_mm: f32,
+    peak_mm: f32,
+}
+
+/// One pair's differences as JSON (left minus mirrored right, face frame).
+#[derive(Serialize)]
+struct PairedRow {
+    pair: &'static str,
+    name: &'static str,
+    lateral_mm: f32,
+    vertical_mm: f32,
+    forward_mm: f32,
+    distance_mm: f32,
+    estimated: bool,
+}
+
+impl PairedRow {
+    fn of(d: &PairedDifference) -> PairedRow {
+        PairedRow {
+            pair: d.point.abbreviation(),
+            name: d.point.name(),
+            lateral_mm: d.lateral_mm,
+            vertical_mm: d.vertical_mm,
+            forward_mm: d.forward_mm,
+            distance_mm: d.distance_mm,
+            estimated: d.estimated,
+        }
+    }
 }
 
 /// A landmark as JSON.
@@ -123,18 +232,23 @@ pub(super) fn read_landmark_file(path: &Path, unit_mm: f32) -> anyhow::Result<An
     read_landmarks(&text, format, unit_mm).with_context(|| path.display().to_string())
 }
 
-/// The face to analyse: its mesh context, and the edited mesh when a session edits it.
-fn face(args: &AnalyzeArgs) -> anyhow::Result<(Arc<MeshContext>, Option<Mesh>)> {
+/// The face to analyse: the original face and its edit (none without a session), and
+/// whether a session edits it.
+fn face(args: &AnalyzeArgs) -> anyhow::Result<(Sculpt, bool)> {
     let Some(path) = &args.session else {
-        return Ok((args.scene.context()?, None));
+        let context = args.scene.context()?;
+        let seg = segment(&context, None).with_context(|| context.mesh().source.clone())?;
+        return Ok((
+            Sculpt::new(context, seg.labels, seg.landmarks, seg.plane),
+            false,
+        ));
     };
     let session = Session::load(path)?;
     let mesh = match &session.mesh_path {
         Some(mesh) => Mesh::load(Path::new(mesh))?,
         None => visage_core::mesh::default_face::default_face(),
     };
-    let sculpt = session.restore(path, Arc::new(mesh))?;
-    Ok((Arc::clone(sculpt.context()), Some(sculpt.edited_mesh())))
+    Ok((session.restore(path, Arc::new(mesh))?, true))
 }
 
 /// Runs `visage analyze`.
@@ -142,23 +256,38 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
     for path in &args.landmarks_out {
         format_of(path)?;
     }
-    let (context, edited) = face(args)?;
+    let (sculpt, from_session) = face(args)?;
+    let context = Arc::clone(sculpt.context());
     let mesh = context.mesh();
-    let seg = segment(&context, None).with_context(|| mesh.source.clone())?;
-    let mut landmarks = locate(&context, &seg.labels, &seg.landmarks, seg.plane)
-        .with_context(|| mesh.source.clone())?;
+    let (labels, plane) = (sculpt.labels().clone(), sculpt.plane);
+    let located =
+        locate(&context, &labels, &sculpt.landmarks, plane).with_context(|| mesh.source.clone())?;
+    // A session's hand-placed landmarks over the located ones, then a file's over both.
+    let mut landmarks = sculpt.placements.over(&located);
     if let Some(path) = &args.landmarks {
         landmarks
             .points
             .extend(read_landmark_file(path, mesh.unit_mm)?.points);
     }
+    let edited = from_session.then(|| sculpt.edited_mesh());
     let after = edited.as_ref().map(|m| landmarks.on_mesh(m));
-    let changes = compare_measurements(&landmarks, after.as_ref().unwrap_or(&landmarks), seg.plane);
+    let changes = compare_measurements(&landmarks, after.as_ref().unwrap_or(&landmarks), plane);
     print!("{}", table(&mesh.source, &landmarks));
     print!("{}", measurement_table(&changes, after.is_some()));
-    if args.asymmetry {
-        let a = visage_core::anthropometry::asymmetry(&context, &seg.labels, seg.plane);
-        print!("{}", asymmetry_table(&a));
+    let asymmetry = args.asymmetry.then(|| AsymmetryReport {
+        before: asymmetry(&context, &labels, plane),
+        after: edited
+            .as_ref()
+            .map(|m| asymmetry(&MeshContext::new(Arc::new(m.clone())), &labels, plane)),
+        paired_before: paired_differences(&landmarks, plane),
+        paired_after: after.as_ref().map(|l| paired_differences(l, plane)),
+    });
+    if let Some(a) = &asymmetry {
+        print!("{}", asymmetry_table(&a.before, a.after.as_ref()));
+        print!(
+            "{}",
+            paired_table(&a.paired_before, a.paired_after.as_deref())
+        );
     }
     for path in &args.landmarks_out {
         let text = write_landmarks(&landmarks, format_of(path)?, &mesh.source);
@@ -184,6 +313,7 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
             mesh: mesh.source.clone(),
             landmarks: landmark_rows,
             measurements: rows,
+            asymmetry: asymmetry.as_ref().map(AsymmetryJson::of),
         };
         std::fs::write(path, serde_json::to_string_pretty(&report)?)
             .with_context(|| format!("cannot write {}", path.display()))?;
@@ -191,10 +321,21 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
     if let Some(path) = &args.png {
         let scene = args
             .scene
-            .scene_of(Arc::clone(mesh), Some(seg.labels.clone()))?;
+            .scene_of(Arc::clone(mesh), Some(labels.clone()))?;
         landmark_picture(&scene, &landmarks, 640)
             .save_with_format(path, image::ImageFormat::Png)
             .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    if let Some(path) = &args.pdf {
+        let source = ReportSource {
+            scene: args.scene.scene_of(Arc::clone(mesh), None)?,
+            sculpt,
+            landmarks: Some(landmarks),
+            mesh_name: mesh.source.clone(),
+            date: today_utc(),
+        };
+        let pdf = report_pdf(&source, REPORT_PICTURE_PX)?;
+        std::fs::write(path, pdf).with_context(|| format!("cannot write {}", path.display()))?;
     }
     Ok(())
 }
@@ -226,29 +367,100 @@ fn write_csv(path: &Path, rows: &[MeasurementRow]) -> anyhow::Result<()> {
 }
 
 /// The asymmetry table in Markdown.
-fn asymmetry_table(a: &visage_core::anthropometry::Asymmetry) -> String {
-    let r = &a.registration;
-    let mut s = format!(
-        "\nAsymmetry against the mirror image (ICP: {} iterations, RMS {:.3} mm{})\n\nOverall: RMS {:.2} mm, 95th percentile {:.2} mm\n\n| region | RMS mm | p95 mm | peak mm |\n|---|---|---|---|\n",
-        r.iterations,
-        r.rms_mm,
-        if r.converged {
-            ""
-        } else {
-            ", not converged: read with care"
-        },
-        a.rms_mm,
-        a.p95_mm
+fn asymmetry_table(before: &Asymmetry, after: Option<&Asymmetry>) -> String {
+    let icp = |a: &Asymmetry| {
+        let r = &a.registration;
+        format!(
+            "ICP: {} iterations, RMS {:.3} mm{}",
+            r.iterations,
+            r.rms_mm,
+            if r.converged {
+                ""
+            } else {
+                ", not converged: read with care"
+            }
+        )
+    };
+    let mut s = String::from("\nAsymmetry against the mirror image\n\n");
+    let _ = writeln!(
+        s,
+        "Before: RMS {:.2} mm, 95th percentile {:.2} mm ({})",
+        before.rms_mm,
+        before.p95_mm,
+        icp(before)
     );
-    for (region, v) in &a.regions {
+    if let Some(after) = after {
         let _ = writeln!(
             s,
-            "| {} | {:.2} | {:.2} | {:+.2} |",
-            region.name(),
-            v.rms_mm,
-            v.p95_mm,
-            v.peak_mm
+            "After:  RMS {:.2} mm, 95th percentile {:.2} mm ({})",
+            after.rms_mm,
+            after.p95_mm,
+            icp(after)
         );
+        s.push_str("\n| region | RMS mm before | after | p95 mm before | after | peak mm before | after |\n|---|---|---|---|---|---|---|\n");
+    } else {
+        s.push_str("\n| region | RMS mm | p95 mm | peak mm |\n|---|---|---|---|\n");
+    }
+    for (region, v) in &before.regions {
+        let edited = after.and_then(|a| a.regions.iter().find(|(r, _)| r == region));
+        let _ = match edited {
+            Some((_, w)) => writeln!(
+                s,
+                "| {} | {:.2} | {:.2} | {:.2} | {:.2} | {:+.2} | {:+.2} |",
+                region.name(),
+                v.rms_mm,
+                w.rms_mm,
+                v.p95_mm,
+                w.p95_mm,
+                v.peak_mm,
+                w.peak_mm
+            ),
+            None => writeln!(
+                s,
+                "| {} | {:.2} | {:.2} | {:+.2} |",
+                region.name(),
+                v.rms_mm,
+                v.p95_mm,
+                v.peak_mm
+            ),
+        };
+    }
+    s
+}
+
+/// The paired landmarks' differences per axis (left minus mirrored right), before and
+/// after an edit.
+fn paired_table(before: &[PairedDifference], after: Option<&[PairedDifference]>) -> String {
+    let mut s = String::from(
+        "\nPaired landmarks, left minus right mirrored (mm; lateral: farther from the midline, vertical: higher, forward: more forward)\n\n",
+    );
+    let cells = |d: &PairedDifference| {
+        format!(
+            "{:+.2} | {:+.2} | {:+.2} | {:.2}",
+            d.lateral_mm, d.vertical_mm, d.forward_mm, d.distance_mm
+        )
+    };
+    if after.is_some() {
+        s.push_str("| pair | lateral | vertical | forward | distance | after: lateral | vertical | forward | distance |\n|---|---|---|---|---|---|---|---|---|\n");
+    } else {
+        s.push_str("| pair | lateral | vertical | forward | distance |\n|---|---|---|---|---|\n");
+    }
+    for d in before {
+        let name = format!(
+            "{} ({}){}",
+            d.point.name(),
+            d.point.abbreviation(),
+            if d.estimated { ", estimated" } else { "" }
+        );
+        let edited = after.and_then(|a| a.iter().find(|e| e.point == d.point));
+        let _ = match (after, edited) {
+            (Some(_), Some(e)) => writeln!(s, "| {name} | {} | {} |", cells(d), cells(e)),
+            (Some(_), None) => writeln!(s, "| {name} | {} | – | – | – | – |", cells(d)),
+            (None, _) => writeln!(s, "| {name} | {} |", cells(d)),
+        };
+    }
+    if before.is_empty() {
+        s.push_str("| (no pair has both sides on this mesh) | | | | |\n");
     }
     s
 }

@@ -20,6 +20,7 @@ pub mod raster;
 pub mod regions;
 pub mod registration;
 pub mod render;
+pub mod report;
 pub mod scene;
 pub mod sculpt;
 pub mod session;
