@@ -21,6 +21,7 @@ pub mod regions;
 pub mod registration;
 pub mod render;
 pub mod report;
+pub mod rtl;
 pub mod scene;
 pub mod sculpt;
 pub mod session;
