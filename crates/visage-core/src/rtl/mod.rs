@@ -10,6 +10,8 @@
 //!   taken on every rising edge with `out_valid` (no back-pressure on outputs). A unit
 //!   may give several outputs per transaction (an interval gives a pixel per output).
 
+pub mod synth;
+
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
