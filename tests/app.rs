@@ -522,11 +522,23 @@ fn before_after_and_report_exports_are_written() {
         serde_json::from_str(&std::fs::read_to_string(&json).expect("written")).expect("JSON");
     assert!(report["metrics"]["nmse"].as_f64().expect("nmse") > 0.0);
     assert!(report["edit"]["volume_change_ml"].as_f64().expect("volume") < 0.0);
+    // The anthropometric measurements before and after, with their bands.
+    let anthro = report["anthropometry"].as_array().expect("anthropometry");
+    assert_eq!(anthro.len(), visage_core::anthropometry::Measure::ALL.len());
+    let convexity = anthro
+        .iter()
+        .find(|m| m["key"] == "facial_convexity")
+        .expect("facial convexity");
+    assert!(convexity["after"].as_f64().is_some() && convexity["band"][1].as_f64().is_some());
     let csv = dir.path().join("report.csv");
     h.state_mut().export_report(&csv);
     let text = std::fs::read_to_string(&csv).expect("written");
     assert!(
         text.starts_with("kind,name,value,unit\n") && text.contains("nmse,cubic,"),
+        "{text}"
+    );
+    assert!(
+        text.contains("anthropometry_after,nasolabial_angle,") && text.contains(",deg\n"),
         "{text}"
     );
 }

@@ -1,4 +1,5 @@
-//! File → Export report: the current frame's metrics, the edit's measurements and the
+//! File → Export report: the current frame's metrics, the edit's measurements, the
+//! anthropometric measurements before and after it against their bands, and the
 //! measuring tool's read-out, as JSON or CSV.
 
 use visage_core::sculpt::{measure, measurements_csv};
@@ -14,6 +15,7 @@ pub fn report(app: &VisageApp, csv: bool) -> Result<String, String> {
     let (distances, angle) = app.doc.measurement.read_out(&app.doc.sculpt);
     let (original, original_angle) = app.doc.measurement.read_out_original(&app.doc.sculpt);
     let shading = &app.settings.shading;
+    let anthro = app.doc.anthro_changes();
     if csv {
         let mode = shading.mode.name();
         let mut extra: Vec<(&str, String, f64, &str)> = vec![
@@ -45,6 +47,18 @@ pub fn report(app: &VisageApp, csv: bool) -> Result<String, String> {
                 "mm",
             )
         }));
+        for c in &anthro {
+            let unit = c.measure.quantity().unit();
+            let unit = if unit == "°" { "deg" } else { unit };
+            for (kind, v) in [
+                ("anthropometry_before", c.before),
+                ("anthropometry_after", c.after),
+            ] {
+                if let Some(v) = v {
+                    extra.push((kind, c.measure.key().to_string(), v, unit));
+                }
+            }
+        }
         if let Some(a) = angle {
             extra.push(("angle", "at point 2".into(), f64::from(a), "deg"));
         }
@@ -82,6 +96,22 @@ pub fn report(app: &VisageApp, csv: bool) -> Result<String, String> {
             "original_distances_mm": original,
             "original_angle_deg": original_angle,
         },
+        "anthropometry": anthro.iter().map(|c| {
+            let (lo, hi, source) = c.measure.band();
+            let inside = |v: Option<f64>| v.map(|v| (lo..=hi).contains(&v));
+            serde_json::json!({
+                "key": c.measure.key(),
+                "name": c.measure.name(),
+                "unit": c.measure.quantity().unit(),
+                "before": c.before,
+                "after": c.after,
+                "change": c.delta(),
+                "band": [lo, hi],
+                "before_in_band": inside(c.before),
+                "after_in_band": inside(c.after),
+                "source": source,
+            })
+        }).collect::<Vec<_>>(),
         "note": super::render_worker::SIMULATION_LABEL,
     });
     serde_json::to_string_pretty(&report).map_err(|e| e.to_string())
