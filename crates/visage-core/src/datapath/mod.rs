@@ -10,6 +10,7 @@ mod coefficients;
 mod div3;
 mod evaluate;
 mod fixed;
+mod phong_datapath;
 mod phong_unit;
 mod trace;
 
@@ -22,6 +23,10 @@ pub use evaluate::{
     horner_pixel,
 };
 pub use fixed::{Alu, Overflow, Tally, Word};
+pub use phong_datapath::{
+    Block, Op, Operand, POWER_INDEX_BITS, PhongDatapath, PhongError, PhongLight, SEED_INDEX_BITS,
+    SplitMix, integer_exponent, interpolated_normals, phong_error, reference_phong,
+};
 pub use phong_unit::{PhongUnit, PowerUnit, Resources};
 pub use trace::write_vcd;
 
