@@ -17,13 +17,7 @@ pub struct DatapathArgs {
     /// What a word does on overflow: saturate or wrap.
     #[arg(long, default_value = "saturate")]
     pub overflow: Overflow,
-    /// Phong unit model: latency of the square root, in cycles.
-    #[arg(long, default_value_t = 12)]
-    pub sqrt_cycles: u32,
-    /// Phong unit model: latency of the division, in cycles.
-    #[arg(long, default_value_t = 12)]
-    pub div_cycles: u32,
-    /// Phong unit model: the power by table or squaring.
+    /// Phong unit: the power by table (interpolated) or squaring (shininess rounded).
     #[arg(long, default_value = "table")]
     pub power: PowerUnit,
 }
@@ -71,11 +65,7 @@ impl DatapathArgs {
             out_bits: self.bits.out_bits.unwrap_or(self.bits.in_bits),
             overflow: self.overflow,
             div3: self.div3,
-            phong: PhongUnit {
-                sqrt_cycles: self.sqrt_cycles,
-                div_cycles: self.div_cycles,
-                power: self.power,
-            },
+            phong: PhongUnit { power: self.power },
         };
         config.validate()?;
         Ok(config)

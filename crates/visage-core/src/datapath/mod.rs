@@ -1,7 +1,7 @@
 //! Bit-accurate simulation of the paper's hardware datapath (`paper.md` §4): fixed-point
 //! words of run-time width, the coefficient unit with its divide-by-3 variants, the
-//! Horner and forward-difference evaluation units, and a cycle model of an exact
-//! Phong unit for the speed comparison.
+//! Horner and forward-difference evaluation units, and the bit-accurate exact Phong
+//! unit that shades the nodes and is the speed baseline.
 //!
 //! The `datapath` shading mode renders spans through these units; `visage datapath`
 //! runs one interval and prints (or traces, as VCD) every register transfer.
@@ -138,6 +138,18 @@ impl Config {
             frac: self.frac_bits,
             overflow: self.overflow,
         }
+    }
+
+    /// Cycles the sequential Phong unit takes per pixel (or node) with `lights` lights
+    /// and shininess `n`: the length of its schedule ([`PhongDatapath`]), which does
+    /// not depend on the lights' directions.
+    pub fn phong_cycles_per_pixel(&self, lights: usize, n: f32) -> u64 {
+        let light = PhongLight {
+            dir: [0.0, 0.0, 1.0],
+            half: [0.0, 0.0, 1.0],
+            intensity: 1.0,
+        };
+        PhongDatapath::new(self, &vec![light; lights], f64::from(n)).sequential_cycles_per_pixel()
     }
 
     /// The output word.
@@ -410,7 +422,7 @@ impl FrameReport {
         cycles: u64,
         overflows: u64,
     ) -> FrameReport {
-        let phong_per_px = config.phong.cycles_per_pixel(lights, n);
+        let phong_per_px = config.phong_cycles_per_pixel(lights, n);
         let phong_cycles = covered_px * phong_per_px;
         let res = poly_resources(config, set, eval, lights);
         let px = covered_px.max(1) as f64;

@@ -237,6 +237,8 @@ impl PhongLight {
 pub struct PhongDatapath {
     /// The word widths.
     pub config: Config,
+    /// The lights whose constants the program holds.
+    pub lights: Vec<PhongLight>,
     /// The operations, in an order that respects their dependencies.
     pub ops: Vec<Op>,
     /// Registers of the file.
@@ -416,6 +418,7 @@ impl PhongDatapath {
         let outputs = [out(diffuse, &mut b), out(specular, &mut b)];
         PhongDatapath {
             config: *config,
+            lights: lights.to_vec(),
             ops: b.ops,
             registers: b.registers,
             inputs,

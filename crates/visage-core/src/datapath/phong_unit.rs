@@ -1,5 +1,5 @@
-//! A cycle model of an exact Phong shading unit, the hardware baseline the polynomial
-//! datapath is compared with (and the unit that shades its nodes).
+//! The exact Phong shading unit's options and hardware count: the baseline the
+//! polynomial datapath is compared with (and the unit that shades its nodes).
 
 use std::fmt;
 use std::str::FromStr;
@@ -10,7 +10,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum PowerUnit {
-    /// A look-up table: one cycle.
+    /// A look-up table of `x^n` with linear interpolation: the table read, a multiply
+    /// and an add.
     #[default]
     Table,
     /// Repeated squaring: one multiplication per bit of the (integer) exponent and one
@@ -40,49 +41,13 @@ impl fmt::Display for PowerUnit {
     }
 }
 
-/// A sequential Phong unit with one pipelined multiplier and one adder working in
-/// parallel (one operation each per cycle), a square root and a divider of given
-/// latency, and a power unit. Per pixel: `N·N`, `√`, `1/|N|`, the normalisation, and
-/// per light `N·L`, `N·H`, the power and the accumulation of both terms.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+/// The exact Phong unit's choices that are not word widths: how it takes the power.
+/// Its arithmetic and its cycles per pixel come from the bit-accurate model
+/// ([`super::PhongDatapath`]): see [`super::Config::phong_cycles_per_pixel`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct PhongUnit {
-    /// Latency of the square root, cycles.
-    pub sqrt_cycles: u32,
-    /// Latency of the division, cycles.
-    pub div_cycles: u32,
     /// How the power is taken.
     pub power: PowerUnit,
-}
-
-impl Default for PhongUnit {
-    fn default() -> PhongUnit {
-        PhongUnit {
-            sqrt_cycles: 12,
-            div_cycles: 12,
-            power: PowerUnit::Table,
-        }
-    }
-}
-
-impl PhongUnit {
-    /// Cycles to shade one pixel (or node) with `lights` lights and shininess `n`.
-    pub fn cycles_per_pixel(&self, lights: usize, n: f32) -> u64 {
-        let lights = lights as u64;
-        // N·N: 3 mul, 2 add; normalise: 3 mul.
-        let (mut muls, mut adds) = (6u64, 2u64);
-        // Per light: N·L and N·H (3 mul, 2 add each), diffuse and specular
-        // accumulated (2 mul, 2 add).
-        muls += lights * 8;
-        adds += lights * 6;
-        let power = match self.power {
-            PowerUnit::Table => 1,
-            PowerUnit::Squaring => {
-                let e = n.round().max(1.0) as u64;
-                u64::from(63 - e.leading_zeros()) + u64::from(e.count_ones()) - 1
-            }
-        };
-        muls.max(adds) + u64::from(self.sqrt_cycles) + u64::from(self.div_cycles) + lights * power
-    }
 }
 
 /// Hardware a unit needs.
@@ -97,8 +62,9 @@ pub struct Resources {
 }
 
 impl Resources {
-    /// The Phong unit: one multiplier, one adder, a square root and a divider, and
-    /// registers for the normal, the two sums and the light vectors.
+    /// The Phong unit: one multiplier and one adder (the seed ROM, the normaliser and
+    /// the power unit beside them), and registers for the normal, the two sums and
+    /// the light vectors.
     pub fn phong_unit(lights: usize) -> Resources {
         Resources {
             multipliers: 1,
@@ -114,30 +80,5 @@ impl Resources {
             adders: self.adders + other.adders,
             registers: self.registers + other.registers,
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn cycles_grow_with_lights_latencies_and_squarings() {
-        let unit = PhongUnit::default();
-        let one = unit.cycles_per_pixel(1, 32.0);
-        assert_eq!(one, 14 + 24 + 1);
-        assert!(unit.cycles_per_pixel(3, 32.0) > one);
-        let slow = PhongUnit {
-            div_cycles: 30,
-            ..unit
-        };
-        assert_eq!(slow.cycles_per_pixel(1, 32.0), one + 18);
-        let squaring = PhongUnit {
-            power: PowerUnit::Squaring,
-            ..unit
-        };
-        // 32 = 2⁵: five squarings; 30 = 11110₂: four squarings and three multiplies.
-        assert_eq!(squaring.cycles_per_pixel(1, 32.0), one - 1 + 5);
-        assert_eq!(squaring.cycles_per_pixel(1, 30.0), one - 1 + 7);
     }
 }

@@ -10,8 +10,12 @@
 //!   taken on every rising edge with `out_valid` (no back-pressure on outputs). A unit
 //!   may give several outputs per transaction (an interval gives a pixel per output).
 
+mod phong;
+
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+
+pub use phong::{PhongForm, phong_vectors, phong_verilog};
 
 /// One Verilog module, written to the file `name.v`.
 #[derive(Clone, Debug, PartialEq, Eq)]

@@ -98,11 +98,7 @@ pub(crate) fn poly_row<'c, 'd, 'o>(
     let datapath = (ctx.mode == ShadingMode::Datapath).then(|| Hardware {
         config: &ctx.settings.datapath,
         float: ctx.settings.datapath_float,
-        phong_cycles: ctx
-            .settings
-            .datapath
-            .phong
-            .cycles_per_pixel(ctx.surface.lights.len(), ctx.surface.shininess),
+        phong_cycles: ctx.phong_cycles,
     });
     if let Some(hw) = datapath.as_ref().filter(|hw| !hw.float) {
         // Each planned run's first node.

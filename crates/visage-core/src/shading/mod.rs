@@ -400,6 +400,9 @@ pub struct ShadeContext<'a> {
     /// `adaptive-auto` whose cost model says nodes cannot pay on any run, however
     /// long: the frame is shaded as `phong`, without planning a row.
     exact_frame: bool,
+    /// `datapath`: cycles of the Phong unit per node (from its schedule, computed once
+    /// per frame); 0 in the other modes.
+    pub(crate) phong_cycles: u64,
 }
 
 impl<'a> ShadeContext<'a> {
@@ -432,7 +435,15 @@ impl<'a> ShadeContext<'a> {
         let exact_frame = shading.mode == ShadingMode::AdaptiveAuto
             && !auto::PlanCosts::of(shading.auto_cost, surface.lights.len(), shading.eval)
                 .can_pay();
+        let phong_cycles = if shading.mode == ShadingMode::Datapath {
+            shading
+                .datapath
+                .phong_cycles_per_pixel(surface.lights.len(), surface.shininess)
+        } else {
+            0
+        };
         ShadeContext {
+            phong_cycles,
             mode: shading.mode,
             settings: shading.clone(),
             surface,
