@@ -835,6 +835,9 @@ mod tests {
                 &normals,
             )
         };
+        for frac in [8, 12, 16, 20] {
+            println!("frac={frac}: {:?}", error(frac));
+        }
         let (coarse, fine) = (error(8), error(20));
         assert!(
             coarse.nmse_diffuse > 10.0 * fine.nmse_diffuse,
@@ -873,6 +876,14 @@ mod tests {
             PhongDatapath::new(&config, &lights()[..n], 30.0).sequential_cycles_per_pixel()
         };
         let (one, two, three) = (cycles(1), cycles(2), cycles(3));
+        let latency =
+            |n: usize| PhongDatapath::new(&config, &lights()[..n], 30.0).pipeline_latency();
+        println!(
+            "cycles per pixel {one} {two} {three}, latency {} {} {}",
+            latency(1),
+            latency(2),
+            latency(3)
+        );
         assert!(one < two && two < three, "{one} {two} {three}");
         let unit = PhongDatapath::new(&config, &lights()[..2], 30.0);
         let muls = unit

@@ -841,8 +841,23 @@ endmodule
     fn the_text_is_deterministic_and_synthesizes() {
         let unit = PhongDatapath::new(&Config::default(), &lights(2), 30.0);
         for form in PhongForm::ALL {
+            assert_eq!(phong_verilog(&unit, form), phong_verilog(&unit, form));
+        }
+        // Synthesis of the default widths takes minutes on a small machine (a
+        // 1025-entry table, and a multiplier per multiply in the pipeline): a small
+        // unit checks that yosys reads and maps every construct.
+        let config = Config {
+            frac_bits: 8,
+            in_bits: 8,
+            out_bits: 8,
+            phong: crate::datapath::PhongUnit {
+                power: PowerUnit::Table,
+            },
+            ..Config::default()
+        };
+        let unit = PhongDatapath::new(&config, &lights(1), 8.0);
+        for form in PhongForm::ALL {
             let m = phong_verilog(&unit, form);
-            assert_eq!(m, phong_verilog(&unit, form));
             assert!(m.text.contains(&format!("module {}", m.name)));
             if !tool("yosys", "-V") {
                 println!("skipped: yosys not installed");

@@ -95,7 +95,7 @@ pub(crate) fn poly_row<'c, 'd, 'o>(
     } else {
         vec![&ctx.surface.lights[..]]
     };
-    let datapath = (ctx.mode == ShadingMode::Datapath).then(|| Hardware {
+    let datapath = (ctx.mode == ShadingMode::Datapath).then_some(Hardware {
         config: &ctx.settings.datapath,
         float: ctx.settings.datapath_float,
         phong_cycles: ctx.phong_cycles,
