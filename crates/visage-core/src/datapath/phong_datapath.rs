@@ -217,21 +217,6 @@ pub struct PhongLight {
     pub intensity: f64,
 }
 
-impl PhongLight {
-    /// The lights of `surface`, channel `channel` (0–2) of their colours.
-    pub fn of(surface: &crate::shading::SurfaceTerms, channel: usize) -> Vec<PhongLight> {
-        surface
-            .lights
-            .iter()
-            .map(|l| PhongLight {
-                dir: l.dir.to_array().map(f64::from),
-                half: l.half.to_array().map(f64::from),
-                intensity: f64::from(l.color.to_array()[channel.min(2)]),
-            })
-            .collect()
-    }
-}
-
 /// The unit's program and ROMs for one configuration, lights and shininess.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PhongDatapath {
