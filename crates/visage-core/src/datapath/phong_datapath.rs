@@ -246,6 +246,10 @@ pub struct PhongDatapath {
     pub power_bits: u32,
     /// The exponent used by squaring (the shininess rounded, 1–255).
     pub exponent: u32,
+    /// The sequential form's issue order (its schedule flattened), computed once.
+    sequential_order: Vec<usize>,
+    /// The pipelined form's evaluation order (stage after stage), computed once.
+    pipelined_order: Vec<usize>,
 }
 
 /// Allocates registers and appends operations.
@@ -401,7 +405,7 @@ impl PhongDatapath {
             d
         };
         let outputs = [out(diffuse, &mut b), out(specular, &mut b)];
-        PhongDatapath {
+        let mut unit = PhongDatapath {
             config: *config,
             lights: lights.to_vec(),
             ops: b.ops,
@@ -414,7 +418,12 @@ impl PhongDatapath {
             power_rom,
             power_bits,
             exponent,
-        }
+            sequential_order: Vec::new(),
+            pipelined_order: Vec::new(),
+        };
+        unit.sequential_order = unit.sequential_schedule().concat();
+        unit.pipelined_order = unit.pipeline_stages().concat();
+        unit
     }
 
     /// The word of the normal's components: sign, one integer bit, `frac_bits`.
@@ -517,15 +526,13 @@ impl PhongDatapath {
     /// The sequential form: one raw normal through the operations step by step as
     /// [`PhongDatapath::sequential_schedule`] issues them.
     pub fn shade_sequential(&self, n: [i128; 3], tally: &mut Tally) -> [i128; 2] {
-        let order: Vec<usize> = self.sequential_schedule().into_iter().flatten().collect();
-        self.run(order.into_iter(), n, tally)
+        self.run(self.sequential_order.iter().copied(), n, tally)
     }
 
     /// The pipelined form: one raw normal through the stages of
     /// [`PhongDatapath::pipeline_stages`], stage after stage.
     pub fn shade_pipelined(&self, n: [i128; 3], tally: &mut Tally) -> [i128; 2] {
-        let order: Vec<usize> = self.pipeline_stages().into_iter().flatten().collect();
-        self.run(order.into_iter(), n, tally)
+        self.run(self.pipelined_order.iter().copied(), n, tally)
     }
 
     /// The operations (indices into `ops`) each cycle of the sequential form issues:
