@@ -359,7 +359,7 @@ pub fn locate(
         .map(|&p| frame.local(p))
         .collect();
     let profile = Profile::of(mesh, &local);
-    let m = Midline::of(&profile)?;
+    let m = refine_upper_lip(&profile, Midline::of(&profile)?);
     let eye = |name: &str| landmarks.get(name).map(|p| frame.local(p * mesh.unit_mm));
     let eyes = eye("left_eye").zip(eye("right_eye"));
     let surface = FaceSurface {
@@ -450,6 +450,55 @@ pub fn locate(
     );
     paired(&surface, &m, eyes, &mut put);
     Ok(out)
+}
+
+/// The segmentation's subnasale and labiale superius, found again from the stomion up
+/// where the mouth shows: ls the upper lip's most prominent point within 16 mm above
+/// sto, then sn the profile point between ls and the tip deepest behind the chord from
+/// one to the other. Going down from the tip, as the segmentation does, a protrusive
+/// lip's philtrum reads as the first hollow and sn lands mid-lip (ICT FaceKit: ls 3 mm
+/// below sn, a nasolabial angle of 50°); the chord finds the columella-lip corner
+/// however steeply the lip stands forward.
+fn refine_upper_lip(profile: &Profile, mut m: Midline) -> Midline {
+    let (sto, tip) = (m.stomion, m.tip);
+    if !sto.found {
+        return m;
+    }
+    let bins = |lo: f32, hi: f32| {
+        let first = (lo - profile.u0).ceil().max(0.0) as usize;
+        let last = ((hi - profile.u0).floor().max(0.0) as usize).min(profile.f.len());
+        (first..last).map(|i| (profile.u0 + i as f32 + 0.5, profile.f[i]))
+    };
+    let top = (sto.u + 16.0).min(tip.u - 6.0);
+    let Some((ls_u, ls_f)) = bins(sto.u + 1.0, top).reduce(|b, c| if c.1 > b.1 { c } else { b })
+    else {
+        return m;
+    };
+    // A true crest: the lip falls back above it, and it stands in front of the mouth.
+    if profile.at(ls_u + 2.0) >= ls_f || ls_f <= sto.f || ls_u + 1.5 >= top {
+        return m;
+    }
+    let chord = |u: f32| ls_f + (u - ls_u) / (tip.u - ls_u) * (tip.f - ls_f);
+    let Some((sn_u, depth)) = bins(ls_u + 1.0, tip.u - 2.0)
+        .map(|(u, f)| (u, chord(u) - f))
+        .reduce(|b, c| if c.1 > b.1 { c } else { b })
+    else {
+        return m;
+    };
+    if depth < 1.0 {
+        return m;
+    }
+    m.upper_lip = ProfilePoint {
+        u: ls_u,
+        f: ls_f,
+        found: true,
+    };
+    m.subnasale = ProfilePoint {
+        u: sn_u,
+        f: profile.at(sn_u),
+        found: true,
+    };
+    m
 }
 
 /// The paired landmarks. Each is chosen as a left vertex and its mirror partner,
