@@ -5,7 +5,7 @@
 use serde::Serialize;
 
 use super::div3::Div3;
-use super::fixed::Alu;
+use super::fixed::{Alu, ShiftAdd};
 use crate::interval::NodeSet;
 
 /// Raw coefficients of `p(t) = A t³ + B t² + C t + D` in the datapath's internal word.
@@ -23,8 +23,8 @@ pub struct Coefficients {
 
 /// `k·x` for a small constant `k ≥ 1` by wiring shifts and adds, one term per set bit
 /// of `k` (`10·I = 8·I + 2·I`), as Fig. 3 does it.
-fn times(alu: &mut Alu<'_>, x: i128, k: i128) -> i128 {
-    let mut acc: Option<i128> = None;
+fn times<O: ShiftAdd>(alu: &mut O, x: O::V, k: i128) -> O::V {
+    let mut acc: Option<O::V> = None;
     for bit in 0..16 {
         if k >> bit & 1 == 1 {
             let term = if bit == 0 { x } else { alu.shl(x, bit) };
@@ -34,12 +34,12 @@ fn times(alu: &mut Alu<'_>, x: i128, k: i128) -> i128 {
             });
         }
     }
-    acc.unwrap_or(0)
+    acc.unwrap_or_else(|| alu.zero())
 }
 
 /// `Σ kᵢ·xᵢ` of signed small multiples, left to right.
-fn sum(alu: &mut Alu<'_>, terms: &[(i128, i128)]) -> i128 {
-    let mut acc: Option<i128> = None;
+fn sum<O: ShiftAdd>(alu: &mut O, terms: &[(i128, O::V)]) -> O::V {
+    let mut acc: Option<O::V> = None;
     for &(k, x) in terms {
         let v = times(alu, x, k.abs());
         acc = Some(match (acc, k < 0) {
@@ -49,7 +49,7 @@ fn sum(alu: &mut Alu<'_>, terms: &[(i128, i128)]) -> i128 {
             (Some(a), true) => alu.sub(a, v),
         });
     }
-    acc.unwrap_or(0)
+    acc.unwrap_or_else(|| alu.zero())
 }
 
 /// The coefficients through `nodes` (raw, internal word; in node order, t ascending).
@@ -61,6 +61,18 @@ pub fn coefficient_unit(
     alu: &mut Alu<'_>,
     nodes: &[i128],
 ) -> Coefficients {
+    let [a, b, c, d] = coefficients_of(set, div3, alu, nodes);
+    Coefficients { a, b, c, d }
+}
+
+/// `[A, B, C, D]` through `nodes` by `alu`'s operations: [`coefficient_unit`]'s wiring,
+/// shared with the Verilog generator.
+pub fn coefficients_of<O: ShiftAdd>(
+    set: NodeSet,
+    div3: Div3,
+    alu: &mut O,
+    nodes: &[O::V],
+) -> [O::V; 4] {
     match set {
         NodeSet::Quadratic => {
             // I1 = I(0), I3 = I(1/2), I2 = I(1).
@@ -68,7 +80,7 @@ pub fn coefficient_unit(
             let s = sum(alu, &[(1, i1), (1, i2), (-2, i3)]);
             let b = alu.shl(s, 1);
             let c = sum(alu, &[(4, i3), (-3, i1), (-1, i2)]);
-            Coefficients { a: 0, b, c, d: i1 }
+            [alu.zero(), b, c, i1]
         }
         NodeSet::Set1 => {
             // I1 = I(0), I4 = I(1/4), I3 = I(1/2), I2 = I(1).
@@ -94,7 +106,7 @@ pub fn coefficient_unit(
                 let n = sum(alu, &[(-21, i1), (1, i2), (-12, i3), (32, i4)]);
                 (a, div3.apply(alu, n))
             };
-            Coefficients { a, b, c, d: i1 }
+            [a, b, c, i1]
         }
         NodeSet::Set2 => {
             // I1 = I(0), I3 = I(1/2), I4 = I(3/4), I2 = I(1).
@@ -120,16 +132,12 @@ pub fn coefficient_unit(
                 let n = sum(alu, &[(-13, i1), (9, i2), (36, i3), (-32, i4)]);
                 (a, div3.apply(alu, n))
             };
-            Coefficients { a, b, c, d: i1 }
+            [a, b, c, i1]
         }
         NodeSet::Linear => {
             let c = alu.sub(nodes[1], nodes[0]);
-            Coefficients {
-                a: 0,
-                b: 0,
-                c,
-                d: nodes[0],
-            }
+            let zero = alu.zero();
+            [zero, zero, c, nodes[0]]
         }
         NodeSet::Equispaced => {
             // Nodes {0, 1/3, 2/3, 1}: halves instead of thirds (A = 4.5(−v0 + 3v1 − 3v2
@@ -141,7 +149,7 @@ pub fn coefficient_unit(
             let b = alu.shr(n, 1);
             let n = sum(alu, &[(-11, v0), (18, v1), (-9, v2), (2, v3)]);
             let c = alu.shr(n, 1);
-            Coefficients { a, b, c, d: v0 }
+            [a, b, c, v0]
         }
     }
 }

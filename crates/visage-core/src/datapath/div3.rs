@@ -5,7 +5,7 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
-use super::fixed::Alu;
+use super::fixed::ShiftAdd;
 
 /// How the coefficient unit divides by 3.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -74,7 +74,7 @@ impl Div3 {
     }
 
     /// `≈ x/3` by this variant's shifts and adds (shifted-out bits are truncated).
-    pub fn apply(self, alu: &mut Alu<'_>, x: i128) -> i128 {
+    pub fn apply<O: ShiftAdd>(self, alu: &mut O, x: O::V) -> O::V {
         match self {
             Div3::PaperGroups | Div3::PaperCombined => {
                 let (a, b) = (alu.shr(x, 1), alu.shr(x, 3));
@@ -99,11 +99,7 @@ impl Div3 {
                 let x3 = alu.add(x2, s);
                 alu.shr(x3, 2)
             }
-            Div3::Exact => {
-                alu.tally.divs += 1;
-                let q = (2 * x + 3).div_euclid(6);
-                alu.word.fit(q, alu.tally)
-            }
+            Div3::Exact => alu.div3(x),
         }
     }
 }
@@ -137,7 +133,7 @@ impl FromStr for Div3 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::datapath::fixed::{Overflow, Tally, Word};
+    use crate::datapath::fixed::{Alu, Overflow, Tally, Word};
 
     #[test]
     fn relative_errors_are_exactly_the_papers_and_the_alternatives() {

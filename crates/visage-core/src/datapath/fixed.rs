@@ -136,6 +136,55 @@ impl Tally {
     }
 }
 
+/// The operations the shift-and-add units are wired from, so one description of a
+/// unit both computes it ([`Alu`], raw values) and writes its Verilog
+/// (`crate::rtl`, wire names).
+pub trait ShiftAdd {
+    /// A value: a raw number, or the wire that carries it.
+    type V: Copy;
+    /// The constant zero.
+    fn zero(&mut self) -> Self::V;
+    /// `a + b`, fitted.
+    fn add(&mut self, a: Self::V, b: Self::V) -> Self::V;
+    /// `a − b`, fitted.
+    fn sub(&mut self, a: Self::V, b: Self::V) -> Self::V;
+    /// `−a`, fitted.
+    fn neg(&mut self, a: Self::V) -> Self::V;
+    /// `a · 2^k`, fitted.
+    fn shl(&mut self, a: Self::V, k: u32) -> Self::V;
+    /// `⌊a · 2^−k⌋`, not fitted (it cannot overflow).
+    fn shr(&mut self, a: Self::V, k: u32) -> Self::V;
+    /// `x/3` by a real divider, rounded to nearest (halves up), fitted.
+    fn div3(&mut self, x: Self::V) -> Self::V;
+}
+
+impl ShiftAdd for Alu<'_> {
+    type V = i128;
+    fn zero(&mut self) -> i128 {
+        0
+    }
+    fn add(&mut self, a: i128, b: i128) -> i128 {
+        Alu::add(self, a, b)
+    }
+    fn sub(&mut self, a: i128, b: i128) -> i128 {
+        Alu::sub(self, a, b)
+    }
+    fn neg(&mut self, a: i128) -> i128 {
+        Alu::neg(self, a)
+    }
+    fn shl(&mut self, a: i128, k: u32) -> i128 {
+        Alu::shl(self, a, k)
+    }
+    fn shr(&mut self, a: i128, k: u32) -> i128 {
+        Alu::shr(self, a, k)
+    }
+    fn div3(&mut self, x: i128) -> i128 {
+        self.tally.divs += 1;
+        let q = (2 * x + 3).div_euclid(6);
+        self.word.fit(q, self.tally)
+    }
+}
+
 /// Arithmetic in one word, counting every operation into a tally.
 pub struct Alu<'t> {
     /// The word results are fitted to.

@@ -15,13 +15,13 @@ mod trace;
 
 use serde::{Deserialize, Serialize};
 
-pub use coefficients::{CoefficientUnit, Coefficients, coefficient_unit};
+pub use coefficients::{CoefficientUnit, Coefficients, coefficient_unit, coefficients_of};
 pub use div3::Div3;
 pub use evaluate::{
     Bk, FD_CYCLES_PER_PX, ForwardDifferences, HORNER_STEPS_PER_PX, HornerUnit, MicroStep, Mx1, Mx2,
     horner_pixel,
 };
-pub use fixed::{Alu, Overflow, Tally, Word};
+pub use fixed::{Alu, Overflow, ShiftAdd, Tally, Word};
 pub use phong_unit::{PhongUnit, PowerUnit, Resources};
 pub use trace::write_vcd;
 

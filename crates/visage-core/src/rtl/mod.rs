@@ -10,8 +10,26 @@
 //!   taken on every rising edge with `out_valid` (no back-pressure on outputs). A unit
 //!   may give several outputs per transaction (an interval gives a pixel per output).
 
+mod coefficients;
+mod cosim;
+mod face;
+mod fd;
+mod horner;
+mod testbench;
+mod top;
+mod verilog;
+
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+
+pub use coefficients::{coefficient_logic, coefficient_unit, coefficient_vectors};
+pub use cosim::{Cosim, CosimError, Outcome, Simulator, run_cosim};
+pub(crate) use face::log_intervals;
+pub use face::{FaceInterval, face_intervals};
+pub use fd::{MAX_K, fd_unit, fd_vectors};
+pub use horner::{horner_unit, horner_vectors};
+pub use testbench::testbench;
+pub use top::{top_face_vectors, top_unit, top_vectors, units, write_rtl};
 
 /// One Verilog module, written to the file `name.v`.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -70,6 +88,8 @@ pub struct Vectors {
     pub transactions: Vec<Vec<i128>>,
     /// Per output, one raw value per output port.
     pub expected: Vec<Vec<i128>>,
+    /// Per output, the index of the transaction it belongs to (to name a mismatch).
+    pub owners: Vec<usize>,
 }
 
 impl Vectors {
@@ -103,6 +123,61 @@ impl Vectors {
     }
 }
 
+impl Vectors {
+    /// Empty vectors of `unit` with these ports.
+    pub fn new(unit: &str, inputs: Vec<Port>, outputs: Vec<Port>) -> Vectors {
+        Vectors {
+            unit: unit.to_string(),
+            inputs,
+            outputs,
+            ..Vectors::default()
+        }
+    }
+
+    /// Adds one transaction and the outputs the model expects of it.
+    pub fn push(&mut self, transaction: Vec<i128>, outputs: impl IntoIterator<Item = Vec<i128>>) {
+        let index = self.transactions.len();
+        self.transactions.push(transaction);
+        for o in outputs {
+            self.expected.push(o);
+            self.owners.push(index);
+        }
+    }
+}
+
+/// A small seeded generator (SplitMix64) for the random vectors: deterministic across
+/// platforms and releases, which a vector file must be; hand-written because the
+/// workspace has no `rand` and the vectors need nothing more.
+pub(crate) struct Rng(u64);
+
+impl Rng {
+    /// The generator of `seed`.
+    pub(crate) fn new(seed: u64) -> Rng {
+        Rng(seed)
+    }
+
+    /// The next 64 random bits.
+    pub(crate) fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in `0..n` (`n ≥ 1`).
+    pub(crate) fn below(&mut self, n: u64) -> u64 {
+        self.next_u64() % n
+    }
+
+    /// Uniform in `lo..=hi`.
+    pub(crate) fn range(&mut self, lo: i128, hi: i128) -> i128 {
+        let span = (hi - lo) as u128 + 1;
+        let r = (u128::from(self.next_u64()) << 64) | u128::from(self.next_u64());
+        lo + (r % span) as i128
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -115,6 +190,7 @@ mod tests {
             outputs: vec![Port::new("y", 4)],
             transactions: vec![vec![-1, 5], vec![3, -256]],
             expected: vec![vec![-8], vec![7]],
+            owners: vec![0, 1],
         };
         assert_eq!(v.input_text(), "3f 005\n03 100\n");
         assert_eq!(v.expected_text(), "8\n7\n");

@@ -103,6 +103,7 @@ pub(crate) fn poly_row<'c, 'd, 'o>(
             .datapath
             .phong
             .cycles_per_pixel(ctx.surface.lights.len(), ctx.surface.shininess),
+        log: ctx.interval_log,
     });
     if let Some(hw) = datapath.as_ref().filter(|hw| !hw.float) {
         // Each planned run's first node.
@@ -267,6 +268,8 @@ struct Hardware<'a> {
     float: bool,
     /// Cycles of the Phong unit per node or exactly shaded pixel.
     phong_cycles: u64,
+    /// Where each interval is logged, if anywhere.
+    log: Option<&'a std::sync::Mutex<Vec<crate::rtl::FaceInterval>>>,
 }
 
 /// Writes (or with `accumulate` adds) every interval's pixel intensities; with
@@ -321,6 +324,9 @@ fn fill_pixels<'h>(
                     let (td, ts) = tmp.split_at_mut(count);
                     let ts = &mut ts[..count];
                     let (nd, ns) = (&node_d[c][k..k + m], &node_s[c][k..k + m]);
+                    if let Some(log) = hw.log {
+                        crate::rtl::log_intervals(log, set, [nd, ns], k2, count);
+                    }
                     let mut cycles = crate::datapath::shade_interval(
                         hw.config, set, eval, nd, k2, td, &mut tally,
                     );

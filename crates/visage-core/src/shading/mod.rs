@@ -400,6 +400,9 @@ pub struct ShadeContext<'a> {
     /// `adaptive-auto` whose cost model says nodes cannot pay on any run, however
     /// long: the frame is shaded as `phong`, without planning a row.
     exact_frame: bool,
+    /// `datapath`: where every interval through the simulated hardware is logged
+    /// (node intensities and width), for the RTL's vectors.
+    pub(crate) interval_log: Option<&'a std::sync::Mutex<Vec<crate::rtl::FaceInterval>>>,
 }
 
 impl<'a> ShadeContext<'a> {
@@ -440,6 +443,7 @@ impl<'a> ShadeContext<'a> {
             light_sum,
             triangle_light,
             exact_frame,
+            interval_log: None,
         }
     }
 }
@@ -517,8 +521,20 @@ pub fn shade(
     shading: &Shading,
     frame: &mut Frame,
 ) -> (OpCounts, std::time::Duration) {
+    shade_logging(raster, scene, shading, frame, None)
+}
+
+/// [`shade`], logging the `datapath` mode's intervals into `log` when given.
+pub(crate) fn shade_logging(
+    raster: &Raster,
+    scene: &Scene,
+    shading: &Shading,
+    frame: &mut Frame,
+    log: Option<&std::sync::Mutex<Vec<crate::rtl::FaceInterval>>>,
+) -> (OpCounts, std::time::Duration) {
     let g = &raster.gbuffer;
-    let ctx = ShadeContext::new(scene, shading, &raster.world_normals);
+    let mut ctx = ShadeContext::new(scene, shading, &raster.world_normals);
+    ctx.interval_log = log;
     frame.resize(g.width, g.height, shading.record_intensities);
     let counts: Vec<(OpCounts, std::time::Duration)> = frame
         .bands_mut(band_rows(g.width), scene.background)

@@ -1,0 +1,84 @@
+//! The intervals of the default face through the `datapath` shading mode, logged as
+//! the mode hands them to [`crate::datapath::shade_interval`]: the top's vectors of a
+//! real picture.
+
+use std::sync::{Arc, Mutex};
+
+use crate::datapath::Config;
+use crate::interval::{Eval, NodeSet};
+use crate::mesh::default_face::default_face;
+use crate::regions::{MeshContext, regions_of};
+use crate::render::Renderer;
+use crate::shading::{Shading, ShadingMode};
+use crate::{Frame, Scene};
+
+/// One interval of the `datapath` mode: its node intensities (node order), `k`
+/// (`2^k` pixels) and whether it also writes its `t = 1` pixel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FaceInterval {
+    /// The node set.
+    pub set: NodeSet,
+    /// Node intensities, as the Phong unit gave them.
+    pub nodes: Vec<f32>,
+    /// `log2` of the width.
+    pub k: u32,
+    /// Whether the interval closes its run (writes `2^k + 1` pixels).
+    pub closes: bool,
+}
+
+/// Logs the diffuse and specular intervals of one `shade_interval` pair: `count`
+/// pixels written of `2^k`.
+pub(crate) fn log_intervals(
+    log: &Mutex<Vec<FaceInterval>>,
+    set: NodeSet,
+    nodes: [&[f32]; 2],
+    k: u32,
+    count: usize,
+) {
+    let closes = count > 1 << k;
+    if let Ok(mut log) = log.lock() {
+        for n in nodes {
+            log.push(FaceInterval {
+                set,
+                nodes: n.to_vec(),
+                k,
+                closes,
+            });
+        }
+    }
+}
+
+/// Every interval of the default face (front view, two-point lighting, its committed
+/// regions) rendered at `size_px`² in the `datapath` mode with `config`, node set
+/// `set` for cubic intervals and `eval`; sorted, so the order does not depend on the
+/// threads.
+pub fn face_intervals(
+    config: &Config,
+    set: NodeSet,
+    eval: Eval,
+    size_px: u32,
+) -> Vec<FaceInterval> {
+    let mesh = Arc::new(default_face());
+    let mut scene = Scene::new(Arc::clone(&mesh));
+    if let Ok((labels, _)) = regions_of(&MeshContext::new(mesh)) {
+        scene.labels = Arc::new(labels.into_ids());
+    }
+    let mut shading = Shading::new(ShadingMode::Datapath);
+    shading.datapath = *config;
+    shading.nodes = set;
+    shading.eval = eval;
+    let mut renderer = Renderer::default();
+    renderer.render(&scene, size_px, size_px, &shading);
+    let log = Mutex::new(Vec::new());
+    let mut frame = Frame::new(0, 0, glam::Vec3::ZERO);
+    crate::shading::shade_logging(&renderer.raster, &scene, &shading, &mut frame, Some(&log));
+    let mut intervals = log.into_inner().unwrap_or_default();
+    intervals.sort_by(|a, b| {
+        let key = |i: &FaceInterval| (i.set as u8, i.k, i.closes);
+        key(a).cmp(&key(b)).then_with(|| {
+            let bits = |i: &FaceInterval| i.nodes.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            bits(a).cmp(&bits(b))
+        })
+    });
+    intervals
+}
