@@ -109,8 +109,9 @@ pub(crate) fn sample(rng: &mut Rng, word: &Word, in_frac: u32) -> i128 {
     }
 }
 
-/// `count` random transactions of the coefficient unit (seeded) and the coefficients
-/// the model computes of each.
+/// The corner transactions (every node at the word's largest, smallest or zero
+/// value) and `count` random ones (seeded) of the coefficient unit, and the
+/// coefficients the model computes of each.
 pub fn coefficient_vectors(config: &Config, set: NodeSet, count: usize, seed: u64) -> Vectors {
     let div3 = config.div3;
     let word = config.internal_word();
@@ -121,10 +122,21 @@ pub fn coefficient_vectors(config: &Config, set: NodeSet, count: usize, seed: u6
     let mut v = Vectors::new("coef_unit", ports(&input_names), ports(&COEFFICIENTS));
     let mut rng = Rng::new(seed);
     let mut tally = Tally::default();
-    for _ in 0..count {
-        let nodes: Vec<i128> = (0..m)
-            .map(|_| sample(&mut rng, &word, config.in_bits))
-            .collect();
+    let max = word.max_raw();
+    let values = [max, -max - 1, 0];
+    let corners = (0..3usize.pow(m as u32)).map(|i| {
+        (0..m)
+            .map(|d| values[i / 3usize.pow(d as u32) % 3])
+            .collect()
+    });
+    let random: Vec<Vec<i128>> = (0..count)
+        .map(|_| {
+            (0..m)
+                .map(|_| sample(&mut rng, &word, config.in_bits))
+                .collect()
+        })
+        .collect();
+    for nodes in corners.chain(random) {
         let mut alu = Alu {
             word,
             tally: &mut tally,

@@ -343,3 +343,84 @@ mod tests {
         }
     }
 }
+
+#[cfg(test)]
+mod more_tests {
+    #[test]
+    fn the_same_config_writes_the_same_bytes() {
+        let config = Config {
+            div3: crate::datapath::Div3::Cascade,
+            ..Config::default()
+        };
+        let write = || {
+            let dir = tempfile::tempdir().expect("temporary directory");
+            let paths = crate::rtl::write_rtl(&config, NodeSet::Set2, Eval::Horner, dir.path())
+                .expect("written");
+            let mut bytes: Vec<Vec<u8>> = paths
+                .iter()
+                .map(|p| std::fs::read(p).expect("read back"))
+                .collect();
+            let v = crate::rtl::top_vectors(&config, NodeSet::Set2, Eval::Horner, 200, 5);
+            bytes.push(v.input_text().into_bytes());
+            bytes.push(v.expected_text().into_bytes());
+            bytes
+        };
+        let (a, b) = (write(), write());
+        assert_eq!(a.len(), 7);
+        assert_eq!(a, b);
+        let other = crate::rtl::top_vectors(&config, NodeSet::Set2, Eval::Horner, 200, 6);
+        assert_ne!(a[6], other.expected_text().into_bytes(), "the seed matters");
+    }
+
+    use super::*;
+    use crate::datapath::Config;
+    use crate::interval::{Eval, NodeSet};
+    use crate::rtl::{face_intervals, fd_vectors, top_face_vectors, units};
+
+    #[test]
+    fn a_flipped_expected_value_is_reported_as_a_mismatch_naming_the_unit() {
+        let config = Config::default();
+        let modules = units(&config, NodeSet::Set1, Eval::Fd);
+        let mut vectors = fd_vectors(&config, 50, 3);
+        let at = vectors.expected.len() - 7;
+        vectors.expected[at][0] ^= 1;
+        let dir = tempfile::tempdir().expect("temporary directory");
+        match run_cosim(Simulator::Icarus, &modules, &vectors, dir.path()) {
+            Ok(Outcome::Skipped { tool, .. }) => println!("skipped: {tool} not installed"),
+            Ok(Outcome::Passed(c)) => panic!("the flipped value passed: {c:?}"),
+            Err(CosimError::Mismatch {
+                unit,
+                vector,
+                output,
+                expected,
+                got,
+                ..
+            }) => {
+                assert_eq!(unit, "fd_unit");
+                assert_eq!((output, vector), (at, vectors.owners[at]));
+                assert_ne!(expected, got);
+            }
+            Err(e) => panic!("not a mismatch: {e}"),
+        }
+    }
+
+    #[test]
+    fn the_top_shades_every_interval_of_the_default_face_as_the_model() {
+        let config = Config::default();
+        for (set, eval) in [(NodeSet::Set1, Eval::Fd)] {
+            let intervals = face_intervals(&config, set, eval, 512);
+            let mut sets: Vec<NodeSet> = intervals.iter().map(|i| i.set).collect();
+            sets.dedup();
+            for s in sets {
+                let vectors = top_face_vectors(&config, s, eval, &intervals);
+                assert!(!vectors.transactions.is_empty());
+                let modules = units(&config, s, eval);
+                let dir = tempfile::tempdir().expect("temporary directory");
+                match run_cosim(Simulator::Icarus, &modules, &vectors, dir.path()) {
+                    Ok(outcome) => println!("face, {s}: {outcome}"),
+                    Err(e) => panic!("{e}"),
+                }
+            }
+        }
+    }
+}

@@ -8,7 +8,9 @@
 //! overflow test, and a fixed shift to the output; only the saturation value's low
 //! bits depend on `k`.
 
-use super::horner::{evaluator_inputs, evaluator_port_text, evaluator_transaction, pixel_count};
+use super::horner::{
+    evaluator_corners, evaluator_inputs, evaluator_port_text, evaluator_transaction, pixel_count,
+};
 use super::{Port, Rng, Vectors, VerilogModule};
 use crate::datapath::{Config, FD_CYCLES_PER_PX, ForwardDifferences, Overflow, Tally};
 
@@ -99,8 +101,8 @@ pub fn fd_unit(config: &Config) -> VerilogModule {
     }
 }
 
-/// `count` random transactions of the forward-difference unit (seeded) and the
-/// pixels the model computes of each.
+/// The corner transactions and `count` random ones (seeded) of the
+/// forward-difference unit, and the pixels the model computes of each.
 pub fn fd_vectors(config: &Config, count: usize, seed: u64) -> Vectors {
     let word = config.internal_word();
     let mut v = Vectors::new(
@@ -110,8 +112,10 @@ pub fn fd_vectors(config: &Config, count: usize, seed: u64) -> Vectors {
     );
     let mut rng = Rng::new(seed);
     let mut tally = Tally::default();
-    for _ in 0..count {
-        let (c, k, closes) = evaluator_transaction(config, &mut rng);
+    let random: Vec<_> = (0..count)
+        .map(|_| evaluator_transaction(config, &mut rng))
+        .collect();
+    for (c, k, closes) in evaluator_corners(config).into_iter().chain(random) {
         let mut fd = ForwardDifferences::new(&c, k, word, &mut tally);
         let pixels: Vec<Vec<i128>> = (0..pixel_count(k, closes))
             .map(|_| vec![fd.step(&mut tally)])

@@ -129,13 +129,44 @@ pub(crate) fn evaluator_transaction(config: &Config, rng: &mut Rng) -> (Coeffici
     (c, k, rng.below(2) == 1)
 }
 
+/// The evaluators' corner transactions: every coefficient at the word's largest,
+/// smallest or zero value on the shortest intervals (`k` 0 and 1, both `closes`), and
+/// the longest interval (`k = MAX_K`) with all coefficients at either extreme.
+pub(crate) fn evaluator_corners(config: &Config) -> Vec<(Coefficients, u32, bool)> {
+    let max = config.internal_word().max_raw();
+    let values = [max, -max - 1, 0];
+    let mut out = Vec::new();
+    for i in 0..81usize {
+        let pick = |digit: u32| values[i / 3usize.pow(digit) % 3];
+        let c = Coefficients {
+            a: pick(0),
+            b: pick(1),
+            c: pick(2),
+            d: pick(3),
+        };
+        for (k, closes) in [(0, false), (0, true), (1, true)] {
+            out.push((c, k, closes));
+        }
+    }
+    for v in [max, -max - 1] {
+        let c = Coefficients {
+            a: v,
+            b: v,
+            c: v,
+            d: v,
+        };
+        out.push((c, MAX_K, true));
+    }
+    out
+}
+
 /// The pixels an evaluator gives of a transaction.
 pub(crate) fn pixel_count(k: u32, closes: bool) -> u32 {
     (1 << k) + u32::from(closes)
 }
 
-/// `count` random transactions of the Horner unit (seeded) and the pixels the model
-/// computes of each.
+/// The corner transactions and `count` random ones (seeded) of the Horner unit, and
+/// the pixels the model computes of each.
 pub fn horner_vectors(config: &Config, count: usize, seed: u64) -> Vectors {
     let word = config.internal_word();
     let mut v = Vectors::new(
@@ -145,8 +176,10 @@ pub fn horner_vectors(config: &Config, count: usize, seed: u64) -> Vectors {
     );
     let mut rng = Rng::new(seed);
     let mut tally = Tally::default();
-    for _ in 0..count {
-        let (c, k, closes) = evaluator_transaction(config, &mut rng);
+    let random: Vec<_> = (0..count)
+        .map(|_| evaluator_transaction(config, &mut rng))
+        .collect();
+    for (c, k, closes) in evaluator_corners(config).into_iter().chain(random) {
         let mut alu = Alu {
             word,
             tally: &mut tally,

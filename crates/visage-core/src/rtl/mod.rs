@@ -145,6 +145,17 @@ impl Vectors {
     }
 }
 
+impl Vectors {
+    /// Appends `other`'s transactions and outputs (the same unit's).
+    pub fn append(&mut self, other: Vectors) {
+        let base = self.transactions.len();
+        self.transactions.extend(other.transactions);
+        self.expected.extend(other.expected);
+        self.owners
+            .extend(other.owners.into_iter().map(|o| o + base));
+    }
+}
+
 /// A small seeded generator (SplitMix64) for the random vectors: deterministic across
 /// platforms and releases, which a vector file must be; hand-written because the
 /// workspace has no `rand` and the vectors need nothing more.

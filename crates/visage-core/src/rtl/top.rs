@@ -226,11 +226,26 @@ fn top_pixels(
         .collect()
 }
 
-/// `count` random intervals through the top (seeded): node intensities anywhere in
-/// the input word (its corners too), mostly short intervals.
+/// The corner intervals (every node at the input word's largest, smallest or zero
+/// value; `k` 0 and 1) and `count` random ones through the top (seeded): node
+/// intensities anywhere in the input word, mostly short intervals.
 pub fn top_vectors(config: &Config, set: NodeSet, eval: Eval, count: usize, seed: u64) -> Vectors {
     let input = config.input_word();
     let mut v = top_vectors_empty(config, set);
+    let m = set.nodes().len();
+    let max = input.max_raw();
+    let values = [max, -max - 1, 0];
+    for i in 0..3usize.pow(m as u32) {
+        let nodes: Vec<i128> = (0..m)
+            .map(|d| values[i / 3usize.pow(d as u32) % 3])
+            .collect();
+        for (k, closes) in [(0, true), (1, false)] {
+            let pixels = top_pixels(config, set, eval, &nodes, k, closes);
+            let mut t = nodes.clone();
+            t.extend([i128::from(k), i128::from(closes)]);
+            v.push(t, pixels);
+        }
+    }
     let mut rng = Rng::new(seed);
     for _ in 0..count {
         let nodes: Vec<i128> = (0..set.nodes().len())
