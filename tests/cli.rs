@@ -1257,3 +1257,88 @@ fn compare_scans_registers_a_second_scan_and_maps_the_simulation_against_the_out
         assert!(stderr(&out).contains(says), "{args:?}: {}", stderr(&out));
     }
 }
+
+#[test]
+fn rtl_writes_the_verilog_and_vectors_and_co_simulates() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = visage(
+        &[
+            "rtl",
+            "--out",
+            "hw",
+            "--bits",
+            "in=8,frac=10",
+            "--nodes",
+            "2",
+            "--eval",
+            "fd",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let hw = dir.path().join("hw");
+    for name in [
+        "coef_logic.v",
+        "coef_unit.v",
+        "horner_unit.v",
+        "fd_unit.v",
+        "poly_top.v",
+        "poly_top.in.hex",
+        "poly_top.out.hex",
+        "tb_poly_top.v",
+        "coef_unit.in.hex",
+        "fd_unit.out.hex",
+    ] {
+        let text = std::fs::read_to_string(hw.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(!text.is_empty(), "{name} is empty");
+    }
+    let top = std::fs::read_to_string(hw.join("poly_top.v")).expect("top");
+    assert!(
+        top.contains("fd_unit eval_"),
+        "the top instantiates the chosen evaluator"
+    );
+    // Bad input: one clear line, exit 2.
+    std::fs::write(dir.path().join("file"), b"x").expect("write");
+    for (args, needle) in [
+        (&["rtl", "--out", "file/sub"][..], "file/sub"),
+        (&["rtl", "--out", "hw", "--bits", "frac=99"][..], "frac=99"),
+    ] {
+        let bad = visage(args, dir.path());
+        assert_eq!(bad.status.code(), Some(2), "{args:?}");
+        let err = stderr(&bad);
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(err.contains(needle), "{err}");
+    }
+    let tools = ["iverilog", "verilator"]
+        .iter()
+        .all(|t| Command::new(t).arg("--version").output().is_ok());
+    if !tools {
+        println!("skipped the co-simulation: iverilog or verilator not installed");
+        return;
+    }
+    let cosim = visage(
+        &[
+            "rtl",
+            "--out",
+            "hw",
+            "--nodes",
+            "quadratic",
+            "--cosim",
+            "--vectors",
+            "2000",
+        ],
+        dir.path(),
+    );
+    assert!(cosim.status.success(), "{}", stderr(&cosim));
+    let table = String::from_utf8_lossy(&cosim.stdout);
+    for unit in ["coef_unit", "horner_unit", "fd_unit", "poly_top"] {
+        for sim in ["icarus", "verilator"] {
+            let row = format!("| {unit} | {sim} |");
+            assert!(table.contains(&row), "{row} missing from\n{table}");
+        }
+    }
+    assert!(
+        table.lines().filter(|l| l.ends_with("|")).count() >= 10,
+        "{table}"
+    );
+}

@@ -44,7 +44,7 @@ pub struct DatapathCmdArgs {
     pub vcd: Option<PathBuf>,
 }
 
-fn parse_nodes(s: &str) -> Result<NodeSet, String> {
+pub(super) fn parse_nodes(s: &str) -> Result<NodeSet, String> {
     match s {
         "1" => Ok(NodeSet::Set1),
         "2" => Ok(NodeSet::Set2),

@@ -11,6 +11,7 @@ mod datapath;
 mod datapath_args;
 mod regions;
 mod render;
+mod rtl;
 mod scene_args;
 mod screenshot;
 mod sculpt;
@@ -49,6 +50,9 @@ pub enum Command {
     /// One interval through the simulated hardware datapath: coefficients, pixels,
     /// every register transfer, cycles; --vcd traces it.
     Datapath(datapath::DatapathCmdArgs),
+    /// The polynomial datapath's Verilog (coefficient unit, Horner and forward-difference
+    /// units, top) and its vectors from the model; --cosim runs Icarus and Verilator.
+    Rtl(rtl::RtlArgs),
     /// Segment a face into the seven regions: label file, overlay picture, curvature.
     #[command(allow_negative_numbers = true)]
     Regions(regions::RegionsArgs),
@@ -80,6 +84,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::CompareScans(args)) => compare_scans::run(&args),
         Some(Command::Bench(args)) => bench::run(&args),
         Some(Command::Datapath(args)) => datapath::run(&args),
+        Some(Command::Rtl(args)) => rtl::run(&args),
         Some(Command::Regions(args)) => regions::run(&args),
         Some(Command::Sculpt(args)) => sculpt::run(&args),
         Some(Command::Screenshot(args)) => screenshot::run(&args),

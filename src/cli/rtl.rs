@@ -1,0 +1,151 @@
+//! `visage rtl`: the polynomial datapath's Verilog and its vectors from the model,
+//! optionally co-simulated on Icarus and Verilator.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use clap::Args;
+use visage_core::datapath::Config;
+use visage_core::rtl::{
+    Outcome, Simulator, Vectors, VerilogModule, coefficient_logic, coefficient_unit,
+    coefficient_vectors, face_intervals, fd_unit, fd_vectors, horner_unit, horner_vectors,
+    run_cosim, testbench, top_face_vectors, top_vectors, units, write_rtl,
+};
+use visage_core::shading::{Eval, NodeSet};
+
+use super::datapath::parse_nodes;
+use super::datapath_args::DatapathArgs;
+
+/// Arguments of `visage rtl`.
+#[derive(Debug, Args)]
+pub struct RtlArgs {
+    /// Directory for the Verilog, the vectors and the testbenches (created if missing).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Node set of the coefficient unit and the top: 1, 2 or quadratic.
+    #[arg(long, default_value = "1", value_parser = parse_nodes)]
+    pub nodes: NodeSet,
+    /// Evaluation unit of the top: horner or fd.
+    #[arg(long, default_value = "horner")]
+    pub eval: Eval,
+    /// Word widths and units.
+    #[command(flatten)]
+    pub datapath: DatapathArgs,
+    /// Co-simulate every unit against the model on Icarus and Verilator.
+    #[arg(long)]
+    pub cosim: bool,
+    /// With --cosim: random transactions per unit on Verilator (Icarus, four-state and
+    /// slower, runs a twentieth of them, at least 2000).
+    #[arg(long, default_value_t = 1_000_000, requires = "cosim")]
+    pub vectors: usize,
+}
+
+/// Seed of the random vectors (fixed: the same command writes the same files).
+const SEED: u64 = 0x5eed_2026;
+/// Random transactions per unit written without --cosim.
+const WRITTEN_VECTORS: usize = 1000;
+/// Picture size of the default face whose intervals join the top's vectors.
+const FACE_PX: u32 = 512;
+
+/// Every stream unit: its modules and vectors of `count` random transactions (the
+/// top's with the default face's intervals too).
+fn unit_vectors(
+    config: &Config,
+    set: NodeSet,
+    eval: Eval,
+    count: usize,
+) -> Vec<(Vec<VerilogModule>, Vectors)> {
+    let mut top = top_vectors(config, set, eval, count, SEED);
+    top.append(top_face_vectors(
+        config,
+        set,
+        eval,
+        &face_intervals(config, set, eval, FACE_PX),
+    ));
+    vec![
+        (
+            vec![
+                coefficient_logic(config, set),
+                coefficient_unit(config, set),
+            ],
+            coefficient_vectors(config, set, count, SEED),
+        ),
+        (
+            vec![horner_unit(config)],
+            horner_vectors(config, count, SEED),
+        ),
+        (vec![fd_unit(config)], fd_vectors(config, count, SEED)),
+        (units(config, set, eval), top),
+    ]
+}
+
+/// Writes `vectors` and their testbench `tb_<unit>.v` into `dir`.
+fn write_vectors(vectors: &Vectors, dir: &Path) -> anyhow::Result<()> {
+    vectors
+        .write(dir)
+        .with_context(|| format!("cannot write {}", dir.display()))?;
+    let tb = dir.join(format!("tb_{}.v", vectors.unit));
+    let timeout = 8 * (vectors.expected.len() + vectors.transactions.len()) as u64 + 100;
+    std::fs::write(&tb, testbench(vectors, timeout))
+        .with_context(|| format!("cannot write {}", tb.display()))
+}
+
+/// Runs `visage rtl`.
+pub fn run(args: &RtlArgs) -> anyhow::Result<()> {
+    let config = args.datapath.config()?;
+    let out = &args.out;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot write {}", out.display()))?;
+    let files = write_rtl(&config, args.nodes, args.eval, out)
+        .with_context(|| format!("cannot write {}", out.display()))?;
+    if !args.cosim {
+        let units = unit_vectors(&config, args.nodes, args.eval, WRITTEN_VECTORS);
+        for (_, vectors) in &units {
+            write_vectors(vectors, out)?;
+        }
+        println!(
+            "wrote {} Verilog modules and the vectors and testbenches of {} units to {}",
+            files.len(),
+            units.len(),
+            out.display()
+        );
+        return Ok(());
+    }
+    let mut table = String::from(
+        "| unit | simulator | vectors | outputs | mismatches | wall s |\n|---|---|---|---|---|---|\n",
+    );
+    for (simulator, count) in [
+        (Simulator::Verilator, args.vectors),
+        (
+            Simulator::Icarus,
+            (args.vectors / 20).max(2000).min(args.vectors),
+        ),
+    ] {
+        let dir = out.join("cosim").join(simulator.to_string());
+        std::fs::create_dir_all(&dir).with_context(|| format!("cannot write {}", dir.display()))?;
+        for (modules, vectors) in unit_vectors(&config, args.nodes, args.eval, count) {
+            match run_cosim(simulator, &modules, &vectors, &dir) {
+                Ok(Outcome::Passed(c)) => {
+                    let _ = writeln!(
+                        table,
+                        "| {} | {} | {} | {} | {} | {:.1} |",
+                        c.unit, c.simulator, c.vectors, c.outputs, c.mismatches, c.wall_s
+                    );
+                }
+                Ok(skipped @ Outcome::Skipped { .. }) => {
+                    let _ = writeln!(
+                        table,
+                        "| {} | {simulator} | {skipped} | | | |",
+                        vectors.unit
+                    );
+                }
+                Err(e) => {
+                    print!("{table}");
+                    return Err(e.into());
+                }
+            }
+        }
+    }
+    print!("{table}");
+    Ok(())
+}
