@@ -76,7 +76,7 @@ impl fmt::Display for Outcome {
 #[derive(Debug, thiserror::Error)]
 pub enum CosimError {
     /// Files could not be written or a program not started.
-    #[error("co-simulation of {unit}: {source}")]
+    #[error("co-simulation of {unit} could not run")]
     Io {
         /// The unit.
         unit: String,
@@ -151,6 +151,8 @@ pub fn run_cosim(
         unit: unit.clone(),
         source,
     };
+    // The simulation runs in `dir`, so its programs are named by absolute paths.
+    let dir = &dir.canonicalize().map_err(io)?;
     let t0 = Instant::now();
     let mut sources = Vec::new();
     for m in modules {
