@@ -644,6 +644,8 @@ pub fn phong_vectors(unit: &PhongDatapath, form: PhongForm, count: usize, seed: 
         unit: form.module_name().to_string(),
         inputs: ["nx", "ny", "nz"].map(|p| Port::new(p, nb)).to_vec(),
         outputs: ["diffuse", "specular"].map(|p| Port::new(p, ob)).to_vec(),
+        // One pixel out per normal in.
+        owners: (0..expected.len()).collect(),
         transactions,
         expected,
     }
