@@ -718,7 +718,9 @@ pub fn phong_error(
     }
 }
 
-/// A small deterministic generator (SplitMix64) for test normals and vectors.
+/// A small seeded generator (SplitMix64) for test normals and co-simulation vectors:
+/// deterministic across platforms and releases, which a vector file must be;
+/// hand-written because the workspace has no `rand` and nothing more is needed.
 #[derive(Clone, Debug)]
 pub struct SplitMix(pub u64);
 
@@ -730,6 +732,18 @@ impl SplitMix {
         z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
         z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
         z ^ (z >> 31)
+    }
+
+    /// Uniform in `0..n` (`n ≥ 1`).
+    pub fn below(&mut self, n: u64) -> u64 {
+        self.next_u64() % n
+    }
+
+    /// Uniform in `lo..=hi`.
+    pub fn range(&mut self, lo: i128, hi: i128) -> i128 {
+        let span = (hi - lo) as u128 + 1;
+        let r = (u128::from(self.next_u64()) << 64) | u128::from(self.next_u64());
+        lo + (r % span) as i128
     }
 
     /// Uniform in `[lo, hi)`.

@@ -5,7 +5,8 @@
 use std::fmt::Write as _;
 
 use super::verilog::{HEADROOM_BITS, Netlist, fit_function};
-use super::{Port, Rng, Vectors, VerilogModule};
+use super::{Port, Vectors, VerilogModule};
+use crate::datapath::SplitMix;
 use crate::datapath::{Alu, CoefficientUnit, Config, Tally, Word, coefficients_of};
 use crate::interval::NodeSet;
 
@@ -92,7 +93,7 @@ pub fn coefficient_unit(config: &Config, set: NodeSet) -> VerilogModule {
 /// A raw value of `word` for the vectors: mostly intensities in `[0, 1]` or over the
 /// input word's range `[-2, 2)` (`in_frac` fraction bits) aligned to `word`, the rest
 /// anywhere in the word and its corners (saturation).
-pub(crate) fn sample(rng: &mut Rng, word: &Word, in_frac: u32) -> i128 {
+pub(crate) fn sample(rng: &mut SplitMix, word: &Word, in_frac: u32) -> i128 {
     let max = word.max_raw();
     let one = 1i128 << word.frac;
     match rng.below(10) {
@@ -120,7 +121,7 @@ pub fn coefficient_vectors(config: &Config, set: NodeSet, count: usize, seed: u6
     let inputs: Vec<String> = (0..m).map(|i| format!("n{i}")).collect();
     let input_names: Vec<&str> = inputs.iter().map(String::as_str).collect();
     let mut v = Vectors::new("coef_unit", ports(&input_names), ports(&COEFFICIENTS));
-    let mut rng = Rng::new(seed);
+    let mut rng = SplitMix(seed);
     let mut tally = Tally::default();
     let max = word.max_raw();
     let values = [max, -max - 1, 0];

@@ -11,7 +11,8 @@
 use super::horner::{
     evaluator_corners, evaluator_inputs, evaluator_port_text, evaluator_transaction, pixel_count,
 };
-use super::{Port, Rng, Vectors, VerilogModule};
+use super::{Port, Vectors, VerilogModule};
+use crate::datapath::SplitMix;
 use crate::datapath::{Config, FD_CYCLES_PER_PX, ForwardDifferences, Overflow, Tally};
 
 /// The largest `k` the evaluators support: intervals up to `2^10 = 1024` pixels, as
@@ -110,7 +111,7 @@ pub fn fd_vectors(config: &Config, count: usize, seed: u64) -> Vectors {
         evaluator_inputs(config),
         vec![Port::new("p", word.bits())],
     );
-    let mut rng = Rng::new(seed);
+    let mut rng = SplitMix(seed);
     let mut tally = Tally::default();
     let random: Vec<_> = (0..count)
         .map(|_| evaluator_transaction(config, &mut rng))

@@ -5,7 +5,8 @@
 use super::coefficients::{COEFFICIENTS, sample};
 use super::fd::MAX_K;
 use super::verilog::{HEADROOM_BITS, fit_function};
-use super::{Port, Rng, Vectors, VerilogModule};
+use super::{Port, Vectors, VerilogModule};
+use crate::datapath::SplitMix;
 use crate::datapath::{
     Alu, Coefficients, Config, HORNER_STEPS_PER_PX, Tally, coefficients_of, horner_pixel,
 };
@@ -98,7 +99,10 @@ pub fn horner_unit(config: &Config) -> VerilogModule {
 /// One evaluator transaction: coefficients (from the coefficient unit on random
 /// nodes, or anywhere in the word), `k` (mostly short intervals, now and then up to
 /// [`MAX_K`]) and `closes`.
-pub(crate) fn evaluator_transaction(config: &Config, rng: &mut Rng) -> (Coefficients, u32, bool) {
+pub(crate) fn evaluator_transaction(
+    config: &Config,
+    rng: &mut SplitMix,
+) -> (Coefficients, u32, bool) {
     let word = config.internal_word();
     let c = if rng.below(2) == 0 {
         let set = [NodeSet::Set1, NodeSet::Set2, NodeSet::Quadratic][rng.below(3) as usize];
@@ -174,7 +178,7 @@ pub fn horner_vectors(config: &Config, count: usize, seed: u64) -> Vectors {
         evaluator_inputs(config),
         vec![Port::new("rg", word.bits())],
     );
-    let mut rng = Rng::new(seed);
+    let mut rng = SplitMix(seed);
     let mut tally = Tally::default();
     let random: Vec<_> = (0..count)
         .map(|_| evaluator_transaction(config, &mut rng))

@@ -159,39 +159,6 @@ impl Vectors {
     }
 }
 
-/// A small seeded generator (SplitMix64) for the random vectors: deterministic across
-/// platforms and releases, which a vector file must be; hand-written because the
-/// workspace has no `rand` and the vectors need nothing more.
-pub(crate) struct Rng(u64);
-
-impl Rng {
-    /// The generator of `seed`.
-    pub(crate) fn new(seed: u64) -> Rng {
-        Rng(seed)
-    }
-
-    /// The next 64 random bits.
-    pub(crate) fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in `0..n` (`n ≥ 1`).
-    pub(crate) fn below(&mut self, n: u64) -> u64 {
-        self.next_u64() % n
-    }
-
-    /// Uniform in `lo..=hi`.
-    pub(crate) fn range(&mut self, lo: i128, hi: i128) -> i128 {
-        let span = (hi - lo) as u128 + 1;
-        let r = (u128::from(self.next_u64()) << 64) | u128::from(self.next_u64());
-        lo + (r % span) as i128
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -10,7 +10,8 @@ use super::face::FaceInterval;
 use super::fd::{MAX_K, fd_unit};
 use super::horner::{K_BITS, horner_unit, pixel_count};
 use super::verilog::fit_function;
-use super::{Port, Rng, Vectors, VerilogModule};
+use super::{Port, Vectors, VerilogModule};
+use crate::datapath::SplitMix;
 use crate::datapath::{
     Alu, Config, ForwardDifferences, Tally, Word, coefficients_of, horner_pixel,
 };
@@ -246,7 +247,7 @@ pub fn top_vectors(config: &Config, set: NodeSet, eval: Eval, count: usize, seed
             v.push(t, pixels);
         }
     }
-    let mut rng = Rng::new(seed);
+    let mut rng = SplitMix(seed);
     for _ in 0..count {
         let nodes: Vec<i128> = (0..set.nodes().len())
             .map(|_| sample(&mut rng, &input, config.in_bits))
