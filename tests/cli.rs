@@ -1288,6 +1288,10 @@ fn rtl_writes_the_verilog_and_vectors_and_co_simulates() {
         "tb_poly_top.v",
         "coef_unit.in.hex",
         "fd_unit.out.hex",
+        "phong_seq.v",
+        "phong_pipe.v",
+        "phong_pipe.in.hex",
+        "tb_phong_seq.v",
     ] {
         let text = std::fs::read_to_string(hw.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(!text.is_empty(), "{name} is empty");
@@ -1331,14 +1335,40 @@ fn rtl_writes_the_verilog_and_vectors_and_co_simulates() {
     );
     assert!(cosim.status.success(), "{}", stderr(&cosim));
     let table = String::from_utf8_lossy(&cosim.stdout);
-    for unit in ["coef_unit", "horner_unit", "fd_unit", "poly_top"] {
+    for unit in [
+        "coef_unit",
+        "horner_unit",
+        "fd_unit",
+        "poly_top",
+        "phong_seq",
+        "phong_pipe",
+    ] {
         for sim in ["icarus", "verilator"] {
             let row = format!("| {unit} | {sim} |");
             assert!(table.contains(&row), "{row} missing from\n{table}");
         }
     }
     assert!(
-        table.lines().filter(|l| l.ends_with("|")).count() >= 10,
+        table.lines().filter(|l| l.ends_with("|")).count() >= 14,
         "{table}"
+    );
+}
+
+#[test]
+fn rtl_synth_names_a_cell_library_it_cannot_read() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let lib = dir.path().join("cells.lib");
+    std::fs::write(&lib, "library (broken) {").expect("write");
+    let out = Command::new(env!("CARGO_BIN_EXE_visage"))
+        .current_dir(dir.path())
+        .env("VISAGE_LIBERTY", &lib)
+        .args(["rtl", "--out", "hw", "--synth"])
+        .output()
+        .expect("run visage");
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("cells.lib"), "{}", stderr(&out));
+    assert!(
+        dir.path().join("hw/phong_pipe.v").exists(),
+        "the Verilog is written before synthesis"
     );
 }

@@ -12,6 +12,7 @@ mod datapath_args;
 mod regions;
 mod render;
 mod rtl;
+mod rtl_synth;
 mod scene_args;
 mod screenshot;
 mod sculpt;

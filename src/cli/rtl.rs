@@ -1,21 +1,27 @@
-//! `visage rtl`: the polynomial datapath's Verilog and its vectors from the model,
-//! optionally co-simulated on Icarus and Verilator.
+//! `visage rtl`: the datapath's Verilog (the polynomial units, the top and the Phong
+//! unit in both forms) and its vectors from the model; optionally co-simulated on
+//! Icarus and Verilator, or synthesized and compared per pixel (`rtl_synth`).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use clap::Args;
+use visage_core::Lighting;
 use visage_core::datapath::Config;
+use visage_core::datapath::PhongDatapath;
+use visage_core::rtl::silicon::WorkloadKind;
 use visage_core::rtl::{
-    Outcome, Simulator, Vectors, VerilogModule, coefficient_logic, coefficient_unit,
+    Outcome, PhongForm, Simulator, Vectors, VerilogModule, coefficient_logic, coefficient_unit,
     coefficient_vectors, face_intervals, fd_unit, fd_vectors, horner_unit, horner_vectors,
-    run_cosim, testbench, top_face_vectors, top_vectors, units, write_rtl,
+    phong_vectors, phong_verilog, run_cosim, testbench, top_face_vectors, top_vectors, units,
+    write_rtl,
 };
 use visage_core::shading::{Eval, NodeSet};
 
 use super::datapath::parse_nodes;
 use super::datapath_args::DatapathArgs;
+use super::scene_args::parse_lighting;
 
 /// Arguments of `visage rtl`.
 #[derive(Debug, Args)]
@@ -32,9 +38,21 @@ pub struct RtlArgs {
     /// Word widths and units.
     #[command(flatten)]
     pub datapath: DatapathArgs,
-    /// Co-simulate every unit against the model on Icarus and Verilator.
+    /// Lights whose constants the Phong unit holds (the default face's rig): two-point
+    /// or three-point.
+    #[arg(long, default_value = "two-point", value_parser = parse_lighting)]
+    pub lighting: Lighting,
+    /// Shininess exponent of the Phong unit's power (the default material's if absent).
     #[arg(long)]
+    pub shininess: Option<f32>,
+    /// Co-simulate every unit against the model on Icarus and Verilator.
+    #[arg(long, conflicts_with = "synth")]
     pub cosim: bool,
+    /// Synthesize every unit onto the OSU 0.18 µm cells (both ABC scripts) and compare
+    /// the designs per pixel on the three workloads (minutes per unit; results are
+    /// kept in DIR/synth and reused while a unit's Verilog is unchanged).
+    #[arg(long)]
+    pub synth: bool,
     /// With --cosim: random transactions per unit on Verilator (Icarus, four-state and
     /// slower, runs a twentieth of them, at least 2000).
     #[arg(long, default_value_t = 1_000_000, requires = "cosim")]
@@ -48,12 +66,26 @@ const WRITTEN_VECTORS: usize = 1000;
 /// Picture size of the default face whose intervals join the top's vectors.
 const FACE_PX: u32 = 512;
 
+/// The Phong unit of the default face's scene with `args`' lights and shininess.
+fn phong_unit(args: &RtlArgs, config: &Config) -> anyhow::Result<PhongDatapath> {
+    let mut scene = WorkloadKind::Face.scene();
+    scene.lights = args.lighting.lights(None);
+    if let Some(n) = args.shininess {
+        if !(n.is_finite() && n >= 0.0) {
+            anyhow::bail!("--shininess must be a non-negative number, got {n}");
+        }
+        scene.material.n = n;
+    }
+    Ok(WorkloadKind::phong_unit(&scene, config))
+}
+
 /// Every stream unit: its modules and vectors of `count` random transactions (the
 /// top's with the default face's intervals too).
 fn unit_vectors(
     config: &Config,
     set: NodeSet,
     eval: Eval,
+    phong: &PhongDatapath,
     count: usize,
 ) -> Vec<(Vec<VerilogModule>, Vectors)> {
     let mut top = top_vectors(config, set, eval, count, SEED);
@@ -78,6 +110,14 @@ fn unit_vectors(
         (vec![fd_unit(config)], fd_vectors(config, count, SEED)),
         (units(config, set, eval), top),
     ]
+    .into_iter()
+    .chain(PhongForm::ALL.map(|form| {
+        (
+            vec![phong_verilog(phong, form)],
+            phong_vectors(phong, form, count, SEED),
+        )
+    }))
+    .collect()
 }
 
 /// Writes `vectors` and their testbench `tb_<unit>.v` into `dir`.
@@ -86,8 +126,7 @@ fn write_vectors(vectors: &Vectors, dir: &Path) -> anyhow::Result<()> {
         .write(dir)
         .with_context(|| format!("cannot write {}", dir.display()))?;
     let tb = dir.join(format!("tb_{}.v", vectors.unit));
-    let timeout = 8 * (vectors.expected.len() + vectors.transactions.len()) as u64 + 100;
-    std::fs::write(&tb, testbench(vectors, timeout))
+    std::fs::write(&tb, testbench(vectors, vectors.timeout_cycles()))
         .with_context(|| format!("cannot write {}", tb.display()))
 }
 
@@ -96,10 +135,14 @@ pub fn run(args: &RtlArgs) -> anyhow::Result<()> {
     let config = args.datapath.config()?;
     let out = &args.out;
     std::fs::create_dir_all(out).with_context(|| format!("cannot write {}", out.display()))?;
-    let files = write_rtl(&config, args.nodes, args.eval, out)
+    let phong = phong_unit(args, &config)?;
+    let files = write_rtl(&config, args.nodes, args.eval, &phong, out)
         .with_context(|| format!("cannot write {}", out.display()))?;
+    if args.synth {
+        return super::rtl_synth::run(&config, args.nodes, out);
+    }
     if !args.cosim {
-        let units = unit_vectors(&config, args.nodes, args.eval, WRITTEN_VECTORS);
+        let units = unit_vectors(&config, args.nodes, args.eval, &phong, WRITTEN_VECTORS);
         for (_, vectors) in &units {
             write_vectors(vectors, out)?;
         }
@@ -123,7 +166,7 @@ pub fn run(args: &RtlArgs) -> anyhow::Result<()> {
     ] {
         let dir = out.join("cosim").join(simulator.to_string());
         std::fs::create_dir_all(&dir).with_context(|| format!("cannot write {}", dir.display()))?;
-        for (modules, vectors) in unit_vectors(&config, args.nodes, args.eval, count) {
+        for (modules, vectors) in unit_vectors(&config, args.nodes, args.eval, &phong, count) {
             match run_cosim(simulator, &modules, &vectors, &dir) {
                 Ok(Outcome::Passed(c)) => {
                     let _ = writeln!(

@@ -182,7 +182,7 @@ fn check_unit_range(flag: &str, v: Vec3) -> anyhow::Result<()> {
     }
 }
 
-fn parse_lighting(s: &str) -> Result<Lighting, String> {
+pub(super) fn parse_lighting(s: &str) -> Result<Lighting, String> {
     match s {
         "two-point" => Ok(Lighting::TwoPoint),
         "three-point" => Ok(Lighting::ThreePoint),

@@ -285,9 +285,11 @@ fn a_vcd_trace_parses_back_with_every_register_transfer() {
 mod face {
     use std::sync::Arc;
 
-    use visage_core::datapath::{Config, Div3};
+    use visage_core::datapath::{Config, Div3, Tally};
     use visage_core::mesh::default_face::default_face;
     use visage_core::metrics::compare;
+    use visage_core::raster::NO_TRIANGLE;
+    use visage_core::rtl::silicon::WorkloadKind;
     use visage_core::{Scene, Shading, ShadingMode, render};
 
     fn datapath(div3: Div3, float: bool) -> Shading {
@@ -319,6 +321,43 @@ mod face {
         assert!(groups > 1e-3, "{groups}");
         assert!(combined < 1e-4, "{combined}");
         assert!(groups > 100.0 * combined);
+    }
+
+    /// With one-pixel intervals every covered pixel is shaded exactly, and in the
+    /// hardware that is the bit-accurate Phong unit: its outputs, bit for bit.
+    #[test]
+    fn exactly_shaded_pixels_are_the_bit_accurate_phong_units_outputs() {
+        let scene = Scene::new(Arc::new(default_face()));
+        let size = 96;
+        let shading = Shading {
+            interval: 1,
+            record_intensities: true,
+            ..datapath(Div3::PaperCombined, false)
+        };
+        let hw = render(&scene, size, size, shading);
+        let unit = WorkloadKind::phong_unit(&scene, &Config::default());
+        let band = hw.raster.band(&scene.mesh, 0, size);
+        let mut tally = Tally::default();
+        let mut checked = 0;
+        for i in 0..band.rows.triangle.len() {
+            if band.rows.triangle[i] == NO_TRIANGLE {
+                continue;
+            }
+            let n = band.normal(i).to_array().map(f64::from);
+            let [d, s] = unit.shade(n, &mut tally);
+            assert_eq!(
+                (hw.frame.diffuse[i], hw.frame.specular[i]),
+                (d as f32, s as f32),
+                "pixel {i}"
+            );
+            checked += 1;
+        }
+        assert!(checked > 1000, "{checked}");
+        assert_eq!(hw.counts.exact_evals, checked as u64);
+        assert_eq!(
+            hw.counts.datapath_cycles,
+            checked as u64 * unit.sequential_cycles_per_pixel()
+        );
     }
 
     #[test]

@@ -161,10 +161,8 @@ pub fn run_cosim(
         sources.push(format!("{}.v", m.name));
     }
     vectors.write(dir).map_err(io)?;
-    // Every output is a cycle or at most six (Horner), and a transaction one more.
-    let timeout = 8 * (vectors.expected.len() + vectors.transactions.len()) as u64 + 100;
     let tb = format!("tb_{unit}.v");
-    std::fs::write(dir.join(&tb), testbench(vectors, timeout)).map_err(io)?;
+    std::fs::write(dir.join(&tb), testbench(vectors, vectors.timeout_cycles())).map_err(io)?;
     let run = |cmd: &mut Command| -> Result<std::process::Output, CosimError> {
         cmd.current_dir(dir).output().map_err(io)
     };
@@ -356,8 +354,15 @@ mod more_tests {
         };
         let write = || {
             let dir = tempfile::tempdir().expect("temporary directory");
-            let paths = crate::rtl::write_rtl(&config, NodeSet::Set2, Eval::Horner, dir.path())
-                .expect("written");
+            let light = crate::datapath::PhongLight {
+                dir: [0.6, 0.0, 0.8],
+                half: [0.316_227_766, 0.0, 0.948_683_298],
+                intensity: 0.9,
+            };
+            let phong = crate::datapath::PhongDatapath::new(&config, &[light], 30.0);
+            let paths =
+                crate::rtl::write_rtl(&config, NodeSet::Set2, Eval::Horner, &phong, dir.path())
+                    .expect("written");
             let mut bytes: Vec<Vec<u8>> = paths
                 .iter()
                 .map(|p| std::fs::read(p).expect("read back"))
@@ -368,10 +373,10 @@ mod more_tests {
             bytes
         };
         let (a, b) = (write(), write());
-        assert_eq!(a.len(), 7);
+        assert_eq!(a.len(), 9);
         assert_eq!(a, b);
         let other = crate::rtl::top_vectors(&config, NodeSet::Set2, Eval::Horner, 200, 6);
-        assert_ne!(a[6], other.expected_text().into_bytes(), "the seed matters");
+        assert_ne!(a[8], other.expected_text().into_bytes(), "the seed matters");
     }
 
     use super::*;

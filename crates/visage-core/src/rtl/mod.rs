@@ -16,6 +16,7 @@ mod face;
 mod fd;
 mod horner;
 mod phong;
+pub mod silicon;
 pub mod synth;
 mod testbench;
 mod top;
@@ -32,7 +33,7 @@ pub use fd::{MAX_K, fd_unit, fd_vectors};
 pub use horner::{horner_unit, horner_vectors};
 pub use phong::{PhongForm, phong_vectors, phong_verilog};
 pub use testbench::testbench;
-pub use top::{top_face_vectors, top_unit, top_vectors, units, write_rtl};
+pub use top::{design, top_face_vectors, top_unit, top_vectors, units, write_rtl};
 
 /// One Verilog module, written to the file `name.v`.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -149,6 +150,13 @@ impl Vectors {
 }
 
 impl Vectors {
+    /// Cycles a testbench waits before it gives up: eight per output and 64 per
+    /// transaction (the sequential Phong unit takes up to 51 cycles a pixel), plus the
+    /// reset.
+    pub fn timeout_cycles(&self) -> u64 {
+        8 * self.expected.len() as u64 + 64 * self.transactions.len() as u64 + 100
+    }
+
     /// Appends `other`'s transactions and outputs (the same unit's).
     pub fn append(&mut self, other: Vectors) {
         let base = self.transactions.len();

@@ -655,7 +655,7 @@ pub fn phong_vectors(unit: &PhongDatapath, form: PhongForm, count: usize, seed: 
 mod tests {
     use super::*;
     use crate::datapath::{Config, PhongLight, PowerUnit};
-    use std::path::Path;
+    use crate::rtl::{CosimError, Outcome, Simulator, run_cosim};
     use std::process::Command;
 
     fn lights(count: usize) -> Vec<PhongLight> {
@@ -672,92 +672,6 @@ mod tests {
             .collect()
     }
 
-    /// A testbench for `v`'s unit: reads `<unit>.in.hex` with `$fscanf` into
-    /// temporaries, drives each transaction when `in_ready`, compares every
-    /// `out_valid` output with `<unit>.out.hex`, prints `PASS` or each mismatch and
-    /// finishes with `$fatal` on any error.
-    fn testbench(v: &Vectors) -> String {
-        let (nb, ob) = (v.inputs[0].bits, v.outputs[0].bits);
-        let unit = &v.unit;
-        let total = v.expected.len();
-        let limit = 200 * (total + 10);
-        format!(
-            "`timescale 1ns/1ps
-module tb;
-  reg clk = 1'b0;
-  reg rst = 1'b1;
-  reg in_valid = 1'b0;
-  reg signed [{nbm}:0] nx = 0;
-  reg signed [{nbm}:0] ny = 0;
-  reg signed [{nbm}:0] nz = 0;
-  wire in_ready;
-  wire out_valid;
-  wire [{obm}:0] diffuse;
-  wire [{obm}:0] specular;
-  reg [127:0] t0, t1, t2, e0, e1;
-  integer fin, fout, got, outputs, errors, cycles;
-  reg more;
-
-  {unit} dut (.clk(clk), .rst(rst), .in_valid(in_valid), .in_ready(in_ready),
-    .nx(nx), .ny(ny), .nz(nz), .out_valid(out_valid), .diffuse(diffuse), .specular(specular));
-
-  always #5 clk = ~clk;
-
-  initial begin
-    outputs = 0;
-    errors = 0;
-    cycles = 0;
-    fin = $fopen(\"{unit}.in.hex\", \"r\");
-    fout = $fopen(\"{unit}.out.hex\", \"r\");
-    if (fin == 0 || fout == 0) begin
-      $display(\"{unit}: cannot open the vector files\");
-      $fatal(1);
-    end
-    repeat (3) @(negedge clk);
-    rst = 1'b0;
-    more = 1'b1;
-    while (more) begin
-      got = $fscanf(fin, \"%h %h %h\\n\", t0, t1, t2);
-      if (got == 3) begin
-        nx = t0[{nbm}:0];
-        ny = t1[{nbm}:0];
-        nz = t2[{nbm}:0];
-        in_valid = 1'b1;
-        while (!in_ready) @(negedge clk);
-        @(negedge clk);
-      end else more = 1'b0;
-    end
-    in_valid = 1'b0;
-  end
-
-  always @(posedge clk) begin
-    cycles = cycles + 1;
-    if (!rst && out_valid) begin
-      got = $fscanf(fout, \"%h %h\\n\", e0, e1);
-      if (got != 2 || diffuse !== e0[{obm}:0] || specular !== e1[{obm}:0]) begin
-        errors = errors + 1;
-        $display(\"MISMATCH {unit} vector %0d: diffuse %h expected %h, specular %h expected %h\",
-          outputs, diffuse, e0[{obm}:0], specular, e1[{obm}:0]);
-      end
-      outputs = outputs + 1;
-    end
-    if (outputs == {total} || cycles > {limit}) begin
-      if (errors == 0 && outputs == {total}) begin
-        $display(\"PASS {unit} %0d vectors\", outputs);
-        $finish;
-      end else begin
-        $display(\"FAIL {unit}: %0d mismatches, %0d of {total} outputs\", errors, outputs);
-        $fatal(1);
-      end
-    end
-  end
-endmodule
-",
-            nbm = nb - 1,
-            obm = ob - 1,
-        )
-    }
-
     fn tool(name: &str, arg: &str) -> bool {
         Command::new(name)
             .arg(arg)
@@ -765,42 +679,19 @@ endmodule
             .is_ok_and(|o| o.status.success())
     }
 
-    /// Writes the unit, its vectors and the testbench into `dir` and runs iverilog:
-    /// the simulator's output.
-    fn simulate(dir: &Path, m: &VerilogModule, v: &Vectors) -> (bool, String) {
-        std::fs::write(dir.join(format!("{}.v", m.name)), &m.text).expect("write unit");
-        v.write(dir).expect("write vectors");
-        let tb = format!("tb_{}.v", m.name);
-        std::fs::write(dir.join(&tb), testbench(v)).expect("write testbench");
-        let sim = format!("{}.vvp", m.name);
-        let built = Command::new("iverilog")
-            .current_dir(dir)
-            .args(["-g2005", "-o", &sim, &tb, &format!("{}.v", m.name)])
-            .output()
-            .expect("run iverilog");
-        if !built.status.success() {
-            return (false, String::from_utf8_lossy(&built.stderr).into_owned());
-        }
-        let run = Command::new("vvp")
-            .current_dir(dir)
-            .args(["-n", &sim])
-            .output()
-            .expect("run vvp");
-        let text = String::from_utf8_lossy(&run.stdout).into_owned()
-            + &String::from_utf8_lossy(&run.stderr);
-        (
-            run.status.success() && text.contains("PASS") && !text.contains("MISMATCH"),
-            text,
-        )
+    /// Co-simulates `form` of `unit` on `simulator` with the shared testbench.
+    fn cosim(
+        simulator: Simulator,
+        unit: &PhongDatapath,
+        form: PhongForm,
+        v: &Vectors,
+    ) -> Result<Outcome, CosimError> {
+        let dir = tempfile::tempdir().expect("temporary directory");
+        run_cosim(simulator, &[phong_verilog(unit, form)], v, dir.path())
     }
 
     #[test]
-    fn both_forms_match_the_model_in_iverilog() {
-        if !tool("iverilog", "-V") {
-            println!("skipped: iverilog not installed");
-            return;
-        }
-        let dir = tempfile::tempdir().expect("temporary directory");
+    fn both_forms_match_the_model_on_both_simulators() {
         for (power, frac, out, count) in [
             (PowerUnit::Table, 16, 12, 3000),
             (PowerUnit::Squaring, 16, 12, 2000),
@@ -815,28 +706,40 @@ endmodule
             };
             let unit = PhongDatapath::new(&config, &lights(2), 30.0);
             for form in PhongForm::ALL {
-                let m = phong_verilog(&unit, form);
                 let v = phong_vectors(&unit, form, count, 11);
-                let (ok, text) = simulate(dir.path(), &m, &v);
-                assert!(ok, "{} ({power}, frac={frac}):\n{text}", m.name);
+                let simulators: &[Simulator] = if power == PowerUnit::Table {
+                    &[Simulator::Icarus, Simulator::Verilator]
+                } else {
+                    &[Simulator::Icarus]
+                };
+                for &simulator in simulators {
+                    match cosim(simulator, &unit, form, &v) {
+                        Ok(outcome) => println!("{power}, frac={frac}: {outcome}"),
+                        Err(e) => panic!("{} ({power}, frac={frac}): {e}", form.module_name()),
+                    }
+                }
             }
         }
     }
 
     #[test]
     fn a_corrupted_expectation_is_caught() {
-        if !tool("iverilog", "-V") {
-            println!("skipped: iverilog not installed");
-            return;
-        }
-        let dir = tempfile::tempdir().expect("temporary directory");
         let unit = PhongDatapath::new(&Config::default(), &lights(1), 30.0);
-        let form = PhongForm::Pipelined;
-        let mut v = phong_vectors(&unit, form, 50, 3);
-        v.expected[17][1] ^= 1;
-        let (ok, text) = simulate(dir.path(), &phong_verilog(&unit, form), &v);
-        assert!(!ok);
-        assert!(text.contains("MISMATCH phong_pipe vector 17"), "{text}");
+        for form in PhongForm::ALL {
+            let mut v = phong_vectors(&unit, form, 50, 3);
+            v.expected[17][1] ^= 1;
+            match cosim(Simulator::Icarus, &unit, form, &v) {
+                Ok(Outcome::Skipped { tool, .. }) => println!("skipped: {tool} not installed"),
+                Ok(Outcome::Passed(c)) => panic!("the corrupted value passed: {c:?}"),
+                Err(CosimError::Mismatch {
+                    unit, vector, port, ..
+                }) => {
+                    assert_eq!(unit, form.module_name());
+                    assert_eq!((vector, port.as_str()), (17, "specular"));
+                }
+                Err(e) => panic!("not a mismatch: {e}"),
+            }
+        }
     }
 
     #[test]

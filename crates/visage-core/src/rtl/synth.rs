@@ -146,7 +146,7 @@ pub fn cache_dir() -> PathBuf {
 }
 
 /// ABC's optimisation, one of two fixed scripts run on every unit alike.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum AbcScript {
     /// Area-oriented: choice mapping for area (`map -a`).
@@ -177,7 +177,7 @@ impl AbcScript {
 }
 
 /// One unit synthesized by one script.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct SynthReport {
     /// The top module.
     pub unit: String,
@@ -253,6 +253,48 @@ fn write(path: &Path, text: &str) -> Result<(), SynthError> {
         path: path.display().to_string(),
         why: e.to_string(),
     })
+}
+
+/// [`synthesize`], unless `work` already holds the report of the same sources, library
+/// and script (`<top>.<script>.report.json` beside a copy of what it was made from):
+/// a unit whose Verilog did not change is not synthesized again.
+pub fn synthesize_cached(
+    modules: &[VerilogModule],
+    top: &str,
+    liberty: &Liberty,
+    script: AbcScript,
+    work: &Path,
+) -> Result<SynthReport, SynthError> {
+    let key = format!(
+        "{}\n{}\n{}",
+        liberty.path.display(),
+        script.text(),
+        modules
+            .iter()
+            .map(|m| format!("// {}\n{}", m.name, m.text))
+            .collect::<String>()
+    );
+    let stem = work.join(format!("{top}.{}", script.word()));
+    let (key_path, report_path) = (
+        stem.with_extension("key"),
+        stem.with_extension("report.json"),
+    );
+    let cached = std::fs::read_to_string(&key_path)
+        .ok()
+        .filter(|k| *k == key)
+        .and_then(|_| std::fs::read_to_string(&report_path).ok())
+        .and_then(|r| serde_json::from_str::<SynthReport>(&r).ok());
+    if let Some(report) = cached {
+        return Ok(report);
+    }
+    let report = synthesize(modules, top, liberty, script, work)?;
+    let json = serde_json::to_string_pretty(&report).map_err(|e| SynthError::Io {
+        path: report_path.display().to_string(),
+        why: e.to_string(),
+    })?;
+    write(&report_path, &json)?;
+    write(&key_path, &key)?;
+    Ok(report)
 }
 
 /// Synthesizes `modules` (the unit `top` and what it instantiates) onto `liberty` with
@@ -472,6 +514,33 @@ mod tests {
                 assert!(period > r.abc_delay_ns * 0.5 && period < 20.0, "{r:?}");
             }
             areas.push(r.area_um2);
+            // Cached: the same sources give the same report without yosys; changed
+            // ones are synthesized again.
+            let cached = |m: &VerilogModule| {
+                synthesize_cached(
+                    std::slice::from_ref(m),
+                    "acc8",
+                    &liberty,
+                    script,
+                    work.path(),
+                )
+                .expect("synthesizes")
+            };
+            let first = cached(&adder);
+            let log = work
+                .path()
+                .join(format!("acc8.{}.yosys.log", script.word()));
+            std::fs::remove_file(&log).expect("the log is there");
+            let again = cached(&adder);
+            assert_eq!((again.cells, again.area_um2), (first.cells, first.area_um2));
+            assert!((again.nand2_eq - first.nand2_eq).abs() < 1e-9);
+            assert!(!log.exists(), "the cached report ran yosys again");
+            let wider = VerilogModule {
+                text: adder.text.replace("y + a", "y + a + 8'd1"),
+                ..adder.clone()
+            };
+            assert_ne!(cached(&wider).cells, 0);
+            assert!(log.exists(), "changed sources were not synthesized");
         }
         // A unit that does not parse names the tool and the unit.
         let broken = VerilogModule {

@@ -9,11 +9,12 @@ use super::coefficients::{coefficient_logic, coefficient_unit, sample};
 use super::face::FaceInterval;
 use super::fd::{MAX_K, fd_unit};
 use super::horner::{K_BITS, horner_unit, pixel_count};
+use super::phong::{PhongForm, phong_verilog};
 use super::verilog::fit_function;
 use super::{Port, Vectors, VerilogModule};
 use crate::datapath::SplitMix;
 use crate::datapath::{
-    Alu, Config, ForwardDifferences, Tally, Word, coefficients_of, horner_pixel,
+    Alu, Config, ForwardDifferences, PhongDatapath, Tally, Word, coefficients_of, horner_pixel,
 };
 use crate::interval::{Eval, NodeSet};
 
@@ -151,14 +152,28 @@ pub fn units(config: &Config, set: NodeSet, eval: Eval) -> Vec<VerilogModule> {
     ]
 }
 
-/// Writes every module of [`units`] as `<name>.v` into `dir`; returns the paths.
+/// Every module `visage rtl` writes: [`units`] and the Phong unit `phong` in both
+/// forms.
+pub fn design(
+    config: &Config,
+    set: NodeSet,
+    eval: Eval,
+    phong: &PhongDatapath,
+) -> Vec<VerilogModule> {
+    let mut modules = units(config, set, eval);
+    modules.extend(PhongForm::ALL.map(|form| phong_verilog(phong, form)));
+    modules
+}
+
+/// Writes every module of [`design`] as `<name>.v` into `dir`; returns the paths.
 pub fn write_rtl(
     config: &Config,
     set: NodeSet,
     eval: Eval,
+    phong: &PhongDatapath,
     dir: &Path,
 ) -> std::io::Result<Vec<PathBuf>> {
-    units(config, set, eval)
+    design(config, set, eval, phong)
         .into_iter()
         .map(|m| {
             let path = dir.join(format!("{}.v", m.name));

@@ -80,6 +80,10 @@ pub(crate) fn poly_row<'c, 'd, 'o>(
     let range = g.covered_range(row);
     match plan_row(ctx, done, row, &mut s.plan) {
         RowPlanKind::Empty => return,
+        RowPlanKind::Exact if !ctx.phong_units.is_empty() => {
+            hardware_row(ctx, done, row, range, out, s, counts);
+            return;
+        }
         RowPlanKind::Exact => {
             exact_row(ctx, done, range, out, counts);
             return;
@@ -107,7 +111,10 @@ pub(crate) fn poly_row<'c, 'd, 'o>(
         counts.datapath_cycles += hw.phong_cycles * planned;
     }
     for (k, lights) in groups.iter().enumerate() {
-        node_intensities(ctx, lights, s);
+        match ctx.phong_units.get(k) {
+            Some(units) => hardware_nodes(units, s),
+            None => node_intensities(ctx, lights, s),
+        }
         fill_pixels(
             ctx.settings.eval,
             channels,
@@ -139,7 +146,12 @@ pub(crate) fn poly_row<'c, 'd, 'o>(
             end += s.plan.runs[k].len as usize;
             k += 1;
         }
-        if direct {
+        if direct && !ctx.phong_units.is_empty() {
+            hardware_pixels(ctx, done, row_start, x0..end, s);
+            combine_run(ctx, g, row_start + x0, x0, end - x0, channels, s, out);
+            counts.accumulate(&direct_ops.times((end - x0) as u64));
+            counts.datapath_cycles += ctx.phong_cycles * (end - x0) as u64;
+        } else if direct {
             exact_segment(ctx, done, row_start + x0..row_start + end, out);
             counts.accumulate(&direct_ops.times((end - x0) as u64));
             if let Some(hw) = datapath.as_ref().filter(|hw| !hw.float) {
@@ -147,6 +159,94 @@ pub(crate) fn poly_row<'c, 'd, 'o>(
             }
         } else {
             combine_run(ctx, g, row_start + x0, x0, end - x0, channels, s, out);
+        }
+    }
+}
+
+/// The `datapath` mode's whole-row exact shading: every covered pixel of G-buffer
+/// range `range` through the bit-accurate Phong unit.
+fn hardware_row(
+    ctx: &ShadeContext<'_>,
+    done: &BandDone<'_>,
+    row: u32,
+    range: std::ops::Range<usize>,
+    out: &mut FrameBand<'_>,
+    s: &mut PolyScratch,
+    counts: &mut OpCounts,
+) {
+    let g = &done.rows;
+    let row_start = row as usize * g.width as usize;
+    let channels = if ctx.surface.grey { 1 } else { 3 };
+    let ops = exact_ops(
+        Lobe::Blinn,
+        Power::of(ctx.surface.shininess),
+        ctx.surface.lights.len(),
+        true,
+    );
+    let mut x = range.start;
+    while x < range.end {
+        if g.triangle[x] == crate::raster::NO_TRIANGLE {
+            x += 1;
+            continue;
+        }
+        let start = x;
+        while x < range.end && g.triangle[x] != crate::raster::NO_TRIANGLE {
+            x += 1;
+        }
+        let local = start - row_start..x - row_start;
+        hardware_pixels(ctx, done, row_start, local.clone(), s);
+        combine_run(ctx, g, start, local.start, local.len(), channels, s, out);
+        counts.accumulate(&ops.times(local.len() as u64));
+        counts.datapath_cycles += ctx.phong_cycles * local.len() as u64;
+    }
+}
+
+/// The bit-accurate Phong unit's diffuse and specular intensities of every node (all
+/// channels of one light group), as the hardware shades them.
+fn hardware_nodes(units: &[crate::datapath::PhongDatapath], s: &mut PolyScratch) {
+    let n = s.plan.node_x.len();
+    for plane in s.node_d.iter_mut().chain(s.node_s.iter_mut()) {
+        plane.resize(n.max(plane.len()), 0.0);
+    }
+    let mut tally = crate::datapath::Tally::default();
+    for i in 0..n {
+        let normal = [0, 1, 2].map(|a| f64::from(s.node_n[a][i]));
+        for c in 0..3 {
+            let [d, sp] = units[c.min(units.len() - 1)].shade(normal, &mut tally);
+            s.node_d[c][i] = d as f32;
+            s.node_s[c][i] = sp as f32;
+        }
+    }
+}
+
+/// The bit-accurate Phong unit's intensities (all lights, every channel) of the
+/// covered pixels at row positions `xs` (row starting at G-buffer index `row_start`),
+/// into the pixel planes.
+fn hardware_pixels(
+    ctx: &ShadeContext<'_>,
+    done: &BandDone<'_>,
+    row_start: usize,
+    xs: std::ops::Range<usize>,
+    s: &mut PolyScratch,
+) {
+    let len = xs.len();
+    let mut normal = [vec![0.0f32; len], vec![0.0f32; len], vec![0.0f32; len]];
+    {
+        let [nx, ny, nz] = &mut normal;
+        done.normals_into(row_start + xs.start..row_start + xs.end, [nx, ny, nz]);
+    }
+    let mut tally = crate::datapath::Tally::default();
+    for (j, x) in xs.enumerate() {
+        let n = [0, 1, 2].map(|a| f64::from(normal[a][j]));
+        for c in 0..3 {
+            let (mut d, mut sp) = (0.0, 0.0);
+            for units in &ctx.phong_units {
+                let [ud, us] = units[c.min(units.len() - 1)].shade(n, &mut tally);
+                d += ud;
+                sp += us;
+            }
+            s.pix_d[c][x] = d as f32;
+            s.pix_s[c][x] = sp as f32;
         }
     }
 }
@@ -299,7 +399,9 @@ fn fill_pixels<'h>(
             match iv.fill {
                 Fill::Exact => {
                     if let (Some(hw), 0, false) = (hardware, c, hardware.is_some_and(|h| h.float)) {
-                        counts.datapath_cycles += hw.phong_cycles * count as u64;
+                        // Its new nodes: the one at `start` is the run's first or the
+                        // previous interval's last, already counted.
+                        counts.datapath_cycles += hw.phong_cycles * (iv.end - iv.start) as u64;
                     }
                     let (out_d, out_s) = (&mut pix_d[c][a..b], &mut pix_s[c][a..b]);
                     let (vd, vs) = (&node_d[c][k..k + count], &node_s[c][k..k + count]);

@@ -403,6 +403,10 @@ pub struct ShadeContext<'a> {
     /// `datapath`: cycles of the Phong unit per node (from its schedule, computed once
     /// per frame); 0 in the other modes.
     pub(crate) phong_cycles: u64,
+    /// `datapath` (not `datapath_float`): the bit-accurate Phong unit that shades the
+    /// nodes and the exactly shaded pixels, per light group (all lights, or one each
+    /// with `per_light`) and colour channel (one where the lights are grey).
+    pub(crate) phong_units: Vec<Vec<crate::datapath::PhongDatapath>>,
     /// `datapath`: where every interval through the simulated hardware is logged
     /// (node intensities and width), for the RTL's vectors.
     pub(crate) interval_log: Option<&'a std::sync::Mutex<Vec<crate::rtl::FaceInterval>>>,
@@ -445,8 +449,34 @@ impl<'a> ShadeContext<'a> {
         } else {
             0
         };
+        let phong_units = if shading.mode == ShadingMode::Datapath && !shading.datapath_float {
+            let channels = if surface.grey { 1 } else { 3 };
+            let groups: Vec<&[LightTerm]> = if shading.per_light {
+                surface.lights.chunks(1).collect()
+            } else {
+                vec![&surface.lights[..]]
+            };
+            groups
+                .into_iter()
+                .map(|lights| {
+                    (0..channels)
+                        .map(|c| {
+                            crate::datapath::PhongDatapath::for_lights(
+                                &shading.datapath,
+                                lights,
+                                surface.shininess,
+                                c,
+                            )
+                        })
+                        .collect()
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
         ShadeContext {
             phong_cycles,
+            phong_units,
             mode: shading.mode,
             settings: shading.clone(),
             surface,
