@@ -367,23 +367,32 @@ pub fn inspect_pixel(
         }
     };
     let ctx = ShadeContext::new(scene, &node_shading, &raster.world_normals);
-    // The nodes, then the pixel itself.
-    let mut at = interval.node_x.clone();
-    at.push(x as f32);
-    let (d, s) = interp::exact_nodes(&ctx, &done, 0, &at);
-    let fed = |p: &[Vec<f32>; 3]| -> Vec<f32> {
+    // The nodes as the mode shades them (the `datapath` mode on its Phong unit), and
+    // the pixel itself exactly, in float.
+    let exact_ctx = ShadeContext::new(
+        scene,
+        &Shading {
+            datapath_float: true,
+            ..node_shading.clone()
+        },
+        &raster.world_normals,
+    );
+    let (d, s) = interp::exact_nodes(&ctx, &done, 0, &interval.node_x);
+    let (pd, ps) = interp::exact_nodes(&exact_ctx, &done, 0, &[x as f32]);
+    let fed = |p: &[Vec<f32>; 3], n: usize| -> Vec<f32> {
         if ctx.surface.grey {
             p[0].clone()
         } else {
-            (0..at.len())
+            (0..n)
                 .map(|i| (p[0][i] + p[1][i] + p[2][i]) * (1.0 / 3.0))
                 .collect()
         }
     };
-    let (mut node_diffuse, mut node_specular) = (fed(&d), fed(&s));
+    let nodes = interval.node_x.len();
+    let (node_diffuse, node_specular) = (fed(&d, nodes), fed(&s, nodes));
     let exact = [
-        node_diffuse.pop().unwrap_or_default(),
-        node_specular.pop().unwrap_or_default(),
+        fed(&pd, 1).first().copied().unwrap_or_default(),
+        fed(&ps, 1).first().copied().unwrap_or_default(),
     ];
     let index = x - interval.start;
     let width = interval.width();

@@ -338,9 +338,11 @@ fn datapath_inspection_reproduces_the_frame_bit_for_bit() {
                         poly += 1;
                     }
                     PlannedFill::Exact => {
+                        // Shaded on the bit-accurate Phong unit: the pixel is its node.
                         assert!(p.datapath.is_none() && p.poly.is_none());
-                        assert!((p.exact[0] - f.diffuse[i]).abs() < 1e-6);
-                        assert!((p.exact[1] - f.specular[i]).abs() < 1e-6);
+                        assert_eq!(p.node_diffuse[p.index as usize], f.diffuse[i]);
+                        assert_eq!(p.node_specular[p.index as usize], f.specular[i]);
+                        assert!((p.exact[0] - f.diffuse[i]).abs() < 1.0 / 1024.0);
                         exact += 1;
                     }
                 }

@@ -217,18 +217,6 @@ pub struct PhongLight {
     pub intensity: f64,
 }
 
-impl PhongLight {
-    /// Channel `channel` (0 red, 1 green, 2 blue) of a frame's light.
-    pub fn of_term(term: &crate::shading::LightTerm, channel: usize) -> PhongLight {
-        let v = |v: glam::Vec3| v.to_array().map(f64::from);
-        PhongLight {
-            dir: v(term.dir),
-            half: v(term.half),
-            intensity: f64::from(term.color[channel.min(2)]),
-        }
-    }
-}
-
 /// The unit's program and ROMs for one configuration, lights and shininess.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PhongDatapath {
@@ -307,21 +295,6 @@ pub fn integer_exponent(n: f64) -> u32 {
 }
 
 impl PhongDatapath {
-    /// The unit that shades channel `channel` of `lights` (a frame's, or some of them)
-    /// with `surface`'s shininess.
-    pub fn for_lights(
-        config: &Config,
-        lights: &[crate::shading::LightTerm],
-        shininess: f32,
-        channel: usize,
-    ) -> PhongDatapath {
-        let lights: Vec<PhongLight> = lights
-            .iter()
-            .map(|l| PhongLight::of_term(l, channel))
-            .collect();
-        PhongDatapath::new(config, &lights, f64::from(shininess))
-    }
-
     /// The unit for `config`, `lights` and shininess `n` (ROMs computed here).
     pub fn new(config: &Config, lights: &[PhongLight], n: f64) -> PhongDatapath {
         let internal = config.internal_word();

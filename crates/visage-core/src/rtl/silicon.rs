@@ -116,7 +116,7 @@ impl WorkloadKind {
     /// The bit-accurate Phong unit of `scene` (one channel: the rigs' lights are grey).
     pub fn phong_unit(scene: &Scene, config: &Config) -> PhongDatapath {
         let surface = SurfaceTerms::of(scene);
-        PhongDatapath::for_lights(config, &surface.lights, surface.shininess, 0)
+        crate::shading::phong_unit(config, &surface.lights, surface.shininess, 0)
     }
 }
 

@@ -348,8 +348,27 @@ pub(crate) fn exact_nodes(
     let row_start = row as usize * done.rows.width as usize;
     let yc = (done.rows.y0 + row) as f32 + 0.5;
     node_normals(done, row_start, yc, &mut s);
-    node_intensities(ctx, &ctx.surface.lights, &mut s);
     let n = node_x.len();
+    if ctx.phong_units.is_empty() {
+        node_intensities(ctx, &ctx.surface.lights, &mut s);
+    } else {
+        // The hardware's nodes: the Phong unit's, summed over the light groups.
+        let mut sum = [
+            [vec![0.0f32; n], vec![0.0; n], vec![0.0; n]],
+            [vec![0.0f32; n], vec![0.0; n], vec![0.0; n]],
+        ];
+        for units in &ctx.phong_units {
+            hardware_nodes(units, &mut s);
+            for c in 0..3 {
+                for i in 0..n {
+                    sum[0][c][i] += s.node_d[c][i];
+                    sum[1][c][i] += s.node_s[c][i];
+                }
+            }
+        }
+        let [d, sp] = sum;
+        return (d, sp);
+    }
     let cut = |mut v: Vec<f32>| {
         v.truncate(n);
         v

@@ -158,6 +158,31 @@ pub struct LightTerm {
     pub color: Vec3,
 }
 
+impl LightTerm {
+    /// Channel `channel` (0 red, 1 green, 2 blue) of the light as the bit-accurate
+    /// Phong unit holds it.
+    pub fn phong_light(&self, channel: usize) -> crate::datapath::PhongLight {
+        let v = |v: Vec3| v.to_array().map(f64::from);
+        crate::datapath::PhongLight {
+            dir: v(self.dir),
+            half: v(self.half),
+            intensity: f64::from(self.color[channel.min(2)]),
+        }
+    }
+}
+
+/// The bit-accurate Phong unit that shades channel `channel` of `lights` (a frame's,
+/// or some of them) with shininess `shininess`.
+pub fn phong_unit(
+    config: &crate::datapath::Config,
+    lights: &[LightTerm],
+    shininess: f32,
+    channel: usize,
+) -> crate::datapath::PhongDatapath {
+    let lights: Vec<_> = lights.iter().map(|l| l.phong_light(channel)).collect();
+    crate::datapath::PhongDatapath::new(config, &lights, f64::from(shininess))
+}
+
 /// The frame-constant inputs of shading.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SurfaceTerms {
@@ -460,14 +485,7 @@ impl<'a> ShadeContext<'a> {
                 .into_iter()
                 .map(|lights| {
                     (0..channels)
-                        .map(|c| {
-                            crate::datapath::PhongDatapath::for_lights(
-                                &shading.datapath,
-                                lights,
-                                surface.shininess,
-                                c,
-                            )
-                        })
+                        .map(|c| phong_unit(&shading.datapath, lights, surface.shininess, c))
                         .collect()
                 })
                 .collect()
