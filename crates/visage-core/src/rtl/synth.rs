@@ -274,10 +274,10 @@ pub fn synthesize_cached(
             .map(|m| format!("// {}\n{}", m.name, m.text))
             .collect::<String>()
     );
-    let stem = work.join(format!("{top}.{}", script.word()));
+    // Named in full: `with_extension` on `top.area` would drop the script's name.
     let (key_path, report_path) = (
-        stem.with_extension("key"),
-        stem.with_extension("report.json"),
+        work.join(format!("{top}.{}.key", script.word())),
+        work.join(format!("{top}.{}.report.json", script.word())),
     );
     let cached = std::fs::read_to_string(&key_path)
         .ok()
@@ -535,6 +535,10 @@ mod tests {
             assert_eq!((again.cells, again.area_um2), (first.cells, first.area_um2));
             assert!((again.nand2_eq - first.nand2_eq).abs() < 1e-9);
             assert!(!log.exists(), "the cached report ran yosys again");
+            // Each script keeps its own report.
+            let key = |s: AbcScript| work.path().join(format!("acc8.{}.key", s.word()));
+            assert!(key(script).exists());
+            assert_eq!(key(AbcScript::Delay).exists(), script == AbcScript::Delay);
             let wider = VerilogModule {
                 text: adder.text.replace("y + a", "y + a + 8'd1"),
                 ..adder.clone()
