@@ -7,9 +7,11 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use clap::Args;
-use visage_core::Lighting;
+use std::sync::Arc;
+
 use visage_core::datapath::Config;
 use visage_core::datapath::PhongDatapath;
+use visage_core::mesh::default_face::default_face;
 use visage_core::rtl::silicon::WorkloadKind;
 use visage_core::rtl::{
     Outcome, PhongForm, Simulator, Vectors, VerilogModule, coefficient_logic, coefficient_unit,
@@ -18,6 +20,7 @@ use visage_core::rtl::{
     write_rtl,
 };
 use visage_core::shading::{Eval, NodeSet};
+use visage_core::{Lighting, Scene};
 
 use super::datapath::parse_nodes;
 use super::datapath_args::DatapathArgs;
@@ -68,7 +71,7 @@ const FACE_PX: u32 = 512;
 
 /// The Phong unit of the default face's scene with `args`' lights and shininess.
 fn phong_unit(args: &RtlArgs, config: &Config) -> anyhow::Result<PhongDatapath> {
-    let mut scene = WorkloadKind::Face.scene();
+    let mut scene = Scene::new(Arc::new(default_face()));
     scene.lights = args.lighting.lights(None);
     if let Some(n) = args.shininess {
         if !(n.is_finite() && n >= 0.0) {

@@ -105,6 +105,13 @@ fn colour((r, g, b): (u8, u8, u8)) -> rgb::Color {
     rgb::Color::new(r, g, b)
 }
 
+/// The outline of the rectangle at `(x, y)`, `w × h`; `None` when it is degenerate.
+fn rect_path(x: f32, y: f32, w: f32, h: f32) -> Option<krilla::geom::Path> {
+    let mut path = PathBuilder::new();
+    path.push_rect(Rect::from_xywh(x, y, w, h)?);
+    path.finish()
+}
+
 impl Pen<'_, '_> {
     /// `text` with its baseline at `y`.
     fn text(
@@ -151,12 +158,7 @@ impl Pen<'_, '_> {
     }
 
     fn fill_rect(&mut self, x: f32, y: f32, w: f32, h: f32, ink: (u8, u8, u8)) {
-        let Some(rect) = Rect::from_xywh(x, y, w, h) else {
-            return;
-        };
-        let mut path = PathBuilder::new();
-        path.push_rect(rect);
-        let Some(path) = path.finish() else {
+        let Some(path) = rect_path(x, y, w, h) else {
             return;
         };
         self.surface.set_stroke(None);
@@ -168,12 +170,7 @@ impl Pen<'_, '_> {
     }
 
     fn stroke_rect(&mut self, x: f32, y: f32, w: f32, h: f32, width_pt: f32, ink: (u8, u8, u8)) {
-        let Some(rect) = Rect::from_xywh(x, y, w, h) else {
-            return;
-        };
-        let mut path = PathBuilder::new();
-        path.push_rect(rect);
-        let Some(path) = path.finish() else {
+        let Some(path) = rect_path(x, y, w, h) else {
             return;
         };
         self.surface.set_fill(None);

@@ -8,12 +8,9 @@
 //! overflow test, and a fixed shift to the output; only the saturation value's low
 //! bits depend on `k`.
 
-use super::horner::{
-    evaluator_corners, evaluator_inputs, evaluator_port_text, evaluator_transaction, pixel_count,
-};
-use super::{Port, Vectors, VerilogModule};
-use crate::datapath::SplitMix;
-use crate::datapath::{Config, FD_CYCLES_PER_PX, ForwardDifferences, Overflow, Tally};
+use super::horner::{evaluator_port_text, evaluator_vectors, pixel_count};
+use super::{Vectors, VerilogModule};
+use crate::datapath::{Config, FD_CYCLES_PER_PX, ForwardDifferences, Overflow};
 
 /// The largest `k` the evaluators support: intervals up to `2^10 = 1024` pixels, as
 /// the model allows.
@@ -106,25 +103,16 @@ pub fn fd_unit(config: &Config) -> VerilogModule {
 /// forward-difference unit, and the pixels the model computes of each.
 pub fn fd_vectors(config: &Config, count: usize, seed: u64) -> Vectors {
     let word = config.internal_word();
-    let mut v = Vectors::new(
-        "fd_unit",
-        evaluator_inputs(config),
-        vec![Port::new("p", word.bits())],
-    );
-    let mut rng = SplitMix(seed);
-    let mut tally = Tally::default();
-    let random: Vec<_> = (0..count)
-        .map(|_| evaluator_transaction(config, &mut rng))
-        .collect();
-    for (c, k, closes) in evaluator_corners(config).into_iter().chain(random) {
-        let mut fd = ForwardDifferences::new(&c, k, word, &mut tally);
-        let pixels: Vec<Vec<i128>> = (0..pixel_count(k, closes))
-            .map(|_| vec![fd.step(&mut tally)])
-            .collect();
-        v.push(
-            vec![c.a, c.b, c.c, c.d, i128::from(k), i128::from(closes)],
-            pixels,
-        );
-    }
-    v
+    evaluator_vectors(
+        config,
+        ("fd_unit", "p"),
+        count,
+        seed,
+        |c, k, closes, tally| {
+            let mut fd = ForwardDifferences::new(c, k, word, tally);
+            (0..pixel_count(k, closes))
+                .map(|_| fd.step(tally))
+                .collect()
+        },
+    )
 }

@@ -169,14 +169,19 @@ pub(crate) fn pixel_count(k: u32, closes: bool) -> u32 {
     (1 << k) + u32::from(closes)
 }
 
-/// The corner transactions and `count` random ones (seeded) of the Horner unit, and
-/// the pixels the model computes of each.
-pub fn horner_vectors(config: &Config, count: usize, seed: u64) -> Vectors {
-    let word = config.internal_word();
+/// The vectors of evaluator `unit` (output port `port`): the corner transactions and
+/// `count` random ones (seeded), each with the pixels `pixels` computes of it.
+pub(crate) fn evaluator_vectors(
+    config: &Config,
+    (unit, port): (&str, &str),
+    count: usize,
+    seed: u64,
+    mut pixels: impl FnMut(&Coefficients, u32, bool, &mut Tally) -> Vec<i128>,
+) -> Vectors {
     let mut v = Vectors::new(
-        "horner_unit",
+        unit,
         evaluator_inputs(config),
-        vec![Port::new("rg", word.bits())],
+        vec![Port::new(port, config.internal_word().bits())],
     );
     let mut rng = SplitMix(seed);
     let mut tally = Tally::default();
@@ -184,17 +189,29 @@ pub fn horner_vectors(config: &Config, count: usize, seed: u64) -> Vectors {
         .map(|_| evaluator_transaction(config, &mut rng))
         .collect();
     for (c, k, closes) in evaluator_corners(config).into_iter().chain(random) {
-        let mut alu = Alu {
-            word,
-            tally: &mut tally,
-        };
-        let pixels: Vec<Vec<i128>> = (0..pixel_count(k, closes))
-            .map(|j| vec![horner_pixel(&mut alu, &c, j, k, None)])
-            .collect();
+        let out = pixels(&c, k, closes, &mut tally);
         v.push(
             vec![c.a, c.b, c.c, c.d, i128::from(k), i128::from(closes)],
-            pixels,
+            out.into_iter().map(|p| vec![p]),
         );
     }
     v
+}
+
+/// The corner transactions and `count` random ones (seeded) of the Horner unit, and
+/// the pixels the model computes of each.
+pub fn horner_vectors(config: &Config, count: usize, seed: u64) -> Vectors {
+    let word = config.internal_word();
+    evaluator_vectors(
+        config,
+        ("horner_unit", "rg"),
+        count,
+        seed,
+        |c, k, closes, tally| {
+            let mut alu = Alu { word, tally };
+            (0..pixel_count(k, closes))
+                .map(|j| horner_pixel(&mut alu, c, j, k, None))
+                .collect()
+        },
+    )
 }

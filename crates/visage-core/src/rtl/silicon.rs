@@ -16,14 +16,13 @@ use std::sync::{Arc, Mutex};
 
 use serde::Serialize;
 
-use crate::datapath::{Config, PhongDatapath, PhongError, PhongLight, phong_error};
+use crate::datapath::{Config, PhongDatapath, PhongError, phong_error};
 use crate::interval::{Eval, NodeSet};
 use crate::mesh::default_face::default_face;
 use crate::mesh::shapes::icosphere;
 use crate::metrics::{ErrorStats, compare};
 use crate::raster::RunKind;
 use crate::regions::{MeshContext, regions_of};
-use crate::render::Renderer;
 use crate::scene::Lighting;
 use crate::shading::{Shading, ShadingMode, SurfaceTerms};
 use crate::{Frame, Scene};
@@ -180,20 +179,6 @@ pub struct Workload {
     pub phong_vs_f64: PhongError,
 }
 
-/// Renders `scene` at `size`² with `shading`; also returns the intervals it logged.
-fn render_logged(
-    scene: &Scene,
-    size: u32,
-    shading: &Shading,
-) -> (Renderer, Vec<super::FaceInterval>) {
-    let mut renderer = Renderer::default();
-    renderer.render(scene, size, size, shading);
-    let log = Mutex::new(Vec::new());
-    let mut frame = Frame::new(0, 0, glam::Vec3::ZERO);
-    crate::shading::shade_logging(&renderer.raster, scene, shading, &mut frame, Some(&log));
-    (renderer, log.into_inner().unwrap_or_default())
-}
-
 /// Measures workload `kind` with `config` and cubic node set `set`.
 pub fn measure_workload(kind: WorkloadKind, config: &Config, set: NodeSet) -> Workload {
     let scene = kind.scene();
@@ -214,11 +199,19 @@ pub fn measure_workload(kind: WorkloadKind, config: &Config, set: NodeSet) -> Wo
     };
     let reference = crate::render(&scene, size, size, phong.clone());
     let covered = reference.covered_px.max(1) as f64;
-    let fd_shading = datapath(Eval::Fd, phong.interval);
-    let (fd, intervals) = render_logged(&scene, size, &fd_shading);
-    let horner = crate::render(&scene, size, size, datapath(Eval::Horner, phong.interval));
+    // Every mode shades the reference's raster (the picture does not depend on it).
+    let shade = |shading: &Shading, log: Option<&Mutex<Vec<super::FaceInterval>>>| {
+        let mut frame = Frame::new(0, 0, glam::Vec3::ZERO);
+        let (counts, _) =
+            crate::shading::shade_logging(&reference.raster, &scene, shading, &mut frame, log);
+        (frame, counts)
+    };
+    let log = Mutex::new(Vec::new());
+    let (fd, fd_counts) = shade(&datapath(Eval::Fd, phong.interval), Some(&log));
+    let intervals = log.into_inner().unwrap_or_default();
+    let (horner, horner_counts) = shade(&datapath(Eval::Horner, phong.interval), None);
     // Intervals of one pixel: every covered pixel through the Phong unit.
-    let every_pixel = crate::render(&scene, size, size, datapath(Eval::Fd, 1));
+    let (every_pixel, _) = shade(&datapath(Eval::Fd, 1), None);
     // Each interval is logged twice, diffuse and specular.
     let interval_px: usize = intervals
         .iter()
@@ -230,8 +223,6 @@ pub fn measure_workload(kind: WorkloadKind, config: &Config, set: NodeSet) -> Wo
         .filter(|&i| band.rows.triangle[i] != crate::raster::NO_TRIANGLE)
         .map(|i| band.normal(i).to_array().map(f64::from))
         .collect();
-    let lights: Vec<PhongLight> = unit.lights.clone();
-    let shininess = f64::from(scene.material.n);
     Workload {
         kind,
         name: kind.name(),
@@ -240,14 +231,14 @@ pub fn measure_workload(kind: WorkloadKind, config: &Config, set: NodeSet) -> Wo
         runs: kind.runs(),
         lights: scene.lights.len(),
         shininess: scene.material.n,
-        phong_per_px: fd.counts.exact_evals as f64 / covered,
+        phong_per_px: fd_counts.exact_evals as f64 / covered,
         mean_interval_px: interval_px as f64 / intervals.len().max(1) as f64,
-        horner_cycles_per_px: horner.counts.datapath_cycles as f64 / covered,
+        horner_cycles_per_px: horner_counts.datapath_cycles as f64 / covered,
         phong_seq_cycles: unit.sequential_cycles_per_pixel(),
-        phong_image: compare(&every_pixel.frame, &reference.frame).into(),
-        fd_image: compare(&fd.frame, &reference.frame).into(),
-        horner_image: compare(&horner.frame, &reference.frame).into(),
-        phong_vs_f64: phong_error(&unit, &lights, shininess, &normals),
+        phong_image: compare(&every_pixel, &reference.frame).into(),
+        fd_image: compare(&fd, &reference.frame).into(),
+        horner_image: compare(&horner, &reference.frame).into(),
+        phong_vs_f64: phong_error(&unit, &unit.lights, f64::from(scene.material.n), &normals),
     }
 }
 

@@ -80,12 +80,8 @@ pub(crate) fn poly_row<'c, 'd, 'o>(
     let range = g.covered_range(row);
     match plan_row(ctx, done, row, &mut s.plan) {
         RowPlanKind::Empty => return,
-        RowPlanKind::Exact if !ctx.phong_units.is_empty() => {
-            hardware_row(ctx, done, row, range, out, s, counts);
-            return;
-        }
         RowPlanKind::Exact => {
-            exact_row(ctx, done, range, out, counts);
+            exact_row(ctx, done, row, range, out, s, counts);
             return;
         }
         RowPlanKind::Planned => {}
@@ -146,80 +142,36 @@ pub(crate) fn poly_row<'c, 'd, 'o>(
             end += s.plan.runs[k].len as usize;
             k += 1;
         }
-        if direct && !ctx.phong_units.is_empty() {
-            hardware_pixels(ctx, done, row_start, x0..end, s);
-            combine_run(ctx, g, row_start + x0, x0, end - x0, channels, s, out);
-            counts.accumulate(&direct_ops.times((end - x0) as u64));
-            counts.datapath_cycles += ctx.phong_cycles * (end - x0) as u64;
-        } else if direct {
-            exact_segment(ctx, done, row_start + x0..row_start + end, out);
-            counts.accumulate(&direct_ops.times((end - x0) as u64));
-            if let Some(hw) = datapath.as_ref().filter(|hw| !hw.float) {
-                counts.datapath_cycles += hw.phong_cycles * (end - x0) as u64;
-            }
+        if direct {
+            exact_stretch(ctx, done, row_start, x0..end, &direct_ops, s, out, counts);
         } else {
             combine_run(ctx, g, row_start + x0, x0, end - x0, channels, s, out);
         }
     }
 }
 
-/// The `datapath` mode's whole-row exact shading: every covered pixel of G-buffer
-/// range `range` through the bit-accurate Phong unit.
-fn hardware_row(
-    ctx: &ShadeContext<'_>,
-    done: &BandDone<'_>,
-    row: u32,
-    range: std::ops::Range<usize>,
-    out: &mut FrameBand<'_>,
-    s: &mut PolyScratch,
-    counts: &mut OpCounts,
-) {
-    let g = &done.rows;
-    let row_start = row as usize * g.width as usize;
-    let channels = if ctx.surface.grey { 1 } else { 3 };
-    let ops = exact_ops(
-        Lobe::Blinn,
-        Power::of(ctx.surface.shininess),
-        ctx.surface.lights.len(),
-        true,
-    );
-    let mut x = range.start;
-    while x < range.end {
-        if g.triangle[x] == crate::raster::NO_TRIANGLE {
-            x += 1;
-            continue;
-        }
-        let start = x;
-        while x < range.end && g.triangle[x] != crate::raster::NO_TRIANGLE {
-            x += 1;
-        }
-        let local = start - row_start..x - row_start;
-        hardware_pixels(ctx, done, row_start, local.clone(), s);
-        combine_run(ctx, g, start, local.start, local.len(), channels, s, out);
-        counts.accumulate(&ops.times(local.len() as u64));
-        counts.datapath_cycles += ctx.phong_cycles * local.len() as u64;
-    }
-}
-
-/// The bit-accurate Phong unit's diffuse and specular intensities of every node (all
-/// channels of one light group), as the hardware shades them.
+/// The bit-accurate Phong unit's diffuse and specular intensities of every node, per
+/// channel of one light group (channel 0 alone where the lights are grey).
 fn hardware_nodes(units: &[crate::datapath::PhongDatapath], s: &mut PolyScratch) {
     let n = s.plan.node_x.len();
-    for plane in s.node_d.iter_mut().chain(s.node_s.iter_mut()) {
+    for plane in s.node_d[..units.len()]
+        .iter_mut()
+        .chain(s.node_s[..units.len()].iter_mut())
+    {
         plane.resize(n.max(plane.len()), 0.0);
     }
     let mut tally = crate::datapath::Tally::default();
     for i in 0..n {
         let normal = [0, 1, 2].map(|a| f64::from(s.node_n[a][i]));
-        for c in 0..3 {
-            let [d, sp] = units[c.min(units.len() - 1)].shade(normal, &mut tally);
+        for (c, unit) in units.iter().enumerate() {
+            let [d, sp] = unit.shade(normal, &mut tally);
             s.node_d[c][i] = d as f32;
             s.node_s[c][i] = sp as f32;
         }
     }
 }
 
-/// The bit-accurate Phong unit's intensities (all lights, every channel) of the
+/// The bit-accurate Phong unit's intensities (all lights, per channel of the units) of the
 /// covered pixels at row positions `xs` (row starting at G-buffer index `row_start`),
 /// into the pixel planes.
 fn hardware_pixels(
@@ -236,12 +188,13 @@ fn hardware_pixels(
         done.normals_into(row_start + xs.start..row_start + xs.end, [nx, ny, nz]);
     }
     let mut tally = crate::datapath::Tally::default();
+    let channels = ctx.phong_units.first().map_or(0, Vec::len);
     for (j, x) in xs.enumerate() {
         let n = [0, 1, 2].map(|a| f64::from(normal[a][j]));
-        for c in 0..3 {
+        for c in 0..channels {
             let (mut d, mut sp) = (0.0, 0.0);
             for units in &ctx.phong_units {
-                let [ud, us] = units[c.min(units.len() - 1)].shade(n, &mut tally);
+                let [ud, us] = units[c].shade(n, &mut tally);
                 d += ud;
                 sp += us;
             }
@@ -251,12 +204,15 @@ fn hardware_pixels(
     }
 }
 
-/// Exact shading of every covered pixel of G-buffer range `range`, as the exact mode.
+/// Exact shading of every covered pixel of G-buffer range `range` (band-relative row
+/// `row`), as the exact mode.
 fn exact_row(
     ctx: &ShadeContext<'_>,
     done: &BandDone<'_>,
+    row: u32,
     range: std::ops::Range<usize>,
     out: &mut FrameBand<'_>,
+    s: &mut PolyScratch,
     counts: &mut OpCounts,
 ) {
     let ops = exact_ops(
@@ -266,6 +222,7 @@ fn exact_row(
         true,
     );
     let g = &done.rows;
+    let row_start = row as usize * g.width as usize;
     let mut x = range.start;
     while x < range.end {
         if g.triangle[x] == crate::raster::NO_TRIANGLE {
@@ -276,9 +233,52 @@ fn exact_row(
         while x < range.end && g.triangle[x] != crate::raster::NO_TRIANGLE {
             x += 1;
         }
-        exact_segment(ctx, done, start..x, out);
-        counts.accumulate(&ops.times((x - start) as u64));
+        exact_stretch(
+            ctx,
+            done,
+            row_start,
+            start - row_start..x - row_start,
+            &ops,
+            s,
+            out,
+            counts,
+        );
     }
+}
+
+/// Exact shading of the covered row positions `xs` (the row starts at G-buffer index
+/// `row_start`), each costing `ops`: in the `datapath` mode on its bit-accurate Phong
+/// unit (and its cycles), else in float straight to the output.
+#[allow(clippy::too_many_arguments)]
+fn exact_stretch(
+    ctx: &ShadeContext<'_>,
+    done: &BandDone<'_>,
+    row_start: usize,
+    xs: std::ops::Range<usize>,
+    ops: &OpCounts,
+    s: &mut PolyScratch,
+    out: &mut FrameBand<'_>,
+    counts: &mut OpCounts,
+) {
+    let n = xs.len();
+    if ctx.phong_units.is_empty() {
+        exact_segment(ctx, done, row_start + xs.start..row_start + xs.end, out);
+    } else {
+        let channels = if ctx.surface.grey { 1 } else { 3 };
+        hardware_pixels(ctx, done, row_start, xs.clone(), s);
+        combine_run(
+            ctx,
+            &done.rows,
+            row_start + xs.start,
+            xs.start,
+            n,
+            channels,
+            s,
+            out,
+        );
+        counts.datapath_cycles += ctx.phong_cycles * n as u64;
+    }
+    counts.accumulate(&ops.times(n as u64));
 }
 
 /// Exact shading of G-buffer pixels `r` (all covered) straight to the output.
@@ -359,7 +359,7 @@ pub(crate) fn exact_nodes(
         ];
         for units in &ctx.phong_units {
             hardware_nodes(units, &mut s);
-            for c in 0..3 {
+            for c in 0..units.len() {
                 for i in 0..n {
                     sum[0][c][i] += s.node_d[c][i];
                     sum[1][c][i] += s.node_s[c][i];
