@@ -170,7 +170,22 @@ pub fn run(args: &RtlArgs) -> anyhow::Result<()> {
         let dir = out.join("cosim").join(simulator.to_string());
         std::fs::create_dir_all(&dir).with_context(|| format!("cannot write {}", dir.display()))?;
         for (modules, vectors) in unit_vectors(&config, args.nodes, args.eval, &phong, count) {
-            match run_cosim(simulator, &modules, &vectors, &dir) {
+            eprint!(
+                "co-simulating {} on {simulator} ({} transactions, {} outputs)… ",
+                vectors.unit,
+                vectors.transactions.len(),
+                vectors.expected.len()
+            );
+            let outcome = run_cosim(simulator, &modules, &vectors, &dir);
+            eprintln!(
+                "{}",
+                match &outcome {
+                    Ok(Outcome::Passed(c)) => format!("passed, {:.1} s", c.wall_s),
+                    Ok(skipped) => skipped.to_string(),
+                    Err(_) => "failed".into(),
+                }
+            );
+            match outcome {
                 Ok(Outcome::Passed(c)) => {
                     let _ = writeln!(
                         table,

@@ -257,7 +257,9 @@ mod tests {
         horner_vectors, top_vectors, units,
     };
 
-    /// A narrow word, the default, a 40-bit-fraction word and a wrapping one.
+    /// The narrowest words `Config` allows (a 4-bit input, a 3-bit output), a narrow
+    /// word, the default, the widest (40 fraction bits: a 50-bit internal word) and a
+    /// wrapping one.
     fn configs() -> Vec<Config> {
         let with = |in_bits, frac_bits, out_bits, overflow| Config {
             in_bits,
@@ -267,6 +269,7 @@ mod tests {
             ..Config::default()
         };
         vec![
+            with(2, 4, 1, Overflow::Saturate),
             with(6, 4, 5, Overflow::Saturate),
             Config::default(),
             with(24, 40, 24, Overflow::Saturate),
@@ -336,7 +339,7 @@ mod tests {
                 let modules = units(&config, set, eval);
                 let vectors = top_vectors(&config, set, eval, 1000, 17);
                 check(Simulator::Icarus, &modules, &vectors);
-                if (i == 0 && set == NodeSet::Set1) || (i == 2 && eval == Eval::Horner) {
+                if (i == 1 && set == NodeSet::Set1) || (i == 3 && eval == Eval::Horner) {
                     check(Simulator::Verilator, &modules, &vectors);
                 }
             }
@@ -426,6 +429,55 @@ mod more_tests {
                 match run_cosim(Simulator::Icarus, &modules, &vectors, dir.path()) {
                     Ok(outcome) => println!("face, {s}: {outcome}"),
                     Err(e) => panic!("{e}"),
+                }
+            }
+        }
+    }
+
+    /// The scans of `../shared/assets/scans` (read there, never copied), where present:
+    /// every interval of each at 512² through the top, on Verilator (their interval
+    /// counts make Icarus slow).
+    #[test]
+    fn the_top_shades_every_interval_of_the_scans_as_the_model() {
+        let config = Config::default();
+        let root =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets/scans");
+        for scan in [
+            "leeperrysmith/LeePerrySmith.obj",
+            "ict/ict_face_head_skin.obj",
+        ] {
+            let path = root.join(scan);
+            if !path.exists() {
+                eprintln!("SKIPPED: {} is absent", path.display());
+                continue;
+            }
+            let mesh = std::sync::Arc::new(crate::Mesh::load(&path).expect("the scan loads"));
+            let mut scene = crate::Scene::new(std::sync::Arc::clone(&mesh));
+            if let Ok((labels, _)) =
+                crate::regions::regions_of(&crate::regions::MeshContext::new(mesh))
+            {
+                scene.labels = std::sync::Arc::new(labels.into_ids());
+            }
+            let eval = Eval::Fd;
+            let intervals = crate::rtl::scene_intervals(&scene, &config, NodeSet::Set1, eval, 512);
+            assert!(
+                intervals.len() > 1000,
+                "{scan}: {} intervals",
+                intervals.len()
+            );
+            let mut sets: Vec<NodeSet> = intervals.iter().map(|i| i.set).collect();
+            sets.dedup();
+            for s in sets {
+                let vectors = top_face_vectors(&config, s, eval, &intervals);
+                let dir = tempfile::tempdir().expect("temporary directory");
+                match run_cosim(
+                    Simulator::Verilator,
+                    &units(&config, s, eval),
+                    &vectors,
+                    dir.path(),
+                ) {
+                    Ok(outcome) => println!("{scan}, {s}: {outcome}"),
+                    Err(e) => panic!("{scan}: {e}"),
                 }
             }
         }

@@ -50,8 +50,7 @@ pub(crate) fn log_intervals(
 
 /// Every interval of the default face (front view, two-point lighting, its committed
 /// regions) rendered at `size_px`² in the `datapath` mode with `config`, node set
-/// `set` for cubic intervals and `eval`; sorted, so the order does not depend on the
-/// threads.
+/// `set` for cubic intervals and `eval` ([`scene_intervals`]).
 pub fn face_intervals(
     config: &Config,
     set: NodeSet,
@@ -63,15 +62,28 @@ pub fn face_intervals(
     if let Ok((labels, _)) = regions_of(&MeshContext::new(mesh)) {
         scene.labels = Arc::new(labels.into_ids());
     }
+    scene_intervals(&scene, config, set, eval, size_px)
+}
+
+/// Every interval of `scene` rendered at `size_px`² in the `datapath` mode with
+/// `config`, node set `set` for cubic intervals and `eval`; sorted, so the order does
+/// not depend on the threads.
+pub fn scene_intervals(
+    scene: &Scene,
+    config: &Config,
+    set: NodeSet,
+    eval: Eval,
+    size_px: u32,
+) -> Vec<FaceInterval> {
     let mut shading = Shading::new(ShadingMode::Datapath);
     shading.datapath = *config;
     shading.nodes = set;
     shading.eval = eval;
     let mut renderer = Renderer::default();
-    renderer.render(&scene, size_px, size_px, &shading);
+    renderer.render(scene, size_px, size_px, &shading);
     let log = Mutex::new(Vec::new());
     let mut frame = Frame::new(0, 0, glam::Vec3::ZERO);
-    crate::shading::shade_logging(&renderer.raster, &scene, &shading, &mut frame, Some(&log));
+    crate::shading::shade_logging(&renderer.raster, scene, &shading, &mut frame, Some(&log));
     let mut intervals = log.into_inner().unwrap_or_default();
     intervals.sort_by(|a, b| {
         let key = |i: &FaceInterval| (i.set as u8, i.k, i.closes);

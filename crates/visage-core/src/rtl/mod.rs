@@ -28,7 +28,7 @@ use std::path::{Path, PathBuf};
 pub use coefficients::{coefficient_logic, coefficient_unit, coefficient_vectors};
 pub use cosim::{Cosim, CosimError, Outcome, Simulator, run_cosim};
 pub(crate) use face::log_intervals;
-pub use face::{FaceInterval, face_intervals};
+pub use face::{FaceInterval, face_intervals, scene_intervals};
 pub use fd::{MAX_K, fd_unit, fd_vectors};
 pub use horner::{horner_unit, horner_vectors};
 pub use phong::{PhongForm, phong_vectors, phong_verilog};
