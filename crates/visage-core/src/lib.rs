@@ -9,6 +9,7 @@ pub mod anthropometry;
 pub mod color;
 pub mod compare;
 pub mod datapath;
+pub mod face;
 pub mod frame;
 pub mod heatmap;
 pub mod inspect;

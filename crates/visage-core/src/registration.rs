@@ -182,7 +182,7 @@ fn vertex_normals<'a>(context: &MeshContext, normals: &'a [Vec3]) -> Option<&'a 
 }
 
 /// The barycentric weights of `q` in triangle `abc` (q on its plane).
-fn barycentric(q: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Vec3 {
+pub(crate) fn barycentric(q: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Vec3 {
     let (v0, v1, v2) = (b - a, c - a, q - a);
     let (d00, d01, d11) = (v0.dot(v0), v0.dot(v1), v1.dot(v1));
     let (d20, d21) = (v2.dot(v0), v2.dot(v1));

@@ -18,6 +18,31 @@ pub const DEFAULT_FACE_UNIT_MM: f32 = 100.0;
 /// Name shown for the default face where a path would be.
 pub const DEFAULT_FACE_NAME: &str = "default face (MakeHuman, CC0)";
 
+/// For each vertex of the default face's OBJ text, in file order, the vertex of the
+/// loaded mesh at its position: the loader numbers vertices as the faces first use
+/// them, while data made from the file itself (the template's inner surfaces, the
+/// benchmark faces' morph targets) is indexed in file order.
+pub fn file_vertex_order() -> &'static [u32] {
+    static ORDER: OnceLock<Vec<u32>> = OnceLock::new();
+    ORDER.get_or_init(|| {
+        let mesh = default_face();
+        let index = crate::regions::VertexIndex::new(&mesh.positions);
+        DEFAULT_FACE_OBJ
+            .lines()
+            .filter_map(|l| l.strip_prefix("v "))
+            .map(|l| {
+                let mut c = l.split_whitespace().map(|x| x.parse::<f32>().unwrap_or(f32::NAN));
+                let p = glam::Vec3::new(
+                    c.next().unwrap_or(f32::NAN),
+                    c.next().unwrap_or(f32::NAN),
+                    c.next().unwrap_or(f32::NAN),
+                );
+                index.nearest(p).map_or(u32::MAX, |(v, _)| v as u32)
+            })
+            .collect()
+    })
+}
+
 /// The default face mesh, parsed once and cloned.
 pub fn default_face() -> Mesh {
     static FACE: OnceLock<Mesh> = OnceLock::new();

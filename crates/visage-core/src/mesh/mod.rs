@@ -134,6 +134,20 @@ impl Mesh {
         validate::finish(path, raw)
     }
 
+    /// A mesh of `triangles` over `positions` (in units of `unit_mm` millimetres), with
+    /// angle-weighted vertex normals and one plain material: for meshes made in code.
+    pub fn from_triangles(
+        name: &str,
+        positions: Vec<Vec3>,
+        triangles: Vec<[u32; 3]>,
+        unit_mm: f32,
+    ) -> Mesh {
+        let normals = angle_weighted_normals(&positions, &triangles);
+        let mut mesh = shapes::assemble(name, positions, normals, triangles);
+        mesh.unit_mm = unit_mm;
+        mesh
+    }
+
     /// Number of vertices.
     pub fn vertex_count(&self) -> usize {
         self.positions.len()

@@ -4,7 +4,8 @@ use glam::{Vec2, Vec3};
 
 use super::{LoadStats, Mesh, MeshGroup, SurfaceMaps};
 
-fn assemble(
+/// A mesh of the given parts with one plain material, in millimetres.
+pub(crate) fn assemble(
     name: &str,
     positions: Vec<Vec3>,
     normals: Vec<Vec3>,

@@ -1,0 +1,450 @@
+//! The dense registration of the template to a scan, after MeshMonk (White et al.,
+//! *Sci. Rep.* 9 (2019) 6085): a similarity start found without landmarks, then a
+//! non-rigid fit from stiff to supple with symmetric correspondences (each template
+//! vertex to its closest scan point, and scan points to their closest template point),
+//! rejected at the scan's borders and holes, where normals disagree, on the template's
+//! inner surfaces and beyond a reach that shrinks as the fit settles. The result is
+//! each template vertex's point on the scan (triangle and barycentric weights), its
+//! residual, and a quality figure that says when not to trust it.
+
+use std::sync::OnceLock;
+
+use glam::Vec3;
+use rayon::prelude::*;
+
+use super::deform::{DeformError, Deformer, Pull};
+use super::parts::align_parts;
+use super::rigid::{RigidError, RigidReport, ScanCloud, Similarity, rigid_start};
+use super::template::{SurfacePoint, Template};
+use crate::anthropometry::LandmarkId;
+use crate::mesh::angle_weighted_normals;
+use crate::regions::{MeshContext, border_vertices};
+use crate::registration::{Surface, barycentric};
+
+/// Debugging: the true positions of the template's vertices on the scan.
+pub static DEBUG_TRUTH: OnceLock<Vec<Vec3>> = OnceLock::new();
+
+/// What the fit may be told besides the scan.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FitOptions {
+    /// Landmarks placed by hand: the template's landmark and where it lies on the
+    /// scan (mm). The fit passes through them.
+    pub constraints: Vec<(LandmarkId, Vec3)>,
+}
+
+/// How far to trust a fit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FitQuality {
+    /// The share of the template's face (its outer face vertices) whose closest scan
+    /// point is within 2 mm at the end.
+    pub coverage: f32,
+    /// RMS distance of those to the scan, mm.
+    pub rms_mm: f32,
+    /// The template's scale on the scan (the face's size against the template's).
+    pub scale: f32,
+    /// Whether the fit can be relied on: coverage, residual, scale and the rigid
+    /// start's agreement all in their bounds; `notes` says which is not.
+    pub reliable: bool,
+    /// What is doubtful, in words.
+    pub notes: Vec<String>,
+}
+
+/// The template registered to a scan.
+#[derive(Clone, Debug)]
+pub struct FaceFit {
+    /// The rigid start (template → scan, mm).
+    pub start: Similarity,
+    /// How the start was found.
+    pub rigid: RigidReport,
+    /// The template's vertices after the fit, on the scan (mm, the scan's axes).
+    pub fitted_mm: Vec<Vec3>,
+    /// Each template vertex's point on the scan's surface, where the scan has one near
+    /// (`None` on inner surfaces and where the scan has a hole or ends).
+    pub on_scan: Vec<Option<SurfacePoint>>,
+    /// Each template vertex's distance to the scan, mm (infinite where `on_scan` is
+    /// `None`).
+    pub residual_mm: Vec<f32>,
+    /// Whether the scan's normals point inward (its triangles wound the other way): the
+    /// fit flipped them.
+    pub normals_flipped: bool,
+    /// How far to trust it.
+    pub quality: FitQuality,
+}
+
+/// Why a face could not be fitted.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum FitError {
+    /// No rigid start.
+    #[error(transparent)]
+    Rigid(#[from] RigidError),
+    /// The equations failed.
+    #[error(transparent)]
+    Deform(#[from] DeformError),
+}
+
+/// The stiffness schedule (α², from stiff to supple) with iterations at each, and the
+/// correspondences' reach (mm, before scaling).
+const SCHEDULE: [(f64, usize, f32); 8] = [
+    (3000.0, 3, 12.0),
+    (1000.0, 3, 10.0),
+    (300.0, 3, 8.0),
+    (100.0, 3, 6.0),
+    (30.0, 3, 5.0),
+    (10.0, 3, 4.0),
+    (3.0, 3, 4.0),
+    (1.0, 3, 4.0),
+];
+
+/// The most scan points that pull on the template (a subsample of a dense scan).
+const MAX_PULLING_POINTS: usize = 8000;
+
+/// The most scan points the rigid start matches against.
+const MAX_RIGID_POINTS: usize = 30_000;
+
+fn deformer() -> Result<&'static Deformer, FitError> {
+    static DEFORMER: OnceLock<Result<Deformer, DeformError>> = OnceLock::new();
+    DEFORMER
+        .get_or_init(|| Deformer::new(Template::get().context().topology()))
+        .as_ref()
+        .map_err(|e| FitError::Deform(e.clone()))
+}
+
+/// The scan's unit vertex normals: its own, or computed where it has none per vertex.
+fn scan_normals(context: &MeshContext) -> Vec<Vec3> {
+    let mesh = context.mesh();
+    if mesh.normals.len() == mesh.positions.len() {
+        mesh.normals.clone()
+    } else {
+        angle_weighted_normals(&context.topology().positions_mm, &mesh.triangles)
+    }
+}
+
+/// A correspondence's weight at distance `d` within `reach`: Tukey's biweight.
+fn biweight(d: f32, reach: f32) -> f32 {
+    let x = d / reach;
+    if x >= 1.0 {
+        0.0
+    } else {
+        (1.0 - x * x) * (1.0 - x * x)
+    }
+}
+
+/// Fits the template to `context`'s mesh.
+pub fn fit(context: &MeshContext, options: &FitOptions) -> Result<FaceFit, FitError> {
+    let template = Template::get();
+    let deformer = deformer()?;
+    let mut normals = scan_normals(context);
+    let cloud = ScanCloud::of(context, &normals, MAX_RIGID_POINTS);
+    let (start, rigid) = rigid_start(template, &cloud)?;
+    // A scan wound inside out has inward normals: seen against the template's.
+    let flipped = {
+        let tn = &template.context().mesh().normals;
+        let agreement: f32 = template
+            .face_vertices()
+            .iter()
+            .step_by(7)
+            .filter_map(|&v| {
+                let p = start.apply(template.positions_mm()[v as usize]);
+                let (q, d) = context.index().nearest(p)?;
+                (d < 4.0).then(|| start.turn(tn[v as usize]).dot(normals[q]))
+            })
+            .sum();
+        agreement < 0.0
+    };
+    if flipped {
+        for n in &mut normals {
+            *n = -*n;
+        }
+    }
+    let scan = Surface::of_positions(context, &context.topology().positions_mm, &normals);
+    let rest: Vec<Vec3> = template
+        .positions_mm()
+        .iter()
+        .map(|p| start.apply(*p))
+        .collect();
+    let scale = start.scale;
+    // The scan points that may pull: near the placed template.
+    let pulling: Vec<(Vec3, Vec3)> = {
+        let positions = &context.topology().positions_mm;
+        let step = positions.len().div_ceil(MAX_PULLING_POINTS * 3).max(1);
+        let near = crate::regions::VertexIndex::new(&rest);
+        let candidates: Vec<(Vec3, Vec3)> = positions
+            .iter()
+            .zip(&normals)
+            .step_by(step)
+            .filter(|(p, _)| near.nearest(**p).is_some_and(|(_, d)| d < 25.0 * scale))
+            .map(|(p, n)| (*p, *n))
+            .collect();
+        let keep = candidates.len().div_ceil(MAX_PULLING_POINTS).max(1);
+        candidates.into_iter().step_by(keep).collect()
+    };
+    let triangles = template.triangles();
+    let constraints: Vec<(SurfacePoint, Vec3)> = options
+        .constraints
+        .iter()
+        .filter_map(|(id, p)| Some((template.landmark(*id)?, *p)))
+        .collect();
+    if let Some(truth) = DEBUG_TRUTH.get() {
+        let face = template.face_vertices();
+        let mut e: Vec<f32> = face.iter().map(|&v| rest[v as usize].distance(truth[v as usize])).collect();
+        e.sort_by(f32::total_cmp);
+        eprintln!("rigid corr err median {:.2} p90 {:.2} max {:.2}", e[e.len()/2], e[e.len()*9/10], e[e.len()-1]);
+    }
+    let mut x = align_parts(template, deformer, &cloud, start)?;
+    if let Some(truth) = DEBUG_TRUTH.get() {
+        let face = template.face_vertices();
+        let mut e: Vec<f32> = face.iter().map(|&v| x[v as usize].distance(truth[v as usize])).collect();
+        e.sort_by(f32::total_cmp);
+        eprintln!("parts corr err median {:.2} p90 {:.2} max {:.2}", e[e.len()/2], e[e.len()*9/10], e[e.len()-1]);
+    }
+    // Where the template's openings' rims belong: the scan's holes' rims and narrow
+    // creases near them.
+    let rims: Vec<Vec3> = template.rim_vertices().iter().map(|&v| x[v as usize]).collect();
+    let scan_rims = scan_features(context, &normals, &rims, 12.0 * scale);
+    let scan_rim_index = crate::regions::VertexIndex::new(&scan_rims);
+    for &(alpha2, iterations, reach) in &SCHEDULE {
+        let reach = reach * scale;
+        for _ in 0..iterations {
+            let tn = angle_weighted_normals(&x, triangles);
+            let targets: Vec<Option<(Vec3, f32)>> = (0..x.len())
+                .into_par_iter()
+                .map(|i| {
+                    if template.is_inner(i) {
+                        return None;
+                    }
+                    let (q, _) = closest_valid(&scan, x[i], tn[i], reach)?;
+                    Some((q, biweight(q.distance(x[i]), reach)))
+                })
+                .collect();
+            // The template's rims onto the scan's holes' rims, both ways.
+            let mut targets = targets;
+            let rim_weight = 2.0;
+            if !scan_rims.is_empty() {
+                for &v in template.rim_vertices() {
+                    if let Some((b, d)) = scan_rim_index.nearest(x[v as usize])
+                        && d < reach
+                    {
+                        targets[v as usize] = Some((scan_rims[b], rim_weight * biweight(d, reach)));
+                    }
+                }
+            }
+            let surface = Surface::moved(template.context(), x.clone());
+            let mut pulls: Vec<Pull> = pulling
+                .par_iter()
+                .filter_map(|&(s, n)| {
+                    let (q, t) = surface.closest(s)?;
+                    let corners = triangles[t as usize];
+                    if corners.iter().any(|&k| template.is_inner(k as usize)) {
+                        return None;
+                    }
+                    let d = s - q;
+                    let face = surface.normal(t);
+                    let off = (d - face * d.dot(face)).length();
+                    if off > 1.0 || d.length() > reach || face.dot(n) < 0.5 {
+                        return None;
+                    }
+                    let [a, b, c] = corners.map(|k| x[k as usize]);
+                    let w = barycentric(q, a, b, c);
+                    Some(Pull {
+                        vertices: corners,
+                        weights: [w.x, w.y, w.z],
+                        target: s,
+                        weight: biweight(d.length(), reach)
+                            * (template.len() as f32 / pulling.len().max(1) as f32).min(1.0),
+                    })
+                })
+                .collect();
+            if !scan_rims.is_empty() {
+                let rims: Vec<Vec3> = template.rim_vertices().iter().map(|&v| x[v as usize]).collect();
+                let rim_index = crate::regions::VertexIndex::new(&rims);
+                for s in &scan_rims {
+                    if let Some((k, d)) = rim_index.nearest(*s)
+                        && d < reach
+                    {
+                        let v = template.rim_vertices()[k];
+                        pulls.push(Pull {
+                            vertices: [v, v, v],
+                            weights: [1.0, 0.0, 0.0],
+                            target: *s,
+                            weight: rim_weight * biweight(d, reach),
+                        });
+                    }
+                }
+            }
+            for (at, p) in &constraints {
+                pulls.push(Pull {
+                    vertices: triangles[at.triangle as usize],
+                    weights: at.barycentric.to_array(),
+                    target: *p,
+                    weight: 50.0,
+                });
+            }
+            let next = deformer.solve(alpha2, &rest, &targets, &pulls)?;
+            if let Some(truth) = DEBUG_TRUTH.get() {
+                let face = template.face_vertices();
+                let mut e: Vec<f32> = face.iter().map(|&v| next[v as usize].distance(truth[v as usize])).collect();
+                e.sort_by(f32::total_cmp);
+                eprintln!("a2 {alpha2:7.1} corr err median {:.2} p90 {:.2} max {:.2}", e[e.len()/2], e[e.len()*9/10], e[e.len()-1]);
+            }
+            let moved = x
+                .iter()
+                .zip(&next)
+                .map(|(a, b)| a.distance(*b))
+                .fold(0.0f32, f32::max);
+            x = next;
+            if moved < 0.02 {
+                break;
+            }
+        }
+    }
+    // Each template vertex's final place on the scan.
+    let tn = angle_weighted_normals(&x, triangles);
+    let ends: Vec<(Option<SurfacePoint>, f32)> = (0..x.len())
+        .into_par_iter()
+        .map(|i| {
+            if template.is_inner(i) {
+                return (None, f32::INFINITY);
+            }
+            let Some((q, t)) = closest_valid(&scan, x[i], tn[i], 5.0 * scale) else {
+                return (None, f32::INFINITY);
+            };
+            let corners = context.mesh().triangles[t as usize];
+            let [a, b, c] = corners.map(|k| context.topology().positions_mm[k as usize]);
+            (
+                Some(SurfacePoint {
+                    triangle: t,
+                    barycentric: barycentric(q, a, b, c),
+                }),
+                q.distance(x[i]),
+            )
+        })
+        .collect();
+    let (on_scan, residual_mm): (Vec<_>, Vec<_>) = ends.into_iter().unzip();
+    let quality = assess(template, &residual_mm, &start, &rigid, flipped);
+    Ok(FaceFit {
+        start,
+        rigid,
+        fitted_mm: x,
+        on_scan,
+        residual_mm,
+        normals_flipped: flipped,
+        quality,
+    })
+}
+
+/// The scan's feature points within `reach_mm` of `near`: the rims of its holes (border
+/// vertices), and where its mesh is fine enough to show them (edges under 1.2 mm),
+/// narrow creases: vertices lying over 0.3 mm behind the mean of the surface within
+/// 2 mm along their normal (closed lids and lips, the fold where lids meet an eyeball).
+fn scan_features(context: &MeshContext, normals: &[Vec3], near: &[Vec3], reach_mm: f32) -> Vec<Vec3> {
+    let positions = &context.topology().positions_mm;
+    let mesh = context.mesh();
+    let border = border_vertices(&mesh.triangles, positions.len());
+    let near_index = crate::regions::VertexIndex::new(near);
+    let step = (mesh.triangles.len() / 2000).max(1);
+    let mut edges: Vec<f32> = mesh
+        .triangles
+        .iter()
+        .step_by(step)
+        .map(|t| positions[t[0] as usize].distance(positions[t[1] as usize]))
+        .collect();
+    let mid = edges.len() / 2;
+    let fine = !edges.is_empty() && *edges.select_nth_unstable_by(mid, f32::total_cmp).1 <= 1.2;
+    (0..positions.len())
+        .into_par_iter()
+        .filter(|&v| near_index.nearest(positions[v]).is_some_and(|(_, d)| d < reach_mm))
+        .filter(|&v| {
+            if border[v] {
+                return true;
+            }
+            if !fine {
+                return false;
+            }
+            let around = context.index().within(positions[v], 2.0);
+            if around.len() < 6 {
+                return false;
+            }
+            let mean = around.iter().fold(Vec3::ZERO, |s, &u| s + positions[u]) / around.len() as f32;
+            normals[v].dot(mean - positions[v]) > 0.3
+        })
+        .map(|v| positions[v])
+        .collect()
+}
+
+/// The scan point closest to `p` (a template vertex with normal `n`) and its triangle,
+/// unless it is farther than `reach`, its normal turns from `n` by over 60°, or it lies
+/// on the scan's border with `p` beyond it (a hole, an open edge).
+fn closest_valid(scan: &Surface, p: Vec3, n: Vec3, reach: f32) -> Option<(Vec3, u32)> {
+    let (q, t) = scan.closest(p)?;
+    let d = p - q;
+    if d.length() > reach {
+        return None;
+    }
+    let nq = scan.normal_at(q, t);
+    if nq.dot(n) < 0.5 {
+        return None;
+    }
+    // The closest point off the plane's foot: p is beyond the surface's edge.
+    let face = scan.normal(t);
+    let off = (d - face * d.dot(face)).length();
+    (off < 1.0).then_some((q, t))
+}
+
+/// The fit's quality figures and what is doubtful.
+fn assess(
+    template: &Template,
+    residual_mm: &[f32],
+    start: &Similarity,
+    rigid: &RigidReport,
+    flipped: bool,
+) -> FitQuality {
+    let face = template.face_vertices();
+    let near: Vec<f32> = face
+        .iter()
+        .map(|&v| residual_mm[v as usize])
+        .filter(|d| *d <= 2.0)
+        .collect();
+    let coverage = near.len() as f32 / face.len().max(1) as f32;
+    let rms_mm = if near.is_empty() {
+        f32::INFINITY
+    } else {
+        (near.iter().map(|d| d * d).sum::<f32>() / near.len() as f32).sqrt()
+    };
+    let mut notes = Vec::new();
+    if coverage < 0.6 {
+        notes.push(format!(
+            "only {:.0} % of the template's face lies on the scan",
+            coverage * 100.0
+        ));
+    }
+    if rms_mm > 1.0 {
+        notes.push(format!("the fit's residual is {rms_mm:.2} mm RMS"));
+    }
+    if !(0.75..=1.35).contains(&start.scale) {
+        notes.push(format!(
+            "the face is {:.2} times the template's size: is the mesh's unit right?",
+            start.scale
+        ));
+    }
+    if let Some((share, d)) = rigid.runner_up
+        && share > rigid.inlier_share - 0.05
+    {
+        notes.push(format!(
+            "another pose fits almost as well ({:.0} % against {:.0} %, {d:.0} mm away)",
+            share * 100.0,
+            rigid.inlier_share * 100.0
+        ));
+    }
+    if flipped {
+        notes.push("the scan's normals point inward; they were flipped".to_string());
+    }
+    // A flipped scan is fitted as well as any: only the others make it unreliable.
+    let reliable = notes.len() == usize::from(flipped);
+    FitQuality {
+        coverage,
+        rms_mm,
+        scale: start.scale,
+        reliable,
+        notes,
+    }
+}
