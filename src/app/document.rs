@@ -289,16 +289,10 @@ impl Editable {
     }
 }
 
-/// The anthropometric landmarks located on `sculpt`'s original face (a few ms, even on
-/// a scan), or why they cannot be.
+/// The anthropometric landmarks located on `sculpt`'s original face (the template's fit,
+/// made when the face was opened), or why they cannot be.
 fn locate_on(sculpt: &Sculpt) -> Result<AnthroLandmarks, String> {
-    locate(
-        sculpt.context(),
-        sculpt.labels(),
-        &sculpt.landmarks,
-        sculpt.plane,
-    )
-    .map_err(|e| e.to_string())
+    locate(sculpt.context()).map_err(|e| e.to_string())
 }
 
 /// Applies a label edit as one undo step unless it changes nothing; whether it did.
@@ -438,7 +432,7 @@ impl Document {
 
     /// The same landmarks on the face as edited: each rides on its vertex.
     pub fn anthro_after(&self) -> Option<AnthroLandmarks> {
-        Some(self.anthro_before()?.on_mesh(&self.scene.mesh))
+        Some(self.anthro_before()?.on_mesh(self.sculpt.original(), &self.scene.mesh))
     }
 
     /// Every standard measurement before and after the edit (empty when the landmarks

@@ -14,7 +14,7 @@ use visage_core::compare::{
     Face, MaskPart, RegisterOptions, ScanComparison, ScanRegistration, compare_surfaces,
     mask_vertices, register_scan,
 };
-use visage_core::regions::{Labels, MeshContext, SymmetryPlane, segment};
+use visage_core::regions::{Labels, MeshContext, SymmetryPlane};
 
 use super::document::Document;
 use super::render_worker::panic_message;
@@ -109,9 +109,8 @@ fn compare(reference: &Reference, path: &Path) -> anyhow::Result<ScanResult> {
     let mesh = Mesh::load(path)?;
     let source = mesh.source.clone();
     let context = MeshContext::new(Arc::new(mesh));
-    let seg = segment(&context, None).with_context(|| source.clone())?;
     let scan_landmarks =
-        locate(&context, &seg.labels, &seg.landmarks, seg.plane).with_context(|| source.clone())?;
+        locate(&context).with_context(|| source.clone())?;
     let original = Face::of(&reference.context, &reference.landmarks);
     let scan = Face::of(&context, &scan_landmarks);
     let mask = mask_vertices(

@@ -261,7 +261,7 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
     let mesh = context.mesh();
     let (labels, plane) = (sculpt.labels().clone(), sculpt.plane);
     let located =
-        locate(&context, &labels, &sculpt.landmarks, plane).with_context(|| mesh.source.clone())?;
+        locate(&context).with_context(|| mesh.source.clone())?;
     // A session's hand-placed landmarks over the located ones, then a file's over both.
     let mut landmarks = sculpt.placements.over(&located);
     if let Some(path) = &args.landmarks {
@@ -270,7 +270,7 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
             .extend(read_landmark_file(path, mesh.unit_mm)?.points);
     }
     let edited = from_session.then(|| sculpt.edited_mesh());
-    let after = edited.as_ref().map(|m| landmarks.on_mesh(m));
+    let after = edited.as_ref().map(|m| landmarks.on_mesh(mesh, m));
     let changes = compare_measurements(&landmarks, after.as_ref().unwrap_or(&landmarks), plane);
     print!("{}", table(&mesh.source, &landmarks));
     print!("{}", measurement_table(&changes, after.is_some()));

@@ -84,7 +84,7 @@ fn open(mesh: Mesh, landmarks_file: Option<&Path>) -> anyhow::Result<Scan> {
     let context = MeshContext::new(Arc::new(mesh));
     let seg = segment(&context, None).with_context(|| source.clone())?;
     let mut landmarks =
-        locate(&context, &seg.labels, &seg.landmarks, seg.plane).with_context(|| source.clone())?;
+        locate(&context).with_context(|| source.clone())?;
     if let Some(path) = landmarks_file {
         let given = super::analyze::read_landmark_file(path, context.mesh().unit_mm)?;
         landmarks.points.extend(given.points);
@@ -227,7 +227,9 @@ pub fn run(args: &CompareScansArgs) -> anyhow::Result<()> {
         })?;
     // With a session, the simulated face is the reference of the main comparison.
     let edited = sculpt.as_ref().map(|s| (s.edited_mesh(), s));
-    let edited_landmarks = edited.as_ref().map(|(m, _)| a.landmarks.on_mesh(m));
+    let edited_landmarks = edited
+        .as_ref()
+        .map(|(m, _)| a.landmarks.on_mesh(a.context.mesh(), m));
     let simulated = match (&sculpt, &edited_landmarks) {
         (Some(s), Some(l)) => Some(Face {
             context: &a.context,

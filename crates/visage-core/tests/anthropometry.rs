@@ -10,6 +10,7 @@ use visage_core::anthropometry::{
 };
 use visage_core::mesh::Mesh;
 use visage_core::regions::{MeshContext, SymmetryPlane, segment};
+use visage_core::registration::Surface;
 
 struct Located {
     name: String,
@@ -21,7 +22,7 @@ struct Located {
 fn located(name: &str, mesh: Mesh) -> Located {
     let context = MeshContext::new(Arc::new(mesh));
     let seg = segment(&context, None).expect("a face");
-    let landmarks = locate(&context, &seg.labels, &seg.landmarks, seg.plane).expect("landmarks");
+    let landmarks = locate(&context).expect("landmarks");
     eprintln!("{name}:");
     for (id, l) in &landmarks.points {
         let p = l.position * landmarks.unit_mm;
@@ -70,16 +71,16 @@ fn faces() -> Vec<Located> {
 #[test]
 fn midline_landmarks_lie_on_the_surface_on_the_midline_in_order() {
     for face in faces() {
-        let index = face.context.index();
+        let surface = Surface::of(&face.context);
         let mut above: Option<(Point, f32)> = None;
         for point in Point::ALL.into_iter().filter(|p| !p.is_paired()) {
             let p = face
                 .landmarks
                 .midline_mm(point)
                 .unwrap_or_else(|| panic!("{}: no {}", face.name, point.name()));
-            let (_, to_surface) = index.nearest(p).expect("a vertex");
+            let to_surface = surface.closest(p).expect("a surface").0.distance(p);
             assert!(
-                to_surface <= 3.0,
+                to_surface <= 0.2,
                 "{}: {} is {to_surface} mm off the surface",
                 face.name,
                 point.name()
@@ -420,7 +421,7 @@ fn an_edit_moves_the_landmarks_on_its_vertices_and_changes_the_measurements() {
         forward
     };
     edited.positions[vertex] += forward * (3.0 / edited.unit_mm);
-    let after = face.landmarks.on_mesh(&edited);
+    let after = face.landmarks.on_mesh(face.context.mesh(), &edited);
     let moved = after.mm(tip).expect("tip") - face.landmarks.mm(tip).expect("tip");
     assert!((moved.length() - 3.0).abs() < 1e-3, "the tip moved {moved}");
     let changes = compare_measurements(&face.landmarks, &after, face.plane);

@@ -343,7 +343,12 @@ fn fuzz_landmark_files() {
     // segmentation they drive.
     let mesh = Arc::new(visage_core::mesh::default_face::default_face());
     let context = MeshContext::new(Arc::clone(&mesh));
-    let (_, landmarks) = default_face_regions(&mesh).expect("committed labels");
+    let (_, mut landmarks) = default_face_regions(&mesh).expect("committed labels");
+    // The nose tip moved 2 mm forward: the seed re-fits the template through it, as
+    // most mutations do, so its memory is what theirs is measured against.
+    if let Some(tip) = landmarks.0.get_mut("nose_tip") {
+        tip[2] += 2.0 / mesh.unit_mm;
+    }
     let text = serde_json::to_string_pretty(&landmarks).expect("json");
     fuzz(
         "landmarks",

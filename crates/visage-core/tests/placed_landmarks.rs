@@ -35,7 +35,7 @@ fn id(label: &str) -> LandmarkId {
 #[test]
 fn a_placed_landmark_is_one_undo_step_and_overrides_the_located_one() {
     let mut s = sculpt();
-    let located = locate(s.context(), s.labels(), &s.landmarks, s.plane).expect("located");
+    let located = locate(s.context()).expect("located");
     let prn = located.points[&id("prn")];
     let vertex = prn.vertex.expect("on a vertex") as usize + 7;
     let mut history = History::default();

@@ -243,7 +243,17 @@ fn brushes_do_what_they_say() {
     };
     s.dab(&smooth, s.current_mm()[cv], Vec3::ZERO);
     assert!(rough(&s) < r0);
-    let neighbour = s.topology().neighbours(cv)[0] as usize;
+    // The nearest neighbour, well inside the brush.
+    let neighbour = s
+        .topology()
+        .neighbours(cv)
+        .iter()
+        .map(|&m| m as usize)
+        .min_by(|&a, &b| {
+            let d = |m: usize| s.current_mm()[m].distance(s.current_mm()[cv]);
+            d(a).total_cmp(&d(b))
+        })
+        .expect("a neighbour");
     let d0 = s.current_mm()[neighbour].distance(s.current_mm()[cv]);
     s.dab(
         &Brush {

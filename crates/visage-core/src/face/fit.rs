@@ -16,20 +16,25 @@ use super::deform::{DeformError, Deformer, Pull};
 use super::parts::align_parts;
 use super::rigid::{RigidError, RigidReport, ScanCloud, Similarity, rigid_start};
 use super::template::{SurfacePoint, Template};
-use crate::anthropometry::LandmarkId;
 use crate::mesh::angle_weighted_normals;
 use crate::regions::{MeshContext, border_vertices};
 use crate::registration::{Surface, barycentric};
 
-/// Debugging: the true positions of the template's vertices on the scan.
-pub static DEBUG_TRUTH: OnceLock<Vec<Vec3>> = OnceLock::new();
+/// A point the fit must pass through: a point of the template and where it lies on the
+/// scan (mm), as a landmark placed by hand says.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Constraint {
+    /// The template's point.
+    pub template: SurfacePoint,
+    /// Where it lies on the scan, mm.
+    pub target_mm: Vec3,
+}
 
 /// What the fit may be told besides the scan.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct FitOptions {
-    /// Landmarks placed by hand: the template's landmark and where it lies on the
-    /// scan (mm). The fit passes through them.
-    pub constraints: Vec<(LandmarkId, Vec3)>,
+    /// Landmarks placed by hand; the fit passes through them.
+    pub constraints: Vec<Constraint>,
 }
 
 /// How far to trust a fit.
@@ -72,7 +77,7 @@ pub struct FaceFit {
 }
 
 /// Why a face could not be fitted.
-#[derive(Debug, thiserror::Error, PartialEq)]
+#[derive(Clone, Debug, thiserror::Error, PartialEq)]
 pub enum FitError {
     /// No rigid start.
     #[error(transparent)]
@@ -179,24 +184,7 @@ pub fn fit(context: &MeshContext, options: &FitOptions) -> Result<FaceFit, FitEr
         candidates.into_iter().step_by(keep).collect()
     };
     let triangles = template.triangles();
-    let constraints: Vec<(SurfacePoint, Vec3)> = options
-        .constraints
-        .iter()
-        .filter_map(|(id, p)| Some((template.landmark(*id)?, *p)))
-        .collect();
-    if let Some(truth) = DEBUG_TRUTH.get() {
-        let face = template.face_vertices();
-        let mut e: Vec<f32> = face.iter().map(|&v| rest[v as usize].distance(truth[v as usize])).collect();
-        e.sort_by(f32::total_cmp);
-        eprintln!("rigid corr err median {:.2} p90 {:.2} max {:.2}", e[e.len()/2], e[e.len()*9/10], e[e.len()-1]);
-    }
     let mut x = align_parts(template, deformer, &cloud, start)?;
-    if let Some(truth) = DEBUG_TRUTH.get() {
-        let face = template.face_vertices();
-        let mut e: Vec<f32> = face.iter().map(|&v| x[v as usize].distance(truth[v as usize])).collect();
-        e.sort_by(f32::total_cmp);
-        eprintln!("parts corr err median {:.2} p90 {:.2} max {:.2}", e[e.len()/2], e[e.len()*9/10], e[e.len()-1]);
-    }
     // Where the template's openings' rims belong: the scan's holes' rims and narrow
     // creases near them.
     let rims: Vec<Vec3> = template.rim_vertices().iter().map(|&v| x[v as usize]).collect();
@@ -271,21 +259,15 @@ pub fn fit(context: &MeshContext, options: &FitOptions) -> Result<FaceFit, FitEr
                     }
                 }
             }
-            for (at, p) in &constraints {
+            for c in &options.constraints {
                 pulls.push(Pull {
-                    vertices: triangles[at.triangle as usize],
-                    weights: at.barycentric.to_array(),
-                    target: *p,
+                    vertices: triangles[c.template.triangle as usize],
+                    weights: c.template.barycentric.to_array(),
+                    target: c.target_mm,
                     weight: 50.0,
                 });
             }
             let next = deformer.solve(alpha2, &rest, &targets, &pulls)?;
-            if let Some(truth) = DEBUG_TRUTH.get() {
-                let face = template.face_vertices();
-                let mut e: Vec<f32> = face.iter().map(|&v| next[v as usize].distance(truth[v as usize])).collect();
-                e.sort_by(f32::total_cmp);
-                eprintln!("a2 {alpha2:7.1} corr err median {:.2} p90 {:.2} max {:.2}", e[e.len()/2], e[e.len()*9/10], e[e.len()-1]);
-            }
             let moved = x
                 .iter()
                 .zip(&next)
@@ -333,42 +315,70 @@ pub fn fit(context: &MeshContext, options: &FitOptions) -> Result<FaceFit, FitEr
 }
 
 /// The scan's feature points within `reach_mm` of `near`: the rims of its holes (border
-/// vertices), and where its mesh is fine enough to show them (edges under 1.2 mm),
-/// narrow creases: vertices lying over 0.3 mm behind the mean of the surface within
-/// 2 mm along their normal (closed lids and lips, the fold where lids meet an eyeball).
+/// vertices) and its narrow creases (closed lids and lips, the fold where lids meet an
+/// eyeball; see [`Creases`]).
 fn scan_features(context: &MeshContext, normals: &[Vec3], near: &[Vec3], reach_mm: f32) -> Vec<Vec3> {
     let positions = &context.topology().positions_mm;
-    let mesh = context.mesh();
-    let border = border_vertices(&mesh.triangles, positions.len());
+    let creases = Creases::of(context, normals);
     let near_index = crate::regions::VertexIndex::new(near);
-    let step = (mesh.triangles.len() / 2000).max(1);
-    let mut edges: Vec<f32> = mesh
-        .triangles
-        .iter()
-        .step_by(step)
-        .map(|t| positions[t[0] as usize].distance(positions[t[1] as usize]))
-        .collect();
-    let mid = edges.len() / 2;
-    let fine = !edges.is_empty() && *edges.select_nth_unstable_by(mid, f32::total_cmp).1 <= 1.2;
     (0..positions.len())
         .into_par_iter()
         .filter(|&v| near_index.nearest(positions[v]).is_some_and(|(_, d)| d < reach_mm))
-        .filter(|&v| {
-            if border[v] {
-                return true;
-            }
-            if !fine {
-                return false;
-            }
-            let around = context.index().within(positions[v], 2.0);
-            if around.len() < 6 {
-                return false;
-            }
-            let mean = around.iter().fold(Vec3::ZERO, |s, &u| s + positions[u]) / around.len() as f32;
-            normals[v].dot(mean - positions[v]) > 0.3
-        })
+        .filter(|&v| creases.border[v] || creases.is_crease(v))
         .map(|v| positions[v])
         .collect()
+}
+
+/// Where a surface opens (a hole's rim) or folds into a narrow crease: a vertex lies
+/// over 0.3 mm behind the mean of the surface within 2 mm of it (lid lines, lip lines,
+/// the fold of a lid over an eyeball). Only a fine mesh (edges under 1.2 mm) shows a
+/// crease that narrow; on a coarser one only the rims count.
+pub(crate) struct Creases<'a> {
+    context: &'a MeshContext,
+    normals: &'a [Vec3],
+    pub(crate) border: Vec<bool>,
+    fine: bool,
+}
+
+/// The radius a crease is measured over, mm.
+const CREASE_RADIUS_MM: f32 = 2.0;
+
+impl<'a> Creases<'a> {
+    pub(crate) fn of(context: &'a MeshContext, normals: &'a [Vec3]) -> Creases<'a> {
+        let mesh = context.mesh();
+        let p = &context.topology().positions_mm;
+        let step = (mesh.triangles.len() / 2000).max(1);
+        let mut edges: Vec<f32> = mesh
+            .triangles
+            .iter()
+            .step_by(step)
+            .map(|t| p[t[0] as usize].distance(p[t[1] as usize]))
+            .collect();
+        let mid = edges.len() / 2;
+        let fine = !edges.is_empty() && *edges.select_nth_unstable_by(mid, f32::total_cmp).1 <= 1.2;
+        Creases {
+            context,
+            normals,
+            border: border_vertices(&mesh.triangles, p.len()),
+            fine,
+        }
+    }
+
+    /// How far vertex `v` lies behind the mean of the surface around it, mm.
+    pub(crate) fn depth_mm(&self, v: usize) -> f32 {
+        let p = &self.context.topology().positions_mm;
+        let around = self.context.index().within(p[v], CREASE_RADIUS_MM);
+        if around.len() < 4 {
+            return 0.0;
+        }
+        let mean = around.iter().fold(Vec3::ZERO, |s, &u| s + p[u]) / around.len() as f32;
+        self.normals.get(v).map_or(0.0, |n| n.dot(mean - p[v]))
+    }
+
+    /// Whether vertex `v` lies in a narrow crease.
+    pub(crate) fn is_crease(&self, v: usize) -> bool {
+        self.fine && self.depth_mm(v) > 0.3
+    }
 }
 
 /// The scan point closest to `p` (a template vertex with normal `n`) and its triangle,

@@ -18,13 +18,13 @@ use std::collections::BTreeMap;
 use glam::Vec3;
 
 pub use deform::DeformError;
-pub use fit::{DEBUG_TRUTH, FaceFit, FitError, FitOptions, FitQuality, fit};
+pub use fit::{Constraint, FaceFit, FitError, FitOptions, FitQuality, fit};
 pub use rigid::{RigidError, RigidReport, Similarity};
-pub use template::{SurfacePoint, Template, TemplateLandmark};
+pub use template::{SEGMENTATION_NAMES, SurfacePoint, Template, TemplateLandmark};
 pub use transfer::{FaceAxes, Transferred, face_axes, fitted_plane, scan_labels, transferred_landmarks};
 
 use crate::anthropometry::{AnthroLandmarks, LandmarkId, Located, Point, Status};
-use crate::regions::{Labels, MeshContext, SymmetryPlane};
+use crate::regions::{Labels, Landmarks, MeshContext, SymmetryPlane};
 
 /// A face understood: the template's fit, every scan vertex's region, the symmetry
 /// plane, the face's axes and the Farkas landmarks.
@@ -53,8 +53,8 @@ fn is_bony(point: Point) -> bool {
 /// Fits the template to `context`'s mesh and carries everything over.
 pub fn understand(context: &MeshContext, options: &FitOptions) -> Result<FaceModel, FitError> {
     let fit = fit(context, options)?;
-    let labels = scan_labels(&fit, context);
     let plane = fitted_plane(&fit);
+    let labels = scan_labels(&fit, context, &plane);
     let axes = face_axes(&fit, &plane);
     let transferred = transferred_landmarks(&fit, context);
     let transferred_mm: BTreeMap<LandmarkId, Vec3> =
@@ -72,11 +72,8 @@ pub fn understand(context: &MeshContext, options: &FitOptions) -> Result<FaceMod
         points: BTreeMap::new(),
         unit_mm: mesh.unit_mm,
     };
-    let placed: BTreeMap<LandmarkId, Vec3> = options.constraints.iter().copied().collect();
     for t in &transferred {
-        let (position_mm, status) = if let Some(p) = placed.get(&t.id) {
-            (*p, Status::Placed)
-        } else if let Some(r) = refined.get(&t.id) {
+        let (position_mm, status) = if let Some(r) = refined.get(&t.id) {
             (r.position_mm, if r.found { Status::Found } else { Status::Estimated })
         } else if t.on_surface && !is_bony(t.id.point) {
             (t.position_mm, Status::Found)
@@ -101,4 +98,109 @@ pub fn understand(context: &MeshContext, options: &FitOptions) -> Result<FaceMod
         landmarks,
         transferred_mm,
     })
+}
+
+impl FaceModel {
+    /// The template as its own model: the default face, fitted by the identity, with
+    /// its committed `labels` (the context's mesh must be the default face).
+    pub fn of_template(context: &MeshContext, labels: Labels) -> FaceModel {
+        let template = Template::get();
+        let positions = template.positions_mm();
+        let triangles = template.triangles();
+        let topology = template.context().topology();
+        let on_scan = (0..template.len())
+            .map(|v| {
+                let t = *topology.triangles_around(v).first()?;
+                let k = triangles[t as usize].iter().position(|&c| c as usize == v)?;
+                let mut barycentric = Vec3::ZERO;
+                barycentric[k] = 1.0;
+                Some(SurfacePoint {
+                    triangle: t,
+                    barycentric,
+                })
+            })
+            .collect();
+        let fit = FaceFit {
+            start: Similarity::IDENTITY,
+            rigid: RigidReport {
+                starts: 0,
+                inlier_share: 1.0,
+                rms_mm: 0.0,
+                runner_up: None,
+            },
+            fitted_mm: positions.to_vec(),
+            on_scan,
+            residual_mm: vec![0.0; template.len()],
+            normals_flipped: false,
+            quality: FitQuality {
+                coverage: 1.0,
+                rms_mm: 0.0,
+                scale: 1.0,
+                reliable: true,
+                notes: Vec::new(),
+            },
+        };
+        let plane = SymmetryPlane {
+            normal: Vec3::X,
+            offset: 0.0,
+        };
+        let axes = FaceAxes {
+            lateral: Vec3::X,
+            up: Vec3::Y,
+            forward: Vec3::Z,
+        };
+        let unit = context.mesh().unit_mm.max(f32::MIN_POSITIVE);
+        let mut landmarks = AnthroLandmarks {
+            points: BTreeMap::new(),
+            unit_mm: context.mesh().unit_mm,
+        };
+        let mut transferred_mm = BTreeMap::new();
+        for l in template.landmarks() {
+            let p = l.at.on(positions, triangles);
+            transferred_mm.insert(l.id, p);
+            let vertex = context.index().nearest(p).map(|(v, _)| v as u32);
+            let status = if is_bony(l.id.point) {
+                Status::Estimated
+            } else {
+                Status::Found
+            };
+            landmarks.points.insert(
+                l.id,
+                Located {
+                    position: p / unit,
+                    status,
+                    vertex,
+                },
+            );
+        }
+        FaceModel {
+            fit,
+            labels,
+            plane,
+            axes,
+            landmarks,
+            transferred_mm,
+        }
+    }
+
+    /// The segmentation's named landmarks (model units): the Farkas landmarks they stand
+    /// for, and each eye the middle of its fissure (between its canthi).
+    pub fn segmentation_landmarks(&self, context: &MeshContext) -> Landmarks {
+        let unit = context.mesh().unit_mm.max(f32::MIN_POSITIVE);
+        let mut out = Landmarks::default();
+        for (name, label) in SEGMENTATION_NAMES {
+            if let Some(p) = LandmarkId::from_label(label).and_then(|id| self.landmarks.mm(id)) {
+                out.0.insert(name.to_string(), (p / unit).to_array());
+            }
+        }
+        for (name, side) in [("left_eye", "l"), ("right_eye", "r")] {
+            let at = |point: &str| {
+                LandmarkId::from_label(&format!("{point}_{side}")).and_then(|id| self.landmarks.mm(id))
+            };
+            if let (Some(en), Some(ex)) = (at("en"), at("ex")) {
+                out.0.insert(name.to_string(), ((en + ex) * 0.5 / unit).to_array());
+            }
+        }
+        out
+    }
 }

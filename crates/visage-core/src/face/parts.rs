@@ -19,6 +19,10 @@ use crate::regions::Region;
 struct Part {
     vertices: Vec<u32>,
     parent: Option<usize>,
+    /// The lower face, which the jaw moves.
+    jaw: bool,
+    /// A detail's partner on the other side.
+    mirror: Option<usize>,
 }
 
 /// The template's parts, from its regions split at the midline and the stomion, and
@@ -32,29 +36,33 @@ fn parts(template: &Template) -> Vec<Part> {
             .map(|l| l.on(p, template.triangles()))
     };
     let stomion_y = landmark("sto").map_or(0.0, |q| q.y);
-    let side = |v: usize| p[v].x >= 0.0;
-    let mut groups: Vec<Vec<u32>> = vec![Vec::new(); 10];
+    let mut groups: Vec<Vec<u32>> = vec![Vec::new(); 7];
     for v in 0..template.len() {
         if template.is_inner(v) {
             continue;
         }
+        // Paired regions move as one: a face is nearly symmetric, and a part aligned on
+        // one side alone may slide where the other does not.
         let group = match template.labels().get(v) {
-            Region::Eyes => usize::from(side(v)),
-            Region::Nose => 2,
-            Region::Lips if p[v].y > stomion_y => 3,
-            Region::Lips | Region::Chin => 4,
-            Region::Forehead => 5,
-            Region::Cheeks => 6 + usize::from(side(v)),
-            Region::JawTemples => 8 + usize::from(side(v)),
+            Region::Eyes => 0,
+            Region::Nose => 1,
+            Region::Lips if p[v].y > stomion_y => 2,
+            Region::Lips | Region::Chin => 3,
+            Region::Forehead => 4,
+            Region::Cheeks => 5,
+            Region::JawTemples => 6,
             Region::Outside => continue,
         };
         groups[group].push(v as u32);
     }
     let mut parts: Vec<Part> = groups
         .into_iter()
-        .map(|vertices| Part {
+        .enumerate()
+        .map(|(k, vertices)| Part {
             vertices,
             parent: None,
+            jaw: k == 3,
+            mirror: None,
         })
         .collect();
     // Details: near a segment (a fissure from en to ex) or a point (a mouth corner).
@@ -69,21 +77,29 @@ fn parts(template: &Template) -> Vec<Part> {
             .map(|v| v as u32)
             .collect()
     };
-    for (s, eye_part, mouth_part) in [("l", 1, 3), ("r", 0, 3)] {
-        if let (Some(en), Some(ex)) = (landmark(&format!("en_{s}")), landmark(&format!("ex_{s}"))) {
+    // Left then right details, each pair marked as mirrors.
+    for (label_l, label_r, parent) in [("en", "ex", 0), ("ch", "ch", 2)] {
+        let segment = |s: &str| {
+            let a = landmark(&format!("{label_l}_{s}"))?;
+            let b = landmark(&format!("{label_r}_{s}"))?;
+            Some(near(a, b, 9.0))
+        };
+        if let (Some(left), Some(right)) = (segment("l"), segment("r")) {
+            let k = parts.len();
             parts.push(Part {
-                vertices: near(en, ex, 9.0),
-                parent: Some(eye_part),
+                vertices: left,
+                parent: Some(parent),
+                jaw: false,
+                mirror: Some(k + 1),
             });
-        }
-        if let Some(ch) = landmark(&format!("ch_{s}")) {
             parts.push(Part {
-                vertices: near(ch, ch, 9.0),
-                parent: Some(mouth_part),
+                vertices: right,
+                parent: Some(parent),
+                jaw: false,
+                mirror: Some(k),
             });
         }
     }
-    parts.retain(|part| part.vertices.len() >= 12);
     parts
 }
 
@@ -121,69 +137,121 @@ pub(crate) fn align_parts(
     let p = template.positions_mm();
     let normals = &template.context().mesh().normals;
     let parts = parts(template);
-    let align = |part: &Part, from: Similarity| {
-        let points: Vec<Vec3> = part.vertices.iter().map(|&v| p[v as usize]).collect();
-        let ns: Vec<Vec3> = part.vertices.iter().map(|&v| normals[v as usize]).collect();
-        let scales = (from.scale * 0.8, from.scale * 1.25);
-        // From where the part is and from 6 mm to each side of it in the face's plane
-        // (the template's x and y, turned as the part lies): a feature that a
-        // closest-point fit would slide past is found from one of them.
-        let step = 6.0 * from.scale;
-        let offsets = [
-            Vec3::ZERO,
-            Vec3::X * step,
-            -Vec3::X * step,
-            Vec3::Y * step,
-            -Vec3::Y * step,
-        ];
-        let before = truncated_cost(&points, &ns, cloud, from);
-        let best = offsets
+    let scales = (start.scale * 0.8, start.scale * 1.25);
+    let points_of = |part: &Part| -> (Vec<Vec3>, Vec<Vec3>) {
+        part.vertices
             .iter()
-            .map(|o| {
-                let start = Similarity {
-                    translation: from.translation + from.turn(*o),
-                    ..from
-                };
-                let local = icp(&points, &ns, cloud, start, 20, (10.0, 3.0), scales);
-                (truncated_cost(&points, &ns, cloud, local), local)
-            })
-            .min_by(|a, b| a.0.total_cmp(&b.0));
-        if let (Some(truth), Some((after, local))) = (super::fit::DEBUG_TRUTH.get(), best) {
-            let err = |s: Similarity| part.vertices.iter().map(|&v| s.apply(p[v as usize]).distance(truth[v as usize])).sum::<f32>() / part.vertices.len() as f32;
-            let c = points.iter().fold(Vec3::ZERO, |a, q| a + *q) / points.len() as f32;
-            eprintln!("part {:?} n {} parent {:?}: cost {before:.2} -> {after:.2}, true err {:.2} -> {:.2}", c.round(), points.len(), part.parent, err(from), err(local));
-        }
-        // A part that slid away from where it started or fits no better stays there.
-        match best {
-            Some((after, local)) if after < before => {
-                let moved = points
-                    .iter()
-                    .map(|q| local.apply(*q).distance(from.apply(*q)))
-                    .fold(0.0f32, f32::max);
-                if moved < 30.0 * from.scale { local } else { from }
-            }
-            _ => from,
+            .map(|&v| (p[v as usize], normals[v as usize]))
+            .unzip()
+    };
+    // The part's ICP from `from` and its truncated cost.
+    let run = |points: &[Vec3], ns: &[Vec3], from: Similarity| {
+        let local = icp(points, ns, cloud, from, 20, (10.0, 3.0), scales);
+        (truncated_cost(points, ns, cloud, local), local)
+    };
+    // A candidate start shifted by `offset` (template axes, mm) from `from`.
+    let shifted = |from: Similarity, offset: Vec3| Similarity {
+        translation: from.translation + from.turn(offset) * from.scale,
+        ..from
+    };
+    // Keeps `local` unless it fits no better than `from` or slid far from it.
+    let accept = |points: &[Vec3], ns: &[Vec3], from: Similarity, best: (f32, Similarity)| {
+        let (after, local) = best;
+        let moved = points
+            .iter()
+            .map(|q| local.apply(*q).distance(from.apply(*q)))
+            .fold(0.0f32, f32::max);
+        if after < truncated_cost(points, ns, cloud, from) && moved < 30.0 * from.scale {
+            local
+        } else {
+            from
         }
     };
-    // The parts first, then their details from where their parts ended.
+    // The jaw opens about the temporomandibular joints, about 10 mm in front of the
+    // tragia: the lower face's part also starts turned 8, 16 and 24° about them.
+    let joint = ["t_l", "t_r"]
+        .iter()
+        .filter_map(|l| LandmarkId::from_label(l).and_then(|id| template.landmark(id)))
+        .map(|l| l.on(p, template.triangles()))
+        .fold(Vec3::ZERO, |s, q| s + q * 0.5)
+        + Vec3::Z * 10.0;
+    let opened = |from: Similarity, deg: f32| {
+        let r = glam::Quat::from_rotation_x(deg.to_radians());
+        Similarity {
+            rotation: (from.rotation * r).normalize(),
+            translation: from.translation + from.rotation * (joint - r * joint) * from.scale,
+            ..from
+        }
+    };
+    // Whole parts from where the face lies, 6 mm to each side of it in the face's plane
+    // (a feature a closest-point fit would slide past is found from one of them) and,
+    // for the lower face, with the jaw opened.
+    let step = 6.0;
     let mut aligned: Vec<Similarity> = parts
         .par_iter()
-        .map(|part| match part.parent {
-            None => align(part, start),
-            Some(_) => start,
+        .map(|part| {
+            if part.parent.is_some() {
+                return start;
+            }
+            let (points, ns) = points_of(part);
+            let mut starts: Vec<Similarity> = [
+                Vec3::ZERO,
+                Vec3::X * step,
+                -Vec3::X * step,
+                Vec3::Y * step,
+                -Vec3::Y * step,
+            ]
+            .iter()
+            .map(|o| shifted(start, *o))
+            .collect();
+            if part.jaw {
+                starts.extend([8.0, 16.0, 24.0].map(|deg| opened(start, deg)));
+            }
+            let best = starts
+                .iter()
+                .map(|s| run(&points, &ns, *s))
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            best.map_or(start, |b| accept(&points, &ns, start, b))
         })
         .collect();
-    let details: Vec<Similarity> = parts
+    // Then the details from where their parts ended, a left and a right one together:
+    // both from mirrored shifts of 4 mm, keeping the pair of ends that fits best, so the
+    // two sides do not slide apart.
+    let pairs: Vec<(usize, usize)> = (0..parts.len())
+        .filter_map(|k| parts[k].mirror.filter(|&m| k < m).map(|m| (k, m)))
+        .collect();
+    let details: Vec<[(usize, Similarity); 2]> = pairs
         .par_iter()
-        .map(|part| match part.parent {
-            Some(parent) => align(part, aligned[parent]),
-            None => start,
+        .map(|&(a, b)| {
+            let (pa, na) = points_of(&parts[a]);
+            let (pb, nb) = points_of(&parts[b]);
+            let from = |k: usize| parts[k].parent.map_or(start, |q| aligned[q]);
+            let (fa, fb) = (from(a), from(b));
+            let shifts = [
+                Vec3::ZERO,
+                Vec3::X * 4.0,
+                -Vec3::X * 4.0,
+                Vec3::Y * 4.0,
+                -Vec3::Y * 4.0,
+            ];
+            let best = shifts
+                .iter()
+                .map(|o| {
+                    let mirrored = Vec3::new(-o.x, o.y, o.z);
+                    let ra = run(&pa, &na, shifted(fa, *o));
+                    let rb = run(&pb, &nb, shifted(fb, mirrored));
+                    (ra.0 + rb.0, ra, rb)
+                })
+                .min_by(|x, y| x.0.total_cmp(&y.0));
+            match best {
+                Some((_, ra, rb)) => [(a, accept(&pa, &na, fa, ra)), (b, accept(&pb, &nb, fb, rb))],
+                None => [(a, fa), (b, fb)],
+            }
         })
         .collect();
-    for (k, part) in parts.iter().enumerate() {
-        if part.parent.is_some() {
-            aligned[k] = details[k];
-        }
+    for [(a, sa), (b, sb)] in details {
+        aligned[a] = sa;
+        aligned[b] = sb;
     }
     let mut part_of: Vec<Option<usize>> = vec![None; template.len()];
     for (k, part) in parts.iter().enumerate() {

@@ -12,7 +12,8 @@
 //!   fissure is where the surface opens (a hole's rim) or folds in behind its
 //!   surroundings (closed lids, lids over an eyeball, closed lips); the corner is its
 //!   medial or lateral end near the transferred point.
-//! - al the nose's most lateral point near the transferred one.
+//! - al the nose's most lateral point within 3 mm of the transferred one, on the wing
+//!   (not behind it, where the cheek stands farther out).
 //!
 //! A refinement moves a landmark at most a few millimetres; where its neighbourhood
 //! shows no such feature it keeps the transferred place.
@@ -22,9 +23,10 @@ use std::collections::BTreeMap;
 use glam::Vec3;
 use rayon::prelude::*;
 
+use super::fit::Creases;
 use super::transfer::FaceAxes;
 use crate::anthropometry::{LandmarkId, Point, Side};
-use crate::regions::{MeshContext, SymmetryPlane, border_vertices};
+use crate::regions::{MeshContext, SymmetryPlane};
 
 /// A refined landmark: where, and whether a feature was found there.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -253,10 +255,13 @@ pub fn refine(
         if let Some(al) = get(Point::Alare) {
             let sign = if side == Side::Left { 1.0 } else { -1.0 };
             let p = &context.topology().positions_mm;
+            // On the wing itself: not behind it, where the cheek lies farther out.
+            let front = axes.forward.dot(al) - 1.5;
             let best = context
                 .index()
-                .within(al, 5.0)
+                .within(al, 3.0)
                 .into_iter()
+                .filter(|&v| axes.forward.dot(p[v]) >= front)
                 .max_by(|&a, &b| {
                     (plane.distance(p[a]) * sign).total_cmp(&(plane.distance(p[b]) * sign))
                 });
@@ -314,67 +319,23 @@ fn chin_outline(profile: &Profile, pg: (f32, f32), angle_deg: f32) -> Option<(f3
         .map(|w| w[1])
 }
 
-/// Where the surface opens (a hole's rim) or folds into a narrow crease: the fissures
-/// of the eyes and the mouth.
+/// The fissures of the eyes and the mouth: where the surface opens or folds into a
+/// narrow crease.
 struct Fissures<'a> {
     context: &'a MeshContext,
-    normals: &'a [Vec3],
-    border: Vec<bool>,
-    /// The mesh's typical edge, mm.
-    edge_mm: f32,
+    creases: Creases<'a>,
 }
-
-/// The narrow crease's scales: a vertex in a crease lies behind the surface within
-/// `NARROW_MM` more than behind the surface within `WIDE_MM`.
-const NARROW_MM: f32 = 1.5;
-const WIDE_MM: f32 = 4.0;
 
 impl<'a> Fissures<'a> {
     fn of(context: &'a MeshContext, normals: &'a [Vec3]) -> Fissures<'a> {
-        let mesh = context.mesh();
-        let p = &context.topology().positions_mm;
-        let border = border_vertices(&mesh.triangles, p.len());
-        let step = (mesh.triangles.len() / 2000).max(1);
-        let mut edges: Vec<f32> = mesh
-            .triangles
-            .iter()
-            .step_by(step)
-            .map(|t| p[t[0] as usize].distance(p[t[1] as usize]))
-            .collect();
-        let mid = edges.len() / 2;
-        let edge_mm = if edges.is_empty() {
-            f32::INFINITY
-        } else {
-            *edges.select_nth_unstable_by(mid, f32::total_cmp).1
-        };
         Fissures {
             context,
-            normals,
-            border,
-            edge_mm,
+            creases: Creases::of(context, normals),
         }
     }
 
-    /// How far vertex `v` lies behind the mean of the surface within `radius_mm` along
-    /// its normal, mm.
-    fn behind_mm(&self, v: usize, radius_mm: f32) -> f32 {
-        let p = &self.context.topology().positions_mm;
-        let around = self.context.index().within(p[v], radius_mm);
-        if around.len() < 4 {
-            return 0.0;
-        }
-        let mean = around.iter().fold(Vec3::ZERO, |s, &u| s + p[u]) / around.len() as f32;
-        self.normals.get(v).map_or(0.0, |n| n.dot(mean - p[v]))
-    }
-
-    /// Whether vertex `v` is in a fissure: on a hole's rim, or (where the mesh is fine
-    /// enough to show one) in a narrow crease.
     fn is_fissure(&self, v: usize) -> bool {
-        if self.border[v] {
-            return true;
-        }
-        self.edge_mm <= NARROW_MM * 0.6
-            && self.behind_mm(v, NARROW_MM) - self.behind_mm(v, WIDE_MM) * 0.5 > 0.15
+        self.creases.border[v] || self.creases.is_crease(v)
     }
 
     /// The ends of the fissure that runs from near `a` to near `b`: the connected set of

@@ -101,7 +101,7 @@ pub struct RigidReport {
 }
 
 /// Why the rigid start failed.
-#[derive(Debug, thiserror::Error, PartialEq)]
+#[derive(Clone, Debug, thiserror::Error, PartialEq)]
 pub enum RigidError {
     /// Too few points.
     #[error("the scan has too few points ({0}) to find a face on")]

@@ -11,7 +11,7 @@ use serde::Deserialize;
 use crate::anthropometry::LandmarkId;
 use crate::mesh::default_face::{default_face, file_vertex_order};
 use crate::regions::{Labels, MeshContext, Region, default_face_regions};
-use crate::registration::{Surface, barycentric};
+use crate::registration::{Surface, barycentric, closest_on_triangle};
 
 /// The template's data file.
 pub const TEMPLATE_JSON: &str = include_str!("../../../../assets/default_face.template.json");
@@ -34,6 +34,21 @@ impl SurfacePoint {
             + positions[t[2] as usize] * self.barycentric.z
     }
 }
+
+/// The segmentation's landmark names and the Farkas landmarks they stand for (the eyes
+/// stand for the middle of their fissures).
+pub const SEGMENTATION_NAMES: [(&str, &str); 10] = [
+    ("nose_tip", "prn"),
+    ("subnasale", "sn"),
+    ("left_mouth_corner", "ch_l"),
+    ("right_mouth_corner", "ch_r"),
+    ("chin", "me"),
+    ("nasion", "n"),
+    ("brow", "g"),
+    ("stomion", "sto"),
+    ("mentolabial", "sm"),
+    ("pogonion", "pg"),
+];
 
 /// A Farkas landmark of the template, a point of its surface.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -67,6 +82,7 @@ pub struct Template {
     mirror: Vec<u32>,
     face: Vec<u32>,
     rim: Vec<u32>,
+    eyes: [SurfacePoint; 2],
 }
 
 impl Template {
@@ -120,6 +136,34 @@ impl Template {
                 })
             })
             .collect::<Result<Vec<_>, String>>()?;
+        // The eyes as segmentation names them: the outer surface point nearest the
+        // middle of each palpebral fissure.
+        let outer = |t: &[u32; 3]| t.iter().all(|&k| !inner[k as usize]);
+        let eye = |side: &str| -> Result<SurfacePoint, String> {
+            let at = |label: &str| {
+                LandmarkId::from_label(label)
+                    .and_then(|id| landmarks.iter().find(|l| l.id == id))
+                    .map(|l| l.at.on(positions, triangles))
+                    .ok_or(format!("landmark {label}"))
+            };
+            let middle = (at(&format!("en_{side}"))? + at(&format!("ex_{side}"))?) * 0.5;
+            triangles
+                .iter()
+                .enumerate()
+                .filter(|(_, t)| outer(t))
+                .map(|(k, t)| {
+                    let [a, b, c] = t.map(|v| positions[v as usize]);
+                    let q = closest_on_triangle(middle, a, b, c);
+                    (q.distance_squared(middle), k, q, [a, b, c])
+                })
+                .min_by(|x, y| x.0.total_cmp(&y.0))
+                .map(|(_, k, q, [a, b, c])| SurfacePoint {
+                    triangle: k as u32,
+                    barycentric: barycentric(q, a, b, c),
+                })
+                .ok_or("no outer triangle".into())
+        };
+        let eyes = [eye("l")?, eye("r")?];
         // Mirror partners across x = 0: the default face is symmetric to the last bit.
         let mirror = positions
             .iter()
@@ -153,6 +197,7 @@ impl Template {
             mirror,
             face,
             rim,
+            eyes,
         })
     }
 
@@ -184,6 +229,20 @@ impl Template {
     /// Landmark `id` on the template, if it has it.
     pub fn landmark(&self, id: LandmarkId) -> Option<SurfacePoint> {
         self.landmarks.iter().find(|l| l.id == id).map(|l| l.at)
+    }
+
+    /// The template's point for a segmentation landmark (`nose_tip`, `subnasale`,
+    /// `left_eye`, `right_eye`, `left_mouth_corner`, `right_mouth_corner`, `chin`,
+    /// `nasion`, `brow`, `stomion`, `mentolabial`, `pogonion`): the Farkas landmark it
+    /// stands for (the chin is the menton, the brow the glabella), an eye the outer
+    /// surface point nearest the middle of its fissure.
+    pub fn named_point(&self, name: &str) -> Option<SurfacePoint> {
+        let label = match name {
+            "left_eye" => return Some(self.eyes[0]),
+            "right_eye" => return Some(self.eyes[1]),
+            other => SEGMENTATION_NAMES.iter().find(|(n, _)| *n == other)?.1,
+        };
+        self.landmark(LandmarkId::from_label(label)?)
     }
 
     /// Whether vertex `v` lies on an inner surface (eye socket, mouth cavity, deep
@@ -224,7 +283,6 @@ impl Template {
 mod tests {
     use super::*;
     use crate::anthropometry::Point;
-    use crate::registration::closest_on_triangle;
 
     #[test]
     fn every_template_landmark_lies_on_its_surface_and_mirrors_its_partner() {

@@ -5,13 +5,16 @@
 //! template vertex and its mirror partner as they lie on the scan), the face's axes,
 //! and the template's landmarks where they lie on the scan.
 
+use std::collections::BTreeSet;
+
 use glam::Vec3;
 use rayon::prelude::*;
 
 use super::fit::FaceFit;
 use super::template::Template;
 use crate::anthropometry::LandmarkId;
-use crate::regions::{Labels, MeshContext, SymmetryPlane, VertexIndex};
+use crate::mesh::Mesh;
+use crate::regions::{Labels, MeshContext, MirrorPartners, Region, SymmetryPlane, Topology, VertexIndex};
 use crate::registration::{Surface, barycentric, closest_on_triangle};
 
 /// The face's axes on the scan (unit vectors, the scan's axes): the symmetry plane's
@@ -104,8 +107,12 @@ pub fn face_axes(fit: &FaceFit, plane: &SymmetryPlane) -> FaceAxes {
 /// mm (beyond: shoulders, hair, what the template does not cover).
 const LABEL_REACH_MM: f32 = 12.0;
 
-/// The region of every vertex of `context`'s mesh from `fit`.
-pub fn scan_labels(fit: &FaceFit, context: &MeshContext) -> Labels {
+/// The region of every vertex of `context`'s mesh from `fit`, symmetric about `plane`:
+/// each vertex's votes are averaged with its mirror partner's (the vertex nearest its
+/// image, within 3 mm), as the regions are clinical zones defined alike on both sides;
+/// then the left and right areas of each region are evened out where the scan itself
+/// is not quite symmetric, and the forehead ends at the hairline.
+pub fn scan_labels(fit: &FaceFit, context: &MeshContext, plane: &SymmetryPlane) -> Labels {
     let template = Template::get();
     let (tp, tt) = (&fit.fitted_mm, template.triangles());
     let index = VertexIndex::new(tp);
@@ -150,6 +157,20 @@ pub fn scan_labels(fit: &FaceFit, context: &MeshContext) -> Labels {
             vote
         })
         .collect();
+    let partners = MirrorPartners::new(*plane, scan.len());
+    votes = (0..votes.len())
+        .into_par_iter()
+        .map(|v| match partners.of(context, v) {
+            Some((m, d)) if d < 3.0 => {
+                let mut sum = votes[v];
+                for (s, x) in sum.iter_mut().zip(votes[m]) {
+                    *s += x;
+                }
+                sum
+            }
+            _ => votes[v],
+        })
+        .collect();
     // Two passes of ring averaging: the borders follow the scan's own surface.
     let rings = context.topology();
     for _ in 0..2 {
@@ -166,15 +187,30 @@ pub fn scan_labels(fit: &FaceFit, context: &MeshContext) -> Labels {
             })
             .collect();
     }
+    // The forehead ends at the hairline, at most 62 mm above the glabella (a bald
+    // head's scalp is not forehead however far the template's forehead stretched).
+    let axes = face_axes(fit, plane);
+    let glabella = LandmarkId::from_label("g")
+        .and_then(|id| template.landmark(id))
+        .map(|l| axes.up.dot(l.on(tp, tt)));
+    let hairline = glabella.map_or(f32::INFINITY, |g| g + 62.0 * fit.start.scale);
     let ids = votes
         .iter()
-        .map(|vote| {
-            (0..8u8)
+        .zip(scan)
+        .map(|(vote, p)| {
+            let id = (0..8u8)
                 .max_by(|&a, &b| vote[a as usize].total_cmp(&vote[b as usize]).then(b.cmp(&a)))
-                .unwrap_or(0)
+                .unwrap_or(0);
+            if id == Region::Forehead.id() && axes.up.dot(*p) > hairline {
+                Region::Outside.id()
+            } else {
+                id
+            }
         })
         .collect();
-    Labels::new(ids, scan.len()).unwrap_or_else(|_| Labels::outside(scan.len()))
+    let mut labels = Labels::new(ids, scan.len()).unwrap_or_else(|_| Labels::outside(scan.len()));
+    balance(context.mesh(), context.topology(), plane, &mut labels);
+    labels
 }
 
 /// A landmark where the fit puts it on the scan: its position (mm), the scan vertex
@@ -222,11 +258,9 @@ pub fn transferred_landmarks(fit: &FaceFit, context: &MeshContext) -> Vec<Transf
                     pa.distance_squared(q).total_cmp(&pb.distance_squared(q))
                 })
                 .unwrap_or(corners[0]);
-            let corners_fitted = template.triangles()[l.at.triangle as usize];
-            let on_surface = corners_fitted
-                .iter()
-                .all(|&k| fit.residual_mm[k as usize] < 3.0 * fit.start.scale)
-                && q.distance(p) < 3.0;
+            // The fitted template lies on the scan there (not over a hole or beyond the
+            // scan's edge).
+            let on_surface = q.distance(p) < 2.0 * fit.start.scale;
             Some(Transferred {
                 id: l.id,
                 position_mm: q,
@@ -235,4 +269,133 @@ pub fn transferred_landmarks(fit: &FaceFit, context: &MeshContext) -> Vec<Transf
             })
         })
         .collect()
+}
+
+/// Evens out the left and right areas of each face region where the mesh itself is
+/// not quite symmetric (a scan), by moving boundary vertices between neighbouring
+/// regions, one at a time, while that lowers the sum of squared relative imbalances.
+/// Only vertices on a region boundary can move, so only they are tried, in vertex order.
+pub(crate) fn balance(mesh: &Mesh, topology: &Topology, plane: &SymmetryPlane, labels: &mut Labels) {
+    let n = labels.len();
+    let p = &topology.positions_mm;
+    let tri_area: Vec<f64> = mesh
+        .triangles
+        .par_iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|v| p[v as usize]);
+            f64::from(0.5 * (b - a).cross(c - a).length())
+        })
+        .collect();
+    let tri_side: Vec<usize> = mesh
+        .triangles
+        .par_iter()
+        .map(|t| {
+            let c = t.iter().fold(Vec3::ZERO, |s, &v| s + p[v as usize]) / 3.0;
+            usize::from(plane.distance(c) < 0.0)
+        })
+        .collect();
+    let mut areas = [[0.0f64; 2]; 8];
+    for (ti, t) in mesh.triangles.iter().enumerate() {
+        areas[labels.triangle(*t).id() as usize][tri_side[ti]] += tri_area[ti];
+    }
+    let cost_of = |a: &[[f64; 2]; 8], r: usize| {
+        let [l, rt] = a[r];
+        if r == 0 || l + rt <= 0.0 {
+            0.0
+        } else {
+            ((l - rt) / (0.5 * (l + rt))).powi(2)
+        }
+    };
+    let side_of = |v: usize| {
+        let d = plane.distance(p[v]);
+        (d.abs() > 1.0).then_some(usize::from(d < 0.0))
+    };
+    let on_boundary = |labels: &Labels, v: usize| {
+        let own = labels.get(v);
+        topology
+            .neighbours(v)
+            .iter()
+            .any(|&m| labels.get(m as usize) != own)
+    };
+    let mut boundary: BTreeSet<usize> = (0..n)
+        .into_par_iter()
+        .filter(|&v| on_boundary(labels, v))
+        .collect::<Vec<usize>>()
+        .into_iter()
+        .collect();
+    for _ in 0..300 {
+        let worst = (1..8usize)
+            .max_by(|&a, &b| cost_of(&areas, a).total_cmp(&cost_of(&areas, b)))
+            .unwrap_or(1);
+        if cost_of(&areas, worst) <= 0.02f64.powi(2) {
+            break;
+        }
+        let [l, r] = areas[worst];
+        let big = usize::from(r > l);
+        // Candidates: shrink `worst` on its larger side, or grow it on the smaller.
+        let mut best: Option<(f64, usize, Region)> = None;
+        let here: f64 = (1..8).map(|r| cost_of(&areas, r)).sum();
+        for &v in &boundary {
+            let Some(side) = side_of(v) else { continue };
+            let own = labels.get(v);
+            let targets: Vec<Region> = if own.id() as usize == worst && side == big {
+                topology
+                    .neighbours(v)
+                    .iter()
+                    .map(|&m| labels.get(m as usize))
+                    .filter(|&q| q != own && q != Region::Outside)
+                    .collect()
+            } else if own.id() as usize != worst && own != Region::Outside && side != big {
+                let grows = topology
+                    .neighbours(v)
+                    .iter()
+                    .any(|&m| labels.get(m as usize).id() as usize == worst);
+                if grows {
+                    Region::from_id(worst as u8).into_iter().collect()
+                } else {
+                    Vec::new()
+                }
+            } else {
+                Vec::new()
+            };
+            for to in targets {
+                let mut trial = areas;
+                let before = labels.set(v, to);
+                for &ti in topology.triangles_around(v) {
+                    let t = mesh.triangles[ti as usize];
+                    labels.set(v, before);
+                    let old = labels.triangle(t).id() as usize;
+                    labels.set(v, to);
+                    let new = labels.triangle(t).id() as usize;
+                    trial[old][tri_side[ti as usize]] -= tri_area[ti as usize];
+                    trial[new][tri_side[ti as usize]] += tri_area[ti as usize];
+                }
+                labels.set(v, before);
+                let cost: f64 = (1..8).map(|r| cost_of(&trial, r)).sum();
+                if cost < here && best.is_none_or(|(c, _, _)| cost < c) {
+                    best = Some((cost, v, to));
+                }
+            }
+        }
+        let Some((_, v, to)) = best else { break };
+        let around = topology.triangles_around(v);
+        let olds: Vec<usize> = around
+            .iter()
+            .map(|&ti| labels.triangle(mesh.triangles[ti as usize]).id() as usize)
+            .collect();
+        labels.set(v, to);
+        for (k, &ti) in around.iter().enumerate() {
+            let new = labels.triangle(mesh.triangles[ti as usize]).id() as usize;
+            areas[olds[k]][tri_side[ti as usize]] -= tri_area[ti as usize];
+            areas[new][tri_side[ti as usize]] += tri_area[ti as usize];
+        }
+        // The move can put `v` and its neighbours on a boundary or take them off one.
+        for u in std::iter::once(v).chain(topology.neighbours(v).iter().map(|&m| m as usize)) {
+            if on_boundary(labels, u) {
+                boundary.insert(u);
+            } else {
+                boundary.remove(&u);
+            }
+        }
+    }
 }

@@ -5,18 +5,21 @@ use std::sync::{Arc, OnceLock};
 
 use glam::Vec3;
 
-use super::{MirrorPartners, Topology, VertexIndex};
+use super::{MirrorPartners, Topology, VertexIndex, default_face_regions};
+use crate::face::{FaceModel, FitError, FitOptions, understand};
 use crate::mesh::Mesh;
 
 /// A mesh with its millimetre topology and nearest-vertex index, built once and shared
 /// behind an `Arc` by everything that works on the mesh; and, found on first use, the
-/// symmetry plane of the front of its head (it does not depend on landmarks, so every
-/// re-segmentation starts from it) with the mirror partners across it.
+/// face understood (the template fitted to it: regions, plane, landmarks) and the
+/// symmetry plane of the front of its head with the mirror partners across it (for a
+/// mesh that is no face).
 pub struct MeshContext {
     mesh: Arc<Mesh>,
     topology: Topology,
     index: VertexIndex,
     head: OnceLock<MirrorPartners>,
+    face: OnceLock<Result<FaceModel, FitError>>,
 }
 
 impl MeshContext {
@@ -36,6 +39,7 @@ impl MeshContext {
             topology,
             index,
             head: OnceLock::new(),
+            face: OnceLock::new(),
         })
     }
 
@@ -52,6 +56,18 @@ impl MeshContext {
     /// Nearest-vertex queries over its millimetre positions.
     pub fn index(&self) -> &VertexIndex {
         &self.index
+    }
+
+    /// The face understood: the template fitted to the mesh, its regions, symmetry plane
+    /// and landmarks (found on first use, then kept). The default face is its own
+    /// template, with its committed labels.
+    pub fn face(&self) -> Result<&FaceModel, &FitError> {
+        self.face
+            .get_or_init(|| match default_face_regions(&self.mesh) {
+                Some((labels, _)) => Ok(FaceModel::of_template(self, labels)),
+                None => understand(self, &FitOptions::default()),
+            })
+            .as_ref()
     }
 
     /// The symmetry plane of the front of the head and the mirror partners across it.

@@ -32,6 +32,7 @@ pub struct FaceFrame {
     pub(crate) stomion: Vec3,
     pub(crate) mentolabial: Vec3,
     pub(crate) chin: Vec3,
+    pub(crate) pogonion: Option<Vec3>,
     /// Half the eye distance, mm.
     pub(crate) eye_half_mm: f32,
     /// Height of the eyes, mm.
@@ -59,6 +60,7 @@ impl FaceFrame {
             stomion: Vec3::ZERO,
             mentolabial: Vec3::ZERO,
             chin: Vec3::ZERO,
+            pogonion: None,
             eye_half_mm: 31.5,
             eye_u_mm: 0.0,
             mouth_half_mm: 25.0,
@@ -91,6 +93,7 @@ impl FaceFrame {
         f.stomion = stomion;
         f.mentolabial = at("mentolabial").unwrap_or(stomion - Vec3::Y * 0.4 * (stomion.y - chin.y));
         f.chin = chin;
+        f.pogonion = at("pogonion");
         f.eye_half_mm = 0.5 * (le.x - re.x).abs();
         f.eye_u_mm = eye_u;
         f.mouth_half_mm = 0.5 * (lm.x - rm.x).abs();
@@ -102,22 +105,11 @@ impl FaceFrame {
         Vec3::new(self.plane.distance(p), self.up.dot(p), self.forward.dot(p))
     }
 
-    /// A direction (a normal) in frame coordinates.
-    pub(crate) fn local_direction(&self, n: Vec3) -> Vec3 {
-        Vec3::new(self.lateral.dot(n), self.up.dot(n), self.forward.dot(n))
-    }
-
-    /// The point (mm) at frame coordinates `c`.
-    pub(crate) fn mm_from_local(&self, c: Vec3) -> Vec3 {
-        let origin = self.plane.normal * self.plane.offset;
-        // Remove the origin's own up/forward components, then add the frame's.
-        let base = origin - self.up * self.up.dot(origin) - self.forward * self.forward.dot(origin);
-        base + self.plane.normal * c.x + self.up * c.y + self.forward * c.z
-    }
-
-    /// Height of the pogonion (the chin's most prominent point), mm.
+    /// Height of the pogonion (the chin's most prominent point), mm: the landmark where
+    /// the face has it, else 0.45 of the way from the mentolabial fold to the chin.
     pub(crate) fn pogonion_u(&self) -> f32 {
-        self.mentolabial.y - 0.45 * (self.mentolabial.y - self.chin.y)
+        self.pogonion
+            .map_or(self.mentolabial.y - 0.45 * (self.mentolabial.y - self.chin.y), |p| p.y)
     }
 }
 
@@ -150,8 +142,5 @@ mod tests {
         assert!((f.brow.y - (40.0 + 14.0 * f.k)).abs() < 1e-5);
         assert!((f.mentolabial.y - (-31.0 - 0.4 * 34.0)).abs() < 1e-5);
         assert_eq!((f.eye_half_mm, f.mouth_half_mm), (32.0, 25.0));
-        // Frame coordinates and back.
-        let p = Vec3::new(3.0, -4.0, 5.0);
-        assert!((f.mm_from_local(f.local(p)) - p).length() < 1e-5);
     }
 }

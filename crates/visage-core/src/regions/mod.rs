@@ -24,7 +24,6 @@ pub use segment::{
     LandmarkFileError, Landmarks, SegmentError, Segmentation, SymmetryPlane, segment,
     symmetry_plane,
 };
-pub(crate) use segment::{Midline, Profile, ProfilePoint};
 pub use topology::{Topology, VertexIndex, border_vertices};
 
 /// The committed label file of the embedded default face.

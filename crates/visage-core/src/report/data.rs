@@ -152,19 +152,13 @@ pub fn gather(source: &ReportSource, picture_px: u32) -> Result<ReportData, Repo
     let landmarks = match &source.landmarks {
         Some(l) => l.clone(),
         None => sculpt.placements.over(
-            &locate(
-                sculpt.context(),
-                sculpt.labels(),
-                &sculpt.landmarks,
-                sculpt.plane,
-            )
-            .map_err(|e| ReportError::Landmarks {
+            &locate(sculpt.context()).map_err(|e| ReportError::Landmarks {
                 mesh: source.mesh_name.clone(),
                 source: e,
             })?,
         ),
     };
-    let after_landmarks = landmarks.on_mesh(&edited);
+    let after_landmarks = landmarks.on_mesh(&original, &edited);
     let mut before_scene = source.scene.clone();
     before_scene.mesh = Arc::clone(&original);
     let mut after_scene = source.scene.clone();

@@ -30,7 +30,7 @@ impl Scan {
         let context = MeshContext::new(Arc::new(mesh));
         let seg = segment(&context, None).expect("segments");
         let landmarks =
-            locate(&context, &seg.labels, &seg.landmarks, seg.plane).expect("landmarks");
+            locate(&context).expect("landmarks");
         Scan {
             context,
             seg,
