@@ -432,7 +432,10 @@ impl Document {
 
     /// The same landmarks on the face as edited: each rides on its vertex.
     pub fn anthro_after(&self) -> Option<AnthroLandmarks> {
-        Some(self.anthro_before()?.on_mesh(self.sculpt.original(), &self.scene.mesh))
+        Some(
+            self.anthro_before()?
+                .on_mesh(self.sculpt.original(), &self.scene.mesh),
+        )
     }
 
     /// Every standard measurement before and after the edit (empty when the landmarks

@@ -277,9 +277,14 @@ impl VisageApp {
             Some(Ok(result)) => {
                 let c = &result.comparison;
                 self.status = format!(
-                    "{}: registered (RMS {:.2} mm); distance over the face RMS {:.2} mm, peak {:+.2} mm",
+                    "{}: registered (RMS {:.2} mm{}); distance over the face RMS {:.2} mm, peak {:+.2} mm",
                     result.path.display(),
                     result.registration.icp.rms_mm,
+                    if result.registration.reliability.reliable {
+                        ""
+                    } else {
+                        ", UNRELIABLE: see the window"
+                    },
                     c.face.rms_mm,
                     c.face.peak_mm
                 );

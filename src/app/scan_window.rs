@@ -2,7 +2,7 @@
 //! (mean, RMS, peak, within 1 and 2 mm, volume) and the map's range.
 
 use eframe::egui;
-use visage_core::compare::{RegionDistance, signed_text};
+use visage_core::compare::{RegionDistance, Start, signed_text};
 
 use super::VisageApp;
 use super::viewport::ViewKind;
@@ -18,14 +18,34 @@ pub fn scan_window_ui(app: &mut VisageApp, ctx: &egui::Context) {
         .default_pos(egui::pos2(8.0, 420.0))
         .show(ctx, |ui| {
             let r = &result.registration;
+            let rel = &r.reliability;
             ui.label(format!("{}", result.path.display()));
+            let start = match rel.start {
+                Start::Correspondence => format!(
+                    "the faces' correspondences with the template ({} points)",
+                    rel.correspondences
+                ),
+                Start::Landmarks => format!(
+                    "{} landmarks",
+                    r.landmarks.as_ref().map_or(0, |l| l.labels.len())
+                ),
+                Start::AsTheyLie => "the meshes as they lie".to_string(),
+            };
             ui.weak(format!(
-                "registered on the forehead, nose bridge and temples ({} vertices): {} landmarks, then ICP in {} iterations, RMS {:.3} mm",
+                "registered on the forehead, nose bridge and temples ({} vertices): from {start}, then ICP in {} iterations, RMS {:.3} mm, {:.0} % within 2 mm; {} other starts end within {:.2} mm",
                 r.mask_vertices,
-                r.landmarks.as_ref().map_or(0, |l| l.labels.len()),
                 r.icp.iterations,
-                r.icp.rms_mm
+                r.icp.rms_mm,
+                r.overlap * 100.0,
+                rel.starts - 1,
+                rel.spread_mm
             ));
+            if !rel.reliable {
+                ui.colored_label(
+                    ui.visuals().warn_fg_color,
+                    format!("Unreliable registration: {}", rel.notes.join("; ")),
+                );
+            }
             ui.label(if result.edited {
                 "the simulated face against the scan (+: the scan stands out of the simulation)"
             } else {

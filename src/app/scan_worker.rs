@@ -109,8 +109,7 @@ fn compare(reference: &Reference, path: &Path) -> anyhow::Result<ScanResult> {
     let mesh = Mesh::load(path)?;
     let source = mesh.source.clone();
     let context = MeshContext::new(Arc::new(mesh));
-    let scan_landmarks =
-        locate(&context).with_context(|| source.clone())?;
+    let scan_landmarks = locate(&context).with_context(|| source.clone())?;
     let original = Face::of(&reference.context, &reference.landmarks);
     let scan = Face::of(&context, &scan_landmarks);
     let mask = mask_vertices(

@@ -12,7 +12,7 @@ use clap::Args;
 use serde::Serialize;
 use visage_core::anthropometry::{AnthroLandmarks, locate};
 use visage_core::compare::{
-    Face, MaskPart, RegionDistance, RegisterOptions, ScanComparison, ScanRegistration,
+    Face, MaskPart, RegionDistance, RegisterOptions, ScanComparison, ScanRegistration, Start,
     compare_surfaces, distance_picture, distance_scale_mm, mask_vertices, per_vertex_csv,
     register_scan, signed_text,
 };
@@ -83,8 +83,7 @@ fn open(mesh: Mesh, landmarks_file: Option<&Path>) -> anyhow::Result<Scan> {
     let source = mesh.source.clone();
     let context = MeshContext::new(Arc::new(mesh));
     let seg = segment(&context, None).with_context(|| source.clone())?;
-    let mut landmarks =
-        locate(&context).with_context(|| source.clone())?;
+    let mut landmarks = locate(&context).with_context(|| source.clone())?;
     if let Some(path) = landmarks_file {
         let given = super::analyze::read_landmark_file(path, context.mesh().unit_mm)?;
         landmarks.points.extend(given.points);
@@ -99,6 +98,13 @@ fn open(mesh: Mesh, landmarks_file: Option<&Path>) -> anyhow::Result<Scan> {
 /// The registration as JSON.
 #[derive(Serialize)]
 struct RegistrationRow {
+    start: &'static str,
+    correspondences: usize,
+    reliable: bool,
+    notes: Vec<String>,
+    starts: usize,
+    starts_converged: usize,
+    spread_mm: f32,
     landmarks: Option<Vec<String>>,
     landmark_rms_mm: Option<f32>,
     scale: f32,
@@ -259,6 +265,12 @@ pub fn run(args: &CompareScansArgs) -> anyhow::Result<()> {
         .as_ref()
         .map(|s| compare_surfaces(&reference, &a.seg.labels, s, glam::Mat4::IDENTITY));
     print!("{}", registration_text(&a, &b, &registration, &mask_name));
+    if !registration.reliability.reliable {
+        eprintln!(
+            "warning: the registration may be wrong: {}",
+            registration.reliability.notes.join("; ")
+        );
+    }
     match &outcome {
         None => print!(
             "{}",
@@ -318,7 +330,15 @@ pub fn run(args: &CompareScansArgs) -> anyhow::Result<()> {
 }
 
 fn registration_row(r: &ScanRegistration, parts: &[MaskPart]) -> RegistrationRow {
+    let rel = &r.reliability;
     RegistrationRow {
+        start: start_word(rel.start),
+        correspondences: rel.correspondences,
+        reliable: rel.reliable,
+        notes: rel.notes.clone(),
+        starts: rel.starts,
+        starts_converged: rel.converged,
+        spread_mm: rel.spread_mm,
         landmarks: r.landmarks.as_ref().map(|l| l.labels.clone()),
         landmark_rms_mm: r.landmarks.as_ref().map(|l| l.rms_mm),
         scale: r.scale(),
@@ -341,21 +361,39 @@ fn registration_text(a: &Scan, b: &Scan, r: &ScanRegistration, mask: &str) -> St
         b.context.mesh().source,
         a.context.mesh().source
     );
-    match &r.landmarks {
-        Some(l) => {
+    let rel = &r.reliability;
+    match rel.start {
+        Start::Correspondence => {
             let _ = writeln!(
                 s,
-                "- start: {} landmarks both faces have, RMS {:.2} mm{}",
-                l.labels.len(),
-                l.rms_mm,
-                if l.scale == 1.0 {
+                "- start: both faces' correspondences with the template, {} points of the mask{}",
+                rel.correspondences,
+                if r.scale() == 1.0 {
                     String::new()
                 } else {
-                    format!(", scale {:.4}", l.scale)
+                    format!(", scale {:.4}", r.scale())
                 }
             );
         }
-        None => s.push_str("- start: the meshes as they lie (no landmarks)\n"),
+        Start::Landmarks => {
+            if let Some(l) = &r.landmarks {
+                let _ = writeln!(
+                    s,
+                    "- start: {} landmarks both faces have, RMS {:.2} mm{}",
+                    l.labels.len(),
+                    l.rms_mm,
+                    if l.scale == 1.0 {
+                        String::new()
+                    } else {
+                        format!(", scale {:.4}", l.scale)
+                    }
+                );
+            }
+        }
+        Start::AsTheyLie => s.push_str(
+            "- start: the meshes as they lie
+",
+        ),
     }
     let t = r.translation_mm();
     let _ = writeln!(
@@ -370,7 +408,31 @@ fn registration_text(a: &Scan, b: &Scan, r: &ScanRegistration, mask: &str) -> St
         t.y,
         t.z
     );
+    let _ = writeln!(
+        s,
+        "- checked from {} other starts ({} converged, ending within {:.2} mm of this one)",
+        rel.starts - 1,
+        rel.converged - 1,
+        rel.spread_mm
+    );
+    if rel.reliable {
+        s.push_str(
+            "- reliable
+",
+        );
+    } else {
+        let _ = writeln!(s, "- UNRELIABLE: {}", rel.notes.join("; "));
+    }
     s
+}
+
+/// A registration start as JSON names it.
+fn start_word(start: Start) -> &'static str {
+    match start {
+        Start::Correspondence => "correspondence",
+        Start::Landmarks => "landmarks",
+        Start::AsTheyLie => "as-they-lie",
+    }
 }
 
 /// The per-region table in Markdown.

@@ -360,7 +360,7 @@ pub fn similarity_fit(from: &[Vec3], to: &[Vec3], with_scale: bool) -> (Mat4, f3
 /// solving the linearised 6×6 least squares for a small rotation and a translation.
 /// It converges in far fewer iterations than point-to-point on smooth surfaces, since
 /// points may slide along the surface. Converged when a step moves no point by more
-/// than 1 µm, or when steps of under 20 µm stop shrinking (not below 0.8 of the step
+/// than 1 µm, or when steps of under 50 µm stop shrinking (not below 0.8 of the step
 /// two before): the limit cycle of points switching between neighbouring triangles'
 /// planes, far below a scan's noise; a slide along a weakly held direction still
 /// shrinks and runs on. Stops there or after `max_iterations`.
@@ -421,7 +421,7 @@ pub fn icp_point_to_plane(
             rms_mm: rms,
             iterations: iteration,
             converged: largest_move < 1e-3
-                || (largest_move < 0.02 && largest_move > 0.8 * moves[0]),
+                || (largest_move < 0.05 && largest_move > 0.8 * moves[0]),
         };
         if result.converged {
             break;

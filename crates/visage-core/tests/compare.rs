@@ -56,8 +56,11 @@ fn registration_on_the_stable_mask_recovers_a_known_transform_and_the_procedure(
         "the forehead reads {}",
         r.forehead.mean_mm
     );
+    // The noise's own mean over the chin's 60 cm² is a few hundredths of a millimetre:
+    // about 0.1 ml, a tenth of the procedure's volume there.
     assert!(
-        ((r.chin.volume_ml - truth.chin_volume_ml) / truth.chin_volume_ml).abs() <= 0.05,
+        (r.chin.volume_ml - truth.chin_volume_ml).abs() <= 0.12
+            && ((r.chin.volume_ml - truth.chin_volume_ml) / truth.chin_volume_ml).abs() <= 0.1,
         "volume {} ml against {} ml",
         r.chin.volume_ml,
         truth.chin_volume_ml
@@ -95,10 +98,6 @@ fn bad_input_gives_errors_not_maps() {
     )
     .expect_err("empty mask");
     assert!(matches!(err, CompareError::EmptyMask { .. }), "{err}");
-    // Too few landmarks.
-    let mut two = b.landmarks.clone();
-    let keep: Vec<_> = two.points.keys().take(2).copied().collect();
-    two.points.retain(|id, _| keep.contains(id));
     let mask = mask_vertices(
         reference.positions_mm,
         &a.seg.labels,
@@ -106,17 +105,20 @@ fn bad_input_gives_errors_not_maps() {
         a.seg.plane,
         &MaskPart::DEFAULT,
     );
-    let few = Face::of(&b.context, &two);
+    // A scan that is no face: no fit, no landmarks to start from.
+    let sphere = MeshContext::new(Arc::new(visage_core::mesh::shapes::icosphere(90.0, 3)));
+    let no_landmarks = visage_core::anthropometry::AnthroLandmarks::default();
+    let ball = Face::of(&sphere, &no_landmarks);
     let err = register_scan(
         &reference,
-        &few,
+        &ball,
         &mask,
         "default",
         &RegisterOptions::default(),
     )
     .expect_err("too few landmarks");
     assert!(
-        matches!(err, CompareError::TooFewLandmarks { found: 2, .. }),
+        matches!(err, CompareError::TooFewLandmarks { found: 0, .. }),
         "{err}"
     );
     // Out of iterations: said, with the residual.
@@ -130,19 +132,83 @@ fn bad_input_gives_errors_not_maps() {
         "{err}"
     );
     assert!(err.to_string().contains("RMS residual"), "{err}");
-    // A scan that does not overlap: far away, and no landmarks to bring it back.
-    let mut far = (**b.context.mesh()).clone();
-    for p in &mut far.positions {
-        *p += Vec3::new(0.0, 0.0, 400.0 / far.unit_mm);
-    }
-    let far = MeshContext::new(Arc::new(far));
-    let apart = Face::of(&far, &b.landmarks);
+    // A scan that does not overlap, and nothing to bring it over: no fit, and no
+    // landmarks asked for.
     let blind = RegisterOptions {
         use_landmarks: false,
         ..RegisterOptions::default()
     };
-    let err = register_scan(&reference, &apart, &mask, "default", &blind).expect_err("apart");
+    let err = register_scan(&reference, &ball, &mask, "default", &blind).expect_err("apart");
     assert!(matches!(err, CompareError::NoOverlap { .. }), "{err}");
+}
+
+#[test]
+fn a_registration_that_may_be_wrong_says_so() {
+    let a = Scan::of(default_face());
+    let (mesh, truth) = second_scan(&a, 0.0);
+    let b = Scan::of(mesh);
+    let (reference, scan) = (a.face(), b.face());
+    // On the stable mask from the correspondences: recovered, and reliable.
+    let mask = recovery::default_mask(&a);
+    let r = register_scan(
+        &reference,
+        &scan,
+        &mask,
+        "default",
+        &RegisterOptions::default(),
+    )
+    .expect("registers");
+    assert!(r.reliability.reliable, "{:?}", r.reliability);
+    assert_eq!(
+        r.reliability.start,
+        visage_core::compare::Start::Correspondence
+    );
+    assert!(r.reliability.spread_mm < 0.5);
+    let error = r.reference_from_scan * truth.scan_from_reference;
+    assert!(error.transform_point3(Vec3::ZERO).length() < 0.5);
+    // Another person's face (the template morphed by MakeHuman's targets): the mask
+    // does not lie on it, and the result says so.
+    let other =
+        visage_core::face::synthetic::TrueFace::morphed(&visage_core::face::synthetic::RECIPES[0]);
+    let c = Scan::of(other.mesh);
+    let r = register_scan(
+        &reference,
+        &c.face(),
+        &mask,
+        "default",
+        &RegisterOptions::default(),
+    )
+    .expect("registers");
+    assert!(!r.reliability.reliable, "{:?}", r.reliability);
+    assert!(
+        r.reliability
+            .notes
+            .iter()
+            .any(|n| n.contains("residual") || n.contains("mask lies")),
+        "{:?}",
+        r.reliability.notes
+    );
+    // A sphere against itself: no face to fit, no landmarks, started as it lies; the
+    // result says all of that.
+    let sphere = MeshContext::new(Arc::new(visage_core::mesh::shapes::icosphere(90.0, 4)));
+    let none = visage_core::anthropometry::AnthroLandmarks::default();
+    let ball = Face::of(&sphere, &none);
+    let all: Vec<u32> = (0..sphere.topology().len() as u32)
+        .filter(|&v| sphere.topology().positions_mm[v as usize].z > 30.0)
+        .collect();
+    let blind = RegisterOptions {
+        use_landmarks: false,
+        ..RegisterOptions::default()
+    };
+    let r = register_scan(&ball, &ball, &all, "cap", &blind).expect("registers");
+    assert!(!r.reliability.reliable);
+    assert_eq!(r.reliability.start, visage_core::compare::Start::AsTheyLie);
+    assert!(
+        r.reliability
+            .notes
+            .iter()
+            .any(|n| n.contains("no template fit"))
+    );
 }
 
 #[test]

@@ -1,21 +1,27 @@
 //! Scan-to-scan registration and comparison: a second mesh of the same face (a later
-//! scan, or the real outcome of a simulated edit) registered to the first on matching
-//! landmarks (Procrustes, optionally with a uniform scale) and then by trimmed
-//! point-to-plane ICP on a stable mask; then, per vertex of the first, the signed
-//! distance along its normal to the second surface, summed up per region (mean, RMS,
-//! peak, the share within 1 and 2 mm, the volume between the surfaces in ml).
+//! scan, or the real outcome of a simulated edit) registered to the first: started from
+//! the two faces' dense correspondences with the template (Procrustes on the template
+//! points of the stable mask as they lie on both), refined by trimmed point-to-plane
+//! ICP on that mask, and checked from several other starts; then, per vertex of the
+//! first, the signed distance along its normal to the second surface, summed up per
+//! region (mean, RMS, peak, the share within 1 and 2 mm, the volume between the
+//! surfaces in ml). A registration whose starts disagree, or whose residual or overlap
+//! is poor, says it is unreliable.
 
 mod distance;
 mod mask;
 mod picture;
+mod recovery;
 
 use glam::{Mat3, Mat4, Vec3};
 
 pub use distance::{RegionDistance, ScanComparison, compare_surfaces, per_vertex_csv};
 pub use mask::{MaskPart, mask_vertices};
 pub use picture::{distance_picture, distance_scale_mm};
+pub use recovery::{PoseCase, PoseRecovery, recover_pose};
 
 use crate::anthropometry::{AnthroLandmarks, LandmarkId, Status};
+use crate::face::Template;
 use crate::regions::MeshContext;
 use crate::registration::{IcpResult, Surface, icp_point_to_plane, similarity_fit};
 
@@ -48,8 +54,8 @@ impl<'a> Face<'a> {
 /// How the registration is done.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RegisterOptions {
-    /// Start from the landmarks both faces have (found or placed, not estimated);
-    /// without, ICP starts from the meshes as they lie.
+    /// Also start from the landmarks both faces have (found or placed, not
+    /// estimated), and from them alone where a face has no fit.
     pub use_landmarks: bool,
     /// Let the landmark fit scale the second mesh uniformly (reported).
     pub with_scale: bool,
@@ -91,12 +97,48 @@ pub struct ScanRegistration {
     pub mask_vertices: usize,
     /// The share of the mask within 2 mm of the scan at the end.
     pub overlap: f32,
+    /// The uniform scale the scan was given (1 without scaling).
+    pub scale: f32,
+    /// Where it started, and whether it can be relied on.
+    pub reliability: Reliability,
+}
+
+/// Where a registration started.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Start {
+    /// The two faces' correspondences with the template.
+    Correspondence,
+    /// Their common landmarks.
+    Landmarks,
+    /// The meshes as they lie (no fit, landmarks not asked for).
+    AsTheyLie,
+}
+
+/// Whether a registration can be relied on, and why not.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Reliability {
+    /// The start the result came from.
+    pub start: Start,
+    /// Template points the correspondence start rested on.
+    pub correspondences: usize,
+    /// Starts tried (the correspondence start, the landmarks, and turns and shifts of
+    /// the first) and how many of them converged.
+    pub starts: usize,
+    /// How many converged.
+    pub converged: usize,
+    /// How far apart the converged starts put the mask at most, mm.
+    pub spread_mm: f32,
+    /// All within bounds: converged, starts within 0.5 mm of each other, residual under
+    /// 1 mm, 90 % of the mask on the scan, both faces' fits reliable.
+    pub reliable: bool,
+    /// What is doubtful, in words.
+    pub notes: Vec<String>,
 }
 
 impl ScanRegistration {
     /// The uniform scale the scan was given (1 without scaling).
     pub fn scale(&self) -> f32 {
-        self.landmarks.as_ref().map_or(1.0, |l| l.scale)
+        self.scale
     }
 
     /// The rotation angle of `reference_from_scan`, degrees.
@@ -115,6 +157,9 @@ impl ScanRegistration {
 /// Why two scans cannot be registered or compared.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum CompareError {
+    /// A face could not be understood (no fit, no landmarks).
+    #[error("{0}")]
+    NoFace(String),
     /// The mask holds no vertex of the reference.
     #[error(
         "the registration mask ({mask}) holds no vertex of the reference face; pick regions it has"
@@ -193,10 +238,94 @@ fn spans_a_plane(points: &[Vec3]) -> bool {
         .any(|p| (*p - first - axis * (*p - first).dot(axis)).length() > 5.0)
 }
 
-/// Registers `scan` to `reference`, resting on the reference's vertices `mask`:
-/// Procrustes on the landmarks both have, then trimmed point-to-plane ICP of the mask
-/// onto the scan's triangles. Fails, saying why, on an empty mask, too few
-/// landmarks, scans that do not overlap, or ICP that does not converge.
+/// The template points both faces' fits put on their surfaces where `mask` (the
+/// reference's vertices) lies: pairs (reference mm, scan mm).
+fn correspondences(reference: &Face, scan: &Face, mask: &[u32]) -> Vec<(Vec3, Vec3)> {
+    let (Ok(a), Ok(b)) = (reference.context.face(), scan.context.face()) else {
+        return Vec::new();
+    };
+    let template = Template::get();
+    let in_mask = {
+        let mut m = vec![false; reference.positions_mm.len()];
+        for &v in mask {
+            if let Some(slot) = m.get_mut(v as usize) {
+                *slot = true;
+            }
+        }
+        m
+    };
+    let (ta, tb) = (
+        &reference.context.mesh().triangles,
+        &scan.context.mesh().triangles,
+    );
+    (0..template.len())
+        .filter_map(|i| {
+            let (pa, pb) = (
+                a.fit.on_scan.get(i)?.as_ref()?,
+                b.fit.on_scan.get(i)?.as_ref()?,
+            );
+            let corners = ta.get(pa.triangle as usize)?;
+            let k = (0..3).max_by(|&x, &y| pa.barycentric[x].total_cmp(&pa.barycentric[y]))?;
+            if !in_mask[corners[k] as usize] {
+                return None;
+            }
+            Some((
+                pa.on(reference.positions_mm, ta),
+                pb.on(scan.positions_mm, tb),
+            ))
+        })
+        .collect()
+}
+
+/// The landmark start: Procrustes on the landmarks both faces have.
+fn landmark_start(
+    reference: &Face,
+    scan: &Face,
+    with_scale: bool,
+) -> Result<(Mat4, LandmarkFit), CompareError> {
+    let common = common_landmarks(reference.landmarks, scan.landmarks);
+    let labels: Vec<String> = common.iter().map(|(id, ..)| id.label()).collect();
+    let (from, to): (Vec<Vec3>, Vec<Vec3>) = common.iter().map(|(_, a, b)| (*a, *b)).unzip();
+    if common.len() < 3 || !spans_a_plane(&from) {
+        return Err(CompareError::TooFewLandmarks {
+            found: common.len(),
+            labels: labels.join(", "),
+        });
+    }
+    let (fit, scale) = similarity_fit(&from, &to, with_scale);
+    let rms = (from
+        .iter()
+        .zip(&to)
+        .map(|(a, b)| fit.transform_point3(*a).distance_squared(*b))
+        .sum::<f32>()
+        / from.len() as f32)
+        .sqrt();
+    Ok((
+        fit,
+        LandmarkFit {
+            labels,
+            rms_mm: rms,
+            scale: 1.0 / scale,
+        },
+    ))
+}
+
+/// The largest distance between where `a` and `b` put `points`, mm.
+fn apart_mm(points: &[Vec3], a: Mat4, b: Mat4) -> f32 {
+    points
+        .iter()
+        .map(|p| a.transform_point3(*p).distance(b.transform_point3(*p)))
+        .fold(0.0f32, f32::max)
+}
+
+/// Registers `scan` to `reference`, resting on the reference's vertices `mask`: from
+/// the faces' correspondences with the template (or their landmarks, where a face has no
+/// fit), then trimmed point-to-plane ICP of the mask onto the scan's triangles; then
+/// from the landmarks and from turns of 5° and shifts of 5 mm of the first start, on a
+/// subsample of the mask, to see that they end where it did. Fails, saying why, on an
+/// empty mask, no start (no fit and too few landmarks), scans that do not overlap from
+/// any start, or ICP that does not converge; otherwise the result says whether it can
+/// be relied on.
 pub fn register_scan(
     reference: &Face,
     scan: &Face,
@@ -210,34 +339,27 @@ pub fn register_scan(
         });
     }
     // Reference → scan, as ICP moves the reference's mask onto the scan.
-    let (initial, landmarks) = if options.use_landmarks {
-        let common = common_landmarks(reference.landmarks, scan.landmarks);
-        let labels: Vec<String> = common.iter().map(|(id, ..)| id.label()).collect();
-        let (from, to): (Vec<Vec3>, Vec<Vec3>) = common.iter().map(|(_, a, b)| (*a, *b)).unzip();
-        if common.len() < 3 || !spans_a_plane(&from) {
-            return Err(CompareError::TooFewLandmarks {
-                found: common.len(),
-                labels: labels.join(", "),
-            });
-        }
+    let pairs = correspondences(reference, scan, mask);
+    let landmarks = options
+        .use_landmarks
+        .then(|| landmark_start(reference, scan, options.with_scale));
+    let (initial, start, landmark_fit, scale) = if pairs.len() >= 12 {
+        let (from, to): (Vec<Vec3>, Vec<Vec3>) = pairs.iter().copied().unzip();
         let (fit, scale) = similarity_fit(&from, &to, options.with_scale);
-        let rms = (from
-            .iter()
-            .zip(&to)
-            .map(|(a, b)| fit.transform_point3(*a).distance_squared(*b))
-            .sum::<f32>()
-            / from.len() as f32)
-            .sqrt();
-        (
-            fit,
-            Some(LandmarkFit {
-                labels,
-                rms_mm: rms,
-                scale: 1.0 / scale,
-            }),
-        )
+        let landmark_fit = landmarks
+            .as_ref()
+            .and_then(|l| l.as_ref().ok())
+            .map(|(_, f)| f.clone());
+        (fit, Start::Correspondence, landmark_fit, 1.0 / scale)
     } else {
-        (Mat4::IDENTITY, None)
+        match landmarks {
+            Some(Ok((fit, landmark_fit))) => {
+                let scale = landmark_fit.scale;
+                (fit, Start::Landmarks, Some(landmark_fit), scale)
+            }
+            Some(Err(e)) => return Err(e),
+            None => (Mat4::IDENTITY, Start::AsTheyLie, None, 1.0),
+        }
     };
     // The scan's normals smoothed over 2 mm: a noisy scan's own vertex normals tilt
     // the point-to-plane pairs at random, which biases the fit.
@@ -249,6 +371,42 @@ pub fn register_scan(
         .collect();
     let icp = icp_point_to_plane(&points, &target, initial, options.max_iterations);
     let overlap = share_within(&points, &target, icp.transform, 2.0);
+    // The other starts, on at most 3000 of the mask's points.
+    let step = points.len().div_ceil(3000).max(1);
+    let sample: Vec<Vec3> = points.iter().copied().step_by(step).collect();
+    let centre = sample.iter().fold(Vec3::ZERO, |s, p| s + *p) / sample.len().max(1) as f32;
+    let about = |r: Mat4| Mat4::from_translation(centre) * r * Mat4::from_translation(-centre);
+    let mut others: Vec<Mat4> = Vec::new();
+    if start == Start::Correspondence
+        && let Some(Ok((fit, _))) = options
+            .use_landmarks
+            .then(|| landmark_start(reference, scan, options.with_scale))
+    {
+        others.push(fit);
+    }
+    let turn = 5f32.to_radians();
+    for r in [
+        Mat4::from_rotation_y(turn),
+        Mat4::from_rotation_y(-turn),
+        Mat4::from_rotation_x(turn),
+        Mat4::from_rotation_x(-turn),
+    ] {
+        others.push(initial * about(r));
+    }
+    for shift in [Vec3::X * 5.0, Vec3::Y * -5.0] {
+        others.push(initial * Mat4::from_translation(shift));
+    }
+    let runs: Vec<IcpResult> = others
+        .iter()
+        .map(|s| icp_point_to_plane(&sample, &target, *s, options.max_iterations))
+        .collect();
+    let best = icp.transform;
+    let agreeing: Vec<f32> = runs
+        .iter()
+        .filter(|r| r.converged)
+        .map(|r| apart_mm(&sample, r.transform, best))
+        .collect();
+    let spread_mm = agreeing.iter().copied().fold(0.0f32, f32::max);
     if overlap < 0.5 || icp.iterations == 0 {
         return Err(CompareError::NoOverlap {
             share: overlap,
@@ -261,12 +419,63 @@ pub fn register_scan(
             rms_mm: icp.rms_mm,
         });
     }
+    let mut notes = Vec::new();
+    if spread_mm > 0.5 {
+        notes.push(format!(
+            "registrations from other starts end up to {spread_mm:.1} mm away"
+        ));
+    }
+    let diverged = runs.len() - agreeing.len();
+    if diverged > 0 {
+        notes.push(format!(
+            "{diverged} of {} other starts did not converge",
+            runs.len()
+        ));
+    }
+    if icp.rms_mm > 1.0 {
+        notes.push(format!(
+            "the residual on the mask is {:.2} mm RMS",
+            icp.rms_mm
+        ));
+    }
+    if overlap < 0.9 {
+        notes.push(format!(
+            "only {:.0} % of the mask lies within 2 mm of the scan",
+            overlap * 100.0
+        ));
+    }
+    for (face, which) in [(reference, "reference"), (scan, "scan")] {
+        match face.context.face() {
+            Ok(m) if !m.fit.quality.reliable => notes.push(format!(
+                "the template's fit to the {which} is unreliable ({})",
+                m.fit.quality.notes.join("; ")
+            )),
+            Ok(_) => {}
+            Err(e) => notes.push(format!("the {which} has no template fit ({e})")),
+        }
+    }
+    match start {
+        Start::Landmarks => notes.push("started from landmarks only".to_string()),
+        Start::AsTheyLie => notes.push("started from the meshes as they lie".to_string()),
+        Start::Correspondence => {}
+    }
+    let reliability = Reliability {
+        start,
+        correspondences: pairs.len(),
+        starts: runs.len() + 1,
+        converged: agreeing.len() + 1,
+        spread_mm,
+        reliable: notes.is_empty(),
+        notes,
+    };
     Ok(ScanRegistration {
         reference_from_scan: icp.transform.inverse(),
-        landmarks,
+        landmarks: landmark_fit,
         icp,
         mask_vertices: mask.len(),
         overlap,
+        scale,
+        reliability,
     })
 }
 

@@ -187,7 +187,11 @@ pub fn fit(context: &MeshContext, options: &FitOptions) -> Result<FaceFit, FitEr
     let mut x = align_parts(template, deformer, &cloud, start)?;
     // Where the template's openings' rims belong: the scan's holes' rims and narrow
     // creases near them.
-    let rims: Vec<Vec3> = template.rim_vertices().iter().map(|&v| x[v as usize]).collect();
+    let rims: Vec<Vec3> = template
+        .rim_vertices()
+        .iter()
+        .map(|&v| x[v as usize])
+        .collect();
     let scan_rims = scan_features(context, &normals, &rims, 12.0 * scale);
     let scan_rim_index = crate::regions::VertexIndex::new(&scan_rims);
     for &(alpha2, iterations, reach) in &SCHEDULE {
@@ -243,7 +247,11 @@ pub fn fit(context: &MeshContext, options: &FitOptions) -> Result<FaceFit, FitEr
                 })
                 .collect();
             if !scan_rims.is_empty() {
-                let rims: Vec<Vec3> = template.rim_vertices().iter().map(|&v| x[v as usize]).collect();
+                let rims: Vec<Vec3> = template
+                    .rim_vertices()
+                    .iter()
+                    .map(|&v| x[v as usize])
+                    .collect();
                 let rim_index = crate::regions::VertexIndex::new(&rims);
                 for s in &scan_rims {
                     if let Some((k, d)) = rim_index.nearest(*s)
@@ -317,13 +325,22 @@ pub fn fit(context: &MeshContext, options: &FitOptions) -> Result<FaceFit, FitEr
 /// The scan's feature points within `reach_mm` of `near`: the rims of its holes (border
 /// vertices) and its narrow creases (closed lids and lips, the fold where lids meet an
 /// eyeball; see [`Creases`]).
-fn scan_features(context: &MeshContext, normals: &[Vec3], near: &[Vec3], reach_mm: f32) -> Vec<Vec3> {
+fn scan_features(
+    context: &MeshContext,
+    normals: &[Vec3],
+    near: &[Vec3],
+    reach_mm: f32,
+) -> Vec<Vec3> {
     let positions = &context.topology().positions_mm;
     let creases = Creases::of(context, normals);
     let near_index = crate::regions::VertexIndex::new(near);
     (0..positions.len())
         .into_par_iter()
-        .filter(|&v| near_index.nearest(positions[v]).is_some_and(|(_, d)| d < reach_mm))
+        .filter(|&v| {
+            near_index
+                .nearest(positions[v])
+                .is_some_and(|(_, d)| d < reach_mm)
+        })
         .filter(|&v| creases.border[v] || creases.is_crease(v))
         .map(|v| positions[v])
         .collect()

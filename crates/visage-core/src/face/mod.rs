@@ -21,7 +21,9 @@ pub use deform::DeformError;
 pub use fit::{Constraint, FaceFit, FitError, FitOptions, FitQuality, fit};
 pub use rigid::{RigidError, RigidReport, Similarity};
 pub use template::{SEGMENTATION_NAMES, SurfacePoint, Template, TemplateLandmark};
-pub use transfer::{FaceAxes, Transferred, face_axes, fitted_plane, scan_labels, transferred_landmarks};
+pub use transfer::{
+    FaceAxes, Transferred, face_axes, fitted_plane, scan_labels, transferred_landmarks,
+};
 
 use crate::anthropometry::{AnthroLandmarks, LandmarkId, Located, Point, Status};
 use crate::regions::{Labels, Landmarks, MeshContext, SymmetryPlane};
@@ -74,7 +76,14 @@ pub fn understand(context: &MeshContext, options: &FitOptions) -> Result<FaceMod
     };
     for t in &transferred {
         let (position_mm, status) = if let Some(r) = refined.get(&t.id) {
-            (r.position_mm, if r.found { Status::Found } else { Status::Estimated })
+            (
+                r.position_mm,
+                if r.found {
+                    Status::Found
+                } else {
+                    Status::Estimated
+                },
+            )
         } else if t.on_surface && !is_bony(t.id.point) {
             (t.position_mm, Status::Found)
         } else {
@@ -111,7 +120,9 @@ impl FaceModel {
         let on_scan = (0..template.len())
             .map(|v| {
                 let t = *topology.triangles_around(v).first()?;
-                let k = triangles[t as usize].iter().position(|&c| c as usize == v)?;
+                let k = triangles[t as usize]
+                    .iter()
+                    .position(|&c| c as usize == v)?;
                 let mut barycentric = Vec3::ZERO;
                 barycentric[k] = 1.0;
                 Some(SurfacePoint {
@@ -195,10 +206,12 @@ impl FaceModel {
         }
         for (name, side) in [("left_eye", "l"), ("right_eye", "r")] {
             let at = |point: &str| {
-                LandmarkId::from_label(&format!("{point}_{side}")).and_then(|id| self.landmarks.mm(id))
+                LandmarkId::from_label(&format!("{point}_{side}"))
+                    .and_then(|id| self.landmarks.mm(id))
             };
             if let (Some(en), Some(ex)) = (at("en"), at("ex")) {
-                out.0.insert(name.to_string(), ((en + ex) * 0.5 / unit).to_array());
+                out.0
+                    .insert(name.to_string(), ((en + ex) * 0.5 / unit).to_array());
             }
         }
         out

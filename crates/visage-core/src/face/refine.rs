@@ -49,7 +49,12 @@ const BIN_MM: f32 = 0.5;
 impl Profile {
     /// The section of `context`'s mesh by `plane` in the face's axes, over heights
     /// `u_range`.
-    fn of(context: &MeshContext, plane: &SymmetryPlane, axes: &FaceAxes, u_range: (f32, f32)) -> Profile {
+    fn of(
+        context: &MeshContext,
+        plane: &SymmetryPlane,
+        axes: &FaceAxes,
+        u_range: (f32, f32),
+    ) -> Profile {
         let p = &context.topology().positions_mm;
         let points: Vec<(f32, f32)> = context
             .mesh()
@@ -92,7 +97,10 @@ impl Profile {
 
     /// The bins in heights `[lo, hi]` that have a point: (height, forwardness).
     fn points(&self, lo: f32, hi: f32) -> Vec<(f32, f32)> {
-        let (Some(a), Some(b)) = (self.bin(lo.max(self.u0)), self.bin(hi.min(self.height(self.f.len().saturating_sub(1))))) else {
+        let (Some(a), Some(b)) = (
+            self.bin(lo.max(self.u0)),
+            self.bin(hi.min(self.height(self.f.len().saturating_sub(1)))),
+        ) else {
             return Vec::new();
         };
         (a..=b)
@@ -166,7 +174,11 @@ pub fn refine(
         }
     };
     let u_of = |p: Option<Vec3>| p.map(|p| local(p).0);
-    let (prn_t, g_t, n_t) = (mid(Point::Pronasale), mid(Point::Glabella), mid(Point::Nasion));
+    let (prn_t, g_t, n_t) = (
+        mid(Point::Pronasale),
+        mid(Point::Glabella),
+        mid(Point::Nasion),
+    );
     let prn = u_of(prn_t).and_then(|u| profile.extreme(u - 8.0, u + 8.0, true));
     set(Point::Pronasale, prn, prn_t, 8.0);
     let g = u_of(g_t).and_then(|u| profile.extreme(u - 10.0, u + 10.0, true));
@@ -218,7 +230,14 @@ pub fn refine(
     // The corners of the fissures and the alae.
     let fissures = Fissures::of(context, normals);
     for side in [Side::Left, Side::Right] {
-        let get = |point| transferred.get(&LandmarkId { point, side: Some(side) }).copied();
+        let get = |point| {
+            transferred
+                .get(&LandmarkId {
+                    point,
+                    side: Some(side),
+                })
+                .copied()
+        };
         let mut put = |point, p: Vec3| {
             out.insert(
                 LandmarkId {
@@ -296,7 +315,12 @@ fn lower_vermilion_line(profile: &Profile, lip: (f32, f32), sm: (f32, f32)) -> O
     // The steepest drop over 1 mm.
     let steepest = points
         .windows(3)
-        .map(|w| (0.5 * (w[0].0 + w[2].0), (w[0].1 - w[2].1) / (w[0].0 - w[2].0).max(1e-3)))
+        .map(|w| {
+            (
+                0.5 * (w[0].0 + w[2].0),
+                (w[0].1 - w[2].1) / (w[0].0 - w[2].0).max(1e-3),
+            )
+        })
         .max_by(|a, b| a.1.total_cmp(&b.1))?;
     let u = 0.5 * (lip.0 + steepest.0);
     let f = profile.points(u - BIN_MM, u + BIN_MM).first()?.1;

@@ -44,7 +44,11 @@ impl Similarity {
 
     /// As a matrix.
     pub fn matrix(&self) -> Mat4 {
-        Mat4::from_scale_rotation_translation(Vec3::splat(self.scale), self.rotation, self.translation)
+        Mat4::from_scale_rotation_translation(
+            Vec3::splat(self.scale),
+            self.rotation,
+            self.translation,
+        )
     }
 
     /// The rotation's angle, degrees.
@@ -161,8 +165,11 @@ pub(crate) fn icp(
                 let p = s.apply(*p);
                 let (q, d) = cloud.nearest(p)?;
                 let nq = cloud.normals[q];
-                (d < reach * s.scale && s.turn(*n).dot(nq).abs() > 0.5)
-                    .then_some((p, cloud.points[q], nq))
+                (d < reach * s.scale && s.turn(*n).dot(nq).abs() > 0.5).then_some((
+                    p,
+                    cloud.points[q],
+                    nq,
+                ))
             })
             .collect();
         if pairs.len() < 12 {
@@ -251,12 +258,7 @@ fn solve_dense(mut a: [[f64; 7]; 7], mut b: [f64; 7]) -> Option<[f64; 7]> {
 
 /// How much of `points` (moved by `s`) lies on the scan: the share within 2.5 mm
 /// (point to plane, the nearest point within 5 mm, normals within 45°) and their RMS.
-fn evaluate(
-    points: &[Vec3],
-    normals: &[Vec3],
-    cloud: &ScanCloud,
-    s: Similarity,
-) -> (f32, f32) {
+fn evaluate(points: &[Vec3], normals: &[Vec3], cloud: &ScanCloud, s: Similarity) -> (f32, f32) {
     let (mut inliers, mut sum) = (0usize, 0.0f64);
     for (p, n) in points.iter().zip(normals) {
         let p = s.apply(*p);
@@ -286,7 +288,7 @@ fn forward_bumps(cloud: &ScanCloud, up: Vec3, forward: Vec3, count: usize) -> Ve
     let heights: Vec<f32> = cloud.points.iter().map(|p| up.dot(*p)).collect();
     let lo = heights.iter().copied().fold(f32::INFINITY, f32::min);
     let hi = heights.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-    if !(hi > lo) {
+    if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
         return cloud.points.first().copied().into_iter().collect();
     }
     let bins = (((hi - lo) / 4.0) as usize + 1).min(4096);
@@ -346,7 +348,9 @@ pub(crate) fn rigid_start(
             point: Point::Pronasale,
             side: None,
         })
-        .map_or(Vec3::ZERO, |l| l.on(template.positions_mm(), template.triangles()));
+        .map_or(Vec3::ZERO, |l| {
+            l.on(template.positions_mm(), template.triangles())
+        });
     let starts: Vec<Similarity> = turns()
         .into_iter()
         .flat_map(|(yaw, pitch, roll)| {
@@ -369,7 +373,15 @@ pub(crate) fn rigid_start(
     let mut runs: Vec<Run> = starts
         .par_iter()
         .map(|&start| {
-            let s = icp(&coarse, &coarse_n, cloud, start, 10, (30.0, 6.0), SCALE_RANGE);
+            let s = icp(
+                &coarse,
+                &coarse_n,
+                cloud,
+                start,
+                10,
+                (30.0, 6.0),
+                SCALE_RANGE,
+            );
             let (share, rms_mm) = evaluate(&coarse, &coarse_n, cloud, s);
             Run {
                 similarity: s,
@@ -378,7 +390,11 @@ pub(crate) fn rigid_start(
             }
         })
         .collect();
-    runs.sort_by(|a, b| b.share.total_cmp(&a.share).then(a.rms_mm.total_cmp(&b.rms_mm)));
+    runs.sort_by(|a, b| {
+        b.share
+            .total_cmp(&a.share)
+            .then(a.rms_mm.total_cmp(&b.rms_mm))
+    });
     // The best few run on, on more points.
     let mut finals: Vec<Run> = runs
         .iter()
@@ -386,7 +402,15 @@ pub(crate) fn rigid_start(
         .collect::<Vec<_>>()
         .par_iter()
         .map(|run| {
-            let s = icp(&fine, &fine_n, cloud, run.similarity, 25, (8.0, 3.0), SCALE_RANGE);
+            let s = icp(
+                &fine,
+                &fine_n,
+                cloud,
+                run.similarity,
+                25,
+                (8.0, 3.0),
+                SCALE_RANGE,
+            );
             let (share, rms_mm) = evaluate(&fine, &fine_n, cloud, s);
             Run {
                 similarity: s,
@@ -395,7 +419,11 @@ pub(crate) fn rigid_start(
             }
         })
         .collect();
-    finals.sort_by(|a, b| b.share.total_cmp(&a.share).then(a.rms_mm.total_cmp(&b.rms_mm)));
+    finals.sort_by(|a, b| {
+        b.share
+            .total_cmp(&a.share)
+            .then(a.rms_mm.total_cmp(&b.rms_mm))
+    });
     let best = finals.first().copied().ok_or(RigidError::NoFace(0.0))?;
     if best.share < 0.3 {
         return Err(RigidError::NoFace(best.share));

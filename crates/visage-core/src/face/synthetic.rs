@@ -59,9 +59,13 @@ fn parsed() -> &'static Targets {
                     }
                 }
                 [v, x, y, z] => {
-                    let (Some(name), Ok(v), Some(x), Some(y), Some(z)) =
-                        (&current, v.parse::<usize>(), number(x), number(y), number(z))
-                    else {
+                    let (Some(name), Ok(v), Some(x), Some(y), Some(z)) = (
+                        &current,
+                        v.parse::<usize>(),
+                        number(x),
+                        number(y),
+                        number(z),
+                    ) else {
                         continue;
                     };
                     // The face's vertices are renumbered as loaded; the eyes' are not.
@@ -354,7 +358,11 @@ impl TrueFace {
                 break;
             }
             let c = p[rng.below(p.len() as u64) as usize];
-            if self.truth.values().all(|t| t.distance(c) > 12.0 + radius_mm) {
+            if self
+                .truth
+                .values()
+                .all(|t| t.distance(c) > 12.0 + radius_mm)
+            {
                 centres.push(c);
             }
         }
@@ -364,8 +372,11 @@ impl TrueFace {
             .iter()
             .copied()
             .filter(|t| {
-                t.iter()
-                    .all(|&k| centres.iter().all(|c| c.distance(p[k as usize]) > radius_mm))
+                t.iter().all(|&k| {
+                    centres
+                        .iter()
+                        .all(|c| c.distance(p[k as usize]) > radius_mm)
+                })
             })
             .collect();
         self.remade(&format!("{count} holes"), p, triangles)
@@ -415,7 +426,9 @@ impl TrueFace {
         }
         let eye_height = template
             .landmark(LandmarkId::from_label("en_l").expect("a label"))
-            .map_or(0.0, |l| l.on(template.positions_mm(), template.triangles()).y);
+            .map_or(0.0, |l| {
+                l.on(template.positions_mm(), template.triangles()).y
+            });
         // The eyeballs go with the sockets.
         let cut = |k: u32| {
             k as usize >= template.len()
@@ -442,7 +455,10 @@ impl TrueFace {
         let right = Vec3::Y.cross(toward).normalize();
         let up = toward.cross(right);
         let uv = |q: Vec3| (q.dot(right) / pixel_mm, q.dot(up) / pixel_mm);
-        let (mut lo, mut hi) = ((f32::INFINITY, f32::INFINITY), (f32::NEG_INFINITY, f32::NEG_INFINITY));
+        let (mut lo, mut hi) = (
+            (f32::INFINITY, f32::INFINITY),
+            (f32::NEG_INFINITY, f32::NEG_INFINITY),
+        );
         for q in &p {
             let (u, v) = uv(*q);
             lo = (lo.0.min(u), lo.1.min(v));
@@ -496,7 +512,12 @@ impl TrueFace {
         };
         for y in 0..h - 1 {
             for x in 0..w - 1 {
-                let (a, b, c, d) = (y * w + x, y * w + x + 1, (y + 1) * w + x, (y + 1) * w + x + 1);
+                let (a, b, c, d) = (
+                    y * w + x,
+                    y * w + x + 1,
+                    (y + 1) * w + x,
+                    (y + 1) * w + x + 1,
+                );
                 // Counter-clockwise seen from the scanner (u right, v up).
                 for [i, j, k] in [[a, b, d], [a, d, c]] {
                     if [i, j, k].iter().all(|&s| index[s] != u32::MAX) && close(i, j, k) {

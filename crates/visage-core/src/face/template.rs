@@ -108,8 +108,12 @@ impl Template {
         let mut inner = vec![false; n];
         for [first, count] in file.interior_vertices {
             for v in first..first + count {
-                let at = order.get(v as usize).ok_or("an inner vertex out of range")?;
-                *inner.get_mut(*at as usize).ok_or("an inner vertex out of range")? = true;
+                let at = order
+                    .get(v as usize)
+                    .ok_or("an inner vertex out of range")?;
+                *inner
+                    .get_mut(*at as usize)
+                    .ok_or("an inner vertex out of range")? = true;
             }
         }
         let context = MeshContext::new(mesh);
@@ -318,7 +322,12 @@ mod tests {
                 let m = t.landmark(other).expect("its partner").on(p, tris);
                 assert!((Vec3::new(-m.x, m.y, m.z) - q).length() < 0.05);
             } else {
-                assert!(q.x.abs() < 0.3, "{} is {} mm off the midline", l.id.label(), q.x);
+                assert!(
+                    q.x.abs() < 0.3,
+                    "{} is {} mm off the midline",
+                    l.id.label(),
+                    q.x
+                );
             }
         }
         // Top to bottom on the midline.

@@ -14,7 +14,9 @@ use super::fit::FaceFit;
 use super::template::Template;
 use crate::anthropometry::LandmarkId;
 use crate::mesh::Mesh;
-use crate::regions::{Labels, MeshContext, MirrorPartners, Region, SymmetryPlane, Topology, VertexIndex};
+use crate::regions::{
+    Labels, MeshContext, MirrorPartners, Region, SymmetryPlane, Topology, VertexIndex,
+};
 use crate::registration::{Surface, barycentric, closest_on_triangle};
 
 /// The face's axes on the scan (unit vectors, the scan's axes): the symmetry plane's
@@ -43,7 +45,9 @@ pub fn fitted_plane(fit: &FaceFit) -> SymmetryPlane {
         .filter(|&v| t[v].x > 2.0 && fit.on_scan[v].is_some())
         .filter_map(|v| {
             let m = template.mirror(v);
-            fit.on_scan[m].is_some().then(|| (fit.fitted_mm[v], fit.fitted_mm[m]))
+            fit.on_scan[m]
+                .is_some()
+                .then(|| (fit.fitted_mm[v], fit.fitted_mm[m]))
         })
         .collect();
     let mut plane = plane_of(&pairs).unwrap_or_else(|| {
@@ -199,7 +203,11 @@ pub fn scan_labels(fit: &FaceFit, context: &MeshContext, plane: &SymmetryPlane) 
         .zip(scan)
         .map(|(vote, p)| {
             let id = (0..8u8)
-                .max_by(|&a, &b| vote[a as usize].total_cmp(&vote[b as usize]).then(b.cmp(&a)))
+                .max_by(|&a, &b| {
+                    vote[a as usize]
+                        .total_cmp(&vote[b as usize])
+                        .then(b.cmp(&a))
+                })
                 .unwrap_or(0);
             if id == Region::Forehead.id() && axes.up.dot(*p) > hairline {
                 Region::Outside.id()
@@ -275,7 +283,12 @@ pub fn transferred_landmarks(fit: &FaceFit, context: &MeshContext) -> Vec<Transf
 /// not quite symmetric (a scan), by moving boundary vertices between neighbouring
 /// regions, one at a time, while that lowers the sum of squared relative imbalances.
 /// Only vertices on a region boundary can move, so only they are tried, in vertex order.
-pub(crate) fn balance(mesh: &Mesh, topology: &Topology, plane: &SymmetryPlane, labels: &mut Labels) {
+pub(crate) fn balance(
+    mesh: &Mesh,
+    topology: &Topology,
+    plane: &SymmetryPlane,
+    labels: &mut Labels,
+) {
     let n = labels.len();
     let p = &topology.positions_mm;
     let tri_area: Vec<f64> = mesh

@@ -31,7 +31,9 @@ pub fn file_vertex_order() -> &'static [u32] {
             .lines()
             .filter_map(|l| l.strip_prefix("v "))
             .map(|l| {
-                let mut c = l.split_whitespace().map(|x| x.parse::<f32>().unwrap_or(f32::NAN));
+                let mut c = l
+                    .split_whitespace()
+                    .map(|x| x.parse::<f32>().unwrap_or(f32::NAN));
                 let p = glam::Vec3::new(
                     c.next().unwrap_or(f32::NAN),
                     c.next().unwrap_or(f32::NAN),

@@ -108,8 +108,10 @@ impl FaceFrame {
     /// Height of the pogonion (the chin's most prominent point), mm: the landmark where
     /// the face has it, else 0.45 of the way from the mentolabial fold to the chin.
     pub(crate) fn pogonion_u(&self) -> f32 {
-        self.pogonion
-            .map_or(self.mentolabial.y - 0.45 * (self.mentolabial.y - self.chin.y), |p| p.y)
+        self.pogonion.map_or(
+            self.mentolabial.y - 0.45 * (self.mentolabial.y - self.chin.y),
+            |p| p.y,
+        )
     }
 }
 

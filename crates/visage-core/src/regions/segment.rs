@@ -311,7 +311,9 @@ pub fn segment(
     }
     if constraints.is_empty() {
         let mut landmarks = derived;
-        landmarks.0.extend(given.0.iter().map(|(k, v)| (k.clone(), *v)));
+        landmarks
+            .0
+            .extend(given.0.iter().map(|(k, v)| (k.clone(), *v)));
         return Ok(Segmentation {
             labels: own.labels.clone(),
             landmarks,

@@ -151,12 +151,14 @@ pub fn gather(source: &ReportSource, picture_px: u32) -> Result<ReportData, Repo
     let edited = Arc::new(sculpt.edited_mesh());
     let landmarks = match &source.landmarks {
         Some(l) => l.clone(),
-        None => sculpt.placements.over(
-            &locate(sculpt.context()).map_err(|e| ReportError::Landmarks {
-                mesh: source.mesh_name.clone(),
-                source: e,
-            })?,
-        ),
+        None => sculpt
+            .placements
+            .over(
+                &locate(sculpt.context()).map_err(|e| ReportError::Landmarks {
+                    mesh: source.mesh_name.clone(),
+                    source: e,
+                })?,
+            ),
     };
     let after_landmarks = landmarks.on_mesh(&original, &edited);
     let mut before_scene = source.scene.clone();

@@ -29,8 +29,7 @@ impl Scan {
     pub fn of(mesh: Mesh) -> Scan {
         let context = MeshContext::new(Arc::new(mesh));
         let seg = segment(&context, None).expect("segments");
-        let landmarks =
-            locate(&context).expect("landmarks");
+        let landmarks = locate(&context).expect("landmarks");
         Scan {
             context,
             seg,
