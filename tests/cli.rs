@@ -273,6 +273,76 @@ fn bench_app_times_the_viewport_frame_on_both_renderers() {
 }
 
 #[test]
+fn bench_measures_the_landmarks_of_a_face_given_with_its_truth() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    // A face the default face is not (its chin brought forward) and the landmarks
+    // Visage places on it: measured against themselves, the error is nil.
+    let out = visage(
+        &[
+            "sculpt",
+            "--procedure",
+            "chin.projection=4mm",
+            "--out",
+            "face.obj",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let out = visage(
+        &[
+            "analyze",
+            "--mesh",
+            "face.obj",
+            "--landmarks-out",
+            "face.csv",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let out = visage(
+        &[
+            "bench",
+            "--only",
+            "--truth",
+            "face.obj=face.csv",
+            "--json",
+            "b.json",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("Landmark error against the truth"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("| face.obj |"), "{stdout}");
+    let report = read_json(dir.path(), "b.json");
+    let faces = report["landmarks"]["faces"].as_array().expect("faces");
+    assert_eq!(faces.len(), 1, "only the face given: {faces:?}");
+    let errors = faces[0]["errors_mm"].as_object().expect("errors");
+    for label in ["prn", "en_l", "ex_r", "ch_l", "sn", "pg"] {
+        let e = errors[label].as_f64().expect("measured");
+        assert!(e < 0.05, "{label}: {e} mm");
+    }
+    // A --truth that is not MESH=LANDMARKS, and a landmark file that is absent.
+    for (args, says) in [
+        (
+            vec!["bench", "--only", "--truth", "face.obj"],
+            "MESH=LANDMARKS",
+        ),
+        (
+            vec!["bench", "--only", "--truth", "face.obj=none.csv"],
+            "none.csv",
+        ),
+    ] {
+        let out = visage(&args, dir.path());
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", stderr(&out));
+        assert!(stderr(&out).contains(says), "{args:?}: {}", stderr(&out));
+    }
+}
+
+#[test]
 fn analyze_locates_writes_and_reads_the_anthropometric_landmarks() {
     let dir = tempfile::tempdir().expect("temp dir");
     let out = visage(
@@ -1129,6 +1199,7 @@ fn screenshot_regenerates_the_readme_pictures() {
         "regions-default-face.png",
         "sculpt-rhinoplasty.png",
         "sculpt-chin.png",
+        "unseen-faces.png",
     ] {
         let img = image::open(dir.path().join("shots").join(name))
             .unwrap_or_else(|e| panic!("{name}: {e}"))
@@ -1247,7 +1318,7 @@ fn compare_scans_registers_a_second_scan_and_maps_the_simulation_against_the_out
             "did not converge in 1 iterations",
         ),
         (
-            vec!["compare-scans", "far.obj", "--no-landmarks"],
+            vec!["compare-scans", "far.obj", "--as-they-lie"],
             "do not overlap",
         ),
         (vec!["compare-scans", "missing.obj"], "missing.obj"),

@@ -10,6 +10,7 @@ use glam::Vec3;
 use visage_core::anthropometry::{
     AnthroLandmarks, Change, LandmarkId, compare_measurements, locate,
 };
+use visage_core::face::fit_doubts;
 use visage_core::mesh::default_face::default_face;
 use visage_core::regions::{
     LabelEdit, Labels, Landmarks, MeshContext, PaintDistance, Region, regions_of, symmetry_plane,
@@ -43,6 +44,9 @@ pub struct Document {
     /// The anthropometric landmarks located on the original face when it was opened
     /// (the hand-placed ones, `sculpt.placements`, go over them), or why they are not.
     pub located: Result<AnthroLandmarks, String>,
+    /// Why the landmarks and regions may be wrong: the template fit's doubts, or why it
+    /// failed (empty when it is reliable).
+    pub fit_doubts: Vec<String>,
 }
 
 /// What a drag has done so far: the stroke's merged dabs, and how many paint dabs
@@ -364,9 +368,11 @@ impl Document {
             revision: 0,
             measurement: session.measurement.clone(),
             located: Err(String::new()),
+            fit_doubts: Vec::new(),
         };
         steps.stage(0.9, "locating the anthropometric landmarks")?;
         doc.located = locate_on(&doc.sculpt);
+        doc.fit_doubts = fit_doubts(doc.sculpt.context());
         doc.sync();
         Ok((doc, session.shading))
     }
@@ -409,6 +415,7 @@ impl Document {
         let sculpt = Sculpt::new(context, labels, landmarks, plane);
         steps.stage(0.9, "locating the anthropometric landmarks")?;
         let located = locate_on(&sculpt);
+        let fit_doubts = fit_doubts(sculpt.context());
         steps.stage(1.0, "done")?;
         Ok(Document {
             path,
@@ -420,6 +427,7 @@ impl Document {
             revision: 0,
             measurement: Measurement::default(),
             located,
+            fit_doubts,
         })
     }
 

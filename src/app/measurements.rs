@@ -74,6 +74,15 @@ fn measurements_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
         }
         (Ok(_), None) => {}
     }
+    if !app.doc.fit_doubts.is_empty() {
+        ui.colored_label(
+            OUT_OF_BAND,
+            format!(
+                "the landmarks and regions may be wrong (the face's fit to the template is doubtful): {}",
+                app.doc.fit_doubts.join("; ")
+            ),
+        );
+    }
     let changes = app.doc.anthro_changes();
     if !changes.is_empty() {
         measurement_table_ui(ui, &changes);

@@ -203,7 +203,15 @@ impl VisageApp {
                 if let Some(shading) = shading {
                     self.settings.shading = shading;
                 }
-                self.status = format!("opened {}", path.display());
+                self.status = if doc.fit_doubts.is_empty() {
+                    format!("opened {}", path.display())
+                } else {
+                    format!(
+                        "opened {}: its landmarks and regions may be wrong ({}); see Measurements",
+                        path.display(),
+                        doc.fit_doubts.join("; ")
+                    )
+                };
                 self.settings.recent.retain(|p| p != &path);
                 self.settings.recent.insert(0, path);
                 self.settings.recent.truncate(8);

@@ -75,10 +75,25 @@ pub struct BenchArgs {
         default_value = "phong,cubic,adaptive-auto"
     )]
     pub app_modes: Vec<ShadingMode>,
-    /// Only the tables asked for by --gpu and --app: skip the main table and the
-    /// crossover study.
+    /// Only the tables asked for by --gpu, --app, --landmarks and --registration: skip
+    /// the main table and the crossover study.
     #[arg(long)]
     pub only: bool,
+    /// Also the landmark table: every benchmark face's landmarks against its truth
+    /// (MediaPipe's canonical face from --assets, the synthetic faces, --truth's).
+    #[arg(long)]
+    pub landmarks: bool,
+    /// A face with known landmarks for the landmark table, MESH=LANDMARKS (a CSV,
+    /// .fcsv or .pp file); may be given again. Without --landmarks, the table has
+    /// only these faces.
+    #[arg(long, value_parser = super::bench_face::parse_truth)]
+    pub truth: Vec<(PathBuf, PathBuf)>,
+    /// Also the registration table: the motions of edited faces recovered.
+    #[arg(long)]
+    pub registration: bool,
+    /// The shared assets (MediaPipe's face, the scans).
+    #[arg(long, default_value = "../shared/assets")]
+    pub assets: PathBuf,
 }
 
 /// One point of the crossover study: `adaptive-auto` against both baselines.
@@ -116,6 +131,10 @@ pub struct BenchReport {
     gpu: Option<super::bench_gpu::GpuBench>,
     #[serde(skip_serializing_if = "Option::is_none")]
     app: Option<super::bench_app::AppBench>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    landmarks: Option<super::bench_face::LandmarkBench>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    registration: Option<Vec<super::bench_face::RegistrationCase>>,
 }
 
 /// The density study on `scene`'s mesh subdivided `0 ..= steps` times (labels carried
@@ -241,6 +260,8 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         density: Vec::new(),
         gpu: None,
         app: None,
+        landmarks: None,
+        registration: None,
     };
     for &size in &args.gpu_sizes {
         parse_size(&format!("{size}x{size}")).map_err(anyhow::Error::msg)?;
@@ -301,6 +322,16 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                 args.repeat,
             )?);
         }
+        if args.landmarks || !args.truth.is_empty() {
+            report.landmarks = Some(super::bench_face::landmark_bench(
+                &args.assets,
+                &args.truth,
+                args.landmarks,
+            )?);
+        }
+        if args.registration {
+            report.registration = Some(super::bench_face::registration_bench(&args.assets)?);
+        }
         if let Some((w, h)) = args.app {
             report.app = Some(super::bench_app::measure(
                 gpu.as_mut(),
@@ -321,6 +352,12 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     }
     if let Some(app) = &report.app {
         print!("{}", super::bench_app::table(app));
+    }
+    if let Some(landmarks) = &report.landmarks {
+        print!("{}", super::bench_face::landmark_table(landmarks));
+    }
+    if let Some(cases) = &report.registration {
+        print!("{}", super::bench_face::registration_table(cases));
     }
     if let Some(path) = &args.json {
         std::fs::write(path, serde_json::to_string_pretty(&report)?)

@@ -45,7 +45,11 @@ pub struct CompareScansArgs {
     /// Let the landmark fit scale B uniformly (reported).
     #[arg(long)]
     pub scale: bool,
-    /// Start ICP from the meshes as they lie, not from their landmarks.
+    /// Start ICP from the meshes as they lie (scans already in one frame), not from
+    /// the template's correspondences or the landmarks.
+    #[arg(long)]
+    pub as_they_lie: bool,
+    /// Do not start from, or check against, the landmarks.
     #[arg(long)]
     pub no_landmarks: bool,
     /// A's landmarks from a file (CSV, .fcsv, .pp) instead of locating them.
@@ -219,6 +223,7 @@ pub fn run(args: &CompareScansArgs) -> anyhow::Result<()> {
     );
     let mask_name = parts.iter().map(|p| p.key()).collect::<Vec<_>>().join(", ");
     let options = RegisterOptions {
+        as_they_lie: args.as_they_lie,
         use_landmarks: !args.no_landmarks,
         with_scale: args.scale,
         max_iterations: args.max_iterations,

@@ -3,6 +3,7 @@
 mod analyze;
 mod bench;
 mod bench_app;
+mod bench_face;
 mod bench_gpu;
 mod compare;
 mod compare_gpu;

@@ -6,6 +6,8 @@ use std::sync::Arc;
 use anyhow::Context;
 use clap::Args;
 use image::RgbImage;
+use visage_core::anthropometry::{landmark_picture, locate};
+use visage_core::face::synthetic::{RECIPES, TrueFace};
 use visage_core::heatmap::{HeatmapScale, heatmap};
 use visage_core::mesh::default_face::default_face;
 use visage_core::regions::{MeshContext, overlay, regions_of, segment, symmetry_plane};
@@ -37,6 +39,18 @@ fn side_by_side(images: &[RgbImage]) -> RgbImage {
     for img in images {
         image::imageops::overlay(&mut out, img, i64::from(x), 0);
         x += img.width();
+    }
+    out
+}
+
+fn stacked(images: &[RgbImage]) -> RgbImage {
+    let w = images.iter().map(RgbImage::width).max().unwrap_or(0);
+    let h: u32 = images.iter().map(RgbImage::height).sum();
+    let mut out = RgbImage::from_pixel(w, h, image::Rgb([24, 26, 30]));
+    let mut y = 0;
+    for img in images {
+        image::imageops::overlay(&mut out, img, 0, i64::from(y));
+        y += img.height();
     }
     out
 }
@@ -155,6 +169,22 @@ pub fn run(args: &ScreenshotArgs) -> anyhow::Result<()> {
             name,
         )?;
     }
+    // Faces the template has never seen (MakeHuman's morphs): regions and landmarks.
+    let rows: Vec<RgbImage> = [0, 3, 5]
+        .into_iter()
+        .map(|k| -> anyhow::Result<RgbImage> {
+            let face = TrueFace::morphed(&RECIPES[k]);
+            let context = MeshContext::new(Arc::new(face.mesh));
+            let seg = segment(&context, None).with_context(|| RECIPES[k].name)?;
+            let located = locate(&context).with_context(|| RECIPES[k].name)?;
+            let s = Scene::new(Arc::clone(context.mesh()));
+            Ok(side_by_side(&[
+                overlay(&s, &seg.labels, &seg.landmarks, 384),
+                landmark_picture(&s, &located, 384),
+            ]))
+        })
+        .collect::<anyhow::Result<_>>()?;
+    save(&stacked(&rows), dir, "unseen-faces.png")?;
     println!(
         "not regenerated here: bench-crossover.png (visage bench --plot) and app-*.png (scripts/app-tour.sh)"
     );

@@ -54,6 +54,9 @@ impl<'a> Face<'a> {
 /// How the registration is done.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RegisterOptions {
+    /// Start from the meshes as they lie (scans already in one frame): no start from
+    /// the template's correspondences or the landmarks.
+    pub as_they_lie: bool,
     /// Also start from the landmarks both faces have (found or placed, not
     /// estimated), and from them alone where a face has no fit.
     pub use_landmarks: bool,
@@ -66,6 +69,7 @@ pub struct RegisterOptions {
 impl Default for RegisterOptions {
     fn default() -> Self {
         RegisterOptions {
+            as_they_lie: false,
             use_landmarks: true,
             with_scale: false,
             max_iterations: 100,
@@ -339,9 +343,12 @@ pub fn register_scan(
         });
     }
     // Reference → scan, as ICP moves the reference's mask onto the scan.
-    let pairs = correspondences(reference, scan, mask);
-    let landmarks = options
-        .use_landmarks
+    let pairs = if options.as_they_lie {
+        Vec::new()
+    } else {
+        correspondences(reference, scan, mask)
+    };
+    let landmarks = (options.use_landmarks && !options.as_they_lie)
         .then(|| landmark_start(reference, scan, options.with_scale));
     let (initial, start, landmark_fit, scale) = if pairs.len() >= 12 {
         let (from, to): (Vec<Vec3>, Vec<Vec3>) = pairs.iter().copied().unzip();

@@ -17,7 +17,7 @@ use super::parts::align_parts;
 use super::rigid::{RigidError, RigidReport, ScanCloud, Similarity, rigid_start};
 use super::template::{SurfacePoint, Template};
 use crate::mesh::angle_weighted_normals;
-use crate::regions::{MeshContext, border_vertices};
+use crate::regions::MeshContext;
 use crate::registration::{Surface, barycentric};
 
 /// A point the fit must pass through: a point of the template and where it lies on the
@@ -333,14 +333,15 @@ fn scan_features(
 ) -> Vec<Vec3> {
     let positions = &context.topology().positions_mm;
     let creases = Creases::of(context, normals);
-    let near_index = crate::regions::VertexIndex::new(near);
-    (0..positions.len())
+    let mut candidate = vec![false; positions.len()];
+    for p in near {
+        for v in context.index().within(*p, reach_mm) {
+            candidate[v] = true;
+        }
+    }
+    let candidates: Vec<usize> = (0..positions.len()).filter(|&v| candidate[v]).collect();
+    candidates
         .into_par_iter()
-        .filter(|&v| {
-            near_index
-                .nearest(positions[v])
-                .is_some_and(|(_, d)| d < reach_mm)
-        })
         .filter(|&v| creases.border[v] || creases.is_crease(v))
         .map(|v| positions[v])
         .collect()
@@ -353,8 +354,11 @@ fn scan_features(
 pub(crate) struct Creases<'a> {
     context: &'a MeshContext,
     normals: &'a [Vec3],
-    pub(crate) border: Vec<bool>,
+    pub(crate) border: &'a [bool],
     fine: bool,
+    /// On a dense mesh, only every `stride`-th vertex is tested (about one per 0.4 mm²),
+    /// over every `stride`-th neighbour: a crease is millimetres long.
+    stride: usize,
 }
 
 /// The radius a crease is measured over, mm.
@@ -372,29 +376,38 @@ impl<'a> Creases<'a> {
             .map(|t| p[t[0] as usize].distance(p[t[1] as usize]))
             .collect();
         let mid = edges.len() / 2;
-        let fine = !edges.is_empty() && *edges.select_nth_unstable_by(mid, f32::total_cmp).1 <= 1.2;
+        let edge_mm = if edges.is_empty() {
+            f32::INFINITY
+        } else {
+            *edges.select_nth_unstable_by(mid, f32::total_cmp).1
+        };
         Creases {
             context,
             normals,
-            border: border_vertices(&mesh.triangles, p.len()),
-            fine,
+            border: context.border(),
+            fine: edge_mm <= 1.2,
+            stride: ((0.6 / edge_mm.max(0.01)).powi(2).round() as usize).max(1),
         }
     }
 
     /// How far vertex `v` lies behind the mean of the surface around it, mm.
     pub(crate) fn depth_mm(&self, v: usize) -> f32 {
         let p = &self.context.topology().positions_mm;
-        let around = self.context.index().within(p[v], CREASE_RADIUS_MM);
+        let around = self.context.index().within_unsorted(p[v], CREASE_RADIUS_MM);
         if around.len() < 4 {
             return 0.0;
         }
-        let mean = around.iter().fold(Vec3::ZERO, |s, &u| s + p[u]) / around.len() as f32;
+        let (sum, count) = around
+            .iter()
+            .step_by(self.stride)
+            .fold((Vec3::ZERO, 0usize), |(s, c), &u| (s + p[u], c + 1));
+        let mean = sum / count.max(1) as f32;
         self.normals.get(v).map_or(0.0, |n| n.dot(mean - p[v]))
     }
 
     /// Whether vertex `v` lies in a narrow crease.
     pub(crate) fn is_crease(&self, v: usize) -> bool {
-        self.fine && self.depth_mm(v) > 0.3
+        self.fine && v.is_multiple_of(self.stride) && self.depth_mm(v) > 0.3
     }
 }
 

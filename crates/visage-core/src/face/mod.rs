@@ -46,6 +46,16 @@ pub struct FaceModel {
     pub transferred_mm: BTreeMap<LandmarkId, Vec3>,
 }
 
+/// Why the face's landmarks and regions may be wrong: the template fit's doubts, or why
+/// it failed; none when it is reliable.
+pub fn fit_doubts(context: &MeshContext) -> Vec<String> {
+    match context.face() {
+        Ok(model) if model.fit.quality.reliable => Vec::new(),
+        Ok(model) => model.fit.quality.notes.clone(),
+        Err(e) => vec![format!("the template could not be fitted: {e}")],
+    }
+}
+
 /// Points that skin only approximates: bony landmarks (zygion, gonion) and the tragion,
 /// which the fit places and no surface feature defines.
 fn is_bony(point: Point) -> bool {

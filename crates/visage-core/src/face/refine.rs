@@ -38,10 +38,10 @@ pub struct Refined {
 }
 
 /// The mid-sagittal profile: per 0.5 mm of height (from `u0`), the front-most section
-/// point's forwardness, or none.
+/// point (its height and forwardness: a point of the surface), or none.
 struct Profile {
     u0: f32,
-    f: Vec<Option<f32>>,
+    f: Vec<Option<(f32, f32)>>,
 }
 
 const BIN_MM: f32 = 0.5;
@@ -73,13 +73,13 @@ impl Profile {
             })
             .collect();
         let bins = (((u_range.1 - u_range.0) / BIN_MM).ceil().max(1.0) as usize).min(4000);
-        let mut f: Vec<Option<f32>> = vec![None; bins];
+        let mut f: Vec<Option<(f32, f32)>> = vec![None; bins];
         for (u, fw) in points {
             let b = ((u - u_range.0) / BIN_MM).floor();
             if b >= 0.0 && (b as usize) < bins {
                 let slot = &mut f[b as usize];
-                if slot.is_none_or(|g| fw > g) {
-                    *slot = Some(fw);
+                if slot.is_none_or(|(_, g)| fw > g) {
+                    *slot = Some((u, fw));
                 }
             }
         }
@@ -103,9 +103,7 @@ impl Profile {
         ) else {
             return Vec::new();
         };
-        (a..=b)
-            .filter_map(|k| self.f[k].map(|f| (self.height(k), f)))
-            .collect()
+        (a..=b).filter_map(|k| self.f[k]).collect()
     }
 
     /// The most forward (`largest`) or deepest point in `[lo, hi]`: the middle of the
@@ -323,8 +321,10 @@ fn lower_vermilion_line(profile: &Profile, lip: (f32, f32), sm: (f32, f32)) -> O
         })
         .max_by(|a, b| a.1.total_cmp(&b.1))?;
     let u = 0.5 * (lip.0 + steepest.0);
-    let f = profile.points(u - BIN_MM, u + BIN_MM).first()?.1;
-    Some((u, f))
+    profile
+        .points(u - BIN_MM, u + BIN_MM)
+        .into_iter()
+        .min_by(|a, b| (a.0 - u).abs().total_cmp(&(b.0 - u).abs()))
 }
 
 /// Going down the chin from `pg`, the first point whose outline faces `angle_deg`

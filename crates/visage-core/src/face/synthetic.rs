@@ -583,3 +583,120 @@ pub fn benchmark_faces() -> Vec<TrueFace> {
         })
         .collect()
 }
+
+/// MediaPipe's canonical face model (`../shared/assets/mediapipe`): the vertex (in the
+/// OBJ file's order) that is each Farkas landmark, by MediaPipe's own numbering of its
+/// 468 landmarks. Checked against the geometry: 4 is the most prominent point of the
+/// tip, 133/362 and 33/263 the ends of the fissures, 61/291 the ends of the oral fissure,
+/// 2 the columella's base, 0 and 17 the upper and lower vermilion lines, 13 the meeting
+/// of the lips.
+pub const MEDIAPIPE_LANDMARKS: [(&str, usize); 11] = [
+    ("prn", 4),
+    ("en_r", 133),
+    ("en_l", 362),
+    ("ex_r", 33),
+    ("ex_l", 263),
+    ("ch_r", 61),
+    ("ch_l", 291),
+    ("sn", 2),
+    ("ls", 0),
+    ("li", 17),
+    ("sto", 13),
+];
+
+/// The MediaPipe canonical face at `path` (an OBJ in centimetres) with its true
+/// landmarks, read from the file's own vertex order.
+pub fn mediapipe_face(path: &std::path::Path) -> Result<TrueFace, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let raw: Vec<Vec3> = text
+        .lines()
+        .filter_map(|l| l.strip_prefix("v "))
+        .map(|l| {
+            let mut c = l
+                .split_whitespace()
+                .map(|x| x.parse::<f32>().unwrap_or(f32::NAN));
+            Vec3::new(
+                c.next().unwrap_or(f32::NAN),
+                c.next().unwrap_or(f32::NAN),
+                c.next().unwrap_or(f32::NAN),
+            )
+        })
+        .collect();
+    let mesh = Mesh::from_bytes(path, text.as_bytes()).map_err(|e| e.to_string())?;
+    let true_unit_mm = 10.0;
+    let mut truth = BTreeMap::new();
+    for (label, v) in MEDIAPIPE_LANDMARKS {
+        let (Some(id), Some(p)) = (LandmarkId::from_label(label), raw.get(v)) else {
+            return Err(format!("{}: no vertex {v} for {label}", path.display()));
+        };
+        truth.insert(id, *p * true_unit_mm);
+    }
+    Ok(TrueFace {
+        name: "MediaPipe canonical face".into(),
+        mesh,
+        truth,
+        true_unit_mm,
+    })
+}
+
+/// The close landmarks (the tip, the canthi, the mouth's corners) and the medium ones.
+pub const CLOSE: [&str; 7] = ["prn", "en_l", "en_r", "ex_l", "ex_r", "ch_l", "ch_r"];
+/// The medium landmarks of the midline.
+pub const MEDIUM: [&str; 5] = ["n", "sn", "ls", "li", "sto"];
+
+/// How far the landmarks found on a face are from its truth.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct LandmarkErrors {
+    /// The face.
+    pub name: String,
+    /// Per landmark (those the truth has), mm.
+    pub errors_mm: BTreeMap<String, f32>,
+    /// The fit's time, ms.
+    pub fit_ms: f64,
+    /// The fit's residual and coverage, and whether it called itself reliable.
+    pub reliable: bool,
+    /// What the fit doubted.
+    pub notes: Vec<String>,
+}
+
+impl LandmarkErrors {
+    /// Mean and largest error over `labels` (those measured).
+    pub fn summary(&self, labels: &[&str]) -> Option<(f32, f32)> {
+        let v: Vec<f32> = labels
+            .iter()
+            .filter_map(|l| self.errors_mm.get(*l).copied())
+            .collect();
+        (!v.is_empty()).then(|| {
+            (
+                v.iter().sum::<f32>() / v.len() as f32,
+                v.iter().copied().fold(0.0f32, f32::max),
+            )
+        })
+    }
+}
+
+/// Understands `face` afresh and measures its landmarks against the truth (in true mm:
+/// a face whose unit a loader misguessed is measured in its true unit).
+pub fn landmark_errors(face: &TrueFace) -> Result<LandmarkErrors, String> {
+    let context = crate::regions::MeshContext::new(std::sync::Arc::new(face.mesh.clone()));
+    let started = std::time::Instant::now();
+    let model = super::understand(&context, &super::FitOptions::default())
+        .map_err(|e| format!("{}: {e}", face.name))?;
+    let fit_ms = started.elapsed().as_secs_f64() * 1000.0;
+    let unit = face.mesh.unit_mm.max(f32::MIN_POSITIVE);
+    let errors_mm = face
+        .truth
+        .iter()
+        .filter_map(|(id, truth)| {
+            let found = model.landmarks.mm(*id)? / unit * face.true_unit_mm;
+            Some((id.label(), found.distance(*truth)))
+        })
+        .collect();
+    Ok(LandmarkErrors {
+        name: face.name.clone(),
+        errors_mm,
+        fit_ms,
+        reliable: model.fit.quality.reliable,
+        notes: model.fit.quality.notes.clone(),
+    })
+}

@@ -91,15 +91,26 @@ fn plane_of(pairs: &[(Vec3, Vec3)]) -> Option<SymmetryPlane> {
     Some(SymmetryPlane { normal, offset })
 }
 
-/// The face's axes: lateral from `plane`, up as the fit turned the template's, made
-/// square to it.
+/// The face's axes: lateral from `plane`, up as the fitted template's face turned the
+/// template's (the rotation that best maps its face vertices onto where the fit put
+/// them; the rigid start's where too few lie on the scan), made square to it.
 pub fn face_axes(fit: &FaceFit, plane: &SymmetryPlane) -> FaceAxes {
     let lateral = plane.normal;
-    let up = fit
-        .start
-        .turn(Vec3::Y)
-        .reject_from(lateral)
-        .normalize_or(Vec3::Y);
+    let template = Template::get();
+    let t = template.positions_mm();
+    let (from, to): (Vec<Vec3>, Vec<Vec3>) = template
+        .face_vertices()
+        .iter()
+        .map(|&v| v as usize)
+        .filter(|&v| fit.on_scan[v].is_some())
+        .map(|v| (t[v], fit.fitted_mm[v]))
+        .unzip();
+    let turned_up = if from.len() >= 12 {
+        crate::registration::rigid_fit(&from, &to).transform_vector3(Vec3::Y)
+    } else {
+        fit.start.turn(Vec3::Y)
+    };
+    let up = turned_up.reject_from(lateral).normalize_or(Vec3::Y);
     FaceAxes {
         lateral,
         up,

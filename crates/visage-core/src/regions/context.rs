@@ -20,6 +20,7 @@ pub struct MeshContext {
     index: VertexIndex,
     head: OnceLock<MirrorPartners>,
     face: OnceLock<Result<FaceModel, FitError>>,
+    border: OnceLock<Vec<bool>>,
 }
 
 impl MeshContext {
@@ -40,6 +41,7 @@ impl MeshContext {
             index,
             head: OnceLock::new(),
             face: OnceLock::new(),
+            border: OnceLock::new(),
         })
     }
 
@@ -56,6 +58,12 @@ impl MeshContext {
     /// Nearest-vertex queries over its millimetre positions.
     pub fn index(&self) -> &VertexIndex {
         &self.index
+    }
+
+    /// Per vertex, whether it lies on the mesh's open border (found on first use).
+    pub fn border(&self) -> &[bool] {
+        self.border
+            .get_or_init(|| super::border_vertices(&self.mesh.triangles, self.topology.len()))
     }
 
     /// The face understood: the template fitted to the mesh, its regions, symmetry plane

@@ -218,6 +218,19 @@ impl VertexIndex {
         Some((n.item as usize, n.distance.sqrt()))
     }
 
+    /// Every vertex within `radius` mm of `p`, in the tree's order (the same for the same
+    /// positions): for sums and counts, which need no order and a dense neighbourhood
+    /// should not pay a sort for.
+    pub fn within_unsorted(&self, p: Vec3, radius: f32) -> Vec<usize> {
+        let Some(tree) = &self.tree else {
+            return Vec::new();
+        };
+        tree.within_unsorted::<kiddo::SquaredEuclidean>(&p.to_array(), radius * radius)
+            .into_iter()
+            .map(|n| n.item as usize)
+            .collect()
+    }
+
     /// Every vertex within `radius` mm of `p`, ascending (the same whatever the tree's
     /// layout).
     pub fn within(&self, p: Vec3, radius: f32) -> Vec<usize> {

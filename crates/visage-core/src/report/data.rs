@@ -92,6 +92,9 @@ pub struct ReportData {
     pub volume_change_ml: f64,
     /// The largest displacement, mm.
     pub max_displacement_mm: f32,
+    /// Why the landmarks and regions may be wrong (the template's fit doubted itself or
+    /// failed); empty when the fit is reliable.
+    pub fit_doubts: Vec<String>,
 }
 
 /// The three views of the report and their captions.
@@ -219,5 +222,6 @@ pub fn gather(source: &ReportSource, picture_px: u32) -> Result<ReportData, Repo
             .collect(),
         volume_change_ml: m.volume_change_ml,
         max_displacement_mm: m.max_displacement_mm,
+        fit_doubts: crate::face::fit_doubts(sculpt.context()),
     })
 }

@@ -46,6 +46,8 @@ const RULE: (u8, u8, u8) = (190, 195, 202);
 const HEAD_FILL: (u8, u8, u8) = (232, 236, 241);
 const STRIPE: (u8, u8, u8) = (246, 247, 249);
 const ACCENT: (u8, u8, u8) = (28, 70, 120);
+/// Warnings: what may be wrong.
+const WARNING: (u8, u8, u8) = (170, 60, 20);
 const IN_BAND: (u8, u8, u8) = (20, 120, 60);
 const OUT_OF_BAND: (u8, u8, u8) = (180, 30, 30);
 
@@ -735,6 +737,23 @@ fn measurements_page(pen: &mut Pen, data: &ReportData) {
         "Landmarks after Farkas, located on the mesh; profile measurements in the mid-sagittal plane.",
     );
     y += 12.0;
+    if !data.fit_doubts.is_empty() {
+        pen.text(
+            MARGIN,
+            y,
+            8.5,
+            true,
+            WARNING,
+            Align::Left,
+            "The landmarks may be wrong: the face's fit to the template is doubtful. Check them before reading the bands.",
+        );
+        y += 11.0;
+        for doubt in &data.fit_doubts {
+            pen.text(MARGIN + 8.0, y, 8.0, false, WARNING, Align::Left, doubt);
+            y += 10.0;
+        }
+        y += 2.0;
+    }
     let rows = measurement_rows(&data.measurements);
     let titles: [(&str, Align); 8] = [
         ("measurement", Align::Left),
