@@ -1200,6 +1200,7 @@ fn screenshot_regenerates_the_readme_pictures() {
         "sculpt-rhinoplasty.png",
         "sculpt-chin.png",
         "unseen-faces.png",
+        "template-landmarks.png",
     ] {
         let img = image::open(dir.path().join("shots").join(name))
             .unwrap_or_else(|e| panic!("{name}: {e}"))

@@ -77,6 +77,17 @@ pub enum Command {
     Subdivide(subdivide::SubdivideArgs),
 }
 
+/// Says on stderr why `context`'s landmarks and regions may be wrong, if the template's
+/// fit doubts itself.
+fn warn_of_fit_doubts(context: &visage_core::regions::MeshContext) {
+    for doubt in visage_core::face::fit_doubts(context) {
+        eprintln!(
+            "warning: {}: the landmarks and regions may be wrong: {doubt}",
+            context.mesh().source
+        );
+    }
+}
+
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {

@@ -44,6 +44,7 @@ pub fn run(args: &RegionsArgs) -> anyhow::Result<()> {
     let mesh = context.mesh();
     let given = args.landmarks.as_deref().map(read_landmarks).transpose()?;
     let seg = segment(&context, given.as_ref()).with_context(|| mesh.source.clone())?;
+    super::warn_of_fit_doubts(&context);
     LabelFile::new(mesh, &seg.labels, &seg.landmarks).save(&args.out)?;
     let topology = context.topology();
     let curvature = mean_curvature(mesh, topology);

@@ -169,6 +169,13 @@ pub fn run(args: &ScreenshotArgs) -> anyhow::Result<()> {
             name,
         )?;
     }
+    // The template's landmarks: the default face's.
+    let template_landmarks = locate(&context).context("the template's landmarks")?;
+    save(
+        &landmark_picture(&scene, &template_landmarks, 512),
+        dir,
+        "template-landmarks.png",
+    )?;
     // Faces the template has never seen (MakeHuman's morphs): regions and landmarks.
     let rows: Vec<RgbImage> = [0, 3, 5]
         .into_iter()
