@@ -358,10 +358,22 @@ fn analyze_locates_writes_and_reads_the_anthropometric_landmarks() {
             "l.json",
             "--png",
             "l.png",
+            "--profile-png",
+            "p.png",
         ],
         dir.path(),
     );
     assert!(out.status.success(), "{}", stderr(&out));
+    let profile = image::open(dir.path().join("p.png"))
+        .expect("the profile picture")
+        .to_rgb8();
+    assert_eq!(profile.dimensions(), (5 * 480, 480));
+    // The constructions are drawn: red (out of band) or green (in band) pixels.
+    let drawn = profile
+        .pixels()
+        .filter(|p| (p.0 == [255, 90, 70]) || (p.0 == [60, 220, 90]))
+        .count();
+    assert!(drawn > 500, "{drawn} construction pixels");
     let table = String::from_utf8_lossy(&out.stdout);
     assert!(table.contains("| prn | pronasale | found |"), "{table}");
     assert!(table.contains("| en_l | endocanthion (left) |"), "{table}");

@@ -13,8 +13,8 @@ use clap::Args;
 use serde::Serialize;
 use visage_core::anthropometry::{
     AnthroLandmarks, Asymmetry, Change, LandmarkFormat, LandmarkId, PairedDifference, asymmetry,
-    compare_measurements, landmark_picture, locate, paired_differences, read_landmarks,
-    write_landmarks,
+    compare_measurements, landmark_picture, locate, paired_differences, profile_measures_picture,
+    read_landmarks, write_landmarks,
 };
 use visage_core::mesh::Mesh;
 use visage_core::regions::{MeshContext, segment};
@@ -53,6 +53,11 @@ pub struct AnalyzeArgs {
     /// Draw the landmarks on the face (front, profile, three-quarter) into this PNG.
     #[arg(long)]
     pub png: Option<PathBuf>,
+    /// Draw the profile measurements' construction on the face's left profile into this
+    /// PNG (a panel per angle, green in band, red out), the face as edited with a
+    /// session.
+    #[arg(long)]
+    pub profile_png: Option<PathBuf>,
     /// Write the clinical report here as PDF: the face before and after (front,
     /// profile, three-quarter), the displacement and asymmetry maps, the measurements
     /// against their bands and the volume change per region.
@@ -323,6 +328,16 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
             .scene
             .scene_of(Arc::clone(mesh), Some(labels.clone()))?;
         landmark_picture(&scene, &landmarks, 640)
+            .save_with_format(path, image::ImageFormat::Png)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    if let Some(path) = &args.profile_png {
+        let (face, shown) = match (&edited, &after) {
+            (Some(m), Some(l)) => (Arc::new(m.clone()), l),
+            _ => (Arc::clone(mesh), &landmarks),
+        };
+        let scene = args.scene.scene_of(face, Some(labels.clone()))?;
+        profile_measures_picture(&scene, shown, plane, 480)
             .save_with_format(path, image::ImageFormat::Png)
             .with_context(|| format!("cannot write {}", path.display()))?;
     }

@@ -19,5 +19,5 @@ pub use measurements::{
 };
 pub use paired::{PairedDifference, paired_differences};
 pub(crate) use picture::frame_face;
-pub use picture::landmark_picture;
+pub use picture::{landmark_picture, profile_measures_picture};
 pub use placed::{PlacedLandmark, Placements};

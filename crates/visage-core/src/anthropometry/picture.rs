@@ -5,8 +5,10 @@
 use glam::Vec3;
 use image::{Rgb, RgbImage};
 
-use super::landmarks::{AnthroLandmarks, Status};
-use crate::label::draw_text;
+use super::landmarks::{AnthroLandmarks, Point, Status};
+use super::measurements::{Measure, Value, measurements};
+use crate::label::{draw_text, draw_text_scaled};
+use crate::regions::SymmetryPlane;
 use crate::scene::{Scene, View};
 use crate::shading::ShadingMode;
 
@@ -129,6 +131,117 @@ fn dot(img: &mut RgbImage, x: i64, y: i64, ink: Rgb<u8>) {
                 continue;
             }
             img.put_pixel(px as u32, py as u32, if rim { Rgb([0, 0, 0]) } else { ink });
+        }
+    }
+}
+
+/// In band and out of it, for the profile picture's lines and captions.
+const IN_BAND: Rgb<u8> = Rgb([60, 220, 90]);
+const OUT_OF_BAND: Rgb<u8> = Rgb([255, 90, 70]);
+
+/// The profile measurements and the landmark chains that construct them.
+const PROFILE_MEASURES: [(Measure, &[&[Point]]); 5] = [
+    (
+        Measure::Nasofrontal,
+        &[&[Point::Glabella, Point::Nasion, Point::Pronasale]],
+    ),
+    (
+        Measure::Nasolabial,
+        &[&[Point::Columella, Point::Subnasale, Point::LabialeSuperius]],
+    ),
+    (
+        Measure::Nasomental,
+        &[&[Point::Nasion, Point::Pronasale, Point::Pogonion]],
+    ),
+    (
+        Measure::FacialConvexity,
+        &[&[Point::Glabella, Point::Subnasale, Point::Pogonion]],
+    ),
+    (
+        Measure::LowerLipELine,
+        &[
+            &[Point::Pronasale, Point::Pogonion],
+            &[Point::LabialeSuperius],
+            &[Point::LabialeInferius],
+        ],
+    ),
+];
+
+/// The left profile of `scene`'s face once per profile measurement (`size` pixels
+/// square each, side by side), its construction drawn on the mid-sagittal plane
+/// `plane` (the landmarks projected onto it, as the measurement takes them) in green
+/// where the value is in its normal band and red where not, with the value and the
+/// band: so a picture shows whether the face or a landmark puts a value out of band.
+pub fn profile_measures_picture(
+    scene: &Scene,
+    landmarks: &AnthroLandmarks,
+    plane: SymmetryPlane,
+    size: u32,
+) -> RgbImage {
+    let values = measurements(landmarks, plane);
+    let mut out = RgbImage::from_pixel(
+        size * PROFILE_MEASURES.len() as u32,
+        size,
+        Rgb([24, 26, 30]),
+    );
+    let mut s = scene.clone();
+    s.camera.set_view(View::Left);
+    s.material.use_maps = false;
+    s.material.albedo = Vec3::splat(0.75);
+    frame_face(&mut s, landmarks);
+    // A little farther back than the landmark picture: the glabella and the menton
+    // with room around them.
+    s.camera.distance_mm *= 1.3;
+    let base = crate::render(&s, size, size, ShadingMode::Phong)
+        .frame
+        .to_srgb8();
+    let unit = landmarks.unit_mm.max(f32::MIN_POSITIVE);
+    let pixel = |point: Point| {
+        let p = landmarks.midline_mm(point)?;
+        let on_plane = p - plane.distance(p) * plane.normal;
+        s.pixel_of(on_plane / unit, size, size)
+    };
+    for (i, (measure, chains)) in PROFILE_MEASURES.iter().enumerate() {
+        let mut img = base.clone();
+        let value = values.iter().find(|v| v.measure == *measure);
+        let ink = match value.and_then(Value::in_band) {
+            Some(true) => IN_BAND,
+            Some(false) => OUT_OF_BAND,
+            None => Rgb([200, 200, 200]),
+        };
+        for chain in chains.iter() {
+            let points: Vec<[f32; 2]> = chain.iter().filter_map(|&p| pixel(p)).collect();
+            for w in points.windows(2) {
+                line(&mut img, w[0], w[1], ink);
+            }
+            for p in &points {
+                dot(&mut img, p[0] as i64, p[1] as i64, ink);
+            }
+        }
+        let (lo, hi, _) = measure.band();
+        let unit_word = measure.quantity().unit();
+        let caption = match value.and_then(|v| v.value) {
+            Some(v) => format!("{v:.1}{unit_word}  BAND {lo}–{hi}{unit_word}"),
+            None => "NOT MEASURED".to_string(),
+        };
+        draw_text_scaled(&mut img, measure.name(), 8, 8, 2, Rgb([240, 240, 240]));
+        draw_text_scaled(&mut img, &caption, 8, 28, 2, ink);
+        image::imageops::overlay(&mut out, &img, i64::from(i as u32 * size), 0);
+    }
+    out
+}
+
+/// A 2 px line from `a` to `b` (pixels).
+fn line(img: &mut RgbImage, a: [f32; 2], b: [f32; 2], ink: Rgb<u8>) {
+    let steps = (b[0] - a[0]).abs().max((b[1] - a[1]).abs()).ceil().max(1.0) as usize;
+    for k in 0..=steps {
+        let t = k as f32 / steps as f32;
+        let (x, y) = (a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t);
+        for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+            let (px, py) = (x as i64 + dx, y as i64 + dy);
+            if px >= 0 && py >= 0 && px < i64::from(img.width()) && py < i64::from(img.height()) {
+                img.put_pixel(px as u32, py as u32, ink);
+            }
         }
     }
 }
