@@ -248,11 +248,14 @@ pub fn refine(
                 },
             );
         };
-        if let (Some(en), Some(ex)) = (get(Point::Endocanthion), get(Point::Exocanthion))
-            && let Some((medial, lateral)) = fissures.ends(en, ex)
-        {
-            put(Point::Endocanthion, medial);
-            put(Point::Exocanthion, lateral);
+        if let (Some(en), Some(ex)) = (get(Point::Endocanthion), get(Point::Exocanthion)) {
+            let (medial, lateral) = fissures.ends(en, ex);
+            if let Some(medial) = medial {
+                put(Point::Endocanthion, medial);
+            }
+            if let Some(lateral) = lateral {
+                put(Point::Exocanthion, lateral);
+            }
         }
         let other = match side {
             Side::Left => Side::Right,
@@ -265,7 +268,7 @@ pub fn refine(
             })
             .copied();
         if let (Some(ch), Some(ch_other)) = (get(Point::Cheilion), ch_other)
-            && let Some((_, end)) = fissures.ends(ch_other, ch)
+            && let (_, Some(end)) = fissures.ends(ch_other, ch)
         {
             put(Point::Cheilion, end);
         }
@@ -362,16 +365,18 @@ impl<'a> Fissures<'a> {
         self.creases.border[v] || self.creases.is_crease(v)
     }
 
-    /// The ends of the fissure that runs from near `a` to near `b`: the connected set of
-    /// fissure vertices within 4 mm of the segment (and 6 mm beyond its ends) that
-    /// covers most of its middle, and its extreme vertices toward `a` and toward `b`;
-    /// `None` where the surface shows no such fissure.
-    fn ends(&self, a: Vec3, b: Vec3) -> Option<(Vec3, Vec3)> {
+    /// The ends of the fissure that runs from near `a` to near `b`, each where the
+    /// surface shows it: the fissure vertices (hole rims, narrow creases) within 4 mm of
+    /// the segment and 6 mm beyond its ends, split into connected pieces (a scanned
+    /// fissure breaks up where lids or lips touch); toward each end, the extreme vertex
+    /// of the pieces at least 2.5 mm long that come within 6 mm of it, if that lies
+    /// within 3.5 mm of it (farther, it is another feature: a fold of the lid, noise).
+    fn ends(&self, a: Vec3, b: Vec3) -> (Option<Vec3>, Option<Vec3>) {
         let p = &self.context.topology().positions_mm;
         let axis = (b - a).normalize_or_zero();
         let length = a.distance(b);
         if length < 5.0 {
-            return None;
+            return (None, None);
         }
         let centre = (a + b) * 0.5;
         let candidates: Vec<usize> = self
@@ -386,62 +391,48 @@ impl<'a> Fissures<'a> {
             })
             .filter(|&v| self.is_fissure(v))
             .collect();
-        if candidates.len() < 3 {
-            return None;
-        }
         // Connected pieces of the fissure (over the mesh's edges).
         let topology = self.context.topology();
         let member: std::collections::BTreeSet<usize> = candidates.iter().copied().collect();
-        let mut piece: BTreeMap<usize, usize> = BTreeMap::new();
+        let mut seen: std::collections::BTreeSet<usize> = std::collections::BTreeSet::new();
         let mut pieces: Vec<Vec<usize>> = Vec::new();
         for &start in &candidates {
-            if piece.contains_key(&start) {
+            if !seen.insert(start) {
                 continue;
             }
-            let k = pieces.len();
             let mut stack = vec![start];
             let mut members = Vec::new();
-            piece.insert(start, k);
             while let Some(v) = stack.pop() {
                 members.push(v);
                 for &u in topology.neighbours(v) {
                     let u = u as usize;
-                    if member.contains(&u) && !piece.contains_key(&u) {
-                        piece.insert(u, k);
+                    if member.contains(&u) && seen.insert(u) {
                         stack.push(u);
                     }
                 }
             }
             pieces.push(members);
         }
-        // The piece that spans most of the segment's middle.
-        let span = |members: &[usize]| {
-            let ts: Vec<f32> = members.iter().map(|&v| (p[v] - a).dot(axis)).collect();
-            let lo = ts.iter().copied().fold(f32::INFINITY, f32::min);
-            let hi = ts.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-            (lo, hi)
-        };
-        let best = pieces
+        let t_of = |v: usize| (p[v] - a).dot(axis);
+        let long: Vec<&Vec<usize>> = pieces
             .iter()
             .filter(|m| {
-                let (lo, hi) = span(m);
-                hi - lo > 0.4 * length && lo < 0.5 * length && hi > 0.5 * length
+                let (lo, hi) = m
+                    .iter()
+                    .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
+                        (lo.min(t_of(v)), hi.max(t_of(v)))
+                    });
+                hi - lo >= 2.5
             })
-            .max_by(|x, y| {
-                let (a0, a1) = span(x);
-                let (b0, b1) = span(y);
-                (a1 - a0).total_cmp(&(b1 - b0))
-            })?;
-        let toward_a = best
-            .iter()
-            .copied()
-            .min_by(|&u, &v| axis.dot(p[u]).total_cmp(&axis.dot(p[v])))?;
-        let toward_b = best
-            .iter()
-            .copied()
-            .max_by(|&u, &v| axis.dot(p[u]).total_cmp(&axis.dot(p[v])))?;
-        let (ea, eb) = (p[toward_a], p[toward_b]);
-        // An end far from where the fit put it is another feature.
-        (ea.distance(a) < 6.0 && eb.distance(b) < 6.0).then_some((ea, eb))
+            .collect();
+        let end_toward = |end: Vec3, sign: f32| {
+            long.iter()
+                .filter(|m| m.iter().any(|&v| p[v].distance(end) < 6.0))
+                .flat_map(|m| m.iter().copied())
+                .max_by(|&u, &v| (sign * t_of(u)).total_cmp(&(sign * t_of(v))))
+                .map(|v| p[v])
+                .filter(|e| e.distance(end) < 3.5)
+        };
+        (end_toward(a, -1.0), end_toward(b, 1.0))
     }
 }
