@@ -370,60 +370,43 @@ pub(crate) fn rigid_start(
                 })
         })
         .collect();
-    let mut runs: Vec<Run> = starts
-        .par_iter()
-        .map(|&start| {
-            let s = icp(
-                &coarse,
-                &coarse_n,
-                cloud,
-                start,
-                10,
-                (30.0, 6.0),
-                SCALE_RANGE,
-            );
-            let (share, rms_mm) = evaluate(&coarse, &coarse_n, cloud, s);
-            Run {
-                similarity: s,
-                share,
-                rms_mm,
-            }
-        })
-        .collect();
-    runs.sort_by(|a, b| {
+    // ICP from `start` on `points`, scored.
+    let run = |points: &[Vec3], normals: &[Vec3], start, iterations, reach_mm| {
+        let s = icp(
+            points,
+            normals,
+            cloud,
+            start,
+            iterations,
+            reach_mm,
+            SCALE_RANGE,
+        );
+        let (share, rms_mm) = evaluate(points, normals, cloud, s);
+        Run {
+            similarity: s,
+            share,
+            rms_mm,
+        }
+    };
+    let best_first = |a: &Run, b: &Run| {
         b.share
             .total_cmp(&a.share)
             .then(a.rms_mm.total_cmp(&b.rms_mm))
-    });
+    };
+    let mut runs: Vec<Run> = starts
+        .par_iter()
+        .map(|&start| run(&coarse, &coarse_n, start, 10, (30.0, 6.0)))
+        .collect();
+    runs.sort_by(best_first);
     // The best few run on, on more points.
     let mut finals: Vec<Run> = runs
         .iter()
         .take(6)
         .collect::<Vec<_>>()
         .par_iter()
-        .map(|run| {
-            let s = icp(
-                &fine,
-                &fine_n,
-                cloud,
-                run.similarity,
-                25,
-                (8.0, 3.0),
-                SCALE_RANGE,
-            );
-            let (share, rms_mm) = evaluate(&fine, &fine_n, cloud, s);
-            Run {
-                similarity: s,
-                share,
-                rms_mm,
-            }
-        })
+        .map(|r| run(&fine, &fine_n, r.similarity, 25, (8.0, 3.0)))
         .collect();
-    finals.sort_by(|a, b| {
-        b.share
-            .total_cmp(&a.share)
-            .then(a.rms_mm.total_cmp(&b.rms_mm))
-    });
+    finals.sort_by(best_first);
     let best = finals.first().copied().ok_or(RigidError::NoFace(0.0))?;
     if best.share < 0.3 {
         return Err(RigidError::NoFace(best.share));

@@ -608,20 +608,7 @@ pub const MEDIAPIPE_LANDMARKS: [(&str, usize); 11] = [
 /// landmarks, read from the file's own vertex order.
 pub fn mediapipe_face(path: &std::path::Path) -> Result<TrueFace, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let raw: Vec<Vec3> = text
-        .lines()
-        .filter_map(|l| l.strip_prefix("v "))
-        .map(|l| {
-            let mut c = l
-                .split_whitespace()
-                .map(|x| x.parse::<f32>().unwrap_or(f32::NAN));
-            Vec3::new(
-                c.next().unwrap_or(f32::NAN),
-                c.next().unwrap_or(f32::NAN),
-                c.next().unwrap_or(f32::NAN),
-            )
-        })
-        .collect();
+    let raw = crate::mesh::default_face::obj_file_positions(&text);
     let mesh = Mesh::from_bytes(path, text.as_bytes()).map_err(|e| e.to_string())?;
     let true_unit_mm = 10.0;
     let mut truth = BTreeMap::new();

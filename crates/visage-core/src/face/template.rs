@@ -337,20 +337,7 @@ mod tests {
                 .on(p, tris)
                 .y
         };
-        let order = [
-            Point::Glabella,
-            Point::Nasion,
-            Point::Pronasale,
-            Point::Columella,
-            Point::Subnasale,
-            Point::LabialeSuperius,
-            Point::Stomion,
-            Point::LabialeInferius,
-            Point::Sublabiale,
-            Point::Pogonion,
-            Point::Gnathion,
-            Point::Menton,
-        ];
+        let order: Vec<Point> = Point::ALL.into_iter().filter(|p| !p.is_paired()).collect();
         for pair in order.windows(2) {
             assert!(y(pair[0]) > y(pair[1]), "{:?} above {:?}", pair[0], pair[1]);
         }

@@ -27,22 +27,29 @@ pub fn file_vertex_order() -> &'static [u32] {
     ORDER.get_or_init(|| {
         let mesh = default_face();
         let index = crate::regions::VertexIndex::new(&mesh.positions);
-        DEFAULT_FACE_OBJ
-            .lines()
-            .filter_map(|l| l.strip_prefix("v "))
-            .map(|l| {
-                let mut c = l
-                    .split_whitespace()
-                    .map(|x| x.parse::<f32>().unwrap_or(f32::NAN));
-                let p = glam::Vec3::new(
-                    c.next().unwrap_or(f32::NAN),
-                    c.next().unwrap_or(f32::NAN),
-                    c.next().unwrap_or(f32::NAN),
-                );
-                index.nearest(p).map_or(u32::MAX, |(v, _)| v as u32)
-            })
+        obj_file_positions(DEFAULT_FACE_OBJ)
+            .into_iter()
+            .map(|p| index.nearest(p).map_or(u32::MAX, |(v, _)| v as u32))
             .collect()
     })
+}
+
+/// The `v` lines of an OBJ text in file order (a coordinate that does not parse is NaN):
+/// where data is indexed by the file's own vertex order, which loaders renumber.
+pub fn obj_file_positions(text: &str) -> Vec<glam::Vec3> {
+    text.lines()
+        .filter_map(|l| l.strip_prefix("v "))
+        .map(|l| {
+            let mut c = l
+                .split_whitespace()
+                .map(|x| x.parse::<f32>().unwrap_or(f32::NAN));
+            glam::Vec3::new(
+                c.next().unwrap_or(f32::NAN),
+                c.next().unwrap_or(f32::NAN),
+                c.next().unwrap_or(f32::NAN),
+            )
+        })
+        .collect()
 }
 
 /// The default face mesh, parsed once and cloned.
