@@ -74,7 +74,8 @@ fn measurements_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
         }
         (Ok(_), None) => {}
     }
-    if !app.doc.fit_doubts.is_empty() {
+    // (Where the landmarks could not be located at all, that line above says why.)
+    if app.doc.located.is_ok() && !app.doc.fit_doubts.is_empty() {
         ui.colored_label(
             OUT_OF_BAND,
             format!(
