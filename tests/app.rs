@@ -1427,3 +1427,28 @@ fn file_export_report_pdf_writes_the_clinical_report_and_says_so() {
     assert_eq!(h.state().status, format!("saved {}", path.display()));
     h.get_by_label_contains(&format!("saved {}", path.display()));
 }
+
+#[test]
+fn opening_a_mesh_the_template_does_not_fit_says_so_in_the_status_bar() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let ball = dir.path().join("ball.obj");
+    visage_core::mesh::export::save(&visage_core::mesh::shapes::icosphere(90.0, 4), &ball)
+        .expect("export");
+    let mut h = harness();
+    settle(&mut h);
+    assert!(h.state().doc.fit_doubts().is_empty(), "the default face");
+    h.state_mut().open(ball.clone());
+    settle(&mut h);
+    assert!(h.state().error.is_none(), "{:?}", h.state().error);
+    assert_eq!(h.state().doc.path.as_deref(), Some(ball.as_path()));
+    let doubts = h.state().doc.fit_doubts();
+    assert!(
+        doubts.iter().any(|d| d.contains("could not be fitted")),
+        "{doubts:?}"
+    );
+    assert!(
+        h.state().status.contains("may be wrong"),
+        "{}",
+        h.state().status
+    );
+}

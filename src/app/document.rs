@@ -44,9 +44,6 @@ pub struct Document {
     /// The anthropometric landmarks located on the original face when it was opened
     /// (the hand-placed ones, `sculpt.placements`, go over them), or why they are not.
     pub located: Result<AnthroLandmarks, String>,
-    /// Why the landmarks and regions may be wrong: the template fit's doubts, or why it
-    /// failed (empty when it is reliable).
-    pub fit_doubts: Vec<String>,
 }
 
 /// What a drag has done so far: the stroke's merged dabs, and how many paint dabs
@@ -368,11 +365,9 @@ impl Document {
             revision: 0,
             measurement: session.measurement.clone(),
             located: Err(String::new()),
-            fit_doubts: Vec::new(),
         };
         steps.stage(0.9, "locating the anthropometric landmarks")?;
         doc.located = locate_on(&doc.sculpt);
-        doc.fit_doubts = fit_doubts(doc.sculpt.context());
         doc.sync();
         Ok((doc, session.shading))
     }
@@ -415,7 +410,6 @@ impl Document {
         let sculpt = Sculpt::new(context, labels, landmarks, plane);
         steps.stage(0.9, "locating the anthropometric landmarks")?;
         let located = locate_on(&sculpt);
-        let fit_doubts = fit_doubts(sculpt.context());
         steps.stage(1.0, "done")?;
         Ok(Document {
             path,
@@ -427,8 +421,13 @@ impl Document {
             revision: 0,
             measurement: Measurement::default(),
             located,
-            fit_doubts,
         })
+    }
+
+    /// Why the landmarks and regions may be wrong: the template fit's doubts, or why it
+    /// failed (empty when it is reliable; the fit is kept by the face's context).
+    pub fn fit_doubts(&self) -> Vec<String> {
+        fit_doubts(self.sculpt.context())
     }
 
     /// The anthropometric landmarks on the original face: the located ones with the

@@ -75,12 +75,13 @@ fn measurements_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
         (Ok(_), None) => {}
     }
     // (Where the landmarks could not be located at all, that line above says why.)
-    if app.doc.located.is_ok() && !app.doc.fit_doubts.is_empty() {
+    let doubts = app.doc.fit_doubts();
+    if app.doc.located.is_ok() && !doubts.is_empty() {
         ui.colored_label(
             OUT_OF_BAND,
             format!(
                 "the landmarks and regions may be wrong (the face's fit to the template is doubtful): {}",
-                app.doc.fit_doubts.join("; ")
+                doubts.join("; ")
             ),
         );
     }

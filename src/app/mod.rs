@@ -203,13 +203,14 @@ impl VisageApp {
                 if let Some(shading) = shading {
                     self.settings.shading = shading;
                 }
-                self.status = if doc.fit_doubts.is_empty() {
+                let doubts = doc.fit_doubts();
+                self.status = if doubts.is_empty() {
                     format!("opened {}", path.display())
                 } else {
                     format!(
                         "opened {}: its landmarks and regions may be wrong ({}); see Measurements",
                         path.display(),
-                        doc.fit_doubts.join("; ")
+                        doubts.join("; ")
                     )
                 };
                 self.settings.recent.retain(|p| p != &path);

@@ -346,7 +346,7 @@ fn registration_row(r: &ScanRegistration, parts: &[MaskPart]) -> RegistrationRow
         spread_mm: rel.spread_mm,
         landmarks: r.landmarks.as_ref().map(|l| l.labels.clone()),
         landmark_rms_mm: r.landmarks.as_ref().map(|l| l.rms_mm),
-        scale: r.scale(),
+        scale: r.scale,
         mask: parts.iter().map(|p| p.key()).collect(),
         mask_vertices: r.mask_vertices,
         iterations: r.icp.iterations,
@@ -373,10 +373,10 @@ fn registration_text(a: &Scan, b: &Scan, r: &ScanRegistration, mask: &str) -> St
                 s,
                 "- start: both faces' correspondences with the template, {} points of the mask{}",
                 rel.correspondences,
-                if r.scale() == 1.0 {
+                if r.scale == 1.0 {
                     String::new()
                 } else {
-                    format!(", scale {:.4}", r.scale())
+                    format!(", scale {:.4}", r.scale)
                 }
             );
         }

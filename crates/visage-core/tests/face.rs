@@ -64,6 +64,17 @@ fn faces_never_seen_find_their_landmarks() {
     let mut medium = Vec::new();
     for face in benchmark_faces() {
         let errors = landmark_errors(&face).expect("fits");
+        // A fit that calls itself unreliable says why, where a user sees it.
+        if !errors.reliable {
+            let context = MeshContext::new(Arc::new(face.mesh.clone()));
+            let doubts = visage_core::face::fit_doubts(&context);
+            assert!(
+                !doubts.is_empty(),
+                "{}: unreliable, no doubt said",
+                face.name
+            );
+            assert_eq!(doubts, errors.notes, "{}", face.name);
+        }
         let (mean, worst) = errors.summary(&CLOSE).expect("measured");
         eprintln!(
             "{}: close mean {mean:.2} mm, worst {worst:.2} mm",

@@ -223,3 +223,27 @@ fn poppler_reads_the_measure_names_the_note_and_the_fingerprint() {
     assert!(text.contains("2026-01-02"));
     assert!(text.contains("chin: projection +4.0 mm"));
 }
+
+#[test]
+fn a_doubtful_fit_is_said_on_the_measurement_page() {
+    let (data, _) = report();
+    assert!(data.fit_doubts.is_empty(), "{:?}", data.fit_doubts);
+    let mut doubtful = data.clone();
+    doubtful.fit_doubts = vec!["the fit's residual is 2.50 mm RMS".into()];
+    let pdf = layout(&doubtful).expect("a PDF");
+    if !poppler() {
+        return;
+    }
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let path = dir.path().join("doubtful.pdf");
+    std::fs::write(&path, &pdf).expect("write the PDF");
+    let out = Command::new("pdftotext")
+        .args(["-layout", "-enc", "UTF-8"])
+        .arg(&path)
+        .arg("-")
+        .output()
+        .expect("pdftotext runs");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("The landmarks may be wrong"), "{text}");
+    assert!(text.contains("the fit's residual is 2.50 mm RMS"), "{text}");
+}

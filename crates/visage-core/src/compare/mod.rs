@@ -14,6 +14,7 @@ mod picture;
 mod recovery;
 
 use glam::{Mat3, Mat4, Vec3};
+use rayon::prelude::*;
 
 pub use distance::{RegionDistance, ScanComparison, compare_surfaces, per_vertex_csv};
 pub use mask::{MaskPart, mask_vertices};
@@ -140,14 +141,9 @@ pub struct Reliability {
 }
 
 impl ScanRegistration {
-    /// The uniform scale the scan was given (1 without scaling).
-    pub fn scale(&self) -> f32 {
-        self.scale
-    }
-
     /// The rotation angle of `reference_from_scan`, degrees.
     pub fn rotation_deg(&self) -> f32 {
-        let m = Mat3::from_mat4(self.reference_from_scan) / self.scale();
+        let m = Mat3::from_mat4(self.reference_from_scan) / self.scale;
         let cos = ((m.x_axis.x + m.y_axis.y + m.z_axis.z - 1.0) * 0.5).clamp(-1.0, 1.0);
         cos.acos().to_degrees()
     }
@@ -353,16 +349,13 @@ pub fn register_scan(
     let (initial, start, landmark_fit, scale) = if pairs.len() >= 12 {
         let (from, to): (Vec<Vec3>, Vec<Vec3>) = pairs.iter().copied().unzip();
         let (fit, scale) = similarity_fit(&from, &to, options.with_scale);
-        let landmark_fit = landmarks
-            .as_ref()
-            .and_then(|l| l.as_ref().ok())
-            .map(|(_, f)| f.clone());
+        let landmark_fit = landmarks.and_then(Result::ok);
         (fit, Start::Correspondence, landmark_fit, 1.0 / scale)
     } else {
         match landmarks {
             Some(Ok((fit, landmark_fit))) => {
                 let scale = landmark_fit.scale;
-                (fit, Start::Landmarks, Some(landmark_fit), scale)
+                (fit, Start::Landmarks, Some((fit, landmark_fit)), scale)
             }
             Some(Err(e)) => return Err(e),
             None => (Mat4::IDENTITY, Start::AsTheyLie, None, 1.0),
@@ -378,18 +371,29 @@ pub fn register_scan(
         .collect();
     let icp = icp_point_to_plane(&points, &target, initial, options.max_iterations);
     let overlap = share_within(&points, &target, icp.transform, 2.0);
-    // The other starts, on at most 3000 of the mask's points.
+    if overlap < 0.5 || icp.iterations == 0 {
+        return Err(CompareError::NoOverlap {
+            share: overlap,
+            rms_mm: icp.rms_mm,
+        });
+    }
+    if !icp.converged {
+        return Err(CompareError::NotConverged {
+            iterations: icp.iterations,
+            rms_mm: icp.rms_mm,
+        });
+    }
+    // The other starts, on at most 3000 of the mask's points: the landmarks' (where the
+    // correspondences started it), and turns and shifts of the start.
     let step = points.len().div_ceil(3000).max(1);
     let sample: Vec<Vec3> = points.iter().copied().step_by(step).collect();
     let centre = sample.iter().fold(Vec3::ZERO, |s, p| s + *p) / sample.len().max(1) as f32;
     let about = |r: Mat4| Mat4::from_translation(centre) * r * Mat4::from_translation(-centre);
     let mut others: Vec<Mat4> = Vec::new();
     if start == Start::Correspondence
-        && let Some(Ok((fit, _))) = options
-            .use_landmarks
-            .then(|| landmark_start(reference, scan, options.with_scale))
+        && let Some((fit, _)) = &landmark_fit
     {
-        others.push(fit);
+        others.push(*fit);
     }
     let turn = 5f32.to_radians();
     for r in [
@@ -404,7 +408,7 @@ pub fn register_scan(
         others.push(initial * Mat4::from_translation(shift));
     }
     let runs: Vec<IcpResult> = others
-        .iter()
+        .par_iter()
         .map(|s| icp_point_to_plane(&sample, &target, *s, options.max_iterations))
         .collect();
     let best = icp.transform;
@@ -414,18 +418,6 @@ pub fn register_scan(
         .map(|r| apart_mm(&sample, r.transform, best))
         .collect();
     let spread_mm = agreeing.iter().copied().fold(0.0f32, f32::max);
-    if overlap < 0.5 || icp.iterations == 0 {
-        return Err(CompareError::NoOverlap {
-            share: overlap,
-            rms_mm: icp.rms_mm,
-        });
-    }
-    if !icp.converged {
-        return Err(CompareError::NotConverged {
-            iterations: icp.iterations,
-            rms_mm: icp.rms_mm,
-        });
-    }
     let mut notes = Vec::new();
     if spread_mm > 0.5 {
         notes.push(format!(
@@ -477,7 +469,7 @@ pub fn register_scan(
     };
     Ok(ScanRegistration {
         reference_from_scan: icp.transform.inverse(),
-        landmarks: landmark_fit,
+        landmarks: landmark_fit.map(|(_, f)| f),
         icp,
         mask_vertices: mask.len(),
         overlap,
