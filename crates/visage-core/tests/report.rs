@@ -141,6 +141,18 @@ fn pdf_file(dir: &Path) -> std::path::PathBuf {
     path
 }
 
+/// The text of the PDF at `path`, as pdftotext lays it out.
+fn pdf_text(path: &Path) -> String {
+    let out = Command::new("pdftotext")
+        .args(["-layout", "-enc", "UTF-8"])
+        .arg(path)
+        .arg("-")
+        .output()
+        .expect("pdftotext runs");
+    assert!(out.status.success());
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
 /// The share of pixels that are not near white, and of those with colour.
 fn ink_and_colour(img: &RgbImage) -> (f64, f64) {
     let n = f64::from(img.width() * img.height()).max(1.0);
@@ -206,15 +218,7 @@ fn poppler_reads_the_measure_names_the_note_and_the_fingerprint() {
         return;
     }
     let dir = tempfile::tempdir().expect("a temporary folder");
-    let pdf = pdf_file(dir.path());
-    let out = Command::new("pdftotext")
-        .args(["-layout", "-enc", "UTF-8"])
-        .arg(&pdf)
-        .arg("-")
-        .output()
-        .expect("pdftotext runs");
-    assert!(out.status.success());
-    let text = String::from_utf8_lossy(&out.stdout);
+    let text = pdf_text(&pdf_file(dir.path()));
     for m in Measure::ALL {
         assert!(text.contains(m.name()), "no '{}' in\n{text}", m.name());
     }
@@ -237,13 +241,7 @@ fn a_doubtful_fit_is_said_on_the_measurement_page() {
     let dir = tempfile::tempdir().expect("a temporary folder");
     let path = dir.path().join("doubtful.pdf");
     std::fs::write(&path, &pdf).expect("write the PDF");
-    let out = Command::new("pdftotext")
-        .args(["-layout", "-enc", "UTF-8"])
-        .arg(&path)
-        .arg("-")
-        .output()
-        .expect("pdftotext runs");
-    let text = String::from_utf8_lossy(&out.stdout);
+    let text = pdf_text(&path);
     assert!(text.contains("The landmarks may be wrong"), "{text}");
     assert!(text.contains("the fit's residual is 2.50 mm RMS"), "{text}");
 }
