@@ -30,11 +30,16 @@ fn the_template_posed_and_in_centimetres_finds_its_own_landmarks_and_regions() {
     // What the fit carries over, it carries exactly: the canthi, the mouth's corners and
     // every point of the surface the profile does not refine.
     for label in [
-        "en_l", "en_r", "ex_l", "ex_r", "ch_l", "ch_r", "n", "sn", "sto", "c'", "sm", "zy_l",
-        "go_r", "t_l",
+        "en_l", "en_r", "ex_l", "ex_r", "n", "sn", "sto", "c'", "sm", "zy_l", "go_r", "t_l",
     ] {
         let e = errors.errors_mm[label];
         assert!(e < 0.1, "{label}: {e:.3} mm");
+    }
+    // The mouth's corners are found where the lip slit, seen from the front, ends: within
+    // a cell and the half millimetre beyond it of the template's.
+    for label in ["ch_l", "ch_r"] {
+        let e = errors.errors_mm[label];
+        assert!(e < 0.8, "{label}: {e:.3} mm");
     }
     // The profile's extremes (the middle of the run within 0.2 mm of the extreme, in
     // 0.5 mm bins) lie up to 3.3 mm from the template's (the vertex of a parabola through

@@ -59,6 +59,23 @@ impl Checked {
         self.seg.labels.get(v)
     }
 
+    /// The face region most of the vertices within `radius_mm` of a point are in, or
+    /// `Outside` where none is: a mouth's corner is where the lip slit ends, and the
+    /// vertices nearest it may be the slit's inner surface, which is no region's skin.
+    fn face_region_around_mm(&self, p: Vec3, radius_mm: f32) -> Region {
+        let mut votes: std::collections::BTreeMap<u8, (usize, Region)> = Default::default();
+        for v in self.context.index().within(p, radius_mm) {
+            let region = self.seg.labels.get(v);
+            if region != Region::Outside {
+                votes.entry(region as u8).or_insert((0, region)).0 += 1;
+            }
+        }
+        votes
+            .into_values()
+            .max_by_key(|(n, _)| *n)
+            .map_or(Region::Outside, |(_, r)| r)
+    }
+
     fn landmark_mm(&self, name: &str) -> Vec3 {
         self.seg
             .landmarks
@@ -80,7 +97,7 @@ fn landmarks_fall_in_their_regions_on_every_face() {
         );
         for corner in ["left_mouth_corner", "right_mouth_corner"] {
             assert_eq!(
-                c.region_at_mm(c.landmark_mm(corner)),
+                c.face_region_around_mm(c.landmark_mm(corner), 3.0),
                 Region::Lips,
                 "{name}: {corner}"
             );

@@ -8,10 +8,15 @@
 //!   vermilion line (halfway from the lower lip's most prominent point to where the
 //!   profile falls fastest into the fold), gn and me where the chin's outline faces 45°
 //!   and 75° below forward.
-//! - en and ex the ends of the palpebral fissure and ch of the oral fissure: the
-//!   fissure is where the surface opens (a hole's rim) or folds in behind its
-//!   surroundings (closed lids, lids over an eyeball, closed lips); the corner is its
-//!   medial or lateral end near the transferred point.
+//! - ch the ends of the oral fissure, seen from the front in the face's axes (a depth
+//!   image of the mouth): each horizontal valley that crosses the midline near the
+//!   transferred mouth (the lips' meeting, or the dark between parted lips) followed
+//!   outward column by column until it fades, the widest taken; the corner is the skin
+//!   just beyond its end. Followed so, it finds corners a smile has raised or an open
+//!   jaw has lowered by 10 mm, where the fit stayed with the template's closed mouth.
+//! - en and ex the ends of the palpebral fissure: where the surface opens (a hole's
+//!   rim) or folds in behind its surroundings (closed lids, lids over an eyeball); the
+//!   corner is its medial or lateral end near the transferred point.
 //! - al the nose's most lateral point within 3 mm of the transferred one, on the wing
 //!   (not behind it, where the cheek stands farther out).
 //!
@@ -172,6 +177,23 @@ pub fn refine(
         }
     };
     let u_of = |p: Option<Vec3>| p.map(|p| local(p).0);
+    // The mouth's corners, seen from the front.
+    let paired = |point, side| {
+        transferred
+            .get(&LandmarkId {
+                point,
+                side: Some(side),
+            })
+            .copied()
+    };
+    let mouth = match (
+        paired(Point::Cheilion, Side::Left),
+        paired(Point::Cheilion, Side::Right),
+    ) {
+        (Some(l), Some(r)) => oral_fissure(context, plane, axes, l, r, mid(Point::Stomion))
+            .filter(|(fl, fr)| fl.distance(l) <= 16.0 && fr.distance(r) <= 16.0),
+        _ => None,
+    };
     let (prn_t, g_t, n_t) = (
         mid(Point::Pronasale),
         mid(Point::Glabella),
@@ -267,7 +289,12 @@ pub fn refine(
                 side: Some(other),
             })
             .copied();
-        if let (Some(ch), Some(ch_other)) = (get(Point::Cheilion), ch_other)
+        if let Some((left, right)) = mouth {
+            put(
+                Point::Cheilion,
+                if side == Side::Left { left } else { right },
+            );
+        } else if let (Some(ch), Some(ch_other)) = (get(Point::Cheilion), ch_other)
             && let (_, Some(end)) = fissures.ends(ch_other, ch)
         {
             put(Point::Cheilion, end);
@@ -435,4 +462,354 @@ impl<'a> Fissures<'a> {
         };
         (end_toward(a, -1.0), end_toward(b, 1.0))
     }
+}
+
+/// The face seen from the front in its own axes: per square cell of a window over
+/// lateral position (signed distance from the symmetry plane) and height, the
+/// forwardness of the front-most surface, lightly smoothed, or none where the view
+/// passes through (a hole, the dark of an open mouth). Rasterised here rather than by
+/// the renderer: it needs the face's axes, not a camera, and a window a few hundred
+/// cells wide.
+struct FrontDepth {
+    l0: f32,
+    u0: f32,
+    cols: usize,
+    rows: usize,
+    /// Row-major (row = height), NaN where no surface is seen.
+    f: Vec<f32>,
+    /// The same before smoothing.
+    raw: Vec<f32>,
+}
+
+/// The front depth's cell, mm.
+const DEPTH_CELL_MM: f32 = 0.25;
+
+impl FrontDepth {
+    /// The front depth of `context`'s mesh over lateral `l_range` and heights `u_range`.
+    fn of(
+        context: &MeshContext,
+        plane: &SymmetryPlane,
+        axes: &FaceAxes,
+        l_range: (f32, f32),
+        u_range: (f32, f32),
+    ) -> FrontDepth {
+        let cols = (((l_range.1 - l_range.0) / DEPTH_CELL_MM).ceil().max(1.0) as usize).min(2000);
+        let rows = (((u_range.1 - u_range.0) / DEPTH_CELL_MM).ceil().max(1.0) as usize).min(2000);
+        let p = &context.topology().positions_mm;
+        let local = |v: u32| {
+            let q = p[v as usize];
+            Vec3::new(plane.distance(q), axes.up.dot(q), axes.forward.dot(q))
+        };
+        // The triangles whose bounds overlap the window.
+        let overlaps = |c: &[Vec3; 3]| {
+            let (lo, hi) = (c[0].min(c[1]).min(c[2]), c[0].max(c[1]).max(c[2]));
+            hi.x >= l_range.0 && lo.x <= l_range.1 && hi.y >= u_range.0 && lo.y <= u_range.1
+        };
+        let near: Vec<[Vec3; 3]> = context
+            .mesh()
+            .triangles
+            .par_iter()
+            .map(|t| t.map(local))
+            .filter(overlaps)
+            .collect();
+        let mut f = vec![f32::NEG_INFINITY; cols * rows];
+        for [a, b, c] in near {
+            let cell = |x: f32, lo: f32| (x - lo) / DEPTH_CELL_MM - 0.5;
+            let (x0, x1) = (a.x.min(b.x).min(c.x), a.x.max(b.x).max(c.x));
+            let (y0, y1) = (a.y.min(b.y).min(c.y), a.y.max(b.y).max(c.y));
+            let (c0, c1) = (cell(x0, l_range.0).ceil(), cell(x1, l_range.0).floor());
+            let (r0, r1) = (cell(y0, u_range.0).ceil(), cell(y1, u_range.0).floor());
+            if c1 < 0.0 || r1 < 0.0 || c0 >= cols as f32 || r0 >= rows as f32 {
+                continue;
+            }
+            let area = (b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y);
+            if area.abs() < 1e-9 {
+                continue;
+            }
+            for r in (r0.max(0.0) as usize)..=(r1.min(rows as f32 - 1.0) as usize) {
+                let y = u_range.0 + (r as f32 + 0.5) * DEPTH_CELL_MM;
+                for col in (c0.max(0.0) as usize)..=(c1.min(cols as f32 - 1.0) as usize) {
+                    let x = l_range.0 + (col as f32 + 0.5) * DEPTH_CELL_MM;
+                    let wb = ((x - a.x) * (c.y - a.y) - (c.x - a.x) * (y - a.y)) / area;
+                    let wc = ((b.x - a.x) * (y - a.y) - (x - a.x) * (b.y - a.y)) / area;
+                    let wa = 1.0 - wb - wc;
+                    if wa < -1e-5 || wb < -1e-5 || wc < -1e-5 {
+                        continue;
+                    }
+                    let depth = wa * a.z + wb * b.z + wc * c.z;
+                    let slot = &mut f[r * cols + col];
+                    *slot = slot.max(depth);
+                }
+            }
+        }
+        // A box of 5 × 5 cells: a scan's noise is not a crease.
+        let blur = |f: &[f32], step: usize, len: usize, count: usize| -> Vec<f32> {
+            let mut out = f.to_vec();
+            for line in 0..count {
+                let at = |k: usize| {
+                    if step == 1 {
+                        line * len + k
+                    } else {
+                        k * step + line
+                    }
+                };
+                for k in 0..len {
+                    let (mut sum, mut n) = (0.0, 0);
+                    for j in k.saturating_sub(2)..(k + 3).min(len) {
+                        let v = f[at(j)];
+                        if v.is_finite() {
+                            sum += v;
+                            n += 1;
+                        }
+                    }
+                    out[at(k)] = if f[at(k)].is_finite() && n > 0 {
+                        sum / n as f32
+                    } else {
+                        f32::NAN
+                    };
+                }
+            }
+            out
+        };
+        let raw: Vec<f32> = f
+            .iter()
+            .map(|v| if v.is_finite() { *v } else { f32::NAN })
+            .collect();
+        let f = blur(&f, 1, cols, rows);
+        let f = blur(&f, cols, rows, cols);
+        FrontDepth {
+            l0: l_range.0,
+            u0: u_range.0,
+            cols,
+            rows,
+            f,
+            raw,
+        }
+    }
+
+    fn at(&self, col: usize, row: usize) -> f32 {
+        self.f[row * self.cols + col]
+    }
+
+    fn column(&self, l: f32) -> Option<usize> {
+        let c = ((l - self.l0) / DEPTH_CELL_MM).floor();
+        (c >= 0.0 && (c as usize) < self.cols).then_some(c as usize)
+    }
+
+    fn row(&self, u: f32) -> f32 {
+        (u - self.u0) / DEPTH_CELL_MM - 0.5
+    }
+
+    fn lateral(&self, col: usize) -> f32 {
+        self.l0 + (col as f32 + 0.5) * DEPTH_CELL_MM
+    }
+
+    fn height(&self, row: usize) -> f32 {
+        self.u0 + (row as f32 + 0.5) * DEPTH_CELL_MM
+    }
+
+    /// How far the cell lies behind the lower of the surface's highest points within
+    /// `reach_mm` above and below it (a horizontal valley: the lips' meeting, an
+    /// opening between them; infinite where no surface is seen, if there is surface on
+    /// both sides).
+    fn valley_mm(&self, col: usize, row: usize, reach_mm: f32) -> f32 {
+        let k = (reach_mm / DEPTH_CELL_MM).round() as usize;
+        let envelope = |rows: &mut dyn Iterator<Item = usize>| {
+            rows.map(|r| self.at(col, r))
+                .filter(|v| v.is_finite())
+                .fold(f32::NEG_INFINITY, f32::max)
+        };
+        let below = envelope(&mut (row.saturating_sub(k)..row));
+        let above = envelope(&mut (row + 1..(row + 1 + k).min(self.rows)));
+        let here = self.at(col, row);
+        let rim = below.min(above);
+        if !rim.is_finite() {
+            return f32::NEG_INFINITY;
+        }
+        if here.is_finite() {
+            rim - here
+        } else {
+            f32::INFINITY
+        }
+    }
+
+    /// Whether a cell lies in a fissure: a narrow valley (lips or lids that meet), or
+    /// far behind the surface above and below it (the dark between parted lips).
+    fn in_fissure(&self, col: usize, row: usize) -> bool {
+        self.valley_mm(col, row, CREASE_REACH_MM) >= CREASE_DEPTH_MM
+            || self.valley_mm(col, row, OPENING_REACH_MM) >= OPENING_DEPTH_MM
+    }
+
+    /// The surface point (mm, the scan's axes) at lateral `l` and height `h`, as the
+    /// mesh has it (not smoothed), or the nearest within 2 mm above or below where the
+    /// view passes through there.
+    fn surface_point(
+        &self,
+        plane: &SymmetryPlane,
+        axes: &FaceAxes,
+        (l, h): (f32, f32),
+    ) -> Option<Vec3> {
+        let col = self.column(l)?;
+        let row = self.row(h).round().clamp(0.0, self.rows as f32 - 1.0) as usize;
+        let k = (2.0 / DEPTH_CELL_MM).round() as usize;
+        let r = (row.saturating_sub(k)..(row + k + 1).min(self.rows))
+            .filter(|&r| self.raw[r * self.cols + col].is_finite())
+            .min_by_key(|&r| r.abs_diff(row))?;
+        let f = self.raw[r * self.cols + col];
+        Some(plane.normal * (plane.offset + l) + axes.up * self.height(r) + axes.forward * f)
+    }
+
+    /// The runs of rows of column `col` that lie in a valley: (first, last) row.
+    fn valley_runs(&self, col: usize) -> Vec<(usize, usize)> {
+        let mut runs = Vec::new();
+        let mut start: Option<usize> = None;
+        for row in 0..self.rows {
+            let deep = self.in_fissure(col, row);
+            match (deep, start) {
+                (true, None) => start = Some(row),
+                (false, Some(s)) => {
+                    runs.push((s, row - 1));
+                    start = None;
+                }
+                _ => {}
+            }
+        }
+        if let Some(s) = start {
+            runs.push((s, self.rows - 1));
+        }
+        runs
+    }
+}
+
+/// A crease: the half-height of the window its valley is measured over, and how deep it
+/// must be, mm.
+const CREASE_REACH_MM: f32 = 2.5;
+const CREASE_DEPTH_MM: f32 = 0.3;
+/// An opening (parted lips): likewise, mm.
+const OPENING_REACH_MM: f32 = 12.0;
+const OPENING_DEPTH_MM: f32 = 6.0;
+
+/// The horizontal fissure of `depth` through height `u` at the midline, followed
+/// outward on both sides: column by column, the run of valley rows nearest the last
+/// height (rising or falling at most 1.2 mm a millimetre), across gaps of up to 1 mm,
+/// to where it fades below a fraction of its depth within `central_mm` of the midline.
+/// Its ends, (lateral, height): toward −lateral, then +lateral.
+fn trace_fissure(depth: &FrontDepth, u: f32, central_mm: f32) -> Option<[(f32, f32); 2]> {
+    let c0 = depth.column(0.0)?;
+    let middle_of = |col: usize, near: f32, reach: f32| {
+        depth
+            .valley_runs(col)
+            .into_iter()
+            .filter(|&(a, b)| a as f32 - reach <= near && near <= b as f32 + reach)
+            .map(|(a, b)| 0.5 * (a + b) as f32)
+            .min_by(|x, y| (x - near).abs().total_cmp(&(y - near).abs()))
+    };
+    // How deep the fissure is at a column's middle row (an opening counts as deep).
+    let strength = |col: usize, row: f32| {
+        let row = (row.round() as usize).min(depth.rows - 1);
+        depth
+            .valley_mm(col, row, CREASE_REACH_MM)
+            .min(STRENGTH_CAP_MM)
+    };
+    let start = middle_of(c0, depth.row(u), 0.0)?;
+    let step = 1.2;
+    let gap = (1.0 / DEPTH_CELL_MM).round() as usize;
+    // Per side, the columns followed: (column, middle row, strength).
+    let mut followed: [Vec<(usize, f32, f32)>; 2] = [Vec::new(), Vec::new()];
+    for (side, dir) in [(0usize, -1i64), (1, 1)] {
+        let (mut row, mut missed) = (start, 0usize);
+        let mut col = c0 as i64;
+        loop {
+            col += dir;
+            if col < 0 || col as usize >= depth.cols {
+                break;
+            }
+            let reach = step * (missed + 1) as f32;
+            match middle_of(col as usize, row, reach) {
+                Some(r) => {
+                    row = r;
+                    followed[side].push((col as usize, r, strength(col as usize, r)));
+                    missed = 0;
+                }
+                None => {
+                    missed += 1;
+                    if missed > gap {
+                        break;
+                    }
+                }
+            }
+        }
+    }
+    // The fissure ends where it fades to a fraction of its depth near the midline (a
+    // shallow fold may go on beyond the corner).
+    let mut central: Vec<f32> = followed
+        .iter()
+        .flatten()
+        .filter(|(c, _, _)| depth.lateral(*c).abs() <= central_mm)
+        .map(|(_, _, s)| *s)
+        .collect();
+    central.sort_by(f32::total_cmp);
+    let reference = central.get(central.len() / 2).copied().unwrap_or(0.0);
+    let threshold = (END_FRACTION * reference).max(CREASE_DEPTH_MM);
+    let at = |(c, r): (usize, f32)| (depth.lateral(c), depth.u0 + (r + 0.5) * DEPTH_CELL_MM);
+    let ends = [0, 1].map(|side| {
+        at(followed[side]
+            .iter()
+            .rev()
+            .find(|(_, _, s)| *s >= threshold)
+            .map_or((c0, start), |(c, r, _)| (*c, *r)))
+    });
+    Some(ends)
+}
+
+/// A fissure's depth counts up to this, mm (an opening is as deep as a crease can be).
+const STRENGTH_CAP_MM: f32 = 2.0;
+/// It ends where it is shallower than this fraction of its depth near the midline.
+const END_FRACTION: f32 = 0.35;
+/// A fissure's corner is the skin this far beyond its last column, mm (where the lips
+/// meet, not the floor of the fold between them).
+const BEYOND_MM: f32 = 0.5;
+
+/// The corners of the oral fissure, (left, right): the mouth seen from the front in the
+/// face's axes around the transferred corners `ch_l`, `ch_r` (and `sto`), each fissure
+/// that crosses the midline within 15 mm of them followed outward, the widest taken
+/// (the lips' meeting, or the opening between them, is wider than the folds above and
+/// below it), each corner the skin just beyond where it ends.
+fn oral_fissure(
+    context: &MeshContext,
+    plane: &SymmetryPlane,
+    axes: &FaceAxes,
+    ch_l: Vec3,
+    ch_r: Vec3,
+    sto: Option<Vec3>,
+) -> Option<(Vec3, Vec3)> {
+    let half_width = 0.5 * (plane.distance(ch_l) - plane.distance(ch_r)).abs() + 15.0;
+    let heights: Vec<f32> = [Some(ch_l), Some(ch_r), sto]
+        .into_iter()
+        .flatten()
+        .map(|p| axes.up.dot(p))
+        .collect();
+    let u = heights.iter().sum::<f32>() / heights.len() as f32;
+    let depth = FrontDepth::of(
+        context,
+        plane,
+        axes,
+        (-half_width, half_width),
+        (u - 20.0, u + 15.0),
+    );
+    let c0 = depth.column(0.0)?;
+    let ends = depth
+        .valley_runs(c0)
+        .into_iter()
+        .map(|(a, b)| depth.height((a + b) / 2))
+        .filter(|h| (u - 15.0..=u + 10.0).contains(h))
+        .filter_map(|h| trace_fissure(&depth, h, 0.4 * (half_width - 15.0)))
+        .max_by(|x, y| {
+            let width = |t: &[(f32, f32); 2]| t[1].0 - t[0].0;
+            width(x).total_cmp(&width(y))
+        })?;
+    Some((
+        depth.surface_point(plane, axes, (ends[1].0 + BEYOND_MM, ends[1].1))?,
+        depth.surface_point(plane, axes, (ends[0].0 - BEYOND_MM, ends[0].1))?,
+    ))
 }
