@@ -85,9 +85,23 @@ fn faces_never_seen_find_their_landmarks() {
             "{}: close mean {mean:.2} mm, worst {worst:.2} mm",
             face.name
         );
-        // Each face: its close landmarks on average within 5 mm (the smiling face's
-        // corners are the worst, ~8 mm: where a smile's corner is, is not sharp).
-        assert!(mean < 5.0, "{}: close mean {mean:.2} mm", face.name);
+        // Each face: its close landmarks on average within 3 mm (heavy or closed lids'
+        // canthi are the worst, 3–5 mm).
+        assert!(mean < 3.0, "{}: close mean {mean:.2} mm", face.name);
+        // The mouth's corners are found where the lip slit ends, however a smile raised
+        // them or an open jaw lowered them (the fit alone missed them by 8–14 mm).
+        for corner in ["ch_l", "ch_r"] {
+            let e = errors.errors_mm[corner];
+            assert!(e < 3.0, "{}: {corner} {e:.2} mm", face.name);
+        }
+        // Below parted lips, the lower lip and the chin are looked for as far down as the
+        // jaw dropped (the fit alone left them 18–24 mm high).
+        // (The chin's most prominent point on a strong chin lies 8.5 mm from the
+        // template's, a flat chin's prominence being ill-defined.)
+        for (point, within_mm) in [("li", 5.0), ("pg", 9.0)] {
+            let e = errors.errors_mm[point];
+            assert!(e < within_mm, "{}: {point} {e:.2} mm", face.name);
+        }
         // The tip of the nose is found on every face (within 3.5 mm: on the template
         // itself the profile's most forward point lies 1.3 mm from the template's).
         assert!(
@@ -104,7 +118,7 @@ fn faces_never_seen_find_their_landmarks() {
         v[v.len() / 2]
     };
     let mean = |v: &[f32]| v.iter().sum::<f32>() / v.len() as f32;
-    assert!(mean(&close) < 3.5, "close mean {:.2} mm", mean(&close));
+    assert!(mean(&close) < 2.0, "close mean {:.2} mm", mean(&close));
     let close_median = median(&mut close);
     assert!(close_median < 2.5, "close median {close_median:.2} mm");
     assert!(mean(&medium) < 3.0, "medium mean {:.2} mm", mean(&medium));

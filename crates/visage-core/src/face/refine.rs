@@ -7,7 +7,11 @@
 //!   chord from ls to prn), sto the deepest point between the lips, li the lower
 //!   vermilion line (halfway from the lower lip's most prominent point to where the
 //!   profile falls fastest into the fold), gn and me where the chin's outline faces 45°
-//!   and 75° below forward.
+//!   and 75° below forward. Where the lips part (the front view's dark between them at
+//!   the midline is over 3 mm tall), the fit, which keeps the template's closed mouth,
+//!   leaves the lower lip and the chin up to as far above as the jaw dropped: li, sm and
+//!   pg are looked for that much lower, on the profile without the bins that see
+//!   through a hole or the mouth, and sto is the upper lip's edge.
 //! - ch the ends of the oral fissure, seen from the front in the face's axes (a depth
 //!   image of the mouth): each horizontal valley that crosses the midline near the
 //!   transferred mouth (the lips' meeting, or the dark between parted lips) followed
@@ -44,12 +48,16 @@ pub struct Refined {
 
 /// The mid-sagittal profile: per 0.5 mm of height (from `u0`), the front-most section
 /// point (its height and forwardness: a point of the surface), or none.
+#[derive(Clone)]
 struct Profile {
     u0: f32,
     f: Vec<Option<(f32, f32)>>,
 }
 
 const BIN_MM: f32 = 0.5;
+/// A profile bin this far behind the profile within 8 mm above and below it sees through
+/// the surface, mm.
+const THROUGH_MM: f32 = 5.0;
 
 impl Profile {
     /// The section of `context`'s mesh by `plane` in the face's axes, over heights
@@ -89,6 +97,27 @@ impl Profile {
             }
         }
         Profile { u0: u_range.0, f }
+    }
+
+    /// The profile without the bins that see through the surface: those far behind the
+    /// profile within 8 mm above and below them (a hole, the dark between parted lips).
+    fn skin(&self) -> Profile {
+        let reach = (8.0 / BIN_MM) as usize;
+        let bins = self.f.len();
+        let front = |range: std::ops::Range<usize>| {
+            range
+                .filter_map(|k| self.f[k].map(|(_, g)| g))
+                .fold(f32::NEG_INFINITY, f32::max)
+        };
+        let f = (0..bins)
+            .map(|b| {
+                let (_, g) = self.f[b]?;
+                let below = front(b.saturating_sub(reach)..b);
+                let above = front(b + 1..(b + 1 + reach).min(bins));
+                (below.min(above) - g <= THROUGH_MM).then_some((self.f[b]?.0, g))
+            })
+            .collect();
+        Profile { u0: self.u0, f }
     }
 
     fn bin(&self, u: f32) -> Option<usize> {
@@ -191,7 +220,7 @@ pub fn refine(
         paired(Point::Cheilion, Side::Right),
     ) {
         (Some(l), Some(r)) => oral_fissure(context, plane, axes, l, r, mid(Point::Stomion))
-            .filter(|(fl, fr)| fl.distance(l) <= 16.0 && fr.distance(r) <= 16.0),
+            .filter(|m| m.corners.0.distance(l) <= 16.0 && m.corners.1.distance(r) <= 16.0),
         _ => None,
     };
     let (prn_t, g_t, n_t) = (
@@ -225,25 +254,65 @@ pub fn refine(
             set(Point::Columella, c, mid(Point::Columella), 6.0);
         }
     }
+    // Where the lips part, the fit (which keeps the template's closed mouth) may leave
+    // the lower lip and the chin above where they are by as much as the jaw dropped: the
+    // lower lip's edge below the fitted lip line. They are looked for that much lower.
+    let opening = mouth.as_ref().and_then(|m| m.opening);
+    let drop = match (opening, u_of(sto_t)) {
+        (Some((bottom, _)), Some(u)) => (u - bottom).max(0.0),
+        _ => 0.0,
+    };
+    // Below parted lips, the skin: the fit is known to have missed the lower face there,
+    // and a hole must not pass for the chin's deepest point. (Elsewhere the profile as it
+    // is: there the fit's place is as good as the definitions, and the limits keep it.)
+    let chin = if opening.is_some() {
+        profile.skin()
+    } else {
+        profile.clone()
+    };
+    // Moved down by the drop, onto the profile there (the fit's forwardness belongs to
+    // where it left the point).
+    let dropped = |p: Option<Vec3>| {
+        p.map(|p| {
+            let u = axes.up.dot(p) - drop;
+            match chin.points(u - BIN_MM, u + BIN_MM).first() {
+                Some(&(u, f)) if drop > 0.0 => on_plane(u, f),
+                _ => p - axes.up * drop,
+            }
+        })
+    };
+    let li_t = dropped(li_t);
     let lower = u_of(li_t).and_then(|u| profile.extreme(u - 6.0, u + 4.0, true));
-    if let (Some(ls), Some(lower)) = (ls, lower) {
-        let sto = profile.extreme(lower.0 + 0.5, ls.0 - 0.5, false);
-        set(Point::Stomion, sto, sto_t, 5.0);
+    match (opening, ls, lower) {
+        // Parted lips: stomion on the upper lip's edge, as the template has it.
+        (Some((_, top)), _, _) => {
+            let sto = profile.extreme(top - 1.0, top + 1.0, true);
+            set(Point::Stomion, sto, sto_t, 5.0 + 0.25 * drop);
+        }
+        (None, Some(ls), Some(lower)) => {
+            let sto = profile.extreme(lower.0 + 0.5, ls.0 - 0.5, false);
+            set(Point::Stomion, sto, sto_t, 5.0);
+        }
+        _ => {}
     }
-    let (sm_t, pg_t) = (mid(Point::Sublabiale), mid(Point::Pogonion));
+    let slack = 0.25 * drop;
+    let (sm_t, pg_t) = (
+        dropped(mid(Point::Sublabiale)),
+        dropped(mid(Point::Pogonion)),
+    );
     if let (Some(lower), Some(u_pg)) = (lower, u_of(pg_t)) {
-        let sm = profile.extreme(u_pg, lower.0 - 3.0, false);
-        set(Point::Sublabiale, sm, sm_t, 8.0);
+        let sm = chin.extreme(u_pg, lower.0 - 3.0, false);
+        set(Point::Sublabiale, sm, sm_t, 8.0 + slack);
         if let Some(sm) = sm {
-            let li = lower_vermilion_line(&profile, lower, sm);
-            set(Point::LabialeInferius, li, li_t, 5.0);
-            let pg = profile.extreme(u_pg - 10.0, (u_pg + 8.0).min(sm.0 - 2.0), true);
-            set(Point::Pogonion, pg, pg_t, 10.0);
+            let li = lower_vermilion_line(&chin, lower, sm);
+            set(Point::LabialeInferius, li, li_t, 5.0 + slack);
+            let pg = chin.extreme(u_pg - 10.0, (u_pg + 8.0).min(sm.0 - 2.0), true);
+            set(Point::Pogonion, pg, pg_t, 10.0 + slack);
             if let Some(pg) = pg {
-                let gn = chin_outline(&profile, pg, 45.0);
-                set(Point::Gnathion, gn, mid(Point::Gnathion), 10.0);
-                let me = chin_outline(&profile, pg, 75.0);
-                set(Point::Menton, me, mid(Point::Menton), 10.0);
+                let gn = chin_outline(&chin, pg, 45.0);
+                set(Point::Gnathion, gn, mid(Point::Gnathion), 10.0 + slack);
+                let me = chin_outline(&chin, pg, 75.0);
+                set(Point::Menton, me, mid(Point::Menton), 10.0 + slack);
             }
         }
     }
@@ -289,7 +358,8 @@ pub fn refine(
                 side: Some(other),
             })
             .copied();
-        if let Some((left, right)) = mouth {
+        if let Some(m) = &mouth {
+            let (left, right) = m.corners;
             put(
                 Point::Cheilion,
                 if side == Side::Left { left } else { right },
@@ -613,16 +683,8 @@ impl FrontDepth {
     /// opening between them; infinite where no surface is seen, if there is surface on
     /// both sides).
     fn valley_mm(&self, col: usize, row: usize, reach_mm: f32) -> f32 {
-        let k = (reach_mm / DEPTH_CELL_MM).round() as usize;
-        let envelope = |rows: &mut dyn Iterator<Item = usize>| {
-            rows.map(|r| self.at(col, r))
-                .filter(|v| v.is_finite())
-                .fold(f32::NEG_INFINITY, f32::max)
-        };
-        let below = envelope(&mut (row.saturating_sub(k)..row));
-        let above = envelope(&mut (row + 1..(row + 1 + k).min(self.rows)));
+        let rim = self.rim_mm(col, row, reach_mm);
         let here = self.at(col, row);
-        let rim = below.min(above);
         if !rim.is_finite() {
             return f32::NEG_INFINITY;
         }
@@ -631,6 +693,20 @@ impl FrontDepth {
         } else {
             f32::INFINITY
         }
+    }
+
+    /// The valley's rim at a cell: the lower of the surface's highest points within
+    /// `reach_mm` above and below it (−∞ where either side has no surface).
+    fn rim_mm(&self, col: usize, row: usize, reach_mm: f32) -> f32 {
+        let k = (reach_mm / DEPTH_CELL_MM).round() as usize;
+        let envelope = |rows: &mut dyn Iterator<Item = usize>| {
+            rows.map(|r| self.at(col, r))
+                .filter(|v| v.is_finite())
+                .fold(f32::NEG_INFINITY, f32::max)
+        };
+        let below = envelope(&mut (row.saturating_sub(k)..row));
+        let above = envelope(&mut (row + 1..(row + 1 + k).min(self.rows)));
+        below.min(above)
     }
 
     /// Whether a cell lies in a fissure: a narrow valley (lips or lids that meet), or
@@ -770,11 +846,25 @@ const END_FRACTION: f32 = 0.35;
 /// meet, not the floor of the fold between them).
 const BEYOND_MM: f32 = 0.5;
 
-/// The corners of the oral fissure, (left, right): the mouth seen from the front in the
-/// face's axes around the transferred corners `ch_l`, `ch_r` (and `sto`), each fissure
-/// that crosses the midline within 15 mm of them followed outward, the widest taken
-/// (the lips' meeting, or the opening between them, is wider than the folds above and
-/// below it), each corner the skin just beyond where it ends.
+/// The mouth seen from the front: its corners and, where the lips part, the opening
+/// between them at the midline.
+struct Mouth {
+    /// The corners, (left, right), mm.
+    corners: (Vec3, Vec3),
+    /// Where the lips part at the midline, the heights of the lower lip's edge and of the
+    /// upper lip's, mm.
+    opening: Option<(f32, f32)>,
+}
+
+/// Lips part where the dark between them is at least this tall at the midline, mm (a
+/// closed mouth's slit, smoothed, is 2 mm at most).
+const PARTED_MM: f32 = 3.0;
+
+/// The mouth around the transferred corners `ch_l`, `ch_r` (and `sto`), seen from the
+/// front in the face's axes: each fissure that crosses the midline within 15 mm of them
+/// followed outward, the widest taken (the lips' meeting, or the opening between them,
+/// is wider than the folds above and below it), each corner the skin just beyond where
+/// it ends. The window reaches 30 mm below them: an open jaw takes the lower lip down.
 fn oral_fissure(
     context: &MeshContext,
     plane: &SymmetryPlane,
@@ -782,7 +872,7 @@ fn oral_fissure(
     ch_l: Vec3,
     ch_r: Vec3,
     sto: Option<Vec3>,
-) -> Option<(Vec3, Vec3)> {
+) -> Option<Mouth> {
     let half_width = 0.5 * (plane.distance(ch_l) - plane.distance(ch_r)).abs() + 15.0;
     let heights: Vec<f32> = [Some(ch_l), Some(ch_r), sto]
         .into_iter()
@@ -795,21 +885,52 @@ fn oral_fissure(
         plane,
         axes,
         (-half_width, half_width),
-        (u - 20.0, u + 15.0),
+        (u - 30.0, u + 15.0),
     );
     let c0 = depth.column(0.0)?;
-    let ends = depth
+    let (seed, ends) = depth
         .valley_runs(c0)
         .into_iter()
         .map(|(a, b)| depth.height((a + b) / 2))
         .filter(|h| (u - 15.0..=u + 10.0).contains(h))
-        .filter_map(|h| trace_fissure(&depth, h, 0.4 * (half_width - 15.0)))
+        .filter_map(|h| trace_fissure(&depth, h, 0.4 * (half_width - 15.0)).map(|e| (h, e)))
         .max_by(|x, y| {
             let width = |t: &[(f32, f32); 2]| t[1].0 - t[0].0;
-            width(x).total_cmp(&width(y))
+            width(&x.1).total_cmp(&width(&y.1))
         })?;
-    Some((
-        depth.surface_point(plane, axes, (ends[1].0 + BEYOND_MM, ends[1].1))?,
-        depth.surface_point(plane, axes, (ends[0].0 - BEYOND_MM, ends[0].1))?,
-    ))
+    // The opening at the midline, if the fissure is one: the rows near its seed that lie
+    // far behind the lips on both sides, widened to every row between the lips that
+    // lies that far behind the nearer lip's front.
+    let open = |r: usize| depth.valley_mm(c0, r, OPENING_REACH_MM) >= OPENING_DEPTH_MM;
+    let opening = (0..depth.rows)
+        .filter(|&r| open(r) && (depth.height(r) - seed).abs() <= 3.0)
+        .min_by(|&a, &b| {
+            (depth.height(a) - seed)
+                .abs()
+                .total_cmp(&(depth.height(b) - seed).abs())
+        })
+        .and_then(|r| {
+            let behind = depth.rim_mm(c0, r, OPENING_REACH_MM) - OPENING_DEPTH_MM;
+            let dark = |r: usize| {
+                let f = depth.at(c0, r);
+                f.is_nan() || f < behind
+            };
+            let (mut lo, mut hi) = (r, r);
+            while lo > 0 && dark(lo - 1) {
+                lo -= 1;
+            }
+            while hi + 1 < depth.rows && dark(hi + 1) {
+                hi += 1;
+            }
+            // Lips on both sides, within the window.
+            (lo > 0 && hi + 1 < depth.rows).then(|| (depth.height(lo), depth.height(hi)))
+        })
+        .filter(|(lo, hi)| hi - lo >= PARTED_MM);
+    Some(Mouth {
+        corners: (
+            depth.surface_point(plane, axes, (ends[1].0 + BEYOND_MM, ends[1].1))?,
+            depth.surface_point(plane, axes, (ends[0].0 - BEYOND_MM, ends[0].1))?,
+        ),
+        opening,
+    })
 }
