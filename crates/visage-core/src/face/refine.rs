@@ -934,3 +934,114 @@ fn oral_fissure(
         opening,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use glam::{Quat, Vec3};
+
+    use super::*;
+    use crate::mesh::Mesh;
+
+    /// A grid over lateral ±50 mm and height ±30 mm at 0.5 mm, its forwardness
+    /// `forward(x, y)` (NaN leaves the cell out: a hole), turned by `turn` and moved by
+    /// `shift`, in the unit `unit_mm`.
+    fn surface(
+        forward: impl Fn(f32, f32) -> f32,
+        turn: Quat,
+        shift: Vec3,
+        unit_mm: f32,
+    ) -> Arc<MeshContext> {
+        let (nx, ny) = (201u32, 121u32);
+        let at = |i: u32, j: u32| (i as f32 * 0.5 - 50.0, j as f32 * 0.5 - 30.0);
+        let positions: Vec<Vec3> = (0..ny)
+            .flat_map(|j| (0..nx).map(move |i| (i, j)))
+            .map(|(i, j)| {
+                let (x, y) = at(i, j);
+                let z = forward(x, y);
+                (turn * Vec3::new(x, y, if z.is_nan() { 0.0 } else { z }) + shift) / unit_mm
+            })
+            .collect();
+        let mut triangles = Vec::new();
+        for j in 0..ny - 1 {
+            for i in 0..nx - 1 {
+                let (x, y) = at(i, j);
+                if forward(x + 0.25, y + 0.25).is_nan() {
+                    continue;
+                }
+                let v = j * nx + i;
+                triangles.push([v, v + 1, v + nx + 1]);
+                triangles.push([v, v + nx + 1, v + nx]);
+            }
+        }
+        MeshContext::new(Arc::new(Mesh::from_triangles(
+            "grid", positions, triangles, unit_mm,
+        )))
+    }
+
+    /// A groove 1 mm deep and 1.5 mm wide along y = 0.1·x² / 40 (a slight smile), fading
+    /// out between |x| = 20 and 21 mm.
+    fn groove(x: f32, y: f32) -> f32 {
+        let centre = 0.1 * x * x / 40.0;
+        let fade = (21.0 - x.abs()).clamp(0.0, 1.0);
+        -fade * (1.0 - ((y - centre) / 0.75).powi(2)).max(0.0)
+    }
+
+    fn mouth(context: &MeshContext, turn: Quat, shift: Vec3) -> Option<Mouth> {
+        let plane = SymmetryPlane {
+            normal: turn * Vec3::X,
+            offset: (turn * Vec3::X).dot(shift),
+        };
+        let axes = FaceAxes {
+            lateral: turn * Vec3::X,
+            up: turn * Vec3::Y,
+            forward: turn * Vec3::Z,
+        };
+        let at = |x: f32, y: f32| turn * Vec3::new(x, y, 0.0) + shift;
+        oral_fissure(
+            context,
+            &plane,
+            &axes,
+            at(26.0, 4.0),
+            at(-26.0, 4.0),
+            Some(at(0.0, 3.0)),
+        )
+    }
+
+    #[test]
+    fn a_grooves_ends_are_the_corners_in_any_pose() {
+        for (turn, shift) in [
+            (Quat::IDENTITY, Vec3::ZERO),
+            (
+                Quat::from_euler(glam::EulerRot::YXZ, 0.5, -0.2, 0.1),
+                Vec3::new(12.0, -30.0, 80.0),
+            ),
+        ] {
+            let context = surface(groove, turn, shift, 1.0);
+            let m = mouth(&context, turn, shift).expect("a mouth");
+            let local = |p: Vec3| turn.inverse() * (p - shift);
+            let (left, right) = (local(m.corners.0), local(m.corners.1));
+            // The groove is followed until it fades (its last 1 mm), then 0.5 mm on.
+            assert!((left.x - 20.5).abs() < 1.0, "left {left}");
+            assert!((right.x + 20.5).abs() < 1.0, "right {right}");
+            assert!((left.y - 1.1).abs() < 0.6, "left {left}");
+            assert!(m.opening.is_none(), "a groove is not parted lips");
+        }
+    }
+
+    #[test]
+    fn parted_lips_are_an_opening_and_their_corners_are_found() {
+        // A hole 5 mm tall at the middle, narrowing to the corners at ±18 mm.
+        let lips = |x: f32, y: f32| {
+            let half = 2.5 * (1.0 - (x / 18.0).powi(2)).max(0.0);
+            if y.abs() < half { f32::NAN } else { 0.0 }
+        };
+        let context = surface(lips, Quat::IDENTITY, Vec3::ZERO, 10.0);
+        let m = mouth(&context, Quat::IDENTITY, Vec3::ZERO).expect("a mouth");
+        let (bottom, top) = m.opening.expect("parted");
+        assert!(top - bottom > 4.0, "{bottom}..{top}");
+        assert!((m.corners.0.x - 18.0).abs() < 1.5, "{}", m.corners.0);
+        assert!((m.corners.1.x + 18.0).abs() < 1.5, "{}", m.corners.1);
+    }
+}
