@@ -262,6 +262,9 @@ pub fn refine(
         (Some((bottom, _)), Some(u)) => (u - bottom).max(0.0),
         _ => 0.0,
     };
+    // The drop, measured at the lip's edge, is rougher the larger it is (the lower lip
+    // rolls out as the jaw opens): each limit below grows by a quarter of it.
+    let slack = 0.25 * drop;
     // Below parted lips, the skin: the fit is known to have missed the lower face there,
     // and a hole must not pass for the chin's deepest point. (Elsewhere the profile as it
     // is: there the fit's place is as good as the definitions, and the limits keep it.)
@@ -287,7 +290,7 @@ pub fn refine(
         // Parted lips: stomion on the upper lip's edge, as the template has it.
         (Some((_, top)), _, _) => {
             let sto = profile.extreme(top - 1.0, top + 1.0, true);
-            set(Point::Stomion, sto, sto_t, 5.0 + 0.25 * drop);
+            set(Point::Stomion, sto, sto_t, 5.0 + slack);
         }
         (None, Some(ls), Some(lower)) => {
             let sto = profile.extreme(lower.0 + 0.5, ls.0 - 0.5, false);
@@ -295,7 +298,6 @@ pub fn refine(
         }
         _ => {}
     }
-    let slack = 0.25 * drop;
     let (sm_t, pg_t) = (
         dropped(mid(Point::Sublabiale)),
         dropped(mid(Point::Pogonion)),
