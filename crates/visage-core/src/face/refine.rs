@@ -551,6 +551,10 @@ struct FrontDepth {
     f: Vec<f32>,
     /// The same before smoothing.
     raw: Vec<f32>,
+    /// Per column, the runs of rows that lie in a fissure: (first, last) row, found
+    /// when first asked for (every trace asks for the same columns, and only for those
+    /// along a fissure).
+    runs: Vec<std::sync::OnceLock<Vec<(usize, usize)>>>,
 }
 
 /// The front depth's cell, mm.
@@ -656,6 +660,7 @@ impl FrontDepth {
             rows,
             f,
             raw,
+            runs: (0..cols).map(|_| std::sync::OnceLock::new()).collect(),
         }
     }
 
@@ -737,8 +742,12 @@ impl FrontDepth {
         Some(plane.normal * (plane.offset + l) + axes.up * self.height(r) + axes.forward * f)
     }
 
-    /// The runs of rows of column `col` that lie in a valley: (first, last) row.
-    fn valley_runs(&self, col: usize) -> Vec<(usize, usize)> {
+    /// The runs of rows of column `col` that lie in a fissure: (first, last) row.
+    fn valley_runs(&self, col: usize) -> &[(usize, usize)] {
+        self.runs[col].get_or_init(|| self.fissure_runs(col))
+    }
+
+    fn fissure_runs(&self, col: usize) -> Vec<(usize, usize)> {
         let mut runs = Vec::new();
         let mut start: Option<usize> = None;
         for row in 0..self.rows {
@@ -777,8 +786,8 @@ fn trace_fissure(depth: &FrontDepth, u: f32, central_mm: f32) -> Option<[(f32, f
     let middle_of = |col: usize, near: f32, reach: f32| {
         depth
             .valley_runs(col)
-            .into_iter()
-            .filter(|&(a, b)| a as f32 - reach <= near && near <= b as f32 + reach)
+            .iter()
+            .filter(|&&(a, b)| a as f32 - reach <= near && near <= b as f32 + reach)
             .map(|(a, b)| 0.5 * (a + b) as f32)
             .min_by(|x, y| (x - near).abs().total_cmp(&(y - near).abs()))
     };
@@ -892,8 +901,8 @@ fn oral_fissure(
     let c0 = depth.column(0.0)?;
     let (seed, ends) = depth
         .valley_runs(c0)
-        .into_iter()
-        .map(|(a, b)| depth.height((a + b) / 2))
+        .iter()
+        .map(|&(a, b)| depth.height((a + b) / 2))
         .filter(|h| (u - 15.0..=u + 10.0).contains(h))
         .filter_map(|h| trace_fissure(&depth, h, 0.4 * (half_width - 15.0)).map(|e| (h, e)))
         .max_by(|x, y| {
