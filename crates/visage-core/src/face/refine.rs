@@ -262,9 +262,6 @@ pub fn refine(
         (Some((bottom, _)), Some(u)) => (u - bottom).max(0.0),
         _ => 0.0,
     };
-    // The drop, measured at the lip's edge, is rougher the larger it is (the lower lip
-    // rolls out as the jaw opens): each limit below grows by a quarter of it.
-    let slack = 0.25 * drop;
     // Below parted lips, the skin: the fit is known to have missed the lower face there,
     // and a hole must not pass for the chin's deepest point. (Elsewhere the profile as it
     // is: there the fit's place is as good as the definitions, and the limits keep it.)
@@ -290,7 +287,9 @@ pub fn refine(
         // Parted lips: stomion on the upper lip's edge, as the template has it.
         (Some((_, top)), _, _) => {
             let sto = profile.extreme(top - 1.0, top + 1.0, true);
-            set(Point::Stomion, sto, sto_t, 5.0 + slack);
+            // The fit's stomion, left between the lips, may lie a quarter of the drop
+            // off the upper lip's edge.
+            set(Point::Stomion, sto, sto_t, 5.0 + 0.25 * drop);
         }
         (None, Some(ls), Some(lower)) => {
             let sto = profile.extreme(lower.0 + 0.5, ls.0 - 0.5, false);
@@ -304,17 +303,17 @@ pub fn refine(
     );
     if let (Some(lower), Some(u_pg)) = (lower, u_of(pg_t)) {
         let sm = chin.extreme(u_pg, lower.0 - 3.0, false);
-        set(Point::Sublabiale, sm, sm_t, 8.0 + slack);
+        set(Point::Sublabiale, sm, sm_t, 8.0);
         if let Some(sm) = sm {
             let li = lower_vermilion_line(&chin, lower, sm);
-            set(Point::LabialeInferius, li, li_t, 5.0 + slack);
+            set(Point::LabialeInferius, li, li_t, 5.0);
             let pg = chin.extreme(u_pg - 10.0, (u_pg + 8.0).min(sm.0 - 2.0), true);
-            set(Point::Pogonion, pg, pg_t, 10.0 + slack);
+            set(Point::Pogonion, pg, pg_t, 10.0);
             if let Some(pg) = pg {
                 let gn = chin_outline(&chin, pg, 45.0);
-                set(Point::Gnathion, gn, mid(Point::Gnathion), 10.0 + slack);
+                set(Point::Gnathion, gn, mid(Point::Gnathion), 10.0);
                 let me = chin_outline(&chin, pg, 75.0);
-                set(Point::Menton, me, mid(Point::Menton), 10.0 + slack);
+                set(Point::Menton, me, mid(Point::Menton), 10.0);
             }
         }
     }
