@@ -26,8 +26,8 @@ struct Part {
 }
 
 /// The template's parts, from its regions split at the midline and the stomion, and
-/// their details: each palpebral fissure and each mouth corner with what lies within
-/// 9 mm (the features a closest-point fit slides past).
+/// their details: each mouth corner with what lies within 9 mm (a feature a
+/// closest-point fit slides past).
 fn parts(template: &Template) -> Vec<Part> {
     let p = template.positions_mm();
     let landmark = |label: &str| {
@@ -65,38 +65,26 @@ fn parts(template: &Template) -> Vec<Part> {
             mirror: None,
         })
         .collect();
-    // Details: near a segment (a fissure from en to ex) or a point (a mouth corner).
-    let near = |a: Vec3, b: Vec3, radius: f32| -> Vec<u32> {
+    // Details: each mouth corner with what lies within 9 mm, aligned from the upper
+    // lip's placement, left then right, marked as mirrors. (The palpebral fissures are
+    // not details: aligned on their own, the lids slid onto the eyeball a scan shows
+    // where the template has its socket, leaving the canthi 1–2 mm farther off than
+    // the eyes' part did.)
+    let near = |a: Vec3, radius: f32| -> Vec<u32> {
         (0..template.len())
-            .filter(|&v| !template.is_inner(v))
-            .filter(|&v| {
-                let ab = b - a;
-                let t = ((p[v] - a).dot(ab) / ab.length_squared().max(1e-6)).clamp(0.0, 1.0);
-                p[v].distance(a + ab * t) < radius
-            })
+            .filter(|&v| !template.is_inner(v) && p[v].distance(a) < radius)
             .map(|v| v as u32)
             .collect()
     };
-    // Left then right details, each pair marked as mirrors.
-    for (label_l, label_r, parent) in [("en", "ex", 0), ("ch", "ch", 2)] {
-        let segment = |s: &str| {
-            let a = landmark(&format!("{label_l}_{s}"))?;
-            let b = landmark(&format!("{label_r}_{s}"))?;
-            Some(near(a, b, 9.0))
-        };
-        if let (Some(left), Some(right)) = (segment("l"), segment("r")) {
-            let k = parts.len();
+    let upper_lip = 2;
+    if let (Some(left), Some(right)) = (landmark("ch_l"), landmark("ch_r")) {
+        let k = parts.len();
+        for (corner, mirror) in [(left, k + 1), (right, k)] {
             parts.push(Part {
-                vertices: left,
-                parent: Some(parent),
+                vertices: near(corner, 9.0),
+                parent: Some(upper_lip),
                 jaw: false,
-                mirror: Some(k + 1),
-            });
-            parts.push(Part {
-                vertices: right,
-                parent: Some(parent),
-                jaw: false,
-                mirror: Some(k),
+                mirror: Some(mirror),
             });
         }
     }
