@@ -55,6 +55,8 @@ struct Profile {
 }
 
 const BIN_MM: f32 = 0.5;
+/// How fast a bin's weight in an extreme falls with its distance from the extreme, mm.
+const EXTREME_SOFTNESS_MM: f32 = 0.3;
 /// A profile bin this far behind the profile within 8 mm above and below it sees through
 /// the surface, mm.
 const THROUGH_MM: f32 = 5.0;
@@ -140,17 +142,22 @@ impl Profile {
         (a..=b).filter_map(|k| self.f[k]).collect()
     }
 
-    /// The most forward (`largest`) or deepest point in `[lo, hi]`: the middle of the
-    /// run of bins within 0.2 mm of the extreme around it, so a flat tip or chin gives
-    /// its centre, not whichever bin a scan's noise lifts.
+    /// The most forward (`largest`) or deepest point in `[lo, hi]`: the profile point
+    /// at the mean height of the bins around it, each weighted by how near it comes to
+    /// the extreme (falling by e per 0.3 mm), so a flat tip or chin gives its centre, and a
+    /// scan's noise or a slightly turned frame moves it a little, not from one end of
+    /// the flat to the other.
     fn extreme(&self, lo: f32, hi: f32, largest: bool) -> Option<(f32, f32)> {
         let points = self.points(lo, hi);
         let key = |f: f32| if largest { f } else { -f };
         let (k, best) = points
             .iter()
             .enumerate()
-            .max_by(|a, b| key(a.1.1).total_cmp(&key(b.1.1)))?;
-        let near = |i: usize| key(points[i].1) >= key(best.1) - 0.2;
+            .map(|(i, p)| (i, key(p.1)))
+            .max_by(|a, b| a.1.total_cmp(&b.1))?;
+        // The run of bins around the extreme that come within 1.5 mm of it (another
+        // peak beyond a dip is another feature).
+        let near = |i: usize| key(points[i].1) >= best - 5.0 * EXTREME_SOFTNESS_MM;
         let (mut a, mut b) = (k, k);
         while a > 0 && near(a - 1) {
             a -= 1;
@@ -158,8 +165,12 @@ impl Profile {
         while b + 1 < points.len() && near(b + 1) {
             b += 1;
         }
-        let u = 0.5 * (points[a].0 + points[b].0);
-        points[a..=b]
+        let (sum_w, sum_wu) = points[a..=b].iter().fold((0.0f32, 0.0f32), |(sw, su), p| {
+            let w = ((key(p.1) - best) / EXTREME_SOFTNESS_MM).exp();
+            (sw + w, su + w * p.0)
+        });
+        let u = sum_wu / sum_w;
+        points
             .iter()
             .copied()
             .min_by(|x, y| (x.0 - u).abs().total_cmp(&(y.0 - u).abs()))
@@ -477,11 +488,13 @@ impl<'a> Fissures<'a> {
             return (None, None);
         }
         let centre = (a + b) * 0.5;
+        // In parallel: on a dense scan the crease test of the thousands of vertices
+        // near a fissure is most of a refinement's time.
         let candidates: Vec<usize> = self
             .context
             .index()
             .within(centre, 0.5 * length + 6.0)
-            .into_iter()
+            .into_par_iter()
             .filter(|&v| {
                 let t = (p[v] - a).dot(axis);
                 let off = (p[v] - a - axis * t).length();
