@@ -14,9 +14,7 @@ use super::fit::FaceFit;
 use super::template::Template;
 use crate::anthropometry::LandmarkId;
 use crate::mesh::Mesh;
-use crate::regions::{
-    Labels, MeshContext, MirrorPartners, Region, SymmetryPlane, Topology, VertexIndex,
-};
+use crate::regions::{Labels, MeshContext, Region, SymmetryPlane, Topology, VertexIndex};
 use crate::registration::{Surface, barycentric, closest_on_triangle};
 
 /// The face's axes on the scan (unit vectors, the scan's axes): the symmetry plane's
@@ -134,56 +132,51 @@ pub fn scan_labels(fit: &FaceFit, context: &MeshContext, plane: &SymmetryPlane) 
     let topology = template.context().topology();
     let labels = template.labels();
     let scan = &context.topology().positions_mm;
-    // Votes per region: the barycentric weights of the nearest fitted triangle among the
-    // nearest template vertex's.
+    // Votes per region at a point: the barycentric weights of the nearest fitted
+    // triangle among the nearest template vertex's, and whether the point is within the
+    // reach (beyond it, all for Outside).
+    let vote_at = |p: Vec3| -> Option<([f32; 8], bool)> {
+        let mut vote = [0.0f32; 8];
+        let (v, d) = index.nearest(p)?;
+        if d > LABEL_REACH_MM * fit.start.scale + 8.0 {
+            vote[0] = 1.0;
+            return Some((vote, false));
+        }
+        let (d2, t, q) = topology
+            .triangles_around(v)
+            .iter()
+            .map(|&t| {
+                let [a, b, c] = tt[t as usize].map(|k| tp[k as usize]);
+                let q = closest_on_triangle(p, a, b, c);
+                (q.distance_squared(p), t, q)
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0))?;
+        if d2.sqrt() > LABEL_REACH_MM * fit.start.scale {
+            vote[0] = 1.0;
+            return Some((vote, false));
+        }
+        let corners = tt[t as usize];
+        let [a, b, c] = corners.map(|k| tp[k as usize]);
+        let w = barycentric(q, a, b, c);
+        for (k, weight) in corners.iter().zip([w.x, w.y, w.z]) {
+            vote[labels.get(*k as usize).id() as usize] += weight.max(0.0);
+        }
+        Some((vote, true))
+    };
+    // Each vertex's votes and its mirror image's, where the image is within the fitted
+    // template's reach too. (Voted at the image itself rather than at the scan vertex
+    // nearest it: the same votes, without a nearest-vertex search of a dense scan per
+    // vertex.)
     let mut votes: Vec<[f32; 8]> = scan
         .par_iter()
         .map(|&p| {
-            let mut vote = [0.0f32; 8];
-            let Some((v, d)) = index.nearest(p) else {
-                return vote;
-            };
-            if d > LABEL_REACH_MM * fit.start.scale + 8.0 {
-                vote[0] = 1.0;
-                return vote;
-            }
-            let best = topology
-                .triangles_around(v)
-                .iter()
-                .map(|&t| {
-                    let [a, b, c] = tt[t as usize].map(|k| tp[k as usize]);
-                    let q = closest_on_triangle(p, a, b, c);
-                    (q.distance_squared(p), t, q)
-                })
-                .min_by(|a, b| a.0.total_cmp(&b.0));
-            let Some((d2, t, q)) = best else {
-                return vote;
-            };
-            if d2.sqrt() > LABEL_REACH_MM * fit.start.scale {
-                vote[0] = 1.0;
-                return vote;
-            }
-            let corners = tt[t as usize];
-            let [a, b, c] = corners.map(|k| tp[k as usize]);
-            let w = barycentric(q, a, b, c);
-            for (k, weight) in corners.iter().zip([w.x, w.y, w.z]) {
-                vote[labels.get(*k as usize).id() as usize] += weight.max(0.0);
-            }
-            vote
-        })
-        .collect();
-    let partners = MirrorPartners::new(*plane, scan.len());
-    votes = (0..votes.len())
-        .into_par_iter()
-        .map(|v| match partners.of(context, v) {
-            Some((m, d)) if d < 3.0 => {
-                let mut sum = votes[v];
-                for (s, x) in sum.iter_mut().zip(votes[m]) {
+            let mut vote = vote_at(p).map_or([0.0; 8], |(vote, _)| vote);
+            if let Some((image, true)) = vote_at(plane.mirror(p)) {
+                for (s, x) in vote.iter_mut().zip(image) {
                     *s += x;
                 }
-                sum
             }
-            _ => votes[v],
+            vote
         })
         .collect();
     // Two passes of ring averaging: the borders follow the scan's own surface.
