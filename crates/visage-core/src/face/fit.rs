@@ -100,6 +100,14 @@ const SCHEDULE: [(f64, usize, f32); 8] = [
     (1.0, 3, 4.0),
 ];
 
+/// A rigid runner-up whose inlier share is within this of the winner's is a start as
+/// good: the face is fitted from it too.
+const AMBIGUOUS_SHARE: f32 = 0.05;
+
+/// Fits from two starts whose landmarks end within this (median, mm at the template's
+/// scale) found the same face.
+const STARTS_AGREE_MM: f32 = 2.0;
+
 /// The most scan points that pull on the template (a subsample of a dense scan).
 const MAX_PULLING_POINTS: usize = 8000;
 
@@ -162,6 +170,104 @@ pub fn fit(context: &MeshContext, options: &FitOptions) -> Result<FaceFit, FitEr
         }
     }
     let scan = Surface::of_positions(context, &context.topology().positions_mm, &normals);
+    let deform_from = |start: Similarity| {
+        deform(
+            context, &scan, &normals, &cloud, template, deformer, start, options,
+        )
+    };
+    let first = deform_from(start)?;
+    // Where another rigid pose fits almost as well, the face is fitted from it too: if
+    // both fits end in the same place the start did not matter; if not, the better is
+    // kept and the fit says it doubts.
+    let ambiguous = rigid
+        .runner_up
+        .filter(|r| r.inlier_share > rigid.inlier_share - AMBIGUOUS_SHARE);
+    let (start, deformed, other_end) = match ambiguous {
+        None => (start, first, None),
+        Some(other) => {
+            let second = deform_from(other.start)?;
+            let apart_mm = landmarks_apart_mm(template, &first.fitted_mm, &second.fitted_mm);
+            let (kept_start, kept, lost) = if second.better_than(template, &first) {
+                (other.start, second, first)
+            } else {
+                (start, first, second)
+            };
+            let (coverage, _) = coverage_and_rms(template, &lost.residual_mm);
+            (kept_start, kept, Some(OtherEnd { apart_mm, coverage }))
+        }
+    };
+    let quality = assess(template, &deformed.residual_mm, &start, other_end, flipped);
+    Ok(FaceFit {
+        start,
+        rigid,
+        fitted_mm: deformed.fitted_mm,
+        on_scan: deformed.on_scan,
+        residual_mm: deformed.residual_mm,
+        normals_flipped: flipped,
+        quality,
+    })
+}
+
+/// Where the fit from the rigid start's runner-up ended, when it was made.
+#[derive(Clone, Copy, Debug)]
+struct OtherEnd {
+    /// The median distance of its landmarks from the kept fit's, mm.
+    apart_mm: f32,
+    /// Its share of the template's face within 2 mm of the scan.
+    coverage: f32,
+}
+
+/// The template deformed onto the scan from one rigid start.
+struct Deformed {
+    fitted_mm: Vec<Vec3>,
+    on_scan: Vec<Option<SurfacePoint>>,
+    residual_mm: Vec<f32>,
+}
+
+impl Deformed {
+    /// Whether this fit covers more of the template's face than `other` (by over 1 %
+    /// of it), or as much with a lower residual.
+    fn better_than(&self, template: &Template, other: &Deformed) -> bool {
+        let (c, r) = coverage_and_rms(template, &self.residual_mm);
+        let (oc, or) = coverage_and_rms(template, &other.residual_mm);
+        if (c - oc).abs() > 0.01 {
+            c > oc
+        } else {
+            r < or
+        }
+    }
+}
+
+/// The median distance between the template's landmarks on two fits, mm: where two
+/// starts led (a fit's landmarks are what everything downstream stands on).
+fn landmarks_apart_mm(template: &Template, a: &[Vec3], b: &[Vec3]) -> f32 {
+    let mut d: Vec<f32> = template
+        .landmarks()
+        .iter()
+        .map(|l| {
+            l.at.on(a, template.triangles())
+                .distance(l.at.on(b, template.triangles()))
+        })
+        .collect();
+    if d.is_empty() {
+        return 0.0;
+    }
+    let mid = d.len() / 2;
+    *d.select_nth_unstable_by(mid, f32::total_cmp).1
+}
+
+/// The non-rigid fit from `start`: the parts aligned, then from stiff to supple.
+#[allow(clippy::too_many_arguments)]
+fn deform(
+    context: &MeshContext,
+    scan: &Surface,
+    normals: &[Vec3],
+    cloud: &ScanCloud,
+    template: &Template,
+    deformer: &Deformer,
+    start: Similarity,
+    options: &FitOptions,
+) -> Result<Deformed, FitError> {
     let rest: Vec<Vec3> = template
         .positions_mm()
         .iter()
@@ -175,7 +281,7 @@ pub fn fit(context: &MeshContext, options: &FitOptions) -> Result<FaceFit, FitEr
         let near = crate::regions::VertexIndex::new(&rest);
         let candidates: Vec<(Vec3, Vec3)> = positions
             .iter()
-            .zip(&normals)
+            .zip(normals)
             .step_by(step)
             .filter(|(p, _)| near.nearest(**p).is_some_and(|(_, d)| d < 25.0 * scale))
             .map(|(p, n)| (*p, *n))
@@ -184,7 +290,7 @@ pub fn fit(context: &MeshContext, options: &FitOptions) -> Result<FaceFit, FitEr
         candidates.into_iter().step_by(keep).collect()
     };
     let triangles = template.triangles();
-    let mut x = align_parts(template, deformer, &cloud, start)?;
+    let mut x = align_parts(template, deformer, cloud, start)?;
     // Where the template's openings' rims belong: the scan's holes' rims and narrow
     // creases near them.
     let rims: Vec<Vec3> = template
@@ -192,7 +298,7 @@ pub fn fit(context: &MeshContext, options: &FitOptions) -> Result<FaceFit, FitEr
         .iter()
         .map(|&v| x[v as usize])
         .collect();
-    let scan_rims = scan_features(context, &normals, &rims, 12.0 * scale);
+    let scan_rims = scan_features(context, normals, &rims, 12.0 * scale);
     let scan_rim_index = crate::regions::VertexIndex::new(&scan_rims);
     for &(alpha2, iterations, reach) in &SCHEDULE {
         let reach = reach * scale;
@@ -204,7 +310,7 @@ pub fn fit(context: &MeshContext, options: &FitOptions) -> Result<FaceFit, FitEr
                     if template.is_inner(i) {
                         return None;
                     }
-                    let (q, _) = closest_valid(&scan, x[i], tn[i], reach)?;
+                    let (q, _) = closest_valid(scan, x[i], tn[i], reach)?;
                     Some((q, biweight(q.distance(x[i]), reach)))
                 })
                 .collect();
@@ -295,7 +401,7 @@ pub fn fit(context: &MeshContext, options: &FitOptions) -> Result<FaceFit, FitEr
             if template.is_inner(i) {
                 return (None, f32::INFINITY);
             }
-            let Some((q, t)) = closest_valid(&scan, x[i], tn[i], 5.0 * scale) else {
+            let Some((q, t)) = closest_valid(scan, x[i], tn[i], 5.0 * scale) else {
                 return (None, f32::INFINITY);
             };
             let corners = context.mesh().triangles[t as usize];
@@ -310,15 +416,10 @@ pub fn fit(context: &MeshContext, options: &FitOptions) -> Result<FaceFit, FitEr
         })
         .collect();
     let (on_scan, residual_mm): (Vec<_>, Vec<_>) = ends.into_iter().unzip();
-    let quality = assess(template, &residual_mm, &start, &rigid, flipped);
-    Ok(FaceFit {
-        start,
-        rigid,
+    Ok(Deformed {
         fitted_mm: x,
         on_scan,
         residual_mm,
-        normals_flipped: flipped,
-        quality,
     })
 }
 
@@ -430,14 +531,9 @@ fn closest_valid(scan: &Surface, p: Vec3, n: Vec3, reach: f32) -> Option<(Vec3, 
     (off < 1.0).then_some((q, t))
 }
 
-/// The fit's quality figures and what is doubtful.
-fn assess(
-    template: &Template,
-    residual_mm: &[f32],
-    start: &Similarity,
-    rigid: &RigidReport,
-    flipped: bool,
-) -> FitQuality {
+/// The share of the template's face within 2 mm of the scan, and those vertices' RMS
+/// distance (mm).
+fn coverage_and_rms(template: &Template, residual_mm: &[f32]) -> (f32, f32) {
     let face = template.face_vertices();
     let near: Vec<f32> = face
         .iter()
@@ -450,6 +546,19 @@ fn assess(
     } else {
         (near.iter().map(|d| d * d).sum::<f32>() / near.len() as f32).sqrt()
     };
+    (coverage, rms_mm)
+}
+
+/// The fit's quality figures and what is doubtful; `other_end` is where the fit from
+/// the rigid start's runner-up ended, where it was made.
+fn assess(
+    template: &Template,
+    residual_mm: &[f32],
+    start: &Similarity,
+    other_end: Option<OtherEnd>,
+    flipped: bool,
+) -> FitQuality {
+    let (coverage, rms_mm) = coverage_and_rms(template, residual_mm);
     let mut notes = Vec::new();
     if coverage < 0.6 {
         notes.push(format!(
@@ -466,13 +575,17 @@ fn assess(
             start.scale
         ));
     }
-    if let Some((share, d)) = rigid.runner_up
-        && share > rigid.inlier_share - 0.05
+    // Another start is a doubt where the fit from it ended elsewhere and covers the
+    // face almost as well.
+    if let Some(other) = other_end
+        && other.apart_mm > STARTS_AGREE_MM * start.scale
+        && other.coverage > coverage - AMBIGUOUS_SHARE
     {
         notes.push(format!(
-            "another pose fits almost as well ({:.0} % against {:.0} %, {d:.0} mm away)",
-            share * 100.0,
-            rigid.inlier_share * 100.0
+            "another start fits almost as well: fitted from it, {:.0} % of the face lies on the scan against {:.0} %, its landmarks {:.0} mm away",
+            other.coverage * 100.0,
+            coverage * 100.0,
+            other.apart_mm,
         ));
     }
     if flipped {
@@ -486,5 +599,70 @@ fn assess(
         scale: start.scale,
         reliable,
         notes,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Residuals that put `share` of the template's face within 2 mm of the scan.
+    fn residuals(share: f32) -> Vec<f32> {
+        let template = Template::get();
+        let mut r = vec![f32::INFINITY; template.len()];
+        let face = template.face_vertices();
+        let near = (face.len() as f32 * share) as usize;
+        for &v in &face[..near] {
+            r[v as usize] = 0.5;
+        }
+        r
+    }
+
+    fn notes(other_end: Option<OtherEnd>) -> Vec<String> {
+        assess(
+            Template::get(),
+            &residuals(0.9),
+            &Similarity::IDENTITY,
+            other_end,
+            false,
+        )
+        .notes
+    }
+
+    #[test]
+    fn a_second_start_is_a_doubt_only_where_its_fit_ends_elsewhere_as_well_covered() {
+        assert!(notes(None).is_empty());
+        // Both starts led to the same face.
+        let same = OtherEnd {
+            apart_mm: 0.8,
+            coverage: 0.9,
+        };
+        assert!(notes(Some(same)).is_empty());
+        // Elsewhere, but covering far less of the face: the kept fit is clearly better.
+        let worse = OtherEnd {
+            apart_mm: 30.0,
+            coverage: 0.6,
+        };
+        assert!(notes(Some(worse)).is_empty());
+        // Elsewhere and as well covered: which is right, the scan does not say.
+        let rival = OtherEnd {
+            apart_mm: 30.0,
+            coverage: 0.88,
+        };
+        let said = notes(Some(rival));
+        assert_eq!(said.len(), 1, "{said:?}");
+        assert!(said[0].contains("30 mm away"), "{said:?}");
+    }
+
+    #[test]
+    fn the_fit_covering_more_of_the_face_is_better() {
+        let of = |share: f32| Deformed {
+            fitted_mm: Vec::new(),
+            on_scan: Vec::new(),
+            residual_mm: residuals(share),
+        };
+        let template = Template::get();
+        assert!(of(0.9).better_than(template, &of(0.8)));
+        assert!(!of(0.8).better_than(template, &of(0.9)));
     }
 }

@@ -19,7 +19,7 @@ use glam::Vec3;
 
 pub use deform::DeformError;
 pub use fit::{Constraint, FaceFit, FitError, FitOptions, FitQuality, fit};
-pub use rigid::{RigidError, RigidReport, Similarity};
+pub use rigid::{RigidError, RigidReport, RunnerUp, Similarity};
 pub use template::{SEGMENTATION_NAMES, SurfacePoint, Template, TemplateLandmark};
 pub use transfer::{
     FaceAxes, Transferred, face_axes, fitted_plane, scan_labels, transferred_landmarks,

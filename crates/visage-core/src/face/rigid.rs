@@ -99,9 +99,20 @@ pub struct RigidReport {
     pub inlier_share: f32,
     /// RMS point-to-plane distance of those, mm.
     pub rms_mm: f32,
-    /// The best distinct other solution: its inlier share and how far it puts the
-    /// template's face from the winner's (largest vertex distance, mm).
-    pub runner_up: Option<(f32, f32)>,
+    /// The best distinct other solution (over 5 mm from the winner), if any.
+    pub runner_up: Option<RunnerUp>,
+}
+
+/// The rigid start's best distinct other solution.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunnerUp {
+    /// The share of the template's face within 2.5 mm of the scan there.
+    pub inlier_share: f32,
+    /// How far it puts the template's face from the winner's (largest vertex distance,
+    /// mm).
+    pub apart_mm: f32,
+    /// The pose itself (template → scan, mm).
+    pub start: Similarity,
 }
 
 /// Why the rigid start failed.
@@ -420,8 +431,12 @@ pub(crate) fn rigid_start(
     let runner_up = finals
         .iter()
         .skip(1)
-        .map(|r| (r.share, spread(&r.similarity)))
-        .find(|(_, d)| *d > 5.0);
+        .map(|r| RunnerUp {
+            inlier_share: r.share,
+            apart_mm: spread(&r.similarity),
+            start: r.similarity,
+        })
+        .find(|r| r.apart_mm > 5.0);
     Ok((
         best.similarity,
         RigidReport {
