@@ -85,9 +85,15 @@ fn faces_never_seen_find_their_landmarks() {
             "{}: close mean {mean:.2} mm, worst {worst:.2} mm",
             face.name
         );
-        // Each face: its close landmarks on average within 3 mm (heavy or closed lids'
-        // canthi are the worst, 3–5 mm).
+        // Each face: its close landmarks on average within 3 mm, and each within 5 mm
+        // (heavy or closed lids' canthi are the worst, 2.5–4.5 mm; with the fissures
+        // aligned as parts of their own the heavy man's outer canthi were 5.3 mm off).
         assert!(mean < 3.0, "{}: close mean {mean:.2} mm", face.name);
+        assert!(
+            worst < 5.0,
+            "{}: a close landmark {worst:.2} mm off",
+            face.name
+        );
         // The mouth's corners are found where the lip slit ends, however a smile raised
         // them or an open jaw lowered them (the fit alone missed them by 8–14 mm).
         for corner in ["ch_l", "ch_r"] {
