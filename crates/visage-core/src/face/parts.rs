@@ -1,9 +1,10 @@
 //! The fit's second start: the template's parts (the eyes, the nose, the upper lip, the
 //! lower lip with the chin, the forehead, the cheeks, the jaw and temples, and each
 //! mouth corner) aligned to the scan one by one, each by its own similarity from the
-//! whole face's, then blended into one smooth deformation. A face whose proportions differ from the template's
-//! (eyes higher over the nose, a dropped jaw, a longer chin) is fitted by parts before
-//! the non-rigid step, which only follows closest points and would slide instead.
+//! whole face's, then blended into one smooth deformation. A face whose proportions
+//! differ from the template's (eyes higher over the nose, a dropped jaw, a longer chin)
+//! is fitted by parts before the non-rigid step, which only follows closest points and
+//! would slide instead.
 
 use glam::Vec3;
 use rayon::prelude::*;
