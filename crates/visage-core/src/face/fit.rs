@@ -169,12 +169,13 @@ pub fn fit(context: &MeshContext, options: &FitOptions) -> Result<FaceFit, FitEr
             *n = -*n;
         }
     }
-    let scan = Surface::of_positions(context, &context.topology().positions_mm, &normals);
-    let deform_from = |start: Similarity| {
-        deform(
-            context, &scan, &normals, &cloud, template, deformer, start, options,
-        )
+    let scan = Scan {
+        context,
+        surface: Surface::of_positions(context, &context.topology().positions_mm, &normals),
+        normals: &normals,
+        cloud: &cloud,
     };
+    let deform_from = |start: Similarity| deform(&scan, template, deformer, start, options);
     let first = deform_from(start)?;
     // Where another rigid pose fits almost as well, the face is fitted from it too: if
     // both fits end in the same place the start did not matter; if not, the better is
@@ -256,18 +257,29 @@ fn landmarks_apart_mm(template: &Template, a: &[Vec3], b: &[Vec3]) -> f32 {
     *d.select_nth_unstable_by(mid, f32::total_cmp).1
 }
 
+/// What the template is fitted to: the scan, its surface for closest points, its unit
+/// normals (as the fit oriented them) and the subsample the rigid steps match against.
+struct Scan<'a> {
+    context: &'a MeshContext,
+    surface: Surface<'a>,
+    normals: &'a [Vec3],
+    cloud: &'a ScanCloud,
+}
+
 /// The non-rigid fit from `start`: the parts aligned, then from stiff to supple.
-#[allow(clippy::too_many_arguments)]
 fn deform(
-    context: &MeshContext,
-    scan: &Surface,
-    normals: &[Vec3],
-    cloud: &ScanCloud,
+    scan: &Scan,
     template: &Template,
     deformer: &Deformer,
     start: Similarity,
     options: &FitOptions,
 ) -> Result<Deformed, FitError> {
+    let &Scan {
+        context,
+        surface: ref scan,
+        normals,
+        cloud,
+    } = scan;
     let rest: Vec<Vec3> = template
         .positions_mm()
         .iter()

@@ -144,9 +144,9 @@ impl Profile {
 
     /// The most forward (`largest`) or deepest point in `[lo, hi]`: the profile point
     /// at the mean height of the bins around it, each weighted by how near it comes to
-    /// the extreme (falling by e per 0.3 mm), so a flat tip or chin gives its centre, and a
-    /// scan's noise or a slightly turned frame moves it a little, not from one end of
-    /// the flat to the other.
+    /// the extreme (falling by e per 0.3 mm), so a flat tip or chin gives its centre,
+    /// and a scan's noise or a slightly turned frame moves it a little, not from one
+    /// end of the flat to the other.
     fn extreme(&self, lo: f32, hi: f32, largest: bool) -> Option<(f32, f32)> {
         let points = self.points(lo, hi);
         let key = |f: f32| if largest { f } else { -f };
@@ -170,7 +170,7 @@ impl Profile {
             (sw + w, su + w * p.0)
         });
         let u = sum_wu / sum_w;
-        points
+        points[a..=b]
             .iter()
             .copied()
             .min_by(|x, y| (x.0 - u).abs().total_cmp(&(y.0 - u).abs()))

@@ -164,9 +164,10 @@ pub fn scan_labels(fit: &FaceFit, context: &MeshContext, plane: &SymmetryPlane) 
         Some((vote, true))
     };
     // Each vertex's votes and its mirror image's, where the image is within the fitted
-    // template's reach too. (Voted at the image itself rather than at the scan vertex
-    // nearest it: the same votes, without a nearest-vertex search of a dense scan per
-    // vertex.)
+    // template's reach too. The image is voted on the fitted template, not at the scan
+    // vertex nearest it: that needs no nearest-vertex search of a dense scan per vertex,
+    // and where the scan lacks the other side (a one-sided scan, a hole) the template's
+    // vote there still keeps the regions symmetric.
     let mut votes: Vec<[f32; 8]> = scan
         .par_iter()
         .map(|&p| {
