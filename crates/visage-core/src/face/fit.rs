@@ -506,16 +506,21 @@ impl<'a> Creases<'a> {
     /// How far vertex `v` lies behind the mean of the surface around it, mm.
     pub(crate) fn depth_mm(&self, v: usize) -> f32 {
         let p = &self.context.topology().positions_mm;
-        let around = self.context.index().within_unsorted(p[v], CREASE_RADIUS_MM);
-        if around.len() < 4 {
-            return 0.0;
+        let offset = self.context.surface_offset(v, || {
+            let around = self.context.index().within_unsorted(p[v], CREASE_RADIUS_MM);
+            if around.len() < 4 {
+                return None;
+            }
+            let (sum, count) = around
+                .iter()
+                .step_by(self.stride)
+                .fold((Vec3::ZERO, 0usize), |(s, c), &u| (s + p[u], c + 1));
+            Some(sum / count.max(1) as f32 - p[v])
+        });
+        match (offset, self.normals.get(v)) {
+            (Some(offset), Some(n)) => n.dot(offset),
+            _ => 0.0,
         }
-        let (sum, count) = around
-            .iter()
-            .step_by(self.stride)
-            .fold((Vec3::ZERO, 0usize), |(s, c), &u| (s + p[u], c + 1));
-        let mean = sum / count.max(1) as f32;
-        self.normals.get(v).map_or(0.0, |n| n.dot(mean - p[v]))
     }
 
     /// Whether vertex `v` lies in a narrow crease.

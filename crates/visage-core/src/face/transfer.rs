@@ -350,51 +350,54 @@ pub(crate) fn balance(
         }
         let [l, r] = areas[worst];
         let big = usize::from(r > l);
-        // Candidates: shrink `worst` on its larger side, or grow it on the smaller.
-        let mut best: Option<(f64, usize, Region)> = None;
+        // Candidates: shrink `worst` on its larger side, or grow it on the smaller. Tried
+        // in parallel; the cheapest wins, the first (by vertex, then target) of equals.
         let here: f64 = (1..8).map(|r| cost_of(&areas, r)).sum();
-        for &v in &boundary {
-            let Some(side) = side_of(v) else { continue };
-            let own = labels.get(v);
-            let targets: Vec<Region> = if own.id() as usize == worst && side == big {
-                topology
-                    .neighbours(v)
-                    .iter()
-                    .map(|&m| labels.get(m as usize))
-                    .filter(|&q| q != own && q != Region::Outside)
-                    .collect()
-            } else if own.id() as usize != worst && own != Region::Outside && side != big {
-                let grows = topology
-                    .neighbours(v)
-                    .iter()
-                    .any(|&m| labels.get(m as usize).id() as usize == worst);
-                if grows {
-                    Region::from_id(worst as u8).into_iter().collect()
+        let labels_now = &*labels;
+        let best = boundary
+            .par_iter()
+            .filter_map(|&v| {
+                let side = side_of(v)?;
+                let own = labels_now.get(v);
+                let targets: Vec<Region> = if own.id() as usize == worst && side == big {
+                    topology
+                        .neighbours(v)
+                        .iter()
+                        .map(|&m| labels_now.get(m as usize))
+                        .filter(|&q| q != own && q != Region::Outside)
+                        .collect()
+                } else if own.id() as usize != worst && own != Region::Outside && side != big {
+                    let grows = topology
+                        .neighbours(v)
+                        .iter()
+                        .any(|&m| labels_now.get(m as usize).id() as usize == worst);
+                    if grows {
+                        Region::from_id(worst as u8).into_iter().collect()
+                    } else {
+                        Vec::new()
+                    }
                 } else {
                     Vec::new()
-                }
-            } else {
-                Vec::new()
-            };
-            for to in targets {
-                let mut trial = areas;
-                let before = labels.set(v, to);
-                for &ti in topology.triangles_around(v) {
-                    let t = mesh.triangles[ti as usize];
-                    labels.set(v, before);
-                    let old = labels.triangle(t).id() as usize;
-                    labels.set(v, to);
-                    let new = labels.triangle(t).id() as usize;
-                    trial[old][tri_side[ti as usize]] -= tri_area[ti as usize];
-                    trial[new][tri_side[ti as usize]] += tri_area[ti as usize];
-                }
-                labels.set(v, before);
-                let cost: f64 = (1..8).map(|r| cost_of(&trial, r)).sum();
-                if cost < here && best.is_none_or(|(c, _, _)| cost < c) {
-                    best = Some((cost, v, to));
-                }
-            }
-        }
+                };
+                targets
+                    .into_iter()
+                    .enumerate()
+                    .filter_map(|(k, to)| {
+                        let mut trial = areas;
+                        for &ti in topology.triangles_around(v) {
+                            let t = mesh.triangles[ti as usize];
+                            let old = labels_now.triangle(t).id() as usize;
+                            let new = labels_now.triangle_with(t, v as u32, to).id() as usize;
+                            trial[old][tri_side[ti as usize]] -= tri_area[ti as usize];
+                            trial[new][tri_side[ti as usize]] += tri_area[ti as usize];
+                        }
+                        let cost: f64 = (1..8).map(|r| cost_of(&trial, r)).sum();
+                        (cost < here).then_some((cost, v, k, to))
+                    })
+                    .min_by(|a, b| a.0.total_cmp(&b.0).then(a.2.cmp(&b.2)))
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
+            .map(|(cost, v, _, to)| (cost, v, to));
         let Some((_, v, to)) = best else { break };
         let around = topology.triangles_around(v);
         let olds: Vec<usize> = around

@@ -3,6 +3,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use glam::{Vec2, Vec3};
+use rayon::prelude::*;
 
 use super::error::{MeshError, MeshErrorKind};
 use super::external::{read_inside, resolve_inside};
@@ -129,26 +130,33 @@ fn build(path: &Path, (models, materials): Parsed) -> Result<RawMesh, MeshError>
         let model_has_uvs = !m.texcoords.is_empty() && m.texcoord_indices.len() == m.indices.len();
         has_normals &= model_has_normals;
         has_uvs &= model_has_uvs;
-        for (t, tri) in m.indices.chunks_exact(3).enumerate() {
-            raw.triangles
-                .push([base + tri[0], base + tri[1], base + tri[2]]);
-            raw.triangle_material.push(material);
-            if model_has_uvs {
-                let corner = |k: usize| {
-                    let i = m.texcoord_indices[3 * t + k] as usize * 2;
-                    match m.texcoords.get(i..i + 2) {
-                        Some(uv) => Vec2::new(uv[0], 1.0 - uv[1]),
-                        None => Vec2::ZERO,
-                    }
-                };
-                uvs.push([corner(0), corner(1), corner(2)]);
-            }
-            if model_has_normals {
-                for k in 0..3 {
-                    let i = m.normal_indices[3 * t + k] as usize * 3;
-                    if let Some(n) = m.normals.get(i..i + 3) {
-                        normal_sums[(base + tri[k]) as usize] += Vec3::new(n[0], n[1], n[2]);
-                    }
+        raw.triangles.par_extend(
+            m.indices
+                .par_chunks_exact(3)
+                .map(|tri| [base + tri[0], base + tri[1], base + tri[2]]),
+        );
+        raw.triangle_material.resize(raw.triangles.len(), material);
+        if model_has_uvs {
+            let corner = |k: usize| {
+                let i = m.texcoord_indices[k] as usize * 2;
+                match m.texcoords.get(i..i + 2) {
+                    Some(uv) => Vec2::new(uv[0], 1.0 - uv[1]),
+                    None => Vec2::ZERO,
+                }
+            };
+            uvs.par_extend(
+                (0..m.indices.len() / 3)
+                    .into_par_iter()
+                    .map(|t| [corner(3 * t), corner(3 * t + 1), corner(3 * t + 2)]),
+            );
+        }
+        if model_has_normals {
+            // In corner order, one thread: the sums are the same for any thread count.
+            let whole = m.indices.len() / 3 * 3;
+            for (k, &v) in m.indices[..whole].iter().enumerate() {
+                let i = m.normal_indices[k] as usize * 3;
+                if let Some(n) = m.normals.get(i..i + 3) {
+                    normal_sums[(base + v) as usize] += Vec3::new(n[0], n[1], n[2]);
                 }
             }
         }

@@ -464,56 +464,20 @@ struct Attributes {
 /// Floats per position, texcoord and normal.
 const WIDTH: [usize; 3] = [3, 2, 3];
 
-impl Attributes {
-    /// Adds `global` of attribute `kind` to `mesh` if new; returns its model index.
-    fn add(&mut self, kind: usize, global: u32, out: &mut Vec<f32>) -> Option<u32> {
-        let (local, new) = self.tables[kind].get(global)?;
+impl LocalIndices {
+    /// Adds file index `global` of attribute `kind` (its `values`) to the model's
+    /// `out` if new; returns its model index.
+    fn add(&mut self, global: u32, kind: usize, values: &[f32], out: &mut Vec<f32>) -> Option<u32> {
+        let (local, new) = self.get(global)?;
         if new {
             let at = global as usize * WIDTH[kind];
-            out.extend_from_slice(self.values[kind].get(at..at + WIDTH[kind])?);
+            out.extend_from_slice(values.get(at..at + WIDTH[kind])?);
         }
         Some(local)
     }
+}
 
-    /// Adds one triangle corner to `mesh` as tobj's `add_vertex_multi_index` does;
-    /// `counts` are the lines read when the model ends (tobj checks against those).
-    fn add_corner(
-        &mut self,
-        mesh: &mut tobj::Mesh,
-        corner: Corner,
-        counts: [usize; 3],
-    ) -> Option<()> {
-        let [v, t, n] = corner;
-        if v as usize >= counts[0] {
-            return None;
-        }
-        let index = self.add(0, v, &mut mesh.positions)?;
-        mesh.indices.push(index);
-        for (kind, global) in [(1, t), (2, n)] {
-            // Without any such lines yet, tobj ignores the corner's index.
-            if counts[kind] == 0 {
-                continue;
-            }
-            let (values, indices) = if kind == 1 {
-                (&mut mesh.texcoords, &mut mesh.texcoord_indices)
-            } else {
-                (&mut mesh.normals, &mut mesh.normal_indices)
-            };
-            let index = match (global, indices.last()) {
-                // A corner without one repeats the previous corner's, or the model's
-                // first corner takes the file's first.
-                (MISSING, Some(&last)) => last,
-                (MISSING, None) => self.add(kind, 0, values)?,
-                (global, _) if (global as usize) < counts[kind] => {
-                    self.add(kind, global, values)?
-                }
-                _ => return None,
-            };
-            indices.push(index);
-        }
-        Some(())
-    }
-
+impl Attributes {
     fn clear(&mut self) {
         self.tables.iter_mut().for_each(LocalIndices::clear);
     }
@@ -629,6 +593,8 @@ struct Models {
 
 impl Models {
     /// Builds the gathered faces into a model, with the lines read so far (`counts`).
+    /// Positions, texcoords and normals are numbered independently, so each attribute's
+    /// pass over the corners runs on its own thread.
     fn finish_model(
         &mut self,
         chunks: &[Chunk],
@@ -642,43 +608,91 @@ impl Models {
             .flatten()
             .map(|&size| 3 * (size as usize).saturating_sub(2))
             .sum();
-        let mut mesh = tobj::Mesh {
+        let [positions, texcoords, normals] = &attributes.values;
+        let [position_table, texcoord_table, normal_table] = &mut attributes.tables;
+        let segments = &self.segments;
+        let pass = |kind: usize, values: &[f32], table: &mut LocalIndices| {
+            number_corners(segments, chunks, kind, values, table, corners, counts)
+        };
+        let (position_pass, (texcoord_pass, normal_pass)) = rayon::join(
+            || pass(0, positions, position_table),
+            || {
+                rayon::join(
+                    || pass(1, texcoords, texcoord_table),
+                    || pass(2, normals, normal_table),
+                )
+            },
+        );
+        let (indices, positions) = position_pass?;
+        let (texcoord_indices, texcoords) = texcoord_pass?;
+        let (normal_indices, normals) = normal_pass?;
+        let mesh = tobj::Mesh {
             material_id: self.material,
-            indices: Vec::with_capacity(corners),
+            indices,
+            positions,
+            texcoord_indices,
+            texcoords,
+            normal_indices,
+            normals,
             ..Default::default()
         };
-        for (kind, indices) in [
-            (1, &mut mesh.texcoord_indices),
-            (2, &mut mesh.normal_indices),
-        ] {
-            if counts[kind] > 0 {
-                indices.reserve_exact(corners);
-            }
-        }
-        for segment in &self.segments {
-            let chunk = chunks.get(segment.chunk)?;
-            let mut corner = segment.first_corner;
-            for &size in chunk.face_sizes.get(segment.faces.clone())? {
-                let size = size as usize;
-                if size < 3 {
-                    continue;
-                }
-                let face = chunk.corners.get(corner..corner + size)?;
-                corner += size;
-                // A fan, as tobj triangulates.
-                for i in 1..size - 1 {
-                    for c in [face[0], face[i], face[i + 1]] {
-                        attributes.add_corner(&mut mesh, c, counts)?;
-                    }
-                }
-            }
-        }
         attributes.clear();
         self.models.push(tobj::Model::new(mesh, self.name.clone()));
         self.segments.clear();
         self.faces = 0;
         Some(())
     }
+}
+
+/// One attribute's model indices for every triangle corner of `segments` (fans, as
+/// tobj triangulates) and its values in order of first use, as tobj's
+/// `add_vertex_multi_index` numbers them; `counts` are the lines read when the model
+/// ends (tobj checks against those). No indices where the attribute has no lines yet.
+fn number_corners(
+    segments: &[Segment],
+    chunks: &[Chunk],
+    kind: usize,
+    values: &[f32],
+    table: &mut LocalIndices,
+    corners: usize,
+    counts: [usize; 3],
+) -> Option<(Vec<u32>, Vec<f32>)> {
+    let (mut indices, mut out) = (Vec::new(), Vec::new());
+    if kind != 0 && counts[kind] == 0 {
+        // Without any such lines yet, tobj ignores the corners' indices.
+        return Some((indices, out));
+    }
+    indices.reserve_exact(corners);
+    for segment in segments {
+        let chunk = chunks.get(segment.chunk)?;
+        let mut corner = segment.first_corner;
+        for &size in chunk.face_sizes.get(segment.faces.clone())? {
+            let size = size as usize;
+            if size < 3 {
+                continue;
+            }
+            let face = chunk.corners.get(corner..corner + size)?;
+            corner += size;
+            for i in 1..size - 1 {
+                for c in [face[0], face[i], face[i + 1]] {
+                    let global = c[kind];
+                    let index = match (global, indices.last()) {
+                        // A corner without one repeats the previous corner's, or the
+                        // model's first corner takes the file's first (never a position).
+                        (MISSING, _) if kind == 0 => return None,
+                        (MISSING, Some(&last)) => last,
+                        (MISSING, None) => table.add(0, kind, values, &mut out)?,
+                        (global, _) if (global as usize) < counts[kind] => {
+                            table.add(global, kind, values, &mut out)?
+                        }
+                        _ => return None,
+                    };
+                    indices.push(index);
+                }
+            }
+        }
+    }
+    Some((indices, out))
 }
 
 #[cfg(test)]

@@ -1,5 +1,6 @@
-use rustc_hash::FxHashMap;
 use std::path::Path;
+
+use rayon::prelude::*;
 
 use glam::Vec3;
 
@@ -53,60 +54,71 @@ pub(crate) fn finish(path: &Path, raw: RawMesh) -> Result<Mesh, MeshError> {
     }
 
     // Weld vertices with bit-identical positions (loaders split them per group or UV seam).
-    let key = |p: Vec3| (p + Vec3::ZERO).to_array().map(f32::to_bits);
-    // Fx rather than SipHash, which is slower on these small integer keys: the keys
-    // come from the file, but a crafted one can only slow its own weld.
-    let mut first_at: FxHashMap<[u32; 3], u32> =
-        FxHashMap::with_capacity_and_hasher(vertex_count, Default::default());
-    let mut remap = Vec::with_capacity(vertex_count);
-    let mut welded_positions = Vec::with_capacity(vertex_count);
     let file_normals = normals.len() == vertex_count && normals.iter().all(|n| n.is_finite());
-    let mut normal_sums = Vec::with_capacity(vertex_count);
-    for (i, p) in positions.iter().enumerate() {
-        let next = welded_positions.len() as u32;
-        let id = *first_at.entry(key(*p)).or_insert(next);
-        if id == next {
-            welded_positions.push(*p);
-            normal_sums.push(Vec3::ZERO);
-        }
-        if file_normals {
-            normal_sums[id as usize] += normals[i];
-        }
-        remap.push(id);
-    }
+    let Weld {
+        remap,
+        originals,
+        twins,
+    } = weld(&positions);
+    let welded_positions: Vec<Vec3> = originals
+        .par_iter()
+        .map(|&i| positions[i as usize])
+        .collect();
     let welded_vertices = vertex_count - welded_positions.len();
+    // The file's normals summed per welded vertex, in vertex order.
+    let mut normal_sums: Vec<Vec3> = if file_normals {
+        originals
+            .par_iter()
+            .map(|&i| Vec3::ZERO + normals[i as usize])
+            .collect()
+    } else {
+        vec![Vec3::ZERO; welded_positions.len()]
+    };
+    if file_normals {
+        for &i in &twins {
+            normal_sums[remap[i as usize] as usize] += normals[i as usize];
+        }
+    }
 
     // Drop degenerate triangles, keeping UVs, materials and groups aligned.
-    let mut kept = Vec::with_capacity(triangles.len());
-    let mut kept_uvs = corner_uvs
-        .as_ref()
-        .map(|_| Vec::with_capacity(triangles.len()));
-    let mut kept_material = Vec::with_capacity(triangles.len());
+    let welded: Vec<Option<[u32; 3]>> = triangles
+        .par_iter()
+        .map(|tri| {
+            let w = tri.map(|i| remap[i as usize]);
+            let p = w.map(|i| welded_positions[i as usize]);
+            let area2 = (p[1] - p[0]).cross(p[2] - p[0]).length_squared();
+            let degenerate =
+                w[0] == w[1] || w[1] == w[2] || w[0] == w[2] || area2 == 0.0 || !area2.is_finite();
+            (!degenerate).then_some(w)
+        })
+        .collect();
     let mut new_groups = groups.clone();
     let mut dropped_degenerate = 0;
     let mut group_iter = 0usize;
-    for (t, tri) in triangles.iter().enumerate() {
+    let dropped = welded.iter().enumerate().filter(|(_, w)| w.is_none());
+    for (t, _) in dropped {
         while group_iter < groups.len()
             && t as u32 >= groups[group_iter].first_triangle + groups[group_iter].triangle_count
         {
             group_iter += 1;
         }
-        let w = tri.map(|i| remap[i as usize]);
-        let p = w.map(|i| welded_positions[i as usize]);
-        let area2 = (p[1] - p[0]).cross(p[2] - p[0]).length_squared();
-        if w[0] == w[1] || w[1] == w[2] || w[0] == w[2] || area2 == 0.0 || !area2.is_finite() {
-            dropped_degenerate += 1;
-            if let Some(g) = new_groups.get_mut(group_iter) {
-                g.triangle_count -= 1;
-            }
-            continue;
+        dropped_degenerate += 1;
+        if let Some(g) = new_groups.get_mut(group_iter) {
+            g.triangle_count -= 1;
         }
-        kept.push(w);
-        if let (Some(out), Some(uvs)) = (kept_uvs.as_mut(), corner_uvs.as_ref()) {
-            out.push(uvs[t]);
-        }
-        kept_material.push(triangle_material.get(t).copied().unwrap_or(0));
     }
+    let kept: Vec<[u32; 3]> = welded.par_iter().filter_map(|w| *w).collect();
+    let kept_uvs: Option<Vec<[glam::Vec2; 3]>> = corner_uvs.as_ref().map(|uvs| {
+        uvs.par_iter()
+            .zip(&welded)
+            .filter_map(|(uv, w)| w.map(|_| *uv))
+            .collect()
+    });
+    let mut kept_material: Vec<u32> = welded
+        .par_iter()
+        .enumerate()
+        .filter_map(|(t, w)| w.map(|_| triangle_material.get(t).copied().unwrap_or(0)))
+        .collect();
     if kept.is_empty() {
         return Err(MeshError::kind(path, MeshErrorKind::Empty));
     }
@@ -133,7 +145,7 @@ pub(crate) fn finish(path: &Path, raw: RawMesh) -> Result<Mesh, MeshError> {
     let normals_computed = !file_normals;
     // The file's normals where they are usable: computed ones only where they are not.
     let usable: Option<Vec<Vec3>> = file_normals
-        .then(|| normal_sums.iter().map(|n| n.try_normalize()).collect())
+        .then(|| normal_sums.par_iter().map(|n| n.try_normalize()).collect())
         .flatten();
     let normals = if let Some(normals) = usable {
         normals
@@ -167,10 +179,60 @@ pub(crate) fn finish(path: &Path, raw: RawMesh) -> Result<Mesh, MeshError> {
     })
 }
 
+/// Vertices with bit-identical positions welded into one.
+struct Weld {
+    /// Per vertex, its welded vertex (numbered in order of first occurrence).
+    remap: Vec<u32>,
+    /// Per welded vertex, its first vertex.
+    originals: Vec<u32>,
+    /// The vertices that are not the first at their position, ascending.
+    twins: Vec<u32>,
+}
+
+/// Welds `positions` by sorting their bit patterns in parallel rather than hashing
+/// them: a hash map's random accesses were 130 ms of a 565k-vertex scan's load on one
+/// thread, the sort a fraction of that on two.
+fn weld(positions: &[Vec3]) -> Weld {
+    let key = |p: Vec3| (p + Vec3::ZERO).to_array().map(f32::to_bits);
+    let mut keyed: Vec<([u32; 3], u32)> = positions
+        .par_iter()
+        .enumerate()
+        .map(|(i, p)| (key(*p), i as u32))
+        .collect();
+    keyed.par_sort_unstable();
+    // Each vertex's first twin at its position (itself where it is the first).
+    let mut first: Vec<u32> = (0..positions.len() as u32).into_par_iter().collect();
+    let mut twins = Vec::new();
+    for run in keyed.chunk_by(|a, b| a.0 == b.0) {
+        for &(_, i) in &run[1..] {
+            first[i as usize] = run[0].1;
+            twins.push(i);
+        }
+    }
+    twins.sort_unstable();
+    let mut remap = Vec::with_capacity(positions.len());
+    let mut originals = Vec::with_capacity(positions.len() - twins.len());
+    for (i, &f) in first.iter().enumerate() {
+        if f as usize == i {
+            remap.push(originals.len() as u32);
+            originals.push(f);
+        } else {
+            // Its first twin comes before it, so is numbered already.
+            remap.push(remap[f as usize]);
+        }
+    }
+    Weld {
+        remap,
+        originals,
+        twins,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::{MAX_TRIANGLES, MAX_VERTICES};
+    use crate::mesh::{MAX_TRIANGLES, MAX_VERTICES, MeshGroup};
+    use glam::Vec2;
 
     #[test]
     fn meshes_past_the_bounds_are_refused_naming_the_count() {
@@ -195,5 +257,105 @@ mod tests {
             triangles.contains(&format!("more than the {MAX_TRIANGLES} Visage opens")),
             "{triangles}"
         );
+    }
+
+    #[test]
+    fn coincident_vertices_weld_in_order_of_first_occurrence() {
+        let (a, b, c, d) = (
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+            Vec3::new(0.0, 0.0, 1.0),
+        );
+        // Vertex 6 is b with a negative zero: the same point.
+        let positions = vec![a, b, a, c, b, d, Vec3::new(1.0, -0.0, 0.0)];
+        let normals = vec![
+            Vec3::X,
+            Vec3::Y,
+            Vec3::Y,
+            Vec3::Z,
+            Vec3::Z,
+            Vec3::X,
+            Vec3::X,
+        ];
+        let raw = RawMesh {
+            positions,
+            normals,
+            // The third becomes a-a-b once welded, so it is dropped.
+            triangles: vec![[0, 1, 3], [2, 4, 5], [0, 2, 6], [6, 3, 5]],
+            corner_uvs: Some((0..4).map(|t| [Vec2::splat(t as f32); 3]).collect()),
+            triangle_material: vec![0, 0, 0, 0],
+            groups: vec![
+                MeshGroup {
+                    name: "first".into(),
+                    first_triangle: 0,
+                    triangle_count: 3,
+                },
+                MeshGroup {
+                    name: "second".into(),
+                    first_triangle: 3,
+                    triangle_count: 1,
+                },
+            ],
+            ..RawMesh::default()
+        };
+        let mesh = finish(Path::new("twins.obj"), raw).expect("a mesh");
+        assert_eq!(mesh.positions, vec![a, b, c, d]);
+        assert_eq!(&*mesh.triangles, &[[0, 1, 2], [0, 1, 3], [1, 2, 3]]);
+        let uvs: Vec<f32> = mesh
+            .corner_uvs
+            .expect("uvs")
+            .iter()
+            .map(|t| t[0].x)
+            .collect();
+        assert_eq!(uvs, vec![0.0, 1.0, 3.0]);
+        assert_eq!(
+            (mesh.stats.welded_vertices, mesh.stats.dropped_degenerate),
+            (3, 1)
+        );
+        let counts: Vec<u32> = mesh.groups.iter().map(|g| g.triangle_count).collect();
+        assert_eq!(counts, vec![2, 1]);
+        // Each welded vertex's normal is the sum of its twins' normals, normalised.
+        let expected = [
+            (Vec3::X + Vec3::Y).normalize(),
+            (Vec3::Y + Vec3::Z + Vec3::X).normalize(),
+            Vec3::Z,
+            Vec3::X,
+        ];
+        for (n, e) in mesh.normals.iter().zip(expected) {
+            assert!(n.distance(e) < 1e-6, "{n} vs {e}");
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn welding_matches_a_hash_map_of_first_occurrences(
+            picks in proptest::collection::vec(0usize..12, 3..200),
+        ) {
+            // Few distinct points, so most vertices have twins.
+            let grid: Vec<Vec3> = (0..12)
+                .map(|i| Vec3::new((i % 3) as f32, (i / 3 % 2) as f32, (i / 6) as f32))
+                .collect();
+            let positions: Vec<Vec3> = picks.iter().map(|&i| grid[i]).collect();
+            let weld = weld(&positions);
+            let mut first_at = std::collections::HashMap::new();
+            let mut originals = Vec::new();
+            let remap: Vec<u32> = positions
+                .iter()
+                .enumerate()
+                .map(|(i, p)| {
+                    *first_at.entry(p.to_array().map(f32::to_bits)).or_insert_with(|| {
+                        originals.push(i as u32);
+                        originals.len() as u32 - 1
+                    })
+                })
+                .collect();
+            let twins: Vec<u32> = (0..positions.len() as u32)
+                .filter(|i| !originals.contains(i))
+                .collect();
+            proptest::prop_assert_eq!(weld.remap, remap);
+            proptest::prop_assert_eq!(weld.originals, originals);
+            proptest::prop_assert_eq!(weld.twins, twins);
+        }
     }
 }

@@ -1,6 +1,7 @@
 //! The per-mesh structures every analysis of a face needs, built once when the mesh is
 //! opened and shared (segmentation, the symmetry plane, the sculpt state).
 
+use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::{Arc, OnceLock};
 
 use glam::Vec3;
@@ -21,6 +22,7 @@ pub struct MeshContext {
     head: OnceLock<MirrorPartners>,
     face: OnceLock<Result<FaceModel, FitError>>,
     border: OnceLock<Vec<bool>>,
+    surface_offsets: OnceLock<Vec<[AtomicU32; 4]>>,
 }
 
 impl MeshContext {
@@ -42,6 +44,7 @@ impl MeshContext {
             head: OnceLock::new(),
             face: OnceLock::new(),
             border: OnceLock::new(),
+            surface_offsets: OnceLock::new(),
         })
     }
 
@@ -64,6 +67,39 @@ impl MeshContext {
     pub fn border(&self) -> &[bool] {
         self.border
             .get_or_init(|| super::border_vertices(&self.mesh.triangles, self.topology.len()))
+    }
+
+    /// Vertex `v`'s offset to the mean of the surface around it, as `measure` gives it
+    /// (`None`: too little surface to tell), measured once per vertex and kept: the
+    /// template fit and the landmark refinement test many of the same vertices for a
+    /// crease, and on a dense scan each test is a radius search.
+    pub(crate) fn surface_offset(
+        &self,
+        v: usize,
+        measure: impl FnOnce() -> Option<Vec3>,
+    ) -> Option<Vec3> {
+        // x, y, z bits and whether they are known (NaN x: measured, none).
+        let slots = self.surface_offsets.get_or_init(|| {
+            (0..self.topology.len())
+                .map(|_| std::array::from_fn(|_| AtomicU32::new(0)))
+                .collect()
+        });
+        let Some(slot) = slots.get(v) else {
+            return measure();
+        };
+        if slot[3].load(Ordering::Acquire) == 1 {
+            let offset = Vec3::from_array(std::array::from_fn(|k| {
+                f32::from_bits(slot[k].load(Ordering::Relaxed))
+            }));
+            return (!offset.x.is_nan()).then_some(offset);
+        }
+        let measured = measure();
+        let bits = measured.unwrap_or(Vec3::NAN).to_array().map(f32::to_bits);
+        for (k, b) in bits.into_iter().enumerate() {
+            slot[k].store(b, Ordering::Relaxed);
+        }
+        slot[3].store(1, Ordering::Release);
+        measured
     }
 
     /// The face understood: the template fitted to the mesh, its regions, symmetry plane

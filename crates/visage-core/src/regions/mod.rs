@@ -32,6 +32,16 @@ pub const DEFAULT_FACE_REGIONS: &str = include_str!("../../../../assets/default_
 /// The default face's committed labels and landmarks, for `mesh` if it is the
 /// default face (its fingerprint matches), else `None`.
 pub fn default_face_regions(mesh: &crate::mesh::Mesh) -> Option<(Labels, Landmarks)> {
+    // A mesh with another vertex count is not the default face: answered without the
+    // fingerprint, which costs a dense scan 50 ms on one thread.
+    static VERTICES: std::sync::OnceLock<Option<u64>> = std::sync::OnceLock::new();
+    let vertices = VERTICES.get_or_init(|| {
+        let file: LabelFile = serde_json::from_str(DEFAULT_FACE_REGIONS).ok()?;
+        Some(file.labels_rle.iter().map(|&[_, n]| u64::from(n)).sum())
+    });
+    if *vertices != Some(mesh.vertex_count() as u64) {
+        return None;
+    }
     LabelFile::parse(
         std::path::Path::new("default_face.regions.json"),
         DEFAULT_FACE_REGIONS,
@@ -231,6 +241,13 @@ impl Labels {
     /// three differ).
     pub fn triangle(&self, t: [u32; 3]) -> Region {
         let [a, b, c] = t.map(|v| self.get(v as usize));
+        if b == c { b } else { a }
+    }
+
+    /// The region triangle `t` would have were vertex `v` in `region` (for trying a
+    /// relabelling without making it).
+    pub(crate) fn triangle_with(&self, t: [u32; 3], v: u32, region: Region) -> Region {
+        let [a, b, c] = t.map(|u| if u == v { region } else { self.get(u as usize) });
         if b == c { b } else { a }
     }
 

@@ -12,7 +12,7 @@ mod mask;
 mod measure;
 mod procedure;
 
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use glam::Vec3;
 use rayon::prelude::*;
@@ -63,8 +63,9 @@ pub struct Sculpt {
     frame: FaceFrame,
     current_mm: Arc<Vec<Vec3>>,
     normals: Arc<Vec<Vec3>>,
-    /// The angle-weighted normals of the original surface.
-    computed_original: Arc<[Vec3]>,
+    /// The angle-weighted normals of the original surface, made by the first edit (a
+    /// dense scan opened only to be looked at does not pay for them).
+    computed_original: Arc<OnceLock<Vec<Vec3>>>,
     max_shift_mm: f32,
     masks: MaskCache,
 }
@@ -104,14 +105,6 @@ impl Sculpt {
         let n = topology.len();
         let p = &topology.positions_mm;
         let mirror = Arc::new(MirrorPartners::new(plane, n));
-        // Vertex by vertex (in parallel), bit for bit what `angle_weighted_normals` gives.
-        let computed_original: Arc<[Vec3]> = (0..n)
-            .into_par_iter()
-            .map(|v| {
-                angle_weighted_normal(p, &mesh.triangles, topology.triangles_around(v), v as u32)
-            })
-            .collect::<Vec<Vec3>>()
-            .into();
         let frame = FaceFrame::new(&landmarks, plane, mesh.unit_mm);
         Sculpt {
             current_mm: Arc::new(p.clone()),
@@ -126,7 +119,7 @@ impl Sculpt {
             placements: Placements::default(),
             mirror,
             frame,
-            computed_original,
+            computed_original: Arc::default(),
             max_shift_mm: 0.0,
             masks: MaskCache::default(),
             context,
@@ -319,7 +312,18 @@ impl Sculpt {
         // that did not change).
         let touched = self.around(vertices);
         let (mesh, topology) = (self.context.mesh(), self.context.topology());
-        let (current, computed) = (&self.current_mm, &self.computed_original);
+        let current = &self.current_mm;
+        let computed = self.computed_original.get_or_init(|| {
+            // Vertex by vertex (in parallel), bit for bit what `angle_weighted_normals` gives.
+            let original = &topology.positions_mm;
+            (0..topology.len())
+                .into_par_iter()
+                .map(|v| {
+                    let around = topology.triangles_around(v);
+                    angle_weighted_normal(original, &mesh.triangles, around, v as u32)
+                })
+                .collect()
+        });
         let fresh: Vec<Vec3> = touched
             .par_iter()
             .map(|&u| {
