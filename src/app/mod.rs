@@ -796,13 +796,13 @@ impl VisageApp {
         self.status = format!("making the report {}", path.display());
         let what = render_worker::Export {
             path: path.to_path_buf(),
-            kind: render_worker::ExportKind::Pdf(Box::new(visage_core::report::ReportSource {
+            kind: render_worker::ExportKind::Pdf(Box::new(visage_report::ReportSource {
                 scene: self.doc.scene.clone(),
                 sculpt: self.doc.sculpt.clone(),
                 // The measurement window's landmarks: located, hand-placed over them.
                 landmarks: self.doc.anthro_before(),
                 mesh_name: self.doc.sculpt.original().source.clone(),
-                date: visage_core::report::today_utc(),
+                date: visage_report::today_utc(),
             })),
             overlays: false,
         };

@@ -11,12 +11,12 @@ use visage_core::anthropometry::Asymmetry;
 use visage_core::heatmap::{HeatmapScale, heatmap};
 use visage_core::metrics::{compare, compare_regions, error_histogram};
 use visage_core::regions::Region;
-use visage_core::report::{REPORT_PICTURE_PX, ReportSource, report_pdf};
 use visage_core::sculpt::{
     DISPLACEMENT_LEGEND_PX, EditSnapshot, displacement_picture, displacement_scale_mm,
     draw_displacement_legend, signed_map_picture,
 };
 use visage_core::{Renderer, Scene, Shading, ShadingMode};
+use visage_report::{REPORT_PICTURE_PX, ReportSource, report_pdf};
 
 use super::scan_worker::ScanResult;
 use super::viewport::{Metrics, ViewKind};

@@ -18,9 +18,9 @@ use visage_core::anthropometry::{
 };
 use visage_core::mesh::Mesh;
 use visage_core::regions::{MeshContext, segment};
-use visage_core::report::{REPORT_PICTURE_PX, ReportSource, report_pdf, today_utc};
 use visage_core::sculpt::Sculpt;
 use visage_core::session::Session;
+use visage_report::{REPORT_PICTURE_PX, ReportSource, report_pdf, today_utc};
 
 use super::scene_args::SceneArgs;
 

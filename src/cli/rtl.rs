@@ -12,15 +12,15 @@ use std::sync::Arc;
 use visage_core::datapath::Config;
 use visage_core::datapath::PhongDatapath;
 use visage_core::mesh::default_face::default_face;
-use visage_core::rtl::silicon::WorkloadKind;
-use visage_core::rtl::{
+use visage_core::shading::{Eval, NodeSet};
+use visage_core::{Lighting, Scene};
+use visage_rtl::silicon::WorkloadKind;
+use visage_rtl::{
     Outcome, PhongForm, Simulator, Vectors, VerilogModule, coefficient_logic, coefficient_unit,
     coefficient_vectors, face_intervals, fd_unit, fd_vectors, horner_unit, horner_vectors,
     phong_vectors, phong_verilog, run_cosim, testbench, top_face_vectors, top_vectors, units,
     write_rtl,
 };
-use visage_core::shading::{Eval, NodeSet};
-use visage_core::{Lighting, Scene};
 
 use super::datapath::parse_nodes;
 use super::datapath_args::DatapathArgs;

@@ -1,6 +1,6 @@
 //! `visage rtl --synth`: every unit synthesized onto the OSU 0.18 µm cells with both
 //! ABC scripts, and the designs compared per pixel on the three workloads
-//! (`visage_core::rtl::silicon`).
+//! (`visage_rtl::silicon`).
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -9,15 +9,15 @@ use std::time::Instant;
 use anyhow::Context;
 use serde::Serialize;
 use visage_core::datapath::Config;
-use visage_core::rtl::silicon::{
+use visage_core::shading::{Eval, NodeSet};
+use visage_rtl::silicon::{
     Design, DesignUnits, UnitFigures, Workload, WorkloadKind, designs, measure_workload,
 };
-use visage_core::rtl::synth::{AbcScript, Liberty, SynthReport, synthesize_cached, tool_versions};
-use visage_core::rtl::{
+use visage_rtl::synth::{AbcScript, Liberty, SynthReport, synthesize_cached, tool_versions};
+use visage_rtl::{
     PhongForm, VerilogModule, coefficient_logic, coefficient_unit, fd_unit, horner_unit,
     phong_verilog, units,
 };
-use visage_core::shading::{Eval, NodeSet};
 
 /// One synthesized unit: its label in tables and its report per script.
 #[derive(Debug, Serialize)]

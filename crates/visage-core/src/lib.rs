@@ -21,8 +21,6 @@ pub mod raster;
 pub mod regions;
 pub mod registration;
 pub mod render;
-pub mod report;
-pub mod rtl;
 pub mod scene;
 pub mod sculpt;
 pub mod session;

@@ -289,7 +289,7 @@ mod face {
     use visage_core::mesh::default_face::default_face;
     use visage_core::metrics::compare;
     use visage_core::raster::NO_TRIANGLE;
-    use visage_core::rtl::silicon::WorkloadKind;
+    use visage_core::shading::{SurfaceTerms, phong_unit};
     use visage_core::{Scene, Shading, ShadingMode, render};
 
     fn datapath(div3: Div3, float: bool) -> Shading {
@@ -335,7 +335,8 @@ mod face {
             ..datapath(Div3::PaperCombined, false)
         };
         let hw = render(&scene, size, size, shading);
-        let unit = WorkloadKind::phong_unit(&scene, &Config::default());
+        let surface = SurfaceTerms::of(&scene);
+        let unit = phong_unit(&Config::default(), &surface.lights, surface.shininess, 0);
         let band = hw.raster.band(&scene.mesh, 0, size);
         let mut tally = Tally::default();
         let mut checked = 0;

@@ -18,6 +18,6 @@ pub use measurements::{
     BAND_SOURCES, Change, Measure, Quantity, Value, compare_measurements, measurements,
 };
 pub use paired::{PairedDifference, paired_differences};
-pub(crate) use picture::frame_face;
+pub use picture::frame_face;
 pub use picture::{landmark_picture, profile_measures_picture};
 pub use placed::{PlacedLandmark, Placements};

@@ -96,7 +96,7 @@ pub fn landmark_picture(scene: &Scene, landmarks: &AnthroLandmarks, size: u32) -
 
 /// Aims `scene`'s camera at the middle of the midline landmarks, near enough that
 /// glabella to menton fills about 80 % of the picture's height.
-pub(crate) fn frame_face(scene: &mut Scene, landmarks: &AnthroLandmarks) {
+pub fn frame_face(scene: &mut Scene, landmarks: &AnthroLandmarks) {
     let mid: Vec<Vec3> = landmarks
         .points
         .iter()

@@ -99,7 +99,7 @@ pub(crate) fn poly_row<'c, 'd, 'o>(
         config: &ctx.settings.datapath,
         float: ctx.settings.datapath_float,
         phong_cycles: ctx.phong_cycles,
-        log: ctx.interval_log,
+        sink: ctx.interval_sink,
     });
     if let Some(hw) = datapath.as_ref().filter(|hw| !hw.float) {
         // Each planned run's first node.
@@ -383,8 +383,8 @@ struct Hardware<'a> {
     float: bool,
     /// Cycles of the Phong unit per node or exactly shaded pixel.
     phong_cycles: u64,
-    /// Where each interval is logged, if anywhere.
-    log: Option<&'a std::sync::Mutex<Vec<crate::rtl::FaceInterval>>>,
+    /// Where each interval is reported, if anywhere.
+    sink: Option<&'a dyn super::IntervalSink>,
 }
 
 /// Writes (or with `accumulate` adds) every interval's pixel intensities; with
@@ -441,8 +441,8 @@ fn fill_pixels<'h>(
                     let (td, ts) = tmp.split_at_mut(count);
                     let ts = &mut ts[..count];
                     let (nd, ns) = (&node_d[c][k..k + m], &node_s[c][k..k + m]);
-                    if let Some(log) = hw.log {
-                        crate::rtl::log_intervals(log, set, [nd, ns], k2, count);
+                    if let Some(sink) = hw.sink {
+                        sink.interval(set, [nd, ns], k2, count);
                     }
                     let mut cycles = crate::datapath::shade_interval(
                         hw.config, set, eval, nd, k2, td, &mut tally,

@@ -434,7 +434,7 @@ pub struct ShadeContext<'a> {
     pub(crate) phong_units: Vec<Vec<crate::datapath::PhongDatapath>>,
     /// `datapath`: where every interval through the simulated hardware is logged
     /// (node intensities and width), for the RTL's vectors.
-    pub(crate) interval_log: Option<&'a std::sync::Mutex<Vec<crate::rtl::FaceInterval>>>,
+    pub(crate) interval_sink: Option<&'a dyn IntervalSink>,
 }
 
 impl<'a> ShadeContext<'a> {
@@ -502,7 +502,7 @@ impl<'a> ShadeContext<'a> {
             light_sum,
             triangle_light,
             exact_frame,
-            interval_log: None,
+            interval_sink: None,
         }
     }
 }
@@ -580,20 +580,29 @@ pub fn shade(
     shading: &Shading,
     frame: &mut Frame,
 ) -> (OpCounts, std::time::Duration) {
-    shade_logging(raster, scene, shading, frame, None)
+    shade_with_sink(raster, scene, shading, frame, None)
 }
 
-/// [`shade`], logging the `datapath` mode's intervals into `log` when given.
-pub(crate) fn shade_logging(
+/// Receives every polynomial interval the `datapath` mode shades, as the mode hands it
+/// to [`crate::datapath::shade_interval`]: the RTL flow takes a real frame's intervals
+/// as co-simulation vectors through it. Called from the shading threads.
+pub trait IntervalSink: Sync {
+    /// One interval of node set `set`, its diffuse and specular node intensities, over
+    /// `2^k` pixels of which `count` are written.
+    fn interval(&self, set: NodeSet, nodes: [&[f32]; 2], k: u32, count: usize);
+}
+
+/// [`shade`], handing the `datapath` mode's intervals to `sink` when given.
+pub fn shade_with_sink(
     raster: &Raster,
     scene: &Scene,
     shading: &Shading,
     frame: &mut Frame,
-    log: Option<&std::sync::Mutex<Vec<crate::rtl::FaceInterval>>>,
+    sink: Option<&dyn IntervalSink>,
 ) -> (OpCounts, std::time::Duration) {
     let g = &raster.gbuffer;
     let mut ctx = ShadeContext::new(scene, shading, &raster.world_normals);
-    ctx.interval_log = log;
+    ctx.interval_sink = sink;
     frame.resize(g.width, g.height, shading.record_intensities);
     let counts: Vec<(OpCounts, std::time::Duration)> = frame
         .bands_mut(band_rows(g.width), scene.background)

@@ -250,12 +250,12 @@ pub fn run_cosim(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::datapath::{Config, Div3, Overflow};
-    use crate::interval::{Eval, NodeSet};
-    use crate::rtl::{
+    use crate::{
         coefficient_logic, coefficient_unit, coefficient_vectors, fd_unit, fd_vectors, horner_unit,
         horner_vectors, top_vectors, units,
     };
+    use visage_core::datapath::{Config, Div3, Overflow};
+    use visage_core::interval::{Eval, NodeSet};
 
     /// The narrowest words `Config` allows (a 4-bit input, a 3-bit output), a narrow
     /// word, the default, the widest (40 fraction bits: a 50-bit internal word) and a
@@ -352,25 +352,24 @@ mod more_tests {
     #[test]
     fn the_same_config_writes_the_same_bytes() {
         let config = Config {
-            div3: crate::datapath::Div3::Cascade,
+            div3: visage_core::datapath::Div3::Cascade,
             ..Config::default()
         };
         let write = || {
             let dir = tempfile::tempdir().expect("temporary directory");
-            let light = crate::datapath::PhongLight {
+            let light = visage_core::datapath::PhongLight {
                 dir: [0.6, 0.0, 0.8],
                 half: [0.316_227_766, 0.0, 0.948_683_298],
                 intensity: 0.9,
             };
-            let phong = crate::datapath::PhongDatapath::new(&config, &[light], 30.0);
-            let paths =
-                crate::rtl::write_rtl(&config, NodeSet::Set2, Eval::Horner, &phong, dir.path())
-                    .expect("written");
+            let phong = visage_core::datapath::PhongDatapath::new(&config, &[light], 30.0);
+            let paths = crate::write_rtl(&config, NodeSet::Set2, Eval::Horner, &phong, dir.path())
+                .expect("written");
             let mut bytes: Vec<Vec<u8>> = paths
                 .iter()
                 .map(|p| std::fs::read(p).expect("read back"))
                 .collect();
-            let v = crate::rtl::top_vectors(&config, NodeSet::Set2, Eval::Horner, 200, 5);
+            let v = crate::top_vectors(&config, NodeSet::Set2, Eval::Horner, 200, 5);
             bytes.push(v.input_text().into_bytes());
             bytes.push(v.expected_text().into_bytes());
             bytes
@@ -378,14 +377,14 @@ mod more_tests {
         let (a, b) = (write(), write());
         assert_eq!(a.len(), 9);
         assert_eq!(a, b);
-        let other = crate::rtl::top_vectors(&config, NodeSet::Set2, Eval::Horner, 200, 6);
+        let other = crate::top_vectors(&config, NodeSet::Set2, Eval::Horner, 200, 6);
         assert_ne!(a[8], other.expected_text().into_bytes(), "the seed matters");
     }
 
     use super::*;
-    use crate::datapath::Config;
-    use crate::interval::{Eval, NodeSet};
-    use crate::rtl::{face_intervals, fd_vectors, top_face_vectors, units};
+    use crate::{face_intervals, fd_vectors, top_face_vectors, units};
+    use visage_core::datapath::Config;
+    use visage_core::interval::{Eval, NodeSet};
 
     #[test]
     fn a_flipped_expected_value_is_reported_as_a_mismatch_naming_the_unit() {
@@ -451,15 +450,15 @@ mod more_tests {
                 eprintln!("SKIPPED: {} is absent", path.display());
                 continue;
             }
-            let mesh = std::sync::Arc::new(crate::Mesh::load(&path).expect("the scan loads"));
-            let mut scene = crate::Scene::new(std::sync::Arc::clone(&mesh));
+            let mesh = std::sync::Arc::new(visage_core::Mesh::load(&path).expect("the scan loads"));
+            let mut scene = visage_core::Scene::new(std::sync::Arc::clone(&mesh));
             if let Ok((labels, _)) =
-                crate::regions::regions_of(&crate::regions::MeshContext::new(mesh))
+                visage_core::regions::regions_of(&visage_core::regions::MeshContext::new(mesh))
             {
                 scene.labels = std::sync::Arc::new(labels.into_ids());
             }
             let eval = Eval::Fd;
-            let intervals = crate::rtl::scene_intervals(&scene, &config, NodeSet::Set1, eval, 512);
+            let intervals = crate::scene_intervals(&scene, &config, NodeSet::Set1, eval, 512);
             assert!(
                 intervals.len() > 1000,
                 "{scan}: {} intervals",

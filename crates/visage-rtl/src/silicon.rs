@@ -12,20 +12,21 @@
 //! - the sequential polynomial datapath as the `datapath` mode schedules it: the top
 //!   with the Horner evaluator and one sequential Phong unit for the nodes.
 
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 use serde::Serialize;
 
-use crate::datapath::{Config, PhongDatapath, PhongError, phong_error};
-use crate::interval::{Eval, NodeSet};
-use crate::mesh::default_face::default_face;
-use crate::mesh::shapes::icosphere;
-use crate::metrics::{ErrorStats, compare};
-use crate::raster::RunKind;
-use crate::regions::{MeshContext, regions_of};
-use crate::scene::Lighting;
-use crate::shading::{Shading, ShadingMode, SurfaceTerms};
-use crate::{Frame, Scene};
+use super::IntervalLog;
+use visage_core::datapath::{Config, PhongDatapath, PhongError, phong_error};
+use visage_core::interval::{Eval, NodeSet};
+use visage_core::mesh::default_face::default_face;
+use visage_core::mesh::shapes::icosphere;
+use visage_core::metrics::{ErrorStats, compare};
+use visage_core::raster::RunKind;
+use visage_core::regions::{MeshContext, regions_of};
+use visage_core::scene::Lighting;
+use visage_core::shading::{IntervalSink, Shading, ShadingMode, SurfaceTerms, shade_with_sink};
+use visage_core::{Frame, Scene};
 
 /// The workloads of the comparison.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -115,7 +116,7 @@ impl WorkloadKind {
     /// The bit-accurate Phong unit of `scene` (one channel: the rigs' lights are grey).
     pub fn phong_unit(scene: &Scene, config: &Config) -> PhongDatapath {
         let surface = SurfaceTerms::of(scene);
-        crate::shading::phong_unit(config, &surface.lights, surface.shininess, 0)
+        visage_core::shading::phong_unit(config, &surface.lights, surface.shininess, 0)
     }
 }
 
@@ -197,18 +198,18 @@ pub fn measure_workload(kind: WorkloadKind, config: &Config, set: NodeSet) -> Wo
         record_intensities: true,
         ..Shading::new(ShadingMode::Phong)
     };
-    let reference = crate::render(&scene, size, size, phong.clone());
+    let reference = visage_core::render(&scene, size, size, phong.clone());
     let covered = reference.covered_px.max(1) as f64;
     // Every mode shades the reference's raster (the picture does not depend on it).
-    let shade = |shading: &Shading, log: Option<&Mutex<Vec<super::FaceInterval>>>| {
+    let shade = |shading: &Shading, log: Option<&IntervalLog>| {
         let mut frame = Frame::new(0, 0, glam::Vec3::ZERO);
-        let (counts, _) =
-            crate::shading::shade_logging(&reference.raster, &scene, shading, &mut frame, log);
+        let sink = log.map(|l| l as &dyn IntervalSink);
+        let (counts, _) = shade_with_sink(&reference.raster, &scene, shading, &mut frame, sink);
         (frame, counts)
     };
-    let log = Mutex::new(Vec::new());
+    let log = IntervalLog::default();
     let (fd, fd_counts) = shade(&datapath(Eval::Fd, phong.interval), Some(&log));
-    let intervals = log.into_inner().unwrap_or_default();
+    let intervals = log.into_intervals();
     let (horner, horner_counts) = shade(&datapath(Eval::Horner, phong.interval), None);
     // Intervals of one pixel: every covered pixel through the Phong unit.
     let (every_pixel, _) = shade(&datapath(Eval::Fd, 1), None);
@@ -220,7 +221,7 @@ pub fn measure_workload(kind: WorkloadKind, config: &Config, set: NodeSet) -> Wo
     let unit = WorkloadKind::phong_unit(&scene, config);
     let band = reference.raster.band(&scene.mesh, 0, size);
     let normals: Vec<[f64; 3]> = (0..band.rows.triangle.len())
-        .filter(|&i| band.rows.triangle[i] != crate::raster::NO_TRIANGLE)
+        .filter(|&i| band.rows.triangle[i] != visage_core::raster::NO_TRIANGLE)
         .map(|i| band.normal(i).to_array().map(f64::from))
         .collect();
     Workload {

@@ -10,10 +10,10 @@ use visage_core::Scene;
 use visage_core::anthropometry::Measure;
 use visage_core::mesh::default_face::default_face;
 use visage_core::regions::{MeshContext, Region, default_face_regions, symmetry_plane};
-use visage_core::report::{
+use visage_core::sculpt::{Procedure, ProcedureKind, Sculpt};
+use visage_report::{
     PAGE_COUNT, ReportData, ReportSource, SIMULATION_NOTE, civil_from_days, gather, layout,
 };
-use visage_core::sculpt::{Procedure, ProcedureKind, Sculpt};
 
 /// Small pictures keep the test quick; the layout does not depend on their size.
 const PICTURE_PX: u32 = 120;

@@ -1,16 +1,16 @@
 //! The intervals of the default face through the `datapath` shading mode, logged as
-//! the mode hands them to [`crate::datapath::shade_interval`]: the top's vectors of a
+//! the mode hands them to [`visage_core::datapath::shade_interval`]: the top's vectors of a
 //! real picture.
 
 use std::sync::{Arc, Mutex};
 
-use crate::datapath::Config;
-use crate::interval::{Eval, NodeSet};
-use crate::mesh::default_face::default_face;
-use crate::regions::{MeshContext, regions_of};
-use crate::render::Renderer;
-use crate::shading::{Shading, ShadingMode};
-use crate::{Frame, Scene};
+use visage_core::datapath::Config;
+use visage_core::interval::{Eval, NodeSet};
+use visage_core::mesh::default_face::default_face;
+use visage_core::regions::{MeshContext, regions_of};
+use visage_core::render::Renderer;
+use visage_core::shading::{IntervalSink, Shading, ShadingMode, shade_with_sink};
+use visage_core::{Frame, Scene};
 
 /// One interval of the `datapath` mode: its node intensities (node order), `k`
 /// (`2^k` pixels) and whether it also writes its `t = 1` pixel.
@@ -26,24 +26,30 @@ pub struct FaceInterval {
     pub closes: bool,
 }
 
-/// Logs the diffuse and specular intervals of one `shade_interval` pair: `count`
-/// pixels written of `2^k`.
-pub(crate) fn log_intervals(
-    log: &Mutex<Vec<FaceInterval>>,
-    set: NodeSet,
-    nodes: [&[f32]; 2],
-    k: u32,
-    count: usize,
-) {
-    let closes = count > 1 << k;
-    if let Ok(mut log) = log.lock() {
-        for n in nodes {
-            log.push(FaceInterval {
-                set,
-                nodes: n.to_vec(),
-                k,
-                closes,
-            });
+/// The `datapath` mode's intervals as it shades them, diffuse and specular each logged
+/// as one [`FaceInterval`] (in the threads' order: sort before comparing).
+#[derive(Debug, Default)]
+pub struct IntervalLog(Mutex<Vec<FaceInterval>>);
+
+impl IntervalLog {
+    /// The intervals logged.
+    pub fn into_intervals(self) -> Vec<FaceInterval> {
+        self.0.into_inner().unwrap_or_default()
+    }
+}
+
+impl IntervalSink for IntervalLog {
+    fn interval(&self, set: NodeSet, nodes: [&[f32]; 2], k: u32, count: usize) {
+        let closes = count > 1 << k;
+        if let Ok(mut log) = self.0.lock() {
+            for n in nodes {
+                log.push(FaceInterval {
+                    set,
+                    nodes: n.to_vec(),
+                    k,
+                    closes,
+                });
+            }
         }
     }
 }
@@ -81,10 +87,10 @@ pub fn scene_intervals(
     shading.eval = eval;
     let mut renderer = Renderer::default();
     renderer.render(scene, size_px, size_px, &shading);
-    let log = Mutex::new(Vec::new());
+    let log = IntervalLog::default();
     let mut frame = Frame::new(0, 0, glam::Vec3::ZERO);
-    crate::shading::shade_logging(&renderer.raster, scene, &shading, &mut frame, Some(&log));
-    let mut intervals = log.into_inner().unwrap_or_default();
+    shade_with_sink(&renderer.raster, scene, &shading, &mut frame, Some(&log));
+    let mut intervals = log.into_intervals();
     intervals.sort_by(|a, b| {
         let key = |i: &FaceInterval| (i.set as u8, i.k, i.closes);
         key(a).cmp(&key(b)).then_with(|| {

@@ -6,8 +6,8 @@ use std::path::PathBuf;
 
 use visage_core::datapath::Config;
 use visage_core::interval::{Eval, NodeSet};
-use visage_core::rtl::design;
-use visage_core::rtl::silicon::WorkloadKind;
+use visage_rtl::design;
+use visage_rtl::silicon::WorkloadKind;
 
 #[test]
 fn the_committed_verilog_is_what_the_model_writes() {
@@ -29,6 +29,6 @@ fn the_committed_verilog_is_what_the_model_writes() {
     }
     assert!(
         stale.is_empty(),
-        "the model writes different Verilog than {stale:?}: review the change and run UPDATE_RTL=1 cargo test -p visage-core --test rtl_copies"
+        "the model writes different Verilog than {stale:?}: review the change and run UPDATE_RTL=1 cargo test -p visage-rtl --test rtl_copies"
     );
 }

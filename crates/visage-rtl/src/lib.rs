@@ -1,5 +1,5 @@
 //! Synthesizable Verilog of the datapath's units, written from the same
-//! [`crate::datapath::Config`] as the bit-accurate model, and the vectors that
+//! [`visage_core::datapath::Config`] as the bit-accurate model, and the vectors that
 //! co-simulate each unit against that model bit for bit.
 //!
 //! Every unit follows one stream protocol, so one testbench drives them all:
@@ -27,8 +27,7 @@ use std::path::{Path, PathBuf};
 
 pub use coefficients::{coefficient_logic, coefficient_unit, coefficient_vectors};
 pub use cosim::{Cosim, CosimError, Outcome, Simulator, run_cosim};
-pub(crate) use face::log_intervals;
-pub use face::{FaceInterval, face_intervals, scene_intervals};
+pub use face::{FaceInterval, IntervalLog, face_intervals, scene_intervals};
 pub use fd::{MAX_K, fd_unit, fd_vectors};
 pub use horner::{horner_unit, horner_vectors};
 pub use phong::{PhongForm, phong_vectors, phong_verilog};

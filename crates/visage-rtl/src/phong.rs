@@ -12,7 +12,7 @@
 use std::fmt::Write as _;
 
 use super::{Port, Vectors, VerilogModule};
-use crate::datapath::{Op, Operand, Overflow, PhongDatapath, SplitMix, Tally};
+use visage_core::datapath::{Op, Operand, Overflow, PhongDatapath, SplitMix, Tally};
 
 /// The two forms of the unit.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -654,13 +654,13 @@ pub fn phong_vectors(unit: &PhongDatapath, form: PhongForm, count: usize, seed: 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::datapath::{Config, PhongLight, PowerUnit};
-    use crate::rtl::{CosimError, Outcome, Simulator, run_cosim};
+    use crate::{CosimError, Outcome, Simulator, run_cosim};
     use std::process::Command;
+    use visage_core::datapath::{Config, PhongLight, PowerUnit};
 
     fn lights(count: usize) -> Vec<PhongLight> {
         let view = glam::Vec3::Z;
-        crate::scene::Lighting::ThreePoint
+        visage_core::scene::Lighting::ThreePoint
             .lights(None)
             .iter()
             .take(count)
@@ -701,7 +701,7 @@ mod tests {
                 frac_bits: frac,
                 out_bits: out,
                 in_bits: out,
-                phong: crate::datapath::PhongUnit { power },
+                phong: visage_core::datapath::PhongUnit { power },
                 ..Config::default()
             };
             let unit = PhongDatapath::new(&config, &lights(2), 30.0);
@@ -755,7 +755,7 @@ mod tests {
             frac_bits: 8,
             in_bits: 8,
             out_bits: 8,
-            phong: crate::datapath::PhongUnit {
+            phong: visage_core::datapath::PhongUnit {
                 power: PowerUnit::Table,
             },
             ..Config::default()
