@@ -297,7 +297,7 @@ impl VisageApp {
                     c.face.rms_mm,
                     c.face.peak_mm
                 );
-                self.settings.scan_range_mm = visage_core::compare::distance_scale_mm(c);
+                self.settings.scan_range_mm = visage_core::scan_compare::distance_scale_mm(c);
                 let result = Arc::new(result);
                 self.viewport.set_scan(Some(Arc::clone(&result)));
                 self.scan = Some(result);

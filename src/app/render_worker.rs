@@ -8,8 +8,8 @@ use std::sync::mpsc::{Receiver, Sender, channel};
 
 use image::RgbImage;
 use visage_core::anthropometry::Asymmetry;
+use visage_core::frame_metrics::{error_histogram, error_stats, error_stats_by_region};
 use visage_core::heatmap::{HeatmapScale, heatmap};
-use visage_core::metrics::{compare, compare_regions, error_histogram};
 use visage_core::regions::Region;
 use visage_core::sculpt::{
     DISPLACEMENT_LEGEND_PX, EditSnapshot, displacement_picture, displacement_scale_mm,
@@ -375,8 +375,8 @@ fn measure(
     shading: &Shading,
     edit: Option<&EditSnapshot>,
 ) -> Metrics {
-    let stats = compare(&mode.frame, &phong.frame);
-    let regions = compare_regions(&mode.frame, &phong.frame, &phong.raster.gbuffer.region)
+    let stats = error_stats(&mode.frame, &phong.frame);
+    let regions = error_stats_by_region(&mode.frame, &phong.frame, &phong.raster.gbuffer.region)
         .into_iter()
         .filter_map(|(id, s)| Region::from_id(id).map(|r| (r, s.nmse)))
         .collect();
@@ -434,7 +434,7 @@ pub fn overlay_lines(set: &RenderSet) -> Vec<String> {
 /// Writes the overlay lines top left and the simulation label top right, scaled to
 /// the picture.
 pub(super) fn burn_in(img: &mut RgbImage, lines: &[String]) {
-    use visage_core::label::draw_text_scaled;
+    use visage_core::bitmap_font::draw_text_scaled;
     let scale = (img.height() / 400).max(1);
     let ink = image::Rgb([230, 230, 230]);
     for (k, line) in lines.iter().enumerate() {

@@ -10,11 +10,11 @@ use anyhow::Context;
 use glam::Vec3;
 use visage_core::Mesh;
 use visage_core::anthropometry::{AnthroLandmarks, locate};
-use visage_core::compare::{
+use visage_core::regions::{Labels, MeshContext, SymmetryPlane};
+use visage_core::scan_compare::{
     Face, MaskPart, RegisterOptions, ScanComparison, ScanRegistration, compare_surfaces,
     mask_vertices, register_scan,
 };
-use visage_core::regions::{Labels, MeshContext, SymmetryPlane};
 
 use super::document::Document;
 use super::render_worker::panic_message;

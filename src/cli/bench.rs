@@ -12,7 +12,7 @@ use clap::Args;
 use glam::Vec3;
 use image::{Rgb, RgbImage};
 use serde::Serialize;
-use visage_core::label::draw_text;
+use visage_core::bitmap_font::draw_text;
 use visage_core::mesh::subdivide::{loop_subdivide, subdivide_vertex_data};
 use visage_core::raster::RunKind;
 use visage_core::shading::AutoCost;

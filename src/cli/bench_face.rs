@@ -9,13 +9,13 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use serde::Serialize;
-use visage_core::compare::{PoseCase, recover_pose};
 use visage_core::face::synthetic::{
     CLOSE, LandmarkErrors, MEDIUM, RECIPES, TrueFace, benchmark_faces, landmark_errors,
     mediapipe_face,
 };
 use visage_core::mesh::Mesh;
 use visage_core::regions::MeshContext;
+use visage_core::scan_compare::{PoseCase, recover_pose};
 
 use super::analyze::read_landmark_file;
 

@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 
 use serde::Serialize;
-use visage_core::metrics::compare;
+use visage_core::frame_metrics::error_stats;
 use visage_core::{Renderer, Scene, ShadingMode};
 use visage_gpu::GpuRenderer;
 
@@ -86,7 +86,7 @@ pub fn measure(
                 frame_ms: median(frame),
                 cpu_frame_ms: median(cpu_frame),
                 nmse,
-                nmse_vs_cpu: compare(&gpu_frame, &cpu.frame).nmse,
+                nmse_vs_cpu: error_stats(&gpu_frame, &cpu.frame).nmse,
             });
         }
     }

@@ -1,4 +1,4 @@
-//! `visage compare`: the reference (exact Phong) and each mode on the same scene, with
+//! `visage error_stats`: the reference (exact Phong) and each mode on the same scene, with
 //! error metrics, operation counts and paired timings.
 
 use std::fmt::Write as _;
@@ -8,7 +8,7 @@ use anyhow::Context;
 use clap::Args;
 use serde::Serialize;
 use visage_core::datapath::FrameReport;
-use visage_core::metrics::{ErrorStats, compare, compare_regions};
+use visage_core::frame_metrics::{ErrorStats, error_stats, error_stats_by_region};
 use visage_core::raster::mean_run_px;
 use visage_core::regions::Region;
 use visage_core::{Renderer, Scene, Shading, ShadingMode};
@@ -17,7 +17,7 @@ use super::render::median;
 use super::scene_args::SceneArgs;
 use super::shading_args::{HeatmapArgs, ShadingArgs};
 
-/// Options of `visage compare`.
+/// Options of `visage error_stats`.
 #[derive(Debug, Args)]
 pub struct CompareArgs {
     #[command(flatten)]
@@ -67,7 +67,7 @@ pub struct RegionRow {
 }
 
 impl RegionRow {
-    /// The rows of `compare_regions`' figures, named.
+    /// The rows of `error_stats_by_region`' figures, named.
     pub(crate) fn all(regions: Vec<(u8, ErrorStats)>) -> Vec<RegionRow> {
         regions
             .into_iter()
@@ -208,14 +208,14 @@ pub fn measure(
             ratios.push(reference.shade_cpu_ms / renderer.shade_cpu_ms.max(1e-9));
             ns.push(renderer.shade_ns_per_px());
         }
-        let stats: ErrorStats = compare(&renderer.frame, &reference.frame);
+        let stats: ErrorStats = error_stats(&renderer.frame, &reference.frame);
         let datapath = if mode == ShadingMode::Datapath {
             let float = Shading {
                 datapath_float: true,
                 ..shading.clone()
             };
             let reference_float = visage_core::render(scene, w, h, float);
-            let vs_float = compare(&renderer.frame, &reference_float.frame);
+            let vs_float = error_stats(&renderer.frame, &reference_float.frame);
             let d = &shading.datapath;
             Some(DatapathRow {
                 div3: d.div3.to_string(),
@@ -243,7 +243,7 @@ pub fn measure(
                 .save_with_format(&path, image::ImageFormat::Png)
                 .with_context(|| format!("cannot write {}", path.display()))?;
         }
-        let regions = RegionRow::all(compare_regions(
+        let regions = RegionRow::all(error_stats_by_region(
             &renderer.frame,
             &reference.frame,
             &reference.raster.gbuffer.region,
@@ -289,7 +289,7 @@ pub fn measure(
     })
 }
 
-/// Runs `visage compare`.
+/// Runs `visage error_stats`.
 pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
     let scene = args.scene.scene()?;
     let pool = args.scene.thread_pool()?;

@@ -5,8 +5,8 @@ use std::fmt::Write as _;
 
 use anyhow::Context;
 use serde::Serialize;
+use visage_core::frame_metrics::{error_stats, error_stats_by_region};
 use visage_core::heatmap::HeatmapScale;
-use visage_core::metrics::{compare, compare_regions};
 use visage_core::{Renderer, Scene, Shading, ShadingMode};
 use visage_gpu::GpuRenderer;
 
@@ -75,7 +75,7 @@ pub fn measure(
         let shading = recording(mode)?;
         let mut cpu = Renderer::default();
         cpu.render(scene, w, h, &shading);
-        let cpu_stats = compare(&cpu.frame, &cpu_reference.frame);
+        let cpu_stats = error_stats(&cpu.frame, &cpu_reference.frame);
         let interval = if mode == ShadingMode::AdaptiveAuto {
             shading.max_interval
         } else {
@@ -99,7 +99,7 @@ pub fn measure(
                 psnr_db: cpu_stats.psnr_db,
                 max_err_lsb: cpu_stats.max_err_lsb,
                 over_1lsb_frac: cpu_stats.over_1lsb_frac,
-                regions: RegionRow::all(compare_regions(
+                regions: RegionRow::all(error_stats_by_region(
                     &cpu.frame,
                     &cpu_reference.frame,
                     &cpu_reference.raster.gbuffer.region,
@@ -136,7 +136,7 @@ pub fn measure(
         let nmse_vs_cpu = compared
             .frame
             .as_ref()
-            .map_or(f64::NAN, |f| compare(f, &cpu.frame).nmse);
+            .map_or(f64::NAN, |f| error_stats(f, &cpu.frame).nmse);
         let s = compared.measured.metrics.overall;
         rows.push(GpuModeRow {
             mode,

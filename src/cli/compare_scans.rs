@@ -11,14 +11,14 @@ use anyhow::{Context, bail};
 use clap::Args;
 use serde::Serialize;
 use visage_core::anthropometry::{AnthroLandmarks, locate};
-use visage_core::compare::{
+use visage_core::mesh::Mesh;
+use visage_core::mesh::default_face::default_face;
+use visage_core::regions::{MeshContext, Segmentation, segment};
+use visage_core::scan_compare::{
     Face, MaskPart, RegionDistance, RegisterOptions, ScanComparison, ScanRegistration, Start,
     compare_surfaces, distance_picture, distance_scale_mm, mask_vertices, per_vertex_csv,
     register_scan, signed_text,
 };
-use visage_core::mesh::Mesh;
-use visage_core::mesh::default_face::default_face;
-use visage_core::regions::{MeshContext, Segmentation, segment};
 use visage_core::session::Session;
 use visage_core::{Scene, View};
 

@@ -3,8 +3,8 @@
 
 use image::{Rgb, RgbImage};
 
+use crate::bitmap_font::draw_text;
 use crate::frame::Frame;
-use crate::label::draw_text;
 
 /// How error values map to colours.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]

@@ -6,21 +6,21 @@
 //! → [`shading`] → [`frame::Frame`] → PNG, metrics.
 
 pub mod anthropometry;
+pub mod bitmap_font;
 pub mod color;
-pub mod compare;
 pub mod datapath;
 pub mod face;
 pub mod frame;
+pub mod frame_metrics;
 pub mod heatmap;
 pub mod inspect;
 pub mod interval;
-pub mod label;
 pub mod mesh;
-pub mod metrics;
 pub mod raster;
 pub mod regions;
 pub mod registration;
 pub mod render;
+pub mod scan_compare;
 pub mod scene;
 pub mod sculpt;
 pub mod session;

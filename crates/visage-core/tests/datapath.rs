@@ -286,8 +286,8 @@ mod face {
     use std::sync::Arc;
 
     use visage_core::datapath::{Config, Div3, Tally};
+    use visage_core::frame_metrics::error_stats;
     use visage_core::mesh::default_face::default_face;
-    use visage_core::metrics::compare;
     use visage_core::raster::NO_TRIANGLE;
     use visage_core::shading::{SurfaceTerms, phong_unit};
     use visage_core::{Scene, Shading, ShadingMode, render};
@@ -310,7 +310,7 @@ mod face {
         let scene = Scene::new(Arc::new(default_face()));
         let phong = render(&scene, 256, 256, ShadingMode::Phong);
         let nmse = |div3| {
-            compare(
+            error_stats(
                 &render(&scene, 256, 256, datapath(div3, false)).frame,
                 &phong.frame,
             )
@@ -366,7 +366,7 @@ mod face {
         let scene = Scene::new(Arc::new(default_face()));
         let hw = render(&scene, 256, 256, datapath(Div3::Exact, false));
         let float = render(&scene, 256, 256, datapath(Div3::Exact, true));
-        let stats = compare(&hw.frame, &float.frame);
+        let stats = error_stats(&hw.frame, &float.frame);
         // 12-bit inputs and outputs: well under one 8-bit LSB.
         assert!(stats.max_err_lsb < 1.0, "{}", stats.max_err_lsb);
         assert!(stats.nmse > 0.0, "the hardware rounds");

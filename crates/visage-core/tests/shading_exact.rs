@@ -3,9 +3,9 @@
 use std::sync::Arc;
 
 use glam::Vec3;
+use visage_core::frame_metrics::nmse;
 use visage_core::mesh::default_face::default_face;
 use visage_core::mesh::shapes::icosphere;
-use visage_core::metrics::nmse;
 use visage_core::{Frame, Light, Lighting, Projection, Scene, ShadingMode, render};
 
 const SIZE: u32 = 256;

@@ -4,9 +4,9 @@
 use std::sync::Arc;
 
 use glam::{Vec2, Vec3};
+use visage_core::frame_metrics::error_stats;
 use visage_core::mesh::shapes::icosphere;
 use visage_core::mesh::{LoadStats, Mesh, MeshGroup, SurfaceMaps};
-use visage_core::metrics::compare;
 use visage_core::shading::AutoCost;
 use visage_core::{Light, Projection, Scene, Shading, ShadingMode, render};
 
@@ -77,7 +77,7 @@ fn higher_degrees_are_more_accurate_and_shorter_intervals_too() {
             interval,
             ..Shading::new(mode)
         };
-        compare(&render(&scene, 400, 400, shading).frame, &phong.frame).nmse
+        error_stats(&render(&scene, 400, 400, shading).frame, &phong.frame).nmse
     };
     let (d1, d2, d3) = (
         nmse(ShadingMode::Linear, 16),
@@ -110,7 +110,7 @@ fn adaptive_auto_keeps_to_its_tolerance_on_a_sphere() {
         ];
         let phong = render(&scene, 1024, 1024, ShadingMode::Phong);
         let auto = render(&scene, 1024, 1024, auto_by_ops());
-        let stats = compare(&auto.frame, &phong.frame);
+        let stats = error_stats(&auto.frame, &phong.frame);
         let evals = auto.counts.exact_evals as f64 / auto.covered_px as f64;
         eprintln!(
             "n = {n}: max {:.3} LSB, NMSE {:.2e}, {evals:.3} exact evaluations per pixel",
@@ -138,7 +138,7 @@ fn adaptive_auto_by_measured_cost_falls_back_to_the_exact_image() {
     let auto = render(&scene, 512, 512, ShadingMode::AdaptiveAuto);
     assert_eq!(auto.counts.exact_evals, auto.covered_px as u64);
     assert_eq!(auto.counts.poly_evals, 0);
-    assert_eq!(compare(&auto.frame, &phong.frame).max_err_lsb, 0.0);
+    assert_eq!(error_stats(&auto.frame, &phong.frame).max_err_lsb, 0.0);
     assert!(auto.frame.r == phong.frame.r && auto.frame.b == phong.frame.b);
 }
 
@@ -172,7 +172,7 @@ fn sphere_specular_nmse_is_within_a_factor_of_three_of_the_paper_table() {
         .into_iter()
         .enumerate()
         {
-            let ours = compare(
+            let ours = error_stats(
                 &render(&scene, 512, 512, shading(mode, w)).frame,
                 &phong.frame,
             )
@@ -220,16 +220,16 @@ fn per_light_and_coloured_light_polynomials_agree_with_the_summed_fit() {
         },
     );
     assert!(
-        compare(&horner.frame, &summed.frame).nmse < 1e-10,
+        error_stats(&horner.frame, &summed.frame).nmse < 1e-10,
         "Horner and forward differences agree"
     );
     let (e_summed, e_per_light) = (
-        compare(&summed.frame, &phong.frame).nmse,
-        compare(&per_light.frame, &phong.frame).nmse,
+        error_stats(&summed.frame, &phong.frame).nmse,
+        error_stats(&per_light.frame, &phong.frame).nmse,
     );
     // A polynomial through summed nodes is the sum of the per-light polynomials.
     assert!(
-        compare(&per_light.frame, &summed.frame).nmse < 1e-10,
+        error_stats(&per_light.frame, &summed.frame).nmse < 1e-10,
         "{e_summed:e} vs {e_per_light:e}"
     );
     assert!(e_summed > 0.0 && e_summed < 1e-5);
@@ -246,7 +246,7 @@ fn per_light_and_coloured_light_polynomials_agree_with_the_summed_fit() {
     ];
     let phong = render(&scene, 384, 384, ShadingMode::Phong);
     let cubic = render(&scene, 384, 384, ShadingMode::Cubic);
-    let e = compare(&cubic.frame, &phong.frame);
+    let e = error_stats(&cubic.frame, &phong.frame);
     assert!(
         e.nmse > 0.0 && e.nmse < 1e-5,
         "coloured lights: NMSE {:e}",
@@ -345,7 +345,7 @@ fn on_a_dense_face_surface_runs_keep_the_bound_where_triangle_spans_collapse() {
             ..auto_by_ops()
         },
     );
-    let stats = compare(&surface.frame, &phong.frame);
+    let stats = error_stats(&surface.frame, &phong.frame);
     let tolerance = auto_by_ops().tolerance_lsb;
     eprintln!(
         "surface runs: max {:.3} LSB, {:.3} exact/px; triangle spans: {:.3} exact/px",

@@ -4,8 +4,8 @@
 
 use bytemuck::{Pod, Zeroable};
 use image::Rgb;
+use visage_core::frame_metrics::{ErrorStats, ErrorSums};
 use visage_core::heatmap::{self, HeatmapScale};
-use visage_core::metrics::{ErrorStats, ErrorSums};
 
 use crate::GpuError;
 use crate::gbuffer::{GTargets, entry, view_entry};
@@ -36,13 +36,13 @@ pub(crate) struct MetricsUniform {
 pub struct GpuMetrics {
     /// Over every covered pixel.
     pub overall: ErrorStats,
-    /// Per region label that has pixels, as the core's `compare_regions` lists them.
+    /// Per region label that has pixels, as the core's `error_stats_by_region` lists them.
     pub regions: Vec<(u8, ErrorStats)>,
 }
 
 impl GpuMetrics {
-    /// The figures of per-region sums, as the core's `compare` and `compare_regions`
-    /// give them.
+    /// The figures of per-region sums, as the core's `error_stats` and
+    /// `error_stats_by_region` give them.
     pub(crate) fn of(sums: &RegionSums) -> GpuMetrics {
         let mut overall = ErrorSums::default();
         let mut regions = Vec::new();

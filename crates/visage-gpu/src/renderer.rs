@@ -467,8 +467,8 @@ impl GpuRenderer {
 
     /// Draws `scene` in `shading`'s mode and in exact Phong from one G-buffer and
     /// measures the mode's errors on the GPU: the figures of the core's
-    /// `metrics::compare` and `compare_regions`, and with `heatmap` the core's error
-    /// heatmap. The frame is read back only with `want_frame`.
+    /// `frame_metrics::error_stats` and `error_stats_by_region`, and with `heatmap` the
+    /// core's error heatmap. The frame is read back only with `want_frame`.
     pub fn compare(
         &mut self,
         scene: &Scene,

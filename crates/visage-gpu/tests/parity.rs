@@ -4,9 +4,9 @@
 
 use std::sync::Arc;
 
+use visage_core::frame_metrics::{error_stats, error_stats_by_region};
 use visage_core::heatmap::{HeatmapScale, heatmap};
 use visage_core::inspect::{self, PlannedFill, plan_ids_row};
-use visage_core::metrics::{compare, compare_regions};
 use visage_core::raster::{NO_TRIANGLE, RowIds, RunKind};
 use visage_core::shading::{AutoCost, DegreePolicy, Eval, NodeSet};
 use visage_core::{Frame, Light, Mesh, Renderer, Scene, Shading, ShadingMode, View, render};
@@ -133,8 +133,8 @@ fn check_shading(gpu: &mut GpuRenderer, name: &str, scene: &Scene, shading: &Sha
             .render(scene, 512, 512, &phong)
             .expect("GPU frame")
             .frame;
-        let on_cpu = compare(&cpu, &cpu_phong);
-        let on_gpu = compare(&frame, &gpu_phong);
+        let on_cpu = error_stats(&cpu, &cpu_phong);
+        let on_gpu = error_stats(&frame, &gpu_phong);
         eprintln!(
             "  against its own phong: CPU NMSE {:.3e}, max {:.2} LSB; GPU NMSE {:.3e}, max {:.2} LSB",
             on_cpu.nmse, on_cpu.max_err_lsb, on_gpu.nmse, on_gpu.max_err_lsb
@@ -579,7 +579,7 @@ fn metrics_and_heatmap_on_the_gpu_equal_the_cores_on_the_gpus_frames() {
             .compare(&scene, 512, 512, &shading, Some(scale), true)
             .expect("GPU metrics");
         let frame = compared.frame.as_ref().expect("the frame was asked for");
-        let core = compare(frame, &reference);
+        let core = error_stats(frame, &reference);
         let ours = compared.measured.metrics.overall;
         eprintln!(
             "{mode}: GPU NMSE {:.6e} (core on the GPU's frames {:.6e}), diffuse {:.4e}/{:.4e}, specular {:.4e}/{:.4e}, PSNR {:.3}/{:.3} dB, max {:.4}/{:.4} LSB, over 1 LSB {:.5}/{:.5}; metrics {:?} ms",
@@ -622,7 +622,7 @@ fn metrics_and_heatmap_on_the_gpu_equal_the_cores_on_the_gpus_frames() {
             (ours.over_1lsb_frac - core.over_1lsb_frac).abs() * core.pixels as f64 <= 2.0,
             "{mode}: share over 1 LSB"
         );
-        let core_regions = compare_regions(frame, &reference, &regions);
+        let core_regions = error_stats_by_region(frame, &reference, &regions);
         assert_eq!(
             compared
                 .measured

@@ -18,10 +18,10 @@ use serde::Serialize;
 
 use super::IntervalLog;
 use visage_core::datapath::{Config, PhongDatapath, PhongError, phong_error};
+use visage_core::frame_metrics::{ErrorStats, error_stats};
 use visage_core::interval::{Eval, NodeSet};
 use visage_core::mesh::default_face::default_face;
 use visage_core::mesh::shapes::icosphere;
-use visage_core::metrics::{ErrorStats, compare};
 use visage_core::raster::RunKind;
 use visage_core::regions::{MeshContext, regions_of};
 use visage_core::scene::Lighting;
@@ -236,9 +236,9 @@ pub fn measure_workload(kind: WorkloadKind, config: &Config, set: NodeSet) -> Wo
         mean_interval_px: interval_px as f64 / intervals.len().max(1) as f64,
         horner_cycles_per_px: horner_counts.datapath_cycles as f64 / covered,
         phong_seq_cycles: unit.sequential_cycles_per_pixel(),
-        phong_image: compare(&every_pixel, &reference.frame).into(),
-        fd_image: compare(&fd, &reference.frame).into(),
-        horner_image: compare(&horner, &reference.frame).into(),
+        phong_image: error_stats(&every_pixel, &reference.frame).into(),
+        fd_image: error_stats(&fd, &reference.frame).into(),
+        horner_image: error_stats(&horner, &reference.frame).into(),
         phong_vs_f64: phong_error(&unit, &unit.lights, f64::from(scene.material.n), &normals),
     }
 }

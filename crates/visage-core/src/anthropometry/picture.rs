@@ -7,7 +7,7 @@ use image::{Rgb, RgbImage};
 
 use super::landmarks::{AnthroLandmarks, Point, Status};
 use super::measurements::{Measure, Value, measurements};
-use crate::label::{draw_text, draw_text_scaled};
+use crate::bitmap_font::{draw_text, draw_text_scaled};
 use crate::regions::SymmetryPlane;
 use crate::scene::{Scene, View};
 use crate::shading::ShadingMode;

@@ -252,9 +252,9 @@ pub fn draw_displacement_legend(img: &mut RgbImage, top: u32, scale_mm: f32) {
         }
     }
     let ink = Rgb([230, 230, 230]);
-    crate::label::draw_text(img, &format!("-{scale_mm:.1} MM"), x0, top + 18, ink);
-    crate::label::draw_text(img, "0", (x0 + x1) / 2 - 2, top + 18, ink);
-    crate::label::draw_text(
+    crate::bitmap_font::draw_text(img, &format!("-{scale_mm:.1} MM"), x0, top + 18, ink);
+    crate::bitmap_font::draw_text(img, "0", (x0 + x1) / 2 - 2, top + 18, ink);
+    crate::bitmap_font::draw_text(
         img,
         &format!("+{scale_mm:.1} MM"),
         x1.saturating_sub(60),

@@ -9,12 +9,12 @@ use std::time::Instant;
 
 use glam::{Mat4, Vec3};
 use visage_core::anthropometry::{AnthroLandmarks, locate};
-use visage_core::compare::{
+use visage_core::mesh::{Mesh, angle_weighted_normals};
+use visage_core::regions::{MeshContext, Region, Segmentation, segment};
+use visage_core::scan_compare::{
     Face, MaskPart, RegionDistance, RegisterOptions, ScanComparison, ScanRegistration,
     compare_surfaces, mask_vertices, register_scan,
 };
-use visage_core::mesh::{Mesh, angle_weighted_normals};
-use visage_core::regions::{MeshContext, Region, Segmentation, segment};
 use visage_core::sculpt::{Procedure, ProcedureKind, Sculpt, measure};
 
 /// A face with its regions and anthropometric landmarks.

@@ -134,7 +134,7 @@ impl ErrorSums {
 }
 
 /// Errors of `test` against `reference` over the reference's covered pixels.
-pub fn compare(test: &Frame, reference: &Frame) -> ErrorStats {
+pub fn error_stats(test: &Frame, reference: &Frame) -> ErrorStats {
     let mut sums = ErrorSums::default();
     for i in 0..reference.r.len().min(test.r.len()) {
         if reference.covered(i) {
@@ -146,7 +146,11 @@ pub fn compare(test: &Frame, reference: &Frame) -> ErrorStats {
 
 /// Errors per region label (`regions` per pixel, as in the G-buffer), for every label
 /// 0–7 that has pixels.
-pub fn compare_regions(test: &Frame, reference: &Frame, regions: &[u8]) -> Vec<(u8, ErrorStats)> {
+pub fn error_stats_by_region(
+    test: &Frame,
+    reference: &Frame,
+    regions: &[u8],
+) -> Vec<(u8, ErrorStats)> {
     let mut sums = [ErrorSums::default(); 8];
     for i in 0..reference.r.len().min(test.r.len()).min(regions.len()) {
         if reference.covered(i) {
@@ -183,9 +187,9 @@ pub fn error_histogram(test: &Frame, reference: &Frame, bins: usize, max_lsb: f6
     counts
 }
 
-/// NMSE of `test` against `reference` (see [`compare`]).
+/// NMSE of `test` against `reference` (see [`error_stats`]).
 pub fn nmse(test: &Frame, reference: &Frame) -> f64 {
-    compare(test, reference).nmse
+    error_stats(test, reference).nmse
 }
 
 #[cfg(test)]
@@ -208,7 +212,7 @@ mod tests {
     fn hand_computed_values() {
         let reference = frame(&[0.5, 0.25, 1.0, 0.0]);
         let test = frame(&[0.5, 0.25 + 2.0 / 255.0, 1.0 - 0.5 / 255.0, 0.0]);
-        let s = compare(&test, &reference);
+        let s = error_stats(&test, &reference);
         // Errors per channel: 0, 2/255, 0.5/255, 0 (three channels each).
         let err = 3.0 * ((2.0f64 / 255.0).powi(2) + (0.5f64 / 255.0).powi(2));
         let energy = 3.0 * (0.25 + 0.0625 + 1.0);
@@ -225,8 +229,8 @@ mod tests {
         assert_eq!(s.over_1lsb_frac, 0.25);
         assert!(close(s.nmse_diffuse, err / energy));
         assert!(close(s.nmse_specular, err / energy));
-        assert_eq!(compare(&reference, &reference).psnr_db, f64::INFINITY);
-        let per_region = compare_regions(&test, &reference, &[1, 1, 2, 2]);
+        assert_eq!(error_stats(&reference, &reference).psnr_db, f64::INFINITY);
+        let per_region = error_stats_by_region(&test, &reference, &[1, 1, 2, 2]);
         assert_eq!(per_region.len(), 2);
         assert!(close(per_region[1].1.max_err_lsb, 0.5));
     }

@@ -11,8 +11,8 @@ use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use recovery::{Scan, default_mask, recover, register, second_scan};
-use visage_core::compare::compare_surfaces;
 use visage_core::mesh::shapes::dense_face;
+use visage_core::scan_compare::compare_surfaces;
 
 fn compare(c: &mut Criterion) {
     let steps: Vec<u32> = std::env::var("VISAGE_COMPARE_STEPS")

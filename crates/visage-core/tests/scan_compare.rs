@@ -10,12 +10,12 @@ use std::sync::Arc;
 
 use glam::Vec3;
 use recovery::{Scan, recover, second_scan};
-use visage_core::compare::{
-    CompareError, Face, MaskPart, RegisterOptions, mask_vertices, per_vertex_csv, register_scan,
-};
 use visage_core::mesh::default_face::default_face;
 use visage_core::mesh::shapes::dense_face;
 use visage_core::regions::{Labels, MeshContext, Region};
+use visage_core::scan_compare::{
+    CompareError, Face, MaskPart, RegisterOptions, mask_vertices, per_vertex_csv, register_scan,
+};
 
 #[test]
 fn registration_on_the_stable_mask_recovers_a_known_transform_and_the_procedure() {
@@ -161,7 +161,7 @@ fn a_registration_that_may_be_wrong_says_so() {
     assert!(r.reliability.reliable, "{:?}", r.reliability);
     assert_eq!(
         r.reliability.start,
-        visage_core::compare::Start::Correspondence
+        visage_core::scan_compare::Start::Correspondence
     );
     assert!(r.reliability.spread_mm < 0.5);
     let error = r.reference_from_scan * truth.scan_from_reference;
@@ -202,7 +202,10 @@ fn a_registration_that_may_be_wrong_says_so() {
     };
     let r = register_scan(&ball, &ball, &all, "cap", &blind).expect("registers");
     assert!(!r.reliability.reliable);
-    assert_eq!(r.reliability.start, visage_core::compare::Start::AsTheyLie);
+    assert_eq!(
+        r.reliability.start,
+        visage_core::scan_compare::Start::AsTheyLie
+    );
     assert!(
         r.reliability
             .notes
@@ -237,7 +240,7 @@ fn the_stable_mask_is_the_forehead_the_nose_bridge_and_the_temples() {
 
 #[test]
 fn signed_values_that_round_to_zero_read_plus_zero() {
-    use visage_core::compare::signed_text;
+    use visage_core::scan_compare::signed_text;
     assert_eq!(signed_text(-0.001), "+0.00");
     assert_eq!(signed_text(-0.0), "+0.00");
     assert_eq!(signed_text(-0.5), "-0.50");
