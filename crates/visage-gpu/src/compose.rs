@@ -84,6 +84,23 @@ pub(crate) struct ComposeUniform {
     region_colour: [[u32; 4]; 8],
 }
 
+crate::shaders::wgsl_mirror!(
+    ComposeUniform,
+    "Compose",
+    [
+        clip_from_model,
+        width,
+        height,
+        view,
+        split_x,
+        hidden,
+        y0,
+        rows,
+        scale_mm,
+        region_colour
+    ]
+);
+
 /// The picture's texture: written as RGBA8 (storage), sampled by the UI.
 pub(crate) struct Picture {
     pub(crate) texture: wgpu::Texture,

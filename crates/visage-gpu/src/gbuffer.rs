@@ -17,6 +17,12 @@ pub(crate) struct FrameUniform {
     pad: [u32; 3],
 }
 
+crate::shaders::wgsl_mirror!(
+    FrameUniform,
+    "Frame",
+    [clip_from_model, normal_from_model, cull_backfaces]
+);
+
 pub(crate) const NORMAL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 pub(crate) const BARY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Float;
 pub(crate) const ID_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;

@@ -18,6 +18,8 @@ pub(crate) struct VerticesUniform {
     pad: [u32; 3],
 }
 
+crate::shaders::wgsl_mirror!(VerticesUniform, "Vertices", [normal_from_model, count]);
+
 /// Vertices lit per workgroup of the vertex pass.
 const VERTEX_GROUP: u32 = 64;
 /// Workgroups per row of the vertex pass's dispatch (the API's limit per dimension).

@@ -21,6 +21,12 @@ pub(crate) struct MaterialEntry {
     specular_map: [u32; 4],
 }
 
+crate::shaders::wgsl_mirror!(
+    MaterialEntry,
+    "Material",
+    [factor, albedo_map, specular_map]
+);
+
 /// The buffers of one mesh and the labels they were made from.
 pub(crate) struct MeshBuffers {
     pub(crate) positions: wgpu::Buffer,

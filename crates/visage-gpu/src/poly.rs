@@ -39,6 +39,32 @@ pub(crate) struct PolyUniform {
     exact_run_px: u32,
 }
 
+crate::shaders::wgsl_mirror!(
+    PolyUniform,
+    "Poly",
+    [
+        clip_from_model,
+        normal_from_model,
+        region_set,
+        interval,
+        eval_fd,
+        surface_runs,
+        per_light,
+        cubic_set,
+        max_interval,
+        tolerance_lsb,
+        light_sum,
+        exact_px,
+        poly_px,
+        node_cost,
+        interval_cost,
+        plan_px,
+        slope_power,
+        slope_power_whole,
+        exact_run_px
+    ]
+);
+
 /// A node set's code in `shade_poly.wgsl` (`SET_*`).
 fn set_code(set: NodeSet) -> u32 {
     match set {

@@ -14,9 +14,11 @@ use crate::mesh_buffers::MeshBuffers;
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub(crate) struct LightEntry {
     dir: [f32; 4],
-    half: [f32; 4],
+    half_vec: [f32; 4],
     color: [f32; 4],
 }
+
+crate::shaders::wgsl_mirror!(LightEntry, "Light", [dir, half_vec, color]);
 
 /// `Shade` in `common.wgsl`.
 #[repr(C)]
@@ -40,6 +42,29 @@ pub(crate) struct ShadeUniform {
     has_uvs: u32,
 }
 
+crate::shaders::wgsl_mirror!(
+    ShadeUniform,
+    "Shade",
+    [
+        lights,
+        view,
+        background,
+        albedo,
+        ka,
+        kd,
+        ks,
+        shininess,
+        light_count,
+        lobe,
+        int_power,
+        use_maps,
+        width,
+        height,
+        record,
+        has_uvs,
+    ]
+);
+
 impl ShadeUniform {
     /// The frame-constant terms of `scene` at `width × height`.
     pub(crate) fn of(scene: &Scene, lobe: Lobe, width: u32, height: u32, record: bool) -> Self {
@@ -49,7 +74,7 @@ impl ShadeUniform {
         for (entry, l) in lights.iter_mut().zip(&terms.lights) {
             *entry = LightEntry {
                 dir: l.dir.extend(l.l_dot_v).to_array(),
-                half: l.half.extend(0.0).to_array(),
+                half_vec: l.half.extend(0.0).to_array(),
                 color: l.color.extend(0.0).to_array(),
             };
         }

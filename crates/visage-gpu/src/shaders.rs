@@ -43,64 +43,96 @@ pub const ALL: [(&str, &str); 6] = [
     ("shade_poly", SHADE_POLY),
 ];
 
+/// A Rust struct that mirrors a WGSL struct member by member: the same names in the
+/// same order at the same byte offsets (padding fields left out), which the tests check
+/// against naga's layout of the shader.
+#[cfg(test)]
+pub(crate) trait WgslMirror {
+    /// The struct's name in WGSL.
+    const WGSL: &'static str;
+    /// Each member's name and byte offset, in order.
+    fn members() -> Vec<(&'static str, usize)>;
+}
+
+/// Declares `$rust` the mirror of WGSL struct `$wgsl` with members `$field`s (invoked
+/// beside the struct, where its fields are visible).
+macro_rules! wgsl_mirror {
+    ($rust:ty, $wgsl:literal, [$($field:ident),* $(,)?]) => {
+        #[cfg(test)]
+        impl crate::shaders::WgslMirror for $rust {
+            const WGSL: &'static str = $wgsl;
+            fn members() -> Vec<(&'static str, usize)> {
+                vec![$((stringify!($field), std::mem::offset_of!($rust, $field))),*]
+            }
+        }
+    };
+}
+pub(crate) use wgsl_mirror;
+
 #[cfg(test)]
 mod tests {
     use wgpu::naga;
 
-    /// The size naga lays the WGSL struct `name` of `source` out at.
-    fn wgsl_size(source: &str, name: &str) -> u32 {
+    use super::WgslMirror;
+
+    /// The size naga lays WGSL struct `name` of `source` out at, and each member's name
+    /// and offset.
+    fn wgsl_layout(source: &str, name: &str) -> (usize, Vec<(String, usize)>) {
         let module = naga::front::wgsl::parse_str(source).expect("parses");
         let mut layouter = naga::proc::Layouter::default();
         layouter.update(module.to_ctx()).expect("lays out");
-        let (handle, _) = module
+        let (handle, ty) = module
             .types
             .iter()
             .find(|(_, t)| t.name.as_deref() == Some(name))
             .unwrap_or_else(|| panic!("no struct {name}"));
-        layouter[handle].size
+        let naga::TypeInner::Struct { members, .. } = &ty.inner else {
+            panic!("{name} is not a struct");
+        };
+        let members = members
+            .iter()
+            .map(|m| (m.name.clone().unwrap_or_default(), m.offset as usize))
+            .collect();
+        (layouter[handle].size as usize, members)
+    }
+
+    /// `T` has the size and the members (names, order, offsets) of its WGSL struct.
+    fn check<T: WgslMirror>(source: &str) {
+        let (size, wgsl) = wgsl_layout(source, T::WGSL);
+        let rust: Vec<(String, usize)> = T::members()
+            .into_iter()
+            .map(|(n, o)| (n.to_owned(), o))
+            .collect();
+        assert_eq!(wgsl, rust, "{}'s members", T::WGSL);
+        assert_eq!(size, std::mem::size_of::<T>(), "{}'s size", T::WGSL);
     }
 
     #[test]
-    fn the_rust_mirrors_of_the_shaders_structs_have_their_sizes() {
-        use std::mem::size_of;
-        for (source, name, rust) in [
-            (
-                super::GBUFFER,
-                "Frame",
-                size_of::<crate::gbuffer::FrameUniform>(),
-            ),
-            (
-                super::SHADE_EXACT,
-                "Shade",
-                size_of::<crate::shade::ShadeUniform>(),
-            ),
-            (
-                super::SHADE_EXACT,
-                "Light",
-                size_of::<crate::shade::LightEntry>(),
-            ),
-            (
-                super::SHADE_EXACT,
-                "Material",
-                size_of::<crate::mesh_buffers::MaterialEntry>(),
-            ),
-            (
-                super::SHADE_GOURAUD,
-                "Vertices",
-                size_of::<crate::gouraud::VerticesUniform>(),
-            ),
-            (
-                super::COMPOSE,
-                "Compose",
-                size_of::<crate::compose::ComposeUniform>(),
-            ),
-            (
-                super::SHADE_POLY,
-                "Poly",
-                size_of::<crate::poly::PolyUniform>(),
-            ),
-        ] {
-            assert_eq!(wgsl_size(source, name) as usize, rust, "{name}");
+    fn the_rust_mirrors_of_the_shaders_structs_have_their_layouts() {
+        check::<crate::gbuffer::FrameUniform>(super::GBUFFER);
+        check::<crate::shade::ShadeUniform>(super::SHADE_EXACT);
+        check::<crate::shade::LightEntry>(super::SHADE_EXACT);
+        check::<crate::mesh_buffers::MaterialEntry>(super::SHADE_EXACT);
+        check::<crate::gouraud::VerticesUniform>(super::SHADE_GOURAUD);
+        check::<crate::compose::ComposeUniform>(super::COMPOSE);
+        check::<crate::poly::PolyUniform>(super::SHADE_POLY);
+    }
+
+    #[test]
+    fn a_member_out_of_place_is_seen() {
+        // A Light whose Rust mirror swapped two members: same size, other offsets.
+        struct Swapped;
+        impl WgslMirror for Swapped {
+            const WGSL: &'static str = "Light";
+            fn members() -> Vec<(&'static str, usize)> {
+                vec![("dir", 0), ("color", 16), ("half_vec", 32)]
+            }
         }
+        let (_, wgsl) = wgsl_layout(super::SHADE_EXACT, "Light");
+        let swapped: Vec<(String, usize)> = Swapped::members()
+            .into_iter()
+            .map(|(n, o)| (n.to_owned(), o))
+            .collect();
+        assert_ne!(wgsl, swapped);
     }
 }
