@@ -3,7 +3,9 @@
 
 use eframe::egui;
 use egui_plot::{Legend, Line, Plot, PlotPoints, Points, VLine};
-use visage_core::inspect::{PixelInspection, PlannedFill, inspect_pixel, plan_row, row_profile};
+use visage_core::shading::inspect::{
+    PixelInspection, PlannedFill, inspect_pixel, plan_row, row_profile,
+};
 
 use super::render_worker::RenderSet;
 

@@ -13,7 +13,6 @@ pub mod face;
 pub mod frame;
 pub mod frame_metrics;
 pub mod heatmap;
-pub mod inspect;
 pub mod interval;
 pub mod mesh;
 pub mod raster;

@@ -3,11 +3,11 @@
 
 use std::sync::Arc;
 
-use visage_core::inspect::{
-    PlannedFill, PlannedInterval, RowPlan, RowShading, inspect_pixel, plan_row, row_profile,
-};
 use visage_core::mesh::default_face::default_face;
 use visage_core::raster::{NO_TRIANGLE, RunKind, row_runs};
+use visage_core::shading::inspect::{
+    PlannedFill, PlannedInterval, RowPlan, RowShading, inspect_pixel, plan_row, row_profile,
+};
 use visage_core::shading::{AutoCost, DegreePolicy, Eval, NodeSet};
 use visage_core::{Renderer, Scene, Shading, ShadingMode};
 
@@ -490,7 +490,7 @@ fn uncovered_pixels_rows_outside_and_bad_parameters_give_nothing() {
 
 #[test]
 fn plans_from_ids_alone_equal_the_shaders_plans_for_every_fixed_degree_mode() {
-    use visage_core::inspect::plan_ids_row;
+    use visage_core::shading::inspect::plan_ids_row;
     let mut scene = face();
     let labels = visage_core::regions::default_face_regions(&scene.mesh)
         .map(|(l, _)| l.into_ids())

@@ -6,8 +6,8 @@ use std::sync::Arc;
 
 use visage_core::frame_metrics::{error_stats, error_stats_by_region};
 use visage_core::heatmap::{HeatmapScale, heatmap};
-use visage_core::inspect::{self, PlannedFill, plan_ids_row};
 use visage_core::raster::{NO_TRIANGLE, RowIds, RunKind};
+use visage_core::shading::inspect::{self, PlannedFill, plan_ids_row};
 use visage_core::shading::{AutoCost, DegreePolicy, Eval, NodeSet};
 use visage_core::{Frame, Light, Mesh, Renderer, Scene, Shading, ShadingMode, View, render};
 use visage_gpu::{GpuRenderer, GpuView};

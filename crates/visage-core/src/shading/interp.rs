@@ -336,7 +336,7 @@ fn node_intensities(ctx: &ShadeContext<'_>, lights: &[super::LightTerm], s: &mut
 
 /// Exact diffuse and specular intensities per channel (all lights summed) at the
 /// nodes `node_x` of band-relative row `row`: the same node normals and exact kernel
-/// that shade the polynomial modes' nodes, for `crate::inspect`.
+/// that shade the polynomial modes' nodes, for `crate::shading::inspect`.
 pub(crate) fn exact_nodes(
     ctx: &ShadeContext<'_>,
     done: &BandDone<'_>,

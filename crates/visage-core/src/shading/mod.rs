@@ -10,10 +10,11 @@ mod counters;
 mod exact;
 pub mod fastmath;
 mod gouraud;
-pub(crate) mod interp;
+pub mod inspect;
+mod interp;
 mod nodes;
-pub(crate) mod plan;
-pub(crate) mod planner;
+mod plan;
+mod planner;
 
 use std::fmt;
 use std::str::FromStr;

@@ -1,6 +1,6 @@
 //! A row's shading plan: its runs, which of them are shaded directly, and the
 //! intervals and node positions of the others. Planners (`planner`, `auto`) write
-//! plans; the executor (`interp`) and the inspector (`crate::inspect`) read them.
+//! plans; the executor (`interp`) and the inspector (`crate::shading::inspect`) read them.
 
 use serde::Serialize;
 

@@ -4,7 +4,7 @@
 //! decides which are too short for nodes, and cuts the others into intervals: at the
 //! mode's fixed length and degree (the paper's modes and the datapath's powers of
 //! two), or error-bounded by `adaptive-auto` (`super::auto`). The shader and
-//! `crate::inspect` both plan rows here, so the inspector shows the shaded plan.
+//! `crate::shading::inspect` both plan rows here, so the inspector shows the shaded plan.
 
 use super::auto;
 use super::plan::{RowPlan, RowPlanKind};

@@ -17,15 +17,15 @@
 
 use serde::Serialize;
 
+use super::interp;
+use super::plan::{RowPlan as ShaderPlan, RowPlanKind};
+use super::planner;
+use super::{ShadeContext, Shading, ShadingMode};
 use crate::datapath::{IntervalRun, simulate_interval};
 use crate::frame::Frame;
 use crate::interval::horner;
 use crate::raster::{BandDone, GRows, NO_TRIANGLE, Raster, RowIds, RunKind, row_runs};
 use crate::scene::Scene;
-use crate::shading::interp;
-use crate::shading::plan::{RowPlan as ShaderPlan, RowPlanKind};
-use crate::shading::planner;
-use crate::shading::{ShadeContext, Shading, ShadingMode};
 
 /// How the pixels of a planned row are produced.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -50,7 +50,7 @@ pub enum RowShading {
 }
 
 /// How one planned interval's pixels are produced: the shader's own [`Fill`].
-pub use crate::shading::Fill as PlannedFill;
+pub use super::Fill as PlannedFill;
 
 /// One interval of a row: pixels `start ..= end` (t = 0 at `start`, t = 1 at `end`).
 ///
