@@ -16,6 +16,7 @@ pub mod heatmap;
 pub mod interval;
 pub mod mesh;
 pub mod raster;
+pub mod region;
 pub mod regions;
 pub mod registration;
 pub mod render;

@@ -1,6 +1,8 @@
-//! The core's module graph: the hardware model (`datapath`) and the shared interval
-//! vocabulary (`interval`) must not use the shading modes, so `shading → datapath →
-//! interval` has no cycle. Read from the sources, as a compiler would not object.
+//! The core's module graph: the rendering layer does not use the face layer (until
+//! they are crates of their own), and the hardware model (`datapath`) and the shared
+//! interval vocabulary (`interval`) must not use the shading modes, so `shading →
+//! datapath → interval` has no cycle. Read from the sources, as a compiler would not
+//! object.
 
 use std::path::{Path, PathBuf};
 
@@ -65,4 +67,58 @@ fn the_check_sees_a_use_of_shading() {
     let shading = sources(&src().join("shading"));
     let found = |module: &str| shading.iter().any(|f| !uses_of(f, module).is_empty());
     assert!(found("datapath") && found("interval"));
+}
+
+/// The core's rendering layer: what a renderer of any mesh needs.
+fn render_layer() -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = ["mesh", "raster", "shading", "datapath"]
+        .iter()
+        .flat_map(|d| sources(&src().join(d)))
+        .collect();
+    for file in [
+        "scene.rs",
+        "render.rs",
+        "interval.rs",
+        "frame.rs",
+        "frame_metrics.rs",
+        "heatmap.rs",
+        "color.rs",
+        "bitmap_font.rs",
+        "region.rs",
+    ] {
+        files.push(src().join(file));
+    }
+    files
+}
+
+/// The modules that understand and edit a face.
+const FACE_LAYER: [&str; 7] = [
+    "regions",
+    "face",
+    "anthropometry",
+    "sculpt",
+    "session",
+    "scan_compare",
+    "registration",
+];
+
+#[test]
+fn the_rendering_layer_does_not_use_the_face_layer() {
+    let files = render_layer();
+    assert!(files.len() >= 40, "the rendering layer's sources are found");
+    let offending: Vec<String> = files
+        .iter()
+        .flat_map(|f| FACE_LAYER.iter().flat_map(move |m| uses_of(f, m)))
+        .collect();
+    assert!(
+        offending.is_empty(),
+        "the renderer reaches into the face layer: {offending:#?}"
+    );
+}
+
+#[test]
+fn the_layer_check_sees_a_use_of_the_face_layer() {
+    // The face layer's own sources name each other, which the same scan must find.
+    let sculpt = sources(&src().join("sculpt"));
+    assert!(sculpt.iter().any(|f| !uses_of(f, "regions").is_empty()));
 }

@@ -26,7 +26,7 @@ pub fn file_vertex_order() -> &'static [u32] {
     static ORDER: OnceLock<Vec<u32>> = OnceLock::new();
     ORDER.get_or_init(|| {
         let mesh = default_face();
-        let index = crate::regions::VertexIndex::new(&mesh.positions);
+        let index = super::VertexIndex::new(&mesh.positions);
         obj_file_positions(DEFAULT_FACE_OBJ)
             .into_iter()
             .map(|p| index.nearest(p).map_or(u32::MAX, |(v, _)| v as u32))

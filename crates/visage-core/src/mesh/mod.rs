@@ -15,6 +15,7 @@ mod obj_parse;
 mod texture;
 mod units;
 mod validate;
+mod vertex_index;
 mod volume;
 
 pub mod default_face;
@@ -31,6 +32,7 @@ pub use error::{MeshError, MeshErrorKind};
 pub use normals::{angle_weighted_normal, angle_weighted_normals};
 pub use texture::Texture;
 pub use units::guess_unit_mm;
+pub use vertex_index::VertexIndex;
 pub use volume::prism_volume_mm3;
 
 /// A surface's texture maps; each is optional and sampled per pixel in every mode.

@@ -3,8 +3,8 @@
 use serde::{Deserialize, Serialize};
 
 use super::segment::SymmetryPlane;
-use super::topology::VertexIndex;
 use super::{Labels, Region, Topology};
+use crate::mesh::VertexIndex;
 
 /// How a paint radius is measured.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]

@@ -9,10 +9,10 @@ use glam::Vec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::topology::VertexIndex;
 use super::{Labels, MeshContext, Region, Topology};
 use crate::anthropometry::LandmarkId;
 use crate::face::{Constraint, FitError, FitOptions, FitQuality, Template, understand};
+use crate::mesh::VertexIndex;
 
 /// The landmarks every label file carries.
 pub const REQUIRED_LANDMARKS: [&str; 7] = [

@@ -298,7 +298,7 @@ impl DegreePolicy {
             let (region, degree) = part.split_once('=').ok_or_else(|| {
                 format!("degree override '{part}' must be REGION=DEGREE, e.g. nose=2")
             })?;
-            let region = crate::regions::Region::parse(region).ok_or_else(|| {
+            let region = crate::region::Region::parse(region).ok_or_else(|| {
                 format!(
                     "unknown region '{}' (expected outside, nose, forehead, eyes, cheeks, lips, chin, jaw or 0–7)",
                     region.trim()
