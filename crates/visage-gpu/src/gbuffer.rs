@@ -220,6 +220,8 @@ impl GBufferPass {
     }
 
     /// Records the pass drawing `mesh` for `scene` into `targets`.
+    // Device, queue, encoder and timestamps are what a pass context will carry.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn record(
         &self,
         device: &wgpu::Device,

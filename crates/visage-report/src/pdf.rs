@@ -116,6 +116,9 @@ fn rect_path(x: f32, y: f32, w: f32, h: f32) -> Option<krilla::geom::Path> {
 
 impl Pen<'_, '_> {
     /// `text` with its baseline at `y`.
+    // A text run's place, size, weight, ink and alignment, as each of the layout's 33
+    // calls gives them.
+    #[allow(clippy::too_many_arguments)]
     fn text(
         &mut self,
         x: f32,
