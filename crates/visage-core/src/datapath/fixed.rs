@@ -138,7 +138,7 @@ impl Tally {
 
 /// The operations the shift-and-add units are wired from, so one description of a
 /// unit both computes it ([`Alu`], raw values) and writes its Verilog
-/// (`crate::rtl`, wire names).
+/// (the `visage-rtl` crate, wire names).
 pub trait ShiftAdd {
     /// A value: a raw number, or the wire that carries it.
     type V: Copy;

@@ -672,7 +672,7 @@ pub fn reference_phong(n: [f64; 3], lights: &[PhongLight], shininess: f64) -> [f
 }
 
 /// The unit's error against [`reference_phong`] over a set of normals, measured as the
-/// polynomial units' (`metrics`): NMSE `Σ(x − r)²/Σr²` and the largest error in 8-bit
+/// polynomial units' (`frame_metrics`): NMSE `Σ(x − r)²/Σr²` and the largest error in 8-bit
 /// LSB (`255·|x − r|`), diffuse and specular apart.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct PhongError {
