@@ -10,7 +10,7 @@ use eframe::egui;
 use egui_kittest::Harness;
 use glam::Vec3;
 use visage::app::{Edit, Settings, VisageApp};
-use visage_core::sculpt::{Brush, FacePoint, ProcedureKind, Tool};
+use visage_face::sculpt::{Brush, FacePoint, ProcedureKind, Tool};
 
 fn settle(h: &mut Harness<'_, VisageApp>) {
     let start = Instant::now();

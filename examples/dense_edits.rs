@@ -9,7 +9,7 @@ use std::time::Instant;
 use anyhow::Context;
 use glam::Vec3;
 use visage::app::{Document, Edit, Steps};
-use visage_core::sculpt::{Brush, FacePoint, ProcedureKind, Tool};
+use visage_face::sculpt::{Brush, FacePoint, ProcedureKind, Tool};
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);

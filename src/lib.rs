@@ -1,3 +1,3 @@
-//! Visage: the desktop app over `visage-core` (the command line lives in the binary).
+//! Visage: the desktop app over `visage-render` and `visage-face` (the command line lives in the binary).
 
 pub mod app;

@@ -4,8 +4,8 @@ use eframe::egui;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use visage::app::{Settings, VisageApp};
-use visage_core::ShadingMode;
-use visage_core::sculpt::ProcedureKind;
+use visage_face::sculpt::ProcedureKind;
+use visage_render::ShadingMode;
 
 mod common;
 use common::settle;
@@ -109,7 +109,7 @@ fn a_bad_file_shows_an_error_and_the_app_keeps_running() {
 #[test]
 fn painting_a_region_with_a_click_and_undoing_it_with_ctrl_z() {
     use visage::app::ToolKind;
-    use visage_core::regions::Region;
+    use visage_face::regions::Region;
     let mut h = harness();
     settle(&mut h);
     let before = h.state().doc.sculpt.labels().clone();
@@ -178,7 +178,7 @@ fn a_saved_session_reopens_with_its_procedures_camera_and_shading() {
         h.state_mut()
             .doc
             .measurement
-            .add(visage_core::sculpt::FacePoint {
+            .add(visage_face::sculpt::FacePoint {
                 triangle,
                 weights: glam::Vec3::splat(1.0 / 3.0),
             });
@@ -332,7 +332,7 @@ fn measuring_two_points_gives_a_distance_and_three_an_angle() {
 
 #[test]
 fn dragging_a_mouth_corner_outward_widens_the_lips_and_undoes() {
-    use visage_core::regions::Region;
+    use visage_face::regions::Region;
     let mut h = harness();
     settle(&mut h);
     h.get_by_label("Landmarks").click();
@@ -367,7 +367,7 @@ fn dragging_a_mouth_corner_outward_widens_the_lips_and_undoes() {
 fn inspecting_a_pixel_in_datapath_mode_shows_its_coefficients_and_micro_steps() {
     let mut h = harness();
     settle(&mut h);
-    h.state_mut().settings.shading.eval = visage_core::shading::Eval::Horner;
+    h.state_mut().settings.shading.eval = visage_render::shading::Eval::Horner;
     h.state_mut().set_mode(ShadingMode::Datapath);
     h.get_by_label("Inspect pixel").click();
     settle(&mut h);
@@ -408,12 +408,10 @@ fn opening_runs_in_the_background_and_can_be_cancelled() {
     let dir = tempfile::tempdir().expect("temp dir");
     let path = dir.path().join("face.obj");
     // The default face, written out: a real mesh to open.
-    visage_core::mesh::export::save(&visage_core::mesh::default_face::default_face(), &path)
-        .expect("export");
+    visage_mesh::export::save(&visage_mesh::default_face::default_face(), &path).expect("export");
     // A big sphere (164k vertices) takes long enough to load to press Cancel.
     let big = dir.path().join("big.obj");
-    visage_core::mesh::export::save(&visage_core::mesh::shapes::icosphere(100.0, 7), &big)
-        .expect("export");
+    visage_mesh::export::save(&visage_mesh::shapes::icosphere(100.0, 7), &big).expect("export");
     let mut h = harness();
     settle(&mut h);
     // Cancelled: the face stays, no error.
@@ -459,7 +457,7 @@ fn a_recovery_file_is_offered_at_start_up_and_restores_the_edits() {
             value: 1.5,
         })
         .expect("in range");
-        doc.session(&visage_core::Shading::new(ShadingMode::Quadratic))
+        doc.session(&visage_render::Shading::new(ShadingMode::Quadratic))
             .save(&recovery)
             .expect("saved");
     }
@@ -524,7 +522,7 @@ fn before_after_and_report_exports_are_written() {
     assert!(report["edit"]["volume_change_ml"].as_f64().expect("volume") < 0.0);
     // The anthropometric measurements before and after, with their bands.
     let anthro = report["anthropometry"].as_array().expect("anthropometry");
-    assert_eq!(anthro.len(), visage_core::anthropometry::Measure::ALL.len());
+    assert_eq!(anthro.len(), visage_face::anthropometry::Measure::ALL.len());
     let convexity = anthro
         .iter()
         .find(|m| m["key"] == "facial_convexity")
@@ -554,7 +552,7 @@ fn b_toggles_the_before_after_view_between_the_two_faces() {
         .doc
         .scene
         .camera
-        .set_view(visage_core::View::Left);
+        .set_view(visage_render::View::Left);
     h.state_mut().invalidate();
     h.key_press(egui::Key::B);
     settle(&mut h);
@@ -584,7 +582,7 @@ fn b_toggles_the_before_after_view_between_the_two_faces() {
 
 #[test]
 fn a_paint_drag_is_one_undo_step() {
-    use visage_core::regions::Region;
+    use visage_face::regions::Region;
     let mut h = harness();
     settle(&mut h);
     let before = h.state().doc.sculpt.labels().clone();
@@ -628,8 +626,7 @@ impl egui::DroppedFile for TestFile {
 fn a_dropped_file_opens_in_the_background() {
     let dir = tempfile::tempdir().expect("temp dir");
     let path = dir.path().join("dropped.obj");
-    visage_core::mesh::export::save(&visage_core::mesh::default_face::default_face(), &path)
-        .expect("export");
+    visage_mesh::export::save(&visage_mesh::default_face::default_face(), &path).expect("export");
     let mut h = harness();
     settle(&mut h);
     h.input_mut()
@@ -643,7 +640,7 @@ fn a_dropped_file_opens_in_the_background() {
 #[test]
 fn fill_relabels_the_clicked_patch_and_hidden_regions_lose_their_tint() {
     use visage::app::ViewKind;
-    use visage_core::regions::Region;
+    use visage_face::regions::Region;
     let mut h = harness();
     h.state_mut().settings.view = ViewKind::Regions;
     settle(&mut h);
@@ -703,8 +700,7 @@ fn unsaved_edits_are_kept_at_exit_for_the_next_start() {
 fn ctrl_o_asks_for_a_path_and_opens_it_and_exports_go_through_the_same_window() {
     let dir = tempfile::tempdir().expect("temp dir");
     let mesh = dir.path().join("typed.obj");
-    visage_core::mesh::export::save(&visage_core::mesh::default_face::default_face(), &mesh)
-        .expect("export");
+    visage_mesh::export::save(&visage_mesh::default_face::default_face(), &mesh).expect("export");
     let mut h = harness();
     settle(&mut h);
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::O);
@@ -949,8 +945,7 @@ fn a_right_drag_pans_so_the_surface_follows_the_cursor() {
 /// and the file it came from.
 fn dense_harness(dir: &tempfile::TempDir) -> (Harness<'static, VisageApp>, std::path::PathBuf) {
     let path = dir.path().join("dense.obj");
-    visage_core::mesh::export::save(&visage_core::mesh::shapes::dense_face(2), &path)
-        .expect("export");
+    visage_mesh::export::save(&visage_mesh::shapes::dense_face(2), &path).expect("export");
     let mut h = harness();
     settle(&mut h);
     h.state_mut().open(path.clone());
@@ -962,7 +957,7 @@ fn dense_harness(dir: &tempfile::TempDir) -> (Harness<'static, VisageApp>, std::
 #[test]
 fn edits_of_a_dense_face_run_off_the_ui_thread_in_order_and_equal_the_synchronous_ones() {
     use visage::app::{Document, Edit, Steps};
-    use visage_core::sculpt::{Brush, FacePoint, Tool};
+    use visage_face::sculpt::{Brush, FacePoint, Tool};
     let dir = tempfile::tempdir().expect("temp dir");
     let (mut h, path) = dense_harness(&dir);
     let (mut reference, _) = Document::open(&path, &Steps::unobserved()).expect("opens");
@@ -1065,8 +1060,8 @@ fn edits_of_a_dense_face_run_off_the_ui_thread_in_order_and_equal_the_synchronou
 }
 
 /// The anthropometric landmark `label` as the app shows it on the original face.
-fn anthro(h: &Harness<'_, VisageApp>, label: &str) -> visage_core::anthropometry::Located {
-    let id = visage_core::anthropometry::LandmarkId::from_label(label).expect("a label");
+fn anthro(h: &Harness<'_, VisageApp>, label: &str) -> visage_face::anthropometry::Located {
+    let id = visage_face::anthropometry::LandmarkId::from_label(label).expect("a label");
     h.state()
         .doc
         .anthro_before()
@@ -1080,7 +1075,7 @@ fn anthro(h: &Harness<'_, VisageApp>, label: &str) -> visage_core::anthropometry
 #[test]
 fn l_shows_the_anthropometric_landmarks_and_a_dragged_one_is_placed_as_one_undo_step() {
     use visage::app::{LandmarkSet, ToolKind};
-    use visage_core::anthropometry::{Measure, Status};
+    use visage_face::anthropometry::{Measure, Status};
     let mut h = harness();
     settle(&mut h);
     assert!(!h.state().settings.show_anthro);
@@ -1106,7 +1101,7 @@ fn l_shows_the_anthropometric_landmarks_and_a_dragged_one_is_placed_as_one_undo_
         .doc
         .scene
         .camera
-        .set_view(visage_core::View::Left);
+        .set_view(visage_render::View::Left);
     h.state_mut().invalidate();
     settle(&mut h);
     let profile = h.state().anthro_on_screen();
@@ -1118,7 +1113,7 @@ fn l_shows_the_anthropometric_landmarks_and_a_dragged_one_is_placed_as_one_undo_
         .doc
         .scene
         .camera
-        .set_view(visage_core::View::Front);
+        .set_view(visage_render::View::Front);
     h.state_mut().invalidate();
     settle(&mut h);
     let located = anthro(&h, "prn");
@@ -1167,7 +1162,7 @@ fn l_shows_the_anthropometric_landmarks_and_a_dragged_one_is_placed_as_one_undo_
 
 #[test]
 fn the_measurement_window_lists_each_measure_before_and_after_an_edit() {
-    use visage_core::anthropometry::Measure;
+    use visage_face::anthropometry::Measure;
     let mut h = harness();
     settle(&mut h);
     h.key_press(egui::Key::N);
@@ -1220,8 +1215,8 @@ fn the_measurement_window_lists_each_measure_before_and_after_an_edit() {
 #[test]
 fn the_asymmetry_view_maps_a_one_sided_edit_with_the_range_set_in_the_window() {
     use visage::app::{Edit, ViewKind};
-    use visage_core::regions::Region;
-    use visage_core::sculpt::{Brush, FacePoint, Tool};
+    use visage_face::regions::Region;
+    use visage_face::sculpt::{Brush, FacePoint, Tool};
     let mut h = harness();
     settle(&mut h);
     // Inflate the left cheek only.
@@ -1262,7 +1257,7 @@ fn the_asymmetry_view_maps_a_one_sided_edit_with_the_range_set_in_the_window() {
     let wide = h.state_mut().screenshot(240, 200);
     assert!(wide.as_raw() != image.as_raw(), "the map is not the image");
     // The legend along the bottom: red at its right end, blue at its left.
-    let legend_y = 200 - visage_core::sculpt::DISPLACEMENT_LEGEND_PX + 8;
+    let legend_y = 200 - visage_face::sculpt::DISPLACEMENT_LEGEND_PX + 8;
     let [r, _, b] = wide.get_pixel(240 - 240 / 8 - 3, legend_y).0.map(i32::from);
     assert!(r > b + 60, "red end {r} {b}");
     let [r, _, b] = wide.get_pixel(240 / 8 + 3, legend_y).0.map(i32::from);
@@ -1303,8 +1298,8 @@ fn the_asymmetry_view_maps_a_one_sided_edit_with_the_range_set_in_the_window() {
 #[test]
 fn a_placed_anthropometric_landmark_is_saved_with_the_session_and_reopens() {
     use visage::app::Edit;
-    use visage_core::anthropometry::{LandmarkId, Status};
-    use visage_core::sculpt::FacePoint;
+    use visage_face::anthropometry::{LandmarkId, Status};
+    use visage_face::sculpt::FacePoint;
     let mut h = harness();
     settle(&mut h);
     let located = anthro(&h, "en_l");
@@ -1361,7 +1356,7 @@ fn compare_with_scan_maps_the_distance_and_tables_it_per_region() {
         .comparison
         .regions
         .iter()
-        .find(|r| r.region == visage_core::regions::Region::Chin)
+        .find(|r| r.region == visage_face::regions::Region::Chin)
         .expect("the chin");
     assert!(
         (3.3..=4.3).contains(&chin.peak_mm),
@@ -1432,8 +1427,7 @@ fn file_export_report_pdf_writes_the_clinical_report_and_says_so() {
 fn opening_a_mesh_the_template_does_not_fit_says_so_in_the_status_bar() {
     let dir = tempfile::tempdir().expect("temp dir");
     let ball = dir.path().join("ball.obj");
-    visage_core::mesh::export::save(&visage_core::mesh::shapes::icosphere(90.0, 4), &ball)
-        .expect("export");
+    visage_mesh::export::save(&visage_mesh::shapes::icosphere(90.0, 4), &ball).expect("export");
     let mut h = harness();
     settle(&mut h);
     assert!(h.state().doc.fit_doubts().is_empty(), "the default face");

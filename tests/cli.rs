@@ -794,7 +794,7 @@ fn heatmaps_are_written_with_a_legend() {
     let h = image::open(dir.path().join("h.png"))
         .expect("heatmap")
         .to_rgb8();
-    assert_eq!(h.dimensions(), (96, 80 + visage_core::heatmap::LEGEND_PX));
+    assert_eq!(h.dimensions(), (96, 80 + visage_render::heatmap::LEGEND_PX));
     let out = visage(
         &[
             "compare",
@@ -1180,10 +1180,10 @@ fn sculpt_applies_procedures_and_writes_mesh_report_csv_session_and_pictures() {
     assert!(chin["volume_change_ml"].as_f64().expect("ml") > 0.0);
     assert_eq!(report["procedures"].as_array().map(Vec::len), Some(2));
     let edited =
-        visage_core::Mesh::load(&dir.path().join("edited.obj")).expect("edited mesh loads");
+        visage_mesh::Mesh::load(&dir.path().join("edited.obj")).expect("edited mesh loads");
     assert_eq!(
         edited.vertex_count(),
-        visage_core::mesh::default_face::default_face().vertex_count()
+        visage_mesh::default_face::default_face().vertex_count()
     );
     let csv = std::fs::read_to_string(dir.path().join("m.csv")).expect("csv");
     assert!(

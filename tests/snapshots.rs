@@ -6,7 +6,7 @@ use eframe::egui;
 use egui_kittest::kittest::Queryable;
 use egui_kittest::{Harness, SnapshotOptions};
 use visage::app::{RendererChoice, Settings, ViewKind, VisageApp};
-use visage_core::ShadingMode;
+use visage_render::ShadingMode;
 
 mod common;
 use common::settle;
@@ -71,14 +71,14 @@ fn datapath_mode_with_a_procedure_in_before_after() {
     });
     settle(&mut h);
     h.state_mut()
-        .set_procedure(visage_core::sculpt::ProcedureKind::Chin, "projection", 6.0);
+        .set_procedure(visage_face::sculpt::ProcedureKind::Chin, "projection", 6.0);
     h.state_mut().set_mode(ShadingMode::Datapath);
     // Three-quarter: the chin and its projection both show.
     h.state_mut()
         .doc
         .scene
         .camera
-        .set_view(visage_core::View::ThreeQuarterLeft);
+        .set_view(visage_render::View::ThreeQuarterLeft);
     h.state_mut().invalidate();
     settle(&mut h);
     h.get_by_label_contains("volume change +");
@@ -141,11 +141,11 @@ fn the_gpu_renderer_draws_the_viewport_on_the_windows_device() {
     settle(&mut h);
     assert!(h.state().gpu_shown(), "the heatmap is drawn on the GPU");
     for app in [h.state_mut(), cpu.state_mut()] {
-        app.set_procedure(visage_core::sculpt::ProcedureKind::Chin, "projection", 6.0);
+        app.set_procedure(visage_face::sculpt::ProcedureKind::Chin, "projection", 6.0);
         app.doc
             .scene
             .camera
-            .set_view(visage_core::View::ThreeQuarterLeft);
+            .set_view(visage_render::View::ThreeQuarterLeft);
         app.invalidate();
     }
     for view in [ViewKind::BeforeAfter, ViewKind::Displacement] {

@@ -6,9 +6,9 @@
 use std::sync::Arc;
 use std::sync::mpsc::{Receiver, Sender, channel};
 
-use visage_core::Mesh;
-use visage_core::anthropometry::{Asymmetry, asymmetry};
-use visage_core::regions::{Labels, MeshContext, SymmetryPlane};
+use visage_face::anthropometry::{Asymmetry, asymmetry};
+use visage_face::regions::{Labels, MeshContext, SymmetryPlane};
+use visage_mesh::Mesh;
 
 use super::document::Document;
 use super::render_worker::panic_message;

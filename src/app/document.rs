@@ -7,19 +7,20 @@ use std::sync::Arc;
 
 use anyhow::Context;
 use glam::Vec3;
-use visage_core::anthropometry::{
+use visage_face::anthropometry::{
     AnthroLandmarks, Change, LandmarkId, compare_measurements, locate,
 };
-use visage_core::face::fit_doubts;
-use visage_core::mesh::default_face::default_face;
-use visage_core::regions::{
+use visage_face::correspondence::fit_doubts;
+use visage_face::regions::{
     LabelEdit, Labels, Landmarks, MeshContext, PaintDistance, Region, regions_of, symmetry_plane,
 };
-use visage_core::sculpt::{
+use visage_face::sculpt::{
     Brush, Command, EditSnapshot, FacePoint, History, Measurement, Procedure, ProcedureKind, Sculpt,
 };
-use visage_core::session::Session;
-use visage_core::{Mesh, Scene, Shading};
+use visage_face::session::Session;
+use visage_mesh::Mesh;
+use visage_mesh::default_face::default_face;
+use visage_render::{Scene, Shading};
 
 use super::loading::Steps;
 

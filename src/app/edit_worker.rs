@@ -7,8 +7,8 @@
 use std::collections::VecDeque;
 use std::sync::mpsc::{Receiver, Sender, TryRecvError, channel};
 
-use visage_core::Scene;
-use visage_core::sculpt::ProcedureKind;
+use visage_face::sculpt::ProcedureKind;
+use visage_render::Scene;
 
 use super::document::{Document, Edit, Editable, Edited};
 use super::render_worker::panic_message;

@@ -5,9 +5,9 @@
 
 use eframe::egui;
 use eframe::egui_wgpu;
-use visage_core::sculpt::{EditSnapshot, displacement_scale_mm};
-use visage_core::{Scene, Shading, ShadingMode};
+use visage_face::sculpt::{EditSnapshot, displacement_scale_mm};
 use visage_gpu::{EditViews, Gpu, GpuRenderer, GpuView, GpuViewFrame};
+use visage_render::{Scene, Shading, ShadingMode};
 
 use super::settings::RendererChoice;
 use super::viewport::ViewKind;
@@ -176,11 +176,11 @@ impl GpuViewport {
     ) {
         let (colour, labels): (ColourMap, [String; 3]) = match (view, &self.last, edit) {
             (ViewKind::Heatmap, Some(f), _) => {
-                let max = visage_core::heatmap::scale_max(
-                    visage_core::heatmap::HeatmapScale::VIEWPORT,
+                let max = visage_render::heatmap::scale_max(
+                    visage_render::heatmap::HeatmapScale::VIEWPORT,
                     f.metrics.overall.max_err_lsb as f32,
                 );
-                let colour: ColourMap = |t| visage_core::heatmap::colour_at(t).0;
+                let colour: ColourMap = |t| visage_render::heatmap::colour_at(t).0;
                 (
                     colour,
                     ["0".into(), "log scale".into(), format!("{max:.1} LSB")],
@@ -189,7 +189,7 @@ impl GpuViewport {
             (ViewKind::Displacement, _, Some(e)) => {
                 let scale = displacement_scale_mm(&e.measurements.signed_mm);
                 // Left to right from −scale (blue) to +scale (red).
-                let colour: ColourMap = |t| visage_core::sculpt::displacement_colour(1.0 - t);
+                let colour: ColourMap = |t| visage_render::heatmap::displacement_colour(1.0 - t);
                 (
                     colour,
                     [
@@ -287,25 +287,25 @@ pub fn gpu_screenshot(
         .map_err(|e| e.to_string())?;
     let mut img = renderer.read_picture().map_err(|e| e.to_string())?;
     match (shot.view, &shot.edit) {
-        (ViewKind::Heatmap, _) if h > 2 * visage_core::heatmap::LEGEND_PX => {
-            let max = visage_core::heatmap::scale_max(
-                visage_core::heatmap::HeatmapScale::VIEWPORT,
+        (ViewKind::Heatmap, _) if h > 2 * visage_render::heatmap::LEGEND_PX => {
+            let max = visage_render::heatmap::scale_max(
+                visage_render::heatmap::HeatmapScale::VIEWPORT,
                 frame.metrics.overall.max_err_lsb as f32,
             );
-            visage_core::heatmap::draw_legend(
+            visage_render::heatmap::draw_legend(
                 &mut img,
-                h - visage_core::heatmap::LEGEND_PX,
+                h - visage_render::heatmap::LEGEND_PX,
                 max,
                 true,
             );
         }
         (ViewKind::Displacement, Some(e))
-            if h > 2 * visage_core::sculpt::DISPLACEMENT_LEGEND_PX =>
+            if h > 2 * visage_face::sculpt::DISPLACEMENT_LEGEND_PX =>
         {
             let scale = displacement_scale_mm(&e.measurements.signed_mm);
-            visage_core::sculpt::draw_displacement_legend(
+            visage_face::sculpt::draw_displacement_legend(
                 &mut img,
-                h - visage_core::sculpt::DISPLACEMENT_LEGEND_PX,
+                h - visage_face::sculpt::DISPLACEMENT_LEGEND_PX,
                 scale,
             );
         }

@@ -3,7 +3,7 @@
 
 use eframe::egui;
 use egui_plot::{Legend, Line, Plot, PlotPoints, Points, VLine};
-use visage_core::shading::inspect::{
+use visage_render::shading::inspect::{
     PixelInspection, PlannedFill, inspect_pixel, plan_row, row_profile,
 };
 
@@ -122,7 +122,7 @@ fn pixel_ui(ui: &mut egui::Ui, p: &PixelInspection) {
         i.end,
         i.width(),
         p.t,
-        visage_core::regions::Region::from_id(i.region).map_or("?", |r| r.name())
+        visage_face::regions::Region::from_id(i.region).map_or("?", |r| r.name())
     ));
     egui::Grid::new("nodes").striped(true).show(ui, |ui| {
         ui.strong("node x");

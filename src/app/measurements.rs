@@ -3,7 +3,7 @@
 //! and the asymmetry map's range.
 
 use eframe::egui;
-use visage_core::anthropometry::{Asymmetry, Change, PairedDifference, Status, paired_differences};
+use visage_face::anthropometry::{Asymmetry, Change, PairedDifference, Status, paired_differences};
 
 use super::VisageApp;
 use super::asymmetry_worker::Measured;

@@ -5,7 +5,7 @@ use eframe::egui;
 use super::VisageApp;
 use super::file_prompt::{self, FileAction};
 use super::viewport::ViewKind;
-use visage_core::View;
+use visage_render::View;
 
 /// File, Edit, View and Help.
 pub fn menu_bar_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
@@ -150,7 +150,7 @@ pub fn menu_bar_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
             }
             if ui.button("Reset").clicked() {
                 let mesh = std::sync::Arc::clone(&app.doc.scene.mesh);
-                app.doc.scene.camera = visage_core::Scene::new(mesh).camera;
+                app.doc.scene.camera = visage_render::Scene::new(mesh).camera;
                 app.settings.view = ViewKind::Image;
                 app.invalidate();
             }

@@ -1,4 +1,4 @@
-//! The desktop app: an eframe/egui front end over `visage-core`. Every picture and
+//! The desktop app: an eframe/egui front end over `visage-render` and `visage-face`. Every picture and
 //! number comes from the core; these modules only lay it out and route input.
 
 mod asymmetry_worker;
@@ -23,7 +23,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use eframe::egui;
-use visage_core::ShadingMode;
+use visage_render::ShadingMode;
 
 pub use document::{Document, Edit};
 pub use gpu_view::wgpu_setup;
@@ -49,7 +49,7 @@ pub struct VisageApp {
     pub status: String,
     show_shortcuts: bool,
     show_about: bool,
-    autosave: visage_core::session::Autosave,
+    autosave: visage_face::session::Autosave,
     /// A file being opened in the background.
     pub loading: Option<Loading>,
     /// A recovery file left by a run that did not exit cleanly, offered at start-up.
@@ -105,9 +105,9 @@ impl VisageApp {
             status,
             show_shortcuts: false,
             show_about: false,
-            autosave: visage_core::session::Autosave::new(
+            autosave: visage_face::session::Autosave::new(
                 std::env::temp_dir().join(format!("visage-{}.recovery.json", std::process::id())),
-                visage_core::session::Autosave::DEFAULT_INTERVAL,
+                visage_face::session::Autosave::DEFAULT_INTERVAL,
                 std::time::Instant::now(),
             ),
             loading: None,
@@ -297,7 +297,7 @@ impl VisageApp {
                     c.face.rms_mm,
                     c.face.peak_mm
                 );
-                self.settings.scan_range_mm = visage_core::scan_compare::distance_scale_mm(c);
+                self.settings.scan_range_mm = visage_face::scan_compare::distance_scale_mm(c);
                 let result = Arc::new(result);
                 self.viewport.set_scan(Some(Arc::clone(&result)));
                 self.scan = Some(result);
@@ -386,7 +386,7 @@ impl VisageApp {
 
     /// A procedure parameter as the slider shows it: the value the queued edits set, or
     /// the face's.
-    pub fn procedure_value(&self, kind: visage_core::sculpt::ProcedureKind, key: &str) -> f32 {
+    pub fn procedure_value(&self, kind: visage_face::sculpt::ProcedureKind, key: &str) -> f32 {
         self.edits
             .pending_value(kind, key)
             .unwrap_or_else(|| self.doc.procedure_value(kind, key))
@@ -411,11 +411,11 @@ impl VisageApp {
     /// it is applied); a value out of range is shown as an error.
     pub fn set_procedure(
         &mut self,
-        kind: visage_core::sculpt::ProcedureKind,
+        kind: visage_face::sculpt::ProcedureKind,
         key: &str,
         value: f32,
     ) {
-        match visage_core::sculpt::Procedure::new(kind).set(key, value) {
+        match visage_face::sculpt::Procedure::new(kind).set(key, value) {
             Ok(()) => self.queue(Edit::Procedure {
                 kind,
                 key: key.to_string(),
@@ -484,7 +484,7 @@ impl VisageApp {
                 (Key::Num7, 7),
             ] {
                 if pressed(KeyboardShortcut::new(Modifiers::NONE, key))
-                    && let Some(region) = visage_core::regions::Region::from_id(id)
+                    && let Some(region) = visage_face::regions::Region::from_id(id)
                 {
                     self.settings.paint_region = region;
                     // Sculpting keeps its tool: the key picks the region its mask keeps.
@@ -814,7 +814,7 @@ impl VisageApp {
     /// so far.
     pub fn export_mesh(&mut self, path: &std::path::Path) {
         self.finish_edits();
-        match visage_core::mesh::export::save(&self.doc.sculpt.edited_mesh(), path) {
+        match visage_mesh::export::save(&self.doc.sculpt.edited_mesh(), path) {
             Ok(()) => self.status = format!("saved {}", path.display()),
             Err(e) => self.error = Some(format!("cannot write {}: {e}", path.display())),
         }
@@ -877,10 +877,10 @@ impl VisageApp {
 /// `spare` as the viewport reuses the last set's. Returns the wall time in ms and the
 /// size drawn (`visage bench --app`).
 pub fn cpu_viewport_frame(
-    scene: &visage_core::Scene,
-    shading: &visage_core::Shading,
+    scene: &visage_render::Scene,
+    shading: &visage_render::Shading,
     pixels: [u32; 2],
-    spare: &mut Vec<visage_core::Renderer>,
+    spare: &mut Vec<visage_render::Renderer>,
 ) -> (f64, [u32; 2]) {
     let [width, height] = viewport::cpu_frame_size(pixels.map(|p| p as f32));
     let started = std::time::Instant::now();

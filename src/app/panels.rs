@@ -2,18 +2,18 @@
 //! right.
 
 use eframe::egui;
-use visage_core::ShadingMode;
-use visage_core::datapath::Div3;
-use visage_core::raster::RunKind;
-use visage_core::regions::Region;
-use visage_core::sculpt::ProcedureKind;
-use visage_core::shading::{Degree, Eval, NodeSet};
+use visage_face::regions::Region;
+use visage_face::sculpt::ProcedureKind;
+use visage_render::ShadingMode;
+use visage_render::datapath::Div3;
+use visage_render::raster::RunKind;
+use visage_render::shading::{Degree, Eval, NodeSet};
 
 use super::settings::LandmarkSet;
 use super::viewport::ViewKind;
 use super::{ToolKind, VisageApp};
-use visage_core::anthropometry::Status;
-use visage_core::sculpt::{Falloff, RegionMask, Tool};
+use visage_face::anthropometry::Status;
+use visage_face::sculpt::{Falloff, RegionMask, Tool};
 
 /// The active tool's settings.
 fn tool_settings_ui(app: &mut VisageApp, ui: &mut egui::Ui) {

@@ -7,15 +7,15 @@ use std::sync::Arc;
 use std::sync::mpsc::{Receiver, Sender, channel};
 
 use image::RgbImage;
-use visage_core::anthropometry::Asymmetry;
-use visage_core::frame_metrics::{error_histogram, error_stats, error_stats_by_region};
-use visage_core::heatmap::{HeatmapScale, heatmap};
-use visage_core::regions::Region;
-use visage_core::sculpt::{
+use visage_face::anthropometry::Asymmetry;
+use visage_face::regions::Region;
+use visage_face::sculpt::{
     DISPLACEMENT_LEGEND_PX, EditSnapshot, displacement_picture, displacement_scale_mm,
     draw_displacement_legend, signed_map_picture,
 };
-use visage_core::{Renderer, Scene, Shading, ShadingMode};
+use visage_render::frame_metrics::{error_histogram, error_stats, error_stats_by_region};
+use visage_render::heatmap::{HeatmapScale, heatmap};
+use visage_render::{Renderer, Scene, Shading, ShadingMode};
 use visage_report::{REPORT_PICTURE_PX, ReportSource, report_pdf};
 
 use super::scan_worker::ScanResult;
@@ -138,7 +138,7 @@ impl RenderSet {
     }
 
     /// The raster both Phong and the mode were shaded from.
-    pub fn raster(&self) -> &visage_core::raster::Raster {
+    pub fn raster(&self) -> &visage_render::raster::Raster {
         &self.phong.raster
     }
 
@@ -258,7 +258,7 @@ pub fn export(request: RenderRequest, export: Export) -> Result<PathBuf, String>
     let img = match (kind, &request.edit) {
         (ExportKind::Pdf(source), _) => return save_pdf(&source, path),
         (ExportKind::BeforeAfter(size), Some(edit)) => {
-            visage_core::sculpt::before_after(edit, size)
+            visage_face::sculpt::before_after(edit, size)
         }
         (ExportKind::BeforeAfter(_), None) => return Err("there is no edit to compare".into()),
         (ExportKind::View, _) => {
@@ -434,7 +434,7 @@ pub fn overlay_lines(set: &RenderSet) -> Vec<String> {
 /// Writes the overlay lines top left and the simulation label top right, scaled to
 /// the picture.
 pub(super) fn burn_in(img: &mut RgbImage, lines: &[String]) {
-    use visage_core::bitmap_font::draw_text_scaled;
+    use visage_render::bitmap_font::draw_text_scaled;
     let scale = (img.height() / 400).max(1);
     let ink = image::Rgb([230, 230, 230]);
     for (k, line) in lines.iter().enumerate() {
@@ -478,7 +478,7 @@ pub fn compose(set: &RenderSet, view: ViewKind, split_at: f32, hidden: [bool; 8]
         ),
         ViewKind::Regions => {
             let mut img = mode.frame.to_srgb8();
-            visage_core::regions::tint(
+            visage_face::regions::tint(
                 &mut img,
                 &mode.frame.triangle,
                 &set.raster().gbuffer.region,
@@ -520,7 +520,7 @@ mod tests {
     use super::*;
 
     fn request(seq: u64, export: Option<Export>) -> RenderRequest {
-        let mesh = std::sync::Arc::new(visage_core::mesh::default_face::default_face());
+        let mesh = std::sync::Arc::new(visage_mesh::default_face::default_face());
         RenderRequest {
             seq,
             scene: Scene::new(mesh),
@@ -543,16 +543,16 @@ mod tests {
     fn a_mode_is_shaded_from_phongs_raster_as_a_fused_render_draws_it() {
         // Recycled renderers that last drew another view of another size.
         let mut old = request(0, None);
-        old.scene.camera.set_view(visage_core::View::Left);
+        old.scene.camera.set_view(visage_render::View::Left);
         old.width = 64;
         let recycled = render_set(old).into_renderers();
         let mut r = request(1, None);
         r.recycled = recycled;
         let scene = r.scene.clone();
         let set = render_set(r);
-        let fused = visage_core::render(&scene, 48, 40, ShadingMode::Cubic);
+        let fused = visage_render::render(&scene, 48, 40, ShadingMode::Cubic);
         assert_eq!(set.mode().frame, fused.frame);
-        let phong = visage_core::render(&scene, 48, 40, ShadingMode::Phong);
+        let phong = visage_render::render(&scene, 48, 40, ShadingMode::Phong);
         assert_eq!(set.phong.frame, phong.frame);
         assert_eq!(set.raster().gbuffer, phong.raster.gbuffer);
         assert!(set.metrics.frame_ms >= set.mode().frame_ms);

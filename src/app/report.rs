@@ -2,7 +2,7 @@
 //! anthropometric measurements before and after it against their bands, and the
 //! measuring tool's read-out, as JSON or CSV.
 
-use visage_core::sculpt::{measure, measurements_csv};
+use visage_face::sculpt::{measure, measurements_csv};
 
 use super::VisageApp;
 

@@ -2,7 +2,7 @@
 //! (mean, RMS, peak, within 1 and 2 mm, volume) and the map's range.
 
 use eframe::egui;
-use visage_core::scan_compare::{RegionDistance, Start, signed_text};
+use visage_face::scan_compare::{RegionDistance, Start, signed_text};
 
 use super::VisageApp;
 use super::viewport::ViewKind;

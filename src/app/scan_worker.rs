@@ -8,13 +8,13 @@ use std::thread::JoinHandle;
 
 use anyhow::Context;
 use glam::Vec3;
-use visage_core::Mesh;
-use visage_core::anthropometry::{AnthroLandmarks, locate};
-use visage_core::regions::{Labels, MeshContext, SymmetryPlane};
-use visage_core::scan_compare::{
+use visage_face::anthropometry::{AnthroLandmarks, locate};
+use visage_face::regions::{Labels, MeshContext, SymmetryPlane};
+use visage_face::scan_compare::{
     Face, MaskPart, RegisterOptions, ScanComparison, ScanRegistration, compare_surfaces,
     mask_vertices, register_scan,
 };
+use visage_mesh::Mesh;
 
 use super::document::Document;
 use super::render_worker::panic_message;

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
-use visage_core::{Shading, ShadingMode};
+use visage_render::{Shading, ShadingMode};
 
 use super::ViewKind;
 
@@ -115,7 +115,7 @@ pub struct Settings {
     /// The active tool.
     pub tool: ToolKind,
     /// The region the paint tool paints.
-    pub paint_region: visage_core::regions::Region,
+    pub paint_region: visage_face::regions::Region,
     /// Brush radius, mm.
     pub brush_radius_mm: f32,
     /// Paint the mirror image too.
@@ -123,7 +123,7 @@ pub struct Settings {
     /// A click fills the connected patch instead of painting a disc.
     pub paint_fill: bool,
     /// The sculpt brush.
-    pub brush: visage_core::sculpt::Brush,
+    pub brush: visage_face::sculpt::Brush,
     /// Regions the region view leaves untinted, by id.
     pub hidden_regions: [bool; 8],
     /// Screenshot size (`None`: the viewport's own).
@@ -172,14 +172,14 @@ impl Default for Settings {
             split: 0.5,
             recent: Vec::new(),
             tool: ToolKind::Orbit,
-            paint_region: visage_core::regions::Region::Nose,
+            paint_region: visage_face::regions::Region::Nose,
             brush_radius_mm: 8.0,
             mirror: true,
             paint_fill: false,
-            brush: visage_core::sculpt::Brush {
+            brush: visage_face::sculpt::Brush {
                 strength: 0.3,
                 mirror: true,
-                ..visage_core::sculpt::Brush::new(visage_core::sculpt::Tool::Inflate)
+                ..visage_face::sculpt::Brush::new(visage_face::sculpt::Tool::Inflate)
             },
             hidden_regions: [false; 8],
             export_size: None,

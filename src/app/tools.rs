@@ -4,9 +4,9 @@
 
 use eframe::egui;
 use glam::Vec3;
-use visage_core::Scene;
-use visage_core::anthropometry::{AnthroLandmarks, LandmarkId, Status};
-use visage_core::sculpt::{FacePoint, Tool};
+use visage_face::anthropometry::{AnthroLandmarks, LandmarkId, Status};
+use visage_face::sculpt::{FacePoint, Tool};
+use visage_render::Scene;
 
 use super::render_worker::RenderSet;
 use super::settings::LandmarkSet;

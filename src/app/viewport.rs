@@ -7,10 +7,10 @@ use std::sync::Arc;
 use eframe::egui;
 use image::RgbImage;
 use serde::{Deserialize, Serialize};
-use visage_core::Renderer;
-use visage_core::anthropometry::{AnthroLandmarks, Asymmetry};
-use visage_core::regions::Region;
-use visage_core::sculpt::EditSnapshot;
+use visage_face::anthropometry::{AnthroLandmarks, Asymmetry};
+use visage_face::regions::Region;
+use visage_face::sculpt::EditSnapshot;
+use visage_render::Renderer;
 
 use super::gpu_view::{Drawn, GpuViewport, gpu_screenshot};
 use super::render_worker::{

@@ -11,15 +11,15 @@ use std::sync::Arc;
 use anyhow::Context;
 use clap::Args;
 use serde::Serialize;
-use visage_core::anthropometry::{
+use visage_face::anthropometry::{
     AnthroLandmarks, Asymmetry, Change, LandmarkFormat, LandmarkId, PairedDifference, asymmetry,
     compare_measurements, landmark_picture, locate, paired_differences, profile_measures_picture,
     read_landmarks, write_landmarks,
 };
-use visage_core::mesh::Mesh;
-use visage_core::regions::{MeshContext, segment};
-use visage_core::sculpt::Sculpt;
-use visage_core::session::Session;
+use visage_face::regions::{MeshContext, segment};
+use visage_face::sculpt::Sculpt;
+use visage_face::session::Session;
+use visage_mesh::Mesh;
 use visage_report::{REPORT_PICTURE_PX, ReportSource, report_pdf, today_utc};
 
 use super::scene_args::SceneArgs;
@@ -251,7 +251,7 @@ fn face(args: &AnalyzeArgs) -> anyhow::Result<(Sculpt, bool)> {
     let session = Session::load(path)?;
     let mesh = match &session.mesh_path {
         Some(mesh) => Mesh::load(Path::new(mesh))?,
-        None => visage_core::mesh::default_face::default_face(),
+        None => visage_mesh::default_face::default_face(),
     };
     Ok((session.restore(path, Arc::new(mesh))?, true))
 }

@@ -12,11 +12,11 @@ use clap::Args;
 use glam::Vec3;
 use image::{Rgb, RgbImage};
 use serde::Serialize;
-use visage_core::bitmap_font::draw_text;
-use visage_core::mesh::subdivide::{loop_subdivide, subdivide_vertex_data};
-use visage_core::raster::RunKind;
-use visage_core::shading::AutoCost;
-use visage_core::{Light, Lighting, Scene, ShadingMode};
+use visage_mesh::subdivide::{loop_subdivide, subdivide_vertex_data};
+use visage_render::bitmap_font::draw_text;
+use visage_render::raster::RunKind;
+use visage_render::shading::AutoCost;
+use visage_render::{Light, Lighting, Scene, ShadingMode};
 
 use super::compare::{ModeRow, measure};
 use super::scene_args::{SceneArgs, parse_size};

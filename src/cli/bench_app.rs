@@ -6,8 +6,8 @@
 use std::fmt::Write as _;
 
 use serde::Serialize;
-use visage_core::{Scene, ShadingMode};
 use visage_gpu::{GpuRenderer, GpuView};
+use visage_render::{Scene, ShadingMode};
 
 use super::render::median;
 use super::shading_args::ShadingArgs;

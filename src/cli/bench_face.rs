@@ -1,7 +1,7 @@
 //! `visage bench --landmarks` and `--registration`: face understanding measured on faces
 //! with known truth. The landmark table gives each benchmark face's error per landmark
 //! (MediaPipe's canonical face from `../shared`, the synthetic faces of
-//! `visage_core::face::synthetic`, and any face given with its landmark file); the
+//! `visage_face::correspondence::synthetic`, and any face given with its landmark file); the
 //! registration table recovers known motions of edited faces.
 
 use std::fmt::Write as _;
@@ -9,13 +9,13 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use serde::Serialize;
-use visage_core::face::synthetic::{
+use visage_face::correspondence::synthetic::{
     CLOSE, LandmarkErrors, MEDIUM, RECIPES, TrueFace, benchmark_faces, landmark_errors,
     mediapipe_face,
 };
-use visage_core::mesh::Mesh;
-use visage_core::regions::MeshContext;
-use visage_core::scan_compare::{PoseCase, recover_pose};
+use visage_face::regions::MeshContext;
+use visage_face::scan_compare::{PoseCase, recover_pose};
+use visage_mesh::Mesh;
 
 use super::analyze::read_landmark_file;
 
@@ -175,11 +175,11 @@ pub fn registration_bench(assets: &Path) -> anyhow::Result<Vec<RegistrationCase>
     let mut faces: Vec<(String, Mesh)> = vec![
         (
             "default face".into(),
-            visage_core::mesh::default_face::default_face(),
+            visage_mesh::default_face::default_face(),
         ),
         (
             "default face, subdivided".into(),
-            visage_core::mesh::shapes::dense_face(1),
+            visage_mesh::shapes::dense_face(1),
         ),
     ];
     for (name, file) in [

@@ -4,9 +4,9 @@
 use std::fmt::Write as _;
 
 use serde::Serialize;
-use visage_core::frame_metrics::error_stats;
-use visage_core::{Renderer, Scene, ShadingMode};
 use visage_gpu::GpuRenderer;
+use visage_render::frame_metrics::error_stats;
+use visage_render::{Renderer, Scene, ShadingMode};
 
 use super::render::median;
 use super::shading_args::ShadingArgs;

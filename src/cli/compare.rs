@@ -7,11 +7,11 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Args;
 use serde::Serialize;
-use visage_core::datapath::FrameReport;
-use visage_core::frame_metrics::{ErrorStats, error_stats, error_stats_by_region};
-use visage_core::raster::mean_run_px;
-use visage_core::regions::Region;
-use visage_core::{Renderer, Scene, Shading, ShadingMode};
+use visage_face::regions::Region;
+use visage_render::datapath::FrameReport;
+use visage_render::frame_metrics::{ErrorStats, error_stats, error_stats_by_region};
+use visage_render::raster::mean_run_px;
+use visage_render::{Renderer, Scene, Shading, ShadingMode};
 
 use super::render::median;
 use super::scene_args::SceneArgs;
@@ -147,7 +147,7 @@ pub fn measure(
     args: &ShadingArgs,
     modes: &[ShadingMode],
     repeat: u32,
-    heatmaps: Option<(&std::path::Path, visage_core::heatmap::HeatmapScale)>,
+    heatmaps: Option<(&std::path::Path, visage_render::heatmap::HeatmapScale)>,
     sweep: bool,
 ) -> anyhow::Result<Report> {
     let (w, h) = size;
@@ -168,9 +168,9 @@ pub fn measure(
     for &mode in modes {
         let shading = recording(mode)?;
         if mode == ShadingMode::Datapath && sweep {
-            for div3 in visage_core::datapath::Div3::ALL {
+            for div3 in visage_render::datapath::Div3::ALL {
                 for in_bits in [8, 12, 16] {
-                    let datapath = visage_core::datapath::Config {
+                    let datapath = visage_render::datapath::Config {
                         div3,
                         in_bits,
                         frac_bits: in_bits + 4,
@@ -214,7 +214,7 @@ pub fn measure(
                 datapath_float: true,
                 ..shading.clone()
             };
-            let reference_float = visage_core::render(scene, w, h, float);
+            let reference_float = visage_render::render(scene, w, h, float);
             let vs_float = error_stats(&renderer.frame, &reference_float.frame);
             let d = &shading.datapath;
             Some(DatapathRow {
@@ -239,7 +239,7 @@ pub fn measure(
         };
         if let Some((dir, scale)) = heatmaps {
             let path = dir.join(format!("{}.png", label.replace([' ', '='], "-")));
-            visage_core::heatmap::heatmap(&renderer.frame, &reference.frame, scale)
+            visage_render::heatmap::heatmap(&renderer.frame, &reference.frame, scale)
                 .save_with_format(&path, image::ImageFormat::Png)
                 .with_context(|| format!("cannot write {}", path.display()))?;
         }

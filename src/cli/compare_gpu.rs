@@ -5,10 +5,10 @@ use std::fmt::Write as _;
 
 use anyhow::Context;
 use serde::Serialize;
-use visage_core::frame_metrics::{error_stats, error_stats_by_region};
-use visage_core::heatmap::HeatmapScale;
-use visage_core::{Renderer, Scene, Shading, ShadingMode};
 use visage_gpu::GpuRenderer;
+use visage_render::frame_metrics::{error_stats, error_stats_by_region};
+use visage_render::heatmap::HeatmapScale;
+use visage_render::{Renderer, Scene, Shading, ShadingMode};
 
 use super::compare::RegionRow;
 use super::render::median;
@@ -85,7 +85,7 @@ pub fn measure(
             eprintln!("note: the GPU renderer does not draw {mode}; its row is the CPU's");
             if let Some((dir, scale)) = heatmaps {
                 let path = dir.join(format!("{mode}.png"));
-                visage_core::heatmap::heatmap(&cpu.frame, &cpu_reference.frame, scale)
+                visage_render::heatmap::heatmap(&cpu.frame, &cpu_reference.frame, scale)
                     .save_with_format(&path, image::ImageFormat::Png)
                     .with_context(|| format!("cannot write {}", path.display()))?;
             }

@@ -10,17 +10,17 @@ use std::sync::Arc;
 use anyhow::{Context, bail};
 use clap::Args;
 use serde::Serialize;
-use visage_core::anthropometry::{AnthroLandmarks, locate};
-use visage_core::mesh::Mesh;
-use visage_core::mesh::default_face::default_face;
-use visage_core::regions::{MeshContext, Segmentation, segment};
-use visage_core::scan_compare::{
+use visage_face::anthropometry::{AnthroLandmarks, locate};
+use visage_face::regions::{MeshContext, Segmentation, segment};
+use visage_face::scan_compare::{
     Face, MaskPart, RegionDistance, RegisterOptions, ScanComparison, ScanRegistration, Start,
     compare_surfaces, distance_picture, distance_scale_mm, mask_vertices, per_vertex_csv,
     register_scan, signed_text,
 };
-use visage_core::session::Session;
-use visage_core::{Scene, View};
+use visage_face::session::Session;
+use visage_mesh::Mesh;
+use visage_mesh::default_face::default_face;
+use visage_render::{Scene, View};
 
 /// Arguments of `visage compare-scans`.
 #[derive(Debug, Args)]

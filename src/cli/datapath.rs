@@ -7,8 +7,8 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Args;
 use serde::Serialize;
-use visage_core::datapath::{Bk, IntervalRun, Mx1, Mx2, simulate_interval, write_vcd};
-use visage_core::shading::{Eval, NodeSet};
+use visage_render::datapath::{Bk, IntervalRun, Mx1, Mx2, simulate_interval, write_vcd};
+use visage_render::shading::{Eval, NodeSet};
 
 use super::datapath_args::DatapathArgs;
 
@@ -76,7 +76,7 @@ struct Report<'a> {
     pixels: Vec<serde_json::Value>,
     cycles: u64,
     div3: serde_json::Value,
-    steps: &'a [visage_core::datapath::MicroStep],
+    steps: &'a [visage_render::datapath::MicroStep],
     operations: serde_json::Value,
 }
 
@@ -130,7 +130,7 @@ pub fn run(args: &DatapathCmdArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn text(config: &visage_core::datapath::Config, run: &IntervalRun) -> String {
+fn text(config: &visage_render::datapath::Config, run: &IntervalRun) -> String {
     let internal = config.internal_word();
     let hex_digits = internal.bits().div_ceil(4) as usize;
     let hex = |raw: i128| {
@@ -151,8 +151,8 @@ fn text(config: &visage_core::datapath::Config, run: &IntervalRun) -> String {
         internal.bits(),
         config.frac_bits,
         match config.overflow {
-            visage_core::datapath::Overflow::Saturate => "saturating",
-            visage_core::datapath::Overflow::Wrap => "wrapping",
+            visage_render::datapath::Overflow::Saturate => "saturating",
+            visage_render::datapath::Overflow::Wrap => "wrapping",
         },
         config.out_bits,
     );

@@ -2,7 +2,7 @@
 //! `compare` and `bench`.
 
 use clap::Args;
-use visage_core::datapath::{Config, Div3, Overflow, PhongUnit, PowerUnit};
+use visage_render::datapath::{Config, Div3, Overflow, PhongUnit, PowerUnit};
 
 /// The datapath's word widths and unit choices.
 #[derive(Debug, Args, Clone)]

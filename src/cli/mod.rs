@@ -1,4 +1,4 @@
-//! The command line: thin subcommands over `visage-core`.
+//! The command line: thin subcommands over `visage-render` and `visage-face`.
 
 mod analyze;
 mod bench;
@@ -79,8 +79,8 @@ pub enum Command {
 
 /// Says on stderr why `context`'s landmarks and regions may be wrong, if the template's
 /// fit doubts itself.
-fn warn_of_fit_doubts(context: &visage_core::regions::MeshContext) {
-    for doubt in visage_core::face::fit_doubts(context) {
+fn warn_of_fit_doubts(context: &visage_face::regions::MeshContext) {
+    for doubt in visage_face::correspondence::fit_doubts(context) {
         eprintln!(
             "warning: {}: the landmarks and regions may be wrong: {doubt}",
             context.mesh().source

@@ -7,10 +7,10 @@ use std::sync::Arc;
 
 use anyhow::Context;
 use clap::Args;
-use visage_core::regions::{
+use visage_face::regions::{
     LabelFile, Landmarks, Region, mean_curvature, overlay, region_stats, segment,
 };
-use visage_core::shading::DegreePolicy;
+use visage_render::shading::DegreePolicy;
 
 use super::scene_args::SceneArgs;
 
@@ -62,7 +62,7 @@ pub fn run(args: &RegionsArgs) -> anyhow::Result<()> {
 }
 
 /// The per-region table, and whether the paper's degree-2 regions are the flattest.
-pub fn stats_table(source: &str, stats: &[visage_core::regions::RegionStats]) -> String {
+pub fn stats_table(source: &str, stats: &[visage_face::regions::RegionStats]) -> String {
     let mut s = format!(
         "{source}\n\n| id | region | vertices | area cm² | mean H 1/m | p95 H 1/m | max H 1/m | paper's degree |\n|---|---|---|---|---|---|---|---|\n"
     );
@@ -85,7 +85,7 @@ pub fn stats_table(source: &str, stats: &[visage_core::regions::RegionStats]) ->
         .iter()
         .filter(|r| r.region != Region::Outside && r.vertices > 0)
         .collect();
-    let flat = |r: &visage_core::regions::RegionStats| {
+    let flat = |r: &visage_face::regions::RegionStats| {
         matches!(
             r.region,
             Region::Forehead | Region::Cheeks | Region::JawTemples

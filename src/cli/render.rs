@@ -5,8 +5,8 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Args;
 use serde::Serialize;
-use visage_core::scene::SceneDescription;
-use visage_core::{Renderer, ShadingMode};
+use visage_render::scene::SceneDescription;
+use visage_render::{Renderer, ShadingMode};
 
 use super::scene_args::SceneArgs;
 use super::shading_args::{HeatmapArgs, ShadingArgs};
@@ -53,7 +53,7 @@ struct MeshReport {
 }
 
 impl MeshReport {
-    fn of(mesh: &visage_core::Mesh) -> MeshReport {
+    fn of(mesh: &visage_mesh::Mesh) -> MeshReport {
         MeshReport {
             vertices: mesh.vertex_count(),
             triangles: mesh.triangle_count(),
@@ -79,7 +79,7 @@ struct RenderReport {
     scene: SceneDescription,
     /// `datapath` only: the simulated hardware's cycles, resources and speedup.
     #[serde(skip_serializing_if = "Option::is_none")]
-    datapath: Option<visage_core::datapath::FrameReport>,
+    datapath: Option<visage_render::datapath::FrameReport>,
 }
 
 /// The GPU renderer for `visage render --gpu`, `compare --gpu` and `bench --gpu`, or
@@ -98,11 +98,11 @@ pub fn gpu_renderer() -> Option<visage_gpu::GpuRenderer> {
 /// where the GPU cannot draw this.
 fn render_on_gpu(
     gpu: &mut visage_gpu::GpuRenderer,
-    scene: &visage_core::Scene,
+    scene: &visage_render::Scene,
     (w, h): (u32, u32),
-    shading: &visage_core::Shading,
+    shading: &visage_render::Shading,
     repeat: u32,
-) -> anyhow::Result<Option<(visage_core::Frame, [f64; 3])>> {
+) -> anyhow::Result<Option<(visage_render::Frame, [f64; 3])>> {
     if !visage_gpu::GpuRenderer::draws(shading) {
         eprintln!(
             "note: the GPU renderer does not draw the {} mode; the CPU renderer draws instead",
@@ -144,7 +144,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         let covered_px = frame
             .triangle
             .iter()
-            .filter(|&&t| t != visage_core::raster::NO_TRIANGLE)
+            .filter(|&&t| t != visage_render::raster::NO_TRIANGLE)
             .count();
         let adapter = gpu.gpu().describe();
         let timed = |ms: f64| {
@@ -231,7 +231,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         repeat: args.repeat,
         scene: scene.describe(w, h),
         datapath: (args.mode == ShadingMode::Datapath).then(|| {
-            visage_core::datapath::FrameReport::new(
+            visage_render::datapath::FrameReport::new(
                 &shading.datapath,
                 shading.nodes,
                 shading.eval,
@@ -272,7 +272,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         let scale = args.heatmap_scale.scale()?;
         let mut reference = Renderer::default();
         pool.install(|| reference.render(&scene, w, h, &ShadingMode::Phong.into()));
-        visage_core::heatmap::heatmap(&renderer.frame, &reference.frame, scale)
+        visage_render::heatmap::heatmap(&renderer.frame, &reference.frame, scale)
             .save_with_format(path, image::ImageFormat::Png)
             .with_context(|| format!("cannot write {}", path.display()))?;
     }

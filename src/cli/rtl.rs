@@ -9,11 +9,11 @@ use anyhow::Context;
 use clap::Args;
 use std::sync::Arc;
 
-use visage_core::datapath::Config;
-use visage_core::datapath::PhongDatapath;
-use visage_core::mesh::default_face::default_face;
-use visage_core::shading::{Eval, NodeSet};
-use visage_core::{Lighting, Scene};
+use visage_mesh::default_face::default_face;
+use visage_render::datapath::Config;
+use visage_render::datapath::PhongDatapath;
+use visage_render::shading::{Eval, NodeSet};
+use visage_render::{Lighting, Scene};
 use visage_rtl::silicon::WorkloadKind;
 use visage_rtl::{
     Outcome, PhongForm, Simulator, Vectors, VerilogModule, coefficient_logic, coefficient_unit,

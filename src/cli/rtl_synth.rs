@@ -8,8 +8,8 @@ use std::time::Instant;
 
 use anyhow::Context;
 use serde::Serialize;
-use visage_core::datapath::Config;
-use visage_core::shading::{Eval, NodeSet};
+use visage_render::datapath::Config;
+use visage_render::shading::{Eval, NodeSet};
 use visage_rtl::silicon::{
     Design, DesignUnits, UnitFigures, Workload, WorkloadKind, designs, measure_workload,
 };

@@ -6,9 +6,10 @@ use std::sync::Arc;
 use anyhow::{Context, bail};
 use clap::Args;
 use glam::Vec3;
-use visage_core::mesh::default_face::default_face;
-use visage_core::regions::{LabelFile, Labels, MeshContext, regions_of};
-use visage_core::{Lighting, Mesh, Scene, View};
+use visage_face::regions::{LabelFile, Labels, MeshContext, regions_of};
+use visage_mesh::Mesh;
+use visage_mesh::default_face::default_face;
+use visage_render::{Lighting, Scene, View};
 
 /// Mesh, camera, lights and material of a picture.
 #[derive(Debug, Args, Clone)]
@@ -120,7 +121,7 @@ impl SceneArgs {
         }
         scene.camera.set_view(self.view);
         if self.orthographic {
-            scene.camera.projection = visage_core::Projection::Orthographic;
+            scene.camera.projection = visage_render::Projection::Orthographic;
         }
         if self.light.is_some_and(|dir| dir.length_squared() == 0.0) {
             bail!("--light must not be the zero vector");

@@ -6,14 +6,15 @@ use std::sync::Arc;
 use anyhow::Context;
 use clap::Args;
 use image::RgbImage;
-use visage_core::anthropometry::{landmark_picture, locate};
-use visage_core::face::synthetic::{RECIPES, TrueFace};
-use visage_core::heatmap::{HeatmapScale, heatmap};
-use visage_core::mesh::default_face::default_face;
-use visage_core::regions::{MeshContext, overlay, regions_of, segment, symmetry_plane};
-use visage_core::sculpt::{Procedure, ProcedureKind, Sculpt};
-use visage_core::shading::AutoCost;
-use visage_core::{Mesh, Scene, Shading, ShadingMode, View, render};
+use visage_face::anthropometry::{landmark_picture, locate};
+use visage_face::correspondence::synthetic::{RECIPES, TrueFace};
+use visage_face::regions::{MeshContext, overlay, regions_of, segment, symmetry_plane};
+use visage_face::sculpt::{Procedure, ProcedureKind, Sculpt};
+use visage_mesh::Mesh;
+use visage_mesh::default_face::default_face;
+use visage_render::heatmap::{HeatmapScale, heatmap};
+use visage_render::shading::AutoCost;
+use visage_render::{Scene, Shading, ShadingMode, View, render};
 
 /// Arguments of `visage screenshot`.
 #[derive(Debug, Args)]
@@ -161,8 +162,8 @@ pub fn run(args: &ScreenshotArgs) -> anyhow::Result<()> {
         let mut s = scene.clone();
         s.camera.set_view(view);
         save(
-            &visage_core::sculpt::before_after(
-                &visage_core::sculpt::EditSnapshot::of(&s, &sculpt),
+            &visage_face::sculpt::before_after(
+                &visage_face::sculpt::EditSnapshot::of(&s, &sculpt),
                 512,
             ),
             dir,

@@ -9,13 +9,13 @@ use std::sync::Arc;
 use anyhow::Context;
 use clap::Args;
 use serde::Serialize;
-use visage_core::regions::{LabelFile, Labels, Landmarks, regions_of, symmetry_plane};
-use visage_core::sculpt::{
+use visage_face::regions::{LabelFile, Labels, Landmarks, regions_of, symmetry_plane};
+use visage_face::sculpt::{
     EditSnapshot, Measurements, Procedure, ProcedureKind, Sculpt, angle_deg, before_after,
     distance_mm, measure, measurements_csv,
 };
-use visage_core::session::Session;
-use visage_core::{Shading, ShadingMode};
+use visage_face::session::Session;
+use visage_render::{Shading, ShadingMode};
 
 use super::scene_args::SceneArgs;
 
@@ -53,7 +53,7 @@ struct Report<'a> {
     mesh: String,
     max_displacement_mm: f32,
     volume_change_ml: f64,
-    regions: &'a [visage_core::sculpt::RegionChange],
+    regions: &'a [visage_face::sculpt::RegionChange],
     procedures: &'a [Procedure],
     nasolabial_angle_deg: [f32; 2],
     tip_to_chin_mm: [f32; 2],
@@ -111,7 +111,7 @@ pub fn run(args: &SculptArgs) -> anyhow::Result<()> {
     sculpt.update_procedures();
     let m = measure(&sculpt);
     let out = args.out.as_deref().context("--out is required")?;
-    visage_core::mesh::export::save(&sculpt.edited_mesh(), out)
+    visage_mesh::export::save(&sculpt.edited_mesh(), out)
         .with_context(|| format!("cannot write {}", out.display()))?;
     // Landmark-based measures, before and after.
     let at = |name: &str, edited: bool| {

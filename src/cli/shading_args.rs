@@ -3,8 +3,8 @@
 use clap::Args;
 
 use super::datapath_args::DatapathArgs;
-use visage_core::raster::RunKind;
-use visage_core::shading::{
+use visage_render::raster::RunKind;
+use visage_render::shading::{
     AutoCost, CostModel, DegreePolicy, Eval, NodeSet, Shading, ShadingMode,
 };
 
@@ -126,13 +126,13 @@ pub struct HeatmapArgs {
 
 impl HeatmapArgs {
     /// The scale these options describe.
-    pub fn scale(&self) -> anyhow::Result<visage_core::heatmap::HeatmapScale> {
+    pub fn scale(&self) -> anyhow::Result<visage_render::heatmap::HeatmapScale> {
         if let Some(max) = self.heatmap_max
             && !(max.is_finite() && max > 0.0)
         {
             anyhow::bail!("--heatmap-max must be a positive number of LSB, got {max}");
         }
-        Ok(visage_core::heatmap::HeatmapScale {
+        Ok(visage_render::heatmap::HeatmapScale {
             max_lsb: self.heatmap_max,
             log: self.heatmap_log,
         })

@@ -6,10 +6,10 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use clap::Args;
-use visage_core::Mesh;
-use visage_core::mesh::default_face::default_face;
-use visage_core::mesh::export;
-use visage_core::mesh::subdivide::loop_subdivide;
+use visage_mesh::Mesh;
+use visage_mesh::default_face::default_face;
+use visage_mesh::export;
+use visage_mesh::subdivide::loop_subdivide;
 
 /// Arguments of `visage subdivide`.
 #[derive(Debug, Args)]

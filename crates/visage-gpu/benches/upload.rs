@@ -8,11 +8,12 @@ use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::Vec3;
-use visage_core::mesh::shapes::icosphere;
-use visage_core::regions::{Labels, Landmarks, MeshContext, SymmetryPlane};
-use visage_core::sculpt::{Brush, Sculpt, Tool};
-use visage_core::{Mesh, Scene};
+use visage_face::regions::{Labels, Landmarks, MeshContext, SymmetryPlane};
+use visage_face::sculpt::{Brush, Sculpt, Tool};
 use visage_gpu::{Gpu, GpuRenderer};
+use visage_mesh::Mesh;
+use visage_mesh::shapes::icosphere;
+use visage_render::Scene;
 
 /// A sculpt of `mesh` with every vertex in one region, and the point a dab hits.
 fn sculpt_of(mesh: Mesh) -> (Sculpt, Vec3) {

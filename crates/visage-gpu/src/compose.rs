@@ -5,8 +5,8 @@
 //! reaches the screen without a trip through the host.
 
 use bytemuck::{Pod, Zeroable};
-use visage_core::Scene;
-use visage_core::regions::Region;
+use visage_render::Scene;
+use visage_render::region::Region;
 
 use crate::gbuffer::{GTargets, entry, view_entry};
 use crate::mesh_buffers::MeshBuffers;
@@ -114,7 +114,7 @@ pub(crate) struct ComposePass {
     layout: wgpu::BindGroupLayout,
     pipeline: wgpu::ComputePipeline,
     uniform: wgpu::Buffer,
-    /// The displacement view's red–blue map (the core's `displacement_colour`).
+    /// The displacement view's red–blue map (`visage_render::heatmap::displacement_colour`).
     diverging: wgpu::Buffer,
     /// Each vertex's signed displacement, mm; one word when there is none.
     signed_mm: wgpu::Buffer,
@@ -163,7 +163,7 @@ impl ComposePass {
         use wgpu::util::DeviceExt;
         let map: Vec<[f32; 4]> = (0..256u32)
             .map(|k| {
-                let [r, g, b] = visage_core::sculpt::displacement_colour(f64::from(k) / 255.0);
+                let [r, g, b] = visage_render::heatmap::displacement_colour(f64::from(k) / 255.0);
                 [f32::from(r), f32::from(g), f32::from(b), 0.0]
             })
             .collect();

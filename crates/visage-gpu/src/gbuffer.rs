@@ -3,7 +3,7 @@
 
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat3, Mat4, Vec4};
-use visage_core::Scene;
+use visage_render::Scene;
 
 use crate::mesh_buffers::MeshBuffers;
 

@@ -2,7 +2,7 @@
 //! triangle's vertex intensities at each pixel (`shaders/shade_gouraud.wgsl`).
 
 use bytemuck::{Pod, Zeroable};
-use visage_core::Scene;
+use visage_render::Scene;
 
 use crate::gbuffer::{entry, mat3_columns};
 use crate::mesh_buffers::MeshBuffers;

@@ -1,6 +1,6 @@
 //! Visage's GPU renderer: the core's scenes drawn with wgpu, every shading mode the
 //! GPU reproduces computed in WGSL (the top-level `shaders/`), the frames read back as
-//! the core's [`visage_core::Frame`] so they are measured the same way.
+//! the core's [`visage_render::Frame`] so they are measured the same way.
 //!
 //! The CPU core stays the reference; this crate has no GUI dependency, runs headless
 //! ([`Gpu::headless`]) or on a device it is given (the app's), and says clearly when

@@ -6,8 +6,8 @@
 use std::sync::{Arc, Weak};
 
 use bytemuck::{Pod, Zeroable};
-use visage_core::Mesh;
-use visage_core::color::srgb_to_linear;
+use visage_mesh::Mesh;
+use visage_mesh::color::srgb_to_linear;
 use wgpu::util::DeviceExt;
 
 use crate::GpuError;
@@ -50,7 +50,7 @@ pub(crate) struct MeshBuffers {
 }
 
 /// A texture map the buffers hold, not kept alive by them.
-type WeakMap = Weak<visage_core::mesh::Texture>;
+type WeakMap = Weak<visage_mesh::Texture>;
 
 /// What an edited mesh shares with the original: triangles, texture coordinates, the
 /// material per triangle and the maps.
@@ -88,7 +88,7 @@ impl Surface {
         fn same<T: ?Sized>(weak: &Weak<T>, arc: &Arc<T>) -> bool {
             std::ptr::addr_eq(weak.as_ptr(), Arc::as_ptr(arc)) && weak.strong_count() > 0
         }
-        let maps = |w: &Option<WeakMap>, a: &Option<Arc<visage_core::mesh::Texture>>| match (w, a) {
+        let maps = |w: &Option<WeakMap>, a: &Option<Arc<visage_mesh::Texture>>| match (w, a) {
             (None, None) => true,
             (Some(w), Some(a)) => same(w, a),
             _ => false,
@@ -210,7 +210,7 @@ impl MeshBuffers {
             .map(|uvs| uvs.iter().flatten().flat_map(|uv| uv.to_array()).collect())
             .unwrap_or_default();
         let mut texels: Vec<u32> = Vec::new();
-        let mut map_entry = |map: Option<&visage_core::mesh::Texture>| match map {
+        let mut map_entry = |map: Option<&visage_mesh::Texture>| match map {
             Some(t) if t.width > 0 && t.height > 0 => {
                 let first = texels.len() as u32;
                 texels.extend(

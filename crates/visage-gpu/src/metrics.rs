@@ -4,8 +4,8 @@
 
 use bytemuck::{Pod, Zeroable};
 use image::Rgb;
-use visage_core::frame_metrics::{ErrorStats, ErrorSums};
-use visage_core::heatmap::{self, HeatmapScale};
+use visage_render::frame_metrics::{ErrorStats, ErrorSums};
+use visage_render::heatmap::{self, HeatmapScale};
 
 use crate::GpuError;
 use crate::gbuffer::{GTargets, entry, view_entry};

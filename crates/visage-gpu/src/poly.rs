@@ -3,9 +3,9 @@
 //! exact nodes.
 
 use bytemuck::{Pod, Zeroable};
-use visage_core::shading::fastmath::Power;
-use visage_core::shading::{EXACT_RUN_PX, Eval, NodeSet, PlanCosts, SurfaceTerms, fixed_set};
-use visage_core::{Scene, Shading, ShadingMode};
+use visage_render::shading::fastmath::Power;
+use visage_render::shading::{EXACT_RUN_PX, Eval, NodeSet, PlanCosts, SurfaceTerms, fixed_set};
+use visage_render::{Scene, Shading, ShadingMode};
 
 use crate::gbuffer::{GTargets, entry, mat3_columns, view_entry};
 use crate::mesh_buffers::MeshBuffers;
@@ -251,7 +251,7 @@ impl PolyPass {
             region_set: codes,
             interval: shading.interval,
             eval_fd: u32::from(shading.eval == Eval::Fd),
-            surface_runs: u32::from(shading.runs == visage_core::raster::RunKind::Surface),
+            surface_runs: u32::from(shading.runs == visage_render::raster::RunKind::Surface),
             per_light: u32::from(shading.per_light),
             cubic_set: set_code(shading.nodes),
             max_interval: shading.max_interval,

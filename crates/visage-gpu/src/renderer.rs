@@ -4,10 +4,10 @@
 use std::time::Instant;
 
 use image::{Rgb, RgbImage};
-use visage_core::heatmap::{self, HeatmapScale};
-use visage_core::raster::NO_TRIANGLE;
-use visage_core::shading::{Lobe, MAX_LIGHTS, PlanCosts};
-use visage_core::{Frame, Scene, Shading, ShadingMode};
+use visage_render::heatmap::{self, HeatmapScale};
+use visage_render::raster::NO_TRIANGLE;
+use visage_render::shading::{Lobe, MAX_LIGHTS, PlanCosts};
+use visage_render::{Frame, Scene, Shading, ShadingMode};
 
 use crate::compose::{ComposePass, EditViews, GpuView, Sources};
 use crate::gbuffer::{GBufferPass, GTargets};
@@ -660,7 +660,7 @@ impl GpuRenderer {
         let phong = Shading::new(ShadingMode::Phong);
         let base = match (view, edit) {
             (Some(GpuView::Displacement { .. }), Some(_)) => {
-                Some(visage_core::sculpt::displacement_base(scene))
+                Some(visage_render::heatmap::displacement_base(scene))
             }
             _ => None,
         };

@@ -2,9 +2,9 @@
 //! recorded, intensity) buffers.
 
 use bytemuck::{Pod, Zeroable};
-use visage_core::Scene;
-use visage_core::shading::fastmath::Power;
-use visage_core::shading::{Lobe, MAX_LIGHTS, SurfaceTerms};
+use visage_render::Scene;
+use visage_render::shading::fastmath::Power;
+use visage_render::shading::{Lobe, MAX_LIGHTS, SurfaceTerms};
 
 use crate::gbuffer::{GTargets, entry, view_entry};
 use crate::mesh_buffers::MeshBuffers;

@@ -4,13 +4,14 @@
 
 use std::sync::Arc;
 
-use visage_core::frame_metrics::{error_stats, error_stats_by_region};
-use visage_core::heatmap::{HeatmapScale, heatmap};
-use visage_core::raster::{NO_TRIANGLE, RowIds, RunKind};
-use visage_core::shading::inspect::{self, PlannedFill, plan_ids_row};
-use visage_core::shading::{AutoCost, DegreePolicy, Eval, NodeSet};
-use visage_core::{Frame, Light, Mesh, Renderer, Scene, Shading, ShadingMode, View, render};
 use visage_gpu::{GpuRenderer, GpuView};
+use visage_mesh::Mesh;
+use visage_render::frame_metrics::{error_stats, error_stats_by_region};
+use visage_render::heatmap::{HeatmapScale, heatmap};
+use visage_render::raster::{NO_TRIANGLE, RowIds, RunKind};
+use visage_render::shading::inspect::{self, PlannedFill, plan_ids_row};
+use visage_render::shading::{AutoCost, DegreePolicy, Eval, NodeSet};
+use visage_render::{Frame, Light, Renderer, Scene, Shading, ShadingMode, View, render};
 
 mod common;
 use common::{default_face_scene, renderer};
@@ -113,7 +114,7 @@ fn check_shading(gpu: &mut GpuRenderer, name: &str, scene: &Scene, shading: &Sha
     // renderers interpolate in their own ways: a borderline interval may be cut
     // differently.
     let auto = mode == ShadingMode::AdaptiveAuto
-        || (0..8).any(|r| shading.policy.degree(r) == visage_core::shading::Degree::Auto);
+        || (0..8).any(|r| shading.policy.degree(r) == visage_render::shading::Degree::Auto);
     let limit = if auto { 1e-5 } else { 1e-6 };
     assert!(coverage >= 0.995, "{what}: coverage {coverage}");
     assert!(nmse <= limit, "{what}: NMSE {nmse:e}");
@@ -729,7 +730,7 @@ fn the_viewport_picture_is_the_apps_composition_of_the_gpus_frames() {
     );
     let heat = image::imageops::crop_imm(&heat, 0, 0, w, h).to_image();
     let mut tinted = frame.to_srgb8();
-    visage_core::regions::tint(&mut tinted, &frame.triangle, &regions, hidden);
+    visage_face::regions::tint(&mut tinted, &frame.triangle, &regions, hidden);
     for (view, expected) in [
         (GpuView::Image, frame.to_srgb8()),
         (GpuView::Heatmap, heat),

@@ -5,14 +5,14 @@
 use std::sync::Arc;
 
 use image::RgbImage;
-use visage_core::heatmap::HeatmapScale;
-use visage_core::raster::NO_TRIANGLE;
-use visage_core::regions::Region;
-use visage_core::sculpt::{
+use visage_face::regions::Region;
+use visage_face::sculpt::{
     EditSnapshot, Measurements, displacement_heatmap, displacement_scale_mm,
 };
-use visage_core::{Frame, Scene, Shading, ShadingMode, View};
 use visage_gpu::{EditViews, GpuView};
+use visage_render::heatmap::HeatmapScale;
+use visage_render::raster::NO_TRIANGLE;
+use visage_render::{Frame, Scene, Shading, ShadingMode, View};
 
 mod common;
 use common::{default_face_scene, renderer};

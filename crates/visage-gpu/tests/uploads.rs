@@ -5,10 +5,10 @@
 use std::sync::Arc;
 
 use glam::Vec3;
-use visage_core::regions::{MeshContext, default_face_regions, symmetry_plane};
-use visage_core::sculpt::{Brush, Sculpt, Tool};
-use visage_core::{Scene, Shading, ShadingMode};
+use visage_face::regions::{MeshContext, default_face_regions, symmetry_plane};
+use visage_face::sculpt::{Brush, Sculpt, Tool};
 use visage_gpu::{Gpu, GpuRenderer};
+use visage_render::{Scene, Shading, ShadingMode};
 
 fn renderer() -> GpuRenderer {
     match Gpu::headless() {
@@ -21,7 +21,7 @@ fn renderer() -> GpuRenderer {
 
 #[test]
 fn a_dab_uploads_only_the_vertices_it_moved_and_draws_what_a_fresh_upload_draws() {
-    let mesh = Arc::new(visage_core::mesh::default_face::default_face());
+    let mesh = Arc::new(visage_mesh::default_face::default_face());
     let (labels, landmarks) = default_face_regions(&mesh).expect("committed labels");
     let context = MeshContext::new(Arc::clone(&mesh));
     let plane = symmetry_plane(&context, &labels);
@@ -103,7 +103,7 @@ fn a_dab_uploads_only_the_vertices_it_moved_and_draws_what_a_fresh_upload_draws(
         !labels_only.whole && labels_only.vertices >= 1,
         "{labels_only:?}"
     );
-    scene.mesh = Arc::new(visage_core::mesh::shapes::icosphere(1.0, 3));
+    scene.mesh = Arc::new(visage_mesh::shapes::icosphere(1.0, 3));
     scene.labels = Arc::new(vec![0; scene.mesh.vertex_count()]);
     assert!(gpu.upload(&scene).expect("an upload").whole);
 }

@@ -6,15 +6,15 @@ use std::sync::Arc;
 use image::RgbImage;
 
 use super::ReportError;
-use visage_core::anthropometry::{
+use visage_face::anthropometry::{
     AnthroLandmarks, Asymmetry, Change, asymmetry, compare_measurements, frame_face, locate,
 };
-use visage_core::regions::{MeshContext, Region, fingerprint};
-use visage_core::scene::{Scene, View};
-use visage_core::sculpt::{
+use visage_face::regions::{MeshContext, Region, fingerprint};
+use visage_face::sculpt::{
     RegionChange, Sculpt, displacement_scale_mm, measure, signed_map_picture,
 };
-use visage_core::shading::ShadingMode;
+use visage_render::scene::{Scene, View};
+use visage_render::shading::ShadingMode;
 
 /// The note every page carries.
 pub const SIMULATION_NOTE: &str = "This is a simulation, not a prediction of the surgical outcome.";
@@ -172,7 +172,7 @@ pub fn gather(source: &ReportSource, picture_px: u32) -> Result<ReportData, Repo
     after_scene.mesh = Arc::clone(&edited);
     let px = picture_px.max(16);
     let render = |scene: &Scene| {
-        visage_core::render(scene, px, px, ShadingMode::Phong)
+        visage_render::render(scene, px, px, ShadingMode::Phong)
             .frame
             .to_srgb8()
     };
@@ -224,6 +224,6 @@ pub fn gather(source: &ReportSource, picture_px: u32) -> Result<ReportData, Repo
             .collect(),
         volume_change_ml: m.volume_change_ml,
         max_displacement_mm: m.max_displacement_mm,
-        fit_doubts: visage_core::face::fit_doubts(sculpt.context()),
+        fit_doubts: visage_face::correspondence::fit_doubts(sculpt.context()),
     })
 }

@@ -14,7 +14,7 @@ pub use data::{ReportData, ReportSource, SIMULATION_NOTE, ViewPair, gather, proc
 pub use date::{civil_from_days, today_utc};
 pub use pdf::{PAGE_COUNT, layout};
 
-use visage_core::regions::SegmentError;
+use visage_face::regions::SegmentError;
 
 /// The report's pictures, pixels square: sharp at the printed size (about 190 dpi),
 /// and a report in a few seconds.

@@ -23,8 +23,8 @@ use krilla::text::{Font, TextDirection};
 
 use super::ReportError;
 use super::data::{ASYMMETRY_SCALE_MM, ReportData, SIMULATION_NOTE};
-use visage_core::anthropometry::Change;
-use visage_core::sculpt::{displacement_colour, displacement_position};
+use visage_face::anthropometry::Change;
+use visage_render::heatmap::{displacement_colour, displacement_position};
 
 /// Pages of a report: the pictures; the maps and volumes; the measurements.
 pub const PAGE_COUNT: usize = 3;
@@ -823,7 +823,7 @@ fn measurements_page(pen: &mut Pen, data: &ReportData) {
         "Sources of the normal bands",
     );
     y += 12.0;
-    for (tag, reference) in visage_core::anthropometry::BAND_SOURCES {
+    for (tag, reference) in visage_face::anthropometry::BAND_SOURCES {
         pen.text(MARGIN, y, 7.5, true, GREY, Align::Left, tag);
         pen.text(MARGIN + 26.0, y, 7.5, false, GREY, Align::Left, reference);
         y += 10.5;

@@ -6,11 +6,11 @@ use std::process::Command;
 use std::sync::{Arc, OnceLock};
 
 use image::RgbImage;
-use visage_core::Scene;
-use visage_core::anthropometry::Measure;
-use visage_core::mesh::default_face::default_face;
-use visage_core::regions::{MeshContext, Region, default_face_regions, symmetry_plane};
-use visage_core::sculpt::{Procedure, ProcedureKind, Sculpt};
+use visage_face::anthropometry::Measure;
+use visage_face::regions::{MeshContext, Region, default_face_regions, symmetry_plane};
+use visage_face::sculpt::{Procedure, ProcedureKind, Sculpt};
+use visage_mesh::default_face::default_face;
+use visage_render::Scene;
 use visage_report::{
     PAGE_COUNT, ReportData, ReportSource, SIMULATION_NOTE, civil_from_days, gather, layout,
 };

@@ -6,9 +6,9 @@ use std::fmt::Write as _;
 
 use super::verilog::{HEADROOM_BITS, Netlist, fit_function};
 use super::{Port, Vectors, VerilogModule};
-use visage_core::datapath::SplitMix;
-use visage_core::datapath::{Alu, CoefficientUnit, Config, Tally, Word, coefficients_of};
-use visage_core::interval::NodeSet;
+use visage_render::datapath::SplitMix;
+use visage_render::datapath::{Alu, CoefficientUnit, Config, Tally, Word, coefficients_of};
+use visage_render::interval::NodeSet;
 
 /// Output ports of the coefficient unit, in order.
 pub(crate) const COEFFICIENTS: [&str; 4] = ["a", "b", "c", "d"];
@@ -48,8 +48,8 @@ pub fn coefficient_logic(config: &Config, set: NodeSet) -> VerilogModule {
 /// `saturating` or `wrapping`, for comments.
 pub(crate) fn overflow_name(word: &Word) -> &'static str {
     match word.overflow {
-        visage_core::datapath::Overflow::Saturate => "saturating",
-        visage_core::datapath::Overflow::Wrap => "wrapping",
+        visage_render::datapath::Overflow::Saturate => "saturating",
+        visage_render::datapath::Overflow::Wrap => "wrapping",
     }
 }
 

@@ -254,8 +254,8 @@ mod tests {
         coefficient_logic, coefficient_unit, coefficient_vectors, fd_unit, fd_vectors, horner_unit,
         horner_vectors, top_vectors, units,
     };
-    use visage_core::datapath::{Config, Div3, Overflow};
-    use visage_core::interval::{Eval, NodeSet};
+    use visage_render::datapath::{Config, Div3, Overflow};
+    use visage_render::interval::{Eval, NodeSet};
 
     /// The narrowest words `Config` allows (a 4-bit input, a 3-bit output), a narrow
     /// word, the default, the widest (40 fraction bits: a 50-bit internal word) and a
@@ -352,17 +352,17 @@ mod more_tests {
     #[test]
     fn the_same_config_writes_the_same_bytes() {
         let config = Config {
-            div3: visage_core::datapath::Div3::Cascade,
+            div3: visage_render::datapath::Div3::Cascade,
             ..Config::default()
         };
         let write = || {
             let dir = tempfile::tempdir().expect("temporary directory");
-            let light = visage_core::datapath::PhongLight {
+            let light = visage_render::datapath::PhongLight {
                 dir: [0.6, 0.0, 0.8],
                 half: [0.316_227_766, 0.0, 0.948_683_298],
                 intensity: 0.9,
             };
-            let phong = visage_core::datapath::PhongDatapath::new(&config, &[light], 30.0);
+            let phong = visage_render::datapath::PhongDatapath::new(&config, &[light], 30.0);
             let paths = crate::write_rtl(&config, NodeSet::Set2, Eval::Horner, &phong, dir.path())
                 .expect("written");
             let mut bytes: Vec<Vec<u8>> = paths
@@ -383,8 +383,8 @@ mod more_tests {
 
     use super::*;
     use crate::{face_intervals, fd_vectors, top_face_vectors, units};
-    use visage_core::datapath::Config;
-    use visage_core::interval::{Eval, NodeSet};
+    use visage_render::datapath::Config;
+    use visage_render::interval::{Eval, NodeSet};
 
     #[test]
     fn a_flipped_expected_value_is_reported_as_a_mismatch_naming_the_unit() {
@@ -450,10 +450,10 @@ mod more_tests {
                 eprintln!("SKIPPED: {} is absent", path.display());
                 continue;
             }
-            let mesh = std::sync::Arc::new(visage_core::Mesh::load(&path).expect("the scan loads"));
-            let mut scene = visage_core::Scene::new(std::sync::Arc::clone(&mesh));
+            let mesh = std::sync::Arc::new(visage_mesh::Mesh::load(&path).expect("the scan loads"));
+            let mut scene = visage_render::Scene::new(std::sync::Arc::clone(&mesh));
             if let Ok((labels, _)) =
-                visage_core::regions::regions_of(&visage_core::regions::MeshContext::new(mesh))
+                visage_face::regions::regions_of(&visage_face::regions::MeshContext::new(mesh))
             {
                 scene.labels = std::sync::Arc::new(labels.into_ids());
             }

@@ -1,16 +1,16 @@
 //! The intervals of the default face through the `datapath` shading mode, logged as
-//! the mode hands them to [`visage_core::datapath::shade_interval`]: the top's vectors of a
+//! the mode hands them to [`visage_render::datapath::shade_interval`]: the top's vectors of a
 //! real picture.
 
 use std::sync::{Arc, Mutex};
 
-use visage_core::datapath::Config;
-use visage_core::interval::{Eval, NodeSet};
-use visage_core::mesh::default_face::default_face;
-use visage_core::regions::{MeshContext, regions_of};
-use visage_core::render::Renderer;
-use visage_core::shading::{IntervalSink, Shading, ShadingMode, shade_with_sink};
-use visage_core::{Frame, Scene};
+use visage_face::regions::{MeshContext, regions_of};
+use visage_mesh::default_face::default_face;
+use visage_render::datapath::Config;
+use visage_render::interval::{Eval, NodeSet};
+use visage_render::render::Renderer;
+use visage_render::shading::{IntervalSink, Shading, ShadingMode, shade_with_sink};
+use visage_render::{Frame, Scene};
 
 /// One interval of the `datapath` mode: its node intensities (node order), `k`
 /// (`2^k` pixels) and whether it also writes its `t = 1` pixel.

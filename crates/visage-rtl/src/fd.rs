@@ -10,7 +10,7 @@
 
 use super::horner::{evaluator_port_text, evaluator_vectors, pixel_count};
 use super::{Vectors, VerilogModule};
-use visage_core::datapath::{Config, FD_CYCLES_PER_PX, ForwardDifferences, Overflow};
+use visage_render::datapath::{Config, FD_CYCLES_PER_PX, ForwardDifferences, Overflow};
 
 /// The largest `k` the evaluators support: intervals up to `2^10 = 1024` pixels, as
 /// the model allows.

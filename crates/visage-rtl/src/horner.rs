@@ -6,11 +6,11 @@ use super::coefficients::{COEFFICIENTS, sample};
 use super::fd::MAX_K;
 use super::verilog::{HEADROOM_BITS, fit_function};
 use super::{Port, Vectors, VerilogModule};
-use visage_core::datapath::SplitMix;
-use visage_core::datapath::{
+use visage_render::datapath::SplitMix;
+use visage_render::datapath::{
     Alu, Coefficients, Config, HORNER_STEPS_PER_PX, Tally, coefficients_of, horner_pixel,
 };
-use visage_core::interval::NodeSet;
+use visage_render::interval::NodeSet;
 
 /// Bits of the `k` port (`t = j·2^−k`, `k ≤ MAX_K`).
 pub(crate) const K_BITS: u32 = 4;

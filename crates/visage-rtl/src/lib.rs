@@ -1,5 +1,5 @@
 //! Synthesizable Verilog of the datapath's units, written from the same
-//! [`visage_core::datapath::Config`] as the bit-accurate model, and the vectors that
+//! [`visage_render::datapath::Config`] as the bit-accurate model, and the vectors that
 //! co-simulate each unit against that model bit for bit.
 //!
 //! Every unit follows one stream protocol, so one testbench drives them all:

@@ -17,16 +17,16 @@ use std::sync::Arc;
 use serde::Serialize;
 
 use super::IntervalLog;
-use visage_core::datapath::{Config, PhongDatapath, PhongError, phong_error};
-use visage_core::frame_metrics::{ErrorStats, error_stats};
-use visage_core::interval::{Eval, NodeSet};
-use visage_core::mesh::default_face::default_face;
-use visage_core::mesh::shapes::icosphere;
-use visage_core::raster::RunKind;
-use visage_core::regions::{MeshContext, regions_of};
-use visage_core::scene::Lighting;
-use visage_core::shading::{IntervalSink, Shading, ShadingMode, SurfaceTerms, shade_with_sink};
-use visage_core::{Frame, Scene};
+use visage_face::regions::{MeshContext, regions_of};
+use visage_mesh::default_face::default_face;
+use visage_mesh::shapes::icosphere;
+use visage_render::datapath::{Config, PhongDatapath, PhongError, phong_error};
+use visage_render::frame_metrics::{ErrorStats, error_stats};
+use visage_render::interval::{Eval, NodeSet};
+use visage_render::raster::RunKind;
+use visage_render::scene::Lighting;
+use visage_render::shading::{IntervalSink, Shading, ShadingMode, SurfaceTerms, shade_with_sink};
+use visage_render::{Frame, Scene};
 
 /// The workloads of the comparison.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -116,7 +116,7 @@ impl WorkloadKind {
     /// The bit-accurate Phong unit of `scene` (one channel: the rigs' lights are grey).
     pub fn phong_unit(scene: &Scene, config: &Config) -> PhongDatapath {
         let surface = SurfaceTerms::of(scene);
-        visage_core::shading::phong_unit(config, &surface.lights, surface.shininess, 0)
+        visage_render::shading::phong_unit(config, &surface.lights, surface.shininess, 0)
     }
 }
 
@@ -198,7 +198,7 @@ pub fn measure_workload(kind: WorkloadKind, config: &Config, set: NodeSet) -> Wo
         record_intensities: true,
         ..Shading::new(ShadingMode::Phong)
     };
-    let reference = visage_core::render(&scene, size, size, phong.clone());
+    let reference = visage_render::render(&scene, size, size, phong.clone());
     let covered = reference.covered_px.max(1) as f64;
     // Every mode shades the reference's raster (the picture does not depend on it).
     let shade = |shading: &Shading, log: Option<&IntervalLog>| {
@@ -221,7 +221,7 @@ pub fn measure_workload(kind: WorkloadKind, config: &Config, set: NodeSet) -> Wo
     let unit = WorkloadKind::phong_unit(&scene, config);
     let band = reference.raster.band(&scene.mesh, 0, size);
     let normals: Vec<[f64; 3]> = (0..band.rows.triangle.len())
-        .filter(|&i| band.rows.triangle[i] != visage_core::raster::NO_TRIANGLE)
+        .filter(|&i| band.rows.triangle[i] != visage_render::raster::NO_TRIANGLE)
         .map(|i| band.normal(i).to_array().map(f64::from))
         .collect();
     Workload {

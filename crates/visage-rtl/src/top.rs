@@ -1,6 +1,6 @@
 //! The polynomial datapath's top: input alignment, the coefficient unit (registered
 //! once), the evaluator `--eval` names and the output alignment, scheduled as
-//! [`visage_core::datapath::shade_interval`] runs an interval.
+//! [`visage_render::datapath::shade_interval`] runs an interval.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -12,11 +12,11 @@ use super::horner::{K_BITS, horner_unit, pixel_count};
 use super::phong::{PhongForm, phong_verilog};
 use super::verilog::fit_function;
 use super::{Port, Vectors, VerilogModule};
-use visage_core::datapath::SplitMix;
-use visage_core::datapath::{
+use visage_render::datapath::SplitMix;
+use visage_render::datapath::{
     Alu, Config, ForwardDifferences, PhongDatapath, Tally, Word, coefficients_of, horner_pixel,
 };
-use visage_core::interval::{Eval, NodeSet};
+use visage_render::interval::{Eval, NodeSet};
 
 /// Verilog of `x = dst.align(src, from_frac)`: a wiring shift left, or a right shift
 /// rounding half up; fitted by `fit_name` (a function from `wide` bits).
@@ -223,7 +223,7 @@ fn top_pixels(
         tally: &mut tally,
     };
     let [a, b, c, d] = coefficients_of(set, config.div3, &mut alu, &aligned);
-    let c = visage_core::datapath::Coefficients { a, b, c, d };
+    let c = visage_render::datapath::Coefficients { a, b, c, d };
     let mut fd = ForwardDifferences::new(&c, k, internal, &mut tally);
     (0..pixel_count(k, closes))
         .map(|j| {
@@ -282,7 +282,7 @@ pub fn top_vectors(config: &Config, set: NodeSet, eval: Eval, count: usize, seed
 }
 
 /// The top's vectors of `intervals` (those of node set `set`): the node intensities
-/// quantised to the input word as [`visage_core::datapath::shade_interval`] does.
+/// quantised to the input word as [`visage_render::datapath::shade_interval`] does.
 pub fn top_face_vectors(
     config: &Config,
     set: NodeSet,

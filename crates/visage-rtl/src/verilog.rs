@@ -7,7 +7,7 @@
 
 use std::fmt::Write as _;
 
-use visage_core::datapath::{Overflow, ShiftAdd};
+use visage_render::datapath::{Overflow, ShiftAdd};
 
 /// Extra bits of the intermediate results of the shift-and-add units: a shift by at
 /// most 15 bits or one carry before the result is fitted to its word.

@@ -4,8 +4,8 @@
 
 use std::path::PathBuf;
 
-use visage_core::datapath::Config;
-use visage_core::interval::{Eval, NodeSet};
+use visage_render::datapath::Config;
+use visage_render::interval::{Eval, NodeSet};
 use visage_rtl::design;
 use visage_rtl::silicon::WorkloadKind;
 

@@ -2,9 +2,9 @@
 
 use std::sync::Arc;
 
-use visage_core::regions::default_face_regions;
-use visage_core::{Scene, View};
+use visage_face::regions::default_face_regions;
 use visage_gpu::{Gpu, GpuRenderer};
+use visage_render::{Scene, View};
 
 /// The GPU renderer; the tests need an adapter (CI installs lavapipe).
 pub fn renderer() -> GpuRenderer {
@@ -21,7 +21,7 @@ pub fn renderer() -> GpuRenderer {
 
 /// The embedded default face with its committed regions, seen from `view`.
 pub fn default_face_scene(view: View) -> Scene {
-    let mesh = Arc::new(visage_core::mesh::default_face::default_face());
+    let mesh = Arc::new(visage_mesh::default_face::default_face());
     let (labels, _) = default_face_regions(&mesh).expect("committed labels");
     let mut scene = Scene::new(mesh);
     scene.labels = Arc::new(labels.ids().to_vec());

@@ -1,0 +1,381 @@
+//! Mesh loading: every shared asset with its documented counts, a glTF round trip, and
+//! hostile or broken files.
+
+use std::path::{Path, PathBuf};
+
+use base64::Engine as _;
+
+use visage_mesh::default_face::default_face;
+use visage_mesh::export::{glb_bytes, gltf_text};
+use visage_mesh::{Mesh, MeshError};
+use visage_mesh::{MeshErrorKind, shapes};
+
+fn shared_assets() -> Option<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets");
+    if dir.is_dir() {
+        Some(dir)
+    } else {
+        eprintln!(
+            "SKIPPED: {} is absent; the shared meshes were not checked",
+            dir.display()
+        );
+        None
+    }
+}
+
+#[test]
+fn shared_meshes_load_with_their_documented_counts() {
+    let Some(assets) = shared_assets() else {
+        return;
+    };
+    // (file, vertices, triangles) from ../shared/assets/README.md; its MediaPipe row
+    // gives 898 triangles for both files, but the iris model adds 8 iris triangles
+    // (906 `f` lines in the file itself).
+    let expected = [
+        ("makehuman/base.obj", 19_158, 36_972),
+        ("makehuman/makehuman_head_from_base.obj", 4_244, 8_440),
+        ("scans/leeperrysmith/LeePerrySmith.obj", 8_838, 17_672),
+        ("scans/ict/ict_face_head_skin.obj", 14_062, 28_068),
+        ("mediapipe/canonical_face_model.obj", 468, 898),
+        ("mediapipe/face_model_with_iris.obj", 478, 906),
+    ];
+    for (file, vertices, triangles) in expected {
+        let path = assets.join(file);
+        if !path.exists() {
+            eprintln!("SKIPPED: {} is absent", path.display());
+            continue;
+        }
+        let mesh = Mesh::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(
+            (
+                mesh.vertex_count(),
+                mesh.triangle_count(),
+                mesh.stats.dropped_degenerate
+            ),
+            (vertices, triangles, 0),
+            "{file}"
+        );
+    }
+    // Units guessed from the head's breadth: MakeHuman is in decimetres, ICT in
+    // centimetres; the Lee Perry-Smith bust has no standard unit.
+    let unit = |file: &str| {
+        Mesh::load(&assets.join(file))
+            .map(|m| m.unit_mm)
+            .unwrap_or(f32::NAN)
+    };
+    assert_eq!(unit("makehuman/makehuman_head_from_base.obj"), 100.0);
+    assert_eq!(unit("scans/ict/ict_face_head_skin.obj"), 10.0);
+    let lps_unit = unit("scans/leeperrysmith/LeePerrySmith.obj");
+    assert!((20.0..80.0).contains(&lps_unit), "LPS unit {lps_unit} mm");
+
+    let lps = Mesh::load(&assets.join("scans/leeperrysmith/LeePerrySmith.obj")).expect("LPS loads");
+    let maps = &lps.materials[lps.triangle_material[0] as usize];
+    assert!(
+        maps.albedo.is_some() && maps.specular.is_some(),
+        "LPS colour and specular maps"
+    );
+    assert!(lps.corner_uvs.is_some() && !lps.stats.normals_computed);
+}
+
+#[test]
+fn default_face_is_embedded_with_its_unit() {
+    let face = default_face();
+    assert_eq!(face.unit_mm, 100.0);
+    assert!(face.vertex_count() > 4000 && face.triangle_count() > 8000);
+    assert_eq!(face.stats.dropped_degenerate, 0);
+    // Head height about 20–30 cm.
+    let (lo, hi) = face.bounds();
+    let height_mm = (hi.y - lo.y) * face.unit_mm;
+    assert!((200.0..320.0).contains(&height_mm), "{height_mm} mm");
+}
+
+#[test]
+fn degenerate_triangles_are_dropped_and_counted() {
+    let obj = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\ng a\nf 1 2 3\nf 1 2 4\nf 1 1 3\ng b\nf 2 4 3\n";
+    let mesh = load_bytes("degenerate.obj", obj).expect("loads");
+    assert_eq!(mesh.triangle_count(), 2);
+    assert_eq!(mesh.stats.dropped_degenerate, 2);
+    // Groups keep their (shifted) ranges.
+    let groups: Vec<_> = mesh
+        .groups
+        .iter()
+        .map(|g| (g.name.as_str(), g.first_triangle, g.triangle_count))
+        .collect();
+    assert_eq!(groups, vec![("a", 0, 1), ("b", 1, 1)]);
+    assert!(mesh.stats.normals_computed);
+    assert!(mesh.normals.iter().all(|n| (n.length() - 1.0).abs() < 1e-5));
+}
+
+#[test]
+fn missing_textures_warn_and_outside_textures_fail() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let obj = b"mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl skin\nf 1/1 2/2 3/3\n";
+    std::fs::write(dir.path().join("m.obj"), obj).expect("write");
+    std::fs::write(dir.path().join("m.mtl"), b"newmtl skin\nmap_Kd gone.png\n").expect("write");
+    let mesh = Mesh::load(&dir.path().join("m.obj")).expect("loads despite the missing map");
+    assert!(
+        mesh.stats.warnings.iter().any(|w| w.contains("gone.png")),
+        "{:?}",
+        mesh.stats.warnings
+    );
+    assert!(mesh.materials.iter().all(|m| m.albedo.is_none()));
+
+    std::fs::write(
+        dir.path().join("m.mtl"),
+        b"newmtl skin\nmap_Kd ../../secret.png\n",
+    )
+    .expect("write");
+    let err = Mesh::load(&dir.path().join("m.obj")).expect_err("refused");
+    assert!(matches!(err.kind, MeshErrorKind::OutsideFolder(_)), "{err}");
+
+    // A map wider than the bound is refused from its header: a warning, no texture.
+    let wide = image::GrayImage::new(visage_mesh::MAX_TEXTURE_SIDE + 1, 1);
+    wide.save(dir.path().join("wide.png")).expect("png");
+    std::fs::write(dir.path().join("m.mtl"), b"newmtl skin\nmap_Kd wide.png\n").expect("write");
+    let mesh = Mesh::load(&dir.path().join("m.obj")).expect("loads without the map");
+    assert!(
+        mesh.stats
+            .warnings
+            .iter()
+            .any(|w| w.contains("wide.png") && w.contains("limit")),
+        "{:?}",
+        mesh.stats.warnings
+    );
+    assert!(mesh.materials.iter().all(|m| m.albedo.is_none()));
+}
+
+#[test]
+fn gltf_with_a_data_uri_round_trips() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    for mesh in [default_face(), shapes::icosphere(2.0, 2)] {
+        for (name, bytes) in [
+            ("m.gltf", gltf_text(&mesh).into_bytes()),
+            ("m.glb", glb_bytes(&mesh)),
+        ] {
+            let path = dir.path().join(name);
+            std::fs::write(&path, bytes).expect("write");
+            let back = Mesh::load(&path).unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(back.vertex_count(), mesh.vertex_count(), "{name}");
+            assert_eq!(back.triangle_count(), mesh.triangle_count(), "{name}");
+            for (a, b) in mesh.triangles.iter().zip(back.triangles.iter()) {
+                for k in 0..3 {
+                    assert_eq!(mesh.positions[a[k] as usize], back.positions[b[k] as usize]);
+                    let dn = mesh.normals[a[k] as usize].dot(back.normals[b[k] as usize]);
+                    assert!(dn > 0.9999, "{name}: normals differ");
+                }
+            }
+            assert_eq!(back.corner_uvs, mesh.corner_uvs, "{name}: UVs");
+        }
+    }
+}
+
+#[test]
+fn exported_obj_gltf_and_glb_load_back() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let face = default_face();
+    for name in ["face.obj", "face.gltf", "face.glb"] {
+        let path = dir.path().join(name);
+        visage_mesh::export::save(&face, &path).expect("export");
+        let back = Mesh::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(
+            (back.vertex_count(), back.triangle_count()),
+            (face.vertex_count(), face.triangle_count()),
+            "{name}"
+        );
+        let (lo, hi) = back.bounds();
+        let (flo, fhi) = face.bounds();
+        assert!(
+            (lo - flo).length() < 1e-5 && (hi - fhi).length() < 1e-5,
+            "{name}"
+        );
+        assert!(back.corner_uvs.is_some(), "{name}: UVs kept");
+    }
+    let err =
+        visage_mesh::export::save(&face, &dir.path().join("face.stl")).expect_err("unknown format");
+    assert!(err.to_string().contains("face.stl"));
+}
+
+fn load_bytes(name: &str, bytes: &[u8]) -> Result<Mesh, MeshError> {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join(name);
+    std::fs::write(&path, bytes).expect("write");
+    let result = Mesh::load(&path);
+    if let Err(e) = &result {
+        assert!(
+            e.to_string().contains(name),
+            "the error must name the file: {e}"
+        );
+    }
+    result
+}
+
+#[test]
+fn bad_inputs_give_clear_errors() {
+    let kind = |r: Result<Mesh, MeshError>| r.expect_err("must fail").kind;
+    assert_eq!(kind(load_bytes("empty.obj", b"")), MeshErrorKind::Empty);
+    let junk: Vec<u8> = (0..4096u32)
+        .map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8)
+        .collect();
+    assert!(matches!(
+        kind(load_bytes("junk.obj", &junk)),
+        MeshErrorKind::Malformed(_) | MeshErrorKind::Empty
+    ));
+    assert!(matches!(
+        kind(load_bytes("junk.glb", &junk)),
+        MeshErrorKind::Malformed(_)
+    ));
+    assert!(matches!(
+        kind(load_bytes("junk.gltf", &junk)),
+        MeshErrorKind::Malformed(_)
+    ));
+    assert_eq!(
+        kind(load_bytes(
+            "nan.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 nan 0\nf 1 2 3\n"
+        )),
+        MeshErrorKind::NonFinite { vertex: 2 }
+    );
+    assert_eq!(
+        kind(load_bytes(
+            "inf.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 inf 0\nf 1 2 3\n"
+        )),
+        MeshErrorKind::NonFinite { vertex: 2 }
+    );
+    assert_eq!(
+        kind(load_bytes(
+            "index.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 1000000000\n"
+        )),
+        MeshErrorKind::IndexOutOfRange {
+            index: 1_000_000_000,
+            vertex_count: 3
+        }
+    );
+    assert!(matches!(
+        kind(load_bytes("unknown.stl", b"solid x")),
+        MeshErrorKind::Malformed(_)
+    ));
+
+    let glb = glb_bytes(&default_face());
+    for cut in [glb.len() / 2, glb.len() - 7, 30, 12] {
+        assert!(matches!(
+            kind(load_bytes("truncated.glb", &glb[..cut])),
+            MeshErrorKind::Malformed(_)
+        ));
+    }
+
+    let escape =
+        r#"{"asset":{"version":"2.0"},"buffers":[{"byteLength":12,"uri":"../../etc/passwd"}]}"#;
+    assert_eq!(
+        kind(load_bytes("escape.gltf", escape.as_bytes())),
+        MeshErrorKind::OutsideFolder("../../etc/passwd".into())
+    );
+    let absolute =
+        r#"{"asset":{"version":"2.0"},"buffers":[{"byteLength":12,"uri":"/etc/passwd"}]}"#;
+    assert!(matches!(
+        kind(load_bytes("abs.gltf", absolute.as_bytes())),
+        MeshErrorKind::OutsideFolder(_)
+    ));
+
+    // A glTF whose index accessor points at a vertex that does not exist.
+    let tri = shapes::fan(1.0, 3);
+    let mut doc: serde_json::Value = serde_json::from_str(&gltf_text(&tri)).expect("json");
+    let n = tri.triangle_count() * 3;
+    let mut bytes = Vec::new();
+    for _ in 0..n {
+        bytes.extend_from_slice(&1_000_000_000u32.to_le_bytes());
+    }
+    let indices = doc["accessors"].as_array().map_or(0, Vec::len) - 1;
+    doc["buffers"].as_array_mut().expect("buffers").push(serde_json::json!({
+        "byteLength": bytes.len(),
+        "uri": format!("data:application/octet-stream;base64,{}", base64::engine::general_purpose::STANDARD.encode(&bytes))
+    }));
+    doc["bufferViews"]
+        .as_array_mut()
+        .expect("views")
+        .push(serde_json::json!({"buffer": 1, "byteLength": bytes.len()}));
+    let views = doc["bufferViews"].as_array().map_or(0, Vec::len) - 1;
+    doc["accessors"][indices]["bufferView"] = serde_json::json!(views);
+    assert!(matches!(
+        kind(load_bytes("index.gltf", doc.to_string().as_bytes())),
+        MeshErrorKind::IndexOutOfRange {
+            index: 1_000_000_000,
+            ..
+        }
+    ));
+}
+
+/// A GLB with `json` as its JSON chunk and `glb`'s binary chunk.
+fn with_glb_json(glb: &[u8], json: &serde_json::Value) -> Vec<u8> {
+    let word = |at: usize| u32::from_le_bytes([glb[at], glb[at + 1], glb[at + 2], glb[at + 3]]);
+    let json_len = word(12) as usize;
+    let bin = &glb[20 + json_len..];
+    let mut text = json.to_string().into_bytes();
+    while !text.len().is_multiple_of(4) {
+        text.push(b' ');
+    }
+    let mut out = Vec::new();
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&((12 + 8 + text.len() + bin.len()) as u32).to_le_bytes());
+    out.extend_from_slice(&(text.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&text);
+    out.extend_from_slice(bin);
+    out
+}
+
+#[test]
+fn gltf_accessors_that_panicked_the_gltf_crates_are_refused() {
+    // Both were found by mutating the project's own files: gltf 1.4 reaches
+    // `unreachable!` reading float indices, and its validation indexes a POSITION
+    // accessor past the end.
+    let tri = shapes::fan(1.0, 3);
+    let glb = glb_bytes(&tri);
+    let json_len = u32::from_le_bytes([glb[12], glb[13], glb[14], glb[15]]) as usize;
+    let doc: serde_json::Value = serde_json::from_slice(&glb[20..20 + json_len]).expect("json");
+    assert!(load_bytes("plain.glb", &with_glb_json(&glb, &doc)).is_ok());
+
+    let indices = doc["meshes"][0]["primitives"][0]["indices"]
+        .as_u64()
+        .expect("indexed") as usize;
+    let mut float_indices = doc.clone();
+    float_indices["accessors"][indices]["componentType"] = serde_json::json!(5126);
+    let err = load_bytes("float-indices.glb", &with_glb_json(&glb, &float_indices))
+        .expect_err("float indices are refused");
+    assert!(
+        err.to_string()
+            .contains("indices must be unsigned integer scalars"),
+        "{err}"
+    );
+
+    let mut far_position = doc.clone();
+    far_position["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = serde_json::json!(99);
+    let err = load_bytes("far-position.glb", &with_glb_json(&glb, &far_position))
+        .expect_err("a missing accessor is refused");
+    assert!(err.to_string().contains("names accessor 99"), "{err}");
+
+    let mut int_positions = doc.clone();
+    let position = doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"]
+        .as_u64()
+        .expect("positions") as usize;
+    int_positions["accessors"][position]["componentType"] = serde_json::json!(5125);
+    let err = load_bytes("int-positions.glb", &with_glb_json(&glb, &int_positions))
+        .expect_err("integer positions are refused");
+    assert!(err.to_string().contains("must be three floats"), "{err}");
+
+    // Found by tests/fuzz.rs: an image with no source, which gltf 1.4 unwraps.
+    let mut sourceless = doc.clone();
+    sourceless["images"] = serde_json::json!([{"name": "skin"}]);
+    sourceless["textures"] = serde_json::json!([{"source": 0}]);
+    sourceless["materials"] =
+        serde_json::json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]);
+    sourceless["meshes"][0]["primitives"][0]["material"] = serde_json::json!(0);
+    let err = load_bytes("sourceless.glb", &with_glb_json(&glb, &sourceless))
+        .expect_err("an image without a source is refused");
+    assert!(
+        err.to_string().contains("neither a URI nor a buffer view"),
+        "{err}"
+    );
+}
