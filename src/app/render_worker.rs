@@ -13,7 +13,8 @@ use visage_face::sculpt::{
     DISPLACEMENT_LEGEND_PX, EditSnapshot, displacement_picture, displacement_scale_mm,
     draw_displacement_legend, signed_map_picture,
 };
-use visage_render::frame_metrics::{error_histogram, error_stats, error_stats_by_region};
+use visage_render::backend::frame_errors;
+use visage_render::frame_metrics::error_histogram;
 use visage_render::heatmap::{HeatmapScale, heatmap};
 use visage_render::{Renderer, Scene, Shading, ShadingMode};
 use visage_report::{REPORT_PICTURE_PX, ReportSource, report_pdf};
@@ -375,8 +376,15 @@ fn measure(
     shading: &Shading,
     edit: Option<&EditSnapshot>,
 ) -> Metrics {
-    let stats = error_stats(&mode.frame, &phong.frame);
-    let regions = error_stats_by_region(&mode.frame, &phong.frame, &phong.raster.gbuffer.region)
+    let errors = frame_errors(
+        &mode.frame,
+        &phong.frame,
+        &phong.raster.gbuffer.region,
+        None,
+    );
+    let stats = errors.overall;
+    let regions = errors
+        .regions
         .into_iter()
         .filter_map(|(id, s)| Region::from_id(id).map(|r| (r, s.nmse)))
         .collect();

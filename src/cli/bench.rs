@@ -13,12 +13,15 @@ use glam::Vec3;
 use image::{Rgb, RgbImage};
 use serde::Serialize;
 use visage_mesh::subdivide::{loop_subdivide, subdivide_vertex_data};
+use visage_render::backend::{CompareRequest, FrameRenderer};
 use visage_render::bitmap_font::draw_text;
+use visage_render::frame_metrics::error_stats;
 use visage_render::raster::RunKind;
 use visage_render::shading::AutoCost;
 use visage_render::{Light, Lighting, Scene, ShadingMode};
 
 use super::compare::{ModeRow, measure};
+use super::renderers::{Renderers, median};
 use super::scene_args::{SceneArgs, parse_size};
 use super::shading_args::ShadingArgs;
 
@@ -128,7 +131,7 @@ pub struct BenchReport {
     crossover_lights: Vec<CrossoverPoint>,
     density: Vec<DensityPoint>,
     #[serde(skip_serializing_if = "Option::is_none")]
-    gpu: Option<super::bench_gpu::GpuBench>,
+    gpu: Option<RendererBench>,
     #[serde(skip_serializing_if = "Option::is_none")]
     app: Option<super::bench_app::AppBench>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -162,6 +165,7 @@ fn density(scene: &Scene, args: &BenchArgs, steps: u32) -> anyhow::Result<Vec<De
                 ..args.shading.clone()
             };
             let report = measure(
+                &mut Renderers::new(false),
                 &scene,
                 (1024, 1024),
                 &shading,
@@ -221,6 +225,7 @@ fn crossover(
         ..args.shading.clone()
     };
     let report = measure(
+        &mut Renderers::new(false),
         &scene,
         (size, size),
         &shading,
@@ -243,6 +248,114 @@ fn crossover(
         exact_evals_per_px: auto.exact_evals_per_px,
         modelled_speedup: auto.modelled_speedup,
     })
+}
+
+/// One mode at one size on the GPU renderer, beside the CPU core.
+#[derive(Debug, Serialize)]
+pub struct RendererBenchRow {
+    mode: ShadingMode,
+    size: u32,
+    /// Median GPU time of the G-buffer pass, ms (timestamp queries; NaN untimed).
+    raster_ms: f64,
+    /// Median GPU time of the shading, ms.
+    shade_ms: f64,
+    /// Median GPU time of the metrics' reductions against the GPU's Phong, ms.
+    metrics_ms: f64,
+    /// Median wall time of a whole GPU frame, recording to read-back, ms.
+    frame_ms: f64,
+    /// Median wall time of the CPU core's whole frame (raster and shading), ms.
+    cpu_frame_ms: f64,
+    /// NMSE against the GPU's own Phong, measured on the GPU.
+    nmse: f64,
+    /// The GPU's frame against the CPU's.
+    nmse_vs_cpu: f64,
+}
+
+/// The GPU table and the adapter it ran on.
+#[derive(Debug, Serialize)]
+pub struct RendererBench {
+    adapter: String,
+    rows: Vec<RendererBenchRow>,
+}
+
+/// Times every mode the GPU draws at every size, alternating GPU and CPU frames.
+fn renderer_bench(
+    renderers: &mut Renderers,
+    scene: &Scene,
+    args: &ShadingArgs,
+    modes: &[ShadingMode],
+    sizes: &[u32],
+    repeat: u32,
+) -> anyhow::Result<RendererBench> {
+    let adapter = renderers.gpu_description().unwrap_or_default();
+    let mut rows = Vec::new();
+    for &size in sizes {
+        for &mode in modes {
+            let shading = args.shading(mode)?;
+            let Some((gpu, cpu)) = renderers.gpu_beside_cpu(&shading) else {
+                eprintln!("note: the GPU renderer does not draw {mode}; not in the GPU table");
+                continue;
+            };
+            eprintln!("bench: GPU {mode} {size}x{size} …");
+            let (mut raster, mut shade, mut metrics, mut frame, mut cpu_frame) =
+                (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+            let mut nmse = f64::NAN;
+            // A frame untimed first: the pipelines' first use compiles them.
+            gpu.draw(scene, size, size, &shading)?;
+            for _ in 0..repeat {
+                let drawn = gpu.draw(scene, size, size, &shading)?;
+                frame.push(drawn.frame_ms);
+                raster.push(drawn.raster_ms.unwrap_or(f64::NAN));
+                shade.push(drawn.shade_ms.unwrap_or(f64::NAN));
+                cpu_frame.push(cpu.draw(scene, size, size, &shading)?.frame_ms);
+                // The comparison leaves the drawn frame in place (`frame()`).
+                let compared =
+                    gpu.compare(scene, size, size, &shading, CompareRequest::default())?;
+                metrics.push(compared.timings.metrics_ms.unwrap_or(f64::NAN));
+                nmse = compared.errors.overall.nmse;
+            }
+            if repeat == 0 {
+                continue;
+            }
+            rows.push(RendererBenchRow {
+                mode,
+                size,
+                raster_ms: median(raster),
+                shade_ms: median(shade),
+                metrics_ms: median(metrics),
+                frame_ms: median(frame),
+                cpu_frame_ms: median(cpu_frame),
+                nmse,
+                nmse_vs_cpu: error_stats(gpu.frame(), cpu.frame()).nmse,
+            });
+        }
+    }
+    Ok(RendererBench { adapter, rows })
+}
+
+/// The GPU table in Markdown.
+fn renderer_table(bench: &RendererBench) -> String {
+    let mut s = format!(
+        "\nGPU renderer on {} (medians; pass times from timestamp queries, frames from recording to read-back)\n\n| mode | size | GPU raster ms | GPU shade ms | GPU metrics ms | GPU frame ms | CPU frame ms | CPU / GPU | NMSE | GPU vs CPU |\n|---|---|---|---|---|---|---|---|---|---|\n",
+        bench.adapter
+    );
+    for r in &bench.rows {
+        let _ = writeln!(
+            s,
+            "| {} | {}² | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} | {:.2}× | {:.2e} | {:.1e} |",
+            r.mode,
+            r.size,
+            r.raster_ms,
+            r.shade_ms,
+            r.metrics_ms,
+            r.frame_ms,
+            r.cpu_frame_ms,
+            r.cpu_frame_ms / r.frame_ms.max(1e-9),
+            r.nmse,
+            r.nmse_vs_cpu
+        );
+    }
+    s
 }
 
 /// Runs `visage bench`.
@@ -270,6 +383,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         for &size in args.sizes.iter().filter(|_| !args.only) {
             eprintln!("bench: {size}x{size} …");
             let r = measure(
+                &mut Renderers::new(false),
                 &scene,
                 (size, size),
                 &args.shading,
@@ -309,12 +423,10 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         if let Some(steps) = args.density {
             report.density = density(&scene, args, steps)?;
         }
-        let mut gpu = (args.gpu || args.app.is_some())
-            .then(super::render::gpu_renderer)
-            .flatten();
-        if let Some(gpu) = gpu.as_mut().filter(|_| args.gpu) {
-            report.gpu = Some(super::bench_gpu::measure(
-                gpu,
+        let mut renderers = Renderers::new(args.gpu || args.app.is_some());
+        if args.gpu && renderers.has_gpu() {
+            report.gpu = Some(renderer_bench(
+                &mut renderers,
                 &scene,
                 &args.shading,
                 &args.modes,
@@ -334,7 +446,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         }
         if let Some((w, h)) = args.app {
             report.app = Some(super::bench_app::measure(
-                gpu.as_mut(),
+                renderers.gpu_renderer_mut(),
                 &scene,
                 &args.shading,
                 &args.app_modes,
@@ -348,7 +460,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         print!("{}", tables(&report));
     }
     if let Some(gpu) = &report.gpu {
-        print!("{}", super::bench_gpu::table(gpu));
+        print!("{}", renderer_table(gpu));
     }
     if let Some(app) = &report.app {
         print!("{}", super::bench_app::table(app));

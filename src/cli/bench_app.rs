@@ -9,7 +9,7 @@ use serde::Serialize;
 use visage_gpu::{GpuRenderer, GpuView};
 use visage_render::{Scene, ShadingMode};
 
-use super::render::median;
+use super::renderers::median;
 use super::shading_args::ShadingArgs;
 
 /// One mode's viewport frame.

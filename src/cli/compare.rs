@@ -1,5 +1,6 @@
-//! `visage error_stats`: the reference (exact Phong) and each mode on the same scene, with
-//! error metrics, operation counts and paired timings.
+//! `visage compare`: the reference (exact Phong) and each mode on the same scene, with
+//! error metrics, operation counts and paired timings, on whichever renderer draws: the
+//! CPU core, or with `--gpu` the GPU renderer (its own figures beside the CPU's).
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -8,16 +9,18 @@ use anyhow::Context;
 use clap::Args;
 use serde::Serialize;
 use visage_face::regions::Region;
+use visage_render::backend::{CompareRequest, FrameRenderer, ModeComparison, reference_shading};
 use visage_render::datapath::FrameReport;
-use visage_render::frame_metrics::{ErrorStats, error_stats, error_stats_by_region};
+use visage_render::frame_metrics::{ErrorStats, error_stats};
+use visage_render::heatmap::HeatmapScale;
 use visage_render::raster::mean_run_px;
-use visage_render::{Renderer, Scene, Shading, ShadingMode};
+use visage_render::{Scene, Shading, ShadingMode};
 
-use super::render::median;
+use super::renderers::{Renderers, median};
 use super::scene_args::SceneArgs;
 use super::shading_args::{HeatmapArgs, ShadingArgs};
 
-/// Options of `visage error_stats`.
+/// Options of `visage compare`.
 #[derive(Debug, Args)]
 pub struct CompareArgs {
     #[command(flatten)]
@@ -128,45 +131,52 @@ pub struct ModeRow {
     pub(crate) modelled_speedup: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub(crate) datapath: Option<DatapathRow>,
+    /// Beside the GPU (`--gpu`) only: who drew the row, and the GPU's own figures.
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub(crate) gpu: Option<GpuColumns>,
+}
+
+/// A row's figures of a `--gpu` comparison: who drew it, the CPU's NMSE of the same
+/// mode, the two frames against each other, and the GPU's pass times.
+#[derive(Debug, Serialize)]
+pub struct GpuColumns {
+    /// `gpu`, or `cpu` where the GPU does not draw the mode.
+    renderer: &'static str,
+    /// The CPU's NMSE of the same mode against its own Phong.
+    cpu_nmse: f64,
+    /// The GPU's frame against the CPU's frame of the same mode (NaN for a CPU row).
+    nmse_vs_cpu: f64,
+    /// Median GPU time of the mode's shading (timestamp queries), ms; NaN untimed.
+    shade_ms: f64,
+    /// Median GPU time of the reductions and heatmap, ms.
+    metrics_ms: f64,
+    /// Median wall time from recording to the figures read back, ms (both frames).
+    frame_ms: f64,
 }
 
 /// The whole comparison.
 #[derive(Debug, Serialize)]
 pub struct Report {
     pub(crate) mesh: String,
+    /// The GPU's adapter, for a `--gpu` comparison.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) adapter: Option<String>,
     pub(crate) size: [u32; 2],
     pub(crate) covered_px: usize,
     pub(crate) repeat: u32,
     pub(crate) modes: Vec<ModeRow>,
 }
 
-/// Renders and measures every mode against exact Phong.
-pub fn measure(
-    scene: &Scene,
-    size: (u32, u32),
-    args: &ShadingArgs,
-    modes: &[ShadingMode],
-    repeat: u32,
-    heatmaps: Option<(&std::path::Path, visage_render::heatmap::HeatmapScale)>,
-    sweep: bool,
-) -> anyhow::Result<Report> {
-    let (w, h) = size;
-    // Intensities are recorded for their own error metrics.
-    let recording = |mode| {
-        args.shading(mode).map(|s| Shading {
-            record_intensities: true,
-            ..s
-        })
-    };
-    let phong = recording(ShadingMode::Phong)?;
-    let mut reference = Renderer::default();
-    reference.render(scene, w, h, &phong);
-    let covered = reference.covered_px.max(1) as f64;
-    let cost = args.latencies;
-    let phong_cost = cost.cost(&reference.counts);
+/// The jobs of `modes`: one shading each, or for `datapath` with `sweep` one per /3
+/// variant and input width.
+fn jobs(args: &ShadingArgs, modes: &[ShadingMode], sweep: bool) -> anyhow::Result<Vec<Shading>> {
     let mut jobs = Vec::new();
     for &mode in modes {
-        let shading = recording(mode)?;
+        // Intensities are recorded for their own error metrics.
+        let shading = Shading {
+            record_intensities: true,
+            ..args.shading(mode)?
+        };
         if mode == ShadingMode::Datapath && sweep {
             for div3 in visage_render::datapath::Div3::ALL {
                 for in_bits in [8, 12, 16] {
@@ -187,69 +197,110 @@ pub fn measure(
             jobs.push(shading);
         }
     }
+    Ok(jobs)
+}
+
+/// The row's name: the mode, plus the datapath variant.
+fn label(shading: &Shading) -> String {
+    if shading.mode == ShadingMode::Datapath {
+        let d = &shading.datapath;
+        format!(
+            "datapath {} in={} frac={} out={}",
+            d.div3, d.in_bits, d.frac_bits, d.out_bits
+        )
+    } else {
+        shading.mode.to_string()
+    }
+}
+
+/// Measures every mode against exact Phong on the renderer asked for (the CPU core, or
+/// the GPU with the CPU's figures beside it; modes the GPU does not draw are the CPU's
+/// rows, after a note).
+#[allow(clippy::too_many_arguments)] // the subcommand's options, as `bench` reuses them
+pub fn measure(
+    renderers: &mut Renderers,
+    scene: &Scene,
+    size: (u32, u32),
+    args: &ShadingArgs,
+    modes: &[ShadingMode],
+    repeat: u32,
+    heatmaps: Option<(&std::path::Path, HeatmapScale)>,
+    sweep: bool,
+) -> anyhow::Result<Report> {
+    let (w, h) = size;
+    let beside_gpu = renderers.has_gpu();
+    let cost = args.latencies;
+    // Phong's operation counts, for the modelled speedup, and the covered pixels.
+    let cpu = renderers.cpu();
+    let phong = reference_shading(&args.shading(ShadingMode::Phong)?);
+    let reference = cpu.draw(scene, w, h, &phong)?;
+    let phong_cost = cost.cost(&cpu.mode.counts);
+    let covered = reference.covered_px.max(1) as f64;
+    let adapter = renderers.gpu_description();
     let mut rows = Vec::new();
-    for shading in jobs {
+    for shading in jobs(args, modes, sweep)? {
         let mode = shading.mode;
-        let label = if mode == ShadingMode::Datapath {
-            let d = &shading.datapath;
-            format!(
-                "datapath {} in={} frac={} out={}",
-                d.div3, d.in_bits, d.frac_bits, d.out_bits
-            )
-        } else {
-            mode.to_string()
+        let label = label(&shading);
+        let renderer = match renderers.drawing(&shading) {
+            Some(r) => r,
+            None => {
+                eprintln!("note: the GPU renderer does not draw {mode}; its row is the CPU's");
+                renderers.cpu()
+            }
         };
-        let mut renderer = Renderer::default();
-        let mut ratios = Vec::new();
-        let mut ns = Vec::new();
-        for _ in 0..repeat {
-            reference.render(scene, w, h, &phong);
-            renderer.render(scene, w, h, &shading);
-            ratios.push(reference.shade_cpu_ms / renderer.shade_cpu_ms.max(1e-9));
-            ns.push(renderer.shade_ns_per_px());
-        }
-        let stats: ErrorStats = error_stats(&renderer.frame, &reference.frame);
-        let datapath = if mode == ShadingMode::Datapath {
-            let float = Shading {
-                datapath_float: true,
-                ..shading.clone()
+        let (mut ratios, mut ns) = (Vec::new(), Vec::new());
+        let (mut shade_ms, mut metrics_ms, mut frame_ms) = (Vec::new(), Vec::new(), Vec::new());
+        let mut last = None;
+        for k in 0..repeat {
+            // The heatmap and a GPU's frame only on the last repeat: the others time
+            // the figures alone.
+            let final_run = k + 1 == repeat;
+            let request = CompareRequest {
+                heatmap: heatmaps.filter(|_| final_run).map(|(_, s)| s),
+                frame: final_run && !renderer.is_cpu(),
             };
-            let reference_float = visage_render::render(scene, w, h, float);
-            let vs_float = error_stats(&renderer.frame, &reference_float.frame);
-            let d = &shading.datapath;
-            Some(DatapathRow {
-                div3: d.div3.to_string(),
-                in_bits: d.in_bits,
-                frac_bits: d.frac_bits,
-                out_bits: d.out_bits,
-                report: FrameReport::new(
-                    d,
-                    shading.nodes,
-                    shading.eval,
-                    (scene.lights.len(), scene.material.n),
-                    renderer.covered_px as u64,
-                    renderer.counts.datapath_cycles,
-                    renderer.counts.datapath_overflows,
-                ),
-                nmse_vs_float: vs_float.nmse,
-                max_err_lsb_vs_float: vs_float.max_err_lsb,
-            })
+            let compared = renderer.compare(scene, w, h, &shading, request)?;
+            let t = compared.timings;
+            if let (Some(mode_cpu), Some(reference)) = (
+                t.shade_cpu_ms,
+                compared.reference_timings.and_then(|r| r.shade_cpu_ms),
+            ) {
+                ratios.push(reference / mode_cpu.max(1e-9));
+            }
+            ns.push(t.shade_ns_per_px().unwrap_or(f64::NAN));
+            shade_ms.push(t.shade_ms.unwrap_or(f64::NAN));
+            metrics_ms.push(t.metrics_ms.unwrap_or(f64::NAN));
+            frame_ms.push(t.frame_ms);
+            last = Some(compared);
+        }
+        let Some(compared) = last else {
+            continue;
+        };
+        if let (Some((dir, _)), Some(img)) = (heatmaps, &compared.errors.heatmap) {
+            let path = dir.join(format!("{}.png", label.replace([' ', '='], "-")));
+            img.save_with_format(&path, image::ImageFormat::Png)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+        }
+        let cpu_figures = cpu_figures(renderer, scene, &shading, cost, phong_cost, covered);
+        let drawn_on_cpu = renderer.is_cpu();
+        let datapath = if mode == ShadingMode::Datapath && drawn_on_cpu {
+            Some(datapath_row(renderers.cpu(), scene, &shading)?)
         } else {
             None
         };
-        if let Some((dir, scale)) = heatmaps {
-            let path = dir.join(format!("{}.png", label.replace([' ', '='], "-")));
-            visage_render::heatmap::heatmap(&renderer.frame, &reference.frame, scale)
-                .save_with_format(&path, image::ImageFormat::Png)
-                .with_context(|| format!("cannot write {}", path.display()))?;
-        }
-        let regions = RegionRow::all(error_stats_by_region(
-            &renderer.frame,
-            &reference.frame,
-            &reference.raster.gbuffer.region,
-        ));
-        let c = &renderer.counts;
-        let run_kind = shading.runs;
+        let gpu = if beside_gpu {
+            Some(gpu_columns(
+                renderers.cpu(),
+                scene,
+                (&shading, size),
+                &compared,
+                drawn_on_cpu,
+                [shade_ms, metrics_ms, frame_ms],
+            )?)
+        } else {
+            None
+        };
+        let stats = compared.errors.overall;
         rows.push(ModeRow {
             mode,
             label,
@@ -265,23 +316,19 @@ pub fn measure(
             psnr_db: stats.psnr_db,
             max_err_lsb: stats.max_err_lsb,
             over_1lsb_frac: stats.over_1lsb_frac,
-            regions,
-            exact_evals_per_px: c.exact_evals as f64 / covered,
-            ops_per_px: OpsPerPx {
-                add: c.add as f64 / covered,
-                mul: c.mul as f64 / covered,
-                div: c.div as f64 / covered,
-                sqrt: c.sqrt as f64 / covered,
-                pow: c.pow as f64 / covered,
-            },
-            mean_run_px: mean_run_px(&renderer.raster.gbuffer, &scene.mesh.triangles, run_kind),
+            regions: RegionRow::all(compared.errors.regions),
+            exact_evals_per_px: cpu_figures.exact_evals_per_px,
+            ops_per_px: cpu_figures.ops_per_px,
+            mean_run_px: cpu_figures.mean_run_px,
             shade_ns_per_px: median(ns),
             speedup_vs_phong: median(ratios),
-            modelled_speedup: phong_cost / cost.cost(c).max(1e-9),
+            modelled_speedup: cpu_figures.modelled_speedup,
+            gpu,
         });
     }
     Ok(Report {
         mesh: scene.mesh.source.clone(),
+        adapter,
         size: [w, h],
         covered_px: reference.covered_px,
         repeat,
@@ -289,7 +336,120 @@ pub fn measure(
     })
 }
 
-/// Runs `visage error_stats`.
+/// What only the CPU core counts, per covered pixel (NaN for a GPU's row).
+struct CpuFigures {
+    exact_evals_per_px: f64,
+    ops_per_px: OpsPerPx,
+    mean_run_px: f64,
+    modelled_speedup: f64,
+}
+
+fn cpu_figures(
+    renderer: &dyn FrameRenderer,
+    scene: &Scene,
+    shading: &Shading,
+    cost: visage_render::shading::CostModel,
+    phong_cost: f64,
+    covered: f64,
+) -> CpuFigures {
+    let per_px = |n: u64| n as f64 / covered;
+    match (renderer.counts(), renderer.raster()) {
+        (Some(c), Some(raster)) => CpuFigures {
+            exact_evals_per_px: per_px(c.exact_evals),
+            ops_per_px: OpsPerPx {
+                add: per_px(c.add),
+                mul: per_px(c.mul),
+                div: per_px(c.div),
+                sqrt: per_px(c.sqrt),
+                pow: per_px(c.pow),
+            },
+            mean_run_px: mean_run_px(&raster.gbuffer, &scene.mesh.triangles, shading.runs),
+            modelled_speedup: phong_cost / cost.cost(c).max(1e-9),
+        },
+        _ => CpuFigures {
+            exact_evals_per_px: f64::NAN,
+            ops_per_px: OpsPerPx {
+                add: f64::NAN,
+                mul: f64::NAN,
+                div: f64::NAN,
+                sqrt: f64::NAN,
+                pow: f64::NAN,
+            },
+            mean_run_px: f64::NAN,
+            modelled_speedup: f64::NAN,
+        },
+    }
+}
+
+/// The simulated hardware's figures of the CPU's last `datapath` frame, with its
+/// image against the same intervals evaluated in float.
+fn datapath_row(
+    cpu: &mut visage_render::backend::CpuRenderer,
+    scene: &Scene,
+    shading: &Shading,
+) -> anyhow::Result<DatapathRow> {
+    let (w, h) = (cpu.mode.frame.width, cpu.mode.frame.height);
+    let float = Shading {
+        datapath_float: true,
+        ..shading.clone()
+    };
+    let reference_float = visage_render::render(scene, w, h, float);
+    let vs_float = error_stats(&cpu.mode.frame, &reference_float.frame);
+    let d = &shading.datapath;
+    Ok(DatapathRow {
+        div3: d.div3.to_string(),
+        in_bits: d.in_bits,
+        frac_bits: d.frac_bits,
+        out_bits: d.out_bits,
+        report: FrameReport::new(
+            d,
+            shading.nodes,
+            shading.eval,
+            (scene.lights.len(), scene.material.n),
+            cpu.mode.covered_px as u64,
+            cpu.mode.counts.datapath_cycles,
+            cpu.mode.counts.datapath_overflows,
+        ),
+        nmse_vs_float: vs_float.nmse,
+        max_err_lsb_vs_float: vs_float.max_err_lsb,
+    })
+}
+
+/// A `--gpu` row's columns: for a GPU row the CPU's figures of the same mode and the
+/// two frames against each other, with the GPU's median pass times.
+fn gpu_columns(
+    cpu: &mut visage_render::backend::CpuRenderer,
+    scene: &Scene,
+    (shading, (w, h)): (&Shading, (u32, u32)),
+    compared: &ModeComparison,
+    drawn_on_cpu: bool,
+    [shade_ms, metrics_ms, frame_ms]: [Vec<f64>; 3],
+) -> anyhow::Result<GpuColumns> {
+    if drawn_on_cpu {
+        return Ok(GpuColumns {
+            renderer: "cpu",
+            cpu_nmse: compared.errors.overall.nmse,
+            nmse_vs_cpu: f64::NAN,
+            shade_ms: f64::NAN,
+            metrics_ms: f64::NAN,
+            frame_ms: f64::NAN,
+        });
+    }
+    let on_cpu = cpu.compare(scene, w, h, shading, CompareRequest::default())?;
+    Ok(GpuColumns {
+        renderer: "gpu",
+        cpu_nmse: on_cpu.errors.overall.nmse,
+        nmse_vs_cpu: compared
+            .frame
+            .as_ref()
+            .map_or(f64::NAN, |f| error_stats(f, cpu.frame()).nmse),
+        shade_ms: median(shade_ms),
+        metrics_ms: median(metrics_ms),
+        frame_ms: median(frame_ms),
+    })
+}
+
+/// Runs `visage compare`.
 pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
     let scene = args.scene.scene()?;
     let pool = args.scene.thread_pool()?;
@@ -298,33 +458,10 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
     let heatmaps = args.heatmap_dir.as_deref().map(|d| (d, scale));
-    if args.gpu
-        && let Some(mut gpu) = super::render::gpu_renderer()
-    {
-        let report = pool.install(|| {
-            super::compare_gpu::measure(
-                &mut gpu,
-                &scene,
-                args.scene.size,
-                &args.shading,
-                &args.modes,
-                args.repeat,
-                heatmaps,
-            )
-        })?;
-        print!("{}", super::compare_gpu::table(&report));
-        if let Some(path) = &args.json {
-            std::fs::write(path, serde_json::to_string_pretty(&report)?)
-                .with_context(|| format!("cannot write {}", path.display()))?;
-        }
-        if let Some(path) = &args.csv {
-            std::fs::write(path, super::compare_gpu::csv(&report))
-                .with_context(|| format!("cannot write {}", path.display()))?;
-        }
-        return Ok(());
-    }
+    let mut renderers = Renderers::new(args.gpu);
     let report = pool.install(|| {
         measure(
+            &mut renderers,
             &scene,
             args.scene.size,
             &args.shading,
@@ -381,8 +518,101 @@ impl ModeRow {
     }
 }
 
+impl GpuColumns {
+    /// A `--gpu` row's numeric columns: CSV name, table header, value, decimals
+    /// (`None`: e-notation).
+    fn columns(
+        row: &ModeRow,
+        gpu: &GpuColumns,
+    ) -> [(&'static str, &'static str, f64, Option<usize>); 13] {
+        [
+            ("nmse", "NMSE", row.nmse, None),
+            ("nmse_diffuse", "NMSE diff", row.nmse_diffuse, None),
+            ("nmse_specular", "NMSE spec", row.nmse_specular, None),
+            ("psnr_db", "PSNR dB", row.psnr_db, Some(1)),
+            ("max_err_lsb", "max LSB", row.max_err_lsb, Some(2)),
+            (
+                "over_1lsb_pct",
+                ">1 LSB %",
+                100.0 * row.over_1lsb_frac,
+                Some(4),
+            ),
+            ("cpu_nmse", "CPU NMSE", gpu.cpu_nmse, None),
+            ("nmse_vs_cpu", "GPU vs CPU", gpu.nmse_vs_cpu, None),
+            ("shade_ms", "shade ms", gpu.shade_ms, Some(2)),
+            ("metrics_ms", "metrics ms", gpu.metrics_ms, Some(2)),
+            ("frame_ms", "frame ms", gpu.frame_ms, Some(1)),
+            ("interval", "w", f64::from(row.interval), Some(0)),
+            ("regions", "regions", row.regions.len() as f64, Some(0)),
+        ]
+    }
+}
+
+/// The rows of a `--gpu` report with their GPU columns.
+fn gpu_rows(report: &Report) -> Vec<(&ModeRow, &GpuColumns)> {
+    report
+        .modes
+        .iter()
+        .filter_map(|m| m.gpu.as_ref().map(|g| (m, g)))
+        .collect()
+}
+
+/// A `--gpu` report as a Markdown table.
+fn gpu_table(report: &Report, adapter: &str) -> String {
+    let mut s = format!(
+        "{} at {}x{} ({} px covered) on {}, median of {} repeats\n\n",
+        report.mesh, report.size[0], report.size[1], report.covered_px, adapter, report.repeat
+    );
+    let rows = gpu_rows(report);
+    let Some((m, g)) = rows.first() else {
+        return s;
+    };
+    let headers: Vec<&str> = GpuColumns::columns(m, g).iter().map(|c| c.1).collect();
+    let _ = writeln!(s, "| mode | renderer | {} |", headers.join(" | "));
+    let _ = writeln!(s, "|---|---|{}", "---|".repeat(headers.len()));
+    for (m, g) in rows {
+        let cells: Vec<String> = GpuColumns::columns(m, g)
+            .iter()
+            .map(|&(_, _, v, decimals)| match decimals {
+                None => format!("{v:.2e}"),
+                Some(d) => format!("{v:.d$}"),
+            })
+            .collect();
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} |",
+            m.label,
+            g.renderer,
+            cells.join(" | ")
+        );
+    }
+    s
+}
+
+/// A `--gpu` report as CSV, full precision.
+fn gpu_csv(report: &Report) -> String {
+    let mut s = String::new();
+    let rows = gpu_rows(report);
+    let Some((m, g)) = rows.first() else {
+        return s;
+    };
+    let names: Vec<&str> = GpuColumns::columns(m, g).iter().map(|c| c.0).collect();
+    let _ = writeln!(s, "mode,renderer,{}", names.join(","));
+    for (m, g) in rows {
+        let values: Vec<String> = GpuColumns::columns(m, g)
+            .iter()
+            .map(|c| c.2.to_string())
+            .collect();
+        let _ = writeln!(s, "{},{},{}", m.label, g.renderer, values.join(","));
+    }
+    s
+}
+
 /// The report as a Markdown table.
 pub fn table(report: &Report) -> String {
+    if let Some(adapter) = &report.adapter {
+        return gpu_table(report, adapter);
+    }
     let mut s = format!(
         "{} at {}x{} ({} px covered), median of {} paired repeats\n\n",
         report.mesh, report.size[0], report.size[1], report.covered_px, report.repeat
@@ -458,6 +688,9 @@ pub fn table(report: &Report) -> String {
 
 /// The report as CSV, full precision.
 fn csv(report: &Report) -> String {
+    if report.adapter.is_some() {
+        return gpu_csv(report);
+    }
     let mut s = String::new();
     let Some(first) = report.modes.first() else {
         return s;

@@ -5,8 +5,11 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Args;
 use serde::Serialize;
+use visage_render::ShadingMode;
+use visage_render::backend::{CompareRequest, FrameTimings};
 use visage_render::scene::SceneDescription;
-use visage_render::{Renderer, ShadingMode};
+
+use super::renderers::{Renderers, median};
 
 use super::scene_args::SceneArgs;
 use super::shading_args::{HeatmapArgs, ShadingArgs};
@@ -82,71 +85,86 @@ struct RenderReport {
     datapath: Option<visage_render::datapath::FrameReport>,
 }
 
-/// The GPU renderer for `visage render --gpu`, `compare --gpu` and `bench --gpu`, or
-/// `None` after a one-line note when there is no adapter.
-pub fn gpu_renderer() -> Option<visage_gpu::GpuRenderer> {
-    match visage_gpu::Gpu::headless() {
-        Ok(gpu) => Some(visage_gpu::GpuRenderer::new(gpu)),
-        Err(e) => {
-            eprintln!("note: {e}; the CPU renderer draws instead");
-            None
-        }
-    }
-}
-
-/// Median timings of `repeat` GPU frames and the last frame; `None` (after a note)
-/// where the GPU cannot draw this.
-fn render_on_gpu(
-    gpu: &mut visage_gpu::GpuRenderer,
-    scene: &visage_render::Scene,
-    (w, h): (u32, u32),
-    shading: &visage_render::Shading,
-    repeat: u32,
-) -> anyhow::Result<Option<(visage_render::Frame, [f64; 3])>> {
-    if !visage_gpu::GpuRenderer::draws(shading) {
-        eprintln!(
-            "note: the GPU renderer does not draw the {} mode; the CPU renderer draws instead",
-            shading.mode
-        );
-        return Ok(None);
-    }
-    let (mut frame_ms, mut raster_ms, mut shade_ms) = (Vec::new(), Vec::new(), Vec::new());
-    let mut last = None;
-    for _ in 0..repeat {
-        let f = gpu.render(scene, w, h, shading)?;
-        frame_ms.push(f.frame_ms);
-        raster_ms.push(f.raster_ms.unwrap_or(f64::NAN));
-        shade_ms.push(f.shade_ms.unwrap_or(f64::NAN));
-        last = Some(f.frame);
-    }
-    Ok(last.map(|frame| {
-        (
-            frame,
-            [median(frame_ms), median(raster_ms), median(shade_ms)],
-        )
-    }))
-}
-
 /// Runs `visage render`.
 pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     let scene = args.scene.scene()?;
     let (w, h) = args.scene.size;
     let pool = args.scene.thread_pool()?;
     let shading = args.shading.shading(args.mode)?;
-    if args.gpu
-        && let Some(mut gpu) = gpu_renderer()
-        && let Some((frame, [frame_ms, raster_ms, shade_ms])) =
-            render_on_gpu(&mut gpu, &scene, (w, h), &shading, args.repeat)?
-    {
-        frame
-            .save_png(&args.out, args.depth16)
-            .with_context(|| format!("cannot write {}", args.out.display()))?;
-        let covered_px = frame
-            .triangle
-            .iter()
-            .filter(|&&t| t != visage_render::raster::NO_TRIANGLE)
-            .count();
-        let adapter = gpu.gpu().describe();
+    let mut renderers = Renderers::new(args.gpu);
+    let renderer = match renderers.drawing(&shading) {
+        Some(r) => r,
+        None => {
+            eprintln!(
+                "note: the GPU renderer does not draw the {} mode; the CPU renderer draws instead",
+                shading.mode
+            );
+            renderers.cpu()
+        }
+    };
+    let mut timings = Vec::new();
+    pool.install(|| -> anyhow::Result<()> {
+        for _ in 0..args.repeat {
+            timings.push(renderer.draw(&scene, w, h, &shading)?);
+        }
+        Ok(())
+    })?;
+    let median_of = |part: fn(&FrameTimings) -> Option<f64>| {
+        median(
+            timings
+                .iter()
+                .map(|t| part(t).unwrap_or(f64::NAN))
+                .collect(),
+        )
+    };
+    let frame_ms = median_of(|t| Some(t.frame_ms));
+    let raster_ms = median_of(|t| t.raster_ms);
+    let shade_ms = median_of(|t| t.shade_ms);
+    let shade_ns_per_px = if renderer.is_cpu() {
+        median_of(FrameTimings::shade_ns_per_px)
+    } else {
+        // A GPU's shading pass per pixel, as there is no CPU time to spread.
+        median_of(|t| t.shade_ms.map(|ms| ms * 1e6 / t.covered_px.max(1) as f64))
+    };
+    let covered_px = timings.last().map_or(0, |t| t.covered_px);
+    renderer
+        .frame()
+        .save_png(&args.out, args.depth16)
+        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    let threads = if renderer.is_cpu() {
+        pool.current_num_threads()
+    } else {
+        0
+    };
+    let datapath = renderer
+        .counts()
+        .filter(|_| args.mode == ShadingMode::Datapath)
+        .map(|counts| {
+            visage_render::datapath::FrameReport::new(
+                &shading.datapath,
+                shading.nodes,
+                shading.eval,
+                (scene.lights.len(), scene.material.n),
+                covered_px as u64,
+                counts.datapath_cycles,
+                counts.datapath_overflows,
+            )
+        });
+    if renderer.is_cpu() {
+        println!(
+            "{}: {} {}x{}, {} px covered, frame {:.2} ms on {} threads (raster {:.2} ms, shade {:.2} ms); shading {:.2} ns/px per core",
+            args.out.display(),
+            args.mode,
+            w,
+            h,
+            covered_px,
+            frame_ms,
+            threads,
+            raster_ms,
+            shade_ms,
+            shade_ns_per_px
+        );
+    } else {
         let timed = |ms: f64| {
             if ms.is_nan() {
                 "untimed".to_string()
@@ -155,107 +173,19 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
             }
         };
         println!(
-            "{}: {} {}x{} on the GPU ({adapter}), {} px covered, frame {:.2} ms from recording to read-back (GPU raster {}, shade {})",
+            "{}: {} {}x{} on the GPU ({}), {} px covered, frame {:.2} ms from recording to read-back (GPU raster {}, shade {})",
             args.out.display(),
             args.mode,
             w,
             h,
+            renderer.describe(),
             covered_px,
             frame_ms,
             timed(raster_ms),
             timed(shade_ms),
         );
-        if let Some(path) = &args.json {
-            let report = RenderReport {
-                renderer: format!("gpu: {adapter}"),
-                mesh: MeshReport::of(&scene.mesh),
-                size: [w, h],
-                mode: args.mode,
-                covered_px,
-                threads: 0,
-                frame_ms,
-                raster_ms,
-                shade_ms,
-                shade_ns_per_px: shade_ms * 1e6 / covered_px.max(1) as f64,
-                repeat: args.repeat,
-                scene: scene.describe(w, h),
-                datapath: None,
-            };
-            let text = serde_json::to_string_pretty(&report)?;
-            std::fs::write(path, text)
-                .with_context(|| format!("cannot write {}", path.display()))?;
-        }
-        if let Some(path) = &args.heatmap {
-            // Against the GPU's own exact Phong, measured and painted on the GPU.
-            let scale = args.heatmap_scale.scale()?;
-            let measured = gpu.compare(&scene, w, h, &shading, Some(scale), false)?;
-            if let Some(img) = measured.heatmap {
-                img.save_with_format(path, image::ImageFormat::Png)
-                    .with_context(|| format!("cannot write {}", path.display()))?;
-            }
-        }
-        return Ok(());
     }
-    let mut renderer = Renderer::default();
-    let (mut frame_times, mut raster_times, mut shade_times, mut ns_per_px) =
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    pool.install(|| {
-        for _ in 0..args.repeat {
-            renderer.render(&scene, w, h, &shading);
-            frame_times.push(renderer.frame_ms);
-            raster_times.push(renderer.raster_ms());
-            shade_times.push(renderer.shade_ms());
-            ns_per_px.push(renderer.shade_ns_per_px());
-        }
-    });
-    let frame_ms = median(frame_times);
-    let raster_ms = median(raster_times);
-    let shade_ms = median(shade_times);
-    let shade_ns_per_px = median(ns_per_px);
-    renderer
-        .frame
-        .save_png(&args.out, args.depth16)
-        .with_context(|| format!("cannot write {}", args.out.display()))?;
-    let covered_px = renderer.covered_px;
-    let report = RenderReport {
-        renderer: "cpu".to_string(),
-        mesh: MeshReport::of(&scene.mesh),
-        size: [w, h],
-        mode: args.mode,
-        covered_px,
-        threads: renderer.threads,
-        frame_ms,
-        raster_ms,
-        shade_ms,
-        shade_ns_per_px,
-        repeat: args.repeat,
-        scene: scene.describe(w, h),
-        datapath: (args.mode == ShadingMode::Datapath).then(|| {
-            visage_render::datapath::FrameReport::new(
-                &shading.datapath,
-                shading.nodes,
-                shading.eval,
-                (scene.lights.len(), scene.material.n),
-                covered_px as u64,
-                renderer.counts.datapath_cycles,
-                renderer.counts.datapath_overflows,
-            )
-        }),
-    };
-    println!(
-        "{}: {} {}x{}, {} px covered, frame {:.2} ms on {} threads (raster {:.2} ms, shade {:.2} ms); shading {:.2} ns/px per core",
-        args.out.display(),
-        args.mode,
-        w,
-        h,
-        covered_px,
-        frame_ms,
-        renderer.threads,
-        raster_ms,
-        shade_ms,
-        shade_ns_per_px
-    );
-    if let Some(r) = &report.datapath {
+    if let Some(r) = &datapath {
         println!(
             "datapath: {:.2} cycles/px ({:.3} px/cycle) against {:.0} for the Phong datapath: modelled {:.2}× with {} multipliers, {} adders, {} registers; {} overflows",
             r.cycles_per_px,
@@ -269,30 +199,39 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         );
     }
     if let Some(path) = &args.heatmap {
-        let scale = args.heatmap_scale.scale()?;
-        let mut reference = Renderer::default();
-        pool.install(|| reference.render(&scene, w, h, &ShadingMode::Phong.into()));
-        visage_render::heatmap::heatmap(&renderer.frame, &reference.frame, scale)
-            .save_with_format(path, image::ImageFormat::Png)
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        // Against the same renderer's exact Phong of the same view.
+        let request = CompareRequest {
+            heatmap: Some(args.heatmap_scale.scale()?),
+            frame: false,
+        };
+        let compared = pool.install(|| renderer.compare(&scene, w, h, &shading, request))?;
+        if let Some(img) = compared.errors.heatmap {
+            img.save_with_format(path, image::ImageFormat::Png)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+        }
     }
     if let Some(path) = &args.json {
+        let report = RenderReport {
+            renderer: if renderer.is_cpu() {
+                "cpu".to_string()
+            } else {
+                format!("gpu: {}", renderer.describe())
+            },
+            mesh: MeshReport::of(&scene.mesh),
+            size: [w, h],
+            mode: args.mode,
+            covered_px,
+            threads,
+            frame_ms,
+            raster_ms,
+            shade_ms,
+            shade_ns_per_px,
+            repeat: args.repeat,
+            scene: scene.describe(w, h),
+            datapath,
+        };
         let text = serde_json::to_string_pretty(&report)?;
         std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
     }
     Ok(())
-}
-
-/// Median of a non-empty list (the mean of the middle two for even lengths).
-pub fn median(mut v: Vec<f64>) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    let m = v.len() / 2;
-    if v.len().is_multiple_of(2) {
-        0.5 * (v[m - 1] + v[m])
-    } else {
-        v[m]
-    }
 }

@@ -12,7 +12,8 @@ use visage_face::regions::{MeshContext, overlay, regions_of, segment, symmetry_p
 use visage_face::sculpt::{Procedure, ProcedureKind, Sculpt};
 use visage_mesh::Mesh;
 use visage_mesh::default_face::default_face;
-use visage_render::heatmap::{HeatmapScale, heatmap};
+use visage_render::backend::{CompareRequest, CpuRenderer, FrameRenderer};
+use visage_render::heatmap::HeatmapScale;
 use visage_render::shading::AutoCost;
 use visage_render::{Scene, Shading, ShadingMode, View, render};
 
@@ -75,29 +76,28 @@ pub fn run(args: &ScreenshotArgs) -> anyhow::Result<()> {
         })
         .collect();
     save(&side_by_side(&views), dir, "default-face.png")?;
-    // Error heatmaps of linear, cubic and adaptive-auto (planned by operations).
-    let reference = render(&scene, 512, 512, ShadingMode::Phong);
-    let maps: Vec<RgbImage> = [
+    // Error heatmaps of linear, cubic and adaptive-auto (planned by operations), each
+    // against exact Phong of the same view.
+    let mut cpu = CpuRenderer::default();
+    let request = CompareRequest {
+        heatmap: Some(HeatmapScale {
+            max_lsb: Some(8.0),
+            log: false,
+        }),
+        frame: false,
+    };
+    let mut maps = Vec::new();
+    for shading in [
         Shading::new(ShadingMode::Linear),
         Shading::new(ShadingMode::Cubic),
         Shading {
             auto_cost: AutoCost::Ops,
             ..Shading::new(ShadingMode::AdaptiveAuto)
         },
-    ]
-    .into_iter()
-    .map(|s| {
-        let r = render(&scene, 512, 512, s);
-        heatmap(
-            &r.frame,
-            &reference.frame,
-            HeatmapScale {
-                max_lsb: Some(8.0),
-                log: false,
-            },
-        )
-    })
-    .collect();
+    ] {
+        let compared = cpu.compare(&scene, 512, 512, &shading, request)?;
+        maps.extend(compared.errors.heatmap);
+    }
     save(&side_by_side(&maps), dir, "heatmaps.png")?;
     // Regions of the default face and, when present, the two scans.
     save(

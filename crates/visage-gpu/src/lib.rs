@@ -8,6 +8,7 @@
 
 mod compose;
 mod device;
+mod frame_renderer;
 mod gbuffer;
 mod gouraud;
 mod mesh_buffers;
@@ -21,6 +22,7 @@ mod timing;
 
 pub use compose::{EditViews, GpuView};
 pub use device::{Gpu, GpuError};
+pub use frame_renderer::GpuFrameRenderer;
 pub use mesh_buffers::MeshUpload;
 pub use metrics::GpuMetrics;
 pub use poly::GpuInterval;

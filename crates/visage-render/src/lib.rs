@@ -6,6 +6,7 @@
 //! One way through: [`visage_mesh::Mesh`] → [`scene::Scene`] → [`raster`] (G-buffer)
 //! → [`shading`] → [`frame::Frame`] → PNG, metrics.
 
+pub mod backend;
 pub mod bitmap_font;
 pub mod datapath;
 pub mod frame;

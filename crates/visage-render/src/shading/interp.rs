@@ -537,10 +537,10 @@ fn combine_run(
     };
     if channels == 1 {
         let (d, sp) = (&s.pix_d[0][x0..x0 + n], &s.pix_s[0][x0..x0 + n]);
-        super::combine_grey(k, albedo, &g.spec[r], d, sp, colour, intensity);
+        super::execute::combine_grey(k, albedo, &g.spec[r], d, sp, colour, intensity);
     } else {
         let d = [0, 1, 2].map(|c| &s.pix_d[c][x0..x0 + n]);
         let sp = [0, 1, 2].map(|c| &s.pix_s[c][x0..x0 + n]);
-        super::combine(k, albedo, &g.spec[r], d, sp, colour, intensity);
+        super::execute::combine(k, albedo, &g.spec[r], d, sp, colour, intensity);
     }
 }

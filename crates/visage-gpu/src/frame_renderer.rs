@@ -1,0 +1,118 @@
+//! The GPU renderer behind the renderer interface of `visage-render`
+//! ([`FrameRenderer`]), so the front ends draw and compare on it as on the CPU core.
+
+use visage_render::backend::{
+    CompareRequest, FrameErrors, FrameRenderer, FrameTimings, ModeComparison, RenderError,
+};
+use visage_render::{Frame, Scene, Shading};
+
+use crate::{GpuError, GpuRenderer};
+
+/// A [`GpuRenderer`] with the last frame it read back.
+pub struct GpuFrameRenderer {
+    renderer: GpuRenderer,
+    frame: Frame,
+}
+
+impl GpuFrameRenderer {
+    /// Draws through `renderer`.
+    pub fn new(renderer: GpuRenderer) -> GpuFrameRenderer {
+        GpuFrameRenderer {
+            renderer,
+            frame: Frame::new(0, 0, glam::Vec3::ZERO),
+        }
+    }
+
+    /// The renderer, for what only the GPU does (its views, plans, uploads).
+    pub fn renderer_mut(&mut self) -> &mut GpuRenderer {
+        &mut self.renderer
+    }
+
+    fn failed(&self, error: GpuError) -> RenderError {
+        RenderError {
+            renderer: self.describe(),
+            message: error.to_string(),
+        }
+    }
+}
+
+impl FrameRenderer for GpuFrameRenderer {
+    fn describe(&self) -> String {
+        self.renderer.gpu().describe()
+    }
+
+    fn is_cpu(&self) -> bool {
+        false
+    }
+
+    fn draws(&self, shading: &Shading) -> bool {
+        GpuRenderer::draws(shading)
+    }
+
+    fn draw(
+        &mut self,
+        scene: &Scene,
+        width: u32,
+        height: u32,
+        shading: &Shading,
+    ) -> Result<FrameTimings, RenderError> {
+        let drawn = self
+            .renderer
+            .render(scene, width, height, shading)
+            .map_err(|e| self.failed(e))?;
+        self.frame = drawn.frame;
+        Ok(FrameTimings {
+            frame_ms: drawn.frame_ms,
+            raster_ms: drawn.raster_ms,
+            shade_ms: drawn.shade_ms,
+            shade_cpu_ms: None,
+            metrics_ms: None,
+            covered_px: self.frame.covered_px(),
+        })
+    }
+
+    fn frame(&self) -> &Frame {
+        &self.frame
+    }
+
+    /// Both drawn from one G-buffer and measured on the GPU; only the figures (and
+    /// what `request` asks for) are read back.
+    fn compare(
+        &mut self,
+        scene: &Scene,
+        width: u32,
+        height: u32,
+        shading: &Shading,
+        request: CompareRequest,
+    ) -> Result<ModeComparison, RenderError> {
+        let compared = self
+            .renderer
+            .compare(
+                scene,
+                width,
+                height,
+                shading,
+                request.heatmap,
+                request.frame,
+            )
+            .map_err(|e| self.failed(e))?;
+        let m = compared.measured;
+        Ok(ModeComparison {
+            timings: FrameTimings {
+                frame_ms: m.frame_ms,
+                raster_ms: m.raster_ms,
+                shade_ms: m.shade_ms,
+                shade_cpu_ms: None,
+                metrics_ms: m.metrics_ms,
+                covered_px: m.metrics.overall.pixels,
+            },
+            errors: FrameErrors {
+                overall: m.metrics.overall,
+                regions: m.metrics.regions,
+                heatmap: compared.heatmap,
+            },
+            frame: compared.frame,
+            reference_timings: None,
+        })
+    }
+}
