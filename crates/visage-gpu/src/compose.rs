@@ -8,8 +8,9 @@ use bytemuck::{Pod, Zeroable};
 use visage_render::Scene;
 use visage_render::region::Region;
 
-use crate::gbuffer::{GTargets, entry, view_entry};
+use crate::gbuffer::{entry, view_entry};
 use crate::mesh_buffers::MeshBuffers;
+use crate::pass::PassContext;
 use crate::shade::{
     READ, ShadeTargets, buffer_entry, compute_pipeline, dispatch, shader_module, texture_entry,
     uniform_buffer,
@@ -208,26 +209,23 @@ impl ComposePass {
         queue.write_buffer(&self.signed_mm, 0, bytes);
     }
 
-    /// Records the rows of `view` that `g` holds into the frame's picture, from
-    /// `sources`.
-    #[allow(clippy::too_many_arguments)]
+    /// Records the rows of `view` that the context's G-buffer holds into the frame's
+    /// picture, from `sources`.
     pub(crate) fn record(
         &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        encoder: &mut wgpu::CommandEncoder,
+        ctx: &mut PassContext,
         scene: &Scene,
-        g: &GTargets,
         sources: &Sources,
         view: GpuView,
     ) {
+        let g = ctx.g;
         let (w, h) = (g.width, g.frame_height);
         if self
             .picture
             .as_ref()
             .is_none_or(|p| (p.texture.width(), p.texture.height()) != (w, h))
         {
-            let texture = device.create_texture(&wgpu::TextureDescriptor {
+            let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
                 label: Some("viewport picture"),
                 size: wgpu::Extent3d {
                     width: w,
@@ -291,8 +289,9 @@ impl ComposePass {
                 [u32::from(red), u32::from(green), u32::from(blue), 0]
             }),
         };
-        queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&terms));
-        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        ctx.queue
+            .write_buffer(&self.uniform, 0, bytemuck::bytes_of(&terms));
+        let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("compose"),
             layout: &self.layout,
             entries: &[
@@ -309,7 +308,7 @@ impl ComposePass {
             ],
         });
         dispatch(
-            encoder,
+            &mut ctx.encoder,
             &self.pipeline,
             &[&group],
             [w.div_ceil(8), g.rows().div_ceil(8)],

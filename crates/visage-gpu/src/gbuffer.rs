@@ -5,7 +5,8 @@ use bytemuck::{Pod, Zeroable};
 use glam::{Mat3, Mat4, Vec4};
 use visage_render::Scene;
 
-use crate::mesh_buffers::MeshBuffers;
+use crate::pass::{GpuScene, PassContext};
+use crate::timing::TimedPass;
 
 /// `Frame` in `gbuffer.wgsl`.
 #[repr(C)]
@@ -219,27 +220,19 @@ impl GBufferPass {
         }
     }
 
-    /// Records the pass drawing `mesh` for `scene` into `targets`.
-    // Device, queue, encoder and timestamps are what a pass context will carry.
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn record(
-        &self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        encoder: &mut wgpu::CommandEncoder,
-        scene: &Scene,
-        mesh: &MeshBuffers,
-        targets: &GTargets,
-        timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
-    ) {
+    /// Records the pass drawing `drawn` into the context's G-buffer, timed as `timed`.
+    pub(crate) fn record(&self, ctx: &mut PassContext, drawn: GpuScene, timed: Option<TimedPass>) {
+        let GpuScene { scene, mesh } = drawn;
+        let targets = ctx.g;
         let frame = FrameUniform {
             clip_from_model: targets.clip_from_model(scene).to_cols_array_2d(),
             normal_from_model: mat3_columns(scene.normal_from_model()),
             cull_backfaces: u32::from(scene.cull_backfaces),
             pad: [0; 3],
         };
-        queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&frame));
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        ctx.queue
+            .write_buffer(&self.uniform, 0, bytemuck::bytes_of(&frame));
+        let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("g-buffer"),
             layout: &self.layout,
             entries: &[
@@ -271,7 +264,8 @@ impl GBufferPass {
                 a: 0.0,
             });
         }
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        let timestamp_writes = ctx.render_writes(timed);
+        let mut pass = ctx.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("g-buffer"),
             color_attachments: &[clear(&targets.normal), clear(&targets.bary), id],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
@@ -283,7 +277,7 @@ impl GBufferPass {
                 }),
                 stencil_ops: None,
             }),
-            timestamp_writes: timestamps,
+            timestamp_writes,
             occlusion_query_set: None,
             multiview_mask: None,
         });

@@ -2,12 +2,13 @@
 //! triangle's vertex intensities at each pixel (`shaders/shade_gouraud.wgsl`).
 
 use bytemuck::{Pod, Zeroable};
-use visage_render::Scene;
 
 use crate::gbuffer::{entry, mat3_columns};
-use crate::mesh_buffers::MeshBuffers;
-use crate::shade::{READ, ShadeLayout, ShadePipeline, WRITE, buffer_entry, uniform_buffer};
-use crate::timing::span_writes;
+use crate::pass::{GpuScene, PassContext};
+use crate::shade::{
+    READ, ShadeLayout, ShadePipeline, WRITE, buffer_entry, pixel_workgroups, uniform_buffer,
+};
+use crate::timing::{TimedPass, span_writes};
 
 /// `Vertices` in `shade_gouraud.wgsl`.
 #[repr(C)]
@@ -62,23 +63,20 @@ impl GouraudPass {
         }
     }
 
-    /// Records both passes; `shared` is the frame's group 0.
-    #[allow(clippy::too_many_arguments)]
+    /// Records both passes over the context's G-buffer, timed together as `timed`;
+    /// `shared` is the frame's group 0.
     pub(crate) fn record(
         &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        encoder: &mut wgpu::CommandEncoder,
-        scene: &Scene,
-        mesh: &MeshBuffers,
+        ctx: &mut PassContext,
+        drawn: GpuScene,
         shared: &wgpu::BindGroup,
-        pixels: [u32; 2],
-        timestamps: Option<(&wgpu::QuerySet, u32)>,
+        timed: Option<TimedPass>,
     ) {
+        let GpuScene { scene, mesh } = drawn;
         let count = scene.mesh.vertex_count() as u32;
         let size = u64::from(count.max(1)) * 32;
         if self.vertex_light.as_ref().is_none_or(|b| b.size() != size) {
-            self.vertex_light = Some(device.create_buffer(&wgpu::BufferDescriptor {
+            self.vertex_light = Some(ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("vertex light"),
                 size,
                 usage: wgpu::BufferUsages::STORAGE,
@@ -93,8 +91,9 @@ impl GouraudPass {
             count,
             pad: [0; 3],
         };
-        queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&uniform));
-        let own = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        ctx.queue
+            .write_buffer(&self.uniform, 0, bytemuck::bytes_of(&uniform));
+        let own = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("gouraud"),
             layout: &self.layout,
             entries: &[
@@ -107,10 +106,16 @@ impl GouraudPass {
         let groups = count.div_ceil(VERTEX_GROUP);
         let vertex_groups = [groups.min(MAX_GROUPS), groups.div_ceil(MAX_GROUPS)];
         // The shading's time runs from the vertex pass's start to the pixel pass's end.
-        let writes = |begin: bool| span_writes(timestamps, begin, !begin);
+        let span = ctx.span(timed);
+        let writes = |begin: bool| span_writes(span, begin, !begin);
+        let encoder = &mut ctx.encoder;
         self.vertex_pass
             .record(encoder, &[shared, &own], vertex_groups, writes(true));
-        self.shade_pass
-            .record(encoder, &[shared, &own], pixels, writes(false));
+        self.shade_pass.record(
+            encoder,
+            &[shared, &own],
+            pixel_workgroups(ctx.g),
+            writes(false),
+        );
     }
 }

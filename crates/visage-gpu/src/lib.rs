@@ -12,6 +12,7 @@ mod gbuffer;
 mod gouraud;
 mod mesh_buffers;
 mod metrics;
+mod pass;
 mod poly;
 mod readback;
 mod renderer;

@@ -8,13 +8,14 @@ use visage_render::frame_metrics::{ErrorStats, ErrorSums};
 use visage_render::heatmap::{self, HeatmapScale};
 
 use crate::GpuError;
-use crate::gbuffer::{GTargets, entry, view_entry};
+use crate::gbuffer::{entry, view_entry};
+use crate::pass::PassContext;
 use crate::readback;
 use crate::shade::{
     READ, ShadeTargets, WRITE, buffer_entry, compute_pipeline, dispatch, shader_module,
     texture_entry, uniform_buffer,
 };
-use crate::timing::span_writes;
+use crate::timing::{TimedPass, span_writes};
 
 /// Region labels the reduction keeps apart.
 const REGIONS: usize = 8;
@@ -147,24 +148,21 @@ impl MetricsPass {
         }
     }
 
-    /// Records the reduction of `test` against `reference` (and the heatmap with
-    /// `scale`), timed as one pass where `timestamps` are given.
-    #[allow(clippy::too_many_arguments)]
+    /// Records the reduction of `test` against `reference` over the context's
+    /// G-buffer (and the heatmap with `scale`), timed as one pass as `timed`.
     pub(crate) fn record(
         &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        encoder: &mut wgpu::CommandEncoder,
-        g: &GTargets,
+        ctx: &mut PassContext,
         test: &ShadeTargets,
         reference: &ShadeTargets,
         scale: Option<HeatmapScale>,
-        timestamps: Option<(&wgpu::QuerySet, u32)>,
+        timed: Option<TimedPass>,
     ) {
+        let g = ctx.g;
         let (w, h) = (g.width, g.height);
         if self.sized.as_ref().is_none_or(|s| (s.0, s.1) != (w, h)) {
             let buffer = |label, size| {
-                device.create_buffer(&wgpu::BufferDescriptor {
+                ctx.device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some(label),
                     size,
                     usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
@@ -190,8 +188,9 @@ impl MetricsPass {
             max_lsb: scale.and_then(|s| s.max_lsb).unwrap_or(-1.0),
             log_scale: u32::from(scale.is_some_and(|s| s.log)),
         };
-        queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&params));
-        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        ctx.queue
+            .write_buffer(&self.uniform, 0, bytemuck::bytes_of(&params));
+        let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("metrics"),
             layout: &self.layout,
             entries: &[
@@ -215,9 +214,10 @@ impl MetricsPass {
             passes.push((&self.heat_pass, [w.div_ceil(8), g.rows().div_ceil(8)]));
         }
         let last = passes.len() - 1;
+        let span = ctx.span(timed);
         for (i, (pipeline, groups)) in passes.into_iter().enumerate() {
-            let writes = span_writes(timestamps, i == 0, i == last);
-            dispatch(encoder, pipeline, &[&group], groups, writes);
+            let writes = span_writes(span, i == 0, i == last);
+            dispatch(&mut ctx.encoder, pipeline, &[&group], groups, writes);
         }
     }
 

@@ -5,12 +5,12 @@
 use bytemuck::{Pod, Zeroable};
 use visage_render::shading::fastmath::Power;
 use visage_render::shading::{EXACT_RUN_PX, Eval, NodeSet, PlanCosts, SurfaceTerms, fixed_set};
-use visage_render::{Scene, Shading, ShadingMode};
+use visage_render::{Shading, ShadingMode};
 
-use crate::gbuffer::{GTargets, entry, mat3_columns, view_entry};
-use crate::mesh_buffers::MeshBuffers;
+use crate::gbuffer::{entry, mat3_columns, view_entry};
+use crate::pass::{GpuScene, PassContext};
 use crate::shade::{
-    READ, ShadeLayout, ShadePipeline, WRITE, buffer_entry, texture_entry, uniform_buffer,
+    READ, ShadeLayout, ShadePipeline, ShadeRun, WRITE, buffer_entry, texture_entry, uniform_buffer,
 };
 use crate::timing::span_writes;
 
@@ -210,25 +210,21 @@ impl PolyPass {
         }
     }
 
-    /// Records both passes for `shading` laid out as `layout`; `shared` is the
-    /// frame's group 0.
-    #[allow(clippy::too_many_arguments)]
+    /// Records both passes of `run` over the context's G-buffer, laid out as
+    /// `layout` and timed together; `shared` is the frame's group 0.
     pub(crate) fn record(
         &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        encoder: &mut wgpu::CommandEncoder,
-        scene: &Scene,
-        shading: &Shading,
+        ctx: &mut PassContext,
+        drawn: GpuScene,
+        run: ShadeRun,
         layout: Layout,
-        mesh: &MeshBuffers,
-        g: &GTargets,
         shared: &wgpu::BindGroup,
-        timestamps: Option<(&wgpu::QuerySet, u32)>,
     ) {
+        let GpuScene { scene, mesh } = drawn;
+        let (shading, g) = (run.shading, ctx.g);
         let size = plan_words(g.width, g.height) * 4;
         if self.plan.as_ref().is_none_or(|b| b.size() != size) {
-            self.plan = Some(device.create_buffer(&wgpu::BufferDescriptor {
+            self.plan = Some(ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("interval plan"),
                 size,
                 usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
@@ -266,8 +262,9 @@ impl PolyPass {
             slope_power_whole: u32::from(matches!(Power::of(slope_power), Power::Int(_))),
             exact_run_px: EXACT_RUN_PX,
         };
-        queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&uniform));
-        let own = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        ctx.queue
+            .write_buffer(&self.uniform, 0, bytemuck::bytes_of(&uniform));
+        let own = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("poly"),
             layout: &self.layout,
             entries: &[
@@ -280,19 +277,20 @@ impl PolyPass {
             ],
         });
         // The shading's time runs from the plan pass's start to the interval pass's end.
-        let writes = |begin: bool| span_writes(timestamps, begin, !begin);
+        let span = ctx.span(run.timed);
+        let writes = |begin: bool| span_writes(span, begin, !begin);
         let plan_pass = match layout {
             Layout::Fixed(_) => &self.plan_pass,
             Layout::Auto => &self.plan_auto_pass,
         };
         plan_pass.record(
-            encoder,
+            &mut ctx.encoder,
             &[shared, &own],
             [g.height.div_ceil(GROUP), 1],
             writes(true),
         );
         self.shade_pass.record(
-            encoder,
+            &mut ctx.encoder,
             &[shared, &own],
             [g.width.div_ceil(GROUP), g.height],
             writes(false),

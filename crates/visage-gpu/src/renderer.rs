@@ -14,10 +14,13 @@ use crate::gbuffer::{GBufferPass, GTargets};
 use crate::gouraud::GouraudPass;
 use crate::mesh_buffers::{MeshBuffers, MeshUpload};
 use crate::metrics::{GpuMetrics, MetricsPass, RegionSums};
+use crate::pass::{GpuScene, PassContext};
 use crate::poly::{GpuInterval, Layout, PolyPass, decode_plan, layout_of};
 use crate::readback;
-use crate::shade::{ShadeLayout, ShadePipeline, ShadeTargets, ShadeUniform, pixel_workgroups};
-use crate::timing::{PassTimer, span_writes};
+use crate::shade::{
+    ShadeLayout, ShadePipeline, ShadeRun, ShadeTargets, ShadeUniform, pixel_workgroups,
+};
+use crate::timing::{PassTimer, TimedPass, span_writes};
 use crate::{Gpu, GpuError};
 
 /// The largest frame side the renderer draws (a screenshot's limit).
@@ -114,6 +117,19 @@ const BEFORE: usize = 1;
 struct Reads {
     frame: bool,
     heat: bool,
+}
+
+/// What a measured draw makes beside the figures, and what it reads back.
+#[derive(Clone, Copy, Default)]
+struct Outputs<'a> {
+    /// The error heatmap's scale, where one is painted.
+    heatmap: Option<HeatmapScale>,
+    /// The picture composed, where one is.
+    view: Option<GpuView>,
+    /// The edit's inputs of the before | after and displacement views.
+    edit: Option<EditViews<'a>>,
+    /// What is read back beside the figures.
+    reads: Reads,
 }
 
 /// A measured draw: the figures, and what was read back.
@@ -410,36 +426,22 @@ impl GpuRenderer {
             return Err(GpuError::Device("the mesh or targets were not made".into()));
         };
         let timer = timer.as_ref();
+        let drawn = GpuScene { scene, mesh };
         let mut frame = Frame::new(width, height, scene.background);
         let mut times = timer.map(|_| [0.0; 2]);
         for y0 in (0..height).step_by(rows as usize) {
             t.g.place(y0, height);
-            let mut encoder = device.create_command_encoder(&Default::default());
-            gbuffer.record(
-                device,
-                queue,
-                &mut encoder,
-                scene,
-                mesh,
-                &t.g,
-                timer.map(|t| t.render(0)),
-            );
-            *planned = passes.record(
-                device,
-                queue,
-                &mut encoder,
-                scene,
+            let mut ctx = PassContext::new(gpu, &t.g, timer);
+            gbuffer.record(&mut ctx, drawn, Some(TimedPass::Raster));
+            let run = ShadeRun {
                 shading,
-                mesh,
-                &t.g,
-                &t.out,
-                shading.record_intensities,
-                timer.map(|t| t.slot(1)),
-            );
-            if let Some(timer) = timer {
-                timer.resolve(&mut encoder, 2);
-            }
-            queue.submit([encoder.finish()]);
+                out: &t.out,
+                intensities: shading.record_intensities,
+                timed: Some(TimedPass::Shade),
+            };
+            *planned = passes.record(&mut ctx, drawn, run);
+            ctx.resolve_timestamps(2);
+            ctx.submit();
             read_rows(
                 device,
                 queue,
@@ -482,8 +484,12 @@ impl GpuRenderer {
             frame: want_frame,
             heat: heatmap.is_some(),
         };
-        let measured =
-            self.checked(|r| r.measure(scene, width, height, shading, heatmap, None, None, reads))?;
+        let outputs = Outputs {
+            heatmap,
+            reads,
+            ..Outputs::default()
+        };
+        let measured = self.checked(|r| r.measure(scene, width, height, shading, outputs))?;
         let heatmap = match (heatmap, measured.heat) {
             (Some(scale), Some(rgba)) => {
                 let mut img =
@@ -532,18 +538,13 @@ impl GpuRenderer {
             _ => (view, None),
         };
         let heatmap = (view == GpuView::Heatmap).then_some(HeatmapScale::VIEWPORT);
-        let measured = self.checked(|r| {
-            r.measure(
-                scene,
-                width,
-                height,
-                shading,
-                heatmap,
-                Some(view),
-                edit,
-                Reads::default(),
-            )
-        })?;
+        let outputs = Outputs {
+            heatmap,
+            view: Some(view),
+            edit,
+            reads: Reads::default(),
+        };
+        let measured = self.checked(|r| r.measure(scene, width, height, shading, outputs))?;
         Ok(measured.view)
     }
 
@@ -585,18 +586,15 @@ impl GpuRenderer {
     /// `view` its picture composed; strip by strip where the frame is larger than a
     /// pass. A heatmap scaled to the frame's largest error, drawn in strips, takes a
     /// first run for that error.
-    #[allow(clippy::too_many_arguments)]
     fn measure(
         &mut self,
         scene: &Scene,
         width: u32,
         height: u32,
         shading: &Shading,
-        heatmap: Option<HeatmapScale>,
-        view: Option<GpuView>,
-        edit: Option<EditViews>,
-        reads: Reads,
+        mut outputs: Outputs,
     ) -> Result<Measured, GpuError> {
+        let (view, edit) = (outputs.view, outputs.edit);
         let rows = self.prepare(scene, width, height, shading, true, edit.is_some())?;
         if let Some(e) = edit.filter(|_| matches!(view, Some(GpuView::BeforeAfter { .. }))) {
             self.sync_mesh(BEFORE, e.before)?;
@@ -605,39 +603,36 @@ impl GpuRenderer {
             self.compose
                 .set_displacement(&self.gpu.device, &self.gpu.queue, e.signed_mm);
         }
-        let mut heatmap = heatmap;
-        if let Some(scale) = heatmap.filter(|s| s.max_lsb.is_none() && rows < height) {
-            let first = self.measure_strips(
-                scene,
-                height,
-                rows,
-                shading,
-                None,
-                None,
-                None,
-                Reads::default(),
-            )?;
+        if let Some(scale) = outputs
+            .heatmap
+            .filter(|s| s.max_lsb.is_none() && rows < height)
+        {
+            let first = self.measure_strips(scene, height, rows, shading, Outputs::default())?;
             let largest = first.view.metrics.overall.max_err_lsb as f32;
-            heatmap = Some(HeatmapScale {
+            outputs.heatmap = Some(HeatmapScale {
                 max_lsb: Some(heatmap::scale_max(scale, largest)),
                 ..scale
             });
         }
-        self.measure_strips(scene, height, rows, shading, heatmap, view, edit, reads)
+        self.measure_strips(scene, height, rows, shading, outputs)
     }
 
-    #[allow(clippy::too_many_arguments)]
+    /// Draws and measures [`GpuRenderer::measure`]'s frame, `height` high, strip by
+    /// strip of `rows` into the targets [`GpuRenderer::prepare`] made.
     fn measure_strips(
         &mut self,
         scene: &Scene,
         height: u32,
         rows: u32,
         shading: &Shading,
-        heatmap: Option<HeatmapScale>,
-        view: Option<GpuView>,
-        edit: Option<EditViews>,
-        reads: Reads,
+        outputs: Outputs,
     ) -> Result<Measured, GpuError> {
+        let Outputs {
+            heatmap,
+            view,
+            edit,
+            reads,
+        } = outputs;
         let started = Instant::now();
         let GpuRenderer {
             gpu,
@@ -666,10 +661,14 @@ impl GpuRenderer {
         };
         let before = match (view, edit) {
             (Some(GpuView::BeforeAfter { .. }), Some(e)) => {
-                meshes[BEFORE].as_ref().map(|m| (e.before, m))
+                meshes[BEFORE].as_ref().map(|mesh| GpuScene {
+                    scene: e.before,
+                    mesh,
+                })
             }
             _ => None,
         };
+        let drawn = GpuScene { scene, mesh };
         // Exact Phong is its own reference: shaded once.
         let phong_itself = shading.mode == ShadingMode::Phong;
         let mut sums = RegionSums::default();
@@ -682,96 +681,59 @@ impl GpuRenderer {
             t.g.place(y0, height);
             // Each run of shading in its own submission: the shading terms are one
             // uniform, written once per submission.
-            if let (Some((before, before_mesh)), Some(aux)) = (before, &t.aux) {
-                let mut encoder = device.create_command_encoder(&Default::default());
-                gbuffer.record(device, queue, &mut encoder, before, before_mesh, &t.g, None);
-                passes.record(
-                    device,
-                    queue,
-                    &mut encoder,
-                    before,
+            if let (Some(before), Some(aux)) = (before, &t.aux) {
+                let mut ctx = PassContext::new(gpu, &t.g, timer);
+                gbuffer.record(&mut ctx, before, None);
+                let run = ShadeRun {
                     shading,
-                    before_mesh,
-                    &t.g,
-                    aux,
-                    false,
-                    None,
-                );
-                queue.submit([encoder.finish()]);
+                    out: aux,
+                    intensities: false,
+                    timed: None,
+                };
+                passes.record(&mut ctx, before, run);
+                ctx.submit();
             }
             let Some(reference) = &t.reference else {
                 return Err(GpuError::Device(
                     "the reference targets were not made".into(),
                 ));
             };
-            let mut encoder = device.create_command_encoder(&Default::default());
-            gbuffer.record(
-                device,
-                queue,
-                &mut encoder,
-                scene,
-                mesh,
-                &t.g,
-                timer.map(|t| t.render(0)),
-            );
-            passes.record(
-                device,
-                queue,
-                &mut encoder,
-                scene,
-                &phong,
-                mesh,
-                &t.g,
-                reference,
-                true,
-                timer.filter(|_| phong_itself).map(|t| t.slot(1)),
-            );
-            queue.submit([encoder.finish()]);
+            let mut ctx = PassContext::new(gpu, &t.g, timer);
+            gbuffer.record(&mut ctx, drawn, Some(TimedPass::Raster));
+            let run = ShadeRun {
+                shading: &phong,
+                out: reference,
+                intensities: true,
+                timed: phong_itself.then_some(TimedPass::Shade),
+            };
+            passes.record(&mut ctx, drawn, run);
+            ctx.submit();
             if let (Some(base), Some(aux)) = (&base, &t.aux) {
-                let mut encoder = device.create_command_encoder(&Default::default());
-                passes.record(
-                    device,
-                    queue,
-                    &mut encoder,
-                    base,
-                    &phong,
-                    mesh,
-                    &t.g,
-                    aux,
-                    false,
-                    None,
-                );
-                queue.submit([encoder.finish()]);
+                let mut ctx = PassContext::new(gpu, &t.g, timer);
+                let run = ShadeRun {
+                    shading: &phong,
+                    out: aux,
+                    intensities: false,
+                    timed: None,
+                };
+                passes.record(&mut ctx, GpuScene { scene: base, mesh }, run);
+                ctx.submit();
             }
-            let mut encoder = device.create_command_encoder(&Default::default());
+            let mut ctx = PassContext::new(gpu, &t.g, timer);
             let test = if phong_itself {
                 *planned = false;
                 reference
             } else {
-                *planned = passes.record(
-                    device,
-                    queue,
-                    &mut encoder,
-                    scene,
+                let run = ShadeRun {
                     shading,
-                    mesh,
-                    &t.g,
-                    &t.out,
-                    true,
-                    timer.map(|t| t.slot(1)),
-                );
+                    out: &t.out,
+                    intensities: true,
+                    timed: Some(TimedPass::Shade),
+                };
+                *planned = passes.record(&mut ctx, drawn, run);
                 &t.out
             };
-            metrics.record(
-                device,
-                queue,
-                &mut encoder,
-                &t.g,
-                test,
-                reference,
-                heatmap,
-                timer.map(|t| t.slot(2)),
-            );
+            metrics.record(&mut ctx, test, reference, heatmap, Some(TimedPass::Metrics));
             if let (Some(view), Some(heat)) = (view, metrics.heat_buffer()) {
                 let left = match (view, &t.aux) {
                     (GpuView::BeforeAfter { .. } | GpuView::Displacement { .. }, Some(aux)) => aux,
@@ -783,12 +745,10 @@ impl GpuRenderer {
                     heat,
                     mesh,
                 };
-                compose.record(device, queue, &mut encoder, scene, &t.g, &sources, view);
+                compose.record(&mut ctx, scene, &sources, view);
             }
-            if let Some(timer) = timer {
-                timer.resolve(&mut encoder, 3);
-            }
-            queue.submit([encoder.finish()]);
+            ctx.resolve_timestamps(3);
+            ctx.submit();
             for (all, strip) in sums.iter_mut().zip(metrics.read(device, queue)?) {
                 all.merge(&strip);
             }
@@ -848,27 +808,17 @@ impl GpuRenderer {
 }
 
 impl Passes {
-    /// Records the shading of `shading` into `out`; true where it laid out intervals.
-    #[allow(clippy::too_many_arguments)]
-    fn record(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        encoder: &mut wgpu::CommandEncoder,
-        scene: &Scene,
-        shading: &Shading,
-        mesh: &MeshBuffers,
-        g: &GTargets,
-        out: &ShadeTargets,
-        record: bool,
-        timestamps: Option<(&wgpu::QuerySet, u32)>,
-    ) -> bool {
+    /// Records `run` of `drawn` over the context's G-buffer; true where it laid out
+    /// intervals.
+    fn record(&mut self, ctx: &mut PassContext, drawn: GpuScene, run: ShadeRun) -> bool {
+        let GpuScene { scene, mesh } = drawn;
+        let (shading, g) = (run.shading, ctx.g);
         let lobe = match shading.mode {
             ShadingMode::PhongReflect => Lobe::Reflect,
             _ => Lobe::Blinn,
         };
-        let terms = ShadeUniform::of(scene, lobe, g.width, g.height, record);
-        let shared = self.shade.bind(device, queue, &terms, mesh, g, out);
+        let terms = ShadeUniform::of(scene, lobe, g.width, g.height, run.intensities);
+        let shared = self.shade.bind(ctx, &terms, mesh, run.out);
         let layout = layout_of(shading).filter(|layout| {
             // `adaptive-auto` whose costs say nodes cannot pay anywhere is `phong`, as
             // in the core.
@@ -881,26 +831,15 @@ impl Passes {
                 .can_pay()
         });
         if let Some(layout) = layout {
-            self.poly.record(
-                device, queue, encoder, scene, shading, layout, mesh, g, &shared, timestamps,
-            );
+            self.poly.record(ctx, drawn, run, layout, &shared);
             return true;
         }
         if shading.mode == ShadingMode::Gouraud {
-            self.gouraud.record(
-                device,
-                queue,
-                encoder,
-                scene,
-                mesh,
-                &shared,
-                pixel_workgroups(g),
-                timestamps,
-            );
+            self.gouraud.record(ctx, drawn, &shared, run.timed);
         } else {
-            let writes = span_writes(timestamps, true, true);
+            let writes = span_writes(ctx.span(run.timed), true, true);
             self.exact
-                .record(encoder, &[&shared], pixel_workgroups(g), writes);
+                .record(&mut ctx.encoder, &[&shared], pixel_workgroups(g), writes);
         }
         false
     }

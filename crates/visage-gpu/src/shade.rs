@@ -2,12 +2,14 @@
 //! recorded, intensity) buffers.
 
 use bytemuck::{Pod, Zeroable};
-use visage_render::Scene;
 use visage_render::shading::fastmath::Power;
 use visage_render::shading::{Lobe, MAX_LIGHTS, SurfaceTerms};
+use visage_render::{Scene, Shading};
 
 use crate::gbuffer::{GTargets, entry, view_entry};
 use crate::mesh_buffers::MeshBuffers;
+use crate::pass::PassContext;
+use crate::timing::TimedPass;
 
 /// `Light` in `common.wgsl`.
 #[repr(C)]
@@ -124,6 +126,20 @@ impl ShadeTargets {
             intensity: buffer("intensity", px * 8),
         }
     }
+}
+
+/// One run of shading over a G-buffer: the mode, the targets it writes, whether it
+/// records the intensities beside the colour, and how it is timed.
+#[derive(Clone, Copy)]
+pub(crate) struct ShadeRun<'a> {
+    /// The mode and its parameters.
+    pub(crate) shading: &'a Shading,
+    /// The colour (and intensity) buffers written.
+    pub(crate) out: &'a ShadeTargets,
+    /// Whether the mean intensities are recorded (`Shade.record` in `common.wgsl`).
+    pub(crate) intensities: bool,
+    /// The frame's pass the run's time counts as (`None`: untimed).
+    pub(crate) timed: Option<TimedPass>,
 }
 
 /// The bind group every shading pass shares (group 0 of `common.wgsl`) and the
@@ -260,18 +276,19 @@ impl ShadeLayout {
         ShadeLayout { layout, uniform }
     }
 
-    /// Writes the frame's terms and binds the mesh, the G-buffer and the outputs.
+    /// Writes the frame's terms and binds the mesh, the context's G-buffer and the
+    /// outputs.
     pub(crate) fn bind(
         &self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
+        ctx: &PassContext,
         terms: &ShadeUniform,
         mesh: &MeshBuffers,
-        g: &GTargets,
         out: &ShadeTargets,
     ) -> wgpu::BindGroup {
-        queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(terms));
-        device.create_bind_group(&wgpu::BindGroupDescriptor {
+        let g = ctx.g;
+        ctx.queue
+            .write_buffer(&self.uniform, 0, bytemuck::bytes_of(terms));
+        ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("shade"),
             layout: &self.layout,
             entries: &[

@@ -6,6 +6,24 @@ use crate::readback;
 /// Passes timed per frame: the G-buffer, the shading and (when measured) the metrics.
 pub(crate) const PASSES: u32 = 3;
 
+/// A timed pass of a frame, in the order of its timestamps.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum TimedPass {
+    /// The G-buffer.
+    Raster,
+    /// The mode's shading.
+    Shade,
+    /// The reductions (and heatmap).
+    Metrics,
+}
+
+impl TimedPass {
+    /// The query index of the pass's begin timestamp (its end is the next one).
+    fn begin(self) -> u32 {
+        2 * self as u32
+    }
+}
+
 /// A query set with a begin and end timestamp per pass, and its resolve buffer.
 pub(crate) struct PassTimer {
     set: wgpu::QuerySet,
@@ -34,17 +52,17 @@ impl PassTimer {
     }
 
     /// The timestamp writes of render pass `pass`.
-    pub(crate) fn render(&self, pass: u32) -> wgpu::RenderPassTimestampWrites<'_> {
+    pub(crate) fn render(&self, pass: TimedPass) -> wgpu::RenderPassTimestampWrites<'_> {
         wgpu::RenderPassTimestampWrites {
             query_set: &self.set,
-            beginning_of_pass_write_index: Some(2 * pass),
-            end_of_pass_write_index: Some(2 * pass + 1),
+            beginning_of_pass_write_index: Some(pass.begin()),
+            end_of_pass_write_index: Some(pass.begin() + 1),
         }
     }
 
     /// The query set and the begin index of pass `pass` (its end is the next one).
-    pub(crate) fn slot(&self, pass: u32) -> (&wgpu::QuerySet, u32) {
-        (&self.set, 2 * pass)
+    pub(crate) fn slot(&self, pass: TimedPass) -> (&wgpu::QuerySet, u32) {
+        (&self.set, pass.begin())
     }
 
     /// Resolves the timestamps of the first `passes` passes at the end of `encoder`'s
