@@ -457,9 +457,11 @@ fn a_recovery_file_is_offered_at_start_up_and_restores_the_edits() {
             value: 1.5,
         })
         .expect("in range");
-        doc.session(&visage_render::Shading::new(ShadingMode::Quadratic))
-            .save(&recovery)
-            .expect("saved");
+        doc.session(&visage_render::shading::ShadingParams::new(
+            ShadingMode::Quadratic,
+        ))
+        .save(&recovery)
+        .expect("saved");
     }
     let mut h = Harness::builder()
         .with_size(egui::vec2(1280.0, 820.0))

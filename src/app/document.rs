@@ -20,7 +20,8 @@ use visage_face::sculpt::{
 use visage_face::session::Session;
 use visage_mesh::Mesh;
 use visage_mesh::default_face::default_face;
-use visage_render::{Scene, Shading};
+use visage_render::Scene;
+use visage_render::shading::ShadingParams;
 
 use super::loading::Steps;
 
@@ -326,7 +327,7 @@ impl Document {
     /// Loads a mesh file (its regions are found automatically) or a session
     /// (`*.visage.json`, with its mesh, edits, camera and shading).
     /// `steps` hears of each stage and stops the load when cancelled.
-    pub fn open(path: &Path, steps: &Steps) -> anyhow::Result<(Document, Option<Shading>)> {
+    pub fn open(path: &Path, steps: &Steps) -> anyhow::Result<(Document, Option<ShadingParams>)> {
         if path.to_string_lossy().ends_with(".json") {
             return Document::open_session(path, steps).map(|(d, s)| (d, Some(s)));
         }
@@ -340,7 +341,7 @@ impl Document {
 
     /// Reopens a session: its mesh (the path it names, or the default face), regions,
     /// procedures, brush displacement and camera; returns its shading too.
-    pub fn open_session(path: &Path, steps: &Steps) -> anyhow::Result<(Document, Shading)> {
+    pub fn open_session(path: &Path, steps: &Steps) -> anyhow::Result<(Document, ShadingParams)> {
         steps.stage(0.02, "reading the session")?;
         let session = Session::load(path)?;
         steps.stage(0.1, "reading its mesh")?;
@@ -374,7 +375,7 @@ impl Document {
     }
 
     /// The session of this document with `shading`.
-    pub fn session(&self, shading: &Shading) -> Session {
+    pub fn session(&self, shading: &ShadingParams) -> Session {
         Session {
             measurement: self.measurement.clone(),
             ..Session::capture(
@@ -387,7 +388,7 @@ impl Document {
     }
 
     /// Saves the session atomically to `path` and remembers it.
-    pub fn save_session(&mut self, path: &Path, shading: &Shading) -> anyhow::Result<()> {
+    pub fn save_session(&mut self, path: &Path, shading: &ShadingParams) -> anyhow::Result<()> {
         self.session(shading).save(path)?;
         self.session_path = Some(path.to_path_buf());
         Ok(())

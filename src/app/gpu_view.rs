@@ -314,7 +314,7 @@ pub fn gpu_screenshot(
     if overlays {
         super::render_worker::burn_in(
             &mut img,
-            &frame_lines(&adapter, [w, h], shot.shading.mode, &frame),
+            &frame_lines(&adapter, [w, h], shot.shading.mode(), &frame),
         );
     }
     Ok(img)

@@ -85,7 +85,7 @@ pub fn profile_ui(ui: &mut egui::Ui, set: &RenderSet, y: u32) {
                     .color(egui::Color32::from_gray(235)),
             );
             plot.line(
-                Line::new(set.shading.mode.name(), PlotPoints::new(approx))
+                Line::new(set.shading.mode().name(), PlotPoints::new(approx))
                     .width(1.0)
                     .color(egui::Color32::from_rgb(255, 140, 40)),
             );

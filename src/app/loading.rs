@@ -5,12 +5,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, TryRecvError, channel};
 use std::sync::{Arc, Mutex};
 
-use visage_render::Shading;
+use visage_render::shading::ShadingParams;
 
 use super::document::Document;
 
 /// What a finished load gives: the document and, for a session, its shading.
-pub type Loaded = anyhow::Result<(Document, Option<Shading>)>;
+pub type Loaded = anyhow::Result<(Document, Option<ShadingParams>)>;
 
 /// Reports progress to a load and tells it whether it was cancelled.
 #[derive(Clone)]

@@ -314,7 +314,7 @@ pub fn render_set(request: RenderRequest) -> RenderSet {
     // Exact Phong is shown as it is. Another mode shades Phong's raster (one
     // rasterisation for both), and Phong is shaded again from it too, so the two
     // shading times compare like with like.
-    let mode = (shading.mode != ShadingMode::Phong).then(|| {
+    let mode = (shading.mode() != ShadingMode::Phong).then(|| {
         let mut r = next();
         r.shade_raster(&phong.raster, &scene, &shading);
         frame_ms = phong.raster_ms() + r.frame_ms;
@@ -401,7 +401,7 @@ fn measure(
         phong_shade_ms: phong.shade_cpu_ms,
         shade_ns_per_px: mode.shade_ns_per_px(),
         exact_per_px: mode.counts.exact_evals as f64 / covered,
-        cycles_per_px: (shading.mode == ShadingMode::Datapath)
+        cycles_per_px: (shading.mode() == ShadingMode::Datapath)
             .then(|| mode.counts.datapath_cycles as f64 / covered),
         edit: edit.map(|e| {
             (
@@ -418,7 +418,7 @@ fn measure(
 pub fn overlay_lines(set: &RenderSet) -> Vec<String> {
     let m = &set.metrics;
     let mut lines = vec![
-        format!("{} · frame {:.1} ms", set.shading.mode, m.frame_ms),
+        format!("{} · frame {:.1} ms", set.shading.mode(), m.frame_ms),
         format!(
             "shade {:.1} ms · phong {:.1} ms · {:.2} ns/px",
             m.shade_ms, m.phong_shade_ms, m.shade_ns_per_px

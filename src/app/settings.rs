@@ -3,7 +3,8 @@
 use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
-use visage_render::{Shading, ShadingMode};
+use visage_render::ShadingMode;
+use visage_render::shading::ShadingParams;
 
 use super::ViewKind;
 
@@ -105,7 +106,7 @@ impl RendererChoice {
 #[serde(default)]
 pub struct Settings {
     /// The shading mode and its parameters.
-    pub shading: Shading,
+    pub shading: ShadingParams,
     /// What the viewport shows.
     pub view: ViewKind,
     /// Split position, 0–1 from the left.
@@ -167,7 +168,7 @@ impl Settings {
 impl Default for Settings {
     fn default() -> Settings {
         Settings {
-            shading: Shading::new(ShadingMode::Cubic),
+            shading: ShadingParams::new(ShadingMode::Cubic),
             view: ViewKind::Image,
             split: 0.5,
             recent: Vec::new(),

@@ -294,7 +294,7 @@ impl Viewport {
             scene: doc.scene.clone(),
             edit: self.edit_snapshot(doc, settings.view, wants_edit),
             edited: doc.is_edited(),
-            shading: settings.shading.clone(),
+            shading: settings.shading.shading(),
             width: size[0],
             height: size[1],
             view: settings.view,
@@ -569,7 +569,7 @@ impl Viewport {
         let gpu_texture = match (&mut self.gpu, drawn) {
             (Some(gpu), Drawn::Gpu(_)) => gpu.draw(
                 &doc.scene,
-                &settings.shading,
+                &settings.shading.shading(),
                 changed,
                 full_size,
                 settings.view,
@@ -747,7 +747,7 @@ impl Viewport {
         if let Some(set) = self.set.as_ref().filter(|_| show_timing) {
             let mut lines = Vec::new();
             if let Some(gpu) = self.gpu.as_ref().filter(|_| self.gpu_shown) {
-                lines = gpu.overlay_lines(set.shading.mode);
+                lines = gpu.overlay_lines(set.shading.mode());
                 lines.push(format!(
                     "CPU reference (tools, inspector) at {}×{}:",
                     set.phong.frame.width, set.phong.frame.height

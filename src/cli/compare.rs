@@ -14,6 +14,7 @@ use visage_render::datapath::FrameReport;
 use visage_render::frame_metrics::{ErrorStats, error_stats};
 use visage_render::heatmap::HeatmapScale;
 use visage_render::raster::mean_run_px;
+use visage_render::shading::ShadingParams;
 use visage_render::{Scene, Shading, ShadingMode};
 
 use super::renderers::{Renderers, median};
@@ -173,9 +174,9 @@ fn jobs(args: &ShadingArgs, modes: &[ShadingMode], sweep: bool) -> anyhow::Resul
     let mut jobs = Vec::new();
     for &mode in modes {
         // Intensities are recorded for their own error metrics.
-        let shading = Shading {
+        let params = ShadingParams {
             record_intensities: true,
-            ..args.shading(mode)?
+            ..args.params(mode)?
         };
         if mode == ShadingMode::Datapath && sweep {
             for div3 in visage_render::datapath::Div3::ALL {
@@ -185,16 +186,19 @@ fn jobs(args: &ShadingArgs, modes: &[ShadingMode], sweep: bool) -> anyhow::Resul
                         in_bits,
                         frac_bits: in_bits + 4,
                         out_bits: in_bits,
-                        ..shading.datapath
+                        ..params.datapath
                     };
-                    jobs.push(Shading {
-                        datapath,
-                        ..shading.clone()
-                    });
+                    jobs.push(
+                        ShadingParams {
+                            datapath,
+                            ..params.clone()
+                        }
+                        .shading(),
+                    );
                 }
             }
         } else {
-            jobs.push(shading);
+            jobs.push(params.shading());
         }
     }
     Ok(jobs)
@@ -202,14 +206,12 @@ fn jobs(args: &ShadingArgs, modes: &[ShadingMode], sweep: bool) -> anyhow::Resul
 
 /// The row's name: the mode, plus the datapath variant.
 fn label(shading: &Shading) -> String {
-    if shading.mode == ShadingMode::Datapath {
-        let d = &shading.datapath;
-        format!(
+    match shading.hardware() {
+        Some((d, _)) => format!(
             "datapath {} in={} frac={} out={}",
             d.div3, d.in_bits, d.frac_bits, d.out_bits
-        )
-    } else {
-        shading.mode.to_string()
+        ),
+        None => shading.mode().to_string(),
     }
 }
 
@@ -239,7 +241,7 @@ pub fn measure(
     let adapter = renderers.gpu_description();
     let mut rows = Vec::new();
     for shading in jobs(args, modes, sweep)? {
-        let mode = shading.mode;
+        let mode = shading.mode();
         let label = label(&shading);
         let renderer = match renderers.drawing(&shading) {
             Some(r) => r,
@@ -305,11 +307,7 @@ pub fn measure(
             mode,
             label,
             datapath,
-            interval: if mode == ShadingMode::AdaptiveAuto {
-                shading.max_interval
-            } else {
-                shading.interval
-            },
+            interval: shading.reported_interval(),
             nmse: stats.nmse,
             nmse_diffuse: stats.nmse_diffuse,
             nmse_specular: stats.nmse_specular,
@@ -363,7 +361,7 @@ fn cpu_figures(
                 sqrt: per_px(c.sqrt),
                 pow: per_px(c.pow),
             },
-            mean_run_px: mean_run_px(&raster.gbuffer, &scene.mesh.triangles, shading.runs),
+            mean_run_px: mean_run_px(&raster.gbuffer, &scene.mesh.triangles, shading.runs()),
             modelled_speedup: phong_cost / cost.cost(c).max(1e-9),
         },
         _ => CpuFigures {
@@ -389,13 +387,11 @@ fn datapath_row(
     shading: &Shading,
 ) -> anyhow::Result<DatapathRow> {
     let (w, h) = (cpu.mode.frame.width, cpu.mode.frame.height);
-    let float = Shading {
-        datapath_float: true,
-        ..shading.clone()
-    };
-    let reference_float = visage_render::render(scene, w, h, float);
+    let reference_float = visage_render::render(scene, w, h, shading.in_float());
     let vs_float = error_stats(&cpu.mode.frame, &reference_float.frame);
-    let d = &shading.datapath;
+    let (Some((d, _)), Some(poly)) = (shading.hardware(), shading.polynomial()) else {
+        anyhow::bail!("a datapath row of another mode ({})", shading.mode());
+    };
     Ok(DatapathRow {
         div3: d.div3.to_string(),
         in_bits: d.in_bits,
@@ -403,8 +399,8 @@ fn datapath_row(
         out_bits: d.out_bits,
         report: FrameReport::new(
             d,
-            shading.nodes,
-            shading.eval,
+            poly.nodes,
+            poly.eval,
             (scene.lights.len(), scene.material.n),
             cpu.mode.covered_px as u64,
             cpu.mode.counts.datapath_cycles,

@@ -97,7 +97,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         None => {
             eprintln!(
                 "note: the GPU renderer does not draw the {} mode; the CPU renderer draws instead",
-                shading.mode
+                shading.mode()
             );
             renderers.cpu()
         }
@@ -138,12 +138,12 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     };
     let datapath = renderer
         .counts()
-        .filter(|_| args.mode == ShadingMode::Datapath)
-        .map(|counts| {
+        .zip(shading.hardware().zip(shading.polynomial()))
+        .map(|(counts, ((hardware, _), poly))| {
             visage_render::datapath::FrameReport::new(
-                &shading.datapath,
-                shading.nodes,
-                shading.eval,
+                hardware,
+                poly.nodes,
+                poly.eval,
                 (scene.lights.len(), scene.material.n),
                 covered_px as u64,
                 counts.datapath_cycles,

@@ -15,6 +15,7 @@ use visage_mesh::default_face::default_face;
 use visage_render::backend::{CompareRequest, CpuRenderer, FrameRenderer};
 use visage_render::heatmap::HeatmapScale;
 use visage_render::shading::AutoCost;
+use visage_render::shading::ShadingParams;
 use visage_render::{Scene, Shading, ShadingMode, View, render};
 
 /// Arguments of `visage screenshot`.
@@ -90,10 +91,11 @@ pub fn run(args: &ScreenshotArgs) -> anyhow::Result<()> {
     for shading in [
         Shading::new(ShadingMode::Linear),
         Shading::new(ShadingMode::Cubic),
-        Shading {
+        ShadingParams {
             auto_cost: AutoCost::Ops,
-            ..Shading::new(ShadingMode::AdaptiveAuto)
-        },
+            ..ShadingParams::new(ShadingMode::AdaptiveAuto)
+        }
+        .shading(),
     ] {
         let compared = cpu.compare(&scene, 512, 512, &shading, request)?;
         maps.extend(compared.errors.heatmap);

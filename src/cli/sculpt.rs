@@ -15,7 +15,8 @@ use visage_face::sculpt::{
     distance_mm, measure, measurements_csv,
 };
 use visage_face::session::Session;
-use visage_render::{Shading, ShadingMode};
+use visage_render::ShadingMode;
+use visage_render::shading::ShadingParams;
 
 use super::scene_args::SceneArgs;
 
@@ -170,7 +171,7 @@ pub fn run(args: &SculptArgs) -> anyhow::Result<()> {
             &sculpt,
             args.scene.mesh.as_deref(),
             scene.camera,
-            &Shading::new(ShadingMode::Phong),
+            &ShadingParams::new(ShadingMode::Phong),
         )
         .save(path)?;
     }

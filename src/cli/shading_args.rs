@@ -4,6 +4,7 @@ use clap::Args;
 
 use super::datapath_args::DatapathArgs;
 use visage_render::raster::RunKind;
+use visage_render::shading::ShadingParams;
 use visage_render::shading::{
     AutoCost, CostModel, DegreePolicy, Eval, NodeSet, Shading, ShadingMode,
 };
@@ -81,7 +82,13 @@ fn parse_latencies(s: &str) -> Result<CostModel, String> {
 impl ShadingArgs {
     /// The shading of `mode` with these parameters, validated.
     pub fn shading(&self, mode: ShadingMode) -> anyhow::Result<Shading> {
-        let shading = Shading {
+        Ok(self.params(mode)?.shading())
+    }
+
+    /// Every mode's parameters as given, with `mode` chosen; validated whole, so a bad
+    /// value is refused whichever mode would read it.
+    pub fn params(&self, mode: ShadingMode) -> anyhow::Result<ShadingParams> {
+        let params = ShadingParams {
             interval: self.interval,
             nodes: self.nodes,
             eval: self.eval,
@@ -92,10 +99,10 @@ impl ShadingArgs {
             auto_cost: self.auto_cost,
             datapath: self.datapath.config()?,
             policy: self.degrees,
-            ..Shading::new(mode)
+            ..ShadingParams::new(mode)
         };
-        shading.validate().map_err(anyhow::Error::msg)?;
-        Ok(shading)
+        params.validate().map_err(anyhow::Error::msg)?;
+        Ok(params)
     }
 }
 

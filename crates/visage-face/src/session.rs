@@ -18,7 +18,7 @@ use crate::regions::{
 use crate::sculpt::{Measurement, Procedure, Sculpt};
 use visage_mesh::Mesh;
 use visage_render::scene::Camera;
-use visage_render::shading::Shading;
+use visage_render::shading::ShadingParams;
 
 /// The format version this build writes; it reads this one and older.
 pub const SESSION_VERSION: u32 = 1;
@@ -99,7 +99,7 @@ pub struct Session {
     /// The camera.
     pub camera: Camera,
     /// The shading settings.
-    pub shading: Shading,
+    pub shading: ShadingParams,
     /// The measuring tool's points (absent in older sessions).
     #[serde(default)]
     pub measurement: Measurement,
@@ -115,7 +115,7 @@ impl Session {
         sculpt: &Sculpt,
         mesh_path: Option<&Path>,
         camera: Camera,
-        shading: &Shading,
+        shading: &ShadingParams,
     ) -> Session {
         Session {
             version: SESSION_VERSION,

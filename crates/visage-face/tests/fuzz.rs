@@ -24,7 +24,7 @@ use visage_face::session::Session;
 use visage_mesh::Mesh;
 use visage_mesh::export::{glb_bytes, gltf_text, obj_text};
 use visage_mesh::shapes;
-use visage_render::{Camera, Shading, ShadingMode};
+use visage_render::{Camera, ShadingMode};
 
 /// Counts the bytes each case allocates at its peak.
 #[global_allocator]
@@ -320,7 +320,7 @@ fn fuzz_session_and_label_files() {
         &sculpt,
         None,
         Camera::framing(glam::Vec3::ZERO, 150.0),
-        &Shading::new(ShadingMode::Cubic),
+        &visage_render::shading::ShadingParams::new(ShadingMode::Cubic),
     );
     fuzz(
         "session",

@@ -5,10 +5,11 @@ use std::sync::Arc;
 
 use visage_mesh::default_face::default_face;
 use visage_render::raster::{NO_TRIANGLE, RunKind, row_runs};
+use visage_render::shading::ShadingParams;
 use visage_render::shading::inspect::{
     PlannedFill, PlannedInterval, RowPlan, RowShading, inspect_pixel, plan_row, row_profile,
 };
-use visage_render::shading::{AutoCost, DegreePolicy, Eval, NodeSet};
+use visage_render::shading::{AutoCost, DegreePolicy, Eval, Family, NodeSet};
 use visage_render::{Renderer, Scene, Shading, ShadingMode};
 
 const W: u32 = 512;
@@ -121,39 +122,43 @@ fn poly_intervals(plans: &[RowPlan]) -> impl Iterator<Item = (&PlannedInterval, 
 #[test]
 fn plans_tile_every_run_and_account_for_every_exact_evaluation() {
     let scene = face();
-    let ops_auto = Shading {
+    let ops_auto = ShadingParams {
         auto_cost: AutoCost::Ops,
-        ..Shading::new(ShadingMode::AdaptiveAuto)
-    };
+        ..ShadingParams::new(ShadingMode::AdaptiveAuto)
+    }
+    .shading();
     let cases = [
         (Shading::new(ShadingMode::Linear), RunKind::Triangle),
         (Shading::new(ShadingMode::Quadratic), RunKind::Triangle),
         (Shading::new(ShadingMode::Cubic), RunKind::Triangle),
         (
-            Shading {
+            ShadingParams {
                 runs: RunKind::Surface,
                 interval: 32,
-                ..Shading::new(ShadingMode::Cubic)
-            },
+                ..ShadingParams::new(ShadingMode::Cubic)
+            }
+            .shading(),
             RunKind::Surface,
         ),
         (Shading::new(ShadingMode::Adaptive), RunKind::Triangle),
         (Shading::new(ShadingMode::AdaptiveAuto), RunKind::Surface),
         (ops_auto, RunKind::Surface),
         (
-            Shading {
+            ShadingParams {
                 runs: RunKind::Triangle,
-                ..Shading::new(ShadingMode::AdaptiveAuto)
-            },
+                ..ShadingParams::new(ShadingMode::AdaptiveAuto)
+            }
+            .shading(),
             RunKind::Triangle,
         ),
         (Shading::new(ShadingMode::Datapath), RunKind::Triangle),
         (
-            Shading {
+            ShadingParams {
                 runs: RunKind::Surface,
                 interval: 64,
-                ..Shading::new(ShadingMode::Datapath)
-            },
+                ..ShadingParams::new(ShadingMode::Datapath)
+            }
+            .shading(),
             RunKind::Surface,
         ),
         (Shading::new(ShadingMode::Phong), RunKind::Triangle),
@@ -169,13 +174,15 @@ fn plans_tile_every_run_and_account_for_every_exact_evaluation() {
         let polys = poly_intervals(&plans).count();
         eprintln!(
             "{} ({kind:?}): {polys} polynomial intervals, {nodes} nodes, {} covered px",
-            shading.mode, r.covered_px
+            shading.mode(),
+            r.covered_px
         );
-        if shading.mode.is_polynomial() {
+        if shading.mode().is_polynomial() {
             assert_eq!(
-                nodes, r.counts.exact_evals,
+                nodes,
+                r.counts.exact_evals,
                 "{}: planned nodes vs the shader's exact evaluations",
-                shading.mode
+                shading.mode()
             );
         } else {
             assert_eq!(nodes, r.covered_px as u64);
@@ -184,28 +191,25 @@ fn plans_tile_every_run_and_account_for_every_exact_evaluation() {
                     || p.shading == RowShading::ExactMode
             }));
         }
-        let longest = match shading.mode {
-            ShadingMode::AdaptiveAuto => shading.max_interval,
-            _ => shading.interval,
-        };
+        let longest = shading.reported_interval();
         for (iv, set) in poly_intervals(&plans) {
-            assert!(iv.width() <= longest, "{}: {iv:?}", shading.mode);
-            match shading.mode {
+            assert!(iv.width() <= longest, "{}: {iv:?}", shading.mode());
+            match shading.mode() {
                 ShadingMode::Linear => assert_eq!(set, NodeSet::Linear),
                 ShadingMode::Quadratic => assert_eq!(set, NodeSet::Quadratic),
                 // The default face's regions are all 0: cubic under the paper's rule.
                 ShadingMode::Cubic | ShadingMode::Adaptive | ShadingMode::Datapath => {
-                    assert_eq!(set, shading.nodes)
+                    assert_eq!(set, shading.polynomial_or_default().nodes)
                 }
                 _ => {}
             }
-            if shading.mode == ShadingMode::Datapath {
+            if shading.mode() == ShadingMode::Datapath {
                 assert!(iv.width().is_power_of_two(), "{iv:?}");
             }
         }
-        match (shading.mode, shading.auto_cost) {
+        match (shading.mode(), shading.auto().map(|a| a.cost)) {
             // Two lights: by measured time nodes never pay, every row is exact.
-            (ShadingMode::AdaptiveAuto, AutoCost::Measured) => {
+            (ShadingMode::AdaptiveAuto, Some(AutoCost::Measured)) => {
                 assert!(
                     plans
                         .iter()
@@ -225,12 +229,13 @@ fn plans_tile_every_run_and_account_for_every_exact_evaluation() {
 #[test]
 fn the_region_policy_chooses_the_degree() {
     let scene = face();
-    let shading = Shading {
+    let shading = ShadingParams {
         policy: DegreePolicy::PAPER
             .with_overrides("outside=2")
             .expect("valid override"),
-        ..Shading::new(ShadingMode::Adaptive)
-    };
+        ..ShadingParams::new(ShadingMode::Adaptive)
+    }
+    .shading();
     let r = rendered(&scene, &shading);
     let plans = plans(&scene, &r, &shading);
     let mut n = 0;
@@ -286,11 +291,12 @@ fn linear_mode_equals_phong_at_every_planned_node() {
 fn datapath_inspection_reproduces_the_frame_bit_for_bit() {
     let scene = face();
     for eval in [Eval::Horner, Eval::Fd] {
-        let shading = Shading {
+        let shading = ShadingParams {
             eval,
             record_intensities: true,
-            ..Shading::new(ShadingMode::Datapath)
-        };
+            ..ShadingParams::new(ShadingMode::Datapath)
+        }
+        .shading();
         let r = rendered(&scene, &shading);
         let f = &r.frame;
         let phong = phong_intensities(&scene, &r);
@@ -370,11 +376,12 @@ fn phong_intensities(scene: &Scene, r: &Renderer) -> visage_render::Frame {
 #[test]
 fn cubic_inspection_gives_nodes_and_float_polynomials_that_match_the_frame() {
     let scene = face();
-    let shading = Shading {
+    let shading = ShadingParams {
         record_intensities: true,
         runs: RunKind::Surface,
-        ..Shading::new(ShadingMode::Cubic)
-    };
+        ..ShadingParams::new(ShadingMode::Cubic)
+    }
+    .shading();
     let r = rendered(&scene, &shading);
     let y = H / 2;
     let mut n = 0;
@@ -473,10 +480,11 @@ fn uncovered_pixels_rows_outside_and_bad_parameters_give_nothing() {
             .interval_at(0)
             .is_none()
     );
-    let bad = Shading {
-        interval: 3,
-        ..shading.clone()
+    let mut bad = shading.clone();
+    let Family::Datapath { interval, .. } = &mut bad.family else {
+        panic!("a datapath shading");
     };
+    *interval = 3;
     let plan = plan_row(&scene, &r.raster, &bad, H / 2);
     assert_eq!(plan.shading, RowShading::Invalid);
     assert!(inspect_pixel(&scene, &r.raster, &bad, W / 2, H / 2).is_none());
@@ -510,12 +518,13 @@ fn plans_from_ids_alone_equal_the_shaders_plans_for_every_fixed_degree_mode() {
         (ShadingMode::Adaptive, RunKind::Triangle, NodeSet::Set1, 16),
         (ShadingMode::Datapath, RunKind::Surface, NodeSet::Set1, 16),
     ] {
-        let shading = Shading {
+        let shading = ShadingParams {
             runs,
             nodes,
             interval,
-            ..Shading::new(mode)
-        };
+            ..ShadingParams::new(mode)
+        }
+        .shading();
         let r = rendered(&scene, &shading);
         let g = &r.raster.gbuffer;
         for y in 0..H {
@@ -536,12 +545,13 @@ fn plans_from_ids_alone_equal_the_shaders_plans_for_every_fixed_degree_mode() {
     let y = H / 2;
     let regions = &g.region[(y * W) as usize..((y + 1) * W) as usize];
     assert!(plan_ids_row(&scene, &auto, y, g.row_ids(y), regions).is_none());
-    let auto_nose = Shading {
+    let auto_nose = ShadingParams {
         policy: DegreePolicy::PAPER
             .with_overrides("nose=auto,forehead=auto,cheeks=auto")
             .expect("valid"),
-        ..Shading::new(ShadingMode::Adaptive)
-    };
+        ..ShadingParams::new(ShadingMode::Adaptive)
+    }
+    .shading();
     let any_none = (0..H).any(|y| {
         let regions = &g.region[(y * W) as usize..((y + 1) * W) as usize];
         plan_ids_row(&scene, &auto_nose, y, g.row_ids(y), regions).is_none()

@@ -9,7 +9,8 @@ use visage_face::anthropometry::{LandmarkId, Placements, Status, locate};
 use visage_face::regions::{MeshContext, default_face_regions, symmetry_plane};
 use visage_face::sculpt::{History, Sculpt};
 use visage_face::session::Session;
-use visage_render::{Camera, Shading, ShadingMode};
+use visage_render::shading::ShadingParams;
+use visage_render::{Camera, ShadingMode};
 
 fn sculpt() -> Sculpt {
     let mesh = Arc::new(visage_mesh::default_face::default_face());
@@ -24,7 +25,7 @@ fn session_of(sculpt: &Sculpt) -> Session {
         sculpt,
         None,
         Camera::framing(glam::Vec3::ZERO, 150.0),
-        &Shading::new(ShadingMode::Phong),
+        &ShadingParams::new(ShadingMode::Phong),
     )
 }
 

@@ -11,7 +11,8 @@ use std::time::{Duration, Instant};
 use visage_face::regions::{MeshContext, default_face_regions, symmetry_plane};
 use visage_face::sculpt::Sculpt;
 use visage_face::session::{Session, save_atomically};
-use visage_render::{Camera, Shading, ShadingMode};
+use visage_render::shading::ShadingParams;
+use visage_render::{Camera, ShadingMode};
 
 const CHILD_ENV: &str = "VISAGE_SAVE_CRASH_CHILD";
 
@@ -25,7 +26,7 @@ fn session(mode: ShadingMode) -> Session {
         &sculpt,
         None,
         Camera::framing(glam::Vec3::ZERO, 150.0),
-        &Shading::new(mode),
+        &ShadingParams::new(mode),
     )
 }
 

@@ -16,7 +16,7 @@ use visage_face::session::{Autosave, Session, save_atomically};
 use visage_mesh::Mesh;
 use visage_mesh::angle_weighted_normals;
 use visage_mesh::default_face::default_face;
-use visage_render::{Camera, Shading, ShadingMode};
+use visage_render::{Camera, ShadingMode};
 
 fn face() -> Sculpt {
     let context = MeshContext::new(Arc::new(default_face()));
@@ -429,7 +429,7 @@ fn edited_session() -> (Sculpt, Session) {
         &s,
         None,
         Camera::framing(Vec3::ZERO, 150.0),
-        &Shading::new(ShadingMode::Adaptive),
+        &visage_render::shading::ShadingParams::new(ShadingMode::Adaptive),
     );
     // Two measuring points: on triangles 10 and 2000.
     for (triangle, weights) in [

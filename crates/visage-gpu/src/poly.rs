@@ -104,7 +104,7 @@ pub(crate) enum Layout {
 /// The layout of `shading` on the GPU, or `None` for the modes without intervals and
 /// for `datapath`, which is the CPU's.
 pub(crate) fn layout_of(shading: &Shading) -> Option<Layout> {
-    match shading.mode {
+    match shading.mode() {
         ShadingMode::AdaptiveAuto => Some(Layout::Auto),
         ShadingMode::Linear
         | ShadingMode::Quadratic
@@ -235,7 +235,8 @@ impl PolyPass {
             return;
         };
         let terms = SurfaceTerms::of(scene);
-        let costs = PlanCosts::of(shading.auto_cost, terms.lights.len(), shading.eval);
+        let (poly, auto) = (shading.polynomial_or_default(), shading.auto_or_default());
+        let costs = PlanCosts::of(auto.cost, terms.lights.len(), poly.eval);
         let slope_power = (terms.shininess - 1.0).max(0.0);
         let codes = match layout {
             Layout::Fixed(sets) => sets.map(|set| set.map_or(SET_AUTO, set_code)),
@@ -245,13 +246,13 @@ impl PolyPass {
             clip_from_model: g.clip_from_model(scene).to_cols_array_2d(),
             normal_from_model: mat3_columns(scene.normal_from_model()),
             region_set: codes,
-            interval: shading.interval,
-            eval_fd: u32::from(shading.eval == Eval::Fd),
-            surface_runs: u32::from(shading.runs == visage_render::raster::RunKind::Surface),
-            per_light: u32::from(shading.per_light),
-            cubic_set: set_code(shading.nodes),
-            max_interval: shading.max_interval,
-            tolerance_lsb: shading.tolerance_lsb,
+            interval: shading.interval_or_default(),
+            eval_fd: u32::from(poly.eval == Eval::Fd),
+            surface_runs: u32::from(poly.runs == visage_render::raster::RunKind::Surface),
+            per_light: u32::from(poly.per_light),
+            cubic_set: set_code(poly.nodes),
+            max_interval: auto.max_interval,
+            tolerance_lsb: auto.tolerance_lsb,
             light_sum: terms.light_sum(),
             exact_px: costs.exact_px,
             poly_px: costs.poly_px,

@@ -244,7 +244,7 @@ impl GpuRenderer {
     /// CPU's.
     pub fn draws(shading: &Shading) -> bool {
         matches!(
-            shading.mode,
+            shading.mode(),
             ShadingMode::Phong
                 | ShadingMode::PhongScalar
                 | ShadingMode::PhongReflect
@@ -277,7 +277,7 @@ impl GpuRenderer {
         aux: bool,
     ) -> Result<u32, GpuError> {
         if !Self::draws(shading) {
-            return Err(GpuError::Unsupported(shading.mode.name()));
+            return Err(GpuError::Unsupported(shading.mode().name()));
         }
         shading.validate().map_err(GpuError::Device)?;
         let side = width.max(height);
@@ -670,7 +670,7 @@ impl GpuRenderer {
         };
         let drawn = GpuScene { scene, mesh };
         // Exact Phong is its own reference: shaded once.
-        let phong_itself = shading.mode == ShadingMode::Phong;
+        let phong_itself = shading.mode() == ShadingMode::Phong;
         let mut sums = RegionSums::default();
         let mut times = timer.map(|_| [0.0; 3]);
         let mut frame = reads
@@ -813,7 +813,7 @@ impl Passes {
     fn record(&mut self, ctx: &mut PassContext, drawn: GpuScene, run: ShadeRun) -> bool {
         let GpuScene { scene, mesh } = drawn;
         let (shading, g) = (run.shading, ctx.g);
-        let lobe = match shading.mode {
+        let lobe = match shading.mode() {
             ShadingMode::PhongReflect => Lobe::Reflect,
             _ => Lobe::Blinn,
         };
@@ -824,9 +824,9 @@ impl Passes {
             // in the core.
             *layout != Layout::Auto
                 || PlanCosts::of(
-                    shading.auto_cost,
+                    shading.auto_or_default().cost,
                     scene.lights.len().min(MAX_LIGHTS),
-                    shading.eval,
+                    shading.polynomial_or_default().eval,
                 )
                 .can_pay()
         });
@@ -834,7 +834,7 @@ impl Passes {
             self.poly.record(ctx, drawn, run, layout, &shared);
             return true;
         }
-        if shading.mode == ShadingMode::Gouraud {
+        if shading.mode() == ShadingMode::Gouraud {
             self.gouraud.record(ctx, drawn, &shared, run.timed);
         } else {
             let writes = span_writes(ctx.span(run.timed), true, true);

@@ -9,6 +9,7 @@ use visage_mesh::Mesh;
 use visage_render::frame_metrics::{error_stats, error_stats_by_region};
 use visage_render::heatmap::{HeatmapScale, heatmap};
 use visage_render::raster::{NO_TRIANGLE, RowIds, RunKind};
+use visage_render::shading::ShadingParams;
 use visage_render::shading::inspect::{self, PlannedFill, plan_ids_row};
 use visage_render::shading::{AutoCost, DegreePolicy, Eval, NodeSet};
 use visage_render::{Frame, Light, Renderer, Scene, Shading, ShadingMode, View, render};
@@ -88,14 +89,15 @@ fn check_shading(gpu: &mut GpuRenderer, name: &str, scene: &Scene, shading: &Sha
         record_intensities: true,
         ..shading.clone()
     };
-    let mode = shading.mode;
+    let mode = shading.mode();
+    let poly = shading.polynomial_or_default();
     let what = format!(
         "{name} {mode} (w {}, nodes {}, {:?}, {:?} runs{})",
-        shading.interval,
-        shading.nodes,
-        shading.eval,
-        shading.runs,
-        if shading.per_light { ", per light" } else { "" }
+        shading.interval_or_default(),
+        poly.nodes,
+        poly.eval,
+        poly.runs,
+        if poly.per_light { ", per light" } else { "" }
     );
     let cpu = render(scene, 512, 512, shading.clone()).frame;
     let frame = gpu
@@ -114,7 +116,9 @@ fn check_shading(gpu: &mut GpuRenderer, name: &str, scene: &Scene, shading: &Sha
     // renderers interpolate in their own ways: a borderline interval may be cut
     // differently.
     let auto = mode == ShadingMode::AdaptiveAuto
-        || (0..8).any(|r| shading.policy.degree(r) == visage_render::shading::Degree::Auto);
+        || shading.policy().is_some_and(|policy| {
+            (0..8).any(|r| policy.degree(r) == visage_render::shading::Degree::Auto)
+        });
     let limit = if auto { 1e-5 } else { 1e-6 };
     assert!(coverage >= 0.995, "{what}: coverage {coverage}");
     assert!(nmse <= limit, "{what}: NMSE {nmse:e}");
@@ -199,7 +203,7 @@ fn check_layout(gpu: &mut GpuRenderer, name: &str, scene: &Scene, shading: &Shad
             gpu_row.len(),
             cpu.intervals.len(),
             "{name} {}: row {y} has {} intervals on the GPU, {} in the core",
-            shading.mode,
+            shading.mode(),
             gpu_row.len(),
             cpu.intervals.len()
         );
@@ -216,7 +220,7 @@ fn check_layout(gpu: &mut GpuRenderer, name: &str, scene: &Scene, shading: &Shad
                 (g.start, g.end, fill, g.closes_run),
                 (c.start, c.end, c.fill, closes),
                 "{name} {}: row {y} interval {k}",
-                shading.mode
+                shading.mode()
             );
             // The nodes the GPU shades: the node set's t over the interval.
             if let Some(set) = g.set {
@@ -248,29 +252,35 @@ fn polynomial_shadings() -> Vec<Shading> {
         Shading::new(ShadingMode::Quadratic),
         Shading::new(ShadingMode::Cubic),
         Shading::new(ShadingMode::Adaptive),
-        Shading {
+        ShadingParams {
             nodes: NodeSet::Set2,
             eval: Eval::Horner,
-            ..Shading::new(ShadingMode::Cubic)
-        },
-        Shading {
+            ..ShadingParams::new(ShadingMode::Cubic)
+        }
+        .shading(),
+        ShadingParams {
             nodes: NodeSet::Equispaced,
             interval: 32,
             runs: RunKind::Surface,
-            ..Shading::new(ShadingMode::Cubic)
-        },
-        Shading {
+            ..ShadingParams::new(ShadingMode::Cubic)
+        }
+        .shading(),
+        ShadingParams {
             interval: 8,
             runs: RunKind::Surface,
             per_light: true,
-            ..Shading::new(ShadingMode::Adaptive)
-        },
+            ..ShadingParams::new(ShadingMode::Adaptive)
+        }
+        .shading(),
     ];
     if let Ok(policy) = DegreePolicy::PAPER.with_overrides("nose=1,cheeks=3,outside=2") {
-        out.push(Shading {
-            policy,
-            ..Shading::new(ShadingMode::Adaptive)
-        });
+        out.push(
+            ShadingParams {
+                policy,
+                ..ShadingParams::new(ShadingMode::Adaptive)
+            }
+            .shading(),
+        );
     }
     out
 }
@@ -313,11 +323,12 @@ fn polynomial_modes_match_the_cpu_on_the_default_face() {
     let lit = three_lights(&default_face_scene(View::ThreeQuarterLeft));
     for shading in [
         Shading::new(ShadingMode::Adaptive),
-        Shading {
+        ShadingParams {
             per_light: true,
             eval: Eval::Horner,
-            ..Shading::new(ShadingMode::Cubic)
-        },
+            ..ShadingParams::new(ShadingMode::Cubic)
+        }
+        .shading(),
     ] {
         check_shading(&mut gpu, "default face, three lights", &lit, &shading);
     }
@@ -332,10 +343,11 @@ fn polynomial_modes_match_the_cpu_on_the_lee_perry_smith_scan() {
         };
         for shading in [
             Shading::new(ShadingMode::Adaptive),
-            Shading {
+            ShadingParams {
                 runs: RunKind::Surface,
-                ..Shading::new(ShadingMode::Cubic)
-            },
+                ..ShadingParams::new(ShadingMode::Cubic)
+            }
+            .shading(),
         ] {
             check_shading(
                 &mut gpu,
@@ -362,10 +374,11 @@ fn the_gpus_interval_layout_is_the_core_planners_on_the_gpus_own_ids() {
             );
         }
         if let Some(scan) = lee_perry_smith_scene(view) {
-            let surface = Shading {
+            let surface = ShadingParams {
                 runs: RunKind::Surface,
-                ..Shading::new(ShadingMode::Cubic)
-            };
+                ..ShadingParams::new(ShadingMode::Cubic)
+            }
+            .shading();
             intervals += check_layout(
                 &mut gpu,
                 &format!("Lee Perry-Smith {view:?}"),
@@ -421,25 +434,28 @@ fn a_mode_the_gpu_does_not_draw_is_refused_with_its_name() {
 fn auto_shadings() -> Vec<Shading> {
     vec![
         Shading::new(ShadingMode::AdaptiveAuto),
-        Shading {
+        ShadingParams {
             auto_cost: AutoCost::Ops,
-            ..Shading::new(ShadingMode::AdaptiveAuto)
-        },
-        Shading {
+            ..ShadingParams::new(ShadingMode::AdaptiveAuto)
+        }
+        .shading(),
+        ShadingParams {
             auto_cost: AutoCost::Ops,
             tolerance_lsb: 2.0,
             eval: Eval::Horner,
             nodes: NodeSet::Equispaced,
-            ..Shading::new(ShadingMode::AdaptiveAuto)
-        },
+            ..ShadingParams::new(ShadingMode::AdaptiveAuto)
+        }
+        .shading(),
         // `adaptive` with some regions planned as `adaptive-auto` plans them.
-        Shading {
+        ShadingParams {
             auto_cost: AutoCost::Ops,
             policy: DegreePolicy::PAPER
                 .with_overrides("nose=auto,cheeks=auto,outside=auto")
                 .expect("valid"),
-            ..Shading::new(ShadingMode::Adaptive)
-        },
+            ..ShadingParams::new(ShadingMode::Adaptive)
+        }
+        .shading(),
     ]
 }
 
@@ -462,7 +478,7 @@ fn adaptive_auto_matches_the_cpu_and_cuts_the_same_intervals() {
     for (name, scene) in &scenes {
         for shading in auto_shadings() {
             check_shading(&mut gpu, name, scene, &shading);
-            if shading.auto_cost != AutoCost::Ops {
+            if shading.auto().map(|a| a.cost) != Some(AutoCost::Ops) {
                 continue;
             }
             // The plan: the GPU's intervals against the core's on the CPU's raster. The
@@ -575,7 +591,7 @@ fn metrics_and_heatmap_on_the_gpu_equal_the_cores_on_the_gpus_frames() {
         ),
         (Shading::new(ShadingMode::Linear), HeatmapScale::default()),
     ] {
-        let mode = shading.mode;
+        let mode = shading.mode();
         let compared = gpu
             .compare(&scene, 512, 512, &shading, Some(scale), true)
             .expect("GPU metrics");

@@ -289,17 +289,18 @@ mod face {
     use visage_render::datapath::{Config, Div3, Tally};
     use visage_render::frame_metrics::error_stats;
     use visage_render::raster::NO_TRIANGLE;
+    use visage_render::shading::ShadingParams;
     use visage_render::shading::{SurfaceTerms, phong_unit};
-    use visage_render::{Scene, Shading, ShadingMode, render};
+    use visage_render::{Scene, ShadingMode, render};
 
-    fn datapath(div3: Div3, float: bool) -> Shading {
-        Shading {
+    fn datapath(div3: Div3, float: bool) -> ShadingParams {
+        ShadingParams {
             datapath: Config {
                 div3,
                 ..Config::default()
             },
             datapath_float: float,
-            ..Shading::new(ShadingMode::Datapath)
+            ..ShadingParams::new(ShadingMode::Datapath)
         }
     }
 
@@ -329,7 +330,7 @@ mod face {
     fn exactly_shaded_pixels_are_the_bit_accurate_phong_units_outputs() {
         let scene = Scene::new(Arc::new(default_face()));
         let size = 96;
-        let shading = Shading {
+        let shading = ShadingParams {
             interval: 1,
             record_intensities: true,
             ..datapath(Div3::PaperCombined, false)

@@ -8,6 +8,7 @@ use visage_mesh::shapes::icosphere;
 use visage_mesh::{LoadStats, Mesh, MeshGroup, SurfaceMaps};
 use visage_render::frame_metrics::error_stats;
 use visage_render::shading::AutoCost;
+use visage_render::shading::ShadingParams;
 use visage_render::{Light, Projection, Scene, Shading, ShadingMode, render};
 
 /// A square facing +Z made of two triangles, with a gently curved normal field.
@@ -73,9 +74,9 @@ fn higher_degrees_are_more_accurate_and_shorter_intervals_too() {
     let scene = ortho(icosphere(1.0, 5), 1.1);
     let phong = render(&scene, 400, 400, ShadingMode::Phong);
     let nmse = |mode, interval| {
-        let shading = Shading {
+        let shading = ShadingParams {
             interval,
-            ..Shading::new(mode)
+            ..ShadingParams::new(mode)
         };
         error_stats(&render(&scene, 400, 400, shading).frame, &phong.frame).nmse
     };
@@ -90,10 +91,10 @@ fn higher_degrees_are_more_accurate_and_shorter_intervals_too() {
 
 /// The planner weighing a scalar shader's operations (`--auto-cost ops`), where nodes
 /// pay: the error bound is what is under test.
-fn auto_by_ops() -> Shading {
-    Shading {
+fn auto_by_ops() -> ShadingParams {
+    ShadingParams {
         auto_cost: AutoCost::Ops,
-        ..Shading::new(ShadingMode::AdaptiveAuto)
+        ..ShadingParams::new(ShadingMode::AdaptiveAuto)
     }
 }
 
@@ -156,11 +157,14 @@ fn sphere_specular_nmse_is_within_a_factor_of_three_of_the_paper_table() {
     let mut scene = ortho(icosphere(1.0, 7), 256.0 / 240.0);
     scene.lights = vec![Light::new(Vec3::new(-0.4, 0.5, 1.0), 1.0)];
     scene.material.n = 60.0;
-    let shading = |mode, interval| Shading {
-        interval,
-        record_intensities: true,
-        runs: visage_render::raster::RunKind::Surface,
-        ..Shading::new(mode)
+    let shading = |mode, interval| {
+        ShadingParams {
+            interval,
+            record_intensities: true,
+            runs: visage_render::raster::RunKind::Surface,
+            ..ShadingParams::new(mode)
+        }
+        .shading()
     };
     let phong = render(&scene, 512, 512, shading(ShadingMode::Phong, 16));
     for (w, paper) in PAPER {
@@ -205,19 +209,21 @@ fn per_light_and_coloured_light_polynomials_agree_with_the_summed_fit() {
         &scene,
         384,
         384,
-        Shading {
+        ShadingParams {
             per_light: true,
-            ..Shading::new(ShadingMode::Cubic)
-        },
+            ..ShadingParams::new(ShadingMode::Cubic)
+        }
+        .shading(),
     );
     let horner = render(
         &scene,
         384,
         384,
-        Shading {
+        ShadingParams {
             eval: visage_render::shading::Eval::Horner,
-            ..Shading::new(ShadingMode::Cubic)
-        },
+            ..ShadingParams::new(ShadingMode::Cubic)
+        }
+        .shading(),
     );
     assert!(
         error_stats(&horner.frame, &summed.frame).nmse < 1e-10,
@@ -276,7 +282,7 @@ fn every_mode_and_option_renders_finite_frames() {
                 (RunKind::Surface, Eval::Fd, NodeSet::Equispaced, false, true),
                 (RunKind::Triangle, Eval::Horner, NodeSet::Set1, true, false),
             ] {
-                let shading = Shading {
+                let shading = ShadingParams {
                     runs,
                     eval,
                     nodes,
@@ -284,8 +290,9 @@ fn every_mode_and_option_renders_finite_frames() {
                     record_intensities: record,
                     interval: 4,
                     max_interval: 8,
-                    ..Shading::new(mode)
-                };
+                    ..ShadingParams::new(mode)
+                }
+                .shading();
                 let r = render(&scene, 61, 47, shading.clone());
                 let f = &r.frame;
                 assert!(
@@ -318,10 +325,13 @@ fn adaptive_uses_the_degree_of_each_region() {
     let policy = visage_render::shading::DegreePolicy::PAPER
         .with_overrides("cheeks=3")
         .expect("valid");
-    let cubic_cheeks = frame(Shading {
-        policy,
-        ..Shading::new(ShadingMode::Adaptive)
-    });
+    let cubic_cheeks = frame(
+        ShadingParams {
+            policy,
+            ..ShadingParams::new(ShadingMode::Adaptive)
+        }
+        .shading(),
+    );
     assert!(cubic_cheeks.r == frame(Shading::new(ShadingMode::Cubic)).r);
     assert!(cubic_cheeks.r != adaptive.r);
 }
@@ -340,7 +350,7 @@ fn on_a_dense_face_surface_runs_keep_the_bound_where_triangle_spans_collapse() {
         &scene,
         1024,
         1024,
-        Shading {
+        ShadingParams {
             runs: visage_render::raster::RunKind::Triangle,
             ..auto_by_ops()
         },

@@ -9,7 +9,7 @@ use visage_mesh::default_face::default_face;
 use visage_render::datapath::Config;
 use visage_render::interval::{Eval, NodeSet};
 use visage_render::render::Renderer;
-use visage_render::shading::{IntervalSink, Shading, ShadingMode, shade_with_sink};
+use visage_render::shading::{IntervalSink, ShadingMode, ShadingParams, shade_with_sink};
 use visage_render::{Frame, Scene};
 
 /// One interval of the `datapath` mode: its node intensities (node order), `k`
@@ -81,10 +81,13 @@ pub fn scene_intervals(
     eval: Eval,
     size_px: u32,
 ) -> Vec<FaceInterval> {
-    let mut shading = Shading::new(ShadingMode::Datapath);
-    shading.datapath = *config;
-    shading.nodes = set;
-    shading.eval = eval;
+    let shading = ShadingParams {
+        datapath: *config,
+        nodes: set,
+        eval,
+        ..ShadingParams::new(ShadingMode::Datapath)
+    }
+    .shading();
     let mut renderer = Renderer::default();
     renderer.render(scene, size_px, size_px, &shading);
     let log = IntervalLog::default();

@@ -25,7 +25,9 @@ use visage_render::frame_metrics::{ErrorStats, error_stats};
 use visage_render::interval::{Eval, NodeSet};
 use visage_render::raster::RunKind;
 use visage_render::scene::Lighting;
-use visage_render::shading::{IntervalSink, Shading, ShadingMode, SurfaceTerms, shade_with_sink};
+use visage_render::shading::{
+    IntervalSink, Shading, ShadingMode, ShadingParams, SurfaceTerms, shade_with_sink,
+};
 use visage_render::{Frame, Scene};
 
 /// The workloads of the comparison.
@@ -185,15 +187,19 @@ pub fn measure_workload(kind: WorkloadKind, config: &Config, set: NodeSet) -> Wo
     let scene = kind.scene();
     let size = kind.size_px();
     let datapath = |eval: Eval, interval: u32| {
-        let mut s = Shading::new(ShadingMode::Datapath);
-        s.datapath = *config;
-        s.nodes = set;
-        s.eval = eval;
-        s.interval = interval;
-        s.runs = kind.runs();
-        s.record_intensities = true;
-        s
+        ShadingParams {
+            datapath: *config,
+            nodes: set,
+            eval,
+            interval,
+            runs: kind.runs(),
+            record_intensities: true,
+            ..ShadingParams::new(ShadingMode::Datapath)
+        }
+        .shading()
     };
+    // The interval length of the paper's fixed modes.
+    let interval = ShadingParams::new(ShadingMode::Datapath).interval;
     let phong = Shading {
         record_intensities: true,
         ..Shading::new(ShadingMode::Phong)
@@ -208,9 +214,9 @@ pub fn measure_workload(kind: WorkloadKind, config: &Config, set: NodeSet) -> Wo
         (frame, counts)
     };
     let log = IntervalLog::default();
-    let (fd, fd_counts) = shade(&datapath(Eval::Fd, phong.interval), Some(&log));
+    let (fd, fd_counts) = shade(&datapath(Eval::Fd, interval), Some(&log));
     let intervals = log.into_intervals();
-    let (horner, horner_counts) = shade(&datapath(Eval::Horner, phong.interval), None);
+    let (horner, horner_counts) = shade(&datapath(Eval::Horner, interval), None);
     // Intervals of one pixel: every covered pixel through the Phong unit.
     let (every_pixel, _) = shade(&datapath(Eval::Fd, 1), None);
     // Each interval is logged twice, diffuse and specular.

@@ -247,7 +247,7 @@ fn within_bound(
     start: u32,
     len: u32,
 ) -> bool {
-    let tolerance = ctx.settings.tolerance_lsb;
+    let tolerance = ctx.auto.tolerance_lsb;
     let nodes = set.nodes();
     let mut at_node = [Vec3::ZERO; 4];
     for (n, t) in at_node.iter_mut().zip(nodes) {
@@ -327,19 +327,15 @@ fn cut_run(
     last: u32,
     plan: &mut RowPlan,
 ) {
-    let costs = PlanCosts::of(
-        ctx.settings.auto_cost,
-        ctx.surface.lights.len(),
-        ctx.settings.eval,
-    );
-    let cubic = ctx.settings.nodes;
+    let costs = PlanCosts::of(ctx.auto.cost, ctx.surface.lights.len(), ctx.poly.eval);
+    let cubic = ctx.poly.nodes;
     let mut start = a;
     // Neighbouring intervals want similar lengths: start the search at twice the last.
-    let mut previous = ctx.settings.max_interval;
+    let mut previous = ctx.auto.max_interval;
     while start < last {
         let remaining = last - start;
         let mut best: Option<(f32, u32, NodeSet)> = None;
-        let mut len = (2 * previous).min(ctx.settings.max_interval).min(remaining);
+        let mut len = (2 * previous).min(ctx.auto.max_interval).min(remaining);
         while len >= 2 {
             // No interval at half this length can beat what was found: stop.
             if best.is_some_and(|(c, _, _)| c <= costs.interval_px(1.0, len as f32)) {

@@ -9,8 +9,8 @@ use crate::raster::{BandDone, GRows, NO_TRIANGLE, Raster, band_rows};
 use crate::scene::Scene;
 
 use super::{
-    LightTerm, Lobe, NodeSet, OpCounts, Shading, ShadingMode, SurfaceTerms, auto, exact, fastmath,
-    gouraud, interp, phong_unit,
+    AutoParams, Family, LightTerm, Lobe, NodeSet, OpCounts, Polynomial, Shading, ShadingMode,
+    SurfaceTerms, auto, exact, fastmath, gouraud, interp, phong_unit,
 };
 
 /// Everything shading needs that is constant over a frame.
@@ -41,13 +41,19 @@ pub struct ShadeContext<'a> {
     /// `datapath`: where every interval through the simulated hardware is logged
     /// (node intensities and width), for the RTL's vectors.
     pub(crate) interval_sink: Option<&'a dyn IntervalSink>,
+    /// The mode's node placement and evaluation (the defaults for an exact mode, which
+    /// reads none of it), resolved once for the per-row loops.
+    pub(crate) poly: Polynomial,
+    /// The interval planner's parameters (the defaults where the mode plans nothing).
+    pub(crate) auto: AutoParams,
 }
 
 impl<'a> ShadeContext<'a> {
     /// Prepares shading `scene` as `shading` says; `world_normals` are the raster's.
     pub fn new(scene: &'a Scene, shading: &Shading, world_normals: &[Vec3]) -> ShadeContext<'a> {
         let surface = SurfaceTerms::of(scene);
-        let triangle_light = if shading.mode == ShadingMode::Gouraud {
+        let mode = shading.mode();
+        let triangle_light = if mode == ShadingMode::Gouraud {
             let vertex = gouraud::vertex_intensities(world_normals, &surface);
             let at = |v: u32| vertex.get(v as usize).copied().unwrap_or_default();
             scene
@@ -70,19 +76,24 @@ impl<'a> ShadeContext<'a> {
             Vec::new()
         };
         let light_sum = surface.light_sum();
-        let exact_frame = shading.mode == ShadingMode::AdaptiveAuto
-            && !auto::PlanCosts::of(shading.auto_cost, surface.lights.len(), shading.eval)
-                .can_pay();
-        let phong_cycles = if shading.mode == ShadingMode::Datapath {
-            shading
-                .datapath
-                .phong_cycles_per_pixel(surface.lights.len(), surface.shininess)
-        } else {
-            0
+        let exact_frame = match &shading.family {
+            Family::AdaptiveAuto(auto, poly) => {
+                !auto::PlanCosts::of(auto.cost, surface.lights.len(), poly.eval).can_pay()
+            }
+            _ => false,
         };
-        let phong_units = if shading.mode == ShadingMode::Datapath && !shading.datapath_float {
+        let phong_cycles = shading.hardware().map_or(0, |(hardware, _)| {
+            hardware.phong_cycles_per_pixel(surface.lights.len(), surface.shininess)
+        });
+        let phong_units = if let Family::Datapath {
+            hardware,
+            float: false,
+            poly,
+            ..
+        } = &shading.family
+        {
             let channels = if surface.grey { 1 } else { 3 };
-            let groups: Vec<&[LightTerm]> = if shading.per_light {
+            let groups: Vec<&[LightTerm]> = if poly.per_light {
                 surface.lights.chunks(1).collect()
             } else {
                 vec![&surface.lights[..]]
@@ -91,7 +102,7 @@ impl<'a> ShadeContext<'a> {
                 .into_iter()
                 .map(|lights| {
                     (0..channels)
-                        .map(|c| phong_unit(&shading.datapath, lights, surface.shininess, c))
+                        .map(|c| phong_unit(hardware, lights, surface.shininess, c))
                         .collect()
                 })
                 .collect()
@@ -101,7 +112,7 @@ impl<'a> ShadeContext<'a> {
         ShadeContext {
             phong_cycles,
             phong_units,
-            mode: shading.mode,
+            mode,
             settings: shading.clone(),
             surface,
             scene,
@@ -109,6 +120,8 @@ impl<'a> ShadeContext<'a> {
             triangle_light,
             exact_frame,
             interval_sink: None,
+            poly: shading.polynomial_or_default(),
+            auto: shading.auto_or_default(),
         }
     }
 }

@@ -20,7 +20,7 @@ use serde::Serialize;
 use super::interp;
 use super::plan::{RowPlan as ShaderPlan, RowPlanKind};
 use super::planner;
-use super::{ShadeContext, Shading, ShadingMode};
+use super::{Eval, ExactMode, Family, ShadeContext, Shading};
 use crate::datapath::{IntervalRun, simulate_interval};
 use crate::frame::Frame;
 use crate::interval::horner;
@@ -181,11 +181,11 @@ pub fn plan_row(scene: &Scene, raster: &Raster, shading: &Shading, y: u32) -> Ro
     if range.is_empty() {
         return RowPlan::empty(y, RowShading::Empty);
     }
-    if !shading.mode.is_polynomial() {
+    if !shading.mode().is_polynomial() {
         return RowPlan {
             y,
             shading: RowShading::ExactMode,
-            intervals: exact_runs(shading.runs, scene, &rows),
+            intervals: exact_runs(shading.runs(), scene, &rows),
         };
     }
     let ctx = ShadeContext::new(scene, shading, &raster.world_normals);
@@ -331,9 +331,9 @@ pub struct PixelInspection {
     /// float modes evaluate). `None` for exact intervals.
     pub poly: Option<PolyFit>,
     /// Polynomial intervals of a power-of-two width from 2 to 1024: the bit-accurate
-    /// datapath on the node intensities, with `shading.datapath` and `shading.eval`.
-    /// In `datapath` mode (with `datapath_float` off) it is what the frame was shaded
-    /// with; in the other modes it shows what the hardware would make of the same
+    /// datapath on the node intensities, with the mode's hardware and evaluation. In
+    /// `datapath` mode (not evaluated in float) it is what the frame was shaded with;
+    /// in the other modes it shows what the default hardware would make of the same
     /// interval. `None` for exact intervals and other widths (the float modes cut
     /// runs into arbitrary lengths).
     pub datapath: Option<DatapathRuns>,
@@ -358,25 +358,18 @@ pub fn inspect_pixel(
     let plan = plan_row(scene, raster, shading, y);
     let interval = plan.interval_at(x)?.clone();
     // Only the surface terms and the scene are used: no Gouraud set-up.
-    let node_shading = if shading.mode.is_polynomial() {
+    let node_shading = if shading.mode().is_polynomial() {
         shading.clone()
     } else {
         Shading {
-            mode: ShadingMode::Phong,
+            family: Family::Exact(ExactMode::Phong, shading.runs()),
             ..shading.clone()
         }
     };
     let ctx = ShadeContext::new(scene, &node_shading, &raster.world_normals);
     // The nodes as the mode shades them (the `datapath` mode on its Phong unit), and
     // the pixel itself exactly, in float.
-    let exact_ctx = ShadeContext::new(
-        scene,
-        &Shading {
-            datapath_float: true,
-            ..node_shading.clone()
-        },
-        &raster.world_normals,
-    );
+    let exact_ctx = ShadeContext::new(scene, &node_shading.in_float(), &raster.world_normals);
     let (d, s) = interp::exact_nodes(&ctx, &done, 0, &interval.node_x);
     let (pd, ps) = interp::exact_nodes(&exact_ctx, &done, 0, &[x as f32]);
     let fed = |p: &[Vec<f32>; 3], n: usize| -> Vec<f32> {
@@ -415,9 +408,12 @@ pub fn inspect_pixel(
             };
             // simulate_interval refuses widths the hardware cannot take (not a power of
             // two from 2 to 1024): those intervals have no run.
+            let default_hardware = crate::datapath::Config::default();
+            let hardware = shading.hardware().map_or(&default_hardware, |(h, _)| h);
+            let eval = shading.polynomial().map_or(Eval::Fd, |p| p.eval);
             let run = |v: &[f32]| {
                 let samples: Vec<f64> = v.iter().map(|&v| f64::from(v)).collect();
-                simulate_interval(&shading.datapath, set, shading.eval, &samples, width).ok()
+                simulate_interval(hardware, set, eval, &samples, width).ok()
             };
             let runs = run(&node_diffuse)
                 .zip(run(&node_specular))

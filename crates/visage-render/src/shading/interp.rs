@@ -8,12 +8,12 @@
 //! summed nodes is the sum of the per-light polynomials), or per light with
 //! `per_light`.
 
+use super::ShadeContext;
 use super::counters::OpCounts;
 use super::exact::{IntensitySink, Lobe, exact_into, exact_ops};
 use super::fastmath::Power;
 use super::plan::{Fill, RowPlan, RowPlanKind};
 use super::planner::plan_row;
-use super::{ShadeContext, ShadingMode};
 use crate::frame::FrameBand;
 use crate::interval::{Eval, LANES, evaluate_pair};
 use crate::raster::{BandDone, GRows};
@@ -90,14 +90,14 @@ pub(crate) fn poly_row<'c, 'd, 'o>(
     let yc = (g.y0 + row) as f32 + 0.5;
     node_normals(done, row_start, yc, s);
     let channels = if ctx.surface.grey { 1 } else { 3 };
-    let groups: Vec<&[super::LightTerm]> = if ctx.settings.per_light {
+    let groups: Vec<&[super::LightTerm]> = if ctx.poly.per_light {
         ctx.surface.lights.chunks(1).collect()
     } else {
         vec![&ctx.surface.lights[..]]
     };
-    let datapath = (ctx.mode == ShadingMode::Datapath).then_some(Hardware {
-        config: &ctx.settings.datapath,
-        float: ctx.settings.datapath_float,
+    let datapath = ctx.settings.hardware().map(|(config, float)| Hardware {
+        config,
+        float,
         phong_cycles: ctx.phong_cycles,
         sink: ctx.interval_sink,
     });
@@ -111,14 +111,7 @@ pub(crate) fn poly_row<'c, 'd, 'o>(
             Some(units) => hardware_nodes(units, s),
             None => node_intensities(ctx, lights, s),
         }
-        fill_pixels(
-            ctx.settings.eval,
-            channels,
-            k > 0,
-            datapath.as_ref(),
-            s,
-            counts,
-        );
+        fill_pixels(ctx.poly.eval, channels, k > 0, datapath.as_ref(), s, counts);
     }
     let lights = ctx.surface.lights.len();
     let power = Power::of(ctx.surface.shininess);

@@ -30,5 +30,8 @@ pub use exact::Lobe;
 pub use execute::{IntervalSink, ShadeContext, shade, shade_band, shade_with_sink};
 pub use plan::Fill;
 pub use planner::fixed_set;
-pub use settings::{Degree, DegreePolicy, Shading, ShadingMode};
+pub use settings::{
+    AutoParams, Degree, DegreePolicy, ExactMode, Family, FixedDegree, Polynomial, Shading,
+    ShadingMode, ShadingParams,
+};
 pub use terms::{LightTerm, MAX_LIGHTS, SurfaceTerms, phong_unit};

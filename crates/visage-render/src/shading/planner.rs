@@ -8,7 +8,7 @@
 
 use super::auto;
 use super::plan::{RowPlan, RowPlanKind};
-use super::{Degree, ShadeContext, Shading, ShadingMode};
+use super::{Degree, Family, FixedDegree, ShadeContext, Shading, ShadingMode};
 use crate::interval::NodeSet;
 use crate::raster::{BandDone, RowIds, row_runs};
 
@@ -28,19 +28,15 @@ pub(crate) fn plan_row(
     let base = range.start;
     let row_start = row as usize * g.width as usize;
     row_runs(
-        ctx.settings.runs,
+        ctx.poly.runs,
         g.row_ids(range.clone()),
         &ctx.scene.mesh.triangles,
         &mut plan.runs,
     );
-    let costs = auto::PlanCosts::of(
-        ctx.settings.auto_cost,
-        ctx.surface.lights.len(),
-        ctx.settings.eval,
-    );
+    let costs = auto::PlanCosts::of(ctx.auto.cost, ctx.surface.lights.len(), ctx.poly.eval);
     if ctx.mode == ShadingMode::AdaptiveAuto {
         let covered = plan.runs.iter().map(|r| r.len).sum();
-        if !costs.row_pays(plan.runs.len() as u32, covered, ctx.settings.max_interval) {
+        if !costs.row_pays(plan.runs.len() as u32, covered, ctx.auto.max_interval) {
             // Even the best case of nodes costs more here: shade the row exactly.
             plan.run_direct.resize(plan.runs.len(), true);
             return RowPlanKind::Exact;
@@ -50,7 +46,7 @@ pub(crate) fn plan_row(
     for run in &runs {
         // Too short for nodes to pay: shaded exactly, straight to the output.
         let direct = match ctx.mode {
-            ShadingMode::AdaptiveAuto => !costs.run_pays(run.len, ctx.settings.max_interval),
+            ShadingMode::AdaptiveAuto => !costs.run_pays(run.len, ctx.auto.max_interval),
             _ => run.len < 2,
         };
         plan.run_direct.push(direct);
@@ -102,10 +98,10 @@ pub(crate) fn plan_fixed_ids(
     plan: &mut RowPlan,
 ) -> Option<RowPlanKind> {
     plan.clear();
-    if shading.mode == ShadingMode::AdaptiveAuto || !shading.mode.is_polynomial() {
+    if matches!(shading.family, Family::AdaptiveAuto(..) | Family::Exact(..)) {
         return None;
     }
-    row_runs(shading.runs, row, mesh_triangles, &mut plan.runs);
+    row_runs(shading.runs(), row, mesh_triangles, &mut plan.runs);
     if plan.runs.is_empty() {
         return Some(RowPlanKind::Empty);
     }
@@ -127,11 +123,13 @@ pub(crate) fn plan_fixed_ids(
 /// Cuts the run `a ..= last` (at least two pixels, its first node pushed) into the
 /// fixed-degree intervals of `shading`.
 fn cut_fixed(shading: &Shading, a: u32, last: u32, set: NodeSet, plan: &mut RowPlan) {
-    let w = shading.interval;
+    // Only the fixed-degree families reach here; a planned one has no length of its own.
+    let w = shading.interval().unwrap_or(last - a);
+    let hardware = shading.hardware().is_some();
     let mut start = a;
     while start < last {
         let mut end = (start + w).min(last);
-        if shading.mode == ShadingMode::Datapath {
+        if hardware {
             // The hardware's t = j·2^−k needs power-of-two intervals: the rest of a run
             // is cut into shorter powers of two, single pixels shaded exactly.
             let len = (end - start).next_power_of_two();
@@ -149,23 +147,25 @@ fn cut_fixed(shading: &Shading, a: u32, last: u32, set: NodeSet, plan: &mut RowP
 }
 
 /// The node set of a fixed-degree mode in `region`, or `None` where the policy says
-/// "auto" (shared with the GPU renderer, which lays its intervals out the same way).
+/// "auto" or the mode plans every interval (shared with the GPU renderer, which lays
+/// its intervals out the same way).
 pub fn fixed_set(shading: &Shading, region: u8) -> Option<NodeSet> {
-    let degree = match shading.mode {
-        ShadingMode::Linear => Degree::One,
-        ShadingMode::Quadratic => Degree::Two,
-        ShadingMode::Cubic => Degree::Three,
+    let (degree, poly) = match &shading.family {
+        Family::Fixed(FixedDegree::Linear, _, poly) => (Degree::One, poly),
+        Family::Fixed(FixedDegree::Quadratic, _, poly) => (Degree::Two, poly),
+        Family::Fixed(FixedDegree::Cubic, _, poly) => (Degree::Three, poly),
         // The hardware has no per-interval planner: "auto" regions are cubic there.
-        ShadingMode::Datapath => match shading.policy.degree(region) {
-            Degree::Auto => Degree::Three,
-            d => d,
+        Family::Datapath { policy, poly, .. } => match policy.degree(region) {
+            Degree::Auto => (Degree::Three, poly),
+            d => (d, poly),
         },
-        _ => shading.policy.degree(region),
+        Family::Adaptive { policy, poly, .. } => (policy.degree(region), poly),
+        Family::AdaptiveAuto(..) | Family::Exact(..) => return None,
     };
     match degree {
         Degree::One => Some(NodeSet::Linear),
         Degree::Two => Some(NodeSet::Quadratic),
-        Degree::Three => Some(shading.nodes),
+        Degree::Three => Some(poly.nodes),
         Degree::Auto => None,
     }
 }

@@ -205,9 +205,11 @@ impl Default for DegreePolicy {
     }
 }
 
-/// A shading mode with its parameters.
+/// Every mode's parameters, as the app's panel, the CLI's options and session files
+/// keep them (switching modes keeps the others' values); [`ShadingParams::shading`]
+/// makes the [`Shading`] of the chosen mode, which carries only what that mode reads.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Shading {
+pub struct ShadingParams {
     /// The mode.
     pub mode: ShadingMode,
     /// Interval length in pixels (a power of two) for the fixed-degree modes.
@@ -240,11 +242,11 @@ pub struct Shading {
     pub record_intensities: bool,
 }
 
-impl Shading {
+impl ShadingParams {
     /// `mode` with the default parameters (w = 16, node set 1, forward differences,
     /// the mode's runs, 64 px and 0.5 LSB for `adaptive-auto`, the paper's region rule).
-    pub fn new(mode: ShadingMode) -> Shading {
-        Shading {
+    pub fn new(mode: ShadingMode) -> ShadingParams {
+        ShadingParams {
             mode,
             interval: 16,
             nodes: NodeSet::Set1,
@@ -283,11 +285,316 @@ impl Shading {
         }
         Ok(())
     }
+
+    /// The shading of the chosen mode: its family with the parameters it reads.
+    pub fn shading(&self) -> Shading {
+        let poly = Polynomial {
+            nodes: self.nodes,
+            eval: self.eval,
+            runs: self.runs,
+            per_light: self.per_light,
+        };
+        let auto = AutoParams {
+            max_interval: self.max_interval,
+            tolerance_lsb: self.tolerance_lsb,
+            cost: self.auto_cost,
+        };
+        let family = match self.mode {
+            ShadingMode::Phong => Family::Exact(ExactMode::Phong, self.runs),
+            ShadingMode::PhongScalar => Family::Exact(ExactMode::PhongScalar, self.runs),
+            ShadingMode::PhongReflect => Family::Exact(ExactMode::PhongReflect, self.runs),
+            ShadingMode::Gouraud => Family::Exact(ExactMode::Gouraud, self.runs),
+            ShadingMode::Linear => Family::Fixed(FixedDegree::Linear, self.interval, poly),
+            ShadingMode::Quadratic => Family::Fixed(FixedDegree::Quadratic, self.interval, poly),
+            ShadingMode::Cubic => Family::Fixed(FixedDegree::Cubic, self.interval, poly),
+            ShadingMode::Adaptive => Family::Adaptive {
+                interval: self.interval,
+                policy: self.policy,
+                auto,
+                poly,
+            },
+            ShadingMode::AdaptiveAuto => Family::AdaptiveAuto(auto, poly),
+            ShadingMode::Datapath => Family::Datapath {
+                interval: self.interval,
+                policy: self.policy,
+                hardware: self.datapath,
+                float: self.datapath_float,
+                poly,
+            },
+        };
+        Shading {
+            family,
+            record_intensities: self.record_intensities,
+        }
+    }
+}
+
+impl From<ShadingMode> for ShadingParams {
+    fn from(mode: ShadingMode) -> ShadingParams {
+        ShadingParams::new(mode)
+    }
+}
+
+/// The exact modes: every pixel shaded by the model itself.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ExactMode {
+    /// Blinn-Phong per pixel, vectorised.
+    Phong,
+    /// The same, one pixel at a time.
+    PhongScalar,
+    /// The reflection-vector form.
+    PhongReflect,
+    /// Per-vertex lighting interpolated.
+    Gouraud,
+}
+
+/// The fixed-degree polynomial modes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FixedDegree {
+    /// Degree 1.
+    Linear,
+    /// Degree 2.
+    Quadratic,
+    /// Degree 3.
+    Cubic,
+}
+
+/// What every polynomial mode reads: the nodes, their evaluation and the runs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Polynomial {
+    /// Node set of degree 3.
+    pub nodes: NodeSet,
+    /// Polynomial evaluation.
+    pub eval: Eval,
+    /// What intervals live in.
+    pub runs: RunKind,
+    /// One polynomial per light instead of one through the summed nodes.
+    pub per_light: bool,
+}
+
+/// The per-interval planner's parameters (`adaptive-auto`, and `adaptive`'s regions
+/// whose degree is "auto").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AutoParams {
+    /// The longest interval tried.
+    pub max_interval: u32,
+    /// The error bound, in 8-bit LSB of linear intensity.
+    pub tolerance_lsb: f32,
+    /// What its choice between nodes and exact shading minimises.
+    pub cost: AutoCost,
+}
+
+/// A mode's family with only the parameters its modes read, so no setting of one
+/// family can reach another's.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Family {
+    /// An exact mode; the runs are what the inspector lists for it.
+    Exact(ExactMode, RunKind),
+    /// A fixed degree over intervals of this many pixels.
+    Fixed(FixedDegree, u32, Polynomial),
+    /// The degree per region (the paper's rule), planned where a region says "auto".
+    Adaptive {
+        /// Interval length of the fixed-degree regions.
+        interval: u32,
+        /// Degree per region.
+        policy: DegreePolicy,
+        /// The planner of the "auto" regions.
+        auto: AutoParams,
+        /// Nodes, evaluation, runs.
+        poly: Polynomial,
+    },
+    /// Every interval planned against the error bound.
+    AdaptiveAuto(AutoParams, Polynomial),
+    /// The simulated hardware on the paper's region rule ("auto" regions are cubic).
+    Datapath {
+        /// Interval length (cut to powers of two).
+        interval: u32,
+        /// Degree per region.
+        policy: DegreePolicy,
+        /// Word widths and units of the simulated hardware.
+        hardware: crate::datapath::Config,
+        /// Evaluate the same intervals in float instead (the reference the hardware's
+        /// rounding is measured against).
+        float: bool,
+        /// Nodes, evaluation, runs.
+        poly: Polynomial,
+    },
+}
+
+/// How a frame is shaded: the mode's family with its own parameters, and whether the
+/// frame keeps its intensity planes. What every renderer takes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Shading {
+    /// The mode and what it reads.
+    pub family: Family,
+    /// Also write the diffuse and specular intensity planes of the frame (for their
+    /// error metrics); off by default, as they cost memory bandwidth.
+    pub record_intensities: bool,
+}
+
+impl Shading {
+    /// `mode` with the default parameters ([`ShadingParams::new`]).
+    pub fn new(mode: ShadingMode) -> Shading {
+        ShadingParams::new(mode).shading()
+    }
+
+    /// The same shading, recording the intensity planes.
+    pub fn with_intensities(self) -> Shading {
+        Shading {
+            record_intensities: true,
+            ..self
+        }
+    }
+
+    /// The mode.
+    pub fn mode(&self) -> ShadingMode {
+        match &self.family {
+            Family::Exact(ExactMode::Phong, _) => ShadingMode::Phong,
+            Family::Exact(ExactMode::PhongScalar, _) => ShadingMode::PhongScalar,
+            Family::Exact(ExactMode::PhongReflect, _) => ShadingMode::PhongReflect,
+            Family::Exact(ExactMode::Gouraud, _) => ShadingMode::Gouraud,
+            Family::Fixed(FixedDegree::Linear, ..) => ShadingMode::Linear,
+            Family::Fixed(FixedDegree::Quadratic, ..) => ShadingMode::Quadratic,
+            Family::Fixed(FixedDegree::Cubic, ..) => ShadingMode::Cubic,
+            Family::Adaptive { .. } => ShadingMode::Adaptive,
+            Family::AdaptiveAuto(..) => ShadingMode::AdaptiveAuto,
+            Family::Datapath { .. } => ShadingMode::Datapath,
+        }
+    }
+
+    /// What the runs of covered pixels are (triangle spans or surface runs).
+    pub fn runs(&self) -> RunKind {
+        match &self.family {
+            Family::Exact(_, runs) => *runs,
+            _ => self.polynomial().map_or(RunKind::Triangle, |p| p.runs),
+        }
+    }
+
+    /// The polynomial modes' node placement and evaluation (`None` for an exact mode).
+    pub fn polynomial(&self) -> Option<&Polynomial> {
+        match &self.family {
+            Family::Exact(..) => None,
+            Family::Fixed(_, _, poly)
+            | Family::AdaptiveAuto(_, poly)
+            | Family::Adaptive { poly, .. }
+            | Family::Datapath { poly, .. } => Some(poly),
+        }
+    }
+
+    /// The fixed interval length (`None` where intervals are planned or absent).
+    pub fn interval(&self) -> Option<u32> {
+        match &self.family {
+            Family::Fixed(_, interval, _)
+            | Family::Adaptive { interval, .. }
+            | Family::Datapath { interval, .. } => Some(*interval),
+            Family::Exact(..) | Family::AdaptiveAuto(..) => None,
+        }
+    }
+
+    /// The planner's parameters, where the mode plans intervals.
+    pub fn auto(&self) -> Option<&AutoParams> {
+        match &self.family {
+            Family::AdaptiveAuto(auto, _) | Family::Adaptive { auto, .. } => Some(auto),
+            _ => None,
+        }
+    }
+
+    /// The degree per region, for the modes that have one.
+    pub fn policy(&self) -> Option<&DegreePolicy> {
+        match &self.family {
+            Family::Adaptive { policy, .. } | Family::Datapath { policy, .. } => Some(policy),
+            _ => None,
+        }
+    }
+
+    /// The simulated hardware and whether it is evaluated in float instead, for
+    /// `datapath`.
+    pub fn hardware(&self) -> Option<(&crate::datapath::Config, bool)> {
+        match &self.family {
+            Family::Datapath {
+                hardware, float, ..
+            } => Some((hardware, *float)),
+            _ => None,
+        }
+    }
+
+    /// The same shading with the `datapath` mode's intervals evaluated in float (the
+    /// reference its rounding is measured against); any other mode as it is.
+    pub fn in_float(&self) -> Shading {
+        let mut shading = self.clone();
+        if let Family::Datapath { float, .. } = &mut shading.family {
+            *float = true;
+        }
+        shading
+    }
+
+    /// Checks the parameters the mode reads: interval lengths must be powers of two
+    /// from 2 to 1024, the tolerance positive, the hardware's widths valid.
+    pub fn validate(&self) -> Result<(), String> {
+        let mut params = ShadingParams::new(self.mode());
+        if let Some(w) = self.interval() {
+            params.interval = w;
+        }
+        if let Some(auto) = self.auto() {
+            params.max_interval = auto.max_interval;
+            params.tolerance_lsb = auto.tolerance_lsb;
+        }
+        if let Some((hardware, _)) = self.hardware() {
+            params.datapath = *hardware;
+        }
+        params.validate()
+    }
+
+    /// The polynomial parameters, or the defaults for an exact mode (which reads none):
+    /// for code that holds every mode's parameters in one place, as the executors'
+    /// context and a GPU uniform do.
+    pub fn polynomial_or_default(&self) -> Polynomial {
+        self.polynomial().copied().unwrap_or(Polynomial {
+            nodes: NodeSet::Set1,
+            eval: Eval::Fd,
+            runs: self.runs(),
+            per_light: false,
+        })
+    }
+
+    /// The planner's parameters, or the defaults where the mode plans nothing.
+    pub fn auto_or_default(&self) -> AutoParams {
+        self.auto().copied().unwrap_or(AutoParams {
+            max_interval: 64,
+            tolerance_lsb: 0.5,
+            cost: AutoCost::Measured,
+        })
+    }
+
+    /// The fixed interval length, or the default where the mode has none.
+    pub fn interval_or_default(&self) -> u32 {
+        self.interval().unwrap_or(16)
+    }
+
+    /// The interval the report names for this mode: the fixed length, or the longest
+    /// a planner tries (0 for an exact mode).
+    pub fn reported_interval(&self) -> u32 {
+        self.interval()
+            .or(self.auto().map(|a| a.max_interval))
+            .unwrap_or(0)
+    }
 }
 
 impl From<ShadingMode> for Shading {
     fn from(mode: ShadingMode) -> Shading {
         Shading::new(mode)
+    }
+}
+
+impl From<ShadingParams> for Shading {
+    fn from(params: ShadingParams) -> Shading {
+        params.shading()
+    }
+}
+
+impl From<&ShadingParams> for Shading {
+    fn from(params: &ShadingParams) -> Shading {
+        params.shading()
     }
 }
 
