@@ -4,14 +4,14 @@
 //! queued meanwhile only the newest of each face runs.
 
 use std::sync::Arc;
-use std::sync::mpsc::{Receiver, Sender, channel};
 
+use eframe::egui;
 use visage_face::anthropometry::{Asymmetry, asymmetry};
 use visage_face::regions::{Labels, MeshContext, SymmetryPlane};
 use visage_mesh::Mesh;
 
 use super::document::Document;
-use super::render_worker::panic_message;
+use super::worker::{Job, JobToken, Queued, Worker};
 
 /// Which face is measured.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -26,7 +26,7 @@ enum Face {
 pub type Measured = Result<Arc<Asymmetry>, String>;
 
 /// A measurement for the worker.
-struct Job {
+struct Measurement {
     face: Face,
     mesh: Arc<Mesh>,
     /// The mesh's context when it is at hand (the original's); built on the worker
@@ -36,13 +36,32 @@ struct Job {
     plane: SymmetryPlane,
 }
 
-/// The worker's answer: the face and mesh it measured, and what it found.
-type Answer = (Face, Arc<Mesh>, Measured);
+impl Job for Measurement {
+    const THREAD: &'static str = "visage-asymmetry";
+    /// The face and mesh measured.
+    type Tag = (Face, Arc<Mesh>);
+    type Output = Arc<Asymmetry>;
 
-/// The worker thread's channels.
-struct Worker {
-    jobs: Sender<Job>,
-    answers: Receiver<Answer>,
+    fn tag(&self) -> (Face, Arc<Mesh>) {
+        (self.face, Arc::clone(&self.mesh))
+    }
+
+    fn run(self, _: &JobToken) -> Arc<Asymmetry> {
+        let context = self.context.unwrap_or_else(|| MeshContext::new(self.mesh));
+        Arc::new(asymmetry(&context, &self.labels, self.plane))
+    }
+
+    /// Of everything queued, the newest of each face, the original's first.
+    fn coalesce(queued: Vec<Queued<Self>>) -> Vec<Queued<Self>> {
+        let (mut original, mut edited) = (None, None);
+        for job in queued {
+            match job.face {
+                Face::Original => original = Some(job),
+                Face::Edited => edited = Some(job),
+            }
+        }
+        original.into_iter().chain(edited).collect()
+    }
 }
 
 /// What one face's slot holds: the mesh last asked for and the last answer.
@@ -65,7 +84,7 @@ impl Slot {
 /// The asymmetry of the face before and after the edit, measured on a worker thread.
 #[derive(Default)]
 pub struct Asymmetries {
-    worker: Option<Worker>,
+    worker: Worker<Measurement>,
     original: Slot,
     edited: Slot,
 }
@@ -93,17 +112,17 @@ impl Asymmetries {
         BeforeAfter { before, after }
     }
 
-    /// Takes in the worker's answers; whether any came.
-    pub fn poll(&mut self) -> bool {
+    /// Takes in the worker's answers; whether any came. The next ones wake `ctx`.
+    pub fn poll(&mut self, ctx: &egui::Context) -> bool {
+        self.worker.repaint_on_answer(ctx);
         let mut any = false;
-        while let Some((face, mesh, result)) =
-            self.worker.as_ref().and_then(|w| w.answers.try_recv().ok())
-        {
+        while let Ok(Some(answer)) = self.worker.try_recv() {
+            let (face, mesh) = answer.tag;
             let slot = self.slot(face);
             if slot.asked.as_ref().is_some_and(|m| Arc::ptr_eq(m, &mesh)) {
                 slot.asked = None;
             }
-            slot.done = Some((mesh, result));
+            slot.done = Some((mesh, answer.outcome));
             any = true;
         }
         any
@@ -134,70 +153,14 @@ impl Asymmetries {
         {
             return None;
         }
-        let job = Job {
+        self.worker.submit(Measurement {
             face,
             mesh: Arc::clone(mesh),
             context: (face == Face::Original).then(|| Arc::clone(doc.sculpt.context())),
             labels: doc.sculpt.labels().clone(),
             plane: doc.sculpt.plane,
-        };
-        if self.worker.is_none() {
-            self.worker = spawn().ok();
-        }
-        let sent = match &self.worker {
-            Some(w) => w.jobs.send(job).map_err(|back| back.0),
-            None => Err(job),
-        };
-        let slot = self.slot(face);
-        match sent {
-            Ok(()) => {
-                slot.asked = Some(Arc::clone(mesh));
-                None
-            }
-            // No worker thread: measure here.
-            Err(job) => {
-                let result = measure(job);
-                slot.done = Some((Arc::clone(mesh), result.clone()));
-                Some(result)
-            }
-        }
+        });
+        self.slot(face).asked = Some(Arc::clone(mesh));
+        None
     }
-}
-
-/// Starts the worker thread.
-fn spawn() -> std::io::Result<Worker> {
-    let (jobs, queue) = channel::<Job>();
-    let (done, answers) = channel();
-    std::thread::Builder::new()
-        .name("visage-asymmetry".into())
-        .spawn(move || {
-            while let Ok(first) = queue.recv() {
-                // Of everything queued, the newest of each face.
-                let (mut original, mut edited) = (None, None);
-                for job in
-                    std::iter::once(first).chain(std::iter::from_fn(|| queue.try_recv().ok()))
-                {
-                    match job.face {
-                        Face::Original => original = Some(job),
-                        Face::Edited => edited = Some(job),
-                    }
-                }
-                for job in original.into_iter().chain(edited) {
-                    let (face, mesh) = (job.face, Arc::clone(&job.mesh));
-                    if done.send((face, mesh, measure(job))).is_err() {
-                        return;
-                    }
-                }
-            }
-        })?;
-    Ok(Worker { jobs, answers })
-}
-
-/// Measures a job's face; a panic (a bug) is answered with its message.
-fn measure(job: Job) -> Measured {
-    std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || {
-        let context = job.context.unwrap_or_else(|| MeshContext::new(job.mesh));
-        Arc::new(asymmetry(&context, &job.labels, job.plane))
-    }))
-    .map_err(|panic| panic_message(panic.as_ref()))
 }

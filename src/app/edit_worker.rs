@@ -5,16 +5,16 @@
 //! made meanwhile queue behind.
 
 use std::collections::VecDeque;
-use std::sync::mpsc::{Receiver, Sender, TryRecvError, channel};
 
+use eframe::egui;
 use visage_face::sculpt::ProcedureKind;
 use visage_render::Scene;
 
 use super::document::{Document, Edit, Editable, Edited};
-use super::render_worker::panic_message;
+use super::worker::{Answer, Job, JobToken, Stopped, Worker};
 
 /// A batch of edits for the worker.
-struct Job {
+struct Batch {
     seq: u64,
     state: Editable,
     edits: Vec<Edit>,
@@ -39,11 +39,9 @@ pub enum Done {
 #[derive(Default)]
 pub struct EditQueue {
     queued: VecDeque<Edit>,
-    /// The job at the worker: its number and edits.
+    /// The batch at the worker: its number and edits.
     running: Option<(u64, Vec<Edit>)>,
-    worker: Option<EditWorker>,
-    /// Answers made on the UI thread when no worker thread could start.
-    inline: Option<(u64, Done)>,
+    worker: Worker<Batch>,
     seq: u64,
 }
 
@@ -96,45 +94,26 @@ impl EditQueue {
         }
         self.seq += 1;
         let edits: Vec<Edit> = self.queued.drain(..).collect();
-        let job = Job {
+        self.worker.submit(Batch {
             seq: self.seq,
             state: doc.editable(),
             edits: edits.clone(),
             scene: doc.scene.clone(),
-        };
+        });
         self.running = Some((self.seq, edits));
-        if self.worker.is_none() {
-            self.worker = EditWorker::spawn().ok();
-        }
-        let job = match &self.worker {
-            Some(w) => match w.jobs.send(job) {
-                Ok(()) => return,
-                Err(back) => back.0,
-            },
-            None => job,
-        };
-        // No worker thread: apply here.
-        self.worker = None;
-        let seq = job.seq;
-        self.inline = Some((seq, run(job)));
     }
 
-    /// The answer to the running job, once it is there.
-    pub fn poll(&mut self) -> Option<Done> {
-        let (seq, done) = match self.inline.take() {
-            Some(answer) => answer,
-            None => match self.worker.as_ref()?.answers.try_recv() {
-                Ok(answer) => answer,
-                Err(TryRecvError::Empty) => return None,
-                Err(TryRecvError::Disconnected) => return self.lost(),
-            },
-        };
-        self.accept(seq, done)
+    /// The answer to the running job, once it is there; the next one wakes `ctx`.
+    pub fn poll(&mut self, ctx: &egui::Context) -> Option<Done> {
+        self.worker.repaint_on_answer(ctx);
+        match self.worker.try_recv() {
+            Ok(answer) => self.accept(answer?),
+            Err(Stopped) => self.lost(),
+        }
     }
 
     /// The worker is gone (it never is, short of a crash): the running job is lost.
     fn lost(&mut self) -> Option<Done> {
-        self.worker = None;
         self.running
             .take()
             .map(|_| Done::Failed("the edit worker stopped".into()))
@@ -144,15 +123,13 @@ impl EditQueue {
     pub fn wait(&mut self) -> Option<Done> {
         self.running.as_ref()?;
         loop {
-            let (seq, done) = match self.inline.take() {
-                Some(answer) => answer,
-                None => match self.worker.as_ref().map(|w| w.answers.recv()) {
-                    Some(Ok(answer)) => answer,
-                    _ => return self.lost(),
-                },
-            };
-            if let Some(done) = self.accept(seq, done) {
-                return Some(done);
+            match self.worker.recv() {
+                Ok(answer) => {
+                    if let Some(done) = self.accept(answer) {
+                        return Some(done);
+                    }
+                }
+                Err(Stopped) => return self.lost(),
             }
         }
     }
@@ -167,54 +144,37 @@ impl EditQueue {
     pub fn clear(&mut self) {
         self.queued.clear();
         self.running = None;
-        self.inline = None;
     }
 
-    /// `done` if it answers the running job (answers to a cleared job are dropped).
-    fn accept(&mut self, seq: u64, done: Done) -> Option<Done> {
-        if self.running.as_ref().is_some_and(|(s, _)| *s == seq) {
+    /// What `answer` says, if it answers the running job (answers to a cleared job are
+    /// dropped); a panic (a bug) is `Failed`, leaving the document's face as it was.
+    fn accept(&mut self, answer: Answer<Batch>) -> Option<Done> {
+        if self.running.as_ref().is_some_and(|(s, _)| *s == answer.tag) {
             self.running = None;
-            Some(done)
+            Some(answer.outcome.unwrap_or_else(Done::Failed))
         } else {
             None
         }
     }
 }
 
-/// The worker thread and its channels.
-struct EditWorker {
-    jobs: Sender<Job>,
-    answers: Receiver<(u64, Done)>,
-}
+impl Job for Batch {
+    const THREAD: &'static str = "visage-edit";
+    type Tag = u64;
+    type Output = Done;
 
-impl EditWorker {
-    fn spawn() -> std::io::Result<EditWorker> {
-        let (jobs, queue) = channel::<Job>();
-        let (done, answers) = channel();
-        std::thread::Builder::new()
-            .name("visage-edit".into())
-            .spawn(move || {
-                while let Ok(job) = queue.recv() {
-                    let seq = job.seq;
-                    if done.send((seq, run(job))).is_err() {
-                        return;
-                    }
-                }
-            })?;
-        Ok(EditWorker { jobs, answers })
+    fn tag(&self) -> u64 {
+        self.seq
     }
-}
 
-/// Applies a job's edits in order and builds the edited face; a panic (a bug) is
-/// answered as `Failed`, leaving the document's face as it was.
-fn run(job: Job) -> Done {
-    let Job {
-        mut state,
-        edits,
-        scene,
-        ..
-    } = job;
-    std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || {
+    /// Applies the edits in order and builds the edited face.
+    fn run(self, _: &JobToken) -> Done {
+        let Batch {
+            mut state,
+            edits,
+            scene,
+            ..
+        } = self;
         let notes = edits
             .iter()
             .map(|e| state.apply(e).map_err(|err| format!("{err:#}")))
@@ -223,6 +183,5 @@ fn run(job: Job) -> Done {
             edited: Box::new(state.finish(&scene)),
             notes,
         }
-    }))
-    .unwrap_or_else(|panic| Done::Failed(panic_message(panic.as_ref())))
+    }
 }

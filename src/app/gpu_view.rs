@@ -3,14 +3,18 @@
 //! viewport's full pixel size, with the GPU's own metrics and pass times. The CPU
 //! core keeps drawing the reference set the tools and the inspector use.
 
+use std::path::PathBuf;
+
 use eframe::egui;
 use eframe::egui_wgpu;
 use visage_face::sculpt::{EditSnapshot, displacement_scale_mm};
 use visage_gpu::{EditViews, Gpu, GpuRenderer, GpuView, GpuViewFrame};
 use visage_render::{Scene, Shading, ShadingMode};
 
+use super::render_worker::{RenderRequest, Reply, burn_in, save_png};
 use super::settings::RendererChoice;
-use super::viewport::ViewKind;
+use super::view::{ViewKind, plated_text};
+use super::worker::{Job, JobToken};
 
 /// The device descriptor the app's window asks for: the adapter's own limits (the
 /// GPU renderer's passes bind more storage buffers than wgpu's defaults allow) and
@@ -223,7 +227,7 @@ impl GpuViewport {
             (&labels[1], bar.center_bottom(), egui::Align2::CENTER_TOP),
             (&labels[2], bar.right_bottom(), egui::Align2::RIGHT_TOP),
         ] {
-            super::viewport::plated_text(
+            plated_text(
                 painter,
                 at + egui::vec2(0.0, 4.0),
                 anchor,
@@ -266,7 +270,7 @@ fn frame_lines(adapter: &str, size: [u32; 2], mode: ShadingMode, f: &GpuViewFram
 /// along its bottom, the overlay burnt in when asked.
 pub fn gpu_screenshot(
     gpu: Gpu,
-    shot: &super::render_worker::RenderRequest,
+    shot: &RenderRequest,
     overlays: bool,
 ) -> Result<image::RgbImage, String> {
     let adapter = gpu.describe();
@@ -312,12 +316,43 @@ pub fn gpu_screenshot(
         _ => {}
     }
     if overlays {
-        super::render_worker::burn_in(
+        burn_in(
             &mut img,
             &frame_lines(&adapter, [w, h], shot.shading.mode, &frame),
         );
     }
     Ok(img)
+}
+
+/// A screenshot of a view the GPU draws on screen, drawn by [`gpu_screenshot`] off the
+/// UI thread and saved as PNG.
+pub struct GpuExport {
+    /// The window's device.
+    pub gpu: Gpu,
+    /// The view, its size and what it shows.
+    pub request: RenderRequest,
+    /// Where the PNG goes.
+    pub path: PathBuf,
+    /// Burn the overlay in.
+    pub overlays: bool,
+}
+
+impl Job for GpuExport {
+    const THREAD: &'static str = "visage-gpu-export";
+    type Tag = u64;
+    type Output = Reply;
+
+    fn tag(&self) -> u64 {
+        self.request.seq
+    }
+
+    fn run(self, _: &JobToken) -> Reply {
+        Reply::Exported {
+            seq: self.request.seq,
+            result: gpu_screenshot(self.gpu, &self.request, self.overlays)
+                .and_then(|img| save_png(&img, self.path)),
+        }
+    }
 }
 
 /// The GPU's picture of an app view.

@@ -8,7 +8,7 @@ use visage_face::anthropometry::{Asymmetry, Change, PairedDifference, Status, pa
 use super::VisageApp;
 use super::asymmetry_worker::Measured;
 use super::tools::status_colour;
-use super::viewport::ViewKind;
+use super::view::ViewKind;
 
 /// In the band.
 const IN_BAND: egui::Color32 = egui::Color32::from_rgb(90, 220, 120);

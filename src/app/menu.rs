@@ -4,7 +4,7 @@ use eframe::egui;
 
 use super::VisageApp;
 use super::file_prompt::{self, FileAction};
-use super::viewport::ViewKind;
+use super::view::ViewKind;
 use visage_render::View;
 
 /// File, Edit, View and Help.

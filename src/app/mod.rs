@@ -17,7 +17,9 @@ mod scan_window;
 mod scan_worker;
 mod settings;
 mod tools;
+mod view;
 mod viewport;
+mod worker;
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -31,8 +33,8 @@ pub use loading::{Loading, Steps};
 pub use settings::{Compare, LandmarkSet, RendererChoice, Settings, ToolKind};
 pub use tools::AnthroDot;
 use tools::ToolState;
+pub use view::{Metrics, ViewKind};
 use viewport::Viewport;
-pub use viewport::{Metrics, ViewKind};
 
 /// The app's state.
 pub struct VisageApp {
@@ -188,7 +190,7 @@ impl VisageApp {
 
     /// Takes in a finished load.
     fn poll_loading(&mut self, ctx: &egui::Context) {
-        let Some(result) = self.loading.as_ref().and_then(Loading::poll) else {
+        let Some(result) = self.loading.as_mut().and_then(|l| l.poll(ctx)) else {
             if self.loading.is_some() {
                 ctx.request_repaint_after(std::time::Duration::from_millis(30));
             }
@@ -281,7 +283,7 @@ impl VisageApp {
         if self.scan_compare.running().is_some() {
             ctx.request_repaint_after(std::time::Duration::from_millis(50));
         }
-        match self.scan_compare.poll() {
+        match self.scan_compare.poll(ctx) {
             None => {}
             Some(Ok(result)) => {
                 let c = &result.comparison;
@@ -311,7 +313,7 @@ impl VisageApp {
     /// Takes in measured asymmetries and, while the measurement window or the asymmetry
     /// view wants it, asks for the face's and hands the edited face's to the viewport.
     fn asymmetry_tick(&mut self, ctx: &egui::Context) {
-        let arrived = self.asymmetries.poll();
+        let arrived = self.asymmetries.poll(ctx);
         let wanted = self.settings.show_measurements || self.settings.view == ViewKind::Asymmetry;
         if !wanted {
             return;
@@ -342,8 +344,8 @@ impl VisageApp {
     }
 
     /// Takes in the edit worker's answer, if it is there.
-    fn poll_edits(&mut self) {
-        if let Some(done) = self.edits.poll() {
+    fn poll_edits(&mut self, ctx: &egui::Context) {
+        if let Some(done) = self.edits.poll(ctx) {
             self.take_edits(done);
         }
     }
@@ -433,7 +435,7 @@ impl VisageApp {
     }
 
     /// The latest metrics of the selected mode against exact Phong.
-    pub fn metrics(&self) -> Option<&viewport::Metrics> {
+    pub fn metrics(&self) -> Option<&view::Metrics> {
         self.viewport.metrics()
     }
 
@@ -591,7 +593,7 @@ impl eframe::App for VisageApp {
             self.settings.toggle_mode = self.settings.shading.mode;
         }
         self.poll_loading(&ctx);
-        self.poll_edits();
+        self.poll_edits(&ctx);
         self.shortcuts(&ctx);
         self.dropped_files(&ctx);
         self.asymmetry_tick(&ctx);

@@ -10,7 +10,7 @@ use visage_render::raster::RunKind;
 use visage_render::shading::{Degree, Eval, NodeSet};
 
 use super::settings::LandmarkSet;
-use super::viewport::ViewKind;
+use super::view::ViewKind;
 use super::{ToolKind, VisageApp};
 use visage_face::anthropometry::Status;
 use visage_face::sculpt::{Falloff, RegionMask, Tool};

@@ -4,7 +4,6 @@
 
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::sync::mpsc::{Receiver, Sender, channel};
 
 use image::RgbImage;
 use visage_face::anthropometry::Asymmetry;
@@ -19,7 +18,8 @@ use visage_render::{Renderer, Scene, Shading, ShadingMode};
 use visage_report::{REPORT_PICTURE_PX, ReportSource, report_pdf};
 
 use super::scan_worker::ScanResult;
-use super::viewport::{Metrics, ViewKind};
+use super::view::{Metrics, ViewKind};
+use super::worker::{Answer, Job, JobToken, Queued};
 
 /// What to render.
 pub struct RenderRequest {
@@ -171,81 +171,48 @@ pub enum Reply {
     },
 }
 
-/// The worker thread and its channels.
-pub struct RenderWorker {
-    requests: Sender<RenderRequest>,
-    replies: Receiver<Reply>,
-}
+impl Job for RenderRequest {
+    const THREAD: &'static str = "visage-render";
+    type Tag = u64;
+    type Output = Reply;
 
-impl RenderWorker {
-    /// Starts the worker thread.
-    pub fn spawn() -> std::io::Result<RenderWorker> {
-        let (requests, jobs) = channel::<RenderRequest>();
-        let (done, replies) = channel();
-        std::thread::Builder::new()
-            .name("visage-render".into())
-            .spawn(move || worker_loop(&jobs, &done))?;
-        Ok(RenderWorker { requests, replies })
+    fn tag(&self) -> u64 {
+        self.seq
     }
 
-    /// Queues a request; gives it back if the worker has stopped.
-    pub fn send(&self, request: RenderRequest) -> Result<(), Box<RenderRequest>> {
-        self.requests.send(request).map_err(|e| Box::new(e.0))
+    fn run(self, _: &JobToken) -> Reply {
+        match self.export.clone() {
+            Some(e) => Reply::Exported {
+                seq: self.seq,
+                result: export(self, e),
+            },
+            None => Reply::Rendered(Box::new(render_set(self))),
+        }
     }
 
-    /// The next reply, if one is ready.
-    pub fn try_recv(&self) -> Option<Reply> {
-        self.replies.try_recv().ok()
-    }
-}
-
-fn worker_loop(jobs: &Receiver<RenderRequest>, done: &Sender<Reply>) {
-    while let Ok(first) = jobs.recv() {
-        // Everything queued: exports all run in order, of the viewport's requests only
-        // the newest.
+    /// Exports all run, in order; of the viewport's requests only the newest.
+    fn coalesce(queued: Vec<Queued<Self>>) -> Vec<Queued<Self>> {
         let (mut exports, mut view) = (Vec::new(), None);
-        for job in std::iter::once(first).chain(std::iter::from_fn(|| jobs.try_recv().ok())) {
-            if job.export.is_some() {
-                exports.push(job);
+        for request in queued {
+            if request.export.is_some() {
+                exports.push(request);
             } else {
-                view = Some(job);
+                view = Some(request);
             }
         }
-        for job in exports.into_iter().chain(view) {
-            let (seq, what) = (job.seq, job.export.clone());
-            let reply = answer(seq, || match what {
-                Some(e) => Reply::Exported {
-                    seq,
-                    result: export(job, e),
-                },
-                None => Reply::Rendered(Box::new(render_set(job))),
-            });
-            if done.send(reply).is_err() {
-                return;
-            }
-        }
+        exports.extend(view);
+        exports
     }
 }
 
-/// The reply `work` gives for request `seq`, or `Failed` if it panics: a panic in the
-/// renderer is a bug, but the app lives through it (the viewport keeps its last picture
-/// and says what went wrong).
-fn answer(seq: u64, work: impl FnOnce() -> Reply) -> Reply {
-    std::panic::catch_unwind(std::panic::AssertUnwindSafe(work)).unwrap_or_else(|panic| {
-        Reply::Failed {
-            seq,
-            message: panic_message(panic.as_ref()),
-        }
+/// The reply an answer of the render worker (or the GPU's screenshot worker) gives:
+/// `Failed` when the request panicked, a bug in the renderer that the app lives through
+/// (the viewport keeps its last picture and says what went wrong).
+pub fn reply<J: Job<Tag = u64, Output = Reply>>(answer: Answer<J>) -> Reply {
+    answer.outcome.unwrap_or_else(|message| Reply::Failed {
+        seq: answer.tag,
+        message,
     })
-}
-
-/// What a caught panic said.
-pub(super) fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
-    panic
-        .downcast_ref::<&str>()
-        .map(|s| (*s).to_string())
-        .or_else(|| panic.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "unknown panic".into())
 }
 
 /// Renders `request`'s export and saves it.
@@ -562,7 +529,7 @@ mod tests {
     #[test]
     fn the_worker_answers_every_export_and_the_newest_view_request() {
         let dir = tempfile::tempdir().expect("temp dir");
-        let worker = RenderWorker::spawn().expect("a thread");
+        let mut worker = crate::app::worker::Worker::default();
         let png = |name: &str| Export {
             path: dir.path().join(name),
             kind: ExportKind::View,
@@ -575,13 +542,13 @@ mod tests {
             request(4, Some(png("b.png"))),
             request(5, None),
         ] {
-            assert!(worker.send(r).is_ok());
+            worker.submit(r);
         }
         let (mut exported, mut rendered) = (Vec::new(), Vec::new());
         let start = std::time::Instant::now();
         while !(exported.len() == 2 && rendered.last() == Some(&5)) {
             assert!(start.elapsed().as_secs() < 60, "{exported:?} {rendered:?}");
-            match worker.try_recv() {
+            match worker.try_recv().ok().flatten().map(reply) {
                 Some(Reply::Exported { seq, result }) => {
                     assert!(result.is_ok(), "{result:?}");
                     exported.push(seq);
@@ -601,21 +568,25 @@ mod tests {
     }
 
     #[test]
-    fn a_panicking_render_is_answered_with_its_message() {
-        let reply = answer(7, || panic!("index out of bounds: the len is 3"));
-        match reply {
+    fn a_panicking_request_is_answered_as_failed_with_its_number_and_message() {
+        let panicked = Answer::<RenderRequest> {
+            tag: 7,
+            outcome: Err("index out of bounds: the len is 3".into()),
+        };
+        match reply(panicked) {
             Reply::Failed { seq, message } => {
                 assert_eq!(seq, 7);
                 assert!(message.contains("index out of bounds"), "{message}");
             }
             _ => panic!("expected a failure"),
         }
-        let formatted = answer(8, || panic!("{} of {}", 4, 3));
-        assert!(matches!(formatted, Reply::Failed { message, .. } if message == "4 of 3"));
-        let fine = answer(9, || Reply::Exported {
-            seq: 9,
-            result: Ok(PathBuf::from("x.png")),
-        });
-        assert!(matches!(fine, Reply::Exported { seq: 9, .. }));
+        let fine = Answer::<RenderRequest> {
+            tag: 9,
+            outcome: Ok(Reply::Exported {
+                seq: 9,
+                result: Ok(PathBuf::from("x.png")),
+            }),
+        };
+        assert!(matches!(reply(fine), Reply::Exported { seq: 9, .. }));
     }
 }

@@ -5,7 +5,7 @@ use eframe::egui;
 use visage_face::scan_compare::{RegionDistance, Start, signed_text};
 
 use super::VisageApp;
-use super::viewport::ViewKind;
+use super::view::ViewKind;
 
 /// The window (File → Compare with scan…), while a comparison is shown.
 pub fn scan_window_ui(app: &mut VisageApp, ctx: &egui::Context) {

@@ -4,9 +4,9 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::thread::JoinHandle;
 
 use anyhow::Context;
+use eframe::egui;
 use glam::Vec3;
 use visage_face::anthropometry::{AnthroLandmarks, locate};
 use visage_face::regions::{Labels, MeshContext, SymmetryPlane};
@@ -17,7 +17,7 @@ use visage_face::scan_compare::{
 use visage_mesh::Mesh;
 
 use super::document::Document;
-use super::render_worker::panic_message;
+use super::worker::{Job, JobToken, Stopped, Worker};
 
 /// A scan compared with the face.
 #[derive(Debug)]
@@ -46,15 +46,34 @@ struct Reference {
     edited: bool,
 }
 
-/// The comparison running, if any.
+/// A comparison for the worker: the face and the scan's file.
+struct Comparison {
+    reference: Reference,
+    scan: PathBuf,
+}
+
+impl Job for Comparison {
+    const THREAD: &'static str = "visage-compare-scan";
+    type Tag = ();
+    type Output = anyhow::Result<ScanResult>;
+
+    fn tag(&self) {}
+
+    fn run(self, _: &JobToken) -> anyhow::Result<ScanResult> {
+        compare(&self.reference, &self.scan)
+    }
+}
+
+/// The comparison running, if any, on a worker of its own (a newer comparison leaves an
+/// older one to finish unheard).
 #[derive(Default)]
 pub struct ScanCompare {
-    running: Option<(PathBuf, JoinHandle<anyhow::Result<ScanResult>>)>,
+    running: Option<(PathBuf, Worker<Comparison>)>,
 }
 
 impl ScanCompare {
     /// Starts comparing `doc`'s face with the scan at `path`; `Err` when the face has
-    /// no landmarks or no thread can be started.
+    /// no landmarks.
     pub fn start(&mut self, doc: &Document, path: PathBuf) -> anyhow::Result<()> {
         let landmarks = doc
             .anthro_before()
@@ -70,17 +89,12 @@ impl ScanCompare {
             normals: doc.sculpt.normals().to_vec(),
             edited: doc.is_edited(),
         };
-        let scan = path.clone();
-        let handle = std::thread::Builder::new()
-            .name("visage-compare-scan".into())
-            .spawn(move || {
-                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    compare(&reference, &scan)
-                }))
-                .unwrap_or_else(|panic| Err(anyhow::anyhow!(panic_message(panic.as_ref()))))
-            })
-            .context("cannot start the comparison thread")?;
-        self.running = Some((path, handle));
+        let mut worker = Worker::default();
+        worker.submit(Comparison {
+            reference,
+            scan: path.clone(),
+        });
+        self.running = Some((path, worker));
         Ok(())
     }
 
@@ -89,18 +103,22 @@ impl ScanCompare {
         self.running.as_ref().map(|(p, _)| p.as_path())
     }
 
-    /// The comparison's outcome once it has finished.
-    pub fn poll(&mut self) -> Option<anyhow::Result<ScanResult>> {
-        if !self.running.as_ref()?.1.is_finished() {
-            return None;
-        }
-        let (path, handle) = self.running.take()?;
-        Some(handle.join().unwrap_or_else(|_| {
-            Err(anyhow::anyhow!(
+    /// The comparison's outcome once it has finished (a panic, a bug, is its error);
+    /// the answer wakes `ctx`.
+    pub fn poll(&mut self, ctx: &egui::Context) -> Option<anyhow::Result<ScanResult>> {
+        let (path, worker) = self.running.as_mut()?;
+        worker.repaint_on_answer(ctx);
+        let outcome = match worker.try_recv() {
+            Ok(answer) => answer?
+                .outcome
+                .unwrap_or_else(|panic| Err(anyhow::anyhow!(panic))),
+            Err(Stopped) => Err(anyhow::anyhow!(
                 "{}: the comparison stopped",
                 path.display()
-            ))
-        }))
+            )),
+        };
+        self.running = None;
+        Some(outcome)
     }
 }
 

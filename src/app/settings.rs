@@ -162,6 +162,13 @@ impl Settings {
             _ => self.split,
         }
     }
+
+    /// Whether the view has a split divider: the split view, and the before/after view
+    /// when it splits.
+    pub fn has_divider(&self) -> bool {
+        self.view == ViewKind::Split
+            || (self.view == ViewKind::BeforeAfter && self.compare == Compare::Split)
+    }
 }
 
 impl Default for Settings {

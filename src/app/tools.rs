@@ -10,7 +10,7 @@ use visage_render::Scene;
 
 use super::render_worker::RenderSet;
 use super::settings::LandmarkSet;
-use super::viewport::plated_text;
+use super::view::plated_text;
 use super::{Document, Edit, Settings, ToolKind};
 
 /// What the tools keep between frames, and what they tell the app.

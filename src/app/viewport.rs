@@ -6,129 +6,26 @@ use std::sync::Arc;
 
 use eframe::egui;
 use image::RgbImage;
-use serde::{Deserialize, Serialize};
 use visage_face::anthropometry::{AnthroLandmarks, Asymmetry};
-use visage_face::regions::Region;
 use visage_face::sculpt::EditSnapshot;
 use visage_render::Renderer;
 
-use super::gpu_view::{Drawn, GpuViewport, gpu_screenshot};
+use super::gpu_view::{Drawn, GpuExport, GpuViewport};
 use super::render_worker::{
-    Export, ExportKind, RenderRequest, RenderSet, RenderWorker, Reply, SIMULATION_LABEL,
-    SignedField, SignedMap, compose, export, overlay_lines, render_set, save_png,
+    Export, ExportKind, RenderRequest, RenderSet, Reply, SIMULATION_LABEL, SignedField, SignedMap,
+    compose, overlay_lines, render_set, reply,
 };
 use super::scan_worker::ScanResult;
 use super::tools::{AnthroDot, ToolState, ViewGeometry, tool_overlay_ui};
+use super::view::{Metrics, ViewKind, plated_text};
+use super::worker::Worker;
 use super::{Document, Settings, ToolKind};
-
-/// What the viewport shows.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum ViewKind {
-    /// The selected mode's image.
-    Image,
-    /// Its error against exact Phong, with a legend.
-    Heatmap,
-    /// Phong on the left, the mode on the right, with a draggable divider.
-    Split,
-    /// Tinted by region.
-    Regions,
-    /// Original on the left, edited on the right.
-    BeforeAfter,
-    /// Signed displacement of the edit, mm.
-    Displacement,
-    /// The edited face's asymmetry against its registered mirror, mm.
-    Asymmetry,
-    /// The face's distance to a registered scan (File → Compare with scan…), mm.
-    DistanceToScan,
-}
-
-impl ViewKind {
-    /// Every view, in menu order.
-    pub const ALL: [ViewKind; 8] = [
-        ViewKind::Image,
-        ViewKind::Heatmap,
-        ViewKind::Split,
-        ViewKind::Regions,
-        ViewKind::BeforeAfter,
-        ViewKind::Displacement,
-        ViewKind::Asymmetry,
-        ViewKind::DistanceToScan,
-    ];
-
-    /// Its label.
-    pub fn label(self) -> &'static str {
-        match self {
-            ViewKind::Image => "Image",
-            ViewKind::Heatmap => "Error heatmap",
-            ViewKind::Split => "Split: Phong | mode",
-            ViewKind::Regions => "Regions",
-            ViewKind::BeforeAfter => "Before | after",
-            ViewKind::Displacement => "Displacement (mm)",
-            ViewKind::Asymmetry => "Asymmetry (mm)",
-            ViewKind::DistanceToScan => "Distance to scan (mm)",
-        }
-    }
-
-    /// Whether it needs the edit's before/after data.
-    fn needs_edit(self) -> bool {
-        matches!(self, ViewKind::BeforeAfter | ViewKind::Displacement)
-    }
-
-    /// Whether it draws a picture of its own beyond the frames (switching to it renders
-    /// again).
-    fn renders_own(self) -> bool {
-        self.needs_edit() || self.is_signed_map()
-    }
-
-    /// Whether it maps a signed per-vertex field of its own (drawn by the core).
-    pub fn is_signed_map(self) -> bool {
-        matches!(self, ViewKind::Asymmetry | ViewKind::DistanceToScan)
-    }
-
-    /// Whether it has a split divider with these settings.
-    fn is_split(self, settings: &Settings) -> bool {
-        self == ViewKind::Split
-            || (self == ViewKind::BeforeAfter && settings.compare == super::Compare::Split)
-    }
-}
-
-/// The selected mode against exact Phong on the current frame.
-#[derive(Clone, Debug, Default)]
-pub struct Metrics {
-    /// NMSE on linear RGB.
-    pub nmse: f64,
-    /// PSNR, dB.
-    pub psnr_db: f64,
-    /// Largest error, 8-bit LSB.
-    pub max_err_lsb: f64,
-    /// Share of pixels over one LSB.
-    pub over_1lsb_frac: f64,
-    /// NMSE per region present: (region, NMSE).
-    pub regions: Vec<(Region, f64)>,
-    /// Frame time of the mode, ms.
-    pub frame_ms: f64,
-    /// Shading time of the mode, ms (CPU, all threads).
-    pub shade_ms: f64,
-    /// Shading time of Phong on the same frame, ms.
-    pub phong_shade_ms: f64,
-    /// Shading ns per covered pixel.
-    pub shade_ns_per_px: f64,
-    /// Exact evaluations per covered pixel.
-    pub exact_per_px: f64,
-    /// Datapath cycles per covered pixel (datapath mode).
-    pub cycles_per_px: Option<f64>,
-    /// Volume change of the edit, ml, and its largest displacement, mm.
-    pub edit: Option<(f64, f32)>,
-    /// Covered pixels per bin of the largest channel error, 0 to `histogram_max_lsb`.
-    pub histogram: Vec<u64>,
-    /// Top of the histogram's range, LSB.
-    pub histogram_max_lsb: f64,
-}
 
 /// Rendering state of the viewport.
 #[derive(Default)]
 pub struct Viewport {
-    worker: Option<RenderWorker>,
+    /// The render thread.
+    worker: Worker<RenderRequest>,
     dirty: bool,
     /// The last request numbered.
     seq: u64,
@@ -146,8 +43,6 @@ pub struct Viewport {
     spare: Vec<Renderer>,
     /// Export requests not answered yet.
     exports_pending: std::collections::BTreeSet<u64>,
-    /// Replies rendered on the UI thread (no render thread), taken in by `poll`.
-    inline: Vec<Reply>,
     /// Where the viewport was drawn last.
     rect: Option<egui::Rect>,
     /// The edit snapshot and the document revision it was taken at.
@@ -157,7 +52,7 @@ pub struct Viewport {
     /// The GPU drew the last picture shown.
     gpu_shown: bool,
     /// Screenshots the GPU renderer draws off the UI thread.
-    gpu_exports: Vec<(u64, std::thread::JoinHandle<Reply>)>,
+    gpu_exports: Worker<GpuExport>,
     /// The edited face's asymmetry, for the asymmetry view.
     asymmetry: Option<Arc<Asymmetry>>,
     /// The face's distance to a scan, for the distance-to-scan view.
@@ -317,30 +212,6 @@ impl Viewport {
         }
     }
 
-    /// Sends a request to the render thread (started on first use); renders here when
-    /// no thread can be started.
-    fn submit(&mut self, request: RenderRequest) {
-        if self.worker.is_none() {
-            self.worker = RenderWorker::spawn().ok();
-        }
-        let request = match &self.worker {
-            Some(w) => match w.send(request) {
-                Ok(()) => return,
-                Err(back) => *back,
-            },
-            None => request,
-        };
-        self.worker = None;
-        let reply = match request.export.clone() {
-            Some(e) => Reply::Exported {
-                seq: request.seq,
-                result: export(request, e),
-            },
-            None => Reply::Rendered(Box::new(render_set(request))),
-        };
-        self.inline.push(reply);
-    }
-
     fn receive(&mut self, reply: Reply, tools: &mut ToolState) {
         match reply {
             Reply::Rendered(set) => {
@@ -370,28 +241,21 @@ impl Viewport {
         }
     }
 
-    /// Takes in whatever the render thread has finished.
-    pub fn poll(&mut self, tools: &mut ToolState) {
-        for reply in std::mem::take(&mut self.inline) {
-            self.receive(reply, tools);
-        }
-        let (done, running) = std::mem::take(&mut self.gpu_exports)
-            .into_iter()
-            .partition::<Vec<_>, _>(|(_, h)| h.is_finished());
-        self.gpu_exports = running;
-        for (seq, handle) in done {
-            let reply = handle.join().unwrap_or_else(|panic| Reply::Failed {
-                seq,
-                message: super::render_worker::panic_message(panic.as_ref()),
-            });
+    /// Takes in whatever the render thread and the GPU's screenshots have finished;
+    /// their next answers wake `ctx`.
+    pub fn poll(&mut self, ctx: &egui::Context, tools: &mut ToolState) {
+        self.gpu_exports.repaint_on_answer(ctx);
+        self.worker.repaint_on_answer(ctx);
+        while let Ok(Some(answer)) = self.gpu_exports.try_recv() {
+            let reply = reply(answer);
             let saved = matches!(reply, Reply::Exported { result: Ok(_), .. });
             self.receive(reply, tools);
             if let Some(status) = tools.status.as_mut().filter(|_| saved) {
                 status.push_str(" (drawn by the GPU renderer)");
             }
         }
-        while let Some(reply) = self.worker.as_ref().and_then(RenderWorker::try_recv) {
-            self.receive(reply, tools);
+        while let Ok(Some(answer)) = self.worker.try_recv() {
+            self.receive(reply(answer), tools);
         }
     }
 
@@ -408,25 +272,19 @@ impl Viewport {
             }
             _ => None,
         };
-        if let Some(gpu) = device {
-            let (seq, path, overlays) = (request.seq, what.path, what.overlays);
-            let spawned = std::thread::Builder::new()
-                .name("visage-gpu-export".into())
-                .spawn(move || Reply::Exported {
-                    seq,
-                    result: gpu_screenshot(gpu, &request, overlays)
-                        .and_then(|img| save_png(&img, path)),
+        match device {
+            Some(gpu) => {
+                self.gpu_exports.submit(GpuExport {
+                    gpu,
+                    request,
+                    path: what.path,
+                    overlays: what.overlays,
                 });
-            match spawned {
-                Ok(handle) => self.gpu_exports.push((seq, handle)),
-                Err(e) => self.inline.push(Reply::Exported {
-                    seq,
-                    result: Err(format!("cannot start the GPU screenshot: {e}")),
-                }),
             }
-            return;
+            None => {
+                self.worker.submit(request);
+            }
         }
-        self.submit(request);
     }
 
     /// Renders the current view at `w × h` here and now (headless screenshots).
@@ -461,7 +319,7 @@ impl Viewport {
     ) {
         // The anthropometric landmarks on the face as shown.
         let anthro = doc.anthro_after();
-        self.poll(tools);
+        self.poll(ui.ctx(), tools);
         let rect = ui.available_rect_before_wrap();
         self.rect = Some(rect);
         let ppp = ui.ctx().pixels_per_point();
@@ -481,7 +339,7 @@ impl Viewport {
                 && (settings.tool == ToolKind::Orbit || ui.input(|i| i.modifiers.alt)));
         let (mut changed, mut camera_moved) = (false, false);
         let split_x = rect.left() + settings.split * rect.width();
-        let on_divider = settings.view.is_split(settings)
+        let on_divider = settings.has_divider()
             && response
                 .interact_pointer_pos()
                 .is_some_and(|p| (p.x - split_x).abs() < 12.0);
@@ -550,7 +408,7 @@ impl Viewport {
             self.wanted = request.seq;
             self.sent = Some((size, settings.view));
             self.dirty = false;
-            self.submit(request);
+            self.worker.submit(request);
         }
         if self.is_busy() {
             // Look for the render thread's answer soon.
@@ -607,7 +465,7 @@ impl Viewport {
                 egui::Color32::WHITE,
             );
         }
-        if settings.view.is_split(settings) {
+        if settings.has_divider() {
             let x = rect.left() + settings.split * rect.width();
             painter.line_segment(
                 [egui::pos2(x, rect.top()), egui::pos2(x, rect.bottom())],
@@ -795,23 +653,6 @@ fn preview_size(size: [u32; 2], camera_moved: bool, last_frame_ms: f64) -> ([u32
     } else {
         (size, false)
     }
-}
-
-/// `text` on a dark plate (the face behind it is light), anchored at `at`; returns the
-/// plate.
-pub(super) fn plated_text(
-    painter: &egui::Painter,
-    at: egui::Pos2,
-    anchor: egui::Align2,
-    text: String,
-    font: egui::FontId,
-    ink: egui::Color32,
-) -> egui::Rect {
-    let galley = painter.layout_no_wrap(text, font, ink);
-    let r = anchor.anchor_size(at, galley.size());
-    painter.rect_filled(r.expand(4.0), 4.0, egui::Color32::from_black_alpha(160));
-    painter.galley(r.min, galley, ink);
-    r.expand(4.0)
 }
 
 #[cfg(test)]
