@@ -37,7 +37,7 @@ fn peak_rss_mb() -> f64 {
 
 /// The surface point at the face's vertex nearest `near_mm`.
 fn surface_near(app: &VisageApp, near_mm: Vec3) -> anyhow::Result<FacePoint> {
-    let sculpt = &app.doc.sculpt;
+    let sculpt = app.doc.sculpt();
     let v = sculpt.vertex_index().nearest(near_mm).map_or(0, |n| n.0);
     FacePoint::at_vertex(sculpt, v).context("a vertex")
 }
@@ -58,20 +58,20 @@ fn main() -> anyhow::Result<()> {
         t.elapsed().as_secs_f64(),
         peak_rss_mb()
     );
-    let unit = h.state().doc.sculpt.original().unit_mm;
+    let unit = h.state().doc.sculpt().original().unit_mm;
     let eye = h
         .state()
         .doc
-        .sculpt
-        .landmarks
+        .sculpt()
+        .landmarks()
         .get("left_eye")
         .context("eye")?
         * unit;
     let corner = h
         .state()
         .doc
-        .sculpt
-        .landmarks
+        .sculpt()
+        .landmarks()
         .get("left_mouth_corner")
         .context("corner")?
         * unit;
@@ -113,8 +113,8 @@ fn main() -> anyhow::Result<()> {
     println!(
         "50 edits in {:.1} s: {} in the undo history, {:.1} MB held; peak {:.0} MB",
         t.elapsed().as_secs_f64(),
-        h.state().doc.history.undo_len(),
-        h.state().doc.history.bytes() as f64 / 1e6,
+        h.state().doc.history().undo_len(),
+        h.state().doc.history().bytes() as f64 / 1e6,
         peak_rss_mb()
     );
     Ok(())

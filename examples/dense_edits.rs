@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use anyhow::Context;
 use glam::Vec3;
-use visage::app::{Document, Edit, Steps};
+use visage::app::{Document, Edit, Edited, Steps};
 use visage_face::sculpt::{Brush, FacePoint, ProcedureKind, Tool};
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -27,7 +27,7 @@ fn timed(doc: &mut Document, edit: &Edit) -> anyhow::Result<(f64, f64)> {
     let mut state = doc.editable();
     let (note, core) = ms(|| state.apply(edit));
     note?;
-    let (edited, finish) = ms(|| state.finish(&doc.scene));
+    let (edited, finish) = ms(|| Edited::of(state, &doc.scene));
     doc.take(edited);
     Ok((core, finish))
 }
@@ -50,8 +50,8 @@ fn main() -> anyhow::Result<()> {
     println!(
         "{}: {} vertices, {} triangles; {} threads",
         path.display(),
-        doc.sculpt.vertex_count(),
-        doc.sculpt.original().triangle_count(),
+        doc.sculpt().vertex_count(),
+        doc.sculpt().original().triangle_count(),
         rayon::current_num_threads()
     );
     println!("open (load + regions + editable face): {open_ms:.0} ms");
@@ -65,8 +65,8 @@ fn main() -> anyhow::Result<()> {
         slider.push(timed(&mut doc, &edit)?);
     }
     report("slider step (chin.projection)", &slider);
-    let unit = doc.sculpt.original().unit_mm;
-    let cheek = doc.sculpt.landmarks.get("left_eye").context("eye")? * unit - Vec3::Y * 25.0;
+    let unit = doc.sculpt().original().unit_mm;
+    let cheek = doc.sculpt().landmarks().get("left_eye").context("eye")? * unit - Vec3::Y * 25.0;
     let brush = Brush {
         radius_mm: 10.0,
         strength: 0.05,
@@ -75,10 +75,10 @@ fn main() -> anyhow::Result<()> {
     let mut dabs = Vec::new();
     for i in 0..20 {
         let near = cheek + Vec3::X * i as f32 * 0.5;
-        let v = doc.sculpt.vertex_index().nearest(near).map_or(0, |n| n.0);
+        let v = doc.sculpt().vertex_index().nearest(near).map_or(0, |n| n.0);
         let edit = Edit::Dab {
             brush,
-            at: FacePoint::at_vertex(&doc.sculpt, v).context("a vertex")?,
+            at: FacePoint::at_vertex(doc.sculpt(), v).context("a vertex")?,
             drag_mm: Vec3::ZERO,
         };
         dabs.push(timed(&mut doc, &edit)?);
@@ -91,18 +91,18 @@ fn main() -> anyhow::Result<()> {
         },
     )?;
     let corner = doc
-        .sculpt
-        .landmarks
+        .sculpt()
+        .landmarks()
         .get("left_mouth_corner")
         .context("corner")?
         * unit;
     let mut moves = Vec::new();
     for i in 1..=3 {
         let near = corner + Vec3::X * 2.0 * i as f32;
-        let v = doc.sculpt.vertex_index().nearest(near).map_or(0, |n| n.0);
+        let v = doc.sculpt().vertex_index().nearest(near).map_or(0, |n| n.0);
         let edit = Edit::MoveLandmark {
             name: "left_mouth_corner".into(),
-            to: FacePoint::at_vertex(&doc.sculpt, v).context("a vertex")?,
+            to: FacePoint::at_vertex(doc.sculpt(), v).context("a vertex")?,
         };
         moves.push(timed(&mut doc, &edit)?);
     }

@@ -65,7 +65,7 @@ fn a_procedure_slider_value_shows_its_volume_and_undoes() {
     h.get_by_label_contains("volume change +");
     h.state_mut().undo();
     settle(&mut h);
-    assert!(h.state().doc.sculpt.procedures.is_empty());
+    assert!(h.state().doc.sculpt().procedures().is_empty());
 }
 
 #[test]
@@ -112,7 +112,7 @@ fn painting_a_region_with_a_click_and_undoing_it_with_ctrl_z() {
     use visage_face::regions::Region;
     let mut h = harness();
     settle(&mut h);
-    let before = h.state().doc.sculpt.labels().clone();
+    let before = h.state().doc.sculpt().labels().clone();
     // Key 4 selects cheeks and the paint tool.
     h.key_press(egui::Key::Num4);
     settle(&mut h);
@@ -131,7 +131,7 @@ fn painting_a_region_with_a_click_and_undoing_it_with_ctrl_z() {
         h.step();
     }
     settle(&mut h);
-    let after = h.state().doc.sculpt.labels().clone();
+    let after = h.state().doc.sculpt().labels().clone();
     let cheeks = Region::Cheeks.id() as usize;
     assert!(
         after.counts()[cheeks] > before.counts()[cheeks],
@@ -145,7 +145,7 @@ fn painting_a_region_with_a_click_and_undoing_it_with_ctrl_z() {
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
     settle(&mut h);
     assert_eq!(
-        h.state().doc.sculpt.labels(),
+        h.state().doc.sculpt().labels(),
         &before,
         "Ctrl+Z undid the paint"
     );
@@ -188,18 +188,18 @@ fn a_saved_session_reopens_with_its_procedures_camera_and_shading() {
     let path = dir.path().join("face.visage.json");
     h.state_mut().save_session(&path);
     assert!(h.state().error.is_none(), "{:?}", h.state().error);
-    let edited: Vec<glam::Vec3> = h.state().doc.sculpt.current_mm().to_vec();
+    let edited: Vec<glam::Vec3> = h.state().doc.sculpt().current_mm().to_vec();
     let mut other = harness();
     settle(&mut other);
     other.state_mut().open(path);
     settle(&mut other);
     let s = other.state();
     assert!(s.error.is_none(), "{:?}", s.error);
-    assert_eq!(s.doc.sculpt.procedures.len(), 1);
+    assert_eq!(s.doc.sculpt().procedures().len(), 1);
     assert_eq!(s.settings.shading.mode, ShadingMode::Quadratic);
     assert_eq!(s.doc.scene.camera.yaw_deg, 30.0);
     assert!(
-        s.doc.sculpt.current_mm() == &edited[..],
+        s.doc.sculpt().current_mm() == &edited[..],
         "the edit comes back bit for bit"
     );
     assert_eq!(s.doc.measurement, measurement, "the measuring points too");
@@ -280,27 +280,27 @@ fn a_sculpt_drag_moves_the_surface_as_one_undo_step() {
     h.get_by_label("Sculpt").click();
     settle(&mut h);
     assert_eq!(h.state().settings.tool, ToolKind::Sculpt);
-    let before = h.state().doc.sculpt.current_mm().to_vec();
+    let before = h.state().doc.sculpt().current_mm().to_vec();
     let c = viewport_centre(&h);
     drag(&mut h, c, c + egui::vec2(0.0, 60.0), 12);
     settle(&mut h);
     let s = h.state();
     let moved = s
         .doc
-        .sculpt
+        .sculpt()
         .current_mm()
         .iter()
         .zip(&before)
         .filter(|(a, b)| a.distance(**b) > 1e-4)
         .count();
     assert!(moved > 50, "the drag moved {moved} vertices");
-    assert_eq!(s.doc.history.undo_len(), 1, "one stroke, one undo step");
+    assert_eq!(s.doc.history().undo_len(), 1, "one stroke, one undo step");
     let edit = s.metrics().and_then(|m| m.edit).expect("edit metrics");
     assert!(edit.0 > 0.0, "inflating adds volume: {edit:?}");
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
     settle(&mut h);
     assert!(
-        h.state().doc.sculpt.current_mm() == &before[..],
+        h.state().doc.sculpt().current_mm() == &before[..],
         "undone exactly"
     );
 }
@@ -315,7 +315,7 @@ fn measuring_two_points_gives_a_distance_and_three_an_angle() {
     click(&mut h, c + egui::vec2(-60.0, -40.0));
     click(&mut h, c + egui::vec2(60.0, -40.0));
     settle(&mut h);
-    let (d, a) = h.state().doc.measurement.read_out(&h.state().doc.sculpt);
+    let (d, a) = h.state().doc.measurement.read_out(h.state().doc.sculpt());
     assert_eq!(d.len(), 1);
     // 120 px across the face at the default framing is a few centimetres.
     assert!(d[0] > 20.0 && d[0] < 120.0, "{d:?}");
@@ -323,7 +323,7 @@ fn measuring_two_points_gives_a_distance_and_three_an_angle() {
     h.get_by_label_contains("distance 1–2:");
     click(&mut h, c + egui::vec2(0.0, 60.0));
     settle(&mut h);
-    let (d, a) = h.state().doc.measurement.read_out(&h.state().doc.sculpt);
+    let (d, a) = h.state().doc.measurement.read_out(h.state().doc.sculpt());
     assert_eq!(d.len(), 2);
     let a = a.expect("an angle");
     assert!(a > 10.0 && a < 170.0, "{a}");
@@ -350,17 +350,17 @@ fn dragging_a_mouth_corner_outward_widens_the_lips_and_undoes() {
         .expect("a right mouth corner")
         .clone();
     let lips = Region::Lips.id() as usize;
-    let before = h.state().doc.sculpt.labels().counts()[lips];
+    let before = h.state().doc.sculpt().labels().counts()[lips];
     // Outward: away from the other corner, by a quarter of the mouth's width.
     let out = (left - right) * 0.25;
     drag(&mut h, left, left + out, 8);
     settle(&mut h);
     assert!(h.state().error.is_none(), "{:?}", h.state().error);
-    let after = h.state().doc.sculpt.labels().counts()[lips];
+    let after = h.state().doc.sculpt().labels().counts()[lips];
     assert!(after > before, "lips {before} → {after}");
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
     settle(&mut h);
-    assert_eq!(h.state().doc.sculpt.labels().counts()[lips], before);
+    assert_eq!(h.state().doc.sculpt().labels().counts()[lips], before);
 }
 
 #[test]
@@ -437,7 +437,7 @@ fn opening_runs_in_the_background_and_can_be_cancelled() {
     assert!(h.state().error.is_none(), "{:?}", h.state().error);
     assert_eq!(h.state().doc.path.as_deref(), Some(path.as_path()));
     assert!(
-        h.state().doc.sculpt.labels().counts()[1..]
+        h.state().doc.sculpt().labels().counts()[1..]
             .iter()
             .all(|&c| c > 0)
     );
@@ -472,7 +472,7 @@ fn a_recovery_file_is_offered_at_start_up_and_restores_the_edits() {
     settle(&mut h);
     let s = h.state();
     assert!(s.recovery_offer.is_none());
-    assert_eq!(s.doc.sculpt.procedures.len(), 1);
+    assert_eq!(s.doc.sculpt().procedures().len(), 1);
     assert_eq!(s.settings.shading.mode, ShadingMode::Quadratic);
     assert!(s.has_unsaved_edits(), "recovered work is not saved yet");
     // Discarding removes the file.
@@ -485,7 +485,7 @@ fn a_recovery_file_is_offered_at_start_up_and_restores_the_edits() {
     h.get_by_label("Discard").click();
     settle(&mut h);
     assert!(!recovery.exists());
-    assert!(h.state().doc.sculpt.procedures.is_empty());
+    assert!(h.state().doc.sculpt().procedures().is_empty());
 }
 
 #[test]
@@ -585,7 +585,7 @@ fn a_paint_drag_is_one_undo_step() {
     use visage_face::regions::Region;
     let mut h = harness();
     settle(&mut h);
-    let before = h.state().doc.sculpt.labels().clone();
+    let before = h.state().doc.sculpt().labels().clone();
     h.key_press(egui::Key::Num4);
     settle(&mut h);
     let c = viewport_centre(&h);
@@ -598,12 +598,16 @@ fn a_paint_drag_is_one_undo_step() {
     settle(&mut h);
     let s = h.state();
     let cheeks = Region::Cheeks.id() as usize;
-    assert!(s.doc.sculpt.labels().counts()[cheeks] > before.counts()[cheeks]);
-    assert_eq!(s.doc.history.undo_len(), 1, "the drag's dabs are one step");
+    assert!(s.doc.sculpt().labels().counts()[cheeks] > before.counts()[cheeks]);
+    assert_eq!(
+        s.doc.history().undo_len(),
+        1,
+        "the drag's dabs are one step"
+    );
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
     settle(&mut h);
     assert_eq!(
-        h.state().doc.sculpt.labels(),
+        h.state().doc.sculpt().labels(),
         &before,
         "one Ctrl+Z undoes the drag"
     );
@@ -659,17 +663,17 @@ fn fill_relabels_the_clicked_patch_and_hidden_regions_lose_their_tint() {
     h.get_by_label("fill").click();
     settle(&mut h);
     assert!(h.state().settings.paint_fill);
-    let nose_before = h.state().doc.sculpt.labels().counts()[Region::Nose.id() as usize];
+    let nose_before = h.state().doc.sculpt().labels().counts()[Region::Nose.id() as usize];
     assert!(nose_before > 0);
     let c = viewport_centre(&h);
     click(&mut h, c + egui::vec2(0.0, 30.0));
     settle(&mut h);
-    let counts = h.state().doc.sculpt.labels().counts();
+    let counts = h.state().doc.sculpt().labels().counts();
     assert!(
         counts[Region::Nose.id() as usize] == 0,
         "the connected nose patch was filled: {counts:?}"
     );
-    assert_eq!(h.state().doc.history.undo_len(), 1);
+    assert_eq!(h.state().doc.history().undo_len(), 1);
 }
 
 #[test]
@@ -866,8 +870,8 @@ fn measurements_compare_the_edited_face_with_the_original() {
     let sculpt = |h: &Harness<'_, VisageApp>| {
         let s = h.state();
         (
-            s.doc.measurement.read_out(&s.doc.sculpt).0,
-            s.doc.measurement.read_out_original(&s.doc.sculpt).0,
+            s.doc.measurement.read_out(s.doc.sculpt()).0,
+            s.doc.measurement.read_out_original(s.doc.sculpt()).0,
         )
     };
     let (now, before) = sculpt(&h);
@@ -961,20 +965,21 @@ fn edits_of_a_dense_face_run_off_the_ui_thread_in_order_and_equal_the_synchronou
     let dir = tempfile::tempdir().expect("temp dir");
     let (mut h, path) = dense_harness(&dir);
     let (mut reference, _) = Document::open(&path, &Steps::unobserved()).expect("opens");
-    let before = h.state().doc.sculpt.current_mm().to_vec();
+    let before = h.state().doc.sculpt().current_mm().to_vec();
     let landmark = |doc: &Document, name: &str| {
-        let p = doc.sculpt.landmarks.get(name).expect("landmark") * doc.sculpt.original().unit_mm;
-        let (v, _) = doc.sculpt.vertex_index().nearest(p).expect("a vertex");
+        let p =
+            doc.sculpt().landmarks().get(name).expect("landmark") * doc.sculpt().original().unit_mm;
+        let (v, _) = doc.sculpt().vertex_index().nearest(p).expect("a vertex");
         v
     };
     let tip = landmark(&reference, "nose_tip");
     let corner = landmark(&reference, "left_mouth_corner");
     let dab = Edit::Dab {
         brush: Brush::new(Tool::Inflate),
-        at: FacePoint::at_vertex(&reference.sculpt, tip).expect("a point"),
+        at: FacePoint::at_vertex(reference.sculpt(), tip).expect("a point"),
         drag_mm: glam::Vec3::ZERO,
     };
-    let beside = reference.sculpt.topology().neighbours(corner)[0] as usize;
+    let beside = reference.sculpt().topology().neighbours(corner)[0] as usize;
     let first = vec![
         Edit::Procedure {
             kind: ProcedureKind::Chin,
@@ -996,7 +1001,7 @@ fn edits_of_a_dense_face_run_off_the_ui_thread_in_order_and_equal_the_synchronou
         },
         Edit::MoveLandmark {
             name: "left_mouth_corner".into(),
-            to: FacePoint::at_vertex(&reference.sculpt, beside).expect("a point"),
+            to: FacePoint::at_vertex(reference.sculpt(), beside).expect("a point"),
         },
         Edit::Procedure {
             kind: ProcedureKind::Lips,
@@ -1012,7 +1017,7 @@ fn edits_of_a_dense_face_run_off_the_ui_thread_in_order_and_equal_the_synchronou
     // with its last picture and a note of what is being applied.
     h.step();
     assert!(h.state().is_busy());
-    assert!(h.state().doc.sculpt.current_mm() == &before[..]);
+    assert!(h.state().doc.sculpt().current_mm() == &before[..]);
     assert!(h.state().metrics().is_some(), "the last frame stays");
     h.get_by_label_contains("applying chin.projection");
     // Edits made meanwhile queue behind and are applied after.
@@ -1040,15 +1045,15 @@ fn edits_of_a_dense_face_run_off_the_ui_thread_in_order_and_equal_the_synchronou
         let _ = reference.apply(edit);
     }
     let s = &h.state().doc;
-    assert_eq!(s.sculpt.procedures, reference.sculpt.procedures);
-    assert_eq!(s.sculpt.procedures.len(), 2, "chin and the redone lips");
-    assert!(s.sculpt.current_mm() == reference.sculpt.current_mm());
-    assert!(s.sculpt.normals() == reference.sculpt.normals());
-    assert_eq!(s.sculpt.labels(), reference.sculpt.labels());
-    assert_eq!(s.sculpt.landmarks, reference.sculpt.landmarks);
-    assert_eq!(s.history.undo_len(), reference.history.undo_len());
+    assert_eq!(s.sculpt().procedures(), reference.sculpt().procedures());
+    assert_eq!(s.sculpt().procedures().len(), 2, "chin and the redone lips");
+    assert!(s.sculpt().current_mm() == reference.sculpt().current_mm());
+    assert!(s.sculpt().normals() == reference.sculpt().normals());
+    assert_eq!(s.sculpt().labels(), reference.sculpt().labels());
+    assert_eq!(s.sculpt().landmarks(), reference.sculpt().landmarks());
+    assert_eq!(s.history().undo_len(), reference.history().undo_len());
     assert_eq!(
-        s.history.undo_len(),
+        s.history().undo_len(),
         5,
         "chin, stroke, landmark, lips, chin"
     );
@@ -1134,7 +1139,7 @@ fn l_shows_the_anthropometric_landmarks_and_a_dragged_one_is_placed_as_one_undo_
     settle(&mut h);
     assert_eq!(h.state().settings.tool, ToolKind::Landmarks);
     assert_eq!(h.state().settings.landmark_set, LandmarkSet::Farkas);
-    let undo = h.state().doc.history.undo_len();
+    let undo = h.state().doc.history().undo_len();
     // Up the nasal dorsum.
     drag(&mut h, prn.at, prn.at + egui::vec2(0.0, -14.0), 6);
     settle(&mut h);
@@ -1142,7 +1147,11 @@ fn l_shows_the_anthropometric_landmarks_and_a_dragged_one_is_placed_as_one_undo_
     let placed = anthro(&h, "prn");
     assert_eq!(placed.status, Status::Placed);
     assert_ne!(placed.vertex, located.vertex);
-    assert_eq!(h.state().doc.history.undo_len(), undo + 1, "one undo step");
+    assert_eq!(
+        h.state().doc.history().undo_len(),
+        undo + 1,
+        "one undo step"
+    );
     assert!(
         (nasomental(&h) - before).abs() > 0.1,
         "the measurements follow the placed landmark"
@@ -1221,7 +1230,7 @@ fn the_asymmetry_view_maps_a_one_sided_edit_with_the_range_set_in_the_window() {
     settle(&mut h);
     // Inflate the left cheek only.
     let at = {
-        let s = &h.state().doc.sculpt;
+        let s = h.state().doc.sculpt();
         let v = (0..s.vertex_count())
             .filter(|&v| s.region(v) == Region::Cheeks && s.original_mm()[v].x > 0.0)
             .max_by(|&a, &b| s.original_mm()[a].z.total_cmp(&s.original_mm()[b].z))
@@ -1304,8 +1313,8 @@ fn a_placed_anthropometric_landmark_is_saved_with_the_session_and_reopens() {
     settle(&mut h);
     let located = anthro(&h, "en_l");
     let v = located.vertex.expect("on a vertex") as usize;
-    let beside = h.state().doc.sculpt.topology().neighbours(v)[0] as usize;
-    let to = FacePoint::at_vertex(&h.state().doc.sculpt, beside).expect("a point");
+    let beside = h.state().doc.sculpt().topology().neighbours(v)[0] as usize;
+    let to = FacePoint::at_vertex(h.state().doc.sculpt(), beside).expect("a point");
     h.state_mut().queue(Edit::PlaceAnthro {
         id: LandmarkId::from_label("en_l").expect("en_l"),
         to,

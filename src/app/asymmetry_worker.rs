@@ -83,7 +83,7 @@ impl Asymmetries {
     /// The asymmetry of `doc`'s face before and after its edit, asking the worker for
     /// what is not measured yet.
     pub fn of(&mut self, doc: &Document) -> BeforeAfter {
-        let original = doc.sculpt.original();
+        let original = doc.sculpt().original();
         let before = self.get(Face::Original, original, doc);
         let after = if doc.is_edited() {
             self.get(Face::Edited, &doc.scene.mesh, doc)
@@ -137,9 +137,9 @@ impl Asymmetries {
         let job = Job {
             face,
             mesh: Arc::clone(mesh),
-            context: (face == Face::Original).then(|| Arc::clone(doc.sculpt.context())),
-            labels: doc.sculpt.labels().clone(),
-            plane: doc.sculpt.plane,
+            context: (face == Face::Original).then(|| Arc::clone(doc.sculpt().context())),
+            labels: doc.sculpt().labels().clone(),
+            plane: doc.sculpt().plane,
         };
         if self.worker.is_none() {
             self.worker = spawn().ok();

@@ -7,16 +7,17 @@
 use std::collections::VecDeque;
 use std::sync::mpsc::{Receiver, Sender, TryRecvError, channel};
 
+use visage_face::editor::Editor;
 use visage_face::sculpt::ProcedureKind;
 use visage_render::Scene;
 
-use super::document::{Document, Edit, Editable, Edited};
+use super::document::{Document, Edit, Edited};
 use super::render_worker::panic_message;
 
 /// A batch of edits for the worker.
 struct Job {
     seq: u64,
-    state: Editable,
+    state: Editor,
     edits: Vec<Edit>,
     /// The scene as shown, for the edit snapshot's camera.
     scene: Scene,
@@ -217,10 +218,15 @@ fn run(job: Job) -> Done {
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || {
         let notes = edits
             .iter()
-            .map(|e| state.apply(e).map_err(|err| format!("{err:#}")))
+            .map(|e| {
+                // The error with its causes, as the error line shows them.
+                state
+                    .apply(e)
+                    .map_err(|err| format!("{:#}", anyhow::Error::new(err)))
+            })
             .collect();
         Done::Applied {
-            edited: Box::new(state.finish(&scene)),
+            edited: Box::new(Edited::of(state, &scene)),
             notes,
         }
     }))

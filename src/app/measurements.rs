@@ -92,7 +92,7 @@ fn measurements_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
     ui.separator();
     asymmetry_ui(app, ui);
     if let (Some(before), Some(after)) = (app.doc.anthro_before(), app.doc.anthro_after()) {
-        let plane = app.doc.sculpt.plane;
+        let plane = app.doc.sculpt().plane;
         paired_ui(
             ui,
             &paired_differences(&before, plane),

@@ -103,7 +103,7 @@ pub fn menu_bar_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
         ui.menu_button("Edit", |ui| {
             if ui
                 .add_enabled(
-                    app.doc.history.undo_len() > 0,
+                    app.doc.history().undo_len() > 0,
                     egui::Button::new("Undo  (Ctrl+Z)"),
                 )
                 .clicked()
@@ -112,7 +112,7 @@ pub fn menu_bar_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
             }
             if ui
                 .add_enabled(
-                    app.doc.history.redo_len() > 0,
+                    app.doc.history().redo_len() > 0,
                     egui::Button::new("Redo  (Ctrl+Shift+Z)"),
                 )
                 .clicked()

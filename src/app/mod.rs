@@ -25,7 +25,7 @@ use std::sync::Arc;
 use eframe::egui;
 use visage_render::ShadingMode;
 
-pub use document::{Document, Edit};
+pub use document::{Document, Edit, Edited};
 pub use gpu_view::wgpu_setup;
 pub use loading::{Loading, Steps};
 pub use settings::{Compare, LandmarkSet, RendererChoice, Settings, ToolKind};
@@ -798,10 +798,10 @@ impl VisageApp {
             path: path.to_path_buf(),
             kind: render_worker::ExportKind::Pdf(Box::new(visage_report::ReportSource {
                 scene: self.doc.scene.clone(),
-                sculpt: self.doc.sculpt.clone(),
+                sculpt: self.doc.sculpt().clone(),
                 // The measurement window's landmarks: located, hand-placed over them.
                 landmarks: self.doc.anthro_before(),
-                mesh_name: self.doc.sculpt.original().source.clone(),
+                mesh_name: self.doc.sculpt().original().source.clone(),
                 date: visage_report::today_utc(),
             })),
             overlays: false,
@@ -814,7 +814,7 @@ impl VisageApp {
     /// so far.
     pub fn export_mesh(&mut self, path: &std::path::Path) {
         self.finish_edits();
-        match visage_mesh::export::save(&self.doc.sculpt.edited_mesh(), path) {
+        match visage_mesh::export::save(&self.doc.sculpt().edited_mesh(), path) {
             Ok(()) => self.status = format!("saved {}", path.display()),
             Err(e) => self.error = Some(format!("cannot write {}: {e}", path.display())),
         }

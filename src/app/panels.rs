@@ -94,8 +94,8 @@ fn tool_settings_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
         }
         ToolKind::Measure => {
             let m = &app.doc.measurement;
-            let (distances, angle) = m.read_out(&app.doc.sculpt);
-            let (before, angle_before) = m.read_out_original(&app.doc.sculpt);
+            let (distances, angle) = m.read_out(app.doc.sculpt());
+            let (before, angle_before) = m.read_out_original(app.doc.sculpt());
             if distances.is_empty() {
                 ui.weak("click two points for a distance, three for an angle");
             }
@@ -136,7 +136,10 @@ fn tool_settings_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
             match settings.landmark_set {
                 LandmarkSet::Regions => {
                     ui.weak("drag a dot onto the face: the regions are segmented again from the moved landmarks (one undo step)");
-                    ui.label(format!("{} landmarks", app.doc.sculpt.landmarks.0.len()));
+                    ui.label(format!(
+                        "{} landmarks",
+                        app.doc.sculpt().landmarks().0.len()
+                    ));
                 }
                 LandmarkSet::Farkas => {
                     ui.weak("drag a Farkas landmark onto the face: it is placed there by hand (one undo step); the measurements follow (N)");

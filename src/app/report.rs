@@ -11,9 +11,9 @@ pub fn report(app: &VisageApp, csv: bool) -> Result<String, String> {
     let m = app
         .metrics()
         .ok_or("nothing rendered yet: wait for the frame and export again")?;
-    let edit = measure(&app.doc.sculpt);
-    let (distances, angle) = app.doc.measurement.read_out(&app.doc.sculpt);
-    let (original, original_angle) = app.doc.measurement.read_out_original(&app.doc.sculpt);
+    let edit = measure(app.doc.sculpt());
+    let (distances, angle) = app.doc.measurement.read_out(app.doc.sculpt());
+    let (original, original_angle) = app.doc.measurement.read_out_original(app.doc.sculpt());
     let shading = &app.settings.shading;
     let anthro = app.doc.anthro_changes();
     if csv {
@@ -89,7 +89,7 @@ pub fn report(app: &VisageApp, csv: bool) -> Result<String, String> {
             "datapath_cycles_per_px": m.cycles_per_px,
         },
         "edit": edit,
-        "procedures": app.doc.sculpt.procedures,
+        "procedures": app.doc.sculpt().procedures(),
         "measurement": {
             "distances_mm": distances,
             "angle_deg": angle,

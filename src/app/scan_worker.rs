@@ -61,13 +61,13 @@ impl ScanCompare {
             .context("the face's anthropometric landmarks could not be located")?;
         let edited_landmarks = doc.anthro_after().unwrap_or_else(|| landmarks.clone());
         let reference = Reference {
-            context: Arc::clone(doc.sculpt.context()),
-            labels: doc.sculpt.labels().clone(),
-            plane: doc.sculpt.plane,
+            context: Arc::clone(doc.sculpt().context()),
+            labels: doc.sculpt().labels().clone(),
+            plane: doc.sculpt().plane,
             landmarks,
             edited_landmarks,
-            positions_mm: doc.sculpt.current_mm().to_vec(),
-            normals: doc.sculpt.normals().to_vec(),
+            positions_mm: doc.sculpt().current_mm().to_vec(),
+            normals: doc.sculpt().normals().to_vec(),
             edited: doc.is_edited(),
         };
         let scan = path.clone();

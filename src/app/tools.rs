@@ -83,15 +83,15 @@ impl ViewGeometry<'_> {
     /// The surface point under `p` (mm, on the edited face) and its interpolated normal.
     pub fn pick_surface(&self, doc: &Document, p: egui::Pos2) -> Option<(Vec3, Vec3)> {
         let s = self.pick(p)?;
-        let t = doc.sculpt.original().triangles.get(s.triangle as usize)?;
-        let n = doc.sculpt.normals();
+        let t = doc.sculpt().original().triangles.get(s.triangle as usize)?;
+        let n = doc.sculpt().normals();
         let [a, b, c] = [
             n.get(t[0] as usize)?,
             n.get(t[1] as usize)?,
             n.get(t[2] as usize)?,
         ];
         let normal = (*a * s.weights.x + *b * s.weights.y + *c * s.weights.z).normalize_or_zero();
-        Some((s.position_mm(&doc.sculpt)?, normal))
+        Some((s.position_mm(doc.sculpt())?, normal))
     }
 
     /// A point of the frame (pixels) on screen.
@@ -106,7 +106,7 @@ impl ViewGeometry<'_> {
     /// Where a point of the face (mm) shows on screen, if it is in front of the camera.
     pub fn screen_of_mm(&self, doc: &Document, mm: Vec3) -> Option<egui::Pos2> {
         let [w, h] = self.size();
-        let unit = doc.sculpt.original().unit_mm.max(f32::MIN_POSITIVE);
+        let unit = doc.sculpt().original().unit_mm.max(f32::MIN_POSITIVE);
         doc.scene.pixel_of(mm / unit, w, h).map(|q| self.screen(q))
     }
 
@@ -122,7 +122,7 @@ impl ViewGeometry<'_> {
                 // Off the face (on its outline) counts as seen.
                 let visible = self
                     .pick(at)
-                    .and_then(|s| s.position_mm(&doc.sculpt))
+                    .and_then(|s| s.position_mm(doc.sculpt()))
                     .is_none_or(|shown| shown.distance(l.position * anthro.unit_mm) < HIDDEN_MM);
                 Some(AnthroDot {
                     label: id.label(),
@@ -138,8 +138,8 @@ impl ViewGeometry<'_> {
     /// original face, in model units).
     pub fn landmark_dots(&self, doc: &Document) -> Vec<(String, egui::Pos2)> {
         let [w, h] = self.size();
-        doc.sculpt
-            .landmarks
+        doc.sculpt()
+            .landmarks()
             .0
             .iter()
             .filter_map(|(name, p)| {
@@ -175,7 +175,7 @@ pub fn tool_input(
         ToolKind::PaintRegion => {
             let target = response.interact_pointer_pos().and_then(|p| view.pick(p));
             if (response.clicked() || response.dragged_by(egui::PointerButton::Primary))
-                && let Some(v) = target.and_then(|s| s.nearest_vertex(&doc.sculpt))
+                && let Some(v) = target.and_then(|s| s.nearest_vertex(doc.sculpt()))
             {
                 if settings.paint_fill {
                     if response.clicked() {
@@ -408,7 +408,7 @@ pub fn tool_overlay_ui(
                         painter.add(egui::Shape::line(ring(mm, normal), stroke));
                         // The mirror brush, across the symmetry plane.
                         if mirror {
-                            let plane = &doc.sculpt.plane;
+                            let plane = &doc.sculpt().plane;
                             let n = plane.mirror(mm + normal) - plane.mirror(mm);
                             painter.add(egui::Shape::line(
                                 ring(plane.mirror(mm), n.normalize_or(normal)),
@@ -427,7 +427,7 @@ pub fn tool_overlay_ui(
                 .measurement
                 .points
                 .iter()
-                .filter_map(|s| s.position_mm(&doc.sculpt))
+                .filter_map(|s| s.position_mm(doc.sculpt()))
                 .filter_map(screen_of_mm)
                 .collect();
             let ink = egui::Color32::from_rgb(120, 230, 255);
@@ -437,7 +437,7 @@ pub fn tool_overlay_ui(
             for p in &points {
                 painter.circle_filled(*p, 4.0, ink);
             }
-            let (distances, angle) = doc.measurement.read_out(&doc.sculpt);
+            let (distances, angle) = doc.measurement.read_out(doc.sculpt());
             let font = egui::FontId::monospace(13.0);
             for (w, d) in points.windows(2).zip(&distances) {
                 plated_text(

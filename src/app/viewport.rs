@@ -273,7 +273,7 @@ impl Viewport {
             let edited = std::sync::Arc::clone(&doc.scene.mesh);
             self.edit = Some((
                 doc.revision,
-                EditSnapshot::with_edited(&doc.scene, edited, &doc.sculpt),
+                EditSnapshot::with_edited(&doc.scene, edited, doc.sculpt()),
             ));
         }
     }
@@ -516,7 +516,7 @@ impl Viewport {
                     .hover_pos()
                     .and_then(|p| self.geometry(rect)?.pick_surface(doc, p))
                     .map(|(mm, _)| {
-                        let model = mm / doc.sculpt.original().unit_mm.max(f32::MIN_POSITIVE);
+                        let model = mm / doc.sculpt().original().unit_mm.max(f32::MIN_POSITIVE);
                         doc.scene.world_from_model.transform_point3(model)
                     });
                 let cam = &mut doc.scene.camera;

@@ -268,7 +268,7 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
     let located = locate(&context).with_context(|| mesh.source.clone())?;
     super::warn_of_fit_doubts(&context);
     // A session's hand-placed landmarks over the located ones, then a file's over both.
-    let mut landmarks = sculpt.placements.over(&located);
+    let mut landmarks = sculpt.placements().over(&located);
     if let Some(path) = &args.landmarks {
         landmarks
             .points

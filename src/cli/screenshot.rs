@@ -8,6 +8,7 @@ use clap::Args;
 use image::RgbImage;
 use visage_face::anthropometry::{landmark_picture, locate};
 use visage_face::correspondence::synthetic::{RECIPES, TrueFace};
+use visage_face::editor::Editor;
 use visage_face::regions::{MeshContext, overlay, regions_of, segment, symmetry_plane};
 use visage_face::sculpt::{Procedure, ProcedureKind, Sculpt};
 use visage_mesh::Mesh;
@@ -147,23 +148,22 @@ pub fn run(args: &ScreenshotArgs) -> anyhow::Result<()> {
             ],
         ),
     ] {
-        let mut sculpt = Sculpt::new(
+        let mut editor = Editor::new(Sculpt::new(
             Arc::clone(&context),
             labels.clone(),
             landmarks.clone(),
             plane,
-        );
+        ));
         let mut procedure = Procedure::new(params[0].0);
         for (_, key, value) in &params {
             procedure.set(key, *value)?;
         }
-        sculpt.procedures = vec![procedure];
-        sculpt.update_procedures();
+        editor.set_procedures(&procedure.kind.to_string(), vec![procedure]);
         let mut s = scene.clone();
         s.camera.set_view(view);
         save(
             &visage_face::sculpt::before_after(
-                &visage_face::sculpt::EditSnapshot::of(&s, &sculpt),
+                &visage_face::sculpt::EditSnapshot::of(&s, editor.sculpt()),
                 512,
             ),
             dir,

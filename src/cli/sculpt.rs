@@ -9,6 +9,7 @@ use std::sync::Arc;
 use anyhow::Context;
 use clap::Args;
 use serde::Serialize;
+use visage_face::editor::Editor;
 use visage_face::regions::{LabelFile, Labels, Landmarks, regions_of, symmetry_plane};
 use visage_face::sculpt::{
     EditSnapshot, Measurements, Procedure, ProcedureKind, Sculpt, angle_deg, before_after,
@@ -106,10 +107,10 @@ pub fn run(args: &SculptArgs) -> anyhow::Result<()> {
         .scene
         .scene_of(Arc::clone(&mesh), Some(labels.clone()))?;
     let plane = symmetry_plane(&context, &labels);
-    let mut sculpt = Sculpt::new(context, labels, landmarks.clone(), plane);
-    sculpt.procedures = nodes.into_values().collect();
-    sculpt.update_procedures();
-    let m = measure(&sculpt);
+    let mut editor = Editor::new(Sculpt::new(context, labels, landmarks.clone(), plane));
+    editor.set_procedures("--procedure", nodes.into_values().collect());
+    let sculpt = editor.sculpt();
+    let m = measure(sculpt);
     let out = args.out.as_deref().context("--out is required")?;
     visage_mesh::export::save(&sculpt.edited_mesh(), out)
         .with_context(|| format!("cannot write {}", out.display()))?;
@@ -126,14 +127,14 @@ pub fn run(args: &SculptArgs) -> anyhow::Result<()> {
     let nasolabial =
         [false, true].map(|e| angle_deg(at("nose_tip", e), at("subnasale", e), at("stomion", e)));
     let tip_chin = [false, true].map(|e| distance_mm(at("nose_tip", e), at("chin", e)));
-    print!("{}", table(&mesh.source, &sculpt, &m, nasolabial, tip_chin));
+    print!("{}", table(&mesh.source, sculpt, &m, nasolabial, tip_chin));
     if let Some(path) = &args.json {
         let report = Report {
             mesh: mesh.source.clone(),
             max_displacement_mm: m.max_displacement_mm,
             volume_change_ml: m.volume_change_ml,
             regions: &m.regions,
-            procedures: &sculpt.procedures,
+            procedures: sculpt.procedures(),
             nasolabial_angle_deg: nasolabial,
             tip_to_chin_mm: tip_chin,
         };
@@ -167,7 +168,7 @@ pub fn run(args: &SculptArgs) -> anyhow::Result<()> {
     }
     if let Some(path) = &args.session {
         Session::capture(
-            &sculpt,
+            sculpt,
             args.scene.mesh.as_deref(),
             scene.camera,
             &Shading::new(ShadingMode::Phong),
@@ -175,7 +176,7 @@ pub fn run(args: &SculptArgs) -> anyhow::Result<()> {
         .save(path)?;
     }
     if let Some(path) = &args.png {
-        before_after(&EditSnapshot::of(&scene, &sculpt), 512)
+        before_after(&EditSnapshot::of(&scene, sculpt), 512)
             .save_with_format(path, image::ImageFormat::Png)
             .with_context(|| format!("cannot write {}", path.display()))?;
     }
@@ -191,7 +192,7 @@ fn table(
 ) -> String {
     let mut s = format!("{source}: ");
     let names: Vec<String> = sculpt
-        .procedures
+        .procedures()
         .iter()
         .map(|p| {
             let params: Vec<String> = p.params.iter().map(|(k, v)| format!("{k} {v}")).collect();

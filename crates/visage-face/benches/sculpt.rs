@@ -166,7 +166,7 @@ fn dense_edits(c: &mut Criterion) {
         group.bench_function("landmark move + re-segmentation", |b| {
             b.iter(|| {
                 moved += 1;
-                let mut landmarks = sculpt.landmarks.clone();
+                let mut landmarks = sculpt.landmarks().clone();
                 let to = corner + Vec3::X * (1.0 + (moved % 2) as f32) / unit;
                 landmarks
                     .0

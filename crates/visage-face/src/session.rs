@@ -123,9 +123,9 @@ impl Session {
             mesh_fingerprint: fingerprint(sculpt.original()),
             unit_mm: sculpt.original().unit_mm,
             labels_rle: rle_encode(sculpt.labels().ids()),
-            landmarks: sculpt.landmarks.clone(),
+            landmarks: sculpt.landmarks().clone(),
             plane: sculpt.plane,
-            procedures: sculpt.procedures.clone(),
+            procedures: sculpt.procedures().to_vec(),
             displacement: sculpt
                 .displacement_mm()
                 .iter()
@@ -136,7 +136,7 @@ impl Session {
             camera,
             shading: shading.clone(),
             measurement: Measurement::default(),
-            anthro_landmarks: sculpt.placements.to_saved(sculpt.original().unit_mm),
+            anthro_landmarks: sculpt.placements().to_saved(sculpt.original().unit_mm),
         }
     }
 
@@ -179,8 +179,7 @@ impl Session {
             }
             *slot = d;
         }
-        sculpt.procedures = self.procedures.clone();
-        for p in &sculpt.procedures {
+        for p in &self.procedures {
             for (key, value) in &p.params {
                 let mut probe = Procedure::new(p.kind);
                 probe.set(key, *value).map_err(|e| bad(e.to_string()))?;
@@ -189,9 +188,10 @@ impl Session {
         if !self.displacement.is_empty() {
             sculpt.set_displacement(displacement);
         }
-        sculpt.update_procedures();
-        sculpt.placements =
-            Placements::from_saved(&self.anthro_landmarks, sculpt.context()).map_err(bad)?;
+        sculpt.set_procedures(self.procedures.clone());
+        sculpt.set_placements(
+            Placements::from_saved(&self.anthro_landmarks, sculpt.context()).map_err(bad)?,
+        );
         if let Some(k) = self
             .measurement
             .points

@@ -165,8 +165,7 @@ fn sculpted(face: &TrueFace, kind: ProcedureKind, key: &str, value: f32) -> Scul
     let mut s = Sculpt::new(context, seg.labels, seg.landmarks, seg.plane);
     let mut p = Procedure::new(kind);
     p.set(key, value).expect("in range");
-    s.procedures = vec![p];
-    s.update_procedures();
+    s.set_procedures(vec![p]);
     s
 }
 

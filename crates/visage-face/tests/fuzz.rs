@@ -328,7 +328,7 @@ fn fuzz_session_and_label_files() {
         cases(500),
         |p| Session::load(p).is_ok_and(|s| s.restore(p, Arc::clone(&mesh)).is_ok()),
     );
-    let labels = LabelFile::new(&mesh, sculpt.labels(), &sculpt.landmarks);
+    let labels = LabelFile::new(&mesh, sculpt.labels(), sculpt.landmarks());
     fuzz(
         "labels",
         &[("l.regions.json", labels.to_json().into_bytes())],

@@ -43,7 +43,7 @@ fn a_placed_landmark_is_one_undo_step_and_overrides_the_located_one() {
         .place_landmark(id("prn"), vertex)
         .expect("a vertex of the face");
     history.apply(&mut s, command);
-    let shown = s.placements.over(&located);
+    let shown = s.placements().over(&located);
     let placed = shown.points[&id("prn")];
     assert_eq!(placed.status, Status::Placed);
     assert_eq!(placed.vertex, Some(vertex as u32));
@@ -55,10 +55,10 @@ fn a_placed_landmark_is_one_undo_step_and_overrides_the_located_one() {
         "no such vertex"
     );
     history.undo(&mut s);
-    assert_eq!(s.placements, Placements::default());
-    assert_eq!(s.placements.over(&located), located);
+    assert_eq!(s.placements(), &Placements::default());
+    assert_eq!(s.placements().over(&located), located);
     history.redo(&mut s);
-    assert_eq!(s.placements.over(&located).points[&id("prn")], placed);
+    assert_eq!(s.placements().over(&located).points[&id("prn")], placed);
 }
 
 #[test]
@@ -90,7 +90,7 @@ fn a_session_with_placed_landmarks_round_trips_and_an_older_one_opens_without_th
     let restored = back
         .restore(&path, Arc::clone(s.original()))
         .expect("restores");
-    assert_eq!(restored.placements, s.placements);
+    assert_eq!(restored.placements(), s.placements());
 
     // A session written before the field existed.
     let mut old: serde_json::Value = serde_json::from_str(&text).expect("JSON");
@@ -102,7 +102,7 @@ fn a_session_with_placed_landmarks_round_trips_and_an_older_one_opens_without_th
     let restored = old
         .restore(Path::new("old.visage.json"), Arc::clone(s.original()))
         .expect("restores");
-    assert_eq!(restored.placements, Placements::default());
+    assert_eq!(restored.placements(), &Placements::default());
 }
 
 #[test]

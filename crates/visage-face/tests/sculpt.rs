@@ -26,7 +26,7 @@ fn face() -> Sculpt {
 }
 
 fn landmark_vertex(s: &Sculpt, name: &str) -> usize {
-    let p = s.landmarks.get(name).expect("landmark") * s.original().unit_mm;
+    let p = s.landmarks().get(name).expect("landmark") * s.original().unit_mm;
     (0..s.vertex_count())
         .min_by(|&a, &b| {
             s.original_mm()[a]
@@ -40,8 +40,7 @@ fn with(kind: ProcedureKind, key: &str, value: f32) -> Sculpt {
     let mut s = face();
     let mut p = Procedure::new(kind);
     p.set(key, value).expect("in range");
-    s.procedures = vec![p];
-    s.update_procedures();
+    s.set_procedures(vec![p]);
     s
 }
 
@@ -421,8 +420,7 @@ fn edited_session() -> (Sculpt, Session) {
     let mut p = Procedure::new(ProcedureKind::Rhinoplasty);
     p.set("hump", 1.5).expect("in range");
     p.set("tip_rotation", 4.0).expect("in range");
-    s.procedures = vec![p];
-    s.update_procedures();
+    s.set_procedures(vec![p]);
     let tip = landmark_vertex(&s, "chin");
     s.dab(&Brush::new(Tool::Inflate), s.current_mm()[tip], Vec3::ZERO);
     let mut session = Session::capture(
@@ -456,7 +454,7 @@ fn a_session_round_trips_exactly_and_refuses_newer_or_foreign_files() {
         restored.current_mm() == s.current_mm(),
         "positions bit for bit"
     );
-    assert_eq!(restored.procedures, s.procedures);
+    assert_eq!(restored.procedures(), s.procedures());
     assert_eq!(restored.labels(), s.labels());
     let json = session.to_json();
     for key in [
@@ -573,10 +571,10 @@ fn the_autosave_file_restores_the_edits() {
 fn moving_landmarks_resegments_and_undoes_as_one_step() {
     let mut s = face();
     let mut history = History::default();
-    let (labels0, landmarks0) = (s.labels().clone(), s.landmarks.clone());
+    let (labels0, landmarks0) = (s.labels().clone(), s.landmarks().clone());
     let lips0 = s.labels().counts()[Region::Lips.id() as usize];
     // Widen the mouth: both corners 8 mm out (model units = mm / unit).
-    let mut moved = s.landmarks.clone();
+    let mut moved = s.landmarks().clone();
     for (name, dx) in [("left_mouth_corner", 8.0), ("right_mouth_corner", -8.0)] {
         let p = moved.0.get_mut(name).expect("landmark");
         p[0] += dx / s.original().unit_mm;
@@ -585,14 +583,14 @@ fn moving_landmarks_resegments_and_undoes_as_one_step() {
     history.apply(&mut s, command);
     let lips1 = s.labels().counts()[Region::Lips.id() as usize];
     assert!(lips1 > lips0, "lips {lips0} → {lips1}");
-    assert_ne!(s.landmarks, landmarks0);
+    assert_ne!(s.landmarks(), &landmarks0);
     assert_eq!(history.undo(&mut s).as_deref(), Some("mouth corners"));
     assert_eq!(s.labels(), &labels0);
-    assert_eq!(s.landmarks, landmarks0);
+    assert_eq!(s.landmarks(), &landmarks0);
     history.redo(&mut s);
     assert_eq!(s.labels().counts()[Region::Lips.id() as usize], lips1);
     // A landmark far off the surface is refused and changes nothing.
-    let mut far = s.landmarks.clone();
+    let mut far = s.landmarks().clone();
     far.0.get_mut("nose_tip").expect("landmark")[2] += 500.0 / s.original().unit_mm;
     assert!(s.move_landmarks("far", &far).is_err());
 }
@@ -676,11 +674,15 @@ fn set(kind: ProcedureKind, key: &str, value: f32) -> Procedure {
 fn a_slider_step_recomputes_only_its_region_and_margin_and_equals_a_fresh_computation() {
     let mut s = face();
     let nose = set(ProcedureKind::Rhinoplasty, "hump", 2.0);
-    s.procedures = vec![nose.clone(), set(ProcedureKind::Chin, "projection", 3.0)];
-    s.update_procedures();
+    s.set_procedures(vec![
+        nose.clone(),
+        set(ProcedureKind::Chin, "projection", 3.0),
+    ]);
     // A step of the chin's slider: only the chin's mask is recomputed.
-    s.procedures = vec![nose.clone(), set(ProcedureKind::Chin, "projection", 4.0)];
-    let recomputed = s.update_procedures();
+    let recomputed = s.set_procedures(vec![
+        nose.clone(),
+        set(ProcedureKind::Chin, "projection", 4.0),
+    ]);
     let chin = s
         .mask_weights(&ProcedureKind::Chin.mask())
         .iter()
@@ -689,23 +691,20 @@ fn a_slider_step_recomputes_only_its_region_and_margin_and_equals_a_fresh_comput
     assert_eq!(recomputed, chin);
     assert!(recomputed < s.vertex_count() / 4, "{recomputed} vertices");
     assert_eq!(
-        s.update_procedures(),
+        s.set_procedures(s.procedures().to_vec()),
         0,
         "nothing changed, nothing recomputed"
     );
     // The same surface, bit for bit, as computing both from scratch.
     let mut fresh = face();
-    fresh.procedures = s.procedures.clone();
-    fresh.update_procedures();
+    fresh.set_procedures(s.procedures().to_vec());
     assert!(fresh.current_mm() == s.current_mm());
     assert!(fresh.normals() == s.normals());
     assert!(s.normals() == &normals_from_scratch(&s)[..]);
     // Removing the nose recomputes the nose's vertices and leaves the chin's field.
-    s.procedures = vec![set(ProcedureKind::Chin, "projection", 4.0)];
-    s.update_procedures();
+    s.set_procedures(vec![set(ProcedureKind::Chin, "projection", 4.0)]);
     let mut chin_only = face();
-    chin_only.procedures = s.procedures.clone();
-    chin_only.update_procedures();
+    chin_only.set_procedures(s.procedures().to_vec());
     assert!(chin_only.current_mm() == s.current_mm());
 }
 
@@ -856,8 +855,7 @@ fn segmentation_and_edits_are_the_same_on_one_thread_and_on_four() {
         let seg = segment(&context, None).expect("segments");
         let plane = visage_face::regions::symmetry_plane(&context, &seg.labels);
         let mut s = Sculpt::new(context, seg.labels, seg.landmarks, plane);
-        s.procedures = vec![set(ProcedureKind::Chin, "projection", 3.0)];
-        s.update_procedures();
+        s.set_procedures(vec![set(ProcedureKind::Chin, "projection", 3.0)]);
         let tip = landmark_vertex(&s, "nose_tip");
         let brush = Brush {
             mirror: true,

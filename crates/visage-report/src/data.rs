@@ -110,7 +110,7 @@ const VIEWS: [(View, &str); 3] = [
 /// the brush moved the surface.
 pub fn procedure_lines(sculpt: &Sculpt) -> Vec<String> {
     let mut lines: Vec<String> = sculpt
-        .procedures
+        .procedures()
         .iter()
         .filter_map(|p| {
             let params: Vec<String> = p
@@ -157,7 +157,7 @@ pub fn gather(source: &ReportSource, picture_px: u32) -> Result<ReportData, Repo
     let landmarks = match &source.landmarks {
         Some(l) => l.clone(),
         None => sculpt
-            .placements
+            .placements()
             .over(
                 &locate(sculpt.context()).map_err(|e| ReportError::Landmarks {
                     mesh: source.mesh_name.clone(),

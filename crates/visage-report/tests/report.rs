@@ -26,8 +26,7 @@ fn chin_source() -> ReportSource {
     let mut sculpt = Sculpt::new(context, labels, landmarks, plane);
     let mut chin = Procedure::new(ProcedureKind::Chin);
     chin.set("projection", 4.0).expect("in range");
-    sculpt.procedures = vec![chin];
-    sculpt.update_procedures();
+    sculpt.set_procedures(vec![chin]);
     ReportSource {
         scene,
         sculpt,

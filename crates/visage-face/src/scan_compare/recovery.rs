@@ -79,8 +79,7 @@ pub fn recover_pose(
     let mut chin = Procedure::new(ProcedureKind::Chin);
     chin.set("projection", 4.0)
         .map_err(|e| CompareError::NoFace(e.to_string()))?;
-    sculpt.procedures = vec![chin];
-    sculpt.update_procedures();
+    sculpt.set_procedures(vec![chin]);
     // The motion: about the face's centre, in the face's own axes.
     let model = reference
         .face()

@@ -180,7 +180,7 @@ impl History {
     pub fn set_procedures(&mut self, sculpt: &mut Sculpt, name: &str, procedures: Vec<Procedure>) {
         let command = Command::Procedures {
             name: name.to_string(),
-            before: sculpt.procedures.clone(),
+            before: sculpt.procedures().to_vec(),
             after: procedures,
         };
         self.apply(sculpt, command);

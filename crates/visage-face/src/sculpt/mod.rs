@@ -43,19 +43,18 @@ use visage_mesh::{Mesh, angle_weighted_normal};
 pub struct Sculpt {
     context: Arc<MeshContext>,
     labels: Labels,
-    /// Its landmarks (model units).
-    pub landmarks: Landmarks,
+    /// Its landmarks (model units); `frame` is made from them.
+    landmarks: Landmarks,
     /// Its symmetry plane (mm).
     pub plane: SymmetryPlane,
-    /// The anthropometric landmarks placed or moved by hand (change them through
-    /// [`Sculpt::place_landmark`] and [`History::apply`], to undo them).
-    pub placements: Placements,
+    /// The anthropometric landmarks placed or moved by hand.
+    placements: Placements,
     /// Each vertex's mirror partner across the plane, found when first needed.
     mirror: Arc<MirrorPartners>,
     displacement_mm: Arc<Vec<Vec3>>,
-    /// The procedures, applied in order (call [`Sculpt::update_procedures`] after
-    /// changing them).
-    pub procedures: Vec<Procedure>,
+    /// The procedures, applied in order; `fields` and `procedure_mm` are computed from
+    /// them, so they change only through [`Sculpt::set_procedures`].
+    procedures: Vec<Procedure>,
     procedure_mm: Arc<Vec<Vec3>>,
     /// The procedures' fields as last computed, in the order of `procedures`.
     fields: Vec<Field>,
@@ -145,6 +144,27 @@ impl Sculpt {
         &self.labels
     }
 
+    /// Its landmarks (model units); they move through [`Sculpt::move_landmarks`].
+    pub fn landmarks(&self) -> &Landmarks {
+        &self.landmarks
+    }
+
+    /// The anthropometric landmarks placed or moved by hand; they change through
+    /// [`Sculpt::place_landmark`].
+    pub fn placements(&self) -> &Placements {
+        &self.placements
+    }
+
+    /// Sets the hand-placed landmarks (a session's, on a sculpt just made).
+    pub(crate) fn set_placements(&mut self, placements: Placements) {
+        self.placements = placements;
+    }
+
+    /// The procedures, in the order they apply.
+    pub fn procedures(&self) -> &[Procedure] {
+        &self.procedures
+    }
+
     /// The original positions, mm.
     pub fn original_mm(&self) -> &[Vec3] {
         &self.context.topology().positions_mm
@@ -217,11 +237,18 @@ impl Sculpt {
             .get(self.context.topology(), &self.labels, mask, &partner)
     }
 
+    /// Replaces the procedure list and brings the edited surface up to date, unrecorded
+    /// (an [`crate::editor::Editor`] records it for undo). Only the vertices in the mask of
+    /// a procedure that changed are recomputed (its region and margin); returns how many.
+    pub fn set_procedures(&mut self, procedures: Vec<Procedure>) -> usize {
+        self.procedures = procedures;
+        self.update_procedures()
+    }
+
     /// Brings the procedure fields and the edited surface up to date with
-    /// `procedures` (after adding, removing or editing one). Only the vertices in the
-    /// mask of a procedure that changed are recomputed (its region and margin); returns
-    /// how many.
-    pub fn update_procedures(&mut self) -> usize {
+    /// `procedures` (after they or the face frame changed); returns how many vertices
+    /// were recomputed.
+    fn update_procedures(&mut self) -> usize {
         let old = std::mem::take(&mut self.fields);
         let mut kept = vec![false; old.len()];
         let mut next_old = 0;
@@ -484,18 +511,14 @@ impl Sculpt {
                 self.placements = if forward { after } else { before }.clone();
             }
             Command::Procedures { before, after, .. } => {
-                self.procedures = if forward {
-                    after.clone()
-                } else {
-                    before.clone()
-                };
-                self.update_procedures();
+                self.set_procedures(if forward { after } else { before }.clone());
             }
         }
     }
 
     /// The command that moves the landmarks to `landmarks` (model units) and
-    /// re-segments the regions from them (apply it through [`History::apply`]).
+    /// re-segments the regions from them (apply it through [`History::apply`], as the
+    /// editor's `MoveLandmark` does).
     pub fn move_landmarks(
         &self,
         name: &str,
@@ -511,7 +534,8 @@ impl Sculpt {
     }
 
     /// The command that places anthropometric landmark `id` on vertex `vertex` by hand
-    /// (apply it through [`History::apply`]); `None` when the face has no such vertex.
+    /// (apply it through [`History::apply`], as the editor's `PlaceAnthro` does); `None`
+    /// when the face has no such vertex.
     pub fn place_landmark(&self, id: LandmarkId, vertex: usize) -> Option<Command> {
         let mut after = self.placements.clone();
         after

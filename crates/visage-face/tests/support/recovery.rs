@@ -82,8 +82,7 @@ pub fn second_scan(face: &Scan, noise_mm: f32) -> (Mesh, Truth) {
     );
     let mut chin = Procedure::new(ProcedureKind::Chin);
     chin.set("projection", 4.0).expect("in range");
-    sculpt.procedures = vec![chin];
-    sculpt.update_procedures();
+    sculpt.set_procedures(vec![chin]);
     let m = measure(&sculpt);
     let scan_from_reference = Mat4::from_translation(Vec3::new(12.0, -10.0, 12.5))
         * Mat4::from_axis_angle(Vec3::new(0.3, 1.0, 0.2).normalize(), 15f32.to_radians());
