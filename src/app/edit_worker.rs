@@ -7,16 +7,17 @@
 use std::collections::VecDeque;
 
 use eframe::egui;
+use visage_face::editor::Editor;
 use visage_face::sculpt::ProcedureKind;
 use visage_render::Scene;
 
-use super::document::{Document, Edit, Editable, Edited};
+use super::document::{Document, Edit, Edited};
 use super::worker::{Answer, Job, JobToken, Stopped, Worker};
 
 /// A batch of edits for the worker.
 struct Batch {
     seq: u64,
-    state: Editable,
+    state: Editor,
     edits: Vec<Edit>,
     /// The scene as shown, for the edit snapshot's camera.
     scene: Scene,
@@ -177,10 +178,15 @@ impl Job for Batch {
         } = self;
         let notes = edits
             .iter()
-            .map(|e| state.apply(e).map_err(|err| format!("{err:#}")))
+            .map(|e| {
+                // The error with its causes, as the error line shows them.
+                state
+                    .apply(e)
+                    .map_err(|err| format!("{:#}", anyhow::Error::new(err)))
+            })
             .collect();
         Done::Applied {
-            edited: Box::new(state.finish(&scene)),
+            edited: Box::new(Edited::of(state, &scene)),
             notes,
         }
     }
