@@ -279,7 +279,13 @@ pub fn measure(
             continue;
         };
         if let (Some((dir, _)), Some(img)) = (heatmaps, &compared.errors.heatmap) {
-            let path = dir.join(format!("{}.png", label.replace([' ', '='], "-")));
+            // MODE.png; a swept datapath's rows by their variant.
+            let stem = if sweep && mode == ShadingMode::Datapath {
+                label.replace([' ', '='], "-")
+            } else {
+                mode.to_string()
+            };
+            let path = dir.join(format!("{stem}.png"));
             img.save_with_format(&path, image::ImageFormat::Png)
                 .with_context(|| format!("cannot write {}", path.display()))?;
         }
