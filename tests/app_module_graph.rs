@@ -143,11 +143,6 @@ fn the_viewport_and_what_it_draws_with_use_each_other_in_one_direction() {
         assert!(graph.contains_key(module), "{module} is an app module");
     }
     for module in graph.keys() {
-        // Left as it is: the document reports its loading stages to loading's `Steps`,
-        // and loading opens the document.
-        if module == "document" || module == "loading" {
-            continue;
-        }
         if let Some(cycle) = cycle_through(&graph, module) {
             panic!("a cycle: {}\n\n{}", cycle.join(" → "), listed(&graph));
         }

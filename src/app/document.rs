@@ -18,7 +18,7 @@ use visage_mesh::default_face::default_face;
 use visage_render::Scene;
 use visage_render::shading::ShadingParams;
 
-use super::loading::Steps;
+use super::worker::Steps;
 
 /// A face being viewed and edited.
 pub struct Document {

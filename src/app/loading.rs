@@ -6,31 +6,10 @@ use eframe::egui;
 use visage_render::shading::ShadingParams;
 
 use super::document::Document;
-use super::worker::{Job, JobToken, Stopped, Worker};
+use super::worker::{Job, JobToken, Steps, Stopped, Worker};
 
 /// What a finished load gives: the document and, for a session, its shading.
 pub type Loaded = anyhow::Result<(Document, Option<ShadingParams>)>;
-
-/// Reports progress to a load and tells it whether it was cancelled.
-#[derive(Clone)]
-pub struct Steps(JobToken);
-
-impl Steps {
-    /// Steps nobody watches (loading on the calling thread).
-    pub fn unobserved() -> Steps {
-        Steps(JobToken::default())
-    }
-
-    /// Starts the stage `what`, `fraction` (0–1) of the way through; fails when the
-    /// user has cancelled.
-    pub fn stage(&self, fraction: f32, what: &str) -> anyhow::Result<()> {
-        if self.0.is_cancelled() {
-            anyhow::bail!("cancelled");
-        }
-        self.0.report(fraction, what);
-        Ok(())
-    }
-}
 
 /// Opening one file, for the worker.
 struct Load {
@@ -45,7 +24,7 @@ impl Job for Load {
     fn tag(&self) {}
 
     fn run(self, token: &JobToken) -> Loaded {
-        Document::open(&self.path, &Steps(token.clone()))
+        Document::open(&self.path, &Steps::of(token))
     }
 }
 

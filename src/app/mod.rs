@@ -29,12 +29,13 @@ use visage_render::ShadingMode;
 
 pub use document::{Document, Edit, Edited};
 pub use gpu_view::wgpu_setup;
-pub use loading::{Loading, Steps};
+pub use loading::Loading;
 pub use settings::{Compare, LandmarkSet, RendererChoice, Settings, ToolKind};
 pub use tools::AnthroDot;
 use tools::ToolState;
 pub use view::{Metrics, ViewKind};
 use viewport::Viewport;
+pub use worker::Steps;
 
 /// The app's state.
 pub struct VisageApp {
@@ -236,7 +237,7 @@ impl VisageApp {
     /// Restores the offered recovery file as an unsaved face.
     pub fn recover(&mut self) {
         if let Some(path) = self.recovery_offer.take() {
-            match Document::open_session(&path, &loading::Steps::unobserved()) {
+            match Document::open_session(&path, &Steps::unobserved()) {
                 Ok((mut doc, shading)) => {
                     // Recovered work is not saved anywhere yet.
                     doc.session_path = None;

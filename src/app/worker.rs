@@ -230,6 +230,33 @@ fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
         .unwrap_or_else(|| "unknown panic".into())
 }
 
+/// A long job's stages: reports progress by stage to whoever watches its token and
+/// tells the job whether it was cancelled (the document's loading reports through it).
+#[derive(Clone)]
+pub struct Steps(JobToken);
+
+impl Steps {
+    /// The stages of the job that holds `token`.
+    pub fn of(token: &JobToken) -> Steps {
+        Steps(token.clone())
+    }
+
+    /// Steps nobody watches (loading on the calling thread).
+    pub fn unobserved() -> Steps {
+        Steps(JobToken::default())
+    }
+
+    /// Starts the stage `what`, `fraction` (0–1) of the way through; fails when the
+    /// user has cancelled.
+    pub fn stage(&self, fraction: f32, what: &str) -> anyhow::Result<()> {
+        if self.0.is_cancelled() {
+            anyhow::bail!("cancelled");
+        }
+        self.0.report(fraction, what);
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
