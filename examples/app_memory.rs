@@ -10,6 +10,7 @@ use eframe::egui;
 use egui_kittest::Harness;
 use glam::Vec3;
 use visage::app::{Edit, Settings, VisageApp};
+use visage_face::regions::Landmark;
 use visage_face::sculpt::{Brush, FacePoint, ProcedureKind, Tool};
 
 fn settle(h: &mut Harness<'_, VisageApp>) {
@@ -64,7 +65,7 @@ fn main() -> anyhow::Result<()> {
         .doc
         .sculpt()
         .landmarks()
-        .get("left_eye")
+        .get(Landmark::LeftEye)
         .context("eye")?
         * unit;
     let corner = h
@@ -72,7 +73,7 @@ fn main() -> anyhow::Result<()> {
         .doc
         .sculpt()
         .landmarks()
-        .get("left_mouth_corner")
+        .get(Landmark::LeftMouthCorner)
         .context("corner")?
         * unit;
     let brush = Brush {
@@ -103,7 +104,7 @@ fn main() -> anyhow::Result<()> {
             _ => {
                 let to = surface_near(app, corner + Vec3::X * ((i % 3) as f32 + 1.0))?;
                 app.queue(Edit::MoveLandmark {
-                    name: "left_mouth_corner".into(),
+                    landmark: Landmark::LeftMouthCorner,
                     to,
                 });
             }

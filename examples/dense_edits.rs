@@ -9,6 +9,7 @@ use std::time::Instant;
 use anyhow::Context;
 use glam::Vec3;
 use visage::app::{Document, Edit, Edited, Steps};
+use visage_face::regions::Landmark;
 use visage_face::sculpt::{Brush, FacePoint, ProcedureKind, Tool};
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -66,7 +67,13 @@ fn main() -> anyhow::Result<()> {
     }
     report("slider step (chin.projection)", &slider);
     let unit = doc.sculpt().original().unit_mm;
-    let cheek = doc.sculpt().landmarks().get("left_eye").context("eye")? * unit - Vec3::Y * 25.0;
+    let cheek = doc
+        .sculpt()
+        .landmarks()
+        .get(Landmark::LeftEye)
+        .context("eye")?
+        * unit
+        - Vec3::Y * 25.0;
     let brush = Brush {
         radius_mm: 10.0,
         strength: 0.05,
@@ -93,7 +100,7 @@ fn main() -> anyhow::Result<()> {
     let corner = doc
         .sculpt()
         .landmarks()
-        .get("left_mouth_corner")
+        .get(Landmark::LeftMouthCorner)
         .context("corner")?
         * unit;
     let mut moves = Vec::new();
@@ -101,7 +108,7 @@ fn main() -> anyhow::Result<()> {
         let near = corner + Vec3::X * 2.0 * i as f32;
         let v = doc.sculpt().vertex_index().nearest(near).map_or(0, |n| n.0);
         let edit = Edit::MoveLandmark {
-            name: "left_mouth_corner".into(),
+            landmark: Landmark::LeftMouthCorner,
             to: FacePoint::at_vertex(doc.sculpt(), v).context("a vertex")?,
         };
         moves.push(timed(&mut doc, &edit)?);

@@ -4,6 +4,7 @@ use eframe::egui;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use visage::app::{Settings, VisageApp};
+use visage_face::regions::Landmark;
 use visage_face::sculpt::ProcedureKind;
 use visage_render::ShadingMode;
 
@@ -341,14 +342,14 @@ fn dragging_a_mouth_corner_outward_widens_the_lips_and_undoes() {
     assert!(dots.len() >= 7, "{dots:?}");
     let (_, left) = dots
         .iter()
-        .find(|(n, _)| n == "left_mouth_corner")
-        .expect("a left mouth corner")
-        .clone();
+        .find(|(n, _)| *n == Landmark::LeftMouthCorner)
+        .copied()
+        .expect("a left mouth corner");
     let (_, right) = dots
         .iter()
-        .find(|(n, _)| n == "right_mouth_corner")
-        .expect("a right mouth corner")
-        .clone();
+        .find(|(n, _)| *n == Landmark::RightMouthCorner)
+        .copied()
+        .expect("a right mouth corner");
     let lips = Region::Lips.id() as usize;
     let before = h.state().doc.sculpt().labels().counts()[lips];
     // Outward: away from the other corner, by a quarter of the mouth's width.
@@ -858,13 +859,13 @@ fn measurements_compare_the_edited_face_with_the_original() {
     settle(&mut h);
     // Nose tip and chin: found on screen from the landmarks.
     let dots = h.state().landmarks_on_screen();
-    let at = |name: &str| {
+    let at = |landmark: Landmark| {
         dots.iter()
-            .find(|(n, _)| n == name)
+            .find(|(n, _)| *n == landmark)
             .map(|(_, p)| *p)
             .expect("landmark on screen")
     };
-    let (tip, chin) = (at("nose_tip"), at("chin"));
+    let (tip, chin) = (at(Landmark::NoseTip), at(Landmark::Chin));
     click(&mut h, tip);
     // The chin landmark is on the lower contour: a little above it is surely face.
     click(&mut h, chin + egui::vec2(0.0, -8.0));
@@ -968,14 +969,14 @@ fn edits_of_a_dense_face_run_off_the_ui_thread_in_order_and_equal_the_synchronou
     let (mut h, path) = dense_harness(&dir);
     let (mut reference, _) = Document::open(&path, &Steps::unobserved()).expect("opens");
     let before = h.state().doc.sculpt().current_mm().to_vec();
-    let landmark = |doc: &Document, name: &str| {
-        let p =
-            doc.sculpt().landmarks().get(name).expect("landmark") * doc.sculpt().original().unit_mm;
+    let landmark = |doc: &Document, landmark: Landmark| {
+        let p = doc.sculpt().landmarks().get(landmark).expect("landmark")
+            * doc.sculpt().original().unit_mm;
         let (v, _) = doc.sculpt().vertex_index().nearest(p).expect("a vertex");
         v
     };
-    let tip = landmark(&reference, "nose_tip");
-    let corner = landmark(&reference, "left_mouth_corner");
+    let tip = landmark(&reference, Landmark::NoseTip);
+    let corner = landmark(&reference, Landmark::LeftMouthCorner);
     let dab = Edit::Dab {
         brush: Brush::new(Tool::Inflate),
         at: FacePoint::at_vertex(reference.sculpt(), tip).expect("a point"),
@@ -995,14 +996,14 @@ fn edits_of_a_dense_face_run_off_the_ui_thread_in_order_and_equal_the_synchronou
         },
         // A landmark that is not on the face: refused, and the edits after it still run.
         Edit::MoveLandmark {
-            name: "chin".into(),
+            landmark: Landmark::Chin,
             to: FacePoint {
                 triangle: u32::MAX,
                 weights: glam::Vec3::splat(1.0 / 3.0),
             },
         },
         Edit::MoveLandmark {
-            name: "left_mouth_corner".into(),
+            landmark: Landmark::LeftMouthCorner,
             to: FacePoint::at_vertex(reference.sculpt(), beside).expect("a point"),
         },
         Edit::Procedure {

@@ -394,8 +394,8 @@ impl VisageApp {
             .unwrap_or_else(|| self.doc.procedure_value(kind, key))
     }
 
-    /// Every landmark's name and where it shows on screen (the landmark tool's dots).
-    pub fn landmarks_on_screen(&self) -> Vec<(String, egui::Pos2)> {
+    /// Every landmark and where it shows on screen (the landmark tool's dots).
+    pub fn landmarks_on_screen(&self) -> Vec<(visage_face::regions::Landmark, egui::Pos2)> {
         self.viewport.landmarks_on_screen(&self.doc)
     }
 

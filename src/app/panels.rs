@@ -136,10 +136,7 @@ fn tool_settings_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
             match settings.landmark_set {
                 LandmarkSet::Regions => {
                     ui.weak("drag a dot onto the face: the regions are segmented again from the moved landmarks (one undo step)");
-                    ui.label(format!(
-                        "{} landmarks",
-                        app.doc.sculpt().landmarks().0.len()
-                    ));
+                    ui.label(format!("{} landmarks", app.doc.sculpt().landmarks().len()));
                 }
                 LandmarkSet::Farkas => {
                     ui.weak("drag a Farkas landmark onto the face: it is placed there by hand (one undo step); the measurements follow (N)");

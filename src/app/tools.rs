@@ -5,6 +5,7 @@
 use eframe::egui;
 use glam::Vec3;
 use visage_face::anthropometry::{AnthroLandmarks, LandmarkId, Status};
+use visage_face::regions::Landmark;
 use visage_face::sculpt::{FacePoint, Tool};
 use visage_render::Scene;
 
@@ -18,8 +19,10 @@ use super::{Document, Edit, Settings, ToolKind};
 pub struct ToolState {
     /// Where the stroke being drawn had its last dab (screen).
     stroke: Option<egui::Pos2>,
-    /// The landmark being dragged.
+    /// The anthropometric landmark being dragged (its label).
     dragging: Option<String>,
+    /// The segmentation landmark being dragged.
+    dragging_landmark: Option<Landmark>,
     /// The vertex the paint drag in progress painted last.
     painted: Option<usize>,
     /// The edits asked for this frame, for the app to queue in order.
@@ -134,17 +137,16 @@ impl ViewGeometry<'_> {
             .collect()
     }
 
-    /// Every landmark's name and where it shows on screen (landmarks are kept on the
-    /// original face, in model units).
-    pub fn landmark_dots(&self, doc: &Document) -> Vec<(String, egui::Pos2)> {
+    /// Every landmark and where it shows on screen (landmarks are kept on the original
+    /// face, in model units).
+    pub fn landmark_dots(&self, doc: &Document) -> Vec<(Landmark, egui::Pos2)> {
         let [w, h] = self.size();
         doc.sculpt()
             .landmarks()
-            .0
             .iter()
-            .filter_map(|(name, p)| {
-                let q = doc.scene.pixel_of(Vec3::from_array(*p), w, h)?;
-                Some((name.clone(), self.screen(q)))
+            .filter_map(|(landmark, p)| {
+                let q = doc.scene.pixel_of(p, w, h)?;
+                Some((landmark, self.screen(q)))
             })
             .collect()
     }
@@ -270,19 +272,21 @@ fn landmarks_input(
     if response.drag_started_by(egui::PointerButton::Primary)
         && let Some(p) = response.interact_pointer_pos()
     {
-        tools.dragging = view
+        tools.dragging_landmark = view
             .landmark_dots(doc)
             .into_iter()
             .filter(|(_, q)| q.distance(p) < 12.0)
             .min_by(|a, b| a.1.distance(p).total_cmp(&b.1.distance(p)))
-            .map(|(name, _)| name);
+            .map(|(landmark, _)| landmark);
     }
     if response.drag_stopped()
-        && let Some(name) = tools.dragging.take()
+        && let Some(landmark) = tools.dragging_landmark.take()
     {
         match response.interact_pointer_pos().and_then(|p| view.pick(p)) {
-            Some(to) => tools.edits.push(Edit::MoveLandmark { name, to }),
-            None => tools.status = Some(format!("{name} not moved: release it over the face")),
+            Some(to) => tools.edits.push(Edit::MoveLandmark { landmark, to }),
+            None => {
+                tools.status = Some(format!("{landmark} not moved: release it over the face"));
+            }
         }
     }
 }
@@ -461,8 +465,8 @@ pub fn tool_overlay_ui(
             }
         }
         ToolKind::Landmarks if !farkas_tool => {
-            for (name, p) in view.landmark_dots(doc) {
-                let dragged = tools.dragging.as_deref() == Some(name.as_str());
+            for (landmark, p) in view.landmark_dots(doc) {
+                let dragged = tools.dragging_landmark == Some(landmark);
                 let at = match (dragged, response.interact_pointer_pos()) {
                     (true, Some(q)) => q,
                     _ => p,
@@ -477,7 +481,7 @@ pub fn tool_overlay_ui(
                     painter,
                     at + egui::vec2(8.0, 0.0),
                     egui::Align2::LEFT_CENTER,
-                    name.replace('_', " "),
+                    landmark.name().replace('_', " "),
                     egui::FontId::proportional(12.0),
                     ink,
                 );

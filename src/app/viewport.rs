@@ -7,6 +7,7 @@ use std::sync::Arc;
 use eframe::egui;
 use image::RgbImage;
 use visage_face::anthropometry::{AnthroLandmarks, Asymmetry};
+use visage_face::regions::Landmark;
 use visage_face::sculpt::EditSnapshot;
 use visage_render::Renderer;
 
@@ -577,8 +578,8 @@ impl Viewport {
             .unwrap_or_default()
     }
 
-    /// Every landmark's name and where it shows on screen.
-    pub fn landmarks_on_screen(&self, doc: &Document) -> Vec<(String, egui::Pos2)> {
+    /// Every landmark and where it shows on screen.
+    pub fn landmarks_on_screen(&self, doc: &Document) -> Vec<(Landmark, egui::Pos2)> {
         self.rect
             .and_then(|rect| self.geometry(rect))
             .map(|view| view.landmark_dots(doc))

@@ -10,7 +10,7 @@ use anyhow::Context;
 use clap::Args;
 use serde::Serialize;
 use visage_face::editor::Editor;
-use visage_face::regions::{LabelFile, Labels, Landmarks, regions_of, symmetry_plane};
+use visage_face::regions::{LabelFile, Labels, Landmark, Landmarks, regions_of, symmetry_plane};
 use visage_face::sculpt::{
     EditSnapshot, Measurements, Procedure, ProcedureKind, Sculpt, angle_deg, before_after,
     distance_mm, measure, measurements_csv,
@@ -116,8 +116,8 @@ pub fn run(args: &SculptArgs) -> anyhow::Result<()> {
     visage_mesh::export::save(&sculpt.edited_mesh(), out)
         .with_context(|| format!("cannot write {}", out.display()))?;
     // Landmark-based measures, before and after.
-    let at = |name: &str, edited: bool| {
-        let p = landmarks.get(name).unwrap_or_default() * mesh.unit_mm;
+    let at = |landmark, edited: bool| {
+        let p = landmarks.get(landmark).unwrap_or_default() * mesh.unit_mm;
         let v = sculpt.vertex_index().nearest(p).map_or(0, |(v, _)| v);
         if edited {
             sculpt.current_mm()[v]
@@ -125,9 +125,15 @@ pub fn run(args: &SculptArgs) -> anyhow::Result<()> {
             sculpt.original_mm()[v]
         }
     };
-    let nasolabial =
-        [false, true].map(|e| angle_deg(at("nose_tip", e), at("subnasale", e), at("stomion", e)));
-    let tip_chin = [false, true].map(|e| distance_mm(at("nose_tip", e), at("chin", e)));
+    let nasolabial = [false, true].map(|e| {
+        angle_deg(
+            at(Landmark::NoseTip, e),
+            at(Landmark::Subnasale, e),
+            at(Landmark::Stomion, e),
+        )
+    });
+    let tip_chin =
+        [false, true].map(|e| distance_mm(at(Landmark::NoseTip, e), at(Landmark::Chin, e)));
     print!("{}", table(&mesh.source, sculpt, &m, nasolabial, tip_chin));
     if let Some(path) = &args.json {
         let report = Report {

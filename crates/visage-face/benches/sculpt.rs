@@ -11,7 +11,7 @@ use std::time::Duration;
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::Vec3;
 use visage_face::regions::{
-    Labels, Landmarks, MeshContext, Region, SymmetryPlane, segment, symmetry_plane,
+    Labels, Landmark, Landmarks, MeshContext, Region, SymmetryPlane, segment, symmetry_plane,
 };
 use visage_face::sculpt::{Brush, History, Procedure, ProcedureKind, RegionMask, Sculpt, Tool};
 use visage_mesh::Mesh;
@@ -143,7 +143,7 @@ fn dense_edits(c: &mut Criterion) {
             })
         });
         let unit = mesh.unit_mm;
-        let cheek = seg.landmarks.get("left_eye").expect("eye") * unit - Vec3::Y * 25.0;
+        let cheek = seg.landmarks.get(Landmark::LeftEye).expect("eye") * unit - Vec3::Y * 25.0;
         let (v, _) = sculpt.vertex_index().nearest(cheek).expect("a vertex");
         let brush = Brush {
             radius_mm: 10.0,
@@ -161,16 +161,17 @@ fn dense_edits(c: &mut Criterion) {
         group.bench_function("dab (inflate, mirrored, masked)", |b| {
             b.iter(|| sculpt.dab(&masked, sculpt.current_mm()[v], Vec3::ZERO))
         });
-        let corner = seg.landmarks.get("left_mouth_corner").expect("corner");
+        let corner = seg
+            .landmarks
+            .get(Landmark::LeftMouthCorner)
+            .expect("corner");
         let mut moved = 0;
         group.bench_function("landmark move + re-segmentation", |b| {
             b.iter(|| {
                 moved += 1;
                 let mut landmarks = sculpt.landmarks().clone();
                 let to = corner + Vec3::X * (1.0 + (moved % 2) as f32) / unit;
-                landmarks
-                    .0
-                    .insert("left_mouth_corner".into(), to.to_array());
+                landmarks.insert(Landmark::LeftMouthCorner, to);
                 let command = sculpt
                     .move_landmarks("move left_mouth_corner", &landmarks)
                     .expect("segments");

@@ -6,7 +6,7 @@
 use glam::Vec3;
 
 use crate::anthropometry::LandmarkId;
-use crate::regions::{LabelEdit, PaintDistance, Region, SegmentError};
+use crate::regions::{LabelEdit, Landmark, PaintDistance, Region, SegmentError};
 use crate::sculpt::{
     Brush, Command, FacePoint, History, Procedure, ProcedureError, ProcedureKind, Sculpt,
 };
@@ -71,10 +71,10 @@ pub enum Edit {
         /// Where it goes.
         to: FacePoint,
     },
-    /// Moves landmark `name` to a point of the face and re-segments the regions.
+    /// Moves `landmark` to a point of the face and re-segments the regions.
     MoveLandmark {
         /// The landmark.
-        name: String,
+        landmark: Landmark,
         /// Where it goes.
         to: FacePoint,
     },
@@ -93,7 +93,7 @@ impl Edit {
             Edit::EndStroke { name } | Edit::EndPaint { name } => name.clone(),
             Edit::Paint { region, .. } => format!("paint {}", region.name()),
             Edit::Fill { region, .. } => format!("fill {}", region.name()),
-            Edit::MoveLandmark { name, .. } => format!("move {name} and re-segment"),
+            Edit::MoveLandmark { landmark, .. } => format!("move {landmark} and re-segment"),
             Edit::PlaceAnthro { id, .. } => format!("place {}", id.label()),
             Edit::Undo => "undo".into(),
             Edit::Redo => "redo".into(),
@@ -108,16 +108,16 @@ pub enum EditError {
     #[error(transparent)]
     Procedure(#[from] ProcedureError),
     /// A landmark moved to a point that is not on this face.
-    #[error("cannot move {name}: the point is not on this face")]
+    #[error("cannot move {landmark}: the point is not on this face")]
     LandmarkOffFace {
         /// The landmark.
-        name: String,
+        landmark: Landmark,
     },
     /// The regions cannot be re-segmented from the moved landmarks.
-    #[error("cannot move {name}")]
+    #[error("cannot move {landmark}")]
     Segment {
         /// The landmark.
-        name: String,
+        landmark: Landmark,
         /// Why.
         #[source]
         source: SegmentError,
@@ -266,21 +266,19 @@ impl Editor {
                 apply_labels(history, sculpt, label_edit);
                 Ok(None)
             }
-            Edit::MoveLandmark { name, to } => {
+            Edit::MoveLandmark { landmark, to } => {
+                let landmark = *landmark;
                 let mm = to
                     .position_mm(sculpt)
-                    .ok_or_else(|| EditError::LandmarkOffFace { name: name.clone() })?;
+                    .ok_or(EditError::LandmarkOffFace { landmark })?;
                 let model = mm / sculpt.original().unit_mm.max(f32::MIN_POSITIVE);
                 let mut landmarks = sculpt.landmarks().clone();
-                landmarks.0.insert(name.clone(), model.to_array());
+                landmarks.insert(landmark, model);
                 let command = sculpt
-                    .move_landmarks(&format!("move {name}"), &landmarks)
-                    .map_err(|source| EditError::Segment {
-                        name: name.clone(),
-                        source,
-                    })?;
+                    .move_landmarks(&format!("move {landmark}"), &landmarks)
+                    .map_err(|source| EditError::Segment { landmark, source })?;
                 history.apply(sculpt, command);
-                Ok(Some(format!("moved {name}; regions re-segmented")))
+                Ok(Some(format!("moved {landmark}; regions re-segmented")))
             }
             Edit::PlaceAnthro { id, to } => {
                 let label = id.label();
@@ -317,7 +315,7 @@ mod tests {
 
     use super::{Edit, EditError, Editor};
     use crate::anthropometry::{LandmarkId, Placements};
-    use crate::regions::{MeshContext, Region, default_face_regions, symmetry_plane};
+    use crate::regions::{Landmark, MeshContext, Region, default_face_regions, symmetry_plane};
     use crate::sculpt::{Brush, FacePoint, Procedure, ProcedureKind, Sculpt, Tool};
     use visage_mesh::default_face::default_face;
 
@@ -328,10 +326,10 @@ mod tests {
         Editor::new(Sculpt::new(context, labels, landmarks, plane))
     }
 
-    /// The vertex nearest landmark `name`.
-    fn vertex(e: &Editor, name: &str) -> usize {
+    /// The vertex nearest `landmark`.
+    fn vertex(e: &Editor, landmark: Landmark) -> usize {
         let s = e.sculpt();
-        let p = s.landmarks().get(name).expect("landmark") * s.original().unit_mm;
+        let p = s.landmarks().get(landmark).expect("landmark") * s.original().unit_mm;
         s.vertex_index().nearest(p).expect("a vertex").0
     }
 
@@ -417,7 +415,7 @@ mod tests {
     fn the_dabs_of_a_stroke_are_one_undo_step_once_it_ends() {
         let mut e = editor();
         let original = surface(&e);
-        let tip = vertex(&e, "nose_tip");
+        let tip = vertex(&e, Landmark::NoseTip);
         let brush = Brush {
             radius_mm: 10.0,
             mirror: true,
@@ -456,9 +454,9 @@ mod tests {
     fn a_paint_drag_is_one_undo_step_and_a_fill_another() {
         let mut e = editor();
         let labels = e.sculpt().labels().clone();
-        for name in ["nose_tip", "chin"] {
+        for landmark in [Landmark::NoseTip, Landmark::Chin] {
             let paint = Edit::Paint {
-                vertex: vertex(&e, name),
+                vertex: vertex(&e, landmark),
                 region: Region::Cheeks,
                 radius_mm: 6.0,
                 mirror: true,
@@ -475,7 +473,7 @@ mod tests {
         assert_ne!(painted, labels);
         assert_eq!(e.history().undo_len(), 1);
         let fill = Edit::Fill {
-            vertex: vertex(&e, "nose_tip"),
+            vertex: vertex(&e, Landmark::NoseTip),
             region: Region::Lips,
         };
         note(&mut e, &fill);
@@ -498,11 +496,11 @@ mod tests {
             e.sculpt().labels().clone(),
             surface(&e),
         );
-        let corner = vertex(&e, "left_mouth_corner");
+        let corner = vertex(&e, Landmark::LeftMouthCorner);
         let beside = e.sculpt().topology().neighbours(corner)[0] as usize;
         let to = point(&e, beside);
         let moved = Edit::MoveLandmark {
-            name: "left_mouth_corner".into(),
+            landmark: Landmark::LeftMouthCorner,
             to,
         };
         assert_eq!(
@@ -535,7 +533,7 @@ mod tests {
             weights: Vec3::splat(1.0 / 3.0),
         };
         let moved = e.apply(&Edit::MoveLandmark {
-            name: "chin".into(),
+            landmark: Landmark::Chin,
             to: nowhere,
         });
         let Err(err) = moved else {
@@ -556,7 +554,7 @@ mod tests {
     fn a_placement_is_one_undo_step() {
         let mut e = editor();
         let id = LandmarkId::from_label("prn").expect("a Farkas label");
-        let to = point(&e, vertex(&e, "nose_tip"));
+        let to = point(&e, vertex(&e, Landmark::NoseTip));
         assert_eq!(
             note(&mut e, &Edit::PlaceAnthro { id, to }).as_deref(),
             Some("placed prn by hand")

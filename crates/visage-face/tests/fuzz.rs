@@ -17,7 +17,7 @@ use peakmem_alloc::{INSTRUMENTED_SYSTEM, PeakMemAlloc, PeakMemAllocTrait};
 
 use glam::Vec2;
 use visage_face::regions::{
-    LabelFile, Landmarks, MeshContext, default_face_regions, segment, symmetry_plane,
+    LabelFile, Landmark, Landmarks, MeshContext, default_face_regions, segment, symmetry_plane,
 };
 use visage_face::sculpt::Sculpt;
 use visage_face::session::Session;
@@ -347,8 +347,9 @@ fn fuzz_landmark_files() {
     let (_, mut landmarks) = default_face_regions(&mesh).expect("committed labels");
     // The nose tip moved 2 mm forward: the seed re-fits the template through it, as
     // most mutations do, so its memory is what theirs is measured against.
-    if let Some(tip) = landmarks.0.get_mut("nose_tip") {
-        tip[2] += 2.0 / mesh.unit_mm;
+    if let Some(mut tip) = landmarks.get(Landmark::NoseTip) {
+        tip.z += 2.0 / mesh.unit_mm;
+        landmarks.insert(Landmark::NoseTip, tip);
     }
     let text = serde_json::to_string_pretty(&landmarks).expect("json");
     fuzz(

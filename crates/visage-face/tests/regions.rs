@@ -5,7 +5,8 @@ use std::sync::Arc;
 
 use glam::Vec3;
 use visage_face::regions::{
-    LabelEdit, LabelFile, LabelHistory, MeshContext, PaintDistance, Region, Segmentation, segment,
+    LabelEdit, LabelFile, LabelHistory, Landmark, MeshContext, PaintDistance, Region, Segmentation,
+    segment,
 };
 use visage_mesh::Mesh;
 use visage_mesh::default_face::default_face;
@@ -76,11 +77,11 @@ impl Checked {
             .map_or(Region::Outside, |(_, r)| r)
     }
 
-    fn landmark_mm(&self, name: &str) -> Vec3 {
+    fn landmark_mm(&self, landmark: Landmark) -> Vec3 {
         self.seg
             .landmarks
-            .get(name)
-            .unwrap_or_else(|| panic!("{name}"))
+            .get(landmark)
+            .unwrap_or_else(|| panic!("{landmark}"))
             * self.mesh().unit_mm
     }
 }
@@ -91,11 +92,11 @@ fn landmarks_fall_in_their_regions_on_every_face() {
         let c = Checked::new(mesh);
         let name = c.mesh().source.clone();
         assert_eq!(
-            c.region_at_mm(c.landmark_mm("nose_tip")),
+            c.region_at_mm(c.landmark_mm(Landmark::NoseTip)),
             Region::Nose,
             "{name}: nose tip"
         );
-        for corner in ["left_mouth_corner", "right_mouth_corner"] {
+        for corner in [Landmark::LeftMouthCorner, Landmark::RightMouthCorner] {
             assert_eq!(
                 c.face_region_around_mm(c.landmark_mm(corner), 3.0),
                 Region::Lips,
@@ -103,13 +104,13 @@ fn landmarks_fall_in_their_regions_on_every_face() {
             );
         }
         assert_eq!(
-            c.region_at_mm(c.landmark_mm("chin")),
+            c.region_at_mm(c.landmark_mm(Landmark::Chin)),
             Region::Chin,
             "{name}: lowest midline point"
         );
         // 2 cm above the brow line, on the surface.
         let up = (Vec3::Y - c.seg.plane.normal * c.seg.plane.normal.dot(Vec3::Y)).normalize();
-        let above = c.landmark_mm("brow") + up * 20.0;
+        let above = c.landmark_mm(Landmark::Brow) + up * 20.0;
         assert_eq!(
             c.region_at_mm(above),
             Region::Forehead,
@@ -123,7 +124,8 @@ fn ears_and_scalp_are_outside() {
     for mesh in meshes() {
         let c = Checked::new(mesh);
         let name = c.mesh().source.clone();
-        let eye_y = 0.5 * (c.landmark_mm("left_eye").y + c.landmark_mm("right_eye").y);
+        let eye_y =
+            0.5 * (c.landmark_mm(Landmark::LeftEye).y + c.landmark_mm(Landmark::RightEye).y);
         let top = c
             .positions_mm()
             .iter()
@@ -210,9 +212,13 @@ fn adjusted_landmarks_resegment_and_bad_ones_are_refused() {
     assert_eq!(again.labels, first.labels);
     // Moving the mouth corners outward 8 mm widens the lips.
     let mut moved = first.landmarks.clone();
-    for (name, dx) in [("left_mouth_corner", 8.0), ("right_mouth_corner", -8.0)] {
-        let p = moved.0.get_mut(name).expect("corner");
-        p[0] += dx / mesh.unit_mm;
+    for (landmark, dx) in [
+        (Landmark::LeftMouthCorner, 8.0),
+        (Landmark::RightMouthCorner, -8.0),
+    ] {
+        let mut p = moved.get(landmark).expect("corner");
+        p.x += dx / mesh.unit_mm;
+        moved.insert(landmark, p);
     }
     let wider = segment(&context, Some(&moved)).expect("segments");
     assert!(
@@ -221,14 +227,14 @@ fn adjusted_landmarks_resegment_and_bad_ones_are_refused() {
     );
     // A landmark far off the surface.
     let mut off = first.landmarks.clone();
-    off.0.insert("nose_tip".into(), [0.0, 0.0, 10.0]);
+    off.insert(Landmark::NoseTip, Vec3::new(0.0, 0.0, 10.0));
     let e = segment(&context, Some(&off)).expect_err("off the surface");
     assert!(
         e.to_string().contains("nose_tip") && e.to_string().contains("off the surface"),
         "{e}"
     );
     let mut missing = first.landmarks.clone();
-    missing.0.remove("chin");
+    missing.remove(Landmark::Chin);
     assert!(
         segment(&context, Some(&missing))
             .expect_err("missing")
@@ -276,7 +282,7 @@ fn label_files_round_trip_and_bad_ones_give_clear_errors() {
     unknown.labels_rle[0][0] = 9;
     assert!(bad("unknown.json", unknown.to_json()).contains("unknown region id 9"));
     let mut no_chin = file.clone();
-    no_chin.landmarks.0.remove("chin");
+    no_chin.landmarks.remove(Landmark::Chin);
     assert!(bad("nochin.json", no_chin.to_json()).contains("chin"));
     let e = LabelFile::load(&dir.path().join("absent.json"), mesh).expect_err("absent");
     assert!(e.to_string().contains("absent.json"));
@@ -304,7 +310,7 @@ fn painting_filling_mirroring_growing_and_shrinking_are_undoable() {
     let mut labels = seg.labels.clone();
     let mut history = LabelHistory::default();
     let tip = index
-        .nearest(seg.landmarks.get("nose_tip").expect("tip") * mesh.unit_mm)
+        .nearest(seg.landmarks.get(Landmark::NoseTip).expect("tip") * mesh.unit_mm)
         .expect("vertex")
         .0;
     // Geodesic and Euclidean paint: every painted vertex within the radius.
@@ -337,7 +343,8 @@ fn painting_filling_mirroring_growing_and_shrinking_are_undoable() {
     // Mirror a one-sided dab on the left cheek to the right.
     let cheek = index
         .nearest(
-            seg.landmarks.get("left_eye").expect("eye") * mesh.unit_mm - Vec3::new(0.0, 25.0, 0.0),
+            seg.landmarks.get(Landmark::LeftEye).expect("eye") * mesh.unit_mm
+                - Vec3::new(0.0, 25.0, 0.0),
         )
         .expect("vertex")
         .0;
@@ -388,10 +395,13 @@ fn painting_filling_mirroring_growing_and_shrinking_are_undoable() {
 fn landmark_files_read_as_a_map_or_from_a_label_file() {
     use visage_face::regions::{LandmarkFileError, Landmarks};
     let map = Landmarks::from_json(r#"{"nose_tip": [0, 1, 2]}"#).expect("a map");
-    assert_eq!(map.get("nose_tip"), Some(Vec3::new(0.0, 1.0, 2.0)));
+    assert_eq!(map.get(Landmark::NoseTip), Some(Vec3::new(0.0, 1.0, 2.0)));
     let label_file = Landmarks::from_json(r#"{"version": 1, "landmarks": {"chin": [3, 4, 5]}}"#)
         .expect("a label file's landmarks");
-    assert_eq!(label_file.get("chin"), Some(Vec3::new(3.0, 4.0, 5.0)));
+    assert_eq!(
+        label_file.get(Landmark::Chin),
+        Some(Vec3::new(3.0, 4.0, 5.0))
+    );
     assert!(matches!(
         Landmarks::from_json("{"),
         Err(LandmarkFileError::NotJson(_))
@@ -400,4 +410,52 @@ fn landmark_files_read_as_a_map_or_from_a_label_file() {
         Landmarks::from_json(r#"{"chin": "here"}"#),
         Err(LandmarkFileError::Shape)
     );
+}
+
+#[test]
+fn a_landmark_file_with_every_name_round_trips_and_unknown_names_are_kept() {
+    use std::collections::BTreeMap;
+    use visage_face::regions::Landmarks;
+    // Every known name, and names no landmark has (a Farkas label among them): a file
+    // written as a map keyed by the names, as every earlier build wrote them.
+    let mut named: BTreeMap<String, [f32; 3]> = Landmark::ALL
+        .iter()
+        .enumerate()
+        .map(|(i, l)| (l.name().to_string(), [i as f32, 0.5, -1.25]))
+        .collect();
+    named.insert("prn".into(), [1.0, 2.0, 3.0]);
+    named.insert("aaa_first".into(), [-0.0, 1e-7, 7.0]);
+    let text = serde_json::to_string_pretty(&named).expect("json");
+    let landmarks = Landmarks::from_json(&text).expect("a landmark file");
+    for (i, l) in Landmark::ALL.iter().enumerate() {
+        assert_eq!(Landmark::from_name(l.name()), Some(*l));
+        assert_eq!(
+            landmarks.get(*l),
+            Some(Vec3::new(i as f32, 0.5, -1.25)),
+            "{l}"
+        );
+    }
+    assert_eq!(landmarks.len(), Landmark::ALL.len() + 2);
+    assert_eq!(landmarks.iter().count(), Landmark::ALL.len());
+    assert_eq!(landmarks.named()["prn"], Vec3::new(1.0, 2.0, 3.0));
+    // Written back byte for byte, in the names' order, the unknown names with the rest.
+    assert_eq!(
+        serde_json::to_string_pretty(&landmarks).expect("json"),
+        text
+    );
+    // An unknown name is checked against the surface as before, named in the error.
+    let context = MeshContext::new(Arc::new(default_face()));
+    let first = segment(&context, None).expect("segments");
+    let mut with_far = serde_json::to_value(&first.landmarks).expect("json");
+    with_far["prn"] = serde_json::json!([0.0, 0.0, 1000.0]);
+    let far = Landmarks::from_json(&with_far.to_string()).expect("a landmark file");
+    let e = segment(&context, Some(&far)).expect_err("off the surface");
+    assert!(e.to_string().contains("'prn'"), "{e}");
+    // Near the surface, it is kept through the segmentation.
+    let tip = first.landmarks.get(Landmark::NoseTip).expect("a nose tip");
+    with_far["prn"] = serde_json::json!(tip.to_array());
+    let near = Landmarks::from_json(&with_far.to_string()).expect("a landmark file");
+    let kept = segment(&context, Some(&near)).expect("segments");
+    assert_eq!(kept.landmarks.named().get("prn"), near.named().get("prn"));
+    assert_eq!(kept.labels, first.labels);
 }

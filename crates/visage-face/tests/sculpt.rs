@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 use glam::Vec3;
 use proptest::prelude::*;
 use visage_face::regions::{
-    LabelEdit, Labels, Landmarks, MeshContext, PaintDistance, Region, SymmetryPlane,
+    LabelEdit, Labels, Landmark, Landmarks, MeshContext, PaintDistance, Region, SymmetryPlane,
     default_face_regions, segment,
 };
 use visage_face::sculpt::{
@@ -25,8 +25,8 @@ fn face() -> Sculpt {
     Sculpt::new(context, labels, landmarks, plane)
 }
 
-fn landmark_vertex(s: &Sculpt, name: &str) -> usize {
-    let p = s.landmarks().get(name).expect("landmark") * s.original().unit_mm;
+fn landmark_vertex(s: &Sculpt, landmark: Landmark) -> usize {
+    let p = s.landmarks().get(landmark).expect("landmark") * s.original().unit_mm;
     (0..s.vertex_count())
         .min_by(|&a, &b| {
             s.original_mm()[a]
@@ -135,7 +135,7 @@ fn a_two_millimetre_hump_reduction_removes_two_millimetres_from_the_nose() {
         }
     }
     // The dorsum moved back, along −forward.
-    let tip = landmark_vertex(&s, "nasion");
+    let tip = landmark_vertex(&s, Landmark::Nasion);
     assert!(shift(&s, tip).length() < 2.0);
 }
 
@@ -197,7 +197,7 @@ fn the_volume_of_a_known_bump_on_a_sphere_matches_the_integral() {
 #[test]
 fn brushes_do_what_they_say() {
     let mut s = face();
-    let centre_v = landmark_vertex(&s, "left_eye");
+    let centre_v = landmark_vertex(&s, Landmark::LeftEye);
     let cheek = s.original_mm()[centre_v] - Vec3::new(0.0, 25.0, 0.0);
     let cv = (0..s.vertex_count())
         .min_by(|&a, &b| {
@@ -306,7 +306,7 @@ fn brushes_do_what_they_say() {
         mask: Some(RegionMask::only(&[Region::Nose], 3.0)),
         ..Brush::new(Tool::Inflate)
     };
-    let tip = landmark_vertex(&u, "nose_tip");
+    let tip = landmark_vertex(&u, Landmark::NoseTip);
     u.dab(&masked, u.current_mm()[tip], Vec3::ZERO);
     for v in 0..u.vertex_count() {
         if shift(&u, v).length() > 1e-6 && u.region(v) != Region::Nose {
@@ -402,7 +402,7 @@ fn history_memory_is_bounded() {
         radius_mm: 30.0,
         ..Brush::new(Tool::Inflate)
     };
-    let tip = landmark_vertex(&s, "nose_tip");
+    let tip = landmark_vertex(&s, Landmark::NoseTip);
     for _ in 0..50 {
         let c = s.dab(&brush, s.current_mm()[tip], Vec3::ZERO);
         history.record(c);
@@ -421,7 +421,7 @@ fn edited_session() -> (Sculpt, Session) {
     p.set("hump", 1.5).expect("in range");
     p.set("tip_rotation", 4.0).expect("in range");
     s.set_procedures(vec![p]);
-    let tip = landmark_vertex(&s, "chin");
+    let tip = landmark_vertex(&s, Landmark::Chin);
     s.dab(&Brush::new(Tool::Inflate), s.current_mm()[tip], Vec3::ZERO);
     let mut session = Session::capture(
         &s,
@@ -575,9 +575,13 @@ fn moving_landmarks_resegments_and_undoes_as_one_step() {
     let lips0 = s.labels().counts()[Region::Lips.id() as usize];
     // Widen the mouth: both corners 8 mm out (model units = mm / unit).
     let mut moved = s.landmarks().clone();
-    for (name, dx) in [("left_mouth_corner", 8.0), ("right_mouth_corner", -8.0)] {
-        let p = moved.0.get_mut(name).expect("landmark");
-        p[0] += dx / s.original().unit_mm;
+    for (landmark, dx) in [
+        (Landmark::LeftMouthCorner, 8.0),
+        (Landmark::RightMouthCorner, -8.0),
+    ] {
+        let mut p = moved.get(landmark).expect("landmark");
+        p.x += dx / s.original().unit_mm;
+        moved.insert(landmark, p);
     }
     let command = s.move_landmarks("mouth corners", &moved).expect("segments");
     history.apply(&mut s, command);
@@ -591,7 +595,9 @@ fn moving_landmarks_resegments_and_undoes_as_one_step() {
     assert_eq!(s.labels().counts()[Region::Lips.id() as usize], lips1);
     // A landmark far off the surface is refused and changes nothing.
     let mut far = s.landmarks().clone();
-    far.0.get_mut("nose_tip").expect("landmark")[2] += 500.0 / s.original().unit_mm;
+    let mut tip = far.get(Landmark::NoseTip).expect("landmark");
+    tip.z += 500.0 / s.original().unit_mm;
+    far.insert(Landmark::NoseTip, tip);
     assert!(s.move_landmarks("far", &far).is_err());
 }
 
@@ -600,8 +606,8 @@ fn the_dabs_of_one_drag_merge_into_one_undo_step() {
     let mut s = face();
     let mut history = History::default();
     let before = s.labels().clone();
-    let nose = landmark_vertex(&s, "nose_tip");
-    let chin = landmark_vertex(&s, "chin");
+    let nose = landmark_vertex(&s, Landmark::NoseTip);
+    let chin = landmark_vertex(&s, Landmark::Chin);
     // Three dabs painting cheeks, the last one back over the first.
     for v in [nose, chin, nose] {
         let edit = LabelEdit::paint(
@@ -714,7 +720,7 @@ fn normals_follow_every_edit_as_computed_from_scratch_and_undo_restores_them() {
     let original_normals = s.normals().to_vec();
     let mut history = History::default();
     history.set_procedures(&mut s, "lips", vec![set(ProcedureKind::Lips, "upper", 2.0)]);
-    let cheek = landmark_vertex(&s, "left_eye");
+    let cheek = landmark_vertex(&s, Landmark::LeftEye);
     let brush = Brush {
         strength: 1.0,
         radius_mm: 15.0,
@@ -754,7 +760,7 @@ fn masks_are_computed_once_per_labelling_of_their_regions_and_brushes_share_them
         mask: Some(chin_mask),
         ..Brush::new(Tool::Inflate)
     };
-    let chin = landmark_vertex(&s, "chin");
+    let chin = landmark_vertex(&s, Landmark::Chin);
     s.dab(&brush, s.current_mm()[chin], Vec3::ZERO);
     assert!(Arc::ptr_eq(&first, &s.mask_weights(&chin_mask)));
     // Relabelling the nose leaves the chin's mask; relabelling chin vertices does not.
@@ -769,7 +775,7 @@ fn masks_are_computed_once_per_labelling_of_their_regions_and_brushes_share_them
             region,
         ),
     };
-    let tip = landmark_vertex(&s, "nose_tip");
+    let tip = landmark_vertex(&s, Landmark::NoseTip);
     let command = paint(&s, tip, Region::Eyes);
     history.apply(&mut s, command);
     assert!(Arc::ptr_eq(&first, &s.mask_weights(&chin_mask)));
@@ -783,7 +789,7 @@ fn a_masked_mirrored_brush_moves_both_sides_alike_where_the_regions_are_lopsided
     let mut s = face();
     let mut history = History::default();
     // Make the nose lopsided: a patch of the left cheek becomes nose.
-    let eye = landmark_vertex(&s, "left_eye");
+    let eye = landmark_vertex(&s, Landmark::LeftEye);
     let (cheek, _) = s
         .vertex_index()
         .nearest(s.original_mm()[eye] - Vec3::Y * 25.0)
@@ -838,7 +844,7 @@ fn the_sculpt_shares_the_mesh_context_and_its_clones_share_their_arrays_until_wr
     let mut s = Sculpt::new(Arc::clone(&context), labels, landmarks, plane);
     assert!(Arc::ptr_eq(s.context(), &context));
     let before = s.clone();
-    let tip = landmark_vertex(&s, "nose_tip");
+    let tip = landmark_vertex(&s, Landmark::NoseTip);
     s.dab(&Brush::new(Tool::Inflate), s.current_mm()[tip], Vec3::ZERO);
     assert!(
         before.current_mm() == s.original_mm(),
@@ -856,7 +862,7 @@ fn segmentation_and_edits_are_the_same_on_one_thread_and_on_four() {
         let plane = visage_face::regions::symmetry_plane(&context, &seg.labels);
         let mut s = Sculpt::new(context, seg.labels, seg.landmarks, plane);
         s.set_procedures(vec![set(ProcedureKind::Chin, "projection", 3.0)]);
-        let tip = landmark_vertex(&s, "nose_tip");
+        let tip = landmark_vertex(&s, Landmark::NoseTip);
         let brush = Brush {
             mirror: true,
             mask: Some(RegionMask::only(&[Region::Nose], 3.0)),

@@ -20,13 +20,13 @@ use glam::Vec3;
 pub use deform::DeformError;
 pub use fit::{Constraint, FaceFit, FitError, FitOptions, FitQuality, fit};
 pub use rigid::{RigidError, RigidReport, RunnerUp, Similarity};
-pub use template::{SEGMENTATION_NAMES, SurfacePoint, Template, TemplateLandmark};
+pub use template::{SurfacePoint, Template, TemplateLandmark};
 pub use transfer::{
     FaceAxes, Transferred, face_axes, fitted_plane, scan_labels, transferred_landmarks,
 };
 
 use crate::anthropometry::{AnthroLandmarks, LandmarkId, Located, Point, Status};
-use crate::regions::{Labels, Landmarks, MeshContext, SymmetryPlane};
+use crate::regions::{Labels, Landmark, Landmarks, MeshContext, StandsFor, SymmetryPlane};
 
 /// A face understood: the template's fit, every scan vertex's region, the symmetry
 /// plane, the face's axes and the Farkas landmarks.
@@ -204,26 +204,25 @@ impl FaceModel {
         }
     }
 
-    /// The segmentation's named landmarks (model units): the Farkas landmarks they stand
-    /// for, and each eye the middle of its fissure (between its canthi).
+    /// The segmentation's landmarks (model units): the Farkas landmarks they stand for,
+    /// and each eye the middle of its fissure (between its canthi).
     pub fn segmentation_landmarks(&self, context: &MeshContext) -> Landmarks {
         let unit = context.mesh().unit_mm.max(f32::MIN_POSITIVE);
-        let mut out = Landmarks::default();
-        for (name, label) in SEGMENTATION_NAMES {
-            if let Some(p) = LandmarkId::from_label(label).and_then(|id| self.landmarks.mm(id)) {
-                out.0.insert(name.to_string(), (p / unit).to_array());
+        let mm = |landmark: Landmark| match landmark.stands_for() {
+            StandsFor::Farkas(id) => self.landmarks.mm(id),
+            StandsFor::FissureMiddle(side) => {
+                let at = |point| {
+                    self.landmarks.mm(LandmarkId {
+                        point,
+                        side: Some(side),
+                    })
+                };
+                Some((at(Point::Endocanthion)? + at(Point::Exocanthion)?) * 0.5)
             }
-        }
-        for (name, side) in [("left_eye", "l"), ("right_eye", "r")] {
-            let at = |point: &str| {
-                LandmarkId::from_label(&format!("{point}_{side}"))
-                    .and_then(|id| self.landmarks.mm(id))
-            };
-            if let (Some(en), Some(ex)) = (at("en"), at("ex")) {
-                out.0
-                    .insert(name.to_string(), ((en + ex) * 0.5 / unit).to_array());
-            }
-        }
-        out
+        };
+        Landmark::ALL
+            .into_iter()
+            .filter_map(|l| Some((l, mm(l)? / unit)))
+            .collect()
     }
 }

@@ -8,8 +8,8 @@ use std::sync::{Arc, OnceLock};
 use glam::Vec3;
 use serde::Deserialize;
 
-use crate::anthropometry::LandmarkId;
-use crate::regions::{Labels, MeshContext, Region, default_face_regions};
+use crate::anthropometry::{LandmarkId, Side};
+use crate::regions::{Labels, Landmark, MeshContext, Region, StandsFor, default_face_regions};
 use crate::registration::{Surface, barycentric, closest_on_triangle};
 use visage_mesh::default_face::{default_face, file_vertex_order};
 
@@ -34,21 +34,6 @@ impl SurfacePoint {
             + positions[t[2] as usize] * self.barycentric.z
     }
 }
-
-/// The segmentation's landmark names and the Farkas landmarks they stand for (the eyes
-/// stand for the middle of their fissures).
-pub const SEGMENTATION_NAMES: [(&str, &str); 10] = [
-    ("nose_tip", "prn"),
-    ("subnasale", "sn"),
-    ("left_mouth_corner", "ch_l"),
-    ("right_mouth_corner", "ch_r"),
-    ("chin", "me"),
-    ("nasion", "n"),
-    ("brow", "g"),
-    ("stomion", "sto"),
-    ("mentolabial", "sm"),
-    ("pogonion", "pg"),
-];
 
 /// A Farkas landmark of the template, a point of its surface.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -235,18 +220,14 @@ impl Template {
         self.landmarks.iter().find(|l| l.id == id).map(|l| l.at)
     }
 
-    /// The template's point for a segmentation landmark (`nose_tip`, `subnasale`,
-    /// `left_eye`, `right_eye`, `left_mouth_corner`, `right_mouth_corner`, `chin`,
-    /// `nasion`, `brow`, `stomion`, `mentolabial`, `pogonion`): the Farkas landmark it
-    /// stands for (the chin is the menton, the brow the glabella), an eye the outer
-    /// surface point nearest the middle of its fissure.
-    pub fn named_point(&self, name: &str) -> Option<SurfacePoint> {
-        let label = match name {
-            "left_eye" => return Some(self.eyes[0]),
-            "right_eye" => return Some(self.eyes[1]),
-            other => SEGMENTATION_NAMES.iter().find(|(n, _)| *n == other)?.1,
-        };
-        self.landmark(LandmarkId::from_label(label)?)
+    /// The template's point for a segmentation landmark: the Farkas landmark it stands
+    /// for, an eye the outer surface point nearest the middle of its fissure.
+    pub fn segmentation_point(&self, landmark: Landmark) -> Option<SurfacePoint> {
+        match landmark.stands_for() {
+            StandsFor::Farkas(id) => self.landmark(id),
+            StandsFor::FissureMiddle(Side::Left) => Some(self.eyes[0]),
+            StandsFor::FissureMiddle(Side::Right) => Some(self.eyes[1]),
+        }
     }
 
     /// Whether vertex `v` lies on an inner surface (eye socket, mouth cavity, deep

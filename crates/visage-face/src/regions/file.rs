@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use super::segment::{Landmarks, REQUIRED_LANDMARKS};
+use super::landmarks::{Landmarks, REQUIRED_LANDMARKS};
 use super::{Labels, LabelsError};
 use visage_mesh::Mesh;
 
@@ -211,11 +211,11 @@ impl LabelFile {
                 path: path.clone(),
                 source,
             })?;
-        for name in REQUIRED_LANDMARKS {
-            if file.landmarks.get(name).is_none() {
+        for landmark in REQUIRED_LANDMARKS {
+            if file.landmarks.get(landmark).is_none() {
                 return Err(LabelFileError::Landmark {
                     path,
-                    name: name.to_string(),
+                    name: landmark.to_string(),
                 });
             }
         }

@@ -4,7 +4,8 @@
 
 use glam::Vec3;
 
-use super::segment::{Landmarks, SymmetryPlane};
+use super::landmarks::{Landmark, Landmarks};
+use super::segment::SymmetryPlane;
 
 /// The face's axes and its landmarks in them, in millimetres: lateral `x` (signed, + to
 /// the face's left), up `y`, forward `z` (toward the viewer).
@@ -71,29 +72,31 @@ impl FaceFrame {
     pub fn new(landmarks: &Landmarks, plane: SymmetryPlane, unit_mm: f32) -> FaceFrame {
         let mut f = FaceFrame::axes(plane);
         let probe = f;
-        let at = |name: &str| landmarks.get(name).map(|p| probe.local(p * unit_mm));
-        let tip = at("nose_tip").unwrap_or_default();
-        let sn = at("subnasale").unwrap_or(tip - Vec3::Y * 15.0);
+        let at = |landmark| landmarks.get(landmark).map(|p| probe.local(p * unit_mm));
+        let tip = at(Landmark::NoseTip).unwrap_or_default();
+        let sn = at(Landmark::Subnasale).unwrap_or(tip - Vec3::Y * 15.0);
         let (le, re) = (
-            at("left_eye").unwrap_or_default(),
-            at("right_eye").unwrap_or_default(),
+            at(Landmark::LeftEye).unwrap_or_default(),
+            at(Landmark::RightEye).unwrap_or_default(),
         );
         let (lm, rm) = (
-            at("left_mouth_corner").unwrap_or_default(),
-            at("right_mouth_corner").unwrap_or_default(),
+            at(Landmark::LeftMouthCorner).unwrap_or_default(),
+            at(Landmark::RightMouthCorner).unwrap_or_default(),
         );
-        let chin = at("chin").unwrap_or(sn - Vec3::Y * 50.0);
+        let chin = at(Landmark::Chin).unwrap_or(sn - Vec3::Y * 50.0);
         let eye_u = 0.5 * (le.y + re.y);
         f.k = ((le.x - re.x).abs() / 63.0).clamp(0.5, 2.0);
-        let stomion = at("stomion").unwrap_or(Vec3::new(0.0, 0.5 * (lm.y + rm.y) - 1.0, sn.z));
+        let stomion =
+            at(Landmark::Stomion).unwrap_or(Vec3::new(0.0, 0.5 * (lm.y + rm.y) - 1.0, sn.z));
         f.tip = tip;
         f.subnasale = sn;
-        f.nasion = at("nasion").unwrap_or(Vec3::new(0.0, eye_u + 3.0 * f.k, tip.z - 20.0));
-        f.brow = at("brow").unwrap_or(Vec3::new(0.0, eye_u + 14.0 * f.k, f.nasion.z));
+        f.nasion = at(Landmark::Nasion).unwrap_or(Vec3::new(0.0, eye_u + 3.0 * f.k, tip.z - 20.0));
+        f.brow = at(Landmark::Brow).unwrap_or(Vec3::new(0.0, eye_u + 14.0 * f.k, f.nasion.z));
         f.stomion = stomion;
-        f.mentolabial = at("mentolabial").unwrap_or(stomion - Vec3::Y * 0.4 * (stomion.y - chin.y));
+        f.mentolabial =
+            at(Landmark::Mentolabial).unwrap_or(stomion - Vec3::Y * 0.4 * (stomion.y - chin.y));
         f.chin = chin;
-        f.pogonion = at("pogonion");
+        f.pogonion = at(Landmark::Pogonion);
         f.eye_half_mm = 0.5 * (le.x - re.x).abs();
         f.eye_u_mm = eye_u;
         f.mouth_half_mm = 0.5 * (lm.x - rm.x).abs();
@@ -126,14 +129,14 @@ mod tests {
             offset: 0.0,
         };
         let mut l = Landmarks::default();
-        for (name, p) in [
-            ("nose_tip", [0.0, 0.0, 20.0]),
-            ("left_eye", [32.0, 40.0, 0.0]),
-            ("right_eye", [-32.0, 40.0, 0.0]),
-            ("left_mouth_corner", [25.0, -30.0, 5.0]),
-            ("right_mouth_corner", [-25.0, -30.0, 5.0]),
+        for (landmark, p) in [
+            (Landmark::NoseTip, [0.0, 0.0, 20.0]),
+            (Landmark::LeftEye, [32.0, 40.0, 0.0]),
+            (Landmark::RightEye, [-32.0, 40.0, 0.0]),
+            (Landmark::LeftMouthCorner, [25.0, -30.0, 5.0]),
+            (Landmark::RightMouthCorner, [-25.0, -30.0, 5.0]),
         ] {
-            l.0.insert(name.into(), p);
+            l.insert(landmark, Vec3::from_array(p));
         }
         let f = FaceFrame::new(&l, plane, 1.0);
         assert_eq!(f.subnasale.y, -15.0);

@@ -6,6 +6,7 @@ mod curvature;
 mod edit;
 mod file;
 mod frame;
+mod landmarks;
 mod mirror;
 mod overlay;
 mod segment;
@@ -18,12 +19,10 @@ pub use curvature::{RegionStats, mean_curvature, region_stats};
 pub use edit::{LabelEdit, LabelHistory, PaintDistance};
 pub use file::{LabelFile, LabelFileError, fingerprint, rle_decode, rle_encode};
 pub use frame::FaceFrame;
+pub use landmarks::{Landmark, LandmarkFileError, Landmarks, StandsFor};
 pub use mirror::MirrorPartners;
 pub use overlay::{overlay, tint};
-pub use segment::{
-    LandmarkFileError, Landmarks, SegmentError, Segmentation, SymmetryPlane, segment,
-    symmetry_plane,
-};
+pub use segment::{SegmentError, Segmentation, SymmetryPlane, segment, symmetry_plane};
 pub use topology::{Topology, border_vertices};
 pub use visage_mesh::VertexIndex;
 

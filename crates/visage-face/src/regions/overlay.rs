@@ -46,8 +46,8 @@ pub fn overlay(scene: &Scene, labels: &Labels, landmarks: &Landmarks, size: u32)
             [false; 8],
         );
         image::imageops::overlay(&mut out, &tinted, i64::from(i as u32 * size), 0);
-        for p in landmarks.0.values() {
-            let Some([sx, sy]) = scene.pixel_of(glam::Vec3::from_array(*p), size, size) else {
+        for p in landmarks.named().into_values() {
+            let Some([sx, sy]) = scene.pixel_of(p, size, size) else {
                 continue;
             };
             for dy in -2i32..=2 {

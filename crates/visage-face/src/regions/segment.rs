@@ -3,61 +3,18 @@
 //! symmetry plane of the mirrored correspondences; landmarks moved by hand re-fit the
 //! template through them. Also the symmetry plane of a mesh that is no face.
 
-use std::collections::BTreeMap;
-
 use glam::Vec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::landmarks::{Landmarks, REQUIRED_LANDMARKS, StandsFor};
 use super::{Labels, MeshContext, Region, Topology};
-use crate::anthropometry::LandmarkId;
+use crate::anthropometry::{LandmarkId, Point};
 use crate::correspondence::{Constraint, FitError, FitOptions, FitQuality, Template, understand};
 use visage_mesh::VertexIndex;
 
-/// The landmarks every label file carries.
-pub const REQUIRED_LANDMARKS: [&str; 7] = [
-    "nose_tip",
-    "subnasale",
-    "left_eye",
-    "right_eye",
-    "left_mouth_corner",
-    "right_mouth_corner",
-    "chin",
-];
-
 /// Landmarks are this close to the surface, or refused (mm).
 pub const MAX_LANDMARK_OFFSET_MM: f32 = 15.0;
-
-/// Named face landmarks in model coordinates (the mesh file's units).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Landmarks(pub BTreeMap<String, [f32; 3]>);
-
-impl Landmarks {
-    /// The landmark `name`, if present.
-    pub fn get(&self, name: &str) -> Option<Vec3> {
-        self.0.get(name).map(|&p| Vec3::from_array(p))
-    }
-
-    /// Landmarks from a landmark file's text: a `{"name": [x, y, z], ...}` map, or a
-    /// label file, whose landmarks are under `"landmarks"`.
-    pub fn from_json(text: &str) -> Result<Landmarks, LandmarkFileError> {
-        let value: serde_json::Value =
-            serde_json::from_str(text).map_err(|e| LandmarkFileError::NotJson(e.to_string()))?;
-        let map = value.get("landmarks").cloned().unwrap_or(value);
-        serde_json::from_value(map).map_err(|_| LandmarkFileError::Shape)
-    }
-}
-
-/// Why a landmark file's text gave no landmarks.
-#[derive(Debug, thiserror::Error, PartialEq)]
-pub enum LandmarkFileError {
-    /// The text is not JSON.
-    #[error("not JSON: {0}")]
-    NotJson(String),
-    /// JSON of another shape.
-    #[error("landmarks must be {{\"name\": [x, y, z], ...}}")]
-    Shape,
-}
 
 /// Why a face could not be segmented.
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -245,24 +202,23 @@ pub fn segment(
             quality: model.fit.quality.clone(),
         });
     };
-    for (name, p) in &given.0 {
-        let p = Vec3::from_array(*p);
+    for (name, p) in given.named() {
         if !p.is_finite() {
-            return Err(SegmentError::NotFinite(name.clone()));
+            return Err(SegmentError::NotFinite(name.to_string()));
         }
         let distance_mm = index
             .nearest(p * mesh.unit_mm)
             .map_or(f32::INFINITY, |(_, d)| d);
         if distance_mm > MAX_LANDMARK_OFFSET_MM {
             return Err(SegmentError::OffSurface {
-                name: name.clone(),
+                name: name.to_string(),
                 distance_mm,
             });
         }
     }
-    for name in REQUIRED_LANDMARKS {
-        if given.get(name).is_none() {
-            return Err(SegmentError::MissingLandmark(name.to_string()));
+    for landmark in REQUIRED_LANDMARKS {
+        if given.get(landmark).is_none() {
+            return Err(SegmentError::MissingLandmark(landmark.to_string()));
         }
     }
     // Only the landmarks moved from where the face's own fit puts them constrain the
@@ -271,25 +227,20 @@ pub fn segment(
     let derived = own.segmentation_landmarks(context);
     let template = Template::get();
     let mut constraints = Vec::new();
-    for (name, p) in &given.0 {
-        let p = Vec3::from_array(*p);
-        let Some(was) = derived.get(name) else {
+    for (landmark, p) in given.iter() {
+        let Some(was) = derived.get(landmark) else {
             continue;
         };
         let shift_mm = (p - was) * mesh.unit_mm;
         if shift_mm.length() < 0.5 {
             continue;
         }
-        let side = match name.as_str() {
-            "left_eye" => Some("l"),
-            "right_eye" => Some("r"),
-            _ => None,
-        };
-        match side {
-            Some(side) => {
-                for point in ["en", "ex"] {
-                    let Some(id) = LandmarkId::from_label(&format!("{point}_{side}")) else {
-                        continue;
+        match landmark.stands_for() {
+            StandsFor::FissureMiddle(side) => {
+                for point in [Point::Endocanthion, Point::Exocanthion] {
+                    let id = LandmarkId {
+                        point,
+                        side: Some(side),
                     };
                     if let (Some(at), Some(now)) = (template.landmark(id), own.landmarks.mm(id)) {
                         constraints.push(Constraint {
@@ -299,8 +250,8 @@ pub fn segment(
                     }
                 }
             }
-            None => {
-                if let Some(at) = template.named_point(name) {
+            StandsFor::Farkas(_) => {
+                if let Some(at) = template.segmentation_point(landmark) {
                     constraints.push(Constraint {
                         template: at,
                         target_mm: p * mesh.unit_mm,
@@ -310,23 +261,17 @@ pub fn segment(
         }
     }
     if constraints.is_empty() {
-        let mut landmarks = derived;
-        landmarks
-            .0
-            .extend(given.0.iter().map(|(k, v)| (k.clone(), *v)));
         return Ok(Segmentation {
             labels: own.labels.clone(),
-            landmarks,
+            landmarks: derived.overlaid(given),
             plane: own.plane,
             quality: own.fit.quality.clone(),
         });
     }
     let model = understand(context, &FitOptions { constraints })?;
-    let mut out = model.segmentation_landmarks(context);
-    out.0.extend(given.0.iter().map(|(k, v)| (k.clone(), *v)));
     Ok(Segmentation {
+        landmarks: model.segmentation_landmarks(context).overlaid(given),
         labels: model.labels,
-        landmarks: out,
         plane: model.plane,
         quality: model.fit.quality,
     })
