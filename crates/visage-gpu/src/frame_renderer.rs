@@ -41,10 +41,6 @@ impl FrameRenderer for GpuFrameRenderer {
         self.renderer.gpu().describe()
     }
 
-    fn is_cpu(&self) -> bool {
-        false
-    }
-
     fn draws(&self, shading: &Shading) -> bool {
         GpuRenderer::draws(shading)
     }

@@ -106,8 +106,11 @@ pub trait FrameRenderer: Send {
     /// Who draws, for reports and notes: "CPU core (2 threads)" or the GPU's adapter.
     fn describe(&self) -> String;
 
-    /// True for the CPU core, whose frames carry operation counts and a raster.
-    fn is_cpu(&self) -> bool;
+    /// True for the CPU core: the renderer whose frames keep a raster in memory (and
+    /// carry operation counts).
+    fn is_cpu(&self) -> bool {
+        self.raster().is_some()
+    }
 
     /// Whether this renderer draws `shading`'s mode (a GPU does not draw every mode).
     fn draws(&self, shading: &Shading) -> bool;
@@ -184,10 +187,6 @@ impl FrameRenderer for CpuRenderer {
         format!("CPU core ({} threads)", rayon::current_num_threads())
     }
 
-    fn is_cpu(&self) -> bool {
-        true
-    }
-
     fn draws(&self, _: &Shading) -> bool {
         true
     }
@@ -240,5 +239,59 @@ impl FrameRenderer for CpuRenderer {
 
     fn raster(&self) -> Option<&Raster> {
         Some(&self.mode.raster)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use visage_mesh::default_face::default_face;
+
+    use super::*;
+
+    #[test]
+    fn the_cpu_comparison_measures_the_mode_against_phong_of_the_same_view() {
+        let scene = Scene::new(Arc::new(default_face()));
+        let mut cpu = CpuRenderer::default();
+        assert!(cpu.is_cpu() && cpu.draws(&Shading::new(ShadingMode::Datapath)));
+        let request = CompareRequest {
+            heatmap: Some(HeatmapScale::default()),
+            frame: true,
+        };
+        let cubic = Shading::new(ShadingMode::Cubic).with_intensities();
+        let compared = cpu.compare(&scene, 96, 80, &cubic, request).expect("CPU");
+        // The errors are the frame metrics of the two frames, per region too.
+        let reference = crate::render(&scene, 96, 80, reference_shading(&cubic));
+        let frame = compared.frame.as_ref().expect("asked for");
+        assert_eq!(
+            compared.errors.overall,
+            error_stats(frame, &reference.frame)
+        );
+        assert!(compared.errors.overall.nmse > 0.0 && compared.errors.overall.nmse < 1e-4);
+        assert!(
+            compared.errors.overall.nmse_diffuse.is_finite(),
+            "intensities recorded"
+        );
+        assert!(!compared.errors.regions.is_empty());
+        let heat = compared.errors.heatmap.as_ref().expect("asked for");
+        assert_eq!(heat.dimensions(), (96, 80 + crate::heatmap::LEGEND_PX));
+        // Both timed as whole frames, over the same covered pixels.
+        let (t, r) = (compared.timings, compared.reference_timings.expect("CPU"));
+        assert_eq!(t.covered_px, frame.covered_px());
+        assert_eq!(t.covered_px, r.covered_px);
+        assert!(t.shade_ns_per_px().is_some_and(|ns| ns > 0.0));
+        // Phong against itself has no error; nothing unasked for is handed back.
+        let phong = cpu
+            .compare(
+                &scene,
+                96,
+                80,
+                &Shading::new(ShadingMode::Phong),
+                CompareRequest::default(),
+            )
+            .expect("CPU");
+        assert_eq!(phong.errors.overall.nmse, 0.0);
+        assert!(phong.frame.is_none() && phong.errors.heatmap.is_none());
     }
 }

@@ -620,4 +620,53 @@ mod tests {
         assert!(DegreePolicy::PAPER.with_overrides("nose=5").is_err());
         assert!(DegreePolicy::PAPER.with_overrides("nose").is_err());
     }
+
+    #[test]
+    fn each_mode_gets_its_own_family_and_only_its_parameters() {
+        for mode in ShadingMode::ALL {
+            let shading = ShadingParams::new(mode).shading();
+            assert_eq!(shading.mode(), mode);
+            assert_eq!(
+                shading.polynomial().is_some(),
+                mode.is_polynomial(),
+                "{mode}"
+            );
+            assert_eq!(shading.hardware().is_some(), mode == ShadingMode::Datapath);
+            assert_eq!(
+                shading.auto().is_some(),
+                matches!(mode, ShadingMode::Adaptive | ShadingMode::AdaptiveAuto),
+                "{mode}"
+            );
+            assert_eq!(
+                shading.interval().is_some(),
+                mode.is_polynomial() && mode != ShadingMode::AdaptiveAuto,
+                "{mode}"
+            );
+        }
+        // The chosen mode's values come through; another family's do not reach it.
+        let params = ShadingParams {
+            interval: 8,
+            max_interval: 128,
+            datapath_float: true,
+            ..ShadingParams::new(ShadingMode::AdaptiveAuto)
+        };
+        let auto = params.shading();
+        assert_eq!(auto.interval(), None);
+        assert_eq!(auto.auto().map(|a| a.max_interval), Some(128));
+        assert_eq!(auto.reported_interval(), 128);
+        let datapath = ShadingParams {
+            mode: ShadingMode::Datapath,
+            ..params
+        }
+        .shading();
+        assert_eq!((datapath.interval(), datapath.auto()), (Some(8), None));
+        assert_eq!(datapath.hardware().map(|(_, float)| float), Some(true));
+        assert_eq!(
+            Shading::new(ShadingMode::Datapath)
+                .in_float()
+                .hardware()
+                .map(|h| h.1),
+            Some(true)
+        );
+    }
 }
