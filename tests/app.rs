@@ -221,7 +221,7 @@ fn every_view_renders_its_own_picture() {
     {
         h.state_mut().settings.view = view;
         settle(&mut h);
-        let img = h.state_mut().screenshot(200, 160);
+        let img = h.state_mut().screenshot(200, 160).expect("the picture");
         assert_eq!(img.dimensions(), (200, 160), "{view:?}");
         pictures.push((view, img));
     }
@@ -561,11 +561,11 @@ fn b_toggles_the_before_after_view_between_the_two_faces() {
     settle(&mut h);
     assert_eq!(h.state().settings.view, ViewKind::BeforeAfter);
     assert_eq!(h.state().settings.compare, Compare::Before);
-    let before = h.state_mut().screenshot(240, 240);
+    let before = h.state_mut().screenshot(240, 240).expect("the picture");
     h.key_press(egui::Key::B);
     settle(&mut h);
     assert_eq!(h.state().settings.compare, Compare::After);
-    let after = h.state_mut().screenshot(240, 240);
+    let after = h.state_mut().screenshot(240, 240).expect("the picture");
     let differing = |a: &image::RgbImage, b: &image::RgbImage| {
         a.pixels()
             .zip(b.pixels())
@@ -578,7 +578,7 @@ fn b_toggles_the_before_after_view_between_the_two_faces() {
     // (up to the rounding of recomputed normals).
     h.state_mut().undo();
     settle(&mut h);
-    let original = h.state_mut().screenshot(240, 240);
+    let original = h.state_mut().screenshot(240, 240).expect("the picture");
     let off = differing(&original, &before);
     assert!(off < 60, "{off} pixels differ from the original");
 }
@@ -651,10 +651,10 @@ fn fill_relabels_the_clicked_patch_and_hidden_regions_lose_their_tint() {
     let mut h = harness();
     h.state_mut().settings.view = ViewKind::Regions;
     settle(&mut h);
-    let tinted = h.state_mut().screenshot(200, 200);
+    let tinted = h.state_mut().screenshot(200, 200).expect("the picture");
     // Hiding the nose in the region view changes the picture, not the labels.
     h.state_mut().settings.hidden_regions[Region::Nose.id() as usize] = true;
-    let untinted = h.state_mut().screenshot(200, 200);
+    let untinted = h.state_mut().screenshot(200, 200).expect("the picture");
     assert!(
         tinted.as_raw() != untinted.as_raw(),
         "the nose lost its tint"
@@ -1257,7 +1257,7 @@ fn the_asymmetry_view_maps_a_one_sided_edit_with_the_range_set_in_the_window() {
         name: "inflate".into(),
     });
     settle(&mut h);
-    let image = h.state_mut().screenshot(240, 200);
+    let image = h.state_mut().screenshot(240, 200).expect("the picture");
     h.key_press(egui::Key::A);
     settle(&mut h);
     assert_eq!(h.state().settings.view, ViewKind::Asymmetry);
@@ -1266,10 +1266,10 @@ fn the_asymmetry_view_maps_a_one_sided_edit_with_the_range_set_in_the_window() {
         5.0,
         "±5 mm by default"
     );
-    let wide = h.state_mut().screenshot(240, 200);
+    let wide = h.state_mut().screenshot(240, 200).expect("the picture");
     assert!(wide.as_raw() != image.as_raw(), "the map is not the image");
     // The legend along the bottom: red at its right end, blue at its left.
-    let legend_y = 200 - visage_face::sculpt::DISPLACEMENT_LEGEND_PX + 8;
+    let legend_y = 200 - visage_render::heatmap::DISPLACEMENT_LEGEND_PX + 8;
     let [r, _, b] = wide.get_pixel(240 - 240 / 8 - 3, legend_y).0.map(i32::from);
     assert!(r > b + 60, "red end {r} {b}");
     let [r, _, b] = wide.get_pixel(240 / 8 + 3, legend_y).0.map(i32::from);
@@ -1292,7 +1292,7 @@ fn the_asymmetry_view_maps_a_one_sided_edit_with_the_range_set_in_the_window() {
         .set_value_accesskit(1.0);
     settle(&mut h);
     assert_eq!(h.state().settings.asymmetry_range_mm, 1.0);
-    let narrow = h.state_mut().screenshot(240, 200);
+    let narrow = h.state_mut().screenshot(240, 200).expect("the picture");
     let redness = |img: &image::RgbImage| {
         img.pixels()
             .take((240 * 160) as usize)
@@ -1359,7 +1359,7 @@ fn compare_with_scan_maps_the_distance_and_tables_it_per_region() {
     h.state_mut().export_mesh(&scan);
     h.state_mut().undo();
     settle(&mut h);
-    let image = h.state_mut().screenshot(480, 400);
+    let image = h.state_mut().screenshot(480, 400).expect("the picture");
     h.state_mut().compare_with_scan(scan.clone());
     settle(&mut h);
     assert!(h.state().error.is_none(), "{:?}", h.state().error);
@@ -1383,7 +1383,7 @@ fn compare_with_scan_maps_the_distance_and_tables_it_per_region() {
     // The chin's peak is the face's: both rows read it.
     let peak = format!("{:+.2}", chin.peak_mm);
     assert_eq!(h.query_all_by_label(&peak).count(), 2, "{peak}");
-    let map = h.state_mut().screenshot(480, 400);
+    let map = h.state_mut().screenshot(480, 400).expect("the picture");
     assert!(map.as_raw() != image.as_raw(), "the map is not the image");
     let redness = |img: &image::RgbImage| {
         img.pixels()

@@ -12,7 +12,7 @@ use super::render_worker::RenderSet;
 /// Exact vs approximated luminance along row `y`, with the interval nodes marked.
 pub fn profile_ui(ui: &mut egui::Ui, set: &RenderSet, y: u32) {
     let mode = set.mode();
-    let points = row_profile(&set.phong.frame, &mode.frame, y);
+    let points = row_profile(set.reference(), &mode.frame, y);
     ui.label(format!(
         "scanline profile, row {y} ({} px covered)",
         points.len()

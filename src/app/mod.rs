@@ -867,8 +867,9 @@ impl VisageApp {
         self.viewport.gpu_shown()
     }
 
-    /// The viewport's image as it is shown (for screenshots).
-    pub fn screenshot(&mut self, width: u32, height: u32) -> image::RgbImage {
+    /// The viewport's picture as a screenshot saves it (its legend, no overlay), drawn
+    /// by the CPU core here and now.
+    pub fn screenshot(&mut self, width: u32, height: u32) -> Result<image::RgbImage, String> {
         self.viewport
             .offscreen(&self.doc, &self.settings, width, height)
     }
@@ -883,8 +884,8 @@ pub fn cpu_viewport_frame(
     scene: &visage_render::Scene,
     shading: &visage_render::Shading,
     pixels: [u32; 2],
-    spare: &mut Vec<visage_render::Renderer>,
-) -> (f64, [u32; 2]) {
+    spare: &mut visage_render::backend::CpuRenderer,
+) -> Result<(f64, [u32; 2]), String> {
     let [width, height] = viewport::cpu_frame_size(pixels.map(|p| p as f32));
     let started = std::time::Instant::now();
     let request = render_worker::RenderRequest {
@@ -903,14 +904,14 @@ pub fn cpu_viewport_frame(
         preview: false,
         signed_map: None,
     };
-    let set = render_worker::render_set(request);
+    let set = render_worker::render_set(request)?;
     let picture = render_worker::compose(&set, ViewKind::Image, 0.5, [false; 8]);
     // What the viewport hands egui's texture.
     let size = [picture.width() as usize, picture.height() as usize];
     std::hint::black_box(egui::ColorImage::from_rgb(size, picture.as_raw()));
     let ms = started.elapsed().as_secs_f64() * 1e3;
-    *spare = set.into_renderers();
-    (ms, [width, height])
+    *spare = set.frames;
+    Ok((ms, [width, height]))
 }
 
 /// Runs the desktop app (blocking until the window closes).

@@ -499,7 +499,7 @@ pub fn right_panel_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
             .tools
             .hover_px
             .or(app.tools.inspected_px)
-            .map_or(set.phong.frame.height / 2, |p| p[1]);
+            .map_or(set.size()[1] / 2, |p| p[1]);
         // Collapsible: folding the profile brings the inspector up.
         egui::CollapsingHeader::new("Scanline profile")
             .default_open(true)

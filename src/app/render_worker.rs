@@ -1,6 +1,8 @@
 //! Rendering off the UI thread: the viewport sends what it wants drawn, a worker thread
-//! renders exact Phong, the selected mode and whatever the view needs, measures them and
-//! sends the set back. The newest request wins; exports are never skipped.
+//! draws the view's picture with the CPU core through the renderer interface (the mode,
+//! exact Phong, whatever the view needs), measures it and sends the set back. The newest
+//! request wins; exports are never skipped. A screenshot of a view is drawn by the
+//! renderer that shows it, through the same interface ([`view_picture`]).
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -8,14 +10,16 @@ use std::sync::Arc;
 use image::RgbImage;
 use visage_face::anthropometry::Asymmetry;
 use visage_face::regions::Region;
-use visage_face::sculpt::{
-    DISPLACEMENT_LEGEND_PX, EditSnapshot, displacement_picture, displacement_scale_mm,
-    draw_displacement_legend, signed_map_picture,
-};
-use visage_render::backend::frame_errors;
+use visage_face::sculpt::EditSnapshot;
+use visage_render::backend::{CpuRenderer, DrawnPicture, FrameRenderer};
 use visage_render::frame_metrics::error_histogram;
-use visage_render::heatmap::{HeatmapScale, heatmap};
-use visage_render::{Renderer, Scene, Shading, ShadingMode};
+use visage_render::heatmap::{
+    DISPLACEMENT_LEGEND_PX, HeatmapScale, LEGEND_PX, displacement_scale_mm,
+    draw_displacement_legend, draw_legend, scale_max,
+};
+use visage_render::picture::{EditInputs, Picture, signed_map_picture};
+use visage_render::shading::OpCounts;
+use visage_render::{Frame, Renderer, Scene, Shading, ShadingMode};
 use visage_report::{REPORT_PICTURE_PX, ReportSource, report_pdf};
 
 use super::scan_worker::ScanResult;
@@ -47,8 +51,8 @@ pub struct RenderRequest {
     pub hidden: [bool; 8],
     /// Save a picture instead of replying with the set.
     pub export: Option<Export>,
-    /// Renderers of an older set, to reuse their buffers.
-    pub recycled: Vec<Renderer>,
+    /// The renderers of an older set, to reuse their buffers.
+    pub recycled: CpuRenderer,
     /// A reduced-resolution frame while the camera moves.
     pub preview: bool,
     /// The signed per-vertex field the asymmetry or distance-to-scan view maps (`None`
@@ -114,14 +118,10 @@ pub struct RenderSet {
     pub scene: Scene,
     /// The mode's shading as rendered.
     pub shading: Shading,
-    /// Exact Phong.
-    pub phong: Renderer,
-    /// The selected mode (`None` when it is exact Phong: `phong` serves).
-    pub mode: Option<Renderer>,
-    /// The original face with the mode's shading (before/after view).
-    pub original: Option<Renderer>,
-    /// The displacement heatmap (displacement view).
-    pub displacement: Option<RgbImage>,
+    /// The frames drawn for the view: the mode, exact Phong, what the view needs.
+    pub frames: CpuRenderer,
+    /// The picture as drawn and measured.
+    pub drawn: DrawnPicture,
     /// The asymmetry or distance-to-scan map with its legend.
     pub signed_map: Option<RgbImage>,
     /// The mode against Phong.
@@ -135,20 +135,22 @@ pub struct RenderSet {
 impl RenderSet {
     /// The renderer of the selected mode.
     pub fn mode(&self) -> &Renderer {
-        self.mode.as_ref().unwrap_or(&self.phong)
+        &self.frames.mode
+    }
+
+    /// Exact Phong of the same view.
+    pub fn reference(&self) -> &Frame {
+        self.frames.reference_frame()
     }
 
     /// The raster both Phong and the mode were shaded from.
     pub fn raster(&self) -> &visage_render::raster::Raster {
-        &self.phong.raster
+        self.frames.frame_raster()
     }
 
-    /// Its renderers, for reuse.
-    pub fn into_renderers(self) -> Vec<Renderer> {
-        let mut v = vec![self.phong];
-        v.extend(self.mode);
-        v.extend(self.original);
-        v
+    /// The frames' pixel size.
+    pub fn size(&self) -> [u32; 2] {
+        [self.frames.mode.frame.width, self.frames.mode.frame.height]
     }
 }
 
@@ -187,7 +189,13 @@ impl Job for RenderRequest {
                 seq: self.seq,
                 result: export(self, e),
             },
-            None => Reply::Rendered(Box::new(render_set(self))),
+            None => {
+                let seq = self.seq;
+                match render_set(self) {
+                    Ok(set) => Reply::Rendered(Box::new(set)),
+                    Err(message) => Reply::Failed { seq, message },
+                }
+            }
         }
     }
 
@@ -217,7 +225,7 @@ pub fn reply<J: Job<Tag = u64, Output = Reply>>(answer: Answer<J>) -> Reply {
 }
 
 /// Renders `request`'s export and saves it.
-pub fn export(request: RenderRequest, export: Export) -> Result<PathBuf, String> {
+pub fn export(mut request: RenderRequest, export: Export) -> Result<PathBuf, String> {
     let Export {
         path,
         kind,
@@ -230,16 +238,93 @@ pub fn export(request: RenderRequest, export: Export) -> Result<PathBuf, String>
         }
         (ExportKind::BeforeAfter(_), None) => return Err("there is no edit to compare".into()),
         (ExportKind::View, _) => {
-            let (view, split, hidden) = (request.view, request.split, request.hidden);
-            let set = render_set(request);
-            let mut img = compose(&set, view, split, hidden);
-            if overlays {
-                burn_in(&mut img, &overlay_lines(&set));
-            }
-            img
+            let mut renderer = std::mem::take(&mut request.recycled);
+            view_picture(&mut renderer, &request, overlays)?
         }
     };
     save_png(&img, path)
+}
+
+/// The picture of the view `shot` asks for, drawn by `renderer` (the CPU core, or the
+/// GPU that shows the view) as the viewport shows it, with the view's legend along its
+/// bottom and, when asked, the overlay burnt in: what a screenshot of the view saves.
+pub fn view_picture(
+    renderer: &mut dyn FrameRenderer,
+    shot: &RenderRequest,
+    overlays: bool,
+) -> Result<RgbImage, String> {
+    let (w, h) = (shot.width, shot.height);
+    let picture = picture_of(shot.view, shot.split, shot.hidden, shot.edit.as_ref());
+    let drawn = renderer
+        .draw_picture(
+            &shot.scene,
+            w,
+            h,
+            &shot.shading,
+            picture,
+            shot.edit.as_ref().map(edit_inputs),
+        )
+        .map_err(|e| e.to_string())?;
+    let mut img = match &shot.signed_map {
+        Some(map) if shot.view.is_signed_map() => signed_map(&shot.scene, map, w, h),
+        _ => renderer.read_picture().map_err(|e| e.to_string())?,
+    };
+    let max_err_lsb = drawn.errors.overall.max_err_lsb as f32;
+    match (shot.view, &shot.edit) {
+        (ViewKind::Heatmap, _) if h > 2 * LEGEND_PX => {
+            let max = scale_max(HeatmapScale::VIEWPORT, max_err_lsb);
+            draw_legend(&mut img, h - LEGEND_PX, max, true);
+        }
+        (ViewKind::Displacement, Some(e)) if h > 2 * DISPLACEMENT_LEGEND_PX => {
+            let scale = displacement_scale_mm(&e.measurements.signed_mm);
+            draw_displacement_legend(&mut img, h - DISPLACEMENT_LEGEND_PX, scale);
+        }
+        _ => {}
+    }
+    if overlays {
+        let counts = renderer.counts();
+        let lines = picture_lines(&renderer.describe(), [w, h], &shot.shading, &drawn, counts);
+        burn_in(&mut img, &lines);
+    }
+    Ok(img)
+}
+
+/// The picture of an app view for the renderer interface (the signed maps, which only
+/// the CPU core draws, over the mode's frame).
+pub fn picture_of(
+    view: ViewKind,
+    split: f32,
+    hidden: [bool; 8],
+    edit: Option<&EditSnapshot>,
+) -> Picture {
+    match view {
+        ViewKind::Image | ViewKind::Asymmetry | ViewKind::DistanceToScan => Picture::Image,
+        ViewKind::Heatmap => Picture::Heatmap,
+        ViewKind::Split => Picture::Split { at: split },
+        ViewKind::Regions => Picture::Regions { hidden },
+        ViewKind::BeforeAfter => Picture::BeforeAfter { at: split },
+        ViewKind::Displacement => Picture::Displacement {
+            scale_mm: edit.map_or(0.1, |e| displacement_scale_mm(&e.measurements.signed_mm)),
+        },
+    }
+}
+
+/// What the before | after and displacement pictures take of an edit snapshot (whose
+/// scene before is seen with the camera of now: `Viewport::edit_snapshot`).
+pub fn edit_inputs(edit: &EditSnapshot) -> EditInputs<'_> {
+    EditInputs {
+        before: &edit.original,
+        signed_mm: &edit.measurements.signed_mm,
+    }
+}
+
+/// The asymmetry or distance-to-scan map of `scene` with its legend.
+fn signed_map(scene: &Scene, map: &SignedMap, w: u32, h: u32) -> RgbImage {
+    let mut img = signed_map_picture(scene, map.field.values_mm(), map.range_mm, w, h);
+    if h > 2 * DISPLACEMENT_LEGEND_PX {
+        draw_displacement_legend(&mut img, h - DISPLACEMENT_LEGEND_PX, map.range_mm);
+    }
+    img
 }
 
 /// Makes the PDF report of `source` and writes it to `path`.
@@ -257,7 +342,8 @@ pub fn save_png(img: &RgbImage, path: PathBuf) -> Result<PathBuf, String> {
 }
 
 /// Renders a request (on the calling thread).
-pub fn render_set(request: RenderRequest) -> RenderSet {
+pub fn render_set(request: RenderRequest) -> Result<RenderSet, String> {
+    let started = std::time::Instant::now();
     let RenderRequest {
         seq,
         scene,
@@ -266,95 +352,50 @@ pub fn render_set(request: RenderRequest) -> RenderSet {
         width: w,
         height: h,
         view,
+        split,
+        hidden,
         edited,
-        mut recycled,
+        recycled: mut frames,
         preview,
-        signed_map,
+        signed_map: map,
         ..
     } = request;
-    let started = std::time::Instant::now();
-    let mut next = || recycled.pop().unwrap_or_default();
-    let mut phong = next();
-    let exact = Shading::new(ShadingMode::Phong);
-    phong.render(&scene, w, h, &exact);
-    let mut frame_ms = phong.frame_ms;
-    // Exact Phong is shown as it is. Another mode shades Phong's raster (one
-    // rasterisation for both), and Phong is shaded again from it too, so the two
-    // shading times compare like with like.
-    let mode = (shading.mode() != ShadingMode::Phong).then(|| {
-        let mut r = next();
-        r.shade_raster(&phong.raster, &scene, &shading);
-        frame_ms = phong.raster_ms() + r.frame_ms;
-        phong.reshade(&scene, &exact);
-        r
-    });
-    let original = match (&edit, view) {
-        (Some(e), ViewKind::BeforeAfter) => {
-            let mut r = next();
-            r.render(&e.original, w, h, &shading);
-            Some(r)
-        }
-        _ => None,
-    };
-    let displacement = match (&edit, view) {
-        (Some(e), ViewKind::Displacement) => {
-            let mut map = displacement_picture(e, w, h);
-            if h > 2 * DISPLACEMENT_LEGEND_PX {
-                let scale = displacement_scale_mm(&e.measurements.signed_mm);
-                draw_displacement_legend(&mut map, h - DISPLACEMENT_LEGEND_PX, scale);
-            }
-            Some(map)
-        }
-        _ => None,
-    };
-    let signed_map = signed_map.filter(|_| view.is_signed_map()).map(|m| {
-        let mut map = signed_map_picture(&scene, m.field.values_mm(), m.range_mm, w, h);
-        if h > 2 * DISPLACEMENT_LEGEND_PX {
-            draw_displacement_legend(&mut map, h - DISPLACEMENT_LEGEND_PX, m.range_mm);
-        }
-        map
-    });
-    let metrics = measure(
-        &phong,
-        mode.as_ref().unwrap_or(&phong),
-        frame_ms,
-        &shading,
-        edit.as_ref().filter(|_| edited),
-    );
-    RenderSet {
+    let picture = picture_of(view, split, hidden, edit.as_ref());
+    let inputs = edit.as_ref().map(edit_inputs);
+    let drawn = frames
+        .draw_picture(&scene, w, h, &shading, picture, inputs)
+        .map_err(|e| e.to_string())?;
+    let signed_map = map
+        .filter(|_| view.is_signed_map())
+        .map(|m| signed_map(&scene, &m, w, h));
+    let metrics = measure(&frames, &drawn, &shading, edit.as_ref().filter(|_| edited));
+    Ok(RenderSet {
         render_ms: started.elapsed().as_secs_f64() * 1e3,
         seq,
         scene,
         shading,
-        phong,
-        mode,
-        original,
-        displacement,
+        frames,
+        drawn,
         signed_map,
         metrics,
         preview,
-    }
+    })
 }
 
 fn measure(
-    phong: &Renderer,
-    mode: &Renderer,
-    frame_ms: f64,
+    frames: &CpuRenderer,
+    drawn: &DrawnPicture,
     shading: &Shading,
     edit: Option<&EditSnapshot>,
 ) -> Metrics {
-    let errors = frame_errors(
-        &mode.frame,
-        &phong.frame,
-        &phong.raster.gbuffer.region,
-        None,
-    );
-    let stats = errors.overall;
-    let regions = errors
+    let stats = drawn.errors.overall;
+    let regions = drawn
+        .errors
         .regions
-        .into_iter()
-        .filter_map(|(id, s)| Region::from_id(id).map(|r| (r, s.nmse)))
+        .iter()
+        .filter_map(|&(id, s)| Region::from_id(id).map(|r| (r, s.nmse)))
         .collect();
+    let mode = &frames.mode;
     let covered = mode.covered_px.max(1) as f64;
     let histogram_max_lsb = stats.max_err_lsb.ceil().max(1.0);
     Metrics {
@@ -363,9 +404,12 @@ fn measure(
         max_err_lsb: stats.max_err_lsb,
         over_1lsb_frac: stats.over_1lsb_frac,
         regions,
-        frame_ms,
+        frame_ms: drawn.timings.frame_ms,
         shade_ms: mode.shade_cpu_ms,
-        phong_shade_ms: phong.shade_cpu_ms,
+        phong_shade_ms: drawn
+            .reference_timings
+            .and_then(|t| t.shade_cpu_ms)
+            .unwrap_or(mode.shade_cpu_ms),
         shade_ns_per_px: mode.shade_ns_per_px(),
         exact_per_px: mode.counts.exact_evals as f64 / covered,
         cycles_per_px: (shading.mode() == ShadingMode::Datapath)
@@ -376,32 +420,79 @@ fn measure(
                 e.measurements.max_displacement_mm,
             )
         }),
-        histogram: error_histogram(&mode.frame, &phong.frame, 32, histogram_max_lsb),
+        histogram: error_histogram(&mode.frame, frames.reference_frame(), 32, histogram_max_lsb),
         histogram_max_lsb,
     }
 }
 
-/// The timing overlay's lines for a rendered set.
+/// The timing overlay's lines for a rendered set (the CPU core's figures).
 pub fn overlay_lines(set: &RenderSet) -> Vec<String> {
-    let m = &set.metrics;
+    let counts = Some(&set.frames.mode.counts);
+    let mut lines = picture_lines("CPU core", set.size(), &set.shading, &set.drawn, counts);
+    if set.preview {
+        lines.push("preview at ½ resolution while the camera moves".into());
+    }
+    lines
+}
+
+/// The overlay's lines for a picture `drawn` by `renderer` at `size`: the CPU core's
+/// figures where it drew it (it times its shading on its clocks and counts its
+/// operations), the GPU's passes and its own measurement otherwise.
+pub fn picture_lines(
+    renderer: &str,
+    size: [u32; 2],
+    shading: &Shading,
+    drawn: &DrawnPicture,
+    counts: Option<&OpCounts>,
+) -> Vec<String> {
+    let t = &drawn.timings;
+    let m = &drawn.errors.overall;
+    let (Some(shade_ms), Some(counts)) = (t.shade_cpu_ms, counts) else {
+        let timed = match (t.raster_ms, t.shade_ms, t.metrics_ms) {
+            (Some(r), Some(s), Some(m)) => format!(
+                "GPU raster {r:.2} · shade {s:.2} · metrics {m:.2} ms (timestamps) · frame {:.1} ms",
+                t.frame_ms
+            ),
+            _ => format!(
+                "GPU frame {:.1} ms (submit to done, no timestamps)",
+                t.frame_ms
+            ),
+        };
+        return vec![
+            format!(
+                "GPU · {renderer} · {}×{} · {}",
+                size[0],
+                size[1],
+                shading.mode()
+            ),
+            timed,
+            format!(
+                "NMSE {:.2e} · max {:.1} LSB · PSNR {:.1} dB (GPU)",
+                m.nmse, m.max_err_lsb, m.psnr_db
+            ),
+        ];
+    };
+    let covered = t.covered_px.max(1) as f64;
+    let phong_ms = drawn
+        .reference_timings
+        .and_then(|r| r.shade_cpu_ms)
+        .unwrap_or(shade_ms);
     let mut lines = vec![
-        format!("{} · frame {:.1} ms", set.shading.mode(), m.frame_ms),
+        format!("{} · frame {:.1} ms", shading.mode(), t.frame_ms),
         format!(
-            "shade {:.1} ms · phong {:.1} ms · {:.2} ns/px",
-            m.shade_ms, m.phong_shade_ms, m.shade_ns_per_px
+            "shade {shade_ms:.1} ms · phong {phong_ms:.1} ms · {:.2} ns/px",
+            t.shade_ns_per_px().unwrap_or_default()
         ),
         format!(
             "speedup {:.2}× · exact evals {:.3}/px",
-            m.phong_shade_ms / m.shade_ms.max(1e-9),
-            m.exact_per_px
+            phong_ms / shade_ms.max(1e-9),
+            counts.exact_evals as f64 / covered
         ),
         format!("NMSE {:.2e} · max {:.1} LSB", m.nmse, m.max_err_lsb),
     ];
-    if let Some(c) = m.cycles_per_px {
-        lines.push(format!("datapath {c:.1} cycles/px"));
-    }
-    if set.preview {
-        lines.push("preview at ½ resolution while the camera moves".into());
+    if shading.mode() == ShadingMode::Datapath {
+        let cycles = counts.datapath_cycles as f64 / covered;
+        lines.push(format!("datapath {cycles:.1} cycles/px"));
     }
     lines
 }
@@ -431,63 +522,14 @@ pub(super) fn burn_in(img: &mut RgbImage, lines: &[String]) {
 /// The label every picture of an edited face carries.
 pub const SIMULATION_LABEL: &str = "Simulation — not a prediction of the surgical result";
 
-/// The picture of `view` from a rendered set.
-/// (`hidden`: regions the region view leaves untinted.)
+/// The picture of `view` from a rendered set, without a legend (the viewport draws
+/// it). (`hidden`: regions the region view leaves untinted.)
 pub fn compose(set: &RenderSet, view: ViewKind, split_at: f32, hidden: [bool; 8]) -> RgbImage {
-    let mode = set.mode();
-    match view {
-        ViewKind::Image => mode.frame.to_srgb8(),
-        ViewKind::Heatmap => {
-            let map = heatmap(&mode.frame, &set.phong.frame, HeatmapScale::VIEWPORT);
-            image::imageops::resize(
-                &map,
-                mode.frame.width,
-                mode.frame.height,
-                image::imageops::FilterType::Triangle,
-            )
-        }
-        ViewKind::Split => split(
-            &set.phong.frame.to_srgb8(),
-            &mode.frame.to_srgb8(),
-            split_at,
-        ),
-        ViewKind::Regions => {
-            let mut img = mode.frame.to_srgb8();
-            visage_face::regions::tint(
-                &mut img,
-                &mode.frame.triangle,
-                &set.raster().gbuffer.region,
-                hidden,
-            );
-            img
-        }
-        ViewKind::BeforeAfter => match &set.original {
-            Some(original) => split(&original.frame.to_srgb8(), &mode.frame.to_srgb8(), split_at),
-            // No edit: before and after are the same face.
-            None => mode.frame.to_srgb8(),
-        },
-        ViewKind::Displacement => match &set.displacement {
-            Some(map) => map.clone(),
-            None => mode.frame.to_srgb8(),
-        },
+    match &set.signed_map {
+        Some(map) if view.is_signed_map() => map.clone(),
         // The face as it is until its field is measured.
-        ViewKind::Asymmetry | ViewKind::DistanceToScan => match &set.signed_map {
-            Some(map) => map.clone(),
-            None => mode.frame.to_srgb8(),
-        },
+        _ => set.frames.compose(picture_of(view, split_at, hidden, None)),
     }
-}
-
-/// `left` up to `at` (0–1 of the width), `right` beyond.
-fn split(left: &RgbImage, right: &RgbImage, at: f32) -> RgbImage {
-    let mut out = right.clone();
-    let cut = (at.clamp(0.0, 1.0) * left.width() as f32) as u32;
-    for y in 0..left.height().min(out.height()) {
-        for x in 0..cut.min(out.width()) {
-            out.put_pixel(x, y, *left.get_pixel(x, y));
-        }
-    }
-    out
 }
 
 #[cfg(test)]
@@ -508,7 +550,7 @@ mod tests {
             split: 0.5,
             hidden: [false; 8],
             export,
-            recycled: Vec::new(),
+            recycled: CpuRenderer::default(),
             preview: false,
             signed_map: None,
         }
@@ -520,16 +562,20 @@ mod tests {
         let mut old = request(0, None);
         old.scene.camera.set_view(visage_render::View::Left);
         old.width = 64;
-        let recycled = render_set(old).into_renderers();
+        let recycled = render_set(old).expect("a set").frames;
         let mut r = request(1, None);
         r.recycled = recycled;
         let scene = r.scene.clone();
-        let set = render_set(r);
+        let set = render_set(r).expect("a set");
         let fused = visage_render::render(&scene, 48, 40, ShadingMode::Cubic);
         assert_eq!(set.mode().frame, fused.frame);
         let phong = visage_render::render(&scene, 48, 40, ShadingMode::Phong);
-        assert_eq!(set.phong.frame, phong.frame);
-        assert_eq!(set.raster().gbuffer, phong.raster.gbuffer);
+        assert_eq!(*set.reference(), phong.frame);
+        // The raster the two were shaded from is the view's (a reused G-buffer keeps
+        // stale values where nothing is drawn, which nothing reads).
+        let (g, fresh) = (&set.raster().gbuffer, &phong.raster.gbuffer);
+        assert_eq!((&g.depth, &g.triangle), (&fresh.depth, &fresh.triangle));
+        assert_eq!(g.covered_px(), fresh.covered_px());
         assert!(set.metrics.frame_ms >= set.mode().frame_ms);
         assert!(set.render_ms >= set.metrics.frame_ms);
     }
@@ -562,7 +608,7 @@ mod tests {
                     exported.push(seq);
                 }
                 Some(Reply::Rendered(set)) => {
-                    assert_eq!(set.phong.frame.width, 48);
+                    assert_eq!(set.size(), [48, 40]);
                     rendered.push(set.seq);
                 }
                 Some(Reply::Failed { message, .. }) => panic!("{message}"),

@@ -66,7 +66,7 @@ pub struct ViewGeometry<'a> {
 impl ViewGeometry<'_> {
     /// The frame's pixel size.
     pub fn size(&self) -> [u32; 2] {
-        [self.set.phong.frame.width, self.set.phong.frame.height]
+        self.set.size()
     }
 
     /// The frame pixel under screen point `p`.

@@ -121,3 +121,74 @@ pub(super) fn plated_text(
     painter.galley(r.min, galley, ink);
     r.expand(4.0)
 }
+
+/// A colour map over its scale's positions 0–1.
+type ColourMap = fn(f64) -> [u8; 3];
+
+/// Draws the legend of the heatmap view (its log scale up to the frame's largest error,
+/// `max_err_lsb`) or the displacement view (± the edit's largest displacement, from
+/// `signed_mm`) along the bottom of `rect`, over whichever renderer's picture.
+pub(super) fn legend_ui(
+    painter: &egui::Painter,
+    rect: egui::Rect,
+    view: ViewKind,
+    max_err_lsb: f64,
+    signed_mm: Option<&[f32]>,
+) {
+    use visage_render::heatmap;
+    let (colour, labels): (ColourMap, [String; 3]) = match (view, signed_mm) {
+        (ViewKind::Heatmap, _) => {
+            let max = heatmap::scale_max(heatmap::HeatmapScale::VIEWPORT, max_err_lsb as f32);
+            let colour: ColourMap = |t| heatmap::colour_at(t).0;
+            (
+                colour,
+                ["0".into(), "log scale".into(), format!("{max:.1} LSB")],
+            )
+        }
+        (ViewKind::Displacement, Some(signed_mm)) => {
+            let scale = heatmap::displacement_scale_mm(signed_mm);
+            // Left to right from −scale (blue) to +scale (red).
+            let colour: ColourMap = |t| heatmap::displacement_colour(1.0 - t);
+            (
+                colour,
+                [
+                    format!("−{scale:.1} mm"),
+                    "0".into(),
+                    format!("+{scale:.1} mm"),
+                ],
+            )
+        }
+        _ => return,
+    };
+    let bar = egui::Rect::from_min_size(
+        egui::pos2(rect.left() + rect.width() / 8.0, rect.bottom() - 34.0),
+        egui::vec2(rect.width() * 0.75, 10.0),
+    );
+    let steps = 64;
+    for k in 0..steps {
+        let [r, g, b] = colour((f64::from(k) + 0.5) / f64::from(steps));
+        let x0 = bar.left() + bar.width() * k as f32 / steps as f32;
+        let x1 = bar.left() + bar.width() * (k + 1) as f32 / steps as f32;
+        painter.rect_filled(
+            egui::Rect::from_x_y_ranges(x0..=x1, bar.y_range()),
+            0.0,
+            egui::Color32::from_rgb(r, g, b),
+        );
+    }
+    let font = egui::FontId::monospace(11.0);
+    let ink = egui::Color32::from_gray(230);
+    for (label, at, anchor) in [
+        (&labels[0], bar.left_bottom(), egui::Align2::LEFT_TOP),
+        (&labels[1], bar.center_bottom(), egui::Align2::CENTER_TOP),
+        (&labels[2], bar.right_bottom(), egui::Align2::RIGHT_TOP),
+    ] {
+        plated_text(
+            painter,
+            at + egui::vec2(0.0, 4.0),
+            anchor,
+            label.clone(),
+            font.clone(),
+            ink,
+        );
+    }
+}

@@ -9,16 +9,18 @@ use image::RgbImage;
 use visage_face::anthropometry::{AnthroLandmarks, Asymmetry};
 use visage_face::regions::Landmark;
 use visage_face::sculpt::EditSnapshot;
-use visage_render::Renderer;
+use visage_render::Scene;
+use visage_render::backend::CpuRenderer;
+use visage_render::picture::EditInputs;
 
 use super::gpu_view::{Drawn, GpuExport, GpuViewport};
 use super::render_worker::{
     Export, ExportKind, RenderRequest, RenderSet, Reply, SIMULATION_LABEL, SignedField, SignedMap,
-    compose, overlay_lines, render_set, reply,
+    compose, overlay_lines, picture_of, reply, view_picture,
 };
 use super::scan_worker::ScanResult;
 use super::tools::{AnthroDot, ToolState, ViewGeometry, tool_overlay_ui};
-use super::view::{Metrics, ViewKind, plated_text};
+use super::view::{Metrics, ViewKind, legend_ui, plated_text};
 use super::worker::Worker;
 use super::{Document, Settings, ToolKind};
 
@@ -41,7 +43,8 @@ pub struct Viewport {
     /// What the texture shows: (set, view, split, hidden regions).
     shown: Option<(u64, ViewKind, f32, [bool; 8])>,
     texture: Option<egui::TextureHandle>,
-    spare: Vec<Renderer>,
+    /// The renderers of the set before, to reuse their buffers.
+    spare: CpuRenderer,
     /// Export requests not answered yet.
     exports_pending: std::collections::BTreeSet<u64>,
     /// Where the viewport was drawn last.
@@ -153,7 +156,7 @@ impl Viewport {
             let mut e = e.clone();
             // The snapshot's scene is the one of its revision: the face before the edit
             // is seen with the camera, lights and labels of now.
-            e.original = super::gpu_view::before_scene(&doc.scene, &e);
+            e.original = before_scene(&doc.scene, &e);
             e
         })
     }
@@ -218,7 +221,7 @@ impl Viewport {
             Reply::Rendered(set) => {
                 self.answered = self.answered.max(set.seq);
                 if let Some(old) = self.set.replace(*set) {
-                    self.spare = old.into_renderers();
+                    self.spare = old.frames;
                 }
                 self.shown = None;
             }
@@ -288,16 +291,19 @@ impl Viewport {
         }
     }
 
-    /// Renders the current view at `w × h` here and now (headless screenshots).
-    pub fn offscreen(&mut self, doc: &Document, settings: &Settings, w: u32, h: u32) -> RgbImage {
-        let request = self.request(doc, settings, [w, h], None);
-        let set = render_set(request);
-        let img = compose(
-            &set,
-            settings.view,
-            settings.effective_split(),
-            settings.hidden_regions,
-        );
+    /// Renders the current view at `w × h` here and now with the CPU core, as a
+    /// screenshot saves it without its overlay (headless screenshots).
+    pub fn offscreen(
+        &mut self,
+        doc: &Document,
+        settings: &Settings,
+        w: u32,
+        h: u32,
+    ) -> Result<RgbImage, String> {
+        let mut request = self.request(doc, settings, [w, h], None);
+        let mut frames = std::mem::take(&mut request.recycled);
+        let img = view_picture(&mut frames, &request, false);
+        self.spare = frames;
         // The on-screen view renders again at its own size.
         self.dirty = true;
         img
@@ -426,16 +432,17 @@ impl Viewport {
             .map(|(_, e)| e)
             .filter(|_| settings.view.needs_edit());
         let gpu_texture = match (&mut self.gpu, drawn) {
-            (Some(gpu), Drawn::Gpu(_)) => gpu.draw(
-                &doc.scene,
-                &settings.shading.shading(),
-                changed,
-                full_size,
-                settings.view,
-                settings.effective_split(),
-                settings.hidden_regions,
-                edit,
-            ),
+            (Some(gpu), Drawn::Gpu(_)) => {
+                let before = edit.map(|e| before_scene(&doc.scene, e));
+                let inputs = edit.zip(before.as_ref()).map(|(e, before)| EditInputs {
+                    before,
+                    signed_mm: &e.measurements.signed_mm,
+                });
+                let split = settings.effective_split();
+                let picture = picture_of(settings.view, split, settings.hidden_regions, edit);
+                let shading = settings.shading.shading();
+                gpu.draw(&doc.scene, &shading, changed, full_size, picture, inputs)
+            }
             _ => None,
         };
         self.gpu_shown = gpu_texture.is_some();
@@ -473,9 +480,17 @@ impl Viewport {
                 egui::Stroke::new(2.0, egui::Color32::WHITE),
             );
         }
-        if let Some(gpu) = self.gpu.as_ref().filter(|_| self.gpu_shown) {
-            let edit = self.edit.as_ref().map(|(_, e)| e);
-            gpu.legend_ui(&painter, rect, settings.view, edit);
+        // The legend of the picture shown, whoever drew it.
+        let max_err_lsb = match self.gpu.as_ref().filter(|_| self.gpu_shown) {
+            Some(gpu) => gpu.last.as_ref().map(|d| d.errors.overall.max_err_lsb),
+            None => self.set.as_ref().map(|s| s.metrics.max_err_lsb),
+        };
+        if let Some(max_err_lsb) = max_err_lsb {
+            let signed_mm = self
+                .edit
+                .as_ref()
+                .map(|(_, e)| e.measurements.signed_mm.as_slice());
+            legend_ui(&painter, rect, settings.view, max_err_lsb, signed_mm);
         }
         if let Some(view) = self.geometry(rect) {
             tool_overlay_ui(
@@ -606,11 +621,9 @@ impl Viewport {
         if let Some(set) = self.set.as_ref().filter(|_| show_timing) {
             let mut lines = Vec::new();
             if let Some(gpu) = self.gpu.as_ref().filter(|_| self.gpu_shown) {
-                lines = gpu.overlay_lines(set.shading.mode());
-                lines.push(format!(
-                    "CPU reference (tools, inspector) at {}×{}:",
-                    set.phong.frame.width, set.phong.frame.height
-                ));
+                lines = gpu.overlay_lines(&settings.shading.shading());
+                let [w, h] = set.size();
+                lines.push(format!("CPU reference (tools, inspector) at {w}×{h}:"));
             } else if let (Some(_), Drawn::Cpu(why)) = (&self.gpu, self.drawn(settings)) {
                 lines.push(format!("CPU core ({why})"));
             }
@@ -635,6 +648,14 @@ impl Viewport {
             );
         }
     }
+}
+
+/// The face before the edit as `scene` shows the edited one now: its camera, lights and
+/// labels, the original mesh.
+fn before_scene(scene: &Scene, edit: &EditSnapshot) -> Scene {
+    let mut before = scene.clone();
+    before.mesh = Arc::clone(&edit.original.mesh);
+    before
 }
 
 /// The CPU core's frame size for a viewport of `pixels`: its own size, capped at 1024

@@ -6,7 +6,8 @@
 use std::fmt::Write as _;
 
 use serde::Serialize;
-use visage_gpu::{GpuRenderer, GpuView};
+use visage_gpu::GpuRenderer;
+use visage_render::picture::Picture;
 use visage_render::{Scene, ShadingMode};
 
 use super::renderers::median;
@@ -54,7 +55,7 @@ pub fn measure(
         );
         let (mut gpu_ms, mut cpu_ms) = (Vec::new(), Vec::new());
         let mut cpu_size = viewport;
-        let mut spare = Vec::new();
+        let mut spare = visage_render::backend::CpuRenderer::default();
         // One frame of each first: pipelines, buffers and caches warm.
         for k in 0..=repeat {
             if let Some(gpu) = gpu.as_deref_mut().filter(|_| GpuRenderer::draws(&shading)) {
@@ -64,14 +65,15 @@ pub fn measure(
                     viewport[0],
                     viewport[1],
                     &shading,
-                    GpuView::Image,
+                    Picture::Image,
                     None,
                 )?;
                 if k > 0 {
                     gpu_ms.push(started.elapsed().as_secs_f64() * 1e3);
                 }
             }
-            let (ms, size) = visage::app::cpu_viewport_frame(scene, &shading, viewport, &mut spare);
+            let (ms, size) = visage::app::cpu_viewport_frame(scene, &shading, viewport, &mut spare)
+                .map_err(anyhow::Error::msg)?;
             cpu_size = size;
             if k > 0 {
                 cpu_ms.push(ms);

@@ -6,6 +6,7 @@
 
 use bytemuck::{Pod, Zeroable};
 use visage_render::Scene;
+use visage_render::picture::Picture;
 use visage_render::region::Region;
 
 use crate::gbuffer::{entry, view_entry};
@@ -15,59 +16,6 @@ use crate::shade::{
     READ, ShadeTargets, buffer_entry, compute_pipeline, dispatch, shader_module, texture_entry,
     uniform_buffer,
 };
-
-/// What the picture shows.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum GpuView {
-    /// The mode's frame.
-    Image,
-    /// Its error against the GPU's exact Phong, on a log scale to the frame's largest
-    /// error (the app's heatmap view).
-    Heatmap,
-    /// Phong left of `at` (0–1 of the width), the mode right of it.
-    Split {
-        /// Where the divider is, 0–1 of the width.
-        at: f32,
-    },
-    /// The frame tinted by region; `hidden` regions (by id) stay untinted.
-    Regions {
-        /// Regions left untinted, by id.
-        hidden: [bool; 8],
-    },
-    /// The face before the edit left of `at`, after it right of it, both in the mode
-    /// (the scene before is [`EditViews::before`]; without it, the mode's frame).
-    BeforeAfter {
-        /// Where the divider is, 0–1 of the width.
-        at: f32,
-    },
-    /// The edited face in grey exact Phong, tinted by each pixel's signed displacement
-    /// ([`EditViews::signed_mm`]) on a red–blue scale of ± `scale_mm`: the core's
-    /// `displacement_heatmap` without its legend (callers draw it).
-    Displacement {
-        /// The scale's ends, mm.
-        scale_mm: f32,
-    },
-}
-
-impl GpuView {
-    /// Whether the view needs the edit's inputs.
-    pub fn needs_edit(self) -> bool {
-        matches!(
-            self,
-            GpuView::BeforeAfter { .. } | GpuView::Displacement { .. }
-        )
-    }
-}
-
-/// What the before | after and displacement views need beside the edited scene.
-#[derive(Clone, Copy, Debug)]
-pub struct EditViews<'a> {
-    /// The face before the edit, as it was drawn.
-    pub before: &'a Scene,
-    /// Each vertex's signed displacement from before to after, mm (outward positive),
-    /// indexed as the edited mesh's vertices.
-    pub signed_mm: &'a [f32],
-}
 
 /// `Compose` in `compose.wgsl`.
 #[repr(C)]
@@ -103,7 +51,7 @@ crate::shaders::wgsl_mirror!(
 );
 
 /// The picture's texture: written as RGBA8 (storage), sampled by the UI.
-pub(crate) struct Picture {
+pub(crate) struct PictureTexture {
     pub(crate) texture: wgpu::Texture,
     storage: wgpu::TextureView,
     /// The view the UI samples: the bytes are sRGB codes, as egui's own textures.
@@ -119,7 +67,7 @@ pub(crate) struct ComposePass {
     diverging: wgpu::Buffer,
     /// Each vertex's signed displacement, mm; one word when there is none.
     signed_mm: wgpu::Buffer,
-    pub(crate) picture: Option<Picture>,
+    pub(crate) picture: Option<PictureTexture>,
 }
 
 /// The shaded frames a picture is composed from.
@@ -216,7 +164,7 @@ impl ComposePass {
         ctx: &mut PassContext,
         scene: &Scene,
         sources: &Sources,
-        view: GpuView,
+        view: Picture,
     ) {
         let g = ctx.g;
         let (w, h) = (g.width, g.frame_height);
@@ -246,7 +194,7 @@ impl ComposePass {
                 usage: Some(wgpu::TextureUsages::TEXTURE_BINDING),
                 ..Default::default()
             });
-            self.picture = Some(Picture {
+            self.picture = Some(PictureTexture {
                 texture,
                 storage,
                 sampled,
@@ -257,10 +205,10 @@ impl ComposePass {
         };
         let split_x = |at: f32| (at.clamp(0.0, 1.0) * w as f32) as u32;
         let (kind, split_x, hidden, scale_mm) = match view {
-            GpuView::Image => (0, 0, 0, 1.0),
-            GpuView::Heatmap => (1, 0, 0, 1.0),
-            GpuView::Split { at } => (2, split_x(at), 0, 1.0),
-            GpuView::Regions { hidden } => (
+            Picture::Image => (0, 0, 0, 1.0),
+            Picture::Heatmap => (1, 0, 0, 1.0),
+            Picture::Split { at } => (2, split_x(at), 0, 1.0),
+            Picture::Regions { hidden } => (
                 3,
                 0,
                 hidden
@@ -270,8 +218,8 @@ impl ComposePass {
                     .sum(),
                 1.0,
             ),
-            GpuView::BeforeAfter { at } => (4, split_x(at), 0, 1.0),
-            GpuView::Displacement { scale_mm } => (5, 0, 0, scale_mm.max(1e-3)),
+            Picture::BeforeAfter { at } => (4, split_x(at), 0, 1.0),
+            Picture::Displacement { scale_mm } => (5, 0, 0, scale_mm.max(1e-3)),
         };
         let terms = ComposeUniform {
             clip_from_model: g.clip_from_model(scene).to_cols_array_2d(),

@@ -1,9 +1,12 @@
 //! The GPU renderer behind the renderer interface of `visage-render`
 //! ([`FrameRenderer`]), so the front ends draw and compare on it as on the CPU core.
 
+use image::RgbImage;
 use visage_render::backend::{
-    CompareRequest, FrameErrors, FrameRenderer, FrameTimings, ModeComparison, RenderError,
+    CompareRequest, DrawnPicture, FrameErrors, FrameRenderer, FrameTimings, ModeComparison,
+    RenderError,
 };
+use visage_render::picture::{EditInputs, Picture};
 use visage_render::{Frame, Scene, Shading};
 
 use crate::{GpuError, GpuRenderer};
@@ -23,9 +26,21 @@ impl GpuFrameRenderer {
         }
     }
 
+    /// The renderer, for what only the GPU has (its device, plans).
+    pub fn renderer(&self) -> &GpuRenderer {
+        &self.renderer
+    }
+
     /// The renderer, for what only the GPU does (its views, plans, uploads).
     pub fn renderer_mut(&mut self) -> &mut GpuRenderer {
         &mut self.renderer
+    }
+
+    /// The texture of the last [`draw_picture`](FrameRenderer::draw_picture), as a UI
+    /// samples it (sRGB codes in `Rgba8Unorm`), so a picture reaches the screen without
+    /// a trip through the host.
+    pub fn texture(&self) -> Option<&wgpu::TextureView> {
+        self.renderer.picture()
     }
 
     fn failed(&self, error: GpuError) -> RenderError {
@@ -110,5 +125,42 @@ impl FrameRenderer for GpuFrameRenderer {
             frame: compared.frame,
             reference_timings: None,
         })
+    }
+
+    /// The picture composed on the GPU from one G-buffer and measured there; only the
+    /// figures are read back (the picture stays a texture until it is read).
+    fn draw_picture(
+        &mut self,
+        scene: &Scene,
+        width: u32,
+        height: u32,
+        shading: &Shading,
+        picture: Picture,
+        edit: Option<EditInputs>,
+    ) -> Result<DrawnPicture, RenderError> {
+        let drawn = self
+            .renderer
+            .render_view(scene, width, height, shading, picture, edit)
+            .map_err(|e| self.failed(e))?;
+        Ok(DrawnPicture {
+            timings: FrameTimings {
+                frame_ms: drawn.frame_ms,
+                raster_ms: drawn.raster_ms,
+                shade_ms: drawn.shade_ms,
+                shade_cpu_ms: None,
+                metrics_ms: drawn.metrics_ms,
+                covered_px: drawn.metrics.overall.pixels,
+            },
+            errors: FrameErrors {
+                overall: drawn.metrics.overall,
+                regions: drawn.metrics.regions,
+                heatmap: None,
+            },
+            reference_timings: None,
+        })
+    }
+
+    fn read_picture(&self) -> Result<RgbImage, RenderError> {
+        self.renderer.read_picture().map_err(|e| self.failed(e))
     }
 }

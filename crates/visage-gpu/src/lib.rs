@@ -21,7 +21,6 @@ mod shade;
 pub mod shaders;
 mod timing;
 
-pub use compose::{EditViews, GpuView};
 pub use device::{Gpu, GpuError};
 pub use frame_renderer::GpuFrameRenderer;
 pub use mesh_buffers::MeshUpload;

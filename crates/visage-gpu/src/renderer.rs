@@ -9,7 +9,9 @@ use visage_render::raster::NO_TRIANGLE;
 use visage_render::shading::{Lobe, MAX_LIGHTS, PlanCosts};
 use visage_render::{Frame, Scene, Shading, ShadingMode};
 
-use crate::compose::{ComposePass, EditViews, GpuView, Sources};
+use visage_render::picture::{EditInputs, Picture};
+
+use crate::compose::{ComposePass, Sources};
 use crate::gbuffer::{GBufferPass, GTargets};
 use crate::gouraud::GouraudPass;
 use crate::mesh_buffers::{MeshBuffers, MeshUpload};
@@ -125,9 +127,9 @@ struct Outputs<'a> {
     /// The error heatmap's scale, where one is painted.
     heatmap: Option<HeatmapScale>,
     /// The picture composed, where one is.
-    view: Option<GpuView>,
+    view: Option<Picture>,
     /// The edit's inputs of the before | after and displacement views.
-    edit: Option<EditViews<'a>>,
+    edit: Option<EditInputs<'a>>,
     /// What is read back beside the figures.
     reads: Reads,
 }
@@ -529,15 +531,15 @@ impl GpuRenderer {
         width: u32,
         height: u32,
         shading: &Shading,
-        view: GpuView,
-        edit: Option<EditViews>,
+        view: Picture,
+        edit: Option<EditInputs>,
     ) -> Result<GpuViewFrame, GpuError> {
         let (view, edit) = match edit {
             Some(e) if view.needs_edit() => (view, Some(e)),
-            _ if view.needs_edit() => (GpuView::Image, None),
+            _ if view.needs_edit() => (Picture::Image, None),
             _ => (view, None),
         };
-        let heatmap = (view == GpuView::Heatmap).then_some(HeatmapScale::VIEWPORT);
+        let heatmap = (view == Picture::Heatmap).then_some(HeatmapScale::VIEWPORT);
         let outputs = Outputs {
             heatmap,
             view: Some(view),
@@ -596,10 +598,10 @@ impl GpuRenderer {
     ) -> Result<Measured, GpuError> {
         let (view, edit) = (outputs.view, outputs.edit);
         let rows = self.prepare(scene, width, height, shading, true, edit.is_some())?;
-        if let Some(e) = edit.filter(|_| matches!(view, Some(GpuView::BeforeAfter { .. }))) {
+        if let Some(e) = edit.filter(|_| matches!(view, Some(Picture::BeforeAfter { .. }))) {
             self.sync_mesh(BEFORE, e.before)?;
         }
-        if let Some(e) = edit.filter(|_| matches!(view, Some(GpuView::Displacement { .. }))) {
+        if let Some(e) = edit.filter(|_| matches!(view, Some(Picture::Displacement { .. }))) {
             self.compose
                 .set_displacement(&self.gpu.device, &self.gpu.queue, e.signed_mm);
         }
@@ -654,13 +656,13 @@ impl GpuRenderer {
         let timer = timer.as_ref();
         let phong = Shading::new(ShadingMode::Phong);
         let base = match (view, edit) {
-            (Some(GpuView::Displacement { .. }), Some(_)) => {
+            (Some(Picture::Displacement { .. }), Some(_)) => {
                 Some(visage_render::heatmap::displacement_base(scene))
             }
             _ => None,
         };
         let before = match (view, edit) {
-            (Some(GpuView::BeforeAfter { .. }), Some(e)) => {
+            (Some(Picture::BeforeAfter { .. }), Some(e)) => {
                 meshes[BEFORE].as_ref().map(|mesh| GpuScene {
                     scene: e.before,
                     mesh,
@@ -736,7 +738,7 @@ impl GpuRenderer {
             metrics.record(&mut ctx, test, reference, heatmap, Some(TimedPass::Metrics));
             if let (Some(view), Some(heat)) = (view, metrics.heat_buffer()) {
                 let left = match (view, &t.aux) {
-                    (GpuView::BeforeAfter { .. } | GpuView::Displacement { .. }, Some(aux)) => aux,
+                    (Picture::BeforeAfter { .. } | Picture::Displacement { .. }, Some(aux)) => aux,
                     _ => reference,
                 };
                 let sources = Sources {

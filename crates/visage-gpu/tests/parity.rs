@@ -4,10 +4,11 @@
 
 use std::sync::Arc;
 
-use visage_gpu::{GpuRenderer, GpuView};
+use visage_gpu::GpuRenderer;
 use visage_mesh::Mesh;
 use visage_render::frame_metrics::{error_stats, error_stats_by_region};
 use visage_render::heatmap::{HeatmapScale, heatmap};
+use visage_render::picture::Picture;
 use visage_render::raster::{NO_TRIANGLE, RowIds, RunKind};
 use visage_render::shading::ShadingParams;
 use visage_render::shading::inspect::{self, PlannedFill, plan_ids_row};
@@ -746,15 +747,15 @@ fn the_viewport_picture_is_the_apps_composition_of_the_gpus_frames() {
     );
     let heat = image::imageops::crop_imm(&heat, 0, 0, w, h).to_image();
     let mut tinted = frame.to_srgb8();
-    visage_face::regions::tint(&mut tinted, &frame.triangle, &regions, hidden);
+    visage_render::picture::tint_regions(&mut tinted, &frame.triangle, &regions, hidden);
     for (view, expected) in [
-        (GpuView::Image, frame.to_srgb8()),
-        (GpuView::Heatmap, heat),
+        (Picture::Image, frame.to_srgb8()),
+        (Picture::Heatmap, heat),
         (
-            GpuView::Split { at: 0.4 },
+            Picture::Split { at: 0.4 },
             split(&reference.to_srgb8(), &frame.to_srgb8(), 0.4),
         ),
-        (GpuView::Regions { hidden }, tinted),
+        (Picture::Regions { hidden }, tinted),
     ] {
         let drawn = gpu
             .render_view(&scene, w, h, &shading, view, None)

@@ -6,11 +6,9 @@ use std::sync::Arc;
 
 use image::RgbImage;
 use visage_face::regions::Region;
-use visage_face::sculpt::{
-    EditSnapshot, Measurements, displacement_heatmap, displacement_scale_mm,
-};
-use visage_gpu::{EditViews, GpuView};
-use visage_render::heatmap::HeatmapScale;
+use visage_face::sculpt::{EditSnapshot, Measurements, displacement_heatmap};
+use visage_render::heatmap::{HeatmapScale, displacement_scale_mm};
+use visage_render::picture::{EditInputs, Picture};
 use visage_render::raster::NO_TRIANGLE;
 use visage_render::{Frame, Scene, Shading, ShadingMode, View};
 
@@ -84,7 +82,7 @@ fn a_frame_drawn_in_strips_is_the_frame_drawn_in_one_pass() {
         let one = gpu
             .compare(&scene, w, h, &shading, Some(scale), false)
             .expect("one pass measured");
-        gpu.render_view(&scene, w, h, &shading, GpuView::Heatmap, None)
+        gpu.render_view(&scene, w, h, &shading, Picture::Heatmap, None)
             .expect("one pass picture");
         let one_picture = gpu.read_picture().expect("the picture");
         // 23 rows a pass: 14 strips, the last one reaching past the bottom.
@@ -128,7 +126,7 @@ fn a_frame_drawn_in_strips_is_the_frame_drawn_in_one_pass() {
         let (off, worst) = pixels_off(&strip_heat, &one_heat, 2);
         eprintln!("{mode}: heatmap {off:.5} off, worst {worst}");
         assert!(off <= 0.002, "{mode}: heatmap {off} of pixels off");
-        gpu.render_view(&scene, w, h, &shading, GpuView::Heatmap, None)
+        gpu.render_view(&scene, w, h, &shading, Picture::Heatmap, None)
             .expect("strip picture");
         let picture = gpu.read_picture().expect("the picture");
         let (off, _) = pixels_off(&picture, &one_picture, 2);
@@ -145,7 +143,7 @@ fn a_screenshot_8192_wide_is_drawn_in_strips() {
     let scene = default_face_scene(View::Front);
     let shading = Shading::new(ShadingMode::Phong);
     let frame = gpu
-        .render_view(&scene, 8192, 2048, &shading, GpuView::Image, None)
+        .render_view(&scene, 8192, 2048, &shading, Picture::Image, None)
         .expect("an 8192 × 2048 picture");
     assert!(gpu.last_strips() > 1, "more than one pass holds");
     assert!(frame.metrics.overall.pixels > 1_000_000);
@@ -154,7 +152,7 @@ fn a_screenshot_8192_wide_is_drawn_in_strips() {
     // The face fills the middle, the background the corner.
     let (centre, corner) = (picture.get_pixel(4096, 1024), picture.get_pixel(4, 4));
     assert_ne!(centre, corner);
-    let past = gpu.render_view(&scene, 8193, 64, &shading, GpuView::Image, None);
+    let past = gpu.render_view(&scene, 8193, 64, &shading, Picture::Image, None);
     assert!(
         past.is_err_and(|e| e.to_string().contains("8192")),
         "a side past the limit is refused with it"
@@ -194,7 +192,7 @@ fn before_after_and_displacement_views_are_the_cores_pictures() {
     let mut gpu = renderer();
     let before = default_face_scene(View::ThreeQuarterLeft);
     let (after, edit) = nose_edit(&before);
-    let inputs = EditViews {
+    let inputs = EditInputs {
         before: &before,
         signed_mm: &edit.measurements.signed_mm,
     };
@@ -219,7 +217,7 @@ fn before_after_and_displacement_views_are_the_cores_pictures() {
     }
     for strip_px in [u64::MAX, u64::from(size) * 40] {
         gpu.set_pass_pixels(strip_px);
-        let view = GpuView::BeforeAfter { at: 0.6 };
+        let view = Picture::BeforeAfter { at: 0.6 };
         gpu.render_view(&after, size, size, &shading, view, Some(inputs))
             .expect("before | after");
         let picture = gpu.read_picture().expect("the picture");
@@ -241,7 +239,7 @@ fn before_after_and_displacement_views_are_the_cores_pictures() {
     // strip below is the caller's on the GPU).
     let core = displacement_heatmap(&edit, size);
     let core = image::imageops::crop_imm(&core, 0, 0, size, size).to_image();
-    let view = GpuView::Displacement {
+    let view = Picture::Displacement {
         scale_mm: displacement_scale_mm(&edit.measurements.signed_mm),
     };
     gpu.set_pass_pixels(u64::MAX);

@@ -2,13 +2,15 @@
 //! CPU core ([`CpuRenderer`]) or a GPU (`visage-gpu` implements it). One timings type,
 //! and the "mode against its reference" service ([`FrameRenderer::compare`]): the
 //! mode's frame, exact Phong of the same view, the errors overall and per region, and
-//! the heatmap.
+//! the heatmap; and the pictures of a view ([`FrameRenderer::draw_picture`]) the app's
+//! viewport and its screenshots show.
 
 use image::RgbImage;
 
 use crate::frame::Frame;
 use crate::frame_metrics::{ErrorStats, error_stats, error_stats_by_region};
-use crate::heatmap::{HeatmapScale, heatmap};
+use crate::heatmap::{HeatmapScale, heatmap, heatmap_picture};
+use crate::picture::{EditInputs, Picture, signed_map_picture, split, tint_regions};
 use crate::raster::Raster;
 use crate::render::Renderer;
 use crate::scene::Scene;
@@ -101,6 +103,19 @@ pub struct ModeComparison {
     pub reference_timings: Option<FrameTimings>,
 }
 
+/// A view's picture drawn and measured ([`FrameRenderer::draw_picture`]): what a
+/// viewport reports beside it.
+#[derive(Clone, Debug)]
+pub struct DrawnPicture {
+    /// The mode's errors against exact Phong of the same view (the heatmap, where the
+    /// picture is one, is the picture itself).
+    pub errors: FrameErrors,
+    /// The mode's frame timings.
+    pub timings: FrameTimings,
+    /// The reference's, where the renderer shaded it as a frame of its own.
+    pub reference_timings: Option<FrameTimings>,
+}
+
 /// A renderer of frames: the CPU core or a GPU, behind one interface.
 pub trait FrameRenderer: Send {
     /// Who draws, for reports and notes: "CPU core (2 threads)" or the GPU's adapter.
@@ -139,6 +154,24 @@ pub trait FrameRenderer: Send {
         request: CompareRequest,
     ) -> Result<ModeComparison, RenderError>;
 
+    /// Draws `picture` of `scene` at `width × height` in `shading`'s mode: the mode's
+    /// frame, exact Phong of the same view (which the mode is measured against) and
+    /// what the picture needs of `edit` (a picture that needs an edit shows the mode's
+    /// frame without one). The picture stays with the renderer: read it with
+    /// [`read_picture`](Self::read_picture) (a GPU also keeps it as a texture).
+    fn draw_picture(
+        &mut self,
+        scene: &Scene,
+        width: u32,
+        height: u32,
+        shading: &Shading,
+        picture: Picture,
+        edit: Option<EditInputs>,
+    ) -> Result<DrawnPicture, RenderError>;
+
+    /// The last picture [`draw_picture`](Self::draw_picture) drew, as sRGB pixels.
+    fn read_picture(&self) -> Result<RgbImage, RenderError>;
+
     /// The operation counts of the last frame, where the renderer counts them.
     fn counts(&self) -> Option<&OpCounts> {
         None
@@ -159,17 +192,86 @@ pub fn reference_shading(shading: &Shading) -> Shading {
     }
 }
 
-/// The CPU core behind the renderer interface: a renderer for the mode and one for its
-/// reference, each keeping its buffers between frames.
+/// The CPU core behind the renderer interface: a renderer for the mode, one for its
+/// reference and one for the face before an edit, each keeping its buffers between
+/// frames.
 #[derive(Clone, Debug, Default)]
 pub struct CpuRenderer {
     /// Draws the mode (and [`draw`](FrameRenderer::draw)'s frames).
     pub mode: Renderer,
-    /// Draws the reference of a comparison.
+    /// Draws the reference of a comparison or a picture.
     pub reference: Renderer,
+    /// Draws the face before the edit (before | after pictures).
+    pub before: Renderer,
+    /// What the last picture drew beside the mode's frame.
+    drawn: DrawnFrames,
+}
+
+/// What [`CpuRenderer::draw_picture`] drew beside the mode's frame.
+#[derive(Clone, Debug, Default)]
+struct DrawnFrames {
+    /// The picture, until a plain frame or comparison is drawn.
+    picture: Option<Picture>,
+    /// The mode is exact Phong, so its frame is the reference too.
+    mode_is_reference: bool,
+    /// The mode was shaded from the reference's raster (it has none of its own).
+    raster_in_reference: bool,
+    /// The face before the edit is in `before`.
+    before: bool,
+    /// The displacement map.
+    displacement: Option<RgbImage>,
 }
 
 impl CpuRenderer {
+    /// The frame the mode was measured against: exact Phong of the same view.
+    pub fn reference_frame(&self) -> &Frame {
+        if self.drawn.mode_is_reference {
+            &self.mode.frame
+        } else {
+            &self.reference.frame
+        }
+    }
+
+    /// The raster the last frame was shaded from.
+    pub fn frame_raster(&self) -> &Raster {
+        if self.drawn.raster_in_reference {
+            &self.reference.raster
+        } else {
+            &self.mode.raster
+        }
+    }
+
+    /// `picture` composed from the frames the last
+    /// [`draw_picture`](FrameRenderer::draw_picture) drew: cheap, so a moved divider or
+    /// hidden regions need no new frames. What those frames lack (the face before an
+    /// edit, the displacement map) shows as the mode's frame.
+    pub fn compose(&self, picture: Picture) -> RgbImage {
+        let mode = || self.mode.frame.to_srgb8();
+        match picture {
+            Picture::Image => mode(),
+            Picture::Heatmap => {
+                heatmap_picture(
+                    &self.mode.frame,
+                    self.reference_frame(),
+                    HeatmapScale::VIEWPORT,
+                )
+                .0
+            }
+            Picture::Split { at } => split(&self.reference_frame().to_srgb8(), &mode(), at),
+            Picture::Regions { hidden } => {
+                let mut img = mode();
+                let region = &self.frame_raster().gbuffer.region;
+                tint_regions(&mut img, &self.mode.frame.triangle, region, hidden);
+                img
+            }
+            Picture::BeforeAfter { at } if self.drawn.before => {
+                split(&self.before.frame.to_srgb8(), &mode(), at)
+            }
+            Picture::BeforeAfter { .. } => mode(),
+            Picture::Displacement { .. } => self.drawn.displacement.clone().unwrap_or_else(mode),
+        }
+    }
+
     fn timings(r: &Renderer) -> FrameTimings {
         FrameTimings {
             frame_ms: r.frame_ms,
@@ -198,6 +300,7 @@ impl FrameRenderer for CpuRenderer {
         height: u32,
         shading: &Shading,
     ) -> Result<FrameTimings, RenderError> {
+        self.drawn = DrawnFrames::default();
         self.mode.render(scene, width, height, shading);
         Ok(Self::timings(&self.mode))
     }
@@ -216,6 +319,7 @@ impl FrameRenderer for CpuRenderer {
         shading: &Shading,
         request: CompareRequest,
     ) -> Result<ModeComparison, RenderError> {
+        self.drawn = DrawnFrames::default();
         self.reference
             .render(scene, width, height, &reference_shading(shading));
         self.mode.render(scene, width, height, shading);
@@ -233,12 +337,89 @@ impl FrameRenderer for CpuRenderer {
         })
     }
 
+    /// Exact Phong rasterised and shaded, then the mode (unless it is exact Phong) and
+    /// Phong again both shaded from that raster, so one rasterisation serves both and
+    /// their shading times compare like with like.
+    fn draw_picture(
+        &mut self,
+        scene: &Scene,
+        width: u32,
+        height: u32,
+        shading: &Shading,
+        picture: Picture,
+        edit: Option<EditInputs>,
+    ) -> Result<DrawnPicture, RenderError> {
+        let exact = reference_shading(shading);
+        let mode_is_reference = shading.mode() == ShadingMode::Phong;
+        let (timings, reference_timings) = if mode_is_reference {
+            self.mode.render(scene, width, height, shading);
+            let timings = Self::timings(&self.mode);
+            (timings, timings)
+        } else {
+            self.reference.render(scene, width, height, &exact);
+            let raster_ms = self.reference.raster_ms();
+            self.mode
+                .shade_raster(&self.reference.raster, scene, shading);
+            self.reference.reshade(scene, &exact);
+            let shaded = |r: &Renderer| FrameTimings {
+                frame_ms: raster_ms + r.frame_ms,
+                raster_ms: Some(raster_ms),
+                ..Self::timings(r)
+            };
+            (shaded(&self.mode), shaded(&self.reference))
+        };
+        let before = match (picture, edit) {
+            (Picture::BeforeAfter { .. }, Some(e)) => {
+                self.before.render(e.before, width, height, shading);
+                true
+            }
+            _ => false,
+        };
+        let displacement = match (picture, edit) {
+            (Picture::Displacement { scale_mm }, Some(e)) => Some(signed_map_picture(
+                scene,
+                e.signed_mm,
+                scale_mm,
+                width,
+                height,
+            )),
+            _ => None,
+        };
+        self.drawn = DrawnFrames {
+            picture: Some(picture),
+            mode_is_reference,
+            raster_in_reference: !mode_is_reference,
+            before,
+            displacement,
+        };
+        Ok(DrawnPicture {
+            errors: frame_errors(
+                &self.mode.frame,
+                self.reference_frame(),
+                &self.frame_raster().gbuffer.region,
+                None,
+            ),
+            timings,
+            reference_timings: Some(reference_timings),
+        })
+    }
+
+    fn read_picture(&self) -> Result<RgbImage, RenderError> {
+        match self.drawn.picture {
+            Some(picture) => Ok(self.compose(picture)),
+            None => Err(RenderError {
+                renderer: self.describe(),
+                message: "no picture was drawn".into(),
+            }),
+        }
+    }
+
     fn counts(&self) -> Option<&OpCounts> {
         Some(&self.mode.counts)
     }
 
     fn raster(&self) -> Option<&Raster> {
-        Some(&self.mode.raster)
+        Some(self.frame_raster())
     }
 }
 
@@ -293,5 +474,67 @@ mod tests {
             .expect("CPU");
         assert_eq!(phong.errors.overall.nmse, 0.0);
         assert!(phong.frame.is_none() && phong.errors.heatmap.is_none());
+    }
+
+    #[test]
+    fn a_cpu_picture_is_the_mode_against_phong_of_one_raster_composed_as_asked() {
+        let scene = Scene::new(Arc::new(default_face()));
+        let (w, h) = (64, 56);
+        let mut cpu = CpuRenderer::default();
+        assert!(cpu.read_picture().is_err(), "no picture drawn yet");
+        let cubic = Shading::new(ShadingMode::Cubic).with_intensities();
+        let drawn = cpu
+            .draw_picture(&scene, w, h, &cubic, Picture::Split { at: 0.5 }, None)
+            .expect("CPU");
+        // The frames are those of two whole renders, and so are the errors.
+        let mode = crate::render(&scene, w, h, cubic.clone());
+        let phong = crate::render(&scene, w, h, reference_shading(&cubic));
+        assert_eq!(cpu.frame(), &mode.frame);
+        assert_eq!(cpu.reference_frame(), &phong.frame);
+        assert_eq!(drawn.errors.overall, error_stats(&mode.frame, &phong.frame));
+        assert!(drawn.errors.overall.nmse > 0.0);
+        let (t, r) = (drawn.timings, drawn.reference_timings.expect("CPU"));
+        assert_eq!(t.raster_ms, r.raster_ms, "one rasterisation");
+        assert!(t.frame_ms >= t.raster_ms.unwrap_or_default());
+        // Split: Phong left, the mode right.
+        let picture = cpu.read_picture().expect("drawn");
+        let (phong_px, mode_px) = (phong.frame.to_srgb8(), mode.frame.to_srgb8());
+        for y in 0..h {
+            assert_eq!(picture.get_pixel(3, y), phong_px.get_pixel(3, y));
+            assert_eq!(picture.get_pixel(w - 3, y), mode_px.get_pixel(w - 3, y));
+        }
+        // Recomposing needs no new frames; the heatmap is the frame's size, and a
+        // picture that needs an edit shows the mode's frame without one.
+        let (heat, _) = heatmap_picture(&mode.frame, &phong.frame, HeatmapScale::VIEWPORT);
+        assert_eq!(cpu.compose(Picture::Heatmap), heat);
+        assert_eq!(cpu.compose(Picture::BeforeAfter { at: 0.5 }), mode_px);
+        let regions = cpu.compose(Picture::Regions { hidden: [true; 8] });
+        assert_eq!(regions, mode_px, "every region hidden: untinted");
+        // Before | after draws the face before; exact Phong is its own reference.
+        let mut before = scene.clone();
+        before.camera.yaw_deg += 30.0;
+        let edit = EditInputs {
+            before: &before,
+            signed_mm: &[],
+        };
+        let phong_shading = Shading::new(ShadingMode::Phong);
+        let drawn = cpu
+            .draw_picture(
+                &scene,
+                w,
+                h,
+                &phong_shading,
+                Picture::BeforeAfter { at: 1.0 },
+                Some(edit),
+            )
+            .expect("CPU");
+        assert_eq!(drawn.errors.overall.nmse, 0.0);
+        let turned = crate::render(&before, w, h, ShadingMode::Phong)
+            .frame
+            .to_srgb8();
+        assert_eq!(cpu.read_picture().expect("drawn"), turned);
+        // A plain frame forgets the picture.
+        cpu.draw(&scene, w, h, &cubic).expect("CPU");
+        assert!(cpu.read_picture().is_err());
     }
 }

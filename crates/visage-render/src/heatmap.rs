@@ -74,13 +74,24 @@ pub fn position(e: f32, max: f32, log: bool) -> f64 {
 /// The heatmap image of `test` against `reference`, with a legend strip (colour bar,
 /// 0 and the top value in LSB) below it.
 pub fn heatmap(test: &Frame, reference: &Frame, scale: HeatmapScale) -> RgbImage {
+    let (picture, max) = heatmap_picture(test, reference, scale);
+    let (w, h) = picture.dimensions();
+    let mut img = RgbImage::from_pixel(w, h + LEGEND_PX, BACKGROUND);
+    image::imageops::overlay(&mut img, &picture, 0, 0);
+    draw_legend(&mut img, h, max, scale.log);
+    img
+}
+
+/// The heatmap of [`heatmap`] at the frame's own size, without its legend (a viewport
+/// draws the legend itself), and the top of its scale, LSB.
+pub fn heatmap_picture(test: &Frame, reference: &Frame, scale: HeatmapScale) -> (RgbImage, f32) {
     let errors = error_lsb(test, reference);
     let max = scale_max(
         scale,
         errors.iter().flatten().fold(0.0f32, |m, e| m.max(*e)),
     );
     let (w, h) = (reference.width, reference.height);
-    let mut img = RgbImage::from_pixel(w, h + LEGEND_PX, BACKGROUND);
+    let mut img = RgbImage::from_pixel(w, h, BACKGROUND);
     for (i, e) in errors.iter().enumerate() {
         if let Some(e) = e {
             img.put_pixel(
@@ -90,8 +101,7 @@ pub fn heatmap(test: &Frame, reference: &Frame, scale: HeatmapScale) -> RgbImage
             );
         }
     }
-    draw_legend(&mut img, h, max, scale.log);
-    img
+    (img, max)
 }
 
 /// Draws the legend into the strip below row `h` of `img` (at least [`LEGEND_PX`] rows
@@ -141,6 +151,47 @@ pub fn displacement_base(scene: &Scene) -> Scene {
     base.material.use_maps = false;
     base.material.albedo = Vec3::splat(0.85);
     base
+}
+
+/// Rows the displacement legend takes below the picture.
+pub const DISPLACEMENT_LEGEND_PX: u32 = 30;
+
+/// Draws the displacement legend (−scale … 0 … +scale mm) into the
+/// [`DISPLACEMENT_LEGEND_PX`] rows of `img` from row `top`.
+pub fn draw_displacement_legend(img: &mut RgbImage, top: u32, scale_mm: f32) {
+    let w = img.width();
+    if img.height() < top + DISPLACEMENT_LEGEND_PX || w < 8 {
+        return;
+    }
+    for y in top..top + DISPLACEMENT_LEGEND_PX {
+        for x in 0..w {
+            img.put_pixel(x, y, Rgb([24, 26, 30]));
+        }
+    }
+    let (x0, x1) = (w / 8, w - w / 8);
+    for x in x0..x1 {
+        let d = scale_mm * (2.0 * (x - x0) as f32 / (x1 - x0) as f32 - 1.0);
+        let c = displacement_colour(displacement_position(d, scale_mm));
+        for y in top + 4..top + 14 {
+            img.put_pixel(x, y, Rgb(c));
+        }
+    }
+    let ink = Rgb([230, 230, 230]);
+    crate::bitmap_font::draw_text(img, &format!("-{scale_mm:.1} MM"), x0, top + 18, ink);
+    crate::bitmap_font::draw_text(img, "0", (x0 + x1) / 2 - 2, top + 18, ink);
+    crate::bitmap_font::draw_text(
+        img,
+        &format!("+{scale_mm:.1} MM"),
+        x1.saturating_sub(60),
+        top + 18,
+        ink,
+    );
+}
+
+/// The scale the displacement map is drawn on: ± the edit's largest displacement, mm
+/// (at least 0.1).
+pub fn displacement_scale_mm(signed_mm: &[f32]) -> f32 {
+    signed_mm.iter().fold(0.1f32, |a, d| a.max(d.abs()))
 }
 
 #[cfg(test)]

@@ -13,6 +13,7 @@ pub mod frame;
 pub mod frame_metrics;
 pub mod heatmap;
 pub mod interval;
+pub mod picture;
 pub mod raster;
 pub mod region;
 pub mod render;

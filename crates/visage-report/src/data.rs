@@ -10,9 +10,9 @@ use visage_face::anthropometry::{
     AnthroLandmarks, Asymmetry, Change, asymmetry, compare_measurements, frame_face, locate,
 };
 use visage_face::regions::{MeshContext, Region, fingerprint};
-use visage_face::sculpt::{
-    RegionChange, Sculpt, displacement_scale_mm, measure, signed_map_picture,
-};
+use visage_face::sculpt::{RegionChange, Sculpt, measure};
+use visage_render::heatmap::displacement_scale_mm;
+use visage_render::picture::signed_map_picture;
 use visage_render::scene::{Scene, View};
 use visage_render::shading::ShadingMode;
 

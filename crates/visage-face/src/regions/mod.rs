@@ -21,7 +21,7 @@ pub use file::{LabelFile, LabelFileError, fingerprint, rle_decode, rle_encode};
 pub use frame::FaceFrame;
 pub use landmarks::{Landmark, LandmarkFileError, Landmarks, StandsFor};
 pub use mirror::MirrorPartners;
-pub use overlay::{overlay, tint};
+pub use overlay::overlay;
 pub use segment::{SegmentError, Segmentation, SymmetryPlane, segment, symmetry_plane};
 pub use topology::{Topology, border_vertices};
 pub use visage_mesh::VertexIndex;

@@ -3,29 +3,10 @@
 
 use image::{Rgb, RgbImage};
 
-use super::{Labels, Landmarks, Region};
+use super::{Labels, Landmarks};
+use visage_render::picture::tint_regions;
 use visage_render::scene::{Scene, View};
 use visage_render::shading::ShadingMode;
-
-/// Tints the covered pixels of an sRGB image by the region each shows (`triangle` and
-/// `region` per pixel, as a frame and its G-buffer hold them); `hidden` regions, by id,
-/// stay untinted.
-pub fn tint(img: &mut RgbImage, triangle: &[u32], region: &[u8], hidden: [bool; 8]) {
-    for (i, px) in img.pixels_mut().enumerate() {
-        let (Some(&t), Some(&id)) = (triangle.get(i), region.get(i)) else {
-            break;
-        };
-        if t == visage_render::raster::NO_TRIANGLE
-            || hidden.get(usize::from(id)).copied().unwrap_or(false)
-        {
-            continue;
-        }
-        let c = Region::from_id(id).unwrap_or(Region::Outside).colour();
-        for k in 0..3 {
-            px.0[k] = ((u32::from(px.0[k]) * (60 + u32::from(c[k]))) / 255).min(255) as u8;
-        }
-    }
-}
 
 /// The face of `scene` tinted by `labels`, front and left profile side by side, each
 /// `size` pixels square; landmarks are white dots.
@@ -39,7 +20,7 @@ pub fn overlay(scene: &Scene, labels: &Labels, landmarks: &Landmarks, size: u32)
         scene.material.albedo = glam::Vec3::splat(0.8);
         let r = visage_render::render(&scene, size, size, ShadingMode::Phong);
         let mut tinted = r.frame.to_srgb8();
-        tint(
+        tint_regions(
             &mut tinted,
             &r.frame.triangle,
             &r.raster.gbuffer.region,

@@ -5,7 +5,8 @@ use image::{Rgb, RgbImage};
 
 use super::ScanComparison;
 use crate::anthropometry::AnthroLandmarks;
-use crate::sculpt::{DISPLACEMENT_LEGEND_PX, draw_displacement_legend, signed_map_picture};
+use visage_render::heatmap::{DISPLACEMENT_LEGEND_PX, draw_displacement_legend};
+use visage_render::picture::signed_map_picture;
 use visage_render::scene::{Scene, View};
 
 /// The scale a distance map is drawn on when none is asked for: the face's filtered

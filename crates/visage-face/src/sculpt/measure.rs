@@ -12,7 +12,10 @@ use serde::Serialize;
 use super::Sculpt;
 use crate::regions::Region;
 use visage_mesh::{Mesh, prism_volume_mm3};
-use visage_render::heatmap::{displacement_base, displacement_colour, displacement_position};
+use visage_render::heatmap::{
+    DISPLACEMENT_LEGEND_PX, displacement_scale_mm, draw_displacement_legend,
+};
+use visage_render::picture::signed_map_picture;
 use visage_render::scene::Scene;
 use visage_render::shading::ShadingMode;
 
@@ -207,47 +210,6 @@ pub fn before_after(edit: &EditSnapshot, size: u32) -> RgbImage {
     out
 }
 
-/// Rows the displacement legend takes below the picture.
-pub const DISPLACEMENT_LEGEND_PX: u32 = 30;
-
-/// Draws the displacement legend (−scale … 0 … +scale mm) into the
-/// [`DISPLACEMENT_LEGEND_PX`] rows of `img` from row `top`.
-pub fn draw_displacement_legend(img: &mut RgbImage, top: u32, scale_mm: f32) {
-    let w = img.width();
-    if img.height() < top + DISPLACEMENT_LEGEND_PX || w < 8 {
-        return;
-    }
-    for y in top..top + DISPLACEMENT_LEGEND_PX {
-        for x in 0..w {
-            img.put_pixel(x, y, Rgb([24, 26, 30]));
-        }
-    }
-    let (x0, x1) = (w / 8, w - w / 8);
-    for x in x0..x1 {
-        let d = scale_mm * (2.0 * (x - x0) as f32 / (x1 - x0) as f32 - 1.0);
-        let c = displacement_colour(displacement_position(d, scale_mm));
-        for y in top + 4..top + 14 {
-            img.put_pixel(x, y, Rgb(c));
-        }
-    }
-    let ink = Rgb([230, 230, 230]);
-    visage_render::bitmap_font::draw_text(img, &format!("-{scale_mm:.1} MM"), x0, top + 18, ink);
-    visage_render::bitmap_font::draw_text(img, "0", (x0 + x1) / 2 - 2, top + 18, ink);
-    visage_render::bitmap_font::draw_text(
-        img,
-        &format!("+{scale_mm:.1} MM"),
-        x1.saturating_sub(60),
-        top + 18,
-        ink,
-    );
-}
-
-/// The scale the displacement map is drawn on: ± the edit's largest displacement, mm
-/// (at least 0.1).
-pub fn displacement_scale_mm(signed_mm: &[f32]) -> f32 {
-    signed_mm.iter().fold(0.1f32, |a, d| a.max(d.abs()))
-}
-
 /// The edited face shaded and tinted by signed displacement (red added, blue
 /// removed, white unchanged), with a legend strip in mm, `size` square, seen through
 /// the edit's camera.
@@ -267,45 +229,4 @@ pub fn displacement_picture(edit: &EditSnapshot, width: u32, height: u32) -> Rgb
     scene.mesh = Arc::clone(&edit.edited);
     let scale = displacement_scale_mm(&m.signed_mm);
     signed_map_picture(&scene, &m.signed_mm, scale, width, height)
-}
-
-/// `scene`'s mesh shaded untextured grey and tinted by a signed per-vertex value in mm
-/// (red +, blue −, white 0, on the displacement map's scale of ± `scale_mm`), at
-/// `width × height` without a legend. Vertices whose value is NaN (not measured) stay
-/// grey. The displacement, asymmetry and distance-to-scan maps all draw with it.
-pub fn signed_map_picture(
-    scene: &Scene,
-    signed_mm: &[f32],
-    scale_mm: f32,
-    width: u32,
-    height: u32,
-) -> RgbImage {
-    let scene = displacement_base(scene);
-    let r = visage_render::render(&scene, width, height, ShadingMode::Phong);
-    let mut img = r.frame.to_srgb8();
-    let scale = scale_mm.max(1e-3);
-    let triangles = &scene.mesh.triangles;
-    let signed = |v: u32| signed_mm.get(v as usize).copied().unwrap_or(f32::NAN);
-    for y in 0..height {
-        for x in 0..width {
-            let Some((b, t)) = super::FacePoint::at_pixel(&r.raster, x, y)
-                .and_then(|f| Some((f.weights, triangles.get(f.triangle as usize)?)))
-            else {
-                continue;
-            };
-            let d = b.x * signed(t[0]) + b.y * signed(t[1]) + b.z * signed(t[2]);
-            if d.is_nan() {
-                continue;
-            }
-            let c = displacement_colour(displacement_position(d, scale));
-            let base = img.get_pixel(x, y).0;
-            let mix = |s: u8, c: u8| ((u32::from(s) * (40 + u32::from(c))) / 295).min(255) as u8;
-            img.put_pixel(
-                x,
-                y,
-                Rgb([mix(base[0], c[0]), mix(base[1], c[1]), mix(base[2], c[2])]),
-            );
-        }
-    }
-    img
 }

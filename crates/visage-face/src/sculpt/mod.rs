@@ -21,9 +21,8 @@ pub use brush::{Brush, Falloff, RegionMask, Tool};
 pub use face_point::{FacePoint, Measurement};
 pub use history::{Command, History};
 pub use measure::{
-    DISPLACEMENT_LEGEND_PX, EditSnapshot, Measurements, RegionChange, angle_deg, before_after,
-    displacement_heatmap, displacement_picture, displacement_scale_mm, distance_mm,
-    draw_displacement_legend, measure, measurements_csv, signed_map_picture,
+    EditSnapshot, Measurements, RegionChange, angle_deg, before_after, displacement_heatmap,
+    displacement_picture, distance_mm, measure, measurements_csv,
 };
 pub use procedure::{ParamSpec, Procedure, ProcedureError, ProcedureKind};
 
