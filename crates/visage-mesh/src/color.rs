@@ -1,6 +1,7 @@
 //! Colour transfer functions: shading is linear RGB, PNG and display are sRGB.
 
 /// sRGB-encoded value in [0, 1] to linear light.
+#[inline]
 pub fn srgb_to_linear(v: f32) -> f32 {
     if v <= 0.040_45 {
         v / 12.92
@@ -10,6 +11,7 @@ pub fn srgb_to_linear(v: f32) -> f32 {
 }
 
 /// Linear light to an sRGB-encoded value in [0, 1], clamping out-of-range input.
+#[inline]
 pub fn linear_to_srgb(v: f32) -> f32 {
     let v = if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
     if v <= 0.003_130_8 {
@@ -20,6 +22,7 @@ pub fn linear_to_srgb(v: f32) -> f32 {
 }
 
 /// Rec. 709 luminance of linear RGB.
+#[inline]
 pub fn luminance(r: f32, g: f32, b: f32) -> f32 {
     0.2126 * r + 0.7152 * g + 0.0722 * b
 }
