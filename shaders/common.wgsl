@@ -1,4 +1,5 @@
-// What every shading pass shares: the frame-constant terms, the G-buffer, the surface
+// What every shading pass shares: the frame-constant terms, the visibility buffer and
+// the mesh it indexes (a pixel's barycentrics and normal rebuilt from its triangle), the surface
 // (albedo and specular maps, sampled as the core's `Texture::sample` does), the exact
 // Blinn-Phong and reflection lobes with the core's power functions (`fastmath`), and
 // the colour combine. Prepended to each shading shader.
@@ -48,8 +49,10 @@ struct Material {
 }
 
 @group(0) @binding(0) var<uniform> shade: Shade;
-@group(0) @binding(1) var g_normal: texture_2d<f32>;
-@group(0) @binding(2) var g_bary: texture_2d<f32>;
+// The frame's set-up (`setup.wgsl`): per triangle three barycentric rows and its
+// corners' unit world normals, a unit world normal per vertex.
+@group(0) @binding(1) var<storage, read> triangle_rows: array<vec4<f32>>;
+@group(0) @binding(2) var<storage, read> vertex_normals: array<vec4<f32>>;
 @group(0) @binding(3) var g_id: texture_2d<u32>;
 @group(0) @binding(4) var<storage, read> materials: array<Material>;
 @group(0) @binding(5) var<storage, read> triangle_material: array<u32>;
@@ -63,6 +66,8 @@ struct Material {
 @group(0) @binding(9) var<storage, read_write> intensity: array<vec2<f32>>;
 // Texture coordinates, three per triangle, where `shade.has_uvs` is set.
 @group(0) @binding(10) var<storage, read> corner_uvs: array<vec2<f32>>;
+// Three per triangle.
+@group(0) @binding(11) var<storage, read> indices: array<u32>;
 
 fn triangle_of(id: u32) -> u32 {
     return id & 0x01ffffffu;
@@ -294,3 +299,31 @@ fn put_background(p: u32) {
         intensity[p] = vec2<f32>(0.0);
     }
 }
+
+// --- The surface under a pixel, rebuilt from its triangle ---
+
+// Vertex `v`'s world normal, unit length (zero where it has none), as the core's.
+fn world_normal(v: u32) -> vec3<f32> {
+    return vertex_normals[v].xyz;
+}
+
+// The barycentrics (xyz) of position `p` (pixels of the targets) in triangle `t`; w is
+// 0 where the triangle is edge-on.
+fn barycentrics_at(t: u32, p: vec2<f32>) -> vec4<f32> {
+    let size = vec2<f32>(f32(shade.width), f32(shade.height));
+    return barycentrics_from_rows(triangle_rows[6u * t].xyz, triangle_rows[6u * t + 1u].xyz, triangle_rows[6u * t + 2u].xyz, p, size);
+}
+
+// The barycentrics of the centre of pixel `xy` in its triangle `t` (the first corner's
+// where the triangle is edge-on).
+fn pixel_barycentrics(t: u32, xy: vec2<i32>) -> vec3<f32> {
+    let b = barycentrics_at(t, vec2<f32>(xy) + 0.5);
+    return select(vec3<f32>(1.0, 0.0, 0.0), b.xyz, b.w != 0.0);
+}
+
+// The interpolated, unnormalised world normal at barycentrics `b` of triangle `t`.
+fn normal_in(t: u32, b: vec3<f32>) -> vec3<f32> {
+    return triangle_rows[6u * t + 3u].xyz * b.x + triangle_rows[6u * t + 4u].xyz * b.y
+        + triangle_rows[6u * t + 5u].xyz * b.z;
+}
+

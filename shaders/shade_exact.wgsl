@@ -7,7 +7,9 @@ fn shade_exact(@builtin(global_invocation_id) at: vec3<u32>) {
     if px.id == NO_TRIANGLE {
         return;
     }
-    let i = exact(textureLoad(g_normal, px.xy, 0).xyz, shade.lobe);
-    let s = surface_at(triangle_of(px.id), textureLoad(g_bary, px.xy, 0).xy);
+    let t = triangle_of(px.id);
+    let b = pixel_barycentrics(t, px.xy);
+    let i = exact(normal_in(t, b), shade.lobe);
+    let s = surface_at(t, b.yz);
     put(px.index, combine(s, i), i);
 }

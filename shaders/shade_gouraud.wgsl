@@ -3,16 +3,12 @@
 // arithmetic of the core's `gouraud` module. (`common.wgsl` is prepended.)
 
 struct Vertices {
-    // The inverse transpose of world_from_model's 3×3 part.
-    normal_from_model: mat3x3<f32>,
     count: u32,
 }
 
 @group(1) @binding(0) var<uniform> vertices: Vertices;
-@group(1) @binding(1) var<storage, read> normals: array<f32>;
-@group(1) @binding(2) var<storage, read> indices: array<u32>;
 // Per vertex: diffuse (rgb) then specular (rgb), all lights summed.
-@group(1) @binding(3) var<storage, read_write> vertex_light: array<vec4<f32>>;
+@group(1) @binding(1) var<storage, read_write> vertex_light: array<vec4<f32>>;
 
 fn plain_dot(a: vec3<f32>, b: vec3<f32>) -> f32 {
     return a.x * b.x + a.y * b.y + a.z * b.z;
@@ -28,12 +24,7 @@ fn vertex_light_pass(
     if v >= vertices.count {
         return;
     }
-    let m = vertices.normal_from_model * vec3<f32>(normals[3u * v], normals[3u * v + 1u], normals[3u * v + 2u]);
-    let len2 = plain_dot(m, m);
-    var n = vec3<f32>(0.0);
-    if len2 > 0.0 {
-        n = m * (1.0 / sqrt(len2));
-    }
+    let n = world_normal(v);
     var diffuse = vec3<f32>(0.0);
     var specular = vec3<f32>(0.0);
     for (var i = 0u; i < shade.light_count; i++) {
@@ -55,7 +46,7 @@ fn shade_gouraud(@builtin(global_invocation_id) at: vec3<u32>) {
         return;
     }
     let t = triangle_of(px.id);
-    let b = textureLoad(g_bary, px.xy, 0).xy;
+    let b = pixel_barycentrics(t, px.xy).yz;
     let v0 = indices[3u * t];
     let v1 = indices[3u * t + 1u];
     let v2 = indices[3u * t + 2u];

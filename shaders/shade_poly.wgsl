@@ -30,9 +30,6 @@ const EXACT_RUN: u32 = 16u;
 const LANES: u32 = 8u;
 
 struct Poly {
-    clip_from_model: mat4x4<f32>,
-    // The inverse transpose of world_from_model's 3×3 part.
-    normal_from_model: mat3x3<f32>,
     // Node set per region label 0–7.
     region_set: array<vec4<u32>, 2>,
     interval: u32,
@@ -57,13 +54,9 @@ struct Poly {
 }
 
 @group(1) @binding(0) var<uniform> poly: Poly;
-@group(1) @binding(1) var<storage, read> positions: array<f32>;
-@group(1) @binding(2) var<storage, read> normals: array<f32>;
-@group(1) @binding(3) var<storage, read> indices: array<u32>;
 // Interval count per row (`height` words), then per row `width` records of two words:
 // start | end << 16, and node set | flags.
-@group(1) @binding(4) var<storage, read_write> plan: array<u32>;
-@group(1) @binding(5) var g_depth: texture_depth_2d;
+@group(1) @binding(1) var<storage, read_write> plan: array<u32>;
 
 fn id_at(x: u32, y: u32) -> u32 {
     return textureLoad(g_id, vec2<i32>(i32(x), i32(y)), 0).x;
@@ -86,8 +79,8 @@ fn shares_vertex(a: u32, b: u32) -> bool {
 }
 
 fn depth_step(x: u32, y: u32) -> f32 {
-    let z1 = textureLoad(g_depth, vec2<i32>(i32(x), i32(y)), 0);
-    let z0 = textureLoad(g_depth, vec2<i32>(i32(x) - 1, i32(y)), 0);
+    let z1 = bitcast<f32>(textureLoad(g_id, vec2<i32>(i32(x), i32(y)), 0).y);
+    let z0 = bitcast<f32>(textureLoad(g_id, vec2<i32>(i32(x) - 1, i32(y)), 0).y);
     return abs(z1 - z0);
 }
 
@@ -194,33 +187,25 @@ fn plan_rows(@builtin(global_invocation_id) at: vec3<u32>) {
 
 // --- Nodes (the core's `shading::nodes`) ---
 
-fn world_normal(v: u32) -> vec3<f32> {
-    let m = poly.normal_from_model * vec3<f32>(normals[3u * v], normals[3u * v + 1u], normals[3u * v + 2u]);
-    let rcp = 1.0 / sqrt(dot(m, m));
-    if rcp > 0.0 && rcp < 3.4e38 {
-        return m * rcp;
-    }
-    return vec3<f32>(0.0);
-}
-
 // The normal of triangle `t` at pixel position `p`, from its perspective-correct
-// barycentrics; `fallback` where the triangle has no screen set-up.
+// barycentrics; `fallback` where the triangle is edge-on.
 fn triangle_normal_at(t: u32, p: vec2<f32>, fallback: vec3<f32>) -> vec3<f32> {
-    var c: array<vec4<f32>, 3>;
-    for (var k = 0u; k < 3u; k++) {
-        let v = indices[3u * t + k];
-        c[k] = poly.clip_from_model * vec4<f32>(positions[3u * v], positions[3u * v + 1u], positions[3u * v + 2u], 1.0);
-    }
-    let b = perspective_barycentrics(c[0], c[1], c[2], p, vec2<f32>(f32(shade.width), f32(shade.height)));
+    let b = barycentrics_at(t, p);
     if b.w == 0.0 {
         return fallback;
     }
-    return world_normal(indices[3u * t]) * b.x + world_normal(indices[3u * t + 1u]) * b.y
-        + world_normal(indices[3u * t + 2u]) * b.z;
+    return normal_in(t, b.xyz);
 }
 
+// The interpolated normal at the centre of pixel `(x, y)`, rebuilt from its triangle
+// (zero where nothing is drawn).
 fn pixel_normal(x: u32, y: u32) -> vec3<f32> {
-    return textureLoad(g_normal, vec2<i32>(i32(x), i32(y)), 0).xyz;
+    let id = id_at(x, y);
+    if id == NO_TRIANGLE {
+        return vec3<f32>(0.0);
+    }
+    let t = triangle_of(id);
+    return normal_in(t, pixel_barycentrics(t, vec2<i32>(i32(x), i32(y))));
 }
 
 // The interpolated normal at pixel-index position `x` of row `y`: the pixel's at whole
@@ -366,8 +351,8 @@ fn advance(l: Lane) -> Lane {
 }
 
 fn shade_pixel(x: u32, y: u32, i: Intensities) {
-    let xy = vec2<i32>(i32(x), i32(y));
-    let s = surface_at(triangle_of(id_at(x, y)), textureLoad(g_bary, xy, 0).xy);
+    let t = triangle_of(id_at(x, y));
+    let s = surface_at(t, pixel_barycentrics(t, vec2<i32>(i32(x), i32(y))).yz);
     put(y * shade.width + x, combine(s, i), i);
 }
 

@@ -133,6 +133,61 @@ fn render_on_the_gpu_draws_the_cpus_picture_and_falls_back_with_a_note() {
 }
 
 #[test]
+fn on_an_opengl_adapter_the_gpu_commands_draw_the_cpus_picture_or_fall_back_cleanly() {
+    // Mesa's llvmpipe GL where it is installed (CI has it); whatever the GL adapter
+    // lacks, the renderer says so at creation and the CPU draws: never a panic.
+    let dir = tempfile::tempdir().expect("temp dir");
+    let gl = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_visage"))
+            .args(args)
+            .current_dir(dir.path())
+            .env("WGPU_BACKEND", "gl")
+            .output()
+            .expect("visage runs")
+    };
+    let render = gl(&[
+        "render", "--gpu", "--size", "128x128", "--out", "g.png", "--json", "g.json",
+    ]);
+    let note = stderr(&render);
+    assert!(render.status.success(), "{note}");
+    assert!(!note.contains("panicked"), "{note}");
+    let cpu = visage(
+        &["render", "--size", "128x128", "--out", "c.png"],
+        dir.path(),
+    );
+    assert!(cpu.status.success(), "{}", stderr(&cpu));
+    let picture = |name: &str| image::open(dir.path().join(name)).expect(name).to_rgb8();
+    let worst = picture("g.png")
+        .as_raw()
+        .iter()
+        .zip(picture("c.png").as_raw())
+        .map(|(a, b)| a.abs_diff(*b))
+        .max();
+    match read_json(dir.path(), "g.json")["renderer"].as_str() {
+        Some(r) if r.starts_with("gpu: ") => {
+            assert!(worst.is_some_and(|w| w <= 2), "{r}: worst {worst:?}")
+        }
+        renderer => {
+            assert_eq!(renderer, Some("cpu"));
+            assert!(
+                note.contains("the CPU renderer draws instead"),
+                "a one-line note says why: {note}"
+            );
+            assert_eq!(worst, Some(0), "the CPU's own picture");
+        }
+    }
+    let compare = gl(&[
+        "compare", "--gpu", "--size", "64x64", "--modes", "cubic", "--repeat", "1",
+    ]);
+    assert!(compare.status.success(), "{}", stderr(&compare));
+    assert!(
+        !stderr(&compare).contains("panicked"),
+        "{}",
+        stderr(&compare)
+    );
+}
+
+#[test]
 fn compare_and_bench_on_the_gpu_report_gpu_figures_beside_the_cpus() {
     let dir = tempfile::tempdir().expect("temp dir");
     let out = visage(

@@ -3,7 +3,7 @@
 //! CPU draws). Every subcommand draws through `visage_render::backend::FrameRenderer`,
 //! so none has a GPU twin.
 
-use visage_gpu::{Gpu, GpuFrameRenderer, GpuRenderer};
+use visage_gpu::{GpuFrameRenderer, GpuRenderer};
 use visage_render::Shading;
 use visage_render::backend::{CpuRenderer, FrameRenderer};
 
@@ -70,10 +70,10 @@ impl Renderers {
 }
 
 /// The GPU renderer on a headless device, or `None` after a one-line note when there is
-/// no adapter.
+/// no adapter or it cannot run the renderer.
 pub fn gpu_renderer() -> Option<GpuRenderer> {
-    match Gpu::headless() {
-        Ok(gpu) => Some(GpuRenderer::new(gpu)),
+    match GpuRenderer::headless() {
+        Ok(gpu) => Some(gpu),
         Err(e) => {
             eprintln!("note: {e}; the CPU renderer draws instead");
             None

@@ -10,7 +10,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use glam::Vec3;
 use visage_face::regions::{Labels, Landmarks, MeshContext, SymmetryPlane};
 use visage_face::sculpt::{Brush, Sculpt, Tool};
-use visage_gpu::{Gpu, GpuRenderer};
+use visage_gpu::GpuRenderer;
 use visage_mesh::Mesh;
 use visage_mesh::shapes::icosphere;
 use visage_render::Scene;
@@ -78,8 +78,8 @@ fn bench_mesh(c: &mut Criterion, gpu: &mut GpuRenderer, name: &str, mesh: Mesh) 
 }
 
 fn uploads(c: &mut Criterion) {
-    let mut gpu = match Gpu::headless() {
-        Ok(gpu) => GpuRenderer::new(gpu),
+    let mut gpu = match GpuRenderer::headless() {
+        Ok(renderer) => renderer,
         Err(e) => {
             eprintln!("{e}: no GPU upload benchmarks");
             return;

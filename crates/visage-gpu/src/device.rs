@@ -15,6 +15,14 @@ pub enum GpuError {
         /// wgpu's reason.
         reason: String,
     },
+    /// The device lacks a format, limit or feature the renderer's pipelines need.
+    #[error("the GPU adapter '{adapter}' cannot run the GPU renderer: {reason}")]
+    Incapable {
+        /// The adapter's name.
+        adapter: String,
+        /// What is missing, as wgpu's validation says it.
+        reason: String,
+    },
     /// A mode the GPU renderer does not reproduce.
     #[error("the GPU renderer does not draw the '{0}' mode (the CPU renderer does)")]
     Unsupported(&'static str),

@@ -1,5 +1,6 @@
-//! The G-buffer pass: the mesh rasterised by the GPU into normal, barycentric, id and
-//! depth targets (`shaders/gbuffer.wgsl`).
+//! The G-buffer pass, a visibility buffer: the mesh rasterised by the GPU into a
+//! triangle id and a depth target, 8 bytes a pixel (`shaders/gbuffer.wgsl`); the
+//! shading passes rebuild each pixel's barycentrics and normal from its triangle.
 
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat3, Mat4, Vec4};
@@ -13,20 +14,12 @@ use crate::timing::TimedPass;
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub(crate) struct FrameUniform {
     clip_from_model: [[f32; 4]; 4],
-    normal_from_model: [[f32; 4]; 3],
-    cull_backfaces: u32,
-    pad: [u32; 3],
 }
 
-crate::shaders::wgsl_mirror!(
-    FrameUniform,
-    "Frame",
-    [clip_from_model, normal_from_model, cull_backfaces]
-);
+crate::shaders::wgsl_mirror!(FrameUniform, "Frame", [clip_from_model]);
 
-pub(crate) const NORMAL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
-pub(crate) const BARY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Float;
-pub(crate) const ID_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
+/// The id and the depth's bits per pixel (`gbuffer.wgsl`).
+pub(crate) const ID_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Uint;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// The G-buffer's targets at one size: a whole frame, or a strip of its full rows
@@ -38,12 +31,11 @@ pub(crate) struct GTargets {
     pub(crate) frame_height: u32,
     /// The frame row of the targets' first row.
     pub(crate) y0: u32,
-    pub(crate) normal: wgpu::TextureView,
-    pub(crate) bary: wgpu::TextureView,
+    /// Per pixel the id and the depth's bits.
     pub(crate) id_texture: wgpu::Texture,
     pub(crate) id: wgpu::TextureView,
-    pub(crate) depth_texture: wgpu::Texture,
-    pub(crate) depth: wgpu::TextureView,
+    /// The depth test's attachment, not kept after the pass.
+    depth: wgpu::TextureView,
 }
 
 impl GTargets {
@@ -74,12 +66,9 @@ impl GTargets {
             height,
             frame_height: height,
             y0: 0,
-            normal: view(&target("g-buffer normal", NORMAL_FORMAT)),
-            bary: view(&target("g-buffer barycentrics", BARY_FORMAT)),
             id: view(&id_texture),
             id_texture,
             depth: view(&depth_texture),
-            depth_texture,
         }
     }
 }
@@ -117,9 +106,10 @@ impl GTargets {
     }
 }
 
-/// The G-buffer pipeline.
+/// The G-buffer pipelines: one drawing every triangle, one culling back faces.
 pub(crate) struct GBufferPass {
     pipeline: wgpu::RenderPipeline,
+    culling: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
     uniform: wgpu::Buffer,
 }
@@ -156,7 +146,6 @@ impl GBufferPass {
                 storage(1),
                 storage(2),
                 storage(3),
-                storage(4),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -164,49 +153,47 @@ impl GBufferPass {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let target = |format| {
-            Some(wgpu::ColorTargetState {
-                format,
-                blend: None,
-                write_mask: wgpu::ColorWrites::ALL,
+        let id_target = [Some(wgpu::ColorTargetState {
+            format: ID_FORMAT,
+            blend: None,
+            write_mask: wgpu::ColorWrites::ALL,
+        })];
+        let pipeline_culling = |cull_mode| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("g-buffer"),
+                layout: Some(&pipeline_layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[],
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    front_face: wgpu::FrontFace::Ccw,
+                    cull_mode,
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets: &id_target,
+                }),
+                multiview_mask: None,
+                cache: None,
             })
         };
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("g-buffer"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                front_face: wgpu::FrontFace::Ccw,
-                cull_mode: None,
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[
-                    target(NORMAL_FORMAT),
-                    target(BARY_FORMAT),
-                    target(ID_FORMAT),
-                ],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let pipeline = pipeline_culling(None);
+        let culling = pipeline_culling(Some(wgpu::Face::Back));
         let uniform = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("g-buffer frame"),
             size: std::mem::size_of::<FrameUniform>() as u64,
@@ -215,6 +202,7 @@ impl GBufferPass {
         });
         GBufferPass {
             pipeline,
+            culling,
             layout,
             uniform,
         }
@@ -226,9 +214,6 @@ impl GBufferPass {
         let targets = ctx.g;
         let frame = FrameUniform {
             clip_from_model: targets.clip_from_model(scene).to_cols_array_2d(),
-            normal_from_model: mat3_columns(scene.normal_from_model()),
-            cull_backfaces: u32::from(scene.cull_backfaces),
-            pad: [0; 3],
         };
         ctx.queue
             .write_buffer(&self.uniform, 0, bytemuck::bytes_of(&frame));
@@ -238,42 +223,36 @@ impl GBufferPass {
             entries: &[
                 entry(0, &self.uniform),
                 entry(1, &mesh.positions),
-                entry(2, &mesh.normals),
-                entry(3, &mesh.indices),
-                entry(4, &mesh.labels),
+                entry(2, &mesh.indices),
+                entry(3, &mesh.labels),
             ],
         });
-        let clear = |view| {
-            Some(wgpu::RenderPassColorAttachment {
-                view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-                    store: wgpu::StoreOp::Store,
-                },
-            })
-        };
-        let mut id = clear(&targets.id);
-        if let Some(id) = &mut id {
-            // NO_TRIANGLE.
-            id.ops.load = wgpu::LoadOp::Clear(wgpu::Color {
-                r: f64::from(u32::MAX),
-                g: 0.0,
-                b: 0.0,
-                a: 0.0,
-            });
-        }
+        let id = Some(wgpu::RenderPassColorAttachment {
+            view: &targets.id,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations {
+                // NO_TRIANGLE.
+                load: wgpu::LoadOp::Clear(wgpu::Color {
+                    r: f64::from(u32::MAX),
+                    // The bits of the cleared depth, 1.0.
+                    g: f64::from(1.0f32.to_bits()),
+                    b: 0.0,
+                    a: 0.0,
+                }),
+                store: wgpu::StoreOp::Store,
+            },
+        });
         let timestamp_writes = ctx.render_writes(timed);
         let mut pass = ctx.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("g-buffer"),
-            color_attachments: &[clear(&targets.normal), clear(&targets.bary), id],
+            color_attachments: &[id],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: &targets.depth,
                 depth_ops: Some(wgpu::Operations {
                     load: wgpu::LoadOp::Clear(1.0),
-                    // The polynomial modes' surface runs read it.
-                    store: wgpu::StoreOp::Store,
+                    // The id target keeps the depth the surface runs read.
+                    store: wgpu::StoreOp::Discard,
                 }),
                 stencil_ops: None,
             }),
@@ -281,7 +260,11 @@ impl GBufferPass {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        pass.set_pipeline(&self.pipeline);
+        pass.set_pipeline(if scene.cull_backfaces {
+            &self.culling
+        } else {
+            &self.pipeline
+        });
         pass.set_bind_group(0, &bind_group, &[]);
         pass.draw(0..3 * mesh.triangle_count, 0..1);
     }

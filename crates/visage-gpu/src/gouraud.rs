@@ -3,10 +3,10 @@
 
 use bytemuck::{Pod, Zeroable};
 
-use crate::gbuffer::{entry, mat3_columns};
+use crate::gbuffer::entry;
 use crate::pass::{GpuScene, PassContext};
 use crate::shade::{
-    READ, ShadeLayout, ShadePipeline, WRITE, buffer_entry, pixel_workgroups, uniform_buffer,
+    ShadeLayout, ShadePipeline, WRITE, buffer_entry, pixel_workgroups, uniform_buffer,
 };
 use crate::timing::{TimedPass, span_writes};
 
@@ -14,12 +14,10 @@ use crate::timing::{TimedPass, span_writes};
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub(crate) struct VerticesUniform {
-    normal_from_model: [[f32; 4]; 3],
     count: u32,
-    pad: [u32; 3],
 }
 
-crate::shaders::wgsl_mirror!(VerticesUniform, "Vertices", [normal_from_model, count]);
+crate::shaders::wgsl_mirror!(VerticesUniform, "Vertices", [count]);
 
 /// Vertices lit per workgroup of the vertex pass.
 const VERTEX_GROUP: u32 = 64;
@@ -42,9 +40,7 @@ impl GouraudPass {
             label: Some("gouraud"),
             entries: &[
                 buffer_entry(0, wgpu::BufferBindingType::Uniform),
-                buffer_entry(1, READ),
-                buffer_entry(2, READ),
-                buffer_entry(3, WRITE),
+                buffer_entry(1, WRITE),
             ],
         });
         let source = ("shade_gouraud", crate::shaders::SHADE_GOURAUD);
@@ -72,7 +68,7 @@ impl GouraudPass {
         shared: &wgpu::BindGroup,
         timed: Option<TimedPass>,
     ) {
-        let GpuScene { scene, mesh } = drawn;
+        let scene = drawn.scene;
         let count = scene.mesh.vertex_count() as u32;
         let size = u64::from(count.max(1)) * 32;
         if self.vertex_light.as_ref().is_none_or(|b| b.size() != size) {
@@ -86,22 +82,13 @@ impl GouraudPass {
         let Some(vertex_light) = &self.vertex_light else {
             return;
         };
-        let uniform = VerticesUniform {
-            normal_from_model: mat3_columns(scene.normal_from_model()),
-            count,
-            pad: [0; 3],
-        };
+        let uniform = VerticesUniform { count };
         ctx.queue
             .write_buffer(&self.uniform, 0, bytemuck::bytes_of(&uniform));
         let own = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("gouraud"),
             layout: &self.layout,
-            entries: &[
-                entry(0, &self.uniform),
-                entry(1, &mesh.normals),
-                entry(2, &mesh.indices),
-                entry(3, vertex_light),
-            ],
+            entries: &[entry(0, &self.uniform), entry(1, vertex_light)],
         });
         let groups = count.div_ceil(VERTEX_GROUP);
         let vertex_groups = [groups.min(MAX_GROUPS), groups.div_ceil(MAX_GROUPS)];

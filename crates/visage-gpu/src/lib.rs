@@ -17,6 +17,7 @@ mod pass;
 mod poly;
 mod readback;
 mod renderer;
+mod setup;
 mod shade;
 pub mod shaders;
 mod timing;

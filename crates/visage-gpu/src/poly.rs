@@ -7,19 +7,15 @@ use visage_render::shading::fastmath::Power;
 use visage_render::shading::{EXACT_RUN_PX, Eval, NodeSet, PlanCosts, SurfaceTerms, fixed_set};
 use visage_render::{Shading, ShadingMode};
 
-use crate::gbuffer::{entry, mat3_columns, view_entry};
+use crate::gbuffer::entry;
 use crate::pass::{GpuScene, PassContext};
-use crate::shade::{
-    READ, ShadeLayout, ShadePipeline, ShadeRun, WRITE, buffer_entry, texture_entry, uniform_buffer,
-};
+use crate::shade::{ShadeLayout, ShadePipeline, ShadeRun, WRITE, buffer_entry, uniform_buffer};
 use crate::timing::span_writes;
 
 /// `Poly` in `shade_poly.wgsl`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub(crate) struct PolyUniform {
-    clip_from_model: [[f32; 4]; 4],
-    normal_from_model: [[f32; 4]; 3],
     region_set: [u32; 8],
     interval: u32,
     eval_fd: u32,
@@ -43,8 +39,6 @@ crate::shaders::wgsl_mirror!(
     PolyUniform,
     "Poly",
     [
-        clip_from_model,
-        normal_from_model,
         region_set,
         interval,
         eval_fd,
@@ -180,11 +174,7 @@ impl PolyPass {
             label: Some("poly"),
             entries: &[
                 buffer_entry(0, wgpu::BufferBindingType::Uniform),
-                buffer_entry(1, READ),
-                buffer_entry(2, READ),
-                buffer_entry(3, READ),
-                buffer_entry(4, WRITE),
-                texture_entry(5, wgpu::TextureSampleType::Depth),
+                buffer_entry(1, WRITE),
             ],
         });
         let source = ("shade_poly", crate::shaders::SHADE_POLY);
@@ -220,7 +210,7 @@ impl PolyPass {
         layout: Layout,
         shared: &wgpu::BindGroup,
     ) {
-        let GpuScene { scene, mesh } = drawn;
+        let scene = drawn.scene;
         let (shading, g) = (run.shading, ctx.g);
         let size = plan_words(g.width, g.height) * 4;
         if self.plan.as_ref().is_none_or(|b| b.size() != size) {
@@ -243,8 +233,6 @@ impl PolyPass {
             Layout::Auto => [SET_AUTO; 8],
         };
         let uniform = PolyUniform {
-            clip_from_model: g.clip_from_model(scene).to_cols_array_2d(),
-            normal_from_model: mat3_columns(scene.normal_from_model()),
             region_set: codes,
             interval: shading.interval_or_default(),
             eval_fd: u32::from(poly.eval == Eval::Fd),
@@ -268,14 +256,7 @@ impl PolyPass {
         let own = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("poly"),
             layout: &self.layout,
-            entries: &[
-                entry(0, &self.uniform),
-                entry(1, &mesh.positions),
-                entry(2, &mesh.normals),
-                entry(3, &mesh.indices),
-                entry(4, plan),
-                view_entry(5, &g.depth),
-            ],
+            entries: &[entry(0, &self.uniform), entry(1, plan)],
         });
         // The shading's time runs from the plan pass's start to the interval pass's end.
         let span = ctx.span(run.timed);

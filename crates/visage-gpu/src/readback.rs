@@ -28,8 +28,8 @@ pub(crate) fn read_buffer(
     map_and_read(device, &staging)
 }
 
-/// The texels of a 4-byte-per-texel `texture` (a depth texture's depth), row by row
-/// without padding.
+/// The words of `texture`'s texels (one per 4-byte texel, two per 8-byte one), row by
+/// row without padding.
 pub(crate) fn read_texture_u32(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
@@ -38,7 +38,7 @@ pub(crate) fn read_texture_u32(
     read_texture_rows(device, queue, texture, 0, texture.height())
 }
 
-/// Rows `y0..y0 + height` of a 4-byte-per-texel `texture`, without padding.
+/// The words of rows `y0..y0 + height` of `texture`, without padding.
 pub(crate) fn read_texture_rows(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
@@ -47,7 +47,13 @@ pub(crate) fn read_texture_rows(
     height: u32,
 ) -> Result<Vec<u32>, GpuError> {
     let width = texture.width();
-    let row_bytes = width * 4;
+    let aspect = if texture.format().is_depth_stencil_format() {
+        wgpu::TextureAspect::DepthOnly
+    } else {
+        wgpu::TextureAspect::All
+    };
+    let texel_bytes = texture.format().block_copy_size(Some(aspect)).unwrap_or(4);
+    let row_bytes = width * texel_bytes;
     let padded = row_bytes.next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
     let staging = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("readback texture"),
@@ -56,11 +62,6 @@ pub(crate) fn read_texture_rows(
         mapped_at_creation: false,
     });
     let mut encoder = device.create_command_encoder(&Default::default());
-    let aspect = if texture.format().is_depth_stencil_format() {
-        wgpu::TextureAspect::DepthOnly
-    } else {
-        wgpu::TextureAspect::All
-    };
     encoder.copy_texture_to_buffer(
         wgpu::TexelCopyTextureInfo {
             aspect,

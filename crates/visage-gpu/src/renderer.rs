@@ -19,6 +19,7 @@ use crate::metrics::{GpuMetrics, MetricsPass, RegionSums};
 use crate::pass::{GpuScene, PassContext};
 use crate::poly::{GpuInterval, Layout, PolyPass, decode_plan, layout_of};
 use crate::readback;
+use crate::setup::SetupPass;
 use crate::shade::{
     ShadeLayout, ShadePipeline, ShadeRun, ShadeTargets, ShadeUniform, pixel_workgroups,
 };
@@ -103,6 +104,7 @@ struct Targets {
 
 /// The shading passes, apart from the targets they write (so both can be borrowed).
 struct Passes {
+    setup: SetupPass,
     shade: ShadeLayout,
     exact: ShadePipeline,
     gouraud: GouraudPass,
@@ -186,16 +188,37 @@ impl GpuRenderer {
                 ),
             });
         }
-        Ok(GpuRenderer::new(gpu))
+        // Whatever else the pipelines need (a renderable format, compute shaders, a
+        // storage texture format) wgpu's validation names: caught, not a panic.
+        let device = gpu.device.clone();
+        let adapter = gpu.info.name.clone();
+        let internal = device.push_error_scope(wgpu::ErrorFilter::Internal);
+        let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let renderer = GpuRenderer::build(gpu);
+        let invalid = pollster::block_on(validation.pop());
+        match invalid.or(pollster::block_on(internal.pop())) {
+            Some(error) => Err(GpuError::Incapable {
+                adapter,
+                reason: one_line(&error.to_string()),
+            }),
+            None => Ok(renderer),
+        }
     }
 
-    /// Builds the pipelines on `gpu`'s device (made with [`Gpu::device_descriptor`]).
-    pub fn new(gpu: Gpu) -> GpuRenderer {
+    /// The renderer on a headless device ([`Gpu::headless`]), or why there is none.
+    pub fn headless() -> Result<GpuRenderer, GpuError> {
+        GpuRenderer::try_new(Gpu::headless()?)
+    }
+
+    /// Builds the pipelines on `gpu`'s device (made with [`Gpu::device_descriptor`]);
+    /// [`try_new`](Self::try_new) catches what the device lacks.
+    fn build(gpu: Gpu) -> GpuRenderer {
         let device = &gpu.device;
         let shade = ShadeLayout::new(device);
         GpuRenderer {
             gbuffer: GBufferPass::new(device),
             passes: Passes {
+                setup: SetupPass::new(device),
                 exact: ShadePipeline::new(
                     device,
                     &shade,
@@ -796,14 +819,17 @@ impl GpuRenderer {
         }
         let words = readback::read_buffer(device, queue, plan)?;
         let words: &[u32] = bytemuck::cast_slice(&words);
+        let visible = readback::read_texture_u32(device, queue, &t.g.id_texture)?;
         Ok(GpuPlan {
             width: t.g.width,
             height: t.g.height,
             rows: decode_plan(words, t.g.width, t.g.height),
-            ids: readback::read_texture_u32(device, queue, &t.g.id_texture)?,
-            depth: readback::read_texture_u32(device, queue, &t.g.depth_texture)?
-                .into_iter()
-                .map(f32::from_bits)
+            ids: visible.iter().step_by(2).copied().collect(),
+            depth: visible
+                .iter()
+                .skip(1)
+                .step_by(2)
+                .map(|&d| f32::from_bits(d))
                 .collect(),
         })
     }
@@ -820,7 +846,10 @@ impl Passes {
             _ => Lobe::Blinn,
         };
         let terms = ShadeUniform::of(scene, lobe, g.width, g.height, run.intensities);
-        let shared = self.shade.bind(ctx, &terms, mesh, run.out);
+        let Some(setup) = self.setup.record(ctx, drawn) else {
+            return false;
+        };
+        let shared = self.shade.bind(ctx, &terms, mesh, setup, run.out);
         let layout = layout_of(shading).filter(|layout| {
             // `adaptive-auto` whose costs say nodes cannot pay anywhere is `phong`, as
             // in the core.
@@ -871,8 +900,9 @@ fn read_rows(
     let at = width * t.g.y0 as usize;
     let colour = readback::read_buffer(device, queue, &out.colour)?;
     let colour: &[[f32; 4]] = bytemuck::cast_slice(&colour);
-    let ids = readback::read_texture_u32(device, queue, &t.g.id_texture)?;
-    for (i, (c, id)) in colour.iter().zip(&ids).take(n).enumerate() {
+    let visible = readback::read_texture_u32(device, queue, &t.g.id_texture)?;
+    let ids = visible.iter().step_by(2);
+    for (i, (c, id)) in colour.iter().zip(ids).take(n).enumerate() {
         let p = at + i;
         (frame.r[p], frame.g[p], frame.b[p]) = (c[0], c[1], c[2]);
         frame.triangle[p] = if *id == NO_TRIANGLE {
@@ -889,4 +919,16 @@ fn read_rows(
         }
     }
     Ok(())
+}
+
+/// A wgpu error's chain of causes on one line ("Validation Error … Caused by: In
+/// create_render_pipeline … Format Rgba32Float is not renderable" → its causes joined).
+fn one_line(error: &str) -> String {
+    let causes = error.split_once("Caused by:").map_or(error, |(_, c)| c);
+    causes
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join(": ")
 }

@@ -254,15 +254,13 @@ pub(crate) const WRITE: wgpu::BufferBindingType =
 
 impl ShadeLayout {
     pub(crate) fn new(device: &wgpu::Device) -> ShadeLayout {
-        let texture = texture_entry;
-        let float = wgpu::TextureSampleType::Float { filterable: false };
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("shade"),
             entries: &[
                 buffer_entry(0, wgpu::BufferBindingType::Uniform),
-                texture(1, float),
-                texture(2, float),
-                texture(3, wgpu::TextureSampleType::Uint),
+                buffer_entry(1, READ),
+                buffer_entry(2, READ),
+                texture_entry(3, wgpu::TextureSampleType::Uint),
                 buffer_entry(4, READ),
                 buffer_entry(5, READ),
                 buffer_entry(6, READ),
@@ -270,19 +268,21 @@ impl ShadeLayout {
                 buffer_entry(8, WRITE),
                 buffer_entry(9, WRITE),
                 buffer_entry(10, READ),
+                buffer_entry(11, READ),
             ],
         });
         let uniform = uniform_buffer::<ShadeUniform>(device, "shade terms");
         ShadeLayout { layout, uniform }
     }
 
-    /// Writes the frame's terms and binds the mesh, the context's G-buffer and the
-    /// outputs.
+    /// Writes the frame's terms and binds the mesh, its set-up (triangle rows and
+    /// vertex normals), the context's visibility buffer and the outputs.
     pub(crate) fn bind(
         &self,
         ctx: &PassContext,
         terms: &ShadeUniform,
         mesh: &MeshBuffers,
+        (triangle_rows, vertex_normals): (&wgpu::Buffer, &wgpu::Buffer),
         out: &ShadeTargets,
     ) -> wgpu::BindGroup {
         let g = ctx.g;
@@ -293,8 +293,8 @@ impl ShadeLayout {
             layout: &self.layout,
             entries: &[
                 entry(0, &self.uniform),
-                view_entry(1, &g.normal),
-                view_entry(2, &g.bary),
+                entry(1, triangle_rows),
+                entry(2, vertex_normals),
                 view_entry(3, &g.id),
                 entry(4, &mesh.materials),
                 entry(5, &mesh.triangle_material),
@@ -303,6 +303,7 @@ impl ShadeLayout {
                 entry(8, &out.colour),
                 entry(9, &out.intensity),
                 entry(10, &mesh.corner_uvs),
+                entry(11, &mesh.indices),
             ],
         })
     }

@@ -1,19 +1,28 @@
 //! The WGSL sources, from the top-level `shaders/`: each shading shader is compiled
-//! with `common.wgsl` prepended, and the passes that locate a pixel in its triangle
-//! with `barycentric.wgsl` (WGSL has no include).
+//! with `common.wgsl` and `barycentric.wgsl` prepended (a pixel is located in its
+//! triangle from the visibility buffer), `compose.wgsl` with the latter (WGSL has no
+//! include).
 
 /// The G-buffer pass (vertex and fragment).
 pub const GBUFFER: &str = include_str!("../../../shaders/gbuffer.wgsl");
 
+/// The frame's set-up of triangles and vertices the shading passes read.
+pub const SETUP: &str = concat!(
+    include_str!("../../../shaders/barycentric.wgsl"),
+    include_str!("../../../shaders/setup.wgsl")
+);
+
 /// The exact modes' compute pass.
 pub const SHADE_EXACT: &str = concat!(
     include_str!("../../../shaders/common.wgsl"),
+    include_str!("../../../shaders/barycentric.wgsl"),
     include_str!("../../../shaders/shade_exact.wgsl")
 );
 
 /// `gouraud`'s vertex and pixel passes.
 pub const SHADE_GOURAUD: &str = concat!(
     include_str!("../../../shaders/common.wgsl"),
+    include_str!("../../../shaders/barycentric.wgsl"),
     include_str!("../../../shaders/shade_gouraud.wgsl")
 );
 
@@ -34,10 +43,11 @@ pub const COMPOSE: &str = concat!(
 );
 
 /// Every shader module the renderer builds, by name, as it builds it.
-pub const ALL: [(&str, &str); 6] = [
+pub const ALL: [(&str, &str); 7] = [
     ("compose", COMPOSE),
     ("metrics", METRICS),
     ("gbuffer", GBUFFER),
+    ("setup", SETUP),
     ("shade_exact", SHADE_EXACT),
     ("shade_gouraud", SHADE_GOURAUD),
     ("shade_poly", SHADE_POLY),
@@ -116,6 +126,7 @@ mod tests {
         check::<crate::gouraud::VerticesUniform>(super::SHADE_GOURAUD);
         check::<crate::compose::ComposeUniform>(super::COMPOSE);
         check::<crate::poly::PolyUniform>(super::SHADE_POLY);
+        check::<crate::setup::SetupUniform>(super::SETUP);
     }
 
     #[test]

@@ -7,12 +7,12 @@ use std::sync::Arc;
 use glam::Vec3;
 use visage_face::regions::{MeshContext, default_face_regions, symmetry_plane};
 use visage_face::sculpt::{Brush, Sculpt, Tool};
-use visage_gpu::{Gpu, GpuRenderer};
+use visage_gpu::GpuRenderer;
 use visage_render::{Scene, Shading, ShadingMode};
 
 fn renderer() -> GpuRenderer {
-    match Gpu::headless() {
-        Ok(gpu) => GpuRenderer::new(gpu),
+    match GpuRenderer::headless() {
+        Ok(renderer) => renderer,
         Err(e) => panic!(
             "{e}: the GPU tests need an adapter (apt-get install mesa-vulkan-drivers libvulkan1)"
         ),

@@ -3,15 +3,15 @@
 use std::sync::Arc;
 
 use visage_face::regions::default_face_regions;
-use visage_gpu::{Gpu, GpuRenderer};
+use visage_gpu::GpuRenderer;
 use visage_render::{Scene, View};
 
 /// The GPU renderer; the tests need an adapter (CI installs lavapipe).
 pub fn renderer() -> GpuRenderer {
-    match Gpu::headless() {
-        Ok(gpu) => {
-            eprintln!("adapter: {}", gpu.describe());
-            GpuRenderer::new(gpu)
+    match GpuRenderer::headless() {
+        Ok(renderer) => {
+            eprintln!("adapter: {}", renderer.gpu().describe());
+            renderer
         }
         Err(e) => panic!(
             "{e}: the GPU tests need an adapter (apt-get install mesa-vulkan-drivers libvulkan1)"
