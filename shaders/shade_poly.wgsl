@@ -8,6 +8,10 @@
 // degree auto, by `adaptive-auto`'s error-bounded planner). `plan_rows_auto` plans as
 // `adaptive-auto` does, the row's cost first. Both write each row's intervals to `plan`
 // and the background of its uncovered pixels.
+// `index_records` (one workgroup) numbers the frame's records in row order (an
+// exclusive scan of the rows' counts) and sizes the interval pass's dispatch to them,
+// for `dispatch_workgroups_indirect`: rows hold a few dozen records in `width` slots,
+// and a dispatch over every slot ran mostly empty workgroups.
 // `shade_intervals` (one invocation per interval) shades the interval's nodes exactly
 // (node normals as the core's `nodes::node_normal`), fits the node set's polynomials per
 // colour channel (per light with `per_light`) and evaluates them at every pixel by
@@ -55,7 +59,7 @@ struct Poly {
 
 @group(1) @binding(0) var<uniform> poly: Poly;
 // Interval count per row (`height` words), then per row `width` records of two words:
-// start | end << 16, and node set | flags.
+// start | end << 16, and node set | flags; then `index_records`' words (`row_firsts`).
 @group(1) @binding(1) var<storage, read_write> plan: array<u32>;
 
 fn id_at(x: u32, y: u32) -> u32 {
@@ -356,13 +360,78 @@ fn shade_pixel(x: u32, y: u32, i: Intensities) {
     put(y * shade.width + x, combine(s, i), i);
 }
 
+// Each lane's rows' record count, scanned across the workgroup.
+var<workgroup> lane_records: array<u32, 256>;
+
+// The word after the records: each row's first record in the frame's order (`height`
+// words), then the interval pass's dispatch (x, y, z) and the frame's record count.
+fn row_firsts() -> u32 {
+    return shade.height + 2u * shade.width * shade.height;
+}
+
+@compute @workgroup_size(256)
+fn index_records(@builtin(local_invocation_index) lane: u32) {
+    let h = shade.height;
+    let per = (h + 255u) / 256u;
+    let first = lane * per;
+    var sum = 0u;
+    for (var k = 0u; k < per; k++) {
+        if first + k < h {
+            sum += plan[first + k];
+        }
+    }
+    lane_records[lane] = sum;
+    workgroupBarrier();
+    // An inclusive scan of the lanes' sums (Hillis and Steele).
+    for (var step = 1u; step < 256u; step <<= 1u) {
+        var add = 0u;
+        if lane >= step {
+            add = lane_records[lane - step];
+        }
+        workgroupBarrier();
+        lane_records[lane] += add;
+        workgroupBarrier();
+    }
+    let firsts = row_firsts();
+    var at = lane_records[lane] - sum;
+    for (var k = 0u; k < per; k++) {
+        if first + k < h {
+            plan[firsts + first + k] = at;
+            at += plan[first + k];
+        }
+    }
+    if lane == 255u {
+        let total = lane_records[255];
+        let groups = (total + 63u) / 64u;
+        plan[firsts + h] = min(groups, 65535u);
+        plan[firsts + h + 1u] = (groups + 65534u) / 65535u;
+        plan[firsts + h + 2u] = 1u;
+        plan[firsts + h + 3u] = total;
+    }
+}
+
 @compute @workgroup_size(64)
-fn shade_intervals(@builtin(global_invocation_id) at: vec3<u32>) {
-    let y = at.y;
-    if y >= shade.height || at.x >= plan[y] {
+fn shade_intervals(
+    @builtin(global_invocation_id) at: vec3<u32>,
+    @builtin(num_workgroups) dispatched: vec3<u32>,
+) {
+    let firsts = row_firsts();
+    let f = at.x + at.y * dispatched.x * 64u;
+    if f >= plan[firsts + shade.height + 3u] {
         return;
     }
-    let rec = record_at(y, at.x);
+    // The row holding record f: the last whose first record is at most f.
+    var y = 0u;
+    var hi = shade.height - 1u;
+    while y < hi {
+        let mid = (y + hi + 1u) / 2u;
+        if plan[firsts + mid] <= f {
+            y = mid;
+        } else {
+            hi = mid - 1u;
+        }
+    }
+    let rec = record_at(y, f - plan[firsts + y]);
     let start = plan[rec] & 0xffffu;
     let end = plan[rec] >> 16u;
     let flags = plan[rec + 1u];

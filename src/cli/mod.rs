@@ -11,6 +11,7 @@ mod datapath_args;
 mod regions;
 mod render;
 mod renderers;
+pub use renderers::exit;
 mod rtl;
 mod rtl_synth;
 mod scene_args;

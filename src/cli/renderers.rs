@@ -3,6 +3,10 @@
 //! CPU draws). Every subcommand draws through `visage_render::backend::FrameRenderer`,
 //! so none has a GPU twin.
 
+use std::io::Write as _;
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use visage_gpu::{GpuFrameRenderer, GpuRenderer};
 use visage_render::Shading;
 use visage_render::backend::{CpuRenderer, FrameRenderer};
@@ -69,15 +73,42 @@ impl Renderers {
     }
 }
 
+/// Whether this run drew on an OpenGL adapter ([`exit`]).
+static DREW_ON_GL: AtomicBool = AtomicBool::new(false);
+
 /// The GPU renderer on a headless device, or `None` after a one-line note when there is
 /// no adapter or it cannot run the renderer.
 pub fn gpu_renderer() -> Option<GpuRenderer> {
     match GpuRenderer::headless() {
-        Ok(gpu) => Some(gpu),
+        Ok(gpu) => {
+            if gpu.gpu().info.backend == eframe::wgpu::Backend::Gl {
+                DREW_ON_GL.store(true, Ordering::Relaxed);
+            }
+            Some(gpu)
+        }
         Err(e) => {
             eprintln!("note: {e}; the CPU renderer draws instead");
             None
         }
+    }
+}
+
+/// Ends the process with `code`. After a run on an OpenGL adapter it leaves without
+/// the C library's exit handlers: Mesa's EGL (through libglvnd) can free its thread
+/// state twice while the process tears down (wgpu issue 4285), aborting a run whose
+/// output is already written. Everything is flushed and closed by then.
+pub fn exit(code: ExitCode) -> ExitCode {
+    if !DREW_ON_GL.load(Ordering::Relaxed) {
+        return code;
+    }
+    let _ = std::io::stdout().flush();
+    let _ = std::io::stderr().flush();
+    let status = if code == ExitCode::SUCCESS { 0 } else { 2 };
+    // SAFETY: `_exit` ends the process at once; nothing of this process runs after it,
+    // and its files are closed and its streams flushed above.
+    #[allow(unsafe_code)]
+    unsafe {
+        libc::_exit(status)
     }
 }
 

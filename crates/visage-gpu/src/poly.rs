@@ -159,10 +159,14 @@ pub(crate) struct PolyPass {
     layout: wgpu::BindGroupLayout,
     plan_pass: ShadePipeline,
     plan_auto_pass: ShadePipeline,
+    index_pass: ShadePipeline,
     shade_pass: ShadePipeline,
     uniform: wgpu::Buffer,
     /// Sized for the last frame.
     pub(crate) plan: Option<wgpu::Buffer>,
+    /// The interval pass's dispatch, copied from the plan's end (a buffer the pass binds
+    /// for storage cannot also be its indirect argument).
+    dispatch: wgpu::Buffer,
 }
 
 /// Rows planned per workgroup, intervals shaded per workgroup (`shade_poly.wgsl`).
@@ -187,6 +191,7 @@ impl PolyPass {
                 source,
                 "plan_rows_auto",
             ),
+            index_pass: ShadePipeline::new(device, shared, Some(&layout), source, "index_records"),
             shade_pass: ShadePipeline::new(
                 device,
                 shared,
@@ -197,6 +202,12 @@ impl PolyPass {
             layout,
             uniform: uniform_buffer::<PolyUniform>(device, "poly terms"),
             plan: None,
+            dispatch: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("interval dispatch"),
+                size: 12,
+                usage: wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
         }
     }
 
@@ -212,7 +223,11 @@ impl PolyPass {
     ) {
         let scene = drawn.scene;
         let (shading, g) = (run.shading, ctx.g);
-        let size = plan_words(g.width, g.height) * 4;
+        // The records, then each row's first record in the frame, the interval pass's
+        // dispatch and the record count (`index_records`).
+        let firsts_at = plan_words(g.width, g.height) * 4;
+        let dispatch_at = firsts_at + u64::from(g.height) * 4;
+        let size = dispatch_at + 16;
         if self.plan.as_ref().is_none_or(|b| b.size() != size) {
             self.plan = Some(ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("interval plan"),
@@ -271,10 +286,14 @@ impl PolyPass {
             [g.height.div_ceil(GROUP), 1],
             writes(true),
         );
-        self.shade_pass.record(
+        self.index_pass
+            .record(&mut ctx.encoder, &[shared, &own], [1, 1], None);
+        ctx.encoder
+            .copy_buffer_to_buffer(plan, dispatch_at, &self.dispatch, 0, 12);
+        self.shade_pass.record_indirect(
             &mut ctx.encoder,
             &[shared, &own],
-            [g.width.div_ceil(GROUP), g.height],
+            (&self.dispatch, 0),
             writes(false),
         );
     }

@@ -341,6 +341,37 @@ impl ShadePipeline {
     ) {
         dispatch(encoder, &self.pipeline, groups, workgroups, timestamps);
     }
+
+    /// Records one dispatch sized by the GPU at `args` ([`dispatch_indirect`]).
+    pub(crate) fn record_indirect(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        groups: &[&wgpu::BindGroup],
+        args: (&wgpu::Buffer, u64),
+        timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
+    ) {
+        dispatch_indirect(encoder, &self.pipeline, groups, args, timestamps);
+    }
+}
+
+/// Records one dispatch whose workgroup counts the GPU wrote at `args` (a buffer and
+/// the byte offset of its three words), with `groups` bound in order.
+pub(crate) fn dispatch_indirect(
+    encoder: &mut wgpu::CommandEncoder,
+    pipeline: &wgpu::ComputePipeline,
+    groups: &[&wgpu::BindGroup],
+    (buffer, offset): (&wgpu::Buffer, u64),
+    timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
+) {
+    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+        label: Some("compute"),
+        timestamp_writes: timestamps,
+    });
+    pass.set_pipeline(pipeline);
+    for (i, group) in groups.iter().enumerate() {
+        pass.set_bind_group(i as u32, *group, &[]);
+    }
+    pass.dispatch_workgroups_indirect(buffer, offset);
 }
 
 /// Workgroups of 8 × 8 covering the G-buffer.
