@@ -228,25 +228,6 @@ pub(crate) fn compute_pipeline(
     })
 }
 
-/// Records one compute pass: `pipeline` over `workgroups` with `groups` bound in order.
-pub(crate) fn dispatch(
-    encoder: &mut wgpu::CommandEncoder,
-    pipeline: &wgpu::ComputePipeline,
-    groups: &[&wgpu::BindGroup],
-    workgroups: [u32; 2],
-    timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
-) {
-    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-        label: Some("compute"),
-        timestamp_writes: timestamps,
-    });
-    pass.set_pipeline(pipeline);
-    for (i, group) in groups.iter().enumerate() {
-        pass.set_bind_group(i as u32, *group, &[]);
-    }
-    pass.dispatch_workgroups(workgroups[0], workgroups[1], 1);
-}
-
 pub(crate) const READ: wgpu::BufferBindingType =
     wgpu::BufferBindingType::Storage { read_only: true };
 pub(crate) const WRITE: wgpu::BufferBindingType =
@@ -354,6 +335,21 @@ impl ShadePipeline {
     }
 }
 
+/// Records one compute pass: `pipeline` over `workgroups` with `groups` bound in order.
+pub(crate) fn dispatch(
+    encoder: &mut wgpu::CommandEncoder,
+    pipeline: &wgpu::ComputePipeline,
+    groups: &[&wgpu::BindGroup],
+    workgroups: [u32; 2],
+    timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
+) {
+    begin_pass(encoder, pipeline, groups, timestamps).dispatch_workgroups(
+        workgroups[0],
+        workgroups[1],
+        1,
+    );
+}
+
 /// Records one dispatch whose workgroup counts the GPU wrote at `args` (a buffer and
 /// the byte offset of its three words), with `groups` bound in order.
 pub(crate) fn dispatch_indirect(
@@ -363,6 +359,16 @@ pub(crate) fn dispatch_indirect(
     (buffer, offset): (&wgpu::Buffer, u64),
     timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
 ) {
+    begin_pass(encoder, pipeline, groups, timestamps).dispatch_workgroups_indirect(buffer, offset);
+}
+
+/// A compute pass with `pipeline` set and `groups` bound in order.
+fn begin_pass<'e>(
+    encoder: &'e mut wgpu::CommandEncoder,
+    pipeline: &wgpu::ComputePipeline,
+    groups: &[&wgpu::BindGroup],
+    timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
+) -> wgpu::ComputePass<'e> {
     let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
         label: Some("compute"),
         timestamp_writes: timestamps,
@@ -371,7 +377,7 @@ pub(crate) fn dispatch_indirect(
     for (i, group) in groups.iter().enumerate() {
         pass.set_bind_group(i as u32, *group, &[]);
     }
-    pass.dispatch_workgroups_indirect(buffer, offset);
+    pass
 }
 
 /// Workgroups of 8 × 8 covering the G-buffer.
