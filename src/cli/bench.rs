@@ -263,7 +263,8 @@ pub struct RendererBenchRow {
     metrics_ms: f64,
     /// Median wall time of a whole GPU frame, recording to read-back, ms.
     frame_ms: f64,
-    /// Median wall time of the CPU core's whole frame (raster and shading), ms.
+    /// Wall time of the CPU core's whole frame (raster and shading), ms, timed once after a
+    /// warm frame.
     cpu_frame_ms: f64,
     /// NMSE against the GPU's own Phong, measured on the GPU.
     nmse: f64,
@@ -278,7 +279,8 @@ pub struct RendererBench {
     rows: Vec<RendererBenchRow>,
 }
 
-/// Times every mode the GPU draws at every size, alternating GPU and CPU frames.
+/// Times every mode the GPU draws at every size: the GPU's frames `repeat` times, the
+/// CPU core's frame once per mode and size (after a warm frame), for its ratio.
 fn renderer_bench(
     renderers: &mut Renderers,
     scene: &Scene,
@@ -297,8 +299,8 @@ fn renderer_bench(
                 continue;
             };
             eprintln!("bench: GPU {mode} {size}x{size} …");
-            let (mut raster, mut shade, mut metrics, mut frame, mut cpu_frame) =
-                (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+            let (mut raster, mut shade, mut metrics, mut frame) =
+                (Vec::new(), Vec::new(), Vec::new(), Vec::new());
             let mut nmse = f64::NAN;
             // A frame untimed first: the pipelines' first use compiles them.
             gpu.draw(scene, size, size, &shading)?;
@@ -307,7 +309,6 @@ fn renderer_bench(
                 frame.push(drawn.frame_ms);
                 raster.push(drawn.raster_ms.unwrap_or(f64::NAN));
                 shade.push(drawn.shade_ms.unwrap_or(f64::NAN));
-                cpu_frame.push(cpu.draw(scene, size, size, &shading)?.frame_ms);
                 // The comparison leaves the drawn frame in place (`frame()`).
                 let compared =
                     gpu.compare(scene, size, size, &shading, CompareRequest::default())?;
@@ -317,6 +318,8 @@ fn renderer_bench(
             if repeat == 0 {
                 continue;
             }
+            cpu.draw(scene, size, size, &shading)?;
+            let cpu_frame_ms = cpu.draw(scene, size, size, &shading)?.frame_ms;
             rows.push(RendererBenchRow {
                 mode,
                 size,
@@ -324,7 +327,7 @@ fn renderer_bench(
                 shade_ms: median(shade),
                 metrics_ms: median(metrics),
                 frame_ms: median(frame),
-                cpu_frame_ms: median(cpu_frame),
+                cpu_frame_ms,
                 nmse,
                 nmse_vs_cpu: error_stats(gpu.frame(), cpu.frame()).nmse,
             });
