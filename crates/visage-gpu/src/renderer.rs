@@ -427,6 +427,67 @@ impl GpuRenderer {
         self.checked(|r| r.render_strips(scene, width, height, shading))
     }
 
+    /// Shades `scene` at `width × height` in `shading`'s mode from the visibility buffer
+    /// `visible` (per pixel, row by row, two words as the G-buffer pass writes them: the
+    /// id `triangle | region << 25 | front << 28` or `u32::MAX`, and the depth's bits)
+    /// instead of rasterising, and reads the frame back: how the parity tests shade the
+    /// core's own raster, so the colours compare without the rasterisers' differences.
+    /// The frame must fit one pass.
+    pub fn shade_visibility(
+        &mut self,
+        scene: &Scene,
+        (width, height): (u32, u32),
+        shading: &Shading,
+        visible: &[u32],
+    ) -> Result<Frame, GpuError> {
+        self.checked(|r| {
+            let rows = r.prepare(scene, width, height, shading, false, false)?;
+            let pixels = width as usize * height as usize;
+            if rows < height || visible.len() != 2 * pixels {
+                return Err(GpuError::Device(format!(
+                    "a visibility buffer of {} words for {width}×{height} in one pass of {rows} rows",
+                    visible.len()
+                )));
+            }
+            let GpuRenderer {
+                gpu,
+                passes,
+                meshes,
+                targets,
+                planned,
+                ..
+            } = r;
+            let (Some(mesh), Some(t)) = (&meshes[EDITED], targets.as_mut()) else {
+                return Err(GpuError::Device("the mesh or targets were not made".into()));
+            };
+            t.g.place(0, height);
+            gpu.queue.write_texture(
+                t.g.id_texture.as_image_copy(),
+                bytemuck::cast_slice(visible),
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(width * 8),
+                    rows_per_image: Some(height),
+                },
+                t.g.id_texture.size(),
+            );
+            let mut ctx = PassContext::new(gpu, &t.g, None);
+            let run = ShadeRun {
+                shading,
+                out: &t.out,
+                intensities: false,
+                timed: None,
+            };
+            *planned = passes.record(&mut ctx, GpuScene { scene, mesh }, run);
+            ctx.submit();
+            let mut frame = Frame::new(width, height, scene.background);
+            read_rows(&gpu.device, &gpu.queue, t, &t.out, false, &mut frame)?;
+            frame.diffuse.clear();
+            frame.specular.clear();
+            Ok(frame)
+        })
+    }
+
     fn render_strips(
         &mut self,
         scene: &Scene,

@@ -786,3 +786,66 @@ fn the_viewport_picture_is_the_apps_composition_of_the_gpus_frames() {
         assert!(worst <= 2, "{view:?}: {worst} levels off the composition");
     }
 }
+
+#[test]
+fn the_gpu_shades_the_cores_own_raster_as_the_core_does() {
+    // The core's G-buffer uploaded as the visibility buffer: no rasteriser differences
+    // (edge pixels, triangles that tie in depth), so the shading alone is compared.
+    // Measured: NMSE 8e-9 to 2.8e-8, the worst pixel 1.1e-3 to 4.4e-3.
+    let mut gpu = renderer();
+    let (w, h) = (256, 224);
+    for view in [View::Front, View::ThreeQuarterLeft] {
+        let scene = default_face_scene(view);
+        for mode in [
+            ShadingMode::Phong,
+            ShadingMode::PhongReflect,
+            ShadingMode::Gouraud,
+            ShadingMode::Linear,
+            ShadingMode::Cubic,
+            ShadingMode::Adaptive,
+            ShadingMode::AdaptiveAuto,
+        ] {
+            let shading = Shading::new(mode);
+            let cpu = render(&scene, w, h, shading.clone());
+            let g = &cpu.raster.gbuffer;
+            let visible: Vec<u32> = (0..(w * h) as usize)
+                .flat_map(|i| {
+                    let id = if g.triangle[i] == NO_TRIANGLE {
+                        u32::MAX
+                    } else {
+                        g.triangle[i] | u32::from(g.region[i]) << 25 | u32::from(g.front[i]) << 28
+                    };
+                    [id, g.depth[i].to_bits()]
+                })
+                .collect();
+            let frame = gpu
+                .shade_visibility(&scene, (w, h), &shading, &visible)
+                .expect("the GPU shades the core's raster");
+            let stats = error_stats(&frame, &cpu.frame);
+            let worst = (0..frame.r.len())
+                .map(|i| {
+                    (frame.r[i] - cpu.frame.r[i])
+                        .abs()
+                        .max((frame.g[i] - cpu.frame.g[i]).abs())
+                        .max((frame.b[i] - cpu.frame.b[i]).abs())
+                })
+                .fold(0.0f32, f32::max);
+            eprintln!(
+                "{view:?} {mode}: NMSE {:.2e}, worst {worst:.2e}",
+                stats.nmse
+            );
+            assert_eq!(stats.pixels, cpu.frame.covered_px(), "{view:?} {mode}");
+            assert!(
+                stats.nmse < 1e-7,
+                "{view:?} {mode}: NMSE {:.3e}",
+                stats.nmse
+            );
+            // Two 8-bit levels: the barycentrics of a triangle seen almost edge-on, solved
+            // once by the core's planes and once by the GPU's homogeneous rows.
+            assert!(
+                worst < 2.0 / 255.0,
+                "{view:?} {mode}: worst pixel off by {worst}"
+            );
+        }
+    }
+}
