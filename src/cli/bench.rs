@@ -257,8 +257,13 @@ pub struct RendererBenchRow {
     size: u32,
     /// Median GPU time of the G-buffer pass, ms (timestamp queries; NaN untimed).
     raster_ms: f64,
-    /// Median GPU time of the shading, ms.
+    /// Median GPU time of a polynomial mode's planning, ms (NaN for the other modes).
+    plan_ms: f64,
+    /// Median GPU time of the shading (a polynomial mode's intervals), ms.
     shade_ms: f64,
+    /// Median GPU time of the reference's exact Phong in a comparison, ms (NaN where
+    /// the mode is exact Phong, shaded once).
+    reference_ms: f64,
     /// Median GPU time of the metrics' reductions against the GPU's Phong, ms.
     metrics_ms: f64,
     /// Median wall time of a whole GPU frame, recording to read-back, ms.
@@ -299,8 +304,14 @@ fn renderer_bench(
                 continue;
             };
             eprintln!("bench: GPU {mode} {size}x{size} …");
-            let (mut raster, mut shade, mut metrics, mut frame) =
-                (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+            let (mut raster, mut plan, mut shade, mut reference, mut metrics, mut frame) = (
+                Vec::new(),
+                Vec::new(),
+                Vec::new(),
+                Vec::new(),
+                Vec::new(),
+                Vec::new(),
+            );
             let mut nmse = f64::NAN;
             // A frame untimed first: the pipelines' first use compiles them.
             gpu.draw(scene, size, size, &shading)?;
@@ -308,11 +319,13 @@ fn renderer_bench(
                 let drawn = gpu.draw(scene, size, size, &shading)?;
                 frame.push(drawn.frame_ms);
                 raster.push(drawn.raster_ms.unwrap_or(f64::NAN));
+                plan.push(drawn.plan_ms.unwrap_or(f64::NAN));
                 shade.push(drawn.shade_ms.unwrap_or(f64::NAN));
                 // The comparison leaves the drawn frame in place (`frame()`).
                 let compared =
                     gpu.compare(scene, size, size, &shading, CompareRequest::default())?;
                 metrics.push(compared.timings.metrics_ms.unwrap_or(f64::NAN));
+                reference.push(compared.timings.reference_ms.unwrap_or(f64::NAN));
                 nmse = compared.errors.overall.nmse;
             }
             if repeat == 0 {
@@ -324,7 +337,9 @@ fn renderer_bench(
                 mode,
                 size,
                 raster_ms: median(raster),
+                plan_ms: median(plan),
                 shade_ms: median(shade),
+                reference_ms: median(reference),
                 metrics_ms: median(metrics),
                 frame_ms: median(frame),
                 cpu_frame_ms,
@@ -336,20 +351,31 @@ fn renderer_bench(
     Ok(RendererBench { adapter, rows })
 }
 
+/// A pass's median, or a dash for a pass the mode does not run.
+fn ms_or_dash(ms: f64) -> String {
+    if ms.is_nan() {
+        "–".into()
+    } else {
+        format!("{ms:.2}")
+    }
+}
+
 /// The GPU table in Markdown.
 fn renderer_table(bench: &RendererBench) -> String {
     let mut s = format!(
-        "\nGPU renderer on {} (medians; pass times from timestamp queries, frames from recording to read-back)\n\n| mode | size | GPU raster ms | GPU shade ms | GPU metrics ms | GPU frame ms | CPU frame ms | CPU / GPU | NMSE | GPU vs CPU |\n|---|---|---|---|---|---|---|---|---|---|\n",
+        "\nGPU renderer on {} (medians; pass times from timestamp queries, frames from recording to read-back)\n\n| mode | size | GPU raster ms | GPU plan ms | GPU shade ms | GPU reference ms | GPU metrics ms | GPU frame ms | CPU frame ms | CPU / GPU | NMSE | GPU vs CPU |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         bench.adapter
     );
     for r in &bench.rows {
         let _ = writeln!(
             s,
-            "| {} | {}² | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} | {:.2}× | {:.2e} | {:.1e} |",
+            "| {} | {}² | {:.2} | {} | {:.2} | {} | {:.2} | {:.1} | {:.1} | {:.2}× | {:.2e} | {:.1e} |",
             r.mode,
             r.size,
             r.raster_ms,
+            ms_or_dash(r.plan_ms),
             r.shade_ms,
+            ms_or_dash(r.reference_ms),
             r.metrics_ms,
             r.frame_ms,
             r.cpu_frame_ms,

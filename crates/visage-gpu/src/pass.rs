@@ -54,9 +54,9 @@ impl<'a> PassContext<'a> {
         self.timer.zip(timed).map(|(timer, pass)| timer.slot(pass))
     }
 
-    /// Resolves the timestamps of the frame's first `passes` passes at the end of the
-    /// encoder's work (the last submission of a strip).
-    pub(crate) fn resolve_timestamps(&mut self, passes: u32) {
+    /// Resolves the timestamps of `passes`, the ones this submission wrote, at the end
+    /// of the encoder's work (the last submission of a strip).
+    pub(crate) fn resolve_timestamps(&mut self, passes: &[TimedPass]) {
         if let Some(timer) = self.timer {
             timer.resolve(&mut self.encoder, passes);
         }

@@ -10,7 +10,7 @@ use visage_render::{Shading, ShadingMode};
 use crate::gbuffer::entry;
 use crate::pass::{GpuScene, PassContext};
 use crate::shade::{ShadeLayout, ShadePipeline, ShadeRun, WRITE, buffer_entry, uniform_buffer};
-use crate::timing::span_writes;
+use crate::timing::{TimedPass, span_writes};
 
 /// `Poly` in `shade_poly.wgsl`.
 #[repr(C)]
@@ -273,9 +273,10 @@ impl PolyPass {
             layout: &self.layout,
             entries: &[entry(0, &self.uniform), entry(1, plan)],
         });
-        // The shading's time runs from the plan pass's start to the interval pass's end.
-        let span = ctx.span(run.timed);
-        let writes = |begin: bool| span_writes(span, begin, !begin);
+        // A timed run's planning (the layout and its numbering) is timed as `Plan`, its
+        // intervals as the run's own pass.
+        let planning = ctx.span(run.timed.map(|_| TimedPass::Plan));
+        let shading_span = ctx.span(run.timed);
         let plan_pass = match layout {
             Layout::Fixed(_) => &self.plan_pass,
             Layout::Auto => &self.plan_auto_pass,
@@ -284,17 +285,21 @@ impl PolyPass {
             &mut ctx.encoder,
             &[shared, &own],
             [g.height.div_ceil(GROUP), 1],
-            writes(true),
+            span_writes(planning, true, false),
         );
-        self.index_pass
-            .record(&mut ctx.encoder, &[shared, &own], [1, 1], None);
+        self.index_pass.record(
+            &mut ctx.encoder,
+            &[shared, &own],
+            [1, 1],
+            span_writes(planning, false, true),
+        );
         ctx.encoder
             .copy_buffer_to_buffer(plan, dispatch_at, &self.dispatch, 0, 12);
         self.shade_pass.record_indirect(
             &mut ctx.encoder,
             &[shared, &own],
             (&self.dispatch, 0),
-            writes(false),
+            span_writes(shading_span, true, true),
         );
     }
 }

@@ -23,7 +23,7 @@ use crate::setup::SetupPass;
 use crate::shade::{
     ShadeLayout, ShadePipeline, ShadeRun, ShadeTargets, ShadeUniform, pixel_workgroups,
 };
-use crate::timing::{PassTimer, TimedPass, span_writes};
+use crate::timing::{PASSES, PassTimer, PassTimes, TimedPass, span_writes};
 use crate::{Gpu, GpuError};
 
 /// The largest frame side the renderer draws (a screenshot's limit).
@@ -43,8 +43,10 @@ pub struct GpuFrame {
     pub frame_ms: f64,
     /// GPU time of the G-buffer pass, from timestamp queries (`None` without them).
     pub raster_ms: Option<f64>,
-    /// GPU time of the shading pass, likewise.
+    /// GPU time of the shading pass, likewise (a polynomial mode's intervals).
     pub shade_ms: Option<f64>,
+    /// GPU time of a polynomial mode's planning (its layout of intervals), likewise.
+    pub plan_ms: Option<f64>,
 }
 
 /// A frame's errors against the GPU's exact Phong of the same G-buffer, measured on the
@@ -69,8 +71,12 @@ pub struct GpuViewFrame {
     pub frame_ms: f64,
     /// GPU time of the G-buffer pass (timestamp queries; `None` without them).
     pub raster_ms: Option<f64>,
-    /// GPU time of the mode's shading.
+    /// GPU time of the mode's shading (a polynomial mode's intervals).
     pub shade_ms: Option<f64>,
+    /// GPU time of a polynomial mode's planning.
+    pub plan_ms: Option<f64>,
+    /// GPU time of the reference's shading, exact Phong (`None` where the mode is it).
+    pub reference_ms: Option<f64>,
     /// GPU time of the reductions (and heatmap).
     pub metrics_ms: Option<f64>,
 }
@@ -514,7 +520,7 @@ impl GpuRenderer {
         let timer = timer.as_ref();
         let drawn = GpuScene { scene, mesh };
         let mut frame = Frame::new(width, height, scene.background);
-        let mut times = timer.map(|_| [0.0; 2]);
+        let mut times = timer.map(|_| [None; PASSES]);
         for y0 in (0..height).step_by(rows as usize) {
             t.g.place(y0, height);
             let mut ctx = PassContext::new(gpu, &t.g, timer);
@@ -526,7 +532,8 @@ impl GpuRenderer {
                 timed: Some(TimedPass::Shade),
             };
             *planned = passes.record(&mut ctx, drawn, run);
-            ctx.resolve_timestamps(2);
+            let timed = timed_passes(*planned, None);
+            ctx.resolve_timestamps(&timed);
             ctx.submit();
             read_rows(
                 device,
@@ -538,7 +545,7 @@ impl GpuRenderer {
             )?;
             add_times(
                 &mut times,
-                timer.map(|t| t.read(device, queue, 2)).transpose()?,
+                timer.map(|t| t.read(device, queue, &timed)).transpose()?,
             );
         }
         if !shading.record_intensities {
@@ -548,8 +555,9 @@ impl GpuRenderer {
         Ok(GpuFrame {
             frame,
             frame_ms: started.elapsed().as_secs_f64() * 1e3,
-            raster_ms: times.map(|t| t[0]),
-            shade_ms: times.map(|t| t[1]),
+            raster_ms: pass_ms(times, TimedPass::Raster),
+            shade_ms: pass_ms(times, TimedPass::Shade),
+            plan_ms: pass_ms(times, TimedPass::Plan),
         })
     }
 
@@ -758,7 +766,7 @@ impl GpuRenderer {
         // Exact Phong is its own reference: shaded once.
         let phong_itself = shading.mode() == ShadingMode::Phong;
         let mut sums = RegionSums::default();
-        let mut times = timer.map(|_| [0.0; 3]);
+        let mut times = timer.map(|_| [None; PASSES]);
         let mut frame = reads
             .frame
             .then(|| Frame::new(width, height, scene.background));
@@ -790,7 +798,11 @@ impl GpuRenderer {
                 shading: &phong,
                 out: reference,
                 intensities: true,
-                timed: phong_itself.then_some(TimedPass::Shade),
+                timed: Some(if phong_itself {
+                    TimedPass::Shade
+                } else {
+                    TimedPass::Reference
+                }),
             };
             passes.record(&mut ctx, drawn, run);
             ctx.submit();
@@ -833,14 +845,15 @@ impl GpuRenderer {
                 };
                 compose.record(&mut ctx, scene, &sources, view);
             }
-            ctx.resolve_timestamps(3);
+            let timed = timed_passes(*planned, Some(!phong_itself));
+            ctx.resolve_timestamps(&timed);
             ctx.submit();
             for (all, strip) in sums.iter_mut().zip(metrics.read(device, queue)?) {
                 all.merge(&strip);
             }
             add_times(
                 &mut times,
-                timer.map(|t| t.read(device, queue, 3)).transpose()?,
+                timer.map(|t| t.read(device, queue, &timed)).transpose()?,
             );
             if let Some(frame) = &mut frame {
                 read_rows(device, queue, t, test, true, frame)?;
@@ -853,9 +866,11 @@ impl GpuRenderer {
             view: GpuViewFrame {
                 metrics: GpuMetrics::of(&sums),
                 frame_ms: started.elapsed().as_secs_f64() * 1e3,
-                raster_ms: times.map(|t| t[0]),
-                shade_ms: times.map(|t| t[1]),
-                metrics_ms: times.map(|t| t[2]),
+                raster_ms: pass_ms(times, TimedPass::Raster),
+                shade_ms: pass_ms(times, TimedPass::Shade),
+                plan_ms: pass_ms(times, TimedPass::Plan),
+                reference_ms: pass_ms(times, TimedPass::Reference),
+                metrics_ms: pass_ms(times, TimedPass::Metrics),
             },
             frame,
             heat,
@@ -937,13 +952,37 @@ impl Passes {
     }
 }
 
-/// Adds a strip's pass times to the frame's.
-fn add_times<const N: usize>(times: &mut Option<[f64; N]>, strip: Option<Vec<f64>>) {
-    if let (Some(times), Some(strip)) = (times, strip) {
-        for (t, s) in times.iter_mut().zip(strip) {
-            *t += s;
+/// The passes a strip's submissions timed: the G-buffer and the shading, the planning
+/// where intervals were laid out, the reference and the metrics in a comparison.
+fn timed_passes(planned: bool, compared: Option<bool>) -> Vec<TimedPass> {
+    let mut passes = vec![TimedPass::Raster, TimedPass::Shade];
+    if planned {
+        passes.push(TimedPass::Plan);
+    }
+    if let Some(reference) = compared {
+        passes.push(TimedPass::Metrics);
+        if reference {
+            passes.push(TimedPass::Reference);
         }
     }
+    passes
+}
+
+/// Adds a strip's pass times to the frame's.
+fn add_times(times: &mut Option<PassTimes>, strip: Option<PassTimes>) {
+    if let (Some(times), Some(strip)) = (times, strip) {
+        for (t, s) in times.iter_mut().zip(strip) {
+            *t = match (*t, s) {
+                (Some(a), Some(b)) => Some(a + b),
+                (a, b) => a.or(b),
+            };
+        }
+    }
+}
+
+/// A frame's time of `pass`, where it was timed.
+fn pass_ms(times: Option<PassTimes>, pass: TimedPass) -> Option<f64> {
+    times.and_then(|t| t[pass as usize])
 }
 
 /// Reads the rows of `out` (shaded into `t`) that lie inside the frame into `frame`,

@@ -3,24 +3,38 @@
 use crate::GpuError;
 use crate::readback;
 
-/// Passes timed per frame: the G-buffer, the shading and (when measured) the metrics.
-pub(crate) const PASSES: u32 = 3;
+/// Passes timed per frame: the G-buffer, the polynomial modes' planning, the mode's
+/// shading, the reference's and the metrics.
+pub(crate) const PASSES: usize = 5;
 
-/// A timed pass of a frame, in the order of its timestamps.
-#[derive(Clone, Copy, Debug)]
+/// A timed pass of a frame; each has a begin and an end timestamp.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum TimedPass {
     /// The G-buffer.
     Raster,
-    /// The mode's shading.
+    /// The polynomial modes' layout of runs and intervals (and their numbering).
+    Plan,
+    /// The mode's shading (for a polynomial mode, its intervals).
     Shade,
+    /// Exact Phong, the reference of a comparison.
+    Reference,
     /// The reductions (and heatmap).
     Metrics,
 }
+
+/// GPU milliseconds per [`TimedPass`], by its index; `None` for a pass not timed.
+pub(crate) type PassTimes = [Option<f64>; PASSES];
 
 impl TimedPass {
     /// The query index of the pass's begin timestamp (its end is the next one).
     fn begin(self) -> u32 {
         2 * self as u32
+    }
+
+    /// Where the pass's resolved timestamps lie in the resolve buffer (resolves land on
+    /// 256-byte boundaries).
+    fn resolved_at(self) -> u64 {
+        self as u64 * wgpu::QUERY_RESOLVE_BUFFER_ALIGNMENT
     }
 }
 
@@ -40,11 +54,11 @@ impl PassTimer {
             set: device.create_query_set(&wgpu::QuerySetDescriptor {
                 label: Some("pass timestamps"),
                 ty: wgpu::QueryType::Timestamp,
-                count: 2 * PASSES,
+                count: 2 * PASSES as u32,
             }),
             resolved: device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("pass timestamps"),
-                size: u64::from(2 * PASSES) * 8,
+                size: PASSES as u64 * wgpu::QUERY_RESOLVE_BUFFER_ALIGNMENT,
                 usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
                 mapped_at_creation: false,
             }),
@@ -65,26 +79,39 @@ impl PassTimer {
         (&self.set, pass.begin())
     }
 
-    /// Resolves the timestamps of the first `passes` passes at the end of `encoder`'s
-    /// work (the passes the frame wrote).
-    pub(crate) fn resolve(&self, encoder: &mut wgpu::CommandEncoder, passes: u32) {
-        let passes = passes.min(PASSES);
-        encoder.resolve_query_set(&self.set, 0..2 * passes, &self.resolved, 0);
+    /// Resolves the timestamps of `passes` at the end of `encoder`'s work: the passes
+    /// the submission wrote, and no others (a query never written has no value).
+    pub(crate) fn resolve(&self, encoder: &mut wgpu::CommandEncoder, passes: &[TimedPass]) {
+        for &pass in passes {
+            let first = pass.begin();
+            encoder.resolve_query_set(
+                &self.set,
+                first..first + 2,
+                &self.resolved,
+                pass.resolved_at(),
+            );
+        }
     }
 
-    /// Milliseconds of each of the first `passes` passes of the last frame.
+    /// Milliseconds of each of `passes` (as [`resolve`](Self::resolve)d) in the last
+    /// submission.
     pub(crate) fn read(
         &self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-        passes: u32,
-    ) -> Result<Vec<f64>, GpuError> {
+        passes: &[TimedPass],
+    ) -> Result<PassTimes, GpuError> {
         let bytes = readback::read_buffer(device, queue, &self.resolved)?;
         let ticks: &[u64] = bytemuck::cast_slice(&bytes);
         let ms_per_tick = f64::from(queue.get_timestamp_period()) * 1e-6;
-        Ok((0..passes.min(PASSES) as usize)
-            .map(|p| ticks[2 * p + 1].saturating_sub(ticks[2 * p]) as f64 * ms_per_tick)
-            .collect())
+        let mut times = [None; PASSES];
+        for &pass in passes {
+            let at = pass.resolved_at() as usize / 8;
+            if let (Some(begin), Some(end)) = (ticks.get(at), ticks.get(at + 1)) {
+                times[pass as usize] = Some(end.saturating_sub(*begin) as f64 * ms_per_tick);
+            }
+        }
+        Ok(times)
     }
 }
 

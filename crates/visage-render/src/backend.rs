@@ -34,8 +34,14 @@ pub struct FrameTimings {
     pub frame_ms: f64,
     /// Rasterisation (the G-buffer), ms.
     pub raster_ms: Option<f64>,
-    /// The mode's shading, ms of wall time.
+    /// The mode's shading, ms of wall time (a GPU's polynomial mode: its intervals).
     pub shade_ms: Option<f64>,
+    /// A polynomial mode's planning (its layout of intervals), ms, where the renderer
+    /// times it apart from the shading (a GPU).
+    pub plan_ms: Option<f64>,
+    /// The reference's shading in a comparison, ms, where the renderer times it within
+    /// the mode's frame (a GPU; the CPU core's reference is a frame of its own).
+    pub reference_ms: Option<f64>,
     /// The shading's CPU time summed over threads, ms (the CPU core only).
     pub shade_cpu_ms: Option<f64>,
     /// The error reductions and the heatmap of a comparison, ms (a GPU only: the CPU
@@ -277,6 +283,8 @@ impl CpuRenderer {
             frame_ms: r.frame_ms,
             raster_ms: Some(r.raster_ms()),
             shade_ms: Some(r.shade_ms()),
+            plan_ms: None,
+            reference_ms: None,
             shade_cpu_ms: Some(r.shade_cpu_ms),
             metrics_ms: None,
             covered_px: r.covered_px,
