@@ -449,10 +449,17 @@ pub fn picture_lines(
     let m = &drawn.errors.overall;
     let (Some(shade_ms), Some(counts)) = (t.shade_cpu_ms, counts) else {
         let timed = match (t.raster_ms, t.shade_ms, t.metrics_ms) {
-            (Some(r), Some(s), Some(m)) => format!(
-                "GPU raster {r:.2} · shade {s:.2} · metrics {m:.2} ms (timestamps) · frame {:.1} ms",
-                t.frame_ms
-            ),
+            (Some(r), Some(s), Some(m)) => {
+                let part = |name: &str, ms: Option<f64>| {
+                    ms.map_or(String::new(), |ms| format!(" · {name} {ms:.2}"))
+                };
+                format!(
+                    "GPU raster {r:.2}{} · shade {s:.2}{} · metrics {m:.2} ms (timestamps) · frame {:.1} ms",
+                    part("plan", t.plan_ms),
+                    part("reference", t.reference_ms),
+                    t.frame_ms
+                )
+            }
             _ => format!(
                 "GPU frame {:.1} ms (submit to done, no timestamps)",
                 t.frame_ms
