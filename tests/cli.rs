@@ -281,6 +281,18 @@ fn compare_and_bench_on_the_gpu_report_gpu_figures_beside_the_cpus() {
             row["nmse_vs_cpu"].as_f64().is_some_and(|v| v < 1e-5),
             "{row}"
         );
+        // With timestamp queries, each pass a mode runs is timed and none it does not:
+        // the planning and the reference's Phong for `adaptive`, neither for `phong`.
+        if row["raster_ms"].as_f64().is_some() {
+            let adaptive = row["mode"] == "adaptive";
+            for key in ["plan_ms", "reference_ms"] {
+                assert_eq!(
+                    row[key].as_f64().is_some_and(|v| v > 0.0),
+                    adaptive,
+                    "{key}: {row}"
+                );
+            }
+        }
     }
 }
 

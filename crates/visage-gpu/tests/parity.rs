@@ -849,3 +849,43 @@ fn the_gpu_shades_the_cores_own_raster_as_the_core_does() {
         }
     }
 }
+
+#[test]
+fn culled_back_faces_are_the_cores() {
+    // Culling is the G-buffer's second pipeline (no discard): where it hides back faces
+    // the GPU shows what the core shows.
+    let mut gpu = renderer();
+    let mut scene = default_face_scene(View::ThreeQuarterLeft);
+    // The face is closed: every seventh triangle wound the other way faces away.
+    let mut mesh = (*scene.mesh).clone();
+    let mut triangles = mesh.triangles.to_vec();
+    for t in triangles.iter_mut().step_by(7) {
+        t.swap(1, 2);
+    }
+    mesh.triangles = triangles.into();
+    scene.mesh = Arc::new(mesh);
+    let unculled = render(&scene, 512, 512, ShadingMode::Phong).frame;
+    scene.cull_backfaces = true;
+    let culled = render(&scene, 512, 512, ShadingMode::Phong).frame;
+    let hidden = culled
+        .triangle
+        .iter()
+        .zip(&unculled.triangle)
+        .filter(|(a, b)| a != b)
+        .count();
+    eprintln!("culling changes {hidden} pixels of the core's frame");
+    assert!(hidden > 0, "the view shows back faces to cull");
+    let gpu_unculled = {
+        let mut s = scene.clone();
+        s.cull_backfaces = false;
+        gpu.render(&s, 512, 512, &Shading::new(ShadingMode::Phong))
+            .expect("GPU frame")
+            .frame
+    };
+    let gpu_culled = gpu
+        .render(&scene, 512, 512, &Shading::new(ShadingMode::Phong))
+        .expect("GPU frame")
+        .frame;
+    assert_ne!(gpu_culled.triangle, gpu_unculled.triangle, "the GPU culls");
+    check_parity(&mut gpu, "default face culled", &scene, ShadingMode::Phong);
+}

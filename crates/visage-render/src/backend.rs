@@ -218,10 +218,9 @@ pub struct CpuRenderer {
 struct DrawnFrames {
     /// The picture, until a plain frame or comparison is drawn.
     picture: Option<Picture>,
-    /// The mode is exact Phong, so its frame is the reference too.
+    /// The mode is exact Phong, so its frame is the reference too (else the mode was
+    /// shaded from the reference's raster and has none of its own).
     mode_is_reference: bool,
-    /// The mode was shaded from the reference's raster (it has none of its own).
-    raster_in_reference: bool,
     /// The face before the edit is in `before`.
     before: bool,
     /// The displacement map.
@@ -240,7 +239,7 @@ impl CpuRenderer {
 
     /// The raster the last frame was shaded from.
     pub fn frame_raster(&self) -> &Raster {
-        if self.drawn.raster_in_reference {
+        if self.drawn.picture.is_some() && !self.drawn.mode_is_reference {
             &self.reference.raster
         } else {
             &self.mode.raster
@@ -396,7 +395,6 @@ impl FrameRenderer for CpuRenderer {
         self.drawn = DrawnFrames {
             picture: Some(picture),
             mode_is_reference,
-            raster_in_reference: !mode_is_reference,
             before,
             displacement,
         };
