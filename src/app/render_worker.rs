@@ -448,36 +448,35 @@ pub fn picture_lines(
     let t = &drawn.timings;
     let m = &drawn.errors.overall;
     let (Some(shade_ms), Some(counts)) = (t.shade_cpu_ms, counts) else {
-        let timed = match (t.raster_ms, t.shade_ms, t.metrics_ms) {
-            (Some(r), Some(s), Some(m)) => {
-                let part = |name: &str, ms: Option<f64>| {
-                    ms.map_or(String::new(), |ms| format!(" · {name} {ms:.2}"))
-                };
-                format!(
-                    "GPU raster {r:.2}{} · shade {s:.2}{} · metrics {m:.2} ms (timestamps) · frame {:.1} ms",
-                    part("plan", t.plan_ms),
-                    part("reference", t.reference_ms),
-                    t.frame_ms
-                )
-            }
-            _ => format!(
+        let mut lines = vec![format!(
+            "GPU · {renderer} · {}×{} · {}",
+            size[0],
+            size[1],
+            shading.mode()
+        )];
+        // The passes and the frame on lines of their own: together they outrun a
+        // narrow viewport.
+        if let (Some(r), Some(s), Some(reduce)) = (t.raster_ms, t.shade_ms, t.metrics_ms) {
+            let part = |name: &str, ms: Option<f64>| {
+                ms.map_or(String::new(), |ms| format!(" · {name} {ms:.2}"))
+            };
+            lines.push(format!(
+                "GPU raster {r:.2}{} · shade {s:.2}{} · metrics {reduce:.2} ms (timestamps)",
+                part("plan", t.plan_ms),
+                part("reference", t.reference_ms),
+            ));
+            lines.push(format!("GPU frame {:.1} ms", t.frame_ms));
+        } else {
+            lines.push(format!(
                 "GPU frame {:.1} ms (submit to done, no timestamps)",
                 t.frame_ms
-            ),
-        };
-        return vec![
-            format!(
-                "GPU · {renderer} · {}×{} · {}",
-                size[0],
-                size[1],
-                shading.mode()
-            ),
-            timed,
-            format!(
-                "NMSE {:.2e} · max {:.1} LSB · PSNR {:.1} dB (GPU)",
-                m.nmse, m.max_err_lsb, m.psnr_db
-            ),
-        ];
+            ));
+        }
+        lines.push(format!(
+            "NMSE {:.2e} · max {:.1} LSB · PSNR {:.1} dB (GPU)",
+            m.nmse, m.max_err_lsb, m.psnr_db
+        ));
+        return lines;
     };
     let covered = t.covered_px.max(1) as f64;
     let phong_ms = drawn
