@@ -55,12 +55,21 @@ struct Poly {
     slope_power: f32,
     slope_power_whole: u32,
     exact_run_px: u32,
+    // 1 where `shade_rows` also shades exact Phong into `reference_colour` (the
+    // reference of a comparison).
+    reference: u32,
+    // 1 where `shade_rows` writes its records to `plan` (`plan_rows` always does:
+    // `shade_intervals` reads them).
+    keep_plan: u32,
 }
 
 @group(1) @binding(0) var<uniform> poly: Poly;
 // Interval count per row (`height` words), then per row `width` records of two words:
 // start | end << 16, and node set | flags; then `index_records`' words (`row_firsts`).
 @group(1) @binding(1) var<storage, read_write> plan: array<u32>;
+// Exact Phong's colour and intensities, where `poly.reference` is set.
+@group(1) @binding(2) var<storage, read_write> reference_colour: array<vec4<f32>>;
+@group(1) @binding(3) var<storage, read_write> reference_intensity: array<vec2<f32>>;
 
 fn id_at(x: u32, y: u32) -> u32 {
     return textureLoad(g_id, vec2<i32>(i32(x), i32(y)), 0).x;
@@ -737,4 +746,438 @@ fn plan_rows_auto(@builtin(global_invocation_id) at: vec3<u32>) {
         x = end;
     }
     plan[y] = count;
+}
+
+// --- The fused row kernel: one workgroup per row plans and shades a fixed layout ---
+//
+// `shade_rows` walks its row in chunks of `CHUNK` pixels with `row_lanes` lanes (the
+// adapter's subgroup, so that a barrier is cheap), carrying the run and the interval
+// open at a chunk's end into the next. Lanes mark each pixel covered or not and whether
+// it starts a run (the core's continuation test, as `plan_rows`), and so whether the
+// pixel before ends one, as bits. A pixel's run start is the nearest start bit at or
+// before it (a max-scan over the bit words), its interval's head lies in closed form
+// at `start + k·interval`, and a head finds its end as the first run end in the next
+// `interval` pixels (a min-scan over the words). Heads are compacted into slots by a
+// prefix count of their bits; a lane per slot shades its nodes exactly and fits its
+// polynomials; then every pixel evaluates its slot's by Horner's rule, or replays the
+// core's forward differences to it, and (in a comparison) shades exact Phong from the
+// same barycentrics as the reference. The records are written in `plan`'s layout, as
+// `plan_rows` writes them. Regions of degree auto and per-light polynomials take
+// `plan_rows` and `shade_intervals`.
+
+// Lanes of a row's workgroup.
+override row_lanes: u32 = 32u;
+const CHUNK: u32 = 256u;
+// u32 words of one chunk's bits.
+const CHUNK_WORDS: u32 = 8u;
+// Chunks whose bits are kept: the one before (being cleared), the current, the next.
+const KEPT: u32 = 3u;
+// Slot 0 holds the interval carried from the chunk before. Interval heads are never
+// adjacent (a head is not its run's last pixel), so a chunk has at most CHUNK / 2.
+const SLOTS: u32 = 129u;
+// Per slot: its nodes' diffuse and specular intensities (up to four nodes), then in
+// place the coefficients A, B, C, D of its diffuse and specular polynomials.
+const SLOT_FLOATS: u32 = 24u;
+const NO_PIXEL: u32 = 0xffffffffu;
+
+// Covered, run-start and run-end bits of the kept chunks, chunk c at c mod KEPT.
+var<workgroup> covered_bits: array<atomic<u32>, 24>;
+var<workgroup> start_bits: array<atomic<u32>, 24>;
+var<workgroup> last_bits: array<atomic<u32>, 24>;
+// The current chunk's records (runs of one pixel and interval heads), and its interval
+// heads alone.
+var<workgroup> record_bits: array<atomic<u32>, 8>;
+var<workgroup> head_bits: array<atomic<u32>, 8>;
+// Per slot: start | end << 16, node set | flags, and its nodes or coefficients.
+var<workgroup> slot_span: array<u32, SLOTS>;
+var<workgroup> slot_flags: array<u32, SLOTS>;
+var<workgroup> slot_floats: array<f32, 3096>;
+// Per pixel of the chunk: its run's start | covered << 16 | ends << 17 | single << 18 |
+// head << 19 (`RunPixel`), and a head's slot << 24.
+var<workgroup> pixel_state: array<u32, CHUNK>;
+// The start of the run open at a chunk's end, by chunk parity, and the row's records
+// before the current chunk.
+var<workgroup> open_run: array<u32, 2>;
+var<workgroup> row_records: u32;
+
+fn bit_word(c: u32, q: u32) -> u32 {
+    return (c % KEPT) * CHUNK_WORDS + q / 32u;
+}
+
+fn has_bit(bits: u32, q: u32) -> bool {
+    return (bits & (1u << (q % 32u))) != 0u;
+}
+
+// Marks pixel `q` of chunk `c`: covered, a run start, and the end of the run of the
+// pixel before (the row's last pixel ends its own).
+fn mark_edges(c: u32, q: u32, y: u32) {
+    let x = c * CHUNK + q;
+    let w = shade.width;
+    if x >= w {
+        return;
+    }
+    let here = id_at(x, y);
+    var before = NO_TRIANGLE;
+    if x > 0u {
+        before = id_at(x - 1u, y);
+    }
+    let bit = 1u << (q % 32u);
+    let starts = here != NO_TRIANGLE && (before == NO_TRIANGLE || !continues(x, y, before, here));
+    if here != NO_TRIANGLE {
+        atomicOr(&covered_bits[bit_word(c, q)], bit);
+        if starts {
+            atomicOr(&start_bits[bit_word(c, q)], bit);
+        }
+        if x + 1u == w {
+            atomicOr(&last_bits[bit_word(c, q)], bit);
+        }
+    }
+    if before != NO_TRIANGLE && (here == NO_TRIANGLE || starts) {
+        // Pixel x − 1, in this chunk or the one before.
+        let back = q + CHUNK - 1u;
+        atomicOr(&last_bits[bit_word(c + back / CHUNK - 1u, back % CHUNK)], 1u << (back % 32u));
+    }
+}
+
+// The nearest run start at or before pixel `q` of chunk `c`, as a pixel of the chunk,
+// or NO_PIXEL where the run began in an earlier chunk.
+fn run_start_in_chunk(c: u32, q: u32) -> u32 {
+    var word = q / 32u;
+    var mask = 0xffffffffu >> (31u - q % 32u);
+    loop {
+        let bits = atomicLoad(&start_bits[(c % KEPT) * CHUNK_WORDS + word]) & mask;
+        if bits != 0u {
+            return word * 32u + firstLeadingBit(bits);
+        }
+        if word == 0u {
+            return NO_PIXEL;
+        }
+        word--;
+        mask = 0xffffffffu;
+    }
+    return NO_PIXEL;
+}
+
+// The first run end in pixels q + 1 ..= q + len past chunk `c`'s start (len ≤ CHUNK / 2,
+// so within this chunk and the next), or NO_PIXEL.
+fn run_end_after(c: u32, q: u32, len: u32) -> u32 {
+    let stop = q + len;
+    var at = q + 1u;
+    loop {
+        if at > stop {
+            return NO_PIXEL;
+        }
+        let bit = at % 32u;
+        let bits = atomicLoad(&last_bits[bit_word(c + at / CHUNK, at % CHUNK)]) >> bit;
+        if bits != 0u {
+            let hit = at + firstTrailingBit(bits);
+            return select(NO_PIXEL, hit, hit <= stop);
+        }
+        at += 32u - bit;
+    }
+    return NO_PIXEL;
+}
+
+// Set bits of `words` (the current chunk's) before its pixel `q`.
+fn count_before(words: array<u32, 8>, q: u32) -> u32 {
+    var count = 0u;
+    for (var word = 0u; word < CHUNK_WORDS; word++) {
+        if word < q / 32u {
+            count += countOneBits(words[word]);
+        } else if word == q / 32u {
+            count += countOneBits(words[word] & ((1u << (q % 32u)) - 1u));
+        }
+    }
+    return count;
+}
+
+fn load_records() -> array<u32, 8> {
+    var words: array<u32, 8>;
+    for (var word = 0u; word < CHUNK_WORDS; word++) {
+        words[word] = atomicLoad(&record_bits[word]);
+    }
+    return words;
+}
+
+fn load_heads() -> array<u32, 8> {
+    var words: array<u32, 8>;
+    for (var word = 0u; word < CHUNK_WORDS; word++) {
+        words[word] = atomicLoad(&head_bits[word]);
+    }
+    return words;
+}
+
+// Pixel q of chunk c in its run.
+struct RunPixel {
+    covered: bool,
+    // The run's last pixel.
+    ends: bool,
+    // The run's first pixel.
+    run: u32,
+    // A run of this pixel alone, shaded exactly.
+    single: bool,
+    // The head of an interval.
+    head: bool,
+}
+
+fn pack_run(r: RunPixel) -> u32 {
+    return r.run | (u32(r.covered) << 16u) | (u32(r.ends) << 17u) | (u32(r.single) << 18u)
+        | (u32(r.head) << 19u);
+}
+
+fn unpack_run(state: u32) -> RunPixel {
+    var r: RunPixel;
+    r.run = state & 0xffffu;
+    r.covered = (state & (1u << 16u)) != 0u;
+    r.ends = (state & (1u << 17u)) != 0u;
+    r.single = (state & (1u << 18u)) != 0u;
+    r.head = (state & (1u << 19u)) != 0u;
+    return r;
+}
+
+fn run_pixel(c: u32, q: u32) -> RunPixel {
+    var r: RunPixel;
+    let word = bit_word(c, q);
+    r.covered = has_bit(atomicLoad(&covered_bits[word]), q);
+    r.ends = has_bit(atomicLoad(&last_bits[word]), q);
+    r.run = 0u;
+    r.single = false;
+    r.head = false;
+    if r.covered {
+        let x = c * CHUNK + q;
+        let at = run_start_in_chunk(c, q);
+        r.run = select(c * CHUNK + at, open_run[c & 1u], at == NO_PIXEL);
+        r.single = r.run == x && r.ends;
+        r.head = !r.ends && ((x - r.run) % poly.interval) == 0u;
+    }
+    return r;
+}
+
+fn slot_vec(at: u32) -> vec3<f32> {
+    return vec3<f32>(slot_floats[at], slot_floats[at + 1u], slot_floats[at + 2u]);
+}
+
+fn put_slot_vec(at: u32, v: vec3<f32>) {
+    slot_floats[at] = v.x;
+    slot_floats[at + 1u] = v.y;
+    slot_floats[at + 2u] = v.z;
+}
+
+// Slot `slot`'s polynomial of `channel` (0 diffuse, 1 specular), once fitted.
+fn slot_cubic(slot: u32, channel: u32) -> Cubic {
+    let at = slot * SLOT_FLOATS + 12u * channel;
+    var c: Cubic;
+    c.a = slot_vec(at);
+    c.b = slot_vec(at + 3u);
+    c.c = slot_vec(at + 6u);
+    c.d = slot_vec(at + 9u);
+    return c;
+}
+
+// Shades slot `slot`'s nodes exactly (node normals as the core's) and replaces them by
+// its polynomials' coefficients.
+fn fit_slot(slot: u32, y: u32) {
+    let set_code = slot_flags[slot] & 7u;
+    let span = slot_span[slot];
+    let start = span & 0xffffu;
+    let length = f32((span >> 16u) - start);
+    var vd: array<vec3<f32>, 4>;
+    var vs: array<vec3<f32>, 4>;
+    for (var k = 0u; k < node_count(set_code); k++) {
+        let x = select(f32(start) + node_t(set_code, k) * length, f32(start), k == 0u);
+        let i = exact(node_normal(x, y), LOBE_BLINN);
+        vd[k] = i.diffuse;
+        vs[k] = i.specular;
+    }
+    let fits = array<Cubic, 2>(coefficients(set_code, vd), coefficients(set_code, vs));
+    for (var channel = 0u; channel < 2u; channel++) {
+        let at = slot * SLOT_FLOATS + 12u * channel;
+        put_slot_vec(at, fits[channel].a);
+        put_slot_vec(at + 3u, fits[channel].b);
+        put_slot_vec(at + 6u, fits[channel].c);
+        put_slot_vec(at + 9u, fits[channel].d);
+    }
+}
+
+// Pixel j of slot `slot`'s interval: Horner's rule at t = j / len, or the value the
+// core's forward differences reach there (lane j mod LANES advanced j / LANES times;
+// a lane's first value is Horner's).
+fn slot_value(slot: u32, j: u32) -> Intensities {
+    let span = slot_span[slot];
+    let h = 1.0 / f32((span >> 16u) - (span & 0xffffu));
+    let fit_d = slot_cubic(slot, 0u);
+    let fit_s = slot_cubic(slot, 1u);
+    var i: Intensities;
+    if poly.eval_fd == 0u || j < LANES {
+        let t = f32(j) * h;
+        i.diffuse = horner(fit_d, t);
+        i.specular = horner(fit_s, t);
+        return i;
+    }
+    var d = lane(fit_d, j % LANES, h);
+    var s = lane(fit_s, j % LANES, h);
+    for (var step = 0u; step < j / LANES; step++) {
+        d = advance(d);
+        s = advance(s);
+    }
+    i.diffuse = d.value;
+    i.specular = s.value;
+    return i;
+}
+
+// Writes pixel `p`'s exact Phong as the reference's.
+fn put_reference(p: u32, c: vec3<f32>, i: Intensities) {
+    reference_colour[p] = vec4<f32>(c, 1.0);
+    if shade.record != 0u {
+        reference_intensity[p] = vec2<f32>(
+            (i.diffuse.x + i.diffuse.y + i.diffuse.z) * (1.0 / 3.0),
+            (i.specular.x + i.specular.y + i.specular.z) * (1.0 / 3.0),
+        );
+    }
+}
+
+@compute @workgroup_size(row_lanes)
+fn shade_rows(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index) p: u32) {
+    let y = group.x;
+    let w = shade.width;
+    let len = poly.interval;
+    let chunks = (w + CHUNK - 1u) / CHUNK;
+    for (var i = p; i < KEPT * CHUNK_WORDS; i += row_lanes) {
+        atomicStore(&covered_bits[i], 0u);
+        atomicStore(&start_bits[i], 0u);
+        atomicStore(&last_bits[i], 0u);
+    }
+    if p == 0u {
+        open_run[0] = 0u;
+        row_records = 0u;
+        // No interval is carried into the first chunk.
+        slot_span[0] = 0u;
+        slot_flags[0] = 0u;
+    }
+    workgroupBarrier();
+    for (var q = p; q < CHUNK; q += row_lanes) {
+        mark_edges(0u, q, y);
+    }
+    var carried = 0u;
+    for (var c = 0u; c < chunks; c++) {
+        // Carry the last chunk's last interval; clear the bits of the chunk before it;
+        // mark the next chunk.
+        if carried > 0u {
+            for (var i = p; i < SLOT_FLOATS; i += row_lanes) {
+                slot_floats[i] = slot_floats[carried * SLOT_FLOATS + i];
+            }
+            if p == 0u {
+                slot_span[0] = slot_span[carried];
+                slot_flags[0] = slot_flags[carried];
+            }
+        }
+        for (var i = p; i < CHUNK_WORDS; i += row_lanes) {
+            atomicStore(&record_bits[i], 0u);
+            atomicStore(&head_bits[i], 0u);
+            let stale = ((c + 2u) % KEPT) * CHUNK_WORDS + i;
+            atomicStore(&covered_bits[stale], 0u);
+            atomicStore(&start_bits[stale], 0u);
+            atomicStore(&last_bits[stale], 0u);
+        }
+        for (var q = p; q < CHUNK; q += row_lanes) {
+            mark_edges(c + 1u, q, y);
+        }
+        workgroupBarrier();
+        // Which pixels start a record and which an interval.
+        for (var q = p; q < CHUNK; q += row_lanes) {
+            let r = run_pixel(c, q);
+            pixel_state[q] = pack_run(r);
+            if r.single || r.head {
+                atomicOr(&record_bits[q / 32u], 1u << (q % 32u));
+            }
+            if r.head {
+                atomicOr(&head_bits[q / 32u], 1u << (q % 32u));
+            }
+        }
+        workgroupBarrier();
+        let base = c * CHUNK;
+        let heads_now = load_heads();
+        let heads = count_before(heads_now, CHUNK);
+        let records_now = load_records();
+        // The records and the slots' intervals.
+        for (var q = p; q < CHUNK; q += row_lanes) {
+            if !has_bit(records_now[q / 32u], q) {
+                continue;
+            }
+            let r = unpack_run(pixel_state[q]);
+            let x = base + q;
+            var end = x;
+            var flags = EXACT_RUN | CLOSES_RUN;
+            if r.head {
+                let last = run_end_after(c, q, len);
+                end = select(base + last, x + len, last == NO_PIXEL);
+                let region = (id_at(r.run, y) >> 25u) & 7u;
+                flags = poly.region_set[region / 4u][region % 4u]
+                    | select(CLOSES_RUN, 0u, last == NO_PIXEL);
+                let slot = 1u + count_before(heads_now, q);
+                slot_span[slot] = x | (end << 16u);
+                slot_flags[slot] = flags;
+                pixel_state[q] |= slot << 24u;
+            }
+            if poly.keep_plan != 0u {
+                push(y, row_records + count_before(records_now, q), x, end, flags);
+            }
+        }
+        workgroupBarrier();
+        // Each slot's nodes and polynomials.
+        for (var slot = 1u + p; slot <= heads; slot += row_lanes) {
+            fit_slot(slot, y);
+        }
+        if p == 0u {
+            row_records += count_before(records_now, CHUNK);
+            open_run[(c + 1u) & 1u] = pixel_state[CHUNK - 1u] & 0xffffu;
+        }
+        workgroupBarrier();
+        // Every pixel: exact where it is a run of its own (and where the reference is
+        // shaded too), else its interval's polynomials.
+        for (var q = p; q < CHUNK; q += row_lanes) {
+            let x = base + q;
+            if x >= w {
+                break;
+            }
+            let at = y * w + x;
+            let r = unpack_run(pixel_state[q]);
+            if !r.covered {
+                put_background(at);
+                if poly.reference != 0u {
+                    reference_colour[at] = vec4<f32>(shade.background.xyz, 1.0);
+                    if shade.record != 0u {
+                        reference_intensity[at] = vec2<f32>(0.0);
+                    }
+                }
+                continue;
+            }
+            let t = triangle_of(id_at(x, y));
+            let b = pixel_barycentrics(t, vec2<i32>(i32(x), i32(y)));
+            let surface = surface_at(t, b.yz);
+            var i: Intensities;
+            if r.single || poly.reference != 0u {
+                i = exact(normal_in(t, b), LOBE_BLINN);
+                if poly.reference != 0u {
+                    put_reference(at, combine(surface, i), i);
+                }
+            }
+            if !r.single {
+                // The run's last pixel closes the interval before it.
+                let offset = x - r.run;
+                let start = r.run + (select(offset, offset - 1u, r.ends) / len) * len;
+                var slot = 0u;
+                if start >= base {
+                    slot = pixel_state[start - base] >> 24u;
+                }
+                i = slot_value(slot, x - start);
+            }
+            put(at, combine(surface, i), i);
+        }
+        carried = heads;
+        workgroupBarrier();
+    }
+    if p == 0u && poly.keep_plan != 0u {
+        plan[y] = row_records;
+    }
 }

@@ -124,7 +124,7 @@ impl ComposePass {
             })
         };
         let module = shader_module(device, "compose", crate::shaders::COMPOSE);
-        let pipeline = compute_pipeline(device, &module, &[Some(&layout)], "compose_view");
+        let pipeline = compute_pipeline(device, &module, &[Some(&layout)], "compose_view", &[]);
         ComposePass {
             layout,
             pipeline,

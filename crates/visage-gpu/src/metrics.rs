@@ -119,7 +119,7 @@ impl MetricsPass {
         });
         let module = shader_module(device, "metrics", crate::shaders::METRICS);
         let pipeline =
-            |entry_point| compute_pipeline(device, &module, &[Some(&layout)], entry_point);
+            |entry_point| compute_pipeline(device, &module, &[Some(&layout)], entry_point, &[]);
         // The core's colour map at 256 positions, interpolated between on the GPU.
         let map: Vec<[f32; 4]> = (0..256)
             .map(|i| {

@@ -33,6 +33,10 @@ pub(crate) struct PolyUniform {
     slope_power: f32,
     slope_power_whole: u32,
     exact_run_px: u32,
+    reference: u32,
+    keep_plan: u32,
+    /// To WGSL's size (a multiple of the `vec4` alignment).
+    pad: [u32; 2],
 }
 
 crate::shaders::wgsl_mirror!(
@@ -55,7 +59,9 @@ crate::shaders::wgsl_mirror!(
         plan_px,
         slope_power,
         slope_power_whole,
-        exact_run_px
+        exact_run_px,
+        reference,
+        keep_plan
     ]
 );
 
@@ -161,24 +167,66 @@ pub(crate) struct PolyPass {
     plan_auto_pass: ShadePipeline,
     index_pass: ShadePipeline,
     shade_pass: ShadePipeline,
+    rows_pass: ShadePipeline,
     uniform: wgpu::Buffer,
     /// Sized for the last frame.
     pub(crate) plan: Option<wgpu::Buffer>,
     /// The interval pass's dispatch, copied from the plan's end (a buffer the pass binds
     /// for storage cannot also be its indirect argument).
     dispatch: wgpu::Buffer,
+    /// Bound as the reference's colour and intensities where none is shaded.
+    no_reference: wgpu::Buffer,
+    /// Whether `shade_rows` writes its layout to `plan` (for [`decode_plan`]).
+    pub(crate) keep_plan: bool,
 }
 
 /// Rows planned per workgroup, intervals shaded per workgroup (`shade_poly.wgsl`).
 const GROUP: u32 = 64;
 
+/// The longest interval `shade_rows` lays out: half the pixels of a row it takes at once
+/// (its `CHUNK`).
+const ROW_CHUNK: u32 = 128;
+
+/// Lanes of `shade_rows`' workgroups on `adapter`: its subgroup (from 8 to 64), so that
+/// a workgroup's barriers cost little (on a CPU adapter such as lavapipe, a workgroup
+/// wider than its vector runs its lanes' groups as coroutines switched at every barrier).
+pub(crate) fn row_lanes(adapter: &wgpu::AdapterInfo) -> u32 {
+    adapter.subgroup_max_size.clamp(8, 64).next_power_of_two()
+}
+
+/// Whether `shade_rows` plans and shades `layout` of `shading` with `lights` lights: a
+/// fixed layout (no region of degree auto) of intervals up to [`ROW_CHUNK`], one
+/// polynomial per channel (its workgroup holds each interval's one fit).
+pub(crate) fn in_rows(layout: Layout, shading: &Shading, lights: usize) -> bool {
+    match layout {
+        Layout::Fixed(sets) => {
+            sets.iter().all(Option::is_some)
+                && shading.interval_or_default() <= ROW_CHUNK
+                && (!shading.polynomial_or_default().per_light || lights <= 1)
+        }
+        Layout::Auto => false,
+    }
+}
+
+/// How a frame's intervals were laid out.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Planning {
+    /// Laid out and shaded in one kernel per row, timed as the shading.
+    InRows,
+    /// Laid out by a planning pass of its own, timed as [`TimedPass::Plan`].
+    Separate,
+}
+
 impl PolyPass {
-    pub(crate) fn new(device: &wgpu::Device, shared: &ShadeLayout) -> PolyPass {
+    /// The pipelines, `shade_rows` with workgroups of `row_lanes`.
+    pub(crate) fn new(device: &wgpu::Device, shared: &ShadeLayout, row_lanes: u32) -> PolyPass {
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("poly"),
             entries: &[
                 buffer_entry(0, wgpu::BufferBindingType::Uniform),
                 buffer_entry(1, WRITE),
+                buffer_entry(2, WRITE),
+                buffer_entry(3, WRITE),
             ],
         });
         let source = ("shade_poly", crate::shaders::SHADE_POLY);
@@ -199,6 +247,14 @@ impl PolyPass {
                 source,
                 "shade_intervals",
             ),
+            rows_pass: ShadePipeline::with_constants(
+                device,
+                shared,
+                Some(&layout),
+                source,
+                "shade_rows",
+                &[("row_lanes", f64::from(row_lanes))],
+            ),
             layout,
             uniform: uniform_buffer::<PolyUniform>(device, "poly terms"),
             plan: None,
@@ -208,11 +264,20 @@ impl PolyPass {
                 usage: wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             }),
+            no_reference: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("no reference"),
+                size: 16,
+                usage: wgpu::BufferUsages::STORAGE,
+                mapped_at_creation: false,
+            }),
+            keep_plan: false,
         }
     }
 
-    /// Records both passes of `run` over the context's G-buffer, laid out as
-    /// `layout` and timed together; `shared` is the frame's group 0.
+    /// Records `run` over the context's G-buffer, laid out as `layout`; `shared` is the
+    /// frame's group 0. A layout [`in_rows`] is planned and shaded row by row in one
+    /// kernel (`shade_rows`), with the run's reference where it asks for one; the others
+    /// are planned by a pass of their own and shaded interval by interval.
     pub(crate) fn record(
         &mut self,
         ctx: &mut PassContext,
@@ -220,7 +285,7 @@ impl PolyPass {
         run: ShadeRun,
         layout: Layout,
         shared: &wgpu::BindGroup,
-    ) {
+    ) -> Planning {
         let scene = drawn.scene;
         let (shading, g) = (run.shading, ctx.g);
         // The records, then each row's first record in the frame, the interval pass's
@@ -237,7 +302,7 @@ impl PolyPass {
             }));
         }
         let Some(plan) = &self.plan else {
-            return;
+            return Planning::Separate;
         };
         let terms = SurfaceTerms::of(scene);
         let (poly, auto) = (shading.polynomial_or_default(), shading.auto_or_default());
@@ -265,14 +330,38 @@ impl PolyPass {
             slope_power,
             slope_power_whole: u32::from(matches!(Power::of(slope_power), Power::Int(_))),
             exact_run_px: EXACT_RUN_PX,
+            reference: 0,
+            keep_plan: u32::from(self.keep_plan),
+            pad: [0; 2],
+        };
+        let in_rows = in_rows(layout, shading, terms.lights.len());
+        let reference = run.reference.filter(|_| in_rows);
+        let uniform = PolyUniform {
+            reference: u32::from(reference.is_some()),
+            ..uniform
         };
         ctx.queue
             .write_buffer(&self.uniform, 0, bytemuck::bytes_of(&uniform));
         let own = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("poly"),
             layout: &self.layout,
-            entries: &[entry(0, &self.uniform), entry(1, plan)],
+            entries: &[
+                entry(0, &self.uniform),
+                entry(1, plan),
+                entry(2, reference.map_or(&self.no_reference, |r| &r.colour)),
+                entry(3, reference.map_or(&self.no_reference, |r| &r.intensity)),
+            ],
         });
+        if in_rows {
+            let span = ctx.span(run.timed);
+            self.rows_pass.record(
+                &mut ctx.encoder,
+                &[shared, &own],
+                [g.height, 1],
+                span_writes(span, true, true),
+            );
+            return Planning::InRows;
+        }
         // A timed run's planning (the layout and its numbering) is timed as `Plan`, its
         // intervals as the run's own pass.
         let planning = ctx.span(run.timed.map(|_| TimedPass::Plan));
@@ -301,5 +390,6 @@ impl PolyPass {
             (&self.dispatch, 0),
             span_writes(shading_span, true, true),
         );
+        Planning::Separate
     }
 }

@@ -17,7 +17,9 @@ use crate::gouraud::GouraudPass;
 use crate::mesh_buffers::{MeshBuffers, MeshUpload};
 use crate::metrics::{GpuMetrics, MetricsPass, RegionSums};
 use crate::pass::{GpuScene, PassContext};
-use crate::poly::{GpuInterval, Layout, PolyPass, decode_plan, layout_of};
+use crate::poly::{
+    GpuInterval, Layout, Planning, PolyPass, decode_plan, in_rows, layout_of, row_lanes,
+};
 use crate::readback;
 use crate::setup::SetupPass;
 use crate::shade::{
@@ -158,8 +160,8 @@ pub struct GpuRenderer {
     passes: Passes,
     metrics: MetricsPass,
     compose: ComposePass,
-    /// The last frame laid out intervals.
-    planned: bool,
+    /// How the last frame laid out intervals, where it did.
+    planning: Option<Planning>,
     /// Strips the last frame was drawn in.
     strips: u32,
     /// The most pixels one pass draws.
@@ -233,12 +235,12 @@ impl GpuRenderer {
                     "shade_exact",
                 ),
                 gouraud: GouraudPass::new(device, &shade),
-                poly: PolyPass::new(device, &shade),
+                poly: PolyPass::new(device, &shade, row_lanes(&gpu.info)),
                 shade,
             },
             metrics: MetricsPass::new(device),
             compose: ComposePass::new(device),
-            planned: false,
+            planning: None,
             strips: 0,
             pass_pixels: PASS_PIXELS,
             meshes: [None, None],
@@ -460,7 +462,7 @@ impl GpuRenderer {
                 passes,
                 meshes,
                 targets,
-                planned,
+                planning,
                 ..
             } = r;
             let (Some(mesh), Some(t)) = (&meshes[EDITED], targets.as_mut()) else {
@@ -483,8 +485,9 @@ impl GpuRenderer {
                 out: &t.out,
                 intensities: false,
                 timed: None,
+                reference: None,
             };
-            *planned = passes.record(&mut ctx, GpuScene { scene, mesh }, run);
+            *planning = passes.record(&mut ctx, GpuScene { scene, mesh }, run);
             ctx.submit();
             let mut frame = Frame::new(width, height, scene.background);
             read_rows(&gpu.device, &gpu.queue, t, &t.out, false, &mut frame)?;
@@ -510,7 +513,7 @@ impl GpuRenderer {
             meshes,
             targets,
             timer,
-            planned,
+            planning,
             ..
         } = self;
         let (device, queue) = (&gpu.device, &gpu.queue);
@@ -530,9 +533,10 @@ impl GpuRenderer {
                 out: &t.out,
                 intensities: shading.record_intensities,
                 timed: Some(TimedPass::Shade),
+                reference: None,
             };
-            *planned = passes.record(&mut ctx, drawn, run);
-            let timed = timed_passes(*planned, None);
+            *planning = passes.record(&mut ctx, drawn, run);
+            let timed = timed_passes(*planning, None);
             ctx.resolve_timestamps(&timed);
             ctx.submit();
             read_rows(
@@ -737,7 +741,7 @@ impl GpuRenderer {
             meshes,
             targets,
             timer,
-            planned,
+            planning,
             ..
         } = self;
         let (device, queue) = (&gpu.device, &gpu.queue);
@@ -763,8 +767,10 @@ impl GpuRenderer {
             _ => None,
         };
         let drawn = GpuScene { scene, mesh };
-        // Exact Phong is its own reference: shaded once.
+        // Exact Phong is its own reference: shaded once. A mode planned row by row
+        // shades the reference in the same kernel.
         let phong_itself = shading.mode() == ShadingMode::Phong;
+        let fused = !phong_itself && passes.shades_reference(scene, shading);
         let mut sums = RegionSums::default();
         let mut times = timer.map(|_| [None; PASSES]);
         let mut frame = reads
@@ -783,6 +789,7 @@ impl GpuRenderer {
                     out: aux,
                     intensities: false,
                     timed: None,
+                    reference: None,
                 };
                 passes.record(&mut ctx, before, run);
                 ctx.submit();
@@ -794,17 +801,20 @@ impl GpuRenderer {
             };
             let mut ctx = PassContext::new(gpu, &t.g, timer);
             gbuffer.record(&mut ctx, drawn, Some(TimedPass::Raster));
-            let run = ShadeRun {
-                shading: &phong,
-                out: reference,
-                intensities: true,
-                timed: Some(if phong_itself {
-                    TimedPass::Shade
-                } else {
-                    TimedPass::Reference
-                }),
-            };
-            passes.record(&mut ctx, drawn, run);
+            if !fused {
+                let run = ShadeRun {
+                    shading: &phong,
+                    out: reference,
+                    intensities: true,
+                    timed: Some(if phong_itself {
+                        TimedPass::Shade
+                    } else {
+                        TimedPass::Reference
+                    }),
+                    reference: None,
+                };
+                passes.record(&mut ctx, drawn, run);
+            }
             ctx.submit();
             if let (Some(base), Some(aux)) = (&base, &t.aux) {
                 let mut ctx = PassContext::new(gpu, &t.g, timer);
@@ -813,13 +823,14 @@ impl GpuRenderer {
                     out: aux,
                     intensities: false,
                     timed: None,
+                    reference: None,
                 };
                 passes.record(&mut ctx, GpuScene { scene: base, mesh }, run);
                 ctx.submit();
             }
             let mut ctx = PassContext::new(gpu, &t.g, timer);
             let test = if phong_itself {
-                *planned = false;
+                *planning = None;
                 reference
             } else {
                 let run = ShadeRun {
@@ -827,8 +838,9 @@ impl GpuRenderer {
                     out: &t.out,
                     intensities: true,
                     timed: Some(TimedPass::Shade),
+                    reference: fused.then_some(reference),
                 };
-                *planned = passes.record(&mut ctx, drawn, run);
+                *planning = passes.record(&mut ctx, drawn, run);
                 &t.out
             };
             metrics.record(&mut ctx, test, reference, heatmap, Some(TimedPass::Metrics));
@@ -845,7 +857,7 @@ impl GpuRenderer {
                 };
                 compose.record(&mut ctx, scene, &sources, view);
             }
-            let timed = timed_passes(*planned, Some(!phong_itself));
+            let timed = timed_passes(*planning, Some(!phong_itself && !fused));
             ctx.resolve_timestamps(&timed);
             ctx.submit();
             for (all, strip) in sums.iter_mut().zip(metrics.read(device, queue)?) {
@@ -877,16 +889,30 @@ impl GpuRenderer {
         })
     }
 
+    /// Whether the frames from now on keep their interval layout for
+    /// [`read_plan`](Self::read_plan) (off by default: a layout planned and shaded row
+    /// by row is not written out unless asked for).
+    pub fn keep_plans(&mut self, keep: bool) {
+        self.passes.poly.keep_plan = keep;
+    }
+
     /// Reads back the interval layout of the last frame, which must have been drawn in
-    /// a polynomial mode and in one pass.
+    /// a polynomial mode and in one pass, and kept ([`keep_plans`](Self::keep_plans))
+    /// where it was planned row by row.
     pub fn read_plan(&self) -> Result<GpuPlan, GpuError> {
         let (device, queue) = (&self.gpu.device, &self.gpu.queue);
-        let (Some(plan), Some(t), true) = (&self.passes.poly.plan, &self.targets, self.planned)
+        let (Some(plan), Some(t), Some(planning)) =
+            (&self.passes.poly.plan, &self.targets, self.planning)
         else {
             return Err(GpuError::Device(
                 "no frame was drawn in a polynomial mode".into(),
             ));
         };
+        if planning == Planning::InRows && !self.passes.poly.keep_plan {
+            return Err(GpuError::Device(
+                "the last frame's layout was not kept (GpuRenderer::keep_plans)".into(),
+            ));
+        }
         if self.strips != 1 {
             return Err(GpuError::Device(format!(
                 "the last frame was drawn in {} strips; its layout is read from one pass",
@@ -912,9 +938,21 @@ impl GpuRenderer {
 }
 
 impl Passes {
-    /// Records `run` of `drawn` over the context's G-buffer; true where it laid out
-    /// intervals.
-    fn record(&mut self, ctx: &mut PassContext, drawn: GpuScene, run: ShadeRun) -> bool {
+    /// Whether `shading`'s pass over `scene` also shades a comparison's reference (exact
+    /// Phong of the same pixels), so that no pass of its own is needed.
+    fn shades_reference(&self, scene: &Scene, shading: &Shading) -> bool {
+        layout_of(shading)
+            .is_some_and(|layout| in_rows(layout, shading, scene.lights.len().min(MAX_LIGHTS)))
+    }
+
+    /// Records `run` of `drawn` over the context's G-buffer; how it laid out intervals,
+    /// where it did.
+    fn record(
+        &mut self,
+        ctx: &mut PassContext,
+        drawn: GpuScene,
+        run: ShadeRun,
+    ) -> Option<Planning> {
         let GpuScene { scene, mesh } = drawn;
         let (shading, g) = (run.shading, ctx.g);
         let lobe = match shading.mode() {
@@ -922,9 +960,7 @@ impl Passes {
             _ => Lobe::Blinn,
         };
         let terms = ShadeUniform::of(scene, lobe, g.width, g.height, run.intensities);
-        let Some(setup) = self.setup.record(ctx, drawn) else {
-            return false;
-        };
+        let setup = self.setup.record(ctx, drawn)?;
         let shared = self.shade.bind(ctx, &terms, mesh, setup, run.out);
         let layout = layout_of(shading).filter(|layout| {
             // `adaptive-auto` whose costs say nodes cannot pay anywhere is `phong`, as
@@ -938,8 +974,7 @@ impl Passes {
                 .can_pay()
         });
         if let Some(layout) = layout {
-            self.poly.record(ctx, drawn, run, layout, &shared);
-            return true;
+            return Some(self.poly.record(ctx, drawn, run, layout, &shared));
         }
         if shading.mode() == ShadingMode::Gouraud {
             self.gouraud.record(ctx, drawn, &shared, run.timed);
@@ -948,15 +983,16 @@ impl Passes {
             self.exact
                 .record(&mut ctx.encoder, &[&shared], pixel_workgroups(g), writes);
         }
-        false
+        None
     }
 }
 
 /// The passes a strip's submissions timed: the G-buffer and the shading, the planning
-/// where intervals were laid out, the reference and the metrics in a comparison.
-fn timed_passes(planned: bool, compared: Option<bool>) -> Vec<TimedPass> {
+/// where a pass of its own laid out intervals, the reference and the metrics in a
+/// comparison.
+fn timed_passes(planning: Option<Planning>, compared: Option<bool>) -> Vec<TimedPass> {
     let mut passes = vec![TimedPass::Raster, TimedPass::Shade];
-    if planned {
+    if planning == Some(Planning::Separate) {
         passes.push(TimedPass::Plan);
     }
     if let Some(reference) = compared {

@@ -58,7 +58,7 @@ impl SetupPass {
         });
         let module = shader_module(device, "setup", crate::shaders::SETUP);
         SetupPass {
-            pipeline: compute_pipeline(device, &module, &[Some(&layout)], "setup_pass"),
+            pipeline: compute_pipeline(device, &module, &[Some(&layout)], "setup_pass", &[]),
             layout,
             uniform: crate::shade::uniform_buffer::<SetupUniform>(device, "setup"),
             triangle_rows: None,

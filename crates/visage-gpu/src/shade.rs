@@ -140,6 +140,9 @@ pub(crate) struct ShadeRun<'a> {
     pub(crate) intensities: bool,
     /// The frame's pass the run's time counts as (`None`: untimed).
     pub(crate) timed: Option<TimedPass>,
+    /// Where exact Phong of the same pixels is also shaded, as a comparison's reference,
+    /// when the mode's pass does it (see `Passes::shades_reference`).
+    pub(crate) reference: Option<&'a ShadeTargets>,
 }
 
 /// The bind group every shading pass shares (group 0 of `common.wgsl`) and the
@@ -212,6 +215,7 @@ pub(crate) fn compute_pipeline(
     module: &wgpu::ShaderModule,
     layouts: &[Option<&wgpu::BindGroupLayout>],
     entry_point: &'static str,
+    constants: &[(&str, f64)],
 ) -> wgpu::ComputePipeline {
     let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some(entry_point),
@@ -223,7 +227,10 @@ pub(crate) fn compute_pipeline(
         layout: Some(&pipeline_layout),
         module,
         entry_point: Some(entry_point),
-        compilation_options: Default::default(),
+        compilation_options: wgpu::PipelineCompilationOptions {
+            constants,
+            ..Default::default()
+        },
         cache: None,
     })
 }
@@ -305,10 +312,23 @@ impl ShadePipeline {
         (label, source): (&'static str, &'static str),
         entry_point: &'static str,
     ) -> ShadePipeline {
+        ShadePipeline::with_constants(device, shared, own, (label, source), entry_point, &[])
+    }
+
+    /// [`new`](Self::new) with the shader's `override` constants set.
+    pub(crate) fn with_constants(
+        device: &wgpu::Device,
+        shared: &ShadeLayout,
+        own: Option<&wgpu::BindGroupLayout>,
+        (label, source): (&'static str, &'static str),
+        entry_point: &'static str,
+        constants: &[(&str, f64)],
+    ) -> ShadePipeline {
         let module = shader_module(device, label, source);
         let layouts = [Some(&shared.layout), own];
         let groups = if own.is_some() { 2 } else { 1 };
-        let pipeline = compute_pipeline(device, &module, &layouts[..groups], entry_point);
+        let pipeline =
+            compute_pipeline(device, &module, &layouts[..groups], entry_point, constants);
         ShadePipeline { pipeline }
     }
 

@@ -273,6 +273,25 @@ fn polynomial_shadings() -> Vec<Shading> {
             ..ShadingParams::new(ShadingMode::Adaptive)
         }
         .shading(),
+        // The shortest intervals, long ones (whose forward differences replay eight
+        // steps), and longer ones than a row's chunk lays out, planned by a pass of
+        // their own.
+        ShadingParams {
+            interval: 2,
+            ..ShadingParams::new(ShadingMode::Cubic)
+        }
+        .shading(),
+        ShadingParams {
+            interval: 64,
+            runs: RunKind::Surface,
+            ..ShadingParams::new(ShadingMode::Cubic)
+        }
+        .shading(),
+        ShadingParams {
+            interval: 256,
+            ..ShadingParams::new(ShadingMode::Cubic)
+        }
+        .shading(),
     ];
     if let Ok(policy) = DegreePolicy::PAPER.with_overrides("nose=1,cheeks=3,outside=2") {
         out.push(
@@ -363,6 +382,14 @@ fn polynomial_modes_match_the_cpu_on_the_lee_perry_smith_scan() {
 #[test]
 fn the_gpus_interval_layout_is_the_core_planners_on_the_gpus_own_ids() {
     let mut gpu = renderer();
+    let scene = default_face_scene(View::Front);
+    let cubic = Shading::new(ShadingMode::Cubic);
+    gpu.render(&scene, 64, 64, &cubic).expect("a cubic frame");
+    assert!(
+        gpu.read_plan().is_err(),
+        "a layout planned row by row is kept only when asked for"
+    );
+    gpu.keep_plans(true);
     let mut intervals = 0;
     for view in [View::Front, View::ThreeQuarterLeft] {
         let scene = default_face_scene(view);
@@ -463,6 +490,7 @@ fn auto_shadings() -> Vec<Shading> {
 #[test]
 fn adaptive_auto_matches_the_cpu_and_cuts_the_same_intervals() {
     let mut gpu = renderer();
+    gpu.keep_plans(true);
     let mut scenes = vec![
         (
             "default face Front".to_string(),
@@ -557,6 +585,7 @@ fn adaptive_auto_matches_the_cpu_and_cuts_the_same_intervals() {
 #[test]
 fn metrics_and_heatmap_on_the_gpu_equal_the_cores_on_the_gpus_frames() {
     let mut gpu = renderer();
+    gpu.keep_plans(true);
     let scene = default_face_scene(View::ThreeQuarterLeft);
     let phong = Shading {
         record_intensities: true,
@@ -699,6 +728,7 @@ fn metrics_and_heatmap_on_the_gpu_equal_the_cores_on_the_gpus_frames() {
 #[test]
 fn the_viewport_picture_is_the_apps_composition_of_the_gpus_frames() {
     let mut gpu = renderer();
+    gpu.keep_plans(true);
     let scene = default_face_scene(View::ThreeQuarterLeft);
     let shading = Shading::new(ShadingMode::Adaptive);
     let (w, h) = (320, 240);

@@ -15,15 +15,39 @@ fn every_shader_parses_and_validates() {
         )
         .validate(&module)
         .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
-        // Vulkan's backend, which CI's lavapipe runs: naga's SPIR-V writer has failed
-        // on shaders that validate.
-        let spirv = std::panic::catch_unwind(|| {
-            naga::back::spv::write_vec(&module, &info, &naga::back::spv::Options::default(), None)
-        });
-        match spirv {
-            Ok(Ok(words)) => assert!(!words.is_empty(), "{name}: empty SPIR-V"),
-            Ok(Err(e)) => panic!("{name}: SPIR-V: {e}"),
-            Err(_) => panic!("{name}: naga's SPIR-V writer panicked"),
+        // Overrides take the values pipelines give them: their defaults, and each row
+        // width the renderer may pick for the row kernel.
+        let mut constant_sets = vec![naga::back::PipelineConstants::default()];
+        if module
+            .overrides
+            .iter()
+            .any(|(_, o)| o.name.as_deref() == Some("row_lanes"))
+        {
+            for lanes in [8.0, 64.0] {
+                let mut constants = naga::back::PipelineConstants::default();
+                constants.insert("row_lanes".to_owned(), lanes);
+                constant_sets.push(constants);
+            }
+        }
+        for constants in &constant_sets {
+            let (module, info) =
+                naga::back::pipeline_constants::process_overrides(&module, &info, None, constants)
+                    .unwrap_or_else(|e| panic!("{name} with {constants:?}: {e}"));
+            // Vulkan's backend, which CI's lavapipe runs: naga's SPIR-V writer has failed
+            // on shaders that validate.
+            let spirv = std::panic::catch_unwind(|| {
+                naga::back::spv::write_vec(
+                    &module,
+                    &info,
+                    &naga::back::spv::Options::default(),
+                    None,
+                )
+            });
+            match spirv {
+                Ok(Ok(words)) => assert!(!words.is_empty(), "{name}: empty SPIR-V"),
+                Ok(Err(e)) => panic!("{name} with {constants:?}: SPIR-V: {e}"),
+                Err(_) => panic!("{name} with {constants:?}: naga's SPIR-V writer panicked"),
+            }
         }
     }
 }
