@@ -770,73 +770,115 @@ override row_lanes: u32 = 32u;
 const CHUNK: u32 = 256u;
 // u32 words of one chunk's bits.
 const CHUNK_WORDS: u32 = 8u;
-// Chunks whose bits are kept: the one before (being cleared), the current, the next.
-const KEPT: u32 = 3u;
-// Slot 0 holds the interval carried from the chunk before. Interval heads are never
-// adjacent (a head is not its run's last pixel), so a chunk has at most CHUNK / 2.
-const SLOTS: u32 = 129u;
-// Per slot: its nodes' diffuse and specular intensities (up to four nodes), then in
-// place the coefficients A, B, C, D of its diffuse and specular polynomials.
-const SLOT_FLOATS: u32 = 24u;
+// Chunks whose bits and ids are kept: the current and the next.
+const KEPT: u32 = 2u;
+// Interval heads are never adjacent (a head is not its run's last pixel), so a chunk
+// has at most CHUNK / 2.
+const SLOTS: u32 = 128u;
+// Pixels of `pixel_values`: a chunk and the longest interval reaching past it.
+const VALUE_RING: u32 = 384u;
 const NO_PIXEL: u32 = 0xffffffffu;
 
-// Covered, run-start and run-end bits of the kept chunks, chunk c at c mod KEPT.
-var<workgroup> covered_bits: array<atomic<u32>, 24>;
-var<workgroup> start_bits: array<atomic<u32>, 24>;
-var<workgroup> last_bits: array<atomic<u32>, 24>;
+// Covered and run-start bits of the kept chunks, chunk c at c mod KEPT. Each lane
+// writes the bits of its own segment of pixels (`segment_px`), so a word is set by one
+// atomic AND and one OR per lane rather than an atomic per pixel.
+var<workgroup> covered_bits: array<atomic<u32>, 16>;
+var<workgroup> start_bits: array<atomic<u32>, 16>;
+// The kept chunks' triangle ids (`g_id`'s first channel), loaded once.
+var<workgroup> chunk_ids: array<u32, 512>;
 // The current chunk's records (runs of one pixel and interval heads), and its interval
 // heads alone.
 var<workgroup> record_bits: array<atomic<u32>, 8>;
 var<workgroup> head_bits: array<atomic<u32>, 8>;
-// Per slot: start | end << 16, node set | flags, and its nodes or coefficients.
+// Per slot: start | end << 16, and node set | flags.
 var<workgroup> slot_span: array<u32, SLOTS>;
 var<workgroup> slot_flags: array<u32, SLOTS>;
-var<workgroup> slot_floats: array<f32, 3096>;
+// The polynomials' diffuse and specular intensities at pixel x, at x mod VALUE_RING:
+// an interval evaluated in one chunk reaches into the next.
+var<workgroup> pixel_values: array<f32, 2304>;
 // Per pixel of the chunk: its run's start | covered << 16 | ends << 17 | single << 18 |
-// head << 19 (`RunPixel`), and a head's slot << 24.
+// head << 19 (`RunPixel`).
 var<workgroup> pixel_state: array<u32, CHUNK>;
 // The start of the run open at a chunk's end, by chunk parity, and the row's records
 // before the current chunk.
 var<workgroup> open_run: array<u32, 2>;
 var<workgroup> row_records: u32;
 
-fn bit_word(c: u32, q: u32) -> u32 {
-    return (c % KEPT) * CHUNK_WORDS + q / 32u;
-}
-
 fn has_bit(bits: u32, q: u32) -> bool {
     return (bits & (1u << (q % 32u))) != 0u;
 }
 
-// Marks pixel `q` of chunk `c`: covered, a run start, and the end of the run of the
-// pixel before (the row's last pixel ends its own).
-fn mark_edges(c: u32, q: u32, y: u32) {
-    let x = c * CHUNK + q;
+// Pixels of a chunk each lane takes in the bit phases: a run of one word or less.
+fn segment_px() -> u32 {
+    return CHUNK / row_lanes;
+}
+
+// Sets bits `mask` of kept word `word` to `covered` and `starts` (other lanes own the
+// word's other bits). Naga takes no pointers to workgroup memory as arguments.
+fn put_run_bits(word: u32, mask: u32, covered: u32, starts: u32) {
+    atomicAnd(&covered_bits[word], ~mask);
+    atomicOr(&covered_bits[word], covered);
+    atomicAnd(&start_bits[word], ~mask);
+    atomicOr(&start_bits[word], starts);
+}
+
+// Sets bits `mask` of the current chunk's word `word` to `records` and `heads`.
+fn put_record_bits(word: u32, mask: u32, records: u32, heads: u32) {
+    atomicAnd(&record_bits[word], ~mask);
+    atomicOr(&record_bits[word], records);
+    atomicAnd(&head_bits[word], ~mask);
+    atomicOr(&head_bits[word], heads);
+}
+
+fn segment_mask(first: u32) -> u32 {
+    let seg = segment_px();
+    return select(((1u << seg) - 1u) << (first % 32u), 0xffffffffu, seg >= 32u);
+}
+
+// Lane `p` marks its segment of chunk `c`: each pixel's id, whether it is covered and
+// whether it starts a run (the core's continuation test).
+fn mark_segment(c: u32, p: u32, y: u32) {
     let w = shade.width;
-    if x >= w {
-        return;
-    }
-    let here = id_at(x, y);
+    let first = p * segment_px();
+    let x0 = c * CHUNK + first;
     var before = NO_TRIANGLE;
-    if x > 0u {
-        before = id_at(x - 1u, y);
+    if x0 > 0u && x0 - 1u < w {
+        before = id_at(x0 - 1u, y);
     }
-    let bit = 1u << (q % 32u);
-    let starts = here != NO_TRIANGLE && (before == NO_TRIANGLE || !continues(x, y, before, here));
-    if here != NO_TRIANGLE {
-        atomicOr(&covered_bits[bit_word(c, q)], bit);
-        if starts {
-            atomicOr(&start_bits[bit_word(c, q)], bit);
+    var covered = 0u;
+    var starts = 0u;
+    for (var k = 0u; k < segment_px(); k++) {
+        let x = x0 + k;
+        var here = NO_TRIANGLE;
+        if x < w {
+            here = id_at(x, y);
         }
-        if x + 1u == w {
-            atomicOr(&last_bits[bit_word(c, q)], bit);
+        chunk_ids[(c % KEPT) * CHUNK + first + k] = here;
+        let bit = 1u << ((first + k) % 32u);
+        if here != NO_TRIANGLE {
+            covered |= bit;
+            if before == NO_TRIANGLE || !continues(x, y, before, here) {
+                starts |= bit;
+            }
         }
+        before = here;
     }
-    if before != NO_TRIANGLE && (here == NO_TRIANGLE || starts) {
-        // Pixel x − 1, in this chunk or the one before.
-        let back = q + CHUNK - 1u;
-        atomicOr(&last_bits[bit_word(c + back / CHUNK - 1u, back % CHUNK)], 1u << (back % 32u));
-    }
+    let word = (c % KEPT) * CHUNK_WORDS + first / 32u;
+    let mask = segment_mask(first);
+    put_run_bits(word, mask, covered, starts);
+}
+
+// Pixel `q` of chunk `c` (`q` < 2·CHUNK reaches into the next): its triangle id.
+fn kept_id(c: u32, q: u32) -> u32 {
+    return chunk_ids[((c + q / CHUNK) % KEPT) * CHUNK + q % CHUNK];
+}
+
+// Word `k` (< 2·CHUNK_WORDS) of the pixels from chunk `c`'s start where a run is
+// broken: not covered, or the start of another run. A run's last pixel is the one
+// before a break.
+fn break_word(c: u32, k: u32) -> u32 {
+    let word = ((c + k / CHUNK_WORDS) % KEPT) * CHUNK_WORDS + k % CHUNK_WORDS;
+    return ~atomicLoad(&covered_bits[word]) | atomicLoad(&start_bits[word]);
 }
 
 // The nearest run start at or before pixel `q` of chunk `c`, as a pixel of the chunk,
@@ -858,20 +900,20 @@ fn run_start_in_chunk(c: u32, q: u32) -> u32 {
     return NO_PIXEL;
 }
 
-// The first run end in pixels q + 1 ..= q + len past chunk `c`'s start (len ≤ CHUNK / 2,
-// so within this chunk and the next), or NO_PIXEL.
+// The last pixel of the run through head `q` of chunk `c` (counted from the chunk's
+// start) if it lies in q + 1 ..= q + len (len ≤ CHUNK / 2), or NO_PIXEL.
 fn run_end_after(c: u32, q: u32, len: u32) -> u32 {
-    let stop = q + len;
+    let stop = q + len + 1u;
     var at = q + 1u;
     loop {
         if at > stop {
             return NO_PIXEL;
         }
         let bit = at % 32u;
-        let bits = atomicLoad(&last_bits[bit_word(c + at / CHUNK, at % CHUNK)]) >> bit;
+        let bits = break_word(c, at / 32u) >> bit;
         if bits != 0u {
             let hit = at + firstTrailingBit(bits);
-            return select(NO_PIXEL, hit, hit <= stop);
+            return select(NO_PIXEL, hit - 1u, hit <= stop);
         }
         at += 32u - bit;
     }
@@ -935,94 +977,113 @@ fn unpack_run(state: u32) -> RunPixel {
     return r;
 }
 
-fn run_pixel(c: u32, q: u32) -> RunPixel {
-    var r: RunPixel;
-    let word = bit_word(c, q);
-    r.covered = has_bit(atomicLoad(&covered_bits[word]), q);
-    r.ends = has_bit(atomicLoad(&last_bits[word]), q);
-    r.run = 0u;
-    r.single = false;
-    r.head = false;
-    if r.covered {
-        let x = c * CHUNK + q;
-        let at = run_start_in_chunk(c, q);
-        r.run = select(c * CHUNK + at, open_run[c & 1u], at == NO_PIXEL);
-        r.single = r.run == x && r.ends;
-        r.head = !r.ends && ((x - r.run) % poly.interval) == 0u;
+// Lane `p` places each pixel of its segment of chunk `c` in its run (`pixel_state`),
+// walking from the run open at the segment's start, and sets the segment's record and
+// head bits.
+fn place_segment(c: u32, p: u32) {
+    let base = c * CHUNK;
+    let first = p * segment_px();
+    var run = open_run[c & 1u];
+    if first > 0u {
+        let at = run_start_in_chunk(c, first - 1u);
+        if at != NO_PIXEL {
+            run = base + at;
+        }
     }
-    return r;
+    let word = first / 32u;
+    let covered = atomicLoad(&covered_bits[(c % KEPT) * CHUNK_WORDS + word]);
+    let starts = atomicLoad(&start_bits[(c % KEPT) * CHUNK_WORDS + word]);
+    // Breaks from pixel `first` + 1 on, 32 of them (into the next word or chunk).
+    let shift = (first + 1u) % 32u;
+    var breaks = break_word(c, (first + 1u) / 32u) >> shift;
+    if shift != 0u {
+        breaks |= break_word(c, (first + 1u) / 32u + 1u) << (32u - shift);
+    }
+    var records = 0u;
+    var heads = 0u;
+    for (var k = 0u; k < segment_px(); k++) {
+        let q = first + k;
+        let x = base + q;
+        var r: RunPixel;
+        r.covered = has_bit(covered, q);
+        r.ends = r.covered && (breaks & (1u << k)) != 0u;
+        if has_bit(starts, q) {
+            run = x;
+        }
+        r.run = select(0u, run, r.covered);
+        r.single = r.covered && run == x && r.ends;
+        r.head = r.covered && !r.ends && ((x - run) % poly.interval) == 0u;
+        pixel_state[q] = pack_run(r);
+        let bit = 1u << (q % 32u);
+        if r.single || r.head {
+            records |= bit;
+        }
+        if r.head {
+            heads |= bit;
+        }
+    }
+    let mask = segment_mask(first);
+    put_record_bits(word, mask, records, heads);
 }
 
-fn slot_vec(at: u32) -> vec3<f32> {
-    return vec3<f32>(slot_floats[at], slot_floats[at + 1u], slot_floats[at + 2u]);
+fn put_value(x: u32, d: vec3<f32>, s: vec3<f32>) {
+    let at = (x % VALUE_RING) * 6u;
+    pixel_values[at] = d.x;
+    pixel_values[at + 1u] = d.y;
+    pixel_values[at + 2u] = d.z;
+    pixel_values[at + 3u] = s.x;
+    pixel_values[at + 4u] = s.y;
+    pixel_values[at + 5u] = s.z;
 }
 
-fn put_slot_vec(at: u32, v: vec3<f32>) {
-    slot_floats[at] = v.x;
-    slot_floats[at + 1u] = v.y;
-    slot_floats[at + 2u] = v.z;
+fn value_at(x: u32) -> Intensities {
+    let at = (x % VALUE_RING) * 6u;
+    var i: Intensities;
+    i.diffuse = vec3<f32>(pixel_values[at], pixel_values[at + 1u], pixel_values[at + 2u]);
+    i.specular = vec3<f32>(pixel_values[at + 3u], pixel_values[at + 4u], pixel_values[at + 5u]);
+    return i;
 }
 
-// Slot `slot`'s polynomial of `channel` (0 diffuse, 1 specular), once fitted.
-fn slot_cubic(slot: u32, channel: u32) -> Cubic {
-    let at = slot * SLOT_FLOATS + 12u * channel;
-    var c: Cubic;
-    c.a = slot_vec(at);
-    c.b = slot_vec(at + 3u);
-    c.c = slot_vec(at + 6u);
-    c.d = slot_vec(at + 9u);
-    return c;
-}
-
-// Shades slot `slot`'s nodes exactly (node normals as the core's) and replaces them by
-// its polynomials' coefficients.
+// Shades slot `slot`'s nodes exactly (node normals as the core's), fits its polynomials
+// and evaluates them at each of its pixels into `pixel_values`: Horner's rule at
+// t = j / len, or the core's forward differences (lane j mod LANES advanced j / LANES
+// times from Horner's value at its first pixel).
 fn fit_slot(slot: u32, y: u32) {
-    let set_code = slot_flags[slot] & 7u;
+    let flags = slot_flags[slot];
+    let set_code = flags & 7u;
     let span = slot_span[slot];
     let start = span & 0xffffu;
-    let length = f32((span >> 16u) - start);
+    let length = (span >> 16u) - start;
     var vd: array<vec3<f32>, 4>;
     var vs: array<vec3<f32>, 4>;
     for (var k = 0u; k < node_count(set_code); k++) {
-        let x = select(f32(start) + node_t(set_code, k) * length, f32(start), k == 0u);
+        let x = select(f32(start) + node_t(set_code, k) * f32(length), f32(start), k == 0u);
         let i = exact(node_normal(x, y), LOBE_BLINN);
         vd[k] = i.diffuse;
         vs[k] = i.specular;
     }
-    let fits = array<Cubic, 2>(coefficients(set_code, vd), coefficients(set_code, vs));
-    for (var channel = 0u; channel < 2u; channel++) {
-        let at = slot * SLOT_FLOATS + 12u * channel;
-        put_slot_vec(at, fits[channel].a);
-        put_slot_vec(at + 3u, fits[channel].b);
-        put_slot_vec(at + 6u, fits[channel].c);
-        put_slot_vec(at + 9u, fits[channel].d);
-    }
-}
-
-// Pixel j of slot `slot`'s interval: Horner's rule at t = j / len, or the value the
-// core's forward differences reach there (lane j mod LANES advanced j / LANES times;
-// a lane's first value is Horner's).
-fn slot_value(slot: u32, j: u32) -> Intensities {
-    let span = slot_span[slot];
-    let h = 1.0 / f32((span >> 16u) - (span & 0xffffu));
-    let fit_d = slot_cubic(slot, 0u);
-    let fit_s = slot_cubic(slot, 1u);
-    var i: Intensities;
-    if poly.eval_fd == 0u || j < LANES {
+    let fit_d = coefficients(set_code, vd);
+    let fit_s = coefficients(set_code, vs);
+    // The interval's pixels: its end too where it closes its run.
+    let count = length + select(0u, 1u, (flags & CLOSES_RUN) != 0u);
+    let h = 1.0 / f32(length);
+    let horner_px = select(LANES, count, poly.eval_fd == 0u);
+    for (var j = 0u; j < min(horner_px, count); j++) {
         let t = f32(j) * h;
-        i.diffuse = horner(fit_d, t);
-        i.specular = horner(fit_s, t);
-        return i;
+        put_value(start + j, horner(fit_d, t), horner(fit_s, t));
     }
-    var d = lane(fit_d, j % LANES, h);
-    var s = lane(fit_s, j % LANES, h);
-    for (var step = 0u; step < j / LANES; step++) {
-        d = advance(d);
-        s = advance(s);
+    if poly.eval_fd == 0u {
+        return;
     }
-    i.diffuse = d.value;
-    i.specular = s.value;
-    return i;
+    for (var l = 0u; l < min(LANES, count); l++) {
+        var d = lane(fit_d, l, h);
+        var s = lane(fit_s, l, h);
+        for (var j = l + LANES; j < count; j += LANES) {
+            d = advance(d);
+            s = advance(s);
+            put_value(start + j, d.value, s.value);
+        }
+    }
 }
 
 // Writes pixel `p`'s exact Phong as the reference's.
@@ -1042,68 +1103,31 @@ fn shade_rows(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation
     let w = shade.width;
     let len = poly.interval;
     let chunks = (w + CHUNK - 1u) / CHUNK;
-    for (var i = p; i < KEPT * CHUNK_WORDS; i += row_lanes) {
-        atomicStore(&covered_bits[i], 0u);
-        atomicStore(&start_bits[i], 0u);
-        atomicStore(&last_bits[i], 0u);
-    }
     if p == 0u {
         open_run[0] = 0u;
         row_records = 0u;
-        // No interval is carried into the first chunk.
-        slot_span[0] = 0u;
-        slot_flags[0] = 0u;
     }
-    workgroupBarrier();
-    for (var q = p; q < CHUNK; q += row_lanes) {
-        mark_edges(0u, q, y);
-    }
-    var carried = 0u;
+    mark_segment(0u, p, y);
     for (var c = 0u; c < chunks; c++) {
-        // Carry the last chunk's last interval; clear the bits of the chunk before it;
-        // mark the next chunk.
-        if carried > 0u {
-            for (var i = p; i < SLOT_FLOATS; i += row_lanes) {
-                slot_floats[i] = slot_floats[carried * SLOT_FLOATS + i];
-            }
-            if p == 0u {
-                slot_span[0] = slot_span[carried];
-                slot_flags[0] = slot_flags[carried];
-            }
-        }
-        for (var i = p; i < CHUNK_WORDS; i += row_lanes) {
-            atomicStore(&record_bits[i], 0u);
-            atomicStore(&head_bits[i], 0u);
-            let stale = ((c + 2u) % KEPT) * CHUNK_WORDS + i;
-            atomicStore(&covered_bits[stale], 0u);
-            atomicStore(&start_bits[stale], 0u);
-            atomicStore(&last_bits[stale], 0u);
-        }
-        for (var q = p; q < CHUNK; q += row_lanes) {
-            mark_edges(c + 1u, q, y);
-        }
+        // Mark the next chunk (over the one before).
+        mark_segment(c + 1u, p, y);
         workgroupBarrier();
         // Which pixels start a record and which an interval.
-        for (var q = p; q < CHUNK; q += row_lanes) {
-            let r = run_pixel(c, q);
-            pixel_state[q] = pack_run(r);
-            if r.single || r.head {
-                atomicOr(&record_bits[q / 32u], 1u << (q % 32u));
-            }
-            if r.head {
-                atomicOr(&head_bits[q / 32u], 1u << (q % 32u));
-            }
-        }
+        place_segment(c, p);
         workgroupBarrier();
         let base = c * CHUNK;
         let heads_now = load_heads();
         let heads = count_before(heads_now, CHUNK);
         let records_now = load_records();
-        // The records and the slots' intervals.
-        for (var q = p; q < CHUNK; q += row_lanes) {
-            if !has_bit(records_now[q / 32u], q) {
-                continue;
+        // The records and the slots' intervals, by the set bits of the lane's segment.
+        let first = p * segment_px();
+        var mine = (records_now[first / 32u] & segment_mask(first)) >> (first % 32u);
+        loop {
+            if mine == 0u {
+                break;
             }
+            let q = first + firstTrailingBit(mine);
+            mine &= mine - 1u;
             let r = unpack_run(pixel_state[q]);
             let x = base + q;
             var end = x;
@@ -1111,21 +1135,26 @@ fn shade_rows(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation
             if r.head {
                 let last = run_end_after(c, q, len);
                 end = select(base + last, x + len, last == NO_PIXEL);
-                let region = (id_at(r.run, y) >> 25u) & 7u;
+                var run_id = 0u;
+                if r.run >= base {
+                    run_id = kept_id(c, r.run - base);
+                } else {
+                    run_id = id_at(r.run, y);
+                }
+                let region = (run_id >> 25u) & 7u;
                 flags = poly.region_set[region / 4u][region % 4u]
                     | select(CLOSES_RUN, 0u, last == NO_PIXEL);
-                let slot = 1u + count_before(heads_now, q);
+                let slot = count_before(heads_now, q);
                 slot_span[slot] = x | (end << 16u);
                 slot_flags[slot] = flags;
-                pixel_state[q] |= slot << 24u;
             }
             if poly.keep_plan != 0u {
                 push(y, row_records + count_before(records_now, q), x, end, flags);
             }
         }
         workgroupBarrier();
-        // Each slot's nodes and polynomials.
-        for (var slot = 1u + p; slot <= heads; slot += row_lanes) {
+        // Each slot's nodes, polynomials and values.
+        for (var slot = p; slot < heads; slot += row_lanes) {
             fit_slot(slot, y);
         }
         if p == 0u {
@@ -1152,7 +1181,7 @@ fn shade_rows(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation
                 }
                 continue;
             }
-            let t = triangle_of(id_at(x, y));
+            let t = triangle_of(kept_id(c, q));
             let b = pixel_barycentrics(t, vec2<i32>(i32(x), i32(y)));
             let surface = surface_at(t, b.yz);
             var i: Intensities;
@@ -1163,18 +1192,10 @@ fn shade_rows(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation
                 }
             }
             if !r.single {
-                // The run's last pixel closes the interval before it.
-                let offset = x - r.run;
-                let start = r.run + (select(offset, offset - 1u, r.ends) / len) * len;
-                var slot = 0u;
-                if start >= base {
-                    slot = pixel_state[start - base] >> 24u;
-                }
-                i = slot_value(slot, x - start);
+                i = value_at(x);
             }
             put(at, combine(surface, i), i);
         }
-        carried = heads;
         workgroupBarrier();
     }
     if p == 0u && poly.keep_plan != 0u {

@@ -190,8 +190,17 @@ const ROW_CHUNK: u32 = 128;
 /// Lanes of `shade_rows`' workgroups on `adapter`: its subgroup (from 8 to 64), so that
 /// a workgroup's barriers cost little (on a CPU adapter such as lavapipe, a workgroup
 /// wider than its vector runs its lanes' groups as coroutines switched at every barrier).
+/// Where the backend does not know its subgroup (OpenGL reports wgpu's whole range), a
+/// CPU adapter takes 8 (a 256-bit vector of f32) and any other 32.
 pub(crate) fn row_lanes(adapter: &wgpu::AdapterInfo) -> u32 {
-    adapter.subgroup_max_size.clamp(8, 64).next_power_of_two()
+    let unknown = adapter.subgroup_min_size <= wgpu::MINIMUM_SUBGROUP_MIN_SIZE
+        && adapter.subgroup_max_size >= wgpu::MAXIMUM_SUBGROUP_MAX_SIZE;
+    let lanes = match (unknown, adapter.device_type) {
+        (true, wgpu::DeviceType::Cpu) => 8,
+        (true, _) => 32,
+        (false, _) => adapter.subgroup_max_size,
+    };
+    lanes.clamp(8, 64).next_power_of_two()
 }
 
 /// Whether `shade_rows` plans and shades `layout` of `shading` with `lights` lights: a
