@@ -63,11 +63,11 @@ struct Key {
 impl GpuViewport {
     /// The GPU renderer on the window's device.
     pub fn new(render_state: egui_wgpu::RenderState) -> GpuViewport {
-        let gpu = Gpu {
-            device: render_state.device.clone(),
-            queue: render_state.queue.clone(),
-            info: render_state.adapter.get_info(),
-        };
+        let gpu = Gpu::new(
+            render_state.device.clone(),
+            render_state.queue.clone(),
+            render_state.adapter.get_info(),
+        );
         let software = gpu.is_software();
         GpuViewport {
             renderer: GpuRenderer::try_new(gpu)

@@ -13,7 +13,7 @@ use glam::Vec3;
 use image::{Rgb, RgbImage};
 use serde::Serialize;
 use visage_mesh::subdivide::{loop_subdivide, subdivide_vertex_data};
-use visage_render::backend::{CompareRequest, FrameRenderer};
+use visage_render::backend::{CompareRequest, FrameRenderer, FrameSync};
 use visage_render::bitmap_font::draw_text;
 use visage_render::frame_metrics::error_stats;
 use visage_render::raster::RunKind;
@@ -275,6 +275,10 @@ pub struct RendererBenchRow {
     nmse: f64,
     /// The GPU's frame against the CPU's.
     nmse_vs_cpu: f64,
+    /// How a drawn frame (read back whole) synchronised: submissions, waits, bytes.
+    draw_sync: Option<FrameSync>,
+    /// How a comparison (only its figures read back) synchronised.
+    compare_sync: Option<FrameSync>,
 }
 
 /// The GPU table and the adapter it ran on.
@@ -313,10 +317,12 @@ fn renderer_bench(
                 Vec::new(),
             );
             let mut nmse = f64::NAN;
+            let (mut draw_sync, mut compare_sync) = (None, None);
             // A frame untimed first: the pipelines' first use compiles them.
             gpu.draw(scene, size, size, &shading)?;
             for _ in 0..repeat {
                 let drawn = gpu.draw(scene, size, size, &shading)?;
+                draw_sync = drawn.sync;
                 frame.push(drawn.frame_ms);
                 raster.push(drawn.raster_ms.unwrap_or(f64::NAN));
                 plan.push(drawn.plan_ms.unwrap_or(f64::NAN));
@@ -327,6 +333,7 @@ fn renderer_bench(
                 metrics.push(compared.timings.metrics_ms.unwrap_or(f64::NAN));
                 reference.push(compared.timings.reference_ms.unwrap_or(f64::NAN));
                 nmse = compared.errors.overall.nmse;
+                compare_sync = compared.timings.sync;
             }
             if repeat == 0 {
                 continue;
@@ -345,6 +352,8 @@ fn renderer_bench(
                 cpu_frame_ms,
                 nmse,
                 nmse_vs_cpu: error_stats(gpu.frame(), cpu.frame()).nmse,
+                draw_sync,
+                compare_sync,
             });
         }
     }
@@ -360,16 +369,28 @@ fn ms_or_dash(ms: f64) -> String {
     }
 }
 
+/// A frame's submissions, waits and megabytes read back, as the GPU table gives them.
+fn sync_cell(sync: Option<FrameSync>) -> String {
+    sync.map_or("–".into(), |s| {
+        format!(
+            "{} / {} / {:.1}",
+            s.submits,
+            s.waits,
+            s.readback_bytes as f64 / 1e6
+        )
+    })
+}
+
 /// The GPU table in Markdown.
 fn renderer_table(bench: &RendererBench) -> String {
     let mut s = format!(
-        "\nGPU renderer on {} (medians; pass times from timestamp queries, frames from recording to read-back)\n\n| mode | size | GPU raster ms | GPU plan ms | GPU shade ms | GPU reference ms | GPU metrics ms | GPU frame ms | CPU frame ms | CPU / GPU | NMSE | GPU vs CPU |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "\nGPU renderer on {} (medians; pass times from timestamp queries, frames from recording to read-back)\n\n| mode | size | GPU raster ms | GPU plan ms | GPU shade ms | GPU reference ms | GPU metrics ms | GPU frame ms | CPU frame ms | CPU / GPU | NMSE | GPU vs CPU | submits / waits / MB read (draw; compare) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         bench.adapter
     );
     for r in &bench.rows {
         let _ = writeln!(
             s,
-            "| {} | {}² | {:.2} | {} | {:.2} | {} | {:.2} | {:.1} | {:.1} | {:.2}× | {:.2e} | {:.1e} |",
+            "| {} | {}² | {:.2} | {} | {:.2} | {} | {:.2} | {:.1} | {:.1} | {:.2}× | {:.2e} | {:.1e} | {}; {} |",
             r.mode,
             r.size,
             r.raster_ms,
@@ -381,7 +402,9 @@ fn renderer_table(bench: &RendererBench) -> String {
             r.cpu_frame_ms,
             r.cpu_frame_ms / r.frame_ms.max(1e-9),
             r.nmse,
-            r.nmse_vs_cpu
+            r.nmse_vs_cpu,
+            sync_cell(r.draw_sync),
+            sync_cell(r.compare_sync),
         );
     }
     s

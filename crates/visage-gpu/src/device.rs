@@ -1,6 +1,11 @@
 //! The wgpu device the renderer draws with: one of its own (headless, for the CLI and
 //! tests) or the one the app's window already has.
 
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
+
+use visage_render::backend::FrameSync;
+
 /// Why the GPU renderer cannot draw; callers fall back to the CPU renderer.
 #[derive(Debug, thiserror::Error)]
 pub enum GpuError {
@@ -50,9 +55,21 @@ pub struct Gpu {
     pub queue: wgpu::Queue,
     /// The adapter.
     pub info: wgpu::AdapterInfo,
+    /// The renderer's submissions, waits and bytes read back on this device.
+    pub(crate) sync: Arc<SyncCounts>,
 }
 
 impl Gpu {
+    /// The renderer's device from a device and queue made elsewhere (a window's).
+    pub fn new(device: wgpu::Device, queue: wgpu::Queue, info: wgpu::AdapterInfo) -> Gpu {
+        Gpu {
+            device,
+            queue,
+            info,
+            sync: Arc::default(),
+        }
+    }
+
     /// A device of its own, with no window: the first Vulkan, Metal or DX12 adapter,
     /// high performance preferred, else any other (OpenGL); `WGPU_BACKEND` picks.
     pub fn headless() -> Result<Gpu, GpuError> {
@@ -78,11 +95,7 @@ impl Gpu {
             adapter: info.name.clone(),
             reason: e.to_string(),
         })?;
-        Ok(Gpu {
-            device,
-            queue,
-            info,
-        })
+        Ok(Gpu::new(device, queue, info))
     }
 
     /// The device the renderer asks of `adapter`: the adapter's own limits, so dense
@@ -112,5 +125,37 @@ impl Gpu {
             format!(", {}", self.info.driver)
         };
         format!("{} ({}{driver})", self.info.name, self.info.backend)
+    }
+}
+
+/// Counts of how the renderer synchronised with the device: submissions, blocking
+/// waits and bytes copied back to the host, read per frame as [`FrameSync`].
+#[derive(Debug, Default)]
+pub(crate) struct SyncCounts {
+    submits: AtomicU32,
+    waits: AtomicU32,
+    readback_bytes: AtomicU64,
+}
+
+impl SyncCounts {
+    pub(crate) fn submitted(&self) {
+        self.submits.fetch_add(1, Ordering::Relaxed);
+    }
+
+    pub(crate) fn waited(&self) {
+        self.waits.fetch_add(1, Ordering::Relaxed);
+    }
+
+    pub(crate) fn read_back(&self, bytes: u64) {
+        self.readback_bytes.fetch_add(bytes, Ordering::Relaxed);
+    }
+
+    /// The counts so far; a frame's are the difference of two.
+    pub(crate) fn now(&self) -> FrameSync {
+        FrameSync {
+            submits: self.submits.load(Ordering::Relaxed),
+            waits: self.waits.load(Ordering::Relaxed),
+            readback_bytes: self.readback_bytes.load(Ordering::Relaxed),
+        }
     }
 }

@@ -81,6 +81,7 @@ impl FrameRenderer for GpuFrameRenderer {
             shade_cpu_ms: None,
             metrics_ms: None,
             covered_px: self.frame.covered_px(),
+            sync: Some(drawn.sync),
         })
     }
 
@@ -120,6 +121,7 @@ impl FrameRenderer for GpuFrameRenderer {
                 shade_cpu_ms: None,
                 metrics_ms: m.metrics_ms,
                 covered_px: m.metrics.overall.pixels,
+                sync: Some(m.sync),
             },
             errors: FrameErrors {
                 overall: m.metrics.overall,
@@ -156,6 +158,7 @@ impl FrameRenderer for GpuFrameRenderer {
                 shade_cpu_ms: None,
                 metrics_ms: drawn.metrics_ms,
                 covered_px: drawn.metrics.overall.pixels,
+                sync: Some(drawn.sync),
             },
             errors: FrameErrors {
                 overall: drawn.metrics.overall,

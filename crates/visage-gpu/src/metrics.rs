@@ -10,7 +10,7 @@ use visage_render::heatmap::{self, HeatmapScale};
 use crate::GpuError;
 use crate::gbuffer::{entry, view_entry};
 use crate::pass::PassContext;
-use crate::readback;
+use crate::readback::{Readback, ReadbackBelt};
 use crate::shade::{
     READ, ShadeTargets, WRITE, buffer_entry, compute_pipeline, dispatch, shader_module,
     texture_entry, uniform_buffer,
@@ -66,7 +66,7 @@ pub(crate) type RegionSums = [ErrorSums; REGIONS];
 
 /// The sums of the reduction's words: per region, pixels, the six sums, the largest
 /// channel error and the pixels over one LSB.
-fn sums_of(words: &[u32]) -> RegionSums {
+pub(crate) fn sums_of(words: &[u32]) -> RegionSums {
     let mut out = RegionSums::default();
     for (sums, q) in out.iter_mut().zip(words.chunks_exact(QUANTITIES)) {
         let f = |k: usize| f64::from(f32::from_bits(q[k]));
@@ -226,28 +226,23 @@ impl MetricsPass {
         self.sized.as_ref().map(|s| &s.3)
     }
 
-    /// The sums of the last reduction.
-    pub(crate) fn read(
-        &self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-    ) -> Result<RegionSums, GpuError> {
-        let bytes = readback::read_buffer(device, queue, &self.totals)?;
-        Ok(sums_of(bytemuck::cast_slice(&bytes)))
+    /// Records the copy of the last reduction's sums onto `belt`.
+    pub(crate) fn copy_sums(&self, belt: &mut ReadbackBelt, ctx: &mut PassContext<'_>) -> Readback {
+        belt.copy_buffer(ctx.device, &mut ctx.encoder, &self.totals, None)
     }
 
-    /// The last heatmap's first `rows` rows, RGBA8 per pixel.
-    pub(crate) fn read_heat_rows(
+    /// Records the copy of the last heatmap's first `rows` rows (RGBA8 per pixel) onto
+    /// `belt`.
+    pub(crate) fn copy_heat_rows(
         &self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
+        belt: &mut ReadbackBelt,
+        ctx: &mut PassContext<'_>,
         rows: u32,
-    ) -> Result<Vec<u8>, GpuError> {
+    ) -> Result<Readback, GpuError> {
         let Some((w, _, _, heat)) = &self.sized else {
             return Err(GpuError::Device("no heatmap was painted".into()));
         };
-        let mut bytes = readback::read_buffer(device, queue, heat)?;
-        bytes.truncate(*w as usize * rows as usize * 4);
-        Ok(bytes)
+        let bytes = u64::from(*w) * u64::from(rows) * 4;
+        Ok(belt.copy_buffer(ctx.device, &mut ctx.encoder, heat, Some(bytes)))
     }
 }

@@ -5,6 +5,7 @@
 use visage_render::Scene;
 
 use crate::Gpu;
+use crate::device::SyncCounts;
 use crate::gbuffer::GTargets;
 use crate::mesh_buffers::MeshBuffers;
 use crate::timing::{PassTimer, TimedPass};
@@ -23,6 +24,7 @@ pub(crate) struct PassContext<'a> {
     pub(crate) g: &'a GTargets,
     /// The frame's timestamp queries, where the device has them.
     timer: Option<&'a PassTimer>,
+    sync: &'a SyncCounts,
 }
 
 impl<'a> PassContext<'a> {
@@ -34,6 +36,7 @@ impl<'a> PassContext<'a> {
             encoder: gpu.device.create_command_encoder(&Default::default()),
             g,
             timer,
+            sync: &gpu.sync,
         }
     }
 
@@ -64,6 +67,7 @@ impl<'a> PassContext<'a> {
 
     /// Submits what was recorded.
     pub(crate) fn submit(self) {
+        self.sync.submitted();
         self.queue.submit([self.encoder.finish()]);
     }
 }

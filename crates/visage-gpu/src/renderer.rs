@@ -4,6 +4,7 @@
 use std::time::Instant;
 
 use image::{Rgb, RgbImage};
+use visage_render::backend::FrameSync;
 use visage_render::heatmap::{self, HeatmapScale};
 use visage_render::raster::NO_TRIANGLE;
 use visage_render::shading::{Lobe, MAX_LIGHTS, PlanCosts};
@@ -15,12 +16,12 @@ use crate::compose::{ComposePass, Sources};
 use crate::gbuffer::{GBufferPass, GTargets};
 use crate::gouraud::GouraudPass;
 use crate::mesh_buffers::{MeshBuffers, MeshUpload};
-use crate::metrics::{GpuMetrics, MetricsPass, RegionSums};
+use crate::metrics::{GpuMetrics, MetricsPass, RegionSums, sums_of};
 use crate::pass::{GpuScene, PassContext};
 use crate::poly::{
     GpuInterval, Layout, Planning, PolyPass, decode_plan, in_rows, layout_of, row_lanes,
 };
-use crate::readback;
+use crate::readback::{self, Mapped, Readback, ReadbackBelt};
 use crate::setup::SetupPass;
 use crate::shade::{
     ShadeLayout, ShadePipeline, ShadeRun, ShadeTargets, ShadeUniform, pixel_workgroups,
@@ -49,6 +50,8 @@ pub struct GpuFrame {
     pub shade_ms: Option<f64>,
     /// GPU time of a polynomial mode's planning (its layout of intervals), likewise.
     pub plan_ms: Option<f64>,
+    /// The frame's submissions, waits and bytes read back.
+    pub sync: FrameSync,
 }
 
 /// A frame's errors against the GPU's exact Phong of the same G-buffer, measured on the
@@ -81,6 +84,8 @@ pub struct GpuViewFrame {
     pub reference_ms: Option<f64>,
     /// GPU time of the reductions (and heatmap).
     pub metrics_ms: Option<f64>,
+    /// The frame's submissions, waits and bytes read back.
+    pub sync: FrameSync,
 }
 
 /// The interval layout of the last polynomial frame, with the ids and depth it was
@@ -172,6 +177,8 @@ pub struct GpuRenderer {
     last_upload: Option<MeshUpload>,
     targets: Option<Targets>,
     timer: Option<PassTimer>,
+    /// Staging buffers of the frames' copies back to the host.
+    belt: ReadbackBelt,
 }
 
 impl GpuRenderer {
@@ -247,6 +254,7 @@ impl GpuRenderer {
             last_upload: None,
             targets: None,
             timer: PassTimer::new(device),
+            belt: ReadbackBelt::default(),
             gpu,
         }
     }
@@ -394,7 +402,7 @@ impl GpuRenderer {
         self.checked(|r| {
             r.sync_mesh(EDITED, scene)?;
             r.gpu.queue.submit([]);
-            readback::wait(&r.gpu.device)
+            readback::wait(&r.gpu)
         })?;
         let mut upload = self.last_upload.unwrap_or_default();
         upload.ms = started.elapsed().as_secs_f64() * 1e3;
@@ -463,6 +471,7 @@ impl GpuRenderer {
                 meshes,
                 targets,
                 planning,
+                belt,
                 ..
             } = r;
             let (Some(mesh), Some(t)) = (&meshes[EDITED], targets.as_mut()) else {
@@ -488,9 +497,10 @@ impl GpuRenderer {
                 reference: None,
             };
             *planning = passes.record(&mut ctx, GpuScene { scene, mesh }, run);
+            let copies = FrameCopies::record(belt, &mut ctx, &t.out, false);
             ctx.submit();
             let mut frame = Frame::new(width, height, scene.background);
-            read_rows(&gpu.device, &gpu.queue, t, &t.out, false, &mut frame)?;
+            belt.read(gpu, |mapped| copies.fill(mapped, &t.g, &mut frame))?;
             frame.diffuse.clear();
             frame.specular.clear();
             Ok(frame)
@@ -514,9 +524,10 @@ impl GpuRenderer {
             targets,
             timer,
             planning,
+            belt,
             ..
         } = self;
-        let (device, queue) = (&gpu.device, &gpu.queue);
+        let synced = gpu.sync.now();
         let (Some(mesh), Some(t)) = (&meshes[EDITED], targets.as_mut()) else {
             return Err(GpuError::Device("the mesh or targets were not made".into()));
         };
@@ -538,19 +549,16 @@ impl GpuRenderer {
             *planning = passes.record(&mut ctx, drawn, run);
             let timed = timed_passes(*planning, None);
             ctx.resolve_timestamps(&timed);
+            let copies = FrameCopies::record(belt, &mut ctx, &t.out, shading.record_intensities);
+            let stamps = timer.map(|timer| timer.copy(belt, &mut ctx));
             ctx.submit();
-            read_rows(
-                device,
-                queue,
-                t,
-                &t.out,
-                shading.record_intensities,
-                &mut frame,
-            )?;
-            add_times(
-                &mut times,
-                timer.map(|t| t.read(device, queue, &timed)).transpose()?,
-            );
+            let strip_times = belt.read(gpu, |mapped| {
+                copies.fill(mapped, &t.g, &mut frame);
+                timer
+                    .zip(stamps)
+                    .map(|(timer, s)| timer.times(&gpu.queue, mapped.bytes(s), &timed))
+            })?;
+            add_times(&mut times, strip_times);
         }
         if !shading.record_intensities {
             frame.diffuse.clear();
@@ -562,6 +570,7 @@ impl GpuRenderer {
             raster_ms: pass_ms(times, TimedPass::Raster),
             shade_ms: pass_ms(times, TimedPass::Shade),
             plan_ms: pass_ms(times, TimedPass::Plan),
+            sync: gpu.sync.now().since(synced),
         })
     }
 
@@ -657,13 +666,12 @@ impl GpuRenderer {
         let Some(picture) = &self.compose.picture else {
             return Err(GpuError::Device("no picture was drawn".into()));
         };
-        let (device, queue) = (&self.gpu.device, &self.gpu.queue);
         let (w, h) = (picture.texture.width(), picture.texture.height());
         let rows = self.strip_rows(w, h);
         let mut img = RgbImage::new(w, h);
         for y0 in (0..h).step_by(rows as usize) {
             let n = rows.min(h - y0);
-            let texels = readback::read_texture_rows(device, queue, &picture.texture, y0, n)?;
+            let texels = readback::read_texture_rows(&self.gpu, &picture.texture, y0, n)?;
             for (i, t) in texels.iter().enumerate() {
                 let (x, y) = (i as u32 % w, y0 + i as u32 / w);
                 img.put_pixel(
@@ -742,9 +750,10 @@ impl GpuRenderer {
             targets,
             timer,
             planning,
+            belt,
             ..
         } = self;
-        let (device, queue) = (&gpu.device, &gpu.queue);
+        let synced = gpu.sync.now();
         let (Some(mesh), Some(t)) = (&meshes[EDITED], targets.as_mut()) else {
             return Err(GpuError::Device("the mesh or targets were not made".into()));
         };
@@ -859,20 +868,32 @@ impl GpuRenderer {
             }
             let timed = timed_passes(*planning, Some(!phong_itself && !fused));
             ctx.resolve_timestamps(&timed);
+            let sums_copy = metrics.copy_sums(belt, &mut ctx);
+            let stamps = timer.map(|timer| timer.copy(belt, &mut ctx));
+            let frame_copies = frame
+                .is_some()
+                .then(|| FrameCopies::record(belt, &mut ctx, test, true));
+            let heat_copy = heat
+                .is_some()
+                .then(|| metrics.copy_heat_rows(belt, &mut ctx, t.g.rows()))
+                .transpose()?;
             ctx.submit();
-            for (all, strip) in sums.iter_mut().zip(metrics.read(device, queue)?) {
-                all.merge(&strip);
-            }
-            add_times(
-                &mut times,
-                timer.map(|t| t.read(device, queue, &timed)).transpose()?,
-            );
-            if let Some(frame) = &mut frame {
-                read_rows(device, queue, t, test, true, frame)?;
-            }
-            if let Some(heat) = &mut heat {
-                heat.extend(metrics.read_heat_rows(device, queue, t.g.rows())?);
-            }
+            let strip_times = belt.read(gpu, |mapped| {
+                let strip = sums_of(bytemuck::cast_slice(mapped.bytes(sums_copy)));
+                for (all, strip) in sums.iter_mut().zip(strip) {
+                    all.merge(&strip);
+                }
+                if let (Some(frame), Some(copies)) = (&mut frame, &frame_copies) {
+                    copies.fill(mapped, &t.g, frame);
+                }
+                if let (Some(heat), Some(copy)) = (&mut heat, heat_copy) {
+                    heat.extend_from_slice(mapped.bytes(copy));
+                }
+                timer
+                    .zip(stamps)
+                    .map(|(timer, s)| timer.times(&gpu.queue, mapped.bytes(s), &timed))
+            })?;
+            add_times(&mut times, strip_times);
         }
         Ok(Measured {
             view: GpuViewFrame {
@@ -883,6 +904,7 @@ impl GpuRenderer {
                 plan_ms: pass_ms(times, TimedPass::Plan),
                 reference_ms: pass_ms(times, TimedPass::Reference),
                 metrics_ms: pass_ms(times, TimedPass::Metrics),
+                sync: gpu.sync.now().since(synced),
             },
             frame,
             heat,
@@ -900,7 +922,6 @@ impl GpuRenderer {
     /// a polynomial mode and in one pass, and kept ([`keep_plans`](Self::keep_plans))
     /// where it was planned row by row.
     pub fn read_plan(&self) -> Result<GpuPlan, GpuError> {
-        let (device, queue) = (&self.gpu.device, &self.gpu.queue);
         let (Some(plan), Some(t), Some(planning)) =
             (&self.passes.poly.plan, &self.targets, self.planning)
         else {
@@ -919,9 +940,9 @@ impl GpuRenderer {
                 self.strips
             )));
         }
-        let words = readback::read_buffer(device, queue, plan)?;
+        let words = readback::read_buffer(&self.gpu, plan)?;
         let words: &[u32] = bytemuck::cast_slice(&words);
-        let visible = readback::read_texture_u32(device, queue, &t.g.id_texture)?;
+        let visible = readback::read_texture_u32(&self.gpu, &t.g.id_texture)?;
         Ok(GpuPlan {
             width: t.g.width,
             height: t.g.height,
@@ -1021,40 +1042,65 @@ fn pass_ms(times: Option<PassTimes>, pass: TimedPass) -> Option<f64> {
     times.and_then(|t| t[pass as usize])
 }
 
-/// Reads the rows of `out` (shaded into `t`) that lie inside the frame into `frame`,
-/// at the strip's place.
-fn read_rows(
-    device: &wgpu::Device,
-    queue: &wgpu::Queue,
-    t: &Targets,
-    out: &ShadeTargets,
-    intensities: bool,
-    frame: &mut Frame,
-) -> Result<(), GpuError> {
-    let width = t.g.width as usize;
-    let n = width * t.g.rows() as usize;
-    let at = width * t.g.y0 as usize;
-    let colour = readback::read_buffer(device, queue, &out.colour)?;
-    let colour: &[[f32; 4]] = bytemuck::cast_slice(&colour);
-    let visible = readback::read_texture_u32(device, queue, &t.g.id_texture)?;
-    let ids = visible.iter().step_by(2);
-    for (i, (c, id)) in colour.iter().zip(ids).take(n).enumerate() {
-        let p = at + i;
-        (frame.r[p], frame.g[p], frame.b[p]) = (c[0], c[1], c[2]);
-        frame.triangle[p] = if *id == NO_TRIANGLE {
-            NO_TRIANGLE
-        } else {
-            id & 0x01ff_ffff
-        };
-    }
-    if intensities {
-        let bytes = readback::read_buffer(device, queue, &out.intensity)?;
-        let pairs: &[[f32; 2]] = bytemuck::cast_slice(&bytes);
-        for (i, p) in pairs.iter().take(n).enumerate() {
-            (frame.diffuse[at + i], frame.specular[at + i]) = (p[0], p[1]);
+/// The copies of a strip's shaded rows recorded onto the belt: colour, the visibility
+/// buffer's ids and, where asked, the mean intensities.
+struct FrameCopies {
+    colour: Readback,
+    visible: Readback,
+    intensity: Option<Readback>,
+}
+
+impl FrameCopies {
+    /// Records the copies of the rows of `out` shaded over the context's G-buffer.
+    fn record(
+        belt: &mut ReadbackBelt,
+        ctx: &mut PassContext<'_>,
+        out: &ShadeTargets,
+        intensities: bool,
+    ) -> FrameCopies {
+        let g = ctx.g;
+        let n = u64::from(g.width) * u64::from(g.rows());
+        FrameCopies {
+            colour: belt.copy_buffer(ctx.device, &mut ctx.encoder, &out.colour, Some(n * 16)),
+            visible: belt.copy_texture_rows(
+                ctx.device,
+                &mut ctx.encoder,
+                &g.id_texture,
+                0,
+                g.rows(),
+            ),
+            intensity: intensities.then(|| {
+                belt.copy_buffer(ctx.device, &mut ctx.encoder, &out.intensity, Some(n * 8))
+            }),
         }
     }
-    Ok(())
+
+    /// Writes the copied rows into `frame` at the strip `g`'s place.
+    fn fill(&self, mapped: &Mapped<'_>, g: &GTargets, frame: &mut Frame) {
+        let width = g.width as usize;
+        let at = width * g.y0 as usize;
+        let colour: &[[f32; 4]] = bytemuck::cast_slice(mapped.bytes(self.colour));
+        let ids = mapped.rows(self.visible).flat_map(|row| {
+            bytemuck::cast_slice::<u8, [u32; 2]>(row)
+                .iter()
+                .map(|v| v[0])
+        });
+        for (i, (c, id)) in colour.iter().zip(ids).enumerate() {
+            let p = at + i;
+            (frame.r[p], frame.g[p], frame.b[p]) = (c[0], c[1], c[2]);
+            frame.triangle[p] = if id == NO_TRIANGLE {
+                NO_TRIANGLE
+            } else {
+                id & 0x01ff_ffff
+            };
+        }
+        if let Some(intensity) = self.intensity {
+            let pairs: &[[f32; 2]] = bytemuck::cast_slice(mapped.bytes(intensity));
+            for (i, p) in pairs.iter().enumerate() {
+                (frame.diffuse[at + i], frame.specular[at + i]) = (p[0], p[1]);
+            }
+        }
+    }
 }
 
 /// A wgpu error's chain of causes on one line ("Validation Error … Caused by: In

@@ -1,7 +1,7 @@
 //! GPU time per pass from timestamp queries, where the adapter has them.
 
-use crate::GpuError;
-use crate::readback;
+use crate::pass::PassContext;
+use crate::readback::{Readback, ReadbackBelt};
 
 /// Passes timed per frame: the G-buffer, the polynomial modes' planning, the mode's
 /// shading, the reference's and the metrics.
@@ -93,16 +93,20 @@ impl PassTimer {
         }
     }
 
-    /// Milliseconds of each of `passes` (as [`resolve`](Self::resolve)d) in the last
-    /// submission.
-    pub(crate) fn read(
+    /// Records the copy of the resolved timestamps onto `belt` (after
+    /// [`resolve`](Self::resolve)).
+    pub(crate) fn copy(&self, belt: &mut ReadbackBelt, ctx: &mut PassContext<'_>) -> Readback {
+        belt.copy_buffer(ctx.device, &mut ctx.encoder, &self.resolved, None)
+    }
+
+    /// Milliseconds of each of `passes` from their copied timestamps.
+    pub(crate) fn times(
         &self,
-        device: &wgpu::Device,
         queue: &wgpu::Queue,
+        bytes: &[u8],
         passes: &[TimedPass],
-    ) -> Result<PassTimes, GpuError> {
-        let bytes = readback::read_buffer(device, queue, &self.resolved)?;
-        let ticks: &[u64] = bytemuck::cast_slice(&bytes);
+    ) -> PassTimes {
+        let ticks: &[u64] = bytemuck::cast_slice(bytes);
         let ms_per_tick = f64::from(queue.get_timestamp_period()) * 1e-6;
         let mut times = [None; PASSES];
         for &pass in passes {
@@ -111,7 +115,7 @@ impl PassTimer {
                 times[pass as usize] = Some(end.saturating_sub(*begin) as f64 * ms_per_tick);
             }
         }
-        Ok(times)
+        times
     }
 }
 

@@ -79,9 +79,23 @@ fn a_frame_drawn_in_strips_is_the_frame_drawn_in_one_pass() {
         gpu.set_pass_pixels(u64::MAX);
         let whole = gpu.render(&scene, w, h, &shading).expect("one pass");
         assert_eq!(gpu.last_strips(), 1);
+        // One submission and one wait for the frame, its copies back included: colour
+        // (16 B/px), the visibility buffer (8) and the intensities (8).
+        let px = u64::from(w * h);
+        assert_eq!((whole.sync.submits, whole.sync.waits), (1, 1), "{mode}");
+        assert!(
+            whole.sync.readback_bytes >= 32 * px && whole.sync.readback_bytes < 33 * px,
+            "{mode}: {} bytes read back",
+            whole.sync.readback_bytes
+        );
         let one = gpu
             .compare(&scene, w, h, &shading, Some(scale), false)
             .expect("one pass measured");
+        // A comparison reads back its figures and heatmap (4 B/px), waiting once.
+        let sync = one.measured.sync;
+        assert_eq!(sync.waits, 1, "{mode}: {sync:?}");
+        assert!(sync.submits <= 2, "{mode}: {sync:?}");
+        assert!(sync.readback_bytes < 5 * px, "{mode}: {sync:?}");
         gpu.render_view(&scene, w, h, &shading, Picture::Heatmap, None)
             .expect("one pass picture");
         let one_picture = gpu.read_picture().expect("the picture");
@@ -89,6 +103,11 @@ fn a_frame_drawn_in_strips_is_the_frame_drawn_in_one_pass() {
         gpu.set_pass_pixels(u64::from(w) * 23);
         let strips = gpu.render(&scene, w, h, &shading).expect("strips");
         assert_eq!(gpu.last_strips(), h.div_ceil(23));
+        assert_eq!(
+            strips.sync.waits,
+            h.div_ceil(23),
+            "{mode}: a wait per strip"
+        );
         assert!(gpu.read_plan().is_err(), "a layout is read from one pass");
         let (same, nmse) = agreement(&strips.frame, &whole.frame);
         eprintln!("{mode}: strips vs one pass: {same:.5} alike, NMSE {nmse:.2e}");

@@ -49,6 +49,31 @@ pub struct FrameTimings {
     pub metrics_ms: Option<f64>,
     /// Pixels the frame covers.
     pub covered_px: usize,
+    /// How a GPU frame synchronised with its device (`None` on the CPU core).
+    pub sync: Option<FrameSync>,
+}
+
+/// How one GPU frame synchronised with the device: what `visage bench --gpu` reports
+/// beside the pass times.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct FrameSync {
+    /// Command buffers submitted.
+    pub submits: u32,
+    /// Blocking waits for the device.
+    pub waits: u32,
+    /// Bytes copied back to the host.
+    pub readback_bytes: u64,
+}
+
+impl FrameSync {
+    /// The counts from `before` to `self`.
+    pub fn since(self, before: FrameSync) -> FrameSync {
+        FrameSync {
+            submits: self.submits - before.submits,
+            waits: self.waits - before.waits,
+            readback_bytes: self.readback_bytes - before.readback_bytes,
+        }
+    }
 }
 
 impl FrameTimings {
@@ -287,6 +312,7 @@ impl CpuRenderer {
             shade_cpu_ms: Some(r.shade_cpu_ms),
             metrics_ms: None,
             covered_px: r.covered_px,
+            sync: None,
         }
     }
 }
