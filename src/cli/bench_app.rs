@@ -7,6 +7,7 @@ use std::fmt::Write as _;
 
 use serde::Serialize;
 use visage_gpu::GpuRenderer;
+use visage_render::backend::FrameSync;
 use visage_render::picture::Picture;
 use visage_render::{Scene, ShadingMode};
 
@@ -26,6 +27,20 @@ pub struct AppFrameRow {
     cpu_size: [u32; 2],
     /// Median wall time of the CPU core's viewport frame, ms.
     cpu_frame_ms: f64,
+    /// Median GPU times of the frame's passes, ms (timestamp queries; `None` untimed).
+    gpu_passes: Option<AppPasses>,
+    /// How the last GPU frame synchronised with the device.
+    gpu_sync: Option<FrameSync>,
+}
+
+/// The GPU frame's passes, median ms each (NaN where the mode has no such pass).
+#[derive(Debug, Serialize)]
+pub struct AppPasses {
+    raster_ms: f64,
+    plan_ms: f64,
+    shade_ms: f64,
+    reference_ms: f64,
+    metrics_ms: f64,
 }
 
 /// The viewport's frame per mode.
@@ -54,13 +69,15 @@ pub fn measure(
             viewport[0], viewport[1]
         );
         let (mut gpu_ms, mut cpu_ms) = (Vec::new(), Vec::new());
+        let mut passes: [Vec<f64>; 5] = Default::default();
+        let mut gpu_sync = None;
         let mut cpu_size = viewport;
         let mut spare = visage_render::backend::CpuRenderer::default();
         // One frame of each first: pipelines, buffers and caches warm.
         for k in 0..=repeat {
             if let Some(gpu) = gpu.as_deref_mut().filter(|_| GpuRenderer::draws(&shading)) {
                 let started = std::time::Instant::now();
-                gpu.render_view(
+                let drawn = gpu.render_view(
                     scene,
                     viewport[0],
                     viewport[1],
@@ -70,6 +87,17 @@ pub fn measure(
                 )?;
                 if k > 0 {
                     gpu_ms.push(started.elapsed().as_secs_f64() * 1e3);
+                    let times = [
+                        drawn.raster_ms,
+                        drawn.plan_ms,
+                        drawn.shade_ms,
+                        drawn.reference_ms,
+                        drawn.metrics_ms,
+                    ];
+                    for (all, ms) in passes.iter_mut().zip(times) {
+                        all.push(ms.unwrap_or(f64::NAN));
+                    }
+                    gpu_sync = Some(drawn.sync);
                 }
             }
             let (ms, size) = visage::app::cpu_viewport_frame(scene, &shading, viewport, &mut spare)
@@ -85,6 +113,17 @@ pub fn measure(
             gpu_frame_ms: (!gpu_ms.is_empty()).then(|| median(gpu_ms)),
             cpu_size,
             cpu_frame_ms: median(cpu_ms),
+            gpu_passes: (!passes[0].is_empty()).then(|| {
+                let [raster, plan, shade, reference, metrics] = passes.map(median);
+                AppPasses {
+                    raster_ms: raster,
+                    plan_ms: plan,
+                    shade_ms: shade,
+                    reference_ms: reference,
+                    metrics_ms: metrics,
+                }
+            }),
+            gpu_sync,
         });
     }
     Ok(AppBench {
@@ -99,7 +138,7 @@ pub fn measure(
 pub fn table(bench: &AppBench) -> String {
     let adapter = bench.adapter.as_deref().unwrap_or("no GPU adapter");
     let mut s = format!(
-        "\nApp viewport frame, {} ({} triangles); GPU: {adapter} (medians, ms)\n\n| mode | viewport | GPU frame ms (full size) | CPU size | CPU frame ms | GPU / CPU |\n|---|---|---|---|---|---|\n",
+        "\nApp viewport frame, {} ({} triangles); GPU: {adapter} (medians, ms)\n\n| mode | viewport | GPU frame ms (full size) | GPU raster / plan / shade / reference / metrics ms | submits / waits | CPU size | CPU frame ms | GPU / CPU |\n|---|---|---|---|---|---|---|---|\n",
         bench.mesh, bench.triangles
     );
     for r in &bench.rows {
@@ -110,9 +149,33 @@ pub fn table(bench: &AppBench) -> String {
             || "–".to_string(),
             |ms| format!("{:.2}×", ms / r.cpu_frame_ms.max(1e-9)),
         );
+        let passes = r.gpu_passes.as_ref().map_or_else(
+            || "–".to_string(),
+            |p| {
+                [
+                    p.raster_ms,
+                    p.plan_ms,
+                    p.shade_ms,
+                    p.reference_ms,
+                    p.metrics_ms,
+                ]
+                .map(|ms| {
+                    if ms.is_nan() {
+                        "–".to_string()
+                    } else {
+                        format!("{ms:.1}")
+                    }
+                })
+                .join(" / ")
+            },
+        );
+        let sync = r.gpu_sync.map_or_else(
+            || "–".to_string(),
+            |s| format!("{} / {}", s.submits, s.waits),
+        );
         let _ = writeln!(
             s,
-            "| {} | {}×{} | {gpu} | {}×{} | {:.1} | {ratio} |",
+            "| {} | {}×{} | {gpu} | {passes} | {sync} | {}×{} | {:.1} | {ratio} |",
             r.mode, r.viewport[0], r.viewport[1], r.cpu_size[0], r.cpu_size[1], r.cpu_frame_ms
         );
     }

@@ -14,7 +14,6 @@ use crate::mesh_buffers::MeshBuffers;
 use crate::pass::PassContext;
 use crate::shade::{
     READ, ShadeTargets, buffer_entry, compute_pipeline, dispatch, shader_module, texture_entry,
-    uniform_buffer,
 };
 
 /// `Compose` in `compose.wgsl`.
@@ -62,7 +61,6 @@ pub(crate) struct PictureTexture {
 pub(crate) struct ComposePass {
     layout: wgpu::BindGroupLayout,
     pipeline: wgpu::ComputePipeline,
-    uniform: wgpu::Buffer,
     /// The displacement view's red–blue map (`visage_render::heatmap::displacement_colour`).
     diverging: wgpu::Buffer,
     /// Each vertex's signed displacement, mm; one word when there is none.
@@ -128,7 +126,6 @@ impl ComposePass {
         ComposePass {
             layout,
             pipeline,
-            uniform: uniform_buffer::<ComposeUniform>(device, "compose terms"),
             diverging: storage("red-blue", bytemuck::cast_slice(&map)),
             signed_mm: storage("signed displacement", &[0; 4]),
             picture: None,
@@ -237,13 +234,12 @@ impl ComposePass {
                 [u32::from(red), u32::from(green), u32::from(blue), 0]
             }),
         };
-        ctx.queue
-            .write_buffer(&self.uniform, 0, bytemuck::bytes_of(&terms));
+        let uniform = ctx.uniform(&terms);
         let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("compose"),
             layout: &self.layout,
             entries: &[
-                entry(0, &self.uniform),
+                uniform.entry(0),
                 entry(1, &sources.test.colour),
                 entry(2, &sources.left.colour),
                 entry(3, sources.heat),

@@ -112,7 +112,6 @@ pub(crate) struct GBufferPass {
     pipeline: wgpu::RenderPipeline,
     culling: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
-    uniform: wgpu::Buffer,
 }
 
 impl GBufferPass {
@@ -195,17 +194,10 @@ impl GBufferPass {
         };
         let pipeline = pipeline_culling(None);
         let culling = pipeline_culling(Some(wgpu::Face::Back));
-        let uniform = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("g-buffer frame"),
-            size: std::mem::size_of::<FrameUniform>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
         GBufferPass {
             pipeline,
             culling,
             layout,
-            uniform,
         }
     }
 
@@ -216,13 +208,12 @@ impl GBufferPass {
         let frame = FrameUniform {
             clip_from_model: targets.clip_from_model(scene).to_cols_array_2d(),
         };
-        ctx.queue
-            .write_buffer(&self.uniform, 0, bytemuck::bytes_of(&frame));
+        let uniform = ctx.uniform(&frame);
         let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("g-buffer"),
             layout: &self.layout,
             entries: &[
-                entry(0, &self.uniform),
+                uniform.entry(0),
                 entry(1, &mesh.positions),
                 entry(2, &mesh.indices),
                 entry(3, &mesh.labels),

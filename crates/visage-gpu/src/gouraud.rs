@@ -5,9 +5,7 @@ use bytemuck::{Pod, Zeroable};
 
 use crate::gbuffer::entry;
 use crate::pass::{GpuScene, PassContext};
-use crate::shade::{
-    ShadeLayout, ShadePipeline, WRITE, buffer_entry, pixel_workgroups, uniform_buffer,
-};
+use crate::shade::{ShadeLayout, ShadePipeline, WRITE, buffer_entry, pixel_workgroups};
 use crate::timing::{TimedPass, span_writes};
 
 /// `Vertices` in `shade_gouraud.wgsl`.
@@ -29,7 +27,6 @@ pub(crate) struct GouraudPass {
     layout: wgpu::BindGroupLayout,
     vertex_pass: ShadePipeline,
     shade_pass: ShadePipeline,
-    uniform: wgpu::Buffer,
     /// Per vertex, diffuse then specular (two `vec4`s), sized for the last mesh.
     vertex_light: Option<wgpu::Buffer>,
 }
@@ -54,7 +51,6 @@ impl GouraudPass {
             ),
             shade_pass: ShadePipeline::new(device, shared, Some(&layout), source, "shade_gouraud"),
             layout,
-            uniform: uniform_buffer::<VerticesUniform>(device, "gouraud vertices"),
             vertex_light: None,
         }
     }
@@ -82,13 +78,11 @@ impl GouraudPass {
         let Some(vertex_light) = &self.vertex_light else {
             return;
         };
-        let uniform = VerticesUniform { count };
-        ctx.queue
-            .write_buffer(&self.uniform, 0, bytemuck::bytes_of(&uniform));
+        let uniform = ctx.uniform(&VerticesUniform { count });
         let own = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("gouraud"),
             layout: &self.layout,
-            entries: &[entry(0, &self.uniform), entry(1, vertex_light)],
+            entries: &[uniform.entry(0), entry(1, vertex_light)],
         });
         let groups = count.div_ceil(VERTEX_GROUP);
         let vertex_groups = [groups.min(MAX_GROUPS), groups.div_ceil(MAX_GROUPS)];

@@ -13,7 +13,7 @@ use crate::pass::PassContext;
 use crate::readback::{Readback, ReadbackBelt};
 use crate::shade::{
     READ, ShadeTargets, WRITE, buffer_entry, compute_pipeline, dispatch, shader_module,
-    texture_entry, uniform_buffer,
+    texture_entry,
 };
 use crate::timing::{TimedPass, span_writes};
 
@@ -92,7 +92,6 @@ pub(crate) struct MetricsPass {
     rows_pass: wgpu::ComputePipeline,
     frame_pass: wgpu::ComputePipeline,
     heat_pass: wgpu::ComputePipeline,
-    uniform: wgpu::Buffer,
     colour_map: wgpu::Buffer,
     totals: wgpu::Buffer,
     /// Sized for the last frame: per-row sums and the heatmap.
@@ -131,7 +130,6 @@ impl MetricsPass {
             rows_pass: pipeline("reduce_rows"),
             frame_pass: pipeline("reduce_frame"),
             heat_pass: pipeline("paint_heatmap"),
-            uniform: uniform_buffer::<MetricsUniform>(device, "metrics terms"),
             colour_map: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("inferno"),
                 contents: bytemuck::cast_slice(&map),
@@ -188,13 +186,12 @@ impl MetricsPass {
             max_lsb: scale.and_then(|s| s.max_lsb).unwrap_or(-1.0),
             log_scale: u32::from(scale.is_some_and(|s| s.log)),
         };
-        ctx.queue
-            .write_buffer(&self.uniform, 0, bytemuck::bytes_of(&params));
+        let uniform = ctx.uniform(&params);
         let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("metrics"),
             layout: &self.layout,
             entries: &[
-                entry(0, &self.uniform),
+                uniform.entry(0),
                 entry(1, &test.colour),
                 entry(2, &reference.colour),
                 entry(3, &test.intensity),

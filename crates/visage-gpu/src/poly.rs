@@ -9,7 +9,7 @@ use visage_render::{Shading, ShadingMode};
 
 use crate::gbuffer::entry;
 use crate::pass::{GpuScene, PassContext};
-use crate::shade::{ShadeLayout, ShadePipeline, ShadeRun, WRITE, buffer_entry, uniform_buffer};
+use crate::shade::{ShadeLayout, ShadePipeline, ShadeRun, WRITE, buffer_entry};
 use crate::timing::{TimedPass, span_writes};
 
 /// `Poly` in `shade_poly.wgsl`.
@@ -168,7 +168,6 @@ pub(crate) struct PolyPass {
     index_pass: ShadePipeline,
     shade_pass: ShadePipeline,
     rows_pass: ShadePipeline,
-    uniform: wgpu::Buffer,
     /// Sized for the last frame.
     pub(crate) plan: Option<wgpu::Buffer>,
     /// The interval pass's dispatch, copied from the plan's end (a buffer the pass binds
@@ -265,7 +264,6 @@ impl PolyPass {
                 &[("row_lanes", f64::from(row_lanes))],
             ),
             layout,
-            uniform: uniform_buffer::<PolyUniform>(device, "poly terms"),
             plan: None,
             dispatch: device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("interval dispatch"),
@@ -349,13 +347,12 @@ impl PolyPass {
             reference: u32::from(reference.is_some()),
             ..uniform
         };
-        ctx.queue
-            .write_buffer(&self.uniform, 0, bytemuck::bytes_of(&uniform));
+        let uniform = ctx.uniform(&uniform);
         let own = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("poly"),
             layout: &self.layout,
             entries: &[
-                entry(0, &self.uniform),
+                uniform.entry(0),
                 entry(1, plan),
                 entry(2, reference.map_or(&self.no_reference, |r| &r.colour)),
                 entry(3, reference.map_or(&self.no_reference, |r| &r.intensity)),

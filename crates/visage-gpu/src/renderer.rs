@@ -17,7 +17,7 @@ use crate::gbuffer::{GBufferPass, GTargets};
 use crate::gouraud::GouraudPass;
 use crate::mesh_buffers::{MeshBuffers, MeshUpload};
 use crate::metrics::{GpuMetrics, MetricsPass, RegionSums, sums_of};
-use crate::pass::{GpuScene, PassContext};
+use crate::pass::{GpuScene, PassContext, UniformArena};
 use crate::poly::{
     GpuInterval, Layout, Planning, PolyPass, decode_plan, in_rows, layout_of, row_lanes,
 };
@@ -179,6 +179,8 @@ pub struct GpuRenderer {
     timer: Option<PassTimer>,
     /// Staging buffers of the frames' copies back to the host.
     belt: ReadbackBelt,
+    /// The passes' uniforms of a submission.
+    uniforms: UniformArena,
 }
 
 impl GpuRenderer {
@@ -255,6 +257,7 @@ impl GpuRenderer {
             targets: None,
             timer: PassTimer::new(device),
             belt: ReadbackBelt::default(),
+            uniforms: UniformArena::new(device),
             gpu,
         }
     }
@@ -472,6 +475,7 @@ impl GpuRenderer {
                 targets,
                 planning,
                 belt,
+                uniforms,
                 ..
             } = r;
             let (Some(mesh), Some(t)) = (&meshes[EDITED], targets.as_mut()) else {
@@ -488,7 +492,7 @@ impl GpuRenderer {
                 },
                 t.g.id_texture.size(),
             );
-            let mut ctx = PassContext::new(gpu, &t.g, None);
+            let mut ctx = PassContext::new(gpu, &t.g, uniforms, None);
             let run = ShadeRun {
                 shading,
                 out: &t.out,
@@ -525,6 +529,7 @@ impl GpuRenderer {
             timer,
             planning,
             belt,
+            uniforms,
             ..
         } = self;
         let synced = gpu.sync.now();
@@ -537,7 +542,7 @@ impl GpuRenderer {
         let mut times = timer.map(|_| [None; PASSES]);
         for y0 in (0..height).step_by(rows as usize) {
             t.g.place(y0, height);
-            let mut ctx = PassContext::new(gpu, &t.g, timer);
+            let mut ctx = PassContext::new(gpu, &t.g, uniforms, timer);
             gbuffer.record(&mut ctx, drawn, Some(TimedPass::Raster));
             let run = ShadeRun {
                 shading,
@@ -751,6 +756,7 @@ impl GpuRenderer {
             timer,
             planning,
             belt,
+            uniforms,
             ..
         } = self;
         let synced = gpu.sync.now();
@@ -788,10 +794,9 @@ impl GpuRenderer {
         let mut heat = reads.heat.then(Vec::new);
         for y0 in (0..height).step_by(rows as usize) {
             t.g.place(y0, height);
-            // Each run of shading in its own submission: the shading terms are one
-            // uniform, written once per submission.
+            // The strip's passes in one submission, each with its uniforms in the arena.
+            let mut ctx = PassContext::new(gpu, &t.g, uniforms, timer);
             if let (Some(before), Some(aux)) = (before, &t.aux) {
-                let mut ctx = PassContext::new(gpu, &t.g, timer);
                 gbuffer.record(&mut ctx, before, None);
                 let run = ShadeRun {
                     shading,
@@ -801,14 +806,12 @@ impl GpuRenderer {
                     reference: None,
                 };
                 passes.record(&mut ctx, before, run);
-                ctx.submit();
             }
             let Some(reference) = &t.reference else {
                 return Err(GpuError::Device(
                     "the reference targets were not made".into(),
                 ));
             };
-            let mut ctx = PassContext::new(gpu, &t.g, timer);
             gbuffer.record(&mut ctx, drawn, Some(TimedPass::Raster));
             if !fused {
                 let run = ShadeRun {
@@ -824,9 +827,7 @@ impl GpuRenderer {
                 };
                 passes.record(&mut ctx, drawn, run);
             }
-            ctx.submit();
             if let (Some(base), Some(aux)) = (&base, &t.aux) {
-                let mut ctx = PassContext::new(gpu, &t.g, timer);
                 let run = ShadeRun {
                     shading: &phong,
                     out: aux,
@@ -835,9 +836,7 @@ impl GpuRenderer {
                     reference: None,
                 };
                 passes.record(&mut ctx, GpuScene { scene: base, mesh }, run);
-                ctx.submit();
             }
-            let mut ctx = PassContext::new(gpu, &t.g, timer);
             let test = if phong_itself {
                 *planning = None;
                 reference

@@ -36,7 +36,6 @@ const MAX_GROUPS: u32 = 65535;
 pub(crate) struct SetupPass {
     pipeline: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
-    uniform: wgpu::Buffer,
     /// Six `vec4`s (w unused) per triangle: the rows, then the corners' normals.
     pub(crate) triangle_rows: Option<wgpu::Buffer>,
     /// One `vec4` per vertex.
@@ -60,7 +59,6 @@ impl SetupPass {
         SetupPass {
             pipeline: compute_pipeline(device, &module, &[Some(&layout)], "setup_pass", &[]),
             layout,
-            uniform: crate::shade::uniform_buffer::<SetupUniform>(device, "setup"),
             triangle_rows: None,
             vertex_normals: None,
         }
@@ -105,13 +103,12 @@ impl SetupPass {
             vertices,
             pad: [0; 2],
         };
-        ctx.queue
-            .write_buffer(&self.uniform, 0, bytemuck::bytes_of(&uniform));
+        let uniform = ctx.uniform(&uniform);
         let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("setup"),
             layout: &self.layout,
             entries: &[
-                entry(0, &self.uniform),
+                uniform.entry(0),
                 entry(1, &mesh.positions),
                 entry(2, &mesh.normals),
                 entry(3, &mesh.indices),

@@ -145,11 +145,9 @@ pub(crate) struct ShadeRun<'a> {
     pub(crate) reference: Option<&'a ShadeTargets>,
 }
 
-/// The bind group every shading pass shares (group 0 of `common.wgsl`) and the
-/// uniform of the frame's terms.
+/// The bind group every shading pass shares (group 0 of `common.wgsl`).
 pub(crate) struct ShadeLayout {
     layout: wgpu::BindGroupLayout,
-    uniform: wgpu::Buffer,
 }
 
 /// A compute-stage buffer binding.
@@ -184,16 +182,6 @@ pub(crate) fn texture_entry(
         },
         count: None,
     }
-}
-
-/// A uniform buffer the size of `T`, rewritten every frame.
-pub(crate) fn uniform_buffer<T>(device: &wgpu::Device, label: &'static str) -> wgpu::Buffer {
-    device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some(label),
-        size: std::mem::size_of::<T>() as u64,
-        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    })
 }
 
 /// The WGSL module `source`.
@@ -259,8 +247,7 @@ impl ShadeLayout {
                 buffer_entry(11, READ),
             ],
         });
-        let uniform = uniform_buffer::<ShadeUniform>(device, "shade terms");
-        ShadeLayout { layout, uniform }
+        ShadeLayout { layout }
     }
 
     /// Writes the frame's terms and binds the mesh, its set-up (triangle rows and
@@ -274,13 +261,12 @@ impl ShadeLayout {
         out: &ShadeTargets,
     ) -> wgpu::BindGroup {
         let g = ctx.g;
-        ctx.queue
-            .write_buffer(&self.uniform, 0, bytemuck::bytes_of(terms));
+        let uniform = ctx.uniform(terms);
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("shade"),
             layout: &self.layout,
             entries: &[
-                entry(0, &self.uniform),
+                uniform.entry(0),
                 entry(1, triangle_rows),
                 entry(2, vertex_normals),
                 view_entry(3, &g.id),

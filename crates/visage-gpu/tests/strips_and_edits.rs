@@ -91,10 +91,10 @@ fn a_frame_drawn_in_strips_is_the_frame_drawn_in_one_pass() {
         let one = gpu
             .compare(&scene, w, h, &shading, Some(scale), false)
             .expect("one pass measured");
-        // A comparison reads back its figures and heatmap (4 B/px), waiting once.
+        // A comparison (the mode, its reference, the metrics and the heatmap) is one
+        // submission and reads back its figures and heatmap (4 B/px), waiting once.
         let sync = one.measured.sync;
-        assert_eq!(sync.waits, 1, "{mode}: {sync:?}");
-        assert!(sync.submits <= 2, "{mode}: {sync:?}");
+        assert_eq!((sync.submits, sync.waits), (1, 1), "{mode}: {sync:?}");
         assert!(sync.readback_bytes < 5 * px, "{mode}: {sync:?}");
         gpu.render_view(&scene, w, h, &shading, Picture::Heatmap, None)
             .expect("one pass picture");
@@ -237,8 +237,13 @@ fn before_after_and_displacement_views_are_the_cores_pictures() {
     for strip_px in [u64::MAX, u64::from(size) * 40] {
         gpu.set_pass_pixels(strip_px);
         let view = Picture::BeforeAfter { at: 0.6 };
-        gpu.render_view(&after, size, size, &shading, view, Some(inputs))
+        let drawn = gpu
+            .render_view(&after, size, size, &shading, view, Some(inputs))
             .expect("before | after");
+        // The face before and after, the reference, the metrics and the composition:
+        // one submission and one wait per strip.
+        let strips = gpu.last_strips();
+        assert_eq!((drawn.sync.submits, drawn.sync.waits), (strips, strips));
         let picture = gpu.read_picture().expect("the picture");
         let (off, worst) = pixels_off(&picture, &expected, 2);
         eprintln!(
