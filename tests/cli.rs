@@ -258,7 +258,9 @@ fn compare_and_bench_on_the_gpu_report_gpu_figures_beside_the_cpus() {
             "--gpu-sizes",
             "96,128",
             "--modes",
-            "phong,adaptive",
+            "phong,adaptive,adaptive-auto",
+            "--auto-cost",
+            "ops",
             "--repeat",
             "1",
             "--no-crossover",
@@ -271,8 +273,9 @@ fn compare_and_bench_on_the_gpu_report_gpu_figures_beside_the_cpus() {
     let stdout = String::from_utf8_lossy(&bench.stdout);
     assert!(stdout.contains("GPU renderer on"), "{stdout}");
     let report = read_json(dir.path(), "b.json");
+    assert!(report["gpu"]["row_lanes"].as_u64().is_some_and(|l| l >= 8));
     let rows = report["gpu"]["rows"].as_array().expect("GPU rows");
-    assert_eq!(rows.len(), 4);
+    assert_eq!(rows.len(), 6);
     for row in rows {
         for key in ["frame_ms", "cpu_frame_ms"] {
             assert!(row[key].as_f64().is_some_and(|v| v > 0.0), "{key}: {row}");
@@ -281,17 +284,26 @@ fn compare_and_bench_on_the_gpu_report_gpu_figures_beside_the_cpus() {
             row["nmse_vs_cpu"].as_f64().is_some_and(|v| v < 1e-5),
             "{row}"
         );
+        // A frame drawn is one submission and one wait, and so is a comparison.
+        for key in ["draw_sync", "compare_sync"] {
+            assert_eq!(row[key]["submits"], 1, "{key}: {row}");
+            assert_eq!(row[key]["waits"], 1, "{key}: {row}");
+        }
         // With timestamp queries, each pass a mode runs is timed and none it does not:
-        // the planning and the reference's Phong for `adaptive`, neither for `phong`.
+        // `adaptive-auto` plans and shades the reference in passes of their own;
+        // `adaptive` does both in its row kernel, and `phong` is its own reference.
         if row["raster_ms"].as_f64().is_some() {
-            let adaptive = row["mode"] == "adaptive";
+            let separate = row["mode"] == "adaptive-auto";
             for key in ["plan_ms", "reference_ms"] {
                 assert_eq!(
                     row[key].as_f64().is_some_and(|v| v > 0.0),
-                    adaptive,
+                    separate,
                     "{key}: {row}"
                 );
             }
+            // The span holds the passes: no less than the shading alone.
+            let (span, shade) = (row["span_ms"].as_f64(), row["shade_ms"].as_f64());
+            assert!(span.zip(shade).is_some_and(|(a, b)| a >= b), "span: {row}");
         }
     }
 }

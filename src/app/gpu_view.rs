@@ -119,10 +119,19 @@ impl GpuViewport {
     ) -> Option<egui::TextureId> {
         let renderer = self.renderer.as_mut().ok()?;
         let key = Key { size, picture };
+        // The figures of a frame submitted before, where they have arrived: the frame
+        // loop never waits for them.
+        match renderer.poll_picture() {
+            Some(Ok(drawn)) => self.last = Some(drawn),
+            Some(Err(e)) => self.error = Some(e.to_string()),
+            None => {}
+        }
         if changed || self.shown.as_ref() != Some(&key) {
-            match renderer.draw_picture(scene, size[0], size[1], shading, picture, edit) {
+            match renderer.submit_picture(scene, (size[0], size[1]), shading, picture, edit) {
                 Ok(drawn) => {
-                    self.last = Some(drawn);
+                    if drawn.is_some() {
+                        self.last = drawn;
+                    }
                     self.size = size;
                     self.error = None;
                 }
@@ -147,6 +156,14 @@ impl GpuViewport {
             self.shown = Some(key);
         }
         self.texture
+    }
+
+    /// Whether a drawn picture's figures are still on their way (the UI repaints until
+    /// they arrive).
+    pub fn figures_pending(&self) -> bool {
+        self.renderer
+            .as_ref()
+            .is_ok_and(|r| r.renderer().views_in_flight() > 0)
     }
 
     /// The device, for a second renderer off the UI thread (screenshots).

@@ -465,7 +465,15 @@ pub fn picture_lines(
                 part("plan", t.plan_ms),
                 part("reference", t.reference_ms),
             ));
-            lines.push(format!("GPU frame {:.1} ms", t.frame_ms));
+            // A viewport frame's figures arrive a UI frame later: their age says when
+            // they were read, not how long the GPU took (the passes above say that).
+            lines.push(match t.sync {
+                Some(sync) if sync.waits == 0 => format!(
+                    "GPU frame not waited for: figures read {:.1} ms after its submit",
+                    t.frame_ms
+                ),
+                _ => format!("GPU frame {:.1} ms", t.frame_ms),
+            });
         } else {
             lines.push(format!(
                 "GPU frame {:.1} ms (submit to done, no timestamps)",

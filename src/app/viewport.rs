@@ -441,7 +441,11 @@ impl Viewport {
                 let split = settings.effective_split();
                 let picture = picture_of(settings.view, split, settings.hidden_regions, edit);
                 let shading = settings.shading.shading();
-                gpu.draw(&doc.scene, &shading, changed, full_size, picture, inputs)
+                let texture = gpu.draw(&doc.scene, &shading, changed, full_size, picture, inputs);
+                if gpu.figures_pending() {
+                    ui.ctx().request_repaint();
+                }
+                texture
             }
             _ => None,
         };

@@ -266,6 +266,11 @@ pub struct RendererBenchRow {
     reference_ms: f64,
     /// Median GPU time of the metrics' reductions against the GPU's Phong, ms.
     metrics_ms: f64,
+    /// Median GPU span of a drawn frame, first pass's begin to last pass's end, ms:
+    /// beside the sum of its passes (raster, plan, shade).
+    span_ms: f64,
+    /// The drawn frame's median shading time per covered pixel, ns.
+    shade_ns_per_px: f64,
     /// Median wall time of a whole GPU frame, recording to read-back, ms.
     frame_ms: f64,
     /// Wall time of the CPU core's whole frame (raster and shading), ms, timed once after a
@@ -285,6 +290,10 @@ pub struct RendererBenchRow {
 #[derive(Debug, Serialize)]
 pub struct RendererBench {
     adapter: String,
+    /// Lanes of the row kernel's workgroups (the adapter's subgroup where known).
+    row_lanes: Option<u32>,
+    /// The most pixels one pass draws (larger frames go in strips).
+    pass_pixels: Option<u64>,
     rows: Vec<RendererBenchRow>,
 }
 
@@ -316,6 +325,7 @@ fn renderer_bench(
                 Vec::new(),
                 Vec::new(),
             );
+            let (mut span, mut covered_px) = (Vec::new(), 0);
             let mut nmse = f64::NAN;
             let (mut draw_sync, mut compare_sync) = (None, None);
             // A frame untimed first: the pipelines' first use compiles them.
@@ -323,6 +333,8 @@ fn renderer_bench(
             for _ in 0..repeat {
                 let drawn = gpu.draw(scene, size, size, &shading)?;
                 draw_sync = drawn.sync;
+                span.push(drawn.gpu_span_ms.unwrap_or(f64::NAN));
+                covered_px = drawn.covered_px;
                 frame.push(drawn.frame_ms);
                 raster.push(drawn.raster_ms.unwrap_or(f64::NAN));
                 plan.push(drawn.plan_ms.unwrap_or(f64::NAN));
@@ -340,12 +352,15 @@ fn renderer_bench(
             }
             cpu.draw(scene, size, size, &shading)?;
             let cpu_frame_ms = cpu.draw(scene, size, size, &shading)?.frame_ms;
+            let shade_ms = median(shade);
             rows.push(RendererBenchRow {
                 mode,
                 size,
                 raster_ms: median(raster),
                 plan_ms: median(plan),
-                shade_ms: median(shade),
+                shade_ms,
+                span_ms: median(span),
+                shade_ns_per_px: shade_ms * 1e6 / covered_px.max(1) as f64,
                 reference_ms: median(reference),
                 metrics_ms: median(metrics),
                 frame_ms: median(frame),
@@ -357,7 +372,13 @@ fn renderer_bench(
             });
         }
     }
-    Ok(RendererBench { adapter, rows })
+    let gpu = renderers.gpu_renderer_mut();
+    Ok(RendererBench {
+        adapter,
+        row_lanes: gpu.as_ref().map(|g| g.row_lanes()),
+        pass_pixels: gpu.map(|g| g.pass_pixels()),
+        rows,
+    })
 }
 
 /// A pass's median, or a dash for a pass the mode does not run.
@@ -384,13 +405,18 @@ fn sync_cell(sync: Option<FrameSync>) -> String {
 /// The GPU table in Markdown.
 fn renderer_table(bench: &RendererBench) -> String {
     let mut s = format!(
-        "\nGPU renderer on {} (medians; pass times from timestamp queries, frames from recording to read-back)\n\n| mode | size | GPU raster ms | GPU plan ms | GPU shade ms | GPU reference ms | GPU metrics ms | GPU frame ms | CPU frame ms | CPU / GPU | NMSE | GPU vs CPU | submits / waits / MB read (draw; compare) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
-        bench.adapter
+        "\nGPU renderer on {} ({}medians; pass times from timestamp queries, frames from recording to read-back)\n\n| mode | size | GPU raster ms | GPU plan ms | GPU shade ms | GPU reference ms | GPU metrics ms | GPU span ms | shade ns/px | GPU frame ms | CPU frame ms | CPU / GPU | NMSE | GPU vs CPU | submits / waits / MB read (draw; compare) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        bench.adapter,
+        match (bench.row_lanes, bench.pass_pixels) {
+            (Some(lanes), Some(px)) =>
+                format!("row kernel of {lanes} lanes, passes up to {px} px; "),
+            _ => String::new(),
+        }
     );
     for r in &bench.rows {
         let _ = writeln!(
             s,
-            "| {} | {}² | {:.2} | {} | {:.2} | {} | {:.2} | {:.1} | {:.1} | {:.2}× | {:.2e} | {:.1e} | {}; {} |",
+            "| {} | {}² | {:.2} | {} | {:.2} | {} | {:.2} | {} | {:.1} | {:.1} | {:.1} | {:.2}× | {:.2e} | {:.1e} | {}; {} |",
             r.mode,
             r.size,
             r.raster_ms,
@@ -398,6 +424,8 @@ fn renderer_table(bench: &RendererBench) -> String {
             r.shade_ms,
             ms_or_dash(r.reference_ms),
             r.metrics_ms,
+            ms_or_dash(r.span_ms),
+            r.shade_ns_per_px,
             r.frame_ms,
             r.cpu_frame_ms,
             r.cpu_frame_ms / r.frame_ms.max(1e-9),

@@ -15,6 +15,7 @@ use crate::pass::PassContext;
 use crate::shade::{
     READ, ShadeTargets, buffer_entry, compute_pipeline, dispatch, shader_module, texture_entry,
 };
+use crate::timing::{TimedPass, span_writes};
 
 /// `Compose` in `compose.wgsl`.
 #[repr(C)]
@@ -251,12 +252,13 @@ impl ComposePass {
                 entry(9, &self.diverging),
             ],
         });
+        let span = ctx.span(Some(TimedPass::Compose));
         dispatch(
             &mut ctx.encoder,
             &self.pipeline,
             &[&group],
             [w.div_ceil(8), g.rows().div_ceil(8)],
-            None,
+            span_writes(span, true, true),
         );
     }
 }

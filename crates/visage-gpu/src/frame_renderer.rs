@@ -9,7 +9,7 @@ use visage_render::backend::{
 use visage_render::picture::{EditInputs, Picture};
 use visage_render::{Frame, Scene, Shading};
 
-use crate::{GpuError, GpuRenderer};
+use crate::{GpuError, GpuRenderer, GpuViewFrame};
 
 /// A [`GpuRenderer`] with the last frame it read back.
 pub struct GpuFrameRenderer {
@@ -34,6 +34,29 @@ impl GpuFrameRenderer {
     /// The renderer, for what only the GPU does (its views, plans, uploads).
     pub fn renderer_mut(&mut self) -> &mut GpuRenderer {
         &mut self.renderer
+    }
+
+    /// [`FrameRenderer::draw_picture`] without waiting for its figures
+    /// ([`GpuRenderer::submit_view`]): `None` when they are in flight, for
+    /// [`poll_picture`](Self::poll_picture); the figures where the frame had to wait.
+    pub fn submit_picture(
+        &mut self,
+        scene: &Scene,
+        (width, height): (u32, u32),
+        shading: &Shading,
+        picture: Picture,
+        edit: Option<EditInputs>,
+    ) -> Result<Option<DrawnPicture>, RenderError> {
+        self.renderer
+            .submit_view(scene, width, height, shading, picture, edit)
+            .map(|drawn| drawn.map(drawn_picture))
+            .map_err(|e| self.failed(e))
+    }
+
+    /// The figures of the latest submitted picture that have arrived, without waiting.
+    pub fn poll_picture(&mut self) -> Option<Result<DrawnPicture, RenderError>> {
+        let polled = self.renderer.poll_view()?;
+        Some(polled.map(drawn_picture).map_err(|e| self.failed(e)))
     }
 
     /// The texture of the last [`draw_picture`](FrameRenderer::draw_picture), as a UI
@@ -81,6 +104,8 @@ impl FrameRenderer for GpuFrameRenderer {
             shade_cpu_ms: None,
             metrics_ms: None,
             covered_px: self.frame.covered_px(),
+            compose_ms: None,
+            gpu_span_ms: drawn.span_ms,
             sync: Some(drawn.sync),
         })
     }
@@ -121,6 +146,8 @@ impl FrameRenderer for GpuFrameRenderer {
                 shade_cpu_ms: None,
                 metrics_ms: m.metrics_ms,
                 covered_px: m.metrics.overall.pixels,
+                compose_ms: m.compose_ms,
+                gpu_span_ms: m.span_ms,
                 sync: Some(m.sync),
             },
             errors: FrameErrors {
@@ -148,28 +175,35 @@ impl FrameRenderer for GpuFrameRenderer {
             .renderer
             .render_view(scene, width, height, shading, picture, edit)
             .map_err(|e| self.failed(e))?;
-        Ok(DrawnPicture {
-            timings: FrameTimings {
-                frame_ms: drawn.frame_ms,
-                raster_ms: drawn.raster_ms,
-                shade_ms: drawn.shade_ms,
-                plan_ms: drawn.plan_ms,
-                reference_ms: drawn.reference_ms,
-                shade_cpu_ms: None,
-                metrics_ms: drawn.metrics_ms,
-                covered_px: drawn.metrics.overall.pixels,
-                sync: Some(drawn.sync),
-            },
-            errors: FrameErrors {
-                overall: drawn.metrics.overall,
-                regions: drawn.metrics.regions,
-                heatmap: None,
-            },
-            reference_timings: None,
-        })
+        Ok(drawn_picture(drawn))
     }
 
     fn read_picture(&self) -> Result<RgbImage, RenderError> {
         self.renderer.read_picture().map_err(|e| self.failed(e))
+    }
+}
+
+/// A viewport frame's figures as the renderer interface gives them.
+fn drawn_picture(drawn: GpuViewFrame) -> DrawnPicture {
+    DrawnPicture {
+        timings: FrameTimings {
+            frame_ms: drawn.frame_ms,
+            raster_ms: drawn.raster_ms,
+            shade_ms: drawn.shade_ms,
+            plan_ms: drawn.plan_ms,
+            reference_ms: drawn.reference_ms,
+            shade_cpu_ms: None,
+            metrics_ms: drawn.metrics_ms,
+            covered_px: drawn.metrics.overall.pixels,
+            compose_ms: drawn.compose_ms,
+            gpu_span_ms: drawn.span_ms,
+            sync: Some(drawn.sync),
+        },
+        errors: FrameErrors {
+            overall: drawn.metrics.overall,
+            regions: drawn.metrics.regions,
+            heatmap: None,
+        },
+        reference_timings: None,
     }
 }

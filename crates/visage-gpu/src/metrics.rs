@@ -147,14 +147,15 @@ impl MetricsPass {
     }
 
     /// Records the reduction of `test` against `reference` over the context's
-    /// G-buffer (and the heatmap with `scale`), timed as one pass as `timed`.
+    /// G-buffer (and the heatmap with `scale`), the reductions timed as
+    /// [`TimedPass::Reduce`] and the heatmap as [`TimedPass::Heatmap`] where `timed`.
     pub(crate) fn record(
         &mut self,
         ctx: &mut PassContext,
         test: &ShadeTargets,
         reference: &ShadeTargets,
         scale: Option<HeatmapScale>,
-        timed: Option<TimedPass>,
+        timed: bool,
     ) {
         let g = ctx.g;
         let (w, h) = (g.width, g.height);
@@ -210,10 +211,15 @@ impl MetricsPass {
         if scale.is_some() {
             passes.push((&self.heat_pass, [w.div_ceil(8), g.rows().div_ceil(8)]));
         }
-        let last = passes.len() - 1;
-        let span = ctx.span(timed);
+        // The reductions (rows, then the frame) one span, the heatmap another.
+        let reduce = ctx.span(timed.then_some(TimedPass::Reduce));
+        let heat = ctx.span(timed.then_some(TimedPass::Heatmap));
         for (i, (pipeline, groups)) in passes.into_iter().enumerate() {
-            let writes = span_writes(span, i == 0, i == last);
+            let writes = match i {
+                0 => span_writes(reduce, true, false),
+                1 => span_writes(reduce, false, true),
+                _ => span_writes(heat, true, true),
+            };
             dispatch(&mut ctx.encoder, pipeline, &[&group], groups, writes);
         }
     }

@@ -2,6 +2,8 @@
 //! recorded into the frame's own encoder and mapped together after one wait. The free
 //! functions read one thing at a time (layouts, pictures), each with its own wait.
 
+use std::sync::{Arc, Mutex};
+
 use crate::{Gpu, GpuError};
 
 /// Waits for the device to finish its queued work.
@@ -96,6 +98,24 @@ impl ReadbackBelt {
         Readback(self.pending.len() - 1)
     }
 
+    /// Starts mapping the copies recorded so far (their submission made), without
+    /// waiting: the frame's results arrive when the device is polled.
+    pub(crate) fn map_submitted(&mut self) -> InFlight {
+        let pending = std::mem::take(&mut self.pending);
+        let arrived: Arrivals = Arc::new(Mutex::new(vec![None; pending.len()]));
+        for (i, p) in pending.iter().enumerate() {
+            let arrived = Arc::clone(&arrived);
+            p.staging
+                .slice(..p.bytes)
+                .map_async(wgpu::MapMode::Read, move |result| {
+                    if let Ok(mut arrived) = arrived.lock() {
+                        arrived[i] = Some(result.map_err(|e| e.to_string()));
+                    }
+                });
+        }
+        InFlight { pending, arrived }
+    }
+
     /// Waits once for the submitted copies, maps them and hands them to `read`; then
     /// unmaps them and keeps their buffers for the next frame.
     pub(crate) fn read<R>(
@@ -103,30 +123,53 @@ impl ReadbackBelt {
         gpu: &Gpu,
         read: impl FnOnce(&Mapped<'_>) -> R,
     ) -> Result<R, GpuError> {
-        let pending = std::mem::take(&mut self.pending);
-        let (sender, receiver) = std::sync::mpsc::channel();
-        for (i, p) in pending.iter().enumerate() {
-            let sender = sender.clone();
-            p.staging
-                .slice(..p.bytes)
-                .map_async(wgpu::MapMode::Read, move |result| {
-                    let _ = sender.send((i, result));
-                });
-        }
-        drop(sender);
-        let mut failed = wait(gpu).err();
-        let mut mapped = vec![false; pending.len()];
-        for (i, result) in receiver.try_iter() {
-            match result {
-                Ok(()) => mapped[i] = true,
-                Err(e) => {
-                    failed.get_or_insert(GpuError::Device(e.to_string()));
-                }
-            }
-        }
-        if failed.is_none() && mapped.contains(&false) {
-            failed = Some(GpuError::Device("a read-back was not mapped".into()));
-        }
+        let in_flight = self.map_submitted();
+        let waited = wait(gpu);
+        let result = in_flight.read(self, gpu, read);
+        waited.and(result)
+    }
+}
+
+/// Per copy of an [`InFlight`]: `None` until its mapping's callback ran, then whether
+/// it mapped (or wgpu's reason why not).
+type Arrivals = Arc<Mutex<Vec<Option<Result<(), String>>>>>;
+
+/// Copies being mapped, read once they have all arrived (a read-back ring's slot).
+pub(crate) struct InFlight {
+    pending: Vec<Pending>,
+    arrived: Arrivals,
+}
+
+impl InFlight {
+    /// Whether every copy has arrived (or failed), so [`read`](Self::read) does not
+    /// wait. The device must be polled for the mapping callbacks to run.
+    pub(crate) fn ready(&self) -> bool {
+        self.arrived
+            .lock()
+            .map(|arrived| arrived.iter().all(Option::is_some))
+            .unwrap_or(true)
+    }
+
+    /// Hands the arrived copies to `read`, then unmaps them and gives their buffers back
+    /// to `belt`; an error where a copy failed or had not arrived.
+    pub(crate) fn read<R>(
+        self,
+        belt: &mut ReadbackBelt,
+        gpu: &Gpu,
+        read: impl FnOnce(&Mapped<'_>) -> R,
+    ) -> Result<R, GpuError> {
+        let arrived = self
+            .arrived
+            .lock()
+            .map(|a| a.clone())
+            .unwrap_or_else(|_| vec![None; self.pending.len()]);
+        let mapped: Vec<bool> = arrived.iter().map(|a| matches!(a, Some(Ok(())))).collect();
+        let failed = arrived.iter().find_map(|a| match a {
+            Some(Err(e)) => Some(GpuError::Device(e.clone())),
+            None => Some(GpuError::Device("a read-back had not arrived".into())),
+            Some(Ok(())) => None,
+        });
+        let pending = self.pending;
         let result = match failed {
             Some(e) => Err(e),
             None => {
@@ -148,11 +191,11 @@ impl ReadbackBelt {
                 }
             }
         };
-        // A buffer whose mapping failed is dropped, not kept.
+        // A buffer whose mapping failed or never came is dropped, not kept.
         for (p, mapped) in pending.into_iter().zip(mapped) {
             if mapped {
                 p.staging.unmap();
-                self.free.push(p.staging);
+                belt.free.push(p.staging);
             }
         }
         result

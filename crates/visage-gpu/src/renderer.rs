@@ -1,6 +1,7 @@
 //! The GPU renderer: a scene and a shading mode in, the core's [`Frame`] (or its error
 //! metrics against the GPU's own Phong) out.
 
+use std::collections::VecDeque;
 use std::time::Instant;
 
 use image::{Rgb, RgbImage};
@@ -21,12 +22,12 @@ use crate::pass::{GpuScene, PassContext, UniformArena};
 use crate::poly::{
     GpuInterval, Layout, Planning, PolyPass, decode_plan, in_rows, layout_of, row_lanes,
 };
-use crate::readback::{self, Mapped, Readback, ReadbackBelt};
+use crate::readback::{self, InFlight, Mapped, Readback, ReadbackBelt};
 use crate::setup::SetupPass;
 use crate::shade::{
     ShadeLayout, ShadePipeline, ShadeRun, ShadeTargets, ShadeUniform, pixel_workgroups,
 };
-use crate::timing::{PASSES, PassTimer, PassTimes, TimedPass, span_writes};
+use crate::timing::{PassTimer, PassTimes, TimedPass, span_writes};
 use crate::{Gpu, GpuError};
 
 /// The largest frame side the renderer draws (a screenshot's limit).
@@ -50,6 +51,8 @@ pub struct GpuFrame {
     pub shade_ms: Option<f64>,
     /// GPU time of a polynomial mode's planning (its layout of intervals), likewise.
     pub plan_ms: Option<f64>,
+    /// GPU time from the first timed pass's begin to the last's end, per strip summed.
+    pub span_ms: Option<f64>,
     /// The frame's submissions, waits and bytes read back.
     pub sync: FrameSync,
 }
@@ -82,8 +85,14 @@ pub struct GpuViewFrame {
     pub plan_ms: Option<f64>,
     /// GPU time of the reference's shading, exact Phong (`None` where the mode is it).
     pub reference_ms: Option<f64>,
-    /// GPU time of the reductions (and heatmap).
+    /// GPU time of the reductions and the heatmap.
     pub metrics_ms: Option<f64>,
+    /// GPU time of the heatmap alone, where one was painted.
+    pub heatmap_ms: Option<f64>,
+    /// GPU time of the viewport's picture, where one was composed.
+    pub compose_ms: Option<f64>,
+    /// GPU time from the first timed pass's begin to the last's end, per strip summed.
+    pub span_ms: Option<f64>,
     /// The frame's submissions, waits and bytes read back.
     pub sync: FrameSync,
 }
@@ -147,6 +156,9 @@ struct Outputs<'a> {
     edit: Option<EditInputs<'a>>,
     /// What is read back beside the figures.
     reads: Reads,
+    /// Whether a frame of one pass leaves its figures in flight (read by
+    /// [`GpuRenderer::poll_view`]) instead of waiting for them.
+    deferred: bool,
 }
 
 /// A measured draw: the figures, and what was read back.
@@ -181,7 +193,23 @@ pub struct GpuRenderer {
     belt: ReadbackBelt,
     /// The passes' uniforms of a submission.
     uniforms: UniformArena,
+    /// Viewport frames submitted whose figures have not been read, oldest first.
+    in_flight: VecDeque<PendingView>,
 }
+
+/// A viewport frame submitted without waiting: its figures' copies in flight.
+struct PendingView {
+    copies: InFlight,
+    sums: Readback,
+    stamps: Option<Readback>,
+    timed: Vec<TimedPass>,
+    started: Instant,
+    /// The frame's submissions and waits up to its submission.
+    sync: FrameSync,
+}
+
+/// Viewport frames in flight at most; one more waits for the oldest.
+const FRAMES_IN_FLIGHT: usize = 3;
 
 impl GpuRenderer {
     /// Storage buffers one shading stage binds at most (the polynomial passes).
@@ -258,6 +286,7 @@ impl GpuRenderer {
             timer: PassTimer::new(device),
             belt: ReadbackBelt::default(),
             uniforms: UniformArena::new(device),
+            in_flight: VecDeque::new(),
             gpu,
         }
     }
@@ -271,6 +300,17 @@ impl GpuRenderer {
     /// in strips of full rows. Rows are rasterised, planned and shaded as in one pass.
     pub fn set_pass_pixels(&mut self, pixels: u64) {
         self.pass_pixels = pixels.max(1);
+    }
+
+    /// Lanes of the row kernel's workgroups on this adapter (its subgroup where known).
+    pub fn row_lanes(&self) -> u32 {
+        row_lanes(&self.gpu.info)
+    }
+
+    /// The most pixels one pass draws on this device (larger frames go in strips).
+    pub fn pass_pixels(&self) -> u64 {
+        let limits = self.gpu.device.limits();
+        (limits.max_storage_buffer_binding_size / 16).min(self.pass_pixels)
     }
 
     /// The strips the last frame was drawn in (1 when it fit one pass).
@@ -539,7 +579,7 @@ impl GpuRenderer {
         let timer = timer.as_ref();
         let drawn = GpuScene { scene, mesh };
         let mut frame = Frame::new(width, height, scene.background);
-        let mut times = timer.map(|_| [None; PASSES]);
+        let mut times = timer.map(|_| PassTimes::default());
         for y0 in (0..height).step_by(rows as usize) {
             t.g.place(y0, height);
             let mut ctx = PassContext::new(gpu, &t.g, uniforms, timer);
@@ -575,6 +615,7 @@ impl GpuRenderer {
             raster_ms: pass_ms(times, TimedPass::Raster),
             shade_ms: pass_ms(times, TimedPass::Shade),
             plan_ms: pass_ms(times, TimedPass::Plan),
+            span_ms: times.and_then(|t| t.span_ms),
             sync: gpu.sync.now().since(synced),
         })
     }
@@ -601,7 +642,7 @@ impl GpuRenderer {
             reads,
             ..Outputs::default()
         };
-        let measured = self.checked(|r| r.measure(scene, width, height, shading, outputs))?;
+        let measured = done(self.checked(|r| r.measure(scene, width, height, shading, outputs))?)?;
         let heatmap = match (heatmap, measured.heat) {
             (Some(scale), Some(rgba)) => {
                 let mut img =
@@ -644,20 +685,103 @@ impl GpuRenderer {
         view: Picture,
         edit: Option<EditInputs>,
     ) -> Result<GpuViewFrame, GpuError> {
-        let (view, edit) = match edit {
-            Some(e) if view.needs_edit() => (view, Some(e)),
-            _ if view.needs_edit() => (Picture::Image, None),
-            _ => (view, None),
-        };
-        let heatmap = (view == Picture::Heatmap).then_some(HeatmapScale::VIEWPORT);
+        let outputs = view_outputs(view, edit);
+        let measured = done(self.checked(|r| r.measure(scene, width, height, shading, outputs))?)?;
+        Ok(measured.view)
+    }
+
+    /// [`render_view`](Self::render_view) without waiting for the figures where the
+    /// frame is one pass (a read-back ring: a UI reads a frame's figures a frame later
+    /// from [`poll_view`](Self::poll_view), and its frame loop never waits for the
+    /// device). A frame drawn in strips waits as `render_view` does and its figures come
+    /// back here; so do they when [`FRAMES_IN_FLIGHT`] frames are waiting already, after
+    /// the oldest's arrive.
+    pub fn submit_view(
+        &mut self,
+        scene: &Scene,
+        width: u32,
+        height: u32,
+        shading: &Shading,
+        view: Picture,
+        edit: Option<EditInputs>,
+    ) -> Result<Option<GpuViewFrame>, GpuError> {
+        if self.in_flight.len() >= FRAMES_IN_FLIGHT {
+            readback::wait(&self.gpu)?;
+            while self.in_flight.len() >= FRAMES_IN_FLIGHT {
+                if let Some(oldest) = self.in_flight.pop_front() {
+                    self.read_pending(oldest)?;
+                }
+            }
+        }
         let outputs = Outputs {
-            heatmap,
-            view: Some(view),
-            edit,
-            reads: Reads::default(),
+            deferred: true,
+            ..view_outputs(view, edit)
         };
         let measured = self.checked(|r| r.measure(scene, width, height, shading, outputs))?;
-        Ok(measured.view)
+        Ok(measured.map(|m| m.view))
+    }
+
+    /// The figures of the latest [`submit_view`](Self::submit_view) frame that has
+    /// arrived, without waiting (older arrived frames are read and passed over);
+    /// `None` while none has.
+    pub fn poll_view(&mut self) -> Option<Result<GpuViewFrame, GpuError>> {
+        if self.in_flight.is_empty() {
+            return None;
+        }
+        if let Err(e) = self.gpu.device.poll(wgpu::PollType::Poll) {
+            return Some(Err(GpuError::Device(e.to_string())));
+        }
+        let mut latest = None;
+        while self.in_flight.front().is_some_and(|p| p.copies.ready()) {
+            let pending = self.in_flight.pop_front()?;
+            latest = Some(self.read_pending(pending));
+        }
+        latest
+    }
+
+    /// Viewport frames submitted whose figures have not been read yet.
+    pub fn views_in_flight(&self) -> usize {
+        self.in_flight.len()
+    }
+
+    /// Reads an arrived viewport frame's figures.
+    fn read_pending(&mut self, pending: PendingView) -> Result<GpuViewFrame, GpuError> {
+        let GpuRenderer {
+            gpu, belt, timer, ..
+        } = self;
+        let before = gpu.sync.now();
+        let PendingView {
+            copies,
+            sums,
+            stamps,
+            timed,
+            started,
+            sync,
+        } = pending;
+        let (sums, times) = copies.read(belt, gpu, |mapped| {
+            let sums = sums_of(bytemuck::cast_slice(mapped.bytes(sums)));
+            let times = timer
+                .as_ref()
+                .zip(stamps)
+                .map(|(timer, s)| timer.times(&gpu.queue, mapped.bytes(s), &timed));
+            (sums, times)
+        })?;
+        Ok(GpuViewFrame {
+            metrics: GpuMetrics::of(&sums),
+            frame_ms: started.elapsed().as_secs_f64() * 1e3,
+            raster_ms: pass_ms(times, TimedPass::Raster),
+            shade_ms: pass_ms(times, TimedPass::Shade),
+            plan_ms: pass_ms(times, TimedPass::Plan),
+            reference_ms: pass_ms(times, TimedPass::Reference),
+            metrics_ms: metrics_ms(times),
+            heatmap_ms: pass_ms(times, TimedPass::Heatmap),
+            compose_ms: pass_ms(times, TimedPass::Compose),
+            span_ms: times.and_then(|t| t.span_ms),
+            sync: FrameSync {
+                readback_bytes: gpu.sync.now().since(before).readback_bytes,
+                ..sync
+            },
+        })
     }
 
     /// The texture of the last [`GpuRenderer::render_view`], as a UI samples it: an
@@ -704,7 +828,7 @@ impl GpuRenderer {
         height: u32,
         shading: &Shading,
         mut outputs: Outputs,
-    ) -> Result<Measured, GpuError> {
+    ) -> Result<Option<Measured>, GpuError> {
         let (view, edit) = (outputs.view, outputs.edit);
         let rows = self.prepare(scene, width, height, shading, true, edit.is_some())?;
         if let Some(e) = edit.filter(|_| matches!(view, Some(Picture::BeforeAfter { .. }))) {
@@ -718,7 +842,8 @@ impl GpuRenderer {
             .heatmap
             .filter(|s| s.max_lsb.is_none() && rows < height)
         {
-            let first = self.measure_strips(scene, height, rows, shading, Outputs::default())?;
+            let first =
+                done(self.measure_strips(scene, height, rows, shading, Outputs::default())?)?;
             let largest = first.view.metrics.overall.max_err_lsb as f32;
             outputs.heatmap = Some(HeatmapScale {
                 max_lsb: Some(heatmap::scale_max(scale, largest)),
@@ -737,12 +862,13 @@ impl GpuRenderer {
         rows: u32,
         shading: &Shading,
         outputs: Outputs,
-    ) -> Result<Measured, GpuError> {
+    ) -> Result<Option<Measured>, GpuError> {
         let Outputs {
             heatmap,
             view,
             edit,
             reads,
+            deferred,
         } = outputs;
         let started = Instant::now();
         let GpuRenderer {
@@ -757,6 +883,7 @@ impl GpuRenderer {
             planning,
             belt,
             uniforms,
+            in_flight,
             ..
         } = self;
         let synced = gpu.sync.now();
@@ -764,6 +891,7 @@ impl GpuRenderer {
             return Err(GpuError::Device("the mesh or targets were not made".into()));
         };
         let width = t.g.width;
+        let deferred = deferred && rows >= height && !reads.frame && !reads.heat;
         let timer = timer.as_ref();
         let phong = Shading::new(ShadingMode::Phong);
         let base = match (view, edit) {
@@ -787,7 +915,7 @@ impl GpuRenderer {
         let phong_itself = shading.mode() == ShadingMode::Phong;
         let fused = !phong_itself && passes.shades_reference(scene, shading);
         let mut sums = RegionSums::default();
-        let mut times = timer.map(|_| [None; PASSES]);
+        let mut times = timer.map(|_| PassTimes::default());
         let mut frame = reads
             .frame
             .then(|| Frame::new(width, height, scene.background));
@@ -851,7 +979,7 @@ impl GpuRenderer {
                 *planning = passes.record(&mut ctx, drawn, run);
                 &t.out
             };
-            metrics.record(&mut ctx, test, reference, heatmap, Some(TimedPass::Metrics));
+            metrics.record(&mut ctx, test, reference, heatmap, true);
             if let (Some(view), Some(heat)) = (view, metrics.heat_buffer()) {
                 let left = match (view, &t.aux) {
                     (Picture::BeforeAfter { .. } | Picture::Displacement { .. }, Some(aux)) => aux,
@@ -865,7 +993,14 @@ impl GpuRenderer {
                 };
                 compose.record(&mut ctx, scene, &sources, view);
             }
-            let timed = timed_passes(*planning, Some(!phong_itself && !fused));
+            let timed = timed_passes(
+                *planning,
+                Some(Compared {
+                    reference: !phong_itself && !fused,
+                    heatmap: heatmap.is_some(),
+                    composed: view.is_some(),
+                }),
+            );
             ctx.resolve_timestamps(&timed);
             let sums_copy = metrics.copy_sums(belt, &mut ctx);
             let stamps = timer.map(|timer| timer.copy(belt, &mut ctx));
@@ -877,6 +1012,17 @@ impl GpuRenderer {
                 .then(|| metrics.copy_heat_rows(belt, &mut ctx, t.g.rows()))
                 .transpose()?;
             ctx.submit();
+            if deferred {
+                in_flight.push_back(PendingView {
+                    copies: belt.map_submitted(),
+                    sums: sums_copy,
+                    stamps,
+                    timed,
+                    started,
+                    sync: gpu.sync.now().since(synced),
+                });
+                return Ok(None);
+            }
             let strip_times = belt.read(gpu, |mapped| {
                 let strip = sums_of(bytemuck::cast_slice(mapped.bytes(sums_copy)));
                 for (all, strip) in sums.iter_mut().zip(strip) {
@@ -894,7 +1040,7 @@ impl GpuRenderer {
             })?;
             add_times(&mut times, strip_times);
         }
-        Ok(Measured {
+        Ok(Some(Measured {
             view: GpuViewFrame {
                 metrics: GpuMetrics::of(&sums),
                 frame_ms: started.elapsed().as_secs_f64() * 1e3,
@@ -902,12 +1048,15 @@ impl GpuRenderer {
                 shade_ms: pass_ms(times, TimedPass::Shade),
                 plan_ms: pass_ms(times, TimedPass::Plan),
                 reference_ms: pass_ms(times, TimedPass::Reference),
-                metrics_ms: pass_ms(times, TimedPass::Metrics),
+                metrics_ms: metrics_ms(times),
+                heatmap_ms: pass_ms(times, TimedPass::Heatmap),
+                compose_ms: pass_ms(times, TimedPass::Compose),
+                span_ms: times.and_then(|t| t.span_ms),
                 sync: gpu.sync.now().since(synced),
             },
             frame,
             heat,
-        })
+        }))
     }
 
     /// Whether the frames from now on keep their interval layout for
@@ -1010,35 +1159,81 @@ impl Passes {
 /// The passes a strip's submissions timed: the G-buffer and the shading, the planning
 /// where a pass of its own laid out intervals, the reference and the metrics in a
 /// comparison.
-fn timed_passes(planning: Option<Planning>, compared: Option<bool>) -> Vec<TimedPass> {
+fn timed_passes(planning: Option<Planning>, compared: Option<Compared>) -> Vec<TimedPass> {
     let mut passes = vec![TimedPass::Raster, TimedPass::Shade];
     if planning == Some(Planning::Separate) {
         passes.push(TimedPass::Plan);
     }
-    if let Some(reference) = compared {
-        passes.push(TimedPass::Metrics);
-        if reference {
-            passes.push(TimedPass::Reference);
+    if let Some(compared) = compared {
+        passes.push(TimedPass::Reduce);
+        for (pass, ran) in [
+            (TimedPass::Reference, compared.reference),
+            (TimedPass::Heatmap, compared.heatmap),
+            (TimedPass::Compose, compared.composed),
+        ] {
+            if ran {
+                passes.push(pass);
+            }
         }
     }
     passes
 }
 
+/// Which of a comparison's passes ran besides the reductions.
+#[derive(Clone, Copy)]
+struct Compared {
+    /// The reference's own exact Phong (not the mode itself, nor shaded in its kernel).
+    reference: bool,
+    heatmap: bool,
+    /// The viewport's picture.
+    composed: bool,
+}
+
 /// Adds a strip's pass times to the frame's.
 fn add_times(times: &mut Option<PassTimes>, strip: Option<PassTimes>) {
+    let add = |a: Option<f64>, b: Option<f64>| match (a, b) {
+        (Some(a), Some(b)) => Some(a + b),
+        (a, b) => a.or(b),
+    };
     if let (Some(times), Some(strip)) = (times, strip) {
-        for (t, s) in times.iter_mut().zip(strip) {
-            *t = match (*t, s) {
-                (Some(a), Some(b)) => Some(a + b),
-                (a, b) => a.or(b),
-            };
+        for (t, s) in times.ms.iter_mut().zip(strip.ms) {
+            *t = add(*t, s);
         }
+        times.span_ms = add(times.span_ms, strip.span_ms);
+    }
+}
+
+/// A measured draw that did not defer its figures (only a viewport's may).
+fn done(measured: Option<Measured>) -> Result<Measured, GpuError> {
+    measured.ok_or_else(|| GpuError::Device("a frame's figures are still in flight".into()))
+}
+
+/// What the viewport's picture of `view` draws and reads back (the edit's views take
+/// `edit`; without it they show the mode's frame).
+fn view_outputs(view: Picture, edit: Option<EditInputs<'_>>) -> Outputs<'_> {
+    let (view, edit) = match edit {
+        Some(e) if view.needs_edit() => (view, Some(e)),
+        _ if view.needs_edit() => (Picture::Image, None),
+        _ => (view, None),
+    };
+    Outputs {
+        heatmap: (view == Picture::Heatmap).then_some(HeatmapScale::VIEWPORT),
+        view: Some(view),
+        edit,
+        reads: Reads::default(),
+        deferred: false,
     }
 }
 
 /// A frame's time of `pass`, where it was timed.
 fn pass_ms(times: Option<PassTimes>, pass: TimedPass) -> Option<f64> {
-    times.and_then(|t| t[pass as usize])
+    times.and_then(|t| t.ms[pass as usize])
+}
+
+/// A comparison's metrics time: its reductions and, where painted, the heatmap.
+fn metrics_ms(times: Option<PassTimes>) -> Option<f64> {
+    let reduce = pass_ms(times, TimedPass::Reduce)?;
+    Some(reduce + pass_ms(times, TimedPass::Heatmap).unwrap_or(0.0))
 }
 
 /// The copies of a strip's shaded rows recorded onto the belt: colour, the visibility

@@ -4,8 +4,8 @@ use crate::pass::PassContext;
 use crate::readback::{Readback, ReadbackBelt};
 
 /// Passes timed per frame: the G-buffer, the polynomial modes' planning, the mode's
-/// shading, the reference's and the metrics.
-pub(crate) const PASSES: usize = 5;
+/// shading, the reference's, the metrics' reductions, the heatmap and the picture.
+pub(crate) const PASSES: usize = 7;
 
 /// A timed pass of a frame; each has a begin and an end timestamp.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -18,12 +18,22 @@ pub(crate) enum TimedPass {
     Shade,
     /// Exact Phong, the reference of a comparison.
     Reference,
-    /// The reductions (and heatmap).
-    Metrics,
+    /// The error reductions, per row and for the frame.
+    Reduce,
+    /// The error heatmap.
+    Heatmap,
+    /// The viewport's picture.
+    Compose,
 }
 
 /// GPU milliseconds per [`TimedPass`], by its index; `None` for a pass not timed.
-pub(crate) type PassTimes = [Option<f64>; PASSES];
+/// GPU milliseconds per [`TimedPass`] (by its index; `None` for a pass not timed), and
+/// the span from the first pass's begin to the last's end.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct PassTimes {
+    pub(crate) ms: [Option<f64>; PASSES],
+    pub(crate) span_ms: Option<f64>,
+}
 
 impl TimedPass {
     /// The query index of the pass's begin timestamp (its end is the next one).
@@ -108,14 +118,31 @@ impl PassTimer {
     ) -> PassTimes {
         let ticks: &[u64] = bytemuck::cast_slice(bytes);
         let ms_per_tick = f64::from(queue.get_timestamp_period()) * 1e-6;
-        let mut times = [None; PASSES];
+        let mut times = PassTimes {
+            span_ms: self.span_ms(queue, bytes, passes),
+            ..PassTimes::default()
+        };
         for &pass in passes {
             let at = pass.resolved_at() as usize / 8;
             if let (Some(begin), Some(end)) = (ticks.get(at), ticks.get(at + 1)) {
-                times[pass as usize] = Some(end.saturating_sub(*begin) as f64 * ms_per_tick);
+                times.ms[pass as usize] = Some(end.saturating_sub(*begin) as f64 * ms_per_tick);
             }
         }
         times
+    }
+
+    /// The GPU span of `passes`: from the earliest begin to the latest end (what the
+    /// passes' sum is set against: gaps between them, or overlap).
+    fn span_ms(&self, queue: &wgpu::Queue, bytes: &[u8], passes: &[TimedPass]) -> Option<f64> {
+        let ticks: &[u64] = bytemuck::cast_slice(bytes);
+        let ends = passes.iter().filter_map(|pass| {
+            let at = pass.resolved_at() as usize / 8;
+            Some((*ticks.get(at)?, *ticks.get(at + 1)?))
+        });
+        let (begin, end) = ends.fold(None, |span: Option<(u64, u64)>, (b, e)| {
+            Some(span.map_or((b, e), |(sb, se)| (sb.min(b), se.max(e))))
+        })?;
+        Some(end.saturating_sub(begin) as f64 * f64::from(queue.get_timestamp_period()) * 1e-6)
     }
 }
 

@@ -288,3 +288,60 @@ fn before_after_and_displacement_views_are_the_cores_pictures() {
     let plain = gpu.read_picture().expect("the picture");
     assert!(pixels_off(&plain, &right.to_srgb8(), 2).0 <= 0.002);
 }
+
+#[test]
+fn a_viewport_frame_submitted_without_waiting_brings_the_figures_of_a_waited_one() {
+    use std::time::{Duration, Instant};
+    let mut gpu = renderer();
+    let scene = default_face_scene(View::ThreeQuarterLeft);
+    let shading = Shading::new(ShadingMode::Cubic);
+    let (w, h) = (320, 240);
+    let waited = gpu
+        .render_view(&scene, w, h, &shading, Picture::Heatmap, None)
+        .expect("a waited frame");
+    let picture = gpu.read_picture().expect("its picture");
+    let submitted = gpu
+        .submit_view(&scene, w, h, &shading, Picture::Heatmap, None)
+        .expect("a submitted frame");
+    assert!(
+        submitted.is_none(),
+        "a frame of one pass leaves its figures in flight"
+    );
+    assert_eq!(gpu.views_in_flight(), 1);
+    let started = Instant::now();
+    let polled = loop {
+        if let Some(figures) = gpu.poll_view() {
+            break figures.expect("the figures");
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "the figures never arrived"
+        );
+        std::thread::sleep(Duration::from_millis(1));
+    };
+    assert_eq!(gpu.views_in_flight(), 0);
+    let (a, b) = (&polled.metrics.overall, &waited.metrics.overall);
+    assert_eq!(
+        (a.pixels, a.nmse, a.max_err_lsb),
+        (b.pixels, b.nmse, b.max_err_lsb)
+    );
+    // One submission, no wait, and only the figures read back.
+    assert_eq!((polled.sync.submits, polled.sync.waits), (1, 0));
+    assert!(polled.sync.readback_bytes > 0 && polled.sync.readback_bytes < 64 * 1024);
+    assert_eq!(gpu.read_picture().expect("the picture"), picture);
+    // Frames submitted faster than they arrive: a few in flight at most, the latest's
+    // figures read last.
+    for _ in 0..6 {
+        gpu.submit_view(&scene, w, h, &shading, Picture::Image, None)
+            .expect("submitted");
+        assert!(gpu.views_in_flight() <= 3);
+    }
+    let started = Instant::now();
+    while gpu.views_in_flight() > 0 {
+        if let Some(figures) = gpu.poll_view() {
+            assert_eq!(figures.expect("figures").metrics.overall.pixels, b.pixels);
+        }
+        assert!(started.elapsed() < Duration::from_secs(60));
+        std::thread::sleep(Duration::from_millis(1));
+    }
+}

@@ -49,6 +49,11 @@ pub struct FrameTimings {
     pub metrics_ms: Option<f64>,
     /// Pixels the frame covers.
     pub covered_px: usize,
+    /// The viewport's picture composed from the frames, ms (a GPU only).
+    pub compose_ms: Option<f64>,
+    /// The GPU's span from its first timed pass's begin to the last's end, ms: against
+    /// the sum of the passes, what lies between them.
+    pub gpu_span_ms: Option<f64>,
     /// How a GPU frame synchronised with its device (`None` on the CPU core).
     pub sync: Option<FrameSync>,
 }
@@ -312,6 +317,8 @@ impl CpuRenderer {
             shade_cpu_ms: Some(r.shade_cpu_ms),
             metrics_ms: None,
             covered_px: r.covered_px,
+            compose_ms: None,
+            gpu_span_ms: None,
             sync: None,
         }
     }
