@@ -271,6 +271,9 @@ pub struct RendererBenchRow {
     span_ms: f64,
     /// The drawn frame's median shading time per covered pixel, ns.
     shade_ns_per_px: f64,
+    /// Share of the shading dispatch's pixel slots that had a covered pixel (`None`
+    /// for the pass over the frame's intervals, whose lanes each take one).
+    shade_lane_share: Option<f64>,
     /// Median wall time of a whole GPU frame, recording to read-back, ms.
     frame_ms: f64,
     /// Wall time of the CPU core's whole frame (raster and shading), ms, timed once after a
@@ -325,7 +328,7 @@ fn renderer_bench(
                 Vec::new(),
                 Vec::new(),
             );
-            let (mut span, mut covered_px) = (Vec::new(), 0);
+            let (mut span, mut covered_px, mut slots) = (Vec::new(), 0, None);
             let mut nmse = f64::NAN;
             let (mut draw_sync, mut compare_sync) = (None, None);
             // A frame untimed first: the pipelines' first use compiles them.
@@ -335,6 +338,7 @@ fn renderer_bench(
                 draw_sync = drawn.sync;
                 span.push(drawn.gpu_span_ms.unwrap_or(f64::NAN));
                 covered_px = drawn.covered_px;
+                slots = drawn.shade_pixel_slots;
                 frame.push(drawn.frame_ms);
                 raster.push(drawn.raster_ms.unwrap_or(f64::NAN));
                 plan.push(drawn.plan_ms.unwrap_or(f64::NAN));
@@ -361,6 +365,7 @@ fn renderer_bench(
                 shade_ms,
                 span_ms: median(span),
                 shade_ns_per_px: shade_ms * 1e6 / covered_px.max(1) as f64,
+                shade_lane_share: slots.map(|s| covered_px as f64 / s.max(1) as f64),
                 reference_ms: median(reference),
                 metrics_ms: median(metrics),
                 frame_ms: median(frame),
@@ -405,7 +410,7 @@ fn sync_cell(sync: Option<FrameSync>) -> String {
 /// The GPU table in Markdown.
 fn renderer_table(bench: &RendererBench) -> String {
     let mut s = format!(
-        "\nGPU renderer on {} ({}medians; pass times from timestamp queries, frames from recording to read-back)\n\n| mode | size | GPU raster ms | GPU plan ms | GPU shade ms | GPU reference ms | GPU metrics ms | GPU span ms | shade ns/px | GPU frame ms | CPU frame ms | CPU / GPU | NMSE | GPU vs CPU | submits / waits / MB read (draw; compare) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "\nGPU renderer on {} ({}medians; pass times from timestamp queries, frames from recording to read-back)\n\n| mode | size | GPU raster ms | GPU plan ms | GPU shade ms | GPU reference ms | GPU metrics ms | GPU span ms | shade ns/px | lanes busy | GPU frame ms | CPU frame ms | CPU / GPU | NMSE | GPU vs CPU | submits / waits / MB read (draw; compare) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         bench.adapter,
         match (bench.row_lanes, bench.pass_pixels) {
             (Some(lanes), Some(px)) =>
@@ -416,7 +421,7 @@ fn renderer_table(bench: &RendererBench) -> String {
     for r in &bench.rows {
         let _ = writeln!(
             s,
-            "| {} | {}² | {:.2} | {} | {:.2} | {} | {:.2} | {} | {:.1} | {:.1} | {:.1} | {:.2}× | {:.2e} | {:.1e} | {}; {} |",
+            "| {} | {}² | {:.2} | {} | {:.2} | {} | {:.2} | {} | {:.1} | {} | {:.1} | {:.1} | {:.2}× | {:.2e} | {:.1e} | {}; {} |",
             r.mode,
             r.size,
             r.raster_ms,
@@ -426,6 +431,8 @@ fn renderer_table(bench: &RendererBench) -> String {
             r.metrics_ms,
             ms_or_dash(r.span_ms),
             r.shade_ns_per_px,
+            r.shade_lane_share
+                .map_or("–".into(), |s| format!("{:.0} %", 100.0 * s)),
             r.frame_ms,
             r.cpu_frame_ms,
             r.cpu_frame_ms / r.frame_ms.max(1e-9),

@@ -106,6 +106,7 @@ impl FrameRenderer for GpuFrameRenderer {
             covered_px: self.frame.covered_px(),
             compose_ms: None,
             gpu_span_ms: drawn.span_ms,
+            shade_pixel_slots: drawn.shade_pixel_slots,
             sync: Some(drawn.sync),
         })
     }
@@ -148,6 +149,7 @@ impl FrameRenderer for GpuFrameRenderer {
                 covered_px: m.metrics.overall.pixels,
                 compose_ms: m.compose_ms,
                 gpu_span_ms: m.span_ms,
+                shade_pixel_slots: None,
                 sync: Some(m.sync),
             },
             errors: FrameErrors {
@@ -197,6 +199,7 @@ fn drawn_picture(drawn: GpuViewFrame) -> DrawnPicture {
             covered_px: drawn.metrics.overall.pixels,
             compose_ms: drawn.compose_ms,
             gpu_span_ms: drawn.span_ms,
+            shade_pixel_slots: None,
             sync: Some(drawn.sync),
         },
         errors: FrameErrors {

@@ -182,9 +182,11 @@ pub(crate) struct PolyPass {
 /// Rows planned per workgroup, intervals shaded per workgroup (`shade_poly.wgsl`).
 const GROUP: u32 = 64;
 
-/// The longest interval `shade_rows` lays out: half the pixels of a row it takes at once
-/// (its `CHUNK`).
-const ROW_CHUNK: u32 = 128;
+/// The pixels of a row `shade_rows` takes at once (its `CHUNK`).
+pub(crate) const ROW_CHUNK_PX: u32 = 256;
+
+/// The longest interval `shade_rows` lays out: half its chunk.
+const ROW_CHUNK: u32 = ROW_CHUNK_PX / 2;
 
 /// Lanes of `shade_rows`' workgroups on `adapter`: its subgroup (from 8 to 64), so that
 /// a workgroup's barriers cost little (on a CPU adapter such as lavapipe, a workgroup

@@ -20,7 +20,8 @@ use crate::mesh_buffers::{MeshBuffers, MeshUpload};
 use crate::metrics::{GpuMetrics, MetricsPass, RegionSums, sums_of};
 use crate::pass::{GpuScene, PassContext, UniformArena};
 use crate::poly::{
-    GpuInterval, Layout, Planning, PolyPass, decode_plan, in_rows, layout_of, row_lanes,
+    GpuInterval, Layout, Planning, PolyPass, ROW_CHUNK_PX, decode_plan, in_rows, layout_of,
+    row_lanes,
 };
 use crate::readback::{self, InFlight, Mapped, Readback, ReadbackBelt};
 use crate::setup::SetupPass;
@@ -53,6 +54,10 @@ pub struct GpuFrame {
     pub plan_ms: Option<f64>,
     /// GPU time from the first timed pass's begin to the last's end, per strip summed.
     pub span_ms: Option<f64>,
+    /// Pixel slots the shading dispatch's lanes walked (`None` for the pass over the
+    /// frame's intervals, whose lanes each take an interval): against the pixels
+    /// covered, the share of the lanes that had a pixel to shade.
+    pub shade_pixel_slots: Option<u64>,
     /// The frame's submissions, waits and bytes read back.
     pub sync: FrameSync,
 }
@@ -580,6 +585,7 @@ impl GpuRenderer {
         let drawn = GpuScene { scene, mesh };
         let mut frame = Frame::new(width, height, scene.background);
         let mut times = timer.map(|_| PassTimes::default());
+        let mut slots = Some(0);
         for y0 in (0..height).step_by(rows as usize) {
             t.g.place(y0, height);
             let mut ctx = PassContext::new(gpu, &t.g, uniforms, timer);
@@ -592,6 +598,9 @@ impl GpuRenderer {
                 reference: None,
             };
             *planning = passes.record(&mut ctx, drawn, run);
+            slots = slots
+                .zip(shade_pixel_slots(*planning, &t.g))
+                .map(|(a, b)| a + b);
             let timed = timed_passes(*planning, None);
             ctx.resolve_timestamps(&timed);
             let copies = FrameCopies::record(belt, &mut ctx, &t.out, shading.record_intensities);
@@ -616,6 +625,7 @@ impl GpuRenderer {
             shade_ms: pass_ms(times, TimedPass::Shade),
             plan_ms: pass_ms(times, TimedPass::Plan),
             span_ms: times.and_then(|t| t.span_ms),
+            shade_pixel_slots: slots,
             sync: gpu.sync.now().since(synced),
         })
     }
@@ -1200,6 +1210,21 @@ fn add_times(times: &mut Option<PassTimes>, strip: Option<PassTimes>) {
             *t = add(*t, s);
         }
         times.span_ms = add(times.span_ms, strip.span_ms);
+    }
+}
+
+/// Pixel slots the shading dispatch over `g` walks where each lane's work is a pixel:
+/// the row kernel's chunks of its rows, or the per-pixel passes' 8×8 tiles.
+fn shade_pixel_slots(planning: Option<Planning>, g: &GTargets) -> Option<u64> {
+    match planning {
+        Some(Planning::InRows) => {
+            Some(u64::from(g.height) * u64::from(g.width.div_ceil(ROW_CHUNK_PX) * ROW_CHUNK_PX))
+        }
+        None => {
+            let [x, y] = pixel_workgroups(g);
+            Some(u64::from(x) * u64::from(y) * 64)
+        }
+        Some(Planning::Separate) => None,
     }
 }
 

@@ -54,6 +54,9 @@ pub struct FrameTimings {
     /// The GPU's span from its first timed pass's begin to the last's end, ms: against
     /// the sum of the passes, what lies between them.
     pub gpu_span_ms: Option<f64>,
+    /// Pixel slots a GPU's shading dispatch walked, where its lanes each take a pixel:
+    /// against `covered_px`, the share of its lanes with a pixel to shade.
+    pub shade_pixel_slots: Option<u64>,
     /// How a GPU frame synchronised with its device (`None` on the CPU core).
     pub sync: Option<FrameSync>,
 }
@@ -319,6 +322,7 @@ impl CpuRenderer {
             covered_px: r.covered_px,
             compose_ms: None,
             gpu_span_ms: None,
+            shade_pixel_slots: None,
             sync: None,
         }
     }
