@@ -698,54 +698,216 @@ fn cut_run(y: u32, a: u32, last: u32, first_record: u32) -> u32 {
     return count;
 }
 
-@compute @workgroup_size(64)
-fn plan_rows_auto(@builtin(global_invocation_id) at: vec3<u32>) {
-    let y = at.x;
-    if y >= shade.height {
+// --- `adaptive-auto`'s planner: a workgroup per row ---
+//
+// One lane walks the row's runs, as `plan_rows` does; at each interval start the lanes
+// test the candidates in the core's order a batch at a time (lengths from the longest
+// allowed down to 2, a lane each for a length's terminator test and its three node sets'
+// bounds; a batch of a quarter as many lengths as lanes), and the one lane picks among
+// the results as the core's `cut_run` does, testing the next batch only where the pick
+// needs it; so the plan is the serial planner's.
+
+// Interval lengths tested at one start at most (max_interval ≤ 2^15).
+const AUTO_LENGTHS: u32 = 16u;
+// Per length tested: bit i where node set i stays within the bound, bit 3 where a
+// light's terminator crosses the interval.
+var<workgroup> auto_tests: array<atomic<u32>, AUTO_LENGTHS>;
+// The interval start to test next, or NO_PIXEL at the row's end.
+var<workgroup> auto_start: u32;
+// The lengths of the start tested so far, or NO_PIXEL once its interval is chosen.
+var<workgroup> auto_tested: u32;
+// The walk: the next pixel to look for a run from, the run's last pixel, the previous
+// interval's length, the records so far and whether the row's runs are planned.
+var<workgroup> auto_walk: array<u32, 5>;
+
+// Lane 0: from the walk's place, the next interval start to test, pushing the runs that
+// are shaded exactly on the way; NO_PIXEL at the row's end.
+fn auto_next(y: u32) {
+    let w = shade.width;
+    if auto_start != NO_PIXEL && auto_start < auto_walk[1] {
         return;
     }
-    let w = shade.width;
-    var spans = 0u;
-    var covered = 0u;
-    var x = 0u;
+    var x = auto_walk[0];
     loop {
-        if x >= w {
-            break;
-        }
-        if id_at(x, y) == NO_TRIANGLE {
-            put_background(y * w + x);
+        loop {
+            if x >= w || id_at(x, y) != NO_TRIANGLE {
+                break;
+            }
             x++;
-            continue;
         }
-        let end = run_end(x, y);
-        spans++;
-        covered += end - x;
-        x = end;
-    }
-    // Runs too short for nodes to pay, or every run of a row where nodes cannot pay,
-    // are shaded exactly.
-    let planned_row = row_pays(spans, covered);
-    var count = 0u;
-    x = 0u;
-    loop {
         if x >= w {
-            break;
-        }
-        if id_at(x, y) == NO_TRIANGLE {
-            x++;
-            continue;
+            auto_walk[0] = w;
+            auto_start = NO_PIXEL;
+            return;
         }
         let end = run_end(x, y);
         let last = end - 1u;
-        if !planned_row || !row_pays(1u, end - x) || last - x < poly.exact_run_px {
-            push(y, count, x, last, EXACT_RUN | CLOSES_RUN);
-            count++;
-        } else {
-            count = cut_run(y, x, last, count);
+        if auto_walk[4] == 0u || !row_pays(1u, end - x) || last - x < poly.exact_run_px {
+            push(y, auto_walk[3], x, last, EXACT_RUN | CLOSES_RUN);
+            auto_walk[3]++;
+            x = end;
+            continue;
         }
-        x = end;
+        auto_walk[0] = end;
+        auto_walk[1] = last;
+        auto_walk[2] = poly.max_interval;
+        auto_start = x;
+        return;
     }
-    plan[y] = count;
+}
+
+// The lengths tested from a start: len0, len0 / 2, … down to 2.
+fn auto_lengths(len0: u32) -> u32 {
+    var n = 0u;
+    var len = len0;
+    loop {
+        if len < 2u {
+            break;
+        }
+        n++;
+        len /= 2u;
+    }
+    return min(n, AUTO_LENGTHS);
+}
+
+// Candidate `c` of the start: length len0 >> (c / 4), and the terminator test (c % 4
+// = 0) or node set c % 4 − 1's bound.
+fn auto_test(c: u32, start: u32, len0: u32, y: u32) {
+    let len = len0 >> (c / 4u);
+    let k = c % 4u;
+    var passed = false;
+    if k == 0u {
+        passed = crosses_terminator(start, start + len, y);
+    } else {
+        let sets = array<u32, 3>(SET_LINEAR, SET_QUADRATIC, poly.cubic_set);
+        passed = within_bound(sets[k - 1u], start, len, y);
+    }
+    if passed {
+        atomicOr(&auto_tests[c / 4u], 1u << ((k + 3u) % 4u));
+    }
+}
+
+// Lane 0: the interval at `start` from the tests of its first `tested` lengths, chosen
+// as the core's `cut_run` does and pushed (the walk moves past it); false where the
+// choice needs a length not tested yet.
+fn auto_choose(y: u32, start: u32, len0: u32, lengths: u32, tested: u32) -> bool {
+    let last = auto_walk[1];
+    let sets = array<u32, 3>(SET_LINEAR, SET_QUADRATIC, poly.cubic_set);
+    var found = false;
+    var best_cost = 0.0;
+    var best_len = 0u;
+    var best_set = 0u;
+    for (var li = 0u; li < lengths; li++) {
+        let len = len0 >> li;
+        if found && best_cost <= interval_px(1.0, f32(len)) {
+            break;
+        }
+        if li >= tested {
+            return false;
+        }
+        let tests = atomicLoad(&auto_tests[li]);
+        if (tests & 8u) != 0u {
+            continue;
+        }
+        for (var i = 0u; i < 3u; i++) {
+            if ((tests >> i) & 1u) != 0u {
+                let cost = interval_px(f32(node_count(sets[i]) - 1u), f32(len));
+                if !found || cost < best_cost {
+                    found = true;
+                    best_cost = cost;
+                    best_len = len;
+                    best_set = sets[i];
+                }
+                break;
+            }
+        }
+    }
+    var end: u32;
+    if found && best_cost < 1.0 {
+        end = start + best_len;
+        push(y, auto_walk[3], start, end, best_set | select(0u, CLOSES_RUN, end == last));
+        auto_walk[2] = best_len;
+    } else {
+        // Nothing meets the tolerance cheaply here: a few pixels shaded exactly.
+        end = min(start + 2u, last);
+        push(y, auto_walk[3], start, end, EXACT_RUN | select(0u, CLOSES_RUN, end == last));
+    }
+    auto_walk[3]++;
+    auto_start = end;
+    for (var li = 0u; li < lengths; li++) {
+        atomicStore(&auto_tests[li], 0u);
+    }
+    return true;
+}
+
+@compute @workgroup_size(row_lanes)
+fn plan_rows_auto(
+    @builtin(workgroup_id) group: vec3<u32>,
+    @builtin(local_invocation_index) p: u32,
+) {
+    let y = group.x;
+    let w = shade.width;
+    for (var x = p; x < w; x += row_lanes) {
+        if id_at(x, y) == NO_TRIANGLE {
+            put_background(y * w + x);
+        }
+    }
+    for (var i = p; i < AUTO_LENGTHS; i += row_lanes) {
+        atomicStore(&auto_tests[i], 0u);
+    }
+    if p == 0u {
+        // Runs too short for nodes to pay, or every run of a row where nodes cannot
+        // pay, are shaded exactly.
+        var spans = 0u;
+        var covered = 0u;
+        var x = 0u;
+        loop {
+            if x >= w {
+                break;
+            }
+            if id_at(x, y) == NO_TRIANGLE {
+                x++;
+                continue;
+            }
+            let end = run_end(x, y);
+            spans++;
+            covered += end - x;
+            x = end;
+        }
+        auto_walk = array<u32, 5>(0u, 0u, poly.max_interval, 0u, u32(row_pays(spans, covered)));
+        auto_start = NO_PIXEL;
+    }
+    workgroupBarrier();
+    let batch = max(row_lanes / 4u, 1u);
+    loop {
+        if p == 0u {
+            auto_next(y);
+            auto_tested = 0u;
+        }
+        let start = workgroupUniformLoad(&auto_start);
+        if start == NO_PIXEL {
+            break;
+        }
+        let len0 = min(min(2u * auto_walk[2], poly.max_interval), auto_walk[1] - start);
+        let lengths = auto_lengths(len0);
+        loop {
+            let tested = workgroupUniformLoad(&auto_tested);
+            if tested == NO_PIXEL {
+                break;
+            }
+            let to = min(tested + batch, lengths);
+            for (var c = 4u * tested + p; c < 4u * to; c += row_lanes) {
+                auto_test(c, start, len0, y);
+            }
+            workgroupBarrier();
+            if p == 0u {
+                auto_tested = select(to, NO_PIXEL, auto_choose(y, start, len0, lengths, to));
+            }
+        }
+    }
+    if p == 0u {
+        plan[y] = auto_walk[3];
+    }
 }
 
 // --- The fused row kernel: one workgroup per row plans and shades a fixed layout ---

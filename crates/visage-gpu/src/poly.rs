@@ -242,12 +242,13 @@ impl PolyPass {
         let source = ("shade_poly", crate::shaders::SHADE_POLY);
         PolyPass {
             plan_pass: ShadePipeline::new(device, shared, Some(&layout), source, "plan_rows"),
-            plan_auto_pass: ShadePipeline::new(
+            plan_auto_pass: ShadePipeline::with_constants(
                 device,
                 shared,
                 Some(&layout),
                 source,
                 "plan_rows_auto",
+                &[("row_lanes", f64::from(row_lanes))],
             ),
             index_pass: ShadePipeline::new(device, shared, Some(&layout), source, "index_records"),
             shade_pass: ShadePipeline::new(
@@ -378,10 +379,15 @@ impl PolyPass {
             Layout::Fixed(_) => &self.plan_pass,
             Layout::Auto => &self.plan_auto_pass,
         };
+        // `plan_rows` takes a row a lane, `plan_rows_auto` a row a workgroup.
+        let groups = match layout {
+            Layout::Fixed(_) => g.height.div_ceil(GROUP),
+            Layout::Auto => g.height,
+        };
         plan_pass.record(
             &mut ctx.encoder,
             &[shared, &own],
-            [g.height.div_ceil(GROUP), 1],
+            [groups, 1],
             span_writes(planning, true, false),
         );
         self.index_pass.record(

@@ -488,6 +488,18 @@ fn auto_shadings() -> Vec<Shading> {
 }
 
 #[test]
+fn adaptive_auto_as_a_fresh_renderers_first_frame_matches_the_cpu() {
+    // A renderer whose first frame is planned by `adaptive-auto`: with a row a lane,
+    // such frames came out wrong on lavapipe (NMSE 7e-3 to 0.2) unless another mode
+    // had drawn first.
+    let scene = default_face_scene(View::ThreeQuarterLeft);
+    for shading in auto_shadings().into_iter().skip(1) {
+        let mut gpu = renderer();
+        check_shading(&mut gpu, "default face, a first frame", &scene, &shading);
+    }
+}
+
+#[test]
 fn adaptive_auto_matches_the_cpu_and_cuts_the_same_intervals() {
     let mut gpu = renderer();
     gpu.keep_plans(true);
