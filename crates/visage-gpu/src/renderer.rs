@@ -312,10 +312,15 @@ impl GpuRenderer {
         row_lanes(&self.gpu.info)
     }
 
-    /// The most pixels one pass draws on this device (larger frames go in strips).
+    /// The most pixels one pass draws on this device (larger frames go in strips):
+    /// [`set_pass_pixels`](Self::set_pass_pixels)' cap, or what the device's largest
+    /// storage binding holds of the frame's colour (16 bytes a pixel).
     pub fn pass_pixels(&self) -> u64 {
         let limits = self.gpu.device.limits();
-        (limits.max_storage_buffer_binding_size / 16).min(self.pass_pixels)
+        let binding = limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size);
+        (binding / 16).min(self.pass_pixels)
     }
 
     /// The strips the last frame was drawn in (1 when it fit one pass).
@@ -341,17 +346,11 @@ impl GpuRenderer {
         ) || layout_of(shading).is_some()
     }
 
-    /// Rows per strip of a `width × height` frame: as many as one pass holds, by
-    /// [`GpuRenderer::set_pass_pixels`] and the device's largest storage binding (the
-    /// frame's colour, 16 bytes a pixel).
+    /// Rows per strip of a `width × height` frame: as many as one pass holds
+    /// ([`GpuRenderer::pass_pixels`]).
     fn strip_rows(&self, width: u32, height: u32) -> u32 {
-        let limits = self.gpu.device.limits();
-        let binding = limits
-            .max_storage_buffer_binding_size
-            .min(limits.max_buffer_size);
-        let pixels = (binding / 16).min(self.pass_pixels);
-        let rows = (pixels / u64::from(width)).clamp(1, u64::from(height)) as u32;
-        rows.min(limits.max_texture_dimension_2d)
+        let rows = (self.pass_pixels() / u64::from(width)).clamp(1, u64::from(height)) as u32;
+        rows.min(self.gpu.device.limits().max_texture_dimension_2d)
     }
 
     /// Checks `shading` and the size, makes the mesh's buffers and the targets of one
