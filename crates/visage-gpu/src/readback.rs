@@ -28,6 +28,10 @@ struct Pending {
     rows: Option<(usize, usize)>,
 }
 
+/// Staging buffers a belt keeps at most: a frame's copies (colour, visibility buffer,
+/// intensities, sums, heatmap, timestamps) with room for a second size.
+const KEPT_STAGING: usize = 12;
+
 /// Staging buffers for copies from the device, kept from frame to frame (re_renderer's
 /// read-back belt): a frame records its copies into its own encoder instead of one
 /// submission each, maps them all after one wait and reads them in place, with no
@@ -44,7 +48,7 @@ impl ReadbackBelt {
     fn staging(&mut self, device: &wgpu::Device, bytes: u64) -> wgpu::Buffer {
         let fits = |b: &wgpu::Buffer| b.size() >= bytes && b.size() < bytes.max(256) * 2;
         match self.free.iter().position(fits) {
-            Some(i) => self.free.swap_remove(i),
+            Some(i) => self.free.remove(i),
             None => device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("readback belt"),
                 size: bytes.next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT),
@@ -52,6 +56,15 @@ impl ReadbackBelt {
                 mapped_at_creation: false,
             }),
         }
+    }
+
+    /// Keeps `staging` for a later copy; past [`KEPT_STAGING`] buffers the oldest kept
+    /// goes, so frames of ever new sizes do not pile up memory.
+    fn keep(&mut self, staging: wgpu::Buffer) {
+        if self.free.len() >= KEPT_STAGING {
+            self.free.remove(0);
+        }
+        self.free.push(staging);
     }
 
     /// Records a copy of `buffer`'s first `bytes` (all of it with `None`) into
@@ -195,7 +208,7 @@ impl InFlight {
         for (p, mapped) in pending.into_iter().zip(mapped) {
             if mapped {
                 p.staging.unmap();
-                belt.free.push(p.staging);
+                belt.keep(p.staging);
             }
         }
         result
@@ -312,4 +325,41 @@ pub(crate) fn read_texture_rows(
             .flat_map(|row| bytemuck::cast_slice::<u8, u32>(row).iter().copied())
             .collect()
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_belt_reads_what_was_copied_and_keeps_few_buffers_over_many_sizes() {
+        let gpu = match Gpu::headless() {
+            Ok(gpu) => gpu,
+            Err(e) => panic!("{e}: the GPU tests need an adapter (mesa-vulkan-drivers)"),
+        };
+        let mut belt = ReadbackBelt::default();
+        for words in (1..=40u32).map(|k| k * 1000) {
+            let data: Vec<u32> = (0..words).map(|i| i ^ words).collect();
+            let buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                label: None,
+                size: u64::from(words) * 4,
+                usage: wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            gpu.queue
+                .write_buffer(&buffer, 0, bytemuck::cast_slice(&data));
+            let mut encoder = gpu.device.create_command_encoder(&Default::default());
+            let copy = belt.copy_buffer(&gpu.device, &mut encoder, &buffer, None);
+            gpu.queue.submit([encoder.finish()]);
+            let back: Vec<u32> = belt
+                .read(&gpu, |mapped| {
+                    bytemuck::cast_slice(mapped.bytes(copy)).to_vec()
+                })
+                .expect("read back");
+            assert_eq!(back, data, "{words} words");
+            assert!(belt.free.len() <= KEPT_STAGING, "{} kept", belt.free.len());
+        }
+        let counts = gpu.sync.now();
+        assert_eq!((counts.waits, counts.readback_bytes), (40, 4000 * 41 * 20));
+    }
 }
