@@ -1269,13 +1269,13 @@ fn shade_rows(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation
         open_run[0] = 0u;
         row_records = 0u;
     }
-    mark_segment(0u, p, y);
+    mark_chunk(0u, p, y);
     for (var c = 0u; c < chunks; c++) {
         // Mark the next chunk (over the one before).
-        mark_segment(c + 1u, p, y);
+        mark_chunk(c + 1u, p, y);
         workgroupBarrier();
         // Which pixels start a record and which an interval.
-        place_segment(c, p);
+        place_chunk(c, p);
         workgroupBarrier();
         let base = c * CHUNK;
         let heads_now = load_heads();

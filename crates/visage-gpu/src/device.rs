@@ -99,11 +99,13 @@ impl Gpu {
     }
 
     /// The device the renderer asks of `adapter`: the adapter's own limits, so dense
-    /// meshes fit its storage buffers, and timestamp queries where it has them.
+    /// meshes fit its storage buffers, and timestamp queries and subgroups where it has
+    /// them.
     pub fn device_descriptor(adapter: &wgpu::Adapter) -> wgpu::DeviceDescriptor<'static> {
         wgpu::DeviceDescriptor {
             label: Some("visage"),
-            required_features: adapter.features() & wgpu::Features::TIMESTAMP_QUERY,
+            required_features: adapter.features()
+                & (wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::SUBGROUP),
             required_limits: adapter.limits(),
             experimental_features: wgpu::ExperimentalFeatures::disabled(),
             memory_hints: wgpu::MemoryHints::Performance,

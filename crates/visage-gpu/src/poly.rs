@@ -168,6 +168,10 @@ pub(crate) struct PolyPass {
     index_pass: ShadePipeline,
     shade_pass: ShadePipeline,
     rows_pass: ShadePipeline,
+    /// `shade_rows` with its bit phases by subgroup ballots, where the device can.
+    rows_ballot_pass: Option<ShadePipeline>,
+    /// Whether frames use [`rows_ballot_pass`](Self::rows_ballot_pass) where it exists.
+    pub(crate) use_subgroups: bool,
     /// Sized for the last frame.
     pub(crate) plan: Option<wgpu::Buffer>,
     /// The interval pass's dispatch, copied from the plan's end (a buffer the pass binds
@@ -204,6 +208,17 @@ pub(crate) fn row_lanes(adapter: &wgpu::AdapterInfo) -> u32 {
     lanes.clamp(8, 64).next_power_of_two()
 }
 
+/// Whether `shade_rows` can take its bit phases by subgroup ballots on `gpu`: the device
+/// has subgroups, and a row's workgroup is exactly one subgroup of at most 32 lanes (its
+/// size fixed: the adapter's least and largest subgroup agree).
+pub(crate) fn row_subgroups(gpu: &crate::Gpu) -> bool {
+    let info = &gpu.info;
+    gpu.device.features().contains(wgpu::Features::SUBGROUP)
+        && info.subgroup_min_size == info.subgroup_max_size
+        && row_lanes(info) == info.subgroup_max_size
+        && info.subgroup_max_size <= 32
+}
+
 /// Whether `shade_rows` plans and shades `layout` of `shading` with `lights` lights: a
 /// fixed layout (no region of degree auto) of intervals up to [`ROW_CHUNK`], one
 /// polynomial per channel (its workgroup holds each interval's one fit).
@@ -228,8 +243,14 @@ pub(crate) enum Planning {
 }
 
 impl PolyPass {
-    /// The pipelines, `shade_rows` with workgroups of `row_lanes`.
-    pub(crate) fn new(device: &wgpu::Device, shared: &ShadeLayout, row_lanes: u32) -> PolyPass {
+    /// The pipelines, `shade_rows` with workgroups of `row_lanes`, and by subgroup
+    /// ballots too where `subgroups` (used by default where `prefer_subgroups`).
+    pub(crate) fn new(
+        device: &wgpu::Device,
+        shared: &ShadeLayout,
+        row_lanes: u32,
+        (subgroups, prefer_subgroups): (bool, bool),
+    ) -> PolyPass {
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("poly"),
             entries: &[
@@ -266,6 +287,17 @@ impl PolyPass {
                 "shade_rows",
                 &[("row_lanes", f64::from(row_lanes))],
             ),
+            rows_ballot_pass: subgroups.then(|| {
+                ShadePipeline::with_constants(
+                    device,
+                    shared,
+                    Some(&layout),
+                    ("shade_poly_subgroups", crate::shaders::SHADE_POLY_SUBGROUPS),
+                    "shade_rows",
+                    &[("row_lanes", f64::from(row_lanes))],
+                )
+            }),
+            use_subgroups: prefer_subgroups,
             layout,
             plan: None,
             dispatch: device.create_buffer(&wgpu::BufferDescriptor {
@@ -363,7 +395,11 @@ impl PolyPass {
         });
         if in_rows {
             let span = ctx.span(run.timed);
-            self.rows_pass.record(
+            let rows_pass = match &self.rows_ballot_pass {
+                Some(ballot) if self.use_subgroups => ballot,
+                _ => &self.rows_pass,
+            };
+            rows_pass.record(
                 &mut ctx.encoder,
                 &[shared, &own],
                 [g.height, 1],

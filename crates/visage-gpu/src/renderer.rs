@@ -21,7 +21,7 @@ use crate::metrics::{GpuMetrics, MetricsPass, RegionSums, sums_of};
 use crate::pass::{GpuScene, PassContext, UniformArena};
 use crate::poly::{
     GpuInterval, Layout, Planning, PolyPass, ROW_CHUNK_PX, decode_plan, in_rows, layout_of,
-    row_lanes,
+    row_lanes, row_subgroups,
 };
 use crate::readback::{self, InFlight, Mapped, Readback, ReadbackBelt};
 use crate::setup::SetupPass;
@@ -277,7 +277,14 @@ impl GpuRenderer {
                     "shade_exact",
                 ),
                 gouraud: GouraudPass::new(device, &shade),
-                poly: PolyPass::new(device, &shade, row_lanes(&gpu.info)),
+                // Ballots pay where lanes load neighbouring texels together; on a CPU
+                // adapter (lavapipe) the lanes' segments are faster.
+                poly: PolyPass::new(
+                    device,
+                    &shade,
+                    row_lanes(&gpu.info),
+                    (row_subgroups(&gpu), !gpu.is_software()),
+                ),
                 shade,
             },
             metrics: MetricsPass::new(device),
@@ -1066,6 +1073,18 @@ impl GpuRenderer {
             frame,
             heat,
         }))
+    }
+
+    /// Whether the row kernel takes its bit phases by subgroup ballots, where the device
+    /// can ([`row_subgroups`](Self::row_subgroups)); by default on a GPU, off on a CPU
+    /// adapter, where the lanes' segments are faster (the tests check both).
+    pub fn use_subgroups(&mut self, on: bool) {
+        self.passes.poly.use_subgroups = on;
+    }
+
+    /// Whether the row kernel can use subgroup ballots on this device.
+    pub fn row_subgroups(&self) -> bool {
+        row_subgroups(&self.gpu)
     }
 
     /// Whether the frames from now on keep their interval layout for

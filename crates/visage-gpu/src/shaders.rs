@@ -26,11 +26,22 @@ pub const SHADE_GOURAUD: &str = concat!(
     include_str!("../../../shaders/shade_gouraud.wgsl")
 );
 
-/// The polynomial modes' planning and interval passes.
+/// The polynomial modes' planning and interval passes, and the row kernel's bit phases
+/// lane by segment.
 pub const SHADE_POLY: &str = concat!(
     include_str!("../../../shaders/common.wgsl"),
     include_str!("../../../shaders/barycentric.wgsl"),
-    include_str!("../../../shaders/shade_poly.wgsl")
+    include_str!("../../../shaders/shade_poly.wgsl"),
+    include_str!("../../../shaders/rows_segments.wgsl")
+);
+
+/// [`SHADE_POLY`] with the row kernel's bit phases by subgroup ballots (for devices with
+/// `Features::SUBGROUP`; naga takes subgroup operations without an `enable`).
+pub const SHADE_POLY_SUBGROUPS: &str = concat!(
+    include_str!("../../../shaders/common.wgsl"),
+    include_str!("../../../shaders/barycentric.wgsl"),
+    include_str!("../../../shaders/shade_poly.wgsl"),
+    include_str!("../../../shaders/rows_ballot.wgsl")
 );
 
 /// The error metrics' reductions and the heatmap.
@@ -43,7 +54,7 @@ pub const COMPOSE: &str = concat!(
 );
 
 /// Every shader module the renderer builds, by name, as it builds it.
-pub const ALL: [(&str, &str); 7] = [
+pub const ALL: [(&str, &str); 8] = [
     ("compose", COMPOSE),
     ("metrics", METRICS),
     ("gbuffer", GBUFFER),
@@ -51,6 +62,7 @@ pub const ALL: [(&str, &str); 7] = [
     ("shade_exact", SHADE_EXACT),
     ("shade_gouraud", SHADE_GOURAUD),
     ("shade_poly", SHADE_POLY),
+    ("shade_poly_subgroups", SHADE_POLY_SUBGROUPS),
 ];
 
 /// A Rust struct that mirrors a WGSL struct member by member: the same names in the

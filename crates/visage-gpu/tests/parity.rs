@@ -355,6 +355,30 @@ fn polynomial_modes_match_the_cpu_on_the_default_face() {
 }
 
 #[test]
+fn the_row_kernel_matches_the_cpu_with_and_without_subgroups() {
+    // The row kernel takes its bit phases by subgroup ballots by default on a GPU and
+    // by lanes' segments on a CPU adapter; here both ways where the device has subgroups
+    // (lavapipe does), frame for frame alike.
+    let mut gpu = renderer();
+    eprintln!("row kernel subgroups: {}", gpu.row_subgroups());
+    let scene = default_face_scene(View::ThreeQuarterLeft);
+    for shading in polynomial_shadings() {
+        gpu.use_subgroups(false);
+        check_shading(&mut gpu, "default face, lanes by segment", &scene, &shading);
+        let by_segment = gpu.render(&scene, 200, 160, &shading).expect("by segment");
+        gpu.use_subgroups(true);
+        let by_ballot = gpu.render(&scene, 200, 160, &shading).expect("by ballot");
+        assert_eq!(
+            by_segment.frame.r,
+            by_ballot.frame.r,
+            "{:?}",
+            shading.mode()
+        );
+        assert_eq!(by_segment.frame.triangle, by_ballot.frame.triangle);
+    }
+}
+
+#[test]
 fn polynomial_modes_match_the_cpu_on_the_lee_perry_smith_scan() {
     let mut gpu = renderer();
     for view in [View::Front, View::ThreeQuarterLeft] {

@@ -9,12 +9,23 @@ fn every_shader_parses_and_validates() {
     for (name, source) in visage_gpu::shaders::ALL {
         let module = naga::front::wgsl::parse_str(source)
             .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
-        let info = naga::valid::Validator::new(
-            naga::valid::ValidationFlags::all(),
-            naga::valid::Capabilities::default(),
-        )
-        .validate(&module)
-        .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
+        // The subgroup variant needs the device's subgroups and SPIR-V 1.3; no other
+        // shader may use them.
+        let subgroups = name.ends_with("_subgroups");
+        let capabilities = if subgroups {
+            naga::valid::Capabilities::SUBGROUP
+        } else {
+            naga::valid::Capabilities::default()
+        };
+        let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), capabilities)
+            .subgroup_stages(naga::valid::ShaderStages::COMPUTE)
+            .subgroup_operations(naga::valid::SubgroupOperationSet::all())
+            .validate(&module)
+            .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
+        let spv_options = naga::back::spv::Options {
+            lang_version: if subgroups { (1, 3) } else { (1, 0) },
+            ..naga::back::spv::Options::default()
+        };
         // Overrides take the values pipelines give them: their defaults, and each row
         // width the renderer may pick for the row kernel.
         let mut constant_sets = vec![naga::back::PipelineConstants::default()];
@@ -36,12 +47,7 @@ fn every_shader_parses_and_validates() {
             // Vulkan's backend, which CI's lavapipe runs: naga's SPIR-V writer has failed
             // on shaders that validate.
             let spirv = std::panic::catch_unwind(|| {
-                naga::back::spv::write_vec(
-                    &module,
-                    &info,
-                    &naga::back::spv::Options::default(),
-                    None,
-                )
+                naga::back::spv::write_vec(&module, &info, &spv_options, None)
             });
             match spirv {
                 Ok(Ok(words)) => assert!(!words.is_empty(), "{name}: empty SPIR-V"),
