@@ -257,14 +257,20 @@ fn combine(s: Surface, i: Intensities) -> vec3<f32> {
     );
 }
 
+// The mean over the channels of the diffuse and specular intensities, as a frame
+// records them.
+fn mean_intensities(i: Intensities) -> vec2<f32> {
+    return vec2<f32>(
+        (i.diffuse.x + i.diffuse.y + i.diffuse.z) * (1.0 / 3.0),
+        (i.specular.x + i.specular.y + i.specular.z) * (1.0 / 3.0),
+    );
+}
+
 // Writes pixel `p`'s colour and, where recorded, its mean intensities.
 fn put(p: u32, c: vec3<f32>, i: Intensities) {
     colour[p] = vec4<f32>(c, 1.0);
     if shade.record != 0u {
-        intensity[p] = vec2<f32>(
-            (i.diffuse.x + i.diffuse.y + i.diffuse.z) * (1.0 / 3.0),
-            (i.specular.x + i.specular.y + i.specular.z) * (1.0 / 3.0),
-        );
+        intensity[p] = mean_intensities(i);
     }
 }
 

@@ -25,6 +25,12 @@ fn mark_chunk(c: u32, p_index: u32, y: u32) {
     let lane = subgroup_lane();
     let w = shade.width;
     let base = c * CHUNK;
+    // The id of the pixel before the step's first: loaded for the chunk's first step,
+    // then the last lane's of the step before.
+    var carried = NO_TRIANGLE;
+    if base > 0u && base - 1u < w {
+        carried = id_at(base - 1u, y);
+    }
     for (var k = 0u; k < CHUNK / row_lanes; k++) {
         let q = k * row_lanes + lane;
         let x = base + q;
@@ -32,10 +38,12 @@ fn mark_chunk(c: u32, p_index: u32, y: u32) {
         if x < w {
             here = id_at(x, y);
         }
-        var before = NO_TRIANGLE;
-        if x > 0u && x - 1u < w {
-            before = id_at(x - 1u, y);
+        // Each pixel's left neighbour from the lane before: one load a pixel.
+        var before = subgroupShuffleUp(here, 1u);
+        if lane == 0u {
+            before = carried;
         }
+        carried = subgroupShuffle(here, row_lanes - 1u);
         chunk_ids[(c % KEPT) * CHUNK + q] = here;
         let covered = here != NO_TRIANGLE;
         let starts = covered && (before == NO_TRIANGLE || !continues(x, y, before, here));

@@ -648,51 +648,90 @@ fn row_pays(spans: u32, covered: u32) -> bool {
     return best < poly.exact_px;
 }
 
-// Cuts run a ..= last into error-bounded intervals from record `count` on; returns the
-// next record (the core's `cut_run`).
+// The choice among an interval start's candidate lengths, as the core's `cut_run`
+// makes it: the longest first, at each the first node set within the bound, kept where
+// it costs less.
+struct AutoPick {
+    found: bool,
+    cost: f32,
+    len: u32,
+    node_set: u32,
+}
+
+// Whether no length from `len` down can beat `pick`.
+fn pick_settled(pick: AutoPick, len: u32) -> bool {
+    return pick.found && pick.cost <= interval_px(1.0, f32(len));
+}
+
+// Folds length `len`'s tests into `pick`: bit i where node set i stays within the
+// bound, bit 3 where a light's terminator crosses the interval.
+fn consider(pick: ptr<function, AutoPick>, len: u32, tests: u32) {
+    if (tests & 8u) != 0u {
+        return;
+    }
+    let sets = array<u32, 3>(SET_LINEAR, SET_QUADRATIC, poly.cubic_set);
+    for (var i = 0u; i < 3u; i++) {
+        if ((tests >> i) & 1u) != 0u {
+            let cost = interval_px(f32(node_count(sets[i]) - 1u), f32(len));
+            if !(*pick).found || cost < (*pick).cost {
+                *pick = AutoPick(true, cost, len, sets[i]);
+            }
+            return;
+        }
+    }
+}
+
+// Whether `pick` found an interval cheaper than exact shading.
+fn pick_pays(pick: AutoPick) -> bool {
+    return pick.found && pick.cost < 1.0;
+}
+
+// Pushes record `count` of run ..= `last` for the interval `pick` chooses at `start`, or
+// a few pixels shaded exactly where nothing meets the tolerance cheaply; its end.
+fn push_pick(y: u32, count: u32, start: u32, last: u32, pick: AutoPick) -> u32 {
+    if pick_pays(pick) {
+        let end = start + pick.len;
+        push(y, count, start, end, pick.node_set | select(0u, CLOSES_RUN, end == last));
+        return end;
+    }
+    let end = min(start + 2u, last);
+    push(y, count, start, end, EXACT_RUN | select(0u, CLOSES_RUN, end == last));
+    return end;
+}
+
+// Length `len`'s tests at `start`, in `consider`'s bits, as far as the core takes them:
+// the terminator first, then the node sets up to the first within the bound.
+fn length_tests(start: u32, len: u32, y: u32) -> u32 {
+    if crosses_terminator(start, start + len, y) {
+        return 8u;
+    }
+    let sets = array<u32, 3>(SET_LINEAR, SET_QUADRATIC, poly.cubic_set);
+    for (var i = 0u; i < 3u; i++) {
+        if within_bound(sets[i], start, len, y) {
+            return 1u << i;
+        }
+    }
+    return 0u;
+}
+
+// Cuts run a ..= last into error-bounded intervals from record `count` on, one lane
+// alone; returns the next record (the core's `cut_run`).
 fn cut_run(y: u32, a: u32, last: u32, first_record: u32) -> u32 {
     var count = first_record;
     var start = a;
     var previous = poly.max_interval;
     while start < last {
-        let remaining = last - start;
-        var found = false;
-        var best_cost = 0.0;
-        var best_len = 0u;
-        var best_set = 0u;
-        var len = min(min(2u * previous, poly.max_interval), remaining);
-        while len >= 2u {
-            if found && best_cost <= interval_px(1.0, f32(len)) {
-                break;
-            }
-            if !crosses_terminator(start, start + len, y) {
-                var sets = array<u32, 3>(SET_LINEAR, SET_QUADRATIC, poly.cubic_set);
-                for (var i = 0u; i < 3u; i++) {
-                    if within_bound(sets[i], start, len, y) {
-                        let cost = interval_px(f32(node_count(sets[i]) - 1u), f32(len));
-                        if !found || cost < best_cost {
-                            found = true;
-                            best_cost = cost;
-                            best_len = len;
-                            best_set = sets[i];
-                        }
-                        break;
-                    }
-                }
-            }
+        var pick = AutoPick(false, 0.0, 0u, 0u);
+        var len = min(min(2u * previous, poly.max_interval), last - start);
+        while len >= 2u && !pick_settled(pick, len) {
+            consider(&pick, len, length_tests(start, len, y));
             len /= 2u;
         }
-        if found && best_cost < 1.0 {
-            let end = start + best_len;
-            push(y, count, start, end, best_set | select(0u, CLOSES_RUN, end == last));
-            start = end;
-            previous = best_len;
-        } else {
-            // Nothing meets the tolerance cheaply here: a few pixels shaded exactly.
-            let end = min(start + 2u, last);
-            push(y, count, start, end, EXACT_RUN | select(0u, CLOSES_RUN, end == last));
-            start = end;
+        let end = push_pick(y, count, start, last, pick);
+        if pick_pays(pick) {
+            previous = pick.len;
         }
+        start = end;
         count++;
     }
     return count;
@@ -791,46 +830,16 @@ fn auto_test(c: u32, start: u32, len0: u32, y: u32) {
 // as the core's `cut_run` does and pushed (the walk moves past it); false where the
 // choice needs a length not tested yet.
 fn auto_choose(y: u32, start: u32, len0: u32, lengths: u32, tested: u32) -> bool {
-    let last = auto_walk[1];
-    let sets = array<u32, 3>(SET_LINEAR, SET_QUADRATIC, poly.cubic_set);
-    var found = false;
-    var best_cost = 0.0;
-    var best_len = 0u;
-    var best_set = 0u;
-    for (var li = 0u; li < lengths; li++) {
-        let len = len0 >> li;
-        if found && best_cost <= interval_px(1.0, f32(len)) {
-            break;
-        }
+    var pick = AutoPick(false, 0.0, 0u, 0u);
+    for (var li = 0u; li < lengths && !pick_settled(pick, len0 >> li); li++) {
         if li >= tested {
             return false;
         }
-        let tests = atomicLoad(&auto_tests[li]);
-        if (tests & 8u) != 0u {
-            continue;
-        }
-        for (var i = 0u; i < 3u; i++) {
-            if ((tests >> i) & 1u) != 0u {
-                let cost = interval_px(f32(node_count(sets[i]) - 1u), f32(len));
-                if !found || cost < best_cost {
-                    found = true;
-                    best_cost = cost;
-                    best_len = len;
-                    best_set = sets[i];
-                }
-                break;
-            }
-        }
+        consider(&pick, len0 >> li, atomicLoad(&auto_tests[li]));
     }
-    var end: u32;
-    if found && best_cost < 1.0 {
-        end = start + best_len;
-        push(y, auto_walk[3], start, end, best_set | select(0u, CLOSES_RUN, end == last));
-        auto_walk[2] = best_len;
-    } else {
-        // Nothing meets the tolerance cheaply here: a few pixels shaded exactly.
-        end = min(start + 2u, last);
-        push(y, auto_walk[3], start, end, EXACT_RUN | select(0u, CLOSES_RUN, end == last));
+    let end = push_pick(y, auto_walk[3], start, auto_walk[1], pick);
+    if pick_pays(pick) {
+        auto_walk[2] = pick.len;
     }
     auto_walk[3]++;
     auto_start = end;
@@ -1252,10 +1261,7 @@ fn fit_slot(slot: u32, y: u32) {
 fn put_reference(p: u32, c: vec3<f32>, i: Intensities) {
     reference_colour[p] = vec4<f32>(c, 1.0);
     if shade.record != 0u {
-        reference_intensity[p] = vec2<f32>(
-            (i.diffuse.x + i.diffuse.y + i.diffuse.z) * (1.0 / 3.0),
-            (i.specular.x + i.specular.y + i.specular.z) * (1.0 / 3.0),
-        );
+        reference_intensity[p] = mean_intensities(i);
     }
 }
 

@@ -301,6 +301,11 @@ fn compare_and_bench_on_the_gpu_report_gpu_figures_beside_the_cpus() {
                     "{key}: {row}"
                 );
             }
+            // The share of the shading's lanes with a covered pixel, where its lanes
+            // each take a pixel (not the pass over `adaptive-auto`'s intervals).
+            let share = row["shade_lane_share"].as_f64();
+            assert_eq!(share.is_some(), !separate, "share: {row}");
+            assert!(share.is_none_or(|s| s > 0.0 && s <= 1.0), "share: {row}");
             // The span holds the passes: no less than the shading alone.
             let (span, shade) = (row["span_ms"].as_f64(), row["shade_ms"].as_f64());
             assert!(span.zip(shade).is_some_and(|(a, b)| a >= b), "span: {row}");

@@ -461,18 +461,22 @@ pub fn picture_lines(
                 ms.map_or(String::new(), |ms| format!(" · {name} {ms:.2}"))
             };
             lines.push(format!(
-                "GPU raster {r:.2}{} · shade {s:.2}{} · metrics {reduce:.2} ms (timestamps)",
+                "GPU raster {r:.2}{} · shade {s:.2}{} · metrics {reduce:.2}{} ms (timestamps)",
                 part("plan", t.plan_ms),
                 part("reference", t.reference_ms),
+                part("compose", t.compose_ms),
             ));
             // A viewport frame's figures arrive a UI frame later: their age says when
-            // they were read, not how long the GPU took (the passes above say that).
+            // they were read, not how long the GPU took (its span says that).
+            let span = t
+                .gpu_span_ms
+                .map_or(String::new(), |ms| format!("GPU span {ms:.1} ms · "));
             lines.push(match t.sync {
                 Some(sync) if sync.waits == 0 => format!(
-                    "GPU frame not waited for: figures read {:.1} ms after its submit",
+                    "{span}not waited for: figures read {:.1} ms after submit",
                     t.frame_ms
                 ),
-                _ => format!("GPU frame {:.1} ms", t.frame_ms),
+                _ => format!("{span}frame {:.1} ms", t.frame_ms),
             });
         } else {
             lines.push(format!(

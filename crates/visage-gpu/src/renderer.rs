@@ -102,6 +102,30 @@ pub struct GpuViewFrame {
     pub sync: FrameSync,
 }
 
+impl GpuViewFrame {
+    /// The figures of `sums`, the passes' `times` and the wall time since `started`.
+    fn of(
+        sums: &RegionSums,
+        times: Option<PassTimes>,
+        started: Instant,
+        sync: FrameSync,
+    ) -> GpuViewFrame {
+        GpuViewFrame {
+            metrics: GpuMetrics::of(sums),
+            frame_ms: started.elapsed().as_secs_f64() * 1e3,
+            raster_ms: pass_ms(times, TimedPass::Raster),
+            shade_ms: pass_ms(times, TimedPass::Shade),
+            plan_ms: pass_ms(times, TimedPass::Plan),
+            reference_ms: pass_ms(times, TimedPass::Reference),
+            metrics_ms: metrics_ms(times),
+            heatmap_ms: pass_ms(times, TimedPass::Heatmap),
+            compose_ms: pass_ms(times, TimedPass::Compose),
+            span_ms: times.and_then(|t| t.span_ms),
+            sync,
+        }
+    }
+}
+
 /// The interval layout of the last polynomial frame, with the ids and depth it was
 /// laid out from (what the core's planner is checked against).
 #[derive(Clone, Debug)]
@@ -614,9 +638,7 @@ impl GpuRenderer {
             ctx.submit();
             let strip_times = belt.read(gpu, |mapped| {
                 copies.fill(mapped, &t.g, &mut frame);
-                timer
-                    .zip(stamps)
-                    .map(|(timer, s)| timer.times(&gpu.queue, mapped.bytes(s), &timed))
+                PassTimer::read(timer, &gpu.queue, mapped, stamps, &timed)
             })?;
             add_times(&mut times, strip_times);
         }
@@ -776,28 +798,14 @@ impl GpuRenderer {
         } = pending;
         let (sums, times) = copies.read(belt, gpu, |mapped| {
             let sums = sums_of(bytemuck::cast_slice(mapped.bytes(sums)));
-            let times = timer
-                .as_ref()
-                .zip(stamps)
-                .map(|(timer, s)| timer.times(&gpu.queue, mapped.bytes(s), &timed));
+            let times = PassTimer::read(timer.as_ref(), &gpu.queue, mapped, stamps, &timed);
             (sums, times)
         })?;
-        Ok(GpuViewFrame {
-            metrics: GpuMetrics::of(&sums),
-            frame_ms: started.elapsed().as_secs_f64() * 1e3,
-            raster_ms: pass_ms(times, TimedPass::Raster),
-            shade_ms: pass_ms(times, TimedPass::Shade),
-            plan_ms: pass_ms(times, TimedPass::Plan),
-            reference_ms: pass_ms(times, TimedPass::Reference),
-            metrics_ms: metrics_ms(times),
-            heatmap_ms: pass_ms(times, TimedPass::Heatmap),
-            compose_ms: pass_ms(times, TimedPass::Compose),
-            span_ms: times.and_then(|t| t.span_ms),
-            sync: FrameSync {
-                readback_bytes: gpu.sync.now().since(before).readback_bytes,
-                ..sync
-            },
-        })
+        let sync = FrameSync {
+            readback_bytes: gpu.sync.now().since(before).readback_bytes,
+            ..sync
+        };
+        Ok(GpuViewFrame::of(&sums, times, started, sync))
     }
 
     /// The texture of the last [`GpuRenderer::render_view`], as a UI samples it: an
@@ -1050,26 +1058,12 @@ impl GpuRenderer {
                 if let (Some(heat), Some(copy)) = (&mut heat, heat_copy) {
                     heat.extend_from_slice(mapped.bytes(copy));
                 }
-                timer
-                    .zip(stamps)
-                    .map(|(timer, s)| timer.times(&gpu.queue, mapped.bytes(s), &timed))
+                PassTimer::read(timer, &gpu.queue, mapped, stamps, &timed)
             })?;
             add_times(&mut times, strip_times);
         }
         Ok(Some(Measured {
-            view: GpuViewFrame {
-                metrics: GpuMetrics::of(&sums),
-                frame_ms: started.elapsed().as_secs_f64() * 1e3,
-                raster_ms: pass_ms(times, TimedPass::Raster),
-                shade_ms: pass_ms(times, TimedPass::Shade),
-                plan_ms: pass_ms(times, TimedPass::Plan),
-                reference_ms: pass_ms(times, TimedPass::Reference),
-                metrics_ms: metrics_ms(times),
-                heatmap_ms: pass_ms(times, TimedPass::Heatmap),
-                compose_ms: pass_ms(times, TimedPass::Compose),
-                span_ms: times.and_then(|t| t.span_ms),
-                sync: gpu.sync.now().since(synced),
-            },
+            view: GpuViewFrame::of(&sums, times, started, gpu.sync.now().since(synced)),
             frame,
             heat,
         }))

@@ -1,7 +1,7 @@
 //! GPU time per pass from timestamp queries, where the adapter has them.
 
 use crate::pass::PassContext;
-use crate::readback::{Readback, ReadbackBelt};
+use crate::readback::{Mapped, Readback, ReadbackBelt};
 
 /// Passes timed per frame: the G-buffer, the polynomial modes' planning, the mode's
 /// shading, the reference's, the metrics' reductions, the heatmap and the picture.
@@ -109,13 +109,22 @@ impl PassTimer {
         belt.copy_buffer(ctx.device, &mut ctx.encoder, &self.resolved, None)
     }
 
-    /// Milliseconds of each of `passes` from their copied timestamps.
-    pub(crate) fn times(
-        &self,
+    /// The times of `passes` from the copy `stamps` (what [`copy`](Self::copy)
+    /// recorded) where there is a timer.
+    pub(crate) fn read(
+        timer: Option<&PassTimer>,
         queue: &wgpu::Queue,
-        bytes: &[u8],
+        mapped: &Mapped<'_>,
+        stamps: Option<Readback>,
         passes: &[TimedPass],
-    ) -> PassTimes {
+    ) -> Option<PassTimes> {
+        timer
+            .zip(stamps)
+            .map(|(timer, s)| timer.times(queue, mapped.bytes(s), passes))
+    }
+
+    /// Milliseconds of each of `passes` from their copied timestamps.
+    fn times(&self, queue: &wgpu::Queue, bytes: &[u8], passes: &[TimedPass]) -> PassTimes {
         let ticks: &[u64] = bytemuck::cast_slice(bytes);
         let ms_per_tick = f64::from(queue.get_timestamp_period()) * 1e-6;
         let mut times = PassTimes {

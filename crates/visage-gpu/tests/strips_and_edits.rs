@@ -96,9 +96,34 @@ fn a_frame_drawn_in_strips_is_the_frame_drawn_in_one_pass() {
         let sync = one.measured.sync;
         assert_eq!((sync.submits, sync.waits), (1, 1), "{mode}: {sync:?}");
         assert!(sync.readback_bytes < 5 * px, "{mode}: {sync:?}");
-        gpu.render_view(&scene, w, h, &shading, Picture::Heatmap, None)
+        let heat_view = gpu
+            .render_view(&scene, w, h, &shading, Picture::Heatmap, None)
             .expect("one pass picture");
         let one_picture = gpu.read_picture().expect("the picture");
+        // With timestamps, each pass the view ran is timed apart and the span holds
+        // them: the heatmap and the picture here, no heatmap for the image.
+        if heat_view.raster_ms.is_some() {
+            let image_view = gpu
+                .render_view(&scene, w, h, &shading, Picture::Image, None)
+                .expect("the image");
+            let (heat_ms, metrics_ms) = (heat_view.heatmap_ms, heat_view.metrics_ms);
+            assert!(
+                heat_ms
+                    .zip(metrics_ms)
+                    .is_some_and(|(h, m)| h > 0.0 && m >= h)
+            );
+            assert!(heat_view.compose_ms.is_some_and(|c| c > 0.0));
+            assert!(
+                heat_view
+                    .span_ms
+                    .zip(heat_view.shade_ms)
+                    .is_some_and(|(s, p)| s >= p),
+                "{mode}: span {:?}, shade {:?}",
+                heat_view.span_ms,
+                heat_view.shade_ms
+            );
+            assert!(image_view.heatmap_ms.is_none() && image_view.compose_ms.is_some());
+        }
         // 23 rows a pass: 14 strips, the last one reaching past the bottom.
         gpu.set_pass_pixels(u64::from(w) * 23);
         let strips = gpu.render(&scene, w, h, &shading).expect("strips");
