@@ -60,7 +60,8 @@ struct Material {
 @group(0) @binding(6) var<storage, read> texels: array<u32>;
 // sRGB code to linear value.
 @group(0) @binding(7) var<storage, read> srgb_to_linear: array<f32, 256>;
-// Linear RGB colour per pixel (w unused), row-major, row 0 at the top.
+// Linear RGB colour per pixel, row-major, row 0 at the top; w is the pixel's triangle
+// (`pixel_word`), so a frame's read-back needs no copy of the visibility buffer.
 @group(0) @binding(8) var<storage, read_write> colour: array<vec4<f32>>;
 // Mean diffuse and specular intensity per pixel, where `shade.record` is set.
 @group(0) @binding(9) var<storage, read_write> intensity: array<vec2<f32>>;
@@ -266,9 +267,20 @@ fn mean_intensities(i: Intensities) -> vec2<f32> {
     );
 }
 
-// Writes pixel `p`'s colour and, where recorded, its mean intensities.
-fn put(p: u32, c: vec3<f32>, i: Intensities) {
-    colour[p] = vec4<f32>(c, 1.0);
+// Triangles whose index a float holds exactly (`pixel_word`'s w): 2^24.
+const EXACT_TRIANGLES: u32 = 16777216u;
+
+// A pixel's colour word: its colour and, in w, its triangle as a float (exact below
+// EXACT_TRIANGLES; the renderer copies the visibility buffer for larger meshes), −1
+// where the pixel shows none.
+fn pixel_word(c: vec3<f32>, id: u32) -> vec4<f32> {
+    return vec4<f32>(c, select(f32(triangle_of(id)), -1.0, id == NO_TRIANGLE));
+}
+
+// Writes pixel `p`'s colour (it shows visibility id `id`) and, where recorded, its
+// mean intensities.
+fn put(p: u32, c: vec3<f32>, i: Intensities, id: u32) {
+    colour[p] = pixel_word(c, id);
     if shade.record != 0u {
         intensity[p] = mean_intensities(i);
     }
@@ -300,7 +312,7 @@ fn covered_pixel(at: vec3<u32>) -> Pixel {
 }
 
 fn put_background(p: u32) {
-    colour[p] = vec4<f32>(shade.background.xyz, 1.0);
+    colour[p] = pixel_word(shade.background.xyz, NO_TRIANGLE);
     if shade.record != 0u {
         intensity[p] = vec2<f32>(0.0);
     }

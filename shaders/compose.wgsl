@@ -46,19 +46,25 @@ struct Compose {
 // The diverging map at 256 evenly spaced positions, 0–255 per channel.
 @group(0) @binding(9) var<storage, read> diverging: array<vec4<f32>, 256>;
 
-// The core's `linear_to_srgb`, as an 8-bit code (`Frame::to_srgb8`).
+// The core's `srgb8` table (`visage_mesh::color::Srgb8Table`): 256 words, the linear
+// value where each code begins (as bits), then per bucket of values (bits >> 16) its
+// first value's code, four codes a word.
+@group(0) @binding(10) var<storage, read> srgb_codes: array<u32>;
+
+// The core's `srgb8`: linear light to its 8-bit sRGB code, exactly as the core encodes
+// (`Frame::to_srgb8`), by the bucket's code and the steps past it.
 fn srgb8(v: f32) -> u32 {
-    var c = clamp(v, 0.0, 1.0);
-    if v != v {
-        c = 0.0;
+    // NaN fails the test, as values at or below 0.
+    if !(v > 0.0) {
+        return 0u;
     }
-    var s: f32;
-    if c <= 0.0031308 {
-        s = c * 12.92;
-    } else {
-        s = 1.055 * pow(c, 1.0 / 2.4) - 0.055;
+    if v >= 1.0 {
+        return 255u;
     }
-    return u32(s * 255.0 + 0.5);
+    let bucket = bitcast<u32>(v) >> 16u;
+    let code = (srgb_codes[256u + bucket / 4u] >> (8u * (bucket % 4u))) & 0xffu;
+    // No bucket spans more than one step (the core's test checks it).
+    return code + select(0u, 1u, v >= bitcast<f32>(srgb_codes[code]));
 }
 
 fn codes(c: vec4<f32>) -> vec3<u32> {
@@ -91,7 +97,7 @@ fn displacement(at: vec2<u32>, p: u32, id: u32) -> vec3<u32> {
     return min((base * (40u + c)) / 295u, vec3<u32>(255u));
 }
 
-@compute @workgroup_size(8, 8)
+@compute @workgroup_size(32, 8)
 fn compose_view(@builtin(global_invocation_id) at: vec3<u32>) {
     if at.x >= compose.width || at.y >= compose.rows {
         return;

@@ -124,7 +124,7 @@ fn reduce_frame(@builtin(local_invocation_index) i: u32) {
     totals[i] = select(bitcast<u32>(sum), count, is_count(q));
 }
 
-@compute @workgroup_size(8, 8)
+@compute @workgroup_size(32, 8)
 fn paint_heatmap(@builtin(global_invocation_id) at: vec3<u32>) {
     if at.x >= params.width || at.y >= params.height {
         return;

@@ -39,7 +39,7 @@ fn vertex_light_pass(
     vertex_light[2u * v + 1u] = vec4<f32>(specular, 0.0);
 }
 
-@compute @workgroup_size(8, 8)
+@compute @workgroup_size(32, 8)
 fn shade_gouraud(@builtin(global_invocation_id) at: vec3<u32>) {
     let px = covered_pixel(at);
     if px.id == NO_TRIANGLE {
@@ -58,5 +58,5 @@ fn shade_gouraud(@builtin(global_invocation_id) at: vec3<u32>) {
     let s = surface_at(t, b);
     let lit = vec3<f32>(shade.ka) + shade.kd * i.diffuse;
     let c = clamp(s.albedo * lit + i.specular * (shade.ks * s.spec), vec3<f32>(0.0), vec3<f32>(1.0));
-    put(px.index, c, i);
+    put(px.index, c, i, px.id);
 }

@@ -364,9 +364,10 @@ fn advance(l: Lane) -> Lane {
 }
 
 fn shade_pixel(x: u32, y: u32, i: Intensities) {
-    let t = triangle_of(id_at(x, y));
+    let id = id_at(x, y);
+    let t = triangle_of(id);
     let s = surface_at(t, pixel_barycentrics(t, vec2<i32>(i32(x), i32(y))).yz);
-    put(y * shade.width + x, combine(s, i), i);
+    put(y * shade.width + x, combine(s, i), i, id);
 }
 
 // Each lane's rows' record count, scanned across the workgroup.
@@ -1258,8 +1259,8 @@ fn fit_slot(slot: u32, y: u32) {
 }
 
 // Writes pixel `p`'s exact Phong as the reference's.
-fn put_reference(p: u32, c: vec3<f32>, i: Intensities) {
-    reference_colour[p] = vec4<f32>(c, 1.0);
+fn put_reference(p: u32, c: vec3<f32>, i: Intensities, id: u32) {
+    reference_colour[p] = pixel_word(c, id);
     if shade.record != 0u {
         reference_intensity[p] = mean_intensities(i);
     }
@@ -1342,27 +1343,28 @@ fn shade_rows(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation
             if !r.covered {
                 put_background(at);
                 if poly.reference != 0u {
-                    reference_colour[at] = vec4<f32>(shade.background.xyz, 1.0);
+                    reference_colour[at] = pixel_word(shade.background.xyz, NO_TRIANGLE);
                     if shade.record != 0u {
                         reference_intensity[at] = vec2<f32>(0.0);
                     }
                 }
                 continue;
             }
-            let t = triangle_of(kept_id(c, q));
+            let id = kept_id(c, q);
+            let t = triangle_of(id);
             let b = pixel_barycentrics(t, vec2<i32>(i32(x), i32(y)));
             let surface = surface_at(t, b.yz);
             var i: Intensities;
             if r.single || poly.reference != 0u {
                 i = exact(normal_in(t, b), LOBE_BLINN);
                 if poly.reference != 0u {
-                    put_reference(at, combine(surface, i), i);
+                    put_reference(at, combine(surface, i), i, id);
                 }
             }
             if !r.single {
                 i = value_at(x);
             }
-            put(at, combine(surface, i), i);
+            put(at, combine(surface, i), i, id);
         }
         workgroupBarrier();
     }

@@ -41,6 +41,9 @@ pub struct AppPasses {
     shade_ms: f64,
     reference_ms: f64,
     metrics_ms: f64,
+    compose_ms: f64,
+    /// First pass's begin to the last's end.
+    span_ms: f64,
 }
 
 /// The viewport's frame per mode.
@@ -69,7 +72,7 @@ pub fn measure(
             viewport[0], viewport[1]
         );
         let (mut gpu_ms, mut cpu_ms) = (Vec::new(), Vec::new());
-        let mut passes: [Vec<f64>; 5] = Default::default();
+        let mut passes: [Vec<f64>; 7] = Default::default();
         let mut gpu_sync = None;
         let mut cpu_size = viewport;
         let mut spare = visage_render::backend::CpuRenderer::default();
@@ -93,6 +96,8 @@ pub fn measure(
                         drawn.shade_ms,
                         drawn.reference_ms,
                         drawn.metrics_ms,
+                        drawn.compose_ms,
+                        drawn.span_ms,
                     ];
                     for (all, ms) in passes.iter_mut().zip(times) {
                         all.push(ms.unwrap_or(f64::NAN));
@@ -114,13 +119,15 @@ pub fn measure(
             cpu_size,
             cpu_frame_ms: median(cpu_ms),
             gpu_passes: (!passes[0].is_empty()).then(|| {
-                let [raster, plan, shade, reference, metrics] = passes.map(median);
+                let [raster, plan, shade, reference, metrics, compose, span] = passes.map(median);
                 AppPasses {
                     raster_ms: raster,
                     plan_ms: plan,
                     shade_ms: shade,
                     reference_ms: reference,
                     metrics_ms: metrics,
+                    compose_ms: compose,
+                    span_ms: span,
                 }
             }),
             gpu_sync,
@@ -138,7 +145,7 @@ pub fn measure(
 pub fn table(bench: &AppBench) -> String {
     let adapter = bench.adapter.as_deref().unwrap_or("no GPU adapter");
     let mut s = format!(
-        "\nApp viewport frame, {} ({} triangles); GPU: {adapter} (medians, ms)\n\n| mode | viewport | GPU frame ms (full size) | GPU raster / plan / shade / reference / metrics ms | submits / waits | CPU size | CPU frame ms | GPU / CPU |\n|---|---|---|---|---|---|---|---|\n",
+        "\nApp viewport frame, {} ({} triangles); GPU: {adapter} (medians, ms)\n\n| mode | viewport | GPU frame ms (full size) | GPU raster / plan / shade / reference / metrics / compose ms | GPU span ms | submits / waits | CPU size | CPU frame ms | GPU / CPU |\n|---|---|---|---|---|---|---|---|---|\n",
         bench.mesh, bench.triangles
     );
     for r in &bench.rows {
@@ -158,26 +165,34 @@ pub fn table(bench: &AppBench) -> String {
                     p.shade_ms,
                     p.reference_ms,
                     p.metrics_ms,
+                    p.compose_ms,
                 ]
-                .map(|ms| {
-                    if ms.is_nan() {
-                        "–".to_string()
-                    } else {
-                        format!("{ms:.1}")
-                    }
-                })
+                .map(ms_cell)
                 .join(" / ")
             },
         );
+        let span = r
+            .gpu_passes
+            .as_ref()
+            .map_or_else(|| "–".to_string(), |p| ms_cell(p.span_ms));
         let sync = r.gpu_sync.map_or_else(
             || "–".to_string(),
             |s| format!("{} / {}", s.submits, s.waits),
         );
         let _ = writeln!(
             s,
-            "| {} | {}×{} | {gpu} | {passes} | {sync} | {}×{} | {:.1} | {ratio} |",
+            "| {} | {}×{} | {gpu} | {passes} | {span} | {sync} | {}×{} | {:.1} | {ratio} |",
             r.mode, r.viewport[0], r.viewport[1], r.cpu_size[0], r.cpu_size[1], r.cpu_frame_ms
         );
     }
     s
+}
+
+/// A median in ms for the table, `–` where the pass did not run.
+fn ms_cell(ms: f64) -> String {
+    if ms.is_nan() {
+        "–".to_string()
+    } else {
+        format!("{ms:.1}")
+    }
 }

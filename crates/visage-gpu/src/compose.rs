@@ -5,6 +5,7 @@
 //! reaches the screen without a trip through the host.
 
 use bytemuck::{Pod, Zeroable};
+use visage_mesh::color::Srgb8Table;
 use visage_render::Scene;
 use visage_render::picture::Picture;
 use visage_render::region::Region;
@@ -14,6 +15,7 @@ use crate::mesh_buffers::MeshBuffers;
 use crate::pass::PassContext;
 use crate::shade::{
     READ, ShadeTargets, buffer_entry, compute_pipeline, dispatch, shader_module, texture_entry,
+    tiles,
 };
 use crate::timing::{TimedPass, span_writes};
 
@@ -66,6 +68,8 @@ pub(crate) struct ComposePass {
     diverging: wgpu::Buffer,
     /// Each vertex's signed displacement, mm; one word when there is none.
     signed_mm: wgpu::Buffer,
+    /// The core's sRGB code table ([`srgb_code_words`]).
+    srgb_codes: wgpu::Buffer,
     pub(crate) picture: Option<PictureTexture>,
 }
 
@@ -106,6 +110,7 @@ impl ComposePass {
                 buffer_entry(7, READ),
                 buffer_entry(8, READ),
                 buffer_entry(9, READ),
+                buffer_entry(10, READ),
             ],
         });
         use wgpu::util::DeviceExt;
@@ -129,6 +134,7 @@ impl ComposePass {
             pipeline,
             diverging: storage("red-blue", bytemuck::cast_slice(&map)),
             signed_mm: storage("signed displacement", &[0; 4]),
+            srgb_codes: storage("sRGB codes", bytemuck::cast_slice(&srgb_code_words())),
             picture: None,
         }
     }
@@ -250,6 +256,7 @@ impl ComposePass {
                 entry(7, &sources.mesh.indices),
                 entry(8, &self.signed_mm),
                 entry(9, &self.diverging),
+                entry(10, &self.srgb_codes),
             ],
         });
         let span = ctx.span(Some(TimedPass::Compose));
@@ -257,8 +264,22 @@ impl ComposePass {
             &mut ctx.encoder,
             &self.pipeline,
             &[&group],
-            [w.div_ceil(8), g.rows().div_ceil(8)],
+            tiles(w, g.rows()),
             span_writes(span, true, true),
         );
     }
+}
+
+/// `compose.wgsl`'s `srgb_codes`: the core's [`Srgb8Table`] as words, each code's first
+/// linear value (256 words, the last past every value), then the buckets' codes four a
+/// word, so the picture's bytes are exactly the core's `Frame::to_srgb8`.
+fn srgb_code_words() -> Vec<u32> {
+    let table = Srgb8Table::get();
+    let starts = table.starts.iter().chain([&2.0]).map(|v| v.to_bits());
+    let buckets = table.buckets.chunks(4).map(|four| {
+        four.iter()
+            .enumerate()
+            .fold(0, |word, (i, &code)| word | u32::from(code) << (8 * i))
+    });
+    starts.chain(buckets).collect()
 }

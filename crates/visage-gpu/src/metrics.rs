@@ -13,7 +13,7 @@ use crate::pass::PassContext;
 use crate::readback::{Readback, ReadbackBelt};
 use crate::shade::{
     READ, ShadeTargets, WRITE, buffer_entry, compute_pipeline, dispatch, shader_module,
-    texture_entry,
+    texture_entry, tiles,
 };
 use crate::timing::{TimedPass, span_writes};
 
@@ -209,7 +209,7 @@ impl MetricsPass {
             (&self.frame_pass, [1, 1]),
         ];
         if scale.is_some() {
-            passes.push((&self.heat_pass, [w.div_ceil(8), g.rows().div_ceil(8)]));
+            passes.push((&self.heat_pass, tiles(w, g.rows())));
         }
         // The reductions (rows, then the frame) one span, the heatmap another.
         let reduce = ctx.span(timed.then_some(TimedPass::Reduce));

@@ -9,7 +9,7 @@ use visage_render::backend::FrameSync;
 use visage_render::heatmap::{self, HeatmapScale};
 use visage_render::raster::NO_TRIANGLE;
 use visage_render::shading::{Lobe, MAX_LIGHTS, PlanCosts};
-use visage_render::{Frame, Scene, Shading, ShadingMode};
+use visage_render::{Frame, FramePlanes, Scene, Shading, ShadingMode};
 
 use visage_render::picture::{EditInputs, Picture};
 
@@ -26,7 +26,7 @@ use crate::poly::{
 use crate::readback::{self, InFlight, Mapped, Readback, ReadbackBelt};
 use crate::setup::SetupPass;
 use crate::shade::{
-    ShadeLayout, ShadePipeline, ShadeRun, ShadeTargets, ShadeUniform, pixel_workgroups,
+    PIXEL_TILE, ShadeLayout, ShadePipeline, ShadeRun, ShadeTargets, ShadeUniform, pixel_workgroups,
 };
 use crate::timing::{PassTimer, PassTimes, TimedPass, span_writes};
 use crate::{Gpu, GpuError};
@@ -576,13 +576,11 @@ impl GpuRenderer {
                 reference: None,
             };
             *planning = passes.record(&mut ctx, GpuScene { scene, mesh }, run);
-            let copies = FrameCopies::record(belt, &mut ctx, &t.out, false);
+            let copies = FrameCopies::record(belt, &mut ctx, &t.out, mesh.triangle_count, false);
             ctx.submit();
-            let mut frame = Frame::new(width, height, scene.background);
-            belt.read(gpu, |mapped| copies.fill(mapped, &t.g, &mut frame))?;
-            frame.diffuse.clear();
-            frame.specular.clear();
-            Ok(frame)
+            let mut planes = FramePlanes::with_capacity(pixels, false);
+            belt.read(gpu, |mapped| copies.fill(mapped, &mut planes))?;
+            Ok(Frame::from_planes(width, height, scene.background, planes))
         })
     }
 
@@ -613,7 +611,8 @@ impl GpuRenderer {
         };
         let timer = timer.as_ref();
         let drawn = GpuScene { scene, mesh };
-        let mut frame = Frame::new(width, height, scene.background);
+        let mut planes =
+            FramePlanes::with_capacity(pixels(width, height), shading.record_intensities);
         let mut times = timer.map(|_| PassTimes::default());
         let mut slots = Some(0);
         for y0 in (0..height).step_by(rows as usize) {
@@ -633,21 +632,23 @@ impl GpuRenderer {
                 .map(|(a, b)| a + b);
             let timed = timed_passes(*planning, None);
             ctx.resolve_timestamps(&timed);
-            let copies = FrameCopies::record(belt, &mut ctx, &t.out, shading.record_intensities);
+            let copies = FrameCopies::record(
+                belt,
+                &mut ctx,
+                &t.out,
+                mesh.triangle_count,
+                shading.record_intensities,
+            );
             let stamps = timer.map(|timer| timer.copy(belt, &mut ctx));
             ctx.submit();
             let strip_times = belt.read(gpu, |mapped| {
-                copies.fill(mapped, &t.g, &mut frame);
+                copies.fill(mapped, &mut planes);
                 PassTimer::read(timer, &gpu.queue, mapped, stamps, &timed)
             })?;
             add_times(&mut times, strip_times);
         }
-        if !shading.record_intensities {
-            frame.diffuse.clear();
-            frame.specular.clear();
-        }
         Ok(GpuFrame {
-            frame,
+            frame: Frame::from_planes(width, height, scene.background, planes),
             frame_ms: started.elapsed().as_secs_f64() * 1e3,
             raster_ms: pass_ms(times, TimedPass::Raster),
             shade_ms: pass_ms(times, TimedPass::Shade),
@@ -940,9 +941,9 @@ impl GpuRenderer {
         let fused = !phong_itself && passes.shades_reference(scene, shading);
         let mut sums = RegionSums::default();
         let mut times = timer.map(|_| PassTimes::default());
-        let mut frame = reads
+        let mut planes = reads
             .frame
-            .then(|| Frame::new(width, height, scene.background));
+            .then(|| FramePlanes::with_capacity(pixels(width, height), true));
         let mut heat = reads.heat.then(Vec::new);
         for y0 in (0..height).step_by(rows as usize) {
             t.g.place(y0, height);
@@ -1028,9 +1029,9 @@ impl GpuRenderer {
             ctx.resolve_timestamps(&timed);
             let sums_copy = metrics.copy_sums(belt, &mut ctx);
             let stamps = timer.map(|timer| timer.copy(belt, &mut ctx));
-            let frame_copies = frame
+            let frame_copies = planes
                 .is_some()
-                .then(|| FrameCopies::record(belt, &mut ctx, test, true));
+                .then(|| FrameCopies::record(belt, &mut ctx, test, mesh.triangle_count, true));
             let heat_copy = heat
                 .is_some()
                 .then(|| metrics.copy_heat_rows(belt, &mut ctx, t.g.rows()))
@@ -1052,8 +1053,8 @@ impl GpuRenderer {
                 for (all, strip) in sums.iter_mut().zip(strip) {
                     all.merge(&strip);
                 }
-                if let (Some(frame), Some(copies)) = (&mut frame, &frame_copies) {
-                    copies.fill(mapped, &t.g, frame);
+                if let (Some(planes), Some(copies)) = (&mut planes, &frame_copies) {
+                    copies.fill(mapped, planes);
                 }
                 if let (Some(heat), Some(copy)) = (&mut heat, heat_copy) {
                     heat.extend_from_slice(mapped.bytes(copy));
@@ -1064,7 +1065,7 @@ impl GpuRenderer {
         }
         Ok(Some(Measured {
             view: GpuViewFrame::of(&sums, times, started, gpu.sync.now().since(synced)),
-            frame,
+            frame: planes.map(|planes| Frame::from_planes(width, height, scene.background, planes)),
             heat,
         }))
     }
@@ -1233,8 +1234,8 @@ fn shade_pixel_slots(planning: Option<Planning>, g: &GTargets) -> Option<u64> {
             Some(u64::from(g.height) * u64::from(g.width.div_ceil(ROW_CHUNK_PX) * ROW_CHUNK_PX))
         }
         None => {
-            let [x, y] = pixel_workgroups(g);
-            Some(u64::from(x) * u64::from(y) * 64)
+            let ([x, y], [tile_x, tile_y]) = (pixel_workgroups(g), PIXEL_TILE);
+            Some(u64::from(x * tile_x) * u64::from(y * tile_y))
         }
         Some(Planning::Separate) => None,
     }
@@ -1273,63 +1274,75 @@ fn metrics_ms(times: Option<PassTimes>) -> Option<f64> {
     Some(reduce + pass_ms(times, TimedPass::Heatmap).unwrap_or(0.0))
 }
 
-/// The copies of a strip's shaded rows recorded onto the belt: colour, the visibility
-/// buffer's ids and, where asked, the mean intensities.
+/// Pixels of a `width × height` frame.
+fn pixels(width: u32, height: u32) -> usize {
+    width as usize * height as usize
+}
+
+/// Triangles whose index a colour word's w holds exactly (`pixel_word` in
+/// `common.wgsl`): a float's integers.
+const EXACT_TRIANGLES: u32 = 1 << 24;
+
+/// The copies of a strip's shaded rows recorded onto the belt: colour (with each
+/// pixel's triangle in w), the visibility buffer's ids only for meshes too large for
+/// that, and, where asked, the mean intensities.
 struct FrameCopies {
     colour: Readback,
-    visible: Readback,
+    visible: Option<Readback>,
     intensity: Option<Readback>,
 }
 
 impl FrameCopies {
-    /// Records the copies of the rows of `out` shaded over the context's G-buffer.
+    /// Records the copies of the rows of `out` shaded over the context's G-buffer of a
+    /// mesh of `triangles`.
     fn record(
         belt: &mut ReadbackBelt,
         ctx: &mut PassContext<'_>,
         out: &ShadeTargets,
+        triangles: u32,
         intensities: bool,
     ) -> FrameCopies {
         let g = ctx.g;
         let n = u64::from(g.width) * u64::from(g.rows());
         FrameCopies {
             colour: belt.copy_buffer(ctx.device, &mut ctx.encoder, &out.colour, Some(n * 16)),
-            visible: belt.copy_texture_rows(
-                ctx.device,
-                &mut ctx.encoder,
-                &g.id_texture,
-                0,
-                g.rows(),
-            ),
+            visible: (triangles > EXACT_TRIANGLES).then(|| {
+                belt.copy_texture_rows(ctx.device, &mut ctx.encoder, &g.id_texture, 0, g.rows())
+            }),
             intensity: intensities.then(|| {
                 belt.copy_buffer(ctx.device, &mut ctx.encoder, &out.intensity, Some(n * 8))
             }),
         }
     }
 
-    /// Writes the copied rows into `frame` at the strip `g`'s place.
-    fn fill(&self, mapped: &Mapped<'_>, g: &GTargets, frame: &mut Frame) {
-        let width = g.width as usize;
-        let at = width * g.y0 as usize;
+    /// Appends the copied rows (the next strip's) to `planes`.
+    fn fill(&self, mapped: &Mapped<'_>, planes: &mut FramePlanes) {
         let colour: &[[f32; 4]] = bytemuck::cast_slice(mapped.bytes(self.colour));
-        let ids = mapped.rows(self.visible).flat_map(|row| {
-            bytemuck::cast_slice::<u8, [u32; 2]>(row)
-                .iter()
-                .map(|v| v[0])
-        });
-        for (i, (c, id)) in colour.iter().zip(ids).enumerate() {
-            let p = at + i;
-            (frame.r[p], frame.g[p], frame.b[p]) = (c[0], c[1], c[2]);
-            frame.triangle[p] = if id == NO_TRIANGLE {
-                NO_TRIANGLE
-            } else {
-                id & 0x01ff_ffff
-            };
+        planes.r.extend(colour.iter().map(|c| c[0]));
+        planes.g.extend(colour.iter().map(|c| c[1]));
+        planes.b.extend(colour.iter().map(|c| c[2]));
+        match self.visible {
+            Some(visible) => planes.triangle.extend(mapped.rows(visible).flat_map(|row| {
+                bytemuck::cast_slice::<u8, [u32; 2]>(row)
+                    .iter()
+                    .map(|&[id, _]| {
+                        if id == NO_TRIANGLE {
+                            NO_TRIANGLE
+                        } else {
+                            id & 0x01ff_ffff
+                        }
+                    })
+            })),
+            None => planes.triangle.extend(
+                colour
+                    .iter()
+                    .map(|c| if c[3] < 0.0 { NO_TRIANGLE } else { c[3] as u32 }),
+            ),
         }
         if let Some(intensity) = self.intensity {
             let pairs: &[[f32; 2]] = bytemuck::cast_slice(mapped.bytes(intensity));
-            for (i, p) in pairs.iter().enumerate() {
-                (frame.diffuse[at + i], frame.specular[at + i]) = (p[0], p[1]);
-            }
+            planes.diffuse.extend(pairs.iter().map(|p| p[0]));
+            planes.specular.extend(pairs.iter().map(|p| p[1]));
         }
     }
 }

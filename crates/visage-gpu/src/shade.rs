@@ -386,7 +386,17 @@ fn begin_pass<'e>(
     pass
 }
 
-/// Workgroups of 8 × 8 covering the G-buffer.
+/// The pixels of one workgroup of the per-pixel passes (their `@workgroup_size(32, 8)`):
+/// rows of 32 so that a warp's loads and stores are neighbouring pixels, and 256
+/// invocations a group, which on lavapipe costs 7 % less than 8 × 8 in one A/B.
+pub(crate) const PIXEL_TILE: [u32; 2] = [32, 8];
+
+/// Workgroups of [`PIXEL_TILE`] covering `width × rows` pixels.
+pub(crate) fn tiles(width: u32, rows: u32) -> [u32; 2] {
+    [width.div_ceil(PIXEL_TILE[0]), rows.div_ceil(PIXEL_TILE[1])]
+}
+
+/// Workgroups of [`PIXEL_TILE`] covering the G-buffer.
 pub(crate) fn pixel_workgroups(g: &GTargets) -> [u32; 2] {
-    [g.width.div_ceil(8), g.height.div_ceil(8)]
+    tiles(g.width, g.height)
 }

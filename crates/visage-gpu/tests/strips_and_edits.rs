@@ -80,11 +80,12 @@ fn a_frame_drawn_in_strips_is_the_frame_drawn_in_one_pass() {
         let whole = gpu.render(&scene, w, h, &shading).expect("one pass");
         assert_eq!(gpu.last_strips(), 1);
         // One submission and one wait for the frame, its copies back included: colour
-        // (16 B/px), the visibility buffer (8) and the intensities (8).
+        // with each pixel's triangle (16 B/px) and the intensities (8); no copy of the
+        // visibility buffer.
         let px = u64::from(w * h);
         assert_eq!((whole.sync.submits, whole.sync.waits), (1, 1), "{mode}");
         assert!(
-            whole.sync.readback_bytes >= 32 * px && whole.sync.readback_bytes < 33 * px,
+            whole.sync.readback_bytes >= 24 * px && whole.sync.readback_bytes < 25 * px,
             "{mode}: {} bytes read back",
             whole.sync.readback_bytes
         );

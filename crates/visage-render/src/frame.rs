@@ -5,7 +5,7 @@ use std::path::Path;
 use glam::Vec3;
 
 use crate::raster::{GRows, NO_TRIANGLE};
-use visage_mesh::color::linear_to_srgb;
+use visage_mesh::color::{Srgb8Table, linear_to_srgb};
 
 /// A rendered frame. Row 0 is the top; pixel centres are at +0.5.
 ///
@@ -57,7 +57,79 @@ fn colour_bits(c: Vec3) -> [u32; 3] {
     [c.x, c.y, c.z].map(f32::to_bits)
 }
 
+/// A frame's planes, filled in row order elsewhere (a GPU renderer's read-back, strip
+/// by strip): [`Frame::from_planes`] makes the frame without first filling it with the
+/// background, which costs a 1024² frame 3–10 ms of page faults.
+#[derive(Clone, Debug, Default)]
+pub struct FramePlanes {
+    /// Linear red, row-major.
+    pub r: Vec<f32>,
+    /// Linear green.
+    pub g: Vec<f32>,
+    /// Linear blue.
+    pub b: Vec<f32>,
+    /// Visible mesh triangle, or `NO_TRIANGLE`.
+    pub triangle: Vec<u32>,
+    /// Mean diffuse intensity, or empty.
+    pub diffuse: Vec<f32>,
+    /// Mean specular intensity, or empty.
+    pub specular: Vec<f32>,
+}
+
+impl FramePlanes {
+    /// Empty planes with room for `pixels`, the intensities' too with `intensities`.
+    pub fn with_capacity(pixels: usize, intensities: bool) -> FramePlanes {
+        let room = if intensities { pixels } else { 0 };
+        FramePlanes {
+            r: Vec::with_capacity(pixels),
+            g: Vec::with_capacity(pixels),
+            b: Vec::with_capacity(pixels),
+            triangle: Vec::with_capacity(pixels),
+            diffuse: Vec::with_capacity(room),
+            specular: Vec::with_capacity(room),
+        }
+    }
+}
+
 impl Frame {
+    /// The `width × height` frame of `planes`, whose uncovered pixels hold
+    /// `background`. Every row counts as covered for the next render into it.
+    ///
+    /// # Panics
+    /// Where a colour or triangle plane is not `width × height` long, or an intensity
+    /// plane is neither that nor empty (planes the caller filled wrongly).
+    pub fn from_planes(width: u32, height: u32, background: Vec3, planes: FramePlanes) -> Frame {
+        let n = width as usize * height as usize;
+        let FramePlanes {
+            r,
+            g,
+            b,
+            triangle,
+            diffuse,
+            specular,
+        } = planes;
+        assert!(
+            [r.len(), g.len(), b.len(), triangle.len()] == [n; 4],
+            "a frame's colour and triangle planes are {width} × {height} long"
+        );
+        assert!(
+            [diffuse.len(), specular.len()] == [n; 2] || diffuse.is_empty() && specular.is_empty(),
+            "a frame's intensity planes are {width} × {height} long or empty"
+        );
+        Frame {
+            width,
+            height,
+            r,
+            g,
+            b,
+            triangle,
+            diffuse,
+            specular,
+            row_dirty: vec![[0, width]; height as usize],
+            background: colour_bits(background),
+        }
+    }
+
     /// A frame filled with the background colour.
     pub fn new(width: u32, height: u32, background: Vec3) -> Frame {
         let n = width as usize * height as usize;
@@ -154,9 +226,13 @@ impl Frame {
     /// The frame as 8-bit sRGB.
     pub fn to_srgb8(&self) -> image::RgbImage {
         let mut img = image::RgbImage::new(self.width, self.height);
+        let codes = Srgb8Table::get();
         for (i, p) in img.pixels_mut().enumerate() {
-            let q = |v: f32| (linear_to_srgb(v) * 255.0 + 0.5) as u8;
-            p.0 = [q(self.r[i]), q(self.g[i]), q(self.b[i])];
+            p.0 = [
+                codes.code(self.r[i]),
+                codes.code(self.g[i]),
+                codes.code(self.b[i]),
+            ];
         }
         img
     }

@@ -20,7 +20,7 @@ pub mod render;
 pub mod scene;
 pub mod shading;
 
-pub use frame::Frame;
+pub use frame::{Frame, FramePlanes};
 pub use render::{Renderer, render};
 pub use scene::{Camera, Light, Lighting, Material, Projection, Scene, View};
 pub use shading::{Shading, ShadingMode};
