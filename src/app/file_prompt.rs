@@ -23,7 +23,7 @@ pub enum FileAction {
     Report,
     /// Export the clinical report as PDF.
     PdfReport,
-    /// Export the edited mesh (OBJ, glTF or GLB by extension).
+    /// Export the edited mesh (OBJ, glTF, GLB, PLY or STL by extension).
     Mesh,
     /// Compare the face with a second scan.
     CompareScan,
@@ -65,12 +65,17 @@ impl FileAction {
     /// The native dialog's filter.
     fn filter(self) -> (&'static str, &'static [&'static str]) {
         match self {
-            FileAction::Open => ("meshes and sessions", &["obj", "gltf", "glb", "json"]),
+            FileAction::Open => (
+                "meshes and sessions",
+                &["obj", "gltf", "glb", "ply", "stl", "json"],
+            ),
             FileAction::SaveSessionAs => ("Visage session", &["json"]),
             FileAction::Screenshot | FileAction::BeforeAfter => ("PNG", &["png"]),
             FileAction::Report => ("report", &["json", "csv"]),
             FileAction::PdfReport => ("PDF", &["pdf"]),
-            FileAction::Mesh | FileAction::CompareScan => ("meshes", &["obj", "gltf", "glb"]),
+            FileAction::Mesh | FileAction::CompareScan => {
+                ("meshes", &["obj", "gltf", "glb", "ply", "stl"])
+            }
         }
     }
 }

@@ -813,7 +813,7 @@ impl VisageApp {
             .export(&self.doc, &self.settings, what, [1, 1]);
     }
 
-    /// Writes the edited mesh (OBJ, glTF or GLB by the extension), with every edit made
+    /// Writes the edited mesh (OBJ, glTF, GLB, PLY or STL by the extension), with every edit made
     /// so far.
     pub fn export_mesh(&mut self, path: &std::path::Path) {
         self.finish_edits();

@@ -25,7 +25,7 @@ use visage_render::{Scene, View};
 /// Arguments of `visage compare-scans`.
 #[derive(Debug, Args)]
 pub struct CompareScansArgs {
-    /// `[A] B`: the reference scan A (OBJ, glTF, GLB; with --session, the session's
+    /// `[A] B`: the reference scan A (OBJ, glTF, GLB, PLY, STL; with --session, the session's
     /// mesh when left out; else the embedded default face) and the scan B registered
     /// to it.
     #[arg(num_args = 1..=2, required = true, value_name = "MESH")]

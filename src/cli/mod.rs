@@ -30,7 +30,7 @@ use clap::{Parser, Subcommand};
     about = "Preview facial plastic surgery on a 3D face; a bench for adaptive polynomial shading"
 )]
 pub struct Cli {
-    /// A mesh (OBJ, glTF, GLB) to open in the app when no subcommand is given.
+    /// A mesh (OBJ, glTF, GLB, PLY, STL) to open in the app when no subcommand is given.
     pub file: Option<std::path::PathBuf>,
     /// What to do; without one Visage opens the desktop app.
     #[command(subcommand)]

@@ -14,7 +14,7 @@ use visage_render::{Lighting, Scene, View};
 /// Mesh, camera, lights and material of a picture.
 #[derive(Debug, Args, Clone)]
 pub struct SceneArgs {
-    /// Mesh file (OBJ, glTF, GLB); the embedded default face when absent.
+    /// Mesh file (OBJ, glTF, GLB, PLY, STL); the embedded default face when absent.
     #[arg(long)]
     pub mesh: Option<PathBuf>,
     /// Image size, WIDTHxHEIGHT.

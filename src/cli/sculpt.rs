@@ -33,7 +33,7 @@ pub struct SculptArgs {
     /// List the procedures and their parameters.
     #[arg(long)]
     pub list: bool,
-    /// Write the edited mesh here (OBJ, glTF or GLB by extension).
+    /// Write the edited mesh here (OBJ, glTF, GLB, PLY or STL by extension).
     #[arg(long, required_unless_present = "list")]
     pub out: Option<PathBuf>,
     /// Write the session here (`*.visage.json`).

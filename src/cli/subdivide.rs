@@ -14,13 +14,13 @@ use visage_mesh::subdivide::loop_subdivide;
 /// Arguments of `visage subdivide`.
 #[derive(Debug, Args)]
 pub struct SubdivideArgs {
-    /// Mesh to subdivide (OBJ, glTF, GLB); the embedded default face without it.
+    /// Mesh to subdivide (OBJ, glTF, GLB, PLY, STL); the embedded default face without it.
     #[arg(long)]
     pub mesh: Option<PathBuf>,
     /// Subdivision steps, each ×4 triangles (1–5).
     #[arg(long, default_value_t = 1)]
     pub steps: u32,
-    /// Output mesh (.obj, .gltf or .glb).
+    /// Output mesh (.obj, .gltf, .glb, .ply or .stl).
     #[arg(long)]
     pub out: PathBuf,
 }

@@ -22,7 +22,7 @@ use visage_face::regions::{
 use visage_face::sculpt::Sculpt;
 use visage_face::session::Session;
 use visage_mesh::Mesh;
-use visage_mesh::export::{glb_bytes, gltf_text, obj_text};
+use visage_mesh::export::{glb_bytes, gltf_text, obj_text, ply_bytes, stl_bytes};
 use visage_mesh::shapes;
 use visage_render::{Camera, ShadingMode};
 
@@ -277,6 +277,53 @@ fn fuzz_gltf_with_a_data_uri_and_glb() {
         loads,
     );
     fuzz("glb", &[("m.glb", glb_bytes(&mesh))], cases(500), loads);
+}
+
+#[test]
+fn fuzz_ply_binary_and_ascii() {
+    let _alone = alone();
+    let mesh = small_mesh();
+    fuzz("ply", &[("m.ply", ply_bytes(&mesh))], cases(500), loads);
+    let mut ascii = format!(
+        "ply\nformat ascii 1.0\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n",
+        mesh.vertex_count(),
+        mesh.triangle_count()
+    );
+    for p in &mesh.positions {
+        ascii.push_str(&format!("{} {} {} 200 150 120\n", p.x, p.y, p.z));
+    }
+    for [a, b, c] in mesh.triangles.iter() {
+        ascii.push_str(&format!("3 {a} {b} {c}\n"));
+    }
+    fuzz(
+        "ply-ascii",
+        &[("a.ply", ascii.into_bytes())],
+        cases(500),
+        loads,
+    );
+}
+
+#[test]
+fn fuzz_stl_binary_and_ascii() {
+    let _alone = alone();
+    let mesh = small_mesh();
+    fuzz("stl", &[("m.stl", stl_bytes(&mesh))], cases(500), loads);
+    let mut ascii = String::from("solid fan\n");
+    for tri in mesh.triangles.iter() {
+        ascii.push_str("facet normal 0 0 1\nouter loop\n");
+        for &v in tri {
+            let p = mesh.positions[v as usize];
+            ascii.push_str(&format!("vertex {} {} {}\n", p.x, p.y, p.z));
+        }
+        ascii.push_str("endloop\nendfacet\n");
+    }
+    ascii.push_str("endsolid fan\n");
+    fuzz(
+        "stl-ascii",
+        &[("a.stl", ascii.into_bytes())],
+        cases(500),
+        loads,
+    );
 }
 
 #[test]

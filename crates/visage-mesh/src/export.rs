@@ -1,4 +1,5 @@
-//! Writing meshes: OBJ, and glTF 2.0 with its buffer embedded as a data URI.
+//! Writing meshes: OBJ, glTF 2.0 with its buffer embedded as a data URI, binary PLY
+//! and binary STL.
 
 use std::fmt::Write as _;
 use std::io;
@@ -153,7 +154,71 @@ fn gltf_document(mesh: &Mesh) -> (serde_json::Value, Vec<u8>) {
     (doc, bytes)
 }
 
-/// Writes the mesh as OBJ, glTF or GLB, chosen by the extension of `path`.
+/// The mesh as binary little-endian PLY: positions and normals per vertex, faces as
+/// index lists with MeshLab's per-corner `texcoord` list when the mesh has UVs.
+pub fn ply_bytes(mesh: &Mesh) -> Vec<u8> {
+    let uvs = mesh.corner_uvs.as_deref();
+    let mut header = format!(
+        "ply\nformat binary_little_endian 1.0\ncomment written by Visage; units: {} mm per unit\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nproperty float nx\nproperty float ny\nproperty float nz\nelement face {}\nproperty list uchar int vertex_indices\n",
+        mesh.unit_mm,
+        mesh.vertex_count(),
+        mesh.triangle_count()
+    );
+    if uvs.is_some() {
+        header.push_str("property list uchar float texcoord\n");
+    }
+    header.push_str("end_header\n");
+    let face_bytes = 13 + if uvs.is_some() { 25 } else { 0 };
+    let mut bytes = Vec::with_capacity(
+        header.len() + mesh.vertex_count() * 24 + mesh.triangle_count() * face_bytes,
+    );
+    bytes.extend_from_slice(header.as_bytes());
+    for (p, n) in mesh.positions.iter().zip(&mesh.normals) {
+        for v in [p.x, p.y, p.z, n.x, n.y, n.z] {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        bytes.push(3);
+        for &v in tri {
+            // Vertex counts are capped at 2^24 (`MAX_VERTICES`), well inside an int.
+            bytes.extend_from_slice(&(v as i32).to_le_bytes());
+        }
+        if let Some(uvs) = uvs {
+            bytes.push(6);
+            for c in &uvs[t] {
+                bytes.extend_from_slice(&c.x.to_le_bytes());
+                bytes.extend_from_slice(&(1.0 - c.y).to_le_bytes());
+            }
+        }
+    }
+    bytes
+}
+
+/// The mesh as binary STL: each triangle with its geometric normal (STL keeps no vertex
+/// normals, texture coordinates or materials).
+pub fn stl_bytes(mesh: &Mesh) -> Vec<u8> {
+    let mut bytes = Vec::with_capacity(84 + mesh.triangle_count() * 50);
+    let mut title = [b' '; 80];
+    let text = b"binary STL written by Visage";
+    title[..text.len()].copy_from_slice(text);
+    bytes.extend_from_slice(&title);
+    // Triangle counts are capped at 2^25 (`MAX_TRIANGLES`).
+    bytes.extend_from_slice(&(mesh.triangle_count() as u32).to_le_bytes());
+    for tri in mesh.triangles.iter() {
+        let [a, b, c] = tri.map(|v| mesh.positions[v as usize]);
+        let normal = (b - a).cross(c - a).normalize_or_zero();
+        for p in [normal, a, b, c] {
+            for v in p.to_array() {
+                bytes.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+        bytes.extend_from_slice(&[0, 0]);
+    }
+    bytes
+}
+
+/// Writes the mesh as OBJ, glTF, GLB, PLY or STL, chosen by the extension of `path`.
 pub fn save(mesh: &Mesh, path: &Path) -> io::Result<()> {
     let ext = path
         .extension()
@@ -163,11 +228,13 @@ pub fn save(mesh: &Mesh, path: &Path) -> io::Result<()> {
         Some("obj") => obj_text(mesh).into_bytes(),
         Some("gltf") => gltf_text(mesh).into_bytes(),
         Some("glb") => glb_bytes(mesh),
+        Some("ply") => ply_bytes(mesh),
+        Some("stl") => stl_bytes(mesh),
         _ => {
             return Err(io::Error::new(
                 io::ErrorKind::InvalidInput,
                 format!(
-                    "{}: meshes are exported as .obj, .gltf or .glb",
+                    "{}: meshes are exported as .obj, .gltf, .glb, .ply or .stl",
                     path.display()
                 ),
             ));

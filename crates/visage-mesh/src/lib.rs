@@ -1,5 +1,5 @@
 //! Triangle meshes: the validated model every other Visage crate works on, its loaders
-//! (OBJ, glTF/GLB) and exports, the embedded default face, and the colour transfer
+//! (OBJ, glTF/GLB, PLY, STL) and exports, the embedded default face, and the colour transfer
 //! functions its textures are decoded with.
 //!
 //! Vertices are the file's positions (welded where they coincide), so labels, sculpt
@@ -14,6 +14,8 @@ mod normals;
 mod obj_loader;
 /// The parallel OBJ geometry parser that reproduces tobj's result.
 mod obj_parse;
+mod ply_loader;
+mod stl_loader;
 mod texture;
 mod units;
 mod validate;
@@ -110,7 +112,8 @@ pub struct Mesh {
 }
 
 impl Mesh {
-    /// Loads an OBJ, glTF or GLB file, chosen by extension (and the GLB magic number).
+    /// Loads an OBJ, glTF, GLB, PLY or STL file, chosen by extension (and the GLB and
+    /// PLY magic).
     pub fn load(path: &Path) -> Result<Mesh, MeshError> {
         // An OBJ is parsed while it is read, without the whole file in memory.
         if extension(path) == "obj"
@@ -130,10 +133,16 @@ impl Mesh {
             contain_panics(path, "glTF", || gltf_loader::load(path, bytes))?
         } else if ext == "obj" {
             contain_panics(path, "OBJ", || obj_loader::load(path, bytes))?
+        } else if ext == "ply" || bytes.starts_with(b"ply\n") || bytes.starts_with(b"ply\r") {
+            contain_panics(path, "PLY", || ply_loader::load(path, bytes))?
+        } else if ext == "stl" {
+            contain_panics(path, "STL", || stl_loader::load(path, bytes))?
         } else {
             return Err(MeshError::new(
                 path,
-                format!("unsupported file type '.{ext}' (expected .obj, .gltf or .glb)"),
+                format!(
+                    "unsupported file type '.{ext}' (expected .obj, .gltf, .glb, .ply or .stl)"
+                ),
             ));
         };
         validate::finish(path, raw)

@@ -191,8 +191,234 @@ fn exported_obj_gltf_and_glb_load_back() {
         assert!(back.corner_uvs.is_some(), "{name}: UVs kept");
     }
     let err =
-        visage_mesh::export::save(&face, &dir.path().join("face.stl")).expect_err("unknown format");
-    assert!(err.to_string().contains("face.stl"));
+        visage_mesh::export::save(&face, &dir.path().join("face.xyz")).expect_err("unknown format");
+    assert!(err.to_string().contains("face.xyz"));
+}
+
+#[test]
+fn exported_ply_and_stl_load_back() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let face = default_face();
+    for name in ["face.ply", "face.stl"] {
+        let path = dir.path().join(name);
+        visage_mesh::export::save(&face, &path).expect("export");
+        let back = Mesh::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        // STL keeps no shared vertices: the weld joins the facets' corners again.
+        assert_eq!(
+            (back.vertex_count(), back.triangle_count()),
+            (face.vertex_count(), face.triangle_count()),
+            "{name}"
+        );
+        assert_eq!(back.positions, face.positions, "{name}");
+        assert_eq!(&back.triangles[..], &face.triangles[..], "{name}");
+        let ply = name.ends_with("ply");
+        assert_eq!(back.corner_uvs.is_some(), ply, "{name}: UVs in PLY only");
+        assert_eq!(back.stats.normals_computed, !ply, "{name}");
+    }
+    let ply = Mesh::load(&dir.path().join("face.ply")).expect("ply");
+    assert!(
+        ply.normals
+            .iter()
+            .zip(&face.normals)
+            .all(|(a, b)| (*a - *b).length() < 1e-6),
+        "the file's normals are kept"
+    );
+    let (a, b) = (
+        ply.corner_uvs.as_deref().expect("uvs"),
+        face.corner_uvs.as_deref().expect("uvs"),
+    );
+    assert!(
+        a.iter()
+            .flatten()
+            .zip(b.iter().flatten())
+            .all(|(p, q)| (*p - *q).length() < 1e-6)
+    );
+}
+
+/// A PLY header for `vertices` (x y z and the properties after) and `faces`.
+fn ply_header(format: &str, vertices: usize, faces: usize, vertex_extra: &str) -> String {
+    format!(
+        "ply\nformat {format} 1.0\ncomment a scanner's file\nelement vertex {vertices}\nproperty float x\nproperty float y\nproperty float z\n{vertex_extra}element face {faces}\nproperty list uchar int vertex_indices\nend_header\n"
+    )
+}
+
+#[test]
+fn ply_ascii_with_quads_colours_and_extra_elements() {
+    // A unit square as one quad and a triangle fan's pentagon, colours as uchar, an
+    // extra property on the vertices and an extra element after the faces.
+    let text = "ply\nformat ascii 1.0\nelement vertex 9\nproperty double x\nproperty double y\nproperty double z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nproperty float confidence\nelement face 2\nproperty list uchar uint vertex_indices\nelement camera 1\nproperty float focal\nend_header\n\
+        0 0 0 255 0 0 0.5\n1 0 0 0 255 0 0.5\n1 1 0 0 0 255 0.5\n0 1 0 9 9 9 0.5\n\
+        3 0 0 0 0 0 1\n4 0 0 0 0 0 1\n4 1 0 0 0 0 1\n3.5 2 0 0 0 0 1\n3 1 0 0 0 0 1\n\
+        4 0 1 2 3\n5 4 5 6 7 8\n35.0\n";
+    let mesh = load_bytes("scan.ply", text.as_bytes()).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(mesh.vertex_count(), 9);
+    assert_eq!(
+        mesh.triangle_count(),
+        2 + 3,
+        "a quad and a pentagon, fanned"
+    );
+    assert!(mesh.stats.normals_computed);
+    assert!(
+        mesh.stats
+            .warnings
+            .iter()
+            .any(|w| w.contains("vertex colours")),
+        "{:?}",
+        mesh.stats.warnings
+    );
+    // Counter-clockwise seen from +z: the fan keeps the polygon's winding.
+    assert!(
+        mesh.normals.iter().all(|n| n.z > 0.99),
+        "{:?}",
+        mesh.normals
+    );
+}
+
+#[test]
+fn ply_binary_of_both_byte_orders_read_the_same() {
+    let positions = [
+        [0.0f32, 0.0, 0.0],
+        [2.0, 0.0, 0.0],
+        [0.0, 3.0, 0.0],
+        [0.0, 0.0, 4.0],
+    ];
+    let faces = [[0i32, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]];
+    let mut meshes = Vec::new();
+    for (format, big) in [("binary_little_endian", false), ("binary_big_endian", true)] {
+        let mut bytes = ply_header(format, 4, 4, "").into_bytes();
+        let put = |bytes: &mut Vec<u8>, word: [u8; 4]| bytes.extend_from_slice(&word);
+        for p in positions {
+            for v in p {
+                put(
+                    &mut bytes,
+                    if big {
+                        v.to_be_bytes()
+                    } else {
+                        v.to_le_bytes()
+                    },
+                );
+            }
+        }
+        for f in faces {
+            bytes.push(3);
+            for i in f {
+                put(
+                    &mut bytes,
+                    if big {
+                        i.to_be_bytes()
+                    } else {
+                        i.to_le_bytes()
+                    },
+                );
+            }
+        }
+        meshes.push(load_bytes("tetra.ply", &bytes).unwrap_or_else(|e| panic!("{format}: {e}")));
+    }
+    assert_eq!(meshes[0].positions, meshes[1].positions);
+    assert_eq!(&meshes[0].triangles[..], &meshes[1].triangles[..]);
+    assert_eq!(meshes[0].triangle_count(), 4);
+    assert_eq!(meshes[0].positions[3], glam::Vec3::new(0.0, 0.0, 4.0));
+}
+
+#[test]
+fn hostile_ply_and_stl_files_are_refused_naming_the_file() {
+    let refused = |name: &str, bytes: &[u8], says: &str| {
+        let e = load_bytes(name, bytes).expect_err("must be refused");
+        assert!(e.to_string().contains(says), "{name}: {e}");
+    };
+    let body = "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+    // A count far past what the body holds: refused before anything is allocated.
+    refused(
+        "huge.ply",
+        format!("{}{body}", ply_header("ascii", 4_000_000_000, 1, "")).as_bytes(),
+        "more than the",
+    );
+    refused(
+        "huge.ply",
+        format!("{}{body}", ply_header("ascii", 3, usize::MAX / 2, "")).as_bytes(),
+        "more than the",
+    );
+    // A binary body cut short.
+    let mut cut = ply_header("binary_little_endian", 3, 1, "").into_bytes();
+    cut.extend_from_slice(&[0u8; 30]);
+    refused("cut.ply", &cut, "cut.ply");
+    refused(
+        "index.ply",
+        format!(
+            "{}0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n",
+            ply_header("ascii", 3, 1, "")
+        )
+        .as_bytes(),
+        "names vertex 7",
+    );
+    refused(
+        "negative.ply",
+        format!(
+            "{}0 0 0\n1 0 0\n0 1 0\n3 0 -1 2\n",
+            ply_header("ascii", 3, 1, "")
+        )
+        .as_bytes(),
+        "names vertex -1",
+    );
+    refused(
+        "nan.ply",
+        format!(
+            "{}0 0 0\nnan 0 0\n0 1 0\n3 0 1 2\n",
+            ply_header("ascii", 3, 1, "")
+        )
+        .as_bytes(),
+        "bad PLY 'vertex' data",
+    );
+    let mut nan = ply_header("binary_little_endian", 3, 1, "").into_bytes();
+    for v in [0.0f32, 0.0, 0.0, f32::NAN, 0.0, 0.0, 0.0, 1.0, 0.0] {
+        nan.extend_from_slice(&v.to_le_bytes());
+    }
+    nan.push(3);
+    for i in [0i32, 1, 2] {
+        nan.extend_from_slice(&i.to_le_bytes());
+    }
+    let nan = load_bytes("nan.ply", &nan).expect_err("NaN");
+    assert!(matches!(nan.kind, MeshErrorKind::NonFinite { .. }), "{nan}");
+    refused(
+        "noend.ply",
+        b"ply\nformat ascii 1.0\nelement vertex 3\n",
+        "end_header",
+    );
+    refused("text.ply", b"solid cube\n", "not a PLY");
+    // STL: a binary count past the body, a short file, a broken ASCII facet.
+    let mut stl = vec![0u8; 80];
+    stl.extend_from_slice(&1000u32.to_le_bytes());
+    stl.extend_from_slice(&[0u8; 100]);
+    refused("cut.stl", &stl, "truncated");
+    refused("short.stl", b"abc", "too short");
+    refused(
+        "broken.stl",
+        b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 oops 0\nendloop\nendfacet\nendsolid x\n",
+        "bad STL",
+    );
+    refused(
+        "scan.xyz",
+        b"1 2 3\n",
+        "expected .obj, .gltf, .glb, .ply or .stl",
+    );
+}
+
+#[test]
+fn stl_ascii_and_a_binary_stl_whose_header_says_solid() {
+    let ascii = "solid square\n\
+        facet normal 0 0 1\n outer loop\n  vertex 0 0 0\n  vertex 1 0 0\n  vertex 1 1 0\n endloop\nendfacet\n\
+        facet normal 0 0 1\n outer loop\n  vertex 0 0 0\n  vertex 1 1 0\n  vertex 0 1 0\n endloop\nendfacet\n\
+        endsolid square\n";
+    let square = load_bytes("square.stl", ascii.as_bytes()).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!((square.vertex_count(), square.triangle_count()), (4, 2));
+    assert!(square.normals.iter().all(|n| n.z > 0.99));
+    // The same square written binary, with a header that begins "solid " as some CAD
+    // exporters write.
+    let mut binary = visage_mesh::export::stl_bytes(&square);
+    binary[..12].copy_from_slice(b"solid square");
+    let back = load_bytes("cad.stl", &binary).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(back.positions, square.positions);
+    assert_eq!(&back.triangles[..], &square.triangles[..]);
 }
 
 fn load_bytes(name: &str, bytes: &[u8]) -> Result<Mesh, MeshError> {
