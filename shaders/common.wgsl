@@ -267,11 +267,8 @@ fn mean_intensities(i: Intensities) -> vec2<f32> {
     );
 }
 
-// Triangles whose index a float holds exactly (`pixel_word`'s w): 2^24.
-const EXACT_TRIANGLES: u32 = 16777216u;
-
 // A pixel's colour word: its colour and, in w, its triangle as a float (exact below
-// EXACT_TRIANGLES; the renderer copies the visibility buffer for larger meshes), −1
+// 2^24 triangles; the renderer copies the visibility buffer for larger meshes), −1
 // where the pixel shows none.
 fn pixel_word(c: vec3<f32>, id: u32) -> vec4<f32> {
     return vec4<f32>(c, select(f32(triangle_of(id)), -1.0, id == NO_TRIANGLE));

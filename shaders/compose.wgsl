@@ -46,13 +46,13 @@ struct Compose {
 // The diverging map at 256 evenly spaced positions, 0–255 per channel.
 @group(0) @binding(9) var<storage, read> diverging: array<vec4<f32>, 256>;
 
-// The core's `srgb8` table (`visage_mesh::color::Srgb8Table`): 256 words, the linear
+// The core's sRGB code table (`visage_mesh::color::Srgb8Table`): 256 words, the linear
 // value where each code begins (as bits), then per bucket of values (bits >> 16) its
 // first value's code, four codes a word.
 @group(0) @binding(10) var<storage, read> srgb_codes: array<u32>;
 
-// The core's `srgb8`: linear light to its 8-bit sRGB code, exactly as the core encodes
-// (`Frame::to_srgb8`), by the bucket's code and the steps past it.
+// The core's `Srgb8Table::code`: linear light to its 8-bit sRGB code, exactly as the
+// core encodes (`Frame::to_srgb8`), by the bucket's code and at most one step past it.
 fn srgb8(v: f32) -> u32 {
     // NaN fails the test, as values at or below 0.
     if !(v > 0.0) {

@@ -1343,10 +1343,8 @@ fn shade_rows(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation
             if !r.covered {
                 put_background(at);
                 if poly.reference != 0u {
-                    reference_colour[at] = pixel_word(shade.background.xyz, NO_TRIANGLE);
-                    if shade.record != 0u {
-                        reference_intensity[at] = vec2<f32>(0.0);
-                    }
+                    let none = Intensities(vec3<f32>(0.0), vec3<f32>(0.0));
+                    put_reference(at, shade.background.xyz, none, NO_TRIANGLE);
                 }
                 continue;
             }

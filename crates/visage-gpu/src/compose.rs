@@ -272,7 +272,7 @@ impl ComposePass {
 
 /// `compose.wgsl`'s `srgb_codes`: the core's [`Srgb8Table`] as words, each code's first
 /// linear value (256 words, the last past every value), then the buckets' codes four a
-/// word, so the picture's bytes are exactly the core's `Frame::to_srgb8`.
+/// word, so the picture encodes a colour exactly as the core's `Frame::to_srgb8` does.
 fn srgb_code_words() -> Vec<u32> {
     let table = Srgb8Table::get();
     let starts = table.starts.iter().chain([&2.0]).map(|v| v.to_bits());

@@ -212,6 +212,9 @@ pub struct GpuRenderer {
     strips: u32,
     /// The most pixels one pass draws.
     pass_pixels: u64,
+    /// The most triangles whose indices a frame's colour words carry back (the rest
+    /// read them from the visibility buffer).
+    triangles_in_colour: u32,
     /// The scene's mesh, and the face before the edit.
     meshes: [Option<MeshBuffers>; 2],
     /// What the last change of mesh or labels uploaded.
@@ -316,6 +319,7 @@ impl GpuRenderer {
             planning: None,
             strips: 0,
             pass_pixels: PASS_PIXELS,
+            triangles_in_colour: EXACT_TRIANGLES,
             meshes: [None, None],
             last_upload: None,
             targets: None,
@@ -336,6 +340,13 @@ impl GpuRenderer {
     /// in strips of full rows. Rows are rasterised, planned and shaded as in one pass.
     pub fn set_pass_pixels(&mut self, pixels: u64) {
         self.pass_pixels = pixels.max(1);
+    }
+
+    /// Meshes of more triangles than this have a frame's triangles read back from the
+    /// visibility buffer rather than from its colour words: 2^24 by default, the most a
+    /// float numbers exactly (tests lower it to check that both ways agree).
+    pub fn set_triangles_in_colour(&mut self, triangles: u32) {
+        self.triangles_in_colour = triangles.min(EXACT_TRIANGLES);
     }
 
     /// Lanes of the row kernel's workgroups on this adapter (its subgroup where known).
@@ -551,11 +562,13 @@ impl GpuRenderer {
                 planning,
                 belt,
                 uniforms,
+                triangles_in_colour,
                 ..
             } = r;
             let (Some(mesh), Some(t)) = (&meshes[EDITED], targets.as_mut()) else {
                 return Err(GpuError::Device("the mesh or targets were not made".into()));
             };
+            let from_visibility = mesh.triangle_count > *triangles_in_colour;
             t.g.place(0, height);
             gpu.queue.write_texture(
                 t.g.id_texture.as_image_copy(),
@@ -576,7 +589,7 @@ impl GpuRenderer {
                 reference: None,
             };
             *planning = passes.record(&mut ctx, GpuScene { scene, mesh }, run);
-            let copies = FrameCopies::record(belt, &mut ctx, &t.out, mesh.triangle_count, false);
+            let copies = FrameCopies::record(belt, &mut ctx, &t.out, from_visibility, false);
             ctx.submit();
             let mut planes = FramePlanes::with_capacity(pixels, false);
             belt.read(gpu, |mapped| copies.fill(mapped, &mut planes))?;
@@ -603,12 +616,14 @@ impl GpuRenderer {
             planning,
             belt,
             uniforms,
+            triangles_in_colour,
             ..
         } = self;
         let synced = gpu.sync.now();
         let (Some(mesh), Some(t)) = (&meshes[EDITED], targets.as_mut()) else {
             return Err(GpuError::Device("the mesh or targets were not made".into()));
         };
+        let from_visibility = mesh.triangle_count > *triangles_in_colour;
         let timer = timer.as_ref();
         let drawn = GpuScene { scene, mesh };
         let mut planes =
@@ -636,7 +651,7 @@ impl GpuRenderer {
                 belt,
                 &mut ctx,
                 &t.out,
-                mesh.triangle_count,
+                from_visibility,
                 shading.record_intensities,
             );
             let stamps = timer.map(|timer| timer.copy(belt, &mut ctx));
@@ -909,12 +924,14 @@ impl GpuRenderer {
             belt,
             uniforms,
             in_flight,
+            triangles_in_colour,
             ..
         } = self;
         let synced = gpu.sync.now();
         let (Some(mesh), Some(t)) = (&meshes[EDITED], targets.as_mut()) else {
             return Err(GpuError::Device("the mesh or targets were not made".into()));
         };
+        let from_visibility = mesh.triangle_count > *triangles_in_colour;
         let width = t.g.width;
         let deferred = deferred && rows >= height && !reads.frame && !reads.heat;
         let timer = timer.as_ref();
@@ -1031,7 +1048,7 @@ impl GpuRenderer {
             let stamps = timer.map(|timer| timer.copy(belt, &mut ctx));
             let frame_copies = planes
                 .is_some()
-                .then(|| FrameCopies::record(belt, &mut ctx, test, mesh.triangle_count, true));
+                .then(|| FrameCopies::record(belt, &mut ctx, test, from_visibility, true));
             let heat_copy = heat
                 .is_some()
                 .then(|| metrics.copy_heat_rows(belt, &mut ctx, t.g.rows()))
@@ -1293,20 +1310,21 @@ struct FrameCopies {
 }
 
 impl FrameCopies {
-    /// Records the copies of the rows of `out` shaded over the context's G-buffer of a
-    /// mesh of `triangles`.
+    /// Records the copies of the rows of `out` shaded over the context's G-buffer, the
+    /// visibility buffer's too `from_visibility` (a mesh of more triangles than the
+    /// colour words number).
     fn record(
         belt: &mut ReadbackBelt,
         ctx: &mut PassContext<'_>,
         out: &ShadeTargets,
-        triangles: u32,
+        from_visibility: bool,
         intensities: bool,
     ) -> FrameCopies {
         let g = ctx.g;
         let n = u64::from(g.width) * u64::from(g.rows());
         FrameCopies {
             colour: belt.copy_buffer(ctx.device, &mut ctx.encoder, &out.colour, Some(n * 16)),
-            visible: (triangles > EXACT_TRIANGLES).then(|| {
+            visible: from_visibility.then(|| {
                 belt.copy_texture_rows(ctx.device, &mut ctx.encoder, &g.id_texture, 0, g.rows())
             }),
             intensity: intensities.then(|| {

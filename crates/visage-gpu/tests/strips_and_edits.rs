@@ -371,3 +371,42 @@ fn a_viewport_frame_submitted_without_waiting_brings_the_figures_of_a_waited_one
         std::thread::sleep(Duration::from_millis(1));
     }
 }
+
+#[test]
+fn triangles_read_from_the_colour_words_are_the_visibility_buffers() {
+    // A mesh past 2^24 triangles reads each pixel's triangle from the visibility
+    // buffer; every other from the w of its colour. Both ways give the same frames.
+    let mut gpu = renderer();
+    let scene = default_face_scene(View::ThreeQuarterLeft);
+    let (w, h) = (200, 160);
+    let px = u64::from(w * h);
+    for mode in [ShadingMode::Phong, ShadingMode::Cubic] {
+        let shading = Shading::new(mode);
+        gpu.set_triangles_in_colour(u32::MAX);
+        let in_colour = gpu.render(&scene, w, h, &shading).expect("ids in colour");
+        let compared = gpu
+            .compare(&scene, w, h, &shading, None, true)
+            .expect("compared")
+            .frame
+            .expect("frame");
+        gpu.set_triangles_in_colour(0);
+        let visible = gpu
+            .render(&scene, w, h, &shading)
+            .expect("ids from visibility");
+        let compared_visible = gpu
+            .compare(&scene, w, h, &shading, None, true)
+            .expect("compared")
+            .frame
+            .expect("frame");
+        assert!(in_colour.frame.covered_px() > 0, "{mode}");
+        assert_eq!(in_colour.frame.triangle, visible.frame.triangle, "{mode}");
+        assert_eq!(in_colour.frame, visible.frame, "{mode}");
+        assert_eq!(compared.triangle, compared_visible.triangle, "{mode}");
+        // The visibility buffer costs its 8 B/px more (rows padded to 256 bytes).
+        let more = visible.sync.readback_bytes - in_colour.sync.readback_bytes;
+        assert!(
+            more >= 8 * px && more < 8 * px + 256 * u64::from(h),
+            "{mode}: {more}"
+        );
+    }
+}

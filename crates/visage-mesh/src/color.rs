@@ -21,17 +21,12 @@ pub fn linear_to_srgb(v: f32) -> f32 {
     }
 }
 
-/// The 8-bit sRGB code of linear light `v`: `linear_to_srgb(v) · 255 + 0.5` truncated,
-/// exactly, with no power per value (a table lookup and one comparison), so
-/// pictures encode fast and the GPU's picture (`compose.wgsl`) matches the core's.
-#[inline]
-pub fn srgb8(v: f32) -> u8 {
-    Srgb8Table::get().code(v)
-}
-
-/// What [`srgb8`] looks codes up in: the linear value where each code begins, and per
-/// bucket of f32 bit patterns (the value's bits >> 16 over [0, 1]) the code of the
-/// bucket's first value.
+/// The 8-bit sRGB codes of linear light ([`Srgb8Table::code`]: `linear_to_srgb(v)`
+/// times 255, plus 0.5, truncated, exactly, with no power per value), so pictures
+/// encode fast and the GPU's picture (`compose.wgsl`, which takes this table) encodes
+/// as the core's. Holds the linear value where each code begins, and per bucket of f32
+/// bit patterns (the value's bits >> 16 over [0, 1]) the code of the bucket's first
+/// value.
 #[derive(Debug)]
 pub struct Srgb8Table {
     /// `starts[k]`: the smallest f32 whose code is at least k + 1 (k = 0..255).
@@ -118,6 +113,10 @@ mod tests {
     /// The formula's code of `v`, as pictures were encoded before the table.
     fn by_formula(v: f32) -> u8 {
         (linear_to_srgb(v) * 255.0 + 0.5) as u8
+    }
+
+    fn srgb8(v: f32) -> u8 {
+        Srgb8Table::get().code(v)
     }
 
     #[test]

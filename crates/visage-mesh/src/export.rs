@@ -196,7 +196,8 @@ pub fn ply_bytes(mesh: &Mesh) -> Vec<u8> {
 }
 
 /// The mesh as binary STL: each triangle with its geometric normal (STL keeps no vertex
-/// normals, texture coordinates or materials).
+/// normals, texture coordinates or materials). Written here rather than by
+/// `stl_io::write_stl`, which takes its own triangle structs: a facet is 50 bytes.
 pub fn stl_bytes(mesh: &Mesh) -> Vec<u8> {
     let mut bytes = Vec::with_capacity(84 + mesh.triangle_count() * 50);
     let mut title = [b' '; 80];

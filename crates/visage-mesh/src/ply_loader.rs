@@ -4,7 +4,6 @@
 //! normal and texture coordinate, faces as index lists (polygons fanned), MeshLab's
 //! per-face `texcoord` lists; other elements and properties are skipped.
 
-use std::io::BufReader;
 use std::path::Path;
 
 use glam::{Vec2, Vec3};
@@ -225,10 +224,15 @@ pub(crate) fn load(path: &Path, bytes: &[u8]) -> Result<RawMesh, MeshError> {
     let body_len = header_len(bytes)
         .map(|at| bytes.len() - at)
         .ok_or_else(|| err("the PLY header has no 'end_header'".into()))?;
-    let mut reader = Reader::new(BufReader::new(bytes));
+    let mut reader = Reader::new(bytes);
     let header: Header = Parser::<Skipped>::new()
         .read_header(&mut reader)
         .map_err(|e| err(format!("bad PLY header: {e}")))?;
+    if !header.elements.contains_key("face") {
+        return Err(err(
+            "the PLY has no faces (a point cloud?): Visage shades triangle meshes".into(),
+        ));
+    }
     // Refuse counts the body cannot hold before anything is allocated for them.
     let mut needed = 0usize;
     for element in header.elements.values() {

@@ -170,13 +170,14 @@ fn gltf_with_a_data_uri_round_trips() {
 }
 
 #[test]
-fn exported_obj_gltf_and_glb_load_back() {
+fn exported_meshes_of_every_format_load_back() {
     let dir = tempfile::tempdir().expect("temp dir");
     let face = default_face();
-    for name in ["face.obj", "face.gltf", "face.glb"] {
+    for name in ["face.obj", "face.gltf", "face.glb", "face.ply", "face.stl"] {
         let path = dir.path().join(name);
         visage_mesh::export::save(&face, &path).expect("export");
         let back = Mesh::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        // STL keeps no shared vertices: the weld joins the facets' corners again.
         assert_eq!(
             (back.vertex_count(), back.triangle_count()),
             (face.vertex_count(), face.triangle_count()),
@@ -188,32 +189,17 @@ fn exported_obj_gltf_and_glb_load_back() {
             (lo - flo).length() < 1e-5 && (hi - fhi).length() < 1e-5,
             "{name}"
         );
-        assert!(back.corner_uvs.is_some(), "{name}: UVs kept");
-    }
-    let err =
-        visage_mesh::export::save(&face, &dir.path().join("face.xyz")).expect_err("unknown format");
-    assert!(err.to_string().contains("face.xyz"));
-}
-
-#[test]
-fn exported_ply_and_stl_load_back() {
-    let dir = tempfile::tempdir().expect("temp dir");
-    let face = default_face();
-    for name in ["face.ply", "face.stl"] {
-        let path = dir.path().join(name);
-        visage_mesh::export::save(&face, &path).expect("export");
-        let back = Mesh::load(&path).unwrap_or_else(|e| panic!("{e}"));
-        // STL keeps no shared vertices: the weld joins the facets' corners again.
+        let stl = name.ends_with("stl");
         assert_eq!(
-            (back.vertex_count(), back.triangle_count()),
-            (face.vertex_count(), face.triangle_count()),
-            "{name}"
+            back.corner_uvs.is_some(),
+            !stl,
+            "{name}: UVs kept but in STL"
         );
-        assert_eq!(back.positions, face.positions, "{name}");
-        assert_eq!(&back.triangles[..], &face.triangles[..], "{name}");
-        let ply = name.ends_with("ply");
-        assert_eq!(back.corner_uvs.is_some(), ply, "{name}: UVs in PLY only");
-        assert_eq!(back.stats.normals_computed, !ply, "{name}");
+        if name.ends_with("ply") || stl {
+            assert_eq!(back.positions, face.positions, "{name}");
+            assert_eq!(&back.triangles[..], &face.triangles[..], "{name}");
+            assert_eq!(back.stats.normals_computed, stl, "{name}");
+        }
     }
     let ply = Mesh::load(&dir.path().join("face.ply")).expect("ply");
     assert!(
@@ -233,6 +219,9 @@ fn exported_ply_and_stl_load_back() {
             .zip(b.iter().flatten())
             .all(|(p, q)| (*p - *q).length() < 1e-6)
     );
+    let err =
+        visage_mesh::export::save(&face, &dir.path().join("face.xyz")).expect_err("unknown format");
+    assert!(err.to_string().contains("face.xyz"));
 }
 
 /// A PLY header for `vertices` (x y z and the properties after) and `faces`.
@@ -385,6 +374,11 @@ fn hostile_ply_and_stl_files_are_refused_naming_the_file() {
         "end_header",
     );
     refused("text.ply", b"solid cube\n", "not a PLY");
+    refused(
+        "points.ply",
+        b"ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n1 1 1\n",
+        "point cloud",
+    );
     // STL: a binary count past the body, a short file, a broken ASCII facet.
     let mut stl = vec![0u8; 80];
     stl.extend_from_slice(&1000u32.to_le_bytes());
@@ -411,6 +405,10 @@ fn stl_ascii_and_a_binary_stl_whose_header_says_solid() {
         endsolid square\n";
     let square = load_bytes("square.stl", ascii.as_bytes()).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!((square.vertex_count(), square.triangle_count()), (4, 2));
+    // A `solid` line without a name, as some exporters write it.
+    let unnamed = ascii.replacen("solid square", "solid", 1);
+    let same = load_bytes("unnamed.stl", unnamed.as_bytes()).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(same.positions, square.positions);
     assert!(square.normals.iter().all(|n| n.z > 0.99));
     // The same square written binary, with a header that begins "solid " as some CAD
     // exporters write.
