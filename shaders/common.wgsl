@@ -38,6 +38,11 @@ struct Shade {
     height: u32,
     record: u32,
     has_uvs: u32,
+    // 1 where the mesh has vertex colours (`vertex_colours`).
+    has_colours: u32,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
 }
 
 struct Material {
@@ -69,6 +74,8 @@ struct Material {
 @group(0) @binding(10) var<storage, read> corner_uvs: array<vec2<f32>>;
 // Three per triangle.
 @group(0) @binding(11) var<storage, read> indices: array<u32>;
+// Linear RGB per vertex (three floats each), where `shade.has_colours` is set.
+@group(0) @binding(12) var<storage, read> vertex_colours: array<f32>;
 
 fn triangle_of(id: u32) -> u32 {
     return id & 0x01ffffffu;
@@ -215,6 +222,10 @@ fn texel(map: vec4<u32>, x: i32, y: i32) -> vec3<f32> {
     );
 }
 
+fn vertex_colour(v: u32) -> vec3<f32> {
+    return vec3<f32>(vertex_colours[3u * v], vertex_colours[3u * v + 1u], vertex_colours[3u * v + 2u]);
+}
+
 struct Surface {
     albedo: vec3<f32>,
     spec: f32,
@@ -231,16 +242,22 @@ fn surface_at(t: u32, b: vec2<f32>) -> Surface {
     }
     let m = materials[triangle_material[t]];
     s.albedo = shade.albedo.xyz * m.factor.xyz;
-    if (m.albedo_map.w | m.specular_map.w) == 0u {
+    if (m.albedo_map.w | m.specular_map.w | shade.has_colours) == 0u {
         return s;
     }
+    let b0 = 1.0 - b.x - b.y;
     var uv = vec2<f32>(0.0);
     if shade.has_uvs != 0u {
-        let b0 = 1.0 - b.x - b.y;
         uv = corner_uvs[3u * t] * b0 + corner_uvs[3u * t + 1u] * b.x + corner_uvs[3u * t + 2u] * b.y;
     }
+    var base = m.factor.xyz;
     if m.albedo_map.w != 0u {
-        s.albedo = sample_map(m.albedo_map, uv) * m.factor.xyz;
+        base = sample_map(m.albedo_map, uv) * m.factor.xyz;
+        s.albedo = base;
+    }
+    if shade.has_colours != 0u {
+        s.albedo = base * (vertex_colour(indices[3u * t]) * b0 + vertex_colour(indices[3u * t + 1u]) * b.x
+            + vertex_colour(indices[3u * t + 2u]) * b.y);
     }
     if m.specular_map.w != 0u {
         s.spec = sample_map(m.specular_map, uv).x;

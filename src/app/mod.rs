@@ -736,9 +736,14 @@ impl VisageApp {
         ui.horizontal(|ui| {
             let mesh = &self.doc.scene.mesh;
             ui.label(format!(
-                "{} · {} vertices · {} triangles · {:.1} mm per unit",
+                "{} · {} vertices{} · {} triangles · {:.1} mm per unit",
                 mesh.source,
                 mesh.vertex_count(),
+                if mesh.vertex_colours.is_some() {
+                    " (coloured)"
+                } else {
+                    ""
+                },
                 mesh.triangle_count(),
                 mesh.unit_mm
             ));

@@ -1,5 +1,5 @@
 //! A mesh in GPU storage buffers: positions, normals, indices, region labels, corner
-//! texture coordinates, and the materials with their maps' texels. An edit of the same
+//! texture coordinates, vertex colours, and the materials with their maps' texels. An edit of the same
 //! surface (the core's edited meshes share the original's triangles, coordinates and
 //! materials) rewrites only the stretches of vertices it changed.
 
@@ -34,6 +34,7 @@ pub(crate) struct MeshBuffers {
     pub(crate) indices: wgpu::Buffer,
     pub(crate) labels: wgpu::Buffer,
     pub(crate) corner_uvs: wgpu::Buffer,
+    pub(crate) vertex_colours: wgpu::Buffer,
     pub(crate) triangle_material: wgpu::Buffer,
     pub(crate) materials: wgpu::Buffer,
     pub(crate) texels: wgpu::Buffer,
@@ -52,13 +53,14 @@ pub(crate) struct MeshBuffers {
 /// A texture map the buffers hold, not kept alive by them.
 type WeakMap = Weak<visage_mesh::Texture>;
 
-/// What an edited mesh shares with the original: triangles, texture coordinates, the
-/// material per triangle and the maps.
+/// What an edited mesh shares with the original: triangles, texture coordinates, vertex
+/// colours, the material per triangle and the maps.
 #[derive(Clone)]
 struct Surface {
     triangles: Weak<[[u32; 3]]>,
     triangle_material: Weak<[u32]>,
     corner_uvs: Option<Weak<[[glam::Vec2; 3]]>>,
+    vertex_colours: Option<Weak<[glam::Vec3]>>,
     /// Per material: its albedo factor and its albedo and specular maps.
     materials: Vec<(glam::Vec3, Option<WeakMap>, Option<WeakMap>)>,
 }
@@ -69,6 +71,7 @@ impl Surface {
             triangles: Arc::downgrade(&mesh.triangles),
             triangle_material: Arc::downgrade(&mesh.triangle_material),
             corner_uvs: mesh.corner_uvs.as_ref().map(Arc::downgrade),
+            vertex_colours: mesh.vertex_colours.as_ref().map(Arc::downgrade),
             materials: mesh
                 .materials
                 .iter()
@@ -96,6 +99,11 @@ impl Surface {
         same(&self.triangles, &mesh.triangles)
             && same(&self.triangle_material, &mesh.triangle_material)
             && match (&self.corner_uvs, &mesh.corner_uvs) {
+                (None, None) => true,
+                (Some(w), Some(a)) => same(w, a),
+                _ => false,
+            }
+            && match (&self.vertex_colours, &mesh.vertex_colours) {
                 (None, None) => true,
                 (Some(w), Some(a)) => same(w, a),
                 _ => false,
@@ -239,6 +247,18 @@ impl MeshBuffers {
             indices: storage(device, "indices", bytemuck::cast_slice(&indices), false)?,
             labels: storage(device, "labels", bytemuck::cast_slice(&vertex_labels), true)?,
             corner_uvs: storage(device, "corner uvs", cast(&uvs), false)?,
+            vertex_colours: storage(
+                device,
+                "vertex colours",
+                cast(
+                    &mesh
+                        .vertex_colours
+                        .as_deref()
+                        .map(flatten)
+                        .unwrap_or_default(),
+                ),
+                false,
+            )?,
             triangle_material: storage(
                 device,
                 "triangle materials",

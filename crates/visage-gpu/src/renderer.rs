@@ -244,8 +244,9 @@ struct PendingView {
 const FRAMES_IN_FLIGHT: usize = 3;
 
 impl GpuRenderer {
-    /// Storage buffers one shading stage binds at most (the polynomial passes).
-    pub const STORAGE_BUFFERS_PER_STAGE: u32 = 11;
+    /// Storage buffers one shading stage binds at most (the polynomial passes: the
+    /// shared group's 11 and the mode's 3).
+    pub const STORAGE_BUFFERS_PER_STAGE: u32 = 14;
 
     /// Builds the pipelines on `gpu`'s device, or says why the device cannot run them
     /// (a device made with default limits, such as a window's, may bind too few

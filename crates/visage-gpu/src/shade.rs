@@ -42,6 +42,10 @@ pub(crate) struct ShadeUniform {
     height: u32,
     record: u32,
     has_uvs: u32,
+    has_colours: u32,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
 }
 
 crate::shaders::wgsl_mirror!(
@@ -64,6 +68,7 @@ crate::shaders::wgsl_mirror!(
         height,
         record,
         has_uvs,
+        has_colours,
     ]
 );
 
@@ -100,6 +105,10 @@ impl ShadeUniform {
             height,
             record: u32::from(record),
             has_uvs: u32::from(has_uvs),
+            has_colours: u32::from(scene.mesh.vertex_colours.is_some()),
+            pad0: 0,
+            pad1: 0,
+            pad2: 0,
         }
     }
 }
@@ -245,6 +254,7 @@ impl ShadeLayout {
                 buffer_entry(9, WRITE),
                 buffer_entry(10, READ),
                 buffer_entry(11, READ),
+                buffer_entry(12, READ),
             ],
         });
         ShadeLayout { layout }
@@ -278,6 +288,7 @@ impl ShadeLayout {
                 entry(9, &out.intensity),
                 entry(10, &mesh.corner_uvs),
                 entry(11, &mesh.indices),
+                entry(12, &mesh.vertex_colours),
             ],
         })
     }

@@ -955,3 +955,53 @@ fn culled_back_faces_are_the_cores() {
     assert_ne!(gpu_culled.triangle, gpu_unculled.triangle, "the GPU culls");
     check_parity(&mut gpu, "default face culled", &scene, ShadingMode::Phong);
 }
+
+/// The default face with a colour per vertex that changes across a few millimetres (a
+/// scanner's PLY), so a renderer that blended them wrongly, or ignored them, shows it.
+fn vertex_coloured_scene(view: View) -> Scene {
+    let base = default_face_scene(view);
+    let mut mesh = (*base.mesh).clone();
+    let colours: Vec<glam::Vec3> = mesh
+        .positions
+        .iter()
+        .map(|p| {
+            let q = *p * (1.0 / mesh.unit_mm.max(1e-6)) * 0.3;
+            glam::Vec3::new(
+                0.55 + 0.4 * q.x.sin(),
+                0.35 + 0.3 * (q.y * 1.3).cos(),
+                0.3 + 0.25 * (q.z + q.x).sin(),
+            )
+        })
+        .collect();
+    mesh.vertex_colours = Some(colours.into());
+    let mut scene = Scene::new(Arc::new(mesh));
+    scene.labels = Arc::clone(&base.labels);
+    scene.camera = base.camera;
+    scene
+}
+
+#[test]
+fn vertex_colours_are_the_albedo_on_the_gpu_as_on_the_cpu() {
+    let mut gpu = renderer();
+    for view in [View::Front, View::ThreeQuarterLeft] {
+        let scene = vertex_coloured_scene(view);
+        for mode in [
+            ShadingMode::Phong,
+            ShadingMode::Gouraud,
+            ShadingMode::Cubic,
+            ShadingMode::Adaptive,
+        ] {
+            check_parity(&mut gpu, &format!("coloured face {view:?}"), &scene, mode);
+        }
+        // The colours are what the pictures show: far from the plain material's.
+        let plain = default_face_scene(view);
+        let shading = Shading::new(ShadingMode::Phong);
+        let coloured = gpu.render(&scene, 512, 512, &shading).expect("GPU frame");
+        let uncoloured = gpu.render(&plain, 512, 512, &shading).expect("GPU frame");
+        let (_, _, nmse) = agreement(&coloured.frame, &uncoloured.frame);
+        assert!(
+            nmse > 1e-2,
+            "{view:?}: colours change the picture by NMSE {nmse}"
+        );
+    }
+}

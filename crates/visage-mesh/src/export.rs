@@ -1,5 +1,5 @@
 //! Writing meshes: OBJ, glTF 2.0 with its buffer embedded as a data URI, binary PLY
-//! and binary STL.
+//! and binary STL; vertex colours go wherever the format carries them (not STL).
 
 use std::fmt::Write as _;
 use std::io;
@@ -10,8 +10,15 @@ use glam::Vec3;
 use serde_json::json;
 
 use super::Mesh;
+use super::color::{Srgb8Table, linear_to_srgb};
 
-/// The mesh as OBJ text: positions, normals, corner UVs when present, triangles.
+/// A linear colour as the display (sRGB) values in [0, 1] that files store.
+fn display_rgb(c: Vec3) -> [f32; 3] {
+    c.to_array().map(linear_to_srgb)
+}
+
+/// The mesh as OBJ text: positions (with MeshLab's `r g b` after them when the mesh has
+/// vertex colours), normals, corner UVs when present, triangles.
 pub fn obj_text(mesh: &Mesh) -> String {
     let mut s = String::with_capacity(mesh.vertex_count() * 80);
     let _ = writeln!(
@@ -19,8 +26,15 @@ pub fn obj_text(mesh: &Mesh) -> String {
         "# written by Visage; units: {} mm per unit",
         mesh.unit_mm
     );
-    for p in &mesh.positions {
-        let _ = writeln!(s, "v {} {} {}", p.x, p.y, p.z);
+    if let Some(colours) = &mesh.vertex_colours {
+        for (p, c) in mesh.positions.iter().zip(colours.iter()) {
+            let [r, g, b] = display_rgb(*c);
+            let _ = writeln!(s, "v {} {} {} {r} {g} {b}", p.x, p.y, p.z);
+        }
+    } else {
+        for p in &mesh.positions {
+            let _ = writeln!(s, "v {} {} {}", p.x, p.y, p.z);
+        }
     }
     for n in &mesh.normals {
         let _ = writeln!(s, "vn {} {} {}", n.x, n.y, n.z);
@@ -90,6 +104,16 @@ fn gltf_document(mesh: &Mesh) -> (serde_json::Value, Vec<u8>) {
     } else {
         (mesh.positions.clone(), mesh.normals.clone())
     };
+    let colours: Option<Vec<Vec3>> = mesh.vertex_colours.as_ref().map(|c| {
+        if split {
+            (0..mesh.triangle_count())
+                .flat_map(|t| (0..3).map(move |k| corner(t, k)))
+                .map(|v| c[v])
+                .collect()
+        } else {
+            c.to_vec()
+        }
+    });
     let indices: Vec<u32> = if split {
         (0..3 * mesh.triangle_count() as u32).collect()
     } else {
@@ -115,6 +139,12 @@ fn gltf_document(mesh: &Mesh) -> (serde_json::Value, Vec<u8>) {
             push_f32(c.y, &mut bytes);
         }
     }
+    let colour_offset = bytes.len();
+    for c in colours.iter().flatten() {
+        for v in c.to_array() {
+            push_f32(v, &mut bytes);
+        }
+    }
     let index_offset = bytes.len();
     for i in &indices {
         bytes.extend_from_slice(&i.to_le_bytes());
@@ -135,9 +165,15 @@ fn gltf_document(mesh: &Mesh) -> (serde_json::Value, Vec<u8>) {
     ];
     let mut attributes = json!({"POSITION": 0, "NORMAL": 1});
     if split {
-        views.push(json!({"buffer": 0, "byteOffset": uv_offset, "byteLength": index_offset - uv_offset, "target": 34962}));
-        accessors.push(json!({"bufferView": 2, "componentType": 5126, "count": n, "type": "VEC2"}));
-        attributes["TEXCOORD_0"] = json!(2);
+        views.push(json!({"buffer": 0, "byteOffset": uv_offset, "byteLength": colour_offset - uv_offset, "target": 34962}));
+        accessors.push(json!({"bufferView": views.len() - 1, "componentType": 5126, "count": n, "type": "VEC2"}));
+        attributes["TEXCOORD_0"] = json!(accessors.len() - 1);
+    }
+    if colours.is_some() {
+        // COLOR_0 is linear by the specification, as the mesh keeps it.
+        views.push(json!({"buffer": 0, "byteOffset": colour_offset, "byteLength": index_offset - colour_offset, "target": 34962}));
+        accessors.push(json!({"bufferView": views.len() - 1, "componentType": 5126, "count": n, "type": "VEC3"}));
+        attributes["COLOR_0"] = json!(accessors.len() - 1);
     }
     views.push(json!({"buffer": 0, "byteOffset": index_offset, "byteLength": bytes.len() - index_offset, "target": 34963}));
     accessors.push(json!({"bufferView": views.len() - 1, "componentType": 5125, "count": indices.len(), "type": "SCALAR"}));
@@ -154,16 +190,24 @@ fn gltf_document(mesh: &Mesh) -> (serde_json::Value, Vec<u8>) {
     (doc, bytes)
 }
 
-/// The mesh as binary little-endian PLY: positions and normals per vertex, faces as
-/// index lists with MeshLab's per-corner `texcoord` list when the mesh has UVs.
+/// The mesh as binary little-endian PLY: positions and normals per vertex (and uchar
+/// sRGB `red green blue` when the mesh has vertex colours), faces as index lists with
+/// MeshLab's per-corner `texcoord` list when the mesh has UVs.
 pub fn ply_bytes(mesh: &Mesh) -> Vec<u8> {
     let uvs = mesh.corner_uvs.as_deref();
+    let colours = mesh.vertex_colours.as_deref();
     let mut header = format!(
-        "ply\nformat binary_little_endian 1.0\ncomment written by Visage; units: {} mm per unit\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nproperty float nx\nproperty float ny\nproperty float nz\nelement face {}\nproperty list uchar int vertex_indices\n",
+        "ply\nformat binary_little_endian 1.0\ncomment written by Visage; units: {} mm per unit\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nproperty float nx\nproperty float ny\nproperty float nz\n",
         mesh.unit_mm,
         mesh.vertex_count(),
-        mesh.triangle_count()
     );
+    if colours.is_some() {
+        header.push_str("property uchar red\nproperty uchar green\nproperty uchar blue\n");
+    }
+    header.push_str(&format!(
+        "element face {}\nproperty list uchar int vertex_indices\n",
+        mesh.triangle_count()
+    ));
     if uvs.is_some() {
         header.push_str("property list uchar float texcoord\n");
     }
@@ -173,9 +217,13 @@ pub fn ply_bytes(mesh: &Mesh) -> Vec<u8> {
         header.len() + mesh.vertex_count() * 24 + mesh.triangle_count() * face_bytes,
     );
     bytes.extend_from_slice(header.as_bytes());
-    for (p, n) in mesh.positions.iter().zip(&mesh.normals) {
+    let table = Srgb8Table::get();
+    for (i, (p, n)) in mesh.positions.iter().zip(&mesh.normals).enumerate() {
         for v in [p.x, p.y, p.z, n.x, n.y, n.z] {
             bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        if let Some(c) = colours.and_then(|c| c.get(i)) {
+            bytes.extend(c.to_array().map(|v| table.code(v)));
         }
     }
     for (t, tri) in mesh.triangles.iter().enumerate() {

@@ -77,6 +77,19 @@ pub(crate) fn load(path: &Path, bytes: &[u8]) -> Result<RawMesh, MeshError> {
                 ),
                 _ => has_normals = false,
             }
+            // COLOR_0 is linear RGB(A) by the specification; primitives without it white.
+            match reader.read_colors(0) {
+                Some(colours) => {
+                    raw.colours.resize(base as usize, Vec3::ONE);
+                    raw.colours
+                        .extend(colours.into_rgb_f32().take(count).map(Vec3::from));
+                    raw.colours.resize(raw.positions.len(), Vec3::ONE);
+                }
+                None if !raw.colours.is_empty() => {
+                    raw.colours.resize(raw.positions.len(), Vec3::ONE);
+                }
+                None => {}
+            }
             let prim_uvs: Option<Vec<Vec2>> = reader
                 .read_tex_coords(0)
                 .map(|t| t.into_f32().map(Vec2::from).collect());
@@ -202,6 +215,8 @@ enum Role {
     Vec3,
     /// TEXCOORD_0: two floats or normalised unsigned integers.
     TexCoord,
+    /// COLOR_0: three or four floats or normalised unsigned integers.
+    Colour,
     /// An attribute the loader does not read.
     Unread,
 }
@@ -211,6 +226,7 @@ impl Role {
         match semantic {
             gltf::Semantic::Positions | gltf::Semantic::Normals => Role::Vec3,
             gltf::Semantic::TexCoords(0) => Role::TexCoord,
+            gltf::Semantic::Colors(0) => Role::Colour,
             _ => Role::Unread,
         }
     }
@@ -239,6 +255,12 @@ fn check_layout(path: &Path, accessor: &gltf::Accessor, role: Role) -> Result<()
                 && (data == C::F32 || (matches!(data, C::U8 | C::U16) && normalized))) =>
         {
             "texture coordinates must be two floats or normalised integers"
+        }
+        Role::Colour
+            if !(matches!(dims, D::Vec3 | D::Vec4)
+                && (data == C::F32 || (matches!(data, C::U8 | C::U16) && normalized))) =>
+        {
+            "vertex colours must be three or four floats or normalised integers"
         }
         _ => return Ok(()),
     };

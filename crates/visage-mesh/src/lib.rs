@@ -99,6 +99,9 @@ pub struct Mesh {
     pub triangles: Arc<[[u32; 3]]>,
     /// Texture coordinates per triangle corner (image row 0 at v = 0), when the file has them.
     pub corner_uvs: Option<Arc<[[Vec2; 3]]>>,
+    /// Per-vertex colour, linear RGB, when the file has it (a scanner's PLY, glTF
+    /// `COLOR_0`, OBJ's `v x y z r g b`): the albedo, times the maps and factor.
+    pub vertex_colours: Option<Arc<[Vec3]>>,
     /// Texture maps; `triangle_material` indexes into this.
     pub materials: Vec<SurfaceMaps>,
     /// Material index per triangle.
@@ -220,6 +223,8 @@ pub(crate) struct RawMesh {
     /// Triangles; indices are not yet checked.
     pub triangles: Vec<[u32; 3]>,
     pub corner_uvs: Option<Vec<[Vec2; 3]>>,
+    /// Per-vertex linear RGB colours from the file; empty when it had none.
+    pub colours: Vec<Vec3>,
     pub materials: Vec<SurfaceMaps>,
     pub triangle_material: Vec<u32>,
     pub groups: Vec<MeshGroup>,

@@ -5,6 +5,7 @@ use std::sync::Arc;
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
+use super::color::srgb_to_linear;
 use super::error::{MeshError, MeshErrorKind};
 use super::external::{read_inside, resolve_inside};
 use super::obj_parse::{self, Parsed};
@@ -121,6 +122,19 @@ fn build(path: &Path, (models, materials): Parsed) -> Result<RawMesh, MeshError>
                 .map(|p| Vec3::new(p[0], p[1], p[2])),
         );
         normal_sums.resize(raw.positions.len(), Vec3::ZERO);
+        // MeshLab's `v x y z r g b`: display (sRGB) values in [0, 1].
+        if m.vertex_color.len() == m.positions.len() && !m.vertex_color.is_empty() {
+            raw.colours.resize(base as usize, Vec3::ONE);
+            raw.colours.extend(m.vertex_color.chunks_exact(3).map(|c| {
+                Vec3::new(
+                    srgb_to_linear(c[0]),
+                    srgb_to_linear(c[1]),
+                    srgb_to_linear(c[2]),
+                )
+            }));
+        } else if !raw.colours.is_empty() {
+            raw.colours.resize(raw.positions.len(), Vec3::ONE);
+        }
         let first_triangle = raw.triangles.len() as u32;
         let material = m
             .material_id

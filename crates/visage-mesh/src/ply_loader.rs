@@ -1,7 +1,7 @@
 //! PLY meshes (what Artec, EinScan, Shining3D and most phone scanners write): ASCII and
 //! binary of either byte order, by `ply-rs-bw` (a maintained PLY parser whose typed
 //! element interface reads a million vertices without a map each). Vertex position,
-//! normal and texture coordinate, faces as index lists (polygons fanned), MeshLab's
+//! normal, colour (any numeric type, as sRGB) and texture coordinate, faces as index lists (polygons fanned), MeshLab's
 //! per-face `texcoord` lists; other elements and properties are skipped.
 
 use std::path::Path;
@@ -14,6 +14,7 @@ use ply_rs_bw::ply::{
 };
 
 use super::RawMesh;
+use super::color::srgb_to_linear;
 use super::error::MeshError;
 
 /// A `vertex` element's properties that a mesh uses.
@@ -25,12 +26,17 @@ struct PlyVertex {
     normal_parts: u8,
     uv: [f32; 2],
     uv_parts: u8,
+    /// Red, green, blue as display (sRGB) values in [0, 1].
+    colour: [f32; 3],
     /// Which of red, green, blue were given.
     colour_parts: u8,
 }
 
 impl PlyVertex {
-    fn set(&mut self, name: &str, value: f32) -> PropertyAccessResult {
+    /// Sets property `name` to `value`; a colour component is divided by `full_scale`,
+    /// the value that means full intensity in the property's type (255 for uchar, 1 for
+    /// float).
+    fn set(&mut self, name: &str, value: f32, full_scale: f32) -> PropertyAccessResult {
         match name {
             "x" => self.position[0] = value,
             "y" => self.position[1] = value,
@@ -40,9 +46,9 @@ impl PlyVertex {
             "nz" | "normal_z" => self.set_normal(2, value),
             "u" | "s" | "texture_u" | "texture_s" => self.set_uv(0, value),
             "v" | "t" | "texture_v" | "texture_t" => self.set_uv(1, value),
-            "red" | "diffuse_red" | "r" => self.colour_parts |= 1,
-            "green" | "diffuse_green" | "g" => self.colour_parts |= 2,
-            "blue" | "diffuse_blue" | "b" => self.colour_parts |= 4,
+            "red" | "diffuse_red" | "r" => self.set_colour(0, value / full_scale),
+            "green" | "diffuse_green" | "g" => self.set_colour(1, value / full_scale),
+            "blue" | "diffuse_blue" | "b" => self.set_colour(2, value / full_scale),
             _ => return PropertyAccessResult::Ignored,
         }
         PropertyAccessResult::Set
@@ -51,6 +57,11 @@ impl PlyVertex {
     fn set_normal(&mut self, axis: usize, value: f32) {
         self.normal[axis] = value;
         self.normal_parts |= 1 << axis;
+    }
+
+    fn set_colour(&mut self, channel: usize, value: f32) {
+        self.colour[channel] = value;
+        self.colour_parts |= 1 << channel;
     }
 
     fn set_uv(&mut self, axis: usize, value: f32) {
@@ -66,28 +77,28 @@ impl PropertyAccess for PlyVertex {
         PlyVertex::default()
     }
     fn set_char(&mut self, name: &str, value: i8) -> PropertyAccessResult {
-        self.set(name, f32::from(value))
+        self.set(name, f32::from(value), 127.0)
     }
     fn set_uchar(&mut self, name: &str, value: u8) -> PropertyAccessResult {
-        self.set(name, f32::from(value))
+        self.set(name, f32::from(value), 255.0)
     }
     fn set_short(&mut self, name: &str, value: i16) -> PropertyAccessResult {
-        self.set(name, f32::from(value))
+        self.set(name, f32::from(value), 32767.0)
     }
     fn set_ushort(&mut self, name: &str, value: u16) -> PropertyAccessResult {
-        self.set(name, f32::from(value))
+        self.set(name, f32::from(value), 65535.0)
     }
     fn set_int(&mut self, name: &str, value: i32) -> PropertyAccessResult {
-        self.set(name, value as f32)
+        self.set(name, value as f32, 255.0)
     }
     fn set_uint(&mut self, name: &str, value: u32) -> PropertyAccessResult {
-        self.set(name, value as f32)
+        self.set(name, value as f32, 255.0)
     }
     fn set_float(&mut self, name: &str, value: f32) -> PropertyAccessResult {
-        self.set(name, value)
+        self.set(name, value, 1.0)
     }
     fn set_double(&mut self, name: &str, value: f64) -> PropertyAccessResult {
-        self.set(name, value as f32)
+        self.set(name, value as f32, 1.0)
     }
 }
 
@@ -318,11 +329,14 @@ fn assemble(path: &Path, vertices: &[PlyVertex], faces: &[PlyFace]) -> Result<Ra
             "{small_faces} faces with fewer than 3 corners skipped"
         ));
     }
-    if vertices.first().is_some_and(|v| v.colour_parts != 0) {
-        warnings.push(
-            "the file's vertex colours are not shown: Visage shades its material's albedo".into(),
-        );
-    }
+    let colours = if vertices.first().is_some_and(|v| v.colour_parts == 7) {
+        vertices
+            .iter()
+            .map(|v| Vec3::from(v.colour.map(srgb_to_linear)))
+            .collect()
+    } else {
+        Vec::new()
+    };
     let normals = if vertices.first().is_some_and(|v| v.normal_parts == 7) {
         vertices.iter().map(|v| Vec3::from(v.normal)).collect()
     } else {
@@ -335,6 +349,7 @@ fn assemble(path: &Path, vertices: &[PlyVertex], faces: &[PlyFace]) -> Result<Ra
         triangle_material: vec![0; triangles.len()],
         triangles,
         corner_uvs,
+        colours,
         materials: Vec::new(),
         groups: Vec::new(),
     })

@@ -24,6 +24,7 @@ pub(crate) fn assemble(
         }],
         triangles: triangles.into(),
         corner_uvs: None,
+        vertex_colours: None,
         materials: vec![SurfaceMaps {
             albedo_factor: Vec3::ONE,
             ..Default::default()

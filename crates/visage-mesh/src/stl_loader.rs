@@ -81,6 +81,7 @@ pub(crate) fn load(path: &Path, bytes: &[u8]) -> Result<RawMesh, MeshError> {
         triangle_material: vec![0; triangles.len()],
         triangles,
         corner_uvs: None,
+        colours: Vec::new(),
         materials: Vec::new(),
         groups: Vec::new(),
     })

@@ -85,6 +85,17 @@ pub fn loop_subdivide(mesh: &Mesh) -> Mesh {
             })
             .collect::<Vec<_>>()
     });
+    // An edge's new vertex takes the mean of its ends' colours.
+    let vertex_colours = mesh.vertex_colours.as_ref().map(|colours| {
+        let mut out = colours.to_vec();
+        out.extend(
+            edges
+                .ends
+                .iter()
+                .map(|&[a, b]| (colours[a as usize] + colours[b as usize]) * 0.5),
+        );
+        out.into()
+    });
     let normals = angle_weighted_normals(&positions, &triangles);
     Mesh {
         source: mesh.source.clone(),
@@ -106,6 +117,7 @@ pub fn loop_subdivide(mesh: &Mesh) -> Mesh {
             .collect(),
         triangles: triangles.into(),
         corner_uvs: corner_uvs.map(Into::into),
+        vertex_colours,
         materials: mesh.materials.clone(),
         unit_mm: mesh.unit_mm,
         stats: mesh.stats.clone(),

@@ -17,6 +17,7 @@ pub(crate) fn finish(path: &Path, raw: RawMesh) -> Result<Mesh, MeshError> {
         normals,
         triangles,
         corner_uvs,
+        colours,
         materials,
         triangle_material,
         groups,
@@ -34,6 +35,22 @@ pub(crate) fn finish(path: &Path, raw: RawMesh) -> Result<Mesh, MeshError> {
     }
     if let Some(vertex) = positions.iter().position(|p| !p.is_finite()) {
         return Err(MeshError::kind(path, MeshErrorKind::NonFinite { vertex }));
+    }
+    if !colours.is_empty() && colours.len() != positions.len() {
+        return Err(MeshError::new(
+            path,
+            format!(
+                "the file gives {} vertex colours for {} vertices",
+                colours.len(),
+                positions.len()
+            ),
+        ));
+    }
+    if let Some(vertex) = colours.iter().position(|c| !c.is_finite()) {
+        return Err(MeshError::new(
+            path,
+            format!("vertex {vertex} has a colour that is not a finite number"),
+        ));
     }
     let vertex_count = positions.len();
     if let Some(&index) = triangles
@@ -65,6 +82,14 @@ pub(crate) fn finish(path: &Path, raw: RawMesh) -> Result<Mesh, MeshError> {
         .map(|&i| positions[i as usize])
         .collect();
     let welded_vertices = vertex_count - welded_positions.len();
+    // A welded vertex keeps the colour of its first copy (scanners colour per position,
+    // so the copies agree), clamped to [0, 1] as an albedo must be.
+    let vertex_colours: Option<Vec<Vec3>> = (!colours.is_empty()).then(|| {
+        originals
+            .par_iter()
+            .map(|&i| colours[i as usize].clamp(Vec3::ZERO, Vec3::ONE))
+            .collect()
+    });
     // The file's normals summed per welded vertex, in vertex order.
     let mut normal_sums: Vec<Vec3> = if file_normals {
         originals
@@ -166,6 +191,7 @@ pub(crate) fn finish(path: &Path, raw: RawMesh) -> Result<Mesh, MeshError> {
         normals,
         triangles: kept.into(),
         corner_uvs: kept_uvs.map(Into::into),
+        vertex_colours: vertex_colours.map(Into::into),
         materials,
         triangle_material: kept_material.into(),
         groups: new_groups,

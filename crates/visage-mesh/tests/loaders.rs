@@ -5,6 +5,8 @@ use std::path::{Path, PathBuf};
 
 use base64::Engine as _;
 
+use glam::Vec3;
+use visage_mesh::color::srgb_to_linear;
 use visage_mesh::default_face::default_face;
 use visage_mesh::export::{glb_bytes, gltf_text};
 use visage_mesh::{Mesh, MeshError};
@@ -247,14 +249,13 @@ fn ply_ascii_with_quads_colours_and_extra_elements() {
         "a quad and a pentagon, fanned"
     );
     assert!(mesh.stats.normals_computed);
-    assert!(
-        mesh.stats
-            .warnings
-            .iter()
-            .any(|w| w.contains("vertex colours")),
-        "{:?}",
-        mesh.stats.warnings
-    );
+    // uchar colours are sRGB codes: shown as their linear values.
+    let colours = mesh.vertex_colours.as_deref().expect("the file's colours");
+    assert_eq!(colours[0], Vec3::X);
+    assert_eq!(colours[2], Vec3::Z);
+    let grey = srgb_to_linear(9.0 / 255.0);
+    assert_eq!(colours[3], Vec3::splat(grey));
+    assert_eq!(colours[8], Vec3::ZERO);
     // Counter-clockwise seen from +z: the fan keeps the polygon's winding.
     assert!(
         mesh.normals.iter().all(|n| n.z > 0.99),
@@ -602,4 +603,103 @@ fn gltf_accessors_that_panicked_the_gltf_crates_are_refused() {
         err.to_string().contains("neither a URI nor a buffer view"),
         "{err}"
     );
+}
+
+/// The default face with a colour per vertex, as a colour scanner gives it.
+fn coloured_face() -> Mesh {
+    let mut face = default_face();
+    let colours: Vec<Vec3> = (0..face.vertex_count())
+        .map(|v| {
+            let code = |k: usize| srgb_to_linear(((v * 37 + k * 101) % 256) as f32 / 255.0);
+            Vec3::new(code(0), code(1), code(2))
+        })
+        .collect();
+    face.vertex_colours = Some(colours.into());
+    face
+}
+
+#[test]
+fn vertex_colours_are_exported_where_the_format_carries_them_and_read_back() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let face = coloured_face();
+    let want = face.vertex_colours.as_deref().expect("colours");
+    for name in ["face.obj", "face.gltf", "face.glb", "face.ply", "face.stl"] {
+        let path = dir.path().join(name);
+        visage_mesh::export::save(&face, &path).expect("export");
+        let back = Mesh::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        let Some(got) = back.vertex_colours.as_deref() else {
+            assert!(name.ends_with("stl"), "{name}: colours lost");
+            continue;
+        };
+        assert!(!name.ends_with("stl"), "STL has no vertex colours");
+        // The same surface: vertices weld back in the same order.
+        assert_eq!(got.len(), want.len(), "{name}");
+        let worst = got
+            .iter()
+            .zip(want)
+            .map(|(a, b)| (*a - *b).abs().max_element())
+            .fold(0.0f32, f32::max);
+        // PLY stores sRGB bytes (the codes these colours came from), OBJ sRGB text,
+        // glTF linear floats: all give the colours back to float rounding.
+        assert!(worst < 1e-5, "{name}: colours differ by {worst}");
+    }
+}
+
+#[test]
+fn vertex_colours_of_obj_and_float_ply_are_read_as_srgb() {
+    let obj = "v 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0.5 0.5 0.5\nf 1 2 3\n";
+    let mesh = load_bytes("coloured.obj", obj.as_bytes()).unwrap_or_else(|e| panic!("{e}"));
+    let colours = mesh
+        .vertex_colours
+        .as_deref()
+        .expect("MeshLab's v x y z r g b");
+    assert_eq!(colours[0], Vec3::X);
+    assert_eq!(colours[2], Vec3::splat(srgb_to_linear(0.5)));
+    let plain = load_bytes("plain.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").expect("obj");
+    assert!(plain.vertex_colours.is_none());
+
+    let ply = format!(
+        "{}0 0 0 0.5 0.25 1\n1 0 0 0 0 0\n0 1 0 1 1 1\n3 0 1 2\n",
+        ply_header(
+            "ascii",
+            3,
+            1,
+            "property float red\nproperty float green\nproperty float blue\n"
+        )
+    );
+    let mesh = load_bytes("float.ply", ply.as_bytes()).unwrap_or_else(|e| panic!("{e}"));
+    let colours = mesh.vertex_colours.as_deref().expect("float colours");
+    assert_eq!(
+        colours[0],
+        Vec3::new(srgb_to_linear(0.5), srgb_to_linear(0.25), 1.0)
+    );
+    let nan = format!(
+        "{}0 0 0 nan 0 0\n1 0 0 0 0 0\n0 1 0 1 1 1\n3 0 1 2\n",
+        ply_header(
+            "ascii",
+            3,
+            1,
+            "property float red\nproperty float green\nproperty float blue\n"
+        )
+    );
+    let err = load_bytes("nan.ply", nan.as_bytes()).expect_err("a NaN colour");
+    assert!(err.to_string().contains("nan.ply"), "{err}");
+}
+
+#[test]
+fn subdivision_blends_the_vertex_colours_of_each_edge() {
+    let face = coloured_face();
+    let fine = visage_mesh::subdivide::loop_subdivide(&face);
+    let coarse = face.vertex_colours.as_deref().expect("colours");
+    let colours = fine.vertex_colours.as_deref().expect("colours kept");
+    assert_eq!(colours.len(), fine.vertex_count());
+    assert_eq!(&colours[..coarse.len()], coarse, "old vertices keep theirs");
+    // Coarse triangle t becomes fine triangles 4t..4t+4, the first [a, ab, ca]: the new
+    // vertex of an edge takes the mean of its ends' colours.
+    for t in [0usize, 1000, face.triangle_count() - 1] {
+        let [a, b, c] = face.triangles[t].map(|v| coarse[v as usize]);
+        let [_, ab, ca] = fine.triangles[4 * t].map(|v| colours[v as usize]);
+        assert!((ab - (a + b) * 0.5).length() < 1e-6, "triangle {t}");
+        assert!((ca - (c + a) * 0.5).length() < 1e-6, "triangle {t}");
+    }
 }

@@ -29,6 +29,7 @@ fn curved_quad() -> Mesh {
         normals,
         triangles: vec![[0, 1, 2], [0, 2, 3]].into(),
         corner_uvs: Some(vec![[Vec2::ZERO; 3]; 2].into()),
+        vertex_colours: None,
         materials: vec![SurfaceMaps {
             albedo_factor: Vec3::ONE,
             ..Default::default()

@@ -215,6 +215,7 @@ impl Sculpt {
             normals,
             triangles: Arc::clone(&o.triangles),
             corner_uvs: o.corner_uvs.clone(),
+            vertex_colours: o.vertex_colours.clone(),
             materials: o.materials.clone(),
             triangle_material: Arc::clone(&o.triangle_material),
             groups: o.groups.clone(),

@@ -580,10 +580,13 @@ struct SurfaceInputs<'a> {
 }
 
 /// The albedo and specular scale of every triangle when they are all the same (no
-/// maps in use and one albedo factor): the resolve pass then leaves those planes.
+/// maps or vertex colours in use and one albedo factor): the resolve pass then leaves those planes.
 fn uniform_surface(mesh: &Mesh, material: &Material) -> Option<(Vec3, f32)> {
     if !material.use_maps {
         return Some((material.albedo, 1.0));
+    }
+    if mesh.vertex_colours.is_some() {
+        return None;
     }
     let factor = mesh
         .materials
@@ -729,10 +732,14 @@ fn resolve_run(
         }
         x += LANES;
     }
-    if albedo_map.is_none() && specular_map.is_none() {
+    let corner_colours = match (surface.use_maps, mesh.vertex_colours.as_deref()) {
+        (true, Some(colours)) => Some(mesh.triangles[t].map(|v| colours[v as usize])),
+        _ => None,
+    };
+    if albedo_map.is_none() && specular_map.is_none() && corner_colours.is_none() {
         return;
     }
-    // Texture maps: sampled at each pixel of the run.
+    // Texture maps and vertex colours: sampled and blended at each pixel of the run.
     let [uv0, uv1, uv2] = mesh
         .corner_uvs
         .as_ref()
@@ -744,10 +751,14 @@ fn resolve_run(
             uv0.x * b0 + uv1.x * b1 + uv2.x * b2,
             uv0.y * b0 + uv1.y * b1 + uv2.y * b2,
         );
-        if let Some(map) = albedo_map {
-            let albedo = map.sample(uv) * maps.albedo_factor;
-            (p.albedo_r[x], p.albedo_g[x], p.albedo_b[x]) = (albedo.x, albedo.y, albedo.z);
-        }
+        let mapped = albedo_map.map(|map| map.sample(uv) * maps.albedo_factor);
+        let albedo = match corner_colours {
+            Some([c0, c1, c2]) => {
+                mapped.unwrap_or(maps.albedo_factor) * (c0 * b0 + c1 * b1 + c2 * b2)
+            }
+            None => mapped.unwrap_or(albedo),
+        };
+        (p.albedo_r[x], p.albedo_g[x], p.albedo_b[x]) = (albedo.x, albedo.y, albedo.z);
         if let Some(map) = specular_map {
             p.spec[x] = map.sample(uv).x;
         }
