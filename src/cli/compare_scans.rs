@@ -6,6 +6,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+use std::time::Instant;
 
 use anyhow::{Context, bail};
 use clap::Args;
@@ -170,6 +171,31 @@ struct Report {
     /// With a session: A before the edit against the simulated face, the simulated
     /// change.
     simulated: Option<ComparisonRow>,
+    /// Wall time of each stage, seconds.
+    timing: Timing,
+}
+
+/// Wall time of each stage of a comparison, seconds.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+struct Timing {
+    /// Reading both meshes (side by side).
+    load_s: f64,
+    /// Both faces' regions, landmarks and template fits.
+    faces_s: f64,
+    /// Registration: the start, ICP and the checks from other starts.
+    register_s: f64,
+    /// The distances and their per-region summaries (all comparisons asked for).
+    compare_s: f64,
+}
+
+impl Timing {
+    fn line(&self) -> String {
+        let total = self.load_s + self.faces_s + self.register_s + self.compare_s;
+        format!(
+            "\nTime: load {:.2} s, faces (regions, landmarks, template fit) {:.2} s, register {:.2} s, compare {:.2} s; {total:.2} s in all\n",
+            self.load_s, self.faces_s, self.register_s, self.compare_s
+        )
+    }
 }
 
 /// Runs `visage compare-scans`.
@@ -198,16 +224,30 @@ pub fn run(args: &CompareScansArgs) -> anyhow::Result<()> {
         .as_ref()
         .map(|p| Session::load(p))
         .transpose()?;
-    let a_mesh = match (a_path, &session) {
-        (Some(path), _) => Mesh::load(path)?,
-        (None, Some(s)) => match &s.mesh_path {
-            Some(path) => Mesh::load(Path::new(path))?,
-            None => default_face(),
-        },
-        (None, None) => default_face(),
+    let mut timing = Timing::default();
+    let started = Instant::now();
+    let load_a = || -> anyhow::Result<Mesh> {
+        Ok(match (a_path, &session) {
+            (Some(path), _) => Mesh::load(path)?,
+            (None, Some(s)) => match &s.mesh_path {
+                Some(path) => Mesh::load(Path::new(path))?,
+                None => default_face(),
+            },
+            (None, None) => default_face(),
+        })
     };
-    let a = open(a_mesh, args.landmarks_a.as_deref())?;
-    let b = open(Mesh::load(b_path)?, args.landmarks_b.as_deref())?;
+    // The two files are read side by side (each reader is mostly one thread's).
+    let (a_mesh, b_mesh) = rayon::join(load_a, || Mesh::load(b_path));
+    let (a_mesh, b_mesh) = (a_mesh?, b_mesh?);
+    timing.load_s = started.elapsed().as_secs_f64();
+    // Each face's analysis has serial stretches (the template's solves): side by side
+    // the other's work fills them.
+    let (a, b) = rayon::join(
+        || open(a_mesh, args.landmarks_a.as_deref()),
+        || open(b_mesh, args.landmarks_b.as_deref()),
+    );
+    let (a, b) = (a?, b?);
+    timing.faces_s = started.elapsed().as_secs_f64() - timing.load_s;
     let sculpt = match (&session, &args.session) {
         (Some(s), Some(path)) => Some(s.restore(path, Arc::clone(a.context.mesh()))?),
         _ => None,
@@ -228,6 +268,7 @@ pub fn run(args: &CompareScansArgs) -> anyhow::Result<()> {
         with_scale: args.scale,
         max_iterations: args.max_iterations,
     };
+    let registering = Instant::now();
     let registration =
         register_scan(&reference, &scan, &mask, &mask_name, &options).with_context(|| {
             format!(
@@ -236,6 +277,8 @@ pub fn run(args: &CompareScansArgs) -> anyhow::Result<()> {
                 a.context.mesh().source
             )
         })?;
+    timing.register_s = registering.elapsed().as_secs_f64();
+    let comparing = Instant::now();
     // With a session, the simulated face is the reference of the main comparison.
     let edited = sculpt.as_ref().map(|s| (s.edited_mesh(), s));
     let edited_landmarks = edited
@@ -269,6 +312,7 @@ pub fn run(args: &CompareScansArgs) -> anyhow::Result<()> {
     let simulated_change = simulated
         .as_ref()
         .map(|s| compare_surfaces(&reference, &a.seg.labels, s, glam::Mat4::IDENTITY));
+    timing.compare_s = comparing.elapsed().as_secs_f64();
     print!("{}", registration_text(&a, &b, &registration, &mask_name));
     if !registration.reliability.reliable {
         eprintln!(
@@ -298,6 +342,7 @@ pub fn run(args: &CompareScansArgs) -> anyhow::Result<()> {
             }
         }
     }
+    print!("{}", timing.line());
     if let Some(path) = &args.csv {
         std::fs::write(path, per_vertex_csv(&main_face, &a.seg.labels, &comparison))
             .with_context(|| format!("cannot write {}", path.display()))?;
@@ -311,6 +356,7 @@ pub fn run(args: &CompareScansArgs) -> anyhow::Result<()> {
             comparison: ComparisonRow::of(&comparison),
             outcome: outcome.as_ref().map(ComparisonRow::of),
             simulated: simulated_change.as_ref().map(ComparisonRow::of),
+            timing,
         };
         std::fs::write(path, serde_json::to_string_pretty(&report)?)
             .with_context(|| format!("cannot write {}", path.display()))?;

@@ -84,11 +84,60 @@ impl<'a> Surface<'a> {
     /// nearest vertex and around its ring's vertices, with the triangle it lies on.
     pub fn closest(&self, p: Vec3) -> Option<(Vec3, u32)> {
         let (v, _) = self.index().nearest(p)?;
+        Some(self.closest_around(p, v))
+    }
+
+    /// [`closest`](Self::closest) for a point `p` near the surface point on triangle
+    /// `hint` (a step of an iteration): the nearest vertex is walked to from that
+    /// triangle's corners over the mesh's edges instead of looked up in the index.
+    pub fn closest_near(&self, p: Vec3, hint: u32) -> (Vec3, u32) {
+        self.closest_around(p, self.walk_to_nearest(p, hint))
+    }
+
+    /// The vertex nearest `p` reached by walking from triangle `hint`'s nearest corner
+    /// to ever nearer neighbours: on a surface and a short way from `hint`, the vertex
+    /// the index would give, at a few distance tests instead of a tree search.
+    fn walk_to_nearest(&self, p: Vec3, hint: u32) -> usize {
+        let distance = |v: u32| self.positions_mm[v as usize].distance_squared(p);
+        let corners = self.triangles[hint as usize];
+        let mut v = corners[0];
+        for &c in &corners[1..] {
+            if distance(c) < distance(v) {
+                v = c;
+            }
+        }
+        let mut d = distance(v);
+        // Bounded: a walk far across the surface means the hint was not near after all.
+        for _ in 0..64 {
+            let Some((u, du)) = self
+                .topology
+                .neighbours(v as usize)
+                .iter()
+                .map(|&u| (u, distance(u)))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+            else {
+                break;
+            };
+            if du >= d {
+                break;
+            }
+            (v, d) = (u, du);
+        }
+        v as usize
+    }
+
+    /// The point closest to `p` on the triangles around vertex `v` and its ring.
+    fn closest_around(&self, p: Vec3, v: usize) -> (Vec3, u32) {
         let mut best: Option<(Vec3, u32, f32)> = None;
         let ring = std::iter::once(v as u32).chain(self.topology.neighbours(v).iter().copied());
-        for u in ring {
+        for (k, u) in ring.enumerate() {
             for &t in self.topology.triangles_around(u as usize) {
-                let [a, b, c] = self.triangles[t as usize].map(|k| self.positions_mm[k as usize]);
+                let corners = self.triangles[t as usize];
+                // A neighbour's triangles that hold `v` were tested in `v`'s fan.
+                if k > 0 && corners.contains(&(v as u32)) {
+                    continue;
+                }
+                let [a, b, c] = corners.map(|k| self.positions_mm[k as usize]);
                 let q = closest_on_triangle(p, a, b, c);
                 let d = (q - p).length_squared();
                 if best.is_none_or(|(_, _, bd)| d < bd) {
@@ -96,7 +145,8 @@ impl<'a> Surface<'a> {
                 }
             }
         }
-        best.map(|(q, t, _)| (q, t))
+        // Every vertex of a mesh's topology lies on a triangle.
+        best.map_or((self.positions_mm[v], 0), |(q, t, _)| (q, t))
     }
 
     /// Where the line `origin + t · direction` crosses the surface near `near`: the
@@ -104,27 +154,56 @@ impl<'a> Surface<'a> {
     /// nearest it, as `t`; `None` when the line crosses none of them.
     pub fn cross_line(&self, origin: Vec3, direction: Vec3, near: Vec3) -> Option<f32> {
         let (v, _) = self.index().nearest(near)?;
-        let mut vertices = vec![v as u32];
-        for ring in 0..2 {
-            let start = if ring == 0 { 0 } else { 1 };
-            let frontier: Vec<u32> = vertices[start..].to_vec();
-            for u in frontier {
-                vertices.extend_from_slice(self.topology.neighbours(u as usize));
+        self.cross_line_around(origin, direction, near, v)
+    }
+
+    /// [`cross_line`](Self::cross_line) near a point close to triangle `hint`'s, its
+    /// nearest vertex walked to as [`closest_near`](Self::closest_near) does.
+    pub fn cross_line_near(
+        &self,
+        origin: Vec3,
+        direction: Vec3,
+        near: Vec3,
+        hint: u32,
+    ) -> Option<f32> {
+        let v = self.walk_to_nearest(near, hint);
+        self.cross_line_around(origin, direction, near, v)
+    }
+
+    /// The crossing of the line nearest `near` among the triangles within two rings of
+    /// vertex `v`.
+    fn cross_line_around(
+        &self,
+        origin: Vec3,
+        direction: Vec3,
+        near: Vec3,
+        v: usize,
+    ) -> Option<f32> {
+        // The triangles around the vertices within two rings of `v`, each tested once
+        // (a triangle is around three of them): gathered in a buffer on the stack for
+        // the usual valences, sorted and deduplicated.
+        let mut triangles: smallvec::SmallVec<[u32; 256]> = smallvec::SmallVec::new();
+        let around = |u: u32, out: &mut smallvec::SmallVec<[u32; 256]>| {
+            out.extend_from_slice(self.topology.triangles_around(u as usize));
+        };
+        around(v as u32, &mut triangles);
+        for &u in self.topology.neighbours(v) {
+            around(u, &mut triangles);
+            for &w in self.topology.neighbours(u as usize) {
+                around(w, &mut triangles);
             }
         }
-        vertices.sort_unstable();
-        vertices.dedup();
+        triangles.sort_unstable();
+        triangles.dedup();
         let mut best: Option<(f32, f32)> = None;
-        for &u in &vertices {
-            for &t in self.topology.triangles_around(u as usize) {
-                let [a, b, c] = self.triangles[t as usize].map(|k| self.positions_mm[k as usize]);
-                let Some(s) = line_crosses_triangle(origin, direction, a, b, c) else {
-                    continue;
-                };
-                let off = (origin + direction * s).distance_squared(near);
-                if best.is_none_or(|(_, o)| off < o) {
-                    best = Some((s, off));
-                }
+        for &t in &triangles {
+            let [a, b, c] = self.triangles[t as usize].map(|k| self.positions_mm[k as usize]);
+            let Some(s) = line_crosses_triangle(origin, direction, a, b, c) else {
+                continue;
+            };
+            let off = (origin + direction * s).distance_squared(near);
+            if best.is_none_or(|(_, o)| off < o) {
+                best = Some((s, off));
             }
         }
         best.map(|(s, _)| s)

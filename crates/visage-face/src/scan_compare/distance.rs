@@ -123,9 +123,13 @@ fn along_normal(surface: &Surface, p: Vec3, normal: Vec3) -> Option<f32> {
     // Newton's estimate, then the crossing itself among the triangles around it (a
     // noisy scan's triangles tilt every way, and Newton alone may bounce between them).
     let mut d = 0.0f32;
-    for _ in 0..3 {
+    // The first closest point is looked up; the next ones, a short step away, walked to.
+    let (mut q, mut t) = surface.closest(p)?;
+    for step in 0..3 {
         let h = p + n * d;
-        let (q, t) = surface.closest(h)?;
+        if step > 0 {
+            (q, t) = surface.closest_near(h, t);
+        }
         let gap = q - h;
         if gap.length() < 1e-4 {
             break;
@@ -141,7 +145,7 @@ fn along_normal(surface: &Surface, p: Vec3, normal: Vec3) -> Option<f32> {
             return None;
         }
     }
-    let d = surface.cross_line(p, n, p + n * d)?;
+    let d = surface.cross_line_near(p, n, p + n * d, t)?;
     (d.abs() <= REACH_MM).then_some(d)
 }
 
@@ -157,15 +161,15 @@ fn filtered_at(face: &Face, signed_mm: &[f32], v: usize) -> f32 {
     let reach = 3.0 * PEAK_FILTER_MM;
     let k = -0.5 / (PEAK_FILTER_MM * PEAK_FILTER_MM);
     let (mut sum, mut weight) = (signed_mm[v], 1.0f32);
-    let mut seen = vec![v as u32];
+    // On a dense scan the disc holds hundreds of vertices: a set, not a list's search.
+    let mut seen = std::collections::HashSet::from([v as u32]);
     let mut frontier = vec![v as u32];
     while let Some(u) = frontier.pop() {
         for &w in topology.neighbours(u as usize) {
             let r2 = p[w as usize].distance_squared(p[v]);
-            if r2 > reach * reach || seen.contains(&w) {
+            if r2 > reach * reach || !seen.insert(w) {
                 continue;
             }
-            seen.push(w);
             frontier.push(w);
             let d = signed_mm[w as usize];
             if !d.is_nan() {
