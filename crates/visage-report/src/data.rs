@@ -7,7 +7,8 @@ use image::RgbImage;
 
 use super::ReportError;
 use visage_face::anthropometry::{
-    AnthroLandmarks, Asymmetry, Change, asymmetry, compare_measurements, frame_face, locate,
+    AnthroLandmarks, Asymmetry, Change, PairedDifference, asymmetry, compare_measurements,
+    frame_face, locate, paired_differences,
 };
 use visage_face::regions::{MeshContext, Region, fingerprint};
 use visage_face::sculpt::{RegionChange, Sculpt, measure};
@@ -86,6 +87,10 @@ pub struct ReportData {
     pub asymmetry_before: Asymmetry,
     /// The asymmetry of the edited face.
     pub asymmetry_after: Asymmetry,
+    /// Each paired landmark against its partner mirrored, before the edit.
+    pub paired_before: Vec<PairedDifference>,
+    /// The same after the edit.
+    pub paired_after: Vec<PairedDifference>,
     /// The measurements before and after.
     pub measurements: Vec<Change>,
     /// The volume change of each face region (not the outside).
@@ -215,6 +220,8 @@ pub fn gather(source: &ReportSource, picture_px: u32) -> Result<ReportData, Repo
         asymmetry_picture,
         asymmetry_before,
         asymmetry_after,
+        paired_before: paired_differences(&landmarks, sculpt.plane),
+        paired_after: paired_differences(&after_landmarks, sculpt.plane),
         measurements: compare_measurements(&landmarks, &after_landmarks, sculpt.plane),
         volumes: m
             .regions

@@ -23,7 +23,7 @@ use krilla::text::{Font, TextDirection};
 
 use super::ReportError;
 use super::data::{ASYMMETRY_SCALE_MM, ReportData, SIMULATION_NOTE};
-use visage_face::anthropometry::Change;
+use visage_face::anthropometry::{Change, PairedDifference};
 use visage_render::heatmap::{displacement_colour, displacement_position};
 
 /// Pages of a report: the pictures; the maps and volumes; the measurements.
@@ -563,7 +563,7 @@ fn maps_page(pen: &mut Pen, data: &ReportData) -> Result<(), ReportError> {
         "Signed distance to the face's mirror image registered by ICP: red where this side stands out more than the other.",
     );
     y += 10.0;
-    let aw = 200.0;
+    let aw = 180.0;
     let ah = pen.picture(&data.asymmetry_picture, MARGIN, y, aw)?;
     pen.text(
         MARGIN + aw / 2.0,
@@ -644,6 +644,7 @@ fn maps_page(pen: &mut Pen, data: &ReportData) -> Result<(), ReportError> {
         Align::Left,
         "Asymmetry per region, mm",
     );
+    let legend_end = y + ah + 62.0;
     let below = table(pen, y + 14.0, tx, &columns, &rows, 8.0);
     let r = &after.registration;
     pen.text(
@@ -665,7 +666,107 @@ fn maps_page(pen: &mut Pen, data: &ReportData) -> Result<(), ReportError> {
             }
         ),
     );
+    paired_table(pen, legend_end.max(below + 30.0), data);
     Ok(())
+}
+
+/// The paired landmarks' differences (left minus right mirrored, in the face frame)
+/// before and after the edit, across the page from `y`: what the CLI's and the app's
+/// asymmetry tables give.
+fn paired_table(pen: &mut Pen, y: f32, data: &ReportData) {
+    pen.text(
+        MARGIN,
+        y,
+        9.0,
+        true,
+        INK,
+        Align::Left,
+        "Paired landmarks, left − right mirrored, mm",
+    );
+    pen.text(
+        MARGIN,
+        y + 10.0,
+        7.5,
+        false,
+        GREY,
+        Align::Left,
+        "lateral: farther from the midline · vertical: higher · forward: more forward · distance: to the mirrored partner",
+    );
+    let name_w = 139.0;
+    let number_w = (CONTENT_W - name_w) / 8.0;
+    let titles = ["lateral", "vertical", "forward", "distance"];
+    let mut columns = vec![Column {
+        title: "pair",
+        width_pt: name_w,
+        align: Align::Left,
+    }];
+    for _ in 0..2 {
+        columns.extend(titles.iter().map(|title| Column {
+            title,
+            width_pt: number_w,
+            align: Align::Right,
+        }));
+    }
+    // A difference that rounds to zero reads +0.00, not −0.00.
+    let signed = |v: f32| {
+        cell(typeset(
+            format!("{:+.2}", if v.abs() < 0.005 { 0.0 } else { v }),
+            "",
+        ))
+    };
+    let numbers = |d: Option<&PairedDifference>| -> Vec<Cell> {
+        match d {
+            Some(d) => vec![
+                signed(d.lateral_mm),
+                signed(d.vertical_mm),
+                signed(d.forward_mm),
+                cell(format!("{:.2}", d.distance_mm)),
+            ],
+            None => (0..4).map(|_| Cell::new("–", GREY, false)).collect(),
+        }
+    };
+    let mut rows: Vec<Vec<Cell>> = data
+        .paired_before
+        .iter()
+        .map(|d| {
+            let after = data.paired_after.iter().find(|a| a.point == d.point);
+            let estimated = d.estimated || after.is_some_and(|a| a.estimated);
+            let name = format!(
+                "{} ({}){}",
+                d.point.name(),
+                d.point.abbreviation(),
+                if estimated { ", estimated" } else { "" }
+            );
+            let mut row = vec![Cell::new(name, if estimated { GREY } else { INK }, false)];
+            row.extend(numbers(Some(d)));
+            row.extend(numbers(after));
+            row
+        })
+        .collect();
+    if rows.is_empty() {
+        rows.push(
+            std::iter::once(Cell::new(
+                "no pair has both sides on this mesh",
+                GREY,
+                false,
+            ))
+            .chain((0..8).map(|_| cell("")))
+            .collect(),
+        );
+    }
+    let groups_y = y + 22.0;
+    for (k, caption) in ["before", "after"].into_iter().enumerate() {
+        pen.text(
+            MARGIN + name_w + (k as f32 + 0.5) * 4.0 * number_w,
+            groups_y,
+            7.5,
+            true,
+            GREY,
+            Align::Centre,
+            caption,
+        );
+    }
+    table(pen, groups_y + 3.0, MARGIN, &columns, &rows, 7.5);
 }
 
 /// A number as typeset: the minus sign (U+2212) for a hyphen, millimetres after a

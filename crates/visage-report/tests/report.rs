@@ -6,7 +6,7 @@ use std::process::Command;
 use std::sync::{Arc, OnceLock};
 
 use image::RgbImage;
-use visage_face::anthropometry::Measure;
+use visage_face::anthropometry::{Measure, locate, paired_differences};
 use visage_face::regions::{MeshContext, Region, default_face_regions, symmetry_plane};
 use visage_face::sculpt::{Procedure, ProcedureKind, Sculpt};
 use visage_mesh::default_face::default_face;
@@ -225,6 +225,28 @@ fn poppler_reads_the_measure_names_the_note_and_the_fingerprint() {
     assert!(text.contains(&report().0.fingerprint));
     assert!(text.contains("2026-01-02"));
     assert!(text.contains("chin: projection +4.0 mm"));
+    // The asymmetry page gives every paired landmark, as the CLI and the app do.
+    let data = &report().0;
+    assert!(text.contains("Paired landmarks"), "{text}");
+    assert!(!data.paired_before.is_empty());
+    for d in &data.paired_before {
+        let name = format!("{} ({})", d.point.name(), d.point.abbreviation());
+        assert!(text.contains(&name), "no '{name}' in\n{text}");
+    }
+}
+
+#[test]
+fn the_paired_landmarks_are_the_faces_before_and_after() {
+    let (data, _) = report();
+    let source = chin_source();
+    let landmarks = locate(source.sculpt.context()).expect("the default face's landmarks");
+    let before = paired_differences(&landmarks, source.sculpt.plane);
+    assert_eq!(data.paired_before, before);
+    assert_eq!(data.paired_after.len(), before.len());
+    // The default face is its own mirror image and a chin projection moves no pair.
+    for d in data.paired_before.iter().chain(&data.paired_after) {
+        assert!(d.distance_mm < 0.05, "{d:?}");
+    }
 }
 
 #[test]
