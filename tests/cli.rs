@@ -1540,3 +1540,90 @@ fn rtl_synth_names_a_cell_library_it_cannot_read() {
         "the Verilog is written before synthesis"
     );
 }
+
+#[test]
+fn clean_drops_islands_crops_and_fills_holes_and_refuses_bad_input() {
+    use visage_mesh::clean::{boundary_loops, components, keep_triangles};
+    let dir = tempfile::tempdir().expect("temp dir");
+    // The default face with a hole at the nose tip and a speck of noise above the head.
+    let face = visage_mesh::default_face::default_face();
+    let tip = face
+        .positions
+        .iter()
+        .copied()
+        .max_by(|a, b| a.z.total_cmp(&b.z))
+        .expect("vertices");
+    let radius = 3.0 / face.unit_mm;
+    let keep: Vec<bool> = face
+        .triangles
+        .iter()
+        .map(|t| {
+            t.iter()
+                .all(|&v| face.positions[v as usize].distance(tip) > radius)
+        })
+        .collect();
+    let holed = keep_triangles(&face, &keep).expect("the face");
+    let (lo, hi) = holed.bounds();
+    let mut speck = visage_mesh::shapes::icosphere(1.0 / face.unit_mm, 1);
+    let above = glam::Vec3::new(
+        (lo.x + hi.x) / 2.0,
+        hi.y + 20.0 / face.unit_mm,
+        (lo.z + hi.z) / 2.0,
+    );
+    for p in &mut speck.positions {
+        *p += above;
+    }
+    let offset = holed.vertex_count() as u32;
+    let mut positions = holed.positions.clone();
+    positions.extend(&speck.positions);
+    let mut triangles = holed.triangles.to_vec();
+    triangles.extend(speck.triangles.iter().map(|t| t.map(|v| v + offset)));
+    let dirty = visage_mesh::Mesh::from_triangles("dirty", positions, triangles, face.unit_mm);
+    let holes_before = boundary_loops(&dirty).len();
+    visage_mesh::export::save(&dirty, &dir.path().join("dirty.ply")).expect("write");
+
+    let out = visage(&["clean", "dirty.ply", "--out", "clean.ply"], dir.path());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}{text}", stderr(&out));
+    for step in ["| islands |", "| crop |", "| holes |"] {
+        assert!(text.contains(step), "no {step} row in\n{text}");
+    }
+    let cleaned = visage_mesh::Mesh::load(&dir.path().join("clean.ply")).expect("the cleaned mesh");
+    let (_, sizes) = components(&cleaned);
+    assert_eq!(sizes.len(), 1, "the speck is dropped");
+    assert!(
+        boundary_loops(&cleaned).len() < holes_before,
+        "the nose tip's hole is filled"
+    );
+    assert!(
+        cleaned.triangle_count() < dirty.triangle_count(),
+        "the crop drops the back"
+    );
+
+    for (args, why) in [
+        (
+            &["clean", "missing.ply", "--out", "x.ply"][..],
+            "missing.ply",
+        ),
+        (
+            &[
+                "clean",
+                "dirty.ply",
+                "--out",
+                "x.ply",
+                "--islands-percent",
+                "200",
+            ][..],
+            "--islands-percent",
+        ),
+        (
+            &["clean", "dirty.ply", "--out", "x.ply", "--triangles", "0"][..],
+            "--triangles",
+        ),
+        (&["clean", "dirty.ply", "--out", "x.xyz"][..], "x.xyz"),
+    ] {
+        let out = visage(args, dir.path());
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", stderr(&out));
+        assert!(stderr(&out).contains(why), "{args:?}: {}", stderr(&out));
+    }
+}

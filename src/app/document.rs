@@ -37,6 +37,8 @@ pub struct Document {
     /// The anthropometric landmarks located on the original face when it was opened
     /// (the hand-placed ones, the sculpt's placements, go over them), or why they are not.
     pub located: Result<AnthroLandmarks, String>,
+    /// The mesh is a clean-up's, in no file yet: saving a session writes it beside it.
+    pub mesh_unsaved: bool,
 }
 
 /// An edited face ready to take into the document: the editor and what the scene shows
@@ -123,6 +125,7 @@ impl Document {
             revision: 0,
             measurement: session.measurement.clone(),
             located: Err(String::new()),
+            mesh_unsaved: false,
         };
         steps.stage(0.9, "locating the anthropometric landmarks")?;
         doc.located = locate_on(doc.sculpt());
@@ -145,6 +148,23 @@ impl Document {
 
     /// Saves the session atomically to `path` and remembers it.
     pub fn save_session(&mut self, path: &Path, shading: &ShadingParams) -> anyhow::Result<()> {
+        if self.mesh_unsaved {
+            // A cleaned scan is in no file: it is written beside the session, which
+            // names it.
+            let name = path
+                .file_name()
+                .map(|n| n.to_string_lossy().to_string())
+                .unwrap_or_default();
+            let stem = name
+                .strip_suffix(".visage.json")
+                .or_else(|| name.strip_suffix(".json"))
+                .unwrap_or(&name);
+            let mesh_path = path.with_file_name(format!("{stem}.cleaned.ply"));
+            visage_mesh::export::save(self.sculpt().original(), &mesh_path)
+                .with_context(|| format!("cannot write {}", mesh_path.display()))?;
+            self.path = Some(mesh_path);
+            self.mesh_unsaved = false;
+        }
         self.session(shading).save(path)?;
         self.session_path = Some(path.to_path_buf());
         Ok(())
@@ -177,7 +197,16 @@ impl Document {
             revision: 0,
             measurement: Measurement::default(),
             located,
+            mesh_unsaved: false,
         })
+    }
+
+    /// The document of a cleaned scan: its regions and landmarks found again, the mesh
+    /// to be saved with the session.
+    pub fn cleaned(mesh: Mesh, steps: &Steps) -> anyhow::Result<Document> {
+        let mut doc = Document::from_mesh(mesh, None, steps)?;
+        doc.mesh_unsaved = true;
+        Ok(doc)
     }
 
     /// Why the landmarks and regions may be wrong: the template fit's doubts, or why it

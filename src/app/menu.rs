@@ -120,6 +120,20 @@ pub fn menu_bar_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
                 app.redo();
             }
         });
+        ui.menu_button("Mesh", |ui| {
+            if ui.button("Clean up…").clicked() {
+                app.cleanup.open = true;
+            }
+            if ui
+                .add_enabled(
+                    !app.cleanup.before.is_empty(),
+                    egui::Button::new("Undo clean-up step"),
+                )
+                .clicked()
+            {
+                super::cleanup::undo_cleanup(app);
+            }
+        });
         ui.menu_button("View", |ui| {
             for (label, view) in [
                 ("Front", View::Front),

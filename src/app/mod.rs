@@ -2,6 +2,7 @@
 //! number comes from the core; these modules only lay it out and route input.
 
 mod asymmetry_worker;
+mod cleanup;
 mod document;
 mod edit_worker;
 mod file_prompt;
@@ -63,6 +64,8 @@ pub struct VisageApp {
     pub file_prompt: Option<file_prompt::FilePrompt>,
     /// Edits waiting for, or at, the edit worker.
     edits: edit_worker::EditQueue,
+    /// Mesh → Clean up…: its window, the step running and the faces before each step.
+    cleanup: cleanup::Cleanup,
     /// The face's asymmetry before and after the edit, measured off the UI thread.
     asymmetries: asymmetry_worker::Asymmetries,
     /// A comparison with a scan running (File → Compare with scan…).
@@ -119,6 +122,7 @@ impl VisageApp {
             file_prompt: None,
             saved_revision: 0,
             edits: edit_worker::EditQueue::default(),
+            cleanup: cleanup::Cleanup::default(),
             asymmetries: asymmetry_worker::Asymmetries::default(),
             scan_compare: scan_worker::ScanCompare::default(),
             scan: None,
@@ -267,6 +271,7 @@ impl VisageApp {
             || self.viewport.is_busy()
             || self.asymmetries.is_busy()
             || self.scan_compare.running().is_some()
+            || self.cleanup.is_busy()
     }
 
     /// Compares the face as it is now (the simulation, when edited) with the scan at
@@ -443,8 +448,11 @@ impl VisageApp {
     fn shortcuts(&mut self, ctx: &egui::Context) {
         use egui::{Key, KeyboardShortcut, Modifiers};
         let pressed = |k: KeyboardShortcut| ctx.input_mut(|i| i.consume_shortcut(&k));
-        // A text field keeps its own undo.
-        let typing = ctx.memory(|m| m.focused().is_some());
+        // A text field keeps its own undo; a button that has the focus from its click
+        // does not stop the app's.
+        let typing = ctx
+            .memory(|m| m.focused())
+            .is_some_and(|id| egui::TextEdit::load_state(ctx, id).is_some());
         let redo = KeyboardShortcut::new(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z);
         let undo = KeyboardShortcut::new(Modifiers::COMMAND, Key::Z);
         if !typing && pressed(redo) {
@@ -543,6 +551,14 @@ impl VisageApp {
 
     /// Undoes the last edit (queued behind the edits before it).
     pub fn undo(&mut self) {
+        // Past the first edit, undo goes back through the clean-up steps.
+        if self.doc.history().undo_len() == 0
+            && self.edits.note().is_none()
+            && !self.cleanup.is_busy()
+            && cleanup::undo_cleanup(self)
+        {
+            return;
+        }
         self.queue(Edit::Undo);
     }
 
@@ -642,6 +658,8 @@ impl eframe::App for VisageApp {
         menu::windows_ui(self, &ctx);
         measurements::measurements_window_ui(self, &ctx);
         scan_window::scan_window_ui(self, &ctx);
+        cleanup::poll_cleanup(self, &ctx);
+        cleanup::cleanup_ui(self, &ctx);
         self.autosave_tick();
         // Everything queued this frame goes to the edit worker now.
         self.edits.dispatch(&self.doc);

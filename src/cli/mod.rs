@@ -4,6 +4,7 @@ mod analyze;
 mod bench;
 mod bench_app;
 mod bench_face;
+mod clean;
 mod compare;
 mod compare_scans;
 mod datapath;
@@ -75,6 +76,9 @@ pub enum Command {
     /// Loop-subdivide a mesh (×4 triangles a step) and export it: a face as dense as a
     /// clinical scan.
     Subdivide(subdivide::SubdivideArgs),
+    /// Clean a raw scan for analysis: drop loose islands, crop to the face and neck,
+    /// fill small holes, simplify; each step reported.
+    Clean(clean::CleanArgs),
 }
 
 /// Says on stderr why `context`'s landmarks and regions may be wrong, if the template's
@@ -102,6 +106,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Sculpt(args)) => sculpt::run(&args),
         Some(Command::Screenshot(args)) => screenshot::run(&args),
         Some(Command::Subdivide(args)) => subdivide::run(&args),
+        Some(Command::Clean(args)) => clean::run(&args),
         None => visage::app::run(cli.file),
     }
 }

@@ -1,6 +1,7 @@
 //! Triangle meshes: the validated model every other Visage crate works on, its loaders
-//! (OBJ, glTF/GLB, PLY, STL) and exports, the embedded default face, and the colour transfer
-//! functions its textures are decoded with.
+//! (OBJ, glTF/GLB, PLY, STL) and exports, clean-up steps (islands, crop, holes,
+//! simplification), the embedded default face, and the colour transfer functions its
+//! textures are decoded with.
 //!
 //! Vertices are the file's positions (welded where they coincide), so labels, sculpt
 //! displacements and vertex counts refer to the surface, not to UV-seam copies; UVs are
@@ -22,6 +23,7 @@ mod validate;
 mod vertex_index;
 mod volume;
 
+pub mod clean;
 pub mod color;
 pub mod default_face;
 pub mod export;
