@@ -381,8 +381,8 @@ impl FrameRenderer for CpuRenderer {
         })
     }
 
-    /// Exact Phong rasterised and shaded, then the mode (unless it is exact Phong) and
-    /// Phong again both shaded from that raster, so one rasterisation serves both and
+    /// The view rasterised once, then the mode (unless it is exact Phong) and exact
+    /// Phong both shaded from that raster in memory: one rasterisation serves both and
     /// their shading times compare like with like.
     fn draw_picture(
         &mut self,
@@ -400,8 +400,8 @@ impl FrameRenderer for CpuRenderer {
             let timings = Self::timings(&self.mode);
             (timings, timings)
         } else {
-            self.reference.render(scene, width, height, &exact);
-            let raster_ms = self.reference.raster_ms();
+            // One raster, both shaded from memory: like for like, and Phong once.
+            let raster_ms = self.reference.rasterize(scene, width, height);
             self.mode
                 .shade_raster(&self.reference.raster, scene, shading);
             self.reference.reshade(scene, &exact);

@@ -225,15 +225,35 @@ impl Frame {
 
     /// The frame as 8-bit sRGB.
     pub fn to_srgb8(&self) -> image::RgbImage {
+        use rayon::prelude::*;
         let mut img = image::RgbImage::new(self.width, self.height);
         let codes = Srgb8Table::get();
-        for (i, p) in img.pixels_mut().enumerate() {
-            p.0 = [
-                codes.code(self.r[i]),
-                codes.code(self.g[i]),
-                codes.code(self.b[i]),
-            ];
-        }
+        let w = self.width as usize;
+        // By rows in parallel: at 1024² the encoding was 6 ms of the app's frame.
+        img.par_chunks_mut(3 * w.max(1))
+            .enumerate()
+            .for_each(|(y, row)| {
+                // Runs of one colour (the background, most of a frame) are encoded
+                // once: the last pixel's codes are kept with its bits.
+                let mut last: Option<([u32; 3], [u8; 3])> = None;
+                for (x, p) in row.chunks_exact_mut(3).enumerate() {
+                    let i = y * w + x;
+                    let bits = [self.r[i], self.g[i], self.b[i]].map(f32::to_bits);
+                    let rgb = match last {
+                        Some((b, rgb)) if b == bits => rgb,
+                        _ => {
+                            let rgb = [
+                                codes.code(self.r[i]),
+                                codes.code(self.g[i]),
+                                codes.code(self.b[i]),
+                            ];
+                            last = Some((bits, rgb));
+                            rgb
+                        }
+                    };
+                    p.copy_from_slice(&rgb);
+                }
+            });
         img
     }
 

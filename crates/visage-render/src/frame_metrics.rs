@@ -135,13 +135,64 @@ impl ErrorSums {
 
 /// Errors of `test` against `reference` over the reference's covered pixels.
 pub fn error_stats(test: &Frame, reference: &Frame) -> ErrorStats {
-    let mut sums = ErrorSums::default();
-    for i in 0..reference.r.len().min(test.r.len()) {
-        if reference.covered(i) {
-            sums.add(test, reference, i);
+    let n = reference.r.len().min(test.r.len());
+    chunked_sums(n, |range, sums: &mut ErrorSums| {
+        for i in range {
+            if reference.covered(i) {
+                sums.add(test, reference, i);
+            }
+        }
+    })
+    .stats()
+}
+
+/// Pixels per chunk of the parallel sums: fixed, so the sums (added chunk by chunk in
+/// order) are the same for any thread count.
+const SUM_CHUNK_PX: usize = 1 << 14;
+
+/// `add`'s sums over `0..n` in chunks of [`SUM_CHUNK_PX`] on the rayon pool, merged in
+/// chunk order.
+fn chunked_sums<S: Default + Send + Merge>(
+    n: usize,
+    add: impl Fn(std::ops::Range<usize>, &mut S) + Sync,
+) -> S {
+    use rayon::prelude::*;
+    let parts: Vec<S> = (0..n.div_ceil(SUM_CHUNK_PX))
+        .into_par_iter()
+        .map(|c| {
+            let mut sums = S::default();
+            add(c * SUM_CHUNK_PX..((c + 1) * SUM_CHUNK_PX).min(n), &mut sums);
+            sums
+        })
+        .collect();
+    let mut total = S::default();
+    for part in &parts {
+        total.merge_from(part);
+    }
+    total
+}
+
+/// Sums that parts of a frame add up separately.
+trait Merge {
+    fn merge_from(&mut self, other: &Self);
+}
+
+impl Merge for ErrorSums {
+    fn merge_from(&mut self, other: &Self) {
+        self.merge(other);
+    }
+}
+
+/// One [`ErrorSums`] per region label 0–7.
+#[derive(Default)]
+struct RegionSums([ErrorSums; 8]);
+
+impl Merge for RegionSums {
+    fn merge_from(&mut self, other: &Self) {
+        for (a, b) in self.0.iter_mut().zip(&other.0) {
+            a.merge(b);
         }
     }
-    sums.stats()
 }
 
 /// Errors per region label (`regions` per pixel, as in the G-buffer), for every label
@@ -151,13 +202,16 @@ pub fn error_stats_by_region(
     reference: &Frame,
     regions: &[u8],
 ) -> Vec<(u8, ErrorStats)> {
-    let mut sums = [ErrorSums::default(); 8];
-    for i in 0..reference.r.len().min(test.r.len()).min(regions.len()) {
-        if reference.covered(i) {
-            sums[(regions[i] as usize).min(7)].add(test, reference, i);
+    let n = reference.r.len().min(test.r.len()).min(regions.len());
+    let sums = chunked_sums(n, |range, sums: &mut RegionSums| {
+        for i in range {
+            if reference.covered(i) {
+                sums.0[(regions[i] as usize).min(7)].add(test, reference, i);
+            }
         }
-    }
-    sums.iter()
+    });
+    sums.0
+        .iter()
         .enumerate()
         .filter(|(_, s)| s.pixels > 0)
         .map(|(id, s)| (id as u8, s.stats()))
@@ -167,24 +221,46 @@ pub fn error_stats_by_region(
 /// How many covered pixels have their largest channel error (8-bit LSB) in each of
 /// `bins` equal bins from 0 to `max_lsb`; errors beyond go to the last bin.
 pub fn error_histogram(test: &Frame, reference: &Frame, bins: usize, max_lsb: f64) -> Vec<u64> {
-    let mut counts = vec![0u64; bins.max(1)];
-    let last = counts.len() - 1;
-    for i in 0..reference.r.len().min(test.r.len()) {
-        if !reference.covered(i) {
-            continue;
+    let n = reference.r.len().min(test.r.len());
+    let bins = bins.max(1);
+    chunked_sums(n, |range, counts: &mut Histogram| {
+        counts.0.resize(bins, 0);
+        for i in range {
+            if !reference.covered(i) {
+                continue;
+            }
+            let worst = [
+                (test.r[i], reference.r[i]),
+                (test.g[i], reference.g[i]),
+                (test.b[i], reference.b[i]),
+            ]
+            .iter()
+            .map(|(x, r)| (f64::from(*x) - f64::from(*r)).abs() * 255.0)
+            .fold(0.0, f64::max);
+            let bin = (worst / max_lsb.max(1e-9) * bins as f64) as usize;
+            counts.0[bin.min(bins - 1)] += 1;
         }
-        let worst = [
-            (test.r[i], reference.r[i]),
-            (test.g[i], reference.g[i]),
-            (test.b[i], reference.b[i]),
-        ]
-        .iter()
-        .map(|(x, r)| (f64::from(*x) - f64::from(*r)).abs() * 255.0)
-        .fold(0.0, f64::max);
-        let bin = (worst / max_lsb.max(1e-9) * counts.len() as f64) as usize;
-        counts[bin.min(last)] += 1;
+    })
+    .0
+    .into_iter()
+    .chain(std::iter::repeat(0))
+    .take(bins)
+    .collect()
+}
+
+/// Pixel counts per bin.
+#[derive(Default)]
+struct Histogram(Vec<u64>);
+
+impl Merge for Histogram {
+    fn merge_from(&mut self, other: &Self) {
+        if self.0.len() < other.0.len() {
+            self.0.resize(other.0.len(), 0);
+        }
+        for (a, b) in self.0.iter_mut().zip(&other.0) {
+            *a += b;
+        }
     }
-    counts
 }
 
 /// NMSE of `test` against `reference` (see [`error_stats`]).
@@ -206,6 +282,34 @@ mod tests {
             f.triangle[i] = 0;
         }
         f
+    }
+
+    #[test]
+    fn sums_over_chunks_are_the_same_on_any_thread_count() {
+        // Several chunks' worth of pixels with errors that do not add up exactly.
+        let n = 3 * SUM_CHUNK_PX + 77;
+        let values: Vec<f32> = (0..n).map(|i| ((i * 7919) % 1000) as f32 / 997.0).collect();
+        let reference = frame(&values);
+        let test = frame(&values.iter().map(|v| v * 1.001 + 1e-4).collect::<Vec<_>>());
+        let regions: Vec<u8> = (0..n).map(|i| (i % 5) as u8).collect();
+        let on = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("a pool")
+                .install(|| {
+                    (
+                        error_stats(&test, &reference),
+                        error_stats_by_region(&test, &reference, &regions),
+                        error_histogram(&test, &reference, 16, 2.0),
+                    )
+                })
+        };
+        let one = on(1);
+        assert_eq!(one, on(2));
+        assert_eq!(one, on(5));
+        assert_eq!(one.2.iter().sum::<u64>(), n as u64);
+        assert_eq!(one.1.iter().map(|(_, s)| s.pixels).sum::<usize>(), n);
     }
 
     #[test]

@@ -72,6 +72,18 @@ impl Renderer {
         &self.frame
     }
 
+    /// Rasterises `scene` at `width × height` without shading it: the raster two
+    /// modes then shade from memory alike ([`shade_raster`](Self::shade_raster),
+    /// [`reshade`](Self::reshade)). Returns its wall time, ms.
+    pub fn rasterize(&mut self, scene: &Scene, width: u32, height: u32) -> f64 {
+        let t0 = Instant::now();
+        let bands = height.div_ceil(band_rows(width)) as usize;
+        self.raster
+            .rasterize_with(scene, width, height, vec![(); bands], |_| (), |_, _, _| ());
+        self.covered_px = self.raster.gbuffer.covered_px();
+        t0.elapsed().as_secs_f64() * 1e3
+    }
+
     /// Shades the stored raster again, e.g. with another mode or light; slower per
     /// pixel than [`render`](Self::render) because the G-buffer comes from memory.
     pub fn reshade(&mut self, scene: &Scene, shading: &Shading) -> &Frame {
