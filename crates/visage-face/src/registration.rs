@@ -138,6 +138,15 @@ impl<'a> Surface<'a> {
                     continue;
                 }
                 let [a, b, c] = corners.map(|k| self.positions_mm[k as usize]);
+                // The distance to the triangle's plane bounds the distance to it from
+                // below: a triangle whose plane is farther than the best is skipped.
+                if let Some((_, _, bd)) = best {
+                    let n = (b - a).cross(c - a);
+                    let h = (p - a).dot(n);
+                    if h * h >= bd * n.length_squared() {
+                        continue;
+                    }
+                }
                 let q = closest_on_triangle(p, a, b, c);
                 let d = (q - p).length_squared();
                 if best.is_none_or(|(_, _, bd)| d < bd) {
@@ -179,24 +188,30 @@ impl<'a> Surface<'a> {
         near: Vec3,
         v: usize,
     ) -> Option<f32> {
-        // The triangles around the vertices within two rings of `v`, each tested once
-        // (a triangle is around three of them): gathered in a buffer on the stack for
-        // the usual valences, sorted and deduplicated.
-        let mut triangles: smallvec::SmallVec<[u32; 256]> = smallvec::SmallVec::new();
-        let around = |u: u32, out: &mut smallvec::SmallVec<[u32; 256]>| {
-            out.extend_from_slice(self.topology.triangles_around(u as usize));
-        };
-        around(v as u32, &mut triangles);
+        // The vertices within two rings of `v` (on the stack for the usual valences);
+        // each triangle around them is tested once, at its lowest corner among them.
+        let mut ring: smallvec::SmallVec<[u32; 64]> = smallvec::SmallVec::new();
+        ring.push(v as u32);
         for &u in self.topology.neighbours(v) {
-            around(u, &mut triangles);
-            for &w in self.topology.neighbours(u as usize) {
-                around(w, &mut triangles);
-            }
+            ring.push(u);
+            ring.extend_from_slice(self.topology.neighbours(u as usize));
         }
-        triangles.sort_unstable();
-        triangles.dedup();
+        ring.sort_unstable();
+        ring.dedup();
+        let in_ring = |c: u32| ring.binary_search(&c).is_ok();
+        let triangles = ring.iter().flat_map(|&u| {
+            self.topology
+                .triangles_around(u as usize)
+                .iter()
+                .copied()
+                .filter(move |&t| {
+                    self.triangles[t as usize]
+                        .iter()
+                        .all(|&c| c >= u || !in_ring(c))
+                })
+        });
         let mut best: Option<(f32, f32)> = None;
-        for &t in &triangles {
+        for t in triangles {
             let [a, b, c] = self.triangles[t as usize].map(|k| self.positions_mm[k as usize]);
             let Some(s) = line_crosses_triangle(origin, direction, a, b, c) else {
                 continue;
