@@ -446,11 +446,14 @@ fn scan_features(
 ) -> Vec<Vec3> {
     let positions = &context.topology().positions_mm;
     let creases = Creases::of(context, normals);
+    // The searches in parallel, unsorted; the marks do not depend on their order.
+    let found: Vec<usize> = near
+        .par_iter()
+        .flat_map_iter(|p| context.index().within_unsorted(*p, reach_mm))
+        .collect();
     let mut candidate = vec![false; positions.len()];
-    for p in near {
-        for v in context.index().within(*p, reach_mm) {
-            candidate[v] = true;
-        }
+    for v in found {
+        candidate[v] = true;
     }
     let candidates: Vec<usize> = (0..positions.len()).filter(|&v| candidate[v]).collect();
     candidates
