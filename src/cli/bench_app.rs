@@ -76,7 +76,7 @@ pub fn measure(
         let mut gpu_sync = None;
         let mut cpu_size = viewport;
         let mut spare = visage_render::backend::CpuRenderer::default();
-        // One frame of each first: pipelines, buffers and caches warm.
+        // One frame first: pipelines, buffers and caches warm.
         for k in 0..=repeat {
             if let Some(gpu) = gpu.as_deref_mut().filter(|_| GpuRenderer::draws(&shading)) {
                 let started = std::time::Instant::now();
@@ -105,6 +105,10 @@ pub fn measure(
                     gpu_sync = Some(drawn.sync);
                 }
             }
+        }
+        // The CPU frames after the GPU's, so a software adapter's threads (lavapipe's)
+        // do not share the cores with them.
+        for k in 0..=repeat {
             let (ms, size) = visage::app::cpu_viewport_frame(scene, &shading, viewport, &mut spare)
                 .map_err(anyhow::Error::msg)?;
             cpu_size = size;

@@ -56,6 +56,15 @@ pub struct ErrorSums {
 }
 
 impl ErrorSums {
+    /// Pixel `i` of a frame against itself: no error, so only the count and whether
+    /// its intensities are recorded (what [`add`](Self::add) would find).
+    fn add_identical(&mut self, frame: &Frame, i: usize) {
+        self.pixels += 1;
+        if i >= frame.diffuse.len() || i >= frame.specular.len() {
+            self.intensities_missing = true;
+        }
+    }
+
     fn add(&mut self, test: &Frame, reference: &Frame, i: usize) {
         self.pixels += 1;
         let mut worst = 0.0f64;
@@ -136,9 +145,16 @@ impl ErrorSums {
 /// Errors of `test` against `reference` over the reference's covered pixels.
 pub fn error_stats(test: &Frame, reference: &Frame) -> ErrorStats {
     let n = reference.r.len().min(test.r.len());
+    // Exact Phong measured against itself (the app's Phong view) has no error to sum.
+    let same = std::ptr::eq(test, reference);
     chunked_sums(n, |range, sums: &mut ErrorSums| {
         for i in range {
-            if reference.covered(i) {
+            if !reference.covered(i) {
+                continue;
+            }
+            if same {
+                sums.add_identical(reference, i);
+            } else {
                 sums.add(test, reference, i);
             }
         }
@@ -203,10 +219,17 @@ pub fn error_stats_by_region(
     regions: &[u8],
 ) -> Vec<(u8, ErrorStats)> {
     let n = reference.r.len().min(test.r.len()).min(regions.len());
+    let same = std::ptr::eq(test, reference);
     let sums = chunked_sums(n, |range, sums: &mut RegionSums| {
         for i in range {
-            if reference.covered(i) {
-                sums.0[(regions[i] as usize).min(7)].add(test, reference, i);
+            if !reference.covered(i) {
+                continue;
+            }
+            let region = &mut sums.0[(regions[i] as usize).min(7)];
+            if same {
+                region.add_identical(reference, i);
+            } else {
+                region.add(test, reference, i);
             }
         }
     });
@@ -225,6 +248,10 @@ pub fn error_histogram(test: &Frame, reference: &Frame, bins: usize, max_lsb: f6
     let bins = bins.max(1);
     chunked_sums(n, |range, counts: &mut Histogram| {
         counts.0.resize(bins, 0);
+        if std::ptr::eq(test, reference) {
+            counts.0[0] += range.filter(|&i| reference.covered(i)).count() as u64;
+            return;
+        }
         for i in range {
             if !reference.covered(i) {
                 continue;
@@ -307,6 +334,21 @@ mod tests {
         };
         let one = on(1);
         assert_eq!(one, on(2));
+        // A frame against itself takes the shortcut and gives what the sums give for
+        // an identical copy.
+        let copy = reference.clone();
+        assert_eq!(
+            error_stats(&reference, &reference),
+            error_stats(&copy, &reference)
+        );
+        assert_eq!(
+            error_stats_by_region(&reference, &reference, &regions),
+            error_stats_by_region(&copy, &reference, &regions)
+        );
+        assert_eq!(
+            error_histogram(&reference, &reference, 16, 2.0),
+            error_histogram(&copy, &reference, 16, 2.0)
+        );
         assert_eq!(one, on(5));
         assert_eq!(one.2.iter().sum::<u64>(), n as u64);
         assert_eq!(one.1.iter().map(|(_, s)| s.pixels).sum::<usize>(), n);
