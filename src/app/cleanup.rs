@@ -1,4 +1,4 @@
-//! Mesh → Clean up…: a raw scan's islands dropped, the bust cropped to the face and
+//! File → Clean up mesh…: a raw scan's islands dropped, the bust cropped to the face and
 //! neck, small holes filled or the mesh simplified, one step a click, off the UI
 //! thread; each step is undoable (the face before it is kept whole).
 

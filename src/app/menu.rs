@@ -27,6 +27,18 @@ pub fn menu_bar_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
                     }
                 }
             });
+            if ui.button("Clean up mesh…").clicked() {
+                app.cleanup.open = true;
+            }
+            if ui
+                .add_enabled(
+                    !app.cleanup.before.is_empty(),
+                    egui::Button::new("Undo clean-up step"),
+                )
+                .clicked()
+            {
+                super::cleanup::undo_cleanup(app);
+            }
             if ui.button("Compare with scan…").clicked() {
                 file_prompt::ask(app, FileAction::CompareScan);
             }
@@ -118,20 +130,6 @@ pub fn menu_bar_ui(app: &mut VisageApp, ui: &mut egui::Ui) {
                 .clicked()
             {
                 app.redo();
-            }
-        });
-        ui.menu_button("Mesh", |ui| {
-            if ui.button("Clean up…").clicked() {
-                app.cleanup.open = true;
-            }
-            if ui
-                .add_enabled(
-                    !app.cleanup.before.is_empty(),
-                    egui::Button::new("Undo clean-up step"),
-                )
-                .clicked()
-            {
-                super::cleanup::undo_cleanup(app);
             }
         });
         ui.menu_button("View", |ui| {

@@ -64,7 +64,7 @@ pub struct VisageApp {
     pub file_prompt: Option<file_prompt::FilePrompt>,
     /// Edits waiting for, or at, the edit worker.
     edits: edit_worker::EditQueue,
-    /// Mesh → Clean up…: its window, the step running and the faces before each step.
+    /// File → Clean up mesh…: its window, the step running and the faces before each step.
     cleanup: cleanup::Cleanup,
     /// The face's asymmetry before and after the edit, measured off the UI thread.
     asymmetries: asymmetry_worker::Asymmetries,
