@@ -3,7 +3,8 @@
 use proptest::prelude::*;
 use visage_render::datapath::Alu;
 use visage_render::datapath::{
-    Coefficients, Config, Div3, ForwardDifferences, Mx2, Overflow, Tally, horner_pixel,
+    Coefficients, Config, Div3, ForwardDifferences, IntervalDatapath, Mx2, Overflow, PhongDatapath,
+    PhongLight, PhongUnit, PowerUnit, SplitMix, Tally, horner_pixel, interpolated_normals,
     simulate_interval, write_vcd,
 };
 use visage_render::interval::horner;
@@ -280,6 +281,256 @@ fn a_vcd_trace_parses_back_with_every_register_transfer() {
         assert_eq!(timestamps, 2 * transfers + 1, "{eval:?}");
         assert!(!scope.items.is_empty());
     }
+}
+
+/// The configurations the RTL co-simulations cover (`visage-rtl`'s `cosim.rs` and
+/// `phong.rs`): the narrowest words, a narrow one, the default, the widest (a 50-bit
+/// internal word, run in `i128`) and a wrapping one; the Phong unit's 16/12, 10/8 and
+/// 8/8 widths.
+fn cosim_configs() -> Vec<Config> {
+    let with = |in_bits, frac_bits, out_bits, overflow| Config {
+        in_bits,
+        frac_bits,
+        out_bits,
+        overflow,
+        ..Config::default()
+    };
+    vec![
+        with(2, 4, 1, Overflow::Saturate),
+        with(6, 4, 5, Overflow::Saturate),
+        Config::default(),
+        with(24, 40, 24, Overflow::Saturate),
+        with(8, 10, 12, Overflow::Wrap),
+        with(8, 10, 8, Overflow::Saturate),
+        with(8, 8, 8, Overflow::Saturate),
+        with(12, 20, 12, Overflow::Wrap),
+    ]
+}
+
+/// The light sets the co-simulations use: none, the three-point lights' first one, two
+/// and three, and `cosim.rs`'s single light.
+fn cosim_light_sets() -> Vec<Vec<PhongLight>> {
+    let view = glam::Vec3::Z;
+    let three: Vec<PhongLight> = visage_render::scene::Lighting::ThreePoint
+        .lights(None)
+        .iter()
+        .map(|l| PhongLight {
+            dir: l.dir.to_array().map(f64::from),
+            half: (l.dir + view).normalize().to_array().map(f64::from),
+            intensity: f64::from(l.color.x),
+        })
+        .collect();
+    let single = PhongLight {
+        dir: [0.6, 0.0, 0.8],
+        half: [0.316_227_766, 0.0, 0.948_683_298],
+        intensity: 0.9,
+    };
+    vec![
+        Vec::new(),
+        three[..1].to_vec(),
+        three[..2].to_vec(),
+        three,
+        vec![single],
+    ]
+}
+
+/// Normals that reach every corner of the unit: zero, tiny, short, interpolated,
+/// unit, long and saturating ones, back-facing to the key light and along its half
+/// vector, components on rounding midpoints of the normal word, and non-finite
+/// components.
+fn awkward_normals(unit: &PhongDatapath, count: usize, seed: u64) -> Vec<[f64; 3]> {
+    let mut rng = SplitMix(seed);
+    let lsb = (-f64::from(unit.normal_word().frac)).exp2();
+    let reach = 1i128 << (unit.normal_word().frac + 1);
+    let key = unit.lights.first().map_or([0.0, 0.0, 1.0], |l| l.dir);
+    let half = unit.lights.first().map_or([0.0, 0.0, 1.0], |l| l.half);
+    let interpolated = interpolated_normals(count, seed ^ 0x5eed);
+    let mut normals = vec![
+        [0.0; 3],
+        [-0.0, 0.0, -0.0],
+        [f64::NAN, 0.0, 1.0],
+        [f64::INFINITY, 0.0, 0.0],
+        [0.0, f64::NEG_INFINITY, 0.5],
+        [1e300, -1e300, 0.0],
+        [2.0, 2.0, 2.0],
+        [-2.0, -2.0, -2.0],
+    ];
+    for (i, &interp) in interpolated.iter().enumerate() {
+        normals.push(match i % 9 {
+            0 => rng.normal(0.0, 1e-3),
+            8 => [(); 3].map(|_| (rng.range(-reach, reach) as f64 + 0.5) * lsb),
+            1 => key.map(|c| -c * rng.uniform(0.4, 1.0) + rng.uniform(-0.1, 0.1)),
+            2 => [(); 3].map(|_| rng.uniform(-2.5, 2.5)),
+            3 => half.map(|c| c * rng.uniform(0.4, 1.0) + rng.uniform(-0.02, 0.02)),
+            4 => rng.normal(0.0, 0.05),
+            5 => rng.normal(0.9, 1.1),
+            6 => interp,
+            _ => rng.normal(0.0, 1.7),
+        });
+    }
+    normals
+}
+
+/// The compiled Phong program against the interpreter (`shade_sequential`, which the
+/// RTL's vectors come from) over every configuration, power unit, light set and a
+/// spread of shininesses the co-simulations cover: identical raw outputs and
+/// identical counts, normal by normal, raw and through `shade`'s quantisation, and for
+/// a whole batch through `shade_each`.
+#[test]
+fn the_compiled_phong_program_is_the_interpreter_bit_for_bit() {
+    let mut units = 0;
+    for config in cosim_configs() {
+        for power in [PowerUnit::Table, PowerUnit::Squaring] {
+            let config = Config {
+                phong: PhongUnit { power },
+                ..config
+            };
+            for lights in cosim_light_sets() {
+                for shininess in [1.0, 8.0, 30.0, 47.6, 255.0] {
+                    let unit = PhongDatapath::new(&config, &lights, shininess);
+                    let normals = awkward_normals(&unit, 1200, units);
+                    let word = unit.normal_word();
+                    let (lo, hi) = (-word.max_raw() - 1, word.max_raw());
+                    let mut rng = SplitMix(units);
+                    let out = config.output_word();
+                    let mut batch_want = Vec::with_capacity(normals.len());
+                    let mut batch_tally = Tally::default();
+                    for (i, &n) in normals.iter().enumerate() {
+                        // Raw, from the quantised normal and from anywhere in the word
+                        // (its extremes included); a few just outside it.
+                        let quantised = unit.quantise_normal(n, &mut Tally::default());
+                        let anywhere = match i % 16 {
+                            0 => [lo, hi, lo],
+                            1 => [hi, hi, hi],
+                            2 => [hi + 1, 0, lo - 1],
+                            _ => [(); 3].map(|_| rng.range(lo, hi)),
+                        };
+                        for raw in [quantised, anywhere] {
+                            let (mut want_tally, mut got_tally) =
+                                (Tally::default(), Tally::default());
+                            let want = unit.shade_sequential(raw, &mut want_tally);
+                            let got = unit.shade_compiled(raw, &mut got_tally);
+                            assert_eq!(got, want, "{config:?} n={shininess} raw {raw:?}");
+                            assert_eq!(got_tally, want_tally, "{config:?} raw {raw:?}");
+                        }
+                        // Through `shade`: the interpreter's quantisation and decoding.
+                        let mut want_tally = Tally::default();
+                        let raw = unit.quantise_normal(n, &mut want_tally);
+                        let want = unit
+                            .shade_sequential(raw, &mut want_tally)
+                            .map(|v| out.decode(v));
+                        let mut got_tally = Tally::default();
+                        let got = unit.shade(n, &mut got_tally);
+                        assert_eq!(
+                            got.map(f64::to_bits),
+                            want.map(f64::to_bits),
+                            "{config:?} n={shininess} normal {n:?}"
+                        );
+                        assert_eq!(got_tally, want_tally, "{config:?} normal {n:?}");
+                        batch_want.push(want);
+                        batch_tally.accumulate(&want_tally);
+                    }
+                    let mut tally = Tally::default();
+                    let mut batch = vec![[0.0; 2]; normals.len()];
+                    unit.shade_each(normals.iter().copied(), &mut tally, |i, v| batch[i] = v);
+                    assert_eq!(batch, batch_want, "{config:?} n={shininess}");
+                    assert_eq!(tally, batch_tally, "{config:?} n={shininess}");
+                    units += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(units, 8 * 2 * 5 * 5);
+}
+
+/// The `datapath` mode's interval units (`IntervalDatapath`: `i64` where the words
+/// allow, the coefficient unit and the forward differences without fits where those
+/// cannot act) against the reference `simulate_interval` over the co-simulated
+/// configurations, every divide-by-3 variant, node set and evaluation, interval widths
+/// 2 to 1024 and node intensities inside, on rounding midpoints of and far outside the
+/// input word: identical pixels and identical counts (the coefficient and evaluation
+/// tallies together), one polynomial at a time and two side by side.
+#[test]
+fn the_interval_units_are_the_reference_bit_for_bit() {
+    let sets = [
+        NodeSet::Linear,
+        NodeSet::Quadratic,
+        NodeSet::Set1,
+        NodeSet::Set2,
+        NodeSet::Equispaced,
+    ];
+    let mut rng = SplitMix(29);
+    let mut intervals = 0;
+    for config in cosim_configs() {
+        for div3 in Div3::ALL {
+            let config = Config { div3, ..config };
+            let units = IntervalDatapath::new(&config);
+            let lsb = (-f64::from(config.in_bits)).exp2();
+            for (set, eval) in sets
+                .into_iter()
+                .flat_map(|s| [(s, Eval::Fd), (s, Eval::Horner)])
+            {
+                for k in [1, 2, 3, 4, 5, 7, 10] {
+                    // The last case's nodes, shaded as the second of a pair.
+                    let mut previous: Option<(Vec<f32>, _, Tally)> = None;
+                    for case in 0..7 {
+                        let nodes: Vec<f32> = (0..set.nodes().len())
+                            .map(|_| match case {
+                                0 | 1 => rng.uniform(0.0, 1.0) as f32,
+                                2 => rng.uniform(-0.5, 2.5) as f32,
+                                3 => rng.uniform(1.9, 2.0) as f32,
+                                4 => rng.uniform(-1e30, 1e30) as f32,
+                                5 => rng.uniform(-300.0, 300.0) as f32,
+                                // On rounding midpoints of the input word.
+                                _ => {
+                                    ((rng.range(-8, 1 << (config.in_bits + 1)) as f64 + 0.5) * lsb)
+                                        as f32
+                                }
+                            })
+                            .collect();
+                        let samples: Vec<f64> = nodes.iter().map(|&v| f64::from(v)).collect();
+                        let want =
+                            simulate_interval(&config, set, eval, &samples, 1 << k).expect("valid");
+                        let mut want_tally = want.coefficient_tally;
+                        want_tally.accumulate(&want.eval_tally);
+                        let what = format!("{config:?} {set} {eval:?} k={k} {nodes:?}");
+                        let pixels = |len: usize| -> Vec<f32> {
+                            want.pixels[..len].iter().map(|p| p.value as f32).collect()
+                        };
+                        // With and without the pixel at t = 1.
+                        for len in [(1 << k) + 1, 1 << k] {
+                            let mut out = vec![0.0f32; len];
+                            let mut tally = Tally::default();
+                            let cycles =
+                                units.shade(set, eval, [&nodes], k, [&mut out], &mut tally);
+                            assert_eq!(out, pixels(len), "{what}");
+                            if len == want.pixels.len() {
+                                assert_eq!(tally, want_tally, "{what}");
+                                // The coefficient unit's cycle, then the evaluation's.
+                                assert_eq!(cycles + 1, want.cycles, "{what}");
+                            }
+                        }
+                        // Two polynomials side by side: each its own, the counts summed.
+                        if let Some((other, other_pixels, other_tally)) = previous.take() {
+                            let len = (1 << k) + 1;
+                            let (mut out, mut second) = (vec![0.0f32; len], vec![0.0f32; len]);
+                            let mut tally = Tally::default();
+                            let outs = [&mut out[..], &mut second[..]];
+                            units.shade(set, eval, [&nodes, &other], k, outs, &mut tally);
+                            assert_eq!(out, pixels(len), "{what}");
+                            assert_eq!(second, other_pixels, "{what}");
+                            let mut both = want_tally;
+                            both.accumulate(&other_tally);
+                            assert_eq!(tally, both, "{what}");
+                        }
+                        previous = Some((nodes.clone(), pixels((1 << k) + 1), want_tally));
+                        intervals += 1;
+                    }
+                }
+            }
+        }
+    }
+    assert_eq!(intervals, 8 * 5 * 5 * 2 * 7 * 7);
 }
 
 mod face {

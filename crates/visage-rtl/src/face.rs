@@ -1,6 +1,7 @@
 //! The intervals of the default face through the `datapath` shading mode, logged as
-//! the mode hands them to [`visage_render::datapath::shade_interval`]: the top's vectors of a
-//! real picture.
+//! the mode hands them to
+//! [`IntervalDatapath::shade`](visage_render::datapath::IntervalDatapath::shade): the
+//! top's vectors of a real picture.
 
 use std::sync::{Arc, Mutex};
 

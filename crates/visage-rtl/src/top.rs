@@ -1,6 +1,7 @@
 //! The polynomial datapath's top: input alignment, the coefficient unit (registered
 //! once), the evaluator `--eval` names and the output alignment, scheduled as
-//! [`visage_render::datapath::shade_interval`] runs an interval.
+//! [`IntervalDatapath::shade`](visage_render::datapath::IntervalDatapath::shade) runs
+//! an interval.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -282,7 +283,8 @@ pub fn top_vectors(config: &Config, set: NodeSet, eval: Eval, count: usize, seed
 }
 
 /// The top's vectors of `intervals` (those of node set `set`): the node intensities
-/// quantised to the input word as [`visage_render::datapath::shade_interval`] does.
+/// quantised to the input word as
+/// [`IntervalDatapath::shade`](visage_render::datapath::IntervalDatapath::shade) does.
 pub fn top_face_vectors(
     config: &Config,
     set: NodeSet,

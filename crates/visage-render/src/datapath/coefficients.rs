@@ -23,21 +23,25 @@ pub struct Coefficients {
 
 /// `k·x` for a small constant `k ≥ 1` by wiring shifts and adds, one term per set bit
 /// of `k` (`10·I = 8·I + 2·I`), as Fig. 3 does it.
+#[inline(always)]
 fn times<O: ShiftAdd>(alu: &mut O, x: O::V, k: i128) -> O::V {
     let mut acc: Option<O::V> = None;
-    for bit in 0..16 {
-        if k >> bit & 1 == 1 {
-            let term = if bit == 0 { x } else { alu.shl(x, bit) };
-            acc = Some(match acc {
-                None => term,
-                Some(a) => alu.add(a, term),
-            });
-        }
+    // The set bits of the low 16, lowest first.
+    let mut bits = k & 0xffff;
+    while bits != 0 {
+        let bit = bits.trailing_zeros();
+        bits &= bits - 1;
+        let term = if bit == 0 { x } else { alu.shl(x, bit) };
+        acc = Some(match acc {
+            None => term,
+            Some(a) => alu.add(a, term),
+        });
     }
     acc.unwrap_or_else(|| alu.zero())
 }
 
 /// `Σ kᵢ·xᵢ` of signed small multiples, left to right.
+#[inline(always)]
 fn sum<O: ShiftAdd>(alu: &mut O, terms: &[(i128, O::V)]) -> O::V {
     let mut acc: Option<O::V> = None;
     for &(k, x) in terms {
@@ -66,7 +70,9 @@ pub fn coefficient_unit(
 }
 
 /// `[A, B, C, D]` through `nodes` by `alu`'s operations: [`coefficient_unit`]'s wiring,
-/// shared with the Verilog generator.
+/// shared with the Verilog generator. Inlined, so that its wiring's constants fold into
+/// each caller's arithmetic.
+#[inline(always)]
 pub fn coefficients_of<O: ShiftAdd>(
     set: NodeSet,
     div3: Div3,

@@ -74,6 +74,7 @@ impl Div3 {
     }
 
     /// `≈ x/3` by this variant's shifts and adds (shifted-out bits are truncated).
+    #[inline]
     pub fn apply<O: ShiftAdd>(self, alu: &mut O, x: O::V) -> O::V {
         match self {
             Div3::PaperGroups | Div3::PaperCombined => {

@@ -72,7 +72,12 @@ impl Word {
 
     /// The nearest raw value of `v` (halves away from zero), fitted.
     pub fn quantise(&self, v: f64, tally: &mut Tally) -> i128 {
-        let scaled = (v * (self.frac as f64).exp2()).round();
+        self.quantise_scaled(v * (self.frac as f64).exp2(), tally)
+    }
+
+    /// [`Word::quantise`] of a value already multiplied by `2^frac`.
+    pub(super) fn quantise_scaled(&self, scaled: f64, tally: &mut Tally) -> i128 {
+        let scaled = scaled.round();
         let raw = if scaled.is_finite() {
             scaled.clamp(-1e36, 1e36) as i128
         } else {

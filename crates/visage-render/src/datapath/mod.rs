@@ -7,9 +7,12 @@
 //! runs one interval and prints (or traces, as VCD) every register transfer.
 
 mod coefficients;
+mod compiled;
 mod div3;
 mod evaluate;
 mod fixed;
+mod interval_unit;
+mod lanes;
 mod phong_datapath;
 mod phong_unit;
 mod trace;
@@ -23,6 +26,7 @@ pub use evaluate::{
     horner_pixel,
 };
 pub use fixed::{Alu, Overflow, ShiftAdd, Tally, Word};
+pub use interval_unit::IntervalDatapath;
 pub use phong_datapath::{
     Block, Op, Operand, POWER_INDEX_BITS, PhongDatapath, PhongError, PhongLight, SEED_INDEX_BITS,
     SplitMix, integer_exponent, interpolated_normals, phong_error, reference_phong,
@@ -310,46 +314,6 @@ fn feed(
         raw,
         coefficient_unit(set, config.div3, &mut alu, &aligned[..n]),
     )
-}
-
-/// Evaluates one interval of the `datapath` shading mode: node intensities `nodes`
-/// (node order) quantised to the input word, `2^k` pixels from `t = 0` written to
-/// `out` (one more, `t = 1`, if `out` is that long). Returns the evaluation cycles.
-pub fn shade_interval(
-    config: &Config,
-    set: NodeSet,
-    eval: Eval,
-    nodes: &[f32],
-    k: u32,
-    out: &mut [f32],
-    tally: &mut Tally,
-) -> u64 {
-    let (internal, output) = (config.internal_word(), config.output_word());
-    let mut samples = [0.0f64; 4];
-    let n = nodes.len().min(4);
-    for (s, &v) in samples.iter_mut().zip(&nodes[..n]) {
-        *s = f64::from(v);
-    }
-    let (_, c) = feed(config, set, &samples[..n], tally);
-    let mut fd = ForwardDifferences::new(&c, k, internal, tally);
-    for (x, o) in out.iter_mut().enumerate() {
-        let raw = match eval {
-            Eval::Horner => {
-                let mut alu = Alu {
-                    word: internal,
-                    tally,
-                };
-                horner_pixel(&mut alu, &c, x as u32, k, None)
-            }
-            Eval::Fd => fd.step(tally),
-        };
-        *o = output.decode(output.align(raw, internal.frac, tally)) as f32;
-    }
-    out.len() as u64
-        * match eval {
-            Eval::Horner => HORNER_STEPS_PER_PX,
-            Eval::Fd => FD_CYCLES_PER_PX,
-        }
 }
 
 /// Hardware of the polynomial datapath: the coefficient unit's adders (counted from a

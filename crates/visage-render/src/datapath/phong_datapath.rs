@@ -12,6 +12,12 @@
 //! stage is one past its operands', one pixel per cycle,
 //! [`PhongDatapath::pipeline_stages`]).
 //!
+//! [`PhongDatapath::shade`] (what the `datapath` mode runs) takes the same program
+//! compiled once at [`PhongDatapath::new`] into straight-line instructions over batches
+//! of pixels, with the same results and counts ([`PhongDatapath::shade_compiled`] on
+//! raw normals); the two schedules above interpret the program, as the RTL's vectors
+//! and traces need.
+//!
 //! Words: the normal's components come in a word of one sign, one integer and
 //! `frac_bits` fraction bits (`[-2, 2)`: interpolated unit normals are shorter than 1);
 //! every internal value is in [`Config::internal_word`]; the two intensities leave in
@@ -24,6 +30,7 @@
 //! `N·N = m·4^e` is first normalised by an even shift (`m` in `[1/4, 1)`), so the ROM
 //! is indexed by `m`'s leading bits and the exponent `e` only shifts the products.
 
+use super::compiled::CompiledPhong;
 use super::fixed::{Tally, Word};
 use super::{Config, PowerUnit};
 
@@ -250,6 +257,9 @@ pub struct PhongDatapath {
     sequential_order: Vec<usize>,
     /// The pipelined form's evaluation order (stage after stage), computed once.
     pipelined_order: Vec<usize>,
+    /// The operations compiled to straight-line instructions, what [`PhongDatapath::shade`]
+    /// runs.
+    compiled: CompiledPhong,
 }
 
 /// Allocates registers and appends operations.
@@ -420,9 +430,11 @@ impl PhongDatapath {
             exponent,
             sequential_order: Vec::new(),
             pipelined_order: Vec::new(),
+            compiled: CompiledPhong::default(),
         };
         unit.sequential_order = unit.sequential_schedule().concat();
         unit.pipelined_order = unit.pipeline_stages().concat();
+        unit.compiled = CompiledPhong::new(&unit);
         unit
     }
 
@@ -608,12 +620,32 @@ impl PhongDatapath {
         self.pipeline_stages().len() as u64
     }
 
+    /// The compiled form: one raw normal through the program compiled at
+    /// [`PhongDatapath::new`], the same outputs and counts as
+    /// [`PhongDatapath::shade_sequential`] (a component outside
+    /// [`PhongDatapath::normal_word`] is run by that interpreter instead).
+    pub fn shade_compiled(&self, n: [i128; 3], tally: &mut Tally) -> [i128; 2] {
+        self.compiled.shade_raw(self, n, tally)
+    }
+
     /// Shades the f64 normal `n` (quantised first): the diffuse and specular
-    /// intensities.
+    /// intensities, by the compiled program.
     pub fn shade(&self, n: [f64; 3], tally: &mut Tally) -> [f64; 2] {
-        let raw = self.quantise_normal(n, tally);
-        let out = self.config.output_word();
-        self.shade_sequential(raw, tally).map(|v| out.decode(v))
+        let mut out = [0.0; 2];
+        self.shade_each([n], tally, |_, v| out = v);
+        out
+    }
+
+    /// [`PhongDatapath::shade`] of every normal of `normals`, handing `each` the
+    /// normal's position and its intensities: one register file for the lot, so the
+    /// per-pixel callers pay no set-up per pixel.
+    pub fn shade_each(
+        &self,
+        normals: impl IntoIterator<Item = [f64; 3]>,
+        tally: &mut Tally,
+        each: impl FnMut(usize, [f64; 2]),
+    ) {
+        self.compiled.shade_each(normals, tally, each);
     }
 }
 

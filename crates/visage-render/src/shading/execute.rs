@@ -38,6 +38,9 @@ pub struct ShadeContext<'a> {
     /// nodes and the exactly shaded pixels, per light group (all lights, or one each
     /// with `per_light`) and colour channel (one where the lights are grey).
     pub(crate) phong_units: Vec<Vec<crate::datapath::PhongDatapath>>,
+    /// `datapath`: the coefficient and evaluation units its polynomial intervals go
+    /// through, set up once for the frame.
+    pub(crate) interval_datapath: Option<crate::datapath::IntervalDatapath>,
     /// `datapath`: where every interval through the simulated hardware is logged
     /// (node intensities and width), for the RTL's vectors.
     pub(crate) interval_sink: Option<&'a dyn IntervalSink>,
@@ -109,9 +112,13 @@ impl<'a> ShadeContext<'a> {
         } else {
             Vec::new()
         };
+        let interval_datapath = shading
+            .hardware()
+            .map(|(hardware, _)| crate::datapath::IntervalDatapath::new(hardware));
         ShadeContext {
             phong_cycles,
             phong_units,
+            interval_datapath,
             mode,
             settings: shading.clone(),
             surface,
@@ -203,7 +210,7 @@ pub fn shade(
 }
 
 /// Receives every polynomial interval the `datapath` mode shades, as the mode hands it
-/// to [`crate::datapath::shade_interval`]: the RTL flow takes a real frame's intervals
+/// to [`crate::datapath::IntervalDatapath::shade`]: the RTL flow takes a real frame's intervals
 /// as co-simulation vectors through it. Called from the shading threads.
 pub trait IntervalSink: Sync {
     /// One interval of node set `set`, its diffuse and specular node intensities, over

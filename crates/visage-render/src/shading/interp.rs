@@ -28,6 +28,8 @@ pub(crate) struct PolyScratch {
     pix_d: [Vec<f32>; 3],
     pix_s: [Vec<f32>; 3],
     tmp: Vec<f32>,
+    /// The row's stretches (row positions) and whether each is shaded directly.
+    stretches: Vec<(std::ops::Range<usize>, bool)>,
 }
 
 impl PolyScratch {
@@ -56,6 +58,7 @@ impl PolyScratch {
             pix_d: [plane(), plane(), plane()],
             pix_s: [plane(), plane(), plane()],
             tmp: plane(),
+            stretches: Vec::new(),
         }
     }
 }
@@ -95,12 +98,16 @@ pub(crate) fn poly_row<'c, 'd, 'o>(
     } else {
         vec![&ctx.surface.lights[..]]
     };
-    let datapath = ctx.settings.hardware().map(|(config, float)| Hardware {
-        config,
-        float,
-        phong_cycles: ctx.phong_cycles,
-        sink: ctx.interval_sink,
-    });
+    let datapath = ctx
+        .settings
+        .hardware()
+        .zip(ctx.interval_datapath.as_ref())
+        .map(|((_, float), units)| Hardware {
+            units,
+            float,
+            phong_cycles: ctx.phong_cycles,
+            sink: ctx.interval_sink,
+        });
     if let Some(hw) = datapath.as_ref().filter(|hw| !hw.float) {
         // Each planned run's first node.
         let planned = s.plan.run_direct.iter().filter(|d| !**d).count() as u64;
@@ -121,7 +128,8 @@ pub(crate) fn poly_row<'c, 'd, 'o>(
     // Direct runs next to each other are shaded in one exact pass; the others combine
     // their intensities with albedo and specular map, one pass over each stretch.
     let lo = range.start - row_start;
-    let direct_ops = exact_ops(Lobe::Blinn, power, lights, true);
+    let mut stretches = std::mem::take(&mut s.stretches);
+    stretches.clear();
     let mut k = 0;
     while k < s.plan.runs.len() {
         let (first, direct) = (s.plan.runs[k], s.plan.run_direct[k]);
@@ -135,12 +143,39 @@ pub(crate) fn poly_row<'c, 'd, 'o>(
             end += s.plan.runs[k].len as usize;
             k += 1;
         }
-        if direct {
-            exact_stretch(ctx, done, row_start, x0..end, &direct_ops, s, out, counts);
+        stretches.push((x0..end, direct));
+    }
+    if !ctx.phong_units.is_empty() {
+        let direct = stretches.iter().filter(|(_, direct)| *direct);
+        hardware_pixels(ctx, done, row_start, direct.map(|(xs, _)| xs.clone()), s);
+    }
+    let direct_ops = exact_ops(Lobe::Blinn, power, lights, true);
+    for (xs, direct) in &stretches {
+        if *direct {
+            exact_stretch(
+                ctx,
+                done,
+                row_start,
+                xs.clone(),
+                &direct_ops,
+                s,
+                out,
+                counts,
+            );
         } else {
-            combine_run(ctx, g, row_start + x0, x0, end - x0, channels, s, out);
+            combine_run(
+                ctx,
+                g,
+                row_start + xs.start,
+                xs.start,
+                xs.len(),
+                channels,
+                s,
+                out,
+            );
         }
     }
+    s.stretches = stretches;
 }
 
 /// The bit-accurate Phong unit's diffuse and specular intensities of every node, per
@@ -154,45 +189,55 @@ fn hardware_nodes(units: &[crate::datapath::PhongDatapath], s: &mut PolyScratch)
         plane.resize(n.max(plane.len()), 0.0);
     }
     let mut tally = crate::datapath::Tally::default();
-    for i in 0..n {
-        let normal = [0, 1, 2].map(|a| f64::from(s.node_n[a][i]));
-        for (c, unit) in units.iter().enumerate() {
-            let [d, sp] = unit.shade(normal, &mut tally);
-            s.node_d[c][i] = d as f32;
-            s.node_s[c][i] = sp as f32;
-        }
+    let [nx, ny, nz] = &s.node_n;
+    for (c, unit) in units.iter().enumerate() {
+        let normals = (0..n).map(|i| [nx[i], ny[i], nz[i]].map(f64::from));
+        let (node_d, node_s) = (&mut s.node_d[c], &mut s.node_s[c]);
+        unit.shade_each(normals, &mut tally, |i, [d, sp]| {
+            node_d[i] = d as f32;
+            node_s[i] = sp as f32;
+        });
     }
 }
 
 /// The bit-accurate Phong unit's intensities (all lights, per channel of the units) of the
-/// covered pixels at row positions `xs` (row starting at G-buffer index `row_start`),
-/// into the pixel planes.
+/// covered pixels of the stretches `xs` of one row (row positions; the row starts at
+/// G-buffer index `row_start`), into the pixel planes: the row's stretches in one
+/// batch, as they are mostly a few pixels each.
 fn hardware_pixels(
     ctx: &ShadeContext<'_>,
     done: &BandDone<'_>,
     row_start: usize,
-    xs: std::ops::Range<usize>,
+    xs: impl Iterator<Item = std::ops::Range<usize>> + Clone,
     s: &mut PolyScratch,
 ) {
-    let len = xs.len();
+    let len = xs.clone().map(|x| x.len()).sum();
     let mut normal = [vec![0.0f32; len], vec![0.0f32; len], vec![0.0f32; len]];
-    {
+    let mut at = 0;
+    for x in xs.clone() {
         let [nx, ny, nz] = &mut normal;
-        done.normals_into(row_start + xs.start..row_start + xs.end, [nx, ny, nz]);
+        let end = at + x.len();
+        let planes = [&mut nx[at..end], &mut ny[at..end], &mut nz[at..end]];
+        done.normals_into(row_start + x.start..row_start + x.end, planes);
+        at = end;
     }
     let mut tally = crate::datapath::Tally::default();
     let channels = ctx.phong_units.first().map_or(0, Vec::len);
-    for (j, x) in xs.enumerate() {
-        let n = [0, 1, 2].map(|a| f64::from(normal[a][j]));
-        for c in 0..channels {
-            let (mut d, mut sp) = (0.0, 0.0);
-            for units in &ctx.phong_units {
-                let [ud, us] = units[c].shade(n, &mut tally);
-                d += ud;
-                sp += us;
-            }
-            s.pix_d[c][x] = d as f32;
-            s.pix_s[c][x] = sp as f32;
+    // Each pixel's intensities summed over the light groups, in group order.
+    let (mut sum_d, mut sum_s) = (vec![0.0f64; len], vec![0.0f64; len]);
+    for c in 0..channels {
+        sum_d.fill(0.0);
+        sum_s.fill(0.0);
+        for units in &ctx.phong_units {
+            let normals = (0..len).map(|j| [0, 1, 2].map(|a| f64::from(normal[a][j])));
+            units[c].shade_each(normals, &mut tally, |j, [d, sp]| {
+                sum_d[j] += d;
+                sum_s[j] += sp;
+            });
+        }
+        for (j, x) in xs.clone().flatten().enumerate() {
+            s.pix_d[c][x] = sum_d[j] as f32;
+            s.pix_s[c][x] = sum_s[j] as f32;
         }
     }
 }
@@ -216,6 +261,8 @@ fn exact_row(
     );
     let g = &done.rows;
     let row_start = row as usize * g.width as usize;
+    let mut stretches = std::mem::take(&mut s.stretches);
+    stretches.clear();
     let mut x = range.start;
     while x < range.end {
         if g.triangle[x] == crate::raster::NO_TRIANGLE {
@@ -226,22 +273,22 @@ fn exact_row(
         while x < range.end && g.triangle[x] != crate::raster::NO_TRIANGLE {
             x += 1;
         }
-        exact_stretch(
-            ctx,
-            done,
-            row_start,
-            start - row_start..x - row_start,
-            &ops,
-            s,
-            out,
-            counts,
-        );
+        stretches.push((start - row_start..x - row_start, true));
     }
+    if !ctx.phong_units.is_empty() {
+        let xs = stretches.iter().map(|(xs, _)| xs.clone());
+        hardware_pixels(ctx, done, row_start, xs, s);
+    }
+    for (xs, _) in &stretches {
+        exact_stretch(ctx, done, row_start, xs.clone(), &ops, s, out, counts);
+    }
+    s.stretches = stretches;
 }
 
 /// Exact shading of the covered row positions `xs` (the row starts at G-buffer index
-/// `row_start`), each costing `ops`: in the `datapath` mode on its bit-accurate Phong
-/// unit (and its cycles), else in float straight to the output.
+/// `row_start`), each costing `ops`: in the `datapath` mode from its bit-accurate Phong
+/// unit's intensities, already in the pixel planes ([`hardware_pixels`]), and its
+/// cycles; else in float straight to the output.
 #[allow(clippy::too_many_arguments)]
 fn exact_stretch(
     ctx: &ShadeContext<'_>,
@@ -258,7 +305,6 @@ fn exact_stretch(
         exact_segment(ctx, done, row_start + xs.start..row_start + xs.end, out);
     } else {
         let channels = if ctx.surface.grey { 1 } else { 3 };
-        hardware_pixels(ctx, done, row_start, xs.clone(), s);
         combine_run(
             ctx,
             &done.rows,
@@ -371,7 +417,8 @@ pub(crate) fn exact_nodes(
 
 /// The `datapath` mode's simulated hardware, for [`fill_pixels`].
 struct Hardware<'a> {
-    config: &'a crate::datapath::Config,
+    /// The coefficient and evaluation units.
+    units: &'a crate::datapath::IntervalDatapath,
     /// Same intervals, float arithmetic (the reference).
     float: bool,
     /// Cycles of the Phong unit per node or exactly shaded pixel.
@@ -437,13 +484,10 @@ fn fill_pixels<'h>(
                     if let Some(sink) = hw.sink {
                         sink.interval(set, [nd, ns], k2, count);
                     }
-                    let mut cycles = crate::datapath::shade_interval(
-                        hw.config, set, eval, nd, k2, td, &mut tally,
-                    );
                     // The diffuse and specular polynomials run on two evaluation units.
-                    cycles = cycles.max(crate::datapath::shade_interval(
-                        hw.config, set, eval, ns, k2, ts, &mut tally,
-                    ));
+                    let cycles = hw
+                        .units
+                        .shade(set, eval, [nd, ns], k2, [td, ts], &mut tally);
                     // Pipelined: the next interval's nodes are shaded on the Phong unit
                     // while this one is evaluated.
                     let node_cycles = (m as u64 - 1) * hw.phong_cycles;
