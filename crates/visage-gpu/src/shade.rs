@@ -69,6 +69,9 @@ crate::shaders::wgsl_mirror!(
         record,
         has_uvs,
         has_colours,
+        pad0,
+        pad1,
+        pad2,
     ]
 );
 
