@@ -303,3 +303,33 @@ impl Document {
         Ok(note)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use visage_render::ShadingMode;
+
+    #[test]
+    fn a_cleaned_scans_session_writes_its_mesh_beside_it_and_reopens() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let mut mesh = default_face();
+        // A cleaned face: fewer triangles than the file it came from.
+        let keep: Vec<bool> = (0..mesh.triangle_count()).map(|t| t % 50 != 0).collect();
+        mesh = visage_mesh::clean::keep_triangles(&mesh, &keep).expect("most of the face");
+        let mut doc = Document::cleaned(mesh, &Steps::unobserved()).expect("a document");
+        assert!(doc.mesh_unsaved);
+        let session = dir.path().join("face.visage.json");
+        doc.save_session(&session, &ShadingParams::new(ShadingMode::Cubic))
+            .expect("saved");
+        let written = dir.path().join("face.cleaned.ply");
+        assert_eq!(doc.path.as_deref(), Some(written.as_path()));
+        assert!(!doc.mesh_unsaved);
+        let (reopened, _) =
+            Document::open_session(&session, &Steps::unobserved()).expect("reopens");
+        let (a, b) = (reopened.sculpt().original(), doc.sculpt().original());
+        assert_eq!(
+            (a.vertex_count(), a.triangle_count()),
+            (b.vertex_count(), b.triangle_count())
+        );
+    }
+}

@@ -7,7 +7,7 @@ use std::collections::HashMap;
 
 use glam::{Vec2, Vec3};
 
-use super::{Mesh, MeshGroup};
+use super::{Mesh, MeshGroup, angle_weighted_normal};
 
 /// What one clean-up step did to a mesh.
 #[derive(Clone, Debug, PartialEq)]
@@ -345,11 +345,21 @@ pub fn fill_holes(mesh: &Mesh, max_perimeter_mm: f32) -> (Mesh, StepReport) {
         }
         filled_mm.push(perimeter_mm(rim));
     }
-    // The rim vertices' normals see their new triangles too.
-    let rim_vertices: Vec<u32> = small.iter().flat_map(|l| l.iter().copied()).collect();
-    let fresh = super::angle_weighted_normals(&positions, &triangles);
-    for v in rim_vertices {
-        normals[v as usize] = fresh[v as usize];
+    // The rim vertices' normals see their new triangles too: only theirs are
+    // recomputed, from the triangles around each.
+    let mut around: HashMap<u32, Vec<u32>> = small
+        .iter()
+        .flat_map(|l| l.iter().map(|&v| (v, Vec::new())))
+        .collect();
+    for (t, tri) in triangles.iter().enumerate() {
+        for v in tri {
+            if let Some(list) = around.get_mut(v) {
+                list.push(t as u32);
+            }
+        }
+    }
+    for (v, list) in &around {
+        normals[*v as usize] = angle_weighted_normal(&positions, &triangles, list, *v);
     }
     let added = triangles.len() - mesh.triangle_count();
     if let Some(last) = out.groups.last_mut() {
